@@ -1,0 +1,8 @@
+"""Bit-exact golden model, float64 reference, plant and closed loop of the TS Fuzzy-PI controller."""
+
+from .formats import Q
+from .spec import ControllerSpec, MembershipFunction, paper_controller, load_spec, random_spec
+from .plan import make_plan
+
+__all__ = ["Q", "ControllerSpec", "MembershipFunction", "paper_controller", "load_spec",
+           "random_spec", "make_plan"]

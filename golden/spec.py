@@ -1,0 +1,416 @@
+"""The typed description of a Takagi-Sugeno Fuzzy-PI controller.
+
+A :class:`ControllerSpec` holds everything that defines the generated hardware: the resolutions
+N and T, the membership functions of the two inputs, the rule table (A, B, C per rule), the gains
+Kp and Ki, the sensor range ymax and the actuator limits vmin, vmax. It is loaded from a TOML file
+(:func:`load_spec`) or built in Python; :func:`paper_controller` gives the controller of the paper
+(SPEC §3). Validation happens at construction and names the field and the allowed range.
+
+TOML layout::
+
+    n = 8                 # fractional bits of the signals (4..20)
+    t = 4                 # fractional bits of the MF constants (2..12)
+    kp = 2000.0
+    ki = 0.1
+    ymax = 180.0
+    vmin = -0.2
+    vmax = 0.2
+
+    [[input0]]            # one table per membership function of x0, in order
+    name = "LN"
+    kind = "rt"           # "rt": 1 below c, falls to 0 at d; points = [c, d]
+    points = [-0.75, -0.5]
+    [[input0]]
+    name = "MN"
+    kind = "tri"          # "tri": rises from a to 1 at m, falls to 0 at b; points = [a, m, b]
+    points = [-0.75, -0.5, -0.25]
+    # ... "lt": 0 below e, rises to 1 at f; points = [e, f]
+
+    [[input1]]
+    # ... the same for x1
+
+    [rules]               # F0 rows (MFs of x0) by F1 columns (MFs of x1)
+    A = [[0.0625, ...], ...]
+    B = [[...], ...]
+    C = [[...], ...]
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import operator
+import tomllib
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+__all__ = [
+    "N_RANGE", "T_RANGE", "F_RANGE", "MF_KINDS", "SpecWarning",
+    "MembershipFunction", "ControllerSpec",
+    "paper_controller", "load_spec", "random_spec", "PAPER_MF_NAMES", "PAPER_CENTRES",
+]
+
+#: Supported signal resolutions N (SPEC §1).
+N_RANGE = (4, 20)
+#: Supported MF-constant resolutions T (SPEC §1).
+T_RANGE = (2, 12)
+#: Supported number of membership functions per input.
+F_RANGE = (2, 16)
+#: Membership-function kinds and their number of breakpoints.
+MF_KINDS = {"rt": 2, "lt": 2, "tri": 3}
+
+PAPER_MF_NAMES = ("LN", "MN", "SN", "ZZ", "SP", "MP", "LP")
+PAPER_CENTRES = (-0.75, -0.5, -0.25, 0.0, 0.25, 0.5, 0.75)
+
+
+class SpecWarning(UserWarning):
+    """A spec that is valid but probably not what was meant (e.g. a gap in MF coverage)."""
+
+
+def _check_int(name, value, lo, hi):
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name} must be an integer in [{lo}, {hi}], not {value!r}")
+    value = operator.index(value)
+    if not lo <= value <= hi:
+        raise ValueError(f"{name} must be in [{lo}, {hi}], not {value}")
+    return value
+
+
+def _check_real(name, value, lo=None, hi=None, *, lo_open=False, hi_open=False):
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be a real number, not {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, not {value}")
+    lo_bad = lo is not None and (value <= lo if lo_open else value < lo)
+    hi_bad = hi is not None and (value >= hi if hi_open else value > hi)
+    if lo_bad or hi_bad:
+        lb = "(" if lo_open else "["
+        rb = ")" if hi_open else "]"
+        raise ValueError(f"{name} must be in {lb}{lo if lo is not None else '-inf'}, "
+                         f"{hi if hi is not None else 'inf'}{rb}, not {value}")
+    return value
+
+
+@dataclass(frozen=True)
+class MembershipFunction:
+    """One membership function of one input.
+
+    Parameters
+    ----------
+    kind : str
+        ``"rt"`` right trapezoid μRT, points ``(c, d)``: 1 below c, linear to 0 at d;
+        ``"lt"`` left trapezoid μLT, points ``(e, f)``: 0 below e, linear to 1 at f;
+        ``"tri"`` triangle μT, points ``(a, m, b)``: μLT(a, m) below m, μRT(m, b) from m.
+    points : tuple of float
+        The breakpoints, strictly increasing.
+    name : str
+        A linguistic label (informative only).
+    """
+
+    kind: str
+    points: tuple
+    name: str = ""
+
+    def __post_init__(self):
+        if self.kind not in MF_KINDS:
+            raise ValueError(f"membership function kind must be one of {sorted(MF_KINDS)}, "
+                             f"not {self.kind!r}")
+        object.__setattr__(self, "points", tuple(float(p) for p in self.points))
+        if len(self.points) != MF_KINDS[self.kind]:
+            raise ValueError(f"membership function {self.name!r} of kind {self.kind!r} needs "
+                             f"{MF_KINDS[self.kind]} points, not {len(self.points)}")
+        for p in self.points:
+            if not math.isfinite(p):
+                raise ValueError(f"membership function {self.name!r}: points must be finite, "
+                                 f"not {p}")
+        if any(b <= a for a, b in zip(self.points, self.points[1:])):
+            raise ValueError(f"membership function {self.name!r}: points must be strictly "
+                             f"increasing (degenerate or unsorted), not {list(self.points)}")
+
+    def support(self):
+        """Open interval where the function is positive (may be infinite)."""
+        if self.kind == "rt":
+            return (-math.inf, self.points[1])
+        if self.kind == "lt":
+            return (self.points[0], math.inf)
+        return (self.points[0], self.points[2])
+
+    def evaluate(self, x):
+        """The exact membership degree, float64 (no quantisation)."""
+        x = np.asarray(x, dtype=np.float64)
+        if self.kind == "rt":
+            c, d = self.points
+            return np.clip((d - x) / (d - c), 0.0, 1.0)
+        if self.kind == "lt":
+            e, f = self.points
+            return np.clip((x - e) / (f - e), 0.0, 1.0)
+        a, m, b = self.points
+        rise = np.clip((x - a) / (m - a), 0.0, 1.0)
+        fall = np.clip((b - x) / (b - m), 0.0, 1.0)
+        return np.where(x < m, rise, fall)
+
+
+def _mf_from_any(obj, where):
+    if isinstance(obj, MembershipFunction):
+        return obj
+    if isinstance(obj, dict):
+        unknown = set(obj) - {"kind", "points", "name"}
+        if unknown:
+            raise ValueError(f"{where}: unknown keys {sorted(unknown)}")
+        if "kind" not in obj or "points" not in obj:
+            raise ValueError(f"{where}: needs 'kind' and 'points'")
+        try:
+            return MembershipFunction(kind=obj["kind"], points=tuple(obj["points"]),
+                                      name=str(obj.get("name", "")))
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{where}: {exc}") from None
+    raise TypeError(f"{where} must be a MembershipFunction or a table, not {obj!r}")
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """A Takagi-Sugeno Fuzzy-PI controller (SPEC §1-§3).
+
+    Parameters
+    ----------
+    n : int
+        Fractional bits N of the signals, 4..20.
+    t : int
+        Fractional bits T of the MF constants, 2..12; constants are stored in [sW.T], W = 2T + 1.
+    mfs0, mfs1 : tuple of MembershipFunction
+        Membership functions of x0 and x1 (F0 and F1 of them, 2..16 each).
+    a, b, c : tuple of tuple of float
+        Rule coefficients, F0 rows by F1 columns, each in (-1, 1). Rule g = l*F1 + k pairs MF l
+        of x0 with MF k of x1 and has the consequent A_g*x0 + B_g*x1 + C_g.
+    kp, ki : float
+        Gains of the input processing module, 0 <= K < 65536; quantised to N fractional bits.
+    ymax : float
+        Largest magnitude of the sensor value y and set point ysp, 0 < ymax <= 2**20.
+    vmin, vmax : float
+        Limits of the actuator command r, vmin <= 0 <= vmax, vmin < vmax, magnitudes below 1024.
+    """
+
+    n: int
+    t: int
+    mfs0: tuple
+    mfs1: tuple
+    a: tuple
+    b: tuple
+    c: tuple
+    kp: float = 2000.0
+    ki: float = 0.1
+    ymax: float = 180.0
+    vmin: float = -0.2
+    vmax: float = 0.2
+
+    def __post_init__(self):
+        set_ = lambda k, v: object.__setattr__(self, k, v)
+        set_("n", _check_int("n", self.n, *N_RANGE))
+        set_("t", _check_int("t", self.t, *T_RANGE))
+        for idx in (0, 1):
+            field = f"mfs{idx}"
+            mfs = getattr(self, field)
+            if isinstance(mfs, (str, bytes)) or not hasattr(mfs, "__len__"):
+                raise TypeError(f"{field} must be a sequence of membership functions, not {mfs!r}")
+            if not F_RANGE[0] <= len(mfs) <= F_RANGE[1]:
+                raise ValueError(f"{field} must hold {F_RANGE[0]}..{F_RANGE[1]} membership "
+                                 f"functions, not {len(mfs)}")
+            mfs = tuple(_mf_from_any(mf, f"input{idx}[{j}]") for j, mf in enumerate(mfs))
+            set_(field, mfs)
+            self._check_grid(field, mfs)
+        shape = (len(self.mfs0), len(self.mfs1))
+        for name in ("a", "b", "c"):
+            table = getattr(self, name)
+            try:
+                arr = np.asarray(table, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise TypeError(f"rules.{name.upper()} must be a table of numbers") from None
+            if arr.shape != shape:
+                raise ValueError(f"rules.{name.upper()} must be {shape[0]} x {shape[1]} "
+                                 f"(F0 MFs of x0 by F1 MFs of x1), not "
+                                 f"{' x '.join(map(str, arr.shape)) or 'a scalar'}")
+            bad = ~np.isfinite(arr) | (arr <= -1.0) | (arr >= 1.0)
+            if bad.any():
+                l, k = map(int, np.argwhere(bad)[0])
+                raise ValueError(f"rules.{name.upper()}[{l}][{k}] must be in (-1, 1), "
+                                 f"not {arr[l, k]}")
+            set_(name, tuple(tuple(float(v) for v in row) for row in arr))
+        set_("kp", _check_real("kp", self.kp, 0.0, 65536.0, hi_open=True))
+        set_("ki", _check_real("ki", self.ki, 0.0, 65536.0, hi_open=True))
+        set_("ymax", _check_real("ymax", self.ymax, 0.0, float(2 ** 20), lo_open=True))
+        set_("vmin", _check_real("vmin", self.vmin, -1024.0, 0.0, lo_open=True))
+        set_("vmax", _check_real("vmax", self.vmax, 0.0, 1024.0, hi_open=True))
+        if not self.vmin < self.vmax:
+            raise ValueError(f"vmin must be below vmax, not vmin={self.vmin}, vmax={self.vmax}")
+        gaps = self.coverage_gaps()
+        if gaps:
+            warnings.warn(f"membership functions leave gaps in [-1, 1): {gaps}; there the rule "
+                          f"strengths sum to 0 and the TS-FIM outputs 0", SpecWarning,
+                          stacklevel=3)
+
+    def _check_grid(self, field, mfs):
+        scale = 1 << self.t
+        limit = 1 << (2 * self.t)   # [sW.T], W = 2T + 1: integers in [-2^2T, 2^2T - 1]
+        for j, mf in enumerate(mfs):
+            for p in mf.points:
+                k = p * scale
+                if k != math.floor(k):
+                    raise ValueError(f"input{field[-1]}[{j}] ({mf.name or mf.kind}): breakpoint "
+                                     f"{p} is not a multiple of 2^-{self.t} (T = {self.t}); "
+                                     f"it is not representable in [s{2 * self.t + 1}.{self.t}]")
+                if not -limit <= k <= limit - 1:
+                    raise ValueError(f"input{field[-1]}[{j}] ({mf.name or mf.kind}): breakpoint "
+                                     f"{p} is outside [s{2 * self.t + 1}.{self.t}], i.e. "
+                                     f"[{-limit / scale}, {(limit - 1) / scale}]")
+
+    # -- derived --------------------------------------------------------------------------
+    @property
+    def f0(self) -> int:
+        return len(self.mfs0)
+
+    @property
+    def f1(self) -> int:
+        return len(self.mfs1)
+
+    @property
+    def rules(self) -> int:
+        return self.f0 * self.f1
+
+    def mfs(self, i):
+        """Membership functions of input ``i`` (0 or 1)."""
+        return (self.mfs0, self.mfs1)[i]
+
+    def coefficients(self):
+        """(A, B, C) as float64 arrays of shape (F0, F1)."""
+        return tuple(np.array(getattr(self, k), dtype=np.float64) for k in "abc")
+
+    def coverage_gaps(self):
+        """Sub-intervals of [-1, 1) where every MF of some input is 0, as (input, lo, hi)."""
+        gaps = []
+        for i, mfs in enumerate((self.mfs0, self.mfs1)):
+            # [-1, 1) must be inside the union of open supports, except at isolated points
+            # where a neighbour reaches 1 (e.g. a triangle's feet meet the next one's centre).
+            points = sorted({-1.0, 1.0} | {p for mf in mfs for p in mf.points
+                                           if -1.0 <= p <= 1.0})
+            probes = []
+            for lo, hi in zip(points, points[1:]):
+                probes.append(("open", lo, hi, (lo + hi) / 2))
+            probes += [("point", p, p, p) for p in points if p < 1.0]
+            for what, lo, hi, x in probes:
+                if all(float(mf.evaluate(x)) == 0.0 for mf in mfs):
+                    gaps.append((i, lo, hi))
+        return gaps
+
+    def with_resolution(self, *, n=None, t=None) -> "ControllerSpec":
+        """The same controller at other resolutions (revalidated)."""
+        return dataclasses.replace(self, n=self.n if n is None else n,
+                                   t=self.t if t is None else t)
+
+    def replace(self, **changes) -> "ControllerSpec":
+        return dataclasses.replace(self, **changes)
+
+    def to_toml(self) -> str:
+        """TOML text that :func:`load_spec` reads back to an equal spec."""
+        lines = [f"n = {self.n}", f"t = {self.t}", f"kp = {self.kp!r}", f"ki = {self.ki!r}",
+                 f"ymax = {self.ymax!r}", f"vmin = {self.vmin!r}", f"vmax = {self.vmax!r}", ""]
+        for i, mfs in enumerate((self.mfs0, self.mfs1)):
+            for mf in mfs:
+                pts = ", ".join(repr(p) for p in mf.points)
+                lines += [f"[[input{i}]]", f"name = {mf.name!r}".replace("'", '"'),
+                          f'kind = "{mf.kind}"', f"points = [{pts}]", ""]
+        lines.append("[rules]")
+        for key in "abc":
+            rows = ",\n    ".join("[" + ", ".join(repr(v) for v in row) + "]"
+                                  for row in getattr(self, key))
+            lines.append(f"{key.upper()} = [\n    {rows},\n]")
+        return "\n".join(lines) + "\n"
+
+
+def paper_controller(*, n: int = 8, t: int = 4, kp: float = 2000.0, ki: float = 0.1,
+                     ymax: float = 180.0, vmin: float = -0.2, vmax: float = 0.2) -> ControllerSpec:
+    """The controller of the paper as fixed by SPEC §3.
+
+    Seven MFs per input (LN MN SN ZZ SP MP LP, centres -0.75 .. 0.75 in steps of 0.25); LN is μRT
+    (-0.75, -0.5), LP is μLT (0.5, 0.75), the others triangles from the previous centre to the
+    next. Rule (l, k): A = B = 1/16, C = (c_l + c_k) / 2.
+    """
+    c = PAPER_CENTRES
+    mfs = [MembershipFunction("rt", (c[0], c[1]), PAPER_MF_NAMES[0])]
+    mfs += [MembershipFunction("tri", (c[j - 1], c[j], c[j + 1]), PAPER_MF_NAMES[j])
+            for j in range(1, 6)]
+    mfs.append(MembershipFunction("lt", (c[5], c[6]), PAPER_MF_NAMES[6]))
+    a = tuple(tuple(1 / 16 for _ in c) for _ in c)
+    cc = tuple(tuple((cl + ck) / 2 for ck in c) for cl in c)
+    return ControllerSpec(n=n, t=t, mfs0=tuple(mfs), mfs1=tuple(mfs), a=a, b=a, c=cc,
+                          kp=kp, ki=ki, ymax=ymax, vmin=vmin, vmax=vmax)
+
+
+_TOP_KEYS = {"n", "t", "kp", "ki", "ymax", "vmin", "vmax", "input0", "input1", "rules"}
+
+
+def load_spec(path, *, n: int | None = None, t: int | None = None) -> ControllerSpec:
+    """Read a spec from a TOML file; ``n``/``t`` override the file's values."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ValueError(f"spec file {str(path)!r} does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"spec file {str(path)!r} is not valid TOML: {exc}") from None
+    unknown = set(data) - _TOP_KEYS
+    if unknown:
+        raise ValueError(f"spec file {str(path)!r}: unknown keys {sorted(unknown)}; "
+                         f"allowed: {sorted(_TOP_KEYS)}")
+    for key in ("input0", "input1", "rules"):
+        if key not in data:
+            raise ValueError(f"spec file {str(path)!r}: missing [{key}]")
+    rules = data["rules"]
+    if not isinstance(rules, dict) or set(rules) != {"A", "B", "C"}:
+        raise ValueError(f"spec file {str(path)!r}: [rules] must hold exactly A, B and C")
+    if n is None and "n" not in data:
+        raise ValueError(f"spec file {str(path)!r}: no n given (in the file or as --n)")
+    if t is None and "t" not in data:
+        raise ValueError(f"spec file {str(path)!r}: no t given (in the file or as --t)")
+    kwargs = {k: data[k] for k in ("kp", "ki", "ymax", "vmin", "vmax") if k in data}
+    return ControllerSpec(n=data["n"] if n is None else n, t=data["t"] if t is None else t,
+                          mfs0=tuple(data["input0"]), mfs1=tuple(data["input1"]),
+                          a=rules["A"], b=rules["B"], c=rules["C"], **kwargs)
+
+
+def _random_partition(rng, f, t):
+    """F membership functions on the 2^-T grid that cover [-1, 1] (no gaps)."""
+    grid = np.arange(-(1 << t), (1 << t) + 1) / (1 << t)        # [-1, 1] on the T grid
+    pts = np.sort(rng.choice(grid, size=f, replace=False))
+    mfs = [MembershipFunction("rt", (pts[0], pts[1]), "MF0")]
+    for j in range(1, f - 1):
+        # feet reach at least the neighbouring centres (so no gaps), sometimes further out
+        lo_choices = grid[(grid <= pts[j - 1]) & (grid >= (pts[j - 2] if j >= 2 else -1.0))]
+        hi_choices = grid[(grid >= pts[j + 1]) & (grid <= (pts[j + 2] if j + 2 < f else 1.0))]
+        a = float(rng.choice(lo_choices))
+        b = float(rng.choice(hi_choices))
+        mfs.append(MembershipFunction("tri", (a, pts[j], b), f"MF{j}"))
+    mfs.append(MembershipFunction("lt", (pts[-2], pts[-1]), f"MF{f - 1}"))
+    return tuple(mfs)
+
+
+def random_spec(seed: int, *, n: int | None = None, t: int | None = None,
+                f_range=(2, 9)) -> ControllerSpec:
+    """A random valid spec, reproducible from ``seed``.
+
+    F0, F1 drawn from ``f_range``; breakpoints on the 2^-T grid covering [-1, 1]; coefficients
+    uniform in (-1, 1); N and T drawn from the supported ranges unless given.
+    """
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(N_RANGE[0], N_RANGE[1] + 1)) if n is None else n
+    if t is None:
+        t = int(rng.integers(T_RANGE[0], T_RANGE[1] + 1))
+    fmax = min(f_range[1], (1 << (t + 1)) + 1)      # the T grid on [-1, 1] has 2^(T+1)+1 points
+    f0, f1 = (int(rng.integers(f_range[0], fmax + 1)) for _ in range(2))
+    mfs0 = _random_partition(rng, f0, t)
+    mfs1 = _random_partition(rng, f1, t)
+    coef = [rng.uniform(-0.999, 0.999, size=(f0, f1)) for _ in range(3)]
+    return ControllerSpec(n=n, t=t, mfs0=mfs0, mfs1=mfs1, a=coef[0], b=coef[1], c=coef[2])
