@@ -1,0 +1,194 @@
+"""Bit-exact sample-level model of the Fuzzy-PI controller: IPM, TS-FIM, IM (paper §3, §4.1, §4.3).
+
+Per valid sample, on the raw integers of the width plan (``docs/numerics.md`` §IPM, §IM)::
+
+    E  = YSP - Y                                  [s(M+1).N]
+    ED = E - E_prev                               [s(M+2).N]
+    X0 = sat(rhu(kp_q ED, N), -2^N, 2^N - 1)      [sV.N]
+    X1 = sat(rhu(ki_q E,  N), -2^N, 2^N - 1)      [sV.N]
+    VD = TSFIM(X0, X1)                            (golden.tsfim)
+    V  = VD + R_prev
+    R  = sat(V, vmin_q, vmax_q)                   [sG.N]
+
+E_prev and R_prev are the E and R of the previous *valid* sample (0 after reset). On an invalid
+sample nothing advances and every output holds the value of the last valid sample.
+"""
+
+from __future__ import annotations
+
+import operator
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import tsfim
+from .plan import ControllerPlan, IMPlan, IPMPlan
+from .quantise import check_raw, rhu, sat
+
+__all__ = ["RUN_KEYS", "FuzzyPIState", "ipm", "im", "run", "run3"]
+
+#: Keys of the dictionary returned by :func:`run` and :func:`run3`.
+RUN_KEYS = ("valid", "e", "ed", "x0", "x1", "vd", "v", "r")
+
+
+@dataclass
+class FuzzyPIState:
+    """The two registers of the controller: E of the last valid sample and R (raw integers)."""
+
+    e_prev: int = 0
+    r_prev: int = 0
+
+
+def _gain_sat(k: int, v: np.ndarray, n: int) -> np.ndarray:
+    """``sat(rhu(k v, N), -2^N, 2^N - 1)`` without int64 overflow.
+
+    ``v`` is first clipped to the range beyond which the result saturates anyway (the map is
+    monotonic in ``v``), so the product stays below 2^(2N+2) + k.
+    """
+    lo, hi = -(1 << n), (1 << n) - 1
+    if k == 0:
+        return np.zeros_like(v)
+    bound = (1 << (2 * n + 1)) // k + 1
+    vc = np.clip(v, -bound, bound)
+    return sat(rhu(vc * k, n), lo, hi)
+
+
+def ipm(plan: IPMPlan, e: np.ndarray, ed: np.ndarray):
+    """IPM outputs ``(X0, X1)`` from the error ``E`` and its difference ``ED`` (raw integers)."""
+    if not isinstance(plan, IPMPlan):
+        raise TypeError(f"plan must be an IPMPlan, not {plan!r}")
+    return _gain_sat(plan.kp_q, ed, plan.n), _gain_sat(plan.ki_q, e, plan.n)
+
+
+def im(plan: IMPlan, vd, r_prev: int = 0):
+    """IM over a sequence of valid samples: ``(V, R)`` with ``R = sat(VD + R_prev, vmin, vmax)``.
+
+    The accumulator holds the saturated value, so the recursion is sequential.
+    """
+    if not isinstance(plan, IMPlan):
+        raise TypeError(f"plan must be an IMPlan, not {plan!r}")
+    lo, hi = plan.vmin_q, plan.vmax_q
+    r = operator.index(r_prev)
+    vs, rs = [], []
+    for d in np.asarray(vd, dtype=np.int64).tolist():
+        v = d + r
+        r = lo if v < lo else hi if v > hi else v
+        vs.append(v)
+        rs.append(r)
+    return np.array(vs, dtype=np.int64), np.array(rs, dtype=np.int64)
+
+
+def _valid_mask(valid, shape):
+    if valid is None:
+        return np.ones(shape, dtype=bool)
+    v = np.asarray(valid)
+    if v.dtype.kind not in "biu":
+        raise TypeError(f"valid must be booleans (or 0/1), not an array of {v.dtype}")
+    if v.dtype.kind != "b" and v.size and not np.isin(v, (0, 1)).all():
+        raise ValueError("valid must hold only 0/1 or booleans")
+    if v.shape != shape:
+        raise ValueError(f"valid must have shape {shape}, not {v.shape}")
+    return v.astype(bool)
+
+
+def run(plan: ControllerPlan, ysp, y, valid=None, *, state: FuzzyPIState | None = None) -> dict:
+    """Run one Fuzzy-PI controller over a sequence of samples.
+
+    Parameters
+    ----------
+    plan : ControllerPlan
+        ``golden.plan.make_plan(spec)``.
+    ysp, y : array_like of int, shape (S,)
+        Raw ``[sM.N]`` set points and sensor values.
+    valid : array_like of bool, shape (S,), optional
+        Sample strobe; default all valid. The state advances only on valid samples.
+    state : FuzzyPIState, optional
+        Registers to start from (default: after reset, all 0). Updated in place, so
+        consecutive calls continue one run.
+
+    Returns
+    -------
+    dict of numpy.ndarray, shape (S,)
+        ``valid`` and the int64 signals ``e``, ``ed``, ``x0``, ``x1``, ``vd``, ``v``, ``r``.
+        On an invalid sample each signal holds its value of the last valid sample (before the
+        first one: ``e = E_prev``, ``v = r = R_prev``, the others 0).
+    """
+    if not isinstance(plan, ControllerPlan):
+        raise TypeError(f"plan must be a ControllerPlan (golden.plan.make_plan), not {plan!r}")
+    if state is None:
+        state = FuzzyPIState()
+    elif not isinstance(state, FuzzyPIState):
+        raise TypeError(f"state must be a FuzzyPIState, not {state!r}")
+    p = plan.ipm
+    ysp = check_raw("ysp", ysp, p.y)
+    y = check_raw("y", y, p.y)
+    if ysp.ndim != 1 or ysp.shape != y.shape:
+        raise ValueError(f"ysp and y must be 1-D of the same length, not {ysp.shape} and "
+                         f"{y.shape}")
+    ok = _valid_mask(valid, ysp.shape)
+    idx = np.flatnonzero(ok)
+    # IPM on the valid samples: E = YSP - Y, ED = E - E_prev
+    e_v = ysp[idx] - y[idx]
+    e_prev = np.concatenate([[state.e_prev], e_v[:-1]]).astype(np.int64)
+    ed_v = e_v - e_prev
+    x0_v, x1_v = ipm(p, e_v, ed_v)
+    vd_v = tsfim.evaluate(plan.tsfim, x0_v, x1_v)
+    v_v, r_v = im(plan.im, vd_v, state.r_prev)
+    # hold on invalid samples: each sample shows the last valid one at or before it
+    last = np.cumsum(ok) - 1
+    before = last < 0
+    pick = np.maximum(last, 0)
+    init = {"e": state.e_prev, "ed": 0, "x0": 0, "x1": 0, "vd": 0,
+            "v": state.r_prev, "r": state.r_prev}
+    out = {"valid": ok}
+    for key, arr in (("e", e_v), ("ed", ed_v), ("x0", x0_v), ("x1", x1_v), ("vd", vd_v),
+                     ("v", v_v), ("r", r_v)):
+        held = arr[pick] if arr.size else np.zeros(ok.shape, dtype=np.int64)
+        out[key] = np.where(before, init[key], held).astype(np.int64)
+    if idx.size:
+        state.e_prev = int(e_v[-1])
+        state.r_prev = int(r_v[-1])
+    return out
+
+
+def run3(plans, ysp, y, valid=None, *, states=None) -> dict:
+    """Three independent Fuzzy-PI controllers, one per joint (SPEC §6).
+
+    Parameters
+    ----------
+    plans : sequence of 3 ControllerPlan
+        One plan per joint (they may differ, e.g. in vmin/vmax).
+    ysp, y : array_like of int, shape (S, 3)
+        Raw ``[sM.N]`` set points and sensor values, column j for joint j.
+    valid : array_like of bool, shape (S,) or (S, 3), optional
+        One strobe for all joints, or one per joint. Default all valid.
+    states : sequence of 3 FuzzyPIState, optional
+        Registers per joint, updated in place.
+
+    Returns
+    -------
+    dict of numpy.ndarray, shape (S, 3)
+        The keys of :func:`run`, column j for joint j.
+    """
+    plans = tuple(plans)
+    if len(plans) != 3:
+        raise ValueError(f"plans must hold 3 ControllerPlans (one per joint), not {len(plans)}")
+    ysp = np.asarray(ysp)
+    y = np.asarray(y)
+    if ysp.ndim != 2 or ysp.shape[1] != 3 or ysp.shape != y.shape:
+        raise ValueError(f"ysp and y must have shape (S, 3), not {ysp.shape} and {y.shape}")
+    if valid is not None:
+        valid = np.asarray(valid)
+        if valid.shape == (ysp.shape[0],):
+            valid = np.repeat(valid[:, None], 3, axis=1)
+        elif valid.shape != ysp.shape:
+            raise ValueError(f"valid must have shape ({ysp.shape[0]},) or {ysp.shape}, "
+                             f"not {valid.shape}")
+    if states is None:
+        states = [FuzzyPIState() for _ in range(3)]
+    states = list(states)
+    if len(states) != 3:
+        raise ValueError(f"states must hold 3 FuzzyPIState, not {len(states)}")
+    cols = [run(plans[j], ysp[:, j], y[:, j], None if valid is None else valid[:, j],
+                state=states[j]) for j in range(3)]
+    return {k: np.stack([c[k] for c in cols], axis=1) for k in RUN_KEYS}

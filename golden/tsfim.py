@@ -1,0 +1,162 @@
+"""Bit-exact model of the TS-FIM (paper §4.2), integer numpy, vectorised over samples.
+
+Implements ``docs/numerics.md`` §TS-FIM stage by stage on the raw integers of the width plan
+(:class:`golden.plan.TSFIMPlan`):
+
+- MFM: every ramp ``sat(rhu(delta * k, g), 0, 2^N)``; triangles pick the rise below the centre;
+- OM: ``O_g = min(mu0_l, mu1_k)``, ``g = l * F1 + k``;
+- OFM: ``Z_g = rhu(Aq X0 + Bq X1 + Cq 2^N, z_shift)``, ``a_g = O_g Z_g``, ``A = sum a_g``,
+  ``B = sum O_g`` (exact), then FP2F, the binary32 division (RNE) and F2FP
+  (round half up, saturate to ``[sV.N]``); ``VD = 0`` where ``B = 0``.
+
+:func:`evaluate` returns VD; :func:`trace` returns every intermediate signal for testbenches.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .float32 import f2fp, fdiv, fp2f
+from .plan import ControllerPlan, MFPlan, RampPlan, TSFIMPlan
+from .quantise import check_raw, rhu, sat
+
+__all__ = ["TRACE_KEYS", "ramp", "membership", "memberships", "evaluate", "trace"]
+
+#: Keys of the dictionary returned by :func:`trace`, in datapath order.
+TRACE_KEYS = ("x0", "x1", "mu0", "mu1", "o", "z", "wm", "num", "den",
+              "a_f32", "b_f32", "q_f32", "vd")
+
+#: Samples per internal block (keeps the (samples, rules) arrays small).
+_BLOCK_ELEMENTS = 1 << 21
+
+
+def _tsfim_plan(plan) -> TSFIMPlan:
+    if isinstance(plan, ControllerPlan):
+        return plan.tsfim
+    if not isinstance(plan, TSFIMPlan):
+        raise TypeError(f"plan must be a TSFIMPlan (or a ControllerPlan), not {plan!r}")
+    widest = max([plan.num.width] + [r.wm.width for r in plan.rules]
+                 + [rp.product.width for mf in plan.mfs0 + plan.mfs1 for rp in mf.ramps])
+    if widest > 63:
+        raise ValueError(f"plan needs {widest}-bit intermediates; the int64 model holds 63")
+    return plan
+
+
+def ramp(rp: RampPlan, x: np.ndarray, *, n: int, t: int, f: int) -> np.ndarray:
+    """One linear side of a membership function: ``sat(rhu(delta * k, g), 0, 2^N)``."""
+    xf = x << (f - n)                                   # X on the 2^-F grid
+    if rp.direction == "fall":
+        delta = (rp.hi << (f - t)) - xf                 # d - x
+    else:
+        delta = xf - (rp.lo << (f - t))                 # x - e
+    return sat(rhu(delta * rp.k, rp.g), 0, 1 << n)
+
+
+def membership(mf: MFPlan, x: np.ndarray, *, n: int, t: int, f: int) -> np.ndarray:
+    """Membership degree ``[u(N+1).N]`` of one MF (μRT, μLT or μT) for raw inputs ``x``."""
+    kw = dict(n=n, t=t, f=f)
+    if mf.kind in ("rt", "lt"):
+        return ramp(mf.ramps[0], x, **kw)
+    rise = ramp(mf.ramps[0], x, **kw)
+    fall = ramp(mf.ramps[1], x, **kw)
+    # μT = μLT(a, m) where x < m, else μRT(m, b)
+    return np.where((x << (f - n)) < (mf.split << (f - t)), rise, fall)
+
+
+def memberships(plan, x, i: int) -> np.ndarray:
+    """MFG-i: degrees of every MF of input ``i`` (0 or 1), shape (samples, F_i)."""
+    plan = _tsfim_plan(plan)
+    if i not in (0, 1):
+        raise ValueError(f"input index i must be 0 or 1, not {i!r}")
+    x = check_raw(f"x{i}", x, plan.x).reshape(-1)
+    mfs = plan.mfs(i)
+    return np.stack([membership(mf, x, n=plan.n, t=plan.t, f=plan.f) for mf in mfs], axis=1)
+
+
+def _coefficients(plan: TSFIMPlan):
+    aq = np.array([r.aq for r in plan.rules], dtype=np.int64)
+    bq = np.array([r.bq for r in plan.rules], dtype=np.int64)
+    cq = np.array([r.cq for r in plan.rules], dtype=np.int64)
+    return aq, bq, cq
+
+
+def _block(plan: TSFIMPlan, x0: np.ndarray, x1: np.ndarray, keep: bool) -> dict:
+    n = plan.n
+    s = x0.shape[0]
+    mu0 = np.stack([membership(mf, x0, n=n, t=plan.t, f=plan.f) for mf in plan.mfs0], axis=1)
+    mu1 = np.stack([membership(mf, x1, n=n, t=plan.t, f=plan.f) for mf in plan.mfs1], axis=1)
+    # OM: O_g = min(mu0_l, mu1_k), g = l*F1 + k
+    o = np.minimum(mu0[:, :, None], mu1[:, None, :]).reshape(s, plan.f0 * plan.f1)
+    # OFM consequents: Z_g = rhu(Aq X0 + Bq X1 + Cq 2^N, z_shift)
+    aq, bq, cq = _coefficients(plan)
+    zfull = x0[:, None] * aq + x1[:, None] * bq + (cq << n)
+    z = rhu(zfull, plan.z_shift)
+    # WM-g: a_g = O_g Z_g; NM: A = sum a_g; DM: B = sum O_g (all exact)
+    wm = o * z
+    num = wm.sum(axis=1)
+    den = o.sum(axis=1)
+    # FP2F, binary32 division (RNE), F2FP (rhu + sat to [sV.N]); VD = 0 where B = 0
+    a_f32 = fp2f(num, n + plan.zf)
+    b_f32 = fp2f(den, n)
+    q_f32 = fdiv(a_f32, b_f32)
+    vd = np.where(den == 0, 0, f2fp(q_f32, n, plan.vd)).astype(np.int64)
+    out = {"vd": vd}
+    if keep:
+        out.update(x0=x0, x1=x1, mu0=mu0, mu1=mu1, o=o, z=z, wm=wm, num=num, den=den,
+                   a_f32=a_f32, b_f32=b_f32, q_f32=q_f32)
+    return out
+
+
+def _run(plan, x0, x1, keep):
+    plan = _tsfim_plan(plan)
+    x0 = check_raw("x0", x0, plan.x)
+    x1 = check_raw("x1", x1, plan.x)
+    if x0.shape != x1.shape:
+        try:
+            x0, x1 = np.broadcast_arrays(x0, x1)
+        except ValueError:
+            raise ValueError(f"x0 and x1 must have the same shape, not {x0.shape} and "
+                             f"{x1.shape}") from None
+    shape = x0.shape
+    x0 = np.ascontiguousarray(x0).reshape(-1)
+    x1 = np.ascontiguousarray(x1).reshape(-1)
+    step = max(256, _BLOCK_ELEMENTS // (plan.f0 * plan.f1))
+    parts = [_block(plan, x0[i:i + step], x1[i:i + step], keep)
+             for i in range(0, max(x0.shape[0], 1), step)]
+    out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    return out, shape
+
+
+def evaluate(plan, x0, x1) -> np.ndarray:
+    """VD of the TS-FIM for raw ``[sV.N]`` inputs.
+
+    Parameters
+    ----------
+    plan : TSFIMPlan or ControllerPlan
+        The width plan (``golden.plan.make_plan(spec).tsfim``).
+    x0, x1 : array_like of int
+        Raw inputs, integers in ``[-2^N, 2^N - 1]``, same shape (or broadcastable).
+
+    Returns
+    -------
+    numpy.ndarray of int64
+        Raw ``[sV.N]`` outputs, shape of the inputs.
+    """
+    out, shape = _run(plan, x0, x1, keep=False)
+    return out["vd"].reshape(shape)
+
+
+def trace(plan, x0, x1) -> dict:
+    """Every stage of the TS-FIM for raw ``[sV.N]`` inputs (flattened to S samples).
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        ``x0``, ``x1`` (S,); ``mu0`` (S, F0) and ``mu1`` (S, F1) membership degrees;
+        ``o``, ``z``, ``wm`` (S, R) rule strengths, consequents and weighted consequents
+        (rule g = l F1 + k); ``num`` (S,) numerator A, ``den`` (S,) denominator B (int64);
+        ``a_f32``, ``b_f32``, ``q_f32`` (S,) uint32 binary32 patterns of A, B and A/B;
+        ``vd`` (S,) output. Where B = 0, ``q_f32`` is the quiet NaN of 0/0 and ``vd`` is 0.
+    """
+    out, _ = _run(plan, x0, x1, keep=True)
+    return {k: out[k] for k in TRACE_KEYS}
