@@ -1,0 +1,349 @@
+"""The float64 reference, the ideal quantiser and the float Fuzzy-PI controller.
+
+The float64 TS-FIM is checked against pyfuzzylite 8 (an independent implementation; GPL, used here
+as a test oracle only) on the paper's controller and on random specs, to 1e-12. The agreement
+check is shown to be sensitive: perturbing one coefficient by 1e-6 makes it fail.
+"""
+
+import warnings
+
+import numpy as np
+import pytest
+
+from golden.reference import FloatFuzzyPI, ideal_exact, ideal_quantiser, mf_degrees, \
+    reference_tsfim
+from golden.spec import ControllerSpec, MembershipFunction, SpecWarning, paper_controller, \
+    random_spec
+
+fl = pytest.importorskip("fuzzylite")
+
+TOL = 1e-12
+RANDOM_SEEDS = range(24)
+GRID = np.linspace(-1.0, 1.0, 100)
+
+
+# -- the pyfuzzylite oracle ---------------------------------------------------------------------
+
+def _fl_term(mf, name):
+    """pyfuzzylite term with exactly the SPEC §3 definition.
+
+    Ramp(start, end) is linear strictly between start and end, the height at and beyond end and 0
+    at and beyond start: Ramp(d, c) is μRT(c, d), Ramp(e, f) is μLT(e, f). Triangle(a, m, b)
+    (all three vertices given: with two it means something else) is (x - a)/(m - a) on
+    [a, m), 1 at m, (b - x)/(b - m) on (m, b], 0 outside: μT(a, m, b).
+    """
+    p = mf.points
+    if mf.kind == "rt":
+        return fl.Ramp(name, start=p[1], end=p[0])
+    if mf.kind == "lt":
+        return fl.Ramp(name, start=p[0], end=p[1])
+    return fl.Triangle(name, left=p[0], top=p[1], right=p[2])
+
+
+def fl_engine(spec, *, default=float("nan")):
+    """A Takagi-Sugeno engine: Minimum conjunction, one Linear output term per rule,
+    WeightedAverage over all rules."""
+    inputs = [
+        fl.InputVariable(name=f"x{i}", minimum=-1.0, maximum=1.0, lock_range=False,
+                         terms=[_fl_term(mf, f"m{i}_{j}") for j, mf in enumerate(spec.mfs(i))])
+        for i in (0, 1)
+    ]
+    terms, rules = [], []
+    for l in range(spec.f0):
+        for k in range(spec.f1):
+            g = l * spec.f1 + k
+            terms.append(fl.Linear(f"r{g}", [spec.a[l][k], spec.b[l][k], spec.c[l][k]]))
+            rules.append(fl.Rule.create(f"if x0 is m0_{l} and x1 is m1_{k} then vd is r{g}"))
+    output = fl.OutputVariable(name="vd", minimum=-3.0, maximum=3.0, lock_range=False,
+                               lock_previous=False, default_value=default, aggregation=None,
+                               defuzzifier=fl.WeightedAverage("TakagiSugeno"), terms=terms)
+    block = fl.RuleBlock(name="rules", conjunction=fl.Minimum(), disjunction=None,
+                         implication=None, activation=fl.General(), rules=rules)
+    return fl.Engine(name="tsfim", input_variables=inputs, output_variables=[output],
+                     rule_blocks=[block])
+
+
+def fl_evaluate(engine, x0, x1):
+    engine.input_values = np.column_stack([np.ravel(x0), np.ravel(x1)])
+    engine.process()
+    return np.asarray(engine.output_variables[0].value, dtype=np.float64)
+
+
+def assert_agrees(spec, x0, x1, *, engine=None):
+    """reference_tsfim(spec) equals pyfuzzylite to TOL at every point (NaN fails too)."""
+    engine = fl_engine(spec) if engine is None else engine
+    ours = reference_tsfim(spec, np.ravel(x0), np.ravel(x1))
+    theirs = fl_evaluate(engine, x0, x1)
+    ok = np.abs(ours - theirs) <= TOL
+    assert ok.all(), (f"{np.count_nonzero(~ok)} of {ok.size} points disagree, max "
+                      f"{np.nanmax(np.abs(ours - theirs))}")
+
+
+def probe_points(spec):
+    """The 100 x 100 grid of the MSE test, every breakpoint pair and some random points."""
+    g0, g1 = np.meshgrid(GRID, GRID, indexing="ij")
+    pts = [(g0.ravel(), g1.ravel())]
+    bp = [np.unique([p for mf in spec.mfs(i) for p in mf.points] + [-1.0, 1.0])
+          for i in (0, 1)]
+    b0, b1 = np.meshgrid(*bp, indexing="ij")
+    pts.append((b0.ravel(), b1.ravel()))
+    rng = np.random.default_rng(1234)
+    pts.append(tuple(rng.uniform(-1.2, 1.2, size=(2, 2000))))
+    return np.concatenate([p[0] for p in pts]), np.concatenate([p[1] for p in pts])
+
+
+# -- agreement with pyfuzzylite -----------------------------------------------------------------
+
+def test_paper_controller_agrees_with_fuzzylite_on_the_grid():
+    spec = paper_controller()
+    g0, g1 = np.meshgrid(GRID, GRID, indexing="ij")
+    assert_agrees(spec, g0, g1)
+    assert_agrees(spec, *probe_points(spec))
+
+
+@pytest.mark.parametrize("seed", RANDOM_SEEDS)
+def test_random_spec_agrees_with_fuzzylite(seed):
+    spec = random_spec(seed)
+    assert_agrees(spec, *probe_points(spec))
+
+
+def test_gap_spec_agrees_with_fuzzylite_default_zero():
+    with pytest.warns(SpecWarning):
+        spec = _gap_spec()
+    x0, x1 = probe_points(spec)
+    assert_agrees(spec, x0, x1, engine=fl_engine(spec, default=0.0))
+    # the gap really is exercised
+    assert np.count_nonzero(reference_tsfim(spec, 0.0, x1) == 0.0) > 0
+
+
+@pytest.mark.parametrize("which", ["a", "b", "c"])
+def test_agreement_check_detects_a_perturbed_coefficient(which):
+    spec = paper_controller()
+    table = [list(row) for row in getattr(spec, which)]
+    table[3][4] += 1e-6                       # rule (ZZ, SP)
+    perturbed = spec.replace(**{which: table})
+    x0, x1 = probe_points(spec)
+    with pytest.raises(AssertionError):
+        assert_agrees(spec, x0, x1, engine=fl_engine(perturbed))
+
+
+@pytest.mark.parametrize("seed", [0, 5])
+def test_agreement_check_detects_a_perturbed_random_coefficient(seed):
+    spec = random_spec(seed)
+    c = [list(row) for row in spec.c]
+    c[0][0] += 1e-6
+    x0, x1 = probe_points(spec)
+    with pytest.raises(AssertionError):
+        assert_agrees(spec, x0, x1, engine=fl_engine(spec.replace(c=c)))
+
+
+def test_agreement_check_detects_a_moved_breakpoint():
+    spec = paper_controller()
+    engine = fl_engine(spec)
+    engine.input_variables[1].terms[2].top += 1e-6      # SN of x1
+    with pytest.raises(AssertionError):
+        assert_agrees(spec, *probe_points(spec), engine=engine)
+
+
+# -- the reference by hand (SPEC §3) ------------------------------------------------------------
+
+@pytest.mark.parametrize("x0, x1, expected", [
+    (0.0, 0.0, 0.0),                  # only (ZZ, ZZ): 0
+    (0.25, 0.0, 1 / 64 + 0.125),      # only (SP, ZZ): x0/16 + (0.25 + 0)/2
+    (0.125, 0.0, 0.0703125),          # ZZ = SP = 1/2 on x0: mean of 1/128 and 1/128 + 1/8
+    (-1.0, -1.0, -0.875),             # only (LN, LN): -1/16 - 1/16 - 0.75
+    (1.0, -1.0, 0.0),                 # only (LP, LN): 1/16 - 1/16 + 0
+    (-0.9, 0.95, -0.9 / 16 + 0.95 / 16 + 0.0),
+])
+def test_paper_controller_values_by_hand(x0, x1, expected):
+    assert reference_tsfim(paper_controller(), x0, x1) == pytest.approx(expected, abs=1e-15)
+
+
+def test_paper_mf_degrees_by_hand():
+    mu = mf_degrees(paper_controller(), [-1.0, -0.75, -0.625, 0.1, 0.75, 2.0], 0)
+    expected = np.zeros((6, 7))
+    expected[0, 0] = expected[1, 0] = 1.0
+    expected[2, 0] = expected[2, 1] = 0.5
+    expected[3, 3], expected[3, 4] = 0.6, 0.4
+    expected[4, 6] = expected[5, 6] = 1.0
+    np.testing.assert_allclose(mu, expected, atol=1e-15)
+
+
+def test_reference_broadcasts_and_validates():
+    spec = paper_controller()
+    out = reference_tsfim(spec, GRID[:, None], GRID[None, :5])
+    assert out.shape == (100, 5) and out.dtype == np.float64
+    with pytest.raises(TypeError, match="spec"):
+        reference_tsfim("paper", 0.0, 0.0)
+    with pytest.raises(ValueError, match="x0 and x1"):
+        reference_tsfim(spec, np.zeros(3), np.zeros(4))
+    with pytest.raises(ValueError, match="input_index"):
+        mf_degrees(spec, 0.0, 2)
+
+
+# -- the ideal quantiser ------------------------------------------------------------------------
+
+def _gap_spec(n=8):
+    mfs = (MembershipFunction("rt", (-1.0, -0.5), "N"), MembershipFunction("lt", (0.5, 1.0), "P"))
+    full = (MembershipFunction("rt", (-1.0, 1.0), "N"), MembershipFunction("lt", (-1.0, 1.0), "P"))
+    coef = ((0.5, -0.25), (0.125, 0.75))
+    return ControllerSpec(n=n, t=2, mfs0=mfs, mfs1=full, a=coef, b=coef, c=coef)
+
+
+def _constant_spec(c, *, n=8, a=0.0, b=0.0):
+    """Two overlapping ramps per input (no gap) and the same consequent in every rule."""
+    mfs = (MembershipFunction("rt", (-1.0, 1.0), "N"), MembershipFunction("lt", (-1.0, 1.0), "P"))
+    tab = lambda v: ((v, v), (v, v))
+    return ControllerSpec(n=n, t=2, mfs0=mfs, mfs1=mfs, a=tab(a), b=tab(b), c=tab(c))
+
+
+@pytest.mark.parametrize("n", [4, 8, 13, 20])
+@pytest.mark.parametrize("halves, expected", [(1, 1), (-1, 0), (3, 2), (-3, -1), (0, 0)])
+def test_ideal_quantiser_rounds_half_up(n, halves, expected):
+    spec = _constant_spec(halves * 2.0 ** -(n + 1), n=n)
+    X = np.array([-(1 << n), -3, 0, 5, (1 << n) - 1])
+    q = ideal_quantiser(spec, X[:, None], X[None, :])
+    assert q.dtype == np.int64
+    assert (q == expected).all()
+
+
+@pytest.mark.parametrize("n", [4, 12])
+def test_ideal_quantiser_saturates(n):
+    top = (1 << n) - 1
+    spec = _constant_spec(0.99, n=n, a=0.9, b=0.9)
+    assert ideal_quantiser(spec, top, top) == top
+    spec = _constant_spec(-0.99, n=n, a=0.9, b=0.9)
+    assert ideal_quantiser(spec, -(1 << n), -(1 << n)) == -(1 << n)
+
+
+def test_ideal_quantiser_is_zero_in_a_gap():
+    with pytest.warns(SpecWarning):
+        spec = _gap_spec()
+    X1 = np.arange(-256, 256)
+    assert (ideal_quantiser(spec, 0, X1) == 0).all()
+    assert ideal_exact(spec, 0, 17) == 0
+
+
+def _paper_exact(n, X0, X1):
+    """The paper's controller in integers (independent of the reference): with centres
+    C_j = (j - 3) 2^(N-2), mu = clip(2^N - 4|X - C_j|, 0, 2^N) (LN and LP are 2^N beyond their
+    centres), z 2^(N+4) = X0 + X1 + 8 (C_l + C_k), v 2^N = num / (16 den)."""
+    one = 1 << n
+    centres = [(j - 3) * (one >> 2) for j in range(7)]
+
+    def mus(X):
+        m = [np.clip(one - 4 * np.abs(X - cj), 0, one) for cj in centres]
+        m[0] = np.where(X <= centres[0], one, m[0])
+        m[6] = np.where(X >= centres[6], one, m[6])
+        return m
+
+    m0, m1 = mus(X0), mus(X1)
+    num = np.zeros(np.broadcast(X0, X1).shape, dtype=np.int64)
+    den = np.zeros_like(num)
+    for l in range(7):
+        for k in range(7):
+            o = np.minimum(m0[l], m1[k])
+            num += o * (X0 + X1 + 8 * (centres[l] + centres[k]))
+            den += o
+    vd = (2 * num + 16 * den) // (32 * den)
+    return np.clip(vd, -one, one - 1)
+
+
+@pytest.mark.parametrize("n, t", [(4, 2), (6, 4), (8, 4), (8, 10)])
+def test_ideal_quantiser_exhaustive_on_the_paper_controller(n, t):
+    X = np.arange(-(1 << n), 1 << n, dtype=np.int64)
+    X0, X1 = np.meshgrid(X, X, indexing="ij")
+    spec = paper_controller(n=n, t=t)
+    assert np.array_equal(ideal_quantiser(spec, X0, X1), _paper_exact(n, X0, X1))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_ideal_quantiser_equals_exact_rational_arithmetic(seed):
+    spec = random_spec(100 + seed)
+    rng = np.random.default_rng(seed)
+    one = 1 << spec.n
+    X = rng.integers(-one, one, size=(2, 300))
+    X[:, :4] = [[-one, one - 1, 0, -one], [-one, one - 1, 0, one - 1]]
+    q = ideal_quantiser(spec, X[0], X[1])
+    assert [int(v) for v in q] == [ideal_exact(spec, a, b) for a, b in zip(X[0], X[1])]
+
+
+def test_ideal_quantiser_validates_inputs():
+    spec = paper_controller(n=8)
+    with pytest.raises(TypeError, match="x0_int"):
+        ideal_quantiser(spec, [0.5], [0])
+    with pytest.raises(ValueError, match="x1_int"):
+        ideal_quantiser(spec, [0], [256])
+    with pytest.raises(ValueError, match="x0_int"):
+        ideal_quantiser(spec, [-257], [0])
+
+
+# -- the float Fuzzy-PI controller --------------------------------------------------------------
+
+def test_float_fuzzypi_steps_by_hand():
+    spec = paper_controller().replace(ki=0.0)        # x1 = 0 throughout
+    pi = FloatFuzzyPI(spec=spec)
+    s = pi.step(0.125 / 2000, 0.0)                   # e = ed = 1/16000: x0 = 0.125
+    assert s["x0"][0] == pytest.approx(0.125, abs=1e-15) and s["x1"][0] == 0.0
+    assert s["vd"][0] == pytest.approx(0.0703125, abs=1e-15)
+    assert s["r"][0] == pytest.approx(0.0703125, abs=1e-15)
+    s = pi.step(0.125 / 2000, 0.0)                   # ed = 0: vd = 0, r holds
+    assert s["ed"][0] == 0.0 and s["vd"][0] == 0.0
+    assert s["r"][0] == pytest.approx(0.0703125, abs=1e-15)
+    s = pi.step(1.0, 0.0)                            # Kp ed >> 1: x0 = 1, rule (LP, ZZ)
+    assert s["x0"][0] == 1.0
+    assert s["vd"][0] == pytest.approx(1 / 16 + 0.375, abs=1e-15)
+    assert s["v"][0] == pytest.approx(0.4375 + 0.0703125, abs=1e-15)
+    assert s["r"][0] == 0.2                          # clipped to vmax
+    pi.reset()
+    assert (pi.e_prev == 0).all() and (pi.r_prev == 0).all()
+
+
+def test_float_fuzzypi_clips_inputs_and_integrates():
+    spec = paper_controller()
+    pi = FloatFuzzyPI(spec=spec)
+    out = pi.run(np.full((50, 1), 90.0), np.zeros((50, 1)))
+    assert (out["x1"] == 1.0).all()                  # Ki e = 9: clipped
+    assert out["x0"][0, 0] == 1.0 and (out["x0"][1:] == 0.0).all()
+    # the accumulator: r(n) = clip(vd(n) + r(n-1))
+    r_prev = np.concatenate([[0.0], out["r"][:-1, 0]])
+    np.testing.assert_array_equal(out["v"][:, 0], out["vd"][:, 0] + r_prev)
+    np.testing.assert_array_equal(out["r"][:, 0], np.clip(out["v"][:, 0], -0.2, 0.2))
+    assert out["r"][-1, 0] == 0.2
+
+
+def test_float_fuzzypi_batch_equals_single_joints():
+    limits = [(-0.2, 0.2), (-0.35, 0.35), (-0.2, 0.2)]
+    specs = [paper_controller(vmin=lo, vmax=hi) for lo, hi in limits]
+    specs[2] = specs[2].replace(kp=500.0)
+    rng = np.random.default_rng(7)
+    ysp = np.repeat(rng.uniform(-90, 90, size=(4, 3)), 25, axis=0)
+    y = ysp + rng.normal(scale=0.01, size=ysp.shape)
+    batch = FloatFuzzyPI(spec=specs).run(ysp, y)
+    for j, spec in enumerate(specs):
+        single = FloatFuzzyPI(spec=spec).run(ysp[:, j:j + 1], y[:, j:j + 1])
+        for key in batch:
+            np.testing.assert_array_equal(batch[key][:, j], single[key][:, 0])
+    assert batch["r"][:, 1].max() > 0.2 + 1e-9 or batch["r"][:, 1].min() < -0.2 - 1e-9
+    for j, (lo, hi) in enumerate(limits):
+        assert lo <= batch["r"][:, j].min() and batch["r"][:, j].max() <= hi
+
+
+def test_float_fuzzypi_validates():
+    spec = paper_controller()
+    with pytest.raises(TypeError):
+        FloatFuzzyPI(spec)                            # keyword-only
+    with pytest.raises(TypeError, match="spec"):
+        FloatFuzzyPI(spec=[spec, "x"])
+    with pytest.raises(ValueError, match="joints"):
+        FloatFuzzyPI(spec=spec, joints=0)
+    with pytest.raises(ValueError, match="joints"):
+        FloatFuzzyPI(spec=[spec, spec], joints=3)
+    pi = FloatFuzzyPI(spec=spec, joints=3)
+    assert pi.joints == 3 and pi.kp.tolist() == [2000.0] * 3
+    with pytest.raises(ValueError, match="ysp"):
+        pi.step(np.zeros(2), np.zeros(3))
+    with pytest.raises(ValueError, match="ysp and y"):
+        pi.run(np.zeros((4, 2)), np.zeros((4, 2)))
+    with pytest.raises(AttributeError):
+        pi.kp = 1.0
