@@ -1,0 +1,431 @@
+"""IEEE-754 binary32 units of the TS-FIM output stage (paper §4.2.3).
+
+The output function OFM divides a fixed-point numerator by a fixed-point denominator the way the
+paper does it: both are converted to binary32 (:class:`FP2F`), divided in binary32 with
+round-to-nearest-even (:class:`FDiv`) and converted back to the fixed-point output format
+(:class:`F2FP`). Each unit works on binary32 bit patterns (sign, 8-bit biased exponent, 23-bit
+fraction), so it can be verified alone against numpy's ``float32``. The arithmetic contract is
+``docs/numerics.md`` ("FP2F, the binary32 division and F2FP").
+
+All three units are combinational by default (``latency == 0``). :class:`FDiv`, the critical path
+of the design, can be split by registers after chosen divider iterations (``cuts``).
+"""
+
+import operator
+
+from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed
+from amaranth.lib import wiring
+from amaranth.lib.wiring import In, Out
+
+__all__ = ["FP2F", "FDiv", "F2FP"]
+
+#: Width of a binary32 significand including the hidden bit.
+_SIG = 24
+#: Exponent bias of binary32.
+_BIAS = 127
+#: Largest and smallest unbiased exponent of a normal binary32 number.
+_EMAX = 127
+_EMIN = -126
+
+
+def _index(value, name):
+    """Coerce ``value`` to ``int`` (no bool, no float), naming the parameter on failure."""
+    if isinstance(value, bool):
+        raise TypeError(f"{name} must be an integer, not {value!r}")
+    try:
+        return operator.index(value)
+    except TypeError:
+        raise TypeError(f"{name} must be an integer, not {value!r}") from None
+
+
+def _round_pack(m, exp, sig, guard, sticky, name):
+    """Round a normalised significand to nearest even and pack exponent and fraction.
+
+    Returns a 31-bit signal ``{exponent, fraction}``. ``sig`` is the 24-bit significand with its
+    hidden bit set, ``exp`` the biased exponent of ``sig`` (a signed value), ``guard`` the bit
+    below the last kept bit and ``sticky`` the OR of all bits below the guard bit. Adding the
+    significand (hidden bit included) to ``(exp - 1) << 23`` and then the rounding increment lets
+    a carry out of the significand propagate into the exponent field.
+    """
+    packed = Signal(31, name=f"{name}_packed")
+    # RNE: round_up = guard AND (sticky OR lsb)
+    round_up = guard & (sticky | sig[0])
+    # {E, fraction} = ((E - 1) << 23) + sig + round_up   (a carry ripples into E)
+    m.d.comb += packed.eq(((exp - 1) << (_SIG - 1)) + sig + round_up)
+    return packed
+
+
+class FP2F(wiring.Component):
+    """Fixed-point to binary32 conversion with round-to-nearest-even (FP2F, paper §4.2.3).
+
+    Converts the two's-complement integer ``value`` in units of ``2**-frac_bits`` to the binary32
+    number nearest to it::
+
+        result = fl32(value * 2**-frac_bits)        ties to even (RNE); value = 0 gives +0.0
+
+    The hardware takes the magnitude, counts its leading zeros while shifting it left
+    (a logarithmic normaliser), keeps 24 bits, rounds with guard and sticky bits and lets the
+    rounding carry ripple into the exponent. The constant offset ``frac_bits`` is folded into
+    the exponent, so no run-time scaling is needed. Every W-bit value is representable as a
+    normal binary32 number after rounding (checked by the constructor), so the unit has no
+    overflow, underflow or subnormal path.
+
+    Latency 0 (combinational). Cost: a W-bit negation, ceil(log2 W) levels of W-bit 2:1
+    multiplexers with zero detectors, an OR tree for the sticky bit and one 31-bit incrementer.
+
+    Parameters
+    ----------
+    width : int
+        W, width of the signed input, at least 2.
+    frac_bits : int
+        F, number of fractional bits of the input, ``width - 128 <= frac_bits <= 126`` so that
+        every nonzero value times ``2**-F`` lies in the normal binary32 range.
+
+    Attributes
+    ----------
+    value : In(signed(width))
+        Fixed-point input, two's complement.
+    result : Out(32)
+        binary32 bit pattern of the rounded value.
+    """
+
+    def __init__(self, *, width, frac_bits):
+        width = _index(width, "width")
+        frac_bits = _index(frac_bits, "frac_bits")
+        if width < 2:
+            raise ValueError(f"width must be at least 2, not {width!r}")
+        # smallest nonzero magnitude 2**-F >= 2**-126; largest 2**(W-1-F) <= 2**127
+        lo, hi = width - 1 - _EMAX, -_EMIN
+        if not lo <= frac_bits <= hi:
+            raise ValueError(
+                f"frac_bits must be in [{lo}, {hi}] for width {width} so that every value "
+                f"* 2**-frac_bits is a normal binary32 number, not {frac_bits!r}")
+        self._width = width
+        self._frac_bits = frac_bits
+        super().__init__({"value": In(signed(width)), "result": Out(32)})
+
+    @property
+    def width(self):
+        """int: W, width of the signed input."""
+        return self._width
+
+    @property
+    def frac_bits(self):
+        """int: F, fractional bits of the input."""
+        return self._frac_bits
+
+    @property
+    def latency(self):
+        """int: clock cycles from ``value`` to ``result`` (0: combinational)."""
+        return 0
+
+    def elaborate(self, platform):
+        m = Module()
+        w = self._width
+
+        # sign and magnitude: |value| fits W unsigned bits (also for -2**(W-1))
+        sign = Signal()
+        mag = Signal(w)
+        m.d.comb += [
+            sign.eq(self.value[-1]),
+            mag.eq(Mux(sign, -self.value, self.value)),
+        ]
+
+        # normalise: norm = mag << lz, lz = leading zeros (one level per bit of lz)
+        lz_bits = (w - 1).bit_length()
+        norm = mag
+        lz = []
+        for k in reversed(range(lz_bits)):
+            step = 1 << k
+            shift = norm[w - step:] == 0
+            shifted = Signal(w, name=f"norm{k}")
+            m.d.comb += shifted.eq(Mux(shift, norm << step, norm))
+            lz.append(shift)
+            norm = shifted
+        lz = Cat(*reversed(lz)) if lz else Const(0, 1)
+
+        # biased exponent of the MSB: E = (W - 1 - lz) - F + 127
+        exp = Signal(signed(10))
+        m.d.comb += exp.eq(w - 1 - self._frac_bits + _BIAS - lz)
+
+        # split: sig = top 24 bits, guard = next bit, sticky = OR of the rest (zero-padded)
+        pad = max(0, _SIG + 2 - w)
+        ext = Cat(Const(0, pad), norm) if pad else norm
+        n = len(ext)
+        sig = ext[n - _SIG:]
+        guard = ext[n - _SIG - 1]
+        sticky = ext[:n - _SIG - 1].any()
+
+        # RNE and packing, carry into the exponent
+        packed = _round_pack(m, exp, sig, guard, sticky, "fp2f")
+
+        # value = 0 gives +0.0
+        m.d.comb += self.result.eq(Mux(mag == 0, 0, Cat(packed, sign)))
+        return m
+
+
+class FDiv(wiring.Component):
+    """binary32 division with round-to-nearest-even (paper §4.2.3).
+
+    ::
+
+        q = fl32(a / b)        IEEE-754 binary32 division, ties to even (RNE)
+
+    Domain (the one the TS-FIM needs): ``a`` normal or zero, either sign; ``b`` normal. The sign
+    of ``q`` is ``sign(a) XOR sign(b)`` (``b`` is positive in the TS-FIM). If the exponent field
+    of ``a`` or ``b`` is zero (a zero, or a subnormal, which is read as zero), ``q`` is a zero
+    with that sign; in particular ``b = 0`` gives ``q = +-0`` (the TS-FIM selects VD = 0 itself
+    when the denominator is zero). Infinities and NaNs are not handled. Results are assumed
+    normal: in the TS-FIM ``|a|`` and ``b`` lie between 2**-48 and 2**60, so ``|q|`` lies between
+    2**-108 and 2**108, far from overflow and underflow; outside that domain the exponent field
+    wraps and ``q`` is meaningless.
+
+    The significands (hidden bit included) ``Ma``, ``Mb`` in [1, 2) are divided by a 26-step
+    restoring divider: step i produces the quotient bit of weight 2**-i,
+    ``q_i = (R_i >= Mb)``, ``R_(i+1) = 2 * (R_i - q_i * Mb)``, ``R_0 = Ma``. The quotient
+    ``Ma / Mb`` lies in (0.5, 2); 26 bits give 24 significant bits plus a guard bit in both
+    cases, and ``R_26 != 0`` is the sticky bit. The quotient is normalised by one position, rounded
+    to nearest even with the carry rippling into the exponent. Because an exact quotient of two
+    24-bit significands never ends exactly halfway, ties cannot occur and the sticky bit decides
+    every case with the guard bit set.
+
+    Latency ``len(cuts)``; 0 (combinational) by default. ``cuts`` lists the divider steps
+    (0 to 25) after which the partial remainder, the partial quotient, the divisor, sign,
+    exponent and zero flag are registered in the ``sync`` domain, so a pipeline can split the
+    divider; a new operand pair is accepted every clock. Cost: 26 stages of a 26-bit subtractor
+    and a 24-bit 2:1 multiplexer, a 10-bit exponent subtractor, a 31-bit incrementer, plus
+    about 85 flip-flops per cut.
+
+    Parameters
+    ----------
+    cuts : tuple of int
+        Divider steps after which a register is inserted, strictly increasing, each in
+        ``[0, 25]``. Default ``()``: combinational.
+
+    Attributes
+    ----------
+    a : In(32)
+        Dividend, binary32 bit pattern.
+    b : In(32)
+        Divisor, binary32 bit pattern.
+    q : Out(32)
+        Quotient, binary32 bit pattern.
+    """
+
+    #: Number of restoring-divider steps (quotient bits 2**0 ... 2**-25).
+    STEPS = _SIG + 2
+
+    def __init__(self, *, cuts=()):
+        if isinstance(cuts, (str, bytes)) or not hasattr(cuts, "__iter__"):
+            raise TypeError(f"cuts must be a tuple of integers, not {cuts!r}")
+        cuts = tuple(_index(c, "cuts") for c in cuts)
+        for c in cuts:
+            if not 0 <= c < self.STEPS:
+                raise ValueError(
+                    f"cuts must hold divider steps in [0, {self.STEPS - 1}], not {c!r}")
+        if any(x >= y for x, y in zip(cuts, cuts[1:])):
+            raise ValueError(f"cuts must be strictly increasing, not {cuts!r}")
+        self._cuts = cuts
+        super().__init__({"a": In(32), "b": In(32), "q": Out(32)})
+
+    @property
+    def cuts(self):
+        """tuple of int: divider steps followed by a register."""
+        return self._cuts
+
+    @property
+    def latency(self):
+        """int: clock cycles from ``a``, ``b`` to ``q`` (``len(cuts)``)."""
+        return len(self._cuts)
+
+    def elaborate(self, platform):
+        m = Module()
+
+        # unpack: M = 1.fraction (24 bits), E biased, zero when the exponent field is 0
+        sign = Signal()
+        zero = Signal()
+        exp = Signal(signed(10))
+        ma = Signal(_SIG)
+        mb = Signal(_SIG)
+        a_exp, b_exp = self.a[23:31], self.b[23:31]
+        m.d.comb += [
+            sign.eq(self.a[31] ^ self.b[31]),
+            zero.eq((a_exp == 0) | (b_exp == 0)),
+            ma.eq(Cat(self.a[:23], 1)),
+            mb.eq(Cat(self.b[:23], 1)),
+        ]
+        # exponent of the quotient before normalisation: E = Ea - Eb + 127
+        m.d.comb += exp.eq(a_exp - b_exp + _BIAS)
+
+        rem = Signal(_SIG + 1, name="rem_in")
+        m.d.comb += rem.eq(ma)
+        quot = []   # quotient bits, weight 2**0 first
+        stage = 0
+        for i in range(self.STEPS):
+            # divider step i: q_i = (R_i >= Mb), R_(i+1) = 2 * (R_i - q_i * Mb)
+            diff = rem - mb
+            bit = ~diff[-1]
+            nxt = Signal(_SIG + 1, name=f"rem{i}")
+            m.d.comb += nxt.eq(Cat(0, Mux(bit, diff[:_SIG], rem[:_SIG])))
+            quot.append(bit)
+            rem = nxt
+
+            if i in self._cuts:
+                # register cut after step i: carry R, the partial quotient, Mb, sign, E, zero
+                stage += 1
+                r_rem = Signal(_SIG + 1, name=f"stage{stage}_rem")
+                r_quot = Signal(len(quot), name=f"stage{stage}_quot")
+                r_mb = Signal(_SIG, name=f"stage{stage}_mb")
+                r_sign = Signal(name=f"stage{stage}_sign")
+                r_zero = Signal(name=f"stage{stage}_zero")
+                r_exp = Signal(signed(10), name=f"stage{stage}_exp")
+                m.d.sync += [
+                    r_rem.eq(rem),
+                    r_quot.eq(Cat(*quot)),
+                    r_mb.eq(mb),
+                    r_sign.eq(sign),
+                    r_zero.eq(zero),
+                    r_exp.eq(exp),
+                ]
+                rem, mb, sign, zero, exp = r_rem, r_mb, r_sign, r_zero, r_exp
+                quot = [r_quot[j] for j in range(len(quot))]
+
+        # quotient Q = sum q_i 2**-i in (0.5, 2); sticky0 = (R_26 != 0)
+        qv = Signal(self.STEPS)
+        sticky0 = Signal()
+        m.d.comb += [
+            qv.eq(Cat(*reversed(quot))),          # qv[25] has weight 2**0
+            sticky0.eq(rem != 0),
+        ]
+
+        # normalise: Q >= 1 keeps qv[25:2]; Q < 1 shifts left once and E -= 1
+        top = qv[-1]
+        sig = Signal(_SIG)
+        guard = Signal()
+        sticky = Signal()
+        exp_n = Signal(signed(10))
+        m.d.comb += [
+            sig.eq(Mux(top, qv[2:], qv[1:-1])),
+            guard.eq(Mux(top, qv[1], qv[0])),
+            sticky.eq(Mux(top, qv[0] | sticky0, sticky0)),
+            exp_n.eq(exp - ~top),
+        ]
+
+        # RNE and packing, carry into the exponent
+        packed = _round_pack(m, exp_n, sig, guard, sticky, "fdiv")
+
+        # zero operand (exponent field 0) gives a signed zero
+        m.d.comb += self.q.eq(Cat(Mux(zero, 0, packed), sign))
+        return m
+
+
+class F2FP(wiring.Component):
+    """binary32 to fixed-point conversion, round half up and saturate (F2FP, paper §4.2.3).
+
+    ::
+
+        value = sat(floor(f * 2**n + 1/2), -2**n, 2**n - 1)        [s(n+1).n]
+
+    "Half up" is towards +infinity for negative ``f`` too (``f * 2**n = -2.5`` gives -2). On the
+    sign-magnitude input this is ``|f| * 2**n`` rounded half up for ``f >= 0`` and
+    ``-(|f| * 2**n rounded half down)`` for ``f < 0``: the magnitude is rounded up when the guard
+    bit is set and, for negative ``f``, some lower bit is set too. ``|f| >= 1`` (including
+    infinities and NaNs) saturates according to the sign; zeros, subnormals and any
+    ``|f| < 2**-(n+1)`` give 0.
+
+    The significand is placed with one fractional bit below the output LSB and shifted right by
+    the exponent distance with a logarithmic shifter that ORs the bits it drops into the sticky
+    bit.
+
+    Latency 0 (combinational). Cost: an (n+1)-bit logarithmic right shifter with sticky
+    collection (ceil(log2(n+1)) levels), an (n+1)-bit incrementer, an (n+1)-bit negation and
+    the saturation multiplexers.
+
+    Parameters
+    ----------
+    n : int
+        N, fractional bits of the output, ``1 <= n <= 125``.
+
+    Attributes
+    ----------
+    f : In(32)
+        binary32 bit pattern.
+    value : Out(signed(n + 1))
+        ``f`` in units of ``2**-n``, rounded half up and saturated.
+    """
+
+    def __init__(self, *, n):
+        n = _index(n, "n")
+        if not 1 <= n <= 125:
+            raise ValueError(f"n must be in [1, 125], not {n!r}")
+        self._n = n
+        super().__init__({"f": In(32), "value": Out(signed(n + 1))})
+
+    @property
+    def n(self):
+        """int: N, fractional bits of the output."""
+        return self._n
+
+    @property
+    def latency(self):
+        """int: clock cycles from ``f`` to ``value`` (0: combinational)."""
+        return 0
+
+    def elaborate(self, platform):
+        m = Module()
+        n = self._n
+
+        sign = self.f[31]
+        f_exp = self.f[23:31]
+        sig = Cat(self.f[:23], 1)
+
+        # distance below 2**-1: t = 126 - E, |f| = sig * 2**(-24 - t), t >= 0 when |f| < 1
+        big = Signal()
+        t = Signal(8)
+        m.d.comb += [
+            big.eq(f_exp >= _BIAS),
+            t.eq(_BIAS - 1 - f_exp),
+        ]
+
+        # align: 2 * |f| * 2**n = sig * 2**(n + 1 - 24 - t); start at t = 0 with sticky bits
+        #   half = floor(sig * 2**(n + 1 - 24)), sticky = OR of the dropped bits
+        lead = n + 1 - _SIG
+        if lead >= 0:
+            half = Cat(Const(0, lead), sig)
+            sticky = Const(0, 1)
+        else:
+            half = sig[-lead:]
+            sticky = sig[:-lead].any()
+        width = n + 1           # 2 * |f| * 2**n < 2**(n + 1) when t >= 0
+
+        # shift right by t, t <= n (larger t gives 0): one level per bit of t, ORing dropped bits
+        levels = n.bit_length()
+        for k in range(levels):
+            step = 1 << k
+            sh = Signal(width, name=f"half{k}")
+            st = Signal(name=f"sticky{k}")
+            dropped = half[:step].any() if step <= len(half) else half.any()
+            m.d.comb += [
+                sh.eq(Mux(t[k], half >> step, half)),
+                st.eq(sticky | (t[k] & dropped)),
+            ]
+            half, sticky = sh, st
+        tiny = Signal()
+        m.d.comb += tiny.eq(t > n)
+
+        # round half up on f: magnitude += guard AND (sticky OR f >= 0)
+        guard = half[0]
+        mag = Signal(n + 1)
+        m.d.comb += mag.eq(half[1:] + (guard & (sticky | ~sign)))
+
+        # sign and saturation to [-2**n, 2**n - 1]; tiny |f| gives 0
+        lo, hi = -(1 << n), (1 << n) - 1
+        with m.If(big):
+            m.d.comb += self.value.eq(Mux(sign, lo, hi))
+        with m.Elif(tiny):
+            m.d.comb += self.value.eq(0)
+        with m.Elif(sign):
+            m.d.comb += self.value.eq(-mag)
+        with m.Else():
+            m.d.comb += self.value.eq(Mux(mag[-1], hi, mag))
+        return m
