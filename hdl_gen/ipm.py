@@ -1,0 +1,287 @@
+"""Input processing module (IPM, paper §4.1): error, error difference and the two gains.
+
+The gains Kp and Ki are constants of the generated hardware, so their products are built as
+shift-and-add networks from the canonical signed-digit (CSD) form of the constant, and the
+saturation to [sV.N] is decided by two comparisons with constants before the multiply: only the
+narrow band of inputs whose product does not saturate goes through the adders. No multiplier
+(DSP block) is spent on either gain.
+"""
+
+from __future__ import annotations
+
+import operator
+
+from amaranth.hdl import Module, Mux, Signal, signed
+from amaranth.lib import wiring
+from amaranth.lib.wiring import In, Out
+
+from golden.formats import bits_for_range
+from golden.plan import IPMPlan
+
+__all__ = ["csd_digits", "SatConstProduct", "sat_const_product", "IPM"]
+
+
+def csd_digits(k):
+    """Canonical signed-digit (non-adjacent) form of a non-negative integer constant.
+
+    Parameters
+    ----------
+    k : int
+        The constant, ``k >= 0``.
+
+    Returns
+    -------
+    tuple of (int, int)
+        ``(sign, shift)`` pairs, lowest shift first, with ``k == sum(sign << shift)`` and
+        ``sign`` in {+1, -1}; no two shifts are adjacent, so the count of terms is minimal.
+
+    >>> csd_digits(2000)
+    ((1, 4), (-1, 6), (1, 11))
+    """
+    k = operator.index(k)
+    if k < 0:
+        raise ValueError(f"k must be a non-negative integer, not {k}")
+    digits = []
+    shift = 0
+    while k:
+        if k & 1:
+            d = 2 - (k & 3)          # +1 when k = 1 (mod 4), -1 when k = 3 (mod 4)
+            digits.append((d, shift))
+            k -= d
+        k >>= 1
+        shift += 1
+    return tuple(digits)
+
+
+def _rhu_int(v, s):
+    return (v + (1 << (s - 1))) >> s if s > 0 else v
+
+
+class SatConstProduct:
+    """Plan of ``sat(rhu(k·v, s), lo, hi)`` for an integer ``v`` in ``[v_min, v_max]``.
+
+    The result is monotone in ``v`` (``k >= 0``), so it equals ``hi`` from ``v_hi`` up and ``lo``
+    from ``v_lo`` down; only ``v_lo < v < v_hi`` needs the product, and that band fits in
+    ``band_width`` bits. ``v_hi`` / ``v_lo`` are ``None`` when the bound is never reached.
+
+    Parameters
+    ----------
+    k : int
+        Constant factor, ``k >= 0``.
+    shift : int
+        Round-half-up shift ``s >= 0``.
+    v_min, v_max : int
+        Range of the variable factor; must contain 0.
+    lo, hi : int
+        Saturation bounds, ``lo < 0 < hi``.
+    """
+
+    def __init__(self, *, k, shift, v_min, v_max, lo, hi):
+        k, shift, v_min, v_max, lo, hi = map(operator.index, (k, shift, v_min, v_max, lo, hi))
+        if k < 0:
+            raise ValueError(f"k must be non-negative, not {k}")
+        if shift < 0:
+            raise ValueError(f"shift must be non-negative, not {shift}")
+        if not v_min <= 0 <= v_max:
+            raise ValueError(f"the range [v_min, v_max] must contain 0, not [{v_min}, {v_max}]")
+        if not lo < 0 < hi:
+            raise ValueError(f"the bounds must satisfy lo < 0 < hi, not lo={lo}, hi={hi}")
+        self.k, self.shift, self.v_min, self.v_max, self.lo, self.hi = \
+            k, shift, v_min, v_max, lo, hi
+        half = (1 << (shift - 1)) if shift > 0 else 0
+        v_hi = v_lo = None
+        if k:
+            # rhu(k v, s) >= hi  <=>  k v + half >= hi 2^s
+            cand = -(-((hi << shift) - half) // k)
+            if cand <= v_max:
+                v_hi = max(cand, v_min)
+            # rhu(k v, s) <= lo  <=>  k v <= (lo + 1) 2^s - half - 1
+            cand = (((lo + 1) << shift) - half - 1) // k
+            if cand >= v_min:
+                v_lo = min(cand, v_max)
+        self.v_hi, self.v_lo = v_hi, v_lo
+        self.band_min = v_min if v_lo is None else v_lo + 1
+        self.band_max = v_max if v_hi is None else v_hi - 1
+        self.band_width = bits_for_range(self.band_min, self.band_max, signed=True)
+        self.digits = csd_digits(k)
+        for v in {self.band_min, self.band_max, 0}:
+            assert lo < _rhu_int(k * v, shift) < hi, (k, shift, v)
+        if v_hi is not None:
+            assert _rhu_int(k * v_hi, shift) >= hi
+        if v_lo is not None:
+            assert _rhu_int(k * v_lo, shift) <= lo
+
+    @property
+    def adders(self):
+        """Adders/subtractors of the shift-add network (CSD terms minus one, at least 0)."""
+        return max(0, len(self.digits) - 1)
+
+    def evaluate(self, v):
+        """The exact integer result, for checking the plan."""
+        return min(max(_rhu_int(self.k * v, self.shift), self.lo), self.hi)
+
+
+def sat_const_product(m, value, plan, name):
+    """Build ``sat(rhu(k·value, s), lo, hi)`` into ``m`` by comparisons and a shift-add network.
+
+    Parameters
+    ----------
+    m : Module
+        Module the logic is added to (combinational domain).
+    value : Value
+        Signed input whose range is ``[plan.v_min, plan.v_max]``.
+    plan : SatConstProduct
+        Constants, thresholds and CSD digits.
+    name : str
+        Prefix of the internal signal names.
+
+    Returns
+    -------
+    Signal
+        The result, ``signed(bits_for_range(plan.lo, plan.hi))``.
+    """
+    out = Signal(signed(bits_for_range(plan.lo, plan.hi, signed=True)), name=name)
+    band = Signal(signed(plan.band_width), name=f"{name}_band")
+    m.d.comb += band.eq(value[:plan.band_width].as_signed())
+    if plan.digits:
+        s0 = plan.digits[0][1]
+        # k·v = (sum_i ±(band << (s_i - s0))) << s0, shift-add over the CSD digits of k
+        acc = None
+        for sign, sh in plan.digits:
+            term = band << (sh - s0)
+            acc = (term if sign > 0 else -term) if acc is None else \
+                (acc + term if sign > 0 else acc - term)
+        prod = Signal(signed(bits_for_range(plan.k * plan.band_min >> s0,
+                                            plan.k * plan.band_max >> s0, signed=True)),
+                      name=f"{name}_prod")
+        m.d.comb += prod.eq(acc)
+        # rhu(k·v, s) on the band (cannot saturate there)
+        if s0 >= plan.shift:
+            mid = prod << (s0 - plan.shift)
+        else:
+            r = plan.shift - s0
+            mid = (prod + (1 << (r - 1))) >> r
+    else:
+        mid = 0
+    # sat(·, lo, hi): decided by the thresholds on the input, before the product
+    result = mid
+    if plan.v_lo is not None:
+        result = Mux(value <= plan.v_lo, plan.lo, result)
+    if plan.v_hi is not None:
+        result = Mux(value >= plan.v_hi, plan.hi, result)
+    m.d.comb += out.eq(result)
+    return out
+
+
+class IPM(wiring.Component):
+    """Input processing module: error, error difference, the Kp and Ki gains (paper §4.1).
+
+    Per valid sample::
+
+        E   = YSP - Y                                   [s(M+1).N]
+        ED  = E - E_prev                                [s(M+2).N]
+        X0  = sat(rhu(kp_q·ED, N), -2^N, 2^N - 1)       [sV.N]
+        X1  = sat(rhu(ki_q·E,  N), -2^N, 2^N - 1)       [sV.N]
+
+    ``E_prev`` is a register holding the E of the previous valid sample; it loads E on every
+    clock with ``in_valid = 1``, holds otherwise and resets to 0.
+
+    Latency 0: ``x0``, ``x1``, ``e``, ``ed`` and ``out_valid`` (= ``in_valid``) are
+    combinational functions of the inputs and ``E_prev``.
+
+    Cost: two subtractors, one register of M + 1 bits, no multiplier. Each gain is a shift-add
+    network over the CSD digits of the constant (``kp_adders`` / ``ki_adders`` adders; Kp = 2000
+    gives 2^4·125 = 2^4·(2^7 - 2^2 + 1), two adders) working only on the narrow band of inputs
+    whose product does not saturate, plus two comparisons with constants that select ±1.
+
+    Parameters
+    ----------
+    plan : IPMPlan
+        Widths and constants (``make_plan(spec).ipm``).
+
+    Attributes
+    ----------
+    in_valid : In(1)
+    ysp, y : In(signed(M))
+        Set point and plant output, [sM.N].
+    out_valid : Out(1)
+    x0, x1 : Out(signed(N + 1))
+        Inputs of the TS-FIM, [sV.N].
+    e : Out(signed(M + 1))
+    ed : Out(signed(M + 2))
+    """
+
+    def __init__(self, *, plan):
+        if not isinstance(plan, IPMPlan):
+            raise TypeError(f"plan must be an IPMPlan (make_plan(spec).ipm), not {plan!r}")
+        self._plan = plan
+        n = plan.n
+        lo, hi = plan.x.min_int, plan.x.max_int
+        self._x0_plan = SatConstProduct(k=plan.kp_q, shift=n, v_min=plan.ed.min_int,
+                                        v_max=plan.ed.max_int, lo=lo, hi=hi)
+        self._x1_plan = SatConstProduct(k=plan.ki_q, shift=n, v_min=plan.e.min_int,
+                                        v_max=plan.e.max_int, lo=lo, hi=hi)
+        super().__init__({
+            "in_valid": In(1),
+            "ysp": In(signed(plan.y.width)),
+            "y": In(signed(plan.y.width)),
+            "out_valid": Out(1),
+            "x0": Out(signed(plan.x.width)),
+            "x1": Out(signed(plan.x.width)),
+            "e": Out(signed(plan.e.width)),
+            "ed": Out(signed(plan.ed.width)),
+        })
+
+    @property
+    def plan(self):
+        """The :class:`~golden.plan.IPMPlan`."""
+        return self._plan
+
+    @property
+    def latency(self):
+        """Clock edges from a sample to its x0, x1: 0 (combinational)."""
+        return 0
+
+    @property
+    def x0_plan(self):
+        """:class:`SatConstProduct` of the Kp gain."""
+        return self._x0_plan
+
+    @property
+    def x1_plan(self):
+        """:class:`SatConstProduct` of the Ki gain."""
+        return self._x1_plan
+
+    @property
+    def kp_adders(self):
+        """Adders of the Kp shift-add network."""
+        return self._x0_plan.adders
+
+    @property
+    def ki_adders(self):
+        """Adders of the Ki shift-add network."""
+        return self._x1_plan.adders
+
+    def elaborate(self, platform):
+        m = Module()
+        plan = self._plan
+        e_prev = Signal(signed(plan.e.width), name="e_prev")
+
+        # E = YSP - Y
+        m.d.comb += self.e.eq(self.ysp - self.y)
+        # ED = E - E_prev
+        m.d.comb += self.ed.eq(self.e - e_prev)
+        # E_prev <= E on a valid sample
+        with m.If(self.in_valid):
+            m.d.sync += e_prev.eq(self.e)
+
+        # X0 = sat(rhu(kp_q·ED, N), -2^N, 2^N - 1)
+        x0 = sat_const_product(m, self.ed, self._x0_plan, "kp_ed")
+        # X1 = sat(rhu(ki_q·E, N), -2^N, 2^N - 1)
+        x1 = sat_const_product(m, self.e, self._x1_plan, "ki_e")
+        m.d.comb += [
+            self.x0.eq(x0),
+            self.x1.eq(x1),
+            self.out_valid.eq(self.in_valid),
+        ]
+        return m

@@ -1,0 +1,277 @@
+"""Simulation tests of the Fuzzy-PI components (hdl_gen.ipm, hdl_gen.im, hdl_gen.fuzzypi).
+
+Expected values come from hand calculations with docs/numerics.md and from the golden model
+(golden.fuzzypi), never from the code under test.
+"""
+
+import numpy as np
+import pytest
+from amaranth.back import rtlil
+from amaranth.hdl import ClockDomain, Module
+from amaranth.sim import Simulator
+
+from golden import make_plan, paper_controller
+from hdl_gen.im import IM
+from hdl_gen.ipm import IPM, SatConstProduct, csd_digits
+
+
+def simulate(dut, testbench):
+    """Run ``testbench(ctx, rst)`` on ``dut`` in a sync domain whose reset it can drive."""
+    m = Module()
+    m.domains.sync = cd = ClockDomain("sync")
+    m.submodules.dut = dut
+    sim = Simulator(m)
+    sim.add_clock(1e-6)
+
+    async def bench(ctx):
+        await testbench(ctx, cd.rst)
+
+    sim.add_testbench(bench)
+    sim.run()
+
+
+def rhu(v, s):
+    """Round half up by s bits (docs/numerics.md, Operators)."""
+    return (v + (1 << (s - 1))) >> s if s > 0 else v
+
+
+def sat(v, lo, hi):
+    return min(max(v, lo), hi)
+
+
+# --------------------------------------------------------------------------------------------
+# CSD digits and the saturating constant product (pure Python)
+
+@pytest.mark.parametrize("k", [0, 1, 2, 3, 7, 26, 410, 2000, 6554, 512000, 131072000, 2**40 - 1])
+def test_csd_digits_sum_to_k_and_are_non_adjacent(k):
+    digits = csd_digits(k)
+    assert sum(s << sh for s, sh in digits) == k
+    shifts = [sh for _, sh in digits]
+    assert all(b - a >= 2 for a, b in zip(shifts, shifts[1:]))
+    assert all(s in (1, -1) for s, _ in digits)
+
+
+def test_csd_of_kp_2000_has_three_terms():
+    # 2000 = 2048 - 64 + 16
+    assert csd_digits(2000) == ((1, 4), (-1, 6), (1, 11))
+    assert len(csd_digits(2000 << 16)) == 3
+
+
+@pytest.mark.parametrize("k,shift,vrange", [
+    (512000, 8, 1024), (26, 8, 4096), (3, 4, 200), (1, 4, 100), (0, 4, 50),
+    (2000 << 6, 6, 300), (40, 0, 100), (5, 3, 77),
+])
+def test_sat_const_product_thresholds_exhaustive(k, shift, vrange):
+    lo, hi = -(1 << max(shift, 4)), (1 << max(shift, 4)) - 1
+    plan = SatConstProduct(k=k, shift=shift, v_min=-vrange, v_max=vrange - 1, lo=lo, hi=hi)
+    for v in range(-vrange, vrange):
+        want = sat(rhu(k * v, shift), lo, hi)
+        if plan.v_hi is not None and v >= plan.v_hi:
+            assert want == hi
+        elif plan.v_lo is not None and v <= plan.v_lo:
+            assert want == lo
+        else:
+            assert plan.band_min <= v <= plan.band_max
+            assert lo < want < hi
+
+
+def test_sat_const_product_rejects_bad_parameters():
+    with pytest.raises(ValueError, match="k must be non-negative"):
+        SatConstProduct(k=-1, shift=2, v_min=-4, v_max=3, lo=-4, hi=3)
+    with pytest.raises(ValueError, match="must contain 0"):
+        SatConstProduct(k=1, shift=2, v_min=1, v_max=3, lo=-4, hi=3)
+    with pytest.raises(ValueError, match="k must be a non-negative"):
+        csd_digits(-3)
+
+
+# --------------------------------------------------------------------------------------------
+# IPM
+
+def ipm_reference(plan, ysp, y, valid):
+    """E, ED, X0, X1 per cycle from docs/numerics.md §IPM (state advances on valid only)."""
+    n = plan.n
+    lo, hi = -(1 << n), (1 << n) - 1
+    e_prev = 0
+    rows = []
+    for s, yy, v in zip(ysp, y, valid):
+        e = int(s) - int(yy)
+        ed = e - e_prev
+        rows.append((e, ed, sat(rhu(plan.kp_q * ed, n), lo, hi), sat(rhu(plan.ki_q * e, n), lo, hi)))
+        if v:
+            e_prev = e
+    return rows
+
+
+def run_ipm(plan, ysp, y, valid):
+    dut = IPM(plan=plan)
+    got = []
+
+    async def tb(ctx, rst):
+        for s, yy, v in zip(ysp, y, valid):
+            ctx.set(dut.ysp, int(s))
+            ctx.set(dut.y, int(yy))
+            ctx.set(dut.in_valid, int(v))
+            got.append((ctx.get(dut.e), ctx.get(dut.ed), ctx.get(dut.x0), ctx.get(dut.x1)))
+            assert ctx.get(dut.out_valid) == int(v)
+            await ctx.tick()
+
+    simulate(dut, tb)
+    return dut, got
+
+
+def test_ipm_hand_values_n8():
+    # N = 8: kp_q = 2000 * 256 = 512000, ki_q = rhu(0.1 * 256) = 26
+    plan = make_plan(paper_controller(n=8, t=4)).ipm
+    assert (plan.kp_q, plan.ki_q) == (512000, 26)
+    e_seq = [0, 1, 64, -64, 63, 2505, 2506, -2515, -2516, 3, 3, 0]
+    _, got = run_ipm(plan, e_seq, [0] * len(e_seq), [1] * len(e_seq))
+    ed = [e - p for e, p in zip(e_seq, [0] + e_seq[:-1])]
+    assert [g[0] for g in got] == e_seq
+    assert [g[1] for g in got] == ed
+    # x0 = sat(2000 * ed): any nonzero ed saturates at N = 8
+    assert [g[2] for g in got] == [0 if d == 0 else (255 if d > 0 else -256) for d in ed]
+    # x1 = sat(rhu(26 e, 8)): 26*64/256 = 6.5 -> 7, -6.5 -> -6 (half up), 63 -> 6.398 -> 6,
+    # 2505 -> 254.4 -> 254, 2506 -> 254.5 -> 255, -2515 -> -255.4 -> -255, -2516 -> -255.5 -> -256
+    assert [g[3] for g in got] == [0, 0, 7, -6, 6, 254, 255, -255, -256, 0, 0, 0]
+
+
+def test_ipm_hand_values_n16_kp_band():
+    # N = 16: x0 = sat(2000 ed, -65536, 65535); 2000 * 32 = 64000 fits, 2000 * 33 saturates
+    plan = make_plan(paper_controller(n=16, t=10)).ipm
+    assert plan.kp_q == 2000 << 16
+    e_seq = [32, 65, 98, 66, 33, 0, -1]
+    _, got = run_ipm(plan, e_seq, [0] * len(e_seq), [1] * len(e_seq))
+    assert [g[1] for g in got] == [32, 33, 33, -32, -33, -33, -1]
+    assert [g[2] for g in got] == [64000, 65535, 65535, -64000, -65536, -65536, -2000]
+
+
+def test_ipm_rounds_half_up_with_fractional_kp():
+    # kp = 1.5: x0 = rhu(1.5 ed): ed = 1 -> 2, ed = -1 -> -1 (half up, towards +inf)
+    plan = make_plan(paper_controller(n=8, t=4, kp=1.5, ki=0.0)).ipm
+    e_seq = [1, 0, 3, 0]
+    _, got = run_ipm(plan, e_seq, [0] * 4, [1] * 4)
+    assert [g[1] for g in got] == [1, -1, 3, -3]
+    assert [g[2] for g in got] == [2, -1, 5, -4]       # 1.5, -1.5, 4.5, -4.5
+    assert [g[3] for g in got] == [0, 0, 0, 0]         # ki = 0
+
+
+def test_ipm_e_prev_holds_on_invalid():
+    plan = make_plan(paper_controller(n=8, t=4)).ipm
+    ysp = [10, 50, 60, 70, 70]
+    valid = [1, 0, 0, 1, 1]
+    _, got = run_ipm(plan, ysp, [0] * 5, valid)
+    # e_prev stays 10 through the two invalid cycles, then takes 70
+    assert [g[1] for g in got] == [10, 40, 50, 60, 0]
+
+
+@pytest.mark.parametrize("n,t,kp,ki", [
+    (8, 4, 2000.0, 0.1), (16, 10, 2000.0, 0.1), (12, 6, 2000.0, 0.1), (20, 12, 2000.0, 0.1),
+    (4, 2, 2000.0, 0.1), (10, 4, 0.75, 3.3), (8, 4, 0.0, 0.0), (14, 8, 65535.5, 65535.5),
+])
+def test_ipm_random_against_reference(n, t, kp, ki):
+    plan = make_plan(paper_controller(n=n, t=t, kp=kp, ki=ki)).ipm
+    rng = np.random.default_rng(n * 1000 + t)
+    count = 300
+    ylo, yhi = plan.y.min_int, plan.y.max_int
+    # mix full-range samples, small steps around a level (unsaturated band) and the extremes
+    ysp = rng.integers(ylo, yhi + 1, count)
+    y = rng.integers(ylo, yhi + 1, count)
+    small = rng.random(count) < 0.5
+    base = rng.integers(-(1 << n), 1 << n, count)
+    y[small] = base[small]
+    band = (1 << (2 * n)) // max(plan.ki_q, 1) + 3          # |E| where Ki E reaches 1
+    ysp[small] = base[small] + rng.integers(-band, band + 1, small.sum())
+    ysp = np.clip(ysp, ylo, yhi)
+    ysp[:4] = [yhi, ylo, yhi, ylo]
+    y[:4] = [ylo, yhi, ylo, yhi]
+    valid = rng.random(count) < 0.7
+    _, got = run_ipm(plan, ysp, y, valid)
+    assert got == ipm_reference(plan, ysp, y, valid)
+
+
+def test_ipm_uses_no_multiplier():
+    plan = make_plan(paper_controller(n=16, t=10)).ipm
+    dut = IPM(plan=plan)
+    assert dut.kp_adders == 2          # 2000 = 2^11 - 2^6 + 2^4
+    text = rtlil.convert(dut)
+    assert "$mul" not in text
+
+
+@pytest.mark.filterwarnings("ignore::amaranth.hdl.UnusedElaboratable")
+def test_ipm_rejects_bad_plan():
+    with pytest.raises(TypeError, match="plan must be an IPMPlan"):
+        IPM(plan=make_plan(paper_controller(n=8, t=4)).im)
+
+
+# --------------------------------------------------------------------------------------------
+# IM
+
+def run_im(plan, vd, valid, rst=None):
+    dut = IM(plan=plan)
+    rst = rst if rst is not None else [0] * len(vd)
+    got = []
+
+    async def tb(ctx, rst_sig):
+        for d, v, r in zip(vd, valid, rst):
+            ctx.set(dut.vd, int(d))
+            ctx.set(dut.in_valid, int(v))
+            ctx.set(rst_sig, int(r))
+            await ctx.tick()
+            got.append((ctx.get(dut.r), ctx.get(dut.out_valid)))
+
+    simulate(dut, tb)
+    return got
+
+
+def im_reference(plan, vd, valid, rst=None):
+    """R and out_valid after each clock edge (docs/numerics.md §IM, synchronous reset)."""
+    rst = rst if rst is not None else [0] * len(vd)
+    r = 0
+    rows = []
+    for d, v, x in zip(vd, valid, rst):
+        if x:
+            r, v = 0, 0
+        elif v:
+            r = sat(int(d) + r, plan.vmin_q, plan.vmax_q)
+        rows.append((r, int(bool(v))))
+    return rows
+
+
+def test_im_pinned_at_limits_and_leaving_them():
+    # N = 8, vmin/vmax = -/+0.2 -> -/+51
+    plan = make_plan(paper_controller(n=8, t=4)).im
+    assert (plan.vmin_q, plan.vmax_q) == (-51, 51)
+    vd = [30, 30, 30, -1, 100, -256, -256, 2, -2, 255, -256]
+    valid = [1, 1, 1, 1, 0, 1, 1, 1, 1, 1, 1]
+    got = run_im(plan, vd, valid)
+    assert [g[0] for g in got] == [30, 51, 51, 50, 50, -51, -51, -49, -51, 51, -51]
+    assert [g[1] for g in got] == valid
+
+
+@pytest.mark.parametrize("n,vmin,vmax", [
+    (8, -0.2, 0.2), (16, -0.35, 0.35), (12, -3.0, 5.0), (4, 0.0, 0.5), (20, -0.2, 0.0),
+    (10, -1000.0, 1000.0),
+])
+def test_im_random_against_reference(n, vmin, vmax):
+    plan = make_plan(paper_controller(n=n, t=4, vmin=vmin, vmax=vmax)).im
+    rng = np.random.default_rng(n)
+    count = 300
+    # long runs of one sign push the accumulator onto each limit and off it again
+    signs = np.repeat(rng.choice([-1, 1], count // 20), 20)
+    vd = signs * rng.integers(0, 1 << n, count)
+    vd = np.clip(vd, -(1 << n), (1 << n) - 1)
+    valid = rng.random(count) < 0.75
+    rst = np.zeros(count, bool)
+    rst[count // 2: count // 2 + 2] = True                  # reset in mid-stream
+    got = run_im(plan, vd, valid, rst)
+    want = im_reference(plan, vd, valid, rst)
+    assert got == want
+    rs = [w[0] for w in want]
+    if vmax - vmin < 100:
+        assert plan.vmax_q in rs and plan.vmin_q in rs      # the stimulus reached both limits
+
+
+@pytest.mark.filterwarnings("ignore::amaranth.hdl.UnusedElaboratable")
+def test_im_rejects_bad_plan():
+    with pytest.raises(TypeError, match="plan must be an IMPlan"):
+        IM(plan=make_plan(paper_controller(n=8, t=4)).ipm)
