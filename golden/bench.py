@@ -1,0 +1,105 @@
+"""Throughput of the golden model (a benchmark, not a test): ``python -m golden.bench``.
+
+Measures samples per second of :func:`golden.tsfim.evaluate` for the paper's controller on the
+10,000-point MSE grid and on random samples, plus :func:`golden.tsfim.trace` and the sample-level
+Fuzzy-PI model (:func:`golden.fuzzypi.run`). Prints a small table with the machine and versions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+
+import numpy as np
+
+from . import fuzzypi, tsfim
+from .mse import grid
+from .plan import make_plan
+from .quantise import to_fixed
+from .spec import paper_controller
+
+__all__ = ["machine", "measure", "run_bench", "main"]
+
+
+def machine() -> str:
+    """One line naming the CPU, the OS and the Python/numpy versions."""
+    cpu = platform.processor() or ""
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    cores = os.cpu_count() or 1
+    return (f"{cpu or platform.machine()} ({cores} cores), {platform.system()} "
+            f"{platform.machine()}; Python {platform.python_version()}, numpy {np.__version__}")
+
+
+def measure(fn, samples: int, *, repeat: int = 3) -> dict:
+    """Best wall time of ``repeat`` calls of ``fn()`` and the samples per second it gives."""
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return {"samples": samples, "seconds": best, "samples_per_s": samples / best}
+
+
+def run_bench(*, n: int = 12, t: int = 8, random_samples: int = 1_000_000, seed: int = 1):
+    """Rows ``(case, measurement)`` for the paper's controller at (n, t)."""
+    spec = paper_controller(n=n, t=t)
+    plan = make_plan(spec)
+    ts = plan.tsfim
+    g0, g1 = grid()
+    x0g, x1g = to_fixed(g0, ts.x).ravel(), to_fixed(g1, ts.x).ravel()
+    rng = np.random.default_rng(seed)
+    x0r = rng.integers(ts.x.min_int, ts.x.max_int + 1, random_samples)
+    x1r = rng.integers(ts.x.min_int, ts.x.max_int + 1, random_samples)
+    s_fp = min(random_samples, 200_000)
+    y = rng.integers(plan.ipm.y.min_int, plan.ipm.y.max_int + 1, s_fp)
+    ysp = np.full(s_fp, 45 << n)
+    rows = [
+        ("tsfim.evaluate, 100x100 grid", measure(lambda: tsfim.evaluate(ts, x0g, x1g),
+                                                  x0g.size)),
+        (f"tsfim.evaluate, {random_samples} random",
+         measure(lambda: tsfim.evaluate(ts, x0r, x1r), random_samples, repeat=2)),
+        ("tsfim.trace, 100x100 grid", measure(lambda: tsfim.trace(ts, x0g, x1g), x0g.size)),
+        (f"fuzzypi.run, {s_fp} samples", measure(lambda: fuzzypi.run(plan, ysp, y), s_fp,
+                                                 repeat=2)),
+    ]
+    return spec, rows
+
+
+def main(argv=None) -> int:
+    """Print the benchmark table."""
+    ap = argparse.ArgumentParser(prog="python -m golden.bench",
+                                 description="Samples per second of the golden model.")
+    ap.add_argument("--n", type=int, default=12, help="N (default 12)")
+    ap.add_argument("--t", type=int, default=8, help="T (default 8)")
+    ap.add_argument("--random", type=int, default=1_000_000, metavar="S",
+                    help="random samples for the large case (default 1000000)")
+    args = ap.parse_args(argv)
+    if args.random < 1:
+        ap.error(f"--random must be at least 1, not {args.random}")
+    try:
+        spec, rows = run_bench(n=args.n, t=args.t, random_samples=args.random)
+    except ValueError as exc:
+        ap.exit(2, f"{ap.prog}: error: {exc}\n")
+    print(f"golden model throughput, paper controller N={spec.n} T={spec.t} "
+          f"({spec.rules} rules)")
+    print(f"machine: {machine()}; one thread, best of repeats (wall time)")
+    print()
+    print(f"| {'case':<36} | {'samples':>9} | {'seconds':>8} | {'samples/s':>11} |")
+    print(f"|{'-' * 38}|{'-' * 11}|{'-' * 10}|{'-' * 13}|")
+    for name, m in rows:
+        print(f"| {name:<36} | {m['samples']:>9} | {m['seconds']:>8.4f} | "
+              f"{m['samples_per_s']:>11.3e} |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,194 @@
+"""Command line of the golden model: ``python -m golden {mse,eval,bench}``.
+
+- ``mse --n N --t T [--spec FILE] [--json]``: golden and ideal-quantiser MSE on the paper's grid.
+- ``mse --table [--out-dir DIR] [--spec FILE]``: the whole table (reports/mse.md, mse.csv and
+  the control-surface PNG).
+- ``eval --n N --t T [--spec FILE] --in IN.csv --out OUT.csv``: the golden TS-FIM on the points
+  of a CSV file (float columns ``x0,x1``); writes ``x0_int,x1_int,vd_int,vd``.
+- ``bench``: samples per second of the golden model.
+
+Bad parameters (N, T, spec fields, file contents) print one ``error:`` line and exit with
+status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import sys
+
+import numpy as np
+
+__all__ = ["main", "build_parser", "eval_csv"]
+
+PROG = "python -m golden"
+
+
+class CLIError(Exception):
+    """A user error: printed without a traceback, exit status 2."""
+
+
+def _spec(args):
+    from .spec import load_spec, paper_controller
+
+    try:
+        if args.spec is not None:
+            return load_spec(args.spec, n=args.n, t=args.t)
+        if args.n is None or args.t is None:
+            raise CLIError("--n and --t are required (or a --spec file that sets n and t)")
+        return paper_controller(n=args.n, t=args.t)
+    except (ValueError, TypeError) as exc:
+        # ControllerSpec validation names the field and its allowed range
+        raise CLIError(str(exc)) from None
+
+
+def _cmd_mse(args):
+    from . import mse
+
+    if args.table:
+        if args.json:
+            raise CLIError("--json and --table do not go together (the table goes to files)")
+        if args.spec is not None:
+            _spec(argparse.Namespace(spec=args.spec, n=8, t=4))   # validate before the sweep
+        rows = mse.write_reports(args.out_dir, spec_file=args.spec)
+        worst = max(rows, key=lambda r: r["ratio"])
+        for r in rows:
+            print(f"N={r['n']:2d} T={r['t']:2d}  golden {r['mse']:.4e}  ideal "
+                  f"{r['ideal_mse']:.4e}  ratio {r['ratio']:.4f}")
+        print(f"wrote {args.out_dir}/mse.md, mse.csv, surface_n8_t4.png; worst ratio "
+              f"{worst['ratio']:.4f} (limit {mse.RATIO_LIMIT})")
+        return 0 if all(r["pass"] for r in rows) else 1
+    r = mse.mse_point(_spec(args))
+    if args.json:
+        print(json.dumps(r, sort_keys=True))
+    else:
+        print(f"N={r['n']} T={r['t']}: golden MSE {r['mse']:.4e}, ideal-quantiser MSE "
+              f"{r['ideal_mse']:.4e}, ratio {r['ratio']:.4f} "
+              f"({'pass' if r['pass'] else 'FAIL'}, limit {mse.RATIO_LIMIT})")
+    return 0
+
+
+def eval_csv(spec, text: str) -> str:
+    """Evaluate the golden TS-FIM of ``spec`` on CSV text with float columns ``x0,x1``.
+
+    Returns CSV text with columns ``x0_int,x1_int,vd_int,vd`` (raw ``[sV.N]`` integers and
+    ``vd = vd_int / 2^N``).
+    """
+    from . import tsfim
+    from .plan import make_plan
+    from .quantise import to_fixed
+
+    reader = csv.DictReader(io.StringIO(text))
+    fields = [f.strip() for f in (reader.fieldnames or [])]
+    if "x0" not in fields or "x1" not in fields:
+        raise CLIError(f"input CSV must have a header with columns x0,x1, not {fields}")
+    reader.fieldnames = fields
+    xs = [[], []]
+    for line, row in enumerate(reader, start=2):
+        for i, key in enumerate(("x0", "x1")):
+            try:
+                xs[i].append(float(row[key]))
+            except (TypeError, ValueError):
+                raise CLIError(f"input CSV line {line}: {key} must be a number, not "
+                               f"{row[key]!r}") from None
+    x = [np.array(v, dtype=np.float64) for v in xs]
+    if not all(np.isfinite(v).all() for v in x):
+        raise CLIError("input CSV: x0 and x1 must be finite numbers")
+    plan = make_plan(spec).tsfim
+    x0_int, x1_int = (to_fixed(v, plan.x) for v in x)
+    vd = tsfim.evaluate(plan, x0_int, x1_int)
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(("x0_int", "x1_int", "vd_int", "vd"))
+    scale = 2.0 ** -spec.n
+    for a, b, v in zip(x0_int.tolist(), x1_int.tolist(), vd.tolist()):
+        w.writerow((a, b, v, repr(v * scale)))
+    return out.getvalue()
+
+
+def _cmd_eval(args):
+    spec = _spec(args)
+    try:
+        text = sys.stdin.read() if args.input == "-" else open(args.input).read()
+    except OSError as exc:
+        raise CLIError(f"cannot read --in {args.input}: {exc.strerror}") from None
+    result = eval_csv(spec, text)
+    if args.output == "-":
+        sys.stdout.write(result)
+    else:
+        try:
+            with open(args.output, "w") as fh:
+                fh.write(result)
+        except OSError as exc:
+            raise CLIError(f"cannot write --out {args.output}: {exc.strerror}") from None
+    return 0
+
+
+def _cmd_bench(args):
+    from . import bench
+
+    return bench.main(["--n", str(args.n), "--t", str(args.t), "--random", str(args.random)])
+
+
+def _add_spec_args(p, required):
+    p.add_argument("--n", type=int, required=False,
+                   help="fractional bits N of the signals (4..20)"
+                        + ("" if not required else "; required unless --spec sets it"))
+    p.add_argument("--t", type=int, required=False,
+                   help="fractional bits T of the MF constants (2..12)"
+                        + ("" if not required else "; required unless --spec sets it"))
+    p.add_argument("--spec", metavar="FILE", default=None,
+                   help="controller spec (TOML); default the paper's controller (SPEC §3)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``python -m golden``."""
+    parser = argparse.ArgumentParser(
+        prog=PROG, description="Bit-exact golden model of the TS-FIM / Fuzzy-PI controller.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    p = sub.add_parser("mse", help="MSE against float64 on the paper's 100 x 100 grid",
+                       description="Golden-model and ideal-quantiser MSE against the float64 "
+                                   "reference on the 100 x 100 grid of paper §6.1 (SPEC §4).")
+    _add_spec_args(p, required=True)
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object (mse, ideal_mse, ratio, ...)")
+    p.add_argument("--table", action="store_true",
+                   help="the whole sweep N in {8..16} x T in {4..10}: write mse.md, mse.csv "
+                        "and surface_n8_t4.png into --out-dir; exit 1 if any ratio > 1.05")
+    p.add_argument("--out-dir", default="reports", metavar="DIR",
+                   help="directory of the --table reports (default: reports)")
+    p.set_defaults(func=_cmd_mse)
+
+    p = sub.add_parser("eval", help="evaluate the golden TS-FIM on the points of a CSV file",
+                       description="Round the float points of IN (columns x0,x1) to [sV.N] "
+                                   "and write x0_int,x1_int,vd_int,vd per row to OUT.")
+    _add_spec_args(p, required=True)
+    p.add_argument("--in", dest="input", required=True, metavar="IN.csv",
+                   help="input CSV with float columns x0,x1 ('-' for stdin)")
+    p.add_argument("--out", dest="output", required=True, metavar="OUT.csv",
+                   help="output CSV ('-' for stdout)")
+    p.set_defaults(func=_cmd_eval)
+
+    p = sub.add_parser("bench", help="samples per second of the golden model",
+                       description="Samples per second of golden.tsfim.evaluate on the MSE "
+                                   "grid and on random samples.")
+    p.add_argument("--n", type=int, default=12, help="N (default 12)")
+    p.add_argument("--t", type=int, default=8, help="T (default 8)")
+    p.add_argument("--random", type=int, default=1_000_000, metavar="S",
+                   help="random samples (default 1000000)")
+    p.set_defaults(func=_cmd_bench)
+    return parser
+
+
+def main(argv=None) -> int:
+    """Run the command line; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except (CLIError, FileNotFoundError) as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2

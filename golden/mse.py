@@ -1,0 +1,233 @@
+"""The MSE test of paper §6.1 (SPEC §4) and the control-surface figure (paper Figs 13-14).
+
+Z = 10000 points, a 100 x 100 grid of ``linspace(-1, 1, 100)`` for x0 and x1. The hardware (the
+bit-exact golden model) sees the points rounded half up to ``[sV.N]`` and saturated at
+``1 - 2^-N``; the reference is the float64 TS-FIM on the exact points; ``MSE = mean((v_ref -
+vd)^2)``. The accuracy target is the *ideal quantiser* (exact TS-FIM on the quantised inputs,
+rounded once to ``[sV.N]``): golden MSE / ideal MSE <= 1.05 (``RATIO_LIMIT``).
+
+:func:`write_reports` writes ``mse.md``, ``mse.csv`` and ``surface_n8_t4.png`` for the paper's
+sweep N in {8, 10, 12, 14, 16} x T in {4, 6, 8, 10}, with the paper's figures read at run time
+from ``paper_mse.csv`` (directory ``$PAPER_DIR``, default ``../shared/paper`` next to the
+repository).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from pathlib import Path
+
+import numpy as np
+
+from . import tsfim
+from .plan import make_plan
+from .quantise import to_fixed
+from .spec import ControllerSpec, load_spec, paper_controller
+
+__all__ = ["GRID_POINTS", "TABLE_N", "TABLE_T", "RATIO_LIMIT", "CSV_COLUMNS", "grid",
+           "paper_dir", "read_paper_mse", "spec_for", "mse_point", "mse_table",
+           "write_reports", "plot_surface"]
+
+#: Points per axis of the MSE grid (paper §6.1: 100 x 100 = 10000 points).
+GRID_POINTS = 100
+#: The paper's sweep (Table 5).
+TABLE_N = (8, 10, 12, 14, 16)
+TABLE_T = (4, 6, 8, 10)
+#: Acceptance: golden MSE / ideal-quantiser MSE at most this (SPEC §4).
+RATIO_LIMIT = 1.05
+#: Columns of ``mse.csv``.
+CSV_COLUMNS = ("N", "T", "golden_mse", "ideal_mse", "ratio", "paper_mse", "points",
+               "differ_from_ideal", "max_lsb_from_ideal", "pass")
+
+_REPO_ROOT = Path(__file__).resolve().parents[1]
+
+
+def grid(points: int = GRID_POINTS):
+    """The exact grid points ``(x0, x1)``, each of shape (points, points), x0 along axis 0."""
+    g = np.linspace(-1.0, 1.0, points)
+    return np.meshgrid(g, g, indexing="ij")
+
+
+def paper_dir() -> Path:
+    """Directory of the paper's CSV tables: ``$PAPER_DIR`` or ``<repo>/../shared/paper``."""
+    env = os.environ.get("PAPER_DIR")
+    return Path(env) if env else _REPO_ROOT.parent / "shared" / "paper"
+
+
+def read_paper_mse(directory=None) -> dict:
+    """The paper's MSE per N from ``paper_mse.csv`` (columns ``N``, ``MSE_vs_float64``)."""
+    path = Path(directory if directory is not None else paper_dir()) / "paper_mse.csv"
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise FileNotFoundError(f"paper_mse.csv not found at {path}; set PAPER_DIR to the "
+                                f"directory holding the paper's tables") from None
+    rows = list(csv.DictReader(io.StringIO(text)))
+    if not rows or not {"N", "MSE_vs_float64"} <= set(rows[0]):
+        raise ValueError(f"{path}: expected columns N, MSE_vs_float64")
+    return {int(r["N"]): float(r["MSE_vs_float64"]) for r in rows}
+
+
+def spec_for(n: int, t: int, spec_file=None) -> ControllerSpec:
+    """The paper's controller at (n, t), or the controller of ``spec_file`` at (n, t)."""
+    if spec_file is None:
+        return paper_controller(n=n, t=t)
+    return load_spec(spec_file, n=n, t=t)
+
+
+def mse_point(spec: ControllerSpec, *, points: int = GRID_POINTS) -> dict:
+    """Golden and ideal-quantiser MSE of ``spec`` on the grid.
+
+    Returns
+    -------
+    dict
+        ``n``, ``t``, ``points``, ``mse`` (golden), ``ideal_mse``, ``ratio`` (``mse /
+        ideal_mse``; 1.0 when both are 0), ``differ_from_ideal`` (samples where VD differs
+        from the ideal quantiser), ``max_lsb_from_ideal``, ``max_abs_error`` (golden vs float64),
+        ``pass`` (ratio <= RATIO_LIMIT).
+    """
+    # imported here: golden.reference is the float64 side, kept apart from the bit-exact model
+    from .reference import ideal_quantiser, reference_tsfim
+
+    if not isinstance(spec, ControllerSpec):
+        raise TypeError(f"spec must be a ControllerSpec, not {spec!r}")
+    plan = make_plan(spec).tsfim
+    x0, x1 = grid(points)
+    x0_int = to_fixed(x0, plan.x)
+    x1_int = to_fixed(x1, plan.x)
+    lsb = 2.0 ** -spec.n
+    vd = tsfim.evaluate(plan, x0_int, x1_int)
+    vq = ideal_quantiser(spec, x0_int, x1_int)
+    v_ref = reference_tsfim(spec, x0, x1)
+    mse = float(np.mean((v_ref - vd * lsb) ** 2))
+    ideal = float(np.mean((v_ref - vq * lsb) ** 2))
+    ratio = mse / ideal if ideal > 0 else (1.0 if mse == 0 else float("inf"))
+    diff = np.abs(vd - vq)
+    return {"n": spec.n, "t": spec.t, "points": int(x0.size), "mse": mse, "ideal_mse": ideal,
+            "ratio": ratio, "differ_from_ideal": int(np.count_nonzero(diff)),
+            "max_lsb_from_ideal": int(diff.max()),
+            "max_abs_error": float(np.max(np.abs(v_ref - vd * lsb))),
+            "pass": bool(ratio <= RATIO_LIMIT)}
+
+
+def mse_table(*, ns=TABLE_N, ts=TABLE_T, spec_file=None, paper=None) -> list:
+    """One row per (N, T): the :func:`mse_point` figures and the paper's MSE for that N.
+
+    ``paper`` is the mapping N -> MSE of :func:`read_paper_mse` (read when None).
+    """
+    if paper is None:
+        paper = read_paper_mse()
+    rows = []
+    for n in ns:
+        for t in ts:
+            r = mse_point(spec_for(n, t, spec_file))
+            r["paper_mse"] = paper.get(n)
+            rows.append(r)
+    return rows
+
+
+def _environment() -> str:
+    import matplotlib
+
+    from .bench import machine
+
+    return f"{machine()}, matplotlib {matplotlib.__version__}"
+
+
+def _csv_text(rows) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(CSV_COLUMNS)
+    for r in rows:
+        w.writerow([r["n"], r["t"], f"{r['mse']:.6e}", f"{r['ideal_mse']:.6e}",
+                    f"{r['ratio']:.6f}",
+                    "" if r["paper_mse"] is None else f"{r['paper_mse']:.3e}",
+                    r["points"], r["differ_from_ideal"], r["max_lsb_from_ideal"],
+                    int(r["pass"])])
+    return buf.getvalue()
+
+
+def _md_text(rows, spec_label) -> str:
+    worst = max(rows, key=lambda r: r["ratio"])
+    lines = [
+        "# MSE of the TS-FIM against float64 (paper §6.1, SPEC §4)",
+        "",
+        f"Controller: {spec_label}. Grid: {GRID_POINTS} x {GRID_POINTS} points of "
+        f"`linspace(-1, 1, {GRID_POINTS})`; the golden model sees them rounded half up to "
+        "[sV.N] (saturated at 1 - 2^-N); the reference is float64 on the exact points; "
+        "MSE = mean((v_ref - vd)^2). The ideal quantiser is the exact TS-FIM on the quantised "
+        "inputs, rounded once to [sV.N]. Acceptance: golden / ideal <= "
+        f"{RATIO_LIMIT} at every (N, T).",
+        "",
+        "Golden = the bit-exact integer model (`golden.tsfim`), which the hardware matches bit "
+        "for bit. Paper = Table 5 of the paper (`paper_mse.csv`, one value per N: the paper "
+        "reports no effect of T).",
+        "",
+        "| N | T | golden MSE | ideal-quantiser MSE | ratio | paper MSE | samples != ideal "
+        "| max LSB from ideal | pass |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        paper = "" if r["paper_mse"] is None else f"{r['paper_mse']:.2e}"
+        lines.append(f"| {r['n']} | {r['t']} | {r['mse']:.4e} | {r['ideal_mse']:.4e} | "
+                     f"{r['ratio']:.4f} | {paper} | {r['differ_from_ideal']} | "
+                     f"{r['max_lsb_from_ideal']} | {'yes' if r['pass'] else 'NO'} |")
+    lines += [
+        "",
+        f"Worst ratio: {worst['ratio']:.4f} at N = {worst['n']}, T = {worst['t']}; "
+        f"{'all' if all(r['pass'] for r in rows) else 'NOT all'} points meet the target.",
+        "",
+        "The control surface at N = 8, T = 4 beside float64 (paper Figs 13-14): "
+        "[surface_n8_t4.png](surface_n8_t4.png).",
+        "",
+        f"Produced by `python -m golden mse --table` on {_environment()}.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def plot_surface(spec: ControllerSpec, path, *, points: int = GRID_POINTS) -> Path:
+    """Write a PNG: the golden control surface of ``spec`` beside the float64 one."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .reference import reference_tsfim
+
+    plan = make_plan(spec).tsfim
+    x0, x1 = grid(points)
+    vd = tsfim.evaluate(plan, to_fixed(x0, plan.x), to_fixed(x1, plan.x)) * 2.0 ** -spec.n
+    v_ref = reference_tsfim(spec, x0, x1)
+    fig = plt.figure(figsize=(11, 4.8))
+    for i, (z, title) in enumerate(((vd, f"golden model, N = {spec.n}, T = {spec.t} "
+                                         f"(V = {spec.n + 1})"),
+                                    (v_ref, "float64 reference"))):
+        ax = fig.add_subplot(1, 2, i + 1, projection="3d")
+        ax.plot_surface(x0, x1, z, cmap="viridis", linewidth=0, antialiased=False)
+        ax.set_xlabel("$x_0$")
+        ax.set_ylabel("$x_1$")
+        ax.set_zlabel("$v_d$")
+        ax.set_title(title)
+        ax.view_init(elev=30, azim=-135)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=100, metadata={"Software": None})
+    plt.close(fig)
+    return path
+
+
+def write_reports(out_dir="reports", *, spec_file=None, ns=TABLE_N, ts=TABLE_T) -> list:
+    """Write ``mse.md``, ``mse.csv`` and ``surface_n8_t4.png`` into ``out_dir``; return the rows."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = mse_table(ns=ns, ts=ts, spec_file=spec_file)
+    label = ("the paper's controller (SPEC §3)" if spec_file is None
+             else f"`{Path(spec_file).name}`")
+    (out / "mse.csv").write_text(_csv_text(rows))
+    (out / "mse.md").write_text(_md_text(rows, label))
+    plot_surface(spec_for(8, 4, spec_file), out / "surface_n8_t4.png")
+    return rows
+
