@@ -1,0 +1,307 @@
+"""Membership functions μRT, μLT, μT and the membership-function group of one input (paper §4.2.1).
+
+Every linear side ("ramp") of a membership function is computed as in ``docs/numerics.md``
+§MFM, with the constants of its :class:`golden.plan.RampPlan`:
+
+    fall (d − x):  δ = HI·2^(F−T) − X·2^(F−N)
+    rise (x − e):  δ = X·2^(F−N) − LO·2^(F−T)
+    ramp = sat(rhu(δ·k, g), 0, 2^N)
+
+The slope division is the constant multiply ``δ·k`` (shift-add, :func:`hdl_gen.constmul.const_mul`;
+wiring when k is a power of two, as for the paper's controller) and the shift ``g``.
+"""
+
+from __future__ import annotations
+
+import operator
+
+from amaranth.hdl import Const, Module, Mux, Signal, signed, unsigned
+from amaranth.lib import wiring
+from amaranth.lib.wiring import In, Out
+
+from golden.plan import MFPlan, RampPlan
+from golden.spec import N_RANGE, T_RANGE
+
+from .constmul import adder_count, const_mul, rhu
+
+__all__ = ["RightTrapezoid", "LeftTrapezoid", "Triangle", "MembershipFunctionGroup", "MFG",
+           "membership_function", "ramp"]
+
+
+def _check_int(name, value, lo, hi):
+    if isinstance(value, bool):
+        raise TypeError(f"{name} must be an integer in [{lo}, {hi}], not {value!r}")
+    try:
+        value = operator.index(value)
+    except TypeError:
+        raise TypeError(f"{name} must be an integer in [{lo}, {hi}], not {value!r}") from None
+    if not lo <= value <= hi:
+        raise ValueError(f"{name} must be in [{lo}, {hi}], not {value}")
+    return value
+
+
+def _check_mf(mf, n, t, kind=None):
+    if not isinstance(mf, MFPlan):
+        raise TypeError(f"mf must be a golden.plan.MFPlan, not {mf!r}")
+    if kind is not None and mf.kind != kind:
+        raise ValueError(f"mf must be of kind {kind!r}, not {mf.kind!r}")
+    f = max(n, t)
+    for r in mf.ramps:
+        if not isinstance(r, RampPlan) or r.delta.frac_bits != f:
+            raise ValueError(f"mf {mf.name!r} was planned for another resolution than "
+                             f"n={n}, t={t} (F={f})")
+    return mf
+
+
+def ramp(m, x, plan: RampPlan, *, n: int, t: int, name: str) -> Signal:
+    """Add one ramp to module ``m``: ``sat(rhu(δ·k, g), 0, 2^N)`` of the input ``x``.
+
+    Returns the membership degree, ``unsigned(N + 1)``. Intermediate signals are named
+    ``<name>_delta``, ``<name>_prod``, ``<name>_round``.
+    """
+    f = max(n, t)
+    delta = Signal(signed(plan.delta.width), name=f"{name}_delta")
+    prod = Signal(signed(plan.product.width), name=f"{name}_prod")
+    rounded = Signal(signed(plan.product.width - plan.g + 1), name=f"{name}_round")
+    mu = Signal(unsigned(n + 1), name=f"{name}_mu")
+    x_f = x << (f - n)
+    if plan.direction == "fall":
+        # δ = HI·2^(F−T) − X·2^(F−N)
+        m.d.comb += delta.eq(Const(plan.hi << (f - t)) - x_f)
+    else:
+        # δ = X·2^(F−N) − LO·2^(F−T)
+        m.d.comb += delta.eq(x_f - Const(plan.lo << (f - t)))
+    # slope: δ·k as shift-add (wiring for a power-of-two k)
+    m.d.comb += prod.eq(const_mul(delta, plan.k))
+    # rhu(δ·k, g)
+    m.d.comb += rounded.eq(rhu(prod, plan.g))
+    # sat(·, 0, 2^N)
+    one = 1 << n
+    m.d.comb += mu.eq(Mux(rounded < 0, Const(0, n + 1),
+                          Mux(rounded > one, Const(one, n + 1), rounded[:n + 1])))
+    return mu
+
+
+class _MembershipFunction(wiring.Component):
+    _kind = None
+
+    def __init__(self, *, mf, n, t):
+        self._n = _check_int("n", n, *N_RANGE)
+        self._t = _check_int("t", t, *T_RANGE)
+        self._mf = _check_mf(mf, self._n, self._t, self._kind)
+        super().__init__({"x": In(signed(self._n + 1)), "mu": Out(unsigned(self._n + 1))})
+
+    @property
+    def mf(self) -> MFPlan:
+        """The plan of this membership function."""
+        return self._mf
+
+    @property
+    def n(self) -> int:
+        return self._n
+
+    @property
+    def t(self) -> int:
+        return self._t
+
+    @property
+    def latency(self) -> int:
+        """Combinational: 0."""
+        return 0
+
+    @property
+    def adders(self) -> int:
+        """Adders spent on the slope constants (0 when every k is a power of two)."""
+        return sum(adder_count(r.k) for r in self._mf.ramps)
+
+
+class RightTrapezoid(_MembershipFunction):
+    """Right trapezoid μRT(c, d): 1 below c, falling to 0 at d (paper §4.2.1, eq. μRT).
+
+    ``mu = sat(rhu((d·2^(F−T) − X·2^(F−N))·k, g), 0, 2^N)``: saturation gives 1 for
+    x ≤ c and 0 for x ≥ d, as in the paper's three-case definition.
+
+    Parameters
+    ----------
+    mf : golden.plan.MFPlan
+        Plan of kind ``"rt"`` (one falling ramp, LO = c, HI = d).
+    n, t : int
+        Resolutions N and T of the plan.
+
+    Attributes
+    ----------
+    x : In(signed(N + 1))
+        Input, ``[sV.N]``.
+    mu : Out(unsigned(N + 1))
+        Membership degree, ``[u(N+1).N]``, 1.0 = 2^N.
+
+    Notes
+    -----
+    Latency 0 (combinational). Cost: no multiplier; one subtractor for δ, the shift-add of k
+    (none when k is a power of two), one rounding adder and two comparators.
+    """
+
+    _kind = "rt"
+
+    def elaborate(self, platform):
+        m = Module()
+        # μRT = sat(rhu(δ·k, g), 0, 2^N), δ = d − x
+        m.d.comb += self.mu.eq(ramp(m, self.x, self._mf.ramps[0], n=self._n, t=self._t,
+                                    name="fall"))
+        return m
+
+
+class LeftTrapezoid(_MembershipFunction):
+    """Left trapezoid μLT(e, f): 0 below e, rising to 1 at f (paper §4.2.1, eq. μLT).
+
+    ``mu = sat(rhu((X·2^(F−N) − e·2^(F−T))·k, g), 0, 2^N)``.
+
+    Parameters
+    ----------
+    mf : golden.plan.MFPlan
+        Plan of kind ``"lt"`` (one rising ramp, LO = e, HI = f).
+    n, t : int
+        Resolutions N and T of the plan.
+
+    Attributes
+    ----------
+    x : In(signed(N + 1))
+        Input, ``[sV.N]``.
+    mu : Out(unsigned(N + 1))
+        Membership degree, ``[u(N+1).N]``.
+
+    Notes
+    -----
+    Latency 0 (combinational). Cost: no multiplier; as :class:`RightTrapezoid`.
+    """
+
+    _kind = "lt"
+
+    def elaborate(self, platform):
+        m = Module()
+        # μLT = sat(rhu(δ·k, g), 0, 2^N), δ = x − e
+        m.d.comb += self.mu.eq(ramp(m, self.x, self._mf.ramps[0], n=self._n, t=self._t,
+                                    name="rise"))
+        return m
+
+
+class Triangle(_MembershipFunction):
+    """Triangle μT(a, m, b): μLT(a, m) for x < m, μRT(m, b) for x ≥ m (paper §4.2.1, eq. μT).
+
+    The comparison is made on the common grid: ``X·2^(F−N) < m·2^(F−T)``.
+
+    Parameters
+    ----------
+    mf : golden.plan.MFPlan
+        Plan of kind ``"tri"`` (``ramps[0]`` the rise, ``ramps[1]`` the fall, ``split`` = m).
+    n, t : int
+        Resolutions N and T of the plan.
+
+    Attributes
+    ----------
+    x : In(signed(N + 1))
+        Input, ``[sV.N]``.
+    mu : Out(unsigned(N + 1))
+        Membership degree, ``[u(N+1).N]``.
+
+    Notes
+    -----
+    Latency 0 (combinational). Cost: no multiplier; two ramps, one comparator and a
+    multiplexer.
+    """
+
+    _kind = "tri"
+
+    def elaborate(self, platform):
+        m = Module()
+        f = max(self._n, self._t)
+        rise = ramp(m, self.x, self._mf.ramps[0], n=self._n, t=self._t, name="rise")
+        fall = ramp(m, self.x, self._mf.ramps[1], n=self._n, t=self._t, name="fall")
+        left = Signal(name="left")
+        # left = X·2^(F−N) < m·2^(F−T)
+        m.d.comb += left.eq((self.x << (f - self._n)) < Const(self._mf.split << (f - self._t)))
+        # μT = left ? μLT(a, m) : μRT(m, b)
+        m.d.comb += self.mu.eq(Mux(left, rise, fall))
+        return m
+
+
+_KINDS = {"rt": RightTrapezoid, "lt": LeftTrapezoid, "tri": Triangle}
+
+
+def membership_function(mf: MFPlan, *, n: int, t: int) -> _MembershipFunction:
+    """The component for ``mf`` by its kind (:class:`RightTrapezoid`, :class:`LeftTrapezoid`
+    or :class:`Triangle`)."""
+    if not isinstance(mf, MFPlan):
+        raise TypeError(f"mf must be a golden.plan.MFPlan, not {mf!r}")
+    return _KINDS[mf.kind](mf=mf, n=n, t=t)
+
+
+class MembershipFunctionGroup(wiring.Component):
+    """Membership-function group MFG-i of one input: its F_i functions in parallel (paper §4.2.1).
+
+    ``mu[j] = μ_{i,j}(x)`` for j = 0 .. F_i − 1, each μRT, μLT or μT by its plan.
+
+    Parameters
+    ----------
+    mfs : tuple of golden.plan.MFPlan
+        The membership functions of the input (``plan.mfs0`` or ``plan.mfs1``), 2 or more.
+    n, t : int
+        Resolutions N and T of the plan.
+
+    Attributes
+    ----------
+    x : In(signed(N + 1))
+        Input, ``[sV.N]``.
+    mu : Out(unsigned(N + 1)).array(F_i)
+        Membership degrees, ``[u(N+1).N]``.
+
+    Notes
+    -----
+    Latency 0 (combinational). Cost: no multiplier; F_i + (triangles) ramps.
+    """
+
+    def __init__(self, *, mfs, n, t):
+        self._n = _check_int("n", n, *N_RANGE)
+        self._t = _check_int("t", t, *T_RANGE)
+        if isinstance(mfs, (str, bytes)) or not hasattr(mfs, "__len__"):
+            raise TypeError(f"mfs must be a sequence of golden.plan.MFPlan, not {mfs!r}")
+        mfs = tuple(mfs)
+        if len(mfs) < 2:
+            raise ValueError(f"mfs must hold at least 2 membership functions, not {len(mfs)}")
+        self._mfs = tuple(_check_mf(mf, self._n, self._t) for mf in mfs)
+        super().__init__({"x": In(signed(self._n + 1)),
+                          "mu": Out(unsigned(self._n + 1)).array(len(mfs))})
+
+    @property
+    def mfs(self) -> tuple:
+        return self._mfs
+
+    @property
+    def n(self) -> int:
+        return self._n
+
+    @property
+    def t(self) -> int:
+        return self._t
+
+    @property
+    def count(self) -> int:
+        """Number of membership functions F_i."""
+        return len(self._mfs)
+
+    @property
+    def latency(self) -> int:
+        """Combinational: 0."""
+        return 0
+
+    def elaborate(self, platform):
+        m = Module()
+        for j, mf in enumerate(self._mfs):
+            # μ_{i,j}(x), all in parallel
+            unit = m.submodules[f"mf{j}"] = membership_function(mf, n=self._n, t=self._t)
+            m.d.comb += [unit.x.eq(self.x), self.mu[j].eq(unit.mu)]
+        return m
+
+
+#: The paper's name of :class:`MembershipFunctionGroup`.
+MFG = MembershipFunctionGroup

@@ -1,0 +1,96 @@
+"""The operation module OM: the F0·F1 rule strengths (paper §4.2.2)."""
+
+from __future__ import annotations
+
+import operator
+
+from amaranth.hdl import Module, Mux, unsigned
+from amaranth.lib import wiring
+from amaranth.lib.wiring import In, Out
+
+from golden.spec import F_RANGE, N_RANGE
+
+__all__ = ["OperationModule", "OM"]
+
+
+def _check_int(name, value, lo, hi):
+    if isinstance(value, bool):
+        raise TypeError(f"{name} must be an integer in [{lo}, {hi}], not {value!r}")
+    try:
+        value = operator.index(value)
+    except TypeError:
+        raise TypeError(f"{name} must be an integer in [{lo}, {hi}], not {value!r}") from None
+    if not lo <= value <= hi:
+        raise ValueError(f"{name} must be in [{lo}, {hi}], not {value}")
+    return value
+
+
+class OperationModule(wiring.Component):
+    """Operation module OM: one ``min`` operator O-lk per rule (paper §4.2.2, the "AND").
+
+    ``o[g] = min(mu0[l], mu1[k])``, ``g = l·F1 + k``, all ``[u(N+1).N]``.
+
+    Parameters
+    ----------
+    f0, f1 : int
+        Number of membership functions of x0 and x1.
+    n : int
+        Resolution N (degrees are N + 1 bits wide).
+
+    Attributes
+    ----------
+    mu0 : In(unsigned(N + 1)).array(F0)
+        Membership degrees of x0.
+    mu1 : In(unsigned(N + 1)).array(F1)
+        Membership degrees of x1.
+    o : Out(unsigned(N + 1)).array(F0·F1)
+        Rule strengths.
+
+    Notes
+    -----
+    Latency 0 (combinational). Cost: F0·F1 (N+1)-bit comparators and multiplexers, no
+    multiplier.
+    """
+
+    def __init__(self, *, f0, f1, n):
+        self._f0 = _check_int("f0", f0, *F_RANGE)
+        self._f1 = _check_int("f1", f1, *F_RANGE)
+        self._n = _check_int("n", n, *N_RANGE)
+        mu = unsigned(self._n + 1)
+        super().__init__({"mu0": In(mu).array(self._f0), "mu1": In(mu).array(self._f1),
+                          "o": Out(mu).array(self._f0 * self._f1)})
+
+    @property
+    def f0(self) -> int:
+        return self._f0
+
+    @property
+    def f1(self) -> int:
+        return self._f1
+
+    @property
+    def n(self) -> int:
+        return self._n
+
+    @property
+    def rules(self) -> int:
+        """Number of rules F0·F1."""
+        return self._f0 * self._f1
+
+    @property
+    def latency(self) -> int:
+        """Combinational: 0."""
+        return 0
+
+    def elaborate(self, platform):
+        m = Module()
+        for l in range(self._f0):
+            for k in range(self._f1):
+                a, b = self.mu0[l], self.mu1[k]
+                # O_g = min(μ0_l, μ1_k), g = l·F1 + k
+                m.d.comb += self.o[l * self._f1 + k].eq(Mux(a < b, a, b))
+        return m
+
+
+#: The paper's name of :class:`OperationModule`.
+OM = OperationModule
