@@ -64,7 +64,8 @@ class RampPlan:
     ``direction == "fall"``: delta = HI * 2^(F-T) - X * 2^(F-N)   (d - x, μRT)
     ``direction == "rise"``: delta = X * 2^(F-N) - LO * 2^(F-T)   (x - e, μLT)
 
-    mu = sat(rhu(delta * k, g), 0, 2^N), where ``k = rhu(2^(N + T - F + g) / (HI - LO))``.
+    mu = sat(rhu(delta * k, g), 0, 2^N), where ``k = ceil(2^(N + T - F + g) / (HI - LO))`` and
+    ``g = F - T + 2 * bitlen(HI - LO) + 1``: mu is then the exact rational ramp rounded half up.
     """
 
     direction: str
@@ -210,8 +211,10 @@ class ControllerPlan:
 
 def _ramp(direction, lo, hi, *, n, t, f, x: Q):
     w = hi - lo
-    g = f - t + w.bit_length() + 1
-    k = _rhu_div(1 << (n + t - f + g), w)
+    # k = ceil(2^(e+g) / w) with g large enough that rhu(delta*k, g) equals the exact
+    # round-half-up of delta * 2^e / w for every delta in [0, w * 2^(F-T)] (docs/numerics.md)
+    g = f - t + 2 * w.bit_length() + 1
+    k = -((-1 << (n + t - f + g)) // w)
     if direction == "fall":
         dmin = hi * (1 << (f - t)) - x.max_int * (1 << (f - n))
         dmax = hi * (1 << (f - t)) - x.min_int * (1 << (f - n))
