@@ -1,0 +1,145 @@
+"""Command line of ``python -m synth``: one synthesis run, one JSON object."""
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+
+from . import __version__
+from .source import ARCHS, DESIGNS, from_file, from_generator
+
+__all__ = ["main", "build_parser", "run_one", "default_workdir"]
+
+
+def default_workdir(top, target):
+    """Per-run directory outside the source tree (``$SYNTH_WORKDIR`` or the system temp dir)."""
+    root = os.environ.get("SYNTH_WORKDIR") or os.path.join(tempfile.gettempdir(), "synth_runs")
+    return os.path.join(root, f"{top}_{target}")
+
+
+def build_parser():
+    p = argparse.ArgumentParser(
+        prog="python -m synth",
+        description="Synthesise a generated TS-FIMM / Fuzzy-PI configuration (or any Verilog) "
+                    "with Yosys for Virtex-6 (area + timing ESTIMATE) or with Yosys + nextpnr "
+                    "for ECP5 (post-route Fmax).")
+    p.add_argument("--target", required=True, choices=("xc6v", "ecp5"))
+    p.add_argument("--design", choices=DESIGNS)
+    p.add_argument("--arch", choices=ARCHS)
+    p.add_argument("--n", type=int, help="fractional bits of the signals (4..20)")
+    p.add_argument("--t", type=int, help="fractional bits of the MF constants (2..12)")
+    p.add_argument("--spec", help="controller spec file passed to the generator")
+    p.add_argument("--verilog", help="synthesise this Verilog file instead of generating")
+    p.add_argument("--top", help="top module of --verilog")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--workdir", help="directory for tool files (default: temp dir)")
+    p.add_argument("--timeout", type=float, default=3600.0,
+                   help="limit per tool run in seconds (default 3600)")
+    p.add_argument("--route-ps", type=float, default=None,
+                   help="xc6v estimate: routing delay per net in ps (default: the model's)")
+    p.add_argument("--no-timing", action="store_true", help="xc6v: skip the timing estimate")
+    p.add_argument("--no-wrapper", action="store_true",
+                   help="ecp5: do not add input registers (Fmax then omits input paths)")
+    p.add_argument("--freq", type=float, default=25.0, help="ecp5: target clock in MHz")
+    p.add_argument("--seed", type=int, default=1, help="ecp5: nextpnr seed")
+    p.add_argument("--router", default="router2", choices=("router1", "router2"))
+    p.add_argument("--check-baseline", action="store_true",
+                   help="compare with synth/baselines and exit 1 when out of tolerance")
+    return p
+
+
+def _source(args):
+    if args.verilog:
+        if not args.top:
+            raise SystemExit("--verilog needs --top NAME")
+        src = from_file(args.verilog, top=args.top)
+        if args.design and args.arch and args.n is not None and args.t is not None:
+            src.config.update({"design": args.design, "arch": args.arch, "N": args.n,
+                               "T": args.t})
+        return src
+    missing = [f"--{k}" for k in ("design", "arch", "n", "t") if getattr(args, k) is None]
+    if missing:
+        raise SystemExit(f"missing {', '.join(missing)} (or give --verilog FILE --top NAME)")
+    return from_generator(design=args.design, arch=args.arch, n=args.n, t=args.t,
+                          spec=args.spec)
+
+
+def _rules(meta):
+    """Number of rules from the generator's metadata (F0*F1), or None."""
+    params = meta.get("parameters", {})
+    for d in (meta, params):
+        if d.get("rules") is not None:
+            return int(d["rules"])
+        if d.get("F0") is not None and d.get("F1") is not None:
+            return int(d["F0"]) * int(d["F1"])
+    return None
+
+
+def run_one(args):
+    """Run the flow chosen by the parsed ``args``; return the result dictionary."""
+    from . import tools
+
+    t0 = time.monotonic()
+    src = _source(args)
+    workdir = args.workdir or default_workdir(src.top, args.target)
+    if args.target == "xc6v":
+        from .xc6v import run_xc6v
+        result = run_xc6v(src, workdir=workdir, timeout_s=args.timeout,
+                          timing=not args.no_timing)
+        if args.route_ps is not None and not args.no_timing:
+            from .v6_timing import estimate
+            with open(os.path.join(workdir, "netlist.json")) as f:
+                est = estimate(json.load(f), top=src.top, route_ps=args.route_ps)
+            result.update(v6_estimate=est, v6_estimate_ns=est["period_ns"],
+                          v6_estimate_mhz=est["fmax_mhz"])
+        versions = {"yosys": tools.yosys_version()}
+    else:
+        from .ecp5 import run_ecp5
+        result = run_ecp5(src, workdir=workdir, timeout_s=args.timeout, freq_mhz=args.freq,
+                          seed=args.seed, router=args.router, wrapper=not args.no_wrapper)
+        versions = {"yosys": tools.yosys_version(), "nextpnr-ecp5": tools.nextpnr_ecp5_version()}
+    if src.meta:
+        result["latency"] = src.meta.get("latency")
+        result["rules"] = _rules(src.meta)
+    result["tool_versions"] = versions
+    result["synth_version"] = __version__
+    result["machine"] = f"{os.cpu_count()} cores"
+    result["workdir"] = workdir
+    result["wall_s"] = round(time.monotonic() - t0, 1)
+    return result
+
+
+def _summary(r):
+    if r["target"] == "xc6v":
+        s = (f"{r['top']} on {r['device']} (Yosys mapping): NR={r['NR']} ({r['PNR']:.2f} %), "
+             f"NLUT={r['NLUT']} ({r['PNLUT']:.2f} %), NMULT={r['NMULT']} ({r['PNMULT']:.2f} %), "
+             f"CARRY4={r['CARRY4']}")
+        if "v6_estimate_mhz" in r:
+            s += (f"\n  Virtex-6 timing ESTIMATE: {r['v6_estimate_ns']} ns = "
+                  f"{r['v6_estimate_mhz']} MHz ({r['v6_estimate']['model']})")
+    else:
+        s = (f"{r['top']} on {r['device']}: Fmax={r['fmax_mhz']} MHz post-route "
+             f"(wrapper: {r['wrapper']}), LUT4={r['lut4']}, FF={r['ff']}, "
+             f"MULT18X18D={r['mult18']}")
+    return s + f"\n  {r['wall_s']} s wall, {r['tool_versions']}"
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    result = run_one(args)
+    status = 0
+    if args.check_baseline:
+        from .baseline import check_result
+        report = check_result(result)
+        result["baseline_check"] = report
+        status = 0 if report["ok"] else 1
+    if args.json:
+        json.dump(result, sys.stdout, sort_keys=True)
+        sys.stdout.write("\n")
+    else:
+        print(_summary(result))
+        if args.check_baseline:
+            print(result["baseline_check"]["text"])
+    return status

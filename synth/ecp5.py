@@ -1,0 +1,120 @@
+"""Yosys ``synth_ecp5`` + nextpnr-ecp5: a real place-and-route on a Lattice ECP5 LFE5U-85F.
+
+Fmax is nextpnr's post-route figure for the clock ``clk``. The design is wrapped with input
+registers (:mod:`synth.wrapper`) unless told otherwise, so that the inference from the input ports
+to the first register is a timed register-to-register path.
+"""
+
+import json
+import os
+
+from . import tools
+from .wrapper import wrap
+
+__all__ = ["yosys_script", "nextpnr_argv", "parse_report", "parse_stat", "run_ecp5",
+           "DEFAULT_PACKAGE", "DEFAULT_DEVICE_FLAG"]
+
+DEFAULT_DEVICE_FLAG = "--85k"
+DEFAULT_PACKAGE = "CABGA381"
+
+
+def yosys_script(top, *, verilog_file="design.v"):
+    """Yosys script of the ECP5 flow."""
+    return "\n".join([
+        f"read_verilog {verilog_file}",
+        f"synth_ecp5 -top {top} -json ecp5.json",
+        "tee -q -o stat_ecp5.json stat -json",
+        "",
+    ])
+
+
+def nextpnr_argv(*, freq_mhz, seed, router):
+    """nextpnr-ecp5 command line (85k device, CABGA381, report in ``report.json``)."""
+    return [tools.NEXTPNR_ECP5, DEFAULT_DEVICE_FLAG, "--package", DEFAULT_PACKAGE,
+            "--json", "ecp5.json", "--lpf-allow-unconstrained", "--timing-allow-fail",
+            "--freq", f"{freq_mhz:g}", "--seed", str(seed), "--router", router,
+            "--report", "report.json"]
+
+
+def parse_stat(stat):
+    """LUT4, flip-flop, carry and multiplier counts from Yosys ``stat -json`` after synth_ecp5."""
+    cells = {k: int(v) for k, v in stat["design"]["num_cells_by_type"].items()}
+    return {"lut4": cells.get("LUT4", 0), "ff": cells.get("TRELLIS_FF", 0),
+            "ccu2c": cells.get("CCU2C", 0), "mult18": cells.get("MULT18X18D", 0),
+            "alu54": cells.get("ALU54B", 0), "yosys_cells": dict(sorted(cells.items()))}
+
+
+def parse_report(report, *, clock="clk"):
+    """Post-route Fmax (MHz) and utilisation from nextpnr's ``--report`` JSON.
+
+    Returns
+    -------
+    dict
+        ``fmax_mhz`` (achieved), ``constraint_mhz``, ``utilization`` ({bel type: [used, available]}).
+    """
+    fmax = report.get("fmax", {})
+    key = next((k for k in fmax if k == clock or f"${clock}$" in k), None)
+    if key is None:
+        if len(fmax) != 1:
+            raise ValueError(f"no Fmax for clock {clock!r} in the report (clocks: {list(fmax)})")
+        key = next(iter(fmax))
+    util = {k: [v["used"], v["available"]] for k, v in report.get("utilization", {}).items()
+            if v.get("used")}
+    return {"fmax_mhz": round(float(fmax[key]["achieved"]), 3),
+            "constraint_mhz": float(fmax[key]["constraint"]), "utilization": util}
+
+
+def run_ecp5(source, *, workdir, timeout_s=3600.0, freq_mhz=25.0, seed=1, router="router2",
+             wrapper=True):
+    """Synthesise and route ``source`` on an LFE5U-85F; return the result dictionary.
+
+    Parameters
+    ----------
+    source : synth.source.Source
+        Design.
+    workdir : str or os.PathLike
+        Directory for all files of the run.
+    timeout_s : float
+        Limit for each of the two tool runs.
+    freq_mhz : float
+        Target clock given to nextpnr (the placer and router optimise towards it; with
+        ``--timing-allow-fail`` the achieved Fmax is reported whatever it is).
+    seed : int
+        nextpnr seed (results vary with it by a few percent).
+    router : {"router1", "router2"}
+        nextpnr router; router2 converges on the large one-shot designs.
+    wrapper : bool
+        Add input registers (:func:`synth.wrapper.wrap`).
+    """
+    if router not in ("router1", "router2"):
+        raise ValueError(f"router must be 'router1' or 'router2', not {router!r}")
+    if not freq_mhz > 0:
+        raise ValueError(f"freq_mhz must be > 0, not {freq_mhz!r}")
+    design = wrap(source) if wrapper else source
+    os.makedirs(workdir, exist_ok=True)
+    with open(os.path.join(workdir, "design.v"), "w") as f:
+        f.write(design.verilog)
+    with open(os.path.join(workdir, "ecp5.ys"), "w") as f:
+        f.write(yosys_script(design.top))
+    t_syn = tools.run_tool([tools.YOSYS, "-q", "-l", "ecp5_yosys.log", "ecp5.ys"], cwd=workdir,
+                           log_path=os.path.join(workdir, "ecp5_yosys.stdout"),
+                           timeout_s=timeout_s)
+    argv = nextpnr_argv(freq_mhz=freq_mhz, seed=seed, router=router)
+    t_pnr = tools.run_tool(argv + ["--log", "nextpnr.log"], cwd=workdir,
+                           log_path=os.path.join(workdir, "nextpnr.stdout"), timeout_s=timeout_s)
+    with open(os.path.join(workdir, "stat_ecp5.json")) as f:
+        stat = parse_stat(json.load(f))
+    with open(os.path.join(workdir, "report.json")) as f:
+        rep = parse_report(json.load(f))
+    wff = design.meta.get("timing_wrapper", {}).get("ff", 0) if wrapper else 0
+    result = {"target": "ecp5", "top": source.top, **source.config,
+              "fmax_mhz": rep["fmax_mhz"], "constraint_mhz": rep["constraint_mhz"],
+              "lut4": stat["lut4"], "ff": stat["ff"] - wff, "ff_with_wrapper": stat["ff"],
+              "ccu2c": stat["ccu2c"], "mult18": stat["mult18"],
+              "utilization": rep["utilization"], "yosys_cells": stat["yosys_cells"],
+              "wrapper": "input registers" if wrapper else "none", "wrapper_ff": wff,
+              "device": "LFE5U-85F CABGA381 (nextpnr --85k)", "router": router, "seed": seed,
+              "tool": f"{tools.yosys_version()}; nextpnr-ecp5 {tools.nextpnr_ecp5_version()}",
+              "flow": f"synth_ecp5 -top {design.top}; nextpnr-ecp5 " + " ".join(argv[1:]),
+              "yosys_wall_s": round(t_syn, 1), "nextpnr_wall_s": round(t_pnr, 1)}
+    return result

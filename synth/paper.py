@@ -1,0 +1,88 @@
+"""The paper's numbers, read at run time from ``paper_results.csv`` and the paper's LaTeX."""
+
+import csv
+import os
+import re
+
+__all__ = ["PAPER_DIR", "VARIANTS", "load_results", "paper_row", "load_power_references",
+           "paper_sweep_configs"]
+
+PAPER_DIR = os.environ.get("SYNTH_PAPER_DIR",
+                           os.path.join(os.path.dirname(__file__), "..", "..", "shared", "paper"))
+
+#: Paper variant name for (design, arch).
+VARIANTS = {("tsfimm", "oneshot"): "TS-FIMM-OS", ("tsfimm", "pipeline"): "TS-FIMM-P",
+            ("fuzzypi", "oneshot"): "Fuzzy-PI-OS", ("fuzzypi", "pipeline"): "Fuzzy-PI-P"}
+_BY_VARIANT = {v: k for k, v in VARIANTS.items()}
+_INT = ("N", "T", "NR", "NLUT", "NMULT")
+_FLOAT = ("ts_ns", "Rs_Msps")
+
+
+def load_results(path=None):
+    """Rows of ``paper_results.csv`` with ``design``/``arch`` added and numbers converted."""
+    path = path or os.path.join(PAPER_DIR, "paper_results.csv")
+    rows = []
+    with open(path, newline="") as f:
+        for r in csv.DictReader(f):
+            if r["variant"] not in _BY_VARIANT:
+                raise ValueError(f"unknown variant {r['variant']!r} in {path}")
+            row = dict(r)
+            row["design"], row["arch"] = _BY_VARIANT[r["variant"]]
+            for k in _INT:
+                row[k] = int(r[k])
+            for k in _FLOAT:
+                row[k] = float(r[k])
+            rows.append(row)
+    return rows
+
+
+def paper_row(rows, design, arch, n, t):
+    """The paper's row for a configuration, or None."""
+    for r in rows:
+        if (r["design"], r["arch"], r["N"], r["T"]) == (design, arch, n, t):
+            return r
+    return None
+
+
+def paper_sweep_configs(rows):
+    """Every (design, arch, N, T) of the paper's Tables 1-4, in table order."""
+    seen, out = set(), []
+    for r in rows:
+        key = (r["design"], r["arch"], r["N"], r["T"])
+        if key not in seen:
+            seen.add(key)
+            out.append(key)
+    return out
+
+
+def _strip(cell):
+    cell = re.sub(r"\\multirow\{\d+\}\{\*\}\{(.*)\}\s*$", r"\1", cell.strip())
+    cell = cell.replace("$", "").replace("\\,", " ").replace("\\approx", "").strip()
+    return cell
+
+
+def load_power_references(path=None):
+    """Reference works of the paper's dynamic-power table (label TabComparisonDynamicPower).
+
+    Returns
+    -------
+    list of dict
+        ``ref`` (citation key and year as printed), ``fpga``, ``Ng_ref``, ``Fclk_ref_mhz``.
+    """
+    path = path or os.path.join(PAPER_DIR, "ts_fuzzy_pi_fpga.tex")
+    with open(path) as f:
+        tex = f.read()
+    end = tex.index(r"\label{TabComparisonDynamicPower}")
+    begin = tex.rindex(r"\begin{tabular}", 0, end)
+    body = tex[begin:end]
+    refs = []
+    for line in body.split(r"\\"):
+        m = re.search(r"\\cite\{([^}]+)\}\s*\((\d{4})\)", line)
+        if not m:
+            continue
+        cells = [_strip(c) for c in line.split("&")]
+        refs.append({"ref": f"{m.group(1)} ({m.group(2)})", "fpga": cells[1],
+                     "Ng_ref": float(cells[2]), "Fclk_ref_mhz": float(cells[3])})
+    if not refs:
+        raise ValueError(f"no rows found in the dynamic-power table of {path}")
+    return refs

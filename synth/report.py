@@ -1,0 +1,327 @@
+"""``python -m synth.report``: sweep (optional, resumable) and ``reports/synth.md``.
+
+Without ``--sweep`` the report is rebuilt from the existing CSV; no tool runs. With ``--sweep``
+the configurations of the paper's Tables 1-4 (read from paper_results.csv) are synthesised for
+Virtex-6 (Yosys) and, at N in {8, 16} and T = 10, placed and routed on ECP5, on ``--jobs``
+workers; runs already in the CSV are skipped.
+"""
+
+import argparse
+import datetime
+import os
+import platform
+import sys
+
+from . import paper
+from .devices import XC6VLX240T
+from .fits import fit_plane, plot_plane
+from .results_csv import read_rows
+from .v6_timing import MODEL_NAME
+
+__all__ = ["render", "write_report", "main", "DEFAULT_RULES"]
+
+#: Rules of the paper's controller (7 x 7 membership functions), used when a row has none.
+DEFAULT_RULES = 49
+
+_TABLES = (("tab1", "tsfimm", "oneshot", "Table 1: TS-FIMM-OS"),
+           ("tab2", "tsfimm", "pipeline", "Table 2: TS-FIMM-P"),
+           ("tab3", "fuzzypi", "oneshot", "Table 3: Fuzzy-PI-OS (T = 10)"),
+           ("tab4", "fuzzypi", "pipeline", "Table 4: Fuzzy-PI-P (T = 10)"))
+
+
+def _f(v, fmt="{:g}"):
+    return "" if v is None else fmt.format(v)
+
+
+def _ratio(a, b):
+    return "" if a is None or b in (None, 0) else f"{a / b:.2f}"
+
+
+def _msps_v6(row):
+    return row.get("v6_estimate_mhz")
+
+
+def _machine():
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return f"{cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}"
+
+
+def _tools(rows, col):
+    return sorted({r[col] for r in rows if r.get(col)}) or ["(not run)"]
+
+
+def _provenance(rows):
+    return [
+        "## Where each column comes from",
+        "",
+        "| columns | tool | device | kind |",
+        "|---|---|---|---|",
+        f"| NR, NLUT, NMULT, CARRY4, PNR, PNLUT, PNMULT | {'; '.join(_tools(rows, 'xc6v_tool'))}"
+        f", `synth_xilinx -family xc6v -flatten`, `stat -json` | {XC6VLX240T.name} "
+        f"({XC6VLX240T.ff:,} FF, {XC6VLX240T.lut:,} LUT, {XC6VLX240T.mult} DSP48E1) | "
+        "Yosys technology mapping (not ISE) |",
+        f"| v6 t_s, v6 Rs (ESTIMATE) | `synth.v6_timing` on the same Yosys netlist | "
+        f"Virtex-6 cells, delays of Yosys's Xilinx models | **estimate**: {MODEL_NAME} |",
+        f"| ECP5 Fmax, LUT4, FF, MULT18X18D | {'; '.join(_tools(rows, 'ecp5_tool'))}, "
+        "`synth_ecp5`, `nextpnr-ecp5 --85k --package CABGA381 --router router2 "
+        "--timing-allow-fail` | Lattice LFE5U-85F | post-route measurement; inputs "
+        "registered by the timing wrapper (`synth/wrapper.py`), wrapper FFs excluded |",
+        "| paper columns | `paper_results.csv` (read at run time) | xc6vlx240t-1ff1156, ISE | "
+        "the paper's Tables 1-4 |",
+        "",
+        "NLUT counts LUT1-LUT6, INV (a LUT1 in the vendor tools) and LUT-RAM/SRL; NR counts "
+        "flip-flops of every FD* kind. Registers that Yosys folds into DSP48E1 slices "
+        "(column `dsp_regs`: slices with AREG/BREG/MREG/PREG set) are not FD* cells and are "
+        "not in NR.",
+        "",
+    ]
+
+
+def _paper_tables(rows, prows):
+    out = []
+    for table, design, arch, title in _TABLES:
+        pr = [r for r in prows if r["table"] == table]
+        out += [f"## {title}", "",
+                "| N | T | NR | paper | ours/paper | NLUT | paper | ours/paper | NMULT | paper |"
+                " CARRY4 | v6 t_s ns (est.) | paper t_s | v6 Rs Msps (est.) | paper Rs |"
+                " ours/paper |"
+                " ECP5 Fmax MHz |",
+                "|" + "---|" * 17]
+        for p in pr:
+            r = next((x for x in rows if (x["design"], x["arch"], x["N"], x["T"]) ==
+                      (design, arch, p["N"], p["T"])), {})
+            rs = r.get("v6_estimate_mhz")
+            out.append(
+                f"| {p['N']} | {p['T']} | {_f(r.get('NR'))} | {p['NR']} | "
+                f"{_ratio(r.get('NR'), p['NR'])} | {_f(r.get('NLUT'))} | {p['NLUT']} | "
+                f"{_ratio(r.get('NLUT'), p['NLUT'])} | {_f(r.get('NMULT'))} | {p['NMULT']} | "
+                f"{_f(r.get('CARRY4'))} | {_f(r.get('v6_estimate_ns'))} | {p['ts_ns']:g} | "
+                f"{_f(rs)} | {p['Rs_Msps']:g} | {_ratio(rs, p['Rs_Msps'])} | "
+                f"{_f(r.get('fmax_ecp5_mhz'))} |")
+        missing = sum(1 for p in pr if not any(
+            (x["design"], x["arch"], x["N"], x["T"]) == (design, arch, p["N"], p["T"])
+            and x.get("NLUT") is not None for x in rows))
+        if missing:
+            out.append("")
+            out.append(f"{missing} of {len(pr)} configurations not synthesised yet "
+                       "(empty cells).")
+        out.append("")
+    return out
+
+
+def _explain(rows):
+    out = ["## Why NMULT and NR are what they are", "",
+           "A DSP48E1 multiplies a 25-bit by an 18-bit signed operand. Each rule's product "
+           "o_g x z_g (o_g unsigned N+1 bits, i.e. N+2 bits signed; z_g signed) maps to one "
+           "DSP48E1 while both operands fit those ports and to several slices (with LUT logic "
+           "for the partial products) beyond; products by constants are built from LUTs and "
+           "carry chains. The binary32 divider and the conversions use no multiplier.", "",
+           "| design | arch | N | T | NMULT | NMULT / rules | NR | dsp_regs | latency |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        if r.get("NMULT") is None:
+            continue
+        rules = r.get("rules") or DEFAULT_RULES
+        out.append(f"| {r['design']} | {r['arch']} | {r['N']} | {r['T']} | {r['NMULT']} | "
+                   f"{r['NMULT'] / rules:.2f} | {r['NR']} | {r.get('dsp_regs') or ''} | "
+                   f"{_f(r.get('latency'))} |")
+    out += ["", "NR of a one-shot variant is its output register (vd and out_valid, plus the "
+            "Fuzzy-PI state e(n-1), r(n-1)); a pipelined variant adds the stage registers of "
+            "its latency. The per-N growth of NR is the width growth of those registers.", ""]
+    return out
+
+
+def _fits(rows, prows, outdir, png_prefix):
+    out = ["## Plane fits (paper eqs. 16-19) on our data", "",
+           "z = a + b N + c T by least squares over the TS-FIMM rows. The paper's column is "
+           "the same fit recomputed from paper_results.csv.", "",
+           "| variant | quantity | source | a | b | c | R² | points | PNG |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    for arch in ("oneshot", "pipeline"):
+        ours = [r for r in rows if r["design"] == "tsfimm" and r["arch"] == arch]
+        theirs = [p for p in prows if p["design"] == "tsfimm" and p["arch"] == arch]
+        series = [
+            ("NLUT", "Yosys xc6v", ours, "NLUT"),
+            ("Rs (Msps)", "v6 ESTIMATE", ours, "v6_estimate_mhz"),
+            ("Rs (Msps)", "ECP5 post-route", ours, "fmax_ecp5_mhz"),
+            ("NLUT", "paper", theirs, "NLUT"),
+            ("Rs (Msps)", "paper", theirs, "Rs_Msps"),
+        ]
+        for qty, source, data, col in series:
+            pts = [(d["N"], d["T"], d[col]) for d in data if d.get(col) is not None]
+            fit = fit_plane(*zip(*pts)) if len(pts) >= 3 else None
+            png = ""
+            if fit is not None and source != "paper":
+                name = (f"{png_prefix}_{arch}_{col}.png")
+                plot_plane(os.path.join(outdir, name), *zip(*pts), fit,
+                           title=f"TS-FIMM {arch}: {qty} ({source})", zlabel=qty)
+                png = f"![]({name})"
+            if fit is None:
+                out.append(f"| TS-FIMM {arch} | {qty} | {source} | | | | | {len(pts)} | "
+                           "not enough points for a plane |")
+            else:
+                out.append(f"| TS-FIMM {arch} | {qty} | {source} | {fit['a']:.4g} | "
+                           f"{fit['b']:.4g} | {fit['c']:.4g} | {fit['r2']:.4f} | "
+                           f"{fit['points']} | {png} |")
+    out.append("")
+    return out
+
+
+def _throughput(rows, prows):
+    out = ["## Throughput", "",
+           "Every variant takes one sample per clock (II = 1), so Msps = Fmax and Mflips = "
+           "rules x Msps (paper §7.1). Speed-up = P over OS of the same design, N and T, on "
+           "the same device (v6: estimate; ECP5: post-route; paper: its Tables).", "",
+           "| design | N | T | arch | v6 Msps (est.) | v6 Mflips (est.) | ECP5 Msps | "
+           "ECP5 Mflips | paper Msps | paper Mflips |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
+    speed = []
+    keys = sorted({(r["design"], r["N"], r["T"]) for r in rows},
+                  key=lambda k: ({"tsfimm": 0}.get(k[0], 1), k[1], k[2]))
+    for d, n, t in keys:
+        byarch = {}
+        for arch in ("oneshot", "pipeline"):
+            r = next((x for x in rows if (x["design"], x["arch"], x["N"], x["T"]) ==
+                      (d, arch, n, t)), None)
+            p = paper.paper_row(prows, d, arch, n, t)
+            if r is None:
+                continue
+            rules = r.get("rules") or DEFAULT_RULES
+            v6, ec = r.get("v6_estimate_mhz"), r.get("fmax_ecp5_mhz")
+            pm = p["Rs_Msps"] if p else None
+            byarch[arch] = (v6, ec, pm)
+            out.append(f"| {d} | {n} | {t} | {arch} | {_f(v6)} | "
+                       f"{_f(None if v6 is None else rules * v6, '{:.1f}')} | {_f(ec)} | "
+                       f"{_f(None if ec is None else rules * ec, '{:.1f}')} | {_f(pm)} | "
+                       f"{_f(None if pm is None else rules * pm, '{:.1f}')} |")
+        if len(byarch) == 2:
+            os_, p_ = byarch["oneshot"], byarch["pipeline"]
+            speed.append(f"| {d} | {n} | {t} | {_ratio(p_[0], os_[0])} | "
+                         f"{_ratio(p_[1], os_[1])} | {_ratio(p_[2], os_[2])} |")
+    out += ["", "| design | N | T | P/OS v6 (est.) | P/OS ECP5 | P/OS paper |",
+            "|---|---|---|---|---|---|"] + speed + [""]
+    return out
+
+
+def _power(rows, prows):
+    refs = paper.load_power_references()
+    out = ["## Dynamic-power saving S_d (paper §7.3, recomputed)", "",
+           "S_d = N_g,ref F_ref^3 / (N_g,work F_work^3) with N_g = NLC + NMULT and F_work = "
+           "Rs (II = 1). The reference works' N_g,ref and F_ref are read from the paper's "
+           "dynamic-power table. Our N_g uses NLUT (Yosys xc6v) + NMULT in place of NLC; "
+           "F_work is the v6 ESTIMATE or the ECP5 post-route Fmax; the paper column applies "
+           "the same formula to its own Tables (NLUT + NMULT, Rs). S_d compares different "
+           "devices and processes, as the paper does; it is a rough figure of merit, not a "
+           "power measurement.", "",
+           "| reference | FPGA | N_g,ref | F_ref MHz | variant | N | T | N_g ours | "
+           "S_d (v6 est.) | S_d (ECP5) | N_g paper | S_d (paper numbers) |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for ref in refs:
+        for (design, arch), variant in paper.VARIANTS.items():
+            for n in (8, 16):
+                t = 10
+                r = next((x for x in rows if (x["design"], x["arch"], x["N"], x["T"]) ==
+                          (design, arch, n, t)), None)
+                p = paper.paper_row(prows, design, arch, n, t)
+                num = ref["Ng_ref"] * ref["Fclk_ref_mhz"] ** 3
+
+                def sd(ng, f):
+                    return "" if ng is None or not f else f"{num / (ng * f ** 3):.3g}"
+                ng = None if r is None or r.get("NLUT") is None else r["NLUT"] + r["NMULT"]
+                png = None if p is None else p["NLUT"] + p["NMULT"]
+                out.append(f"| {ref['ref']} | {ref['fpga']} | {ref['Ng_ref']:g} | "
+                           f"{ref['Fclk_ref_mhz']:g} | {variant} | {n} | {t} | {_f(ng)} | "
+                           f"{sd(ng, r and r.get('v6_estimate_mhz'))} | "
+                           f"{sd(ng, r and r.get('fmax_ecp5_mhz'))} | {_f(png)} | "
+                           f"{sd(png, p and p['Rs_Msps'])} |")
+    out.append("")
+    return out
+
+
+def render(rows, prows, *, outdir, png_prefix="synth_plane", csv_name="synth.csv"):
+    """Markdown text of the report (PNGs are written into ``outdir``)."""
+    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    lines = ["# Synthesis results beside the paper's Tables 1-4", "",
+             f"Generated by `python -m synth.report` on {now}; machine: {_machine()}.",
+             f"{len(rows)} configurations in {csv_name}.", "",
+             "**The Virtex-6 timing columns are ESTIMATES** from a static timing analysis of "
+             "the Yosys netlist with an assumed delay model; no Virtex-6 place-and-route ran. "
+             "The only measured timing is the ECP5 post-route Fmax.", ""]
+    lines += _provenance(rows)
+    lines += _paper_tables(rows, prows)
+    lines += _explain(rows)
+    lines += _fits(rows, prows, outdir, png_prefix)
+    lines += _throughput(rows, prows)
+    lines += _power(rows, prows)
+    return "\n".join(lines) + "\n"
+
+
+def write_report(*, csv_path, md_path, paper_csv=None):
+    """Rebuild ``md_path`` (and the PNGs beside it) from ``csv_path``; no synthesis."""
+    rows = read_rows(csv_path)
+    prows = paper.load_results(paper_csv)
+    outdir = os.path.dirname(os.path.abspath(md_path))
+    os.makedirs(outdir, exist_ok=True)
+    text = render(rows, prows, outdir=outdir, csv_name=os.path.basename(csv_path))
+    with open(md_path, "w") as f:
+        f.write(text)
+    return text
+
+
+def _configs(spec, prows):
+    if spec == "paper":
+        return paper.paper_sweep_configs(prows)
+    out = []
+    for item in spec.split(","):
+        d, a, n, t = item.split(":")
+        out.append((d, a, int(n), int(t)))
+    return out
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python -m synth.report", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--csv", default="reports/synth.csv")
+    p.add_argument("--md", default="reports/synth.md")
+    p.add_argument("--sweep", action="store_true", help="run the missing configurations first")
+    p.add_argument("--configs", default="paper",
+                   help="'paper' (Tables 1-4) or design:arch:N:T,... (default paper)")
+    p.add_argument("--targets", default="xc6v,ecp5", help="comma list of xc6v, ecp5")
+    p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--timeout", type=float, default=3600.0, help="limit per tool run (s)")
+    p.add_argument("--force", action="store_true", help="re-run configurations already in the CSV")
+    p.add_argument("--dry-run", action="store_true", help="list the runs and stop")
+    a = p.parse_args(argv)
+    prows = paper.load_results()
+    if a.sweep or a.dry_run:
+        from .sweep import plan, run_sweep
+        targets = tuple(x for x in a.targets.split(",") if x)
+        bad = [x for x in targets if x not in ("xc6v", "ecp5")]
+        if bad:
+            p.error(f"--targets must be xc6v and/or ecp5, not {bad}")
+        tasks = plan(_configs(a.configs, prows), targets=targets, rows=read_rows(a.csv),
+                     force=a.force)
+        if a.dry_run:
+            for k in tasks:
+                print(k)
+            print(f"{len(tasks)} runs")
+            return 0
+        failures = run_sweep(tasks, csv_path=a.csv, jobs=a.jobs, timeout_s=a.timeout,
+                             log=lambda s: print(s, flush=True))
+        for task, err in failures:
+            print(f"failed: {task}: {err}", file=sys.stderr)
+    write_report(csv_path=a.csv, md_path=a.md)
+    print(f"wrote {a.md}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,109 @@
+"""``reports/synth.csv``: one row per configuration, merged from xc6v and ECP5 runs."""
+
+import csv
+import os
+
+__all__ = ["COLUMNS", "KEY", "row_from_result", "merge", "read_rows", "write_rows"]
+
+KEY = ("design", "arch", "N", "T")
+
+#: Columns in order. Empty cells mean "not run".
+COLUMNS = [
+    "design", "arch", "N", "T", "rules", "latency",
+    # Yosys synth_xilinx -family xc6v (Virtex-6 xc6vlx240t): area
+    "NR", "NLUT", "NMULT", "CARRY4", "PNR", "PNLUT", "PNMULT", "dsp_regs",
+    # Virtex-6 timing ESTIMATE (synth.v6_timing)
+    "v6_estimate_ns", "v6_estimate_mhz", "v6_route_ps",
+    "xc6v_wall_s", "xc6v_tool",
+    # Yosys synth_ecp5 + nextpnr-ecp5 on LFE5U-85F: post-route
+    "fmax_ecp5_mhz", "ecp5_lut4", "ecp5_ff", "ecp5_ccu2c", "ecp5_mult18", "ecp5_wrapper",
+    "ecp5_router", "ecp5_seed", "ecp5_wall_s", "ecp5_tool",
+]
+
+_INT_COLS = {"N", "T", "rules", "latency", "NR", "NLUT", "NMULT", "CARRY4", "ecp5_lut4",
+             "ecp5_ff", "ecp5_ccu2c", "ecp5_mult18", "ecp5_seed"}
+_FLOAT_COLS = {"PNR", "PNLUT", "PNMULT", "v6_estimate_ns", "v6_estimate_mhz", "v6_route_ps",
+               "xc6v_wall_s", "fmax_ecp5_mhz", "ecp5_wall_s"}
+
+
+def row_from_result(result, *, rules=None):
+    """CSV cells from one ``python -m synth --json`` result."""
+    row = {k: result[k] for k in KEY}
+    if result.get("latency") is not None:
+        row["latency"] = result["latency"]
+    if rules is not None:
+        row["rules"] = rules
+    if result["target"] == "xc6v":
+        row.update({k: result[k] for k in ("NR", "NLUT", "NMULT", "CARRY4")})
+        row.update({k: round(result[k], 4) for k in ("PNR", "PNLUT", "PNMULT")})
+        d = result.get("dsp_registers", {})
+        row["dsp_regs"] = " ".join(f"{k}={d[k]}" for k in ("AREG", "BREG", "MREG", "PREG")
+                                   if k in d)
+        if "v6_estimate" in result:
+            row["v6_estimate_ns"] = result["v6_estimate_ns"]
+            row["v6_estimate_mhz"] = result["v6_estimate_mhz"]
+            row["v6_route_ps"] = result["v6_estimate"]["route_ps_per_net"]
+        row["xc6v_wall_s"] = result["yosys_wall_s"]
+        row["xc6v_tool"] = result["tool"]
+    else:
+        row.update({"fmax_ecp5_mhz": result["fmax_mhz"], "ecp5_lut4": result["lut4"],
+                    "ecp5_ff": result["ff"], "ecp5_ccu2c": result["ccu2c"],
+                    "ecp5_mult18": result["mult18"], "ecp5_wrapper": result["wrapper"],
+                    "ecp5_router": result["router"], "ecp5_seed": result["seed"],
+                    "ecp5_wall_s": round(result["yosys_wall_s"] + result["nextpnr_wall_s"], 1),
+                    "ecp5_tool": result["tool"]})
+    return row
+
+
+def _key(row):
+    return tuple(str(row[k]) for k in KEY)
+
+
+def merge(rows, new):
+    """Merge ``new`` into ``rows`` (same configuration: the new cells win); returns a new list."""
+    out = [dict(r) for r in rows]
+    for r in out:
+        if _key(r) == _key(new):
+            r.update({k: v for k, v in new.items() if v not in (None, "")})
+            return out
+    out.append(dict(new))
+    return out
+
+
+def _convert(row):
+    out = {}
+    for k, v in row.items():
+        if v in (None, ""):
+            out[k] = None
+        elif k in _INT_COLS:
+            out[k] = int(float(v))
+        elif k in _FLOAT_COLS:
+            out[k] = float(v)
+        else:
+            out[k] = v
+    return out
+
+
+def read_rows(path):
+    """Rows of the CSV with numbers converted (missing cells are None); [] if no file."""
+    if not os.path.exists(path):
+        return []
+    with open(path, newline="") as f:
+        return [_convert(r) for r in csv.DictReader(f)]
+
+
+def _order(row):
+    return ({"tsfimm": 0, "fuzzypi": 1}.get(row["design"], 2),
+            {"oneshot": 0, "pipeline": 1}.get(row["arch"], 2), int(row["N"]), int(row["T"]))
+
+
+def write_rows(path, rows):
+    """Write rows sorted by design, arch, N, T (atomically: temp file then rename)."""
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    tmp = path + ".tmp"
+    with open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore", lineterminator="\n")
+        w.writeheader()
+        for r in sorted(rows, key=_order):
+            w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in COLUMNS})
+    os.replace(tmp, path)

@@ -1,0 +1,114 @@
+"""Parallel sweep of ``python -m synth`` runs, resumable, appending to ``reports/synth.csv``."""
+
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor, as_completed
+
+from .results_csv import merge, read_rows, row_from_result, write_rows
+
+__all__ = ["Task", "ECP5_N", "ECP5_T", "plan", "run_sweep"]
+
+#: Configurations routed on ECP5 (issue: every variant at N in {8, 16}, T = 10).
+ECP5_N = (8, 16)
+ECP5_T = 10
+
+_DONE_COLUMN = {"xc6v": "NLUT", "ecp5": "fmax_ecp5_mhz"}
+
+
+class Task(tuple):
+    """(design, arch, N, T, target)."""
+
+    __slots__ = ()
+
+    def __new__(cls, design, arch, n, t, target):
+        return super().__new__(cls, (design, arch, n, t, target))
+
+    def __str__(self):
+        d, a, n, t, tgt = self
+        return f"{d} {a} N={n} T={t} {tgt}"
+
+
+def plan(configs, *, targets=("xc6v", "ecp5"), ecp5_n=ECP5_N, ecp5_t=ECP5_T, rows=(),
+         force=False):
+    """Tasks still to run: xc6v for every config, ecp5 for N in ``ecp5_n`` at T = ``ecp5_t``.
+
+    A task whose result column is already filled in ``rows`` is skipped (resume) unless ``force``.
+    """
+    done = set()
+    for r in rows:
+        for tgt, col in _DONE_COLUMN.items():
+            if r.get(col) not in (None, ""):
+                done.add((r["design"], r["arch"], int(r["N"]), int(r["T"]), tgt))
+    tasks = []
+    for d, a, n, t in configs:
+        for tgt in targets:
+            if tgt == "ecp5" and not (n in ecp5_n and t == ecp5_t):
+                continue
+            task = Task(d, a, n, t, tgt)
+            if force or tuple(task) not in done:
+                tasks.append(task)
+    # long runs first so that the two workers finish together
+    return sorted(tasks, key=lambda k: (k[4] != "ecp5", k[1] != "pipeline", -k[2]))
+
+
+def _run(task, *, timeout_s, workroot, extra):
+    d, a, n, t, tgt = task
+    workdir = os.path.join(workroot, f"{d}_{a}_n{n}_t{t}_{tgt}")
+    argv = [sys.executable, "-m", "synth", "--target", tgt, "--design", d, "--arch", a,
+            "--n", str(n), "--t", str(t), "--json", "--workdir", workdir,
+            "--timeout", str(timeout_s)] + list(extra)
+    # both tool runs of a task are each limited; the task as a whole gets twice that plus slack
+    proc = subprocess.run(argv, capture_output=True, text=True, timeout=2 * timeout_s + 600)
+    if proc.returncode != 0:
+        raise RuntimeError(proc.stderr.strip().splitlines()[-1] if proc.stderr.strip()
+                           else f"exit status {proc.returncode}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def run_sweep(tasks, *, csv_path, jobs=2, timeout_s=3600.0, workroot=None, extra=(),
+              log=print):
+    """Run ``tasks`` on ``jobs`` workers; merge each result into ``csv_path`` as it arrives.
+
+    Returns
+    -------
+    list of (Task, str)
+        Failed tasks with their error.
+    """
+    if jobs < 1:
+        raise ValueError(f"jobs must be >= 1, not {jobs!r}")
+    import tempfile
+    workroot = workroot or os.environ.get("SYNTH_WORKDIR") or os.path.join(
+        tempfile.gettempdir(), "synth_runs")
+    lock = threading.Lock()
+    failures = []
+    t0 = time.monotonic()
+    total = len(tasks)
+    log(f"sweep: {total} runs on {jobs} workers, limit {timeout_s:.0f} s per tool run")
+    done = 0
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        futs = {pool.submit(_run, k, timeout_s=timeout_s, workroot=workroot, extra=extra): k
+                for k in tasks}
+        for fut in as_completed(futs):
+            task = futs[fut]
+            with lock:
+                done += 1
+                elapsed = time.monotonic() - t0
+                eta = elapsed / done * (total - done)
+                try:
+                    result = fut.result()
+                except Exception as exc:  # report and carry on with the other runs
+                    failures.append((task, str(exc)))
+                    log(f"[{done}/{total}] {task}: FAILED: {exc}")
+                    continue
+                rules = result.get("rules")
+                rows = merge(read_rows(csv_path), row_from_result(result, rules=rules))
+                write_rows(csv_path, rows)
+                key = ("NLUT", "v6_estimate_mhz") if task[4] == "xc6v" else ("fmax_mhz", "lut4")
+                log(f"[{done}/{total}] {task}: " + ", ".join(f"{k}={result.get(k)}" for k in key)
+                    + f", {result['wall_s']} s; elapsed {elapsed / 60:.1f} min, "
+                      f"ETA {eta / 60:.1f} min")
+    return failures

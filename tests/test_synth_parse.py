@@ -1,0 +1,70 @@
+"""Parsing of Yosys and nextpnr reports into the paper's metrics."""
+
+import pytest
+
+from synth.devices import XC6VLX240T
+from synth.ecp5 import parse_report
+from synth.ecp5 import parse_stat as parse_ecp5_stat
+from synth.xc6v import dsp_registers, parse_stat
+
+
+def _stat(cells):
+    return {"design": {"num_cells_by_type": cells}}
+
+
+def test_xc6v_counts_every_ff_kind_lut_kind_and_dsp():
+    stat = _stat({"FDRE": 10, "FDSE": 2, "FDCE": 3, "FDPE": 1, "LUT1": 1, "LUT2": 5, "LUT6": 7,
+                  "INV": 4, "SRLC32E": 2, "RAM64M": 1, "DSP48E1": 49, "CARRY4": 30,
+                  "MUXF7": 6, "IBUF": 20, "OBUF": 9, "BUFG": 1})
+    r = parse_stat(stat)
+    assert r["NR"] == 16
+    assert r["NLUT"] == 1 + 5 + 7 + 4 + 2 + 1
+    assert r["LUTRAM"] == 3
+    assert r["NMULT"] == 49
+    assert r["CARRY4"] == 30
+    assert r["PNR"] == pytest.approx(100 * 16 / 301440)
+    assert r["PNLUT"] == pytest.approx(100 * 20 / 150720)
+    assert r["PNMULT"] == pytest.approx(100 * 49 / 768)
+
+
+def test_xc6v_device_is_the_papers():
+    assert (XC6VLX240T.ff, XC6VLX240T.lut, XC6VLX240T.mult) == (301440, 150720, 768)
+
+
+def test_xc6v_rejects_other_json():
+    with pytest.raises(ValueError, match="stat -json"):
+        parse_stat({"modules": {}})
+
+
+def test_dsp_register_count():
+    one = "00000000000000000000000000000001"
+    zero = "0" * 32
+    netlist = {"modules": {"top": {"cells": {
+        "a": {"type": "DSP48E1", "parameters": {"AREG": one, "BREG": zero, "MREG": zero,
+                                                 "PREG": one, "CREG": zero,
+                                                 "USE_MULT": "MULTIPLY"}},
+        "b": {"type": "DSP48E1", "parameters": {"AREG": zero, "BREG": zero, "MREG": one,
+                                                 "PREG": zero, "CREG": zero,
+                                                 "USE_MULT": "MULTIPLY"}},
+        "c": {"type": "FDRE", "parameters": {}}}}}}
+    assert dsp_registers(netlist) == {"AREG": 1, "BREG": 0, "CREG": 0, "MREG": 1, "PREG": 1,
+                                      "MULTIPLY": 2}
+
+
+def test_ecp5_stat_and_report():
+    s = parse_ecp5_stat(_stat({"LUT4": 100, "TRELLIS_FF": 40, "CCU2C": 12, "MULT18X18D": 3}))
+    assert (s["lut4"], s["ff"], s["ccu2c"], s["mult18"]) == (100, 40, 12, 3)
+    report = {"fmax": {"$glbnet$clk$TRELLIS_IO_IN": {"achieved": 6.61812, "constraint": 25.0}},
+              "utilization": {"TRELLIS_COMB": {"used": 5, "available": 83640},
+                              "DCU": {"used": 0, "available": 4}}}
+    r = parse_report(report)
+    assert r["fmax_mhz"] == pytest.approx(6.618)
+    assert r["constraint_mhz"] == 25.0
+    assert r["utilization"] == {"TRELLIS_COMB": [5, 83640]}
+
+
+def test_ecp5_report_without_the_clock_is_an_error():
+    report = {"fmax": {"a": {"achieved": 1, "constraint": 1}, "b": {"achieved": 2,
+                                                                     "constraint": 1}}}
+    with pytest.raises(ValueError, match="clk"):
+        parse_report(report)

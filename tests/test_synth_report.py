@@ -1,0 +1,120 @@
+"""Report built from a CSV (no synthesis): paper comparison, plane fits, throughput, S_d."""
+
+import csv
+import os
+import re
+
+import pytest
+
+from synth import paper
+from synth.fits import fit_plane
+from synth.report import write_report
+from synth.results_csv import COLUMNS, merge, read_rows, write_rows
+
+PAPER_CSV = os.path.join(paper.PAPER_DIR, "paper_results.csv")
+
+
+def _paper_rows():
+    with open(PAPER_CSV, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_plane_fit_recovers_an_exact_plane():
+    n = [8, 8, 12, 12, 16, 16]
+    t = [4, 10, 4, 10, 4, 10]
+    z = [1000 + 500 * a - 3 * b for a, b in zip(n, t)]
+    fit = fit_plane(n, t, z)
+    assert fit["a"] == pytest.approx(1000)
+    assert fit["b"] == pytest.approx(500)
+    assert fit["c"] == pytest.approx(-3)
+    assert fit["r2"] == pytest.approx(1.0)
+
+
+def test_plane_fit_r2_below_one_with_noise():
+    fit = fit_plane([8, 8, 12, 12], [4, 10, 4, 10], [10, 12, 15, 11])
+    assert 0 <= fit["r2"] < 1
+
+
+def test_plane_fit_needs_a_plane():
+    assert fit_plane([8, 10], [4, 4], [1, 2]) is None
+    assert fit_plane([8, 10, 12], [10, 10, 10], [1, 2, 3]) is None   # collinear
+
+
+def test_csv_merge_and_order(tmp_path):
+    path = str(tmp_path / "s.csv")
+    rows = merge([], {"design": "tsfimm", "arch": "pipeline", "N": 8, "T": 4, "NLUT": 5})
+    rows = merge(rows, {"design": "tsfimm", "arch": "oneshot", "N": 8, "T": 4, "NLUT": 7})
+    rows = merge(rows, {"design": "tsfimm", "arch": "pipeline", "N": 8, "T": 4,
+                        "fmax_ecp5_mhz": 3.5})
+    write_rows(path, rows)
+    back = read_rows(path)
+    assert [r["arch"] for r in back] == ["oneshot", "pipeline"]
+    assert back[1]["NLUT"] == 5 and back[1]["fmax_ecp5_mhz"] == 3.5
+    with open(path) as f:
+        assert f.readline().strip().split(",") == COLUMNS
+
+
+def _fake_csv(path):
+    rows = []
+    for arch, base in (("oneshot", 2000), ("pipeline", 1500)):
+        for n in (8, 10, 12):
+            for t in (4, 10):
+                rows.append({"design": "tsfimm", "arch": arch, "N": n, "T": t, "rules": 49,
+                             "NR": 10 * n, "NLUT": base + 400 * n + 2 * t, "NMULT": 49,
+                             "CARRY4": 100, "v6_estimate_ns": 100.0 / (1 + (arch == "pipeline")),
+                             "v6_estimate_mhz": 10.0 * (1 + (arch == "pipeline")),
+                             "xc6v_tool": "Yosys test"})
+    rows.append({"design": "fuzzypi", "arch": "oneshot", "N": 16, "T": 10, "NR": 50,
+                 "NLUT": 9000, "NMULT": 49, "v6_estimate_mhz": 8.0, "fmax_ecp5_mhz": 4.0,
+                 "ecp5_tool": "nextpnr test"})
+    write_rows(path, rows)
+
+
+def test_report_from_csv(tmp_path):
+    csv_path = str(tmp_path / "synth.csv")
+    md_path = str(tmp_path / "synth.md")
+    _fake_csv(csv_path)
+    text = write_report(csv_path=csv_path, md_path=md_path)
+    assert open(md_path).read() == text
+    assert "ESTIMATE" in text and "Yosys test" in text and "nextpnr test" in text
+
+    # Table 1 row N=8, T=4 beside the paper's row, with the ratio
+    p = next(r for r in _paper_rows() if r["variant"] == "TS-FIMM-OS" and r["N"] == "8"
+             and r["T"] == "4")
+    ours = 2000 + 400 * 8 + 2 * 4
+    row = next(ln for ln in text.splitlines() if ln.startswith("| 8 | 4 | 80 |"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[3] == p["NR"] and cells[6] == p["NLUT"]
+    assert float(cells[7]) == pytest.approx(ours / int(p["NLUT"]), abs=0.005)
+
+    # our NLUT plane fit is exact: a=2000, b=400, c=2 with R^2 = 1
+    fit_line = next(ln for ln in text.splitlines()
+                    if "TS-FIMM oneshot | NLUT | Yosys xc6v" in ln)
+    a, b, c, r2 = (float(x) for x in fit_line.split("|")[4:8])
+    assert (a, b, c, r2) == (pytest.approx(2000), pytest.approx(400), pytest.approx(2),
+                             pytest.approx(1.0))
+    assert os.path.exists(tmp_path / "synth_plane_oneshot_NLUT.png")
+
+    # P over OS speed-up on the estimate is 2 in the fake data
+    assert re.search(r"\| tsfimm \| 8 \| 4 \| 2\.00 \|", text)
+
+    # S_d for the first reference, Fuzzy-PI-OS N=16 T=10, ECP5 column, recomputed here
+    ref = paper.load_power_references()[0]
+    sd = ref["Ng_ref"] * ref["Fclk_ref_mhz"] ** 3 / ((9000 + 49) * 4.0 ** 3)
+    line = next(ln for ln in text.splitlines()
+                if ln.startswith(f"| {ref['ref']} |") and "| Fuzzy-PI-OS | 16 | 10 |" in ln)
+    assert float(line.split("|")[10]) == pytest.approx(sd, rel=1e-2)
+
+
+def test_power_references_come_from_the_paper_text():
+    with open(os.path.join(paper.PAPER_DIR, "ts_fuzzy_pi_fpga.tex")) as f:
+        tex = f.read()
+    refs = paper.load_power_references()
+    assert len(refs) >= 3
+    for r in refs:
+        assert f"{r['Ng_ref']:g}" in tex and f"{r['Fclk_ref_mhz']:g}" in tex
+
+
+def test_paper_sweep_is_every_row_of_the_csv():
+    configs = paper.paper_sweep_configs(paper.load_results())
+    assert len(configs) == len(_paper_rows())
