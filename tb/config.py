@@ -1,0 +1,100 @@
+"""Configuration of a cocotb bench, read from the ``TB_*`` environment variables.
+
+The pytest launchers (:mod:`tb.launch`) set these variables; a cocotb module reads them with
+:meth:`BenchConfig.from_env`:
+
+=================  ==========================================================================
+``TB_META``        path of the generator's meta JSON (latency, ports, parameters)
+``TB_DESIGN``      design name (``tsfimm``, ``fp2f``, ...)
+``TB_ARCH``        ``oneshot`` or ``pipeline`` (empty for the binary32 units)
+``TB_N``, ``TB_T`` resolutions N and T
+``TB_SPEC``        TOML spec file; empty for the paper's controller
+``TB_SEED``        seed of every random stimulus (printed in the log)
+``TB_RANDOM``      random samples of the long one-per-clock stream
+``TB_SHORT``       samples of each shorter stream (valid gaps, resets, unit tests)
+``TB_SUMMARY``     JSON-lines file where each checked stream appends its counts
+=================  ==========================================================================
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+from pathlib import Path
+
+__all__ = ["BenchConfig"]
+
+
+def _int_env(name: str, default: int | None) -> int | None:
+    raw = os.environ.get(name, "").strip()
+    if not raw:
+        return default
+    try:
+        return int(raw, 0)
+    except ValueError:
+        raise ValueError(f"{name} must be an integer, not {raw!r}") from None
+
+
+@dataclasses.dataclass(frozen=True)
+class BenchConfig:
+    """What one simulator run tests.
+
+    Attributes
+    ----------
+    meta : dict
+        The generator's meta data of the top under test.
+    design, arch : str
+    n, t : int or None
+    spec_path : str
+        TOML spec file, or ``""`` for the paper's controller.
+    seed : int
+    random_samples, short_samples : int
+    """
+
+    meta: dict
+    design: str
+    arch: str
+    n: int | None
+    t: int | None
+    spec_path: str
+    seed: int
+    random_samples: int
+    short_samples: int
+
+    @classmethod
+    def from_env(cls) -> "BenchConfig":
+        meta_path = os.environ.get("TB_META", "")
+        if not meta_path:
+            raise RuntimeError("TB_META is not set: run the bench through its pytest launcher")
+        meta = json.loads(Path(meta_path).read_text())
+        return cls(meta=meta, design=os.environ.get("TB_DESIGN", ""),
+                   arch=os.environ.get("TB_ARCH", ""), n=_int_env("TB_N", None),
+                   t=_int_env("TB_T", None), spec_path=os.environ.get("TB_SPEC", ""),
+                   seed=_int_env("TB_SEED", 1), random_samples=_int_env("TB_RANDOM", 2000),
+                   short_samples=_int_env("TB_SHORT", 1000))
+
+    @property
+    def latency(self) -> int:
+        """Latency stated by the generator (never hard-coded in a bench)."""
+        return int(self.meta["latency"])
+
+    def spec(self):
+        """The controller spec: the TOML file when given, else the paper's, at N and T."""
+        from golden.spec import load_spec, paper_controller
+
+        if self.spec_path:
+            return load_spec(self.spec_path, n=self.n, t=self.t)
+        return paper_controller(n=self.n, t=self.t)
+
+    def plan(self):
+        """The width plan of :meth:`spec` (``golden.plan.make_plan``)."""
+        from golden.plan import make_plan
+
+        return make_plan(self.spec())
+
+    def rng(self, salt: int = 0):
+        """A numpy generator seeded from ``TB_SEED`` and a per-test ``salt``."""
+        import numpy as np
+
+        return np.random.default_rng([self.seed, salt])

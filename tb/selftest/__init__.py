@@ -1,0 +1,1 @@
+"""Self-test of the testbench harness on a small registered adder."""
