@@ -1,0 +1,908 @@
+"""The 3-DOF Phantom Omni-class arm driven by the closed-loop validation (SPEC §6, paper §6.2).
+
+The model is the PHANToM 1.5 of Cavusoglu & Feygin (UC Berkeley, 2001), scaled to the
+Omni. Joint 1 turns the arm about the vertical axis, joint 2 lifts the upper arm, joint 3 the
+forearm (through the parallelogram link "df")::
+
+    M(θ) θ̈ + C(θ, θ̇) θ̇ + g(θ) + f(θ̇) = τ
+
+Which lengths enter the lumped parameters
+------------------------------------------
+The formulas of p1..p9 are evaluated with the **Omni** values throughout: ``l1 = l2 = 0.135``,
+``l3 = 0.025``, ``l5 = -0.0368·s`` and ``l6 = 0.0527·s`` with ``s = 0.135 / 0.215`` (the
+ratio of the two upper-arm lengths), masses ``× 0.25``, inertias ``× 0.25·s²`` (mass scale
+times length scale squared). The PHANToM 1.5 lengths (0.215, 0.170, 0.0325, −0.0368, 0.0527)
+are only the source of ``l5`` and ``l6``; ``l1``, ``l2`` and ``l3`` are replaced by the Omni's
+own lengths, not scaled. ``l5`` (negative: behind the shoulder) and ``l6`` are the offsets of the
+centres of mass of the bodies "be" and "df" from their joint axes, so the counterweights of
+those bodies appear with them in ``p8`` and ``p9``.
+
+Integration
+-----------
+Semi-implicit (symplectic) Euler with step ``ts``, the torque held over the step, radians::
+
+    θ̈ = M(θ)⁻¹ (τ − C(θ, θ̇) θ̇ − g(θ) − f(θ̇))
+    θ̇ ← θ̇ + ts·θ̈
+    θ ← θ + ts·θ̇
+
+starting at rest at θ = 0. Because ``M12 = M13 = 0`` the mass matrix is block diagonal (the
+scalar ``M11`` and a 2 × 2 block), so it is inverted in closed form.
+
+Two implementations of the same equations live here: readable reference functions written
+term by term from the SPEC (:func:`mass_matrix`, :func:`coriolis_matrix`, ...), and the fast
+batched integrator :class:`OmniArm`, which evaluates every product of sines and cosines
+through the product-to-sum identities and so needs a handful of numpy calls per step. The
+unit tests check one against the other.
+
+Every operation of :class:`OmniArm` is elementwise over the batch, so an arm in a batch of any
+size follows exactly (bit for bit) the trajectory it follows alone; a closed loop that drives
+several controller resolutions in one batch therefore matches one that drives them one by one.
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+from dataclasses import dataclass, fields, replace
+from typing import NamedTuple
+
+import numpy as np
+
+__all__ = [
+    "GRAVITY",
+    "SAMPLE_PERIOD",
+    "OMNI_LENGTH_SCALE",
+    "ArmParameters",
+    "PHANTOM_1_5",
+    "OMNI",
+    "omni_parameters",
+    "LumpedParameters",
+    "lumped_parameters",
+    "mass_matrix",
+    "coriolis_matrix",
+    "gravity_torque",
+    "friction_torque",
+    "forward_dynamics",
+    "potential_energy",
+    "kinetic_energy",
+    "sensor_degrees",
+    "OmniArm",
+]
+
+#: Acceleration of gravity of the model (m/s²).
+GRAVITY = 9.81
+#: Plant integration step and controller sample period t_s (s).
+SAMPLE_PERIOD = 1e-5
+#: Length scale from the PHANToM 1.5 to the Omni, s = 0.135 / 0.215.
+OMNI_LENGTH_SCALE = 0.135 / 0.215
+
+# Viscous and smoothed-Coulomb friction of every joint: f = b·θ̇ + fc·tanh(k·θ̇).
+_FRICTION_VISCOUS = 5e-4
+_FRICTION_COULOMB = 0.01
+_FRICTION_SHARPNESS = 10.0
+
+_MASSES = ("ma", "mc", "mbe", "mdf")
+_INERTIAS = ("Iaxx", "Iayy", "Iazz", "Icxx", "Icyy", "Iczz", "Ibexx", "Ibeyy", "Ibezz",
+             "Idfxx", "Idfyy", "Idfzz", "Ibaseyy")
+_POSITIVE_LENGTHS = ("l1", "l2")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ArmParameters:
+    """Physical parameters of the Cavusoglu–Feygin three-joint arm (SI units).
+
+    Bodies: "a" the forearm, "c" the link from the elbow to joint 3, "be" the upper arm with
+    its counterweight, "df" the parallelogram link driving joint 3, "base" the turret.
+
+    Attributes
+    ----------
+    ma, mc, mbe, mdf : float
+        Masses (kg), positive.
+    Iaxx, Iayy, Iazz, Icxx, Icyy, Iczz, Ibexx, Ibeyy, Ibezz, Idfxx, Idfyy, Idfzz, Ibaseyy : float
+        Principal moments of inertia about the bodies' centres of mass (kg·m²), non-negative.
+    l1, l2 : float
+        Upper-arm and forearm lengths (m), positive.
+    l3 : float
+        Length of link c (m), non-negative.
+    l5, l6 : float
+        Centre-of-mass offsets of bodies be and df along their links (m), any sign.
+    """
+
+    ma: float
+    mc: float
+    mbe: float
+    mdf: float
+    Iaxx: float
+    Iayy: float
+    Iazz: float
+    Icxx: float
+    Icyy: float
+    Iczz: float
+    Ibexx: float
+    Ibeyy: float
+    Ibezz: float
+    Idfxx: float
+    Idfyy: float
+    Idfzz: float
+    Ibaseyy: float
+    l1: float
+    l2: float
+    l3: float
+    l5: float
+    l6: float
+
+    def __post_init__(self):
+        for field in fields(self):
+            value = getattr(self, field.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise TypeError(f"{field.name} must be a real number, not {value!r}")
+            if not math.isfinite(value):
+                raise ValueError(f"{field.name} must be finite, not {value!r}")
+            object.__setattr__(self, field.name, float(value))
+        for name in _MASSES + _POSITIVE_LENGTHS:
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"{name} must be > 0, not {getattr(self, name)!r}")
+        for name in _INERTIAS + ("l3",):
+            if getattr(self, name) < 0.0:
+                raise ValueError(f"{name} must be >= 0, not {getattr(self, name)!r}")
+
+
+#: The PHANToM 1.5 of Cavusoglu & Feygin, as listed in SPEC §6 (before scaling).
+PHANTOM_1_5 = ArmParameters(
+    ma=0.0202, mc=0.0249, mbe=0.2359, mdf=0.1906,
+    Iaxx=0.4864e-4, Iayy=0.001843e-4, Iazz=0.4864e-4,
+    Icxx=0.959e-4, Icyy=0.959e-4, Iczz=0.0051e-4,
+    Ibexx=11.09e-4, Ibeyy=10.06e-4, Ibezz=0.591e-4,
+    Idfxx=7.11e-4, Idfyy=0.629e-4, Idfzz=6.246e-4,
+    Ibaseyy=11.87e-4,
+    l1=0.215, l2=0.170, l3=0.0325, l5=-0.0368, l6=0.0527,
+)
+
+
+def omni_parameters(source: ArmParameters = PHANTOM_1_5, *, l1: float = 0.135,
+                    l2: float = 0.135, l3: float = 0.025, mass_scale: float = 0.25,
+                    length_scale: float = OMNI_LENGTH_SCALE) -> ArmParameters:
+    """Scale a PHANToM 1.5 model to the Omni (SPEC §6).
+
+    Masses are multiplied by ``mass_scale``, inertias by ``mass_scale·length_scale²``,
+    the centre-of-mass offsets ``l5`` and ``l6`` by ``length_scale``; ``l1``, ``l2`` and
+    ``l3`` are replaced by the given Omni lengths.
+
+    Parameters
+    ----------
+    source : ArmParameters
+        The model to scale (default: :data:`PHANTOM_1_5`).
+    l1, l2, l3 : float
+        Omni link lengths (m).
+    mass_scale : float
+        Mass ratio, > 0.
+    length_scale : float
+        Length ratio for the centre-of-mass offsets and the inertias, > 0.
+
+    Returns
+    -------
+    ArmParameters
+    """
+    if not isinstance(source, ArmParameters):
+        raise TypeError(f"source must be an ArmParameters, not {source!r}")
+    for name, value in (("mass_scale", mass_scale), ("length_scale", length_scale)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise TypeError(f"{name} must be a real number, not {value!r}")
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"{name} must be finite and > 0, not {value!r}")
+    inertia_scale = mass_scale * length_scale ** 2
+    changes = {name: getattr(source, name) * mass_scale for name in _MASSES}
+    changes.update({name: getattr(source, name) * inertia_scale for name in _INERTIAS})
+    changes.update(l1=l1, l2=l2, l3=l3,
+                   l5=source.l5 * length_scale, l6=source.l6 * length_scale)
+    return replace(source, **changes)
+
+
+#: The Omni-class arm of SPEC §6.
+OMNI = omni_parameters()
+
+
+class LumpedParameters(NamedTuple):
+    """The lumped parameters p1..p9 of the dynamic model (kg·m², and N·m for p8, p9)."""
+
+    p1: float
+    p2: float
+    p3: float
+    p4: float
+    p5: float
+    p6: float
+    p7: float
+    p8: float
+    p9: float
+
+
+def lumped_parameters(params: ArmParameters = OMNI, *,
+                      gravity: float = GRAVITY) -> LumpedParameters:
+    """Lumped parameters p1..p9 of SPEC §6 from the physical parameters.
+
+    Parameters
+    ----------
+    params : ArmParameters
+        Physical parameters (default: the Omni of SPEC §6).
+    gravity : float
+        Acceleration of gravity (m/s²), >= 0 (0 switches gravity off).
+
+    Returns
+    -------
+    LumpedParameters
+    """
+    if not isinstance(params, ArmParameters):
+        raise TypeError(f"params must be an ArmParameters, not {params!r}")
+    if isinstance(gravity, bool) or not isinstance(gravity, (int, float)):
+        raise TypeError(f"gravity must be a real number, not {gravity!r}")
+    if not (math.isfinite(gravity) and gravity >= 0):
+        raise ValueError(f"gravity must be finite and >= 0, not {gravity!r}")
+    q = params
+    l1, l2, l3, l5, l6 = q.l1, q.l2, q.l3, q.l5, q.l6
+    ma, mc, mbe, mdf = q.ma, q.mc, q.mbe, q.mdf
+    p1 = (4 * q.Iayy + 4 * q.Iazz + 8 * q.Ibaseyy + 4 * q.Ibeyy + 4 * q.Ibezz + 4 * q.Icyy
+          + 4 * q.Iczz + 4 * q.Idfyy + 4 * q.Idfzz + 4 * l1 ** 2 * ma + l2 ** 2 * ma
+          + l1 ** 2 * mc + 4 * l3 ** 2 * mc) / 8
+    p2 = (4 * q.Ibeyy - 4 * q.Ibezz + 4 * q.Icyy - 4 * q.Iczz + l1 ** 2 * (4 * ma + mc)) / 8
+    p3 = (4 * q.Iayy - 4 * q.Iazz + 4 * q.Idfyy - 4 * q.Idfzz - l2 ** 2 * ma
+          - 4 * l3 ** 2 * mc) / 8
+    p4 = l1 * (l2 * ma + l3 * mc)
+    p5 = (4 * (q.Ibexx + q.Icxx + l1 ** 2 * ma) + l1 ** 2 * mc) / 4
+    p6 = p4 / 2
+    p7 = (4 * q.Iaxx + 4 * q.Idfxx + l2 ** 2 * ma + 4 * l3 ** 2 * mc) / 4
+    p8 = gravity * (2 * l1 * ma + 2 * l5 * mbe + l1 * mc) / 2
+    p9 = gravity * (l2 * ma + 2 * l3 * mc - 2 * l6 * mdf) / 2
+    return LumpedParameters(float(p1), float(p2), float(p3), float(p4), float(p5),
+                            float(p6), float(p7), float(p8), float(p9))
+
+
+def _lumped(p):
+    if p is None:
+        return _OMNI_LUMPED
+    if not isinstance(p, LumpedParameters):
+        raise TypeError(f"p must be a LumpedParameters, not {p!r}")
+    return p
+
+
+def _angles(theta, name="theta"):
+    theta = np.asarray(theta, dtype=np.float64)
+    if theta.ndim < 1 or theta.shape[-1] != 3:
+        raise ValueError(f"{name} must have shape (..., 3), not {theta.shape}")
+    return theta
+
+
+def mass_matrix(theta, p: LumpedParameters | None = None) -> np.ndarray:
+    """Inertia matrix M(θ) of SPEC §6, term by term.
+
+    Parameters
+    ----------
+    theta : array_like, shape (..., 3)
+        Joint angles (rad).
+    p : LumpedParameters, optional
+        Lumped parameters (default: the Omni of SPEC §6).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3, 3)
+    """
+    p = _lumped(p)
+    th = _angles(theta)
+    t2, t3 = th[..., 1], th[..., 2]
+    m = np.zeros(th.shape[:-1] + (3, 3))
+    m[..., 0, 0] = (p.p1 + p.p2 * np.cos(2 * t2) + p.p3 * np.cos(2 * t3)
+                    + p.p4 * np.cos(t2) * np.sin(t3))
+    m[..., 1, 1] = p.p5
+    m[..., 2, 2] = p.p7
+    m[..., 1, 2] = m[..., 2, 1] = -p.p6 * np.sin(t2 - t3)
+    return m
+
+
+def coriolis_matrix(theta, theta_dot, p: LumpedParameters | None = None) -> np.ndarray:
+    """Coriolis and centrifugal matrix C(θ, θ̇) of SPEC §6, with the corrected sign of C32.
+
+    Parameters
+    ----------
+    theta, theta_dot : array_like, shape (..., 3)
+        Joint angles (rad) and velocities (rad/s).
+    p : LumpedParameters, optional
+        Lumped parameters (default: the Omni of SPEC §6).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3, 3)
+    """
+    p = _lumped(p)
+    th = _angles(theta)
+    w = _angles(theta_dot, "theta_dot")
+    t2, t3 = th[..., 1], th[..., 2]
+    w1, w2, w3 = w[..., 0], w[..., 1], w[..., 2]
+    a = -(p.p2 * np.sin(2 * t2) + 0.5 * p.p4 * np.sin(t2) * np.sin(t3))
+    b = -p.p3 * np.sin(2 * t3) + 0.5 * p.p4 * np.cos(t2) * np.cos(t3)
+    c = np.zeros(np.broadcast_shapes(th.shape, w.shape)[:-1] + (3, 3))
+    c[..., 0, 0] = a * w2 + b * w3
+    c[..., 0, 1] = a * w1
+    c[..., 0, 2] = b * w1
+    c[..., 1, 0] = -c[..., 0, 1]
+    c[..., 2, 0] = -c[..., 0, 2]
+    c[..., 1, 2] = p.p6 * np.cos(t2 - t3) * w3
+    c[..., 2, 1] = -p.p6 * np.cos(t2 - t3) * w2
+    return c
+
+
+def gravity_torque(theta, p: LumpedParameters | None = None) -> np.ndarray:
+    """Gravity torque g(θ) = [0, p8·cos θ2, p9·sin θ3] (N·m).
+
+    Parameters
+    ----------
+    theta : array_like, shape (..., 3)
+        Joint angles (rad).
+    p : LumpedParameters, optional
+        Lumped parameters (default: the Omni of SPEC §6).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+    """
+    p = _lumped(p)
+    th = _angles(theta)
+    g = np.zeros(th.shape)
+    g[..., 1] = p.p8 * np.cos(th[..., 1])
+    g[..., 2] = p.p9 * np.sin(th[..., 2])
+    return g
+
+
+def friction_torque(theta_dot) -> np.ndarray:
+    """Joint friction f_i = 5e-4·θ̇_i + 0.01·tanh(10·θ̇_i) (N·m).
+
+    Parameters
+    ----------
+    theta_dot : array_like, shape (..., 3)
+        Joint velocities (rad/s).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+    """
+    w = _angles(theta_dot, "theta_dot")
+    return (_FRICTION_VISCOUS * w
+            + _FRICTION_COULOMB * np.tanh(_FRICTION_SHARPNESS * w))
+
+
+def forward_dynamics(theta, theta_dot, tau, p: LumpedParameters | None = None, *,
+                     friction: bool = True) -> np.ndarray:
+    """Joint accelerations θ̈ = M⁻¹ (τ − C θ̇ − g − f), by a general linear solve.
+
+    Parameters
+    ----------
+    theta, theta_dot, tau : array_like, shape (..., 3)
+        Joint angles (rad), velocities (rad/s) and torques (N·m).
+    p : LumpedParameters, optional
+        Lumped parameters (default: the Omni of SPEC §6).
+    friction : bool
+        Include the joint friction.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+    """
+    th = _angles(theta)
+    w = _angles(theta_dot, "theta_dot")
+    tau = _angles(tau, "tau")
+    rhs = tau - np.einsum("...ij,...j->...i", coriolis_matrix(th, w, p), w) - gravity_torque(th, p)
+    if friction:
+        rhs = rhs - friction_torque(w)
+    return np.linalg.solve(mass_matrix(th, p), rhs[..., None])[..., 0]
+
+
+def potential_energy(theta, p: LumpedParameters | None = None) -> np.ndarray:
+    """Gravitational potential energy V(θ) = p8·sin θ2 − p9·cos θ3 (J), so that g = ∇V.
+
+    Parameters
+    ----------
+    theta : array_like, shape (..., 3)
+        Joint angles (rad).
+    p : LumpedParameters, optional
+        Lumped parameters (default: the Omni of SPEC §6).
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+    """
+    p = _lumped(p)
+    th = _angles(theta)
+    return p.p8 * np.sin(th[..., 1]) - p.p9 * np.cos(th[..., 2])
+
+
+def kinetic_energy(theta, theta_dot, p: LumpedParameters | None = None) -> np.ndarray:
+    """Kinetic energy ½ θ̇ᵀ M(θ) θ̇ (J).
+
+    Parameters
+    ----------
+    theta, theta_dot : array_like, shape (..., 3)
+        Joint angles (rad) and velocities (rad/s).
+    p : LumpedParameters, optional
+        Lumped parameters (default: the Omni of SPEC §6).
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+    """
+    w = _angles(theta_dot, "theta_dot")
+    return 0.5 * np.einsum("...i,...ij,...j->...", w, mass_matrix(theta, p), w)
+
+
+def sensor_degrees(theta) -> np.ndarray:
+    """Joint angles as the sensor reports them, in degrees: θ·180/π (SPEC §6).
+
+    The controller then rounds this value to its [sM.N] format.
+
+    Parameters
+    ----------
+    theta : array_like
+        Joint angles (rad).
+
+    Returns
+    -------
+    numpy.ndarray
+        Same shape, degrees.
+    """
+    return np.asarray(theta, dtype=np.float64) * (180.0 / math.pi)
+
+
+_OMNI_LUMPED = lumped_parameters(OMNI)
+
+# Layout of the fast step. Every work array is one flat float64 vector made of rows of
+# ``batch`` values (one per arm), and all arithmetic is between equal-length slices, so every
+# arm sees the same operations in the same order whatever the batch.
+#
+# Angle rows: θ1, θ2, θ3 (the state), 2θ2, 2θ3, θ2 − θ3, θ2 + θ3, 2(θ2 − θ3).
+# Trigonometric rows: the sines of angle rows 1..7, their cosines, and a row of ones.
+_SIN = {"t2": 0, "t3": 1, "2t2": 2, "2t3": 3, "d": 4, "s": 5, "2d": 6}
+_COS = {key: 7 + row for key, row in _SIN.items()}
+_ONE = 14
+_TRIG_ROWS = 15
+# Quantity rows, each a sum of five trigonometric terms (see _quantity_table). Rows 0..5 feed
+# the solve, rows 6..20 multiply the velocity rows of _PRODUCTS, three at a time.
+_QUANTITIES = ("M11", "det", "det", "0", "M23", "M23",
+               "2a", "-a", "-b", "2b", "d", "-d", "0", "g2", "g3",
+               "bv", "bv", "bv", "fc", "fc", "fc")
+_TERMS = 5
+# Velocity rows: θ̇1, θ̇2, θ̇3, tanh(10·θ̇1..3), ones. Each block of the generalised force
+# C θ̇ + g + f pairs three velocity products with three quantity rows.
+_PRODUCTS = (
+    ((0, 0, 0), (1, 0, 0)),     # (w1·w2, w1², w1²)   × (2a, −a, −b)
+    ((0, 2, 1), (2, 2, 1)),     # (w1·w3, w3², w2²)   × (2b, d, −d)
+    ((6, 6, 6), (6, 6, 6)),     # (1, 1, 1)           × (0, g2, g3)
+    ((0, 1, 2), (6, 6, 6)),     # (w1, w2, w3)        × 5e-4
+    ((3, 4, 5), (6, 6, 6)),     # tanh(10·w1..3)      × 0.01
+)
+
+
+def _quantity_table(p: LumpedParameters, *, friction: bool):
+    """Each quantity of one step as a sum of five terms ``coeff · trig[index]``.
+
+    With a = −(p2 sin2θ2 + ½p4 sinθ2 sinθ3), b = −p3 sin2θ3 + ½p4 cosθ2 cosθ3,
+    d = p6 cos(θ2 − θ3) (so that C θ̇ = (2θ̇1(aθ̇2 + bθ̇3), −aθ̇1² + dθ̇3², −bθ̇1² − dθ̇2²)) and
+    det = p5·p7 − M23² = p5·p7 − p6²/2 + (p6²/2)·cos 2(θ2 − θ3), the rows are those of
+    ``_QUANTITIES``, through cosθ2 sinθ3 = ½(sin(θ2+θ3) − sin(θ2−θ3)),
+    sinθ2 sinθ3 = ½(cos(θ2−θ3) − cos(θ2+θ3)), cosθ2 cosθ3 = ½(cos(θ2−θ3) + cos(θ2+θ3)).
+
+    Returns
+    -------
+    index : numpy.ndarray, shape (5, rows)
+        Trigonometric row of each term (0 where a term is unused).
+    coeff : numpy.ndarray, shape (5, rows)
+        Factor of each term (0 where unused).
+    """
+    h, k = 0.5 * p.p4, 0.25 * p.p4
+    s, c, one = _SIN, _COS, _ONE
+    half_p6sq = 0.5 * p.p6 * p.p6
+    viscous = _FRICTION_VISCOUS if friction else 0.0
+    coulomb = _FRICTION_COULOMB if friction else 0.0
+    table = {
+        "M11": [(p.p1, one), (p.p2, c["2t2"]), (p.p3, c["2t3"]), (h, s["s"]), (-h, s["d"])],
+        "det": [(p.p5 * p.p7 - half_p6sq, one), (half_p6sq, c["2d"])],
+        "0": [],
+        "M23": [(-p.p6, s["d"])],
+        "2a": [(-2 * p.p2, s["2t2"]), (-h, c["d"]), (h, c["s"])],
+        "-a": [(p.p2, s["2t2"]), (k, c["d"]), (-k, c["s"])],
+        "-b": [(p.p3, s["2t3"]), (-k, c["d"]), (-k, c["s"])],
+        "2b": [(-2 * p.p3, s["2t3"]), (h, c["d"]), (h, c["s"])],
+        "d": [(p.p6, c["d"])],
+        "-d": [(-p.p6, c["d"])],
+        "g2": [(p.p8, c["t2"])],
+        "g3": [(p.p9, s["t3"])],
+        "bv": [(viscous, one)],
+        "fc": [(coulomb, one)],
+    }
+    rows = len(_QUANTITIES)
+    index = np.zeros((_TERMS, rows), dtype=np.intp)
+    coeff = np.zeros((_TERMS, rows))
+    for row, name in enumerate(_QUANTITIES):
+        for term, (factor, source) in enumerate(table[name]):
+            index[term, row] = source
+            coeff[term, row] = factor
+    return index, coeff
+
+
+def _flat_rows(rows, batch):
+    """Flat indices of the given rows of a (rows, batch) array, row after row."""
+    rows = np.asarray(rows, dtype=np.intp)
+    return (rows[..., None] * batch + np.arange(batch, dtype=np.intp)).reshape(-1)
+
+
+def _expand(values, batch):
+    """Repeat each value ``batch`` times: one flat row per value."""
+    return np.repeat(np.asarray(values, dtype=np.float64).reshape(-1), batch)
+
+
+class _NumpyEngine:
+    """The step vectorised over the batch: about 30 numpy calls whatever the batch size."""
+
+    def __init__(self, p: LumpedParameters, *, batch: int, ts: float, friction: bool):
+        self._batch = n = batch
+        self._friction = friction
+        rows = len(_QUANTITIES)
+        index, coeff = _quantity_table(p, friction=friction)
+        self._term_index = _flat_rows(index, n)
+        self._term_coeff = _expand(coeff, n)
+        self._term_shape = (_TERMS, rows * n)
+        self._left = _flat_rows([row for left, _ in _PRODUCTS for row in left], n)
+        self._right = _flat_rows([row for _, right in _PRODUCTS for row in right], n)
+        self._product_shape = (len(_PRODUCTS), 3 * n)
+        # Flat rows τ1, τ2, τ3 from a (batch, 3) array, and back.
+        self._in_index = (np.arange(3, dtype=np.intp)[:, None]
+                          + 3 * np.arange(n, dtype=np.intp)).reshape(-1)
+        self._out_index = _flat_rows(np.arange(3), n).reshape(3, n).T.reshape(-1)
+        self._swap = _flat_rows((0, 2, 1), n)
+        self._solve_diag = _expand((1.0, p.p7, p.p5), n)
+        self._k_sharp = _expand((_FRICTION_SHARPNESS,) * 3, n)
+        self._k_ts = _expand((ts,) * 3, n)
+        # State and work buffers (flat rows, see the layout above).
+        self._ph = np.zeros(8 * n)
+        self._trig = np.zeros(_TRIG_ROWS * n)
+        self._trig[_ONE * n:] = 1.0
+        self._vel = np.zeros(7 * n)
+        self._vel[6 * n:] = 1.0
+        self._acc = np.zeros(3 * n)
+        ph, vel = self._ph, self._vel
+        self._v_theta = ph[:3 * n]
+        self._v_t2, self._v_t3, self._v_t23 = ph[n:2 * n], ph[2 * n:3 * n], ph[n:3 * n]
+        self._v_2t, self._v_d = ph[3 * n:5 * n], ph[5 * n:6 * n]
+        self._v_s, self._v_2d = ph[6 * n:7 * n], ph[7 * n:]
+        self._v_phi = ph[n:]
+        self._v_sin, self._v_cos = self._trig[:7 * n], self._trig[7 * n:14 * n]
+        self._v_w, self._v_tanh = vel[:3 * n], vel[3 * n:6 * n]
+        self._q_inv = slice(0, 3 * n)
+        self._q_off = slice(3 * n, 6 * n)
+        self._q_force = slice(6 * n, rows * n)
+
+    def set_state(self, theta, theta_dot):
+        self._v_theta[...] = theta.T.reshape(-1)
+        self._v_w[...] = theta_dot.T.reshape(-1)
+
+    def theta(self):
+        return self._ph[self._out_index].reshape(self._batch, 3)
+
+    def theta_dot(self):
+        return self._vel[self._out_index].reshape(self._batch, 3)
+
+    def acceleration(self, tau):
+        self._accelerate(tau.reshape(-1)[self._in_index])
+        return self._acc[self._out_index].reshape(self._batch, 3)
+
+    def step(self, tau):
+        self._accelerate(tau.reshape(-1)[self._in_index])
+        w, theta, k_ts = self._v_w, self._v_theta, self._k_ts
+        # θ̇ ← θ̇ + ts·θ̈
+        np.add(w, np.multiply(self._acc, k_ts), w)
+        # θ ← θ + ts·θ̇
+        np.add(theta, np.multiply(w, k_ts), theta)
+        return self._ph[self._out_index].reshape(self._batch, 3)
+
+    def _accelerate(self, tau):
+        """θ̈ = M⁻¹ (τ − C θ̇ − g − f) into ``self._acc``; ``tau`` in flat rows."""
+        t2, t3 = self._v_t2, self._v_t3
+        # φ = (θ2, θ3, 2θ2, 2θ3, θ2 − θ3, θ2 + θ3, 2(θ2 − θ3))
+        np.add(self._v_t23, self._v_t23, self._v_2t)
+        np.subtract(t2, t3, self._v_d)
+        np.add(t2, t3, self._v_s)
+        np.add(self._v_d, self._v_d, self._v_2d)
+        # trig = (sin φ, cos φ, 1)
+        np.sin(self._v_phi, self._v_sin)
+        np.cos(self._v_phi, self._v_cos)
+        # q_j = Σ_k coeff_kj·trig[index_kj], k = 0..4 in order
+        terms = self._trig[self._term_index]
+        np.multiply(terms, self._term_coeff, terms)
+        q = np.add.reduce(terms.reshape(self._term_shape), axis=0)
+        # velocity rows (θ̇, tanh(10·θ̇), 1)
+        if self._friction:
+            np.tanh(np.multiply(self._v_w, self._k_sharp, self._v_tanh), self._v_tanh)
+        # C θ̇ + g + f, summed block by block in the order of _PRODUCTS
+        vel = self._vel
+        prod = vel[self._left]
+        np.multiply(prod, vel[self._right], prod)
+        np.multiply(prod, q[self._q_force], prod)
+        force = np.add.reduce(prod.reshape(self._product_shape), axis=0)
+        # rhs = τ − (C θ̇ + g + f)
+        rhs = np.subtract(tau, force, force)
+        # θ̈ = ([1, p7, p5]·rhs − [0, M23, M23]·[rhs1, rhs3, rhs2]) · [1/M11, 1/det, 1/det]
+        inv = np.reciprocal(q[self._q_inv])
+        num = self._solve_diag * rhs
+        np.subtract(num, q[self._q_off] * rhs[self._swap], num)
+        np.multiply(num, inv, self._acc)
+
+
+class _PythonEngine:
+    """The step as a loop over the arms on Python floats (``math``): fastest for small batches."""
+
+    def __init__(self, p: LumpedParameters, *, batch: int, ts: float, friction: bool):
+        self._batch = batch
+        self._state = [[0.0] * 6 for _ in range(batch)]
+        self._advance = self._compile(p, ts, friction)
+
+    @staticmethod
+    def _compile(p, ts, friction):
+        p1, p2, p3, p4, p5, p6, p7, p8, p9 = p
+        half_p4, p5p7 = 0.5 * p4, p5 * p7
+        viscous = _FRICTION_VISCOUS if friction else 0.0
+        coulomb = _FRICTION_COULOMB if friction else 0.0
+        sharp = _FRICTION_SHARPNESS
+        sin, cos, tanh = math.sin, math.cos, math.tanh
+
+        def advance(state, tau, integrate):
+            out = []
+            for arm, (u1, u2, u3) in zip(state, tau):
+                t1, t2, t3, w1, w2, w3 = arm
+                s2, c2, s3, c3 = sin(t2), cos(t2), sin(t3), cos(t3)
+                # M11, M23 (M12 = M13 = 0, M22 = p5, M33 = p7)
+                m11 = p1 + p2 * cos(2 * t2) + p3 * cos(2 * t3) + p4 * c2 * s3
+                m23 = -p6 * sin(t2 - t3)
+                # C θ̇ = (2θ̇1(aθ̇2 + bθ̇3), −aθ̇1² + dθ̇3², −bθ̇1² − dθ̇2²)
+                a = -(p2 * sin(2 * t2) + half_p4 * s2 * s3)
+                b = -p3 * sin(2 * t3) + half_p4 * c2 * c3
+                d = p6 * cos(t2 - t3)
+                # rhs = τ − C θ̇ − g − f,  f = 5e-4·θ̇ + 0.01·tanh(10·θ̇)
+                r1 = (u1 - 2 * w1 * (a * w2 + b * w3)
+                      - (viscous * w1 + coulomb * tanh(sharp * w1)))
+                r2 = (u2 - (d * w3 * w3 - a * w1 * w1) - p8 * c2
+                      - (viscous * w2 + coulomb * tanh(sharp * w2)))
+                r3 = (u3 + (b * w1 * w1 + d * w2 * w2) - p9 * s3
+                      - (viscous * w3 + coulomb * tanh(sharp * w3)))
+                # θ̈ = M⁻¹ rhs, the 2 × 2 block by its adjugate
+                det = p5p7 - m23 * m23
+                a1 = r1 / m11
+                a2 = (p7 * r2 - m23 * r3) / det
+                a3 = (p5 * r3 - m23 * r2) / det
+                if not integrate:
+                    out.append((a1, a2, a3))
+                    continue
+                # θ̇ ← θ̇ + ts·θ̈, then θ ← θ + ts·θ̇
+                w1 += ts * a1
+                w2 += ts * a2
+                w3 += ts * a3
+                t1 += ts * w1
+                t2 += ts * w2
+                t3 += ts * w3
+                arm[:] = (t1, t2, t3, w1, w2, w3)
+                out.append((t1, t2, t3))
+            return np.array(out)
+
+        return advance
+
+    def set_state(self, theta, theta_dot):
+        for arm, th, w in zip(self._state, theta.tolist(), theta_dot.tolist()):
+            arm[:] = th + w
+
+    def theta(self):
+        return np.array([arm[:3] for arm in self._state])
+
+    def theta_dot(self):
+        return np.array([arm[3:] for arm in self._state])
+
+    def acceleration(self, tau):
+        return self._advance(self._state, tau.tolist(), False)
+
+    def step(self, tau):
+        return self._advance(self._state, tau.tolist(), True)
+
+
+_ENGINES = {"python": _PythonEngine, "numpy": _NumpyEngine}
+
+
+class OmniArm:
+    """A batch of independent Omni-class arms integrated together (SPEC §6).
+
+    Equation (per arm): ``M(θ) θ̈ + C(θ, θ̇) θ̇ + g(θ) + f(θ̇) = τ``, integrated by
+    semi-implicit Euler, ``θ̇ ← θ̇ + ts·θ̈`` then ``θ ← θ + ts·θ̇``, torque held over the step.
+    Paper §6.2. Latency: one call of :meth:`step` advances every arm by one sample period; the
+    angles it returns are those the sensor reads at the next sample. Cost: a reciprocal of M11
+    and a 2 × 2 adjugate per arm and step (M12 = M13 = 0, so M is block diagonal), no general
+    solve.
+
+    Two engines compute the same equations. ``"python"`` loops over the arms on Python floats
+    and is the faster one for the few arms of a closed-loop run; ``"numpy"`` evaluates the
+    step with a fixed number (about 30) of numpy calls, rewriting every product of sines and
+    cosines by the product-to-sum identities, and wins for large batches. They agree to
+    rounding (about 1e-15 relative per step), not bit for bit. With either engine an arm
+    follows the same trajectory, bit for bit, whatever the batch it is integrated in, so a
+    closed loop that drives several controller resolutions in one batch reproduces one that
+    drives them one at a time.
+
+    Parameters
+    ----------
+    batch : int
+        Number of independent arms, >= 1.
+    ts : float
+        Integration step (s), > 0; default t_s = 1e-5.
+    params : ArmParameters
+        Physical parameters (default: the Omni of SPEC §6).
+    gravity : float
+        Acceleration of gravity (m/s²), >= 0.
+    friction : bool
+        Include the joint friction (switch it off only for energy checks).
+    engine : {"python", "numpy"}
+        Implementation of the step.
+    theta : array_like, shape (batch, 3) or (3,), optional
+        Initial angles (rad); default 0 (SPEC §6 starts at rest at θ = 0).
+    theta_dot : array_like, shape (batch, 3) or (3,), optional
+        Initial velocities (rad/s); default 0.
+    """
+
+    def __init__(self, *, batch: int = 1, ts: float = SAMPLE_PERIOD,
+                 params: ArmParameters = OMNI, gravity: float = GRAVITY,
+                 friction: bool = True, engine: str = "python", theta=None, theta_dot=None):
+        if isinstance(batch, bool):
+            raise TypeError(f"batch must be an int, not {batch!r}")
+        try:
+            batch = operator.index(batch)
+        except TypeError:
+            raise TypeError(f"batch must be an int, not {batch!r}") from None
+        if batch < 1:
+            raise ValueError(f"batch must be >= 1, not {batch}")
+        if isinstance(ts, bool) or not isinstance(ts, (int, float)):
+            raise TypeError(f"ts must be a real number, not {ts!r}")
+        if not (math.isfinite(ts) and ts > 0):
+            raise ValueError(f"ts must be finite and > 0, not {ts!r}")
+        if not isinstance(friction, bool):
+            raise TypeError(f"friction must be a bool, not {friction!r}")
+        if engine not in _ENGINES:
+            raise ValueError(f"engine must be one of {sorted(_ENGINES)}, not {engine!r}")
+        self._batch = batch
+        self._ts = float(ts)
+        self._params = params
+        self._lumped = lumped_parameters(params, gravity=gravity)
+        self._gravity = float(gravity)
+        self._friction = friction
+        self._engine_name = engine
+        self._engine = _ENGINES[engine](self._lumped, batch=batch, ts=self._ts,
+                                        friction=friction)
+        self._shape = (batch, 3)
+        self._steps = 0
+        self.reset(theta=theta, theta_dot=theta_dot)
+
+    # -- read-only properties -------------------------------------------------------------
+
+    @property
+    def batch(self) -> int:
+        """Number of arms integrated together."""
+        return self._batch
+
+    @property
+    def ts(self) -> float:
+        """Integration step (s)."""
+        return self._ts
+
+    @property
+    def params(self) -> ArmParameters:
+        """Physical parameters."""
+        return self._params
+
+    @property
+    def lumped(self) -> LumpedParameters:
+        """Lumped parameters p1..p9."""
+        return self._lumped
+
+    @property
+    def gravity(self) -> float:
+        """Acceleration of gravity (m/s²)."""
+        return self._gravity
+
+    @property
+    def friction(self) -> bool:
+        """Whether the joint friction is modelled."""
+        return self._friction
+
+    @property
+    def engine(self) -> str:
+        """Implementation of the step, ``"python"`` or ``"numpy"``."""
+        return self._engine_name
+
+    @property
+    def latency(self) -> int:
+        """Samples between a torque and the first sensor reading it affects: 1."""
+        return 1
+
+    @property
+    def steps(self) -> int:
+        """Steps taken since the last reset."""
+        return self._steps
+
+    @property
+    def time(self) -> float:
+        """Simulated time since the last reset (s)."""
+        return self._steps * self._ts
+
+    @property
+    def theta(self) -> np.ndarray:
+        """Joint angles (rad), a new array of shape (batch, 3)."""
+        return self._engine.theta()
+
+    @property
+    def theta_dot(self) -> np.ndarray:
+        """Joint velocities (rad/s), a new array of shape (batch, 3)."""
+        return self._engine.theta_dot()
+
+    # -- state and stepping -----------------------------------------------------------------
+
+    def _state(self, value, name):
+        if value is None:
+            return np.zeros(self._shape)
+        value = np.asarray(value, dtype=np.float64)
+        if value.shape == (3,):
+            value = np.broadcast_to(value, self._shape)
+        if value.shape != self._shape:
+            raise ValueError(f"{name} must have shape {self._shape} or (3,), "
+                             f"not {value.shape}")
+        if not np.all(np.isfinite(value)):
+            raise ValueError(f"{name} must be finite")
+        return np.array(value)
+
+    def reset(self, *, theta=None, theta_dot=None) -> None:
+        """Put every arm back to the given state (default: at rest at θ = 0).
+
+        Parameters
+        ----------
+        theta, theta_dot : array_like, shape (batch, 3) or (3,), optional
+            Angles (rad) and velocities (rad/s).
+        """
+        self._engine.set_state(self._state(theta, "theta"),
+                               self._state(theta_dot, "theta_dot"))
+        self._steps = 0
+
+    def _torque(self, tau):
+        tau = np.asarray(tau, dtype=np.float64)
+        if tau.shape != self._shape:
+            raise ValueError(f"tau must have shape {self._shape}, not {tau.shape}")
+        return tau
+
+    def acceleration(self, tau) -> np.ndarray:
+        """Joint accelerations θ̈ (rad/s²) for torque ``tau`` in the present state.
+
+        Parameters
+        ----------
+        tau : array_like, shape (batch, 3)
+            Joint torques (N·m), one row per arm.
+
+        Returns
+        -------
+        numpy.ndarray, shape (batch, 3)
+        """
+        return self._engine.acceleration(self._torque(tau))
+
+    def step(self, tau) -> np.ndarray:
+        """Advance every arm by one step ``ts`` with torque ``tau`` held over the step.
+
+        Parameters
+        ----------
+        tau : array_like, shape (batch, 3)
+            Joint torques (N·m), one row per arm.
+
+        Returns
+        -------
+        numpy.ndarray, shape (batch, 3)
+            The new joint angles (rad), a new array.
+        """
+        theta = self._engine.step(self._torque(tau))
+        self._steps += 1
+        return theta
