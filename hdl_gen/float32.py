@@ -175,7 +175,7 @@ class FDiv(wiring.Component):
     of ``q`` is ``sign(a) XOR sign(b)`` (``b`` is positive in the TS-FIM). If the exponent field
     of ``a`` or ``b`` is zero (a zero, or a subnormal, which is read as zero), ``q`` is a zero
     with that sign; in particular ``b = 0`` gives ``q = +-0`` (the TS-FIM selects VD = 0 itself
-    when the denominator is zero). Infinities and NaNs are not handled. Results are assumed
+    when the denominator is zero, so this value is never used). Infinities and NaNs are not handled. Results are assumed
     normal: in the TS-FIM ``|a|`` and ``b`` lie between 2**-48 and 2**60, so ``|q|`` lies between
     2**-108 and 2**108, far from overflow and underflow; outside that domain the exponent field
     wraps and ``q`` is meaningless.
@@ -193,8 +193,10 @@ class FDiv(wiring.Component):
     (0 to 25) after which the partial remainder, the partial quotient, the divisor, sign,
     exponent and zero flag are registered in the ``sync`` domain, so a pipeline can split the
     divider; a new operand pair is accepted every clock. Cost: 26 stages of a 26-bit subtractor
-    and a 24-bit 2:1 multiplexer, a 10-bit exponent subtractor, a 31-bit incrementer, plus
-    about 85 flip-flops per cut.
+    and a 24-bit 2:1 multiplexer, a 10-bit exponent subtractor and a 31-bit incrementer
+    (Yosys ``synth_ecp5``: about 720 LUT4 and 360 CCU2C, combinational), plus 62 + i flip-flops
+    for a cut after step i (25-bit remainder, i + 1 quotient bits, 24-bit divisor, sign, zero
+    flag, 10-bit exponent).
 
     Parameters
     ----------
