@@ -1,0 +1,99 @@
+"""The MSE test of paper §6.1 / SPEC §4 (golden.mse) and its reports."""
+
+import csv
+
+import numpy as np
+import pytest
+
+from golden import make_plan, paper_controller
+from golden.mse import (CSV_COLUMNS, RATIO_LIMIT, TABLE_N, TABLE_T, grid, mse_point, mse_table,
+                        paper_dir, read_paper_mse, write_reports)
+from golden.reference import ideal_quantiser, reference_tsfim
+from golden.tsfim import evaluate
+
+
+def test_grid_is_the_papers():
+    x0, x1 = grid()
+    assert x0.shape == x1.shape == (100, 100)
+    assert x0[0, 0] == -1.0 and x0[-1, 0] == 1.0 and np.all(x0[:, 0] == x0[:, 7])
+    assert np.all(x1[0] == np.linspace(-1, 1, 100))
+
+
+def test_mse_point_by_its_definition():
+    spec = paper_controller(n=8, t=4)
+    r = mse_point(spec)
+    # recompute the definition here: inputs rounded half up to [s9.8], 1.0 saturates at 255
+    g = np.linspace(-1, 1, 100)
+    k = np.clip(np.floor(g * 256 + 0.5), -256, 255).astype(np.int64)
+    assert k[-1] == 255 and k[0] == -256
+    x0i, x1i = np.meshgrid(k, k, indexing="ij")
+    x0, x1 = np.meshgrid(g, g, indexing="ij")
+    vd = evaluate(make_plan(spec).tsfim, x0i, x1i) / 256
+    v_ref = reference_tsfim(spec, x0, x1)
+    assert r["mse"] == pytest.approx(np.mean((v_ref - vd) ** 2), rel=1e-12)
+    vq = ideal_quantiser(spec, x0i, x1i) / 256
+    assert r["ideal_mse"] == pytest.approx(np.mean((v_ref - vq) ** 2), rel=1e-12)
+    assert r["ratio"] == pytest.approx(r["mse"] / r["ideal_mse"])
+    assert r["points"] == 10000 and (r["n"], r["t"]) == (8, 4)
+    # the error is dominated by quantisation: between LSB^2/12 and a few LSB^2
+    assert 2.0**-16 / 12 < r["mse"] < 4 * 2.0**-16
+
+
+@pytest.mark.parametrize("n", TABLE_N)
+def test_acceptance_ratio_at_every_table_point(n):
+    for t in TABLE_T:
+        r = mse_point(paper_controller(n=n, t=t))
+        assert r["ratio"] <= RATIO_LIMIT, (n, t, r)
+        assert r["max_lsb_from_ideal"] <= 1
+
+
+def test_paper_mse_read_from_csv(tmp_path, monkeypatch):
+    (tmp_path / "paper_mse.csv").write_text("N,MSE_vs_float64\n8,1.5e-6\n10,2.5e-7\n")
+    monkeypatch.setenv("PAPER_DIR", str(tmp_path))
+    assert paper_dir() == tmp_path
+    assert read_paper_mse() == {8: 1.5e-6, 10: 2.5e-7}
+    rows = mse_table(ns=(8, 12), ts=(4,))
+    assert [r["paper_mse"] for r in rows] == [1.5e-6, None]
+
+
+def test_paper_mse_errors(tmp_path, monkeypatch):
+    monkeypatch.setenv("PAPER_DIR", str(tmp_path / "missing"))
+    with pytest.raises(FileNotFoundError, match="PAPER_DIR"):
+        read_paper_mse()
+    (tmp_path / "paper_mse.csv").write_text("a,b\n1,2\n")
+    with pytest.raises(ValueError, match="MSE_vs_float64"):
+        read_paper_mse(tmp_path)
+
+
+def test_default_paper_dir_is_next_to_the_repository(monkeypatch):
+    monkeypatch.delenv("PAPER_DIR", raising=False)
+    d = paper_dir()
+    assert d.parts[-2:] == ("shared", "paper")
+
+
+def test_write_reports(tmp_path, monkeypatch):
+    (tmp_path / "paper").mkdir()
+    (tmp_path / "paper" / "paper_mse.csv").write_text("N,MSE_vs_float64\n8,2.4e-6\n")
+    monkeypatch.setenv("PAPER_DIR", str(tmp_path / "paper"))
+    out = tmp_path / "reports"
+    rows = write_reports(out, ns=(8,), ts=(4, 6))
+    assert len(rows) == 2
+    with open(out / "mse.csv") as fh:
+        table = list(csv.DictReader(fh))
+    assert tuple(table[0]) == CSV_COLUMNS
+    assert [(r["N"], r["T"]) for r in table] == [("8", "4"), ("8", "6")]
+    assert float(table[0]["paper_mse"]) == 2.4e-6
+    assert float(table[0]["ratio"]) <= RATIO_LIMIT
+    md = (out / "mse.md").read_text()
+    assert "| 8 | 4 |" in md and "2.40e-06" in md and str(tmp_path) not in md
+    png = (out / "surface_n8_t4.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    # deterministic output
+    first = {p.name: p.read_bytes() for p in out.iterdir()}
+    write_reports(out, ns=(8,), ts=(4, 6))
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == first
+
+
+def test_mse_point_rejects_non_spec():
+    with pytest.raises(TypeError, match="ControllerSpec"):
+        mse_point(make_plan(paper_controller()))
