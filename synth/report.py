@@ -119,23 +119,32 @@ def _paper_tables(rows, prows):
 
 def _explain(rows):
     out = ["## Why NMULT and NR are what they are", "",
-           "A DSP48E1 multiplies a 25-bit by an 18-bit signed operand. Each rule's product "
-           "o_g x z_g (o_g unsigned N+1 bits, i.e. N+2 bits signed; z_g signed) maps to one "
-           "DSP48E1 while both operands fit those ports and to several slices (with LUT logic "
-           "for the partial products) beyond; products by constants are built from LUTs and "
-           "carry chains. The binary32 divider and the conversions use no multiplier.", "",
-           "| design | arch | N | T | NMULT | NMULT / rules | NR | dsp_regs | latency |",
-           "|---|---|---|---|---|---|---|---|---|"]
+           "**NMULT.** A DSP48E1 multiplies a 25-bit by an 18-bit signed operand. Each rule's "
+           "product a_g = o_g x z_g (o_g unsigned N+1 bits, i.e. N+2 bits as a signed operand; "
+           "z_g signed) is one `$mul` cell of the RTL (`rtl_mul`) and maps to one DSP48E1 while "
+           "both operands fit those ports, to several slices beyond. Multiplications by "
+           "constants (the membership slopes, A_g, B_g) are shift-and-add logic in LUTs and "
+           "carry chains; the binary32 divider and the conversions use no multiplier. So "
+           "NMULT = rules as long as each product fits one slice.", "",
+           "**NR.** `rtl_reg_bits` counts the flip-flop bits of the RTL before mapping: the "
+           "output register (vd, out_valid) in a one-shot variant, plus the stage registers "
+           "of the pipelined one and the Fuzzy-PI state e(n-1), r(n-1). NR is what is left as "
+           "FD* cells after Yosys folds registers that feed or leave a multiplier into its "
+           "DSP48E1 (AREG/BREG/MREG/PREG, column `dsp_regs`) and removes constant or "
+           "duplicate bits. ISE counts the same registers differently (it also packs some "
+           "into DSP48E1 and IOBs), so NR is the column least comparable with the paper.", "",
+           "| design | arch | N | T | NMULT | rtl_mul | NMULT / rules | NR | rtl_reg_bits | "
+           "dsp_regs | latency |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if r.get("NMULT") is None:
             continue
         rules = r.get("rules") or DEFAULT_RULES
         out.append(f"| {r['design']} | {r['arch']} | {r['N']} | {r['T']} | {r['NMULT']} | "
-                   f"{r['NMULT'] / rules:.2f} | {r['NR']} | {r.get('dsp_regs') or ''} | "
+                   f"{_f(r.get('rtl_mul'))} | {r['NMULT'] / rules:.2f} | {r['NR']} | "
+                   f"{_f(r.get('rtl_reg_bits'))} | {r.get('dsp_regs') or ''} | "
                    f"{_f(r.get('latency'))} |")
-    out += ["", "NR of a one-shot variant is its output register (vd and out_valid, plus the "
-            "Fuzzy-PI state e(n-1), r(n-1)); a pipelined variant adds the stage registers of "
-            "its latency. The per-N growth of NR is the width growth of those registers.", ""]
+    out.append("")
     return out
 
 

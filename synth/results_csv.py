@@ -12,6 +12,7 @@ COLUMNS = [
     "design", "arch", "N", "T", "rules", "latency",
     # Yosys synth_xilinx -family xc6v (Virtex-6 xc6vlx240t): area
     "NR", "NLUT", "NMULT", "CARRY4", "PNR", "PNLUT", "PNMULT", "dsp_regs",
+    "rtl_reg_bits", "rtl_mul",
     # Virtex-6 timing ESTIMATE (synth.v6_timing)
     "v6_estimate_ns", "v6_estimate_mhz", "v6_route_ps",
     "xc6v_wall_s", "xc6v_tool",
@@ -21,6 +22,7 @@ COLUMNS = [
 ]
 
 _INT_COLS = {"N", "T", "rules", "latency", "NR", "NLUT", "NMULT", "CARRY4", "ecp5_lut4",
+             "rtl_reg_bits", "rtl_mul",
              "ecp5_ff", "ecp5_ccu2c", "ecp5_mult18", "ecp5_seed"}
 _FLOAT_COLS = {"PNR", "PNLUT", "PNMULT", "v6_estimate_ns", "v6_estimate_mhz", "v6_route_ps",
                "xc6v_wall_s", "fmax_ecp5_mhz", "ecp5_wall_s"}
@@ -35,6 +37,7 @@ def row_from_result(result, *, rules=None):
         row["rules"] = rules
     if result["target"] == "xc6v":
         row.update({k: result[k] for k in ("NR", "NLUT", "NMULT", "CARRY4")})
+        row.update({k: result[k] for k in ("rtl_reg_bits", "rtl_mul") if k in result})
         row.update({k: round(result[k], 4) for k in ("PNR", "PNLUT", "PNMULT")})
         d = result.get("dsp_registers", {})
         row["dsp_regs"] = " ".join(f"{k}={d[k]}" for k in ("AREG", "BREG", "MREG", "PREG")

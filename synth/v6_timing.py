@@ -85,7 +85,7 @@ _DSP_CASCADE_IN = {"ACIN": "A", "BCIN": "B"}
 
 _SIMPLE_CELLS = ("LUT1", "LUT2", "LUT3", "LUT4", "LUT5", "LUT6", "INV", "MUXF7", "MUXF8", "CARRY4")
 _ARC = re.compile(r"\(\s*(\w+)(?:\[(\d+)\])?\s*=>\s*(\w+)(?:\[(\d+)\])?\s*\)\s*=\s*(\d+)\s*;")
-_IGNORED = {"GND", "VCC"}
+_IGNORED = {"GND", "VCC", "$scopeinfo"}
 
 
 @functools.lru_cache(maxsize=None)

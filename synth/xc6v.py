@@ -12,7 +12,7 @@ import re
 from . import tools
 from .devices import XC6VLX240T
 
-__all__ = ["yosys_script", "parse_stat", "dsp_registers", "run_xc6v", "FF_PREFIX", "LUT_TYPES"]
+__all__ = ["yosys_script", "parse_stat", "parse_rtl_stat", "dsp_registers", "run_xc6v", "FF_PREFIX", "LUT_TYPES"]
 
 FF_PREFIX = "FD"
 LUT_TYPES = frozenset({"LUT1", "LUT2", "LUT3", "LUT4", "LUT5", "LUT6", "INV"})
@@ -23,6 +23,14 @@ def yosys_script(top, *, verilog_file="design.v"):
     """Return the Yosys script of the flow (written next to the run's log, for reproduction)."""
     return "\n".join([
         f"read_verilog {verilog_file}",
+        # RTL view first (register bits, multipliers) for the report; then the untouched design
+        "design -save rtl",
+        f"hierarchy -top {top}",
+        "proc",
+        "flatten",
+        "opt_clean",
+        "tee -q -o stat_rtl.json stat -width -json",
+        "design -load rtl",
         f"synth_xilinx -family xc6v -top {top} -flatten",
         "tee -q -o stat.json stat -json",
         "write_json netlist.json",
@@ -50,6 +58,32 @@ def parse_stat(stat):
            "LUTRAM": lutram, "cells": dict(sorted(cells.items()))}
     out.update(XC6VLX240T.percent(ff=nr, lut=nlut, mult=nmult))
     return out
+
+
+_RTL_FF = re.compile(r"^\$_?(a|s|)?(dff|dffe|sdff|sdffe|sdffce|adffe|aldff|aldffe|dffsr|dffsre)_(\d+)$")
+_RTL_MUL = re.compile(r"^\$mul_(\d+)$")
+
+
+def parse_rtl_stat(stat):
+    """Register bits and multipliers of the RTL (``stat -width -json`` after proc; flatten).
+
+    Returns
+    -------
+    dict
+        ``rtl_reg_bits`` (flip-flop bits before mapping), ``rtl_mul`` (number of ``$mul``
+        cells), ``rtl_mul_widths`` ({output width: count}).
+    """
+    cells = stat["design"]["num_cells_by_type"]
+    bits, muls, widths = 0, 0, {}
+    for name, count in cells.items():
+        m = _RTL_FF.match(name)
+        if m:
+            bits += int(m.group(3)) * int(count)
+        m = _RTL_MUL.match(name)
+        if m:
+            muls += int(count)
+            widths[int(m.group(1))] = widths.get(int(m.group(1)), 0) + int(count)
+    return {"rtl_reg_bits": bits, "rtl_mul": muls, "rtl_mul_widths": dict(sorted(widths.items()))}
 
 
 def _param(cell, name, default=0):
@@ -102,6 +136,8 @@ def run_xc6v(source, *, workdir, timeout_s=3600.0, timing=True):
         stat = json.load(f)
     result = {"target": "xc6v", "top": source.top, **source.config}
     result.update(parse_stat(stat))
+    with open(os.path.join(workdir, "stat_rtl.json")) as f:
+        result.update(parse_rtl_stat(json.load(f)))
     with open(os.path.join(workdir, "netlist.json")) as f:
         netlist = json.load(f)
     result["dsp_registers"] = dsp_registers(netlist)

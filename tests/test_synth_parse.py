@@ -68,3 +68,13 @@ def test_ecp5_report_without_the_clock_is_an_error():
                                                                      "constraint": 1}}}
     with pytest.raises(ValueError, match="clk"):
         parse_report(report)
+
+
+def test_rtl_register_bits_and_multipliers():
+    from synth.xc6v import parse_rtl_stat
+    stat = _stat({"$dff_12": 2, "$sdff_9": 1, "$adffe_3": 2, "$mul_24": 3, "$mul_30": 1,
+                  "$add_13": 4})
+    r = parse_rtl_stat(stat)
+    assert r["rtl_reg_bits"] == 24 + 9 + 6
+    assert r["rtl_mul"] == 4
+    assert r["rtl_mul_widths"] == {24: 3, 30: 1}

@@ -1,0 +1,59 @@
+"""CI synthesis check (marker ``synth``): real Yosys runs, compared with stored baselines.
+
+Select with ``pytest -m synth``. The generator configuration is the smallest that exercises the
+whole TS-FIMM datapath (membership functions, 49 rule multipliers, adder trees, binary32
+divider); its baseline lives in synth/baselines/.
+"""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from synth.baseline import check_result, load
+from synth.cli import build_parser, run_one
+
+pytestmark = pytest.mark.synth
+
+CI_CONFIG = {"design": "tsfimm", "arch": "oneshot", "n": 4, "t": 2}
+
+REGS = """module regs(clk, rst, a, b, s, p);
+  input clk; input rst;
+  input [7:0] a; input [7:0] b;
+  output reg [8:0] s;
+  output reg signed [31:0] p;
+  reg [7:0] ar, br;
+  always @(posedge clk) begin ar <= a; br <= b; s <= ar + br; end
+  always @(posedge clk) p <= $signed({a, a}) * $signed({b, b});
+endmodule
+"""
+
+
+def test_cli_counts_flip_flops_luts_and_dsps(tmp_path):
+    v = tmp_path / "regs.v"
+    v.write_text(REGS)
+    out = subprocess.run([sys.executable, "-m", "synth", "--target", "xc6v", "--verilog",
+                          str(v), "--top", "regs", "--json", "--workdir", str(tmp_path / "w")],
+                         capture_output=True, text=True, check=True)
+    r = json.loads(out.stdout)
+    assert r["NR"] >= 8 + 8 + 9             # ar, br, s (p may fold into the DSP48E1)
+    assert r["NMULT"] == 1                  # 16 x 16 signed fits one 25 x 18 DSP48E1
+    assert r["CARRY4"] >= 2                 # the 8-bit adder
+    assert r["NLUT"] > 0
+    assert r["v6_estimate"]["unmodelled"] == []
+    assert r["v6_estimate_mhz"] > 0 and "ESTIMATE" in r["v6_estimate"]["label"]
+    assert r["tool_versions"]["yosys"].startswith("Yosys ")
+
+
+def test_ci_configuration_matches_its_baseline(tmp_path):
+    pytest.importorskip("hdl_gen.generate")
+    args = build_parser().parse_args([
+        "--target", "xc6v", "--design", CI_CONFIG["design"], "--arch", CI_CONFIG["arch"],
+        "--n", str(CI_CONFIG["n"]), "--t", str(CI_CONFIG["t"]), "--workdir",
+        str(tmp_path / "w"), "--timeout", "600"])
+    result = run_one(args)
+    assert result["v6_estimate"]["unmodelled"] == []
+    report = check_result(result)
+    assert report["ok"], report["text"]
+    assert load(f"tsfimm_oneshot_n{CI_CONFIG['n']}_t{CI_CONFIG['t']}_xc6v.json")["metrics"]
