@@ -154,6 +154,25 @@ def config_name(design: str, *, sim: str, arch: str | None = None, n: int | None
 
 
 @contextlib.contextmanager
+def _environ(values: dict):
+    """Set environment variables for the duration of the block, then restore them.
+
+    The cocotb runner copies ``os.environ`` over its ``extra_env``; setting the bench's
+    variables here makes them win over stale values in the caller's environment.
+    """
+    saved = {k: os.environ.get(k) for k in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+@contextlib.contextmanager
 def _locked(build_dir: Path):
     """Hold an exclusive lock on a build directory (other processes using it wait)."""
     build_dir.mkdir(parents=True, exist_ok=True)
@@ -184,17 +203,33 @@ def _runner(sim: str):
 
     if sim == "verilator":
         put_verilator_on_path()
-        if "OBJCACHE" not in os.environ and _which("ccache"):
-            # Verilator's makefile prefixes compiler calls with $(OBJCACHE): the runtime and
-            # the cocotb harness are the same in every build and hit the cache.
-            os.environ["OBJCACHE"] = "ccache"
     return get_runner(sim)
 
 
-def _which(name: str) -> bool:
+def _verilator_make_env() -> dict:
+    """Environment for the make step of a Verilator build.
+
+    - With ``ccache`` installed, ``OBJCACHE=ccache``: Verilator's makefile prefixes every
+      compiler call with it, and its runtime and cocotb's harness, the same in every build,
+      come from the cache.
+    - The PyPI wheel's ``verilated.mk`` leaves ``CFG_CXXFLAGS_PCH_I`` (the option that reads a
+      precompiled header) empty, which breaks the build as soon as Verilator splits a large
+      design into several C++ files; GCC's option is ``-include``. A variable given in
+      ``MAKEFLAGS`` overrides the makefile's assignment.
+    """
     import shutil
 
-    return shutil.which(name) is not None
+    env = {}
+    if "OBJCACHE" not in os.environ and shutil.which("ccache"):
+        env["OBJCACHE"] = "ccache"
+    mk = verilator_bin_dir().parent / "include" / "verilated.mk"
+    if mk.exists():
+        for line in mk.read_text().splitlines():
+            if line.replace(" ", "") == "CFG_CXXFLAGS_PCH_I=":
+                flags = os.environ.get("MAKEFLAGS", "")
+                env["MAKEFLAGS"] = (flags + " CFG_CXXFLAGS_PCH_I=-include").strip()
+                break
+    return env
 
 
 def build(design: Design, *, sim: str, build_dir: Path, waves: bool | None = None,
@@ -231,9 +266,10 @@ def build(design: Design, *, sim: str, build_dir: Path, waves: bool | None = Non
         runner = _runner(sim)
         t0 = time.perf_counter()
         log = build_dir / "build.log"
-        runner.build(sources=[src], hdl_toplevel=design.name, build_dir=build_dir,
-                     build_args=args, timescale=_TIMESCALE, waves=waves, always=True,
-                     log_file=log if quiet else None)
+        with _environ(_verilator_make_env() if sim == "verilator" else {}):
+            runner.build(sources=[src], hdl_toplevel=design.name, build_dir=build_dir,
+                         build_args=args, timescale=_TIMESCALE, waves=waves, always=True,
+                         log_file=log if quiet else None)
         handle["build_seconds"] = time.perf_counter() - t0
         handle["built"] = True
         stamp.write_text(stamp_text)
@@ -297,12 +333,13 @@ def run(handle: dict, *, test_module: str, env: dict | None = None,
         if str(REPO_ROOT) not in sys.path:
             sys.path.insert(0, str(REPO_ROOT))
         try:
-            runner.test(test_module=test_module, hdl_toplevel=handle["toplevel"],
-                        build_dir=build_dir, test_dir=build_dir, extra_env=env,
-                        hdl_toplevel_lang="verilog",
-                        testcase=testcase, seed=seed, waves=handle["waves"],
-                        timescale=_TIMESCALE, results_xml=str(results),
-                        log_file=build_dir / "test.log" if quiet else None)
+            with _environ(env):
+                runner.test(test_module=test_module, hdl_toplevel=handle["toplevel"],
+                            build_dir=build_dir, test_dir=build_dir, extra_env=env,
+                            hdl_toplevel_lang="verilog", testcase=testcase, seed=seed,
+                            waves=handle["waves"], timescale=_TIMESCALE,
+                            results_xml=str(results),
+                            log_file=build_dir / "test.log" if quiet else None)
         except SystemExit as exc:
             exit_code = exc.code if isinstance(exc.code, int) else 1
         seconds = time.perf_counter() - t0

@@ -1,0 +1,75 @@
+"""Which configurations the TS-FIMM benches run, and how many samples on each simulator.
+
+=========================  ===============================================================
+selection                  configurations
+=========================  ===============================================================
+default (CI)               N in {8, 16} x T in {4, 10} x {oneshot, pipeline} x {icarus,
+                           verilator}
+``TB_FULL=1``              N in {8, 10, 12, 14, 16} x T in {4, 6, 8, 10} x both x both
+``TB_N``, ``TB_T``,        restrict (or extend) each axis to the comma-separated values
+``TB_ARCH``, ``TB_SIM``    given, e.g. ``TB_N=12 TB_T=6 TB_ARCH=pipeline TB_SIM=verilator``
+=========================  ===============================================================
+
+Icarus runs about 1,000 samples/s on the larger designs, Verilator tens of thousands: Icarus
+gets the fixed sets (breakpoints, grid, corners) and a few thousand random samples, Verilator
+streams the long random run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+
+__all__ = ["CI_N", "CI_T", "FULL_N", "FULL_T", "ARCHS", "SIMS", "SAMPLES", "Config",
+           "selected", "env_list"]
+
+CI_N = (8, 16)
+CI_T = (4, 10)
+FULL_N = (8, 10, 12, 14, 16)
+FULL_T = (4, 6, 8, 10)
+ARCHS = ("oneshot", "pipeline")
+SIMS = ("icarus", "verilator")
+
+#: (random one-per-clock samples, samples of each shorter stream) per simulator.
+SAMPLES = {"icarus": (2500, 1000), "verilator": (20000, 3000)}
+
+
+@dataclasses.dataclass(frozen=True)
+class Config:
+    """One TS-FIMM configuration."""
+
+    n: int
+    t: int
+    arch: str
+    sim: str
+
+    @property
+    def id(self) -> str:
+        return f"{self.sim}-{self.arch}-n{self.n}-t{self.t}"
+
+
+def env_list(name: str, default, cast=str) -> tuple:
+    """Comma-separated values of an environment variable, or ``default``."""
+    raw = os.environ.get(name, "").strip()
+    if not raw:
+        return tuple(default)
+    try:
+        return tuple(cast(v.strip()) for v in raw.split(",") if v.strip())
+    except ValueError:
+        raise ValueError(f"{name} must be a comma-separated list, not {raw!r}") from None
+
+
+def selected() -> list:
+    """The configurations selected by the environment (see the module docstring)."""
+    full = os.environ.get("TB_FULL", "0").strip() in ("1", "yes", "true")
+    ns = env_list("TB_N", FULL_N if full else CI_N, int)
+    ts = env_list("TB_T", FULL_T if full else CI_T, int)
+    archs = env_list("TB_ARCH", ARCHS)
+    sims = env_list("TB_SIM", SIMS)
+    for a in archs:
+        if a not in ARCHS:
+            raise ValueError(f"TB_ARCH must name {', '.join(ARCHS)}, not {a!r}")
+    for s in sims:
+        if s not in SIMS:
+            raise ValueError(f"TB_SIM must name {', '.join(SIMS)}, not {s!r}")
+    return [Config(n, t, a, s) for s in sims for a in archs for n in ns for t in ts]
