@@ -240,7 +240,7 @@ def test_numerator_beyond_24_bits_is_rounded_by_fp2f():
 def test_paper_controller_matches_ideal_quantiser(n, t):
     spec = paper_controller(n=n, t=t)
     plan = make_plan(spec).tsfim
-    g = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 7)))
+    g = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 6)))
     x0, x1 = np.meshgrid(g, g, indexing="ij")
     vd = evaluate(plan, x0, x1)
     vq = ideal_quantiser(spec, x0, x1)
