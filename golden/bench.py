@@ -1,8 +1,9 @@
 """Throughput of the golden model (a benchmark, not a test): ``python -m golden.bench``.
 
 Measures samples per second of :func:`golden.tsfim.evaluate` for the paper's controller on the
-10,000-point MSE grid and on random samples, plus :func:`golden.tsfim.trace` and the sample-level
-Fuzzy-PI model (:func:`golden.fuzzypi.run`). Prints a small table with the machine and versions.
+10,000-point MSE grid and on random samples, plus :func:`golden.tsfim.trace`, the sample-level
+Fuzzy-PI model (:func:`golden.fuzzypi.run`) and its per-sample form
+(:class:`golden.fuzzypi.FuzzyPIStepper`, for closed loops). Prints a small table with the machine and versions.
 """
 
 from __future__ import annotations
@@ -62,6 +63,14 @@ def run_bench(*, n: int = 12, t: int = 8, random_samples: int = 1_000_000, seed:
     s_fp = min(random_samples, 200_000)
     y = rng.integers(plan.ipm.y.min_int, plan.ipm.y.max_int + 1, s_fp)
     ysp = np.full(s_fp, 45 << n)
+    s_step = min(random_samples, 20_000)
+    # a slow ramp around the set point, so that the TS-FIM sees unsaturated inputs
+    y_step = ((45 << n) + np.arange(s_step) - s_step // 2).tolist()
+
+    def stepper():
+        st = fuzzypi.FuzzyPIStepper(plan=plan)
+        for v in y_step:
+            st.step(45 << n, v)
     rows = [
         ("tsfim.evaluate, 100x100 grid", measure(lambda: tsfim.evaluate(ts, x0g, x1g),
                                                   x0g.size)),
@@ -70,6 +79,7 @@ def run_bench(*, n: int = 12, t: int = 8, random_samples: int = 1_000_000, seed:
         ("tsfim.trace, 100x100 grid", measure(lambda: tsfim.trace(ts, x0g, x1g), x0g.size)),
         (f"fuzzypi.run, {s_fp} samples", measure(lambda: fuzzypi.run(plan, ysp, y), s_fp,
                                                  repeat=2)),
+        (f"FuzzyPIStepper.step, {s_step} samples", measure(stepper, s_step, repeat=2)),
     ]
     return spec, rows
 

@@ -25,7 +25,7 @@ from . import tsfim
 from .plan import ControllerPlan, IMPlan, IPMPlan
 from .quantise import check_raw, rhu, sat
 
-__all__ = ["RUN_KEYS", "FuzzyPIState", "ipm", "im", "run", "run3"]
+__all__ = ["RUN_KEYS", "FuzzyPIState", "ipm", "im", "run", "run3", "FuzzyPIStepper"]
 
 #: Keys of the dictionary returned by :func:`run` and :func:`run3`.
 RUN_KEYS = ("valid", "e", "ed", "x0", "x1", "vd", "v", "r")
@@ -192,3 +192,81 @@ def run3(plans, ysp, y, valid=None, *, states=None) -> dict:
     cols = [run(plans[j], ysp[:, j], y[:, j], None if valid is None else valid[:, j],
                 state=states[j]) for j in range(3)]
     return {k: np.stack([c[k] for c in cols], axis=1) for k in RUN_KEYS}
+
+
+class FuzzyPIStepper:
+    """One Fuzzy-PI controller advanced one sample at a time (for closed-loop simulation).
+
+    The same arithmetic as :func:`run`, in Python integers, with the TS-FIM of
+    :class:`golden.tsfim.SampleEvaluator`; the tests check that both agree sample for sample.
+
+    Parameters
+    ----------
+    plan : ControllerPlan
+        ``golden.plan.make_plan(spec)``.
+    state : FuzzyPIState, optional
+        Registers to start from (default: after reset). Updated in place.
+    """
+
+    def __init__(self, *, plan: ControllerPlan, state: FuzzyPIState | None = None):
+        if not isinstance(plan, ControllerPlan):
+            raise TypeError(f"plan must be a ControllerPlan (golden.plan.make_plan), not "
+                            f"{plan!r}")
+        if state is not None and not isinstance(state, FuzzyPIState):
+            raise TypeError(f"state must be a FuzzyPIState, not {state!r}")
+        self._plan = plan
+        self._state = FuzzyPIState() if state is None else state
+        self._tsfim = tsfim.SampleEvaluator(plan=plan.tsfim)
+        p = plan.ipm
+        self._n = p.n
+        self._kp, self._ki = p.kp_q, p.ki_q
+        self._y_lo, self._y_hi = p.y.min_int, p.y.max_int
+        self._x_lo, self._x_hi = -(1 << p.n), (1 << p.n) - 1
+        self._r_lo, self._r_hi = plan.im.vmin_q, plan.im.vmax_q
+        self._half = 1 << (p.n - 1)
+        self._last = {"e": self._state.e_prev, "ed": 0, "x0": 0, "x1": 0, "vd": 0,
+                      "v": self._state.r_prev, "r": self._state.r_prev}
+
+    @property
+    def plan(self) -> ControllerPlan:
+        return self._plan
+
+    @property
+    def state(self) -> FuzzyPIState:
+        """The registers (E_prev, R_prev)."""
+        return self._state
+
+    @property
+    def signals(self) -> dict:
+        """``e, ed, x0, x1, vd, v, r`` of the last valid sample (raw integers)."""
+        return dict(self._last)
+
+    def reset(self):
+        """Clear the registers (E_prev = R_prev = 0)."""
+        self._state.e_prev = self._state.r_prev = 0
+        self._last = {"e": 0, "ed": 0, "x0": 0, "x1": 0, "vd": 0, "v": 0, "r": 0}
+
+    def _gain(self, k, v):
+        p = k * v
+        x = (p + self._half) >> self._n
+        return self._x_lo if x < self._x_lo else self._x_hi if x > self._x_hi else x
+
+    def step(self, ysp: int, y: int, valid: bool = True) -> int:
+        """Present one sample (raw ``[sM.N]`` integers); returns R (held when not valid)."""
+        if not valid:
+            return self._state.r_prev
+        ysp, y = operator.index(ysp), operator.index(y)
+        if not (self._y_lo <= ysp <= self._y_hi and self._y_lo <= y <= self._y_hi):
+            raise ValueError(f"ysp and y must be in [{self._y_lo}, {self._y_hi}] "
+                             f"(raw {self._plan.ipm.y}), not {ysp}, {y}")
+        st = self._state
+        e = ysp - y
+        ed = e - st.e_prev
+        x0 = self._gain(self._kp, ed)
+        x1 = self._gain(self._ki, e)
+        vd = self._tsfim(x0, x1)
+        v = vd + st.r_prev
+        r = self._r_lo if v < self._r_lo else self._r_hi if v > self._r_hi else v
+        st.e_prev, st.r_prev = e, r
+        self._last = {"e": e, "ed": ed, "x0": x0, "x1": x1, "vd": vd, "v": v, "r": r}
+        return r

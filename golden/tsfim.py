@@ -14,13 +14,16 @@ Implements ``docs/numerics.md`` §TS-FIM stage by stage on the raw integers of t
 
 from __future__ import annotations
 
+import operator
+
 import numpy as np
 
 from .float32 import f2fp, fdiv, fp2f
 from .plan import ControllerPlan, MFPlan, RampPlan, TSFIMPlan
 from .quantise import check_raw, rhu, sat
 
-__all__ = ["TRACE_KEYS", "ramp", "membership", "memberships", "evaluate", "trace"]
+__all__ = ["TRACE_KEYS", "ramp", "membership", "memberships", "evaluate", "trace",
+           "SampleEvaluator"]
 
 #: Keys of the dictionary returned by :func:`trace`, in datapath order.
 TRACE_KEYS = ("x0", "x1", "mu0", "mu1", "o", "z", "wm", "num", "den",
@@ -160,3 +163,117 @@ def trace(plan, x0, x1) -> dict:
     """
     out, _ = _run(plan, x0, x1, keep=True)
     return {k: out[k] for k in TRACE_KEYS}
+
+
+def _fl32_scaled(value: int, frac_bits: int):
+    """``fl32(value 2^-frac_bits)`` as ``(m, e)``, value = m 2^e, |m| < 2^24 (RNE); (0, 0) for 0."""
+    if value == 0:
+        return 0, 0
+    mag = abs(value)
+    over = mag.bit_length() - 24
+    if over > 0:
+        kept, rem = mag >> over, mag & ((1 << over) - 1)
+        half = 1 << (over - 1)
+        if rem > half or (rem == half and kept & 1):
+            kept += 1
+        mag, shift = kept, over
+    else:
+        shift = 0
+    return (-mag if value < 0 else mag), shift - frac_bits
+
+
+class SampleEvaluator:
+    """The TS-FIM of ``docs/numerics.md`` for one sample at a time, in Python integers.
+
+    A second, scalar implementation of the same contract as :func:`evaluate` (which is
+    vectorised over samples): it skips rules whose strength is 0 and does the binary32
+    steps on (significand, exponent) pairs, so a closed-loop simulation can call it once per
+    sample cheaply. The tests check that both give the same VD.
+
+    Parameters
+    ----------
+    plan : TSFIMPlan or ControllerPlan
+        The width plan.
+    """
+
+    def __init__(self, *, plan):
+        plan = _tsfim_plan(plan)
+        self._plan = plan
+        n, t, f = plan.n, plan.t, plan.f
+        self._shift_x = f - n
+
+        def ramps(mf):
+            out = []
+            for rp in mf.ramps:
+                out.append((rp.direction == "fall", rp.lo << (f - t), rp.hi << (f - t),
+                            rp.k, rp.g))
+            return tuple(out)
+
+        self._mfs = tuple(tuple((mf.kind == "tri", mf.split << (f - t) if mf.kind == "tri"
+                                 else 0, ramps(mf)) for mf in plan.mfs(i)) for i in (0, 1))
+        self._rules = tuple((r.aq, r.bq, r.cq << n) for r in plan.rules)
+        self._f1 = plan.f1
+        self._one = 1 << n
+
+    @property
+    def plan(self) -> TSFIMPlan:
+        return self._plan
+
+    def _mu(self, i, x):
+        xf = x << self._shift_x
+        one = self._one
+        out = []
+        for tri, split, rps in self._mfs[i]:
+            fall, lo, hi, k, g = rps[1] if tri and xf >= split else rps[0]
+            delta = hi - xf if fall else xf - lo
+            v = (delta * k + (1 << (g - 1))) >> g
+            out.append(0 if v < 0 else one if v > one else v)
+        return out
+
+    def __call__(self, x0: int, x1: int) -> int:
+        """VD (raw ``[sV.N]``) for raw ``[sV.N]`` integers ``x0``, ``x1``."""
+        plan = self._plan
+        lo, hi = plan.x.min_int, plan.x.max_int
+        x0, x1 = operator.index(x0), operator.index(x1)     # Python ints: no overflow
+        if not (lo <= x0 <= hi and lo <= x1 <= hi):
+            raise ValueError(f"x0, x1 must be in [{lo}, {hi}], not {x0}, {x1}")
+        mu0 = self._mu(0, x0)
+        mu1 = self._mu(1, x1)
+        f1, zs = self._f1, plan.z_shift
+        half_z = (1 << (zs - 1)) if zs else 0
+        num = den = 0
+        for l, m0 in enumerate(mu0):
+            if not m0:
+                continue
+            for k, m1 in enumerate(mu1):
+                o = m0 if m0 < m1 else m1
+                if not o:
+                    continue
+                aq, bq, c = self._rules[l * f1 + k]
+                z = (aq * x0 + bq * x1 + c + half_z) >> zs
+                num += o * z
+                den += o
+        if den == 0:
+            return 0
+        n = plan.n
+        ma, ea = _fl32_scaled(num, n + plan.zf)
+        mb, eb = _fl32_scaled(den, n)
+        if ma == 0:
+            return 0
+        # q = fl32(ma/mb 2^(ea-eb)): 24-bit quotient by integer division, RNE with sticky
+        mag = abs(ma)
+        sh = 26 + mb.bit_length() - mag.bit_length()
+        quo, rem = divmod(mag << sh, mb)
+        over = quo.bit_length() - 24
+        kept, low = quo >> over, quo & ((1 << over) - 1)
+        half = 1 << (over - 1)
+        if low > half or (low == half and (rem or kept & 1)):
+            kept += 1
+        e = ea - eb - sh + over + n          # q 2^N = kept 2^e
+        # F2FP: floor(q 2^N + 1/2) towards +inf, then saturate
+        v = -kept if ma < 0 else kept
+        if e >= 0:
+            r = v << min(e, 40)
+        else:
+            r = (v + (1 << (-e - 1))) >> -e
+        return lo if r < lo else hi if r > hi else r

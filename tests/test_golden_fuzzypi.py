@@ -165,3 +165,51 @@ def test_run_validation():
         run3([plan, plan], np.zeros((2, 3), int), np.zeros((2, 3), int))
     with pytest.raises(ValueError, match=r"shape \(S, 3\)"):
         run3([plan] * 3, np.zeros((2, 2), int), np.zeros((2, 2), int))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_stepper_agrees_with_run(seed):
+    from golden import random_spec
+    from golden.fuzzypi import FuzzyPIStepper
+
+    spec = random_spec(seed) if seed else paper_controller(n=16, t=10)
+    spec = spec.replace(kp=[2000.0, 3.0, 0.7][seed % 3], ki=[0.1, 1.5, 0.02][seed % 3])
+    plan = make_plan(spec)
+    n = spec.n
+    rng = np.random.default_rng(seed)
+    s = 1500
+    # slowly moving measurements around a set point, so the TS-FIM sees unsaturated inputs
+    ysp = np.repeat(rng.integers(-(30 << n), 30 << n, 5), s // 5)
+    step = max(2, int(2**n / (2 * spec.kp)))          # Kp * step <= 1/2: x0 unsaturated
+    y = np.clip(ysp + np.cumsum(rng.integers(-step, step + 1, s)),
+                plan.ipm.y.min_int, plan.ipm.y.max_int)
+    valid = rng.random(s) < 0.8
+    ref = run(plan, ysp, y, valid)
+    st = FuzzyPIStepper(plan=plan)
+    rs = []
+    for a, b, v in zip(ysp.tolist(), y.tolist(), valid.tolist()):
+        rs.append(st.step(a, b, v))
+        if v:
+            i = len(rs) - 1
+            assert st.signals == {k: int(ref[k][i]) for k in RUN_KEYS if k != "valid"}
+    assert rs == ref["r"].tolist()
+    assert len(set(ref["x0"].tolist())) > 10          # the TS-FIM was exercised
+    st.reset()
+    assert (st.state.e_prev, st.state.r_prev) == (0, 0)
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_sample_evaluator_agrees_with_evaluate(seed):
+    from golden import random_spec
+    from golden.tsfim import SampleEvaluator
+
+    spec = random_spec(200 + seed)
+    plan = make_plan(spec).tsfim
+    rng = np.random.default_rng(seed)
+    x0 = rng.integers(plan.x.min_int, plan.x.max_int + 1, 2000)
+    x1 = rng.integers(plan.x.min_int, plan.x.max_int + 1, 2000)
+    ev = SampleEvaluator(plan=plan)
+    assert [ev(a, b) for a, b in zip(x0.tolist(), x1.tolist())] == \
+        evaluate(plan, x0, x1).tolist()
+    with pytest.raises(ValueError, match="x0, x1 must be in"):
+        ev(plan.x.max_int + 1, 0)
