@@ -28,6 +28,7 @@ coefficients are all exact rationals), so the result is the exact rounding of th
 
 from __future__ import annotations
 
+import functools
 from fractions import Fraction
 
 import numpy as np
@@ -71,16 +72,18 @@ class _MFTable:
                 rise.append(True), fall.append(True)
         self.a, self.m, self.b = (np.array(v, dtype=np.float64) for v in (a, m, b))
         self.rise, self.fall = np.array(rise), np.array(fall)
+        self._wa, self._wb = self.m - self.a, self.b - self.m
 
     def evaluate(self, x):
         """Degrees, shape ``x.shape + (F,)``."""
         x = np.asarray(x, dtype=np.float64)[..., None]
-        up = np.where(self.rise, np.clip((x - self.a) / (self.m - self.a), 0.0, 1.0), 1.0)
-        down = np.where(self.fall, np.clip((self.b - x) / (self.b - self.m), 0.0, 1.0), 1.0)
-        return np.where(x < self.m, up, down)
+        # min/max rather than np.clip: same values, much less overhead on small batches
+        up = np.minimum(np.maximum((x - self.a) / self._wa, 0.0), 1.0)
+        down = np.minimum(np.maximum((self.b - x) / self._wb, 0.0), 1.0)
+        return np.where(x < self.m, np.where(self.rise, up, 1.0), np.where(self.fall, down, 1.0))
 
 
-def mf_degrees(spec, x, input_index):
+def mf_degrees(spec, x, *, input_index):
     """Exact float64 membership degrees of input ``input_index`` (0 or 1) at the points ``x``.
 
     Parameters
@@ -103,16 +106,37 @@ def mf_degrees(spec, x, input_index):
     return _MFTable(spec.mfs(input_index)).evaluate(x)
 
 
+class _Evaluator:
+    """The float64 weighted average of one spec, with its tables built once."""
+
+    def __init__(self, spec):
+        self.mu0 = _MFTable(spec.mfs0)
+        self.mu1 = _MFTable(spec.mfs1)
+        self.a, self.b, self.c = spec.coefficients()
+
+    def __call__(self, x0, x1):
+        """(num, den) of the weighted average; x0, x1 float arrays of the same shape."""
+        mu0 = self.mu0.evaluate(x0)                            # (..., F0)
+        mu1 = self.mu1.evaluate(x1)                            # (..., F1)
+        o = np.minimum(mu0[..., :, None], mu1[..., None, :])   # (..., F0, F1)
+        z = self.a * x0[..., None, None] + self.b * x1[..., None, None] + self.c
+        return (o * z).sum(axis=(-2, -1)), o.sum(axis=(-2, -1))
+
+
+@functools.lru_cache(maxsize=64)
+def _evaluator(spec):
+    return _Evaluator(spec)
+
+
 def _tsfim_float(spec, x0, x1):
     """(num, den) of the weighted average in float64; x0, x1 broadcast float arrays."""
-    mu0 = mf_degrees(spec, x0, 0)                       # (..., F0)
-    mu1 = mf_degrees(spec, x1, 1)                       # (..., F1)
-    o = np.minimum(mu0[..., :, None], mu1[..., None, :])  # (..., F0, F1)
-    a, b, c = spec.coefficients()
-    z = a * x0[..., None, None] + b * x1[..., None, None] + c
-    num = (o * z).sum(axis=(-2, -1))
-    den = o.sum(axis=(-2, -1))
-    return num, den
+    return _evaluator(spec)(x0, x1)
+
+
+def _ratio(num, den):
+    """num / den where den > 0, else 0."""
+    safe = den > 0.0
+    return np.where(safe, num / np.where(safe, den, 1.0), 0.0)
 
 
 def _broadcast_inputs(x0, x1):
@@ -145,9 +169,7 @@ def reference_tsfim(spec, x0, x1):
     """
     _check_spec(spec)
     x0, x1 = _broadcast_inputs(x0, x1)
-    num, den = _tsfim_float(spec, x0, x1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(den > 0.0, num / np.where(den > 0.0, den, 1.0), 0.0)
+    return _ratio(*_tsfim_float(spec, x0, x1))
 
 
 def _raw_inputs(spec, x0_int, x1_int):
@@ -170,20 +192,24 @@ def _raw_inputs(spec, x0_int, x1_int):
                          f"{arrays[0].shape} and {arrays[1].shape}") from None
 
 
-def _exact_mu(mf, x: Fraction) -> Fraction:
-    p = [Fraction(v) for v in mf.points]
+@functools.lru_cache(maxsize=64)
+def _exact_tables(spec):
+    """The spec's breakpoints and coefficients as exact rationals."""
+    mfs = tuple(tuple((mf.kind, tuple(Fraction(p) for p in mf.points)) for mf in spec.mfs(i))
+                for i in (0, 1))
+    coef = tuple(tuple(tuple(Fraction(v) for v in row) for row in getattr(spec, key))
+                 for key in "abc")
+    return mfs, coef
 
-    def fall(c, d):
-        return min(max((d - x) / (d - c), Fraction(0)), Fraction(1))
 
-    def rise(e, f):
-        return min(max((x - e) / (f - e), Fraction(0)), Fraction(1))
-
-    if mf.kind == "rt":
-        return fall(p[0], p[1])
-    if mf.kind == "lt":
-        return rise(p[0], p[1])
-    return rise(p[0], p[1]) if x < p[1] else fall(p[1], p[2])
+def _exact_mu(kind, p, x: Fraction) -> Fraction:
+    if kind == "rt" or (kind == "tri" and x >= p[1]):
+        c, d = p[-2:]
+        v = (d - x) / (d - c)
+    else:
+        e, f = p[:2]
+        v = (x - e) / (f - e)
+    return min(max(v, Fraction(0)), Fraction(1))
 
 
 def ideal_exact(spec, x0_int: int, x1_int: int) -> int:
@@ -209,17 +235,15 @@ def ideal_exact(spec, x0_int: int, x1_int: int) -> int:
     n = spec.n
     x0 = Fraction(int(x0_int), 1 << n)
     x1 = Fraction(int(x1_int), 1 << n)
-    mu0 = [_exact_mu(mf, x0) for mf in spec.mfs0]
-    mu1 = [_exact_mu(mf, x1) for mf in spec.mfs1]
+    (mfs0, mfs1), (a, b, c) = _exact_tables(spec)
+    mu0 = [_exact_mu(kind, p, x0) for kind, p in mfs0]
+    mu1 = [_exact_mu(kind, p, x1) for kind, p in mfs1]
     num = den = Fraction(0)
-    for l in range(spec.f0):
-        for k in range(spec.f1):
+    for l in (j for j, m in enumerate(mu0) if m):          # rules with o_g = 0 add nothing
+        for k in (j for j, m in enumerate(mu1) if m):
             o = min(mu0[l], mu1[k])
-            if o:
-                z = (Fraction(spec.a[l][k]) * x0 + Fraction(spec.b[l][k]) * x1
-                     + Fraction(spec.c[l][k]))
-                num += o * z
-                den += o
+            num += o * (a[l][k] * x0 + b[l][k] * x1 + c[l][k])
+            den += o
     if den == 0:
         return 0
     scaled = num / den * (1 << n) + Fraction(1, 2)
@@ -255,8 +279,7 @@ def ideal_quantiser(spec, x0_int, x1_int):
     x0 = X0.astype(np.float64) / scale        # exact: |X| <= 2^20
     x1 = X1.astype(np.float64) / scale
     num, den = _tsfim_float(spec, x0, x1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        v = np.where(den > 0.0, num / np.where(den > 0.0, den, 1.0), 0.0)
+    v = _ratio(num, den)
     s = v * scale + 0.5                        # exact scaling by a power of two, then + 1/2
     q = np.floor(s)
     near_tie = (np.abs(s - np.round(s)) < TIE_WINDOW) & (den > 0.0)
@@ -328,7 +351,7 @@ class FloatFuzzyPI:
         groups = {}
         for j, s in enumerate(specs):
             groups.setdefault((s.mfs0, s.mfs1, s.a, s.b, s.c), []).append(j)
-        self._groups = [(specs[idx[0]], np.array(idx)) for idx in groups.values()]
+        self._groups = [(_Evaluator(specs[idx[0]]), np.array(idx)) for idx in groups.values()]
         self.reset()
 
     # -- read-only parameters -------------------------------------------------------------
@@ -399,13 +422,13 @@ class FloatFuzzyPI:
         y = self._joint_vector("y", y)
         e = ysp - y
         ed = e - self._e_prev
-        x0 = np.clip(self._kp * ed, -1.0, 1.0)
-        x1 = np.clip(self._ki * e, -1.0, 1.0)
+        x0 = np.minimum(np.maximum(self._kp * ed, -1.0), 1.0)
+        x1 = np.minimum(np.maximum(self._ki * e, -1.0), 1.0)
         vd = np.empty(self.joints)
-        for spec, idx in self._groups:
-            vd[idx] = reference_tsfim(spec, x0[idx], x1[idx])
+        for evaluate, idx in self._groups:
+            vd[idx] = _ratio(*evaluate(x0[idx], x1[idx]))
         v = vd + self._r_prev
-        r = np.clip(v, self._vmin, self._vmax)
+        r = np.minimum(np.maximum(v, self._vmin), self._vmax)
         self._e_prev = e
         self._r_prev = r
         return {"e": e, "ed": ed, "x0": x0, "x1": x1, "vd": vd, "v": v, "r": r}

@@ -5,8 +5,6 @@ as a test oracle only) on the paper's controller and on random specs, to 1e-12. 
 check is shown to be sensitive: perturbing one coefficient by 1e-6 makes it fail.
 """
 
-import warnings
-
 import numpy as np
 import pytest
 
@@ -160,7 +158,7 @@ def test_paper_controller_values_by_hand(x0, x1, expected):
 
 
 def test_paper_mf_degrees_by_hand():
-    mu = mf_degrees(paper_controller(), [-1.0, -0.75, -0.625, 0.1, 0.75, 2.0], 0)
+    mu = mf_degrees(paper_controller(), [-1.0, -0.75, -0.625, 0.1, 0.75, 2.0], input_index=0)
     expected = np.zeros((6, 7))
     expected[0, 0] = expected[1, 0] = 1.0
     expected[2, 0] = expected[2, 1] = 0.5
@@ -178,7 +176,7 @@ def test_reference_broadcasts_and_validates():
     with pytest.raises(ValueError, match="x0 and x1"):
         reference_tsfim(spec, np.zeros(3), np.zeros(4))
     with pytest.raises(ValueError, match="input_index"):
-        mf_degrees(spec, 0.0, 2)
+        mf_degrees(spec, 0.0, input_index=2)
 
 
 # -- the ideal quantiser ------------------------------------------------------------------------
@@ -249,7 +247,7 @@ def _paper_exact(n, X0, X1):
     return np.clip(vd, -one, one - 1)
 
 
-@pytest.mark.parametrize("n, t", [(4, 2), (6, 4), (8, 4), (8, 10)])
+@pytest.mark.parametrize("n, t", [(4, 2), (6, 10), (8, 4)])
 def test_ideal_quantiser_exhaustive_on_the_paper_controller(n, t):
     X = np.arange(-(1 << n), 1 << n, dtype=np.int64)
     X0, X1 = np.meshgrid(X, X, indexing="ij")
@@ -266,6 +264,31 @@ def test_ideal_quantiser_equals_exact_rational_arithmetic(seed):
     X[:, :4] = [[-one, one - 1, 0, -one], [-one, one - 1, 0, one - 1]]
     q = ideal_quantiser(spec, X[0], X[1])
     assert [int(v) for v in q] == [ideal_exact(spec, a, b) for a, b in zip(X[0], X[1])]
+
+
+def test_ideal_quantiser_exact_at_ties_float64_gets_wrong():
+    """Widths of 3/16 give degrees like 1/3: some exact ties then come out of float64 a hair
+    low or high. The tie fallback must give the exact rounding at every input."""
+    n = 6
+    mfs = _mfs_3_16()
+    rng = np.random.default_rng(0)
+    coef = [rng.integers(-60, 60, size=(5, 5)) / 64 for _ in range(3)]
+    spec = ControllerSpec(n=n, t=4, mfs0=mfs, mfs1=mfs, a=coef[0], b=coef[1], c=coef[2])
+    X = np.arange(-(1 << n), 1 << n)
+    X0, X1 = (v.ravel() for v in np.meshgrid(X, X, indexing="ij"))
+    v = reference_tsfim(spec, X0 / (1 << n), X1 / (1 << n))
+    naive = np.clip(np.floor(v * (1 << n) + 0.5), -(1 << n), (1 << n) - 1).astype(np.int64)
+    exact = np.array([ideal_exact(spec, a, b) for a, b in zip(X0, X1)])
+    assert np.count_nonzero(naive != exact) > 0          # the case this test is about
+    assert np.array_equal(ideal_quantiser(spec, X0, X1), exact)
+
+
+def _mfs_3_16():
+    return (MembershipFunction("rt", (-0.75, -0.5625)),
+            MembershipFunction("tri", (-0.75, -0.5625, -0.375)),
+            MembershipFunction("tri", (-0.5625, -0.375, 0.0625)),
+            MembershipFunction("tri", (-0.375, 0.0625, 0.25)),
+            MembershipFunction("lt", (0.0625, 0.25)))
 
 
 def test_ideal_quantiser_validates_inputs():

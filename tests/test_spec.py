@@ -243,9 +243,10 @@ def test_scalar_parameter_types(field, bad):
         small(**{field: bad})
 
 
-@pytest.mark.parametrize("field, value", [("kp", 0.0), ("kp", 65535.5), ("ki", 0), ("ymax", 2.0 ** 20),
-                                          ("ymax", 1e-3), ("vmin", 0.0), ("vmin", -1023.5),
-                                          ("vmax", 0.0), ("vmax", 1023.5)])
+@pytest.mark.parametrize("field, value", [
+    ("kp", 0.0), ("kp", 65535.5), ("ki", 0), ("ymax", 2.0 ** 20), ("ymax", 1e-3),
+    ("vmin", 0.0), ("vmin", -1023.5), ("vmax", 0.0), ("vmax", 1023.5),
+])
 def test_scalar_parameter_limits_accepted(field, value):
     assert getattr(small(**{field: value}), field) == value
 
