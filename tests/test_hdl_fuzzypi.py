@@ -4,13 +4,17 @@ Expected values come from hand calculations with docs/numerics.md and from the g
 (golden.fuzzypi), never from the code under test.
 """
 
+import gc
+import warnings
+
 import numpy as np
 import pytest
 from amaranth.back import rtlil
-from amaranth.hdl import ClockDomain, Module
+from amaranth.hdl import Cat, ClockDomain, Module, Signal, UnusedElaboratable
 from amaranth.sim import Simulator
 
-from golden import make_plan, paper_controller
+from golden import fuzzypi as golden_fuzzypi
+from golden import make_plan, paper_controller, random_spec
 from hdl_gen.im import IM
 from hdl_gen.ipm import IPM, SatConstProduct, csd_digits
 
@@ -28,6 +32,17 @@ def simulate(dut, testbench):
 
     sim.add_testbench(bench)
     sim.run()
+
+
+def assert_rejects(exc_type, match, build):
+    """``build()`` raises ``exc_type`` matching ``match``; the half-built component is dropped
+    without its UnusedElaboratable warning."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnusedElaboratable)
+        with pytest.raises(exc_type, match=match) as info:
+            build()
+        del info
+        gc.collect()
 
 
 def rhu(v, s):
@@ -187,6 +202,17 @@ def test_ipm_random_against_reference(n, t, kp, ki):
     valid = rng.random(count) < 0.7
     _, got = run_ipm(plan, ysp, y, valid)
     assert got == ipm_reference(plan, ysp, y, valid)
+    # the golden model agrees on every valid sample (it holds its outputs on invalid ones)
+    gold = golden_fuzzypi.run(make_plan(paper_controller(n=n, t=t, kp=kp, ki=ki)), ysp, y, valid)
+    for key, col in (("e", 0), ("ed", 1), ("x0", 2), ("x1", 3)):
+        assert [g[col] for g, v in zip(got, valid) if v] == gold[key][valid].tolist(), key
+    x0 = np.array([g[2] for g in got])
+    x1 = np.array([g[3] for g in got])
+    lo, hi = -(1 << n), (1 << n) - 1
+    if kp > 0 and ki > 0:                  # the stimulus saturates both gains both ways
+        assert {lo, hi} <= set(x0.tolist()) and {lo, hi} <= set(x1.tolist())
+    if 0 < ki < 1000:                      # and visits the unsaturated band of Ki
+        assert ((x1 > lo) & (x1 < hi) & (x1 != 0)).any()
 
 
 def test_ipm_uses_no_multiplier():
@@ -197,10 +223,9 @@ def test_ipm_uses_no_multiplier():
     assert "$mul" not in text
 
 
-@pytest.mark.filterwarnings("ignore::amaranth.hdl.UnusedElaboratable")
 def test_ipm_rejects_bad_plan():
-    with pytest.raises(TypeError, match="plan must be an IPMPlan"):
-        IPM(plan=make_plan(paper_controller(n=8, t=4)).im)
+    assert_rejects(TypeError, "plan must be an IPMPlan",
+                   lambda: IPM(plan=make_plan(paper_controller(n=8, t=4)).im))
 
 
 # --------------------------------------------------------------------------------------------
@@ -266,12 +291,249 @@ def test_im_random_against_reference(n, vmin, vmax):
     got = run_im(plan, vd, valid, rst)
     want = im_reference(plan, vd, valid, rst)
     assert got == want
+    # the golden IM agrees on the valid samples of each side of the reset
+    for part in (slice(0, count // 2), slice(count // 2 + 2, count)):
+        ok = valid[part]
+        _, r_gold = golden_fuzzypi.im(plan, vd[part][ok])
+        assert [g[0] for g, v in zip(got[part], ok) if v] == r_gold.tolist()
     rs = [w[0] for w in want]
     if vmax - vmin < 100:
         assert plan.vmax_q in rs and plan.vmin_q in rs      # the stimulus reached both limits
 
 
-@pytest.mark.filterwarnings("ignore::amaranth.hdl.UnusedElaboratable")
 def test_im_rejects_bad_plan():
-    with pytest.raises(TypeError, match="plan must be an IMPlan"):
-        IM(plan=make_plan(paper_controller(n=8, t=4)).ipm)
+    assert_rejects(TypeError, "plan must be an IMPlan",
+                   lambda: IM(plan=make_plan(paper_controller(n=8, t=4)).ipm))
+
+
+# --------------------------------------------------------------------------------------------
+# FuzzyPI and FuzzyPI3 against the golden model, cycle by cycle
+
+def controller_stimulus(plan, count, seed):
+    """ysp, y, in_valid, rst per cycle: random levels, steps that saturate x0 and x1, long runs
+    of one error sign (the accumulator pinned at vmax / vmin and leaving it), in_valid gaps and
+    one reset in mid-stream."""
+    rng = np.random.default_rng(seed)
+    n = plan.n
+    ylo, yhi = plan.ipm.y.min_int, plan.ipm.y.max_int
+    ysp = np.empty(count, np.int64)
+    y = np.empty(count, np.int64)
+    i = 0
+    while i < count:
+        run = min(int(rng.integers(4, 24)), count - i)
+        kind = rng.integers(0, 4)
+        level = int(rng.integers(ylo // 2, yhi // 2))
+        if kind == 0:        # anything anywhere: x0 and x1 saturate either way
+            ysp[i:i + run] = rng.integers(ylo, yhi + 1, run)
+            y[i:i + run] = rng.integers(ylo, yhi + 1, run)
+        elif kind == 1:      # a held error of one sign: x1 holds, ed = 0, r runs to a limit
+            err = int(rng.choice([-1, 1])) * int(rng.integers(1, 40 << n))
+            ysp[i:i + run] = level + err
+            y[i:i + run] = level
+        elif kind == 2:      # small errors around a level: the unsaturated bands of Kp and Ki
+            ysp[i:i + run] = level
+            y[i:i + run] = level + rng.integers(-(4 << n) // 10, (4 << n) // 10 + 1, run)
+        else:                # y creeps towards the set point: small ed, x0 in its linear band
+            step = int(rng.integers(1, (1 << max(0, n - 10)) + 2))
+            ysp[i:i + run] = level
+            y[i:i + run] = level - step * (run - np.arange(run))
+        i += run
+    ysp = np.clip(ysp, ylo, yhi)
+    y = np.clip(y, ylo, yhi)
+    valid = rng.random(count) < 0.8
+    valid[:3] = True
+    rst = np.zeros(count, bool)
+    k = count * 3 // 5
+    rst[k:k + 2] = True
+    return ysp, y, valid, rst
+
+
+def expected_outputs(plan, latency, ysp, y, valid, rst, extra):
+    """(out_valid, r) after each clock edge, from golden.fuzzypi.run per reset segment.
+
+    A sample taken at cycle c (in_valid, no reset) reaches r at edge c + latency - 1 unless a
+    reset edge comes first; a reset clears everything in flight, E_prev and R_prev.
+    """
+    count = len(ysp)
+    total = count + extra
+    done = {}                                     # edge -> R
+    c = 0
+    while c < count:
+        if rst[c]:
+            c += 1
+            continue
+        end = c
+        while end < count and not rst[end]:
+            end += 1
+        gold = golden_fuzzypi.run(plan, ysp[c:end], y[c:end], valid[c:end])
+        for i in range(c, end):
+            edge = i + latency - 1
+            if valid[i] and (end == count or edge < end):
+                done[edge] = int(gold["r"][i - c])
+        c = end
+    ov, rr = [], []
+    r = 0
+    for edge in range(total):
+        if edge < count and rst[edge]:
+            r, v = 0, 0
+        elif edge in done:
+            r, v = done[edge], 1
+        else:
+            v = 0
+        ov.append(v)
+        rr.append(r)
+    return ov, rr
+
+
+def run_controller(dut, inputs, outputs, count, extra):
+    """Drive ``inputs`` (port name -> per-cycle values, plus "rst") for ``count`` cycles and
+    zeros for ``extra`` more; return each output after every clock edge.
+
+    The input ports are driven from one packed signal so that the testbench changes them all
+    at once (one settle of the combinational logic per cycle).
+    """
+    names = [name for name in inputs if name != "rst"]
+    ports = [getattr(dut, name) for name in names]
+    m = Module()
+    m.domains.sync = cd = ClockDomain("sync")
+    m.submodules.dut = dut
+    packed = Signal(sum(len(p) for p in ports))
+    m.d.comb += Cat(*ports).eq(packed)
+    offsets = np.cumsum([0] + [len(p) for p in ports])
+    word = [0] * (count + extra)
+    for name, port, off in zip(names, ports, offsets):
+        mask = (1 << len(port)) - 1
+        for c in range(count):
+            word[c] |= (int(inputs[name][c]) & mask) << int(off)
+    rst_in = list(inputs.get("rst", [0] * count)) + [0] * extra
+    got = {name: [] for name in outputs}
+
+    async def tb(ctx):
+        last_rst = 0
+        for c in range(count + extra):
+            ctx.set(packed, word[c])
+            if int(rst_in[c]) != last_rst:
+                last_rst = int(rst_in[c])
+                ctx.set(cd.rst, last_rst)
+            await ctx.tick()
+            for name in outputs:
+                got[name].append(ctx.get(getattr(dut, name)))
+
+    sim = Simulator(m)
+    sim.add_clock(1e-6)
+    sim.add_testbench(tb)
+    sim.run()
+    return got
+
+
+def paper_spec(**kw):
+    return paper_controller(**kw)
+
+
+def custom_spec(**kw):
+    return random_spec(7, n=12, t=4, f_range=(3, 5)).replace(**kw)
+
+
+# (spec, arch, cycles): the one-shot tops simulate slowly (the whole datapath settles on every
+# input change), so they run fewer cycles
+CONTROLLER_CASES = [
+    pytest.param(paper_spec(n=8, t=10), "oneshot", 200, id="paper-n8-t10-oneshot"),
+    pytest.param(paper_spec(n=8, t=10), "pipeline", 300, id="paper-n8-t10-pipeline"),
+    pytest.param(paper_spec(n=16, t=10), "oneshot", 150, id="paper-n16-t10-oneshot"),
+    pytest.param(paper_spec(n=16, t=10), "pipeline", 300, id="paper-n16-t10-pipeline"),
+    pytest.param(custom_spec(kp=3.0, ki=0.7, vmin=-0.5, vmax=0.3), "pipeline", 300,
+                 id="custom-n12-t4-kp3-asym-pipeline"),
+    pytest.param(custom_spec(kp=3.0, ki=0.7, vmin=0.0, vmax=0.3), "oneshot", 200,
+                 id="custom-n12-t4-vmin0-oneshot"),
+]
+
+
+def left_a_limit(rr, lo, hi):
+    """True when r sits on a limit and later takes a value strictly inside the limits."""
+    return any(a in (lo, hi) and lo < b < hi for a, b in zip(rr, rr[1:]))
+
+
+@pytest.mark.parametrize("spec,arch,count", CONTROLLER_CASES)
+def test_fuzzypi_against_golden(spec, arch, count):
+    from hdl_gen.fuzzypi import FuzzyPI
+    plan = make_plan(spec)
+    dut = FuzzyPI(plan=plan, arch=arch)
+    assert dut.latency == (1 if arch == "oneshot" else 5)
+    extra = 8
+    ysp, y, valid, rst = controller_stimulus(plan, count, seed=plan.n + len(arch))
+    got = run_controller(dut, {"ysp": ysp, "y": y, "in_valid": valid, "rst": rst},
+                         ("out_valid", "r"), count, extra)
+    ov, rr = expected_outputs(plan, dut.latency, ysp, y, valid, rst, extra)
+    assert got["out_valid"] == ov
+    assert got["r"] == rr
+    # the stimulus did what it is meant to: x0 and x1 saturated both ways, both limits reached,
+    # a limit left, results before and after the reset
+    gold = golden_fuzzypi.run(plan, ysp, y, valid)
+    lo, hi = -(1 << plan.n), (1 << plan.n) - 1
+    for key in ("x0", "x1"):
+        assert {lo, hi} <= set(gold[key].tolist()), key
+    vmin, vmax = plan.im.vmin_q, plan.im.vmax_q
+    assert vmax in rr and (vmin in rr if vmin < 0 else True)
+    assert left_a_limit(rr, vmin, vmax)
+    k = count * 3 // 5
+    assert sum(ov[:k]) > count // 4 and sum(ov[k + 2:]) > count // 8
+
+
+@pytest.mark.parametrize("arch", ["oneshot", "pipeline"])
+def test_fuzzypi_latency_is_measured(arch):
+    from hdl_gen.fuzzypi import FuzzyPI
+    plan = make_plan(paper_controller(n=8, t=4))
+    dut = FuzzyPI(plan=plan, arch=arch)
+    edges = []
+
+    async def tb(ctx, rst):
+        ctx.set(dut.ysp, 40 << plan.n)           # a large error: r moves off 0
+        ctx.set(dut.in_valid, 1)
+        for edge in range(12):
+            await ctx.tick()
+            ctx.set(dut.in_valid, 0)
+            if ctx.get(dut.out_valid):
+                edges.append((edge + 1, ctx.get(dut.r)))
+
+    simulate(dut, tb)
+    assert len(edges) == 1
+    assert edges[0][0] == dut.latency
+    assert edges[0][1] == int(golden_fuzzypi.run(plan, [40 << plan.n], [0])["r"][0]) != 0
+
+
+@pytest.mark.parametrize("arch,count", [("oneshot", 80), ("pipeline", 150)])
+def test_fuzzypi3_against_golden(arch, count):
+    from golden.setpoints import TORQUE_LIMITS_NM
+    from hdl_gen.fuzzypi import FuzzyPI3
+    # three different small controllers, each with the torque limits of its joint (SPEC §6)
+    plans = tuple(make_plan(random_spec(20 + j, n=10, t=4, f_range=(2, 4)).replace(
+        kp=4.0, ki=0.5, vmin=lo, vmax=hi)) for j, (lo, hi) in enumerate(TORQUE_LIMITS_NM))
+    dut = FuzzyPI3(plans=plans, arch=arch)
+    assert dut.latency == (1 if arch == "oneshot" else 5)
+    extra = 8
+    stim = [controller_stimulus(p, count, seed=j) for j, p in enumerate(plans)]
+    valid, rst = stim[0][2], stim[0][3]
+    inputs = {"in_valid": valid, "rst": rst}
+    for j in range(3):
+        inputs[f"ysp{j}"] = stim[j][0]
+        inputs[f"y{j}"] = stim[j][1]
+    got = run_controller(dut, inputs, ("out_valid", "r0", "r1", "r2"), count, extra)
+    for j in range(3):
+        ov, rr = expected_outputs(plans[j], dut.latency, stim[j][0], stim[j][1], valid, rst,
+                                  extra)
+        assert got["out_valid"] == ov
+        assert got[f"r{j}"] == rr, j
+    # joint 1 has its own, wider limits
+    assert plans[1].im.vmax_q > plans[0].im.vmax_q
+    assert plans[1].im.vmax_q in got["r1"] or plans[1].im.vmin_q in got["r1"]
+    assert max(got["r0"]) <= plans[0].im.vmax_q and max(got["r2"]) <= plans[2].im.vmax_q
+
+
+def test_fuzzypi_rejects_bad_parameters():
+    from hdl_gen.fuzzypi import FuzzyPI, FuzzyPI3
+    plan = make_plan(paper_controller(n=8, t=4))
+    assert_rejects(TypeError, "plan must be a ControllerPlan", lambda: FuzzyPI(plan=plan.ipm))
+    assert_rejects(ValueError, "arch must be one of", lambda: FuzzyPI(plan=plan, arch="fast"))
+    assert_rejects(ValueError, "exactly three", lambda: FuzzyPI3(plans=(plan, plan)))
+    assert_rejects(TypeError, r"plans\[1\] must be a ControllerPlan",
+                   lambda: FuzzyPI3(plans=(plan, plan.im, plan)))

@@ -1,0 +1,250 @@
+"""The Fuzzy-PI controller tops (paper §3, §4): IPM -> TS-FIMM -> IM, one joint or three.
+
+See ``docs/fuzzypi.md`` for the cycle behaviour and the latency of each variant.
+"""
+
+from __future__ import annotations
+
+from amaranth.hdl import Module, signed
+from amaranth.lib import wiring
+from amaranth.lib.wiring import In, Out
+
+from golden.plan import ControllerPlan
+
+from .im import IM
+from .ipm import IPM
+from .tsfimm import TSFIMM
+
+__all__ = ["ARCHS", "IPM", "IM", "FuzzyPI", "FuzzyPI3"]
+
+#: The two variants of SPEC §5.
+ARCHS = ("oneshot", "pipeline")
+
+
+def _check_arch(arch):
+    if not isinstance(arch, str) or arch not in ARCHS:
+        raise ValueError(f"arch must be one of {', '.join(map(repr, ARCHS))}, not {arch!r}")
+    return arch
+
+
+class FuzzyPI(wiring.Component):
+    """One Takagi-Sugeno Fuzzy-PI controller: IPM, TS-FIMM and IM in a row (paper §3, §4).
+
+    Per valid sample (SPEC §2, ``docs/numerics.md``)::
+
+        E  = YSP - Y,   ED = E - E_prev                       (IPM, paper §4.1)
+        X0 = sat(rhu(kp_q·ED, N)),  X1 = sat(rhu(ki_q·E, N))
+        VD = TSFIM(X0, X1)                                    (TS-FIMM, paper §4.2)
+        R  = sat(VD + R_prev, vmin_q, vmax_q)                 (IM, paper §4.3)
+
+    The state is two registers: ``E_prev`` at the front (in the IPM, loaded by the edge that
+    takes a valid sample) and ``R_prev`` at the back (the IM's output register, loaded by the
+    edge that completes a valid sample). Both advance only on valid samples and reset to 0. A
+    new sample may enter on every clock (initiation interval 1): the IM is a one-cycle
+    accumulator at the end of the pipeline, so the R_prev that meets sample n is always the R of
+    the previous valid sample, whatever the pipeline depth.
+
+    Variants (``arch``):
+
+    - ``"oneshot"`` (Fuzzy-PI-OS): IPM, the whole TS-FIM (``TSFIMM(stages=())``) and the IM adder
+      are one combinational path; the R register is the only pipeline register. Latency 1.
+    - ``"pipeline"`` (Fuzzy-PI-P): the IPM feeds ``TSFIMM(arch="pipeline")`` (its register cuts,
+      the first of which registers x0, x1), then the IM's R register. Latency
+      ``TSFIMM(arch="pipeline").latency + 1``.
+
+    ``stages`` overrides the TS-FIMM register cuts of either variant; the latency is then
+    ``len(stages) + 1``.
+
+    ``r`` holds the last R between valid results; ``out_valid`` is 1 for the one cycle a new R
+    appears, ``latency`` edges after its sample was taken. A reset clears every register,
+    including samples in flight.
+
+    Cost: the IPM (no multiplier, see :class:`~hdl_gen.ipm.IPM`), the TS-FIMM and one adder
+    plus two comparisons in the IM.
+
+    Parameters
+    ----------
+    plan : ControllerPlan
+        The width plan, ``make_plan(spec)``.
+    arch : str
+        ``"oneshot"`` or ``"pipeline"``.
+    stages : tuple of str, optional
+        Register cuts of the TS-FIMM (see :class:`~hdl_gen.tsfimm.TSFIMM`).
+
+    Attributes
+    ----------
+    in_valid : In(1)
+    ysp, y : In(signed(M))
+        Set point and plant output, [sM.N].
+    out_valid : Out(1)
+    r : Out(signed(G))
+        Actuator command, [sG.N].
+    """
+
+    def __init__(self, *, plan, arch="oneshot", stages=None):
+        if not isinstance(plan, ControllerPlan):
+            raise TypeError(f"plan must be a ControllerPlan (make_plan(spec)), not {plan!r}")
+        self._plan = plan
+        self._arch = _check_arch(arch)
+        if stages is None and arch == "oneshot":
+            stages = ()
+        self._ipm = IPM(plan=plan.ipm)
+        self._tsfimm = TSFIMM(plan=plan.tsfim, arch=arch, stages=stages)
+        self._im = IM(plan=plan.im)
+        super().__init__({
+            "in_valid": In(1),
+            "ysp": In(signed(plan.ipm.y.width)),
+            "y": In(signed(plan.ipm.y.width)),
+            "out_valid": Out(1),
+            "r": Out(signed(plan.im.r.width)),
+        })
+
+    @property
+    def plan(self):
+        """The :class:`~golden.plan.ControllerPlan`."""
+        return self._plan
+
+    @property
+    def arch(self):
+        """``"oneshot"`` or ``"pipeline"``."""
+        return self._arch
+
+    @property
+    def stages(self):
+        """Register cuts of the TS-FIMM."""
+        return self._tsfimm.stages
+
+    @property
+    def ipm(self):
+        """The :class:`~hdl_gen.ipm.IPM` instance."""
+        return self._ipm
+
+    @property
+    def tsfimm(self):
+        """The :class:`~hdl_gen.tsfimm.TSFIMM` instance."""
+        return self._tsfimm
+
+    @property
+    def im(self):
+        """The :class:`~hdl_gen.im.IM` instance."""
+        return self._im
+
+    @property
+    def latency(self):
+        """Clock edges from a sample to its r: IPM (0) + TS-FIMM + IM (1)."""
+        return self._ipm.latency + self._tsfimm.latency + self._im.latency
+
+    def elaborate(self, platform):
+        m = Module()
+        m.submodules.ipm = ipm = self._ipm
+        m.submodules.tsfimm = ts = self._tsfimm
+        m.submodules.im = im = self._im
+
+        # E = YSP - Y, ED = E - E_prev, X0 = sat(Kp ED), X1 = sat(Ki E)
+        m.d.comb += [
+            ipm.ysp.eq(self.ysp),
+            ipm.y.eq(self.y),
+            ipm.in_valid.eq(self.in_valid),
+        ]
+        # VD = TSFIM(X0, X1)
+        m.d.comb += [
+            ts.x0.eq(ipm.x0),
+            ts.x1.eq(ipm.x1),
+            ts.in_valid.eq(ipm.out_valid),
+        ]
+        # R = sat(VD + R_prev, vmin, vmax)
+        m.d.comb += [
+            im.vd.eq(ts.vd),
+            im.in_valid.eq(ts.out_valid),
+            self.r.eq(im.r),
+            self.out_valid.eq(im.out_valid),
+        ]
+        return m
+
+
+class FuzzyPI3(wiring.Component):
+    """Three Fuzzy-PI controllers side by side, one per joint of the arm (SPEC §6).
+
+    Joint j computes :class:`FuzzyPI` with ``plans[j]`` (its own vmin/vmax, and its own widths
+    if the specs differ) on ``ysp<j>``, ``y<j>`` and drives ``r<j>``. The three share
+    ``in_valid`` and ``out_valid``; the three latencies are equal (checked).
+
+    Latency: that of :class:`FuzzyPI` with the same ``arch`` (1 for ``"oneshot"``).
+
+    Cost: three :class:`FuzzyPI`.
+
+    Parameters
+    ----------
+    plans : tuple of ControllerPlan
+        Three plans, joint 0 first.
+    arch : str
+        ``"oneshot"`` or ``"pipeline"``.
+    stages : tuple of str, optional
+        TS-FIMM register cuts, for all three joints.
+
+    Attributes
+    ----------
+    in_valid : In(1)
+    ysp0, ysp1, ysp2, y0, y1, y2 : In(signed(M_j))
+    out_valid : Out(1)
+    r0, r1, r2 : Out(signed(G_j))
+    """
+
+    def __init__(self, *, plans, arch="oneshot", stages=None):
+        if isinstance(plans, ControllerPlan) or not hasattr(plans, "__iter__"):
+            raise TypeError(f"plans must be a sequence of three ControllerPlan, not {plans!r}")
+        plans = tuple(plans)
+        if len(plans) != 3:
+            raise ValueError(f"plans must hold exactly three ControllerPlan, not {len(plans)}")
+        for j, p in enumerate(plans):
+            if not isinstance(p, ControllerPlan):
+                raise TypeError(f"plans[{j}] must be a ControllerPlan, not {p!r}")
+        self._plans = plans
+        self._arch = _check_arch(arch)
+        self._joints = tuple(FuzzyPI(plan=p, arch=arch, stages=stages) for p in plans)
+        lats = [j.latency for j in self._joints]
+        if len(set(lats)) != 1:
+            raise ValueError(f"the three joints must have the same latency, not {lats}")
+        members = {"in_valid": In(1)}
+        for j, p in enumerate(plans):
+            members[f"ysp{j}"] = In(signed(p.ipm.y.width))
+        for j, p in enumerate(plans):
+            members[f"y{j}"] = In(signed(p.ipm.y.width))
+        members["out_valid"] = Out(1)
+        for j, p in enumerate(plans):
+            members[f"r{j}"] = Out(signed(p.im.r.width))
+        super().__init__(members)
+
+    @property
+    def plans(self):
+        """The three :class:`~golden.plan.ControllerPlan`."""
+        return self._plans
+
+    @property
+    def arch(self):
+        """``"oneshot"`` or ``"pipeline"``."""
+        return self._arch
+
+    @property
+    def joints(self):
+        """The three :class:`FuzzyPI` instances."""
+        return self._joints
+
+    @property
+    def latency(self):
+        """Clock edges from a sample to its r0..r2 (that of one :class:`FuzzyPI`)."""
+        return self._joints[0].latency
+
+    def elaborate(self, platform):
+        m = Module()
+        for j, joint in enumerate(self._joints):
+            m.submodules[f"joint{j}"] = joint
+            # joint j: r_j = FuzzyPI_j(ysp_j, y_j)
+            m.d.comb += [
+                joint.ysp.eq(getattr(self, f"ysp{j}")),
+                joint.y.eq(getattr(self, f"y{j}")),
+                joint.in_valid.eq(self.in_valid),
+                getattr(self, f"r{j}").eq(joint.r),
+            ]
+        m.d.comb += self.out_valid.eq(self._joints[0].out_valid)
+        return m
