@@ -124,7 +124,8 @@ def waves_requested() -> bool:
     return os.environ.get("WAVES", "0").strip().lower() in ("1", "yes", "true", "on")
 
 
-def generate(design: str, *, arch: str | None = None, n: int, t: int, spec=None,
+def generate(design: str, *, arch: str | None = None, n: int | None = None,
+             t: int | None = None, spec=None,
              **kwargs) -> Design:
     """Generate a design with :func:`hdl_gen.generate.build`."""
     from hdl_gen.generate import build as hdl_build
@@ -296,7 +297,8 @@ def _parse_results(path: Path) -> dict:
 
 
 def run(handle: dict, *, test_module: str, env: dict | None = None,
-        testcase: str | None = None, seed: int | None = None, quiet: bool = False,
+        testcase: str | None = None, test_filter: str | None = None,
+        seed: int | None = None, quiet: bool = False,
         check: bool = True) -> RunResult:
     """Run the cocotb tests of ``test_module`` in one simulator process.
 
@@ -310,6 +312,9 @@ def run(handle: dict, *, test_module: str, env: dict | None = None,
         ``TB_*`` variables for the module (``TB_META`` and ``TB_SUMMARY`` are added).
     testcase : str, optional
         Comma-separated cocotb test names to run (default: all).
+    test_filter : str, optional
+        Regular expression searched in the full cocotb test names (parametrized tests are
+        named ``module.test/param=value``).
     seed : int, optional
         cocotb's random seed.
     quiet : bool
@@ -336,7 +341,8 @@ def run(handle: dict, *, test_module: str, env: dict | None = None,
             with _environ(env):
                 runner.test(test_module=test_module, hdl_toplevel=handle["toplevel"],
                             build_dir=build_dir, test_dir=build_dir, extra_env=env,
-                            hdl_toplevel_lang="verilog", testcase=testcase, seed=seed,
+                            hdl_toplevel_lang="verilog", testcase=testcase,
+                            test_filter=test_filter, seed=seed,
                             waves=handle["waves"], timescale=_TIMESCALE,
                             results_xml=str(results),
                             log_file=build_dir / "test.log" if quiet else None)
