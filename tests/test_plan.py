@@ -8,6 +8,7 @@ rational value rounded half up once), and for the paper's controller every ramp 
 consequent must be exact.
 """
 
+import math
 from fractions import Fraction
 from pathlib import Path
 
@@ -242,3 +243,42 @@ def test_paper_consequents_are_exact(n, t):
 def test_plan_rejects_a_non_spec():
     with pytest.raises(TypeError, match="spec"):
         make_plan({"n": 8})
+
+
+# -- IPM and IM widths (SPEC §2, docs/numerics.md §IPM, §IM) -------------------------------------
+
+@pytest.mark.parametrize("ymax, extra", [(180.0, 9), (1.0, 1), (0.5, 1), (2.0, 2), (3.0, 3),
+                                         (1000.0, 11), (2.0 ** 20, 21)])
+@pytest.mark.parametrize("n", [4, 12, 20])
+def test_ipm_widths(n, ymax, extra):
+    """M = N + ceil(log2(ceil(ymax))) + 1 (the offsets worked out by hand); e and ed hold every
+    difference of two [sM.N] values; the gains are Kp, Ki rounded half up to N bits."""
+    spec = paper_controller(n=n, ymax=ymax, kp=2000.0, ki=0.1)
+    ipm = make_plan(spec).ipm
+    assert ipm.m == n + extra and ipm.y == Q(extra, n, True)
+    lo, hi = ipm.y.min_int, ipm.y.max_int
+    e_lo, e_hi = lo - hi, hi - lo
+    assert ipm.e.frac_bits == n and ipm.e.holds(e_lo) and ipm.e.holds(e_hi)
+    assert ipm.ed.frac_bits == n and ipm.ed.holds(e_lo - e_hi) and ipm.ed.holds(e_hi - e_lo)
+    assert ipm.kp_q == 2000 << n
+    assert ipm.ki_q == math.floor(Fraction(0.1) * (1 << n) + Fraction(1, 2))
+    assert ipm.kp.holds(ipm.kp_q) and ipm.ki.holds(ipm.ki_q) and ipm.x == Q(1, n, True)
+
+
+@pytest.mark.parametrize("vmin, vmax, extra", [(-0.2, 0.2, 1), (-0.35, 0.35, 1), (-1.0, 1.0, 2),
+                                               (-1.5, 1.5, 3), (0.0, 0.5, 1), (-100.0, 50.0, 9)])
+@pytest.mark.parametrize("n", [4, 8, 16])
+def test_im_widths(n, vmin, vmax, extra):
+    """G = N + ceil(log2(ceil(vmax - vmin))) + 1, at least N + 1, widened if the quantised
+    limits need it; v = vd + r(n-1) fits."""
+    im = make_plan(paper_controller(n=n, vmin=vmin, vmax=vmax)).im
+    q = lambda v: math.floor(Fraction(v) * (1 << n) + Fraction(1, 2))
+    assert (im.vmin_q, im.vmax_q) == (q(vmin), q(vmax))
+    assert im.r.frac_bits == n and im.r.holds(im.vmin_q) and im.r.holds(im.vmax_q)
+    assert im.g_bits == im.r.width >= n + extra
+    if im.r.width > n + extra:                # widened: the paper's G did not hold the limits
+        assert not Q(extra, n, True).holds(im.vmin_q) or not Q(extra, n, True).holds(im.vmax_q)
+    vd = Q(1, n, True)
+    for a in (vd.min_int, vd.max_int):
+        for b in (im.vmin_q, im.vmax_q):
+            assert im.v.holds(a + b)
