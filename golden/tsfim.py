@@ -66,11 +66,12 @@ def membership(mf: MFPlan, x: np.ndarray, *, n: int, t: int, f: int) -> np.ndarr
     return np.where((x << (f - n)) < (mf.split << (f - t)), rise, fall)
 
 
-def memberships(plan, x, i: int) -> np.ndarray:
-    """MFG-i: degrees of every MF of input ``i`` (0 or 1), shape (samples, F_i)."""
+def memberships(plan, x, *, input_index: int) -> np.ndarray:
+    """MFG-i: degrees of every MF of input ``input_index`` (0 or 1), shape (samples, F_i)."""
     plan = _tsfim_plan(plan)
+    i = input_index
     if i not in (0, 1):
-        raise ValueError(f"input index i must be 0 or 1, not {i!r}")
+        raise ValueError(f"input_index must be 0 or 1, not {i!r}")
     x = check_raw(f"x{i}", x, plan.x).reshape(-1)
     mfs = plan.mfs(i)
     return np.stack([membership(mf, x, n=plan.n, t=plan.t, f=plan.f) for mf in mfs], axis=1)
@@ -90,10 +91,14 @@ def _block(plan: TSFIMPlan, x0: np.ndarray, x1: np.ndarray, keep: bool) -> dict:
     mu1 = np.stack([membership(mf, x1, n=n, t=plan.t, f=plan.f) for mf in plan.mfs1], axis=1)
     # OM: O_g = min(mu0_l, mu1_k), g = l*F1 + k
     o = np.minimum(mu0[:, :, None], mu1[:, None, :]).reshape(s, plan.f0 * plan.f1)
-    # OFM consequents: Z_g = rhu(Aq X0 + Bq X1 + Cq 2^N, z_shift)
+    # OFM consequents: Z_g = rhu(Aq X0 + Bq X1 + Cq 2^N, z_shift); the products are formed once
+    # per distinct (Aq, Bq) pair, the half LSB of the rounding is folded into the constant
     aq, bq, cq = _coefficients(plan)
-    zfull = x0[:, None] * aq + x1[:, None] * bq + (cq << n)
-    z = rhu(zfull, plan.z_shift)
+    pairs, which = np.unique(np.stack([aq, bq], axis=1), axis=0, return_inverse=True)
+    lin = x0[:, None] * pairs[:, 0] + x1[:, None] * pairs[:, 1]
+    zs = plan.z_shift
+    const = (cq << n) + ((1 << (zs - 1)) if zs else 0)
+    z = (lin[:, which.reshape(-1)] + const) >> zs
     # WM-g: a_g = O_g Z_g; NM: A = sum a_g; DM: B = sum O_g (all exact)
     wm = o * z
     num = wm.sum(axis=1)

@@ -18,7 +18,7 @@ def paper_mu(n, t, x):
     plan = make_plan(paper_controller(n=n, t=t)).tsfim
     raw = np.array([round(v * 2**n) for v in x], dtype=np.int64)
     assert np.array_equal(raw / 2**n, np.asarray(x, dtype=np.float64))   # points are exact
-    return memberships(plan, raw, 0)
+    return memberships(plan, raw, input_index=0)
 
 
 # Hand table: degree of each paper MF (LN MN SN ZZ SP MP LP) at points of the [sV.N] grid.
@@ -47,7 +47,7 @@ def test_paper_mf_values_at_breakpoints(n, t):
         expected = [int(HAND[x].get(name, 0.0) * 2**n) for name in PAPER_NAMES]
         assert row.tolist() == expected, (x, row.tolist(), expected)
     # the largest input, 1 - 2^-N: LP = 1 and nothing else
-    top = memberships(make_plan(paper_controller(n=n, t=t)).tsfim, [2**n - 1], 0)
+    top = memberships(make_plan(paper_controller(n=n, t=t)).tsfim, [2**n - 1], input_index=0)
     assert top[0].tolist() == [0] * 6 + [2**n]
 
 
@@ -55,8 +55,8 @@ def test_paper_mf_value_off_breakpoints():
     # N = 8: x = -179/256 (~ -0.7). LN = (d - x)/(d - c) = (-128 + 179)/64 = 51/64 -> 204/256;
     # MN = (x - a)/(m - a) = (-179 + 192)/64 = 13/64 -> 52/256 (exact: k is a power of two)
     plan = make_plan(paper_controller(n=8, t=4)).tsfim
-    assert memberships(plan, [-179], 0)[0].tolist() == [204, 52, 0, 0, 0, 0, 0]
-    assert memberships(plan, [-179], 1)[0].tolist() == [204, 52, 0, 0, 0, 0, 0]
+    assert memberships(plan, [-179], input_index=0)[0].tolist() == [204, 52, 0, 0, 0, 0, 0]
+    assert memberships(plan, [-179], input_index=1)[0].tolist() == [204, 52, 0, 0, 0, 0, 0]
 
 
 def thirds_spec(**kw):
@@ -77,7 +77,7 @@ def test_ramp_with_rounded_slope_constant():
     rise = plan.mfs0[1].ramps[0]
     assert (rise.k, rise.g) == (2731, 11)
     x = np.array([-256, -192, -128, -64, -1, 0, 1])
-    mu = memberships(plan, x, 0)
+    mu = memberships(plan, x, input_index=0)
     # rt(-0.75, 0): delta = 0 - X; ramp = sat(rhu(delta * 2731, 11), 0, 256)
     #   X=-256: 699136 -> 341 -> sat 256; X=-192: (524352 + 1024) >> 11 = 256;
     #   X=-128: (349568 + 1024) >> 11 = 171; X=-64: (174784 + 1024) >> 11 = 85;
@@ -279,8 +279,8 @@ def test_membership_within_half_lsb_of_exact(seed):
     n = spec.n
     x = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 10)))
     for i in (0, 1):
-        exact = mf_degrees(spec, x / 2**n, i) * 2**n
-        assert np.max(np.abs(memberships(plan, x, i) - exact)) <= 0.5 + 1e-9
+        exact = mf_degrees(spec, x / 2**n, input_index=i) * 2**n
+        assert np.max(np.abs(memberships(plan, x, input_index=i) - exact)) <= 0.5 + 1e-9
 
 
 def test_input_validation():
@@ -295,8 +295,8 @@ def test_input_validation():
         evaluate(paper_controller(), [0], [0])
     with pytest.raises(ValueError, match="same shape"):
         evaluate(plan.tsfim, [0, 1], [0, 1, 2])
-    with pytest.raises(ValueError, match="input index"):
-        memberships(plan.tsfim, [0], 2)
+    with pytest.raises(ValueError, match="input_index must be 0 or 1"):
+        memberships(plan.tsfim, [0], input_index=2)
     # a ControllerPlan is accepted too
     assert evaluate(plan, [0], [0]).tolist() == [0]
 
@@ -312,7 +312,7 @@ def test_membership_is_the_exact_ramp_rounded_half_up(seed):
     n, t = spec.n, spec.t
     x = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 11)), dtype=np.int64)
     for i in (0, 1):
-        mu = memberships(plan, x, i)
+        mu = memberships(plan, x, input_index=i)
         for j, mf in enumerate(plan.mfs(i)):
             pts = mf.points
             xt = x << t                              # X 2^T
