@@ -18,39 +18,9 @@ from amaranth.lib.wiring import In, Out
 from golden.formats import bits_for_range
 from golden.plan import IPMPlan
 
-__all__ = ["csd_digits", "SatConstProduct", "sat_const_product", "IPM"]
+from .constmul import adder_count, const_mul, rhu
 
-
-def csd_digits(k):
-    """Canonical signed-digit (non-adjacent) form of a non-negative integer constant.
-
-    Parameters
-    ----------
-    k : int
-        The constant, ``k >= 0``.
-
-    Returns
-    -------
-    tuple of (int, int)
-        ``(sign, shift)`` pairs, lowest shift first, with ``k == sum(sign << shift)`` and
-        ``sign`` in {+1, -1}; no two shifts are adjacent, so the count of terms is minimal.
-
-    >>> csd_digits(2000)
-    ((1, 4), (-1, 6), (1, 11))
-    """
-    k = operator.index(k)
-    if k < 0:
-        raise ValueError(f"k must be a non-negative integer, not {k}")
-    digits = []
-    shift = 0
-    while k:
-        if k & 1:
-            d = 2 - (k & 3)          # +1 when k = 1 (mod 4), -1 when k = 3 (mod 4)
-            digits.append((d, shift))
-            k -= d
-        k >>= 1
-        shift += 1
-    return tuple(digits)
+__all__ = ["SatConstProduct", "sat_const_product", "IPM"]
 
 
 def _rhu_int(v, s):
@@ -103,7 +73,8 @@ class SatConstProduct:
         self.band_min = v_min if v_lo is None else v_lo + 1
         self.band_max = v_max if v_hi is None else v_hi - 1
         self.band_width = bits_for_range(self.band_min, self.band_max, signed=True)
-        self.digits = csd_digits(k)
+        #: trailing zeros of k: k·v = (k >> tz)·v << tz, the shift is wiring
+        self.tz = (k & -k).bit_length() - 1 if k else 0
         for v in {self.band_min, self.band_max, 0}:
             assert lo < _rhu_int(k * v, shift) < hi, (k, shift, v)
         if v_hi is not None:
@@ -113,8 +84,8 @@ class SatConstProduct:
 
     @property
     def adders(self):
-        """Adders/subtractors of the shift-add network (CSD terms minus one, at least 0)."""
-        return max(0, len(self.digits) - 1)
+        """Adders/subtractors of the shift-add network (non-zero CSD digits of k minus one)."""
+        return adder_count(self.k)
 
     def evaluate(self, v):
         """The exact integer result, for checking the plan."""
@@ -131,7 +102,7 @@ def sat_const_product(m, value, plan, name):
     value : Value
         Signed input whose range is ``[plan.v_min, plan.v_max]``.
     plan : SatConstProduct
-        Constants, thresholds and CSD digits.
+        Constants and thresholds.
     name : str
         Prefix of the internal signal names.
 
@@ -143,24 +114,17 @@ def sat_const_product(m, value, plan, name):
     out = Signal(signed(bits_for_range(plan.lo, plan.hi, signed=True)), name=name)
     band = Signal(signed(plan.band_width), name=f"{name}_band")
     m.d.comb += band.eq(value[:plan.band_width].as_signed())
-    if plan.digits:
-        s0 = plan.digits[0][1]
-        # k·v = (sum_i ±(band << (s_i - s0))) << s0, shift-add over the CSD digits of k
-        acc = None
-        for sign, sh in plan.digits:
-            term = band << (sh - s0)
-            acc = (term if sign > 0 else -term) if acc is None else \
-                (acc + term if sign > 0 else acc - term)
-        prod = Signal(signed(bits_for_range(plan.k * plan.band_min >> s0,
-                                            plan.k * plan.band_max >> s0, signed=True)),
-                      name=f"{name}_prod")
-        m.d.comb += prod.eq(acc)
-        # rhu(k·v, s) on the band (cannot saturate there)
-        if s0 >= plan.shift:
-            mid = prod << (s0 - plan.shift)
+    if plan.k:
+        # k·v = ((k >> tz)·band) << tz, shift-add over the CSD digits of k >> tz
+        odd = plan.k >> plan.tz
+        prod = Signal(signed(bits_for_range(odd * plan.band_min, odd * plan.band_max,
+                                            signed=True)), name=f"{name}_prod")
+        m.d.comb += prod.eq(const_mul(band, odd))
+        # rhu(k·v, s) on the band (it cannot saturate there)
+        if plan.tz >= plan.shift:
+            mid = prod << (plan.tz - plan.shift)
         else:
-            r = plan.shift - s0
-            mid = (prod + (1 << (r - 1))) >> r
+            mid = rhu(prod, plan.shift - plan.tz)
     else:
         mid = 0
     # sat(·, lo, hi): decided by the thresholds on the input, before the product
