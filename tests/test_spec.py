@@ -358,6 +358,11 @@ def test_coefficients_must_be_numbers_not_booleans(name):
         small(**{name: table})
 
 
+def test_spec_path_that_is_a_directory(tmp_path):
+    with pytest.raises(ValueError, match=r"spec file"):
+        load_spec(tmp_path)
+
+
 def test_to_toml_round_trip_with_quotes_in_a_name(tmp_path):
     mfs = list(MFS3)
     mfs[1] = MembershipFunction("tri", (-0.5, 0.0, 0.5), 'it\'s "zero" \\ here')
