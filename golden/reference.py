@@ -318,7 +318,10 @@ class FloatFuzzyPI:
     joints : int, optional
         Number of joints when ``spec`` is a single spec (default 1).
 
-    Latency: none (a model). Cost: one float64 TS-FIM evaluation per distinct TS-FIM per step.
+    Notes
+    -----
+    Latency: none (a model, r(n) is returned by the call that receives sample n). Cost: one
+    vectorised float64 TS-FIM evaluation per distinct TS-FIM per step.
     """
 
     def __init__(self, *, spec, joints=None):
@@ -362,22 +365,27 @@ class FloatFuzzyPI:
 
     @property
     def joints(self) -> int:
+        """Number of joints in the batch."""
         return len(self._specs)
 
     @property
     def kp(self):
+        """Kp per joint (float64, not quantised)."""
         return self._kp.copy()
 
     @property
     def ki(self):
+        """Ki per joint (float64, not quantised)."""
         return self._ki.copy()
 
     @property
     def vmin(self):
+        """Lower actuator limit per joint."""
         return self._vmin.copy()
 
     @property
     def vmax(self):
+        """Upper actuator limit per joint."""
         return self._vmax.copy()
 
     @property
