@@ -161,8 +161,8 @@ def _md_text(rows, spec_label) -> str:
         "inputs, rounded once to [sV.N]. Acceptance: golden / ideal <= "
         f"{RATIO_LIMIT} at every (N, T).",
         "",
-        "Golden = the bit-exact integer model (`golden.tsfim`), which the hardware matches bit "
-        "for bit. Paper = Table 5 of the paper (`paper_mse.csv`, one value per N: the paper "
+        "Golden = the bit-exact integer model (`golden.tsfim`, `docs/numerics.md`), the model "
+        "the generated hardware is checked against bit for bit. Paper = Table 5 of the paper (`paper_mse.csv`, one value per N: the paper "
         "reports no effect of T).",
         "",
         "| N | T | golden MSE | ideal-quantiser MSE | ratio | paper MSE | samples != ideal "
@@ -179,8 +179,8 @@ def _md_text(rows, spec_label) -> str:
         f"Worst ratio: {worst['ratio']:.4f} at N = {worst['n']}, T = {worst['t']}; "
         f"{'all' if all(r['pass'] for r in rows) else 'NOT all'} points meet the target.",
         "",
-        "The control surface at N = 8, T = 4 beside float64 (paper Figs 13-14): "
-        "[surface_n8_t4.png](surface_n8_t4.png).",
+        "The control surface at N = 8, T = 4 beside float64 (paper Figs 13-14), and their "
+        "difference in LSBs: [surface_n8_t4.png](surface_n8_t4.png).",
         "",
         f"Produced by `python -m golden mse --table` on {_environment()}.",
         "",
@@ -189,7 +189,8 @@ def _md_text(rows, spec_label) -> str:
 
 
 def plot_surface(spec: ControllerSpec, path, *, points: int = GRID_POINTS) -> Path:
-    """Write a PNG: the golden control surface of ``spec`` beside the float64 one."""
+    """Write a PNG: the golden control surface of ``spec`` beside the float64 one (paper
+    Figs 13-14), and their difference in LSBs of ``[sV.N]``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -201,17 +202,25 @@ def plot_surface(spec: ControllerSpec, path, *, points: int = GRID_POINTS) -> Pa
     x0, x1 = grid(points)
     vd = tsfim.evaluate(plan, to_fixed(x0, plan.x), to_fixed(x1, plan.x)) * 2.0 ** -spec.n
     v_ref = reference_tsfim(spec, x0, x1)
-    fig = plt.figure(figsize=(11, 4.8))
+    fig = plt.figure(figsize=(15, 4.8))
     for i, (z, title) in enumerate(((vd, f"golden model, N = {spec.n}, T = {spec.t} "
                                          f"(V = {spec.n + 1})"),
                                     (v_ref, "float64 reference"))):
-        ax = fig.add_subplot(1, 2, i + 1, projection="3d")
+        ax = fig.add_subplot(1, 3, i + 1, projection="3d")
         ax.plot_surface(x0, x1, z, cmap="viridis", linewidth=0, antialiased=False)
         ax.set_xlabel("$x_0$")
         ax.set_ylabel("$x_1$")
         ax.set_zlabel("$v_d$")
         ax.set_title(title)
         ax.view_init(elev=30, azim=-135)
+    ax = fig.add_subplot(1, 3, 3)
+    err = (vd - v_ref) * 2.0 ** spec.n
+    im = ax.imshow(err.T, origin="lower", extent=(-1, 1, -1, 1), cmap="coolwarm",
+                   vmin=-np.abs(err).max(), vmax=np.abs(err).max())
+    ax.set_xlabel("$x_0$")
+    ax.set_ylabel("$x_1$")
+    ax.set_title("golden - float64 (LSB)")
+    fig.colorbar(im, ax=ax, shrink=0.8)
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=100, metadata={"Software": None})

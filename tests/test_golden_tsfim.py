@@ -334,3 +334,15 @@ def test_membership_is_the_exact_ramp_rounded_half_up(seed):
             else:
                 want = np.where(xt < (pts[1] << n), rise(pts[0], pts[1]), fall(pts[1], pts[2]))
             assert np.array_equal(mu[:, j], want), (i, j, mf)
+
+
+def test_f2fp_ties_inside_the_tsfim_round_up():
+    # outputs that fall exactly half way between two LSBs, on both signs, round towards +inf
+    plan = make_plan(paper_controller(n=8, t=4)).tsfim
+    x0, x1 = (a.ravel() for a in np.meshgrid(np.arange(-256, 256), np.arange(-256, 256, 4),
+                                             indexing="ij"))
+    tr = trace(plan, x0, x1)
+    scaled = bits_to_float(tr["q_f32"]).astype(np.float64) * 256
+    tie = scaled - np.floor(scaled) == 0.5
+    assert (tie & (scaled < 0)).sum() > 50 and (tie & (scaled > 0)).sum() > 50
+    assert np.array_equal(tr["vd"][tie], (scaled[tie] + 0.5).astype(np.int64))
