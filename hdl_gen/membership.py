@@ -233,7 +233,10 @@ def membership_function(mf: MFPlan, *, n: int, t: int) -> _MembershipFunction:
     or :class:`Triangle`)."""
     if not isinstance(mf, MFPlan):
         raise TypeError(f"mf must be a golden.plan.MFPlan, not {mf!r}")
-    return _KINDS[mf.kind](mf=mf, n=n, t=t)
+    cls = _KINDS[mf.kind]
+    unit = cls.__new__(cls, src_loc_at=1)        # attribute the instance to the caller
+    unit.__init__(mf=mf, n=n, t=t)
+    return unit
 
 
 class MembershipFunctionGroup(wiring.Component):

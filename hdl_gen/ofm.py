@@ -19,7 +19,7 @@ from amaranth.lib.wiring import In, Out
 from golden.formats import bits_for_range
 from golden.plan import TSFIMPlan
 
-from .constmul import adder_count, const_mul
+from .constmul import adder_count, as_signed, const_mul
 from .float32 import F2FP, FDiv, FP2F
 from .pipeline import check_stages, register_cut
 
@@ -137,7 +137,7 @@ class Consequents(wiring.Component):
             const = (r.cq << plan.n) + half
             lin = linear[r.aq, r.bq]
             # Z_g = rhu(Aq·X0 + Bq·X1 + Cq·2^N, z_shift), rounding half folded into the constant
-            full = Const(const) if lin is None else lin + Const(const)
+            full = as_signed(Const(const)) if lin is None else lin + Const(const)
             m.d.comb += self.z[r.g].eq(full[plan.z_shift:plan.z_shift + r.z.width].as_signed())
         return m
 
@@ -406,7 +406,7 @@ class OutputFunction(wiring.Component):
                                             frac_bits=plan.den.frac_bits)
         m.d.comb += [fp2f_a.value.eq(data["num"]), fp2f_b.value.eq(data["den"]),
                      self.a_f32.eq(fp2f_a.result), self.b_f32.eq(fp2f_b.result),
-                     self.den_zero.eq(data["den"] == 0)]
+                     self.den_zero.eq(~data["den"].any())]
         data = cut("fp2f", {"valid": data["valid"], "a_f32": self.a_f32, "b_f32": self.b_f32,
                             "den_zero": self.den_zero})
 

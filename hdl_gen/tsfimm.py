@@ -115,8 +115,9 @@ class TSFIMM(wiring.Component):
         self.mu1 = [Signal(mu, name=f"mu1_{k}") for k in range(plan.f1)]
         self.z = [Signal(signed(r.z.width), name=f"z_{r.g}") for r in plan.rules]
         self.o = [Signal(mu, name=f"o_{r.g}") for r in plan.rules]
-        self._ofm = OutputFunction(plan=plan,
-                                   stages=tuple(s for s in self._stages if s in OFM_CUTS))
+        # the OFM belongs to this component: attribute it to the caller that creates us
+        self._ofm = OutputFunction.__new__(OutputFunction, src_loc_at=1)
+        self._ofm.__init__(plan=plan, stages=tuple(s for s in self._stages if s in OFM_CUTS))
         self.a = self._ofm.a
         self.num = self._ofm.num
         self.den = self._ofm.den

@@ -1,0 +1,181 @@
+# amaranth: UnusedElaboratable=no
+"""amaranth.sim tests of the TS-FIMM against the golden model (hdl_gen.tsfimm).
+
+Cycle convention: in cycle c the bench sets the inputs, reads the outputs (settled), then waits
+for the rising edge. A sample presented in cycle c must appear in cycle c + latency.
+"""
+
+import numpy as np
+import pytest
+from amaranth.hdl import ClockDomain, Module
+from amaranth.sim import Simulator
+
+from golden import make_plan, paper_controller, random_spec
+from golden.tsfim import evaluate, trace
+from hdl_gen.tsfimm import ARCH_STAGES, CUTS, PROBES, TSFIMM
+
+
+def _stream(dut, x0, x1, valid, *, probes=(), reset_at=()):
+    """Run one stream; return per-cycle dicts of out_valid, vd and the requested probes.
+
+    ``reset_at``: cycles during which rst is held high.
+    """
+    top = Module()
+    top.submodules.dut = dut
+    top.domains.sync = cd = ClockDomain("sync")
+    rows = []
+    total = len(x0) + dut.latency + 1
+
+    async def bench(ctx):
+        for c in range(total):
+            i = min(c, len(x0) - 1)
+            ctx.set(cd.rst, int(c in reset_at))
+            ctx.set(dut.in_valid, int(valid[c]) if c < len(x0) else 0)
+            ctx.set(dut.x0, int(x0[i]))
+            ctx.set(dut.x1, int(x1[i]))
+            row = {"out_valid": ctx.get(dut.out_valid), "vd": ctx.get(dut.vd)}
+            for name in probes:
+                sig = getattr(dut, name)
+                row[name] = [ctx.get(s) for s in sig] if isinstance(sig, list) else ctx.get(sig)
+            rows.append(row)
+            await ctx.tick()
+
+    sim = Simulator(top)
+    sim.add_clock(1e-6)
+    sim.add_testbench(bench)
+    sim.run()
+    return rows
+
+
+def _random_inputs(plan, count, seed):
+    rng = np.random.default_rng(seed)
+    lo, hi = plan.x.min_int, plan.x.max_int
+    x0 = rng.integers(lo, hi + 1, count)
+    x1 = rng.integers(lo, hi + 1, count)
+    corners = [(lo, lo), (lo, hi), (hi, lo), (hi, hi), (0, 0), (lo, 0), (0, hi)]
+    for j, (a, b) in enumerate(corners[:count]):
+        x0[j], x1[j] = a, b
+    return x0, x1
+
+
+def _check_stream(dut, plan, x0, x1, valid):
+    rows = _stream(dut, x0, x1, valid)
+    want = evaluate(plan, x0, x1)
+    lat = dut.latency
+    for c, row in enumerate(rows):
+        s = c - lat
+        ok = 0 <= s < len(x0) and bool(valid[s])
+        assert row["out_valid"] == int(ok), f"cycle {c}: out_valid"
+        expected = int(want[s]) if ok else 0       # vd is 0 whenever out_valid is 0
+        assert row["vd"] == expected, f"cycle {c} (sample {s}): vd {row['vd']} != {expected}"
+    return sum(1 for v in valid if v)
+
+
+CONFIGS = [
+    (paper_controller(n=8, t=4), "oneshot", None, 300),
+    (paper_controller(n=8, t=4), "pipeline", None, 300),
+    (paper_controller(n=16, t=10), "oneshot", None, 150),
+    (paper_controller(n=16, t=10), "pipeline", None, 150),
+    (random_spec(41, n=11, t=7), "pipeline", CUTS, 150),
+    (random_spec(42, n=6, t=3), "oneshot", ("mfm", "sum", "div"), 150),
+    (random_spec(43, n=14, t=12), "oneshot", (), 100),
+]
+
+
+@pytest.mark.parametrize("spec,arch,stages,count", CONFIGS,
+                         ids=[f"n{s.n}_t{s.t}_{a}_{'-'.join(st) if st is not None else 'arch'}"
+                              for s, a, st, _ in CONFIGS])
+def test_random_stream_with_gaps_matches_golden(spec, arch, stages, count):
+    plan = make_plan(spec).tsfim
+    dut = TSFIMM(plan=plan, arch=arch, stages=stages)
+    x0, x1 = _random_inputs(plan, count, spec.n * 17 + spec.t)
+    rng = np.random.default_rng(count)
+    # one per clock for the first half (initiation interval 1), random gaps afterwards
+    valid = np.ones(count, dtype=bool)
+    valid[count // 2:] = rng.random(count - count // 2) < 0.6
+    checked = _check_stream(dut, plan, x0, x1, valid)
+    assert checked == valid.sum() > count // 2
+
+
+@pytest.mark.parametrize("arch,stages,expected", [("oneshot", None, 1), ("pipeline", None, 4),
+                                                  ("oneshot", CUTS, 8), ("oneshot", (), 0),
+                                                  ("pipeline", ("om", "div"), 2)])
+def test_measured_latency_equals_property(arch, stages, expected):
+    plan = make_plan(paper_controller(n=8, t=4)).tsfim
+    dut = TSFIMM(plan=plan, arch=arch, stages=stages)
+    assert dut.latency == expected
+    count = 12
+    valid = np.zeros(count, dtype=bool)
+    valid[0] = True                                  # a single sample in cycle 0
+    x0 = np.full(count, 37)
+    x1 = np.full(count, -120)
+    rows = _stream(dut, x0, x1, valid)
+    seen = [c for c, r in enumerate(rows) if r["out_valid"]]
+    assert seen == [dut.latency]
+    assert rows[dut.latency]["vd"] == int(evaluate(plan, [37], [-120])[0])
+
+
+def test_probes_match_golden_trace():
+    spec = random_spec(44, n=9, t=5)
+    plan = make_plan(spec).tsfim
+    dut = TSFIMM(plan=plan, stages=CUTS)
+    count = 40
+    x0, x1 = _random_inputs(plan, count, 3)
+    names = ("mu0", "mu1", "z", "o", "a", "num", "den", "a_f32", "b_f32")
+    rows = _stream(dut, x0, x1, np.ones(count, dtype=bool), probes=names)
+    tr = trace(plan, x0, x1)
+    key = {"a": "wm"}
+    for name in names:
+        d = dut.probe_delay(name)
+        got = [rows[s + d][name] for s in range(count)]
+        want = tr[key.get(name, name)]
+        assert np.array_equal(np.array(got, dtype=np.int64), want.astype(np.int64)), name
+    assert [dut.probe_delay(p) for p in PROBES] == [1, 1, 1, 2, 3, 3, 4, 5, 5, 5, 6, 8]
+
+
+def test_reset_clears_samples_in_flight():
+    plan = make_plan(paper_controller(n=8, t=4)).tsfim
+    dut = TSFIMM(plan=plan, arch="pipeline")
+    count = 30
+    x0, x1 = _random_inputs(plan, count, 9)
+    valid = np.ones(count, dtype=bool)
+    rows = _stream(dut, x0, x1, valid, reset_at=(10,))
+    want = evaluate(plan, x0, x1)
+    lat = dut.latency
+    # the edge ending cycle 10 resets every register: samples 7..10 are lost
+    for c, row in enumerate(rows):
+        s = c - lat
+        lost = 7 <= s <= 10
+        ok = 0 <= s < count and not lost
+        assert row["out_valid"] == int(ok), c
+        assert row["vd"] == (int(want[s]) if ok else 0), c
+
+
+def test_properties():
+    plan = make_plan(paper_controller(n=8, t=4)).tsfim
+    dut = TSFIMM(plan=plan, arch="pipeline")
+    assert dut.stages == ARCH_STAGES["pipeline"] == ("in", "mfm", "om", "out")
+    assert dut.arch == "pipeline" and dut.multipliers == 49 and dut.plan is plan
+    assert TSFIMM(plan=plan).arch == "oneshot" and TSFIMM(plan=plan).latency == 1
+    assert TSFIMM(plan=plan, stages=("in",)).arch == "custom"
+    assert len(dut.mu0) == 7 and len(dut.o) == 49 and len(dut.z) == 49 and len(dut.a) == 49
+    with pytest.raises(AttributeError):
+        dut.latency = 3
+
+
+def test_bad_parameters():
+    plan = make_plan(paper_controller(n=8, t=4))
+    with pytest.raises(TypeError, match="TSFIMPlan"):
+        TSFIMM(plan=plan)
+    with pytest.raises(ValueError, match="arch must be one of 'oneshot', 'pipeline'"):
+        TSFIMM(plan=plan.tsfim, arch="fast")
+    with pytest.raises(ValueError, match="unknown cut 'ofm'"):
+        TSFIMM(plan=plan.tsfim, stages=("in", "ofm"))
+    with pytest.raises(ValueError, match="repeated"):
+        TSFIMM(plan=plan.tsfim, stages=("in", "in"))
+    with pytest.raises(ValueError, match="pipeline order"):
+        TSFIMM(plan=plan.tsfim, stages=("out", "in"))
+    with pytest.raises(TypeError, match="sequence of cut names"):
+        TSFIMM(plan=plan.tsfim, stages="in,out")
+    with pytest.raises(ValueError, match="probe must be one of"):
+        TSFIMM(plan=plan.tsfim).probe_delay("q")
