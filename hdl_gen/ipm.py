@@ -108,13 +108,12 @@ def sat_const_product(m, value, plan, name):
 
     Returns
     -------
-    Signal
-        The result, ``signed(bits_for_range(plan.lo, plan.hi))``.
+    Value
+        The result, exact in ``signed(bits_for_range(plan.lo, plan.hi))``.
     """
-    out = Signal(signed(bits_for_range(plan.lo, plan.hi, signed=True)), name=name)
-    band = Signal(signed(plan.band_width), name=f"{name}_band")
-    m.d.comb += band.eq(value[:plan.band_width].as_signed())
-    if plan.k:
+    if plan.k and plan.band_min < plan.band_max:
+        band = Signal(signed(plan.band_width), name=f"{name}_band")
+        m.d.comb += band.eq(value[:plan.band_width].as_signed())
         # k·v = ((k >> tz)·band) << tz, shift-add over the CSD digits of k >> tz
         odd = plan.k >> plan.tz
         prod = Signal(signed(bits_for_range(odd * plan.band_min, odd * plan.band_max,
@@ -126,15 +125,14 @@ def sat_const_product(m, value, plan, name):
         else:
             mid = rhu(prod, plan.shift - plan.tz)
     else:
-        mid = 0
+        mid = 0              # k = 0, or every v != 0 saturates (e.g. Kp = 2000 at N <= 10)
     # sat(·, lo, hi): decided by the thresholds on the input, before the product
     result = mid
     if plan.v_lo is not None:
         result = Mux(value <= plan.v_lo, plan.lo, result)
     if plan.v_hi is not None:
         result = Mux(value >= plan.v_hi, plan.hi, result)
-    m.d.comb += out.eq(result)
-    return out
+    return result
 
 
 class IPM(wiring.Component):
@@ -240,12 +238,8 @@ class IPM(wiring.Component):
             m.d.sync += e_prev.eq(self.e)
 
         # X0 = sat(rhu(kp_q·ED, N), -2^N, 2^N - 1)
-        x0 = sat_const_product(m, self.ed, self._x0_plan, "kp_ed")
+        m.d.comb += self.x0.eq(sat_const_product(m, self.ed, self._x0_plan, "kp_ed"))
         # X1 = sat(rhu(ki_q·E, N), -2^N, 2^N - 1)
-        x1 = sat_const_product(m, self.e, self._x1_plan, "ki_e")
-        m.d.comb += [
-            self.x0.eq(x0),
-            self.x1.eq(x1),
-            self.out_valid.eq(self.in_valid),
-        ]
+        m.d.comb += self.x1.eq(sat_const_product(m, self.e, self._x1_plan, "ki_e"))
+        m.d.comb += self.out_valid.eq(self.in_valid)
         return m
