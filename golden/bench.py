@@ -41,13 +41,18 @@ def machine() -> str:
 
 
 def measure(fn, samples: int, *, repeat: int = 3) -> dict:
-    """Best wall time of ``repeat`` calls of ``fn()`` and the samples per second it gives."""
-    best = float("inf")
+    """Best wall and CPU time of ``repeat`` calls of ``fn()``, and the samples per second.
+
+    The CPU time (this process only) is the figure to quote on a busy machine.
+    """
+    best = cpu = float("inf")
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
         best = min(best, time.perf_counter() - t0)
-    return {"samples": samples, "seconds": best, "samples_per_s": samples / best}
+        cpu = min(cpu, time.process_time() - c0)
+    return {"samples": samples, "seconds": best, "samples_per_s": samples / best,
+            "cpu_seconds": cpu, "samples_per_cpu_s": samples / max(cpu, 1e-9)}
 
 
 def run_bench(*, n: int = 12, t: int = 8, random_samples: int = 1_000_000, seed: int = 1):
@@ -101,13 +106,16 @@ def main(argv=None) -> int:
         ap.exit(2, f"{ap.prog}: error: {exc}\n")
     print(f"golden model throughput, paper controller N={spec.n} T={spec.t} "
           f"({spec.rules} rules)")
-    print(f"machine: {machine()}; one thread, best of repeats (wall time)")
+    print(f"machine: {machine()}; one thread, best of repeats")
+    print(f"load average: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     print()
-    print(f"| {'case':<36} | {'samples':>9} | {'seconds':>8} | {'samples/s':>11} |")
-    print(f"|{'-' * 38}|{'-' * 11}|{'-' * 10}|{'-' * 13}|")
+    print(f"| {'case':<36} | {'samples':>9} | {'wall s':>8} | {'samples/s':>11} | "
+          f"{'CPU s':>8} | {'samples/CPU s':>13} |")
+    print(f"|{'-' * 38}|{'-' * 11}|{'-' * 10}|{'-' * 13}|{'-' * 10}|{'-' * 15}|")
     for name, m in rows:
         print(f"| {name:<36} | {m['samples']:>9} | {m['seconds']:>8.4f} | "
-              f"{m['samples_per_s']:>11.3e} |")
+              f"{m['samples_per_s']:>11.3e} | {m['cpu_seconds']:>8.4f} | "
+              f"{m['samples_per_cpu_s']:>13.3e} |")
     return 0
 
 

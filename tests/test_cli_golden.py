@@ -124,3 +124,11 @@ def test_mse_table_command(tmp_path, monkeypatch, capsys):
     assert calls["args"] == (str(tmp_path), None)
     assert "worst ratio 1.0000" in capsys.readouterr().out
     assert main(["mse", "--table", "--json"]) == 2
+
+
+def test_bench_runs(capsys):
+    # a smoke run of the benchmark (its numbers are not checked: speed is for make bench)
+    assert main(["bench", "--random", "2000"]) == 0
+    out = capsys.readouterr().out
+    assert "tsfim.evaluate, 100x100 grid" in out and "samples/s" in out
+    assert "2000 random" in out
