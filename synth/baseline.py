@@ -52,6 +52,7 @@ def make_baseline(result, tolerances=None):
         metrics[name] = {"value": result[name], **tol}
     return {"config": {k: result[k] for k in ("design", "arch", "N", "T") if k in result},
             "top": result["top"], "target": target, "tool": result.get("tool"),
+            "generator": result.get("generator"),
             "metrics": metrics}
 
 

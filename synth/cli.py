@@ -37,7 +37,7 @@ def build_parser():
     p.add_argument("--workdir", help="directory for tool files (default: temp dir)")
     p.add_argument("--timeout", type=float, default=3600.0,
                    help="limit per tool run in seconds (default 3600)")
-    p.add_argument("--route-ps", type=float, default=None,
+    p.add_argument("--route-ps", type=int, default=None,
                    help="xc6v estimate: routing delay per net in ps (default: the model's)")
     p.add_argument("--no-timing", action="store_true", help="xc6v: skip the timing estimate")
     p.add_argument("--no-wrapper", action="store_true",
@@ -68,12 +68,12 @@ def _source(args):
 
 def _rules(meta):
     """Number of rules from the generator's metadata (F0*F1), or None."""
-    params = meta.get("parameters", {})
-    for d in (meta, params):
+    for d in (meta, meta.get("parameters", {}), meta.get("plan", {})):
         if d.get("rules") is not None:
             return int(d["rules"])
-        if d.get("F0") is not None and d.get("F1") is not None:
-            return int(d["F0"]) * int(d["F1"])
+        for f0, f1 in (("f0", "f1"), ("F0", "F1")):
+            if d.get(f0) is not None and d.get(f1) is not None:
+                return int(d[f0]) * int(d[f1])
     return None
 
 
@@ -103,6 +103,8 @@ def run_one(args):
     if src.meta:
         result["latency"] = src.meta.get("latency")
         result["rules"] = _rules(src.meta)
+        if src.meta.get("generator"):
+            result["generator"] = f"{src.meta['generator']} {src.meta.get('version', '')}".strip()
     result["tool_versions"] = versions
     result["synth_version"] = __version__
     result["machine"] = f"{os.cpu_count()} cores"

@@ -117,6 +117,22 @@ def _paper_tables(rows, prows):
     return out
 
 
+def _others(rows, prows):
+    extra = [r for r in rows if paper.paper_row(prows, r["design"], r["arch"], r["N"], r["T"])
+             is None]
+    if not extra:
+        return []
+    out = ["## Configurations outside the paper's tables", "",
+           "| design | arch | N | T | NR | NLUT | NMULT | CARRY4 | v6 t_s ns (est.) | "
+           "v6 Rs Msps (est.) | ECP5 Fmax MHz |", "|" + "---|" * 11]
+    for r in extra:
+        out.append(f"| {r['design']} | {r['arch']} | {r['N']} | {r['T']} | {_f(r.get('NR'))} | "
+                   f"{_f(r.get('NLUT'))} | {_f(r.get('NMULT'))} | {_f(r.get('CARRY4'))} | "
+                   f"{_f(r.get('v6_estimate_ns'))} | {_f(r.get('v6_estimate_mhz'))} | "
+                   f"{_f(r.get('fmax_ecp5_mhz'))} |")
+    return out + [""]
+
+
 def _explain(rows):
     out = ["## Why NMULT and NR are what they are", "",
            "**NMULT.** A DSP48E1 multiplies a 25-bit by an 18-bit signed operand. Each rule's "
@@ -266,6 +282,7 @@ def render(rows, prows, *, outdir, png_prefix="synth_plane", csv_name="synth.csv
              "The only measured timing is the ECP5 post-route Fmax.", ""]
     lines += _provenance(rows)
     lines += _paper_tables(rows, prows)
+    lines += _others(rows, prows)
     lines += _explain(rows)
     lines += _fits(rows, prows, outdir, png_prefix)
     lines += _throughput(rows, prows)

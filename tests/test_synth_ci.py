@@ -1,8 +1,9 @@
 """CI synthesis check (marker ``synth``): real Yosys runs, compared with stored baselines.
 
-Select with ``pytest -m synth``. The generator configuration is the smallest that exercises the
-whole TS-FIMM datapath (membership functions, 49 rule multipliers, adder trees, binary32
-divider); its baseline lives in synth/baselines/.
+Select with ``pytest -m synth``. N = 4, T = 2 is the smallest configuration the generator accepts
+and still has the whole datapath (membership functions, 49 rule multipliers, adder trees,
+binary32 divider); the TS-FIMM in both variants and the one-shot Fuzzy-PI are checked against
+their baselines in synth/baselines/ (about 25, 55 and 30 s of Yosys on two loaded cores).
 """
 
 import json
@@ -16,7 +17,8 @@ from synth.cli import build_parser, run_one
 
 pytestmark = pytest.mark.synth
 
-CI_CONFIG = {"design": "tsfimm", "arch": "oneshot", "n": 4, "t": 2}
+CI_CONFIGS = [("tsfimm", "oneshot"), ("tsfimm", "pipeline"), ("fuzzypi", "oneshot")]
+CI_N, CI_T = 4, 2
 
 REGS = """module regs(clk, rst, a, b, s, p);
   input clk; input rst;
@@ -46,14 +48,16 @@ def test_cli_counts_flip_flops_luts_and_dsps(tmp_path):
     assert r["tool_versions"]["yosys"].startswith("Yosys ")
 
 
-def test_ci_configuration_matches_its_baseline(tmp_path):
+@pytest.mark.parametrize("design, arch", CI_CONFIGS)
+def test_ci_configuration_matches_its_baseline(tmp_path, design, arch):
     pytest.importorskip("hdl_gen.generate")
     args = build_parser().parse_args([
-        "--target", "xc6v", "--design", CI_CONFIG["design"], "--arch", CI_CONFIG["arch"],
-        "--n", str(CI_CONFIG["n"]), "--t", str(CI_CONFIG["t"]), "--workdir",
-        str(tmp_path / "w"), "--timeout", "600"])
+        "--target", "xc6v", "--design", design, "--arch", arch, "--n", str(CI_N),
+        "--t", str(CI_T), "--workdir", str(tmp_path / "w"), "--timeout", "600"])
     result = run_one(args)
     assert result["v6_estimate"]["unmodelled"] == []
+    assert result["rtl_mul"] == result["rules"] == 49
+    baseline = load(f"{design}_{arch}_n{CI_N}_t{CI_T}_xc6v.json")
+    assert set(baseline["metrics"]) == {"NR", "NLUT", "NMULT", "CARRY4", "v6_estimate_mhz"}
     report = check_result(result)
     assert report["ok"], report["text"]
-    assert load(f"tsfimm_oneshot_n{CI_CONFIG['n']}_t{CI_CONFIG['t']}_xc6v.json")["metrics"]
