@@ -38,11 +38,13 @@ TOML layout::
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import operator
 import tomllib
 import warnings
 from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
@@ -119,7 +121,17 @@ class MembershipFunction:
         if self.kind not in MF_KINDS:
             raise ValueError(f"membership function kind must be one of {sorted(MF_KINDS)}, "
                              f"not {self.kind!r}")
-        object.__setattr__(self, "points", tuple(float(p) for p in self.points))
+        try:
+            points = tuple(self.points)
+        except TypeError:
+            raise TypeError(f"membership function {self.name!r}: points must be a sequence of "
+                            f"numbers, not {self.points!r}") from None
+        for p in points:
+            if isinstance(p, (bool, np.bool_)) or not isinstance(p, (int, float, np.integer,
+                                                                     np.floating)):
+                raise TypeError(f"membership function {self.name!r}: points must be numbers, "
+                                f"not {p!r}")
+        object.__setattr__(self, "points", tuple(float(p) for p in points))
         if len(self.points) != MF_KINDS[self.kind]:
             raise ValueError(f"membership function {self.name!r} of kind {self.kind!r} needs "
                              f"{MF_KINDS[self.kind]} points, not {len(self.points)}")
@@ -229,6 +241,9 @@ class ControllerSpec:
                 arr = np.asarray(table, dtype=np.float64)
             except (TypeError, ValueError):
                 raise TypeError(f"rules.{name.upper()} must be a table of numbers") from None
+            if arr.ndim == 2 and any(isinstance(v, (bool, np.bool_))
+                                     for row in table for v in row):
+                raise TypeError(f"rules.{name.upper()} must be a table of numbers, not booleans")
             if arr.shape != shape:
                 raise ValueError(f"rules.{name.upper()} must be {shape[0]} x {shape[1]} "
                                  f"(F0 MFs of x0 by F1 MFs of x1), not "
@@ -251,6 +266,12 @@ class ControllerSpec:
             warnings.warn(f"membership functions leave gaps in [-1, 1): {gaps}; there the rule "
                           f"strengths sum to 0 and the TS-FIM outputs 0", SpecWarning,
                           stacklevel=3)
+        else:
+            qgaps = self.quantised_gaps()
+            if qgaps:
+                warnings.warn(f"at N = {self.n} every membership degree of an input rounds to 0 "
+                              f"at the [sV.N] inputs {qgaps}; there the rule strengths sum to 0 "
+                              f"and the TS-FIM outputs 0", SpecWarning, stacklevel=3)
 
     def _check_grid(self, field, mfs):
         scale = 1 << self.t
@@ -305,6 +326,41 @@ class ControllerSpec:
                     gaps.append((i, lo, hi))
         return gaps
 
+    def quantised_gaps(self, limit: int = 8):
+        """Inputs x = X 2^-N in [-1, 1) where every MF of some input rounds to 0 at N bits.
+
+        A membership degree rounds (half up) to 0 when it is below 2^-(N+1). This can happen
+        next to a support's end even when the exact supports leave no gap. Returns up to
+        ``limit`` tuples (input, x).
+        """
+        half = Fraction(1, 1 << (self.n + 1))
+        scale = 1 << self.n
+        found = []
+        for i, mfs in enumerate((self.mfs0, self.mfs1)):
+            # integer intervals of X where each MF rounds to at least one LSB
+            covered = []
+            for mf in mfs:
+                p = [Fraction(v) for v in mf.points]
+                if mf.kind == "rt":
+                    lo, hi = None, p[1] - (p[1] - p[0]) * half
+                elif mf.kind == "lt":
+                    lo, hi = p[0] + (p[1] - p[0]) * half, None
+                else:
+                    lo, hi = p[0] + (p[1] - p[0]) * half, p[2] - (p[2] - p[1]) * half
+                xlo = -scale if lo is None else max(-scale, math.ceil(lo * scale))
+                xhi = scale - 1 if hi is None else min(scale - 1, math.floor(hi * scale))
+                if xlo <= xhi:
+                    covered.append((xlo, xhi))
+            covered.sort()
+            nxt = -scale
+            for xlo, xhi in covered + [(scale, scale)]:
+                if xlo > nxt:
+                    found += [(i, x / scale) for x in range(nxt, min(xlo, nxt + limit))]
+                nxt = max(nxt, xhi + 1)
+                if nxt >= scale:
+                    break
+        return found[:limit]
+
     def with_resolution(self, *, n=None, t=None) -> "ControllerSpec":
         """The same controller at other resolutions (revalidated)."""
         return dataclasses.replace(self, n=self.n if n is None else n,
@@ -320,7 +376,7 @@ class ControllerSpec:
         for i, mfs in enumerate((self.mfs0, self.mfs1)):
             for mf in mfs:
                 pts = ", ".join(repr(p) for p in mf.points)
-                lines += [f"[[input{i}]]", f"name = {mf.name!r}".replace("'", '"'),
+                lines += [f"[[input{i}]]", f"name = {json.dumps(mf.name)}",
                           f'kind = "{mf.kind}"', f"points = [{pts}]", ""]
         lines.append("[rules]")
         for key in "abc":
@@ -361,6 +417,8 @@ def load_spec(path, *, n: int | None = None, t: int | None = None) -> Controller
         raise ValueError(f"spec file {str(path)!r} does not exist") from None
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"spec file {str(path)!r} is not valid TOML: {exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"spec file {str(path)!r} cannot be read: {exc}") from None
     unknown = set(data) - _TOP_KEYS
     if unknown:
         raise ValueError(f"spec file {str(path)!r}: unknown keys {sorted(unknown)}; "
@@ -375,6 +433,10 @@ def load_spec(path, *, n: int | None = None, t: int | None = None) -> Controller
         raise ValueError(f"spec file {str(path)!r}: no n given (in the file or as --n)")
     if t is None and "t" not in data:
         raise ValueError(f"spec file {str(path)!r}: no t given (in the file or as --t)")
+    for key in ("input0", "input1"):
+        if not isinstance(data[key], list):
+            raise ValueError(f"spec file {str(path)!r}: {key} must be an array of tables "
+                             f"([[{key}]]), not {data[key]!r}")
     kwargs = {k: data[k] for k in ("kp", "ki", "ymax", "vmin", "vmax") if k in data}
     return ControllerSpec(n=data["n"] if n is None else n, t=data["t"] if t is None else t,
                           mfs0=tuple(data["input0"]), mfs1=tuple(data["input1"]),
