@@ -437,6 +437,13 @@ CONTROLLER_CASES = [
                  id="custom-n12-t4-vmin0-oneshot"),
 ]
 
+# explicit TS-FIMM cuts: the IM folded into the last stage, and a registered TS-FIM output
+STAGES_CASES = [
+    pytest.param(("in", "mfm", "om"), 4, id="in-mfm-om"),
+    pytest.param(("out",), 2, id="out"),
+    pytest.param(("in", "mfm", "om", "wm", "sum", "fp2f", "div", "out"), 9, id="all-cuts"),
+]
+
 
 def left_a_limit(rr, lo, hi):
     """True when r sits on a limit and later takes a value strictly inside the limits."""
@@ -449,7 +456,22 @@ def test_fuzzypi_against_golden(spec, arch, count):
     plan = make_plan(spec)
     dut = FuzzyPI(plan=plan, arch=arch)
     assert dut.latency == (1 if arch == "oneshot" else 5)
-    extra = 8
+    check_controller(plan, dut, count)
+
+
+@pytest.mark.parametrize("stages,latency", STAGES_CASES)
+def test_fuzzypi_explicit_stages_against_golden(stages, latency):
+    from hdl_gen.fuzzypi import FuzzyPI
+    plan = make_plan(paper_spec(n=10, t=6))
+    dut = FuzzyPI(plan=plan, arch="pipeline", stages=stages)
+    assert dut.stages == stages
+    assert dut.latency == latency
+    check_controller(plan, dut, 200)
+
+
+def check_controller(plan, dut, count):
+    arch = dut.arch
+    extra = 12
     ysp, y, valid, rst = controller_stimulus(plan, count, seed=plan.n + len(arch))
     got = run_controller(dut, {"ysp": ysp, "y": y, "in_valid": valid, "rst": rst},
                          ("out_valid", "r"), count, extra)
