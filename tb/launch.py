@@ -273,6 +273,8 @@ def build(design: Design, *, sim: str, build_dir: Path, waves: bool | None = Non
                          log_file=log if quiet else None)
         handle["build_seconds"] = time.perf_counter() - t0
         handle["built"] = True
+        for pch in build_dir.glob("*.gch"):
+            pch.unlink()          # Verilator's precompiled headers: ~70 MB each, build-only
         stamp.write_text(stamp_text)
         return handle
 

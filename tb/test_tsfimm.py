@@ -21,9 +21,9 @@ COCOTB_TESTS = 7
 def test_tsfimm(cfg):
     spec = os.environ.get("TB_SPEC", "") or None
     design = generate("tsfimm", arch=cfg.arch, n=cfg.n, t=cfg.t, spec=spec)
-    tag = design.name.split("_s")[-1] if spec else ""
-    build_dir = SIM_BUILD / config_name("tsfimm", sim=cfg.sim, arch=cfg.arch, n=cfg.n,
-                                        t=cfg.t, tag=tag and f"s{tag}")
+    spec_tag = design.meta["parameters"]["spec"]
+    build_dir = SIM_BUILD / config_name("tsfimm", sim=cfg.sim, arch=cfg.arch, n=cfg.n, t=cfg.t,
+                                        tag="" if spec_tag == "paper" else f"s{spec_tag}")
     handle = build(design, sim=cfg.sim, build_dir=build_dir)
     random_samples, short = matrix.SAMPLES[cfg.sim]
     env = {"TB_DESIGN": "tsfimm", "TB_ARCH": cfg.arch, "TB_N": cfg.n, "TB_T": cfg.t,

@@ -1,0 +1,156 @@
+"""Simulation-speed benchmark of the cocotb benches: samples/s per simulator and the Verilator
+build time of the TS-FIMM at N = 16 (both architectures). A benchmark, not a test.
+
+``python -m tb.bench [--n 16] [--t 10] [--report reports/bench_sim.md]``
+
+For each architecture it builds the TS-FIMM from scratch on Verilator twice, once with the
+compiler cache disabled (``CCACHE_DISABLE=1``: what a fresh machine pays) and once with it (when
+``ccache`` is installed: what later builds pay), builds it on Icarus, and runs the one-per-clock
+random stream of :mod:`tb.cocotb_tsfimm` on both simulators. The rate is the stream's cycles
+divided by its wall time (driver, golden-model comparison and simulator together, after the
+expected values are computed); the machine is shared, so the load average is reported too.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+__all__ = ["measure", "report_markdown", "main"]
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
+
+
+def _versions() -> dict:
+    import cocotb
+
+    from tb.launch import put_verilator_on_path
+
+    put_verilator_on_path()
+
+    def first_line(cmd):
+        try:
+            out = subprocess.run(cmd, capture_output=True, text=True, check=False)
+            return (out.stdout or out.stderr).strip().splitlines()[0]
+        except (OSError, IndexError):
+            return "not found"
+
+    return {"verilator": first_line(["verilator", "--version"]),
+            "icarus": first_line(["iverilog", "-V"]), "cocotb": cocotb.__version__,
+            "ccache": first_line(["ccache", "--version"]) if shutil.which("ccache") else "absent",
+            "python": platform.python_version()}
+
+
+def measure(*, n: int, t: int, arch: str, samples: dict) -> list:
+    """Build and stream one TS-FIMM configuration on each simulator; one row per simulator."""
+    from tb.launch import SIM_BUILD, build, config_name, generate, run
+
+    design = generate("tsfimm", arch=arch, n=n, t=t)
+    rows = []
+    for sim in ("verilator", "icarus"):
+        build_dir = SIM_BUILD / config_name("tsfimm", sim=sim, arch=arch, n=n, t=t, tag="bench")
+        builds = {}
+        variants = [("cold", {"CCACHE_DISABLE": "1"})]
+        if sim == "verilator" and shutil.which("ccache"):
+            variants.append(("ccache", {}))
+        for label, extra in variants:
+            shutil.rmtree(build_dir, ignore_errors=True)
+            saved = {k: os.environ.get(k) for k in extra}
+            os.environ.update(extra)
+            try:
+                t0 = time.perf_counter()
+                handle = build(design, sim=sim, build_dir=build_dir)
+                builds[label] = time.perf_counter() - t0
+            finally:
+                for k, v in saved.items():
+                    if v is None:
+                        os.environ.pop(k, None)
+                    else:
+                        os.environ[k] = v
+        env = {"TB_DESIGN": "tsfimm", "TB_ARCH": arch, "TB_N": n, "TB_T": t, "TB_SEED": 1,
+               "TB_RANDOM": samples[sim], "TB_SHORT": 1000}
+        t0 = time.perf_counter()
+        result = run(handle, test_module="tb.cocotb_tsfimm", env=env, quiet=True,
+                     testcase="random_one_per_clock")
+        wall = time.perf_counter() - t0
+        stream = next(s for s in result.summaries if s["stream"] == "random_one_per_clock")
+        assert stream["mismatches"] == 0 and stream["checked_valid"] == samples[sim]
+        rows.append({"name": design.name, "arch": arch, "sim": sim,
+                     "latency": design.meta["latency"], "samples": samples[sim],
+                     "stream_s": stream["seconds"],
+                     "rate": stream["cycles"] / stream["seconds"], "run_wall_s": wall,
+                     "build_cold_s": builds["cold"], "build_ccache_s": builds.get("ccache")})
+        print(f"{design.name} {sim}: {rows[-1]['rate']:.0f} samples/s, build "
+              + ", ".join(f"{k} {v:.1f} s" for k, v in builds.items()), flush=True)
+        shutil.rmtree(build_dir, ignore_errors=True)
+    return rows
+
+
+def report_markdown(rows: list, *, command: str, n: int, t: int, load: tuple) -> str:
+    v = _versions()
+    lines = [
+        f"# cocotb simulation speed and Verilator build time (TS-FIMM, N = {n}, T = {t})",
+        "",
+        f"Command: `{command}`  ",
+        f"Machine: {_cpu_model()}, {os.cpu_count()} cores, {platform.system()}; "
+        f"load average at start {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} (1 / 5 / 15 "
+        f"min; the machine is shared, so times vary).  ",
+        f"Tools: {v['verilator']}; {v['icarus']}; cocotb {v['cocotb']}; {v['ccache']}; "
+        f"Python {v['python']}.",
+        "",
+        "Rate: cycles of the random one-per-clock stream divided by its wall time (cocotb "
+        "driver, per-cycle comparison with the golden model and the simulator). Build: "
+        "`runner.build` from an empty directory; *cold* with `CCACHE_DISABLE=1`, *ccache* with "
+        "the compiler cache warm (Verilator's runtime and cocotb's harness come from the "
+        "cache; the design's C++ is compiled again).",
+        "",
+        "| top | simulator | latency | samples | stream s | samples/s | build s (cold) "
+        "| build s (ccache) |",
+        "|---|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        cc = f"{r['build_ccache_s']:.1f}" if r["build_ccache_s"] is not None else "-"
+        lines.append(f"| {r['name']} | {r['sim']} | {r['latency']} | {r['samples']} | "
+                     f"{r['stream_s']:.2f} | {r['rate']:.0f} | {r['build_cold_s']:.1f} | {cc} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m tb.bench",
+                                 description="cocotb simulation speed and Verilator build time")
+    ap.add_argument("--n", type=int, default=16)
+    ap.add_argument("--t", type=int, default=10)
+    ap.add_argument("--verilator-samples", type=int, default=20000)
+    ap.add_argument("--icarus-samples", type=int, default=2000)
+    ap.add_argument("--report", default="reports/bench_sim.md")
+    args = ap.parse_args(argv)
+    load = os.getloadavg()
+    samples = {"verilator": args.verilator_samples, "icarus": args.icarus_samples}
+    rows = []
+    for arch in ("oneshot", "pipeline"):
+        rows += measure(n=args.n, t=args.t, arch=arch, samples=samples)
+    command = (f"python -m tb.bench --n {args.n} --t {args.t} --verilator-samples "
+               f"{args.verilator_samples} --icarus-samples {args.icarus_samples}")
+    path = Path(args.report)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(report_markdown(rows, command=command, n=args.n, t=args.t, load=load))
+    print(f"bench: report {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
