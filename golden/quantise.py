@@ -112,6 +112,8 @@ def to_fixed(values, fmt: Q) -> np.ndarray:
 def check_raw(name: str, values, fmt: Q) -> np.ndarray:
     """``values`` as an int64 array, or a ValueError/TypeError naming ``name`` and ``fmt``'s range."""
     arr = np.asarray(values)
+    if arr.size == 0:
+        return arr.astype(np.int64)        # e.g. [] (float64 by default): nothing to check
     if arr.dtype == object:
         try:
             arr = arr.astype(np.int64)

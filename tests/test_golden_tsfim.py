@@ -346,3 +346,11 @@ def test_f2fp_ties_inside_the_tsfim_round_up():
     tie = scaled - np.floor(scaled) == 0.5
     assert (tie & (scaled < 0)).sum() > 50 and (tie & (scaled > 0)).sum() > 50
     assert np.array_equal(tr["vd"][tie], (scaled[tie] + 0.5).astype(np.int64))
+
+
+def test_empty_and_scalar_inputs():
+    plan = make_plan(paper_controller(n=8, t=4)).tsfim
+    assert evaluate(plan, [], []).shape == (0,)
+    assert trace(plan, [], [])["o"].shape == (0, 49)
+    # x0 = x1 = 0: ZZ/ZZ only, z = 0
+    assert evaluate(plan, 0, 0).shape == () and int(evaluate(plan, 0, 0)) == 0
