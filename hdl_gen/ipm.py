@@ -9,7 +9,7 @@ narrow band of inputs whose product does not saturate goes through the adders. N
 
 from __future__ import annotations
 
-import operator
+from dataclasses import dataclass, field
 
 from amaranth.hdl import Module, Mux, Signal, signed
 from amaranth.lib import wiring
@@ -27,12 +27,13 @@ def _rhu_int(v, s):
     return (v + (1 << (s - 1))) >> s if s > 0 else v
 
 
+@dataclass(frozen=True, kw_only=True)
 class SatConstProduct:
     """Plan of ``sat(rhu(k·v, s), lo, hi)`` for an integer ``v`` in ``[v_min, v_max]``.
 
     The result is monotone in ``v`` (``k >= 0``), so it equals ``hi`` from ``v_hi`` up and ``lo``
-    from ``v_lo`` down; only ``v_lo < v < v_hi`` needs the product, and that band fits in
-    ``band_width`` bits. ``v_hi`` / ``v_lo`` are ``None`` when the bound is never reached.
+    from ``v_lo`` down; only the band ``v_lo < v < v_hi`` needs the product, and the band fits
+    in ``band_width`` bits. ``v_hi`` / ``v_lo`` are ``None`` when the bound is never reached.
 
     Parameters
     ----------
@@ -44,10 +45,37 @@ class SatConstProduct:
         Range of the variable factor; must contain 0.
     lo, hi : int
         Saturation bounds, ``lo < 0 < hi``.
+
+    Attributes
+    ----------
+    v_lo, v_hi : int or None
+        Thresholds: the result is ``lo`` for ``v <= v_lo`` and ``hi`` for ``v >= v_hi``.
+    band_min, band_max, band_width : int
+        The unsaturated inputs and the signed width that holds them.
+    tz : int
+        Trailing zero bits of ``k`` (a shift of the product, no logic).
     """
 
-    def __init__(self, *, k, shift, v_min, v_max, lo, hi):
-        k, shift, v_min, v_max, lo, hi = map(operator.index, (k, shift, v_min, v_max, lo, hi))
+    k: int
+    shift: int
+    v_min: int
+    v_max: int
+    lo: int
+    hi: int
+    v_lo: int | None = field(init=False)
+    v_hi: int | None = field(init=False)
+    band_min: int = field(init=False)
+    band_max: int = field(init=False)
+    band_width: int = field(init=False)
+    tz: int = field(init=False)
+
+    def __post_init__(self):
+        for name in ("k", "shift", "v_min", "v_max", "lo", "hi"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise TypeError(f"{name} must be an int, not {value!r}")
+        k, shift, v_min, v_max, lo, hi = self.k, self.shift, self.v_min, self.v_max, self.lo, \
+            self.hi
         if k < 0:
             raise ValueError(f"k must be non-negative, not {k}")
         if shift < 0:
@@ -56,8 +84,6 @@ class SatConstProduct:
             raise ValueError(f"the range [v_min, v_max] must contain 0, not [{v_min}, {v_max}]")
         if not lo < 0 < hi:
             raise ValueError(f"the bounds must satisfy lo < 0 < hi, not lo={lo}, hi={hi}")
-        self.k, self.shift, self.v_min, self.v_max, self.lo, self.hi = \
-            k, shift, v_min, v_max, lo, hi
         half = (1 << (shift - 1)) if shift > 0 else 0
         v_hi = v_lo = None
         if k:
@@ -69,27 +95,29 @@ class SatConstProduct:
             cand = (((lo + 1) << shift) - half - 1) // k
             if cand >= v_min:
                 v_lo = min(cand, v_max)
-        self.v_hi, self.v_lo = v_hi, v_lo
-        self.band_min = v_min if v_lo is None else v_lo + 1
-        self.band_max = v_max if v_hi is None else v_hi - 1
-        self.band_width = bits_for_range(self.band_min, self.band_max, signed=True)
-        #: trailing zeros of k: k·v = (k >> tz)·v << tz, the shift is wiring
-        self.tz = (k & -k).bit_length() - 1 if k else 0
-        for v in {self.band_min, self.band_max, 0}:
+        band_min = v_min if v_lo is None else v_lo + 1
+        band_max = v_max if v_hi is None else v_hi - 1
+        for v in {band_min, band_max, 0}:
             assert lo < _rhu_int(k * v, shift) < hi, (k, shift, v)
-        if v_hi is not None:
-            assert _rhu_int(k * v_hi, shift) >= hi
-        if v_lo is not None:
-            assert _rhu_int(k * v_lo, shift) <= lo
+        assert v_hi is None or _rhu_int(k * v_hi, shift) >= hi
+        assert v_lo is None or _rhu_int(k * v_lo, shift) <= lo
+        set_ = lambda name, value: object.__setattr__(self, name, value)
+        set_("v_lo", v_lo)
+        set_("v_hi", v_hi)
+        set_("band_min", band_min)
+        set_("band_max", band_max)
+        set_("band_width", bits_for_range(band_min, band_max, signed=True))
+        set_("tz", (k & -k).bit_length() - 1 if k else 0)
+
+    @property
+    def needs_product(self):
+        """False when the band is ``{0}`` (or k = 0): then the result needs no adder at all."""
+        return self.k != 0 and self.band_min < self.band_max
 
     @property
     def adders(self):
-        """Adders/subtractors of the shift-add network (non-zero CSD digits of k minus one)."""
-        return adder_count(self.k)
-
-    def evaluate(self, v):
-        """The exact integer result, for checking the plan."""
-        return min(max(_rhu_int(self.k * v, self.shift), self.lo), self.hi)
+        """Adders/subtractors of the shift-add network: CSD digits of k minus one, or 0."""
+        return adder_count(self.k) if self.needs_product else 0
 
 
 def sat_const_product(m, value, plan, name):
@@ -111,7 +139,7 @@ def sat_const_product(m, value, plan, name):
     Value
         The result, exact in ``signed(bits_for_range(plan.lo, plan.hi))``.
     """
-    if plan.k and plan.band_min < plan.band_max:
+    if plan.needs_product:
         band = Signal(signed(plan.band_width), name=f"{name}_band")
         m.d.comb += band.eq(value[:plan.band_width].as_signed())
         # k·v = ((k >> tz)·band) << tz, shift-add over the CSD digits of k >> tz
@@ -151,10 +179,11 @@ class IPM(wiring.Component):
     Latency 0: ``x0``, ``x1``, ``e``, ``ed`` and ``out_valid`` (= ``in_valid``) are
     combinational functions of the inputs and ``E_prev``.
 
-    Cost: two subtractors, one register of M + 1 bits, no multiplier. Each gain is a shift-add
-    network over the CSD digits of the constant (``kp_adders`` / ``ki_adders`` adders; Kp = 2000
-    gives 2^4·125 = 2^4·(2^7 - 2^2 + 1), two adders) working only on the narrow band of inputs
-    whose product does not saturate, plus two comparisons with constants that select ±1.
+    Cost: two subtractors, one register of M + 1 bits, no multiplier. Each gain is two
+    comparisons with constants that select ±1 when the product saturates, and a shift-add
+    network over the CSD digits of the constant (``kp_adders`` / ``ki_adders`` adders) working
+    only on the narrow band of inputs whose product does not saturate. Kp = 2000 is
+    2^N·2^4·(2^7 - 2^2 + 1): two adders, or none at N <= 10, where every ED != 0 saturates.
 
     Parameters
     ----------

@@ -208,7 +208,8 @@ def test_ipm_random_against_reference(n, t, kp, ki):
 def test_ipm_uses_no_multiplier(n):
     plan = make_plan(paper_controller(n=n, t=4)).ipm
     dut = IPM(plan=plan)
-    assert dut.kp_adders == 2          # 2000 = 2^11 - 2^6 + 2^4, times 2^N
+    # 2000 = 2^11 - 2^6 + 2^4, times 2^N; at N <= 10 every ED != 0 saturates: no adder
+    assert dut.kp_adders == (0 if n <= 10 else 2)
     text = rtlil.convert(dut)
     assert "$mul" not in text
 
