@@ -28,15 +28,21 @@ Semi-implicit (symplectic) Euler with step ``ts``, the torque held over the step
 starting at rest at θ = 0. Because ``M12 = M13 = 0`` the mass matrix is block diagonal (the
 scalar ``M11`` and a 2 × 2 block), so it is inverted in closed form.
 
+The mechanism behind p1..p7: with the arm plane turned by θ1, ρ the distance from the
+vertical axis and h the height above the shoulder, the point mass ma (forearm centre) sits at
+ρ = l1·cosθ2 + ½l2·sinθ3, h = l1·sinθ2 − ½l2·cosθ3 and mc at ρ = ½l1·cosθ2 + l3·sinθ3,
+h = ½l1·sinθ2 − l3·cosθ3; the bodies be and c turn by θ2, a and df by θ3 (their inertias
+only), the base by θ1. θ2 > 0 lifts the elbow; θ3 = 0 has the forearm hanging straight down.
+The unit tests rebuild M, g and (through the Christoffel symbols) C from this mechanism.
+
 Two implementations of the same equations live here: readable reference functions written
 term by term from the SPEC (:func:`mass_matrix`, :func:`coriolis_matrix`, ...), and the fast
-batched integrator :class:`OmniArm`, which evaluates every product of sines and cosines
-through the product-to-sum identities and so needs a handful of numpy calls per step. The
-unit tests check one against the other.
+batched integrator :class:`OmniArm` with two engines (a loop over the arms on Python floats,
+and a vectorised numpy step). The unit tests check them against one another.
 
-Every operation of :class:`OmniArm` is elementwise over the batch, so an arm in a batch of any
-size follows exactly (bit for bit) the trajectory it follows alone; a closed loop that drives
-several controller resolutions in one batch therefore matches one that drives them one by one.
+With either engine an arm integrated in a batch follows exactly (bit for bit) the trajectory
+it follows alone; a closed loop that drives several controller resolutions in one batch
+therefore matches one that drives them one by one.
 """
 
 from __future__ import annotations

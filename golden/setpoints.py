@@ -26,6 +26,7 @@ __all__ = [
     "samples_per_segment",
     "total_samples",
     "segment_index",
+    "segment_range",
     "setpoint_deg",
 ]
 
@@ -132,3 +133,29 @@ def setpoint_deg(n, *, ts: float = SAMPLE_PERIOD) -> np.ndarray:
     """
     array, per = _samples(n, ts)
     return _SETPOINTS[array // per]
+
+
+def segment_range(segment: int, *, ts: float = SAMPLE_PERIOD) -> range:
+    """Samples of one segment: ``range(segment·P, (segment + 1)·P)``, P = samples per segment.
+
+    Parameters
+    ----------
+    segment : int
+        Segment, 0..4.
+    ts : float
+        Sample period (s).
+
+    Returns
+    -------
+    range
+    """
+    if isinstance(segment, bool):
+        raise TypeError(f"segment must be an int, not {segment!r}")
+    try:
+        segment = operator.index(segment)
+    except TypeError:
+        raise TypeError(f"segment must be an int, not {segment!r}") from None
+    if not 0 <= segment < SEGMENTS:
+        raise ValueError(f"segment must lie in [0, {SEGMENTS - 1}], not {segment}")
+    per = samples_per_segment(ts=ts)
+    return range(segment * per, (segment + 1) * per)

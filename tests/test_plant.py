@@ -225,7 +225,7 @@ def test_step_is_semi_implicit_euler(engine):
 def test_arm_trajectory_does_not_depend_on_batch(engine):
     # Bit for bit: each arm of a batch follows its trajectory alone, wherever it sits.
     rng = np.random.default_rng(7)
-    batch, steps = 5, 300
+    batch, steps = 9, 200
     theta, w, _ = _random_state(rng, batch)
     torques = rng.uniform(-0.35, 0.35, (steps, batch, 3))
     together = OmniArm(batch=batch, engine=engine, theta=theta, theta_dot=w)
@@ -404,6 +404,16 @@ def test_setpoint_table_matches_spec():
     assert setpoints.segment_index(n).tolist() == [[0, 0], [1, 4]]
 
 
+def test_segment_range():
+    assert setpoints.segment_range(0) == range(0, 200_000)
+    assert setpoints.segment_range(4) == range(800_000, 1_000_000)
+    assert setpoints.segment_range(1, ts=1e-4) == range(20_000, 40_000)
+    with pytest.raises(ValueError, match=r"segment must lie in \[0, 4\]"):
+        setpoints.segment_range(5)
+    with pytest.raises(TypeError, match="segment must be an int"):
+        setpoints.segment_range(1.0)
+
+
 def test_torque_limits_match_spec():
     assert setpoints.TORQUE_LIMITS_NM == ((-0.20, 0.20), (-0.35, 0.35), (-0.20, 0.20))
     assert setpoints.VMIN_NM == (-0.20, -0.35, -0.20)
@@ -469,3 +479,59 @@ def test_parameters_are_validated_and_read_only():
         OMNI.ma = 1.0
     with pytest.raises(AttributeError):
         OmniArm().batch = 2
+
+
+# -- the SPEC's expected quality with a float64 Fuzzy-PI --------------------------------------------
+
+def _fuzzy_pi_float(x0, x1):
+    """TS-FIM of the paper's controller (SPEC §3) in float64, evaluated on its active rules.
+
+    Seven MFs per input with centres −0.75..0.75 in steps of 0.25 (shoulders at the ends)
+    form a partition of unity, so at most two MFs of each input are non-zero.
+    """
+    def active(x):
+        if x <= -0.75:
+            return [(-0.75, 1.0)]
+        if x >= 0.75:
+            return [(0.75, 1.0)]
+        i = min(int(math.floor((x + 0.75) / 0.25)), 5)
+        lo = -0.75 + 0.25 * i
+        upper = (x - lo) / 0.25
+        return [(lo, 1.0 - upper), (lo + 0.25, upper)]
+
+    num = den = 0.0
+    for c0, m0 in active(x0):
+        for c1, m1 in active(x1):
+            o = min(m0, m1)
+            num += o * (x0 / 16 + x1 / 16 + (c0 + c1) / 2)
+            den += o
+    return num / den
+
+
+@pytest.mark.slow
+def test_float_fuzzy_pi_loop_meets_the_spec_quality():
+    # SPEC §6: a float64 controller ends every 2-s segment within 0.004° of the set point on
+    # every joint. Kp = 2000, Ki = 0.1, degrees, torque limits of SPEC §6, 10 s at 1e-5 s.
+    kp, ki = 2000.0, 0.1
+    vmin, vmax = setpoints.VMIN_NM, setpoints.VMAX_NM
+    arm = OmniArm(batch=1)
+    per = setpoints.samples_per_segment()
+    table = [list(column) for column in zip(*setpoints.SETPOINTS_DEG)]
+    e_prev, r, y = [0.0] * 3, [0.0] * 3, [0.0] * 3
+    deg = 180.0 / math.pi
+    final = []
+    for n in range(setpoints.total_samples()):
+        ysp = table[n // per]
+        for j in range(3):
+            e = ysp[j] - y[j]
+            x0 = min(max(kp * (e - e_prev[j]), -1.0), 1.0)
+            x1 = min(max(ki * e, -1.0), 1.0)
+            e_prev[j] = e
+            r[j] = min(max(_fuzzy_pi_float(x0, x1) + r[j], vmin[j]), vmax[j])
+        theta = arm.step([r])[0]
+        y = [theta[0] * deg, theta[1] * deg, theta[2] * deg]
+        if n % per == per - 1:
+            final.append([ysp[j] - y[j] for j in range(3)])
+    final = np.array(final)
+    assert final.shape == (5, 3)
+    assert np.abs(final).max() < 0.004, final
