@@ -206,9 +206,13 @@ class FuzzyPIStepper:
         ``golden.plan.make_plan(spec)``.
     state : FuzzyPIState, optional
         Registers to start from (default: after reset). Updated in place.
+    table_rows, memo :
+        Accelerations of the TS-FIM, see :class:`golden.tsfim.SampleEvaluator`; with a large
+        Kp, ``table_rows=(-2**N, 0, 2**N - 1)`` covers nearly every sample of a closed loop.
     """
 
-    def __init__(self, *, plan: ControllerPlan, state: FuzzyPIState | None = None):
+    def __init__(self, *, plan: ControllerPlan, state: FuzzyPIState | None = None,
+                 table_rows=(), memo: int = 0):
         if not isinstance(plan, ControllerPlan):
             raise TypeError(f"plan must be a ControllerPlan (golden.plan.make_plan), not "
                             f"{plan!r}")
@@ -216,7 +220,8 @@ class FuzzyPIStepper:
             raise TypeError(f"state must be a FuzzyPIState, not {state!r}")
         self._plan = plan
         self._state = FuzzyPIState() if state is None else state
-        self._tsfim = tsfim.SampleEvaluator(plan=plan.tsfim)
+        self._tsfim = tsfim.SampleEvaluator(plan=plan.tsfim, table_rows=table_rows,
+                                            memo=memo)
         p = plan.ipm
         self._n = p.n
         self._kp, self._ki = p.kp_q, p.ki_q

@@ -14,6 +14,7 @@ Implements ``docs/numerics.md`` §TS-FIM stage by stage on the raw integers of t
 
 from __future__ import annotations
 
+import functools
 import operator
 
 import numpy as np
@@ -195,15 +196,36 @@ class SampleEvaluator:
     steps on (significand, exponent) pairs, so a closed-loop simulation can call it once per
     sample cheaply. The tests check that both give the same VD.
 
+    Two optional accelerations return the same values: ``table_rows`` precomputes, with
+    :func:`evaluate`, the outputs for every X1 at the given X0 values (in a Fuzzy-PI loop with a
+    large Kp, X0 is nearly always saturated or 0), and ``memo`` keeps the last results in an
+    LRU cache.
+
     Parameters
     ----------
     plan : TSFIMPlan or ControllerPlan
         The width plan.
+    table_rows : sequence of int, optional
+        Raw X0 values whose whole row (all 2^(N+1) values of X1) is tabulated.
+    memo : int, optional
+        Size of the LRU cache of other (X0, X1) pairs; 0 (default) disables it.
     """
 
-    def __init__(self, *, plan):
+    def __init__(self, *, plan, table_rows=(), memo: int = 0):
         plan = _tsfim_plan(plan)
         self._plan = plan
+        if isinstance(memo, bool) or not isinstance(memo, (int, np.integer)) or memo < 0:
+            raise ValueError(f"memo must be a non-negative integer, not {memo!r}")
+        x_all = np.arange(plan.x.min_int, plan.x.max_int + 1, dtype=np.int64)
+        self._rows = {}
+        for x0 in table_rows:
+            x0 = operator.index(x0)
+            if not plan.x.holds(x0):
+                raise ValueError(f"table_rows must hold raw X0 values in [{plan.x.min_int}, "
+                                 f"{plan.x.max_int}], not {x0}")
+            self._rows[x0] = evaluate(plan, np.full_like(x_all, x0), x_all)
+        self._compute = (functools.lru_cache(maxsize=int(memo))(self._evaluate) if memo
+                         else self._evaluate)
         n, t, f = plan.n, plan.t, plan.f
         self._shift_x = f - n
 
@@ -242,6 +264,14 @@ class SampleEvaluator:
         x0, x1 = operator.index(x0), operator.index(x1)     # Python ints: no overflow
         if not (lo <= x0 <= hi and lo <= x1 <= hi):
             raise ValueError(f"x0, x1 must be in [{lo}, {hi}], not {x0}, {x1}")
+        row = self._rows.get(x0)
+        if row is not None:
+            return int(row[x1 - lo])
+        return self._compute(x0, x1)
+
+    def _evaluate(self, x0: int, x1: int) -> int:
+        plan = self._plan
+        lo, hi = plan.x.min_int, plan.x.max_int
         mu0 = self._mu(0, x0)
         mu1 = self._mu(1, x1)
         f1, zs = self._f1, plan.z_shift

@@ -185,14 +185,16 @@ def test_stepper_agrees_with_run(seed):
                 plan.ipm.y.min_int, plan.ipm.y.max_int)
     valid = rng.random(s) < 0.8
     ref = run(plan, ysp, y, valid)
-    st = FuzzyPIStepper(plan=plan)
-    rs = []
-    for a, b, v in zip(ysp.tolist(), y.tolist(), valid.tolist()):
-        rs.append(st.step(a, b, v))
-        if v:
-            i = len(rs) - 1
-            assert st.signals == {k: int(ref[k][i]) for k in RUN_KEYS if k != "valid"}
-    assert rs == ref["r"].tolist()
+    top = 2**n - 1
+    for kw in ({}, {"table_rows": (-top - 1, 0, top), "memo": 64}):
+        st = FuzzyPIStepper(plan=plan, **kw)
+        rs = []
+        for a, b, v in zip(ysp.tolist(), y.tolist(), valid.tolist()):
+            rs.append(st.step(a, b, v))
+            if v:
+                i = len(rs) - 1
+                assert st.signals == {k: int(ref[k][i]) for k in RUN_KEYS if k != "valid"}
+        assert rs == ref["r"].tolist()
     assert len(set(ref["x0"].tolist())) > 10          # the TS-FIM was exercised
     st.reset()
     assert (st.state.e_prev, st.state.r_prev) == (0, 0)
@@ -208,8 +210,21 @@ def test_sample_evaluator_agrees_with_evaluate(seed):
     rng = np.random.default_rng(seed)
     x0 = rng.integers(plan.x.min_int, plan.x.max_int + 1, 2000)
     x1 = rng.integers(plan.x.min_int, plan.x.max_int + 1, 2000)
+    want = evaluate(plan, x0, x1).tolist()
     ev = SampleEvaluator(plan=plan)
-    assert [ev(a, b) for a, b in zip(x0.tolist(), x1.tolist())] == \
-        evaluate(plan, x0, x1).tolist()
+    assert [ev(a, b) for a, b in zip(x0.tolist(), x1.tolist())] == want
+    # the tabulated rows and the LRU cache give the same values
+    x0[::3] = plan.x.min_int
+    x0[1::7] = 0
+    want = evaluate(plan, x0, x1).tolist()
+    fast = SampleEvaluator(plan=plan, table_rows=(plan.x.min_int, 0), memo=100)
+    pairs = list(zip(x0.tolist(), x1.tolist()))
+    assert [fast(a, b) for a, b in pairs + pairs] == want + want
     with pytest.raises(ValueError, match="x0, x1 must be in"):
         ev(plan.x.max_int + 1, 0)
+    with pytest.raises(ValueError, match="x0, x1 must be in"):
+        fast(plan.x.min_int, plan.x.min_int - 1)
+    with pytest.raises(ValueError, match="table_rows"):
+        SampleEvaluator(plan=plan, table_rows=(plan.x.max_int + 1,))
+    with pytest.raises(ValueError, match="memo"):
+        SampleEvaluator(plan=plan, memo=-1)
