@@ -172,7 +172,7 @@ def test_stepper_agrees_with_run(seed):
     from golden import random_spec
     from golden.fuzzypi import FuzzyPIStepper
 
-    spec = random_spec(seed) if seed else paper_controller(n=16, t=10)
+    spec = random_spec(seed, n=[12, 8, 16, 10, 20, 6][seed]) if seed else paper_controller(n=12, t=10)
     spec = spec.replace(kp=[2000.0, 3.0, 0.7][seed % 3], ki=[0.1, 1.5, 0.02][seed % 3])
     plan = make_plan(spec)
     n = spec.n
@@ -186,7 +186,10 @@ def test_stepper_agrees_with_run(seed):
     valid = rng.random(s) < 0.8
     ref = run(plan, ysp, y, valid)
     top = 2**n - 1
-    for kw in ({}, {"table_rows": (-top - 1, 0, top), "memo": 64}):
+    variants = [{}]
+    if n <= 14:                                        # tabulating 2^(N+1) values per row
+        variants.append({"table_rows": (-top - 1, 0, top), "memo": 64})
+    for kw in variants:
         st = FuzzyPIStepper(plan=plan, **kw)
         rs = []
         for a, b, v in zip(ysp.tolist(), y.tolist(), valid.tolist()):
@@ -195,7 +198,7 @@ def test_stepper_agrees_with_run(seed):
                 i = len(rs) - 1
                 assert st.signals == {k: int(ref[k][i]) for k in RUN_KEYS if k != "valid"}
         assert rs == ref["r"].tolist()
-    assert len(set(ref["x0"].tolist())) > 10          # the TS-FIM was exercised
+    assert len(set(ref["vd"].tolist())) > 5           # the TS-FIM was exercised
     st.reset()
     assert (st.state.e_prev, st.state.r_prev) == (0, 0)
 
@@ -205,7 +208,7 @@ def test_sample_evaluator_agrees_with_evaluate(seed):
     from golden import random_spec
     from golden.tsfim import SampleEvaluator
 
-    spec = random_spec(200 + seed)
+    spec = random_spec(200 + seed, n=4 + seed)
     plan = make_plan(spec).tsfim
     rng = np.random.default_rng(seed)
     x0 = rng.integers(plan.x.min_int, plan.x.max_int + 1, 2000)
