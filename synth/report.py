@@ -150,8 +150,8 @@ def _explain(rows):
            "duplicate bits. ISE counts the same registers differently (it also packs some "
            "into DSP48E1 and IOBs), so NR is the column least comparable with the paper.", "",
            "| design | arch | N | T | NMULT | rtl_mul | NMULT / rules | NR | rtl_reg_bits | "
-           "dsp_regs | latency |",
-           "|---|---|---|---|---|---|---|---|---|---|---|"]
+           "dsp_regs | latency | cells on the v6 critical path (est.) |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if r.get("NMULT") is None:
             continue
@@ -159,7 +159,7 @@ def _explain(rows):
         out.append(f"| {r['design']} | {r['arch']} | {r['N']} | {r['T']} | {r['NMULT']} | "
                    f"{_f(r.get('rtl_mul'))} | {r['NMULT'] / rules:.2f} | {r['NR']} | "
                    f"{_f(r.get('rtl_reg_bits'))} | {r.get('dsp_regs') or ''} | "
-                   f"{_f(r.get('latency'))} |")
+                   f"{_f(r.get('latency'))} | {r.get('v6_path') or ''} |")
     out.append("")
     return out
 

@@ -9,12 +9,12 @@ KEY = ("design", "arch", "N", "T")
 
 #: Columns in order. Empty cells mean "not run".
 COLUMNS = [
-    "design", "arch", "N", "T", "rules", "latency",
+    "design", "arch", "N", "T", "rules", "latency", "generator",
     # Yosys synth_xilinx -family xc6v (Virtex-6 xc6vlx240t): area
     "NR", "NLUT", "NMULT", "CARRY4", "PNR", "PNLUT", "PNMULT", "dsp_regs",
     "rtl_reg_bits", "rtl_mul",
     # Virtex-6 timing ESTIMATE (synth.v6_timing)
-    "v6_estimate_ns", "v6_estimate_mhz", "v6_route_ps",
+    "v6_estimate_ns", "v6_estimate_mhz", "v6_route_ps", "v6_path",
     "xc6v_wall_s", "xc6v_tool",
     # Yosys synth_ecp5 + nextpnr-ecp5 on LFE5U-85F: post-route
     "fmax_ecp5_mhz", "ecp5_lut4", "ecp5_ff", "ecp5_ccu2c", "ecp5_mult18", "ecp5_wrapper",
@@ -35,6 +35,8 @@ def row_from_result(result, *, rules=None):
         row["latency"] = result["latency"]
     if rules is not None:
         row["rules"] = rules
+    if result.get("generator"):
+        row["generator"] = result["generator"]
     if result["target"] == "xc6v":
         row.update({k: result[k] for k in ("NR", "NLUT", "NMULT", "CARRY4")})
         row.update({k: result[k] for k in ("rtl_reg_bits", "rtl_mul") if k in result})
@@ -46,6 +48,8 @@ def row_from_result(result, *, rules=None):
             row["v6_estimate_ns"] = result["v6_estimate_ns"]
             row["v6_estimate_mhz"] = result["v6_estimate_mhz"]
             row["v6_route_ps"] = result["v6_estimate"]["route_ps_per_net"]
+            row["v6_path"] = " ".join(f"{k}={v}" for k, v in
+                                      result["v6_estimate"]["levels"].items())
         row["xc6v_wall_s"] = result["yosys_wall_s"]
         row["xc6v_tool"] = result["tool"]
     else:
