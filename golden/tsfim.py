@@ -9,7 +9,8 @@ Implements ``docs/numerics.md`` §TS-FIM stage by stage on the raw integers of t
   ``B = sum O_g`` (exact), then FP2F, the binary32 division (RNE) and F2FP
   (round half up, saturate to ``[sV.N]``); ``VD = 0`` where ``B = 0``.
 
-:func:`evaluate` returns VD; :func:`trace` returns every intermediate signal for testbenches.
+:func:`evaluate` returns VD; :func:`trace` returns every intermediate signal for testbenches;
+:class:`SampleEvaluator` computes one sample at a time in Python integers (closed loops).
 """
 
 from __future__ import annotations
@@ -39,8 +40,8 @@ def _tsfim_plan(plan) -> TSFIMPlan:
         return plan.tsfim
     if not isinstance(plan, TSFIMPlan):
         raise TypeError(f"plan must be a TSFIMPlan (or a ControllerPlan), not {plan!r}")
-    widest = max([plan.num.width] + [r.wm.width for r in plan.rules]
-                 + [rp.product.width for mf in plan.mfs0 + plan.mfs1 for rp in mf.ramps])
+    # (ramp products wider than int64 are computed on Python integers, see ramp())
+    widest = max([plan.num.width] + [r.wm.width for r in plan.rules])
     if widest > 63:
         raise ValueError(f"plan needs {widest}-bit intermediates; the int64 model holds 63")
     return plan
@@ -53,6 +54,10 @@ def ramp(rp: RampPlan, x: np.ndarray, *, n: int, t: int, f: int) -> np.ndarray:
         delta = (rp.hi << (f - t)) - xf                 # d - x
     else:
         delta = xf - (rp.lo << (f - t))                 # x - e
+    if rp.product.width > 63:
+        # very wide ramps (breakpoints far outside [-1, 1]) need products beyond int64
+        prod = delta.astype(object) * rp.k
+        return sat(rhu(prod, rp.g), 0, 1 << n).astype(np.int64)
     return sat(rhu(delta * rp.k, rp.g), 0, 1 << n)
 
 

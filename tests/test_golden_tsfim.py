@@ -354,3 +354,21 @@ def test_empty_and_scalar_inputs():
     assert trace(plan, [], [])["o"].shape == (0, 49)
     # x0 = x1 = 0: ZZ/ZZ only, z = 0
     assert evaluate(plan, 0, 0).shape == () and int(evaluate(plan, 0, 0)) == 0
+
+
+def test_wide_ramps_beyond_int64_products():
+    # breakpoints far outside [-1, 1] (allowed by [sW.T]) make delta * k wider than 64 bits;
+    # the degrees must still be the exact ramps rounded half up
+    mfs = (MembershipFunction("rt", (-2048.0, 1000.0)),
+           MembershipFunction("tri", (-2048.0, 0.0, 2047.0)),
+           MembershipFunction("lt", (-1.0, 2047.0)))
+    coef = tuple((0.5,) * 3 for _ in range(3))
+    spec = ControllerSpec(n=20, t=12, mfs0=mfs, mfs1=mfs, a=coef, b=coef, c=coef)
+    plan = make_plan(spec).tsfim
+    assert max(rp.product.width for mf in plan.mfs0 for rp in mf.ramps) > 64
+    x = np.arange(-(2**20), 2**20, 4099)
+    mu = memberships(plan, x, input_index=0)
+    exact = mf_degrees(spec, x / 2**20, input_index=0) * 2**20
+    assert np.max(np.abs(mu - exact)) <= 0.5 + 1e-6
+    # the rt ramp at x = -1: (1000 + 1) / 3048 of 2^20 = 344407.8 -> 344408
+    assert memberships(plan, [-(2**20)], input_index=0)[0, 0] == (2 * 1001 * 2**20 + 3048) // 6096
