@@ -205,3 +205,11 @@ def test_waivers_are_needed():
     found = set(re.findall(r"%Warning-([A-Z]+)", out))
     assert found <= set(VERILATOR_WAIVERS), found - set(VERILATOR_WAIVERS)
     assert {"WIDTHEXPAND", "UNUSEDSIGNAL", "PROCASSINIT"} <= found
+
+
+@pytest.mark.parametrize("spec", [paper_controller(n=16, t=10), random_spec(52, n=9, t=7)],
+                         ids=["paper_n16_t10", "random_n9_t7"])
+def test_only_the_wm_products_are_multipliers(spec):
+    # slopes and coefficients are shift-add: the netlist's only `*` are the F0·F1 WM-g
+    g = build("tsfimm", "pipeline", spec=spec)
+    assert g.verilog.count(" * ") == spec.f0 * spec.f1 == g.meta["multipliers"]

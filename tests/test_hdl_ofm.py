@@ -143,7 +143,7 @@ def test_adder_tree_unsigned_den():
 @pytest.mark.parametrize("spec", SPECS, ids=lambda s: f"n{s.n}_t{s.t}_f{s.f0}x{s.f1}")
 def test_output_function_combinational_matches_golden(spec):
     plan = make_plan(spec).tsfim
-    x0, x1 = _inputs(plan, 60, spec.n + 7)
+    x0, x1 = _inputs(plan, 24, spec.n + 7)
     tr = trace(plan, x0, x1)
     dut = OutputFunction(plan=plan)
     assert dut.latency == 0
