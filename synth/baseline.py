@@ -9,6 +9,7 @@ A metric passes when ``|new - value| <= max(abs_tol, rel_tol * |value|)``. Usage
 
     python -m synth.baseline check RESULT.json     # RESULT.json from python -m synth --json
     python -m synth.baseline update RESULT.json    # write/overwrite the baseline
+    python -m synth.baseline from-csv reports/synth.csv   # a baseline for every row of a sweep
 """
 
 import argparse
@@ -17,7 +18,7 @@ import os
 import sys
 
 __all__ = ["DEFAULT_TOLERANCES", "BASELINE_DIR", "baseline_name", "make_baseline", "check",
-           "check_result", "load", "save", "main"]
+           "check_result", "load", "save", "results_from_csv", "main"]
 
 BASELINE_DIR = os.path.join(os.path.dirname(__file__), "baselines")
 
@@ -85,11 +86,13 @@ def check(result, baseline):
 
 
 def load(name, directory=BASELINE_DIR):
+    """Read the baseline ``name`` from ``directory``."""
     with open(os.path.join(directory, name)) as f:
         return json.load(f)
 
 
 def save(baseline, name, directory=BASELINE_DIR):
+    """Write ``baseline`` as ``directory/name`` (sorted keys, trailing newline)."""
     os.makedirs(directory, exist_ok=True)
     with open(os.path.join(directory, name), "w") as f:
         json.dump(baseline, f, indent=2, sort_keys=True)
@@ -101,13 +104,45 @@ def check_result(result, directory=BASELINE_DIR):
     return check(result, load(baseline_name(result), directory))
 
 
+#: CSV column of each baseline metric, per target.
+_CSV_METRICS = {
+    "xc6v": {"NR": "NR", "NLUT": "NLUT", "NMULT": "NMULT", "CARRY4": "CARRY4",
+             "v6_estimate_mhz": "v6_estimate_mhz"},
+    "ecp5": {"ff": "ecp5_ff", "lut4": "ecp5_lut4", "mult18": "ecp5_mult18",
+             "fmax_mhz": "fmax_ecp5_mhz"},
+}
+_CSV_TOOL = {"xc6v": "xc6v_tool", "ecp5": "ecp5_tool"}
+
+
+def results_from_csv(path):
+    """Result dictionaries (one per row and target that was run) rebuilt from a sweep CSV."""
+    from .results_csv import read_rows
+
+    out = []
+    for row in read_rows(path):
+        for target, cols in _CSV_METRICS.items():
+            if any(row.get(c) is None for c in cols.values()):
+                continue
+            r = {k: row[k] for k in ("design", "arch", "N", "T")}
+            r.update({"target": target, "top": f"{row['design']}_{row['arch']}",
+                      "tool": row.get(_CSV_TOOL[target]), "generator": row.get("generator")})
+            r.update({m: row[c] for m, c in cols.items()})
+            out.append(r)
+    return out
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m synth.baseline", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("action", choices=("check", "update"))
-    p.add_argument("result", help="JSON printed by python -m synth --json")
+    p.add_argument("action", choices=("check", "update", "from-csv"))
+    p.add_argument("result", help="JSON printed by python -m synth --json (from-csv: the CSV)")
     p.add_argument("--dir", default=BASELINE_DIR)
     a = p.parse_args(argv)
+    if a.action == "from-csv":
+        for r in results_from_csv(a.result):
+            save(make_baseline(r), baseline_name(r), a.dir)
+            print(f"wrote {os.path.join(a.dir, baseline_name(r))}")
+        return 0
     with open(a.result) as f:
         result = json.load(f)
     if a.action == "update":

@@ -20,6 +20,7 @@ def default_workdir(top, target):
 
 
 def build_parser():
+    """The argument parser of ``python -m synth``."""
     p = argparse.ArgumentParser(
         prog="python -m synth",
         description="Synthesise a generated TS-FIMM / Fuzzy-PI configuration (or any Verilog) "
@@ -129,8 +130,13 @@ def _summary(r):
 
 
 def main(argv=None):
-    args = build_parser().parse_args(argv)
-    result = run_one(args)
+    """Entry point of ``python -m synth``; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        result = run_one(args)
+    except (ValueError, TypeError, RuntimeError) as exc:
+        parser.exit(2, f"python -m synth: error: {exc}\n")
     status = 0
     if args.check_baseline:
         from .baseline import check_result

@@ -245,7 +245,9 @@ def _power(rows, prows):
            "F_work is the v6 ESTIMATE or the ECP5 post-route Fmax; the paper column applies "
            "the same formula to its own Tables (NLUT + NMULT, Rs). S_d compares different "
            "devices and processes, as the paper does; it is a rough figure of merit, not a "
-           "power measurement.", "",
+           "power measurement. The paper's printed S_d values do not all follow from its own "
+           "formula and Tables (its F_work column holds the reference works' Msps); the last "
+           "column shows what the formula gives.", "",
            "| reference | FPGA | N_g,ref | F_ref MHz | variant | N | T | N_g ours | "
            "S_d (v6 est.) | S_d (ECP5) | N_g paper | S_d (paper numbers) |",
            "|---|---|---|---|---|---|---|---|---|---|---|---|"]

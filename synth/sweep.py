@@ -66,7 +66,10 @@ def _run(task, *, timeout_s, workroot, extra):
     if proc.returncode != 0:
         raise RuntimeError(proc.stderr.strip().splitlines()[-1] if proc.stderr.strip()
                            else f"exit status {proc.returncode}")
-    return json.loads(proc.stdout.strip().splitlines()[-1])
+    result = json.loads(proc.stdout.strip().splitlines()[-1])
+    with open(os.path.join(workdir, "result.json"), "w") as f:
+        json.dump(result, f, indent=1, sort_keys=True)
+    return result
 
 
 def run_sweep(tasks, *, csv_path, jobs=2, timeout_s=3600.0, workroot=None, extra=(),

@@ -59,3 +59,25 @@ def test_make_baseline_needs_every_metric():
     del r["NR"]
     with pytest.raises(ValueError, match="NR"):
         make_baseline(r)
+
+
+def test_baselines_from_a_sweep_csv(tmp_path):
+    from synth.baseline import results_from_csv
+    from synth.results_csv import write_rows
+    path = str(tmp_path / "s.csv")
+    write_rows(path, [
+        {"design": "tsfimm", "arch": "oneshot", "N": 8, "T": 10, "NR": 10, "NLUT": 2947,
+         "NMULT": 49, "CARRY4": 329, "v6_estimate_mhz": 12.05, "fmax_ecp5_mhz": 3.2,
+         "ecp5_ff": 10, "ecp5_lut4": 9000, "ecp5_mult18": 49, "xc6v_tool": "Yosys x"},
+        {"design": "tsfimm", "arch": "pipeline", "N": 8, "T": 10, "NR": 400, "NLUT": 2900,
+         "NMULT": 49, "CARRY4": 330, "v6_estimate_mhz": 13.0},
+    ])
+    rs = results_from_csv(path)
+    assert sorted(baseline_name(r) for r in rs) == [
+        "tsfimm_oneshot_n8_t10_ecp5.json", "tsfimm_oneshot_n8_t10_xc6v.json",
+        "tsfimm_pipeline_n8_t10_xc6v.json"]
+    ecp5 = next(r for r in rs if r["target"] == "ecp5")
+    base = make_baseline(ecp5)
+    assert base["metrics"]["fmax_mhz"] == {"value": 3.2, "rel_tol": 0.10}
+    assert check(dict(ecp5, fmax_mhz=3.5), base)["ok"]
+    assert not check(dict(ecp5, fmax_mhz=3.6), base)["ok"]
