@@ -149,6 +149,10 @@ def _explain(rows):
            "DSP48E1 (AREG/BREG/MREG/PREG, column `dsp_regs`) and removes constant or "
            "duplicate bits. ISE counts the same registers differently (it also packs some "
            "into DSP48E1 and IOBs), so NR is the column least comparable with the paper.", "",
+           "**Fuzzy-PI at small N.** x0 = sat(Kp ed) with Kp = 2000 and ed a multiple of "
+           "2^-N: when 2000 2^-N >= 1 (N <= 10) every nonzero ed saturates x0, so x0 takes "
+           "three values and Yosys removes most of the x0 membership logic. A Fuzzy-PI can then "
+           "map to fewer LUTs than the TS-FIMM alone at the same N.", "",
            "| design | arch | N | T | NMULT | rtl_mul | NMULT / rules | NR | rtl_reg_bits | "
            "dsp_regs | latency | cells on the v6 critical path (est.) |",
            "|---|---|---|---|---|---|---|---|---|---|---|---|"]

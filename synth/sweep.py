@@ -55,8 +55,10 @@ def plan(configs, *, targets=("xc6v", "ecp5"), ecp5_n=ECP5_N, ecp5_t=ECP5_T, row
     return sorted(tasks, key=lambda k: (k[4] != "ecp5", k[1] != "pipeline", -k[2]))
 
 
-def _run(task, *, timeout_s, workroot, extra):
+def _run(task, *, timeout_s, workroot, extra, log=None):
     d, a, n, t, tgt = task
+    if log is not None:
+        log(f"       start {task}")
     workdir = os.path.join(workroot, f"{d}_{a}_n{n}_t{t}_{tgt}")
     argv = [sys.executable, "-m", "synth", "--target", tgt, "--design", d, "--arch", a,
             "--n", str(n), "--t", str(t), "--json", "--workdir", workdir,
@@ -93,7 +95,8 @@ def run_sweep(tasks, *, csv_path, jobs=2, timeout_s=3600.0, workroot=None, extra
     log(f"sweep: {total} runs on {jobs} workers, limit {timeout_s:.0f} s per tool run")
     done = 0
     with ThreadPoolExecutor(max_workers=jobs) as pool:
-        futs = {pool.submit(_run, k, timeout_s=timeout_s, workroot=workroot, extra=extra): k
+        futs = {pool.submit(_run, k, timeout_s=timeout_s, workroot=workroot, extra=extra,
+                            log=log): k
                 for k in tasks}
         for fut in as_completed(futs):
             task = futs[fut]
