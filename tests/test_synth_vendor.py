@@ -23,7 +23,7 @@ def test_ise_references_exist_and_target_the_papers_part():
     assert refs, "the ISE script references no template"
     for r in refs:
         assert os.path.isfile(os.path.join(SYNTH, "ise", r)), r
-    assert "xc6vlx240t-1-ff1156" in text
+    assert "PART=xc6vlx240t-ff1156-1" in text   # device-package-speed, as in Xilinx MIG scripts
     for tool in ("xst", "ngdbuild", "map", "par", "trce"):
         assert re.search(rf"^{tool} ", text, re.M), tool
     ucf = _read(os.path.join(SYNTH, "ise", "timing.ucf"))

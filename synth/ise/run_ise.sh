@@ -17,7 +17,7 @@ DESIGN=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
 TOP=$2
 PERIOD=${3:-80}
 OUT=${4:-ise_$TOP}
-PART=xc6vlx240t-1-ff1156
+PART=xc6vlx240t-ff1156-1
 
 mkdir -p "$OUT"
 cd "$OUT"
