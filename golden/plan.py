@@ -247,6 +247,7 @@ def _tsfim_plan(spec: ControllerSpec) -> TSFIMPlan:
     f = max(n, t)
     x = Q(1, n, True)
     mu = Q(1, n, False)
+    one = 1 << n                    # largest membership degree (1.0)
     coef = Q(1, n, True)
     mfs0 = tuple(_mf_plan(mf, n=n, t=t, f=f, x=x) for mf in spec.mfs0)
     mfs1 = tuple(_mf_plan(mf, n=n, t=t, f=f, x=x) for mf in spec.mfs1)
@@ -270,14 +271,14 @@ def _tsfim_plan(spec: ControllerSpec) -> TSFIMPlan:
             z_min = _rhu_shift(min(corners), z_shift)
             z_max = _rhu_shift(max(corners), z_shift)
             zq = Q.for_range(z_min, z_max, zf, signed=True)
-            wm_lo = min(0, mu.max_int * z_min)
-            wm_hi = max(0, mu.max_int * z_max)
+            wm_lo = min(0, one * z_min)
+            wm_hi = max(0, one * z_max)
             wm = Q.for_range(wm_lo, wm_hi, n + zf, signed=True)
             num_lo += wm_lo
             num_hi += wm_hi
             rules.append(RulePlan(l * spec.f1 + k, l, k, aq, bq, cq, zq, z_min, z_max, wm))
     num = Q.for_range(num_lo, num_hi, n + zf, signed=True)
-    den = Q.for_range(0, spec.rules * mu.max_int, n, signed=False)
+    den = Q.for_range(0, spec.rules * one, n, signed=False)
     return TSFIMPlan(n=n, t=t, f=f, f0=spec.f0, f1=spec.f1, x=x, mf_const=Q(t + 1, t, True),
                      mu=mu, o=mu, coef=coef, mfs0=mfs0, mfs1=mfs1, rules=tuple(rules),
                      z_tz=tz, z_shift=z_shift, zf=zf, num=num, den=den, vd=x)
