@@ -33,7 +33,7 @@ from pathlib import Path
 
 import amaranth
 from amaranth.back import verilog
-from amaranth.hdl import Module, Mux, Signal, signed
+from amaranth.hdl import Module, Mux
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -187,7 +187,7 @@ def _resolve_spec(spec, n, t) -> ControllerSpec:
 
 
 def _spec_tag(specs, references) -> str:
-    """"" when every spec equals its paper reference, else ``_s`` + 8 hex digits of SHA-256."""
+    """Empty when every spec is the paper's, else ``_s`` + 8 hex digits of their SHA-256."""
     if tuple(specs) == tuple(references):
         return ""
     text = "".join(spec.to_toml() for spec in specs)

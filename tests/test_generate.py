@@ -10,8 +10,8 @@ from amaranth.sim import Simulator
 
 import hdl_gen
 from golden import make_plan, paper_controller, random_spec
-from golden.float32 import f2fp, fdiv, fp2f
-from hdl_gen.float32 import FDiv, FP2F
+from golden.float32 import fdiv, fp2f
+from hdl_gen.float32 import FDiv
 from hdl_gen.generate import DESIGNS, Generated, RegisteredUnit, build, paper_configs
 from hdl_gen.lint import VERILATOR_WAIVERS, lint_verilog
 
@@ -99,7 +99,8 @@ def test_binary32_units_names_ports_latency():
         "clk": ("input", False, 1), "rst": ("input", False, 1),
         "in_valid": ("input", False, 1), "value": ("input", True, 26),
         "out_valid": ("output", False, 1), "result": ("output", False, 32)}
-    assert build("fp2f", n=8, t=4).name == "fp2f_w26_f20"      # the paper's numerator format
+    num = make_plan(paper_controller(n=8, t=4)).tsfim.num     # default: the numerator format
+    assert build("fp2f", n=8, t=4).name == f"fp2f_w{num.width}_f{num.frac_bits}"
     assert build("fdiv").name == "fdiv"
     g = build("f2fp", n=12)
     assert g.name == "f2fp_n12" and _ports(g.verilog, g.name)["value"] == ("output", True, 13)
