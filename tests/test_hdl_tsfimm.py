@@ -179,3 +179,19 @@ def test_bad_parameters():
         TSFIMM(plan=plan.tsfim, stages="in,out")
     with pytest.raises(ValueError, match="probe must be one of"):
         TSFIMM(plan=plan.tsfim).probe_delay("q")
+
+
+def test_the_stream_check_can_fail():
+    # one LSB more in one rule's C (hardware built from a mutated plan) must be caught
+    import dataclasses
+
+    plan = make_plan(paper_controller(n=8, t=4)).tsfim
+    rules = list(plan.rules)
+    rules[24] = dataclasses.replace(rules[24], cq=rules[24].cq + 1)    # rule ZZ/ZZ
+    mutated = dataclasses.replace(plan, rules=tuple(rules))
+    dut = TSFIMM(plan=mutated, arch="pipeline")
+    rng = np.random.default_rng(7)
+    x0 = rng.integers(-40, 40, 40)                  # near the centre, where rule 24 fires
+    x1 = rng.integers(-40, 40, 40)
+    with pytest.raises(AssertionError, match="vd"):
+        _check_stream(dut, plan, x0, x1, np.ones(40, dtype=bool))
