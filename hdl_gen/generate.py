@@ -302,8 +302,9 @@ def _controller(design, arch, n, t, spec, stages, kw):
     elif design == "tsfimm":
         arch_tag = _stages_tag(stages)
     else:
-        default = make(None)
-        default = default.joints[0].stages if design == "fuzzypi3" else default.stages
+        # the TS-FIMM cuts of the Fuzzy-PI variants (hdl_gen.fuzzypi): none one-shot, the
+        # TS-FIMM-P cuts pipelined
+        default = () if arch == "oneshot" else ARCH_STAGES[arch]
         arch_tag = ARCH_TAGS[arch] if stages == default else \
             f"{ARCH_TAGS[arch]}_{'_'.join(stages) or 'comb'}"
     spec_tag = _spec_tag(specs, refs)
