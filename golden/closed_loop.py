@@ -146,11 +146,14 @@ def degrees_to_raw(deg: float, *, lo: int, hi: int, scale: float) -> int:
     Returns
     -------
     int
+        Infinities saturate; NaN raises ValueError.
     """
     s = deg * scale
-    if not s < hi + 1.0:
+    if s != s:
+        raise ValueError(f"deg must be a finite angle, not {deg!r}")
+    if s >= hi + 1.0:
         return hi
-    if not s >= lo - 1.0:
+    if s < lo - 1.0:
         return lo
     low = math.floor(s)
     k = low + (s - low >= 0.5)
@@ -542,19 +545,20 @@ class ClosedLoop:
         if self._pending == self._n:
             raise RuntimeError(f"sample {self._n} is half done (control() without apply())")
         arms = len(self._res)
-        degs = array.array("d")
+        rads = array.array("d")
         raws = array.array("q")
         start = self._n
-        self._advance(samples, degs if record else None, raws if record else None)
+        self._advance(samples, rads if record else None, raws if record else None)
         if not record:
             return None
-        theta_deg = _record(degs, arms, samples, np.float64)
+        # θ·180/π elementwise: the same float64 product as the sensor's
+        theta_deg = _record(rads, arms, samples, np.float64) * _DEG_PER_RAD
         r_raw = _record(raws, arms, samples, np.int64)
         lsb = np.array([2.0 ** -n for n in self._res])[None, :, None]
         return Trajectory(labels=[str(n) for n in self._res], theta_deg=theta_deg,
                           torque_nm=r_raw * lsb, r_raw=r_raw, start=start, ts=self._ts)
 
-    def _advance(self, samples, degs, raws):
+    def _advance(self, samples, rads, raws):
         # Constants of each arm, unpacked once.
         arms = []
         for a, plans in enumerate(self._plans):
@@ -572,8 +576,8 @@ class ClosedLoop:
         per = self._per
         eprev, rprev = self._eprev, self._rprev
         theta = self._theta
-        rec = degs is not None
-        degs_extend = degs.extend if rec else None
+        rec = rads is not None
+        rads_extend = rads.extend if rec else None
         raws_extend = raws.extend if rec else None
         n0 = self._n
         for n in range(n0, n0 + samples):
@@ -593,10 +597,10 @@ class ClosedLoop:
                         low = floor(s)
                         y = low + (s - low >= 0.5)
                         y = ylo if y < ylo else yhi if y > yhi else y
+                    elif s != s:
+                        raise FloatingPointError(f"the plant diverged (NaN) at sample {n}")
                     else:
-                        y = yhi if not s < yhi + 1.0 else ylo
-                    if rec:
-                        degs_extend((deg,))
+                        y = yhi if s > 0 else ylo
                     # E = YSP - Y, ED = E - E_prev
                     e = ysp[j] - y
                     ed = e - eprev[k]
@@ -619,6 +623,7 @@ class ClosedLoop:
                     k += 1
                     row.append(r)
                 if rec:
+                    rads_extend(th)
                     raws_extend(row)
                 tau.append((row[0] * lsb, row[1] * lsb, row[2] * lsb))
             # θ(n+1): the plant step with r(n) held over it

@@ -104,8 +104,8 @@ def _label_text(label):
     return "float64" if label == "float64" else f"N = {label}"
 
 
-def _fmt(v, digits=5):
-    return "—" if v is None else f"{v:+.{digits}f}"
+def _fmt(v, digits=5, signed=True):
+    return "—" if v is None else f"{v:+.{digits}f}" if signed else f"{v:.{digits}f}"
 
 
 def _environment() -> str:
@@ -165,7 +165,8 @@ def _md_text(results: dict, t_bits: int, plots: bool) -> str:
         a = acc[label]
         spec = SPEC_EXPECTED_DEG.get(label)
         verdict = {True: "yes", False: "NO", None: "—"}[a["pass"]]
-        lines.append(f"| {_label_text(label)} | {_fmt(a['worst_deg'])[1:] if a['worst_deg'] is not None else '—'} | "
+        worst = "—" if a["worst_deg"] is None else f"{a['worst_deg']:.5f}"
+        lines.append(f"| {_label_text(label)} | {worst} | "
                      f"{'—' if a['limit_deg'] is None else a['limit_deg']} | "
                      f"{'—' if spec is None else ('about ' if label == '12' else '') + str(spec)} | "
                      f"{verdict} |")
@@ -175,7 +176,8 @@ def _md_text(results: dict, t_bits: int, plots: bool) -> str:
         for label in labels:
             for j, row in enumerate(results[label][key]):
                 lines.append(f"| {_label_text(label)} | θ{j + 1} | "
-                             + " | ".join(_fmt(v) for v in row) + " |")
+                             + " | ".join(_fmt(v, signed=key == "final_error_deg")
+                                          for v in row) + " |")
     lines += ["", "## Wall time", "",
               "| loop | samples | wall (s) | CPU (s) | golden TS-FIM evaluations |",
               "|---|---|---|---|---|"]
@@ -203,9 +205,11 @@ def _md_text(results: dict, t_bits: int, plots: bool) -> str:
     if plots:
         lines += ["## Plots", "",
                   "Angles against their set points, and the error on a symmetric log scale "
-                  "(paper Figs 16–18): [θ1](robot_theta1.png), [θ2](robot_theta2.png), "
-                  "[θ3](robot_theta3.png). Torques (1-ms bins: mean line, min–max band): "
-                  "[robot_torque.png](robot_torque.png).", "",
+                  "(linear within ±0.001°; paper Figs 16–18): [θ1](robot_theta1.png), [θ2](robot_theta2.png), "
+                  "[θ3](robot_theta3.png). Torques, one column per controller (1-ms bins: "
+                  "mean line, min–max band; the band shows the sample-to-sample chatter of "
+                  "the torque, which the 1-ms mean hides): [robot_torque.png](robot_torque.png).",
+                  "",
                   "![θ1](robot_theta1.png)", "", "![θ2](robot_theta2.png)", "",
                   "![θ3](robot_theta3.png)", "", "![torques](robot_torque.png)", ""]
     lines += [f"Produced by `python -m golden robot --report` on {_environment()}.", ""]
@@ -251,7 +255,7 @@ def plot_trajectories(trajectories: dict, out_dir, *, ts: float = 1e-5, bin_samp
         fig, (ax, ax_err) = plt.subplots(2, 1, figsize=(11, 7), sharex=True,
                                          gridspec_kw={"height_ratios": (3, 2)})
         samples = 0
-        for label in labels:
+        for label in labels[::-1]:         # float64 first, N = 12 on top
             th = series(label, "theta_deg", j)
             samples = max(samples, th.shape[0])
             idx = np.arange(0, th.shape[0], bin_samples)
@@ -279,24 +283,28 @@ def plot_trajectories(trajectories: dict, out_dir, *, ts: float = 1e-5, bin_samp
         plt.close(fig)
         paths.append(path)
 
-    fig, axes = plt.subplots(3, 1, figsize=(11, 8), sharex=True)
-    for j, ax in enumerate(axes):
-        for label in labels:
+    fig, axes = plt.subplots(3, len(labels), figsize=(4 * len(labels) + 2, 8), sharex=True,
+                             sharey="row", squeeze=False)
+    for c, label in enumerate(labels):
+        for j in range(3):
+            ax = axes[j][c]
             tau = series(label, "torque_nm", j)
             bins = tau.shape[0] // bin_samples
-            if bins == 0:
-                continue
-            b = tau[:bins * bin_samples].reshape(bins, bin_samples)
-            t = (np.arange(bins) + 0.5) * bin_samples * ts
-            ax.fill_between(t, b.min(axis=1), b.max(axis=1), color=colours.get(label),
-                            alpha=0.2, lw=0)
-            ax.plot(t, b.mean(axis=1), color=colours.get(label), lw=0.8,
-                    label=_label_text(label))
-        ax.set_ylabel(f"τ{j + 1} (N·m)")
-        ax.grid(alpha=0.3)
-    axes[0].set_title("Joint torques r(n) (1-ms bins: mean, min–max band)")
-    axes[0].legend(loc="best", fontsize=8)
-    axes[-1].set_xlabel("t (s)")
+            if bins:
+                b = tau[:bins * bin_samples].reshape(bins, bin_samples)
+                t = (np.arange(bins) + 0.5) * bin_samples * ts
+                ax.fill_between(t, b.min(axis=1), b.max(axis=1), color=colours.get(label),
+                                alpha=0.3, lw=0)
+                ax.plot(t, b.mean(axis=1), color="black" if label != "float64" else "0.3",
+                        lw=0.6)
+            ax.grid(alpha=0.3)
+            if c == 0:
+                ax.set_ylabel(f"τ{j + 1} (N·m)")
+            if j == 0:
+                ax.set_title(_label_text(label))
+            if j == 2:
+                ax.set_xlabel("t (s)")
+    fig.suptitle("Joint torques r(n), 1-ms bins: mean (line) and min–max (band)")
     fig.tight_layout()
     path = out / PLOT_FILES[3]
     fig.savefig(path, dpi=90, metadata={"Software": None})

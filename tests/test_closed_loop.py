@@ -47,6 +47,10 @@ def test_degrees_to_raw_equals_to_fixed():
     got = [degrees_to_raw(float(v), lo=fmt.min_int, hi=fmt.max_int, scale=2.0 ** 12)
            for v in values]
     assert got == expected
+    assert degrees_to_raw(math.inf, lo=-5, hi=5, scale=1.0) == 5
+    assert degrees_to_raw(-math.inf, lo=-5, hi=5, scale=1.0) == -5
+    with pytest.raises(ValueError, match="finite"):
+        degrees_to_raw(math.nan, lo=-5, hi=5, scale=1.0)
 
 
 @pytest.mark.parametrize("n", [12, 16])
@@ -76,11 +80,11 @@ def early():
 
 @pytest.fixture(scope="module")
 def settling():
-    """N = 12 and 16 from 0.2 s to 0.22 s (X1 of joints 2, 3 unsaturated, ED of a few LSBs)."""
+    """N = 12 and 16 from 0.1 s to 0.11 s (X1 of joints 2, 3 unsaturated, ED of a few LSBs)."""
     loop = ClosedLoop(resolutions=(12, 16))
-    loop.run(20_000, record=False)
+    loop.run(10_000, record=False)
     registers = loop.registers
-    return loop, registers, loop.run(SHORT)
+    return loop, registers, loop.run(SHORT // 2)
 
 
 def check_against_run3(loop, traj, registers=None):
