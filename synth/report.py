@@ -235,7 +235,11 @@ def _throughput(rows, prows):
             os_, p_ = byarch["oneshot"], byarch["pipeline"]
             speed.append(f"| {d} | {n} | {t} | {_ratio(p_[0], os_[0])} | "
                          f"{_ratio(p_[1], os_[1])} | {_ratio(p_[2], os_[2])} |")
-    out += ["", "| design | N | T | P/OS v6 (est.) | P/OS ECP5 | P/OS paper |",
+    out += ["", "The pipelined variant registers the inputs, the MFM and the OM outputs; its "
+            "last segment still holds the WM products, the adder trees, FP2F, the "
+            "combinational binary32 divider and F2FP (the cells of the critical path are in "
+            "the NR/NMULT table above), so P over OS stays small where that segment dominates.",
+            "", "| design | N | T | P/OS v6 (est.) | P/OS ECP5 | P/OS paper |",
             "|---|---|---|---|---|---|"] + speed + [""]
     return out
 
