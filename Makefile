@@ -20,26 +20,68 @@ export WAVES
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: help install test verilog generate sim sim-all fuzz mse bench synth synth-ci robot robot-rtl lint clean
+.PHONY: help install test verilog generate lint sim sim-all fuzz mse bench synth synth-ci robot robot-rtl clean
 
 help:
-	@sed -n 's/^## //p' README.md | head -40
+	@grep -E '^## ' README.md | sed 's/^## //'
 
+## install        Icarus Verilog and ccache from Debian when missing, then this package (editable, with dev extras)
 install:
-	@command -v iverilog >/dev/null 2>&1 || { $(SUDO) apt-get update -qq && $(SUDO) apt-get install -y -qq iverilog; }
+	@command -v iverilog >/dev/null 2>&1 && command -v ccache >/dev/null 2>&1 || { $(SUDO) apt-get update -qq && $(SUDO) apt-get install -y -qq iverilog ccache; }
 	$(PYTHON) -m pip install -q -e '.[dev]'
 
+## test           the CI suite: unit tests, amaranth.sim, cocotb subset on Icarus and Verilator, synthesis check
 test:
-	$(PYTHON) -m pytest -q -n $(JOBS)
+	$(PYTHON) -m pytest -q -n $(JOBS) -m "not slow"
 
+## verilog        regenerate rtl_out/ for the paper's configurations
 verilog:
 	$(PYTHON) -m hdl_gen verilog-all -o rtl_out
 
+## generate       one design: make generate DESIGN=tsfimm ARCH=pipeline N=12 T=8 OUT=build/verilog
 generate:
 	$(PYTHON) -m hdl_gen generate --design $(DESIGN) --arch $(ARCH) --n $(N) --t $(T) -o $(OUT)
 
+## lint           verilator --lint-only -Wall (documented waivers) on one design
+lint:
+	$(PYTHON) -m hdl_gen lint --design $(DESIGN) --arch $(ARCH) --n $(N) --t $(T)
+
+## sim            one cocotb configuration: make sim N=16 T=10 ARCH=pipeline SIM=icarus [WAVES=1]
+sim:
+	TB_N=$(N) TB_T=$(T) TB_ARCH=$(ARCH) TB_SIM=$(SIM) $(PYTHON) -m pytest -q tb/test_tsfimm.py
+
+## sim-all        every N in {8..16} x T in {4..10} x both variants x both simulators
+sim-all:
+	TB_FULL=1 $(PYTHON) -m pytest -q -n $(JOBS) tb/test_tsfimm.py
+
+## fuzz           differential fuzzing on random specs (Verilator): make fuzz SPECS=50
+fuzz:
+	$(PYTHON) -m tb.fuzz --specs $(SPECS) --jobs $(JOBS) --report reports/fuzz.md
+
+## mse            reports/mse.md, mse.csv and the control-surface PNG
 mse:
 	$(PYTHON) -m golden mse --table
+
+## bench          golden-model, closed-loop and simulation speed (benchmarks, not tests)
+bench:
+	$(PYTHON) -m golden bench
+	$(PYTHON) -m tb.bench --report reports/bench_sim.md
+
+## synth          the synthesis sweep (resumable, hours on two cores) and reports/synth.md
+synth:
+	$(PYTHON) -m synth.report --sweep --jobs $(JOBS)
+
+## synth-ci       the CI synthesis check against its baselines
+synth-ci:
+	$(PYTHON) -m pytest -q -m synth tests/test_synth_ci.py
+
+## robot          the closed loop of the Phantom Omni arm (N = 12, 14, 16, float64): reports/robot.md
+robot:
+	$(PYTHON) -m golden robot --report
+
+## robot-rtl      the three-joint Fuzzy-PI Verilog in the loop for 10 s on Verilator
+robot-rtl:
+	$(PYTHON) -m tb.loop --duration 10 --n 16 --arch oneshot
 
 clean:
 	rm -rf build tb/sim_build .pytest_cache
