@@ -43,7 +43,10 @@ def baseline_name(result):
 
 
 def make_baseline(result, tolerances=None):
-    """Baseline dictionary for ``result`` with ``tolerances`` (default :data:`DEFAULT_TOLERANCES`)."""
+    """Baseline dictionary for ``result``.
+
+    ``tolerances`` defaults to :data:`DEFAULT_TOLERANCES` of the result's target.
+    """
     target = result["target"]
     tols = tolerances or DEFAULT_TOLERANCES[target]
     metrics = {}

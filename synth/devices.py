@@ -30,7 +30,8 @@ class Device:
         """Return the use of each resource in percent of the device (None where not given)."""
         def pct(used, total):
             return None if used is None else 100.0 * used / total
-        return {"PNR": pct(ff, self.ff), "PNLUT": pct(lut, self.lut), "PNMULT": pct(mult, self.mult)}
+        return {"PNR": pct(ff, self.ff), "PNLUT": pct(lut, self.lut),
+                "PNMULT": pct(mult, self.mult)}
 
 
 #: Virtex-6 of the paper (Xilinx DS150): 301,440 flip-flops, 150,720 LUTs, 768 DSP48E1.

@@ -50,7 +50,8 @@ def parse_report(report, *, clock="clk"):
     Returns
     -------
     dict
-        ``fmax_mhz`` (achieved), ``constraint_mhz``, ``utilization`` ({bel type: [used, available]}).
+        ``fmax_mhz`` (achieved), ``constraint_mhz``, ``utilization``
+        ({bel type: [used, available]}).
     """
     fmax = report.get("fmax", {})
     key = next((k for k in fmax if k == clock or f"${clock}$" in k), None)

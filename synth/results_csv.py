@@ -21,8 +21,8 @@ COLUMNS = [
     "ecp5_router", "ecp5_seed", "ecp5_wall_s", "ecp5_tool",
 ]
 
-_INT_COLS = {"N", "T", "rules", "latency", "NR", "NLUT", "NMULT", "CARRY4", "ecp5_lut4", "v6_route_ps",
-             "rtl_reg_bits", "rtl_mul",
+_INT_COLS = {"N", "T", "rules", "latency", "NR", "NLUT", "NMULT", "CARRY4", "ecp5_lut4",
+             "v6_route_ps", "rtl_reg_bits", "rtl_mul",
              "ecp5_ff", "ecp5_ccu2c", "ecp5_mult18", "ecp5_seed"}
 _FLOAT_COLS = {"PNR", "PNLUT", "PNMULT", "v6_estimate_ns", "v6_estimate_mhz",
                "xc6v_wall_s", "fmax_ecp5_mhz", "ecp5_wall_s"}

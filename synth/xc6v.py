@@ -12,7 +12,8 @@ import re
 from . import tools
 from .devices import XC6VLX240T
 
-__all__ = ["yosys_script", "parse_stat", "parse_rtl_stat", "dsp_registers", "run_xc6v", "FF_PREFIX", "LUT_TYPES"]
+__all__ = ["yosys_script", "parse_stat", "parse_rtl_stat", "dsp_registers", "run_xc6v",
+           "FF_PREFIX", "LUT_TYPES"]
 
 FF_PREFIX = "FD"
 LUT_TYPES = frozenset({"LUT1", "LUT2", "LUT3", "LUT4", "LUT5", "LUT6", "INV"})
@@ -60,7 +61,8 @@ def parse_stat(stat):
     return out
 
 
-_RTL_FF = re.compile(r"^\$_?(a|s|)?(dff|dffe|sdff|sdffe|sdffce|adffe|aldff|aldffe|dffsr|dffsre)_(\d+)$")
+_RTL_FF = re.compile(r"^\$_?(a|s|)?(dff|dffe|sdff|sdffe|sdffce|adffe|aldff|aldffe|dffsr|"
+                     r"dffsre)_(\d+)$")
 _RTL_MUL = re.compile(r"^\$mul_(\d+)$")
 
 

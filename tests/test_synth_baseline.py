@@ -4,6 +4,8 @@ import pytest
 
 from synth.baseline import baseline_name, check, make_baseline
 
+__all__ = []
+
 
 def _result(**kw):
     r = {"target": "xc6v", "top": "t", "design": "tsfimm", "arch": "oneshot", "N": 8, "T": 4,

@@ -15,6 +15,8 @@ import pytest
 from synth.baseline import check_result, load
 from synth.cli import build_parser, run_one
 
+__all__ = []
+
 pytestmark = pytest.mark.synth
 
 CI_CONFIGS = [("tsfimm", "oneshot"), ("tsfimm", "pipeline"), ("fuzzypi", "oneshot")]

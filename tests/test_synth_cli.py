@@ -7,6 +7,8 @@ import pytest
 
 from synth.source import from_generator
 
+__all__ = []
+
 
 def _run(*args):
     return subprocess.run([sys.executable, "-m", "synth", *args], capture_output=True, text=True)

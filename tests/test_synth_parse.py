@@ -7,6 +7,8 @@ from synth.ecp5 import parse_report
 from synth.ecp5 import parse_stat as parse_ecp5_stat
 from synth.xc6v import dsp_registers, parse_stat
 
+__all__ = []
+
 
 def _stat(cells):
     return {"design": {"num_cells_by_type": cells}}

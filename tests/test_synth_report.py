@@ -11,6 +11,8 @@ from synth.fits import fit_plane
 from synth.report import write_report
 from synth.results_csv import COLUMNS, merge, read_rows, write_rows
 
+__all__ = []
+
 PAPER_CSV = os.path.join(paper.PAPER_DIR, "paper_results.csv")
 
 

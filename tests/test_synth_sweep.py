@@ -2,6 +2,8 @@
 
 from synth.sweep import Task, plan
 
+__all__ = []
+
 CONFIGS = [("tsfimm", "oneshot", 8, 4), ("tsfimm", "oneshot", 8, 10),
            ("tsfimm", "pipeline", 16, 10), ("fuzzypi", "oneshot", 12, 10)]
 

@@ -7,6 +7,8 @@ import pytest
 from synth.tools import yosys_share_dir
 from synth.v6_timing import DSP48E1_PS, FF_PS, cell_arcs, estimate
 
+__all__ = []
+
 
 def _cells_sim_arc(cell, arc):
     """Read one arc delay straight from cells_sim.v, independently of cell_arcs()."""

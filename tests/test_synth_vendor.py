@@ -7,6 +7,8 @@ import subprocess
 
 import pytest
 
+__all__ = []
+
 SYNTH = os.path.join(os.path.dirname(__file__), "..", "synth")
 ISE = os.path.join(SYNTH, "ise", "run_ise.sh")
 VIVADO = os.path.join(SYNTH, "vivado", "run_vivado.tcl")

@@ -8,6 +8,8 @@ import pytest
 from synth.source import Source, from_file, parse_ports
 from synth.wrapper import wrap, wrapper_ff
 
+__all__ = []
+
 COMB = """module comb(clk, rst, a, b, y);
   input clk;
   input rst;
