@@ -170,8 +170,10 @@ def _explain(rows):
 
 def _fits(rows, prows, outdir, png_prefix):
     out = ["## Plane fits (paper eqs. 16-19) on our data", "",
-           "z = a + b N + c T by least squares over the TS-FIMM rows. The paper's column is "
-           "the same fit recomputed from paper_results.csv.", "",
+           "z = a + b N + c T by least squares over the TS-FIMM rows. The rows marked paper "
+           "are the same fit recomputed from paper_results.csv; they differ from the "
+           "coefficients printed in the paper (whose T coefficients are ~0 although its NLUT "
+           "grows with T).", "",
            "| variant | quantity | source | a | b | c | R² | points | PNG |",
            "|---|---|---|---|---|---|---|---|---|"]
     for arch in ("oneshot", "pipeline"):
