@@ -23,7 +23,7 @@ SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 .PHONY: help install test verilog generate lint sim sim-all fuzz mse bench synth synth-ci robot robot-rtl clean
 
 help:
-	@grep -E '^## ' README.md | sed 's/^## //'
+	@grep -E '^## ' Makefile | sed 's/^## //'
 
 ## install        Icarus Verilog and ccache from Debian when missing, then this package (editable, with dev extras)
 install:
