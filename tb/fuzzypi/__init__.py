@@ -1,0 +1,7 @@
+"""cocotb benches of the Fuzzy-PI tops (``fuzzypi``, ``fuzzypi3``) against ``golden.fuzzypi``.
+
+- :mod:`tb.fuzzypi.stimuli`: set-point / sensor streams (uniform, tracking steps, held errors);
+- :mod:`tb.fuzzypi.cocotb_fuzzypi`: the cocotb tests of the one-joint top;
+- :mod:`tb.fuzzypi.cocotb_fuzzypi3`: the cocotb tests of the three-joint top;
+- ``tb/test_fuzzypi.py``: the pytest launcher (configurations, build, run).
+"""

@@ -1,0 +1,96 @@
+"""pytest launcher of the Fuzzy-PI benches (:mod:`tb.fuzzypi`).
+
+One pytest test per design and configuration: generate the Verilog with
+``hdl_gen.generate.build``, build it once in ``tb/sim_build/<config>/``, run every cocotb test of
+the configuration in one simulator process, and check that each stream compared samples with
+zero mismatches.
+
+=========================  ===============================================================
+selection                  configurations
+=========================  ===============================================================
+default (CI)               ``fuzzypi``: N in {8, 16} x T = 10 x {oneshot, pipeline} x
+                           {icarus, verilator}; ``fuzzypi3`` (three of the same controller,
+                           the slowest Verilator builds): N = 16 only
+``TB_FULL=1``              N in {8, 10, 12, 14, 16} x T = 10 x both x both, both designs
+``TB_N``, ``TB_T``,        restrict (or extend) each axis, as for the TS-FIMM benches (both
+``TB_ARCH``, ``TB_SIM``    designs)
+=========================  ===============================================================
+
+``TB_SPEC`` names a TOML spec instead of the paper's controller (for ``fuzzypi3`` its
+torque limits are replaced by those of each joint), ``TB_SEED`` the seed,
+``TB_RANDOM``/``TB_SHORT`` the sample counts, ``WAVES=1`` records an FST waveform.
+"""
+
+import dataclasses
+import os
+
+import pytest
+
+__all__ = ["COCOTB_TESTS", "TEST_MODULES", "CI_N", "FULL_N", "CI_T", "FuzzyPIConfig",
+           "selected", "test_fuzzypi"]
+
+from tb import matrix
+from tb.launch import SIM_BUILD, build, config_name, generate, run
+
+#: cocotb tests per design (each checks one or more streams; every stream is counted).
+COCOTB_TESTS = {"fuzzypi": 7, "fuzzypi3": 4}
+TEST_MODULES = {"fuzzypi": "tb.fuzzypi.cocotb_fuzzypi", "fuzzypi3": "tb.fuzzypi.cocotb_fuzzypi3"}
+#: Fuzzy-PI configurations: the paper's T = 10 (Tables 3 and 4).
+CI_N = {"fuzzypi": (8, 16), "fuzzypi3": (16,)}
+FULL_N = (8, 10, 12, 14, 16)
+CI_T = (10,)
+
+
+@dataclasses.dataclass(frozen=True)
+class FuzzyPIConfig:
+    """One design (``fuzzypi`` or ``fuzzypi3``) in one :class:`tb.matrix.Config`."""
+
+    design: str
+    cfg: matrix.Config
+
+    @property
+    def id(self) -> str:
+        return f"{self.design}-{self.cfg.id}"
+
+
+def selected() -> list:
+    """The configurations selected by the environment (see the module docstring)."""
+    full = os.environ.get("TB_FULL", "0").strip() in ("1", "yes", "true")
+    ns = {d: matrix.env_list("TB_N", FULL_N if full else CI_N[d], int) for d in CI_N}
+    ts = matrix.env_list("TB_T", CI_T, int)
+    archs = matrix.env_list("TB_ARCH", matrix.ARCHS)
+    sims = matrix.env_list("TB_SIM", matrix.SIMS)
+    for a in archs:
+        if a not in matrix.ARCHS:
+            raise ValueError(f"TB_ARCH must name {', '.join(matrix.ARCHS)}, not {a!r}")
+    for s in sims:
+        if s not in matrix.SIMS:
+            raise ValueError(f"TB_SIM must name {', '.join(matrix.SIMS)}, not {s!r}")
+    return [FuzzyPIConfig(d, matrix.Config(n, t, a, s)) for d in ("fuzzypi", "fuzzypi3")
+            for s in sims for a in archs for n in ns[d] for t in ts]
+
+
+@pytest.mark.parametrize("fcfg", selected(), ids=lambda c: c.id)
+def test_fuzzypi(fcfg):
+    design_name, cfg = fcfg.design, fcfg.cfg
+    spec = os.environ.get("TB_SPEC", "") or None
+    design = generate(design_name, arch=cfg.arch, n=cfg.n, t=cfg.t, spec=spec)
+    spec_tag = design.meta["parameters"]["spec"]
+    build_dir = SIM_BUILD / config_name(design_name, sim=cfg.sim, arch=cfg.arch, n=cfg.n,
+                                        t=cfg.t,
+                                        tag="" if spec_tag == "paper" else f"s{spec_tag}")
+    handle = build(design, sim=cfg.sim, build_dir=build_dir)
+    random_samples, short = matrix.SAMPLES[cfg.sim]
+    env = {"TB_DESIGN": design_name, "TB_ARCH": cfg.arch, "TB_N": cfg.n, "TB_T": cfg.t,
+           "TB_SPEC": os.path.abspath(spec) if spec else "",
+           "TB_SEED": os.environ.get("TB_SEED", "") or 31400 + 100 * cfg.n + cfg.t,
+           "TB_RANDOM": os.environ.get("TB_RANDOM", "") or random_samples,
+           "TB_SHORT": os.environ.get("TB_SHORT", "") or short}
+    result = run(handle, test_module=TEST_MODULES[design_name], env=env)
+    assert len(result.tests) == COCOTB_TESTS[design_name]
+    streams = {s["stream"]: s for s in result.summaries}
+    assert len(streams) == COCOTB_TESTS[design_name]
+    assert all(s["mismatches"] == 0 and s["checked_valid"] > 0 for s in streams.values())
+    print(f"{fcfg.id}: {result.total('checked_valid')} valid outputs checked over "
+          f"{result.total('cycles')} cycles, build {handle['build_seconds']:.1f} s, "
+          f"run {result.seconds:.1f} s")
