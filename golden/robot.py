@@ -202,6 +202,7 @@ def _md_text(results: dict, t_bits: int, plots: bool) -> str:
         "figure.",
         "",
     ]
+    lines += _lsb_kick_text(labels)
     if plots:
         lines += ["## Plots", "",
                   "Angles against their set points, and the error on a symmetric log scale "
@@ -214,6 +215,33 @@ def _md_text(results: dict, t_bits: int, plots: bool) -> str:
                   "![θ3](robot_theta3.png)", "", "![torques](robot_torque.png)", ""]
     lines += [f"Produced by `python -m golden robot --report` on {_environment()}.", ""]
     return "\n".join(lines)
+
+
+def _lsb_kick_text(labels) -> list:
+    """Why the coarse resolutions chatter: the TS-FIM output for one sensor LSB of ED."""
+    from . import tsfim
+    from .closed_loop import joint_plans
+
+    fixed = [l for l in labels if l != "float64"]
+    if not fixed:
+        return []
+    parts = []
+    for label in fixed:
+        plan = joint_plans(n=int(label))[0]
+        n = plan.n
+        x0 = min((plan.ipm.kp_q + (1 << (n - 1))) >> n, (1 << n) - 1)
+        vd = int(tsfim.evaluate(plan.tsfim, np.array([x0]), np.array([0]))[0])
+        parts.append(f"N = {n}: X0 = {x0 * 2.0 ** -n:.4g}, VD = {vd * 2.0 ** -n:.4g} N·m")
+    return ["## Why the torque chatters at coarse N", "",
+            "A change of the sensor by one LSB (2^-N degree) between two samples is ED = 1 LSB, "
+            "so X0 = sat(2000·2^-N) and the TS-FIM adds VD(X0, X1 ≈ 0) to the accumulator in "
+            "that one sample (golden model): " + "; ".join(parts) + ". At N = 12 this step is "
+            "larger than the ±0.2 N·m limits of joints 1 and 3, so near the set point the "
+            "torque swings between its limits whenever the angle crosses a sensor LSB "
+            "(the bands of the torque plot). These kicks, not the slow integral push of X1, "
+            "then set the accumulator, which is the likely reason why the N = 12 error stops "
+            "falling a fraction of a degree from the set point (the flat N = 12 curves of the "
+            "error panels); the finer resolutions keep converging like float64.", ""]
 
 
 def plot_trajectories(trajectories: dict, out_dir, *, ts: float = 1e-5, bin_samples: int = 100):
