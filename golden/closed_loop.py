@@ -46,7 +46,7 @@ from .plant import SAMPLE_PERIOD, OmniArm
 from .quantise import to_fixed
 from .reference import FloatFuzzyPI
 from .setpoints import SEGMENTS, SETPOINTS_DEG, TORQUE_LIMITS_NM, samples_per_segment
-from .spec import ControllerSpec, paper_controller
+from .spec import paper_controller
 
 __all__ = [
     "KP",
@@ -315,8 +315,8 @@ class ClosedLoop:
     and a table look-up.
 
     The loop can be advanced sample by sample (:meth:`sensor`, :meth:`control`, :meth:`apply`,
-    for an RTL in the loop) or many samples at a time (:meth:`run`, the same arithmetic fused
-    into one Python loop).
+    for an RTL in the loop) or many samples at a time (:meth:`run`, the same arithmetic in one
+    Python loop specialised to the plans).
 
     Parameters
     ----------
@@ -346,6 +346,7 @@ class ClosedLoop:
         self._ysp = tuple(tuple(tuple(row) for row in to_fixed(setpoints, p[0].ipm.y).tolist())
                           for p in self._plans)
         self._arm = OmniArm(batch=len(self._res), ts=self._ts)
+        self._compiled = None
         self.reset()
 
     # -- read-only properties -------------------------------------------------------------
@@ -525,7 +526,8 @@ class ClosedLoop:
     def run(self, samples: int | None = None, *, record: bool = True) -> Trajectory | None:
         """Advance ``samples`` samples (default: to the end of the 10-s run).
 
-        The same arithmetic as :meth:`step`, fused into one loop over Python floats and ints.
+        The same arithmetic as :meth:`step`, in one loop over Python floats and ints compiled
+        for this loop's plans (:func:`_compile_loop`).
 
         Parameters
         ----------
@@ -559,78 +561,97 @@ class ClosedLoop:
                           torque_nm=r_raw * lsb, r_raw=r_raw, start=start, ts=self._ts)
 
     def _advance(self, samples, rads, raws):
-        # Constants of each arm, unpacked once.
-        arms = []
-        for a, plans in enumerate(self._plans):
-            p = plans[0].ipm
-            memo = self._memo[a]
-            n = p.n
-            arms.append((2.0 ** n, p.y.min_int, p.y.max_int, p.kp_q, p.ki_q, 1 << (n - 1), n,
-                         -(1 << n), (1 << n) - 1, 1 << n, memo._stride, memo._shift,
-                         memo._block - 1, memo.table, memo.fill, 2.0 ** -n,
-                         tuple((q.im.vmin_q, q.im.vmax_q) for q in plans), self._ysp[a]))
-        arm_step = self._arm.step
-        asarray = np.array
-        floor = math.floor
-        deg_per_rad = _DEG_PER_RAD
-        per = self._per
-        eprev, rprev = self._eprev, self._rprev
-        theta = self._theta
-        rec = rads is not None
-        rads_extend = rads.extend if rec else None
-        raws_extend = raws.extend if rec else None
-        n0 = self._n
-        for n in range(n0, n0 + samples):
-            seg = n // per
-            tau = []
-            k = 0
-            for a, (scale, ylo, yhi, kp, ki, half, nb, xlo, xhi, off, stride, shift, mask,
-                    table, fill, lsb, limits, ysp_table) in enumerate(arms):
-                ysp = ysp_table[seg]
-                th = theta[a]
-                row = []
-                for j in range(3):
-                    # y = sat(rhu(θ·180/π·2^N)), as degrees_to_raw
-                    deg = th[j] * deg_per_rad
-                    s = deg * scale
-                    if s < yhi + 1.0 and s >= ylo - 1.0:
-                        low = floor(s)
-                        y = low + (s - low >= 0.5)
-                        y = ylo if y < ylo else yhi if y > yhi else y
-                    elif s != s:
-                        raise FloatingPointError(f"the plant diverged (NaN) at sample {n}")
-                    else:
-                        y = yhi if s > 0 else ylo
-                    # E = YSP - Y, ED = E - E_prev
-                    e = ysp[j] - y
-                    ed = e - eprev[k]
-                    # X0 = sat(rhu(kp_q ED, N)), X1 = sat(rhu(ki_q E, N))
-                    x0 = (kp * ed + half) >> nb
-                    x0 = xlo if x0 < xlo else xhi if x0 > xhi else x0
-                    x1 = (ki * e + half) >> nb
-                    x1 = xlo if x1 < xlo else xhi if x1 > xhi else x1
-                    # VD = TSFIM(X0, X1), from the memo table
-                    i1 = x1 + off
-                    block = table.get((x0 + off) * stride + (i1 >> shift))
-                    if block is None:
-                        block = fill(x0, x1)
-                    # R = sat(VD + R_prev, vmin, vmax)
-                    v = block[i1 & mask] + rprev[k]
-                    lo, hi = limits[j]
-                    r = lo if v < lo else hi if v > hi else v
-                    eprev[k] = e
-                    rprev[k] = r
-                    k += 1
-                    row.append(r)
-                if rec:
-                    rads_extend(th)
-                    raws_extend(row)
-                tau.append((row[0] * lsb, row[1] * lsb, row[2] * lsb))
-            # θ(n+1): the plant step with r(n) held over it
-            theta = arm_step(asarray(tau)).tolist()
+        if self._compiled is None:
+            self._compiled = _compile_loop(self)
+        state = list(zip(self._eprev, self._rprev))
+        theta, state = self._compiled(self._n, samples, self._theta, state,
+                                      None if rads is None else rads.extend,
+                                      None if raws is None else raws.extend)
+        self._eprev[:] = [e for e, _ in state]
+        self._rprev[:] = [r for _, r in state]
         self._theta = theta
-        self._n = n0 + samples
+        self._n += samples
         self._pending = None
+
+
+# One joint controller of the compiled loop, sample n: arm a, joint j, register pair k = 3a + j.
+# Every constant of the plan is a literal; the arithmetic is that of ClosedLoop.control.
+_JOINT_TEMPLATE = """\
+# joint {j} of arm {a} (N = {n}): y = sat(rhu(θ·180/π·2^N))
+s = th[{j}] * deg_per_rad * {scale!r}
+if {ylo_f!r} <= s < {yhi_f!r}:
+    y = floor(s)
+    y += s - y >= 0.5
+    y = {ylo} if y < {ylo} else {yhi} if y > {yhi} else y
+elif s != s:
+    raise FloatingPointError(f"the plant diverged (NaN) at sample {{n}}")
+else:
+    y = {yhi} if s > 0 else {ylo}
+# E = YSP - Y; X0 = sat(rhu(kp_q (E - E_prev), N)); X1 = sat(rhu(ki_q E, N))
+e = ysp[{j}] - y
+x0 = ({kp} * (e - e{k}) + {half}) >> {n}
+x0 = {xlo} if x0 < {xlo} else {xhi} if x0 > {xhi} else x0
+x1 = ({ki} * e + {half}) >> {n}
+x1 = {xlo} if x1 < {xlo} else {xhi} if x1 > {xhi} else x1
+# VD = TSFIM(X0, X1) from the memo table; R = sat(VD + R_prev, vmin, vmax)
+i1 = x1 + {off}
+block = table{a}.get((x0 + {off}) * {stride} + (i1 >> {shift}))
+if block is None:
+    block = fill{a}(x0, x1)
+v = block[i1 & {mask}] + r{k}
+r{k} = {vmin} if v < {vmin} else {vmax} if v > {vmax} else v
+e{k} = e
+"""
+
+
+def _compile_loop(loop: "ClosedLoop"):
+    """The fused loop of :meth:`ClosedLoop.run`, specialised to the loop's plans.
+
+    Python source is generated with every plan constant as a literal, the three joints of each
+    arm written out and the controller registers held in local variables, then compiled: about
+    a fifth faster than a generic loop over arms and joints. The arithmetic is the one of
+    :meth:`ClosedLoop.control` (the tests compare both, and both against
+    :func:`golden.fuzzypi.run3`).
+
+    Returns
+    -------
+    callable
+        ``advance(n0, samples, theta, state, rads_extend, raws_extend) -> (theta, state)``
+        with ``theta`` the per-arm angle lists (rad) and ``state`` the (E_prev, R_prev) pairs.
+    """
+    env = {"floor": math.floor, "deg_per_rad": _DEG_PER_RAD, "arm_step": loop._arm.step,
+           "asarray": np.array, "per": loop._per}
+    regs = 3 * len(loop.resolutions)
+    body = []
+    torques = []
+    for a, plans in enumerate(loop.plans):
+        p, memo, n = plans[0].ipm, loop.memo[a], plans[0].n
+        env[f"table{a}"], env[f"fill{a}"], env[f"ysp{a}"] = memo.table, memo.fill, loop._ysp[a]
+        body.append(f"th = theta[{a}]\nysp = ysp{a}[seg]")
+        for j, plan in enumerate(plans):
+            body.append(_JOINT_TEMPLATE.format(
+                a=a, j=j, k=3 * a + j, n=n, scale=2.0 ** n, ylo=p.y.min_int, yhi=p.y.max_int,
+                ylo_f=p.y.min_int - 1.0, yhi_f=p.y.max_int + 1.0, kp=p.kp_q, ki=p.ki_q,
+                half=1 << (n - 1), xlo=-(1 << n), xhi=(1 << n) - 1, off=1 << n,
+                stride=memo._stride, shift=memo._shift, mask=memo._block - 1,
+                vmin=plan.im.vmin_q, vmax=plan.im.vmax_q))
+        rs = ", ".join(f"r{3 * a + j}" for j in range(3))
+        body.append(f"if raws_extend is not None:\n    rads_extend(th)\n    raws_extend(({rs},))")
+        lsb = 2.0 ** -n
+        torques.append("(" + ", ".join(f"r{3 * a + j} * {lsb!r}" for j in range(3)) + ")")
+    body.append("# θ(n+1): the plant step with r(n) held over it\n"
+                f"theta = arm_step(asarray(({', '.join(torques)},))).tolist()")
+    loop_body = "\n".join(body)
+    source = "\n".join([
+        "def advance(n0, samples, theta, state, rads_extend, raws_extend):",
+        "    (" + ", ".join(f"(e{k}, r{k})" for k in range(regs)) + ",) = state",
+        "    for n in range(n0, n0 + samples):",
+        "        seg = n // per",
+        "\n".join("        " + line if line else "" for line in loop_body.split("\n")),
+        "    return theta, [" + ", ".join(f"(e{k}, r{k})" for k in range(regs)) + "]",
+    ])
+    exec(compile(source, "<golden.closed_loop compiled loop>", "exec"), env)
+    return env["advance"]
 
 
 class GoldenLoop:
