@@ -40,7 +40,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import operator
 import tomllib
 import warnings
 from dataclasses import dataclass
@@ -48,6 +47,8 @@ from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
+
+from .validate import check_int, check_real
 
 __all__ = [
     "N_RANGE", "T_RANGE", "F_RANGE", "MF_KINDS", "SpecWarning",
@@ -70,31 +71,6 @@ PAPER_CENTRES = (-0.75, -0.5, -0.25, 0.0, 0.25, 0.5, 0.75)
 
 class SpecWarning(UserWarning):
     """A spec that is valid but probably not what was meant (e.g. a gap in MF coverage)."""
-
-
-def _check_int(name, value, lo, hi):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise TypeError(f"{name} must be an integer in [{lo}, {hi}], not {value!r}")
-    value = operator.index(value)
-    if not lo <= value <= hi:
-        raise ValueError(f"{name} must be in [{lo}, {hi}], not {value}")
-    return value
-
-
-def _check_real(name, value, lo=None, hi=None, *, lo_open=False, hi_open=False):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name} must be a real number, not {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, not {value}")
-    lo_bad = lo is not None and (value <= lo if lo_open else value < lo)
-    hi_bad = hi is not None and (value >= hi if hi_open else value > hi)
-    if lo_bad or hi_bad:
-        lb = "(" if lo_open else "["
-        rb = ")" if hi_open else "]"
-        raise ValueError(f"{name} must be in {lb}{lo if lo is not None else '-inf'}, "
-                         f"{hi if hi is not None else 'inf'}{rb}, not {value}")
-    return value
 
 
 @dataclass(frozen=True)
@@ -221,8 +197,8 @@ class ControllerSpec:
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)
-        set_("n", _check_int("n", self.n, *N_RANGE))
-        set_("t", _check_int("t", self.t, *T_RANGE))
+        set_("n", check_int("n", self.n, *N_RANGE))
+        set_("t", check_int("t", self.t, *T_RANGE))
         for idx in (0, 1):
             field = f"mfs{idx}"
             mfs = getattr(self, field)
@@ -254,11 +230,11 @@ class ControllerSpec:
                 raise ValueError(f"rules.{name.upper()}[{l}][{k}] must be in (-1, 1), "
                                  f"not {arr[l, k]}")
             set_(name, tuple(tuple(float(v) for v in row) for row in arr))
-        set_("kp", _check_real("kp", self.kp, 0.0, 65536.0, hi_open=True))
-        set_("ki", _check_real("ki", self.ki, 0.0, 65536.0, hi_open=True))
-        set_("ymax", _check_real("ymax", self.ymax, 0.0, float(2 ** 20), lo_open=True))
-        set_("vmin", _check_real("vmin", self.vmin, -1024.0, 0.0, lo_open=True))
-        set_("vmax", _check_real("vmax", self.vmax, 0.0, 1024.0, hi_open=True))
+        set_("kp", check_real("kp", self.kp, 0.0, 65536.0, hi_open=True))
+        set_("ki", check_real("ki", self.ki, 0.0, 65536.0, hi_open=True))
+        set_("ymax", check_real("ymax", self.ymax, 0.0, float(2 ** 20), lo_open=True))
+        set_("vmin", check_real("vmin", self.vmin, -1024.0, 0.0, lo_open=True))
+        set_("vmax", check_real("vmax", self.vmax, 0.0, 1024.0, hi_open=True))
         if not self.vmin < self.vmax:
             raise ValueError(f"vmin must be below vmax, not vmin={self.vmin}, vmax={self.vmax}")
         gaps = self.coverage_gaps()

@@ -27,7 +27,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import operator
 import re
 from pathlib import Path
 
@@ -38,6 +37,7 @@ from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 from golden.formats import Q
+from golden.validate import check_int
 from golden.plan import make_plan
 from golden.spec import N_RANGE, T_RANGE, ControllerSpec, load_spec, paper_controller
 
@@ -162,27 +162,15 @@ class RegisteredUnit(wiring.Component):
         return m
 
 
-def _index(name, value, lo, hi):
-    if isinstance(value, bool) or value is None:
-        raise TypeError(f"{name} must be an integer in [{lo}, {hi}], not {value!r}")
-    try:
-        value = operator.index(value)
-    except TypeError:
-        raise TypeError(f"{name} must be an integer in [{lo}, {hi}], not {value!r}") from None
-    if not lo <= value <= hi:
-        raise ValueError(f"{name} must be in [{lo}, {hi}], not {value}")
-    return value
-
-
 def _resolve_spec(spec, n, t) -> ControllerSpec:
     if spec is None:
-        return paper_controller(n=_index("n", n, *N_RANGE), t=_index("t", t, *T_RANGE))
+        return paper_controller(n=check_int("n", n, *N_RANGE), t=check_int("t", t, *T_RANGE))
     if isinstance(spec, (str, Path)):
-        return load_spec(spec, n=None if n is None else _index("n", n, *N_RANGE),
-                         t=None if t is None else _index("t", t, *T_RANGE))
+        return load_spec(spec, n=None if n is None else check_int("n", n, *N_RANGE),
+                         t=None if t is None else check_int("t", t, *T_RANGE))
     if isinstance(spec, ControllerSpec):
-        return spec.with_resolution(n=None if n is None else _index("n", n, *N_RANGE),
-                                    t=None if t is None else _index("t", t, *T_RANGE))
+        return spec.with_resolution(n=None if n is None else check_int("n", n, *N_RANGE),
+                                    t=None if t is None else check_int("t", t, *T_RANGE))
     raise TypeError(f"spec must be None, a ControllerSpec or a TOML file path, not {spec!r}")
 
 
@@ -354,8 +342,8 @@ def _unit(design, arch, n, t, spec, stages, kw):
                                  "numerator format of the paper's controller is used)")
             num = make_plan(_resolve_spec(spec, n, t)).tsfim.num
             width, frac = num.width, num.frac_bits
-        width = _index("width", width, 2, 128)
-        frac = _index("frac_bits", frac, width - 128, 126)
+        width = check_int("width", width, 2, 128)
+        frac = check_int("frac_bits", frac, width - 128, 126)
         unit = FP2F(width=width, frac_bits=frac)
         name = module_name("fp2f", width=width, frac_bits=frac)
         params = {"design": design, "width": width, "frac_bits": frac}
@@ -372,7 +360,7 @@ def _unit(design, arch, n, t, spec, stages, kw):
     else:
         if kw:
             raise TypeError(f"f2fp takes no parameter {sorted(kw)[0]!r}")
-        n = _index("n", n, *N_RANGE)
+        n = check_int("n", n, *N_RANGE)
         unit = F2FP(n=n)
         name = module_name("f2fp", n=n)
         params = {"design": design, "n": n}
@@ -441,14 +429,10 @@ def paper_configs(include_fuzzypi: bool | None = None) -> list:
     """The configurations written to ``rtl_out/``: ``[(design, arch, n, t), ...]``.
 
     TS-FIMM both variants at (N, T) = (8, 4) and (16, 10); Fuzzy-PI both variants at
-    N = 8 and 16, T = 10 (when :mod:`hdl_gen.fuzzypi` is present, or ``include_fuzzypi``).
+    N = 8 and 16, T = 10 (unless ``include_fuzzypi`` is false).
     """
     if include_fuzzypi is None:
-        try:
-            from . import fuzzypi  # noqa: F401
-            include_fuzzypi = True
-        except ImportError:
-            include_fuzzypi = False
+        include_fuzzypi = True
     configs = [("tsfimm", arch, n, t) for n, t in ((8, 4), (16, 10)) for arch in ARCHS]
     if include_fuzzypi:
         configs += [("fuzzypi", arch, n, 10) for n in (8, 16) for arch in ARCHS]

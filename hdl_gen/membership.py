@@ -13,31 +13,19 @@ wiring when k is a power of two, as for the paper's controller) and the shift ``
 
 from __future__ import annotations
 
-import operator
 
 from amaranth.hdl import Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 from golden.plan import MFPlan, RampPlan
+from golden.validate import check_int
 from golden.spec import N_RANGE, T_RANGE
 
 from .constmul import adder_count, const_mul, rhu
 
 __all__ = ["RightTrapezoid", "LeftTrapezoid", "Triangle", "MembershipFunctionGroup", "MFG",
            "membership_function", "ramp"]
-
-
-def _check_int(name, value, lo, hi):
-    if isinstance(value, bool):
-        raise TypeError(f"{name} must be an integer in [{lo}, {hi}], not {value!r}")
-    try:
-        value = operator.index(value)
-    except TypeError:
-        raise TypeError(f"{name} must be an integer in [{lo}, {hi}], not {value!r}") from None
-    if not lo <= value <= hi:
-        raise ValueError(f"{name} must be in [{lo}, {hi}], not {value}")
-    return value
 
 
 def _check_mf(mf, n, t, kind=None):
@@ -86,8 +74,8 @@ class _MembershipFunction(wiring.Component):
     _kind = None
 
     def __init__(self, *, mf, n, t):
-        self._n = _check_int("n", n, *N_RANGE)
-        self._t = _check_int("t", t, *T_RANGE)
+        self._n = check_int("n", n, *N_RANGE)
+        self._t = check_int("t", t, *T_RANGE)
         self._mf = _check_mf(mf, self._n, self._t, self._kind)
         super().__init__({"x": In(signed(self._n + 1)), "mu": Out(unsigned(self._n + 1))})
 
@@ -264,8 +252,8 @@ class MembershipFunctionGroup(wiring.Component):
     """
 
     def __init__(self, *, mfs, n, t):
-        self._n = _check_int("n", n, *N_RANGE)
-        self._t = _check_int("t", t, *T_RANGE)
+        self._n = check_int("n", n, *N_RANGE)
+        self._t = check_int("t", t, *T_RANGE)
         if isinstance(mfs, (str, bytes)) or not hasattr(mfs, "__len__"):
             raise TypeError(f"mfs must be a sequence of golden.plan.MFPlan, not {mfs!r}")
         mfs = tuple(mfs)

@@ -2,27 +2,15 @@
 
 from __future__ import annotations
 
-import operator
 
 from amaranth.hdl import Module, Mux, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 from golden.spec import F_RANGE, N_RANGE
+from golden.validate import check_int
 
 __all__ = ["OperationModule", "OM"]
-
-
-def _check_int(name, value, lo, hi):
-    if isinstance(value, bool):
-        raise TypeError(f"{name} must be an integer in [{lo}, {hi}], not {value!r}")
-    try:
-        value = operator.index(value)
-    except TypeError:
-        raise TypeError(f"{name} must be an integer in [{lo}, {hi}], not {value!r}") from None
-    if not lo <= value <= hi:
-        raise ValueError(f"{name} must be in [{lo}, {hi}], not {value}")
-    return value
 
 
 class OperationModule(wiring.Component):
@@ -53,9 +41,9 @@ class OperationModule(wiring.Component):
     """
 
     def __init__(self, *, f0, f1, n):
-        self._f0 = _check_int("f0", f0, *F_RANGE)
-        self._f1 = _check_int("f1", f1, *F_RANGE)
-        self._n = _check_int("n", n, *N_RANGE)
+        self._f0 = check_int("f0", f0, *F_RANGE)
+        self._f1 = check_int("f1", f1, *F_RANGE)
+        self._n = check_int("n", n, *N_RANGE)
         mu = unsigned(self._n + 1)
         super().__init__({"mu0": In(mu).array(self._f0), "mu1": In(mu).array(self._f1),
                           "o": Out(mu).array(self._f0 * self._f1)})
