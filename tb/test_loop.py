@@ -1,0 +1,76 @@
+"""pytest launcher of the RTL-in-the-loop bench (:mod:`tb.loop.cocotb_loop`).
+
+The generated three-joint Fuzzy-PI top (N = 16, T = 10, the torque limits of SPEC §6) closes
+the loop around the Python arm from t = 0 and must equal the golden closed loop on every
+sample (torques and trajectory, bit for bit):
+
+=====================  =============================================================
+configuration          samples (plant time)
+=====================  =============================================================
+Verilator, one-shot    20,000 (0.2 s: the first set-point step, every joint leaves its
+                       torque limit)
+Verilator, pipeline    20,000 (0.2 s), 5 clocks per sample
+Icarus, pipeline       3,000 (0.03 s: joints 2 and 3 leave their limits)
+=====================  =============================================================
+
+``TB_LOOP_SAMPLES`` overrides the sample counts, ``TB_SIM`` / ``TB_ARCH`` restrict the
+configurations, and ``TB_LOOP_MUTATE=1`` (see :mod:`tb.loop.settings`) perturbs one torque so
+that every configuration must fail. ``test_loop_mutant`` (marked slow, outside the CI
+selection) checks that such a run fails, at the perturbed sample.
+"""
+
+import os
+
+import pytest
+
+from tb import matrix
+from tb.loop.runner import run_loop
+from tb.loop.settings import LoopSettings
+
+N_BITS = 16
+T_BITS = 10
+#: (simulator, architecture, default samples) of the CI share.
+CONFIGS = (("verilator", "oneshot", 20_000), ("verilator", "pipeline", 20_000),
+           ("icarus", "pipeline", 3_000))
+
+
+def selected() -> list:
+    sims = matrix.env_list("TB_SIM", matrix.SIMS)
+    archs = matrix.env_list("TB_ARCH", matrix.ARCHS)
+    return [c for c in CONFIGS if c[0] in sims and c[1] in archs]
+
+
+@pytest.mark.parametrize("config", selected(), ids=lambda c: f"{c[0]}-{c[1]}-n{N_BITS}")
+def test_loop(config):
+    sim, arch, samples = config
+    settings = LoopSettings.from_env(samples=samples)
+    run = run_loop(sim=sim, arch=arch, n=N_BITS, t=T_BITS, settings=settings)
+    assert not run.failures, run.failures
+    r = run.record
+    assert r is not None, "the cocotb test wrote no closed_loop record"
+    assert r["checked_valid"] == settings.samples == r["samples"]
+    assert r["torque_mismatches"] == 0 and r["reference_torque_mismatches"] == 0
+    assert r["trajectory_mismatches"] == 0 and r["apply_error"] is None
+    assert r["cycles"] == settings.samples * r["latency"]
+    # the run exercised torques inside the limits, not only the saturated ones
+    assert sum(r["saturated_samples"]) < 3 * settings.samples
+    assert run.passed
+    print(f"{run.name} on {sim}: {r['checked_valid']} samples ({r['plant_seconds']:g} s of "
+          f"plant time, {r['cycles']} clocks) equal the golden loop; loop {r['seconds']:.1f} s "
+          f"({r['samples_per_second']:.0f} samples/s), build {run.build_seconds:.1f} s")
+
+
+@pytest.mark.slow
+def test_loop_mutant():
+    """One LSB added to the RTL torque of joint 2 at sample 1,000: the run must fail there."""
+    settings = LoopSettings(samples=2_000, mutate=True, mutate_joint=1, mutate_at=1_000)
+    run = run_loop(sim=os.environ.get("TB_SIM", "verilator").split(",")[0], arch="oneshot",
+                   n=N_BITS, t=T_BITS, settings=settings)
+    assert not run.passed
+    assert run.failures, "the cocotb test passed with a perturbed torque"
+    r = run.record
+    # both controllers see the same sensor values, so only the perturbed sample differs ...
+    assert r["torque_mismatches"] == 1
+    assert r["reports"][0].startswith("sample 1000 ")
+    # ... and the arm it drives leaves the golden trajectory from the next sample on
+    assert r["trajectory_mismatches"] > 0
