@@ -77,7 +77,7 @@ synth-ci:
 
 ## robot          the closed loop of the Phantom Omni arm (N = 12, 14, 16, float64): reports/robot.md
 robot:
-	$(PYTHON) -m golden robot --report
+	$(PYTHON) -m golden robot --n 12 14 16 --float --report
 
 ## robot-rtl      the three-joint Fuzzy-PI Verilog in the loop for 10 s on Verilator
 robot-rtl:

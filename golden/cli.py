@@ -1,4 +1,4 @@
-"""Command line of the golden model: ``python -m golden {mse,eval,bench}``.
+"""Command line of the golden model: ``python -m golden {mse,eval,bench,robot}``.
 
 - ``mse --n N --t T [--spec FILE] [--json]``: golden and ideal-quantiser MSE on the paper's grid.
 - ``mse --table [--out-dir DIR] [--spec FILE]``: the whole table (reports/mse.md, mse.csv and
@@ -6,6 +6,8 @@
 - ``eval --n N --t T [--spec FILE] --in IN.csv --out OUT.csv``: the golden TS-FIM on the points
   of a CSV file (float columns ``x0,x1``); writes ``x0_int,x1_int,vd_int,vd``.
 - ``bench``: samples per second of the golden model.
+- ``robot --n 12 14 16 [--duration 10] [--float] [--json] [--report]``: the closed loop of the
+  Omni-class arm (SPEC §6), final/RMS errors and overshoot per joint and segment.
 
 Bad parameters (N, T, spec fields, file contents) print one ``error:`` line and exit with
 status 2.
@@ -180,6 +182,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--random", type=int, default=1_000_000, metavar="S",
                    help="random samples (default 1000000)")
     p.set_defaults(func=_cmd_bench)
+    from .robot import add_robot_parser
+
+    add_robot_parser(sub)
     return parser
 
 
