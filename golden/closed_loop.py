@@ -41,6 +41,7 @@ import time
 import numpy as np
 
 from . import tsfim
+from .validate import check_int
 from .plan import ControllerPlan, make_plan
 from .plant import SAMPLE_PERIOD, OmniArm
 from .quantise import to_fixed
@@ -79,18 +80,6 @@ RMS_WINDOW_SECONDS = 0.5
 _DEG_PER_RAD = 180.0 / math.pi
 
 
-def _check_int(name, value, lo, hi):
-    if isinstance(value, (bool, np.bool_)):
-        raise TypeError(f"{name} must be an integer in [{lo}, {hi}], not {value!r}")
-    try:
-        value = operator.index(value)
-    except TypeError:
-        raise TypeError(f"{name} must be an integer in [{lo}, {hi}], not {value!r}") from None
-    if not lo <= value <= hi:
-        raise ValueError(f"{name} must be in [{lo}, {hi}], not {value}")
-    return value
-
-
 def _resolutions(resolutions):
     if isinstance(resolutions, (int, np.integer)) and not isinstance(resolutions, bool):
         resolutions = (resolutions,)
@@ -101,7 +90,7 @@ def _resolutions(resolutions):
                         f"{resolutions!r}") from None
     if not res:
         raise ValueError("resolutions must hold at least one N")
-    return tuple(_check_int("N", n, 4, 20) for n in res)
+    return tuple(check_int("N", n, 4, 20) for n in res)
 
 
 def joint_specs(*, n: int, t: int = T_BITS) -> tuple:
@@ -188,7 +177,7 @@ class MemoTSFIM:
         n = plan.n
         if block is None:
             block = min(max(16, 1 << max(n - 6, 0)), 1 << (n + 1))
-        block = _check_int("block", block, 1, 1 << (n + 1))
+        block = check_int("block", block, 1, 1 << (n + 1))
         if block & (block - 1):
             raise ValueError(f"block must be a power of two in [1, {1 << (n + 1)}], "
                              f"not {block}")
@@ -333,7 +322,7 @@ class ClosedLoop:
     def __init__(self, *, resolutions=(12, 14, 16), t: int = T_BITS,
                  ts: float = SAMPLE_PERIOD, block: int | None = None):
         self._res = _resolutions(resolutions)
-        self._t = _check_int("t", t, 2, 12)
+        self._t = check_int("t", t, 2, 12)
         self._per = samples_per_segment(ts=ts)
         self._ts = float(ts)
         self._total = SEGMENTS * self._per
@@ -543,7 +532,7 @@ class ClosedLoop:
         left = self._total - self._n
         if samples is None:
             samples = left
-        samples = _check_int("samples", samples, 0, left)
+        samples = check_int("samples", samples, 0, left)
         if self._pending == self._n:
             raise RuntimeError(f"sample {self._n} is half done (control() without apply())")
         arms = len(self._res)
@@ -779,7 +768,7 @@ class FloatLoop:
         left = self._total - self._n
         if samples is None:
             samples = left
-        samples = _check_int("samples", samples, 0, left)
+        samples = check_int("samples", samples, 0, left)
         degs = np.empty((samples, 1, 3))
         torque = np.empty((samples, 1, 3))
         step, ctrl = self._arm.step, self._ctrl.step
@@ -844,10 +833,10 @@ def segment_metrics(theta_deg, *, setpoints_deg=SETPOINTS_DEG, per_segment: int 
         raise ValueError(f"setpoints_deg must have shape (3, segments), not {sp.shape}")
     if per_segment is None:
         per_segment = samples_per_segment()
-    per_segment = _check_int("per_segment", per_segment, 1, 1 << 40)
+    per_segment = check_int("per_segment", per_segment, 1, 1 << 40)
     if window is None:
         window = round(RMS_WINDOW_SECONDS / SAMPLE_PERIOD)
-    window = _check_int("window", window, 1, per_segment)
+    window = check_int("window", window, 1, per_segment)
     init = np.asarray(initial_deg, dtype=np.float64)
     if init.shape != (3,):
         raise ValueError(f"initial_deg must hold 3 angles, not shape {init.shape}")
