@@ -74,3 +74,16 @@ def test_loop_mutant():
     assert r["reports"][0].startswith("sample 1000 ")
     # ... and the arm it drives leaves the golden trajectory from the next sample on
     assert r["trajectory_mismatches"] > 0
+
+
+@pytest.mark.slow
+def test_loop_verilog_mutant():
+    """Joint 1's IM clamps to vmax - 1 LSB in the Verilog: the run must fail at sample 0."""
+    settings = LoopSettings(samples=300)
+    run = run_loop(sim=os.environ.get("TB_SIM", "icarus").split(",")[0], arch="pipeline",
+                   n=N_BITS, t=T_BITS, settings=settings, verilog_mutant="vmax_minus_one_lsb")
+    assert not run.passed
+    assert run.failures, "the cocotb test passed on the mutant"
+    r = run.record
+    assert r["torque_mismatches"] > 0
+    assert r["reports"][0].startswith("sample 0 ")

@@ -2,12 +2,14 @@
 
 ``python -m tb.loop [--duration 10 | --samples S] [--n 16] [--t 10] [--arch oneshot ...]
 [--sim verilator] [--report reports/robot_rtl.md] [--mutate [--mutate-joint J]
-[--mutate-at K]]``
+[--mutate-at K]] [--verilog-mutant NAME]``
 
 Runs :mod:`tb.loop.cocotb_loop` for each architecture given and writes the report
 (:mod:`tb.loop.report`). Exit status 0 when every run compared every sample with zero
 mismatches, 1 otherwise. ``--mutate`` adds one LSB to one RTL torque at one sample, so the run
-must fail (exit 1); it writes no report unless ``--report`` is given.
+must fail (exit 1); ``--verilog-mutant`` simulates a one-LSB mutant of the Verilog
+(:mod:`tb.loop.mutant`) instead, which must fail too. Neither writes a report unless
+``--report`` is given.
 """
 
 from __future__ import annotations
@@ -21,17 +23,14 @@ import time
 
 from golden.plant import SAMPLE_PERIOD
 from golden.setpoints import total_samples
+from tb.loop.mutant import MUTANTS
 from tb.loop.runner import ARCHS, run_loop
 from tb.loop.settings import DEFAULT_MUTATE_AT, LoopSettings
 
-__all__ = ["DEFAULT_REPORT", "MUTANT_COMMAND", "samples_for", "main"]
+__all__ = ["DEFAULT_REPORT", "samples_for", "main"]
 
 #: Where the report goes.
 DEFAULT_REPORT = "reports/robot_rtl.md"
-#: The mutant run quoted in the report.
-MUTANT_COMMAND = "python -m tb.loop --samples 20000 --n 16 --arch oneshot --mutate"
-
-
 def samples_for(duration: float) -> int:
     """Samples of ``duration`` seconds of plant time (a whole number of t_s, at most 10 s)."""
     total = total_samples()
@@ -73,6 +72,8 @@ def _parser():
     ap.add_argument("--mutate-joint", type=int, default=1, help="joint of the mutant, 0..2")
     ap.add_argument("--mutate-at", type=int, default=None,
                     help=f"sample of the mutant (default {DEFAULT_MUTATE_AT})")
+    ap.add_argument("--verilog-mutant", choices=MUTANTS, default=None,
+                    help="simulate a one-LSB mutant of the generated Verilog (must fail)")
     ap.add_argument("--quiet", action="store_true",
                     help="simulator output to test.log in the build directory")
     return ap
@@ -101,7 +102,7 @@ def main(argv=None) -> int:
         print(f"{arch}: {samples} samples ({samples * SAMPLE_PERIOD:g} s of plant time) on "
               f"{args.sim}, N = {args.n}, T = {args.t}", flush=True)
         run = run_loop(sim=args.sim, arch=arch, n=args.n, t=args.t, settings=settings,
-                       tag="robot", quiet=args.quiet)
+                       tag="robot", verilog_mutant=args.verilog_mutant, quiet=args.quiet)
         runs.append(run)
         r = run.record
         if r is None:
@@ -114,13 +115,14 @@ def main(argv=None) -> int:
                   f"build {run.build_seconds:.1f} s, total {run.wall_seconds:.1f} s: "
                   f"{'pass' if run.passed else 'FAIL'}", flush=True)
     _save_records(runs)
-    report = args.report if args.report is not None else (None if args.mutate
-                                                          else DEFAULT_REPORT)
+    mutated = args.mutate or args.verilog_mutant is not None
+    report = args.report if args.report is not None else (None if mutated else DEFAULT_REPORT)
     if report:
-        from tb.loop.report import write_report
+        from tb.loop.report import MUTANT_COMMAND, VERILOG_MUTANT_COMMAND, write_report
 
         path = write_report(report, runs, command=command, load=load, started=started,
-                            mutant_command=MUTANT_COMMAND)
+                            mutant_command=MUTANT_COMMAND,
+                            verilog_mutant_command=VERILOG_MUTANT_COMMAND)
         print(f"wrote {path}")
     return 0 if all(run.passed for run in runs) else 1
 

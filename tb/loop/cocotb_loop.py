@@ -22,7 +22,8 @@ integers and on float64 bit patterns:
 Before the run the generator's meta data must describe the same three controllers as the
 golden loop (spec TOML and width plan of each joint). The counts, the wall time and the error
 metrics of :func:`golden.closed_loop.segment_metrics` go to the summary file
-(``TB_SUMMARY``) as one record with ``"stream": "closed_loop"``. Configuration:
+(``TB_SUMMARY``) as one record with ``"stream": "closed_loop"`` (``mismatches``: samples on
+which any check failed; ``*_mismatches``: the samples each check failed on). Configuration:
 :class:`tb.config.BenchConfig` and :class:`tb.loop.settings.LoopSettings`.
 """
 
@@ -113,6 +114,7 @@ async def closed_loop(dut):
     await rtl.start()
     theta = np.empty((samples, JOINTS))
     r_all = np.empty((samples, JOINTS), dtype=np.int64)
+    bad_sample = np.zeros(samples, dtype=bool)      # any check failed on this sample
     reports = []
     counts = {"torque": 0, "reference_torque": 0, "trajectory": 0}
     failed_apply = None
@@ -139,11 +141,13 @@ async def closed_loop(dut):
             compared += 1
             if r != gold:
                 counts["torque"] += 1
+                bad_sample[k] = True
                 if len(reports) < MAX_REPORTS:
                     reports.append(f"sample {k} (t = {k * ts:.5f} s): ysp {ysp}, y {y}: "
                                    f"RTL r {r}, golden loop r {gold}")
             if r != ref_r[i]:
                 counts["reference_torque"] += 1
+                bad_sample[k] = True
                 if len(reports) < MAX_REPORTS:
                     reports.append(f"sample {k}: RTL r {r}, golden run r {ref_r[i]}")
             try:
@@ -157,6 +161,7 @@ async def closed_loop(dut):
         done = start + i + 1
         bad = np.flatnonzero(np.any(theta[start:done] != ref_theta[:done - start], axis=1))
         counts["trajectory"] += len(bad)
+        bad_sample[start + bad] = True
         for b in bad[:max(0, MAX_REPORTS - len(reports))]:
             k = start + int(b)
             reports.append(f"sample {k}: RTL-driven arm θ {theta[k].tolist()} deg, golden run "
@@ -167,7 +172,7 @@ async def closed_loop(dut):
     metrics = segment_metrics(theta[:done])
     saturated = [int(np.count_nonzero((r_all[:done, j] == lo) | (r_all[:done, j] == hi)))
                  for j, (lo, hi) in enumerate(limits)]
-    mismatched = counts["torque"] + counts["reference_torque"] + counts["trajectory"]
+    mismatched = int(np.count_nonzero(bad_sample))
     record = {
         "stream": STREAM, "design": cfg.meta["name"], "arch": cfg.meta["parameters"]["arch"],
         "n": n_bits, "t": t_bits, "latency": rtl.latency,
@@ -192,8 +197,9 @@ async def closed_loop(dut):
              done, seconds, record["samples_per_second"], counts["torque"],
              counts["reference_torque"], counts["trajectory"])
     assert failed_apply is None, failed_apply
-    assert mismatched == 0, (f"{counts['torque']} torque, {counts['reference_torque']} "
-                             f"golden-run torque and {counts['trajectory']} trajectory "
-                             f"mismatches in {done} samples; first ones:\n" + "\n".join(reports))
+    assert mismatched == 0, (f"{mismatched} of {done} samples differ: {counts['torque']} "
+                             f"torque, {counts['reference_torque']} golden-run torque and "
+                             f"{counts['trajectory']} trajectory mismatches; first ones:\n"
+                             + "\n".join(reports))
     assert done == samples, f"{done} of {samples} samples compared"
 

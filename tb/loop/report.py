@@ -17,7 +17,14 @@ import subprocess
 import time
 from pathlib import Path
 
-__all__ = ["machine", "tool_versions", "report_markdown", "write_report"]
+__all__ = ["MUTANT_COMMAND", "VERILOG_MUTANT_COMMAND", "machine", "tool_versions",
+           "report_markdown", "write_report"]
+
+#: The run with a perturbed torque quoted in the report (it must fail).
+MUTANT_COMMAND = "python -m tb.loop --samples 20000 --n 16 --arch oneshot --mutate"
+#: The run of a Verilog mutant quoted in the report (it must fail).
+VERILOG_MUTANT_COMMAND = ("python -m tb.loop --samples 300 --n 16 --arch pipeline --sim icarus "
+                          "--verilog-mutant vmax_minus_one_lsb")
 
 
 def machine() -> str:
@@ -84,9 +91,24 @@ def _metric_table(record: dict, key: str, title: str) -> list:
 
 
 def report_markdown(runs, *, command: str, load: tuple, started: str,
-                    mutant_command: str) -> str:
-    """The report for ``runs`` (:class:`tb.loop.runner.LoopRun`)."""
+                    mutant_command: str = MUTANT_COMMAND,
+                    verilog_mutant_command: str = VERILOG_MUTANT_COMMAND) -> str:
+    """The report for ``runs`` (:class:`tb.loop.runner.LoopRun`).
+
+    ``mutant_command`` and ``verilog_mutant_command`` are quoted as the runs that show the
+    check can fail (the first uses the default mutant of
+    :class:`tb.loop.settings.LoopSettings`, the second ``vmax_minus_one_lsb`` of
+    :mod:`tb.loop.mutant`).
+    """
+    from tb.loop.settings import LoopSettings
+
+    mutant = LoopSettings(mutate=True)
+    from golden.closed_loop import KI, KP
+    from golden.plant import SAMPLE_PERIOD
+    from golden.setpoints import TORQUE_LIMITS_NM
+
     v = tool_versions()
+    limits = ", ".join(f"[{lo:g}, {hi:g}]" for lo, hi in TORQUE_LIMITS_NM)
     lines = [
         "# RTL in the loop: the three-joint Fuzzy-PI Verilog steers the arm (SPEC §6)",
         "",
@@ -96,11 +118,11 @@ def report_markdown(runs, *, command: str, load: tuple, started: str,
         f"Tools: {v['verilator']}; {v['icarus']}; cocotb {v['cocotb']}; Amaranth "
         f"{v['amaranth']}; numpy {v['numpy']}; Python {v['python']}.",
         "",
-        "The generated top `fuzzypi3` (the paper's controller, Kp = 2000, Ki = 0.1, the torque "
-        "limits ∓0.20, ∓0.35, ∓0.20 N·m of joints 1–3) is simulated with cocotb and closes the "
-        "loop around the Python arm of `golden.plant`: one valid sample per plant step of "
-        "t_s = 1e-5 s, from t = 0 at rest. Each sample takes ysp(n), y(n) from the golden "
-        "loop's sensor (`golden.closed_loop.GoldenLoop.sensor`), waits for `out_valid` "
+        f"The generated top `fuzzypi3` (the paper's controller, Kp = {KP:g}, Ki = {KI:g}, the "
+        f"torque limits {limits} N·m of joints 1–3) is simulated with cocotb and closes the "
+        f"loop around the Python arm of `golden.plant`: one valid sample per plant step of "
+        f"t_s = {SAMPLE_PERIOD:g} s, from t = 0 at rest. Each sample takes ysp(n), y(n) from "
+        "the golden loop's sensor (`golden.closed_loop.GoldenLoop.sensor`), waits for `out_valid` "
         "(`latency` clocks, read from the generator's meta data: the loop clocks `latency` "
         "cycles per sample) and applies the RTL's r0..r2 over the step n → n+1. Checked on "
         "every sample, with `==`:",
@@ -158,20 +180,28 @@ def report_markdown(runs, *, command: str, load: tuple, started: str,
         lines += _metric_table(r, "rms_error_deg", "RMS error over the last 0.5 s")
         lines += _metric_table(r, "overshoot_deg", "Overshoot")
     lines += ["## The check can fail", "",
-              f"`{mutant_command}` adds one LSB to the torque read from `r1` (joint 2) at "
-              "sample 1,000 before it is compared and applied; the run must report a torque "
-              "mismatch at that sample and trajectory mismatches after it, and exit with "
+              f"`{mutant_command}` adds one LSB to the torque read from "
+              f"`r{mutant.mutate_joint}` (joint {mutant.mutate_joint + 1}) at sample "
+              f"{mutant.mutate_at:,} before it is compared and applied; the run must report a "
+              "torque mismatch at that sample and trajectory mismatches after it, and exit with "
               "status 1 (`tb/test_loop.py::test_loop_mutant`, marked slow, checks this). "
-              "`TB_LOOP_MUTATE=1` does the same in the pytest launcher.", ""]
+              "`TB_LOOP_MUTATE=1` does the same in the pytest launcher.", "",
+              f"`{verilog_mutant_command}` simulates the generated Verilog with joint 1's "
+              "integration module clamping to vmax − 1 LSB instead of vmax (a text edit in "
+              "its own build directory, `tb.loop.mutant`); joint 1 starts at that limit, so "
+              "the run must fail from the first sample "
+              "(`tb/test_loop.py::test_loop_verilog_mutant`, marked slow).", ""]
     return "\n".join(lines)
 
 
 def write_report(path, runs, *, command: str, load: tuple, started: str | None = None,
-                 mutant_command: str) -> Path:
+                 mutant_command: str = MUTANT_COMMAND,
+                 verilog_mutant_command: str = VERILOG_MUTANT_COMMAND) -> Path:
     """Write :func:`report_markdown` to ``path``; returns the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     started = started or time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     path.write_text(report_markdown(runs, command=command, load=load, started=started,
-                                    mutant_command=mutant_command))
+                                    mutant_command=mutant_command,
+                                    verilog_mutant_command=verilog_mutant_command))
     return path

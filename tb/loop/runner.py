@@ -70,7 +70,8 @@ class LoopRun:
 
 
 def run_loop(*, sim: str, arch: str, n: int, t: int = 10, settings: LoopSettings,
-             tag: str = "", quiet: bool = False) -> LoopRun:
+             tag: str = "", verilog_mutant: str | None = None,
+             quiet: bool = False) -> LoopRun:
     """Run the closed loop of one configuration; never raises on a mismatch (see ``passed``).
 
     Parameters
@@ -85,6 +86,9 @@ def run_loop(*, sim: str, arch: str, n: int, t: int = 10, settings: LoopSettings
         Build-directory suffix; empty shares the directory of the configuration's other
         benches. A long run holds its directory's lock throughout, so the command line gives
         its own (``robot``).
+    verilog_mutant : str, optional
+        A mutant of :mod:`tb.loop.mutant` to simulate instead of the generated Verilog (built
+        in its own directory, suffix ``mutant_<name>``); the run must then fail.
     quiet : bool
         Send the simulator's output to ``test.log`` in the build directory.
     """
@@ -96,6 +100,11 @@ def run_loop(*, sim: str, arch: str, n: int, t: int = 10, settings: LoopSettings
         raise TypeError(f"settings must be a LoopSettings, not {settings!r}")
     t0 = time.perf_counter()
     design = generate("fuzzypi3", arch=arch, n=n, t=t)
+    if verilog_mutant is not None:
+        from tb.loop.mutant import mutate
+
+        design = mutate(design, mutant=verilog_mutant)
+        tag = "_".join(x for x in (tag, "mutant", verilog_mutant) if x)
     waves = waves_requested()
     build_dir = SIM_BUILD / config_name("fuzzypi3", sim=sim, arch=arch, n=n, t=t, tag=tag,
                                         waves=waves)

@@ -66,7 +66,7 @@ class LoopSettings:
     mutate_joint : int
         0..2.
     mutate_at : int
-        0 .. samples - 1.
+        0 .. samples - 1 (checked against ``samples`` only when ``mutate`` is set).
     """
 
     samples: int = DEFAULT_SAMPLES
@@ -78,7 +78,8 @@ class LoopSettings:
         total = total_samples()
         for name, value, lo, hi in (("samples", self.samples, 1, total),
                                     ("mutate_joint", self.mutate_joint, 0, 2),
-                                    ("mutate_at", self.mutate_at, 0, self.samples - 1)):
+                                    ("mutate_at", self.mutate_at, 0,
+                                     self.samples - 1 if self.mutate else total - 1)):
             if isinstance(value, bool) or not isinstance(value, int):
                 raise TypeError(f"{name} must be an integer in [{lo}, {hi}], not {value!r}")
             if not lo <= value <= hi:

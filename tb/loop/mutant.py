@@ -1,0 +1,64 @@
+"""One-LSB mutants of the generated three-joint Verilog, to show the closed-loop check fails.
+
+A mutant is a small edit of the generated text (the generator and ``rtl_out/`` are untouched);
+:func:`tb.loop.runner.run_loop` builds it in its own directory.
+
+``vmax_minus_one_lsb``
+    joint 0's integration module loads ``vmax_q - 1`` instead of ``vmax_q`` when it clamps at
+    the upper torque limit (the comparison is unchanged). Joint 1 of the arm starts at that
+    limit (a 90° step), so the torque differs by one LSB from the first sample on.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+
+__all__ = ["MUTANTS", "MutationSiteNotFound", "mutate"]
+
+#: Names of the mutants.
+MUTANTS = ("vmax_minus_one_lsb",)
+
+
+class MutationSiteNotFound(RuntimeError):
+    """The generated Verilog does not hold the text a mutant edits."""
+
+
+def _module(text: str, name: str) -> tuple:
+    m = re.search(rf"^module {re.escape(name)} \(.*?^endmodule", text, re.S | re.M)
+    if m is None:
+        raise MutationSiteNotFound(f"no module {name}")
+    return m.start(), m.end()
+
+
+def mutate(design, *, mutant: str):
+    """``design`` (:class:`tb.launch.Design` of a ``fuzzypi3`` top) with ``mutant`` applied.
+
+    Parameters
+    ----------
+    design : tb.launch.Design
+    mutant : str
+        One of :data:`MUTANTS`.
+
+    Returns
+    -------
+    tb.launch.Design
+        Same name and meta data, edited Verilog.
+    """
+    if mutant not in MUTANTS:
+        raise ValueError(f"mutant must be one of {', '.join(MUTANTS)}, not {mutant!r}")
+    if design.meta.get("design") != "fuzzypi3":
+        raise ValueError(f"the mutants edit a fuzzypi3 top, not {design.meta.get('design')!r}")
+    text = design.verilog
+    a, b = _module(text, f"\\{design.name}.joint0.im")
+    body = text[a:b]
+    vmax = int(design.meta["plan"][0]["vmax_q"])
+    # the clamp value of the upper limit: "<width>'h<vmax> :" (a constant of the mux)
+    sites = [m for m in re.finditer(r"(\d+)'h([0-9a-f]+) :", body) if int(m.group(2), 16) == vmax]
+    if len(sites) != 1:
+        raise MutationSiteNotFound(f"joint0.im holds {len(sites)} clamp constants equal to "
+                                   f"vmax_q = {vmax}, not one")
+    m = sites[0]
+    width, digits = int(m.group(1)), len(m.group(2))
+    body = body[:m.start()] + f"{width}'h{vmax - 1:0{digits}x} :" + body[m.end():]
+    return dataclasses.replace(design, verilog=text[:a] + body + text[b:])
