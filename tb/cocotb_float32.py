@@ -14,6 +14,8 @@ from tb import float32_oracle as oracle
 from tb.config import BenchConfig
 from tb.harness import TB, Stimulus
 
+__all__ = ["GROUPS", "fp2f_against_numpy", "fdiv_against_numpy", "f2fp_against_numpy"]
+
 GROUPS = {"fp2f": ("edges", "halves", "random"),
           "fdiv": ("edges", "exact", "near_midpoint", "random"),
           "f2fp": ("halves", "saturation_and_specials", "random")}

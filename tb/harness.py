@@ -41,8 +41,8 @@ import cocotb
 from cocotb.clock import Clock
 from cocotb.triggers import ReadOnly, RisingEdge
 
-__all__ = ["Port", "Stimulus", "Expected", "StreamResult", "expected_outputs", "Driver",
-           "Checker", "TB"]
+__all__ = ["CLOCK_PERIOD_NS", "Port", "Stimulus", "Expected", "StreamResult",
+           "expected_outputs", "Driver", "Checker", "TB", "ports_from_meta"]
 
 #: Clock period of every bench, in ns.
 CLOCK_PERIOD_NS = 10
@@ -170,7 +170,7 @@ class Expected:
         return self.valid_in - self.flushed
 
 
-def expected_outputs(stim: Stimulus, model: Callable, latency: int, outputs: Sequence[str],
+def expected_outputs(stim: Stimulus, *, model: Callable, latency: int, outputs: Sequence[str],
                      reset_values: Mapping[str, int] | None = None) -> Expected:
     """Expected outputs on every cycle of ``stim``, see the module docstring.
 
@@ -440,8 +440,9 @@ class TB:
         self.driver.idle(rst=0)
 
     def expected(self, stim: Stimulus) -> Expected:
-        return expected_outputs(stim, self.model, self.latency,
-                                [p.name for p in self.outputs], self.reset_values)
+        return expected_outputs(stim, model=self.model, latency=self.latency,
+                                outputs=[p.name for p in self.outputs],
+                                reset_values=self.reset_values)
 
     async def run(self, stim: Stimulus, *, name: str, check: bool = True) -> StreamResult:
         """Drive ``stim`` followed by ``latency + 2`` idle cycles and check every cycle.

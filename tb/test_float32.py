@@ -11,6 +11,8 @@ import pytest
 from tb.cocotb_float32 import GROUPS
 from tb.launch import SIM_BUILD, build, config_name, generate, run
 
+__all__ = ["UNITS", "CASES", "SAMPLES", "test_float32_unit"]
+
 UNITS = [("fp2f", {"n": 16, "t": 10}), ("fp2f", {"width": 53, "frac_bits": 40}),
          ("fdiv", {}), ("f2fp", {"n": 8}), ("f2fp", {"n": 16})]
 CASES = [(sim, design, kw) for design, kw in UNITS for sim in ("icarus", "verilator")

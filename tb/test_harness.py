@@ -6,6 +6,8 @@ from tb.launch import SIM_BUILD, build, config_name, run
 from tb.selftest.adder import adder_design
 
 
+__all__ = ["test_harness_selftest"]
+
 @pytest.mark.parametrize("sim", ["icarus", "verilator"])
 def test_harness_selftest(sim):
     design = adder_design()

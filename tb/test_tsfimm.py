@@ -14,6 +14,8 @@ import pytest
 from tb import matrix
 from tb.launch import SIM_BUILD, build, config_name, generate, run
 
+__all__ = ["COCOTB_TESTS", "test_tsfimm"]
+
 COCOTB_TESTS = 7
 
 

@@ -11,6 +11,8 @@ import sys
 from tb.fuzz.campaign import DEFAULT_SEED, MIN_RANDOM, timed_campaign, write_report
 
 
+__all__ = ["main"]
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m tb.fuzz", description=__doc__.split("\n")[0])
     ap.add_argument("--specs", type=int, default=int(os.environ.get("SPECS", "50")),

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["DEFAULT_SEED", "MIN_RANDOM", "FuzzCase", "fuzz_case", "run_case", "campaign",
+           "timed_campaign", "write_report",
            "report_markdown"]
 
 #: First seed of a campaign unless ``FUZZ_SEED`` / ``--seed`` says otherwise.

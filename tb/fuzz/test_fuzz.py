@@ -10,6 +10,8 @@ import pytest
 
 from tb.fuzz.campaign import DEFAULT_SEED, MIN_RANDOM, run_case
 
+__all__ = ["test_random_spec_matches_golden"]
+
 _FIRST = int(os.environ.get("FUZZ_SEED", str(DEFAULT_SEED)))
 _SEEDS = range(_FIRST, _FIRST + int(os.environ.get("FUZZ_SPECS", "3")))
 

@@ -12,6 +12,8 @@ from tb.config import BenchConfig
 from tb.harness import TB, Stimulus
 
 
+__all__ = ["adder_model", "stream_with_gaps_and_resets_passes", "checker_catches"]
+
 def adder_model(seg):
     valid = np.asarray(seg["in_valid"])
     return {"out_valid": valid, "s": np.where(valid == 1, seg["a"] + seg["b"], 0)}
