@@ -140,9 +140,12 @@ def main(argv=None):
     p.add_argument("action", choices=("check", "update", "from-csv"))
     p.add_argument("result", help="JSON printed by python -m synth --json (from-csv: the CSV)")
     p.add_argument("--dir", default=BASELINE_DIR)
+    p.add_argument("--target", choices=("xc6v", "ecp5"), help="from-csv: only this target")
     a = p.parse_args(argv)
     if a.action == "from-csv":
         for r in results_from_csv(a.result):
+            if a.target and r["target"] != a.target:
+                continue
             save(make_baseline(r), baseline_name(r), a.dir)
             print(f"wrote {os.path.join(a.dir, baseline_name(r))}")
         return 0

@@ -2,7 +2,10 @@
 
 import numpy as np
 
-__all__ = ["fit_plane", "plot_plane"]
+__all__ = ["fit_plane", "plot_plane", "MIN_POINTS"]
+
+#: Fewest points for a fit with a meaningful R² (three parameters).
+MIN_POINTS = 4
 
 
 def fit_plane(n, t, z):
@@ -11,13 +14,14 @@ def fit_plane(n, t, z):
     Returns
     -------
     dict or None
-        ``a``, ``b``, ``c``, ``r2`` and ``points``; None when the points do not determine a
-        plane (fewer than 3, or all on one line in the (N, T) plane).
+        ``a``, ``b``, ``c``, ``r2`` and ``points``; None when the points do not over-determine
+        a plane (fewer than :data:`MIN_POINTS`: three points always fit exactly, R² = 1 says
+        nothing) or all lie on one line of the (N, T) plane.
     """
     n, t, z = (np.asarray(v, dtype=float) for v in (n, t, z))
     if not (n.shape == t.shape == z.shape) or n.ndim != 1:
         raise ValueError("n, t and z must be 1-D sequences of the same length")
-    if len(z) < 3:
+    if len(z) < MIN_POINTS:
         return None
     a = np.column_stack([np.ones_like(n), n, t])
     if np.linalg.matrix_rank(a) < 3:

@@ -39,7 +39,8 @@ def test_plane_fit_r2_below_one_with_noise():
 
 def test_plane_fit_needs_a_plane():
     assert fit_plane([8, 10], [4, 4], [1, 2]) is None
-    assert fit_plane([8, 10, 12], [10, 10, 10], [1, 2, 3]) is None   # collinear
+    assert fit_plane([8, 10, 12, 14], [10, 10, 10, 10], [1, 2, 3, 5]) is None   # collinear
+    assert fit_plane([8, 10, 12], [4, 4, 10], [1, 2, 3]) is None    # exact, R^2 meaningless
 
 
 def test_csv_merge_and_order(tmp_path):
