@@ -1,6 +1,7 @@
 """Command line of ``python -m synth``: one synthesis run, one JSON object."""
 
 import argparse
+import hashlib
 import json
 import os
 import sys
@@ -10,7 +11,12 @@ import time
 from . import __version__
 from .source import ARCHS, DESIGNS, from_file, from_generator
 
-__all__ = ["main", "build_parser", "run_one", "default_workdir"]
+__all__ = ["main", "build_parser", "run_one", "default_workdir", "verilog_sha"]
+
+
+def verilog_sha(text):
+    """Short SHA-256 of a Verilog text, so that a sweep can tell a stale row from a current one."""
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def default_workdir(top, target):
@@ -101,6 +107,7 @@ def run_one(args):
         result = run_ecp5(src, workdir=workdir, timeout_s=args.timeout, freq_mhz=args.freq,
                           seed=args.seed, router=args.router, wrapper=not args.no_wrapper)
         versions = {"yosys": tools.yosys_version(), "nextpnr-ecp5": tools.nextpnr_ecp5_version()}
+    result["verilog_sha"] = verilog_sha(src.verilog)
     if src.meta:
         result["latency"] = src.meta.get("latency")
         result["rules"] = _rules(src.meta)

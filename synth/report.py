@@ -359,6 +359,9 @@ def main(argv=None):
     p.add_argument("--timeout", type=float, default=3600.0, help="limit per tool run (s)")
     p.add_argument("--force", action="store_true", help="re-run configurations already in the CSV")
     p.add_argument("--dry-run", action="store_true", help="list the runs and stop")
+    p.add_argument("--no-stale-check", action="store_true",
+                   help="resume without elaborating the configurations to detect rows whose "
+                        "Verilog has changed since they were measured")
     a = p.parse_args(argv)
     prows = paper.load_results()
     if a.sweep or a.dry_run:
@@ -367,8 +370,14 @@ def main(argv=None):
         bad = [x for x in targets if x not in ("xc6v", "ecp5")]
         if bad:
             p.error(f"--targets must be xc6v and/or ecp5, not {bad}")
-        tasks = plan(_configs(a.configs, prows), targets=targets, rows=read_rows(a.csv),
-                     force=a.force)
+        configs = _configs(a.configs, prows)
+        rows = read_rows(a.csv)
+        current = None
+        if rows and not (a.force or a.no_stale_check):
+            from .sweep import current_shas
+            print(f"checking {len(configs)} configurations for changed Verilog", flush=True)
+            current = current_shas(configs, log=lambda s: print(s, flush=True))
+        tasks = plan(configs, targets=targets, rows=rows, force=a.force, current=current)
         if a.dry_run:
             for k in tasks:
                 print(k)

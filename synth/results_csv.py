@@ -15,10 +15,10 @@ COLUMNS = [
     "rtl_reg_bits", "rtl_mul",
     # Virtex-6 timing ESTIMATE (synth.v6_timing)
     "v6_estimate_ns", "v6_estimate_mhz", "v6_route_ps", "v6_path",
-    "xc6v_wall_s", "xc6v_tool",
+    "xc6v_wall_s", "xc6v_tool", "xc6v_verilog_sha",
     # Yosys synth_ecp5 + nextpnr-ecp5 on LFE5U-85F: post-route
     "fmax_ecp5_mhz", "ecp5_lut4", "ecp5_ff", "ecp5_ccu2c", "ecp5_mult18", "ecp5_wrapper",
-    "ecp5_router", "ecp5_seed", "ecp5_wall_s", "ecp5_tool",
+    "ecp5_router", "ecp5_seed", "ecp5_wall_s", "ecp5_tool", "ecp5_verilog_sha",
 ]
 
 _INT_COLS = {"N", "T", "rules", "latency", "NR", "NLUT", "NMULT", "CARRY4", "ecp5_lut4",
@@ -51,6 +51,7 @@ def row_from_result(result, *, rules=None):
             row["v6_path"] = " ".join(f"{k}={v}" for k, v in
                                       result["v6_estimate"]["levels"].items())
         row["xc6v_wall_s"] = result["yosys_wall_s"]
+        row["xc6v_verilog_sha"] = result.get("verilog_sha")
         row["xc6v_tool"] = result["tool"]
     else:
         row.update({"fmax_ecp5_mhz": result["fmax_mhz"], "ecp5_lut4": result["lut4"],
@@ -58,7 +59,7 @@ def row_from_result(result, *, rules=None):
                     "ecp5_mult18": result["mult18"], "ecp5_wrapper": result["wrapper"],
                     "ecp5_router": result["router"], "ecp5_seed": result["seed"],
                     "ecp5_wall_s": round(result["yosys_wall_s"] + result["nextpnr_wall_s"], 1),
-                    "ecp5_tool": result["tool"]})
+                    "ecp5_tool": result["tool"], "ecp5_verilog_sha": result.get("verilog_sha")})
     return row
 
 

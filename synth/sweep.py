@@ -10,7 +10,7 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 
 from .results_csv import merge, read_rows, row_from_result, write_rows
 
-__all__ = ["Task", "ECP5_N", "ECP5_T", "plan", "run_sweep"]
+__all__ = ["Task", "ECP5_N", "ECP5_T", "plan", "run_sweep", "current_shas"]
 
 #: Configurations routed on ECP5 (issue: every variant at N in {8, 16}, T = 10).
 ECP5_N = (8, 16)
@@ -33,16 +33,23 @@ class Task(tuple):
 
 
 def plan(configs, *, targets=("xc6v", "ecp5"), ecp5_n=ECP5_N, ecp5_t=ECP5_T, rows=(),
-         force=False):
+         force=False, current=None):
     """Tasks still to run: xc6v for every config, ecp5 for N in ``ecp5_n`` at T = ``ecp5_t``.
 
-    A task whose result column is already filled in ``rows`` is skipped (resume) unless ``force``.
+    A task whose result column is already filled in ``rows`` is skipped (resume) unless
+    ``force``, or unless ``current`` ({(design, arch, N, T): verilog sha}) says the generator now
+    produces different Verilog for it than the row was measured on.
     """
     done = set()
     for r in rows:
+        key = (r["design"], r["arch"], int(r["N"]), int(r["T"]))
         for tgt, col in _DONE_COLUMN.items():
-            if r.get(col) not in (None, ""):
-                done.add((r["design"], r["arch"], int(r["N"]), int(r["T"]), tgt))
+            if r.get(col) in (None, ""):
+                continue
+            if current is not None and key in current \
+                    and r.get(f"{tgt}_verilog_sha") != current[key]:
+                continue
+            done.add(key + (tgt,))
     tasks = []
     for d, a, n, t in configs:
         for tgt in targets:
@@ -53,6 +60,19 @@ def plan(configs, *, targets=("xc6v", "ecp5"), ecp5_n=ECP5_N, ecp5_t=ECP5_T, row
                 tasks.append(task)
     # long runs first so that the two workers finish together
     return sorted(tasks, key=lambda k: (k[4] != "ecp5", k[1] != "pipeline", -k[2]))
+
+
+def current_shas(configs, *, log=None):
+    """{config: sha of the Verilog the generator produces now} (elaborates every config)."""
+    from .cli import verilog_sha
+    from .source import from_generator
+
+    out = {}
+    for i, (d, a, n, t) in enumerate(configs):
+        out[(d, a, n, t)] = verilog_sha(from_generator(design=d, arch=a, n=n, t=t).verilog)
+        if log is not None and (i + 1) % 10 == 0:
+            log(f"       elaborated {i + 1}/{len(configs)} configurations")
+    return out
 
 
 def _run(task, *, timeout_s, workroot, extra, log=None):

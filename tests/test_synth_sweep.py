@@ -33,3 +33,14 @@ def test_plan_resumes_from_csv_rows():
 def test_plan_one_target():
     assert all(t[4] == "xc6v" for t in plan(CONFIGS, targets=("xc6v",)))
     assert str(Task("tsfimm", "oneshot", 8, 4, "xc6v")) == "tsfimm oneshot N=8 T=4 xc6v"
+
+
+def test_plan_reruns_rows_whose_verilog_changed():
+    rows = [{"design": "tsfimm", "arch": "oneshot", "N": 8, "T": 4, "NLUT": 100,
+             "xc6v_verilog_sha": "aaaa"},
+            {"design": "tsfimm", "arch": "oneshot", "N": 8, "T": 10, "NLUT": 100,
+             "xc6v_verilog_sha": "bbbb"}]
+    current = {("tsfimm", "oneshot", 8, 4): "aaaa", ("tsfimm", "oneshot", 8, 10): "cccc"}
+    tasks = set(plan(CONFIGS, targets=("xc6v",), rows=rows, current=current))
+    assert Task("tsfimm", "oneshot", 8, 4, "xc6v") not in tasks
+    assert Task("tsfimm", "oneshot", 8, 10, "xc6v") in tasks
