@@ -195,8 +195,22 @@ def _build_args(sim: str, waves: bool) -> list:
         return []
     args = [f"-Wno-{w}" if not str(w).startswith("-") else str(w) for w in verilator_waivers()]
     if waves:
-        args.append("--trace-fst")
+        if _verilator_fst_available():
+            args.append("--trace-fst")
+        else:
+            import warnings
+
+            warnings.warn("Verilator writes FST with liblz4 and zlib, whose headers are missing "
+                          "(Debian: apt-get install liblz4-dev zlib1g-dev); writing dump.vcd "
+                          "instead", RuntimeWarning, stacklevel=3)
     return args
+
+
+def _verilator_fst_available() -> bool:
+    """True when the headers Verilator's FST writer compiles against are installed."""
+    dirs = [Path(p) for p in os.environ.get("CPATH", "").split(os.pathsep) if p]
+    dirs += [Path("/usr/include"), Path("/usr/local/include")]
+    return all(any((d / h).exists() for d in dirs) for h in ("lz4.h", "zlib.h"))
 
 
 def _runner(sim: str):

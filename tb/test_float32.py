@@ -9,7 +9,7 @@ kind (a Verilator build costs far more than these small simulations).
 import pytest
 
 from tb.cocotb_float32 import GROUPS
-from tb.launch import SIM_BUILD, build, config_name, generate, run
+from tb.launch import SIM_BUILD, build, config_name, generate, run, waves_requested
 
 __all__ = ["UNITS", "CASES", "SAMPLES", "test_float32_unit"]
 
@@ -25,7 +25,8 @@ SAMPLES = {"icarus": 3000, "verilator": 20000}
                               for s, d, kw in CASES])
 def test_float32_unit(sim, design, kw):
     unit = generate(design, **kw)
-    handle = build(unit, sim=sim, build_dir=SIM_BUILD / config_name(unit.name, sim=sim))
+    handle = build(unit, sim=sim, build_dir=SIM_BUILD / config_name(unit.name, sim=sim,
+                                                                  waves=waves_requested()))
     env = {"TB_DESIGN": design, "TB_SEED": 2026, "TB_SHORT": SAMPLES[sim]}
     result = run(handle, test_module="tb.cocotb_float32", env=env,
                  test_filter=rf"\.{design}_against_numpy\b")

@@ -12,7 +12,7 @@ import os
 import pytest
 
 from tb import matrix
-from tb.launch import SIM_BUILD, build, config_name, generate, run
+from tb.launch import SIM_BUILD, build, config_name, generate, run, waves_requested
 
 __all__ = ["COCOTB_TESTS", "test_tsfimm"]
 
@@ -25,7 +25,8 @@ def test_tsfimm(cfg):
     design = generate("tsfimm", arch=cfg.arch, n=cfg.n, t=cfg.t, spec=spec)
     spec_tag = design.meta["parameters"]["spec"]
     build_dir = SIM_BUILD / config_name("tsfimm", sim=cfg.sim, arch=cfg.arch, n=cfg.n, t=cfg.t,
-                                        tag="" if spec_tag == "paper" else f"s{spec_tag}")
+                                        tag="" if spec_tag == "paper" else f"s{spec_tag}",
+                                        waves=waves_requested())
     handle = build(design, sim=cfg.sim, build_dir=build_dir)
     random_samples, short = matrix.SAMPLES[cfg.sim]
     env = {"TB_DESIGN": "tsfimm", "TB_ARCH": cfg.arch, "TB_N": cfg.n, "TB_T": cfg.t,
