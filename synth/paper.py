@@ -4,11 +4,14 @@ import csv
 import os
 import re
 
-__all__ = ["PAPER_DIR", "VARIANTS", "load_results", "paper_row", "load_power_references",
+__all__ = ["paper_dir", "VARIANTS", "load_results", "paper_row", "load_power_references",
            "paper_sweep_configs"]
 
-PAPER_DIR = os.environ.get("SYNTH_PAPER_DIR",
-                           os.path.join(os.path.dirname(__file__), "..", "..", "shared", "paper"))
+
+def paper_dir():
+    """Directory of the paper's files: ``$PAPER_DIR`` or ``<repo>/../shared/paper``."""
+    return os.environ.get("PAPER_DIR") or os.path.normpath(
+        os.path.join(os.path.dirname(__file__), "..", "..", "shared", "paper"))
 
 #: Paper variant name for (design, arch).
 VARIANTS = {("tsfimm", "oneshot"): "TS-FIMM-OS", ("tsfimm", "pipeline"): "TS-FIMM-P",
@@ -20,7 +23,7 @@ _FLOAT = ("ts_ns", "Rs_Msps")
 
 def load_results(path=None):
     """Rows of ``paper_results.csv`` with ``design``/``arch`` added and numbers converted."""
-    path = path or os.path.join(PAPER_DIR, "paper_results.csv")
+    path = path or os.path.join(paper_dir(), "paper_results.csv")
     rows = []
     with open(path, newline="") as f:
         for r in csv.DictReader(f):
@@ -69,7 +72,7 @@ def load_power_references(path=None):
     list of dict
         ``ref`` (citation key and year as printed), ``fpga``, ``Ng_ref``, ``Fclk_ref_mhz``.
     """
-    path = path or os.path.join(PAPER_DIR, "ts_fuzzy_pi_fpga.tex")
+    path = path or os.path.join(paper_dir(), "ts_fuzzy_pi_fpga.tex")
     with open(path) as f:
         tex = f.read()
     end = tex.index(r"\label{TabComparisonDynamicPower}")
