@@ -146,8 +146,12 @@ def main(argv=None):
         parser.exit(2, f"python -m synth: error: {exc}\n")
     status = 0
     if args.check_baseline:
-        from .baseline import check_result
-        report = check_result(result)
+        from .baseline import baseline_name, check_result
+        try:
+            report = check_result(result)
+        except FileNotFoundError:
+            parser.exit(2, f"python -m synth: error: no baseline {baseline_name(result)} in "
+                           "synth/baselines (create it with python -m synth.baseline update)\n")
         result["baseline_check"] = report
         status = 0 if report["ok"] else 1
     if args.json:
