@@ -75,18 +75,22 @@ def tool_versions() -> dict:
             "numpy": numpy.__version__, "python": platform.python_version()}
 
 
-def _fmt(v, digits=4):
-    return "-" if v is None else f"{v:.{digits}f}"
+#: Keys of the error metrics in a record.
+_METRICS = ("final_error_deg", "rms_error_deg", "overshoot_deg")
 
 
-def _metric_table(record: dict, key: str, title: str) -> list:
+def _fmt(v, signed=False):
+    return "-" if v is None else (f"{v:+.5f}" if signed else f"{v:.5f}")
+
+
+def _metric_table(record: dict, key: str, title: str, *, signed: bool = False) -> list:
     values = record[key]
     segments = len(values[0])
     lines = [f"{title}:", "",
              "| joint | " + " | ".join(f"{2 * k}–{2 * k + 2} s" for k in range(segments)) + " |",
              "|---|" + "---:|" * segments]
     for j, row in enumerate(values):
-        lines.append(f"| θ{j + 1} | " + " | ".join(_fmt(v) for v in row) + " |")
+        lines.append(f"| θ{j + 1} | " + " | ".join(_fmt(v, signed) for v in row) + " |")
     return lines + [""]
 
 
@@ -160,6 +164,7 @@ def report_markdown(runs, *, command: str, load: tuple, started: str,
               "the golden controllers in lockstep, the golden run and the plant); *simulator "
               "process s* adds start-up and the final metrics; *build s* is 0 when the build "
               "directory was up to date.", ""]
+    shown = []
     for run in runs:
         r = run.record
         if r is None:
@@ -172,13 +177,23 @@ def report_markdown(runs, *, command: str, load: tuple, started: str,
                   f"{', '.join(f'{x:.4f}°' for x in r['final_theta_deg'])}.", ""]
         if r["reports"]:
             lines += ["First mismatches:", ""] + [f"- {x}" for x in r["reports"]] + [""]
+        same = next((name for name, other in shown
+                     if all(other[k] == r[k] for k in _METRICS + ("final_theta_deg",))), None)
+        shown.append((run.name, r))
+        if same is not None:
+            lines += [f"Error metrics: identical to those of {same} above (the same "
+                      f"trajectory, bit for bit).", ""]
+            continue
         lines += ["Error metrics of the arm the RTL drove (set point minus angle, degrees; a "
                   "segment the run does not reach is `-`, one it reaches in part is measured "
                   "on its samples). With zero trajectory mismatches these are the golden "
-                  "loop's values at this N.", ""]
-        lines += _metric_table(r, "final_error_deg", "Final error (last sample of the segment)")
+                  "loop's values at this N (those of `python -m golden robot`).", ""]
+        lines += _metric_table(r, "final_error_deg", "Final error (last sample of the segment)",
+                               signed=True)
         lines += _metric_table(r, "rms_error_deg", "RMS error over the last 0.5 s")
-        lines += _metric_table(r, "overshoot_deg", "Overshoot")
+        lines += _metric_table(r, "overshoot_deg", "Overshoot past the new set point in the "
+                               "direction of the step (unchanged set point: largest "
+                               "excursion either way)")
     lines += ["## The check can fail", "",
               f"`{mutant_command}` adds one LSB to the torque read from "
               f"`r{mutant.mutate_joint}` (joint {mutant.mutate_joint + 1}) at sample "

@@ -90,11 +90,14 @@ class LoopSettings:
     @classmethod
     def from_env(cls, *, samples: int = DEFAULT_SAMPLES) -> "LoopSettings":
         """The settings of the ``TB_LOOP_*`` variables; ``samples`` when none is given."""
-        samples = _env_int("TB_LOOP_SAMPLES", samples, 1, total_samples())
-        return cls(samples=samples, mutate=_env_flag("TB_LOOP_MUTATE"),
+        total = total_samples()
+        samples = _env_int("TB_LOOP_SAMPLES", samples, 1, total)
+        mutate = _env_flag("TB_LOOP_MUTATE")
+        last = samples - 1 if mutate else total - 1
+        return cls(samples=samples, mutate=mutate,
                    mutate_joint=_env_int("TB_LOOP_MUTATE_JOINT", 1, 0, 2),
                    mutate_at=_env_int("TB_LOOP_MUTATE_AT", min(DEFAULT_MUTATE_AT, samples - 1),
-                                      0, samples - 1))
+                                      0, last))
 
     def env(self) -> dict:
         """The ``TB_LOOP_*`` variables that reproduce these settings."""
