@@ -11,6 +11,7 @@ torque and every angle must be equal, bit for bit.
 - :mod:`tb.loop.rtl_controller`: the cocotb side of the top, one sample at a time;
 - :mod:`tb.loop.cocotb_loop`: the cocotb test (lockstep comparison, counts, metrics);
 - :mod:`tb.loop.runner`: generate, build and run one configuration (pytest and the CLI);
+- :mod:`tb.loop.mutant`: a one-LSB mutant of the generated Verilog (the check must fail);
 - :mod:`tb.loop.report`: ``reports/robot_rtl.md``;
 - ``python -m tb.loop`` (:mod:`tb.loop.__main__`): the ``make robot-rtl`` command;
 - ``tb/test_loop.py``: the pytest launcher (the CI share and the mutant).
