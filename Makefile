@@ -81,7 +81,7 @@ robot:
 
 ## robot-rtl      the three-joint Fuzzy-PI Verilog in the loop for 10 s on Verilator
 robot-rtl:
-	$(PYTHON) -m tb.loop --duration 10 --n 16 --arch oneshot
+	$(PYTHON) -m tb.loop --duration 10 --n 16 --arch oneshot pipeline
 
 clean:
 	rm -rf build tb/sim_build .pytest_cache
