@@ -21,7 +21,7 @@ export WAVES
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: help install test verilog generate lint sim sim-all fuzz mse bench synth synth-ci robot robot-rtl clean
+.PHONY: help install test verilog generate lint sim sim-all fuzz mse bench synth synth-report synth-ci robot robot-rtl clean
 
 help:
 	@grep -E '^## ' Makefile | sed 's/^## //'
@@ -72,9 +72,13 @@ bench:
 synth:
 	$(PYTHON) -m synth.report --sweep --jobs $(JOBS)
 
+## synth-report   rebuild reports/synth.md and its plots from reports/synth.csv (no tool runs)
+synth-report:
+	$(PYTHON) -m synth.report
+
 ## synth-ci       the CI synthesis check against its baselines
 synth-ci:
-	$(TESTENV) $(PYTHON) -m pytest -q -m synth tests/test_synth_ci.py
+	$(TESTENV) $(PYTHON) -m pytest -q -n $(JOBS) -m synth tests/test_synth_ci.py
 
 ## robot          the closed loop of the Phantom Omni arm (N = 12, 14, 16, float64): reports/robot.md
 robot:
