@@ -63,9 +63,11 @@ fuzz:
 mse:
 	$(PYTHON) -m golden mse --table
 
-## bench          golden-model, closed-loop and simulation speed (benchmarks, not tests)
+## bench          golden-model, closed-loop and cocotb simulation speed (benchmarks, not tests)
 bench:
 	$(PYTHON) -m golden bench
+	@echo "closed loop, N = 12, 14, 16 together over 10 s (golden model):"
+	$(PYTHON) -m golden robot --n 12 14 16
 	$(PYTHON) -m tb.bench --report reports/bench_sim.md
 
 ## synth          the synthesis sweep (resumable, hours on two cores) and reports/synth.md
