@@ -21,14 +21,15 @@ export WAVES
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: help install test verilog generate lint sim sim-all fuzz mse bench synth synth-report synth-ci robot robot-rtl clean
+.PHONY: help install test verilog generate lint sim sim-all fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean
 
 help:
 	@grep -E '^## ' Makefile | sed 's/^## //'
 
-## install        Icarus Verilog and ccache from Debian when missing, then this package (editable, with dev extras)
+## install        Icarus Verilog, ccache and Verilator's FST libraries from Debian when missing, then this package (editable, dev extras)
 install:
-	@command -v iverilog >/dev/null 2>&1 && command -v ccache >/dev/null 2>&1 || { $(SUDO) apt-get update -qq && $(SUDO) apt-get install -y -qq iverilog ccache; }
+	@command -v iverilog >/dev/null 2>&1 && command -v ccache >/dev/null 2>&1 && [ -f /usr/include/lz4.h ] && [ -f /usr/include/zlib.h ] || \
+	  { $(SUDO) apt-get update -qq && $(SUDO) apt-get install -y -qq iverilog ccache liblz4-dev zlib1g-dev; }
 	$(PYTHON) -m pip install -q -e '.[dev]'
 
 ## test           the CI suite: unit tests, amaranth.sim, cocotb subset on Icarus and Verilator, synthesis check
@@ -47,9 +48,9 @@ generate:
 lint:
 	$(PYTHON) -m hdl_gen lint --design $(DESIGN) --arch $(ARCH) --n $(N) --t $(T)
 
-## sim            one cocotb configuration: make sim N=16 T=10 ARCH=pipeline SIM=icarus [WAVES=1]
+## sim            one cocotb configuration: make sim N=16 T=10 ARCH=pipeline SIM=icarus [SPEC=my.toml] [WAVES=1]
 sim:
-	$(TESTENV) TB_N=$(N) TB_T=$(T) TB_ARCH=$(ARCH) TB_SIM=$(SIM) $(PYTHON) -m pytest -q tb/test_tsfimm.py
+	$(TESTENV) TB_N=$(N) TB_T=$(T) TB_ARCH=$(ARCH) TB_SIM=$(SIM) $(if $(SPEC),TB_SPEC=$(abspath $(SPEC))) $(PYTHON) -m pytest -q tb/test_tsfimm.py
 
 ## sim-all        every N in {8..16} x T in {4..10} x both variants x both simulators
 sim-all:
@@ -58,6 +59,10 @@ sim-all:
 ## fuzz           differential fuzzing on random specs (Verilator): make fuzz SPECS=50
 fuzz:
 	$(TESTENV) $(PYTHON) -m tb.fuzz --specs $(SPECS) --jobs $(JOBS) --report reports/fuzz.md
+
+## mutation       one-LSB mutants of the generated Verilog must fail the benches: reports/mutation.md
+mutation:
+	$(TESTENV) $(PYTHON) -m tb.mutation_check --report reports/mutation.md
 
 ## mse            reports/mse.md, mse.csv and the control-surface PNG
 mse:
