@@ -13,7 +13,8 @@ from golden.reference import FloatFuzzyPI, ideal_exact, ideal_quantiser, mf_degr
 from golden.spec import ControllerSpec, MembershipFunction, SpecWarning, paper_controller, \
     random_spec
 
-fl = pytest.importorskip("fuzzylite")
+# pyfuzzylite (GPL) is a test-only oracle from the dev extra; a missing oracle is a failure.
+import fuzzylite as fl  # noqa: E402
 
 TOL = 1e-12
 RANDOM_SEEDS = range(24)

@@ -52,7 +52,6 @@ def test_cli_counts_flip_flops_luts_and_dsps(tmp_path):
 
 @pytest.mark.parametrize("design, arch", CI_CONFIGS)
 def test_ci_configuration_matches_its_baseline(tmp_path, design, arch):
-    pytest.importorskip("hdl_gen.generate")
     args = build_parser().parse_args([
         "--target", "xc6v", "--design", design, "--arch", arch, "--n", str(CI_N),
         "--t", str(CI_T), "--workdir", str(tmp_path / "w"), "--timeout", "600"])
