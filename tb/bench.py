@@ -60,7 +60,7 @@ def _versions() -> dict:
 
 def measure(*, n: int, t: int, arch: str, samples: dict) -> list:
     """Build and stream one TS-FIMM configuration on each simulator; one row per simulator."""
-    from tb.launch import SIM_BUILD, build, config_name, generate, run
+    from tb.launch import SIM_BUILD, build, config_name, environ, generate, run
 
     design = generate("tsfimm", arch=arch, n=n, t=t)
     rows = []
@@ -72,18 +72,10 @@ def measure(*, n: int, t: int, arch: str, samples: dict) -> list:
             variants.append(("ccache", {}))
         for label, extra in variants:
             shutil.rmtree(build_dir, ignore_errors=True)
-            saved = {k: os.environ.get(k) for k in extra}
-            os.environ.update(extra)
-            try:
+            with environ(extra):
                 t0 = time.perf_counter()
                 handle = build(design, sim=sim, build_dir=build_dir)
                 builds[label] = time.perf_counter() - t0
-            finally:
-                for k, v in saved.items():
-                    if v is None:
-                        os.environ.pop(k, None)
-                    else:
-                        os.environ[k] = v
         env = {"TB_DESIGN": "tsfimm", "TB_ARCH": arch, "TB_N": n, "TB_T": t, "TB_SEED": 1,
                "TB_RANDOM": samples[sim], "TB_SHORT": 1000}
         t0 = time.perf_counter()

@@ -41,6 +41,8 @@ import cocotb
 from cocotb.clock import Clock
 from cocotb.triggers import ReadOnly, RisingEdge
 
+from golden.formats import Q
+
 __all__ = ["CLOCK_PERIOD_NS", "Port", "Stimulus", "Expected", "StreamResult",
            "expected_outputs", "Driver", "Checker", "TB", "ports_from_meta"]
 
@@ -66,11 +68,11 @@ class Port:
 
     @property
     def min_int(self) -> int:
-        return -(1 << (self.width - 1)) if self.signed else 0
+        return Q(self.width, 0, self.signed).min_int
 
     @property
     def max_int(self) -> int:
-        return (1 << (self.width - 1)) - 1 if self.signed else (1 << self.width) - 1
+        return Q(self.width, 0, self.signed).max_int
 
 
 def _as_int_array(name, values, length=None):

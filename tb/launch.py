@@ -25,7 +25,7 @@ import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-__all__ = ["REPO_ROOT", "SIM_BUILD", "SIMULATORS", "Design", "RunResult", "SimulationFailed",
+__all__ = ["environ", "REPO_ROOT", "SIM_BUILD", "SIMULATORS", "Design", "RunResult", "SimulationFailed",
            "verilator_bin_dir", "put_verilator_on_path", "verilator_waivers", "waves_requested",
            "generate", "config_name", "build", "run"]
 
@@ -155,7 +155,7 @@ def config_name(design: str, *, sim: str, arch: str | None = None, n: int | None
 
 
 @contextlib.contextmanager
-def _environ(values: dict):
+def environ(values: dict):
     """Set environment variables for the duration of the block, then restore them.
 
     The cocotb runner copies ``os.environ`` over its ``extra_env``; setting the bench's
@@ -281,7 +281,7 @@ def build(design: Design, *, sim: str, build_dir: Path, waves: bool | None = Non
         runner = _runner(sim)
         t0 = time.perf_counter()
         log = build_dir / "build.log"
-        with _environ(_verilator_make_env() if sim == "verilator" else {}):
+        with environ(_verilator_make_env() if sim == "verilator" else {}):
             runner.build(sources=[src], hdl_toplevel=design.name, build_dir=build_dir,
                          build_args=args, timescale=_TIMESCALE, waves=waves, always=True,
                          log_file=log if quiet else None)
@@ -354,7 +354,7 @@ def run(handle: dict, *, test_module: str, env: dict | None = None,
         if str(REPO_ROOT) not in sys.path:
             sys.path.insert(0, str(REPO_ROOT))
         try:
-            with _environ(env):
+            with environ(env):
                 runner.test(test_module=test_module, hdl_toplevel=handle["toplevel"],
                             build_dir=build_dir, test_dir=build_dir, extra_env=env,
                             hdl_toplevel_lang="verilog", testcase=testcase,
