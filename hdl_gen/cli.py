@@ -28,9 +28,6 @@ class _Parser(argparse.ArgumentParser):
 
 def parser() -> argparse.ArgumentParser:
     """The argument parser of ``python -m hdl_gen``."""
-    from .generate import ARCHS, DESIGNS
-    from .tsfimm import CUTS
-
     p = _Parser(prog="python -m hdl_gen",
                 description="Generate Verilog for the TS-FIM and Fuzzy-PI hardware.")
     p.add_argument("--version", action="version", version=f"hdl_gen {_version()}")
@@ -38,7 +35,7 @@ def parser() -> argparse.ArgumentParser:
 
     g = sub.add_parser("generate", help="generate one design",
                        description="Write DIR/<name>.v and DIR/<name>.json for one design.")
-    _design_args(g, DESIGNS, ARCHS, CUTS)
+    _design_args(g)
     g.add_argument("-o", "--out", required=True, metavar="DIR", help="output directory")
 
     a = sub.add_parser("verilog-all", help="regenerate rtl_out/ for the paper's configurations",
@@ -52,7 +49,7 @@ def parser() -> argparse.ArgumentParser:
     li = sub.add_parser("lint", help="lint one design with verilator -Wall and the waivers",
                         description="Run verilator --lint-only -Wall (waivers of "
                                     "hdl_gen.lint.VERILATOR_WAIVERS) on one design.")
-    _design_args(li, DESIGNS, ARCHS, CUTS)
+    _design_args(li)
     return p
 
 
@@ -61,50 +58,32 @@ def _version():
     return __version__
 
 
-def _design_args(p, designs, archs, cuts):
-    p.add_argument("--design", required=True, choices=designs, help="design to generate")
-    p.add_argument("--arch", choices=archs, default=None,
-                   help="oneshot (latency 1) or pipeline (latency 4) for tsfimm/fuzzypi/"
-                        "fuzzypi3 (default oneshot)")
-    p.add_argument("--n", type=int, default=None,
-                   help=f"fractional bits N of the signals, {N_RANGE[0]}..{N_RANGE[1]}")
-    p.add_argument("--t", type=int, default=None,
-                   help=f"fractional bits T of the MF constants, {T_RANGE[0]}..{T_RANGE[1]}")
-    p.add_argument("--spec", default=None, metavar="FILE",
-                   help="controller spec (TOML); default: the paper's controller")
-    p.add_argument("--stages", default=None, metavar="CUTS",
-                   help="explicit TS-FIMM register cuts, comma-separated, in order, from: "
-                        + ",".join(cuts))
-    p.add_argument("--width", type=int, default=None, help="fp2f: input width W")
-    p.add_argument("--frac", type=int, default=None, help="fp2f: input fractional bits")
+def _design_args(p):
+    from .options import add_generator_args
+
+    add_generator_args(p)
 
 
 def _build(args):
     from .generate import build
+    from .options import generator_kwargs
 
-    kw = {}
-    if args.design == "fp2f":
-        if args.width is not None:
-            kw["width"] = args.width
-        if args.frac is not None:
-            kw["frac_bits"] = args.frac
-    else:
-        for name in ("width", "frac"):
-            if getattr(args, name) is not None:
+    kw = generator_kwargs(args)
+    design = kw.pop("design")
+    if design != "fp2f":
+        for name, key in (("width", "width"), ("frac", "frac_bits")):
+            if key in kw:
                 raise ValueError(f"--{name} applies to --design fp2f only")
-    if args.design in ("fp2f", "fdiv", "f2fp"):
-        if args.design == "fdiv" and (args.n is not None or args.t is not None):
+    if design in ("fp2f", "fdiv", "f2fp"):
+        if design == "fdiv" and ("n" in kw or "t" in kw):
             raise ValueError("--n/--t do not apply to --design fdiv")
-        if args.design == "f2fp" and args.t is not None:
+        if design == "f2fp" and "t" in kw:
             raise ValueError("--t does not apply to --design f2fp")
     else:
         for name, rng in (("n", N_RANGE), ("t", T_RANGE)):
-            if getattr(args, name) is None and args.spec is None:
+            if name not in kw and "spec" not in kw:
                 raise ValueError(f"--{name} is required (an integer in [{rng[0]}, {rng[1]}])")
-    stages = None
-    if args.stages is not None:
-        stages = tuple(s.strip() for s in args.stages.split(",") if s.strip())
-    return build(args.design, args.arch, n=args.n, t=args.t, spec=args.spec, stages=stages, **kw)
+    return build(design, kw.pop("arch", None), **kw)
 
 
 def write_paper_configs(out) -> list:

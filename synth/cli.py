@@ -33,11 +33,9 @@ def build_parser():
                     "with Yosys for Virtex-6 (area + timing ESTIMATE) or with Yosys + nextpnr "
                     "for ECP5 (post-route Fmax).")
     p.add_argument("--target", required=True, choices=("xc6v", "ecp5"))
-    p.add_argument("--design", choices=DESIGNS)
-    p.add_argument("--arch", choices=ARCHS)
-    p.add_argument("--n", type=int, help="fractional bits of the signals (4..20)")
-    p.add_argument("--t", type=int, help="fractional bits of the MF constants (2..12)")
-    p.add_argument("--spec", help="controller spec file passed to the generator")
+    from hdl_gen.options import add_generator_args
+
+    add_generator_args(p, design_required=False, designs=DESIGNS)
     p.add_argument("--verilog", help="synthesise this Verilog file instead of generating")
     p.add_argument("--top", help="top module of --verilog")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -66,11 +64,12 @@ def _source(args):
             src.config.update({"design": args.design, "arch": args.arch, "N": args.n,
                                "T": args.t})
         return src
-    missing = [f"--{k}" for k in ("design", "arch", "n", "t") if getattr(args, k) is None]
-    if missing:
-        raise SystemExit(f"missing {', '.join(missing)} (or give --verilog FILE --top NAME)")
-    return from_generator(design=args.design, arch=args.arch, n=args.n, t=args.t,
-                          spec=args.spec)
+    from hdl_gen.options import generator_kwargs
+
+    kw = generator_kwargs(args)
+    if "design" not in kw:
+        raise SystemExit("missing --design (or give --verilog FILE --top NAME)")
+    return from_generator(**kw)
 
 
 def _rules(meta):

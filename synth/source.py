@@ -59,8 +59,11 @@ def _check_config(design, arch, n, t):
             raise ValueError(f"{name} must be in [{lo}, {hi}], not {value!r}")
 
 
-def from_generator(*, design, arch, n, t, spec=None):
+def from_generator(*, design, arch=None, n=None, t=None, spec=None, **options):
     """Elaborate a configuration with ``hdl_gen.generate.build`` (imported only here).
+
+    ``n`` and ``t`` default to the spec's; ``options`` are the further generator options
+    (:mod:`hdl_gen.options`), passed through unchanged.
 
     Raises
     ------
@@ -69,14 +72,21 @@ def from_generator(*, design, arch, n, t, spec=None):
     RuntimeError
         ``hdl_gen`` cannot be imported.
     """
-    _check_config(design, arch, n, t)
+    arch = arch or "oneshot"
+    if spec is None:
+        missing = [f"--{k}" for k, v in (("n", n), ("t", t)) if v is None]
+        if missing:
+            raise ValueError(f"missing {', '.join(missing)} (or give --spec FILE)")
+    _check_config(design, arch, n if n is not None else 8, t if t is not None else 4)
     try:
         generate = importlib.import_module("hdl_gen.generate")
     except ImportError as exc:
         raise RuntimeError("the generator (hdl_gen.generate) cannot be imported; "
                            "use --verilog FILE --top NAME for other Verilog") from exc
-    g = generate.build(design=design, arch=arch, n=n, t=t, spec=spec)
-    config = {"design": design, "arch": arch, "N": n, "T": t}
+    g = generate.build(design=design, arch=arch, n=n, t=t, spec=spec, **options)
+    params = g.meta.get("parameters", {})
+    config = {"design": design, "arch": arch, "N": params.get("n", n), "T": params.get("t", t)}
+    config.update({k: v for k, v in options.items()})
     return Source(top=g.name, verilog=g.verilog, config=config, meta=dict(g.meta))
 
 
