@@ -36,13 +36,11 @@ only), the base by θ1. θ2 > 0 lifts the elbow; θ3 = 0 has the forearm hanging
 The unit tests rebuild M, g and (through the Christoffel symbols) C from this mechanism.
 
 Two implementations of the same equations live here: readable reference functions written
-term by term from the SPEC (:func:`mass_matrix`, :func:`coriolis_matrix`, ...), and the fast
-batched integrator :class:`OmniArm` with two engines (a loop over the arms on Python floats,
-and a vectorised numpy step). The unit tests check them against one another.
-
-With either engine an arm integrated in a batch follows exactly (bit for bit) the trajectory
-it follows alone; a closed loop that drives several controller resolutions in one batch
-therefore matches one that drives them one by one.
+term by term from the SPEC (:func:`mass_matrix`, :func:`coriolis_matrix`, ...), the oracle of
+the tests, and one compiled step of one arm (:func:`arm_acceleration`, :func:`step_arm`),
+which the batched integrator :class:`OmniArm` and the closed loops of
+:mod:`golden.closed_loop` drive. An arm integrated in a batch follows exactly (bit for bit) the
+trajectory it follows alone.
 """
 
 from __future__ import annotations
@@ -53,6 +51,7 @@ from dataclasses import dataclass, fields, replace
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
 __all__ = [
     "GRAVITY",
@@ -72,6 +71,9 @@ __all__ = [
     "potential_energy",
     "kinetic_energy",
     "sensor_degrees",
+    "arm_constants",
+    "arm_acceleration",
+    "step_arm",
     "OmniArm",
 ]
 
@@ -457,263 +459,95 @@ def sensor_degrees(theta) -> np.ndarray:
 
 _OMNI_LUMPED = lumped_parameters(OMNI)
 
-# Layout of the fast step. Every work array is one flat float64 vector made of rows of
-# ``batch`` values (one per arm), and all arithmetic is between equal-length slices, so every
-# arm sees the same operations in the same order whatever the batch.
-#
-# Angle rows: θ1, θ2, θ3 (the state), 2θ2, 2θ3, θ2 − θ3, θ2 + θ3, 2(θ2 − θ3).
-# Trigonometric rows: the sines of angle rows 1..7, their cosines, and a row of ones.
-_SIN = {"t2": 0, "t3": 1, "2t2": 2, "2t3": 3, "d": 4, "s": 5, "2d": 6}
-_COS = {key: 7 + row for key, row in _SIN.items()}
-_ONE = 14
-_TRIG_ROWS = 15
-# Quantity rows, each a sum of five trigonometric terms (see _quantity_table). Rows 0..5 feed
-# the solve, rows 6..20 multiply the velocity rows of _PRODUCTS, three at a time.
-_QUANTITIES = ("M11", "det", "det", "0", "M23", "M23",
-               "2a", "-a", "-b", "2b", "d", "-d", "0", "g2", "g3",
-               "bv", "bv", "bv", "fc", "fc", "fc")
-_TERMS = 5
-# Velocity rows: θ̇1, θ̇2, θ̇3, tanh(10·θ̇1..3), ones. Each block of the generalised force
-# C θ̇ + g + f pairs three velocity products with three quantity rows.
-_PRODUCTS = (
-    ((0, 0, 0), (1, 0, 0)),     # (w1·w2, w1², w1²)   × (2a, −a, −b)
-    ((0, 2, 1), (2, 2, 1)),     # (w1·w3, w3², w2²)   × (2b, d, −d)
-    ((6, 6, 6), (6, 6, 6)),     # (1, 1, 1)           × (0, g2, g3)
-    ((0, 1, 2), (6, 6, 6)),     # (w1, w2, w3)        × 5e-4
-    ((3, 4, 5), (6, 6, 6)),     # tanh(10·w1..3)      × 0.01
-)
+
+# The step of one arm, compiled (numba, no fastmath: IEEE operations in the order written, the
+# libm sin, cos and tanh, so the compiled step gives the same bits as the same code
+# interpreted; the tests check it). Constants of the step, one float64 vector:
+_K_NAMES = ("p1", "p2", "p3", "p4", "p5", "p6", "p7", "p8", "p9", "half_p4", "p5p7",
+            "viscous", "coulomb", "sharpness", "ts")
 
 
-def _quantity_table(p: LumpedParameters, *, friction: bool):
-    """Each quantity of one step as a sum of five terms ``coeff · trig[index]``.
+def arm_constants(p: LumpedParameters | None = None, *, ts: float = SAMPLE_PERIOD,
+                  friction: bool = True) -> np.ndarray:
+    """The constant vector of :func:`arm_acceleration` and :func:`step_arm`.
 
-    With a = −(p2 sin2θ2 + ½p4 sinθ2 sinθ3), b = −p3 sin2θ3 + ½p4 cosθ2 cosθ3,
-    d = p6 cos(θ2 − θ3) (so that C θ̇ = (2θ̇1(aθ̇2 + bθ̇3), −aθ̇1² + dθ̇3², −bθ̇1² − dθ̇2²)) and
-    det = p5·p7 − M23² = p5·p7 − p6²/2 + (p6²/2)·cos 2(θ2 − θ3), the rows are those of
-    ``_QUANTITIES``, through cosθ2 sinθ3 = ½(sin(θ2+θ3) − sin(θ2−θ3)),
-    sinθ2 sinθ3 = ½(cos(θ2−θ3) − cos(θ2+θ3)), cosθ2 cosθ3 = ½(cos(θ2−θ3) + cos(θ2+θ3)).
+    Parameters
+    ----------
+    p : LumpedParameters, optional
+        Lumped parameters (default: the Omni of SPEC §6).
+    ts : float
+        Integration step (s).
+    friction : bool
+        Include the joint friction.
 
     Returns
     -------
-    index : numpy.ndarray, shape (5, rows)
-        Trigonometric row of each term (0 where a term is unused).
-    coeff : numpy.ndarray, shape (5, rows)
-        Factor of each term (0 where unused).
+    numpy.ndarray of float64
+        p1..p9, ½p4, p5·p7, the viscous and Coulomb friction factors (0 without friction),
+        the tanh sharpness and ts.
     """
-    h, k = 0.5 * p.p4, 0.25 * p.p4
-    s, c, one = _SIN, _COS, _ONE
-    half_p6sq = 0.5 * p.p6 * p.p6
+    p = _lumped(p)
     viscous = _FRICTION_VISCOUS if friction else 0.0
     coulomb = _FRICTION_COULOMB if friction else 0.0
-    table = {
-        "M11": [(p.p1, one), (p.p2, c["2t2"]), (p.p3, c["2t3"]), (h, s["s"]), (-h, s["d"])],
-        "det": [(p.p5 * p.p7 - half_p6sq, one), (half_p6sq, c["2d"])],
-        "0": [],
-        "M23": [(-p.p6, s["d"])],
-        "2a": [(-2 * p.p2, s["2t2"]), (-h, c["d"]), (h, c["s"])],
-        "-a": [(p.p2, s["2t2"]), (k, c["d"]), (-k, c["s"])],
-        "-b": [(p.p3, s["2t3"]), (-k, c["d"]), (-k, c["s"])],
-        "2b": [(-2 * p.p3, s["2t3"]), (h, c["d"]), (h, c["s"])],
-        "d": [(p.p6, c["d"])],
-        "-d": [(-p.p6, c["d"])],
-        "g2": [(p.p8, c["t2"])],
-        "g3": [(p.p9, s["t3"])],
-        "bv": [(viscous, one)],
-        "fc": [(coulomb, one)],
-    }
-    rows = len(_QUANTITIES)
-    index = np.zeros((_TERMS, rows), dtype=np.intp)
-    coeff = np.zeros((_TERMS, rows))
-    for row, name in enumerate(_QUANTITIES):
-        for term, (factor, source) in enumerate(table[name]):
-            index[term, row] = source
-            coeff[term, row] = factor
-    return index, coeff
+    return np.array(tuple(p) + (0.5 * p.p4, p.p5 * p.p7, viscous, coulomb,
+                                _FRICTION_SHARPNESS, float(ts)), dtype=np.float64)
 
 
-def _flat_rows(rows, batch):
-    """Flat indices of the given rows of a (rows, batch) array, row after row."""
-    rows = np.asarray(rows, dtype=np.intp)
-    return (rows[..., None] * batch + np.arange(batch, dtype=np.intp)).reshape(-1)
+@njit
+def arm_acceleration(k, t2, t3, w1, w2, w3, u1, u2, u3):
+    """θ̈ = M⁻¹ (τ − C θ̇ − g − f) of one arm; ``k`` from :func:`arm_constants`.
+
+    M12 = M13 = 0, so M is block diagonal: 1/M11 and the adjugate of the 2 × 2 block. The
+    term-by-term :func:`forward_dynamics` is the oracle of the tests.
+    """
+    p1, p2, p3, p4, p5, p6, p7, p8, p9 = k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8]
+    half_p4, p5p7, viscous, coulomb, sharp = k[9], k[10], k[11], k[12], k[13]
+    s2, c2, s3, c3 = math.sin(t2), math.cos(t2), math.sin(t3), math.cos(t3)
+    # M11, M23 (M12 = M13 = 0, M22 = p5, M33 = p7)
+    m11 = p1 + p2 * math.cos(2 * t2) + p3 * math.cos(2 * t3) + p4 * c2 * s3
+    m23 = -p6 * math.sin(t2 - t3)
+    # C θ̇ = (2θ̇1(aθ̇2 + bθ̇3), −aθ̇1² + dθ̇3², −bθ̇1² − dθ̇2²)
+    a = -(p2 * math.sin(2 * t2) + half_p4 * s2 * s3)
+    b = -p3 * math.sin(2 * t3) + half_p4 * c2 * c3
+    d = p6 * math.cos(t2 - t3)
+    # rhs = τ − C θ̇ − g − f,  f = 5e-4·θ̇ + 0.01·tanh(10·θ̇)
+    r1 = (u1 - 2 * w1 * (a * w2 + b * w3)
+          - (viscous * w1 + coulomb * math.tanh(sharp * w1)))
+    r2 = (u2 - (d * w3 * w3 - a * w1 * w1) - p8 * c2
+          - (viscous * w2 + coulomb * math.tanh(sharp * w2)))
+    r3 = (u3 + (b * w1 * w1 + d * w2 * w2) - p9 * s3
+          - (viscous * w3 + coulomb * math.tanh(sharp * w3)))
+    # θ̈ = M⁻¹ rhs, the 2 × 2 block by its adjugate
+    det = p5p7 - m23 * m23
+    return r1 / m11, (p7 * r2 - m23 * r3) / det, (p5 * r3 - m23 * r2) / det
 
 
-def _expand(values, batch):
-    """Repeat each value ``batch`` times: one flat row per value."""
-    return np.repeat(np.asarray(values, dtype=np.float64).reshape(-1), batch)
+@njit
+def step_arm(k, x, u1, u2, u3):
+    """One step of one arm in place: ``x`` = (θ1, θ2, θ3, θ̇1, θ̇2, θ̇3), torque (u1, u2, u3).
+
+    Semi-implicit Euler, θ̇ ← θ̇ + ts·θ̈ then θ ← θ + ts·θ̇, with ts = ``k[14]``.
+    """
+    a1, a2, a3 = arm_acceleration(k, x[1], x[2], x[3], x[4], x[5], u1, u2, u3)
+    ts = k[14]
+    x[3] += ts * a1
+    x[4] += ts * a2
+    x[5] += ts * a3
+    x[0] += ts * x[3]
+    x[1] += ts * x[4]
+    x[2] += ts * x[5]
 
 
-class _NumpyEngine:
-    """The step vectorised over the batch: about 30 numpy calls whatever the batch size."""
-
-    def __init__(self, p: LumpedParameters, *, batch: int, ts: float, friction: bool):
-        self._batch = n = batch
-        self._friction = friction
-        rows = len(_QUANTITIES)
-        index, coeff = _quantity_table(p, friction=friction)
-        self._term_index = _flat_rows(index, n)
-        self._term_coeff = _expand(coeff, n)
-        self._term_shape = (_TERMS, rows * n)
-        self._left = _flat_rows([row for left, _ in _PRODUCTS for row in left], n)
-        self._right = _flat_rows([row for _, right in _PRODUCTS for row in right], n)
-        self._product_shape = (len(_PRODUCTS), 3 * n)
-        # Flat rows τ1, τ2, τ3 from a (batch, 3) array, and back.
-        self._in_index = (np.arange(3, dtype=np.intp)[:, None]
-                          + 3 * np.arange(n, dtype=np.intp)).reshape(-1)
-        self._out_index = _flat_rows(np.arange(3), n).reshape(3, n).T.reshape(-1)
-        self._swap = _flat_rows((0, 2, 1), n)
-        self._solve_diag = _expand((1.0, p.p7, p.p5), n)
-        self._k_sharp = _expand((_FRICTION_SHARPNESS,) * 3, n)
-        self._k_ts = _expand((ts,) * 3, n)
-        # State and work buffers (flat rows, see the layout above).
-        self._ph = np.zeros(8 * n)
-        self._trig = np.zeros(_TRIG_ROWS * n)
-        self._trig[_ONE * n:] = 1.0
-        self._vel = np.zeros(7 * n)
-        self._vel[6 * n:] = 1.0
-        self._acc = np.zeros(3 * n)
-        ph, vel = self._ph, self._vel
-        self._v_theta = ph[:3 * n]
-        self._v_t2, self._v_t3, self._v_t23 = ph[n:2 * n], ph[2 * n:3 * n], ph[n:3 * n]
-        self._v_2t, self._v_d = ph[3 * n:5 * n], ph[5 * n:6 * n]
-        self._v_s, self._v_2d = ph[6 * n:7 * n], ph[7 * n:]
-        self._v_phi = ph[n:]
-        self._v_sin, self._v_cos = self._trig[:7 * n], self._trig[7 * n:14 * n]
-        self._v_w, self._v_tanh = vel[:3 * n], vel[3 * n:6 * n]
-        self._q_inv = slice(0, 3 * n)
-        self._q_off = slice(3 * n, 6 * n)
-        self._q_force = slice(6 * n, rows * n)
-
-    def set_state(self, theta, theta_dot):
-        self._v_theta[...] = theta.T.reshape(-1)
-        self._v_w[...] = theta_dot.T.reshape(-1)
-
-    def theta(self):
-        return self._ph[self._out_index].reshape(self._batch, 3)
-
-    def theta_dot(self):
-        return self._vel[self._out_index].reshape(self._batch, 3)
-
-    def acceleration(self, tau):
-        self._accelerate(tau.reshape(-1)[self._in_index])
-        return self._acc[self._out_index].reshape(self._batch, 3)
-
-    def step(self, tau):
-        self._accelerate(tau.reshape(-1)[self._in_index])
-        w, theta, k_ts = self._v_w, self._v_theta, self._k_ts
-        # θ̇ ← θ̇ + ts·θ̈
-        np.add(w, np.multiply(self._acc, k_ts), w)
-        # θ ← θ + ts·θ̇
-        np.add(theta, np.multiply(w, k_ts), theta)
-        return self._ph[self._out_index].reshape(self._batch, 3)
-
-    def _accelerate(self, tau):
-        """θ̈ = M⁻¹ (τ − C θ̇ − g − f) into ``self._acc``; ``tau`` in flat rows."""
-        t2, t3 = self._v_t2, self._v_t3
-        # φ = (θ2, θ3, 2θ2, 2θ3, θ2 − θ3, θ2 + θ3, 2(θ2 − θ3))
-        np.add(self._v_t23, self._v_t23, self._v_2t)
-        np.subtract(t2, t3, self._v_d)
-        np.add(t2, t3, self._v_s)
-        np.add(self._v_d, self._v_d, self._v_2d)
-        # trig = (sin φ, cos φ, 1)
-        np.sin(self._v_phi, self._v_sin)
-        np.cos(self._v_phi, self._v_cos)
-        # q_j = Σ_k coeff_kj·trig[index_kj], k = 0..4 in order
-        terms = self._trig[self._term_index]
-        np.multiply(terms, self._term_coeff, terms)
-        q = np.add.reduce(terms.reshape(self._term_shape), axis=0)
-        # velocity rows (θ̇, tanh(10·θ̇), 1)
-        if self._friction:
-            np.tanh(np.multiply(self._v_w, self._k_sharp, self._v_tanh), self._v_tanh)
-        # C θ̇ + g + f, summed block by block in the order of _PRODUCTS
-        vel = self._vel
-        prod = vel[self._left]
-        np.multiply(prod, vel[self._right], prod)
-        np.multiply(prod, q[self._q_force], prod)
-        force = np.add.reduce(prod.reshape(self._product_shape), axis=0)
-        # rhs = τ − (C θ̇ + g + f)
-        rhs = np.subtract(tau, force, force)
-        # θ̈ = ([1, p7, p5]·rhs − [0, M23, M23]·[rhs1, rhs3, rhs2]) · [1/M11, 1/det, 1/det]
-        inv = np.reciprocal(q[self._q_inv])
-        num = self._solve_diag * rhs
-        np.subtract(num, q[self._q_off] * rhs[self._swap], num)
-        np.multiply(num, inv, self._acc)
-
-
-class _PythonEngine:
-    """The step as a loop over the arms on Python floats (``math``): fastest for small batches."""
-
-    def __init__(self, p: LumpedParameters, *, batch: int, ts: float, friction: bool):
-        self._batch = batch
-        self._state = [[0.0] * 6 for _ in range(batch)]
-        self._advance = self._compile(p, ts, friction)
-
-    @staticmethod
-    def _compile(p, ts, friction):
-        p1, p2, p3, p4, p5, p6, p7, p8, p9 = p
-        half_p4, p5p7 = 0.5 * p4, p5 * p7
-        viscous = _FRICTION_VISCOUS if friction else 0.0
-        coulomb = _FRICTION_COULOMB if friction else 0.0
-        sharp = _FRICTION_SHARPNESS
-        sin, cos, tanh = math.sin, math.cos, math.tanh
-
-        def advance(state, tau, integrate):
-            out = []
-            for arm, (u1, u2, u3) in zip(state, tau):
-                t1, t2, t3, w1, w2, w3 = arm
-                s2, c2, s3, c3 = sin(t2), cos(t2), sin(t3), cos(t3)
-                # M11, M23 (M12 = M13 = 0, M22 = p5, M33 = p7)
-                m11 = p1 + p2 * cos(2 * t2) + p3 * cos(2 * t3) + p4 * c2 * s3
-                m23 = -p6 * sin(t2 - t3)
-                # C θ̇ = (2θ̇1(aθ̇2 + bθ̇3), −aθ̇1² + dθ̇3², −bθ̇1² − dθ̇2²)
-                a = -(p2 * sin(2 * t2) + half_p4 * s2 * s3)
-                b = -p3 * sin(2 * t3) + half_p4 * c2 * c3
-                d = p6 * cos(t2 - t3)
-                # rhs = τ − C θ̇ − g − f,  f = 5e-4·θ̇ + 0.01·tanh(10·θ̇)
-                r1 = (u1 - 2 * w1 * (a * w2 + b * w3)
-                      - (viscous * w1 + coulomb * tanh(sharp * w1)))
-                r2 = (u2 - (d * w3 * w3 - a * w1 * w1) - p8 * c2
-                      - (viscous * w2 + coulomb * tanh(sharp * w2)))
-                r3 = (u3 + (b * w1 * w1 + d * w2 * w2) - p9 * s3
-                      - (viscous * w3 + coulomb * tanh(sharp * w3)))
-                # θ̈ = M⁻¹ rhs, the 2 × 2 block by its adjugate
-                det = p5p7 - m23 * m23
-                a1 = r1 / m11
-                a2 = (p7 * r2 - m23 * r3) / det
-                a3 = (p5 * r3 - m23 * r2) / det
-                if not integrate:
-                    out.append((a1, a2, a3))
-                    continue
-                # θ̇ ← θ̇ + ts·θ̈, then θ ← θ + ts·θ̇
-                w1 += ts * a1
-                w2 += ts * a2
-                w3 += ts * a3
-                t1 += ts * w1
-                t2 += ts * w2
-                t3 += ts * w3
-                arm[:] = (t1, t2, t3, w1, w2, w3)
-                out.append((t1, t2, t3))
-            return np.array(out)
-
-        return advance
-
-    def set_state(self, theta, theta_dot):
-        for arm, th, w in zip(self._state, theta.tolist(), theta_dot.tolist()):
-            arm[:] = th + w
-
-    def theta(self):
-        return np.array([arm[:3] for arm in self._state])
-
-    def theta_dot(self):
-        return np.array([arm[3:] for arm in self._state])
-
-    def acceleration(self, tau):
-        return self._advance(self._state, tau.tolist(), False)
-
-    def step(self, tau):
-        return self._advance(self._state, tau.tolist(), True)
-
-
-_ENGINES = {"python": _PythonEngine, "numpy": _NumpyEngine}
+@njit
+def _advance(k, state, tau, out, integrate):
+    for i in range(state.shape[0]):
+        x = state[i]
+        if integrate:
+            step_arm(k, x, tau[i, 0], tau[i, 1], tau[i, 2])
+            out[i, 0], out[i, 1], out[i, 2] = x[0], x[1], x[2]
+        else:
+            out[i, 0], out[i, 1], out[i, 2] = arm_acceleration(
+                k, x[1], x[2], x[3], x[4], x[5], tau[i, 0], tau[i, 1], tau[i, 2])
 
 
 class OmniArm:
@@ -724,16 +558,8 @@ class OmniArm:
     Paper §6.2. Latency: one call of :meth:`step` advances every arm by one sample period; the
     angles it returns are those the sensor reads at the next sample. Cost: a reciprocal of M11
     and a 2 × 2 adjugate per arm and step (M12 = M13 = 0, so M is block diagonal), no general
-    solve.
-
-    Two engines compute the same equations. ``"python"`` loops over the arms on Python floats
-    and is the faster one for the few arms of a closed-loop run; ``"numpy"`` evaluates the
-    step with a fixed number (about 30) of numpy calls, rewriting every product of sines and
-    cosines by the product-to-sum identities, and wins for large batches. They agree to
-    rounding (about 1e-15 relative per step), not bit for bit. With either engine an arm
-    follows the same trajectory, bit for bit, whatever the batch it is integrated in, so a
-    closed loop that drives several controller resolutions in one batch reproduces one that
-    drives them one at a time.
+    solve; the arms are stepped one after the other by the compiled :func:`step_arm`, so an
+    arm follows the same trajectory, bit for bit, whatever the batch it is integrated in.
 
     Parameters
     ----------
@@ -747,8 +573,6 @@ class OmniArm:
         Acceleration of gravity (m/s²), >= 0.
     friction : bool
         Include the joint friction (switch it off only for energy checks).
-    engine : {"python", "numpy"}
-        Implementation of the step.
     theta : array_like, shape (batch, 3) or (3,), optional
         Initial angles (rad); default 0 (SPEC §6 starts at rest at θ = 0).
     theta_dot : array_like, shape (batch, 3) or (3,), optional
@@ -757,7 +581,7 @@ class OmniArm:
 
     def __init__(self, *, batch: int = 1, ts: float = SAMPLE_PERIOD,
                  params: ArmParameters = OMNI, gravity: float = GRAVITY,
-                 friction: bool = True, engine: str = "python", theta=None, theta_dot=None):
+                 friction: bool = True, theta=None, theta_dot=None):
         if isinstance(batch, bool):
             raise TypeError(f"batch must be an int, not {batch!r}")
         try:
@@ -772,17 +596,14 @@ class OmniArm:
             raise ValueError(f"ts must be finite and > 0, not {ts!r}")
         if not isinstance(friction, bool):
             raise TypeError(f"friction must be a bool, not {friction!r}")
-        if engine not in _ENGINES:
-            raise ValueError(f"engine must be one of {sorted(_ENGINES)}, not {engine!r}")
         self._batch = batch
         self._ts = float(ts)
         self._params = params
         self._lumped = lumped_parameters(params, gravity=gravity)
         self._gravity = float(gravity)
         self._friction = friction
-        self._engine_name = engine
-        self._engine = _ENGINES[engine](self._lumped, batch=batch, ts=self._ts,
-                                        friction=friction)
+        self._k = arm_constants(self._lumped, ts=self._ts, friction=friction)
+        self._x = np.zeros((batch, 6))
         self._shape = (batch, 3)
         self._steps = 0
         self.reset(theta=theta, theta_dot=theta_dot)
@@ -820,11 +641,6 @@ class OmniArm:
         return self._friction
 
     @property
-    def engine(self) -> str:
-        """Implementation of the step, ``"python"`` or ``"numpy"``."""
-        return self._engine_name
-
-    @property
     def latency(self) -> int:
         """Samples between a torque and the first sensor reading it affects: 1."""
         return 1
@@ -842,12 +658,12 @@ class OmniArm:
     @property
     def theta(self) -> np.ndarray:
         """Joint angles (rad), a new array of shape (batch, 3)."""
-        return self._engine.theta()
+        return self._x[:, :3].copy()
 
     @property
     def theta_dot(self) -> np.ndarray:
         """Joint velocities (rad/s), a new array of shape (batch, 3)."""
-        return self._engine.theta_dot()
+        return self._x[:, 3:].copy()
 
     # -- state and stepping -----------------------------------------------------------------
 
@@ -872,12 +688,12 @@ class OmniArm:
         theta, theta_dot : array_like, shape (batch, 3) or (3,), optional
             Angles (rad) and velocities (rad/s).
         """
-        self._engine.set_state(self._state(theta, "theta"),
-                               self._state(theta_dot, "theta_dot"))
+        self._x[:, :3] = self._state(theta, "theta")
+        self._x[:, 3:] = self._state(theta_dot, "theta_dot")
         self._steps = 0
 
     def _torque(self, tau):
-        tau = np.asarray(tau, dtype=np.float64)
+        tau = np.ascontiguousarray(tau, dtype=np.float64)
         if tau.shape != self._shape:
             raise ValueError(f"tau must have shape {self._shape}, not {tau.shape}")
         return tau
@@ -894,7 +710,9 @@ class OmniArm:
         -------
         numpy.ndarray, shape (batch, 3)
         """
-        return self._engine.acceleration(self._torque(tau))
+        out = np.empty(self._shape)
+        _advance(self._k, self._x, self._torque(tau), out, False)
+        return out
 
     def step(self, tau) -> np.ndarray:
         """Advance every arm by one step ``ts`` with torque ``tau`` held over the step.
@@ -909,6 +727,7 @@ class OmniArm:
         numpy.ndarray, shape (batch, 3)
             The new joint angles (rad), a new array.
         """
-        theta = self._engine.step(self._torque(tau))
+        theta = np.empty(self._shape)
+        _advance(self._k, self._x, self._torque(tau), theta, True)
         self._steps += 1
         return theta

@@ -14,7 +14,6 @@ import pytest
 from golden import plant, setpoints
 from golden.plant import OMNI, OmniArm
 
-ENGINES = ("python", "numpy")
 S = 0.135 / 0.215
 
 # -- the SPEC §6 numbers, typed from the SPEC -------------------------------------------------
@@ -194,25 +193,23 @@ def _random_state(rng, batch):
             rng.uniform(-0.35, 0.35, (batch, 3)))
 
 
-@pytest.mark.parametrize("engine", ENGINES)
-def test_acceleration_matches_general_solve(engine):
+def test_acceleration_matches_general_solve():
     rng = np.random.default_rng(5)
     theta, w, tau = _random_state(rng, 64)
-    arm = OmniArm(batch=64, engine=engine, theta=theta, theta_dot=w)
+    arm = OmniArm(batch=64, theta=theta, theta_dot=w)
     expected = plant.forward_dynamics(theta, w, tau)
     assert np.allclose(arm.acceleration(tau), expected, rtol=1e-11, atol=1e-9)
     # Without friction.
-    arm = OmniArm(batch=64, engine=engine, theta=theta, theta_dot=w, friction=False)
+    arm = OmniArm(batch=64, theta=theta, theta_dot=w, friction=False)
     expected = plant.forward_dynamics(theta, w, tau, friction=False)
     assert np.allclose(arm.acceleration(tau), expected, rtol=1e-11, atol=1e-9)
 
 
-@pytest.mark.parametrize("engine", ENGINES)
-def test_step_is_semi_implicit_euler(engine):
+def test_step_is_semi_implicit_euler():
     # With ts = 1 the update reads directly: θ̇' = θ̇ + θ̈(θ, θ̇), θ' = θ + θ̇'.
     rng = np.random.default_rng(6)
     theta, w, tau = _random_state(rng, 8)
-    arm = OmniArm(batch=8, ts=1.0, engine=engine, theta=theta, theta_dot=w)
+    arm = OmniArm(batch=8, ts=1.0, theta=theta, theta_dot=w)
     acc = plant.forward_dynamics(theta, w, tau)
     new_theta = arm.step(tau)
     assert np.allclose(arm.theta_dot, w + acc, rtol=1e-11, atol=1e-9)
@@ -221,17 +218,16 @@ def test_step_is_semi_implicit_euler(engine):
     assert arm.steps == 1 and arm.time == 1.0
 
 
-@pytest.mark.parametrize("engine", ENGINES)
-def test_arm_trajectory_does_not_depend_on_batch(engine):
+def test_arm_trajectory_does_not_depend_on_batch():
     # Bit for bit: each arm of a batch follows its trajectory alone, wherever it sits.
     rng = np.random.default_rng(7)
     batch, steps = 9, 200
     theta, w, _ = _random_state(rng, batch)
     torques = rng.uniform(-0.35, 0.35, (steps, batch, 3))
-    together = OmniArm(batch=batch, engine=engine, theta=theta, theta_dot=w)
+    together = OmniArm(batch=batch, theta=theta, theta_dot=w)
     order = rng.permutation(batch)
-    shuffled = OmniArm(batch=batch, engine=engine, theta=theta[order], theta_dot=w[order])
-    alone = [OmniArm(batch=1, engine=engine, theta=theta[i:i + 1], theta_dot=w[i:i + 1])
+    shuffled = OmniArm(batch=batch, theta=theta[order], theta_dot=w[order])
+    alone = [OmniArm(batch=1, theta=theta[i:i + 1], theta_dot=w[i:i + 1])
              for i in range(batch)]
     for tau in torques:
         got = together.step(tau)
@@ -243,20 +239,34 @@ def test_arm_trajectory_does_not_depend_on_batch(engine):
                           np.concatenate([arm.theta_dot for arm in alone]))
 
 
-def test_engines_agree():
+def test_compiled_step_equals_the_interpreted_step_bit_for_bit():
+    # numba must not change the float64 arithmetic (no fused multiply-add, no reordering, the
+    # same libm): the compiled step and the same Python code run by the interpreter agree
     rng = np.random.default_rng(8)
     theta, w, _ = _random_state(rng, 4)
-    arms = [OmniArm(batch=4, engine=e, theta=theta, theta_dot=w) for e in ENGINES]
+    k = plant.arm_constants(ts=1e-3)
+    fast = np.concatenate([theta, w], axis=1)
+    slow = fast.copy()
     for _ in range(2000):
         tau = rng.uniform(-0.2, 0.2, (4, 3))
-        a, b = (arm.step(tau) for arm in arms)
-    assert np.allclose(a, b, rtol=1e-10, atol=1e-12)
-    assert np.allclose(arms[0].theta_dot, arms[1].theta_dot, rtol=1e-8, atol=1e-10)
+        for i in range(4):
+            args = (fast[i, 1:].tolist() + tau[i].tolist())
+            assert (plant.arm_acceleration(k, *args)
+                    == plant.arm_acceleration.py_func(k, *args))
+            plant.step_arm(k, fast[i], *tau[i].tolist())
+            plant.step_arm.py_func(k, slow[i], *tau[i].tolist())
+    assert np.array_equal(fast, slow)
+    assert np.abs(fast - np.concatenate([theta, w], axis=1)).max() > 0.1     # it moved
+    # OmniArm drives the same step
+    arm = OmniArm(batch=1, ts=1e-3, theta=theta[:1], theta_dot=w[:1])
+    x = np.concatenate([theta[0], w[0]])
+    for tau in rng.uniform(-0.2, 0.2, (50, 3)):
+        plant.step_arm.py_func(k, x, *tau.tolist())
+        assert np.array_equal(arm.step(tau[None, :])[0], x[:3])
 
 
-@pytest.mark.parametrize("engine", ENGINES)
-def test_starts_at_rest_at_zero(engine):
-    arm = OmniArm(batch=3, engine=engine)
+def test_starts_at_rest_at_zero():
+    arm = OmniArm(batch=3)
     assert np.array_equal(arm.theta, np.zeros((3, 3)))
     assert np.array_equal(arm.theta_dot, np.zeros((3, 3)))
     assert (arm.steps, arm.time, arm.latency, arm.ts) == (0, 0.0, 1, 1e-5)
@@ -266,8 +276,7 @@ def _total_energy(theta, w):
     return plant.kinetic_energy(theta, w) + _potential_mechanism(theta)
 
 
-@pytest.mark.parametrize("engine", ENGINES)
-def test_energy_is_conserved_without_friction(engine):
+def test_energy_is_conserved_without_friction():
     # Zero torque, no friction: the energy error of semi-implicit Euler is O(ts) and bounded,
     # so it halves with the step. A non-conservative model (e.g. the wrong sign of C32) leaves
     # an error that does not shrink with ts.
@@ -278,7 +287,7 @@ def test_energy_is_conserved_without_friction(engine):
     zero = np.zeros((2, 3))
     worst = {}
     for ts in (2e-5, 1e-5):
-        arm = OmniArm(batch=2, ts=ts, engine=engine, friction=False, theta=theta, theta_dot=w)
+        arm = OmniArm(batch=2, ts=ts, friction=False, theta=theta, theta_dot=w)
         steps = round(0.2 / ts)
         errors = []
         for k in range(steps):
@@ -291,12 +300,11 @@ def test_energy_is_conserved_without_friction(engine):
     assert np.all((0.4 < worst[1e-5] / worst[2e-5]) & (worst[1e-5] / worst[2e-5] < 0.6))
 
 
-@pytest.mark.parametrize("engine", ENGINES)
-def test_energy_decreases_with_friction(engine):
+def test_energy_decreases_with_friction():
     rng = np.random.default_rng(10)
     theta = rng.uniform(-1.5, 1.5, (2, 3))
     w = rng.uniform(-3, 3, (2, 3))
-    arm = OmniArm(batch=2, engine=engine, theta=theta, theta_dot=w)
+    arm = OmniArm(batch=2, theta=theta, theta_dot=w)
     zero = np.zeros((2, 3))
     energies = [_total_energy(theta, w)]
     for _ in range(20):
@@ -307,14 +315,13 @@ def test_energy_decreases_with_friction(engine):
     assert np.all(np.diff(energies, axis=0) < 0)
 
 
-@pytest.mark.parametrize("engine", ENGINES)
-def test_gravity_pulls_the_arm_downhill(engine):
+def test_gravity_pulls_the_arm_downhill():
     # Zero torque, at rest at θ = 0: the be counterweight (mbe·|l5|) outweighs the upper arm's
     # load (l1·(ma + mc/2)), so the elbow rises (θ2 grows); the forearm then swings (θ3 moves)
     # through the coupling, joint 1 stays put, and the potential energy falls.
     q = OMNI
     assert q.mbe * abs(q.l5) > q.l1 * (q.ma + q.mc / 2)
-    arm = OmniArm(batch=1, engine=engine)
+    arm = OmniArm(batch=1)
     zero = np.zeros((1, 3))
     for _ in range(20000):                                     # 0.2 s
         theta = arm.step(zero)
@@ -324,8 +331,7 @@ def test_gravity_pulls_the_arm_downhill(engine):
     assert _potential_mechanism(theta[0]) < _potential_mechanism(np.zeros(3))
 
 
-@pytest.mark.parametrize("engine", ENGINES)
-def test_gravity_restores_towards_the_stable_pose(engine):
+def test_gravity_restores_towards_the_stable_pose():
     # The minimum of the mechanism's potential energy is a stable pose: displaced from it,
     # the arm accelerates back; at the maximum the arm accelerates away.
     values = np.linspace(-math.pi, math.pi, 721)
@@ -339,7 +345,7 @@ def test_gravity_restores_towards_the_stable_pose(engine):
         for joint in (1, 2):
             offset = np.zeros(3)
             offset[joint] = 0.05
-            arm = OmniArm(batch=1, engine=engine, theta=pose + offset)
+            arm = OmniArm(batch=1, theta=pose + offset)
             acc = arm.acceleration(np.zeros((1, 3)))[0]
             assert sign * acc[joint] > 0, (pose, joint)
 
@@ -447,7 +453,6 @@ def test_setpoint_rejects_ts_that_does_not_divide_a_segment():
     (dict(batch=True), TypeError, "batch must be an int"),
     (dict(ts=-1e-5), ValueError, "ts must be finite and > 0"),
     (dict(ts="1e-5"), TypeError, "ts must be a real number"),
-    (dict(engine="fortran"), ValueError, "engine must be one of"),
     (dict(friction=1), TypeError, "friction must be a bool"),
     (dict(gravity=-9.81), ValueError, "gravity must be finite and >= 0"),
     (dict(batch=2, theta=np.zeros((3, 2))), ValueError, r"theta must have shape \(2, 3\)"),
@@ -458,9 +463,8 @@ def test_arm_rejects_bad_parameters(kwargs, error, match):
         OmniArm(**kwargs)
 
 
-@pytest.mark.parametrize("engine", ENGINES)
-def test_step_rejects_wrong_torque_shape(engine):
-    arm = OmniArm(batch=2, engine=engine)
+def test_step_rejects_wrong_torque_shape():
+    arm = OmniArm(batch=2)
     with pytest.raises(ValueError, match=r"tau must have shape \(2, 3\)"):
         arm.step(np.zeros((3, 2)))
 
