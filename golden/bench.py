@@ -10,34 +10,18 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import time
 
 import numpy as np
 
 from . import fuzzypi, tsfim
+from .machine import machine
 from .mse import grid
 from .plan import make_plan
 from .quantise import to_fixed
 from .spec import paper_controller
 
-__all__ = ["machine", "measure", "run_bench", "main"]
-
-
-def machine() -> str:
-    """One line naming the CPU, the OS and the Python/numpy versions."""
-    cpu = platform.processor() or ""
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    cores = os.cpu_count() or 1
-    return (f"{cpu or platform.machine()} ({cores} cores), {platform.system()} "
-            f"{platform.machine()}; Python {platform.python_version()}, numpy {np.__version__}")
+__all__ = ["measure", "run_bench", "main"]
 
 
 def measure(fn, samples: int, *, repeat: int = 3) -> dict:

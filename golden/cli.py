@@ -28,8 +28,7 @@ __all__ = ["main", "build_parser", "eval_csv"]
 PROG = "python -m golden"
 
 
-class CLIError(Exception):
-    """A user error: printed without a traceback, exit status 2."""
+from .errors import CLIError  # noqa: E402 (one home for the command lines' user error)
 
 
 def _spec(args):

@@ -1,9 +1,9 @@
 """The closed-loop validation of SPEC §6 (paper §6.2): three Fuzzy-PI controllers drive the arm.
 
-One controller per joint (the paper's controller of SPEC §3, Kp = 2000, Ki = 0.1, the
-per-joint torque limits of :data:`golden.setpoints.TORQUE_LIMITS_NM`) closes the loop around
-the Omni-class arm of :mod:`golden.plant`, sample period t_s = 1e-5 s, 10 s, set points of
-:data:`golden.setpoints.SETPOINTS_DEG`, starting at rest at θ = 0.
+One controller per joint (:mod:`golden.scenario`: the paper's controller of SPEC §3, Kp = 2000,
+Ki = 0.1, the per-joint torque limits) closes the loop around the Omni-class arm of
+:mod:`golden.plant`, sample period t_s = 1e-5 s, 10 s, the set points of
+:mod:`golden.setpoints`, starting at rest at θ = 0. The metrics are in :mod:`golden.metrics`.
 
 Timing of one sample n (time n·t_s)::
 
@@ -20,65 +20,52 @@ sample clock: the RTL-in-the-loop test drives one valid sample per plant step, w
 ``out_valid`` and only then applies that r(n) over the step n -> n+1 (:class:`GoldenLoop`), so
 its loop has exactly this timing and its torques must equal the golden loop's bit for bit.
 
-The float64 loop (:class:`FloatLoop`) uses :class:`golden.reference.FloatFuzzyPI` with no
-quantisation anywhere: y(n) = θ(n)·180/π, the exact set point, r(n) applied as it is.
+The float64 loop (:class:`FloatLoop`) runs the float64 controller of SPEC §2 (the arithmetic
+of :class:`golden.reference.FloatFuzzyPI`, per sample) with no quantisation anywhere:
+y(n) = θ(n)·180/π, the exact set point, r(n) applied as it is.
 
-Speed. The fixed-point loop runs every resolution on its own arm of one
-:class:`golden.plant.OmniArm` batch and does the IPM and IM arithmetic in Python integers. The
-TS-FIM output is memoised per resolution on (X0, X1) by :class:`MemoTSFIM`, which fills its
-table in blocks computed by :func:`golden.tsfim.evaluate` itself, so the memoised VD is the golden
-VD by construction (the tests check this again against :func:`golden.fuzzypi.run3` on a stretch
-of the loop). X0 = sat(2000·ED) takes few values and X1 changes slowly, so the hit rate is high.
+One plain loop. Each arm runs alone (an arm's trajectory does not depend on the others), in one
+loop over its samples compiled with numba (:mod:`golden.loop_kernels`), which calls the
+controller arithmetic written once in :mod:`golden.fuzzypi`, the plant step
+:func:`golden.plant.step_arm` and the TS-FIM memo of :mod:`golden.tsfim_memo`, whose every VD
+is computed by :func:`golden.tsfim.evaluate`: when the loop meets a block of (X0, X1) not
+computed yet it returns, Python fills the block, and the loop goes on from the same sample.
+X0 = sat(2000·ED) takes few values and X1 changes slowly, so few blocks are needed. The
+sample-by-sample interface (:meth:`ClosedLoop.sensor`, :meth:`~ClosedLoop.control`,
+:meth:`~ClosedLoop.apply`) runs the same functions uncompiled
+(:class:`golden.fuzzypi.FuzzyPIStepper`); the tests check both against
+:func:`golden.fuzzypi.run3`.
 """
 
 from __future__ import annotations
 
-import array
 import math
 import operator
 import time
 
 import numpy as np
 
-from . import tsfim
-from .validate import check_int
-from .plan import ControllerPlan, make_plan
-from .plant import SAMPLE_PERIOD, OmniArm
+from .fuzzypi import FuzzyPIStepper
+from .loop_kernels import DIVERGED, MISSED, mf_rows, run_fixed, run_float, to_raw
+from .metrics import segment_metrics
+from .plant import SAMPLE_PERIOD, arm_constants, step_arm
 from .quantise import to_fixed
-from .reference import FloatFuzzyPI
-from .setpoints import SEGMENTS, SETPOINTS_DEG, TORQUE_LIMITS_NM, samples_per_segment
-from .spec import paper_controller
+from .scenario import RMS_WINDOW_SECONDS, T_BITS, joint_plans, joint_specs
+from .setpoints import SEGMENTS, SETPOINTS_DEG, samples_per_segment
+from .tsfim_memo import MemoTSFIM
+from .validate import check_int
 
 __all__ = [
-    "KP",
-    "KI",
-    "T_BITS",
-    "RMS_WINDOW_SECONDS",
-    "joint_specs",
-    "joint_plans",
     "degrees_to_raw",
-    "MemoTSFIM",
     "Trajectory",
     "ClosedLoop",
     "GoldenLoop",
     "FloatLoop",
-    "segment_metrics",
     "simulate",
 ]
 
-#: Proportional gain of every joint (SPEC §6).
-KP = 2000.0
-#: Integral gain of every joint (SPEC §6).
-KI = 0.1
-#: Fractional bits T of the MF constants (the paper's Fuzzy-PI configurations; the paper's
-#: controller is exact from T = 2, so T does not change the loop).
-T_BITS = 10
-#: Length of the window at the end of each segment over which the RMS error is taken (s).
-RMS_WINDOW_SECONDS = 0.5
-
 #: Degrees per radian, as in :func:`golden.plant.sensor_degrees`.
 _DEG_PER_RAD = 180.0 / math.pi
-
 
 def _resolutions(resolutions):
     if isinstance(resolutions, (int, np.integer)) and not isinstance(resolutions, bool):
@@ -93,35 +80,12 @@ def _resolutions(resolutions):
     return tuple(check_int("N", n, 4, 20) for n in res)
 
 
-def joint_specs(*, n: int, t: int = T_BITS) -> tuple:
-    """The three controllers of SPEC §6 at resolution (n, t): the paper's controller with
-    Kp = 2000, Ki = 0.1, ymax = 180 and the torque limits of joint 1, 2, 3.
-
-    Parameters
-    ----------
-    n : int
-        Fractional bits N, 4..20.
-    t : int
-        Fractional bits T of the MF constants, 2..12.
-
-    Returns
-    -------
-    tuple of 3 ControllerSpec
-    """
-    return tuple(paper_controller(n=n, t=t, kp=KP, ki=KI, ymax=180.0, vmin=lo, vmax=hi)
-                 for lo, hi in TORQUE_LIMITS_NM)
-
-
-def joint_plans(*, n: int, t: int = T_BITS) -> tuple:
-    """``make_plan`` of each spec of :func:`joint_specs` (tuple of 3 ControllerPlan)."""
-    return tuple(make_plan(s) for s in joint_specs(n=n, t=t))
-
-
 def degrees_to_raw(deg: float, *, lo: int, hi: int, scale: float) -> int:
     """One angle in degrees to raw [sM.N]: round half up, then saturate to [lo, hi].
 
     The same operation as :func:`golden.quantise.to_fixed` on one Python float (``scale`` =
-    2^N, an exact scaling; the rounding is done on the exact scaled value).
+    2^N, an exact scaling; the rounding is done on the exact scaled value). The compiled loop
+    calls the same function.
 
     Parameters
     ----------
@@ -137,111 +101,9 @@ def degrees_to_raw(deg: float, *, lo: int, hi: int, scale: float) -> int:
     int
         Infinities saturate; NaN raises ValueError.
     """
-    s = deg * scale
-    if s != s:
+    if deg != deg:
         raise ValueError(f"deg must be a finite angle, not {deg!r}")
-    if s >= hi + 1.0:
-        return hi
-    if s < lo - 1.0:
-        return lo
-    low = math.floor(s)
-    k = low + (s - low >= 0.5)
-    return lo if k < lo else hi if k > hi else k
-
-
-class MemoTSFIM:
-    """The golden TS-FIM, ``VD = golden.tsfim.evaluate(plan, X0, X1)``, memoised on (X0, X1).
-
-    The table is filled lazily in blocks: the first look-up of (X0, X1) evaluates, in one call
-    of :func:`golden.tsfim.evaluate`, the ``block`` consecutive X1 values of the aligned block
-    that holds X1, at that X0, and keeps them as a Python list. Every VD this class returns is
-    therefore a value of the vectorised golden model. Paper §4.2, ``docs/numerics.md`` §TS-FIM.
-    Latency: none (a model). Cost: one vectorised evaluation per block first touched; a hit is
-    two Python look-ups.
-
-    Parameters
-    ----------
-    plan : TSFIMPlan or ControllerPlan
-        The width plan of the TS-FIM.
-    block : int, optional
-        X1 values per block, a power of two from 1 to 2^(N+1); default 2^(N-6), at least 16
-        (a block costs about one call overhead of ``evaluate`` plus its samples; this size
-        balances the two for the loop of SPEC §6).
-    """
-
-    def __init__(self, *, plan, block: int | None = None):
-        if isinstance(plan, ControllerPlan):
-            plan = plan.tsfim
-        if not isinstance(plan, tsfim.TSFIMPlan):
-            raise TypeError(f"plan must be a TSFIMPlan or a ControllerPlan, not {plan!r}")
-        n = plan.n
-        if block is None:
-            block = min(max(16, 1 << max(n - 6, 0)), 1 << (n + 1))
-        block = check_int("block", block, 1, 1 << (n + 1))
-        if block & (block - 1):
-            raise ValueError(f"block must be a power of two in [1, {1 << (n + 1)}], "
-                             f"not {block}")
-        self._plan = plan
-        self._block = block
-        self._shift = block.bit_length() - 1
-        self._offset = 1 << n                       # X1 + 2^N >= 0
-        self._stride = (1 << (n + 1)) >> self._shift   # blocks per X0 row
-        self._lo, self._hi = plan.x.min_int, plan.x.max_int
-        self._table = {}
-        self._lookups = 0
-
-    @property
-    def plan(self):
-        """The TS-FIM plan."""
-        return self._plan
-
-    @property
-    def block(self) -> int:
-        """X1 values per block."""
-        return self._block
-
-    @property
-    def blocks(self) -> int:
-        """Blocks evaluated so far."""
-        return len(self._table)
-
-    @property
-    def evaluated(self) -> int:
-        """Samples evaluated by :func:`golden.tsfim.evaluate` so far."""
-        return len(self._table) * self._block
-
-    @property
-    def table(self) -> dict:
-        """The block table (key ``(X0 + 2^N)·stride + (X1 + 2^N) >> log2(block)`` → list of
-        VD); the fast loop of :class:`ClosedLoop` reads it directly."""
-        return self._table
-
-    def key(self, x0: int, x1: int):
-        """``(block key, index in the block)`` of (X0, X1)."""
-        i = x1 + self._offset
-        return (x0 + self._offset) * self._stride + (i >> self._shift), i & (self._block - 1)
-
-    def fill(self, x0: int, x1: int) -> list:
-        """Evaluate (with :func:`golden.tsfim.evaluate`) and store the block of (X0, X1)."""
-        lo, hi = self._lo, self._hi
-        if not (lo <= x0 <= hi and lo <= x1 <= hi):
-            raise ValueError(f"x0, x1 must be in [{lo}, {hi}], not {x0}, {x1}")
-        key, _ = self.key(x0, x1)
-        start = ((x1 + self._offset) >> self._shift << self._shift) - self._offset
-        x1s = np.arange(start, start + self._block, dtype=np.int64)
-        vd = tsfim.evaluate(self._plan, np.full(self._block, x0, dtype=np.int64), x1s)
-        values = vd.tolist()
-        self._table[key] = values
-        return values
-
-    def __call__(self, x0: int, x1: int) -> int:
-        """VD (raw [sV.N]) for raw [sV.N] integers X0, X1."""
-        x0, x1 = operator.index(x0), operator.index(x1)
-        key, i = self.key(x0, x1)
-        values = self._table.get(key)
-        if values is None:
-            values = self.fill(x0, x1)
-        return values[i]
+    return int(to_raw(float(deg), lo, hi, float(scale)))
 
 
 class Trajectory:
@@ -284,28 +146,23 @@ class Trajectory:
         return self.theta_deg[:, self.labels.index(label), :]
 
 
-def _record(buf, arms, samples, dtype):
-    return np.frombuffer(buf, dtype=dtype).reshape(samples, arms, 3)
-
-
 class ClosedLoop:
-    """The bit-exact closed loop of SPEC §6 for one or more resolutions N, run together.
+    """The bit-exact closed loop of SPEC §6 for one or more resolutions N, run side by side.
 
-    Each resolution drives its own arm of one :class:`golden.plant.OmniArm` batch (an arm's
-    trajectory does not depend on the batch it is integrated in), with three Fuzzy-PI
-    controllers of :func:`golden.fuzzypi.run`'s arithmetic (paper §3, SPEC §2; TS-FIM by
-    :class:`MemoTSFIM`)::
+    Each resolution drives its own arm (:func:`golden.plant.step_arm`) with three Fuzzy-PI
+    controllers of :func:`golden.fuzzypi.run`'s arithmetic (paper §3, SPEC §2; TS-FIM by one
+    :class:`golden.tsfim_memo.MemoTSFIM` per resolution, shared by its joints)::
 
         E = YSP - Y,  ED = E - E_prev,  X0 = sat(rhu(Kp ED, N)),  X1 = sat(rhu(Ki E, N))
         R = sat(TSFIM(X0, X1) + R_prev, vmin, vmax),  τ = R·2^-N
 
     Latency: none; r(n) from y(n) is applied over the step n -> n+1 (module docstring). Cost per
-    sample: one plant step of the batch, and per joint and resolution a few integer operations
-    and a table look-up.
+    sample and arm: one plant step and, per joint, a few integer operations and a table
+    look-up.
 
     The loop can be advanced sample by sample (:meth:`sensor`, :meth:`control`, :meth:`apply`,
-    for an RTL in the loop) or many samples at a time (:meth:`run`, the same arithmetic in one
-    Python loop specialised to the plans).
+    for an RTL in the loop) or many samples at a time (:meth:`run`, the same functions
+    compiled, :func:`golden.loop_kernels.run_fixed`).
 
     Parameters
     ----------
@@ -316,7 +173,7 @@ class ClosedLoop:
     ts : float
         Sample period (s); it must divide the 2-s segments into whole samples.
     block : int, optional
-        Block size of the :class:`MemoTSFIM` tables (default: theirs).
+        Block size of the :class:`~golden.tsfim_memo.MemoTSFIM` tables (default: theirs).
     """
 
     def __init__(self, *, resolutions=(12, 14, 16), t: int = T_BITS,
@@ -327,15 +184,16 @@ class ClosedLoop:
         self._ts = float(ts)
         self._total = SEGMENTS * self._per
         self._plans = tuple(joint_plans(n=n, t=self._t) for n in self._res)
-        self._memo = tuple(MemoTSFIM(plan=p[0].tsfim, block=block) for p in self._plans)
         for plans in self._plans:       # the three joints share one TS-FIM (only limits differ)
             if len({p.tsfim for p in plans}) != 1:
                 raise ValueError("the three joint controllers must share one TS-FIM plan")
+        self._memo = tuple(MemoTSFIM(plan=p[0].tsfim, block=block) for p in self._plans)
+        self._ctrl = tuple(tuple(FuzzyPIStepper(plan=plan, tsfim=memo) for plan in plans)
+                           for plans, memo in zip(self._plans, self._memo))
         setpoints = np.array(SETPOINTS_DEG, dtype=np.float64).T          # (segment, joint)
-        self._ysp = tuple(tuple(tuple(row) for row in to_fixed(setpoints, p[0].ipm.y).tolist())
-                          for p in self._plans)
-        self._arm = OmniArm(batch=len(self._res), ts=self._ts)
-        self._compiled = None
+        self._ysp = tuple(to_fixed(setpoints, p[0].ipm.y) for p in self._plans)
+        self._k = arm_constants(ts=self._ts)
+        self._x = np.zeros((len(self._res), 6))
         self.reset()
 
     # -- read-only properties -------------------------------------------------------------
@@ -362,7 +220,7 @@ class ClosedLoop:
 
     @property
     def memo(self) -> tuple:
-        """Per arm, its :class:`MemoTSFIM`."""
+        """Per arm, its :class:`~golden.tsfim_memo.MemoTSFIM`."""
         return self._memo
 
     @property
@@ -376,30 +234,29 @@ class ClosedLoop:
         return self._n
 
     @property
-    def total_samples(self) -> int:
+    def total(self) -> int:
         """Samples of the whole 10-s run."""
         return self._total
 
     @property
     def theta_deg(self) -> np.ndarray:
         """θ(n) in degrees, shape (arms, 3)."""
-        return np.array(self._theta) * _DEG_PER_RAD
+        return self._x[:, :3] * _DEG_PER_RAD
 
     @property
     def registers(self) -> tuple:
         """Per arm and joint, the controller registers (E_prev, R_prev), raw integers."""
-        k = len(self._res)
-        return tuple(tuple((self._eprev[3 * a + j], self._rprev[3 * a + j]) for j in range(3))
-                     for a in range(k))
+        return tuple(tuple((c.state.e_prev, c.state.r_prev) for c in arm)
+                     for arm in self._ctrl)
 
     # -- sample by sample -----------------------------------------------------------------
 
     def reset(self) -> None:
         """Back to sample 0: arms at rest at θ = 0, every controller register 0."""
-        self._arm.reset()
-        self._theta = self._arm.theta.tolist()
-        self._eprev = [0] * (3 * len(self._res))
-        self._rprev = [0] * (3 * len(self._res))
+        self._x[:] = 0.0
+        for arm in self._ctrl:
+            for c in arm:
+                c.reset()
         self._n = 0
         self._pending = None
 
@@ -423,8 +280,8 @@ class ClosedLoop:
             fmt = plans[0].ipm.y
             scale = 2.0 ** plans[0].n
             y = tuple(degrees_to_raw(th * _DEG_PER_RAD, lo=fmt.min_int, hi=fmt.max_int,
-                                     scale=scale) for th in self._theta[a])
-            out.append((self._ysp[a][seg], y))
+                                     scale=scale) for th in self._x[a, :3].tolist())
+            out.append((tuple(self._ysp[a][seg].tolist()), y))
         return tuple(out)
 
     def control(self, sensed) -> tuple:
@@ -449,30 +306,14 @@ class ClosedLoop:
             raise ValueError(f"sensed must hold one (ysp, y) pair per arm "
                              f"({len(self._res)}), not {len(sensed)}")
         out = []
-        for a, plans in enumerate(self._plans):
-            ysp, y = sensed[a]
-            row = []
-            for j, plan in enumerate(plans):
-                p, k = plan.ipm, 3 * a + j
-                fmt = p.y
-                ys, yy = operator.index(ysp[j]), operator.index(y[j])
+        for arm, (ysp, y) in zip(self._ctrl, sensed):
+            for c, ys, yy in zip(arm, ysp, y):       # check every joint before any advances
+                fmt = c.plan.ipm.y
                 if not (fmt.min_int <= ys <= fmt.max_int and fmt.min_int <= yy <= fmt.max_int):
                     raise ValueError(f"ysp and y must be raw {fmt} in [{fmt.min_int}, "
                                      f"{fmt.max_int}], not {ys}, {yy}")
-                n, half = p.n, 1 << (p.n - 1)
-                xlo, xhi = -(1 << n), (1 << n) - 1
-                # E = YSP - Y, ED = E - E_prev
-                e = ys - yy
-                ed = e - self._eprev[k]
-                # X0 = sat(rhu(kp_q ED, N)), X1 = sat(rhu(ki_q E, N))
-                x0 = min(max((p.kp_q * ed + half) >> n, xlo), xhi)
-                x1 = min(max((p.ki_q * e + half) >> n, xlo), xhi)
-                # R = sat(VD + R_prev, vmin, vmax)
-                v = self._memo[a](x0, x1) + self._rprev[k]
-                r = min(max(v, plan.im.vmin_q), plan.im.vmax_q)
-                self._eprev[k], self._rprev[k] = e, r
-                row.append(r)
-            out.append(tuple(row))
+        for arm, (ysp, y) in zip(self._ctrl, sensed):
+            out.append(tuple(c.step(ys, yy) for c, ys, yy in zip(arm, ysp, y)))
         self._pending = self._n
         return tuple(out)
 
@@ -491,16 +332,15 @@ class ClosedLoop:
         r = tuple(tuple(operator.index(v) for v in row) for row in r)
         if len(r) != len(self._res) or any(len(row) != 3 for row in r):
             raise ValueError(f"r must hold 3 torques per arm ({len(self._res)} arms)")
-        tau = []
         for a, plans in enumerate(self._plans):
             for j, plan in enumerate(plans):
                 if not plan.im.vmin_q <= r[a][j] <= plan.im.vmax_q:
                     raise ValueError(f"r[{a}][{j}] must be in [{plan.im.vmin_q}, "
                                      f"{plan.im.vmax_q}] (joint {j + 1} limits), "
                                      f"not {r[a][j]}")
+        for a, plans in enumerate(self._plans):
             lsb = 2.0 ** -plans[0].n
-            tau.append([v * lsb for v in r[a]])
-        self._theta = self._arm.step(np.array(tau)).tolist()
+            step_arm(self._k, self._x[a], *(v * lsb for v in r[a]))
         self._n += 1
         self._pending = None
 
@@ -515,8 +355,8 @@ class ClosedLoop:
     def run(self, samples: int | None = None, *, record: bool = True) -> Trajectory | None:
         """Advance ``samples`` samples (default: to the end of the 10-s run).
 
-        The same arithmetic as :meth:`step`, in one loop over Python floats and ints compiled
-        for this loop's plans (:func:`_compile_loop`).
+        The same arithmetic as :meth:`step`, compiled (:func:`golden.loop_kernels.run_fixed`), one arm after the
+        other.
 
         Parameters
         ----------
@@ -535,112 +375,42 @@ class ClosedLoop:
         samples = check_int("samples", samples, 0, left)
         if self._pending == self._n:
             raise RuntimeError(f"sample {self._n} is half done (control() without apply())")
-        arms = len(self._res)
-        rads = array.array("d")
-        raws = array.array("q")
+        rows = samples if record else 0
+        degs = np.zeros((len(self._res), rows, 3))
+        raws = np.zeros((len(self._res), rows, 3), dtype=np.int64)
         start = self._n
-        self._advance(samples, rads if record else None, raws if record else None)
+        for a in range(len(self._res)):
+            self._run_arm(a, samples, degs[a], raws[a])
+        self._n += samples
         if not record:
             return None
-        # θ·180/π elementwise: the same float64 product as the sensor's
-        theta_deg = _record(rads, arms, samples, np.float64) * _DEG_PER_RAD
-        r_raw = _record(raws, arms, samples, np.int64)
         lsb = np.array([2.0 ** -n for n in self._res])[None, :, None]
-        return Trajectory(labels=[str(n) for n in self._res], theta_deg=theta_deg,
-                          torque_nm=r_raw * lsb, r_raw=r_raw, start=start, ts=self._ts)
+        r_raw = raws.transpose(1, 0, 2)
+        return Trajectory(labels=[str(n) for n in self._res],
+                          theta_deg=degs.transpose(1, 0, 2), torque_nm=r_raw * lsb,
+                          r_raw=r_raw, start=start, ts=self._ts)
 
-    def _advance(self, samples, rads, raws):
-        if self._compiled is None:
-            self._compiled = _compile_loop(self)
-        state = list(zip(self._eprev, self._rprev))
-        theta, state = self._compiled(self._n, samples, self._theta, state,
-                                      None if rads is None else rads.extend,
-                                      None if raws is None else raws.extend)
-        self._eprev[:] = [e for e, _ in state]
-        self._rprev[:] = [r for _, r in state]
-        self._theta = theta
-        self._n += samples
-        self._pending = None
-
-
-# One joint controller of the compiled loop, sample n: arm a, joint j, register pair k = 3a + j.
-# Every constant of the plan is a literal; the arithmetic is that of ClosedLoop.control.
-_JOINT_TEMPLATE = """\
-# joint {j} of arm {a} (N = {n}): y = sat(rhu(θ·180/π·2^N))
-s = th[{j}] * deg_per_rad * {scale!r}
-if {ylo_f!r} <= s < {yhi_f!r}:
-    y = floor(s)
-    y += s - y >= 0.5
-    y = {ylo} if y < {ylo} else {yhi} if y > {yhi} else y
-elif s != s:
-    raise FloatingPointError(f"the plant diverged (NaN) at sample {{n}}")
-else:
-    y = {yhi} if s > 0 else {ylo}
-# E = YSP - Y; X0 = sat(rhu(kp_q (E - E_prev), N)); X1 = sat(rhu(ki_q E, N))
-e = ysp[{j}] - y
-x0 = ({kp} * (e - e{k}) + {half}) >> {n}
-x0 = {xlo} if x0 < {xlo} else {xhi} if x0 > {xhi} else x0
-x1 = ({ki} * e + {half}) >> {n}
-x1 = {xlo} if x1 < {xlo} else {xhi} if x1 > {xhi} else x1
-# VD = TSFIM(X0, X1) from the memo table; R = sat(VD + R_prev, vmin, vmax)
-i1 = x1 + {off}
-block = table{a}.get((x0 + {off}) * {stride} + (i1 >> {shift}))
-if block is None:
-    block = fill{a}(x0, x1)
-v = block[i1 & {mask}] + r{k}
-r{k} = {vmin} if v < {vmin} else {vmax} if v > {vmax} else v
-e{k} = e
-"""
-
-
-def _compile_loop(loop: "ClosedLoop"):
-    """The fused loop of :meth:`ClosedLoop.run`, specialised to the loop's plans.
-
-    Python source is generated with every plan constant as a literal, the three joints of each
-    arm written out and the controller registers held in local variables, then compiled: about
-    a fifth faster than a generic loop over arms and joints. The arithmetic is the one of
-    :meth:`ClosedLoop.control` (the tests compare both, and both against
-    :func:`golden.fuzzypi.run3`).
-
-    Returns
-    -------
-    callable
-        ``advance(n0, samples, theta, state, rads_extend, raws_extend) -> (theta, state)``
-        with ``theta`` the per-arm angle lists (rad) and ``state`` the (E_prev, R_prev) pairs.
-    """
-    env = {"floor": math.floor, "deg_per_rad": _DEG_PER_RAD, "arm_step": loop._arm.step,
-           "asarray": np.array, "per": loop._per}
-    regs = 3 * len(loop.resolutions)
-    body = []
-    torques = []
-    for a, plans in enumerate(loop.plans):
-        p, memo, n = plans[0].ipm, loop.memo[a], plans[0].n
-        env[f"table{a}"], env[f"fill{a}"], env[f"ysp{a}"] = memo.table, memo.fill, loop._ysp[a]
-        body.append(f"th = theta[{a}]\nysp = ysp{a}[seg]")
-        for j, plan in enumerate(plans):
-            body.append(_JOINT_TEMPLATE.format(
-                a=a, j=j, k=3 * a + j, n=n, scale=2.0 ** n, ylo=p.y.min_int, yhi=p.y.max_int,
-                ylo_f=p.y.min_int - 1.0, yhi_f=p.y.max_int + 1.0, kp=p.kp_q, ki=p.ki_q,
-                half=1 << (n - 1), xlo=-(1 << n), xhi=(1 << n) - 1, off=1 << n,
-                stride=memo._stride, shift=memo._shift, mask=memo._block - 1,
-                vmin=plan.im.vmin_q, vmax=plan.im.vmax_q))
-        rs = ", ".join(f"r{3 * a + j}" for j in range(3))
-        body.append(f"if raws_extend is not None:\n    rads_extend(th)\n    raws_extend(({rs},))")
-        lsb = 2.0 ** -n
-        torques.append("(" + ", ".join(f"r{3 * a + j} * {lsb!r}" for j in range(3)) + ")")
-    body.append("# θ(n+1): the plant step with r(n) held over it\n"
-                f"theta = arm_step(asarray(({', '.join(torques)},))).tolist()")
-    loop_body = "\n".join(body)
-    source = "\n".join([
-        "def advance(n0, samples, theta, state, rads_extend, raws_extend):",
-        "    (" + ", ".join(f"(e{k}, r{k})" for k in range(regs)) + ",) = state",
-        "    for n in range(n0, n0 + samples):",
-        "        seg = n // per",
-        "\n".join("        " + line if line else "" for line in loop_body.split("\n")),
-        "    return theta, [" + ", ".join(f"(e{k}, r{k})" for k in range(regs)) + "]",
-    ])
-    exec(compile(source, "<golden.closed_loop compiled loop>", "exec"), env)
-    return env["advance"]
+    def _run_arm(self, a, samples, degs, raws):
+        plan, memo, ctrl = self._plans[a][0], self._memo[a], self._ctrl[a]
+        p, fmt, n = plan.ipm, plan.ipm.y, plan.n
+        vmin = np.array([c.plan.im.vmin_q for c in ctrl], dtype=np.int64)
+        vmax = np.array([c.plan.im.vmax_q for c in ctrl], dtype=np.int64)
+        regs = np.array([(c.state.e_prev, c.state.r_prev) for c in ctrl], dtype=np.int64)
+        done = 0
+        while done < samples:
+            record = slice(done, None) if degs.shape[0] else slice(0, 0)
+            step, status, x0, x1 = run_fixed(
+                self._n + done, samples - done, self._per, self._ysp[a], fmt.min_int,
+                fmt.max_int, 2.0 ** n, p.kp_q, p.ki_q, n, vmin, vmax, 2.0 ** -n,
+                *memo.arrays, regs, self._k, self._x[a], degs[record], raws[record])
+            done += step
+            if status == MISSED:
+                memo.fill(x0, x1)
+            elif status == DIVERGED:
+                raise FloatingPointError(f"the plant diverged (NaN) at sample "
+                                         f"{self._n + done}")
+        for c, (e, r) in zip(ctrl, regs.tolist()):
+            c.state.e_prev, c.state.r_prev = e, r
 
 
 class GoldenLoop:
@@ -719,11 +489,13 @@ class GoldenLoop:
 
 
 class FloatLoop:
-    """The closed loop of SPEC §6 with the float64 controller (:class:`FloatFuzzyPI`).
+    """The closed loop of SPEC §6 with the float64 controller of SPEC §2.
 
     No quantisation: y(n) = θ(n)·180/π, the exact set points, r(n) in N·m applied over the step
-    n -> n+1; the gains and limits are float64. Latency: none. Cost per sample: one float64
-    TS-FIM evaluation of the three joints and one plant step.
+    n -> n+1; the gains and limits are float64. The controller is the arithmetic of
+    :class:`golden.reference.FloatFuzzyPI` per sample, compiled (:func:`golden.loop_kernels.run_float`; the tests
+    compare the two). Latency: none. Cost per sample: per joint the memberships of both
+    inputs and the active rules, and one plant step.
 
     Parameters
     ----------
@@ -736,9 +508,16 @@ class FloatLoop:
         self._ts = float(ts)
         self._total = SEGMENTS * self._per
         self._specs = joint_specs(n=16)      # N is not used by the float64 controller
-        self._ctrl = FloatFuzzyPI(spec=self._specs)
+        if len({(s.mfs0, s.mfs1, s.a, s.b, s.c) for s in self._specs}) != 1:
+            raise ValueError("the three joint controllers must share one TS-FIM")
+        spec = self._specs[0]
+        self._gains = tuple(np.array([getattr(s, key) for s in self._specs])
+                            for key in ("kp", "ki", "vmin", "vmax"))
+        self._tsfim = (mf_rows(spec.mfs0), mf_rows(spec.mfs1)) + spec.coefficients()
         self._setpoints = np.array(SETPOINTS_DEG, dtype=np.float64).T
-        self._arm = OmniArm(batch=1, ts=self._ts)
+        self._k = arm_constants(ts=self._ts)
+        self._x = np.zeros(6)
+        self._regs = np.zeros((3, 2))
         self.reset()
 
     @property
@@ -756,11 +535,15 @@ class FloatLoop:
         """The three joint specs."""
         return self._specs
 
+    @property
+    def registers(self) -> tuple:
+        """Per joint, the controller state (e_prev, r_prev)."""
+        return tuple(map(tuple, self._regs.tolist()))
+
     def reset(self) -> None:
         """Back to sample 0, at rest at θ = 0, controller state 0."""
-        self._arm.reset()
-        self._ctrl.reset()
-        self._theta = self._arm.theta[0]
+        self._x[:] = 0.0
+        self._regs[:] = 0.0
         self._n = 0
 
     def run(self, samples: int | None = None, *, record: bool = True) -> Trajectory | None:
@@ -769,98 +552,16 @@ class FloatLoop:
         if samples is None:
             samples = left
         samples = check_int("samples", samples, 0, left)
-        degs = np.empty((samples, 1, 3))
-        torque = np.empty((samples, 1, 3))
-        step, ctrl = self._arm.step, self._ctrl.step
-        theta, per, start = self._theta, self._per, self._n
-        for i in range(samples):
-            deg = theta * _DEG_PER_RAD
-            r = ctrl(self._setpoints[(start + i) // per], deg)["r"]
-            degs[i, 0] = deg
-            torque[i, 0] = r
-            theta = step(r[None, :])[0]
-        self._theta = theta
+        degs = np.empty((samples, 3))
+        torque = np.empty((samples, 3))
+        start = self._n
+        run_float(start, samples, self._per, self._setpoints, *self._gains, *self._tsfim,
+                   self._regs, self._k, self._x, degs, torque)
         self._n = start + samples
         if not record:
             return None
-        return Trajectory(labels=["float64"], theta_deg=degs, torque_nm=torque, r_raw=None,
-                          start=start, ts=self._ts)
-
-
-def segment_metrics(theta_deg, *, setpoints_deg=SETPOINTS_DEG, per_segment: int | None = None,
-                    window: int | None = None, initial_deg=(0.0, 0.0, 0.0)) -> dict:
-    """Error metrics per joint and segment of a run that starts at sample 0.
-
-    The error is **set point minus angle** (the sign of the controller's e = ysp - y), in
-    degrees, on the plant angle θ(n) (before the sensor's rounding) against the exact set point.
-
-    - ``final_error_deg``: the error at the last sample of the segment.
-    - ``rms_error_deg``: the root mean square of the error over the last ``window`` samples of
-      the segment (0.5 s).
-    - ``overshoot_deg``: the largest excursion past the segment's set point in the direction of
-      its step, max(0, max_n s·(θ(n) − sp)) with s = sign(sp − previous set point) (the
-      previous set point of segment 0 is the initial angle); 0 when the angle never passes the
-      set point. Where the set point does not change (s = 0) there is no direction, and the
-      value is the largest excursion either way, max_n |θ(n) − sp|.
-
-    A segment the run does not reach gives None; a segment it reaches in part is measured on
-    the samples it has (its last sample, its last ``window`` samples).
-
-    Parameters
-    ----------
-    theta_deg : array_like, shape (samples, 3)
-        θ(n) in degrees from sample 0.
-    setpoints_deg : array_like, shape (3, segments)
-        Set points, one row per joint (default :data:`golden.setpoints.SETPOINTS_DEG`).
-    per_segment : int, optional
-        Samples per segment (default: 2 s at t_s = 1e-5 s).
-    window : int, optional
-        Samples of the RMS window (default: 0.5 s at t_s = 1e-5 s).
-    initial_deg : sequence of 3 float
-        Angle at the start of the run, the "previous set point" of segment 0.
-
-    Returns
-    -------
-    dict
-        ``final_error_deg``, ``rms_error_deg``, ``overshoot_deg``: lists of 3 lists (joints)
-        of one float (or None) per segment.
-    """
-    th = np.asarray(theta_deg, dtype=np.float64)
-    if th.ndim != 2 or th.shape[1] != 3:
-        raise ValueError(f"theta_deg must have shape (samples, 3), not {th.shape}")
-    sp = np.asarray(setpoints_deg, dtype=np.float64)
-    if sp.ndim != 2 or sp.shape[0] != 3:
-        raise ValueError(f"setpoints_deg must have shape (3, segments), not {sp.shape}")
-    if per_segment is None:
-        per_segment = samples_per_segment()
-    per_segment = check_int("per_segment", per_segment, 1, 1 << 40)
-    if window is None:
-        window = round(RMS_WINDOW_SECONDS / SAMPLE_PERIOD)
-    window = check_int("window", window, 1, per_segment)
-    init = np.asarray(initial_deg, dtype=np.float64)
-    if init.shape != (3,):
-        raise ValueError(f"initial_deg must hold 3 angles, not shape {init.shape}")
-    segments = sp.shape[1]
-    final = [[None] * segments for _ in range(3)]
-    rms = [[None] * segments for _ in range(3)]
-    over = [[None] * segments for _ in range(3)]
-    for k in range(segments):
-        part = th[k * per_segment:(k + 1) * per_segment]
-        if part.shape[0] == 0:
-            continue
-        for j in range(3):
-            err = sp[j, k] - part[:, j]
-            final[j][k] = float(err[-1])
-            tail = err[-window:]
-            rms[j][k] = float(np.sqrt(np.mean(tail * tail)))
-            prev = init[j] if k == 0 else sp[j, k - 1]
-            s = np.sign(sp[j, k] - prev)
-            past = -err                           # θ - sp
-            if s == 0:
-                over[j][k] = float(np.max(np.abs(past)))
-            else:
-                over[j][k] = float(max(0.0, np.max(s * past)))
-    return {"final_error_deg": final, "rms_error_deg": rms, "overshoot_deg": over}
+        return Trajectory(labels=["float64"], theta_deg=degs[:, None, :],
+                          torque_nm=torque[:, None, :], r_raw=None, start=start, ts=self._ts)
 
 
 def _samples_for(duration, ts):

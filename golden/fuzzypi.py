@@ -12,6 +12,11 @@ Per valid sample, on the raw integers of the width plan (``docs/numerics.md`` §
 
 E_prev and R_prev are the E and R of the previous *valid* sample (0 after reset). On an invalid
 sample nothing advances and every output holds the value of the last valid sample.
+
+The IPM gain and the IM accumulator are written once, for one sample on plain integers
+(:func:`gain_sat`, :func:`im_sample`): :func:`run` maps them over its samples,
+:class:`FuzzyPIStepper` calls them per sample, and the compiled closed loop of
+:mod:`golden.closed_loop` compiles these same functions.
 """
 
 from __future__ import annotations
@@ -23,9 +28,12 @@ import numpy as np
 
 from . import tsfim
 from .plan import ControllerPlan, IMPlan, IPMPlan
-from .quantise import check_raw, rhu, sat
+from .quantise import check_raw
+from .tsfim import SampleEvaluator
+from .tsfim_memo import MemoTSFIM
 
-__all__ = ["RUN_KEYS", "FuzzyPIState", "ipm", "im", "run", "run3", "FuzzyPIStepper"]
+__all__ = ["RUN_KEYS", "FuzzyPIState", "gain_sat", "im_sample", "ipm", "im", "run", "run3",
+           "FuzzyPIStepper"]
 
 #: Keys of the dictionary returned by :func:`run` and :func:`run3`.
 RUN_KEYS = ("valid", "e", "ed", "x0", "x1", "vd", "v", "r")
@@ -39,25 +47,36 @@ class FuzzyPIState:
     r_prev: int = 0
 
 
-def _gain_sat(k: int, v: np.ndarray, n: int) -> np.ndarray:
-    """``sat(rhu(k v, N), -2^N, 2^N - 1)`` without int64 overflow.
+def gain_sat(k, v, n):
+    """One IPM gain: ``sat(rhu(k v, N), -2^N, 2^N - 1)`` for integers ``k >= 0``, ``v``.
 
     ``v`` is first clipped to the range beyond which the result saturates anyway (the map is
-    monotonic in ``v``), so the product stays below 2^(2N+2) + k.
+    monotonic in ``v``), so the product stays below 2^(2N+2) + k: exact in int64 as in Python
+    integers. X0 = ``gain_sat(kp_q, ED, N)``, X1 = ``gain_sat(ki_q, E, N)``.
     """
-    lo, hi = -(1 << n), (1 << n) - 1
     if k == 0:
-        return np.zeros_like(v)
+        return 0
     bound = (1 << (2 * n + 1)) // k + 1
-    vc = np.clip(v, -bound, bound)
-    return sat(rhu(vc * k, n), lo, hi)
+    v = -bound if v < -bound else bound if v > bound else v
+    x = (k * v + (1 << (n - 1))) >> n
+    lo, hi = -(1 << n), (1 << n) - 1
+    return lo if x < lo else hi if x > hi else x
 
 
-def ipm(plan: IPMPlan, e: np.ndarray, ed: np.ndarray):
+def im_sample(vd, r_prev, vmin, vmax):
+    """One IM step: ``(V, R)`` with ``V = VD + R_prev`` and ``R = sat(V, vmin, vmax)``."""
+    v = vd + r_prev
+    return v, (vmin if v < vmin else vmax if v > vmax else v)
+
+
+def ipm(plan: IPMPlan, e, ed):
     """IPM outputs ``(X0, X1)`` from the error ``E`` and its difference ``ED`` (raw integers)."""
     if not isinstance(plan, IPMPlan):
         raise TypeError(f"plan must be an IPMPlan, not {plan!r}")
-    return _gain_sat(plan.kp_q, ed, plan.n), _gain_sat(plan.ki_q, e, plan.n)
+    kp, ki, n = plan.kp_q, plan.ki_q, plan.n
+    x0 = [gain_sat(kp, d, n) for d in np.asarray(ed, dtype=np.int64).tolist()]
+    x1 = [gain_sat(ki, d, n) for d in np.asarray(e, dtype=np.int64).tolist()]
+    return np.array(x0, dtype=np.int64), np.array(x1, dtype=np.int64)
 
 
 def im(plan: IMPlan, vd, r_prev: int = 0):
@@ -71,8 +90,7 @@ def im(plan: IMPlan, vd, r_prev: int = 0):
     r = operator.index(r_prev)
     vs, rs = [], []
     for d in np.asarray(vd, dtype=np.int64).tolist():
-        v = d + r
-        r = lo if v < lo else hi if v > hi else v
+        v, r = im_sample(d, r, lo, hi)
         vs.append(v)
         rs.append(r)
     return np.array(vs, dtype=np.int64), np.array(rs, dtype=np.int64)
@@ -197,8 +215,10 @@ def run3(plans, ysp, y, valid=None, *, states=None) -> dict:
 class FuzzyPIStepper:
     """One Fuzzy-PI controller advanced one sample at a time (for closed-loop simulation).
 
-    The same arithmetic as :func:`run`, in Python integers, with the TS-FIM of
-    :class:`golden.tsfim.SampleEvaluator`; the tests check that both agree sample for sample.
+    The arithmetic of :func:`run` (:func:`gain_sat`, :func:`im_sample`) in Python integers,
+    with a per-sample form of the golden TS-FIM; the tests check that both agree sample for
+    sample. Latency: none (a model). Cost per valid sample: a few integer operations and one
+    TS-FIM sample.
 
     Parameters
     ----------
@@ -206,35 +226,44 @@ class FuzzyPIStepper:
         ``golden.plan.make_plan(spec)``.
     state : FuzzyPIState, optional
         Registers to start from (default: after reset). Updated in place.
-    table_rows, memo :
-        Accelerations of the TS-FIM, see :class:`golden.tsfim.SampleEvaluator`; with a large
-        Kp, ``table_rows=(-2**N, 0, 2**N - 1)`` covers nearly every sample of a closed loop.
+    tsfim : callable, optional
+        VD(X0, X1) of ``plan.tsfim``: a :class:`golden.tsfim.SampleEvaluator` (the default,
+        a scalar evaluation per sample) or a :class:`golden.tsfim_memo.MemoTSFIM` (the
+        memoised one, e.g. shared by the joints of a closed loop, where few (X0, X1) recur).
     """
 
     def __init__(self, *, plan: ControllerPlan, state: FuzzyPIState | None = None,
-                 table_rows=(), memo: int = 0):
+                 tsfim=None):
         if not isinstance(plan, ControllerPlan):
             raise TypeError(f"plan must be a ControllerPlan (golden.plan.make_plan), not "
                             f"{plan!r}")
         if state is not None and not isinstance(state, FuzzyPIState):
             raise TypeError(f"state must be a FuzzyPIState, not {state!r}")
+        if tsfim is None:
+            tsfim = SampleEvaluator(plan=plan.tsfim)
+        elif (not isinstance(tsfim, (SampleEvaluator, MemoTSFIM))
+              or tsfim.plan != plan.tsfim):
+            raise ValueError(f"tsfim must be a SampleEvaluator or a MemoTSFIM of this plan's "
+                             f"TS-FIM, not {tsfim!r}")
         self._plan = plan
         self._state = FuzzyPIState() if state is None else state
-        self._tsfim = tsfim.SampleEvaluator(plan=plan.tsfim, table_rows=table_rows,
-                                            memo=memo)
+        self._tsfim = tsfim
         p = plan.ipm
         self._n = p.n
         self._kp, self._ki = p.kp_q, p.ki_q
         self._y_lo, self._y_hi = p.y.min_int, p.y.max_int
-        self._x_lo, self._x_hi = -(1 << p.n), (1 << p.n) - 1
         self._r_lo, self._r_hi = plan.im.vmin_q, plan.im.vmax_q
-        self._half = 1 << (p.n - 1)
         self._last = {"e": self._state.e_prev, "ed": 0, "x0": 0, "x1": 0, "vd": 0,
                       "v": self._state.r_prev, "r": self._state.r_prev}
 
     @property
     def plan(self) -> ControllerPlan:
         return self._plan
+
+    @property
+    def tsfim(self):
+        """The per-sample TS-FIM, VD(X0, X1)."""
+        return self._tsfim
 
     @property
     def state(self) -> FuzzyPIState:
@@ -251,27 +280,21 @@ class FuzzyPIStepper:
         self._state.e_prev = self._state.r_prev = 0
         self._last = {"e": 0, "ed": 0, "x0": 0, "x1": 0, "vd": 0, "v": 0, "r": 0}
 
-    def _gain(self, k, v):
-        p = k * v
-        x = (p + self._half) >> self._n
-        return self._x_lo if x < self._x_lo else self._x_hi if x > self._x_hi else x
-
     def step(self, ysp: int, y: int, valid: bool = True) -> int:
         """Present one sample (raw ``[sM.N]`` integers); returns R (held when not valid)."""
         if not valid:
             return self._state.r_prev
         ysp, y = operator.index(ysp), operator.index(y)
         if not (self._y_lo <= ysp <= self._y_hi and self._y_lo <= y <= self._y_hi):
-            raise ValueError(f"ysp and y must be in [{self._y_lo}, {self._y_hi}] "
-                             f"(raw {self._plan.ipm.y}), not {ysp}, {y}")
+            raise ValueError(f"ysp and y must be raw {self._plan.ipm.y} in [{self._y_lo}, "
+                             f"{self._y_hi}], not {ysp}, {y}")
         st = self._state
         e = ysp - y
         ed = e - st.e_prev
-        x0 = self._gain(self._kp, ed)
-        x1 = self._gain(self._ki, e)
+        x0 = gain_sat(self._kp, ed, self._n)
+        x1 = gain_sat(self._ki, e, self._n)
         vd = self._tsfim(x0, x1)
-        v = vd + st.r_prev
-        r = self._r_lo if v < self._r_lo else self._r_hi if v > self._r_hi else v
+        v, r = im_sample(vd, st.r_prev, self._r_lo, self._r_hi)
         st.e_prev, st.r_prev = e, r
         self._last = {"e": e, "ed": ed, "x0": x0, "x1": x1, "vd": vd, "v": v, "r": r}
         return r

@@ -131,7 +131,7 @@ def mse_table(*, ns=TABLE_N, ts=TABLE_T, spec_file=None, paper=None) -> list:
 def _environment() -> str:
     import matplotlib
 
-    from .bench import machine
+    from .machine import machine
 
     return f"{machine()}, matplotlib {matplotlib.__version__}"
 

@@ -109,13 +109,15 @@ def _fmt(v, digits=5, signed=True):
 
 
 def _environment() -> str:
-    from .bench import machine
+    from .machine import machine
 
     try:
         load = "load average %.2f %.2f %.2f" % os.getloadavg()
     except OSError:
         load = "load average unknown"
-    return f"{machine()}; {load} when the report was written"
+    import numba
+
+    return f"{machine()}, numba {numba.__version__}; {load} when the report was written"
 
 
 def _md_text(results: dict, t_bits: int, plots: bool) -> str:
@@ -220,7 +222,8 @@ def _md_text(results: dict, t_bits: int, plots: bool) -> str:
 def _lsb_kick_text(labels) -> list:
     """Why the coarse resolutions chatter: the TS-FIM output for one sensor LSB of ED."""
     from . import tsfim
-    from .closed_loop import joint_plans
+    from .fuzzypi import gain_sat
+    from .scenario import joint_plans
 
     fixed = [l for l in labels if l != "float64"]
     if not fixed:
@@ -229,7 +232,7 @@ def _lsb_kick_text(labels) -> list:
     for label in fixed:
         plan = joint_plans(n=int(label))[0]
         n = plan.n
-        x0 = min((plan.ipm.kp_q + (1 << (n - 1))) >> n, (1 << n) - 1)
+        x0 = gain_sat(plan.ipm.kp_q, 1, n)         # X0 of ED = 1 LSB
         vd = int(tsfim.evaluate(plan.tsfim, np.array([x0]), np.array([0]))[0])
         parts.append(f"N = {n}: X0 = {x0 * 2.0 ** -n:.4g}, VD = {vd * 2.0 ** -n:.4g} N·m")
     return ["## Why the torque chatters at coarse N", "",
@@ -374,8 +377,8 @@ def main_robot(args) -> int:
         Exit status: 0, or 1 when ``--report`` was asked for and a full run misses its limit.
         Bad parameters raise ``golden.cli.CLIError`` (printed as one ``error:`` line, status 2).
     """
-    from .cli import CLIError
     from .closed_loop import simulate
+    from .errors import CLIError
 
     if args.json and args.report:
         raise CLIError("--json and --report do not go together (the report goes to files)")

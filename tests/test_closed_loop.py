@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 
 from golden import fuzzypi, tsfim
-from golden.closed_loop import (ClosedLoop, FloatLoop, GoldenLoop, MemoTSFIM, degrees_to_raw,
-                                joint_plans, segment_metrics, simulate)
+from golden.closed_loop import ClosedLoop, FloatLoop, GoldenLoop, degrees_to_raw, simulate
+from golden.metrics import segment_metrics
+from golden.scenario import joint_plans
+from golden.tsfim_memo import MemoTSFIM
 from golden.plant import OmniArm, sensor_degrees
 from golden.quantise import to_fixed
 from golden.setpoints import SETPOINTS_DEG, TORQUE_LIMITS_NM
@@ -207,6 +209,28 @@ def test_float_and_fixed_loops_agree_at_high_n(early):
     assert np.abs(fl.theta_deg[:, 0] - traj.theta_deg[:, 1]).max() < 0.01
     assert np.abs(fl.theta_deg[:, 0] - traj.theta_deg[:, 0]).max() < 0.1
     assert fl.r_raw is None and fl.labels == ("float64",)
+
+
+def test_float_loop_controller_is_the_float_fuzzy_pi():
+    # the compiled float64 controller against golden.reference.FloatFuzzyPI on the angles the
+    # loop recorded (it sums the rule terms in another order: equal to rounding)
+    from golden.reference import FloatFuzzyPI
+
+    loop = FloatLoop()
+    samples = 10_000                        # 0.1 s: every joint leaves its torque limit
+    traj = loop.run(samples)
+    ref = FloatFuzzyPI(spec=loop.specs)
+    sp = np.array(SETPOINTS_DEG).T[np.arange(samples) // 200_000]
+    out = ref.run(sp, traj.theta_deg[:, 0, :])
+    assert np.allclose(traj.torque_nm[:, 0, :], out["r"], rtol=1e-12, atol=1e-15)
+    # the stretch sees torques inside the limits and unsaturated x0 on every joint
+    inside = np.abs(out["r"]) < np.array(TORQUE_LIMITS_NM)[:, 1]
+    assert inside.any(axis=0).all() and (np.abs(out["x0"]) < 1).any(axis=0).all()
+    assert np.allclose(loop.registers, np.stack([out["e"][-1], out["r"][-1]], axis=1),
+                       rtol=1e-12, atol=1e-15)
+    more = loop.run(10)                     # the run goes on from the same state
+    out = ref.run(np.tile(sp[-1], (10, 1)), more.theta_deg[:, 0, :])
+    assert np.allclose(more.torque_nm[:, 0, :], out["r"], rtol=1e-12, atol=1e-15)
 
 
 def test_segment_metrics_by_hand():

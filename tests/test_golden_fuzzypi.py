@@ -171,6 +171,7 @@ def test_run_validation():
 def test_stepper_agrees_with_run(seed):
     from golden import random_spec
     from golden.fuzzypi import FuzzyPIStepper
+    from golden.tsfim_memo import MemoTSFIM
 
     spec = random_spec(seed, n=[12, 8, 16, 10, 20, 6][seed]) if seed else paper_controller(n=12, t=10)
     spec = spec.replace(kp=[2000.0, 3.0, 0.7][seed % 3], ki=[0.1, 1.5, 0.02][seed % 3])
@@ -185,11 +186,10 @@ def test_stepper_agrees_with_run(seed):
                 plan.ipm.y.min_int, plan.ipm.y.max_int)
     valid = rng.random(s) < 0.8
     ref = run(plan, ysp, y, valid)
-    top = 2**n - 1
-    variants = [{}]
-    if n <= 14:                                        # tabulating 2^(N+1) values per row
-        variants.append({"table_rows": (-top - 1, 0, top), "memo": 64})
-    for kw in variants:
+    # the scalar TS-FIM, and with Kp = 2000 (X0 mostly saturated, few distinct rows, as in the
+    # loop of SPEC §6) the memoised one, blocks of 16 samples
+    shared = MemoTSFIM(plan=plan.tsfim, block=16)
+    for kw in ({}, {"tsfim": shared}) if seed % 3 == 0 else ({},):
         st = FuzzyPIStepper(plan=plan, **kw)
         rs = []
         for a, b, v in zip(ysp.tolist(), y.tolist(), valid.tolist()):
@@ -199,6 +199,10 @@ def test_stepper_agrees_with_run(seed):
                 assert st.signals == {k: int(ref[k][i]) for k in RUN_KEYS if k != "valid"}
         assert rs == ref["r"].tolist()
     assert len(set(ref["vd"].tolist())) > 5           # the TS-FIM was exercised
+    if seed % 3 == 0:
+        blocks = {(a, (b + 2**n) // 16) for a, b in zip(ref["x0"][valid].tolist(),
+                                                        ref["x1"][valid].tolist())}
+        assert shared.blocks == len(blocks) and shared.evaluated == 16 * len(blocks)
     st.reset()
     assert (st.state.e_prev, st.state.r_prev) == (0, 0)
 

@@ -1,0 +1,139 @@
+"""The compiled inner loops of the closed loops of :mod:`golden.closed_loop` (numba).
+
+One loop over the samples of one arm, for the fixed-point controllers (:func:`run_fixed`) and
+for the float64 one (:func:`run_float`). They call the controller arithmetic written once in
+:mod:`golden.fuzzypi` (:func:`~golden.fuzzypi.gain_sat`, :func:`~golden.fuzzypi.im_sample`,
+compiled here from the same Python functions), the plant step :func:`golden.plant.step_arm` and
+the TS-FIM memo :func:`golden.tsfim_memo.lookup`. numba without fastmath: the float64 operations
+are done as written, in the order written.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .fuzzypi import gain_sat, im_sample
+from .plant import step_arm
+from .tsfim_memo import MISS, lookup
+
+__all__ = ["DONE", "MISSED", "DIVERGED", "to_raw", "run_fixed", "run_float", "mf_rows"]
+
+#: Degrees per radian, as in :func:`golden.plant.sensor_degrees`.
+_DEG_PER_RAD = 180.0 / math.pi
+
+#: What :func:`run_fixed` returns: every sample done, a TS-FIM block missing, the plant diverged.
+DONE, MISSED, DIVERGED = 0, 1, 2
+
+
+@njit
+def to_raw(deg, lo, hi, scale):
+    """θ in degrees to raw [sM.N]: ``sat(rhu(deg·scale))`` for a number that is not NaN."""
+    s = deg * scale
+    if s >= hi + 1.0:
+        return hi
+    if s < lo - 1.0:
+        return lo
+    low = math.floor(s)
+    k = low + (s - low >= 0.5)
+    return lo if k < lo else hi if k > hi else k
+
+
+_gain_sat = njit(gain_sat)
+_im_sample = njit(im_sample)
+
+
+@njit
+def run_fixed(n0, samples, per, ysp, ylo, yhi, scale, kp, ki, nbits, vmin, vmax, lsb,
+              keys, slots, pool, offset, stride, shift, regs, k, x, degs, raws):
+    """Advance one arm of the fixed-point loop by up to ``samples`` samples from sample n0.
+
+    ``regs[j] = (E_prev, R_prev)`` of joint j and the plant state ``x`` are updated in place;
+    sample n0 + i is recorded in ``degs[i]`` (θ in degrees) and ``raws[i]`` (raw r) when those
+    have rows. Returns ``(done, status, x0, x1)``: the samples done, and for ``MISSED`` the
+    (X0, X1) whose memo block must be filled before sample n0 + done is computed again.
+    """
+    record = degs.shape[0] > 0
+    e = np.empty(3, dtype=np.int64)
+    vd = np.empty(3, dtype=np.int64)
+    r = np.empty(3, dtype=np.int64)
+    for i in range(samples):
+        seg = (n0 + i) // per
+        # y = sat(rhu(θ·180/π·2^N)); E = YSP - Y; X0, X1 from the IPM; VD from the memo
+        for j in range(3):
+            deg = x[j] * _DEG_PER_RAD
+            if deg != deg:
+                return i, DIVERGED, 0, 0
+            e[j] = ysp[seg, j] - to_raw(deg, ylo, yhi, scale)
+            x0 = _gain_sat(kp, e[j] - regs[j, 0], nbits)
+            x1 = _gain_sat(ki, e[j], nbits)
+            vd[j] = lookup(keys, slots, pool, offset, stride, shift, x0, x1)
+            if vd[j] == MISS:
+                return i, MISSED, x0, x1
+        # R = sat(VD + R_prev, vmin, vmax); the registers advance
+        for j in range(3):
+            r[j] = _im_sample(vd[j], regs[j, 1], vmin[j], vmax[j])[1]
+            regs[j, 0] = e[j]
+            regs[j, 1] = r[j]
+            if record:
+                degs[i, j] = x[j] * _DEG_PER_RAD
+                raws[i, j] = r[j]
+        # θ(n+1): the plant step with r(n)·2^-N N·m held over it
+        step_arm(k, x, r[0] * lsb, r[1] * lsb, r[2] * lsb)
+    return samples, DONE, 0, 0
+
+
+@njit
+def _degree(mf, x):
+    # mf = (a, m, b, rise, fall): rise (a, m) below the split m, fall (m, b) from m
+    if x < mf[1]:
+        return min(max((x - mf[0]) / (mf[1] - mf[0]), 0.0), 1.0) if mf[3] > 0.0 else 1.0
+    return min(max((mf[2] - x) / (mf[2] - mf[1]), 0.0), 1.0) if mf[4] > 0.0 else 1.0
+
+
+@njit
+def run_float(n0, samples, per, sp, kp, ki, vmin, vmax, mfs0, mfs1, a, b, c, regs, k, x,
+              degs, torques):
+    """Advance the float64 loop by ``samples`` samples from sample n0 (see :func:`run_fixed`).
+
+    Per joint j, SPEC §2 in float64: e = sp - y, ed = e - e_prev, x0 = clip(Kp ed, -1, 1),
+    x1 = clip(Ki e, -1, 1), vd = Σ o z / Σ o over the rules (0 where Σ o = 0),
+    r = clip(vd + r_prev, vmin, vmax); ``regs[j] = (e_prev, r_prev)``.
+    """
+    mu1 = np.empty(mfs1.shape[0])
+    r = np.empty(3)
+    for i in range(samples):
+        seg = (n0 + i) // per
+        for j in range(3):
+            y = x[j] * _DEG_PER_RAD
+            e = sp[seg, j] - y
+            x0 = min(max(kp[j] * (e - regs[j, 0]), -1.0), 1.0)
+            x1 = min(max(ki[j] * e, -1.0), 1.0)
+            for q in range(mfs1.shape[0]):
+                mu1[q] = _degree(mfs1[q], x1)
+            num = den = 0.0
+            for p in range(mfs0.shape[0]):
+                m0 = _degree(mfs0[p], x0)
+                for q in range(mfs1.shape[0]):
+                    o = min(m0, mu1[q])
+                    if o > 0.0:
+                        num += o * (a[p, q] * x0 + b[p, q] * x1 + c[p, q])
+                        den += o
+            vd = num / den if den > 0.0 else 0.0
+            r[j] = min(max(vd + regs[j, 1], vmin[j]), vmax[j])
+            regs[j, 0] = e
+            regs[j, 1] = r[j]
+            degs[i, j] = y
+            torques[i, j] = r[j]
+        step_arm(k, x, r[0], r[1], r[2])
+    return samples
+
+
+def mf_rows(mfs) -> np.ndarray:
+    """``(a, m, b, rise, fall)`` of each MF for :func:`_degree` (a trapezoid lacks one side)."""
+    rows = {"rt": lambda p: (p[0] - 1.0, p[0], p[1], 0.0, 1.0),
+            "lt": lambda p: (p[0], p[1], p[1] + 1.0, 1.0, 0.0),
+            "tri": lambda p: (p[0], p[1], p[2], 1.0, 1.0)}
+    return np.array([rows[mf.kind](mf.points) for mf in mfs], dtype=np.float64)

@@ -1,0 +1,48 @@
+"""The closed-loop scenario of SPEC §6 (paper §6.2): the controllers' gains and their plans.
+
+One Fuzzy-PI controller per joint, the paper's controller of SPEC §3 with Kp = 2000, Ki = 0.1,
+ymax = 180 and the per-joint torque limits of :data:`golden.setpoints.TORQUE_LIMITS_NM`; the set
+points and the 2-s segments are in :mod:`golden.setpoints`, the arm in :mod:`golden.plant`.
+"""
+
+from __future__ import annotations
+
+from .plan import make_plan
+from .setpoints import TORQUE_LIMITS_NM
+from .spec import paper_controller
+
+__all__ = ["KP", "KI", "T_BITS", "RMS_WINDOW_SECONDS", "joint_specs", "joint_plans"]
+
+#: Proportional gain of every joint (SPEC §6).
+KP = 2000.0
+#: Integral gain of every joint (SPEC §6).
+KI = 0.1
+#: Fractional bits T of the MF constants (the paper's Fuzzy-PI configurations; the paper's
+#: controller is exact from T = 2, so T does not change the loop).
+T_BITS = 10
+#: Length of the window at the end of each segment over which the RMS error is taken (s).
+RMS_WINDOW_SECONDS = 0.5
+
+
+def joint_specs(*, n: int, t: int = T_BITS) -> tuple:
+    """The three controllers of SPEC §6 at resolution (n, t): the paper's controller with
+    Kp = 2000, Ki = 0.1, ymax = 180 and the torque limits of joint 1, 2, 3.
+
+    Parameters
+    ----------
+    n : int
+        Fractional bits N, 4..20.
+    t : int
+        Fractional bits T of the MF constants, 2..12.
+
+    Returns
+    -------
+    tuple of 3 ControllerSpec
+    """
+    return tuple(paper_controller(n=n, t=t, kp=KP, ki=KI, ymax=180.0, vmin=lo, vmax=hi)
+                 for lo, hi in TORQUE_LIMITS_NM)
+
+
+def joint_plans(*, n: int, t: int = T_BITS) -> tuple:
+    """``make_plan`` of each spec of :func:`joint_specs` (tuple of 3 ControllerPlan)."""
+    return tuple(make_plan(s) for s in joint_specs(n=n, t=t))
