@@ -67,17 +67,19 @@ __all__ = [
 #: Degrees per radian, as in :func:`golden.plant.sensor_degrees`.
 _DEG_PER_RAD = 180.0 / math.pi
 
-def _resolutions(resolutions):
+
+def _resolutions(resolutions, *, empty: bool = False) -> tuple:
+    """The N of each arm: one int or a sequence of ints 4..20, none repeated."""
     if isinstance(resolutions, (int, np.integer)) and not isinstance(resolutions, bool):
         resolutions = (resolutions,)
-    try:
-        res = tuple(resolutions)
-    except TypeError:
-        raise TypeError(f"resolutions must be a sequence of integers N, not "
-                        f"{resolutions!r}") from None
-    if not res:
+    if not isinstance(resolutions, (tuple, list, range)):
+        raise TypeError(f"resolutions must be a sequence of integers N, not {resolutions!r}")
+    res = tuple(check_int("N", n, 4, 20) for n in resolutions)
+    if not (res or empty):
         raise ValueError("resolutions must hold at least one N")
-    return tuple(check_int("N", n, 4, 20) for n in res)
+    if len(set(res)) != len(res):
+        raise ValueError(f"resolutions must not repeat, not {list(res)}")
+    return res
 
 
 def degrees_to_raw(deg: float, *, lo: int, hi: int, scale: float) -> int:
@@ -493,9 +495,10 @@ class FloatLoop:
 
     No quantisation: y(n) = θ(n)·180/π, the exact set points, r(n) in N·m applied over the step
     n -> n+1; the gains and limits are float64. The controller is the arithmetic of
-    :class:`golden.reference.FloatFuzzyPI` per sample, compiled (:func:`golden.loop_kernels.run_float`; the tests
-    compare the two). Latency: none. Cost per sample: per joint the memberships of both
-    inputs and the active rules, and one plant step.
+    :class:`golden.reference.FloatFuzzyPI` per sample, compiled
+    (:func:`golden.loop_kernels.run_float`: the same operations in the same order, so the same
+    bits; the tests compare the two). Latency: none. Cost per sample: per joint the
+    memberships of both inputs and every rule, and one plant step.
 
     Parameters
     ----------
@@ -613,13 +616,7 @@ def simulate(*, resolutions=(12, 14, 16), float64: bool = False, duration: float
     """
     if not isinstance(float64, bool):
         raise TypeError(f"float64 must be a bool, not {float64!r}")
-    if isinstance(resolutions, (int, np.integer)) and not isinstance(resolutions, bool):
-        resolutions = (resolutions,)
-    res = tuple(resolutions)
-    if res:
-        res = _resolutions(res)
-    if len(set(res)) != len(res):
-        raise ValueError(f"resolutions must not repeat, not {list(res)}")
+    res = _resolutions(resolutions, empty=True)
     if not res and not float64:
         raise ValueError("nothing to run: give resolutions, float64=True or both")
     samples = _samples_for(duration, ts)

@@ -19,7 +19,8 @@ from .fuzzypi import gain_sat, im_sample
 from .plant import step_arm
 from .tsfim_memo import MISS, lookup
 
-__all__ = ["DONE", "MISSED", "DIVERGED", "to_raw", "run_fixed", "run_float", "mf_rows"]
+__all__ = ["DONE", "MISSED", "DIVERGED", "to_raw", "run_fixed", "pairwise_sum", "run_float",
+           "mf_rows"]
 
 #: Degrees per radian, as in :func:`golden.plant.sensor_degrees`.
 _DEG_PER_RAD = 180.0 / math.pi
@@ -94,15 +95,55 @@ def _degree(mf, x):
 
 
 @njit
+def pairwise_sum(a, lo, n):
+    """``a[lo:lo + n]`` summed in numpy's order (``np.add.reduce`` of float64: eight partial
+    sums for up to 128 terms, halves beyond), so that the float64 loop adds its rule terms
+    as :class:`golden.reference.FloatFuzzyPI` does, to the bit."""
+    if n < 8:
+        res = 0.0
+        for i in range(lo, lo + n):
+            res += a[i]
+        return res
+    if n <= 128:
+        r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+        r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+        i = lo + 8
+        end = lo + n - n % 8
+        while i < end:
+            r0 += a[i]
+            r1 += a[i + 1]
+            r2 += a[i + 2]
+            r3 += a[i + 3]
+            r4 += a[i + 4]
+            r5 += a[i + 5]
+            r6 += a[i + 6]
+            r7 += a[i + 7]
+            i += 8
+        res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+        while i < lo + n:
+            res += a[i]
+            i += 1
+        return res
+    half = n // 2
+    half -= half % 8
+    return pairwise_sum(a, lo, half) + pairwise_sum(a, lo + half, n - half)
+
+
+@njit
 def run_float(n0, samples, per, sp, kp, ki, vmin, vmax, mfs0, mfs1, a, b, c, regs, k, x,
               degs, torques):
     """Advance the float64 loop by ``samples`` samples from sample n0 (see :func:`run_fixed`).
 
-    Per joint j, SPEC §2 in float64: e = sp - y, ed = e - e_prev, x0 = clip(Kp ed, -1, 1),
-    x1 = clip(Ki e, -1, 1), vd = Σ o z / Σ o over the rules (0 where Σ o = 0),
-    r = clip(vd + r_prev, vmin, vmax); ``regs[j] = (e_prev, r_prev)``.
+    Per joint j, SPEC §2 in float64 with the operations of
+    :class:`golden.reference.FloatFuzzyPI`: e = sp - y, ed = e - e_prev,
+    x0 = clip(Kp ed, -1, 1), x1 = clip(Ki e, -1, 1), vd = Σ o z / Σ o over every rule (0 where
+    Σ o = 0, the sums by :func:`pairwise_sum`), r = clip(vd + r_prev, vmin, vmax);
+    ``regs[j] = (e_prev, r_prev)``.
     """
-    mu1 = np.empty(mfs1.shape[0])
+    f0, f1 = mfs0.shape[0], mfs1.shape[0]
+    mu1 = np.empty(f1)
+    oz = np.empty(f0 * f1)
+    o = np.empty(f0 * f1)
     r = np.empty(3)
     for i in range(samples):
         seg = (n0 + i) // per
@@ -111,17 +152,16 @@ def run_float(n0, samples, per, sp, kp, ki, vmin, vmax, mfs0, mfs1, a, b, c, reg
             e = sp[seg, j] - y
             x0 = min(max(kp[j] * (e - regs[j, 0]), -1.0), 1.0)
             x1 = min(max(ki[j] * e, -1.0), 1.0)
-            for q in range(mfs1.shape[0]):
+            for q in range(f1):
                 mu1[q] = _degree(mfs1[q], x1)
-            num = den = 0.0
-            for p in range(mfs0.shape[0]):
+            for p in range(f0):
                 m0 = _degree(mfs0[p], x0)
-                for q in range(mfs1.shape[0]):
-                    o = min(m0, mu1[q])
-                    if o > 0.0:
-                        num += o * (a[p, q] * x0 + b[p, q] * x1 + c[p, q])
-                        den += o
-            vd = num / den if den > 0.0 else 0.0
+                for q in range(f1):
+                    g = p * f1 + q
+                    o[g] = min(m0, mu1[q])
+                    oz[g] = o[g] * (a[p, q] * x0 + b[p, q] * x1 + c[p, q])
+            den = pairwise_sum(o, 0, f0 * f1)
+            vd = pairwise_sum(oz, 0, f0 * f1) / den if den > 0.0 else 0.0
             r[j] = min(max(vd + regs[j, 1], vmin[j]), vmax[j])
             regs[j, 0] = e
             regs[j, 1] = r[j]

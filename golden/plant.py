@@ -35,6 +35,10 @@ h = ½l1·sinθ2 − l3·cosθ3; the bodies be and c turn by θ2, a and df by θ
 only), the base by θ1. θ2 > 0 lifts the elbow; θ3 = 0 has the forearm hanging straight down.
 The unit tests rebuild M, g and (through the Christoffel symbols) C from this mechanism.
 
+The reference functions take angles θ and velocities θ̇ (rad, rad/s) and torques τ (N·m) as
+arrays of shape (..., 3), and ``p``, the :class:`LumpedParameters` (default: the Omni of
+SPEC §6); they return arrays of the leading shape.
+
 Two implementations of the same equations live here: readable reference functions written
 term by term from the SPEC (:func:`mass_matrix`, :func:`coriolis_matrix`, ...), the oracle of
 the tests, and one compiled step of one arm (:func:`arm_acceleration`, :func:`step_arm`),
@@ -46,12 +50,13 @@ trajectory it follows alone.
 from __future__ import annotations
 
 import math
-import operator
 from dataclasses import dataclass, fields, replace
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+
+from .validate import check_int
 
 __all__ = [
     "GRAVITY",
@@ -280,19 +285,7 @@ def _angles(theta, name="theta"):
 
 
 def mass_matrix(theta, p: LumpedParameters | None = None) -> np.ndarray:
-    """Inertia matrix M(θ) of SPEC §6, term by term.
-
-    Parameters
-    ----------
-    theta : array_like, shape (..., 3)
-        Joint angles (rad).
-    p : LumpedParameters, optional
-        Lumped parameters (default: the Omni of SPEC §6).
-
-    Returns
-    -------
-    numpy.ndarray, shape (..., 3, 3)
-    """
+    """Inertia matrix M(θ) of SPEC §6, term by term; shape (..., 3, 3)."""
     p = _lumped(p)
     th = _angles(theta)
     t2, t3 = th[..., 1], th[..., 2]
@@ -306,19 +299,8 @@ def mass_matrix(theta, p: LumpedParameters | None = None) -> np.ndarray:
 
 
 def coriolis_matrix(theta, theta_dot, p: LumpedParameters | None = None) -> np.ndarray:
-    """Coriolis and centrifugal matrix C(θ, θ̇) of SPEC §6, with the corrected sign of C32.
-
-    Parameters
-    ----------
-    theta, theta_dot : array_like, shape (..., 3)
-        Joint angles (rad) and velocities (rad/s).
-    p : LumpedParameters, optional
-        Lumped parameters (default: the Omni of SPEC §6).
-
-    Returns
-    -------
-    numpy.ndarray, shape (..., 3, 3)
-    """
+    """Coriolis and centrifugal matrix C(θ, θ̇) of SPEC §6, with the corrected sign of C32;
+    shape (..., 3, 3)."""
     p = _lumped(p)
     th = _angles(theta)
     w = _angles(theta_dot, "theta_dot")
@@ -338,19 +320,7 @@ def coriolis_matrix(theta, theta_dot, p: LumpedParameters | None = None) -> np.n
 
 
 def gravity_torque(theta, p: LumpedParameters | None = None) -> np.ndarray:
-    """Gravity torque g(θ) = [0, p8·cos θ2, p9·sin θ3] (N·m).
-
-    Parameters
-    ----------
-    theta : array_like, shape (..., 3)
-        Joint angles (rad).
-    p : LumpedParameters, optional
-        Lumped parameters (default: the Omni of SPEC §6).
-
-    Returns
-    -------
-    numpy.ndarray, shape (..., 3)
-    """
+    """Gravity torque g(θ) = [0, p8·cos θ2, p9·sin θ3] (N·m); shape (..., 3)."""
     p = _lumped(p)
     th = _angles(theta)
     g = np.zeros(th.shape)
@@ -360,17 +330,7 @@ def gravity_torque(theta, p: LumpedParameters | None = None) -> np.ndarray:
 
 
 def friction_torque(theta_dot) -> np.ndarray:
-    """Joint friction f_i = 5e-4·θ̇_i + 0.01·tanh(10·θ̇_i) (N·m).
-
-    Parameters
-    ----------
-    theta_dot : array_like, shape (..., 3)
-        Joint velocities (rad/s).
-
-    Returns
-    -------
-    numpy.ndarray, shape (..., 3)
-    """
+    """Joint friction f_i = 5e-4·θ̇_i + 0.01·tanh(10·θ̇_i) (N·m); shape (..., 3)."""
     w = _angles(theta_dot, "theta_dot")
     return (_FRICTION_VISCOUS * w
             + _FRICTION_COULOMB * np.tanh(_FRICTION_SHARPNESS * w))
@@ -378,21 +338,9 @@ def friction_torque(theta_dot) -> np.ndarray:
 
 def forward_dynamics(theta, theta_dot, tau, p: LumpedParameters | None = None, *,
                      friction: bool = True) -> np.ndarray:
-    """Joint accelerations θ̈ = M⁻¹ (τ − C θ̇ − g − f), by a general linear solve.
+    """Joint accelerations θ̈ = M⁻¹ (τ − C θ̇ − g − f), by a general linear solve; shape (..., 3).
 
-    Parameters
-    ----------
-    theta, theta_dot, tau : array_like, shape (..., 3)
-        Joint angles (rad), velocities (rad/s) and torques (N·m).
-    p : LumpedParameters, optional
-        Lumped parameters (default: the Omni of SPEC §6).
-    friction : bool
-        Include the joint friction.
-
-    Returns
-    -------
-    numpy.ndarray, shape (..., 3)
-    """
+    ``friction=False`` leaves the joint friction out."""
     th = _angles(theta)
     w = _angles(theta_dot, "theta_dot")
     tau = _angles(tau, "tau")
@@ -403,38 +351,15 @@ def forward_dynamics(theta, theta_dot, tau, p: LumpedParameters | None = None, *
 
 
 def potential_energy(theta, p: LumpedParameters | None = None) -> np.ndarray:
-    """Gravitational potential energy V(θ) = p8·sin θ2 − p9·cos θ3 (J), so that g = ∇V.
-
-    Parameters
-    ----------
-    theta : array_like, shape (..., 3)
-        Joint angles (rad).
-    p : LumpedParameters, optional
-        Lumped parameters (default: the Omni of SPEC §6).
-
-    Returns
-    -------
-    numpy.ndarray, shape (...)
-    """
+    """Gravitational potential energy V(θ) = p8·sin θ2 − p9·cos θ3 (J), so that g = ∇V;
+    shape (...)."""
     p = _lumped(p)
     th = _angles(theta)
     return p.p8 * np.sin(th[..., 1]) - p.p9 * np.cos(th[..., 2])
 
 
 def kinetic_energy(theta, theta_dot, p: LumpedParameters | None = None) -> np.ndarray:
-    """Kinetic energy ½ θ̇ᵀ M(θ) θ̇ (J).
-
-    Parameters
-    ----------
-    theta, theta_dot : array_like, shape (..., 3)
-        Joint angles (rad) and velocities (rad/s).
-    p : LumpedParameters, optional
-        Lumped parameters (default: the Omni of SPEC §6).
-
-    Returns
-    -------
-    numpy.ndarray, shape (...)
-    """
+    """Kinetic energy ½ θ̇ᵀ M(θ) θ̇ (J); shape (...)."""
     w = _angles(theta_dot, "theta_dot")
     return 0.5 * np.einsum("...i,...ij,...j->...", w, mass_matrix(theta, p), w)
 
@@ -582,14 +507,7 @@ class OmniArm:
     def __init__(self, *, batch: int = 1, ts: float = SAMPLE_PERIOD,
                  params: ArmParameters = OMNI, gravity: float = GRAVITY,
                  friction: bool = True, theta=None, theta_dot=None):
-        if isinstance(batch, bool):
-            raise TypeError(f"batch must be an int, not {batch!r}")
-        try:
-            batch = operator.index(batch)
-        except TypeError:
-            raise TypeError(f"batch must be an int, not {batch!r}") from None
-        if batch < 1:
-            raise ValueError(f"batch must be >= 1, not {batch}")
+        batch = check_int("batch", batch, 1)
         if isinstance(ts, bool) or not isinstance(ts, (int, float)):
             raise TypeError(f"ts must be a real number, not {ts!r}")
         if not (math.isfinite(ts) and ts > 0):
@@ -699,34 +617,15 @@ class OmniArm:
         return tau
 
     def acceleration(self, tau) -> np.ndarray:
-        """Joint accelerations θ̈ (rad/s²) for torque ``tau`` in the present state.
-
-        Parameters
-        ----------
-        tau : array_like, shape (batch, 3)
-            Joint torques (N·m), one row per arm.
-
-        Returns
-        -------
-        numpy.ndarray, shape (batch, 3)
-        """
+        """Joint accelerations θ̈ (rad/s², shape (batch, 3)) in the present state for the joint
+        torques ``tau`` (N·m, shape (batch, 3), one row per arm)."""
         out = np.empty(self._shape)
         _advance(self._k, self._x, self._torque(tau), out, False)
         return out
 
     def step(self, tau) -> np.ndarray:
-        """Advance every arm by one step ``ts`` with torque ``tau`` held over the step.
-
-        Parameters
-        ----------
-        tau : array_like, shape (batch, 3)
-            Joint torques (N·m), one row per arm.
-
-        Returns
-        -------
-        numpy.ndarray, shape (batch, 3)
-            The new joint angles (rad), a new array.
-        """
+        """Advance every arm by one step ``ts`` with the torques ``tau`` (N·m, shape (batch, 3))
+        held over the step; returns the new joint angles (rad, shape (batch, 3), a new array)."""
         theta = np.empty(self._shape)
         _advance(self._k, self._x, self._torque(tau), theta, True)
         self._steps += 1

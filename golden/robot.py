@@ -3,7 +3,7 @@
 - ``robot --n 12 14 16 [--duration 10] [--float] --json``: one JSON object keyed by resolution
   (``"12"``, ``"14"``, ``"16"``, and ``"float64"`` with ``--float``), each holding
   ``final_error_deg``, ``rms_error_deg`` and ``overshoot_deg`` (3 × 5 lists, joint × segment,
-  see :func:`golden.closed_loop.segment_metrics`), the wall and CPU time of the loop that ran it
+  see :func:`golden.metrics.segment_metrics`), the wall and CPU time of the loop that ran it
   and the number of samples.
 - ``robot --report [--float] [--out-dir DIR]``: writes ``DIR/robot.md`` with those tables and
   the plots ``robot_theta1.png``, ``robot_theta2.png``, ``robot_theta3.png`` (the angles
@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["ACCEPTANCE_DEG", "SPEC_EXPECTED_DEG", "PLOT_FILES", "add_robot_parser",
-           "main_robot", "acceptance", "write_report", "plot_trajectories"]
+           "main_robot", "acceptance", "process_times", "write_report", "plot_trajectories"]
 
 #: Acceptance limit on |final error| at the end of every segment, every joint (degrees).
 ACCEPTANCE_DEG = {"float64": 0.01, "12": 0.3, "14": 0.01, "16": 0.01}
@@ -120,7 +120,30 @@ def _environment() -> str:
     return f"{machine()}, numba {numba.__version__}; {load} when the report was written"
 
 
-def _md_text(results: dict, t_bits: int, plots: bool) -> str:
+def process_times() -> dict:
+    """Wall time since this process started (None where /proc does not tell) and its CPU time
+    (user + system, this process only), in seconds."""
+    cpu = sum(os.times()[:2])
+    try:
+        with open("/proc/self/stat") as fh:
+            start = int(fh.read().rpartition(")")[2].split()[19]) / os.sysconf("SC_CLK_TCK")
+        with open("/proc/uptime") as fh:
+            wall = float(fh.read().split()[0]) - start
+    except (OSError, ValueError, IndexError):
+        wall = None
+    return {"wall_s": wall, "cpu_s": cpu}
+
+
+def _command_row(command) -> list:
+    """The wall-time table's row of the whole command (none without ``command``)."""
+    if command is None:
+        return []
+    wall = "—" if command["wall_s"] is None else f"{command['wall_s']:.1f}"
+    return [f"| the whole command up to here: start of Python, imports, numba compilation, "
+            f"both loops, metrics | — | {wall} | {command['cpu_s']:.1f} | — |"]
+
+
+def _md_text(results: dict, t_bits: int, plots: bool, command: dict | None = None) -> str:
     from .setpoints import SETPOINTS_DEG, TORQUE_LIMITS_NM
 
     labels = _order(results)
@@ -141,9 +164,9 @@ def _md_text(results: dict, t_bits: int, plots: bool) -> str:
         "set point rounded the same way; r(n) = FuzzyPI(ysp(n), y(n)) is applied as the "
         "joint torque r(n)·2^-N N·m over the step n → n+1 (sample-level model of "
         "`docs/numerics.md`, no pipeline delay; the RTL in the loop drives one sample per "
-        "plant step and applies its r(n) the same way). The float64 controller "
-        "(`golden.reference.FloatFuzzyPI`) sees θ(n)·180/π and the exact set points, "
-        "unquantised.",
+        "plant step and applies its r(n) the same way). The float64 controller (the "
+        "arithmetic of `golden.reference.FloatFuzzyPI`, per sample) sees θ(n)·180/π and the "
+        "exact set points, unquantised.",
         "",
         "Set points (degrees):",
         "",
@@ -194,14 +217,17 @@ def _md_text(results: dict, t_bits: int, plots: bool) -> str:
         evals = None if None in same else sum(same)
         lines.append(f"| {r['loop']} | {r['samples']} | {r['wall_time_s']:.1f} | "
                      f"{r['cpu_time_s']:.1f} | {'—' if evals is None else evals} |")
+    lines += _command_row(command)
     lines += [
         "",
-        "The fixed-point resolutions share one loop (one plant batch, Python-integer IPM and "
-        "IM, the TS-FIM memoised on (X0, X1) with every table entry computed by "
-        "`golden.tsfim.evaluate`); the last column counts those evaluations. The float64 "
-        "loop runs alone. Acceptance of the speed: N = 12, 14, 16 together in at most 60 s "
-        "wall time. CPU time is this process only; on a busy machine it is the better "
-        "figure.",
+        "Each loop is one plain loop over the samples of one arm, compiled by numba when the "
+        "command starts (no cache: every run is cold, compilation included in the first "
+        "loop's time); the fixed-point resolutions run one arm after the other in one "
+        "`ClosedLoop.run`, with the IPM and IM of `golden.fuzzypi` and the TS-FIM memoised "
+        "on (X0, X1), every table entry computed by `golden.tsfim.evaluate` (the last "
+        "column counts those evaluations). Acceptance of the speed: `python -m golden robot "
+        "--n 12 14 16 --float --duration 10` in at most 30 s wall time, cold. CPU time is "
+        "this process only; on a busy machine it is the better figure.",
         "",
     ]
     lines += _lsb_kick_text(labels)
@@ -345,18 +371,19 @@ def plot_trajectories(trajectories: dict, out_dir, *, ts: float = 1e-5, bin_samp
 
 
 def write_report(out_dir, results: dict, trajectories: dict | None, *, t_bits: int,
-                 ts: float = 1e-5) -> Path:
-    """Write ``robot.md`` (and the plots when ``trajectories`` is given) into ``out_dir``."""
+                 ts: float = 1e-5, command: dict | None = None) -> Path:
+    """Write ``robot.md`` (and the plots when ``trajectories`` is given) into ``out_dir``;
+    ``command``: :func:`process_times` at the end of the loops, for the wall-time table."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if trajectories is not None:
         plot_trajectories(trajectories, out, ts=ts)
     path = out / "robot.md"
-    path.write_text(_md_text(results, t_bits, trajectories is not None))
+    path.write_text(_md_text(results, t_bits, trajectories is not None, command))
     return path
 
 
-def _print_table(results):
+def _print_table(results, command):
     acc = acceptance(results)
     for label in _order(results):
         r = results[label]
@@ -366,6 +393,9 @@ def _print_table(results):
               f"CPU {r['cpu_time_s']:.1f} s")
         for j, row in enumerate(r["final_error_deg"]):
             print(f"    θ{j + 1} final error: " + "  ".join(_fmt(v) for v in row))
+    wall = "unknown" if command["wall_s"] is None else f"{command['wall_s']:.1f} s"
+    print(f"whole command up to the end of the loops (numba compilation included): wall "
+          f"{wall}, CPU {command['cpu_s']:.1f} s")
 
 
 def main_robot(args) -> int:
@@ -387,14 +417,16 @@ def main_robot(args) -> int:
                        duration=args.duration, t=args.t, keep=args.report)
     except (ValueError, TypeError) as exc:
         raise CLIError(str(exc)) from None
+    command = process_times()
     results = run["results"]
     if args.json:
         print(json.dumps(results, sort_keys=True))
         return 0
     if args.report:
-        write_report(args.out_dir, results, run["trajectories"], t_bits=args.t)
+        write_report(args.out_dir, results, run["trajectories"], t_bits=args.t,
+                     command=command)
         print(f"wrote {args.out_dir}/robot.md and " + ", ".join(PLOT_FILES))
-        _print_table(results)
+        _print_table(results, command)
         return 0 if all(a["pass"] is not False for a in acceptance(results).values()) else 1
-    _print_table(results)
+    _print_table(results, command)
     return 0

@@ -14,6 +14,7 @@ import operator
 import numpy as np
 
 from .plant import SAMPLE_PERIOD
+from .validate import check_int
 
 __all__ = [
     "SETPOINTS_DEG",
@@ -99,19 +100,8 @@ def _samples(n, ts):
 
 
 def segment_index(n, *, ts: float = SAMPLE_PERIOD):
-    """Segment (0..4) of sample ``n``.
-
-    Parameters
-    ----------
-    n : int or array_like of int
-        Sample indices, 0 <= n < 5·samples_per_segment(ts).
-    ts : float
-        Sample period (s).
-
-    Returns
-    -------
-    int or numpy.ndarray of int
-    """
+    """Segment (0..4) of sample ``n`` (an int, or an array of sample indices
+    0 <= n < 5·samples_per_segment(ts) at sample period ``ts``): an int or an array of them."""
     array, per = _samples(n, ts)
     index = array // per
     return int(index) if index.ndim == 0 else index
@@ -149,13 +139,6 @@ def segment_range(segment: int, *, ts: float = SAMPLE_PERIOD) -> range:
     -------
     range
     """
-    if isinstance(segment, bool):
-        raise TypeError(f"segment must be an int, not {segment!r}")
-    try:
-        segment = operator.index(segment)
-    except TypeError:
-        raise TypeError(f"segment must be an int, not {segment!r}") from None
-    if not 0 <= segment < SEGMENTS:
-        raise ValueError(f"segment must lie in [0, {SEGMENTS - 1}], not {segment}")
+    segment = check_int("segment", segment, 0, SEGMENTS - 1)
     per = samples_per_segment(ts=ts)
     return range(segment * per, (segment + 1) * per)

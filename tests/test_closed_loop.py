@@ -213,7 +213,7 @@ def test_float_and_fixed_loops_agree_at_high_n(early):
 
 def test_float_loop_controller_is_the_float_fuzzy_pi():
     # the compiled float64 controller against golden.reference.FloatFuzzyPI on the angles the
-    # loop recorded (it sums the rule terms in another order: equal to rounding)
+    # loop recorded: the same operations in the same order, so the same bits
     from golden.reference import FloatFuzzyPI
 
     loop = FloatLoop()
@@ -222,15 +222,26 @@ def test_float_loop_controller_is_the_float_fuzzy_pi():
     ref = FloatFuzzyPI(spec=loop.specs)
     sp = np.array(SETPOINTS_DEG).T[np.arange(samples) // 200_000]
     out = ref.run(sp, traj.theta_deg[:, 0, :])
-    assert np.allclose(traj.torque_nm[:, 0, :], out["r"], rtol=1e-12, atol=1e-15)
+    assert np.array_equal(traj.torque_nm[:, 0, :], out["r"])
     # the stretch sees torques inside the limits and unsaturated x0 on every joint
     inside = np.abs(out["r"]) < np.array(TORQUE_LIMITS_NM)[:, 1]
     assert inside.any(axis=0).all() and (np.abs(out["x0"]) < 1).any(axis=0).all()
-    assert np.allclose(loop.registers, np.stack([out["e"][-1], out["r"][-1]], axis=1),
-                       rtol=1e-12, atol=1e-15)
+    assert loop.registers == tuple(zip(out["e"][-1].tolist(), out["r"][-1].tolist()))
     more = loop.run(10)                     # the run goes on from the same state
     out = ref.run(np.tile(sp[-1], (10, 1)), more.theta_deg[:, 0, :])
-    assert np.allclose(more.torque_nm[:, 0, :], out["r"], rtol=1e-12, atol=1e-15)
+    assert np.array_equal(more.torque_nm[:, 0, :], out["r"])
+
+
+def test_pairwise_sum_is_numpys_order():
+    from golden.loop_kernels import pairwise_sum
+
+    rng = np.random.default_rng(11)
+    for n in list(range(40)) + [49, 63, 64, 65, 127, 128, 129, 200, 256, 300]:
+        a = rng.normal(size=n + 3) * np.exp(rng.normal(size=n + 3) * 8)
+        assert pairwise_sum(a, 3, n) == np.add.reduce(a[3:])
+    # an order that shows: left to right this is 1, in numpy's eight partial sums 0
+    a = np.array([1e16, 1.0, -1e16, 1.0, 0.0, 0.0, 0.0, 0.0])
+    assert sum(a.tolist()) == 1.0 and pairwise_sum(a, 0, 8) == np.add.reduce(a) == 0.0
 
 
 def test_segment_metrics_by_hand():

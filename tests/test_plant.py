@@ -414,9 +414,9 @@ def test_segment_range():
     assert setpoints.segment_range(0) == range(0, 200_000)
     assert setpoints.segment_range(4) == range(800_000, 1_000_000)
     assert setpoints.segment_range(1, ts=1e-4) == range(20_000, 40_000)
-    with pytest.raises(ValueError, match=r"segment must lie in \[0, 4\]"):
+    with pytest.raises(ValueError, match=r"segment must be in \[0, 4\]"):
         setpoints.segment_range(5)
-    with pytest.raises(TypeError, match="segment must be an int"):
+    with pytest.raises(TypeError, match="segment must be an integer"):
         setpoints.segment_range(1.0)
 
 
@@ -448,9 +448,9 @@ def test_setpoint_rejects_ts_that_does_not_divide_a_segment():
 # -- parameter validation ----------------------------------------------------------------------
 
 @pytest.mark.parametrize("kwargs, error, match", [
-    (dict(batch=0), ValueError, "batch must be >= 1"),
-    (dict(batch=1.5), TypeError, "batch must be an int"),
-    (dict(batch=True), TypeError, "batch must be an int"),
+    (dict(batch=0), ValueError, r"batch must be in \[1, inf\]"),
+    (dict(batch=1.5), TypeError, "batch must be an integer >= 1"),
+    (dict(batch=True), TypeError, "batch must be an integer >= 1"),
     (dict(ts=-1e-5), ValueError, "ts must be finite and > 0"),
     (dict(ts="1e-5"), TypeError, "ts must be a real number"),
     (dict(friction=1), TypeError, "friction must be a bool"),

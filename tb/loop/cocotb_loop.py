@@ -37,7 +37,8 @@ import numpy as np
 
 import cocotb
 
-from golden.closed_loop import ClosedLoop, GoldenLoop, segment_metrics
+from golden.closed_loop import ClosedLoop, GoldenLoop
+from golden.metrics import segment_metrics
 from tb.config import BenchConfig
 from tb.loop.rtl_controller import JOINTS, RTLController
 from tb.loop.settings import LoopSettings

@@ -107,7 +107,7 @@ def report_markdown(runs, *, command: str, load: tuple, started: str,
     from tb.loop.settings import LoopSettings
 
     mutant = LoopSettings(mutate=True)
-    from golden.closed_loop import KI, KP
+    from golden.scenario import KI, KP
     from golden.plant import SAMPLE_PERIOD
     from golden.setpoints import TORQUE_LIMITS_NM
 
