@@ -186,9 +186,10 @@ class ClosedLoop:
         self._ts = float(ts)
         self._total = SEGMENTS * self._per
         self._plans = tuple(joint_plans(n=n, t=self._t) for n in self._res)
-        for plans in self._plans:       # the three joints share one TS-FIM (only limits differ)
-            if len({p.tsfim for p in plans}) != 1:
-                raise ValueError("the three joint controllers must share one TS-FIM plan")
+        for plans in self._plans:       # the three joints share IPM and TS-FIM: only limits differ
+            if len({(p.ipm, p.tsfim) for p in plans}) != 1:
+                raise ValueError("the three joint controllers must share one IPM and one "
+                                 "TS-FIM plan")
         self._memo = tuple(MemoTSFIM(plan=p[0].tsfim, block=block) for p in self._plans)
         self._ctrl = tuple(tuple(FuzzyPIStepper(plan=plan, tsfim=memo) for plan in plans)
                            for plans, memo in zip(self._plans, self._memo))
