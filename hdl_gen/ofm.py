@@ -20,15 +20,15 @@ from golden.formats import bits_for_range
 from golden.plan import TSFIMPlan
 
 from .constmul import adder_count, as_signed, const_mul
-from .float32 import F2FP, FDiv, FP2F
 from .pipeline import check_stages, register_cut
+from .quotient import QUOTIENT_CUTS, QuotientPath
 
 __all__ = ["OFM_CUTS", "Consequents", "WeightMultipliers", "AdderTree", "OutputFunction", "OFM",
            "wm_bounds"]
 
 #: Register cut points inside the OFM, in pipeline order: after the WM products (and DM),
 #: after NM, after the two FP2F, after the division.
-OFM_CUTS = ("wm", "sum", "fp2f", "div")
+OFM_CUTS = ("wm", "sum") + QUOTIENT_CUTS
 
 
 def _check_plan(plan):
@@ -337,10 +337,13 @@ class OutputFunction(wiring.Component):
         self.a = [Signal(signed(r.wm.width), name=f"a_{r.g}") for r in plan.rules]
         self.num = Signal(signed(plan.num.width), name="num")
         self.den = Signal(unsigned(plan.den.width), name="den")
-        self.a_f32 = Signal(32, name="a_f32")
-        self.b_f32 = Signal(32, name="b_f32")
-        self.q_f32 = Signal(32, name="q_f32")
-        self.den_zero = Signal(name="den_zero")
+        # the quotient VD = A / B (hdl_gen.quotient), inlined: its probes are the OFM's
+        self._quotient = QuotientPath(plan=plan, stages=tuple(
+            s for s in self._stages if s in QUOTIENT_CUTS))
+        self.a_f32 = self._quotient.a_f32
+        self.b_f32 = self._quotient.b_f32
+        self.q_f32 = self._quotient.q_f32
+        self.den_zero = self._quotient.den_zero
 
     @property
     def plan(self) -> TSFIMPlan:
@@ -400,28 +403,9 @@ class OutputFunction(wiring.Component):
         m.d.comb += self.num.eq(nm.total)
         data = cut("sum", {"valid": data["valid"], "num": self.num, "den": data["den"]})
 
-        # FP2F: ã = fl32(A·2^-(N+zf)), b̃ = fl32(B·2^-N); den_zero = (B = 0)
-        m.submodules.fp2f_a = fp2f_a = FP2F(width=plan.num.width, frac_bits=plan.num.frac_bits)
-        m.submodules.fp2f_b = fp2f_b = FP2F(width=plan.den.width + 1,
-                                            frac_bits=plan.den.frac_bits)
-        m.d.comb += [fp2f_a.value.eq(data["num"]), fp2f_b.value.eq(data["den"]),
-                     self.a_f32.eq(fp2f_a.result), self.b_f32.eq(fp2f_b.result),
-                     self.den_zero.eq(~data["den"].any())]
-        data = cut("fp2f", {"valid": data["valid"], "a_f32": self.a_f32, "b_f32": self.b_f32,
-                            "den_zero": self.den_zero})
-
-        # FDiv: q = fl32(ã / b̃)
-        m.submodules.fdiv = fdiv = FDiv()
-        m.d.comb += [fdiv.a.eq(data["a_f32"]), fdiv.b.eq(data["b_f32"]),
-                     self.q_f32.eq(fdiv.q)]
-        data = cut("div", {"valid": data["valid"], "q_f32": self.q_f32,
-                           "den_zero": data["den_zero"]})
-
-        # F2FP: VD = sat(floor(q·2^N + 1/2), −2^N, 2^N − 1); VD = 0 if B = 0
-        m.submodules.f2fp = f2fp = F2FP(n=plan.n)
-        m.d.comb += [f2fp.f.eq(data["q_f32"]),
-                     self.vd.eq(Mux(data["den_zero"], 0, f2fp.value)),
-                     self.out_valid.eq(data["valid"])]
+        # quotient: VD = A / B in [sV.N] (binary32 path), VD = 0 if B = 0
+        valid, vd = self._quotient.build(m, data["valid"], data["num"], data["den"])
+        m.d.comb += [self.vd.eq(vd), self.out_valid.eq(valid)]
         return m
 
 
