@@ -23,6 +23,7 @@ __all__ = [
     "TORQUE_LIMITS_NM",
     "VMIN_NM",
     "VMAX_NM",
+    "joint_specs",
     "samples_per_segment",
     "total_samples",
     "segment_index",
@@ -48,6 +49,17 @@ TORQUE_LIMITS_NM = ((-0.20, 0.20), (-0.35, 0.35), (-0.20, 0.20))
 VMIN_NM = tuple(lo for lo, _ in TORQUE_LIMITS_NM)
 #: Upper torque limit of each joint (N·m).
 VMAX_NM = tuple(hi for _, hi in TORQUE_LIMITS_NM)
+
+
+def joint_specs(base):
+    """The three joint controllers of the scenario: ``base`` with each joint's torque limits.
+
+    ``base`` is a :class:`golden.spec.ControllerSpec`; joint ``j`` gets ``vmin, vmax =
+    TORQUE_LIMITS_NM[j]``, everything else from ``base``. This is what ``fuzzypi3`` generates
+    from one spec.
+    """
+    return tuple(base.replace(vmin=lo, vmax=hi) for lo, hi in TORQUE_LIMITS_NM)
+
 
 _SETPOINTS = np.array(SETPOINTS_DEG).T          # (segment, joint)
 

@@ -65,24 +65,22 @@ def _design_args(p):
 
 
 def _build(args):
-    from .generate import build
+    from .generate import REGISTRY, build
     from .options import generator_kwargs
 
     kw = generator_kwargs(args)
     design = kw.pop("design")
-    if design != "fp2f":
-        for name, key in (("width", "width"), ("frac", "frac_bits")):
-            if key in kw:
-                raise ValueError(f"--{name} applies to --design fp2f only")
-    if design in ("fp2f", "fdiv", "f2fp"):
-        if design == "fdiv" and ("n" in kw or "t" in kw):
-            raise ValueError("--n/--t do not apply to --design fdiv")
-        if design == "f2fp" and "t" in kw:
-            raise ValueError("--t does not apply to --design f2fp")
-    else:
-        for name, rng in (("n", N_RANGE), ("t", T_RANGE)):
-            if name not in kw and "spec" not in kw:
-                raise ValueError(f"--{name} is required (an integer in [{rng[0]}, {rng[1]}])")
+    entry = REGISTRY[design]
+    flags = {"width": "--width", "frac_bits": "--frac", "n": "--n", "t": "--t",
+             "spec": "--spec", "stages": "--stages", "arch": "--arch"}
+    for key, flag in flags.items():
+        if key in kw and key not in entry.options:
+            raise ValueError(f"{flag} does not apply to --design {design}")
+    if "arch" in entry.options:     # a controller: its resolutions from --n/--t or the spec
+        for key, rng in (("n", N_RANGE), ("t", T_RANGE)):
+            if key not in kw and "spec" not in kw:
+                raise ValueError(f"--{key} is required (an integer in [{rng[0]}, {rng[1]}]) "
+                                 f"or give --spec FILE")
     return build(design, kw.pop("arch", None), **kw)
 
 

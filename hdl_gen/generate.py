@@ -6,20 +6,26 @@ path. Every file starts with a header comment giving the generator version, ever
 the latency and the main formats of the width plan; the meta dictionary
 (:attr:`Generated.meta`, written as ``<name>.json``) holds the same in a machine-readable form.
 
-Designs and top-level module names (``<arch>`` is ``os`` for one-shot, ``p`` for pipeline, or
-the list of cuts joined by ``_`` for explicit ``stages``; ``_s<hash>`` is appended for a spec
-other than the paper's controller, the first 8 hex digits of the SHA-256 of its TOML):
+The designs are the entries of :data:`REGISTRY` (one :class:`Design` each: the options it takes,
+how it is elaborated, its default module name and its ports). The ports written to the meta are
+read from the top component's signature, their formats from the width plan.
 
-============  ==============================  =============================================
-design        module name                     ports (besides clk, rst, in_valid, out_valid)
-============  ==============================  =============================================
-tsfimm        ``tsfimm_<arch>_n<N>_t<T>``     x0, x1 -> vd
-fuzzypi       ``fuzzypi_<arch>_n<N>_t<T>``    ysp, y -> r
-fuzzypi3      ``fuzzypi3_<arch>_n<N>_t<T>``   ysp0..2, y0..2 -> r0..2
-fp2f          ``fp2f_w<W>_f<F>``              value -> result   (binary32 units: output
-fdiv          ``fdiv``                        a, b -> q          registered, latency 1)
-f2fp          ``f2fp_n<N>``                   f -> value
-============  ==============================  =============================================
+Default top-level module names (``--name NAME`` replaces it; the file is then ``NAME.v``).
+``<arch>`` is ``os`` for one-shot, ``p`` for pipeline, or the list of cuts joined by ``_`` for
+explicit ``stages``; ``_s<hash>`` is appended for a spec other than the paper's controller: the
+first 8 hex digits of the SHA-256 of its TOML, so it changes with every retuned constant --
+give ``name`` for a stable one:
+
+============  ==================================  =============================================
+design        default module name                 ports (besides clk, rst, in_valid, out_valid)
+============  ==================================  =============================================
+tsfimm        ``tsfimm_<arch>_n<N>_t<T>[_s<h>]``    x0, x1 -> vd
+fuzzypi       ``fuzzypi_<arch>_n<N>_t<T>[_s<h>]``   ysp, y -> r
+fuzzypi3      ``fuzzypi3_<arch>_n<N>_t<T>[_s<h>]``  ysp0..2, y0..2 -> r0..2
+fp2f          ``fp2f_w<W>_f<F>``                  value -> result   (binary32 units: output
+fdiv          ``fdiv``                            a, b -> q          registered, latency 1)
+f2fp          ``f2fp_n<N>``                       f -> value
+============  ==================================  =============================================
 """
 
 from __future__ import annotations
@@ -32,9 +38,8 @@ from pathlib import Path
 
 import amaranth
 from amaranth.back import verilog
-from amaranth.hdl import Module, Mux
+from amaranth.hdl import Shape
 from amaranth.lib import wiring
-from amaranth.lib.wiring import In, Out
 
 from golden.formats import Q
 from golden.validate import check_int
@@ -42,20 +47,19 @@ from golden.plan import make_plan
 from golden.spec import N_RANGE, T_RANGE, ControllerSpec, load_spec, paper_controller
 
 from . import __version__
+from .registered import RegisteredUnit
 from .tsfimm import ARCH_STAGES, CUTS, TSFIMM
 
-__all__ = ["DESIGNS", "ARCHS", "ARCH_TAGS", "Generated", "RegisteredUnit", "build",
-           "module_name", "paper_configs"]
+__all__ = ["Design", "Elaborated", "REGISTRY", "DESIGNS", "ARCHS", "ARCH_TAGS", "Generated",
+           "RegisteredUnit", "build", "check_name", "module_name", "paper_configs"]
 
-#: Designs :func:`build` knows.
-DESIGNS = ("tsfimm", "fuzzypi", "fuzzypi3", "fp2f", "fdiv", "f2fp")
 #: Architectures of the TS-FIMM and the Fuzzy-PI tops.
 ARCHS = tuple(ARCH_STAGES)
 #: Short architecture tags used in module names.
 ARCH_TAGS = {"oneshot": "os", "pipeline": "p"}
 
-_CONTROLLERS = ("tsfimm", "fuzzypi", "fuzzypi3")
-_UNITS = ("fp2f", "fdiv", "f2fp")
+#: Every build option a design may take (besides ``design`` and ``name``).
+_BUILD_OPTIONS = ("arch", "n", "t", "spec", "stages", "width", "frac_bits")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -93,73 +97,55 @@ class Generated:
         return v_path, j_path
 
 
-class RegisteredUnit(wiring.Component):
-    """A combinational binary32 unit with a valid strobe and an output register (latency 1).
-
-    ``out_valid`` and every output are loaded on each clock from ``in_valid`` and the unit's
-    outputs; an output is 0 on every cycle where ``out_valid`` is 0 (as the TS-FIMM's ``vd``).
-    This is the top the generator writes for ``fp2f``, ``fdiv`` and ``f2fp``, so a testbench
-    samples them like the other tops.
-
-    Parameters
-    ----------
-    unit : wiring.Component
-        The unit, with a ``latency`` of 0 and a flat signature of ``In``/``Out`` ports.
+@dataclasses.dataclass(frozen=True)
+class Elaborated:
+    """What a design's ``elaborate`` returns to :func:`build`.
 
     Attributes
     ----------
-    in_valid : In(1)
-    <the unit's inputs>
-    out_valid : Out(1)
-    <the unit's outputs>
-
-    Notes
-    -----
-    Latency ``unit.latency + 1``. Cost: the unit and one register per output bit.
+    top : wiring.Component
+        The top component (with a ``latency`` property).
+    name : str
+        Its default module name (the design's name rule).
+    parameters : dict
+        The parameters written to the header and ``meta["parameters"]``.
+    formats : dict
+        Port name -> :class:`golden.formats.Q` or a format word (``"binary32"``) for every
+        port of the signature besides the strobes.
+    extra : dict
+        Further meta entries (``stages``, ``plan``, ...).
     """
 
-    def __init__(self, *, unit):
-        if not isinstance(unit, wiring.Component):
-            raise TypeError(f"unit must be an amaranth wiring.Component, not {unit!r}")
-        if unit.latency != 0:
-            raise ValueError(f"unit must be combinational (latency 0), not {unit.latency}")
-        self._unit = unit
-        members = {"in_valid": In(1)}
-        outs = {}
-        for name, member in unit.signature.members.items():
-            if not member.is_port or member.dimensions:
-                raise ValueError(f"unit port {name!r} must be a plain port")
-            if name in ("in_valid", "out_valid"):
-                raise ValueError(f"unit port {name!r} clashes with the strobes")
-            if member.flow == In:
-                members[name] = In(member.shape)
-            else:
-                outs[name] = Out(member.shape)
-        members["out_valid"] = Out(1)
-        members.update(outs)
-        self._outputs = tuple(outs)
-        super().__init__(members)
+    top: wiring.Component
+    name: str
+    parameters: dict
+    formats: dict
+    extra: dict
 
-    @property
-    def unit(self):
-        return self._unit
 
-    @property
-    def latency(self) -> int:
-        """Clock cycles from the inputs to the outputs: the unit's latency + 1."""
-        return self._unit.latency + 1
+@dataclasses.dataclass(frozen=True)
+class Design:
+    """One entry of :data:`REGISTRY`.
 
-    def elaborate(self, platform):
-        m = Module()
-        m.submodules.unit = unit = self._unit
-        for name, member in unit.signature.members.items():
-            if member.flow == In:
-                m.d.comb += getattr(unit, name).eq(getattr(self, name))
-        # output register: result = in_valid ? unit(inputs) : 0
-        m.d.sync += self.out_valid.eq(self.in_valid)
-        for name in self._outputs:
-            m.d.sync += getattr(self, name).eq(Mux(self.in_valid, getattr(unit, name), 0))
-        return m
+    Attributes
+    ----------
+    key : str
+        ``--design`` value.
+    summary : str
+        One line for the tables of the docs.
+    name_rule : str
+        The default module name, in words (see the module docstring).
+    options : tuple of str
+        The :func:`build` keywords it takes; any other one given is an error.
+    elaborate : callable
+        ``elaborate(**options) -> Elaborated``; options not given are None.
+    """
+
+    key: str
+    summary: str
+    name_rule: str
+    options: tuple
+    elaborate: object
 
 
 def _resolve_spec(spec, n, t) -> ControllerSpec:
@@ -191,22 +177,201 @@ def _stages_tag(stages) -> str:
 
 def module_name(design: str, *, arch_tag: str = "", n=None, t=None, spec_tag: str = "",
                 width=None, frac_bits=None) -> str:
-    """Top-level module name of a design (see the module docstring)."""
-    if design in _CONTROLLERS:
+    """Default top-level module name of a design (see the module docstring)."""
+    if design in ("tsfimm", "fuzzypi", "fuzzypi3"):
         return f"{design}_{arch_tag}_n{n}_t{t}{spec_tag}"
     if design == "fp2f":
         f = f"m{-frac_bits}" if frac_bits < 0 else str(frac_bits)
         return f"fp2f_w{width}_f{f}"
     if design == "fdiv":
         return "fdiv"
-    return f"f2fp_n{n}"
+    if design == "f2fp":
+        return f"f2fp_n{n}"
+    raise ValueError(f"design must be one of {', '.join(DESIGNS)}, not {design!r}")
 
 
-def _port_list(verilog_text: str, name: str) -> list:
-    match = re.search(rf"^module {re.escape(name)}\(([^)]*)\);", verilog_text, re.M)
-    if match is None:
-        raise RuntimeError(f"generated Verilog has no module {name!r}")
-    return [p.strip() for p in match.group(1).split(",") if p.strip()]
+_VERILOG_KEYWORDS = frozenset("""
+    always and assign automatic begin buf bufif0 bufif1 case casex casez cell cmos config
+    deassign default defparam design disable edge else end endcase endconfig endfunction
+    endgenerate endmodule endprimitive endspecify endtable endtask event for force forever fork
+    function generate genvar highz0 highz1 if ifnone incdir include initial inout input instance
+    integer join large liblist library localparam macromodule medium module nand negedge nmos
+    nor noshowcancelled not notif0 notif1 or output parameter pmos posedge primitive pull0 pull1
+    pulldown pullup pulsestyle_onevent pulsestyle_ondetect rcmos real realtime reg release repeat
+    rnmos rpmos rtran rtranif0 rtranif1 scalared showcancelled signed small specify specparam
+    strong0 strong1 supply0 supply1 table task time tran tranif0 tranif1 tri tri0 tri1 triand
+    trior trireg unsigned use uwire vectored wait wand weak0 weak1 while wire wor xnor xor
+    logic bit byte int shortint longint
+""".split())
+
+
+def check_name(name) -> str:
+    """``name`` if it is a usable top-module (and file) name, else ValueError."""
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]{0,99}", name):
+        raise ValueError(f"name must be a Verilog identifier (a letter or _, then letters, "
+                         f"digits or _, at most 100 characters), not {name!r}")
+    if name in _VERILOG_KEYWORDS:
+        raise ValueError(f"name must not be a Verilog keyword, not {name!r}")
+    return name
+
+
+# -- the controllers ------------------------------------------------------------------------
+
+def _arch_and_stages(arch, stages):
+    if arch is None:
+        arch = "oneshot"
+    if arch not in ARCH_STAGES:
+        raise ValueError(f"arch must be one of {', '.join(ARCHS)}, not {arch!r}")
+    if isinstance(stages, str):
+        stages = tuple(s for s in stages.split(",") if s)
+    elif stages is not None:
+        stages = tuple(stages)
+    return arch, stages
+
+
+def _controller_parameters(design, arch, specs, refs, plans, tsf_stages):
+    spec_tag = _spec_tag(specs, refs)
+    spec0 = specs[0]
+    params = {"design": design, "arch": arch, "n": spec0.n, "t": spec0.t,
+              "f0": plans[0].tsfim.f0, "f1": plans[0].tsfim.f1,
+              "spec": spec_tag[2:] if spec_tag else "paper", "stages": list(tsf_stages)}
+    extra = {"stages": list(tsf_stages),
+             "plan": plans[0].summary() if len(plans) == 1 else [p.summary() for p in plans],
+             "multipliers": sum(len(p.tsfim.rules) for p in plans),
+             "spec_toml": [s.to_toml() for s in specs]}
+    return spec_tag, params, extra
+
+
+def _fuzzypi_arch_tag(arch, stages):
+    # the TS-FIMM cuts of the Fuzzy-PI variants (hdl_gen.fuzzypi): none one-shot, the
+    # TS-FIMM-P cuts pipelined
+    if stages is None:
+        return ARCH_TAGS[arch]
+    default = () if arch == "oneshot" else ARCH_STAGES[arch]
+    return ARCH_TAGS[arch] if stages == default else \
+        f"{ARCH_TAGS[arch]}_{'_'.join(stages) or 'comb'}"
+
+
+def _tsfimm(*, arch, n, t, spec, stages):
+    arch, stages = _arch_and_stages(arch, stages)
+    spec = _resolve_spec(spec, n, t)
+    plan = make_plan(spec)
+    if stages is not None and len(stages) == 0:
+        raise ValueError("stages must hold at least one cut for a generated tsfimm top "
+                         "(it needs a clock); allowed: " + ", ".join(CUTS))
+    top = TSFIMM(plan=plan.tsfim, arch=arch, stages=stages)
+    arch_tag = ARCH_TAGS[arch] if stages is None else _stages_tag(stages)
+    refs = (paper_controller(n=spec.n, t=spec.t),)
+    spec_tag, params, extra = _controller_parameters("tsfimm", arch, (spec,), refs, (plan,),
+                                                     top.stages)
+    ts = plan.tsfim
+    return Elaborated(top=top, parameters=params, extra=extra,
+                      name=module_name("tsfimm", arch_tag=arch_tag, n=spec.n, t=spec.t,
+                                       spec_tag=spec_tag),
+                      formats={"x0": ts.x, "x1": ts.x, "vd": ts.vd})
+
+
+def _fuzzypi(*, arch, n, t, spec, stages):
+    from .fuzzypi import FuzzyPI
+
+    arch, stages = _arch_and_stages(arch, stages)
+    spec = _resolve_spec(spec, n, t)
+    plan = make_plan(spec)
+    top = FuzzyPI(plan=plan, arch=arch, stages=stages)
+    refs = (paper_controller(n=spec.n, t=spec.t),)
+    spec_tag, params, extra = _controller_parameters("fuzzypi", arch, (spec,), refs, (plan,),
+                                                     top.stages)
+    return Elaborated(top=top, parameters=params, extra=extra,
+                      name=module_name("fuzzypi", arch_tag=_fuzzypi_arch_tag(arch, stages),
+                                       n=spec.n, t=spec.t, spec_tag=spec_tag),
+                      formats={"ysp": plan.ipm.y, "y": plan.ipm.y, "r": plan.im.r})
+
+
+def _fuzzypi3(*, arch, n, t, spec, stages):
+    from golden.setpoints import joint_specs
+
+    from .fuzzypi import FuzzyPI3
+
+    arch, stages = _arch_and_stages(arch, stages)
+    if isinstance(spec, (list, tuple)):
+        if len(spec) != 3:
+            raise ValueError(f"spec for fuzzypi3 must be one spec or three, not {len(spec)}")
+        specs = tuple(_resolve_spec(s, n, t) for s in spec)
+    else:
+        specs = joint_specs(_resolve_spec(spec, n, t))
+    refs = joint_specs(paper_controller(n=specs[0].n, t=specs[0].t))
+    plans = tuple(make_plan(s) for s in specs)
+    top = FuzzyPI3(plans=plans, arch=arch, stages=stages)
+    spec_tag, params, extra = _controller_parameters("fuzzypi3", arch, specs, refs, plans,
+                                                     top.joints[0].stages)
+    formats = {}
+    for kind, fmt in (("ysp", lambda p: p.ipm.y), ("y", lambda p: p.ipm.y),
+                      ("r", lambda p: p.im.r)):
+        formats.update({f"{kind}{j}": fmt(p) for j, p in enumerate(plans)})
+    return Elaborated(top=top, parameters=params, extra=extra, formats=formats,
+                      name=module_name("fuzzypi3", arch_tag=_fuzzypi_arch_tag(arch, stages),
+                                       n=specs[0].n, t=specs[0].t, spec_tag=spec_tag))
+
+
+# -- the binary32 units ---------------------------------------------------------------------
+
+def _unit(unit, name, params, formats):
+    return Elaborated(top=RegisteredUnit(unit=unit), name=name, parameters=params,
+                      formats=formats, extra={"stages": None})
+
+
+def _fp2f(*, n, t, spec, width, frac_bits):
+    from .float32 import FP2F
+
+    if width is None or frac_bits is None:
+        if n is None or t is None or width is not None or frac_bits is not None:
+            raise ValueError("fp2f needs width and frac_bits (or n and t: then the "
+                             "numerator format of the paper's controller is used)")
+        num = make_plan(_resolve_spec(spec, n, t)).tsfim.num
+        width, frac_bits = num.width, num.frac_bits
+    elif spec is not None:
+        raise ValueError("give fp2f width and frac_bits or a spec, not both")
+    width = check_int("width", width, 2, 128)
+    frac = check_int("frac_bits", frac_bits, width - 128, 126)
+    return _unit(FP2F(width=width, frac_bits=frac), module_name("fp2f", width=width,
+                                                                frac_bits=frac),
+                 {"design": "fp2f", "width": width, "frac_bits": frac},
+                 {"value": Q(width - frac, frac, True), "result": "binary32"})
+
+
+def _fdiv():
+    from .float32 import FDiv
+
+    return _unit(FDiv(), module_name("fdiv"), {"design": "fdiv"},
+                 {"a": "binary32", "b": "binary32", "q": "binary32"})
+
+
+def _f2fp(*, n):
+    from .float32 import F2FP
+
+    n = check_int("n", n, *N_RANGE)
+    return _unit(F2FP(n=n), module_name("f2fp", n=n), {"design": "f2fp", "n": n},
+                 {"f": "binary32", "value": Q(1, n, True)})
+
+
+_CONTROLLER_OPTIONS = ("arch", "n", "t", "spec", "stages")
+
+#: The designs :func:`build` knows, by ``--design`` value.
+REGISTRY = {d.key: d for d in (
+    Design("tsfimm", "the TS-FIM module: x0, x1 -> vd", "tsfimm_<arch>_n<N>_t<T>[_s<hash>]",
+           _CONTROLLER_OPTIONS, _tsfimm),
+    Design("fuzzypi", "the Fuzzy-PI controller: IPM, TS-FIMM, IM; ysp, y -> r",
+           "fuzzypi_<arch>_n<N>_t<T>[_s<hash>]", _CONTROLLER_OPTIONS, _fuzzypi),
+    Design("fuzzypi3", "three Fuzzy-PI side by side, one per joint of the robot scenario "
+                       "(one spec: the scenario's torque limits per joint, or three specs)",
+           "fuzzypi3_<arch>_n<N>_t<T>[_s<hash>]", _CONTROLLER_OPTIONS, _fuzzypi3),
+    Design("fp2f", "fixed point to binary32, output registered", "fp2f_w<W>_f<F>",
+           ("n", "t", "spec", "width", "frac_bits"), _fp2f),
+    Design("fdiv", "binary32 division, output registered", "fdiv", (), _fdiv),
+    Design("f2fp", "binary32 to [s(N+1).N], output registered", "f2fp_n<N>", ("n",), _f2fp),
+)}
+#: Designs :func:`build` knows.
+DESIGNS = tuple(REGISTRY)
 
 
 def _port_meta(name, direction, width, fmt, signed_=False) -> dict:
@@ -214,8 +379,27 @@ def _port_meta(name, direction, width, fmt, signed_=False) -> dict:
             "format": fmt}
 
 
-def _q_port(name, direction, q: Q) -> dict:
-    return _port_meta(name, direction, q.width, q.paper_name, q.signed)
+def _signature_ports(top, formats) -> list:
+    """The meta's port list: clk, rst, then the signature's inputs, then its outputs."""
+    ports = {"in": [], "out": []}
+    for pname, member in top.signature.members.items():
+        if not member.is_port or member.dimensions:
+            raise RuntimeError(f"top port {pname!r} must be a plain port")
+        shape = Shape.cast(member.shape)
+        direction = "in" if member.flow == wiring.In else "out"
+        fmt = "bit" if pname in ("in_valid", "out_valid") else formats.get(pname)
+        if isinstance(fmt, Q):
+            if (fmt.width, fmt.signed) != (shape.width, shape.signed):
+                raise RuntimeError(f"port {pname!r} is {shape!r}, its plan format {fmt}")
+            fmt = fmt.paper_name
+        elif fmt is None:
+            raise RuntimeError(f"port {pname!r} has no format")
+        ports[direction].append(_port_meta(pname, direction, shape.width, fmt, shape.signed))
+    for strobe, direction in (("in_valid", "in"), ("out_valid", "out")):
+        if not ports[direction] or ports[direction][0]["name"] != strobe:
+            raise RuntimeError(f"the top's first {direction}put must be {strobe}")
+    return ([_port_meta("clk", "in", 1, "clock"), _port_meta("rst", "in", 1, "reset")]
+            + ports["in"] + ports["out"])
 
 
 def _header(name, meta) -> str:
@@ -246,131 +430,8 @@ def _plain(v):
     return v
 
 
-def _controller(design, arch, n, t, spec, stages, kw):
-    if kw:
-        raise TypeError(f"{design} takes no parameter {sorted(kw)[0]!r}")
-    if arch is None:
-        arch = "oneshot"
-    if arch not in ARCH_STAGES:
-        raise ValueError(f"arch must be one of {', '.join(ARCHS)}, not {arch!r}")
-    if isinstance(stages, str):
-        stages = tuple(s for s in stages.split(",") if s)
-    elif stages is not None:
-        stages = tuple(stages)
-    if design == "fuzzypi3":
-        from golden.setpoints import TORQUE_LIMITS_NM
-        if isinstance(spec, (list, tuple)):
-            if len(spec) != 3:
-                raise ValueError(f"spec for fuzzypi3 must be one spec or three, not {len(spec)}")
-            specs = tuple(_resolve_spec(s, n, t) for s in spec)
-        else:
-            base = _resolve_spec(spec, n, t)
-            specs = tuple(base.replace(vmin=lo, vmax=hi) for lo, hi in TORQUE_LIMITS_NM)
-        refs = tuple(paper_controller(n=s.n, t=s.t, vmin=lo, vmax=hi)
-                     for s, (lo, hi) in zip(specs, TORQUE_LIMITS_NM))
-    else:
-        specs = (_resolve_spec(spec, n, t),)
-        refs = (paper_controller(n=specs[0].n, t=specs[0].t),)
-    plans = tuple(make_plan(s) for s in specs)
-    if design == "tsfimm":
-        if stages is not None and len(stages) == 0:
-            raise ValueError("stages must hold at least one cut for a generated tsfimm top "
-                             "(it needs a clock); allowed: " + ", ".join(CUTS))
-        make = lambda st: TSFIMM(plan=plans[0].tsfim, arch=arch, stages=st)
-    elif design == "fuzzypi":
-        from .fuzzypi import FuzzyPI
-        make = lambda st: FuzzyPI(plan=plans[0], arch=arch, stages=st)
-    else:
-        from .fuzzypi import FuzzyPI3
-        make = lambda st: FuzzyPI3(plans=plans, arch=arch, stages=st)
-    top = make(stages)
-    tsf_stages = top.joints[0].stages if design == "fuzzypi3" else top.stages
-    if stages is None:
-        arch_tag = ARCH_TAGS[arch]
-    elif design == "tsfimm":
-        arch_tag = _stages_tag(stages)
-    else:
-        # the TS-FIMM cuts of the Fuzzy-PI variants (hdl_gen.fuzzypi): none one-shot, the
-        # TS-FIMM-P cuts pipelined
-        default = () if arch == "oneshot" else ARCH_STAGES[arch]
-        arch_tag = ARCH_TAGS[arch] if stages == default else \
-            f"{ARCH_TAGS[arch]}_{'_'.join(stages) or 'comb'}"
-    spec_tag = _spec_tag(specs, refs)
-    spec0 = specs[0]
-    name = module_name(design, arch_tag=arch_tag, n=spec0.n, t=spec0.t, spec_tag=spec_tag)
-    params = {"design": design, "arch": arch, "n": spec0.n, "t": spec0.t,
-              "f0": plans[0].tsfim.f0, "f1": plans[0].tsfim.f1,
-              "spec": spec_tag[2:] if spec_tag else "paper", "stages": list(tsf_stages)}
-    if design == "tsfimm":
-        ts = plans[0].tsfim
-        ports = [_q_port("x0", "in", ts.x), _q_port("x1", "in", ts.x),
-                 _q_port("vd", "out", ts.vd)]
-    elif design == "fuzzypi":
-        p = plans[0]
-        ports = [_q_port("ysp", "in", p.ipm.y), _q_port("y", "in", p.ipm.y),
-                 _q_port("r", "out", p.im.r)]
-    else:
-        ports = ([_q_port(f"ysp{j}", "in", p.ipm.y) for j, p in enumerate(plans)]
-                 + [_q_port(f"y{j}", "in", p.ipm.y) for j, p in enumerate(plans)]
-                 + [_q_port(f"r{j}", "out", p.im.r) for j, p in enumerate(plans)])
-    extra = {"stages": list(tsf_stages),
-             "plan": plans[0].summary() if len(plans) == 1 else [p.summary() for p in plans],
-             "multipliers": sum(len(p.tsfim.rules) for p in plans),
-             "spec_toml": [s.to_toml() for s in specs]}
-    return top, name, params, ports, extra
-
-
-def _unit(design, arch, n, t, spec, stages, kw):
-    if arch not in (None, ""):
-        raise ValueError(f"arch does not apply to {design} (got {arch!r}); leave it out")
-    if stages is not None:
-        raise ValueError(f"stages does not apply to {design}; leave it out")
-    from .float32 import F2FP, FDiv, FP2F
-    kw = dict(kw)
-    if design == "fp2f":
-        width = kw.pop("width", None)
-        frac = kw.pop("frac_bits", None)
-        if "frac" in kw:
-            if frac is not None:
-                raise TypeError("give frac or frac_bits, not both")
-            frac = kw.pop("frac")
-        if kw:
-            raise TypeError(f"fp2f takes no parameter {sorted(kw)[0]!r}")
-        if width is None or frac is None:
-            if n is None or t is None or width is not None or frac is not None:
-                raise ValueError("fp2f needs width and frac_bits (or n and t: then the "
-                                 "numerator format of the paper's controller is used)")
-            num = make_plan(_resolve_spec(spec, n, t)).tsfim.num
-            width, frac = num.width, num.frac_bits
-        width = check_int("width", width, 2, 128)
-        frac = check_int("frac_bits", frac, width - 128, 126)
-        unit = FP2F(width=width, frac_bits=frac)
-        name = module_name("fp2f", width=width, frac_bits=frac)
-        params = {"design": design, "width": width, "frac_bits": frac}
-        ports = [_q_port("value", "in", Q(width - frac, frac, True)),
-                 _port_meta("result", "out", 32, "binary32")]
-    elif design == "fdiv":
-        if kw:
-            raise TypeError(f"fdiv takes no parameter {sorted(kw)[0]!r}")
-        unit = FDiv()
-        name = module_name("fdiv")
-        params = {"design": design}
-        ports = [_port_meta("a", "in", 32, "binary32"), _port_meta("b", "in", 32, "binary32"),
-                 _port_meta("q", "out", 32, "binary32")]
-    else:
-        if kw:
-            raise TypeError(f"f2fp takes no parameter {sorted(kw)[0]!r}")
-        n = check_int("n", n, *N_RANGE)
-        unit = F2FP(n=n)
-        name = module_name("f2fp", n=n)
-        params = {"design": design, "n": n}
-        ports = [_port_meta("f", "in", 32, "binary32"),
-                 _q_port("value", "out", Q(1, n, True))]
-    return RegisteredUnit(unit=unit), name, params, ports, {"stages": None}
-
-
 def build(design: str, arch: str | None = None, *, n: int | None = None, t: int | None = None,
-          spec=None, stages=None, **kw) -> Generated:
+          spec=None, stages=None, name: str | None = None, **kw) -> Generated:
     """Elaborate ``design`` and convert it to Verilog.
 
     Parameters
@@ -385,9 +446,12 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
     spec : None, ControllerSpec or path
         The controller; None for the paper's controller (SPEC §3). ``n``/``t`` override its
         resolutions. For fuzzypi3 one spec (used for the three joints with the torque limits
-        of SPEC §6) or a sequence of three.
+        of the robot scenario, :func:`golden.setpoints.joint_specs`) or a sequence of three.
     stages : sequence of str or None
         Explicit register cuts of the TS-FIMM (see :data:`hdl_gen.tsfimm.CUTS`).
+    name : str or None
+        Top-level module name (and file stem); default: the design's name rule (see the
+        module docstring).
     width, frac_bits : int
         fp2f only: input width and fractional bits (default: the numerator format of the
         plan at ``n``, ``t``).
@@ -395,27 +459,40 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
     Returns
     -------
     Generated
+
+    Raises
+    ------
+    ValueError, TypeError
+        An unknown design, an option the design does not take, or a value out of range.
     """
-    if design not in DESIGNS:
+    entry = REGISTRY.get(design)
+    if entry is None:
         raise ValueError(f"design must be one of {', '.join(DESIGNS)}, not {design!r}")
-    make = _controller if design in _CONTROLLERS else _unit
-    top, name, params, ports, extra = make(design, arch, n, t, spec, stages, kw)
+    if "frac" in kw:
+        if kw.get("frac_bits") is not None:
+            raise TypeError("give frac or frac_bits, not both")
+        kw["frac_bits"] = kw.pop("frac")
+    unknown = sorted(set(kw) - set(_BUILD_OPTIONS))
+    if unknown:
+        raise TypeError(f"{design} takes no parameter {unknown[0]!r}")
+    given = dict(kw, arch=arch or None, n=n, t=t, spec=spec, stages=stages)
+    for key in _BUILD_OPTIONS:
+        if given.get(key) is not None and key not in entry.options:
+            raise ValueError(f"{key} does not apply to {design} (got {given[key]!r}); "
+                             f"leave it out")
+    if name is not None:
+        check_name(name)
+    made = entry.elaborate(**{key: given.get(key) for key in entry.options})
+    top = made.top
+    if top.latency < 1:
+        raise RuntimeError(f"{design}: a generated top must be clocked (latency >= 1)")
+    name = made.name if name is None else name
     text = verilog.convert(top, name=name, emit_src=False)
-    clocked = "clk" in _port_list(text, name)
-    all_ports = ([_port_meta("clk", "in", 1, "clock"), _port_meta("rst", "in", 1, "reset")]
-                 if clocked else [])
-    all_ports += [_port_meta("in_valid", "in", 1, "bit")]
-    all_ports += [p for p in ports if p["direction"] == "in"]
-    all_ports += [_port_meta("out_valid", "out", 1, "bit")]
-    all_ports += [p for p in ports if p["direction"] == "out"]
-    expected = sorted(p["name"] for p in all_ports)
-    found = sorted(_port_list(text, name))
-    if expected != found:
-        raise RuntimeError(f"generated ports {found} differ from the expected {expected}")
     meta = {"generator": "hdl_gen", "version": __version__, "amaranth": amaranth.__version__,
-            "name": name, "design": design, "parameters": params, "latency": top.latency,
-            "initiation_interval": 1, "ports": all_ports}
-    meta.update(extra)
+            "name": name, "design": design, "parameters": made.parameters,
+            "latency": top.latency, "initiation_interval": 1,
+            "ports": _signature_ports(top, made.formats)}
+    meta.update(made.extra)
     return Generated(name=name, verilog=_header(name, meta) + _clean_banner(text), meta=meta)
 
 

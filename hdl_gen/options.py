@@ -82,6 +82,11 @@ def _options():
         Option("frac", ("--frac",), {"type": int, "default": None,
                                      "help": "fp2f: input fractional bits"},
                keyword="frac_bits"),
+        Option("name", ("--name",), {
+            "default": None, "metavar": "NAME",
+            "help": "top-level module name and file stem (a Verilog identifier); default: "
+                    "<design>_<arch>_n<N>_t<T>, plus _s<hash of the spec> for a spec other "
+                    "than the paper's (changes with every retuned constant)"}),
     )
 
 

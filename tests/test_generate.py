@@ -12,7 +12,8 @@ import hdl_gen
 from golden import make_plan, paper_controller, random_spec
 from golden.float32 import fdiv, fp2f
 from hdl_gen.float32 import FDiv
-from hdl_gen.generate import DESIGNS, Generated, RegisteredUnit, build, paper_configs
+from hdl_gen.generate import DESIGNS, REGISTRY, Generated, build, paper_configs
+from hdl_gen.registered import RegisteredUnit
 from hdl_gen.lint import VERILATOR_WAIVERS, lint_verilog
 
 
@@ -164,12 +165,80 @@ def test_bad_parameters():
         build("tsfimm", n=8, t=4, stages=())
     with pytest.raises(ValueError, match="arch does not apply"):
         build("fdiv", "oneshot")
-    with pytest.raises(TypeError, match="no parameter 'width'"):
-        build("tsfimm", n=8, t=4, width=3)
+    with pytest.raises(TypeError, match="no parameter 'depth'"):
+        build("tsfimm", n=8, t=4, depth=3)
     with pytest.raises(ValueError, match=r"width must be in \[2, 128\]"):
         build("fp2f", width=1, frac_bits=0)
     with pytest.raises(ValueError, match="does not exist"):
         build("tsfimm", spec="/nonexistent/ctl.toml")
+
+
+def test_name_replaces_the_module_and_file_name(tmp_path, os8):
+    g = build("tsfimm", "oneshot", n=8, t=4, name="my_fuzzy_top")
+    assert g.name == g.meta["name"] == "my_fuzzy_top"
+    assert g.verilog == os8.verilog.replace("tsfimm_os_n8_t4", "my_fuzzy_top")
+    assert _ports(g.verilog, "my_fuzzy_top") == _ports(os8.verilog, os8.name)
+    assert [p.name for p in g.write(tmp_path)] == ["my_fuzzy_top.v", "my_fuzzy_top.json"]
+
+
+def test_name_is_stable_across_retuned_constants():
+    spec = random_spec(53, n=7, t=5)
+    retuned = spec.replace(c=tuple(tuple(v / 2 for v in row) for row in spec.c))
+    default = [build("tsfimm", spec=s).name for s in (spec, retuned)]
+    assert default[0] != default[1]                       # the hash changes ...
+    assert {build("tsfimm", spec=s, name="ctl").name for s in (spec, retuned)} == {"ctl"}
+
+
+@pytest.mark.parametrize("bad", ["", "1top", "my-top", "a b", "module", "wire", "x" * 101, 7])
+def test_bad_names(bad):
+    with pytest.raises(ValueError, match="name must"):
+        build("tsfimm", n=8, t=4, name=bad)
+
+
+_REGISTRY_CASES = [("tsfimm", dict(arch="pipeline", n=5, t=3)),
+                   ("fuzzypi", dict(arch="oneshot", n=5, t=3)),
+                   ("fuzzypi3", dict(arch="pipeline", n=5, t=3)),
+                   ("fp2f", dict(width=10, frac_bits=-3)), ("fdiv", {}), ("f2fp", dict(n=5))]
+
+
+def test_every_registered_design_is_covered():
+    assert set(DESIGNS) == set(REGISTRY) == {d for d, _ in _REGISTRY_CASES}
+    for key, entry in REGISTRY.items():
+        assert entry.key == key and entry.summary and entry.name_rule
+
+
+@pytest.mark.parametrize("design,kw", _REGISTRY_CASES, ids=[d for d, _ in _REGISTRY_CASES])
+def test_meta_ports_match_the_emitted_verilog(design, kw):
+    # the meta's ports come from the component's signature; the Verilog must agree
+    g = build(design, **kw)
+    declared = _ports(g.verilog, g.name)
+    assert {p["name"]: ("input" if p["direction"] == "in" else "output", p["signed"], p["width"])
+            for p in g.meta["ports"]} == declared
+    assert [p["name"] for p in g.meta["ports"]][:3] == ["clk", "rst", "in_valid"]
+
+
+@pytest.mark.parametrize("design,kw,message", [
+    ("fdiv", dict(n=8), "n does not apply to fdiv"),
+    ("f2fp", dict(n=8, t=4), "t does not apply to f2fp"),
+    ("f2fp", dict(n=8, spec="specs/paper.toml"), "spec does not apply to f2fp"),
+    ("fp2f", dict(width=9, frac_bits=4, stages=("out",)), "stages does not apply to fp2f"),
+    ("tsfimm", dict(n=8, t=4, width=9), "width does not apply to tsfimm"),
+])
+def test_options_a_design_does_not_take(design, kw, message):
+    with pytest.raises(ValueError, match=message):
+        build(design, **kw)
+
+
+def test_fuzzypi3_one_spec_is_the_scenarios_three_joints():
+    from golden.setpoints import TORQUE_LIMITS_NM, joint_specs
+
+    base = paper_controller(n=6, t=3)
+    specs = joint_specs(base)
+    assert [(s.vmin, s.vmax) for s in specs] == [tuple(lim) for lim in TORQUE_LIMITS_NM]
+    one, three = build("fuzzypi3", n=6, t=3), build("fuzzypi3", spec=list(specs))
+    assert one.verilog == three.verilog and one.name == "fuzzypi3_os_n6_t3"
+    same = build("fuzzypi3", spec=[base] * 3)          # three equal specs: no torque limits
+    assert same.name.startswith("fuzzypi3_os_n6_t3_s") and same.verilog != one.verilog
 
 
 def test_paper_configs():

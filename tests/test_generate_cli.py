@@ -41,6 +41,20 @@ def test_generate_units_and_stages(tmp_path):
     assert json.loads((tmp_path / "tsfimm_in_div_out_n6_t3.json").read_text())["latency"] == 3
 
 
+def test_generate_name(tmp_path):
+    spec = ROOT / "specs" / "example_5x3.toml"
+    proc = _run("generate", "--design", "tsfimm", "--spec", str(spec), "--name", "my_ctrl",
+                "-o", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["my_ctrl.json", "my_ctrl.v"]
+    assert "\nmodule my_ctrl(" in (tmp_path / "my_ctrl.v").read_text()
+    proc = _run("generate", "--design", "tsfimm", "--n", "8", "--t", "4", "--name", "my-ctrl",
+                "-o", str(tmp_path / "bad"))
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.count("\n") == 1 and "name must be a Verilog identifier" in proc.stderr
+    assert "--name NAME" in _run("generate", "--help").stdout
+
+
 def test_help():
     proc = _run("--help")
     assert proc.returncode == 0 and "generate" in proc.stdout and "verilog-all" in proc.stdout
@@ -55,7 +69,7 @@ def test_help():
     (("--n", "8", "--t", "4", "--stages", "in,fast"), "unknown cut 'fast'"),
     (("--n", "8", "--t", "4", "--arch", "fast"), "invalid choice: 'fast'"),
     (("--n", "eight", "--t", "4"), "invalid int value: 'eight'"),
-    (("--n", "8", "--t", "4", "--width", "9"), "--width applies to --design fp2f only"),
+    (("--n", "8", "--t", "4", "--width", "9"), "--width does not apply to --design tsfimm"),
 ])
 def test_bad_parameters_one_line_exit_2(tmp_path, args, message):
     proc = _run("generate", "--design", "tsfimm", *args, "-o", str(tmp_path))
