@@ -10,11 +10,12 @@ TOML layout::
 
     n = 8                 # fractional bits of the signals (4..20)
     t = 4                 # fractional bits of the MF constants (2..12)
-    kp = 2000.0
-    ki = 0.1
-    ymax = 180.0
-    vmin = -0.2
-    vmax = 0.2
+    kp = 2000.0           # kp, ki, ymax, vmin, vmax: the Fuzzy-PI controller's gains, sensor
+    ki = 0.1              # range and actuator limits. A TS-FIMM needs none of them; a Fuzzy-PI
+    ymax = 180.0          # design needs all five (fuzzypi3: kp, ki, ymax; its limits are the
+    vmin = -0.2           # robot scenario's), unless the file says
+    vmax = 0.2            #     pi_defaults = "paper"
+                          # to take the paper's for those it leaves out (2000, 0.1, 180, ±0.2).
 
     [[input0]]            # one table per membership function of x0, in order
     name = "LN"
@@ -51,7 +52,7 @@ import numpy as np
 from .validate import check_int, check_real
 
 __all__ = [
-    "N_RANGE", "T_RANGE", "F_RANGE", "MF_KINDS", "SpecWarning",
+    "N_RANGE", "T_RANGE", "F_RANGE", "MF_KINDS", "PI_KEYS", "SpecWarning", "one_line_warnings",
     "MembershipFunction", "ControllerSpec",
     "paper_controller", "load_spec", "random_spec", "PAPER_MF_NAMES", "PAPER_CENTRES",
 ]
@@ -69,8 +70,36 @@ PAPER_MF_NAMES = ("LN", "MN", "SN", "ZZ", "SP", "MP", "LP")
 PAPER_CENTRES = (-0.75, -0.5, -0.25, 0.0, 0.25, 0.5, 0.75)
 
 
+#: The Fuzzy-PI parameters of a spec (SPEC §4): a Fuzzy-PI design needs them given.
+PI_KEYS = ("kp", "ki", "ymax", "vmin", "vmax")
+_PAPER_PI = {"kp": 2000.0, "ki": 0.1, "ymax": 180.0, "vmin": -0.2, "vmax": 0.2}
+
+
 class SpecWarning(UserWarning):
     """A spec that is valid but probably not what was meant (e.g. a gap in MF coverage)."""
+
+
+def one_line_warnings(prog: str) -> None:
+    """Print :class:`SpecWarning` and other ``UserWarning`` as ``prog: warning: message``.
+
+    For command lines: no source line, no file name of the code that warned.
+    """
+    previous = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, UserWarning):
+            import sys
+
+            print(f"{prog}: warning: {message}", file=file or sys.stderr)
+        else:
+            previous(message, category, filename, lineno, file, line)
+
+    warnings.showwarning = show
+
+
+def _is_number(v) -> bool:
+    return not isinstance(v, (bool, np.bool_)) and isinstance(v, (int, float, np.integer,
+                                                                  np.floating))
 
 
 @dataclass(frozen=True)
@@ -148,15 +177,26 @@ def _mf_from_any(obj, where):
     if isinstance(obj, dict):
         unknown = set(obj) - {"kind", "points", "name"}
         if unknown:
-            raise ValueError(f"{where}: unknown keys {sorted(unknown)}")
+            raise ValueError(f"{where}: unknown keys {sorted(unknown)}; allowed: kind, points, "
+                             f"name")
         if "kind" not in obj or "points" not in obj:
             raise ValueError(f"{where}: needs 'kind' and 'points'")
+        label = f"{where} ({obj['name']})" if obj.get("name") else where
+        points = obj["points"]
+        if not isinstance(points, (list, tuple)):
+            raise ValueError(f"{label}: points must be an array of numbers such as "
+                             f"[-0.5, 0.0], not {points!r}")
+        bad = [p for p in points if not _is_number(p)]
+        if bad:
+            what = "the string" if isinstance(bad[0], str) else "the value"
+            raise ValueError(f"{label}: points must be numbers, not {what} {bad[0]!r}")
         try:
             return MembershipFunction(kind=obj["kind"], points=tuple(obj["points"]),
                                       name=str(obj.get("name", "")))
         except (TypeError, ValueError) as exc:
             raise ValueError(f"{where}: {exc}") from None
-    raise TypeError(f"{where} must be a MembershipFunction or a table, not {obj!r}")
+    raise TypeError(f"{where} must be a membership function: a table with kind, points and "
+                    f"name ([[{where.split('[')[0]}]]), not {obj!r}")
 
 
 @dataclass(frozen=True)
@@ -194,6 +234,11 @@ class ControllerSpec:
     ymax: float = 180.0
     vmin: float = -0.2
     vmax: float = 0.2
+    #: Fuzzy-PI parameters a spec file left out (they then hold the paper's values); not part
+    #: of the controller's identity. :meth:`require_pi` refuses them for a Fuzzy-PI design.
+    missing_pi: tuple = dataclasses.field(default=(), compare=False, repr=False)
+    #: Where the spec was read from ("" when built in Python); for messages only.
+    source: str = dataclasses.field(default="", compare=False, repr=False)
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)
@@ -203,9 +248,10 @@ class ControllerSpec:
             field = f"mfs{idx}"
             mfs = getattr(self, field)
             if isinstance(mfs, (str, bytes)) or not hasattr(mfs, "__len__"):
-                raise TypeError(f"{field} must be a sequence of membership functions, not {mfs!r}")
+                raise TypeError(f"input{idx} must be a sequence of membership functions "
+                                f"([[input{idx}]] tables), not {mfs!r}")
             if not F_RANGE[0] <= len(mfs) <= F_RANGE[1]:
-                raise ValueError(f"{field} must hold {F_RANGE[0]}..{F_RANGE[1]} membership "
+                raise ValueError(f"input{idx} must hold {F_RANGE[0]}..{F_RANGE[1]} membership "
                                  f"functions, not {len(mfs)}")
             mfs = tuple(_mf_from_any(mf, f"input{idx}[{j}]") for j, mf in enumerate(mfs))
             set_(field, mfs)
@@ -213,6 +259,7 @@ class ControllerSpec:
         shape = (len(self.mfs0), len(self.mfs1))
         for name in ("a", "b", "c"):
             table = getattr(self, name)
+            self._check_table(name, table, shape)
             try:
                 arr = np.asarray(table, dtype=np.float64)
             except (TypeError, ValueError):
@@ -237,17 +284,56 @@ class ControllerSpec:
         set_("vmax", check_real("vmax", self.vmax, 0.0, 1024.0, hi_open=True))
         if not self.vmin < self.vmax:
             raise ValueError(f"vmin must be below vmax, not vmin={self.vmin}, vmax={self.vmax}")
+        where = f"{self.source}: " if self.source else ""
         gaps = self.coverage_gaps()
         if gaps:
-            warnings.warn(f"membership functions leave gaps in [-1, 1): {gaps}; there the rule "
-                          f"strengths sum to 0 and the TS-FIM outputs 0", SpecWarning,
+            text = "; ".join(f"input{i} on " + (f"x = {lo:g}" if lo == hi else
+                                                 f"({lo:g}, {hi:g})") for i, lo, hi in gaps)
+            warnings.warn(f"{where}membership functions leave gaps in [-1, 1) ({text}); there "
+                          f"the rule strengths sum to 0 and the TS-FIM outputs 0", SpecWarning,
                           stacklevel=3)
         else:
             qgaps = self.quantised_gaps()
             if qgaps:
-                warnings.warn(f"at N = {self.n} every membership degree of an input rounds to 0 "
-                              f"at the [sV.N] inputs {qgaps}; there the rule strengths sum to 0 "
-                              f"and the TS-FIM outputs 0", SpecWarning, stacklevel=3)
+                text = ", ".join(f"input{i} x = {x:g}" for i, x in qgaps)
+                warnings.warn(f"{where}at N = {self.n} every membership degree of an input "
+                              f"rounds to 0 at the [sV.N] inputs {text}; there the rule "
+                              f"strengths sum to 0 and the TS-FIM outputs 0", SpecWarning,
+                              stacklevel=3)
+
+    @staticmethod
+    def _check_table(name, table, shape):
+        """Name the row or entry of a rule table that is ragged or not a number."""
+        key = f"rules.{name.upper()}"
+        if isinstance(table, np.ndarray) or not isinstance(table, (list, tuple)):
+            return          # arrays and scalars: the shape check below says what is wrong
+        rows = [r for r in table if isinstance(r, (list, tuple, np.ndarray))]
+        if len(rows) != len(table):
+            return
+        for l, row in enumerate(table):
+            for k, v in enumerate(row):
+                if isinstance(v, str):
+                    raise TypeError(f"{key}[{l}][{k}] must be a number, not the string {v!r} "
+                                    f"(write it without quotes)")
+                if isinstance(v, (list, tuple, dict)) or v is None:
+                    raise TypeError(f"{key}[{l}][{k}] must be a number, not {v!r}")
+        lengths = [len(r) for r in table]
+        if len(table) == shape[0] and len(set(lengths)) > 1:
+            l = next(j for j, n in enumerate(lengths) if n != shape[1])
+            raise ValueError(f"{key} row {l} has {lengths[l]} "
+                             f"entr{'y' if lengths[l] == 1 else 'ies'}, not {shape[1]} "
+                             f"(one per MF of x1); every row must have {shape[1]}")
+
+    def require_pi(self, design: str = "a Fuzzy-PI design", keys=PI_KEYS) -> None:
+        """Raise ValueError when a spec file left out Fuzzy-PI parameters ``design`` needs."""
+        missing = [k for k in keys if k in self.missing_pi]
+        if not missing:
+            return
+        where = f"spec file {self.source!r}: " if self.source else ""
+        paper = ", ".join(f"{k} = {_PAPER_PI[k]:g}" for k in keys)
+        raise ValueError(f"{where}{design} needs {', '.join(keys)}; missing: "
+                         f"{', '.join(missing)}. Give them, or add pi_defaults = \"paper\" to "
+                         f"take the paper's ({paper})")
 
     def _check_grid(self, field, mfs):
         scale = 1 << self.t
@@ -381,7 +467,8 @@ def paper_controller(*, n: int = 8, t: int = 4, kp: float = 2000.0, ki: float = 
                           kp=kp, ki=ki, ymax=ymax, vmin=vmin, vmax=vmax)
 
 
-_TOP_KEYS = {"n", "t", "kp", "ki", "ymax", "vmin", "vmax", "input0", "input1", "rules"}
+_TOP_KEYS = {"n", "t", "kp", "ki", "ymax", "vmin", "vmax", "pi_defaults", "input0", "input1",
+             "rules"}
 
 
 def load_spec(path, *, n: int | None = None, t: int | None = None) -> ControllerSpec:
@@ -403,8 +490,21 @@ def load_spec(path, *, n: int | None = None, t: int | None = None) -> Controller
         if key not in data:
             raise ValueError(f"spec file {str(path)!r}: missing [{key}]")
     rules = data["rules"]
-    if not isinstance(rules, dict) or set(rules) != {"A", "B", "C"}:
-        raise ValueError(f"spec file {str(path)!r}: [rules] must hold exactly A, B and C")
+    if not isinstance(rules, dict):
+        raise ValueError(f"spec file {str(path)!r}: [rules] must hold exactly A, B and C "
+                         f"(a table), not {rules!r}")
+    if set(rules) != {"A", "B", "C"}:
+        extra = sorted(set(rules) - {"A", "B", "C"})
+        missing = sorted({"A", "B", "C"} - set(rules))
+        parts = []
+        if extra:
+            hint = [f"{k!r} (keys are upper case: {k.upper()!r})" if k.upper() in "ABC"
+                    and len(k) == 1 else repr(k) for k in extra]
+            parts.append("unknown " + ", ".join(hint))
+        if missing:
+            parts.append("missing " + ", ".join(missing))
+        raise ValueError(f"spec file {str(path)!r}: [rules] must hold exactly A, B and C; "
+                         + "; ".join(parts))
     if n is None and "n" not in data:
         raise ValueError(f"spec file {str(path)!r}: no n given (in the file or as --n)")
     if t is None and "t" not in data:
@@ -413,10 +513,25 @@ def load_spec(path, *, n: int | None = None, t: int | None = None) -> Controller
         if not isinstance(data[key], list):
             raise ValueError(f"spec file {str(path)!r}: {key} must be an array of tables "
                              f"([[{key}]]), not {data[key]!r}")
-    kwargs = {k: data[k] for k in ("kp", "ki", "ymax", "vmin", "vmax") if k in data}
+    defaults = data.get("pi_defaults")
+    if defaults not in (None, "paper"):
+        raise ValueError(f"spec file {str(path)!r}: pi_defaults must be \"paper\" (take the "
+                         f"paper's kp, ki, ymax, vmin, vmax for those not given), not "
+                         f"{defaults!r}")
+    for key in PI_KEYS:
+        if key in data and isinstance(data[key], str):
+            raise ValueError(f"spec file {str(path)!r}: {key} must be a number, not the "
+                             f"string {data[key]!r} (write it without quotes)")
+    for key in ("n", "t"):
+        if key in data and isinstance(data[key], str):
+            raise ValueError(f"spec file {str(path)!r}: {key} must be an integer, not the "
+                             f"string {data[key]!r} (write it without quotes)")
+    kwargs = {k: data[k] for k in PI_KEYS if k in data}
+    missing = () if defaults == "paper" else tuple(k for k in PI_KEYS if k not in data)
     return ControllerSpec(n=data["n"] if n is None else n, t=data["t"] if t is None else t,
                           mfs0=tuple(data["input0"]), mfs1=tuple(data["input1"]),
-                          a=rules["A"], b=rules["B"], c=rules["C"], **kwargs)
+                          a=rules["A"], b=rules["B"], c=rules["C"], missing_pi=missing,
+                          source=str(path), **kwargs)
 
 
 def _random_partition(rng, f, t):

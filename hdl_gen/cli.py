@@ -17,7 +17,7 @@ from pathlib import Path
 
 from golden.spec import N_RANGE, T_RANGE
 
-__all__ = ["main", "parser", "write_paper_configs", "stale_paper_configs"]
+__all__ = ["main", "parser", "build_from_args", "write_paper_configs", "stale_paper_configs"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -64,7 +64,8 @@ def _design_args(p):
     add_generator_args(p)
 
 
-def _build(args):
+def build_from_args(args):
+    """The :class:`hdl_gen.generate.Generated` that ``generate`` writes for parsed arguments."""
     from .generate import REGISTRY, build
     from .options import generator_kwargs
 
@@ -120,9 +121,12 @@ def main(argv=None) -> int:
     """Entry point; returns the exit code."""
     p = parser()
     args = p.parse_args(argv)
+    from golden.spec import one_line_warnings
+
+    one_line_warnings(p.prog)
     try:
         if args.command == "generate":
-            gen = _build(args)
+            gen = build_from_args(args)
             for path in gen.write(args.out):
                 print(path)
         elif args.command == "verilog-all":
@@ -136,7 +140,7 @@ def main(argv=None) -> int:
         elif args.command == "lint":
             from .lint import lint_verilog
 
-            gen = _build(args)
+            gen = build_from_args(args)
             code, output = lint_verilog(gen.verilog, gen.name)
             sys.stdout.write(output)
             print(f"{gen.name}: verilator lint {'clean' if code == 0 else 'FAILED'}")

@@ -276,6 +276,7 @@ def _fuzzypi(*, arch, n, t, spec, stages):
 
     arch, stages = _arch_and_stages(arch, stages)
     spec = _resolve_spec(spec, n, t)
+    spec.require_pi("a Fuzzy-PI design (--design fuzzypi)")
     plan = make_plan(spec)
     top = FuzzyPI(plan=plan, arch=arch, stages=stages)
     refs = (paper_controller(n=spec.n, t=spec.t),)
@@ -297,8 +298,14 @@ def _fuzzypi3(*, arch, n, t, spec, stages):
         if len(spec) != 3:
             raise ValueError(f"spec for fuzzypi3 must be one spec or three, not {len(spec)}")
         specs = tuple(_resolve_spec(s, n, t) for s in spec)
+        for s in specs:
+            s.require_pi("a Fuzzy-PI design (--design fuzzypi3)")
     else:
-        specs = joint_specs(_resolve_spec(spec, n, t))
+        base = _resolve_spec(spec, n, t)
+        # one spec: vmin, vmax are the robot scenario's per joint, the rest must be given
+        base.require_pi("--design fuzzypi3 with one spec (its torque limits are the robot "
+                        "scenario's)", keys=("kp", "ki", "ymax"))
+        specs = joint_specs(base)
     refs = joint_specs(paper_controller(n=specs[0].n, t=specs[0].t))
     plans = tuple(make_plan(s) for s in specs)
     top = FuzzyPI3(plans=plans, arch=arch, stages=stages)

@@ -6,6 +6,12 @@ its argparse arguments and the keyword of :func:`hdl_gen.generate.build` it fill
 calls :func:`add_generator_args` to get them and :func:`generator_kwargs` to turn the parsed
 arguments into the keywords of ``build``; a new generator option is one more entry here, and it
 reaches every entry point at once.
+
+``make`` reaches them through :func:`main`: ``python -m hdl_gen.options CMD ...`` runs ``CMD``
+with one flag appended for each option whose make variable (the upper-case ``dest``: ``DESIGN``,
+``ARCH``, ``N``, ``T``, ``SPEC``, ``STAGES``, ``NAME``, ...) is set and not empty, so that
+``make generate SPEC=my.toml NAME=ctl`` and any option added here work in every make target
+without touching the Makefile.
 """
 
 from __future__ import annotations
@@ -15,7 +21,8 @@ import dataclasses
 
 from golden.spec import N_RANGE, T_RANGE
 
-__all__ = ["Option", "OPTIONS", "add_generator_args", "generator_kwargs", "option_names"]
+__all__ = ["Option", "OPTIONS", "add_generator_args", "generator_kwargs", "option_names",
+           "make_variable", "argv_from_environment", "main"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -146,3 +153,45 @@ def generator_kwargs(args) -> dict:
             continue
         kw[opt.build_keyword] = opt.convert(value) if opt.convert else value
     return kw
+
+
+def make_variable(option: Option) -> str:
+    """The make (environment) variable of an option: its ``dest`` in upper case."""
+    return option.dest.upper()
+
+
+def argv_from_environment(environ) -> list:
+    """Command-line flags of every option whose make variable is set and not empty."""
+    argv = []
+    for opt in OPTIONS:
+        value = environ.get(make_variable(opt), "").strip()
+        if not value:
+            continue
+        if opt.kwargs.get("action") == "store_true":
+            if value.lower() in ("1", "yes", "true", "on"):
+                argv.append(opt.flags[0])
+            continue
+        argv += [opt.flags[0], value]
+    return argv
+
+
+def main(argv=None) -> int:
+    """``python -m hdl_gen.options CMD ...``: run CMD with the options from make variables."""
+    import os
+    import sys
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print("usage: python -m hdl_gen.options CMD [ARG ...]\n"
+              "Run CMD with the generator options given as make variables appended: "
+              + ", ".join(f"{make_variable(o)} -> {o.flags[0]}" for o in OPTIONS))
+        return 0 if argv else 2
+    import shlex
+
+    full = argv + argv_from_environment(os.environ)
+    print(shlex.join(full), file=sys.stderr, flush=True)
+    os.execvp(full[0], full)
+
+
+if __name__ == "__main__":
+    main()

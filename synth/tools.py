@@ -1,10 +1,12 @@
-"""Running the YoWASP tools: timeouts, logs, versions."""
+"""Running the YoWASP tools: timeouts, logs, versions (the cache warmed first: synth.yowasp_cache)."""
 
 import functools
 import os
 import re
 import subprocess
 import time
+
+from .yowasp_cache import ensure_warm
 
 __all__ = ["ToolError", "ToolTimeout", "run_tool", "yosys_version", "nextpnr_ecp5_version",
            "yosys_share_dir"]
@@ -44,6 +46,7 @@ def run_tool(argv, *, cwd, log_path, timeout_s):
     """
     if timeout_s <= 0:
         raise ValueError(f"timeout_s must be > 0, not {timeout_s!r}")
+    ensure_warm(argv[0])        # a cold YoWASP cache is compiled once, under a lock
     start = time.monotonic()
     with open(log_path, "w") as log:
         proc = subprocess.Popen(argv, cwd=cwd, stdout=log, stderr=subprocess.STDOUT,
@@ -63,6 +66,7 @@ def run_tool(argv, *, cwd, log_path, timeout_s):
 
 
 def _first_line(argv):
+    ensure_warm(argv[0])
     out = subprocess.run(argv, capture_output=True, text=True, timeout=300, check=False)
     lines = [ln for ln in (out.stdout + out.stderr).splitlines()
              if ln.strip() and not ln.startswith("Preparing to run")]

@@ -85,12 +85,14 @@ def test_n_t_from_toml_are_validated(tmp_path):
 @pytest.mark.parametrize("field", ["mfs0", "mfs1"])
 @pytest.mark.parametrize("value", ["abc", 5, None])
 def test_mfs_wrong_type(field, value):
-    with pytest.raises(TypeError, match=rf"^{field} must be a sequence"):
+    # messages name the TOML key (input0, input1), not the Python field
+    with pytest.raises(TypeError, match=rf"^input{field[-1]} must be a sequence"):
         small(**{field: value})
 
 
 def test_mfs_item_wrong_type():
-    with pytest.raises(TypeError, match=r"^input1\[1\] must be a MembershipFunction"):
+    with pytest.raises(TypeError, match=r"^input1\[1\] must be a membership function: a "
+                                         r"table with kind, points and name"):
         small(mfs1=(MFS2[0], 3.0))
 
 
@@ -98,7 +100,7 @@ def test_mfs_item_wrong_type():
 def test_mf_count_out_of_range(count):
     mfs = tuple(MembershipFunction("tri", (-1.0, 0.0, 1.0)) for _ in range(count))
     table = [[0.0]] * count
-    with pytest.raises(ValueError, match=r"^mfs0 must hold 2\.\.16 membership functions"):
+    with pytest.raises(ValueError, match=r"^input0 must hold 2\.\.16 membership functions"):
         small(mfs0=mfs, a=table, b=table, c=table)
 
 
@@ -193,9 +195,11 @@ def test_rule_table_shape(name, table, shape):
 
 @pytest.mark.parametrize("name", ["a", "b", "c"])
 def test_rule_table_not_numbers(name):
-    with pytest.raises(TypeError, match=rf"^rules\.{name.upper()} must be a table of numbers"):
+    # the offending entry and row are named
+    with pytest.raises(TypeError, match=rf"^rules\.{name.upper()}\[0\]\[1\] must be a number, "
+                                        rf"not the string 'x'"):
         small(**{name: [[0.0, "x"], [0.0, 0.0], [0.0, 0.0]]})
-    with pytest.raises(TypeError, match=rf"^rules\.{name.upper()} must be a table of numbers"):
+    with pytest.raises(ValueError, match=rf"^rules\.{name.upper()} row 1 has 1 entry, not 2"):
         small(**{name: [[0.0, 0.0], [0.0], [0.0, 0.0]]})          # ragged
 
 
