@@ -16,8 +16,6 @@ status 2.
 from __future__ import annotations
 
 import argparse
-import csv
-import io
 import json
 import sys
 
@@ -72,56 +70,62 @@ def _cmd_mse(args):
     return 0
 
 
-def eval_csv(spec, text: str) -> str:
+def eval_csv(spec, text, *, warn=None) -> str:
     """Evaluate the golden TS-FIM of ``spec`` on CSV text with float columns ``x0,x1``.
 
     Returns CSV text with columns ``x0_int,x1_int,vd_int,vd`` (raw ``[sV.N]`` integers and
-    ``vd = vd_int / 2^N``).
+    the exact decimal value of ``vd = vd_int / 2^N``). ``warn`` receives one line for inputs
+    outside the ``[sV.N]`` range (clamped) and for ignored columns.
     """
+    return _eval_bytes(spec, text, warn=warn).decode()
+
+
+def _eval_bytes(spec, data, *, warn=None) -> bytes:
     from . import tsfim
+    from .csv_io import CSVError, read_points, write_results
     from .plan import make_plan
     from .quantise import to_fixed
 
-    reader = csv.DictReader(io.StringIO(text))
-    fields = [f.strip() for f in (reader.fieldnames or [])]
-    if "x0" not in fields or "x1" not in fields:
-        raise CLIError(f"input CSV must have a header with columns x0,x1, not {fields}")
-    reader.fieldnames = fields
-    xs = [[], []]
-    for line, row in enumerate(reader, start=2):
-        for i, key in enumerate(("x0", "x1")):
-            try:
-                xs[i].append(float(row[key]))
-            except (TypeError, ValueError):
-                raise CLIError(f"input CSV line {line}: {key} must be a number, not "
-                               f"{row[key]!r}") from None
-    x = [np.array(v, dtype=np.float64) for v in xs]
-    if not all(np.isfinite(v).all() for v in x):
-        raise CLIError("input CSV: x0 and x1 must be finite numbers")
+    try:
+        x = read_points(data, warn=warn)
+    except CSVError as exc:
+        raise CLIError(str(exc)) from None
     plan = make_plan(spec).tsfim
-    x0_int, x1_int = (to_fixed(v, plan.x) for v in x)
+    q = plan.x
+    if warn is not None:
+        # to_fixed saturates: say how many inputs lay outside the TS-FIM's domain [-1, 1]
+        out = [int(np.count_nonzero((v < -1.0) | (v > 1.0))) for v in x]
+        if sum(out):
+            where = ", ".join(f"x{i}: {k:,}" for i, k in enumerate(out) if k)
+            warn(f"{sum(out):,} of {2 * x[0].size:,} inputs ({where}) were outside [-1, 1] "
+                 f"and were clamped to [{q.min_value:g}, {q.max_value!r}] ({q.paper_name})")
+    x0_int, x1_int = (to_fixed(v, q) for v in x)
     vd = tsfim.evaluate(plan, x0_int, x1_int)
-    out = io.StringIO()
-    w = csv.writer(out, lineterminator="\n")
-    w.writerow(("x0_int", "x1_int", "vd_int", "vd"))
-    scale = 2.0 ** -spec.n
-    for a, b, v in zip(x0_int.tolist(), x1_int.tolist(), vd.tolist()):
-        w.writerow((a, b, v, repr(v * scale)))
-    return out.getvalue()
+    return write_results(x0_int, x1_int, vd, spec.n)
 
 
 def _cmd_eval(args):
     spec = _spec(args)
     try:
-        text = sys.stdin.read() if args.input == "-" else open(args.input).read()
+        if args.input == "-":
+            data = sys.stdin.buffer.read()
+        else:
+            with open(args.input, "rb") as fh:
+                data = fh.read()
     except OSError as exc:
         raise CLIError(f"cannot read --in {args.input}: {exc.strerror}") from None
-    result = eval_csv(spec, text)
+
+    def warn(line):
+        print(f"{PROG}: warning: {line}", file=sys.stderr)
+
+    result = _eval_bytes(spec, data, warn=warn)
     if args.output == "-":
-        sys.stdout.write(result)
+        sys.stdout.flush()
+        sys.stdout.buffer.write(result)
+        sys.stdout.buffer.flush()
     else:
         try:
-            with open(args.output, "w") as fh:
+            with open(args.output, "wb") as fh:
                 fh.write(result)
         except OSError as exc:
             raise CLIError(f"cannot write --out {args.output}: {exc.strerror}") from None
