@@ -21,7 +21,7 @@ export WAVES
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: help install test verilog generate lint sim sim-all fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean
+.PHONY: help install test verilog generate lint sim sim-all fuzz mutation mse accuracy bench synth synth-report synth-ci robot robot-rtl clean
 
 help:
 	@grep -E '^## ' Makefile | sed 's/^## //'
@@ -67,6 +67,10 @@ mutation:
 ## mse            reports/mse.md, mse.csv and the control-surface PNG
 mse:
 	$(PYTHON) -m golden mse --table
+
+## accuracy       1000 random specs against the accuracy limit (MSE <= 1.05 x ideal): reports/accuracy.md
+accuracy:
+	$(PYTHON) -m golden mse --random 1000 --seed 1000 --report reports/accuracy.md
 
 ## bench          golden-model, closed-loop and cocotb simulation speed (benchmarks, not tests)
 bench:

@@ -1,8 +1,11 @@
 """Command line of the golden model: ``python -m golden {mse,eval,bench,robot}``.
 
-- ``mse --n N --t T [--spec FILE] [--json]``: golden and ideal-quantiser MSE on the paper's grid.
+- ``mse --n N --t T [--spec FILE] [--json]``: golden and ideal-quantiser MSE on the paper's grid;
+  exit status 1 when the ratio exceeds the limit (``golden.mse.RATIO_LIMIT``).
 - ``mse --table [--out-dir DIR] [--spec FILE]``: the whole table (reports/mse.md, mse.csv and
   the control-surface PNG).
+- ``mse --random COUNT [--seed FIRST] [--report FILE]``: the ratio of COUNT random specs; exit
+  status 1 when fewer than 95 % are within the limit (reports/accuracy.md).
 - ``eval --n N --t T [--spec FILE] --in IN.csv --out OUT.csv``: the golden TS-FIM on the points
   of a CSV file (float columns ``x0,x1``); writes ``x0_int,x1_int,vd_int,vd``.
 - ``bench``: samples per second of the golden model.
@@ -49,6 +52,8 @@ def _spec(args):
 def _cmd_mse(args):
     from . import mse
 
+    if args.random is not None:
+        return _cmd_mse_random(args, mse)
     if args.table:
         if args.json:
             raise CLIError("--json and --table do not go together (the table goes to files)")
@@ -69,7 +74,36 @@ def _cmd_mse(args):
         print(f"N={r['n']} T={r['t']}: golden MSE {r['mse']:.4e}, ideal-quantiser MSE "
               f"{r['ideal_mse']:.4e}, ratio {r['ratio']:.4f} "
               f"({'pass' if r['pass'] else 'FAIL'}, limit {mse.RATIO_LIMIT})")
-    return 0
+    return 0 if r["pass"] else 1
+
+
+def _cmd_mse_random(args, mse):
+    from pathlib import Path
+
+    if args.table or args.spec is not None or args.n is not None or args.t is not None:
+        raise CLIError("--random draws its own specs: no --table, --spec, --n or --t with it")
+    if args.random < 1 or args.seed < 0:
+        raise CLIError(f"--random must be >= 1 and --seed >= 0, not {args.random}, {args.seed}")
+    rows = mse.random_specs(range(args.seed, args.seed + args.random))
+    passed = sum(r["pass"] for r in rows)
+    rate = passed / len(rows)
+    if args.json:
+        print(json.dumps({"seeds": [args.seed, args.seed + args.random - 1], "passed": passed,
+                          "specs": len(rows), "rate": rate,
+                          "worst": max(r["ratio"] for r in rows)}, sort_keys=True))
+    else:
+        for r in rows:
+            if not r["pass"]:
+                print(f"seed {r['seed']}: N={r['n']} T={r['t']} ratio {r['ratio']:.4f} FAIL")
+        print(f"random specs, seeds {args.seed}..{args.seed + args.random - 1}: {passed} of "
+              f"{len(rows)} within {mse.RATIO_LIMIT} ({rate:.1%}, target "
+              f"{mse.RANDOM_PASS_RATE:.0%}); worst ratio {max(r['ratio'] for r in rows):.4f}")
+    if args.report:
+        try:
+            Path(args.report).write_text(mse.random_report(rows))
+        except OSError as exc:
+            raise CLIError(f"cannot write --report {args.report}: {exc.strerror}") from None
+    return 0 if rate >= mse.RANDOM_PASS_RATE else 1
 
 
 def eval_csv(spec, text: str) -> str:
@@ -162,6 +196,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "and surface_n8_t4.png into --out-dir; exit 1 if any ratio > 1.05")
     p.add_argument("--out-dir", default="reports", metavar="DIR",
                    help="directory of the --table reports (default: reports)")
+    p.add_argument("--random", type=int, default=None, metavar="COUNT",
+                   help="instead: COUNT random specs (golden.spec.random_spec) from --seed; "
+                        "exit 1 if fewer than 95%% are within the limit")
+    p.add_argument("--seed", type=int, default=1000, help="first seed of --random (default 1000)")
+    p.add_argument("--report", default=None, metavar="FILE",
+                   help="with --random: write a Markdown summary to FILE")
     p.set_defaults(func=_cmd_mse)
 
     p = sub.add_parser("eval", help="evaluate the golden TS-FIM on the points of a CSV file",

@@ -26,9 +26,9 @@ from .plan import make_plan
 from .quantise import to_fixed
 from .spec import ControllerSpec, load_spec, paper_controller
 
-__all__ = ["GRID_POINTS", "TABLE_N", "TABLE_T", "RATIO_LIMIT", "CSV_COLUMNS", "grid",
-           "paper_dir", "read_paper_mse", "spec_for", "mse_point", "mse_table",
-           "write_reports", "plot_surface"]
+__all__ = ["GRID_POINTS", "TABLE_N", "TABLE_T", "RATIO_LIMIT", "RANDOM_PASS_RATE", "CSV_COLUMNS",
+           "grid", "paper_dir", "read_paper_mse", "spec_for", "mse_point", "mse_table",
+           "random_specs", "random_report", "write_reports", "plot_surface"]
 
 #: Points per axis of the MSE grid (paper §6.1: 100 x 100 = 10000 points).
 GRID_POINTS = 100
@@ -37,6 +37,8 @@ TABLE_N = (8, 10, 12, 14, 16)
 TABLE_T = (4, 6, 8, 10)
 #: Acceptance: golden MSE / ideal-quantiser MSE at most this (SPEC §4).
 RATIO_LIMIT = 1.05
+#: Acceptance over random specs (``golden.spec.random_spec``): this share within RATIO_LIMIT.
+RANDOM_PASS_RATE = 0.95
 #: Columns of ``mse.csv``.
 CSV_COLUMNS = ("N", "T", "golden_mse", "ideal_mse", "ratio", "paper_mse", "points",
                "differ_from_ideal", "max_lsb_from_ideal", "pass")
@@ -126,6 +128,57 @@ def mse_table(*, ns=TABLE_N, ts=TABLE_T, spec_file=None, paper=None) -> list:
             r["paper_mse"] = paper.get(n)
             rows.append(r)
     return rows
+
+
+def random_specs(seeds) -> list:
+    """:func:`mse_point` of ``golden.spec.random_spec(seed)`` for every seed, with the seed and
+    the plan's guard bits (``mu_guard``, ``coef_guard``) in each row."""
+    from .spec import random_spec
+
+    rows = []
+    for seed in seeds:
+        spec = random_spec(int(seed))
+        ts = make_plan(spec).tsfim
+        r = mse_point(spec)
+        r.update(seed=int(seed), f0=spec.f0, f1=spec.f1, mu_guard=ts.mu.frac_bits - spec.n,
+                 coef_guard=ts.coef.frac_bits - spec.n)
+        rows.append(r)
+    return rows
+
+
+def random_report(rows) -> str:
+    """Markdown summary of :func:`random_specs` rows (``reports/accuracy.md``)."""
+    seeds = [r["seed"] for r in rows]
+    passed = sum(r["pass"] for r in rows)
+    ratios = np.array([r["ratio"] for r in rows])
+    worst = sorted(rows, key=lambda r: -r["ratio"])[:10]
+    guarded = sum(1 for r in rows if r["mu_guard"] or r["coef_guard"])
+    lines = [
+        "# Accuracy of random specs against the ideal quantiser (SPEC §4)",
+        "",
+        f"Specs: `golden.spec.random_spec(seed)` for seeds {min(seeds)}–{max(seeds)} "
+        f"({len(rows)} specs; F0, F1 in [2, 9], N in 4..20, T in 2..12, coefficients uniform in "
+        "(-1, 1)). Each on the MSE grid of paper §6.1 (`golden.mse.mse_point`): golden MSE / "
+        f"ideal-quantiser MSE <= {RATIO_LIMIT}. Width plan with the guard bits of "
+        "docs/numerics.md (\"Guard bits\").",
+        "",
+        f"- within {RATIO_LIMIT}: **{passed} of {len(rows)} ({passed / len(rows):.1%})**, "
+        f"target {RANDOM_PASS_RATE:.0%}",
+        f"- ratio: median {np.median(ratios):.4f}, 99th percentile "
+        f"{np.percentile(ratios, 99):.4f}, worst {ratios.max():.4f}",
+        f"- specs with guard bits: {guarded} of {len(rows)}",
+        "",
+        "| seed | N | T | F0 | F1 | mu guard | coef guard | ratio | pass |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in worst:
+        lines.append(f"| {r['seed']} | {r['n']} | {r['t']} | {r['f0']} | {r['f1']} | "
+                     f"{r['mu_guard']} | {r['coef_guard']} | {r['ratio']:.4f} | "
+                     f"{'yes' if r['pass'] else 'NO'} |")
+    lines += ["", "(the ten worst ratios)", "",
+              f"Produced by `python -m golden mse --random {len(rows)} --seed {min(seeds)} "
+              f"--report FILE` on {_environment()}.", ""]
+    return "\n".join(lines)
 
 
 def _environment() -> str:

@@ -29,13 +29,27 @@ from dataclasses import dataclass, field
 
 from .formats import Q
 from .spec import ControllerSpec
+from .validate import check_int
 
-__all__ = ["Z_GUARD_BITS", "RampPlan", "MFPlan", "RulePlan", "TSFIMPlan", "IPMPlan", "IMPlan",
-           "ControllerPlan", "make_plan", "quantise_coefficient"]
+__all__ = ["Z_GUARD_BITS", "COEF_GUARD_BITS", "MU_GUARD_BITS", "RampPlan", "MFPlan", "RulePlan",
+           "TSFIMPlan", "IPMPlan", "IMPlan",
+           "ControllerPlan", "GUARD_RANGE", "make_plan", "quantise_coefficient"]
 
 #: Guard bits kept below the N fractional bits of the consequent z when its exact value needs
 #: more than N + Z_GUARD_BITS fractional bits (coefficients that are not short binary fractions).
 Z_GUARD_BITS = 8
+
+#: Most guard bits the rule coefficients A, B, C get beyond N fractional bits. The rule
+#: (docs/numerics.md, "Guard bits"): the coefficients take the fewest fractional bits cf >= N at
+#: which every one of them is exact, at most N + COEF_GUARD_BITS (then they are rounded half up).
+#: Coefficients exact at N bits (the paper's A = B = 1/16, C = (c_l + c_k)/2) get none.
+COEF_GUARD_BITS = 6
+
+#: Most guard bits the membership degrees get beyond N fractional bits. The rule: mu takes the
+#: fewest fractional bits fm >= N at which every ramp value of every input is exact, at most
+#: N + MU_GUARD_BITS (then the ramps are rounded half up). Ramps of power-of-two width on the
+#: N-bit grid (the paper's) are exact at N bits and get none.
+MU_GUARD_BITS = 4
 
 
 def _rhu_div(num: int, den: int) -> int:
@@ -64,8 +78,9 @@ class RampPlan:
     ``direction == "fall"``: delta = HI * 2^(F-T) - X * 2^(F-N)   (d - x, μRT)
     ``direction == "rise"``: delta = X * 2^(F-N) - LO * 2^(F-T)   (x - e, μLT)
 
-    mu = sat(rhu(delta * k, g), 0, 2^N), where ``k = ceil(2^(N + T - F + g) / (HI - LO))`` and
-    ``g = F - T + 2 * bitlen(HI - LO) + 1``: mu is then the exact rational ramp rounded half up.
+    mu = sat(rhu(delta * k, g), 0, 2^M), where M = ``mu.frac_bits`` (N plus the guard bits of
+    the plan), ``k = ceil(2^(M + T - F + g) / (HI - LO))`` and ``g = F - T + 2 * bitlen(HI - LO)
+    + 1``: mu is then the exact rational ramp rounded half up to M bits.
     """
 
     direction: str
@@ -74,7 +89,8 @@ class RampPlan:
     k: int           #: quantised slope constant
     g: int           #: right shift after the slope multiply
     delta: Q         #: format of delta (frac_bits = F)
-    product: Q       #: format of delta * k (frac_bits = N + g: mu = rhu(product, g))
+    product: Q       #: format of delta * k (frac_bits = M + g: mu = rhu(product, g))
+    mu: Q            #: format of the ramp value, [u(M+1).M], 1.0 = 2^M
 
     @property
     def exact(self) -> bool:
@@ -94,6 +110,11 @@ class MFPlan:
     ramps: tuple     #: rt: (fall,), lt: (rise,), tri: (rise, fall)
 
     @property
+    def mu(self) -> Q:
+        """Format of the membership degree (the plan's ``mu``)."""
+        return self.ramps[0].mu
+
+    @property
     def split(self):
         """Centre m of a triangle (units 2^-T): rise for x < m, fall for x >= m."""
         return self.points[1] if self.kind == "tri" else None
@@ -106,13 +127,13 @@ class RulePlan:
     g: int
     l: int
     k: int
-    aq: int          #: A_g, units 2^-N
-    bq: int          #: B_g, units 2^-N
-    cq: int          #: C_g, units 2^-N
+    aq: int          #: A_g, units 2^-cf (``TSFIMPlan.coef``)
+    bq: int          #: B_g, units 2^-cf
+    cq: int          #: C_g, units 2^-cf
     z: Q             #: Z_g = rhu(aq*X0 + bq*X1 + cq*2^N, z_shift), frac_bits = zf
     z_min: int
     z_max: int
-    wm: Q            #: a_g = O_g * Z_g, frac_bits = N + zf
+    wm: Q            #: a_g = O_g * Z_g, frac_bits = M + zf
 
 
 @dataclass(frozen=True)
@@ -126,17 +147,17 @@ class TSFIMPlan:
     f1: int
     x: Q             #: inputs x0, x1 [sV.N]
     mf_const: Q      #: breakpoint storage [sW.T], W = 2T + 1
-    mu: Q            #: membership degrees [u(N+1).N], 1.0 is exact
+    mu: Q            #: membership degrees [u(M+1).M], M = N + guard bits, 1.0 is exact
     o: Q             #: rule strengths, same as mu
-    coef: Q          #: A, B, C storage [s(N+1).N]
+    coef: Q          #: A, B, C storage [s(cf+1).cf], cf = N + guard bits
     mfs0: tuple
     mfs1: tuple
     rules: tuple
-    z_tz: int        #: trailing zeros shared by every a*X + b*X + c*2^N (units 2^-2N)
-    z_shift: int     #: Z_g = rhu(zfull_g, z_shift), zfull in units 2^-2N
-    zf: int          #: fractional bits of Z_g (= 2N - z_shift)
-    num: Q           #: A = sum a_g, frac_bits N + zf
-    den: Q           #: B = sum O_g, frac_bits N
+    z_tz: int        #: trailing zeros shared by every a*X + b*X + c*2^N (units 2^-(N+cf))
+    z_shift: int     #: Z_g = rhu(zfull_g, z_shift), zfull in units 2^-(N+cf)
+    zf: int          #: fractional bits of Z_g (= N + cf - z_shift)
+    num: Q           #: A = sum a_g, frac_bits M + zf
+    den: Q           #: B = sum O_g, frac_bits M
     vd: Q            #: output [sV.N]
 
     def mfs(self, i):
@@ -209,12 +230,59 @@ class ControllerPlan:
         }
 
 
-def _ramp(direction, lo, hi, *, n, t, f, x: Q):
+def _ramp_exact(direction, lo, hi, fm, *, n, t, f) -> bool:
+    """True when the ramp's degree mu 2^fm = delta 2^(fm+T-F) / w is an integer at every input
+    X strictly inside the ramp (outside it saturates to 0 or 1, exact anyway).
+
+    delta is linear in X with step 2^(F-N), so it is enough that w divides the value at the
+    first inner X and, when there are two or more inner inputs, the step.
+    """
     w = hi - lo
+    scale = 1 << (fm + t - f)
+    a, b, step = lo << (f - t), hi << (f - t), 1 << (f - n)
+    first = max(a // step + 1, -(1 << n))               # inner X: a < X step < b
+    last = min(-(-b // step) - 1, (1 << n) - 1)
+    if first > last:
+        return True
+    d0 = b - first * step if direction == "fall" else first * step - a
+    return (d0 * scale) % w == 0 and (first == last or (step * scale) % w == 0)
+
+
+def _mu_frac_bits(spec, *, n, t, f, guard) -> int:
+    """Fractional bits M of the membership degrees: the fewest M >= N at which every ramp of
+    every input is exact, at most N + ``guard`` (docs/numerics.md, "Guard bits")."""
+    sides = []
+    for mf in spec.mfs0 + spec.mfs1:
+        pts = [int(round(p * (1 << t))) for p in mf.points]
+        if mf.kind == "rt":
+            sides.append(("fall", pts[0], pts[1]))
+        elif mf.kind == "lt":
+            sides.append(("rise", pts[0], pts[1]))
+        else:
+            sides += [("rise", pts[0], pts[1]), ("fall", pts[1], pts[2])]
+    for fm in range(n, n + guard):
+        if all(_ramp_exact(d, lo, hi, fm, n=n, t=t, f=f) for d, lo, hi in sides):
+            return fm
+    return n + guard
+
+
+def _coef_frac_bits(values, *, n, guard) -> int:
+    """Fractional bits cf of the coefficients: the fewest cf >= N at which every coefficient is
+    exact, at most N + ``guard`` (docs/numerics.md, "Guard bits")."""
+    need = n
+    for v in values:
+        den = float(v).as_integer_ratio()[1]          # a power of two: floats are dyadic
+        need = max(need, den.bit_length() - 1)
+    return min(need, n + guard)
+
+
+def _ramp(direction, lo, hi, *, n, t, f, x: Q, mu: Q):
+    w = hi - lo
+    fm = mu.frac_bits
     # k = ceil(2^(e+g) / w) with g large enough that rhu(delta*k, g) equals the exact
     # round-half-up of delta * 2^e / w for every delta in [0, w * 2^(F-T)] (docs/numerics.md)
     g = f - t + 2 * w.bit_length() + 1
-    k = -((-1 << (n + t - f + g)) // w)
+    k = -((-1 << (fm + t - f + g)) // w)
     if direction == "fall":
         dmin = hi * (1 << (f - t)) - x.max_int * (1 << (f - n))
         dmax = hi * (1 << (f - t)) - x.min_int * (1 << (f - n))
@@ -222,13 +290,13 @@ def _ramp(direction, lo, hi, *, n, t, f, x: Q):
         dmin = x.min_int * (1 << (f - n)) - lo * (1 << (f - t))
         dmax = x.max_int * (1 << (f - n)) - lo * (1 << (f - t))
     delta = Q.for_range(dmin, dmax, f, signed=True)
-    product = Q.for_range(dmin * k, dmax * k, n + g, signed=True)
-    return RampPlan(direction, lo, hi, k, g, delta, product)
+    product = Q.for_range(dmin * k, dmax * k, fm + g, signed=True)
+    return RampPlan(direction, lo, hi, k, g, delta, product, mu)
 
 
-def _mf_plan(mf, *, n, t, f, x):
+def _mf_plan(mf, *, n, t, f, x, mu):
     pts = tuple(int(round(p * (1 << t))) for p in mf.points)
-    kw = dict(n=n, t=t, f=f, x=x)
+    kw = dict(n=n, t=t, f=f, x=x, mu=mu)
     if mf.kind == "rt":
         ramps = (_ramp("fall", pts[0], pts[1], **kw),)
     elif mf.kind == "lt":
@@ -242,25 +310,27 @@ def _rhu_shift(v: int, s: int) -> int:
     return (v + (1 << (s - 1))) >> s if s > 0 else v
 
 
-def _tsfim_plan(spec: ControllerSpec) -> TSFIMPlan:
+def _tsfim_plan(spec: ControllerSpec, *, coef_guard: int, mu_guard: int) -> TSFIMPlan:
     n, t = spec.n, spec.t
     f = max(n, t)
     x = Q(1, n, True)
-    mu = Q(1, n, False)
-    one = 1 << n                    # largest membership degree (1.0)
-    coef = Q(1, n, True)
-    mfs0 = tuple(_mf_plan(mf, n=n, t=t, f=f, x=x) for mf in spec.mfs0)
-    mfs1 = tuple(_mf_plan(mf, n=n, t=t, f=f, x=x) for mf in spec.mfs1)
+    fm = _mu_frac_bits(spec, n=n, t=t, f=f, guard=mu_guard)
+    mu = Q(1, fm, False)
+    one = 1 << fm                   # largest membership degree (1.0)
     a, b, c = spec.coefficients()
-    quant = [[[quantise_coefficient(m[l, k], n, coef) for k in range(spec.f1)]
+    cf = _coef_frac_bits([v for m in (a, b, c) for v in m.reshape(-1)], n=n, guard=coef_guard)
+    coef = Q(1, cf, True)
+    mfs0 = tuple(_mf_plan(mf, n=n, t=t, f=f, x=x, mu=mu) for mf in spec.mfs0)
+    mfs1 = tuple(_mf_plan(mf, n=n, t=t, f=f, x=x, mu=mu) for mf in spec.mfs1)
+    quant = [[[quantise_coefficient(m[l, k], cf, coef) for k in range(spec.f1)]
               for l in range(spec.f0)] for m in (a, b, c)]
-    # trailing zeros common to every zfull = aq*X0 + bq*X1 + (cq << N), units 2^-2N
-    tz = n
+    # trailing zeros common to every zfull = aq*X0 + bq*X1 + (cq << N), units 2^-(N+cf)
+    tz = cf
     for l in range(spec.f0):
         for k in range(spec.f1):
             tz = min(tz, _trailing_zeros(quant[0][l][k]), _trailing_zeros(quant[1][l][k]))
-    zf = min(2 * n - tz, n + Z_GUARD_BITS)
-    z_shift = 2 * n - zf
+    zf = min(n + cf - tz, n + Z_GUARD_BITS)
+    z_shift = n + cf - zf
     rules = []
     num_lo = num_hi = 0
     for l in range(spec.f0):
@@ -273,12 +343,12 @@ def _tsfim_plan(spec: ControllerSpec) -> TSFIMPlan:
             zq = Q.for_range(z_min, z_max, zf, signed=True)
             wm_lo = min(0, one * z_min)
             wm_hi = max(0, one * z_max)
-            wm = Q.for_range(wm_lo, wm_hi, n + zf, signed=True)
+            wm = Q.for_range(wm_lo, wm_hi, fm + zf, signed=True)
             num_lo += wm_lo
             num_hi += wm_hi
             rules.append(RulePlan(l * spec.f1 + k, l, k, aq, bq, cq, zq, z_min, z_max, wm))
-    num = Q.for_range(num_lo, num_hi, n + zf, signed=True)
-    den = Q.for_range(0, spec.rules * one, n, signed=False)
+    num = Q.for_range(num_lo, num_hi, fm + zf, signed=True)
+    den = Q.for_range(0, spec.rules * one, fm, signed=False)
     return TSFIMPlan(n=n, t=t, f=f, f0=spec.f0, f1=spec.f1, x=x, mf_const=Q(t + 1, t, True),
                      mu=mu, o=mu, coef=coef, mfs0=mfs0, mfs1=mfs1, rules=tuple(rules),
                      z_tz=tz, z_shift=z_shift, zf=zf, num=num, den=den, vd=x)
@@ -319,9 +389,25 @@ def _im_plan(spec: ControllerSpec) -> IMPlan:
     return IMPlan(n=n, g_bits=r.width, vmin_q=vmin_q, vmax_q=vmax_q, vd=vd, v=v, r=r)
 
 
-def make_plan(spec: ControllerSpec) -> ControllerPlan:
-    """Derive the width plan of ``spec``."""
+#: Allowed range of the guard-bit limits of :func:`make_plan`.
+GUARD_RANGE = (0, 16)
+
+
+def make_plan(spec: ControllerSpec, *, coef_guard_bits: int | None = None,
+              mu_guard_bits: int | None = None) -> ControllerPlan:
+    """Derive the width plan of ``spec``.
+
+    ``coef_guard_bits`` and ``mu_guard_bits`` bound the guard bits of the coefficients and of
+    the membership degrees (default :data:`COEF_GUARD_BITS`, :data:`MU_GUARD_BITS`); 0 gives
+    the plain N-bit plan. Constants exact at N bits get no guard bits whatever the bound.
+    """
     if not isinstance(spec, ControllerSpec):
         raise TypeError(f"spec must be a ControllerSpec, not {spec!r}")
-    return ControllerPlan(spec=spec, tsfim=_tsfim_plan(spec), ipm=_ipm_plan(spec),
-                          im=_im_plan(spec))
+    coef_guard = check_int("coef_guard_bits",
+                           COEF_GUARD_BITS if coef_guard_bits is None else coef_guard_bits,
+                           *GUARD_RANGE)
+    mu_guard = check_int("mu_guard_bits", MU_GUARD_BITS if mu_guard_bits is None
+                         else mu_guard_bits, *GUARD_RANGE)
+    return ControllerPlan(spec=spec,
+                          tsfim=_tsfim_plan(spec, coef_guard=coef_guard, mu_guard=mu_guard),
+                          ipm=_ipm_plan(spec), im=_im_plan(spec))

@@ -3,7 +3,8 @@
 Implements ``docs/numerics.md`` §TS-FIM stage by stage on the raw integers of the width plan
 (:class:`golden.plan.TSFIMPlan`):
 
-- MFM: every ramp ``sat(rhu(delta * k, g), 0, 2^N)``; triangles pick the rise below the centre;
+- MFM: every ramp ``sat(rhu(delta * k, g), 0, 2^M)`` (M = ``plan.mu.frac_bits``, N plus the
+  plan's guard bits); triangles pick the rise below the centre;
 - OM: ``O_g = min(mu0_l, mu1_k)``, ``g = l * F1 + k``;
 - OFM: ``Z_g = rhu(Aq X0 + Bq X1 + Cq 2^N, z_shift)``, ``a_g = O_g Z_g``, ``A = sum a_g``,
   ``B = sum O_g`` (exact), then FP2F, the binary32 division (RNE) and F2FP
@@ -48,7 +49,8 @@ def _tsfim_plan(plan) -> TSFIMPlan:
 
 
 def ramp(rp: RampPlan, x: np.ndarray, *, n: int, t: int, f: int) -> np.ndarray:
-    """One linear side of a membership function: ``sat(rhu(delta * k, g), 0, 2^N)``."""
+    """One linear side of a membership function: ``sat(rhu(delta * k, g), 0, 2^M)``, M the
+    fractional bits of the plan's ``mu`` (N plus its guard bits)."""
     xf = x << (f - n)                                   # X on the 2^-F grid
     if rp.direction == "fall":
         delta = (rp.hi << (f - t)) - xf                 # d - x
@@ -57,12 +59,13 @@ def ramp(rp: RampPlan, x: np.ndarray, *, n: int, t: int, f: int) -> np.ndarray:
     if rp.product.width > 63:
         # very wide ramps (breakpoints far outside [-1, 1]) need products beyond int64
         prod = delta.astype(object) * rp.k
-        return sat(rhu(prod, rp.g), 0, 1 << n).astype(np.int64)
-    return sat(rhu(delta * rp.k, rp.g), 0, 1 << n)
+        return sat(rhu(prod, rp.g), 0, 1 << rp.mu.frac_bits).astype(np.int64)
+    return sat(rhu(delta * rp.k, rp.g), 0, 1 << rp.mu.frac_bits)
 
 
 def membership(mf: MFPlan, x: np.ndarray, *, n: int, t: int, f: int) -> np.ndarray:
-    """Membership degree ``[u(N+1).N]`` of one MF (μRT, μLT or μT) for raw inputs ``x``."""
+    """Membership degree ``[u(M+1).M]`` (the plan's ``mu``) of one MF (μRT, μLT or μT) for raw
+    inputs ``x``."""
     kw = dict(n=n, t=t, f=f)
     if mf.kind in ("rt", "lt"):
         return ramp(mf.ramps[0], x, **kw)
@@ -110,8 +113,8 @@ def _block(plan: TSFIMPlan, x0: np.ndarray, x1: np.ndarray, keep: bool) -> dict:
     num = wm.sum(axis=1)
     den = o.sum(axis=1)
     # FP2F, binary32 division (RNE), F2FP (rhu + sat to [sV.N]); VD = 0 where B = 0
-    a_f32 = fp2f(num, n + plan.zf)
-    b_f32 = fp2f(den, n)
+    a_f32 = fp2f(num, plan.num.frac_bits)
+    b_f32 = fp2f(den, plan.den.frac_bits)
     q_f32 = fdiv(a_f32, b_f32)
     vd = np.where(den == 0, 0, f2fp(q_f32, n, plan.vd)).astype(np.int64)
     out = {"vd": vd}
@@ -245,7 +248,7 @@ class SampleEvaluator:
                                  else 0, ramps(mf)) for mf in plan.mfs(i)) for i in (0, 1))
         self._rules = tuple((r.aq, r.bq, r.cq << n) for r in plan.rules)
         self._f1 = plan.f1
-        self._one = 1 << n
+        self._one = 1 << plan.mu.frac_bits
 
     @property
     def plan(self) -> TSFIMPlan:
@@ -296,8 +299,8 @@ class SampleEvaluator:
         if den == 0:
             return 0
         n = plan.n
-        ma, ea = _fl32_scaled(num, n + plan.zf)
-        mb, eb = _fl32_scaled(den, n)
+        ma, ea = _fl32_scaled(num, plan.num.frac_bits)
+        mb, eb = _fl32_scaled(den, plan.den.frac_bits)
         if ma == 0:
             return 0
         # q = fl32(ma/mb 2^(ea-eb)): 24-bit quotient by integer division, RNE with sticky

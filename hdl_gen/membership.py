@@ -5,8 +5,9 @@ Every linear side ("ramp") of a membership function is computed as in ``docs/num
 
     fall (d − x):  δ = HI·2^(F−T) − X·2^(F−N)
     rise (x − e):  δ = X·2^(F−N) − LO·2^(F−T)
-    ramp = sat(rhu(δ·k, g), 0, 2^N)
+    ramp = sat(rhu(δ·k, g), 0, 2^M)
 
+M = ``plan.mu.frac_bits`` is N plus the guard bits of the plan (0 for the paper's controller).
 The slope division is the constant multiply ``δ·k`` (shift-add, :func:`hdl_gen.constmul.const_mul`;
 wiring when k is a power of two, as for the paper's controller) and the shift ``g``.
 """
@@ -42,16 +43,16 @@ def _check_mf(mf, n, t, kind=None):
 
 
 def ramp(m, x, plan: RampPlan, *, n: int, t: int, name: str) -> Signal:
-    """Add one ramp to module ``m``: ``sat(rhu(δ·k, g), 0, 2^N)`` of the input ``x``.
+    """Add one ramp to module ``m``: ``sat(rhu(δ·k, g), 0, 2^M)`` of the input ``x``.
 
-    Returns the membership degree, ``unsigned(N + 1)``. Intermediate signals are named
-    ``<name>_delta``, ``<name>_prod``, ``<name>_round``.
+    Returns the membership degree in the format ``plan.mu`` (M = ``plan.mu.frac_bits``).
+    Intermediate signals are named ``<name>_delta``, ``<name>_prod``, ``<name>_round``.
     """
     f = max(n, t)
     delta = Signal(signed(plan.delta.width), name=f"{name}_delta")
     prod = Signal(signed(plan.product.width), name=f"{name}_prod")
     rounded = Signal(signed(plan.product.width - plan.g + 1), name=f"{name}_round")
-    mu = Signal(unsigned(n + 1), name=f"{name}_mu")
+    mu = Signal(unsigned(plan.mu.width), name=f"{name}_mu")
     x_f = x << (f - n)
     if plan.direction == "fall":
         # δ = HI·2^(F−T) − X·2^(F−N)
@@ -63,10 +64,11 @@ def ramp(m, x, plan: RampPlan, *, n: int, t: int, name: str) -> Signal:
     m.d.comb += prod.eq(const_mul(delta, plan.k))
     # rhu(δ·k, g)
     m.d.comb += rounded.eq(rhu(prod, plan.g))
-    # sat(·, 0, 2^N)
-    one = 1 << n
-    m.d.comb += mu.eq(Mux(rounded < 0, Const(0, n + 1),
-                          Mux(rounded > one, Const(one, n + 1), rounded[:n + 1])))
+    # sat(·, 0, 2^M)
+    one = 1 << plan.mu.frac_bits
+    w = plan.mu.width
+    m.d.comb += mu.eq(Mux(rounded < 0, Const(0, w),
+                          Mux(rounded > one, Const(one, w), rounded[:w])))
     return mu
 
 
@@ -77,7 +79,7 @@ class _MembershipFunction(wiring.Component):
         self._n = check_int("n", n, *N_RANGE)
         self._t = check_int("t", t, *T_RANGE)
         self._mf = _check_mf(mf, self._n, self._t, self._kind)
-        super().__init__({"x": In(signed(self._n + 1)), "mu": Out(unsigned(self._n + 1))})
+        super().__init__({"x": In(signed(self._n + 1)), "mu": Out(unsigned(self._mf.mu.width))})
 
     @property
     def mf(self) -> MFPlan:
@@ -106,7 +108,7 @@ class _MembershipFunction(wiring.Component):
 class RightTrapezoid(_MembershipFunction):
     """Right trapezoid μRT(c, d): 1 below c, falling to 0 at d (paper §4.2.1, eq. μRT).
 
-    ``mu = sat(rhu((d·2^(F−T) − X·2^(F−N))·k, g), 0, 2^N)``: saturation gives 1 for
+    ``mu = sat(rhu((d·2^(F−T) − X·2^(F−N))·k, g), 0, 2^M)``: saturation gives 1 for
     x ≤ c and 0 for x ≥ d, as in the paper's three-case definition.
 
     Parameters
@@ -120,8 +122,9 @@ class RightTrapezoid(_MembershipFunction):
     ----------
     x : In(signed(N + 1))
         Input, ``[sV.N]``.
-    mu : Out(unsigned(N + 1))
-        Membership degree, ``[u(N+1).N]``, 1.0 = 2^N.
+    mu : Out(unsigned(M + 1))
+        Membership degree, ``mf.mu`` = ``[u(M+1).M]``, 1.0 = 2^M (M = N for the paper's
+        controller, N plus guard bits when a ramp is not exact at N bits).
 
     Notes
     -----
@@ -133,7 +136,7 @@ class RightTrapezoid(_MembershipFunction):
 
     def elaborate(self, platform):
         m = Module()
-        # μRT = sat(rhu(δ·k, g), 0, 2^N), δ = d − x
+        # μRT = sat(rhu(δ·k, g), 0, 2^M), δ = d − x
         m.d.comb += self.mu.eq(ramp(m, self.x, self._mf.ramps[0], n=self._n, t=self._t,
                                     name="fall"))
         return m
@@ -142,7 +145,7 @@ class RightTrapezoid(_MembershipFunction):
 class LeftTrapezoid(_MembershipFunction):
     """Left trapezoid μLT(e, f): 0 below e, rising to 1 at f (paper §4.2.1, eq. μLT).
 
-    ``mu = sat(rhu((X·2^(F−N) − e·2^(F−T))·k, g), 0, 2^N)``.
+    ``mu = sat(rhu((X·2^(F−N) − e·2^(F−T))·k, g), 0, 2^M)``.
 
     Parameters
     ----------
@@ -155,8 +158,8 @@ class LeftTrapezoid(_MembershipFunction):
     ----------
     x : In(signed(N + 1))
         Input, ``[sV.N]``.
-    mu : Out(unsigned(N + 1))
-        Membership degree, ``[u(N+1).N]``.
+    mu : Out(unsigned(M + 1))
+        Membership degree, ``mf.mu`` = ``[u(M+1).M]``.
 
     Notes
     -----
@@ -167,7 +170,7 @@ class LeftTrapezoid(_MembershipFunction):
 
     def elaborate(self, platform):
         m = Module()
-        # μLT = sat(rhu(δ·k, g), 0, 2^N), δ = x − e
+        # μLT = sat(rhu(δ·k, g), 0, 2^M), δ = x − e
         m.d.comb += self.mu.eq(ramp(m, self.x, self._mf.ramps[0], n=self._n, t=self._t,
                                     name="rise"))
         return m
@@ -189,8 +192,8 @@ class Triangle(_MembershipFunction):
     ----------
     x : In(signed(N + 1))
         Input, ``[sV.N]``.
-    mu : Out(unsigned(N + 1))
-        Membership degree, ``[u(N+1).N]``.
+    mu : Out(unsigned(M + 1))
+        Membership degree, ``mf.mu`` = ``[u(M+1).M]``.
 
     Notes
     -----
@@ -243,8 +246,8 @@ class MembershipFunctionGroup(wiring.Component):
     ----------
     x : In(signed(N + 1))
         Input, ``[sV.N]``.
-    mu : Out(unsigned(N + 1)).array(F_i)
-        Membership degrees, ``[u(N+1).N]``.
+    mu : Out(unsigned(M + 1)).array(F_i)
+        Membership degrees, the plan's ``mu`` = ``[u(M+1).M]``.
 
     Notes
     -----
@@ -260,8 +263,10 @@ class MembershipFunctionGroup(wiring.Component):
         if len(mfs) < 2:
             raise ValueError(f"mfs must hold at least 2 membership functions, not {len(mfs)}")
         self._mfs = tuple(_check_mf(mf, self._n, self._t) for mf in mfs)
+        if len({mf.mu for mf in self._mfs}) != 1:
+            raise ValueError("mfs must share one membership-degree format (one plan)")
         super().__init__({"x": In(signed(self._n + 1)),
-                          "mu": Out(unsigned(self._n + 1)).array(len(mfs))})
+                          "mu": Out(unsigned(self._mfs[0].mu.width)).array(len(mfs))})
 
     @property
     def mfs(self) -> tuple:

@@ -5,6 +5,9 @@
     A   = Σ_g a_g,   B = Σ_g O_g                              NM and DM, balanced adder trees
     VD  = F2FP(FDiv(FP2F(A), FP2F(B))),  VD = 0 if B = 0
 
+M = ``plan.o.frac_bits`` and the units of Aq, Bq, Cq (``plan.coef.frac_bits``) carry the plan's
+guard bits (none for the paper's controller, docs/numerics.md "Guard bits").
+
 Every width comes from the plan (:class:`golden.plan.TSFIMPlan`); the adder-tree nodes are sized
 from the exact integer range of the terms they add, so the roots have the plan's ``num`` and
 ``den`` formats.
@@ -49,8 +52,8 @@ def _tag(k: int) -> str:
 
 
 def wm_bounds(plan: TSFIMPlan) -> tuple:
-    """Exact integer range ``(lo, hi)`` of every ``a_g = O_g·Z_g``, 0 <= O_g <= 2^N."""
-    one = 1 << plan.n
+    """Exact integer range ``(lo, hi)`` of every ``a_g = O_g·Z_g``, 0 <= O_g <= 2^M."""
+    one = 1 << plan.o.frac_bits
     return tuple((min(0, one * r.z_min), max(0, one * r.z_max)) for r in plan.rules)
 
 
@@ -145,7 +148,7 @@ class Consequents(wiring.Component):
 class WeightMultipliers(wiring.Component):
     """The weighted-consequent multipliers WM-g (paper §4.2.3, Fig. "WM-g").
 
-    ``a_g = O_g·Z_g``, exact, in the format ``plan.rules[g].wm`` (N + zf fractional bits).
+    ``a_g = O_g·Z_g``, exact, in the format ``plan.rules[g].wm`` (M + zf fractional bits).
 
     Parameters
     ----------
@@ -154,8 +157,8 @@ class WeightMultipliers(wiring.Component):
 
     Attributes
     ----------
-    o : In(unsigned(N + 1)).array(F0·F1)
-        Rule strengths.
+    o : In(unsigned(M + 1)).array(F0·F1)
+        Rule strengths, ``plan.o``.
     z_<g> : In(signed(plan.rules[g].z.width))
         Consequents (also listed in ``z``).
     a_<g> : Out(signed(plan.rules[g].wm.width))
@@ -163,13 +166,13 @@ class WeightMultipliers(wiring.Component):
 
     Notes
     -----
-    Latency 0 (combinational). Cost: F0·F1 multipliers of (N+1) by ``rules[g].z.width`` bits
+    Latency 0 (combinational). Cost: F0·F1 multipliers of (M+1) by ``rules[g].z.width`` bits
     (the paper's 49 for F0 = F1 = 7), nothing else.
     """
 
     def __init__(self, *, plan):
         self._plan = _check_plan(plan)
-        members = {"o": In(unsigned(plan.n + 1)).array(len(plan.rules))}
+        members = {"o": In(unsigned(plan.o.width)).array(len(plan.rules))}
         for r in plan.rules:
             members[f"z_{r.g}"] = In(signed(r.z.width))
         for r in plan.rules:
@@ -293,7 +296,7 @@ class OutputFunction(wiring.Component):
     ::
 
         a_g = O_g·Z_g                 A = Σ_g a_g   (NM)       B = Σ_g O_g   (DM)
-        ã = FP2F(A, N + zf)           b̃ = FP2F(B, N)
+        ã = FP2F(A, M + zf)           b̃ = FP2F(B, M)
         q = FDiv(ã, b̃)                VD = F2FP(q, N),   VD = 0 if B = 0
 
     Parameters
@@ -308,8 +311,8 @@ class OutputFunction(wiring.Component):
     ----------
     in_valid : In(1)
         Valid strobe of the inputs; travels with the data to ``out_valid``.
-    o : In(unsigned(N + 1)).array(F0·F1)
-        Rule strengths.
+    o : In(unsigned(M + 1)).array(F0·F1)
+        Rule strengths, ``plan.o``.
     z_<g> : In(signed(plan.rules[g].z.width))
         Consequents (also listed in ``z``).
     out_valid : Out(1)
@@ -328,7 +331,7 @@ class OutputFunction(wiring.Component):
         self._plan = _check_plan(plan)
         self._stages = check_stages(stages, OFM_CUTS)
         v = plan.vd.width
-        members = {"in_valid": In(1), "o": In(unsigned(plan.n + 1)).array(len(plan.rules))}
+        members = {"in_valid": In(1), "o": In(unsigned(plan.o.width)).array(len(plan.rules))}
         for r in plan.rules:
             members[f"z_{r.g}"] = In(signed(r.z.width))
         members.update({"out_valid": Out(1), "vd": Out(signed(v))})
@@ -384,7 +387,7 @@ class OutputFunction(wiring.Component):
             m.d.comb += [wm.o[r.g].eq(self.o[r.g]), wm.z[r.g].eq(self.z[r.g]),
                          self.a[r.g].eq(wm.a[r.g])]
         # DM: B = Σ_g O_g
-        one = 1 << plan.n
+        one = 1 << plan.o.frac_bits
         m.submodules.dm = dm = AdderTree(bounds=[(0, one)] * len(rules))
         for r in rules:
             m.d.comb += dm.terms[r.g].eq(self.o[r.g])
@@ -400,7 +403,7 @@ class OutputFunction(wiring.Component):
         m.d.comb += self.num.eq(nm.total)
         data = cut("sum", {"valid": data["valid"], "num": self.num, "den": data["den"]})
 
-        # FP2F: ã = fl32(A·2^-(N+zf)), b̃ = fl32(B·2^-N); den_zero = (B = 0)
+        # FP2F: ã = fl32(A·2^-(M+zf)), b̃ = fl32(B·2^-M); den_zero = (B = 0)
         m.submodules.fp2f_a = fp2f_a = FP2F(width=plan.num.width, frac_bits=plan.num.frac_bits)
         m.submodules.fp2f_b = fp2f_b = FP2F(width=plan.den.width + 1,
                                             frac_bits=plan.den.frac_bits)

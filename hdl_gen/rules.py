@@ -7,6 +7,7 @@ from amaranth.hdl import Module, Mux, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
+from golden.formats import Q
 from golden.spec import F_RANGE, N_RANGE
 from golden.validate import check_int
 
@@ -16,35 +17,44 @@ __all__ = ["OperationModule", "OM"]
 class OperationModule(wiring.Component):
     """Operation module OM: one ``min`` operator O-lk per rule (paper §4.2.2, the "AND").
 
-    ``o[g] = min(mu0[l], mu1[k])``, ``g = l·F1 + k``, all ``[u(N+1).N]``.
+    ``o[g] = min(mu0[l], mu1[k])``, ``g = l·F1 + k``, all in the format ``mu`` (the plan's
+    ``mu``, ``[u(M+1).M]``).
 
     Parameters
     ----------
     f0, f1 : int
         Number of membership functions of x0 and x1.
     n : int
-        Resolution N (degrees are N + 1 bits wide).
+        Resolution N.
+    mu : golden.formats.Q, optional
+        Format of the degrees and strengths (``plan.mu``); default ``[u(N+1).N]``.
 
     Attributes
     ----------
-    mu0 : In(unsigned(N + 1)).array(F0)
+    mu0 : In(unsigned(M + 1)).array(F0)
         Membership degrees of x0.
-    mu1 : In(unsigned(N + 1)).array(F1)
+    mu1 : In(unsigned(M + 1)).array(F1)
         Membership degrees of x1.
-    o : Out(unsigned(N + 1)).array(F0·F1)
+    o : Out(unsigned(M + 1)).array(F0·F1)
         Rule strengths.
 
     Notes
     -----
-    Latency 0 (combinational). Cost: F0·F1 (N+1)-bit comparators and multiplexers, no
+    Latency 0 (combinational). Cost: F0·F1 (M+1)-bit comparators and multiplexers, no
     multiplier.
     """
 
-    def __init__(self, *, f0, f1, n):
+    def __init__(self, *, f0, f1, n, mu=None):
         self._f0 = check_int("f0", f0, *F_RANGE)
         self._f1 = check_int("f1", f1, *F_RANGE)
         self._n = check_int("n", n, *N_RANGE)
-        mu = unsigned(self._n + 1)
+        if mu is None:
+            mu = Q(1, self._n, False)
+        if not isinstance(mu, Q) or mu.signed or mu.frac_bits < self._n:
+            raise ValueError(f"mu must be an unsigned golden.formats.Q with at least n = "
+                             f"{self._n} fractional bits, not {mu!r}")
+        self._mu = mu
+        mu = unsigned(mu.width)
         super().__init__({"mu0": In(mu).array(self._f0), "mu1": In(mu).array(self._f1),
                           "o": Out(mu).array(self._f0 * self._f1)})
 
@@ -59,6 +69,11 @@ class OperationModule(wiring.Component):
     @property
     def n(self) -> int:
         return self._n
+
+    @property
+    def mu(self) -> Q:
+        """Format of the degrees and strengths."""
+        return self._mu
 
     @property
     def rules(self) -> int:

@@ -110,7 +110,7 @@ class TSFIMM(wiring.Component):
         v = plan.x.width
         super().__init__({"in_valid": In(1), "x0": In(signed(v)), "x1": In(signed(v)),
                           "out_valid": Out(1), "vd": Out(signed(plan.vd.width))})
-        mu = unsigned(plan.n + 1)
+        mu = unsigned(plan.mu.width)
         self.mu0 = [Signal(mu, name=f"mu0_{l}") for l in range(plan.f0)]
         self.mu1 = [Signal(mu, name=f"mu1_{k}") for k in range(plan.f1)]
         self.z = [Signal(signed(r.z.width), name=f"z_{r.g}") for r in plan.rules]
@@ -186,7 +186,7 @@ class TSFIMM(wiring.Component):
         data = cut("mfm", nxt)
 
         # OM: O_g = min(μ0_l, μ1_k)
-        m.submodules.om = om = OperationModule(f0=plan.f0, f1=plan.f1, n=plan.n)
+        m.submodules.om = om = OperationModule(f0=plan.f0, f1=plan.f1, n=plan.n, mu=plan.mu)
         m.d.comb += [om.mu0[l].eq(data[f"mu0_{l}"]) for l in range(plan.f0)]
         m.d.comb += [om.mu1[k].eq(data[f"mu1_{k}"]) for k in range(plan.f1)]
         m.d.comb += [p.eq(o) for p, o in zip(self.o, om.o)]

@@ -4,6 +4,7 @@ import csv
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -124,6 +125,35 @@ def test_mse_table_command(tmp_path, monkeypatch, capsys):
     assert calls["args"] == (str(tmp_path), None)
     assert "worst ratio 1.0000" in capsys.readouterr().out
     assert main(["mse", "--table", "--json"]) == 2
+
+
+def test_mse_fail_exits_non_zero(monkeypatch, capsys):
+    # without guard bits the shipped example misses the limit: FAIL must not exit 0
+    import golden.plan as plan_mod
+
+    spec = str(Path(__file__).resolve().parent.parent / "specs" / "example_5x3.toml")
+    assert main(["mse", "--spec", spec]) == 0
+    assert "(pass, limit 1.05)" in capsys.readouterr().out
+    monkeypatch.setattr(plan_mod, "COEF_GUARD_BITS", 0)
+    monkeypatch.setattr(plan_mod, "MU_GUARD_BITS", 0)
+    assert main(["mse", "--spec", spec]) == 1
+    assert "(FAIL, limit 1.05)" in capsys.readouterr().out
+    assert main(["mse", "--spec", spec, "--json"]) == 1
+
+
+def test_mse_random_specs(tmp_path, capsys):
+    report = tmp_path / "accuracy.md"
+    assert main(["mse", "--random", "3", "--seed", "1000", "--report", str(report)]) == 0
+    out = capsys.readouterr().out
+    assert "seeds 1000..1002: 3 of 3 within 1.05" in out
+    text = report.read_text()
+    assert "seeds 1000–1002" in text and "3 of 3 (100.0%)" in text
+    assert main(["mse", "--random", "2", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["specs"] == 2 and data["passed"] == 2 and data["seeds"] == [1000, 1001]
+    assert main(["mse", "--random", "0"]) == 2
+    assert main(["mse", "--random", "2", "--spec", "specs/paper.toml"]) == 2
+    assert "--random draws its own specs" in capsys.readouterr().err
 
 
 def test_bench_runs(capsys):

@@ -71,7 +71,8 @@ def thirds_spec(**kw):
 
 
 def test_ramp_with_rounded_slope_constant():
-    plan = make_plan(thirds_spec()).tsfim
+    # the plain N-bit plan (no guard bits), so the hand values below are in units 2^-8
+    plan = make_plan(thirds_spec(), mu_guard_bits=0).tsfim
     # numerics.md: F = 8, HI - LO = 3, g = F - T + 2 bitlen(3) + 1 = 11,
     # k = ceil(2^(N + T - F + g) / 3) = ceil(8192 / 3 = 2730.67) = 2731
     rise = plan.mfs0[1].ramps[0]
@@ -91,6 +92,23 @@ def test_ramp_with_rounded_slope_constant():
     assert mu[:, 1].tolist() == [0, 0, 85, 171, 255, 256, 254]
     # lt(0, 0.5): rise, 0 up to X = 0, 2 at X = 1
     assert mu[:, 2].tolist() == [0, 0, 0, 0, 0, 0, 2]
+
+
+def test_ramp_with_guard_bits():
+    # the default plan gives the width-3 ramps 4 guard bits: M = 12, units 2^-12;
+    # numerics.md: g = 11 as before, k = ceil(2^(M + T - F + g) / 3) = ceil(2^17 / 3) = 43691
+    plan = make_plan(thirds_spec()).tsfim
+    assert plan.mu.frac_bits == 12
+    rise = plan.mfs0[1].ramps[0]
+    assert (rise.k, rise.g) == (43691, 11)
+    x = np.array([-256, -192, -128, -64, -1, 0, 1])
+    mu = memberships(plan, x, input_index=0)
+    # rt(-0.75, 0): -X/192 of 4096 = 5461.3 (sat 4096), 4096, 2730.7, 1365.3, 21.3, 0, -21.3
+    assert mu[:, 0].tolist() == [4096, 4096, 2731, 1365, 21, 0, 0]
+    # tri rise (X + 192)/192: X=-128: 1365.3, X=-64: 2730.7, X=-1: 191/192 -> 4074.7 -> 4075;
+    # fall of width 0.5 from X = 0: 4096 at 0, (128 - 1)/128 of 4096 = 4064 at X = 1
+    assert mu[:, 1].tolist() == [0, 0, 1365, 2731, 4075, 4096, 4064]
+    assert mu[:, 2].tolist() == [0, 0, 0, 0, 0, 0, 32]
 
 
 def test_rule_strength_is_min_and_rule_order():
@@ -185,7 +203,7 @@ def test_trace_shapes_and_consistency():
     assert np.array_equal(tr["vd"], evaluate(plan, x0, x1))
     assert np.array_equal(tr["o"].sum(axis=1), tr["den"])
     # every signal inside its planned format
-    assert tr["mu0"].min() >= 0 and tr["mu0"].max() <= 1 << spec.n
+    assert tr["mu0"].min() >= 0 and tr["mu0"].max() <= 1 << plan.mu.frac_bits
     for g, rp in enumerate(plan.rules):
         assert rp.z.min_int <= tr["z"][:, g].min() and tr["z"][:, g].max() <= rp.z.max_int
         assert rp.wm.min_int <= tr["wm"][:, g].min() and tr["wm"][:, g].max() <= rp.wm.max_int
@@ -214,8 +232,8 @@ def test_binary32_stages_against_numpy(seed, n):
     tr = trace(plan, x0, x1)
     num, den = tr["num"], tr["den"]
     exact = np.abs(num) < 2**53                    # float64 holds num exactly
-    a_ref = (num.astype(np.float64) * 2.0 ** -(n + plan.zf)).astype(np.float32)
-    b_ref = (den.astype(np.float64) * 2.0**-n).astype(np.float32)
+    a_ref = (num.astype(np.float64) * 2.0 ** -plan.num.frac_bits).astype(np.float32)
+    b_ref = (den.astype(np.float64) * 2.0 ** -plan.den.frac_bits).astype(np.float32)
     assert exact.all()
     assert np.array_equal(tr["a_f32"], a_ref.view(np.uint32))
     assert np.array_equal(tr["b_f32"], b_ref.view(np.uint32))
@@ -263,8 +281,7 @@ def test_random_specs_close_to_ideal_quantiser(seed):
     x0 = rng.integers(-(2**n), 2**n, 5000)
     x1 = rng.integers(-(2**n), 2**n, 5000)
     diff = np.abs(evaluate(plan, x0, x1) - ideal_quantiser(spec, x0, x1))
-    # coefficients rounded to N bits (<= 1.5 LSB on Z), degrees to N bits: within 1 LSB on
-    # most points, never far
+    # coefficients and degrees rounded with guard bits: within 1 LSB on most points, never far
     assert np.mean(diff <= 1) >= 0.97
     assert diff.max() <= 4
 
@@ -276,10 +293,10 @@ def test_membership_within_half_lsb_of_exact(seed):
     # degrees carry a rounding error of ~1e-16 relative)
     spec = random_spec(seed)
     plan = make_plan(spec).tsfim
-    n = spec.n
+    n, m = spec.n, plan.mu.frac_bits
     x = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 10)))
     for i in (0, 1):
-        exact = mf_degrees(spec, x / 2**n, input_index=i) * 2**n
+        exact = mf_degrees(spec, x / 2**n, input_index=i) * 2**m
         assert np.max(np.abs(memberships(plan, x, input_index=i) - exact)) <= 0.5 + 1e-9
 
 
@@ -304,12 +321,13 @@ def test_input_validation():
 @pytest.mark.parametrize("seed", range(10))
 def test_membership_is_the_exact_ramp_rounded_half_up(seed):
     # numerics.md §MFM: the ramp equals the rational (x - LO)/(HI - LO) (or (HI - x)/(HI - LO))
-    # rounded half up to N bits and saturated to [0, 1]. Oracle in exact integers: with
-    # x = X 2^-N and breakpoints P 2^-T, 2^N (x - LO)/(HI - LO) = (X 2^T - LO 2^N)/(HI - LO),
+    # rounded half up to M bits (M = N + guard bits, plan.mu) and saturated to [0, 1]. Oracle in
+    # exact integers: with x = X 2^-N and breakpoints P 2^-T,
+    # 2^M (x - LO)/(HI - LO) = (X 2^T - LO 2^N) 2^(M-N) / (HI - LO),
     # rounded half up as floor((2 num + den) / (2 den)).
     spec = random_spec(100 + seed)
     plan = make_plan(spec).tsfim
-    n, t = spec.n, spec.t
+    n, t, m = spec.n, spec.t, plan.mu.frac_bits
     x = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 11)), dtype=np.int64)
     for i in (0, 1):
         mu = memberships(plan, x, input_index=i)
@@ -317,15 +335,15 @@ def test_membership_is_the_exact_ramp_rounded_half_up(seed):
             pts = mf.points
             xt = x << t                              # X 2^T
 
-            def rise(lo, hi):                        # 2^N (x - lo)/(hi - lo), half up
-                num = xt - (lo << n)
+            def rise(lo, hi):                        # 2^M (x - lo)/(hi - lo), half up
+                num = (xt - (lo << n)) << (m - n)
                 den = hi - lo
-                return np.clip((2 * num + den) // (2 * den), 0, 2**n)
+                return np.clip((2 * num + den) // (2 * den), 0, 2**m)
 
             def fall(lo, hi):
-                num = (hi << n) - xt
+                num = ((hi << n) - xt) << (m - n)
                 den = hi - lo
-                return np.clip((2 * num + den) // (2 * den), 0, 2**n)
+                return np.clip((2 * num + den) // (2 * den), 0, 2**m)
 
             if mf.kind == "rt":
                 want = fall(pts[0], pts[1])
@@ -366,9 +384,11 @@ def test_wide_ramps_beyond_int64_products():
     spec = ControllerSpec(n=20, t=12, mfs0=mfs, mfs1=mfs, a=coef, b=coef, c=coef)
     plan = make_plan(spec).tsfim
     assert max(rp.product.width for mf in plan.mfs0 for rp in mf.ramps) > 64
+    m = plan.mu.frac_bits
+    assert m == 24                                     # width 3048 is not a power of two
     x = np.arange(-(2**20), 2**20, 4099)
     mu = memberships(plan, x, input_index=0)
-    exact = mf_degrees(spec, x / 2**20, input_index=0) * 2**20
+    exact = mf_degrees(spec, x / 2**20, input_index=0) * 2**m
     assert np.max(np.abs(mu - exact)) <= 0.5 + 1e-6
-    # the rt ramp at x = -1: (1000 + 1) / 3048 of 2^20 = 344407.8 -> 344408
-    assert memberships(plan, [-(2**20)], input_index=0)[0, 0] == (2 * 1001 * 2**20 + 3048) // 6096
+    # the rt ramp at x = -1: (1000 + 1) / 3048 of 2^24 = 5509840.3 -> 5509840
+    assert memberships(plan, [-(2**20)], input_index=0)[0, 0] == (2 * 1001 * 2**24 + 3048) // 6096

@@ -99,7 +99,7 @@ def test_triangle_split_side():
     sim = Simulator(unit)
     sim.add_testbench(bench)
     sim.run()
-    assert got[m] == 256
+    assert got[m] == 1 << tri.mu.frac_bits          # 1.0 at the centre
     assert got[m - 1] == membership(tri, np.array([m - 1]), n=8, t=4, f=8)[0]
     assert got[m + 1] == membership(tri, np.array([m + 1]), n=8, t=4, f=8)[0]
 

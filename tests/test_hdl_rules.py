@@ -6,15 +6,19 @@ import pytest
 from amaranth.back import verilog
 from amaranth.sim import Simulator
 
+from golden.formats import Q
 from hdl_gen.rules import OM, OperationModule
 
 
-
-@pytest.mark.parametrize("f0,f1,n", [(7, 7, 8), (2, 9, 16), (5, 3, 4)])
-def test_min_of_every_pair(f0, f1, n):
-    om = OperationModule(f0=f0, f1=f1, n=n)
+@pytest.mark.parametrize("f0,f1,n,guard", [(7, 7, 8, 0), (2, 9, 16, 0), (5, 3, 4, 0),
+                                           (4, 6, 8, 4)])
+def test_min_of_every_pair(f0, f1, n, guard):
+    # guard > 0: degrees with guard bits, [u(N+G+1).(N+G)] (docs/numerics.md "Guard bits")
+    mu = Q(1, n + guard, False)
+    om = OperationModule(f0=f0, f1=f1, n=n, mu=mu)
+    assert om.mu == mu and om.o[0].shape().width == n + guard + 1
     rng = np.random.default_rng(f0 * 31 + f1)
-    one = 1 << n
+    one = 1 << (n + guard)
     # random degrees, ties, and the extremes 0 and 2^N
     mu0 = rng.integers(0, one + 1, (60, f0))
     mu1 = rng.integers(0, one + 1, (60, f1))
@@ -53,3 +57,7 @@ def test_bad_parameters():
         OM(f0=7, f1="7", n=8)
     with pytest.raises(ValueError, match=r"n must be in \[4, 20\]"):
         OM(f0=7, f1=7, n=21)
+    with pytest.raises(ValueError, match="mu must be an unsigned"):
+        OM(f0=7, f1=7, n=8, mu=Q(1, 7, False))
+    with pytest.raises(ValueError, match="mu must be an unsigned"):
+        OM(f0=7, f1=7, n=8, mu=Q(1, 8, True))

@@ -5,12 +5,14 @@ Cycle convention: in cycle c the bench sets the inputs, reads the outputs (settl
 for the rising edge. A sample presented in cycle c must appear in cycle c + latency.
 """
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from amaranth.hdl import ClockDomain, Module
 from amaranth.sim import Simulator
 
-from golden import make_plan, paper_controller, random_spec
+from golden import load_spec, make_plan, paper_controller, random_spec
 from golden.tsfim import evaluate, trace
 from hdl_gen.tsfimm import ARCH_STAGES, CUTS, PROBES, TSFIMM
 
@@ -71,6 +73,8 @@ def _check_stream(dut, plan, x0, x1, valid):
     return sum(1 for v in valid if v)
 
 
+EXAMPLE = load_spec(Path(__file__).resolve().parent.parent / "specs" / "example_5x3.toml")
+
 CONFIGS = [
     (paper_controller(n=8, t=4), "oneshot", None, 300),
     (paper_controller(n=8, t=4), "pipeline", None, 300),
@@ -79,7 +83,17 @@ CONFIGS = [
     (random_spec(41, n=11, t=7), "pipeline", CUTS, 150),
     (random_spec(42, n=6, t=3), "oneshot", ("mfm", "sum", "div"), 150),
     (random_spec(43, n=14, t=12), "oneshot", (), 100),
+    # guard bits on the coefficients and the degrees (docs/numerics.md "Guard bits")
+    (EXAMPLE, "pipeline", None, 150),
+    (EXAMPLE.with_resolution(n=6, t=4), "oneshot", ("mfm", "wm", "out"), 150),
 ]
+
+
+def test_configs_cover_guard_bits():
+    # the bit-exactness runs above include plans with guard bits on mu and on the coefficients
+    plans = [make_plan(s).tsfim for s, *_ in CONFIGS]
+    assert any(p.mu.frac_bits > p.n and p.coef.frac_bits > p.n for p in plans)
+    assert any(p.mu.frac_bits == p.n and p.coef.frac_bits == p.n for p in plans)
 
 
 @pytest.mark.parametrize("spec,arch,stages,count", CONFIGS,

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from golden.formats import Q
-from golden.plan import Z_GUARD_BITS, make_plan
+from golden.plan import COEF_GUARD_BITS, MU_GUARD_BITS, Z_GUARD_BITS, make_plan
 from golden.spec import load_spec, paper_controller, random_spec
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
@@ -57,7 +57,7 @@ def ramp_stages(ramp, X, *, n, t, f):
         delta = X * (1 << (f - n)) - ramp.lo * (1 << (f - t))
     prod = delta * ramp.k
     pre = rhu(prod, ramp.g)
-    return delta, prod, pre, np.clip(pre, 0, 1 << n)
+    return delta, prod, pre, np.clip(pre, 0, 1 << ramp.mu.frac_bits)
 
 
 def mf_values(mf, X, *, n, t, f):
@@ -90,7 +90,11 @@ def test_plan_constants_follow_the_doc(spec):
     n, t = spec.n, spec.t
     assert (ts.n, ts.t, ts.f, ts.f0, ts.f1) == (n, t, max(n, t), spec.f0, spec.f1)
     assert ts.x == Q(1, n, True) and ts.vd == Q(1, n, True)
-    assert ts.mu == Q(1, n, False) and ts.mu.max_int >= 1 << n and ts.o == ts.mu
+    # M and cf: N plus guard bits (the rule is checked by brute force in test_guard_bits.py)
+    m, cf = ts.mu.frac_bits, ts.coef.frac_bits
+    assert n <= m <= n + MU_GUARD_BITS and n <= cf <= n + COEF_GUARD_BITS
+    assert ts.mu == Q(1, m, False) and ts.mu.max_int >= 1 << m and ts.o == ts.mu
+    assert ts.coef == Q(1, cf, True)
     assert ts.mf_const.width == 2 * t + 1 and ts.mf_const.frac_bits == t
     f = ts.f
     for i in (0, 1):
@@ -109,19 +113,20 @@ def test_plan_constants_follow_the_doc(spec):
             for r in mfp.ramps:
                 w = r.hi - r.lo
                 g = f - t + 2 * w.bit_length() + 1
-                assert (r.g, r.k) == (g, -((-1 << (n + t - f + g)) // w))     # k = ceil(...)
-                assert r.delta.frac_bits == f and r.product.frac_bits == n + g
+                assert (r.g, r.k) == (g, -((-1 << (m + t - f + g)) // w))     # k = ceil(...)
+                assert r.delta.frac_bits == f and r.product.frac_bits == m + g
+                assert r.mu == ts.mu
     a, b, c = spec.coefficients()
     for rule in ts.rules:
         l, k = rule.l, rule.k
         assert rule.g == l * spec.f1 + k
         for got, real in ((rule.aq, a[l, k]), (rule.bq, b[l, k]), (rule.cq, c[l, k])):
-            exact = Fraction(float(real)) * (1 << n) + Fraction(1, 2)
-            want = max(-(1 << n), min((1 << n) - 1, exact.numerator // exact.denominator))
+            exact = Fraction(float(real)) * (1 << cf) + Fraction(1, 2)
+            want = max(-(1 << cf), min((1 << cf) - 1, exact.numerator // exact.denominator))
             assert got == want
-        assert rule.z.frac_bits == ts.zf and rule.wm.frac_bits == n + ts.zf
-    assert ts.z_shift == 2 * n - ts.zf and ts.zf <= n + Z_GUARD_BITS
-    assert ts.num.frac_bits == n + ts.zf and ts.den.frac_bits == n and not ts.den.signed
+        assert rule.z.frac_bits == ts.zf and rule.wm.frac_bits == m + ts.zf
+    assert ts.z_shift == n + cf - ts.zf and ts.zf <= n + Z_GUARD_BITS
+    assert ts.num.frac_bits == m + ts.zf and ts.den.frac_bits == m and not ts.den.signed
 
 
 # -- MFM: every ramp at every input -------------------------------------------------------------
@@ -132,7 +137,8 @@ def test_ramps_brute_force(spec):
     n, t, f = spec.n, spec.t, ts.f
     X = all_inputs(n)
     xf = X * (1 << (f - n))                      # x on the 2^-F grid
-    one = 1 << n
+    m = ts.mu.frac_bits
+    one = 1 << m
     for i in (0, 1):
         for mfp in ts.mfs(i):
             for r in mfp.ramps:
@@ -152,10 +158,10 @@ def test_ramps_brute_force(spec):
                     assert (pre[below] <= 0).all() and (mu[below] == 0).all(), what
                     assert (pre[above] >= one).all() and (mu[above] == one).all(), what
                     assert (np.diff(mu) >= 0).all(), f"{what} not monotonic"
-                # the doc's claim: mu is the exact rational E / D = delta 2^(N+T) / ((HI-LO) 2^F)
-                # (the degree times 2^N) rounded half up, floor((2E + D) / 2D), then saturated
+                # the doc's claim: mu is the exact rational E / D = delta 2^(M+T) / ((HI-LO) 2^F)
+                # (the degree times 2^M) rounded half up, floor((2E + D) / 2D), then saturated
                 d = (r.hi - r.lo) << f
-                e = delta * (1 << (n + t))
+                e = delta * (1 << (m + t))
                 want = np.clip((2 * e + d) // (2 * d), 0, one)
                 bad = np.flatnonzero(mu != want)
                 assert bad.size == 0, (f"{what}: not the exactly rounded ramp at X = "

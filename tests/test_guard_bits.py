@@ -1,0 +1,150 @@
+"""Guard bits of the width plan (docs/numerics.md, "Guard bits") and the accuracy they buy.
+
+The rule: the coefficients take the fewest fractional bits cf >= N at which every one is exact,
+at most N + COEF_GUARD_BITS; the membership degrees take the fewest M >= N at which every ramp
+value is exact, at most N + MU_GUARD_BITS. The expected cf and M are found here by brute force
+(exact rationals over every input), independently of the plan's own shortcut.
+"""
+
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from golden.formats import Q
+from golden.mse import RATIO_LIMIT, TABLE_N, TABLE_T, mse_point
+from golden.plan import COEF_GUARD_BITS, MU_GUARD_BITS, make_plan
+from golden.spec import load_spec, paper_controller, random_spec
+
+SPECS = Path(__file__).resolve().parent.parent / "specs"
+SHIPPED = sorted(SPECS.glob("*.toml"))
+
+#: Seeds of the CI share of the random-spec pass rate (the fuzz seeds start at 1000).
+CI_SEEDS = range(1000, 1060)
+#: The full range, ``make accuracy`` (marked slow).
+SLOW_SEEDS = range(1000, 2000)
+#: Required share of random specs within RATIO_LIMIT.
+PASS_RATE = 0.95
+
+
+def _brute_mu_bits(spec, guard):
+    """Fewest M in [N, N + guard] at which every ramp degree at every input is an integer."""
+    n, t = spec.n, spec.t
+    xs = [Fraction(x, 1 << n) for x in range(-(1 << n), 1 << n)]
+    sides = []
+    for mf in spec.mfs0 + spec.mfs1:
+        p = [Fraction(v) for v in mf.points]
+        assert all((v * (1 << t)).denominator == 1 for v in p)
+        if mf.kind == "rt":
+            sides.append((p[0], p[1]))
+        elif mf.kind == "lt":
+            sides.append((p[0], p[1]))
+        else:
+            sides += [(p[0], p[1]), (p[1], p[2])]
+    # (x - LO)/(HI - LO) is exact where (HI - x)/(HI - LO) is: one check per side, inner x only
+    ratios = [(x - lo) / (hi - lo) for lo, hi in sides for x in xs if lo < x < hi]
+    for m in range(n, n + guard + 1):
+        if all((v * (1 << m)).denominator == 1 for v in ratios):
+            return m
+    return n + guard
+
+
+def _brute_coef_bits(spec, guard):
+    n = spec.n
+    vals = [Fraction(float(v)) for m in spec.coefficients() for v in np.ravel(m)]
+    for c in range(n, n + guard + 1):
+        if all((v * (1 << c)).denominator == 1 for v in vals):
+            return c
+    return n + guard
+
+
+def _small_cases():
+    out = [pytest.param(paper_controller(n=n, t=t), id=f"paper-n{n}-t{t}")
+           for n, t in [(4, 2), (6, 8), (8, 4), (8, 10), (9, 12)]]
+    out += [pytest.param(random_spec(1000 + s, n=n, t=t), id=f"random{s}-n{n}-t{t}")
+            for s, (n, t) in enumerate([(4, 2), (5, 7), (6, 3), (7, 9), (8, 4), (9, 12)])]
+    ex = load_spec(SPECS / "example_5x3.toml")
+    out += [pytest.param(ex.with_resolution(n=8, t=4), id="example-n8-t4"),
+            pytest.param(ex.with_resolution(n=5, t=9), id="example-n5-t9")]
+    return out
+
+
+@pytest.mark.parametrize("spec", _small_cases())
+def test_guard_bits_follow_the_rule(spec):
+    ts = make_plan(spec).tsfim
+    n = spec.n
+    m = _brute_mu_bits(spec, MU_GUARD_BITS)
+    cf = _brute_coef_bits(spec, COEF_GUARD_BITS)
+    assert ts.mu == ts.o == Q(1, m, False)
+    assert ts.coef == Q(1, cf, True)
+    assert ts.den.frac_bits == m and ts.num.frac_bits == m + ts.zf
+    assert all(r.wm.frac_bits == m + ts.zf for r in ts.rules)
+    assert all(rp.mu == ts.mu for mf in ts.mfs0 + ts.mfs1 for rp in mf.ramps)
+    assert ts.z_shift == n + cf - ts.zf
+    # the coefficients are the spec's rounded half up once to cf bits
+    a, b, c = spec.coefficients()
+    for r in ts.rules:
+        for got, real in ((r.aq, a[r.l, r.k]), (r.bq, b[r.l, r.k]), (r.cq, c[r.l, r.k])):
+            e = Fraction(float(real)) * (1 << cf) + Fraction(1, 2)
+            assert got == max(-(1 << cf), min((1 << cf) - 1, e.numerator // e.denominator))
+
+
+@pytest.mark.parametrize("n", TABLE_N)
+@pytest.mark.parametrize("t", TABLE_T)
+def test_paper_controller_gets_no_guard_bits(n, t):
+    # the paper's A = B = 1/16, C = (c_l + c_k)/2 and its ramps of width 1/4 are exact at N bits
+    ts = make_plan(paper_controller(n=n, t=t)).tsfim
+    assert ts.mu == Q(1, n, False) and ts.coef == Q(1, n, True)
+    assert ts.zf == n + 4 and ts.den.frac_bits == n
+
+
+def test_guard_bound_zero_is_the_plain_plan():
+    spec = load_spec(SPECS / "example_5x3.toml")
+    ts = make_plan(spec, coef_guard_bits=0, mu_guard_bits=0).tsfim
+    assert ts.mu == Q(1, spec.n, False) and ts.coef == Q(1, spec.n, True)
+    guarded = make_plan(spec).tsfim
+    assert guarded.mu.frac_bits == spec.n + MU_GUARD_BITS        # widths 0.375, 0.625
+    assert guarded.coef.frac_bits == spec.n + COEF_GUARD_BITS    # 0.1, 0.05, ...
+    with pytest.raises(ValueError, match=r"mu_guard_bits must be in \[0, 16\]"):
+        make_plan(spec, mu_guard_bits=17)
+    with pytest.raises(TypeError, match="coef_guard_bits"):
+        make_plan(spec, coef_guard_bits=1.5)
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
+def test_shipped_examples_meet_the_accuracy_limit(path):
+    spec = load_spec(path)
+    r = mse_point(spec)
+    assert r["pass"] and r["ratio"] <= RATIO_LIMIT, f"{path.name}: ratio {r['ratio']:.4f}"
+
+
+def test_the_example_failed_without_guard_bits():
+    # the test above can fail: the plain N-bit plan misses the limit on the shipped example
+    import golden.plan as plan_mod
+
+    spec = load_spec(SPECS / "example_5x3.toml")
+    saved = plan_mod.COEF_GUARD_BITS, plan_mod.MU_GUARD_BITS
+    try:
+        plan_mod.COEF_GUARD_BITS = plan_mod.MU_GUARD_BITS = 0
+        r = mse_point(spec)
+    finally:
+        plan_mod.COEF_GUARD_BITS, plan_mod.MU_GUARD_BITS = saved
+    assert r["ratio"] > 1.5 and not r["pass"]
+
+
+def _pass_rate(seeds):
+    ratios = {s: mse_point(random_spec(s))["ratio"] for s in seeds}
+    bad = {s: round(v, 4) for s, v in ratios.items() if not v <= RATIO_LIMIT}
+    return 1 - len(bad) / len(ratios), bad
+
+
+def test_random_specs_pass_rate():
+    rate, bad = _pass_rate(CI_SEEDS)
+    assert rate >= PASS_RATE, f"{rate:.1%} of seeds {CI_SEEDS} within {RATIO_LIMIT}: {bad}"
+
+
+@pytest.mark.slow
+def test_random_specs_pass_rate_full():
+    rate, bad = _pass_rate(SLOW_SEEDS)
+    assert rate >= PASS_RATE, f"{rate:.1%} of seeds {SLOW_SEEDS} within {RATIO_LIMIT}: {bad}"
