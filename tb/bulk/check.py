@@ -1,0 +1,195 @@
+"""Stream a top through its Verilated library and compare every cycle with the golden model.
+
+For every output cycle ``c`` the expectation is that of the input cycle ``c - latency + 1``
+(:mod:`tb.bulk.verilated`): ``out_valid`` equal to that cycle's ``in_valid`` (0 during and
+right after the reset) and every output equal to the golden response
+(:func:`tb.bulk.golden_side.respond`). A cycle where ``out_valid`` or any output differs is one
+mismatch; every one is counted.
+
+The simulator runs chunk after chunk in a thread (ctypes releases the GIL); the golden model of
+a stateless top (the TS-FIMM) runs in worker processes on the chunks meanwhile, that of a
+controller (its state goes from chunk to chunk) in the main thread.
+"""
+
+from __future__ import annotations
+
+import collections
+import concurrent.futures as cf
+import dataclasses
+import multiprocessing
+import os
+import time
+
+import numpy as np
+
+from tb.bulk.golden_side import GoldenConfig, respond
+from tb.bulk.stimulus import chunks
+
+__all__ = ["Mismatch", "BulkResult", "check_stream"]
+
+_WORKER_CFG = None
+
+
+def _init_worker(cfg):
+    global _WORKER_CFG
+    _WORKER_CFG = cfg
+
+
+def _worker_respond(valid, inputs):
+    return respond(_WORKER_CFG, valid, inputs)[0]
+
+
+@dataclasses.dataclass
+class Mismatch:
+    """One mismatching output cycle."""
+
+    cycle: int
+    sample_cycle: int
+    inputs: dict
+    expected: dict
+    got: dict
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    def describe(self) -> str:
+        ins = ", ".join(f"{k}={v}" for k, v in self.inputs.items())
+        exp = ", ".join(f"{k}={v}" for k, v in self.expected.items())
+        got = ", ".join(f"{k}={v}" for k, v in self.got.items())
+        return (f"cycle {self.cycle}: inputs of cycle {self.sample_cycle} ({ins}); "
+                f"expected {exp}; got {got}")
+
+
+@dataclasses.dataclass
+class BulkResult:
+    samples: int
+    cycles: int
+    mismatches: int
+    first: list
+    seconds: float
+    sim_seconds: float
+
+    @property
+    def samples_per_s(self) -> float:
+        return self.samples / self.seconds if self.seconds > 0 else 0.0
+
+
+def check_stream(top, cfg: GoldenConfig, *, latency: int, samples: int, kind: str, seed: int,
+                 gaps: bool, jobs: int | None = None, keep: int = 5, progress=None,
+                 chunk_cycles: int | None = None) -> BulkResult:
+    """Run one stream through ``top`` (a :class:`tb.bulk.verilated.VerilatedTop`) and compare.
+
+    Parameters
+    ----------
+    latency : int
+        Rising edges from a sample to its outputs (the generator's meta data).
+    samples : int
+        Valid samples of the body.
+    kind : {"random", "exhaustive"}
+    jobs : int, optional
+        Golden worker processes for a stateless top (default: the CPU count; 0: in-process).
+    keep : int
+        Mismatches kept with their details (the count covers them all).
+    progress : callable, optional
+        Called with a message now and then.
+    """
+    if latency < 1:
+        raise ValueError(f"latency must be at least 1, not {latency}")
+    top.reset()
+    outs = [p.name for p in top.outputs]
+    ins = [p.name for p in top.inputs]
+    kw = {} if chunk_cycles is None else {"chunk_cycles": chunk_cycles}
+    stream = chunks(inputs=top.inputs, samples=samples, latency=latency, kind=kind,
+                    design=cfg.design, seed=seed, gaps=gaps, **kw)
+    jobs = (os.cpu_count() or 1) if jobs is None else jobs
+    pool = None
+    if not cfg.stateful and jobs > 0:
+        if os.environ.get("BULK_POOL") == "process":
+            pool = cf.ProcessPoolExecutor(max_workers=jobs,
+                                          mp_context=multiprocessing.get_context("fork"),
+                                          initializer=_init_worker, initargs=(cfg,))
+            pool.submit(int, 0).result()      # start the workers before the simulator thread
+        else:
+            _init_worker(cfg)
+            pool = cf.ThreadPoolExecutor(max_workers=jobs)
+    sim = cf.ThreadPoolExecutor(max_workers=1)
+    t0 = time.perf_counter()
+    sim_seconds = [0.0]
+
+    def simulate(chunk):
+        s0 = time.perf_counter()
+        got = top.run(chunk.rst, chunk.valid, chunk.inputs)
+        sim_seconds[0] += time.perf_counter() - s0
+        return got
+
+    # expectation of the output cycles not yet compared: latency - 1 cycles of reset state
+    carry_valid = np.zeros(latency - 1, dtype=bool)
+    carry_out = {k: np.zeros(latency - 1, dtype=np.int64) for k in outs}
+    carry_in = {k: np.zeros(latency - 1, dtype=np.int64) for k in ins}
+    carry_cycle = np.full(latency - 1, -1, dtype=np.int64)
+    state = None
+    count = 0
+    first = []
+    cycles = 0
+    done_samples = 0
+    pending = collections.deque()
+    depth = max(2, jobs + 1)
+
+    def compare(item):
+        nonlocal carry_valid, carry_out, carry_in, carry_cycle, count, cycles
+        chunk, sim_f, gold = item
+        got = sim_f.result()
+        resp = gold.result() if isinstance(gold, cf.Future) else gold
+        c = chunk.cycles
+        rvalid = (chunk.valid == 1) & (chunk.rst == 0)
+        exp_valid = np.concatenate([carry_valid, rvalid])
+        exp_out = {k: np.concatenate([carry_out[k], resp[k]]) for k in outs}
+        exp_in = {k: np.concatenate([carry_in[k], chunk.inputs[k]]) for k in ins}
+        src = np.concatenate([carry_cycle, chunk.start + np.arange(c, dtype=np.int64)])
+        bad = got["out_valid"].astype(bool) != exp_valid[:c]
+        for k in outs:
+            bad |= got[k] != exp_out[k][:c]
+        nbad = int(np.count_nonzero(bad))
+        if nbad:
+            count += nbad
+            for i in np.flatnonzero(bad)[:max(0, keep - len(first))].tolist():
+                first.append(Mismatch(
+                    cycle=chunk.start + i, sample_cycle=int(src[i]),
+                    inputs=({k: int(exp_in[k][i]) for k in ins} | {"in_valid": int(exp_valid[i])}
+                            if src[i] >= 0 else {"reset": 1}),
+                    expected={"out_valid": int(exp_valid[i])}
+                    | {k: int(exp_out[k][i]) for k in outs},
+                    got={"out_valid": int(got["out_valid"][i])}
+                    | {k: int(got[k][i]) for k in outs}))
+        carry_valid = exp_valid[c:]
+        carry_out = {k: v[c:] for k, v in exp_out.items()}
+        carry_in = {k: v[c:] for k, v in exp_in.items()}
+        carry_cycle = src[c:]
+        cycles += c
+
+    try:
+        last_report = time.perf_counter()
+        for chunk in stream:
+            sim_f = sim.submit(simulate, chunk)
+            rvalid = (chunk.valid == 1) & (chunk.rst == 0)
+            if pool is not None:
+                gold = pool.submit(_worker_respond, rvalid, chunk.inputs)
+            else:
+                gold, state = respond(cfg, rvalid, chunk.inputs, state)
+            pending.append((chunk, sim_f, gold))
+            done_samples += int(rvalid.sum())
+            while len(pending) > depth:
+                compare(pending.popleft())
+            if progress and time.perf_counter() - last_report > 5:
+                last_report = time.perf_counter()
+                progress(f"{done_samples:,} of {samples:,} samples queued, "
+                         f"{count} mismatches so far")
+        while pending:
+            compare(pending.popleft())
+    finally:
+        sim.shutdown(wait=True, cancel_futures=True)
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+    seconds = time.perf_counter() - t0
+    return BulkResult(samples=done_samples, cycles=cycles, mismatches=count, first=first,
+                      seconds=seconds, sim_seconds=sim_seconds[0])

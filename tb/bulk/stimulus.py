@@ -1,0 +1,196 @@
+"""Input streams of the bulk harness, produced chunk by chunk.
+
+A stream is a reset (:data:`RESET_CYCLES` cycles with ``rst = 1``), the body (one sample per
+valid cycle; with gaps, a seeded pattern of idle cycles in between) and a flush of
+``latency + 1`` idle cycles so that every sample leaves the pipeline. Idle cycles carry random
+data on the inputs, which the top must ignore.
+
+Bodies:
+
+- ``random`` (TS-FIMM): a few corners (each input at its minimum, -1, 0, 1 and maximum,
+  all pairs), then values uniform over each port's whole range;
+- ``random`` (Fuzzy-PI, Fuzzy-PI3): segments of 256 samples, each of one of three kinds so the
+  controller leaves and enters saturation: ysp and y uniform over the whole range; a constant
+  set point with the error walking a few LSB per sample (small ED: X0 unsaturated at large N,
+  the accumulator drifting to a limit and back); errors of log-uniform size and random sign;
+- ``exhaustive`` (TS-FIMM only): every (x0, x1) pair, x0 the slow index.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+
+import numpy as np
+
+__all__ = ["RESET_CYCLES", "CHUNK_CYCLES", "Chunk", "chunks", "exhaustive_count"]
+
+#: Cycles of reset at the start of every stream.
+RESET_CYCLES = 2
+#: Cycles per chunk handed to the simulator.
+CHUNK_CYCLES = 1 << 18
+
+
+@dataclasses.dataclass
+class Chunk:
+    """Consecutive cycles of a stream: per-cycle ``rst``, ``valid`` and data inputs."""
+
+    start: int
+    rst: np.ndarray
+    valid: np.ndarray
+    inputs: dict
+
+    @property
+    def cycles(self) -> int:
+        return self.rst.shape[0]
+
+
+def exhaustive_count(inputs) -> int:
+    """Number of input pairs of a two-input top: the product of the port ranges."""
+    count = 1
+    for p in inputs:
+        count *= p.max_int - p.min_int + 1
+    return count
+
+
+def _uniform(rng, port, count):
+    return rng.integers(port.min_int, port.max_int + 1, count, dtype=np.int64)
+
+
+class _TSFIMRandom:
+    def __init__(self, inputs, rng):
+        self._ports = inputs
+        self._rng = rng
+        corners = []
+        for p in inputs:
+            vals = sorted({p.min_int, -1 if p.signed else 1, 0, 1, p.max_int})
+            corners.append([v for v in vals if p.min_int <= v <= p.max_int])
+        pairs = list(itertools.product(*corners))
+        self._corners = {p.name: np.array([c[i] for c in pairs], dtype=np.int64)
+                         for i, p in enumerate(inputs)}
+        self._used = 0
+
+    def take(self, count: int) -> dict:
+        out = {p.name: _uniform(self._rng, p, count) for p in self._ports}
+        left = len(next(iter(self._corners.values()))) - self._used
+        k = min(left, count)
+        if k > 0:
+            for name, arr in self._corners.items():
+                out[name][:k] = arr[self._used:self._used + k]
+            self._used += k
+        return out
+
+
+class _ControllerRandom:
+    """ysp/y pairs per joint (ports ysp*, y*), segments of three kinds (module docstring)."""
+
+    SEGMENT = 256
+
+    def __init__(self, inputs, rng):
+        self._rng = rng
+        names = [p.name for p in inputs]
+        self._pairs = [(p, next(q for q in inputs if q.name == "y" + p.name[3:]))
+                       for p in inputs if p.name.startswith("ysp")]
+        if not self._pairs or 2 * len(self._pairs) != len(names):
+            raise ValueError(f"a controller top has ports ysp*, y*; not {names}")
+
+    def _pair(self, port, count):
+        rng = self._rng
+        seg = self.SEGMENT
+        nseg = -(-count // seg)
+        lo, hi = port.min_int, port.max_int
+        kind = rng.integers(0, 3, nseg)
+        level = rng.integers(lo // 2, hi // 2 + 1, nseg)
+        ysp = np.repeat(level, seg)[:count]
+        # kind 0: uniform over the whole range
+        uni_ysp, uni_y = _uniform(rng, port, count), _uniform(rng, port, count)
+        # kind 1: an error walking a few LSB a sample
+        steps = rng.integers(-6, 7, count)
+        walk = np.cumsum(steps)
+        seg_start = np.repeat(walk[::seg] - steps[::seg], seg)[:count]
+        walk = walk - seg_start + np.repeat(rng.integers(-2048, 2049, nseg), seg)[:count]
+        # kind 2: log-uniform error size, random sign
+        bits = max(1, hi.bit_length())
+        size = np.exp2(rng.uniform(0, bits, count)).astype(np.int64)
+        logerr = size * rng.choice((-1, 1), count)
+        k = np.repeat(kind, seg)[:count]
+        err = np.where(k == 1, walk, logerr)
+        y = np.clip(ysp - err, lo, hi)
+        ysp = np.where(k == 0, uni_ysp, ysp)
+        y = np.where(k == 0, uni_y, y)
+        return np.clip(ysp, lo, hi).astype(np.int64), y.astype(np.int64)
+
+    def take(self, count: int) -> dict:
+        out = {}
+        for p, q in self._pairs:
+            out[p.name], out[q.name] = self._pair(p, count)
+        return out
+
+
+class _Exhaustive:
+    def __init__(self, inputs):
+        if len(inputs) != 2:
+            raise ValueError("exhaustive streams are for two-input tops (the TS-FIMM)")
+        self._a, self._b = inputs
+        self._width = self._b.max_int - self._b.min_int + 1
+        self._next = 0
+
+    def take(self, count: int) -> dict:
+        i = np.arange(self._next, self._next + count, dtype=np.int64)
+        self._next += count
+        return {self._a.name: self._a.min_int + i // self._width,
+                self._b.name: self._b.min_int + i % self._width}
+
+
+def _gap_pattern(rng, cycles: int, latency: int) -> np.ndarray:
+    """A seeded in_valid pattern: ~75 % valid, plus idle bursts up to 2·latency + 3 long."""
+    valid = rng.random(cycles) < 0.75
+    bursts = rng.integers(0, cycles, max(1, cycles // 500))
+    lengths = rng.integers(1, 2 * latency + 4, bursts.size)
+    for b, n in zip(bursts.tolist(), lengths.tolist()):
+        valid[b:b + n] = False
+    return valid
+
+
+def chunks(*, inputs, samples: int, latency: int, kind: str, design: str, seed: int,
+           gaps: bool, chunk_cycles: int = CHUNK_CYCLES):
+    """Yield the :class:`Chunk` objects of one stream (see the module docstring)."""
+    rng = np.random.default_rng(seed)
+    noise = np.random.default_rng([seed, 1])
+    if kind == "exhaustive":
+        body = _Exhaustive(inputs)
+    elif design == "tsfimm":
+        body = _TSFIMRandom(inputs, rng)
+    else:
+        body = _ControllerRandom(inputs, rng)
+    gap_rng = np.random.default_rng([seed, 2])
+    start = 0
+    # reset
+    yield Chunk(0, np.ones(RESET_CYCLES, np.uint8), np.zeros(RESET_CYCLES, np.uint8),
+                {p.name: _uniform(noise, p, RESET_CYCLES) for p in inputs})
+    start = RESET_CYCLES
+    left = samples
+    while left > 0:
+        if gaps:
+            valid = _gap_pattern(gap_rng, chunk_cycles, latency)
+            csum = np.cumsum(valid)
+            if csum[-1] > left:
+                cut = int(np.searchsorted(csum, left)) + 1
+                valid = valid[:cut]
+            k = int(valid.sum())
+        else:
+            k = min(left, chunk_cycles)
+            valid = np.ones(k, dtype=bool)
+        cycles = valid.shape[0]
+        data = body.take(k)
+        ins = {}
+        for p in inputs:
+            arr = _uniform(noise, p, cycles) if gaps else np.empty(cycles, np.int64)
+            arr[valid] = data[p.name]
+            ins[p.name] = arr
+        yield Chunk(start, np.zeros(cycles, np.uint8), valid.astype(np.uint8), ins)
+        start += cycles
+        left -= k
+    flush = latency + 1
+    yield Chunk(start, np.zeros(flush, np.uint8), np.zeros(flush, np.uint8),
+                {p.name: _uniform(noise, p, flush) for p in inputs})
