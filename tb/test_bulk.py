@@ -1,0 +1,135 @@
+"""The bulk harness (``python -m tb.bulk``): exhaustive equivalence, random streams of the
+controllers, netlists that are not the generator's, and the command line's contract.
+
+CI runs every TS-FIMM variant exhaustively at N = 8 (262,144 pairs each): the variants are
+those the generator declares (``hdl_gen.generate.ARCHS``, its register-cut presets), so a new
+preset is covered without touching this file. ``make exhaustive`` goes to N = 10 and 12.
+"""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from hdl_gen.generate import ARCHS
+from hdl_gen.generate import build as hdl_build
+from tb.bulk.__main__ import build_parser, run
+from tb.bulk.golden_side import UnknownOption, golden_config
+from tb.bulk.netlists import wrapped
+from tb.launch import REPO_ROOT
+
+__all__ = []
+
+BUILD = REPO_ROOT / "tb" / "sim_build" / "bulk"
+
+
+def _check(argv):
+    args = build_parser().parse_args(argv)
+    return run(args, log=lambda msg: None)
+
+
+@pytest.mark.parametrize("arch", ARCHS)
+def test_exhaustive_tsfimm_n8(arch):
+    record, first = _check(["--design", "tsfimm", "--arch", arch, "--n", "8", "--t", "4",
+                            "--exhaustive"])
+    assert record["samples"] == 2 ** (2 * 8 + 2)
+    assert record["mismatches"] == 0, first[0].describe()
+    assert record["first_mismatch"] is None
+
+
+@pytest.mark.parametrize("design,arch,n", [("fuzzypi", a, 16) for a in ARCHS]
+                         + [("fuzzypi3", "pipeline", 8)])
+def test_controllers_random_with_gaps(design, arch, n):
+    record, first = _check(["--design", design, "--arch", arch, "--n", str(n), "--t", "10",
+                            "--samples", "100000", "--gaps", "--seed", "7"])
+    assert record["samples"] == 100000
+    assert record["cycles"] > record["samples"]           # the gaps are there
+    assert record["mismatches"] == 0, first[0].describe()
+
+
+def test_tsfimm_random_n16_gaps():
+    record, first = _check(["--design", "tsfimm", "--arch", "pipeline", "--n", "16", "--t",
+                            "10", "--samples", "200000", "--gaps", "--seed", "3"])
+    assert record["mismatches"] == 0, first[0].describe()
+
+
+def _netlist(tmp_path, fault, **kw):
+    gen = hdl_build("tsfimm", "oneshot", n=8, t=4)
+    path = tmp_path / f"net_{fault}.v"
+    path.write_text(wrapped(gen.verilog, gen.meta, top="hand_top", fault=fault, **kw))
+    return path
+
+
+@pytest.mark.parametrize("fault", [None, "flip_lsb_at", "drop_every"])
+def test_given_netlist(tmp_path, fault):
+    """A correct netlist of another name passes; a wrong one is reported, every cycle counted."""
+    path = _netlist(tmp_path, fault)
+    record, first = _check(["--design", "tsfimm", "--arch", "oneshot", "--n", "8", "--t", "4",
+                            "--samples", "30000", "--verilog", str(path), "--top", "hand_top"])
+    if fault is None:
+        assert record["mismatches"] == 0
+        return
+    assert record["mismatches"] > 1
+    assert len(first) > 1 and first[0].cycle < first[1].cycle
+    m = record["first_mismatch"]
+    assert m["expected"] != m["got"]
+    if fault == "flip_lsb_at":
+        assert m["expected"]["vd"] == 5 and m["got"]["vd"] == 4
+    else:
+        assert m["expected"]["out_valid"] == 1 and m["got"]["out_valid"] == 0
+
+
+@pytest.mark.slow
+def test_given_netlist_late_valid(tmp_path):
+    path = _netlist(tmp_path, "late_valid")
+    record, _ = _check(["--design", "tsfimm", "--arch", "oneshot", "--n", "8", "--t", "4",
+                        "--samples", "20000", "--gaps", "--verilog", str(path),
+                        "--top", "hand_top"])
+    assert record["mismatches"] > 100
+
+
+def test_cli_json_and_exit_status(tmp_path):
+    """stdout is one JSON line also on a mismatch; the exit status is 1; stderr explains."""
+    path = _netlist(tmp_path, "flip_lsb_at", value=-3)
+    cmd = [sys.executable, "-m", "tb.bulk", "--design", "tsfimm", "--arch", "oneshot", "--n",
+           "8", "--t", "4", "--samples", "50000", "--json", "--verilog", str(path),
+           "--top", "hand_top"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO_ROOT)
+    assert proc.returncode == 1, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert len(lines) == 1
+    record = json.loads(lines[0])
+    assert set(record) == {"samples", "cycles", "mismatches", "first_mismatch",
+                           "samples_per_s", "build_s"}
+    assert record["mismatches"] > 0 and record["first_mismatch"]["got"]["vd"] == -4
+    assert "MISMATCH" in proc.stderr and "expected" in proc.stderr
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["--design", "tsfimm", "--n", "99", "--t", "4"], "n"),
+    (["--design", "fuzzypi", "--n", "8", "--t", "4", "--exhaustive"], "--exhaustive"),
+    (["--design", "tsfimm", "--n", "8", "--t", "4", "--verilog", "x.v"], "--top"),
+    (["--design", "tsfimm", "--n", "8", "--t", "4", "--samples", "0"], "--samples"),
+])
+def test_cli_bad_input(argv, needle):
+    proc = subprocess.run([sys.executable, "-m", "tb.bulk", *argv], capture_output=True,
+                          text=True, cwd=REPO_ROOT)
+    assert proc.returncode == 2
+    assert len(proc.stderr.strip().splitlines()) == 1 and needle in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_unknown_generator_option_is_refused():
+    """An option the golden model has no keyword for is an error, not a guess."""
+    gen = hdl_build("tsfimm", "oneshot", n=8, t=4)
+    with pytest.raises(UnknownOption, match="divider"):
+        golden_config({"design": "tsfimm", "n": 8, "t": 4, "divider": "radix4"}, gen.meta)
+    cfg = golden_config({"design": "tsfimm", "arch": "oneshot", "n": 8, "t": 4}, gen.meta)
+    assert cfg.design == "tsfimm" and not cfg.extra
+
+
+def test_golden_side_checks_the_generator_spec():
+    gen = hdl_build("tsfimm", "oneshot", n=8, t=4)
+    with pytest.raises(UnknownOption, match="spec"):
+        golden_config({"design": "tsfimm", "n": 8, "t": 6}, gen.meta)
