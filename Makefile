@@ -22,6 +22,7 @@ export WAVES
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: help install test verilog generate lint sim sim-all fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean
+.PHONY: bulk exhaustive formal
 
 help:
 	@grep -E '^## ' Makefile | sed 's/^## //'
@@ -68,12 +69,26 @@ mutation:
 mse:
 	$(PYTHON) -m golden mse --table
 
-## bench          golden-model, closed-loop and cocotb simulation speed (benchmarks, not tests)
+## bench          golden-model and closed-loop speed; cocotb, bulk and RTL-in-the-loop samples/s in one run (reports/bench_sim.md)
 bench:
 	$(PYTHON) -m golden bench
 	@echo "closed loop, N = 12, 14, 16 together over 10 s (golden model):"
 	$(PYTHON) -m golden robot --n 12 14 16
 	$(PYTHON) -m tb.bench --report reports/bench_sim.md
+
+## bulk           one bulk Verilator check: make bulk DESIGN=tsfimm ARCH=pipeline N=16 T=10 SAMPLES=1000000
+SAMPLES ?= 1000000
+bulk:
+	$(PYTHON) -m tb.bulk --design $(DESIGN) --arch $(ARCH) --n $(N) --t $(T) --samples $(SAMPLES)
+
+## exhaustive     every input pair of the TS-FIMM for N in EXHAUSTIVE_N (8 10), every variant: reports/exhaustive.md
+EXHAUSTIVE_N ?= 8 10
+exhaustive:
+	$(PYTHON) -m tb.bulk.exhaustive --n $(EXHAUSTIVE_N) --t 10 --report reports/exhaustive.md
+
+## formal         SymbiYosys proofs of the stream contract, every design and variant at N = 4: reports/formal.md
+formal:
+	$(PYTHON) -m tb.formal --n 4 --t 4 --report reports/formal.md
 
 ## synth          the synthesis sweep (resumable, hours on two cores) and reports/synth.md
 synth:
@@ -91,9 +106,9 @@ synth-ci:
 robot:
 	$(PYTHON) -m golden robot --n 12 14 16 --float --report
 
-## robot-rtl      the three-joint Fuzzy-PI Verilog in the loop for 10 s on Verilator
+## robot-rtl      the three-joint Fuzzy-PI Verilog in the loop for 10 s on Verilator (ctypes, no cocotb): reports/robot_rtl.md
 robot-rtl:
-	$(PYTHON) -m tb.loop --duration 10 --n 16 --arch oneshot pipeline
+	$(PYTHON) -m tb.loop --duration 10 --n 16 --arch oneshot pipeline --engine direct
 
 clean:
 	rm -rf build tb/sim_build .pytest_cache

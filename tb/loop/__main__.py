@@ -24,7 +24,7 @@ import time
 from golden.plant import SAMPLE_PERIOD
 from golden.setpoints import total_samples
 from tb.loop.mutant import MUTANTS
-from tb.loop.runner import ARCHS, run_loop
+from tb.loop.runner import ARCHS, ENGINES, run_loop
 from tb.loop.settings import DEFAULT_MUTATE_AT, LoopSettings
 
 __all__ = ["DEFAULT_REPORT", "samples_for", "main"]
@@ -74,6 +74,10 @@ def _parser():
                     help=f"sample of the mutant (default {DEFAULT_MUTATE_AT})")
     ap.add_argument("--verilog-mutant", choices=MUTANTS, default=None,
                     help="simulate a one-LSB mutant of the generated Verilog (must fail)")
+    ap.add_argument("--engine", choices=ENGINES, default=None,
+                    help="direct: the Verilated top called through ctypes (tb.loop.direct, "
+                         "the default on verilator); cocotb: through the cocotb scheduler "
+                         "(the only one on icarus)")
     ap.add_argument("--quiet", action="store_true",
                     help="simulator output to test.log in the build directory")
     return ap
@@ -93,6 +97,9 @@ def main(argv=None) -> int:
                                 mutate_joint=args.mutate_joint, mutate_at=at)
     except (TypeError, ValueError) as exc:
         ap.error(str(exc))
+    engine = args.engine or ("direct" if args.sim == "verilator" else "cocotb")
+    if engine == "direct" and args.sim != "verilator":
+        ap.error("--engine direct needs --sim verilator")
     command = "python -m tb.loop " + " ".join(shlex.quote(a) for a in
                                                (sys.argv[1:] if argv is None else argv))
     load = os.getloadavg()
@@ -102,7 +109,8 @@ def main(argv=None) -> int:
         print(f"{arch}: {samples} samples ({samples * SAMPLE_PERIOD:g} s of plant time) on "
               f"{args.sim}, N = {args.n}, T = {args.t}", flush=True)
         run = run_loop(sim=args.sim, arch=arch, n=args.n, t=args.t, settings=settings,
-                       tag="robot", verilog_mutant=args.verilog_mutant, quiet=args.quiet)
+                       tag="robot", verilog_mutant=args.verilog_mutant, quiet=args.quiet,
+                       engine=engine)
         runs.append(run)
         r = run.record
         if r is None:

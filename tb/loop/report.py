@@ -122,15 +122,37 @@ def report_markdown(runs, *, command: str, load: tuple, started: str,
         f"Tools: {v['verilator']}; {v['icarus']}; cocotb {v['cocotb']}; Amaranth "
         f"{v['amaranth']}; numpy {v['numpy']}; Python {v['python']}.",
         "",
-        f"The generated top `fuzzypi3` (the paper's controller, Kp = {KP:g}, Ki = {KI:g}, the "
-        f"torque limits {limits} N·m of joints 1–3) is simulated with cocotb and closes the "
-        f"loop around the Python arm of `golden.plant`: one valid sample per plant step of "
-        f"t_s = {SAMPLE_PERIOD:g} s, from t = 0 at rest. Each sample takes ysp(n), y(n) from "
-        "the golden loop's sensor (`golden.closed_loop.GoldenLoop.sensor`), waits for `out_valid` "
-        "(`latency` clocks, read from the generator's meta data: the loop clocks `latency` "
-        "cycles per sample) and applies the RTL's r0..r2 over the step n → n+1. Checked on "
-        "every sample, with `==`:",
-        "",
+    ]
+    direct = any(run.record and run.record.get("engine") == "direct" for run in runs)
+    if direct:
+        lines += [
+            f"The generated top `fuzzypi3` (the paper's controller, Kp = {KP:g}, Ki = {KI:g}, "
+            f"the torque limits {limits} N·m of joints 1–3) is Verilated into a shared library "
+            "and called through ctypes (`tb.loop.direct`, no cocotb): one valid sample per "
+            f"plant step of t_s = {SAMPLE_PERIOD:g} s, from t = 0 at rest, then `latency - 1` "
+            "idle clocks (the generator's meta data), the cycle contract checked in C++ on "
+            "every sample. The golden loop runs first on its own (`ClosedLoop.run`); the RTL "
+            "is given the sensor values of that run (ysp(n), y(n) = the sensor's rounding of "
+            "θ(n)) and its torques are compared with the golden r(n). While they are equal the "
+            "arm the RTL drives *is* the golden arm (same torques into the same deterministic "
+            "plant), so this is the RTL in the loop up to the first mismatch; from a "
+            "mismatching sample on, the RTL drives the arm itself one sample at a time "
+            "(`ClosedLoop.sensor` → RTL → `ClosedLoop.apply`, the golden controllers in "
+            "lockstep) to the end of the run. Checked on every sample, with `==`:",
+            ""]
+    else:
+        lines += [
+            f"The generated top `fuzzypi3` (the paper's controller, Kp = {KP:g}, Ki = {KI:g}, the "
+            f"torque limits {limits} N·m of joints 1–3) is simulated with cocotb and closes the "
+            f"loop around the Python arm of `golden.plant`: one valid sample per plant step of "
+            f"t_s = {SAMPLE_PERIOD:g} s, from t = 0 at rest. Each sample takes ysp(n), y(n) from "
+            "the golden loop's sensor (`golden.closed_loop.GoldenLoop.sensor`), waits for `out_valid` "
+            "(`latency` clocks, read from the generator's meta data: the loop clocks `latency` "
+            "cycles per sample) and applies the RTL's r0..r2 over the step n → n+1. Checked on "
+            "every sample, with `==`:",
+            "",
+        ]
+    lines += [
         "- *torque*: the RTL torques equal the golden controllers' on the same sensor values "
         "(`GoldenLoop.control`, in lockstep);",
         "- *golden run torque* and *trajectory*: the RTL torques and the angles θ(n) of the "
@@ -159,11 +181,19 @@ def report_markdown(runs, *, command: str, load: tuple, started: str,
             f"| {r['trajectory_mismatches']} | {r['seconds']:.0f} "
             f"| {r['samples_per_second']:.0f} | {run.run_seconds:.0f} | {run.build_seconds:.0f} "
             f"| {result} |")
-    lines += ["",
-              "*Loop wall s* is the closed loop inside the simulator process (cocotb, the RTL, "
-              "the golden controllers in lockstep, the golden run and the plant); *simulator "
-              "process s* adds start-up and the final metrics; *build s* is 0 when the build "
-              "directory was up to date.", ""]
+    if direct:
+        lines += ["",
+                  "*Loop wall s* is the golden loop's own run (computed once and shared by the "
+                  "architectures, but counted in full for each) plus the RTL's samples and "
+                  "their comparison; *simulator process s* is the column's name for the whole "
+                  "run here (generation of the Verilog, golden run, RTL, metrics); *build s* "
+                  "is 0 when the library was up to date.", ""]
+    else:
+        lines += ["",
+                  "*Loop wall s* is the closed loop inside the simulator process (cocotb, the "
+                  "RTL, the golden controllers in lockstep, the golden run and the plant); "
+                  "*simulator process s* adds start-up and the final metrics; *build s* is 0 "
+                  "when the build directory was up to date.", ""]
     shown = []
     for run in runs:
         r = run.record

@@ -18,10 +18,12 @@ from tb.launch import SIM_BUILD, SIMULATORS, build, config_name, generate, run, 
 from tb.loop.cocotb_loop import STREAM
 from tb.loop.settings import LoopSettings
 
-__all__ = ["ARCHS", "TEST_MODULE", "LoopRun", "run_loop"]
+__all__ = ["ARCHS", "ENGINES", "TEST_MODULE", "LoopRun", "run_loop"]
 
 #: Architectures of the Fuzzy-PI tops.
 ARCHS = ("oneshot", "pipeline")
+#: How the top is driven: the cocotb scheduler, or ctypes calls (tb.loop.direct).
+ENGINES = ("cocotb", "direct")
 #: The cocotb module.
 TEST_MODULE = "tb.loop.cocotb_loop"
 
@@ -71,7 +73,7 @@ class LoopRun:
 
 def run_loop(*, sim: str, arch: str, n: int, t: int = 10, settings: LoopSettings,
              tag: str = "", verilog_mutant: str | None = None,
-             quiet: bool = False) -> LoopRun:
+             quiet: bool = False, engine: str = "cocotb") -> LoopRun:
     """Run the closed loop of one configuration; never raises on a mismatch (see ``passed``).
 
     Parameters
@@ -91,7 +93,14 @@ def run_loop(*, sim: str, arch: str, n: int, t: int = 10, settings: LoopSettings
         in its own directory, suffix ``mutant_<name>``); the run must then fail.
     quiet : bool
         Send the simulator's output to ``test.log`` in the build directory.
+    engine : {"cocotb", "direct"}
+        ``"direct"`` (Verilator only) calls the Verilated top through ctypes
+        (:mod:`tb.loop.direct`) instead of the cocotb scheduler.
     """
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, not {engine!r}")
+    if engine == "direct" and sim != "verilator":
+        raise ValueError(f"engine direct runs on verilator, not {sim!r}")
     if sim not in SIMULATORS:
         raise ValueError(f"sim must be one of {', '.join(SIMULATORS)}, not {sim!r}")
     if arch not in ARCHS:
@@ -105,6 +114,15 @@ def run_loop(*, sim: str, arch: str, n: int, t: int = 10, settings: LoopSettings
 
         design = mutate(design, mutant=verilog_mutant)
         tag = "_".join(x for x in (tag, "mutant", verilog_mutant) if x)
+    if engine == "direct":
+        from tb.loop.direct import run_direct
+
+        record, build_s = run_direct(gen=design, settings=settings,
+                                     log=lambda m: print(m, flush=True))
+        wall = time.perf_counter() - t0
+        return LoopRun(sim=sim, arch=arch, n=n, t=t, settings=settings, record=record,
+                       failures={}, build_seconds=build_s,
+                       run_seconds=wall - build_s, wall_seconds=wall, name=design.name)
     waves = waves_requested()
     build_dir = SIM_BUILD / config_name("fuzzypi3", sim=sim, arch=arch, n=n, t=t, tag=tag,
                                         waves=waves)
