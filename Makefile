@@ -97,3 +97,22 @@ robot-rtl:
 
 clean:
 	rm -rf build tb/sim_build .pytest_cache
+
+# Design-space exploration (python -m synth.explore): a grid over any generator option.
+EXPLORE_GRID   ?= --design tsfimm --arch oneshot,pipeline --n 4,5,6,7,8 --t 4
+EXPLORE_TARGET ?= xc6v
+EXPLORE_OUT    ?= build/explore
+EXPLORE_ARGS   ?=
+.PHONY: explore explore-report explore-speed
+
+## explore        grid sweep on Dask (resumable) and its Pareto fronts: make explore EXPLORE_GRID="--design tsfimm --n 8,12 --arch oneshot,pipeline" EXPLORE_TARGET=xc6v,ecp5 [EXPLORE_ARGS="--scheduler tcp://host:8786"]
+explore:
+	$(PYTHON) -m synth.explore $(EXPLORE_GRID) --target $(EXPLORE_TARGET) --out $(EXPLORE_OUT) $(EXPLORE_ARGS)
+
+## explore-report reports/explore.md and its PNG from $(EXPLORE_OUT)/results.csv (no tool runs)
+explore-report:
+	$(PYTHON) -m synth.explore --report --out $(EXPLORE_OUT) --md reports/explore.md $(if $(wildcard build/explore_speed/speed.json),--speed-json build/explore_speed/speed.json)
+
+## explore-speed  the same small grid serially and on 2 workers (benchmark): build/explore_speed/speed.json
+explore-speed:
+	$(PYTHON) -m synth.explore.speed --workers 2 --out build/explore_speed -- --design tsfimm --arch oneshot,pipeline --n 4,5 --t 4 --target xc6v

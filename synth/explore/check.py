@@ -1,0 +1,153 @@
+"""The short bit-exact check of one point: the generated Verilog against the golden model.
+
+Two backends, one interface (:func:`run_check` returns the counts or raises
+:class:`CheckFailed`):
+
+``cocotb``
+    the cocotb benches of ``tb/`` through :mod:`tb.launch` (build once in the point's work
+    directory, run a subset of the streams with short sample counts). Every output of every
+    cycle is compared with ``==``; the mismatches and the samples compared come from the
+    benches' summaries.
+``bulk``
+    the Verilator bulk harness ``python -m tb.bulk`` (every generator option, ``--verilog FILE
+    --top NAME`` to check the very text that is synthesised, ``--samples K --seed S --json``:
+    one line ``{"samples", "cycles", "mismatches", "first_mismatch", ...}``).
+
+``auto`` takes ``bulk`` when ``tb.bulk`` can be run, else ``cocotb``; ``none`` skips the check
+(the row says so in its ``check`` column).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+__all__ = ["BACKENDS", "SIMULATORS", "COCOTB_STREAMS", "CheckFailed", "bulk_available",
+           "resolve_backend", "run_check"]
+
+#: Accepted values of ``--check``.
+BACKENDS = ("auto", "bulk", "cocotb", "none")
+#: Simulators of the cocotb backend (Icarus: no C++ build, the short streams run in seconds).
+SIMULATORS = ("icarus", "verilator")
+
+#: cocotb module and the streams the short check runs, per design (None: every test). The
+#: TS-FIMM's 10,000-point MSE grid stream is left out: the MSE column comes from the golden
+#: model, and every other stream kind (latency, breakpoints, corners, one-per-clock, gaps,
+#: resets) is kept.
+COCOTB_STREAMS = {
+    "tsfimm": ("tb.cocotb_tsfimm", "single_sample_latency,breakpoints,saturation_corners,"
+                                   "random_one_per_clock,random_valid_gaps,reset_mid_stream"),
+    "fuzzypi": ("tb.fuzzypi.cocotb_fuzzypi", None),
+}
+
+
+class CheckFailed(RuntimeError):
+    """The Verilog differs from the golden model, or the check could not run."""
+
+
+def bulk_available() -> bool:
+    """True when ``python -m tb.bulk`` can run here (``tb/bulk/__main__.py`` importable)."""
+    try:
+        return importlib.util.find_spec("tb.bulk.__main__") is not None
+    except (ImportError, ValueError):
+        return False
+
+
+def resolve_backend(backend: str) -> str:
+    """The backend ``auto`` stands for here; other names unchanged."""
+    if backend not in BACKENDS:
+        raise ValueError(f"check must be one of {', '.join(BACKENDS)}, not {backend!r}")
+    if backend == "auto":
+        return "bulk" if bulk_available() else "cocotb"
+    return backend
+
+
+def _cocotb(source, point, *, samples, seed, workdir, sim):
+    design = source.config.get("design")
+    if design not in COCOTB_STREAMS:
+        raise CheckFailed(f"no cocotb bench for design {design!r}")
+    try:
+        from tb.launch import Design, SimulationFailed, build, put_verilator_on_path, run
+    except ImportError as exc:
+        raise CheckFailed("the cocotb check needs the tb/ package (run from the repository, "
+                          f"PYTHONPATH=.) or --check none: {exc}") from None
+    if sim == "verilator":
+        put_verilator_on_path()
+    module, streams = COCOTB_STREAMS[design]
+    spec = point.get("spec")
+    env = {"TB_DESIGN": design, "TB_ARCH": source.config.get("arch") or "",
+           "TB_N": source.config["N"], "TB_T": source.config["T"],
+           "TB_SPEC": os.path.abspath(spec) if spec else "", "TB_SEED": seed,
+           "TB_RANDOM": samples, "TB_SHORT": max(samples // 2, 200)}
+    handle = build(Design(name=source.top, verilog=source.verilog, meta=source.meta), sim=sim,
+                   build_dir=Path(workdir) / f"sim_{sim}")
+    try:
+        result = run(handle, test_module=module, env=env, testcase=streams, quiet=True)
+    except SimulationFailed as exc:
+        raise CheckFailed(str(exc).splitlines()[0] if str(exc) else "simulation failed") \
+            from None
+    checked = result.total("checked_valid")
+    mismatches = result.total("mismatches")
+    if checked <= 0:
+        raise CheckFailed(f"{source.top}: the cocotb streams compared no sample")
+    if mismatches:
+        raise CheckFailed(f"{source.top}: {mismatches} mismatches in {checked} samples")
+    return {"check": f"cocotb-{sim}", "check_samples": checked, "check_mismatches": 0}
+
+
+def _bulk(source, point, *, samples, seed, workdir):
+    from .grid import argv as point_argv
+
+    workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    vfile = workdir / f"{source.top}.v"
+    vfile.write_text(source.verilog)
+    cmd = [sys.executable, "-m", "tb.bulk", *point_argv(point), "--verilog", str(vfile),
+           "--top", source.top, "--samples", str(samples), "--seed", str(seed), "--json"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=str(workdir))
+    lines = [ln for ln in proc.stdout.splitlines() if ln.strip()]
+    try:
+        out = json.loads(lines[-1])
+    except (IndexError, json.JSONDecodeError):
+        tail = (proc.stderr.strip().splitlines() or [f"exit status {proc.returncode}"])[-1]
+        raise CheckFailed(f"tb.bulk gave no JSON result: {tail}") from None
+    if out.get("mismatches"):
+        raise CheckFailed(f"{source.top}: {out['mismatches']} mismatches in {out.get('samples')} "
+                          f"samples, first: {out.get('first_mismatch')}")
+    if proc.returncode != 0 or not out.get("samples"):
+        raise CheckFailed(f"tb.bulk exited with {proc.returncode} after {out.get('samples')} "
+                          "samples")
+    return {"check": "bulk", "check_samples": int(out["samples"]), "check_mismatches": 0}
+
+
+def run_check(source, point, *, backend="auto", samples=300, seed=1, workdir, sim="icarus"):
+    """Check ``source`` (a :class:`synth.source.Source` of ``point``) bit for bit.
+
+    Returns
+    -------
+    dict
+        ``check`` (backend used), ``check_samples`` (valid outputs compared),
+        ``check_mismatches`` (0), ``check_s`` (wall time).
+
+    Raises
+    ------
+    CheckFailed
+        A mismatch, no sample compared, or the check could not run.
+    """
+    if sim not in SIMULATORS:
+        raise ValueError(f"sim must be one of {', '.join(SIMULATORS)}, not {sim!r}")
+    t0 = time.monotonic()
+    name = resolve_backend(backend)
+    if name == "none":
+        out = {"check": "none", "check_samples": 0, "check_mismatches": None}
+    elif name == "bulk":
+        out = _bulk(source, point, samples=samples, seed=seed, workdir=workdir)
+    else:
+        out = _cocotb(source, point, samples=samples, seed=seed, workdir=workdir, sim=sim)
+    out["check_s"] = round(time.monotonic() - t0, 1)
+    return out
