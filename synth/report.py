@@ -356,6 +356,8 @@ def main(argv=None):
                    help="'paper' (Tables 1-4) or design:arch:N:T,... (default paper)")
     p.add_argument("--targets", default="xc6v,ecp5", help="comma list of xc6v, ecp5")
     p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run on the Dask cluster at ADDRESS instead of --jobs local workers")
     p.add_argument("--timeout", type=float, default=3600.0, help="limit per tool run (s)")
     p.add_argument("--force", action="store_true", help="re-run configurations already in the CSV")
     p.add_argument("--dry-run", action="store_true", help="list the runs and stop")
@@ -384,7 +386,7 @@ def main(argv=None):
             print(f"{len(tasks)} runs")
             return 0
         failures = run_sweep(tasks, csv_path=a.csv, jobs=a.jobs, timeout_s=a.timeout,
-                             log=lambda s: print(s, flush=True))
+                             log=lambda s: print(s, flush=True), scheduler=a.scheduler)
         for task, err in failures:
             print(f"failed: {task}: {err}", file=sys.stderr)
     write_report(csv_path=a.csv, md_path=a.md)

@@ -1,4 +1,8 @@
-"""Parallel sweep of ``python -m synth`` runs, resumable, appending to ``reports/synth.csv``."""
+"""Parallel sweep of ``python -m synth`` runs, resumable, appending to ``reports/synth.csv``.
+
+The runs are Dask tasks (:func:`synth.explore.engine.open_client`): a local cluster of ``jobs``
+worker processes, or the existing cluster at ``scheduler``.
+"""
 
 import json
 import os
@@ -6,7 +10,6 @@ import subprocess
 import sys
 import threading
 import time
-from concurrent.futures import ThreadPoolExecutor, as_completed
 
 from .results_csv import merge, read_rows, row_from_result, write_rows
 
@@ -95,8 +98,9 @@ def _run(task, *, timeout_s, workroot, extra, log=None):
 
 
 def run_sweep(tasks, *, csv_path, jobs=2, timeout_s=3600.0, workroot=None, extra=(),
-              log=print):
-    """Run ``tasks`` on ``jobs`` workers; merge each result into ``csv_path`` as it arrives.
+              log=print, scheduler=None):
+    """Run ``tasks`` on ``jobs`` workers (or on the Dask cluster at ``scheduler``); merge each
+    result into ``csv_path`` as it arrives.
 
     Returns
     -------
@@ -114,9 +118,13 @@ def run_sweep(tasks, *, csv_path, jobs=2, timeout_s=3600.0, workroot=None, extra
     total = len(tasks)
     log(f"sweep: {total} runs on {jobs} workers, limit {timeout_s:.0f} s per tool run")
     done = 0
-    with ThreadPoolExecutor(max_workers=jobs) as pool:
-        futs = {pool.submit(_run, k, timeout_s=timeout_s, workroot=workroot, extra=extra,
-                            log=log): k
+    from distributed import as_completed
+
+    from .explore.engine import open_client
+
+    with open_client(workers=jobs, scheduler=scheduler, log=log) as client:
+        futs = {client.submit(_run, k, timeout_s=timeout_s, workroot=workroot, extra=extra,
+                              pure=False): k
                 for k in tasks}
         for fut in as_completed(futs):
             task = futs[fut]

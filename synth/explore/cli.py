@@ -62,7 +62,8 @@ def build_parser():
     s.add_argument("--timeout", type=float, default=3600.0, metavar="S",
                    help="limit per tool run in seconds (default 3600)")
     s.add_argument("--freq", type=float, default=25.0, metavar="MHZ",
-                   help="ecp5: nextpnr target clock (default 25)")
+                   help="ecp5: nextpnr target clock (default 25; a point with an fmax "
+                        "generator option is routed for that clock)")
     s.add_argument("--ecp5-seed", type=int, default=1, help="ecp5: nextpnr seed")
     s.add_argument("--router", default="router2", choices=("router1", "router2"))
     s.add_argument("--retry-failed", action="store_true",
@@ -84,7 +85,8 @@ def build_parser():
                              ("--jobs", int, "jobs to submit (default 1)")):
         c.add_argument(flag, type=kind, default=None, help=f"jobqueue: {text}")
     c.add_argument("--jobqueue-option", action="append", default=[], metavar="KEY=VALUE",
-                   help="jobqueue: any further keyword of the cluster class (repeatable)")
+                   help="jobqueue: any further keyword of the cluster class, VALUE as JSON or "
+                        "text, e.g. job_extra_directives='[\"--qos=low\"]' (repeatable)")
     r = p.add_argument_group("report and pick")
     r.add_argument("--report", action="store_true",
                    help="rebuild the report from DIR/results.csv (no tool runs)")
@@ -123,7 +125,10 @@ def _jobqueue_options(p, a):
         key, sep, value = item.partition("=")
         if not sep or not key.strip():
             p.error(f"--jobqueue-option: {item!r} is not KEY=VALUE")
-        opts[key.strip()] = value
+        try:                             # lists, numbers, booleans as JSON; else a string
+            opts[key.strip()] = json.loads(value)
+        except json.JSONDecodeError:
+            opts[key.strip()] = value
     return opts
 
 

@@ -81,8 +81,13 @@ def open_client(*, workers=None, scheduler=None, jobqueue=None, jobqueue_options
         n = workers or os.cpu_count() or 1
         if n < 1:
             raise ValueError(f"workers must be >= 1, not {n!r}")
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", dashboard_address=dashboard_address)
+        import dask
+
+        # a worker holds one point at a time; the others wait at the scheduler for the first
+        # free worker (points run for minutes: no prefetching onto busy workers)
+        with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   host="127.0.0.1", dashboard_address=dashboard_address)
         client = Client(cluster)
         kind = f"local cluster of {n} worker process{'es' if n > 1 else ''}, 1 thread each"
     try:
@@ -176,9 +181,9 @@ def run_sweep(points, *, client, out, targets, settings=None, task=None, retry_f
             try:
                 res = fut.result()
             except Exception as exc:   # the worker died or the task could not run
+                msg = " ".join(f"worker: {type(exc).__name__}: {exc}".split())[:400]
                 res = {"label": label(p), "status": "failed", "worker": "", "wall_s": None,
-                       "rows": error_rows(p, targets, f"worker: {type(exc).__name__}: {exc}"
-                                          [:400])}
+                       "rows": error_rows(p, targets, msg)}
             finished += 1
             counts[res["status"]] += 1
             if res["rows"]:

@@ -59,8 +59,8 @@ def pick(rows, *, fmax_min=None, mse_max=None, target=None, lut_max=None, dsp_ma
          latency_max=None):
     """The row with the fewest LUTs meeting every given constraint, or None.
 
-    Ties go to the higher Fmax, then the lower MSE, then the point's name. Only successful
-    rows with a LUT count take part.
+    Ties go to fewer multipliers, then the higher Fmax, the lower MSE, the lower latency and
+    the point's name. Only successful rows with a LUT count take part.
     """
     def ok(r):
         if r.get("error") or r.get("lut") is None:
@@ -81,6 +81,10 @@ def pick(rows, *, fmax_min=None, mse_max=None, target=None, lut_max=None, dsp_ma
     cand = [r for r in rows if ok(r)]
     if not cand:
         return None
-    return min(cand, key=lambda r: (float(r["lut"]), -float(r.get("fmax_mhz") or 0),
-                                    float(r["mse"]) if r.get("mse") is not None else 0.0,
-                                    str(r.get("point"))))
+    def num(r, col, missing):
+        return float(r[col]) if r.get(col) is not None else missing
+
+    inf = float("inf")
+    return min(cand, key=lambda r: (float(r["lut"]), num(r, "dsp", inf),
+                                    -num(r, "fmax_mhz", -inf), num(r, "mse", inf),
+                                    num(r, "latency", inf), str(r.get("point"))))

@@ -42,10 +42,16 @@ class Settings(dict):
             raise TypeError(f"unknown setting {bad[0]!r}")
         super().__init__({**self.DEFAULTS, **kw})
 
-    def flow(self, target) -> dict:
-        """The settings that change the synthesis result of ``target``."""
+    def freq(self, point) -> float:
+        """ECP5 target clock of ``point``: its ``fmax`` generator option when it has one (a
+        design pipelined for a clock is placed and routed for that clock), else ``ecp5_freq``."""
+        return float(point.get("fmax") or self["ecp5_freq"])
+
+    def flow(self, target, point) -> dict:
+        """The settings that change the synthesis result of ``point`` on ``target``."""
         if target == "ecp5":
-            return {"freq": self["ecp5_freq"], "seed": self["ecp5_seed"], "router": self["router"]}
+            return {"freq": self.freq(point), "seed": self["ecp5_seed"],
+                    "router": self["router"]}
         return {"timing": True}
 
 
@@ -112,7 +118,7 @@ def _synth_argv(point, target, settings, workdir):
     out = ["--target", target, *argv(point), "--workdir", workdir,
            "--timeout", str(settings["timeout_s"])]
     if target == "ecp5":
-        out += ["--freq", str(settings["ecp5_freq"]), "--seed", str(settings["ecp5_seed"]),
+        out += ["--freq", str(settings.freq(point)), "--seed", str(settings["ecp5_seed"]),
                 "--router", settings["router"]]
     return out
 
@@ -178,7 +184,7 @@ def run_point(point, *, targets, out, settings=None, done=()) -> dict:
     sha = sha_of(source.verilog)
     try:
         backend = resolve_backend(settings["check"])
-        keys = {t: point_key(sha, t, tool_versions(t), settings.flow(t), backend)
+        keys = {t: point_key(sha, t, tool_versions(t), settings.flow(t, point), backend)
                 for t in targets}
     except Exception as exc:
         return finish("failed", error_rows(point, targets, _one_line("tools", exc),

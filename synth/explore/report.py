@@ -1,7 +1,8 @@
 """``explore.md`` and its LUT-against-Fmax PNG, from ``DIR/results.csv`` (no tool runs).
 
 The generated part of the Markdown file sits between two marker lines; text outside them (the
-context of a measurement, commands not run yet) is kept when the report is rebuilt.
+context of a measurement, commands not run yet) is kept when the report is rebuilt, and a file
+without the markers gets the generated part appended.
 """
 
 from __future__ import annotations
@@ -237,6 +238,8 @@ def write_report(*, out_dir, md_path, title="Design-space exploration", speed_js
         head, rest = old.split(BEGIN, 1)
         tail = rest.split(END, 1)[1].lstrip("\n")
         text = head + block + ("\n" + tail if tail else "")
+    elif old.strip():
+        text = old.rstrip("\n") + "\n\n" + block
     else:
         text = f"# {title}\n\n{block}"
     with open(md_path, "w") as f:
