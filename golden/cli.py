@@ -50,6 +50,9 @@ def _cmd_mse(args):
     from . import mse
 
     if args.table:
+        if args.divider != "binary32":
+            raise CLIError("--table sweeps the paper's binary32 divider; leave out --divider "
+                           "or --table")
         if args.json:
             raise CLIError("--json and --table do not go together (the table goes to files)")
         if args.spec is not None:
@@ -62,17 +65,17 @@ def _cmd_mse(args):
         print(f"wrote {args.out_dir}/mse.md, mse.csv, surface_n8_t4.png; worst ratio "
               f"{worst['ratio']:.4f} (limit {mse.RATIO_LIMIT})")
         return 0 if all(r["pass"] for r in rows) else 1
-    r = mse.mse_point(_spec(args))
+    r = mse.mse_point(_spec(args), divider=args.divider)
     if args.json:
         print(json.dumps(r, sort_keys=True))
     else:
-        print(f"N={r['n']} T={r['t']}: golden MSE {r['mse']:.4e}, ideal-quantiser MSE "
+        print(f"N={r['n']} T={r['t']} divider {r['divider']}: golden MSE {r['mse']:.4e}, ideal-quantiser MSE "
               f"{r['ideal_mse']:.4e}, ratio {r['ratio']:.4f} "
               f"({'pass' if r['pass'] else 'FAIL'}, limit {mse.RATIO_LIMIT})")
     return 0
 
 
-def eval_csv(spec, text: str) -> str:
+def eval_csv(spec, text: str, divider: str = "binary32") -> str:
     """Evaluate the golden TS-FIM of ``spec`` on CSV text with float columns ``x0,x1``.
 
     Returns CSV text with columns ``x0_int,x1_int,vd_int,vd`` (raw ``[sV.N]`` integers and
@@ -100,7 +103,7 @@ def eval_csv(spec, text: str) -> str:
         raise CLIError("input CSV: x0 and x1 must be finite numbers")
     plan = make_plan(spec).tsfim
     x0_int, x1_int = (to_fixed(v, plan.x) for v in x)
-    vd = tsfim.evaluate(plan, x0_int, x1_int)
+    vd = tsfim.evaluate(plan, x0_int, x1_int, divider=divider)
     out = io.StringIO()
     w = csv.writer(out, lineterminator="\n")
     w.writerow(("x0_int", "x1_int", "vd_int", "vd"))
@@ -116,7 +119,7 @@ def _cmd_eval(args):
         text = sys.stdin.read() if args.input == "-" else open(args.input).read()
     except OSError as exc:
         raise CLIError(f"cannot read --in {args.input}: {exc.strerror}") from None
-    result = eval_csv(spec, text)
+    result = eval_csv(spec, text, args.divider)
     if args.output == "-":
         sys.stdout.write(result)
     else:
@@ -143,6 +146,10 @@ def _add_spec_args(p, required):
                         + ("" if not required else "; required unless --spec sets it"))
     p.add_argument("--spec", metavar="FILE", default=None,
                    help="controller spec (TOML); default the paper's controller (SPEC §3)")
+    from .quotient import DIVIDERS
+    p.add_argument("--divider", choices=DIVIDERS, default="binary32",
+                   help="quotient of the TS-FIM: binary32 (the paper's, default) or fixed "
+                        "(correctly rounded integer division)")
 
 
 def build_parser() -> argparse.ArgumentParser:

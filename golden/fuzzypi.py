@@ -91,7 +91,8 @@ def _valid_mask(valid, shape):
     return v.astype(bool)
 
 
-def run(plan: ControllerPlan, ysp, y, valid=None, *, state: FuzzyPIState | None = None) -> dict:
+def run(plan: ControllerPlan, ysp, y, valid=None, *, state: FuzzyPIState | None = None,
+        divider: str = "binary32") -> dict:
     """Run one Fuzzy-PI controller over a sequence of samples.
 
     Parameters
@@ -105,6 +106,8 @@ def run(plan: ControllerPlan, ysp, y, valid=None, *, state: FuzzyPIState | None 
     state : FuzzyPIState, optional
         Registers to start from (default: after reset, all 0). Updated in place, so
         consecutive calls continue one run.
+    divider : str, optional
+        Divider of the TS-FIM, ``"binary32"`` (default) or ``"fixed"`` (:mod:`golden.quotient`).
 
     Returns
     -------
@@ -132,7 +135,7 @@ def run(plan: ControllerPlan, ysp, y, valid=None, *, state: FuzzyPIState | None 
     e_prev = np.concatenate([[state.e_prev], e_v[:-1]]).astype(np.int64)
     ed_v = e_v - e_prev
     x0_v, x1_v = ipm(p, e_v, ed_v)
-    vd_v = tsfim.evaluate(plan.tsfim, x0_v, x1_v)
+    vd_v = tsfim.evaluate(plan.tsfim, x0_v, x1_v, divider=divider)
     v_v, r_v = im(plan.im, vd_v, state.r_prev)
     # hold on invalid samples: each sample shows the last valid one at or before it
     last = np.cumsum(ok) - 1
@@ -151,7 +154,7 @@ def run(plan: ControllerPlan, ysp, y, valid=None, *, state: FuzzyPIState | None 
     return out
 
 
-def run3(plans, ysp, y, valid=None, *, states=None) -> dict:
+def run3(plans, ysp, y, valid=None, *, states=None, divider: str = "binary32") -> dict:
     """Three independent Fuzzy-PI controllers, one per joint (SPEC §6).
 
     Parameters
@@ -164,6 +167,8 @@ def run3(plans, ysp, y, valid=None, *, states=None) -> dict:
         One strobe for all joints, or one per joint. Default all valid.
     states : sequence of 3 FuzzyPIState, optional
         Registers per joint, updated in place.
+    divider : str, optional
+        Divider of the TS-FIMs (see :func:`run`).
 
     Returns
     -------
@@ -190,7 +195,7 @@ def run3(plans, ysp, y, valid=None, *, states=None) -> dict:
     if len(states) != 3:
         raise ValueError(f"states must hold 3 FuzzyPIState, not {len(states)}")
     cols = [run(plans[j], ysp[:, j], y[:, j], None if valid is None else valid[:, j],
-                state=states[j]) for j in range(3)]
+                state=states[j], divider=divider) for j in range(3)]
     return {k: np.stack([c[k] for c in cols], axis=1) for k in RUN_KEYS}
 
 

@@ -77,8 +77,12 @@ def spec_for(n: int, t: int, spec_file=None) -> ControllerSpec:
     return load_spec(spec_file, n=n, t=t)
 
 
-def mse_point(spec: ControllerSpec, *, points: int = GRID_POINTS) -> dict:
+def mse_point(spec: ControllerSpec, *, points: int = GRID_POINTS,
+              divider: str = "binary32") -> dict:
     """Golden and ideal-quantiser MSE of ``spec`` on the grid.
+
+    ``divider`` is the quotient of the golden model, ``"binary32"`` (default) or ``"fixed"``
+    (:mod:`golden.quotient`); it is recorded in the result.
 
     Returns
     -------
@@ -98,14 +102,15 @@ def mse_point(spec: ControllerSpec, *, points: int = GRID_POINTS) -> dict:
     x0_int = to_fixed(x0, plan.x)
     x1_int = to_fixed(x1, plan.x)
     lsb = 2.0 ** -spec.n
-    vd = tsfim.evaluate(plan, x0_int, x1_int)
+    vd = tsfim.evaluate(plan, x0_int, x1_int, divider=divider)
     vq = ideal_quantiser(spec, x0_int, x1_int)
     v_ref = reference_tsfim(spec, x0, x1)
     mse = float(np.mean((v_ref - vd * lsb) ** 2))
     ideal = float(np.mean((v_ref - vq * lsb) ** 2))
     ratio = mse / ideal if ideal > 0 else (1.0 if mse == 0 else float("inf"))
     diff = np.abs(vd - vq)
-    return {"n": spec.n, "t": spec.t, "points": int(x0.size), "mse": mse, "ideal_mse": ideal,
+    return {"n": spec.n, "t": spec.t, "divider": divider, "points": int(x0.size), "mse": mse,
+            "ideal_mse": ideal,
             "ratio": ratio, "differ_from_ideal": int(np.count_nonzero(diff)),
             "max_lsb_from_ideal": int(diff.max()),
             "max_abs_error": float(np.max(np.abs(v_ref - vd * lsb))),

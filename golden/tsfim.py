@@ -20,7 +20,7 @@ import operator
 
 import numpy as np
 
-from .float32 import f2fp, fdiv, fp2f
+from .quotient import check_divider, fixed_quotient_int, quotient
 from .plan import ControllerPlan, MFPlan, RampPlan, TSFIMPlan
 from .quantise import check_raw, rhu, sat
 
@@ -90,7 +90,8 @@ def _coefficients(plan: TSFIMPlan):
     return aq, bq, cq
 
 
-def _block(plan: TSFIMPlan, x0: np.ndarray, x1: np.ndarray, keep: bool) -> dict:
+def _block(plan: TSFIMPlan, x0: np.ndarray, x1: np.ndarray, keep: bool,
+           divider: str = "binary32") -> dict:
     n = plan.n
     s = x0.shape[0]
     mu0 = np.stack([membership(mf, x0, n=n, t=plan.t, f=plan.f) for mf in plan.mfs0], axis=1)
@@ -109,11 +110,10 @@ def _block(plan: TSFIMPlan, x0: np.ndarray, x1: np.ndarray, keep: bool) -> dict:
     wm = o * z
     num = wm.sum(axis=1)
     den = o.sum(axis=1)
-    # FP2F, binary32 division (RNE), F2FP (rhu + sat to [sV.N]); VD = 0 where B = 0
-    a_f32 = fp2f(num, n + plan.zf)
-    b_f32 = fp2f(den, n)
-    q_f32 = fdiv(a_f32, b_f32)
-    vd = np.where(den == 0, 0, f2fp(q_f32, n, plan.vd)).astype(np.int64)
+    # the quotient (golden.quotient): binary32 = FP2F, binary32 division (RNE), F2FP (rhu + sat
+    # to [sV.N]); fixed = sat(rhu(A 2^N / (B 2^zf))); VD = 0 where B = 0
+    qt = quotient(num, den, n=n, zf=plan.zf, vd_q=plan.vd, divider=divider)
+    a_f32, b_f32, q_f32, vd = qt["a_f32"], qt["b_f32"], qt["q_f32"], qt["vd"]
     out = {"vd": vd}
     if keep:
         out.update(x0=x0, x1=x1, mu0=mu0, mu1=mu1, o=o, z=z, wm=wm, num=num, den=den,
@@ -121,8 +121,9 @@ def _block(plan: TSFIMPlan, x0: np.ndarray, x1: np.ndarray, keep: bool) -> dict:
     return out
 
 
-def _run(plan, x0, x1, keep):
+def _run(plan, x0, x1, keep, divider="binary32"):
     plan = _tsfim_plan(plan)
+    check_divider(divider)
     x0 = check_raw("x0", x0, plan.x)
     x1 = check_raw("x1", x1, plan.x)
     if x0.shape != x1.shape:
@@ -135,13 +136,13 @@ def _run(plan, x0, x1, keep):
     x0 = np.ascontiguousarray(x0).reshape(-1)
     x1 = np.ascontiguousarray(x1).reshape(-1)
     step = max(256, _BLOCK_ELEMENTS // (plan.f0 * plan.f1))
-    parts = [_block(plan, x0[i:i + step], x1[i:i + step], keep)
+    parts = [_block(plan, x0[i:i + step], x1[i:i + step], keep, divider)
              for i in range(0, max(x0.shape[0], 1), step)]
     out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     return out, shape
 
 
-def evaluate(plan, x0, x1) -> np.ndarray:
+def evaluate(plan, x0, x1, *, divider: str = "binary32") -> np.ndarray:
     """VD of the TS-FIM for raw ``[sV.N]`` inputs.
 
     Parameters
@@ -150,17 +151,19 @@ def evaluate(plan, x0, x1) -> np.ndarray:
         The width plan (``golden.plan.make_plan(spec).tsfim``).
     x0, x1 : array_like of int
         Raw inputs, integers in ``[-2^N, 2^N - 1]``, same shape (or broadcastable).
+    divider : str
+        ``"binary32"`` (the paper's, default) or ``"fixed"`` (see :mod:`golden.quotient`).
 
     Returns
     -------
     numpy.ndarray of int64
         Raw ``[sV.N]`` outputs, shape of the inputs.
     """
-    out, shape = _run(plan, x0, x1, keep=False)
+    out, shape = _run(plan, x0, x1, keep=False, divider=divider)
     return out["vd"].reshape(shape)
 
 
-def trace(plan, x0, x1) -> dict:
+def trace(plan, x0, x1, *, divider: str = "binary32") -> dict:
     """Every stage of the TS-FIM for raw ``[sV.N]`` inputs (flattened to S samples).
 
     Returns
@@ -171,8 +174,9 @@ def trace(plan, x0, x1) -> dict:
         (rule g = l F1 + k); ``num`` (S,) numerator A, ``den`` (S,) denominator B (int64);
         ``a_f32``, ``b_f32``, ``q_f32`` (S,) uint32 binary32 patterns of A, B and A/B;
         ``vd`` (S,) output. Where B = 0, ``q_f32`` is the quiet NaN of 0/0 and ``vd`` is 0.
+        With ``divider="fixed"`` the three binary32 patterns are 0 (that divider has none).
     """
-    out, _ = _run(plan, x0, x1, keep=True)
+    out, _ = _run(plan, x0, x1, keep=True, divider=divider)
     return {k: out[k] for k in TRACE_KEYS}
 
 
@@ -214,11 +218,14 @@ class SampleEvaluator:
         Raw X0 values whose whole row (all 2^(N+1) values of X1) is tabulated.
     memo : int, optional
         Size of the LRU cache of other (X0, X1) pairs; 0 (default) disables it.
+    divider : str, optional
+        ``"binary32"`` (default) or ``"fixed"`` (:mod:`golden.quotient`).
     """
 
-    def __init__(self, *, plan, table_rows=(), memo: int = 0):
+    def __init__(self, *, plan, table_rows=(), memo: int = 0, divider: str = "binary32"):
         plan = _tsfim_plan(plan)
         self._plan = plan
+        self._divider = check_divider(divider)
         if isinstance(memo, bool) or not isinstance(memo, (int, np.integer)) or memo < 0:
             raise ValueError(f"memo must be a non-negative integer, not {memo!r}")
         x_all = np.arange(plan.x.min_int, plan.x.max_int + 1, dtype=np.int64)
@@ -228,7 +235,7 @@ class SampleEvaluator:
             if not plan.x.holds(x0):
                 raise ValueError(f"table_rows must hold raw X0 values in [{plan.x.min_int}, "
                                  f"{plan.x.max_int}], not {x0}")
-            self._rows[x0] = evaluate(plan, np.full_like(x_all, x0), x_all)
+            self._rows[x0] = evaluate(plan, np.full_like(x_all, x0), x_all, divider=divider)
         self._compute = (functools.lru_cache(maxsize=int(memo))(self._evaluate) if memo
                          else self._evaluate)
         n, t, f = plan.n, plan.t, plan.f
@@ -296,6 +303,8 @@ class SampleEvaluator:
         if den == 0:
             return 0
         n = plan.n
+        if self._divider == "fixed":
+            return fixed_quotient_int(num, den, n=n, zf=plan.zf)
         ma, ea = _fl32_scaled(num, n + plan.zf)
         mb, eb = _fl32_scaled(den, n)
         if ma == 0:

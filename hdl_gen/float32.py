@@ -8,7 +8,9 @@ fraction), so it can be verified alone against numpy's ``float32``. The arithmet
 ``docs/numerics.md`` ("FP2F, the binary32 division and F2FP").
 
 All three units are combinational by default (``latency == 0``). :class:`FDiv`, the critical path
-of the design, can be split by registers after chosen divider iterations (``cuts``).
+of the design, can be split by registers after chosen divider iterations (``cuts``); :class:`FP2F`
+after its magnitude (``"abs"``) and after level k of its normaliser (``"l<k>"``, the level that
+shifts by 2**k), :class:`F2FP` after its alignment shifter (``cuts=("shift",)``).
 """
 
 import operator
@@ -17,7 +19,7 @@ from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-__all__ = ["FP2F", "FDiv", "F2FP"]
+__all__ = ["FP2F", "FDiv", "F2FP", "check_unit_cuts"]
 
 #: Width of a binary32 significand including the hidden bit.
 _SIG = 24
@@ -36,6 +38,26 @@ def _index(value, name):
         return operator.index(value)
     except TypeError:
         raise TypeError(f"{name} must be an integer, not {value!r}") from None
+
+
+def check_unit_cuts(cuts, allowed):
+    """Validate the named ``cuts`` of a unit (a subset of ``allowed``); return a tuple."""
+    if isinstance(cuts, (str, bytes)) or not hasattr(cuts, "__iter__"):
+        raise TypeError(f"cuts must be a tuple of names from {list(allowed)}, not {cuts!r}")
+    cuts = tuple(cuts)
+    for c in cuts:
+        if c not in allowed:
+            raise ValueError(f"cuts: unknown cut {c!r}; allowed: {', '.join(allowed)}")
+    if len(set(cuts)) != len(cuts):
+        raise ValueError(f"cuts: repeated cut in {list(cuts)}")
+    return cuts
+
+
+def _reg(m, value, name):
+    """A register of ``value`` loaded on every clock (``sync``)."""
+    reg = Signal(value.shape(), name=name)
+    m.d.sync += reg.eq(value)
+    return reg
 
 
 def _round_pack(m, exp, sig, guard, sticky, name):
@@ -89,7 +111,12 @@ class FP2F(wiring.Component):
         binary32 bit pattern of the rounded value.
     """
 
-    def __init__(self, *, width, frac_bits):
+    #: Register cut points of the unit: after the magnitude, after normaliser level k (the one
+    #: that shifts by 2**k; a level the width does not have is a register before the first).
+    CUTS = ("abs",) + tuple(f"l{k}" for k in reversed(range(8)))
+
+    def __init__(self, *, width, frac_bits, cuts=()):
+        self._cuts = check_unit_cuts(cuts, self.CUTS)
         width = _index(width, "width")
         frac_bits = _index(frac_bits, "frac_bits")
         if width < 2:
@@ -115,9 +142,14 @@ class FP2F(wiring.Component):
         return self._frac_bits
 
     @property
+    def cuts(self):
+        """tuple of str: register cuts (``"abs"``, ``"l<k>"``)."""
+        return self._cuts
+
+    @property
     def latency(self):
-        """int: clock cycles from ``value`` to ``result`` (0: combinational)."""
-        return 0
+        """int: clock cycles from ``value`` to ``result`` (``len(cuts)``; 0 by default)."""
+        return len(self._cuts)
 
     def elaborate(self, platform):
         m = Module()
@@ -133,7 +165,14 @@ class FP2F(wiring.Component):
 
         # normalise: norm = mag << lz, lz = leading zeros (one level per bit of lz)
         lz_bits = (w - 1).bit_length()
+        is_zero = mag == 0
         norm = mag
+        if self._cuts:
+            # register cuts after |value| and before the levels the width does not have
+            early = [c for c in self._cuts if c == "abs" or int(c[1:]) >= lz_bits]
+            for j, _ in enumerate(early):
+                sign, norm = _reg(m, sign, f"r_abs{j}_sign"), _reg(m, norm, f"r_abs{j}_mag")
+                is_zero = _reg(m, is_zero, f"r_abs{j}_zero")
         lz = []
         for k in reversed(range(lz_bits)):
             step = 1 << k
@@ -142,6 +181,11 @@ class FP2F(wiring.Component):
             m.d.comb += shifted.eq(Mux(shift, norm << step, norm))
             lz.append(shift)
             norm = shifted
+            if f"l{k}" in self._cuts:
+                # register cut after level k: sign, partly normalised magnitude, lz bits, zero
+                sign, norm = _reg(m, sign, f"r_l{k}_sign"), _reg(m, norm, f"r_l{k}_norm")
+                is_zero = _reg(m, is_zero, f"r_l{k}_zero")
+                lz = [_reg(m, b, f"r_l{k}_lz{j}") for j, b in enumerate(lz)]
         lz = Cat(*reversed(lz)) if lz else Const(0, 1)
 
         # biased exponent of the MSB: E = (W - 1 - lz) - F + 127
@@ -160,7 +204,7 @@ class FP2F(wiring.Component):
         packed = _round_pack(m, exp, sig, guard, sticky, "fp2f")
 
         # value = 0 gives +0.0
-        m.d.comb += self.result.eq(Mux(mag == 0, 0, Cat(packed, sign)))
+        m.d.comb += self.result.eq(Mux(is_zero, 0, Cat(packed, sign)))
         return m
 
 
@@ -356,7 +400,11 @@ class F2FP(wiring.Component):
         ``f`` in units of ``2**-n``, rounded half up and saturated.
     """
 
-    def __init__(self, *, n):
+    #: Register cut points of the unit.
+    CUTS = ("shift",)
+
+    def __init__(self, *, n, cuts=()):
+        self._cuts = check_unit_cuts(cuts, self.CUTS)
         n = _index(n, "n")
         if not 1 <= n <= 125:
             raise ValueError(f"n must be in [1, 125], not {n!r}")
@@ -369,9 +417,14 @@ class F2FP(wiring.Component):
         return self._n
 
     @property
+    def cuts(self):
+        """tuple of str: register cuts (``"shift"``: after the alignment shifter)."""
+        return self._cuts
+
+    @property
     def latency(self):
-        """int: clock cycles from ``f`` to ``value`` (0: combinational)."""
-        return 0
+        """int: clock cycles from ``f`` to ``value`` (``len(cuts)``; 0 by default)."""
+        return len(self._cuts)
 
     def elaborate(self, platform):
         m = Module()
@@ -414,6 +467,11 @@ class F2FP(wiring.Component):
             half, sticky = sh, st
         tiny = Signal()
         m.d.comb += tiny.eq(t > n)
+        if "shift" in self._cuts:
+            # register cut after the shifter: aligned bits, sticky, sign, big, tiny
+            half, sticky = _reg(m, half, "r_shift_half"), _reg(m, sticky, "r_shift_sticky")
+            sign, big = _reg(m, sign, "r_shift_sign"), _reg(m, big, "r_shift_big")
+            tiny = _reg(m, tiny, "r_shift_tiny")
 
         # round half up on f: magnitude += guard AND (sticky OR f >= 0)
         guard = half[0]

@@ -12,13 +12,25 @@ from amaranth.lib.wiring import In, Out
 from golden.plan import ControllerPlan
 
 from .im import IM
-from .ipm import IPM
+from .ipm import IPM, IPM_CUTS
 from .tsfimm import TSFIMM
+from .variants import ARCHS, FUZZYPI_PRESETS
 
-__all__ = ["ARCHS", "IPM", "IM", "FuzzyPI", "FuzzyPI3"]
+__all__ = ["ARCHS", "IPM", "IM", "FuzzyPI", "FuzzyPI3", "split_stages"]
 
-#: The two variants of SPEC §5.
-ARCHS = ("oneshot", "pipeline")
+
+def split_stages(stages):
+    """``(ipm_cuts, tsfimm_cuts)`` of a Fuzzy-PI ``stages`` (the IPM's cuts lead)."""
+    if stages is None:
+        return (), None
+    if isinstance(stages, (str, bytes)) or not hasattr(stages, "__iter__"):
+        raise TypeError(f"stages must be a sequence of cut names, not {stages!r}")
+    stages = tuple(stages)
+    ipm = tuple(s for s in stages if s in IPM_CUTS)
+    if stages[:len(ipm)] != ipm:
+        raise ValueError(f"stages: the IPM cuts {', '.join(IPM_CUTS)} come first, not "
+                         f"{', '.join(stages)}")
+    return ipm, stages[len(ipm):]
 
 
 def _check_arch(arch):
@@ -52,8 +64,9 @@ class FuzzyPI(wiring.Component):
       the first of which registers x0, x1), then the IM's R register. Latency
       ``TSFIMM(arch="pipeline").latency + 1``.
 
-    ``stages`` overrides the TS-FIMM register cuts of either variant; the latency is then
-    ``len(stages) + 1``.
+    ``stages`` overrides the register cuts of either variant: the IPM's (``ipm_e``, ``ipm_p``,
+    first) and the TS-FIMM's; the latency is then ``len(stages) + 1``. ``divider`` selects the
+    TS-FIMM's quotient.
 
     ``r`` holds the last R between valid results; ``out_valid`` is 1 for the one cycle a new R
     appears, ``latency`` edges after its sample was taken. A reset clears every register,
@@ -69,7 +82,10 @@ class FuzzyPI(wiring.Component):
     arch : str
         ``"oneshot"`` or ``"pipeline"``.
     stages : tuple of str, optional
-        Register cuts of the TS-FIMM (see :class:`~hdl_gen.tsfimm.TSFIMM`).
+        Register cuts of the IPM (:data:`hdl_gen.ipm.IPM_CUTS`) and of the TS-FIMM (see
+        :class:`~hdl_gen.tsfimm.TSFIMM`).
+    divider : str
+        ``"binary32"`` (default) or ``"fixed"``.
 
     Attributes
     ----------
@@ -81,15 +97,16 @@ class FuzzyPI(wiring.Component):
         Actuator command, [sG.N].
     """
 
-    def __init__(self, *, plan, arch="oneshot", stages=None):
+    def __init__(self, *, plan, arch="oneshot", stages=None, divider="binary32"):
         if not isinstance(plan, ControllerPlan):
             raise TypeError(f"plan must be a ControllerPlan (make_plan(spec)), not {plan!r}")
         self._plan = plan
         self._arch = _check_arch(arch)
-        if stages is None and arch == "oneshot":
-            stages = ()
-        self._ipm = IPM(plan=plan.ipm)
-        self._tsfimm = TSFIMM(plan=plan.tsfim, arch=arch, stages=stages)
+        if stages is None:
+            stages = FUZZYPI_PRESETS[arch]
+        ipm_cuts, stages = split_stages(stages)
+        self._ipm = IPM(plan=plan.ipm, cuts=ipm_cuts) if ipm_cuts else IPM(plan=plan.ipm)
+        self._tsfimm = TSFIMM(plan=plan.tsfim, arch=arch, stages=stages, divider=divider)
         self._im = IM(plan=plan.im)
         super().__init__({
             "in_valid": In(1),
@@ -111,8 +128,12 @@ class FuzzyPI(wiring.Component):
 
     @property
     def stages(self):
-        """Register cuts of the TS-FIMM."""
-        return self._tsfimm.stages
+        """Register cuts: the IPM's, then the TS-FIMM's."""
+        return self._ipm.cuts + self._tsfimm.stages
+
+    @property
+    def divider(self):
+        return self._tsfimm.divider
 
     @property
     def ipm(self):
@@ -180,7 +201,9 @@ class FuzzyPI3(wiring.Component):
     arch : str
         ``"oneshot"`` or ``"pipeline"``.
     stages : tuple of str, optional
-        TS-FIMM register cuts, for all three joints.
+        Register cuts (IPM and TS-FIMM), for all three joints.
+    divider : str
+        ``"binary32"`` (default) or ``"fixed"``, for all three joints.
 
     Attributes
     ----------
@@ -190,7 +213,7 @@ class FuzzyPI3(wiring.Component):
     r0, r1, r2 : Out(signed(G_j))
     """
 
-    def __init__(self, *, plans, arch="oneshot", stages=None):
+    def __init__(self, *, plans, arch="oneshot", stages=None, divider="binary32"):
         if isinstance(plans, ControllerPlan) or not hasattr(plans, "__iter__"):
             raise TypeError(f"plans must be a sequence of three ControllerPlan, not {plans!r}")
         plans = tuple(plans)
@@ -201,7 +224,8 @@ class FuzzyPI3(wiring.Component):
                 raise TypeError(f"plans[{j}] must be a ControllerPlan, not {p!r}")
         self._plans = plans
         self._arch = _check_arch(arch)
-        self._joints = tuple(FuzzyPI(plan=p, arch=arch, stages=stages) for p in plans)
+        self._joints = tuple(FuzzyPI(plan=p, arch=arch, stages=stages, divider=divider)
+                             for p in plans)
         lats = [j.latency for j in self._joints]
         if len(set(lats)) != 1:
             raise ValueError(f"the three joints must have the same latency, not {lats}")

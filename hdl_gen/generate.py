@@ -43,6 +43,7 @@ from golden.spec import N_RANGE, T_RANGE, ControllerSpec, load_spec, paper_contr
 
 from . import __version__
 from .tsfimm import ARCH_STAGES, CUTS, TSFIMM
+from .variants import ARCHS as _ARCHS, FUZZYPI_PRESETS
 
 __all__ = ["DESIGNS", "ARCHS", "ARCH_TAGS", "Generated", "RegisteredUnit", "build",
            "module_name", "paper_configs"]
@@ -50,7 +51,7 @@ __all__ = ["DESIGNS", "ARCHS", "ARCH_TAGS", "Generated", "RegisteredUnit", "buil
 #: Designs :func:`build` knows.
 DESIGNS = ("tsfimm", "fuzzypi", "fuzzypi3", "fp2f", "fdiv", "f2fp")
 #: Architectures of the TS-FIMM and the Fuzzy-PI tops.
-ARCHS = tuple(ARCH_STAGES)
+ARCHS = _ARCHS
 #: Short architecture tags used in module names.
 ARCH_TAGS = {"oneshot": "os", "pipeline": "p"}
 
@@ -186,7 +187,47 @@ def _stages_tag(stages) -> str:
     for arch, cuts in ARCH_STAGES.items():
         if tuple(stages) == cuts:
             return ARCH_TAGS[arch]
-    return "_".join(stages) if stages else "comb"
+    tag = "_".join(stages) if stages else "comb"
+    if len(tag) > 48:
+        # many fine cuts: a short tag, the cuts are in the header and the JSON
+        tag = "c" + hashlib.sha256(tag.encode()).hexdigest()[:8]
+    return tag
+
+
+def _pipeline_options(design, arch, stages, divider, fmax, target, plans):
+    """Check divider / fmax / target; return ``(stages, placement or None, name suffix)``."""
+    from .quotient import DIVIDERS
+    from .timing import TARGETS, place
+
+    if divider is None:
+        divider = "binary32"
+    if divider not in DIVIDERS:
+        raise ValueError(f"divider must be one of {', '.join(DIVIDERS)}, not {divider!r}")
+    placement = None
+    tag = ""
+    if fmax is None:
+        if target is not None:
+            raise ValueError("target applies with fmax only (the device the cuts are placed "
+                             "for); give fmax too or leave target out")
+    else:
+        if arch != "pipeline":
+            raise ValueError(f"fmax needs arch pipeline (the cuts are placed in the pipeline), "
+                             f"not {arch!r}")
+        if stages is not None:
+            raise ValueError("give fmax (the generator places the cuts) or stages (placed by "
+                             "hand), not both")
+        if target not in TARGETS:
+            raise ValueError(f"fmax needs target, one of {', '.join(TARGETS)}, not {target!r}")
+        if isinstance(fmax, bool) or not isinstance(fmax, (int, float)) or \
+                not 1 <= fmax <= 1000:
+            raise ValueError(f"fmax must be a clock frequency in MHz in [1, 1000], not {fmax!r}")
+        placement = place(plans[0].tsfim, divider=divider, target=target, fmax_mhz=fmax,
+                          controller=None if design == "tsfimm" else plans[0])
+        stages = placement.stages
+        tag = f"{ARCH_TAGS[arch]}{fmax:g}{target}".replace(".", "p")
+    if divider != "binary32":
+        tag = (tag or None, "fx")
+    return stages, placement, tag, divider
 
 
 def module_name(design: str, *, arch_tag: str = "", n=None, t=None, spec_tag: str = "",
@@ -247,6 +288,8 @@ def _plain(v):
 
 
 def _controller(design, arch, n, t, spec, stages, kw):
+    kw = dict(kw)
+    divider, fmax, target = kw.pop("divider", None), kw.pop("fmax", None), kw.pop("target", None)
     if kw:
         raise TypeError(f"{design} takes no parameter {sorted(kw)[0]!r}")
     if arch is None:
@@ -272,35 +315,46 @@ def _controller(design, arch, n, t, spec, stages, kw):
         specs = (_resolve_spec(spec, n, t),)
         refs = (paper_controller(n=specs[0].n, t=specs[0].t),)
     plans = tuple(make_plan(s) for s in specs)
+    stages, placement, opt_tag, divider = _pipeline_options(design, arch, stages, divider, fmax,
+                                                            target, plans)
     if design == "tsfimm":
         if stages is not None and len(stages) == 0:
             raise ValueError("stages must hold at least one cut for a generated tsfimm top "
                              "(it needs a clock); allowed: " + ", ".join(CUTS))
-        make = lambda st: TSFIMM(plan=plans[0].tsfim, arch=arch, stages=st)
+        make = lambda st: TSFIMM(plan=plans[0].tsfim, arch=arch, stages=st, divider=divider)
     elif design == "fuzzypi":
         from .fuzzypi import FuzzyPI
-        make = lambda st: FuzzyPI(plan=plans[0], arch=arch, stages=st)
+        make = lambda st: FuzzyPI(plan=plans[0], arch=arch, stages=st, divider=divider)
     else:
         from .fuzzypi import FuzzyPI3
-        make = lambda st: FuzzyPI3(plans=plans, arch=arch, stages=st)
+        make = lambda st: FuzzyPI3(plans=plans, arch=arch, stages=st, divider=divider)
     top = make(stages)
     tsf_stages = top.joints[0].stages if design == "fuzzypi3" else top.stages
-    if stages is None:
+    if placement is not None:
+        arch_tag = opt_tag[0] if isinstance(opt_tag, tuple) else opt_tag
+    elif stages is None:
         arch_tag = ARCH_TAGS[arch]
     elif design == "tsfimm":
         arch_tag = _stages_tag(stages)
     else:
         # the TS-FIMM cuts of the Fuzzy-PI variants (hdl_gen.fuzzypi): none one-shot, the
         # TS-FIMM-P cuts pipelined
-        default = () if arch == "oneshot" else ARCH_STAGES[arch]
+        default = FUZZYPI_PRESETS[arch]
         arch_tag = ARCH_TAGS[arch] if stages == default else \
-            f"{ARCH_TAGS[arch]}_{'_'.join(stages) or 'comb'}"
+            f"{ARCH_TAGS[arch]}_{_stages_tag(stages) if stages else 'comb'}"
+    if isinstance(opt_tag, tuple):
+        arch_tag = f"{opt_tag[0] or arch_tag}_{opt_tag[1]}"
     spec_tag = _spec_tag(specs, refs)
     spec0 = specs[0]
     name = module_name(design, arch_tag=arch_tag, n=spec0.n, t=spec0.t, spec_tag=spec_tag)
     params = {"design": design, "arch": arch, "n": spec0.n, "t": spec0.t,
               "f0": plans[0].tsfim.f0, "f1": plans[0].tsfim.f1,
               "spec": spec_tag[2:] if spec_tag else "paper", "stages": list(tsf_stages)}
+    # the pipeline options appear only when given, so the paper's files stay as they are
+    if divider != "binary32":
+        params["divider"] = divider
+    if placement is not None:
+        params.update(fmax_mhz=placement.fmax_mhz, target=placement.target)
     if design == "tsfimm":
         ts = plans[0].tsfim
         ports = [_q_port("x0", "in", ts.x), _q_port("x1", "in", ts.x),
@@ -317,10 +371,20 @@ def _controller(design, arch, n, t, spec, stages, kw):
              "plan": plans[0].summary() if len(plans) == 1 else [p.summary() for p in plans],
              "multipliers": sum(len(p.tsfim.rules) for p in plans),
              "spec_toml": [s.to_toml() for s in specs]}
+    if placement is not None:
+        extra["placement"] = placement.as_meta()
+        if design != "tsfimm":
+            from .timing import im_delay
+            extra["placement"]["estimated_im_loop_ns"] = round(im_delay(plans[0],
+                                                                      placement.target), 3)
     return top, name, params, ports, extra
 
 
 def _unit(design, arch, n, t, spec, stages, kw):
+    kw = dict(kw)
+    for key in ("divider", "fmax", "target"):
+        if kw.pop(key, None) is not None:
+            raise ValueError(f"{key} does not apply to {design}; leave it out")
     if arch not in (None, ""):
         raise ValueError(f"arch does not apply to {design} (got {arch!r}); leave it out")
     if stages is not None:
@@ -387,7 +451,14 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
         resolutions. For fuzzypi3 one spec (used for the three joints with the torque limits
         of SPEC §6) or a sequence of three.
     stages : sequence of str or None
-        Explicit register cuts of the TS-FIMM (see :data:`hdl_gen.tsfimm.CUTS`).
+        Explicit register cuts of the TS-FIMM (see :func:`hdl_gen.tsfimm.tsfimm_cuts`; the
+        Fuzzy-PI tops also take the IPM's ``ipm_e``, ``ipm_p`` first).
+    divider : str
+        tsfimm, fuzzypi, fuzzypi3: ``"binary32"`` (default) or ``"fixed"``.
+    fmax, target : float, str
+        With ``arch="pipeline"``: place the cuts for a clock of ``fmax`` MHz on ``target``
+        (``"xc6v"`` or ``"ecp5"``) with :func:`hdl_gen.timing.place`; the placement goes to
+        ``meta["placement"]``.
     width, frac_bits : int
         fp2f only: input width and fractional bits (default: the numerator format of the
         plan at ``n``, ``t``).

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from amaranth.hdl import Module, Mux, Signal, signed
+from amaranth.hdl import Const, Module, Mux, Signal, signed
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -19,8 +19,10 @@ from golden.formats import bits_for_range
 from golden.plan import IPMPlan
 
 from .constmul import adder_count, const_mul, rhu
+from .pipeline import check_stages, register_cut
+from .variants import latency
 
-__all__ = ["SatConstProduct", "sat_const_product", "IPM"]
+__all__ = ["IPM_CUTS", "SatConstProduct", "sat_const_product", "IPM"]
 
 
 def _rhu_int(v, s):
@@ -120,7 +122,7 @@ class SatConstProduct:
         return adder_count(self.k) if self.needs_product else 0
 
 
-def sat_const_product(m, value, plan, name):
+def sat_const_product(m, value, plan, name, cut=None):
     """Build ``sat(rhu(k·value, s), lo, hi)`` into ``m`` by comparisons and a shift-add network.
 
     Parameters
@@ -133,6 +135,9 @@ def sat_const_product(m, value, plan, name):
         Constants and thresholds.
     name : str
         Prefix of the internal signal names.
+    cut : callable or None
+        ``cut(data) -> data``: a register cut (:func:`hdl_gen.pipeline.register_cut`) applied
+        between the product and the saturation; None (default) for none.
 
     Returns
     -------
@@ -155,12 +160,26 @@ def sat_const_product(m, value, plan, name):
     else:
         mid = 0              # k = 0, or every v != 0 saturates (e.g. Kp = 2000 at N <= 10)
     # sat(·, lo, hi): decided by the thresholds on the input, before the product
+    sel_lo = None if plan.v_lo is None else value <= plan.v_lo
+    sel_hi = None if plan.v_hi is None else value >= plan.v_hi
+    if cut is not None:
+        # register cut between the product and the saturation: the product and the selections
+        parts = cut({f"{name}_mid": mid if not isinstance(mid, int) else Const(0, 1),
+                     **({f"{name}_lo": sel_lo} if sel_lo is not None else {}),
+                     **({f"{name}_hi": sel_hi} if sel_hi is not None else {})})
+        mid = parts[f"{name}_mid"] if not isinstance(mid, int) else 0
+        sel_lo = parts.get(f"{name}_lo", sel_lo)
+        sel_hi = parts.get(f"{name}_hi", sel_hi)
     result = mid
-    if plan.v_lo is not None:
-        result = Mux(value <= plan.v_lo, plan.lo, result)
-    if plan.v_hi is not None:
-        result = Mux(value >= plan.v_hi, plan.hi, result)
+    if sel_lo is not None:
+        result = Mux(sel_lo, plan.lo, result)
+    if sel_hi is not None:
+        result = Mux(sel_hi, plan.hi, result)
     return result
+
+
+#: Register cut points of the IPM, in order: after E and ED, after the gain products.
+IPM_CUTS = ("ipm_e", "ipm_p")
 
 
 class IPM(wiring.Component):
@@ -176,8 +195,11 @@ class IPM(wiring.Component):
     ``E_prev`` is a register holding the E of the previous valid sample; it loads E on every
     clock with ``in_valid = 1``, holds otherwise and resets to 0.
 
-    Latency 0: ``x0``, ``x1``, ``e``, ``ed`` and ``out_valid`` (= ``in_valid``) are
-    combinational functions of the inputs and ``E_prev``.
+    Latency ``len(cuts)``, 0 by default: ``x0``, ``x1``, ``e``, ``ed`` and ``out_valid``
+    (= ``in_valid``) are then combinational functions of the inputs and ``E_prev``. The cuts
+    (:data:`IPM_CUTS`) register E, ED (``ipm_e``) and the gain products before their
+    saturation (``ipm_p``); ``E_prev`` still loads E on the clock that takes the sample, so the
+    arithmetic is unchanged and only delayed.
 
     Cost: two subtractors, one register of M + 1 bits, no multiplier. Each gain is two
     comparisons with constants that select ±1 when the product saturates, and a shift-add
@@ -189,6 +211,8 @@ class IPM(wiring.Component):
     ----------
     plan : IPMPlan
         Widths and constants (``make_plan(spec).ipm``).
+    cuts : tuple of str
+        Register cuts, an ordered subset of :data:`IPM_CUTS`; default none.
 
     Attributes
     ----------
@@ -202,10 +226,11 @@ class IPM(wiring.Component):
     ed : Out(signed(M + 2))
     """
 
-    def __init__(self, *, plan):
+    def __init__(self, *, plan, cuts=()):
         if not isinstance(plan, IPMPlan):
             raise TypeError(f"plan must be an IPMPlan (make_plan(spec).ipm), not {plan!r}")
         self._plan = plan
+        self._cuts = check_stages(cuts, IPM_CUTS, what="cuts")
         n = plan.n
         lo, hi = plan.x.min_int, plan.x.max_int
         self._x0_plan = SatConstProduct(k=plan.kp_q, shift=n, v_min=plan.ed.min_int,
@@ -230,8 +255,13 @@ class IPM(wiring.Component):
 
     @property
     def latency(self):
-        """Clock edges from a sample to its x0, x1: 0 (combinational)."""
-        return 0
+        """Clock edges from a sample to its x0, x1: ``len(cuts)`` (0: combinational)."""
+        return latency(self._cuts)
+
+    @property
+    def cuts(self):
+        """The enabled register cuts."""
+        return self._cuts
 
     @property
     def x0_plan(self):
@@ -266,9 +296,26 @@ class IPM(wiring.Component):
         with m.If(self.in_valid):
             m.d.sync += e_prev.eq(self.e)
 
-        # X0 = sat(rhu(kp_q·ED, N), -2^N, 2^N - 1)
-        m.d.comb += self.x0.eq(sat_const_product(m, self.ed, self._x0_plan, "kp_ed"))
-        # X1 = sat(rhu(ki_q·E, N), -2^N, 2^N - 1)
-        m.d.comb += self.x1.eq(sat_const_product(m, self.e, self._x1_plan, "ki_e"))
-        m.d.comb += self.out_valid.eq(self.in_valid)
+        if not self._cuts:
+            # X0 = sat(rhu(kp_q·ED, N), -2^N, 2^N - 1)
+            m.d.comb += self.x0.eq(sat_const_product(m, self.ed, self._x0_plan, "kp_ed"))
+            # X1 = sat(rhu(ki_q·E, N), -2^N, 2^N - 1)
+            m.d.comb += self.x1.eq(sat_const_product(m, self.e, self._x1_plan, "ki_e"))
+            m.d.comb += self.out_valid.eq(self.in_valid)
+            return m
+        data = register_cut(m, "ipm_e", "ipm_e" in self._cuts,
+                            {"valid": self.in_valid, "e": self.e, "ed": self.ed})
+        valid = [data["valid"]]
+
+        def cut(parts):
+            out = register_cut(m, "ipm_p", "ipm_p" in self._cuts, {"valid": valid[0], **parts})
+            valid[0] = out.pop("valid")
+            return out
+
+        # X0 = sat(rhu(kp_q·ED, N), -2^N, 2^N - 1), X1 = sat(rhu(ki_q·E, N), -2^N, 2^N - 1)
+        x0 = sat_const_product(m, data["ed"], self._x0_plan, "kp_ed", cut=cut)
+        v0 = valid[0]
+        valid[0] = data["valid"]
+        x1 = sat_const_product(m, data["e"], self._x1_plan, "ki_e", cut=cut)
+        m.d.comb += [self.x0.eq(x0), self.x1.eq(x1), self.out_valid.eq(v0)]
         return m

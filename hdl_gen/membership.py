@@ -24,8 +24,32 @@ from golden.spec import N_RANGE, T_RANGE
 
 from .constmul import adder_count, const_mul, rhu
 
-__all__ = ["RightTrapezoid", "LeftTrapezoid", "Triangle", "MembershipFunctionGroup", "MFG",
-           "membership_function", "ramp"]
+__all__ = ["MF_CUTS", "RightTrapezoid", "LeftTrapezoid", "Triangle", "MembershipFunctionGroup",
+           "MFG", "membership_function", "ramp"]
+
+#: Register cut points inside a membership function, in order: after the ramp difference δ,
+#: after the slope product and its rounding (the saturation is the last segment).
+MF_CUTS = ("delta", "round")
+
+
+def _check_cuts(cuts):
+    if isinstance(cuts, (str, bytes)) or not hasattr(cuts, "__iter__"):
+        raise TypeError(f"cuts must be a sequence of names from {list(MF_CUTS)}, not {cuts!r}")
+    cuts = tuple(cuts)
+    if any(c not in MF_CUTS for c in cuts) or len(set(cuts)) != len(cuts) or \
+            list(cuts) != sorted(cuts, key=MF_CUTS.index):
+        raise ValueError(f"cuts must be an ordered subset of {', '.join(MF_CUTS)}, "
+                         f"not {cuts!r}")
+    return cuts
+
+
+def _delay(m, value, cuts, name):
+    """``value`` delayed by one register per cut (``sync``), named ``<name>_r<j>``."""
+    for j, _ in enumerate(cuts):
+        reg = Signal(value.shape(), name=f"{name}_r{j}")
+        m.d.sync += reg.eq(value)
+        value = reg
+    return value
 
 
 def _check_mf(mf, n, t, kind=None):
@@ -41,11 +65,12 @@ def _check_mf(mf, n, t, kind=None):
     return mf
 
 
-def ramp(m, x, plan: RampPlan, *, n: int, t: int, name: str) -> Signal:
+def ramp(m, x, plan: RampPlan, *, n: int, t: int, name: str, cuts=()) -> Signal:
     """Add one ramp to module ``m``: ``sat(rhu(δ·k, g), 0, 2^N)`` of the input ``x``.
 
     Returns the membership degree, ``unsigned(N + 1)``. Intermediate signals are named
-    ``<name>_delta``, ``<name>_prod``, ``<name>_round``.
+    ``<name>_delta``, ``<name>_prod``, ``<name>_round``; ``cuts`` (from :data:`MF_CUTS`)
+    registers δ and/or the rounded product (latency ``len(cuts)``).
     """
     f = max(n, t)
     delta = Signal(signed(plan.delta.width), name=f"{name}_delta")
@@ -59,10 +84,14 @@ def ramp(m, x, plan: RampPlan, *, n: int, t: int, name: str) -> Signal:
     else:
         # δ = X·2^(F−N) − LO·2^(F−T)
         m.d.comb += delta.eq(x_f - Const(plan.lo << (f - t)))
+    if "delta" in cuts:
+        delta = _delay(m, delta, ("delta",), f"{name}_delta")
     # slope: δ·k as shift-add (wiring for a power-of-two k)
     m.d.comb += prod.eq(const_mul(delta, plan.k))
     # rhu(δ·k, g)
     m.d.comb += rounded.eq(rhu(prod, plan.g))
+    if "round" in cuts:
+        rounded = _delay(m, rounded, ("round",), f"{name}_round")
     # sat(·, 0, 2^N)
     one = 1 << n
     m.d.comb += mu.eq(Mux(rounded < 0, Const(0, n + 1),
@@ -73,9 +102,10 @@ def ramp(m, x, plan: RampPlan, *, n: int, t: int, name: str) -> Signal:
 class _MembershipFunction(wiring.Component):
     _kind = None
 
-    def __init__(self, *, mf, n, t):
+    def __init__(self, *, mf, n, t, cuts=()):
         self._n = check_int("n", n, *N_RANGE)
         self._t = check_int("t", t, *T_RANGE)
+        self._cuts = _check_cuts(cuts)
         self._mf = _check_mf(mf, self._n, self._t, self._kind)
         super().__init__({"x": In(signed(self._n + 1)), "mu": Out(unsigned(self._n + 1))})
 
@@ -94,8 +124,8 @@ class _MembershipFunction(wiring.Component):
 
     @property
     def latency(self) -> int:
-        """Combinational: 0."""
-        return 0
+        """Clock cycles from x to mu: ``len(cuts)`` (0, combinational, by default)."""
+        return len(self._cuts)
 
     @property
     def adders(self) -> int:
@@ -125,7 +155,8 @@ class RightTrapezoid(_MembershipFunction):
 
     Notes
     -----
-    Latency 0 (combinational). Cost: no multiplier; one subtractor for δ, the shift-add of k
+    Latency ``len(cuts)`` (0, combinational, by default; ``cuts`` from :data:`MF_CUTS`).
+    Cost: no multiplier; one subtractor for δ, the shift-add of k
     (none when k is a power of two), one rounding adder and two comparators.
     """
 
@@ -135,7 +166,7 @@ class RightTrapezoid(_MembershipFunction):
         m = Module()
         # μRT = sat(rhu(δ·k, g), 0, 2^N), δ = d − x
         m.d.comb += self.mu.eq(ramp(m, self.x, self._mf.ramps[0], n=self._n, t=self._t,
-                                    name="fall"))
+                                    name="fall", cuts=self._cuts))
         return m
 
 
@@ -160,7 +191,7 @@ class LeftTrapezoid(_MembershipFunction):
 
     Notes
     -----
-    Latency 0 (combinational). Cost: no multiplier; as :class:`RightTrapezoid`.
+    Latency ``len(cuts)``. Cost: no multiplier; as :class:`RightTrapezoid`.
     """
 
     _kind = "lt"
@@ -169,7 +200,7 @@ class LeftTrapezoid(_MembershipFunction):
         m = Module()
         # μLT = sat(rhu(δ·k, g), 0, 2^N), δ = x − e
         m.d.comb += self.mu.eq(ramp(m, self.x, self._mf.ramps[0], n=self._n, t=self._t,
-                                    name="rise"))
+                                    name="rise", cuts=self._cuts))
         return m
 
 
@@ -194,7 +225,7 @@ class Triangle(_MembershipFunction):
 
     Notes
     -----
-    Latency 0 (combinational). Cost: no multiplier; two ramps, one comparator and a
+    Latency ``len(cuts)``. Cost: no multiplier; two ramps, one comparator and a
     multiplexer.
     """
 
@@ -203,12 +234,17 @@ class Triangle(_MembershipFunction):
     def elaborate(self, platform):
         m = Module()
         f = max(self._n, self._t)
-        rise = ramp(m, self.x, self._mf.ramps[0], n=self._n, t=self._t, name="rise")
-        fall = ramp(m, self.x, self._mf.ramps[1], n=self._n, t=self._t, name="fall")
+        rise = ramp(m, self.x, self._mf.ramps[0], n=self._n, t=self._t, name="rise",
+                    cuts=self._cuts)
+        fall = ramp(m, self.x, self._mf.ramps[1], n=self._n, t=self._t, name="fall",
+                    cuts=self._cuts)
         left = Signal(name="left")
         # left = X·2^(F−N) < m·2^(F−T)
         m.d.comb += left.eq((self.x << (f - self._n)) < Const(self._mf.split << (f - self._t)))
         # μT = left ? μLT(a, m) : μRT(m, b)
+        if self._cuts:
+            # the selection travels with the ramps
+            left = _delay(m, left, self._cuts, "left")
         m.d.comb += self.mu.eq(Mux(left, rise, fall))
         return m
 
@@ -216,14 +252,14 @@ class Triangle(_MembershipFunction):
 _KINDS = {"rt": RightTrapezoid, "lt": LeftTrapezoid, "tri": Triangle}
 
 
-def membership_function(mf: MFPlan, *, n: int, t: int) -> _MembershipFunction:
+def membership_function(mf: MFPlan, *, n: int, t: int, cuts=()) -> _MembershipFunction:
     """The component for ``mf`` by its kind (:class:`RightTrapezoid`, :class:`LeftTrapezoid`
     or :class:`Triangle`)."""
     if not isinstance(mf, MFPlan):
         raise TypeError(f"mf must be a golden.plan.MFPlan, not {mf!r}")
     cls = _KINDS[mf.kind]
     unit = cls.__new__(cls, src_loc_at=1)        # attribute the instance to the caller
-    unit.__init__(mf=mf, n=n, t=t)
+    unit.__init__(mf=mf, n=n, t=t, cuts=cuts)
     return unit
 
 
@@ -248,12 +284,14 @@ class MembershipFunctionGroup(wiring.Component):
 
     Notes
     -----
-    Latency 0 (combinational). Cost: no multiplier; F_i + (triangles) ramps.
+    Latency ``len(cuts)`` (``cuts`` from :data:`MF_CUTS`, applied to every function).
+    Cost: no multiplier; F_i + (triangles) ramps.
     """
 
-    def __init__(self, *, mfs, n, t):
+    def __init__(self, *, mfs, n, t, cuts=()):
         self._n = check_int("n", n, *N_RANGE)
         self._t = check_int("t", t, *T_RANGE)
+        self._cuts = _check_cuts(cuts)
         if isinstance(mfs, (str, bytes)) or not hasattr(mfs, "__len__"):
             raise TypeError(f"mfs must be a sequence of golden.plan.MFPlan, not {mfs!r}")
         mfs = tuple(mfs)
@@ -282,14 +320,15 @@ class MembershipFunctionGroup(wiring.Component):
 
     @property
     def latency(self) -> int:
-        """Combinational: 0."""
-        return 0
+        """Clock cycles from x to mu: ``len(cuts)`` (0, combinational, by default)."""
+        return len(self._cuts)
 
     def elaborate(self, platform):
         m = Module()
         for j, mf in enumerate(self._mfs):
             # μ_{i,j}(x), all in parallel
-            unit = m.submodules[f"mf{j}"] = membership_function(mf, n=self._n, t=self._t)
+            unit = m.submodules[f"mf{j}"] = membership_function(mf, n=self._n, t=self._t,
+                                                                cuts=self._cuts)
             m.d.comb += [unit.x.eq(self.x), self.mu[j].eq(unit.mu)]
         return m
 

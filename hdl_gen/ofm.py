@@ -21,14 +21,37 @@ from golden.plan import TSFIMPlan
 
 from .constmul import adder_count, as_signed, const_mul
 from .pipeline import check_stages, register_cut
-from .quotient import QUOTIENT_CUTS, QuotientPath
+from .quotient import QUOTIENT_CUTS, QuotientPath, quotient_cuts
+from .variants import delay_to, latency
 
 __all__ = ["OFM_CUTS", "Consequents", "WeightMultipliers", "AdderTree", "OutputFunction", "OFM",
-           "wm_bounds"]
+           "wm_bounds", "ofm_cuts", "tree_depth", "TILE_BITS"]
 
 #: Register cut points inside the OFM, in pipeline order: after the WM products (and DM),
 #: after NM, after the two FP2F, after the division.
 OFM_CUTS = ("wm", "sum") + QUOTIENT_CUTS
+
+
+#: Width of the unsigned low tiles of Z_g when the WM products are split at the ``wm_pp`` cut
+#: (17 bits: an 18 x 18 signed multiplier such as the ECP5 MULT18X18D takes O_g and one tile).
+TILE_BITS = 17
+
+
+def tree_depth(plan) -> int:
+    """Levels of the NM and DM adder trees, ⌈log2 F0·F1⌉."""
+    return (len(plan.rules) - 1).bit_length()
+
+
+def ofm_cuts(plan, divider="binary32") -> tuple:
+    """Every register cut point of the OFM, in pipeline order.
+
+    ``wm_pp`` after the partial products of the WM-g (the product split into tiles of Z_g of
+    :data:`TILE_BITS`), ``wm`` after the products, ``wm_p`` a second register after them (the
+    DSP48E1 MREG and PREG), ``t1`` .. ``t<D−1>`` after level k of both adder trees, ``sum`` after
+    the roots, then the cuts of the quotient (:func:`hdl_gen.quotient.quotient_cuts`).
+    """
+    levels = tuple(f"t{k}" for k in range(1, tree_depth(plan)))
+    return ("wm_pp", "wm", "wm_p") + levels + ("sum",) + quotient_cuts(plan, divider)
 
 
 def _check_plan(plan):
@@ -66,6 +89,9 @@ class Consequents(wiring.Component):
     ----------
     plan : golden.plan.TSFIMPlan
         Width plan of the TS-FIM.
+    cuts : tuple of str
+        ``("lin",)`` registers the sums ``Aq·X0 + Bq·X1`` before the constant is added
+        (latency 1); default ``()``.
 
     Attributes
     ----------
@@ -76,12 +102,13 @@ class Consequents(wiring.Component):
 
     Notes
     -----
-    Latency 0 (combinational). Cost: no multiplier; :attr:`adders` adders (one per extra
+    Latency ``len(cuts)`` (0, combinational, by default). Cost: no multiplier; :attr:`adders` adders (one per extra
     CSD digit of each distinct Aq and Bq, one per distinct (Aq, Bq) pair, one per rule).
     """
 
-    def __init__(self, *, plan):
+    def __init__(self, *, plan, cuts=()):
         self._plan = _check_plan(plan)
+        self._cuts = check_stages(cuts, ("lin",), what="cuts")
         v = plan.x.width
         members = {"x0": In(signed(v)), "x1": In(signed(v))}
         for r in plan.rules:
@@ -95,8 +122,8 @@ class Consequents(wiring.Component):
 
     @property
     def latency(self) -> int:
-        """Combinational: 0."""
-        return 0
+        """Clock cycles from x to z: ``len(cuts)``."""
+        return latency(self._cuts)
 
     @property
     def adders(self) -> int:
@@ -132,6 +159,12 @@ class Consequents(wiring.Component):
                 linear[a, b] = terms[0][0]
             else:
                 linear[a, b] = None
+        if self._cuts:
+            # register cut between the linear sums and the constant
+            regs = register_cut(m, "lin", True, {f"lin_{_tag(a)}_{_tag(b)}": v for (a, b), v
+                                                 in linear.items() if v is not None})
+            linear = {(a, b): (None if v is None else regs[f"lin_{_tag(a)}_{_tag(b)}"])
+                      for (a, b), v in linear.items()}
         half = 1 << (plan.z_shift - 1) if plan.z_shift else 0
         for r in plan.rules:
             const = (r.cq << plan.n) + half
@@ -324,9 +357,13 @@ class OutputFunction(wiring.Component):
     adders, two FP2F, one FDiv, one F2FP.
     """
 
-    def __init__(self, *, plan, stages=()):
+    def __init__(self, *, plan, stages=(), divider="binary32"):
         self._plan = _check_plan(plan)
-        self._stages = check_stages(stages, OFM_CUTS)
+        self._cuts = ofm_cuts(plan, divider) if divider in ("binary32", "fixed") else OFM_CUTS
+        self._stages = check_stages(stages, self._cuts)
+        # the deep structure (DM beside NM, level cuts) when a cut of it is enabled
+        self._deep = any(c not in OFM_CUTS and c in self._stages
+                         for c in self._cuts[:self._cuts.index("sum")])
         v = plan.vd.width
         members = {"in_valid": In(1), "o": In(unsigned(plan.n + 1)).array(len(plan.rules))}
         for r in plan.rules:
@@ -338,8 +375,9 @@ class OutputFunction(wiring.Component):
         self.num = Signal(signed(plan.num.width), name="num")
         self.den = Signal(unsigned(plan.den.width), name="den")
         # the quotient VD = A / B (hdl_gen.quotient), inlined: its probes are the OFM's
-        self._quotient = QuotientPath(plan=plan, stages=tuple(
-            s for s in self._stages if s in QUOTIENT_CUTS))
+        qcuts = quotient_cuts(plan, divider) if divider in ("binary32", "fixed") else ()
+        self._quotient = QuotientPath(plan=plan, divider=divider, stages=tuple(
+            s for s in self._stages if s in qcuts))
         self.a_f32 = self._quotient.a_f32
         self.b_f32 = self._quotient.b_f32
         self.q_f32 = self._quotient.q_f32
@@ -354,32 +392,123 @@ class OutputFunction(wiring.Component):
         return self._stages
 
     @property
+    def cuts(self) -> tuple:
+        """Every cut point of this OFM, in order (:func:`ofm_cuts`)."""
+        return self._cuts
+
+    @property
+    def divider(self) -> str:
+        return self._quotient.divider
+
+    @property
     def latency(self) -> int:
         """Clock cycles from the inputs to ``vd``: ``len(stages)``."""
-        return len(self._stages)
+        return latency(self._stages)
 
     @property
     def multipliers(self) -> int:
         """Multipliers of the OFM, F0·F1 (the WM-g)."""
         return len(self._plan.rules)
 
-    #: Cut that closes the segment computing each probe.
-    _PROBE_CUT = {"a": "wm", "den": "wm", "num": "sum", "a_f32": "fp2f", "b_f32": "fp2f",
-                  "den_zero": "fp2f", "q_f32": "div", "vd": None}
+    def probe_cut(self, name: str):
+        """The cut that closes the segment computing the probe ``name`` (None: the output)."""
+        if name == "a":
+            return "wm"
+        if name == "den":
+            return "sum" if self._deep else "wm"
+        if name == "num":
+            return "sum"
+        if name in ("a_f32", "b_f32", "den_zero", "q_f32", "vd"):
+            return self._quotient.probe_cut(name)
+        raise ValueError(f"probe must be one of a, b_f32, a_f32, den, den_zero, num, q_f32, "
+                         f"vd, not {name!r}")
 
     def probe_delay(self, name: str) -> int:
         """Clock cycles from the OFM inputs to the probe ``name`` (a, num, den, ..., vd)."""
-        if name not in self._PROBE_CUT:
-            raise ValueError(f"probe must be one of {sorted(self._PROBE_CUT)}, not {name!r}")
-        cut = self._PROBE_CUT[name]
-        end = len(OFM_CUTS) if cut is None else OFM_CUTS.index(cut)
-        return sum(1 for s in self._stages if OFM_CUTS.index(s) < end)
+        return delay_to(self._cuts, self._stages, self.probe_cut(name))
+
+    def _elaborate_deep(self, m, cut):
+        """WM-g split in tiles, DM beside NM, both trees cut by level (``_deep``)."""
+        plan = self._plan
+        rules = plan.rules
+        data = {"valid": self.in_valid}
+        data.update({f"o_{r.g}": self.o[r.g] for r in rules})
+        # WM-g: a_g = O_g·Z_g, as Σ_j O_g·Z_g[tile j]·2^(17 j) when the products are split
+        if "wm_pp" in self._stages:
+            pp = {}
+            for r in rules:
+                z = self.z[r.g]
+                width = len(z)
+                for j, lo in enumerate(range(0, width, TILE_BITS)):
+                    hi = min(width, lo + TILE_BITS)
+                    tile = z[lo:hi].as_signed() if hi == width else z[lo:hi]
+                    sig = Signal(signed(plan.n + 1 + (hi - lo) + 1), name=f"pp_{r.g}_{j}")
+                    # partial product O_g·Z_g[lo:hi] (the top tile signed)
+                    m.d.comb += sig.eq(self.o[r.g] * tile)
+                    pp[f"pp_{r.g}_{j}"] = sig
+            data.update(pp)
+            data = cut("wm_pp", data)
+            for r in rules:
+                total = 0
+                for j, lo in enumerate(range(0, len(self.z[r.g]), TILE_BITS)):
+                    total = total + (data[f"pp_{r.g}_{j}"] << lo)
+                # a_g = Σ_j pp_j·2^(17 j)
+                m.d.comb += self.a[r.g].eq(total[:r.wm.width].as_signed())
+        else:
+            m.submodules.wm = wm = WeightMultipliers(plan=plan)
+            for r in rules:
+                m.d.comb += [wm.o[r.g].eq(self.o[r.g]), wm.z[r.g].eq(self.z[r.g]),
+                             self.a[r.g].eq(wm.a[r.g])]
+        nxt = {"valid": data["valid"]}
+        nxt.update({f"o_{r.g}": data[f"o_{r.g}"] for r in rules})
+        nxt.update({f"a_{r.g}": self.a[r.g] for r in rules})
+        data = cut("wm_p", cut("wm", nxt))
+
+        # NM and DM: A = Σ_g a_g, B = Σ_g O_g, pairwise by level, a cut t<k> after level k
+        one = 1 << plan.n
+        trees = {"nm": [(data[f"a_{r.g}"], lo, hi) for r, (lo, hi) in zip(rules, wm_bounds(plan))],
+                 "dm": [(data[f"o_{r.g}"], 0, one) for r in rules]}
+        valid = data["valid"]
+        depth = tree_depth(plan)
+        for level in range(1, depth + 1):
+            out = {"valid": valid}
+            for tree, terms in trees.items():
+                signed_ = any(lo < 0 for _, lo, _ in terms)
+                nxt_terms = []
+                for j in range(0, len(terms) - 1, 2):
+                    (a, alo, ahi), (b, blo, bhi) = terms[j], terms[j + 1]
+                    lo, hi = alo + blo, ahi + bhi
+                    width = bits_for_range(lo, hi, signed=signed_)
+                    node = Signal(signed(width) if signed_ else unsigned(width),
+                                  name=f"{tree}_l{level}_{j // 2}")
+                    # node = left + right
+                    m.d.comb += node.eq(a + b)
+                    nxt_terms.append((node, lo, hi))
+                if len(terms) % 2:
+                    nxt_terms.append(terms[-1])
+                trees[tree] = nxt_terms
+                out.update({f"{tree}_{j}": v for j, (v, _, _) in enumerate(nxt_terms)})
+            if level == depth:
+                m.d.comb += [self.num.eq(trees["nm"][0][0]), self.den.eq(trees["dm"][0][0])]
+                out = {"valid": valid, "num": self.num, "den": self.den}
+            data = cut("sum" if level == depth else f"t{level}", out)
+            valid = data["valid"]
+            if level < depth:
+                for tree in trees:
+                    trees[tree] = [(data[f"{tree}_{j}"], lo, hi)
+                                   for j, (_, lo, hi) in enumerate(trees[tree])]
+        return data
 
     def elaborate(self, platform):
         m = Module()
         plan = self._plan
         rules = plan.rules
         cut = lambda name, data: register_cut(m, name, name in self._stages, data)
+        if self._deep:
+            data = self._elaborate_deep(m, cut)
+            valid, vd = self._quotient.build(m, data["valid"], data["num"], data["den"])
+            m.d.comb += [self.vd.eq(vd), self.out_valid.eq(valid)]
+            return m
 
         # WM-g: a_g = O_g·Z_g
         m.submodules.wm = wm = WeightMultipliers(plan=plan)
@@ -395,6 +524,7 @@ class OutputFunction(wiring.Component):
         data = {"valid": self.in_valid, "den": self.den}
         data.update({f"a_{r.g}": self.a[r.g] for r in rules})
         data = cut("wm", data)
+        data = cut("wm_p", data)
 
         # NM: A = Σ_g a_g
         m.submodules.nm = nm = AdderTree(bounds=wm_bounds(plan))
@@ -403,7 +533,7 @@ class OutputFunction(wiring.Component):
         m.d.comb += self.num.eq(nm.total)
         data = cut("sum", {"valid": data["valid"], "num": self.num, "den": data["den"]})
 
-        # quotient: VD = A / B in [sV.N] (binary32 path), VD = 0 if B = 0
+        # quotient: VD = A / B in [sV.N], VD = 0 if B = 0
         valid, vd = self._quotient.build(m, data["valid"], data["num"], data["den"])
         m.d.comb += [self.vd.eq(vd), self.out_valid.eq(valid)]
         return m

@@ -55,7 +55,10 @@ def _cut_list(text):
 
 def _options():
     from .generate import ARCHS, DESIGNS
-    from .tsfimm import CUTS
+    from .ipm import IPM_CUTS
+    from .quotient import DIVIDERS
+    from .timing import TARGETS
+    from .tsfimm import CUTS, MFM_CUTS
 
     return (
         Option("design", ("--design",), {"choices": DESIGNS, "help": "design to generate"}),
@@ -75,8 +78,23 @@ def _options():
             "help": "controller spec (TOML); default: the paper's controller"}),
         Option("stages", ("--stages",), {
             "default": None, "metavar": "CUTS",
-            "help": "explicit TS-FIMM register cuts, comma-separated, in order, from: "
-                    + ",".join(CUTS)}, convert=_cut_list),
+            "help": "explicit register cuts, comma-separated, in order, from: "
+                    + ",".join(CUTS) + " and the fine cuts " + ",".join(IPM_CUTS) + " (Fuzzy-PI "
+                    "IPM, first), " + ",".join(MFM_CUTS) + ",wm_pp,wm_p,t1..tD-1 (adder tree "
+                    "levels),fp2f_a,fp2f_l<k>,d1..d26 (divider steps),f2fp_s (binary32) / d1..dK-1 "
+                    "(fixed)"}, convert=_cut_list),
+        Option("divider", ("--divider",), {
+            "choices": DIVIDERS, "default": None,
+            "help": "quotient of the TS-FIM: binary32 (the paper's FP2F/FDiv/F2FP, default) "
+                    "or fixed (correctly rounded integer division)"}),
+        Option("fmax", ("--fmax",), {
+            "type": float, "default": None, "metavar": "MHZ",
+            "help": "with --arch pipeline: place the register cuts for this clock (MHz) on "
+                    "--target"}),
+        Option("target", ("--target",), {
+            "choices": TARGETS, "default": None,
+            "help": "device whose delay model places the cuts for --fmax: "
+                    + ", ".join(TARGETS)}),
         Option("width", ("--width",), {"type": int, "default": None,
                                        "help": "fp2f: input width W"}),
         Option("frac", ("--frac",), {"type": int, "default": None,

@@ -5,7 +5,9 @@ The OFM ends with the division of the numerator ``A = Σ a_g`` (``plan.num``, N 
 bits) by the denominator ``B = Σ O_g`` (``plan.den``, N fractional bits), rounded to ``[sV.N]``.
 This module holds that tail once, so every design that forms a weighted average reuses it:
 
-- ``divider="binary32"`` (the paper's path): ``VD = F2FP(FDiv(FP2F(A), FP2F(B)))``.
+- ``divider="binary32"`` (the paper's path): ``VD = F2FP(FDiv(FP2F(A), FP2F(B)))``;
+- ``divider="fixed"``: the correctly rounded quotient ``VD = sat(rhu(A·2^N / (B·2^zf)))`` by a
+  restoring integer divider, no binary32 (``docs/numerics.md``, "The quotient").
 
 The datapath is written by :class:`QuotientPath`, which adds its logic and its register cuts to a
 caller's module (the OFM inlines it, so its Verilog has no extra level of hierarchy);
@@ -14,7 +16,9 @@ caller's module (the OFM inlines it, so its Verilog has no extra level of hierar
 
 from __future__ import annotations
 
-from amaranth.hdl import Module, Mux, Signal, signed, unsigned
+from fractions import Fraction
+
+from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -22,15 +26,47 @@ from golden.plan import TSFIMPlan
 
 from .float32 import F2FP, FDiv, FP2F
 from .pipeline import check_stages, register_cut
+from .variants import delay_to, latency
 
-__all__ = ["DIVIDERS", "QUOTIENT_CUTS", "QuotientPath", "Quotient"]
+__all__ = ["DIVIDERS", "QUOTIENT_CUTS", "QuotientPath", "Quotient", "quotient_cuts",
+           "fixed_steps"]
 
-#: Dividers of the quotient.
-DIVIDERS = ("binary32",)
+#: Dividers of the quotient, the paper's first (the golden model's ``golden.quotient.DIVIDERS``).
+DIVIDERS = ("binary32", "fixed")
 
-#: Register cut points inside the quotient, in pipeline order: after the two FP2F, after the
-#: division (the output F2FP is the last segment).
+#: The coarse register cut points of the quotient, in pipeline order, for both dividers:
+#: ``fp2f`` after the operand conversion (binary32: the two FP2F; fixed: magnitude and
+#: rounding bias), ``div`` after the division (the output conversion is the last segment).
 QUOTIENT_CUTS = ("fp2f", "div")
+
+
+def fixed_steps(plan) -> int:
+    """Quotient bits K of the fixed divider: enough for ``rhu(max |Z|·2^(N−zf))``.
+
+    ``|A| <= max_g |Z_g|·B`` (the weights O_g are >= 0), so the rounded quotient magnitude is
+    at most ``floor(max |Z|·2^(N−zf) + 1/2)``.
+    """
+    zmax = max(max(-r.z_min, r.z_max) for r in plan.rules)
+    bound = Fraction(zmax) * Fraction(2) ** (plan.n - plan.zf) + Fraction(1, 2)
+    return max(1, int(bound).bit_length())
+
+
+def quotient_cuts(plan, divider="binary32") -> tuple:
+    """Every register cut point of the quotient of ``divider``, in pipeline order.
+
+    binary32: ``fp2f_a`` (after the FP2F magnitudes), ``fp2f_l<k>`` (after the normaliser level
+    that shifts by 2**k, k from the numerator's top level down to 0), ``fp2f``, ``d1`` .. ``d26``
+    (after step j of :class:`FDiv`; ``d26`` is before its rounding), ``div``, ``f2fp_s`` (after
+    the F2FP alignment shifter). fixed: ``fp2f`` (after the operand magnitude and rounding bias),
+    ``d1`` .. ``d<K−1>`` (after step j of the K-step divider), ``div`` (after step K).
+    """
+    _check_divider(divider)
+    if divider == "binary32":
+        steps = tuple(f"d{j}" for j in range(1, FDiv.STEPS + 1))
+        levels = tuple(f"fp2f_l{k}" for k in reversed(range((plan.num.width - 1).bit_length())))
+        return ("fp2f_a",) + levels + ("fp2f",) + steps + ("div", "f2fp_s")
+    steps = tuple(f"d{j}" for j in range(1, fixed_steps(plan)))
+    return ("fp2f",) + steps + ("div",)
 
 
 def _check_plan(plan):
@@ -59,13 +95,14 @@ class QuotientPath:
     divider : str
         One of :data:`DIVIDERS`.
     stages : tuple of str
-        Enabled register cuts, an ordered subset of :data:`QUOTIENT_CUTS`.
+        Enabled register cuts, an ordered subset of :func:`quotient_cuts`.
     """
 
     def __init__(self, *, plan, divider="binary32", stages=()):
         self.plan = _check_plan(plan)
         self.divider = _check_divider(divider)
-        self.stages = check_stages(stages, QUOTIENT_CUTS)
+        self.cuts = quotient_cuts(self.plan, divider)
+        self.stages = check_stages(stages, self.cuts)
         self.a_f32 = Signal(32, name="a_f32")
         self.b_f32 = Signal(32, name="b_f32")
         self.q_f32 = Signal(32, name="q_f32")
@@ -74,46 +111,126 @@ class QuotientPath:
     @property
     def latency(self) -> int:
         """Clock cycles from ``num``/``den`` to ``vd``: one per enabled cut."""
-        return len(self.stages)
+        return latency(self.stages)
 
-    #: Cut that closes the segment computing each probe (None: the output).
-    PROBE_CUT = {"a_f32": "fp2f", "b_f32": "fp2f", "den_zero": "fp2f", "q_f32": "div",
-                 "vd": None}
+    def probe_cut(self, name: str):
+        """The cut that closes the segment computing the probe ``name`` (None: the output)."""
+        table = {"a_f32": "fp2f", "b_f32": "fp2f", "q_f32": "div", "vd": None,
+                 "den_zero": self.cuts[0]}
+        if name not in table:
+            raise ValueError(f"probe must be one of {sorted(table)}, not {name!r}")
+        return table[name]
 
     def probe_delay(self, name: str) -> int:
         """Clock cycles from ``num``/``den`` to the probe ``name``."""
-        if name not in self.PROBE_CUT:
-            raise ValueError(f"probe must be one of {sorted(self.PROBE_CUT)}, not {name!r}")
-        cut = self.PROBE_CUT[name]
-        end = len(QUOTIENT_CUTS) if cut is None else QUOTIENT_CUTS.index(cut)
-        return sum(1 for s in self.stages if QUOTIENT_CUTS.index(s) < end)
+        return delay_to(self.cuts, self.stages, self.probe_cut(name))
 
     def build(self, m, valid, num, den):
         """Add the path to ``m``; return ``(valid, vd)`` at its end (vd = 0 when den = 0)."""
+        if self.divider == "fixed":
+            return self._build_fixed(m, valid, num, den)
         plan = self.plan
         cut = lambda name, data: register_cut(m, name, name in self.stages, data)
+        steps = [int(c[1:]) - 1 for c in self.stages if c.startswith("d") and c != "div"]
 
         # FP2F: ã = fl32(A·2^-(N+zf)), b̃ = fl32(B·2^-N); den_zero = (B = 0)
-        m.submodules.fp2f_a = fp2f_a = FP2F(width=plan.num.width, frac_bits=plan.num.frac_bits)
+        norm = tuple("abs" if c == "fp2f_a" else c[5:] for c in self.stages
+                     if c.startswith("fp2f_"))
+        m.submodules.fp2f_a = fp2f_a = FP2F(width=plan.num.width, frac_bits=plan.num.frac_bits,
+                                            cuts=norm)
         m.submodules.fp2f_b = fp2f_b = FP2F(width=plan.den.width + 1,
-                                            frac_bits=plan.den.frac_bits)
+                                            frac_bits=plan.den.frac_bits, cuts=norm)
         m.d.comb += [fp2f_a.value.eq(num), fp2f_b.value.eq(den),
                      self.a_f32.eq(fp2f_a.result), self.b_f32.eq(fp2f_b.result),
                      self.den_zero.eq(~den.any())]
-        data = cut("fp2f", {"valid": valid, "a_f32": self.a_f32, "b_f32": self.b_f32,
-                            "den_zero": self.den_zero})
+        # the side signals travel with the normalisers' registers
+        data = {"valid": valid, "den_zero": self.den_zero}
+        for c in self.cuts:
+            if c.startswith("fp2f_"):
+                data = cut(c, data)
+        data = cut("fp2f", {"valid": data["valid"], "a_f32": self.a_f32, "b_f32": self.b_f32,
+                            "den_zero": data["den_zero"]})
 
-        # FDiv: q = fl32(ã / b̃)
-        m.submodules.fdiv = fdiv = FDiv()
+        # FDiv: q = fl32(ã / b̃), with its own registers after the chosen steps
+        m.submodules.fdiv = fdiv = FDiv(cuts=steps) if steps else FDiv()
         m.d.comb += [fdiv.a.eq(data["a_f32"]), fdiv.b.eq(data["b_f32"]),
                      self.q_f32.eq(fdiv.q)]
+        for i in steps:
+            # the side signals travel with the divider's registers
+            data = cut(f"d{i + 1}", {"valid": data["valid"], "den_zero": data["den_zero"]})
         data = cut("div", {"valid": data["valid"], "q_f32": self.q_f32,
                            "den_zero": data["den_zero"]})
 
         # F2FP: VD = sat(floor(q·2^N + 1/2), −2^N, 2^N − 1); VD = 0 if B = 0
-        m.submodules.f2fp = f2fp = F2FP(n=plan.n)
+        shift = ("shift",) if "f2fp_s" in self.stages else ()
+        m.submodules.f2fp = f2fp = F2FP(n=plan.n, cuts=shift)
         m.d.comb += f2fp.f.eq(data["q_f32"])
+        data = cut("f2fp_s", {"valid": data["valid"], "den_zero": data["den_zero"]})
         return data["valid"], Mux(data["den_zero"], 0, f2fp.value)
+
+    def _build_fixed(self, m, valid, num, den):
+        """The fixed divider: ``VD = sat(rhu(A·2^N / (B·2^zf)))``, restoring, K steps.
+
+        With ``neg = A < 0`` and ``s = N − zf`` the rounded magnitude is the floor quotient
+        ``floor(X / (2·B·2^max(0, −s)))``, ``X = 2·|A|·2^max(0, s) + B·2^max(0, −s) − neg``
+        (round half up on the signed value is half up on |A| for A >= 0 and half down for
+        A < 0). The power-of-two factor of the divisor drops the same low bits of X, so the
+        divider divides ``X' = X >> t`` (t = 1 + max(0, −s)) by B itself.
+        """
+        plan = self.plan
+        n, s = plan.n, plan.n - plan.zf
+        cut = lambda name, data: register_cut(m, name, name in self.stages, data)
+        k = fixed_steps(plan)
+        w = plan.den.width
+
+        # operands: neg = (A < 0), den_zero = (B = 0), X' = (2|A|·2^s+ + B·2^s- − neg) >> t;
+        # for A < 0, 2|A|·2^s+ − 1 = ~(2A·2^s+), so X is one adder on A or its complement
+        neg = Signal(name="q_neg")
+        m.d.comb += [neg.eq(num[-1]), self.den_zero.eq(~den.any())]
+        up, down = max(0, s), max(0, -s)
+        t = 1 + down
+        a2 = Signal(signed(plan.num.width + up + 1), name="q_a2")
+        m.d.comb += a2.eq(num << (up + 1))
+        x = Signal(w + k, name="q_x")
+        # X' = floor((|A|·2^(s+ + 1) + B·2^s- − neg) / 2^t): the rounding bias folded in
+        biased = Mux(neg, ~a2, a2).as_unsigned() + (den << down)
+        m.d.comb += x.eq(biased[t:t + w + k])
+        data = cut("fp2f", {"valid": valid, "x": x, "den": den, "neg": neg,
+                            "den_zero": self.den_zero})
+
+        # restoring steps, quotient bit of weight 2^i at step K − i
+        rem = data["x"]
+        bits = []
+        for j in range(1, k + 1):
+            i = k - j
+            d = data["den"]
+            window = rem[i:i + w + 1]
+            diff = Signal(signed(w + 2), name=f"q_diff{j}")
+            # q_i = (R >= B·2^i), R -= q_i·B·2^i (on the window of R above bit i)
+            m.d.comb += diff.eq(window - d)
+            bit = ~diff[-1]
+            nrem = Signal(i + w, name=f"q_rem{j}")
+            m.d.comb += nrem.eq(Cat(rem[:i], Mux(bit, diff[:w], window[:w])))
+            bits.insert(0, bit)
+            qv = Signal(len(bits), name=f"q_quo{j}")
+            m.d.comb += qv.eq(Cat(*bits))
+            name = "div" if j == k else f"d{j}"
+            data = cut(name, {"valid": data["valid"], "rem": nrem, "quo": qv, "den": d,
+                              "neg": data["neg"], "den_zero": data["den_zero"]})
+            rem = data["rem"]
+            bits = [data["quo"][b] for b in range(len(bits))]
+
+        # sign and saturation: VD = neg ? −min(q, 2^N) : min(q, 2^N − 1); VD = 0 if B = 0
+        # (−q is formed beside the comparisons, not after them)
+        q = data["quo"]
+        lim_p, lim_n = (1 << n) - 1, 1 << n
+        pos = Mux(q > lim_p, Const(lim_p, n + 1), q[:n + 1])
+        minus_q = Signal(signed(n + 2), name="q_minus")
+        m.d.comb += minus_q.eq(-q[:n + 1])
+        negv = Mux(q > lim_n, Const(-lim_n, signed(n + 2)), minus_q)
+        vd = Signal(signed(n + 1), name="q_vd")
+        m.d.comb += vd.eq(Mux(data["den_zero"], 0, Mux(data["neg"], negv, pos)))
+        return data["valid"], vd
 
 
 class Quotient(wiring.Component):
@@ -131,7 +248,8 @@ class Quotient(wiring.Component):
     divider : str
         One of :data:`DIVIDERS` (default ``"binary32"``).
     stages : tuple of str
-        Register cuts, an ordered subset of :data:`QUOTIENT_CUTS`. Default ``()``.
+        Register cuts, an ordered subset of :func:`quotient_cuts` (``fp2f``, ``d1``, ...,
+        ``div``). Default ``()``.
 
     Attributes
     ----------
@@ -143,9 +261,19 @@ class Quotient(wiring.Component):
     vd : Out(signed(N + 1))
         Quotient ``[sV.N]`` (not gated by ``out_valid``).
 
+    ``divider="fixed"``::
+
+        VD = sat(rhu(NUM·2^N / (DEN·2^zf)), −2^N, 2^N − 1)      correctly rounded
+
+    by a K-step restoring divider (K = :func:`fixed_steps`) of a (W + 1)-bit subtractor per
+    step on the window of the partial remainder, W = ``plan.den.width``; the rounding is a bias
+    added to the dividend before the steps, so the end is only the sign and the saturation.
+
     Notes
     -----
-    Latency ``len(stages)``. Cost (binary32): two FP2F, one FDiv, one F2FP, no multiplier.
+    Latency ``len(stages)``. Cost: binary32: two FP2F, one FDiv, one F2FP; fixed: one
+    ``plan.num.width``-bit negation and bias adder, K subtractors of W + 1 bits with their
+    multiplexers, an (N + 2)-bit negation; no multiplier.
     """
 
     def __init__(self, *, plan, divider="binary32", stages=()):

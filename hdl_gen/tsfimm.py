@@ -2,23 +2,36 @@
 
 The datapath is written once, as segments between named register cut points (in order):
 
-======  ====================================================================================
-cut     what is registered
-======  ====================================================================================
-in      the inputs x0, x1 (after the input ports)
-mfm     the membership degrees μ0_l, μ1_k and the consequents Z_g (computed from x in
-        parallel with the MFM, they travel with the data)
-om      the rule strengths O_g (and Z_g)
-wm      the WM-g products a_g and the DM sum B
-sum     the NM sum A (and B)
-fp2f    the binary32 numerator and denominator
-div     the binary32 quotient
-out     the output vd (the output register)
-======  ====================================================================================
+==========  ================================================================================
+cut         what is registered
+==========  ================================================================================
+in          the inputs x0, x1 (after the input ports)
+mfm_d       inside every membership function: the ramp differences δ
+mfm_r       inside every membership function: the rounded slope products
+mfm         the membership degrees μ0_l, μ1_k and the consequents Z_g (computed from x in
+            parallel with the MFM, they travel with the data)
+om          the rule strengths O_g (and Z_g)
+wm_pp       the partial products of the WM-g (Z_g split into 17-bit tiles, one 18 x 18
+            multiplier each)
+wm          the WM-g products a_g (and, unless a deeper OFM cut is enabled, the DM sum B)
+wm_p        the products once more (the DSP48E1's MREG and PREG)
+t1 .. tD−1  level k of both adder trees (D = ⌈log2 F0·F1⌉)
+sum         the NM sum A and the DM sum B
+fp2f_a      binary32 only: inside the two FP2F, after the magnitudes
+fp2f_l<k>   binary32 only: inside the two FP2F, after the normaliser level shifting by 2^k
+fp2f        binary32: the binary32 numerator and denominator; fixed: the divider's operands
+d1 ..       after divider step j (binary32: 1..26; fixed: 1..K−1)
+div         the quotient (binary32: rounded; fixed: after the last step)
+f2fp_s      binary32 only: inside F2FP, after the alignment shifter
+out         the output vd (the output register)
+==========  ================================================================================
 
+:func:`tsfimm_cuts` gives the list for a plan and a divider; :data:`CUTS` holds the coarse ones.
 ``arch="oneshot"`` is ``("out",)`` (TS-FIMM-OS, latency 1); ``arch="pipeline"`` is
 ``("in", "mfm", "om", "out")`` (TS-FIMM-P, the paper's registers between input, MFM, OM, OFM
-and output, latency 4); ``stages`` selects any ordered subset.
+and output, latency 4) (:data:`hdl_gen.variants.TSFIMM_PRESETS`); ``stages`` selects any
+ordered subset. The valid strobe and the zero-denominator flag travel with the data through
+every cut.
 """
 
 from __future__ import annotations
@@ -30,22 +43,33 @@ from amaranth.lib.wiring import In, Out
 from golden.plan import TSFIMPlan
 
 from .membership import MembershipFunctionGroup
-from .ofm import OFM_CUTS, Consequents, OutputFunction
+from .ofm import OFM_CUTS, Consequents, OutputFunction, ofm_cuts
 from .pipeline import check_stages, register_cut
+from .quotient import DIVIDERS
 from .rules import OperationModule
+from .variants import TSFIMM_PRESETS, delay_to, latency, preset_name
 
-__all__ = ["CUTS", "ARCH_STAGES", "TSFIMM", "PROBES"]
+__all__ = ["CUTS", "MFM_CUTS", "ARCH_STAGES", "TSFIMM", "PROBES", "tsfimm_cuts"]
 
-#: Register cut points of the TS-FIMM, in pipeline order.
+#: The coarse register cut points of the TS-FIMM, in pipeline order (every plan and divider).
 CUTS = ("in", "mfm", "om") + OFM_CUTS + ("out",)
 
-#: The two variants of the paper and their cut points.
-ARCH_STAGES = {"oneshot": ("out",), "pipeline": ("in", "mfm", "om", "out")}
+#: Cuts inside the membership functions (:data:`hdl_gen.membership.MF_CUTS`), TS-FIMM names.
+MFM_CUTS = {"mfm_d": "delta", "mfm_r": "round"}
 
-#: Probe signals of :class:`TSFIMM` and the cut that closes the segment computing each.
-PROBES = {"mu0": "mfm", "mu1": "mfm", "z": "mfm", "o": "om", "a": "wm", "den": "wm",
-          "num": "sum", "a_f32": "fp2f", "b_f32": "fp2f", "den_zero": "fp2f", "q_f32": "div",
-          "vd": None}
+#: The two variants of the paper and their cut points (:data:`hdl_gen.variants.TSFIMM_PRESETS`).
+ARCH_STAGES = TSFIMM_PRESETS
+
+#: Probe signals of :class:`TSFIMM` (:meth:`TSFIMM.probe_delay` gives their delay).
+PROBES = ("mu0", "mu1", "z", "o", "a", "den", "num", "a_f32", "b_f32", "den_zero", "q_f32",
+          "vd")
+
+
+def tsfimm_cuts(plan, divider="binary32") -> tuple:
+    """Every register cut point of the TS-FIMM of ``plan`` with ``divider``, in order."""
+    if divider not in DIVIDERS:
+        raise ValueError(f"divider must be one of {', '.join(DIVIDERS)}, not {divider!r}")
+    return ("in",) + tuple(MFM_CUTS) + ("mfm", "om") + ofm_cuts(plan, divider) + ("out",)
 
 
 class TSFIMM(wiring.Component):
@@ -69,8 +93,11 @@ class TSFIMM(wiring.Component):
         ``"oneshot"`` (TS-FIMM-OS, cuts ``("out",)``) or ``"pipeline"`` (TS-FIMM-P, cuts
         ``("in", "mfm", "om", "out")``).
     stages : tuple of str or None
-        Explicit register cuts, an ordered subset of :data:`CUTS`; overrides ``arch``.
+        Explicit register cuts, an ordered subset of :func:`tsfimm_cuts`; overrides ``arch``.
         ``()`` gives a combinational block (latency 0).
+    divider : str
+        ``"binary32"`` (the paper's FP2F → FDiv → F2FP, default) or ``"fixed"`` (the correctly
+        rounded integer quotient, :class:`hdl_gen.quotient.Quotient`).
 
     Attributes
     ----------
@@ -97,16 +124,22 @@ class TSFIMM(wiring.Component):
     two FP2F, one binary32 divider, one F2FP; pipeline stages: ``len(stages)``.
     """
 
-    def __init__(self, *, plan, arch="oneshot", stages=None):
+    def __init__(self, *, plan, arch="oneshot", stages=None, divider="binary32"):
         if not isinstance(plan, TSFIMPlan):
             raise TypeError(f"plan must be a golden.plan.TSFIMPlan (make_plan(spec).tsfim), "
                             f"not {plan!r}")
         if arch not in ARCH_STAGES:
             raise ValueError(f"arch must be one of {', '.join(map(repr, ARCH_STAGES))}, "
                              f"not {arch!r}")
+        if divider not in DIVIDERS:
+            raise ValueError(f"divider must be one of {', '.join(map(repr, DIVIDERS))}, "
+                             f"not {divider!r}")
         self._plan = plan
         self._arch = arch
-        self._stages = ARCH_STAGES[arch] if stages is None else check_stages(stages, CUTS)
+        self._divider = divider
+        self._cuts = tsfimm_cuts(plan, divider)
+        self._stages = (ARCH_STAGES[arch] if stages is None
+                        else check_stages(stages, self._cuts))
         v = plan.x.width
         super().__init__({"in_valid": In(1), "x0": In(signed(v)), "x1": In(signed(v)),
                           "out_valid": Out(1), "vd": Out(signed(plan.vd.width))})
@@ -117,7 +150,9 @@ class TSFIMM(wiring.Component):
         self.o = [Signal(mu, name=f"o_{r.g}") for r in plan.rules]
         # the OFM belongs to this component: attribute it to the caller that creates us
         self._ofm = OutputFunction.__new__(OutputFunction, src_loc_at=1)
-        self._ofm.__init__(plan=plan, stages=tuple(s for s in self._stages if s in OFM_CUTS))
+        ocuts = ofm_cuts(plan, divider)
+        self._ofm.__init__(plan=plan, stages=tuple(s for s in self._stages if s in ocuts),
+                           divider=divider)
         self.a = self._ofm.a
         self.num = self._ofm.num
         self.den = self._ofm.den
@@ -133,10 +168,16 @@ class TSFIMM(wiring.Component):
     @property
     def arch(self) -> str:
         """``"oneshot"``, ``"pipeline"``, or ``"custom"`` when ``stages`` is neither."""
-        for name, cuts in ARCH_STAGES.items():
-            if cuts == self._stages:
-                return name
-        return "custom"
+        return preset_name(self._stages) or "custom"
+
+    @property
+    def divider(self) -> str:
+        return self._divider
+
+    @property
+    def cuts(self) -> tuple:
+        """Every cut point of this TS-FIMM, in order (:func:`tsfimm_cuts`)."""
+        return self._cuts
 
     @property
     def stages(self) -> tuple:
@@ -146,7 +187,7 @@ class TSFIMM(wiring.Component):
     @property
     def latency(self) -> int:
         """Clock cycles from a sample on the inputs to its result on ``vd``."""
-        return len(self._stages)
+        return latency(self._stages)
 
     @property
     def multipliers(self) -> int:
@@ -157,9 +198,12 @@ class TSFIMM(wiring.Component):
         """Clock cycles from the inputs to the probe ``name`` (see :data:`PROBES`)."""
         if name not in PROBES:
             raise ValueError(f"probe must be one of {', '.join(PROBES)}, not {name!r}")
-        cut = PROBES[name]
-        end = len(CUTS) if cut is None else CUTS.index(cut)
-        return sum(1 for s in self._stages if CUTS.index(s) < end)
+        if name == "vd":
+            return self.latency
+        cut = {"mu0": "mfm", "mu1": "mfm", "z": "mfm_r", "o": "om"}.get(name)
+        if cut is None:
+            cut = self._ofm.probe_cut(name) or "out"
+        return delay_to(self._cuts, self._stages, cut)
 
     def elaborate(self, platform):
         m = Module()
@@ -170,19 +214,38 @@ class TSFIMM(wiring.Component):
         data = cut("in", {"valid": self.in_valid, "x0": self.x0, "x1": self.x1})
 
         # MFM: μ0_l = MF0_l(x0), μ1_k = MF1_k(x1)
-        m.submodules.mfg0 = mfg0 = MembershipFunctionGroup(mfs=plan.mfs0, n=plan.n, t=plan.t)
-        m.submodules.mfg1 = mfg1 = MembershipFunctionGroup(mfs=plan.mfs1, n=plan.n, t=plan.t)
+        mcuts = tuple(MFM_CUTS[c] for c in MFM_CUTS if c in self._stages)
+        if mcuts:
+            m.submodules.mfg0 = mfg0 = MembershipFunctionGroup(mfs=plan.mfs0, n=plan.n,
+                                                               t=plan.t, cuts=mcuts)
+            m.submodules.mfg1 = mfg1 = MembershipFunctionGroup(mfs=plan.mfs1, n=plan.n,
+                                                               t=plan.t, cuts=mcuts)
+        else:
+            m.submodules.mfg0 = mfg0 = MembershipFunctionGroup(mfs=plan.mfs0, n=plan.n,
+                                                               t=plan.t)
+            m.submodules.mfg1 = mfg1 = MembershipFunctionGroup(mfs=plan.mfs1, n=plan.n,
+                                                               t=plan.t)
         m.d.comb += [mfg0.x.eq(data["x0"]), mfg1.x.eq(data["x1"])]
         m.d.comb += [p.eq(mu) for p, mu in zip(self.mu0, mfg0.mu)]
         m.d.comb += [p.eq(mu) for p, mu in zip(self.mu1, mfg1.mu)]
         # consequents, in parallel: Z_g = rhu(Aq·x0 + Bq·x1 + Cq·2^N, z_shift)
-        m.submodules.cons = cons = Consequents(plan=plan)
+        # with mfm_d, the consequents register their linear sums at the same time
+        m.submodules.cons = cons = (Consequents(plan=plan, cuts=("lin",))
+                                    if "mfm_d" in self._stages else Consequents(plan=plan))
         m.d.comb += [cons.x0.eq(data["x0"]), cons.x1.eq(data["x1"])]
         m.d.comb += [p.eq(z) for p, z in zip(self.z, cons.z)]
+        zs = {f"z_{r.g}": self.z[r.g] for r in rules}
+        for c in MFM_CUTS:
+            # Z_g and the strobe travel with the registers inside the membership functions
+            # (Z_g is the consequents' own register at mfm_d)
+            if c in self._stages:
+                side = cut(c, {"valid": data["valid"], **({} if c == "mfm_d" else zs)})
+                data = {**data, "valid": side["valid"]}
+                zs = {k: side.get(k, v) for k, v in zs.items()}
         nxt = {"valid": data["valid"]}
         nxt.update({f"mu0_{l}": s for l, s in enumerate(self.mu0)})
         nxt.update({f"mu1_{k}": s for k, s in enumerate(self.mu1)})
-        nxt.update({f"z_{r.g}": self.z[r.g] for r in rules})
+        nxt.update(zs)
         data = cut("mfm", nxt)
 
         # OM: O_g = min(μ0_l, μ1_k)

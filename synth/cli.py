@@ -32,10 +32,15 @@ def build_parser():
         description="Synthesise a generated TS-FIMM / Fuzzy-PI configuration (or any Verilog) "
                     "with Yosys for Virtex-6 (area + timing ESTIMATE) or with Yosys + nextpnr "
                     "for ECP5 (post-route Fmax).")
-    p.add_argument("--target", required=True, choices=("xc6v", "ecp5"))
+    from hdl_gen.timing import TARGETS
+
+    p.add_argument("--target", required=True, choices=TARGETS,
+                   help="flow (xc6v: Yosys + the timing estimate; ecp5: Yosys + nextpnr), and "
+                        "the delay model the cuts of --fmax are placed for")
     from hdl_gen.options import add_generator_args
 
-    add_generator_args(p, design_required=False, designs=DESIGNS)
+    # --target is this command's own (flow and delay model at once)
+    add_generator_args(p, design_required=False, designs=DESIGNS, exclude=("target",))
     p.add_argument("--verilog", help="synthesise this Verilog file instead of generating")
     p.add_argument("--top", help="top module of --verilog")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -47,7 +52,8 @@ def build_parser():
     p.add_argument("--no-timing", action="store_true", help="xc6v: skip the timing estimate")
     p.add_argument("--no-wrapper", action="store_true",
                    help="ecp5: do not add input registers (Fmax then omits input paths)")
-    p.add_argument("--freq", type=float, default=25.0, help="ecp5: target clock in MHz")
+    p.add_argument("--freq", type=float, default=None,
+                   help="ecp5: nextpnr's target clock in MHz (default: --fmax, else 25)")
     p.add_argument("--seed", type=int, default=1, help="ecp5: nextpnr seed")
     p.add_argument("--router", default="router2", choices=("router1", "router2"))
     p.add_argument("--check-baseline", action="store_true",
@@ -67,6 +73,8 @@ def _source(args):
     from hdl_gen.options import generator_kwargs
 
     kw = generator_kwargs(args)
+    if kw.get("fmax") is not None:
+        kw["target"] = args.target
     if "design" not in kw:
         raise SystemExit("missing --design (or give --verilog FILE --top NAME)")
     return from_generator(**kw)
@@ -103,12 +111,21 @@ def run_one(args):
         versions = {"yosys": tools.yosys_version()}
     else:
         from .ecp5 import run_ecp5
-        result = run_ecp5(src, workdir=workdir, timeout_s=args.timeout, freq_mhz=args.freq,
+        freq = args.freq if args.freq is not None else (args.fmax or 25.0)
+        result = run_ecp5(src, workdir=workdir, timeout_s=args.timeout, freq_mhz=freq,
                           seed=args.seed, router=args.router, wrapper=not args.no_wrapper)
         versions = {"yosys": tools.yosys_version(), "nextpnr-ecp5": tools.nextpnr_ecp5_version()}
     result["verilog_sha"] = verilog_sha(src.verilog)
     if src.meta:
         result["latency"] = src.meta.get("latency")
+        params = src.meta.get("parameters", {})
+        result["divider"] = params.get("divider", "binary32") if params.get("n") else None
+        result["fmax_target_mhz"] = params.get("fmax_mhz")
+        result["fmax_target_device"] = params.get("target")
+        if src.meta.get("placement"):
+            result["placement"] = src.meta["placement"]
+        if src.meta.get("stages") is not None:
+            result["stages"] = list(src.meta["stages"])
         result["rules"] = _rules(src.meta)
         if src.meta.get("generator"):
             result["generator"] = f"{src.meta['generator']} {src.meta.get('version', '')}".strip()

@@ -7,7 +7,8 @@ from amaranth.sim import Simulator
 
 from golden import make_plan, paper_controller, random_spec
 from golden.tsfim import trace
-from hdl_gen.quotient import QUOTIENT_CUTS, Quotient
+from golden.quotient import fixed_quotient, fixed_quotient_int
+from hdl_gen.quotient import QUOTIENT_CUTS, Quotient, fixed_steps, quotient_cuts
 
 SPECS = [paper_controller(n=8, t=4), paper_controller(n=16, t=10), random_spec(32, n=13, t=8)]
 
@@ -72,6 +73,60 @@ def test_quotient_binary32_matches_golden(spec, stages):
     assert dut.latency == len(stages)
     got = run_streaming(dut, num, den)
     assert got == [int(v) for v in vd]
+
+
+def _extreme_cases(plan):
+    """Hand-made (num, den): exact halves of both signs, the bounds of |A| <= max|Z|·B."""
+    zmax = max(max(-r.z_min, r.z_max) for r in plan.rules)
+    one = 1 << plan.n
+    dmax = len(plan.rules) * one
+    unit = 1 << plan.zf            # A = B·2^zf·v gives VD = v·2^N
+    cases = [(0, 1), (0, dmax), (1, 1), (-1, 1), (zmax, 1), (-zmax, 1), (zmax * dmax, dmax),
+             (-zmax * dmax, dmax), (unit, 2 * one), (-unit, 2 * one), (unit // 2, 1),
+             (-(unit // 2), 1), (3, 2 * unit), (-3, 2 * unit), (1, 2 * unit), (-1, 2 * unit)]
+    return [(a, b) for a, b in cases if plan.num.holds(a) and b <= dmax and abs(a) <= zmax * b]
+
+
+@pytest.mark.parametrize("spec", SPECS, ids=lambda s: f"n{s.n}_t{s.t}")
+@pytest.mark.parametrize("every", [0, 1, 3], ids=["comb", "every_step", "every_3rd"])
+def test_quotient_fixed_matches_golden(spec, every):
+    plan = make_plan(spec).tsfim
+    num, den, _ = _cases(plan, 60, spec.n + 1)
+    extra = _extreme_cases(plan)
+    num += [a for a, _ in extra]
+    den += [b for _, b in extra]
+    cuts = quotient_cuts(plan, "fixed")
+    assert len(cuts) == fixed_steps(plan) + 1
+    stages = () if not every else tuple(c for j, c in enumerate(cuts)
+                                        if j % every == 0 or c == "div")
+    dut = Quotient(plan=plan, divider="fixed", stages=stages)
+    assert dut.latency == len(stages)
+    want = fixed_quotient(np.array(num), np.array(den), n=plan.n, zf=plan.zf)
+    assert [fixed_quotient_int(int(a), int(b), n=plan.n, zf=plan.zf)
+            for a, b in zip(num, den)] == want.tolist()
+    assert run_streaming(dut, num, den) == want.tolist()
+
+
+def test_quotient_binary32_divider_step_cuts():
+    plan = make_plan(paper_controller(n=8, t=4)).tsfim
+    num, den, vd = _cases(plan, 40, 5)
+    stages = ("fp2f", "d3", "d13", "d26", "div")
+    dut = Quotient(plan=plan, stages=stages)
+    assert dut.latency == 5
+    assert run_streaming(dut, num, den) == [int(v) for v in vd]
+
+
+def test_fixed_golden_by_hand():
+    # N = 2, zf = 3: VD = rhu(A·4 / (B·8)) = rhu(A / 2B)
+    assert fixed_quotient_int(5, 1, n=2, zf=3) == 3       # 2.5 -> 3 (half up)
+    assert fixed_quotient_int(-5, 1, n=2, zf=3) == -2     # -2.5 -> -2 (towards +inf)
+    assert fixed_quotient_int(3, 1, n=2, zf=3) == 2       # 1.5 -> 2
+    assert fixed_quotient_int(-3, 1, n=2, zf=3) == -1     # -1.5 -> -1
+    assert fixed_quotient_int(100, 1, n=2, zf=3) == 3     # saturates to 2^N - 1
+    assert fixed_quotient_int(-100, 1, n=2, zf=3) == -4   # saturates to -2^N
+    assert fixed_quotient_int(7, 0, n=2, zf=3) == 0       # B = 0
+    assert fixed_quotient(np.array([5, -5, 3, -3]), np.array([1, 1, 1, 1]),
+                          n=2, zf=3).tolist() == [3, -2, 2, -1]
 
 
 def test_quotient_bad_parameters():

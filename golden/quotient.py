@@ -1,0 +1,87 @@
+"""The quotient of the TS-FIM output, ``VD = A / B`` in ``[sV.N]``, for each divider.
+
+``docs/numerics.md`` ("The quotient: binary32 or fixed") defines two dividers:
+
+- ``binary32`` (the paper's): ``VD = F2FP(fl32(fl32(A·2^-(N+zf)) / fl32(B·2^-N)))``
+  (:mod:`golden.float32`);
+- ``fixed``: the correctly rounded quotient of the exact rational,
+  ``VD = sat(rhu(A·2^N / (B·2^zf)), −2^N, 2^N − 1)``, computed here in exact integer
+  arithmetic (``floor((2·A·2^N + B·2^zf) / (2·B·2^zf))``).
+
+Both give ``VD = 0`` where ``B = 0``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .float32 import f2fp, fdiv, fp2f
+
+__all__ = ["DIVIDERS", "check_divider", "fixed_quotient", "binary32_quotient", "quotient",
+           "fixed_quotient_int"]
+
+#: The dividers, the paper's first.
+DIVIDERS = ("binary32", "fixed")
+
+
+def check_divider(divider) -> str:
+    """``divider`` if it is one of :data:`DIVIDERS`, else ValueError naming the choices."""
+    if not isinstance(divider, str) or divider not in DIVIDERS:
+        raise ValueError(f"divider must be one of {', '.join(DIVIDERS)}, not {divider!r}")
+    return divider
+
+
+def fixed_quotient_int(num: int, den: int, *, n: int, zf: int) -> int:
+    """The fixed divider on Python integers: ``sat(rhu(num·2^N / (den·2^zf)))``, 0 if den = 0."""
+    if den == 0:
+        return 0
+    top = 2 * num * (1 << n) + den * (1 << zf)
+    bottom = 2 * den * (1 << zf)
+    q = top // bottom                       # floor, also for negative num: round half up
+    lo, hi = -(1 << n), (1 << n) - 1
+    return lo if q < lo else hi if q > hi else q
+
+
+def fixed_quotient(num, den, *, n: int, zf: int) -> np.ndarray:
+    """Vectorised :func:`fixed_quotient_int` (int64 where the intermediates fit, else exact
+    Python integers)."""
+    num = np.asarray(num, dtype=np.int64)
+    den = np.asarray(den, dtype=np.int64)
+    # cancel the common power of two of 2^(N+1) and 2^(zf+1): top / bottom with
+    #   s = N - zf:  s >= 0: (num·2^(s+1) + den) / (2·den);  s < 0: (2·num + den·2^-s) / (den·2^(1-s))
+    s = n - zf
+    big = int(max(np.abs(num).max(initial=0), den.max(initial=0))).bit_length() + abs(s) + 3
+    if big > 62:
+        out = [fixed_quotient_int(int(a), int(b), n=n, zf=zf) for a, b in
+               zip(num.reshape(-1).tolist(), den.reshape(-1).tolist())]
+        return np.array(out, dtype=np.int64).reshape(num.shape)
+    safe = np.where(den == 0, 1, den)
+    if s >= 0:
+        top = (num << (s + 1)) + safe
+        bottom = 2 * safe
+    else:
+        top = 2 * num + (safe << -s)
+        bottom = safe << (1 - s)
+    q = np.floor_divide(top, bottom)
+    q = np.clip(q, -(1 << n), (1 << n) - 1)
+    return np.where(den == 0, 0, q).astype(np.int64)
+
+
+def binary32_quotient(num, den, *, n: int, zf: int, vd_q) -> dict:
+    """The paper's path; returns ``a_f32``, ``b_f32``, ``q_f32`` and ``vd``."""
+    a_f32 = fp2f(num, n + zf)
+    b_f32 = fp2f(den, n)
+    q_f32 = fdiv(a_f32, b_f32)
+    vd = np.where(np.asarray(den) == 0, 0, f2fp(q_f32, n, vd_q)).astype(np.int64)
+    return {"a_f32": a_f32, "b_f32": b_f32, "q_f32": q_f32, "vd": vd}
+
+
+def quotient(num, den, *, n: int, zf: int, vd_q, divider: str = "binary32") -> dict:
+    """VD (and, for binary32, the binary32 intermediates; zeros for fixed) of ``divider``."""
+    check_divider(divider)
+    if divider == "binary32":
+        return binary32_quotient(num, den, n=n, zf=zf, vd_q=vd_q)
+    num = np.asarray(num, dtype=np.int64)
+    zeros = np.zeros(num.shape, dtype=np.uint32)
+    return {"a_f32": zeros, "b_f32": zeros, "q_f32": zeros,
+            "vd": fixed_quotient(num, den, n=n, zf=zf)}

@@ -1,0 +1,55 @@
+"""The architecture variants and the latency rule, declared once.
+
+Every pipelined block of the generator is a datapath with named register cut points in a fixed
+order (:mod:`hdl_gen.pipeline`); a variant is a choice of enabled cuts. This module holds
+
+- :data:`ARCHS`, the paper's two variants, and their presets of cuts for the TS-FIMM
+  (:data:`TSFIMM_PRESETS`) and for the TS-FIMM inside a Fuzzy-PI (:data:`FUZZYPI_PRESETS`, where
+  the IM's output register is the one register of the one-shot variant);
+- :func:`latency`, the one latency rule: each enabled cut is one register on every path, so a
+  block's latency is the number of its enabled cuts;
+- :func:`delay_to`, the clock cycles from a block's inputs to a signal computed in the segment
+  closed by a given cut (what the testbenches read for their probes).
+
+The TS-FIMM, the OFM, the quotient, the Fuzzy-PI tops, the generator and the testbench matrix
+read these; none repeats them.
+"""
+
+from __future__ import annotations
+
+__all__ = ["ARCHS", "TSFIMM_PRESETS", "FUZZYPI_PRESETS", "latency", "delay_to", "preset_name"]
+
+#: The two variants of the paper (SPEC §5), one-shot first.
+ARCHS = ("oneshot", "pipeline")
+
+#: Register cuts of the TS-FIMM for each variant: TS-FIMM-OS registers its output; TS-FIMM-P
+#: has the paper's registers between input, MFM, OM, OFM and output.
+TSFIMM_PRESETS = {"oneshot": ("out",), "pipeline": ("in", "mfm", "om", "out")}
+
+#: Register cuts of the TS-FIMM inside a Fuzzy-PI: none one-shot (the IM's R register is the
+#: only pipeline register), the TS-FIMM-P cuts pipelined.
+FUZZYPI_PRESETS = {"oneshot": (), "pipeline": TSFIMM_PRESETS["pipeline"]}
+
+
+def latency(stages) -> int:
+    """Clock cycles through a block with the enabled cuts ``stages``: one per cut."""
+    return len(tuple(stages))
+
+
+def delay_to(order, stages, cut) -> int:
+    """Clock cycles from a block's inputs to a signal of the segment closed by ``cut``.
+
+    ``order`` is the block's cut points in pipeline order, ``stages`` the enabled ones; ``cut``
+    None means the block's output (every enabled cut counts).
+    """
+    order = tuple(order)
+    end = len(order) if cut is None else order.index(cut)
+    return sum(1 for s in stages if order.index(s) < end)
+
+
+def preset_name(stages, presets=TSFIMM_PRESETS) -> str | None:
+    """The variant whose preset is ``stages``, or None."""
+    for name, cuts in presets.items():
+        if tuple(stages) == cuts:
+            return name
+    return None
