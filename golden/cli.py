@@ -53,6 +53,9 @@ def _cmd_mse(args):
     if args.random is not None:
         return _cmd_mse_random(args, mse)
     if args.table:
+        if args.divider != "binary32":
+            raise CLIError("--table sweeps the paper's binary32 divider; leave out --divider "
+                           "or --table")
         if args.json:
             raise CLIError("--json and --table do not go together (the table goes to files)")
         if args.spec is not None:
@@ -65,11 +68,12 @@ def _cmd_mse(args):
         print(f"wrote {args.out_dir}/mse.md, mse.csv, surface_n8_t4.png; worst ratio "
               f"{worst['ratio']:.4f} (limit {mse.RATIO_LIMIT})")
         return 0 if all(r["pass"] for r in rows) else 1
-    r = mse.mse_point(_spec(args))
+    r = mse.mse_point(_spec(args), divider=args.divider)
     if args.json:
         print(json.dumps(r, sort_keys=True))
     else:
-        print(f"N={r['n']} T={r['t']}: golden MSE {r['mse']:.4e}, ideal-quantiser MSE "
+        print(f"N={r['n']} T={r['t']} divider {r['divider']}: golden MSE {r['mse']:.4e}, "
+              f"ideal-quantiser MSE "
               f"{r['ideal_mse']:.4e}, ratio {r['ratio']:.4f} "
               f"({'pass' if r['pass'] else 'FAIL'}, limit {mse.RATIO_LIMIT})")
     return 0 if r["pass"] else 1
@@ -104,17 +108,17 @@ def _cmd_mse_random(args, mse):
     return 0 if rate >= mse.RANDOM_PASS_RATE else 1
 
 
-def eval_csv(spec, text, *, warn=None) -> str:
+def eval_csv(spec, text, *, warn=None, divider: str = "binary32") -> str:
     """Evaluate the golden TS-FIM of ``spec`` on CSV text with float columns ``x0,x1``.
 
     Returns CSV text with columns ``x0_int,x1_int,vd_int,vd`` (raw ``[sV.N]`` integers and
     the exact decimal value of ``vd = vd_int / 2^N``). ``warn`` receives one line for inputs
     outside the ``[sV.N]`` range (clamped) and for ignored columns.
     """
-    return _eval_bytes(spec, text, warn=warn).decode()
+    return _eval_bytes(spec, text, warn=warn, divider=divider).decode()
 
 
-def _eval_bytes(spec, data, *, warn=None) -> bytes:
+def _eval_bytes(spec, data, *, warn=None, divider: str = "binary32") -> bytes:
     from . import tsfim
     from .csv_io import CSVError, read_points, write_results
     from .plan import make_plan
@@ -134,7 +138,7 @@ def _eval_bytes(spec, data, *, warn=None) -> bytes:
             warn(f"{sum(out):,} of {2 * x[0].size:,} inputs ({where}) were outside [-1, 1] "
                  f"and were clamped to [{q.min_value:g}, {q.max_value!r}] ({q.paper_name})")
     x0_int, x1_int = (to_fixed(v, q) for v in x)
-    vd = tsfim.evaluate(plan, x0_int, x1_int)
+    vd = tsfim.evaluate(plan, x0_int, x1_int, divider=divider)
     return write_results(x0_int, x1_int, vd, spec.n)
 
 
@@ -152,7 +156,7 @@ def _cmd_eval(args):
     def warn(line):
         print(f"{PROG}: warning: {line}", file=sys.stderr)
 
-    result = _eval_bytes(spec, data, warn=warn)
+    result = _eval_bytes(spec, data, warn=warn, divider=args.divider)
     if args.output == "-":
         sys.stdout.flush()
         sys.stdout.buffer.write(result)
@@ -181,6 +185,10 @@ def _add_spec_args(p, required):
                         + ("" if not required else "; required unless --spec sets it"))
     p.add_argument("--spec", metavar="FILE", default=None,
                    help="controller spec (TOML); default the paper's controller (SPEC §3)")
+    from .quotient import DIVIDERS
+    p.add_argument("--divider", choices=DIVIDERS, default="binary32",
+                   help="quotient of the TS-FIM: binary32 (the paper's, default) or fixed "
+                        "(correctly rounded integer division)")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -49,17 +49,19 @@ from golden.spec import N_RANGE, T_RANGE, ControllerSpec, load_spec, paper_contr
 from . import __version__
 from .registered import RegisteredUnit
 from .tsfimm import ARCH_STAGES, CUTS, TSFIMM
+from .variants import ARCHS as _ARCHS, FUZZYPI_PRESETS
 
 __all__ = ["Design", "Elaborated", "REGISTRY", "DESIGNS", "ARCHS", "ARCH_TAGS", "Generated",
            "RegisteredUnit", "build", "check_name", "module_name", "paper_configs"]
 
 #: Architectures of the TS-FIMM and the Fuzzy-PI tops.
-ARCHS = tuple(ARCH_STAGES)
+ARCHS = _ARCHS
 #: Short architecture tags used in module names.
 ARCH_TAGS = {"oneshot": "os", "pipeline": "p"}
 
 #: Every build option a design may take (besides ``design`` and ``name``).
-_BUILD_OPTIONS = ("arch", "n", "t", "spec", "stages", "width", "frac_bits")
+_BUILD_OPTIONS = ("arch", "n", "t", "spec", "stages", "divider", "fmax", "target", "width",
+                  "frac_bits")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -172,7 +174,47 @@ def _stages_tag(stages) -> str:
     for arch, cuts in ARCH_STAGES.items():
         if tuple(stages) == cuts:
             return ARCH_TAGS[arch]
-    return "_".join(stages) if stages else "comb"
+    tag = "_".join(stages) if stages else "comb"
+    if len(tag) > 48:
+        # many fine cuts: a short tag, the cuts are in the header and the JSON
+        tag = "c" + hashlib.sha256(tag.encode()).hexdigest()[:8]
+    return tag
+
+
+def _pipeline_options(design, arch, stages, divider, fmax, target, plans):
+    """Check divider / fmax / target; return ``(stages, placement or None, name suffix)``."""
+    from .quotient import DIVIDERS
+    from .timing import TARGETS, place
+
+    if divider is None:
+        divider = "binary32"
+    if divider not in DIVIDERS:
+        raise ValueError(f"divider must be one of {', '.join(DIVIDERS)}, not {divider!r}")
+    placement = None
+    tag = ""
+    if fmax is None:
+        if target is not None:
+            raise ValueError("target applies with fmax only (the device the cuts are placed "
+                             "for); give fmax too or leave target out")
+    else:
+        if arch != "pipeline":
+            raise ValueError(f"fmax needs arch pipeline (the cuts are placed in the pipeline), "
+                             f"not {arch!r}")
+        if stages is not None:
+            raise ValueError("give fmax (the generator places the cuts) or stages (placed by "
+                             "hand), not both")
+        if target not in TARGETS:
+            raise ValueError(f"fmax needs target, one of {', '.join(TARGETS)}, not {target!r}")
+        if isinstance(fmax, bool) or not isinstance(fmax, (int, float)) or \
+                not 1 <= fmax <= 1000:
+            raise ValueError(f"fmax must be a clock frequency in MHz in [1, 1000], not {fmax!r}")
+        placement = place(plans[0].tsfim, divider=divider, target=target, fmax_mhz=fmax,
+                          controller=None if design == "tsfimm" else plans[0])
+        stages = placement.stages
+        tag = f"{ARCH_TAGS[arch]}{fmax:g}{target}".replace(".", "p")
+    if divider != "binary32":
+        tag = (tag or None, "fx")
+    return stages, placement, tag, divider
 
 
 def module_name(design: str, *, arch_tag: str = "", n=None, t=None, spec_tag: str = "",
@@ -229,7 +271,8 @@ def _arch_and_stages(arch, stages):
     return arch, stages
 
 
-def _controller_parameters(design, arch, specs, refs, plans, tsf_stages):
+def _controller_parameters(design, arch, specs, refs, plans, tsf_stages, divider="binary32",
+                           placement=None):
     spec_tag = _spec_tag(specs, refs)
     spec0 = specs[0]
     params = {"design": design, "arch": arch, "n": spec0.n, "t": spec0.t,
@@ -239,31 +282,53 @@ def _controller_parameters(design, arch, specs, refs, plans, tsf_stages):
              "plan": plans[0].summary() if len(plans) == 1 else [p.summary() for p in plans],
              "multipliers": sum(len(p.tsfim.rules) for p in plans),
              "spec_toml": [s.to_toml() for s in specs]}
+    # the pipeline options appear only when given, so the paper's files stay as they are
+    if divider != "binary32":
+        params["divider"] = divider
+    if placement is not None:
+        params.update(fmax_mhz=placement.fmax_mhz, target=placement.target)
+        extra["placement"] = placement.as_meta()
+        if design != "tsfimm":
+            from .timing import im_delay
+            extra["placement"]["estimated_im_loop_ns"] = round(im_delay(plans[0],
+                                                                      placement.target), 3)
     return spec_tag, params, extra
 
 
-def _fuzzypi_arch_tag(arch, stages):
-    # the TS-FIMM cuts of the Fuzzy-PI variants (hdl_gen.fuzzypi): none one-shot, the
-    # TS-FIMM-P cuts pipelined
-    if stages is None:
-        return ARCH_TAGS[arch]
-    default = () if arch == "oneshot" else ARCH_STAGES[arch]
-    return ARCH_TAGS[arch] if stages == default else \
-        f"{ARCH_TAGS[arch]}_{'_'.join(stages) or 'comb'}"
+def _arch_tag(design, arch, stages, placement, opt_tag):
+    """The ``<arch>`` part of a controller's module name (see the module docstring)."""
+    if placement is not None:
+        tag = opt_tag[0] if isinstance(opt_tag, tuple) else opt_tag
+    elif stages is None:
+        tag = ARCH_TAGS[arch]
+    elif design == "tsfimm":
+        tag = _stages_tag(stages)
+    else:
+        # the TS-FIMM cuts of the Fuzzy-PI variants (hdl_gen.variants): none one-shot, the
+        # TS-FIMM-P cuts pipelined
+        default = FUZZYPI_PRESETS[arch]
+        tag = ARCH_TAGS[arch] if stages == default else \
+            f"{ARCH_TAGS[arch]}_{_stages_tag(stages) if stages else 'comb'}"
+    if isinstance(opt_tag, tuple):
+        tag = f"{opt_tag[0] or tag}_{opt_tag[1]}"
+    return tag
 
 
-def _tsfimm(*, arch, n, t, spec, stages):
+def _tsfimm(*, arch, n, t, spec, stages, divider, fmax, target):
     arch, stages = _arch_and_stages(arch, stages)
     spec = _resolve_spec(spec, n, t)
     plan = make_plan(spec)
+    given = stages
+    stages, placement, opt_tag, divider = _pipeline_options("tsfimm", arch, stages, divider,
+                                                            fmax, target, (plan,))
     if stages is not None and len(stages) == 0:
         raise ValueError("stages must hold at least one cut for a generated tsfimm top "
                          "(it needs a clock); allowed: " + ", ".join(CUTS))
-    top = TSFIMM(plan=plan.tsfim, arch=arch, stages=stages)
-    arch_tag = ARCH_TAGS[arch] if stages is None else _stages_tag(stages)
+    top = TSFIMM(plan=plan.tsfim, arch=arch, stages=stages, divider=divider)
+    arch_tag = _arch_tag("tsfimm", arch, given, placement, opt_tag)
     refs = (paper_controller(n=spec.n, t=spec.t),)
     spec_tag, params, extra = _controller_parameters("tsfimm", arch, (spec,), refs, (plan,),
-                                                     top.stages)
+                                                     top.stages, divider, placement)
     ts = plan.tsfim
     return Elaborated(top=top, parameters=params, extra=extra,
                       name=module_name("tsfimm", arch_tag=arch_tag, n=spec.n, t=spec.t,
@@ -271,24 +336,28 @@ def _tsfimm(*, arch, n, t, spec, stages):
                       formats={"x0": ts.x, "x1": ts.x, "vd": ts.vd})
 
 
-def _fuzzypi(*, arch, n, t, spec, stages):
+def _fuzzypi(*, arch, n, t, spec, stages, divider, fmax, target):
     from .fuzzypi import FuzzyPI
 
     arch, stages = _arch_and_stages(arch, stages)
     spec = _resolve_spec(spec, n, t)
     spec.require_pi("a Fuzzy-PI design (--design fuzzypi)")
     plan = make_plan(spec)
-    top = FuzzyPI(plan=plan, arch=arch, stages=stages)
+    given = stages
+    stages, placement, opt_tag, divider = _pipeline_options("fuzzypi", arch, stages, divider,
+                                                            fmax, target, (plan,))
+    top = FuzzyPI(plan=plan, arch=arch, stages=stages, divider=divider)
     refs = (paper_controller(n=spec.n, t=spec.t),)
     spec_tag, params, extra = _controller_parameters("fuzzypi", arch, (spec,), refs, (plan,),
-                                                     top.stages)
+                                                     top.stages, divider, placement)
     return Elaborated(top=top, parameters=params, extra=extra,
-                      name=module_name("fuzzypi", arch_tag=_fuzzypi_arch_tag(arch, stages),
+                      name=module_name("fuzzypi", arch_tag=_arch_tag("fuzzypi", arch, given,
+                                                                     placement, opt_tag),
                                        n=spec.n, t=spec.t, spec_tag=spec_tag),
                       formats={"ysp": plan.ipm.y, "y": plan.ipm.y, "r": plan.im.r})
 
 
-def _fuzzypi3(*, arch, n, t, spec, stages):
+def _fuzzypi3(*, arch, n, t, spec, stages, divider, fmax, target):
     from golden.setpoints import joint_specs
 
     from .fuzzypi import FuzzyPI3
@@ -308,15 +377,19 @@ def _fuzzypi3(*, arch, n, t, spec, stages):
         specs = joint_specs(base)
     refs = joint_specs(paper_controller(n=specs[0].n, t=specs[0].t))
     plans = tuple(make_plan(s) for s in specs)
-    top = FuzzyPI3(plans=plans, arch=arch, stages=stages)
+    given = stages
+    stages, placement, opt_tag, divider = _pipeline_options("fuzzypi3", arch, stages, divider,
+                                                            fmax, target, plans)
+    top = FuzzyPI3(plans=plans, arch=arch, stages=stages, divider=divider)
     spec_tag, params, extra = _controller_parameters("fuzzypi3", arch, specs, refs, plans,
-                                                     top.joints[0].stages)
+                                                     top.joints[0].stages, divider, placement)
     formats = {}
     for kind, fmt in (("ysp", lambda p: p.ipm.y), ("y", lambda p: p.ipm.y),
                       ("r", lambda p: p.im.r)):
         formats.update({f"{kind}{j}": fmt(p) for j, p in enumerate(plans)})
     return Elaborated(top=top, parameters=params, extra=extra, formats=formats,
-                      name=module_name("fuzzypi3", arch_tag=_fuzzypi_arch_tag(arch, stages),
+                      name=module_name("fuzzypi3", arch_tag=_arch_tag("fuzzypi3", arch, given,
+                                                                      placement, opt_tag),
                                        n=specs[0].n, t=specs[0].t, spec_tag=spec_tag))
 
 
@@ -361,7 +434,7 @@ def _f2fp(*, n):
                  {"f": "binary32", "value": Q(1, n, True)})
 
 
-_CONTROLLER_OPTIONS = ("arch", "n", "t", "spec", "stages")
+_CONTROLLER_OPTIONS = ("arch", "n", "t", "spec", "stages", "divider", "fmax", "target")
 
 #: The designs :func:`build` knows, by ``--design`` value.
 REGISTRY = {d.key: d for d in (
