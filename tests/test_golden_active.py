@@ -1,0 +1,208 @@
+"""The active-rule golden evaluator (golden.active) against the dense one (golden.tsfim), and the
+active-rule precondition (three overlapping MFs are refused, with the input, MFs and interval)."""
+
+import dataclasses
+import warnings
+
+import numpy as np
+import pytest
+
+from golden import active, make_plan, paper_controller, random_spec, tsfim
+from golden.spec import ControllerSpec, MembershipFunction, SpecWarning, load_spec
+
+
+def _all_pairs(plan):
+    xs = np.arange(plan.x.min_int, plan.x.max_int + 1, dtype=np.int64)
+    x0, x1 = np.meshgrid(xs, xs, indexing="ij")
+    return x0.ravel(), x1.ravel()
+
+
+def _breakpoint_stream(plan, rng, size):
+    """Every breakpoint +-1 LSB on each input, with the other input random, plus random."""
+    n, t = plan.n, plan.t
+    pts = {p for i in (0, 1) for mf in plan.mfs(i) for p in mf.points}
+    near = []
+    for p in pts:
+        # breakpoint p 2^-T on the 2^-N grid (floor and ceil), and its neighbours
+        for base in (p * (1 << n) >> t, -((-p * (1 << n)) >> t)):
+            near += [base - 1, base, base + 1]
+    near = np.clip(np.array(sorted(set(near)), dtype=np.int64), plan.x.min_int, plan.x.max_int)
+    rnd = lambda k: rng.integers(plan.x.min_int, plan.x.max_int + 1, k)
+    x0 = np.concatenate([near, rnd(near.size), rnd(size)])
+    x1 = np.concatenate([rnd(near.size), near, rnd(size)])
+    return x0, x1
+
+
+@pytest.mark.parametrize("t", [4, 10])
+def test_paper_exhaustive_n8(t):
+    plan = make_plan(paper_controller(n=8, t=t)).tsfim
+    assert active.holds(plan)
+    x0, x1 = _all_pairs(plan)                      # all 2^18 pairs
+    assert np.array_equal(active.evaluate(plan, x0, x1), tsfim.evaluate(plan, x0, x1))
+
+
+def test_example_spec_exhaustive_n8():
+    plan = make_plan(load_spec("specs/example_5x3.toml", n=8, t=4)).tsfim
+    assert active.holds(plan)
+    x0, x1 = _all_pairs(plan)
+    assert np.array_equal(active.evaluate(plan, x0, x1), tsfim.evaluate(plan, x0, x1))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_random_active_specs_exhaustive_n8(seed):
+    spec = active.random_active_spec(seed, n=8)
+    plan = make_plan(spec).tsfim
+    assert active.holds(plan), active.active_violation(plan)
+    x0, x1 = _all_pairs(plan)
+    assert np.array_equal(active.evaluate(plan, x0, x1), tsfim.evaluate(plan, x0, x1))
+
+
+@pytest.mark.parametrize("seed", range(100, 130))
+def test_random_active_specs_any_resolution(seed):
+    spec = active.random_active_spec(seed)
+    plan = make_plan(spec).tsfim
+    assert active.holds(plan), active.active_violation(plan)
+    x0, x1 = _breakpoint_stream(plan, np.random.default_rng(seed), 5000)
+    assert np.array_equal(active.evaluate(plan, x0, x1), tsfim.evaluate(plan, x0, x1))
+
+
+@pytest.mark.parametrize("n, t", [(16, 10), (20, 12), (4, 2), (12, 6)])
+def test_paper_other_resolutions(n, t):
+    plan = make_plan(paper_controller(n=n, t=t)).tsfim
+    x0, x1 = _breakpoint_stream(plan, np.random.default_rng(n * 100 + t), 50_000)
+    assert np.array_equal(active.evaluate(plan, x0, x1), tsfim.evaluate(plan, x0, x1))
+
+
+def test_integer_tail_equals_float_tail():
+    # the binary32 steps on numpy float32 and on golden.float32 give the same VD
+    plan = make_plan(paper_controller(n=16, t=10)).tsfim
+    tb = active._tables(plan)
+    assert tb.float_tail
+    x0, x1 = _breakpoint_stream(plan, np.random.default_rng(5), 50_000)
+    slow = dataclasses.replace(tb, float_tail=False)
+    assert np.array_equal(active._block(plan, slow, x0, x1), active._block(plan, tb, x0, x1))
+    assert np.array_equal(active._block(plan, slow, x0, x1), tsfim.evaluate(plan, x0, x1))
+
+
+def test_shapes_and_scalars():
+    plan = make_plan(paper_controller(n=8, t=4))        # a ControllerPlan is accepted too
+    assert active.evaluate(plan, 5, -7).shape == ()
+    x = np.arange(-20, 20).reshape(4, 10)
+    assert np.array_equal(active.evaluate(plan, x, x.T.reshape(4, 10)),
+                          tsfim.evaluate(plan, x, x.T.reshape(4, 10)))
+    assert active.evaluate(plan, np.array([], dtype=np.int64), []).shape == (0,)
+    with pytest.raises(ValueError):
+        active.evaluate(plan, [1 << 8], [0])              # outside [sV.N]
+
+
+def test_paper_segments_by_hand():
+    plan = make_plan(paper_controller(n=8, t=4)).tsfim
+    s0, s1 = active.segments(plan)
+    assert (s0.bounds, s0.slots) == (s1.bounds, s1.slots)
+    # centres -0.75 .. 0.75 in units 2^-4
+    assert s0.bounds == (-12, -8, -4, 0, 4, 8, 12)
+    S = active.Slot
+    assert s0.slots == (
+        (S(0, 0),),                     # [-1, -0.75): LN only (at its plateau)
+        (S(0, 0), S(1, 0)),             # LN falling, MN rising
+        (S(1, 1), S(2, 0)),             # MN falling, SN rising
+        (S(2, 1), S(3, 0)),
+        (S(3, 1), S(4, 0)),
+        (S(4, 1), S(5, 0)),
+        (S(5, 1), S(6, 0)),             # MP falling, LP rising
+        (S(6, 0),),                     # [0.75, 1): LP only
+    )
+    assert s0.interval(0) == (-1.0, -0.75) and s0.interval(7) == (0.75, 1.0)
+
+
+def _paper_with(mfs0):
+    base = paper_controller(n=8, t=4)
+    f0 = len(mfs0)
+    rows = lambda v: tuple(tuple(v for _ in range(base.f1)) for _ in range(f0))
+    return base.replace(mfs0=tuple(mfs0), a=rows(1 / 16), b=rows(1 / 16), c=rows(0.0))
+
+
+def test_three_overlapping_mfs_are_refused_with_the_interval():
+    base = paper_controller(n=8, t=4)
+    mfs = list(base.mfs0)
+    # SN widened to (-0.75, -0.25, 0): on (-0.75, -0.5) LN, MN and SN are all non-zero
+    mfs[2] = MembershipFunction("tri", (-0.75, -0.25, 0.0), "SN")
+    plan = make_plan(_paper_with(mfs)).tsfim
+    assert not active.holds(plan)
+    with pytest.raises(active.ActiveRuleError) as exc:
+        active.check_active(plan)
+    msg = str(exc.value)
+    assert "\n" not in msg
+    assert "input0[0] (LN)" in msg and "input0[1] (MN)" in msg and "input0[2] (SN)" in msg
+    assert "(-0.75, -0.5)" in msg and "--rules all" in msg
+    # x1 is untouched: only input0 is named
+    assert "input1" not in msg
+
+
+def test_overlap_on_input1_is_named():
+    base = paper_controller(n=8, t=4)
+    mfs = list(base.mfs1)
+    # SP widened to (-0.25, 0.25, 0.75): SN, ZZ, SP overlap on (-0.25, 0) (the first such
+    # interval; ZZ, SP, MP also overlap on (0.25, 0.5))
+    mfs[4] = MembershipFunction("tri", (-0.25, 0.25, 0.75), "SP")
+    plan = make_plan(base.replace(mfs1=tuple(mfs))).tsfim
+    msg = active.active_violation(plan)
+    assert msg is not None and "input1[2] (SN), input1[3] (ZZ), input1[4] (SP)" in msg
+    assert "(-0.25, 0.0)" in msg and "input0" not in msg
+
+
+def test_touching_supports_are_allowed_and_outside_domain_ignored():
+    # feet that only touch (open supports) are fine; a triple overlap beyond [-1, 1) is never
+    # reached by an input and is not a violation
+    mfs = [MembershipFunction("rt", (-3.0, -2.0), "A"),
+           MembershipFunction("tri", (-3.0, -1.0, 0.0), "B"),
+           MembershipFunction("tri", (-2.5, 0.0, 1.0), "C"),
+           MembershipFunction("lt", (0.0, 1.0), "D")]
+    # A, B, C overlap on (-2.5, -2): outside the domain. B and C on (-1, 0), C and D on (0, 1).
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        plan = make_plan(_paper_with(mfs)).tsfim
+    assert active.holds(plan)
+    x0, x1 = _all_pairs(plan)
+    assert np.array_equal(active.evaluate(plan, x0, x1), tsfim.evaluate(plan, x0, x1))
+    # A's end moved into the domain: A = rt(-3, -0.5) overlaps B and C on (-1, -0.5)
+    mfs[0] = MembershipFunction("rt", (-3.0, -0.5), "A")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        plan = make_plan(_paper_with(mfs)).tsfim
+    msg = active.active_violation(plan)
+    assert msg is not None and "(-1.0, -0.5)" in msg
+
+
+def test_violating_specs_fall_back_to_dense():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        specs = [random_spec(s, n=8, t=4) for s in range(3)]
+    for spec in specs:
+        plan = make_plan(spec).tsfim
+        assert not active.holds(plan)
+        x0, x1 = _breakpoint_stream(plan, np.random.default_rng(1), 2000)
+        assert np.array_equal(active.evaluate(plan, x0, x1), tsfim.evaluate(plan, x0, x1))
+
+
+def test_random_active_specs_hold_and_random_specs_mostly_do_not():
+    assert all(active.holds(make_plan(active.random_active_spec(s)).tsfim) for s in range(50))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        broken = sum(not active.holds(make_plan(random_spec(s)).tsfim) for s in range(20))
+    assert broken >= 10        # the precondition check does refuse overlapping triangles
+
+
+def test_gaps_give_zero_like_dense():
+    # a gap between two MFs: both evaluators give VD = 0 there
+    mfs = [MembershipFunction("rt", (-0.5, -0.25), "A"), MembershipFunction("lt", (0.25, 0.5), "B")]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        base = paper_controller(n=8, t=4)
+        spec = ControllerSpec(n=8, t=4, mfs0=tuple(mfs), mfs1=base.mfs1,
+                              a=[[0.5] * 7] * 2, b=[[0.25] * 7] * 2, c=[[0.5] * 7] * 2)
+    plan = make_plan(spec).tsfim
+    x0, x1 = _all_pairs(plan)
+    got = active.evaluate(plan, x0, x1)
+    assert np.array_equal(got, tsfim.evaluate(plan, x0, x1))
+    assert np.all(got[(x0 > -64) & (x0 < 64)] == 0)
