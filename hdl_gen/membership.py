@@ -25,7 +25,7 @@ from golden.spec import N_RANGE, T_RANGE
 from .constmul import adder_count, const_mul, rhu
 
 __all__ = ["RightTrapezoid", "LeftTrapezoid", "Triangle", "MembershipFunctionGroup", "MFG",
-           "membership_function", "ramp"]
+           "membership_function", "ramp", "ramp_degree"]
 
 
 def _check_mf(mf, n, t, kind=None):
@@ -49,9 +49,6 @@ def ramp(m, x, plan: RampPlan, *, n: int, t: int, name: str) -> Signal:
     """
     f = max(n, t)
     delta = Signal(signed(plan.delta.width), name=f"{name}_delta")
-    prod = Signal(signed(plan.product.width), name=f"{name}_prod")
-    rounded = Signal(signed(plan.product.width - plan.g + 1), name=f"{name}_round")
-    mu = Signal(unsigned(n + 1), name=f"{name}_mu")
     x_f = x << (f - n)
     if plan.direction == "fall":
         # δ = HI·2^(F−T) − X·2^(F−N)
@@ -59,10 +56,23 @@ def ramp(m, x, plan: RampPlan, *, n: int, t: int, name: str) -> Signal:
     else:
         # δ = X·2^(F−N) − LO·2^(F−T)
         m.d.comb += delta.eq(x_f - Const(plan.lo << (f - t)))
+    return ramp_degree(m, delta, k=plan.k, g=plan.g, product_width=plan.product.width, n=n,
+                       name=name)
+
+
+def ramp_degree(m, delta, *, k: int, g: int, product_width: int, n: int, name: str) -> Signal:
+    """Add the second half of a ramp to ``m``: ``sat(rhu(δ·k, g), 0, 2^N)`` of the signal δ.
+
+    ``product_width`` must hold every ``δ·k`` (the plan's ``RampPlan.product``). Returns the
+    degree, ``unsigned(N + 1)``; signals ``<name>_prod``, ``<name>_round``, ``<name>_mu``.
+    """
+    prod = Signal(signed(product_width), name=f"{name}_prod")
+    rounded = Signal(signed(product_width - g + 1), name=f"{name}_round")
+    mu = Signal(unsigned(n + 1), name=f"{name}_mu")
     # slope: δ·k as shift-add (wiring for a power-of-two k)
-    m.d.comb += prod.eq(const_mul(delta, plan.k))
+    m.d.comb += prod.eq(const_mul(delta, k))
     # rhu(δ·k, g)
-    m.d.comb += rounded.eq(rhu(prod, plan.g))
+    m.d.comb += rounded.eq(rhu(prod, g))
     # sat(·, 0, 2^N)
     one = 1 << n
     m.d.comb += mu.eq(Mux(rounded < 0, Const(0, n + 1),

@@ -1,0 +1,623 @@
+"""The active-rule TS-FIMM: only the (at most) 4 rules that can fire are computed.
+
+Where at every input value at most two membership functions of each input are non-zero (the
+precondition of :mod:`golden.active`, checked exactly from the breakpoints when the design is
+built), at most 2 × 2 rules have a non-zero strength, and the other rules add exactly 0 to both
+exact integer sums of ``docs/numerics.md`` §OFM. This machine computes those four and gives, bit
+for bit, the VD of :class:`hdl_gen.tsfimm.TSFIMM`:
+
+======  ===========================================================================
+cut     what is registered
+======  ===========================================================================
+in      the inputs x0, x1
+seg     the segment of each input (x compared with the sorted breakpoints) and x0, x1
+mfm     the two active degrees of each input and the consequents of the four rules
+om      the four rule strengths (and the consequents)
+wm      the four products and the denominator B
+sum     the numerator A (and B)
+fp2f,   the cuts of the divider path, :data:`hdl_gen.quotient.QUOTIENT_CUTS`
+div
+out     the output vd
+======  ===========================================================================
+
+``arch="oneshot"`` is ``("out",)`` (latency 1) and ``arch="pipeline"`` is
+``("in", "mfm", "om", "out")`` (latency 4), the same latencies as the TS-FIMM.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
+from amaranth.lib import wiring
+from amaranth.lib.wiring import In, Out
+
+from golden.active import InputSegments, check_active, segments
+from golden.formats import Q, bits_for_range
+from golden.plan import TSFIMPlan
+
+from .constmul import adder_count, const_mul
+from .membership import ramp_degree
+from .ofm import AdderTree, wm_bounds
+from .pipeline import check_stages, register_cut
+from .quotient import QUOTIENT_CUTS, QuotientPath
+
+__all__ = ["CUTS", "ARCH_STAGES", "PROBES", "SHIFT_ADD_LIMIT", "shift_add_adders",
+           "consequent_mode", "SegmentFinder",
+           "ActiveDegrees", "ActiveConsequents", "ActiveTSFIMM"]
+
+#: Register cut points of the active-rule TS-FIMM, in pipeline order.
+CUTS = ("in", "seg", "mfm", "om", "wm", "sum") + QUOTIENT_CUTS + ("out",)
+
+#: The two variants and their cut points (latencies as the TS-FIMM's).
+ARCH_STAGES = {"oneshot": ("out",), "pipeline": ("in", "mfm", "om", "out")}
+
+#: Probe signals and the cut that closes the segment computing each (None: the output).
+PROBES = {"seg0": "seg", "seg1": "seg", "mu0": "mfm", "mu1": "mfm", "z": "mfm", "o": "om",
+          "a": "wm", "den": "wm", "num": "sum", "a_f32": "fp2f", "b_f32": "fp2f",
+          "den_zero": "fp2f", "q_f32": "div", "vd": None}
+
+#: The consequents are shift-add (muxed between the distinct (Aq, Bq) pairs) when that costs at
+#: most this many adders; beyond, Aq and Bq are selected per rule and multiplied at run time.
+SHIFT_ADD_LIMIT = 24
+
+
+def _check_plan(plan):
+    if not isinstance(plan, TSFIMPlan):
+        raise TypeError(f"plan must be a golden.plan.TSFIMPlan (make_plan(spec).tsfim), "
+                        f"not {plan!r}")
+    return plan
+
+
+def _rom(m, index, values, shape, name):
+    """A constant table ``values[index]`` (combinational, one case per entry)."""
+    out = Signal(shape, name=name)
+    if len(set(values)) == 1:
+        m.d.comb += out.eq(values[0])
+        return out
+    with m.Switch(index):
+        for i, v in enumerate(values[:-1]):
+            with m.Case(i):
+                m.d.comb += out.eq(v)
+        with m.Default():
+            m.d.comb += out.eq(values[-1])
+    return out
+
+
+def _signed_shape(values):
+    return signed(bits_for_range(min(values + [0]), max(values + [0]), signed=True))
+
+
+def shift_add_adders(plan: TSFIMPlan) -> int:
+    """Adders of the shift-add products ``Aq·X0 + Bq·X1`` of the distinct (Aq, Bq) pairs."""
+    rules = plan.rules
+    count = sum(adder_count(a) for a in {r.aq for r in rules})
+    count += sum(adder_count(b) for b in {r.bq for r in rules})
+    return count + sum(1 for a, b in {(r.aq, r.bq) for r in rules} if a and b)
+
+
+def consequent_mode(plan: TSFIMPlan) -> str:
+    """``"shift-add"`` while :func:`shift_add_adders` <= :data:`SHIFT_ADD_LIMIT`, else
+    ``"multiply"`` (Aq, Bq selected per rule and multiplied at run time)."""
+    return "shift-add" if shift_add_adders(_check_plan(plan)) <= SHIFT_ADD_LIMIT else "multiply"
+
+
+class SegmentFinder(wiring.Component):
+    """Segment of an input: ``seg = #{p in bounds : X·2^(F−N) >= p·2^(F−T)}``.
+
+    The bounds are the breakpoints strictly inside (−1, 1) of one input, sorted
+    (:class:`golden.active.InputSegments`); segment s is ``[bounds[s−1], bounds[s])``.
+
+    Parameters
+    ----------
+    segments : golden.active.InputSegments
+    n : int
+        Resolution N.
+
+    Attributes
+    ----------
+    x : In(signed(N + 1))
+    seg : Out(range(segments.count))
+
+    Notes
+    -----
+    Latency 0. Cost: ``len(bounds)`` comparators with constants, a priority chain; no multiplier.
+    """
+
+    def __init__(self, *, segments, n):
+        if not isinstance(segments, InputSegments):
+            raise TypeError(f"segments must be a golden.active.InputSegments, not {segments!r}")
+        self._segments = segments
+        self._n = n
+        super().__init__({"x": In(signed(n + 1)), "seg": Out(range(segments.count))})
+
+    @property
+    def latency(self) -> int:
+        """Combinational: 0."""
+        return 0
+
+    def elaborate(self, platform):
+        m = Module()
+        seg = self._segments
+        f = max(self._n, seg.t)
+        x_f = self.x << (f - self._n)
+        value = Const(0, self.seg.shape())
+        for s, p in enumerate(seg.bounds):
+            # from the lowest bound up: x >= p_s puts x in segment s + 1 or beyond
+            value = Mux(x_f >= Const(p << (f - seg.t)), s + 1, value)
+        m.d.comb += self.seg.eq(value)
+        return m
+
+
+def _hardware_slots(seg: InputSegments, mfs) -> tuple:
+    """Per segment ``(slot0, slot1)``: falling ramps in slot 0 and rising ones in slot 1 where
+    possible (so each slot's ramps share their direction), None for no MF."""
+    out = []
+    for slots in seg.slots:
+        if len(slots) > 2:
+            raise ValueError("more than two active membership functions in a segment")
+        direction = lambda sl: mfs[sl.mf].ramps[sl.ramp].direction
+        slots = list(slots)
+        if len(slots) == 2:
+            if direction(slots[0]) == "rise" and direction(slots[1]) == "fall":
+                slots.reverse()
+        elif len(slots) == 1:
+            slots = [None, slots[0]] if direction(slots[0]) == "rise" else [slots[0], None]
+        else:
+            slots = [None, None]
+        out.append(tuple(slots))
+    return tuple(out)
+
+
+class ActiveDegrees(wiring.Component):
+    """The two active membership degrees of one input in its segment (paper §4.2.1).
+
+    For slot j in {0, 1} and segment s, the active MF ``mf[j]`` of s is on one ramp (μRT, μLT,
+    the rise or the fall of μT) and ::
+
+        δ  = HI·2^(F−T) − X·2^(F−N)   (fall)   or   X·2^(F−N) − LO·2^(F−T)   (rise)
+        mu[j] = sat(rhu(δ·k, g), 0, 2^N)                  (docs/numerics.md §MFM)
+
+    with the constants of that ramp. The ramps of a slot with the same (k, g) share one
+    multiply-round-saturate: their constants HI or LO are selected by the segment first. A slot
+    with no MF in a segment gives 0.
+
+    Parameters
+    ----------
+    plan : golden.plan.TSFIMPlan
+    input_index : int
+        0 or 1.
+
+    Attributes
+    ----------
+    x : In(signed(N + 1))
+    seg : In(range(segments))
+    mu : Out(unsigned(N + 1)).array(2)
+        The degrees of the two slots.
+    mf : Out(range(F_i)).array(2)
+        The MF index of each slot (0 where the slot is empty; its degree is 0 there).
+
+    Notes
+    -----
+    Latency 0. Cost: no multiplier; per slot one subtractor, the shift-add of k (wiring for a
+    power of two) and a rounding adder and saturation per distinct (k, g) of its ramps (one for
+    the paper's controller), constant tables indexed by the segment.
+    """
+
+    def __init__(self, *, plan, input_index):
+        self._plan = _check_plan(plan)
+        if input_index not in (0, 1):
+            raise ValueError(f"input_index must be 0 or 1, not {input_index!r}")
+        self._i = input_index
+        self._seg = segments(plan)[input_index]
+        self._mfs = plan.mfs(input_index)
+        self._slots = _hardware_slots(self._seg, self._mfs)
+        super().__init__({"x": In(signed(plan.n + 1)), "seg": In(range(self._seg.count)),
+                          "mu": Out(unsigned(plan.n + 1)).array(2),
+                          "mf": Out(range(len(self._mfs))).array(2)})
+
+    @property
+    def latency(self) -> int:
+        """Combinational: 0."""
+        return 0
+
+    def _groups(self, j):
+        groups = {}
+        for s, slots in enumerate(self._slots):
+            sl = slots[j]
+            if sl is not None:
+                rp = self._mfs[sl.mf].ramps[sl.ramp]
+                groups.setdefault((rp.k, rp.g), []).append((s, rp))
+        return groups
+
+    @property
+    def ramps(self) -> int:
+        """Multiply-round-saturate units (one per slot and distinct (k, g))."""
+        return sum(len(self._groups(j)) for j in (0, 1))
+
+    def elaborate(self, platform):
+        m = Module()
+        plan = self._plan
+        n, t, f = plan.n, plan.t, plan.f
+        x_f = self.x << (f - n)
+        count = self._seg.count
+        for j in (0, 1):
+            tag = f"s{j}"
+            group_mu = {}
+            for gi, ((k, g), members) in enumerate(sorted(self._groups(j).items())):
+                name = f"{tag}_r{gi}"
+                by_seg = dict(members)
+                first = members[0][1]
+                rps = [by_seg.get(s, first) for s in range(count)]
+                rise = [rp.direction == "rise" for rp in rps]
+                consts = [(rp.lo if rp.direction == "rise" else rp.hi) << (f - t) for rp in rps]
+                c = _rom(m, self.seg, consts, _signed_shape(consts), f"{name}_const")
+                delta = Signal(signed(max(rp.delta.width for _, rp in members)),
+                               name=f"{name}_delta")
+                if all(rise):
+                    # δ = X·2^(F−N) − LO·2^(F−T)
+                    m.d.comb += delta.eq(x_f - c)
+                elif not any(rise):
+                    # δ = HI·2^(F−T) − X·2^(F−N)
+                    m.d.comb += delta.eq(c - x_f)
+                else:
+                    up = _rom(m, self.seg, [int(r) for r in rise], 1, f"{name}_rise")
+                    m.d.comb += delta.eq(Mux(up, x_f - c, c - x_f))
+                width = max(rp.product.width for _, rp in members)
+                mu = ramp_degree(m, delta, k=k, g=g, product_width=width, n=n, name=name)
+                for s, _ in members:
+                    group_mu[s] = mu
+            # the slot's degree: the ramp of its segment, 0 where it holds no MF
+            distinct = {id(v) for v in group_mu.values()}
+            if len(group_mu) == count and len(distinct) == 1:
+                m.d.comb += self.mu[j].eq(next(iter(group_mu.values())))
+            else:
+                with m.Switch(self.seg):
+                    for s in range(count):
+                        with m.Case(s):
+                            m.d.comb += self.mu[j].eq(group_mu.get(s, 0))
+            index = [0 if sl[j] is None else sl[j].mf for sl in self._slots]
+            m.d.comb += self.mf[j].eq(_rom(m, self.seg, index, range(len(self._mfs)),
+                                           f"{tag}_mf"))
+        return m
+
+
+class ActiveConsequents(wiring.Component):
+    """Consequents of the four active rules (paper eq. (7), §4.2.3).
+
+    Rule slot r = 2·i + j pairs slot i of x0 (MF ``l[i]``) with slot j of x1 (MF ``k[j]``), rule
+    g = l·F1 + k::
+
+        Z_r = rhu(Aq_g·X0 + Bq_g·X1 + Cq_g·2^N, z_shift)
+
+    ``mode="shift-add"``: the products ``Aq·X0 + Bq·X1`` of each distinct (Aq, Bq) pair are formed
+    once as shift-add (:func:`hdl_gen.constmul.const_mul`) and selected per rule; ``Cq_g·2^N`` plus
+    the rounding half is a constant table indexed by (l, k). ``mode="multiply"``: Aq_g and Bq_g
+    are selected by (l, k) and multiplied at run time. :attr:`mode` is the cheaper one: shift-add
+    while it costs at most :data:`SHIFT_ADD_LIMIT` adders.
+
+    Parameters
+    ----------
+    plan : golden.plan.TSFIMPlan
+
+    Attributes
+    ----------
+    x0, x1 : In(signed(N + 1))
+    l : In(range(F0)).array(2)
+    k : In(range(F1)).array(2)
+    z : Out(signed(Wz)).array(4)
+        ``Wz = max_g rules[g].z.width``.
+
+    Notes
+    -----
+    Latency 0. Cost: shift-add: :attr:`adders` adders for the pairs, 4 adders with the constant
+    tables, 4 pair multiplexers (none for one pair, as in the paper's controller); multiply: 8
+    multipliers of (N+1) × (N+1) bits and 8 adders.
+    """
+
+    def __init__(self, *, plan):
+        self._plan = _check_plan(plan)
+        self._pairs = sorted({(r.aq, r.bq) for r in plan.rules})
+        self._zw = max(r.z.width for r in plan.rules)
+        self._mode = consequent_mode(plan)
+        v = plan.x.width
+        super().__init__({"x0": In(signed(v)), "x1": In(signed(v)),
+                          "l": In(range(plan.f0)).array(2), "k": In(range(plan.f1)).array(2),
+                          "z": Out(signed(self._zw)).array(4)})
+
+    @property
+    def shift_add_adders(self) -> int:
+        """Adders of the shift-add products of the distinct (Aq, Bq) pairs."""
+        return shift_add_adders(self._plan)
+
+    @property
+    def mode(self) -> str:
+        """``"shift-add"`` or ``"multiply"``."""
+        return self._mode
+
+    @property
+    def multipliers(self) -> int:
+        """Run-time multipliers: 0 (shift-add) or 8 (multiply)."""
+        return 0 if self._mode == "shift-add" else 8
+
+    @property
+    def latency(self) -> int:
+        """Combinational: 0."""
+        return 0
+
+    def _table(self, m, l, k, values, shape, name):
+        """``values[l·F1 + k]`` as a constant table indexed by (l, k)."""
+        plan = self._plan
+        out = Signal(shape, name=name)
+        if len(set(values)) == 1:
+            m.d.comb += out.eq(values[0])
+            return out
+        kb = max(1, (plan.f1 - 1).bit_length())
+        with m.Switch(Cat(k, l)):
+            for g, v in enumerate(values):
+                if g == len(values) - 1:
+                    break
+                with m.Case((g // plan.f1) << kb | (g % plan.f1)):
+                    m.d.comb += out.eq(v)
+            with m.Default():
+                m.d.comb += out.eq(values[-1])
+        return out
+
+    def elaborate(self, platform):
+        m = Module()
+        plan = self._plan
+        x = plan.x
+        n, zs = plan.n, plan.z_shift
+        half = (1 << (zs - 1)) if zs else 0
+        cz = [(r.cq << n) + half for r in plan.rules]
+        lins = []
+        if self._mode == "shift-add":
+            products = {}
+            for i, xi in ((0, self.x0), (1, self.x1)):
+                for c in sorted({r.aq if i == 0 else r.bq for r in plan.rules} - {0}):
+                    lo, hi = sorted((c * x.min_int, c * x.max_int))
+                    tag = f"m{-c}" if c < 0 else str(c)
+                    sig = Signal(_signed_shape([lo, hi]), name=f"x{i}_times_{tag}")
+                    # Aq·X0 (or Bq·X1) as shift-add
+                    m.d.comb += sig.eq(const_mul(xi, c))
+                    products[i, c] = (sig, lo, hi)
+            bounds = []
+            for a, b in self._pairs:
+                terms = [products[i, c] for i, c in ((0, a), (1, b)) if c]
+                lo = sum(tm[1] for tm in terms)
+                hi = sum(tm[2] for tm in terms)
+                sig = Signal(_signed_shape([lo, hi]), name=f"lin_{len(lins)}")
+                # Aq·X0 + Bq·X1
+                m.d.comb += sig.eq(sum((tm[0] for tm in terms), Const(0, signed(1))))
+                lins.append(sig)
+                bounds += [lo, hi]
+            lin_shape = _signed_shape(bounds)
+        pair_of = [self._pairs.index((r.aq, r.bq)) for r in plan.rules]
+        for r in range(4):
+            i, j = divmod(r, 2)
+            l, k = self.l[i], self.k[j]
+            c = self._table(m, l, k, cz, _signed_shape(cz), f"z{r}_const")
+            if self._mode == "shift-add":
+                if len(lins) == 1:
+                    lin = lins[0]
+                else:
+                    sel = self._table(m, l, k, pair_of, range(len(lins)), f"z{r}_pair")
+                    lin = Signal(lin_shape, name=f"z{r}_lin")
+                    with m.Switch(sel):
+                        for p, sig in enumerate(lins):
+                            with m.Case(p):
+                                m.d.comb += lin.eq(sig)
+                full = lin + c
+            else:
+                aq = [rr.aq for rr in plan.rules]
+                bq = [rr.bq for rr in plan.rules]
+                a = self._table(m, l, k, aq, _signed_shape(aq), f"z{r}_a")
+                b = self._table(m, l, k, bq, _signed_shape(bq), f"z{r}_b")
+                # Aq·X0 + Bq·X1 with the coefficients of the rule, run-time multipliers
+                full = a * self.x0 + b * self.x1 + c
+            zfull = Signal(signed(len(full)), name=f"z{r}_full")
+            # Z = rhu(Aq·X0 + Bq·X1 + Cq·2^N, z_shift), the rounding half in the constant
+            m.d.comb += zfull.eq(full)
+            m.d.comb += self.z[r].eq(zfull[zs:zs + self._zw].as_signed())
+        return m
+
+
+class ActiveTSFIMM(wiring.Component):
+    """Active-rule TS-FIM module (paper §4.2, eq. (7)): the 4 rules that can fire, bit-exact.
+
+    ::
+
+        s_i   = segment of x_i among the sorted breakpoints of input i     (segment finder)
+        μ_i,j = MF_(i, slot j of s_i)(x_i),  j = 0, 1                       (2 degrees per input)
+        O_r   = min(μ0_i, μ1_j),  r = 2i + j,  rule g_r = l_i·F1 + k_j      (4 strengths)
+        Z_r   = rhu(Aq_g·x0 + Bq_g·x1 + Cq_g·2^N, z_shift)
+        vd    = Quotient(Σ_r O_r·Z_r, Σ_r O_r)                              (same divider path)
+        vd    = 0 when Σ O_r = 0, and on every cycle where out_valid = 0
+
+    Every other rule has O_g = 0 (at most two MFs per input are non-zero at any value, checked
+    exactly at construction by :func:`golden.active.check_active`), so ``Σ_r O_r·Z_r`` and
+    ``Σ_r O_r`` are the integers A and B of :class:`hdl_gen.tsfimm.TSFIMM` and vd is the same,
+    bit for bit.
+
+    Parameters
+    ----------
+    plan : golden.plan.TSFIMPlan
+    arch : str
+        ``"oneshot"`` (cuts ``("out",)``, latency 1) or ``"pipeline"``
+        (``("in", "mfm", "om", "out")``, latency 4).
+    stages : tuple of str or None
+        Explicit cuts, an ordered subset of :data:`CUTS`; overrides ``arch``.
+    divider : str
+        Divider of the quotient (:data:`hdl_gen.quotient.DIVIDERS`), default ``"binary32"``.
+
+    Attributes
+    ----------
+    in_valid, x0, x1 : In
+    out_valid, vd : Out
+        As :class:`hdl_gen.tsfimm.TSFIMM`.
+    seg0, seg1, mu0, mu1, z, o, a, num, den, a_f32, b_f32, q_f32, den_zero : Signal or list
+        Intermediate signals; :meth:`probe_delay` gives their delay from the inputs.
+
+    Notes
+    -----
+    Latency ``len(stages)``; initiation interval 1.
+
+    Cost: **4 multipliers** (the weighted products O_r·Z_r, (N+1) × Wz bits) whatever F0·F1
+    (the TS-FIMM: F0·F1), plus 8 when the consequents are not shift-add
+    (:class:`ActiveConsequents`); K0 + K1 constant comparators (K_i breakpoints inside (−1, 1));
+    2 + 2 ramps (one per slot and distinct slope); constant tables; 3 + 3 adders (NM, DM);
+    the quotient (two FP2F, one FDiv, one F2FP for ``"binary32"``). Stages: ``len(stages)``.
+    """
+
+    def __init__(self, *, plan, arch="oneshot", stages=None, divider="binary32"):
+        self._plan = _check_plan(plan)
+        if arch not in ARCH_STAGES:
+            raise ValueError(f"arch must be one of {', '.join(map(repr, ARCH_STAGES))}, "
+                             f"not {arch!r}")
+        check_active(plan)
+        self._arch = arch
+        self._stages = ARCH_STAGES[arch] if stages is None else check_stages(stages, CUTS)
+        one = 1 << plan.n
+        lo = min(b[0] for b in wm_bounds(plan))
+        hi = max(b[1] for b in wm_bounds(plan))
+        self._wm_bounds = (lo, hi)
+        num = Q.for_range(4 * lo, 4 * hi, plan.num.frac_bits, signed=True)
+        den = Q.for_range(0, 4 * one, plan.den.frac_bits, signed=False)
+        # the quotient sees the formats of the 4-term sums (narrower than the F0·F1-term ones)
+        self._qplan = dataclasses.replace(plan, num=num, den=den)
+        self._path = QuotientPath(plan=self._qplan, divider=divider,
+                                  stages=tuple(s for s in self._stages if s in QUOTIENT_CUTS))
+        self._cons_multipliers = 0 if consequent_mode(plan) == "shift-add" else 8
+        v = plan.x.width
+        super().__init__({"in_valid": In(1), "x0": In(signed(v)), "x1": In(signed(v)),
+                          "out_valid": Out(1), "vd": Out(signed(plan.vd.width))})
+        seg0, seg1 = segments(plan)
+        mu = unsigned(plan.n + 1)
+        zw = max(r.z.width for r in plan.rules)
+        self.seg0 = Signal(range(seg0.count), name="seg0")
+        self.seg1 = Signal(range(seg1.count), name="seg1")
+        self.mu0 = [Signal(mu, name=f"mu0_{j}") for j in (0, 1)]
+        self.mu1 = [Signal(mu, name=f"mu1_{j}") for j in (0, 1)]
+        self.z = [Signal(signed(zw), name=f"z_{r}") for r in range(4)]
+        self.o = [Signal(mu, name=f"o_{r}") for r in range(4)]
+        self.a = [Signal(signed(bits_for_range(lo, hi, signed=True)), name=f"a_{r}")
+                  for r in range(4)]
+        self.num = Signal(signed(num.width), name="num")
+        self.den = Signal(unsigned(den.width), name="den")
+        self.a_f32 = self._path.a_f32
+        self.b_f32 = self._path.b_f32
+        self.q_f32 = self._path.q_f32
+        self.den_zero = self._path.den_zero
+
+    @property
+    def plan(self) -> TSFIMPlan:
+        return self._plan
+
+    @property
+    def arch(self) -> str:
+        """``"oneshot"``, ``"pipeline"``, or ``"custom"``."""
+        for name, cuts in ARCH_STAGES.items():
+            if cuts == self._stages:
+                return name
+        return "custom"
+
+    @property
+    def stages(self) -> tuple:
+        return self._stages
+
+    @property
+    def divider(self) -> str:
+        return self._path.divider
+
+    @property
+    def rules(self) -> str:
+        """``"active"``."""
+        return "active"
+
+    @property
+    def latency(self) -> int:
+        """Clock cycles from a sample on the inputs to its result on ``vd``."""
+        return len(self._stages)
+
+    @property
+    def multipliers(self) -> int:
+        """Hardware multipliers: 4 weighted products (+ 8 for run-time consequents)."""
+        return 4 + self._cons_multipliers
+
+    def probe_delay(self, name: str) -> int:
+        """Clock cycles from the inputs to the probe ``name`` (see :data:`PROBES`)."""
+        if name not in PROBES:
+            raise ValueError(f"probe must be one of {', '.join(PROBES)}, not {name!r}")
+        cut = PROBES[name]
+        end = len(CUTS) if cut is None else CUTS.index(cut)
+        return sum(1 for s in self._stages if CUTS.index(s) < end)
+
+    def elaborate(self, platform):
+        m = Module()
+        plan = self._plan
+        cut = lambda name, data: register_cut(m, name, name in self._stages, data)
+
+        data = cut("in", {"valid": self.in_valid, "x0": self.x0, "x1": self.x1})
+
+        # segment finders: s_i = #{breakpoints p inside (-1, 1) : x_i >= p}
+        seg0, seg1 = segments(plan)
+        m.submodules.seg0 = f0 = SegmentFinder(segments=seg0, n=plan.n)
+        m.submodules.seg1 = f1 = SegmentFinder(segments=seg1, n=plan.n)
+        m.d.comb += [f0.x.eq(data["x0"]), f1.x.eq(data["x1"]),
+                     self.seg0.eq(f0.seg), self.seg1.eq(f1.seg)]
+        data = cut("seg", {"valid": data["valid"], "x0": data["x0"], "x1": data["x1"],
+                           "seg0": self.seg0, "seg1": self.seg1})
+
+        # the two active degrees of each input, and the consequents of the four rules
+        m.submodules.deg0 = d0 = ActiveDegrees(plan=plan, input_index=0)
+        m.submodules.deg1 = d1 = ActiveDegrees(plan=plan, input_index=1)
+        m.d.comb += [d0.x.eq(data["x0"]), d0.seg.eq(data["seg0"]),
+                     d1.x.eq(data["x1"]), d1.seg.eq(data["seg1"])]
+        m.d.comb += [self.mu0[j].eq(d0.mu[j]) for j in (0, 1)]
+        m.d.comb += [self.mu1[j].eq(d1.mu[j]) for j in (0, 1)]
+        m.submodules.cons = cons = ActiveConsequents(plan=plan)
+        m.d.comb += [cons.x0.eq(data["x0"]), cons.x1.eq(data["x1"])]
+        m.d.comb += [cons.l[j].eq(d0.mf[j]) for j in (0, 1)]
+        m.d.comb += [cons.k[j].eq(d1.mf[j]) for j in (0, 1)]
+        m.d.comb += [self.z[r].eq(cons.z[r]) for r in range(4)]
+        nxt = {"valid": data["valid"]}
+        nxt.update({f"mu0_{j}": self.mu0[j] for j in (0, 1)})
+        nxt.update({f"mu1_{j}": self.mu1[j] for j in (0, 1)})
+        nxt.update({f"z_{r}": self.z[r] for r in range(4)})
+        data = cut("mfm", nxt)
+
+        # OM: O_r = min(μ0_i, μ1_j), r = 2i + j
+        for r in range(4):
+            i, j = divmod(r, 2)
+            a, b = data[f"mu0_{i}"], data[f"mu1_{j}"]
+            m.d.comb += self.o[r].eq(Mux(a < b, a, b))
+        nxt = {"valid": data["valid"]}
+        nxt.update({f"o_{r}": self.o[r] for r in range(4)})
+        nxt.update({f"z_{r}": data[f"z_{r}"] for r in range(4)})
+        data = cut("om", nxt)
+
+        # WM: a_r = O_r·Z_r (the 4 multipliers); DM: B = Σ O_r
+        for r in range(4):
+            product = data[f"o_{r}"] * data[f"z_{r}"]
+            m.d.comb += self.a[r].eq(product[:len(self.a[r])].as_signed())
+        one = 1 << plan.n
+        m.submodules.dm = dm = AdderTree(bounds=[(0, one)] * 4)
+        m.d.comb += [dm.terms[r].eq(data[f"o_{r}"]) for r in range(4)]
+        m.d.comb += self.den.eq(dm.total)
+        nxt = {"valid": data["valid"], "den": self.den}
+        nxt.update({f"a_{r}": self.a[r] for r in range(4)})
+        data = cut("wm", nxt)
+
+        # NM: A = Σ a_r
+        m.submodules.nm = nm = AdderTree(bounds=[self._wm_bounds] * 4)
+        m.d.comb += [nm.terms[r].eq(data[f"a_{r}"]) for r in range(4)]
+        m.d.comb += self.num.eq(nm.total)
+        data = cut("sum", {"valid": data["valid"], "num": self.num, "den": data["den"]})
+
+        # the quotient: vd = A / B in [sV.N], 0 when B = 0 (cuts fp2f, div)
+        valid, vd = self._path.build(m, data["valid"], data["num"], data["den"])
+
+        # output: vd = 0 on invalid slots
+        data = cut("out", {"valid": valid, "vd": Mux(valid, vd, 0)})
+        m.d.comb += [self.out_valid.eq(data["valid"]), self.vd.eq(data["vd"])]
+        return m
