@@ -42,9 +42,12 @@ from .ofm import AdderTree, wm_bounds
 from .pipeline import check_stages, register_cut
 from .quotient import QUOTIENT_CUTS, QuotientPath
 
-__all__ = ["CUTS", "ARCH_STAGES", "PROBES", "SHIFT_ADD_LIMIT", "shift_add_adders",
+__all__ = ["RULES", "make_tsfimm", "CUTS", "ARCH_STAGES", "PROBES", "SHIFT_ADD_LIMIT", "shift_add_adders",
            "consequent_mode", "SegmentFinder",
            "ActiveDegrees", "ActiveConsequents", "ActiveTSFIMM"]
+
+#: The rule sets of a TS-FIMM: every rule (the paper's machine) or the active ones.
+RULES = ("all", "active")
 
 #: Register cut points of the active-rule TS-FIMM, in pipeline order.
 CUTS = ("in", "seg", "mfm", "om", "wm", "sum") + QUOTIENT_CUTS + ("out",)
@@ -621,3 +624,18 @@ class ActiveTSFIMM(wiring.Component):
         data = cut("out", {"valid": valid, "vd": Mux(valid, vd, 0)})
         m.d.comb += [self.out_valid.eq(data["valid"]), self.vd.eq(data["vd"])]
         return m
+
+
+def make_tsfimm(*, plan, rules="all", **kwargs):
+    """The TS-FIMM core of ``rules``: :class:`hdl_gen.tsfimm.TSFIMM` for ``"all"`` (the default),
+    :class:`ActiveTSFIMM` for ``"active"``; the other keywords go to the class."""
+    if rules not in RULES:
+        raise ValueError(f"rules must be one of {', '.join(RULES)}, not {rules!r}")
+    if rules == "all":
+        from .tsfimm import TSFIMM
+        cls = TSFIMM
+    else:
+        cls = ActiveTSFIMM
+    unit = cls.__new__(cls, src_loc_at=1)        # attribute the instance to the caller
+    unit.__init__(plan=plan, **kwargs)
+    return unit

@@ -13,6 +13,7 @@ from golden.plan import ControllerPlan
 
 from .im import IM
 from .ipm import IPM
+from .active import make_tsfimm
 from .tsfimm import TSFIMM
 
 __all__ = ["ARCHS", "IPM", "IM", "FuzzyPI", "FuzzyPI3"]
@@ -70,6 +71,9 @@ class FuzzyPI(wiring.Component):
         ``"oneshot"`` or ``"pipeline"``.
     stages : tuple of str, optional
         Register cuts of the TS-FIMM (see :class:`~hdl_gen.tsfimm.TSFIMM`).
+    rules : str
+        TS-FIMM core: ``"all"`` (:class:`~hdl_gen.tsfimm.TSFIMM`, default) or ``"active"``
+        (:class:`~hdl_gen.active.ActiveTSFIMM`, the same output bit for bit).
 
     Attributes
     ----------
@@ -81,7 +85,7 @@ class FuzzyPI(wiring.Component):
         Actuator command, [sG.N].
     """
 
-    def __init__(self, *, plan, arch="oneshot", stages=None):
+    def __init__(self, *, plan, arch="oneshot", stages=None, rules="all"):
         if not isinstance(plan, ControllerPlan):
             raise TypeError(f"plan must be a ControllerPlan (make_plan(spec)), not {plan!r}")
         self._plan = plan
@@ -89,7 +93,7 @@ class FuzzyPI(wiring.Component):
         if stages is None and arch == "oneshot":
             stages = ()
         self._ipm = IPM(plan=plan.ipm)
-        self._tsfimm = TSFIMM(plan=plan.tsfim, arch=arch, stages=stages)
+        self._tsfimm = make_tsfimm(plan=plan.tsfim, rules=rules, arch=arch, stages=stages)
         self._im = IM(plan=plan.im)
         super().__init__({
             "in_valid": In(1),
@@ -181,6 +185,8 @@ class FuzzyPI3(wiring.Component):
         ``"oneshot"`` or ``"pipeline"``.
     stages : tuple of str, optional
         TS-FIMM register cuts, for all three joints.
+    rules : str
+        TS-FIMM core of the three joints, ``"all"`` (default) or ``"active"``.
 
     Attributes
     ----------
@@ -190,7 +196,7 @@ class FuzzyPI3(wiring.Component):
     r0, r1, r2 : Out(signed(G_j))
     """
 
-    def __init__(self, *, plans, arch="oneshot", stages=None):
+    def __init__(self, *, plans, arch="oneshot", stages=None, rules="all"):
         if isinstance(plans, ControllerPlan) or not hasattr(plans, "__iter__"):
             raise TypeError(f"plans must be a sequence of three ControllerPlan, not {plans!r}")
         plans = tuple(plans)
@@ -201,7 +207,8 @@ class FuzzyPI3(wiring.Component):
                 raise TypeError(f"plans[{j}] must be a ControllerPlan, not {p!r}")
         self._plans = plans
         self._arch = _check_arch(arch)
-        self._joints = tuple(FuzzyPI(plan=p, arch=arch, stages=stages) for p in plans)
+        self._joints = tuple(FuzzyPI(plan=p, arch=arch, stages=stages, rules=rules)
+                             for p in plans)
         lats = [j.latency for j in self._joints]
         if len(set(lats)) != 1:
             raise ValueError(f"the three joints must have the same latency, not {lats}")

@@ -42,6 +42,7 @@ from golden.plan import make_plan
 from golden.spec import N_RANGE, T_RANGE, ControllerSpec, load_spec, paper_controller
 
 from . import __version__
+from .active import make_tsfimm
 from .tsfimm import ARCH_STAGES, CUTS, TSFIMM
 
 __all__ = ["DESIGNS", "ARCHS", "ARCH_TAGS", "Generated", "RegisteredUnit", "build",
@@ -247,6 +248,8 @@ def _plain(v):
 
 
 def _controller(design, arch, n, t, spec, stages, kw):
+    kw = dict(kw)
+    rules = kw.pop("rules", None) or "all"
     if kw:
         raise TypeError(f"{design} takes no parameter {sorted(kw)[0]!r}")
     if arch is None:
@@ -276,13 +279,13 @@ def _controller(design, arch, n, t, spec, stages, kw):
         if stages is not None and len(stages) == 0:
             raise ValueError("stages must hold at least one cut for a generated tsfimm top "
                              "(it needs a clock); allowed: " + ", ".join(CUTS))
-        make = lambda st: TSFIMM(plan=plans[0].tsfim, arch=arch, stages=st)
+        make = lambda st: make_tsfimm(plan=plans[0].tsfim, rules=rules, arch=arch, stages=st)
     elif design == "fuzzypi":
         from .fuzzypi import FuzzyPI
-        make = lambda st: FuzzyPI(plan=plans[0], arch=arch, stages=st)
+        make = lambda st: FuzzyPI(plan=plans[0], arch=arch, stages=st, rules=rules)
     else:
         from .fuzzypi import FuzzyPI3
-        make = lambda st: FuzzyPI3(plans=plans, arch=arch, stages=st)
+        make = lambda st: FuzzyPI3(plans=plans, arch=arch, stages=st, rules=rules)
     top = make(stages)
     tsf_stages = top.joints[0].stages if design == "fuzzypi3" else top.stages
     if stages is None:
@@ -301,6 +304,10 @@ def _controller(design, arch, n, t, spec, stages, kw):
     params = {"design": design, "arch": arch, "n": spec0.n, "t": spec0.t,
               "f0": plans[0].tsfim.f0, "f1": plans[0].tsfim.f1,
               "spec": spec_tag[2:] if spec_tag else "paper", "stages": list(tsf_stages)}
+    if rules != "all":
+        # the paper's machine keeps its name and header; the active-rule one is tagged
+        name += f"_{rules}"
+        params["rules"] = rules
     if design == "tsfimm":
         ts = plans[0].tsfim
         ports = [_q_port("x0", "in", ts.x), _q_port("x1", "in", ts.x),
@@ -315,12 +322,23 @@ def _controller(design, arch, n, t, spec, stages, kw):
                  + [_q_port(f"r{j}", "out", p.im.r) for j, p in enumerate(plans)])
     extra = {"stages": list(tsf_stages),
              "plan": plans[0].summary() if len(plans) == 1 else [p.summary() for p in plans],
-             "multipliers": sum(len(p.tsfim.rules) for p in plans),
+             "multipliers": (sum(len(p.tsfim.rules) for p in plans) if rules == "all" else
+                             _multipliers(top)),
              "spec_toml": [s.to_toml() for s in specs]}
     return top, name, params, ports, extra
 
 
+def _multipliers(top) -> int:
+    """Hardware multipliers of a controller top (its TS-FIMM cores)."""
+    joints = getattr(top, "joints", None)
+    cores = [j.tsfimm for j in joints] if joints else [getattr(top, "tsfimm", top)]
+    return sum(c.multipliers for c in cores)
+
+
 def _unit(design, arch, n, t, spec, stages, kw):
+    if kw.get("rules") is not None:
+        raise ValueError(f"rules does not apply to {design}; leave it out")
+    kw = {k: v for k, v in kw.items() if k != "rules"}
     if arch not in (None, ""):
         raise ValueError(f"arch does not apply to {design} (got {arch!r}); leave it out")
     if stages is not None:
@@ -388,6 +406,10 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
         of SPEC §6) or a sequence of three.
     stages : sequence of str or None
         Explicit register cuts of the TS-FIMM (see :data:`hdl_gen.tsfimm.CUTS`).
+    rules : str or None
+        tsfimm, fuzzypi, fuzzypi3: ``"all"`` (default, the paper's machine) or ``"active"``
+        (:class:`hdl_gen.active.ActiveTSFIMM`, cuts :data:`hdl_gen.active.CUTS`; the module
+        name gets ``_active``).
     width, frac_bits : int
         fp2f only: input width and fractional bits (default: the numerator format of the
         plan at ``n``, ``t``).

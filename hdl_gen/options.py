@@ -54,6 +54,7 @@ def _cut_list(text):
 
 
 def _options():
+    from .active import RULES
     from .generate import ARCHS, DESIGNS
     from .tsfimm import CUTS
 
@@ -77,6 +78,11 @@ def _options():
             "default": None, "metavar": "CUTS",
             "help": "explicit TS-FIMM register cuts, comma-separated, in order, from: "
                     + ",".join(CUTS)}, convert=_cut_list),
+        Option("rules", ("--rules",), {
+            "choices": RULES, "default": None,
+            "help": "all: every rule computed (the paper's machine, default); active: only "
+                    "the at most 4 rules that can fire (needs at most two non-zero MFs per "
+                    "input value; same output bit for bit)"}),
         Option("width", ("--width",), {"type": int, "default": None,
                                        "help": "fp2f: input width W"}),
         Option("frac", ("--frac",), {"type": int, "default": None,
