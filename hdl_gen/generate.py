@@ -307,7 +307,7 @@ def _controller(design, arch, n, t, spec, stages, kw):
     if rules != "all":
         # the paper's machine keeps its name and header; the active-rule one is tagged
         name += f"_{rules}"
-        params["rules"] = rules
+        params["rule_set"] = rules
     if design == "tsfimm":
         ts = plans[0].tsfim
         ports = [_q_port("x0", "in", ts.x), _q_port("x1", "in", ts.x),

@@ -8,6 +8,9 @@ default (CI)               N in {8, 16} x T in {4, 10} x {oneshot, pipeline} x {
 ``TB_FULL=1``              N in {8, 10, 12, 14, 16} x T in {4, 6, 8, 10} x both x both
 ``TB_N``, ``TB_T``,        restrict (or extend) each axis to the comma-separated values
 ``TB_ARCH``, ``TB_SIM``    given, e.g. ``TB_N=12 TB_T=6 TB_ARCH=pipeline TB_SIM=verilator``
+``TB_RULES``               the rule sets (``all``, ``active``) crossed with the other axes;
+                           unset: ``all`` on the axes above plus the active-rule subset
+                           :data:`ACTIVE_CI` (both variants on both simulators)
 =========================  ===============================================================
 
 Icarus runs about 1,000 samples/s on the larger designs, Verilator tens of thousands: Icarus
@@ -20,8 +23,8 @@ from __future__ import annotations
 import dataclasses
 import os
 
-__all__ = ["CI_N", "CI_T", "FULL_N", "FULL_T", "ARCHS", "SIMS", "SAMPLES", "Config",
-           "selected", "env_list"]
+__all__ = ["CI_N", "CI_T", "FULL_N", "FULL_T", "ARCHS", "SIMS", "RULES", "SAMPLES",
+           "ACTIVE_CI", "Config", "selected", "env_list"]
 
 CI_N = (8, 16)
 CI_T = (4, 10)
@@ -29,6 +32,7 @@ FULL_N = (8, 10, 12, 14, 16)
 FULL_T = (4, 6, 8, 10)
 ARCHS = ("oneshot", "pipeline")
 SIMS = ("icarus", "verilator")
+RULES = ("all", "active")
 
 #: (random one-per-clock samples, samples of each shorter stream) per simulator.
 SAMPLES = {"icarus": (2500, 1000), "verilator": (20000, 3000)}
@@ -42,10 +46,19 @@ class Config:
     t: int
     arch: str
     sim: str
+    rules: str = "all"
 
     @property
     def id(self) -> str:
-        return f"{self.sim}-{self.arch}-n{self.n}-t{self.t}"
+        tag = "" if self.rules == "all" else f"-{self.rules}"
+        return f"{self.sim}-{self.arch}-n{self.n}-t{self.t}{tag}"
+
+
+#: The active-rule TS-FIMM in CI when ``TB_RULES`` is unset: both variants on both simulators.
+ACTIVE_CI = (Config(8, 4, "oneshot", "icarus", "active"),
+             Config(16, 10, "pipeline", "icarus", "active"),
+             Config(16, 10, "oneshot", "verilator", "active"),
+             Config(8, 4, "pipeline", "verilator", "active"))
 
 
 def env_list(name: str, default, cast=str) -> tuple:
@@ -72,4 +85,12 @@ def selected() -> list:
     for s in sims:
         if s not in SIMS:
             raise ValueError(f"TB_SIM must name {', '.join(SIMS)}, not {s!r}")
-    return [Config(n, t, a, s) for s in sims for a in archs for n in ns for t in ts]
+    rules = env_list("TB_RULES", ())
+    for r in rules:
+        if r not in RULES:
+            raise ValueError(f"TB_RULES must name {', '.join(RULES)}, not {r!r}")
+    if rules:
+        return [Config(n, t, a, s, r) for r in rules for s in sims for a in archs for n in ns
+                for t in ts]
+    return ([Config(n, t, a, s) for s in sims for a in archs for n in ns for t in ts]
+            + [c for c in ACTIVE_CI if c.sim in sims and c.arch in archs])

@@ -4,7 +4,8 @@ One pytest test per configuration (:mod:`tb.matrix`): generate the Verilog with
 ``hdl_gen.generate.build``, build it once in ``tb/sim_build/<config>/``, run every cocotb test of
 the configuration in one simulator process. ``TB_SPEC`` names a TOML spec instead of the
 paper's controller, ``TB_SEED`` the seed, ``TB_RANDOM``/``TB_SHORT`` the sample counts,
-``WAVES=1`` records an FST waveform.
+``WAVES=1`` records an FST waveform, ``TB_RULES`` selects the rule sets (:mod:`tb.matrix`; the
+active-rule machine is checked against the same dense golden model).
 """
 
 import os
@@ -22,11 +23,13 @@ COCOTB_TESTS = 7
 @pytest.mark.parametrize("cfg", matrix.selected(), ids=lambda c: c.id)
 def test_tsfimm(cfg):
     spec = os.environ.get("TB_SPEC", "") or None
-    design = generate("tsfimm", arch=cfg.arch, n=cfg.n, t=cfg.t, spec=spec)
+    rules = {} if cfg.rules == "all" else {"rules": cfg.rules}
+    design = generate("tsfimm", arch=cfg.arch, n=cfg.n, t=cfg.t, spec=spec, **rules)
     spec_tag = design.meta["parameters"]["spec"]
+    tag = "_".join(([] if spec_tag == "paper" else [f"s{spec_tag}"])
+                   + ([] if cfg.rules == "all" else [cfg.rules]))
     build_dir = SIM_BUILD / config_name("tsfimm", sim=cfg.sim, arch=cfg.arch, n=cfg.n, t=cfg.t,
-                                        tag="" if spec_tag == "paper" else f"s{spec_tag}",
-                                        waves=waves_requested())
+                                        tag=tag, waves=waves_requested())
     handle = build(design, sim=cfg.sim, build_dir=build_dir)
     random_samples, short = matrix.SAMPLES[cfg.sim]
     env = {"TB_DESIGN": "tsfimm", "TB_ARCH": cfg.arch, "TB_N": cfg.n, "TB_T": cfg.t,
