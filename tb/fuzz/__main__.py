@@ -23,7 +23,12 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=2, help="specs built and run at once")
     ap.add_argument("--samples", type=int, default=MIN_RANDOM,
                     help=f"random samples per spec, at least {MIN_RANDOM}")
-    ap.add_argument("--report", default="reports/fuzz.md", help="Markdown report to write")
+    ap.add_argument("--rules", choices=("all", "active"), default="all",
+                    help="TS-FIMM rule set; active fuzzes random specs that satisfy its "
+                         "precondition (default all)")
+    ap.add_argument("--report", default=None,
+                    help="Markdown report to write (default reports/fuzz.md, "
+                         "reports/fuzz_active.md for --rules active)")
     args = ap.parse_args(argv)
     if args.specs < 1:
         ap.error(f"--specs must be at least 1, not {args.specs}")
@@ -31,10 +36,14 @@ def main(argv=None) -> int:
         ap.error(f"--samples must be at least {MIN_RANDOM}, not {args.samples}")
     seeds = range(args.seed, args.seed + args.specs)
     print(f"fuzz: seeds {seeds.start} .. {seeds.stop - 1}", flush=True)
-    records, seconds = timed_campaign(seeds, jobs=args.jobs, random_samples=args.samples)
+    records, seconds = timed_campaign(seeds, jobs=args.jobs, random_samples=args.samples,
+                                      rules=args.rules)
     command = (f"python -m tb.fuzz --specs {args.specs} --seed {args.seed} "
-               f"--samples {args.samples}")
-    path = write_report(records, args.report, command=command, seconds=seconds)
+               f"--samples {args.samples}" + ("" if args.rules == "all" else
+                                              f" --rules {args.rules}"))
+    report = args.report or ("reports/fuzz.md" if args.rules == "all" else
+                             f"reports/fuzz_{args.rules}.md")
+    path = write_report(records, report, command=command, seconds=seconds)
     bad = [r["seed"] for r in records if not r["ok"]]
     print(f"fuzz: {len(records)} specs, {len(records) - len(bad)} passed, "
           f"{sum(r['checked_valid'] for r in records)} valid outputs compared, "

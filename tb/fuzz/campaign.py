@@ -7,6 +7,10 @@ with Verilator and runs every bench of :mod:`tb.cocotb_tsfimm` (breakpoints, gri
 least 2,000 random samples one per clock, valid gaps, resets), every output of every cycle
 compared with ``golden.tsfim.evaluate``. A seed reproduces its case exactly:
 ``python -m tb.fuzz --seed S --specs 1``.
+
+``rules="active"`` (``python -m tb.fuzz --rules active``) fuzzes the active-rule TS-FIMM on
+``golden.active.random_active_spec(seed)`` (random partitions that satisfy its precondition,
+sometimes with gaps and breakpoints beyond [-1, 1]), against the same dense golden model.
 """
 
 from __future__ import annotations
@@ -40,23 +44,32 @@ class FuzzCase:
     seed: int
     spec: object
     arch: str
+    rules: str = "all"
 
     def describe(self) -> str:
         s = self.spec
-        return (f"seed {self.seed}: N={s.n} T={s.t} F0={s.f0} F1={s.f1} arch={self.arch}")
+        return (f"seed {self.seed}: N={s.n} T={s.t} F0={s.f0} F1={s.f1} arch={self.arch}"
+                + ("" if self.rules == "all" else f" rules={self.rules}"))
 
 
-def fuzz_case(seed: int) -> FuzzCase:
-    """The spec and architecture of ``seed`` (deterministic)."""
-    from golden.spec import random_spec
+def fuzz_case(seed: int, rules: str = "all") -> FuzzCase:
+    """The spec and architecture of ``seed`` (deterministic) for the rule set ``rules``."""
+    if rules == "all":
+        from golden.spec import random_spec
 
-    spec = random_spec(seed)
+        spec = random_spec(seed)
+    elif rules == "active":
+        from golden.active import random_active_spec
+
+        spec = random_active_spec(seed)
+    else:
+        raise ValueError(f"rules must be all or active, not {rules!r}")
     arch = _ARCHS[int(np.random.default_rng([seed, 7]).integers(0, len(_ARCHS)))]
-    return FuzzCase(seed=seed, spec=spec, arch=arch)
+    return FuzzCase(seed=seed, spec=spec, arch=arch, rules=rules)
 
 
 def run_case(seed: int, *, random_samples: int = MIN_RANDOM, short_samples: int = 1000,
-             keep: bool = False) -> dict:
+             keep: bool = False, rules: str = "all") -> dict:
     """Generate, build and check one seed on Verilator; returns a record of counts.
 
     The build directory is removed after a clean pass unless ``keep``; it stays (with the spec,
@@ -64,17 +77,19 @@ def run_case(seed: int, *, random_samples: int = MIN_RANDOM, short_samples: int 
     """
     from tb.launch import SIM_BUILD, build, config_name, generate, run
 
-    case = fuzz_case(seed)
+    case = fuzz_case(seed, rules)
     spec = case.spec
     rec = {"seed": seed, "n": spec.n, "t": spec.t, "f0": spec.f0, "f1": spec.f1,
-           "arch": case.arch, "name": "", "latency": None, "random": random_samples,
+           "arch": case.arch, "rules": rules, "name": "", "latency": None, "random": random_samples,
            "checked_valid": 0, "cycles": 0, "mismatches": 0, "tests": 0, "failed": [],
            "build_seconds": 0.0, "run_seconds": 0.0, "ok": False, "error": ""}
     print(f"fuzz {case.describe()}", flush=True)
     build_dir = SIM_BUILD / config_name("tsfimm", sim="verilator", arch=case.arch, n=spec.n,
-                                        t=spec.t, tag=f"fuzz{seed}")
+                                        t=spec.t, tag=f"fuzz{seed}"
+                                        + ("" if rules == "all" else f"_{rules}"))
     try:
-        design = generate("tsfimm", arch=case.arch, spec=spec)
+        extra = {} if rules == "all" else {"rules": rules}
+        design = generate("tsfimm", arch=case.arch, spec=spec, **extra)
         rec["name"], rec["latency"] = design.name, design.meta["latency"]
         build_dir.mkdir(parents=True, exist_ok=True)
         spec_path = build_dir / "spec.toml"
@@ -105,13 +120,15 @@ def run_case(seed: int, *, random_samples: int = MIN_RANDOM, short_samples: int 
     return rec
 
 
-def campaign(seeds, *, jobs: int = 2, random_samples: int = MIN_RANDOM) -> list:
+def campaign(seeds, *, jobs: int = 2, random_samples: int = MIN_RANDOM,
+             rules: str = "all") -> list:
     """Run every seed, ``jobs`` at a time; records in seed order."""
     seeds = list(seeds)
     if jobs <= 1:
-        return [run_case(s, random_samples=random_samples) for s in seeds]
+        return [run_case(s, random_samples=random_samples, rules=rules) for s in seeds]
     with concurrent.futures.ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = [pool.submit(run_case, s, random_samples=random_samples) for s in seeds]
+        futures = [pool.submit(run_case, s, random_samples=random_samples, rules=rules)
+                   for s in seeds]
         return [f.result() for f in futures]
 
 
@@ -134,13 +151,25 @@ def _tool_versions() -> dict:
             "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.system()}"}
 
 
+_ACTIVE_INTRO = (
+    "The active-rule TS-FIMM (`--rules active`) on random specs that satisfy its precondition "
+    "(`golden.active.random_active_spec(seed)`: random partitions, F0, F1 in [2, 9], triangles "
+    "inside their neighbours' centres, sometimes with gaps or breakpoints beyond [-1, 1], "
+    "coefficients either a few shared (A, B) pairs or independent, N in [4, 20], T in [2, 12]) "
+    "and a random architecture per seed, against the dense golden model "
+    "`golden.tsfim.evaluate` (all F0·F1 rules). The same benches as below.")
+
+
 def report_markdown(records: list, *, command: str, seconds: float) -> str:
     """``reports/fuzz.md``: totals, tool versions and one row per spec."""
     ok = [r for r in records if r["ok"]]
     tools = _tool_versions()
+    active = bool(records) and records[0].get("rules", "all") == "active"
     lines = [
-        "# Differential fuzzing of the TS-FIMM generator",
+        "# Differential fuzzing of the " + ("active-rule TS-FIMM" if active else
+                                            "TS-FIMM generator"),
         "",
+    ] + ([_ACTIVE_INTRO, ""] if active else []) + [
         "Random valid specs (`golden.spec.random_spec(seed)`: F0, F1 in [2, 9], breakpoints on "
         "the 2^-T grid covering [-1, 1], coefficients in (-1, 1), N in [4, 20], T in [2, 12]) "
         "and a random architecture per seed; the generated Verilog runs on Verilator every "
@@ -160,7 +189,8 @@ def report_markdown(records: list, *, command: str, seconds: float) -> str:
         f"{sum(r['mismatches'] for r in records)} |",
         "",
         f"Seeds {records[0]['seed']} .. {records[-1]['seed']}" if records else "No seeds.",
-        "(reproduce one: `python -m tb.fuzz --seed S --specs 1`).",
+        "(reproduce one: `python -m tb.fuzz --seed S --specs 1"
+        + (" --rules active" if active else "") + "`).",
         "",
         "| seed | N | T | F0 | F1 | arch | latency | random one-per-clock | valid outputs "
         "compared | mismatches | build s | result |",
