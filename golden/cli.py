@@ -50,6 +50,8 @@ def _cmd_mse(args):
     from . import mse
 
     if args.table:
+        if args.rules != "all":
+            raise CLIError("--rules and --table do not go together (the table is of all rules)")
         if args.json:
             raise CLIError("--json and --table do not go together (the table goes to files)")
         if args.spec is not None:
@@ -62,7 +64,10 @@ def _cmd_mse(args):
         print(f"wrote {args.out_dir}/mse.md, mse.csv, surface_n8_t4.png; worst ratio "
               f"{worst['ratio']:.4f} (limit {mse.RATIO_LIMIT})")
         return 0 if all(r["pass"] for r in rows) else 1
-    r = mse.mse_point(_spec(args))
+    try:
+        r = mse.mse_point(_spec(args), rules=args.rules)
+    except ValueError as exc:              # the active-rule precondition
+        raise CLIError(str(exc)) from None
     if args.json:
         print(json.dumps(r, sort_keys=True))
     else:
@@ -72,11 +77,12 @@ def _cmd_mse(args):
     return 0
 
 
-def eval_csv(spec, text: str) -> str:
+def eval_csv(spec, text: str, rules: str = "all") -> str:
     """Evaluate the golden TS-FIM of ``spec`` on CSV text with float columns ``x0,x1``.
 
     Returns CSV text with columns ``x0_int,x1_int,vd_int,vd`` (raw ``[sV.N]`` integers and
-    ``vd = vd_int / 2^N``).
+    ``vd = vd_int / 2^N``). ``rules="active"``: :func:`golden.active.evaluate` (the same
+    values), refused with a one-line error when the spec does not satisfy its precondition.
     """
     from . import tsfim
     from .plan import make_plan
@@ -100,7 +106,15 @@ def eval_csv(spec, text: str) -> str:
         raise CLIError("input CSV: x0 and x1 must be finite numbers")
     plan = make_plan(spec).tsfim
     x0_int, x1_int = (to_fixed(v, plan.x) for v in x)
-    vd = tsfim.evaluate(plan, x0_int, x1_int)
+    if rules == "active":
+        from . import active
+
+        msg = active.active_violation(plan)
+        if msg is not None:
+            raise CLIError(msg)
+        vd = active.evaluate(plan, x0_int, x1_int)
+    else:
+        vd = tsfim.evaluate(plan, x0_int, x1_int)
     out = io.StringIO()
     w = csv.writer(out, lineterminator="\n")
     w.writerow(("x0_int", "x1_int", "vd_int", "vd"))
@@ -116,7 +130,7 @@ def _cmd_eval(args):
         text = sys.stdin.read() if args.input == "-" else open(args.input).read()
     except OSError as exc:
         raise CLIError(f"cannot read --in {args.input}: {exc.strerror}") from None
-    result = eval_csv(spec, text)
+    result = eval_csv(spec, text, rules=args.rules)
     if args.output == "-":
         sys.stdout.write(result)
     else:
@@ -143,6 +157,9 @@ def _add_spec_args(p, required):
                         + ("" if not required else "; required unless --spec sets it"))
     p.add_argument("--spec", metavar="FILE", default=None,
                    help="controller spec (TOML); default the paper's controller (SPEC §3)")
+    p.add_argument("--rules", choices=("all", "active"), default="all",
+                   help="all: every rule (default); active: the at most 4 rules that can fire "
+                        "(golden.active, the same values; refused when three MFs overlap)")
 
 
 def build_parser() -> argparse.ArgumentParser:

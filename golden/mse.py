@@ -77,8 +77,11 @@ def spec_for(n: int, t: int, spec_file=None) -> ControllerSpec:
     return load_spec(spec_file, n=n, t=t)
 
 
-def mse_point(spec: ControllerSpec, *, points: int = GRID_POINTS) -> dict:
+def mse_point(spec: ControllerSpec, *, points: int = GRID_POINTS, rules: str = "all") -> dict:
     """Golden and ideal-quantiser MSE of ``spec`` on the grid.
+
+    ``rules="active"`` evaluates with :func:`golden.active.evaluate` (the same VD; the spec must
+    satisfy its precondition, else :class:`golden.active.ActiveRuleError`).
 
     Returns
     -------
@@ -98,7 +101,15 @@ def mse_point(spec: ControllerSpec, *, points: int = GRID_POINTS) -> dict:
     x0_int = to_fixed(x0, plan.x)
     x1_int = to_fixed(x1, plan.x)
     lsb = 2.0 ** -spec.n
-    vd = tsfim.evaluate(plan, x0_int, x1_int)
+    if rules == "active":
+        from . import active
+
+        active.check_active(plan)
+        vd = active.evaluate(plan, x0_int, x1_int)
+    elif rules == "all":
+        vd = tsfim.evaluate(plan, x0_int, x1_int)
+    else:
+        raise ValueError(f"rules must be all or active, not {rules!r}")
     vq = ideal_quantiser(spec, x0_int, x1_int)
     v_ref = reference_tsfim(spec, x0, x1)
     mse = float(np.mean((v_ref - vd * lsb) ** 2))

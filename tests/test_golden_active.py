@@ -206,3 +206,30 @@ def test_gaps_give_zero_like_dense():
     got = active.evaluate(plan, x0, x1)
     assert np.array_equal(got, tsfim.evaluate(plan, x0, x1))
     assert np.all(got[(x0 > -64) & (x0 < 64)] == 0)
+
+
+def test_cli_eval_and_mse_rules_active(tmp_path, capsys):
+    from golden.cli import main
+
+    src = tmp_path / "in.csv"
+    rng = np.random.default_rng(2)
+    src.write_text("x0,x1\n" + "".join(f"{a!r},{b!r}\n" for a, b in
+                                       rng.uniform(-1.1, 1.1, size=(300, 2))))
+    outs = {}
+    for rules in ("all", "active"):
+        dst = tmp_path / f"{rules}.csv"
+        assert main(["eval", "--n", "12", "--t", "6", "--in", str(src), "--out", str(dst),
+                     "--rules", rules]) == 0
+        outs[rules] = dst.read_text()
+    assert outs["all"] == outs["active"] and outs["all"].count("\n") == 301
+    assert main(["mse", "--n", "8", "--t", "4", "--rules", "active", "--json"]) == 0
+    capsys.readouterr()
+    # a spec with three overlapping MFs: one line, exit status 2
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        (tmp_path / "bad.toml").write_text(random_spec(0, n=8, t=4).to_toml())
+    for cmd in (["eval", "--spec", str(tmp_path / "bad.toml"), "--in", str(src), "--out", "-"],
+                ["mse", "--spec", str(tmp_path / "bad.toml")]):
+        assert main(cmd + ["--rules", "active"]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "--rules all" in err and "input0[" in err
