@@ -7,6 +7,7 @@ T       ?= 4
 ARCH    ?= oneshot
 SIM     ?= verilator
 DESIGN  ?= tsfimm
+RULES   ?= all
 SPECS   ?= 50
 JOBS    ?= 2
 WAVES   ?= 0
@@ -21,7 +22,7 @@ export WAVES
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: help install test verilog generate lint sim sim-all fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean
+.PHONY: help install test verilog generate lint sim sim-all fuzz mutation active-equivalence mse bench synth synth-report synth-ci robot robot-rtl clean
 
 help:
 	@grep -E '^## ' Makefile | sed 's/^## //'
@@ -40,29 +41,33 @@ test:
 verilog:
 	$(PYTHON) -m hdl_gen verilog-all -o rtl_out
 
-## generate       one design: make generate DESIGN=tsfimm ARCH=pipeline N=12 T=8 OUT=build/verilog
+## generate       one design: make generate DESIGN=tsfimm ARCH=pipeline N=12 T=8 [RULES=active] OUT=build/verilog
 generate:
-	$(PYTHON) -m hdl_gen generate --design $(DESIGN) --arch $(ARCH) --n $(N) --t $(T) -o $(OUT)
+	$(PYTHON) -m hdl_gen generate --design $(DESIGN) --arch $(ARCH) --n $(N) --t $(T) --rules $(RULES) -o $(OUT)
 
-## lint           verilator --lint-only -Wall (documented waivers) on one design
+## lint           verilator --lint-only -Wall (documented waivers) on one design [RULES=active]
 lint:
-	$(PYTHON) -m hdl_gen lint --design $(DESIGN) --arch $(ARCH) --n $(N) --t $(T)
+	$(PYTHON) -m hdl_gen lint --design $(DESIGN) --arch $(ARCH) --n $(N) --t $(T) --rules $(RULES)
 
-## sim            one cocotb configuration: make sim N=16 T=10 ARCH=pipeline SIM=icarus [SPEC=my.toml] [WAVES=1]
+## sim            one cocotb configuration: make sim N=16 T=10 ARCH=pipeline SIM=icarus [RULES=active] [SPEC=my.toml] [WAVES=1]
 sim:
-	$(TESTENV) TB_N=$(N) TB_T=$(T) TB_ARCH=$(ARCH) TB_SIM=$(SIM) $(if $(SPEC),TB_SPEC=$(abspath $(SPEC))) $(PYTHON) -m pytest -q tb/test_tsfimm.py
+	$(TESTENV) TB_N=$(N) TB_T=$(T) TB_ARCH=$(ARCH) TB_SIM=$(SIM) TB_RULES=$(RULES) $(if $(SPEC),TB_SPEC=$(abspath $(SPEC))) $(PYTHON) -m pytest -q tb/test_tsfimm.py
 
 ## sim-all        every N in {8..16} x T in {4..10} x both variants x both simulators
 sim-all:
 	$(TESTENV) TB_FULL=1 $(PYTHON) -m pytest -q -n $(JOBS) tb/test_tsfimm.py
 
-## fuzz           differential fuzzing on random specs (Verilator): make fuzz SPECS=50
+## fuzz           differential fuzzing on random specs (Verilator): make fuzz SPECS=50 [RULES=active: reports/fuzz_active.md]
 fuzz:
-	$(TESTENV) $(PYTHON) -m tb.fuzz --specs $(SPECS) --jobs $(JOBS) --report reports/fuzz.md
+	$(TESTENV) $(PYTHON) -m tb.fuzz --specs $(SPECS) --jobs $(JOBS) --rules $(RULES) --report reports/$(if $(filter active,$(RULES)),fuzz_active,fuzz).md
 
-## mutation       one-LSB mutants of the generated Verilog must fail the benches: reports/mutation.md
+## mutation       one-LSB mutants of the generated Verilog must fail the benches: reports/mutation.md (RULES=active: reports/mutation_active.md)
 mutation:
-	$(TESTENV) $(PYTHON) -m tb.mutation_check --report reports/mutation.md
+	$(TESTENV) $(PYTHON) -m tb.mutation_check $(if $(filter active,$(RULES)),--rules active --arch pipeline --report reports/mutation_active.md,--report reports/mutation.md)
+
+## active-equivalence  --rules active equals --rules all at every input pair, N = 8 (Verilator): reports/active_equivalence.md
+active-equivalence:
+	$(TESTENV) $(PYTHON) -m tb.active_equivalence --report reports/active_equivalence.md
 
 ## mse            reports/mse.md, mse.csv and the control-surface PNG
 mse:

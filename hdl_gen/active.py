@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
+from amaranth.hdl import Cat, Const, Module, Mux, Signal, Value, signed, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -72,18 +72,31 @@ def _check_plan(plan):
     return plan
 
 
+def _select(index, entries):
+    """``entries[index]`` as a tree of 2:1 multiplexers on the bits of ``index`` (entries past
+    the end read as the last one); equal halves collapse, so constant tables stay small."""
+    index = Value.cast(index)
+    width = len(index)
+    entries = list(entries) + [entries[-1]] * ((1 << width) - len(entries))
+
+    def same(a, b):
+        return a is b or (isinstance(a, int) and isinstance(b, int) and a == b)
+
+    def tree(lo, bit):
+        if bit < 0:
+            return entries[lo]
+        half = 1 << bit
+        if all(same(entries[lo + i], entries[lo]) for i in range(2 * half)):
+            return entries[lo]
+        return Mux(index[bit], tree(lo + half, bit - 1), tree(lo, bit - 1))
+
+    return tree(0, width - 1)
+
+
 def _rom(m, index, values, shape, name):
-    """A constant table ``values[index]`` (combinational, one case per entry)."""
+    """A constant table ``values[index]`` (combinational, a multiplexer tree)."""
     out = Signal(shape, name=name)
-    if len(set(values)) == 1:
-        m.d.comb += out.eq(values[0])
-        return out
-    with m.Switch(index):
-        for i, v in enumerate(values[:-1]):
-            with m.Case(i):
-                m.d.comb += out.eq(v)
-        with m.Default():
-            m.d.comb += out.eq(values[-1])
+    m.d.comb += out.eq(_select(index, values))
     return out
 
 
@@ -275,10 +288,8 @@ class ActiveDegrees(wiring.Component):
             if len(group_mu) == count and len(distinct) == 1:
                 m.d.comb += self.mu[j].eq(next(iter(group_mu.values())))
             else:
-                with m.Switch(self.seg):
-                    for s in range(count):
-                        with m.Case(s):
-                            m.d.comb += self.mu[j].eq(group_mu.get(s, 0))
+                m.d.comb += self.mu[j].eq(_select(self.seg,
+                                                  [group_mu.get(s, 0) for s in range(count)]))
             index = [0 if sl[j] is None else sl[j].mf for sl in self._slots]
             m.d.comb += self.mf[j].eq(_rom(m, self.seg, index, range(len(self._mfs)),
                                            f"{tag}_mf"))
@@ -351,20 +362,11 @@ class ActiveConsequents(wiring.Component):
     def _table(self, m, l, k, values, shape, name):
         """``values[l·F1 + k]`` as a constant table indexed by (l, k)."""
         plan = self._plan
-        out = Signal(shape, name=name)
-        if len(set(values)) == 1:
-            m.d.comb += out.eq(values[0])
-            return out
-        kb = max(1, (plan.f1 - 1).bit_length())
-        with m.Switch(Cat(k, l)):
-            for g, v in enumerate(values):
-                if g == len(values) - 1:
-                    break
-                with m.Case((g // plan.f1) << kb | (g % plan.f1)):
-                    m.d.comb += out.eq(v)
-            with m.Default():
-                m.d.comb += out.eq(values[-1])
-        return out
+        kb = len(Value.cast(k))
+        table = [values[0]] * (plan.f0 << kb)
+        for g, v in enumerate(values):
+            table[(g // plan.f1) << kb | (g % plan.f1)] = v
+        return _rom(m, Cat(k, l), table, shape, name)
 
     def elaborate(self, platform):
         m = Module()
@@ -406,10 +408,7 @@ class ActiveConsequents(wiring.Component):
                 else:
                     sel = self._table(m, l, k, pair_of, range(len(lins)), f"z{r}_pair")
                     lin = Signal(lin_shape, name=f"z{r}_lin")
-                    with m.Switch(sel):
-                        for p, sig in enumerate(lins):
-                            with m.Case(p):
-                                m.d.comb += lin.eq(sig)
+                    m.d.comb += lin.eq(_select(sel, lins))
                 full = lin + c
             else:
                 aq = [rr.aq for rr in plan.rules]
@@ -564,8 +563,8 @@ class ActiveTSFIMM(wiring.Component):
 
         # segment finders: s_i = #{breakpoints p inside (-1, 1) : x_i >= p}
         seg0, seg1 = segments(plan)
-        m.submodules.seg0 = f0 = SegmentFinder(segments=seg0, n=plan.n)
-        m.submodules.seg1 = f1 = SegmentFinder(segments=seg1, n=plan.n)
+        m.submodules.find0 = f0 = SegmentFinder(segments=seg0, n=plan.n)
+        m.submodules.find1 = f1 = SegmentFinder(segments=seg1, n=plan.n)
         m.d.comb += [f0.x.eq(data["x0"]), f1.x.eq(data["x1"]),
                      self.seg0.eq(f0.seg), self.seg1.eq(f1.seg)]
         data = cut("seg", {"valid": data["valid"], "x0": data["x0"], "x1": data["x1"],

@@ -22,6 +22,12 @@ TS-FIMM mutants:
 
 binary32 unit mutant (FP2F, FDiv, F2FP): ``output_plus_one_lsb``, the registered output plus
 one unit in the last place on valid cycles.
+
+``--rules active`` checks the active-rule TS-FIMM with the same mutants and one of its own:
+
+``segment_bound_low``
+    the segment finder of x0 compares its first bound one LSB (of the 2^-F grid) lower, so the
+    input just below that breakpoint is given the next segment and loses a non-zero degree.
 """
 
 from __future__ import annotations
@@ -32,7 +38,8 @@ import shutil
 import sys
 from pathlib import Path
 
-__all__ = ["MutationSiteNotFound", "TSFIMM_MUTANTS", "UNIT_MUTANTS", "mutate", "main"]
+__all__ = ["MutationSiteNotFound", "TSFIMM_MUTANTS", "UNIT_MUTANTS", "ACTIVE_MUTANTS", "mutate",
+           "main"]
 
 
 class MutationSiteNotFound(RuntimeError):
@@ -80,7 +87,7 @@ def _vd_plus_one_lsb(text, meta):
 
 def _f2fp_tiny_threshold(text, meta):
     """In the F2FP submodule: ``tiny = t > K`` becomes ``t > K - 1``."""
-    m = re.search(rf"^module \\{re.escape(meta['name'])}\.ofm\.f2fp .*?^endmodule", text,
+    m = re.search(rf"^module \\{re.escape(meta['name'])}\.(?:ofm\.)?f2fp .*?^endmodule", text,
                   re.S | re.M)
     if m is None:
         raise MutationSiteNotFound("no F2FP submodule")
@@ -131,18 +138,38 @@ def _output_plus_one_lsb(text, meta):
     return _plus_one_on_valid(text, meta, out)
 
 
+def _segment_bound_low(text, meta):
+    """In the x0 segment finder: the first ``>= $signed(W'hK)`` becomes ``>= K - 1``."""
+    m = re.search(rf"^module \\{re.escape(meta['name'])}\.find0 .*?^endmodule", text,
+                  re.S | re.M)
+    if m is None:
+        raise MutationSiteNotFound("no segment finder find0")
+    body = m.group(0)
+
+    def lower(mt):
+        width, value = int(mt.group(2)), int(mt.group(3), 16)
+        if value >= 1 << (width - 1):
+            value -= 1 << width                       # the constant is signed
+        value -= 1
+        return f"{mt.group(1)}$signed({width + 1}'h{value & ((1 << (width + 1)) - 1):x})"
+
+    body = _sub(r"(>= )\$signed\((\d+)'h([0-9a-f]+)\)", lower, body, "segment bound")
+    return text[:m.start()] + body + text[m.end():]
+
+
 TSFIMM_MUTANTS = {"vd_plus_one_lsb": _vd_plus_one_lsb,
                   "f2fp_tiny_threshold": _f2fp_tiny_threshold,
                   "vd_not_cleared": _vd_not_cleared,
                   "out_valid_not_reset": _out_valid_not_reset}
 UNIT_MUTANTS = {"output_plus_one_lsb": _output_plus_one_lsb}
+ACTIVE_MUTANTS = {"segment_bound_low": _segment_bound_low}
 
 
 def mutate(design, mutant: str):
     """A copy of ``design`` (:class:`tb.launch.Design`) with ``mutant`` applied."""
     from tb.launch import Design
 
-    fn = {**TSFIMM_MUTANTS, **UNIT_MUTANTS}[mutant]
+    fn = {**TSFIMM_MUTANTS, **UNIT_MUTANTS, **ACTIVE_MUTANTS}[mutant]
     text = fn(design.verilog, design.meta)
     if text == design.verilog:
         raise MutationSiteNotFound(f"{mutant} changed nothing")
@@ -165,16 +192,19 @@ def _check(design, *, sim, label, test_module, env, test_filter=None):
     return row
 
 
-def run_all(*, n, t, arch, sims) -> list:
+def run_all(*, n, t, arch, sims, rules="all") -> list:
     from tb.launch import generate
 
     rows = []
     base_env = {"TB_SEED": 11, "TB_RANDOM": 2000, "TB_SHORT": 600}
-    ts = generate("tsfimm", arch=arch, n=n, t=t)
+    ts = generate("tsfimm", arch=arch, n=n, t=t, **({} if rules == "all" else {"rules": rules}))
+    mutants = list(TSFIMM_MUTANTS) + (list(ACTIVE_MUTANTS) if rules == "active" else [])
     ts_env = base_env | {"TB_DESIGN": "tsfimm", "TB_ARCH": arch, "TB_N": n, "TB_T": t}
-    units = [generate("fp2f", n=n, t=t), generate("fdiv"), generate("f2fp", n=n)]
+    # the binary32 units are the same for both rule sets: checked with rules="all"
+    units = ([generate("fp2f", n=n, t=t), generate("fdiv"), generate("f2fp", n=n)]
+             if rules == "all" else [])
     for sim in sims:
-        for label in ["none"] + list(TSFIMM_MUTANTS):
+        for label in ["none"] + mutants:
             design = ts if label == "none" else mutate(ts, label)
             rows.append(_check(design, sim=sim, label=label, test_module="tb.cocotb_tsfimm",
                                env=ts_env))
@@ -229,13 +259,16 @@ def main(argv=None) -> int:
     ap.add_argument("--t", type=int, default=4)
     ap.add_argument("--arch", default="oneshot", choices=("oneshot", "pipeline"))
     ap.add_argument("--sims", default="icarus,verilator")
+    ap.add_argument("--rules", default="all", choices=("all", "active"),
+                    help="TS-FIMM rule set (active adds its own mutants)")
     ap.add_argument("--report", default="", help="also write a Markdown table here")
     args = ap.parse_args(argv)
     sims = [s for s in args.sims.split(",") if s]
-    rows = run_all(n=args.n, t=args.t, arch=args.arch, sims=sims)
+    rows = run_all(n=args.n, t=args.t, arch=args.arch, sims=sims, rules=args.rules)
     if args.report:
         command = (f"python -m tb.mutation_check --n {args.n} --t {args.t} --arch {args.arch} "
-                   f"--sims {','.join(sims)}")
+                   f"--sims {','.join(sims)}"
+                   + ("" if args.rules == "all" else f" --rules {args.rules}"))
         path = Path(args.report)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(report_markdown(rows, command))

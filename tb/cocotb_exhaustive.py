@@ -1,0 +1,39 @@
+"""cocotb test of a TS-FIMM top on every input pair (x0, x1), one per clock.
+
+Drives all ``2^(N+1) x 2^(N+1)`` pairs (x0 major) through :class:`tb.harness.TB`, which compares
+``out_valid`` and ``vd`` on every cycle with ``golden.tsfim.evaluate`` (all rules), and writes
+the observed ``vd`` of the valid outputs, in input order, to ``TB_DUMP`` (a ``.npy`` file), so a
+launcher can compare two tops with each other. For small N only (N = 8: 262,144 pairs).
+"""
+
+import os
+
+import numpy as np
+
+import cocotb
+
+from tb.cocotb_tsfimm import tsfimm_model
+from tb.config import BenchConfig
+from tb.harness import TB, Stimulus
+
+__all__ = ["all_pairs"]
+
+
+@cocotb.test()
+async def all_pairs(dut):
+    """Every (x0, x1) pair of [sV.N] x [sV.N], one per clock."""
+    cfg = BenchConfig.from_env()
+    plan = cfg.plan().tsfim
+    tb = TB.from_meta(dut, cfg.meta, model=tsfimm_model(plan))
+    await tb.start()
+    xs = np.arange(plan.x.min_int, plan.x.max_int + 1, dtype=np.int64)
+    x0 = np.repeat(xs, xs.size)
+    x1 = np.tile(xs, xs.size)
+    result = await tb.run(Stimulus({"x0": x0, "x1": x1}), name="all_pairs")
+    assert result.valid_in == x0.size == result.checked_valid
+    out_valid = np.array(result.observed["out_valid"])
+    vd = np.array(result.observed["vd"], dtype=np.int64)[out_valid == 1]
+    assert vd.size == x0.size
+    dump = os.environ.get("TB_DUMP", "")
+    if dump:
+        np.save(dump, vd)
