@@ -107,6 +107,7 @@ def run_one(args):
                           seed=args.seed, router=args.router, wrapper=not args.no_wrapper)
         versions = {"yosys": tools.yosys_version(), "nextpnr-ecp5": tools.nextpnr_ecp5_version()}
     result["verilog_sha"] = verilog_sha(src.verilog)
+    result["rule_set"] = (src.meta or {}).get("parameters", {}).get("rule_set") or "all"
     if src.meta:
         result["latency"] = src.meta.get("latency")
         result["rules"] = _rules(src.meta)

@@ -3,13 +3,17 @@
 import csv
 import os
 
-__all__ = ["COLUMNS", "KEY", "row_from_result", "merge", "read_rows", "write_rows"]
+__all__ = ["COLUMNS", "KEY", "DEFAULT_RULE_SET", "row_from_result", "merge", "read_rows",
+           "write_rows"]
 
-KEY = ("design", "arch", "N", "T")
+KEY = ("design", "arch", "N", "T", "rule_set")
+
+#: ``rule_set`` of a row that does not say (rows measured before the column existed).
+DEFAULT_RULE_SET = "all"
 
 #: Columns in order. Empty cells mean "not run".
 COLUMNS = [
-    "design", "arch", "N", "T", "rules", "latency", "generator",
+    "design", "arch", "N", "T", "rules", "rule_set", "latency", "generator",
     # Yosys synth_xilinx -family xc6v (Virtex-6 xc6vlx240t): area
     "NR", "NLUT", "NMULT", "CARRY4", "PNR", "PNLUT", "PNMULT", "dsp_regs",
     "rtl_reg_bits", "rtl_mul",
@@ -30,7 +34,8 @@ _FLOAT_COLS = {"PNR", "PNLUT", "PNMULT", "v6_estimate_ns", "v6_estimate_mhz",
 
 def row_from_result(result, *, rules=None):
     """CSV cells from one ``python -m synth --json`` result."""
-    row = {k: result[k] for k in KEY}
+    row = {k: result[k] for k in KEY if k != "rule_set"}
+    row["rule_set"] = result.get("rule_set") or DEFAULT_RULE_SET
     if result.get("latency") is not None:
         row["latency"] = result["latency"]
     if rules is not None:
@@ -64,7 +69,8 @@ def row_from_result(result, *, rules=None):
 
 
 def _key(row):
-    return tuple(str(row[k]) for k in KEY)
+    return tuple(str(row.get(k) or DEFAULT_RULE_SET) if k == "rule_set" else str(row[k])
+                 for k in KEY)
 
 
 def merge(rows, new):
@@ -82,7 +88,7 @@ def _convert(row):
     out = {}
     for k, v in row.items():
         if v in (None, ""):
-            out[k] = None
+            out[k] = DEFAULT_RULE_SET if k == "rule_set" else None
         elif k in _INT_COLS:
             out[k] = int(float(v))
         elif k in _FLOAT_COLS:
@@ -97,12 +103,16 @@ def read_rows(path):
     if not os.path.exists(path):
         return []
     with open(path, newline="") as f:
-        return [_convert(r) for r in csv.DictReader(f)]
+        rows = [_convert(r) for r in csv.DictReader(f)]
+    for r in rows:
+        r.setdefault("rule_set", DEFAULT_RULE_SET)
+    return rows
 
 
 def _order(row):
     return ({"tsfimm": 0, "fuzzypi": 1}.get(row["design"], 2),
-            {"oneshot": 0, "pipeline": 1}.get(row["arch"], 2), int(row["N"]), int(row["T"]))
+            {"oneshot": 0, "pipeline": 1}.get(row["arch"], 2), int(row["N"]), int(row["T"]),
+            str(row.get("rule_set") or DEFAULT_RULE_SET) != DEFAULT_RULE_SET)
 
 
 def write_rows(path, rows):
@@ -113,5 +123,6 @@ def write_rows(path, rows):
         w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore", lineterminator="\n")
         w.writeheader()
         for r in sorted(rows, key=_order):
+            r = dict(r, rule_set=r.get("rule_set") or DEFAULT_RULE_SET)
             w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in COLUMNS})
     os.replace(tmp, path)

@@ -42,6 +42,8 @@ def plan(configs, *, targets=("xc6v", "ecp5"), ecp5_n=ECP5_N, ecp5_t=ECP5_T, row
     """
     done = set()
     for r in rows:
+        if (r.get("rule_set") or "all") != "all":
+            continue                      # the sweep is of the paper's machine (rules = all)
         key = (r["design"], r["arch"], int(r["N"]), int(r["T"]))
         for tgt, col in _DONE_COLUMN.items():
             if r.get(col) in (None, ""):

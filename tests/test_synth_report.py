@@ -121,3 +121,34 @@ def test_power_references_come_from_the_paper_text():
 def test_paper_sweep_is_every_row_of_the_csv():
     configs = paper.paper_sweep_configs(paper.load_results())
     assert len(configs) == len(_paper_rows())
+
+
+def test_rule_set_rows_are_kept_apart(tmp_path):
+    from synth.sweep import plan
+
+    csv_path = str(tmp_path / "synth.csv")
+    md_path = str(tmp_path / "synth.md")
+    _fake_csv(csv_path)
+    rows = read_rows(csv_path)
+    assert {r["rule_set"] for r in rows} == {"all"}          # rows without the column: all
+    active = {"design": "tsfimm", "arch": "pipeline", "N": 8, "T": 4, "rule_set": "active",
+              "NR": 77, "NLUT": 333, "NMULT": 4}
+    rows = merge(rows, active)
+    full = next(r for r in rows if (r["arch"], r["N"], r["T"], r["rule_set"]) ==
+                ("pipeline", 8, 4, "all"))
+    assert full["NLUT"] == 1500 + 400 * 8 + 8 and full["NMULT"] == 49    # not overwritten
+    write_rows(csv_path, rows)
+    back = read_rows(csv_path)
+    assert sum(r["rule_set"] == "active" for r in back) == 1 and len(back) == len(rows)
+    text = write_report(csv_path=csv_path, md_path=md_path)
+    line = next(ln for ln in text.splitlines() if "| active |" in ln)
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    assert cells[:9] == ["tsfimm", "pipeline", "8", "4", "active", "77", "333",
+                         str(full["NLUT"]), cells[8]]
+    assert float(cells[9]) == pytest.approx(333 / full["NLUT"], abs=0.005)
+    # the paper tables still show the full machine's row
+    assert re.search(rf"\| 8 \| 4 \| 80 \| [^|]+ \| [^|]+ \| {full['NLUT']} \|", text)
+    # the sweep of the paper's machine does not take an active row for its own
+    tasks = plan([("tsfimm", "pipeline", 8, 4)], targets=("xc6v",),
+                 rows=[dict(active, NLUT=1)])
+    assert len(tasks) == 1
