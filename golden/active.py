@@ -40,6 +40,7 @@ import numpy as np
 
 from . import tsfim
 from .float32 import f2fp, fdiv, fp2f
+from .quotient import check_divider, fixed_quotient
 from .plan import ControllerPlan, TSFIMPlan
 from .quantise import check_raw
 
@@ -259,7 +260,7 @@ def _degrees(tb: _Tables, i: int, x: np.ndarray, n: int):
     return mus, mfs
 
 
-def _block(plan: TSFIMPlan, tb: _Tables, x0, x1):
+def _block(plan: TSFIMPlan, tb: _Tables, x0, x1, divider="binary32"):
     n, zs = plan.n, plan.z_shift
     (m0a, m0b), (l0a, l0b) = _degrees(tb, 0, x0, n)
     (m1a, m1b), (k1a, k1b) = _degrees(tb, 1, x1, n)
@@ -271,6 +272,8 @@ def _block(plan: TSFIMPlan, tb: _Tables, x0, x1):
             z = (tb.aq[l, k] * x0 + tb.bq[l, k] * x1 + tb.cz[l, k]) >> zs
             num += o * z                                    # A = sum O Z (exact)
             den += o                                        # B = sum O (exact)
+    if divider == "fixed":
+        return fixed_quotient(num, den, n=n, zf=plan.zf)
     if not tb.float_tail:
         q = fdiv(fp2f(num, n + plan.zf), fp2f(den, n))
         return np.where(den == 0, 0, f2fp(q, n, plan.vd)).astype(np.int64)
@@ -288,17 +291,20 @@ def _block(plan: TSFIMPlan, tb: _Tables, x0, x1):
     return np.where(den == 0, 0, v.astype(np.int64))
 
 
-def evaluate(plan, x0, x1) -> np.ndarray:
+def evaluate(plan, x0, x1, *, divider: str = "binary32") -> np.ndarray:
     """VD of the TS-FIM for raw ``[sV.N]`` inputs, computing only the active rules.
 
-    Returns exactly :func:`golden.tsfim.evaluate` ``(plan, x0, x1)``; where the active-rule
-    precondition does not hold (or an intermediate would not fit int64) it is that function.
+    Returns exactly :func:`golden.tsfim.evaluate` ``(plan, x0, x1, divider=divider)``; where the
+    active-rule precondition does not hold (or an intermediate would not fit int64) it is that
+    function.
 
     Parameters
     ----------
     plan : TSFIMPlan or ControllerPlan
     x0, x1 : array_like of int
         Raw inputs in ``[-2^N, 2^N - 1]``, same shape (or broadcastable).
+    divider : str
+        ``"binary32"`` (the paper's, default) or ``"fixed"`` (:mod:`golden.quotient`).
 
     Returns
     -------
@@ -306,8 +312,9 @@ def evaluate(plan, x0, x1) -> np.ndarray:
         Raw ``[sV.N]`` outputs, shape of the inputs.
     """
     plan = _tsfim_plan(plan)
+    check_divider(divider)
     if not _fast_ok(plan):
-        return tsfim.evaluate(plan, x0, x1)
+        return tsfim.evaluate(plan, x0, x1, divider=divider)
     x0 = check_raw("x0", x0, plan.x)
     x1 = check_raw("x1", x1, plan.x)
     if x0.shape != x1.shape:
@@ -320,7 +327,7 @@ def evaluate(plan, x0, x1) -> np.ndarray:
     x0 = np.ascontiguousarray(x0, dtype=np.int64).reshape(-1)
     x1 = np.ascontiguousarray(x1, dtype=np.int64).reshape(-1)
     tb = _tables(plan)
-    parts = [_block(plan, tb, x0[i:i + _BLOCK], x1[i:i + _BLOCK])
+    parts = [_block(plan, tb, x0[i:i + _BLOCK], x1[i:i + _BLOCK], divider)
              for i in range(0, max(x0.shape[0], 1), _BLOCK)]
     return np.concatenate(parts).reshape(shape)
 

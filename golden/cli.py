@@ -50,6 +50,9 @@ def _cmd_mse(args):
     from . import mse
 
     if args.table:
+        if args.divider != "binary32":
+            raise CLIError("--table sweeps the paper's binary32 divider; leave out --divider "
+                           "or --table")
         if args.rules != "all":
             raise CLIError("--rules and --table do not go together (the table is of all rules)")
         if args.json:
@@ -65,24 +68,23 @@ def _cmd_mse(args):
               f"{worst['ratio']:.4f} (limit {mse.RATIO_LIMIT})")
         return 0 if all(r["pass"] for r in rows) else 1
     try:
-        r = mse.mse_point(_spec(args), rules=args.rules)
+        r = mse.mse_point(_spec(args), divider=args.divider, rules=args.rules)
     except ValueError as exc:              # the active-rule precondition
         raise CLIError(str(exc)) from None
     if args.json:
         print(json.dumps(r, sort_keys=True))
     else:
-        print(f"N={r['n']} T={r['t']}: golden MSE {r['mse']:.4e}, ideal-quantiser MSE "
+        print(f"N={r['n']} T={r['t']} divider {r['divider']}: golden MSE {r['mse']:.4e}, ideal-quantiser MSE "
               f"{r['ideal_mse']:.4e}, ratio {r['ratio']:.4f} "
               f"({'pass' if r['pass'] else 'FAIL'}, limit {mse.RATIO_LIMIT})")
     return 0
 
 
-def eval_csv(spec, text: str, rules: str = "all") -> str:
+def eval_csv(spec, text: str, divider: str = "binary32", rules: str = "all") -> str:
     """Evaluate the golden TS-FIM of ``spec`` on CSV text with float columns ``x0,x1``.
 
     Returns CSV text with columns ``x0_int,x1_int,vd_int,vd`` (raw ``[sV.N]`` integers and
-    ``vd = vd_int / 2^N``). ``rules="active"``: :func:`golden.active.evaluate` (the same
-    values), refused with a one-line error when the spec does not satisfy its precondition.
+    ``vd = vd_int / 2^N``).
     """
     from . import tsfim
     from .plan import make_plan
@@ -112,9 +114,9 @@ def eval_csv(spec, text: str, rules: str = "all") -> str:
         msg = active.active_violation(plan)
         if msg is not None:
             raise CLIError(msg)
-        vd = active.evaluate(plan, x0_int, x1_int)
+        vd = active.evaluate(plan, x0_int, x1_int, divider=divider)
     else:
-        vd = tsfim.evaluate(plan, x0_int, x1_int)
+        vd = tsfim.evaluate(plan, x0_int, x1_int, divider=divider)
     out = io.StringIO()
     w = csv.writer(out, lineterminator="\n")
     w.writerow(("x0_int", "x1_int", "vd_int", "vd"))
@@ -130,7 +132,7 @@ def _cmd_eval(args):
         text = sys.stdin.read() if args.input == "-" else open(args.input).read()
     except OSError as exc:
         raise CLIError(f"cannot read --in {args.input}: {exc.strerror}") from None
-    result = eval_csv(spec, text, rules=args.rules)
+    result = eval_csv(spec, text, args.divider, rules=args.rules)
     if args.output == "-":
         sys.stdout.write(result)
     else:
@@ -157,6 +159,10 @@ def _add_spec_args(p, required):
                         + ("" if not required else "; required unless --spec sets it"))
     p.add_argument("--spec", metavar="FILE", default=None,
                    help="controller spec (TOML); default the paper's controller (SPEC §3)")
+    from .quotient import DIVIDERS
+    p.add_argument("--divider", choices=DIVIDERS, default="binary32",
+                   help="quotient of the TS-FIM: binary32 (the paper's, default) or fixed "
+                        "(correctly rounded integer division)")
     p.add_argument("--rules", choices=("all", "active"), default="all",
                    help="all: every rule (default); active: the at most 4 rules that can fire "
                         "(golden.active, the same values; refused when three MFs overlap)")

@@ -77,11 +77,14 @@ def spec_for(n: int, t: int, spec_file=None) -> ControllerSpec:
     return load_spec(spec_file, n=n, t=t)
 
 
-def mse_point(spec: ControllerSpec, *, points: int = GRID_POINTS, rules: str = "all") -> dict:
+def mse_point(spec: ControllerSpec, *, points: int = GRID_POINTS,
+              divider: str = "binary32", rules: str = "all") -> dict:
     """Golden and ideal-quantiser MSE of ``spec`` on the grid.
 
-    ``rules="active"`` evaluates with :func:`golden.active.evaluate` (the same VD; the spec must
-    satisfy its precondition, else :class:`golden.active.ActiveRuleError`).
+    ``divider`` is the quotient of the golden model, ``"binary32"`` (default) or ``"fixed"``
+    (:mod:`golden.quotient`); it is recorded in the result. ``rules="active"`` evaluates with
+    :func:`golden.active.evaluate` (the same VD; the spec must satisfy its precondition, else
+    :class:`golden.active.ActiveRuleError`).
 
     Returns
     -------
@@ -105,9 +108,9 @@ def mse_point(spec: ControllerSpec, *, points: int = GRID_POINTS, rules: str = "
         from . import active
 
         active.check_active(plan)
-        vd = active.evaluate(plan, x0_int, x1_int)
+        vd = active.evaluate(plan, x0_int, x1_int, divider=divider)
     elif rules == "all":
-        vd = tsfim.evaluate(plan, x0_int, x1_int)
+        vd = tsfim.evaluate(plan, x0_int, x1_int, divider=divider)
     else:
         raise ValueError(f"rules must be all or active, not {rules!r}")
     vq = ideal_quantiser(spec, x0_int, x1_int)
@@ -116,7 +119,8 @@ def mse_point(spec: ControllerSpec, *, points: int = GRID_POINTS, rules: str = "
     ideal = float(np.mean((v_ref - vq * lsb) ** 2))
     ratio = mse / ideal if ideal > 0 else (1.0 if mse == 0 else float("inf"))
     diff = np.abs(vd - vq)
-    return {"n": spec.n, "t": spec.t, "points": int(x0.size), "mse": mse, "ideal_mse": ideal,
+    return {"n": spec.n, "t": spec.t, "divider": divider, "points": int(x0.size), "mse": mse,
+            "ideal_mse": ideal,
             "ratio": ratio, "differ_from_ideal": int(np.count_nonzero(diff)),
             "max_lsb_from_ideal": int(diff.max()),
             "max_abs_error": float(np.max(np.abs(v_ref - vd * lsb))),

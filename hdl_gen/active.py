@@ -13,15 +13,19 @@ in      the inputs x0, x1
 seg     the segment of each input (x compared with the sorted breakpoints) and x0, x1
 mfm     the two active degrees of each input and the consequents of the four rules
 om      the four rule strengths (and the consequents)
-wm      the four products and the denominator B
-sum     the numerator A (and B)
-fp2f,   the cuts of the divider path, :data:`hdl_gen.quotient.QUOTIENT_CUTS`
-div
+wm_pp   the partial products of the four products (Z split in 17-bit tiles), when enabled
+wm      the four products (and the strengths)
+wm_p    the products once more (the DSP48E1's MREG and PREG)
+t1      the first level of the numerator and denominator trees
+sum     the numerator A and the denominator B
+...     the cuts of the divider path, :func:`hdl_gen.quotient.quotient_cuts` (binary32:
+        fp2f_a, fp2f_l<k>, fp2f, d1..d26, div, f2fp_s; fixed: fp2f, d1..dK-1, div)
 out     the output vd
 ======  ===========================================================================
 
-``arch="oneshot"`` is ``("out",)`` (latency 1) and ``arch="pipeline"`` is
-``("in", "mfm", "om", "out")`` (latency 4), the same latencies as the TS-FIMM.
+:func:`active_cuts` gives the list for a plan and a divider. ``arch="oneshot"`` is ``("out",)``
+(latency 1) and ``arch="pipeline"`` is ``("in", "mfm", "om", "out")`` (latency 4), the same
+latencies as the TS-FIMM; :func:`place_active` places the cuts for ``--fmax`` on a target.
 """
 
 from __future__ import annotations
@@ -38,27 +42,33 @@ from golden.plan import TSFIMPlan
 
 from .constmul import adder_count, const_mul
 from .membership import ramp_degree
-from .ofm import AdderTree, wm_bounds
+from .ofm import TILE_BITS, wm_bounds
 from .pipeline import check_stages, register_cut
-from .quotient import QUOTIENT_CUTS, QuotientPath
+from .quotient import DIVIDERS, QuotientPath, quotient_cuts
+from .variants import TSFIMM_PRESETS, delay_to, latency
 
-__all__ = ["RULES", "make_tsfimm", "CUTS", "ARCH_STAGES", "PROBES", "SHIFT_ADD_LIMIT", "shift_add_adders",
-           "consequent_mode", "SegmentFinder",
+__all__ = ["RULES", "make_tsfimm", "CUTS", "ARCH_STAGES", "PROBES", "SHIFT_ADD_LIMIT",
+           "active_cuts", "quotient_plan", "active_segment_delays", "place_active",
+           "shift_add_adders", "consequent_mode", "SegmentFinder",
            "ActiveDegrees", "ActiveConsequents", "ActiveTSFIMM"]
 
 #: The rule sets of a TS-FIMM: every rule (the paper's machine) or the active ones.
 RULES = ("all", "active")
 
-#: Register cut points of the active-rule TS-FIMM, in pipeline order.
-CUTS = ("in", "seg", "mfm", "om", "wm", "sum") + QUOTIENT_CUTS + ("out",)
+#: The coarse register cut points of the active-rule TS-FIMM (every plan and divider).
+CUTS = ("in", "seg", "mfm", "om", "wm", "sum", "fp2f", "div", "out")
 
 #: The two variants and their cut points (latencies as the TS-FIMM's).
-ARCH_STAGES = {"oneshot": ("out",), "pipeline": ("in", "mfm", "om", "out")}
+ARCH_STAGES = TSFIMM_PRESETS
 
-#: Probe signals and the cut that closes the segment computing each (None: the output).
+#: Probe signals and the cut that closes the segment computing each (None: the output;
+#: the quotient's own probes are placed by :class:`hdl_gen.quotient.QuotientPath`).
 PROBES = {"seg0": "seg", "seg1": "seg", "mu0": "mfm", "mu1": "mfm", "z": "mfm", "o": "om",
-          "a": "wm", "den": "wm", "num": "sum", "a_f32": "fp2f", "b_f32": "fp2f",
-          "den_zero": "fp2f", "q_f32": "div", "vd": None}
+          "a": "wm", "den": "sum", "num": "sum", "a_f32": None, "b_f32": None,
+          "den_zero": None, "q_f32": None, "vd": None}
+
+#: Terms of the two adder trees (the four rules).
+_TERMS = 4
 
 #: The consequents are shift-add (muxed between the distinct (Aq, Bq) pairs) when that costs at
 #: most this many adders; beyond, Aq and Bq are selected per rule and multiplied at run time.
@@ -70,6 +80,90 @@ def _check_plan(plan):
         raise TypeError(f"plan must be a golden.plan.TSFIMPlan (make_plan(spec).tsfim), "
                         f"not {plan!r}")
     return plan
+
+
+def _wm_range(plan):
+    """Integer range of every product O_r·Z_r (the widest rule's)."""
+    bounds = wm_bounds(plan)
+    return min(b[0] for b in bounds), max(b[1] for b in bounds)
+
+
+def quotient_plan(plan: TSFIMPlan) -> TSFIMPlan:
+    """``plan`` with the formats of the 4-term sums as ``num`` and ``den`` (what the quotient of
+    the active-rule machine divides; narrower than the F0·F1-term ones)."""
+    _check_plan(plan)
+    lo, hi = _wm_range(plan)
+    num = Q.for_range(_TERMS * lo, _TERMS * hi, plan.num.frac_bits, signed=True)
+    den = Q.for_range(0, _TERMS << plan.n, plan.den.frac_bits, signed=False)
+    return dataclasses.replace(plan, num=num, den=den)
+
+
+def active_cuts(plan, divider="binary32") -> tuple:
+    """Every register cut point of the active-rule TS-FIMM of ``plan`` with ``divider``."""
+    if divider not in DIVIDERS:
+        raise ValueError(f"divider must be one of {', '.join(DIVIDERS)}, not {divider!r}")
+    return (("in", "seg", "mfm", "om", "wm_pp", "wm", "wm_p", "t1", "sum")
+            + quotient_cuts(quotient_plan(plan), divider) + ("out",))
+
+
+def active_segment_delays(plan, divider, target, *, controller=None) -> list:
+    """``[(cut, ns), ...]``: the estimated delay of the logic closed by each cut (an ESTIMATE,
+    the delay model of :mod:`hdl_gen.timing`); ``controller`` adds the Fuzzy-PI's IPM."""
+    from . import timing
+
+    d = timing._model(target)
+    n = plan.n
+    segs = segments(plan)
+    ramps = [r for i in (0, 1) for mf in plan.mfs(i) for r in mf.ramps]
+    wd = max(r.delta.width for r in ramps)
+    wp = max(r.product.width for r in ramps)
+    kadd = max(adder_count(r.k) for r in ramps)
+    wz = max(r.z.width for r in plan.rules) + plan.z_shift
+    count = max(s.count for s in segs)
+    sel = max(1, (count - 1).bit_length())
+    seg = {"in": 0.0}
+    # comparators with the bounds, then the priority chain
+    seg["seg"] = d.add(plan.f + 2) + d.lut(max(1, (count - 1).bit_length()))
+    # tables by segment, δ, slope, rounding, saturation, the slot multiplexer; beside them
+    # the rule tables and the consequent sums
+    lin = (max(1, shift_add_adders(plan)).bit_length() if consequent_mode(plan) == "shift-add"
+           else 0) * d.add(wz)
+    mul = d.mul_ns if consequent_mode(plan) == "multiply" else 0.0
+    seg["mfm"] = max(d.lut(sel) + d.add(wd) + (kadd + 1) * d.add(wp) + d.lut(2 + sel),
+                     d.lut(sel + 2) + max(lin, mul) + d.add(wz))
+    seg["om"] = d.add(n + 1) + d.lut()
+    zw = max(r.z.width for r in plan.rules)
+    lo, hi = _wm_range(plan)
+    wm_w = bits_for_range(lo, hi, signed=True)
+    if n + 2 <= d.mul_b and zw <= d.mul_a:
+        seg["wm_pp"] = None
+        seg["wm"] = d.mul_ns
+    else:
+        seg["wm_pp"] = d.mul_ns
+        seg["wm"] = d.add(wm_w)
+    seg["wm_p"] = 0.0
+    seg["t1"] = d.add(wm_w + 1)
+    seg["sum"] = d.add(wm_w + 2)
+    qplan = quotient_plan(plan)
+    tail = timing._tsfimm_segments(qplan, divider, d)
+    order = list(active_cuts(plan, divider))
+    for c in order[order.index("sum") + 1:]:
+        seg[c] = tail[c]
+    if controller is not None:
+        ipm = timing._ipm_segments(controller, d)
+        seg["in"] = ipm.pop("in")
+        order = list(ipm) + order
+        seg.update(ipm)
+    return [(c, seg[c]) for c in order if seg.get(c, 0.0) is not None]
+
+
+def place_active(plan, *, divider="binary32", target, fmax_mhz, controller=None):
+    """:func:`hdl_gen.timing.place` for the active-rule TS-FIMM (its own segment delays)."""
+    from .timing import place
+
+    return place(plan, divider=divider, target=target, fmax_mhz=fmax_mhz,
+                 controller=controller,
+                 segments=active_segment_delays(plan, divider, target, controller=controller))
 
 
 def _select(index, entries):
@@ -476,19 +570,19 @@ class ActiveTSFIMM(wiring.Component):
         if arch not in ARCH_STAGES:
             raise ValueError(f"arch must be one of {', '.join(map(repr, ARCH_STAGES))}, "
                              f"not {arch!r}")
+        if divider not in DIVIDERS:
+            raise ValueError(f"divider must be one of {', '.join(map(repr, DIVIDERS))}, "
+                             f"not {divider!r}")
         check_active(plan)
         self._arch = arch
-        self._stages = ARCH_STAGES[arch] if stages is None else check_stages(stages, CUTS)
-        one = 1 << plan.n
-        lo = min(b[0] for b in wm_bounds(plan))
-        hi = max(b[1] for b in wm_bounds(plan))
-        self._wm_bounds = (lo, hi)
-        num = Q.for_range(4 * lo, 4 * hi, plan.num.frac_bits, signed=True)
-        den = Q.for_range(0, 4 * one, plan.den.frac_bits, signed=False)
+        self._cuts = active_cuts(plan, divider)
+        self._stages = ARCH_STAGES[arch] if stages is None else check_stages(stages, self._cuts)
+        self._wm_bounds = _wm_range(plan)
         # the quotient sees the formats of the 4-term sums (narrower than the F0·F1-term ones)
-        self._qplan = dataclasses.replace(plan, num=num, den=den)
+        self._qplan = quotient_plan(plan)
+        qcuts = quotient_cuts(self._qplan, divider)
         self._path = QuotientPath(plan=self._qplan, divider=divider,
-                                  stages=tuple(s for s in self._stages if s in QUOTIENT_CUTS))
+                                  stages=tuple(s for s in self._stages if s in qcuts))
         self._cons_multipliers = 0 if consequent_mode(plan) == "shift-add" else 8
         v = plan.x.width
         super().__init__({"in_valid": In(1), "x0": In(signed(v)), "x1": In(signed(v)),
@@ -496,16 +590,17 @@ class ActiveTSFIMM(wiring.Component):
         seg0, seg1 = segments(plan)
         mu = unsigned(plan.n + 1)
         zw = max(r.z.width for r in plan.rules)
+        lo, hi = self._wm_bounds
         self.seg0 = Signal(range(seg0.count), name="seg0")
         self.seg1 = Signal(range(seg1.count), name="seg1")
         self.mu0 = [Signal(mu, name=f"mu0_{j}") for j in (0, 1)]
         self.mu1 = [Signal(mu, name=f"mu1_{j}") for j in (0, 1)]
-        self.z = [Signal(signed(zw), name=f"z_{r}") for r in range(4)]
-        self.o = [Signal(mu, name=f"o_{r}") for r in range(4)]
+        self.z = [Signal(signed(zw), name=f"z_{r}") for r in range(_TERMS)]
+        self.o = [Signal(mu, name=f"o_{r}") for r in range(_TERMS)]
         self.a = [Signal(signed(bits_for_range(lo, hi, signed=True)), name=f"a_{r}")
-                  for r in range(4)]
-        self.num = Signal(signed(num.width), name="num")
-        self.den = Signal(unsigned(den.width), name="den")
+                  for r in range(_TERMS)]
+        self.num = Signal(signed(self._qplan.num.width), name="num")
+        self.den = Signal(unsigned(self._qplan.den.width), name="den")
         self.a_f32 = self._path.a_f32
         self.b_f32 = self._path.b_f32
         self.q_f32 = self._path.q_f32
@@ -528,6 +623,11 @@ class ActiveTSFIMM(wiring.Component):
         return self._stages
 
     @property
+    def cuts(self) -> tuple:
+        """Every cut point of this plan and divider (:func:`active_cuts`)."""
+        return self._cuts
+
+    @property
     def divider(self) -> str:
         return self._path.divider
 
@@ -539,20 +639,20 @@ class ActiveTSFIMM(wiring.Component):
     @property
     def latency(self) -> int:
         """Clock cycles from a sample on the inputs to its result on ``vd``."""
-        return len(self._stages)
+        return latency(self._stages)
 
     @property
     def multipliers(self) -> int:
         """Hardware multipliers: 4 weighted products (+ 8 for run-time consequents)."""
-        return 4 + self._cons_multipliers
+        return _TERMS + self._cons_multipliers
 
     def probe_delay(self, name: str) -> int:
         """Clock cycles from the inputs to the probe ``name`` (see :data:`PROBES`)."""
         if name not in PROBES:
             raise ValueError(f"probe must be one of {', '.join(PROBES)}, not {name!r}")
-        cut = PROBES[name]
-        end = len(CUTS) if cut is None else CUTS.index(cut)
-        return sum(1 for s in self._stages if CUTS.index(s) < end)
+        if name in ("a_f32", "b_f32", "den_zero", "q_f32"):
+            return delay_to(self._cuts, self._stages, self._path.probe_cut(name))
+        return delay_to(self._cuts, self._stages, PROBES[name])
 
     def elaborate(self, platform):
         m = Module()
@@ -589,7 +689,7 @@ class ActiveTSFIMM(wiring.Component):
         data = cut("mfm", nxt)
 
         # OM: O_r = min(μ0_i, μ1_j), r = 2i + j
-        for r in range(4):
+        for r in range(_TERMS):
             i, j = divmod(r, 2)
             a, b = data[f"mu0_{i}"], data[f"mu1_{j}"]
             m.d.comb += self.o[r].eq(Mux(a < b, a, b))
@@ -598,23 +698,53 @@ class ActiveTSFIMM(wiring.Component):
         nxt.update({f"z_{r}": data[f"z_{r}"] for r in range(4)})
         data = cut("om", nxt)
 
-        # WM: a_r = O_r·Z_r (the 4 multipliers); DM: B = Σ O_r
-        for r in range(4):
-            product = data[f"o_{r}"] * data[f"z_{r}"]
-            m.d.comb += self.a[r].eq(product[:len(self.a[r])].as_signed())
-        one = 1 << plan.n
-        m.submodules.dm = dm = AdderTree(bounds=[(0, one)] * 4)
-        m.d.comb += [dm.terms[r].eq(data[f"o_{r}"]) for r in range(4)]
-        m.d.comb += self.den.eq(dm.total)
-        nxt = {"valid": data["valid"], "den": self.den}
-        nxt.update({f"a_{r}": self.a[r] for r in range(4)})
-        data = cut("wm", nxt)
+        # WM: a_r = O_r·Z_r, the 4 multipliers (as Σ_j O_r·Z_r[tile j]·2^(17 j) with wm_pp)
+        if "wm_pp" in self._stages:
+            pp = {"valid": data["valid"]}
+            pp.update({f"o_{r}": data[f"o_{r}"] for r in range(_TERMS)})
+            for r in range(_TERMS):
+                z = data[f"z_{r}"]
+                width = len(z)
+                for j, lo in enumerate(range(0, width, TILE_BITS)):
+                    hi = min(width, lo + TILE_BITS)
+                    tile = z[lo:hi].as_signed() if hi == width else z[lo:hi]
+                    sig = Signal(signed(plan.n + 1 + (hi - lo) + 1), name=f"pp_{r}_{j}")
+                    # partial product O_r·Z_r[lo:hi] (the top tile signed)
+                    m.d.comb += sig.eq(data[f"o_{r}"] * tile)
+                    pp[f"pp_{r}_{j}"] = sig
+            pp = cut("wm_pp", pp)
+            for r in range(_TERMS):
+                total = 0
+                for j, lo in enumerate(range(0, len(self.z[r]), TILE_BITS)):
+                    total = total + (pp[f"pp_{r}_{j}"] << lo)
+                # a_r = Σ_j pp_j·2^(17 j)
+                m.d.comb += self.a[r].eq(total[:len(self.a[r])].as_signed())
+            data = pp
+        else:
+            for r in range(_TERMS):
+                product = data[f"o_{r}"] * data[f"z_{r}"]
+                m.d.comb += self.a[r].eq(product[:len(self.a[r])].as_signed())
+        nxt = {"valid": data["valid"]}
+        nxt.update({f"o_{r}": data[f"o_{r}"] for r in range(_TERMS)})
+        nxt.update({f"a_{r}": self.a[r] for r in range(_TERMS)})
+        data = cut("wm_p", cut("wm", nxt))
 
-        # NM: A = Σ a_r
-        m.submodules.nm = nm = AdderTree(bounds=[self._wm_bounds] * 4)
-        m.d.comb += [nm.terms[r].eq(data[f"a_{r}"]) for r in range(4)]
-        m.d.comb += self.num.eq(nm.total)
-        data = cut("sum", {"valid": data["valid"], "num": self.num, "den": data["den"]})
+        # NM: A = Σ a_r, DM: B = Σ O_r, pairwise (a cut t1 after the first level)
+        one = 1 << plan.n
+        lo, hi = self._wm_bounds
+        wl1 = bits_for_range(2 * lo, 2 * hi, signed=True)
+        nm1 = [Signal(signed(wl1), name=f"nm_l1_{j}") for j in (0, 1)]
+        dm1 = [Signal(unsigned(bits_for_range(0, 2 * one, signed=False)), name=f"dm_l1_{j}")
+               for j in (0, 1)]
+        for j in (0, 1):
+            # level 1: a_2j + a_2j+1, O_2j + O_2j+1
+            m.d.comb += [nm1[j].eq(data[f"a_{2 * j}"] + data[f"a_{2 * j + 1}"]),
+                         dm1[j].eq(data[f"o_{2 * j}"] + data[f"o_{2 * j + 1}"])]
+        data = cut("t1", {"valid": data["valid"], "nm0": nm1[0], "nm1": nm1[1],
+                          "dm0": dm1[0], "dm1": dm1[1]})
+        m.d.comb += [self.num.eq(data["nm0"] + data["nm1"]),
+                     self.den.eq(data["dm0"] + data["dm1"])]
+        data = cut("sum", {"valid": data["valid"], "num": self.num, "den": self.den})
 
         # the quotient: vd = A / B in [sV.N], 0 when B = 0 (cuts fp2f, div)
         valid, vd = self._path.build(m, data["valid"], data["num"], data["den"])

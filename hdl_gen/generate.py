@@ -51,17 +51,19 @@ from . import __version__
 from .active import make_tsfimm
 from .registered import RegisteredUnit
 from .tsfimm import ARCH_STAGES, CUTS, TSFIMM
+from .variants import ARCHS as _ARCHS, FUZZYPI_PRESETS
 
 __all__ = ["Design", "Elaborated", "REGISTRY", "DESIGNS", "ARCHS", "ARCH_TAGS", "Generated",
            "RegisteredUnit", "build", "check_name", "module_name", "paper_configs"]
 
 #: Architectures of the TS-FIMM and the Fuzzy-PI tops.
-ARCHS = tuple(ARCH_STAGES)
+ARCHS = _ARCHS
 #: Short architecture tags used in module names.
 ARCH_TAGS = {"oneshot": "os", "pipeline": "p"}
 
 #: Every build option a design may take (besides ``design`` and ``name``).
-_BUILD_OPTIONS = ("arch", "n", "t", "spec", "stages", "rules", "width", "frac_bits")
+_BUILD_OPTIONS = ("arch", "n", "t", "spec", "stages", "rules", "divider", "fmax", "target",
+                  "width", "frac_bits")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -174,7 +176,72 @@ def _stages_tag(stages) -> str:
     for arch, cuts in ARCH_STAGES.items():
         if tuple(stages) == cuts:
             return ARCH_TAGS[arch]
-    return "_".join(stages) if stages else "comb"
+    tag = "_".join(stages) if stages else "comb"
+    if len(tag) > 48:
+        # many fine cuts: a short tag, the cuts are in the header and the JSON
+        tag = "c" + hashlib.sha256(tag.encode()).hexdigest()[:8]
+    return tag
+
+
+def _pipeline_options(design, arch, stages, divider, fmax, target, plans, rules=None):
+    """Check divider / fmax / target; return ``(stages, placement or None, name suffix)``."""
+    from .quotient import DIVIDERS
+    from .timing import TARGETS, place
+
+    if divider is None:
+        divider = "binary32"
+    if divider not in DIVIDERS:
+        raise ValueError(f"divider must be one of {', '.join(DIVIDERS)}, not {divider!r}")
+    placement = None
+    tag = ""
+    if fmax is None:
+        if target is not None:
+            raise ValueError("target applies with fmax only (the device the cuts are placed "
+                             "for); give fmax too or leave target out")
+    else:
+        if arch != "pipeline":
+            raise ValueError(f"fmax needs arch pipeline (the cuts are placed in the pipeline), "
+                             f"not {arch!r}")
+        if stages is not None:
+            raise ValueError("give fmax (the generator places the cuts) or stages (placed by "
+                             "hand), not both")
+        if target not in TARGETS:
+            raise ValueError(f"fmax needs target, one of {', '.join(TARGETS)}, not {target!r}")
+        if isinstance(fmax, bool) or not isinstance(fmax, (int, float)) or \
+                not 1 <= fmax <= 1000:
+            raise ValueError(f"fmax must be a clock frequency in MHz in [1, 1000], not {fmax!r}")
+        controller = None if design == "tsfimm" else plans[0]
+        if rules == "active":
+            from .active import place_active
+            placement = place_active(plans[0].tsfim, divider=divider, target=target,
+                                     fmax_mhz=fmax, controller=controller)
+        else:
+            placement = place(plans[0].tsfim, divider=divider, target=target, fmax_mhz=fmax,
+                              controller=controller)
+        stages = placement.stages
+        tag = f"{ARCH_TAGS[arch]}{fmax:g}{target}".replace(".", "p")
+    if divider != "binary32":
+        tag = (tag or None, "fx")
+    return stages, placement, tag, divider
+
+
+def _arch_tag(design, arch, stages, placement, opt_tag):
+    """The ``<arch>`` part of a controller's module name."""
+    if placement is not None:
+        arch_tag = opt_tag[0] if isinstance(opt_tag, tuple) else opt_tag
+    elif stages is None:
+        arch_tag = ARCH_TAGS[arch]
+    elif design == "tsfimm":
+        arch_tag = _stages_tag(stages)
+    else:
+        # the TS-FIMM cuts of the Fuzzy-PI variants (hdl_gen.fuzzypi): none one-shot, the
+        # TS-FIMM-P cuts pipelined
+        default = FUZZYPI_PRESETS[arch]
+        arch_tag = ARCH_TAGS[arch] if stages == default else \
+            f"{ARCH_TAGS[arch]}_{_stages_tag(stages) if stages else 'comb'}"
+    if isinstance(opt_tag, tuple):
+        arch_tag = f"{opt_tag[0] or arch_tag}_{opt_tag[1]}"
+    return arch_tag
 
 
 def module_name(design: str, *, arch_tag: str = "", n=None, t=None, spec_tag: str = "",
@@ -232,7 +299,7 @@ def _arch_and_stages(arch, stages):
 
 
 def _controller_parameters(design, arch, specs, refs, plans, tsf_stages, rules=None,
-                           cores=()):
+                           cores=(), divider="binary32", placement=None):
     spec_tag = _spec_tag(specs, refs)
     spec0 = specs[0]
     params = {"design": design, "arch": arch, "n": spec0.n, "t": spec0.t,
@@ -242,6 +309,16 @@ def _controller_parameters(design, arch, specs, refs, plans, tsf_stages, rules=N
              "plan": plans[0].summary() if len(plans) == 1 else [p.summary() for p in plans],
              "multipliers": sum(len(p.tsfim.rules) for p in plans),
              "spec_toml": [s.to_toml() for s in specs]}
+    # the pipeline options appear only when given, so the paper's files stay as they are
+    if divider != "binary32":
+        params["divider"] = divider
+    if placement is not None:
+        params.update(fmax_mhz=placement.fmax_mhz, target=placement.target)
+        extra["placement"] = placement.as_meta()
+        if design != "tsfimm":
+            from .timing import im_delay
+            extra["placement"]["estimated_im_loop_ns"] = round(im_delay(plans[0],
+                                                                      placement.target), 3)
     if rules not in (None, "all"):
         # the paper's machine keeps its header; the active-rule one says so (and is named so)
         params["rule_set"] = rules
@@ -250,28 +327,22 @@ def _controller_parameters(design, arch, specs, refs, plans, tsf_stages, rules=N
     return spec_tag, params, extra
 
 
-def _fuzzypi_arch_tag(arch, stages):
-    # the TS-FIMM cuts of the Fuzzy-PI variants (hdl_gen.fuzzypi): none one-shot, the
-    # TS-FIMM-P cuts pipelined
-    if stages is None:
-        return ARCH_TAGS[arch]
-    default = () if arch == "oneshot" else ARCH_STAGES[arch]
-    return ARCH_TAGS[arch] if stages == default else \
-        f"{ARCH_TAGS[arch]}_{'_'.join(stages) or 'comb'}"
-
-
-def _tsfimm(*, arch, n, t, spec, stages, rules):
+def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target):
     arch, stages = _arch_and_stages(arch, stages)
     spec = _resolve_spec(spec, n, t)
     plan = make_plan(spec)
+    stages, placement, opt_tag, divider = _pipeline_options("tsfimm", arch, stages, divider,
+                                                            fmax, target, (plan,), rules)
     if stages is not None and len(stages) == 0:
         raise ValueError("stages must hold at least one cut for a generated tsfimm top "
                          "(it needs a clock); allowed: " + ", ".join(CUTS))
-    top = make_tsfimm(plan=plan.tsfim, rules=rules or "all", arch=arch, stages=stages)
-    arch_tag = ARCH_TAGS[arch] if stages is None else _stages_tag(stages)
+    top = make_tsfimm(plan=plan.tsfim, rules=rules or "all", arch=arch, stages=stages,
+                      divider=divider)
+    arch_tag = _arch_tag("tsfimm", arch, stages, placement, opt_tag)
     refs = (paper_controller(n=spec.n, t=spec.t),)
     spec_tag, params, extra = _controller_parameters("tsfimm", arch, (spec,), refs, (plan,),
-                                                     top.stages, rules, (top,))
+                                                     top.stages, rules, (top,), divider,
+                                                     placement)
     ts = plan.tsfim
     return Elaborated(top=top, parameters=params, extra=extra,
                       name=module_name("tsfimm", arch_tag=arch_tag, n=spec.n, t=spec.t,
@@ -279,23 +350,27 @@ def _tsfimm(*, arch, n, t, spec, stages, rules):
                       formats={"x0": ts.x, "x1": ts.x, "vd": ts.vd})
 
 
-def _fuzzypi(*, arch, n, t, spec, stages, rules):
+def _fuzzypi(*, arch, n, t, spec, stages, rules, divider, fmax, target):
     from .fuzzypi import FuzzyPI
 
     arch, stages = _arch_and_stages(arch, stages)
     spec = _resolve_spec(spec, n, t)
     plan = make_plan(spec)
-    top = FuzzyPI(plan=plan, arch=arch, stages=stages, rules=rules or "all")
+    stages, placement, opt_tag, divider = _pipeline_options("fuzzypi", arch, stages, divider,
+                                                            fmax, target, (plan,), rules)
+    top = FuzzyPI(plan=plan, arch=arch, stages=stages, rules=rules or "all", divider=divider)
     refs = (paper_controller(n=spec.n, t=spec.t),)
     spec_tag, params, extra = _controller_parameters("fuzzypi", arch, (spec,), refs, (plan,),
-                                                     top.stages, rules, (top.tsfimm,))
+                                                     top.stages, rules, (top.tsfimm,), divider,
+                                                     placement)
+    arch_tag = _arch_tag("fuzzypi", arch, stages, placement, opt_tag)
     return Elaborated(top=top, parameters=params, extra=extra,
-                      name=module_name("fuzzypi", arch_tag=_fuzzypi_arch_tag(arch, stages),
+                      name=module_name("fuzzypi", arch_tag=arch_tag,
                                        n=spec.n, t=spec.t, spec_tag=spec_tag),
                       formats={"ysp": plan.ipm.y, "y": plan.ipm.y, "r": plan.im.r})
 
 
-def _fuzzypi3(*, arch, n, t, spec, stages, rules):
+def _fuzzypi3(*, arch, n, t, spec, stages, rules, divider, fmax, target):
     from golden.setpoints import joint_specs
 
     from .fuzzypi import FuzzyPI3
@@ -309,16 +384,21 @@ def _fuzzypi3(*, arch, n, t, spec, stages, rules):
         specs = joint_specs(_resolve_spec(spec, n, t))
     refs = joint_specs(paper_controller(n=specs[0].n, t=specs[0].t))
     plans = tuple(make_plan(s) for s in specs)
-    top = FuzzyPI3(plans=plans, arch=arch, stages=stages, rules=rules or "all")
+    stages, placement, opt_tag, divider = _pipeline_options("fuzzypi3", arch, stages, divider,
+                                                            fmax, target, plans, rules)
+    top = FuzzyPI3(plans=plans, arch=arch, stages=stages, rules=rules or "all",
+                   divider=divider)
     spec_tag, params, extra = _controller_parameters("fuzzypi3", arch, specs, refs, plans,
                                                      top.joints[0].stages, rules,
-                                                     [j.tsfimm for j in top.joints])
+                                                     [j.tsfimm for j in top.joints], divider,
+                                                     placement)
+    arch_tag = _arch_tag("fuzzypi3", arch, stages, placement, opt_tag)
     formats = {}
     for kind, fmt in (("ysp", lambda p: p.ipm.y), ("y", lambda p: p.ipm.y),
                       ("r", lambda p: p.im.r)):
         formats.update({f"{kind}{j}": fmt(p) for j, p in enumerate(plans)})
     return Elaborated(top=top, parameters=params, extra=extra, formats=formats,
-                      name=module_name("fuzzypi3", arch_tag=_fuzzypi_arch_tag(arch, stages),
+                      name=module_name("fuzzypi3", arch_tag=arch_tag,
                                        n=specs[0].n, t=specs[0].t, spec_tag=spec_tag))
 
 
@@ -363,7 +443,7 @@ def _f2fp(*, n):
                  {"f": "binary32", "value": Q(1, n, True)})
 
 
-_CONTROLLER_OPTIONS = ("arch", "n", "t", "spec", "stages", "rules")
+_CONTROLLER_OPTIONS = ("arch", "n", "t", "spec", "stages", "rules", "divider", "fmax", "target")
 
 #: The designs :func:`build` knows, by ``--design`` value.
 REGISTRY = {d.key: d for d in (
@@ -457,7 +537,14 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
         resolutions. For fuzzypi3 one spec (used for the three joints with the torque limits
         of the robot scenario, :func:`golden.setpoints.joint_specs`) or a sequence of three.
     stages : sequence of str or None
-        Explicit register cuts of the TS-FIMM (see :data:`hdl_gen.tsfimm.CUTS`).
+        Explicit register cuts of the TS-FIMM (see :func:`hdl_gen.tsfimm.tsfimm_cuts`; the
+        Fuzzy-PI tops also take the IPM's ``ipm_e``, ``ipm_p`` first).
+    divider : str
+        tsfimm, fuzzypi, fuzzypi3: ``"binary32"`` (default) or ``"fixed"``.
+    fmax, target : float, str
+        With ``arch="pipeline"``: place the cuts for a clock of ``fmax`` MHz on ``target``
+        (``"xc6v"`` or ``"ecp5"``) with :func:`hdl_gen.timing.place`; the placement goes to
+        ``meta["placement"]``.
     rules : str or None
         tsfimm, fuzzypi, fuzzypi3: ``"all"`` (default, the paper's machine) or ``"active"``
         (:class:`hdl_gen.active.ActiveTSFIMM`, cuts :data:`hdl_gen.active.CUTS`; the default

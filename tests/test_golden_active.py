@@ -233,3 +233,14 @@ def test_cli_eval_and_mse_rules_active(tmp_path, capsys):
         assert main(cmd + ["--rules", "active"]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and "--rules all" in err and "input0[" in err
+
+
+@pytest.mark.parametrize("spec", [paper_controller(n=8, t=4),
+                                  active.random_active_spec(3, n=8)])
+def test_fixed_divider_exhaustive_n8(spec):
+    plan = make_plan(spec).tsfim
+    x0, x1 = _all_pairs(plan)
+    assert np.array_equal(active.evaluate(plan, x0, x1, divider="fixed"),
+                          tsfim.evaluate(plan, x0, x1, divider="fixed"))
+    with pytest.raises(ValueError, match="divider"):
+        active.evaluate(plan, x0[:3], x1[:3], divider="slow")

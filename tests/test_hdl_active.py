@@ -19,7 +19,7 @@ from golden import make_plan, paper_controller, random_spec
 from golden.spec import load_spec
 from golden.tsfim import evaluate, trace
 from hdl_gen.active import (ARCH_STAGES, CUTS, PROBES, ActiveConsequents, ActiveDegrees,
-                            ActiveTSFIMM, SegmentFinder)
+                            ActiveTSFIMM, SegmentFinder, active_cuts, place_active)
 
 
 def _stream(dut, x0, x1, valid, *, probes=(), reset_at=()):
@@ -71,7 +71,7 @@ def _inputs(plan, count, seed):
 
 def _check(dut, plan, x0, x1, valid, probes=("num", "den")):
     rows = _stream(dut, x0, x1, valid, probes=probes)
-    want = evaluate(plan, x0, x1)
+    want = evaluate(plan, x0, x1, divider=dut.divider)
     tr = trace(plan, x0, x1)
     lat = dut.latency
     for c, row in enumerate(rows):
@@ -92,6 +92,11 @@ def _example(n=None, t=None):
     return load_spec("specs/example_5x3.toml", n=n, t=t)
 
 
+def _fine(plan, divider):
+    """Every fine cut of the active machine (all of them)."""
+    return active_cuts(plan, divider)
+
+
 CONFIGS = [
     (paper_controller(n=8, t=4), "oneshot", None, 200),
     (paper_controller(n=8, t=4), "pipeline", None, 200),
@@ -109,6 +114,7 @@ CONFIGS = [
 def test_stream_matches_dense_golden(spec, arch, stages, count):
     plan = make_plan(spec).tsfim
     dut = ActiveTSFIMM(plan=plan, arch=arch, stages=stages)
+    assert dut.divider == "binary32"
     assert dut.latency == (len(stages) if stages is not None else len(ARCH_STAGES[arch]))
     x0, x1 = _inputs(plan, count, seed=count + plan.n)
     valid = np.ones(len(x0), dtype=bool)
@@ -224,3 +230,38 @@ def test_bad_parameters():
     with pytest.raises(TypeError):
         ActiveTSFIMM(plan=make_plan(paper_controller(n=8, t=4)))
     assert set(PROBES) >= {"num", "den", "vd", "o", "z"}
+
+
+@pytest.mark.parametrize("divider", ["binary32", "fixed"])
+@pytest.mark.parametrize("spec, every", [(paper_controller(n=10, t=6), True),
+                                         (golden_active.random_active_spec(21, n=12), False)])
+def test_dividers_and_fine_cuts(divider, spec, every):
+    plan = make_plan(spec).tsfim
+    cuts = active_cuts(plan, divider)
+    stages = cuts if every else cuts[::3]
+    dut = ActiveTSFIMM(plan=plan, stages=stages, divider=divider)
+    assert dut.latency == len(stages) and dut.divider == divider
+    x0, x1 = _inputs(plan, 60, seed=4)
+    valid = np.ones(len(x0), dtype=bool)
+    valid[::7] = False
+    assert _check(dut, plan, x0, x1, valid) > 0
+
+
+def test_fixed_divider_oneshot_and_pipeline():
+    plan = make_plan(paper_controller(n=8, t=4)).tsfim
+    for arch in ("oneshot", "pipeline"):
+        dut = ActiveTSFIMM(plan=plan, arch=arch, divider="fixed")
+        x0, x1 = _inputs(plan, 80, seed=6)
+        assert _check(dut, plan, x0, x1, np.ones(len(x0), dtype=bool)) > 0
+
+
+@pytest.mark.parametrize("target, fmax", [("ecp5", 100), ("xc6v", 150)])
+def test_placement_for_fmax(target, fmax):
+    plan = make_plan(paper_controller(n=16, t=10)).tsfim
+    for divider in ("binary32", "fixed"):
+        p = place_active(plan, divider=divider, target=target, fmax_mhz=fmax)
+        assert set(p.stages) <= set(active_cuts(plan, divider))
+        assert {"in", "wm", "out"} <= set(p.stages)
+        assert p.estimated_mhz >= fmax or p.limited
+        dut = ActiveTSFIMM(plan=plan, arch="pipeline", stages=p.stages, divider=divider)
+        assert dut.latency == p.latency
