@@ -10,8 +10,11 @@ for bit, the VD of :class:`hdl_gen.tsfimm.TSFIMM`:
 cut     what is registered
 ======  ===========================================================================
 in      the inputs x0, x1
-seg     the segment of each input (x compared with the sorted breakpoints) and x0, x1
-mfm     the two active degrees of each input and the consequents of the four rules
+seg     the segment of each input (x compared with the sorted breakpoints), x0, x1 and the
+        consequents' shift-add products Aq·x0 + Bq·x1
+mfm_d   the ramp differences δ of the four slots and the consequents of the four rules
+mfm_r   the rounded slope products of the four slots
+mfm     the two active degrees of each input and the consequents
 om      the four rule strengths (and the consequents)
 wm_pp   the partial products of the four products (Z split in 17-bit tiles), when enabled
 wm      the four products (and the strengths)
@@ -102,7 +105,7 @@ def active_cuts(plan, divider="binary32") -> tuple:
     """Every register cut point of the active-rule TS-FIMM of ``plan`` with ``divider``."""
     if divider not in DIVIDERS:
         raise ValueError(f"divider must be one of {', '.join(DIVIDERS)}, not {divider!r}")
-    return (("in", "seg", "mfm", "om", "wm_pp", "wm", "wm_p", "t1", "sum")
+    return (("in", "seg", "mfm_d", "mfm_r", "mfm", "om", "wm_pp", "wm", "wm_p", "t1", "sum")
             + quotient_cuts(quotient_plan(plan), divider) + ("out",))
 
 
@@ -122,15 +125,18 @@ def active_segment_delays(plan, divider, target, *, controller=None) -> list:
     count = max(s.count for s in segs)
     sel = max(1, (count - 1).bit_length())
     seg = {"in": 0.0}
-    # comparators with the bounds, then the priority chain
-    seg["seg"] = d.add(plan.f + 2) + d.lut(max(1, (count - 1).bit_length()))
-    # tables by segment, δ, slope, rounding, saturation, the slot multiplexer; beside them
-    # the rule tables and the consequent sums
+    # comparators with the bounds, then the priority chain; beside them the consequents'
+    # shift-add products (registered at "seg" when it is enabled)
     lin = (max(1, shift_add_adders(plan)).bit_length() if consequent_mode(plan) == "shift-add"
            else 0) * d.add(wz)
+    seg["seg"] = max(d.add(plan.f + 2) + d.lut(sel), lin)
+    # the tables by segment and δ; beside them the rule tables and the consequent sums
     mul = d.mul_ns if consequent_mode(plan) == "multiply" else 0.0
-    seg["mfm"] = max(d.lut(sel) + d.add(wd) + (kadd + 1) * d.add(wp) + d.lut(2 + sel),
-                     d.lut(sel + 2) + max(lin, mul) + d.add(wz))
+    seg["mfm_d"] = max(d.lut(sel) + d.add(wd), d.lut(3) + mul + d.add(wz))
+    # the slope products and their rounding
+    seg["mfm_r"] = (kadd + 1) * d.add(wp)
+    # the saturation and the slot multiplexer
+    seg["mfm"] = d.add(n + 2) + d.lut(1 + sel)
     seg["om"] = d.add(n + 1) + d.lut()
     zw = max(r.z.width for r in plan.rules)
     lo, hi = _wm_range(plan)
@@ -307,17 +313,23 @@ class ActiveDegrees(wiring.Component):
     mf : Out(range(F_i)).array(2)
         The MF index of each slot (0 where the slot is empty; its degree is 0 there).
 
+    cuts : tuple of str
+        Registers inside, an ordered subset of ``("delta", "round")``: after δ (and the
+        segment), after the rounded products (latency ``len(cuts)``; ``mf`` is combinational
+        from ``seg``).
+
     Notes
     -----
-    Latency 0. Cost: no multiplier; per slot one subtractor, the shift-add of k (wiring for a
-    power of two) and a rounding adder and saturation per distinct (k, g) of its ramps (one for
-    the paper's controller), constant tables indexed by the segment.
+    Latency ``len(cuts)``. Cost: no multiplier; per slot one subtractor, the shift-add of k
+    (wiring for a power of two) and a rounding adder and saturation per distinct (k, g) of its
+    ramps (one for the paper's controller), constant tables indexed by the segment.
     """
 
-    def __init__(self, *, plan, input_index):
+    def __init__(self, *, plan, input_index, cuts=()):
         self._plan = _check_plan(plan)
         if input_index not in (0, 1):
             raise ValueError(f"input_index must be 0 or 1, not {input_index!r}")
+        self._cuts = check_stages(cuts, ("delta", "round"), what="cuts")
         self._i = input_index
         self._seg = segments(plan)[input_index]
         self._mfs = plan.mfs(input_index)
@@ -328,8 +340,8 @@ class ActiveDegrees(wiring.Component):
 
     @property
     def latency(self) -> int:
-        """Combinational: 0."""
-        return 0
+        """Clock cycles from ``x``/``seg`` to ``mu``: ``len(cuts)``."""
+        return len(self._cuts)
 
     def _groups(self, j):
         groups = {}
@@ -351,6 +363,12 @@ class ActiveDegrees(wiring.Component):
         n, t, f = plan.n, plan.t, plan.f
         x_f = self.x << (f - n)
         count = self._seg.count
+        seg_late = self.seg
+        for c in self._cuts:
+            # the segment travels with the ramps to the slot multiplexer
+            reg = Signal.like(seg_late, name=f"seg_{c}_r")
+            m.d.sync += reg.eq(seg_late)
+            seg_late = reg
         for j in (0, 1):
             tag = f"s{j}"
             group_mu = {}
@@ -373,8 +391,13 @@ class ActiveDegrees(wiring.Component):
                 else:
                     up = _rom(m, self.seg, [int(r) for r in rise], 1, f"{name}_rise")
                     m.d.comb += delta.eq(Mux(up, x_f - c, c - x_f))
+                if "delta" in self._cuts:
+                    reg = Signal.like(delta, name=f"{name}_delta_r")
+                    m.d.sync += reg.eq(delta)
+                    delta = reg
                 width = max(rp.product.width for _, rp in members)
-                mu = ramp_degree(m, delta, k=k, g=g, product_width=width, n=n, name=name)
+                mu = ramp_degree(m, delta, k=k, g=g, product_width=width, n=n, name=name,
+                                 cuts=tuple(c for c in self._cuts if c == "round"))
                 for s, _ in members:
                     group_mu[s] = mu
             # the slot's degree: the ramp of its segment, 0 where it holds no MF
@@ -382,7 +405,7 @@ class ActiveDegrees(wiring.Component):
             if len(group_mu) == count and len(distinct) == 1:
                 m.d.comb += self.mu[j].eq(next(iter(group_mu.values())))
             else:
-                m.d.comb += self.mu[j].eq(_select(self.seg,
+                m.d.comb += self.mu[j].eq(_select(seg_late,
                                                   [group_mu.get(s, 0) for s in range(count)]))
             index = [0 if sl[j] is None else sl[j].mf for sl in self._slots]
             m.d.comb += self.mf[j].eq(_rom(m, self.seg, index, range(len(self._mfs)),
@@ -407,6 +430,9 @@ class ActiveConsequents(wiring.Component):
     Parameters
     ----------
     plan : golden.plan.TSFIMPlan
+    lead : bool
+        Register the products ``Aq·X0 + Bq·X1`` (and x0, x1) inside: x0, x1 then lead l, k by
+        one clock (the products are formed beside the segment finders). Default False.
 
     Attributes
     ----------
@@ -414,7 +440,7 @@ class ActiveConsequents(wiring.Component):
     l : In(range(F0)).array(2)
     k : In(range(F1)).array(2)
     z : Out(signed(Wz)).array(4)
-        ``Wz = max_g rules[g].z.width``.
+        ``Wz = max_g rules[g].z.width``, combinational from l, k.
 
     Notes
     -----
@@ -423,8 +449,9 @@ class ActiveConsequents(wiring.Component):
     multipliers of (N+1) × (N+1) bits and 8 adders.
     """
 
-    def __init__(self, *, plan):
+    def __init__(self, *, plan, lead=False):
         self._plan = _check_plan(plan)
+        self._lead = bool(lead)
         self._pairs = sorted({(r.aq, r.bq) for r in plan.rules})
         self._zw = max(r.z.width for r in plan.rules)
         self._mode = consequent_mode(plan)
@@ -450,8 +477,9 @@ class ActiveConsequents(wiring.Component):
 
     @property
     def latency(self) -> int:
-        """Combinational: 0."""
-        return 0
+        """Clock cycles by which x0, x1 lead l, k: 1 with ``lead``, else 0 (z follows l, k
+        combinationally)."""
+        return int(self._lead)
 
     def _table(self, m, l, k, values, shape, name):
         """``values[l·F1 + k]`` as a constant table indexed by (l, k)."""
@@ -488,9 +516,17 @@ class ActiveConsequents(wiring.Component):
                 sig = Signal(_signed_shape([lo, hi]), name=f"lin_{len(lins)}")
                 # Aq·X0 + Bq·X1
                 m.d.comb += sig.eq(sum((tm[0] for tm in terms), Const(0, signed(1))))
+                if self._lead:
+                    reg = Signal.like(sig, name=f"lin_{len(lins)}_r")
+                    m.d.sync += reg.eq(sig)
+                    sig = reg
                 lins.append(sig)
                 bounds += [lo, hi]
             lin_shape = _signed_shape(bounds)
+        x0, x1 = self.x0, self.x1
+        if self._lead and self._mode == "multiply":
+            x0, x1 = Signal.like(self.x0, name="x0_r"), Signal.like(self.x1, name="x1_r")
+            m.d.sync += [x0.eq(self.x0), x1.eq(self.x1)]
         pair_of = [self._pairs.index((r.aq, r.bq)) for r in plan.rules]
         for r in range(4):
             i, j = divmod(r, 2)
@@ -510,7 +546,7 @@ class ActiveConsequents(wiring.Component):
                 a = self._table(m, l, k, aq, _signed_shape(aq), f"z{r}_a")
                 b = self._table(m, l, k, bq, _signed_shape(bq), f"z{r}_b")
                 # Aq·X0 + Bq·X1 with the coefficients of the rule, run-time multipliers
-                full = a * self.x0 + b * self.x1 + c
+                full = a * x0 + b * x1 + c
             zfull = Signal(signed(len(full)), name=f"z{r}_full")
             # Z = rhu(Aq·X0 + Bq·X1 + Cq·2^N, z_shift), the rounding half in the constant
             m.d.comb += zfull.eq(full)
@@ -661,31 +697,37 @@ class ActiveTSFIMM(wiring.Component):
 
         data = cut("in", {"valid": self.in_valid, "x0": self.x0, "x1": self.x1})
 
-        # segment finders: s_i = #{breakpoints p inside (-1, 1) : x_i >= p}
+        # segment finders: s_i = #{breakpoints p inside (-1, 1) : x_i >= p}; beside them the
+        # consequents' shift-add products (registered inside the consequents at "seg")
         seg0, seg1 = segments(plan)
         m.submodules.find0 = f0 = SegmentFinder(segments=seg0, n=plan.n)
         m.submodules.find1 = f1 = SegmentFinder(segments=seg1, n=plan.n)
         m.d.comb += [f0.x.eq(data["x0"]), f1.x.eq(data["x1"]),
                      self.seg0.eq(f0.seg), self.seg1.eq(f1.seg)]
+        m.submodules.cons = cons = ActiveConsequents(plan=plan, lead="seg" in self._stages)
+        m.d.comb += [cons.x0.eq(data["x0"]), cons.x1.eq(data["x1"])]
         data = cut("seg", {"valid": data["valid"], "x0": data["x0"], "x1": data["x1"],
                            "seg0": self.seg0, "seg1": self.seg1})
 
-        # the two active degrees of each input, and the consequents of the four rules
-        m.submodules.deg0 = d0 = ActiveDegrees(plan=plan, input_index=0)
-        m.submodules.deg1 = d1 = ActiveDegrees(plan=plan, input_index=1)
+        # the two active degrees of each input (registers inside at mfm_d, mfm_r), and the
+        # consequents of the four rules (their sums registered at mfm_d)
+        inner = tuple(c for c, s in (("delta", "mfm_d"), ("round", "mfm_r")) if s in self._stages)
+        m.submodules.deg0 = d0 = ActiveDegrees(plan=plan, input_index=0, cuts=inner)
+        m.submodules.deg1 = d1 = ActiveDegrees(plan=plan, input_index=1, cuts=inner)
         m.d.comb += [d0.x.eq(data["x0"]), d0.seg.eq(data["seg0"]),
                      d1.x.eq(data["x1"]), d1.seg.eq(data["seg1"])]
         m.d.comb += [self.mu0[j].eq(d0.mu[j]) for j in (0, 1)]
         m.d.comb += [self.mu1[j].eq(d1.mu[j]) for j in (0, 1)]
-        m.submodules.cons = cons = ActiveConsequents(plan=plan)
-        m.d.comb += [cons.x0.eq(data["x0"]), cons.x1.eq(data["x1"])]
         m.d.comb += [cons.l[j].eq(d0.mf[j]) for j in (0, 1)]
         m.d.comb += [cons.k[j].eq(d1.mf[j]) for j in (0, 1)]
-        m.d.comb += [self.z[r].eq(cons.z[r]) for r in range(4)]
-        nxt = {"valid": data["valid"]}
+        side = {"valid": data["valid"]}
+        side.update({f"z_{r}": cons.z[r] for r in range(_TERMS)})
+        side = cut("mfm_r", cut("mfm_d", side))
+        m.d.comb += [self.z[r].eq(side[f"z_{r}"]) for r in range(_TERMS)]
+        nxt = {"valid": side["valid"]}
         nxt.update({f"mu0_{j}": self.mu0[j] for j in (0, 1)})
         nxt.update({f"mu1_{j}": self.mu1[j] for j in (0, 1)})
-        nxt.update({f"z_{r}": self.z[r] for r in range(4)})
+        nxt.update({f"z_{r}": self.z[r] for r in range(_TERMS)})
         data = cut("mfm", nxt)
 
         # OM: O_r = min(μ0_i, μ1_j), r = 2i + j
