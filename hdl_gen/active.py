@@ -578,9 +578,11 @@ class ActiveTSFIMM(wiring.Component):
         ``"oneshot"`` (cuts ``("out",)``, latency 1) or ``"pipeline"``
         (``("in", "mfm", "om", "out")``, latency 4).
     stages : tuple of str or None
-        Explicit cuts, an ordered subset of :data:`CUTS`; overrides ``arch``.
+        Explicit cuts, an ordered subset of :func:`active_cuts` (``plan``, ``divider``);
+        overrides ``arch``. :func:`place_active` chooses them for a clock on a target.
     divider : str
-        Divider of the quotient (:data:`hdl_gen.quotient.DIVIDERS`), default ``"binary32"``.
+        Divider of the quotient (:data:`hdl_gen.quotient.DIVIDERS`): ``"binary32"`` (default,
+        the paper's FP2F → FDiv → F2FP) or ``"fixed"``.
 
     Attributes
     ----------
@@ -592,13 +594,16 @@ class ActiveTSFIMM(wiring.Component):
 
     Notes
     -----
-    Latency ``len(stages)``; initiation interval 1.
+    Latency ``len(stages)`` (1 one-shot, 4 pipeline, as the TS-FIMM); initiation interval 1.
 
-    Cost: **4 multipliers** (the weighted products O_r·Z_r, (N+1) × Wz bits) whatever F0·F1
-    (the TS-FIMM: F0·F1), plus 8 when the consequents are not shift-add
-    (:class:`ActiveConsequents`); K0 + K1 constant comparators (K_i breakpoints inside (−1, 1));
-    2 + 2 ramps (one per slot and distinct slope); constant tables; 3 + 3 adders (NM, DM);
-    the quotient (two FP2F, one FDiv, one F2FP for ``"binary32"``). Stages: ``len(stages)``.
+    Cost: **4 multipliers** (the weighted products O_r·Z_r, (N+1) × Wz bits; with ``wm_pp`` each
+    split in 17-bit tiles of Z) whatever F0·F1 (the TS-FIMM: F0·F1), plus 8 when the
+    consequents are not shift-add (:class:`ActiveConsequents`); K0 + K1 constant comparators
+    (K_i breakpoints inside (−1, 1)); 2 + 2 ramps (one per slot and distinct slope; one each for
+    the paper's controller); constant tables indexed by the segments and by (l, k); 4 consequent
+    adders; 3 + 3 adders (NM, DM); the quotient of :class:`hdl_gen.quotient.QuotientPath` on the
+    4-term formats (:func:`quotient_plan`). Stages: ``len(stages)``, at most
+    ``len(active_cuts(plan, divider))``.
     """
 
     def __init__(self, *, plan, arch="oneshot", stages=None, divider="binary32"):

@@ -21,14 +21,17 @@ import numpy as np
 
 __all__ = ["CONFIGS", "compare", "main"]
 
-#: (label, spec factory, arch) at N = 8.
+#: (label, spec factory, arch, generator options) at N = 8.
 CONFIGS = (
-    ("paper T=4", lambda: _paper(4), "oneshot"),
-    ("paper T=4", lambda: _paper(4), "pipeline"),
-    ("paper T=10", lambda: _paper(10), "pipeline"),
-    ("example_5x3 T=4", lambda: _example(), "oneshot"),
-    ("random_active_spec(1)", lambda: _random(1), "pipeline"),
-    ("random_active_spec(2)", lambda: _random(2), "oneshot"),
+    ("paper T=4", lambda: _paper(4), "oneshot", {}),
+    ("paper T=4", lambda: _paper(4), "pipeline", {}),
+    ("paper T=10", lambda: _paper(10), "pipeline", {"divider": "fixed"}),
+    ("paper T=10", lambda: _paper(10), "pipeline", {"fmax": 100, "target": "ecp5"}),
+    ("paper T=4", lambda: _paper(4), "pipeline",
+     {"fmax": 100, "target": "ecp5", "divider": "fixed"}),
+    ("example_5x3 T=4", lambda: _example(), "oneshot", {}),
+    ("random_active_spec(1)", lambda: _random(1), "pipeline", {}),
+    ("random_active_spec(2)", lambda: _random(2), "oneshot", {"divider": "fixed"}),
 )
 
 
@@ -51,13 +54,16 @@ def _random(seed):
     return random_active_spec(seed, n=8)
 
 
-def compare(label, spec, arch, *, sim="verilator") -> dict:
+def compare(label, spec, arch, options=None, *, sim="verilator") -> dict:
     """Both rule sets of one configuration on every pair; a record of counts."""
     from tb.launch import SIM_BUILD, build, config_name, generate, run
 
-    streams, rec = {}, {"config": label, "arch": arch, "n": spec.n, "t": spec.t, "sim": sim}
+    options = dict(options or {})
+    streams, rec = {}, {"config": label, "arch": arch, "n": spec.n, "t": spec.t, "sim": sim,
+                        "options": " ".join(f"--{k} {v}" for k, v in options.items()) or "-"}
     for rules in ("all", "active"):
-        design = generate("tsfimm", arch=arch, spec=spec, rules=rules)
+        design = generate("tsfimm", arch=arch, spec=spec, rules=rules, **options)
+        rec[f"{rules}_latency"] = design.meta["latency"]
         build_dir = SIM_BUILD / config_name("tsfimm", sim=sim, arch=arch, n=spec.n, t=spec.t,
                                             tag=f"exh_{design.name}")
         build_dir.mkdir(parents=True, exist_ok=True)
@@ -94,11 +100,12 @@ def report_markdown(records, *, command, seconds) -> str:
              f"Command: `{command}`  ",
              f"Machine: {tools['machine']} (shared, loaded); {tools['verilator']}; cocotb "
              f"{tools['cocotb']}.  ", f"Wall time: {seconds / 60:.1f} min.", "",
-             "| spec | arch | pairs | all: mismatches vs golden | active: mismatches vs "
-             "golden | pairs where active != all | result |",
-             "|---|---|---:|---:|---:|---:|---|"]
+             "| spec | arch | options | latency all / active | pairs | all: mismatches vs "
+             "golden | active: mismatches vs golden | pairs where active != all | result |",
+             "|---|---|---|---:|---:|---:|---:|---:|---|"]
     for r in records:
-        lines.append(f"| {r['config']} | {r['arch']} | {r['pairs']} | {r['all_mismatches']} | "
+        lines.append(f"| {r['config']} | {r['arch']} | {r['options']} | {r['all_latency']} / "
+                     f"{r['active_latency']} | {r['pairs']} | {r['all_mismatches']} | "
                      f"{r['active_mismatches']} | {r['differ']} | "
                      f"{'equal' if r['ok'] else 'DIFFERENT'} |")
     return "\n".join(lines) + "\n"
@@ -111,10 +118,10 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     records = []
-    for label, make, arch in CONFIGS:
-        records.append(compare(label, make(), arch))
+    for label, make, arch, options in CONFIGS:
+        records.append(compare(label, make(), arch, options))
         r = records[-1]
-        print(f"{label} {arch}: {r['pairs']} pairs, {r['differ']} differ, mismatches "
+        print(f"{label} {arch} {r['options']}: {r['pairs']} pairs, {r['differ']} differ, mismatches "
               f"{r['all_mismatches']}/{r['active_mismatches']} -> "
               f"{'equal' if r['ok'] else 'DIFFERENT'}", flush=True)
     if args.report:
