@@ -35,7 +35,7 @@ export WAVES
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: help install test verilog generate lint sim synth-one cold-cache-check sim-all fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean accuracy bulk exhaustive formal
+.PHONY: help install test verilog generate lint sim synth-one cold-cache-check sim-all fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean accuracy bulk exhaustive formal active-equivalence
 
 help:
 	@grep -E '^## ' Makefile | sed 's/^## //'
@@ -82,13 +82,17 @@ cold-cache-check:
 sim-all:
 	$(TESTENV) TB_FULL=1 $(PYTHON) -m pytest -q -n $(JOBS) tb/test_tsfimm.py
 
-## fuzz           differential fuzzing on random specs (Verilator): make fuzz SPECS=50
+## fuzz           differential fuzzing on random specs (Verilator): make fuzz SPECS=50 [RULES=active: reports/fuzz_active.md]
 fuzz:
-	$(TESTENV) $(PYTHON) -m tb.fuzz --specs $(SPECS) --jobs $(JOBS) --report reports/fuzz.md
+	$(TESTENV) $(PYTHON) -m tb.fuzz --specs $(SPECS) --jobs $(JOBS) $(if $(RULES),--rules $(RULES)) --report reports/$(if $(filter active,$(RULES)),fuzz_active,fuzz).md
 
-## mutation       one-LSB mutants of the generated Verilog must fail the benches: reports/mutation.md
+## mutation       one-LSB mutants of the generated Verilog must fail the benches: reports/mutation.md (RULES=active: reports/mutation_active.md)
 mutation:
-	$(TESTENV) $(PYTHON) -m tb.mutation_check --report reports/mutation.md
+	$(TESTENV) $(PYTHON) -m tb.mutation_check $(if $(filter active,$(RULES)),--rules active --arch pipeline --report reports/mutation_active.md,--report reports/mutation.md)
+
+## active-equivalence  --rules active equals --rules all at every input pair, N = 8 (Verilator): reports/active_equivalence.md
+active-equivalence:
+	$(TESTENV) $(PYTHON) -m tb.active_equivalence --report reports/active_equivalence.md
 
 ## mse            reports/mse.md, mse.csv and the control-surface PNG
 mse:

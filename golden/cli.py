@@ -56,6 +56,8 @@ def _cmd_mse(args):
         if args.divider != "binary32":
             raise CLIError("--table sweeps the paper's binary32 divider; leave out --divider "
                            "or --table")
+        if args.rules != "all":
+            raise CLIError("--rules and --table do not go together (the table is of all rules)")
         if args.json:
             raise CLIError("--json and --table do not go together (the table goes to files)")
         if args.spec is not None:
@@ -68,7 +70,10 @@ def _cmd_mse(args):
         print(f"wrote {args.out_dir}/mse.md, mse.csv, surface_n8_t4.png; worst ratio "
               f"{worst['ratio']:.4f} (limit {mse.RATIO_LIMIT})")
         return 0 if all(r["pass"] for r in rows) else 1
-    r = mse.mse_point(_spec(args), divider=args.divider)
+    try:
+        r = mse.mse_point(_spec(args), divider=args.divider, rules=args.rules)
+    except ValueError as exc:              # the active-rule precondition
+        raise CLIError(str(exc)) from None
     if args.json:
         print(json.dumps(r, sort_keys=True))
     else:
@@ -108,17 +113,18 @@ def _cmd_mse_random(args, mse):
     return 0 if rate >= mse.RANDOM_PASS_RATE else 1
 
 
-def eval_csv(spec, text, *, warn=None, divider: str = "binary32") -> str:
+def eval_csv(spec, text, *, warn=None, divider: str = "binary32", rules: str = "all") -> str:
     """Evaluate the golden TS-FIM of ``spec`` on CSV text with float columns ``x0,x1``.
 
     Returns CSV text with columns ``x0_int,x1_int,vd_int,vd`` (raw ``[sV.N]`` integers and
     the exact decimal value of ``vd = vd_int / 2^N``). ``warn`` receives one line for inputs
     outside the ``[sV.N]`` range (clamped) and for ignored columns.
     """
-    return _eval_bytes(spec, text, warn=warn, divider=divider).decode()
+    return _eval_bytes(spec, text, warn=warn, divider=divider, rules=rules).decode()
 
 
-def _eval_bytes(spec, data, *, warn=None, divider: str = "binary32") -> bytes:
+def _eval_bytes(spec, data, *, warn=None, divider: str = "binary32",
+                rules: str = "all") -> bytes:
     from . import tsfim
     from .csv_io import CSVError, read_points, write_results
     from .plan import make_plan
@@ -138,7 +144,15 @@ def _eval_bytes(spec, data, *, warn=None, divider: str = "binary32") -> bytes:
             warn(f"{sum(out):,} of {2 * x[0].size:,} inputs ({where}) were outside [-1, 1] "
                  f"and were clamped to [{q.min_value:g}, {q.max_value!r}] ({q.paper_name})")
     x0_int, x1_int = (to_fixed(v, q) for v in x)
-    vd = tsfim.evaluate(plan, x0_int, x1_int, divider=divider)
+    if rules == "active":
+        from . import active
+
+        msg = active.active_violation(plan)
+        if msg is not None:
+            raise CLIError(msg)
+        vd = active.evaluate(plan, x0_int, x1_int, divider=divider)
+    else:
+        vd = tsfim.evaluate(plan, x0_int, x1_int, divider=divider)
     return write_results(x0_int, x1_int, vd, spec.n)
 
 
@@ -156,7 +170,7 @@ def _cmd_eval(args):
     def warn(line):
         print(f"{PROG}: warning: {line}", file=sys.stderr)
 
-    result = _eval_bytes(spec, data, warn=warn, divider=args.divider)
+    result = _eval_bytes(spec, data, warn=warn, divider=args.divider, rules=args.rules)
     if args.output == "-":
         sys.stdout.flush()
         sys.stdout.buffer.write(result)
@@ -189,6 +203,9 @@ def _add_spec_args(p, required):
     p.add_argument("--divider", choices=DIVIDERS, default="binary32",
                    help="quotient of the TS-FIM: binary32 (the paper's, default) or fixed "
                         "(correctly rounded integer division)")
+    p.add_argument("--rules", choices=("all", "active"), default="all",
+                   help="all: every rule (default); active: the at most 4 rules that can fire "
+                        "(golden.active, the same values; refused when three MFs overlap)")
 
 
 def build_parser() -> argparse.ArgumentParser:

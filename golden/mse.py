@@ -80,11 +80,13 @@ def spec_for(n: int, t: int, spec_file=None) -> ControllerSpec:
 
 
 def mse_point(spec: ControllerSpec, *, points: int = GRID_POINTS,
-              divider: str = "binary32") -> dict:
+              divider: str = "binary32", rules: str = "all") -> dict:
     """Golden and ideal-quantiser MSE of ``spec`` on the grid.
 
     ``divider`` is the quotient of the golden model, ``"binary32"`` (default) or ``"fixed"``
-    (:mod:`golden.quotient`); it is recorded in the result.
+    (:mod:`golden.quotient`); it is recorded in the result. ``rules="active"`` evaluates with
+    :func:`golden.active.evaluate` (the same VD; the spec must satisfy its precondition, else
+    :class:`golden.active.ActiveRuleError`).
 
     Returns
     -------
@@ -104,7 +106,15 @@ def mse_point(spec: ControllerSpec, *, points: int = GRID_POINTS,
     x0_int = to_fixed(x0, plan.x)
     x1_int = to_fixed(x1, plan.x)
     lsb = 2.0 ** -spec.n
-    vd = tsfim.evaluate(plan, x0_int, x1_int, divider=divider)
+    if rules == "active":
+        from . import active
+
+        active.check_active(plan)
+        vd = active.evaluate(plan, x0_int, x1_int, divider=divider)
+    elif rules == "all":
+        vd = tsfim.evaluate(plan, x0_int, x1_int, divider=divider)
+    else:
+        raise ValueError(f"rules must be all or active, not {rules!r}")
     vq = ideal_quantiser(spec, x0_int, x1_int)
     v_ref = reference_tsfim(spec, x0, x1)
     mse = float(np.mean((v_ref - vd * lsb) ** 2))

@@ -12,6 +12,7 @@ from amaranth.lib.wiring import In, Out
 from golden.plan import ControllerPlan
 
 from .im import IM
+from .active import make_tsfimm
 from .ipm import IPM, IPM_CUTS
 from .tsfimm import TSFIMM
 from .variants import ARCHS, FUZZYPI_PRESETS
@@ -86,6 +87,9 @@ class FuzzyPI(wiring.Component):
         :class:`~hdl_gen.tsfimm.TSFIMM`).
     divider : str
         ``"binary32"`` (default) or ``"fixed"``.
+    rules : str
+        TS-FIMM core: ``"all"`` (:class:`~hdl_gen.tsfimm.TSFIMM`, default) or ``"active"``
+        (:class:`~hdl_gen.active.ActiveTSFIMM`, the same output bit for bit).
 
     Attributes
     ----------
@@ -97,7 +101,7 @@ class FuzzyPI(wiring.Component):
         Actuator command, [sG.N].
     """
 
-    def __init__(self, *, plan, arch="oneshot", stages=None, divider="binary32"):
+    def __init__(self, *, plan, arch="oneshot", stages=None, divider="binary32", rules="all"):
         if not isinstance(plan, ControllerPlan):
             raise TypeError(f"plan must be a ControllerPlan (make_plan(spec)), not {plan!r}")
         self._plan = plan
@@ -106,7 +110,8 @@ class FuzzyPI(wiring.Component):
             stages = FUZZYPI_PRESETS[arch]
         ipm_cuts, stages = split_stages(stages)
         self._ipm = IPM(plan=plan.ipm, cuts=ipm_cuts) if ipm_cuts else IPM(plan=plan.ipm)
-        self._tsfimm = TSFIMM(plan=plan.tsfim, arch=arch, stages=stages, divider=divider)
+        self._tsfimm = make_tsfimm(plan=plan.tsfim, rules=rules, arch=arch, stages=stages,
+                                   divider=divider)
         self._im = IM(plan=plan.im)
         super().__init__({
             "in_valid": In(1),
@@ -204,6 +209,8 @@ class FuzzyPI3(wiring.Component):
         Register cuts (IPM and TS-FIMM), for all three joints.
     divider : str
         ``"binary32"`` (default) or ``"fixed"``, for all three joints.
+    rules : str
+        TS-FIMM core of the three joints, ``"all"`` (default) or ``"active"``.
 
     Attributes
     ----------
@@ -213,7 +220,7 @@ class FuzzyPI3(wiring.Component):
     r0, r1, r2 : Out(signed(G_j))
     """
 
-    def __init__(self, *, plans, arch="oneshot", stages=None, divider="binary32"):
+    def __init__(self, *, plans, arch="oneshot", stages=None, divider="binary32", rules="all"):
         if isinstance(plans, ControllerPlan) or not hasattr(plans, "__iter__"):
             raise TypeError(f"plans must be a sequence of three ControllerPlan, not {plans!r}")
         plans = tuple(plans)
@@ -224,7 +231,8 @@ class FuzzyPI3(wiring.Component):
                 raise TypeError(f"plans[{j}] must be a ControllerPlan, not {p!r}")
         self._plans = plans
         self._arch = _check_arch(arch)
-        self._joints = tuple(FuzzyPI(plan=p, arch=arch, stages=stages, divider=divider)
+        self._joints = tuple(FuzzyPI(plan=p, arch=arch, stages=stages, divider=divider,
+                                     rules=rules)
                              for p in plans)
         lats = [j.latency for j in self._joints]
         if len(set(lats)) != 1:

@@ -14,7 +14,8 @@ Default top-level module names (``--name NAME`` replaces it; the file is then ``
 ``<arch>`` is ``os`` for one-shot, ``p`` for pipeline, or the list of cuts joined by ``_`` for
 explicit ``stages``; ``_s<hash>`` is appended for a spec other than the paper's controller: the
 first 8 hex digits of the SHA-256 of its TOML, so it changes with every retuned constant --
-give ``name`` for a stable one:
+give ``name`` for a stable one; ``_active`` ends the name of a controller built with
+``rules="active"`` (:class:`hdl_gen.active.ActiveTSFIMM`):
 
 ============  ==================================  =============================================
 design        default module name                 ports (besides clk, rst, in_valid, out_valid)
@@ -47,6 +48,7 @@ from golden.plan import make_plan
 from golden.spec import N_RANGE, T_RANGE, ControllerSpec, load_spec, paper_controller
 
 from . import __version__
+from .active import make_tsfimm
 from .registered import RegisteredUnit
 from .tsfimm import ARCH_STAGES, CUTS, TSFIMM
 from .variants import ARCHS as _ARCHS, FUZZYPI_PRESETS
@@ -60,8 +62,8 @@ ARCHS = _ARCHS
 ARCH_TAGS = {"oneshot": "os", "pipeline": "p"}
 
 #: Every build option a design may take (besides ``design`` and ``name``).
-_BUILD_OPTIONS = ("arch", "n", "t", "spec", "stages", "divider", "fmax", "target", "width",
-                  "frac_bits")
+_BUILD_OPTIONS = ("arch", "n", "t", "spec", "stages", "rules", "divider", "fmax", "target",
+                  "width", "frac_bits")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -181,7 +183,7 @@ def _stages_tag(stages) -> str:
     return tag
 
 
-def _pipeline_options(design, arch, stages, divider, fmax, target, plans):
+def _pipeline_options(design, arch, stages, divider, fmax, target, plans, rules=None):
     """Check divider / fmax / target; return ``(stages, placement or None, name suffix)``."""
     from .quotient import DIVIDERS
     from .timing import TARGETS, place
@@ -208,13 +210,38 @@ def _pipeline_options(design, arch, stages, divider, fmax, target, plans):
         if isinstance(fmax, bool) or not isinstance(fmax, (int, float)) or \
                 not 1 <= fmax <= 1000:
             raise ValueError(f"fmax must be a clock frequency in MHz in [1, 1000], not {fmax!r}")
-        placement = place(plans[0].tsfim, divider=divider, target=target, fmax_mhz=fmax,
-                          controller=None if design == "tsfimm" else plans[0])
+        controller = None if design == "tsfimm" else plans[0]
+        if rules == "active":
+            from .active import place_active
+            placement = place_active(plans[0].tsfim, divider=divider, target=target,
+                                     fmax_mhz=fmax, controller=controller)
+        else:
+            placement = place(plans[0].tsfim, divider=divider, target=target, fmax_mhz=fmax,
+                              controller=controller)
         stages = placement.stages
         tag = f"{ARCH_TAGS[arch]}{fmax:g}{target}".replace(".", "p")
     if divider != "binary32":
         tag = (tag or None, "fx")
     return stages, placement, tag, divider
+
+
+def _arch_tag(design, arch, stages, placement, opt_tag):
+    """The ``<arch>`` part of a controller's module name."""
+    if placement is not None:
+        arch_tag = opt_tag[0] if isinstance(opt_tag, tuple) else opt_tag
+    elif stages is None:
+        arch_tag = ARCH_TAGS[arch]
+    elif design == "tsfimm":
+        arch_tag = _stages_tag(stages)
+    else:
+        # the TS-FIMM cuts of the Fuzzy-PI variants (hdl_gen.fuzzypi): none one-shot, the
+        # TS-FIMM-P cuts pipelined
+        default = FUZZYPI_PRESETS[arch]
+        arch_tag = ARCH_TAGS[arch] if stages == default else \
+            f"{ARCH_TAGS[arch]}_{_stages_tag(stages) if stages else 'comb'}"
+    if isinstance(opt_tag, tuple):
+        arch_tag = f"{opt_tag[0] or arch_tag}_{opt_tag[1]}"
+    return arch_tag
 
 
 def module_name(design: str, *, arch_tag: str = "", n=None, t=None, spec_tag: str = "",
@@ -271,8 +298,8 @@ def _arch_and_stages(arch, stages):
     return arch, stages
 
 
-def _controller_parameters(design, arch, specs, refs, plans, tsf_stages, divider="binary32",
-                           placement=None):
+def _controller_parameters(design, arch, specs, refs, plans, tsf_stages, rules=None,
+                           cores=(), divider="binary32", placement=None):
     spec_tag = _spec_tag(specs, refs)
     spec0 = specs[0]
     params = {"design": design, "arch": arch, "n": spec0.n, "t": spec0.t,
@@ -292,43 +319,30 @@ def _controller_parameters(design, arch, specs, refs, plans, tsf_stages, divider
             from .timing import im_delay
             extra["placement"]["estimated_im_loop_ns"] = round(im_delay(plans[0],
                                                                       placement.target), 3)
+    if rules not in (None, "all"):
+        # the paper's machine keeps its header; the active-rule one says so (and is named so)
+        params["rule_set"] = rules
+        extra["multipliers"] = sum(c.multipliers for c in cores)
+        spec_tag += f"_{rules}"
     return spec_tag, params, extra
 
 
-def _arch_tag(design, arch, stages, placement, opt_tag):
-    """The ``<arch>`` part of a controller's module name (see the module docstring)."""
-    if placement is not None:
-        tag = opt_tag[0] if isinstance(opt_tag, tuple) else opt_tag
-    elif stages is None:
-        tag = ARCH_TAGS[arch]
-    elif design == "tsfimm":
-        tag = _stages_tag(stages)
-    else:
-        # the TS-FIMM cuts of the Fuzzy-PI variants (hdl_gen.variants): none one-shot, the
-        # TS-FIMM-P cuts pipelined
-        default = FUZZYPI_PRESETS[arch]
-        tag = ARCH_TAGS[arch] if stages == default else \
-            f"{ARCH_TAGS[arch]}_{_stages_tag(stages) if stages else 'comb'}"
-    if isinstance(opt_tag, tuple):
-        tag = f"{opt_tag[0] or tag}_{opt_tag[1]}"
-    return tag
-
-
-def _tsfimm(*, arch, n, t, spec, stages, divider, fmax, target):
+def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target):
     arch, stages = _arch_and_stages(arch, stages)
     spec = _resolve_spec(spec, n, t)
     plan = make_plan(spec)
-    given = stages
     stages, placement, opt_tag, divider = _pipeline_options("tsfimm", arch, stages, divider,
-                                                            fmax, target, (plan,))
+                                                            fmax, target, (plan,), rules)
     if stages is not None and len(stages) == 0:
         raise ValueError("stages must hold at least one cut for a generated tsfimm top "
                          "(it needs a clock); allowed: " + ", ".join(CUTS))
-    top = TSFIMM(plan=plan.tsfim, arch=arch, stages=stages, divider=divider)
-    arch_tag = _arch_tag("tsfimm", arch, given, placement, opt_tag)
+    top = make_tsfimm(plan=plan.tsfim, rules=rules or "all", arch=arch, stages=stages,
+                      divider=divider)
+    arch_tag = _arch_tag("tsfimm", arch, stages, placement, opt_tag)
     refs = (paper_controller(n=spec.n, t=spec.t),)
     spec_tag, params, extra = _controller_parameters("tsfimm", arch, (spec,), refs, (plan,),
-                                                     top.stages, divider, placement)
+                                                     top.stages, rules, (top,), divider,
+                                                     placement)
     ts = plan.tsfim
     return Elaborated(top=top, parameters=params, extra=extra,
                       name=module_name("tsfimm", arch_tag=arch_tag, n=spec.n, t=spec.t,
@@ -336,28 +350,28 @@ def _tsfimm(*, arch, n, t, spec, stages, divider, fmax, target):
                       formats={"x0": ts.x, "x1": ts.x, "vd": ts.vd})
 
 
-def _fuzzypi(*, arch, n, t, spec, stages, divider, fmax, target):
+def _fuzzypi(*, arch, n, t, spec, stages, rules, divider, fmax, target):
     from .fuzzypi import FuzzyPI
 
     arch, stages = _arch_and_stages(arch, stages)
     spec = _resolve_spec(spec, n, t)
     spec.require_pi("a Fuzzy-PI design (--design fuzzypi)")
     plan = make_plan(spec)
-    given = stages
     stages, placement, opt_tag, divider = _pipeline_options("fuzzypi", arch, stages, divider,
-                                                            fmax, target, (plan,))
-    top = FuzzyPI(plan=plan, arch=arch, stages=stages, divider=divider)
+                                                            fmax, target, (plan,), rules)
+    top = FuzzyPI(plan=plan, arch=arch, stages=stages, rules=rules or "all", divider=divider)
     refs = (paper_controller(n=spec.n, t=spec.t),)
     spec_tag, params, extra = _controller_parameters("fuzzypi", arch, (spec,), refs, (plan,),
-                                                     top.stages, divider, placement)
+                                                     top.stages, rules, (top.tsfimm,), divider,
+                                                     placement)
+    arch_tag = _arch_tag("fuzzypi", arch, stages, placement, opt_tag)
     return Elaborated(top=top, parameters=params, extra=extra,
-                      name=module_name("fuzzypi", arch_tag=_arch_tag("fuzzypi", arch, given,
-                                                                     placement, opt_tag),
+                      name=module_name("fuzzypi", arch_tag=arch_tag,
                                        n=spec.n, t=spec.t, spec_tag=spec_tag),
                       formats={"ysp": plan.ipm.y, "y": plan.ipm.y, "r": plan.im.r})
 
 
-def _fuzzypi3(*, arch, n, t, spec, stages, divider, fmax, target):
+def _fuzzypi3(*, arch, n, t, spec, stages, rules, divider, fmax, target):
     from golden.setpoints import joint_specs
 
     from .fuzzypi import FuzzyPI3
@@ -377,19 +391,21 @@ def _fuzzypi3(*, arch, n, t, spec, stages, divider, fmax, target):
         specs = joint_specs(base)
     refs = joint_specs(paper_controller(n=specs[0].n, t=specs[0].t))
     plans = tuple(make_plan(s) for s in specs)
-    given = stages
     stages, placement, opt_tag, divider = _pipeline_options("fuzzypi3", arch, stages, divider,
-                                                            fmax, target, plans)
-    top = FuzzyPI3(plans=plans, arch=arch, stages=stages, divider=divider)
+                                                            fmax, target, plans, rules)
+    top = FuzzyPI3(plans=plans, arch=arch, stages=stages, rules=rules or "all",
+                   divider=divider)
     spec_tag, params, extra = _controller_parameters("fuzzypi3", arch, specs, refs, plans,
-                                                     top.joints[0].stages, divider, placement)
+                                                     top.joints[0].stages, rules,
+                                                     [j.tsfimm for j in top.joints], divider,
+                                                     placement)
+    arch_tag = _arch_tag("fuzzypi3", arch, stages, placement, opt_tag)
     formats = {}
     for kind, fmt in (("ysp", lambda p: p.ipm.y), ("y", lambda p: p.ipm.y),
                       ("r", lambda p: p.im.r)):
         formats.update({f"{kind}{j}": fmt(p) for j, p in enumerate(plans)})
     return Elaborated(top=top, parameters=params, extra=extra, formats=formats,
-                      name=module_name("fuzzypi3", arch_tag=_arch_tag("fuzzypi3", arch, given,
-                                                                      placement, opt_tag),
+                      name=module_name("fuzzypi3", arch_tag=arch_tag,
                                        n=specs[0].n, t=specs[0].t, spec_tag=spec_tag))
 
 
@@ -434,7 +450,7 @@ def _f2fp(*, n):
                  {"f": "binary32", "value": Q(1, n, True)})
 
 
-_CONTROLLER_OPTIONS = ("arch", "n", "t", "spec", "stages", "divider", "fmax", "target")
+_CONTROLLER_OPTIONS = ("arch", "n", "t", "spec", "stages", "rules", "divider", "fmax", "target")
 
 #: The designs :func:`build` knows, by ``--design`` value.
 REGISTRY = {d.key: d for d in (
@@ -528,7 +544,18 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
         resolutions. For fuzzypi3 one spec (used for the three joints with the torque limits
         of the robot scenario, :func:`golden.setpoints.joint_specs`) or a sequence of three.
     stages : sequence of str or None
-        Explicit register cuts of the TS-FIMM (see :data:`hdl_gen.tsfimm.CUTS`).
+        Explicit register cuts of the TS-FIMM (see :func:`hdl_gen.tsfimm.tsfimm_cuts`; the
+        Fuzzy-PI tops also take the IPM's ``ipm_e``, ``ipm_p`` first).
+    divider : str
+        tsfimm, fuzzypi, fuzzypi3: ``"binary32"`` (default) or ``"fixed"``.
+    fmax, target : float, str
+        With ``arch="pipeline"``: place the cuts for a clock of ``fmax`` MHz on ``target``
+        (``"xc6v"`` or ``"ecp5"``) with :func:`hdl_gen.timing.place`; the placement goes to
+        ``meta["placement"]``.
+    rules : str or None
+        tsfimm, fuzzypi, fuzzypi3: ``"all"`` (default, the paper's machine) or ``"active"``
+        (:class:`hdl_gen.active.ActiveTSFIMM`, cuts :data:`hdl_gen.active.CUTS`; the default
+        module name ends in ``_active``).
     name : str or None
         Top-level module name (and file stem); default: the design's name rule (see the
         module docstring).

@@ -26,7 +26,7 @@ from golden.spec import N_RANGE, T_RANGE
 from .constmul import adder_count, const_mul, rhu
 
 __all__ = ["MF_CUTS", "RightTrapezoid", "LeftTrapezoid", "Triangle", "MembershipFunctionGroup",
-           "MFG", "membership_function", "ramp"]
+           "MFG", "membership_function", "ramp", "ramp_degree"]
 
 #: Register cut points inside a membership function, in order: after the ramp difference δ,
 #: after the slope product and its rounding (the saturation is the last segment).
@@ -76,9 +76,6 @@ def ramp(m, x, plan: RampPlan, *, n: int, t: int, name: str, cuts=()) -> Signal:
     """
     f = max(n, t)
     delta = Signal(signed(plan.delta.width), name=f"{name}_delta")
-    prod = Signal(signed(plan.product.width), name=f"{name}_prod")
-    rounded = Signal(signed(plan.product.width - plan.g + 1), name=f"{name}_round")
-    mu = Signal(unsigned(plan.mu.width), name=f"{name}_mu")
     x_f = x << (f - n)
     if plan.direction == "fall":
         # δ = HI·2^(F−T) − X·2^(F−N)
@@ -88,15 +85,32 @@ def ramp(m, x, plan: RampPlan, *, n: int, t: int, name: str, cuts=()) -> Signal:
         m.d.comb += delta.eq(x_f - Const(plan.lo << (f - t)))
     if "delta" in cuts:
         delta = _delay(m, delta, ("delta",), f"{name}_delta")
+    return ramp_degree(m, delta, k=plan.k, g=plan.g, product_width=plan.product.width,
+                       mu=plan.mu, name=name, cuts=tuple(c for c in cuts if c == "round"))
+
+
+def ramp_degree(m, delta, *, k: int, g: int, product_width: int, mu, name: str,
+                cuts=()) -> Signal:
+    """Add the second half of a ramp to ``m``: ``sat(rhu(δ·k, g), 0, 2^M)`` of the signal δ.
+
+    ``product_width`` must hold every ``δ·k`` (the plan's ``RampPlan.product``); ``mu`` is the
+    degree's format (:class:`golden.formats.Q`, M = ``mu.frac_bits``). Returns the degree in
+    that format; signals ``<name>_prod``, ``<name>_round``, ``<name>_mu``;
+    ``cuts=("round",)`` registers the rounded product (latency 1).
+    """
+    prod = Signal(signed(product_width), name=f"{name}_prod")
+    rounded = Signal(signed(product_width - g + 1), name=f"{name}_round")
+    fmt = mu
+    mu = Signal(unsigned(fmt.width), name=f"{name}_mu")
     # slope: δ·k as shift-add (wiring for a power-of-two k)
-    m.d.comb += prod.eq(const_mul(delta, plan.k))
+    m.d.comb += prod.eq(const_mul(delta, k))
     # rhu(δ·k, g)
-    m.d.comb += rounded.eq(rhu(prod, plan.g))
+    m.d.comb += rounded.eq(rhu(prod, g))
     if "round" in cuts:
         rounded = _delay(m, rounded, ("round",), f"{name}_round")
     # sat(·, 0, 2^M)
-    one = 1 << plan.mu.frac_bits
-    w = plan.mu.width
+    one = 1 << fmt.frac_bits
+    w = fmt.width
     m.d.comb += mu.eq(Mux(rounded < 0, Const(0, w),
                           Mux(rounded > one, Const(one, w), rounded[:w])))
     return mu

@@ -61,6 +61,7 @@ def _cut_list(text):
 
 
 def _options():
+    from .active import RULES
     from .generate import ARCHS, DESIGNS
     from .ipm import IPM_CUTS
     from .quotient import DIVIDERS
@@ -102,6 +103,11 @@ def _options():
             "choices": TARGETS, "default": None,
             "help": "device whose delay model places the cuts for --fmax: "
                     + ", ".join(TARGETS)}),
+        Option("rules", ("--rules",), {
+            "choices": RULES, "default": None,
+            "help": "all: every rule computed (the paper's machine, default); active: only "
+                    "the at most 4 rules that can fire (needs at most two non-zero MFs per "
+                    "input value; same output bit for bit)"}),
         Option("width", ("--width",), {"type": int, "default": None,
                                        "help": "fp2f: input width W"}),
         Option("frac", ("--frac",), {"type": int, "default": None,

@@ -230,15 +230,20 @@ ALWAYS = {"ecp5": ("in", "wm", "out"), "xc6v": ("in", "wm", "wm_p", "out")}
 _DEEP = ("wm_pp", "wm_p")
 
 
-def place(plan, *, divider="binary32", target, fmax_mhz, controller=None) -> Placement:
+def place(plan, *, divider="binary32", target, fmax_mhz, controller=None,
+          segments=None) -> Placement:
     """Enable the cuts of a TS-FIMM (with the IPM of a Fuzzy-PI when ``controller`` is given)
-    so that every stage fits ``1000 / fmax_mhz`` ns on ``target`` (estimated)."""
+    so that every stage fits ``1000 / fmax_mhz`` ns on ``target`` (estimated).
+
+    ``segments`` (``[(cut, ns), ...]`` in pipeline order) replaces :func:`segment_delays` for
+    another datapath with the same cut names around the products (the active-rule TS-FIMM)."""
     d = _model(target)
     if isinstance(fmax_mhz, bool) or not isinstance(fmax_mhz, (int, float)) or \
             not 1 <= fmax_mhz <= 1000:
         raise ValueError(f"fmax must be a clock frequency in MHz in [1, 1000], not {fmax_mhz!r}")
     budget = 1000.0 / fmax_mhz - d.reg_ns
-    segs = segment_delays(plan, divider, target, controller=controller)
+    segs = (segment_delays(plan, divider, target, controller=controller) if segments is None
+            else list(segments))
     enabled = []
     stage_ns = []
     acc = 0.0
