@@ -231,8 +231,9 @@ def test_cli_eval_and_mse_rules_active(tmp_path, capsys):
     for cmd in (["eval", "--spec", str(tmp_path / "bad.toml"), "--in", str(src), "--out", "-"],
                 ["mse", "--spec", str(tmp_path / "bad.toml")]):
         assert main(cmd + ["--rules", "active"]) == 2
-        err = capsys.readouterr().err
-        assert err.count("\n") == 1 and "--rules all" in err and "input0[" in err
+        # one error line (the eval input's clamping warning may stand before it)
+        errors = [line for line in capsys.readouterr().err.splitlines() if ": error: " in line]
+        assert len(errors) == 1 and "--rules all" in errors[0] and "input0[" in errors[0]
 
 
 @pytest.mark.parametrize("spec", [paper_controller(n=8, t=4),
