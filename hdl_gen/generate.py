@@ -225,9 +225,13 @@ def _header(name, meta) -> str:
              f"// design: {meta['design']}",
              "// parameters: " + ", ".join(f"{k}={_plain(v)}" for k, v in sorted(p.items())),
              f"// latency: {meta['latency']} clock edge(s), initiation interval 1; "
-             f"clk rising edge, rst synchronous active high",
+             + (meta["axis"]["clocking"] if "axis" in meta else
+                "clk rising edge, rst synchronous active high"),
              "// ports: " + ", ".join(f"{q['name']} {q['direction']} {q['format']}"
                                       for q in meta["ports"])]
+    if "axis" in meta:
+        from .axis import header_lines
+        lines += header_lines(meta["axis"])
     if meta.get("stages") is not None:
         lines.append("// register cuts: " + (", ".join(meta["stages"]) or "(none)"))
     if meta.get("plan"):
@@ -370,7 +374,7 @@ def _unit(design, arch, n, t, spec, stages, kw):
 
 
 def build(design: str, arch: str | None = None, *, n: int | None = None, t: int | None = None,
-          spec=None, stages=None, **kw) -> Generated:
+          spec=None, stages=None, interface: str = "flat", **kw) -> Generated:
     """Elaborate ``design`` and convert it to Verilog.
 
     Parameters
@@ -391,6 +395,10 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
     width, frac_bits : int
         fp2f only: input width and fractional bits (default: the numerator format of the
         plan at ``n``, ``t``).
+    interface : str
+        ``"flat"`` (default: clk, rst, in_valid, out_valid and the data ports) or ``"axis"``
+        (tsfimm, fuzzypi, fuzzypi3: AXI4-Stream, :class:`hdl_gen.axis.AxisWrapper`; the
+        module name gets ``_axis``).
 
     Returns
     -------
@@ -398,16 +406,21 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
     """
     if design not in DESIGNS:
         raise ValueError(f"design must be one of {', '.join(DESIGNS)}, not {design!r}")
+    from .axis import check_interface, wrap
+    interface = check_interface(design, interface)
     make = _controller if design in _CONTROLLERS else _unit
     top, name, params, ports, extra = make(design, arch, n, t, spec, stages, kw)
+    if interface == "axis":
+        top, name, params, all_ports, extra = wrap(top, name, params, ports, extra)
     text = verilog.convert(top, name=name, emit_src=False)
-    clocked = "clk" in _port_list(text, name)
-    all_ports = ([_port_meta("clk", "in", 1, "clock"), _port_meta("rst", "in", 1, "reset")]
-                 if clocked else [])
-    all_ports += [_port_meta("in_valid", "in", 1, "bit")]
-    all_ports += [p for p in ports if p["direction"] == "in"]
-    all_ports += [_port_meta("out_valid", "out", 1, "bit")]
-    all_ports += [p for p in ports if p["direction"] == "out"]
+    if interface == "flat":
+        clocked = "clk" in _port_list(text, name)
+        all_ports = ([_port_meta("clk", "in", 1, "clock"), _port_meta("rst", "in", 1, "reset")]
+                     if clocked else [])
+        all_ports += [_port_meta("in_valid", "in", 1, "bit")]
+        all_ports += [p for p in ports if p["direction"] == "in"]
+        all_ports += [_port_meta("out_valid", "out", 1, "bit")]
+        all_ports += [p for p in ports if p["direction"] == "out"]
     expected = sorted(p["name"] for p in all_ports)
     found = sorted(_port_list(text, name))
     if expected != found:

@@ -54,6 +54,7 @@ def _cut_list(text):
 
 
 def _options():
+    from .axis import INTERFACES
     from .generate import ARCHS, DESIGNS
     from .tsfimm import CUTS
 
@@ -77,6 +78,10 @@ def _options():
             "default": None, "metavar": "CUTS",
             "help": "explicit TS-FIMM register cuts, comma-separated, in order, from: "
                     + ",".join(CUTS)}, convert=_cut_list),
+        Option("interface", ("--interface",), {
+            "choices": INTERFACES, "default": None,
+            "help": "ports of tsfimm/fuzzypi/fuzzypi3: flat (default: clk, rst, in_valid, "
+                    "out_valid) or axis (AXI4-Stream with back-pressure, aclk, aresetn)"}),
         Option("width", ("--width",), {"type": int, "default": None,
                                        "help": "fp2f: input width W"}),
         Option("frac", ("--frac",), {"type": int, "default": None,
