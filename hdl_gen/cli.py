@@ -2,7 +2,9 @@
 
 Subcommands:
 
-- ``generate``: one design, ``DIR/<name>.v`` and ``DIR/<name>.json``;
+- ``generate``: one design, ``DIR/<name>.v`` and ``DIR/<name>.json``; for tsfimm, fuzzypi and
+  fuzzypi3 also the FuseSoC core ``DIR/<name>.core`` and its testbench ``DIR/<name>_tb.v``
+  (:mod:`hdl_gen.fusesoc`);
 - ``verilog-all``: the paper's configurations into ``rtl_out/`` (``--check`` only compares);
 - ``lint``: ``verilator --lint-only -Wall`` with the documented waivers on one design.
 
@@ -34,7 +36,9 @@ def parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     g = sub.add_parser("generate", help="generate one design",
-                       description="Write DIR/<name>.v and DIR/<name>.json for one design.")
+                       description="Write DIR/<name>.v and DIR/<name>.json for one design "
+                                   "(and, for tsfimm/fuzzypi/fuzzypi3, the FuseSoC core "
+                                   "DIR/<name>.core with its testbench DIR/<name>_tb.v).")
     _design_args(g)
     g.add_argument("-o", "--out", required=True, metavar="DIR", help="output directory")
 
@@ -124,8 +128,10 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     try:
         if args.command == "generate":
+            from .fusesoc import write_core
+
             gen = _build(args)
-            for path in gen.write(args.out):
+            for path in gen.write(args.out) + write_core(gen, args.out):
                 print(path)
         elif args.command == "verilog-all":
             if args.check:

@@ -26,7 +26,8 @@ def test_generate_writes_verilog_and_meta(tmp_path):
     ref = build("tsfimm", "pipeline", n=8, t=4)
     assert v.read_text() == ref.verilog
     assert json.loads(j.read_text()) == ref.meta
-    assert proc.stdout.split() == [str(v), str(j)]
+    core, tb = tmp_path / "tsfimm_p_n8_t4.core", tmp_path / "tsfimm_p_n8_t4_tb.v"
+    assert proc.stdout.split() == [str(v), str(j), str(core), str(tb)]
 
 
 def test_generate_units_and_stages(tmp_path):

@@ -1,0 +1,312 @@
+"""FuseSoC CAPI2 core and a self-checking Verilog testbench for a generated controller.
+
+``python -m hdl_gen generate`` writes, beside ``<name>.v`` and ``<name>.json`` of a tsfimm,
+fuzzypi or fuzzypi3 top:
+
+- ``<name>.core``: VLNV ``tsfuzzy:ip:<name>:<version>``, fileset ``rtl`` (the Verilog) and
+  ``tb`` (the testbench), targets ``lint`` (Verilator ``--lint-only -Wall`` with the waivers of
+  :data:`hdl_gen.lint.VERILATOR_WAIVERS`), ``sim`` (Icarus, the testbench) and ``synth``
+  (Yosys ``synth_xilinx``);
+- ``<name>_tb.v``: a testbench that drives :data:`VECTORS` samples with a pseudo-random valid
+  pattern (and, for ``--interface axis``, pseudo-random ``m_axis_tready`` back-pressure and
+  ``tlast`` every :data:`FRAME` samples), compares every result in order with golden vectors
+  computed here by the bit-exact model (``golden.tsfim.evaluate``, ``golden.fuzzypi.run``),
+  prints ``PASS`` and calls ``$finish`` when all came out, and ends with ``$fatal`` (non-zero
+  exit) on a mismatch, an extra result or a timeout.
+
+Both files are deterministic (fixed seed) and hold no path.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["VECTORS", "FRAME", "SEED", "CONTROLLERS", "vlnv", "golden_vectors", "testbench",
+           "core_file", "write_core"]
+
+#: Samples in the generated testbench.
+VECTORS = 64
+#: tlast on every FRAME-th sample (``--interface axis``).
+FRAME = 7
+#: Seed of the vectors and of the testbench's LFSR.
+SEED = 20260515
+#: Designs that get a core.
+CONTROLLERS = ("tsfimm", "fuzzypi", "fuzzypi3")
+
+
+def vlnv(meta) -> str:
+    """``tsfuzzy:ip:<module>:<version>``."""
+    return f"tsfuzzy:ip:{meta['name']}:{meta['version']}"
+
+
+def _plans(meta):
+    from golden.plan import make_plan
+    from golden.spec import load_spec
+
+    plans = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for j, text in enumerate(meta["spec_toml"]):
+            path = Path(tmp) / f"spec{j}.toml"
+            path.write_text(text)
+            plans.append(make_plan(load_spec(path)))
+    return plans
+
+
+def _data_ports(meta):
+    """(inputs, outputs): the data-port meta in tdata order (from the flat or axis layout)."""
+    if "axis" in meta:
+        return meta["axis"]["s_axis_tdata"], meta["axis"]["m_axis_tdata"]
+    skip = {"clk", "rst", "in_valid", "out_valid"}
+    ports = [p for p in meta["ports"] if p["name"] not in skip]
+    return ([p for p in ports if p["direction"] == "in"],
+            [p for p in ports if p["direction"] == "out"])
+
+
+def golden_vectors(meta, count: int = VECTORS, seed: int = SEED) -> tuple:
+    """Inputs and golden results of ``count`` samples, from reset.
+
+    Returns
+    -------
+    (dict, dict)
+        Port name -> list of int (raw two's-complement values), inputs then outputs.
+    """
+    from golden import fuzzypi as golden_fuzzypi
+    from golden.tsfim import evaluate
+
+    design = meta["design"]
+    if design not in CONTROLLERS:
+        raise ValueError(f"a testbench is written for {', '.join(CONTROLLERS)}, not {design}")
+    plans = _plans(meta)
+    rng = np.random.default_rng(seed)
+    inputs, _ = _data_ports(meta)
+    cols = {}
+    for p in inputs:
+        w = p["width"]
+        lo, hi = -(1 << (w - 1)), (1 << (w - 1)) - 1
+        full = rng.integers(lo, hi + 1, size=count)
+        span = max(1, (hi - lo) // 64)
+        small = rng.integers(-span, span + 1, size=count)
+        cols[p["name"]] = np.where(rng.random(count) < 0.5, full, small).astype(np.int64)
+    if design == "tsfimm":
+        outs = {"vd": evaluate(plans[0].tsfim, cols["x0"], cols["x1"])}
+    elif design == "fuzzypi":
+        outs = {"r": golden_fuzzypi.run(plans[0], cols["ysp"], cols["y"])["r"]}
+    else:
+        ysp = np.stack([cols[f"ysp{j}"] for j in range(3)], axis=1)
+        y = np.stack([cols[f"y{j}"] for j in range(3)], axis=1)
+        r = golden_fuzzypi.run3(plans, ysp, y)["r"]
+        outs = {f"r{j}": r[:, j] for j in range(3)}
+    return ({k: [int(v) for v in a] for k, a in cols.items()},
+            {k: [int(v) for v in a] for k, a in outs.items()})
+
+
+def _hex(value: int, bits: int) -> str:
+    return f"{bits}'h{value & ((1 << bits) - 1):0{(bits + 3) // 4}x}"
+
+
+def _pack(fields, cols, i) -> int:
+    word = 0
+    for f in fields:
+        word |= (cols[f["name"]][i] & ((1 << f["bits"]) - 1)) << f["lsb"]
+    return word
+
+
+_LFSR = """\
+  // 16-bit Fibonacci LFSR (x^16 + x^14 + x^13 + x^11 + 1): the valid and ready patterns
+  reg [15:0] lfsr = 16'h{seed:04x};
+  always @(posedge {clk}) lfsr <= {{lfsr[14:0], lfsr[15] ^ lfsr[13] ^ lfsr[12] ^ lfsr[10]}};
+"""
+
+
+def testbench(meta, count: int = VECTORS, seed: int = SEED) -> str:
+    """The Verilog text of ``<name>_tb`` (see the module docstring)."""
+    ins, outs = golden_vectors(meta, count, seed)
+    in_ports, out_ports = _data_ports(meta)
+    name = meta["name"]
+    lat = int(meta["latency"])
+    timeout = 40 * count + 20 * lat + 200
+    axis = "axis" in meta
+    lines = [f"// {name}_tb: self-checking testbench of {name}, written by hdl_gen "
+             f"{meta['version']} (hdl_gen.fusesoc)",
+             f"// {count} samples with golden results from the bit-exact model (golden/); "
+             "PASS and $finish when every result matched,",
+             "// $fatal (non-zero exit) on a mismatch, an extra result or a timeout.",
+             "`timescale 1ns/1ps", f"module {name}_tb;", f"  localparam K = {count};"]
+    clk = "aclk" if axis else "clk"
+    if axis:
+        sw = sum(f["bits"] for f in in_ports)
+        mw = sum(f["bits"] for f in out_ports)
+        lines += [
+            "  reg aclk = 1'b0, aresetn = 1'b0;",
+            f"  reg [{sw - 1}:0] s_axis_tdata = {sw}'d0;",
+            "  reg s_axis_tvalid = 1'b0, s_axis_tlast = 1'b0, m_axis_tready = 1'b0;",
+            "  wire s_axis_tready, m_axis_tvalid, m_axis_tlast;",
+            f"  wire [{mw - 1}:0] m_axis_tdata;",
+            f"  {name} dut (.aclk(aclk), .aresetn(aresetn), .s_axis_tdata(s_axis_tdata), "
+            ".s_axis_tvalid(s_axis_tvalid), .s_axis_tready(s_axis_tready), "
+            ".s_axis_tlast(s_axis_tlast), .m_axis_tdata(m_axis_tdata), "
+            ".m_axis_tvalid(m_axis_tvalid), .m_axis_tready(m_axis_tready), "
+            ".m_axis_tlast(m_axis_tlast));",
+            f"  reg [{sw - 1}:0] vin [0:K-1];", f"  reg [{mw - 1}:0] vout [0:K-1];",
+            "  initial begin"]
+        for i in range(count):
+            lines.append(f"    vin[{i}] = {_hex(_pack(in_ports, ins, i), sw)}; "
+                         f"vout[{i}] = {_hex(_pack(out_ports, outs, i), mw)};")
+        lines.append("  end")
+    else:
+        lines += ["  reg clk = 1'b0, rst = 1'b1, in_valid = 1'b0;", "  wire out_valid;"]
+        conns = [".clk(clk)", ".rst(rst)", ".in_valid(in_valid)", ".out_valid(out_valid)"]
+        for p in in_ports:
+            lines.append(f"  reg signed [{p['width'] - 1}:0] {p['name']} = {p['width']}'sd0;")
+        for p in out_ports:
+            lines.append(f"  wire signed [{p['width'] - 1}:0] {p['name']};")
+        conns += [f".{p['name']}({p['name']})" for p in in_ports + out_ports]
+        lines.append(f"  {name} dut ({', '.join(conns)});")
+        for p in in_ports + out_ports:
+            lines.append(f"  reg [{p['width'] - 1}:0] v_{p['name']} [0:K-1];")
+        lines.append("  initial begin")
+        for i in range(count):
+            lines.append("    " + " ".join(
+                f"v_{p['name']}[{i}] = {_hex((ins | outs)[p['name']][i], p['width'])};"
+                for p in in_ports + out_ports))
+        lines.append("  end")
+    lines.append("  integer sent = 0, got = 0, k;")
+    lines.append(f"  always #5 {clk} = ~{clk};")
+    lines.append(_LFSR.format(seed=(seed & 0xFFFF) or 1, clk=clk).rstrip("\n"))
+    if axis:
+        lines += [
+            "  always @(posedge aclk) if (aresetn) begin",
+            "    // results, in order",
+            "    if (m_axis_tvalid && m_axis_tready) begin",
+            "      if (got >= K) $fatal(1, \"extra result after %0d\", K);",
+            "      if (m_axis_tdata !== vout[got] || m_axis_tlast !== (got % "
+            f"{FRAME} == {FRAME - 1}))",
+            "        $fatal(1, \"result %0d: m_axis_tdata = %h tlast = %b, golden %h tlast = %b\","
+            f" got, m_axis_tdata, m_axis_tlast, vout[got], got % {FRAME} == {FRAME - 1});",
+            "      got <= got + 1;",
+            "    end",
+            "    // samples: tvalid held until accepted, random gaps between them",
+            "    k = sent + (s_axis_tvalid && s_axis_tready);",
+            "    sent <= k;",
+            "    if (!s_axis_tvalid || s_axis_tready) begin",
+            "      if (k < K && lfsr[2]) begin",
+            "        s_axis_tvalid <= 1'b1; s_axis_tdata <= vin[k];"
+            f" s_axis_tlast <= (k % {FRAME} == {FRAME - 1});",
+            "      end else s_axis_tvalid <= 1'b0;",
+            "    end",
+            "    m_axis_tready <= lfsr[5] | lfsr[9];   // ready 3 clocks in 4",
+            "  end",
+            "  initial begin",
+            "    repeat (4) @(posedge aclk);",
+            "    aresetn <= 1'b1;",
+            "    wait (got == K);",
+            f"    repeat ({lat + 8}) @(posedge aclk);",
+        ]
+    else:
+        outs_ok = " || ".join(f"{p['name']} !== v_{p['name']}[got]" for p in out_ports)
+        shown = ", ".join(f"{p['name']}" for p in out_ports)
+        fmt = " ".join(f"{p['name']}=%0d" for p in out_ports)
+        golden = ", ".join(f"$signed(v_{p['name']}[got])" for p in out_ports)
+        lines += [
+            "  always @(posedge clk) if (!rst) begin",
+            "    if (out_valid) begin",
+            "      if (got >= K) $fatal(1, \"extra result after %0d\", K);",
+            f"      if ({outs_ok})",
+            f"        $fatal(1, \"result %0d: {fmt}, golden {fmt}\", got, {shown}, {golden});",
+            "      got <= got + 1;",
+            "    end",
+            "    if (sent < K && lfsr[2]) begin",
+            "      in_valid <= 1'b1;",
+            *[f"      {p['name']} <= v_{p['name']}[sent];" for p in in_ports],
+            "      sent <= sent + 1;",
+            "    end else in_valid <= 1'b0;",
+            "  end",
+            "  initial begin",
+            "    repeat (4) @(posedge clk);",
+            "    rst <= 1'b0;",
+            "    wait (got == K);",
+            f"    repeat ({lat + 8}) @(posedge clk);",
+        ]
+    lines += [
+        f"    $display(\"PASS: {name}: %0d results match the golden model\", got);",
+        "    $finish;",
+        "  end",
+        f"  initial begin #({timeout * 10}); $fatal(1, \"timeout: %0d of %0d results\", got, K); "
+        "end",
+        "endmodule"]
+    return "\n".join(lines) + "\n"
+
+
+def core_file(meta) -> str:
+    """The CAPI2 ``.core`` text of a generated top (files beside it, by name)."""
+    from .lint import VERILATOR_WAIVERS
+
+    name = meta["name"]
+    p = meta["parameters"]
+    waivers = "".join(f"\n          - -Wno-{w}" for w in VERILATOR_WAIVERS)
+    return f"""CAPI=2:
+# Written by hdl_gen {meta['version']} (tsfuzzy-hdl) beside {name}.v; regenerate, do not edit.
+name: {vlnv(meta)}
+description: "{meta['design']} {p['arch']} N={p['n']} T={p['t']}, {p.get('interface', 'flat')} \
+ports, latency {meta['latency']}"
+
+filesets:
+  rtl:
+    files:
+      - {name}.v
+    file_type: verilogSource
+  tb:
+    files:
+      - {name}_tb.v
+    file_type: verilogSource
+
+targets:
+  default: &default
+    filesets: [rtl]
+    toplevel: {name}
+  lint:
+    <<: *default
+    description: Verilator --lint-only -Wall with the waivers of docs/lint.md
+    default_tool: verilator
+    tools:
+      verilator:
+        mode: lint-only
+        verilator_options:
+          - -Wall{waivers}
+  sim:
+    description: Icarus, {name}_tb against golden vectors ($fatal on a mismatch)
+    default_tool: icarus
+    filesets: [rtl, tb]
+    toplevel: {name}_tb
+    tools:
+      icarus:
+        iverilog_options: [-g2012]
+  synth:
+    <<: *default
+    description: Yosys synth_xilinx (area; no place and route)
+    default_tool: yosys
+    tools:
+      yosys:
+        arch: xilinx
+        output_format: json
+"""
+
+
+def write_core(gen, directory) -> tuple:
+    """Write ``<name>.core`` and ``<name>_tb.v`` for a generated controller; return the paths.
+
+    ``gen`` is a :class:`hdl_gen.generate.Generated` (its ``.v`` is written by
+    ``Generated.write``). Returns ``()`` for a design other than :data:`CONTROLLERS`.
+    """
+    if gen.meta["design"] not in CONTROLLERS:
+        return ()
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    core = directory / f"{gen.name}.core"
+    tb = directory / f"{gen.name}_tb.v"
+    core.write_text(core_file(gen.meta))
+    tb.write_text(testbench(gen.meta))
+    return core, tb

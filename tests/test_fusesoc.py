@@ -1,0 +1,131 @@
+"""FuseSoC cores written by ``python -m hdl_gen generate``: run with fusesoc + edalize (PyPI).
+
+``fusesoc --cores-root DIR run --target lint`` (Verilator) and ``--target sim`` (Icarus, the
+generated self-checking testbench with golden vectors) must pass on freshly generated cores, a
+core with one wrong golden vector must fail its sim target, and the synth target must set up.
+"""
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from hdl_gen import fusesoc
+from hdl_gen.generate import build
+
+__all__ = []
+
+ROOT = Path(__file__).resolve().parent.parent
+
+needs_tools = pytest.mark.skipif(shutil.which("fusesoc") is None or shutil.which("iverilog") is None,
+                                 reason="needs fusesoc (pip install fusesoc edalize) and iverilog")
+
+
+def _env():
+    from hdl_gen.lint import verilator_bin_dir
+
+    env = dict(os.environ)
+    bin_dir = verilator_bin_dir()
+    if bin_dir is not None:
+        env["PATH"] = os.pathsep.join([str(bin_dir), env.get("PATH", "")])
+    env["PYTHONPATH"] = str(ROOT)
+    return env
+
+
+def _generate(out, *args):
+    proc = subprocess.run([sys.executable, "-m", "hdl_gen", "generate", *args, "-o", str(out)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=300, env=_env())
+    assert proc.returncode == 0, proc.stderr
+    return [Path(p) for p in proc.stdout.split()]
+
+
+def _fusesoc(cores, work, target, vlnv, *extra):
+    return subprocess.run(["fusesoc", "--cores-root", str(cores), "run", "--build-root",
+                           str(work / target), *extra, "--target", target, vlnv],
+                          cwd=work, capture_output=True, text=True, timeout=600, env=_env())
+
+
+def test_core_file_is_capi2_with_the_three_targets():
+    gen = build("tsfimm", "pipeline", n=8, t=4)
+    text = fusesoc.core_file(gen.meta)
+    assert text.startswith("CAPI=2:\n")
+    core = yaml.safe_load(text)
+    assert core["name"] == "tsfuzzy:ip:tsfimm_p_n8_t4:" + gen.meta["version"]
+    assert re.fullmatch(r"[\w.-]+:[\w.-]+:[\w.-]+:\d+\.\d+\.\d+", core["name"])
+    assert core["filesets"]["rtl"]["files"] == ["tsfimm_p_n8_t4.v"]
+    t = core["targets"]
+    assert t["lint"]["default_tool"] == "verilator" and t["lint"]["toplevel"] == gen.name
+    assert t["lint"]["tools"]["verilator"]["mode"] == "lint-only"
+    assert "-Wall" in t["lint"]["tools"]["verilator"]["verilator_options"]
+    assert t["sim"]["default_tool"] == "icarus" and t["sim"]["toplevel"] == gen.name + "_tb"
+    assert t["sim"]["filesets"] == ["rtl", "tb"]
+    assert t["synth"]["default_tool"] == "yosys" and t["synth"]["filesets"] == ["rtl"]
+
+
+def test_testbench_vectors_come_from_the_golden_model_and_are_deterministic():
+    from golden.plan import make_plan
+    from golden.spec import paper_controller
+    from golden.tsfim import evaluate
+
+    gen = build("tsfimm", "oneshot", n=8, t=4)
+    ins, outs = fusesoc.golden_vectors(gen.meta)
+    plan = make_plan(paper_controller(n=8, t=4)).tsfim
+    assert outs["vd"] == [int(v) for v in evaluate(plan, ins["x0"], ins["x1"])]
+    assert len(set(outs["vd"])) > 10
+    tb = fusesoc.testbench(gen.meta)
+    assert tb == fusesoc.testbench(gen.meta) and "$fatal" in tb and "/" + "work" not in tb
+    # every golden result is in the text, in order
+    found = re.findall(r"v_vd\[(\d+)\] = 9'h([0-9a-f]+);", tb)
+    assert [int(i) for i, _ in found] == list(range(fusesoc.VECTORS))
+    assert [int(h, 16) for _, h in found] == [v & 0x1FF for v in outs["vd"]]
+
+
+def test_units_get_no_core(tmp_path):
+    gen = build("fdiv")
+    assert fusesoc.write_core(gen, tmp_path) == ()
+
+
+@needs_tools
+@pytest.mark.parametrize("args", [
+    ("--design", "tsfimm", "--arch", "pipeline", "--n", "8", "--t", "4"),
+    ("--design", "fuzzypi", "--arch", "pipeline", "--n", "8", "--t", "10", "--interface", "axis"),
+], ids=["tsfimm-flat", "fuzzypi-axis"])
+def test_fusesoc_lint_and_sim_pass(tmp_path, args):
+    cores = tmp_path / "cores"
+    paths = _generate(cores, *args)
+    core = next(p for p in paths if p.suffix == ".core")
+    name = core.stem
+    vlnv = yaml.safe_load(core.read_text())["name"]
+    work = tmp_path / "work"
+    work.mkdir()
+    lint = _fusesoc(cores, work, "lint", vlnv)
+    assert lint.returncode == 0, lint.stdout + lint.stderr
+    sim = _fusesoc(cores, work, "sim", vlnv)
+    assert sim.returncode == 0, sim.stdout + sim.stderr
+    assert f"PASS: {name}: {fusesoc.VECTORS} results match the golden model" in sim.stdout
+    synth = _fusesoc(cores, work, "synth", vlnv, "--setup")
+    assert synth.returncode == 0, synth.stdout + synth.stderr
+    assert list((work / "synth").rglob("edalize_yosys_procs.tcl"))
+
+
+@needs_tools
+def test_fusesoc_sim_fails_on_a_wrong_golden_vector(tmp_path):
+    cores = tmp_path / "cores"
+    paths = _generate(cores, "--design", "tsfimm", "--arch", "oneshot", "--n", "8", "--t", "4",
+                      "--interface", "axis")
+    tb = next(p for p in paths if p.name.endswith("_tb.v"))
+    text = tb.read_text()
+    m = re.search(r"vout\[17\] = 16'h([0-9a-f]{4});", text)
+    wrong = (int(m.group(1), 16) + 1) & 0xFFFF
+    tb.write_text(text.replace(m.group(0), f"vout[17] = 16'h{wrong:04x};"))
+    vlnv = yaml.safe_load(next(p for p in paths if p.suffix == ".core").read_text())["name"]
+    work = tmp_path / "work"
+    work.mkdir()
+    sim = _fusesoc(cores, work, "sim", vlnv)
+    assert sim.returncode != 0
+    assert "result 17:" in sim.stdout + sim.stderr
