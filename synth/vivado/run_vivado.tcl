@@ -3,6 +3,9 @@
 # project (Vivado is not installed here); for users who have Vivado.
 #
 # Usage: vivado -mode batch -source run_vivado.tcl -tclargs DESIGN.v TOP ?PERIOD_NS? ?PART? ?OUTDIR?
+# PERIOD_NS defaults to 20 ns (python -m synth.vendor vivado --fmax MHZ ... gives 1000 / MHZ).
+# The clock constraint goes on the top's clock port: aclk when the design has one (--interface
+# axis), else clk; the environment variable CLOCK overrides it.
 # One-shot designs: wrap them first (python -m synth.wrapper DESIGN.v TOP > W.v, top TOP_timing)
 # so that the inference is a register-to-register path.
 
@@ -18,10 +21,21 @@ set part   [expr {[llength $argv] > 3 ? [lindex $argv 3] : "xc7vx485tffg1157-2"}
 set outdir [expr {[llength $argv] > 4 ? [lindex $argv 4] : "vivado_$top"}]
 file mkdir $outdir
 
-# Clock constraint from the template, with the period filled in.
+# The clock port: aclk (AXI4-Stream tops) or clk.
+if {[info exists ::env(CLOCK)] && $::env(CLOCK) ne ""} {
+    set clock $::env(CLOCK)
+} else {
+    set fh [open $design r]
+    set text [read $fh]
+    close $fh
+    set clock [expr {[regexp -line {^\s*input\s+aclk\s*;} $text] ? "aclk" : "clk"}]
+}
+
+# Clock constraint from the template, with the period and the clock filled in.
 set fh [open [file join $script_dir timing.xdc] r]
-set xdc [string map [list @PERIOD@ $period] [read $fh]]
+set xdc [string map [list @PERIOD@ $period @CLOCK@ $clock] [read $fh]]
 close $fh
+puts "constraint: $clock period $period ns ([file join $outdir timing.xdc])"
 set fh [open [file join $outdir timing.xdc] w]
 puts $fh $xdc
 close $fh
