@@ -21,7 +21,7 @@ export WAVES
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: help install test verilog generate lint sim sim-all fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean
+.PHONY: help install test verilog generate lint sim sim-all fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl axis-all clean
 
 help:
 	@grep -E '^## ' Makefile | sed 's/^## //'
@@ -94,6 +94,10 @@ robot:
 ## robot-rtl      the three-joint Fuzzy-PI Verilog in the loop for 10 s on Verilator
 robot-rtl:
 	$(PYTHON) -m tb.loop --duration 10 --n 16 --arch oneshot pipeline
+
+## axis-all       the AXI4-Stream benches on every configuration, both simulators: reports/axis.md
+axis-all:
+	$(TESTENV) $(PYTHON) -m tb.axis.report --jobs $(JOBS) --report reports/axis.md
 
 clean:
 	rm -rf build tb/sim_build .pytest_cache

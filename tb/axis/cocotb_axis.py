@@ -159,13 +159,21 @@ class Bench:
         await RisingEdge(self.dut.aclk)
 
     def stimulus(self, rng, count) -> dict:
-        """Random samples: half uniform over each input's range, half near 0 (small errors)."""
+        """Random samples: half uniform over each input's range, half near 0 (small errors).
+
+        For the Fuzzy-PI designs each sample repeats the previous one with probability 1/2, so
+        that runs of a constant error (ED = 0) let the integral path work unsaturated."""
         cols = {}
         for name, q in self.ranges.items():
             full = rng.integers(q.min_int, q.max_int + 1, size=count)
             span = max(1, (q.max_int - q.min_int) // 64)
             small = rng.integers(-span, span + 1, size=count)
             cols[name] = np.where(rng.random(count) < 0.5, full, small).astype(np.int64)
+        if self.cfg.design != "tsfimm":
+            hold = rng.random(count) < 0.5
+            hold[0] = False
+            src = np.maximum.accumulate(np.where(hold, 0, np.arange(count)))
+            cols = {k: v[src] for k, v in cols.items()}
         return cols
 
     def frames(self, rng, cols, *, max_beats):

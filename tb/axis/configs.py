@@ -1,0 +1,91 @@
+"""Configurations of the AXI4-Stream benches and one run of them (for pytest and the report).
+
+=========================  ===============================================================
+selection                  configurations
+=========================  ===============================================================
+:data:`CI_CONFIGS`         TS-FIMM-P N = 8, T = 4 on Icarus; Fuzzy-PI-P N = 8, T = 10 on
+                           Verilator
+:data:`SLOW_CONFIGS`       tsfimm (T = 4) and fuzzypi (T = 10), both variants, N in {8, 16};
+                           fuzzypi3 pipeline N = 8; a TS-FIMM with every cut (latency 8); on
+                           both simulators
+=========================  ===============================================================
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+
+from tb.launch import SIM_BUILD, build, config_name, generate, run
+
+__all__ = ["COCOTB_TESTS", "SAMPLES", "AxisConfig", "CI_CONFIGS", "SLOW_CONFIGS", "run_config",
+           "check_streams"]
+
+#: cocotb tests in tb.axis.cocotb_axis.
+COCOTB_TESTS = 6
+#: (long random stream, each shorter stream) samples per simulator.
+SAMPLES = {"icarus": (1500, 400), "verilator": (8000, 1500)}
+
+_ALL_CUTS = ("in", "mfm", "om", "wm", "sum", "fp2f", "div", "out")
+
+
+@dataclasses.dataclass(frozen=True)
+class AxisConfig:
+    """One design configuration on one simulator."""
+
+    design: str
+    arch: str
+    n: int
+    t: int
+    sim: str
+    stages: tuple | None = None
+
+    @property
+    def id(self) -> str:
+        cut = "" if self.stages is None else "-allcuts"
+        return f"{self.sim}-{self.design}-{self.arch}{cut}-n{self.n}-t{self.t}"
+
+
+CI_CONFIGS = [AxisConfig("tsfimm", "pipeline", 8, 4, "icarus"),
+              AxisConfig("fuzzypi", "pipeline", 8, 10, "verilator")]
+
+SLOW_CONFIGS = [c for c in (
+    [AxisConfig(d, a, n, t, s) for s in ("icarus", "verilator") for d, t in
+     (("tsfimm", 4), ("fuzzypi", 10)) for a in ("oneshot", "pipeline") for n in (8, 16)]
+    + [AxisConfig("fuzzypi3", "pipeline", 8, 10, s) for s in ("icarus", "verilator")]
+    + [AxisConfig("tsfimm", "pipeline", 8, 4, s, _ALL_CUTS) for s in ("icarus", "verilator")])
+    if c not in CI_CONFIGS]
+
+
+def run_config(cfg: AxisConfig):
+    """Generate, build and run the six benches; return ``(design, handle, result, streams)``."""
+    design = generate(cfg.design, arch=cfg.arch, n=cfg.n, t=cfg.t, stages=cfg.stages,
+                      interface="axis")
+    tag = "" if cfg.stages is None else "allcuts"
+    build_dir = SIM_BUILD / config_name(f"axis_{cfg.design}", sim=cfg.sim, arch=cfg.arch,
+                                        n=cfg.n, t=cfg.t, tag=tag)
+    handle = build(design, sim=cfg.sim, build_dir=build_dir)
+    long_, short = SAMPLES[cfg.sim]
+    env = {"TB_DESIGN": cfg.design, "TB_ARCH": cfg.arch, "TB_N": cfg.n, "TB_T": cfg.t,
+           "TB_SPEC": "",
+           "TB_SEED": os.environ.get("TB_SEED", "") or 31000 + 100 * cfg.n + cfg.t,
+           "TB_RANDOM": os.environ.get("TB_RANDOM", "") or long_,
+           "TB_SHORT": os.environ.get("TB_SHORT", "") or short}
+    result = run(handle, test_module="tb.axis.cocotb_axis", env=env)
+    streams = {s["stream"]: s for s in result.summaries}
+    return design, handle, result, streams
+
+
+def check_streams(result, streams) -> None:
+    """Every test ran and recorded its stream; 0 mismatches; sent == accepted == received
+    (received + lost at the resets == accepted for the reset test); frames kept."""
+    assert len(result.tests) == COCOTB_TESTS, result.tests
+    assert len(streams) == COCOTB_TESTS, sorted(streams)
+    for name, s in streams.items():
+        assert s["mismatches"] == 0 and s["checked_valid"] > 0, s
+        assert s["sent"] == s["accepted"], s
+        if name == "reset_mid_stream":
+            assert s["received"] + s["lost_at_reset"] == s["accepted"], s
+        else:
+            assert s["accepted"] == s["received"] and s["frames_match"], s
+            assert s["extra_beats"] == 0, s

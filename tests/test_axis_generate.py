@@ -1,0 +1,109 @@
+# amaranth: UnusedElaboratable=no
+"""``--interface axis``: the option, the ports, the tdata layout in the meta data and header."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from hdl_gen.axis import AxisWrapper, fifo_depth, tdata_layout
+from hdl_gen.generate import build
+from hdl_gen.options import option_names
+
+ROOT = Path(__file__).resolve().parent.parent
+
+__all__ = []
+
+
+def test_layout_whole_bytes_first_port_lowest():
+    assert tdata_layout([("a", 9), ("b", 9)]) == [
+        {"name": "a", "lsb": 0, "bits": 16, "width": 9},
+        {"name": "b", "lsb": 16, "bits": 16, "width": 9}]
+    assert [f["bits"] for f in tdata_layout([("y", 8), ("z", 17), ("w", 1)])] == [8, 24, 8]
+    with pytest.raises(ValueError, match="at least 1 bit"):
+        tdata_layout([("a", 0)])
+
+
+def test_option_declared_once_and_default_flat():
+    assert "interface" in option_names()
+    assert build("tsfimm", "pipeline", n=8, t=4).verilog == \
+        build("tsfimm", "pipeline", n=8, t=4, interface="flat").verilog
+    assert "interface" not in build("tsfimm", "pipeline", n=8, t=4).meta["parameters"]
+
+
+@pytest.mark.parametrize("design,t,ins,outs", [
+    ("tsfimm", 4, ["x0", "x1"], ["vd"]),
+    ("fuzzypi", 10, ["ysp", "y"], ["r"]),
+    ("fuzzypi3", 10, ["ysp0", "ysp1", "ysp2", "y0", "y1", "y2"], ["r0", "r1", "r2"]),
+])
+def test_axis_meta_ports_and_layout(design, t, ins, outs):
+    flat = build(design, "pipeline", n=8, t=t)
+    g = build(design, "pipeline", n=8, t=t, interface="axis")
+    assert g.name == flat.name + "_axis"
+    names = [p["name"] for p in g.meta["ports"]]
+    assert names == ["aclk", "aresetn", "s_axis_tdata", "s_axis_tvalid", "s_axis_tready",
+                     "s_axis_tlast", "m_axis_tdata", "m_axis_tvalid", "m_axis_tready",
+                     "m_axis_tlast"]
+    ax = g.meta["axis"]
+    assert [f["name"] for f in ax["s_axis_tdata"]] == ins
+    assert [f["name"] for f in ax["m_axis_tdata"]] == outs
+    widths = {p["name"]: p for p in flat.meta["ports"]}
+    lsb = 0
+    for f in ax["s_axis_tdata"]:
+        assert f["lsb"] == lsb and f["bits"] % 8 == 0 and f["bits"] - 8 < f["width"] <= f["bits"]
+        assert f["width"] == widths[f["name"]]["width"]
+        assert f["format"] == widths[f["name"]]["format"]
+        lsb += f["bits"]
+    by_name = {p["name"]: p for p in g.meta["ports"]}
+    assert by_name["s_axis_tdata"]["width"] == lsb
+    assert by_name["m_axis_tdata"]["width"] == sum(f["bits"] for f in ax["m_axis_tdata"])
+    assert ax["core_latency"] == flat.meta["latency"]
+    assert g.meta["latency"] == flat.meta["latency"] + 1
+    assert ax["fifo_depth"] == fifo_depth(flat.meta["latency"]) == flat.meta["latency"] + 2
+    assert f"input [{lsb - 1}:0] s_axis_tdata;" in g.verilog
+    assert "// s_axis_tdata: [15:0] " + ins[0] in g.verilog or \
+        f"// s_axis_tdata: [{ax['s_axis_tdata'][0]['msb']}:0] {ins[0]}" in g.verilog
+    assert "aresetn synchronous active low" in g.verilog
+
+
+def test_fifo_follows_any_latency():
+    cuts = ("in", "mfm", "om", "wm", "sum", "fp2f", "div", "out")
+    g = build("tsfimm", n=8, t=4, stages=cuts, interface="axis")
+    assert g.meta["axis"]["core_latency"] == 8 and g.meta["axis"]["fifo_depth"] == 10
+
+
+def test_wrapper_rejects_bad_cores():
+    from hdl_gen.generate import RegisteredUnit
+    from hdl_gen.float32 import FDiv
+
+    unit = RegisteredUnit(unit=FDiv())
+    with pytest.raises(ValueError, match="no input port 'x0'"):
+        AxisWrapper(core=unit, inputs=["x0"], outputs=["q"])
+    with pytest.raises(TypeError):
+        AxisWrapper(core=object(), inputs=["a"], outputs=["q"])
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "hdl_gen", *args], cwd=ROOT,
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_cli_bad_interface_one_line_exit_2(tmp_path):
+    proc = _cli("generate", "--design", "tsfimm", "--n", "8", "--t", "4", "--interface", "apb",
+                "-o", str(tmp_path))
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
+    assert "invalid choice: 'apb'" in proc.stderr
+    proc = _cli("generate", "--design", "fdiv", "--interface", "axis", "-o", str(tmp_path))
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
+    assert "interface axis applies to tsfimm, fuzzypi and fuzzypi3 only" in proc.stderr
+
+
+def test_cli_generate_axis(tmp_path):
+    proc = _cli("generate", "--design", "tsfimm", "--arch", "oneshot", "--n", "8", "--t", "4",
+                "--interface", "axis", "-o", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    meta = json.loads((tmp_path / "tsfimm_os_n8_t4_axis.json").read_text())
+    assert meta["parameters"]["interface"] == "axis" and meta["latency"] == 2
+    assert (tmp_path / "tsfimm_os_n8_t4_axis.core").exists()
