@@ -21,7 +21,7 @@ export WAVES
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: help install test verilog generate lint sim sim-all fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl axis-all clean
+.PHONY: help install test verilog generate lint sim sim-all fuzz mutation mse bench synth synth-report synth-ci synth-axis robot robot-rtl axis-all clean
 
 help:
 	@grep -E '^## ' Makefile | sed 's/^## //'
@@ -86,6 +86,11 @@ synth-report:
 ## synth-ci       the CI synthesis check against its baselines
 synth-ci:
 	$(TESTENV) $(PYTHON) -m pytest -q -n $(JOBS) -m synth tests/test_synth_ci.py
+
+## synth-axis     area and Fmax of the AXI4-Stream wrapper (xc6v, ECP5): reports/synth_axis.csv, its section of reports/synth.md
+synth-axis:
+	$(PYTHON) -m synth.axis_cost
+	$(PYTHON) -m synth.report
 
 ## robot          the closed loop of the Phantom Omni arm (N = 12, 14, 16, float64): reports/robot.md
 robot:

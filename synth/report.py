@@ -331,6 +331,12 @@ def write_report(*, csv_path, md_path, paper_csv=None):
         if name.startswith(_PNG_PREFIX + "_") and name.endswith(".png"):
             os.remove(os.path.join(outdir, name))
     text = render(rows, prows, outdir=outdir, csv_name=os.path.basename(csv_path))
+    # the AXI4-Stream wrapper's cost, when measured (python -m synth.axis_cost)
+    from .axis_cost import markdown as axis_markdown
+    axis = axis_markdown(os.path.join(os.path.dirname(os.path.abspath(csv_path)),
+                                      "synth_axis.csv"))
+    if axis:
+        text += "\n" + axis
     with open(md_path, "w") as f:
         f.write(text)
     return text
