@@ -25,11 +25,14 @@ import sys
 import tempfile
 from pathlib import Path
 
-__all__ = ["DelayCore", "REAL_CONFIGS", "STANDIN_LATENCIES", "COLUMNS", "standin_verilog",
+__all__ = ["DelayCore", "REAL_CONFIGS", "REAL_ECP5_CONFIGS", "STANDIN_LATENCIES", "COLUMNS", "standin_verilog",
            "read_rows", "markdown", "main"]
 
 #: (design, arch, N, T) measured flat and axis on xc6v.
 REAL_CONFIGS = (("tsfimm", "pipeline", 8, 4), ("fuzzypi", "pipeline", 8, 10))
+#: (design, arch, N, T) placed and routed flat and axis on ECP5 (no input-register wrapper: the
+#: pipelined cores register their inputs themselves).
+REAL_ECP5_CONFIGS = (("tsfimm", "pipeline", 8, 10),)
 #: Latencies of the stand-in core (TS-FIMM-P; the deepest --fmax pipelines).
 STANDIN_LATENCIES = (4, 48)
 #: Columns of reports/synth_axis.csv.
@@ -169,6 +172,12 @@ def run(csv_path, *, workdir, real=True, standin=True, ecp5=True, log=print):
                 r = _synth(["--target", "xc6v", "--design", design, "--arch", arch, "--n",
                             str(n), "--t", str(t), "--interface", itf], workdir)
                 _merge(csv_path, _real_row(r))
+        for design, arch, n, t in REAL_ECP5_CONFIGS if ecp5 else ():
+            for itf in ("flat", "axis"):
+                log(f"{design} {arch} N={n} T={t} {itf} on ECP5 ...")
+                r = _synth(["--target", "ecp5", "--no-wrapper", "--design", design, "--arch",
+                            arch, "--n", str(n), "--t", str(t), "--interface", itf], workdir)
+                _merge(csv_path, _real_row(r))
     if standin:
         from hdl_gen.axis import fifo_depth
 
@@ -219,6 +228,18 @@ def markdown(csv_path) -> str:
                        f"{_i(a['NR']) - _i(f['NR']):+d} | {f['NLUT']} | {a['NLUT']} | "
                        f"{_i(a['NLUT']) - _i(f['NLUT']):+d} | {f['NMULT']} / {a['NMULT']} | "
                        f"{f['v6_estimate_mhz']} | {a['v6_estimate_mhz']} |")
+        out.append("")
+    ecp = [(c, rows.get(f"real:{c[0]}:{c[1]}:{c[2]}:{c[3]}:flat:ecp5"),
+            rows.get(f"real:{c[0]}:{c[1]}:{c[2]}:{c[3]}:axis:ecp5")) for c in REAL_ECP5_CONFIGS]
+    ecp = [x for x in ecp if x[1] and x[2]]
+    if ecp:
+        out += ["Whole designs placed and routed on ECP5 (LFE5U-85F, nextpnr post-route Fmax, "
+                "no input-register wrapper on either):", "",
+                "| design | N | T | LUT4 flat | LUT4 axis | FF flat | FF axis | Fmax flat MHz | "
+                "Fmax axis MHz |", "|---|---|---|---|---|---|---|---|---|"]
+        for (design, arch, n, t), f, a in ecp:
+            out.append(f"| {design} {arch} | {n} | {t} | {f['lut4']} | {a['lut4']} | {f['ff']} | "
+                       f"{a['ff']} | {f['fmax_mhz']} | {a['fmax_mhz']} |")
         out.append("")
     alone = [r for r in rows.values() if r["kind"] == "wrapper alone"]
     if alone:

@@ -91,7 +91,9 @@ def run_ecp5(source, *, workdir, timeout_s=3600.0, freq_mhz=25.0, seed=1, router
         raise ValueError(f"router must be 'router1' or 'router2', not {router!r}")
     if not freq_mhz > 0:
         raise ValueError(f"freq_mhz must be > 0, not {freq_mhz!r}")
-    design = wrap(source) if wrapper else source
+    # the clock port: aclk for the AXI4-Stream tops (--interface axis), else clk
+    clock = "aclk" if any(p.name == "aclk" for p in source.ports) else "clk"
+    design = wrap(source, clock=clock) if wrapper else source
     os.makedirs(workdir, exist_ok=True)
     with open(os.path.join(workdir, "design.v"), "w") as f:
         f.write(design.verilog)
@@ -106,7 +108,7 @@ def run_ecp5(source, *, workdir, timeout_s=3600.0, freq_mhz=25.0, seed=1, router
     with open(os.path.join(workdir, "stat_ecp5.json")) as f:
         stat = parse_stat(json.load(f))
     with open(os.path.join(workdir, "report.json")) as f:
-        rep = parse_report(json.load(f))
+        rep = parse_report(json.load(f), clock=clock)
     wff = design.meta.get("timing_wrapper", {}).get("ff", 0) if wrapper else 0
     result = {"target": "ecp5", "top": source.top, **source.config,
               "fmax_mhz": rep["fmax_mhz"], "constraint_mhz": rep["constraint_mhz"],

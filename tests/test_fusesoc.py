@@ -92,9 +92,11 @@ def test_units_get_no_core(tmp_path):
 
 @needs_tools
 @pytest.mark.parametrize("args", [
-    ("--design", "tsfimm", "--arch", "pipeline", "--n", "8", "--t", "4"),
-    ("--design", "fuzzypi", "--arch", "pipeline", "--n", "8", "--t", "10", "--interface", "axis"),
-], ids=["tsfimm-flat", "fuzzypi-axis"])
+    pytest.param(("--design", "tsfimm", "--arch", "pipeline", "--n", "8", "--t", "4"),
+                 marks=pytest.mark.slow, id="tsfimm-flat"),
+    pytest.param(("--design", "fuzzypi", "--arch", "pipeline", "--n", "8", "--t", "10",
+                  "--interface", "axis"), id="fuzzypi-axis"),
+])
 def test_fusesoc_lint_and_sim_pass(tmp_path, args):
     cores = tmp_path / "cores"
     paths = _generate(cores, *args)
@@ -115,14 +117,15 @@ def test_fusesoc_lint_and_sim_pass(tmp_path, args):
 
 @needs_tools
 def test_fusesoc_sim_fails_on_a_wrong_golden_vector(tmp_path):
+    """The flat testbench (CI runs the axis one through the passing test above): results 0..16
+    match, result 17 is one LSB off and stops the run with $fatal."""
     cores = tmp_path / "cores"
-    paths = _generate(cores, "--design", "tsfimm", "--arch", "oneshot", "--n", "8", "--t", "4",
-                      "--interface", "axis")
+    paths = _generate(cores, "--design", "tsfimm", "--arch", "oneshot", "--n", "8", "--t", "4")
     tb = next(p for p in paths if p.name.endswith("_tb.v"))
     text = tb.read_text()
-    m = re.search(r"vout\[17\] = 16'h([0-9a-f]{4});", text)
-    wrong = (int(m.group(1), 16) + 1) & 0xFFFF
-    tb.write_text(text.replace(m.group(0), f"vout[17] = 16'h{wrong:04x};"))
+    m = re.search(r"v_vd\[17\] = 9'h([0-9a-f]{3});", text)
+    wrong = (int(m.group(1), 16) + 1) & 0x1FF
+    tb.write_text(text.replace(m.group(0), f"v_vd[17] = 9'h{wrong:03x};"))
     vlnv = yaml.safe_load(next(p for p in paths if p.suffix == ".core").read_text())["name"]
     work = tmp_path / "work"
     work.mkdir()
