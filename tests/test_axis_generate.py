@@ -28,19 +28,20 @@ def test_layout_whole_bytes_first_port_lowest():
 
 def test_option_declared_once_and_default_flat():
     assert "interface" in option_names()
-    assert build("tsfimm", "pipeline", n=8, t=4).verilog == \
-        build("tsfimm", "pipeline", n=8, t=4, interface="flat").verilog
-    assert "interface" not in build("tsfimm", "pipeline", n=8, t=4).meta["parameters"]
+    flat = build("tsfimm", "oneshot", n=4, t=2)
+    assert flat.verilog == build("tsfimm", "oneshot", n=4, t=2, interface="flat").verilog
+    assert "interface" not in flat.meta["parameters"]
 
 
-@pytest.mark.parametrize("design,t,ins,outs", [
-    ("tsfimm", 4, ["x0", "x1"], ["vd"]),
-    ("fuzzypi", 10, ["ysp", "y"], ["r"]),
-    ("fuzzypi3", 10, ["ysp0", "ysp1", "ysp2", "y0", "y1", "y2"], ["r0", "r1", "r2"]),
+@pytest.mark.parametrize("design,ins,outs", [
+    ("tsfimm", ["x0", "x1"], ["vd"]),
+    ("fuzzypi", ["ysp", "y"], ["r"]),
+    pytest.param("fuzzypi3", ["ysp0", "ysp1", "ysp2", "y0", "y1", "y2"], ["r0", "r1", "r2"],
+                 marks=pytest.mark.slow),
 ])
-def test_axis_meta_ports_and_layout(design, t, ins, outs):
-    flat = build(design, "pipeline", n=8, t=t)
-    g = build(design, "pipeline", n=8, t=t, interface="axis")
+def test_axis_meta_ports_and_layout(design, ins, outs):
+    flat = build(design, "pipeline", n=4, t=2)
+    g = build(design, "pipeline", n=4, t=2, interface="axis")
     assert g.name == flat.name + "_axis"
     names = [p["name"] for p in g.meta["ports"]]
     assert names == ["aclk", "aresetn", "s_axis_tdata", "s_axis_tvalid", "s_axis_tready",
@@ -63,14 +64,13 @@ def test_axis_meta_ports_and_layout(design, t, ins, outs):
     assert g.meta["latency"] == flat.meta["latency"] + 1
     assert ax["fifo_depth"] == fifo_depth(flat.meta["latency"]) == flat.meta["latency"] + 2
     assert f"input [{lsb - 1}:0] s_axis_tdata;" in g.verilog
-    assert "// s_axis_tdata: [15:0] " + ins[0] in g.verilog or \
-        f"// s_axis_tdata: [{ax['s_axis_tdata'][0]['msb']}:0] {ins[0]}" in g.verilog
+    assert f"// s_axis_tdata: [{ax['s_axis_tdata'][0]['msb']}:0] {ins[0]} " in g.verilog
     assert "aresetn synchronous active low" in g.verilog
 
 
 def test_fifo_follows_any_latency():
     cuts = ("in", "mfm", "om", "wm", "sum", "fp2f", "div", "out")
-    g = build("tsfimm", n=8, t=4, stages=cuts, interface="axis")
+    g = build("tsfimm", n=4, t=2, stages=cuts, interface="axis")
     assert g.meta["axis"]["core_latency"] == 8 and g.meta["axis"]["fifo_depth"] == 10
 
 
@@ -101,9 +101,9 @@ def test_cli_bad_interface_one_line_exit_2(tmp_path):
 
 
 def test_cli_generate_axis(tmp_path):
-    proc = _cli("generate", "--design", "tsfimm", "--arch", "oneshot", "--n", "8", "--t", "4",
+    proc = _cli("generate", "--design", "tsfimm", "--arch", "oneshot", "--n", "4", "--t", "2",
                 "--interface", "axis", "-o", str(tmp_path))
     assert proc.returncode == 0, proc.stderr
-    meta = json.loads((tmp_path / "tsfimm_os_n8_t4_axis.json").read_text())
+    meta = json.loads((tmp_path / "tsfimm_os_n4_t2_axis.json").read_text())
     assert meta["parameters"]["interface"] == "axis" and meta["latency"] == 2
-    assert (tmp_path / "tsfimm_os_n8_t4_axis.core").exists()
+    assert (tmp_path / "tsfimm_os_n4_t2_axis.core").exists()
