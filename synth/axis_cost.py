@@ -261,7 +261,15 @@ def markdown(csv_path) -> str:
             out.append(f"| {lat} | {x['fifo_depth']} | {_i(x['NR']) - delay_ff} | {x['NLUT']} | "
                        f"{x['v6_estimate_mhz']} | {ecp} |")
         out.append("")
-    tools = sorted({r["tool"] for r in rows.values() if r.get("tool")})
+    out += ["Reading: the wrapper's flip-flops are the `tlast` delay line (one per clock of core "
+            "latency), the credit counter, the FIFO pointers and level and an out-of-reset flag; "
+            "its FIFO is LUT-RAM (`LUTRAM` in the CSV). In the whole designs the critical path "
+            "stays in the core (the binary32 OFM), so the wrapper moves the Fmax only when the "
+            "core itself is faster than the wrapper's own paths in the last table; the NLUT "
+            "differences of the whole designs include Yosys/ABC mapping noise beyond the "
+            "wrapper's own LUTs.", ""]
+    tools = sorted({part for r in rows.values() if r.get("tool")
+                    for part in r["tool"].split("; ")})
     out += ["Tools: " + "; ".join(tools) + ". Machine: 2-core Xeon, shared and loaded.", ""]
     return "\n".join(out)
 

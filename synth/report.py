@@ -336,7 +336,7 @@ def write_report(*, csv_path, md_path, paper_csv=None):
     axis = axis_markdown(os.path.join(os.path.dirname(os.path.abspath(csv_path)),
                                       "synth_axis.csv"))
     if axis:
-        text += "\n" + axis
+        text = text.rstrip("\n") + "\n\n" + axis
     with open(md_path, "w") as f:
         f.write(text)
     return text
