@@ -35,7 +35,7 @@ export WAVES
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: help install test verilog generate lint sim synth-one cold-cache-check sim-all fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean accuracy bulk exhaustive formal active-equivalence
+.PHONY: help install test verilog generate lint sim synth-one cold-cache-check sim-all fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean accuracy bulk exhaustive formal active-equivalence synth-axis axis-all
 
 help:
 	@grep -E '^## ' Makefile | sed 's/^## //'
@@ -135,6 +135,11 @@ synth-report:
 synth-ci:
 	$(TESTENV) $(PYTHON) -m pytest -q -n $(JOBS) -m synth tests/test_synth_ci.py
 
+## synth-axis     area and Fmax of the AXI4-Stream wrapper (xc6v, ECP5): reports/synth_axis.csv, its section of reports/synth.md
+synth-axis:
+	$(PYTHON) -m synth.axis_cost
+	$(PYTHON) -m synth.report
+
 ## robot          the closed loop of the Phantom Omni arm (N = 12, 14, 16, float64): reports/robot.md
 robot:
 	$(PYTHON) -m golden robot --n 12 14 16 --float --report
@@ -142,6 +147,10 @@ robot:
 ## robot-rtl      the three-joint Fuzzy-PI Verilog in the loop for 10 s on Verilator (ctypes, no cocotb): reports/robot_rtl.md
 robot-rtl:
 	$(PYTHON) -m tb.loop --duration 10 --n 16 --arch oneshot pipeline --engine direct
+
+## axis-all       the AXI4-Stream benches on every configuration, both simulators: reports/axis.md
+axis-all:
+	$(TESTENV) $(PYTHON) -m tb.axis.report --jobs $(JOBS) --report reports/axis.md
 
 clean:
 	rm -rf build tb/sim_build .pytest_cache

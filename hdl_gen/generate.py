@@ -505,9 +505,13 @@ def _header(name, meta) -> str:
              f"// design: {meta['design']}",
              "// parameters: " + ", ".join(f"{k}={_plain(v)}" for k, v in sorted(p.items())),
              f"// latency: {meta['latency']} clock edge(s), initiation interval 1; "
-             f"clk rising edge, rst synchronous active high",
+             + (meta["axis"]["clocking"] if "axis" in meta else
+                "clk rising edge, rst synchronous active high"),
              "// ports: " + ", ".join(f"{q['name']} {q['direction']} {q['format']}"
                                       for q in meta["ports"])]
+    if "axis" in meta:
+        from .axis import header_lines
+        lines += header_lines(meta["axis"])
     if meta.get("stages") is not None:
         lines.append("// register cuts: " + (", ".join(meta["stages"]) or "(none)"))
     if meta.get("plan"):
@@ -527,7 +531,8 @@ def _plain(v):
 
 
 def build(design: str, arch: str | None = None, *, n: int | None = None, t: int | None = None,
-          spec=None, stages=None, name: str | None = None, **kw) -> Generated:
+          spec=None, stages=None, name: str | None = None, interface: str | None = None,
+          **kw) -> Generated:
     """Elaborate ``design`` and convert it to Verilog.
 
     Parameters
@@ -562,6 +567,10 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
     width, frac_bits : int
         fp2f only: input width and fractional bits (default: the numerator format of the
         plan at ``n``, ``t``).
+    interface : str
+        ``"flat"`` (default: clk, rst, in_valid, out_valid and the data ports) or ``"axis"``
+        (tsfimm, fuzzypi, fuzzypi3: AXI4-Stream, :class:`hdl_gen.axis.AxisWrapper`; the
+        module name gets ``_axis``).
 
     Returns
     -------
@@ -589,17 +598,26 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
                              f"leave it out")
     if name is not None:
         check_name(name)
+    from .axis import check_interface, wrap
+
+    interface = check_interface(design, "flat" if interface is None else interface)
     made = entry.elaborate(**{key: given.get(key) for key in entry.options})
     top = made.top
     if top.latency < 1:
         raise RuntimeError(f"{design}: a generated top must be clocked (latency >= 1)")
-    name = made.name if name is None else name
+    ports = _signature_ports(top, made.formats)
+    parameters, extra = made.parameters, made.extra
+    default_name = made.name
+    if interface == "axis":
+        data_ports = [q for q in ports if q["name"] not in ("clk", "rst", "in_valid", "out_valid")]
+        top, default_name, parameters, ports, extra = wrap(top, made.name, parameters, data_ports,
+                                                           extra)
+    name = default_name if name is None else name
     text = verilog.convert(top, name=name, emit_src=False)
     meta = {"generator": "hdl_gen", "version": __version__, "amaranth": amaranth.__version__,
-            "name": name, "design": design, "parameters": made.parameters,
-            "latency": top.latency, "initiation_interval": 1,
-            "ports": _signature_ports(top, made.formats)}
-    meta.update(made.extra)
+            "name": name, "design": design, "parameters": parameters,
+            "latency": top.latency, "initiation_interval": 1, "ports": ports}
+    meta.update(extra)
     return Generated(name=name, verilog=_header(name, meta) + _clean_banner(text), meta=meta)
 
 

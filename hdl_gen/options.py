@@ -62,6 +62,7 @@ def _cut_list(text):
 
 def _options():
     from .active import RULES
+    from .axis import INTERFACES
     from .generate import ARCHS, DESIGNS
     from .ipm import IPM_CUTS
     from .quotient import DIVIDERS
@@ -108,6 +109,10 @@ def _options():
             "help": "all: every rule computed (the paper's machine, default); active: only "
                     "the at most 4 rules that can fire (needs at most two non-zero MFs per "
                     "input value; same output bit for bit)"}),
+        Option("interface", ("--interface",), {
+            "choices": INTERFACES, "default": None,
+            "help": "ports of tsfimm/fuzzypi/fuzzypi3: flat (default: clk, rst, in_valid, "
+                    "out_valid) or axis (AXI4-Stream with back-pressure, aclk, aresetn)"}),
         Option("width", ("--width",), {"type": int, "default": None,
                                        "help": "fp2f: input width W"}),
         Option("frac", ("--frac",), {"type": int, "default": None,
