@@ -7,6 +7,10 @@ their formats from the width plan (``golden.plan``), which builds them with this
 Notation of the paper: ``[sT.W]`` / ``[uT.W]`` is a signed / unsigned number of T bits in all,
 W of them fractional. Here the same format is ``Q(int_bits=T - W, frac_bits=W, signed=...)``:
 ``int_bits`` counts the sign bit of a signed format.
+
+:meth:`Q.shape` gives the Amaranth shape of a format, for ``hdl_gen``. Amaranth is imported
+inside that method only: the golden model never calls it, so ``golden`` imports and runs
+without the hardware side.
 """
 
 from __future__ import annotations
@@ -107,6 +111,15 @@ class Q:
     @property
     def max_value(self) -> float:
         return self.max_int * self.lsb
+
+    def shape(self):
+        """The Amaranth shape of the raw integer: ``signed(width)`` or ``unsigned(width)``.
+
+        For the hardware generator; imports ``amaranth`` lazily (``golden`` does not need it).
+        """
+        from amaranth.hdl import signed, unsigned
+
+        return signed(self.width) if self.signed else unsigned(self.width)
 
     def holds(self, k: int) -> bool:
         """True when the integer ``k`` is representable."""

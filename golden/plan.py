@@ -20,6 +20,14 @@ num     A = sum a_g                                                        ``num
 den     B = sum O_g                                                        ``den``
 vd      output of the TS-FIM                                               ``vd`` [sV.N]
 ======  =================================================================  =====================
+
+The internal nodes of the hardware are planned here too, so that the generator sizes nothing
+itself: each ramp's ``rounded`` value, the consequent products and pair sums
+(``TSFIMPlan.x_products``, ``linear``), every node of the NM and DM adder trees
+(``num_tree``, ``den_tree``, :func:`adder_tree_plan`), the FP2F inputs (``fp2f_a``,
+``fp2f_b``) and the band and product of each IPM gain (``IPMPlan.x0_gain``, ``x1_gain``,
+:class:`SatConstProduct`). ``hdl_gen`` turns a format into a shape with
+:meth:`golden.formats.Q.shape`.
 """
 
 from __future__ import annotations
@@ -27,12 +35,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from .formats import Q
+from .formats import Q, bits_for_range
 from .spec import ControllerSpec
 from .validate import check_int
 
 __all__ = ["Z_GUARD_BITS", "COEF_GUARD_BITS", "MU_GUARD_BITS", "RampPlan", "MFPlan", "RulePlan",
-           "TSFIMPlan", "IPMPlan", "IMPlan",
+           "TSFIMPlan", "IPMPlan", "IMPlan", "AdderTreePlan", "SatConstProduct", "adder_tree_plan",
            "ControllerPlan", "GUARD_RANGE", "make_plan", "quantise_coefficient"]
 
 #: Guard bits kept below the N fractional bits of the consequent z when its exact value needs
@@ -91,6 +99,7 @@ class RampPlan:
     delta: Q         #: format of delta (frac_bits = F)
     product: Q       #: format of delta * k (frac_bits = M + g: mu = rhu(product, g))
     mu: Q            #: format of the ramp value, [u(M+1).M], 1.0 = 2^M
+    rounded: Q       #: format of rhu(delta * k, g) before the saturation (frac_bits = M)
 
     @property
     def exact(self) -> bool:
@@ -108,6 +117,7 @@ class MFPlan:
     name: str
     points: tuple    #: breakpoints as integers, units 2^-T
     ramps: tuple     #: rt: (fall,), lt: (rise,), tri: (rise, fall)
+    x: Q             #: format of the input, [sV.N]
 
     @property
     def mu(self) -> Q:
@@ -134,6 +144,8 @@ class RulePlan:
     z_min: int
     z_max: int
     wm: Q            #: a_g = O_g * Z_g, frac_bits = M + zf
+    wm_min: int      #: exact range of a_g, 0 <= O_g <= 2^M: min(0, 2^M z_min)
+    wm_max: int      #: max(0, 2^M z_max)
 
 
 @dataclass(frozen=True)
@@ -159,6 +171,12 @@ class TSFIMPlan:
     num: Q           #: A = sum a_g, frac_bits M + zf
     den: Q           #: B = sum O_g, frac_bits M
     vd: Q            #: output [sV.N]
+    x_products: tuple    #: (i, k, Q): Aq X0 (i = 0) or Bq X1 (i = 1) for each distinct k != 0
+    linear: tuple        #: (aq, bq, Q): Aq X0 + Bq X1 for each (aq, bq) pair with both != 0
+    num_tree: "AdderTreePlan"   #: NM: A = sum a_g, node by node
+    den_tree: "AdderTreePlan"   #: DM: B = sum O_g, node by node
+    fp2f_a: Q        #: FP2F input of A (the format of num)
+    fp2f_b: Q        #: FP2F input of B: den as a signed integer (one more bit)
 
     def mfs(self, i):
         return (self.mfs0, self.mfs1)[i]
@@ -182,6 +200,8 @@ class IPMPlan:
     kp: Q
     ki: Q
     x: Q             #: x0, x1 [sV.N]
+    x0_gain: "SatConstProduct"  #: x0 = sat(rhu(kp_q ed, N)): thresholds, band and product
+    x1_gain: "SatConstProduct"  #: x1 = sat(rhu(ki_q e, N))
 
 
 @dataclass(frozen=True)
@@ -228,6 +248,152 @@ class ControllerPlan:
             "kp_q": self.ipm.kp_q, "ki_q": self.ipm.ki_q, "r": str(self.im.r),
             "vmin_q": self.im.vmin_q, "vmax_q": self.im.vmax_q,
         }
+
+
+@dataclass(frozen=True)
+class AdderTreePlan:
+    """A balanced adder tree ``total = sum_j term_j`` (the NM and DM trees), node by node.
+
+    Terms are added pairwise, level by level (an odd term is carried to the next level); every
+    node has the narrowest format holding the exact range of the terms below it, signed when
+    any term is signed.
+    """
+
+    bounds: tuple    #: exact integer range (lo, hi) of each term
+    terms: tuple     #: format of each term (signed when its lo < 0)
+    levels: tuple    #: per level, the formats of the nodes built there, left to right
+    total: Q         #: format of the sum
+
+    @property
+    def depth(self) -> int:
+        """Adder levels, ceil(log2 terms)."""
+        return len(self.levels)
+
+
+def adder_tree_plan(bounds, *, frac_bits: int = 0) -> AdderTreePlan:
+    """The :class:`AdderTreePlan` of terms with integer ranges ``bounds`` (units 2^-frac_bits)."""
+    checked = []
+    for j, pair in enumerate(bounds):
+        try:
+            lo, hi = (int(v) for v in pair)
+        except (TypeError, ValueError):
+            raise TypeError(f"bounds[{j}] must be a pair of integers, not {pair!r}") from None
+        if lo > hi:
+            raise ValueError(f"bounds[{j}] must have lo <= hi, not {pair!r}")
+        checked.append((lo, hi))
+    if not checked:
+        raise ValueError("bounds must hold at least one term")
+    signed = any(lo < 0 for lo, _ in checked)
+    terms = tuple(Q.for_range(lo, hi, frac_bits) for lo, hi in checked)
+    level, levels = list(checked), []
+    while len(level) > 1:
+        nxt = [(a[0] + b[0], a[1] + b[1]) for a, b in zip(level[0::2], level[1::2])]
+        levels.append(tuple(Q.for_range(lo, hi, frac_bits, signed=signed) for lo, hi in nxt))
+        if len(level) % 2:
+            nxt.append(level[-1])
+        level = nxt
+    total = Q.for_range(sum(b[0] for b in checked), sum(b[1] for b in checked), frac_bits,
+                        signed=signed)
+    return AdderTreePlan(tuple(checked), terms, tuple(levels), total)
+
+
+@dataclass(frozen=True, kw_only=True)
+class SatConstProduct:
+    """Plan of ``sat(rhu(k·v, s), lo, hi)`` for an integer ``v`` in ``[v_min, v_max]`` (the IPM
+    gains, docs/numerics.md §IPM, built by ``hdl_gen.ipm`` from comparisons and shift-add).
+
+    The result is monotone in ``v`` (``k >= 0``), so it equals ``hi`` from ``v_hi`` up and ``lo``
+    from ``v_lo`` down; only the band ``v_lo < v < v_hi`` needs the product, and the band fits
+    in ``band_width`` bits. ``v_hi`` / ``v_lo`` are ``None`` when the bound is never reached.
+
+    Parameters
+    ----------
+    k : int
+        Constant factor, ``k >= 0``.
+    shift : int
+        Round-half-up shift ``s >= 0``.
+    v_min, v_max : int
+        Range of the variable factor; must contain 0.
+    lo, hi : int
+        Saturation bounds, ``lo < 0 < hi``.
+
+    Attributes
+    ----------
+    v_lo, v_hi : int or None
+        Thresholds: the result is ``lo`` for ``v <= v_lo`` and ``hi`` for ``v >= v_hi``.
+    band_min, band_max, band_width : int
+        The unsaturated inputs and the signed width that holds them.
+    tz : int
+        Trailing zero bits of ``k`` (a shift of the product, no logic).
+    band : Q
+        Format of the band input, ``[s(band_width).0]`` (raw integer).
+    product : Q
+        Format of ``(k >> tz) * band``, raw integer (the shift-add network's output).
+    """
+
+    k: int
+    shift: int
+    v_min: int
+    v_max: int
+    lo: int
+    hi: int
+    v_lo: int | None = field(init=False)
+    v_hi: int | None = field(init=False)
+    band_min: int = field(init=False)
+    band_max: int = field(init=False)
+    band_width: int = field(init=False)
+    tz: int = field(init=False)
+    band: Q = field(init=False)
+    product: Q = field(init=False)
+
+    def __post_init__(self):
+        for name in ("k", "shift", "v_min", "v_max", "lo", "hi"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise TypeError(f"{name} must be an int, not {value!r}")
+        k, shift, v_min, v_max, lo, hi = self.k, self.shift, self.v_min, self.v_max, self.lo, \
+            self.hi
+        if k < 0:
+            raise ValueError(f"k must be non-negative, not {k}")
+        if shift < 0:
+            raise ValueError(f"shift must be non-negative, not {shift}")
+        if not v_min <= 0 <= v_max:
+            raise ValueError(f"the range [v_min, v_max] must contain 0, not [{v_min}, {v_max}]")
+        if not lo < 0 < hi:
+            raise ValueError(f"the bounds must satisfy lo < 0 < hi, not lo={lo}, hi={hi}")
+        half = (1 << (shift - 1)) if shift > 0 else 0
+        v_hi = v_lo = None
+        if k:
+            # rhu(k v, s) >= hi  <=>  k v + half >= hi 2^s
+            cand = -(-((hi << shift) - half) // k)
+            if cand <= v_max:
+                v_hi = max(cand, v_min)
+            # rhu(k v, s) <= lo  <=>  k v <= (lo + 1) 2^s - half - 1
+            cand = (((lo + 1) << shift) - half - 1) // k
+            if cand >= v_min:
+                v_lo = min(cand, v_max)
+        band_min = v_min if v_lo is None else v_lo + 1
+        band_max = v_max if v_hi is None else v_hi - 1
+        for v in {band_min, band_max, 0}:
+            assert lo < _rhu_shift(k * v, shift) < hi, (k, shift, v)
+        assert v_hi is None or _rhu_shift(k * v_hi, shift) >= hi
+        assert v_lo is None or _rhu_shift(k * v_lo, shift) <= lo
+        set_ = lambda name, value: object.__setattr__(self, name, value)
+        set_("v_lo", v_lo)
+        set_("v_hi", v_hi)
+        set_("band_min", band_min)
+        set_("band_max", band_max)
+        set_("band_width", bits_for_range(band_min, band_max, signed=True))
+        tz = (k & -k).bit_length() - 1 if k else 0
+        set_("tz", tz)
+        set_("band", Q.for_range(band_min, band_max, 0, signed=True))
+        odd = k >> tz
+        set_("product", Q.for_range(odd * band_min, odd * band_max, 0, signed=True))
+
+    @property
+    def needs_product(self):
+        """False when the band is ``{0}`` (or k = 0): then the result needs no adder at all."""
+        return self.k != 0 and self.band_min < self.band_max
 
 
 def _ramp_exact(direction, lo, hi, fm, *, n, t, f) -> bool:
@@ -291,7 +457,8 @@ def _ramp(direction, lo, hi, *, n, t, f, x: Q, mu: Q):
         dmax = x.max_int * (1 << (f - n)) - lo * (1 << (f - t))
     delta = Q.for_range(dmin, dmax, f, signed=True)
     product = Q.for_range(dmin * k, dmax * k, fm + g, signed=True)
-    return RampPlan(direction, lo, hi, k, g, delta, product, mu)
+    rounded = Q(product.width - g + 1 - fm, fm, True)         # rhu(v, g) of a signed v
+    return RampPlan(direction, lo, hi, k, g, delta, product, mu, rounded)
 
 
 def _mf_plan(mf, *, n, t, f, x, mu):
@@ -303,7 +470,7 @@ def _mf_plan(mf, *, n, t, f, x, mu):
         ramps = (_ramp("rise", pts[0], pts[1], **kw),)
     else:
         ramps = (_ramp("rise", pts[0], pts[1], **kw), _ramp("fall", pts[1], pts[2], **kw))
-    return MFPlan(mf.kind, mf.name, pts, ramps)
+    return MFPlan(mf.kind, mf.name, pts, ramps, x)
 
 
 def _rhu_shift(v: int, s: int) -> int:
@@ -346,12 +513,29 @@ def _tsfim_plan(spec: ControllerSpec, *, coef_guard: int, mu_guard: int) -> TSFI
             wm = Q.for_range(wm_lo, wm_hi, fm + zf, signed=True)
             num_lo += wm_lo
             num_hi += wm_hi
-            rules.append(RulePlan(l * spec.f1 + k, l, k, aq, bq, cq, zq, z_min, z_max, wm))
+            rules.append(RulePlan(l * spec.f1 + k, l, k, aq, bq, cq, zq, z_min, z_max, wm,
+                                  wm_lo, wm_hi))
     num = Q.for_range(num_lo, num_hi, fm + zf, signed=True)
     den = Q.for_range(0, spec.rules * one, fm, signed=False)
+    # consequent nodes, units 2^-(N+cf): the products by each distinct constant, the pair sums
+    x_products, ranges = [], {}
+    for i in (0, 1):
+        for kq in sorted({r.aq if i == 0 else r.bq for r in rules} - {0}):
+            lo, hi = sorted((kq * x.min_int, kq * x.max_int))
+            ranges[i, kq] = (lo, hi)
+            x_products.append((i, kq, Q.for_range(lo, hi, n + cf)))
+    linear = []
+    for aq, bq in sorted({(r.aq, r.bq) for r in rules}):
+        if aq and bq:
+            (lo0, hi0), (lo1, hi1) = ranges[0, aq], ranges[1, bq]
+            linear.append((aq, bq, Q.for_range(lo0 + lo1, hi0 + hi1, n + cf)))
+    num_tree = adder_tree_plan([(r.wm_min, r.wm_max) for r in rules], frac_bits=fm + zf)
+    den_tree = adder_tree_plan([(0, one)] * len(rules), frac_bits=fm)
     return TSFIMPlan(n=n, t=t, f=f, f0=spec.f0, f1=spec.f1, x=x, mf_const=Q(t + 1, t, True),
                      mu=mu, o=mu, coef=coef, mfs0=mfs0, mfs1=mfs1, rules=tuple(rules),
-                     z_tz=tz, z_shift=z_shift, zf=zf, num=num, den=den, vd=x)
+                     z_tz=tz, z_shift=z_shift, zf=zf, num=num, den=den, vd=x,
+                     x_products=tuple(x_products), linear=tuple(linear), num_tree=num_tree,
+                     den_tree=den_tree, fp2f_a=num, fp2f_b=Q(den.int_bits + 1, fm, True))
 
 
 def _ceil_log2(v: float) -> int:
@@ -369,9 +553,15 @@ def _ipm_plan(spec: ControllerSpec) -> IPMPlan:
     big = Q(40, n, False)
     kp_q = quantise_coefficient(spec.kp, n, big)
     ki_q = quantise_coefficient(spec.ki, n, big)
+    x = Q(1, n, True)
+    x0_gain = SatConstProduct(k=kp_q, shift=n, v_min=ed.min_int, v_max=ed.max_int,
+                              lo=x.min_int, hi=x.max_int)
+    x1_gain = SatConstProduct(k=ki_q, shift=n, v_min=e.min_int, v_max=e.max_int,
+                              lo=x.min_int, hi=x.max_int)
     return IPMPlan(n=n, m=m, y=y, e=e, ed=ed, kp_q=kp_q, ki_q=ki_q,
                    kp=Q.for_range(0, kp_q, n, signed=False),
-                   ki=Q.for_range(0, ki_q, n, signed=False), x=Q(1, n, True))
+                   ki=Q.for_range(0, ki_q, n, signed=False), x=x, x0_gain=x0_gain,
+                   x1_gain=x1_gain)
 
 
 def _im_plan(spec: ControllerSpec) -> IMPlan:

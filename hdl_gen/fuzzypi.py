@@ -5,7 +5,7 @@ See ``docs/fuzzypi.md`` for the cycle behaviour and the latency of each variant.
 
 from __future__ import annotations
 
-from amaranth.hdl import Module, signed
+from amaranth.hdl import Module
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -93,10 +93,10 @@ class FuzzyPI(wiring.Component):
         self._im = IM(plan=plan.im)
         super().__init__({
             "in_valid": In(1),
-            "ysp": In(signed(plan.ipm.y.width)),
-            "y": In(signed(plan.ipm.y.width)),
+            "ysp": In(plan.ipm.y.shape()),
+            "y": In(plan.ipm.y.shape()),
             "out_valid": Out(1),
-            "r": Out(signed(plan.im.r.width)),
+            "r": Out(plan.im.r.shape()),
         })
 
     @property
@@ -207,12 +207,12 @@ class FuzzyPI3(wiring.Component):
             raise ValueError(f"the three joints must have the same latency, not {lats}")
         members = {"in_valid": In(1)}
         for j, p in enumerate(plans):
-            members[f"ysp{j}"] = In(signed(p.ipm.y.width))
+            members[f"ysp{j}"] = In(p.ipm.y.shape())
         for j, p in enumerate(plans):
-            members[f"y{j}"] = In(signed(p.ipm.y.width))
+            members[f"y{j}"] = In(p.ipm.y.shape())
         members["out_valid"] = Out(1)
         for j, p in enumerate(plans):
-            members[f"r{j}"] = Out(signed(p.im.r.width))
+            members[f"r{j}"] = Out(p.im.r.shape())
         super().__init__(members)
 
     @property

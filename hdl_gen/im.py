@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from amaranth.hdl import Module, Mux, Signal, signed
+from amaranth.hdl import Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -49,9 +49,9 @@ class IM(wiring.Component):
         self._plan = plan
         super().__init__({
             "in_valid": In(1),
-            "vd": In(signed(plan.vd.width)),
+            "vd": In(plan.vd.shape()),
             "out_valid": Out(1),
-            "r": Out(signed(plan.r.width)),
+            "r": Out(plan.r.shape()),
         })
 
     @property
@@ -67,8 +67,8 @@ class IM(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         plan = self._plan
-        v = Signal(signed(plan.v.width), name="v")
-        r_next = Signal(signed(plan.r.width), name="r_next")
+        v = Signal(plan.v.shape(), name="v")
+        r_next = Signal(plan.r.shape(), name="r_next")
 
         # V = VD + R_prev
         m.d.comb += v.eq(self.vd + self.r)

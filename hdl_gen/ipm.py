@@ -9,115 +9,20 @@ narrow band of inputs whose product does not saturate goes through the adders. N
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
-from amaranth.hdl import Module, Mux, Signal, signed
+from amaranth.hdl import Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from golden.formats import bits_for_range
-from golden.plan import IPMPlan
+from golden.plan import IPMPlan, SatConstProduct
 
 from .constmul import adder_count, const_mul, rhu
 
 __all__ = ["SatConstProduct", "sat_const_product", "IPM"]
 
 
-def _rhu_int(v, s):
-    return (v + (1 << (s - 1))) >> s if s > 0 else v
-
-
-@dataclass(frozen=True, kw_only=True)
-class SatConstProduct:
-    """Plan of ``sat(rhu(k·v, s), lo, hi)`` for an integer ``v`` in ``[v_min, v_max]``.
-
-    The result is monotone in ``v`` (``k >= 0``), so it equals ``hi`` from ``v_hi`` up and ``lo``
-    from ``v_lo`` down; only the band ``v_lo < v < v_hi`` needs the product, and the band fits
-    in ``band_width`` bits. ``v_hi`` / ``v_lo`` are ``None`` when the bound is never reached.
-
-    Parameters
-    ----------
-    k : int
-        Constant factor, ``k >= 0``.
-    shift : int
-        Round-half-up shift ``s >= 0``.
-    v_min, v_max : int
-        Range of the variable factor; must contain 0.
-    lo, hi : int
-        Saturation bounds, ``lo < 0 < hi``.
-
-    Attributes
-    ----------
-    v_lo, v_hi : int or None
-        Thresholds: the result is ``lo`` for ``v <= v_lo`` and ``hi`` for ``v >= v_hi``.
-    band_min, band_max, band_width : int
-        The unsaturated inputs and the signed width that holds them.
-    tz : int
-        Trailing zero bits of ``k`` (a shift of the product, no logic).
-    """
-
-    k: int
-    shift: int
-    v_min: int
-    v_max: int
-    lo: int
-    hi: int
-    v_lo: int | None = field(init=False)
-    v_hi: int | None = field(init=False)
-    band_min: int = field(init=False)
-    band_max: int = field(init=False)
-    band_width: int = field(init=False)
-    tz: int = field(init=False)
-
-    def __post_init__(self):
-        for name in ("k", "shift", "v_min", "v_max", "lo", "hi"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise TypeError(f"{name} must be an int, not {value!r}")
-        k, shift, v_min, v_max, lo, hi = self.k, self.shift, self.v_min, self.v_max, self.lo, \
-            self.hi
-        if k < 0:
-            raise ValueError(f"k must be non-negative, not {k}")
-        if shift < 0:
-            raise ValueError(f"shift must be non-negative, not {shift}")
-        if not v_min <= 0 <= v_max:
-            raise ValueError(f"the range [v_min, v_max] must contain 0, not [{v_min}, {v_max}]")
-        if not lo < 0 < hi:
-            raise ValueError(f"the bounds must satisfy lo < 0 < hi, not lo={lo}, hi={hi}")
-        half = (1 << (shift - 1)) if shift > 0 else 0
-        v_hi = v_lo = None
-        if k:
-            # rhu(k v, s) >= hi  <=>  k v + half >= hi 2^s
-            cand = -(-((hi << shift) - half) // k)
-            if cand <= v_max:
-                v_hi = max(cand, v_min)
-            # rhu(k v, s) <= lo  <=>  k v <= (lo + 1) 2^s - half - 1
-            cand = (((lo + 1) << shift) - half - 1) // k
-            if cand >= v_min:
-                v_lo = min(cand, v_max)
-        band_min = v_min if v_lo is None else v_lo + 1
-        band_max = v_max if v_hi is None else v_hi - 1
-        for v in {band_min, band_max, 0}:
-            assert lo < _rhu_int(k * v, shift) < hi, (k, shift, v)
-        assert v_hi is None or _rhu_int(k * v_hi, shift) >= hi
-        assert v_lo is None or _rhu_int(k * v_lo, shift) <= lo
-        set_ = lambda name, value: object.__setattr__(self, name, value)
-        set_("v_lo", v_lo)
-        set_("v_hi", v_hi)
-        set_("band_min", band_min)
-        set_("band_max", band_max)
-        set_("band_width", bits_for_range(band_min, band_max, signed=True))
-        set_("tz", (k & -k).bit_length() - 1 if k else 0)
-
-    @property
-    def needs_product(self):
-        """False when the band is ``{0}`` (or k = 0): then the result needs no adder at all."""
-        return self.k != 0 and self.band_min < self.band_max
-
-    @property
-    def adders(self):
-        """Adders/subtractors of the shift-add network: CSD digits of k minus one, or 0."""
-        return adder_count(self.k) if self.needs_product else 0
+def _adders(plan: SatConstProduct) -> int:
+    """Adders/subtractors of the shift-add network: CSD digits of k minus one, or 0."""
+    return adder_count(plan.k) if plan.needs_product else 0
 
 
 def sat_const_product(m, value, plan, name):
@@ -129,8 +34,8 @@ def sat_const_product(m, value, plan, name):
         Module the logic is added to (combinational domain).
     value : Value
         Signed input whose range is ``[plan.v_min, plan.v_max]``.
-    plan : SatConstProduct
-        Constants and thresholds.
+    plan : golden.plan.SatConstProduct
+        Constants, thresholds and the formats of the band and the product.
     name : str
         Prefix of the internal signal names.
 
@@ -140,12 +45,11 @@ def sat_const_product(m, value, plan, name):
         The result, exact in ``signed(bits_for_range(plan.lo, plan.hi))``.
     """
     if plan.needs_product:
-        band = Signal(signed(plan.band_width), name=f"{name}_band")
-        m.d.comb += band.eq(value[:plan.band_width].as_signed())
+        band = Signal(plan.band.shape(), name=f"{name}_band")
+        m.d.comb += band.eq(value[:plan.band.width].as_signed())
         # k·v = ((k >> tz)·band) << tz, shift-add over the CSD digits of k >> tz
         odd = plan.k >> plan.tz
-        prod = Signal(signed(bits_for_range(odd * plan.band_min, odd * plan.band_max,
-                                            signed=True)), name=f"{name}_prod")
+        prod = Signal(plan.product.shape(), name=f"{name}_prod")
         m.d.comb += prod.eq(const_mul(band, odd))
         # rhu(k·v, s) on the band (it cannot saturate there)
         if plan.tz >= plan.shift:
@@ -206,21 +110,17 @@ class IPM(wiring.Component):
         if not isinstance(plan, IPMPlan):
             raise TypeError(f"plan must be an IPMPlan (make_plan(spec).ipm), not {plan!r}")
         self._plan = plan
-        n = plan.n
-        lo, hi = plan.x.min_int, plan.x.max_int
-        self._x0_plan = SatConstProduct(k=plan.kp_q, shift=n, v_min=plan.ed.min_int,
-                                        v_max=plan.ed.max_int, lo=lo, hi=hi)
-        self._x1_plan = SatConstProduct(k=plan.ki_q, shift=n, v_min=plan.e.min_int,
-                                        v_max=plan.e.max_int, lo=lo, hi=hi)
+        self._x0_plan = plan.x0_gain
+        self._x1_plan = plan.x1_gain
         super().__init__({
             "in_valid": In(1),
-            "ysp": In(signed(plan.y.width)),
-            "y": In(signed(plan.y.width)),
+            "ysp": In(plan.y.shape()),
+            "y": In(plan.y.shape()),
             "out_valid": Out(1),
-            "x0": Out(signed(plan.x.width)),
-            "x1": Out(signed(plan.x.width)),
-            "e": Out(signed(plan.e.width)),
-            "ed": Out(signed(plan.ed.width)),
+            "x0": Out(plan.x.shape()),
+            "x1": Out(plan.x.shape()),
+            "e": Out(plan.e.shape()),
+            "ed": Out(plan.ed.shape()),
         })
 
     @property
@@ -235,28 +135,28 @@ class IPM(wiring.Component):
 
     @property
     def x0_plan(self):
-        """:class:`SatConstProduct` of the Kp gain."""
+        """:class:`~golden.plan.SatConstProduct` of the Kp gain (``plan.x0_gain``)."""
         return self._x0_plan
 
     @property
     def x1_plan(self):
-        """:class:`SatConstProduct` of the Ki gain."""
+        """:class:`~golden.plan.SatConstProduct` of the Ki gain (``plan.x1_gain``)."""
         return self._x1_plan
 
     @property
     def kp_adders(self):
-        """Adders of the Kp shift-add network."""
-        return self._x0_plan.adders
+        """Adders of the Kp shift-add network (CSD digits of kp_q minus one, or 0)."""
+        return _adders(self._x0_plan)
 
     @property
     def ki_adders(self):
         """Adders of the Ki shift-add network."""
-        return self._x1_plan.adders
+        return _adders(self._x1_plan)
 
     def elaborate(self, platform):
         m = Module()
         plan = self._plan
-        e_prev = Signal(signed(plan.e.width), name="e_prev")
+        e_prev = Signal(plan.e.shape(), name="e_prev")
 
         # E = YSP - Y
         m.d.comb += self.e.eq(self.ysp - self.y)

@@ -15,7 +15,7 @@ wiring when k is a power of two, as for the paper's controller) and the shift ``
 from __future__ import annotations
 
 
-from amaranth.hdl import Const, Module, Mux, Signal, signed, unsigned
+from amaranth.hdl import Const, Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -36,7 +36,7 @@ def _check_mf(mf, n, t, kind=None):
         raise ValueError(f"mf must be of kind {kind!r}, not {mf.kind!r}")
     f = max(n, t)
     for r in mf.ramps:
-        if not isinstance(r, RampPlan) or r.delta.frac_bits != f:
+        if not isinstance(r, RampPlan) or r.delta.frac_bits != f or mf.x.frac_bits != n:
             raise ValueError(f"mf {mf.name!r} was planned for another resolution than "
                              f"n={n}, t={t} (F={f})")
     return mf
@@ -49,10 +49,10 @@ def ramp(m, x, plan: RampPlan, *, n: int, t: int, name: str) -> Signal:
     Intermediate signals are named ``<name>_delta``, ``<name>_prod``, ``<name>_round``.
     """
     f = max(n, t)
-    delta = Signal(signed(plan.delta.width), name=f"{name}_delta")
-    prod = Signal(signed(plan.product.width), name=f"{name}_prod")
-    rounded = Signal(signed(plan.product.width - plan.g + 1), name=f"{name}_round")
-    mu = Signal(unsigned(plan.mu.width), name=f"{name}_mu")
+    delta = Signal(plan.delta.shape(), name=f"{name}_delta")
+    prod = Signal(plan.product.shape(), name=f"{name}_prod")
+    rounded = Signal(plan.rounded.shape(), name=f"{name}_round")
+    mu = Signal(plan.mu.shape(), name=f"{name}_mu")
     x_f = x << (f - n)
     if plan.direction == "fall":
         # δ = HI·2^(F−T) − X·2^(F−N)
@@ -79,7 +79,7 @@ class _MembershipFunction(wiring.Component):
         self._n = check_int("n", n, *N_RANGE)
         self._t = check_int("t", t, *T_RANGE)
         self._mf = _check_mf(mf, self._n, self._t, self._kind)
-        super().__init__({"x": In(signed(self._n + 1)), "mu": Out(unsigned(self._mf.mu.width))})
+        super().__init__({"x": In(self._mf.x.shape()), "mu": Out(self._mf.mu.shape())})
 
     @property
     def mf(self) -> MFPlan:
@@ -263,10 +263,11 @@ class MembershipFunctionGroup(wiring.Component):
         if len(mfs) < 2:
             raise ValueError(f"mfs must hold at least 2 membership functions, not {len(mfs)}")
         self._mfs = tuple(_check_mf(mf, self._n, self._t) for mf in mfs)
-        if len({mf.mu for mf in self._mfs}) != 1:
-            raise ValueError("mfs must share one membership-degree format (one plan)")
-        super().__init__({"x": In(signed(self._n + 1)),
-                          "mu": Out(unsigned(self._mfs[0].mu.width)).array(len(mfs))})
+        if len({(mf.x, mf.mu) for mf in self._mfs}) != 1:
+            raise ValueError("mfs must share one input and one membership-degree format "
+                             "(one plan)")
+        super().__init__({"x": In(self._mfs[0].x.shape()),
+                          "mu": Out(self._mfs[0].mu.shape()).array(len(mfs))})
 
     @property
     def mfs(self) -> tuple:

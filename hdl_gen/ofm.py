@@ -8,19 +8,18 @@
 M = ``plan.o.frac_bits`` and the units of Aq, Bq, Cq (``plan.coef.frac_bits``) carry the plan's
 guard bits (none for the paper's controller, docs/numerics.md "Guard bits").
 
-Every width comes from the plan (:class:`golden.plan.TSFIMPlan`); the adder-tree nodes are sized
-from the exact integer range of the terms they add, so the roots have the plan's ``num`` and
-``den`` formats.
+Every width comes from the plan (:class:`golden.plan.TSFIMPlan`), internal nodes included: the
+consequent products and sums (``x_products``, ``linear``), the adder-tree nodes (``num_tree``,
+``den_tree``, sized from the exact range of the terms they add) and the FP2F inputs.
 """
 
 from __future__ import annotations
 
-from amaranth.hdl import Const, Module, Mux, Signal, signed, unsigned
+from amaranth.hdl import Const, Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from golden.formats import bits_for_range
-from golden.plan import TSFIMPlan
+from golden.plan import AdderTreePlan, TSFIMPlan, adder_tree_plan
 
 from .constmul import adder_count, as_signed, const_mul
 from .float32 import F2FP, FDiv, FP2F
@@ -41,20 +40,14 @@ def _check_plan(plan):
     return plan
 
 
-def _shape(lo, hi):
-    signed_ = lo < 0
-    width = bits_for_range(lo, hi, signed=signed_)
-    return signed(width) if signed_ else unsigned(width)
-
-
 def _tag(k: int) -> str:
     return f"m{-k}" if k < 0 else str(k)
 
 
 def wm_bounds(plan: TSFIMPlan) -> tuple:
-    """Exact integer range ``(lo, hi)`` of every ``a_g = O_g·Z_g``, 0 <= O_g <= 2^M."""
-    one = 1 << plan.o.frac_bits
-    return tuple((min(0, one * r.z_min), max(0, one * r.z_max)) for r in plan.rules)
+    """Exact integer range ``(lo, hi)`` of every ``a_g = O_g·Z_g``, 0 <= O_g <= 2^M (from the
+    plan: ``rules[g].wm_min``, ``wm_max``)."""
+    return tuple((r.wm_min, r.wm_max) for r in plan.rules)
 
 
 class Consequents(wiring.Component):
@@ -85,10 +78,9 @@ class Consequents(wiring.Component):
 
     def __init__(self, *, plan):
         self._plan = _check_plan(plan)
-        v = plan.x.width
-        members = {"x0": In(signed(v)), "x1": In(signed(v))}
+        members = {"x0": In(plan.x.shape()), "x1": In(plan.x.shape())}
         for r in plan.rules:
-            members[f"z_{r.g}"] = Out(signed(r.z.width))
+            members[f"z_{r.g}"] = Out(r.z.shape())
         super().__init__(members)
         self.z = [getattr(self, f"z_{r.g}") for r in plan.rules]
 
@@ -113,31 +105,28 @@ class Consequents(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         plan = self._plan
-        x = plan.x
         products = {}
-        for i, xi in ((0, self.x0), (1, self.x1)):
-            for k in sorted({r.aq if i == 0 else r.bq for r in plan.rules} - {0}):
-                lo, hi = sorted((k * x.min_int, k * x.max_int))
-                sig = Signal(_shape(lo, hi), name=f"x{i}_times_{_tag(k)}")
-                # Aq·X0 (or Bq·X1) as shift-add
-                m.d.comb += sig.eq(const_mul(xi, k))
-                products[i, k] = (sig, lo, hi)
+        for i, k, fmt in plan.x_products:
+            sig = Signal(fmt.shape(), name=f"x{i}_times_{_tag(k)}")
+            # Aq·X0 (or Bq·X1) as shift-add
+            m.d.comb += sig.eq(const_mul((self.x0, self.x1)[i], k))
+            products[i, k] = sig
+        sums = {(a, b): fmt for a, b, fmt in plan.linear}
         linear = {}
         for a, b in sorted({(r.aq, r.bq) for r in plan.rules}):
             terms = [products[i, k] for i, k in ((0, a), (1, b)) if k]
             if len(terms) == 2:
-                (s0, lo0, hi0), (s1, lo1, hi1) = terms
-                sig = Signal(_shape(lo0 + lo1, hi0 + hi1), name=f"lin_{_tag(a)}_{_tag(b)}")
+                sig = Signal(sums[a, b].shape(), name=f"lin_{_tag(a)}_{_tag(b)}")
                 # Aq·X0 + Bq·X1
-                m.d.comb += sig.eq(s0 + s1)
+                m.d.comb += sig.eq(terms[0] + terms[1])
                 linear[a, b] = sig
             elif terms:
-                linear[a, b] = terms[0][0]
+                linear[a, b] = terms[0]
             else:
                 linear[a, b] = None
         half = 1 << (plan.z_shift - 1) if plan.z_shift else 0
         for r in plan.rules:
-            const = (r.cq << plan.n) + half
+            const = (r.cq << plan.x.frac_bits) + half
             lin = linear[r.aq, r.bq]
             # Z_g = rhu(Aq·X0 + Bq·X1 + Cq·2^N, z_shift), rounding half folded into the constant
             full = as_signed(Const(const)) if lin is None else lin + Const(const)
@@ -172,11 +161,11 @@ class WeightMultipliers(wiring.Component):
 
     def __init__(self, *, plan):
         self._plan = _check_plan(plan)
-        members = {"o": In(unsigned(plan.o.width)).array(len(plan.rules))}
+        members = {"o": In(plan.o.shape()).array(len(plan.rules))}
         for r in plan.rules:
-            members[f"z_{r.g}"] = In(signed(r.z.width))
+            members[f"z_{r.g}"] = In(r.z.shape())
         for r in plan.rules:
-            members[f"a_{r.g}"] = Out(signed(r.wm.width))
+            members[f"a_{r.g}"] = Out(r.wm.shape())
         super().__init__(members)
         self.z = [getattr(self, f"z_{r.g}") for r in plan.rules]
         self.a = [getattr(self, f"a_{r.g}") for r in plan.rules]
@@ -207,14 +196,18 @@ class WeightMultipliers(wiring.Component):
 class AdderTree(wiring.Component):
     """Balanced adder tree: ``total = Σ_j i_j`` (the NM and DM trees of paper §4.2.3).
 
-    Terms are added pairwise, level by level (depth ⌈log2 terms⌉); every node is sized from
-    the exact range of the terms below it, so nothing can overflow and the root has exactly the
-    width of ``[Σ lo_j, Σ hi_j]``.
+    Terms are added pairwise, level by level (depth ⌈log2 terms⌉); every node has the format
+    the plan gives it (:func:`golden.plan.adder_tree_plan`: sized from the exact range of the
+    terms below it), so nothing can overflow and the root has exactly the width of
+    ``[Σ lo_j, Σ hi_j]``.
 
     Parameters
     ----------
+    tree : golden.plan.AdderTreePlan
+        The tree (``plan.num_tree``, ``plan.den_tree``).
     bounds : tuple of (int, int)
-        Integer range ``(lo, hi)`` of each term; a term is signed when ``lo < 0``.
+        Instead of ``tree``: integer range ``(lo, hi)`` of each term (a term is signed when
+        ``lo < 0``); the tree is ``adder_tree_plan(bounds)``.
 
     Attributes
     ----------
@@ -228,38 +221,34 @@ class AdderTree(wiring.Component):
     Latency 0 (combinational). Cost: terms − 1 adders, no multiplier.
     """
 
-    def __init__(self, *, bounds):
-        if isinstance(bounds, (str, bytes)) or not hasattr(bounds, "__iter__"):
-            raise TypeError(f"bounds must be a sequence of (lo, hi) pairs, not {bounds!r}")
-        checked = []
-        for j, pair in enumerate(bounds):
-            try:
-                lo, hi = (int(v) for v in pair)
-            except (TypeError, ValueError):
-                raise TypeError(f"bounds[{j}] must be a pair of integers, not {pair!r}") from None
-            if lo > hi:
-                raise ValueError(f"bounds[{j}] must have lo <= hi, not {pair!r}")
-            checked.append((lo, hi))
-        if not checked:
-            raise ValueError("bounds must hold at least one term")
-        self._bounds = tuple(checked)
-        lo = sum(b[0] for b in checked)
-        hi = sum(b[1] for b in checked)
-        signed_ = any(b[0] < 0 for b in checked)
-        width = bits_for_range(lo, hi, signed=signed_)
-        members = {f"i_{j}": In(_shape(*b)) for j, b in enumerate(checked)}
-        members["total"] = Out(signed(width) if signed_ else unsigned(width))
+    def __init__(self, *, tree=None, bounds=None):
+        if (tree is None) == (bounds is None):
+            raise TypeError("AdderTree takes exactly one of tree (a golden.plan.AdderTreePlan) "
+                            "and bounds")
+        if tree is None:
+            if isinstance(bounds, (str, bytes)) or not hasattr(bounds, "__iter__"):
+                raise TypeError(f"bounds must be a sequence of (lo, hi) pairs, not {bounds!r}")
+            tree = adder_tree_plan(bounds)
+        elif not isinstance(tree, AdderTreePlan):
+            raise TypeError(f"tree must be a golden.plan.AdderTreePlan, not {tree!r}")
+        self._tree = tree
+        members = {f"i_{j}": In(fmt.shape()) for j, fmt in enumerate(tree.terms)}
+        members["total"] = Out(tree.total.shape())
         super().__init__(members)
-        self.terms = [getattr(self, f"i_{j}") for j in range(len(checked))]
+        self.terms = [getattr(self, f"i_{j}") for j in range(len(tree.terms))]
+
+    @property
+    def tree(self) -> AdderTreePlan:
+        return self._tree
 
     @property
     def bounds(self) -> tuple:
-        return self._bounds
+        return self._tree.bounds
 
     @property
     def depth(self) -> int:
         """Adder levels, ⌈log2 terms⌉."""
-        return (len(self._bounds) - 1).bit_length()
+        return self._tree.depth
 
     @property
     def latency(self) -> int:
@@ -268,25 +257,18 @@ class AdderTree(wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
-        signed_ = self.total.shape().signed
-        level = [(term, lo, hi) for term, (lo, hi) in zip(self.terms, self._bounds)]
-        depth = 0
-        while len(level) > 1:
-            depth += 1
+        level = list(self.terms)
+        for depth, formats in enumerate(self._tree.levels, start=1):
             nxt = []
-            for j in range(0, len(level) - 1, 2):
-                (a, alo, ahi), (b, blo, bhi) = level[j], level[j + 1]
-                lo, hi = alo + blo, ahi + bhi
-                width = bits_for_range(lo, hi, signed=signed_)
-                node = Signal(signed(width) if signed_ else unsigned(width),
-                              name=f"l{depth}_{j // 2}")
+            for j, fmt in enumerate(formats):
+                node = Signal(fmt.shape(), name=f"l{depth}_{j}")
                 # node = left + right
-                m.d.comb += node.eq(a + b)
-                nxt.append((node, lo, hi))
+                m.d.comb += node.eq(level[2 * j] + level[2 * j + 1])
+                nxt.append(node)
             if len(level) % 2:
                 nxt.append(level[-1])
             level = nxt
-        m.d.comb += self.total.eq(level[0][0])
+        m.d.comb += self.total.eq(level[0])
         return m
 
 
@@ -330,16 +312,15 @@ class OutputFunction(wiring.Component):
     def __init__(self, *, plan, stages=()):
         self._plan = _check_plan(plan)
         self._stages = check_stages(stages, OFM_CUTS)
-        v = plan.vd.width
-        members = {"in_valid": In(1), "o": In(unsigned(plan.o.width)).array(len(plan.rules))}
+        members = {"in_valid": In(1), "o": In(plan.o.shape()).array(len(plan.rules))}
         for r in plan.rules:
-            members[f"z_{r.g}"] = In(signed(r.z.width))
-        members.update({"out_valid": Out(1), "vd": Out(signed(v))})
+            members[f"z_{r.g}"] = In(r.z.shape())
+        members.update({"out_valid": Out(1), "vd": Out(plan.vd.shape())})
         super().__init__(members)
         self.z = [getattr(self, f"z_{r.g}") for r in plan.rules]
-        self.a = [Signal(signed(r.wm.width), name=f"a_{r.g}") for r in plan.rules]
-        self.num = Signal(signed(plan.num.width), name="num")
-        self.den = Signal(unsigned(plan.den.width), name="den")
+        self.a = [Signal(r.wm.shape(), name=f"a_{r.g}") for r in plan.rules]
+        self.num = Signal(plan.num.shape(), name="num")
+        self.den = Signal(plan.den.shape(), name="den")
         self.a_f32 = Signal(32, name="a_f32")
         self.b_f32 = Signal(32, name="b_f32")
         self.q_f32 = Signal(32, name="q_f32")
@@ -387,8 +368,7 @@ class OutputFunction(wiring.Component):
             m.d.comb += [wm.o[r.g].eq(self.o[r.g]), wm.z[r.g].eq(self.z[r.g]),
                          self.a[r.g].eq(wm.a[r.g])]
         # DM: B = Σ_g O_g
-        one = 1 << plan.o.frac_bits
-        m.submodules.dm = dm = AdderTree(bounds=[(0, one)] * len(rules))
+        m.submodules.dm = dm = AdderTree(tree=plan.den_tree)
         for r in rules:
             m.d.comb += dm.terms[r.g].eq(self.o[r.g])
         m.d.comb += self.den.eq(dm.total)
@@ -397,16 +377,17 @@ class OutputFunction(wiring.Component):
         data = cut("wm", data)
 
         # NM: A = Σ_g a_g
-        m.submodules.nm = nm = AdderTree(bounds=wm_bounds(plan))
+        m.submodules.nm = nm = AdderTree(tree=plan.num_tree)
         for r in rules:
             m.d.comb += nm.terms[r.g].eq(data[f"a_{r.g}"])
         m.d.comb += self.num.eq(nm.total)
         data = cut("sum", {"valid": data["valid"], "num": self.num, "den": data["den"]})
 
         # FP2F: ã = fl32(A·2^-(M+zf)), b̃ = fl32(B·2^-M); den_zero = (B = 0)
-        m.submodules.fp2f_a = fp2f_a = FP2F(width=plan.num.width, frac_bits=plan.num.frac_bits)
-        m.submodules.fp2f_b = fp2f_b = FP2F(width=plan.den.width + 1,
-                                            frac_bits=plan.den.frac_bits)
+        m.submodules.fp2f_a = fp2f_a = FP2F(width=plan.fp2f_a.width,
+                                            frac_bits=plan.fp2f_a.frac_bits)
+        m.submodules.fp2f_b = fp2f_b = FP2F(width=plan.fp2f_b.width,
+                                            frac_bits=plan.fp2f_b.frac_bits)
         m.d.comb += [fp2f_a.value.eq(data["num"]), fp2f_b.value.eq(data["den"]),
                      self.a_f32.eq(fp2f_a.result), self.b_f32.eq(fp2f_b.result),
                      self.den_zero.eq(~data["den"].any())]
@@ -421,7 +402,7 @@ class OutputFunction(wiring.Component):
                            "den_zero": data["den_zero"]})
 
         # F2FP: VD = sat(floor(q·2^N + 1/2), −2^N, 2^N − 1); VD = 0 if B = 0
-        m.submodules.f2fp = f2fp = F2FP(n=plan.n)
+        m.submodules.f2fp = f2fp = F2FP(n=plan.vd.frac_bits)
         m.d.comb += [f2fp.f.eq(data["q_f32"]),
                      self.vd.eq(Mux(data["den_zero"], 0, f2fp.value)),
                      self.out_valid.eq(data["valid"])]

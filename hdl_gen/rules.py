@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 
-from amaranth.hdl import Module, Mux, unsigned
+from amaranth.hdl import Module, Mux
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -54,7 +54,7 @@ class OperationModule(wiring.Component):
             raise ValueError(f"mu must be an unsigned golden.formats.Q with at least n = "
                              f"{self._n} fractional bits, not {mu!r}")
         self._mu = mu
-        mu = unsigned(mu.width)
+        mu = mu.shape()
         super().__init__({"mu0": In(mu).array(self._f0), "mu1": In(mu).array(self._f1),
                           "o": Out(mu).array(self._f0 * self._f1)})
 

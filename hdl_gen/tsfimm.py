@@ -23,7 +23,7 @@ and output, latency 4); ``stages`` selects any ordered subset.
 
 from __future__ import annotations
 
-from amaranth.hdl import Module, Mux, Signal, signed, unsigned
+from amaranth.hdl import Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -107,13 +107,12 @@ class TSFIMM(wiring.Component):
         self._plan = plan
         self._arch = arch
         self._stages = ARCH_STAGES[arch] if stages is None else check_stages(stages, CUTS)
-        v = plan.x.width
-        super().__init__({"in_valid": In(1), "x0": In(signed(v)), "x1": In(signed(v)),
-                          "out_valid": Out(1), "vd": Out(signed(plan.vd.width))})
-        mu = unsigned(plan.mu.width)
+        super().__init__({"in_valid": In(1), "x0": In(plan.x.shape()), "x1": In(plan.x.shape()),
+                          "out_valid": Out(1), "vd": Out(plan.vd.shape())})
+        mu = plan.mu.shape()
         self.mu0 = [Signal(mu, name=f"mu0_{l}") for l in range(plan.f0)]
         self.mu1 = [Signal(mu, name=f"mu1_{k}") for k in range(plan.f1)]
-        self.z = [Signal(signed(r.z.width), name=f"z_{r.g}") for r in plan.rules]
+        self.z = [Signal(r.z.shape(), name=f"z_{r.g}") for r in plan.rules]
         self.o = [Signal(mu, name=f"o_{r.g}") for r in plan.rules]
         # the OFM belongs to this component: attribute it to the caller that creates us
         self._ofm = OutputFunction.__new__(OutputFunction, src_loc_at=1)

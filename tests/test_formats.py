@@ -101,3 +101,24 @@ def test_frozen_and_hashable():
         fmt.frac_bits = 4
     assert {Q(1, 8), Q(1, 8, True)} == {fmt}
     assert Q(1, 8) != Q(1, 8, False)
+
+
+def test_shape_is_the_amaranth_shape():
+    from amaranth.hdl import signed, unsigned
+
+    assert Q(1, 8, True).shape() == signed(9)
+    assert Q(1, 12, False).shape() == unsigned(13)
+    assert Q(-2, 6, True).shape() == signed(4)
+
+
+def test_golden_runs_without_amaranth():
+    # Q.shape imports amaranth lazily: the golden model itself never loads it
+    import subprocess
+    import sys
+
+    code = ("import sys, golden, golden.tsfim, golden.fuzzypi, golden.mse, golden.plan\n"
+            "from golden import make_plan, paper_controller\n"
+            "p = make_plan(paper_controller(n=8, t=4))\n"
+            "golden.tsfim.evaluate(p.tsfim, [3], [-7])\n"
+            "assert not [m for m in sys.modules if m.startswith('amaranth')], 'amaranth'\n")
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
