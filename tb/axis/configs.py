@@ -18,8 +18,8 @@ import os
 
 from tb.launch import SIM_BUILD, build, config_name, generate, run
 
-__all__ = ["COCOTB_TESTS", "SAMPLES", "AxisConfig", "CI_CONFIGS", "SLOW_CONFIGS", "run_config",
-           "check_streams"]
+__all__ = ["COCOTB_TESTS", "SAMPLES", "AxisConfig", "CI_CONFIGS", "SLOW_CONFIGS", "build_dir_of",
+           "run_config", "check_streams"]
 
 #: cocotb tests in tb.axis.cocotb_axis.
 COCOTB_TESTS = 6
@@ -57,13 +57,18 @@ SLOW_CONFIGS = [c for c in (
     if c not in CI_CONFIGS]
 
 
+def build_dir_of(cfg: AxisConfig):
+    """The build directory of a configuration (``tb/sim_build/axis_<design>_...``)."""
+    tag = "" if cfg.stages is None else "allcuts"
+    return SIM_BUILD / config_name(f"axis_{cfg.design}", sim=cfg.sim, arch=cfg.arch,
+                                   n=cfg.n, t=cfg.t, tag=tag)
+
+
 def run_config(cfg: AxisConfig):
     """Generate, build and run the six benches; return ``(design, handle, result, streams)``."""
     design = generate(cfg.design, arch=cfg.arch, n=cfg.n, t=cfg.t, stages=cfg.stages,
                       interface="axis")
-    tag = "" if cfg.stages is None else "allcuts"
-    build_dir = SIM_BUILD / config_name(f"axis_{cfg.design}", sim=cfg.sim, arch=cfg.arch,
-                                        n=cfg.n, t=cfg.t, tag=tag)
+    build_dir = build_dir_of(cfg)
     handle = build(design, sim=cfg.sim, build_dir=build_dir)
     long_, short = SAMPLES[cfg.sim]
     env = {"TB_DESIGN": cfg.design, "TB_ARCH": cfg.arch, "TB_N": cfg.n, "TB_T": cfg.t,

@@ -34,6 +34,33 @@ def _one(cfg):
             "seconds": result.seconds, "error": error}
 
 
+def _from_build(cfg):
+    """The last run of ``cfg`` as recorded in its build directory (no simulation)."""
+    import json
+
+    from tb.axis.configs import build_dir_of, check_streams
+    from tb.launch import RunResult, _parse_results
+
+    d = build_dir_of(cfg)
+    summary = d / "summary.jsonl"
+    metas = sorted(d.glob("*.json"))
+    if not summary.exists() or not metas:
+        return None
+    meta = json.loads(metas[0].read_text())
+    streams = {s["stream"]: s for s in (json.loads(x) for x in summary.read_text().splitlines()
+                                          if x)}
+    tests = _parse_results(d / "results.xml")
+    result = RunResult(build_dir=d, tests=tests, summaries=list(streams.values()), seconds=0.0)
+    error = None
+    try:
+        assert not result.failed, result.failed
+        check_streams(result, streams)
+    except AssertionError as exc:
+        error = str(exc) or "check failed"
+    return {"cfg": cfg, "latency": meta["latency"], "fifo": meta["axis"]["fifo_depth"],
+            "streams": streams, "seconds": 0.0, "error": error}
+
+
 def _table(rows) -> str:
     lines = ["| configuration | latency | FIFO | stream | sent | accepted | received | lost at "
              "reset | mismatches | cycles |", "|---|---|---|---|---|---|---|---|---|---|"]
@@ -45,6 +72,12 @@ def _table(rows) -> str:
     return "\n".join(lines)
 
 
+def _wall(args, wall, count):
+    if args.from_build:
+        return f"tabulated from the last runs in tb/sim_build/ ({count} configurations)"
+    return f"wall time {wall / 60:.1f} min for {count} configurations"
+
+
 def main(argv=None) -> int:
     from tb.axis.configs import CI_CONFIGS, SLOW_CONFIGS
 
@@ -52,11 +85,20 @@ def main(argv=None) -> int:
     p.add_argument("--ci", action="store_true", help="only the CI configurations")
     p.add_argument("--jobs", type=int, default=1)
     p.add_argument("--report", default="reports/axis.md")
+    p.add_argument("--from-build", action="store_true",
+                   help="tabulate the last runs recorded in tb/sim_build/ instead of running "
+                        "(configurations never run are listed as missing)")
     args = p.parse_args(argv)
     cfgs = list(CI_CONFIGS) + ([] if args.ci else list(SLOW_CONFIGS))
     t0 = time.monotonic()
-    with concurrent.futures.ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        rows = list(pool.map(_one, cfgs))
+    missing = []
+    if args.from_build:
+        rows = [r for r in map(_from_build, cfgs) if r is not None]
+        missing = [c for c in cfgs if c not in [r["cfg"] for r in rows]]
+        cfgs = [r["cfg"] for r in rows]
+    else:
+        with concurrent.futures.ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+            rows = list(pool.map(_one, cfgs))
     wall = time.monotonic() - t0
     failed = [r for r in rows if r["error"]]
     totals = {k: sum(s[k] for r in rows for s in r["streams"].values())
@@ -81,7 +123,7 @@ depth is lost, the rest matches the model from reset). `cycles` is the length of
 clocks.
 
 Machine: {platform.machine()} ({platform.python_implementation()} {platform.python_version()}),
-2-core Xeon shared with other jobs; wall time {wall / 60:.1f} min for {len(cfgs)} configurations.
+2-core Xeon shared with other jobs; {_wall(args, wall, len(cfgs))}.
 
 **Totals: {totals['sent']} samples sent, {totals['accepted']} accepted, {totals['received']}
 received, {lost} lost at the resets (accepted minus received, all in `reset_mid_stream`),
@@ -89,6 +131,8 @@ received, {lost} lost at the resets (accepted minus received, all in `reset_mid_
 
 {_table(rows)}
 """
+    if missing:
+        text += ("\n## Not run\n\n" + "\n".join(f"- {c.id}" for c in missing) + "\n")
     if failed:
         text += "\n## Failed checks\n\n" + "\n".join(f"- {r['cfg'].id}: {r['error']}"
                                                    for r in failed) + "\n"
