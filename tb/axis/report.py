@@ -72,6 +72,22 @@ def _table(rows) -> str:
     return "\n".join(lines)
 
 
+def _simulators() -> str:
+    import subprocess
+
+    from tb.launch import verilator_bin_dir
+
+    out = []
+    for argv in (["iverilog", "-V"], [str(verilator_bin_dir() / "verilator"), "--version"]):
+        try:
+            line = subprocess.run(argv, capture_output=True, text=True,
+                                  timeout=60).stdout.splitlines()[0]
+        except (OSError, IndexError, subprocess.SubprocessError):
+            line = f"{argv[0]} (version unknown)"
+        out.append(line.strip())
+    return "; ".join(out)
+
+
 def _wall(args, wall, count):
     if args.from_build:
         return f"tabulated from the last runs in tb/sim_build/ ({count} configurations)"
@@ -123,7 +139,8 @@ depth is lost, the rest matches the model from reset). `cycles` is the length of
 clocks.
 
 Machine: {platform.machine()} ({platform.python_implementation()} {platform.python_version()}),
-2-core Xeon shared with other jobs; {_wall(args, wall, len(cfgs))}.
+2-core Xeon shared with other jobs; {_wall(args, wall, len(cfgs))}. Simulators:
+{_simulators()}.
 
 **Totals: {totals['sent']} samples sent, {totals['accepted']} accepted, {totals['received']}
 received, {lost} lost at the resets (accepted minus received, all in `reset_mid_stream`),
