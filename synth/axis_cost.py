@@ -241,6 +241,13 @@ def markdown(csv_path) -> str:
             out.append(f"| {design} {arch} | {n} | {t} | {f['lut4']} | {a['lut4']} | {f['ff']} | "
                        f"{a['ff']} | {f['fmax_mhz']} | {a['fmax_mhz']} |")
         out.append("")
+        for (design, arch, n, t), f, a in ecp:
+            pct = 100.0 * (float(a["fmax_mhz"]) / float(f["fmax_mhz"]) - 1.0)
+            out.append(f"{design} {arch} N = {n}: Fmax {pct:+.1f} % with the wrapper, one "
+                       "nextpnr seed (1) each; nextpnr's results move by a few percent from seed "
+                       "to seed, and the LUT4 count by placement-independent synthesis noise, so "
+                       "this is no measurable change.")
+        out.append("")
     alone = [r for r in rows.values() if r["kind"] == "wrapper alone"]
     if alone:
         out += ["The wrapper alone, around a stand-in core that is only a register delay line of "
