@@ -244,9 +244,9 @@ def markdown(csv_path) -> str:
         for (design, arch, n, t), f, a in ecp:
             pct = 100.0 * (float(a["fmax_mhz"]) / float(f["fmax_mhz"]) - 1.0)
             out.append(f"{design} {arch} N = {n}: Fmax {pct:+.1f} % with the wrapper, one "
-                       "nextpnr seed (1) each; nextpnr's results move by a few percent from seed "
-                       "to seed, and the LUT4 count by placement-independent synthesis noise, so "
-                       "this is no measurable change.")
+                       "nextpnr seed (1) each. nextpnr's Fmax moves by a few percent from seed "
+                       "to seed (synth/README.md), so this is of that order; more seeds were not "
+                       "run. The critical path is the core's in both.")
         out.append("")
     alone = [r for r in rows.values() if r["kind"] == "wrapper alone"]
     if alone:
