@@ -6,6 +6,12 @@ its argparse arguments and the keyword of :func:`hdl_gen.generate.build` it fill
 calls :func:`add_generator_args` to get them and :func:`generator_kwargs` to turn the parsed
 arguments into the keywords of ``build``; a new generator option is one more entry here, and it
 reaches every entry point at once.
+
+``make`` reaches them through :func:`main`: ``python -m hdl_gen.options CMD ...`` runs ``CMD``
+with one flag appended for each option whose make variable (the upper-case ``dest``: ``DESIGN``,
+``ARCH``, ``N``, ``T``, ``SPEC``, ``STAGES``, ``NAME``, ...) is set and not empty, so that
+``make generate SPEC=my.toml NAME=ctl`` and any option added here work in every make target
+without touching the Makefile.
 """
 
 from __future__ import annotations
@@ -15,7 +21,8 @@ import dataclasses
 
 from golden.spec import N_RANGE, T_RANGE
 
-__all__ = ["Option", "OPTIONS", "add_generator_args", "generator_kwargs", "option_names"]
+__all__ = ["Option", "OPTIONS", "add_generator_args", "generator_kwargs", "option_names",
+           "make_variable", "argv_from_environment", "main"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -54,8 +61,13 @@ def _cut_list(text):
 
 
 def _options():
+    from .active import RULES
+    from .axis import INTERFACES
     from .generate import ARCHS, DESIGNS
-    from .tsfimm import CUTS
+    from .ipm import IPM_CUTS
+    from .quotient import DIVIDERS
+    from .timing import TARGETS
+    from .tsfimm import CUTS, MFM_CUTS
 
     return (
         Option("design", ("--design",), {"choices": DESIGNS, "help": "design to generate"}),
@@ -75,13 +87,42 @@ def _options():
             "help": "controller spec (TOML); default: the paper's controller"}),
         Option("stages", ("--stages",), {
             "default": None, "metavar": "CUTS",
-            "help": "explicit TS-FIMM register cuts, comma-separated, in order, from: "
-                    + ",".join(CUTS)}, convert=_cut_list),
+            "help": "explicit register cuts, comma-separated, in order, from: "
+                    + ",".join(CUTS) + " and the fine cuts " + ",".join(IPM_CUTS) + " (Fuzzy-PI "
+                    "IPM, first), " + ",".join(MFM_CUTS) + ",wm_pp,wm_p,t1..tD-1 (adder tree "
+                    "levels),fp2f_a,fp2f_l<k>,d1..d26 (divider steps),f2fp_s (binary32) / d1..dK-1 "
+                    "(fixed)"}, convert=_cut_list),
+        Option("divider", ("--divider",), {
+            "choices": DIVIDERS, "default": None,
+            "help": "quotient of the TS-FIM: binary32 (the paper's FP2F/FDiv/F2FP, default) "
+                    "or fixed (correctly rounded integer division)"}),
+        Option("fmax", ("--fmax",), {
+            "type": float, "default": None, "metavar": "MHZ",
+            "help": "with --arch pipeline: place the register cuts for this clock (MHz) on "
+                    "--target"}),
+        Option("target", ("--target",), {
+            "choices": TARGETS, "default": None,
+            "help": "device whose delay model places the cuts for --fmax: "
+                    + ", ".join(TARGETS)}),
+        Option("rules", ("--rules",), {
+            "choices": RULES, "default": None,
+            "help": "all: every rule computed (the paper's machine, default); active: only "
+                    "the at most 4 rules that can fire (needs at most two non-zero MFs per "
+                    "input value; same output bit for bit)"}),
+        Option("interface", ("--interface",), {
+            "choices": INTERFACES, "default": None,
+            "help": "ports of tsfimm/fuzzypi/fuzzypi3: flat (default: clk, rst, in_valid, "
+                    "out_valid) or axis (AXI4-Stream with back-pressure, aclk, aresetn)"}),
         Option("width", ("--width",), {"type": int, "default": None,
                                        "help": "fp2f: input width W"}),
         Option("frac", ("--frac",), {"type": int, "default": None,
                                      "help": "fp2f: input fractional bits"},
                keyword="frac_bits"),
+        Option("name", ("--name",), {
+            "default": None, "metavar": "NAME",
+            "help": "top-level module name and file stem (a Verilog identifier); default: "
+                    "<design>_<arch>_n<N>_t<T>, plus _s<hash of the spec> for a spec other "
+                    "than the paper's (changes with every retuned constant)"}),
     )
 
 
@@ -141,3 +182,45 @@ def generator_kwargs(args) -> dict:
             continue
         kw[opt.build_keyword] = opt.convert(value) if opt.convert else value
     return kw
+
+
+def make_variable(option: Option) -> str:
+    """The make (environment) variable of an option: its ``dest`` in upper case."""
+    return option.dest.upper()
+
+
+def argv_from_environment(environ) -> list:
+    """Command-line flags of every option whose make variable is set and not empty."""
+    argv = []
+    for opt in OPTIONS:
+        value = environ.get(make_variable(opt), "").strip()
+        if not value:
+            continue
+        if opt.kwargs.get("action") == "store_true":
+            if value.lower() in ("1", "yes", "true", "on"):
+                argv.append(opt.flags[0])
+            continue
+        argv += [opt.flags[0], value]
+    return argv
+
+
+def main(argv=None) -> int:
+    """``python -m hdl_gen.options CMD ...``: run CMD with the options from make variables."""
+    import os
+    import sys
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print("usage: python -m hdl_gen.options CMD [ARG ...]\n"
+              "Run CMD with the generator options given as make variables appended: "
+              + ", ".join(f"{make_variable(o)} -> {o.flags[0]}" for o in OPTIONS))
+        return 0 if argv else 2
+    import shlex
+
+    full = argv + argv_from_environment(os.environ)
+    print(shlex.join(full), file=sys.stderr, flush=True)
+    os.execvp(full[0], full)
+
+
+if __name__ == "__main__":
+    main()
