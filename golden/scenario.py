@@ -7,8 +7,8 @@ points and the 2-s segments are in :mod:`golden.setpoints`, the arm in :mod:`gol
 
 from __future__ import annotations
 
+from . import setpoints
 from .plan import make_plan
-from .setpoints import TORQUE_LIMITS_NM
 from .spec import paper_controller
 
 __all__ = ["KP", "KI", "T_BITS", "RMS_WINDOW_SECONDS", "joint_specs", "joint_plans"]
@@ -39,8 +39,7 @@ def joint_specs(*, n: int, t: int = T_BITS) -> tuple:
     -------
     tuple of 3 ControllerSpec
     """
-    return tuple(paper_controller(n=n, t=t, kp=KP, ki=KI, ymax=180.0, vmin=lo, vmax=hi)
-                 for lo, hi in TORQUE_LIMITS_NM)
+    return setpoints.joint_specs(paper_controller(n=n, t=t, kp=KP, ki=KI, ymax=180.0))
 
 
 def joint_plans(*, n: int, t: int = T_BITS) -> tuple:
