@@ -47,7 +47,8 @@ def test_generate_name(tmp_path):
     proc = _run("generate", "--design", "tsfimm", "--spec", str(spec), "--name", "my_ctrl",
                 "-o", str(tmp_path))
     assert proc.returncode == 0, proc.stderr
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["my_ctrl.json", "my_ctrl.v"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["my_ctrl.core", "my_ctrl.json",
+                                                        "my_ctrl.v", "my_ctrl_tb.v"]
     assert "\nmodule my_ctrl(" in (tmp_path / "my_ctrl.v").read_text()
     proc = _run("generate", "--design", "tsfimm", "--n", "8", "--t", "4", "--name", "my-ctrl",
                 "-o", str(tmp_path / "bad"))
