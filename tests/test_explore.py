@@ -360,18 +360,15 @@ def test_sweep_on_scheduler_and_workers_in_separate_processes(tmp_path, external
     assert len(_executions(tmp_path)) == len(pts)
 
 
-def test_jobqueue_cluster_script():
-    a = cli.build_parser().parse_args(["--jobqueue", "slurm", "--queue", "short", "--account",
-                                       "fpga", "--walltime", "02:00:00", "--jobs", "3",
-                                       "--jobqueue-option",
-                                       'job_extra_directives=["--qos=low"]',
-                                       "--jobqueue-option",
-                                       'scheduler_options={"dashboard_address": ":0"}'])
-    cluster, jobs = engine._jobqueue_cluster("slurm", cli._jobqueue_options(None, a))
-    try:
-        script = cluster.job_script()
-    finally:
-        cluster.close()
-    assert jobs == 3
+def test_jobqueue_job_script(capsys):
+    argv = ["--design", "tsfimm", "--n", "8", "--t", "4", "--dry-run", "--jobqueue", "slurm",
+            "--queue", "short", "--account", "fpga", "--walltime", "02:00:00", "--jobs", "3",
+            "--jobqueue-option", 'job_extra_directives=["--qos=low"]']
+    assert cli.main(argv) == 0
+    script = capsys.readouterr().out
     assert "#SBATCH -p short" in script and "#SBATCH -A fpga" in script
     assert "#SBATCH -t 02:00:00" in script and "#SBATCH --qos=low" in script
+    assert "tcp://SCHEDULER:8786" in script and "--nthreads 1" in script
+    a = cli.build_parser().parse_args(argv)
+    assert cli._jobqueue_options(None, a)["jobs"] == 3
+    assert "#$ -P fpga" in engine.job_script("sge", {"account": "fpga"})

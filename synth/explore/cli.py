@@ -69,7 +69,8 @@ def build_parser():
     s.add_argument("--retry-failed", action="store_true",
                    help="run failed points again (default: a failed point whose Verilog and "
                         "tools are unchanged keeps its error)")
-    s.add_argument("--dry-run", action="store_true", help="list the points and stop")
+    s.add_argument("--dry-run", action="store_true",
+                   help="list the points (and the job script of --jobqueue) and stop")
     c = p.add_argument_group("cluster (default: a local cluster, one worker per core)")
     c.add_argument("--workers", type=int, default=None,
                    help="local cluster: worker processes (default: the number of cores)")
@@ -168,6 +169,11 @@ def main(argv=None) -> int:
         for pt in grid:
             print(label(pt))
         print(f"{len(grid)} points x {len(targets)} targets")
+        if a.jobqueue:
+            from .engine import job_script
+
+            print(f"batch script of one worker job ({a.jobqueue}):")
+            print(job_script(a.jobqueue, _jobqueue_options(p, a)))
         return 0
     from .engine import open_client, run_sweep
     from .point import Settings

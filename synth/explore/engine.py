@@ -25,7 +25,8 @@ import os
 import sys
 import time
 
-__all__ = ["JOBQUEUE_CLASSES", "open_client", "run_sweep", "done_keys", "load_average"]
+__all__ = ["JOBQUEUE_CLASSES", "open_client", "job_script", "run_sweep", "done_keys",
+           "load_average"]
 
 #: ``--jobqueue`` names and their ``dask_jobqueue`` classes.
 JOBQUEUE_CLASSES = {"slurm": "SLURMCluster", "pbs": "PBSCluster", "sge": "SGECluster"}
@@ -39,19 +40,37 @@ def load_average() -> list:
         return []
 
 
-def _jobqueue_cluster(kind, options):
+def _jobqueue_class(kind):
     if kind not in JOBQUEUE_CLASSES:
         raise ValueError(f"jobqueue must be one of {', '.join(JOBQUEUE_CLASSES)}, not {kind!r}")
     import dask_jobqueue
 
-    cls = getattr(dask_jobqueue, JOBQUEUE_CLASSES[kind])
+    return getattr(dask_jobqueue, JOBQUEUE_CLASSES[kind])
+
+
+def _job_options(kind, options):
     opts = dict(options or {})
-    jobs = int(opts.pop("jobs", 1))
     opts.setdefault("cores", 1)
     opts.setdefault("processes", 1)
     opts.setdefault("memory", "4GB")
     if kind == "sge" and "account" in opts:        # SGE calls the accounting string a project
         opts["project"] = opts.pop("account")
+    return opts
+
+
+def job_script(kind, options, scheduler="tcp://SCHEDULER:8786") -> str:
+    """The batch script one worker job would be submitted with (nothing is submitted)."""
+    cls = _jobqueue_class(kind)
+    opts = _job_options(kind, options)
+    for key in ("jobs", "scheduler_options", "dashboard_address", "n_workers"):
+        opts.pop(key, None)
+    return cls.job_cls(scheduler=scheduler, name="dask-worker", **opts).job_script()
+
+
+def _jobqueue_cluster(kind, options):
+    cls = _jobqueue_class(kind)
+    opts = _job_options(kind, options)
+    jobs = int(opts.pop("jobs", 1))
     cluster = cls(**opts)
     return cluster, jobs
 

@@ -11,7 +11,7 @@ import json
 import os
 import platform
 
-from .pareto import OBJECTIVES, fronts_by, pareto_front, usable
+from .pareto import fronts_by, pareto_front, usable
 
 __all__ = ["BEGIN", "END", "series_columns", "render", "plot_lut_fmax", "write_report",
            "machine"]
@@ -200,17 +200,21 @@ def render(rows, *, out_dir, png_name=None, speed=None, csv_name="results.csv") 
 
 
 def _speed_section(speed):
-    s, p = speed["serial"], speed["parallel"]
+    def line(name, r):
+        return (f"| {name} | {r['workers']} | {r['wall_s']} | {_f(r.get('cpu_s'))} | "
+                f"{_f(r.get('in_flight'))} | {' / '.join(map(str, r['load_start']))} | "
+                f"{' / '.join(map(str, r['load_end']))} |")
+
     return ["## Parallel against serial wall time (one run)", "",
             f"Grid: `{' '.join(speed['grid'])}` ({speed['points']} points, fresh output "
-            "folders, nothing resumed). Measured one after the other on the same machine.", "",
-            "| run | workers | wall s | load avg at start (1/5/15 min) | load avg at end |",
-            "|---|---|---|---|---|",
-            f"| serial | {s['workers']} | {s['wall_s']} | {' / '.join(map(str, s['load_start']))}"
-            f" | {' / '.join(map(str, s['load_end']))} |",
-            f"| parallel | {p['workers']} | {p['wall_s']} | "
-            f"{' / '.join(map(str, p['load_start']))} | {' / '.join(map(str, p['load_end']))} |",
-            "", f"Ratio parallel / serial: **{speed['ratio']:.2f}** (goal <= 0.6). "
+            f"folders, nothing resumed), measured one after the other on {speed['utc']} UTC. "
+            "CPU s: user + system time of the whole process tree (empty where not recorded); "
+            "in flight: the points' own wall times over the sweep's, i.e. how many points ran "
+            "at once on average.", "",
+            "| run | workers | wall s | CPU s | in flight | load avg at start (1/5/15 min) | "
+            "load avg at end |", "|---|---|---|---|---|---|---|",
+            line("serial", speed["serial"]), line("parallel", speed["parallel"]),
+            "", f"Ratio parallel / serial wall time: **{speed['ratio']:.2f}** (goal <= 0.6). "
             f"Command: `{speed['command']}`.", ""]
 
 

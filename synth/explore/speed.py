@@ -23,19 +23,36 @@ import time
 
 from .engine import load_average
 
-__all__ = ["main", "timed_run"]
+__all__ = ["main", "timed_run", "in_flight"]
+
+
+def in_flight(out, wall_s) -> float:
+    """Mean number of points running at once: the points' own wall times over the sweep's."""
+    path = os.path.join(out, "log.jsonl")
+    if not os.path.exists(path) or not wall_s:
+        return 0.0
+    with open(path) as f:
+        total = sum(json.loads(line).get("wall_s") or 0 for line in f if line.strip())
+    return round(total / wall_s, 2)
 
 
 def timed_run(grid, *, out, workers) -> dict:
-    """Run the sweep of ``grid`` (explore arguments) into a fresh ``out``; wall time and load."""
+    """Run the sweep of ``grid`` (explore arguments) into a fresh ``out``: wall time, CPU time
+    of the whole process tree, load averages, mean points in flight."""
+    import resource
+
     shutil.rmtree(out, ignore_errors=True)
     argv = [sys.executable, "-m", "synth.explore", *grid, "--out", out,
             "--workers", str(workers)]
     load_start = load_average()
+    ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.monotonic()
     proc = subprocess.run(argv)
     wall = round(time.monotonic() - t0, 1)
+    ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (ru1.ru_utime + ru1.ru_stime) - (ru0.ru_utime + ru0.ru_stime)
     return {"workers": workers, "wall_s": wall, "exit": proc.returncode,
+            "cpu_s": round(cpu, 1), "in_flight": in_flight(out, wall),
             "load_start": load_start, "load_end": load_average(), "out": out}
 
 
