@@ -30,6 +30,9 @@ class Task(tuple):
     def __new__(cls, design, arch, n, t, target):
         return super().__new__(cls, (design, arch, n, t, target))
 
+    def __getnewargs__(self):          # pickled for the Dask workers
+        return tuple(self)
+
     def __str__(self):
         d, a, n, t, tgt = self
         return f"{d} {a} N={n} T={t} {tgt}"

@@ -109,7 +109,8 @@ def _sweeps(out_dir):
 
 def plot_lut_fmax(path, rows, *, series=None, title=""):
     """LUT (x) against Fmax (y) per target, one colour per series, each series' 2-D front
-    (fewest LUTs for the Fmax) joined by a line, the front of all rows ringed."""
+    (fewest LUTs for the Fmax) joined by a line, the rows on the (Fmax, LUT, DSP, MSE,
+    latency) front of their target ringed."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -140,10 +141,10 @@ def plot_lut_fmax(path, rows, *, series=None, title=""):
                 if text:
                     ax.annotate(text, (r["lut"], r["fmax_mhz"]), fontsize=6,
                                 xytext=(3, 3), textcoords="offset points")
-        front = pareto_front(trows, two)
+        front = pareto_front([r for r in trows if usable(r)])
         ax.scatter([r["lut"] for r in front], [r["fmax_mhz"] for r in front], s=90,
                    facecolors="none", edgecolors="black", lw=1.2, zorder=3,
-                   label="front (all)")
+                   label="on the 5-objective front")
         ax.set_xlabel(_LUT_NAME.get(tgt, "LUT"))
         ax.set_ylabel("Fmax MHz" + (" (ESTIMATE)" if tgt == "xc6v" else " (post-route)"))
         ax.set_title(f"{title} {tgt}".strip(), fontsize=10)
@@ -186,7 +187,8 @@ def render(rows, *, out_dir, png_name=None, speed=None, csv_name="results.csv") 
     if png_name:
         lines += [f"![LUT against Fmax]({png_name})", "",
                   "LUT against Fmax; each series (one colour) joined along its own "
-                  "(Fmax, LUT) front, the front of all configurations ringed in black.", ""]
+                  "(Fmax, LUT) front; ringed in black: the configurations on the "
+                  "(Fmax, LUT, DSP, MSE, latency) front of their target.", ""]
     lines += ["## Every configuration", "",
               "| point | target | Fmax MHz | LUT | DSP | MSE | latency | check | samples | "
               "wall s | error |", "|---|---|---|---|---|---|---|---|---|---|---|"]
