@@ -19,7 +19,7 @@ import argparse
 import itertools
 import shlex
 
-__all__ = ["GridError", "LIST_SEPARATOR", "NESTED_SEPARATOR", "DEFAULT_TOKEN", "add_axis_args",
+__all__ = ["GridError", "RESERVED", "LIST_SEPARATOR", "NESTED_SEPARATOR", "DEFAULT_TOKEN", "add_axis_args",
            "parse_axes", "points", "label", "slug", "argv", "build_kwargs", "option_column",
            "option_columns", "point_from_row", "generate_command", "synth_command"]
 
@@ -35,10 +35,16 @@ class GridError(ValueError):
     """A value of an axis is not allowed for its option (the message names the flag)."""
 
 
+#: Generator options that are not grid axes: ``--target`` of ``python -m synth.explore`` is the
+#: list of synthesis targets, and ``python -m synth`` gives a generator option of that name
+#: (the device of a ``--fmax`` placement) the synthesis target of the run.
+RESERVED = ("target",)
+
+
 def _options():
     from hdl_gen.options import OPTIONS
 
-    return tuple(OPTIONS)
+    return tuple(o for o in OPTIONS if o.dest not in RESERVED)
 
 
 def _designs():

@@ -123,11 +123,10 @@ def _synth_argv(point, target, settings, workdir):
     return out
 
 
-def _synthesise(point, target, settings, workdir, verilog_sha):
-    from synth.cli import build_parser, run_one
+def _synthesise(args, workdir, verilog_sha):
+    from synth.cli import run_one
     from synth.results_csv import row_from_result
 
-    args = build_parser().parse_args(_synth_argv(point, target, settings, workdir))
     result = run_one(args)
     if result["verilog_sha"] != verilog_sha:
         raise RuntimeError(f"the generator gave different Verilog for the synthesis run "
@@ -135,6 +134,26 @@ def _synthesise(point, target, settings, workdir, verilog_sha):
     with open(os.path.join(workdir, "result.json"), "w") as f:
         json.dump(result, f, indent=1, sort_keys=True)
     return row_from_result(result, rules=result.get("rules"))
+
+
+def _synth_args(point, target, settings, workdir):
+    from synth.cli import build_parser
+
+    return build_parser().parse_args(_synth_argv(point, target, settings, workdir))
+
+
+def _source(point, args):
+    """The Verilog ``python -m synth`` builds for ``args`` (its own ``_source`` where it has
+    one, so that options it derives from the target are the same), else the generator's."""
+    import synth.cli
+
+    from .grid import build_kwargs
+
+    if hasattr(synth.cli, "_source"):
+        return synth.cli._source(args)
+    from synth.source import from_generator
+
+    return from_generator(**build_kwargs(point))
 
 
 def run_point(point, *, targets, out, settings=None, done=()) -> dict:
@@ -159,10 +178,9 @@ def run_point(point, *, targets, out, settings=None, done=()) -> dict:
         ``worker``, ``wall_s``.
     """
     from synth.cli import verilog_sha as sha_of
-    from synth.source import from_generator
 
     from .check import resolve_backend, run_check
-    from .grid import build_kwargs, label, slug
+    from .grid import label, slug
 
     t0 = time.monotonic()
     settings = Settings(**(settings or {}))
@@ -177,44 +195,60 @@ def run_point(point, *, targets, out, settings=None, done=()) -> dict:
         return {**info, "status": status, "rows": rows, "wall_s": wall}
 
     work = os.path.join(os.path.abspath(out), "work", slug(point))
+    sources, args = {}, {}
     try:
-        source = from_generator(**build_kwargs(point))
-    except Exception as exc:  # a bad combination of options: recorded, the sweep goes on
+        for t in targets:       # one elaboration per target: the Verilog may depend on it
+            args[t] = _synth_args(point, t, settings, os.path.join(work, t))
+            sources[t] = _source(point, args[t])
+    except SystemExit as exc:   # argparse of python -m synth refused a value
+        return finish("failed", error_rows(point, targets, f"generate: bad option ({exc})"))
+    except Exception as exc:    # a bad combination of options: recorded, the sweep goes on
         return finish("failed", error_rows(point, targets, _one_line("generate", exc)))
-    sha = sha_of(source.verilog)
+    shas = {t: sha_of(sources[t].verilog) for t in targets}
     try:
         backend = resolve_backend(settings["check"])
-        keys = {t: point_key(sha, t, tool_versions(t), settings.flow(t, point), backend)
+        keys = {t: point_key(shas[t], t, tool_versions(t), settings.flow(t, point), backend)
                 for t in targets}
     except Exception as exc:
-        return finish("failed", error_rows(point, targets, _one_line("tools", exc),
-                                           verilog_sha=sha))
-    todo = [t for t in targets if (t, keys[t]) not in set(map(tuple, done))]
+        return finish("failed", error_rows(point, targets, _one_line("tools", exc)))
+    done = {tuple(d) for d in done}
+    todo = [t for t in targets if (t, keys[t]) not in done]
     if not todo:
         return finish("skipped", [])
-    common = {"top": source.top, "verilog_sha": sha, "latency": source.meta.get("latency"),
-              "design": source.config.get("design"), "arch": source.config.get("arch"),
-              "N": source.config.get("N"), "T": source.config.get("T")}
-    try:
-        common.update(_mse(source, point))
-    except Exception as exc:
-        return finish("failed", [{**r, **common, "key": keys[r["target"]]} for r in
-                                 error_rows(point, todo, _one_line("mse", exc))])
-    try:
-        common.update(run_check(source, point, backend=backend,
-                                samples=settings["check_samples"], seed=settings["seed"],
-                                workdir=os.path.join(work, "check"),
-                                sim=settings["check_sim"]))
-    except Exception as exc:  # a mismatch: the configuration is not synthesised
-        return finish("failed", [{**r, **common, "check": backend, "key": keys[r["target"]]}
-                                 for r in error_rows(point, todo, _one_line("check", exc))])
+    verified = {}                # verilog sha -> (cells, error): check and MSE once per Verilog
     rows, failed = [], False
     for t in todo:
-        base = {**_base_row(point, t), **common, "key": keys[t],
+        src, sha = sources[t], shas[t]
+        common = {"top": src.top, "verilog_sha": sha, "latency": src.meta.get("latency"),
+                  "design": src.config.get("design"), "arch": src.config.get("arch"),
+                  "N": src.config.get("N"), "T": src.config.get("T")}
+        if sha not in verified:
+            cells, error = {}, None
+            try:
+                cells.update(_mse(src, point))
+            except Exception as exc:
+                error = _one_line("mse", exc)
+            if error is None:
+                try:
+                    cells.update(run_check(src, point, backend=backend,
+                                           samples=settings["check_samples"],
+                                           seed=settings["seed"],
+                                           workdir=os.path.join(work, f"check_{sha}"),
+                                           sim=settings["check_sim"]))
+                except Exception as exc:   # a mismatch: the configuration is not synthesised
+                    cells["check"] = backend
+                    error = _one_line("check", exc)
+            verified[sha] = (cells, error)
+        cells, error = verified[sha]
+        base = {**_base_row(point, t), **common, **cells, "key": keys[t],
                 "tool_versions": "; ".join(f"{k} {v}" for k, v in
                                            sorted(tool_versions(t).items()))}
+        if error is not None:
+            rows.append({**base, "error": error})
+            failed = True
+            continue
         try:
-            row = {**base, **_synthesise(point, t, settings, os.path.join(work, t), sha)}
+            row = {**base, **_synthesise(args[t], os.path.join(work, t), sha)}
             row.update(unified(row))
             row["error"] = None
         except Exception as exc:
