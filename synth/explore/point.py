@@ -1,9 +1,10 @@
 """One point of an exploration, as one Dask task: generate, check, MSE, synthesise.
 
-:func:`run_point` elaborates the point, computes the key of each target (the SHA of the
-Verilog, the target, the worker's tool versions, the flow settings and the check backend) and
-returns at once when every key is among the ``done`` ones (a resumed sweep). Otherwise it runs
-the short bit-exact check (:mod:`synth.explore.check`), the MSE against float64
+:func:`run_point` elaborates the point for each target as ``python -m synth --target T`` does,
+computes the key of each target (the SHA of the Verilog, the target, the worker's tool
+versions, the flow settings and the check backend) and returns at once when every key is among
+the ``done`` ones (a resumed sweep). Otherwise it runs, once per distinct Verilog, the short
+bit-exact check (:mod:`synth.explore.check`) and the MSE against float64
 (:func:`golden.mse.mse_point`) and, when the check passed, ``synth.cli.run_one`` for each target
 still to do. Every failure is caught and returned as a row with its ``error``; the task itself
 does not raise, so one point never stops a sweep.
