@@ -10,7 +10,8 @@ Two backends, one interface (:func:`run_check` returns the counts or raises
     benches' summaries.
 ``bulk``
     the Verilator bulk harness ``python -m tb.bulk`` (every generator option, ``--verilog FILE
-    --top NAME`` to check the very text that is synthesised, ``--samples K --seed S --json``:
+    --top NAME`` to check the very text that is synthesised, ``--samples K --seed S --jobs 0
+    --json``:
     one line ``{"samples", "cycles", "mismatches", "first_mismatch", ...}``).
 
 ``auto`` takes ``bulk`` when ``tb.bulk`` can be run, else ``cocotb``; ``none`` skips the check
@@ -27,7 +28,7 @@ import sys
 import time
 from pathlib import Path
 
-__all__ = ["BACKENDS", "SIMULATORS", "COCOTB_STREAMS", "CheckFailed", "bulk_available",
+__all__ = ["BACKENDS", "SIMULATORS", "COCOTB_STREAMS", "DEFAULT_SAMPLES", "CheckFailed", "bulk_available",
            "resolve_backend", "run_check"]
 
 #: Accepted values of ``--check``.
@@ -107,8 +108,12 @@ def _bulk(source, point, *, samples, seed, workdir):
     workdir.mkdir(parents=True, exist_ok=True)
     vfile = workdir / f"{source.top}.v"
     vfile.write_text(source.verilog)
-    cmd = [sys.executable, "-m", "tb.bulk", *point_argv(point), "--verilog", str(vfile),
-           "--top", source.top, "--samples", str(samples), "--seed", str(seed), "--json"]
+    gen = point_argv(point)
+    if source.config.get("target") and "--target" not in gen:   # the device of an fmax point
+        gen += ["--target", str(source.config["target"])]
+    # --jobs 0: the golden model in this process (the worker already is one of the parallel jobs)
+    cmd = [sys.executable, "-m", "tb.bulk", *gen, "--verilog", str(vfile), "--top", source.top,
+           "--samples", str(samples), "--seed", str(seed), "--jobs", "0", "--json"]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=str(workdir))
     lines = [ln for ln in proc.stdout.splitlines() if ln.strip()]
     try:
@@ -125,7 +130,12 @@ def _bulk(source, point, *, samples, seed, workdir):
     return {"check": "bulk", "check_samples": int(out["samples"]), "check_mismatches": 0}
 
 
-def run_check(source, point, *, backend="auto", samples=300, seed=1, workdir, sim="icarus"):
+#: Random samples of the short check when none are given: the bulk harness streams 10^5 in
+#: about a second once built; a cocotb stream takes seconds per few hundred.
+DEFAULT_SAMPLES = {"bulk": 100_000, "cocotb": 300, "none": 0}
+
+
+def run_check(source, point, *, backend="auto", samples=None, seed=1, workdir, sim="icarus"):
     """Check ``source`` (a :class:`synth.source.Source` of ``point``) bit for bit.
 
     Returns
@@ -143,6 +153,7 @@ def run_check(source, point, *, backend="auto", samples=300, seed=1, workdir, si
         raise ValueError(f"sim must be one of {', '.join(SIMULATORS)}, not {sim!r}")
     t0 = time.monotonic()
     name = resolve_backend(backend)
+    samples = DEFAULT_SAMPLES[name] if samples is None else samples
     if name == "none":
         out = {"check": "none", "check_samples": 0, "check_mismatches": None}
     elif name == "bulk":

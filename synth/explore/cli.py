@@ -54,8 +54,9 @@ def build_parser():
     s.add_argument("--check", default="auto", choices=BACKENDS,
                    help="bit-exact check: tb.bulk when it exists (auto), the cocotb streams, "
                         "or none (default auto)")
-    s.add_argument("--check-samples", type=int, default=300, metavar="K",
-                   help="random samples of the short check (default 300)")
+    s.add_argument("--check-samples", type=int, default=None, metavar="K",
+                   help="random samples of the short check (default: 100000 with tb.bulk, "
+                        "300 with cocotb)")
     s.add_argument("--check-sim", default="icarus", choices=SIMULATORS,
                    help="simulator of the cocotb check (default icarus)")
     s.add_argument("--seed", type=int, default=1, help="seed of the check's stimuli")
@@ -156,7 +157,7 @@ def main(argv=None) -> int:
     except GridError as exc:
         p.error(str(exc))
     targets = _targets(p, a.target)
-    if a.check_samples < 1:
+    if a.check_samples is not None and a.check_samples < 1:
         p.error(f"--check-samples must be >= 1, not {a.check_samples}")
     if a.timeout <= 0:
         p.error(f"--timeout must be > 0, not {a.timeout:g}")

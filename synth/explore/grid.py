@@ -173,12 +173,17 @@ def option_columns() -> list:
 
 
 def point_from_row(row: dict) -> dict:
-    """The point of a ``results.csv`` row (from its option columns)."""
-    point = {}
-    for opt in _options():
-        value = row.get(option_column(opt.dest))
-        if value not in (None, ""):
-            point[opt.dest] = value
+    """The point of a ``results.csv`` row, read back from its ``point`` label (values as text;
+    the synth CSV's own columns may write an option in another form, e.g. a list of cuts)."""
+    dests = {o.dest for o in _options()}
+    point, last = {}, None
+    for token in str(row["point"]).split(" "):
+        key, sep, value = token.partition("=")
+        if sep and key in dests:
+            point[key] = value
+            last = key
+        elif last is not None:          # a value holding a space (a file name)
+            point[last] += " " + token
     return point
 
 

@@ -34,7 +34,7 @@ class Settings(dict):
         check, check_samples, check_sim, seed, timeout_s, ecp5_freq, ecp5_seed, router
     """
 
-    DEFAULTS = {"check": "auto", "check_samples": 300, "check_sim": "icarus", "seed": 1,
+    DEFAULTS = {"check": "auto", "check_samples": None, "check_sim": "icarus", "seed": 1,
                 "timeout_s": 3600.0, "ecp5_freq": 25.0, "ecp5_seed": 1, "router": "router2"}
 
     def __init__(self, **kw):
