@@ -1,8 +1,11 @@
 """Command line of the golden model: ``python -m golden {mse,eval,bench,robot}``.
 
-- ``mse --n N --t T [--spec FILE] [--json]``: golden and ideal-quantiser MSE on the paper's grid.
+- ``mse --n N --t T [--spec FILE] [--json]``: golden and ideal-quantiser MSE on the paper's grid;
+  exit status 1 when the ratio exceeds the limit (``golden.mse.RATIO_LIMIT``).
 - ``mse --table [--out-dir DIR] [--spec FILE]``: the whole table (reports/mse.md, mse.csv and
   the control-surface PNG).
+- ``mse --random COUNT [--seed FIRST] [--report FILE]``: the ratio of COUNT random specs; exit
+  status 1 when fewer than 95 % are within the limit (reports/accuracy.md).
 - ``eval --n N --t T [--spec FILE] --in IN.csv --out OUT.csv``: the golden TS-FIM on the points
   of a CSV file (float columns ``x0,x1``); writes ``x0_int,x1_int,vd_int,vd``.
 - ``bench``: samples per second of the golden model.
@@ -16,8 +19,6 @@ status 2.
 from __future__ import annotations
 
 import argparse
-import csv
-import io
 import json
 import sys
 
@@ -49,7 +50,14 @@ def _spec(args):
 def _cmd_mse(args):
     from . import mse
 
+    if args.random is not None:
+        return _cmd_mse_random(args, mse)
     if args.table:
+        if args.divider != "binary32":
+            raise CLIError("--table sweeps the paper's binary32 divider; leave out --divider "
+                           "or --table")
+        if args.rules != "all":
+            raise CLIError("--rules and --table do not go together (the table is of all rules)")
         if args.json:
             raise CLIError("--json and --table do not go together (the table goes to files)")
         if args.spec is not None:
@@ -62,66 +70,114 @@ def _cmd_mse(args):
         print(f"wrote {args.out_dir}/mse.md, mse.csv, surface_n8_t4.png; worst ratio "
               f"{worst['ratio']:.4f} (limit {mse.RATIO_LIMIT})")
         return 0 if all(r["pass"] for r in rows) else 1
-    r = mse.mse_point(_spec(args))
+    try:
+        r = mse.mse_point(_spec(args), divider=args.divider, rules=args.rules)
+    except ValueError as exc:              # the active-rule precondition
+        raise CLIError(str(exc)) from None
     if args.json:
         print(json.dumps(r, sort_keys=True))
     else:
-        print(f"N={r['n']} T={r['t']}: golden MSE {r['mse']:.4e}, ideal-quantiser MSE "
+        print(f"N={r['n']} T={r['t']} divider {r['divider']}: golden MSE {r['mse']:.4e}, "
+              f"ideal-quantiser MSE "
               f"{r['ideal_mse']:.4e}, ratio {r['ratio']:.4f} "
               f"({'pass' if r['pass'] else 'FAIL'}, limit {mse.RATIO_LIMIT})")
-    return 0
+    return 0 if r["pass"] else 1
 
 
-def eval_csv(spec, text: str) -> str:
+def _cmd_mse_random(args, mse):
+    from pathlib import Path
+
+    if args.table or args.spec is not None or args.n is not None or args.t is not None:
+        raise CLIError("--random draws its own specs: no --table, --spec, --n or --t with it")
+    if args.random < 1 or args.seed < 0:
+        raise CLIError(f"--random must be >= 1 and --seed >= 0, not {args.random}, {args.seed}")
+    rows = mse.random_specs(range(args.seed, args.seed + args.random))
+    passed = sum(r["pass"] for r in rows)
+    rate = passed / len(rows)
+    if args.json:
+        print(json.dumps({"seeds": [args.seed, args.seed + args.random - 1], "passed": passed,
+                          "specs": len(rows), "rate": rate,
+                          "worst": max(r["ratio"] for r in rows)}, sort_keys=True))
+    else:
+        for r in rows:
+            if not r["pass"]:
+                print(f"seed {r['seed']}: N={r['n']} T={r['t']} ratio {r['ratio']:.4f} FAIL")
+        print(f"random specs, seeds {args.seed}..{args.seed + args.random - 1}: {passed} of "
+              f"{len(rows)} within {mse.RATIO_LIMIT} ({rate:.1%}, target "
+              f"{mse.RANDOM_PASS_RATE:.0%}); worst ratio {max(r['ratio'] for r in rows):.4f}")
+    if args.report:
+        try:
+            Path(args.report).write_text(mse.random_report(rows))
+        except OSError as exc:
+            raise CLIError(f"cannot write --report {args.report}: {exc.strerror}") from None
+    return 0 if rate >= mse.RANDOM_PASS_RATE else 1
+
+
+def eval_csv(spec, text, *, warn=None, divider: str = "binary32", rules: str = "all") -> str:
     """Evaluate the golden TS-FIM of ``spec`` on CSV text with float columns ``x0,x1``.
 
     Returns CSV text with columns ``x0_int,x1_int,vd_int,vd`` (raw ``[sV.N]`` integers and
-    ``vd = vd_int / 2^N``).
+    the exact decimal value of ``vd = vd_int / 2^N``). ``warn`` receives one line for inputs
+    outside the ``[sV.N]`` range (clamped) and for ignored columns.
     """
+    return _eval_bytes(spec, text, warn=warn, divider=divider, rules=rules).decode()
+
+
+def _eval_bytes(spec, data, *, warn=None, divider: str = "binary32",
+                rules: str = "all") -> bytes:
     from . import tsfim
+    from .csv_io import CSVError, read_points, write_results
     from .plan import make_plan
     from .quantise import to_fixed
 
-    reader = csv.DictReader(io.StringIO(text))
-    fields = [f.strip() for f in (reader.fieldnames or [])]
-    if "x0" not in fields or "x1" not in fields:
-        raise CLIError(f"input CSV must have a header with columns x0,x1, not {fields}")
-    reader.fieldnames = fields
-    xs = [[], []]
-    for line, row in enumerate(reader, start=2):
-        for i, key in enumerate(("x0", "x1")):
-            try:
-                xs[i].append(float(row[key]))
-            except (TypeError, ValueError):
-                raise CLIError(f"input CSV line {line}: {key} must be a number, not "
-                               f"{row[key]!r}") from None
-    x = [np.array(v, dtype=np.float64) for v in xs]
-    if not all(np.isfinite(v).all() for v in x):
-        raise CLIError("input CSV: x0 and x1 must be finite numbers")
+    try:
+        x = read_points(data, warn=warn)
+    except CSVError as exc:
+        raise CLIError(str(exc)) from None
     plan = make_plan(spec).tsfim
-    x0_int, x1_int = (to_fixed(v, plan.x) for v in x)
-    vd = tsfim.evaluate(plan, x0_int, x1_int)
-    out = io.StringIO()
-    w = csv.writer(out, lineterminator="\n")
-    w.writerow(("x0_int", "x1_int", "vd_int", "vd"))
-    scale = 2.0 ** -spec.n
-    for a, b, v in zip(x0_int.tolist(), x1_int.tolist(), vd.tolist()):
-        w.writerow((a, b, v, repr(v * scale)))
-    return out.getvalue()
+    q = plan.x
+    if warn is not None:
+        # to_fixed saturates: say how many inputs lay outside the TS-FIM's domain [-1, 1]
+        out = [int(np.count_nonzero((v < -1.0) | (v > 1.0))) for v in x]
+        if sum(out):
+            where = ", ".join(f"x{i}: {k:,}" for i, k in enumerate(out) if k)
+            warn(f"{sum(out):,} of {2 * x[0].size:,} inputs ({where}) were outside [-1, 1] "
+                 f"and were clamped to [{q.min_value:g}, {q.max_value!r}] ({q.paper_name})")
+    x0_int, x1_int = (to_fixed(v, q) for v in x)
+    if rules == "active":
+        from . import active
+
+        msg = active.active_violation(plan)
+        if msg is not None:
+            raise CLIError(msg)
+        vd = active.evaluate(plan, x0_int, x1_int, divider=divider)
+    else:
+        vd = tsfim.evaluate(plan, x0_int, x1_int, divider=divider)
+    return write_results(x0_int, x1_int, vd, spec.n)
 
 
 def _cmd_eval(args):
     spec = _spec(args)
     try:
-        text = sys.stdin.read() if args.input == "-" else open(args.input).read()
+        if args.input == "-":
+            data = sys.stdin.buffer.read()
+        else:
+            with open(args.input, "rb") as fh:
+                data = fh.read()
     except OSError as exc:
         raise CLIError(f"cannot read --in {args.input}: {exc.strerror}") from None
-    result = eval_csv(spec, text)
+
+    def warn(line):
+        print(f"{PROG}: warning: {line}", file=sys.stderr)
+
+    result = _eval_bytes(spec, data, warn=warn, divider=args.divider, rules=args.rules)
     if args.output == "-":
-        sys.stdout.write(result)
+        sys.stdout.flush()
+        sys.stdout.buffer.write(result)
+        sys.stdout.buffer.flush()
     else:
         try:
-            with open(args.output, "w") as fh:
+            with open(args.output, "wb") as fh:
                 fh.write(result)
         except OSError as exc:
             raise CLIError(f"cannot write --out {args.output}: {exc.strerror}") from None
@@ -143,6 +199,13 @@ def _add_spec_args(p, required):
                         + ("" if not required else "; required unless --spec sets it"))
     p.add_argument("--spec", metavar="FILE", default=None,
                    help="controller spec (TOML); default the paper's controller (SPEC §3)")
+    from .quotient import DIVIDERS
+    p.add_argument("--divider", choices=DIVIDERS, default="binary32",
+                   help="quotient of the TS-FIM: binary32 (the paper's, default) or fixed "
+                        "(correctly rounded integer division)")
+    p.add_argument("--rules", choices=("all", "active"), default="all",
+                   help="all: every rule (default); active: the at most 4 rules that can fire "
+                        "(golden.active, the same values; refused when three MFs overlap)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -162,6 +225,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "and surface_n8_t4.png into --out-dir; exit 1 if any ratio > 1.05")
     p.add_argument("--out-dir", default="reports", metavar="DIR",
                    help="directory of the --table reports (default: reports)")
+    p.add_argument("--random", type=int, default=None, metavar="COUNT",
+                   help="instead: COUNT random specs (golden.spec.random_spec) from --seed; "
+                        "exit 1 if fewer than 95%% are within the limit")
+    p.add_argument("--seed", type=int, default=1000, help="first seed of --random (default 1000)")
+    p.add_argument("--report", default=None, metavar="FILE",
+                   help="with --random: write a Markdown summary to FILE")
     p.set_defaults(func=_cmd_mse)
 
     p = sub.add_parser("eval", help="evaluate the golden TS-FIM on the points of a CSV file",

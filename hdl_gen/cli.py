@@ -2,7 +2,9 @@
 
 Subcommands:
 
-- ``generate``: one design, ``DIR/<name>.v`` and ``DIR/<name>.json``;
+- ``generate``: one design, ``DIR/<name>.v`` and ``DIR/<name>.json``; for tsfimm, fuzzypi and
+  fuzzypi3 also the FuseSoC core ``DIR/<name>.core`` and its testbench ``DIR/<name>_tb.v``
+  (:mod:`hdl_gen.fusesoc`);
 - ``verilog-all``: the paper's configurations into ``rtl_out/`` (``--check`` only compares);
 - ``lint``: ``verilator --lint-only -Wall`` with the documented waivers on one design.
 
@@ -17,7 +19,7 @@ from pathlib import Path
 
 from golden.spec import N_RANGE, T_RANGE
 
-__all__ = ["main", "parser", "write_paper_configs", "stale_paper_configs"]
+__all__ = ["main", "parser", "build_from_args", "write_paper_configs", "stale_paper_configs"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -34,7 +36,9 @@ def parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     g = sub.add_parser("generate", help="generate one design",
-                       description="Write DIR/<name>.v and DIR/<name>.json for one design.")
+                       description="Write DIR/<name>.v and DIR/<name>.json for one design "
+                                   "(and, for tsfimm/fuzzypi/fuzzypi3, the FuseSoC core "
+                                   "DIR/<name>.core with its testbench DIR/<name>_tb.v).")
     _design_args(g)
     g.add_argument("-o", "--out", required=True, metavar="DIR", help="output directory")
 
@@ -64,25 +68,24 @@ def _design_args(p):
     add_generator_args(p)
 
 
-def _build(args):
-    from .generate import build
+def build_from_args(args):
+    """The :class:`hdl_gen.generate.Generated` that ``generate`` writes for parsed arguments."""
+    from .generate import REGISTRY, build
     from .options import generator_kwargs
 
     kw = generator_kwargs(args)
     design = kw.pop("design")
-    if design != "fp2f":
-        for name, key in (("width", "width"), ("frac", "frac_bits")):
-            if key in kw:
-                raise ValueError(f"--{name} applies to --design fp2f only")
-    if design in ("fp2f", "fdiv", "f2fp"):
-        if design == "fdiv" and ("n" in kw or "t" in kw):
-            raise ValueError("--n/--t do not apply to --design fdiv")
-        if design == "f2fp" and "t" in kw:
-            raise ValueError("--t does not apply to --design f2fp")
-    else:
-        for name, rng in (("n", N_RANGE), ("t", T_RANGE)):
-            if name not in kw and "spec" not in kw:
-                raise ValueError(f"--{name} is required (an integer in [{rng[0]}, {rng[1]}])")
+    entry = REGISTRY[design]
+    flags = {"width": "--width", "frac_bits": "--frac", "n": "--n", "t": "--t",
+             "spec": "--spec", "stages": "--stages", "arch": "--arch"}
+    for key, flag in flags.items():
+        if key in kw and key not in entry.options:
+            raise ValueError(f"{flag} does not apply to --design {design}")
+    if "arch" in entry.options:     # a controller: its resolutions from --n/--t or the spec
+        for key, rng in (("n", N_RANGE), ("t", T_RANGE)):
+            if key not in kw and "spec" not in kw:
+                raise ValueError(f"--{key} is required (an integer in [{rng[0]}, {rng[1]}]) "
+                                 f"or give --spec FILE")
     return build(design, kw.pop("arch", None), **kw)
 
 
@@ -122,10 +125,15 @@ def main(argv=None) -> int:
     """Entry point; returns the exit code."""
     p = parser()
     args = p.parse_args(argv)
+    from golden.spec import one_line_warnings
+
+    one_line_warnings(p.prog)
     try:
         if args.command == "generate":
-            gen = _build(args)
-            for path in gen.write(args.out):
+            from .fusesoc import write_core
+
+            gen = build_from_args(args)
+            for path in gen.write(args.out) + write_core(gen, args.out):
                 print(path)
         elif args.command == "verilog-all":
             if args.check:
@@ -138,7 +146,7 @@ def main(argv=None) -> int:
         elif args.command == "lint":
             from .lint import lint_verilog
 
-            gen = _build(args)
+            gen = build_from_args(args)
             code, output = lint_verilog(gen.verilog, gen.name)
             sys.stdout.write(output)
             print(f"{gen.name}: verilator lint {'clean' if code == 0 else 'FAILED'}")
