@@ -35,6 +35,8 @@ def test_every_option_is_an_axis():
     p = cli.build_parser()
     flags = {a.dest: a for a in p._actions}
     for opt in hopts.OPTIONS:
+        if opt.dest in grid.RESERVED:    # --target: the synthesis targets
+            continue
         assert opt.dest in flags, opt.dest
         assert flags[opt.dest].option_strings[0] == opt.flags[0]
 
@@ -63,22 +65,30 @@ def test_new_option_becomes_an_axis_without_code_changes(monkeypatch):
     base = hopts._options
 
     def more():
-        return base() + (hopts.Option("divider", ("--divider",),
+        return base() + (hopts.Option("ripple", ("--ripple",),
                                       {"choices": ("binary32", "fixed"), "default": None,
-                                       "help": "divider"}),
-                         hopts.Option("fmax", ("--fmax",), {"type": float, "default": None,
-                                                            "help": "target clock"}))
+                                       "help": "stand-in"}),
+                         hopts.Option("clock", ("--clock",), {"type": float, "default": None,
+                                                              "help": "stand-in clock"}))
 
     monkeypatch.setattr(hopts, "_options", more)
-    a = _parse(["--design", "tsfimm", "--n", "8", "--t", "4", "--divider", "binary32,fixed",
-                "--fmax", "50,100,150"])
+    a = _parse(["--design", "tsfimm", "--n", "8", "--t", "4", "--ripple", "binary32,fixed",
+                "--clock", "50,100,150"])
     pts = grid.points(grid.parse_axes(a))
     assert len(pts) == 6
-    assert pts[-1] == {"design": "tsfimm", "n": 8, "t": 4, "divider": "fixed", "fmax": 150.0}
-    assert "--divider fixed --fmax 150.0" in grid.generate_command(pts[-1])
-    assert {"divider", "fmax"} <= set(results.columns())
-    with pytest.raises(grid.GridError, match="--divider: 'float' is not one of binary32, fixed"):
-        grid.parse_axes(_parse(["--design", "tsfimm", "--divider", "float"]))
+    assert pts[-1] == {"design": "tsfimm", "n": 8, "t": 4, "ripple": "fixed", "clock": 150.0}
+    assert "--ripple fixed --clock 150.0" in grid.generate_command(pts[-1])
+    assert {"ripple", "clock"} <= set(results.columns())
+    with pytest.raises(grid.GridError, match="--ripple: 'float' is not one of binary32, fixed"):
+        grid.parse_axes(_parse(["--design", "tsfimm", "--ripple", "float"]))
+
+
+def test_option_named_like_a_synth_column_gets_its_own():
+    # the synth CSV's "rules" counts the rules; an option of that name names a rule set
+    from synth.results_csv import COLUMNS
+
+    assert grid.option_column("n") == "N" and grid.option_column("design") == "design"
+    assert "rules" in COLUMNS and grid.option_column("rules") == "option_rules"
 
 
 @pytest.mark.parametrize("argv, message", [

@@ -19,6 +19,7 @@ import pytest
 from golden.mse import mse_point
 from golden.spec import paper_controller
 from synth.explore import cli, results
+from synth.explore.check import bulk_available
 from synth.sweep import Task, run_sweep
 
 REPO = Path(__file__).resolve().parents[1]
@@ -47,7 +48,8 @@ def test_tiny_grid_on_two_local_workers(swept):
     ref = mse_point(paper_controller(n=4, t=4))["mse"]   # the golden model, independently
     for r in rows:
         assert r["error"] is None
-        assert r["check"] == "cocotb-icarus" and r["check_samples"] > 0
+        assert r["check"] == ("bulk" if bulk_available() else "cocotb-icarus")
+        assert r["check_samples"] > 0
         assert r["check_mismatches"] == 0
         assert r["NLUT"] > 0 and r["lut"] == r["NLUT"] and r["dsp"] == r["NMULT"]
         assert r["fmax_mhz"] == r["v6_estimate_mhz"] > 0

@@ -104,7 +104,7 @@ def _cocotb(source, point, *, samples, seed, workdir, sim):
 def _bulk(source, point, *, samples, seed, workdir):
     from .grid import argv as point_argv
 
-    workdir = Path(workdir)
+    workdir = Path(workdir).resolve()
     workdir.mkdir(parents=True, exist_ok=True)
     vfile = workdir / f"{source.top}.v"
     vfile.write_text(source.verilog)
@@ -114,7 +114,10 @@ def _bulk(source, point, *, samples, seed, workdir):
     # --jobs 0: the golden model in this process (the worker already is one of the parallel jobs)
     cmd = [sys.executable, "-m", "tb.bulk", *gen, "--verilog", str(vfile), "--top", source.top,
            "--samples", str(samples), "--seed", str(seed), "--jobs", "0", "--json"]
-    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=str(workdir))
+    repo = Path(__file__).resolve().parents[2]          # tb/ sits beside synth/
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        p for p in (str(repo), os.environ.get("PYTHONPATH", "")) if p)}
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=str(repo), env=env)
     lines = [ln for ln in proc.stdout.splitlines() if ln.strip()]
     try:
         out = json.loads(lines[-1])

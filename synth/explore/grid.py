@@ -20,7 +20,7 @@ import itertools
 import shlex
 
 __all__ = ["GridError", "RESERVED", "LIST_SEPARATOR", "NESTED_SEPARATOR", "DEFAULT_TOKEN", "add_axis_args",
-           "parse_axes", "points", "label", "slug", "argv", "build_kwargs", "option_column",
+           "parse_axes", "points", "label", "slug", "argv", "build_kwargs", "SYNTH_COLUMNS", "option_column",
            "option_columns", "point_from_row", "generate_command", "synth_command"]
 
 #: Separator of the values of an axis.
@@ -153,16 +153,19 @@ def build_kwargs(point: dict) -> dict:
     return generator_kwargs(argparse.Namespace(**point))
 
 
+#: Options that the synth CSV holds in a column of its own with the same meaning.
+SYNTH_COLUMNS = {"design": "design", "arch": "arch", "n": "N", "t": "T"}
+
+
 def option_column(dest: str) -> str:
-    """Column of ``results.csv`` holding an option: the synth CSV's own (``design``, ``N``) or
-    the option's name."""
+    """Column of ``results.csv`` holding an option: the synth CSV's own for design, arch, N and
+    T; else the option's name, or ``option_<name>`` where the synth CSV already has a column of
+    that name (``rules`` there counts the rules, the option ``--rules`` names a rule set)."""
     from synth.results_csv import COLUMNS
 
-    if dest in COLUMNS:
-        return dest
-    if dest.upper() in COLUMNS:
-        return dest.upper()
-    return dest
+    if dest in SYNTH_COLUMNS:
+        return SYNTH_COLUMNS[dest]
+    return f"option_{dest}" if dest in COLUMNS else dest
 
 
 def option_columns() -> list:
