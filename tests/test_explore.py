@@ -35,6 +35,8 @@ def test_every_option_is_an_axis():
     p = cli.build_parser()
     flags = {a.dest: a for a in p._actions}
     for opt in hopts.OPTIONS:
+        if opt.dest in grid.RESERVED:    # --target: the synthesis targets
+            continue
         assert opt.dest in flags, opt.dest
         assert flags[opt.dest].option_strings[0] == opt.flags[0]
 
@@ -63,22 +65,30 @@ def test_new_option_becomes_an_axis_without_code_changes(monkeypatch):
     base = hopts._options
 
     def more():
-        return base() + (hopts.Option("divider", ("--divider",),
+        return base() + (hopts.Option("ripple", ("--ripple",),
                                       {"choices": ("binary32", "fixed"), "default": None,
-                                       "help": "divider"}),
-                         hopts.Option("fmax", ("--fmax",), {"type": float, "default": None,
-                                                            "help": "target clock"}))
+                                       "help": "stand-in"}),
+                         hopts.Option("clock", ("--clock",), {"type": float, "default": None,
+                                                              "help": "stand-in clock"}))
 
     monkeypatch.setattr(hopts, "_options", more)
-    a = _parse(["--design", "tsfimm", "--n", "8", "--t", "4", "--divider", "binary32,fixed",
-                "--fmax", "50,100,150"])
+    a = _parse(["--design", "tsfimm", "--n", "8", "--t", "4", "--ripple", "binary32,fixed",
+                "--clock", "50,100,150"])
     pts = grid.points(grid.parse_axes(a))
     assert len(pts) == 6
-    assert pts[-1] == {"design": "tsfimm", "n": 8, "t": 4, "divider": "fixed", "fmax": 150.0}
-    assert "--divider fixed --fmax 150.0" in grid.generate_command(pts[-1])
-    assert {"divider", "fmax"} <= set(results.columns())
-    with pytest.raises(grid.GridError, match="--divider: 'float' is not one of binary32, fixed"):
-        grid.parse_axes(_parse(["--design", "tsfimm", "--divider", "float"]))
+    assert pts[-1] == {"design": "tsfimm", "n": 8, "t": 4, "ripple": "fixed", "clock": 150.0}
+    assert "--ripple fixed --clock 150.0" in grid.generate_command(pts[-1])
+    assert {"ripple", "clock"} <= set(results.columns())
+    with pytest.raises(grid.GridError, match="--ripple: 'float' is not one of binary32, fixed"):
+        grid.parse_axes(_parse(["--design", "tsfimm", "--ripple", "float"]))
+
+
+def test_option_named_like_a_synth_column_gets_its_own():
+    # the synth CSV's "rules" counts the rules; an option of that name names a rule set
+    from synth.results_csv import COLUMNS
+
+    assert grid.option_column("n") == "N" and grid.option_column("design") == "design"
+    assert "rules" in COLUMNS and grid.option_column("rules") == "option_rules"
 
 
 @pytest.mark.parametrize("argv, message", [
@@ -360,18 +370,15 @@ def test_sweep_on_scheduler_and_workers_in_separate_processes(tmp_path, external
     assert len(_executions(tmp_path)) == len(pts)
 
 
-def test_jobqueue_cluster_script():
-    a = cli.build_parser().parse_args(["--jobqueue", "slurm", "--queue", "short", "--account",
-                                       "fpga", "--walltime", "02:00:00", "--jobs", "3",
-                                       "--jobqueue-option",
-                                       'job_extra_directives=["--qos=low"]',
-                                       "--jobqueue-option",
-                                       'scheduler_options={"dashboard_address": ":0"}'])
-    cluster, jobs = engine._jobqueue_cluster("slurm", cli._jobqueue_options(None, a))
-    try:
-        script = cluster.job_script()
-    finally:
-        cluster.close()
-    assert jobs == 3
+def test_jobqueue_job_script(capsys):
+    argv = ["--design", "tsfimm", "--n", "8", "--t", "4", "--dry-run", "--jobqueue", "slurm",
+            "--queue", "short", "--account", "fpga", "--walltime", "02:00:00", "--jobs", "3",
+            "--jobqueue-option", 'job_extra_directives=["--qos=low"]']
+    assert cli.main(argv) == 0
+    script = capsys.readouterr().out
     assert "#SBATCH -p short" in script and "#SBATCH -A fpga" in script
     assert "#SBATCH -t 02:00:00" in script and "#SBATCH --qos=low" in script
+    assert "tcp://SCHEDULER:8786" in script and "--nthreads 1" in script
+    a = cli.build_parser().parse_args(argv)
+    assert cli._jobqueue_options(None, a)["jobs"] == 3
+    assert "#$ -P fpga" in engine.job_script("sge", {"account": "fpga"})

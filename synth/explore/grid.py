@@ -19,8 +19,8 @@ import argparse
 import itertools
 import shlex
 
-__all__ = ["GridError", "LIST_SEPARATOR", "NESTED_SEPARATOR", "DEFAULT_TOKEN", "add_axis_args",
-           "parse_axes", "points", "label", "slug", "argv", "build_kwargs", "option_column",
+__all__ = ["GridError", "RESERVED", "LIST_SEPARATOR", "NESTED_SEPARATOR", "DEFAULT_TOKEN", "add_axis_args",
+           "parse_axes", "points", "label", "slug", "argv", "build_kwargs", "SYNTH_COLUMNS", "option_column",
            "option_columns", "point_from_row", "generate_command", "synth_command"]
 
 #: Separator of the values of an axis.
@@ -35,10 +35,16 @@ class GridError(ValueError):
     """A value of an axis is not allowed for its option (the message names the flag)."""
 
 
+#: Generator options that are not grid axes: ``--target`` of ``python -m synth.explore`` is the
+#: list of synthesis targets, and ``python -m synth`` gives a generator option of that name
+#: (the device of a ``--fmax`` placement) the synthesis target of the run.
+RESERVED = ("target",)
+
+
 def _options():
     from hdl_gen.options import OPTIONS
 
-    return tuple(OPTIONS)
+    return tuple(o for o in OPTIONS if o.dest not in RESERVED)
 
 
 def _designs():
@@ -147,16 +153,19 @@ def build_kwargs(point: dict) -> dict:
     return generator_kwargs(argparse.Namespace(**point))
 
 
+#: Options that the synth CSV holds in a column of its own with the same meaning.
+SYNTH_COLUMNS = {"design": "design", "arch": "arch", "n": "N", "t": "T"}
+
+
 def option_column(dest: str) -> str:
-    """Column of ``results.csv`` holding an option: the synth CSV's own (``design``, ``N``) or
-    the option's name."""
+    """Column of ``results.csv`` holding an option: the synth CSV's own for design, arch, N and
+    T; else the option's name, or ``option_<name>`` where the synth CSV already has a column of
+    that name (``rules`` there counts the rules, the option ``--rules`` names a rule set)."""
     from synth.results_csv import COLUMNS
 
-    if dest in COLUMNS:
-        return dest
-    if dest.upper() in COLUMNS:
-        return dest.upper()
-    return dest
+    if dest in SYNTH_COLUMNS:
+        return SYNTH_COLUMNS[dest]
+    return f"option_{dest}" if dest in COLUMNS else dest
 
 
 def option_columns() -> list:
@@ -167,12 +176,17 @@ def option_columns() -> list:
 
 
 def point_from_row(row: dict) -> dict:
-    """The point of a ``results.csv`` row (from its option columns)."""
-    point = {}
-    for opt in _options():
-        value = row.get(option_column(opt.dest))
-        if value not in (None, ""):
-            point[opt.dest] = value
+    """The point of a ``results.csv`` row, read back from its ``point`` label (values as text;
+    the synth CSV's own columns may write an option in another form, e.g. a list of cuts)."""
+    dests = {o.dest for o in _options()}
+    point, last = {}, None
+    for token in str(row["point"]).split(" "):
+        key, sep, value = token.partition("=")
+        if sep and key in dests:
+            point[key] = value
+            last = key
+        elif last is not None:          # a value holding a space (a file name)
+            point[last] += " " + token
     return point
 
 
