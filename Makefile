@@ -64,9 +64,9 @@ generate:
 lint:
 	@$(WITH_DESIGN) $(PYTHON) -m hdl_gen lint
 
-## sim            the design of `make generate` (same variables; DESIGN=tsfimm, fuzzypi or fuzzypi3) against the golden model in cocotb: [SIM=icarus] [WAVES=1]
+## sim            the design of `make generate` (same variables; DESIGN=tsfimm, fuzzypi or fuzzypi3) against the golden model in cocotb: [SIM=icarus] [WAVES=1] [SIMFLAGS="--seed 5 --random 50000"]
 sim:
-	@$(TESTENV) $(WITH_DESIGN) $(PYTHON) -m tb.simulate --sim $(SIM)
+	@$(TESTENV) $(WITH_DESIGN) $(PYTHON) -m tb.simulate --sim $(SIM) $(SIMFLAGS)
 
 ## synth-one      synthesise the design of `make generate` (same variables): TARGET=xc6v (Yosys, area + timing estimate) or ecp5 (nextpnr)
 synth-one:

@@ -194,8 +194,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     """Run the command line; returns the exit status."""
+    from .spec import one_line_warnings
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    one_line_warnings(PROG)
     try:
         return args.func(args)
     except (CLIError, FileNotFoundError) as exc:

@@ -423,6 +423,41 @@ class ControllerSpec:
                     break
         return found[:limit]
 
+    def consequent_excess(self):
+        """Rules whose consequent can leave vd's range [-1, 1 - 2^-N] where the rule is active.
+
+        Interval analysis: over the box where MF l of x0 and MF k of x1 are positive (clipped
+        to [-1, 1]), ``A x0 + B x1 + C`` ranges between its values at the box's corners. vd is
+        a weighted mean of the consequents, so it can reach its limits (and saturate) only if
+        some rule's does. Returns ``[(l, k, lo, hi, (x0 lo, x0 hi), (x1 lo, x1 hi)), ...]``.
+        """
+        top = 1.0 - 2.0 ** -self.n
+        found = []
+        for l, mf0 in enumerate(self.mfs0):
+            b0 = (max(mf0.support()[0], -1.0), min(mf0.support()[1], 1.0))
+            for k, mf1 in enumerate(self.mfs1):
+                b1 = (max(mf1.support()[0], -1.0), min(mf1.support()[1], 1.0))
+                a, b, c = self.a[l][k], self.b[l][k], self.c[l][k]
+                values = [a * u + b * v + c for u in b0 for v in b1]
+                lo, hi = min(values), max(values)
+                if lo < -1.0 or hi > top:
+                    found.append((l, k, lo, hi, b0, b1))
+        return found
+
+    def warn_saturation(self) -> None:
+        """Warn (:class:`SpecWarning`, one line) when :meth:`consequent_excess` finds rules."""
+        found = self.consequent_excess()
+        if not found:
+            return
+        l, k, lo, hi, b0, b1 = max(found, key=lambda r: max(r[3] - 1.0, -1.0 - r[2]))
+        names = [mf.name or f"MF{j}" for j, mf in enumerate(self.mfs0)], \
+            [mf.name or f"MF{j}" for j, mf in enumerate(self.mfs1)]
+        where = f"{self.source}: " if self.source else ""
+        warnings.warn(f"{where}{len(found)} of {self.rules} rule consequents can leave vd's "
+                      f"range [-1, {1.0 - 2.0 ** -self.n!r}] (interval analysis), where vd then "
+                      f"saturates; e.g. rule [{l}][{k}] ({names[0][l]}, {names[1][k]}) spans [{lo:.4g}, {hi:.4g}] on x0 in [{b0[0]:g}, {b0[1]:g}], x1 in "
+                      f"[{b1[0]:g}, {b1[1]:g}]", SpecWarning, stacklevel=2)
+
     def with_resolution(self, *, n=None, t=None) -> "ControllerSpec":
         """The same controller at other resolutions (revalidated)."""
         return dataclasses.replace(self, n=self.n if n is None else n,

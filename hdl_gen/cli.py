@@ -12,6 +12,7 @@ Bad parameters give a one-line error naming the parameter and its allowed range,
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -31,7 +32,8 @@ def parser() -> argparse.ArgumentParser:
     p = _Parser(prog="python -m hdl_gen",
                 description="Generate Verilog for the TS-FIM and Fuzzy-PI hardware.")
     p.add_argument("--version", action="version", version=f"hdl_gen {_version()}")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub = p.add_subparsers(dest="command", required=False, parser_class=_Parser,
+                           metavar="COMMAND")
 
     g = sub.add_parser("generate", help="generate one design",
                        description="Write DIR/<name>.v and DIR/<name>.json for one design.")
@@ -51,6 +53,11 @@ def parser() -> argparse.ArgumentParser:
                                     "hdl_gen.lint.VERILATOR_WAIVERS) on one design.")
     _design_args(li)
     return p
+
+
+def _command_list(p) -> str:
+    sub = next(a for a in p._actions if isinstance(a, argparse._SubParsersAction))
+    return "\n".join(f"  {c.dest:<12}  {c.help}" for c in sub._choices_actions)
 
 
 def _version():
@@ -83,6 +90,18 @@ def build_from_args(args):
                 raise ValueError(f"--{key} is required (an integer in [{rng[0]}, {rng[1]}]) "
                                  f"or give --spec FILE")
     return build(design, kw.pop("arch", None), **kw)
+
+
+def _check_out_dir(out: Path) -> None:
+    """A one-line ValueError when ``out`` cannot be (or become) a writable directory."""
+    for parent in [out, *out.parents]:
+        if parent.exists():
+            if not parent.is_dir():
+                what = "is a file" if parent == out else f"is below the file {parent}"
+                raise ValueError(f"-o {out} {what}; give a directory")
+            if not os.access(parent, os.W_OK | os.X_OK):
+                raise ValueError(f"-o {out}: {parent} is not writable (permission denied)")
+            return
 
 
 def write_paper_configs(out) -> list:
@@ -121,13 +140,24 @@ def main(argv=None) -> int:
     """Entry point; returns the exit code."""
     p = parser()
     args = p.parse_args(argv)
+    if args.command is None:
+        print(f"{p.prog}: give a command:\n{_command_list(p)}\n"
+              f"`{p.prog} COMMAND --help` shows its options.", file=sys.stderr)
+        return 2
     from golden.spec import one_line_warnings
 
     one_line_warnings(p.prog)
     try:
         if args.command == "generate":
+            out = Path(args.out)
+            _check_out_dir(out)
             gen = build_from_args(args)
-            for path in gen.write(args.out):
+            try:
+                paths = gen.write(out)
+            except OSError as exc:
+                raise ValueError(f"-o {args.out}: cannot write {exc.filename or out} "
+                                 f"({exc.strerror or exc})") from None
+            for path in paths:
                 print(path)
         elif args.command == "verilog-all":
             if args.check:

@@ -255,6 +255,7 @@ def _fuzzypi_arch_tag(arch, stages):
 def _tsfimm(*, arch, n, t, spec, stages):
     arch, stages = _arch_and_stages(arch, stages)
     spec = _resolve_spec(spec, n, t)
+    spec.warn_saturation()
     plan = make_plan(spec)
     if stages is not None and len(stages) == 0:
         raise ValueError("stages must hold at least one cut for a generated tsfimm top "
@@ -277,6 +278,7 @@ def _fuzzypi(*, arch, n, t, spec, stages):
     arch, stages = _arch_and_stages(arch, stages)
     spec = _resolve_spec(spec, n, t)
     spec.require_pi("a Fuzzy-PI design (--design fuzzypi)")
+    spec.warn_saturation()
     plan = make_plan(spec)
     top = FuzzyPI(plan=plan, arch=arch, stages=stages)
     refs = (paper_controller(n=spec.n, t=spec.t),)
@@ -306,6 +308,7 @@ def _fuzzypi3(*, arch, n, t, spec, stages):
         base.require_pi("--design fuzzypi3 with one spec (its torque limits are the robot "
                         "scenario's)", keys=("kp", "ki", "ymax"))
         specs = joint_specs(base)
+    specs[0].warn_saturation()
     refs = joint_specs(paper_controller(n=specs[0].n, t=specs[0].t))
     plans = tuple(make_plan(s) for s in specs)
     top = FuzzyPI3(plans=plans, arch=arch, stages=stages)

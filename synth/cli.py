@@ -52,13 +52,20 @@ def build_parser():
     p.add_argument("--router", default="router2", choices=("router1", "router2"))
     p.add_argument("--check-baseline", action="store_true",
                    help="compare with synth/baselines and exit 1 when out of tolerance")
+    p.add_argument("--quiet", action="store_true",
+                   help="no phase lines (generate, yosys, nextpnr placing/routing) on stderr")
     return p
 
 
 def _source(args):
+    from . import tools
+
     if args.verilog:
         if not args.top:
-            raise SystemExit("--verilog needs --top NAME")
+            raise ValueError("--verilog needs --top NAME")
+        if not os.path.isfile(args.verilog):
+            raise ValueError(f"--verilog {args.verilog}: "
+                             f"{'is a directory' if os.path.isdir(args.verilog) else 'no such file'}")
         src = from_file(args.verilog, top=args.top)
         if args.design and args.arch and args.n is not None and args.t is not None:
             src.config.update({"design": args.design, "arch": args.arch, "N": args.n,
@@ -68,8 +75,22 @@ def _source(args):
 
     kw = generator_kwargs(args)
     if "design" not in kw:
-        raise SystemExit("missing --design (or give --verilog FILE --top NAME)")
-    return from_generator(**kw)
+        raise ValueError("missing --design (or give --verilog FILE --top NAME)")
+    tools.progress(f"generate {kw['design']}" + (f" from {kw['spec']}" if "spec" in kw else ""))
+    src = from_generator(**kw)
+    tools.progress(f"generated {src.top} ({src.verilog.count(chr(10)):,} lines of Verilog)")
+    return src
+
+
+def _check_workdir(workdir):
+    if os.path.exists(workdir) and not os.path.isdir(workdir):
+        raise ValueError(f"--workdir {workdir} is a file, not a directory")
+    try:
+        os.makedirs(workdir, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"--workdir {workdir}: cannot create it ({exc.strerror})") from None
+    if not os.access(workdir, os.W_OK):
+        raise ValueError(f"--workdir {workdir}: not writable")
 
 
 def _rules(meta):
@@ -88,8 +109,11 @@ def run_one(args):
     from . import tools
 
     t0 = time.monotonic()
+    if args.workdir:
+        _check_workdir(args.workdir)
     src = _source(args)
     workdir = args.workdir or default_workdir(src.top, args.target)
+    _check_workdir(workdir)
     if args.target == "xc6v":
         from .xc6v import run_xc6v
         result = run_xc6v(src, workdir=workdir, timeout_s=args.timeout,
@@ -137,12 +161,24 @@ def _summary(r):
 
 def main(argv=None):
     """Entry point of ``python -m synth``; returns the exit status."""
+    from golden.spec import one_line_warnings
+
+    from . import tools
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    one_line_warnings(parser.prog)
+    tools.set_progress(None if args.quiet else tools.Progress(sys.stderr))
     try:
         result = run_one(args)
     except (ValueError, TypeError, RuntimeError) as exc:
         parser.exit(2, f"python -m synth: error: {exc}\n")
+    except OSError as exc:
+        where = f" {exc.filename}" if exc.filename else ""
+        parser.exit(2, f"python -m synth: error:{where}: {exc.strerror or exc}\n")
+    finally:
+        tools.set_progress(None)
+    tools.progress("done")
     status = 0
     if args.check_baseline:
         from .baseline import baseline_name, check_result
