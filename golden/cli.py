@@ -80,28 +80,70 @@ def eval_csv(spec, text, *, warn=None) -> str:
     return _eval_bytes(spec, text, warn=warn).decode()
 
 
-def _eval_bytes(spec, data, *, warn=None) -> bytes:
+#: Inputs of the eval workers, set before they are forked (so nothing large is pickled).
+_EVAL_WORK = []
+#: Below this many characters of CSV, eval runs in one process.
+PARALLEL_MIN_CHARS = 4_000_000
+
+
+def _eval_piece(index):
     from . import tsfim
-    from .csv_io import CSVError, read_points, write_results
-    from .plan import make_plan
+    from .csv_io import parse_body, write_results
     from .quantise import to_fixed
 
+    spec, plan, layout, pieces = _EVAL_WORK[0]
+    body, first_line = pieces[index]
+    x = parse_body(body, layout, first_line)
+    outside = [int(np.count_nonzero((v < -1.0) | (v > 1.0))) for v in x]
+    x0_int, x1_int = (to_fixed(v, plan.x) for v in x)
+    vd = tsfim.evaluate(plan, x0_int, x1_int)
+    return write_results(x0_int, x1_int, vd, spec.n, header=False), outside, x[0].size
+
+
+def _eval_bytes(spec, data, *, warn=None, jobs=None) -> bytes:
+    import os
+
+    from .csv_io import CSVError, extra_columns_warning, split_body, split_header
+    from .plan import make_plan
+
     try:
-        x = read_points(data, warn=warn)
+        layout, body = split_header(data)
     except CSVError as exc:
         raise CLIError(str(exc)) from None
+    message = extra_columns_warning(layout)
+    if message and warn is not None:
+        warn(message)
     plan = make_plan(spec).tsfim
-    q = plan.x
+    if jobs is None:
+        jobs = min(2, os.cpu_count() or 1) if len(body) >= PARALLEL_MIN_CHARS else 1
+    pieces = split_body(body, layout.first_line, max(1, jobs)) or [("", layout.first_line)]
+    _EVAL_WORK[:] = [(spec, plan, layout, pieces)]
+    try:
+        import threading
+
+        # fork only from a single-threaded process (forking threads can deadlock)
+        if jobs > 1 and len(pieces) > 1 and threading.active_count() == 1:
+            import multiprocessing
+
+            # fork: the workers inherit the text and the plan; each parses, evaluates and
+            # formats its share of the lines, in order
+            with multiprocessing.get_context("fork").Pool(len(pieces)) as pool:
+                parts = list(pool.imap(_eval_piece, range(len(pieces))))
+        else:
+            parts = [_eval_piece(j) for j in range(len(pieces))]
+    except CSVError as exc:
+        raise CLIError(str(exc)) from None
+    finally:
+        _EVAL_WORK.clear()
     if warn is not None:
-        # to_fixed saturates: say how many inputs lay outside the TS-FIM's domain [-1, 1]
-        out = [int(np.count_nonzero((v < -1.0) | (v > 1.0))) for v in x]
-        if sum(out):
-            where = ", ".join(f"x{i}: {k:,}" for i, k in enumerate(out) if k)
-            warn(f"{sum(out):,} of {2 * x[0].size:,} inputs ({where}) were outside [-1, 1] "
+        outside = [sum(p[1][i] for p in parts) for i in (0, 1)]
+        rows = sum(p[2] for p in parts)
+        if sum(outside):
+            q = plan.x
+            where = ", ".join(f"x{i}: {k:,}" for i, k in enumerate(outside) if k)
+            warn(f"{sum(outside):,} of {2 * rows:,} inputs ({where}) were outside [-1, 1] "
                  f"and were clamped to [{q.min_value:g}, {q.max_value!r}] ({q.paper_name})")
-    x0_int, x1_int = (to_fixed(v, q) for v in x)
-    vd = tsfim.evaluate(plan, x0_int, x1_int)
-    return write_results(x0_int, x1_int, vd, spec.n)
+    return b"x0_int,x1_int,vd_int,vd\n" + b"".join(p[0] for p in parts)
 
 
 def _cmd_eval(args):
@@ -118,7 +160,9 @@ def _cmd_eval(args):
     def warn(line):
         print(f"{PROG}: warning: {line}", file=sys.stderr)
 
-    result = _eval_bytes(spec, data, warn=warn)
+    if args.jobs is not None and args.jobs < 1:
+        raise CLIError(f"--jobs must be a positive integer, not {args.jobs}")
+    result = _eval_bytes(spec, data, warn=warn, jobs=args.jobs)
     if args.output == "-":
         sys.stdout.flush()
         sys.stdout.buffer.write(result)
@@ -176,6 +220,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="input CSV with float columns x0,x1 ('-' for stdin)")
     p.add_argument("--out", dest="output", required=True, metavar="OUT.csv",
                    help="output CSV ('-' for stdout)")
+    p.add_argument("--jobs", type=int, default=None, metavar="J",
+                   help="processes (default: 2 on a multi-core machine for inputs of 4 MB or "
+                        "more, else 1)")
     p.set_defaults(func=_cmd_eval)
 
     p = sub.add_parser("bench", help="samples per second of the golden model",

@@ -15,12 +15,14 @@ number.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import math
 
 import numpy as np
 
-__all__ = ["CSVError", "read_points", "write_results", "exact_decimal"]
+__all__ = ["CSVError", "Layout", "split_header", "split_body", "parse_body", "read_points",
+           "extra_columns_warning", "write_results", "exact_decimal"]
 
 _BOM = "\ufeff"
 
@@ -65,22 +67,18 @@ def _first_problem(text: str, start: int, first_line: int, columns, ncols: int) 
     return "input CSV: cannot be read as numbers"
 
 
-def read_points(data, *, warn=None):
-    """The columns x0 and x1 of CSV ``data`` (str or bytes) as float64 arrays.
+@dataclasses.dataclass(frozen=True)
+class Layout:
+    """Where the data of a CSV text is: the columns of x0 and x1 and the first data line."""
 
-    Parameters
-    ----------
-    data : str or bytes
-    warn : callable or None
-        Called with one line of text for each thing that is accepted but worth saying
-        (ignored extra columns).
+    columns: tuple          # (("x0", index), ("x1", index))
+    ncols: int
+    first_line: int         # line number of the text's first data line
+    extra: tuple            # names of the columns that are not read
 
-    Raises
-    ------
-    CSVError
-        No x0/x1 header, a field that is not a finite number, a short row; the message names
-        the line.
-    """
+
+def split_header(data):
+    """``(Layout, body text)`` of CSV ``data`` (str or bytes): BOM and CRLF removed."""
     if isinstance(data, bytes):
         try:
             text = data.decode("utf-8")
@@ -100,25 +98,75 @@ def read_points(data, *, warn=None):
         if fields.count(key) > 1:
             raise CSVError(f"input CSV: column {key} appears {fields.count(key)} times in the "
                            f"header")
-    columns = [("x0", fields.index("x0")), ("x1", fields.index("x1"))]
-    extra = [f for f in fields if f not in ("x0", "x1")]
-    if extra and warn is not None:
-        warn(f"input CSV: column{'s' if len(extra) > 1 else ''} "
-             f"{', '.join(repr(f) for f in extra)} ignored (only x0 and x1 are read)")
-    body = text[start:]
+    layout = Layout(columns=(("x0", fields.index("x0")), ("x1", fields.index("x1"))),
+                    ncols=len(fields), first_line=header_line + 1,
+                    extra=tuple(f for f in fields if f not in ("x0", "x1")))
+    return layout, text[start:]
+
+
+def split_body(body: str, first_line: int, parts: int) -> list:
+    """``[(text, first line number), ...]``: ``body`` cut at line ends into ``parts`` pieces."""
+    pieces = []
+    pos = 0
+    line = first_line
+    for j in range(parts, 0, -1):
+        if pos >= len(body):
+            break
+        cut = len(body) if j == 1 else body.find("\n", pos + (len(body) - pos) // j)
+        cut = len(body) if cut < 0 else cut + 1
+        pieces.append((body[pos:cut], line))
+        line += body.count("\n", pos, cut)
+        pos = cut
+    return pieces
+
+
+def parse_body(body: str, layout: Layout, first_line: int | None = None):
+    """x0, x1 (float64) of the data lines ``body``; errors name the line."""
+    first_line = layout.first_line if first_line is None else first_line
     if not body.strip():
         return np.zeros(0), np.zeros(0)
     try:
         values = np.loadtxt(io.StringIO(body), delimiter=",", comments=None, quotechar='"',
-                            dtype=np.float64, ndmin=2, usecols=[i for _, i in columns])
+                            dtype=np.float64, ndmin=2, usecols=[i for _, i in layout.columns])
     except ValueError:
-        raise CSVError(_first_problem(text, start, header_line + 1, columns,
-                                      len(fields))) from None
+        raise CSVError(_first_problem(body, 0, first_line, layout.columns,
+                                      layout.ncols)) from None
     x0 = np.ascontiguousarray(values[:, 0])
     x1 = np.ascontiguousarray(values[:, 1])
     if not (np.isfinite(x0).all() and np.isfinite(x1).all()):
-        raise CSVError(_first_problem(text, start, header_line + 1, columns, len(fields)))
+        raise CSVError(_first_problem(body, 0, first_line, layout.columns, layout.ncols))
     return x0, x1
+
+
+def extra_columns_warning(layout: Layout):
+    """The one-line warning for ignored columns, or None."""
+    if not layout.extra:
+        return None
+    return (f"input CSV: column{'s' if len(layout.extra) > 1 else ''} "
+            f"{', '.join(repr(f) for f in layout.extra)} ignored (only x0 and x1 are read)")
+
+
+def read_points(data, *, warn=None):
+    """The columns x0 and x1 of CSV ``data`` (str or bytes) as float64 arrays.
+
+    Parameters
+    ----------
+    data : str or bytes
+    warn : callable or None
+        Called with one line of text for each thing that is accepted but worth saying
+        (ignored extra columns).
+
+    Raises
+    ------
+    CSVError
+        No x0/x1 header, a field that is not a finite number, a short row; the message names
+        the line.
+    """
+    layout, body = split_header(data)
+    message = extra_columns_warning(layout)
+    if message and warn is not None:
+        warn(message)
+    return parse_body(body, layout)
 
 
 _PAIRS = np.array([[48 + d // 10, 48 + d % 10] for d in range(100)], dtype=np.uint8)
@@ -178,9 +226,9 @@ def exact_decimal(raw: np.ndarray, frac_bits: int) -> np.ndarray:
     return np.concatenate([ip, point, text], axis=1)
 
 
-def write_results(x0_int, x1_int, vd_int, frac_bits: int) -> bytes:
+def write_results(x0_int, x1_int, vd_int, frac_bits: int, *, header: bool = True) -> bytes:
     """CSV bytes ``x0_int,x1_int,vd_int,vd`` (vd = vd_int / 2^frac_bits, exact decimal)."""
-    header = b"x0_int,x1_int,vd_int,vd\n"
+    header = b"x0_int,x1_int,vd_int,vd\n" if header else b""
     rows = np.asarray(vd_int).shape[0]
     if rows == 0:
         return header

@@ -101,3 +101,28 @@ def test_empty_body_and_missing_header():
         b"x0_int,x1_int,vd_int,vd\n"
     with pytest.raises(CSVError, match="header with columns x0,x1"):
         read_points("")
+
+
+def test_two_processes_give_the_same_bytes_and_line_numbers(tmp_path, capsys):
+    rng = np.random.default_rng(9)
+    x = rng.uniform(-1.2, 1.2, (5001, 2))
+    text = "x0,x1\n" + "".join(f"{a!r},{b!r}\n" for a, b in x)
+    src = tmp_path / "in.csv"
+    src.write_text(text)
+    outs = []
+    for jobs in ("1", "2", "3"):
+        assert main(["eval", "--n", "9", "--t", "5", "--jobs", jobs, "--in", str(src),
+                     "--out", "-"]) == 0
+        out = capsys.readouterr()
+        outs.append((out.out, out.err))
+    assert outs[0] == outs[1] == outs[2]
+    assert outs[0][1].count("\n") == 1 and "were outside [-1, 1]" in outs[0][1]
+    lines = text.splitlines()
+    lines[4000] = "0.5,oops"                      # line 4001, in the second half
+    src.write_text("\n".join(lines) + "\n")
+    assert main(["eval", "--n", "9", "--t", "5", "--jobs", "2", "--in", str(src),
+                 "--out", "-"]) == 2
+    assert "input CSV line 4001: x1 must be a number, not 'oops'" in capsys.readouterr().err
+    assert main(["eval", "--n", "9", "--t", "5", "--jobs", "0", "--in", str(src),
+                 "--out", "-"]) == 2
+    assert "--jobs must be a positive integer" in capsys.readouterr().err
