@@ -82,7 +82,7 @@ def _run(task, *, timeout_s, workroot, extra, log=None):
     workdir = os.path.join(workroot, f"{d}_{a}_n{n}_t{t}_{tgt}")
     argv = [sys.executable, "-m", "synth", "--target", tgt, "--design", d, "--arch", a,
             "--n", str(n), "--t", str(t), "--json", "--workdir", workdir,
-            "--timeout", str(timeout_s)] + list(extra)
+            "--timeout", str(timeout_s), "--quiet"] + list(extra)
     # both tool runs of a task are each limited; the task as a whole gets twice that plus slack
     proc = subprocess.run(argv, capture_output=True, text=True, timeout=2 * timeout_s + 600)
     if proc.returncode != 0:
@@ -128,13 +128,15 @@ def run_sweep(tasks, *, csv_path, jobs=2, timeout_s=3600.0, workroot=None, extra
                     result = fut.result()
                 except Exception as exc:  # report and carry on with the other runs
                     failures.append((task, str(exc)))
-                    log(f"[{done}/{total}] {task}: FAILED: {exc}")
+                    log(f"{done} of {total} done: {task}: FAILED: {exc}; elapsed "
+                        f"{elapsed / 60:.1f} min, about {eta / 60:.1f} min left")
                     continue
                 rules = result.get("rules")
                 rows = merge(read_rows(csv_path), row_from_result(result, rules=rules))
                 write_rows(csv_path, rows)
                 key = ("NLUT", "v6_estimate_mhz") if task[4] == "xc6v" else ("fmax_mhz", "lut4")
-                log(f"[{done}/{total}] {task}: " + ", ".join(f"{k}={result.get(k)}" for k in key)
-                    + f", {result['wall_s']} s; elapsed {elapsed / 60:.1f} min, "
-                      f"ETA {eta / 60:.1f} min")
+                log(f"{done} of {total} done: {task}: "
+                    + ", ".join(f"{k}={result.get(k)}" for k in key)
+                    + f", {result['wall_s']} s; elapsed {elapsed / 60:.1f} min, about "
+                      f"{eta / 60:.1f} min left (estimate from the runs so far)")
     return failures

@@ -126,3 +126,19 @@ def test_two_processes_give_the_same_bytes_and_line_numbers(tmp_path, capsys):
     assert main(["eval", "--n", "9", "--t", "5", "--jobs", "0", "--in", str(src),
                  "--out", "-"]) == 2
     assert "--jobs must be a positive integer" in capsys.readouterr().err
+
+
+def test_forked_workers_from_the_command_line(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    rng = np.random.default_rng(11)
+    x = rng.uniform(-1, 1, (3000, 2))
+    src = tmp_path / "in.csv"
+    src.write_text("x0,x1\n" + "".join(f"{a!r},{b!r}\n" for a, b in x))
+    outs = [subprocess.run([sys.executable, "-m", "golden", "eval", "--n", "11", "--t", "6",
+                            "--jobs", j, "--in", str(src), "--out", "-"], cwd=root,
+                           capture_output=True, timeout=300).stdout for j in ("1", "2")]
+    assert outs[0] == outs[1] and outs[0].count(b"\n") == 3001
