@@ -7,7 +7,9 @@ Components (all :class:`amaranth.lib.wiring.Component`, each with a ``latency`` 
 - :mod:`hdl_gen.ofm`: the output function module (consequents, WM-g, NM/DM adder trees, FP2F,
   binary32 division, F2FP);
 - :mod:`hdl_gen.tsfimm`: the TS-FIM module in its one-shot and pipelined variants;
-- :mod:`hdl_gen.generate`: Verilog generation; :mod:`hdl_gen.cli`: ``python -m hdl_gen``;
+- :mod:`hdl_gen.generate`: the design registry and Verilog generation; :mod:`hdl_gen.options`:
+  the generator options, declared once; :mod:`hdl_gen.cli`: ``python -m hdl_gen``;
+- :mod:`hdl_gen.registered`: the registered top of a binary32 unit;
 - :mod:`hdl_gen.lint`: Verilator lint and its documented waivers;
 - helpers: :mod:`hdl_gen.pipeline` (register cut points), :mod:`hdl_gen.constmul`
   (shift-add constant products, rounding).

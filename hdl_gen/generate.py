@@ -127,6 +127,10 @@ class Elaborated:
 class Design:
     """One entry of :data:`REGISTRY`.
 
+    A new generator option (declared in :mod:`hdl_gen.options`) is a keyword in
+    :data:`_BUILD_OPTIONS` and in the ``options`` of every design that takes it; that design's
+    ``elaborate`` then receives it (None when not given). A new design is one more entry.
+
     Attributes
     ----------
     key : str
