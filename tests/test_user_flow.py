@@ -53,8 +53,12 @@ PI_KEYS = "kp = 900.0\nki = 0.3\nymax = 100.0\nvmin = -0.5\nvmax = 0.5\n"
 
 @pytest.fixture
 def env():
-    path = os.environ.get("PATH", "")
-    return dict(os.environ, PYTHONPATH=str(ROOT), PATH=path)
+    # no design variables from the caller (e.g. when the suite itself runs under make)
+    from hdl_gen.options import OPTIONS, make_variable
+
+    drop = {make_variable(o) for o in OPTIONS} | {"SIM", "SIMFLAGS", "OUT", "TARGET", "WAVES"}
+    clean = {k: v for k, v in os.environ.items() if k not in drop and k != "MAKEFLAGS"}
+    return dict(clean, PYTHONPATH=str(ROOT))
 
 
 def _make(target, env, *args, cwd=ROOT):
