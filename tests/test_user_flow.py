@@ -138,8 +138,10 @@ def test_simulate_checks_exactly_the_generated_module(tmp_path, monkeypatch, cap
                                "0.0 s, run 0.1 s)")
 
 
+@pytest.mark.slow
 def test_make_sim_custom_fuzzypi_on_icarus(tmp_path, env):
-    # the Fuzzy-PI of a user's spec, simulated with make (small streams keep it short)
+    # the Fuzzy-PI of a user's spec, simulated with make (small streams keep it short; about a
+    # minute, so outside CI: test_simulate_checks_exactly_the_generated_module covers the wiring)
     spec = _write(tmp_path, PI_KEYS + TSFIMM_SPEC.replace("n = 10", "n = 6"))
     proc = _make("sim", env, "DESIGN=fuzzypi", f"SPEC={spec}", "SIM=icarus",
                  "SIMFLAGS=--random 200 --short 400")
