@@ -171,6 +171,7 @@ def main(argv=None):
     tools.set_progress(None if args.quiet else tools.Progress(sys.stderr))
     try:
         result = run_one(args)
+        tools.progress(f"done: {result.get('top', '')} on {args.target}")
     except (ValueError, TypeError, RuntimeError) as exc:
         parser.exit(2, f"python -m synth: error: {exc}\n")
     except OSError as exc:
@@ -178,7 +179,6 @@ def main(argv=None):
         parser.exit(2, f"python -m synth: error:{where}: {exc.strerror or exc}\n")
     finally:
         tools.set_progress(None)
-    tools.progress("done")
     status = 0
     if args.check_baseline:
         from .baseline import baseline_name, check_result
