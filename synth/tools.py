@@ -116,7 +116,7 @@ def run_tool(argv, *, cwd, log_path, timeout_s):
         raise ValueError(f"timeout_s must be > 0, not {timeout_s!r}")
     ensure_warm(argv[0])        # a cold YoWASP cache is compiled once, under a lock
     label = _tool_label(argv[0])
-    progress(f"{label} started (log: {os.path.join(str(cwd), str(log_path))})")
+    progress(f"{label} started (log: {log_path})")
     start = time.monotonic()
     with open(log_path, "w") as log:
         proc = subprocess.Popen(argv, cwd=cwd, stdout=log, stderr=subprocess.STDOUT,
@@ -125,8 +125,7 @@ def run_tool(argv, *, cwd, log_path, timeout_s):
             if _PROGRESS[0] is None:
                 rc = proc.wait(timeout=timeout_s)
             else:
-                rc = _watch(proc, os.path.join(str(cwd), str(log_path)), label, timeout_s,
-                            start)
+                rc = _watch(proc, log_path, label, timeout_s, start)
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, 9)
             proc.wait()

@@ -333,8 +333,10 @@ def test_synth_progress_shows_phases(tmp_path, monkeypatch):
     fake.chmod(0o755)
     lines = []
     tools.set_progress(lines.append)
+    monkeypatch.chdir(tmp_path.parent)          # a log path relative to the caller's directory
     try:
-        tools.run_tool([str(fake)], cwd=tmp_path, log_path=tmp_path / "log", timeout_s=60)
+        tools.run_tool([str(fake)], cwd=tmp_path, log_path=f"{tmp_path.name}/log",
+                       timeout_s=60)
     finally:
         tools.set_progress(None)
     assert lines[0].startswith("fake-nextpnr started (log: ")
