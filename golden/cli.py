@@ -82,10 +82,6 @@ def eval_csv(spec, text, *, warn=None) -> str:
 
 #: Inputs of the eval workers, set before they are forked (so nothing large is pickled).
 _EVAL_WORK = []
-#: Below this many characters of CSV, eval runs in one process.
-PARALLEL_MIN_CHARS = 4_000_000
-
-
 def _eval_piece(index):
     from . import tsfim
     from .csv_io import parse_body, write_results
@@ -101,8 +97,6 @@ def _eval_piece(index):
 
 
 def _eval_bytes(spec, data, *, warn=None, jobs=None) -> bytes:
-    import os
-
     from .csv_io import CSVError, extra_columns_warning, split_body, split_header
     from .plan import make_plan
 
@@ -115,7 +109,7 @@ def _eval_bytes(spec, data, *, warn=None, jobs=None) -> bytes:
         warn(message)
     plan = make_plan(spec).tsfim
     if jobs is None:
-        jobs = min(2, os.cpu_count() or 1) if len(body) >= PARALLEL_MIN_CHARS else 1
+        jobs = 1        # two processes measured slower on the shared, loaded 2-core machine
     pieces = split_body(body, layout.first_line, max(1, jobs)) or [("", layout.first_line)]
     _EVAL_WORK[:] = [(spec, plan, layout, pieces)]
     try:
@@ -221,8 +215,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", dest="output", required=True, metavar="OUT.csv",
                    help="output CSV ('-' for stdout)")
     p.add_argument("--jobs", type=int, default=None, metavar="J",
-                   help="processes (default: 2 on a multi-core machine for inputs of 4 MB or "
-                        "more, else 1)")
+                   help="processes that parse, evaluate and write a share of the rows each "
+                        "(default 1)")
     p.set_defaults(func=_cmd_eval)
 
     p = sub.add_parser("bench", help="samples per second of the golden model",
