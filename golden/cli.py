@@ -122,37 +122,78 @@ def eval_csv(spec, text, *, warn=None, divider: str = "binary32", rules: str = "
     return _eval_bytes(spec, text, warn=warn, divider=divider, rules=rules).decode()
 
 
-def _eval_bytes(spec, data, *, warn=None, divider: str = "binary32",
-                rules: str = "all") -> bytes:
+#: Inputs of the eval workers, set before they are forked (so nothing large is pickled).
+_EVAL_WORK = []
+
+
+def _eval_piece(index):
     from . import tsfim
-    from .csv_io import CSVError, read_points, write_results
-    from .plan import make_plan
+    from .csv_io import parse_body, write_results
     from .quantise import to_fixed
 
+    spec, plan, layout, pieces, divider, rules = _EVAL_WORK[0]
+    body, first_line = pieces[index]
+    x = parse_body(body, layout, first_line)
+    outside = [int(np.count_nonzero((v < -1.0) | (v > 1.0))) for v in x]
+    x0_int, x1_int = (to_fixed(v, plan.x) for v in x)
+    if rules == "active":
+        from . import active
+
+        vd = active.evaluate(plan, x0_int, x1_int, divider=divider)
+    else:
+        vd = tsfim.evaluate(plan, x0_int, x1_int, divider=divider)
+    return write_results(x0_int, x1_int, vd, spec.n, header=False), outside, x[0].size
+
+
+def _eval_bytes(spec, data, *, warn=None, jobs=None, divider: str = "binary32",
+                rules: str = "all") -> bytes:
+    from .csv_io import CSVError, extra_columns_warning, split_body, split_header
+    from .plan import make_plan
+
     try:
-        x = read_points(data, warn=warn)
+        layout, body = split_header(data)
     except CSVError as exc:
         raise CLIError(str(exc)) from None
+    message = extra_columns_warning(layout)
+    if message and warn is not None:
+        warn(message)
     plan = make_plan(spec).tsfim
-    q = plan.x
-    if warn is not None:
-        # to_fixed saturates: say how many inputs lay outside the TS-FIM's domain [-1, 1]
-        out = [int(np.count_nonzero((v < -1.0) | (v > 1.0))) for v in x]
-        if sum(out):
-            where = ", ".join(f"x{i}: {k:,}" for i, k in enumerate(out) if k)
-            warn(f"{sum(out):,} of {2 * x[0].size:,} inputs ({where}) were outside [-1, 1] "
-                 f"and were clamped to [{q.min_value:g}, {q.max_value!r}] ({q.paper_name})")
-    x0_int, x1_int = (to_fixed(v, q) for v in x)
     if rules == "active":
         from . import active
 
         msg = active.active_violation(plan)
         if msg is not None:
             raise CLIError(msg)
-        vd = active.evaluate(plan, x0_int, x1_int, divider=divider)
-    else:
-        vd = tsfim.evaluate(plan, x0_int, x1_int, divider=divider)
-    return write_results(x0_int, x1_int, vd, spec.n)
+    if jobs is None:
+        jobs = 1        # two processes measured slower on the shared, loaded 2-core machine
+    pieces = split_body(body, layout.first_line, max(1, jobs)) or [("", layout.first_line)]
+    _EVAL_WORK[:] = [(spec, plan, layout, pieces, divider, rules)]
+    try:
+        import threading
+
+        # fork only from a single-threaded process (forking threads can deadlock)
+        if jobs > 1 and len(pieces) > 1 and threading.active_count() == 1:
+            import multiprocessing
+
+            # fork: the workers inherit the text and the plan; each parses, evaluates and
+            # formats its share of the lines, in order
+            with multiprocessing.get_context("fork").Pool(len(pieces)) as pool:
+                parts = list(pool.imap(_eval_piece, range(len(pieces))))
+        else:
+            parts = [_eval_piece(j) for j in range(len(pieces))]
+    except CSVError as exc:
+        raise CLIError(str(exc)) from None
+    finally:
+        _EVAL_WORK.clear()
+    if warn is not None:
+        outside = [sum(p[1][i] for p in parts) for i in (0, 1)]
+        rows = sum(p[2] for p in parts)
+        if sum(outside):
+            q = plan.x
+            where = ", ".join(f"x{i}: {k:,}" for i, k in enumerate(outside) if k)
+            warn(f"{sum(outside):,} of {2 * rows:,} inputs ({where}) were outside [-1, 1] "
+                 f"and were clamped to [{q.min_value:g}, {q.max_value!r}] ({q.paper_name})")
+    return b"x0_int,x1_int,vd_int,vd\n" + b"".join(p[0] for p in parts)
 
 
 def _cmd_eval(args):
@@ -169,7 +210,10 @@ def _cmd_eval(args):
     def warn(line):
         print(f"{PROG}: warning: {line}", file=sys.stderr)
 
-    result = _eval_bytes(spec, data, warn=warn, divider=args.divider, rules=args.rules)
+    if args.jobs is not None and args.jobs < 1:
+        raise CLIError(f"--jobs must be a positive integer, not {args.jobs}")
+    result = _eval_bytes(spec, data, warn=warn, jobs=args.jobs, divider=args.divider,
+                         rules=args.rules)
     if args.output == "-":
         sys.stdout.flush()
         sys.stdout.buffer.write(result)
@@ -240,6 +284,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="input CSV with float columns x0,x1 ('-' for stdin)")
     p.add_argument("--out", dest="output", required=True, metavar="OUT.csv",
                    help="output CSV ('-' for stdout)")
+    p.add_argument("--jobs", type=int, default=None, metavar="J",
+                   help="processes that parse, evaluate and write a share of the rows each "
+                        "(default 1)")
     p.set_defaults(func=_cmd_eval)
 
     p = sub.add_parser("bench", help="samples per second of the golden model",
@@ -258,8 +305,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     """Run the command line; returns the exit status."""
+    from .spec import one_line_warnings
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    one_line_warnings(PROG)
     try:
         return args.func(args)
     except (CLIError, FileNotFoundError) as exc:

@@ -131,6 +131,10 @@ class Elaborated:
 class Design:
     """One entry of :data:`REGISTRY`.
 
+    A new generator option (declared in :mod:`hdl_gen.options`) is a keyword in
+    :data:`_BUILD_OPTIONS` and in the ``options`` of every design that takes it; that design's
+    ``elaborate`` then receives it (None when not given). A new design is one more entry.
+
     Attributes
     ----------
     key : str
@@ -330,6 +334,7 @@ def _controller_parameters(design, arch, specs, refs, plans, tsf_stages, rules=N
 def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target):
     arch, stages = _arch_and_stages(arch, stages)
     spec = _resolve_spec(spec, n, t)
+    spec.warn_saturation()
     plan = make_plan(spec)
     stages, placement, opt_tag, divider = _pipeline_options("tsfimm", arch, stages, divider,
                                                             fmax, target, (plan,), rules)
@@ -356,6 +361,7 @@ def _fuzzypi(*, arch, n, t, spec, stages, rules, divider, fmax, target):
     arch, stages = _arch_and_stages(arch, stages)
     spec = _resolve_spec(spec, n, t)
     spec.require_pi("a Fuzzy-PI design (--design fuzzypi)")
+    spec.warn_saturation()
     plan = make_plan(spec)
     stages, placement, opt_tag, divider = _pipeline_options("fuzzypi", arch, stages, divider,
                                                             fmax, target, (plan,), rules)
@@ -389,6 +395,7 @@ def _fuzzypi3(*, arch, n, t, spec, stages, rules, divider, fmax, target):
         base.require_pi("--design fuzzypi3 with one spec (its torque limits are the robot "
                         "scenario's)", keys=("kp", "ki", "ymax"))
         specs = joint_specs(base)
+    specs[0].warn_saturation()
     refs = joint_specs(paper_controller(n=specs[0].n, t=specs[0].t))
     plans = tuple(make_plan(s) for s in specs)
     stages, placement, opt_tag, divider = _pipeline_options("fuzzypi3", arch, stages, divider,
