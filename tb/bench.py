@@ -1,7 +1,15 @@
-"""Simulation-speed benchmark of the cocotb benches: samples/s per simulator and the Verilator
-build time of the TS-FIMM at N = 16 (both architectures). A benchmark, not a test.
+"""Simulation-speed benchmark: cocotb, the bulk harness and the RTL in the loop side by side,
+measured in one run, and the Verilator build time of the TS-FIMM at N = 16 (both
+architectures). A benchmark, not a test.
 
-``python -m tb.bench [--n 16] [--t 10] [--report reports/bench_sim.md]``
+``python -m tb.bench [--n 16] [--t 10] [--bulk-samples 1000000] [--loop-samples 1000000]
+[--report reports/bench_sim.md]``
+
+Bulk: ``tb.bulk.check.check_stream`` on the same TS-FIMM, one sample per clock, every cycle
+compared with the golden model (samples / (simulation + comparison seconds), the build
+excluded). RTL in the loop: the three-joint Fuzzy-PI top at the same N driving the arm,
+through the cocotb scheduler (:mod:`tb.loop.cocotb_loop`) and through ctypes
+(:mod:`tb.loop.direct`, the golden loop's own run counted in its time).
 
 For each architecture it builds the TS-FIMM from scratch on Verilator twice, once with the
 compiler cache disabled (``CCACHE_DISABLE=1``: what a fresh machine pays) and once with it (when
@@ -22,7 +30,7 @@ import sys
 import time
 from pathlib import Path
 
-__all__ = ["measure", "report_markdown", "main"]
+__all__ = ["measure", "measure_bulk", "measure_loop", "report_markdown", "main"]
 
 
 def _cpu_model() -> str:
@@ -95,7 +103,47 @@ def measure(*, n: int, t: int, arch: str, samples: dict) -> list:
     return rows
 
 
-def report_markdown(rows: list, *, command: str, n: int, t: int, load: tuple) -> str:
+def measure_bulk(*, n: int, t: int, arch: str, samples: int) -> dict:
+    """The bulk harness on the TS-FIMM: one random stream of ``samples`` samples."""
+    from hdl_gen.generate import build as hdl_build
+    from tb.bulk.check import check_stream
+    from tb.bulk.golden_side import golden_config
+    from tb.bulk.verilated import build_library, ports_of
+
+    kw = {"design": "tsfimm", "arch": arch, "n": n, "t": t}
+    gen = hdl_build(**kw)
+    ins, outs = ports_of(gen.meta)
+    lib = build_library(gen.verilog, top=gen.name, inputs=ins, outputs=outs)
+    res = check_stream(lib, golden_config(kw, gen.meta), latency=int(gen.meta["latency"]),
+                       samples=samples, kind="random", seed=1, gaps=False)
+    assert res.mismatches == 0 and res.samples == samples
+    row = {"what": "TS-FIMM stream", "name": gen.name, "engine": "bulk (ctypes)",
+           "sim": "verilator", "samples": samples, "seconds": res.seconds,
+           "rate": res.samples_per_s, "build_s": lib.build_seconds}
+    print(f"{gen.name} bulk: {row['rate']:.0f} samples/s", flush=True)
+    return row
+
+
+def measure_loop(*, n: int, t: int, arch: str, samples: int, engine: str) -> dict:
+    """The RTL in the loop: ``samples`` plant samples of the three-joint top."""
+    from tb.loop.runner import run_loop
+    from tb.loop.settings import LoopSettings
+
+    run = run_loop(sim="verilator", arch=arch, n=n, t=t,
+                   settings=LoopSettings(samples=samples), engine=engine, tag="bench",
+                   quiet=True)
+    assert run.passed, run.failures or run.record["reports"]
+    r = run.record
+    row = {"what": "RTL in the loop", "name": run.name,
+           "engine": "cocotb" if engine == "cocotb" else "direct (ctypes)", "sim": "verilator",
+           "samples": samples, "seconds": r["seconds"], "rate": r["samples_per_second"],
+           "build_s": run.build_seconds}
+    print(f"{run.name} loop {engine}: {row['rate']:.0f} samples/s", flush=True)
+    return row
+
+
+def report_markdown(rows: list, *, command: str, n: int, t: int, load: tuple,
+                    speed_rows: list = ()) -> str:
     v = _versions()
     lines = [
         f"# cocotb simulation speed and Verilator build time (TS-FIMM, N = {n}, T = {t})",
@@ -122,6 +170,29 @@ def report_markdown(rows: list, *, command: str, n: int, t: int, load: tuple) ->
         cc = f"{r['build_ccache_s']:.1f}" if r["build_ccache_s"] is not None else "-"
         lines.append(f"| {r['name']} | {r['sim']} | {r['latency']} | {r['samples']} | "
                      f"{r['stream_s']:.2f} | {r['rate']:.0f} | {r['build_cold_s']:.1f} | {cc} |")
+    if speed_rows:
+        lines += ["", "## cocotb, bulk and RTL in the loop, side by side (same run)", "",
+                  "*cocotb*: the rows above (random one-per-clock stream). *bulk*: "
+                  "`tb.bulk.check.check_stream`, the Verilated top as a ctypes library fed "
+                  "from numpy one sample per clock, every cycle compared with "
+                  "`golden.tsfim.evaluate` (samples / (simulation + comparison s), the build "
+                  "excluded). *RTL in the loop*: the three-joint Fuzzy-PI top steering the "
+                  "arm, every torque compared with the golden closed loop; through the cocotb "
+                  "scheduler, or called through ctypes (`tb.loop.direct`, its time includes "
+                  "the golden loop's own run).", "",
+                  "| check | top | engine | samples | s | samples/s | x cocotb |",
+                  "|---|---|---|---:|---:|---:|---:|"]
+        cocotb = {r["name"]: r["rate"] for r in rows if r["sim"] == "verilator"}
+        loop_cocotb = {r["name"]: r["rate"] for r in speed_rows if r["engine"] == "cocotb"}
+        for r in rows:
+            if r["sim"] == "verilator":
+                lines.append(f"| TS-FIMM stream | {r['name']} | cocotb | {r['samples']:,} | "
+                             f"{r['stream_s']:.2f} | {r['rate']:,.0f} | 1 |")
+        for r in speed_rows:
+            base = (cocotb if r["what"] == "TS-FIMM stream" else loop_cocotb).get(r["name"])
+            ratio = f"{r['rate'] / base:.0f}" if base else "-"
+            lines.append(f"| {r['what']} | {r['name']} | {r['engine']} | {r['samples']:,} | "
+                         f"{r['seconds']:.2f} | {r['rate']:,.0f} | {ratio} |")
     return "\n".join(lines) + "\n"
 
 
@@ -132,18 +203,32 @@ def main(argv=None) -> int:
     ap.add_argument("--t", type=int, default=10)
     ap.add_argument("--verilator-samples", type=int, default=20000)
     ap.add_argument("--icarus-samples", type=int, default=2000)
+    ap.add_argument("--bulk-samples", type=int, default=1_000_000)
+    ap.add_argument("--loop-samples", type=int, default=1_000_000,
+                    help="plant samples of the ctypes RTL-in-the-loop runs (10 s: 1000000)")
+    ap.add_argument("--loop-cocotb-samples", type=int, default=5_000)
     ap.add_argument("--report", default="reports/bench_sim.md")
     args = ap.parse_args(argv)
     load = os.getloadavg()
     samples = {"verilator": args.verilator_samples, "icarus": args.icarus_samples}
     rows = []
+    speed = []
     for arch in ("oneshot", "pipeline"):
         rows += measure(n=args.n, t=args.t, arch=arch, samples=samples)
+        speed.append(measure_bulk(n=args.n, t=args.t, arch=arch, samples=args.bulk_samples))
+    for arch in ("oneshot", "pipeline"):
+        speed.append(measure_loop(n=args.n, t=args.t, arch=arch,
+                                  samples=args.loop_cocotb_samples, engine="cocotb"))
+        speed.append(measure_loop(n=args.n, t=args.t, arch=arch, samples=args.loop_samples,
+                                  engine="direct"))
     command = (f"python -m tb.bench --n {args.n} --t {args.t} --verilator-samples "
-               f"{args.verilator_samples} --icarus-samples {args.icarus_samples}")
+               f"{args.verilator_samples} --icarus-samples {args.icarus_samples} "
+               f"--bulk-samples {args.bulk_samples} --loop-samples {args.loop_samples} "
+               f"--loop-cocotb-samples {args.loop_cocotb_samples}")
     path = Path(args.report)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(report_markdown(rows, command=command, n=args.n, t=args.t, load=load))
+    path.write_text(report_markdown(rows, command=command, n=args.n, t=args.t, load=load,
+                                    speed_rows=speed))
     print(f"bench: report {path}")
     return 0
 

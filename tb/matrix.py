@@ -10,9 +10,11 @@ default (CI)               N in {8, 16} x T in {4, 10} x {oneshot, pipeline} x {
 ``TB_ARCH``, ``TB_SIM``    given, e.g. ``TB_N=12 TB_T=6 TB_ARCH=pipeline TB_SIM=verilator``
 =========================  ===============================================================
 
-Icarus runs about 1,000 samples/s on the larger designs, Verilator tens of thousands: Icarus
-gets the fixed sets (breakpoints, grid, corners) and a few thousand random samples, Verilator
-streams the long random run.
+Icarus runs about 1,000 samples/s on the larger designs, Verilator tens of thousands through
+cocotb: the cocotb benches keep the directed sets (breakpoints, grid, corners, valid gaps,
+resets, saturating steps, accumulator limits) and a short random stream; long random streams
+and exhaustive checks run in the bulk harness (``tb/test_bulk.py``, ``python -m tb.bulk``),
+which compares hundreds of thousands of samples per second.
 """
 
 from __future__ import annotations
@@ -30,8 +32,10 @@ FULL_T = (4, 6, 8, 10)
 ARCHS = ("oneshot", "pipeline")
 SIMS = ("icarus", "verilator")
 
-#: (random one-per-clock samples, samples of each shorter stream) per simulator.
-SAMPLES = {"icarus": (2500, 1000), "verilator": (20000, 3000)}
+#: (random one-per-clock samples, samples of each shorter stream) per simulator. The long
+#: random streams are the bulk harness's (tb/test_bulk.py: exhaustive at N = 8, 10^5 and more
+#: samples per configuration at N = 16).
+SAMPLES = {"icarus": (300, 600), "verilator": (2000, 1500)}
 
 
 @dataclasses.dataclass(frozen=True)

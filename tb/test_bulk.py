@@ -30,8 +30,9 @@ def _check(argv):
 
 
 @pytest.mark.parametrize("arch", ARCHS)
-def test_exhaustive_tsfimm_n8(arch):
-    record, first = _check(["--design", "tsfimm", "--arch", arch, "--n", "8", "--t", "4",
+@pytest.mark.parametrize("t", (4, 10))
+def test_exhaustive_tsfimm_n8(arch, t):
+    record, first = _check(["--design", "tsfimm", "--arch", arch, "--n", "8", "--t", str(t),
                             "--exhaustive"])
     assert record["samples"] == 2 ** (2 * 8 + 2)
     assert record["mismatches"] == 0, first[0].describe()
@@ -39,7 +40,7 @@ def test_exhaustive_tsfimm_n8(arch):
 
 
 @pytest.mark.parametrize("design,arch,n", [("fuzzypi", a, 16) for a in ARCHS]
-                         + [("fuzzypi3", "pipeline", 8)])
+                         + [("fuzzypi3", a, 16) for a in ARCHS])
 def test_controllers_random_with_gaps(design, arch, n):
     record, first = _check(["--design", design, "--arch", arch, "--n", str(n), "--t", "10",
                             "--samples", "100000", "--gaps", "--seed", "7"])
@@ -48,9 +49,10 @@ def test_controllers_random_with_gaps(design, arch, n):
     assert record["mismatches"] == 0, first[0].describe()
 
 
-def test_tsfimm_random_n16_gaps():
-    record, first = _check(["--design", "tsfimm", "--arch", "pipeline", "--n", "16", "--t",
-                            "10", "--samples", "200000", "--gaps", "--seed", "3"])
+@pytest.mark.parametrize("arch", ARCHS)
+def test_tsfimm_random_n16_gaps(arch):
+    record, first = _check(["--design", "tsfimm", "--arch", arch, "--n", "16", "--t",
+                            "10", "--samples", "300000", "--gaps", "--seed", "3"])
     assert record["mismatches"] == 0, first[0].describe()
 
 

@@ -4,14 +4,18 @@ The generated three-joint Fuzzy-PI top (N = 16, T = 10, the torque limits of SPE
 the loop around the Python arm from t = 0 and must equal the golden closed loop on every
 sample (torques and trajectory, bit for bit):
 
-=====================  =============================================================
-configuration          samples (plant time)
-=====================  =============================================================
-Verilator, one-shot    20,000 (0.2 s: the first set-point step, every joint leaves its
-                       torque limit)
-Verilator, pipeline    20,000 (0.2 s), 5 clocks per sample
-Icarus, pipeline       3,000 (0.03 s: joints 2 and 3 leave their limits)
-=====================  =============================================================
+==========================  ========================================================
+configuration               samples (plant time)
+==========================  ========================================================
+Verilator, both, ctypes     200,000 (2 s: the first set-point step and the settling
+(:mod:`tb.loop.direct`)     after it, every joint leaves its torque limit)
+Verilator, one-shot,        5,000 (0.05 s) through the cocotb scheduler
+cocotb
+Icarus, pipeline, cocotb    3,000 (0.03 s: joints 2 and 3 leave their limits)
+==========================  ========================================================
+
+The direct runs (the Verilated top called through ctypes) also check, in CI, that a torque
+perturbed by one LSB and a one-LSB Verilog mutant make the run fail.
 
 ``TB_LOOP_SAMPLES`` overrides the sample counts, ``TB_SIM`` / ``TB_ARCH`` restrict the
 configurations, and ``TB_LOOP_MUTATE=1`` (see :mod:`tb.loop.settings`) perturbs one torque so
@@ -29,9 +33,10 @@ from tb.loop.settings import LoopSettings
 
 N_BITS = 16
 T_BITS = 10
-#: (simulator, architecture, default samples) of the CI share.
-CONFIGS = (("verilator", "oneshot", 20_000), ("verilator", "pipeline", 20_000),
-           ("icarus", "pipeline", 3_000))
+#: (simulator, architecture, default samples, engine) of the CI share.
+CONFIGS = (("verilator", "oneshot", 200_000, "direct"),
+           ("verilator", "pipeline", 200_000, "direct"),
+           ("verilator", "oneshot", 5_000, "cocotb"), ("icarus", "pipeline", 3_000, "cocotb"))
 
 
 def selected() -> list:
@@ -40,11 +45,12 @@ def selected() -> list:
     return [c for c in CONFIGS if c[0] in sims and c[1] in archs]
 
 
-@pytest.mark.parametrize("config", selected(), ids=lambda c: f"{c[0]}-{c[1]}-n{N_BITS}")
+@pytest.mark.parametrize("config", selected(),
+                         ids=lambda c: f"{c[0]}-{c[1]}-n{N_BITS}-{c[3]}")
 def test_loop(config):
-    sim, arch, samples = config
+    sim, arch, samples, engine = config
     settings = LoopSettings.from_env(samples=samples)
-    run = run_loop(sim=sim, arch=arch, n=N_BITS, t=T_BITS, settings=settings)
+    run = run_loop(sim=sim, arch=arch, n=N_BITS, t=T_BITS, settings=settings, engine=engine)
     assert not run.failures, run.failures
     r = run.record
     assert r is not None, "the cocotb test wrote no closed_loop record"
@@ -84,6 +90,31 @@ def test_loop_verilog_mutant():
                    n=N_BITS, t=T_BITS, settings=settings, verilog_mutant="vmax_minus_one_lsb")
     assert not run.passed
     assert run.failures, "the cocotb test passed on the mutant"
+    r = run.record
+    assert r["torque_mismatches"] > 0
+    assert r["reports"][0].startswith("sample 0 ")
+
+
+def test_loop_direct_mutant():
+    """ctypes engine: one LSB on joint 2's torque at sample 1,000 fails there, and the arm the
+    RTL then drives itself leaves the golden trajectory."""
+    settings = LoopSettings(samples=3_000, mutate=True, mutate_joint=1, mutate_at=1_000)
+    run = run_loop(sim="verilator", arch="oneshot", n=N_BITS, t=T_BITS, settings=settings,
+                   engine="direct")
+    assert not run.passed
+    r = run.record
+    assert r["torque_mismatches"] == 1
+    assert r["reports"][0].startswith("sample 1000 ")
+    assert r["closed_loop_samples"] == 2_000
+    assert r["trajectory_mismatches"] > 0 and r["reference_torque_mismatches"] > 0
+
+
+def test_loop_direct_verilog_mutant():
+    """ctypes engine: joint 1's IM clamping to vmax - 1 LSB fails from sample 0."""
+    run = run_loop(sim="verilator", arch="pipeline", n=N_BITS, t=T_BITS,
+                   settings=LoopSettings(samples=500), verilog_mutant="vmax_minus_one_lsb",
+                   engine="direct")
+    assert not run.passed
     r = run.record
     assert r["torque_mismatches"] > 0
     assert r["reports"][0].startswith("sample 0 ")

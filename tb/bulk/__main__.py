@@ -57,7 +57,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--top", metavar="NAME", default=None,
                     help="top module of --verilog")
     ap.add_argument("--jobs", type=int, default=None,
-                    help="golden-model worker processes (default: CPU count; 0: none)")
+                    help="golden-model threads (default: CPU count; 0: in the main thread)")
     ap.add_argument("--json", action="store_true",
                     help="one line of JSON on stdout, messages on stderr")
     return ap
@@ -134,7 +134,7 @@ def run(args, *, log=_err) -> tuple:
               "build_s": round(lib.build_seconds, 2)}
     log(f"{top}: {res.samples:,} samples in {res.cycles:,} cycles, {res.mismatches} "
         f"mismatching cycles; {res.seconds:.2f} s ({res.samples_per_s:,.0f} samples/s, "
-        f"simulator {res.sim_seconds:.2f} s)")
+        f"simulator thread {res.sim_seconds:.2f} s, CPU {res.cpu_seconds:.2f} s)")
     return record, res.first
 
 

@@ -7,8 +7,9 @@ right after the reset) and every output equal to the golden response
 mismatch; every one is counted.
 
 The simulator runs chunk after chunk in a thread (ctypes releases the GIL); the golden model of
-a stateless top (the TS-FIMM) runs in worker processes on the chunks meanwhile, that of a
-controller (its state goes from chunk to chunk) in the main thread.
+a stateless top (the TS-FIMM) runs on the chunks meanwhile in a pool of threads (numpy releases
+the GIL in its array operations), that of a controller (its state goes from chunk to chunk) in
+the main thread.
 """
 
 from __future__ import annotations
@@ -16,7 +17,6 @@ from __future__ import annotations
 import collections
 import concurrent.futures as cf
 import dataclasses
-import multiprocessing
 import os
 import time
 
@@ -27,16 +27,9 @@ from tb.bulk.stimulus import chunks
 
 __all__ = ["Mismatch", "BulkResult", "check_stream"]
 
-_WORKER_CFG = None
 
-
-def _init_worker(cfg):
-    global _WORKER_CFG
-    _WORKER_CFG = cfg
-
-
-def _worker_respond(valid, inputs):
-    return respond(_WORKER_CFG, valid, inputs)[0]
+def _respond_stateless(cfg, valid, inputs):
+    return respond(cfg, valid, inputs)[0]
 
 
 @dataclasses.dataclass
@@ -68,6 +61,7 @@ class BulkResult:
     first: list
     seconds: float
     sim_seconds: float
+    cpu_seconds: float = 0.0
 
     @property
     def samples_per_s(self) -> float:
@@ -87,7 +81,8 @@ def check_stream(top, cfg: GoldenConfig, *, latency: int, samples: int, kind: st
         Valid samples of the body.
     kind : {"random", "exhaustive"}
     jobs : int, optional
-        Golden worker processes for a stateless top (default: the CPU count; 0: in-process).
+        Golden-model threads for a stateless top (default: the CPU count; 0: in the main
+        thread).
     keep : int
         Mismatches kept with their details (the count covers them all).
     progress : callable, optional
@@ -104,16 +99,10 @@ def check_stream(top, cfg: GoldenConfig, *, latency: int, samples: int, kind: st
     jobs = (os.cpu_count() or 1) if jobs is None else jobs
     pool = None
     if not cfg.stateful and jobs > 0:
-        if os.environ.get("BULK_POOL") == "process":
-            pool = cf.ProcessPoolExecutor(max_workers=jobs,
-                                          mp_context=multiprocessing.get_context("fork"),
-                                          initializer=_init_worker, initargs=(cfg,))
-            pool.submit(int, 0).result()      # start the workers before the simulator thread
-        else:
-            _init_worker(cfg)
-            pool = cf.ThreadPoolExecutor(max_workers=jobs)
+        pool = cf.ThreadPoolExecutor(max_workers=jobs)
     sim = cf.ThreadPoolExecutor(max_workers=1)
     t0 = time.perf_counter()
+    c0 = time.process_time()
     sim_seconds = [0.0]
 
     def simulate(chunk):
@@ -173,7 +162,7 @@ def check_stream(top, cfg: GoldenConfig, *, latency: int, samples: int, kind: st
             sim_f = sim.submit(simulate, chunk)
             rvalid = (chunk.valid == 1) & (chunk.rst == 0)
             if pool is not None:
-                gold = pool.submit(_worker_respond, rvalid, chunk.inputs)
+                gold = pool.submit(_respond_stateless, cfg, rvalid, chunk.inputs)
             else:
                 gold, state = respond(cfg, rvalid, chunk.inputs, state)
             pending.append((chunk, sim_f, gold))
@@ -192,4 +181,5 @@ def check_stream(top, cfg: GoldenConfig, *, latency: int, samples: int, kind: st
             pool.shutdown(wait=True, cancel_futures=True)
     seconds = time.perf_counter() - t0
     return BulkResult(samples=done_samples, cycles=cycles, mismatches=count, first=first,
-                      seconds=seconds, sim_seconds=sim_seconds[0])
+                      seconds=seconds, sim_seconds=sim_seconds[0],
+                      cpu_seconds=time.process_time() - c0)

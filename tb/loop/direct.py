@@ -183,7 +183,7 @@ def run_direct(*, gen, settings, log=print) -> tuple:
     record = {
         "stream": STREAM, "design": gen.name, "arch": meta["parameters"]["arch"], "n": n,
         "t": t, "latency": latency, "clocks_per_sample": latency,
-        "cycles": 2 + done * latency, "samples": samples, "valid_in": done,
+        "cycles": done * latency, "samples": samples, "valid_in": done,
         "expected_valid_out": samples, "checked_valid": done, "compared": done * JOINTS,
         "torque_mismatches": counts["torque"],
         "reference_torque_mismatches": counts["reference_torque"],
