@@ -66,8 +66,11 @@ def _versions() -> dict:
             "python": platform.python_version()}
 
 
-def measure(*, n: int, t: int, arch: str, samples: dict) -> list:
-    """Build and stream one TS-FIMM configuration on each simulator; one row per simulator."""
+def measure(*, n: int, t: int, arch: str, samples: dict, cold: bool = True) -> list:
+    """Build and stream one TS-FIMM configuration on each simulator; one row per simulator.
+
+    ``cold=False`` keeps an up-to-date build directory instead of timing fresh builds.
+    """
     from tb.launch import SIM_BUILD, build, config_name, environ, generate, run
 
     design = generate("tsfimm", arch=arch, n=n, t=t)
@@ -78,8 +81,11 @@ def measure(*, n: int, t: int, arch: str, samples: dict) -> list:
         variants = [("cold", {"CCACHE_DISABLE": "1"})]
         if sim == "verilator" and shutil.which("ccache"):
             variants.append(("ccache", {}))
+        if not cold:
+            variants = [("cached", {})]
         for label, extra in variants:
-            shutil.rmtree(build_dir, ignore_errors=True)
+            if cold:
+                shutil.rmtree(build_dir, ignore_errors=True)
             with environ(extra):
                 t0 = time.perf_counter()
                 handle = build(design, sim=sim, build_dir=build_dir)
@@ -96,10 +102,11 @@ def measure(*, n: int, t: int, arch: str, samples: dict) -> list:
                      "latency": design.meta["latency"], "samples": samples[sim],
                      "stream_s": stream["seconds"],
                      "rate": stream["cycles"] / stream["seconds"], "run_wall_s": wall,
-                     "build_cold_s": builds["cold"], "build_ccache_s": builds.get("ccache")})
+                     "build_cold_s": builds.get("cold"), "build_ccache_s": builds.get("ccache")})
         print(f"{design.name} {sim}: {rows[-1]['rate']:.0f} samples/s, build "
               + ", ".join(f"{k} {v:.1f} s" for k, v in builds.items()), flush=True)
-        shutil.rmtree(build_dir, ignore_errors=True)
+        if cold:
+            shutil.rmtree(build_dir, ignore_errors=True)
     return rows
 
 
@@ -168,8 +175,9 @@ def report_markdown(rows: list, *, command: str, n: int, t: int, load: tuple,
     ]
     for r in rows:
         cc = f"{r['build_ccache_s']:.1f}" if r["build_ccache_s"] is not None else "-"
+        cold_s = f"{r['build_cold_s']:.1f}" if r["build_cold_s"] is not None else "not timed"
         lines.append(f"| {r['name']} | {r['sim']} | {r['latency']} | {r['samples']} | "
-                     f"{r['stream_s']:.2f} | {r['rate']:.0f} | {r['build_cold_s']:.1f} | {cc} |")
+                     f"{r['stream_s']:.2f} | {r['rate']:.0f} | {cold_s} | {cc} |")
     if speed_rows:
         lines += ["", "## cocotb, bulk and RTL in the loop, side by side (same run)", "",
                   "*cocotb*: the rows above (random one-per-clock stream). *bulk*: "
@@ -207,6 +215,8 @@ def main(argv=None) -> int:
     ap.add_argument("--loop-samples", type=int, default=1_000_000,
                     help="plant samples of the ctypes RTL-in-the-loop runs (10 s: 1000000)")
     ap.add_argument("--loop-cocotb-samples", type=int, default=5_000)
+    ap.add_argument("--no-cold-builds", action="store_true",
+                    help="reuse up-to-date build directories (no build timing)")
     ap.add_argument("--report", default="reports/bench_sim.md")
     args = ap.parse_args(argv)
     load = os.getloadavg()
@@ -214,7 +224,8 @@ def main(argv=None) -> int:
     rows = []
     speed = []
     for arch in ("oneshot", "pipeline"):
-        rows += measure(n=args.n, t=args.t, arch=arch, samples=samples)
+        rows += measure(n=args.n, t=args.t, arch=arch, samples=samples,
+                        cold=not args.no_cold_builds)
         speed.append(measure_bulk(n=args.n, t=args.t, arch=arch, samples=args.bulk_samples))
     for arch in ("oneshot", "pipeline"):
         speed.append(measure_loop(n=args.n, t=args.t, arch=arch,
@@ -224,7 +235,8 @@ def main(argv=None) -> int:
     command = (f"python -m tb.bench --n {args.n} --t {args.t} --verilator-samples "
                f"{args.verilator_samples} --icarus-samples {args.icarus_samples} "
                f"--bulk-samples {args.bulk_samples} --loop-samples {args.loop_samples} "
-               f"--loop-cocotb-samples {args.loop_cocotb_samples}")
+               f"--loop-cocotb-samples {args.loop_cocotb_samples}"
+               + (" --no-cold-builds" if args.no_cold_builds else ""))
     path = Path(args.report)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(report_markdown(rows, command=command, n=args.n, t=args.t, load=load,

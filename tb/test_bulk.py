@@ -93,7 +93,7 @@ def test_given_netlist_late_valid(tmp_path):
 
 def test_cli_json_and_exit_status(tmp_path):
     """stdout is one JSON line also on a mismatch; the exit status is 1; stderr explains."""
-    path = _netlist(tmp_path, "flip_lsb_at", value=-3)
+    path = _netlist(tmp_path, "flip_lsb_at")          # the library of test_given_netlist
     cmd = [sys.executable, "-m", "tb.bulk", "--design", "tsfimm", "--arch", "oneshot", "--n",
            "8", "--t", "4", "--samples", "50000", "--json", "--verilog", str(path),
            "--top", "hand_top"]
@@ -104,7 +104,7 @@ def test_cli_json_and_exit_status(tmp_path):
     record = json.loads(lines[0])
     assert set(record) == {"samples", "cycles", "mismatches", "first_mismatch",
                            "samples_per_s", "build_s"}
-    assert record["mismatches"] > 0 and record["first_mismatch"]["got"]["vd"] == -4
+    assert record["mismatches"] > 0 and record["first_mismatch"]["got"]["vd"] == 4
     assert "MISMATCH" in proc.stderr and "expected" in proc.stderr
 
 

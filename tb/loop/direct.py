@@ -47,7 +47,7 @@ class GoldenRun:
     """The golden loop's own run of ``samples`` samples and the sensor values it read."""
 
     def __init__(self, *, n: int, t: int, samples: int):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         loop = ClosedLoop(resolutions=(n,), t=t)
         traj = loop.run(samples)
         self.n, self.t, self.samples = n, t, samples
@@ -60,6 +60,7 @@ class GoldenRun:
         self.ysp = to_fixed(setpoint_deg(idx, ts=self.ts), fmt).astype(np.int64)
         self.y = to_fixed(self.theta_deg, fmt).astype(np.int64)
         self.seconds = time.perf_counter() - t0
+        self.cpu_seconds = time.process_time() - c0
 
     def inputs(self, start: int = 0, stop: int | None = None) -> dict:
         sl = slice(start, stop)
@@ -108,7 +109,7 @@ def run_direct(*, gen, settings, log=print) -> tuple:
     ref = golden_run(n=n, t=t, samples=samples)
     check_same_controllers(meta, ref.plans)
     limits = [(p.im.vmin_q, p.im.vmax_q) for p in ref.plans]
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     _start(lib)
     got, violations, first_violation = lib.samples(ref.inputs(), latency=latency)
     r_rtl = np.stack([got[f"r{j}"] for j in range(JOINTS)], axis=1)
@@ -176,6 +177,7 @@ def run_direct(*, gen, settings, log=print) -> tuple:
         sample_bad = np.zeros(samples, dtype=bool)
     # the golden run is counted in full, as if this architecture had run alone
     seconds = time.perf_counter() - t0 + ref.seconds
+    cpu = time.process_time() - c0 + ref.cpu_seconds
     mismatched = int(np.count_nonzero(sample_bad)) + (1 if violations else 0)
     metrics = segment_metrics(theta[:done])
     saturated = [int(np.count_nonzero((r_rtl[:done, j] == lo) | (r_rtl[:done, j] == hi)))
@@ -192,7 +194,8 @@ def run_direct(*, gen, settings, log=print) -> tuple:
         "apply_error": failed_apply, "reports": reports,
         "seconds": round(seconds, 3),
         "samples_per_second": done / seconds if seconds else 0.0,
-        "golden_run_seconds": round(ref.seconds, 3),
+        "golden_run_seconds": round(ref.seconds, 3), "cpu_seconds": round(cpu, 3),
+        "golden_run_cpu_seconds": round(ref.cpu_seconds, 3),
         "plant_seconds": done * ref.ts, "saturated_samples": saturated,
         "distinct_torques": [int(len(np.unique(r_rtl[:done, j]))) for j in range(JOINTS)],
         "final_theta_deg": theta[done - 1].tolist() if done else None,

@@ -188,6 +188,15 @@ def report_markdown(runs, *, command: str, load: tuple, started: str,
                   "their comparison; *simulator process s* is the column's name for the whole "
                   "run here (generation of the Verilog, golden run, RTL, metrics); *build s* "
                   "is 0 when the library was up to date.", ""]
+        for run in runs:
+            r = run.record
+            if r and "cpu_seconds" in r:
+                lines.append(f"- {run.name}: CPU time of the loop {r['cpu_seconds']:.1f} s "
+                             f"(golden run {r['golden_run_cpu_seconds']:.1f} s of it), i.e. "
+                             f"{r['checked_valid'] / max(r['cpu_seconds'], 1e-9):,.0f} samples "
+                             "per CPU second: the figure that does not depend on the load of "
+                             "the shared machine.")
+        lines.append("")
     else:
         lines += ["",
                   "*Loop wall s* is the closed loop inside the simulator process (cocotb, the "
