@@ -26,7 +26,8 @@ def test_generate_writes_verilog_and_meta(tmp_path):
     ref = build("tsfimm", "pipeline", n=8, t=4)
     assert v.read_text() == ref.verilog
     assert json.loads(j.read_text()) == ref.meta
-    assert proc.stdout.split() == [str(v), str(j)]
+    core, tb = tmp_path / "tsfimm_p_n8_t4.core", tmp_path / "tsfimm_p_n8_t4_tb.v"
+    assert proc.stdout.split() == [str(v), str(j), str(core), str(tb)]
 
 
 def test_generate_units_and_stages(tmp_path):
@@ -39,6 +40,20 @@ def test_generate_units_and_stages(tmp_path):
                 "in,div,out", "-o", str(tmp_path))
     assert proc.returncode == 0, proc.stderr
     assert json.loads((tmp_path / "tsfimm_in_div_out_n6_t3.json").read_text())["latency"] == 3
+
+
+def test_generate_name(tmp_path):
+    spec = ROOT / "specs" / "example_5x3.toml"
+    proc = _run("generate", "--design", "tsfimm", "--spec", str(spec), "--name", "my_ctrl",
+                "-o", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["my_ctrl.json", "my_ctrl.v"]
+    assert "\nmodule my_ctrl(" in (tmp_path / "my_ctrl.v").read_text()
+    proc = _run("generate", "--design", "tsfimm", "--n", "8", "--t", "4", "--name", "my-ctrl",
+                "-o", str(tmp_path / "bad"))
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.count("\n") == 1 and "name must be a Verilog identifier" in proc.stderr
+    assert "--name NAME" in _run("generate", "--help").stdout
 
 
 def test_help():
@@ -55,7 +70,7 @@ def test_help():
     (("--n", "8", "--t", "4", "--stages", "in,fast"), "unknown cut 'fast'"),
     (("--n", "8", "--t", "4", "--arch", "fast"), "invalid choice: 'fast'"),
     (("--n", "eight", "--t", "4"), "invalid int value: 'eight'"),
-    (("--n", "8", "--t", "4", "--width", "9"), "--width applies to --design fp2f only"),
+    (("--n", "8", "--t", "4", "--width", "9"), "--width does not apply to --design tsfimm"),
 ])
 def test_bad_parameters_one_line_exit_2(tmp_path, args, message):
     proc = _run("generate", "--design", "tsfimm", *args, "-o", str(tmp_path))
