@@ -125,10 +125,28 @@ def test_cli_bad_input(argv, needle):
 def test_unknown_generator_option_is_refused():
     """An option the golden model has no keyword for is an error, not a guess."""
     gen = hdl_build("tsfimm", "oneshot", n=8, t=4)
-    with pytest.raises(UnknownOption, match="divider"):
-        golden_config({"design": "tsfimm", "n": 8, "t": 4, "divider": "radix4"}, gen.meta)
+    with pytest.raises(UnknownOption, match="dither"):
+        golden_config({"design": "tsfimm", "n": 8, "t": 4, "dither": "on"}, gen.meta)
+    with pytest.raises(UnknownOption, match="flat"):
+        golden_config({"design": "tsfimm", "n": 8, "t": 4, "interface": "axis"}, gen.meta)
     cfg = golden_config({"design": "tsfimm", "arch": "oneshot", "n": 8, "t": 4}, gen.meta)
     assert cfg.design == "tsfimm" and not cfg.extra
+
+
+def test_golden_option_reaches_the_golden_model():
+    """--divider is a keyword of golden.tsfim.evaluate: it is passed on, not refused."""
+    gen = hdl_build("tsfimm", "oneshot", n=8, t=4, divider="fixed")
+    cfg = golden_config({"design": "tsfimm", "n": 8, "t": 4, "divider": "fixed"}, gen.meta)
+    assert cfg.extra == (("divider", "fixed"),)
+
+
+@pytest.mark.parametrize("extra", [["--divider", "fixed"], ["--rules", "active"]])
+def test_exhaustive_tsfimm_options_n8(extra):
+    """Generator options of this round, exhaustively at N = 8 (pipeline)."""
+    record, first = _check(["--design", "tsfimm", "--arch", "pipeline", "--n", "8", "--t", "4",
+                            "--exhaustive", *extra])
+    assert record["samples"] == 2 ** 18
+    assert record["mismatches"] == 0, first[0].describe()
 
 
 def test_golden_side_checks_the_generator_spec():

@@ -7,8 +7,11 @@ golden model or is shown not to change the function:
   ``load_spec``; for ``fuzzypi3`` the per-joint torque limits of ``golden.setpoints``), whose
   plan (``golden.plan.make_plan``) the golden model evaluates;
 - ``design`` chooses the golden function (``golden.tsfim.evaluate``, ``golden.fuzzypi.run`` or
-  ``run3``); ``arch`` and ``stages`` only place registers, and the harness takes the latency
-  from the generator's meta data;
+  ``run3``); ``arch``, ``stages``, ``fmax`` and ``target`` only place registers, and the harness
+  takes the latency from the generator's meta data; ``name`` only names the module; ``rules``
+  chooses how the rules are computed, with the same output bit for bit by its definition (the
+  bulk check is what tests that claim);
+- ``interface`` must be ``flat`` (the harness drives clk, rst, in_valid, out_valid);
 - any other option is passed by name to that golden function when its signature has a keyword
   of that name; otherwise :class:`UnknownOption` is raised: the comparison would be a guess.
 
@@ -23,13 +26,17 @@ import inspect
 
 import numpy as np
 
-__all__ = ["SPEC_OPTIONS", "PLACEMENT_OPTIONS", "UnknownOption", "GoldenConfig",
+__all__ = ["SPEC_OPTIONS", "PLACEMENT_OPTIONS", "FIXED_OPTIONS", "UnknownOption", "GoldenConfig",
            "golden_config", "respond"]
 
 #: Options that make the spec the golden model evaluates.
 SPEC_OPTIONS = ("n", "t", "spec")
-#: Options that only place registers (the latency comes from the meta data).
-PLACEMENT_OPTIONS = ("design", "arch", "stages")
+#: Options that do not change the function the golden model computes: register placement (the
+#: latency comes from the meta data), the module name, and ``rules`` (``active`` computes only
+#: the rules that can fire, the same output bit for bit by definition; this check tests it).
+PLACEMENT_OPTIONS = ("design", "arch", "stages", "fmax", "target", "name", "rules")
+#: Options with the only value the harness can drive.
+FIXED_OPTIONS = {"interface": "flat"}
 
 
 class UnknownOption(ValueError):
@@ -99,6 +106,11 @@ def golden_config(kwargs: dict, meta: dict) -> GoldenConfig:
     extra = []
     for key, value in sorted(kwargs.items()):
         if key in SPEC_OPTIONS or key in PLACEMENT_OPTIONS:
+            continue
+        if key in FIXED_OPTIONS:
+            if value != FIXED_OPTIONS[key]:
+                raise UnknownOption(f"--{key} {value}: the bulk harness drives the "
+                                    f"{FIXED_OPTIONS[key]} ports only")
             continue
         if key in accepted and key not in ("plan", "plans"):
             extra.append((key, value))

@@ -325,7 +325,7 @@ def build_library(verilog: str, *, top: str, inputs, outputs, lint_waive_all: bo
     inputs, outputs : sequence of Port
         Data ports (besides clk, rst, in_valid, out_valid).
     lint_waive_all : bool
-        Do not stop on Verilator lint warnings (for netlists that are not the generator's).
+        Kept for callers; lint warnings never stop the bulk build (``make lint`` checks them).
     build_root : path, optional
         Parent of the build directories (default :data:`BULK_BUILD`).
     log : callable, optional
@@ -335,8 +335,8 @@ def build_library(verilog: str, *, top: str, inputs, outputs, lint_waive_all: bo
     inputs, outputs = tuple(inputs), tuple(outputs)
     waivers = [f"-Wno-{w}" if not str(w).startswith("-") else str(w)
                for w in verilator_waivers()]
-    if lint_waive_all:
-        waivers += ["-Wno-fatal", "-Wno-lint", "-Wno-style"]
+    # lint is `make lint`'s job (hdl_gen.lint); a warning must not stop a functional check
+    waivers += ["-Wno-fatal", "-Wno-lint", "-Wno-style"]
     flags = ["--cc", "--exe", "--build", "-j", "2", "--top-module", top, "-O3",
              "--x-assign", "fast", "--x-initial", "fast", "-CFLAGS", "-fPIC",
              "-LDFLAGS", "-shared", "-MAKEFLAGS", "OPT_FAST=-O2"] + waivers
