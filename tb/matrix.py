@@ -13,9 +13,11 @@ default (CI)               N in {8, 16} x T in {4, 10} x {oneshot, pipeline} x {
                            :data:`ACTIVE_CI` (both variants on both simulators)
 =========================  ===============================================================
 
-Icarus runs about 1,000 samples/s on the larger designs, Verilator tens of thousands: Icarus
-gets the fixed sets (breakpoints, grid, corners) and a few thousand random samples, Verilator
-streams the long random run.
+Icarus runs about 1,000 samples/s on the larger designs, Verilator tens of thousands through
+cocotb: the cocotb benches keep the directed sets (breakpoints, grid, corners, valid gaps,
+resets, saturating steps, accumulator limits) and a short random stream; long random streams
+and exhaustive checks run in the bulk harness (``tb/test_bulk.py``, ``python -m tb.bulk``),
+which compares hundreds of thousands of samples per second.
 """
 
 from __future__ import annotations
@@ -34,8 +36,10 @@ ARCHS = ("oneshot", "pipeline")
 SIMS = ("icarus", "verilator")
 RULES = ("all", "active")
 
-#: (random one-per-clock samples, samples of each shorter stream) per simulator.
-SAMPLES = {"icarus": (2500, 1000), "verilator": (20000, 3000)}
+#: (random one-per-clock samples, samples of each shorter stream) per simulator. The long
+#: random streams are the bulk harness's (tb/test_bulk.py: exhaustive at N = 8, 10^5 and more
+#: samples per configuration at N = 16).
+SAMPLES = {"icarus": (300, 600), "verilator": (2000, 1500)}
 
 
 @dataclasses.dataclass(frozen=True)

@@ -30,8 +30,9 @@ def _check(argv):
 
 
 @pytest.mark.parametrize("arch", ARCHS)
-def test_exhaustive_tsfimm_n8(arch):
-    record, first = _check(["--design", "tsfimm", "--arch", arch, "--n", "8", "--t", "4",
+@pytest.mark.parametrize("t", (4, 10))
+def test_exhaustive_tsfimm_n8(arch, t):
+    record, first = _check(["--design", "tsfimm", "--arch", arch, "--n", "8", "--t", str(t),
                             "--exhaustive"])
     assert record["samples"] == 2 ** (2 * 8 + 2)
     assert record["mismatches"] == 0, first[0].describe()
@@ -39,7 +40,7 @@ def test_exhaustive_tsfimm_n8(arch):
 
 
 @pytest.mark.parametrize("design,arch,n", [("fuzzypi", a, 16) for a in ARCHS]
-                         + [("fuzzypi3", "pipeline", 8)])
+                         + [("fuzzypi3", a, 16) for a in ARCHS])
 def test_controllers_random_with_gaps(design, arch, n):
     record, first = _check(["--design", design, "--arch", arch, "--n", str(n), "--t", "10",
                             "--samples", "100000", "--gaps", "--seed", "7"])
@@ -48,9 +49,10 @@ def test_controllers_random_with_gaps(design, arch, n):
     assert record["mismatches"] == 0, first[0].describe()
 
 
-def test_tsfimm_random_n16_gaps():
-    record, first = _check(["--design", "tsfimm", "--arch", "pipeline", "--n", "16", "--t",
-                            "10", "--samples", "200000", "--gaps", "--seed", "3"])
+@pytest.mark.parametrize("arch", ARCHS)
+def test_tsfimm_random_n16_gaps(arch):
+    record, first = _check(["--design", "tsfimm", "--arch", arch, "--n", "16", "--t",
+                            "10", "--samples", "300000", "--gaps", "--seed", "3"])
     assert record["mismatches"] == 0, first[0].describe()
 
 
@@ -91,7 +93,7 @@ def test_given_netlist_late_valid(tmp_path):
 
 def test_cli_json_and_exit_status(tmp_path):
     """stdout is one JSON line also on a mismatch; the exit status is 1; stderr explains."""
-    path = _netlist(tmp_path, "flip_lsb_at", value=-3)
+    path = _netlist(tmp_path, "flip_lsb_at")          # the library of test_given_netlist
     cmd = [sys.executable, "-m", "tb.bulk", "--design", "tsfimm", "--arch", "oneshot", "--n",
            "8", "--t", "4", "--samples", "50000", "--json", "--verilog", str(path),
            "--top", "hand_top"]
@@ -102,7 +104,7 @@ def test_cli_json_and_exit_status(tmp_path):
     record = json.loads(lines[0])
     assert set(record) == {"samples", "cycles", "mismatches", "first_mismatch",
                            "samples_per_s", "build_s"}
-    assert record["mismatches"] > 0 and record["first_mismatch"]["got"]["vd"] == -4
+    assert record["mismatches"] > 0 and record["first_mismatch"]["got"]["vd"] == 4
     assert "MISMATCH" in proc.stderr and "expected" in proc.stderr
 
 
@@ -123,10 +125,28 @@ def test_cli_bad_input(argv, needle):
 def test_unknown_generator_option_is_refused():
     """An option the golden model has no keyword for is an error, not a guess."""
     gen = hdl_build("tsfimm", "oneshot", n=8, t=4)
-    with pytest.raises(UnknownOption, match="divider"):
-        golden_config({"design": "tsfimm", "n": 8, "t": 4, "divider": "radix4"}, gen.meta)
+    with pytest.raises(UnknownOption, match="dither"):
+        golden_config({"design": "tsfimm", "n": 8, "t": 4, "dither": "on"}, gen.meta)
+    with pytest.raises(UnknownOption, match="flat"):
+        golden_config({"design": "tsfimm", "n": 8, "t": 4, "interface": "axis"}, gen.meta)
     cfg = golden_config({"design": "tsfimm", "arch": "oneshot", "n": 8, "t": 4}, gen.meta)
     assert cfg.design == "tsfimm" and not cfg.extra
+
+
+def test_golden_option_reaches_the_golden_model():
+    """--divider is a keyword of golden.tsfim.evaluate: it is passed on, not refused."""
+    gen = hdl_build("tsfimm", "oneshot", n=8, t=4, divider="fixed")
+    cfg = golden_config({"design": "tsfimm", "n": 8, "t": 4, "divider": "fixed"}, gen.meta)
+    assert cfg.extra == (("divider", "fixed"),)
+
+
+@pytest.mark.parametrize("extra", [["--divider", "fixed"], ["--rules", "active"]])
+def test_exhaustive_tsfimm_options_n8(extra):
+    """Generator options of this round, exhaustively at N = 8 (pipeline)."""
+    record, first = _check(["--design", "tsfimm", "--arch", "pipeline", "--n", "8", "--t", "4",
+                            "--exhaustive", *extra])
+    assert record["samples"] == 2 ** 18
+    assert record["mismatches"] == 0, first[0].describe()
 
 
 def test_golden_side_checks_the_generator_spec():
