@@ -10,7 +10,8 @@ fraction), so it can be verified alone against numpy's ``float32``. The arithmet
 All three units are combinational by default (``latency == 0``). :class:`FDiv`, the critical path
 of the design, can be split by registers after chosen divider iterations (``cuts``); :class:`FP2F`
 after its magnitude (``"abs"``) and after level k of its normaliser (``"l<k>"``, the level that
-shifts by 2**k), :class:`F2FP` after its alignment shifter (``cuts=("shift",)``).
+shifts by 2**k), :class:`F2FP` after its alignment shifter and after its rounding
+(``"shift"``, ``"round"``).
 """
 
 import operator
@@ -400,8 +401,8 @@ class F2FP(wiring.Component):
         ``f`` in units of ``2**-n``, rounded half up and saturated.
     """
 
-    #: Register cut points of the unit.
-    CUTS = ("shift",)
+    #: Register cut points of the unit: after the alignment shifter, after the rounding.
+    CUTS = ("shift", "round")
 
     def __init__(self, *, n, cuts=()):
         self._cuts = check_unit_cuts(cuts, self.CUTS)
@@ -418,7 +419,7 @@ class F2FP(wiring.Component):
 
     @property
     def cuts(self):
-        """tuple of str: register cuts (``"shift"``: after the alignment shifter)."""
+        """tuple of str: register cuts (``"shift"``, ``"round"``)."""
         return self._cuts
 
     @property
@@ -477,6 +478,10 @@ class F2FP(wiring.Component):
         guard = half[0]
         mag = Signal(n + 1)
         m.d.comb += mag.eq(half[1:] + (guard & (sticky | ~sign)))
+        if "round" in self._cuts:
+            # register cut after the rounding: magnitude, sign, big, tiny
+            mag, sign = _reg(m, mag, "r_round_mag"), _reg(m, sign, "r_round_sign")
+            big, tiny = _reg(m, big, "r_round_big"), _reg(m, tiny, "r_round_tiny")
 
         # sign and saturation to [-2**n, 2**n - 1]; tiny |f| gives 0
         lo, hi = -(1 << n), (1 << n) - 1

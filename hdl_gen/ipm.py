@@ -18,7 +18,7 @@ from amaranth.lib.wiring import In, Out
 from golden.formats import bits_for_range
 from golden.plan import IPMPlan
 
-from .constmul import adder_count, const_mul, rhu
+from .constmul import adder_count, const_mul, csd_digits, rhu
 from .pipeline import check_stages, register_cut
 from .variants import latency
 
@@ -122,7 +122,7 @@ class SatConstProduct:
         return adder_count(self.k) if self.needs_product else 0
 
 
-def sat_const_product(m, value, plan, name, cut=None):
+def sat_const_product(m, value, plan, name):
     """Build ``sat(rhu(k·value, s), lo, hi)`` into ``m`` by comparisons and a shift-add network.
 
     Parameters
@@ -135,9 +135,6 @@ def sat_const_product(m, value, plan, name, cut=None):
         Constants and thresholds.
     name : str
         Prefix of the internal signal names.
-    cut : callable or None
-        ``cut(data) -> data``: a register cut (:func:`hdl_gen.pipeline.register_cut`) applied
-        between the product and the saturation; None (default) for none.
 
     Returns
     -------
@@ -162,14 +159,6 @@ def sat_const_product(m, value, plan, name, cut=None):
     # sat(·, lo, hi): decided by the thresholds on the input, before the product
     sel_lo = None if plan.v_lo is None else value <= plan.v_lo
     sel_hi = None if plan.v_hi is None else value >= plan.v_hi
-    if cut is not None:
-        # register cut between the product and the saturation: the product and the selections
-        parts = cut({f"{name}_mid": mid if not isinstance(mid, int) else Const(0, 1),
-                     **({f"{name}_lo": sel_lo} if sel_lo is not None else {}),
-                     **({f"{name}_hi": sel_hi} if sel_hi is not None else {})})
-        mid = parts[f"{name}_mid"] if not isinstance(mid, int) else 0
-        sel_lo = parts.get(f"{name}_lo", sel_lo)
-        sel_hi = parts.get(f"{name}_hi", sel_hi)
     result = mid
     if sel_lo is not None:
         result = Mux(sel_lo, plan.lo, result)
@@ -178,8 +167,32 @@ def sat_const_product(m, value, plan, name, cut=None):
     return result
 
 
-#: Register cut points of the IPM, in order: after E and ED, after the gain products.
-IPM_CUTS = ("ipm_e", "ipm_p")
+#: Levels of the gains' shift-add trees that can be cut (a tree shallower than a cut level
+#: gets a plain register there).
+IPM_TREE_LEVELS = 4
+
+#: Register cut points of the IPM, in order: after E and ED, after level j of the gains'
+#: balanced shift-add trees, after the rounded products (before the saturation).
+IPM_CUTS = ("ipm_e",) + tuple(f"ipm_m{j}" for j in range(1, IPM_TREE_LEVELS + 1)) + ("ipm_p",)
+
+
+def _gain_stages(value, plan: SatConstProduct):
+    """The gain ``sat(rhu(k·v, s))`` in stages for a pipelined IPM.
+
+    Returns ``(terms, finish)``: ``terms`` the signed shifted copies of the band of ``value``
+    (summed pairwise, level by level, by the caller) and ``finish(prod) -> mid`` the rounding.
+    """
+    if not plan.needs_product:
+        return [Const(0, signed(1))], lambda prod: Const(0, signed(1))
+    band = value[:plan.band_width].as_signed()
+    odd = plan.k >> plan.tz
+    terms = [(band << sh) if sg > 0 else -(band << sh) for sh, sg in csd_digits(odd)]
+
+    def finish(prod):
+        if plan.tz >= plan.shift:
+            return prod << (plan.tz - plan.shift)
+        return rhu(prod, plan.shift - plan.tz)
+    return terms, finish
 
 
 class IPM(wiring.Component):
@@ -197,7 +210,8 @@ class IPM(wiring.Component):
 
     Latency ``len(cuts)``, 0 by default: ``x0``, ``x1``, ``e``, ``ed`` and ``out_valid``
     (= ``in_valid``) are then combinational functions of the inputs and ``E_prev``. The cuts
-    (:data:`IPM_CUTS`) register E, ED (``ipm_e``) and the gain products before their
+    (:data:`IPM_CUTS`) register E, ED (``ipm_e``), level j of the gains' shift-add trees
+    (``ipm_m<j>``; with any cut the trees are balanced) and the rounded products before their
     saturation (``ipm_p``); ``E_prev`` still loads E on the clock that takes the sample, so the
     arithmetic is unchanged and only delayed.
 
@@ -303,19 +317,43 @@ class IPM(wiring.Component):
             m.d.comb += self.x1.eq(sat_const_product(m, self.e, self._x1_plan, "ki_e"))
             m.d.comb += self.out_valid.eq(self.in_valid)
             return m
-        data = register_cut(m, "ipm_e", "ipm_e" in self._cuts,
-                            {"valid": self.in_valid, "e": self.e, "ed": self.ed})
-        valid = [data["valid"]]
-
-        def cut(parts):
-            out = register_cut(m, "ipm_p", "ipm_p" in self._cuts, {"valid": valid[0], **parts})
-            valid[0] = out.pop("valid")
-            return out
-
-        # X0 = sat(rhu(kp_q·ED, N), -2^N, 2^N - 1), X1 = sat(rhu(ki_q·E, N), -2^N, 2^N - 1)
-        x0 = sat_const_product(m, data["ed"], self._x0_plan, "kp_ed", cut=cut)
-        v0 = valid[0]
-        valid[0] = data["valid"]
-        x1 = sat_const_product(m, data["e"], self._x1_plan, "ki_e", cut=cut)
-        m.d.comb += [self.x0.eq(x0), self.x1.eq(x1), self.out_valid.eq(v0)]
+        cut = lambda name, d: register_cut(m, name, name in self._cuts, d)
+        data = cut("ipm_e", {"valid": self.in_valid, "e": self.e, "ed": self.ed})
+        # X0 = sat(rhu(kp_q·ED, N), -2^N, 2^N - 1), X1 = sat(rhu(ki_q·E, N), -2^N, 2^N - 1):
+        # the saturation selects from the input, the products as balanced shift-add trees
+        gains = {"kp": (data["ed"], self._x0_plan), "ki": (data["e"], self._x1_plan)}
+        state = {"valid": data["valid"]}
+        finish = {}
+        for g, (value, sp) in gains.items():
+            terms, finish[g] = _gain_stages(value, sp)
+            state.update({f"{g}_t{j}": t for j, t in enumerate(terms)})
+            if sp.v_lo is not None:
+                state[f"{g}_lo"] = value <= sp.v_lo
+            if sp.v_hi is not None:
+                state[f"{g}_hi"] = value >= sp.v_hi
+        for level in range(1, IPM_TREE_LEVELS + 1):
+            nxt = {k: v for k, v in state.items() if "_t" not in k}
+            for g in gains:
+                terms = [state[k] for k in sorted((k for k in state if k.startswith(f"{g}_t")),
+                                                  key=lambda k: int(k.split("_t")[1]))]
+                # one level of the tree: pairwise sums
+                summed = [terms[j] + terms[j + 1] for j in range(0, len(terms) - 1, 2)]
+                if len(terms) % 2:
+                    summed.append(terms[-1])
+                nxt.update({f"{g}_t{j}": t for j, t in enumerate(summed)})
+            state = cut(f"ipm_m{level}", nxt)
+        out = {k: v for k, v in state.items() if "_t" not in k}
+        for g in gains:
+            # rhu(k·v, s) on the band
+            out[f"{g}_mid"] = finish[g](state[f"{g}_t0"])
+        state = cut("ipm_p", out)
+        xs = []
+        for g, (value, sp) in gains.items():
+            result = state[f"{g}_mid"]
+            if sp.v_lo is not None:
+                result = Mux(state[f"{g}_lo"], sp.lo, result)
+            if sp.v_hi is not None:
+                result = Mux(state[f"{g}_hi"], sp.hi, result)
+            xs.append(result)
+        m.d.comb += [self.x0.eq(xs[0]), self.x1.eq(xs[1]), self.out_valid.eq(state["valid"])]
         return m

@@ -57,14 +57,14 @@ def quotient_cuts(plan, divider="binary32") -> tuple:
     binary32: ``fp2f_a`` (after the FP2F magnitudes), ``fp2f_l<k>`` (after the normaliser level
     that shifts by 2**k, k from the numerator's top level down to 0), ``fp2f``, ``d1`` .. ``d26``
     (after step j of :class:`FDiv`; ``d26`` is before its rounding), ``div``, ``f2fp_s`` (after
-    the F2FP alignment shifter). fixed: ``fp2f`` (after the operand magnitude and rounding bias),
+    the F2FP alignment shifter), ``f2fp_r`` (after its rounding). fixed: ``fp2f`` (after the operand magnitude and rounding bias),
     ``d1`` .. ``d<K−1>`` (after step j of the K-step divider), ``div`` (after step K).
     """
     _check_divider(divider)
     if divider == "binary32":
         steps = tuple(f"d{j}" for j in range(1, FDiv.STEPS + 1))
         levels = tuple(f"fp2f_l{k}" for k in reversed(range((plan.num.width - 1).bit_length())))
-        return ("fp2f_a",) + levels + ("fp2f",) + steps + ("div", "f2fp_s")
+        return ("fp2f_a",) + levels + ("fp2f",) + steps + ("div", "f2fp_s", "f2fp_r")
     steps = tuple(f"d{j}" for j in range(1, fixed_steps(plan)))
     return ("fp2f",) + steps + ("div",)
 
@@ -162,10 +162,12 @@ class QuotientPath:
                            "den_zero": data["den_zero"]})
 
         # F2FP: VD = sat(floor(q·2^N + 1/2), −2^N, 2^N − 1); VD = 0 if B = 0
-        shift = ("shift",) if "f2fp_s" in self.stages else ()
+        shift = tuple(c for s_, c in (("f2fp_s", "shift"), ("f2fp_r", "round"))
+                      if s_ in self.stages)
         m.submodules.f2fp = f2fp = F2FP(n=plan.n, cuts=shift)
         m.d.comb += f2fp.f.eq(data["q_f32"])
         data = cut("f2fp_s", {"valid": data["valid"], "den_zero": data["den_zero"]})
+        data = cut("f2fp_r", {"valid": data["valid"], "den_zero": data["den_zero"]})
         return data["valid"], Mux(data["den_zero"], 0, f2fp.value)
 
     def _build_fixed(self, m, valid, num, den):

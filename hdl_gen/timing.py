@@ -136,7 +136,8 @@ def _tsfimm_segments(plan, divider, d: DelayModel) -> dict:
             seg[f"d{j}"] = d.add(26) + d.lut()
         seg["div"] = d.lut(2) + d.add(31) + d.lut()
         seg["f2fp_s"] = d.add(8) + d.lut(n.bit_length())
-        seg["out"] = 2 * d.add(n + 1) + d.lut(3)
+        seg["f2fp_r"] = d.add(n + 1)
+        seg["out"] = d.add(n + 1) + d.lut(3)
     else:
         from .quotient import fixed_steps
 
@@ -159,14 +160,18 @@ def _ipm_segments(cplan, d: DelayModel) -> dict:
                               lo=lo, hi=hi)
     x1_plan = SatConstProduct(k=p.ki_q, shift=p.n, v_min=p.e.min_int, v_max=p.e.max_int,
                               lo=lo, hi=hi)
-    prod = 0.0
-    for sp in (x0_plan, x1_plan):
-        if sp.needs_product:
-            # shift-add over the CSD digits of the odd part of k on the band, then rhu
-            width = sp.band_width + (sp.k >> sp.tz).bit_length()
-            prod = max(prod, (max(1, sp.adders).bit_length() + 1) * d.add(width))
-    # E = YSP − Y, ED = E − E_prev; the products and rhu; the saturation (into "in")
-    return {"ipm_e": 2 * d.add(p.ed.width), "ipm_p": prod, "in": d.lut(2)}
+    from .ipm import IPM_TREE_LEVELS
+
+    seg = {"ipm_e": 2 * d.add(p.ed.width)}
+    depth = max((sp.adders.bit_length() if sp.needs_product else 0) for sp in (x0_plan, x1_plan))
+    width = max(sp.band_width + (sp.k >> sp.tz).bit_length() for sp in (x0_plan, x1_plan))
+    for j in range(1, IPM_TREE_LEVELS + 1):
+        # one level of the balanced shift-add trees (nothing past the deeper tree's root)
+        seg[f"ipm_m{j}"] = d.add(width) if j <= depth else 0.0
+    # E = YSP − Y, ED = E − E_prev; tree levels; rhu; the saturation (into "in")
+    seg["ipm_p"] = d.add(width)
+    seg["in"] = d.lut(2)
+    return seg
 
 
 def im_delay(cplan, target) -> float:

@@ -23,6 +23,7 @@ fp2f        binary32: the binary32 numerator and denominator; fixed: the divider
 d1 ..       after divider step j (binary32: 1..26; fixed: 1..K−1)
 div         the quotient (binary32: rounded; fixed: after the last step)
 f2fp_s      binary32 only: inside F2FP, after the alignment shifter
+f2fp_r      binary32 only: inside F2FP, after the rounding
 out         the output vd (the output register)
 ==========  ================================================================================
 

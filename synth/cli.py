@@ -119,13 +119,14 @@ def run_one(args):
     if src.meta:
         result["latency"] = src.meta.get("latency")
         params = src.meta.get("parameters", {})
-        result["divider"] = params.get("divider", "binary32") if params.get("n") else None
+        # the option columns stay empty for the paper's configurations (generator defaults)
+        deep = "divider" in params or "fmax_mhz" in params
+        result["divider"] = params.get("divider", "binary32") if deep else None
         result["fmax_target_mhz"] = params.get("fmax_mhz")
         result["fmax_target_device"] = params.get("target")
+        result["stages"] = list(src.meta.get("stages") or []) if deep else None
         if src.meta.get("placement"):
             result["placement"] = src.meta["placement"]
-        if src.meta.get("stages") is not None:
-            result["stages"] = list(src.meta["stages"])
         result["rules"] = _rules(src.meta)
         if src.meta.get("generator"):
             result["generator"] = f"{src.meta['generator']} {src.meta.get('version', '')}".strip()

@@ -15,8 +15,8 @@ import sys
 from . import paper
 from .devices import XC6VLX240T
 from .fits import fit_plane, plot_plane
-from .results_csv import read_rows
-from .v6_timing import MODEL_NAME
+from .results_csv import OPTION_KEY, merge, read_rows, row_from_result, write_rows
+from .v6_timing import DSP48E1_FMAX_MHZ, MODEL_NAME, ROUTE_PS_HIGH
 
 __all__ = ["render", "write_report", "main", "DEFAULT_RULES"]
 
@@ -301,13 +301,91 @@ def _power(rows, prows):
     return out
 
 
+def is_deep(row):
+    """A row measured with the deep-pipeline options (divider, fmax, target, stages)."""
+    return any(row.get(k) not in (None, "") for k in OPTION_KEY)
+
+
+def synth_command(row, target):
+    """The ``python -m synth`` command that produces the ``target`` cells of a deep row."""
+    cmd = [f"python -m synth --target {target} --design {row['design']} --arch {row['arch']}"]
+    if row.get("fmax_target_mhz") not in (None, ""):
+        if row.get("fmax_target_device") != target:
+            return None
+        cmd.append(f"--fmax {float(row['fmax_target_mhz']):g}")
+    elif row.get("stages"):
+        cmd.append(f"--stages {','.join(str(row['stages']).split())}")
+    if row.get("divider") not in (None, "", "binary32"):
+        cmd.append(f"--divider {row['divider']}")
+    cmd.append(f"--n {row['N']} --t {row['T']} --json")
+    return " ".join(cmd)
+
+
+def _oneshot_of(rows, row, col):
+    r = next((x for x in rows if not is_deep(x) and x["arch"] == "oneshot" and
+              (x["design"], x["N"], x["T"]) == (row["design"], row["N"], row["T"])), None)
+    return None if r is None else r.get(col)
+
+
+def _deep(rows):
+    deep = [r for r in rows if is_deep(r)]
+    out = ["## Deep pipeline", "",
+           "Rows generated with `--arch pipeline --fmax F --target D` (the generator places the "
+           "register cuts from its own per-target delay model, `hdl_gen.timing`; the placement, "
+           "latency and estimated slowest stage are in the generated JSON) and `--divider "
+           "binary32|fixed`. Each row is produced by exactly the `python -m synth` command "
+           "shown (default seed and router; on ECP5 `--fmax` is also nextpnr's target clock). "
+           "Requested = the `--fmax` the cuts were placed for; achieved = the ECP5 post-route "
+           "Fmax (measured) or the Virtex-6 ESTIMATE at 300 and at "
+           f"{ROUTE_PS_HIGH} ps per net, capped at the DSP48E1 limit {DSP48E1_FMAX_MHZ:g} MHz "
+           "(Xilinx DS152, speed grade -1). Speed-up = achieved Fmax over the one-shot row of "
+           "the same design, N and T on the same device and flow (one sample per clock in both, "
+           "so Msps = MHz). Machine: 2-core Xeon, shared and loaded; tools in the provenance "
+           "table above.", ""]
+    if not deep:
+        return out + ["(no deep-pipeline row measured yet)", ""]
+    ec = [r for r in deep if r.get("fmax_ecp5_mhz") is not None]
+    out += ["### ECP5 (LFE5U-85F), post-route", "",
+            "| design | N | T | divider | requested MHz | achieved MHz | achieved / requested | "
+            "latency | LUT4 | FF | MULT18 | speed-up over OS | command |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in ec:
+        req = r.get("fmax_target_mhz")
+        got = r.get("fmax_ecp5_mhz")
+        os_ = _oneshot_of(rows, r, "fmax_ecp5_mhz")
+        out.append(f"| {r['design']} | {r['N']} | {r['T']} | {r.get('divider') or 'binary32'} "
+                   f"| {_f(req)} | {_f(got)} | {_ratio(got, req)} | {_f(r.get('latency'))} | "
+                   f"{_f(r.get('ecp5_lut4'))} | {_f(r.get('ecp5_ff'))} | "
+                   f"{_f(r.get('ecp5_mult18'))} | {_ratio(got, os_)} | "
+                   f"`{synth_command(r, 'ecp5') or ''}` |")
+    v6 = [r for r in deep if r.get("NLUT") is not None]
+    out += ["", "### Virtex-6 (xc6vlx240t): Yosys area and the timing ESTIMATE", "",
+            "| design | N | T | divider | requested MHz | est. MHz 300 ps | est. MHz "
+            f"{ROUTE_PS_HIGH} ps | NLUT | NR | NMULT | DSP regs | latency | "
+            "speed-up over OS (est., 300 ps) | command |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in v6:
+        got = r.get("v6_estimate_mhz")
+        os_ = _oneshot_of(rows, r, "v6_estimate_mhz")
+        out.append(f"| {r['design']} | {r['N']} | {r['T']} | {r.get('divider') or 'binary32'} "
+                   f"| {_f(r.get('fmax_target_mhz'))} | {_f(got)} | "
+                   f"{_f(r.get('v6_estimate_600_mhz'))} | {_f(r.get('NLUT'))} | "
+                   f"{_f(r.get('NR'))} | {_f(r.get('NMULT'))} | {r.get('dsp_regs') or ''} | "
+                   f"{_f(r.get('latency'))} | {_ratio(got, os_)} | "
+                   f"`{synth_command(r, 'xc6v') or ''}` |")
+    return out + [""]
+
+
 def render(rows, prows, *, outdir, png_prefix=None, csv_name="synth.csv"):
     """Markdown text of the report (PNGs are written into ``outdir``)."""
     png_prefix = png_prefix or _PNG_PREFIX
+    all_rows = rows
+    # the paper's tables and fits read the rows of the generator's default options only
+    rows = [r for r in rows if not is_deep(r)]
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     lines = ["# Synthesis results beside the paper's Tables 1-4", "",
              f"Generated by `python -m synth.report` on {now}; machine: {_machine()}.",
-             f"{len(rows)} configurations in {csv_name}.", "",
+             f"{len(all_rows)} configurations in {csv_name}.", "",
              "**The Virtex-6 timing columns are ESTIMATES** from a static timing analysis of "
              "the Yosys netlist with an assumed delay model; no Virtex-6 place-and-route ran. "
              "The only measured timing is the ECP5 post-route Fmax.", ""]
@@ -318,6 +396,7 @@ def render(rows, prows, *, outdir, png_prefix=None, csv_name="synth.csv"):
     lines += _fits(rows, prows, outdir, png_prefix)
     lines += _throughput(rows, prows)
     lines += _power(rows, prows)
+    lines += _deep(all_rows)
     return "\n".join(lines) + "\n"
 
 
@@ -359,11 +438,22 @@ def main(argv=None):
     p.add_argument("--timeout", type=float, default=3600.0, help="limit per tool run (s)")
     p.add_argument("--force", action="store_true", help="re-run configurations already in the CSV")
     p.add_argument("--dry-run", action="store_true", help="list the runs and stop")
+    p.add_argument("--add", nargs="+", metavar="RESULT.json", default=(),
+                   help="merge these `python -m synth --json` results into the CSV first")
     p.add_argument("--no-stale-check", action="store_true",
                    help="resume without elaborating the configurations to detect rows whose "
                         "Verilog has changed since they were measured")
     a = p.parse_args(argv)
     prows = paper.load_results()
+    if a.add:
+        import json
+
+        rows = read_rows(a.csv)
+        for path in a.add:
+            with open(path) as f:
+                result = json.load(f)
+            rows = merge(rows, row_from_result(result, rules=result.get("rules")))
+        write_rows(a.csv, rows)
     if a.sweep or a.dry_run:
         from .sweep import plan, run_sweep
         targets = tuple(x for x in a.targets.split(",") if x)

@@ -5,16 +5,22 @@ import os
 
 __all__ = ["COLUMNS", "KEY", "row_from_result", "merge", "read_rows", "write_rows"]
 
-KEY = ("design", "arch", "N", "T")
+KEY = ("design", "arch", "N", "T", "divider", "fmax_target_mhz", "fmax_target_device",
+       "stages")
+
+#: Key columns that are empty for the paper's configurations (the generator's defaults).
+OPTION_KEY = ("divider", "fmax_target_mhz", "fmax_target_device", "stages")
 
 #: Columns in order. Empty cells mean "not run".
 COLUMNS = [
     "design", "arch", "N", "T", "rules", "latency", "generator",
+    # generator options of the deep pipeline (empty: the paper's configuration)
+    "divider", "fmax_target_mhz", "fmax_target_device", "stages",
     # Yosys synth_xilinx -family xc6v (Virtex-6 xc6vlx240t): area
     "NR", "NLUT", "NMULT", "CARRY4", "PNR", "PNLUT", "PNMULT", "dsp_regs",
     "rtl_reg_bits", "rtl_mul",
     # Virtex-6 timing ESTIMATE (synth.v6_timing)
-    "v6_estimate_ns", "v6_estimate_mhz", "v6_route_ps", "v6_path",
+    "v6_estimate_ns", "v6_estimate_mhz", "v6_route_ps", "v6_path", "v6_estimate_600_mhz",
     "xc6v_wall_s", "xc6v_tool", "xc6v_verilog_sha",
     # Yosys synth_ecp5 + nextpnr-ecp5 on LFE5U-85F: post-route
     "fmax_ecp5_mhz", "ecp5_lut4", "ecp5_ff", "ecp5_ccu2c", "ecp5_mult18", "ecp5_wrapper",
@@ -25,12 +31,16 @@ _INT_COLS = {"N", "T", "rules", "latency", "NR", "NLUT", "NMULT", "CARRY4", "ecp
              "v6_route_ps", "rtl_reg_bits", "rtl_mul",
              "ecp5_ff", "ecp5_ccu2c", "ecp5_mult18", "ecp5_seed"}
 _FLOAT_COLS = {"PNR", "PNLUT", "PNMULT", "v6_estimate_ns", "v6_estimate_mhz",
+               "v6_estimate_600_mhz", "fmax_target_mhz",
                "xc6v_wall_s", "fmax_ecp5_mhz", "ecp5_wall_s"}
 
 
 def row_from_result(result, *, rules=None):
     """CSV cells from one ``python -m synth --json`` result."""
-    row = {k: result[k] for k in KEY}
+    row = {k: result[k] for k in KEY if k not in OPTION_KEY}
+    for k in OPTION_KEY:
+        v = result.get(k)
+        row[k] = " ".join(v) if isinstance(v, (list, tuple)) else v
     if result.get("latency") is not None:
         row["latency"] = result["latency"]
     if rules is not None:
@@ -50,6 +60,8 @@ def row_from_result(result, *, rules=None):
             row["v6_route_ps"] = result["v6_estimate"]["route_ps_per_net"]
             row["v6_path"] = " ".join(f"{k}={v}" for k, v in
                                       result["v6_estimate"]["levels"].items())
+        if "v6_estimate_600_mhz" in result:
+            row["v6_estimate_600_mhz"] = result["v6_estimate_600_mhz"]
         row["xc6v_wall_s"] = result["yosys_wall_s"]
         row["xc6v_verilog_sha"] = result.get("verilog_sha")
         row["xc6v_tool"] = result["tool"]
@@ -64,7 +76,12 @@ def row_from_result(result, *, rules=None):
 
 
 def _key(row):
-    return tuple(str(row[k]) for k in KEY)
+    def cell(k):
+        v = row.get(k)
+        if v in (None, ""):
+            return ""
+        return f"{float(v):g}" if k == "fmax_target_mhz" else str(v)
+    return tuple(cell(k) for k in KEY)
 
 
 def merge(rows, new):
@@ -102,7 +119,9 @@ def read_rows(path):
 
 def _order(row):
     return ({"tsfimm": 0, "fuzzypi": 1}.get(row["design"], 2),
-            {"oneshot": 0, "pipeline": 1}.get(row["arch"], 2), int(row["N"]), int(row["T"]))
+            {"oneshot": 0, "pipeline": 1}.get(row["arch"], 2), int(row["N"]), int(row["T"]),
+            row.get("fmax_target_device") or "", float(row.get("fmax_target_mhz") or 0),
+            row.get("divider") or "")
 
 
 def write_rows(path, rows):

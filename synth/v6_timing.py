@@ -24,10 +24,21 @@ from collections import defaultdict, deque
 
 from .tools import yosys_share_dir
 
-__all__ = ["estimate", "cell_arcs", "ROUTE_PS", "FF_PS", "DSP48E1_PS", "MODEL_NAME"]
+__all__ = ["estimate", "estimate_pair", "cell_arcs", "ROUTE_PS", "ROUTE_PS_HIGH", "FF_PS",
+           "DSP48E1_PS", "DSP48E1_FMAX_MHZ", "MODEL_NAME"]
 
 #: Assumed delay of one general-routing net, in ps.
 ROUTE_PS = 300
+
+#: The second, less flattering routing delay the estimate is also given at (deep pipelines have
+#: short stages where a flat 300 ps per net flatters the result), in ps.
+ROUTE_PS_HIGH = 600
+
+#: Upper limit of any clock through a DSP48E1 on the paper's Virtex-6 (speed grade −1): 450 MHz,
+#: the −1 DSP48E1 maximum frequency of Xilinx DS152 "Virtex-6 FPGA Data Sheet: DC and Switching
+#: Characteristics" (DSP48E1 switching characteristics, F_MAX with all pipeline registers; −2:
+#: 540 MHz, −3: 600 MHz). The estimate of a design with DSP48E1 cells is capped there.
+DSP48E1_FMAX_MHZ = 450.0
 
 MODEL_NAME = (f"Yosys xilinx/cells_sim.v cell delays (prjxray Artix-7 data) + {ROUTE_PS} ps per "
               "net; ports treated as registered")
@@ -246,6 +257,13 @@ def _dsp(g, name, cell):
                         g.edge(vnode, ob, d, name)
 
 
+def estimate_pair(netlist, *, top=None, arcs_file=None):
+    """The estimate at :data:`ROUTE_PS` and :data:`ROUTE_PS_HIGH` per net, each capped at
+    :data:`DSP48E1_FMAX_MHZ` when the netlist has DSP48E1 cells; ``(low, high)`` dicts."""
+    return tuple(estimate(netlist, top=top, route_ps=ps, arcs_file=arcs_file)
+                 for ps in (ROUTE_PS, ROUTE_PS_HIGH))
+
+
 def estimate(netlist, *, top=None, route_ps=ROUTE_PS, arcs_file=None):
     """Longest register-to-register path of a flattened Yosys xc6v netlist (an ESTIMATE).
 
@@ -265,7 +283,9 @@ def estimate(netlist, *, top=None, route_ps=ROUTE_PS, arcs_file=None):
     dict
         ``period_ns``, ``fmax_mhz``, ``logic_ns`` and ``route_ns`` (their split on the critical
         path), ``levels`` (cells on the critical path by type), ``startpoint``, ``endpoint``,
-        ``unmodelled`` (cell types without a model: they cut paths) and ``model``.
+        ``unmodelled`` (cell types without a model: they cut paths) and ``model``; with DSP48E1
+        cells, ``fmax_mhz`` is capped at :data:`DSP48E1_FMAX_MHZ` (``capped`` says whether the
+        cap applied, ``uncapped_fmax_mhz`` keeps the path figure).
     """
     if isinstance(route_ps, bool) or not isinstance(route_ps, (int, float)) or route_ps < 0:
         raise ValueError(f"route_ps must be a number >= 0, not {route_ps!r}")
@@ -313,9 +333,16 @@ def estimate(netlist, *, top=None, route_ps=ROUTE_PS, arcs_file=None):
             nets += 1
     start = g.driver.get(n)
     model = MODEL_NAME.replace(f"+ {ROUTE_PS} ps", f"+ {route_ps:g} ps")
+    fmax = 1e6 / total
+    has_dsp = any(c.get("type") == "DSP48E1" for c in cells.values())
+    capped = has_dsp and fmax > DSP48E1_FMAX_MHZ
+    if has_dsp:
+        model += f"; capped at the DSP48E1 limit {DSP48E1_FMAX_MHZ:g} MHz (DS152, -1)"
     return {
-        "period_ns": round(total / 1000.0, 3),
-        "fmax_mhz": round(1e6 / total, 2),
+        "period_ns": round(max(total / 1000.0, 1000.0 / DSP48E1_FMAX_MHZ if capped else 0), 3),
+        "fmax_mhz": round(min(fmax, DSP48E1_FMAX_MHZ) if has_dsp else fmax, 2),
+        "uncapped_fmax_mhz": round(fmax, 2),
+        "capped": capped,
         "logic_ns": round((total - route_total) / 1000.0, 3),
         "route_ns": round(route_total / 1000.0, 3),
         "route_ps_per_net": route_ps,

@@ -125,7 +125,7 @@ def run_xc6v(source, *, workdir, timeout_s=3600.0, timing=True):
     timing : bool
         Also run the Virtex-6 timing estimate (:func:`synth.v6_timing.estimate`).
     """
-    from .v6_timing import estimate
+    from .v6_timing import ROUTE_PS_HIGH, estimate
 
     os.makedirs(workdir, exist_ok=True)
     with open(os.path.join(workdir, "design.v"), "w") as f:
@@ -152,4 +152,9 @@ def run_xc6v(source, *, workdir, timeout_s=3600.0, timing=True):
         result["v6_estimate"] = est
         result["v6_estimate_ns"] = est["period_ns"]
         result["v6_estimate_mhz"] = est["fmax_mhz"]
+        # the same ESTIMATE at the less flattering routing delay
+        high = estimate(netlist, top=source.top, route_ps=ROUTE_PS_HIGH)
+        result["v6_estimate_600"] = high
+        result["v6_estimate_600_ns"] = high["period_ns"]
+        result["v6_estimate_600_mhz"] = high["fmax_mhz"]
     return result

@@ -18,11 +18,11 @@ from tb.harness import TB, Stimulus
 __all__ = ["tsfimm_model"]
 
 
-def tsfimm_model(plan):
+def tsfimm_model(plan, divider="binary32"):
     """Golden model of a TS-FIMM segment: ``vd = evaluate(x0, x1)`` on valid samples, else 0."""
     def model(seg):
         valid = np.asarray(seg["in_valid"])
-        vd = evaluate(plan, seg["x0"], seg["x1"])
+        vd = evaluate(plan, seg["x0"], seg["x1"], divider=divider)
         return {"out_valid": valid, "vd": np.where(valid == 1, vd, 0)}
     return model
 
@@ -30,10 +30,11 @@ def tsfimm_model(plan):
 async def _bench(dut):
     cfg = BenchConfig.from_env()
     plan = cfg.plan().tsfim
-    tb = TB.from_meta(dut, cfg.meta, model=tsfimm_model(plan))
+    tb = TB.from_meta(dut, cfg.meta, model=tsfimm_model(plan, cfg.divider))
     assert tb.latency == cfg.latency >= 1
-    dut._log.info("%s: N=%s T=%s arch=%s latency=%d seed=%d spec=%s", cfg.meta["name"],
-                  plan.n, plan.t, cfg.arch, tb.latency, cfg.seed, cfg.spec_path or "paper")
+    dut._log.info("%s: N=%s T=%s arch=%s divider=%s latency=%d seed=%d spec=%s",
+                  cfg.meta["name"], plan.n, plan.t, cfg.arch, cfg.divider, tb.latency, cfg.seed,
+                  cfg.spec_path or "paper")
     await tb.start()
     return cfg, plan, tb
 

@@ -75,6 +75,11 @@ class BenchConfig:
                    short_samples=_int_env("TB_SHORT", 1000))
 
     @property
+    def divider(self) -> str:
+        """The TS-FIM divider the top was generated with (``binary32`` unless stated)."""
+        return self.meta.get("parameters", {}).get("divider", "binary32")
+
+    @property
     def latency(self) -> int:
         """Latency stated by the generator (never hard-coded in a bench)."""
         return int(self.meta["latency"])

@@ -20,14 +20,15 @@ from __future__ import annotations
 import dataclasses
 import os
 
+from hdl_gen.variants import ARCHS
+
 __all__ = ["CI_N", "CI_T", "FULL_N", "FULL_T", "ARCHS", "SIMS", "SAMPLES", "Config",
-           "selected", "env_list"]
+           "selected", "env_list", "DEEP_CI", "deep_selected"]
 
 CI_N = (8, 16)
 CI_T = (4, 10)
 FULL_N = (8, 10, 12, 14, 16)
 FULL_T = (4, 6, 8, 10)
-ARCHS = ("oneshot", "pipeline")
 SIMS = ("icarus", "verilator")
 
 #: (random one-per-clock samples, samples of each shorter stream) per simulator.
@@ -42,10 +43,34 @@ class Config:
     t: int
     arch: str
     sim: str
+    divider: str = "binary32"
+    fmax: float | None = None
+    target: str | None = None
+
+    @property
+    def options(self) -> dict:
+        """Generator keywords of the deep-pipeline options (empty for the paper's)."""
+        kw = {}
+        if self.divider != "binary32":
+            kw["divider"] = self.divider
+        if self.fmax is not None:
+            kw.update(fmax=self.fmax, target=self.target)
+        return kw
+
+    @property
+    def tag(self) -> str:
+        """Build-directory tag of the options (empty for the paper's)."""
+        parts = []
+        if self.fmax is not None:
+            parts.append(f"f{self.fmax:g}{self.target}")
+        if self.divider != "binary32":
+            parts.append(self.divider)
+        return "_".join(parts)
 
     @property
     def id(self) -> str:
-        return f"{self.sim}-{self.arch}-n{self.n}-t{self.t}"
+        base = f"{self.sim}-{self.arch}-n{self.n}-t{self.t}"
+        return f"{base}-{self.tag}" if self.tag else base
 
 
 def env_list(name: str, default, cast=str) -> tuple:
@@ -73,3 +98,23 @@ def selected() -> list:
         if s not in SIMS:
             raise ValueError(f"TB_SIM must name {', '.join(SIMS)}, not {s!r}")
     return [Config(n, t, a, s) for s in sims for a in archs for n in ns for t in ts]
+
+
+#: The deep-pipeline CI subset: N = 8, cuts placed for 100 MHz on ECP5, each divider on one
+#: simulator (``TB_DEEP=0`` skips it; ``TB_DEEP_FULL=1`` runs both dividers on both simulators
+#: at 50, 100 and 150 MHz for both targets).
+DEEP_CI = (Config(8, 4, "pipeline", "verilator", "binary32", 100.0, "ecp5"),
+           Config(8, 4, "pipeline", "icarus", "fixed", 100.0, "ecp5"))
+
+
+def deep_selected(n=None, t=None) -> list:
+    """The deep-pipeline configurations selected by the environment (see :data:`DEEP_CI`)."""
+    if os.environ.get("TB_DEEP", "1").strip() in ("0", "no", "false"):
+        return []
+    if os.environ.get("TB_DEEP_FULL", "0").strip() in ("1", "yes", "true"):
+        ns = env_list("TB_N", (8, 16), int)
+        ts = env_list("TB_T", (10,), int)
+        return [Config(nn, tt, "pipeline", sim, div, f, tg) for sim in SIMS for nn in ns
+                for tt in ts for div in ("binary32", "fixed") for tg in ("ecp5", "xc6v")
+                for f in (50.0, 100.0, 150.0)]
+    return [dataclasses.replace(c, n=n or c.n, t=t or c.t) for c in DEEP_CI]

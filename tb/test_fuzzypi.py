@@ -66,19 +66,21 @@ def selected() -> list:
     for s in sims:
         if s not in matrix.SIMS:
             raise ValueError(f"TB_SIM must name {', '.join(matrix.SIMS)}, not {s!r}")
-    return [FuzzyPIConfig(d, matrix.Config(n, t, a, s)) for d in ("fuzzypi", "fuzzypi3")
-            for s in sims for a in archs for n in ns[d] for t in ts]
+    configs = [FuzzyPIConfig(d, matrix.Config(n, t, a, s)) for d in ("fuzzypi", "fuzzypi3")
+               for s in sims for a in archs for n in ns[d] for t in ts]
+    # the deep pipeline: the CI subset of tb.matrix on the one-joint top (T = 10)
+    return configs + [FuzzyPIConfig("fuzzypi", c) for c in matrix.deep_selected(t=10)]
 
 
 @pytest.mark.parametrize("fcfg", selected(), ids=lambda c: c.id)
 def test_fuzzypi(fcfg):
     design_name, cfg = fcfg.design, fcfg.cfg
     spec = os.environ.get("TB_SPEC", "") or None
-    design = generate(design_name, arch=cfg.arch, n=cfg.n, t=cfg.t, spec=spec)
+    design = generate(design_name, arch=cfg.arch, n=cfg.n, t=cfg.t, spec=spec, **cfg.options)
     spec_tag = design.meta["parameters"]["spec"]
+    tag = "_".join(x for x in ("" if spec_tag == "paper" else f"s{spec_tag}", cfg.tag) if x)
     build_dir = SIM_BUILD / config_name(design_name, sim=cfg.sim, arch=cfg.arch, n=cfg.n,
-                                        t=cfg.t,
-                                        tag="" if spec_tag == "paper" else f"s{spec_tag}")
+                                        t=cfg.t, tag=tag)
     handle = build(design, sim=cfg.sim, build_dir=build_dir)
     random_samples, short = matrix.SAMPLES[cfg.sim]
     env = {"TB_DESIGN": design_name, "TB_ARCH": cfg.arch, "TB_N": cfg.n, "TB_T": cfg.t,

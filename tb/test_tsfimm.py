@@ -19,14 +19,14 @@ __all__ = ["COCOTB_TESTS", "test_tsfimm"]
 COCOTB_TESTS = 7
 
 
-@pytest.mark.parametrize("cfg", matrix.selected(), ids=lambda c: c.id)
+@pytest.mark.parametrize("cfg", matrix.selected() + matrix.deep_selected(), ids=lambda c: c.id)
 def test_tsfimm(cfg):
     spec = os.environ.get("TB_SPEC", "") or None
-    design = generate("tsfimm", arch=cfg.arch, n=cfg.n, t=cfg.t, spec=spec)
+    design = generate("tsfimm", arch=cfg.arch, n=cfg.n, t=cfg.t, spec=spec, **cfg.options)
     spec_tag = design.meta["parameters"]["spec"]
+    tag = "_".join(x for x in ("" if spec_tag == "paper" else f"s{spec_tag}", cfg.tag) if x)
     build_dir = SIM_BUILD / config_name("tsfimm", sim=cfg.sim, arch=cfg.arch, n=cfg.n, t=cfg.t,
-                                        tag="" if spec_tag == "paper" else f"s{spec_tag}",
-                                        waves=waves_requested())
+                                        tag=tag, waves=waves_requested())
     handle = build(design, sim=cfg.sim, build_dir=build_dir)
     random_samples, short = matrix.SAMPLES[cfg.sim]
     env = {"TB_DESIGN": "tsfimm", "TB_ARCH": cfg.arch, "TB_N": cfg.n, "TB_T": cfg.t,

@@ -21,11 +21,11 @@ from tb.harness import TB, Stimulus
 __all__ = ["fuzzypi_model"]
 
 
-def fuzzypi_model(plan):
+def fuzzypi_model(plan, divider="binary32"):
     """Golden model of one reset-free segment: ``r`` per sample (held on invalid samples)."""
     def model(seg):
         valid = np.asarray(seg["in_valid"]).astype(bool)
-        got = golden_fuzzypi.run(plan, seg["ysp"], seg["y"], valid)
+        got = golden_fuzzypi.run(plan, seg["ysp"], seg["y"], valid, divider=divider)
         return {"out_valid": valid.astype(np.int64), "r": got["r"]}
     return model
 
@@ -33,10 +33,11 @@ def fuzzypi_model(plan):
 async def _bench(dut):
     cfg = BenchConfig.from_env()
     plan = cfg.plan()
-    tb = TB.from_meta(dut, cfg.meta, model=fuzzypi_model(plan))
+    tb = TB.from_meta(dut, cfg.meta, model=fuzzypi_model(plan, cfg.divider))
     assert tb.latency == cfg.latency >= 1
-    dut._log.info("%s: N=%s T=%s arch=%s latency=%d seed=%d spec=%s", cfg.meta["name"],
-                  plan.n, plan.t, cfg.arch, tb.latency, cfg.seed, cfg.spec_path or "paper")
+    dut._log.info("%s: N=%s T=%s arch=%s divider=%s latency=%d seed=%d spec=%s",
+                  cfg.meta["name"], plan.n, plan.t, cfg.arch, cfg.divider, tb.latency, cfg.seed,
+                  cfg.spec_path or "paper")
     await tb.start()
     return cfg, plan, tb
 

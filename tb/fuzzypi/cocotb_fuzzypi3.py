@@ -27,13 +27,13 @@ def joint_plans(cfg):
     return tuple(make_plan(base.replace(vmin=lo, vmax=hi)) for lo, hi in TORQUE_LIMITS_NM)
 
 
-def fuzzypi3_model(plans):
+def fuzzypi3_model(plans, divider="binary32"):
     """Golden model of one reset-free segment: ``r0``, ``r1``, ``r2`` per sample."""
     def model(seg):
         valid = np.asarray(seg["in_valid"]).astype(bool)
         ysp = np.stack([seg[f"ysp{j}"] for j in range(3)], axis=1)
         y = np.stack([seg[f"y{j}"] for j in range(3)], axis=1)
-        got = golden_fuzzypi.run3(plans, ysp, y, valid)
+        got = golden_fuzzypi.run3(plans, ysp, y, valid, divider=divider)
         out = {"out_valid": valid.astype(np.int64)}
         out.update({f"r{j}": got["r"][:, j] for j in range(3)})
         return out
@@ -43,7 +43,7 @@ def fuzzypi3_model(plans):
 async def _bench(dut):
     cfg = BenchConfig.from_env()
     plans = joint_plans(cfg)
-    tb = TB.from_meta(dut, cfg.meta, model=fuzzypi3_model(plans))
+    tb = TB.from_meta(dut, cfg.meta, model=fuzzypi3_model(plans, cfg.divider))
     assert tb.latency == cfg.latency >= 1
     dut._log.info("%s: N=%s T=%s arch=%s latency=%d seed=%d", cfg.meta["name"], cfg.n, cfg.t,
                   cfg.arch, tb.latency, cfg.seed)
