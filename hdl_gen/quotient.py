@@ -226,10 +226,11 @@ class QuotientPath:
         # (−q is formed beside the comparisons, not after them)
         q = data["quo"]
         lim_p, lim_n = (1 << n) - 1, 1 << n
-        pos = Mux(q > lim_p, Const(lim_p, n + 1), q[:n + 1])
+        # (with K <= N quotient bits no saturation can happen: the comparisons are left out)
+        pos = Mux(q > lim_p, Const(lim_p, n + 1), q[:n + 1]) if k > n else q
         minus_q = Signal(signed(n + 2), name="q_minus")
         m.d.comb += minus_q.eq(-q[:n + 1])
-        negv = Mux(q > lim_n, Const(-lim_n, signed(n + 2)), minus_q)
+        negv = Mux(q > lim_n, Const(-lim_n, signed(n + 2)), minus_q) if k > n else minus_q
         vd = Signal(signed(n + 1), name="q_vd")
         m.d.comb += vd.eq(Mux(data["den_zero"], 0, Mux(data["neg"], negv, pos)))
         return data["valid"], vd

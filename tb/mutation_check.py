@@ -20,6 +20,16 @@ TS-FIMM mutants:
 ``out_valid_not_reset``
     the ``out_valid`` register ignores ``rst``.
 
+With ``--divider fixed`` the TS-FIMM is generated with the fixed divider and
+``f2fp_tiny_threshold`` (there is no F2FP) gives way to
+
+``fixed_tie_rounding``
+    the rounding bias of a negative quotient loses its −1 (``~A`` becomes ``−A``), so exact
+    halves of negative quotients round away from +inf: one LSB, on ties only;
+``fixed_last_step_strict``
+    the last step of the fixed divider subtracts only when the remainder exceeds the divisor
+    (``>`` for ``>=``): exact quotients come out one LSB low.
+
 binary32 unit mutant (FP2F, FDiv, F2FP): ``output_plus_one_lsb``, the registered output plus
 one unit in the last place on valid cycles.
 """
@@ -32,7 +42,8 @@ import shutil
 import sys
 from pathlib import Path
 
-__all__ = ["MutationSiteNotFound", "TSFIMM_MUTANTS", "UNIT_MUTANTS", "mutate", "main"]
+__all__ = ["MutationSiteNotFound", "TSFIMM_MUTANTS", "FIXED_MUTANTS", "UNIT_MUTANTS", "mutate",
+           "main"]
 
 
 class MutationSiteNotFound(RuntimeError):
@@ -125,6 +136,34 @@ def _out_valid_not_reset(text, meta):
     return text[:a] + top + text[b:]
 
 
+def _fixed_module(text):
+    m = re.search(r"^module [^\n]*\n(?:(?!^endmodule).)*?q_a2(?:(?!^endmodule).)*?^endmodule",
+                  text, re.S | re.M)
+    if m is None:
+        raise MutationSiteNotFound("no fixed-divider module (q_a2)")
+    return m.start(), m.end()
+
+
+def _fixed_tie_rounding(text, meta):
+    """``X = (A < 0 ? ~A' : A') + B'`` becomes ``-A'``: ties of negative quotients round down."""
+    a, b = _fixed_module(text)
+    body = _sub(r"(assign \S+ += )~ q_a2;", r"\1- q_a2;", text[a:b], "~ q_a2")
+    return text[:a] + body + text[b:]
+
+
+def _fixed_last_step_strict(text, meta):
+    """The last divider step subtracts when R > B instead of R >= B (``- den`` becomes
+    ``- den - 1``): exact quotients lose one LSB."""
+    a, b = _fixed_module(text)
+    body = text[a:b]
+    sites = list(re.finditer(r"^(\s*assign q_diff\d+ = .+? - )(\S+);$", body, re.M))
+    if not sites:
+        raise MutationSiteNotFound("no divider step (q_diff)")
+    mt = sites[-1]
+    body = body[:mt.start()] + f"{mt.group(1)}{mt.group(2)} - 1'h1;" + body[mt.end():]
+    return text[:a] + body + text[b:]
+
+
 def _output_plus_one_lsb(text, meta):
     out = next(p["name"] for p in meta["ports"]
                if p["direction"] == "out" and p["name"] != "out_valid")
@@ -135,6 +174,11 @@ TSFIMM_MUTANTS = {"vd_plus_one_lsb": _vd_plus_one_lsb,
                   "f2fp_tiny_threshold": _f2fp_tiny_threshold,
                   "vd_not_cleared": _vd_not_cleared,
                   "out_valid_not_reset": _out_valid_not_reset}
+FIXED_MUTANTS = {"vd_plus_one_lsb": _vd_plus_one_lsb,
+                 "fixed_tie_rounding": _fixed_tie_rounding,
+                 "fixed_last_step_strict": _fixed_last_step_strict,
+                 "vd_not_cleared": _vd_not_cleared,
+                 "out_valid_not_reset": _out_valid_not_reset}
 UNIT_MUTANTS = {"output_plus_one_lsb": _output_plus_one_lsb}
 
 
@@ -142,7 +186,7 @@ def mutate(design, mutant: str):
     """A copy of ``design`` (:class:`tb.launch.Design`) with ``mutant`` applied."""
     from tb.launch import Design
 
-    fn = {**TSFIMM_MUTANTS, **UNIT_MUTANTS}[mutant]
+    fn = {**TSFIMM_MUTANTS, **FIXED_MUTANTS, **UNIT_MUTANTS}[mutant]
     text = fn(design.verilog, design.meta)
     if text == design.verilog:
         raise MutationSiteNotFound(f"{mutant} changed nothing")
@@ -165,16 +209,20 @@ def _check(design, *, sim, label, test_module, env, test_filter=None):
     return row
 
 
-def run_all(*, n, t, arch, sims) -> list:
+def run_all(*, n, t, arch, sims, divider="binary32", fmax=None, target=None) -> list:
     from tb.launch import generate
 
     rows = []
     base_env = {"TB_SEED": 11, "TB_RANDOM": 2000, "TB_SHORT": 600}
-    ts = generate("tsfimm", arch=arch, n=n, t=t)
+    opts = {"divider": divider} if fmax is None else {"divider": divider, "fmax": fmax,
+                                                     "target": target}
+    ts = generate("tsfimm", arch=arch, n=n, t=t, **opts)
     ts_env = base_env | {"TB_DESIGN": "tsfimm", "TB_ARCH": arch, "TB_N": n, "TB_T": t}
-    units = [generate("fp2f", n=n, t=t), generate("fdiv"), generate("f2fp", n=n)]
+    units = ([generate("fp2f", n=n, t=t), generate("fdiv"), generate("f2fp", n=n)]
+             if divider == "binary32" else [])
+    mutants = TSFIMM_MUTANTS if divider == "binary32" else FIXED_MUTANTS
     for sim in sims:
-        for label in ["none"] + list(TSFIMM_MUTANTS):
+        for label in ["none"] + list(mutants):
             design = ts if label == "none" else mutate(ts, label)
             rows.append(_check(design, sim=sim, label=label, test_module="tb.cocotb_tsfimm",
                                env=ts_env))
@@ -229,13 +277,21 @@ def main(argv=None) -> int:
     ap.add_argument("--t", type=int, default=4)
     ap.add_argument("--arch", default="oneshot", choices=("oneshot", "pipeline"))
     ap.add_argument("--sims", default="icarus,verilator")
+    ap.add_argument("--divider", default="binary32", choices=("binary32", "fixed"))
+    ap.add_argument("--fmax", type=float, default=None, help="with --arch pipeline")
+    ap.add_argument("--target", default=None, choices=("xc6v", "ecp5"))
     ap.add_argument("--report", default="", help="also write a Markdown table here")
     args = ap.parse_args(argv)
     sims = [s for s in args.sims.split(",") if s]
-    rows = run_all(n=args.n, t=args.t, arch=args.arch, sims=sims)
+    rows = run_all(n=args.n, t=args.t, arch=args.arch, sims=sims, divider=args.divider,
+                   fmax=args.fmax, target=args.target)
     if args.report:
         command = (f"python -m tb.mutation_check --n {args.n} --t {args.t} --arch {args.arch} "
                    f"--sims {','.join(sims)}")
+        if args.divider != "binary32":
+            command += f" --divider {args.divider}"
+        if args.fmax is not None:
+            command += f" --fmax {args.fmax:g} --target {args.target}"
         path = Path(args.report)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(report_markdown(rows, command))

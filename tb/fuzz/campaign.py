@@ -2,7 +2,10 @@
 
 For each seed, ``golden.spec.random_spec(seed)`` draws a valid spec (F0, F1 in [2, 9],
 breakpoints on the 2^-T grid covering [-1, 1], coefficients in (-1, 1), N and T anywhere in
-the supported range) and the seed also picks the architecture. The generated Verilog is built
+the supported range) and the seed also picks the architecture, the divider (binary32 or
+fixed) and, for a pipelined case, how its cuts are chosen: the paper's preset, a random subset
+of every cut point (``stages``), or the placement for a random clock on a random target
+(``fmax``, ``target``). The generated Verilog is built
 with Verilator and runs every bench of :mod:`tb.cocotb_tsfimm` (breakpoints, grid, corners, at
 least 2,000 random samples one per clock, valid gaps, resets), every output of every cycle
 compared with ``golden.tsfim.evaluate``. A seed reproduces its case exactly:
@@ -35,24 +38,64 @@ _ARCHS = ("oneshot", "pipeline")
 
 @dataclasses.dataclass(frozen=True)
 class FuzzCase:
-    """One random configuration: the seed, its spec and its architecture."""
+    """One random configuration: the seed, its spec, architecture and pipeline options."""
 
     seed: int
     spec: object
     arch: str
+    divider: str = "binary32"
+    stages: tuple | None = None
+    fmax: float | None = None
+    target: str | None = None
+
+    @property
+    def options(self) -> dict:
+        """Generator keywords besides arch and spec."""
+        kw = {"divider": self.divider}
+        if self.stages is not None:
+            kw["stages"] = self.stages
+        if self.fmax is not None:
+            kw.update(fmax=self.fmax, target=self.target)
+        return kw
+
+    def describe_options(self) -> str:
+        out = f"divider={self.divider}"
+        if self.fmax is not None:
+            out += f" fmax={self.fmax:g} target={self.target}"
+        if self.stages is not None:
+            out += f" stages={','.join(self.stages)}"
+        return out
 
     def describe(self) -> str:
         s = self.spec
-        return (f"seed {self.seed}: N={s.n} T={s.t} F0={s.f0} F1={s.f1} arch={self.arch}")
+        return (f"seed {self.seed}: N={s.n} T={s.t} F0={s.f0} F1={s.f1} arch={self.arch} "
+                f"{self.describe_options()}")
 
 
 def fuzz_case(seed: int) -> FuzzCase:
-    """The spec and architecture of ``seed`` (deterministic)."""
+    """The spec, architecture and pipeline options of ``seed`` (deterministic)."""
+    from golden.plan import make_plan
     from golden.spec import random_spec
+    from hdl_gen.quotient import DIVIDERS
+    from hdl_gen.timing import TARGETS
+    from hdl_gen.tsfimm import tsfimm_cuts
 
     spec = random_spec(seed)
     arch = _ARCHS[int(np.random.default_rng([seed, 7]).integers(0, len(_ARCHS)))]
-    return FuzzCase(seed=seed, spec=spec, arch=arch)
+    rng = np.random.default_rng([seed, 11])
+    divider = DIVIDERS[int(rng.integers(0, len(DIVIDERS)))]
+    mode = int(rng.integers(0, 3)) if arch == "pipeline" else 0
+    stages = fmax = target = None
+    if mode == 1:
+        # a random subset of every cut point (the output register always, it needs a clock)
+        cuts = tsfimm_cuts(make_plan(spec).tsfim, divider)
+        keep = rng.random(len(cuts)) < rng.uniform(0.1, 0.9)
+        stages = tuple(c for c, k in zip(cuts, keep) if k or c == "out")
+    elif mode == 2:
+        fmax = float(rng.integers(20, 301))
+        target = TARGETS[int(rng.integers(0, len(TARGETS)))]
+    return FuzzCase(seed=seed, spec=spec, arch=arch, divider=divider, stages=stages, fmax=fmax,
+                    target=target)
 
 
 def run_case(seed: int, *, random_samples: int = MIN_RANDOM, short_samples: int = 1000,
@@ -67,14 +110,15 @@ def run_case(seed: int, *, random_samples: int = MIN_RANDOM, short_samples: int 
     case = fuzz_case(seed)
     spec = case.spec
     rec = {"seed": seed, "n": spec.n, "t": spec.t, "f0": spec.f0, "f1": spec.f1,
-           "arch": case.arch, "name": "", "latency": None, "random": random_samples,
+           "arch": case.arch, "options": case.describe_options(), "name": "", "latency": None,
+           "random": random_samples,
            "checked_valid": 0, "cycles": 0, "mismatches": 0, "tests": 0, "failed": [],
            "build_seconds": 0.0, "run_seconds": 0.0, "ok": False, "error": ""}
     print(f"fuzz {case.describe()}", flush=True)
     build_dir = SIM_BUILD / config_name("tsfimm", sim="verilator", arch=case.arch, n=spec.n,
                                         t=spec.t, tag=f"fuzz{seed}")
     try:
-        design = generate("tsfimm", arch=case.arch, spec=spec)
+        design = generate("tsfimm", arch=case.arch, spec=spec, **case.options)
         rec["name"], rec["latency"] = design.name, design.meta["latency"]
         build_dir.mkdir(parents=True, exist_ok=True)
         spec_path = build_dir / "spec.toml"
@@ -143,7 +187,8 @@ def report_markdown(records: list, *, command: str, seconds: float) -> str:
         "",
         "Random valid specs (`golden.spec.random_spec(seed)`: F0, F1 in [2, 9], breakpoints on "
         "the 2^-T grid covering [-1, 1], coefficients in (-1, 1), N in [4, 20], T in [2, 12]) "
-        "and a random architecture per seed; the generated Verilog runs on Verilator every "
+        "and a random architecture, divider and (pipelined) cut choice per seed (preset, random "
+        "`stages`, or `fmax`/`target` placement); the generated Verilog runs on Verilator every "
         "bench of `tb/cocotb_tsfimm.py` (breakpoints +-1 LSB, the 100 x 100 grid, saturation "
         "corners, random samples one per clock, random valid gaps, mid-stream resets), every "
         "output of every cycle compared with `golden.tsfim.evaluate`.",
@@ -162,14 +207,15 @@ def report_markdown(records: list, *, command: str, seconds: float) -> str:
         f"Seeds {records[0]['seed']} .. {records[-1]['seed']}" if records else "No seeds.",
         "(reproduce one: `python -m tb.fuzz --seed S --specs 1`).",
         "",
-        "| seed | N | T | F0 | F1 | arch | latency | random one-per-clock | valid outputs "
-        "compared | mismatches | build s | result |",
-        "|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---|",
+        "| seed | N | T | F0 | F1 | arch | options | latency | random one-per-clock | valid "
+        "outputs compared | mismatches | build s | result |",
+        "|---:|---:|---:|---:|---:|---|---|---:|---:|---:|---:|---:|---|",
     ]
     for r in records:
         result = "pass" if r["ok"] else "FAIL: " + r["error"][:200].replace("|", "/")
         lines.append(f"| {r['seed']} | {r['n']} | {r['t']} | {r['f0']} | {r['f1']} | "
-                     f"{r['arch']} | {r['latency']} | {r['random']} | {r['checked_valid']} | "
+                     f"{r['arch']} | {r.get('options', '')} | {r['latency']} | {r['random']} | "
+                     f"{r['checked_valid']} | "
                      f"{r['mismatches']} | {r['build_seconds']} | {result} |")
     return "\n".join(lines) + "\n"
 

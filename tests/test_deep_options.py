@@ -1,0 +1,80 @@
+"""The deep-pipeline generator options: --divider, --fmax/--target, fine --stages (no tools run)."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from hdl_gen.generate import build
+from hdl_gen.options import option_names
+
+
+def _gen(*args):
+    return subprocess.run([sys.executable, "-m", "hdl_gen", "generate", *args],
+                          capture_output=True, text=True)
+
+
+@pytest.mark.parametrize("args,what", [
+    (["--arch", "oneshot", "--fmax", "100", "--target", "ecp5"], "fmax needs arch pipeline"),
+    (["--arch", "pipeline", "--fmax", "100"], "fmax needs target"),
+    (["--arch", "pipeline", "--fmax", "2000", "--target", "ecp5"], "fmax must be"),
+    (["--arch", "pipeline", "--target", "ecp5"], "target applies with fmax only"),
+    (["--arch", "pipeline", "--fmax", "100", "--target", "ecp5", "--stages", "in,out"],
+     "not both"),
+    (["--arch", "pipeline", "--stages", "in,d99,out"], "unknown cut 'd99'"),
+    (["--arch", "pipeline", "--divider", "fixed", "--stages", "fp2f_a,out"],
+     "unknown cut 'fp2f_a'"),
+])
+def test_bad_options_exit_2_with_one_line(tmp_path, args, what):
+    r = _gen("--design", "tsfimm", "--n", "8", "--t", "4", "-o", str(tmp_path), *args)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and what in lines[0], r.stderr
+
+
+def test_options_declared_once():
+    assert {"divider", "fmax", "target", "stages"} <= set(option_names())
+
+
+@pytest.mark.parametrize("design", ["tsfimm", "fuzzypi", "fuzzypi3"])
+@pytest.mark.parametrize("divider", ["binary32", "fixed"])
+def test_fmax_placement_in_meta(design, divider):
+    g = build(design, "pipeline", n=8, t=10, divider=divider, fmax=100, target="ecp5")
+    pl = g.meta["placement"]
+    assert g.meta["latency"] == pl["latency"] + (0 if design == "tsfimm" else 1)
+    assert pl["stages"] == g.meta["stages"]
+    assert pl["target"] == "ecp5" and pl["fmax_requested_mhz"] == 100
+    assert pl["estimated_slowest_stage_ns"] > 0 and "estimate" in pl["delay_model"]
+    assert g.meta["parameters"]["fmax_mhz"] == 100 and g.meta["parameters"]["target"] == "ecp5"
+    assert ("_fx_" in g.name) == (divider == "fixed") and "p100ecp5" in g.name
+    if design != "tsfimm":
+        assert pl["estimated_im_loop_ns"] > 0
+    json.dumps(g.meta)
+
+
+def test_defaults_keep_the_paper_meta():
+    g = build("tsfimm", "pipeline", n=8, t=4)
+    assert "divider" not in g.meta["parameters"] and "placement" not in g.meta
+    assert build("tsfimm", "pipeline", n=8, t=4, divider="binary32").verilog == g.verilog
+
+
+def test_fuzzypi_takes_ipm_cuts():
+    g = build("fuzzypi", "pipeline", n=8, t=10, stages=("ipm_e", "ipm_m1", "in", "out"))
+    assert g.meta["latency"] == 5
+    with pytest.raises(ValueError, match="IPM cuts"):
+        build("fuzzypi", "pipeline", n=8, t=10, stages=("in", "ipm_e", "out"))
+
+
+def test_synth_reads_the_options_and_target_is_the_flow():
+    from synth.cli import _source, build_parser
+
+    args = build_parser().parse_args(["--target", "ecp5", "--design", "tsfimm", "--arch",
+                                      "pipeline", "--fmax", "80", "--divider", "fixed",
+                                      "--n", "8", "--t", "4"])
+    src = _source(args)
+    assert src.meta["placement"]["target"] == "ecp5"
+    assert src.meta["parameters"]["divider"] == "fixed"
+    args = build_parser().parse_args(["--target", "xc6v", "--design", "tsfimm", "--n", "8",
+                                      "--t", "4"])
+    assert "placement" not in _source(args).meta
