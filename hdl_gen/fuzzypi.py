@@ -13,7 +13,7 @@ from golden.plan import ControllerPlan
 
 from .im import IM
 from .ipm import IPM, IPM_CUTS
-from .tsfimm import TSFIMM
+from .tsfimm import CUTS, TSFIMM
 from .variants import ARCHS, FUZZYPI_PRESETS
 
 __all__ = ["ARCHS", "IPM", "IM", "FuzzyPI", "FuzzyPI3", "split_stages"]
@@ -107,7 +107,9 @@ class FuzzyPI(wiring.Component):
         ipm_cuts, stages = split_stages(stages)
         self._ipm = IPM(plan=plan.ipm, cuts=ipm_cuts) if ipm_cuts else IPM(plan=plan.ipm)
         self._tsfimm = TSFIMM(plan=plan.tsfim, arch=arch, stages=stages, divider=divider)
-        self._im = IM(plan=plan.im)
+        # a deep pipeline (any cut beyond the paper's coarse ones) gets the shorter IM loop
+        deep = bool(ipm_cuts) or any(c not in CUTS for c in self._tsfimm.stages)
+        self._im = IM(plan=plan.im, parallel=True) if deep else IM(plan=plan.im)
         super().__init__({
             "in_valid": In(1),
             "ysp": In(signed(plan.ipm.y.width)),

@@ -28,10 +28,19 @@ class IM(wiring.Component):
 
     Cost: one adder of V bits, two comparisons with constants, G + 1 register bits.
 
+    The accumulator is a one-cycle loop that no register cut can split. ``parallel=True``
+    shortens it for a deep pipeline: beside ``R_prev`` two more registers hold ``R_prev − vmax − 1``
+    and ``R_prev − vmin``, so ``V``, ``V > vmax`` and ``V < vmin`` are three adders side by side
+    (``VD + R_prev``, ``VD + (R_prev − vmax − 1) >= 0``, ``VD + (R_prev − vmin) < 0``) followed
+    by the multiplexers, instead of an adder followed by two comparisons. Same arithmetic; cost
+    two more adders and 2·V register bits.
+
     Parameters
     ----------
     plan : IMPlan
         Widths and limits (``make_plan(spec).im``).
+    parallel : bool
+        The loop with the comparisons beside the adder (default False: the paper's form).
 
     Attributes
     ----------
@@ -43,10 +52,13 @@ class IM(wiring.Component):
         Actuator command, [sG.N].
     """
 
-    def __init__(self, *, plan):
+    def __init__(self, *, plan, parallel=False):
         if not isinstance(plan, IMPlan):
             raise TypeError(f"plan must be an IMPlan (make_plan(spec).im), not {plan!r}")
+        if not isinstance(parallel, bool):
+            raise TypeError(f"parallel must be a bool, not {parallel!r}")
         self._plan = plan
+        self._parallel = parallel
         super().__init__({
             "in_valid": In(1),
             "vd": In(signed(plan.vd.width)),
@@ -64,9 +76,36 @@ class IM(wiring.Component):
         """Clock edges from a valid vd to its r: 1."""
         return 1
 
+    def _elaborate_parallel(self, m):
+        plan = self._plan
+        w = plan.v.width + 2
+        hi_c, lo_c = plan.vmax_q + 1, plan.vmin_q
+        # R_prev − vmax − 1 and R_prev − vmin, kept beside R_prev (their reset: R_prev = 0)
+        rc_hi = Signal(signed(w), name="r_minus_vmax1", init=-hi_c)
+        rc_lo = Signal(signed(w), name="r_minus_vmin", init=-lo_c)
+        v = Signal(signed(plan.v.width), name="v")
+        t_hi = Signal(signed(w), name="v_minus_vmax1")
+        t_lo = Signal(signed(w), name="v_minus_vmin")
+        # V = VD + R_prev; V − vmax − 1 and V − vmin, three adders side by side
+        m.d.comb += [v.eq(self.vd + self.r), t_hi.eq(self.vd + rc_hi), t_lo.eq(self.vd + rc_lo)]
+        over, under = ~t_hi[-1], t_lo[-1]
+        with m.If(self.in_valid):
+            # R = sat(V, vmin, vmax), and the two differences of the new R
+            with m.If(over):
+                m.d.sync += [self.r.eq(plan.vmax_q), rc_hi.eq(-1), rc_lo.eq(plan.vmax_q - lo_c)]
+            with m.Elif(under):
+                m.d.sync += [self.r.eq(plan.vmin_q), rc_hi.eq(plan.vmin_q - hi_c),
+                             rc_lo.eq(0)]
+            with m.Else():
+                m.d.sync += [self.r.eq(v), rc_hi.eq(t_hi), rc_lo.eq(t_lo)]
+        m.d.sync += self.out_valid.eq(self.in_valid)
+        return m
+
     def elaborate(self, platform):
         m = Module()
         plan = self._plan
+        if self._parallel:
+            return self._elaborate_parallel(m)
         v = Signal(signed(plan.v.width), name="v")
         r_next = Signal(signed(plan.r.width), name="r_next")
 

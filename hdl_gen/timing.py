@@ -178,7 +178,8 @@ def im_delay(cplan, target) -> float:
     """Estimated delay of the IM's one-cycle loop R = sat(VD + R, vmin, vmax), register included."""
     d = _model(target)
     g = cplan.im.v.width
-    return d.add(g) + d.add(g) + d.lut(2) + d.reg_ns
+    # the parallel IM of a deep pipeline: three adders side by side, then the multiplexers
+    return d.add(g + 2) + d.lut(2) + d.reg_ns
 
 
 def segment_delays(plan, divider, target, *, controller=None) -> list:

@@ -160,3 +160,23 @@ def test_fuzzypi_deep_matches_golden(divider):
     got = [(c - lat, row["r"]) for c, row in enumerate(rows) if row["out_valid"]]
     assert [s for s, _ in got] == [s for s in range(count) if valid[s]]
     assert [r for _, r in got] == [int(want["r"][s]) for s, _ in got]
+
+
+@pytest.mark.parametrize("n", [8, 16])
+def test_parallel_im_matches_golden(n):
+    from hdl_gen.im import IM
+
+    plan = make_plan(paper_controller(n=n, t=10))
+    lo, hi = plan.tsfim.vd.min_int, plan.tsfim.vd.max_int
+    rng = np.random.default_rng(n)
+    count = 400
+    # runs of large steps of one sign reach both limits and leave them again
+    vd = np.concatenate([rng.integers(hi // 2, hi + 1, 100), rng.integers(lo, hi + 1, 100),
+                         rng.integers(lo, lo // 2, 100), rng.integers(lo, hi + 1, 100)])
+    valid = rng.random(count) < 0.85
+    _, r_want = golden_fuzzypi.im(plan.im, vd[valid])
+    assert plan.im.vmax_q in r_want and plan.im.vmin_q in r_want
+    dut = IM(plan=plan.im, parallel=True)
+    rows = _stream(dut, {"vd": vd}, valid, ("out_valid", "r"))
+    got = [row["r"] for row in rows if row["out_valid"]]
+    assert got == [int(v) for v in r_want]
