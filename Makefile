@@ -21,7 +21,7 @@ export WAVES
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: help install test verilog generate lint sim sim-all fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean
+.PHONY: help install test verilog generate lint sim sim-all fuzz mutation mse bench synth synth-report synth-ci synth-deep robot robot-rtl clean
 
 help:
 	@grep -E '^## ' Makefile | sed 's/^## //'
@@ -82,6 +82,10 @@ synth:
 ## synth-report   rebuild reports/synth.md and its plots from reports/synth.csv (no tool runs)
 synth-report:
 	$(PYTHON) -m synth.report
+
+## synth-deep     the deep-pipeline rows (--fmax, both dividers; hours): make synth-deep ONLY=n=16,f=100
+synth-deep:
+	$(PYTHON) -m synth.deep_sweep --jobs $(JOBS) $(if $(ONLY),--only $(ONLY),)
 
 ## synth-ci       the CI synthesis check against its baselines
 synth-ci:
