@@ -109,3 +109,24 @@ def test_bad_route_delay():
 def test_no_path_is_an_error():
     with pytest.raises(ValueError, match="no register-to-register"):
         estimate(_netlist(_lut2("a", 10, 11, 12)))
+
+
+def test_estimate_is_capped_at_the_dsp48e1_limit():
+    from synth.v6_timing import DSP48E1_FMAX_MHZ, ROUTE_PS_HIGH, estimate_pair
+
+    dsp = ("m", {"type": "DSP48E1",
+                 "parameters": {"AREG": 1, "BREG": 1, "CREG": 0, "MREG": 1, "PREG": 1,
+                                "USE_MULT": "MULTIPLY", "USE_DPORT": "FALSE"},
+                 "port_directions": {"A": "input", "B": "input", "P": "output"},
+                 "connections": {"A": [5], "B": [6], "P": [7]}})
+    net = _netlist(_ff("ra", 1, 5), _ff("rb", 1, 6), dsp, _ff("rp", 7, 8))
+    e = estimate(net, route_ps=0)
+    assert e["uncapped_fmax_mhz"] > DSP48E1_FMAX_MHZ
+    assert e["capped"] and e["fmax_mhz"] == DSP48E1_FMAX_MHZ
+    assert e["period_ns"] == pytest.approx(1000 / DSP48E1_FMAX_MHZ, abs=1e-3)
+    low, high = estimate_pair(net)
+    assert high["route_ps_per_net"] == ROUTE_PS_HIGH
+    assert high["uncapped_fmax_mhz"] < low["uncapped_fmax_mhz"]
+    # no DSP48E1 in the netlist: no cap
+    plain = estimate(_netlist(_ff("r1", 1, 2), _ff("r2", 2, 3)), route_ps=0)
+    assert not plain["capped"] and plain["fmax_mhz"] > DSP48E1_FMAX_MHZ
