@@ -21,7 +21,7 @@ export WAVES
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: help install test verilog generate lint sim sim-all fuzz mutation mse bench synth synth-report synth-ci synth-deep robot robot-rtl clean
+.PHONY: help install test verilog generate lint sim sim-all fuzz mutation mse bench synth synth-report synth-ci synth-deep mutation-fixed robot robot-rtl clean
 
 help:
 	@grep -E '^## ' Makefile | sed 's/^## //'
@@ -63,6 +63,10 @@ fuzz:
 ## mutation       one-LSB mutants of the generated Verilog must fail the benches: reports/mutation.md
 mutation:
 	$(TESTENV) $(PYTHON) -m tb.mutation_check --report reports/mutation.md
+
+## mutation-fixed the same for the fixed divider in a deep pipeline: reports/mutation_fixed.md
+mutation-fixed:
+	$(TESTENV) $(PYTHON) -m tb.mutation_check --arch pipeline --fmax 100 --target ecp5 --divider fixed --report reports/mutation_fixed.md
 
 ## mse            reports/mse.md, mse.csv and the control-surface PNG
 mse:

@@ -373,6 +373,12 @@ def _deep(rows):
                    f"{_f(r.get('NR'))} | {_f(r.get('NMULT'))} | {r.get('dsp_regs') or ''} | "
                    f"{_f(r.get('latency'))} | {_ratio(got, os_)} | "
                    f"`{synth_command(r, 'xc6v') or ''}` |")
+    notes = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "reports",
+                         "synth_deep_notes.md")
+    if os.path.exists(notes):
+        # the hand-written reading of the rows (goals, limits, missing rows)
+        with open(notes) as f:
+            out += ["", f.read().rstrip()]
     return out + [""]
 
 
