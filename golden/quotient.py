@@ -48,7 +48,8 @@ def fixed_quotient(num, den, *, n: int, zf: int) -> np.ndarray:
     num = np.asarray(num, dtype=np.int64)
     den = np.asarray(den, dtype=np.int64)
     # cancel the common power of two of 2^(N+1) and 2^(zf+1): top / bottom with
-    #   s = N - zf:  s >= 0: (num·2^(s+1) + den) / (2·den);  s < 0: (2·num + den·2^-s) / (den·2^(1-s))
+    #   s = N - zf >= 0: (num·2^(s+1) + den) / (2·den)
+    #   s < 0:           (2·num + den·2^-s) / (den·2^(1-s))
     s = n - zf
     big = int(max(np.abs(num).max(initial=0), den.max(initial=0))).bit_length() + abs(s) + 3
     if big > 62:

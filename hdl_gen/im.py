@@ -29,8 +29,8 @@ class IM(wiring.Component):
     Cost: one adder of V bits, two comparisons with constants, G + 1 register bits.
 
     The accumulator is a one-cycle loop that no register cut can split. ``parallel=True``
-    shortens it for a deep pipeline: beside ``R_prev`` two more registers hold ``R_prev − vmax − 1``
-    and ``R_prev − vmin``, so ``V``, ``V > vmax`` and ``V < vmin`` are three adders side by side
+    shortens it for a deep pipeline: beside ``R_prev`` two more registers hold
+    ``R_prev − vmax − 1`` and ``R_prev − vmin``, so ``V``, ``V > vmax`` and ``V < vmin`` are three adders side by side
     (``VD + R_prev``, ``VD + (R_prev − vmax − 1) >= 0``, ``VD + (R_prev − vmin) < 0``) followed
     by the multiplexers, instead of an adder followed by two comparisons. Same arithmetic; cost
     two more adders and 2·V register bits.

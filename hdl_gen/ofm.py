@@ -12,7 +12,7 @@ from the exact integer range of the terms they add, so the roots have the plan's
 
 from __future__ import annotations
 
-from amaranth.hdl import Const, Module, Mux, Signal, signed, unsigned
+from amaranth.hdl import Const, Module, Signal, signed, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -102,8 +102,9 @@ class Consequents(wiring.Component):
 
     Notes
     -----
-    Latency ``len(cuts)`` (0, combinational, by default). Cost: no multiplier; :attr:`adders` adders (one per extra
-    CSD digit of each distinct Aq and Bq, one per distinct (Aq, Bq) pair, one per rule).
+    Latency ``len(cuts)`` (0, combinational, by default). Cost: no multiplier; :attr:`adders`
+    adders (one per extra CSD digit of each distinct Aq and Bq, one per distinct (Aq, Bq) pair,
+    one per rule).
     """
 
     def __init__(self, *, plan, cuts=()):

@@ -57,8 +57,9 @@ def quotient_cuts(plan, divider="binary32") -> tuple:
     binary32: ``fp2f_a`` (after the FP2F magnitudes), ``fp2f_l<k>`` (after the normaliser level
     that shifts by 2**k, k from the numerator's top level down to 0), ``fp2f``, ``d1`` .. ``d26``
     (after step j of :class:`FDiv`; ``d26`` is before its rounding), ``div``, ``f2fp_s`` (after
-    the F2FP alignment shifter), ``f2fp_r`` (after its rounding). fixed: ``fp2f`` (after the operand magnitude and rounding bias),
-    ``d1`` .. ``d<K−1>`` (after step j of the K-step divider), ``div`` (after step K).
+    the F2FP alignment shifter), ``f2fp_r`` (after its rounding). fixed: ``fp2f`` (after the
+    operand and rounding bias), ``d1`` .. ``d<K−1>`` (after step j of the K-step divider),
+    ``div`` (after step K).
     """
     _check_divider(divider)
     if divider == "binary32":
@@ -174,7 +175,8 @@ class QuotientPath:
         """The fixed divider: ``VD = sat(rhu(A·2^N / (B·2^zf)))``, restoring, K steps.
 
         With ``neg = A < 0`` and ``s = N − zf`` the rounded magnitude is the floor quotient
-        ``floor(X / (2·B·2^max(0, −s)))``, ``X = 2·|A|·2^max(0, s) + B·2^max(0, −s) − neg``
+        ``floor(X / (2·B·2^max(0, −s)))``,
+        ``X = 2·|A|·2^max(0, s) + B·2^max(0, −s) − neg``
         (round half up on the signed value is half up on |A| for A >= 0 and half down for
         A < 0). The power-of-two factor of the divisor drops the same low bits of X, so the
         divider divides ``X' = X >> t`` (t = 1 + max(0, −s)) by B itself.
