@@ -39,7 +39,7 @@ export WAVES
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: help install test verilog generate lint sim synth-one cold-cache-check sim-all fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean accuracy bulk exhaustive formal active-equivalence synth-axis axis-all
+.PHONY: help install test verilog generate lint sim synth-one cold-cache-check sim-all fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean accuracy bulk exhaustive formal active-equivalence synth-axis axis-all synth-deep mutation-fixed
 
 help:
 	@grep -E '^## ' Makefile | sed 's/^## //'
@@ -98,6 +98,10 @@ mutation:
 active-equivalence:
 	$(TESTENV) $(PYTHON) -m tb.active_equivalence --report reports/active_equivalence.md
 
+## mutation-fixed the same for the fixed divider in a deep pipeline: reports/mutation_fixed.md
+mutation-fixed:
+	$(TESTENV) $(PYTHON) -m tb.mutation_check --arch pipeline --fmax 100 --target ecp5 --divider fixed --report reports/mutation_fixed.md
+
 ## mse            reports/mse.md, mse.csv and the control-surface PNG
 mse:
 	$(PYTHON) -m golden mse --table
@@ -134,6 +138,10 @@ synth:
 ## synth-report   rebuild reports/synth.md and its plots from reports/synth.csv (no tool runs)
 synth-report:
 	$(PYTHON) -m synth.report
+
+## synth-deep     the deep-pipeline rows (--fmax, both dividers; hours): make synth-deep ONLY=n=16,f=100
+synth-deep:
+	$(PYTHON) -m synth.deep_sweep --jobs $(JOBS) $(if $(ONLY),--only $(ONLY),)
 
 ## synth-ci       the CI synthesis check against its baselines
 synth-ci:

@@ -99,8 +99,9 @@ class Consequents(wiring.Component):
 
     Notes
     -----
-    Latency ``len(cuts)`` (0, combinational, by default). Cost: no multiplier; :attr:`adders` adders (one per extra
-    CSD digit of each distinct Aq and Bq, one per distinct (Aq, Bq) pair, one per rule).
+    Latency ``len(cuts)`` (0, combinational, by default). Cost: no multiplier; :attr:`adders`
+    adders (one per extra CSD digit of each distinct Aq and Bq, one per distinct (Aq, Bq) pair,
+    one per rule).
     """
 
     def __init__(self, *, plan, cuts=()):

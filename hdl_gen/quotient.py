@@ -57,14 +57,15 @@ def quotient_cuts(plan, divider="binary32") -> tuple:
     binary32: ``fp2f_a`` (after the FP2F magnitudes), ``fp2f_l<k>`` (after the normaliser level
     that shifts by 2**k, k from the numerator's top level down to 0), ``fp2f``, ``d1`` .. ``d26``
     (after step j of :class:`FDiv`; ``d26`` is before its rounding), ``div``, ``f2fp_s`` (after
-    the F2FP alignment shifter). fixed: ``fp2f`` (after the operand magnitude and rounding bias),
-    ``d1`` .. ``d<K−1>`` (after step j of the K-step divider), ``div`` (after step K).
+    the F2FP alignment shifter), ``f2fp_r`` (after its rounding). fixed: ``fp2f`` (after the
+    operand and rounding bias), ``d1`` .. ``d<K−1>`` (after step j of the K-step divider),
+    ``div`` (after step K).
     """
     _check_divider(divider)
     if divider == "binary32":
         steps = tuple(f"d{j}" for j in range(1, FDiv.STEPS + 1))
         levels = tuple(f"fp2f_l{k}" for k in reversed(range((plan.num.width - 1).bit_length())))
-        return ("fp2f_a",) + levels + ("fp2f",) + steps + ("div", "f2fp_s")
+        return ("fp2f_a",) + levels + ("fp2f",) + steps + ("div", "f2fp_s", "f2fp_r")
     steps = tuple(f"d{j}" for j in range(1, fixed_steps(plan)))
     return ("fp2f",) + steps + ("div",)
 
@@ -162,17 +163,20 @@ class QuotientPath:
                            "den_zero": data["den_zero"]})
 
         # F2FP: VD = sat(floor(q·2^N + 1/2), −2^N, 2^N − 1); VD = 0 if B = 0
-        shift = ("shift",) if "f2fp_s" in self.stages else ()
+        shift = tuple(c for s_, c in (("f2fp_s", "shift"), ("f2fp_r", "round"))
+                      if s_ in self.stages)
         m.submodules.f2fp = f2fp = F2FP(n=plan.n, cuts=shift)
         m.d.comb += f2fp.f.eq(data["q_f32"])
         data = cut("f2fp_s", {"valid": data["valid"], "den_zero": data["den_zero"]})
+        data = cut("f2fp_r", {"valid": data["valid"], "den_zero": data["den_zero"]})
         return data["valid"], Mux(data["den_zero"], 0, f2fp.value)
 
     def _build_fixed(self, m, valid, num, den):
         """The fixed divider: ``VD = sat(rhu(A·2^N / (B·2^zf)))``, restoring, K steps.
 
         With ``neg = A < 0`` and ``s = N − zf`` the rounded magnitude is the floor quotient
-        ``floor(X / (2·B·2^max(0, −s)))``, ``X = 2·|A|·2^max(0, s) + B·2^max(0, −s) − neg``
+        ``floor(X / (2·B·2^max(0, −s)))``,
+        ``X = 2·|A|·2^max(0, s) + B·2^max(0, −s) − neg``
         (round half up on the signed value is half up on |A| for A >= 0 and half down for
         A < 0). The power-of-two factor of the divisor drops the same low bits of X, so the
         divider divides ``X' = X >> t`` (t = 1 + max(0, −s)) by B itself.
@@ -224,10 +228,11 @@ class QuotientPath:
         # (−q is formed beside the comparisons, not after them)
         q = data["quo"]
         lim_p, lim_n = (1 << n) - 1, 1 << n
-        pos = Mux(q > lim_p, Const(lim_p, n + 1), q[:n + 1])
+        # (with K <= N quotient bits no saturation can happen: the comparisons are left out)
+        pos = Mux(q > lim_p, Const(lim_p, n + 1), q[:n + 1]) if k > n else q
         minus_q = Signal(signed(n + 2), name="q_minus")
         m.d.comb += minus_q.eq(-q[:n + 1])
-        negv = Mux(q > lim_n, Const(-lim_n, signed(n + 2)), minus_q)
+        negv = Mux(q > lim_n, Const(-lim_n, signed(n + 2)), minus_q) if k > n else minus_q
         vd = Signal(signed(n + 1), name="q_vd")
         m.d.comb += vd.eq(Mux(data["den_zero"], 0, Mux(data["neg"], negv, pos)))
         return data["valid"], vd

@@ -25,14 +25,15 @@ from __future__ import annotations
 import dataclasses
 import os
 
+from hdl_gen.variants import ARCHS
+
 __all__ = ["CI_N", "CI_T", "FULL_N", "FULL_T", "ARCHS", "SIMS", "RULES", "SAMPLES",
-           "ACTIVE_CI", "Config", "selected", "env_list"]
+           "ACTIVE_CI", "Config", "selected", "env_list", "DEEP_CI", "deep_selected"]
 
 CI_N = (8, 16)
 CI_T = (4, 10)
 FULL_N = (8, 10, 12, 14, 16)
 FULL_T = (4, 6, 8, 10)
-ARCHS = ("oneshot", "pipeline")
 SIMS = ("icarus", "verilator")
 RULES = ("all", "active")
 
@@ -51,11 +52,39 @@ class Config:
     arch: str
     sim: str
     rules: str = "all"
+    divider: str = "binary32"
+    fmax: float | None = None
+    target: str | None = None
+
+    @property
+    def options(self) -> dict:
+        """Generator keywords of the rule set and the deep-pipeline options (empty for the
+        paper's)."""
+        kw = {}
+        if self.rules != "all":
+            kw["rules"] = self.rules
+        if self.divider != "binary32":
+            kw["divider"] = self.divider
+        if self.fmax is not None:
+            kw.update(fmax=self.fmax, target=self.target)
+        return kw
+
+    @property
+    def tag(self) -> str:
+        """Build-directory tag of the options (empty for the paper's)."""
+        parts = []
+        if self.fmax is not None:
+            parts.append(f"f{self.fmax:g}{self.target}")
+        if self.divider != "binary32":
+            parts.append(self.divider)
+        if self.rules != "all":
+            parts.append(self.rules)
+        return "_".join(parts)
 
     @property
     def id(self) -> str:
-        tag = "" if self.rules == "all" else f"-{self.rules}"
-        return f"{self.sim}-{self.arch}-n{self.n}-t{self.t}{tag}"
+        base = f"{self.sim}-{self.arch}-n{self.n}-t{self.t}"
+        return f"{base}-{self.tag}" if self.tag else base
 
 
 #: The active-rule TS-FIMM in CI when ``TB_RULES`` is unset: both variants on both simulators.
@@ -98,3 +127,23 @@ def selected() -> list:
                 for t in ts]
     return ([Config(n, t, a, s) for s in sims for a in archs for n in ns for t in ts]
             + [c for c in ACTIVE_CI if c.sim in sims and c.arch in archs])
+
+
+#: The deep-pipeline CI subset: N = 8, cuts placed for 100 MHz on ECP5, each divider on one
+#: simulator (``TB_DEEP=0`` skips it; ``TB_DEEP_FULL=1`` runs both dividers on both simulators
+#: at 50, 100 and 150 MHz for both targets).
+DEEP_CI = (Config(8, 4, "pipeline", "verilator", "all", "binary32", 100.0, "ecp5"),
+           Config(8, 4, "pipeline", "icarus", "all", "fixed", 100.0, "ecp5"))
+
+
+def deep_selected(n=None, t=None) -> list:
+    """The deep-pipeline configurations selected by the environment (see :data:`DEEP_CI`)."""
+    if os.environ.get("TB_DEEP", "1").strip() in ("0", "no", "false"):
+        return []
+    if os.environ.get("TB_DEEP_FULL", "0").strip() in ("1", "yes", "true"):
+        ns = env_list("TB_N", (8, 16), int)
+        ts = env_list("TB_T", (10,), int)
+        return [Config(nn, tt, "pipeline", sim, "all", div, f, tg) for sim in SIMS for nn in ns
+                for tt in ts for div in ("binary32", "fixed") for tg in ("ecp5", "xc6v")
+                for f in (50.0, 100.0, 150.0)]
+    return [dataclasses.replace(c, n=n or c.n, t=t or c.t) for c in DEEP_CI]

@@ -20,14 +20,12 @@ __all__ = ["COCOTB_TESTS", "test_tsfimm"]
 COCOTB_TESTS = 7
 
 
-@pytest.mark.parametrize("cfg", matrix.selected(), ids=lambda c: c.id)
+@pytest.mark.parametrize("cfg", matrix.selected() + matrix.deep_selected(), ids=lambda c: c.id)
 def test_tsfimm(cfg):
     spec = os.environ.get("TB_SPEC", "") or None
-    rules = {} if cfg.rules == "all" else {"rules": cfg.rules}
-    design = generate("tsfimm", arch=cfg.arch, n=cfg.n, t=cfg.t, spec=spec, **rules)
+    design = generate("tsfimm", arch=cfg.arch, n=cfg.n, t=cfg.t, spec=spec, **cfg.options)
     spec_tag = design.meta["parameters"]["spec"]
-    tag = "_".join(([] if spec_tag == "paper" else [f"s{spec_tag}"])
-                   + ([] if cfg.rules == "all" else [cfg.rules]))
+    tag = "_".join(x for x in ("" if spec_tag == "paper" else f"s{spec_tag}", cfg.tag) if x)
     build_dir = SIM_BUILD / config_name("tsfimm", sim=cfg.sim, arch=cfg.arch, n=cfg.n, t=cfg.t,
                                         tag=tag, waves=waves_requested())
     handle = build(design, sim=cfg.sim, build_dir=build_dir)
