@@ -1,7 +1,8 @@
 """Throughput of the golden model (a benchmark, not a test): ``python -m golden.bench``.
 
 Measures samples per second of :func:`golden.tsfim.evaluate` for the paper's controller on the
-10,000-point MSE grid and on random samples, plus :func:`golden.tsfim.trace`, the sample-level
+10,000-point MSE grid and on random samples, the active-rule evaluator
+:func:`golden.active.evaluate` on the same random samples, plus :func:`golden.tsfim.trace`, the sample-level
 Fuzzy-PI model (:func:`golden.fuzzypi.run`) and its per-sample form
 (:class:`golden.fuzzypi.FuzzyPIStepper`, for closed loops). Prints a small table with the machine and versions.
 """
@@ -15,7 +16,7 @@ import time
 
 import numpy as np
 
-from . import fuzzypi, tsfim
+from . import active, fuzzypi, tsfim
 from .mse import grid
 from .plan import make_plan
 from .quantise import to_fixed
@@ -81,6 +82,8 @@ def run_bench(*, n: int = 12, t: int = 8, random_samples: int = 1_000_000, seed:
                                                   x0g.size)),
         (f"tsfim.evaluate, {random_samples} random",
          measure(lambda: tsfim.evaluate(ts, x0r, x1r), random_samples, repeat=2)),
+        (f"active.evaluate, {random_samples} random",
+         measure(lambda: active.evaluate(ts, x0r, x1r), random_samples, repeat=2)),
         ("tsfim.trace, 100x100 grid", measure(lambda: tsfim.trace(ts, x0g, x1g), x0g.size)),
         (f"fuzzypi.run, {s_fp} samples", measure(lambda: fuzzypi.run(plan, ysp, y), s_fp,
                                                  repeat=2)),

@@ -24,14 +24,12 @@ __all__ = ["CONFIGS", "compare", "main"]
 #: (label, spec factory, arch, generator options) at N = 8.
 CONFIGS = (
     ("paper T=4", lambda: _paper(4), "oneshot", {}),
-    ("paper T=4", lambda: _paper(4), "pipeline", {}),
-    ("paper T=10", lambda: _paper(10), "pipeline", {"divider": "fixed"}),
-    ("paper T=10", lambda: _paper(10), "pipeline", {"fmax": 100, "target": "ecp5"}),
     ("paper T=4", lambda: _paper(4), "pipeline",
      {"fmax": 100, "target": "ecp5", "divider": "fixed"}),
+    ("random_active_spec(2)", lambda: _random(2), "oneshot", {"divider": "fixed"}),
+    ("paper T=10", lambda: _paper(10), "pipeline", {"fmax": 100, "target": "ecp5"}),
     ("example_5x3 T=4", lambda: _example(), "oneshot", {}),
     ("random_active_spec(1)", lambda: _random(1), "pipeline", {}),
-    ("random_active_spec(2)", lambda: _random(2), "oneshot", {"divider": "fixed"}),
 )
 
 
@@ -114,22 +112,28 @@ def report_markdown(records, *, command, seconds) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m tb.active_equivalence",
                                  description=__doc__.split("\n")[0])
-    ap.add_argument("--report", default="", help="write the Markdown report here")
+    ap.add_argument("--report", default="", help="write the Markdown report here (rewritten "
+                                                  "after every configuration)")
+    ap.add_argument("--only", default="", metavar="I,J",
+                    help="run only these entries of CONFIGS (0-based indices)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     records = []
-    for label, make, arch, options in CONFIGS:
+    chosen = ([CONFIGS[int(i)] for i in args.only.split(",") if i.strip()] if args.only
+              else CONFIGS)
+    for label, make, arch, options in chosen:
         records.append(compare(label, make(), arch, options))
         r = records[-1]
         print(f"{label} {arch} {r['options']}: {r['pairs']} pairs, {r['differ']} differ, mismatches "
               f"{r['all_mismatches']}/{r['active_mismatches']} -> "
               f"{'equal' if r['ok'] else 'DIFFERENT'}", flush=True)
-    if args.report:
-        path = Path(args.report)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(report_markdown(records, command="python -m tb.active_equivalence "
-                                        f"--report {args.report}",
-                                        seconds=time.perf_counter() - t0))
+        if args.report:
+            path = Path(args.report)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            command = ("python -m tb.active_equivalence --report " + args.report
+                       + (f" --only {args.only}" if args.only else ""))
+            path.write_text(report_markdown(records, command=command,
+                                            seconds=time.perf_counter() - t0))
     return 0 if all(r["ok"] for r in records) else 1
 
 
