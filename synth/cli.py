@@ -73,6 +73,8 @@ def _source(args):
     from hdl_gen.options import generator_kwargs
 
     kw = generator_kwargs(args)
+    # this command's --target is the flow; it is the generator's target only with --fmax
+    kw.pop("target", None)
     if kw.get("fmax") is not None:
         kw["target"] = args.target
     if "design" not in kw:
