@@ -73,7 +73,7 @@ def _source(args):
     from hdl_gen.options import generator_kwargs
 
     kw = generator_kwargs(args)
-    # this command's --target is the flow; it is the generator's target only with --fmax
+    # --target is the flow here; it is the generator's target (delay model) only with --fmax
     kw.pop("target", None)
     if kw.get("fmax") is not None:
         kw["target"] = args.target
@@ -122,13 +122,14 @@ def run_one(args):
     if src.meta:
         result["latency"] = src.meta.get("latency")
         params = src.meta.get("parameters", {})
-        result["divider"] = params.get("divider", "binary32") if params.get("n") else None
+        # the option columns stay empty for the paper's configurations (generator defaults)
+        deep = "divider" in params or "fmax_mhz" in params
+        result["divider"] = params.get("divider", "binary32") if deep else None
         result["fmax_target_mhz"] = params.get("fmax_mhz")
         result["fmax_target_device"] = params.get("target")
+        result["stages"] = list(src.meta.get("stages") or []) if deep else None
         if src.meta.get("placement"):
             result["placement"] = src.meta["placement"]
-        if src.meta.get("stages") is not None:
-            result["stages"] = list(src.meta["stages"])
         result["rules"] = _rules(src.meta)
         if src.meta.get("generator"):
             result["generator"] = f"{src.meta['generator']} {src.meta.get('version', '')}".strip()
