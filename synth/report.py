@@ -127,22 +127,31 @@ def _active(active, rows, prows):
     out = ["## Active-rule TS-FIMM (`--rules active`) beside the full machine and the paper", "",
            "`--rules active` computes only the (at most 4) rules that can fire "
            "(`hdl_gen.active.ActiveTSFIMM`); its output is the full machine's, bit for bit. "
-           "`all` is the full machine of the same configuration (this CSV), `paper` the "
-           "paper's Tables 1-4.", "",
-           "| design | arch | N | T | rule set | NR | NLUT | NLUT all | NLUT paper | "
-           "NLUT / all | NLUT / paper | NMULT | NMULT all | v6 Rs Msps (est.) | "
-           "ECP5 Fmax MHz | ECP5 Fmax all |", "|" + "---|" * 16]
+           "`all` is the full machine with the same options (this CSV), `paper` the paper's "
+           "Tables 1-4 (binary32, no `--fmax`). Each row comes from the `python -m synth` "
+           "command of its configuration with `--rules active` added.", "",
+           "| design | arch | N | T | divider | requested MHz | latency | NR | NLUT | NLUT all | "
+           "NLUT paper | NLUT / all | NLUT / paper | NMULT | NMULT all | v6 MHz (est.) | "
+           "ECP5 Fmax MHz | ECP5 LUT4 | ECP5 Fmax all |", "|" + "---|" * 19]
+    opts = ("design", "arch", "N", "T", "divider", "fmax_target_mhz", "fmax_target_device",
+            "stages")
     for r in active:
-        full = next((x for x in rows if (x["design"], x["arch"], x["N"], x["T"]) ==
-                     (r["design"], r["arch"], r["N"], r["T"])), {})
-        p = paper.paper_row(prows, r["design"], r["arch"], r["N"], r["T"]) or {}
+        full = next((x for x in rows if all((x.get(k) or None) == (r.get(k) or None)
+                                            for k in opts)), {})
+        plain = not is_deep(r)
+        p = (paper.paper_row(prows, r["design"], r["arch"], r["N"], r["T"]) or {}) if plain \
+            else {}
         pl = int(p["NLUT"]) if p.get("NLUT") not in (None, "") else None
-        out.append(f"| {r['design']} | {r['arch']} | {r['N']} | {r['T']} | {r['rule_set']} | "
-                   f"{_f(r.get('NR'))} | {_f(r.get('NLUT'))} | {_f(full.get('NLUT'))} | "
-                   f"{_f(pl)} | {_ratio(r.get('NLUT'), full.get('NLUT'))} | "
-                   f"{_ratio(r.get('NLUT'), pl)} | {_f(r.get('NMULT'))} | "
-                   f"{_f(full.get('NMULT'))} | {_f(_msps_v6(r))} | "
-                   f"{_f(r.get('fmax_ecp5_mhz'))} | {_f(full.get('fmax_ecp5_mhz'))} |")
+        req = r.get("fmax_target_mhz")
+        out.append(f"| {r['design']} | {r['arch']} | {r['N']} | {r['T']} | "
+                   f"{r.get('divider') or 'binary32'} | "
+                   f"{'' if req is None else f'{req:g} ' + str(r.get('fmax_target_device'))} | "
+                   f"{_f(r.get('latency'))} | {_f(r.get('NR'))} | {_f(r.get('NLUT'))} | "
+                   f"{_f(full.get('NLUT'))} | {_f(pl)} | "
+                   f"{_ratio(r.get('NLUT'), full.get('NLUT'))} | {_ratio(r.get('NLUT'), pl)} | "
+                   f"{_f(r.get('NMULT'))} | {_f(full.get('NMULT'))} | "
+                   f"{_f(_msps_v6(r))} | {_f(r.get('fmax_ecp5_mhz'))} | "
+                   f"{_f(r.get('ecp5_lut4'))} | {_f(full.get('fmax_ecp5_mhz'))} |")
     return out + [""]
 
 
@@ -416,17 +425,19 @@ def render(rows, prows, *, outdir, png_prefix=None, csv_name="synth.csv"):
              "**The Virtex-6 timing columns are ESTIMATES** from a static timing analysis of "
              "the Yosys netlist with an assumed delay model; no Virtex-6 place-and-route ran. "
              "The only measured timing is the ECP5 post-route Fmax.", ""]
-    active = [r for r in rows if (r.get("rule_set") or "all") != "all"]
+    # the active-rule rows (any options) have a table of their own beside the full machine
+    active = [r for r in all_rows if (r.get("rule_set") or "all") != "all"]
+    full = [r for r in all_rows if (r.get("rule_set") or "all") == "all"]
     rows = [r for r in rows if (r.get("rule_set") or "all") == "all"]
     lines += _provenance(rows + active)
-    lines += _active(active, rows, prows)
+    lines += _active(active, full, prows)
     lines += _paper_tables(rows, prows)
     lines += _others(rows, prows)
     lines += _explain(rows)
     lines += _fits(rows, prows, outdir, png_prefix)
     lines += _throughput(rows, prows)
     lines += _power(rows, prows)
-    lines += _deep(all_rows)
+    lines += _deep(full)
     return "\n".join(lines) + "\n"
 
 
@@ -461,9 +472,6 @@ def main(argv=None):
     p.add_argument("--csv", default="reports/synth.csv")
     p.add_argument("--md", default="reports/synth.md")
     p.add_argument("--sweep", action="store_true", help="run the missing configurations first")
-    p.add_argument("--add", nargs="+", metavar="RESULT.json", default=(),
-                   help="merge these `python -m synth ... --json` results into the CSV first "
-                        "(e.g. --rules active rows)")
     p.add_argument("--configs", default="paper",
                    help="'paper' (Tables 1-4) or design:arch:N:T,... (default paper)")
     p.add_argument("--targets", default="xc6v,ecp5", help="comma list of xc6v, ecp5")
@@ -510,14 +518,6 @@ def main(argv=None):
                              log=lambda s: print(s, flush=True))
         for task, err in failures:
             print(f"failed: {task}: {err}", file=sys.stderr)
-    if a.add:
-        from .results_csv import merge, row_from_result, write_rows
-        rows = read_rows(a.csv)
-        for path in a.add:
-            with open(path) as f:
-                result = json.load(f)
-            rows = merge(rows, row_from_result(result, rules=result.get("rules")))
-        write_rows(a.csv, rows)
     write_report(csv_path=a.csv, md_path=a.md)
     print(f"wrote {a.md}")
     return 0

@@ -141,11 +141,12 @@ def test_rule_set_rows_are_kept_apart(tmp_path):
     back = read_rows(csv_path)
     assert sum(r["rule_set"] == "active" for r in back) == 1 and len(back) == len(rows)
     text = write_report(csv_path=csv_path, md_path=md_path)
-    line = next(ln for ln in text.splitlines() if "| active |" in ln)
+    section = text[text.index("## Active-rule TS-FIMM"):]
+    line = next(ln for ln in section.splitlines()
+                if ln.startswith("| tsfimm | pipeline | 8 | 4 | binary32 |"))
     cells = [c.strip() for c in line.strip("|").split("|")]
-    assert cells[:9] == ["tsfimm", "pipeline", "8", "4", "active", "77", "333",
-                         str(full["NLUT"]), cells[8]]
-    assert float(cells[9]) == pytest.approx(333 / full["NLUT"], abs=0.005)
+    assert cells[7:10] == ["77", "333", str(full["NLUT"])]
+    assert float(cells[11]) == pytest.approx(333 / full["NLUT"], abs=0.005)
     # the paper tables still show the full machine's row
     assert re.search(rf"\| 8 \| 4 \| 80 \| [^|]+ \| [^|]+ \| {full['NLUT']} \|", text)
     # the sweep of the paper's machine does not take an active row for its own
