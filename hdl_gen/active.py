@@ -811,6 +811,7 @@ def make_tsfimm(*, plan, rules="all", **kwargs):
         from .tsfimm import TSFIMM
         cls = TSFIMM
     else:
+        check_active(plan)                       # before an elaboratable exists
         cls = ActiveTSFIMM
     unit = cls.__new__(cls, src_loc_at=1)        # attribute the instance to the caller
     unit.__init__(plan=plan, **kwargs)
