@@ -9,11 +9,12 @@ __all__ = ["COLUMNS", "KEY", "DEFAULT_RULE_SET", "row_from_result", "merge", "re
 KEY = ("design", "arch", "N", "T", "rule_set", "divider", "fmax_target_mhz",
        "fmax_target_device", "stages")
 
-#: ``rule_set`` of a row that does not say (rows measured before the column existed).
-DEFAULT_RULE_SET = "all"
-
 #: Key columns that are empty for the paper's configurations (the generator's defaults).
 OPTION_KEY = ("divider", "fmax_target_mhz", "fmax_target_device", "stages")
+
+#: ``rule_set`` of a row that does not say (rows measured before the column existed): the
+#: full machine. The column is always written (``all`` or ``active``).
+DEFAULT_RULE_SET = "all"
 
 #: Columns in order. Empty cells mean "not run".
 COLUMNS = [

@@ -9,15 +9,12 @@ default (CI)               N in {8, 16} x T in {4, 10} x {oneshot, pipeline} x {
 ``TB_N``, ``TB_T``,        restrict (or extend) each axis to the comma-separated values
 ``TB_ARCH``, ``TB_SIM``    given, e.g. ``TB_N=12 TB_T=6 TB_ARCH=pipeline TB_SIM=verilator``
 ``TB_RULES``               the rule sets (``all``, ``active``) crossed with the other axes;
-                           unset: ``all`` on the axes above plus the active-rule subset
-                           :data:`ACTIVE_CI` (both variants on both simulators)
+                           unset: ``all`` on the axes above plus :data:`ACTIVE_CI`
 =========================  ===============================================================
 
-Icarus runs about 1,000 samples/s on the larger designs, Verilator tens of thousands through
-cocotb: the cocotb benches keep the directed sets (breakpoints, grid, corners, valid gaps,
-resets, saturating steps, accumulator limits) and a short random stream; long random streams
-and exhaustive checks run in the bulk harness (``tb/test_bulk.py``, ``python -m tb.bulk``),
-which compares hundreds of thousands of samples per second.
+Icarus runs about 1,000 samples/s on the larger designs, Verilator tens of thousands: Icarus
+gets the fixed sets (breakpoints, grid, corners) and a few thousand random samples, Verilator
+streams the long random run.
 """
 
 from __future__ import annotations
@@ -27,8 +24,8 @@ import os
 
 from hdl_gen.variants import ARCHS
 
-__all__ = ["CI_N", "CI_T", "FULL_N", "FULL_T", "ARCHS", "SIMS", "RULES", "SAMPLES",
-           "ACTIVE_CI", "Config", "selected", "env_list", "DEEP_CI", "deep_selected"]
+__all__ = ["CI_N", "CI_T", "FULL_N", "FULL_T", "ARCHS", "SIMS", "RULES", "SAMPLES", "Config",
+           "selected", "env_list", "DEEP_CI", "deep_selected", "ACTIVE_CI"]
 
 CI_N = (8, 16)
 CI_T = (4, 10)
@@ -37,10 +34,8 @@ FULL_T = (4, 6, 8, 10)
 SIMS = ("icarus", "verilator")
 RULES = ("all", "active")
 
-#: (random one-per-clock samples, samples of each shorter stream) per simulator. The long
-#: random streams are the bulk harness's (tb/test_bulk.py: exhaustive at N = 8, 10^5 and more
-#: samples per configuration at N = 16).
-SAMPLES = {"icarus": (300, 600), "verilator": (2000, 1500)}
+#: (random one-per-clock samples, samples of each shorter stream) per simulator.
+SAMPLES = {"icarus": (2500, 1000), "verilator": (20000, 3000)}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -51,22 +46,21 @@ class Config:
     t: int
     arch: str
     sim: str
-    rules: str = "all"
     divider: str = "binary32"
     fmax: float | None = None
     target: str | None = None
+    rules: str = "all"
 
     @property
     def options(self) -> dict:
-        """Generator keywords of the rule set and the deep-pipeline options (empty for the
-        paper's)."""
+        """Generator keywords of the deep-pipeline options (empty for the paper's)."""
         kw = {}
-        if self.rules != "all":
-            kw["rules"] = self.rules
         if self.divider != "binary32":
             kw["divider"] = self.divider
         if self.fmax is not None:
             kw.update(fmax=self.fmax, target=self.target)
+        if self.rules != "all":
+            kw["rules"] = self.rules
         return kw
 
     @property
@@ -85,13 +79,6 @@ class Config:
     def id(self) -> str:
         base = f"{self.sim}-{self.arch}-n{self.n}-t{self.t}"
         return f"{base}-{self.tag}" if self.tag else base
-
-
-#: The active-rule TS-FIMM in CI when ``TB_RULES`` is unset: both variants on both simulators.
-ACTIVE_CI = (Config(8, 4, "oneshot", "icarus", "active"),
-             Config(16, 10, "pipeline", "icarus", "active"),
-             Config(16, 10, "oneshot", "verilator", "active"),
-             Config(8, 4, "pipeline", "verilator", "active"))
 
 
 def env_list(name: str, default, cast=str) -> tuple:
@@ -123,17 +110,25 @@ def selected() -> list:
         if r not in RULES:
             raise ValueError(f"TB_RULES must name {', '.join(RULES)}, not {r!r}")
     if rules:
-        return [Config(n, t, a, s, r) for r in rules for s in sims for a in archs for n in ns
-                for t in ts]
+        return [Config(n, t, a, s, rules=r) for r in rules for s in sims for a in archs
+                for n in ns for t in ts]
     return ([Config(n, t, a, s) for s in sims for a in archs for n in ns for t in ts]
             + [c for c in ACTIVE_CI if c.sim in sims and c.arch in archs])
+
+
+#: The active-rule TS-FIMM in CI when ``TB_RULES`` is unset: both variants on both simulators,
+#: the last one with the fixed divider and its cuts placed for 100 MHz on ECP5.
+ACTIVE_CI = (Config(8, 4, "oneshot", "icarus", rules="active"),
+             Config(16, 10, "pipeline", "icarus", rules="active"),
+             Config(16, 10, "oneshot", "verilator", rules="active"),
+             Config(8, 4, "pipeline", "verilator", "fixed", 100.0, "ecp5", rules="active"))
 
 
 #: The deep-pipeline CI subset: N = 8, cuts placed for 100 MHz on ECP5, each divider on one
 #: simulator (``TB_DEEP=0`` skips it; ``TB_DEEP_FULL=1`` runs both dividers on both simulators
 #: at 50, 100 and 150 MHz for both targets).
-DEEP_CI = (Config(8, 4, "pipeline", "verilator", "all", "binary32", 100.0, "ecp5"),
-           Config(8, 4, "pipeline", "icarus", "all", "fixed", 100.0, "ecp5"))
+DEEP_CI = (Config(8, 4, "pipeline", "verilator", "binary32", 100.0, "ecp5"),
+           Config(8, 4, "pipeline", "icarus", "fixed", 100.0, "ecp5"))
 
 
 def deep_selected(n=None, t=None) -> list:
@@ -143,7 +138,7 @@ def deep_selected(n=None, t=None) -> list:
     if os.environ.get("TB_DEEP_FULL", "0").strip() in ("1", "yes", "true"):
         ns = env_list("TB_N", (8, 16), int)
         ts = env_list("TB_T", (10,), int)
-        return [Config(nn, tt, "pipeline", sim, "all", div, f, tg) for sim in SIMS for nn in ns
+        return [Config(nn, tt, "pipeline", sim, div, f, tg) for sim in SIMS for nn in ns
                 for tt in ts for div in ("binary32", "fixed") for tg in ("ecp5", "xc6v")
                 for f in (50.0, 100.0, 150.0)]
     return [dataclasses.replace(c, n=n or c.n, t=t or c.t) for c in DEEP_CI]

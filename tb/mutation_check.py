@@ -236,8 +236,8 @@ def _check(design, *, sim, label, test_module, env, test_filter=None):
     return row
 
 
-def run_all(*, n, t, arch, sims, rules="all", divider="binary32", fmax=None,
-            target=None) -> list:
+def run_all(*, n, t, arch, sims, divider="binary32", fmax=None, target=None,
+            rules="all") -> list:
     from tb.launch import generate
 
     rows = []
@@ -251,10 +251,11 @@ def run_all(*, n, t, arch, sims, rules="all", divider="binary32", fmax=None,
     # the binary32 units are the same for both rule sets: checked with rules="all"
     units = ([generate("fp2f", n=n, t=t), generate("fdiv"), generate("f2fp", n=n)]
              if divider == "binary32" and rules == "all" else [])
-    mutants = list(TSFIMM_MUTANTS if divider == "binary32" else FIXED_MUTANTS)
-    mutants += list(ACTIVE_MUTANTS) if rules == "active" else []
+    mutants = dict(TSFIMM_MUTANTS if divider == "binary32" else FIXED_MUTANTS)
+    if rules == "active":
+        mutants.update(ACTIVE_MUTANTS)
     for sim in sims:
-        for label in ["none"] + mutants:
+        for label in ["none"] + list(mutants):
             design = ts if label == "none" else mutate(ts, label)
             rows.append(_check(design, sim=sim, label=label, test_module="tb.cocotb_tsfimm",
                                env=ts_env))
@@ -309,25 +310,25 @@ def main(argv=None) -> int:
     ap.add_argument("--t", type=int, default=4)
     ap.add_argument("--arch", default="oneshot", choices=("oneshot", "pipeline"))
     ap.add_argument("--sims", default="icarus,verilator")
-    ap.add_argument("--rules", default="all", choices=("all", "active"),
-                    help="TS-FIMM rule set (active adds its own mutants)")
     ap.add_argument("--divider", default="binary32", choices=("binary32", "fixed"))
     ap.add_argument("--fmax", type=float, default=None, help="with --arch pipeline")
     ap.add_argument("--target", default=None, choices=("xc6v", "ecp5"))
+    ap.add_argument("--rules", default="all", choices=("all", "active"),
+                    help="TS-FIMM rule set (active adds its own mutants)")
     ap.add_argument("--report", default="", help="also write a Markdown table here")
     args = ap.parse_args(argv)
     sims = [s for s in args.sims.split(",") if s]
-    rows = run_all(n=args.n, t=args.t, arch=args.arch, sims=sims, rules=args.rules,
-                   divider=args.divider, fmax=args.fmax, target=args.target)
+    rows = run_all(n=args.n, t=args.t, arch=args.arch, sims=sims, divider=args.divider,
+                   fmax=args.fmax, target=args.target, rules=args.rules)
     if args.report:
         command = (f"python -m tb.mutation_check --n {args.n} --t {args.t} --arch {args.arch} "
                    f"--sims {','.join(sims)}")
-        if args.rules != "all":
-            command += f" --rules {args.rules}"
         if args.divider != "binary32":
             command += f" --divider {args.divider}"
         if args.fmax is not None:
             command += f" --fmax {args.fmax:g} --target {args.target}"
+        if args.rules != "all":
+            command += f" --rules {args.rules}"
         path = Path(args.report)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(report_markdown(rows, command))

@@ -4,8 +4,7 @@ One pytest test per configuration (:mod:`tb.matrix`): generate the Verilog with
 ``hdl_gen.generate.build``, build it once in ``tb/sim_build/<config>/``, run every cocotb test of
 the configuration in one simulator process. ``TB_SPEC`` names a TOML spec instead of the
 paper's controller, ``TB_SEED`` the seed, ``TB_RANDOM``/``TB_SHORT`` the sample counts,
-``WAVES=1`` records an FST waveform, ``TB_RULES`` selects the rule sets (:mod:`tb.matrix`; the
-active-rule machine is checked against the same dense golden model).
+``WAVES=1`` records an FST waveform.
 """
 
 import os

@@ -10,10 +10,6 @@ with Verilator and runs every bench of :mod:`tb.cocotb_tsfimm` (breakpoints, gri
 least 2,000 random samples one per clock, valid gaps, resets), every output of every cycle
 compared with ``golden.tsfim.evaluate``. A seed reproduces its case exactly:
 ``python -m tb.fuzz --seed S --specs 1``.
-
-``rules="active"`` (``python -m tb.fuzz --rules active``) fuzzes the active-rule TS-FIMM on
-``golden.active.random_active_spec(seed)`` (random partitions that satisfy its precondition,
-sometimes with gaps and breakpoints beyond [-1, 1]), against the same dense golden model.
 """
 
 from __future__ import annotations
@@ -47,11 +43,11 @@ class FuzzCase:
     seed: int
     spec: object
     arch: str
-    rules: str = "all"
     divider: str = "binary32"
     stages: tuple | None = None
     fmax: float | None = None
     target: str | None = None
+    rules: str = "all"
 
     @property
     def options(self) -> dict:
@@ -66,9 +62,7 @@ class FuzzCase:
         return kw
 
     def describe_options(self) -> str:
-        out = f"divider={self.divider}"
-        if self.rules != "all":
-            out += f" rules={self.rules}"
+        out = f"divider={self.divider}" + ("" if self.rules == "all" else f" rules={self.rules}")
         if self.fmax is not None:
             out += f" fmax={self.fmax:g} target={self.target}"
         if self.stages is not None:
@@ -82,21 +76,22 @@ class FuzzCase:
 
 
 def fuzz_case(seed: int, rules: str = "all") -> FuzzCase:
-    """The spec, architecture and pipeline options of ``seed`` (deterministic) for the rule
-    set ``rules``."""
+    """The spec, architecture and pipeline options of ``seed`` (deterministic) for the rule set
+    ``rules`` (``"active"``: a spec that satisfies the active-rule precondition)."""
     from golden.plan import make_plan
+    from golden.spec import random_spec
+    from hdl_gen.active import active_cuts
     from hdl_gen.quotient import DIVIDERS
     from hdl_gen.timing import TARGETS
     from hdl_gen.tsfimm import tsfimm_cuts
 
     if rules == "all":
-        from golden.spec import random_spec
-
         spec = random_spec(seed)
     elif rules == "active":
         from golden.active import random_active_spec
 
         spec = random_active_spec(seed)
+        tsfimm_cuts = active_cuts                          # noqa: F811 (its own cut points)
     else:
         raise ValueError(f"rules must be all or active, not {rules!r}")
     arch = _ARCHS[int(np.random.default_rng([seed, 7]).integers(0, len(_ARCHS)))]
@@ -106,19 +101,14 @@ def fuzz_case(seed: int, rules: str = "all") -> FuzzCase:
     stages = fmax = target = None
     if mode == 1:
         # a random subset of every cut point (the output register always, it needs a clock)
-        if rules == "active":
-            from hdl_gen.active import active_cuts
-
-            cuts = active_cuts(make_plan(spec).tsfim, divider)
-        else:
-            cuts = tsfimm_cuts(make_plan(spec).tsfim, divider)
+        cuts = tsfimm_cuts(make_plan(spec).tsfim, divider)
         keep = rng.random(len(cuts)) < rng.uniform(0.1, 0.9)
         stages = tuple(c for c, k in zip(cuts, keep) if k or c == "out")
     elif mode == 2:
         fmax = float(rng.integers(20, 301))
         target = TARGETS[int(rng.integers(0, len(TARGETS)))]
-    return FuzzCase(seed=seed, spec=spec, arch=arch, rules=rules, divider=divider,
-                    stages=stages, fmax=fmax, target=target)
+    return FuzzCase(seed=seed, spec=spec, arch=arch, divider=divider, stages=stages, fmax=fmax,
+                    target=target, rules=rules)
 
 
 def run_case(seed: int, *, random_samples: int = MIN_RANDOM, short_samples: int = 1000,
@@ -134,7 +124,8 @@ def run_case(seed: int, *, random_samples: int = MIN_RANDOM, short_samples: int 
     spec = case.spec
     rec = {"seed": seed, "n": spec.n, "t": spec.t, "f0": spec.f0, "f1": spec.f1,
            "arch": case.arch, "rules": rules, "options": case.describe_options(), "name": "",
-           "latency": None, "random": random_samples,
+           "latency": None,
+           "random": random_samples,
            "checked_valid": 0, "cycles": 0, "mismatches": 0, "tests": 0, "failed": [],
            "build_seconds": 0.0, "run_seconds": 0.0, "ok": False, "error": ""}
     print(f"fuzz {case.describe()}", flush=True)
@@ -208,9 +199,9 @@ _ACTIVE_INTRO = (
     "The active-rule TS-FIMM (`--rules active`) on random specs that satisfy its precondition "
     "(`golden.active.random_active_spec(seed)`: random partitions, F0, F1 in [2, 9], triangles "
     "inside their neighbours' centres, sometimes with gaps or breakpoints beyond [-1, 1], "
-    "coefficients either a few shared (A, B) pairs or independent, N in [4, 20], T in [2, 12]) "
-    "and a random architecture per seed, against the dense golden model "
-    "`golden.tsfim.evaluate` (all F0·F1 rules). The same benches as below.")
+    "coefficients either a few shared (A, B) pairs or independent, N in [4, 20], T in [2, 12]), "
+    "with the random architecture, divider and cut choice below, against the dense golden "
+    "model `golden.tsfim.evaluate` (all F0·F1 rules). The benches are those described below.")
 
 
 def report_markdown(records: list, *, command: str, seconds: float) -> str:
@@ -243,8 +234,7 @@ def report_markdown(records: list, *, command: str, seconds: float) -> str:
         f"{sum(r['mismatches'] for r in records)} |",
         "",
         f"Seeds {records[0]['seed']} .. {records[-1]['seed']}" if records else "No seeds.",
-        "(reproduce one: `python -m tb.fuzz --seed S --specs 1"
-        + (" --rules active" if active else "") + "`).",
+        "(reproduce one: `python -m tb.fuzz --seed S --specs 1`).",
         "",
         "| seed | N | T | F0 | F1 | arch | options | latency | random one-per-clock | valid "
         "outputs compared | mismatches | build s | result |",
