@@ -39,7 +39,7 @@ export WAVES
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: help install test verilog generate lint sim synth-one cold-cache-check sim-all fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean
+.PHONY: help install test verilog generate lint sim synth-one cold-cache-check sim-all fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean accuracy bulk exhaustive formal active-equivalence synth-axis axis-all
 
 help:
 	@grep -E '^## ' Makefile | sed 's/^## //'
@@ -86,24 +86,46 @@ cold-cache-check:
 sim-all:
 	$(TESTENV) TB_FULL=1 $(PYTHON) -m pytest -q -n $(JOBS) tb/test_tsfimm.py
 
-## fuzz           differential fuzzing on random specs (Verilator): make fuzz SPECS=50
+## fuzz           differential fuzzing on random specs (Verilator): make fuzz SPECS=50 [RULES=active: reports/fuzz_active.md]
 fuzz:
-	$(TESTENV) $(PYTHON) -m tb.fuzz --specs $(SPECS) --jobs $(JOBS) --report reports/fuzz.md
+	$(TESTENV) $(PYTHON) -m tb.fuzz --specs $(SPECS) --jobs $(JOBS) $(if $(RULES),--rules $(RULES)) --report reports/$(if $(filter active,$(RULES)),fuzz_active,fuzz).md
 
-## mutation       one-LSB mutants of the generated Verilog must fail the benches: reports/mutation.md
+## mutation       one-LSB mutants of the generated Verilog must fail the benches: reports/mutation.md (RULES=active: reports/mutation_active.md)
 mutation:
-	$(TESTENV) $(PYTHON) -m tb.mutation_check --report reports/mutation.md
+	$(TESTENV) $(PYTHON) -m tb.mutation_check $(if $(filter active,$(RULES)),--rules active --arch pipeline --report reports/mutation_active.md,--report reports/mutation.md)
+
+## active-equivalence  --rules active equals --rules all at every input pair, N = 8 (Verilator): reports/active_equivalence.md
+active-equivalence:
+	$(TESTENV) $(PYTHON) -m tb.active_equivalence --report reports/active_equivalence.md
 
 ## mse            reports/mse.md, mse.csv and the control-surface PNG
 mse:
 	$(PYTHON) -m golden mse --table
 
-## bench          golden-model, closed-loop and cocotb simulation speed (benchmarks, not tests)
+## accuracy       1000 random specs against the accuracy limit (MSE <= 1.05 x ideal): reports/accuracy.md
+accuracy:
+	$(PYTHON) -m golden mse --random 1000 --seed 1000 --report reports/accuracy.md
+
+## bench          golden-model and closed-loop speed; cocotb, bulk and RTL-in-the-loop samples/s in one run (reports/bench_sim.md)
 bench:
 	$(PYTHON) -m golden bench
 	@echo "closed loop, N = 12, 14, 16 together over 10 s (golden model):"
 	$(PYTHON) -m golden robot --n 12 14 16
 	$(PYTHON) -m tb.bench --report reports/bench_sim.md
+
+## bulk           one bulk Verilator check: make bulk DESIGN=tsfimm ARCH=pipeline N=16 T=10 SAMPLES=1000000
+SAMPLES ?= 1000000
+bulk:
+	$(PYTHON) -m tb.bulk --design $(DESIGN) --arch $(ARCH) --n $(N) --t $(T) --samples $(SAMPLES)
+
+## exhaustive     every input pair of the TS-FIMM for N in EXHAUSTIVE_N (8 10), every variant: reports/exhaustive.md
+EXHAUSTIVE_N ?= 8 10
+exhaustive:
+	$(PYTHON) -m tb.bulk.exhaustive --n $(EXHAUSTIVE_N) --t 10 --report reports/exhaustive.md
+
+## formal         SymbiYosys proofs of the stream contract, every design and variant at N = 4: reports/formal.md
+formal:
+	$(PYTHON) -m tb.formal --n 4 --t 4 --report reports/formal.md
 
 ## synth          the synthesis sweep (resumable, hours on two cores) and reports/synth.md
 synth:
@@ -117,13 +139,41 @@ synth-report:
 synth-ci:
 	$(TESTENV) $(PYTHON) -m pytest -q -n $(JOBS) -m synth tests/test_synth_ci.py
 
+## synth-axis     area and Fmax of the AXI4-Stream wrapper (xc6v, ECP5): reports/synth_axis.csv, its section of reports/synth.md
+synth-axis:
+	$(PYTHON) -m synth.axis_cost
+	$(PYTHON) -m synth.report
+
 ## robot          the closed loop of the Phantom Omni arm (N = 12, 14, 16, float64): reports/robot.md
 robot:
 	$(PYTHON) -m golden robot --n 12 14 16 --float --report
 
-## robot-rtl      the three-joint Fuzzy-PI Verilog in the loop for 10 s on Verilator
+## robot-rtl      the three-joint Fuzzy-PI Verilog in the loop for 10 s on Verilator (ctypes, no cocotb): reports/robot_rtl.md
 robot-rtl:
-	$(PYTHON) -m tb.loop --duration 10 --n 16 --arch oneshot pipeline
+	$(PYTHON) -m tb.loop --duration 10 --n 16 --arch oneshot pipeline --engine direct
+
+## axis-all       the AXI4-Stream benches on every configuration, both simulators: reports/axis.md
+axis-all:
+	$(TESTENV) $(PYTHON) -m tb.axis.report --jobs $(JOBS) --report reports/axis.md
 
 clean:
 	rm -rf build tb/sim_build .pytest_cache
+
+# Design-space exploration (python -m synth.explore): a grid over any generator option.
+EXPLORE_GRID   ?= --design tsfimm --arch oneshot,pipeline --n 4,5,6,7,8 --t 4
+EXPLORE_TARGET ?= xc6v
+EXPLORE_OUT    ?= build/explore
+EXPLORE_ARGS   ?=
+.PHONY: explore explore-report explore-speed
+
+## explore        grid sweep on Dask (resumable) and its Pareto fronts: make explore EXPLORE_GRID="--design tsfimm --n 8,12 --arch oneshot,pipeline" EXPLORE_TARGET=xc6v,ecp5 [EXPLORE_ARGS="--scheduler tcp://host:8786"]
+explore:
+	$(PYTHON) -m synth.explore $(EXPLORE_GRID) --target $(EXPLORE_TARGET) --out $(EXPLORE_OUT) $(EXPLORE_ARGS)
+
+## explore-report reports/explore.md and its PNG from $(EXPLORE_OUT)/results.csv (no tool runs)
+explore-report:
+	$(PYTHON) -m synth.explore --report --out $(EXPLORE_OUT) --md reports/explore.md $(if $(wildcard build/explore_speed/speed.json),--speed-json build/explore_speed/speed.json)
+
+## explore-speed  the same small grid serially and on 2 workers (benchmark): build/explore_speed/speed.json
+explore-speed:
+	$(PYTHON) -m synth.explore.speed --workers 2 --out build/explore_speed -- --design tsfimm --arch oneshot,pipeline --n 4,5 --t 4 --target xc6v

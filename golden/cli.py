@@ -1,8 +1,11 @@
 """Command line of the golden model: ``python -m golden {mse,eval,bench,robot}``.
 
-- ``mse --n N --t T [--spec FILE] [--json]``: golden and ideal-quantiser MSE on the paper's grid.
+- ``mse --n N --t T [--spec FILE] [--json]``: golden and ideal-quantiser MSE on the paper's grid;
+  exit status 1 when the ratio exceeds the limit (``golden.mse.RATIO_LIMIT``).
 - ``mse --table [--out-dir DIR] [--spec FILE]``: the whole table (reports/mse.md, mse.csv and
   the control-surface PNG).
+- ``mse --random COUNT [--seed FIRST] [--report FILE]``: the ratio of COUNT random specs; exit
+  status 1 when fewer than 95 % are within the limit (reports/accuracy.md).
 - ``eval --n N --t T [--spec FILE] --in IN.csv --out OUT.csv``: the golden TS-FIM on the points
   of a CSV file (float columns ``x0,x1``); writes ``x0_int,x1_int,vd_int,vd``.
 - ``bench``: samples per second of the golden model.
@@ -47,7 +50,14 @@ def _spec(args):
 def _cmd_mse(args):
     from . import mse
 
+    if args.random is not None:
+        return _cmd_mse_random(args, mse)
     if args.table:
+        if args.divider != "binary32":
+            raise CLIError("--table sweeps the paper's binary32 divider; leave out --divider "
+                           "or --table")
+        if args.rules != "all":
+            raise CLIError("--rules and --table do not go together (the table is of all rules)")
         if args.json:
             raise CLIError("--json and --table do not go together (the table goes to files)")
         if args.spec is not None:
@@ -60,43 +70,84 @@ def _cmd_mse(args):
         print(f"wrote {args.out_dir}/mse.md, mse.csv, surface_n8_t4.png; worst ratio "
               f"{worst['ratio']:.4f} (limit {mse.RATIO_LIMIT})")
         return 0 if all(r["pass"] for r in rows) else 1
-    r = mse.mse_point(_spec(args))
+    try:
+        r = mse.mse_point(_spec(args), divider=args.divider, rules=args.rules)
+    except ValueError as exc:              # the active-rule precondition
+        raise CLIError(str(exc)) from None
     if args.json:
         print(json.dumps(r, sort_keys=True))
     else:
-        print(f"N={r['n']} T={r['t']}: golden MSE {r['mse']:.4e}, ideal-quantiser MSE "
+        print(f"N={r['n']} T={r['t']} divider {r['divider']}: golden MSE {r['mse']:.4e}, "
+              f"ideal-quantiser MSE "
               f"{r['ideal_mse']:.4e}, ratio {r['ratio']:.4f} "
               f"({'pass' if r['pass'] else 'FAIL'}, limit {mse.RATIO_LIMIT})")
-    return 0
+    return 0 if r["pass"] else 1
 
 
-def eval_csv(spec, text, *, warn=None) -> str:
+def _cmd_mse_random(args, mse):
+    from pathlib import Path
+
+    if args.table or args.spec is not None or args.n is not None or args.t is not None:
+        raise CLIError("--random draws its own specs: no --table, --spec, --n or --t with it")
+    if args.random < 1 or args.seed < 0:
+        raise CLIError(f"--random must be >= 1 and --seed >= 0, not {args.random}, {args.seed}")
+    rows = mse.random_specs(range(args.seed, args.seed + args.random))
+    passed = sum(r["pass"] for r in rows)
+    rate = passed / len(rows)
+    if args.json:
+        print(json.dumps({"seeds": [args.seed, args.seed + args.random - 1], "passed": passed,
+                          "specs": len(rows), "rate": rate,
+                          "worst": max(r["ratio"] for r in rows)}, sort_keys=True))
+    else:
+        for r in rows:
+            if not r["pass"]:
+                print(f"seed {r['seed']}: N={r['n']} T={r['t']} ratio {r['ratio']:.4f} FAIL")
+        print(f"random specs, seeds {args.seed}..{args.seed + args.random - 1}: {passed} of "
+              f"{len(rows)} within {mse.RATIO_LIMIT} ({rate:.1%}, target "
+              f"{mse.RANDOM_PASS_RATE:.0%}); worst ratio {max(r['ratio'] for r in rows):.4f}")
+    if args.report:
+        try:
+            Path(args.report).write_text(mse.random_report(rows))
+        except OSError as exc:
+            raise CLIError(f"cannot write --report {args.report}: {exc.strerror}") from None
+    return 0 if rate >= mse.RANDOM_PASS_RATE else 1
+
+
+def eval_csv(spec, text, *, warn=None, divider: str = "binary32", rules: str = "all") -> str:
     """Evaluate the golden TS-FIM of ``spec`` on CSV text with float columns ``x0,x1``.
 
     Returns CSV text with columns ``x0_int,x1_int,vd_int,vd`` (raw ``[sV.N]`` integers and
     the exact decimal value of ``vd = vd_int / 2^N``). ``warn`` receives one line for inputs
     outside the ``[sV.N]`` range (clamped) and for ignored columns.
     """
-    return _eval_bytes(spec, text, warn=warn).decode()
+    return _eval_bytes(spec, text, warn=warn, divider=divider, rules=rules).decode()
 
 
 #: Inputs of the eval workers, set before they are forked (so nothing large is pickled).
 _EVAL_WORK = []
+
+
 def _eval_piece(index):
     from . import tsfim
     from .csv_io import parse_body, write_results
     from .quantise import to_fixed
 
-    spec, plan, layout, pieces = _EVAL_WORK[0]
+    spec, plan, layout, pieces, divider, rules = _EVAL_WORK[0]
     body, first_line = pieces[index]
     x = parse_body(body, layout, first_line)
     outside = [int(np.count_nonzero((v < -1.0) | (v > 1.0))) for v in x]
     x0_int, x1_int = (to_fixed(v, plan.x) for v in x)
-    vd = tsfim.evaluate(plan, x0_int, x1_int)
+    if rules == "active":
+        from . import active
+
+        vd = active.evaluate(plan, x0_int, x1_int, divider=divider)
+    else:
+        vd = tsfim.evaluate(plan, x0_int, x1_int, divider=divider)
     return write_results(x0_int, x1_int, vd, spec.n, header=False), outside, x[0].size
 
 
-def _eval_bytes(spec, data, *, warn=None, jobs=None) -> bytes:
+def _eval_bytes(spec, data, *, warn=None, divider: str = "binary32", rules: str = "all",
+                jobs=None) -> bytes:
     from .csv_io import CSVError, extra_columns_warning, split_body, split_header
     from .plan import make_plan
 
@@ -108,10 +159,16 @@ def _eval_bytes(spec, data, *, warn=None, jobs=None) -> bytes:
     if message and warn is not None:
         warn(message)
     plan = make_plan(spec).tsfim
+    if rules == "active":
+        from . import active
+
+        msg = active.active_violation(plan)
+        if msg is not None:
+            raise CLIError(msg)
     if jobs is None:
         jobs = 1        # two processes measured slower on the shared, loaded 2-core machine
     pieces = split_body(body, layout.first_line, max(1, jobs)) or [("", layout.first_line)]
-    _EVAL_WORK[:] = [(spec, plan, layout, pieces)]
+    _EVAL_WORK[:] = [(spec, plan, layout, pieces, divider, rules)]
     try:
         import threading
 
@@ -156,7 +213,8 @@ def _cmd_eval(args):
 
     if args.jobs is not None and args.jobs < 1:
         raise CLIError(f"--jobs must be a positive integer, not {args.jobs}")
-    result = _eval_bytes(spec, data, warn=warn, jobs=args.jobs)
+    result = _eval_bytes(spec, data, warn=warn, divider=args.divider, rules=args.rules,
+                         jobs=args.jobs)
     if args.output == "-":
         sys.stdout.flush()
         sys.stdout.buffer.write(result)
@@ -185,6 +243,13 @@ def _add_spec_args(p, required):
                         + ("" if not required else "; required unless --spec sets it"))
     p.add_argument("--spec", metavar="FILE", default=None,
                    help="controller spec (TOML); default the paper's controller (SPEC §3)")
+    from .quotient import DIVIDERS
+    p.add_argument("--divider", choices=DIVIDERS, default="binary32",
+                   help="quotient of the TS-FIM: binary32 (the paper's, default) or fixed "
+                        "(correctly rounded integer division)")
+    p.add_argument("--rules", choices=("all", "active"), default="all",
+                   help="all: every rule (default); active: the at most 4 rules that can fire "
+                        "(golden.active, the same values; refused when three MFs overlap)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -204,6 +269,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "and surface_n8_t4.png into --out-dir; exit 1 if any ratio > 1.05")
     p.add_argument("--out-dir", default="reports", metavar="DIR",
                    help="directory of the --table reports (default: reports)")
+    p.add_argument("--random", type=int, default=None, metavar="COUNT",
+                   help="instead: COUNT random specs (golden.spec.random_spec) from --seed; "
+                        "exit 1 if fewer than 95%% are within the limit")
+    p.add_argument("--seed", type=int, default=1000, help="first seed of --random (default 1000)")
+    p.add_argument("--report", default=None, metavar="FILE",
+                   help="with --random: write a Markdown summary to FILE")
     p.set_defaults(func=_cmd_mse)
 
     p = sub.add_parser("eval", help="evaluate the golden TS-FIM on the points of a CSV file",

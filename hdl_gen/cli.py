@@ -2,7 +2,9 @@
 
 Subcommands:
 
-- ``generate``: one design, ``DIR/<name>.v`` and ``DIR/<name>.json``;
+- ``generate``: one design, ``DIR/<name>.v`` and ``DIR/<name>.json``; for tsfimm, fuzzypi and
+  fuzzypi3 also the FuseSoC core ``DIR/<name>.core`` and its testbench ``DIR/<name>_tb.v``
+  (:mod:`hdl_gen.fusesoc`);
 - ``verilog-all``: the paper's configurations into ``rtl_out/`` (``--check`` only compares);
 - ``lint``: ``verilator --lint-only -Wall`` with the documented waivers on one design.
 
@@ -36,7 +38,9 @@ def parser() -> argparse.ArgumentParser:
                            metavar="COMMAND")
 
     g = sub.add_parser("generate", help="generate one design",
-                       description="Write DIR/<name>.v and DIR/<name>.json for one design.")
+                       description="Write DIR/<name>.v and DIR/<name>.json for one design "
+                                   "(and, for tsfimm/fuzzypi/fuzzypi3, the FuseSoC core "
+                                   "DIR/<name>.core with its testbench DIR/<name>_tb.v).")
     _design_args(g)
     g.add_argument("-o", "--out", required=True, metavar="DIR", help="output directory")
 
@@ -149,11 +153,13 @@ def main(argv=None) -> int:
     one_line_warnings(p.prog)
     try:
         if args.command == "generate":
+            from .fusesoc import write_core
+
             out = Path(args.out)
             _check_out_dir(out)
             gen = build_from_args(args)
             try:
-                paths = gen.write(out)
+                paths = gen.write(out) + write_core(gen, out)
             except OSError as exc:
                 raise ValueError(f"-o {args.out}: cannot write {exc.filename or out} "
                                  f"({exc.strerror or exc})") from None

@@ -14,7 +14,8 @@ Default top-level module names (``--name NAME`` replaces it; the file is then ``
 ``<arch>`` is ``os`` for one-shot, ``p`` for pipeline, or the list of cuts joined by ``_`` for
 explicit ``stages``; ``_s<hash>`` is appended for a spec other than the paper's controller: the
 first 8 hex digits of the SHA-256 of its TOML, so it changes with every retuned constant --
-give ``name`` for a stable one:
+give ``name`` for a stable one; ``_active`` ends the name of a controller built with
+``rules="active"`` (:class:`hdl_gen.active.ActiveTSFIMM`):
 
 ============  ==================================  =============================================
 design        default module name                 ports (besides clk, rst, in_valid, out_valid)
@@ -47,19 +48,22 @@ from golden.plan import make_plan
 from golden.spec import N_RANGE, T_RANGE, ControllerSpec, load_spec, paper_controller
 
 from . import __version__
+from .active import make_tsfimm
 from .registered import RegisteredUnit
 from .tsfimm import ARCH_STAGES, CUTS, TSFIMM
+from .variants import ARCHS as _ARCHS, FUZZYPI_PRESETS
 
 __all__ = ["Design", "Elaborated", "REGISTRY", "DESIGNS", "ARCHS", "ARCH_TAGS", "Generated",
            "RegisteredUnit", "build", "check_name", "module_name", "paper_configs"]
 
 #: Architectures of the TS-FIMM and the Fuzzy-PI tops.
-ARCHS = tuple(ARCH_STAGES)
+ARCHS = _ARCHS
 #: Short architecture tags used in module names.
 ARCH_TAGS = {"oneshot": "os", "pipeline": "p"}
 
 #: Every build option a design may take (besides ``design`` and ``name``).
-_BUILD_OPTIONS = ("arch", "n", "t", "spec", "stages", "width", "frac_bits")
+_BUILD_OPTIONS = ("arch", "n", "t", "spec", "stages", "rules", "divider", "fmax", "target",
+                  "width", "frac_bits")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -176,7 +180,72 @@ def _stages_tag(stages) -> str:
     for arch, cuts in ARCH_STAGES.items():
         if tuple(stages) == cuts:
             return ARCH_TAGS[arch]
-    return "_".join(stages) if stages else "comb"
+    tag = "_".join(stages) if stages else "comb"
+    if len(tag) > 48:
+        # many fine cuts: a short tag, the cuts are in the header and the JSON
+        tag = "c" + hashlib.sha256(tag.encode()).hexdigest()[:8]
+    return tag
+
+
+def _pipeline_options(design, arch, stages, divider, fmax, target, plans, rules=None):
+    """Check divider / fmax / target; return ``(stages, placement or None, name suffix)``."""
+    from .quotient import DIVIDERS
+    from .timing import TARGETS, place
+
+    if divider is None:
+        divider = "binary32"
+    if divider not in DIVIDERS:
+        raise ValueError(f"divider must be one of {', '.join(DIVIDERS)}, not {divider!r}")
+    placement = None
+    tag = ""
+    if fmax is None:
+        if target is not None:
+            raise ValueError("target applies with fmax only (the device the cuts are placed "
+                             "for); give fmax too or leave target out")
+    else:
+        if arch != "pipeline":
+            raise ValueError(f"fmax needs arch pipeline (the cuts are placed in the pipeline), "
+                             f"not {arch!r}")
+        if stages is not None:
+            raise ValueError("give fmax (the generator places the cuts) or stages (placed by "
+                             "hand), not both")
+        if target not in TARGETS:
+            raise ValueError(f"fmax needs target, one of {', '.join(TARGETS)}, not {target!r}")
+        if isinstance(fmax, bool) or not isinstance(fmax, (int, float)) or \
+                not 1 <= fmax <= 1000:
+            raise ValueError(f"fmax must be a clock frequency in MHz in [1, 1000], not {fmax!r}")
+        controller = None if design == "tsfimm" else plans[0]
+        if rules == "active":
+            from .active import place_active
+            placement = place_active(plans[0].tsfim, divider=divider, target=target,
+                                     fmax_mhz=fmax, controller=controller)
+        else:
+            placement = place(plans[0].tsfim, divider=divider, target=target, fmax_mhz=fmax,
+                              controller=controller)
+        stages = placement.stages
+        tag = f"{ARCH_TAGS[arch]}{fmax:g}{target}".replace(".", "p")
+    if divider != "binary32":
+        tag = (tag or None, "fx")
+    return stages, placement, tag, divider
+
+
+def _arch_tag(design, arch, stages, placement, opt_tag):
+    """The ``<arch>`` part of a controller's module name."""
+    if placement is not None:
+        arch_tag = opt_tag[0] if isinstance(opt_tag, tuple) else opt_tag
+    elif stages is None:
+        arch_tag = ARCH_TAGS[arch]
+    elif design == "tsfimm":
+        arch_tag = _stages_tag(stages)
+    else:
+        # the TS-FIMM cuts of the Fuzzy-PI variants (hdl_gen.fuzzypi): none one-shot, the
+        # TS-FIMM-P cuts pipelined
+        default = FUZZYPI_PRESETS[arch]
+        arch_tag = ARCH_TAGS[arch] if stages == default else \
+            f"{ARCH_TAGS[arch]}_{_stages_tag(stages) if stages else 'comb'}"
+    if isinstance(opt_tag, tuple):
+        arch_tag = f"{opt_tag[0] or arch_tag}_{opt_tag[1]}"
+    return arch_tag
 
 
 def module_name(design: str, *, arch_tag: str = "", n=None, t=None, spec_tag: str = "",
@@ -233,7 +302,8 @@ def _arch_and_stages(arch, stages):
     return arch, stages
 
 
-def _controller_parameters(design, arch, specs, refs, plans, tsf_stages):
+def _controller_parameters(design, arch, specs, refs, plans, tsf_stages, rules=None,
+                           cores=(), divider="binary32", placement=None):
     spec_tag = _spec_tag(specs, refs)
     spec0 = specs[0]
     params = {"design": design, "arch": arch, "n": spec0.n, "t": spec0.t,
@@ -243,32 +313,41 @@ def _controller_parameters(design, arch, specs, refs, plans, tsf_stages):
              "plan": plans[0].summary() if len(plans) == 1 else [p.summary() for p in plans],
              "multipliers": sum(len(p.tsfim.rules) for p in plans),
              "spec_toml": [s.to_toml() for s in specs]}
+    # the pipeline options appear only when given, so the paper's files stay as they are
+    if divider != "binary32":
+        params["divider"] = divider
+    if placement is not None:
+        params.update(fmax_mhz=placement.fmax_mhz, target=placement.target)
+        extra["placement"] = placement.as_meta()
+        if design != "tsfimm":
+            from .timing import im_delay
+            extra["placement"]["estimated_im_loop_ns"] = round(im_delay(plans[0],
+                                                                      placement.target), 3)
+    if rules not in (None, "all"):
+        # the paper's machine keeps its header; the active-rule one says so (and is named so)
+        params["rule_set"] = rules
+        extra["multipliers"] = sum(c.multipliers for c in cores)
+        spec_tag += f"_{rules}"
     return spec_tag, params, extra
 
 
-def _fuzzypi_arch_tag(arch, stages):
-    # the TS-FIMM cuts of the Fuzzy-PI variants (hdl_gen.fuzzypi): none one-shot, the
-    # TS-FIMM-P cuts pipelined
-    if stages is None:
-        return ARCH_TAGS[arch]
-    default = () if arch == "oneshot" else ARCH_STAGES[arch]
-    return ARCH_TAGS[arch] if stages == default else \
-        f"{ARCH_TAGS[arch]}_{'_'.join(stages) or 'comb'}"
-
-
-def _tsfimm(*, arch, n, t, spec, stages):
+def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target):
     arch, stages = _arch_and_stages(arch, stages)
     spec = _resolve_spec(spec, n, t)
     spec.warn_saturation()
     plan = make_plan(spec)
+    stages, placement, opt_tag, divider = _pipeline_options("tsfimm", arch, stages, divider,
+                                                            fmax, target, (plan,), rules)
     if stages is not None and len(stages) == 0:
         raise ValueError("stages must hold at least one cut for a generated tsfimm top "
                          "(it needs a clock); allowed: " + ", ".join(CUTS))
-    top = TSFIMM(plan=plan.tsfim, arch=arch, stages=stages)
-    arch_tag = ARCH_TAGS[arch] if stages is None else _stages_tag(stages)
+    top = make_tsfimm(plan=plan.tsfim, rules=rules or "all", arch=arch, stages=stages,
+                      divider=divider)
+    arch_tag = _arch_tag("tsfimm", arch, stages, placement, opt_tag)
     refs = (paper_controller(n=spec.n, t=spec.t),)
     spec_tag, params, extra = _controller_parameters("tsfimm", arch, (spec,), refs, (plan,),
-                                                     top.stages)
+                                                     top.stages, rules, (top,), divider,
+                                                     placement)
     ts = plan.tsfim
     return Elaborated(top=top, parameters=params, extra=extra,
                       name=module_name("tsfimm", arch_tag=arch_tag, n=spec.n, t=spec.t,
@@ -276,7 +355,7 @@ def _tsfimm(*, arch, n, t, spec, stages):
                       formats={"x0": ts.x, "x1": ts.x, "vd": ts.vd})
 
 
-def _fuzzypi(*, arch, n, t, spec, stages):
+def _fuzzypi(*, arch, n, t, spec, stages, rules, divider, fmax, target):
     from .fuzzypi import FuzzyPI
 
     arch, stages = _arch_and_stages(arch, stages)
@@ -284,17 +363,21 @@ def _fuzzypi(*, arch, n, t, spec, stages):
     spec.require_pi("a Fuzzy-PI design (--design fuzzypi)")
     spec.warn_saturation()
     plan = make_plan(spec)
-    top = FuzzyPI(plan=plan, arch=arch, stages=stages)
+    stages, placement, opt_tag, divider = _pipeline_options("fuzzypi", arch, stages, divider,
+                                                            fmax, target, (plan,), rules)
+    top = FuzzyPI(plan=plan, arch=arch, stages=stages, rules=rules or "all", divider=divider)
     refs = (paper_controller(n=spec.n, t=spec.t),)
     spec_tag, params, extra = _controller_parameters("fuzzypi", arch, (spec,), refs, (plan,),
-                                                     top.stages)
+                                                     top.stages, rules, (top.tsfimm,), divider,
+                                                     placement)
+    arch_tag = _arch_tag("fuzzypi", arch, stages, placement, opt_tag)
     return Elaborated(top=top, parameters=params, extra=extra,
-                      name=module_name("fuzzypi", arch_tag=_fuzzypi_arch_tag(arch, stages),
+                      name=module_name("fuzzypi", arch_tag=arch_tag,
                                        n=spec.n, t=spec.t, spec_tag=spec_tag),
                       formats={"ysp": plan.ipm.y, "y": plan.ipm.y, "r": plan.im.r})
 
 
-def _fuzzypi3(*, arch, n, t, spec, stages):
+def _fuzzypi3(*, arch, n, t, spec, stages, rules, divider, fmax, target):
     from golden.setpoints import joint_specs
 
     from .fuzzypi import FuzzyPI3
@@ -315,15 +398,21 @@ def _fuzzypi3(*, arch, n, t, spec, stages):
     specs[0].warn_saturation()
     refs = joint_specs(paper_controller(n=specs[0].n, t=specs[0].t))
     plans = tuple(make_plan(s) for s in specs)
-    top = FuzzyPI3(plans=plans, arch=arch, stages=stages)
+    stages, placement, opt_tag, divider = _pipeline_options("fuzzypi3", arch, stages, divider,
+                                                            fmax, target, plans, rules)
+    top = FuzzyPI3(plans=plans, arch=arch, stages=stages, rules=rules or "all",
+                   divider=divider)
     spec_tag, params, extra = _controller_parameters("fuzzypi3", arch, specs, refs, plans,
-                                                     top.joints[0].stages)
+                                                     top.joints[0].stages, rules,
+                                                     [j.tsfimm for j in top.joints], divider,
+                                                     placement)
+    arch_tag = _arch_tag("fuzzypi3", arch, stages, placement, opt_tag)
     formats = {}
     for kind, fmt in (("ysp", lambda p: p.ipm.y), ("y", lambda p: p.ipm.y),
                       ("r", lambda p: p.im.r)):
         formats.update({f"{kind}{j}": fmt(p) for j, p in enumerate(plans)})
     return Elaborated(top=top, parameters=params, extra=extra, formats=formats,
-                      name=module_name("fuzzypi3", arch_tag=_fuzzypi_arch_tag(arch, stages),
+                      name=module_name("fuzzypi3", arch_tag=arch_tag,
                                        n=specs[0].n, t=specs[0].t, spec_tag=spec_tag))
 
 
@@ -368,7 +457,7 @@ def _f2fp(*, n):
                  {"f": "binary32", "value": Q(1, n, True)})
 
 
-_CONTROLLER_OPTIONS = ("arch", "n", "t", "spec", "stages")
+_CONTROLLER_OPTIONS = ("arch", "n", "t", "spec", "stages", "rules", "divider", "fmax", "target")
 
 #: The designs :func:`build` knows, by ``--design`` value.
 REGISTRY = {d.key: d for d in (
@@ -423,9 +512,13 @@ def _header(name, meta) -> str:
              f"// design: {meta['design']}",
              "// parameters: " + ", ".join(f"{k}={_plain(v)}" for k, v in sorted(p.items())),
              f"// latency: {meta['latency']} clock edge(s), initiation interval 1; "
-             f"clk rising edge, rst synchronous active high",
+             + (meta["axis"]["clocking"] if "axis" in meta else
+                "clk rising edge, rst synchronous active high"),
              "// ports: " + ", ".join(f"{q['name']} {q['direction']} {q['format']}"
                                       for q in meta["ports"])]
+    if "axis" in meta:
+        from .axis import header_lines
+        lines += header_lines(meta["axis"])
     if meta.get("stages") is not None:
         lines.append("// register cuts: " + (", ".join(meta["stages"]) or "(none)"))
     if meta.get("plan"):
@@ -445,7 +538,8 @@ def _plain(v):
 
 
 def build(design: str, arch: str | None = None, *, n: int | None = None, t: int | None = None,
-          spec=None, stages=None, name: str | None = None, **kw) -> Generated:
+          spec=None, stages=None, name: str | None = None, interface: str | None = None,
+          **kw) -> Generated:
     """Elaborate ``design`` and convert it to Verilog.
 
     Parameters
@@ -462,13 +556,28 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
         resolutions. For fuzzypi3 one spec (used for the three joints with the torque limits
         of the robot scenario, :func:`golden.setpoints.joint_specs`) or a sequence of three.
     stages : sequence of str or None
-        Explicit register cuts of the TS-FIMM (see :data:`hdl_gen.tsfimm.CUTS`).
+        Explicit register cuts of the TS-FIMM (see :func:`hdl_gen.tsfimm.tsfimm_cuts`; the
+        Fuzzy-PI tops also take the IPM's ``ipm_e``, ``ipm_p`` first).
+    divider : str
+        tsfimm, fuzzypi, fuzzypi3: ``"binary32"`` (default) or ``"fixed"``.
+    fmax, target : float, str
+        With ``arch="pipeline"``: place the cuts for a clock of ``fmax`` MHz on ``target``
+        (``"xc6v"`` or ``"ecp5"``) with :func:`hdl_gen.timing.place`; the placement goes to
+        ``meta["placement"]``.
+    rules : str or None
+        tsfimm, fuzzypi, fuzzypi3: ``"all"`` (default, the paper's machine) or ``"active"``
+        (:class:`hdl_gen.active.ActiveTSFIMM`, cuts :data:`hdl_gen.active.CUTS`; the default
+        module name ends in ``_active``).
     name : str or None
         Top-level module name (and file stem); default: the design's name rule (see the
         module docstring).
     width, frac_bits : int
         fp2f only: input width and fractional bits (default: the numerator format of the
         plan at ``n``, ``t``).
+    interface : str
+        ``"flat"`` (default: clk, rst, in_valid, out_valid and the data ports) or ``"axis"``
+        (tsfimm, fuzzypi, fuzzypi3: AXI4-Stream, :class:`hdl_gen.axis.AxisWrapper`; the
+        module name gets ``_axis``).
 
     Returns
     -------
@@ -496,17 +605,26 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
                              f"leave it out")
     if name is not None:
         check_name(name)
+    from .axis import check_interface, wrap
+
+    interface = check_interface(design, "flat" if interface is None else interface)
     made = entry.elaborate(**{key: given.get(key) for key in entry.options})
     top = made.top
     if top.latency < 1:
         raise RuntimeError(f"{design}: a generated top must be clocked (latency >= 1)")
-    name = made.name if name is None else name
+    ports = _signature_ports(top, made.formats)
+    parameters, extra = made.parameters, made.extra
+    default_name = made.name
+    if interface == "axis":
+        data_ports = [q for q in ports if q["name"] not in ("clk", "rst", "in_valid", "out_valid")]
+        top, default_name, parameters, ports, extra = wrap(top, made.name, parameters, data_ports,
+                                                           extra)
+    name = default_name if name is None else name
     text = verilog.convert(top, name=name, emit_src=False)
     meta = {"generator": "hdl_gen", "version": __version__, "amaranth": amaranth.__version__,
-            "name": name, "design": design, "parameters": made.parameters,
-            "latency": top.latency, "initiation_interval": 1,
-            "ports": _signature_ports(top, made.formats)}
-    meta.update(made.extra)
+            "name": name, "design": design, "parameters": parameters,
+            "latency": top.latency, "initiation_interval": 1, "ports": ports}
+    meta.update(extra)
     return Generated(name=name, verilog=_header(name, meta) + _clean_banner(text), meta=meta)
 
 

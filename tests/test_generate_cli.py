@@ -26,7 +26,8 @@ def test_generate_writes_verilog_and_meta(tmp_path):
     ref = build("tsfimm", "pipeline", n=8, t=4)
     assert v.read_text() == ref.verilog
     assert json.loads(j.read_text()) == ref.meta
-    assert proc.stdout.split() == [str(v), str(j)]
+    core, tb = tmp_path / "tsfimm_p_n8_t4.core", tmp_path / "tsfimm_p_n8_t4_tb.v"
+    assert proc.stdout.split() == [str(v), str(j), str(core), str(tb)]
 
 
 def test_generate_units_and_stages(tmp_path):
@@ -46,7 +47,8 @@ def test_generate_name(tmp_path):
     proc = _run("generate", "--design", "tsfimm", "--spec", str(spec), "--name", "my_ctrl",
                 "-o", str(tmp_path))
     assert proc.returncode == 0, proc.stderr
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["my_ctrl.json", "my_ctrl.v"]
+    assert {"my_ctrl.json", "my_ctrl.v"} <= {p.name for p in tmp_path.iterdir()}
+    assert all(p.name.startswith("my_ctrl") for p in tmp_path.iterdir())
     assert "\nmodule my_ctrl(" in (tmp_path / "my_ctrl.v").read_text()
     proc = _run("generate", "--design", "tsfimm", "--n", "8", "--t", "4", "--name", "my-ctrl",
                 "-o", str(tmp_path / "bad"))
