@@ -44,14 +44,18 @@ def vlnv(meta) -> str:
 
 def _plans(meta):
     from golden.plan import make_plan
-    from golden.spec import load_spec
+    import warnings
+
+    from golden.spec import SpecWarning, load_spec
 
     plans = []
     with tempfile.TemporaryDirectory() as tmp:
         for j, text in enumerate(meta["spec_toml"]):
             path = Path(tmp) / f"spec{j}.toml"
             path.write_text(text)
-            plans.append(make_plan(load_spec(path)))
+            with warnings.catch_warnings():     # the user saw them for the spec itself
+                warnings.simplefilter("ignore", SpecWarning)
+                plans.append(make_plan(load_spec(path)))
     return plans
 
 
