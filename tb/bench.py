@@ -153,7 +153,8 @@ def report_markdown(rows: list, *, command: str, n: int, t: int, load: tuple,
                     speed_rows: list = ()) -> str:
     v = _versions()
     lines = [
-        f"# cocotb simulation speed and Verilator build time (TS-FIMM, N = {n}, T = {t})",
+        f"# Simulation speed: cocotb, the bulk harness and the RTL in the loop (TS-FIMM and "
+        f"Fuzzy-PI3, N = {n}, T = {t})",
         "",
         f"Command: `{command}`  ",
         f"Machine: {_cpu_model()}, {os.cpu_count()} cores, {platform.system()}; "
