@@ -45,13 +45,14 @@ def tree_depth(plan) -> int:
 def ofm_cuts(plan, divider="binary32") -> tuple:
     """Every register cut point of the OFM, in pipeline order.
 
-    ``wm_pp`` after the partial products of the WM-g (the product split into tiles of Z_g of
+    ``wm_in`` a second register of O_g and Z_g in front of the multipliers (the placer can put
+    it beside the multiplier sites), ``wm_pp`` after the partial products of the WM-g (the product split into tiles of Z_g of
     :data:`TILE_BITS`), ``wm`` after the products, ``wm_p`` a second register after them (the
     DSP48E1 MREG and PREG), ``t1`` .. ``t<D−1>`` after level k of both adder trees, ``sum`` after
     the roots, then the cuts of the quotient (:func:`hdl_gen.quotient.quotient_cuts`).
     """
     levels = tuple(f"t{k}" for k in range(1, tree_depth(plan)))
-    return ("wm_pp", "wm", "wm_p") + levels + ("sum",) + quotient_cuts(plan, divider)
+    return ("wm_in", "wm_pp", "wm", "wm_p") + levels + ("sum",) + quotient_cuts(plan, divider)
 
 
 def _check_plan(plan):
@@ -434,31 +435,34 @@ class OutputFunction(wiring.Component):
         rules = plan.rules
         data = {"valid": self.in_valid}
         data.update({f"o_{r.g}": self.o[r.g] for r in rules})
+        data.update({f"z_{r.g}": self.z[r.g] for r in rules})
+        data = cut("wm_in", data)
+        z_in = {r.g: data.pop(f"z_{r.g}") for r in rules}
         # WM-g: a_g = O_g·Z_g, as Σ_j O_g·Z_g[tile j]·2^(17 j) when the products are split
         if "wm_pp" in self._stages:
             pp = {}
             for r in rules:
-                z = self.z[r.g]
+                z = z_in[r.g]
                 width = len(z)
                 for j, lo in enumerate(range(0, width, TILE_BITS)):
                     hi = min(width, lo + TILE_BITS)
                     tile = z[lo:hi].as_signed() if hi == width else z[lo:hi]
                     sig = Signal(signed(plan.n + 1 + (hi - lo) + 1), name=f"pp_{r.g}_{j}")
                     # partial product O_g·Z_g[lo:hi] (the top tile signed)
-                    m.d.comb += sig.eq(self.o[r.g] * tile)
+                    m.d.comb += sig.eq(data[f"o_{r.g}"] * tile)
                     pp[f"pp_{r.g}_{j}"] = sig
             data.update(pp)
             data = cut("wm_pp", data)
             for r in rules:
                 total = 0
-                for j, lo in enumerate(range(0, len(self.z[r.g]), TILE_BITS)):
+                for j, lo in enumerate(range(0, len(z_in[r.g]), TILE_BITS)):
                     total = total + (data[f"pp_{r.g}_{j}"] << lo)
                 # a_g = Σ_j pp_j·2^(17 j)
                 m.d.comb += self.a[r.g].eq(total[:r.wm.width].as_signed())
         else:
             m.submodules.wm = wm = WeightMultipliers(plan=plan)
             for r in rules:
-                m.d.comb += [wm.o[r.g].eq(self.o[r.g]), wm.z[r.g].eq(self.z[r.g]),
+                m.d.comb += [wm.o[r.g].eq(data[f"o_{r.g}"]), wm.z[r.g].eq(z_in[r.g]),
                              self.a[r.g].eq(wm.a[r.g])]
         nxt = {"valid": data["valid"]}
         nxt.update({f"o_{r.g}": data[f"o_{r.g}"] for r in rules})

@@ -105,6 +105,7 @@ def _tsfimm_segments(plan, divider, d: DelayModel) -> dict:
     wzmax = max(r.z.width for r in plan.rules)
     wm_w = max(r.wm.width for r in plan.rules)
     fits = n + 2 <= d.mul_b and wzmax <= d.mul_a
+    seg["wm_in"] = None        # a second register in front of the multipliers: by hand only
     if fits:
         seg["wm_pp"] = None
         seg["wm"] = d.mul_ns
