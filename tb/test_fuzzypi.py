@@ -68,8 +68,13 @@ def selected() -> list:
             raise ValueError(f"TB_SIM must name {', '.join(matrix.SIMS)}, not {s!r}")
     configs = [FuzzyPIConfig(d, matrix.Config(n, t, a, s)) for d in ("fuzzypi", "fuzzypi3")
                for s in sims for a in archs for n in ns[d] for t in ts]
-    # the deep pipeline: the CI subset of tb.matrix on the one-joint top (T = 10)
-    return configs + [FuzzyPIConfig("fuzzypi", c) for c in matrix.deep_selected(t=10)]
+    # the deep pipeline on the one-joint top (T = 10): in CI the first of tb.matrix's subset
+    # (binary32 on Verilator; the fixed divider is covered on Icarus by the TS-FIMM bench),
+    # all of it with TB_DEEP_FULL=1
+    deep = matrix.deep_selected(t=10)
+    if os.environ.get("TB_DEEP_FULL", "0").strip() not in ("1", "yes", "true"):
+        deep = deep[:1]
+    return configs + [FuzzyPIConfig("fuzzypi", c) for c in deep]
 
 
 @pytest.mark.parametrize("fcfg", selected(), ids=lambda c: c.id)
