@@ -153,18 +153,14 @@ def _tsfimm_segments(plan, divider, d: DelayModel) -> dict:
 
 def _ipm_segments(cplan, d: DelayModel) -> dict:
     """Delays of the IPM segments of a Fuzzy-PI (before the TS-FIMM's ``in`` cut)."""
-    from .ipm import SatConstProduct
-
     p = cplan.ipm
-    lo, hi = p.x.min_int, p.x.max_int
-    x0_plan = SatConstProduct(k=p.kp_q, shift=p.n, v_min=p.ed.min_int, v_max=p.ed.max_int,
-                              lo=lo, hi=hi)
-    x1_plan = SatConstProduct(k=p.ki_q, shift=p.n, v_min=p.e.min_int, v_max=p.e.max_int,
-                              lo=lo, hi=hi)
+    # the saturating gain products of the plan (golden.plan.SatConstProduct)
+    x0_plan, x1_plan = p.x0_gain, p.x1_gain
     from .ipm import IPM_TREE_LEVELS
 
     seg = {"ipm_e": 2 * d.add(p.ed.width)}
-    depth = max((sp.adders.bit_length() if sp.needs_product else 0) for sp in (x0_plan, x1_plan))
+    depth = max((adder_count(sp.k).bit_length() if sp.needs_product else 0)
+                for sp in (x0_plan, x1_plan))
     width = max(sp.band_width + (sp.k >> sp.tz).bit_length() for sp in (x0_plan, x1_plan))
     for j in range(1, IPM_TREE_LEVELS + 1):
         # one level of the balanced shift-add trees (nothing past the deeper tree's root)
