@@ -4,7 +4,8 @@
 writes ``DIR/<name>.v`` and ``DIR/<name>.ucf`` (ISE) or ``DIR/<name>.xdc`` (Vivado) and prints the
 command that runs the flow (``synth/ise/run_ise.sh``, ``synth/vivado/run_vivado.tcl``) with the
 same period. The period is ``1000 / fmax`` ns when ``--fmax`` is given, else the flow's stated
-default (:data:`DEFAULT_PERIOD_NS`, the same as the scripts'). The constraint names the top's
+default (:data:`DEFAULT_PERIOD_NS`, the same as the scripts'); with ``--target`` too, the
+generator also places the pipeline cuts for that clock (``--arch pipeline``). The constraint names the top's
 clock port: ``aclk`` for ``--interface axis``, else ``clk``. The templates are the scripts' own
 (``synth/ise/timing.ucf``, ``synth/vivado/timing.xdc``).
 
@@ -114,6 +115,10 @@ def main(argv=None) -> int:
 
         kw = generator_kwargs(args)
         design = kw.pop("design")
+        if "target" not in kw:
+            # --fmax alone is the clock constraint; with --target the generator also places
+            # the pipeline cuts for it (hdl_gen.timing)
+            kw.pop("fmax", None)
         period_ns(args.tool, args.fmax)          # check before generating
         gen = build(design, kw.pop("arch", None), **kw)
         out = write(args.tool, gen, args.out, fmax_mhz=args.fmax)
