@@ -7,20 +7,24 @@ import platform
 
 import numpy as np
 
-__all__ = ["machine"]
+__all__ = ["cpu_model", "machine"]
 
 
-def machine() -> str:
-    """One line naming the CPU, the OS and the Python/numpy versions."""
-    cpu = platform.processor() or ""
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``), else what :mod:`platform` knows."""
     try:
         with open("/proc/cpuinfo") as fh:
             for line in fh:
                 if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
+                    return line.split(":", 1)[1].strip()
     except OSError:
         pass
+    return platform.processor() or platform.machine()
+
+
+def machine() -> str:
+    """One line naming the CPU, the OS and the Python/numpy versions."""
+    cpu = cpu_model()
     cores = os.cpu_count() or 1
-    return (f"{cpu or platform.machine()} ({cores} cores), {platform.system()} "
+    return (f"{cpu} ({cores} cores), {platform.system()} "
             f"{platform.machine()}; Python {platform.python_version()}, numpy {np.__version__}")

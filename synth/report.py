@@ -45,16 +45,9 @@ def _msps_v6(row):
 
 
 def _machine():
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    return f"{cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}"
+    from golden.machine import cpu_model
+
+    return f"{cpu_model()}, {os.cpu_count()} cores, {platform.system()} {platform.release()}"
 
 
 def _tools(rows, col):
@@ -502,7 +495,6 @@ def main(argv=None):
     a = p.parse_args(argv)
     prows = paper.load_results()
     if a.add:
-        import json
 
         rows = read_rows(a.csv)
         for path in a.add:

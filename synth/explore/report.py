@@ -26,16 +26,9 @@ _LUT_NAME = {"xc6v": "LUT (Yosys xc6v)", "ecp5": "LUT4 (ECP5)"}
 
 def machine() -> str:
     """CPU model and core count of this machine."""
-    cpu = platform.machine()
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    return f"{cpu}, {os.cpu_count()} cores, {platform.system()}"
+    from golden.machine import cpu_model
+
+    return f"{cpu_model()}, {os.cpu_count()} cores, {platform.system()}"
 
 
 def _option_cols():
