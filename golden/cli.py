@@ -127,7 +127,7 @@ _EVAL_WORK = []
 
 
 def _eval_piece(index):
-    from . import tsfim
+    from . import active
     from .csv_io import parse_body, write_results
     from .quantise import to_fixed
 
@@ -136,12 +136,10 @@ def _eval_piece(index):
     x = parse_body(body, layout, first_line)
     outside = [int(np.count_nonzero((v < -1.0) | (v > 1.0))) for v in x]
     x0_int, x1_int = (to_fixed(v, plan.x) for v in x)
-    if rules == "active":
-        from . import active
-
-        vd = active.evaluate(plan, x0_int, x1_int, divider=divider)
-    else:
-        vd = tsfim.evaluate(plan, x0_int, x1_int, divider=divider)
+    # the active-rule evaluator is the fast path for either rule set: it returns exactly
+    # tsfim.evaluate, and is tsfim.evaluate where its precondition does not hold
+    # (tests/test_golden_active.py checks the two on every input pair at N = 8)
+    vd = active.evaluate(plan, x0_int, x1_int, divider=divider)
     return write_results(x0_int, x1_int, vd, spec.n, header=False), outside, x[0].size
 
 
