@@ -42,7 +42,6 @@ from . import tsfim
 from .float32 import f2fp, fdiv, fp2f
 from .quotient import check_divider, fixed_quotient
 from .plan import ControllerPlan, TSFIMPlan
-from .quantise import check_raw
 
 __all__ = ["ActiveRuleError", "Slot", "InputSegments", "segments", "active_violation",
            "check_active", "holds", "evaluate", "random_active_spec"]
@@ -317,17 +316,7 @@ def evaluate(plan, x0, x1, *, divider: str = "binary32") -> np.ndarray:
     check_divider(divider)
     if not _fast_ok(plan):
         return tsfim.evaluate(plan, x0, x1, divider=divider)
-    x0 = check_raw("x0", x0, plan.x)
-    x1 = check_raw("x1", x1, plan.x)
-    if x0.shape != x1.shape:
-        try:
-            x0, x1 = np.broadcast_arrays(x0, x1)
-        except ValueError:
-            raise ValueError(f"x0 and x1 must have the same shape, not {x0.shape} and "
-                             f"{x1.shape}") from None
-    shape = x0.shape
-    x0 = np.ascontiguousarray(x0, dtype=np.int64).reshape(-1)
-    x1 = np.ascontiguousarray(x1, dtype=np.int64).reshape(-1)
+    x0, x1, shape = tsfim.flat_inputs(plan, x0, x1)
     tb = _tables(plan)
     parts = [_block(plan, tb, x0[i:i + _BLOCK], x1[i:i + _BLOCK], divider)
              for i in range(0, max(x0.shape[0], 1), _BLOCK)]

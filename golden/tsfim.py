@@ -26,7 +26,7 @@ from .plan import ControllerPlan, MFPlan, RampPlan, TSFIMPlan
 from .quantise import check_raw, rhu, sat
 
 __all__ = ["TRACE_KEYS", "ramp", "membership", "memberships", "evaluate", "trace",
-           "SampleEvaluator"]
+           "SampleEvaluator", "flat_inputs"]
 
 #: Keys of the dictionary returned by :func:`trace`, in datapath order.
 TRACE_KEYS = ("x0", "x1", "mu0", "mu1", "o", "z", "wm", "num", "den",
@@ -125,9 +125,9 @@ def _block(plan: TSFIMPlan, x0: np.ndarray, x1: np.ndarray, keep: bool,
     return out
 
 
-def _run(plan, x0, x1, keep, divider="binary32"):
-    plan = _tsfim_plan(plan)
-    check_divider(divider)
+def flat_inputs(plan: TSFIMPlan, x0, x1) -> tuple:
+    """``(x0, x1, shape)``: the raw ``[sV.N]`` inputs checked against ``plan.x``, broadcast to
+    one shape and flattened to contiguous int64 arrays, and that shape."""
     x0 = check_raw("x0", x0, plan.x)
     x1 = check_raw("x1", x1, plan.x)
     if x0.shape != x1.shape:
@@ -137,8 +137,14 @@ def _run(plan, x0, x1, keep, divider="binary32"):
             raise ValueError(f"x0 and x1 must have the same shape, not {x0.shape} and "
                              f"{x1.shape}") from None
     shape = x0.shape
-    x0 = np.ascontiguousarray(x0).reshape(-1)
-    x1 = np.ascontiguousarray(x1).reshape(-1)
+    return (np.ascontiguousarray(x0, dtype=np.int64).reshape(-1),
+            np.ascontiguousarray(x1, dtype=np.int64).reshape(-1), shape)
+
+
+def _run(plan, x0, x1, keep, divider="binary32"):
+    plan = _tsfim_plan(plan)
+    check_divider(divider)
+    x0, x1, shape = flat_inputs(plan, x0, x1)
     step = max(256, _BLOCK_ELEMENTS // (plan.f0 * plan.f1))
     parts = [_block(plan, x0[i:i + step], x1[i:i + step], keep, divider)
              for i in range(0, max(x0.shape[0], 1), step)]
