@@ -35,7 +35,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from fractions import Fraction
+
 from .formats import Q, bits_for_range
+from .quantise import rhu, rhu_exact
 from .spec import ControllerSpec
 from .validate import check_int
 
@@ -60,18 +63,13 @@ COEF_GUARD_BITS = 6
 MU_GUARD_BITS = 4
 
 
-def _rhu_div(num: int, den: int) -> int:
-    """floor(num / den + 1/2) for integers, den > 0: round half up of an exact rational."""
-    return (2 * num + den) // (2 * den)
-
-
 def quantise_coefficient(value: float, frac_bits: int, fmt: Q) -> int:
     """Round half up a real constant to ``frac_bits`` and saturate it to ``fmt`` (exact).
 
     Plan constants only: the float is turned into an exact rational first.
     """
     num, den = float(value).as_integer_ratio()
-    k = _rhu_div(num << frac_bits, den)
+    k = rhu_exact(Fraction(num << frac_bits, den))
     return max(fmt.min_int, min(fmt.max_int, k))
 
 
@@ -375,9 +373,9 @@ class SatConstProduct:
         band_min = v_min if v_lo is None else v_lo + 1
         band_max = v_max if v_hi is None else v_hi - 1
         for v in {band_min, band_max, 0}:
-            assert lo < _rhu_shift(k * v, shift) < hi, (k, shift, v)
-        assert v_hi is None or _rhu_shift(k * v_hi, shift) >= hi
-        assert v_lo is None or _rhu_shift(k * v_lo, shift) <= lo
+            assert lo < rhu(k * v, shift) < hi, (k, shift, v)
+        assert v_hi is None or rhu(k * v_hi, shift) >= hi
+        assert v_lo is None or rhu(k * v_lo, shift) <= lo
         set_ = lambda name, value: object.__setattr__(self, name, value)
         set_("v_lo", v_lo)
         set_("v_hi", v_hi)
@@ -473,10 +471,6 @@ def _mf_plan(mf, *, n, t, f, x, mu):
     return MFPlan(mf.kind, mf.name, pts, ramps, x)
 
 
-def _rhu_shift(v: int, s: int) -> int:
-    return (v + (1 << (s - 1))) >> s if s > 0 else v
-
-
 def _tsfim_plan(spec: ControllerSpec, *, coef_guard: int, mu_guard: int) -> TSFIMPlan:
     n, t = spec.n, spec.t
     f = max(n, t)
@@ -505,8 +499,8 @@ def _tsfim_plan(spec: ControllerSpec, *, coef_guard: int, mu_guard: int) -> TSFI
             aq, bq, cq = quant[0][l][k], quant[1][l][k], quant[2][l][k]
             corners = [aq * x0 + bq * x1 + (cq << n)
                        for x0 in (x.min_int, x.max_int) for x1 in (x.min_int, x.max_int)]
-            z_min = _rhu_shift(min(corners), z_shift)
-            z_max = _rhu_shift(max(corners), z_shift)
+            z_min = rhu(min(corners), z_shift)
+            z_max = rhu(max(corners), z_shift)
             zq = Q.for_range(z_min, z_max, zf, signed=True)
             wm_lo = min(0, one * z_min)
             wm_hi = max(0, one * z_max)

@@ -8,13 +8,15 @@ into the raw integers of a format the same way.
 
 from __future__ import annotations
 
+import math
 import operator
+from fractions import Fraction
 
 import numpy as np
 
 from .formats import Q
 
-__all__ = ["rhu", "sat", "requantise", "to_fixed", "check_raw"]
+__all__ = ["rhu", "rhu_exact", "sat", "requantise", "to_fixed", "check_raw"]
 
 
 def _shift(s) -> int:
@@ -56,6 +58,18 @@ def rhu(v, s):
     if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
         raise TypeError(f"rhu needs integer values, not {v!r}")
     return (int(v) + (1 << (s - 1))) >> s
+
+
+def rhu_exact(v) -> int:
+    """Round half up of an exact rational: ``floor(v + 1/2)``.
+
+    The one rounding of the plan's constants (coefficients, weights, breakpoints, MID): ``v``
+    is a :class:`fractions.Fraction` or an integer, so no float rounding comes first.
+    ``rhu_exact(Fraction(-3, 2)) == -1``, ``rhu_exact(Fraction(5, 2)) == 3``.
+    """
+    if isinstance(v, bool) or not isinstance(v, (int, Fraction)):
+        raise TypeError(f"rhu_exact needs an int or a Fraction, not {v!r}")
+    return math.floor(v + Fraction(1, 2))
 
 
 def sat(v, lo, hi):

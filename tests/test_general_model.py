@@ -732,14 +732,14 @@ def _rhu_half_down(v, s):
 def test_perturbed_tie_rounding_is_caught(monkeypatch):
     """Half down instead of half up: the tie of the hand case of wtsum is caught; the product
     and the weight (h2) round nothing any more (docs/general.md §3), so nothing changes there."""
-    monkeypatch.setattr(gmodel, "_rhu", _rhu_half_down)
+    monkeypatch.setattr(gmodel, "rhu", _rhu_half_down)
     assert hand_failures("h2") == []
     assert [x for x, key, _, _ in hand_failures("h3") if key == "vd"] == [(-10,)]
 
 
 def test_perturbed_rounding_off_by_one_is_caught(monkeypatch):
     """Every rhu one LSB high: the v1 comparison, the float comparison and the hand values."""
-    monkeypatch.setattr(gmodel, "_rhu",
+    monkeypatch.setattr(gmodel, "rhu",
                         lambda v, s: ((v + (1 << (s - 1))) >> s) + 1 if s > 0 else v)
     assert v1_mismatches(6, 4, full_grid(6)) > 0
     system = sys_4in_wtsum(6)            # the final rhu of wtsum is one LSB high

@@ -135,7 +135,7 @@ def snap_breakpoints(system: FuzzySystem) -> FuzzySystem:
 
     from golden.spec import SpecWarning
 
-    from .plan import rhu_fraction
+    from ..quantise import rhu_exact
     from .scaling import input_scale
     from .system import MF, Input
 
@@ -153,7 +153,7 @@ def snap_breakpoints(system: FuzzySystem) -> FuzzySystem:
             for p in mf.params:
                 v = scale.units(p, t)
                 if v.denominator != 1:
-                    q = rhu_fraction(v)
+                    q = rhu_exact(v)
                     exact = Fraction(scale.center) + q * Fraction(scale.scale) / (1 << t)
                     changes.append((abs(exact - Fraction(p)), inp.name, mf.name, p))
                     p = float(exact)

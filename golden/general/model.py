@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..plan import RampPlan
+from ..quantise import rhu
 from ..quotient import fixed_quotient, fixed_quotient_int
 from .plan import GeneralMFPlan, GeneralPlan, StepPlan
 
@@ -34,10 +35,6 @@ _BLOCK = 1 << 15
 
 #: Widest intermediate (bits, sign included) computed in int64; wider ones use Python ints.
 INT64_BITS = 63
-
-
-def _rhu(v, s: int):
-    return (v + (1 << (s - 1))) >> s if s > 0 else v
 
 
 def _side(sp, xf, *, plan: GeneralPlan) -> np.ndarray:
@@ -56,7 +53,7 @@ def _side(sp, xf, *, plan: GeneralPlan) -> np.ndarray:
         prod = delta.astype(object) * sp.k
     else:
         prod = delta * sp.k
-    return np.clip(_rhu(prod, sp.g), 0, one).astype(np.int64)
+    return np.clip(rhu(prod, sp.g), 0, one).astype(np.int64)
 
 
 def degree(mf: GeneralMFPlan, raw, *, plan: GeneralPlan) -> np.ndarray:
@@ -137,7 +134,7 @@ def _block(plan: GeneralPlan, x: np.ndarray, keep: bool) -> dict:
                 for i, a in enumerate(tm.aq):
                     if a:
                         full = full + xs[:, i] * a
-                cols.append(_rhu(full, op.z_shift))
+                cols.append(rhu(full, op.z_shift))
             z = np.stack(cols, axis=1)
             o = o_all[:, list(op.rules)]
             num = (o.astype(object) if wide and o.dtype != object else o) * z
@@ -152,7 +149,7 @@ def _block(plan: GeneralPlan, x: np.ndarray, keep: bool) -> dict:
             else:
                 vd = fixed_quotient(num.astype(np.int64), den, n=n, zf=op.zf)
         else:
-            v = _rhu(num, op.wtsum_shift) - op.d
+            v = rhu(num, op.wtsum_shift) - op.d
             vd = np.minimum(np.maximum(v, plan.x.min_int), plan.x.max_int).astype(np.int64)
         vd = np.where(den == 0, op.mid, vd).astype(np.int64)
         vds.append(vd)

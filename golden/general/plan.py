@@ -31,6 +31,7 @@ from dataclasses import dataclass, field, replace
 from fractions import Fraction
 
 from ..formats import Q
+from ..quantise import rhu, rhu_exact
 from ..plan import (COEF_GUARD_BITS, GUARD_RANGE, MU_GUARD_BITS, Z_GUARD_BITS, AdderTreePlan,
                     RampPlan, _ramp, _ramp_exact, adder_tree_plan)
 from ..spec import N_RANGE, T_RANGE, SpecWarning
@@ -39,16 +40,7 @@ from .scaling import Scale, input_scale, output_scales
 from .system import FuzzySystem
 
 __all__ = ["StepPlan", "GeneralMFPlan", "InputPlan", "RulePlan", "TermPlan", "OutputPlan",
-           "GeneralPlan", "make_general_plan", "rhu_fraction"]
-
-
-def rhu_fraction(v: Fraction) -> int:
-    """floor(v + 1/2): round half up of an exact rational (``rhu_exact``)."""
-    return math.floor(v + Fraction(1, 2))
-
-
-def _rhu_shift(v: int, s: int) -> int:
-    return (v + (1 << (s - 1))) >> s if s > 0 else v
+           "GeneralPlan", "make_general_plan"]
 
 
 def _tz(v: int) -> float:
@@ -293,7 +285,7 @@ def _points(system, i, j, scale: Scale, t: int, round_breakpoints: bool, changes
                     f"after scaling (center {scale.center}, scale {scale.scale}) at T = {t}; "
                     f"it needs T = {need}"
                     + ("" if need <= T_RANGE[1] else f" (T is at most {T_RANGE[1]})"))
-            q = rhu_fraction(v)
+            q = rhu_exact(v)
             changes.append((abs(q - v) * Fraction(scale.scale) / (1 << t), inp.name, mf.name, p))
             v = Fraction(q)
         v = int(v)
@@ -435,7 +427,7 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
             wx = _exact(rule.weight)
             w_bits = min(_dyadic_bits(wx), w_cap)
             exact = wx * (1 << w_bits)
-            wq = max(1, rhu_fraction(exact))
+            wq = max(1, rhu_exact(exact))
             if wq != exact:
                 weight_err.append((abs(wq - exact) / (1 << w_bits), r))
             frac, o_top = s_frac + w_bits, (1 << s_frac) * wq
@@ -478,7 +470,7 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
     cf = min(need, n + coef_guard)
 
     def q(v):
-        return rhu_fraction(v * (1 << cf))
+        return rhu_exact(v * (1 << cf))
 
     qlo = qhi = 0
     outputs = []
@@ -509,7 +501,7 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
             for v in aq:
                 lo_f += min(v * x.min_int, v * x.max_int)
                 hi_f += max(v * x.min_int, v * x.max_int)
-            z_min, z_max = _rhu_shift(lo_f, z_shift), _rhu_shift(hi_f, z_shift)
+            z_min, z_max = rhu(lo_f, z_shift), rhu(hi_f, z_shift)
             omax = rules[r].o_max
             wm_min, wm_max = min(0, omax * z_min), max(0, omax * z_max)
             terms.append(TermPlan(r, a, c, aq, cq, Q.for_range(lo_f, hi_f, n + cf, signed=True),
@@ -529,7 +521,7 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
             d, wshift = int(d), so + zf - n
         else:
             d, wshift = None, None
-        mid = rhu_fraction(((_exact(out.lo) + _exact(out.hi)) / 2 - cy) / sy * (1 << n))
+        mid = rhu_exact(((_exact(out.lo) + _exact(out.hi)) / 2 - cy) / sy * (1 << n))
         mid = min(max(mid, x.min_int), x.max_int)
         outputs.append(OutputPlan(out.name, out.lo, out.hi, osc, system.defuzz,
                                   tuple(tm.rule for tm in terms), tuple(terms), zf, z_shift,
