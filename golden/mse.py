@@ -8,8 +8,8 @@ rounded once to ``[sV.N]``): golden MSE / ideal MSE <= 1.05 (``RATIO_LIMIT``).
 
 :func:`write_reports` writes ``mse.md``, ``mse.csv`` and ``surface_n8_t4.png`` for the paper's
 sweep N in {8, 10, 12, 14, 16} x T in {4, 6, 8, 10}, with the paper's figures read at run time
-from ``paper_mse.csv`` (directory ``$PAPER_DIR``, default ``../shared/paper`` next to the
-repository).
+from ``paper_mse.csv`` (directory ``$PAPER_DIR``, default ``golden/data/``, the paper's tables kept
+in the package).
 """
 
 from __future__ import annotations
@@ -27,8 +27,8 @@ from .quantise import to_fixed
 from .spec import ControllerSpec, load_spec, paper_controller
 
 __all__ = ["GRID_POINTS", "TABLE_N", "TABLE_T", "RATIO_LIMIT", "RANDOM_PASS_RATE", "CSV_COLUMNS",
-           "grid", "paper_dir", "read_paper_mse", "spec_for", "mse_point", "mse_table",
-           "random_specs", "random_report", "write_reports", "plot_surface"]
+           "grid", "PAPER_DATA", "paper_dir", "read_paper_mse", "spec_for", "mse_point",
+           "mse_table", "random_specs", "random_report", "write_reports", "plot_surface"]
 
 #: Points per axis of the MSE grid (paper §6.1: 100 x 100 = 10000 points).
 GRID_POINTS = 100
@@ -43,7 +43,8 @@ RANDOM_PASS_RATE = 0.95
 CSV_COLUMNS = ("N", "T", "golden_mse", "ideal_mse", "ratio", "paper_mse", "points",
                "differ_from_ideal", "max_lsb_from_ideal", "pass")
 
-_REPO_ROOT = Path(__file__).resolve().parents[1]
+#: The paper's tables, package data of ``golden`` (``golden/data/README.md``).
+PAPER_DATA = Path(__file__).resolve().parent / "data"
 
 
 def grid(points: int = GRID_POINTS):
@@ -53,9 +54,9 @@ def grid(points: int = GRID_POINTS):
 
 
 def paper_dir() -> Path:
-    """Directory of the paper's CSV tables: ``$PAPER_DIR`` or ``<repo>/../shared/paper``."""
+    """Directory of the paper's CSV tables: ``$PAPER_DIR`` or :data:`PAPER_DATA`."""
     env = os.environ.get("PAPER_DIR")
-    return Path(env) if env else _REPO_ROOT.parent / "shared" / "paper"
+    return Path(env) if env else PAPER_DATA
 
 
 def read_paper_mse(directory=None) -> dict:

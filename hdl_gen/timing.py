@@ -26,7 +26,7 @@ placements (``reports/synth_deep_notes.md``): a stage of two fixed-divider steps
 measured 10.3 ns (0.5 ns clock-to-out, per step about 2.5 ns of net into the carry chain,
 0.45 ns + 0.035 ns/bit in it, 1.3 ns of net and a 0.24 ns LUT4 with its net), hence 2.2 ns +
 0.08 ns/bit per adder and 1.35 ns per LUT level; one MULT18X18D stage is 3.9 ns in the
-multiplier plus its nets (about 134 MHz alone, ``/work/shared/TOOLS.md``); the net from the
+multiplier plus its nets (about 134 MHz alone, none of its registers used); the net from the
 O_g/Z_g registers to 49 multipliers spread over the DSP columns measured 5.0-5.8 ns
 (``mul_route``). The ``xc6v`` ones from the cell delays of :mod:`synth.v6_timing` (Yosys's
 Artix-7 data) with 450 ps per net, between its 300 and 600 ps estimates.

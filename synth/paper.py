@@ -1,17 +1,21 @@
-"""The paper's numbers, read at run time from ``paper_results.csv`` and the paper's LaTeX."""
+"""The paper's numbers, read at run time from ``paper_results.csv`` and its dynamic-power table.
+
+Both are package data of ``golden`` (``golden/data/``, see its ``README.md``).
+"""
 
 import csv
 import os
 import re
+
+from golden.mse import PAPER_DATA
 
 __all__ = ["paper_dir", "VARIANTS", "load_results", "paper_row", "load_power_references",
            "paper_sweep_configs"]
 
 
 def paper_dir():
-    """Directory of the paper's files: ``$PAPER_DIR`` or ``<repo>/../shared/paper``."""
-    return os.environ.get("PAPER_DIR") or os.path.normpath(
-        os.path.join(os.path.dirname(__file__), "..", "..", "shared", "paper"))
+    """Directory of the paper's files: ``$PAPER_DIR`` or ``golden/data/`` in the package."""
+    return os.environ.get("PAPER_DIR") or str(PAPER_DATA)
 
 #: Paper variant name for (design, arch).
 VARIANTS = {("tsfimm", "oneshot"): "TS-FIMM-OS", ("tsfimm", "pipeline"): "TS-FIMM-P",
@@ -67,12 +71,17 @@ def _strip(cell):
 def load_power_references(path=None):
     """Reference works of the paper's dynamic-power table (label TabComparisonDynamicPower).
 
+    Parameters
+    ----------
+    path : str, optional
+        LaTeX text holding the table; default ``paper_power_table.tex`` of :func:`paper_dir`.
+
     Returns
     -------
     list of dict
         ``ref`` (citation key and year as printed), ``fpga``, ``Ng_ref``, ``Fclk_ref_mhz``.
     """
-    path = path or os.path.join(paper_dir(), "ts_fuzzy_pi_fpga.tex")
+    path = path or os.path.join(paper_dir(), "paper_power_table.tex")
     with open(path) as f:
         tex = f.read()
     end = tex.index(r"\label{TabComparisonDynamicPower}")

@@ -70,7 +70,7 @@ def _provenance(rows):
         "`synth_ecp5`, `nextpnr-ecp5 --85k --package CABGA381 --router router2 "
         "--timing-allow-fail` | Lattice LFE5U-85F | post-route measurement; inputs "
         "registered by the timing wrapper (`synth/wrapper.py`), wrapper FFs excluded |",
-        "| paper columns | `paper_results.csv` (read at run time) | xc6vlx240t-1ff1156, ISE | "
+        "| paper columns | `golden/data/paper_results.csv` (read at run time) | xc6vlx240t-1ff1156, ISE | "
         "the paper's Tables 1-4 |",
         "",
         "NLUT counts LUT1-LUT6, INV (a LUT1 in the vendor tools) and LUT-RAM/SRL; NR counts "

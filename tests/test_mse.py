@@ -65,10 +65,13 @@ def test_paper_mse_errors(tmp_path, monkeypatch):
         read_paper_mse(tmp_path)
 
 
-def test_default_paper_dir_is_next_to_the_repository(monkeypatch):
+def test_default_paper_dir_is_the_package_data(monkeypatch):
     monkeypatch.delenv("PAPER_DIR", raising=False)
     d = paper_dir()
-    assert d.parts[-2:] == ("shared", "paper")
+    assert d.parts[-2:] == ("golden", "data")
+    assert (d / "paper_mse.csv").is_file()
+    # the paper's figures (§6.1), as the kept table states them
+    assert read_paper_mse() == {8: 2.4e-6, 10: 1.3e-7, 12: 7.2e-9, 14: 4.9e-10, 16: 2.7e-11}
 
 
 def test_write_reports(tmp_path, monkeypatch):

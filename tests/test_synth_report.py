@@ -110,7 +110,7 @@ def test_report_from_csv(tmp_path):
 
 
 def test_power_references_come_from_the_paper_text():
-    with open(os.path.join(paper.paper_dir(), "ts_fuzzy_pi_fpga.tex")) as f:
+    with open(os.path.join(paper.paper_dir(), "paper_power_table.tex")) as f:
         tex = f.read()
     refs = paper.load_power_references()
     assert len(refs) >= 3
