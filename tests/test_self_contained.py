@@ -23,7 +23,7 @@ _ABSOLUTE = re.compile(r"(?<![\w.~:/-])/(?:" + "|".join(
     ("wo" + "rk", "ho" + "me", "Us" + "ers", "ro" + "ot", "mnt", "srv", "scratch")) + r")/\w")
 #: A relative path climbing out of its directory: ``../x`` (not ``.../``).
 _UP = re.compile(r"(?<![.\w])((?:\.\./)+)")
-#: ``Path(__file__)...parents[K]`` and ``os.path.dirname(__file__), "..", ".."``.
+#: ``Path(__file__)...parents[K]``, ``.parent.parent`` and ``os.path.dirname(__file__)`` + "..".
 _PARENTS = re.compile(r"__file__\)(?:\.resolve\(\))?\.parents\[(\d+)\]")
 _PARENT_CHAIN = re.compile(r"__file__\)(?:\.resolve\(\))?((?:\.parent)+)\b")
 _DIRNAME_UP = re.compile(
@@ -110,7 +110,7 @@ def test_the_check_finds_outside_references(tmp_path):
           'B = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ^"..", "x")\n'
           "C = Path(__file__).parent.parent^.parent\n"
           "D = '../^../x.csv'\n")
-    write(tmp_path / "notes.md", "the tables in ../^shared/paper/ and /wo^rk/main/x.md\n")
+    write(tmp_path / "notes.md", "the tables in ../^shared^/paper/ and /wo^rk/main/x.md\n")
     found = outside_references(tmp_path)
     assert sorted(f.split(": ")[0] for f in found) == [
         "notes.md:1", "pkg/bad.py:1", "pkg/bad.py:2", "pkg/bad.py:3", "pkg/bad.py:4"], found
