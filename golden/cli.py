@@ -15,7 +15,7 @@
   against float64 and the error in output LSBs (:mod:`golden.general.mse`).
 - ``bench``: samples per second of the golden model.
 - ``robot --n 12 14 16 [--duration 10] [--float] [--json] [--report]``: the closed loop of the
-  Omni-class arm (SPEC §6), final/RMS errors and overshoot per joint and segment.
+  Omni-class arm (docs/spec.md §6), final/RMS errors and overshoot per joint and segment.
 
 Bad parameters (N, T, spec fields, file contents) print one ``error:`` line and exit with
 status 2.
@@ -329,7 +329,7 @@ def _add_spec_args(p, required):
                         + ("" if not required else "; required unless --spec sets it"))
     p.add_argument("--spec", metavar="FILE", default=None,
                    help="spec (TOML): v1 (the paper's machine) or v2 (version = 2, a general "
-                        "system, docs/general.md); default the paper's controller (SPEC §3)")
+                        "system, docs/general.md); default the paper's controller (docs/spec.md §3)")
     p.add_argument("--fis", metavar="FILE", default=None,
                    help="instead of --spec: a MATLAB .fis Takagi-Sugeno system (N, T from "
                         "--n/--t, default 12, 8; eval's CSV columns are its input names)")
@@ -353,7 +353,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("mse", help="MSE against float64 on the paper's 100 x 100 grid",
                        description="Golden-model and ideal-quantiser MSE against the float64 "
-                                   "reference on the 100 x 100 grid of paper §6.1 (SPEC §4).")
+                                   "reference on the 100 x 100 grid of paper §6.1 (docs/spec.md §4).")
     _add_spec_args(p, required=True)
     p.add_argument("--json", action="store_true",
                    help="print one JSON object (mse, ideal_mse, ratio, ...)")

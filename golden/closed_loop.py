@@ -1,6 +1,6 @@
-"""The closed-loop validation of SPEC §6 (paper §6.2): three Fuzzy-PI controllers drive the arm.
+"""The closed-loop validation of docs/spec.md §6 (paper §6.2): three Fuzzy-PI controllers drive the arm.
 
-One controller per joint (:mod:`golden.scenario`: the paper's controller of SPEC §3, Kp = 2000,
+One controller per joint (:mod:`golden.scenario`: the paper's controller of docs/spec.md §3, Kp = 2000,
 Ki = 0.1, the per-joint torque limits) closes the loop around the Omni-class arm of
 :mod:`golden.plant`, sample period t_s = 1e-5 s, 10 s, the set points of
 :mod:`golden.setpoints`, starting at rest at θ = 0. The metrics are in :mod:`golden.metrics`.
@@ -20,7 +20,7 @@ sample clock: the RTL-in-the-loop test drives one valid sample per plant step, w
 ``out_valid`` and only then applies that r(n) over the step n -> n+1 (:class:`GoldenLoop`), so
 its loop has exactly this timing and its torques must equal the golden loop's bit for bit.
 
-The float64 loop (:class:`FloatLoop`) runs the float64 controller of SPEC §2 (the arithmetic
+The float64 loop (:class:`FloatLoop`) runs the float64 controller of docs/spec.md §2 (the arithmetic
 of :class:`golden.reference.FloatFuzzyPI`, per sample) with no quantisation anywhere:
 y(n) = θ(n)·180/π, the exact set point, r(n) applied as it is.
 
@@ -149,10 +149,10 @@ class Trajectory:
 
 
 class ClosedLoop:
-    """The bit-exact closed loop of SPEC §6 for one or more resolutions N, run side by side.
+    """The bit-exact closed loop of docs/spec.md §6 for one or more resolutions N, run side by side.
 
     Each resolution drives its own arm (:func:`golden.plant.step_arm`) with three Fuzzy-PI
-    controllers of :func:`golden.fuzzypi.run`'s arithmetic (paper §3, SPEC §2; TS-FIM by one
+    controllers of :func:`golden.fuzzypi.run`'s arithmetic (paper §3, docs/spec.md §2; TS-FIM by one
     :class:`golden.tsfim_memo.MemoTSFIM` per resolution, shared by its joints)::
 
         E = YSP - Y,  ED = E - E_prev,  X0 = sat(rhu(Kp ED, N)),  X1 = sat(rhu(Ki E, N))
@@ -492,7 +492,7 @@ class GoldenLoop:
 
 
 class FloatLoop:
-    """The closed loop of SPEC §6 with the float64 controller of SPEC §2.
+    """The closed loop of docs/spec.md §6 with the float64 controller of docs/spec.md §2.
 
     No quantisation: y(n) = θ(n)·180/π, the exact set points, r(n) in N·m applied over the step
     n -> n+1; the gains and limits are float64. The controller is the arithmetic of

@@ -173,7 +173,7 @@ def run(plan: ControllerPlan, ysp, y, valid=None, *, state: FuzzyPIState | None 
 
 
 def run3(plans, ysp, y, valid=None, *, states=None, divider: str = "binary32") -> dict:
-    """Three independent Fuzzy-PI controllers, one per joint (SPEC §6).
+    """Three independent Fuzzy-PI controllers, one per joint (docs/spec.md §6).
 
     Parameters
     ----------

@@ -134,7 +134,7 @@ def run_float(n0, samples, per, sp, kp, ki, vmin, vmax, mfs0, mfs1, a, b, c, reg
               degs, torques):
     """Advance the float64 loop by ``samples`` samples from sample n0 (see :func:`run_fixed`).
 
-    Per joint j, SPEC §2 in float64 with the operations of
+    Per joint j, docs/spec.md §2 in float64 with the operations of
     :class:`golden.reference.FloatFuzzyPI`: e = sp - y, ed = e - e_prev,
     x0 = clip(Kp ed, -1, 1), x1 = clip(Ki e, -1, 1), vd = Σ o z / Σ o over every rule (0 where
     Σ o = 0, the sums by :func:`pairwise_sum`), r = clip(vd + r_prev, vmin, vmax);

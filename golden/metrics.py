@@ -1,4 +1,4 @@
-"""Error metrics of a closed-loop run per joint and set-point segment (SPEC §6, paper §6.2)."""
+"""Error metrics of a closed-loop run per joint and set-point segment (docs/spec.md §6, paper §6.2)."""
 
 from __future__ import annotations
 

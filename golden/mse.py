@@ -1,4 +1,4 @@
-"""The MSE test of paper §6.1 (SPEC §4) and the control-surface figure (paper Figs 13-14).
+"""The MSE test of paper §6.1 (docs/spec.md §4) and the control-surface figure (paper Figs 13-14).
 
 Z = 10000 points, a 100 x 100 grid of ``linspace(-1, 1, 100)`` for x0 and x1. The hardware (the
 bit-exact golden model) sees the points rounded half up to ``[sV.N]`` and saturated at
@@ -35,7 +35,7 @@ GRID_POINTS = 100
 #: The paper's sweep (Table 5).
 TABLE_N = (8, 10, 12, 14, 16)
 TABLE_T = (4, 6, 8, 10)
-#: Acceptance: golden MSE / ideal-quantiser MSE at most this (SPEC §4).
+#: Acceptance: golden MSE / ideal-quantiser MSE at most this (docs/spec.md §4).
 RATIO_LIMIT = 1.05
 #: Acceptance over random specs (``golden.spec.random_spec``): this share within RATIO_LIMIT.
 RANDOM_PASS_RATE = 0.95
@@ -170,7 +170,7 @@ def random_report(rows) -> str:
     worst = sorted(rows, key=lambda r: -r["ratio"])[:10]
     guarded = sum(1 for r in rows if r["mu_guard"] or r["coef_guard"])
     lines = [
-        "# Accuracy of random specs against the ideal quantiser (SPEC §4)",
+        "# Accuracy of random specs against the ideal quantiser (docs/spec.md §4)",
         "",
         f"Specs: `golden.spec.random_spec(seed)` for seeds {min(seeds)}–{max(seeds)} "
         f"({len(rows)} specs; F0, F1 in [2, 9], N in 4..20, T in 2..12, coefficients uniform in "
@@ -221,7 +221,7 @@ def _csv_text(rows) -> str:
 def _md_text(rows, spec_label) -> str:
     worst = max(rows, key=lambda r: r["ratio"])
     lines = [
-        "# MSE of the TS-FIM against float64 (paper §6.1, SPEC §4)",
+        "# MSE of the TS-FIM against float64 (paper §6.1, docs/spec.md §4)",
         "",
         f"Controller: {spec_label}. Grid: {GRID_POINTS} x {GRID_POINTS} points of "
         f"`linspace(-1, 1, {GRID_POINTS})`; the golden model sees them rounded half up to "
@@ -302,7 +302,7 @@ def write_reports(out_dir="reports", *, spec_file=None, ns=TABLE_N, ts=TABLE_T) 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     rows = mse_table(ns=ns, ts=ts, spec_file=spec_file)
-    label = ("the paper's controller (SPEC §3)" if spec_file is None
+    label = ("the paper's controller (docs/spec.md §3)" if spec_file is None
              else f"`{Path(spec_file).name}`")
     (out / "mse.csv").write_text(_csv_text(rows))
     (out / "mse.md").write_text(_md_text(rows, label))

@@ -1,7 +1,7 @@
 """The width plan: every integer constant and every fixed-point format of the datapath.
 
 The plan is derived from a :class:`~golden.spec.ControllerSpec` by interval analysis over the
-actual constants (SPEC §4), so no intermediate can overflow. It is the one contract shared by the
+actual constants (docs/spec.md §4), so no intermediate can overflow. It is the one contract shared by the
 golden model (``golden.tsfim``, ``golden.fuzzypi``) and the Amaranth generator (``hdl_gen``): both
 read the formats and the quantised constants from here, and each does its own arithmetic, as
 written in ``docs/numerics.md``.

@@ -1,4 +1,4 @@
-"""The 3-DOF Phantom Omni-class arm driven by the closed-loop validation (SPEC §6, paper §6.2).
+"""The 3-DOF Phantom Omni-class arm driven by the closed-loop validation (docs/spec.md §6, paper §6.2).
 
 The model is the PHANToM 1.5 of Cavusoglu & Feygin (UC Berkeley, 2001), scaled to the
 Omni. Joint 1 turns the arm about the vertical axis, joint 2 lifts the upper arm, joint 3 the
@@ -37,10 +37,10 @@ The unit tests rebuild M, g and (through the Christoffel symbols) C from this me
 
 The reference functions take angles θ and velocities θ̇ (rad, rad/s) and torques τ (N·m) as
 arrays of shape (..., 3), and ``p``, the :class:`LumpedParameters` (default: the Omni of
-SPEC §6); they return arrays of the leading shape.
+docs/spec.md §6); they return arrays of the leading shape.
 
 Two implementations of the same equations live here: readable reference functions written
-term by term from the SPEC (:func:`mass_matrix`, :func:`coriolis_matrix`, ...), the oracle of
+term by term from docs/spec.md §6 (:func:`mass_matrix`, :func:`coriolis_matrix`, ...), the oracle of
 the tests, and one compiled step of one arm (:func:`arm_acceleration`, :func:`step_arm`),
 which the batched integrator :class:`OmniArm` and the closed loops of
 :mod:`golden.closed_loop` drive. An arm integrated in a batch follows exactly (bit for bit) the
@@ -160,7 +160,7 @@ class ArmParameters:
                 raise ValueError(f"{name} must be >= 0, not {getattr(self, name)!r}")
 
 
-#: The PHANToM 1.5 of Cavusoglu & Feygin, as listed in SPEC §6 (before scaling).
+#: The PHANToM 1.5 of Cavusoglu & Feygin, as listed in docs/spec.md §6 (before scaling).
 PHANTOM_1_5 = ArmParameters(
     ma=0.0202, mc=0.0249, mbe=0.2359, mdf=0.1906,
     Iaxx=0.4864e-4, Iayy=0.001843e-4, Iazz=0.4864e-4,
@@ -175,7 +175,7 @@ PHANTOM_1_5 = ArmParameters(
 def omni_parameters(source: ArmParameters = PHANTOM_1_5, *, l1: float = 0.135,
                     l2: float = 0.135, l3: float = 0.025, mass_scale: float = 0.25,
                     length_scale: float = OMNI_LENGTH_SCALE) -> ArmParameters:
-    """Scale a PHANToM 1.5 model to the Omni (SPEC §6).
+    """Scale a PHANToM 1.5 model to the Omni (docs/spec.md §6).
 
     Masses are multiplied by ``mass_scale``, inertias by ``mass_scale·length_scale²``,
     the centre-of-mass offsets ``l5`` and ``l6`` by ``length_scale``; ``l1``, ``l2`` and
@@ -211,7 +211,7 @@ def omni_parameters(source: ArmParameters = PHANTOM_1_5, *, l1: float = 0.135,
     return replace(source, **changes)
 
 
-#: The Omni-class arm of SPEC §6.
+#: The Omni-class arm of docs/spec.md §6.
 OMNI = omni_parameters()
 
 
@@ -231,12 +231,12 @@ class LumpedParameters(NamedTuple):
 
 def lumped_parameters(params: ArmParameters = OMNI, *,
                       gravity: float = GRAVITY) -> LumpedParameters:
-    """Lumped parameters p1..p9 of SPEC §6 from the physical parameters.
+    """Lumped parameters p1..p9 of docs/spec.md §6 from the physical parameters.
 
     Parameters
     ----------
     params : ArmParameters
-        Physical parameters (default: the Omni of SPEC §6).
+        Physical parameters (default: the Omni of docs/spec.md §6).
     gravity : float
         Acceleration of gravity (m/s²), >= 0 (0 switches gravity off).
 
@@ -285,7 +285,7 @@ def _angles(theta, name="theta"):
 
 
 def mass_matrix(theta, p: LumpedParameters | None = None) -> np.ndarray:
-    """Inertia matrix M(θ) of SPEC §6, term by term; shape (..., 3, 3)."""
+    """Inertia matrix M(θ) of docs/spec.md §6, term by term; shape (..., 3, 3)."""
     p = _lumped(p)
     th = _angles(theta)
     t2, t3 = th[..., 1], th[..., 2]
@@ -299,7 +299,7 @@ def mass_matrix(theta, p: LumpedParameters | None = None) -> np.ndarray:
 
 
 def coriolis_matrix(theta, theta_dot, p: LumpedParameters | None = None) -> np.ndarray:
-    """Coriolis and centrifugal matrix C(θ, θ̇) of SPEC §6, with the corrected sign of C32;
+    """Coriolis and centrifugal matrix C(θ, θ̇) of docs/spec.md §6, with the corrected sign of C32;
     shape (..., 3, 3)."""
     p = _lumped(p)
     th = _angles(theta)
@@ -365,7 +365,7 @@ def kinetic_energy(theta, theta_dot, p: LumpedParameters | None = None) -> np.nd
 
 
 def sensor_degrees(theta) -> np.ndarray:
-    """Joint angles as the sensor reports them, in degrees: θ·180/π (SPEC §6).
+    """Joint angles as the sensor reports them, in degrees: θ·180/π (docs/spec.md §6).
 
     The controller then rounds this value to its [sM.N] format.
 
@@ -399,7 +399,7 @@ def arm_constants(p: LumpedParameters | None = None, *, ts: float = SAMPLE_PERIO
     Parameters
     ----------
     p : LumpedParameters, optional
-        Lumped parameters (default: the Omni of SPEC §6).
+        Lumped parameters (default: the Omni of docs/spec.md §6).
     ts : float
         Integration step (s).
     friction : bool
@@ -476,7 +476,7 @@ def _advance(k, state, tau, out, integrate):
 
 
 class OmniArm:
-    """A batch of independent Omni-class arms integrated together (SPEC §6).
+    """A batch of independent Omni-class arms integrated together (docs/spec.md §6).
 
     Equation (per arm): ``M(θ) θ̈ + C(θ, θ̇) θ̇ + g(θ) + f(θ̇) = τ``, integrated by
     semi-implicit Euler, ``θ̇ ← θ̇ + ts·θ̈`` then ``θ ← θ + ts·θ̇``, torque held over the step.
@@ -493,13 +493,13 @@ class OmniArm:
     ts : float
         Integration step (s), > 0; default t_s = 1e-5.
     params : ArmParameters
-        Physical parameters (default: the Omni of SPEC §6).
+        Physical parameters (default: the Omni of docs/spec.md §6).
     gravity : float
         Acceleration of gravity (m/s²), >= 0.
     friction : bool
         Include the joint friction (switch it off only for energy checks).
     theta : array_like, shape (batch, 3) or (3,), optional
-        Initial angles (rad); default 0 (SPEC §6 starts at rest at θ = 0).
+        Initial angles (rad); default 0 (docs/spec.md §6 starts at rest at θ = 0).
     theta_dot : array_like, shape (batch, 3) or (3,), optional
         Initial velocities (rad/s); default 0.
     """

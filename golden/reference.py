@@ -2,15 +2,15 @@
 
 Three models without any of the hardware's fixed-point arithmetic:
 
-- :func:`reference_tsfim`: the TS-FIM of SPEC §3 in float64 on exact (unquantised) inputs, with the
-  spec's real breakpoints and coefficients. This is the reference of the MSE test (SPEC §4).
+- :func:`reference_tsfim`: the TS-FIM of docs/spec.md §3 in float64 on exact (unquantised) inputs, with the
+  spec's real breakpoints and coefficients. This is the reference of the MSE test (docs/spec.md §4).
 - :func:`ideal_quantiser`: the same TS-FIM on inputs already quantised to ``[sV.N]`` (x = X 2^-N),
-  evaluated exactly and rounded once to ``[sV.N]``. It is the accuracy target of SPEC §4: the best
+  evaluated exactly and rounded once to ``[sV.N]``. It is the accuracy target of docs/spec.md §4: the best
   any hardware with ``[sV.N]`` inputs and output can do.
-- :class:`FloatFuzzyPI`: the Fuzzy-PI controller of SPEC §2 in float64 (no quantisation of the
+- :class:`FloatFuzzyPI`: the Fuzzy-PI controller of docs/spec.md §2 in float64 (no quantisation of the
   gains, the signals or the limits), vectorised over a batch of joints.
 
-The TS-FIM computed by all three (SPEC §3, paper eq. (7))::
+The TS-FIM computed by all three (docs/spec.md §3, paper eq. (7))::
 
     mu_RT(x; c, d)    = clip((d - x) / (d - c), 0, 1)
     mu_LT(x; e, f)    = clip((x - e) / (f - e), 0, 1)
@@ -252,7 +252,7 @@ def ideal_exact(spec, x0_int: int, x1_int: int) -> int:
 
 
 def ideal_quantiser(spec, x0_int, x1_int):
-    """The ideal quantiser of SPEC §4: exact TS-FIM on quantised inputs, rounded once.
+    """The ideal quantiser of docs/spec.md §4: exact TS-FIM on quantised inputs, rounded once.
 
     x = X 2^-N for the raw inputs X; the TS-FIM uses the spec's real breakpoints and coefficients
     (not their quantised hardware values); the output is rounded half up once,
@@ -292,7 +292,7 @@ def ideal_quantiser(spec, x0_int, x1_int):
 
 
 class FloatFuzzyPI:
-    """Float64 Fuzzy-PI controller (SPEC §2, paper §3), vectorised over a batch of joints.
+    """Float64 Fuzzy-PI controller (docs/spec.md §2, paper §3), vectorised over a batch of joints.
 
     Per sample, for every joint j::
 
@@ -307,7 +307,7 @@ class FloatFuzzyPI:
     Choices: the gains, the limits and every signal are float64, none is quantised; x0, x1 are
     clipped to the closed interval [-1, 1] (the hardware's [sV.N] stops at 1 - 2^-N, a
     distinction without meaning in float64); the accumulator holds the clipped r, as in the
-    hardware (SPEC §2); e_prev and r_prev start at 0. Each joint has its own spec (gains, limits,
+    hardware (docs/spec.md §2); e_prev and r_prev start at 0. Each joint has its own spec (gains, limits,
     TS-FIM); joints whose TS-FIMs are equal are evaluated together. The state advances on every
     call of :meth:`step` (a float model has no invalid samples).
 

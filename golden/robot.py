@@ -1,4 +1,4 @@
-"""``python -m golden robot``: the closed-loop validation of SPEC §6 (paper §6.2) and its report.
+"""``python -m golden robot``: the closed-loop validation of docs/spec.md §6 (paper §6.2) and its report.
 
 - ``robot --n 12 14 16 [--duration 10] [--float] --json``: one JSON object keyed by resolution
   (``"12"``, ``"14"``, ``"16"``, and ``"float64"`` with ``--float``), each holding
@@ -27,7 +27,7 @@ __all__ = ["ACCEPTANCE_DEG", "SPEC_EXPECTED_DEG", "PLOT_FILES", "add_robot_parse
 
 #: Acceptance limit on |final error| at the end of every segment, every joint (degrees).
 ACCEPTANCE_DEG = {"float64": 0.01, "12": 0.3, "14": 0.01, "16": 0.01}
-#: What SPEC §6 reports for an independent float64 model of this loop (degrees).
+#: What docs/spec.md §6 reports for an independent float64 model of this loop (degrees).
 SPEC_EXPECTED_DEG = {"float64": 0.004, "16": 0.003, "12": 0.2}
 #: The PNG files of the report.
 PLOT_FILES = ("robot_theta1.png", "robot_theta2.png", "robot_theta3.png", "robot_torque.png")
@@ -54,8 +54,8 @@ def add_robot_parser(subparsers) -> argparse.ArgumentParser:
         The new sub-parser (its ``func`` default is :func:`main_robot`).
     """
     p = subparsers.add_parser(
-        "robot", help="closed loop of SPEC §6: three Fuzzy-PI controllers drive the arm",
-        description="Closed-loop validation (SPEC §6, paper §6.2): three Fuzzy-PI "
+        "robot", help="closed loop of docs/spec.md §6: three Fuzzy-PI controllers drive the arm",
+        description="Closed-loop validation (docs/spec.md §6, paper §6.2): three Fuzzy-PI "
                     "controllers (Kp = 2000, Ki = 0.1) drive the Omni-class arm for 10 s at "
                     "t_s = 1e-5 s; errors per joint and segment.")
     p.add_argument("--n", type=int, nargs="+", default=[12, 14, 16], metavar="N",
@@ -153,9 +153,9 @@ def _md_text(results: dict, t_bits: int, plots: bool, command: dict | None = Non
     seg_heads = " | ".join(f"{2 * k}–{2 * k + 2} s" for k in range(segments))
     lines = [
         "# Closed loop: three Fuzzy-PI controllers drive the Omni-class arm (paper §6.2, "
-        "SPEC §6)",
+        "docs/spec.md §6)",
         "",
-        f"The paper's controller (SPEC §3, T = {t_bits}) on each joint, Kp = 2000, Ki = 0.1, "
+        f"The paper's controller (docs/spec.md §3, T = {t_bits}) on each joint, Kp = 2000, Ki = 0.1, "
         "torque limits " + ", ".join(f"±{hi:g}" for _, hi in TORQUE_LIMITS_NM)
         + " N·m (joints 1, 2, 3); the plant of `golden/plant.py`; t_s = 1e-5 s, "
         f"{samples} samples ({samples * 1e-5:g} s), at rest at θ = 0 at t = 0.",
@@ -180,9 +180,9 @@ def _md_text(results: dict, t_bits: int, plots: bool, command: dict | None = Non
         "## Acceptance",
         "",
         "Worst |final error| over every joint and segment, against the limit of the issue; "
-        "SPEC §6 quotes an independent float64 model of this loop.",
+        "docs/spec.md §6 quotes an independent float64 model of this loop.",
         "",
-        "| controller | worst final error (°) | limit (°) | SPEC's independent model (°) "
+        "| controller | worst final error (°) | limit (°) | independent model of docs/spec.md §6 (°) "
         "| pass |",
         "|---|---|---|---|---|",
     ]

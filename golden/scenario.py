@@ -1,6 +1,6 @@
-"""The closed-loop scenario of SPEC §6 (paper §6.2): the controllers' gains and their plans.
+"""The closed-loop scenario of docs/spec.md §6 (paper §6.2): the controllers' gains and their plans.
 
-One Fuzzy-PI controller per joint, the paper's controller of SPEC §3 with Kp = 2000, Ki = 0.1,
+One Fuzzy-PI controller per joint, the paper's controller of docs/spec.md §3 with Kp = 2000, Ki = 0.1,
 ymax = 180 and the per-joint torque limits of :data:`golden.setpoints.TORQUE_LIMITS_NM`; the set
 points and the 2-s segments are in :mod:`golden.setpoints`, the arm in :mod:`golden.plant`.
 """
@@ -13,9 +13,9 @@ from .spec import paper_controller
 
 __all__ = ["KP", "KI", "T_BITS", "RMS_WINDOW_SECONDS", "joint_specs", "joint_plans"]
 
-#: Proportional gain of every joint (SPEC §6).
+#: Proportional gain of every joint (docs/spec.md §6).
 KP = 2000.0
-#: Integral gain of every joint (SPEC §6).
+#: Integral gain of every joint (docs/spec.md §6).
 KI = 0.1
 #: Fractional bits T of the MF constants (the paper's Fuzzy-PI configurations; the paper's
 #: controller is exact from T = 2, so T does not change the loop).
@@ -25,7 +25,7 @@ RMS_WINDOW_SECONDS = 0.5
 
 
 def joint_specs(*, n: int, t: int = T_BITS) -> tuple:
-    """The three controllers of SPEC §6 at resolution (n, t): the paper's controller with
+    """The three controllers of docs/spec.md §6 at resolution (n, t): the paper's controller with
     Kp = 2000, Ki = 0.1, ymax = 180 and the torque limits of joint 1, 2, 3.
 
     Parameters

@@ -1,4 +1,4 @@
-"""Set points and torque limits of the closed-loop validation (SPEC §6, paper §6.2).
+"""Set points and torque limits of the closed-loop validation (docs/spec.md §6, paper §6.2).
 
 The run lasts 10 s at t_s = 1e-5 s (1,000,000 samples). The set point of every joint holds for
 2 s (200,000 samples), then jumps; sample ``n`` is taken at time ``n·t_s`` and belongs to
@@ -32,7 +32,7 @@ __all__ = [
     "setpoint_deg",
 ]
 
-#: Set points (degrees), one row per joint, one column per 2-s segment (SPEC §6).
+#: Set points (degrees), one row per joint, one column per 2-s segment (docs/spec.md §6).
 SETPOINTS_DEG = (
     (90.0, 0.0, 45.0, -45.0, 90.0),
     (45.0, 45.0, 0.0, 22.5, 45.0),

@@ -4,7 +4,7 @@ A :class:`ControllerSpec` holds everything that defines the generated hardware: 
 N and T, the membership functions of the two inputs, the rule table (A, B, C per rule), the gains
 Kp and Ki, the sensor range ymax and the actuator limits vmin, vmax. It is loaded from a TOML file
 (:func:`load_spec`) or built in Python; :func:`paper_controller` gives the controller of the paper
-(SPEC §3). Validation happens at construction and names the field and the allowed range.
+(docs/spec.md §3). Validation happens at construction and names the field and the allowed range.
 
 TOML layout::
 
@@ -57,9 +57,9 @@ __all__ = [
     "paper_controller", "load_spec", "random_spec", "PAPER_MF_NAMES", "PAPER_CENTRES",
 ]
 
-#: Supported signal resolutions N (SPEC §1).
+#: Supported signal resolutions N (docs/spec.md §1).
 N_RANGE = (4, 20)
-#: Supported MF-constant resolutions T (SPEC §1).
+#: Supported MF-constant resolutions T (docs/spec.md §1).
 T_RANGE = (2, 12)
 #: Supported number of membership functions per input.
 F_RANGE = (2, 16)
@@ -70,7 +70,7 @@ PAPER_MF_NAMES = ("LN", "MN", "SN", "ZZ", "SP", "MP", "LP")
 PAPER_CENTRES = (-0.75, -0.5, -0.25, 0.0, 0.25, 0.5, 0.75)
 
 
-#: The Fuzzy-PI parameters of a spec (SPEC §4): a Fuzzy-PI design needs them given.
+#: The Fuzzy-PI parameters of a spec (docs/spec.md §4): a Fuzzy-PI design needs them given.
 PI_KEYS = ("kp", "ki", "ymax", "vmin", "vmax")
 _PAPER_PI = {"kp": 2000.0, "ki": 0.1, "ymax": 180.0, "vmin": -0.2, "vmax": 0.2}
 
@@ -201,7 +201,7 @@ def _mf_from_any(obj, where):
 
 @dataclass(frozen=True)
 class ControllerSpec:
-    """A Takagi-Sugeno Fuzzy-PI controller (SPEC §1-§3).
+    """A Takagi-Sugeno Fuzzy-PI controller (docs/spec.md §1-§3).
 
     Parameters
     ----------
@@ -485,7 +485,7 @@ class ControllerSpec:
 
 def paper_controller(*, n: int = 8, t: int = 4, kp: float = 2000.0, ki: float = 0.1,
                      ymax: float = 180.0, vmin: float = -0.2, vmax: float = 0.2) -> ControllerSpec:
-    """The controller of the paper as fixed by SPEC §3.
+    """The controller of the paper as fixed by docs/spec.md §3.
 
     Seven MFs per input (LN MN SN ZZ SP MP LP, centres -0.75 .. 0.75 in steps of 0.25); LN is μRT
     (-0.75, -0.5), LP is μLT (0.5, 0.75), the others triangles from the previous centre to the

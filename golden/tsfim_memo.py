@@ -70,7 +70,7 @@ class MemoTSFIM:
     block : int, optional
         X1 values per block, a power of two from 1 to 2^(N+1); default 2^(N-6), at least 16
         (a block costs about one call overhead of ``evaluate`` plus its samples; this size
-        balances the two for the loop of SPEC §6).
+        balances the two for the loop of docs/spec.md §6).
     """
 
     def __init__(self, *, plan, block: int | None = None):

@@ -43,7 +43,7 @@ def _check_arch(arch):
 class FuzzyPI(wiring.Component):
     """One Takagi-Sugeno Fuzzy-PI controller: IPM, TS-FIMM and IM in a row (paper §3, §4).
 
-    Per valid sample (SPEC §2, ``docs/numerics.md``)::
+    Per valid sample (docs/spec.md §2, ``docs/numerics.md``)::
 
         E  = YSP - Y,   ED = E - E_prev                       (IPM, paper §4.1)
         X0 = sat(rhu(kp_q·ED, N)),  X1 = sat(rhu(ki_q·E, N))
@@ -191,7 +191,7 @@ class FuzzyPI(wiring.Component):
 
 
 class FuzzyPI3(wiring.Component):
-    """Three Fuzzy-PI controllers side by side, one per joint of the arm (SPEC §6).
+    """Three Fuzzy-PI controllers side by side, one per joint of the arm (docs/spec.md §6).
 
     Joint j computes :class:`FuzzyPI` with ``plans[j]`` (its own vmin/vmax, and its own widths
     if the specs differ) on ``ysp<j>``, ``y<j>`` and drives ``r<j>``. The three share

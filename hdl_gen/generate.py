@@ -686,7 +686,7 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
     n, t : int
         Resolutions N (4..20) and T (2..12). ``f2fp`` needs only ``n``; ``fdiv`` neither.
     spec : None, ControllerSpec or path
-        The controller; None for the paper's controller (SPEC §3). ``n``/``t`` override its
+        The controller; None for the paper's controller (docs/spec.md §3). ``n``/``t`` override its
         resolutions. For fuzzypi3 one spec (used for the three joints with the torque limits
         of the robot scenario, :func:`golden.setpoints.joint_specs`) or a sequence of three.
     stages : sequence of str or None

@@ -14,7 +14,7 @@ __all__ = ["IM"]
 class IM(wiring.Component):
     """Integration module: accumulate the TS-FIM output and clamp it to the actuator limits.
 
-    Per valid sample (paper §4.3, SPEC §2)::
+    Per valid sample (paper §4.3, docs/spec.md §2)::
 
         V = VD + R_prev                     [v]     (plan.im.v)
         R = sat(V, vmin_q, vmax_q)          [sG.N]  (plan.im.r)

@@ -20,7 +20,7 @@ from __future__ import annotations
 __all__ = ["ARCHS", "TSFIMM_PRESETS", "FUZZYPI_PRESETS", "latency", "delay_to", "preset_name",
            "StagedPipeline"]
 
-#: The two variants of the paper (SPEC §5), one-shot first.
+#: The two variants of the paper (docs/spec.md §5), one-shot first.
 ARCHS = ("oneshot", "pipeline")
 
 #: Register cuts of the TS-FIMM for each variant: TS-FIMM-OS registers its output; TS-FIMM-P

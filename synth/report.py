@@ -236,7 +236,7 @@ def _fits(rows, prows, outdir, png_prefix):
     flat = _t_independent(rows)
     if flat:
         out += ["", f"Our NLUT does not change with T at N = {', '.join(map(str, flat))}: the "
-                "paper's controller has constants that are exact from T = 2 (SPEC §3), so T "
+                "paper's controller has constants that are exact from T = 2 (docs/spec.md §3), so T "
                 "does not change its hardware and c is ~0."]
     out.append("")
     return out

@@ -13,7 +13,7 @@ from golden.quantise import to_fixed
 __all__ = ["breakpoint_values", "sweep_values", "breakpoints", "mse_grid", "corners",
            "uniform", "gappy_valid", "reset_pattern"]
 
-#: Points per axis of the MSE grid (SPEC §4: a 100 x 100 grid of linspace(-1, 1, 100)).
+#: Points per axis of the MSE grid (docs/spec.md §4: a 100 x 100 grid of linspace(-1, 1, 100)).
 GRID_POINTS = 100
 
 

@@ -1,6 +1,6 @@
 """pytest launcher of the RTL-in-the-loop bench (:mod:`tb.loop.cocotb_loop`).
 
-The generated three-joint Fuzzy-PI top (N = 16, T = 10, the torque limits of SPEC §6) closes
+The generated three-joint Fuzzy-PI top (N = 16, T = 10, the torque limits of docs/spec.md §6) closes
 the loop around the Python arm from t = 0 and must equal the golden closed loop on every
 sample (torques and trajectory, bit for bit):
 

@@ -1,4 +1,4 @@
-"""The closed loop of SPEC §6 (golden.closed_loop) and the ``robot`` command (golden.robot)."""
+"""The closed loop of docs/spec.md §6 (golden.closed_loop) and the ``robot`` command (golden.robot)."""
 
 import argparse
 import json

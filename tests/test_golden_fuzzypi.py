@@ -187,7 +187,7 @@ def test_stepper_agrees_with_run(seed):
     valid = rng.random(s) < 0.8
     ref = run(plan, ysp, y, valid)
     # the scalar TS-FIM, and with Kp = 2000 (X0 mostly saturated, few distinct rows, as in the
-    # loop of SPEC §6) the memoised one, blocks of 16 samples
+    # loop of docs/spec.md §6) the memoised one, blocks of 16 samples
     shared = MemoTSFIM(plan=plan.tsfim, block=16)
     for kw in ({}, {"tsfim": shared}) if seed % 3 == 0 else ({},):
         st = FuzzyPIStepper(plan=plan, **kw)

@@ -518,7 +518,7 @@ def test_fuzzypi_latency_is_measured(arch):
 def test_fuzzypi3_against_golden(arch, count):
     from golden.setpoints import TORQUE_LIMITS_NM
     from hdl_gen.fuzzypi import FuzzyPI3
-    # three different small controllers, each with the torque limits of its joint (SPEC §6)
+    # three different small controllers, each with the torque limits of its joint (docs/spec.md §6)
     plans = tuple(make_plan(random_spec(20 + j, n=10, t=4, f_range=(2, 4)).replace(
         kp=4.0, ki=0.5, vmin=lo, vmax=hi)) for j, (lo, hi) in enumerate(TORQUE_LIMITS_NM))
     dut = FuzzyPI3(plans=plans, arch=arch)

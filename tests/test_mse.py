@@ -1,4 +1,4 @@
-"""The MSE test of paper §6.1 / SPEC §4 (golden.mse) and its reports."""
+"""The MSE test of paper §6.1 / docs/spec.md §4 (golden.mse) and its reports."""
 
 import csv
 

@@ -251,7 +251,7 @@ def test_plan_rejects_a_non_spec():
         make_plan({"n": 8})
 
 
-# -- IPM and IM widths (SPEC §2, docs/numerics.md §IPM, §IM) -------------------------------------
+# -- IPM and IM widths (docs/spec.md §2, docs/numerics.md §IPM, §IM) -------------------------------------
 
 @pytest.mark.parametrize("ymax, extra", [(180.0, 9), (1.0, 1), (0.5, 1), (2.0, 2), (3.0, 3),
                                          (1000.0, 11), (2.0 ** 20, 21)])

@@ -2,7 +2,7 @@
 
 The physics checks rebuild the arm from first principles: point masses and rigid bodies whose
 kinetic and potential energies are written here from the mechanism, independently of the lumped
-parameters p1..p9 of SPEC §6. The inertia matrix, the gravity torque and, through the
+parameters p1..p9 of docs/spec.md §6. The inertia matrix, the gravity torque and, through the
 Christoffel symbols, the Coriolis matrix of golden.plant must all follow from them.
 """
 
@@ -16,7 +16,7 @@ from golden.plant import OMNI, OmniArm
 
 S = 0.135 / 0.215
 
-# -- the SPEC §6 numbers, typed from the SPEC -------------------------------------------------
+# -- the docs/spec.md §6 numbers, typed from it ------------------------------------------------
 
 PHANTOM_VALUES = dict(
     ma=0.0202, mc=0.0249, mbe=0.2359, mdf=0.1906,
@@ -360,7 +360,7 @@ def test_free_joint1_spins_down_by_friction():
 # -- a float64 PID closed loop over the whole schedule ------------------------------------------
 
 def test_pid_loop_tracks_every_setpoint():
-    # A plain PID in degrees, clamped to the SPEC torque limits, run over the 10-s schedule at
+    # A plain PID in degrees, clamped to the torque limits of docs/spec.md §6, run over the 10-s schedule at
     # a 1e-4 s step: the arm must settle on every set point, joint by joint.
     ts = 1e-4
     kp = np.array([0.02, 0.02, 0.02])           # N·m per degree
@@ -485,10 +485,10 @@ def test_parameters_are_validated_and_read_only():
         OmniArm().batch = 2
 
 
-# -- the SPEC's expected quality with a float64 Fuzzy-PI --------------------------------------------
+# -- the expected quality of docs/spec.md §6 with a float64 Fuzzy-PI -------------------------------
 
 def _fuzzy_pi_float(x0, x1):
-    """TS-FIM of the paper's controller (SPEC §3) in float64, evaluated on its active rules.
+    """TS-FIM of the paper's controller (docs/spec.md §3) in float64, evaluated on its active rules.
 
     Seven MFs per input with centres −0.75..0.75 in steps of 0.25 (shoulders at the ends)
     form a partition of unity, so at most two MFs of each input are non-zero.
@@ -514,8 +514,8 @@ def _fuzzy_pi_float(x0, x1):
 
 @pytest.mark.slow
 def test_float_fuzzy_pi_loop_meets_the_spec_quality():
-    # SPEC §6: a float64 controller ends every 2-s segment within 0.004° of the set point on
-    # every joint. Kp = 2000, Ki = 0.1, degrees, torque limits of SPEC §6, 10 s at 1e-5 s.
+    # docs/spec.md §6: a float64 controller ends every 2-s segment within 0.004° of the set point on
+    # every joint. Kp = 2000, Ki = 0.1, degrees, torque limits of docs/spec.md §6, 10 s at 1e-5 s.
     kp, ki = 2000.0, 0.1
     vmin, vmax = setpoints.VMIN_NM, setpoints.VMAX_NM
     arm = OmniArm(batch=1)

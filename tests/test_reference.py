@@ -24,7 +24,7 @@ GRID = np.linspace(-1.0, 1.0, 100)
 # -- the pyfuzzylite oracle ---------------------------------------------------------------------
 
 def _fl_term(mf, name):
-    """pyfuzzylite term with exactly the SPEC §3 definition.
+    """pyfuzzylite term with exactly the docs/spec.md §3 definition.
 
     Ramp(start, end) is linear strictly between start and end, the height at and beyond end and 0
     at and beyond start: Ramp(d, c) is μRT(c, d), Ramp(e, f) is μLT(e, f). Triangle(a, m, b)
@@ -144,7 +144,7 @@ def test_agreement_check_detects_a_moved_breakpoint():
         assert_agrees(spec, *probe_points(spec), engine=engine)
 
 
-# -- the reference by hand (SPEC §3) ------------------------------------------------------------
+# -- the reference by hand (docs/spec.md §3) ------------------------------------------------------------
 
 @pytest.mark.parametrize("x0, x1, expected", [
     (0.0, 0.0, 0.0),                  # only (ZZ, ZZ): 0

@@ -412,7 +412,7 @@ def test_no_warning_for_the_paper_and_the_example_specs():
             random_spec(seed)
 
 
-# -- the paper's controller (SPEC §3, written out by hand) ----------------------------------------
+# -- the paper's controller (docs/spec.md §3, written out by hand) ----------------------------------------
 
 PAPER_MFS = [
     ("LN", "rt", (-0.75, -0.5)),

@@ -1,6 +1,6 @@
 """cocotb tests of a generated three-joint Fuzzy-PI top against the golden model, every cycle.
 
-The three joints share ``in_valid`` and ``out_valid``; joint j has the torque limits of SPEC §6
+The three joints share ``in_valid`` and ``out_valid``; joint j has the torque limits of docs/spec.md §6
 (``golden.setpoints.TORQUE_LIMITS_NM``). Expected values come from ``golden.fuzzypi.run3``
 applied per reset-free segment and shifted by the latency in the generator's meta data.
 Configuration: :mod:`tb.config`.

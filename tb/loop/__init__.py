@@ -1,7 +1,7 @@
-"""RTL in the loop: the generated three-joint Fuzzy-PI Verilog steers the Python arm (SPEC §6).
+"""RTL in the loop: the generated three-joint Fuzzy-PI Verilog steers the Python arm (docs/spec.md §6).
 
 The simulated top (design ``fuzzypi3`` of :func:`hdl_gen.generate.build`, the per-joint torque
-limits of SPEC §6) takes one sample per plant step from :class:`golden.closed_loop.GoldenLoop`
+limits of docs/spec.md §6) takes one sample per plant step from :class:`golden.closed_loop.GoldenLoop`
 and its torques drive that loop's arm; in lockstep the golden controllers compute their own
 torques from the same sensor values, and an independent golden run
 (:meth:`golden.closed_loop.ClosedLoop.run`) gives the trajectory the arm must follow. Every

@@ -1,4 +1,4 @@
-"""cocotb test: the generated three-joint Fuzzy-PI Verilog in the closed loop of SPEC §6.
+"""cocotb test: the generated three-joint Fuzzy-PI Verilog in the closed loop of docs/spec.md §6.
 
 Per plant sample n (t = n·t_s, t_s = 1e-5 s), with ``loop`` a
 :class:`golden.closed_loop.GoldenLoop` whose arm the RTL drives::

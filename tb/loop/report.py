@@ -114,7 +114,7 @@ def report_markdown(runs, *, command: str, load: tuple, started: str,
     v = tool_versions()
     limits = ", ".join(f"[{lo:g}, {hi:g}]" for lo, hi in TORQUE_LIMITS_NM)
     lines = [
-        "# RTL in the loop: the three-joint Fuzzy-PI Verilog steers the arm (SPEC §6)",
+        "# RTL in the loop: the three-joint Fuzzy-PI Verilog steers the arm (docs/spec.md §6)",
         "",
         f"Command: `{command}` (started {started}).  ",
         f"Machine: {machine()}; load average at start {load[0]:.1f} / {load[1]:.1f} / "

@@ -2,7 +2,7 @@
 
 Used by the pytest launcher (``tb/test_loop.py``) and by ``python -m tb.loop``. The top is
 ``hdl_gen.generate.build("fuzzypi3", arch=..., n=..., t=...)`` (the paper's controller with the
-per-joint torque limits of SPEC §6); it is built in the same directory as the other benches of
+per-joint torque limits of docs/spec.md §6); it is built in the same directory as the other benches of
 that configuration (``tb/sim_build/fuzzypi3_<arch>_n<N>_t<T>_<sim>/``, see
 :func:`tb.launch.config_name`), so a configuration is compiled once whichever bench comes first;
 ``python -m tb.loop`` uses its own (suffix ``_robot``) so that a long run does not hold the
