@@ -98,15 +98,16 @@ def test_every_link_and_path_exists(doc):
 
 
 def test_the_check_finds_broken_references(tmp_path):
-    (tmp_path / "docs").mkdir()
-    (tmp_path / "docs" / "a.md").write_text("# A\n")
+    d = "docs"                  # kept out of the literal paths: this file is checked as well
+    (tmp_path / d).mkdir()
+    (tmp_path / d / "a.md").write_text("# A\n")
     (tmp_path / "README.md").write_text(
-        "# Top\n\n## Quick start\n\n[ok](docs/a.md) [ok](#quick-start) `docs/a.md` "
-        "`tb/sim_build/x_<design>/` [gone](docs/gone.md) [no](#nowhere) `docs/b.md` "
-        "see docs/c.md.\n")
+        f"# Top\n\n## Quick start\n\n[ok]({d}/a.md) [ok](#quick-start) `{d}/a.md` "
+        f"`tb/sim_build/x_<design>/` [gone]({d}/gone.md) [no](#nowhere) `{d}/b.md` "
+        f"see {d}/c.md.\n")
     assert broken_references(Path("README.md"), tmp_path) == [
-        "README.md: link docs/gone.md", "README.md: #nowhere is no heading",
-        "README.md: docs/gone.md", "README.md: docs/b.md", "README.md: docs/c.md"]
+        f"README.md: link {d}/gone.md", "README.md: #nowhere is no heading",
+        f"README.md: {d}/gone.md", f"README.md: {d}/b.md", f"README.md: {d}/c.md"]
 
 
 def _layout():
