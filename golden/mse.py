@@ -1,4 +1,4 @@
-"""The MSE test of paper §6.1 (SPEC §4) and the control-surface figure (paper Figs 13-14).
+"""The MSE test of paper §6.1 (docs/spec.md §4) and the control-surface figure (paper Figs 13-14).
 
 Z = 10000 points, a 100 x 100 grid of ``linspace(-1, 1, 100)`` for x0 and x1. The hardware (the
 bit-exact golden model) sees the points rounded half up to ``[sV.N]`` and saturated at
@@ -8,8 +8,8 @@ rounded once to ``[sV.N]``): golden MSE / ideal MSE <= 1.05 (``RATIO_LIMIT``).
 
 :func:`write_reports` writes ``mse.md``, ``mse.csv`` and ``surface_n8_t4.png`` for the paper's
 sweep N in {8, 10, 12, 14, 16} x T in {4, 6, 8, 10}, with the paper's figures read at run time
-from ``paper_mse.csv`` (directory ``$PAPER_DIR``, default ``../shared/paper`` next to the
-repository).
+from ``paper_mse.csv`` (directory ``$PAPER_DIR``, default ``golden/data/``, the paper's tables kept
+in the package).
 """
 
 from __future__ import annotations
@@ -27,15 +27,15 @@ from .quantise import to_fixed
 from .spec import ControllerSpec, load_spec, paper_controller
 
 __all__ = ["GRID_POINTS", "TABLE_N", "TABLE_T", "RATIO_LIMIT", "RANDOM_PASS_RATE", "CSV_COLUMNS",
-           "grid", "paper_dir", "read_paper_mse", "spec_for", "mse_point", "mse_table",
-           "random_specs", "random_report", "write_reports", "plot_surface"]
+           "grid", "PAPER_DATA", "paper_dir", "read_paper_mse", "spec_for", "mse_point",
+           "mse_table", "random_specs", "random_report", "write_reports", "plot_surface"]
 
 #: Points per axis of the MSE grid (paper §6.1: 100 x 100 = 10000 points).
 GRID_POINTS = 100
 #: The paper's sweep (Table 5).
 TABLE_N = (8, 10, 12, 14, 16)
 TABLE_T = (4, 6, 8, 10)
-#: Acceptance: golden MSE / ideal-quantiser MSE at most this (SPEC §4).
+#: Acceptance: golden MSE / ideal-quantiser MSE at most this (docs/spec.md §4).
 RATIO_LIMIT = 1.05
 #: Acceptance over random specs (``golden.spec.random_spec``): this share within RATIO_LIMIT.
 RANDOM_PASS_RATE = 0.95
@@ -43,7 +43,8 @@ RANDOM_PASS_RATE = 0.95
 CSV_COLUMNS = ("N", "T", "golden_mse", "ideal_mse", "ratio", "paper_mse", "points",
                "differ_from_ideal", "max_lsb_from_ideal", "pass")
 
-_REPO_ROOT = Path(__file__).resolve().parents[1]
+#: The paper's tables, package data of ``golden`` (``golden/data/README.md``).
+PAPER_DATA = Path(__file__).resolve().parent / "data"
 
 
 def grid(points: int = GRID_POINTS):
@@ -53,9 +54,9 @@ def grid(points: int = GRID_POINTS):
 
 
 def paper_dir() -> Path:
-    """Directory of the paper's CSV tables: ``$PAPER_DIR`` or ``<repo>/../shared/paper``."""
+    """Directory of the paper's CSV tables: ``$PAPER_DIR`` or :data:`PAPER_DATA`."""
     env = os.environ.get("PAPER_DIR")
-    return Path(env) if env else _REPO_ROOT.parent / "shared" / "paper"
+    return Path(env) if env else PAPER_DATA
 
 
 def read_paper_mse(directory=None) -> dict:
@@ -169,7 +170,7 @@ def random_report(rows) -> str:
     worst = sorted(rows, key=lambda r: -r["ratio"])[:10]
     guarded = sum(1 for r in rows if r["mu_guard"] or r["coef_guard"])
     lines = [
-        "# Accuracy of random specs against the ideal quantiser (SPEC §4)",
+        "# Accuracy of random specs against the ideal quantiser (docs/spec.md §4)",
         "",
         f"Specs: `golden.spec.random_spec(seed)` for seeds {min(seeds)}–{max(seeds)} "
         f"({len(rows)} specs; F0, F1 in [2, 9], N in 4..20, T in 2..12, coefficients uniform in "
@@ -220,7 +221,7 @@ def _csv_text(rows) -> str:
 def _md_text(rows, spec_label) -> str:
     worst = max(rows, key=lambda r: r["ratio"])
     lines = [
-        "# MSE of the TS-FIM against float64 (paper §6.1, SPEC §4)",
+        "# MSE of the TS-FIM against float64 (paper §6.1, docs/spec.md §4)",
         "",
         f"Controller: {spec_label}. Grid: {GRID_POINTS} x {GRID_POINTS} points of "
         f"`linspace(-1, 1, {GRID_POINTS})`; the golden model sees them rounded half up to "
@@ -301,7 +302,7 @@ def write_reports(out_dir="reports", *, spec_file=None, ns=TABLE_N, ts=TABLE_T) 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     rows = mse_table(ns=ns, ts=ts, spec_file=spec_file)
-    label = ("the paper's controller (SPEC §3)" if spec_file is None
+    label = ("the paper's controller (docs/spec.md §3)" if spec_file is None
              else f"`{Path(spec_file).name}`")
     (out / "mse.csv").write_text(_csv_text(rows))
     (out / "mse.md").write_text(_md_text(rows, label))
