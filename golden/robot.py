@@ -179,7 +179,7 @@ def _md_text(results: dict, t_bits: int, plots: bool, command: dict | None = Non
         "",
         "## Acceptance",
         "",
-        "Worst |final error| over every joint and segment, against the limit of the issue; "
+        "Worst |final error| over every joint and segment, against the project's limit; "
         "docs/spec.md §6 quotes an independent float64 model of this loop.",
         "",
         "| controller | worst final error (°) | limit (°) | independent model of docs/spec.md §6 (°) "

@@ -142,7 +142,7 @@ def test_golden_option_reaches_the_golden_model():
 
 @pytest.mark.parametrize("extra", [["--divider", "fixed"], ["--rules", "active"]])
 def test_exhaustive_tsfimm_options_n8(extra):
-    """Generator options of this round, exhaustively at N = 8 (pipeline)."""
+    """The pipeline generator options, exhaustively at N = 8 (pipeline)."""
     record, first = _check(["--design", "tsfimm", "--arch", "pipeline", "--n", "8", "--t", "4",
                             "--exhaustive", *extra])
     assert record["samples"] == 2 ** 18

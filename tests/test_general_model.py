@@ -788,7 +788,7 @@ def test_perturbed_mid_is_caught():
     assert max_lsb(system, bad, np.array([[0.0]])).max() > 0.5
 
 
-# -- (f) random exact systems against float64 (issue 13's goal) -----------------------------
+# -- (f) random exact systems against float64 (the accuracy goal of docs/general.md) -----------------------------
 
 #: (seed, t-norm) of random_system(seed, exact=True): every constant exact (15, 111, 154, 191,
 #: 102), and the product-t-norm systems that rounded strengths took furthest off (seeds 35,

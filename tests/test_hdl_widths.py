@@ -1,5 +1,5 @@
 # amaranth: UnusedElaboratable=no
-"""Every width of the hardware is the width plan's (issue: "the width plan decides every
+"""Every width of the hardware is the width plan's ("the width plan decides every
 width"): the ports and probes of the components have the shapes of the plan's formats, the
 internal nodes (adder trees, consequent products, IPM band) come from ``golden.plan``, and a plan
 with other guard bits still gives hardware bit-exact to the golden model."""

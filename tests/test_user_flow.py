@@ -1,4 +1,4 @@
-"""A user's own controller through make and the command lines (issue 8): ``SPEC=`` everywhere,
+"""A user's own controller through make and the command lines: ``SPEC=`` everywhere,
 N and T from the spec, ``make sim`` on exactly the generated module, required Fuzzy-PI keys,
 one-line errors, warnings and progress lines.
 

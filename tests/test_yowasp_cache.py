@@ -1,5 +1,5 @@
 """The YoWASP cache is warmed once under a lock (synth.yowasp_cache), so parallel runs that
-start from a cold cache cannot read a half-written compiled module (the SIGBUS of issue 8).
+start from a cold cache cannot read a half-written compiled module (a SIGBUS).
 
 The fast tests use a stand-in tool that behaves like the YoWASP runtime: it writes its "compiled
 module" slowly with a plain open-for-write when it is missing and fails (status 135, as a

@@ -1,4 +1,4 @@
-"""Accuracy of random exact general systems against float64 (issue 13's goal):
+"""Accuracy of random exact general systems against float64 (the accuracy goal of docs/general.md):
 ``python -m golden.general.accuracy [--seeds A..B] [--report FILE]`` (``make accuracy-general``).
 
 For each seed and each t-norm, ``random_system(seed, exact=True, tnorm=...)`` (piecewise MFs,
@@ -35,7 +35,7 @@ TNORMS = ("min", "prod")
 
 def exact_constants(plan, caught=()) -> bool:
     """Every ramp of ``plan`` exact at M and no plan warning (no rounded weight, breakpoint
-    or coefficient): the premise of issue 13's goal."""
+    or coefficient): the premise of that goal."""
     return not caught and all(sp.exact for ip in plan.inputs for mf in ip.mfs
                               for sp in mf.ramps) and all(
         mf.table is None for ip in plan.inputs for mf in ip.mfs)
@@ -93,7 +93,7 @@ def _machine() -> str:
 def report(rows: list, *, seeds: tuple, seconds: float) -> str:
     """The Markdown report."""
     s = summary(rows)
-    lines = ["# Accuracy of random exact general systems against float64 (issue 13)", "",
+    lines = ["# Accuracy of random exact general systems against float64", "",
              f"Systems: `golden.general.random_system.random_system(seed, exact=True, "
              f"tnorm=...)` for seeds {seeds[0]}..{seeds[-1]}, each t-norm (k = 1..4 inputs, "
              f"sparse rule lists or full grids, OR, negation, dyadic weights, 1..3 outputs, "

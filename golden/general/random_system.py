@@ -161,7 +161,7 @@ def random_system(seed: int, *, k: int | None = None, outputs: int | None = None
     negations, OR; default either), ``tnorm`` and ``defuzz`` (default either). Up to
     ``max_mfs`` MFs per input (a full grid is kept to at most ``max_rules`` rules).
     ``smooth``: the probability that an MF is a smooth kind (gauss ... pi, MATLAB's
-    parameters, issue "import"; default 0, piecewise only). One input in ten has an explicit
+    parameters, as imported files have them; default 0, piecewise only). One input in ten has an explicit
     ``center``/``scale`` (the rule's centre, twice its scale).
     ``exact``: every weight dyadic (a multiple of 2^-4) and every consequent's A' and C'
     (docs/general.md §4) a multiple of 2^-8 at the declared output's scale, so exact after

@@ -34,7 +34,7 @@ REPO_ROOT = Path(__file__).resolve().parents[2]
 SPEC_DIR = REPO_ROOT / "specs"
 #: Bench fixtures beside the examples: smooth MFs (tables) of every kind family.
 FIXTURES = ("tb/general/data/smooth_2in.toml",)
-#: What CI runs: the v2 examples of docs/general.md (each feature of issue 13 once at least)
+#: What CI runs: the v2 examples of docs/general.md (each feature of a general system once at least)
 #: and the smooth-MF fixture; paths from the repository root.
 CI_SPECS = ("specs/approx_1in.toml", "specs/sparse_3in.toml", "specs/two_outputs.toml",
             "specs/prod_tnorm.toml") + FIXTURES

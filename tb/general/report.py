@@ -204,9 +204,9 @@ def report_markdown(systems, acc, rnd, bench, mutation, *, command, random_count
               "inputs| in output LSBs (s_y·2^−N) on the grid; *max LSB, random*: the same over "
               f"{random_count:,} raw inputs uniform over the codes of the declared input ranges "
               "(float64 at their physical values, clamped to what the output port can show). *ratio*: golden MSE / ideal-quantiser MSE (float64 at the "
-              "rounded inputs rounded once to the output grid). Goals (issue 13): max <= 1 LSB "
+              "rounded inputs rounded once to the output grid). Goals: max <= 1 LSB "
               "and ratio <= 1.05 for piecewise-linear systems whose constants are exact after "
-              "scaling; with smooth MFs RMS <= 1 and max <= 4 LSB (issue 14).", "",
+              "scaling; with smooth MFs RMS <= 1 and max <= 4 LSB.", "",
               "| spec | output | golden MSE | ideal MSE | ratio | max LSB | RMS LSB | max LSB, "
               "random | goal |", "|---|---|---:|---:|---:|---:|---:|---:|---|"]
     for s, a, r in zip(systems, acc, rnd):
