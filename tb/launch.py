@@ -25,14 +25,31 @@ import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-__all__ = ["environ", "REPO_ROOT", "SIM_BUILD", "SIMULATORS", "Design", "RunResult", "SimulationFailed",
+__all__ = ["environ", "REPO_ROOT", "SIM_BUILD", "sim_build_root", "SIMULATORS", "Design", "RunResult", "SimulationFailed",
            "verilator_bin_dir", "put_verilator_on_path", "verilator_waivers", "waves_requested",
            "generate", "config_name", "build", "run"]
 
-#: Root of the repository (the parent of ``tb/``).
+#: Root of the repository (the parent of ``tb/``; the ``site-packages`` folder, or the like,
+#: when the package is installed).
 REPO_ROOT = Path(__file__).resolve().parents[1]
-#: Where the per-configuration build directories live.
-SIM_BUILD = REPO_ROOT / "tb" / "sim_build"
+
+
+def sim_build_root() -> Path:
+    """Parent of the build directories: ``$TB_SIM_BUILD`` when set; else ``tb/sim_build/`` of
+    a checkout (a folder holding ``pyproject.toml`` beside ``tb/``); else, for an installed
+    package, ``tsfuzzy-hdl/sim_build`` in the user's cache folder (``$XDG_CACHE_HOME``,
+    default ``~/.cache``), never a folder of the installation itself."""
+    env = os.environ.get("TB_SIM_BUILD", "").strip()
+    if env:
+        return Path(env).expanduser().resolve()
+    if (REPO_ROOT / "pyproject.toml").is_file():
+        return REPO_ROOT / "tb" / "sim_build"
+    cache = os.environ.get("XDG_CACHE_HOME", "").strip() or Path.home() / ".cache"
+    return Path(cache) / "tsfuzzy-hdl" / "sim_build"
+
+
+#: Where the per-configuration build directories live (:func:`sim_build_root`).
+SIM_BUILD = sim_build_root()
 #: Simulators the launchers support.
 SIMULATORS = ("icarus", "verilator")
 
@@ -350,7 +367,8 @@ def run(handle: dict, *, test_module: str, env: dict | None = None,
         results.unlink(missing_ok=True)
         t0 = time.perf_counter()
         exit_code = 0
-        # REPO_ROOT first, so the simulator's Python imports this checkout's packages
+        # the folder holding this tb/ first, so that the simulator's Python imports the same
+        # packages (a checkout or the installed ones)
         if str(REPO_ROOT) not in sys.path:
             sys.path.insert(0, str(REPO_ROOT))
         try:

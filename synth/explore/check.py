@@ -29,7 +29,7 @@ import time
 from pathlib import Path
 
 __all__ = ["BACKENDS", "SIMULATORS", "COCOTB_STREAMS", "DEFAULT_SAMPLES", "CheckFailed", "bulk_available",
-           "resolve_backend", "run_check"]
+           "tb_root", "resolve_backend", "run_check"]
 
 #: Accepted values of ``--check``.
 BACKENDS = ("auto", "bulk", "cocotb", "none")
@@ -51,12 +51,48 @@ class CheckFailed(RuntimeError):
     """The Verilog differs from the golden model, or the check could not run."""
 
 
+_NO_TB = ("the bit-exact check needs the package's tb/ (install tsfuzzy-hdl with pip, or run "
+          "from a checkout) or --check none")
+
+
 def bulk_available() -> bool:
     """True when ``python -m tb.bulk`` can run here (``tb/bulk/__main__.py`` importable)."""
     try:
         return importlib.util.find_spec("tb.bulk.__main__") is not None
     except (ImportError, ValueError):
         return False
+
+
+def tb_root() -> Path:
+    """The folder holding the ``tb`` package this process imports (a checkout, or the
+    installation's ``site-packages``): found through the package, never the working directory.
+
+    Raises
+    ------
+    CheckFailed
+        ``tb`` cannot be imported here.
+    """
+    try:
+        spec = importlib.util.find_spec("tb")
+    except (ImportError, ValueError) as exc:
+        raise CheckFailed(_NO_TB + f": {exc}") from None
+    if spec is None or not spec.submodule_search_locations:
+        raise CheckFailed(_NO_TB + ": No module named 'tb'")
+    return Path(list(spec.submodule_search_locations)[0]).resolve().parent
+
+
+def _tb_path_env() -> dict:
+    """``PYTHONPATH`` for a child Python that must import the same ``tb`` (and generator and
+    golden model) as this process: :func:`tb_root` first unless it is a site folder, which the
+    child searches anyway (and must not move ahead of the standard library)."""
+    import site
+
+    root = tb_root()
+    sites = {Path(p).resolve() for p in [*site.getsitepackages(), site.getusersitepackages()]}
+    if root in sites:
+        return {}
+    rest = os.environ.get("PYTHONPATH", "")
+    return {"PYTHONPATH": os.pathsep.join(p for p in (str(root), rest) if p)}
 
 
 def resolve_backend(backend: str) -> str:
@@ -75,8 +111,7 @@ def _cocotb(source, point, *, samples, seed, workdir, sim):
     try:
         from tb.launch import Design, SimulationFailed, build, put_verilator_on_path, run
     except ImportError as exc:
-        raise CheckFailed("the cocotb check needs the tb/ package (run from the repository, "
-                          f"PYTHONPATH=.) or --check none: {exc}") from None
+        raise CheckFailed(f"{_NO_TB}: {exc}") from None
     if sim == "verilator":
         put_verilator_on_path()
     module, streams = COCOTB_STREAMS[design]
@@ -111,13 +146,14 @@ def _bulk(source, point, *, samples, seed, workdir):
     gen = point_argv(point)
     if source.config.get("target") and "--target" not in gen:   # the device of an fmax point
         gen += ["--target", str(source.config["target"])]
-    # --jobs 0: the golden model in this process (the worker already is one of the parallel jobs)
-    cmd = [sys.executable, "-m", "tb.bulk", *gen, "--verilog", str(vfile), "--top", source.top,
-           "--samples", str(samples), "--seed", str(seed), "--jobs", "0", "--json"]
-    repo = Path(__file__).resolve().parents[2]          # tb/ sits beside synth/
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
-        p for p in (str(repo), os.environ.get("PYTHONPATH", "")) if p)}
-    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=str(repo), env=env)
+    # --jobs 0: the golden model in this process (the worker already is one of the parallel
+    # jobs); -P: the working directory (anywhere on a cluster worker) is not searched for tb/
+    cmd = [sys.executable, "-P", "-m", "tb.bulk", *gen, "--verilog", str(vfile),
+           "--top", source.top, "--samples", str(samples), "--seed", str(seed), "--jobs", "0",
+           "--json"]
+    # the library is built in the point's work directory, not in the installation
+    env = {**os.environ, **_tb_path_env(), "TB_SIM_BUILD": str(workdir / "sim_build")}
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
     lines = [ln for ln in proc.stdout.splitlines() if ln.strip()]
     try:
         out = json.loads(lines[-1])

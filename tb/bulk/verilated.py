@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tb.launch import (REPO_ROOT, _verilator_make_env, put_verilator_on_path,
+from tb.launch import (SIM_BUILD, _verilator_make_env, put_verilator_on_path,
                        verilator_waivers)
 
 __all__ = ["RECIPE", "BULK_BUILD", "Port", "BuildError", "VerilatedTop", "build_library",
@@ -45,8 +45,9 @@ __all__ = ["RECIPE", "BULK_BUILD", "Port", "BuildError", "VerilatedTop", "build_
 
 #: Bump when the harness or the build recipe changes (stale libraries are rebuilt).
 RECIPE = 2
-#: Where the libraries are built, one directory per configuration.
-BULK_BUILD = REPO_ROOT / "tb" / "sim_build" / "bulk"
+#: Where the libraries are built, one directory per configuration (under
+#: :data:`tb.launch.SIM_BUILD`: ``tb/sim_build/bulk`` in a checkout).
+BULK_BUILD = SIM_BUILD / "bulk"
 
 _STROBES = ("clk", "rst", "in_valid", "out_valid")
 
@@ -354,7 +355,7 @@ def build_library(verilog: str, *, top: str, inputs, outputs, lint_waive_all: bo
     with _locked(build_dir):
         if not (lib_path.exists() and stamp.exists() and stamp.read_text() == key):
             if log:
-                log(f"building {top} with Verilator in {build_dir.relative_to(REPO_ROOT)}")
+                log(f"building {top} with Verilator in {build_dir}")
             t0 = time.perf_counter()
             stamp.unlink(missing_ok=True)
             obj = build_dir / "obj"
