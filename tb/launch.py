@@ -3,7 +3,8 @@
 The cocotb runner (:func:`cocotb_tools.runner.get_runner`) compiles a Verilog file with Icarus or
 Verilator into a build directory; every cocotb test of a configuration then runs in one
 simulator process. Each configuration has its own directory,
-``tb/sim_build/<design>_<arch>_n<N>_t<T>_<sim>[_<tag>][_waves]/``, so parallel pytest workers
+``<SIM_BUILD>/<design>_<arch>_n<N>_t<T>_<sim>[_<tag>][_waves]/`` (:data:`SIM_BUILD` is
+``tb/sim_build/`` in a checkout, see :func:`sim_build_root`), so parallel pytest workers
 never share one, and a directory whose sources and options have not changed is not rebuilt
 (a stamp file holds their hash).
 

@@ -12,7 +12,9 @@ Two backends, one interface (:func:`run_check` returns the counts or raises
     the Verilator bulk harness ``python -m tb.bulk`` (every generator option, ``--verilog FILE
     --top NAME`` to check the very text that is synthesised, ``--samples K --seed S --jobs 0
     --json``:
-    one line ``{"samples", "cycles", "mismatches", "first_mismatch", ...}``).
+    one line ``{"samples", "cycles", "mismatches", "first_mismatch", ...}``), run with the
+    ``tb`` package this process imports (:func:`tb_root`: a checkout or the installed package)
+    and built in the point's work directory (``TB_SIM_BUILD``).
 
 ``auto`` takes ``bulk`` when ``tb.bulk`` can be run, else ``cocotb``; ``none`` skips the check
 (the row says so in its ``check`` column).

@@ -6,7 +6,8 @@
   (``workers`` to change it): a point runs one tool process at a time, so the number of workers
   is the number of tools running at once;
 * an existing cluster at ``scheduler`` (``tcp://host:port``; its workers are started with
-  ``dask worker ADDRESS`` on any machine that has this package and sees the output folder);
+  ``dask worker ADDRESS`` in any folder of any machine that has this package installed, a
+  plain ``pip install`` without a checkout, and sees the output folder);
 * workers submitted as batch jobs through ``dask-jobqueue`` (``jobqueue`` = ``slurm``, ``pbs``
   or ``sge``; ``jobqueue_options`` are the cluster class's keywords: queue, account, walltime,
   cores, memory, ...).
