@@ -85,7 +85,8 @@ def fp2f(value, frac_bits):
     Parameters
     ----------
     value : int or array of int
-        Raw fixed-point integers, ``|value| < 2^63``.
+        Raw fixed-point integers, ``|value| < 2^63``; or a numpy object array of Python
+        integers of any size (the general model's wide numerators, :func:`_narrow`).
     frac_bits : int
         Fractional bits of ``value``'s format, 0..100 (so every nonzero result is a normal
         number).
@@ -101,7 +102,10 @@ def fp2f(value, frac_bits):
     if not 0 <= frac_bits <= 100:
         raise ValueError(f"frac_bits must be in [0, 100], not {frac_bits}")
     v = np.asarray(value)
-    if v.dtype.kind not in "iu":
+    shift = 0
+    if v.dtype == object:
+        v, shift = _narrow(v)
+    elif v.dtype.kind not in "iu":
         raise TypeError(f"value must be integers, not an array of {v.dtype}")
     v = v.astype(np.int64)
     if v.size and v.min() == np.iinfo(np.int64).min:
@@ -117,9 +121,30 @@ def fp2f(value, frac_bits):
                    mag << short)
     carry = sig >> (FRAC_BITS + 1)          # rounding reached 2^24
     sig = sig >> carry
-    exp = length - 1 - frac_bits + carry + EXP_BIAS
+    exp = length - 1 - (frac_bits - shift) + carry + EXP_BIAS
     bits = (sign << 31) | (exp << FRAC_BITS) | (sig & _FRAC_MASK)
     return np.where(mag == 0, 0, bits).astype(np.uint32)
+
+
+def _narrow(values):
+    """Wide integers (an object array of Python ints) as int64 values with the same binary32
+    rounding: each ``|v| >= 2^62`` shifted right by ``s`` with the dropped bits ORed into the
+    new lowest bit (a sticky bit, below the guard bit of the 24-bit significand); returns
+    ``(values, s)`` (int64 arrays of the shape of ``values``)."""
+    flat = values.reshape(-1).tolist()
+    out, shifts = [], []
+    for x in flat:
+        if not isinstance(x, (int, np.integer)) or isinstance(x, bool):
+            raise TypeError(f"value must be integers, not {x!r}")
+        x = int(x)
+        mag = abs(x)
+        s = max(0, mag.bit_length() - 62)
+        if s:
+            mag = (mag >> s) | int(mag & ((1 << s) - 1) != 0)
+        out.append(-mag if x < 0 else mag)
+        shifts.append(s)
+    return (np.array(out, dtype=np.int64).reshape(values.shape),
+            np.array(shifts, dtype=np.int64).reshape(values.shape))
 
 
 def fdiv(a_bits, b_bits):

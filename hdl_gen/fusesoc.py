@@ -103,7 +103,7 @@ def golden_vectors(meta, count: int = VECTORS, seed: int = SEED) -> tuple:
         from golden.general.model import evaluate as evaluate_general
 
         raw = np.stack([cols[p["name"]] for p in inputs], axis=1)
-        vd = evaluate_general(plans[0], raw)["vd"]
+        vd = evaluate_general(plans[0], raw, divider=meta["general"]["divider"] or "fixed")["vd"]
         outs = {o["port"]: vd[:, j] for j, o in enumerate(meta["general"]["outputs"])}
     elif design == "tsfimm":
         outs = {"vd": evaluate(plans[0].tsfim, cols["x0"], cols["x1"])}

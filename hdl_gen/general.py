@@ -3,7 +3,8 @@
 :class:`GeneralTSFIM` is the machine of :mod:`hdl_gen.tsfimm` generalised: k = 1..8 inputs,
 a rule list (don't-care, negation, ``and``/``or``, weights), the ``min`` or ``prod`` t-norm,
 trapezoids and vertical edges, smooth MFs by table (:class:`hdl_gen.table_mf.TableMF`), one or
-more outputs, ``wtaver`` (the fixed divider) or ``wtsum``. Every constant comes from the plan
+more outputs, ``wtaver`` (the fixed divider, or the paper's binary32 one with
+``divider="binary32"``) or ``wtsum``. Every constant comes from the plan
 (:func:`golden.general.plan.make_general_plan`); the golden model
 (``golden.general.model``) computes the same integers independently.
 
@@ -23,9 +24,14 @@ div         wtaver: after the last step
 out         the outputs vd / vd_<name>
 ==========  ================================================================================
 
+With ``divider="binary32"`` the quotient's cuts are those of the paper's FP2F → FDiv → F2FP
+path (``fp2f_a``, ``fp2f_l<k>``, ``fp2f_g``, ``fp2f``, ``d1`` .. ``d26``, ``div``, ``f2fp_s``,
+``f2fp_r``; one level count for every output), all from
+:func:`hdl_gen.quotient.quotient_cuts`.
+
 :func:`general_cuts` lists them for a plan; ``arch="oneshot"`` is ``("out",)`` (latency 1),
 ``arch="pipeline"`` is ``("in", "mfm", "om", "wm", "sum", "out")`` plus, for ``wtaver``, the
-cut after the middle step of the dividers (:func:`general_presets`).
+cut after the middle step of the dividers (:func:`general_presets`; ``d13`` for binary32).
 """
 
 from __future__ import annotations
@@ -42,7 +48,7 @@ from .constmul import adder_count, as_signed, const_mul, rhu
 from .membership import ramp
 from .ofm import AdderTree
 from .pipeline import check_stages, register_cut
-from .quotient import QuotientPath, fixed_steps, quotient_cuts
+from .quotient import DIVIDERS, QuotientPath, fixed_steps, fp2f_levels, quotient_cuts
 from .variants import ARCHS, StagedPipeline
 
 __all__ = ["GeneralTSFIM", "general_signature", "general_cuts", "general_presets", "hardware_view", "HWView",
@@ -179,23 +185,47 @@ def _steps(view: HWView) -> int:
     return max((fixed_steps(_quotient_plan(view, o)) for o in _driven(view)), default=1)
 
 
-def general_cuts(plan) -> tuple:
-    """Every register cut point of the general TS-FIM of ``plan``, in pipeline order."""
+def _quotient_size(view: HWView, divider: str) -> dict:
+    """The keyword that gives every output's quotient the same cut names: one K (fixed), one
+    FP2F level count (binary32), the largest any output needs."""
+    if divider == "fixed":
+        return {"steps": _steps(view)}
+    return {"levels": max(fp2f_levels(_quotient_plan(view, o)) for o in _driven(view))}
+
+
+def _check_divider(view: HWView, divider) -> str:
+    """``divider`` if the outputs of ``view`` can use it, else a one-line ValueError."""
+    if divider not in DIVIDERS:
+        raise ValueError(f"divider must be one of {', '.join(map(repr, DIVIDERS))}, "
+                         f"not {divider!r}")
+    if divider == "binary32" and view.defuzz != "wtaver":
+        raise ValueError(f"divider binary32 applies to a wtaver system (a weighted average has "
+                         f"a quotient); this one is {view.defuzz}")
+    return divider
+
+
+def general_cuts(plan, divider="fixed") -> tuple:
+    """Every register cut point of the general TS-FIM of ``plan`` with ``divider``, in
+    pipeline order."""
     view = hardware_view(plan)
     cuts = ("in", "mfm", "om", "wm", "sum")
     if view.defuzz == "wtaver" and _driven(view):
-        k = _steps(view)
-        cuts += quotient_cuts(_quotient_plan(view, _driven(view)[0]), "fixed", steps=k)
+        divider = _check_divider(view, divider)
+        cuts += quotient_cuts(_quotient_plan(view, _driven(view)[0]), divider,
+                              **_quotient_size(view, divider))
     return cuts + ("out",)
 
 
-def general_presets(plan) -> dict:
-    """``{"oneshot": ("out",), "pipeline": (...)}`` for ``plan``."""
+def general_presets(plan, divider="fixed") -> dict:
+    """``{"oneshot": ("out",), "pipeline": (...)}`` for ``plan`` with ``divider``."""
     view = hardware_view(plan)
     pipe = ("in", "mfm", "om", "wm", "sum")
     if view.defuzz == "wtaver" and _driven(view):
-        k = _steps(view)
-        pipe += (f"d{k // 2}",) if k >= 2 else ("div",)
+        if _check_divider(view, divider) == "binary32":
+            pipe += ("d13",)                         # the middle step of FDiv's 26
+        else:
+            k = _steps(view)
+            pipe += (f"d{k // 2}",) if k >= 2 else ("div",)
     return {"oneshot": ("out",), "pipeline": pipe + ("out",)}
 
 
@@ -342,7 +372,8 @@ def _defuzz_tail(m, top, data, den_of) -> None:
     cut's ``data`` (``valid``, ``num{o}`` and the DEN signals named by ``den_of[o]``; for
     wtsum a DEN signal is 1 bit, "some rule fired"): per output the fixed divider (wtaver) or
     rhu(NUM, So + zf − N) − D saturated (wtsum), MID where DEN = 0 or no rule drives the
-    output, the ``out`` cut, every vd 0 on invalid slots."""
+    output, the ``out`` cut, every vd 0 on invalid slots. ``top.divider`` chooses the
+    quotient (:class:`hdl_gen.quotient.QuotientPath`, fixed or binary32)."""
     view = top.view
     n, So = view.n, view.so
     cut = lambda name, d: register_cut(m, name, name in top.stages, d)
@@ -350,7 +381,8 @@ def _defuzz_tail(m, top, data, den_of) -> None:
     vds = []
     valid = data["valid"]
     if view.defuzz == "wtaver":
-        k = _steps(view)
+        divider = top.divider
+        size = _quotient_size(view, divider) if _driven(view) else {}
         qstages = tuple(s for s in top.stages if s not in ("in", "mfm", "om", "wm",
                                                            "sum", "out"))
         for o, out in enumerate(view.outputs):
@@ -358,7 +390,8 @@ def _defuzz_tail(m, top, data, den_of) -> None:
                 vds.append(Const(out.mid, signed(n + 1)))
                 continue
             unit = m.submodules[f"quotient{o}"] = _OutputQuotient(
-                plan=_quotient_plan(view, o), stages=qstages, steps=k, zero=out.mid)
+                plan=_quotient_plan(view, o), divider=divider, stages=qstages, size=size,
+                zero=out.mid)
             m.d.comb += [unit.in_valid.eq(data["valid"]), unit.num.eq(data[f"num{o}"]),
                          unit.den.eq(data[den_of[o]])]
             vds.append(unit.vd)
@@ -420,6 +453,7 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         Z_or = rhu(Σ_i Aq_ori·x_i + Cq_or·2^N, z_shift_o)           (shift-add)
         NUM_o = Σ_{r→o} O_r·Z_or,  DEN_o = Σ_{r→o} O_r              (exact adder trees)
         wtaver: VD_o = sat(rhu(NUM_o·2^N / (DEN_o·2^zf_o)), −2^N, 2^N − 1)   (fixed divider)
+                VD_o = F2FP(fl32(fl32(NUM_o·2^−(So+zf_o)) / fl32(DEN_o·2^−So)))  (binary32)
         wtsum:  VD_o = sat(rhu(NUM_o, So + zf_o − N) − D_o, −2^N, 2^N − 1)
         DEN_o = 0: VD_o = MID_o;   every vd is 0 while out_valid is 0
 
@@ -432,6 +466,10 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         (:func:`general_presets`).
     stages : tuple of str or None
         Explicit register cuts, an ordered subset of :func:`general_cuts`; overrides ``arch``.
+    divider : str
+        The quotient of a ``wtaver`` system: ``"fixed"`` (default) or ``"binary32"`` (the
+        paper's FP2F → FDiv → F2FP, :class:`hdl_gen.quotient.QuotientPath`, one per output);
+        a ``wtsum`` system takes ``"fixed"`` only (it has no quotient).
 
     Attributes
     ----------
@@ -452,14 +490,15 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
     restoring divider (wtaver) or a shift and a subtraction (wtsum).
     """
 
-    def __init__(self, *, plan, arch="oneshot", stages=None):
+    def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed"):
         self._plan = plan
         self._view = view = hardware_view(plan)
         if arch not in ARCHS:
             raise ValueError(f"arch must be one of {', '.join(map(repr, ARCHS))}, "
                              f"not {arch!r}")
-        self._presets = general_presets(view)
-        self._cuts = general_cuts(view)
+        self._divider = _check_divider(view, divider)
+        self._presets = general_presets(view, divider)
+        self._cuts = general_cuts(view, divider)
         self._stages = (self._presets[arch] if stages is None
                         else check_stages(stages, self._cuts))
         for i, mfs in enumerate(view.mfs):
@@ -484,6 +523,11 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
     @property
     def view(self) -> HWView:
         return self._view
+
+    @property
+    def divider(self) -> str:
+        """The quotient of the ``wtaver`` outputs: ``"fixed"`` or ``"binary32"``."""
+        return self._divider
 
     @property
     def output_ports(self) -> tuple:
@@ -707,11 +751,12 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
 
 
 class _OutputQuotient(wiring.Component):
-    """One output's fixed divider, ``VD = sat(rhu(NUM·2^N / (DEN·2^zf)))``, ``zero`` (MID)
-    when DEN = 0 (:class:`hdl_gen.quotient.QuotientPath`)."""
+    """One output's quotient, ``VD = sat(rhu(NUM·2^N / (DEN·2^zf)))`` (fixed) or
+    ``F2FP(FDiv(FP2F(NUM), FP2F(DEN)))`` (binary32), ``zero`` (MID) when DEN = 0
+    (:class:`hdl_gen.quotient.QuotientPath`; ``size`` its ``steps`` or ``levels``)."""
 
-    def __init__(self, *, plan, stages, steps, zero):
-        self._path = QuotientPath(plan=plan, divider="fixed", stages=stages, steps=steps)
+    def __init__(self, *, plan, divider, stages, size, zero):
+        self._path = QuotientPath(plan=plan, divider=divider, stages=stages, **size)
         self._zero = zero
         super().__init__({"in_valid": In(1), "num": In(plan.num.shape()),
                           "den": In(plan.den.shape()), "out_valid": Out(1),

@@ -20,9 +20,9 @@ from golden.general.active import active_grid
 
 from .active import _select
 from .constmul import as_signed, const_mul
-from .general import (GeneralTSFIM, _defuzz_tail, _linear_parts, _mf_degrees, _min, _o_max,
-                      _out_ranges, _rhu_int, _tag, _z_bounds, general_cuts, general_presets,
-                      general_signature, hardware_view)
+from .general import (GeneralTSFIM, _check_divider, _defuzz_tail, _linear_parts, _mf_degrees,
+                      _min, _o_max, _out_ranges, _rhu_int, _tag, _z_bounds, general_cuts,
+                      general_presets, general_signature, hardware_view)
 from .ofm import AdderTree
 from .pipeline import check_stages, register_cut
 from .variants import ARCHS, StagedPipeline
@@ -54,8 +54,8 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
     plan : golden.general.plan.GeneralPlan
         A plan that satisfies :func:`golden.general.active.active_violation` (else a one-line
         ValueError stating why).
-    arch, stages
-        As :class:`GeneralTSFIM` (same cuts, same presets, same latency).
+    arch, stages, divider
+        As :class:`GeneralTSFIM` (same cuts, same presets, same latency, same quotient).
 
     Attributes
     ----------
@@ -77,15 +77,16 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
     comparators.
     """
 
-    def __init__(self, *, plan, arch="oneshot", stages=None):
+    def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed"):
         self._plan = plan
         self._view = view = hardware_view(plan)
         self._grid = grid = active_grid(plan)
         if arch not in ARCHS:
             raise ValueError(f"arch must be one of {', '.join(map(repr, ARCHS))}, "
                              f"not {arch!r}")
-        self._presets = general_presets(view)
-        self._cuts = general_cuts(view)
+        self._divider = _check_divider(view, divider)
+        self._presets = general_presets(view, divider)
+        self._cuts = general_cuts(view, divider)
         self._stages = (self._presets[arch] if stages is None
                         else check_stages(stages, self._cuts))
         # the ROM address: the segment index j_g of every grid input with F_g >= 3
@@ -124,6 +125,11 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
     @property
     def view(self):
         return self._view
+
+    @property
+    def divider(self) -> str:
+        """The quotient of the ``wtaver`` outputs (as :attr:`GeneralTSFIM.divider`)."""
+        return self._divider
 
     @property
     def grid(self):

@@ -68,7 +68,7 @@ def general_meta(system, plan, top) -> dict:
     so = {"so": view.so} if view.so != view.m else {}    # docs/general.md §3
     return {"n": n, "t": view.t, "m": view.m, **so, "cf": view.cf, "k": view.k,
             "tnorm": system.tnorm, "defuzz": system.defuzz,
-            "divider": "fixed" if system.defuzz == "wtaver" else None,
+            "divider": top.divider if system.defuzz == "wtaver" else None,
             "latency": top.latency, "multipliers": top.multipliers,
             "rules": len(system.rules), "inputs": inputs, "outputs": outputs}
 

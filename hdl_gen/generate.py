@@ -32,9 +32,11 @@ f2fp          ``f2fp_n<N>``                       f -> value
 A v2 spec (``version = 2``: a general system, :mod:`golden.general`) builds
 :class:`hdl_gen.general.GeneralTSFIM` for ``--design tsfimm``; ``<h>`` hashes its canonical
 TOML (``golden.general.spec_toml.to_toml``), ``<arch>`` is ``os``, ``p`` or the cuts
-(:func:`hdl_gen.general.general_presets`). It takes the fixed divider only (the default for
-it) and flat ports; ``--fmax``, ``--interface axis`` and the Fuzzy-PI designs are errors
-for it. ``--rules active`` builds :class:`hdl_gen.general_active.ActiveGeneralTSFIM` (name
+(:func:`hdl_gen.general.general_presets`). Its divider is ``fixed`` by default; ``--divider
+binary32`` (a ``wtaver`` system only) gives every output the paper's FP2F → FDiv → F2FP
+quotient and ``_b32`` after ``<arch>``. ``--interface axis`` wraps it as any TS-FIMM
+(``s_axis_tdata``: x0 .. x{k-1}, x0 lowest; ``m_axis_tdata``: the outputs, the first lowest);
+``--fmax`` and the Fuzzy-PI designs are errors for it. ``--rules active`` builds :class:`hdl_gen.general_active.ActiveGeneralTSFIM` (name
 ending ``_active``) where :func:`golden.general.active.active_violation` holds, else a one-line
 error stating why. ``meta["general"]`` (:func:`hdl_gen.general_meta.general_meta`)
 holds the port scaling: per input and output port its centre, scale, declared range and what
@@ -439,12 +441,19 @@ def _general(*, arch, n, t, spec, stages, rules, divider, fmax, target):
         flag = "--fmax" if fmax is not None else "--target"
         raise ValueError(f"{flag} does not apply to a v2 spec (version = 2) yet; give --arch "
                          f"or --stages")
-    if divider not in (None, "fixed"):
-        raise ValueError(f"--divider {divider} does not apply to a v2 spec (version = 2): a "
-                         f"general system uses the fixed divider; leave --divider out")
+    from golden.general.model import divider_violation
+
     arch, stages = _arch_and_stages(arch, stages)
     system = _resolve_system(spec, n, t)
     plan = make_general_plan(system)
+    divider = "fixed" if divider is None else divider
+    if divider == "binary32" and system.defuzz != "wtaver":
+        raise ValueError(f"--divider {divider} applies to a wtaver system (its quotient); this "
+                         f"system is {system.defuzz} (weighted sums, no quotient): leave "
+                         f"--divider out")
+    why = divider_violation(plan, divider)
+    if why:
+        raise ValueError(why)
     if stages is not None and len(stages) == 0:
         raise ValueError("stages must hold at least one cut for a generated tsfimm top "
                          "(it needs a clock)")
@@ -452,15 +461,17 @@ def _general(*, arch, n, t, spec, stages, rules, divider, fmax, target):
         from .general_active import ActiveGeneralTSFIM
 
         # the precondition's one-line reason (golden.general.active) when it fails
-        top = ActiveGeneralTSFIM(plan=plan, arch=arch, stages=stages)
+        top = ActiveGeneralTSFIM(plan=plan, arch=arch, stages=stages, divider=divider)
     else:
-        top = GeneralTSFIM(plan=plan, arch=arch, stages=stages)
-    presets = general_presets(plan)
+        top = GeneralTSFIM(plan=plan, arch=arch, stages=stages, divider=divider)
+    presets = general_presets(plan, divider)
     arch_tag = next((ARCH_TAGS[a] for a, cuts in presets.items() if cuts == top.stages), None)
     if arch_tag is None:
         arch_tag = "_".join(top.stages)
         if len(arch_tag) > 48:
             arch_tag = "c" + hashlib.sha256(arch_tag.encode()).hexdigest()[:8]
+    if divider == "binary32":
+        arch_tag += "_b32"
     text = _system_toml(system)
     spec_hash = hashlib.sha256(text.encode()).hexdigest()[:8]
     view = top.view
@@ -469,7 +480,7 @@ def _general(*, arch, n, t, spec, stages, rules, divider, fmax, target):
               "tnorm": system.tnorm, "defuzz": system.defuzz, "spec": spec_hash,
               "stages": list(top.stages)}
     if system.defuzz == "wtaver":
-        params["divider"] = "fixed"
+        params["divider"] = divider
     extra = {"stages": list(top.stages), "plan": general_summary(plan, top),
              "multipliers": top.multipliers, "general": general_meta(system, plan, top),
              "spec_toml": [text]}

@@ -29,7 +29,7 @@ from .pipeline import check_stages, register_cut
 from .variants import delay_to, latency
 
 __all__ = ["DIVIDERS", "QUOTIENT_CUTS", "PLAN_ATTRIBUTES", "QuotientPath", "Quotient", "quotient_cuts",
-           "fixed_steps"]
+           "fixed_steps", "fp2f_levels"]
 
 #: Dividers of the quotient, the paper's first (the golden model's ``golden.quotient.DIVIDERS``).
 DIVIDERS = ("binary32", "fixed")
@@ -51,7 +51,7 @@ def fixed_steps(plan) -> int:
     return max(1, int(bound).bit_length())
 
 
-def quotient_cuts(plan, divider="binary32", *, steps=None) -> tuple:
+def quotient_cuts(plan, divider="binary32", *, steps=None, levels=None) -> tuple:
     """Every register cut point of the quotient of ``divider``, in pipeline order.
 
     binary32: ``fp2f_a`` (after the FP2F magnitudes), ``fp2f_l<k>`` (after the normaliser level
@@ -60,16 +60,36 @@ def quotient_cuts(plan, divider="binary32", *, steps=None) -> tuple:
     (after step j of :class:`FDiv`; ``d26`` is before its rounding), ``div``, ``f2fp_s`` (after
     the F2FP alignment shifter), ``f2fp_r`` (after its rounding). fixed: ``fp2f`` (after the
     operand and rounding bias), ``d1`` .. ``d<K−1>`` (after step j of the K-step divider),
-    ``div`` (after step K). ``steps`` (fixed only) sets K, at least :func:`fixed_steps` (a
-    design with several quotients gives them one K, so their cuts line up).
+    ``div`` (after step K). ``steps`` (fixed only) sets K, at least :func:`fixed_steps`, and
+    ``levels`` (binary32 only) the normaliser levels L of the cut names, at least
+    :func:`fp2f_levels` (a design with several quotients gives them one K or one L, so their
+    cuts line up; a level a numerator does not have is a register before its first,
+    :class:`hdl_gen.float32.FP2F`).
     """
     _check_divider(divider)
     if divider == "binary32":
         steps = tuple(f"d{j}" for j in range(1, FDiv.STEPS + 1))
-        levels = tuple(f"fp2f_l{k}" for k in reversed(range((plan.num.width - 1).bit_length())))
+        levels = tuple(f"fp2f_l{k}" for k in reversed(range(_check_levels(plan, levels))))
         return ("fp2f_a",) + levels + ("fp2f_g", "fp2f") + steps + ("div", "f2fp_s", "f2fp_r")
     k = _check_steps(plan, steps)
     return ("fp2f",) + tuple(f"d{j}" for j in range(1, k)) + ("div",)
+
+
+def fp2f_levels(plan) -> int:
+    """Normaliser levels of the numerator's FP2F: ``ceil(log2(width))`` (the shifts by 2^k,
+    k = L − 1 .. 0)."""
+    return (plan.num.width - 1).bit_length()
+
+
+def _check_levels(plan, levels) -> int:
+    need = fp2f_levels(plan)
+    if levels is None:
+        return need
+    top = len(FP2F.CUTS) - 2
+    if isinstance(levels, bool) or not isinstance(levels, int) or not need <= levels <= top:
+        raise ValueError(f"levels must be an integer in [{need}, {top}] (the numerator needs "
+                         f"{need}), not {levels!r}")
+    return levels
 
 
 def _check_steps(plan, steps) -> int:
@@ -117,15 +137,19 @@ class QuotientPath:
         Enabled register cuts, an ordered subset of :func:`quotient_cuts`.
     steps : int or None
         fixed only: quotient bits K (default :func:`fixed_steps`).
+    levels : int or None
+        binary32 only: the FP2F levels L of the cut names (default :func:`fp2f_levels`).
     """
 
-    def __init__(self, *, plan, divider="binary32", stages=(), steps=None):
+    def __init__(self, *, plan, divider="binary32", stages=(), steps=None, levels=None):
         self.plan = _check_plan(plan)
         self.divider = _check_divider(divider)
         if steps is not None and divider != "fixed":
             raise ValueError("steps applies to the fixed divider only")
+        if levels is not None and divider != "binary32":
+            raise ValueError("levels applies to the binary32 divider only")
         self.steps = _check_steps(self.plan, steps) if divider == "fixed" else None
-        self.cuts = quotient_cuts(self.plan, divider, steps=self.steps)
+        self.cuts = quotient_cuts(self.plan, divider, steps=self.steps, levels=levels)
         self.stages = check_stages(stages, self.cuts)
         self.a_f32 = Signal(32, name="a_f32")
         self.b_f32 = Signal(32, name="b_f32")
@@ -151,11 +175,14 @@ class QuotientPath:
 
     def build(self, m, valid, num, den, zero=0):
         """Add the path to ``m``; return ``(valid, vd)`` at its end (vd = ``zero`` when den = 0,
-        ``zero`` an integer constant; fixed divider only for a non-zero one)."""
+        ``zero`` an integer constant in the output format: 0 for the paper's machine, a general
+        output's MID)."""
+        vd_q = getattr(self.plan, "vd", None)
+        if isinstance(zero, bool) or not isinstance(zero, int) or \
+                (vd_q is not None and not vd_q.min_int <= zero <= vd_q.max_int):
+            raise ValueError(f"zero must be an integer in the output format, not {zero!r}")
         if self.divider == "fixed":
             return self._build_fixed(m, valid, num, den, zero)
-        if not (isinstance(zero, int) and zero == 0):
-            raise ValueError("the binary32 path gives 0 when den = 0 (zero must be 0)")
         plan = self.plan
         cut = lambda name, data: register_cut(m, name, name in self.stages, data)
         steps = [int(c[1:]) - 1 for c in self.stages if c.startswith("d") and c != "div"]
@@ -188,14 +215,14 @@ class QuotientPath:
         data = cut("div", {"valid": data["valid"], "q_f32": self.q_f32,
                            "den_zero": data["den_zero"]})
 
-        # F2FP: VD = sat(floor(q·2^N + 1/2), −2^N, 2^N − 1); VD = 0 if B = 0
+        # F2FP: VD = sat(floor(q·2^N + 1/2), −2^N, 2^N − 1); VD = zero (0) if B = 0
         shift = tuple(c for s_, c in (("f2fp_s", "shift"), ("f2fp_r", "round"))
                       if s_ in self.stages)
         m.submodules.f2fp = f2fp = F2FP(n=plan.n, cuts=shift)
         m.d.comb += f2fp.f.eq(data["q_f32"])
         data = cut("f2fp_s", {"valid": data["valid"], "den_zero": data["den_zero"]})
         data = cut("f2fp_r", {"valid": data["valid"], "den_zero": data["den_zero"]})
-        return data["valid"], Mux(data["den_zero"], 0, f2fp.value)
+        return data["valid"], Mux(data["den_zero"], zero, f2fp.value)
 
     def _build_fixed(self, m, valid, num, den, zero=0):
         """The fixed divider: ``VD = sat(rhu(A·2^N / (B·2^zf)))``, restoring, K steps.

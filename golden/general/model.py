@@ -9,8 +9,10 @@ Implements docs/general.md §2-§4 on the raw integers of the plan
 - rule strength, exact: 2^M without antecedents, min / max, or the product t-norm
   s = t_1···t_p; a weight O = (s·W) << shift, every O_r at the plan's So fractional bits;
 - per output: Z = rhu(sum_i Aq_i R_i + Cq 2^N, z_shift), NUM = sum O·Z, DEN = sum O (exact),
-  then the fixed divider (wtaver) or rhu(NUM, So + zf - N) - D (wtsum), saturated to
-  [-2^N, 2^N - 1]; DEN = 0 gives the output's MID.
+  then the quotient (wtaver: the fixed divider, or with ``divider="binary32"`` the paper's
+  F2FP(fl32(fl32(NUM·2^-(So+zf)) / fl32(DEN·2^-So))) of :mod:`golden.quotient`) or
+  rhu(NUM, So + zf - N) - D (wtsum), saturated to [-2^N, 2^N - 1]; DEN = 0 gives the
+  output's MID (docs/general.md §4).
 
 Every intermediate is int64 where its plan format fits in 63 bits, else exact Python integers
 (numpy object arrays), as in :mod:`golden.quotient`.
@@ -21,10 +23,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..plan import RampPlan
-from ..quotient import fixed_quotient, fixed_quotient_int
+from ..quotient import binary32_quotient, check_divider, fixed_quotient, fixed_quotient_int
 from .plan import GeneralMFPlan, GeneralPlan, StepPlan
 
-__all__ = ["TRACE_KEYS", "INT64_BITS", "evaluate", "degree"]
+__all__ = ["TRACE_KEYS", "INT64_BITS", "BINARY32_FRAC_BITS", "evaluate", "degree",
+           "divider_violation"]
 
 #: Keys of :func:`evaluate`'s result with ``trace=True`` (``vd`` alone without).
 TRACE_KEYS = ("x", "mu", "s", "o", "z", "num", "den", "vd")
@@ -34,6 +37,29 @@ _BLOCK = 1 << 15
 
 #: Widest intermediate (bits, sign included) computed in int64; wider ones use Python ints.
 INT64_BITS = 63
+
+#: Most fractional bits of NUM (So + zf) the binary32 conversion takes (golden.float32.fp2f).
+BINARY32_FRAC_BITS = 100
+
+
+def divider_violation(plan: GeneralPlan, divider: str) -> str | None:
+    """Why ``divider`` cannot divide the outputs of ``plan`` (one line), or None.
+
+    ``fixed`` always can (a wtsum system has no quotient: it ignores the divider);
+    ``binary32`` needs ``wtaver`` and NUM at most :data:`BINARY32_FRAC_BITS` fractional bits.
+    """
+    check_divider(divider)
+    if divider == "fixed":
+        return None
+    if plan.defuzz != "wtaver":
+        return (f"divider {divider} applies to a wtaver system (a weighted average has a "
+                f"quotient); this one is {plan.defuzz}, whose outputs are weighted sums")
+    for op in plan.outputs:
+        if op.rules and op.num.frac_bits > BINARY32_FRAC_BITS:
+            return (f"divider {divider}: output {op.name!r} has NUM at {op.num.frac_bits} "
+                    f"fractional bits, beyond the {BINARY32_FRAC_BITS} the binary32 "
+                    f"conversion takes; use the fixed divider")
+    return None
 
 
 def _rhu(v, s: int):
@@ -91,7 +117,7 @@ def _check(plan, raw) -> np.ndarray:
     return arr.astype(np.int64)
 
 
-def _block(plan: GeneralPlan, x: np.ndarray, keep: bool) -> dict:
+def _block(plan: GeneralPlan, x: np.ndarray, keep: bool, divider: str = "fixed") -> dict:
     n, m = plan.n, plan.m
     one = 1 << m
     s_count = x.shape[0]
@@ -145,7 +171,11 @@ def _block(plan: GeneralPlan, x: np.ndarray, keep: bool) -> dict:
             den = o.sum(axis=1)
             if den.dtype == object and op.den.width <= INT64_BITS:
                 den = den.astype(np.int64)
-        if op.defuzz == "wtaver":
+        if op.defuzz == "wtaver" and divider == "binary32":
+            # the paper's path on NUM at So + zf and DEN at So fractional bits (0 at DEN = 0)
+            vd = binary32_quotient(num, den, n=n, zf=op.zf, vd_q=plan.x,
+                                   den_frac=plan.so)["vd"]
+        elif op.defuzz == "wtaver":
             if op.rules and op.num.width > INT64_BITS - 1:
                 vd = np.array([fixed_quotient_int(int(a), int(b), n=n, zf=op.zf)
                                for a, b in zip(num.tolist(), den.tolist())], dtype=np.int64)
@@ -171,7 +201,7 @@ def _block(plan: GeneralPlan, x: np.ndarray, keep: bool) -> dict:
     return out
 
 
-def evaluate(plan: GeneralPlan, raw, *, trace: bool = False) -> dict:
+def evaluate(plan: GeneralPlan, raw, *, trace: bool = False, divider: str = "fixed") -> dict:
     """The outputs of a general system for raw inputs (docs/general.md §2-§4).
 
     Parameters
@@ -182,6 +212,10 @@ def evaluate(plan: GeneralPlan, raw, *, trace: bool = False) -> dict:
         Raw inputs, integers in [-2^N, 2^N - 1], column i = input i (a 1-D array when k = 1).
     trace : bool
         Also return every stage.
+    divider : str
+        The quotient of the ``wtaver`` outputs: ``"fixed"`` (default) or ``"binary32"`` (the
+        paper's FP2F/FDiv/F2FP, :func:`golden.quotient.binary32_quotient`); DEN = 0 gives MID
+        with both. ValueError where :func:`divider_violation` names a reason.
 
     Returns
     -------
@@ -195,10 +229,14 @@ def evaluate(plan: GeneralPlan, raw, *, trace: bool = False) -> dict:
         (samples, outputs); ``num`` is an object array where it exceeds int64.
     """
     x = _check(plan, raw)
+    why = divider_violation(plan, divider)
+    if why:
+        raise ValueError(why)
     step = max(256, _BLOCK // max(1, len(plan.rules) // 8))
-    parts = [_block(plan, x[i:i + step], trace) for i in range(0, max(x.shape[0], 1), step)]
+    parts = [_block(plan, x[i:i + step], trace, divider)
+             for i in range(0, max(x.shape[0], 1), step)]
     if x.shape[0] == 0:
-        parts = [_block(plan, x, trace)]
+        parts = [_block(plan, x, trace, divider)]
     out = {}
     for key in parts[0]:
         if isinstance(parts[0][key], tuple):
