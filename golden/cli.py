@@ -66,15 +66,19 @@ def _general_plan(system, args):
     if args.rules != "all":
         raise CLIError("--rules active does not apply to a general system (every rule is "
                        "computed; the values are the same); leave out --rules")
-    if args.divider not in (None, "fixed"):
-        raise CLIError(f"--divider {args.divider} does not apply to a general system: it uses "
-                       f"the fixed divider (docs/general.md §4); leave out --divider or give "
-                       f"--divider fixed")
+    from .general.model import divider_violation
+
     imported = bool(getattr(args, "fis", None) or getattr(args, "fll", None))
     try:
-        return make_general_plan(system, round_breakpoints=imported)
+        plan = make_general_plan(system, round_breakpoints=imported)
     except (ValueError, TypeError) as exc:
         raise CLIError(str(exc)) from None
+    if args.divider is None:
+        args.divider = "fixed"
+    why = divider_violation(plan, args.divider)
+    if why:
+        raise CLIError(f"--{why}")
+    return plan
 
 
 def _spec(args):
@@ -140,7 +144,7 @@ def _cmd_mse_general(args, system):
         raise CLIError("--table and --random are for v1 specs; a general system (v2 --spec, "
                        "--fis, --fll) gives one line per output")
     try:
-        r = mse_system(system, plan=_general_plan(system, args))
+        r = mse_system(system, plan=_general_plan(system, args), divider=args.divider)
     except ValueError as exc:
         raise CLIError(str(exc)) from None
     if args.json:
@@ -295,7 +299,8 @@ def _cmd_eval(args):
         from .general.csv_eval import eval_system_csv
 
         try:
-            result = eval_system_csv(system, data, plan=plan, warn=warn)
+            result = eval_system_csv(system, data, plan=plan, warn=warn,
+                                     divider=args.divider)
         except (CSVError, ValueError) as exc:
             raise CLIError(str(exc)) from None
     else:
@@ -338,8 +343,8 @@ def _add_spec_args(p, required):
     from .quotient import DIVIDERS
     p.add_argument("--divider", choices=DIVIDERS, default=None,
                    help="quotient of the TS-FIM: binary32 (the paper's, the default for v1 "
-                        "specs) or fixed (correctly rounded integer division; the only one of "
-                        "v2 specs)")
+                        "specs) or fixed (correctly rounded integer division, the default for "
+                        "a general system; binary32 applies to its wtaver outputs)")
     p.add_argument("--rules", choices=("all", "active"), default="all",
                    help="all: every rule (default); active: the at most 4 rules that can fire "
                         "(golden.active, the same values; refused when three MFs overlap)")

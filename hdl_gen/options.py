@@ -128,9 +128,10 @@ def _options():
                     "(fixed)"}, convert=_cut_list),
         Option("divider", ("--divider",), {
             "choices": DIVIDERS, "default": None,
-            "help": "quotient of the TS-FIM: binary32 (the paper's FP2F/FDiv/F2FP, default) "
-                    "or fixed (correctly rounded integer division; the default and the only "
-                    "divider for a v2 spec)"}),
+            "help": "quotient of the TS-FIM's weighted average: binary32 (the paper's "
+                    "FP2F/FDiv/F2FP, the default for a v1 spec) or fixed (correctly rounded "
+                    "integer division, the default for a v2 spec, --fis, --fll); binary32 "
+                    "is refused for a wtsum system (it has no quotient)"}),
         Option("fmax", ("--fmax",), {
             "type": float, "default": None, "metavar": "MHZ",
             "help": "with --arch pipeline: place the register cuts for this clock (MHz) on "

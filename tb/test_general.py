@@ -21,7 +21,10 @@ __all__ = ["test_general", "test_random_general_system"]
 
 @pytest.mark.parametrize("cfg", matrix.selected(), ids=lambda c: c.id)
 def test_general(cfg):
-    design, handle, result = run_general(cfg.spec, arch=cfg.arch, sim=cfg.sim)
+    design, handle, result = run_general(cfg.spec, arch=cfg.arch, sim=cfg.sim,
+                                         divider=cfg.divider)
+    if cfg.divider:
+        assert design.meta["general"]["divider"] == cfg.divider
     assert not result.failed, "\n".join(f"{k}: {v}" for k, v in result.failed.items())
     assert len(result.tests) == COCOTB_TESTS, f"{len(result.tests)} cocotb tests ran"
     streams = {s["stream"]: s for s in result.summaries}
@@ -78,6 +81,23 @@ def test_bulk_general(tmp_path):
     assert set(first[0].expected) == {"out_valid", "vd_torque", "vd_brake"}
     assert first[0].got["vd_brake"] == first[0].expected["vd_brake"] + 1
     assert first[0].got["vd_torque"] == first[0].expected["vd_torque"]
+
+
+def test_bulk_general_binary32():
+    """The bulk harness on the paper's controller as a v2 spec at N = 16 with --divider
+    binary32: every sample equals golden.general.model with the binary32 quotient (which, at
+    N = 16, differs from the fixed one on about 1 sample in 2,400)."""
+    import warnings
+
+    from golden.spec import SpecWarning
+
+    spec = str(matrix.REPO_ROOT / "specs" / "paper_v2.toml")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        record, first = _bulk(["--design", "tsfimm", "--spec", spec, "--n", "16", "--t", "10",
+                               "--divider", "binary32", "--arch", "pipeline", "--samples",
+                               "100000", "--gaps"])
+    assert record["samples"] == 100000 and record["mismatches"] == 0, first[0].describe()
 
 
 def test_simulate_v2_spec(capsys):

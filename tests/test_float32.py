@@ -86,6 +86,41 @@ def test_fp2f_largest_numerators():
                                                                         2.0**63]
 
 
+def _exact_fp2f(v: int, frac_bits: int) -> np.float32:
+    """Exact RNE to 24 bits of a Python integer (``round`` of a Fraction is half-even); the
+    24-bit result times a power of two is exact in float64 and in float32."""
+    from fractions import Fraction
+
+    if v == 0:
+        return np.float32(0.0)
+    drop = max(0, abs(v).bit_length() - 24)
+    q = round(Fraction(abs(v), 1 << drop))
+    return np.float32((1 if v > 0 else -1) * float(q) * 2.0 ** (drop - frac_bits))
+
+
+def test_fp2f_wide_integers():
+    """An object array of Python integers up to 120 bits (the general model's wide numerators):
+    the exact RNE, ties and sticky bits beyond int64 included."""
+    import random
+
+    rng = random.Random(7)
+    vals = []
+    for bits in (30, 62, 63, 64, 80, 100, 120):
+        for _ in range(40):
+            v = rng.getrandbits(bits) | (1 << (bits - 1))
+            vals.append(v if rng.random() < 0.5 else -v)
+        top = (1 << (bits - 1)) | (1 << (bits - 25))     # a tie: half an ulp, nothing below
+        vals += [top, top | 1, top | (1 << (bits - 24)), -(top | 1)]
+    vals += [0, 1, -1, (1 << 100) - 1]
+    arr = np.array(vals, dtype=object)
+    for frac in (0, 40, 100):
+        want = np.array([_exact_fp2f(v, frac) for v in vals], dtype=np.float32)
+        assert_same_float(fp2f(arr, frac), want)
+    # values that fit in int64 give the same pattern through either path
+    small = [v for v in vals if abs(v) < 2**62]
+    assert fp2f(np.array(small, dtype=object), 30).tolist() == fp2f(np.array(small), 30).tolist()
+
+
 def test_fp2f_zero_and_small():
     assert fp2f([0], 30).tolist() == [0]
     assert bits_to_float(fp2f([1], 48))[0] == np.float32(2.0**-48)

@@ -821,3 +821,93 @@ def test_accuracy_general_seeds_0_to_199():
     bad = [r for r in exact if not (r["max_lsb"] <= 0.5 + 2.0**-8 and r["ratio"] <= 1.05)]
     assert bad == []
     assert [r for r in rows if r["tnorm"] == "prod" and r["max_lsb"] > 1.0] == []
+
+
+# -- the binary32 divider (docs/general.md §4, "The binary32 divider") -----------------------
+
+def _rne24(x: Fraction) -> Fraction:
+    """x > 0 rounded to 24 significant bits, ties to even (a normal binary32 value)."""
+    e = x.numerator.bit_length() - x.denominator.bit_length()
+    if Fraction(2) ** e > x:
+        e -= 1
+    ulp = Fraction(2) ** (e - 23)
+    return round(x / ulp) * ulp
+
+
+def _binary32_oracle(num: int, den: int, *, n: int, zf: int, so: int, mid: int) -> int:
+    """The binary32 path in exact rationals: fl32(fl32(NUM·2^-(So+zf)) / fl32(DEN·2^-So)),
+    then floor(q·2^N + 1/2) saturated; MID at DEN = 0."""
+    if den == 0:
+        return mid
+    if num == 0:
+        return 0
+    a = _rne24(Fraction(abs(num), 1 << (so + zf)))
+    b = _rne24(Fraction(den, 1 << so))
+    q = _rne24(a / b) * (1 if num > 0 else -1)
+    v = math.floor(q * (1 << n) + Fraction(1, 2))
+    return min(max(v, -(1 << n)), (1 << n) - 1)
+
+
+@pytest.mark.parametrize("n, t", [(12, 6), (16, 10)])
+def test_paper_v2_binary32_equals_v1(n, t):
+    """The paper's controller through the v2 path with divider binary32 equals golden.tsfim
+    (the v1 machine's binary32 divider) bit for bit, on random pairs and on pairs where the
+    two dividers of the v1 machine differ (so a fixed quotient would be caught)."""
+    spec, system = paper_system(n, t)
+    plan = plan_of(system)
+    v1plan = make_plan(spec).tsfim
+    rng = np.random.default_rng(RNG_SEED + n)
+    raw = rng.integers(-(1 << n), 1 << n, size=(300000, 2))
+    v1 = tsfim.evaluate(v1plan, raw[:, 0], raw[:, 1])
+    v1_fixed = tsfim.evaluate(v1plan, raw[:, 0], raw[:, 1], divider="fixed")
+    assert np.count_nonzero(v1 != v1_fixed) >= 1
+    v2 = evaluate(plan, raw, divider="binary32")["vd"][:, 0]
+    assert np.array_equal(v2, v1)
+    assert np.array_equal(evaluate(plan, raw)["vd"][:, 0], v1_fixed)
+
+
+def test_binary32_matches_exact_oracle():
+    """The 3-input prod system (weights, OR, negation, MID where no rule fires) and the wide
+    system beyond int64 with divider binary32: every sample equals the exact-rational oracle of
+    the binary32 path on the traced NUM, DEN."""
+    # the output declared [0, 3]: MID (its middle, 1.5) is not 0
+    three = make_general_plan(dataclasses.replace(sys_3in(10),
+                                                  outputs=(Output("v", 0.0, 3.0),)))
+    assert three.outputs[0].mid == 384
+    cases = [(three, 4000)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        mfs = tuple(MF(f"m{j}", "tri", (-1.0 + j / 8, -1.0 + (j + 1) / 8, -1.0 + (j + 2) / 8))
+                    for j in range(15))
+        ins = (Input("a", -1.0, 1.0, mfs), Input("b", -1.0, 1.0, mfs[:5]),
+               Input("c", -1.0, 1.0, scale=1024.0))
+        rules = tuple(Rule((i, j, None), ((0.1 * (i - 7), 0.3, -0.2, 0.01 * i * j - 0.4),))
+                      for i in range(15) for j in range(5))
+        wide = make_general_plan(FuzzySystem(n=20, t=6, inputs=ins,
+                                             outputs=(Output("y", -3.0, 3.0),), rules=rules,
+                                             tnorm="prod"))
+    assert wide.outputs[0].num.width > 63
+    cases.append((wide, 300))
+    zeros = 0
+    for plan, count in cases:
+        raw = np.random.default_rng(RNG_SEED + 9).integers(-(1 << plan.n), 1 << plan.n,
+                                                             size=(count, plan.k))
+        tr = evaluate(plan, raw, trace=True, divider="binary32")
+        for o, op in enumerate(plan.outputs):
+            for s in range(count):
+                num, den = int(tr["num"][s, o]), int(tr["den"][s, o])
+                zeros += den == 0
+                want = _binary32_oracle(num, den, n=plan.n, zf=op.zf, so=plan.so, mid=op.mid)
+                assert int(tr["vd"][s, o]) == want, (s, num, den)
+    assert zeros > 0                                # MID really checked
+
+
+def test_binary32_refused_where_it_means_nothing():
+    """wtsum has no quotient: binary32 is a one-line ValueError; an unknown divider too."""
+    plan = plan_of(sys_4in_wtsum())
+    raw = np.zeros((1, plan.k), dtype=np.int64)
+    with pytest.raises(ValueError, match="wtaver"):
+        evaluate(plan, raw, divider="binary32")
+    assert gmodel.divider_violation(plan, "fixed") is None
+    with pytest.raises(ValueError, match="divider must be one of"):
+        evaluate(plan_of(sys_1d()), np.zeros((1, 1), dtype=np.int64), divider="float")

@@ -633,9 +633,28 @@ def test_mse_v2_paper_equals_v1_fixed():
     assert v2["max_lsb_from_ideal"] == v1["max_lsb_from_ideal"]
 
 
+def test_mse_v2_paper_binary32_equals_v1():
+    """``golden mse --divider binary32`` of a v2 spec: the general model's binary32 quotient;
+    for specs/paper_v2.toml at N = 16 the v1 machine's figures (which differ from the fixed
+    divider's there)."""
+    from golden.general.mse import mse_system
+    from golden.mse import mse_point
+
+    spec = paper_controller(n=16, t=10)
+    v1 = mse_point(spec, divider="binary32")
+    assert v1["mse"] != mse_point(spec, divider="fixed")["mse"]
+    v2 = mse_system(load_system(SPECS / "paper_v2.toml", n=16, t=10),
+                    divider="binary32")["outputs"][0]
+    assert v2["mse"] == pytest.approx(v1["mse"], rel=1e-12)
+    res = _golden("mse", "--spec", "specs/paper_v2.toml", "--divider", "binary32", "--json")
+    assert res.returncode == 0, res.stderr
+    fixed = _golden("mse", "--spec", "specs/paper_v2.toml", "--json")
+    assert json.loads(res.stdout)["outputs"][0]["mse"] == \
+        mse_system(load_system(SPECS / "paper_v2.toml"), divider="binary32")["outputs"][0]["mse"]
+    assert fixed.returncode == 0
+
+
 @pytest.mark.parametrize("args, message", [
-    (("mse", "--spec", "specs/prod_tnorm.toml", "--divider", "binary32"),
-     "--divider binary32 does not apply to a general system: it uses the fixed divider"),
     (("mse", "--spec", "specs/prod_tnorm.toml", "--rules", "active"), "--rules active"),
     (("mse", "--spec", "specs/prod_tnorm.toml", "--table"), "--table and --random are for v1"),
     (("mse", "--spec", "specs/prod_tnorm.toml", "--random", "3"), "--table and --random are"),
@@ -649,6 +668,16 @@ def test_cli_v2_errors(args, message):
     err = res.stderr.strip().splitlines()
     assert len(err) == 1 and message in err[0], err
     assert "Traceback" not in res.stderr
+
+
+def test_cli_v2_binary32_wtsum_refused():
+    """--divider binary32 of a wtsum system (weighted sums, no quotient): exit 2, one error
+    line naming why (besides the importer's rounding warnings)."""
+    res = _golden("mse", "--fis", "tests/data/imp_smooth3.fis", "--divider", "binary32")
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    err = [x for x in res.stderr.strip().splitlines() if "warning:" not in x]
+    assert len(err) == 1 and "--divider binary32 applies to a wtaver system" in err[0], err
+    assert "wtsum" in err[0]
 
 
 def test_cli_v2_bad_file(tmp_path):

@@ -52,7 +52,7 @@ def _check(plan, dut, count=120, seed=1, raw=None):
     count = raw.shape[0]
     valid = np.random.default_rng(seed + 7).random(count) < 0.75
     valid[:3] = True
-    want = evaluate(plan, raw)["vd"]
+    want = evaluate(plan, raw, divider=dut.divider)["vd"]
     rows = _stream(dut, raw, valid)
     lat = dut.latency
     assert len(rows) == count + lat + 1
@@ -166,13 +166,14 @@ def test_every_cut():
     _check(plan, dut, count=60)
 
 
-@pytest.mark.parametrize("defuzz", ("wtaver", "wtsum"))
-def test_no_rule_fired_gives_mid(defuzz):
+@pytest.mark.parametrize("defuzz, divider", [("wtaver", "fixed"), ("wtsum", "fixed"),
+                                             ("wtaver", "binary32")])
+def test_no_rule_fired_gives_mid(defuzz, divider):
     """Inputs where no rule of an output fires (DEN = 0): MID, in the model and in the
-    hardware (a stream of such inputs and a few others)."""
+    hardware (a stream of such inputs and a few others), with either divider."""
     plan = _plan(_k3("prod", defuzz))
     raw = corner_inputs(plan, 600, 5)
-    tr = evaluate(plan, raw, trace=True)
+    tr = evaluate(plan, raw, trace=True, divider=divider)
     zero = tr["den"] == 0
     for o, op in enumerate(plan.outputs):
         assert zero[:, o].sum() >= 3 and (~zero[:, o]).sum() >= 3
@@ -180,7 +181,68 @@ def test_no_rule_fired_gives_mid(defuzz):
     assert len({op.mid for op in plan.outputs}) == 2     # distinct, non-trivial MIDs
     assert any(op.mid != 0 for op in plan.outputs)
     pick = np.concatenate([np.flatnonzero(zero.any(axis=1)), np.arange(12)])
-    _check(plan, GeneralTSFIM(plan=plan, arch="pipeline"), raw=raw[pick])
+    _check(plan, GeneralTSFIM(plan=plan, arch="pipeline", divider=divider), raw=raw[pick])
+
+
+# -- the binary32 divider ------------------------------------------------------------------------
+
+BINARY32_SYSTEMS = [name for name in SYSTEMS if "wtsum" not in name] + [
+    "spec:prod_tnorm", "spec:two_outputs", "spec:sparse_3in", "spec:approx_1in"]
+
+
+def _system(name):
+    from golden.general.spec_toml import load_system
+
+    if name.startswith("spec:"):
+        return load_system(ROOT / "specs" / f"{name[5:]}.toml")
+    return SYSTEMS[name]()
+
+
+@pytest.mark.parametrize("name", BINARY32_SYSTEMS)
+def test_binary32_matches_golden(name):
+    """divider binary32 (the paper's FP2F -> FDiv -> F2FP per output): bit-exact against
+    golden.general.model with divider binary32, one-shot and pipelined alternating."""
+    plan = _plan(_system(name))
+    arch = ARCHS[BINARY32_SYSTEMS.index(name) % 2]
+    dut = GeneralTSFIM(plan=plan, arch=arch, divider="binary32")
+    assert dut.divider == "binary32"
+    assert dut.stages == general_presets(plan, "binary32")[arch]
+    if arch == "pipeline":
+        assert "d13" in dut.stages
+    _check(plan, dut, count=100)
+
+
+@pytest.mark.parametrize("name", ("spec:two_outputs", "k3_prod_or_neg_weights_two_outputs"))
+def test_binary32_every_cut(name):
+    """Every cut of the binary32 quotient at once (FP2F levels, the 26 divider steps, F2FP),
+    two outputs with one level count (k3: NUM of 33 and 32 bits, 6 and 5 normaliser levels:
+    fp2f_l5 is a register before the second output's first level): bit-exact."""
+    plan = _plan(_system(name))
+    cuts = general_cuts(plan, "binary32")
+    if name.startswith("k3"):
+        assert [o.num.width for o in plan.outputs] == [33, 32] and "fp2f_l5" in cuts
+    assert {"fp2f_a", "fp2f_g", "fp2f", "d1", "d26", "div", "f2fp_s", "f2fp_r"} <= set(cuts)
+    assert len(cuts) > 40
+    dut = GeneralTSFIM(plan=plan, stages=cuts, divider="binary32")
+    assert dut.latency == len(cuts)
+    _check(plan, dut, count=60)
+
+
+def test_binary32_wide_numerators():
+    """So = 4M = 72 (NUM about 97 bits): the binary32 conversion of a NUM beyond int64, in the
+    hardware and in the model (golden.float32.fp2f's narrowing)."""
+    plan = _plan(random_system(40, exact=True, tnorm="prod"))
+    assert plan.outputs[0].num.width > 90
+    _check(plan, GeneralTSFIM(plan=plan, arch="pipeline", divider="binary32"), count=40,
+           seed=4)
+
+
+def test_binary32_refused_for_wtsum():
+    plan = _plan(_k3("min", "wtsum"))
+    with pytest.raises(ValueError, match="wtaver"):
+        GeneralTSFIM(plan=plan, divider="binary32")
+    with pytest.raises(ValueError, match="divider must be one of"):
+        GeneralTSFIM(plan=_plan(_k1_trap()), divider="float")
 
 
 def test_ports_and_cost():
@@ -252,10 +314,8 @@ def test_generate_and_lint_v2_spec(tmp_path):
 
 
 @pytest.mark.parametrize("args, flag", [
-    (("--divider", "binary32"), "--divider binary32"),
     (("--rules", "active"), "--rules active"),
     (("--arch", "pipeline", "--fmax", "100", "--target", "ecp5"), "--fmax"),
-    (("--interface", "axis"), "--interface axis"),
 ])
 def test_v2_unsupported_options(tmp_path, args, flag):
     spec = ROOT / "specs" / "sparse_3in.toml"
@@ -266,22 +326,51 @@ def test_v2_unsupported_options(tmp_path, args, flag):
     assert len(lines) == 1 and flag in lines[0] and "Traceback" not in res.stderr
 
 
-def test_paper_v2_is_the_v1_machine():
+def test_v2_binary32_generate(tmp_path):
+    """--divider binary32 on a v2 spec: the module name says _b32, the meta the divider; on a
+    wtsum system (an imported .fis) a one-line error naming why."""
+    spec = ROOT / "specs" / "two_outputs.toml"
+    res = _cli("generate", "--design", "tsfimm", "--spec", str(spec), "--arch", "pipeline",
+               "--divider", "binary32", "-o", str(tmp_path))
+    assert res.returncode == 0, res.stderr
+    meta = json.loads(next(tmp_path.glob("*.json")).read_text())
+    assert meta["name"].startswith("tsfimm_p_b32_n12_t")
+    assert meta["parameters"]["divider"] == meta["general"]["divider"] == "binary32"
+    assert "d13" in meta["stages"]
+    res = _cli("generate", "--design", "tsfimm", "--fis",
+               str(ROOT / "tests" / "data" / "imp_smooth3.fis"), "--divider", "binary32",
+               "-o", str(tmp_path / "w"))
+    assert res.returncode == 2
+    lines = [x for x in res.stderr.strip().splitlines() if "warning:" not in x]
+    assert len(lines) == 1 and "--divider binary32" in lines[0] and "wtsum" in lines[0]
+    assert "Traceback" not in res.stderr
+
+
+@pytest.mark.parametrize("divider, n, t", [("fixed", 8, 4), ("binary32", 8, 4),
+                                           ("binary32", 16, 10)])
+def test_paper_v2_is_the_v1_machine(divider, n, t):
     """specs/paper_v2.toml (the paper's controller as a v2 spec) in the general hardware gives
-    the v1 golden model's VD with the fixed divider, sample by sample, and the same 49
-    multipliers as the v1 TS-FIMM."""
+    the v1 golden model's VD (golden.tsfim) with the same divider, sample by sample, and the
+    same 49 multipliers as the v1 TS-FIMM. At N = 16 the stream holds input pairs where the
+    v1 machine's two dividers differ, so the binary32 path is really compared."""
     from golden.general.spec_toml import load_system
     from golden.plan import make_plan
     from golden.spec import paper_controller
     from golden.tsfim import evaluate as evaluate_v1
 
-    plan = _plan(load_system(ROOT / "specs" / "paper_v2.toml", n=8, t=4))
-    dut = GeneralTSFIM(plan=plan, arch="oneshot")
+    plan = _plan(load_system(ROOT / "specs" / "paper_v2.toml", n=n, t=t))
+    dut = GeneralTSFIM(plan=plan, arch="oneshot", divider=divider)
     assert dut.multipliers == 49
+    v1plan = make_plan(paper_controller(n=n, t=t)).tsfim
     raw = corner_inputs(plan, 150, 17)
+    if n == 16:
+        pool = np.random.default_rng(5).integers(-(1 << n), 1 << n, size=(200000, 2))
+        split = evaluate_v1(v1plan, pool[:, 0], pool[:, 1]) != \
+            evaluate_v1(v1plan, pool[:, 0], pool[:, 1], divider="fixed")
+        raw = np.concatenate([raw, pool[np.flatnonzero(split)[:20]]])
+        assert split.sum() >= 20
     want = _check(plan, dut, raw=raw)
-    v1 = evaluate_v1(make_plan(paper_controller(n=8, t=4)).tsfim, raw[:, 0], raw[:, 1],
-                     divider="fixed")
+    v1 = evaluate_v1(v1plan, raw[:, 0], raw[:, 1], divider=divider)
     assert np.array_equal(want[:, 0], v1)
 
 

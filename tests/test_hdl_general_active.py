@@ -119,7 +119,7 @@ def _check(plan, dut, raw, seed=1):
     count = raw.shape[0]
     valid = np.random.default_rng(seed + 7).random(count) < 0.75
     valid[:3] = True
-    want = evaluate(plan, raw)["vd"]
+    want = evaluate(plan, raw, divider=dut.divider)["vd"]
     ports = list(dut.output_ports)
     rows = stream(dut, {f"x{i}": raw[:, i] for i in range(plan.k)}, valid,
                   outputs=("out_valid", *ports))
@@ -382,3 +382,28 @@ def test_paper_v2_active(tmp_path):
     meta = json.loads(meta_path.read_text())
     assert meta["general"]["active_cells"] == 4 and meta["general"]["multipliers"] == 4
     _run_tb(tmp_path, meta["name"])
+
+
+@pytest.mark.parametrize("arch", ("oneshot", "pipeline"))
+def test_active_binary32(arch):
+    """--rules active with --divider binary32: the same quotient tail as the dense machine
+    (the paper's FP2F -> FDiv -> F2FP per output); paper_v2 at N = 16 on pairs where the two
+    dividers differ, equal to the v1 machine (golden.tsfim), and the 3-input prod system."""
+    from golden.plan import make_plan
+    from golden.spec import paper_controller
+    from golden.tsfim import evaluate as evaluate_v1
+
+    plan = _plan(load_system(ROOT / "specs" / "paper_v2.toml", n=16, t=10))
+    v1plan = make_plan(paper_controller(n=16, t=10)).tsfim
+    pool = np.random.default_rng(5).integers(-(1 << 16), 1 << 16, size=(200000, 2))
+    split = evaluate_v1(v1plan, pool[:, 0], pool[:, 1]) != \
+        evaluate_v1(v1plan, pool[:, 0], pool[:, 1], divider="fixed")
+    raw = np.concatenate([corner_inputs(plan, 60, 3), pool[np.flatnonzero(split)[:20]]])
+    dut = ActiveGeneralTSFIM(plan=plan, arch=arch, divider="binary32")
+    assert dut.stages == GeneralTSFIM(plan=plan, arch=arch, divider="binary32").stages
+    _check(plan, dut, raw)
+    assert np.array_equal(evaluate(plan, raw, divider="binary32")["vd"][:, 0],
+                          evaluate_v1(v1plan, raw[:, 0], raw[:, 1]))
+    plan3 = _plan(SYSTEMS["k3_prod_wtaver"]())
+    _check(plan3, ActiveGeneralTSFIM(plan=plan3, arch=arch, divider="binary32"),
+           corner_inputs(plan3, 120, 9))

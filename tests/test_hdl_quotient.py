@@ -137,3 +137,52 @@ def test_quotient_bad_parameters():
         Quotient(plan=plan, stages=("wm",))
     with pytest.raises(TypeError, match="plan"):
         Quotient(plan=None)
+
+
+def test_quotient_levels_and_zero():
+    """``levels`` (binary32) names more FP2F levels than the numerator has (one cut list for
+    several quotients): the extra level is a register, the values unchanged; ``zero`` is the
+    value at DEN = 0 for either divider (a general output's MID)."""
+    from amaranth.hdl import Module
+    from amaranth.lib import wiring
+    from amaranth.lib.wiring import In, Out
+
+    from hdl_gen.quotient import QuotientPath, fp2f_levels
+
+    plan = make_plan(paper_controller(n=8, t=4)).tsfim
+    need = fp2f_levels(plan)
+    cuts = quotient_cuts(plan, "binary32", levels=need + 1)
+    assert f"fp2f_l{need}" in cuts and f"fp2f_l{need}" not in quotient_cuts(plan, "binary32")
+    with pytest.raises(ValueError, match="levels must be an integer"):
+        quotient_cuts(plan, "binary32", levels=need - 1)
+    with pytest.raises(ValueError, match="binary32 divider only"):
+        QuotientPath(plan=plan, divider="fixed", levels=need)
+
+    class Top(wiring.Component):
+        def __init__(self, divider, stages, zero, **size):
+            self.path = QuotientPath(plan=plan, divider=divider, stages=stages, **size)
+            self.zero = zero
+            super().__init__({"in_valid": In(1), "num": In(plan.num.shape()),
+                              "den": In(plan.den.shape()), "out_valid": Out(1),
+                              "vd": Out(plan.vd.shape())})
+
+        @property
+        def latency(self):
+            return self.path.latency
+
+        def elaborate(self, platform):
+            m = Module()
+            valid, vd = self.path.build(m, self.in_valid, self.num, self.den, zero=self.zero)
+            m.d.comb += [self.vd.eq(vd), self.out_valid.eq(valid)]
+            return m
+
+    num, den, vd = _cases(plan, 30, 8)
+    want = [int(v) if d else -77 for v, d in zip(vd, den)]
+    assert want[-1] == -77
+    for divider, stages, size in (("binary32", (f"fp2f_l{need}", "div"), {"levels": need + 1}),
+                                  ("fixed", ("div",), {})):
+        dut = Top(divider, stages, -77, **size)
+        assert dut.latency == (2 if divider == "binary32" else 1)
+        assert run_streaming(dut, num, den) == want
+    with pytest.raises(ValueError, match="zero must be"):
+        Top("binary32", (), 1 << 9).elaborate(None)

@@ -46,10 +46,12 @@ def phys_decimal(raw, scale, n: int) -> np.ndarray:
     return exact_decimal(total, frac)
 
 
-def eval_system_csv(system: FuzzySystem, data, *, plan=None, warn=None) -> bytes:
+def eval_system_csv(system: FuzzySystem, data, *, plan=None, warn=None,
+                    divider: str = "fixed") -> bytes:
     """The result CSV (bytes) of the golden model of ``system`` on CSV ``data`` (str or bytes)
     with one float column per input, named after it. ``plan``: the system's plan (default
-    ``make_general_plan(system)``; an importer's has its breakpoints rounded). ``warn``
+    ``make_general_plan(system)``; an importer's has its breakpoints rounded); ``divider``:
+    the quotient of a ``wtaver`` system (``golden.general.model.evaluate``). ``warn``
     receives one line per thing worth saying (ignored columns, clamped inputs). Bad CSV:
     :class:`golden.csv_io.CSVError` naming the line."""
     plan = make_general_plan(system) if plan is None else plan
@@ -72,7 +74,7 @@ def eval_system_csv(system: FuzzySystem, data, *, plan=None, warn=None) -> bytes
                           for inp, c in zip(system.inputs, outside) if c)
         warn(f"{sum(outside):,} of {rows * system.k:,} inputs ({where}) were clamped to their "
              f"input's range")
-    vd = evaluate(plan, np.column_stack(raw))["vd"]
+    vd = evaluate(plan, np.column_stack(raw), divider=divider)["vd"]
     fields = [int_field(r) for r in raw]
     for o, op in enumerate(plan.outputs):
         fields += [int_field(vd[:, o]), phys_decimal(vd[:, o], op.scale, n)]

@@ -41,10 +41,12 @@ def grid_points(system: FuzzySystem, total: int = GRID_TOTAL):
     return p, np.column_stack([m.ravel() for m in mesh])
 
 
-def mse_system(system: FuzzySystem, *, plan=None, total: int = GRID_TOTAL) -> dict:
+def mse_system(system: FuzzySystem, *, plan=None, total: int = GRID_TOTAL,
+               divider: str = "fixed") -> dict:
     """Golden and ideal-quantiser MSE, and the error in LSBs, of every output on the grid.
 
-    ``plan``: the system's plan (default ``make_general_plan(system)``).
+    ``plan``: the system's plan (default ``make_general_plan(system)``); ``divider``: the
+    golden model's quotient of a ``wtaver`` system.
     Returns ``name``, ``n``, ``t``, ``k``, ``samples``, ``per_input`` (P), ``smooth``,
     ``limit`` (the goals, as text), ``pass`` (every output meets them) and ``outputs``: per
     output ``output`` (its name), ``lsb`` (physical), ``mse``, ``ideal_mse``, ``ratio`` (1.0
@@ -62,7 +64,7 @@ def mse_system(system: FuzzySystem, *, plan=None, total: int = GRID_TOTAL) -> di
     raw = np.column_stack([ip.scale.to_raw(np.clip(x[:, j], inp.lo, inp.hi), n)
                            for j, (inp, ip) in enumerate(zip(system.inputs, plan.inputs))])
     xr = np.column_stack([ip.scale.to_phys(raw[:, j], n) for j, ip in enumerate(plan.inputs)])
-    vd = evaluate(plan, raw)["vd"]
+    vd = evaluate(plan, raw, divider=divider)["vd"]
     ref = evaluate_float(system, x)
     ref_r = evaluate_float(system, xr)
     outs = []

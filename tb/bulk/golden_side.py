@@ -20,8 +20,8 @@ The spec built here is checked against the one the generator wrote into its meta
 
 A general system (a v2 ``--spec``, ``--fis``, ``--fll``; the generator's meta data has a
 ``general`` entry) is evaluated by ``golden.general.model.evaluate`` on every output port
-(``vd`` or ``vd_<name>``); its ``divider`` can only be ``fixed``, and its system is checked
-against ``spec_toml`` in the same way.
+(``vd`` or ``vd_<name>``) with the generator's ``divider`` (``fixed``, or ``binary32`` for a
+``wtaver`` system), and its system is checked against ``spec_toml`` in the same way.
 """
 
 from __future__ import annotations
@@ -136,8 +136,8 @@ def golden_config(kwargs: dict, meta: dict) -> GoldenConfig:
 
 
 def _general_config(kwargs: dict, meta: dict) -> GoldenConfig:
-    """The golden side of a general system: ``plans = (GeneralPlan,)``, ``extra`` the output
-    port names in output order."""
+    """The golden side of a general system: ``plans = (GeneralPlan,)``, ``extra``
+    ``(("ports", output port names in output order), ("divider", divider))``."""
     import warnings
 
     from golden.general.spec_toml import load_system, to_toml
@@ -150,7 +150,7 @@ def _general_config(kwargs: dict, meta: dict) -> GoldenConfig:
             continue
         if key in FIXED_OPTIONS and value == FIXED_OPTIONS[key]:
             continue
-        if key == "divider" and value == "fixed":
+        if key == "divider" and value in ("fixed", "binary32"):
             continue
         raise UnknownOption(f"generator option {key!r} (= {value!r}) is not known to the "
                             f"general golden model (golden.general.model.evaluate); leave it out")
@@ -167,8 +167,13 @@ def _general_config(kwargs: dict, meta: dict) -> GoldenConfig:
     if list(meta.get("spec_toml", ())) != [to_toml(system)]:
         raise UnknownOption("the generator's system (meta spec_toml) differs from the system "
                             "the golden side built from the same options; refusing to compare")
+    divider = kwargs.get("divider") or "fixed"
+    stated = meta["general"].get("divider") or "fixed"
+    if system.defuzz == "wtaver" and divider != stated:
+        raise UnknownOption(f"the generator's divider (meta: {stated}) differs from --divider "
+                            f"{divider}; refusing to compare")
     return GoldenConfig(design="general", plans=(make_plan(system),),
-                        extra=tuple(output_ports(system)))
+                        extra=(("ports", tuple(output_ports(system))), ("divider", divider)))
 
 
 def respond(cfg: GoldenConfig, valid: np.ndarray, inputs: dict, state=None):
@@ -197,12 +202,14 @@ def respond(cfg: GoldenConfig, valid: np.ndarray, inputs: dict, state=None):
     if cfg.design == "general":
         from golden.general.model import evaluate
 
-        plan, ports = cfg.plans[0], cfg.extra
+        plan, extra = cfg.plans[0], dict(cfg.extra)
+        ports = extra["ports"]
         vd = np.zeros((valid.shape[0], len(ports)), dtype=np.int64)
         idx = np.flatnonzero(valid)
         if idx.size:
             raw = np.stack([inputs[f"x{i}"][idx] for i in range(plan.k)], axis=1)
-            vd[idx] = np.asarray(evaluate(plan, raw)["vd"], dtype=np.int64)
+            vd[idx] = np.asarray(evaluate(plan, raw, divider=extra["divider"])["vd"],
+                                 dtype=np.int64)
         return {p: np.ascontiguousarray(vd[:, o]) for o, p in enumerate(ports)}, None
     extra = dict(cfg.extra)
     if cfg.design == "tsfimm":

@@ -13,20 +13,23 @@ __all__ = ["TEST_MODULE", "run_general"]
 TEST_MODULE = "tb.general.cocotb_general"
 
 
-def run_general(spec, *, arch, sim, seed=None, random_samples=None, short=None, tag=""):
-    """Generate the module ``python -m hdl_gen generate --spec <spec> --arch <arch>`` writes,
-    build it for ``sim`` in ``tb/sim_build/general_<arch>_<sim>_<tag or spec stem>/`` and run
-    every test of :data:`TEST_MODULE`; returns ``(design, handle, result)`` (the result not
-    checked: the caller asserts)."""
+def run_general(spec, *, arch, sim, seed=None, random_samples=None, short=None, tag="",
+                divider=None):
+    """Generate the module ``python -m hdl_gen generate --spec <spec> --arch <arch>
+    [--divider <divider>]`` writes, build it for ``sim`` in
+    ``tb/sim_build/general_<arch>_<sim>_<tag or spec stem>[_b32]/`` and run every test of
+    :data:`TEST_MODULE`; returns ``(design, handle, result)`` (the result not checked: the
+    caller asserts)."""
     from golden.spec import SpecWarning
     from tb.general import matrix
     from tb.launch import SIM_BUILD, build, config_name, generate, run, waves_requested
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        design = generate("tsfimm", arch=arch, spec=str(spec))
-    build_dir = SIM_BUILD / config_name("general", sim=sim, arch=arch,
-                                        tag=tag or Path(spec).stem, waves=waves_requested())
+        design = generate("tsfimm", arch=arch, spec=str(spec), divider=divider)
+    tag = (tag or Path(spec).stem) + ("_b32" if divider == "binary32" else "")
+    build_dir = SIM_BUILD / config_name("general", sim=sim, arch=arch, tag=tag,
+                                        waves=waves_requested())
     handle = build(design, sim=sim, build_dir=build_dir)
     rand, sh = matrix.samples(sim)
     params = design.meta["parameters"]

@@ -3,7 +3,7 @@
 The design's ports are ``in_valid``, ``x0 .. x{k-1}`` (signed N + 1), ``out_valid`` and ``vd``
 or ``vd_<name>`` per output (docs/general.md §5). Expected values are
 ``golden.general.model.evaluate`` of the spec file ``TB_SPEC`` (its canonical TOML checked equal
-to the generator's), shifted by the latency of the generator's meta data; every output port is
+to the generator's) with the divider of the meta data, shifted by the latency of the generator's meta data; every output port is
 compared with ``==`` on every cycle, and on every cycle where ``out_valid`` is 0 every output
 must be 0. Streams: one sample after idle cycles, every breakpoint ±1 LSB of every MF of every
 input (smooth MFs: their table segments), the 5^k corners, a grid of physical values rounded
@@ -18,7 +18,8 @@ import cocotb
 
 from tb.config import BenchConfig
 from tb.general import stimuli
-from tb.general.golden_side import check_meta, load_system, make_plan, output_ports, segment_model
+from tb.general.golden_side import (check_meta, divider_of, load_system, make_plan,
+                                    output_ports, segment_model)
 from tb.harness import TB, Stimulus
 
 __all__ = ["COCOTB_TESTS"]
@@ -35,14 +36,15 @@ async def _bench(dut):
     check_meta(system, cfg.meta)
     plan = make_plan(system)
     ports = output_ports(system)
-    tb = TB.from_meta(dut, cfg.meta, model=segment_model(plan, ports))
+    divider = divider_of(cfg.meta)
+    tb = TB.from_meta(dut, cfg.meta, model=segment_model(plan, ports, divider))
     assert tb.latency == cfg.latency >= 1
     assert [p.name for p in tb.inputs] == [f"x{i}" for i in range(plan.k)]
     assert sorted(p.name for p in tb.outputs) == sorted(ports)
-    dut._log.info("%s: k=%d outputs=%d rules=%d N=%d T=%d M=%d tnorm=%s defuzz=%s latency=%d "
-                  "seed=%d spec=%s", cfg.meta["name"], plan.k, len(ports), len(plan.rules),
-                  plan.n, plan.t, plan.m, plan.tnorm, plan.defuzz, tb.latency, cfg.seed,
-                  cfg.spec_path)
+    dut._log.info("%s: k=%d outputs=%d rules=%d N=%d T=%d M=%d tnorm=%s defuzz=%s divider=%s "
+                  "latency=%d seed=%d spec=%s", cfg.meta["name"], plan.k, len(ports),
+                  len(plan.rules), plan.n, plan.t, plan.m, plan.tnorm, plan.defuzz, divider,
+                  tb.latency, cfg.seed, cfg.spec_path)
     await tb.start()
     return cfg, plan, ports, tb
 

@@ -13,7 +13,8 @@ import warnings
 
 import numpy as np
 
-__all__ = ["load_system", "make_plan", "output_ports", "check_meta", "segment_model"]
+__all__ = ["load_system", "make_plan", "output_ports", "divider_of", "check_meta",
+           "segment_model"]
 
 
 def load_system(spec_path, *, n=None, t=None):
@@ -40,6 +41,12 @@ def output_ports(system) -> list:
     return [f"vd_{o.name}" for o in system.outputs]
 
 
+def divider_of(meta) -> str:
+    """The divider the design was generated with (``fixed`` unless the meta says
+    ``binary32``; a wtsum system states none)."""
+    return meta["general"].get("divider") or "fixed"
+
+
 def check_meta(system, meta) -> None:
     """Fail unless the meta data describes this system: same canonical TOML, same ports
     (``in_valid``, ``x0..x{k-1}`` signed N + 1 in, ``out_valid``, the output ports signed N + 1)."""
@@ -59,9 +66,10 @@ def check_meta(system, meta) -> None:
             assert p["signed"], f"port {p['name']} must be signed"
 
 
-def segment_model(plan, ports):
+def segment_model(plan, ports, divider="fixed"):
     """Golden model of a reset-free segment (:func:`tb.harness.expected_outputs`): every output
-    ``golden.general.model.evaluate`` of the valid samples, 0 on idle cycles."""
+    ``golden.general.model.evaluate`` (with ``divider``) of the valid samples, 0 on idle
+    cycles."""
     from golden.general.model import evaluate
 
     k = plan.k
@@ -69,7 +77,8 @@ def segment_model(plan, ports):
     def model(seg):
         valid = np.asarray(seg["in_valid"], dtype=np.int64)
         raw = np.stack([np.asarray(seg[f"x{i}"], dtype=np.int64) for i in range(k)], axis=1)
-        vd = np.asarray(evaluate(plan, raw)["vd"], dtype=np.int64).reshape(len(valid), -1)
+        vd = np.asarray(evaluate(plan, raw, divider=divider)["vd"],
+                        dtype=np.int64).reshape(len(valid), -1)
         out = {"out_valid": valid}
         for o, name in enumerate(ports):
             out[name] = np.where(valid == 1, vd[:, o], 0)

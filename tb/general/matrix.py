@@ -6,7 +6,8 @@ selection                      configurations
 default (CI)                   every spec of :data:`CI_SPECS` on Icarus, one-shot and
                                pipelined alternating from spec to spec, and
                                :data:`VERILATOR_CI` (each architecture once) on Verilator,
-                               :data:`SAMPLES` samples: 7 designs
+                               and :data:`BINARY32_CI` (``--divider binary32``) on Icarus,
+                               :data:`SAMPLES` samples: 9 designs
 ``TB_GENERAL_FULL=1``          every v2 file in ``specs/`` and the fixtures x {oneshot, pipeline} x
                                {icarus, verilator}, with :data:`FULL_SAMPLES`
 ``TB_GENERAL_SPECS``           comma-separated spec files instead of the examples
@@ -27,8 +28,8 @@ from pathlib import Path
 from hdl_gen.variants import ARCHS
 from tb.matrix import SIMS, env_list
 
-__all__ = ["REPO_ROOT", "SPEC_DIR", "FIXTURES", "CI_SPECS", "VERILATOR_CI", "SAMPLES", "FULL_SAMPLES", "Config", "v2_specs", "full",
-           "selected", "samples"]
+__all__ = ["REPO_ROOT", "SPEC_DIR", "FIXTURES", "CI_SPECS", "VERILATOR_CI", "BINARY32_CI",
+           "SAMPLES", "FULL_SAMPLES", "Config", "v2_specs", "full", "selected", "samples"]
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 SPEC_DIR = REPO_ROOT / "specs"
@@ -40,6 +41,8 @@ CI_SPECS = ("specs/approx_1in.toml", "specs/sparse_3in.toml", "specs/two_outputs
             "specs/prod_tnorm.toml") + FIXTURES
 #: The Verilator share of CI (each architecture once; Icarus runs every spec of CI_SPECS).
 VERILATOR_CI = (("specs/sparse_3in.toml", "oneshot"), ("specs/two_outputs.toml", "pipeline"))
+#: The binary32-divider share of CI (Icarus; the other configurations use the default fixed).
+BINARY32_CI = (("specs/prod_tnorm.toml", "pipeline"), ("specs/two_outputs.toml", "oneshot"))
 #: (random one-per-clock samples, samples of each shorter stream) per simulator, CI.
 SAMPLES = {"icarus": (400, 250), "verilator": (3000, 1000)}
 #: The same for ``TB_GENERAL_FULL=1``.
@@ -48,15 +51,17 @@ FULL_SAMPLES = {"icarus": (3000, 1500), "verilator": (50000, 5000)}
 
 @dataclasses.dataclass(frozen=True)
 class Config:
-    """One general design: spec file, architecture, simulator."""
+    """One general design: spec file, architecture, simulator, divider."""
 
     spec: Path
     arch: str
     sim: str
+    divider: str | None = None
 
     @property
     def id(self) -> str:
-        return f"{self.sim}-{self.arch}-{self.spec.stem}"
+        return f"{self.sim}-{self.arch}-{self.spec.stem}" + \
+            ("-binary32" if self.divider == "binary32" else "")
 
 
 def v2_specs() -> list:
@@ -92,6 +97,7 @@ def selected() -> list:
     if cross:
         return [Config(p, a, s) for s in sims for a in archs for p in specs]
     out = [Config(p, archs[j % len(archs)], "icarus") for j, p in enumerate(specs)]
+    out += [Config(REPO_ROOT / p, a, "icarus", "binary32") for p, a in BINARY32_CI]
     return out + [Config(REPO_ROOT / p, a, "verilator") for p, a in VERILATOR_CI
                   if (REPO_ROOT / p).exists()]
 
