@@ -721,8 +721,9 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
         plan at ``n``, ``t``).
     interface : str
         ``"flat"`` (default: clk, rst, in_valid, out_valid and the data ports) or ``"axis"``
-        (tsfimm, fuzzypi, fuzzypi3: AXI4-Stream, :class:`hdl_gen.axis.AxisWrapper`; the
-        module name gets ``_axis``).
+        (tsfimm, fuzzypi, fuzzypi3, a general system too: AXI4-Stream,
+        :class:`hdl_gen.axis.AxisWrapper`, the data ports in signature order, each
+        sign-extended to whole bytes, the first lowest; the module name gets ``_axis``).
 
     Returns
     -------
@@ -750,14 +751,10 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
                              f"leave it out")
     if name is not None:
         check_name(name)
-    if _is_v2(spec):
-        # a general system (spec v2): the TS-FIM only, flat ports
-        if design != "tsfimm":
-            raise ValueError(f"--design {design} does not take a v2 spec (version = 2); a "
-                             f"general system builds --design tsfimm")
-        if interface not in (None, "flat"):
-            raise ValueError(f"--interface {interface} does not apply to a v2 spec "
-                             f"(version = 2); leave it out (flat ports)")
+    if _is_v2(spec) and design != "tsfimm":
+        # a general system (spec v2): the TS-FIM
+        raise ValueError(f"--design {design} does not take a v2 spec (version = 2); a "
+                         f"general system builds --design tsfimm")
     from .axis import check_interface, wrap
 
     interface = check_interface(design, "flat" if interface is None else interface)

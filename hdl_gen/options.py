@@ -148,8 +148,10 @@ def _options():
                     "rule grid; same output bit for bit)"}),
         Option("interface", ("--interface",), {
             "choices": INTERFACES, "default": None,
-            "help": "ports of tsfimm/fuzzypi/fuzzypi3: flat (default: clk, rst, in_valid, "
-                    "out_valid) or axis (AXI4-Stream with back-pressure, aclk, aresetn)"}),
+            "help": "ports of tsfimm/fuzzypi/fuzzypi3 (any system, v2 and imported too): "
+                    "flat (default: clk, rst, in_valid, out_valid) or axis (AXI4-Stream with "
+                    "back-pressure, aclk, aresetn; s_axis_tdata x0..x{k-1}, m_axis_tdata the "
+                    "outputs, each sign-extended to whole bytes, the first lowest)"}),
         Option("width", ("--width",), {"type": int, "default": None,
                                        "help": "fp2f: input width W"}),
         Option("frac", ("--frac",), {"type": int, "default": None,

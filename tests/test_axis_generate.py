@@ -68,6 +68,30 @@ def test_axis_meta_ports_and_layout(design, ins, outs):
     assert "aresetn synchronous active low" in g.verilog
 
 
+@pytest.mark.parametrize("spec, ins, outs", [
+    ("sparse_3in", ["x0", "x1", "x2"], ["vd"]),
+    ("two_outputs", ["x0", "x1"], ["vd_torque", "vd_brake"]),
+])
+def test_axis_general_layout(spec, ins, outs):
+    """A general system (v2 spec): s_axis_tdata holds x0 .. x{k-1}, x0 lowest, m_axis_tdata
+    the outputs, the first lowest, each sign-extended to whole bytes (N = 12: 13 bits in 16);
+    the meta data and the header state it; the core is the flat top's."""
+    path = str(ROOT / "specs" / f"{spec}.toml")
+    flat = build("tsfimm", "pipeline", spec=path)
+    g = build("tsfimm", "pipeline", spec=path, interface="axis")
+    assert g.name == flat.name + "_axis" and g.meta["parameters"]["interface"] == "axis"
+    ax = g.meta["axis"]
+    for key, names in (("s_axis_tdata", ins), ("m_axis_tdata", outs)):
+        assert [(f["name"], f["lsb"], f["bits"], f["width"], f["format"]) for f in ax[key]] == \
+            [(p, 16 * j, 16, 13, "[s13.12]") for j, p in enumerate(names)]
+    by_name = {p["name"]: p for p in g.meta["ports"]}
+    assert by_name["s_axis_tdata"]["width"] == 16 * len(ins)
+    assert by_name["m_axis_tdata"]["width"] == 16 * len(outs)
+    assert g.meta["general"] == dict(flat.meta["general"])
+    assert ax["core_latency"] == flat.meta["latency"] == g.meta["latency"] - 1
+    assert f"// m_axis_tdata: [15:0] {outs[0]} [s13.12] sign-extended" in g.verilog
+
+
 def test_fifo_follows_any_latency():
     cuts = ("in", "mfm", "om", "wm", "sum", "fp2f", "div", "out")
     g = build("tsfimm", n=4, t=2, stages=cuts, interface="axis")

@@ -4,13 +4,15 @@ The inputs go in through an :class:`~cocotbext.axi.AxiStreamSource` on ``s_axis`
 come out through an :class:`~cocotbext.axi.AxiStreamSink` on ``m_axis``, and an
 :class:`~cocotbext.axi.AxiStreamMonitor` on ``s_axis`` records what the core actually accepted.
 Pause generators give random ``tvalid`` gaps (source) and random ``tready`` back-pressure
-(sink). Every result is compared, in order, with the golden model (``golden.tsfim.evaluate``,
-``golden.fuzzypi.run``/``run3``) applied to the accepted samples; counts sent, accepted and
-received must be equal and frame boundaries (``tlast``) must come through unchanged.
+(sink). Every result is compared, in order, with the golden model (``golden.tsfim.evaluate``
+with the design's divider, ``golden.fuzzypi.run``/``run3``; for a general system, whose meta
+data has a ``general`` entry, ``golden.general.model.evaluate`` of the spec ``TB_SPEC`` on every
+output) applied to the accepted samples; counts sent, accepted and received must be equal and
+frame boundaries (``tlast``) must come through unchanged.
 
 The ``tdata`` layout is read from the generator's meta data (``meta["axis"]``), never assumed.
-Configuration: :mod:`tb.config` (``TB_META``, ``TB_DESIGN``, ``TB_N``, ``TB_T``, ``TB_SEED``,
-``TB_RANDOM`` for the long stream, ``TB_SHORT`` for the others).
+Configuration: :mod:`tb.config` (``TB_META``, ``TB_DESIGN``, ``TB_N``, ``TB_T``, ``TB_SPEC``,
+``TB_SEED``, ``TB_RANDOM`` for the long stream, ``TB_SHORT`` for the others).
 """
 
 import json
@@ -72,17 +74,42 @@ def unpack(layout, data: bytes) -> dict:
 
 # --- golden model over the accepted samples -----------------------------------------------------
 
-def golden_outputs(design, plan, cols) -> dict:
-    """Results of the accepted samples ``cols`` (one per beat), from reset."""
+def golden_outputs(design, plan, cols, *, divider="binary32", ports=None) -> dict:
+    """Results of the accepted samples ``cols`` (one per beat), from reset. ``ports``: the
+    output ports of a general system (``plan`` its GeneralPlan), else None."""
+    if ports is not None:
+        from golden.general.model import evaluate as evaluate_general
+
+        raw = np.stack([np.asarray(cols[f"x{i}"], dtype=np.int64) for i in range(plan.k)],
+                       axis=1)
+        vd = evaluate_general(plan, raw, divider=divider)["vd"]
+        return {p: vd[:, o] for o, p in enumerate(ports)}
     if design == "tsfimm":
-        return {"vd": evaluate(plan.tsfim, cols["x0"], cols["x1"])}
+        return {"vd": evaluate(plan.tsfim, cols["x0"], cols["x1"], divider=divider)}
     if design == "fuzzypi":
-        return {"r": golden_fuzzypi.run(plan, cols["ysp"], cols["y"])["r"]}
+        return {"r": golden_fuzzypi.run(plan, cols["ysp"], cols["y"], divider=divider)["r"]}
     plans = plan
     ysp = np.stack([cols[f"ysp{j}"] for j in range(3)], axis=1)
     y = np.stack([cols[f"y{j}"] for j in range(3)], axis=1)
-    r = golden_fuzzypi.run3(plans, ysp, y)["r"]
+    r = golden_fuzzypi.run3(plans, ysp, y, divider=divider)["r"]
     return {f"r{j}": r[:, j] for j in range(3)}
+
+
+def _general(cfg):
+    """(GeneralPlan, output ports, divider) of a general system's design, None otherwise; the
+    system of ``TB_SPEC`` must be the one the design was generated from."""
+    if "general" not in cfg.meta:
+        return None
+    from tb.general.golden_side import divider_of, load_system, make_plan, output_ports
+
+    from golden.general.spec_toml import to_toml
+
+    if not cfg.spec_path:
+        raise RuntimeError("TB_SPEC must name the v2 spec the design was generated from")
+    system = load_system(cfg.spec_path, n=cfg.n, t=cfg.t)
+    assert list(cfg.meta.get("spec_toml", ())) == [to_toml(system)], \
+        "the design was generated from another system than the bench's spec"
+    return make_plan(system), output_ports(system), divider_of(cfg.meta)
 
 
 def _plan(cfg):
@@ -96,6 +123,8 @@ def _plan(cfg):
 
 
 def _input_ranges(cfg, plan):
+    if "general" in cfg.meta:
+        return {f"x{i}": plan.x for i in range(plan.k)}
     if cfg.design == "tsfimm":
         q = plan.tsfim.x
         return {"x0": q, "x1": q}
@@ -138,7 +167,13 @@ class Bench:
         self.latency = int(self.meta["latency"])
         self.depth = int(ax["fifo_depth"])
         assert self.latency == int(ax["core_latency"]) + 1
-        self.plan = _plan(self.cfg)
+        general = _general(self.cfg)
+        if general is None:
+            self.plan, self.ports, self.divider = _plan(self.cfg), None, self.cfg.divider
+        else:
+            self.plan, self.ports, self.divider = general
+            assert [f["name"] for f in self.m_layout] == list(self.ports)
+            assert [f["name"] for f in self.s_layout] == [f"x{i}" for i in range(self.plan.k)]
         self.ranges = _input_ranges(self.cfg, self.plan)
         for name in ("cocotb.s_axis", "cocotb.m_axis", "cocotb"):
             logging.getLogger(name).setLevel(logging.WARNING)
@@ -208,10 +243,15 @@ class Bench:
             with open(path, "a") as fh:
                 fh.write(json.dumps(counts, sort_keys=True) + "\n")
 
+    def golden(self, cols) -> dict:
+        """:func:`golden_outputs` of this design for the accepted samples ``cols``."""
+        return golden_outputs(self.cfg.design, self.plan, cols, divider=self.divider,
+                              ports=self.ports)
+
     def compare(self, name, accepted_cols, received_cols, *, expected=None):
         """Mismatches of the received results against the golden model of ``accepted_cols``."""
         if expected is None:
-            expected = golden_outputs(self.cfg.design, self.plan, accepted_cols)
+            expected = self.golden(accepted_cols)
         n_exp = len(next(iter(expected.values())))
         n_got = len(next(iter(received_cols.values())))
         assert n_got == n_exp, f"{name}: {n_got} results received, {n_exp} expected"
@@ -390,7 +430,7 @@ async def reset_mid_stream(dut):
         g = [f for f in got if lo < f.sim_time_end <= hi]
         a_cols = unpack(bench.s_layout, b"".join(bytes(f.tdata) for f in a))
         g_cols = unpack(bench.m_layout, b"".join(bytes(f.tdata) for f in g))
-        expected = golden_outputs(bench.cfg.design, bench.plan, a_cols)
+        expected = bench.golden(a_cols)
         lost = len(a) - len(g)
         last = seg == len(bounds) - 2
         assert (lost == 0) if last else (0 <= lost <= bench.depth), \
