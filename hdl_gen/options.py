@@ -128,9 +128,10 @@ def _options():
                     "(fixed)"}, convert=_cut_list),
         Option("divider", ("--divider",), {
             "choices": DIVIDERS, "default": None,
-            "help": "quotient of the TS-FIM: binary32 (the paper's FP2F/FDiv/F2FP, default) "
-                    "or fixed (correctly rounded integer division; the default and the only "
-                    "divider for a v2 spec)"}),
+            "help": "quotient of the TS-FIM's weighted average: binary32 (the paper's "
+                    "FP2F/FDiv/F2FP, the default for a v1 spec) or fixed (correctly rounded "
+                    "integer division, the default for a v2 spec, --fis, --fll); binary32 "
+                    "is refused for a wtsum system (it has no quotient)"}),
         Option("fmax", ("--fmax",), {
             "type": float, "default": None, "metavar": "MHZ",
             "help": "with --arch pipeline: place the register cuts for this clock (MHz) on "
@@ -147,8 +148,10 @@ def _options():
                     "rule grid; same output bit for bit)"}),
         Option("interface", ("--interface",), {
             "choices": INTERFACES, "default": None,
-            "help": "ports of tsfimm/fuzzypi/fuzzypi3: flat (default: clk, rst, in_valid, "
-                    "out_valid) or axis (AXI4-Stream with back-pressure, aclk, aresetn)"}),
+            "help": "ports of tsfimm/fuzzypi/fuzzypi3 (any system, v2 and imported too): "
+                    "flat (default: clk, rst, in_valid, out_valid) or axis (AXI4-Stream with "
+                    "back-pressure, aclk, aresetn; s_axis_tdata x0..x{k-1}, m_axis_tdata the "
+                    "outputs, each sign-extended to whole bytes, the first lowest)"}),
         Option("width", ("--width",), {"type": int, "default": None,
                                        "help": "fp2f: input width W"}),
         Option("frac", ("--frac",), {"type": int, "default": None,
