@@ -109,12 +109,17 @@ def active_cuts(plan, divider="binary32") -> tuple:
             + quotient_cuts(quotient_plan(plan), divider) + ("out",))
 
 
-def active_segment_delays(plan, divider, target, *, controller=None) -> list:
-    """``[(cut, ns), ...]``: the estimated delay of the logic closed by each cut (an ESTIMATE,
-    the delay model of :mod:`hdl_gen.timing`); ``controller`` adds the Fuzzy-PI's IPM."""
-    from . import timing
+def active_segment_delays(plan, divider, target, *, controller=None):
+    """The active-rule TS-FIMM's statement for :func:`hdl_gen.timing.place`
+    (:class:`hdl_gen.timing.Segments`: the estimated delay of the logic closed by each cut, an
+    ESTIMATE on the delay model of :mod:`hdl_gen.timing`); ``controller`` adds the Fuzzy-PI's
+    IPM."""
+    from .ipm import ipm_segments
+    from .quotient import quotient_segments
+    from .timing import Segments, model
+    from .tsfimm import ALWAYS
 
-    d = timing._model(target)
+    d = model(target)
     n = plan.n
     segs = segments(plan)
     ramps = [r for i in (0, 1) for mf in plan.mfs(i) for r in mf.ramps]
@@ -151,25 +156,27 @@ def active_segment_delays(plan, divider, target, *, controller=None) -> list:
     seg["t1"] = d.add(wm_w + 1)
     seg["sum"] = d.add(wm_w + 2)
     qplan = quotient_plan(plan)
-    tail = timing._tsfimm_segments(qplan, divider, d)
+    tail = quotient_segments(qplan, divider, d)
     order = list(active_cuts(plan, divider))
     for c in order[order.index("sum") + 1:]:
         seg[c] = tail[c]
     if controller is not None:
-        ipm = timing._ipm_segments(controller, d)
+        ipm = ipm_segments(controller, d)
         seg["in"] = ipm.pop("in")
         order = list(ipm) + order
         seg.update(ipm)
-    return [(c, seg[c]) for c in order if seg.get(c, 0.0) is not None]
+    cuts = tuple((c, seg[c]) for c in order if seg.get(c, 0.0) is not None)
+    # the active datapath has the cut names of the TS-FIMM around the products
+    return Segments(cuts=cuts, always=ALWAYS[target],
+                    ensure=((("wm_pp", "wm_p", "t1"), "wm_p"),))
 
 
 def place_active(plan, *, divider="binary32", target, fmax_mhz, controller=None):
     """:func:`hdl_gen.timing.place` for the active-rule TS-FIMM (its own segment delays)."""
     from .timing import place
 
-    return place(plan, divider=divider, target=target, fmax_mhz=fmax_mhz,
-                 controller=controller,
-                 segments=active_segment_delays(plan, divider, target, controller=controller))
+    return place(active_segment_delays(plan, divider, target, controller=controller),
+                 target=target, fmax_mhz=fmax_mhz)
 
 
 def _select(index, entries):

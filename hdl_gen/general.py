@@ -459,7 +459,9 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
             raise ValueError(f"arch must be one of {', '.join(map(repr, ARCHS))}, "
                              f"not {arch!r}")
         self._presets = general_presets(view)
-        self._cuts = general_cuts(view)
+        # every cut point: the coarse ones and those of the machine placed for a clock
+        from .general_timing import fine_cuts
+        self._cuts = fine_cuts(view)
         self._stages = (self._presets[arch] if stages is None
                         else check_stages(stages, self._cuts))
         for i, mfs in enumerate(view.mfs):
@@ -533,6 +535,11 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
     def elaborate(self, platform):
         m = Module()
         view = self._view
+        from .general_timing import build_fine, fine_mode
+        if fine_mode(view, self._stages):
+            # a fine cut enabled (a machine placed for a clock): hdl_gen.general_timing
+            build_fine(m, self)
+            return m
         n, M, So = view.n, view.m, view.so
         one = view.one
         cut = lambda name, data: register_cut(m, name, name in self._stages, data)

@@ -232,7 +232,7 @@ def _stages_tag(stages) -> str:
 def _pipeline_options(design, arch, stages, divider, fmax, target, plans, rules=None):
     """Check divider / fmax / target; return ``(stages, placement or None, name suffix)``."""
     from .quotient import DIVIDERS
-    from .timing import TARGETS, place
+    from .timing import TARGETS
 
     if divider is None:
         divider = "binary32"
@@ -262,8 +262,9 @@ def _pipeline_options(design, arch, stages, divider, fmax, target, plans, rules=
             placement = place_active(plans[0].tsfim, divider=divider, target=target,
                                      fmax_mhz=fmax, controller=controller)
         else:
-            placement = place(plans[0].tsfim, divider=divider, target=target, fmax_mhz=fmax,
-                              controller=controller)
+            from .tsfimm import place_tsfimm
+            placement = place_tsfimm(plans[0].tsfim, divider=divider, target=target,
+                                     fmax_mhz=fmax, controller=controller)
         stages = placement.stages
         tag = f"{ARCH_TAGS[arch]}{fmax:g}{target}".replace(".", "p")
     if divider != "binary32":
@@ -362,7 +363,7 @@ def _controller_parameters(design, arch, specs, refs, plans, tsf_stages, rules=N
         params.update(fmax_mhz=placement.fmax_mhz, target=placement.target)
         extra["placement"] = placement.as_meta()
         if design != "tsfimm":
-            from .timing import im_delay
+            from .im import im_delay
             extra["placement"]["estimated_im_loop_ns"] = round(im_delay(plans[0],
                                                                       placement.target), 3)
     if rules not in (None, "all"):

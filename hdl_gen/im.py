@@ -8,7 +8,18 @@ from amaranth.lib.wiring import In, Out
 
 from golden.plan import IMPlan
 
-__all__ = ["IM"]
+__all__ = ["IM", "im_delay"]
+
+
+def im_delay(cplan, target) -> float:
+    """Estimated delay of the IM's one-cycle loop R = sat(VD + R, vmin, vmax), register
+    included, on ``target`` (:mod:`hdl_gen.timing`)."""
+    from .timing import model
+
+    d = model(target)
+    g = cplan.im.v.width
+    # the parallel IM of a deep pipeline: three adders side by side, then the multiplexers
+    return d.add(g + 2) + d.lut(2) + d.reg_ns
 
 
 class IM(wiring.Component):

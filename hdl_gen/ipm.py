@@ -19,7 +19,7 @@ from .constmul import adder_count, const_mul, csd_digits, rhu
 from .pipeline import check_stages, register_cut
 from .variants import latency
 
-__all__ = ["IPM_CUTS", "SatConstProduct", "sat_const_product", "IPM"]
+__all__ = ["IPM_CUTS", "SatConstProduct", "sat_const_product", "IPM", "ipm_segments"]
 
 
 def _adders(plan: SatConstProduct) -> int:
@@ -97,6 +97,27 @@ def _gain_stages(value, plan: SatConstProduct):
             return prod << (plan.tz - plan.shift)
         return rhu(prod, plan.shift - plan.tz)
     return terms, finish
+
+
+def ipm_segments(cplan, d) -> dict:
+    """``{cut: ns}``: the estimated delay of the IPM's logic closed by each of its cuts
+    (:data:`IPM_CUTS`) and, under ``"in"``, by the TS-FIMM's input register after it, on the
+    delay model ``d`` (:class:`hdl_gen.timing.DelayModel`); ``cplan`` is the Fuzzy-PI's
+    :class:`golden.plan.ControllerPlan`."""
+    p = cplan.ipm
+    # the saturating gain products of the plan (golden.plan.SatConstProduct)
+    x0_plan, x1_plan = p.x0_gain, p.x1_gain
+    seg = {"ipm_e": 2 * d.add(p.ed.width)}
+    depth = max((adder_count(sp.k).bit_length() if sp.needs_product else 0)
+                for sp in (x0_plan, x1_plan))
+    width = max(sp.band_width + (sp.k >> sp.tz).bit_length() for sp in (x0_plan, x1_plan))
+    for j in range(1, IPM_TREE_LEVELS + 1):
+        # one level of the balanced shift-add trees (nothing past the deeper tree's root)
+        seg[f"ipm_m{j}"] = d.add(width) if j <= depth else 0.0
+    # E = YSP − Y, ED = E − E_prev; tree levels; rhu; the saturation (into "in")
+    seg["ipm_p"] = d.add(width)
+    seg["in"] = d.lut(2)
+    return seg
 
 
 class IPM(wiring.Component):

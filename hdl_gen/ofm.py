@@ -28,7 +28,7 @@ from .quotient import QUOTIENT_CUTS, QuotientPath, quotient_cuts
 from .variants import delay_to, latency
 
 __all__ = ["OFM_CUTS", "Consequents", "WeightMultipliers", "AdderTree", "OutputFunction", "OFM",
-           "wm_bounds", "ofm_cuts", "tree_depth", "TILE_BITS"]
+           "wm_bounds", "ofm_cuts", "tree_depth", "TILE_BITS", "ofm_segments"]
 
 #: Register cut points inside the OFM, in pipeline order: after the WM products (and DM),
 #: after NM, after the two FP2F, after the division.
@@ -91,6 +91,52 @@ def ofm_cuts(plan, divider="binary32") -> tuple:
     """
     levels = tuple(f"t{k}" for k in range(1, tree_depth(plan)))
     return ("wm_in", "wm_pp", "wm", "wm_p") + levels + ("sum",) + quotient_cuts(plan, divider)
+
+
+def ofm_segments(plan, d) -> dict:
+    """``{cut: ns or None}``: the estimated delay of the deep OFM's logic closed by each of
+    its cuts before the quotient (``wm_in`` .. ``sum``, :func:`ofm_cuts`) on the delay model
+    ``d`` (:class:`hdl_gen.timing.DelayModel`); None: the cut is no point of the structure on
+    that target (``wm_pp`` when one multiplier holds O_g·Z_g, ``wm_in`` where the model counts
+    the net to the multipliers in their delay)."""
+    import math
+
+    n = plan.n
+    seg = {}
+    # WM-g: one hard multiplier when O_g and Z_g fit, else tiles (wm_pp) and their sum
+    wzmax = max(r.z.width for r in plan.rules)
+    wm_w = max(r.wm.width for r in plan.rules)
+    fits = n + 2 <= d.mul_b and wzmax <= d.mul_a
+    # a second register in front of the multipliers: the net to the multiplier sites (placed by
+    # hand where the model does not count that net on its own)
+    seg["wm_in"] = d.mul_route_ns if d.mul_route_ns > 0 else None
+    if fits:
+        seg["wm_pp"] = None
+        seg["wm"] = d.mul_ns
+    else:
+        seg["wm_pp"] = d.mul_ns
+        top = wzmax % TILE_BITS
+        if d.mul_route_ns > 0 and 0 < top <= LUT_TILE_BITS:
+            # the top tile's product in the fabric (a balanced tree): its first level before
+            # wm_in, beside the net to the multiplier sites, the rest beside the multipliers
+            rest = max(0, math.ceil(math.log2(top)) - 1)
+            seg["wm_in"] = max(d.mul_route_ns, d.add(plan.o.width + top) + d.lut())
+            seg["wm_pp"] = max(d.mul_ns, rest * d.add(plan.o.width + top + 2))
+        seg["wm"] = d.add(wm_w)
+    seg["wm_p"] = 0.0
+    # adder trees: level k adds terms of the level's width (NM is the wider)
+    bounds = list(wm_bounds(plan))
+    depth = tree_depth(plan)
+    for level in range(1, depth + 1):
+        nxt = []
+        for j in range(0, len(bounds) - 1, 2):
+            nxt.append((bounds[j][0] + bounds[j + 1][0], bounds[j][1] + bounds[j + 1][1]))
+        if len(bounds) % 2:
+            nxt.append(bounds[-1])
+        bounds = nxt
+        width = max(bits_for_range(lo, hi, signed=True) for lo, hi in bounds)
+        seg["sum" if level == depth else f"t{level}"] = d.add(width)
+    return seg
 
 
 def _check_plan(plan):

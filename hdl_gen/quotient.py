@@ -29,7 +29,7 @@ from .pipeline import check_stages, register_cut
 from .variants import delay_to, latency
 
 __all__ = ["DIVIDERS", "QUOTIENT_CUTS", "PLAN_ATTRIBUTES", "QuotientPath", "Quotient", "quotient_cuts",
-           "fixed_steps"]
+           "fixed_steps", "quotient_segments"]
 
 #: Dividers of the quotient, the paper's first (the golden model's ``golden.quotient.DIVIDERS``).
 DIVIDERS = ("binary32", "fixed")
@@ -70,6 +70,41 @@ def quotient_cuts(plan, divider="binary32", *, steps=None) -> tuple:
         return ("fp2f_a",) + levels + ("fp2f_g", "fp2f") + steps + ("div", "f2fp_s", "f2fp_r")
     k = _check_steps(plan, steps)
     return ("fp2f",) + tuple(f"d{j}" for j in range(1, k)) + ("div",)
+
+
+def quotient_segments(plan, divider, d, *, steps=None) -> dict:
+    """``{cut: ns}``: the estimated delay of the quotient's logic closed by each of its cuts
+    (:func:`quotient_cuts`) and by the output register ``out`` after it, on the delay model
+    ``d`` (:class:`hdl_gen.timing.DelayModel`); ``steps`` as :func:`quotient_cuts`."""
+    from .timing import log4
+
+    n = plan.n
+    wn, wden = plan.num.width, plan.den.width
+    seg = {}
+    if divider == "binary32":
+        # FP2F: |A| and the normaliser; sticky, RNE increment, pack
+        seg["fp2f_a"] = d.add(wn) + d.lut()
+        for k in reversed(range((wn - 1).bit_length())):
+            # zero detect of the top 2^k bits, then the multiplexer
+            seg[f"fp2f_l{k}"] = d.lut(log4(1 << k) + 1)
+        # the sticky OR and the RNE decision (cut fp2f_g), then the 31-bit increment and pack
+        seg["fp2f_g"] = d.lut(log4(wn)) + d.lut()
+        seg["fp2f"] = d.add(31) + d.lut()
+        for j in range(1, 27):
+            seg[f"d{j}"] = d.add(26) + d.lut()
+        seg["div"] = d.lut(2) + d.add(31) + d.lut()
+        seg["f2fp_s"] = d.add(8) + d.lut(n.bit_length())
+        # the cut F2FP rounds and applies the sign in one adder; then only multiplexers
+        seg["f2fp_r"] = d.add(n + 2)
+        seg["out"] = d.lut(3)
+    else:
+        seg["fp2f"] = d.add(wn + 1) + d.lut()
+        k = _check_steps(plan, steps)
+        for j in range(1, k):
+            seg[f"d{j}"] = d.add(wden + 1) + d.lut()
+        seg["div"] = d.add(wden + 1) + d.lut()
+        seg["out"] = d.add(n + 2) + d.lut(3)
+    return seg
 
 
 def _check_steps(plan, steps) -> int:

@@ -62,7 +62,8 @@ from .quotient import DIVIDERS
 from .rules import OperationModule
 from .variants import TSFIMM_PRESETS, StagedPipeline, delay_to
 
-__all__ = ["CUTS", "MFM_CUTS", "ARCH_STAGES", "TSFIMM", "PROBES", "tsfimm_cuts"]
+__all__ = ["CUTS", "MFM_CUTS", "ARCH_STAGES", "TSFIMM", "PROBES", "tsfimm_cuts",
+           "ALWAYS", "tsfimm_segments", "place_tsfimm"]
 
 #: The coarse register cut points of the TS-FIMM, in pipeline order (every plan and divider).
 CUTS = ("in", "mfm", "om") + OFM_CUTS + ("out",)
@@ -83,6 +84,79 @@ def tsfimm_cuts(plan, divider="binary32") -> tuple:
     if divider not in DIVIDERS:
         raise ValueError(f"divider must be one of {', '.join(DIVIDERS)}, not {divider!r}")
     return ("in",) + tuple(MFM_CUTS) + ("mfm", "om") + ofm_cuts(plan, divider) + ("out",)
+
+
+#: Cuts a placement always enables: the input and output registers and the products; on
+#: xc6v also the first level of the adder trees (``t1``; ``wm_p`` when the tree has no such
+#: level), so that Yosys packs each first-level adder of the numerator tree into the DSP48E1
+#: of one of its two products (post-adder, C input, with MREG and PREG): 24 of the 48 adders
+#: of a 49-rule tree leave the fabric.
+ALWAYS = {"ecp5": ("in", "wm", "out"), "xc6v": ("in", "wm", "t1", "out")}
+
+#: Cuts of the deep OFM structure (the denominator tree beside the numerator tree).
+_DEEP = ("wm_pp", "wm_p")
+
+
+def _mfm_om_segments(plan, d) -> dict:
+    """The TS-FIMM's own segments (``in`` .. ``om``) on the delay model ``d``."""
+    from .constmul import adder_count
+
+    n = plan.n
+    seg = {"in": 0.0}
+    # MFM: δ = const − x; δ·k and rhu; sat. Consequents (shift-add) beside δ.
+    ramps = [r for mf in plan.mfs0 + plan.mfs1 for r in mf.ramps]
+    wd = max(r.delta.width for r in ramps)
+    wp = max(r.product.width for r in ramps)
+    kadd = max(adder_count(r.k) for r in ramps)
+    cons = max(max(1, adder_count(r.aq)).bit_length() + max(1, adder_count(r.bq)).bit_length()
+               for r in plan.rules)
+    wz = max(r.z.width for r in plan.rules) + plan.z_shift
+    # the consequents' linear sums beside δ, their constant beside the slope products
+    seg["mfm_d"] = max(d.add(wd), max(1, cons - 1) * d.add(wz))
+    seg["mfm_r"] = max((kadd + 1) * d.add(wp), d.add(wz))
+    seg["mfm"] = d.add(wp) + d.lut(2)
+    # OM: min = compare + multiplexer
+    seg["om"] = d.add(n + 1) + d.lut()
+    return seg
+
+
+def tsfimm_segments(plan, divider, target, *, controller=None):
+    """The TS-FIMM's statement for :func:`hdl_gen.timing.place` on ``target``
+    (:class:`hdl_gen.timing.Segments`: its cuts in pipeline order with their estimated delays,
+    the deep structure); ``controller`` (a :class:`golden.plan.ControllerPlan`) adds the IPM
+    of a Fuzzy-PI before the TS-FIMM's input register."""
+    from .ofm import ofm_segments
+    from .quotient import quotient_segments
+    from .timing import Segments, model
+
+    d = model(target)
+    seg = _mfm_om_segments(plan, d)
+    seg.update(ofm_segments(plan, d))
+    seg.update(quotient_segments(plan, divider, d))
+    order = list(tsfimm_cuts(plan, divider))
+    if controller is not None:
+        from .ipm import ipm_segments
+
+        ipm = ipm_segments(controller, d)
+        seg["in"] = ipm.pop("in")
+        order = list(ipm) + order
+        seg.update(ipm)
+    cuts = tuple((c, seg[c]) for c in order if seg.get(c, 0.0) is not None)
+    names = [c for c, _ in cuts]
+    always = ALWAYS[target]
+    if "t1" in always and "t1" not in names:
+        always = tuple("wm_p" if c == "t1" else c for c in always)
+    # the segment model assumes the deep OFM (DM beside NM): make sure it is the one built
+    deep = tuple(c for c in names if c in _DEEP or (c[0] == "t" and c[1:].isdigit()))
+    return Segments(cuts=cuts, always=always, ensure=((deep, "wm_p"),))
+
+
+def place_tsfimm(plan, *, divider="binary32", target, fmax_mhz, controller=None):
+    """:func:`hdl_gen.timing.place` of :func:`tsfimm_segments`."""
+    from .timing import place
+
+    return place(tsfimm_segments(plan, divider, target, controller=controller),
+                 target=target, fmax_mhz=fmax_mhz)
 
 
 class TSFIMM(StagedPipeline, wiring.Component):

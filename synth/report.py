@@ -355,7 +355,7 @@ def stale_placements(rows):
     places for their command (the delay model changed since they were measured)."""
     from golden import make_plan, paper_controller
     from hdl_gen.active import place_active
-    from hdl_gen.timing import place
+    from hdl_gen.tsfimm import place_tsfimm as place
 
     out = []
     for r in rows:

@@ -107,7 +107,7 @@ def test_xc6v_placement_lets_the_dsp_add_the_first_tree_level(n):
     """On xc6v the cut after the first tree level (t1), not a second product register (wm_p),
     follows the products: Yosys then packs the first-level adder into the DSP48E1 post-adder."""
     from golden import make_plan, paper_controller
-    from hdl_gen.timing import place
+    from hdl_gen.tsfimm import place_tsfimm as place
 
     plan = make_plan(paper_controller(n=n, t=10)).tsfim
     for fmax in (100, 150, 200):

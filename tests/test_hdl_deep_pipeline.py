@@ -12,8 +12,8 @@ from golden import make_plan, paper_controller, random_spec
 from golden import fuzzypi as golden_fuzzypi
 from golden.tsfim import evaluate, trace
 from hdl_gen.fuzzypi import FuzzyPI
-from hdl_gen.timing import MODELS, place, segment_delays
-from hdl_gen.tsfimm import TSFIMM, tsfimm_cuts
+from hdl_gen.timing import MODELS
+from hdl_gen.tsfimm import TSFIMM, place_tsfimm as place, tsfimm_cuts, tsfimm_segments
 
 
 def _check_tsfimm(dut, plan, divider, count=60, seed=1):
@@ -108,7 +108,7 @@ def test_placement_fits_the_period_where_it_can():
         for fmax in (50, 100, 150):
             for divider in ("binary32", "fixed"):
                 pl = place(plan, divider=divider, target=target, fmax_mhz=fmax)
-                longest = max(ns for _, ns in segment_delays(plan, divider, target))
+                longest = max(ns for _, ns in tsfimm_segments(plan, divider, target).cuts)
                 budget = 1000 / fmax
                 # every stage fits, unless one segment alone does not
                 assert pl.slowest_ns <= max(budget, longest + MODELS[target].reg_ns) + 1e-9

@@ -189,7 +189,7 @@ def test_reset_in_a_deep_pipeline_without_data_reset(divider, n, t):
     and vd stays 0 while out_valid is 0, though stale data sits in the registers. At N = 16 the
     ECP5 placement splits the products in tiles, the top one multiplied in the fabric."""
     from hdl_gen.pipeline import control_reset_only
-    from hdl_gen.timing import place
+    from hdl_gen.tsfimm import place_tsfimm as place
 
     plan = make_plan(paper_controller(n=n, t=t)).tsfim
     stages = place(plan, divider=divider, target="ecp5", fmax_mhz=150 if n == 8 else 100).stages
@@ -216,7 +216,7 @@ def test_probes_of_the_row_replicated_structure(n, t):
     """With wm_in (ECP5 placements) MFM, consequents and OM are built once per row of rules;
     the probes (μ0_l from its row, μ1_k from row 0, every Z_g and O_g) match the golden trace
     and vd the golden model."""
-    from hdl_gen.timing import place
+    from hdl_gen.tsfimm import place_tsfimm as place
 
     spec = random_spec(45, n=n, t=t) if n == 8 else paper_controller(n=n, t=t)
     plan = make_plan(spec).tsfim

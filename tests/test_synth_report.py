@@ -157,7 +157,7 @@ def test_rule_set_rows_are_kept_apart(tmp_path):
 
 def test_stale_placements_are_the_rows_whose_cuts_changed():
     from golden import make_plan, paper_controller
-    from hdl_gen.timing import place
+    from hdl_gen.tsfimm import place_tsfimm as place
     from synth.report import stale_placements
 
     pl = place(make_plan(paper_controller(n=8, t=10)).tsfim, divider="fixed", target="ecp5",

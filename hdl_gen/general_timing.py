@@ -1,0 +1,993 @@
+"""The general TS-FIM placed for a target clock: its fine cut points and its segments.
+
+``--fmax MHZ --target xc6v|ecp5`` on a general system (:class:`hdl_gen.general.GeneralTSFIM`)
+places register cuts with :func:`hdl_gen.timing.place` from the machine's own statement,
+:func:`general_segments`. The coarse cuts of the machine (``in``, ``mfm``, ``om``, ``wm``,
+``sum``, the divider's, ``out``) close segments far longer than a 100 MHz period at N = 12
+(a 48-bit exact product strength times a weight, a six-rule adder tree of 70-bit terms), so a
+placed machine is built with the fine structure of this module, where every block is a
+sequence of short steps with a cut point after each (``docs/general.md``, "Placed for a
+clock"):
+
+==============  ==========================================================================
+cut             what is registered
+==============  ==========================================================================
+in              the inputs
+mfm_1 .. mfm    after step j of the MFM lanes, run side by side (one lane per MF some rule
+                reads and one per distinct linear consequent part): ramps δ, the levels of
+                the shift-add tree of δ·k, rhu, sat, min(rise, fall); vertical edges one
+                comparison; tables the ROM read (S_i, D_i, r), the levels of the shift-add
+                tree of D_i·r, rhu, S_i + step; consequents the levels of the shift-add tree
+                of Σ Aq·x, then Z = (Σ + Cq·2^N + half) >> z_shift
+om_1 .. om      after step j of the OM lanes (one per rule): the negations 2^M − μ, the levels
+                of a balanced min/max tree, or per product of a ``prod`` chain a register in
+                front of its multipliers (kept, the net to their sites), the 17-bit tiles'
+                products and the levels of their sum; the levels of the shift-add tree of
+                s·W; O_r
+wm_in           O_r and Z_or once more, kept, in front of the O·Z multipliers
+wm              the tiles' products O_r[17-bit tile]·Z_or[tile] (and the shift-add terms of
+                O·Z where O or Z is a constant)
+t1 .. t<D−1>    level k of every adder tree (each NUM_o sums the terms of its products, each
+                DEN the O_r of its rules; ``wtsum``: DEN is the "some rule fired" OR)
+sum             the roots NUM_o and DEN
+fp2f .. div     wtaver: the fixed dividers (:class:`hdl_gen.quotient.QuotientPath`)
+round           wtsum: rhu(NUM_o, So + zf − N) − D_o, one adder
+out             the outputs
+==============  ==========================================================================
+
+The machine has this structure when any cut of it that is not a coarse cut is enabled
+(:func:`fine_mode`); the arithmetic is the same integers as the coarse machine's (the
+products and sums are exact, the roundings the same), so its golden is
+:func:`golden.general.model.evaluate`. The presets and every stage list without a fine cut
+build the coarse machine, unchanged.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from amaranth.hdl import Cat, Const, Mux, Signal, signed, unsigned
+from amaranth.lib.memory import Memory
+
+from golden.formats import bits_for_range
+
+from .constmul import as_signed, csd_digits
+from .pipeline import register_cut
+
+__all__ = ["TILE", "fine_cuts", "fine_mode", "general_segments", "build_fine"]
+
+#: Width of the unsigned operand tiles of a hard product (an 18 x 18 signed multiplier such as
+#: the ECP5 MULT18X18D takes two of them, or one and a signed top tile of up to 18 bits).
+TILE = 17
+
+
+# -- costs ----------------------------------------------------------------------------------
+
+def _ns(cost, d) -> float:
+    """Delay of a step's ``cost`` on the delay model ``d``: the sum of its items ``("add", w)``,
+    ``("lut", levels)``, ``("mul",)``, ``("route",)`` and ``("max", cost, cost, ...)`` (logic
+    side by side)."""
+    total = 0.0
+    for item in cost:
+        kind = item[0]
+        if kind == "add":
+            total += d.add(item[1])
+        elif kind == "lut":
+            total += d.lut(item[1])
+        elif kind == "mul":
+            total += d.mul_ns
+        elif kind == "route":
+            total += d.mul_route_ns
+        elif kind == "max":
+            total += max(_ns(c, d) for c in item[1:])
+        else:                                                  # pragma: no cover
+            raise ValueError(f"unknown cost {item!r}")
+    return total
+
+
+# -- signed adder trees ---------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True)
+class _Term:
+    """A tree term: the stored value lies in [lo, hi]; it counts ``sign``·value."""
+
+    lo: int
+    hi: int
+    sign: int = 1
+
+    @property
+    def width(self) -> int:
+        return bits_for_range(self.lo, self.hi, signed=True)
+
+
+def _combine(a: _Term, b: _Term) -> _Term:
+    if a.sign == b.sign:
+        return _Term(a.lo + b.lo, a.hi + b.hi, a.sign)
+    p, q = (a, b) if a.sign > 0 else (b, a)
+    return _Term(p.lo - q.hi, p.hi - q.lo, 1)
+
+
+def _tree_levels(terms) -> list:
+    """The levels of a balanced tree of ``terms`` (:class:`_Term`): a list, one entry per level,
+    of the level's terms; empty for one term."""
+    levels = []
+    cur = list(terms)
+    while len(cur) > 1:
+        nxt = [_combine(cur[j], cur[j + 1]) for j in range(0, len(cur) - 1, 2)]
+        if len(cur) % 2:
+            nxt.append(cur[-1])
+        levels.append(nxt)
+        cur = nxt
+    return levels
+
+
+def _tree_level(m, values, terms, name) -> tuple:
+    """One level of a signed tree: ``(values, terms)`` of the next level (pairs added or
+    subtracted as their signs say)."""
+    out_v, out_t = [], []
+    for j in range(0, len(values) - 1, 2):
+        (a, ta), (b, tb) = (values[j], terms[j]), (values[j + 1], terms[j + 1])
+        t = _combine(ta, tb)
+        node = Signal(signed(t.width), name=f"{name}_{j // 2}")
+        if ta.sign == tb.sign:
+            m.d.comb += node.eq(as_signed(a) + as_signed(b))
+        elif ta.sign > 0:
+            m.d.comb += node.eq(as_signed(a) - as_signed(b))
+        else:
+            m.d.comb += node.eq(as_signed(b) - as_signed(a))
+        out_v.append(node)
+        out_t.append(t)
+    if len(values) % 2:
+        out_v.append(values[-1])
+        out_t.append(terms[-1])
+    return out_v, out_t
+
+
+def _shift_terms(lo, hi, k) -> list:
+    """The :class:`_Term` of each CSD digit of ``value·k`` for a value in [lo, hi], with the
+    digit's shift: ``[(shift, term), ...]``."""
+    return [(s, _Term(lo << s, hi << s, sign)) for s, sign in csd_digits(k)]
+
+
+def _shape_range(shape) -> tuple:
+    w = shape.width
+    return (-(1 << (w - 1)), (1 << (w - 1)) - 1) if shape.signed else (0, (1 << w) - 1)
+
+
+# -- lanes: blocks as sequences of steps ----------------------------------------------------
+
+class _Lane:
+    """One block as a sequence of steps ``(cost, build)``; ``build(m, state) -> state``
+    (dicts of values) adds the step's logic. A cut after every step registers the state."""
+
+    def __init__(self, name):
+        self.name = name
+        self.steps = []
+
+    def step(self, cost, build):
+        self.steps.append((tuple(cost), build))
+        return self
+
+
+def _step_names(prefix, lanes) -> tuple:
+    count = max((len(lane.steps) for lane in lanes), default=0)
+    return tuple(f"{prefix}_{j}" for j in range(1, count)) + (prefix,)
+
+
+def _step_costs(lanes, d) -> list:
+    count = max((len(lane.steps) for lane in lanes), default=0)
+    return [max((_ns(lane.steps[j][0], d) for lane in lanes if j < len(lane.steps)),
+                default=0.0) for j in range(max(count, 1))]
+
+
+# -- the machine's blocks as lanes ----------------------------------------------------------
+
+def _ramp_side_steps(view, r, name):
+    """Steps of one side of a piecewise MF (``r`` a RampPlan, or a vertical edge)."""
+    n, t = view.n, view.t
+    f = max(n, t)
+    one = view.one
+    steps = []
+    if r.lo == r.hi:
+        def edge(m, state):
+            mu = Signal(unsigned(one.bit_length()), name=f"{name}_edge")
+            xf = state["x"] << (f - n)
+            at = Const(r.lo << (f - t))
+            cond = (xf >= at) if r.direction == "rise" else (xf <= at)
+            m.d.comb += mu.eq(Mux(cond, one, 0))
+            return {"v": mu}
+        steps.append(((("add", f + 2), ("lut", 1)), edge))
+        return steps
+
+    dlo, dhi = _shape_range(r.delta.shape())
+    digits = _shift_terms(dlo, dhi, r.k)
+    levels = _tree_levels([tm for _, tm in digits])
+    root = levels[-1][0] if levels else digits[0][1]
+
+    def delta(m, state):
+        sig = Signal(r.delta.shape(), name=f"{name}_delta")
+        x_f = state["x"] << (f - n)
+        if r.direction == "fall":
+            m.d.comb += sig.eq(Const(r.hi << (f - t)) - x_f)
+        else:
+            m.d.comb += sig.eq(x_f - Const(r.lo << (f - t)))
+        return {"v": [sig << s for s, _ in digits], "v_t": [tm for _, tm in digits]}
+
+    steps.append(((("add", r.delta.width),), delta))
+    for lv, level in enumerate(levels, start=1):
+        def build(m, state, lv=lv):
+            values, terms = _tree_level(m, state["v"], state["v_t"], f"{name}_k{lv}")
+            return {"v": values, "v_t": terms}
+        steps.append(((("add", max(tm.width for tm in level)),), build))
+    half = 1 << (r.g - 1) if r.g else 0
+    if root.sign > 0:
+        rlo, rhi = (root.lo + half) >> r.g, (root.hi + half) >> r.g
+    else:
+        rlo, rhi = (half - root.hi) >> r.g, (half - root.lo) >> r.g
+    rw = bits_for_range(rlo, rhi, signed=True)
+
+    def rounding(m, state):
+        v, tm = state["v"][0], state["v_t"][0]
+        rounded = Signal(signed(rw), name=f"{name}_round")
+        total = (as_signed(v) + Const(half)) if tm.sign > 0 else (Const(half) - as_signed(v))
+        m.d.comb += rounded.eq(total >> r.g)
+        return {"v": rounded}
+
+    steps.append(((("add", root.width + 1),), rounding))
+    w = r.mu.width
+
+    def sat(m, state):
+        mu = Signal(unsigned(w), name=f"{name}_mu")
+        rounded = state["v"]
+        m.d.comb += mu.eq(Mux(rounded < 0, Const(0, w),
+                              Mux(rounded > one, Const(one, w), rounded[:w])))
+        return {"v": mu}
+
+    steps.append(((("add", rw), ("lut", 2)), sat))
+    return steps
+
+
+def _mf_lane(view, i, j) -> _Lane:
+    """The lane of MF j of input i: state ``{"x"}`` in, ``{"mu"}`` out (the integers of
+    :func:`hdl_gen.general._mf_degrees`)."""
+    mf = view.mfs[i][j]
+    name = f"mf{i}_{j}"
+    lane = _Lane(name)
+    M = view.m
+    if mf.kind == "table":
+        _table_steps(lane, view, mf.table, name)
+        return lane
+    sides = [_ramp_side_steps(view, r, f"{name}_{r.direction}") for r in mf.ramps]
+    count = max(len(side) for side in sides)
+    for k in range(count):
+        cost = (("max",) + tuple(side[k][0] for side in sides if k < len(side)),)
+
+        def build(m, state, k=k):
+            out = {}
+            for p, side in enumerate(sides):
+                sub = {"x": state["x"]} if k == 0 else _unprefix(state, f"s{p}_")
+                if k < len(side):
+                    sub = side[k][1](m, sub)
+                out.update({f"s{p}_{key}": v for key, v in sub.items()})
+            if k == count - 1 and len(sides) == 1:
+                return {"mu": out["s0_v"]}
+            return out
+
+        lane.step(cost, build)
+    if len(sides) == 2:
+        def minimum(m, state):
+            a, b = state["s0_v"], state["s1_v"]
+            mu = Signal(unsigned(M + 1), name=f"mu{i}_{j}")
+            # tri, trap: min(rise, fall)
+            m.d.comb += mu.eq(Mux(a < b, a, b))
+            return {"mu": mu}
+
+        lane.step((("add", M + 2), ("lut", 1)), minimum)
+    return lane
+
+
+def _unprefix(state, prefix) -> dict:
+    return {k[len(prefix):]: v for k, v in state.items() if k.startswith(prefix)}
+
+
+def _table_steps(lane, view, plan, name):
+    """Steps of a smooth MF by table (:class:`hdl_gen.table_mf.TableMF`'s integers)."""
+    from .table_mf import table_words
+    from .timing import log4
+
+    n, b, sh = view.n, plan.b, plan.shift
+    words, sw, dw = table_words(plan)
+
+    def rom(m, state):
+        x = state["x"]
+        u = Signal(unsigned(n + 1), name=f"{name}_u")
+        m.d.comb += u.eq(Cat(x[:n], ~x[n]))
+        mem = m.submodules[f"{name}_rom"] = Memory(shape=unsigned(sw + dw), depth=len(words),
+                                                   init=words)
+        rd = mem.read_port(domain="comb")
+        m.d.comb += rd.addr.eq(u[sh:])
+        s_i = Signal(unsigned(sw), name=f"{name}_s")
+        m.d.comb += s_i.eq(rd.data[:sw])
+        if sh == 0:
+            return {"mu": s_i}
+        d_i = Signal(signed(dw), name=f"{name}_d")
+        r = Signal(unsigned(sh), name=f"{name}_r")
+        m.d.comb += [d_i.eq(rd.data[sw:].as_signed()), r.eq(u[:sh])]
+        return {"s": s_i, "d": d_i, "r": r}
+
+    lane.step((("lut", log4(1 << b) + 1),), rom)
+    if sh == 0:
+        return
+    dlo, dhi = -(1 << (dw - 1)), (1 << (dw - 1)) - 1
+    terms = [_Term(min(0, dlo << k), max(0, dhi << k)) for k in range(sh)]
+    levels = _tree_levels(terms)
+
+    def first(m, state):
+        vals = []
+        for k in range(sh):
+            tm = Signal(signed(terms[k].width), name=f"{name}_pp{k}")
+            # bit k of r selects D_i·2^k
+            m.d.comb += tm.eq(Mux(state["r"][k], state["d"] << k, 0))
+            vals.append(tm)
+        values, ts = (vals, terms) if not levels else _tree_level(m, vals, terms,
+                                                                   f"{name}_l1")
+        return {"s": state["s"], "p": values, "p_t": ts}
+
+    lane.step((("lut", 1),) + ((("add", max(t.width for t in levels[0])),) if levels else ()),
+              first)
+    for lv, level in enumerate(levels[1:], start=2):
+        def build(m, state, lv=lv):
+            values, ts = _tree_level(m, state["p"], state["p_t"], f"{name}_l{lv}")
+            return {"s": state["s"], "p": values, "p_t": ts}
+        lane.step((("add", max(t.width for t in level)),), build)
+    root = levels[-1][0] if levels else terms[0]
+
+    def rounding(m, state):
+        step = Signal(signed(dw + 1), name=f"{name}_step")
+        # rhu(D_i·r, N + 1 − b): between 0 and D_i
+        m.d.comb += step.eq((as_signed(state["p"][0]) + Const(1 << (sh - 1))) >> sh)
+        return {"s": state["s"], "step": step}
+
+    lane.step((("add", root.width + 1),), rounding)
+
+    def total(m, state):
+        mu = Signal(unsigned(sw), name=f"{name}_mu")
+        m.d.comb += mu.eq((state["s"] + state["step"])[:sw])
+        return {"mu": mu}
+
+    lane.step((("add", sw + 1),), total)
+
+
+def _consequent_lane(view, key, zs) -> _Lane:
+    """The lane of one linear part ``key`` (Aq per input) and the consequents ``zs``
+    (``[(o, rule, cq), ...]``) that add their constant to it: state ``{"x0".."x{k-1}"}`` in,
+    ``{"z{o}_{r}"}`` out."""
+    n = view.n
+    name = "lin_" + "_".join((f"m{-a}" if a < 0 else str(a)) for a in key)
+    lane = _Lane(name)
+    xlo, xhi = -(1 << n), (1 << n) - 1
+    digits = [(i, s, tm) for i, a in enumerate(key) if a for s, tm in _shift_terms(xlo, xhi, a)]
+    levels = _tree_levels([tm for _, _, tm in digits])
+    root = levels[-1][0] if levels else digits[0][2]
+
+    def terms(state):
+        return ([state[f"x{i}"] << s for i, s, _ in digits], [tm for _, _, tm in digits])
+
+    for lv, level in enumerate(levels, start=1):
+        def build(m, state, lv=lv):
+            values, ts = terms(state) if lv == 1 else (state["v"], state["v_t"])
+            values, ts = _tree_level(m, values, ts, f"{name}_l{lv}")
+            return {"v": values, "v_t": ts}
+        lane.step((("add", max(t.width for t in level)),), build)
+
+    def finish(m, state):
+        values, ts = terms(state) if not levels else (state["v"], state["v_t"])
+        v, tm = values[0], ts[0]
+        out = {}
+        for o, r, const, shift, zl, zh in zs:
+            z = Signal(signed(bits_for_range(zl, zh, signed=True)), name=f"z{o}_{r}")
+            full = (as_signed(v) + Const(const)) if tm.sign > 0 else (Const(const) - as_signed(v))
+            # Z = rhu(Σ Aq·x + Cq·2^N, z_shift), the rounding half in the constant
+            m.d.comb += z.eq(full >> shift if shift else full)
+            out[f"z{o}_{r}"] = z
+        return out
+
+    lane.step((("add", root.width + 1),), finish)
+    return lane
+
+
+def _mfm_lanes(view):
+    """``(lanes, used MFs, consequent keys)`` of the MFM."""
+    from .general import _rhu_int, _z_bounds
+
+    used = sorted({(i, j) for r in view.rules for i, j, _ in r.terms})
+    lanes = [_mf_lane(view, i, j) for i, j in used]
+    groups = {}
+    for o, out in enumerate(view.outputs):
+        half = 1 << (out.z_shift - 1) if out.z_shift else 0
+        for c in out.consequents:
+            if not any(c.aq):
+                continue
+            zl, zh = (_rhu_int(v, out.z_shift) for v in _z_bounds(view, c))
+            groups.setdefault(tuple(c.aq), []).append(
+                (o, c.rule, (c.cq << view.n) + half, out.z_shift, zl, zh))
+    keys = sorted(groups)
+    lanes += [_consequent_lane(view, key, groups[key]) for key in keys]
+    return lanes, used, keys
+
+
+def _tiles(width, signed_) -> list:
+    """``[(lo, hi, signed), ...]``: 17-bit unsigned tiles of a value of ``width`` bits, the
+    top one signed (up to 18 bits) when the value is."""
+    out = []
+    lo = 0
+    while True:
+        rest = width - lo
+        if rest <= (TILE + 1 if signed_ else TILE):
+            out.append((lo, width, signed_))
+            return out
+        out.append((lo, lo + TILE, False))
+        lo += TILE
+
+
+def _tile_range(lo, hi, sgn, vlo, vhi) -> tuple:
+    w = hi - lo
+    if sgn:
+        return max(-(1 << (w - 1)), vlo >> lo), min((1 << (w - 1)) - 1, vhi >> lo)
+    return 0, min((1 << w) - 1, max(0, vhi >> lo) if vlo >= 0 else (1 << w) - 1)
+
+
+def _tile_products(a_rng, a_w, a_s, b_rng, b_w, b_s) -> list:
+    """``[(a tile, b tile, shift, _Term)]`` of the product of two values by tiles."""
+    out = []
+    for alo, ahi, asg in _tiles(a_w, a_s):
+        ta = _tile_range(alo, ahi, asg, *a_rng)
+        for blo, bhi, bsg in _tiles(b_w, b_s):
+            tb = _tile_range(blo, bhi, bsg, *b_rng)
+            corners = [x * y for x in ta for y in tb]
+            out.append(((alo, ahi, asg), (blo, bhi, bsg), alo + blo,
+                        _Term(min(corners) << (alo + blo), max(corners) << (alo + blo))))
+    return out
+
+
+def _slice(v, lo, hi, sgn):
+    s = v[lo:hi]
+    return s.as_signed() if sgn else s
+
+
+def _rule_lane(view, r) -> _Lane | None:
+    """The lane of rule r's strength: state ``{"t0" .. "t{p−1}"}`` (its antecedents' degrees)
+    in, ``{"o"}`` out; None for a rule without antecedent (a constant O)."""
+    rule = view.rules[r]
+    if not rule.terms:
+        return None
+    M, So = view.m, view.so
+    one = view.one
+    p = len(rule.terms)
+    lane = _Lane(f"o{r}")
+    if any(neg for _, _, neg in rule.terms):
+        def negate(m, state):
+            out = dict(state)
+            for q, (_, _, neg) in enumerate(rule.terms):
+                if neg:
+                    nm = Signal(unsigned(M + 1), name=f"o{r}_n{q}")
+                    # negation: 2^M − μ
+                    m.d.comb += nm.eq(Const(one, M + 2) - state[f"t{q}"])
+                    out[f"t{q}"] = nm
+            return out
+
+        lane.step((("add", M + 2),), negate)
+    if rule.op == "prod":
+        _prod_steps(lane, view, r, p)
+        key = "s" if p > 1 else "t0"
+    else:
+        levels = _tree_levels([_Term(0, one)] * p)
+        for lv in range(1, len(levels) + 1):
+            def build(m, state, lv=lv):
+                cur = state["v"] if lv > 1 else [state[f"t{q}"] for q in range(p)]
+                nxt = []
+                for k in range(0, len(cur) - 1, 2):
+                    a, b = cur[k], cur[k + 1]
+                    node = Signal(unsigned(M + 1), name=f"o{r}_l{lv}_{k // 2}")
+                    m.d.comb += node.eq(Mux(a < b, a, b) if rule.op == "min" else
+                                        Mux(a < b, b, a))
+                    nxt.append(node)
+                if len(cur) % 2:
+                    nxt.append(cur[-1])
+                return {"v": nxt}
+
+            lane.step((("add", M + 2), ("lut", 1)), build)
+        key = "v" if p > 1 else "t0"
+
+    def strength(state):
+        v = state[key]
+        return v[0] if isinstance(v, list) else v
+
+    w = rule.weight
+    digits = csd_digits(w) if w is not None else ()
+    levels = _tree_levels([tm for _, tm in _shift_terms(0, 1 << rule.s_frac, w)]) \
+        if len(digits) > 1 else []
+    for lv, level in enumerate(levels, start=1):
+        def build(m, state, lv=lv):
+            if lv == 1:
+                s = as_signed(strength(state))
+                values = [s << sh for sh, _ in digits]
+                ts = [tm for _, tm in _shift_terms(0, 1 << rule.s_frac, w)]
+            else:
+                values, ts = state["w"], state["w_t"]
+            values, ts = _tree_level(m, values, ts, f"o{r}_w{lv}")
+            out = {"w": values, "w_t": ts}
+            return finish(m, out) if lv == len(levels) else out
+
+        lane.step((("add", max(t.width for t in level)),), build)
+
+    def finish(m, state):
+        osig = Signal(unsigned(So + 1), name=f"o{r}")
+        if "w" in state:
+            v, tm = state["w"][0], state["w_t"][0]
+            sw = v if tm.sign > 0 else -as_signed(v)
+        elif digits:
+            sw = as_signed(strength(state)) << digits[0][0]      # W a power of two
+        else:
+            sw = strength(state)
+        # O_r = (s_r·W) << shift, exact at So bits
+        m.d.comb += osig.eq(sw << rule.shift if rule.shift else sw)
+        return {"o": osig}
+
+    if not levels:
+        if lane.steps:
+            cost, last = lane.steps[-1]
+            lane.steps[-1] = (cost, lambda m, state, last=last: finish(m, last(m, state)))
+        else:
+            lane.step((), finish)
+    return lane
+
+
+def _prod_steps(lane, view, r, p):
+    """The steps of a ``prod`` strength s = t_0·t_1···t_{p−1}, exact: per product a register
+    in front of its multipliers (the net to their sites), the 17-bit tiles' products, the
+    levels of their sum."""
+    M = view.m
+    one = view.one
+    s_w, s_hi = M + 1, one
+    for j in range(1, p):
+        prods = _tile_products((0, s_hi), s_w, False, (0, one), M + 1, False)
+        levels = _tree_levels([tm for *_, tm in prods])
+
+        def route(m, state, j=j):
+            return dict(state, s=state["t0"]) if j == 1 else dict(state)
+
+        lane.step((("route",),), route)
+
+        def mul(m, state, j=j, prods=prods, levels=levels):
+            values = []
+            for k, (ta, tb, shift, tm) in enumerate(prods):
+                pp = Signal(signed(tm.width), name=f"o{r}_p{j}_{k}")
+                # a tile product (one hard multiplier)
+                m.d.comb += pp.eq((_slice(state["s"], *ta) * _slice(state[f"t{j}"], *tb))
+                                  << shift)
+                values.append(pp)
+            rest = {f"t{q}": state[f"t{q}"] for q in range(j + 1, p)}
+            if not levels:
+                return {"s": values[0], **rest}
+            return {"pp": values, "pp_t": [tm for *_, tm in prods], **rest}
+
+        lane.step((("mul",),), mul)
+        for lv, level in enumerate(levels, start=1):
+            def build(m, state, j=j, lv=lv, last=lv == len(levels)):
+                values, ts = _tree_level(m, state["pp"], state["pp_t"], f"o{r}_p{j}_l{lv}")
+                rest = {k: v for k, v in state.items() if k[0] == "t"}
+                return {"s": values[0], **rest} if last else {"pp": values, "pp_t": ts, **rest}
+
+            lane.step((("add", max(t.width for t in level)),), build)
+        s_w, s_hi = (j + 1) * M + 1, one ** (j + 1)
+
+
+# -- the cut list and the segments ----------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True)
+class _Schedule:
+    mfm: tuple
+    om: tuple
+    used: tuple
+    keys: tuple
+    rules: tuple           #: per rule its lane or None
+
+
+def _schedule(view) -> _Schedule:
+    mfm, used, keys = _mfm_lanes(view)
+    rules = tuple(_rule_lane(view, r) for r in range(len(view.rules)))
+    return _Schedule(mfm=tuple(mfm), om=tuple(x for x in rules if x is not None),
+                     used=tuple(used), keys=tuple(keys), rules=rules)
+
+
+def _products(view) -> list:
+    """Per (output, consequent): ``(o, rule, kind)``, kind ``"mul"`` (O and Z variable),
+    ``"z"`` (Z a constant), ``"o"`` (O a constant), ``"const"``."""
+    from .general import _rhu_int, _z_bounds
+
+    out = []
+    for o, outp in enumerate(view.outputs):
+        for c in outp.consequents:
+            zvar = any(c.aq)
+            ovar = bool(view.rules[c.rule].terms)
+            kind = "mul" if zvar and ovar else "z" if ovar else "o" if zvar else "const"
+            zl, zh = (_rhu_int(v, outp.z_shift) for v in _z_bounds(view, c))
+            out.append((o, c.rule, kind, zl, zh))
+    return out
+
+
+def _num_terms(view) -> dict:
+    """Per output: the list of ``(source, _Term)`` of its NUM tree, source
+    ``("pp", rule, ta, tb, shift)``, ``("oz", rule, shift)`` (O << shift, Z constant digit),
+    ``("zo", rule, shift)`` (Z << shift, O constant digit) or ``("c", value)``."""
+    from .general import _o_max
+
+    so = {}
+    for o, r, kind, zl, zh in _products(view):
+        om = _o_max(view, r)
+        terms = so.setdefault(o, [])
+        if kind == "mul":
+            zw = bits_for_range(zl, zh, signed=True)
+            for ta, tb, shift, tm in _tile_products((0, om), view.so + 1, False, (zl, zh), zw,
+                                                    True):
+                terms.append((("pp", r, ta, tb, shift), tm))
+        elif kind == "z":
+            for s, tm in _shift_terms(0, om, zl):
+                terms.append((("oz", r, s), tm))
+        elif kind == "o":
+            for s, tm in _shift_terms(zl, zh, om):
+                terms.append((("zo", r, s), tm))
+        else:
+            terms.append((("c", om * zl), _Term(om * zl, om * zl)))
+    for o, outp in enumerate(view.outputs):
+        if outp.consequents and not any(tm.sign > 0 for _, tm in so.get(o, ())):
+            # a zero of positive sign: the root is then positive (no negation after the tree)
+            so[o] = [(("c", 0), _Term(0, 0))] + so.get(o, [])
+    return so
+
+
+def _den_keys(view) -> list:
+    keys = []
+    for out in view.outputs:
+        key = tuple(c.rule for c in out.consequents)
+        if key and key not in keys:
+            keys.append(key)
+    return keys
+
+
+def _tree_depth(view) -> int:
+    from .general import _o_max
+
+    depth = 0
+    for terms in _num_terms(view).values():
+        depth = max(depth, len(_tree_levels([tm for _, tm in terms])))
+    if view.defuzz == "wtaver":
+        for key in _den_keys(view):
+            depth = max(depth, len(_tree_levels([_Term(0, _o_max(view, r)) for r in key])))
+    return max(depth, 1)
+
+
+def _coarse(view) -> tuple:
+    from .general import general_cuts
+
+    return general_cuts(view)
+
+
+def fine_cuts(view) -> tuple:
+    """Every cut point of the general machine of ``view`` (its
+    :class:`hdl_gen.general.HWView`), fine ones included, in pipeline order."""
+    coarse = _coarse(view)
+    tail = coarse[coarse.index("sum") + 1:-1]
+    sch = _schedule(view)
+    cuts = ("in",) + _step_names("mfm", sch.mfm) + _step_names("om", sch.om)
+    cuts += ("wm_in", "wm") + tuple(f"t{k}" for k in range(1, _tree_depth(view))) + ("sum",)
+    cuts += tail
+    if view.defuzz == "wtsum":
+        cuts += ("round",)
+    return cuts + ("out",)
+
+
+def fine_mode(view, stages) -> bool:
+    """True when ``stages`` enables a cut that :func:`hdl_gen.general.general_cuts` does not
+    list: the machine of ``view`` then has the fine structure."""
+    return bool(set(stages) - set(_coarse(view)))
+
+
+def _tail_segments(view, d) -> list:
+    """``[(cut, ns), ...]`` after ``sum``: the divider's cuts, ``round`` (wtsum) and ``out``."""
+    from .general import _driven, _out_ranges, _quotient_plan, _steps
+    from .quotient import quotient_segments
+
+    coarse = _coarse(view)
+    order = coarse[coarse.index("sum") + 1:-1]
+    driven = _driven(view)
+    if view.defuzz == "wtsum":
+        width = max((bits_for_range(*_out_ranges(view, o)[1], signed=True) for o in driven),
+                    default=1)
+        return [("round", d.add(width + 1)), ("out", d.add(view.n + 3) + d.lut(3))]
+    if not driven:
+        return [("out", d.lut(1))]
+    tail = {}
+    for o in driven:
+        for c, ns in quotient_segments(_quotient_plan(view, o), "fixed", d,
+                                       steps=_steps(view)).items():
+            tail[c] = max(tail.get(c, 0.0), ns)
+    return [(c, tail[c]) for c in order] + [("out", tail["out"])]
+
+
+def general_segments(plan, target):
+    """The general machine's statement for :func:`hdl_gen.timing.place` on ``target``
+    (:class:`hdl_gen.timing.Segments`): every cut of :func:`fine_cuts` with the estimated delay
+    of the logic it closes; ``in``, ``out`` (and ``wm`` when there is a hard product) always
+    enabled, and one fine cut at least (``wm_in``), so that the machine has the structure the
+    delays describe."""
+    from .general import _o_max, hardware_view
+    from .timing import Segments, log4, model
+
+    d = model(target)
+    view = hardware_view(plan)
+    sch = _schedule(view)
+    cuts = [("in", 0.0)]
+    cuts += list(zip(_step_names("mfm", sch.mfm), _step_costs(sch.mfm, d)))
+    cuts += list(zip(_step_names("om", sch.om), _step_costs(sch.om, d)))
+    muls = any(kind == "mul" for _, _, kind, _, _ in _products(view))
+    # the net to the multiplier sites; the tiles' products
+    cuts += [("wm_in", d.mul_route_ns if muls else 0.0), ("wm", d.mul_ns if muls else 0.0)]
+    trees = [_tree_levels([tm for _, tm in terms]) for terms in _num_terms(view).values()]
+    if view.defuzz == "wtaver":
+        trees += [_tree_levels([_Term(0, _o_max(view, r)) for r in key])
+                  for key in _den_keys(view)]
+    depth = _tree_depth(view)
+    for lv in range(1, depth + 1):
+        ns = max((d.add(max(t.width for t in levels[lv - 1])) for levels in trees
+                  if lv <= len(levels)), default=0.0)
+        if lv == 1 and view.defuzz == "wtsum":
+            # "some rule fired": an OR of every O
+            ns = max(ns, d.lut(log4(len(view.rules) * (view.so + 1))))
+        cuts.append(("sum" if lv == depth else f"t{lv}", ns))
+    cuts += _tail_segments(view, d)
+    coarse = set(_coarse(view))
+    fine = tuple(c for c, _ in cuts if c not in coarse)
+    always = ("in", "wm", "out") if muls else ("in", "out")
+    return Segments(cuts=tuple(cuts), always=always, ensure=((fine, "wm_in"),))
+
+
+# -- the hardware ---------------------------------------------------------------------------
+
+class _Tail:
+    """What :func:`hdl_gen.general._defuzz_tail` reads of its machine, with the stages of the
+    divider only."""
+
+    def __init__(self, top, stages):
+        self._top = top
+        self.view = top.view
+        self.stages = tuple(stages)
+        self.output_ports = top.output_ports
+        self.out_valid = top.out_valid
+
+    def __getattr__(self, name):
+        return getattr(self._top, name)
+
+
+def build_fine(m, top) -> None:
+    """The datapath of the general machine ``top`` (:class:`hdl_gen.general.GeneralTSFIM`)
+    with the fine structure, in ``m``."""
+    from .general import _defuzz_tail
+
+    view = top.view
+    stages = top.stages
+    sch = _schedule(view)
+
+    def cut(name, data, keep=False):
+        return register_cut(m, name, name in stages, data, keep=keep)
+
+    data = cut("in", {"valid": top.in_valid, **{f"x{i}": x for i, x in enumerate(top.inputs)}})
+    xs = {f"x{i}": data[f"x{i}"] for i in range(view.k)}
+    # MFM: every MF and consequent lane side by side
+    states = [dict(xs) if lane.name.startswith("lin_") else {"x": xs[f"x{_input(lane)}"]}
+              for lane in sch.mfm]
+    states, carry = _run(m, sch.mfm, states, _step_names("mfm", sch.mfm), cut,
+                         {"valid": data["valid"]})
+    mus, zs = {}, {}
+    for lane, state in zip(sch.mfm, states):
+        if lane.name.startswith("lin_"):
+            zs.update(state)
+        else:
+            mus[lane.name[2:]] = state["mu"]
+    # OM: the rules' strengths, Z beside them
+    states = [{f"t{q}": mus[f"{i}_{j}"] for q, (i, j, _) in enumerate(view.rules[r].terms)}
+              for r, lane in enumerate(sch.rules) if lane is not None]
+    states, carry = _run(m, sch.om, states, _step_names("om", sch.om), cut,
+                         dict(carry, **zs))
+    it = iter(states)
+    ovals = {r: None if lane is None else next(it)["o"] for r, lane in enumerate(sch.rules)}
+    # wm_in: O and Z once more, kept, in front of the multipliers
+    data = cut("wm_in", {"valid": carry["valid"],
+                         **{f"o_{r}": v for r, v in ovals.items() if v is not None},
+                         **{k: carry[k] for k in zs}}, keep=True)
+    ovals = {r: None if v is None else data[f"o_{r}"] for r, v in ovals.items()}
+    data, den_of = _build_sums(m, view, ovals, data, cut)
+    if view.defuzz == "wtsum":
+        _wtsum_tail(m, top, data, den_of, cut)
+        return
+    coarse = set(_coarse(view))
+    _defuzz_tail(m, _Tail(top, tuple(s for s in stages if s in coarse)), data, den_of)
+
+
+def _wm_terms(m, view, ovals, zs) -> dict:
+    """``{tree: (values, terms)}``: the WM terms of every NUM tree (``n<o>``) and, wtaver,
+    every DEN tree (``d<k>``); ``ovals[r]`` None for a constant O."""
+    from .general import _o_max
+
+    trees = {}
+    for o, terms in _num_terms(view).items():
+        values = []
+        for k, (src, tm) in enumerate(terms):
+            sig = Signal(signed(tm.width), name=f"a{o}_{k}")
+            if src[0] == "pp":
+                _, r, ta, tb, shift = src
+                # a tile product O[tile]·Z[tile] (one hard multiplier)
+                m.d.comb += sig.eq((_slice(ovals[r], *ta) * _slice(zs[f"z{o}_{r}"], *tb))
+                                   << shift)
+            elif src[0] == "oz":
+                m.d.comb += sig.eq(as_signed(ovals[src[1]]) << src[2])
+            elif src[0] == "zo":
+                m.d.comb += sig.eq(zs[f"z{o}_{src[1]}"] << src[2])
+            else:
+                m.d.comb += sig.eq(Const(src[1]))
+            values.append(sig)
+        trees[f"n{o}"] = (values, [tm for _, tm in terms])
+    if view.defuzz == "wtaver":
+        for dk, key in enumerate(_den_keys(view)):
+            values = [Const(_o_max(view, r), unsigned(_o_max(view, r).bit_length()))
+                      if ovals[r] is None else ovals[r] for r in key]
+            trees[f"d{dk}"] = (values, [_Term(0, _o_max(view, r)) for r in key])
+    return trees
+
+
+def _build_sums(m, view, ovals, data, cut) -> tuple:
+    """WM and the adder trees, level by level (cuts ``wm``, ``t1`` .., ``sum``); wtsum: "some
+    rule fired" in the first level. Returns the ``sum`` cut's data and the DEN name of every
+    output (None: no rule drives it)."""
+    from .general import _o_max, _out_ranges
+
+    zs = {k: v for k, v in data.items() if k[0] == "z"}
+    trees = _wm_terms(m, view, ovals, zs)
+    den_keys = _den_keys(view)
+    fired = {}
+    if view.defuzz == "wtsum":
+        for dk, key in enumerate(den_keys):
+            var = [ovals[r] for r in key if ovals[r] is not None]
+            fired[f"fired{dk}"] = None if var and all(ovals[r] is not None for r in key) else 1
+            trees[f"f{dk}"] = (var, None)
+    data = {"valid": data["valid"]}
+    for name, (values, _) in trees.items():
+        data.update({f"{name}__{j}": v for j, v in enumerate(values)})
+    data = cut("wm", data)
+    trees = {name: ([data[f"{name}__{j}"] for j in range(len(values))], ts)
+             for name, (values, ts) in trees.items()}
+    depth = _tree_depth(view)
+    for lv in range(1, depth + 1):
+        out = {"valid": data["valid"]}
+        for name, (values, ts) in list(trees.items()):
+            if ts is None:
+                # "some rule fired": an OR of every O (1 when a rule has no antecedent)
+                sig = Signal(name=f"fired{name[1:]}")
+                const = fired[f"fired{name[1:]}"]
+                m.d.comb += sig.eq(Const(1) if const else Cat(*values).any())
+                trees[name] = ([sig], [_Term(0, 1)])
+                continue
+            if len(values) > 1:
+                values, ts = _tree_level(m, values, ts, f"{name}_l{lv}")
+            trees[name] = (values, ts)
+        for name, (values, _) in trees.items():
+            out.update({f"{name}__{j}": v for j, v in enumerate(values)})
+        if lv == depth:
+            out = {"valid": data["valid"]}
+            for o, outp in enumerate(view.outputs):
+                if outp.consequents:
+                    _, (nlo, nhi), _ = _out_ranges(view, o)
+                    num = Signal(signed(bits_for_range(nlo, nhi, signed=True)), name=f"num{o}")
+                    m.d.comb += num.eq(trees[f"n{o}"][0][0])
+                    out[f"num{o}"] = num
+            for dk, key in enumerate(den_keys):
+                if view.defuzz == "wtaver":
+                    hi = max(1, sum(_o_max(view, r) for r in key))
+                    den = Signal(unsigned(bits_for_range(0, hi, signed=False)), name=f"den{dk}")
+                    m.d.comb += den.eq(trees[f"d{dk}"][0][0])
+                    out[f"den{dk}"] = den
+                else:
+                    out[f"fired{dk}"] = trees[f"f{dk}"][0][0]
+        data = cut("sum" if lv == depth else f"t{lv}", out)
+        if lv < depth:
+            trees = {name: ([data[f"{name}__{j}"] for j in range(len(values))], ts)
+                     for name, (values, ts) in trees.items()}
+    den_of = []
+    for outp in view.outputs:
+        key = tuple(c.rule for c in outp.consequents)
+        den_of.append(None if not key else ("den" if view.defuzz == "wtaver" else "fired")
+                      + str(den_keys.index(key)))
+    return data, den_of
+
+
+def _input(lane) -> int:
+    return int(lane.name[2:].split("_")[0])
+
+
+def _run(m, lanes, states, names, cut, carry) -> tuple:
+    """Run ``lanes`` from ``states`` (one dict per lane) through the cuts ``names``: step j of
+    every lane, then cut j. Every value of ``carry`` (``valid`` among them) travels beside them;
+    list values of a state (a tree level) are registered one by one, keys ending in ``_t``
+    (their bounds) are not registered. A cut after a step ``(("route",),)`` keeps its
+    registers. Returns ``(states, carry)`` after the last cut."""
+    states = [dict(s) for s in states]
+    for j, cname in enumerate(names):
+        for lane, state in zip(lanes, states):
+            if j < len(lane.steps):
+                new = lane.steps[j][1](m, state)
+                state.clear()
+                state.update(new)
+        data = dict(carry)
+        for q, state in enumerate(states):
+            for k, v in state.items():
+                if k.endswith("_t"):
+                    continue
+                if isinstance(v, list):
+                    data.update({f"L{q}_{k}__{i}": x for i, x in enumerate(v)})
+                else:
+                    data[f"L{q}_{k}"] = v
+        keep = any(j < len(lane.steps) and lane.steps[j][0] == (("route",),) for lane in lanes)
+        data = cut(cname, data, keep=keep)
+        carry = {k: data[k] for k in carry}
+        for q, state in enumerate(states):
+            for k in list(state):
+                if k.endswith("_t"):
+                    continue
+                if isinstance(state[k], list):
+                    state[k] = [data[f"L{q}_{k}__{i}"] for i in range(len(state[k]))]
+                else:
+                    state[k] = data[f"L{q}_{k}"]
+    return states, carry
+
+
+def _wtsum_tail(m, top, data, den_of, cut):
+    """wtsum with the fine structure: ``v = (NUM + 2^(s−1) − D·2^s) >> s`` (one adder, cut
+    ``round``; equal to rhu(NUM, s) − D), then the saturation, MID and the output register."""
+    view = top.view
+    n, So = view.n, view.so
+    lo, hi = -(1 << n), (1 << n) - 1
+    vals = {"valid": data["valid"]}
+    for o, out in enumerate(view.outputs):
+        if not out.consequents:
+            continue
+        s = So + out.zf - n
+        num = data[f"num{o}"]
+        if s > 0:
+            expr = (num + Const((1 << (s - 1)) - (out.d << s))) >> s
+        elif s == 0:
+            expr = num - Const(out.d)
+        else:
+            expr = (num << -s) - Const(out.d)
+        v = Signal(signed(len(expr) + 1), name=f"sum{o}")
+        # rhu(NUM, So + zf − N) − D in one adder
+        m.d.comb += v.eq(expr)
+        vals[f"v{o}"] = v
+        vals[den_of[o]] = data[den_of[o]]
+    data = cut("round", vals)
+    vds = []
+    for o, out in enumerate(view.outputs):
+        if not out.consequents:
+            vds.append(Const(out.mid, signed(n + 1)))
+            continue
+        v = data[f"v{o}"]
+        vd = Signal(signed(n + 1), name=f"vd{o}")
+        # sat to [−2^N, 2^N − 1]; MID when no rule fired
+        m.d.comb += vd.eq(Mux(~data[den_of[o]], out.mid, Mux(v < lo, lo, Mux(v > hi, hi, v))))
+        vds.append(vd)
+    valid = data["valid"]
+    res = cut("out", {"valid": valid,
+                      **{p: Mux(valid, v, 0) for p, v in zip(top.output_ports, vds)}})
+    m.d.comb += top.out_valid.eq(res["valid"])
+    m.d.comb += [getattr(top, p).eq(res[p]) for p in top.output_ports]
