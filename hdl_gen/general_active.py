@@ -27,7 +27,7 @@ from .ofm import AdderTree
 from .pipeline import check_stages, register_cut
 from .variants import ARCHS, StagedPipeline
 
-__all__ = ["ActiveGeneralTSFIM"]
+__all__ = ["ActiveGeneralTSFIM", "active_general_segments"]
 
 
 class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
@@ -85,9 +85,6 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
             raise ValueError(f"arch must be one of {', '.join(map(repr, ARCHS))}, "
                              f"not {arch!r}")
         self._presets = general_presets(view)
-        self._cuts = general_cuts(view)
-        self._stages = (self._presets[arch] if stages is None
-                        else check_stages(stages, self._cuts))
         # the ROM address: the segment index j_g of every grid input with F_g >= 3
         self._seg_bits = tuple(max(f - 2, 0).bit_length() for f in grid.counts)
         self._cells = tuple(itertools.product(*(range(min(f, 2)) for f in grid.counts)))
@@ -99,6 +96,11 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
             raise ValueError("the active machine needs one operator and one strength format "
                              "for every rule")
         self._op = ops.pop()
+        # every cut point: the coarse ones and those of the machine placed for a clock
+        from .general_timing import active_machine, fine_cuts
+        self._cuts = fine_cuts(view, active_machine(self))
+        self._stages = (self._presets[arch] if stages is None
+                        else check_stages(stages, self._cuts))
         members, self._out_ports = general_signature(view)
         super().__init__(members)
         #: the input and output ports, in order
@@ -210,6 +212,11 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
     def elaborate(self, platform):
         m = Module()
         view, grid = self._view, self._grid
+        from .general_timing import build_active_fine, fine_mode
+        if fine_mode(view, self._stages):
+            # a fine cut enabled (a machine placed for a clock): hdl_gen.general_timing
+            build_active_fine(m, self)
+            return m
         n, M, So = view.n, view.m, view.so
         cut = lambda name, data: register_cut(m, name, name in self._stages, data)
 
@@ -381,3 +388,14 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
 
         _defuzz_tail(m, self, data, ["den0"] * len(view.outputs))
         return m
+
+
+def active_general_segments(plan, target):
+    """The active-rule machine's statement for :func:`hdl_gen.timing.place` on ``target``
+    (:func:`hdl_gen.general_timing.general_segments` of its description); a one-line
+    ValueError where the precondition fails."""
+    from .general_timing import active_machine, general_segments
+
+    top = ActiveGeneralTSFIM(plan=plan)
+    top._MustUse__silence = True            # read for its description, not elaborated
+    return general_segments(plan, target, machine=active_machine(top))

@@ -16,10 +16,13 @@ in              the inputs
 mfm_1 .. mfm    after step j of the MFM lanes, run side by side (one lane per MF some rule
                 reads and one per distinct linear consequent part): ramps δ, the levels of
                 the shift-add tree of δ·k, rhu, sat, min(rise, fall); vertical edges one
-                comparison; tables the ROM read (S_i, D_i, r), the levels of the shift-add
-                tree of D_i·r, rhu, S_i + step; consequents the levels of the shift-add tree
-                of Σ Aq·x, then Z = (Σ + Cq·2^N + half) >> z_shift
-om_1 .. om      after step j of the OM lanes (one per rule): the negations 2^M − μ, the levels
+                comparison; tables the ROM read (S_i, D_i, r), the word once more (a block
+                RAM's read is slow), the levels of the shift-add tree of D_i·r, rhu,
+                S_i + step; consequents the levels of the shift-add tree of Σ Aq·x, then
+                Z = (Σ + Cq·2^N + half) >> z_shift; the active machine's segment finders
+om_1 .. om      after step j of the OM lanes (one per rule; the active machine: one per cell,
+                its two degrees per input selected first, and one per cell and output for
+                Z, selected by the segments): the negations 2^M − μ, the levels
                 of a balanced min/max tree, or per product of a ``prod`` chain a register in
                 front of its multipliers (kept, the net to their sites), the 17-bit tiles'
                 products and the levels of their sum; the levels of the shift-add tree of
@@ -55,7 +58,8 @@ from golden.formats import bits_for_range
 from .constmul import as_signed, csd_digits
 from .pipeline import register_cut
 
-__all__ = ["TILE", "fine_cuts", "fine_mode", "general_segments", "build_fine"]
+__all__ = ["TILE", "fine_cuts", "fine_mode", "general_segments", "build_fine", "finish_fine",
+           "build_active_fine", "active_machine"]
 
 #: Width of the unsigned operand tiles of a hard product (an 18 x 18 signed multiplier such as
 #: the ECP5 MULT18X18D takes two of them, or one and a signed top tile of up to 18 bits).
@@ -66,8 +70,8 @@ TILE = 17
 
 def _ns(cost, d) -> float:
     """Delay of a step's ``cost`` on the delay model ``d``: the sum of its items ``("add", w)``,
-    ``("lut", levels)``, ``("mul",)``, ``("route",)`` and ``("max", cost, cost, ...)`` (logic
-    side by side)."""
+    ``("lut", levels)``, ``("mul",)``, ``("route",)``, ``("ram",)`` and ``("max", cost, cost,
+    ...)`` (logic side by side)."""
     total = 0.0
     for item in cost:
         kind = item[0]
@@ -79,6 +83,8 @@ def _ns(cost, d) -> float:
             total += d.mul_ns
         elif kind == "route":
             total += d.mul_route_ns
+        elif kind == "ram":
+            total += d.ram_out_ns
         elif kind == "max":
             total += max(_ns(c, d) for c in item[1:])
         else:                                                  # pragma: no cover
@@ -317,6 +323,9 @@ def _table_steps(lane, view, plan, name):
         return {"s": s_i, "d": d_i, "r": r}
 
     lane.step((("lut", log4(1 << b) + 1),), rom)
+    # the word once more in the fabric: with a cut after the read, synthesis may put the table
+    # in a block RAM, whose output is slow
+    lane.step((("ram",),), lambda m, state: dict(state))
     if sh == 0:
         return
     dlo, dhi = -(1 << (dw - 1)), (1 << (dw - 1)) - 1
@@ -361,8 +370,9 @@ def _table_steps(lane, view, plan, name):
 
 def _consequent_lane(view, key, zs) -> _Lane:
     """The lane of one linear part ``key`` (Aq per input) and the consequents ``zs``
-    (``[(o, rule, cq), ...]``) that add their constant to it: state ``{"x0".."x{k-1}"}`` in,
-    ``{"z{o}_{r}"}`` out."""
+    (``[(o, rule, const, z_shift, zl, zh), ...]``) that add their constant to it: state
+    ``{"x0".."x{k-1}"}`` in, ``{"z{o}_{r}"}`` out (``zs`` None: ``{"lin"}``, the sum
+    alone)."""
     n = view.n
     name = "lin_" + "_".join((f"m{-a}" if a < 0 else str(a)) for a in key)
     lane = _Lane(name)
@@ -384,6 +394,11 @@ def _consequent_lane(view, key, zs) -> _Lane:
     def finish(m, state):
         values, ts = terms(state) if not levels else (state["v"], state["v_t"])
         v, tm = values[0], ts[0]
+        if zs is None:
+            # the linear part alone (the active machine selects its constant)
+            lin = Signal(signed(tm.width + 1), name=name)
+            m.d.comb += lin.eq(as_signed(v) if tm.sign > 0 else -as_signed(v))
+            return {"lin": lin}
         out = {}
         for o, r, const, shift, zl, zh in zs:
             z = Signal(signed(bits_for_range(zl, zh, signed=True)), name=f"z{o}_{r}")
@@ -584,89 +599,333 @@ def _prod_steps(lane, view, r, p):
         s_w, s_hi = (j + 1) * M + 1, one ** (j + 1)
 
 
-# -- the cut list and the segments ----------------------------------------------------------
+# -- the machine: lanes and sums ------------------------------------------------------------
 
 @dataclasses.dataclass(frozen=True)
-class _Schedule:
+class _Product:
+    """One term O·Z of output ``o``: ``oid`` names O (a rule, or an active cell), ``zname``
+    the Z signal; ``kind`` ``"mul"`` (O and Z variable), ``"z"`` (Z the constant ``zl``),
+    ``"o"`` (O the constant ``om``), ``"const"``; O in [0, om], Z in [zl, zh]."""
+
+    o: int
+    oid: int
+    zname: str
+    kind: str
+    om: int
+    zl: int
+    zh: int
+
+
+@dataclasses.dataclass(frozen=True)
+class _Machine:
+    """A machine as the placer and the builder see it: its MFM and OM lanes, its products, its
+    DEN trees (``dens``: per DEN the oids it sums; ``den_of``: per output the DEN it divides
+    by, None for an output no rule drives) and the bound of every O."""
+
+    view: object
     mfm: tuple
     om: tuple
-    used: tuple
-    keys: tuple
-    rules: tuple           #: per rule its lane or None
+    products: tuple
+    dens: tuple
+    den_of: tuple
+    o_max: dict
 
 
-def _schedule(view) -> _Schedule:
-    mfm, used, keys = _mfm_lanes(view)
+def _dense(view) -> _Machine:
+    """The dense machine of ``view`` (:class:`hdl_gen.general.GeneralTSFIM`)."""
+    from .general import _o_max, _rhu_int, _z_bounds
+
+    mfm, _, _ = _mfm_lanes(view)
     rules = tuple(_rule_lane(view, r) for r in range(len(view.rules)))
-    return _Schedule(mfm=tuple(mfm), om=tuple(x for x in rules if x is not None),
-                     used=tuple(used), keys=tuple(keys), rules=rules)
-
-
-def _products(view) -> list:
-    """Per (output, consequent): ``(o, rule, kind)``, kind ``"mul"`` (O and Z variable),
-    ``"z"`` (Z a constant), ``"o"`` (O a constant), ``"const"``."""
-    from .general import _rhu_int, _z_bounds
-
-    out = []
+    products = []
     for o, outp in enumerate(view.outputs):
         for c in outp.consequents:
             zvar = any(c.aq)
             ovar = bool(view.rules[c.rule].terms)
             kind = "mul" if zvar and ovar else "z" if ovar else "o" if zvar else "const"
             zl, zh = (_rhu_int(v, outp.z_shift) for v in _z_bounds(view, c))
-            out.append((o, c.rule, kind, zl, zh))
-    return out
+            products.append(_Product(o, c.rule, f"z{o}_{c.rule}", kind, _o_max(view, c.rule),
+                                     zl, zh))
+    dens, den_of = [], []
+    for out in view.outputs:
+        key = tuple(c.rule for c in out.consequents)
+        if key and key not in dens:
+            dens.append(key)
+        den_of.append(dens.index(key) if key else None)
+    return _Machine(view=view, mfm=tuple(mfm), om=tuple(x for x in rules if x is not None),
+                    products=tuple(products), dens=tuple(dens), den_of=tuple(den_of),
+                    o_max={r: _o_max(view, r) for r in range(len(view.rules))})
 
 
-def _num_terms(view) -> dict:
+def _num_terms(mach) -> dict:
     """Per output: the list of ``(source, _Term)`` of its NUM tree, source
-    ``("pp", rule, ta, tb, shift)``, ``("oz", rule, shift)`` (O << shift, Z constant digit),
-    ``("zo", rule, shift)`` (Z << shift, O constant digit) or ``("c", value)``."""
-    from .general import _o_max
-
+    ``("pp", product, ta, tb, shift)`` (a tile product), ``("oz", product, shift)`` (O << shift,
+    a digit of a constant Z), ``("zo", product, shift)`` (Z << shift, a digit of a constant O)
+    or ``("c", value)``."""
     so = {}
-    for o, r, kind, zl, zh in _products(view):
-        om = _o_max(view, r)
-        terms = so.setdefault(o, [])
-        if kind == "mul":
-            zw = bits_for_range(zl, zh, signed=True)
-            for ta, tb, shift, tm in _tile_products((0, om), view.so + 1, False, (zl, zh), zw,
-                                                    True):
-                terms.append((("pp", r, ta, tb, shift), tm))
-        elif kind == "z":
-            for s, tm in _shift_terms(0, om, zl):
-                terms.append((("oz", r, s), tm))
-        elif kind == "o":
-            for s, tm in _shift_terms(zl, zh, om):
-                terms.append((("zo", r, s), tm))
+    for pr in mach.products:
+        terms = so.setdefault(pr.o, [])
+        if pr.kind == "mul":
+            zw = bits_for_range(pr.zl, pr.zh, signed=True)
+            for ta, tb, shift, tm in _tile_products((0, pr.om), mach.view.so + 1, False,
+                                                    (pr.zl, pr.zh), zw, True):
+                terms.append((("pp", pr, ta, tb, shift), tm))
+        elif pr.kind == "z":
+            terms += [(("oz", pr, sh), tm) for sh, tm in _shift_terms(0, pr.om, pr.zl)]
+        elif pr.kind == "o":
+            terms += [(("zo", pr, sh), tm) for sh, tm in _shift_terms(pr.zl, pr.zh, pr.om)]
         else:
-            terms.append((("c", om * zl), _Term(om * zl, om * zl)))
-    for o, outp in enumerate(view.outputs):
+            terms.append((("c", pr.om * pr.zl), _Term(pr.om * pr.zl, pr.om * pr.zl)))
+    for o, outp in enumerate(mach.view.outputs):
         if outp.consequents and not any(tm.sign > 0 for _, tm in so.get(o, ())):
             # a zero of positive sign: the root is then positive (no negation after the tree)
             so[o] = [(("c", 0), _Term(0, 0))] + so.get(o, [])
     return so
 
 
-def _den_keys(view) -> list:
-    keys = []
-    for out in view.outputs:
-        key = tuple(c.rule for c in out.consequents)
-        if key and key not in keys:
-            keys.append(key)
-    return keys
+def _trees(mach) -> list:
+    """The levels of every adder tree (NUM, then DEN for wtaver)."""
+    trees = [_tree_levels([tm for _, tm in terms]) for terms in _num_terms(mach).values()]
+    if mach.view.defuzz == "wtaver":
+        trees += [_tree_levels([_Term(0, mach.o_max[r]) for r in key]) for key in mach.dens]
+    return trees
 
 
-def _tree_depth(view) -> int:
-    from .general import _o_max
+def _tree_depth(mach) -> int:
+    return max([len(levels) for levels in _trees(mach)] + [1])
 
-    depth = 0
-    for terms in _num_terms(view).values():
-        depth = max(depth, len(_tree_levels([tm for _, tm in terms])))
-    if view.defuzz == "wtaver":
-        for key in _den_keys(view):
-            depth = max(depth, len(_tree_levels([_Term(0, _o_max(view, r)) for r in key])))
-    return max(depth, 1)
+
+# -- the active-rule machine ----------------------------------------------------------------
+
+def _carrying(lane, prefix) -> _Lane:
+    """``lane`` with every step passing the state entries named ``prefix…`` on unchanged."""
+    out = _Lane(lane.name)
+    for cost, build in lane.steps:
+        def run(m, state, build=build):
+            kept = {k: v for k, v in state.items() if k.startswith(prefix)}
+            return dict(build(m, state), **kept)
+        out.step(cost, run)
+    return out
+
+
+def _seg_lane(top, g) -> _Lane:
+    """The segment finder of grid input g: state ``{"x"}`` in, ``{"seg"}`` out."""
+    pairs = top.grid.pairs[g]
+    n = top.view.n
+    lane = _Lane(f"seg{g}")
+
+    def find(m, state):
+        seg = Signal(range(pairs.count - 1), name=f"seg{g}")
+        value = Const(pairs.values[0], seg.shape())
+        for b, v in zip(pairs.bounds, pairs.values[1:]):
+            # from the lowest bound up: x >= b puts x at pair v or beyond
+            value = Mux(state["x"] >= Const(b, signed(n + 1)), v, value)
+        m.d.comb += seg.eq(value)
+        return {"seg": seg}
+
+    lane.step((("add", n + 2), ("lut", len(pairs.bounds))), find)
+    return lane
+
+
+def _addr(state, segs):
+    return Cat(*(state[f"seg{g}"] for g in segs)) if segs else None
+
+
+def _pick(state, segs, entries):
+    from .active import _select
+
+    return _select(_addr(state, segs), entries) if segs else entries[0]
+
+
+def _cell_lane(top, cell) -> _Lane:
+    """The strength of an active cell: the two degrees of each grid input selected by its
+    segment, the min tree or the prod chain, the weights of the candidate rules and their
+    selection: state ``{"m{i}_{j}", "seg{g}"}`` in, ``{"o", "seg{g}"}`` out."""
+    view, grid = top.view, top.grid
+    segs = [g for g, b in enumerate(top._seg_bits) if b]
+    bits = top._cells[cell]
+    p = len(bits)
+    lane = _Lane(f"c{cell}")
+
+    def select(m, state):
+        out = {}
+        for g, (i, f) in enumerate(zip(grid.inputs, grid.counts)):
+            c = bits[g]
+            if g in segs:
+                # μ_{g, j + c}, j the segment index
+                out[f"t{g}"] = _pick(state, [g], [state[f"m{i}_{j + c}"] for j in range(f - 1)])
+            else:
+                out[f"t{g}"] = state[f"m{i}_{c}"]
+        return out
+
+    lane.step((("lut", max(top._seg_bits + (1,))),), select)
+    rule0 = dataclasses.replace(view.rules[top._cell_rules[cell][0]], weight=None, shift=0,
+                                terms=tuple((g, 0, False) for g in range(p)))
+    fake = dataclasses.replace(view, rules=(rule0,))
+    inner = _rule_lane(fake, 0)
+    for cost, build in inner.steps:
+        lane.step(cost, build)
+    lane.steps[-1] = (lane.steps[-1][0], _keep_strength(lane.steps[-1][1]))
+    rules = top._cell_rules[cell]
+    weights = sorted({(view.rules[r].weight or 1, view.rules[r].shift) for r in rules})
+    if weights != [(1, 0)]:
+        smax = 1 << view.rules[rules[0]].s_frac
+        trees = {ws: (_shift_terms(0, smax, ws[0]),
+                      _tree_levels([tm for _, tm in _shift_terms(0, smax, ws[0])]))
+                 for ws in weights}
+        depth = max(len(levels) for _, levels in trees.values())
+        for lv in range(1, depth + 1):
+            width = max((max(t.width for t in levels[lv - 1]) for _, levels in trees.values()
+                         if lv <= len(levels)), default=1)
+
+            def build(m, state, lv=lv):
+                out = {}
+                for k, (ws, (digits, levels)) in enumerate(trees.items()):
+                    if lv == 1:
+                        sv = as_signed(state["strength"])
+                        values, ts = [sv << sh for sh, _ in digits], [t for _, t in digits]
+                    else:
+                        values, ts = state[f"w{k}"], state[f"w{k}_t"]
+                    if len(values) > 1:
+                        values, ts = _tree_level(m, values, ts, f"c{cell}_w{k}_l{lv}")
+                    out[f"w{k}"], out[f"w{k}_t"] = values, ts
+                return out
+
+            lane.step((("add", width),), build)
+
+    def finish(m, state):
+        osig = Signal(unsigned(view.so + 1), name=f"o_c{cell}")
+        if weights == [(1, 0)]:
+            m.d.comb += osig.eq(state["strength"])
+            return {"o": osig}
+        each = {}
+        for k, ws in enumerate(trees):
+            if f"w{k}" in state:
+                v, tm = state[f"w{k}"][0], state[f"w{k}_t"][0]
+            else:
+                # every W a power of two: wiring
+                (sh, tm), = trees[ws][0]
+                v = as_signed(state["strength"]) << sh
+            sig = Signal(unsigned(view.so + 1), name=f"o_c{cell}_w{k}")
+            # (s·W) << shift, exact at So bits
+            m.d.comb += sig.eq((v if tm.sign > 0 else -as_signed(v)) << ws[1])
+            each[ws] = sig
+        # O = (s·W) << shift of the cell's rule: the weighted strengths selected
+        m.d.comb += osig.eq(_pick(state, segs, [each[view.rules[r].weight or 1,
+                                                     view.rules[r].shift] for r in rules]))
+        return {"o": osig}
+
+    lane.step((("lut", max(1, sum(top._seg_bits))),), finish)
+    return _carrying(lane, "seg")
+
+
+def _keep_strength(build):
+    """The last step of a strength lane, its result renamed ``strength``."""
+    def run(m, state):
+        out = build(m, state)
+        return {"strength": out["o"]}
+    return run
+
+
+def _z_lane(top, o, cell) -> _Lane:
+    """Z of output o in an active cell: the candidate rules' linear parts and constants
+    selected by the segments: state ``{"lin…", "seg{g}"}`` in, ``{"z"}`` out."""
+    view = top.view
+    out = view.outputs[o]
+    segs = [g for g, b in enumerate(top._seg_bits) if b]
+    cons = {c.rule: c for c in out.consequents}
+    rules = top._cell_rules[cell]
+    zl, zh, _ = top._z_range(o, cell)
+    consts_only = top._z_consts(o, cell)
+    half = 1 << (out.z_shift - 1) if out.z_shift else 0
+    lane = _Lane(f"z{o}_c{cell}")
+    wz = bits_for_range(zl, zh, signed=True)
+
+    def build(m, state):
+        z = Signal(signed(wz), name=f"z{o}_c{cell}")
+        if consts_only is not None:
+            # the rules' Z are constants, selected
+            m.d.comb += z.eq(_pick(state, segs, consts_only))
+            return {"z": z}
+        lins = [state.get(_lin_name(cons[r].aq), Const(0, 1)) for r in rules]
+        consts = [(cons[r].cq << view.n) + half for r in rules]
+        full = _pick(state, segs, lins) + _pick(state, segs, consts)
+        # Z = rhu(Σ Aq·x + Cq·2^N, z_shift), the rounding half in the constant
+        m.d.comb += z.eq(full >> out.z_shift if out.z_shift else full)
+        return {"z": z}
+
+    lane.step((("lut", max(1, sum(top._seg_bits))), ("add", wz + out.z_shift + 1)), build)
+    return lane
+
+
+def _lin_name(aq) -> str:
+    return "lin_" + "_".join((f"m{-a}" if a < 0 else str(a)) for a in aq)
+
+
+def active_machine(top) -> _Machine:
+    """The description of an active-rule machine ``top``
+    (:class:`hdl_gen.general_active.ActiveGeneralTSFIM`)."""
+    view, grid = top.view, top.grid
+    used = [(i, j) for i, f in zip(grid.inputs, grid.counts) for j in range(f)]
+    mfm = [_mf_lane(view, i, j) for i, j in used]
+    mfm += [_seg_lane(top, g) for g, b in enumerate(top._seg_bits) if b]
+    keys = sorted({tuple(c.aq) for out in view.outputs for c in out.consequents if any(c.aq)})
+    mfm += [_consequent_lane(view, key, None) for key in keys]
+    ncell = top.cells
+    om = [_cell_lane(top, c) for c in range(ncell)]
+    products = []
+    for o in range(len(view.outputs)):
+        for c in range(ncell):
+            zl, zh, const = top._z_range(o, c)
+            if const is None:
+                om.append(_z_lane(top, o, c))
+                products.append(_Product(o, c, f"z{o}_c{c}", "mul", top._o_max(c), zl, zh))
+            else:
+                products.append(_Product(o, c, "", "z", top._o_max(c), const, const))
+    return _Machine(view=view, mfm=tuple(mfm), om=tuple(om), products=tuple(products),
+                    dens=(tuple(range(ncell)),), den_of=(0,) * len(view.outputs),
+                    o_max={c: top._o_max(c) for c in range(ncell)})
+
+
+def build_active_fine(m, top) -> None:
+    """The datapath of the active-rule machine ``top`` with the fine structure, in ``m``."""
+    view = top.view
+    mach = active_machine(top)
+    cut = _cutter(m, top.stages)
+    data = cut("in", {"valid": top.in_valid, **{f"x{i}": x for i, x in enumerate(top.inputs)}})
+    xs = {f"x{i}": data[f"x{i}"] for i in range(view.k)}
+    grid_inputs = top.grid.inputs
+    states = []
+    for lane in mach.mfm:
+        if lane.name.startswith("lin_"):
+            states.append(dict(xs))
+        elif lane.name.startswith("seg"):
+            states.append({"x": xs[f"x{grid_inputs[int(lane.name[3:])]}"]})
+        else:
+            states.append({"x": xs[f"x{_input(lane)}"]})
+    states, carry = _run(m, mach.mfm, states, _step_names("mfm", mach.mfm), cut,
+                         {"valid": data["valid"]})
+    got = {}
+    for lane, state in zip(mach.mfm, states):
+        if lane.name.startswith("lin_"):
+            got[lane.name] = state["lin"]
+        elif lane.name.startswith("seg"):
+            got[lane.name] = state["seg"]
+        else:
+            got["m" + lane.name[2:]] = state["mu"]
+    segs = {k: v for k, v in got.items() if k.startswith("seg")}
+    mus = {k: v for k, v in got.items() if k[0] == "m"}
+    lins = {k: v for k, v in got.items() if k.startswith("lin_")}
+    states = [dict(mus, **segs) if lane.name[0] == "c" else dict(lins, **segs)
+              for lane in mach.om]
+    states, carry = _run(m, mach.om, states, _step_names("om", mach.om), cut, carry)
+    ovals, zs = {}, {}
+    for lane, state in zip(mach.om, states):
+        if lane.name[0] == "c":
+            ovals[int(lane.name[1:])] = state["o"]
+        else:
+            zs[lane.name] = state["z"]
+    finish_fine(m, top, mach, ovals, dict(carry, **zs), cut)
 
 
 def _coarse(view) -> tuple:
@@ -675,14 +934,15 @@ def _coarse(view) -> tuple:
     return general_cuts(view)
 
 
-def fine_cuts(view) -> tuple:
+def fine_cuts(view, machine=None) -> tuple:
     """Every cut point of the general machine of ``view`` (its
-    :class:`hdl_gen.general.HWView`), fine ones included, in pipeline order."""
+    :class:`hdl_gen.general.HWView`; ``machine`` another description of it, the active one's),
+    fine ones included, in pipeline order."""
+    mach = _dense(view) if machine is None else machine
     coarse = _coarse(view)
     tail = coarse[coarse.index("sum") + 1:-1]
-    sch = _schedule(view)
-    cuts = ("in",) + _step_names("mfm", sch.mfm) + _step_names("om", sch.om)
-    cuts += ("wm_in", "wm") + tuple(f"t{k}" for k in range(1, _tree_depth(view))) + ("sum",)
+    cuts = ("in",) + _step_names("mfm", mach.mfm) + _step_names("om", mach.om)
+    cuts += ("wm_in", "wm") + tuple(f"t{k}" for k in range(1, _tree_depth(mach))) + ("sum",)
     cuts += tail
     if view.defuzz == "wtsum":
         cuts += ("round",)
@@ -717,35 +977,33 @@ def _tail_segments(view, d) -> list:
     return [(c, tail[c]) for c in order] + [("out", tail["out"])]
 
 
-def general_segments(plan, target):
+def general_segments(plan, target, *, machine=None):
     """The general machine's statement for :func:`hdl_gen.timing.place` on ``target``
     (:class:`hdl_gen.timing.Segments`): every cut of :func:`fine_cuts` with the estimated delay
     of the logic it closes; ``in``, ``out`` (and ``wm`` when there is a hard product) always
     enabled, and one fine cut at least (``wm_in``), so that the machine has the structure the
-    delays describe."""
-    from .general import _o_max, hardware_view
+    delays describe. ``machine``: the description of another machine of the plan (the active
+    one's, :func:`hdl_gen.general_active.active_general_segments`)."""
+    from .general import hardware_view
     from .timing import Segments, log4, model
 
     d = model(target)
     view = hardware_view(plan)
-    sch = _schedule(view)
+    mach = _dense(view) if machine is None else machine
     cuts = [("in", 0.0)]
-    cuts += list(zip(_step_names("mfm", sch.mfm), _step_costs(sch.mfm, d)))
-    cuts += list(zip(_step_names("om", sch.om), _step_costs(sch.om, d)))
-    muls = any(kind == "mul" for _, _, kind, _, _ in _products(view))
+    cuts += list(zip(_step_names("mfm", mach.mfm), _step_costs(mach.mfm, d)))
+    cuts += list(zip(_step_names("om", mach.om), _step_costs(mach.om, d)))
+    muls = any(pr.kind == "mul" for pr in mach.products)
     # the net to the multiplier sites; the tiles' products
     cuts += [("wm_in", d.mul_route_ns if muls else 0.0), ("wm", d.mul_ns if muls else 0.0)]
-    trees = [_tree_levels([tm for _, tm in terms]) for terms in _num_terms(view).values()]
-    if view.defuzz == "wtaver":
-        trees += [_tree_levels([_Term(0, _o_max(view, r)) for r in key])
-                  for key in _den_keys(view)]
-    depth = _tree_depth(view)
+    trees = _trees(mach)
+    depth = _tree_depth(mach)
     for lv in range(1, depth + 1):
         ns = max((d.add(max(t.width for t in levels[lv - 1])) for levels in trees
                   if lv <= len(levels)), default=0.0)
         if lv == 1 and view.defuzz == "wtsum":
             # "some rule fired": an OR of every O
-            ns = max(ns, d.lut(log4(len(view.rules) * (view.so + 1))))
+            ns = max(ns, d.lut(log4(len(mach.o_max) * (view.so + 1))))
         cuts.append(("sum" if lv == depth else f"t{lv}", ns))
     cuts += _tail_segments(view, d)
     coarse = set(_coarse(view))
@@ -774,142 +1032,146 @@ class _Tail:
 def build_fine(m, top) -> None:
     """The datapath of the general machine ``top`` (:class:`hdl_gen.general.GeneralTSFIM`)
     with the fine structure, in ``m``."""
-    from .general import _defuzz_tail
-
     view = top.view
-    stages = top.stages
-    sch = _schedule(view)
-
-    def cut(name, data, keep=False):
-        return register_cut(m, name, name in stages, data, keep=keep)
-
+    mach = _dense(view)
+    cut = _cutter(m, top.stages)
     data = cut("in", {"valid": top.in_valid, **{f"x{i}": x for i, x in enumerate(top.inputs)}})
     xs = {f"x{i}": data[f"x{i}"] for i in range(view.k)}
     # MFM: every MF and consequent lane side by side
     states = [dict(xs) if lane.name.startswith("lin_") else {"x": xs[f"x{_input(lane)}"]}
-              for lane in sch.mfm]
-    states, carry = _run(m, sch.mfm, states, _step_names("mfm", sch.mfm), cut,
+              for lane in mach.mfm]
+    states, carry = _run(m, mach.mfm, states, _step_names("mfm", mach.mfm), cut,
                          {"valid": data["valid"]})
     mus, zs = {}, {}
-    for lane, state in zip(sch.mfm, states):
+    for lane, state in zip(mach.mfm, states):
         if lane.name.startswith("lin_"):
             zs.update(state)
         else:
             mus[lane.name[2:]] = state["mu"]
     # OM: the rules' strengths, Z beside them
     states = [{f"t{q}": mus[f"{i}_{j}"] for q, (i, j, _) in enumerate(view.rules[r].terms)}
-              for r, lane in enumerate(sch.rules) if lane is not None]
-    states, carry = _run(m, sch.om, states, _step_names("om", sch.om), cut,
+              for r in range(len(view.rules)) if view.rules[r].terms]
+    states, carry = _run(m, mach.om, states, _step_names("om", mach.om), cut,
                          dict(carry, **zs))
     it = iter(states)
-    ovals = {r: None if lane is None else next(it)["o"] for r, lane in enumerate(sch.rules)}
-    # wm_in: O and Z once more, kept, in front of the multipliers
+    ovals = {r: next(it)["o"] if view.rules[r].terms else None for r in range(len(view.rules))}
+    finish_fine(m, top, mach, ovals, carry, cut)
+
+
+def _cutter(m, stages):
+    def cut(name, data, keep=False):
+        return register_cut(m, name, name in stages, data, keep=keep)
+    return cut
+
+
+def finish_fine(m, top, mach, ovals, carry, cut) -> None:
+    """From the OM cut on: ``wm_in`` (O and Z once more, kept, in front of the multipliers),
+    the products and trees, the tail. ``ovals`` per oid its O (None: the constant o_max),
+    ``carry`` ``valid`` and the Z signals."""
+    from .general import _defuzz_tail
+
+    view = top.view
     data = cut("wm_in", {"valid": carry["valid"],
                          **{f"o_{r}": v for r, v in ovals.items() if v is not None},
-                         **{k: carry[k] for k in zs}}, keep=True)
+                         **{k: v for k, v in carry.items() if k != "valid"}}, keep=True)
     ovals = {r: None if v is None else data[f"o_{r}"] for r, v in ovals.items()}
-    data, den_of = _build_sums(m, view, ovals, data, cut)
+    data, den_of = _build_sums(m, mach, ovals, data, cut)
     if view.defuzz == "wtsum":
         _wtsum_tail(m, top, data, den_of, cut)
         return
     coarse = set(_coarse(view))
-    _defuzz_tail(m, _Tail(top, tuple(s for s in stages if s in coarse)), data, den_of)
+    _defuzz_tail(m, _Tail(top, tuple(s for s in top.stages if s in coarse)), data, den_of)
 
 
-def _wm_terms(m, view, ovals, zs) -> dict:
+def _wm_terms(m, mach, ovals, zs) -> dict:
     """``{tree: (values, terms)}``: the WM terms of every NUM tree (``n<o>``) and, wtaver,
-    every DEN tree (``d<k>``); ``ovals[r]`` None for a constant O."""
-    from .general import _o_max
-
+    every DEN tree (``d<k>``); ``ovals[oid]`` None for a constant O."""
     trees = {}
-    for o, terms in _num_terms(view).items():
+    for o, terms in _num_terms(mach).items():
         values = []
         for k, (src, tm) in enumerate(terms):
             sig = Signal(signed(tm.width), name=f"a{o}_{k}")
             if src[0] == "pp":
-                _, r, ta, tb, shift = src
+                _, pr, ta, tb, shift = src
                 # a tile product O[tile]·Z[tile] (one hard multiplier)
-                m.d.comb += sig.eq((_slice(ovals[r], *ta) * _slice(zs[f"z{o}_{r}"], *tb))
+                m.d.comb += sig.eq((_slice(ovals[pr.oid], *ta) * _slice(zs[pr.zname], *tb))
                                    << shift)
             elif src[0] == "oz":
-                m.d.comb += sig.eq(as_signed(ovals[src[1]]) << src[2])
+                m.d.comb += sig.eq(as_signed(ovals[src[1].oid]) << src[2])
             elif src[0] == "zo":
-                m.d.comb += sig.eq(zs[f"z{o}_{src[1]}"] << src[2])
+                m.d.comb += sig.eq(zs[src[1].zname] << src[2])
             else:
                 m.d.comb += sig.eq(Const(src[1]))
             values.append(sig)
         trees[f"n{o}"] = (values, [tm for _, tm in terms])
-    if view.defuzz == "wtaver":
-        for dk, key in enumerate(_den_keys(view)):
-            values = [Const(_o_max(view, r), unsigned(_o_max(view, r).bit_length()))
+    if mach.view.defuzz == "wtaver":
+        for dk, key in enumerate(mach.dens):
+            values = [Const(mach.o_max[r], unsigned(mach.o_max[r].bit_length()))
                       if ovals[r] is None else ovals[r] for r in key]
-            trees[f"d{dk}"] = (values, [_Term(0, _o_max(view, r)) for r in key])
+            trees[f"d{dk}"] = (values, [_Term(0, mach.o_max[r]) for r in key])
     return trees
 
 
-def _build_sums(m, view, ovals, data, cut) -> tuple:
+def _build_sums(m, mach, ovals, data, cut) -> tuple:
     """WM and the adder trees, level by level (cuts ``wm``, ``t1`` .., ``sum``); wtsum: "some
     rule fired" in the first level. Returns the ``sum`` cut's data and the DEN name of every
     output (None: no rule drives it)."""
-    from .general import _o_max, _out_ranges
+    from .general import _out_ranges
 
+    view = mach.view
     zs = {k: v for k, v in data.items() if k[0] == "z"}
-    trees = _wm_terms(m, view, ovals, zs)
-    den_keys = _den_keys(view)
+    trees = _wm_terms(m, mach, ovals, zs)
     fired = {}
     if view.defuzz == "wtsum":
-        for dk, key in enumerate(den_keys):
+        for dk, key in enumerate(mach.dens):
             var = [ovals[r] for r in key if ovals[r] is not None]
-            fired[f"fired{dk}"] = None if var and all(ovals[r] is not None for r in key) else 1
+            fired[dk] = len(var) < len(key)          # a rule without antecedent: always
             trees[f"f{dk}"] = (var, None)
-    data = {"valid": data["valid"]}
-    for name, (values, _) in trees.items():
-        data.update({f"{name}__{j}": v for j, v in enumerate(values)})
-    data = cut("wm", data)
-    trees = {name: ([data[f"{name}__{j}"] for j in range(len(values))], ts)
-             for name, (values, ts) in trees.items()}
-    depth = _tree_depth(view)
+    data = cut("wm", _listed({"valid": data["valid"]}, trees))
+    trees = _unlisted(data, trees)
+    depth = _tree_depth(mach)
     for lv in range(1, depth + 1):
-        out = {"valid": data["valid"]}
         for name, (values, ts) in list(trees.items()):
             if ts is None:
-                # "some rule fired": an OR of every O (1 when a rule has no antecedent)
+                # "some rule fired": an OR of every O
                 sig = Signal(name=f"fired{name[1:]}")
-                const = fired[f"fired{name[1:]}"]
-                m.d.comb += sig.eq(Const(1) if const else Cat(*values).any())
+                m.d.comb += sig.eq(Const(1) if fired[int(name[1:])] else Cat(*values).any())
                 trees[name] = ([sig], [_Term(0, 1)])
-                continue
-            if len(values) > 1:
-                values, ts = _tree_level(m, values, ts, f"{name}_l{lv}")
-            trees[name] = (values, ts)
-        for name, (values, _) in trees.items():
-            out.update({f"{name}__{j}": v for j, v in enumerate(values)})
-        if lv == depth:
-            out = {"valid": data["valid"]}
-            for o, outp in enumerate(view.outputs):
-                if outp.consequents:
-                    _, (nlo, nhi), _ = _out_ranges(view, o)
-                    num = Signal(signed(bits_for_range(nlo, nhi, signed=True)), name=f"num{o}")
-                    m.d.comb += num.eq(trees[f"n{o}"][0][0])
-                    out[f"num{o}"] = num
-            for dk, key in enumerate(den_keys):
-                if view.defuzz == "wtaver":
-                    hi = max(1, sum(_o_max(view, r) for r in key))
-                    den = Signal(unsigned(bits_for_range(0, hi, signed=False)), name=f"den{dk}")
-                    m.d.comb += den.eq(trees[f"d{dk}"][0][0])
-                    out[f"den{dk}"] = den
-                else:
-                    out[f"fired{dk}"] = trees[f"f{dk}"][0][0]
-        data = cut("sum" if lv == depth else f"t{lv}", out)
+            elif len(values) > 1:
+                trees[name] = _tree_level(m, values, ts, f"{name}_l{lv}")
         if lv < depth:
-            trees = {name: ([data[f"{name}__{j}"] for j in range(len(values))], ts)
-                     for name, (values, ts) in trees.items()}
-    den_of = []
-    for outp in view.outputs:
-        key = tuple(c.rule for c in outp.consequents)
-        den_of.append(None if not key else ("den" if view.defuzz == "wtaver" else "fired")
-                      + str(den_keys.index(key)))
-    return data, den_of
+            data = cut(f"t{lv}", _listed({"valid": data["valid"]}, trees))
+            trees = _unlisted(data, trees)
+            continue
+        out = {"valid": data["valid"]}
+        for o, outp in enumerate(view.outputs):
+            if outp.consequents:
+                _, (nlo, nhi), _ = _out_ranges(view, o)
+                num = Signal(signed(bits_for_range(nlo, nhi, signed=True)), name=f"num{o}")
+                m.d.comb += num.eq(trees[f"n{o}"][0][0])
+                out[f"num{o}"] = num
+        for dk, key in enumerate(mach.dens):
+            if view.defuzz == "wtaver":
+                hi = max(1, sum(mach.o_max[r] for r in key))
+                den = Signal(unsigned(bits_for_range(0, hi, signed=False)), name=f"den{dk}")
+                m.d.comb += den.eq(trees[f"d{dk}"][0][0])
+                out[f"den{dk}"] = den
+            else:
+                out[f"fired{dk}"] = trees[f"f{dk}"][0][0]
+        data = cut("sum", out)
+    word = "den" if view.defuzz == "wtaver" else "fired"
+    return data, [None if dk is None else f"{word}{dk}" for dk in mach.den_of]
+
+
+def _listed(data, trees) -> dict:
+    for name, (values, _) in trees.items():
+        data.update({f"{name}__{j}": v for j, v in enumerate(values)})
+    return data
+
+
+def _unlisted(data, trees) -> dict:
+    return {name: ([data[f"{name}__{j}"] for j in range(len(values))], ts)
+            for name, (values, ts) in trees.items()}
 
 
 def _input(lane) -> int:

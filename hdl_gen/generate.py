@@ -32,9 +32,11 @@ f2fp          ``f2fp_n<N>``                       f -> value
 A v2 spec (``version = 2``: a general system, :mod:`golden.general`) builds
 :class:`hdl_gen.general.GeneralTSFIM` for ``--design tsfimm``; ``<h>`` hashes its canonical
 TOML (``golden.general.spec_toml.to_toml``), ``<arch>`` is ``os``, ``p`` or the cuts
-(:func:`hdl_gen.general.general_presets`). It takes the fixed divider only (the default for
-it) and flat ports; ``--fmax``, ``--interface axis`` and the Fuzzy-PI designs are errors
-for it. ``--rules active`` builds :class:`hdl_gen.general_active.ActiveGeneralTSFIM` (name
+(:func:`hdl_gen.general.general_presets`; ``p<MHz><target>`` placed for a clock). It takes
+the fixed divider only (the default for it) and flat ports; ``--fmax``/``--target`` place its
+cuts from its own statement (:func:`hdl_gen.general_timing.general_segments`, the fine
+structure of :mod:`hdl_gen.general_timing`; ``meta["placement"]`` as for the paper's
+machine); ``--interface axis`` and the Fuzzy-PI designs are errors for it. ``--rules active`` builds :class:`hdl_gen.general_active.ActiveGeneralTSFIM` (name
 ending ``_active``) where :func:`golden.general.active.active_violation` holds, else a one-line
 error stating why. ``meta["general"]`` (:func:`hdl_gen.general_meta.general_meta`)
 holds the port scaling: per input and output port its centre, scale, declared range and what
@@ -229,10 +231,37 @@ def _stages_tag(stages) -> str:
     return tag
 
 
+def _check_fmax(arch, stages, fmax, target) -> bool:
+    """Check fmax / target (one-line errors); True when the cuts are to be placed."""
+    from .timing import TARGETS
+
+    if fmax is None:
+        if target is not None:
+            raise ValueError("target applies with fmax only (the device the cuts are placed "
+                             "for); give fmax too or leave target out")
+        return False
+    if arch != "pipeline":
+        raise ValueError(f"fmax needs arch pipeline (the cuts are placed in the pipeline), "
+                         f"not {arch!r}")
+    if stages is not None:
+        raise ValueError("give fmax (the generator places the cuts) or stages (placed by "
+                         "hand), not both")
+    if target not in TARGETS:
+        raise ValueError(f"fmax needs target, one of {', '.join(TARGETS)}, not {target!r}")
+    if isinstance(fmax, bool) or not isinstance(fmax, (int, float)) or \
+            not 1 <= fmax <= 1000:
+        raise ValueError(f"fmax must be a clock frequency in MHz in [1, 1000], not {fmax!r}")
+    return True
+
+
+def _fmax_tag(arch, fmax, target) -> str:
+    """The ``<arch>`` tag of a placed machine's module name (``p100ecp5``)."""
+    return f"{ARCH_TAGS[arch]}{fmax:g}{target}".replace(".", "p")
+
+
 def _pipeline_options(design, arch, stages, divider, fmax, target, plans, rules=None):
     """Check divider / fmax / target; return ``(stages, placement or None, name suffix)``."""
     from .quotient import DIVIDERS
-    from .timing import TARGETS
 
     if divider is None:
         divider = "binary32"
@@ -240,22 +269,7 @@ def _pipeline_options(design, arch, stages, divider, fmax, target, plans, rules=
         raise ValueError(f"divider must be one of {', '.join(DIVIDERS)}, not {divider!r}")
     placement = None
     tag = ""
-    if fmax is None:
-        if target is not None:
-            raise ValueError("target applies with fmax only (the device the cuts are placed "
-                             "for); give fmax too or leave target out")
-    else:
-        if arch != "pipeline":
-            raise ValueError(f"fmax needs arch pipeline (the cuts are placed in the pipeline), "
-                             f"not {arch!r}")
-        if stages is not None:
-            raise ValueError("give fmax (the generator places the cuts) or stages (placed by "
-                             "hand), not both")
-        if target not in TARGETS:
-            raise ValueError(f"fmax needs target, one of {', '.join(TARGETS)}, not {target!r}")
-        if isinstance(fmax, bool) or not isinstance(fmax, (int, float)) or \
-                not 1 <= fmax <= 1000:
-            raise ValueError(f"fmax must be a clock frequency in MHz in [1, 1000], not {fmax!r}")
+    if _check_fmax(arch, stages, fmax, target):
         controller = None if design == "tsfimm" else plans[0]
         if rules == "active":
             from .active import place_active
@@ -266,7 +280,7 @@ def _pipeline_options(design, arch, stages, divider, fmax, target, plans, rules=
             placement = place_tsfimm(plans[0].tsfim, divider=divider, target=target,
                                      fmax_mhz=fmax, controller=controller)
         stages = placement.stages
-        tag = f"{ARCH_TAGS[arch]}{fmax:g}{target}".replace(".", "p")
+        tag = _fmax_tag(arch, fmax, target)
     if divider != "binary32":
         tag = (tag or None, "fx")
     return stages, placement, tag, divider
@@ -436,16 +450,18 @@ def _general(*, arch, n, t, spec, stages, rules, divider, fmax, target):
     from .general import GeneralTSFIM, general_presets
     from .general_meta import general_meta, general_summary
 
-    if fmax is not None or target is not None:
-        flag = "--fmax" if fmax is not None else "--target"
-        raise ValueError(f"{flag} does not apply to a v2 spec (version = 2) yet; give --arch "
-                         f"or --stages")
     if divider not in (None, "fixed"):
         raise ValueError(f"--divider {divider} does not apply to a v2 spec (version = 2): a "
                          f"general system uses the fixed divider; leave --divider out")
     arch, stages = _arch_and_stages(arch, stages)
+    placed = _check_fmax(arch, stages, fmax, target)
     system = _resolve_system(spec, n, t)
     plan = make_general_plan(system)
+    placement = None
+    if placed:
+        # the cuts placed from the machine's own statement (hdl_gen.general_timing)
+        placement = _general_placement(plan, rules, target, fmax)
+        stages = placement.stages
     if stages is not None and len(stages) == 0:
         raise ValueError("stages must hold at least one cut for a generated tsfimm top "
                          "(it needs a clock)")
@@ -458,6 +474,8 @@ def _general(*, arch, n, t, spec, stages, rules, divider, fmax, target):
         top = GeneralTSFIM(plan=plan, arch=arch, stages=stages)
     presets = general_presets(plan)
     arch_tag = next((ARCH_TAGS[a] for a, cuts in presets.items() if cuts == top.stages), None)
+    if placement is not None:
+        arch_tag = _fmax_tag(arch, fmax, target)
     if arch_tag is None:
         arch_tag = "_".join(top.stages)
         if len(arch_tag) > 48:
@@ -474,6 +492,9 @@ def _general(*, arch, n, t, spec, stages, rules, divider, fmax, target):
     extra = {"stages": list(top.stages), "plan": general_summary(plan, top),
              "multipliers": top.multipliers, "general": general_meta(system, plan, top),
              "spec_toml": [text]}
+    if placement is not None:
+        params.update(fmax_mhz=placement.fmax_mhz, target=placement.target)
+        extra["placement"] = placement.as_meta()
     spec_tag = f"_s{spec_hash}"
     if rules == "active":
         # the dense machine keeps its header; the active one says so (and is named so)
@@ -488,6 +509,22 @@ def _general(*, arch, n, t, spec, stages, rules, divider, fmax, target):
     return Elaborated(top=top, parameters=params, extra=extra, formats=formats,
                       name=module_name("tsfimm", arch_tag=arch_tag, n=system.n, t=system.t,
                                        spec_tag=spec_tag))
+
+
+def _general_placement(plan, rules, target, fmax):
+    """:func:`hdl_gen.timing.place` of the general machine (``rules="active"``: the
+    active-rule one, where its precondition holds)."""
+    from .timing import place
+
+    if rules == "active":
+        from .general_active import active_general_segments
+
+        segments = active_general_segments(plan, target)
+    else:
+        from .general_timing import general_segments
+
+        segments = general_segments(plan, target)
+    return place(segments, target=target, fmax_mhz=fmax)
 
 
 def _fuzzypi(*, arch, n, t, spec, stages, rules, divider, fmax, target):

@@ -25,7 +25,10 @@ The delay model (:data:`MODELS`) is an ESTIMATE in nanoseconds, not a timing ana
   sit in DSP columns, away from the logic that drives them). On a target that has it a design
   states a segment of its own holding that net, closed by a register in front of each
   multiplier, so the placer can put the register beside the multiplier; ``0``: the multiplier
-  delay includes its nets.
+  delay includes its nets;
+- ``ram_out``: a table read registered inside a block RAM (Yosys merges a register after a ROM
+  read into an ECP5 DP16KD) to the fabric register after it; a design states it as a segment of
+  its own, so no logic follows the block RAM's slow output in the same stage.
 
 The ``ecp5`` figures are calibrated on nextpnr-ecp5 post-route critical paths of TS-FIMM
 placements (``reports/synth_deep_notes.md``): a stage of two fixed-divider steps at N = 8
@@ -34,7 +37,9 @@ measured 10.3 ns (0.5 ns clock-to-out, per step about 2.5 ns of net into the car
 0.08 ns/bit per adder and 1.35 ns per LUT level; one MULT18X18D stage is 3.9 ns in the
 multiplier plus its nets (about 134 MHz alone, ``/work/shared/TOOLS.md``); the net from the
 O_g/Z_g registers to 49 multipliers spread over the DSP columns measured 5.0-5.8 ns
-(``mul_route``). The ``xc6v`` ones from the cell delays of :mod:`synth.v6_timing` (Yosys's
+(``mul_route``); a DP16KD read measured 5.83 ns clock-to-out and 2.94 ns of net to the next
+cell (``ram_out``; a general TS-FIM with nine smooth-MF tables at N = 12,
+``reports/general_fmax.md``). The ``xc6v`` ones from the cell delays of :mod:`synth.v6_timing` (Yosys's
 Artix-7 data) with 450 ps per net, between its 300 and 600 ps estimates.
 
 What the model does not hold, the structure does (a design placed for a clock; nextpnr's
@@ -70,6 +75,7 @@ class DelayModel:
     mul_b: int          #: the other operand
     reg_ns: float
     mul_route_ns: float = 0.0   #: fabric to a multiplier site (0: counted in ``mul_ns``)
+    ram_out_ns: float = 0.0     #: a block RAM's registered read to a fabric register (0: none)
 
     def add(self, w: int) -> float:
         return self.carry_ns + w * self.bit_ns
@@ -82,7 +88,8 @@ class DelayModel:
 MODELS = {
     "ecp5": DelayModel(name="ecp5 (nextpnr LFE5U-85F speed 6, LUT4 + CCU2C + MULT18X18D)",
                        device="LFE5U-85F-6BG381C", lut_ns=1.35, carry_ns=2.2, bit_ns=0.08,
-                       mul_ns=6.2, mul_a=18, mul_b=18, reg_ns=0.9, mul_route_ns=5.8),
+                       mul_ns=6.2, mul_a=18, mul_b=18, reg_ns=0.9, mul_route_ns=5.8,
+                       ram_out_ns=8.8),
     "xc6v": DelayModel(name="xc6v (Yosys xilinx cells_sim delays, 450 ps per net; LUT6 + CARRY4 "
                             "+ DSP48E1)",
                        device="xc6vlx240t-1ff1156", lut_ns=0.6, carry_ns=0.9, bit_ns=0.03,

@@ -45,3 +45,25 @@ def test_placed_one_input_exhaustive(name):
     plan = _plan(SYSTEMS[name]())
     raw = np.arange(-(1 << plan.n), 1 << plan.n).reshape(-1, 1)
     _check(plan, GeneralTSFIM(plan=plan, stages=_placed(plan).stages), raw=raw)
+
+
+# -- the active-rule machine ----------------------------------------------------------------
+
+from test_hdl_general_active import SYSTEMS as ACTIVE_SYSTEMS  # noqa: E402
+from test_hdl_general_active import _check as _check_active  # noqa: E402
+from hdl_gen.general_active import ActiveGeneralTSFIM, active_general_segments  # noqa: E402
+from sim_stream import corner_inputs  # noqa: E402
+
+
+@pytest.mark.parametrize("name", ACTIVE_SYSTEMS)
+def test_placed_active_matches_golden(name):
+    plan = _plan(ACTIVE_SYSTEMS[name]())
+    pl = place(active_general_segments(plan, "ecp5"), target="ecp5", fmax_mhz=100)
+    dut = ActiveGeneralTSFIM(plan=plan, stages=pl.stages)
+    assert fine_mode(dut.view, dut.stages) and dut.latency == pl.latency
+    _check_active(plan, dut, corner_inputs(plan, 100, 3))
+    # every cut, and a single fine one
+    _check_active(plan, ActiveGeneralTSFIM(plan=plan, stages=dut.cuts),
+                  corner_inputs(plan, 60, 4))
+    _check_active(plan, ActiveGeneralTSFIM(plan=plan, stages=("wm_in", "out")),
+                  corner_inputs(plan, 60, 5))
