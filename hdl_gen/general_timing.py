@@ -709,22 +709,56 @@ def _carrying(lane, prefix) -> _Lane:
 
 
 def _seg_lane(top, g) -> _Lane:
-    """The segment finder of grid input g: state ``{"x"}`` in, ``{"seg"}`` out."""
+    """The segment finder of grid input g: state ``{"x"}`` in, ``{"seg"}`` out. With the bounds
+    in ascending order (the pair of the highest bound x reaches): the comparisons side by side
+    (a thermometer code), then the pair as an OR of the one-hot decoded values; else the
+    comparison chain of the coarse machine."""
+    from .timing import log4
+
     pairs = top.grid.pairs[g]
     n = top.view.n
+    bounds, values = list(pairs.bounds), list(pairs.values)
     lane = _Lane(f"seg{g}")
+    shape = range(pairs.count - 1)
 
-    def find(m, state):
-        seg = Signal(range(pairs.count - 1), name=f"seg{g}")
-        value = Const(pairs.values[0], seg.shape())
-        for b, v in zip(pairs.bounds, pairs.values[1:]):
+    def chain(m, state):
+        seg = Signal(shape, name=f"seg{g}")
+        value = Const(values[0], seg.shape())
+        for b, v in zip(bounds, values[1:]):
             # from the lowest bound up: x >= b puts x at pair v or beyond
             value = Mux(state["x"] >= Const(b, signed(n + 1)), v, value)
         m.d.comb += seg.eq(value)
         return {"seg": seg}
 
-    lane.step((("add", n + 2), ("lut", len(pairs.bounds))), find)
+    if bounds != sorted(set(bounds)):
+        lane.step((("add", n + 2), ("lut", len(bounds))), chain)
+        return lane
+
+    def compare(m, state):
+        code = Signal(len(bounds), name=f"seg{g}_code")
+        m.d.comb += code.eq(Cat(*(state["x"] >= Const(b, signed(n + 1)) for b in bounds)))
+        return {"code": code}
+
+    def decode(m, state):
+        code = state["code"]
+        seg = Signal(shape, name=f"seg{g}")
+        # the highest bound reached: bit k set and bit k + 1 clear (none: the first pair)
+        hot = [~code[0]] + [code[k] & ~code[k + 1] for k in range(len(bounds) - 1)] + \
+              [code[-1]]
+        m.d.comb += seg.eq(_or_all([Mux(h, Const(v, seg.shape()), 0)
+                                    for h, v in zip(hot, values)]))
+        return {"seg": seg}
+
+    lane.step((("add", n + 2),), compare)
+    lane.step((("lut", log4(len(bounds) + 1) + 1),), decode)
     return lane
+
+
+def _or_all(values):
+    out = values[0]
+    for v in values[1:]:
+        out = out | v
+    return out
 
 
 def _addr(state, segs):
@@ -841,20 +875,31 @@ def _z_lane(top, o, cell) -> _Lane:
     lane = _Lane(f"z{o}_c{cell}")
     wz = bits_for_range(zl, zh, signed=True)
 
-    def build(m, state):
-        z = Signal(signed(wz), name=f"z{o}_c{cell}")
+    def select(m, state):
         if consts_only is not None:
+            z = Signal(signed(wz), name=f"z{o}_c{cell}")
             # the rules' Z are constants, selected
             m.d.comb += z.eq(_pick(state, segs, consts_only))
             return {"z": z}
         lins = [state.get(_lin_name(cons[r].aq), Const(0, 1)) for r in rules]
         consts = [(cons[r].cq << view.n) + half for r in rules]
-        full = _pick(state, segs, lins) + _pick(state, segs, consts)
+        lin = Signal(signed(max(len(v) for v in lins) + 1), name=f"z{o}_c{cell}_lin")
+        const = Signal(signed(max(c.bit_length() for c in consts) + 2), name=f"z{o}_c{cell}_c")
+        # the cell's rule: its linear part and its constant, selected by the segments
+        m.d.comb += [lin.eq(_pick(state, segs, lins)), const.eq(_pick(state, segs, consts))]
+        return {"lin": lin, "c": const}
+
+    def total(m, state):
+        if "z" in state:
+            return state
+        z = Signal(signed(wz), name=f"z{o}_c{cell}")
+        full = state["lin"] + state["c"]
         # Z = rhu(Σ Aq·x + Cq·2^N, z_shift), the rounding half in the constant
         m.d.comb += z.eq(full >> out.z_shift if out.z_shift else full)
         return {"z": z}
 
-    lane.step((("lut", max(1, sum(top._seg_bits))), ("add", wz + out.z_shift + 1)), build)
+    lane.step((("lut", max(1, sum(top._seg_bits))),), select)
+    lane.step((("add", wz + out.z_shift + 1),), total)
     return lane
 
 
@@ -1188,7 +1233,7 @@ def _run(m, lanes, states, names, cut, carry) -> tuple:
     for j, cname in enumerate(names):
         for lane, state in zip(lanes, states):
             if j < len(lane.steps):
-                new = lane.steps[j][1](m, state)
+                new = dict(lane.steps[j][1](m, state))
                 state.clear()
                 state.update(new)
         data = dict(carry)

@@ -254,7 +254,6 @@ def test_generate_and_lint_v2_spec(tmp_path):
 @pytest.mark.parametrize("args, flag", [
     (("--divider", "binary32"), "--divider binary32"),
     (("--rules", "active"), "--rules active"),
-    (("--arch", "pipeline", "--fmax", "100", "--target", "ecp5"), "--fmax"),
     (("--interface", "axis"), "--interface axis"),
 ])
 def test_v2_unsupported_options(tmp_path, args, flag):
