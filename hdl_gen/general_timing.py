@@ -48,7 +48,6 @@ build the coarse machine, unchanged.
 from __future__ import annotations
 
 import dataclasses
-import math
 
 from amaranth.hdl import Cat, Const, Mux, Signal, signed, unsigned
 from amaranth.lib.memory import Memory

@@ -1,17 +1,29 @@
 # amaranth: UnusedElaboratable=no
 """The general TS-FIM placed for a target clock (``--fmax``, hdl_gen.general_timing): the
-placement's estimates, and the fine structure bit-exact against the golden model
-(golden.general.model.evaluate) in amaranth.sim, every cycle."""
+placement's estimates and limits, the fine structure bit-exact against the golden model
+(golden.general.model.evaluate) in amaranth.sim every cycle (dense and active-rule machines),
+and the generated Verilog's self-checking testbench in Icarus."""
+
+import json
+import shutil
+import subprocess
 
 import numpy as np
 import pytest
 
 from golden.general.random_system import random_system
+from golden.general.spec_toml import load_system
 from hdl_gen.general import GeneralTSFIM, general_cuts
+from hdl_gen.general_active import ActiveGeneralTSFIM, active_general_segments
 from hdl_gen.general_timing import fine_cuts, fine_mode, general_segments
+from hdl_gen.generate import build
 from hdl_gen.timing import MODELS, place
 
-from test_hdl_general import SYSTEMS, _check, _plan
+from sim_stream import corner_inputs
+from test_deep_options import _reset_registers
+from test_hdl_general import ROOT, SYSTEMS, _check, _cli, _plan
+from test_hdl_general_active import SYSTEMS as ACTIVE_SYSTEMS
+from test_hdl_general_active import _check as _check_active
 
 
 def _placed(plan, target="ecp5", fmax=100):
@@ -38,6 +50,16 @@ def test_every_fine_cut_and_one(name):
     _check(plan, GeneralTSFIM(plan=plan, stages=("wm_in", "out")), count=60, seed=4)
 
 
+@pytest.mark.parametrize("seed", (3, 11, 29, 57))
+@pytest.mark.parametrize("target", ("ecp5", "xc6v"))
+def test_placed_random_systems_match_golden(seed, target):
+    """Random systems (k inputs, rule lists, both t-norms, smooth MFs, several outputs, both
+    defuzzifications) placed for 100 MHz: bit-exact."""
+    plan = _plan(random_system(seed, n=8, t=4))
+    pl = _placed(plan, target)
+    _check(plan, GeneralTSFIM(plan=plan, stages=pl.stages), count=60, seed=seed)
+
+
 @pytest.mark.parametrize("name", ("k1_trap_step", "k1_smooth"))
 def test_placed_one_input_exhaustive(name):
     """Every raw input of a one-input system (N = 8: 512 samples) through the placed machine:
@@ -48,11 +70,6 @@ def test_placed_one_input_exhaustive(name):
 
 
 # -- the active-rule machine ----------------------------------------------------------------
-
-from test_hdl_general_active import SYSTEMS as ACTIVE_SYSTEMS  # noqa: E402
-from test_hdl_general_active import _check as _check_active  # noqa: E402
-from hdl_gen.general_active import ActiveGeneralTSFIM, active_general_segments  # noqa: E402
-from sim_stream import corner_inputs  # noqa: E402
 
 
 @pytest.mark.parametrize("name", ACTIVE_SYSTEMS)
@@ -107,10 +124,6 @@ def test_placement_limited_by_one_segment():
 def test_ecp5_100mhz_needs_the_fine_cuts():
     """The coarse pipeline of the prod system at N = 12 is estimated far below 100 MHz on
     ECP5; the placed one reaches it."""
-    from golden.general.spec_toml import load_system
-
-    from test_hdl_general import ROOT
-
     plan = _plan(load_system(ROOT / "specs" / "prod_tnorm.toml"))
     pl = _placed(plan)
     assert not pl.limited and pl.estimated_mhz >= 100
@@ -124,13 +137,6 @@ def test_ecp5_100mhz_needs_the_fine_cuts():
 
 # -- the generator ---------------------------------------------------------------------------
 
-import json  # noqa: E402
-import shutil  # noqa: E402
-import subprocess  # noqa: E402
-
-from hdl_gen.generate import build  # noqa: E402
-from test_deep_options import _reset_registers  # noqa: E402
-from test_hdl_general import ROOT, _cli  # noqa: E402
 
 
 def _prod_3in(tmp_path):
@@ -199,19 +205,17 @@ def test_v2_fmax_errors(kw, match):
         build("tsfimm", spec=ROOT / "specs" / "sparse_3in.toml", **kw)
 
 
-def test_v2_fmax_error_is_one_line():
+def test_v2_fmax_error_is_one_line(tmp_path):
     res = _cli("generate", "--design", "tsfimm", "--spec", "specs/sparse_3in.toml", "--arch",
-               "oneshot", "--fmax", "100", "--target", "ecp5")
+               "oneshot", "--fmax", "100", "--target", "ecp5", "-o", str(tmp_path))
     lines = res.stderr.strip().splitlines()
-    assert res.returncode == 2 and len(lines) == 1 and "fmax" in lines[0]
+    assert res.returncode == 2 and len(lines) == 1 and "fmax" in lines[0], res.stderr
 
 
 def test_v2_default_is_not_placed():
     """Without --fmax a v2 spec keeps the coarse machine (no fine cut, data registers reset)."""
     g = build("tsfimm", "pipeline", spec=ROOT / "specs" / "two_outputs.toml")
     assert "placement" not in g.meta and "fmax_mhz" not in g.meta["parameters"]
-    from golden.general.spec_toml import load_system
-
     plan = _plan(load_system(ROOT / "specs" / "two_outputs.toml"))
     assert not fine_mode(GeneralTSFIM(plan=plan).view, g.meta["stages"])
     assert any(r.startswith("r_mfm_") for r in _reset_registers(g.verilog))
