@@ -25,7 +25,9 @@ out         the outputs vd / vd_<name>
 
 :func:`general_cuts` lists them for a plan; ``arch="oneshot"`` is ``("out",)`` (latency 1),
 ``arch="pipeline"`` is ``("in", "mfm", "om", "wm", "sum", "out")`` plus, for ``wtaver``, the
-cut after the middle step of the dividers (:func:`general_presets`).
+cut after the middle step of the dividers (:func:`general_presets`). A machine placed for a
+clock (``--fmax``) has more cut points and a finer structure, :mod:`hdl_gen.general_timing`
+(the component's ``cuts`` lists them too).
 """
 
 from __future__ import annotations
