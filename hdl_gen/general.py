@@ -31,7 +31,9 @@ path (``fp2f_a``, ``fp2f_l<k>``, ``fp2f_g``, ``fp2f``, ``d1`` .. ``d26``, ``div`
 
 :func:`general_cuts` lists them for a plan; ``arch="oneshot"`` is ``("out",)`` (latency 1),
 ``arch="pipeline"`` is ``("in", "mfm", "om", "wm", "sum", "out")`` plus, for ``wtaver``, the
-cut after the middle step of the dividers (:func:`general_presets`; ``d13`` for binary32).
+cut after the middle step of the dividers (:func:`general_presets`; ``d13`` for binary32). A
+machine placed for a clock (``--fmax``) has more cut points and a finer structure,
+:mod:`hdl_gen.general_timing` (the component's ``cuts`` lists them too).
 """
 
 from __future__ import annotations
@@ -498,7 +500,9 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
                              f"not {arch!r}")
         self._divider = _check_divider(view, divider)
         self._presets = general_presets(view, divider)
-        self._cuts = general_cuts(view, divider)
+        # every cut point: the coarse ones and those of the machine placed for a clock
+        from .general_timing import fine_cuts
+        self._cuts = fine_cuts(view, divider=self._divider)
         self._stages = (self._presets[arch] if stages is None
                         else check_stages(stages, self._cuts))
         for i, mfs in enumerate(view.mfs):
@@ -577,6 +581,11 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
     def elaborate(self, platform):
         m = Module()
         view = self._view
+        from .general_timing import build_fine, fine_mode
+        if fine_mode(view, self._stages, self._divider):
+            # a fine cut enabled (a machine placed for a clock): hdl_gen.general_timing
+            build_fine(m, self)
+            return m
         n, M, So = view.n, view.m, view.so
         one = view.one
         cut = lambda name, data: register_cut(m, name, name in self._stages, data)

@@ -315,7 +315,6 @@ def test_generate_and_lint_v2_spec(tmp_path):
 
 @pytest.mark.parametrize("args, flag", [
     (("--rules", "active"), "--rules active"),
-    (("--arch", "pipeline", "--fmax", "100", "--target", "ecp5"), "--fmax"),
 ])
 def test_v2_unsupported_options(tmp_path, args, flag):
     spec = ROOT / "specs" / "sparse_3in.toml"
