@@ -8,7 +8,9 @@ design (:mod:`tb.cocotb_tsfimm`, :mod:`tb.fuzzypi.cocotb_fuzzypi`,
 golden model on every cycle. A general system (a v2 ``--spec``, or ``--fis``/``--fll``) runs
 :mod:`tb.general.cocotb_general` against ``golden.general.model`` (every output port), the
 system read from the v2 file, or for an imported file from the v2 text the generator states
-(``spec_toml`` of its JSON, written to ``spec.toml`` in the build directory).
+(``spec_toml`` of its JSON, written to ``spec.toml`` in the build directory). An
+``--interface axis`` top runs the AXI4-Stream benches of :mod:`tb.axis.cocotb_axis`
+(cocotbext-axi source, sink and monitor, random gaps and back-pressure, resets mid-stream).
 
 Output: one line per result, e.g. ``tsfimm_os_n12_t4_s1a2b3c4d (verilator): 7 cocotb tests
 passed, 41,290 valid outputs checked over 52,118 cycles, 0 mismatches (build 14.2 s, run
@@ -25,7 +27,8 @@ import os
 import sys
 from pathlib import Path
 
-__all__ = ["DESIGNS", "TEST_MODULES", "GENERAL_MODULE", "parser", "main"]
+__all__ = ["DESIGNS", "TEST_MODULES", "GENERAL_MODULE", "AXIS_MODULE", "MIN_SAMPLES", "parser",
+           "main"]
 
 #: cocotb module and number of tests of each design this command simulates.
 TEST_MODULES = {"tsfimm": ("tb.cocotb_tsfimm", 7),
@@ -34,6 +37,11 @@ TEST_MODULES = {"tsfimm": ("tb.cocotb_tsfimm", 7),
 DESIGNS = tuple(TEST_MODULES)
 #: The same for a general system (spec v2).
 GENERAL_MODULE = ("tb.general.cocotb_general", 8)
+#: The same for an ``--interface axis`` top (any of :data:`DESIGNS`).
+AXIS_MODULE = ("tb.axis.cocotb_axis", 6)
+#: Fewest samples of ``--random`` and ``--short`` (a stream with gaps needs both valid and idle
+#: cycles).
+MIN_SAMPLES = 100
 
 
 class _Parser(argparse.ArgumentParser):
@@ -54,20 +62,21 @@ def parser() -> argparse.ArgumentParser:
     add_generator_args(p, designs=DESIGNS)
     p.add_argument("--sim", choices=SIMULATORS, default="verilator",
                    help="simulator (default verilator)")
-    p.add_argument("--seed", type=int, default=None, help="seed of the random stimuli")
+    p.add_argument("--seed", type=int, default=None, help="seed of the random stimuli, an integer >= 0")
     p.add_argument("--random", type=int, default=None, metavar="K",
-                   help="samples of the long random stream (default: 20000 on Verilator, "
-                        "2500 on Icarus; a general system 50000 and 3000)")
+                   help=f"samples of the long random stream, >= {MIN_SAMPLES} (default: "
+                        "20000 on Verilator, 2500 on Icarus; a general system 50000 and 3000; "
+                        "an AXI4-Stream top 8000 and 1500)")
     p.add_argument("--short", type=int, default=None, metavar="K",
-                   help="samples of each shorter stream")
+                   help=f"samples of each shorter stream, >= {MIN_SAMPLES}")
     p.add_argument("--waves", action="store_true", default=None,
                    help="record a wave file (also WAVES=1)")
     return p
 
 
-def _positive(name, value):
-    if value is not None and value < 1:
-        raise ValueError(f"--{name} must be a positive integer, not {value}")
+def _at_least(name, value, low):
+    if value is not None and value < low:
+        raise ValueError(f"--{name} must be an integer >= {low}, not {value}")
 
 
 def _wave_file(build_dir: Path, since: float):
@@ -97,9 +106,9 @@ def main(argv=None) -> int:
     one_line_warnings(p.prog)
     prog = p.prog
     try:
-        for name in ("seed", "random", "short"):
-            if name != "seed":
-                _positive(name, getattr(args, name))
+        _at_least("seed", args.seed, 0)
+        for name in ("random", "short"):
+            _at_least(name, getattr(args, name), MIN_SAMPLES)
         gen = build_from_args(args)
     except (ValueError, TypeError, FileNotFoundError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
@@ -110,7 +119,12 @@ def main(argv=None) -> int:
     build_dir = SIM_BUILD / config_name(gen.name, sim=args.sim, waves=waves)
     n, t = params["n"], params["t"]
     general = "general" in gen.meta
+    axis = "axis" in gen.meta
     random_samples, short = matrix.SAMPLES[args.sim]
+    if axis:
+        from .axis.configs import SAMPLES as AXIS_SAMPLES
+
+        random_samples, short = AXIS_SAMPLES[args.sim]
     spec = os.path.abspath(args.spec) if args.spec else ""
     if general:
         from .general import matrix as general_matrix
@@ -129,7 +143,8 @@ def main(argv=None) -> int:
     source = args.spec or getattr(args, "fis", None) or getattr(args, "fll", None)
     print(f"{gen.name}: {args.design} {params['arch']}, N = {n}, T = {t}, latency "
           f"{gen.meta['latency']}, spec {source or 'the paper'}"
-          f"{' (general system)' if general else ''}; building for {args.sim} "
+          f"{' (general system)' if general else ''}"
+          f"{', AXI4-Stream' if axis else ''}; building for {args.sim} "
           f"in {_rel(build_dir)} ...", file=sys.stderr, flush=True)
     try:
         handle = build(design, sim=args.sim, build_dir=build_dir, waves=waves, quiet=True)
@@ -137,7 +152,8 @@ def main(argv=None) -> int:
         print(f"{prog}: {gen.name}: the {args.sim} build failed ({_first_line(exc)}); see "
               f"{_rel(build_dir / 'build.log')}", file=sys.stderr)
         return 1
-    module, expected = GENERAL_MODULE if general else TEST_MODULES[args.design]
+    module, expected = (GENERAL_MODULE if general else AXIS_MODULE if axis
+                        else TEST_MODULES[args.design])
     started = time.time()
     result = run(handle, test_module=module, env=env, quiet=True, check=False)
     log = _rel(build_dir / "test.log")

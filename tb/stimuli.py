@@ -89,13 +89,25 @@ def uniform(plan, rng, count: int) -> tuple:
 
 
 def gappy_valid(rng, count: int) -> np.ndarray:
-    """``in_valid`` with random gaps: single idle cycles, bursts of both, and long pauses."""
+    """``in_valid`` with random gaps: single idle cycles, bursts of both, and long pauses.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+    count : int
+        Cycles; at least 2, so that the pattern has both a valid and an idle cycle (the first
+        cycle is valid and, when the random draw left no gap, the last one is idle).
+    """
+    if count < 2:
+        raise ValueError(f"count must be at least 2 (a valid and an idle cycle), not {count}")
     valid = (rng.random(count) < 0.6).astype(np.int64)
     # a few long bursts and long pauses, so the pipeline is both full and empty
     for _ in range(max(1, count // 400)):
         start = int(rng.integers(0, max(1, count - 40)))
         valid[start:start + int(rng.integers(10, 40))] = int(rng.integers(0, 2))
     valid[0] = 1
+    if valid.all():
+        valid[-1] = 0
     return valid
 
 

@@ -72,16 +72,28 @@ def unpack(layout, data: bytes) -> dict:
 
 # --- golden model over the accepted samples -----------------------------------------------------
 
-def golden_outputs(design, plan, cols) -> dict:
-    """Results of the accepted samples ``cols`` (one per beat), from reset."""
+def golden_outputs(design, plan, cols, divider="binary32") -> dict:
+    """Results of the accepted samples ``cols`` (one per beat), from reset.
+
+    Parameters
+    ----------
+    design : str
+        ``tsfimm``, ``fuzzypi`` or ``fuzzypi3``.
+    plan : ControllerPlan or tuple of ControllerPlan
+        The width plan (one per joint for ``fuzzypi3``).
+    cols : dict
+        Input port name -> raw integers.
+    divider : str
+        The TS-FIM divider the top was generated with (``binary32`` or ``fixed``).
+    """
     if design == "tsfimm":
-        return {"vd": evaluate(plan.tsfim, cols["x0"], cols["x1"])}
+        return {"vd": evaluate(plan.tsfim, cols["x0"], cols["x1"], divider=divider)}
     if design == "fuzzypi":
-        return {"r": golden_fuzzypi.run(plan, cols["ysp"], cols["y"])["r"]}
+        return {"r": golden_fuzzypi.run(plan, cols["ysp"], cols["y"], divider=divider)["r"]}
     plans = plan
     ysp = np.stack([cols[f"ysp{j}"] for j in range(3)], axis=1)
     y = np.stack([cols[f"y{j}"] for j in range(3)], axis=1)
-    r = golden_fuzzypi.run3(plans, ysp, y)["r"]
+    r = golden_fuzzypi.run3(plans, ysp, y, divider=divider)["r"]
     return {f"r{j}": r[:, j] for j in range(3)}
 
 
@@ -211,7 +223,8 @@ class Bench:
     def compare(self, name, accepted_cols, received_cols, *, expected=None):
         """Mismatches of the received results against the golden model of ``accepted_cols``."""
         if expected is None:
-            expected = golden_outputs(self.cfg.design, self.plan, accepted_cols)
+            expected = golden_outputs(self.cfg.design, self.plan, accepted_cols,
+                                      self.cfg.divider)
         n_exp = len(next(iter(expected.values())))
         n_got = len(next(iter(received_cols.values())))
         assert n_got == n_exp, f"{name}: {n_got} results received, {n_exp} expected"
@@ -390,7 +403,8 @@ async def reset_mid_stream(dut):
         g = [f for f in got if lo < f.sim_time_end <= hi]
         a_cols = unpack(bench.s_layout, b"".join(bytes(f.tdata) for f in a))
         g_cols = unpack(bench.m_layout, b"".join(bytes(f.tdata) for f in g))
-        expected = golden_outputs(bench.cfg.design, bench.plan, a_cols)
+        expected = golden_outputs(bench.cfg.design, bench.plan, a_cols,
+                                  bench.cfg.divider)
         lost = len(a) - len(g)
         last = seg == len(bounds) - 2
         assert (lost == 0) if last else (0 <= lost <= bench.depth), \
