@@ -133,19 +133,23 @@ bench:
 	$(PYTHON) -m golden robot --n 12 14 16
 	$(PYTHON) -m tb.bench --report reports/bench_sim.md
 
-## bulk           one bulk Verilator check: make bulk DESIGN=tsfimm ARCH=pipeline N=16 T=10 SAMPLES=1000000
+## bulk           one bulk Verilator check of the design of `make generate` (same variables): make bulk [DESIGN=tsfimm] [ARCH=pipeline] [SPEC=... | FIS=...] [N=16 T=10] [SAMPLES=1000000]
 SAMPLES ?= 1000000
 bulk:
-	$(PYTHON) -m tb.bulk --design $(DESIGN) --arch $(ARCH) --n $(N) --t $(T) --samples $(SAMPLES)
+	@$(WITH_DESIGN) $(PYTHON) -m tb.bulk --samples $(SAMPLES)
 
 ## exhaustive     every input pair of the TS-FIMM for N in EXHAUSTIVE_N (8 10), every variant: reports/exhaustive.md
 EXHAUSTIVE_N ?= 8 10
 exhaustive:
 	$(PYTHON) -m tb.bulk.exhaustive --n $(EXHAUSTIVE_N) --t 10 --report reports/exhaustive.md
 
-## formal         SymbiYosys proofs of the stream contract, every design and variant at N = 4: reports/formal.md
+## formal         SymbiYosys proofs of the stream contract, every design and variant at N = T = 4: reports/formal.md; or only the cases of the variables given (DESIGN, ARCH, N, T, SPEC, STAGES, ...; no report): make formal DESIGN=tsfimm ARCH=pipeline
+# only the design variables given on the command line reach tb.formal (its defaults: every
+# design and variant at N = T = 4); the report is written for the whole suite only
+FORMAL_GIVEN = $(strip $(foreach v,DESIGN ARCH N T SPEC FIS FLL NAME STAGES DIVIDER FMAX TARGET RULES INTERFACE,$(if $(filter command line,$(origin $(v))),$(v))))
 formal:
-	$(PYTHON) -m tb.formal --n 4 --t 4 --report reports/formal.md
+	@$(foreach v,DESIGN ARCH N T SPEC FIS FLL NAME,$(if $(filter command line,$(origin $(v))),,$(v)='')) \
+	  $(PYTHON) -m hdl_gen.options $(PYTHON) -m tb.formal $(if $(FORMAL_GIVEN),,--report reports/formal.md)
 
 ## synth          the synthesis sweep (resumable, hours on two cores) and reports/synth.md
 synth:

@@ -100,7 +100,10 @@ def to_fixed(values, fmt: Q) -> np.ndarray:
     x = np.asarray(values, dtype=np.float64)
     if not np.all(np.isfinite(x)):
         raise ValueError("values must be finite (no NaN or infinity)")
-    scaled = np.ldexp(x, fmt.frac_bits)          # exact: a power-of-two scaling
+    # exact: a power-of-two scaling; a value beyond float64 after it (|x| near 1e308) becomes
+    # +-inf, which the clip below saturates like any value outside the format
+    with np.errstate(over="ignore"):
+        scaled = np.ldexp(x, fmt.frac_bits)
     # clip first so that the conversion to int64 cannot overflow; the clip bounds are
     # integers outside the format, so values that clip still saturate the same way
     scaled = np.clip(scaled, float(fmt.min_int) - 1.0, float(fmt.max_int) + 1.0)

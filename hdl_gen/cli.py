@@ -91,7 +91,7 @@ def _version():
 def _design_args(p):
     from .options import add_generator_args
 
-    add_generator_args(p)
+    add_generator_args(p, design_default="tsfimm")
 
 
 def build_from_args(args):

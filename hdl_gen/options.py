@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import re
 
 from golden.spec import N_RANGE, T_RANGE
 
@@ -181,8 +182,16 @@ def option_names() -> tuple:
     return tuple(o.dest for o in OPTIONS)
 
 
+def _shown(value) -> str:
+    """A default as ``--help`` shows it (a list as its values, space-separated)."""
+    if isinstance(value, (list, tuple)):
+        return " ".join(map(str, value))
+    return str(value)
+
+
 def add_generator_args(parser: argparse.ArgumentParser, *, design_required=True, designs=None,
-                       exclude=()) -> None:
+                       exclude=(), design_default=None, many=(), defaults=None,
+                       helps=None) -> None:
     """Add every generator option to ``parser``.
 
     Parameters
@@ -193,15 +202,37 @@ def add_generator_args(parser: argparse.ArgumentParser, *, design_required=True,
         Restrict the choices of ``--design``.
     exclude : sequence of str
         ``dest`` of options this command does not take.
+    design_default : str or None
+        The design when ``--design`` is not given (then it is not required).
+    many : sequence of str
+        ``dest`` of options that take one or more values (``nargs="+"``, a list), e.g. a
+        command that runs every given design.
+    defaults : dict or None
+        ``dest`` -> this command's default, instead of the table's (``--help`` shows it).
+    helps : dict or None
+        ``dest`` -> this command's help text, instead of the table's.
     """
+    defaults = dict(defaults or {})
+    helps = dict(helps or {})
     for opt in OPTIONS:
         if opt.dest in exclude:
             continue
         kwargs = dict(opt.kwargs)
         if opt.dest == "design":
-            kwargs["required"] = design_required
+            kwargs["required"] = design_required and design_default is None
+            if design_default is not None:
+                kwargs["default"] = design_default
+                kwargs["help"] = f"{kwargs['help']} (default {design_default})"
             if designs is not None:
                 kwargs["choices"] = tuple(designs)
+        if opt.dest in many:
+            kwargs["nargs"] = "+"
+        if opt.dest in defaults:
+            kwargs["default"] = defaults[opt.dest]
+            text = re.sub(r"\s*\(default[^()]*\)$", "", kwargs.get("help", ""))
+            kwargs["help"] = f"{text} (default {_shown(defaults[opt.dest])})"
+        if opt.dest in helps:
+            kwargs["help"] = helps[opt.dest]
         parser.add_argument(*opt.flags, dest=opt.dest, **kwargs)
 
 
@@ -213,6 +244,9 @@ def generator_kwargs(args) -> dict:
     """
     kw = {}
     given = {}
+    if getattr(args, "arch", None) == "oneshot" and getattr(args, "stages", None) is not None:
+        raise ValueError("--arch oneshot and --stages do not go together: --stages sets the "
+                         "register cuts itself (give one)")
     for opt in OPTIONS:
         value = getattr(args, opt.dest, None)
         if value is None:

@@ -51,9 +51,8 @@ import shutil
 import sys
 from pathlib import Path
 
-__all__ = ["MutationSiteNotFound", "TSFIMM_MUTANTS", "FIXED_MUTANTS", "UNIT_MUTANTS",
-           "ACTIVE_MUTANTS", "mutate",
-           "main"]
+__all__ = ["EXCLUDED_OPTIONS", "MutationSiteNotFound", "TSFIMM_MUTANTS", "FIXED_MUTANTS",
+           "UNIT_MUTANTS", "ACTIVE_MUTANTS", "mutate", "parser", "main"]
 
 
 class MutationSiteNotFound(RuntimeError):
@@ -306,20 +305,35 @@ def report_markdown(rows, command) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m tb.mutation_check",
-                                 description="the benches catch mutants of the Verilog")
-    ap.add_argument("--n", type=int, default=8)
-    ap.add_argument("--t", type=int, default=4)
-    ap.add_argument("--arch", default="oneshot", choices=("oneshot", "pipeline"))
-    ap.add_argument("--sims", default="icarus,verilator")
-    ap.add_argument("--divider", default="binary32", choices=("binary32", "fixed"))
-    ap.add_argument("--fmax", type=float, default=None, help="with --arch pipeline")
-    ap.add_argument("--target", default=None, choices=("xc6v", "ecp5"))
-    ap.add_argument("--rules", default="all", choices=("all", "active"),
-                    help="TS-FIMM rule set (active adds its own mutants)")
+#: Generator options this check does not take (it mutates the paper's TS-FIMM and the
+#: binary32 units, with flat ports).
+EXCLUDED_OPTIONS = ("design", "spec", "fis", "fll", "stages", "interface", "width", "frac",
+                    "name")
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def parser() -> argparse.ArgumentParser:
+    """The argument parser of ``python -m tb.mutation_check`` (the design options are the
+    generator's, :mod:`hdl_gen.options`)."""
+    from hdl_gen.options import add_generator_args
+
+    ap = _Parser(prog="python -m tb.mutation_check",
+                 description="the benches catch mutants of the Verilog")
+    add_generator_args(ap, exclude=EXCLUDED_OPTIONS,
+                       defaults={"n": 8, "t": 4, "arch": "oneshot", "divider": "binary32",
+                                 "rules": "all"})
+    ap.add_argument("--sims", default="icarus,verilator",
+                    help="simulators, comma-separated (default icarus,verilator)")
     ap.add_argument("--report", default="", help="also write a Markdown table here")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
     sims = [s for s in args.sims.split(",") if s]
     rows = run_all(n=args.n, t=args.t, arch=args.arch, sims=sims, divider=args.divider,
                    fmax=args.fmax, target=args.target, rules=args.rules)

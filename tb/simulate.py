@@ -59,7 +59,7 @@ def parser() -> argparse.ArgumentParser:
                 description="Generate one design as `python -m hdl_gen generate` would and "
                             "check it against the golden model in cocotb, every output on "
                             "every cycle.")
-    add_generator_args(p, designs=DESIGNS)
+    add_generator_args(p, designs=DESIGNS, design_default="tsfimm")
     p.add_argument("--sim", choices=SIMULATORS, default="verilator",
                    help="simulator (default verilator)")
     p.add_argument("--seed", type=int, default=None, help="seed of the random stimuli, an integer >= 0")

@@ -105,3 +105,204 @@ def test_gappy_valid_has_valid_and_idle_cycles_at_any_length():
             assert valid[0] == 1 and 0 < valid.sum() < count, (count, seed)
     with pytest.raises(ValueError, match="at least 2"):
         gappy_valid(np.random.default_rng(0), 1)
+
+
+def _error_lines(proc):
+    """stderr without the option echo of hdl_gen.options and make's own failure line."""
+    return [ln for ln in proc.stderr.splitlines() if ln.strip()
+            and not ln.startswith(sys.executable) and not ln.startswith("make")]
+
+
+# --- make bulk: only the variables that are set -----------------------------------------------
+
+def test_make_bulk_without_arch_passes_on_the_variables_that_are_set(env):
+    proc = _make("bulk", env, "N=4", "T=4", "SAMPLES=300")
+    assert proc.returncode == 0, proc.stderr
+    echo = [ln for ln in proc.stderr.splitlines() if ln.startswith(sys.executable)]
+    assert echo == [f"{sys.executable} -m tb.bulk --samples 300 --design tsfimm --n 4 --t 4"]
+    assert "tsfimm_os_n4_t4: 300 samples in " in proc.stderr
+    assert "0 mismatching cycles" in proc.stderr
+
+
+@pytest.mark.parametrize("var,flag", [("SPEC", "--spec"), ("FIS", "--fis")])
+def test_make_bulk_passes_spec_and_fis_on(env, tmp_path, var, flag):
+    missing = tmp_path / "none.toml"
+    proc = _make("bulk", env, f"{var}={missing}", "SAMPLES=10")
+    assert proc.returncode == 2, proc.stderr
+    echo = [ln for ln in proc.stderr.splitlines() if ln.startswith(sys.executable)]
+    assert len(echo) == 1 and f"{flag} {missing}" in echo[0] and "--arch" not in echo[0]
+    lines = _error_lines(proc)
+    assert len(lines) == 1 and str(missing) in lines[0], proc.stderr
+
+
+# --- tb.bulk --verilog: the latency of the JSON sidecar --------------------------------------
+
+@pytest.fixture(scope="module")
+def pipelined(tmp_path_factory):
+    """A correct pipelined TS-FIMM (latency 4) with its JSON sidecar, as `generate` writes it."""
+    out = tmp_path_factory.mktemp("pipelined")
+    proc = subprocess.run([sys.executable, "-m", "hdl_gen", "generate", "--design", "tsfimm",
+                           "--arch", "pipeline", "--n", "8", "--t", "4", "-o", str(out)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    return out / "tsfimm_p_n8_t4.v"
+
+
+def _bulk(env, *args):
+    return _py(env, "-m", "tb.bulk", "--n", "8", "--t", "4", "--samples", "2000", *args)
+
+
+def test_bulk_reads_the_latency_of_the_sidecar(env, pipelined):
+    proc = _bulk(env, "--verilog", str(pipelined), "--top", "tsfimm_p_n8_t4", "--json")
+    assert proc.returncode == 0, proc.stderr
+    assert "latency 4;" in proc.stderr
+    import json
+
+    record = json.loads(proc.stdout)
+    assert record["samples"] == 2000 and record["mismatches"] == 0
+
+
+def test_bulk_without_sidecar_asks_for_the_latency(env, pipelined, tmp_path):
+    bare = tmp_path / "net.v"
+    bare.write_text(pipelined.read_text())
+    proc = _bulk(env, "--verilog", str(bare), "--top", "tsfimm_p_n8_t4")
+    line = _one_line_error(proc, "--latency", "net.json")
+    assert "--arch" in line
+    proc = _bulk(env, "--verilog", str(bare), "--top", "tsfimm_p_n8_t4", "--latency", "4")
+    assert proc.returncode == 0, proc.stderr
+    assert "0 mismatching cycles" in proc.stderr
+    # a wrong latency given by hand is checked, not trusted
+    proc = _bulk(env, "--verilog", str(bare), "--top", "tsfimm_p_n8_t4", "--latency", "3")
+    assert proc.returncode == 1 and "MISMATCH" in proc.stderr
+
+
+def test_bulk_sidecar_must_agree_with_the_options(env, pipelined):
+    proc = _py(env, "-m", "tb.bulk", "--n", "9", "--t", "4", "--verilog", str(pipelined),
+               "--top", "tsfimm_p_n8_t4")
+    _one_line_error(proc, "tsfimm_p_n8_t4.json", "n = 8", "n = 9")
+    proc = _bulk(env, "--verilog", str(pipelined), "--top", "tsfimm_p_n8_t4", "--arch",
+                 "oneshot")
+    _one_line_error(proc, "latency 4", "options' design 1")
+
+
+@pytest.mark.parametrize("flags,words", [
+    (("--seed", "-1"), ("--seed", ">= 0", "-1")),
+    (("--latency", "0", "--verilog", "x.v", "--top", "x"), ("--latency", ">= 1")),
+    (("--arch", "oneshot", "--stages", "in,out"), ("--arch oneshot", "--stages")),
+])
+def test_bulk_bad_input_is_one_line(env, flags, words):
+    _one_line_error(_bulk(env, *flags), *words)
+
+
+# --- make formal / tb.formal ------------------------------------------------------------------
+
+def test_make_formal_takes_n_and_design(env):
+    proc = _make("formal", env, "N=abc")
+    assert proc.returncode == 2
+    lines = _error_lines(proc)
+    assert len(lines) == 1 and "--n" in lines[0] and "'abc'" in lines[0], proc.stderr
+    proc = _make("formal", env, "DESIGN=fuzzy")
+    lines = _error_lines(proc)
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    assert all(w in lines[0] for w in ("--design", "tsfimm", "fuzzypi", "fuzzypi3"))
+
+
+def test_make_formal_one_case(env):
+    """DESIGN/ARCH/N/T select one case (its proof and the wrong-latency one); no report."""
+    report = ROOT / "reports" / "formal.md"
+    before = report.read_text() if report.exists() else None
+    proc = _make("formal", env, "DESIGN=tsfimm", "ARCH=oneshot", "N=4", "T=4")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    lines = proc.stdout.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("tsfimm_os_n4_t4: PASS in "), proc.stdout
+    assert "; wrong latency FAIL in " in lines[0]
+    assert (report.read_text() if report.exists() else None) == before
+
+
+def test_formal_takes_the_generator_options(monkeypatch, tmp_path):
+    """tb.formal's design options come from hdl_gen.options: --stages and --divider reach
+    the proofs; the defaults are every design and variant at N = T = 4."""
+    import tb.formal.run
+    from tb.formal import __main__ as formal
+
+    calls = []
+
+    def fake_prove(**kw):
+        calls.append(kw)
+        gen = kw["generated"]
+        return tb.formal.run.ProofResult(
+            name=gen.name, design=kw["design"], arch=kw["arch"], n=kw["n"], t=kw["t"],
+            latency=gen.meta["latency"], asserted_latency=kw.get("latency"), properties=(),
+            status="FAIL" if kw.get("latency") else "PASS", seconds=0.0, workdir=tmp_path)
+
+    monkeypatch.setattr(tb.formal.run, "prove", fake_prove)
+    monkeypatch.setattr(tb.formal.run, "tools_available", lambda: None)
+    assert formal.main(["--design", "tsfimm", "--stages", "in,out", "--divider", "fixed"]) == 0
+    assert [(c["design"], c["arch"], c["n"], c["t"], c.get("stages"), c.get("divider"))
+            for c in calls] == [("tsfimm", None, 4, 4, ("in", "out"), "fixed")] * 2
+    assert calls[0]["generated"].meta["latency"] == 2 and calls[1]["latency"] == 3
+    args = formal.parser().parse_args([])
+    assert (args.design, args.arch, args.n, args.t) == (list(formal.DESIGNS), None, 4, 4)
+    assert [(d, a) for d, a, _, _ in formal.configurations(
+        formal.parser().parse_args(["--design", "tsfimm"]))] == [("tsfimm", "oneshot"),
+                                                                 ("tsfimm", "pipeline")]
+
+
+@pytest.mark.parametrize("argv,words", [
+    (["--design", "tsfimm", "--arch", "oneshot", "--stages", "in,out"],
+     ("--arch oneshot", "--stages")),
+    (["--design", "tsfimm", "--stages", "in,bogus"], ("bogus",)),
+    (["--interface", "axis"], ("unrecognized arguments", "--interface")),
+    (["--design", "tsfimm", "--spec", str(ROOT / "specs" / "two_outputs.toml")], ("v2 spec",)),
+])
+def test_formal_bad_input_is_one_line(env, argv, words):
+    _one_line_error(_py(env, "-m", "tb.formal", *argv), *words)
+
+
+def test_mutation_check_options_come_from_the_table():
+    from hdl_gen.options import option_names
+    from tb import mutation_check
+
+    p = mutation_check.parser()
+    args = p.parse_args([])
+    assert (args.n, args.t, args.arch, args.divider, args.rules, args.fmax, args.target,
+            args.sims) == (8, 4, "oneshot", "binary32", "all", None, None, "icarus,verilator")
+    dests = {a.dest for a in p._actions}
+    table = set(option_names())
+    assert dests & table == table - set(mutation_check.EXCLUDED_OPTIONS)
+    with pytest.raises(SystemExit) as exc:
+        p.parse_args(["--arch", "deep"])
+    assert exc.value.code == 2
+
+
+# --- generate: --design defaults to tsfimm; --arch oneshot with --stages ----------------------
+
+def test_generate_fis_without_design_builds_a_tsfimm(env, tmp_path):
+    proc = _py(env, "-m", "hdl_gen", "generate", "--fis", str(ROOT / "tests" / "data" /
+                                                               "imp_pw2.fis"), "-o", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    names = [Path(p).name for p in proc.stdout.split()]
+    assert names and all(n.startswith("tsfimm_") for n in names), names
+
+
+@pytest.mark.parametrize("cmd", [("hdl_gen", "generate", "-o", "build/never"),
+                                 ("hdl_gen", "lint"), ("tb.simulate",)])
+def test_oneshot_with_stages_is_refused(env, cmd):
+    proc = _py(env, "-m", *cmd, "--design", "tsfimm", "--n", "8", "--t", "4", "--arch",
+               "oneshot", "--stages", "in,out")
+    _one_line_error(proc, "--arch oneshot", "--stages")
+
+
+# --- golden eval: no numpy warning on huge inputs --------------------------------------------
+
+def test_golden_eval_of_huge_values_warns_in_one_line(env, tmp_path):
+    src = tmp_path / "in.csv"
+    src.write_text("x0,x1\n1e308,0\n-1e308,1e308\n")
+    proc = _py(env, "-m", "golden", "eval", "--n", "8", "--t", "4", "--in", str(src), "--out",
+               "-")
+    assert proc.returncode == 0, proc.stderr
+    assert "RuntimeWarning" not in proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "clamped" in lines[0], proc.stderr
+    rows = proc.stdout.splitlines()[1:]
+    assert [r.split(",")[:2] for r in rows] == [["255", "0"], ["-256", "255"]]

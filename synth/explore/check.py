@@ -113,6 +113,7 @@ def _bulk(source, point, *, samples, seed, workdir):
         gen += ["--target", str(source.config["target"])]
     # --jobs 0: the golden model in this process (the worker already is one of the parallel jobs)
     cmd = [sys.executable, "-m", "tb.bulk", *gen, "--verilog", str(vfile), "--top", source.top,
+           "--latency", str(source.meta["latency"]),
            "--samples", str(samples), "--seed", str(seed), "--jobs", "0", "--json"]
     repo = Path(__file__).resolve().parents[2]          # tb/ sits beside synth/
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(

@@ -11,7 +11,11 @@
 Every generator option of :mod:`hdl_gen.options` is accepted and passed to the generator and,
 through :mod:`tb.bulk.golden_side`, to the golden model (an option the golden model does not
 know is refused, exit 2). ``--verilog FILE --top NAME`` simulates that netlist instead of the
-generated Verilog; the options still give the golden model, the ports and the latency.
+generated Verilog; the options still give the golden model and the ports. Its latency is
+``--latency K`` when given, else the one the generator wrote into ``FILE``'s JSON sidecar
+(``FILE`` with the suffix ``.json``, whose design, N, T and divider must then agree with the
+options), else that of the options when they name the pipeline (``--arch``, ``--stages``,
+``--fmax``); otherwise it is an error (a netlist's latency is not guessed).
 
 Exit status: 0 when every cycle matched, 1 on any mismatch (the first ones are shown in plain
 words on stderr), 2 on bad arguments. With ``--json``, stdout is exactly one line,
@@ -44,20 +48,24 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m tb.bulk",
                                  description="bulk Verilator check of a generated (or given) "
                                              "top against the golden model")
-    add_generator_args(ap, designs=_DESIGNS)
+    add_generator_args(ap, designs=_DESIGNS, design_default="tsfimm")
     how = ap.add_mutually_exclusive_group()
     how.add_argument("--samples", type=int, default=None,
                      help="valid samples of the random stream (default 100000)")
     how.add_argument("--exhaustive", action="store_true",
                      help="every (x0, x1) pair of a TS-FIMM: 2^(2N+2) samples (a general "
                           "system with k = 1 or 2 inputs: every input combination)")
-    ap.add_argument("--seed", type=int, default=1, help="stimulus seed (default 1)")
+    ap.add_argument("--seed", type=int, default=1,
+                    help="stimulus seed, an integer >= 0 (default 1)")
     ap.add_argument("--gaps", action="store_true",
                     help="a seeded in_valid pattern with idle cycles between samples")
     ap.add_argument("--verilog", metavar="FILE", default=None,
                     help="simulate this Verilog file instead of the generated one")
     ap.add_argument("--top", metavar="NAME", default=None,
                     help="top module of --verilog")
+    ap.add_argument("--latency", type=int, default=None, metavar="K",
+                    help="with --verilog: clock cycles from a sample to its result, >= 1 "
+                         "(default: the latency in the file's JSON sidecar)")
     ap.add_argument("--jobs", type=int, default=None,
                     help="golden-model threads (default: CPU count; 0: in the main thread)")
     ap.add_argument("--json", action="store_true",
@@ -79,6 +87,55 @@ def _module_ports(text: str, top: str):
     return set(names)
 
 
+#: Parameters of a sidecar that must agree with the options (default when absent).
+_SIDECAR_KEYS = (("design", None), ("n", None), ("t", None), ("divider", "binary32"),
+                 ("spec", "paper"))
+
+
+def _sidecar(path: Path):
+    """The generator's meta data next to ``path`` (``<stem>.json``), or None when there is no
+    such file or it is not the generator's (e.g. a Yosys JSON netlist)."""
+    side = path.with_suffix(".json")
+    if not side.is_file():
+        return None
+    try:
+        meta = json.loads(side.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return None
+    if not isinstance(meta, dict) or meta.get("generator") != "hdl_gen" \
+            or not isinstance(meta.get("latency"), int) \
+            or not isinstance(meta.get("parameters"), dict):
+        return None
+    return meta
+
+
+def _netlist_latency(args, path: Path, meta: dict) -> int:
+    """The latency of the ``--verilog`` netlist: ``--latency``, its sidecar's, or the options'
+    when they name the pipeline; a one-line :class:`_Usage` otherwise or on a disagreement."""
+    if args.latency is not None:
+        return args.latency
+    pipeline_given = any(getattr(args, k, None) is not None for k in ("arch", "stages", "fmax"))
+    side = _sidecar(path)
+    if side is None:
+        if pipeline_given:
+            return int(meta["latency"])
+        raise _Usage(f"--verilog {args.verilog}: its latency is unknown (no generator sidecar "
+                     f"{path.with_suffix('.json').name}); give --latency K or the --arch/"
+                     f"--stages/--fmax it was generated with")
+    name = path.with_suffix(".json").name
+    ours, theirs = meta["parameters"], side["parameters"]
+    for key, default in _SIDECAR_KEYS:
+        if ours.get(key, default) != theirs.get(key, default):
+            raise _Usage(f"--verilog {args.verilog}: its sidecar {name} has {key} = "
+                         f"{theirs.get(key, default)}, the options {key} = "
+                         f"{ours.get(key, default)}; give the options it was generated with")
+    if pipeline_given and int(meta["latency"]) != side["latency"]:
+        raise _Usage(f"--verilog {args.verilog}: its sidecar {name} has latency "
+                     f"{side['latency']}, the options' design {meta['latency']}; give the "
+                     f"options it was generated with (or --latency K)")
+    return int(side["latency"])
+
+
 def run(args, *, log=_err) -> tuple:
     """Run the check of parsed arguments; returns ``(record, mismatch_list)``."""
     from hdl_gen.generate import build as hdl_build
@@ -88,11 +145,21 @@ def run(args, *, log=_err) -> tuple:
     from tb.bulk.stimulus import exhaustive_count
     from tb.bulk.verilated import build_library, ports_of
 
-    kwargs = generator_kwargs(args)
+    try:
+        kwargs = generator_kwargs(args)
+    except (TypeError, ValueError, FileNotFoundError) as exc:
+        raise _Usage(str(exc)) from None
     if (args.verilog is None) != (args.top is None):
         raise _Usage("--verilog and --top go together (the netlist and its top module)")
     if args.samples is not None and args.samples < 1:
         raise _Usage(f"--samples must be at least 1, not {args.samples}")
+    if args.seed < 0:
+        raise _Usage(f"--seed must be an integer >= 0, not {args.seed}")
+    if args.latency is not None and args.verilog is None:
+        raise _Usage("--latency is the latency of a --verilog netlist; give --verilog FILE "
+                     "--top NAME, or leave --latency out (the generator's)")
+    if args.latency is not None and args.latency < 1:
+        raise _Usage(f"--latency must be an integer >= 1, not {args.latency}")
     if args.jobs is not None and args.jobs < 0:
         raise _Usage(f"--jobs must be 0 or more, not {args.jobs}")
     if args.exhaustive and kwargs["design"] != "tsfimm":
@@ -122,6 +189,7 @@ def run(args, *, log=_err) -> tuple:
         if not wanted <= found:
             raise _Usage(f"--top: module {top} lacks the ports {sorted(wanted - found)} of "
                          f"{gen.name}")
+        latency = _netlist_latency(args, path, gen.meta)
     else:
         verilog, top = gen.verilog, gen.name
     samples = exhaustive_count(inputs) if args.exhaustive else (args.samples or 100_000)

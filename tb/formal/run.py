@@ -72,13 +72,33 @@ def _warm_boolector(env):
     subprocess.run(["boolector", "--version"], env=env, capture_output=True, check=False)
 
 
-def prove(*, design: str, arch: str, n: int, t: int, latency: int | None = None,
-          tag: str = "", timeout: float = 1800, **options) -> ProofResult:
-    """Generate one top and prove its stream contract; ``latency`` overrides the asserted one."""
+def prove(*, design: str, arch: str | None, n: int, t: int, latency: int | None = None,
+          tag: str = "", timeout: float = 1800, generated=None, **options) -> ProofResult:
+    """Generate one top and prove its stream contract.
+
+    Parameters
+    ----------
+    design, arch : str
+        As :func:`hdl_gen.generate.build` (``arch`` None with ``stages``: a custom pipeline;
+        the result's ``arch`` is the generator's name of the variant).
+    n, t : int
+        Resolutions N and T.
+    latency : int, optional
+        The latency to assert instead of the generator's (a wrong one must FAIL).
+    tag : str
+        Suffix of the work directory ``build/formal/<name>_<tag>``.
+    timeout : float
+        Seconds before the proof counts as TIMEOUT.
+    generated : hdl_gen.generate.Generated, optional
+        The top of these arguments when it is already built (not built again).
+    **options
+        Further generator options (``spec``, ``stages``, ``divider``, ``rules``, ``fmax``,
+        ``target``).
+    """
     from hdl_gen.generate import build as hdl_build
     from tb.bulk.golden_side import golden_config
 
-    gen = hdl_build(design, arch, n=n, t=t, **options)
+    gen = generated if generated is not None else hdl_build(design, arch, n=n, t=t, **options)
     meta = gen.meta
     bounds = ()
     if design != "tsfimm":
@@ -111,6 +131,7 @@ def prove(*, design: str, arch: str, n: int, t: int, latency: int | None = None,
                 status = word
     except subprocess.TimeoutExpired:
         status = "TIMEOUT"
+    arch = meta["parameters"].get("arch", arch)
     return ProofResult(name=gen.name, design=design, arch=arch, n=n, t=t, latency=lat,
                        asserted_latency=asserted, properties=PROPERTIES[design],
                        status=status, seconds=time.perf_counter() - t0, workdir=work)
