@@ -72,7 +72,7 @@ generate:
 lint:
 	@$(WITH_DESIGN) $(PYTHON) -m hdl_gen lint
 
-## sim            the design of `make generate` (same variables; DESIGN=tsfimm, fuzzypi or fuzzypi3) against the golden model in cocotb: [SIM=icarus] [WAVES=1] [SIMFLAGS="--seed 5 --random 50000"]
+## sim            the design of `make generate` (same variables; DESIGN=tsfimm, fuzzypi or fuzzypi3; INTERFACE=axis: the AXI4-Stream bench) against the golden model in cocotb: [SIM=icarus] [WAVES=1] [SIMFLAGS="--seed 5 --random 50000"]
 sim:
 	@$(TESTENV) $(WITH_DESIGN) $(PYTHON) -m tb.simulate --sim $(SIM) $(SIMFLAGS)
 
