@@ -62,7 +62,8 @@ def parser() -> argparse.ArgumentParser:
     add_generator_args(p, designs=DESIGNS, design_default="tsfimm")
     p.add_argument("--sim", choices=SIMULATORS, default="verilator",
                    help="simulator (default verilator)")
-    p.add_argument("--seed", type=int, default=None, help="seed of the random stimuli, an integer >= 0")
+    p.add_argument("--seed", type=int, default=None,
+                   help="seed of the random stimuli, an integer >= 0")
     p.add_argument("--random", type=int, default=None, metavar="K",
                    help=f"samples of the long random stream, >= {MIN_SAMPLES} (default: "
                         "20000 on Verilator, 2500 on Icarus; a general system 50000 and 3000; "
