@@ -151,7 +151,8 @@ def _bulk(source, point, *, samples, seed, workdir):
     # --jobs 0: the golden model in this process (the worker already is one of the parallel
     # jobs); -P: the working directory (anywhere on a cluster worker) is not searched for tb/
     cmd = [sys.executable, "-P", "-m", "tb.bulk", *gen, "--verilog", str(vfile),
-           "--top", source.top, "--samples", str(samples), "--seed", str(seed), "--jobs", "0",
+           "--top", source.top, "--latency", str(source.meta["latency"]),
+           "--samples", str(samples), "--seed", str(seed), "--jobs", "0",
            "--json"]
     # the library is built in the point's work directory, not in the installation
     env = {**os.environ, **_tb_path_env(), "TB_SIM_BUILD": str(workdir / "sim_build")}

@@ -75,8 +75,22 @@ def unpack(layout, data: bytes) -> dict:
 # --- golden model over the accepted samples -----------------------------------------------------
 
 def golden_outputs(design, plan, cols, *, divider="binary32", ports=None) -> dict:
-    """Results of the accepted samples ``cols`` (one per beat), from reset. ``ports``: the
-    output ports of a general system (``plan`` its GeneralPlan), else None."""
+    """Results of the accepted samples ``cols`` (one per beat), from reset.
+
+    Parameters
+    ----------
+    design : str
+        ``tsfimm``, ``fuzzypi`` or ``fuzzypi3``.
+    plan : ControllerPlan, tuple of ControllerPlan or GeneralPlan
+        The width plan (one per joint for ``fuzzypi3``; a general system's GeneralPlan when
+        ``ports`` is given).
+    cols : dict
+        Input port name -> raw integers.
+    divider : str
+        The TS-FIM divider the top was generated with (``binary32`` or ``fixed``).
+    ports : sequence of str or None
+        The output ports of a general system, else None.
+    """
     if ports is not None:
         from golden.general.model import evaluate as evaluate_general
 
