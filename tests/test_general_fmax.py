@@ -219,3 +219,29 @@ def test_v2_default_is_not_placed():
     plan = _plan(load_system(ROOT / "specs" / "two_outputs.toml"))
     assert not fine_mode(GeneralTSFIM(plan=plan).view, g.meta["stages"])
     assert any(r.startswith("r_mfm_") for r in _reset_registers(g.verilog))
+
+
+@pytest.mark.parametrize("target", ("ecp5", "xc6v"))
+@pytest.mark.parametrize("name", ("k3_prod_or_neg_weights_two_outputs", "k1_smooth"))
+def test_placed_binary32_matches_golden(name, target):
+    """--fmax with --divider binary32: the binary32 quotient's fine cuts (FP2F levels, the 26
+    divider steps, F2FP) are placed with the rest and the machine stays bit-exact."""
+    plan = _plan(SYSTEMS[name]())
+    if plan.defuzz != "wtaver":
+        pytest.fail(f"{name} must be a wtaver system for this test")
+    pl = place(general_segments(plan, target, divider="binary32"), target=target,
+               fmax_mhz=100)
+    dut = GeneralTSFIM(plan=plan, stages=pl.stages, divider="binary32")
+    assert fine_mode(dut.view, dut.stages, "binary32")
+    assert any(s.startswith("fp2f") or s.startswith("f2fp") for s in pl.stages), pl.stages
+    assert dut.latency == pl.latency
+    _check(plan, dut, count=60)
+
+
+def test_placed_binary32_generates(tmp_path):
+    """generate --fmax --divider binary32 on a v2 spec: a placed binary32 machine."""
+    g = build("tsfimm", "pipeline", spec=ROOT / "specs" / "two_outputs.toml", fmax=100,
+              target="ecp5", divider="binary32")
+    stages = g.meta["stages"]
+    assert "f2fp_r" in stages or "f2fp_s" in stages or "fp2f_g" in stages, stages
+    assert g.meta["placement"]["target"] == "ecp5"
