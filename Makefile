@@ -43,7 +43,7 @@ export WAVES
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: accuracy-general help install test verilog generate lint sim synth-one cold-cache-check sim-all general-all fuzz-general fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean accuracy bulk exhaustive formal active-equivalence synth-axis axis-all synth-deep mutation-fixed
+.PHONY: feature-matrix accuracy-general help install test verilog generate lint sim synth-one cold-cache-check sim-all general-all fuzz-general fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean accuracy bulk exhaustive formal active-equivalence synth-axis axis-all synth-deep mutation-fixed
 
 help:
 	@grep -E '^## ' Makefile | sed 's/^## //'
@@ -142,6 +142,11 @@ bulk:
 EXHAUSTIVE_N ?= 8 10
 exhaustive:
 	$(PYTHON) -m tb.bulk.exhaustive --n $(EXHAUSTIVE_N) --t 10 --report reports/exhaustive.md
+
+## feature-matrix every --arch x --divider x --rules x --interface x --design on four systems: bit-exact (Verilator), refused in one line, or FAIL: reports/feature_matrix.md [FM_SAMPLES=2000]
+FM_SAMPLES ?= 2000
+feature-matrix:
+	$(TESTENV) $(PYTHON) -m tb.feature_matrix --report reports/feature_matrix.md --samples $(FM_SAMPLES) --jobs $(JOBS)
 
 ## formal         SymbiYosys proofs of the stream contract, every design and variant at N = 4: reports/formal.md
 formal:
