@@ -56,6 +56,7 @@ import dataclasses
 import hashlib
 import itertools
 import linecache
+import os
 import platform
 import subprocess
 import sys
@@ -70,7 +71,9 @@ from tb.launch import REPO_ROOT
 
 __all__ = ["System", "SYSTEMS", "ARCH_OPTIONS", "DIVIDERS", "RULES", "INTERFACES", "DESIGNS",
            "Combination", "Outcome", "combinations", "generate", "check_flat", "check_axis",
-           "axis_adapter", "check_generated", "run_matrix", "render_report", "main"]
+           "axis_adapter", "check_generated", "run_matrix", "measured_at", "render_report",
+           "build_parser", "main", "DEFAULT_SAMPLES", "DEFAULT_SEED", "AXIS_ADAPTER_TOP",
+           "AXIS_FAULTS"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -146,6 +149,7 @@ class Combination:
         return "python -m hdl_gen generate " + " ".join(self.flags())
 
     def row(self) -> tuple:
+        """The table's first six cells: system, arch, divider, rules, interface, design."""
         return tuple(getattr(self, a) for a in _AXES)
 
 
@@ -205,7 +209,7 @@ def combinations(**only) -> list:
 
 # -- generation and its classification ------------------------------------------------------
 
-_PROJECT = tuple(str(REPO_ROOT / p) for p in ("golden", "hdl_gen", "tb", "synth"))
+_PROJECT = tuple(str(REPO_ROOT / p) + os.sep for p in ("golden", "hdl_gen", "tb", "synth"))
 
 
 def _refusal(exc) -> str | None:
@@ -255,13 +259,24 @@ def _generator_kwargs(combo: Combination) -> dict:
     add_generator_args(parser)
     try:
         args = parser.parse_args(flags)
-    except argparse.ArgumentError as exc:
-        raise RuntimeError(f"the generator options reject the flags: {exc}") from None
+    except (argparse.ArgumentError, SystemExit) as exc:
+        raise RuntimeError(f"the generator options reject the flags {flags}: {exc}") from None
     return generator_kwargs(args)
 
 
 def generate(combo: Combination):
-    """``(Generated, kwargs, None)`` or ``(None, None, Outcome)`` (refused or FAIL)."""
+    """Ask the generator for one combination, as ``python -m hdl_gen generate`` would.
+
+    Parameters
+    ----------
+    combo : Combination
+
+    Returns
+    -------
+    tuple
+        ``(Generated, kwargs, None)`` when it generated (``kwargs``: the keywords of
+        :func:`hdl_gen.generate.build`), else ``(None, None, Outcome)``: refused or FAIL.
+    """
     from golden.spec import SpecWarning
     from hdl_gen.generate import build
 
@@ -560,7 +575,16 @@ def check_axis(gen, kwargs, *, samples: int, seed: int, fault: str | None = None
 
 
 def check_generated(gen, kwargs, *, samples: int, seed: int) -> Outcome:
-    """Check a generated design (flat or axis); any exception is a FAIL, never raised."""
+    """Check a generated design (flat or axis); any exception is a FAIL, never raised.
+
+    Parameters
+    ----------
+    gen : hdl_gen.generate.Generated
+    kwargs : dict
+        Its :func:`hdl_gen.generate.build` keywords.
+    samples, seed : int
+        Samples and seed of the stream (:func:`check_flat`, :func:`check_axis`).
+    """
     try:
         if "axis" in gen.meta:
             out = check_axis(gen, kwargs, samples=samples, seed=seed)
@@ -694,8 +718,6 @@ def _versions() -> str:
 
 
 def _machine() -> str:
-    import os
-
     cpu = platform.processor() or platform.machine()
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -707,20 +729,49 @@ def _machine() -> str:
     return f"{platform.system()} {platform.machine()}, {os.cpu_count()} CPU(s) ({cpu})"
 
 
-def render_report(outcomes: dict, *, samples: int, seed: int, jobs: int,
-                  wall_seconds: float | None = None, command: str | None = None) -> str:
-    """The markdown report of :func:`run_matrix`'s outcomes."""
-    counts = collections.Counter(o.status for o in outcomes.values())
-    commit = _git("rev-parse", "--short=12", "HEAD") or "unknown"
+def measured_at() -> dict:
+    """What the header states about the code and the machine, taken when the run starts:
+    ``commit``, ``dirty`` (uncommitted changes in the measured directories), ``load`` (the
+    1-minute load average)."""
     dirty = _git("status", "--porcelain", "--untracked-files=no", "--", "golden", "hdl_gen",
                  "tb", "specs", "tests/data")
+    try:
+        load = os.getloadavg()[0]
+    except OSError:
+        load = None
+    return {"commit": _git("rev-parse", "--short=12", "HEAD") or "unknown",
+            "dirty": bool(dirty), "load": load}
+
+
+def render_report(outcomes: dict, *, samples: int, seed: int, jobs: int,
+                  wall_seconds: float | None = None, command: str | None = None,
+                  at: dict | None = None) -> str:
+    """The markdown report of :func:`run_matrix`'s outcomes.
+
+    Parameters
+    ----------
+    outcomes : dict
+        :func:`run_matrix`'s result.
+    samples, seed, jobs : int
+        The run's settings, for the header.
+    wall_seconds : float, optional
+        The run's wall time.
+    command : str, optional
+        The command line shown.
+    at : dict, optional
+        :func:`measured_at` of the start of the run (default: now).
+    """
+    at = measured_at() if at is None else at
+    counts = collections.Counter(o.status for o in outcomes.values())
+    commit, dirty = at["commit"], at["dirty"]
+    load = "" if at.get("load") is None else f", load average {at['load']:.1f} at the start"
     lines = ["# Feature matrix: every option on every kind of system", "",
              "Generated by `" + (command or "python -m tb.feature_matrix") + "` "
              "(`make feature-matrix`; module `tb/feature_matrix.py`, which documents the "
              "classification).", "",
-             f"- commit: `{commit}`" + (" with uncommitted changes in golden/, hdl_gen/, tb/"
+             f"- commit: `{commit}`" + (" with uncommitted changes (golden/, hdl_gen/, tb/, specs/, tests/data/)"
                                          if dirty else ""),
-             f"- machine: {_machine()}",
+             f"- machine: {_machine()}{load}",
              f"- tools: {_versions()}",
              f"- samples per checked design: {samples:,} (seed {seed}); jobs: {jobs}"
              + (f"; wall time {wall_seconds / 60:.1f} min" if wall_seconds is not None else ""),
@@ -804,13 +855,14 @@ def main(argv=None) -> int:
     def log(msg):
         print(msg, file=sys.stderr, flush=True)
 
+    at = measured_at()
     t0 = time.perf_counter()
     outcomes = run_matrix(combos, samples=args.samples, seed=args.seed, jobs=args.jobs, log=log)
     wall = time.perf_counter() - t0
     shown = " ".join(["python -m tb.feature_matrix"] + (argv if argv is not None
                                                        else sys.argv[1:]))
     text = render_report(outcomes, samples=args.samples, seed=args.seed, jobs=args.jobs,
-                         wall_seconds=wall, command=shown)
+                         wall_seconds=wall, command=shown, at=at)
     if args.report:
         Path(args.report).parent.mkdir(parents=True, exist_ok=True)
         Path(args.report).write_text(text)
