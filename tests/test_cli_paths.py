@@ -80,7 +80,7 @@ def test_axis_bench_golden_model_follows_the_divider():
     differ = fixed != evaluate(plan.tsfim, x0, x1)
     assert differ.sum() > 10
     cols = {"x0": x0[differ], "x1": x1[differ]}
-    assert np.array_equal(golden_outputs("tsfimm", plan, cols, "fixed")["vd"], fixed[differ])
+    assert np.array_equal(golden_outputs("tsfimm", plan, cols, divider="fixed")["vd"], fixed[differ])
 
 
 # --- tb.simulate: sample counts and seed -----------------------------------------------------
