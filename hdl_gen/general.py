@@ -160,18 +160,6 @@ def hardware_view(plan) -> HWView:
     view = HWView(n=plan.n, t=plan.t, m=plan.m, cf=plan.cf, mfs=mfs, rules=rules,
                   outputs=outputs, defuzz=plan.defuzz,
                   input_names=tuple(i.name for i in plan.inputs), so=plan.so)
-    # the ranges the hardware sizes its nodes by are the plan's
-    for o, out in enumerate(plan.outputs):
-        rows, num, den = _out_ranges(view, o)
-        mine = [(r[0], r[1], r[2], r[3]) for r in rows]
-        theirs = [(tm.z_min, tm.z_max, tm.wm_min, tm.wm_max) for tm in out.terms]
-        if mine != theirs or (rows and (not out.num.holds(num[0]) or
-                                        not out.num.holds(num[1]) or
-                                        not out.den.holds(den[1]))):
-            raise RuntimeError(f"output {out.name!r}: the plan's ranges differ from the "
-                               f"hardware's")
-        if plan.rules and any(_o_max(view, r) != plan.rules[r].o_max for r in out.rules):
-            raise RuntimeError(f"output {out.name!r}: the plan's largest O differs")
     return view
 
 
@@ -505,15 +493,6 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         self._cuts = fine_cuts(view, divider=self._divider)
         self._stages = (self._presets[arch] if stages is None
                         else check_stages(stages, self._cuts))
-        for i, mfs in enumerate(view.mfs):
-            for mf in mfs:
-                if mf.kind == "table":
-                    try:
-                        from .table_mf import TableMF  # noqa: F401
-                    except ImportError:
-                        raise ValueError(
-                            f"input {i}: MF {mf.name!r} of kind {mf.source_kind!r} needs "
-                            f"hdl_gen.table_mf (smooth MFs), which this build lacks") from None
         members, self._out_ports = general_signature(view)
         super().__init__(members)
         #: the input and output ports, in order

@@ -198,21 +198,12 @@ def _is_v2(spec) -> bool:
         return True
     if not isinstance(spec, (str, Path)):
         return False
-    try:
-        from golden.general.spec_toml import is_v2
-    except ImportError:
-        is_v2 = _version_is_2
+    from golden.general.spec_toml import is_v2
+
     try:
         return bool(is_v2(spec))
     except (OSError, ValueError):
         return False
-
-
-def _version_is_2(path) -> bool:
-    import tomllib
-
-    with open(path, "rb") as fh:
-        return tomllib.load(fh).get("version") == 2
 
 
 def _spec_tag(specs, references) -> str:
@@ -429,20 +420,15 @@ def _resolve_system(spec, n, t):
     if isinstance(spec, FuzzySystem):
         return dataclasses.replace(spec, n=spec.n if n is None else n,
                                    t=spec.t if t is None else t)
-    try:
-        from golden.general.spec_toml import load_system
-    except ImportError:
-        raise ValueError(f"--spec {spec}: a v2 spec (version = 2) needs "
-                         f"golden.general.spec_toml, which this installation lacks") from None
+    from golden.general.spec_toml import load_system
+
     return load_system(spec, n=n, t=t)
 
 
 def _system_toml(system) -> str:
     """The canonical TOML of ``system`` (its hash names the module)."""
-    try:
-        from golden.general.spec_toml import to_toml
-    except ImportError:
-        return repr(system)
+    from golden.general.spec_toml import to_toml
+
     return to_toml(system)
 
 

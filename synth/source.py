@@ -1,6 +1,5 @@
 """The Verilog to synthesise: from the generator (``hdl_gen``) or from any file."""
 
-import importlib
 import re
 from dataclasses import dataclass, field
 
@@ -78,11 +77,8 @@ def from_generator(*, design, arch=None, n=None, t=None, spec=None, **options):
         if missing:
             raise ValueError(f"missing {', '.join(missing)} (or give --spec FILE)")
     _check_config(design, arch, n if n is not None else 8, t if t is not None else 4)
-    try:
-        generate = importlib.import_module("hdl_gen.generate")
-    except ImportError as exc:
-        raise RuntimeError("the generator (hdl_gen.generate) cannot be imported; "
-                           "use --verilog FILE --top NAME for other Verilog") from exc
+    from hdl_gen import generate
+
     g = generate.build(design=design, arch=arch, n=n, t=t, spec=spec, **options)
     params = g.meta.get("parameters", {})
     config = {"design": design, "arch": arch, "N": params.get("n", n), "T": params.get("t", t)}

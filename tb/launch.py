@@ -129,11 +129,9 @@ def put_verilator_on_path() -> None:
 
 
 def verilator_waivers() -> tuple:
-    """Lint waivers for generated Verilog (``hdl_gen.lint.VERILATOR_WAIVERS``; none if absent)."""
-    try:
-        from hdl_gen.lint import VERILATOR_WAIVERS
-    except ImportError:
-        return ()
+    """Lint waivers for generated Verilog (``hdl_gen.lint.VERILATOR_WAIVERS``)."""
+    from hdl_gen.lint import VERILATOR_WAIVERS
+
     return tuple(VERILATOR_WAIVERS)
 
 

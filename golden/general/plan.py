@@ -316,16 +316,6 @@ def _mu_bits(sides, *, n, t, f, guard) -> int:
     return n + guard
 
 
-def _smooth():
-    try:
-        from . import smooth
-    except ImportError:
-        return None
-    if not hasattr(smooth, "table_plan"):
-        return None
-    return smooth
-
-
 def _exact(v) -> Fraction:
     return Fraction(float(v))
 
@@ -385,12 +375,7 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
     if smooth_mfs:                  # tables are never exact: their samples take the guard bits
         m = n + mu_guard
     mu = Q(1, m, False)
-    smooth = _smooth() if smooth_mfs else None
-    if smooth_mfs and smooth is None:
-        i, j = smooth_mfs[0]
-        raise ValueError(f"input {system.inputs[i].name!r}, MF "
-                         f"{system.inputs[i].mfs[j].name!r}: smooth MF kinds need "
-                         f"golden.general.smooth (table_plan), which is not available")
+    from . import smooth
     inputs = []
     for i, inp in enumerate(system.inputs):
         mfs = []
