@@ -254,6 +254,13 @@ class ControllerSpec:
                 raise ValueError(f"input{idx} must hold {F_RANGE[0]}..{F_RANGE[1]} membership "
                                  f"functions, not {len(mfs)}")
             mfs = tuple(_mf_from_any(mf, f"input{idx}[{j}]") for j, mf in enumerate(mfs))
+            seen = {}
+            for j, mf in enumerate(mfs):
+                if mf.name and mf.name in seen:
+                    raise ValueError(f"input{idx}: membership function names must be unique "
+                                     f"(or empty); {mf.name!r} names input{idx}[{seen[mf.name]}]"
+                                     f" and input{idx}[{j}]")
+                seen.setdefault(mf.name, j)
             set_(field, mfs)
             self._check_grid(field, mfs)
         shape = (len(self.mfs0), len(self.mfs1))

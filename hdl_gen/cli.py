@@ -193,7 +193,11 @@ def main(argv=None) -> int:
     from golden.spec import one_line_warnings
 
     one_line_warnings(p.prog)
+    from . import progress
+
     try:
+        if args.command in ("generate", "lint"):
+            progress.enable(p.prog)     # a line per phase that takes more than a few seconds
         if args.command == "generate":
             from .fusesoc import write_core
 
@@ -201,7 +205,8 @@ def main(argv=None) -> int:
             _check_out_dir(out)
             gen = build_from_args(args)
             try:
-                paths = gen.write(out) + write_core(gen, out)
+                with progress.phase(f"writing {gen.name} and its testbench"):
+                    paths = gen.write(out) + write_core(gen, out)
             except OSError as exc:
                 raise ValueError(f"-o {args.out}: cannot write {exc.filename or out} "
                                  f"({exc.strerror or exc})") from None
@@ -240,4 +245,6 @@ def main(argv=None) -> int:
     except FileNotFoundError as exc:
         print(f"{p.prog}: error: {exc}", file=sys.stderr)
         return 2
+    finally:
+        progress.disable()
     return 0

@@ -209,6 +209,46 @@ def _max(a, b):
     return Mux(a < b, b, a)
 
 
+def _reduce(m, leaves, op, nodes):
+    """min (``op == "min"``) or max of ``leaves`` as a balanced tree of signals, shared between
+    calls through ``nodes``.
+
+    Each node's Mux reads both operands twice (compare, select); a signal per node keeps the
+    expression linear in the number of leaves (an unnamed chain doubles at every level). A node
+    is keyed by the leaves it covers, so rules with the same antecedents on a group of inputs
+    share it (a full grid of 3^8 rules needs 6,759 nodes instead of 45,927).
+
+    Parameters
+    ----------
+    m : Module
+    leaves : list of (key, Value)
+        The operands (at least one), each with a hashable key naming it (the same key for the
+        same value).
+    op : str
+        ``"min"`` or ``"max"``.
+    nodes : dict
+        ``{(op, keys): Signal}``, the nodes built so far (updated); a node is named
+        ``{op}_n{index}``.
+    """
+    pick = _min if op == "min" else _max
+    level = [((key,), v) for key, v in leaves]
+    while len(level) > 1:
+        nxt = []
+        for p in range(0, len(level) - 1, 2):
+            (ka, a), (kb, b) = level[p], level[p + 1]
+            key = (op, ka + kb)
+            node = nodes.get(key)
+            if node is None:
+                node = Signal(unsigned(max(len(a), len(b))), name=f"{op}_n{len(nodes)}")
+                m.d.comb += node.eq(pick(a, b))
+                nodes[key] = node
+            nxt.append((ka + kb, node))
+        if len(level) % 2:
+            nxt.append(level[-1])
+        level = nxt
+    return level[0][1]
+
+
 def _z_bounds(view: HWView, c: HWConsequent) -> tuple:
     """Exact range of Z_or over the input box (units 2^-zf, after the rounding)."""
     n = view.n
@@ -572,6 +612,7 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         # OM: rule strengths
         negs = {}
         strengths = []
+        nodes = {}                      # min/max nodes shared between rules (_reduce)
         for r, rule in enumerate(view.rules):
             vals = []
             for i, j, neg in rule.terms:
@@ -595,9 +636,7 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
                     s = nxt
                 s_bits = len(vals) * M
             else:
-                s = vals[0]
-                for v in vals[1:]:
-                    s = _min(s, v) if rule.op == "min" else _max(s, v)
+                s = _reduce(m, list(zip(rule.terms, vals)), rule.op, nodes)
                 s_bits = M
             assert s_bits == rule.s_frac, "the plan's strength format"
             o_max = _o_max(view, r)

@@ -20,7 +20,7 @@ from golden.general.active import active_grid
 
 from .active import _select
 from .constmul import as_signed, const_mul
-from .general import (GeneralTSFIM, _defuzz_tail, _linear_parts, _mf_degrees, _min, _o_max,
+from .general import (GeneralTSFIM, _defuzz_tail, _linear_parts, _mf_degrees, _o_max, _reduce,
                       _out_ranges, _rhu_int, _tag, _z_bounds, general_cuts, general_presets,
                       general_signature, hardware_view)
 from .ofm import AdderTree
@@ -282,6 +282,7 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
 
         # OM: the cells' strengths, exact, times the selected weight
         ovals = []
+        nodes = {}                      # min nodes shared between cells (general._reduce)
         for cell, bits in enumerate(self._cells):
             vals = [data[f"d{g}_{c}"] for g, c in enumerate(bits)]
             if self._op == "prod":
@@ -292,9 +293,8 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
                     m.d.comb += nxt.eq(s * v)
                     s = nxt
             else:
-                s = vals[0]
-                for v in vals[1:]:
-                    s = _min(s, v)
+                s = _reduce(m, [((g, c), v) for (g, c), v in zip(enumerate(bits), vals)],
+                            "min", nodes)
             rules = self._cell_rules[cell]
             weighted = {}
             for w, shift in sorted({(view.rules[r].weight or 1, view.rules[r].shift)

@@ -750,7 +750,10 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
     from .axis import check_interface, wrap
 
     interface = check_interface(design, "flat" if interface is None else interface)
-    made = entry.elaborate(**{key: given.get(key) for key in entry.options})
+    from . import progress
+
+    with progress.phase(f"planning {design}"):
+        made = entry.elaborate(**{key: given.get(key) for key in entry.options})
     top = made.top
     if top.latency < 1:
         raise RuntimeError(f"{design}: a generated top must be clocked (latency >= 1)")
@@ -765,7 +768,10 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
     from .pipeline import control_reset_only, keep_registers
 
     # a design placed for a target clock resets its control registers only (hdl_gen.pipeline)
-    with control_reset_only() if given.get("fmax") is not None else contextlib.nullcontext():
+    rules = parameters.get("rules")
+    with control_reset_only() if given.get("fmax") is not None else contextlib.nullcontext(), \
+            progress.phase(f"elaboration and Verilog conversion of {name}"
+                           + (f" ({rules:,} rules)" if isinstance(rules, int) else "")):
         text = keep_registers(verilog.convert(top, name=name, emit_src=False))
     meta = {"generator": "hdl_gen", "version": __version__, "amaranth": amaranth.__version__,
             "name": name, "design": design, "parameters": parameters,

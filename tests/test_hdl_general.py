@@ -262,7 +262,8 @@ def test_v2_unsupported_options(tmp_path, args, flag):
     res = _cli("generate", "--design", "tsfimm", "--spec", str(spec), *args,
                "-o", str(tmp_path))
     assert res.returncode == 2
-    lines = res.stderr.strip().splitlines()
+    # the example's temp MFs meet at 0 (a coverage warning at temp = 110): errors only here
+    lines = [ln for ln in res.stderr.strip().splitlines() if ": warning: " not in ln]
     assert len(lines) == 1 and flag in lines[0] and "Traceback" not in res.stderr
 
 

@@ -12,8 +12,11 @@ oracle). Sections and keys (``%`` and ``#`` start a comment):
 - ``[Input1]`` ..: ``Name``, ``Range=[lo hi]``, ``NumMFs``, ``MF1='name':'trimf',[a b c]`` ...
   with trimf, trapmf, gaussmf, gauss2mf, gbellmf, sigmf, dsigmf, psigmf, zmf, smf, pimf,
   linsmf, linzmf (MF kinds tri, trap, gauss, gauss2, gbell, sig, dsig, psig, z, s, pi, lt, rt;
-  parameters in MATLAB's order, degenerate trimf/trapmf points kept as given: vertical edges).
-- ``[Output1]`` ..: ``Name``, ``Range``, ``NumMFs``, ``MF1='name':'constant',[c]`` or
+  parameters in MATLAB's order, degenerate trimf/trapmf points kept as given: vertical edges),
+  and fuzzylite's rampmf [start end] (the ``.fis`` files fuzzylite writes: ``lt`` rising
+  for start < end, ``rt`` falling for start > end).
+- ``[Output1]`` ..: ``Name``, ``Range`` (a degenerate ``[p p]`` is ignored with a warning: the
+  range around p that holds every consequent), ``NumMFs``, ``MF1='name':'constant',[c]`` or
   ``'linear',[a1 ... ak c]``.
 - ``[Rules]``: one rule a line, ``i1 ... ik, o1 ... om (w) : c``; ``0`` don't care, ``-j`` not
   MF j, ``c`` 1 = and, 2 = or.
@@ -39,8 +42,8 @@ import warnings
 
 from golden.spec import SpecWarning
 
-from .import_common import (ImportFailure, fail, make_system, number, port_name, read_lines,
-                            resolution)
+from .import_common import (ImportFailure, fail, make_system, number, output_range, port_name,
+                            ramp, read_lines, resolution)
 from .smooth import check_mf
 from .system import MF, Input, Output, Rule
 
@@ -181,11 +184,15 @@ def _input(index, header, keys, path, k):
     out = []
     for mf_name, mf_type, params, line in mfs:
         kind = FIS_MF_KINDS.get(mf_type)
-        if kind is None:
+        if kind is None and mf_type != "rampmf":
             fail(path, line, f"input {name!r} MF {mf_name!r}: type {mf_type!r} is not supported "
-                             f"(supported: {', '.join(FIS_MF_KINDS)}; custom MF functions "
-                             "cannot be built)")
+                             f"(supported: {', '.join(FIS_MF_KINDS)}, rampmf; custom MF "
+                             "functions cannot be built)")
         try:
+            if mf_type == "rampmf":         # fuzzylite's Ramp [start end]: a shoulder
+                if len(params) != 2:
+                    raise ValueError(f"needs 2 parameters [start end], not {len(params)}")
+                kind, params = ramp(params)
             out.append(check_mf(MF(port_name(mf_name, path, line, "MF"), kind, params)))
         except ValueError as exc:
             fail(path, line, f"input {name!r}: {mf_type} {list(params)}: {exc}")
@@ -195,9 +202,11 @@ def _input(index, header, keys, path, k):
         fail(path, header, str(exc))
 
 
-def _output(index, header, keys, path, k):
+def _output(index, header, keys, path, k, degenerate):
     name, lo, hi, mfs = _variable("Output", index, header, keys, path)
     name = port_name(name, path, keys["Name"][1], "output")
+    # Range=[p p]: MATLAB's Sugeno evaluation does not read it (import_common.output_range)
+    lo, hi = output_range(lo, hi, index - 1, keys["Range"][1], degenerate)
     consequents = []
     for mf_name, mf_type, params, line in mfs:
         if mf_type == "constant":
@@ -356,7 +365,8 @@ def parse_fis(lines, *, path=None, n=None, t=None):
         return [found[idx] for idx in range(1, count + 1)]
 
     inputs = [_input(s[1], s[2], s[3], path, k) for s in numbered("Input", k)]
-    outs = [_output(s[1], s[2], s[3], path, k) for s in numbered("Output", m_out)]
+    degenerate = {}
+    outs = [_output(s[1], s[2], s[3], path, k, degenerate) for s in numbered("Output", m_out)]
     outputs = [o for o, _ in outs]
     cons = [c for _, c in outs]
     rule_sections = [s for s in sections if s[0] == "Rules"]
@@ -392,6 +402,7 @@ def parse_fis(lines, *, path=None, n=None, t=None):
              if r.connective == "or" and sum(a is not None for a in r.antecedents) <= 1 else r
              for r in rules]
     return make_system(path, sys_line, n=n, t=t, inputs=tuple(inputs), outputs=tuple(outputs),
-                       rules=tuple(rules), tnorm=and_m, defuzz=defuzz, name=name)
+                       rules=tuple(rules), tnorm=and_m, defuzz=defuzz, name=name,
+                       degenerate=degenerate)
 
 

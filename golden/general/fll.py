@@ -41,18 +41,12 @@ import warnings
 
 from golden.spec import SpecWarning
 
-from .import_common import (ImportFailure, fail, make_system, number, port_name, read_lines,
-                            resolution, where)
+from .import_common import (ImportFailure, fail, make_system, number, output_range, port_name,
+                            ramp, read_lines, resolution, where)
 from .smooth import check_mf
 from .system import MF, Input, Output, Rule
 
 __all__ = ["load_fll", "parse_fll", "FLL_TERMS", "ImportFailure"]
-
-
-def _ramp(p):
-    if p[0] == p[1]:
-        raise ValueError("a Ramp needs start != end")
-    return ("lt", (p[0], p[1])) if p[0] < p[1] else ("rt", (p[1], p[0]))
 
 
 #: fuzzylite term -> (number of parameters, function of them -> (our kind, MATLAB's order)).
@@ -60,7 +54,7 @@ FLL_TERMS = {
     "Triangle": (3, lambda p: ("tri", p)),
     "Trapezoid": (4, lambda p: ("trap", p)),
     "Rectangle": (2, lambda p: ("trap", (p[0], p[0], p[1], p[1]))),
-    "Ramp": (2, _ramp),
+    "Ramp": (2, ramp),
     "Gaussian": (2, lambda p: ("gauss", (p[1], p[0]))),
     "GaussianProduct": (4, lambda p: ("gauss2", (p[1], p[0], p[3], p[2]))),
     "Bell": (3, lambda p: ("gbell", (p[1], p[2], p[0]))),
@@ -203,14 +197,15 @@ def _input(var, path):
         fail(path, var.line, str(exc))
 
 
-def _output(var, path, k):
+def _output(var, path, k, index, degenerate):
     """(Output, {term name: (a_1 .. a_k, c)}, defuzz, line of the defuzzifier, aggregation
-    (None when it sums, else (name, line)))."""
+    (None when it sums, else (name, line))); a degenerate range recorded in ``degenerate``
+    (:func:`golden.general.import_common.output_range`)."""
     _check_keys(var, _OUTPUT_KEYS, path)
     if not _enabled(var, path):
         fail(path, var.props["enabled"][1], f"output {var.name!r}: a disabled output variable "
                                             "is not supported")
-    lo, hi, _ = _range(var, path)
+    lo, hi, rline = _range(var, path)
     value, line = var.props.get("lock-range", ("false", var.line))
     if value != "false":
         fail(path, line, f"output {var.name!r}: lock-range: {value} (fuzzylite clamps the "
@@ -266,6 +261,8 @@ def _output(var, path, k):
         names = [t[0] for t in var.terms]
         dup = next(nm for nm in names if names.count(nm) > 1)
         fail(path, var.line, f"output {var.name!r}: term {dup!r} given twice")
+    # range: p p (fuzzylite's Takagi-Sugeno evaluation does not read it)
+    lo, hi = output_range(lo, hi, index, rline, degenerate)
     try:
         return (Output(port_name(var.name, path, var.line, "output"), lo, hi), terms, defuzz,
                 dline, aggregation)
@@ -391,7 +388,8 @@ def parse_fll(lines, *, path=None, n=None, t=None):
         fail(path, None, "no OutputVariable")
     inputs = [_input(v, path) for v in in_vars]
     k = len(inputs)
-    outs = [_output(v, path, k) for v in out_vars]
+    degenerate = {}
+    outs = [_output(v, path, k, j, degenerate) for j, v in enumerate(out_vars)]
     outputs = [o[0] for o in outs]
     defuzz = {o[2] for o in outs}
     if len(defuzz) > 1:
@@ -443,4 +441,4 @@ def parse_fll(lines, *, path=None, n=None, t=None):
                                  "its default)")
     return make_system(path, None, n=n, t=t, inputs=tuple(inputs), outputs=tuple(outputs),
                        rules=tuple(rules), tnorm=tnorm or "min", defuzz=defuzz.pop(),
-                       name=name)
+                       name=name, degenerate=degenerate)

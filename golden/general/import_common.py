@@ -17,7 +17,8 @@ from golden.validate import check_int
 from .system import FuzzySystem
 
 __all__ = ["DEFAULT_N", "DEFAULT_T", "ImportFailure", "where", "fail", "number",
-           "resolution", "read_lines", "make_system", "snap_breakpoints", "port_name"]
+           "resolution", "read_lines", "make_system", "snap_breakpoints", "port_name",
+           "output_range", "ramp"]
 
 #: Resolution of an imported system when none is given (``--n``/``--t``).
 DEFAULT_N = 12
@@ -111,12 +112,89 @@ def port_name(name: str, path, line, what: str) -> str:
     return new
 
 
-def make_system(path, line, **kw) -> FuzzySystem:
-    """``FuzzySystem(**kw)``; its validation error gets ``FILE:LINE``."""
+def ramp(params) -> tuple:
+    """fuzzylite's Ramp (``Ramp start end`` in ``.fll``, ``'rampmf',[start end]`` in the
+    ``.fis`` files fuzzylite writes) as ``(kind, params)``: start < end rises from 0 at start
+    to 1 at end (``lt`` (start, end)), start > end falls from 1 at end to 0 at start (``rt``
+    (end, start)); fuzzylite's degree is (x − s)/(e − s) resp. (s − x)/(s − e) between them,
+    exactly the shoulders' (golden.general.smooth). start = end (fuzzylite: nan) is a
+    ValueError."""
+    start, end = params
+    if start == end:
+        raise ValueError(f"a ramp needs start != end (fuzzylite's degree is nan), not "
+                         f"{start:g}, {end:g}")
+    return ("lt", (start, end)) if start < end else ("rt", (end, start))
+
+
+def output_range(lo: float, hi: float, index: int, line, degenerate: dict) -> tuple:
+    """The range an importer declares output ``index`` with: ``(lo, hi)``, or for a degenerate
+    declared range (lo = hi, such as MATLAB's ``Range=[0 0]``: a Takagi-Sugeno output's range
+    enters neither MATLAB's nor fuzzylite's evaluation) a placeholder, recorded in
+    ``degenerate`` (``{index: (point, line)}``) for :func:`make_system` to replace."""
+    if lo != hi:
+        return lo, hi
+    degenerate[index] = (lo, line)
+    return lo - 1.0 - abs(lo), hi + 1.0 + abs(hi)
+
+
+def _point_range(system: FuzzySystem, o: int, point: float) -> tuple:
+    """[p - w, p + w] around the declared point p, w the power of two at or above the farthest
+    any value of output ``o`` reaches from p over the input box (1 when none does): its middle,
+    the value when no rule fires, stays p (MATLAB's rule) and it holds every consequent."""
+    from fractions import Fraction
+
+    from .scaling import output_interval
+
+    p = Fraction(point)
+    iv = output_interval(system, o)
+    reach = max(abs(iv[0] - p), abs(iv[1] - p)) if iv is not None else Fraction(0)
+    w = Fraction(1)
+    if reach:
+        e = reach.numerator.bit_length() - reach.denominator.bit_length()
+        while Fraction(2) ** e < reach:
+            e += 1
+        while Fraction(2) ** (e - 1) >= reach:
+            e -= 1
+        w = Fraction(2) ** e
+    return float(p - w), float(p + w)
+
+
+def make_system(path, line, *, degenerate: dict | None = None, **kw) -> FuzzySystem:
+    """``FuzzySystem(**kw)``; its validation error gets ``FILE:LINE``.
+
+    ``degenerate`` (from :func:`output_range`): the outputs declared with lo = hi get the range
+    around that point that holds every consequent over the input box (its middle, the value
+    when no rule fires, is the point), with a one-line warning that the declared range was
+    ignored. The system then passes :func:`golden.general.checks.check_system` (coverage
+    warnings, the outputs' resolution)."""
+    import dataclasses
+    import warnings
+
+    from golden.spec import SpecWarning
+
+    from .checks import check_system
+    from .system import Output
+
     try:
-        return FuzzySystem(**kw)
+        system = FuzzySystem(**kw)
     except ValueError as exc:
         fail(path, line, str(exc))
+    if degenerate:
+        outputs = list(system.outputs)
+        for o, (point, at) in sorted(degenerate.items()):
+            lo, hi = _point_range(system, o, point)
+            outputs[o] = Output(outputs[o].name, lo, hi)
+            warnings.warn(f"{where(path, at)}: output {outputs[o].name!r}: the declared range "
+                          f"[{point:g}, {point:g}] is empty; ignored (a Takagi-Sugeno output's "
+                          f"range does not enter MATLAB's or fuzzylite's evaluation): the "
+                          f"range is [{lo:g}, {hi:g}], holding every consequent over the input "
+                          f"box, its middle {point:g} the value when no rule fires",
+                          SpecWarning, stacklevel=3)
+        system = dataclasses.replace(system, outputs=tuple(outputs))
+    try:
+        return check_system(system, where(path, None), stacklevel=4)
+    except ValueError as exc:
+        raise ImportFailure(str(exc)) from None
 
 
 def snap_breakpoints(system: FuzzySystem) -> FuzzySystem:

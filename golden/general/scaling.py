@@ -14,7 +14,9 @@ choose (c, s) by the rule of docs/general.md §1:
 - an output's range is the hull of its declared range and of every value the system can
   produce over the declared input box (:func:`output_interval`); the values it can produce
   must fit strictly (hi <= c + s·(1 - 2^-N)), the declared range as an input's (hi <= c + s),
-  and c must be a multiple of s·2^-N, else e grows by one until all hold.
+  and c must be a multiple of s·2^-N, else e grows by one until all hold;
+- an output's LSB s·2^-N must be at most the width hi - lo of its declared range (else the
+  N bits cannot resolve it: a ValueError names the consequent that reaches farthest).
 
 All of this is exact rational arithmetic (:class:`fractions.Fraction`) on the float64 values of
 the declaration.
@@ -31,7 +33,7 @@ import numpy as np
 from .system import FuzzySystem, Input, Output
 
 __all__ = ["Scale", "scale_rule", "input_scale", "output_interval", "output_range",
-           "output_scales", "rule_interval"]
+           "output_scales", "rule_interval", "max_output_exponent"]
 
 
 def _frac(v) -> Fraction:
@@ -270,5 +272,49 @@ def output_scales(system: FuzzySystem) -> tuple:
     s·2^-N."""
     if not isinstance(system, FuzzySystem):
         raise TypeError(f"output_scales needs a FuzzySystem, not {system!r}")
-    return tuple(_output_scale((_frac(out.lo), _frac(out.hi)), output_interval(system, o),
-                               system.n) for o, out in enumerate(system.outputs))
+    scales = []
+    for o, out in enumerate(system.outputs):
+        declared = (_frac(out.lo), _frac(out.hi))
+        scale = _output_scale(declared, output_interval(system, o), system.n)
+        _check_resolution(system, o, scale)
+        scales.append(scale)
+    return tuple(scales)
+
+
+def max_output_exponent(out: Output, n: int) -> int:
+    """The largest e at which an output's scale 2^e resolves its declared range [lo, hi] at N
+    bits: its LSB 2^(e - N) is at most hi - lo (docs/general.md §1)."""
+    width = _frac(out.hi) - _frac(out.lo)
+    e = _ceil_log2(width)                  # 2^e >= width
+    if _pow2(e) > width:
+        e -= 1                             # 2^e <= width
+    return e + n
+
+
+def _check_resolution(system: FuzzySystem, o: int, scale: Scale) -> None:
+    """A one-line ValueError when output ``o``'s ``scale`` cannot resolve its declared range
+    (:func:`max_output_exponent`), naming the rule whose consequent reaches farthest beyond
+    it."""
+    out = system.outputs[o]
+    n = system.n
+    e_max = max_output_exponent(out, n)
+    if scale.exponent <= e_max:
+        return
+    lo, hi = _frac(out.lo), _frac(out.hi)
+    worst = None
+    for r in system.rules_of(o):
+        zlo, zhi = rule_interval(system, r, o)
+        for v in (zlo, zhi):
+            beyond = max(lo - v, v - hi)
+            if worst is None or beyond > worst[0]:
+                worst = (beyond, r, v)
+    _, r, v = worst
+    cons = system.rules[r].consequents[o]
+    text = (f"{cons[-1]:g}" if not any(cons[:-1])
+            else "[" + ", ".join(f"{c:g}" for c in cons) + "]")
+    raise ValueError(
+        f"output {out.name!r}: rule {r + 1}'s consequent {text} reaches {float(v):.6g} over "
+        f"the input box; an output scale holding it (2^{scale.exponent}, LSB "
+        f"{math.ldexp(1.0, scale.exponent - n):.3g} at N = {n}) cannot resolve the declared "
+        f"range [{out.lo:g}, {out.hi:g}]: the LSB may be at most its width, the scale at "
+        f"most 2^{e_max}; correct the consequent or widen the range")

@@ -57,6 +57,7 @@ from fractions import Fraction
 from pathlib import Path
 
 from ..spec import N_RANGE, PI_KEYS, T_RANGE
+from .checks import check_system
 from .scaling import input_scale, scale_rule
 from .system import (CONNECTIVES, DEFUZZ, K_RANGE, MF, MF_POINTS, PIECEWISE_KINDS, TNORMS,
                      FuzzySystem, Input, Output, Rule)
@@ -519,11 +520,13 @@ def _from_data(data: dict, source: str, n=None, t=None) -> FuzzySystem:
                                        f"rule's then)")
     fuzzypi = _load_fuzzypi(err, data["fuzzypi"]) if "fuzzypi" in data else None
     try:
-        return FuzzySystem(n=vals["n"], t=vals["t"], inputs=tuple(inputs),
-                           outputs=tuple(outputs), rules=tuple(rules), tnorm=tnorm,
-                           defuzz=defuzz, name=name, fuzzypi=fuzzypi)
+        system = FuzzySystem(n=vals["n"], t=vals["t"], inputs=tuple(inputs),
+                             outputs=tuple(outputs), rules=tuple(rules), tnorm=tnorm,
+                             defuzz=defuzz, name=name, fuzzypi=fuzzypi)
     except ValueError as exc:       # not expected: everything above is checked already
         raise err("", str(exc)) from None
+    # coverage warnings, the outputs' resolution (golden.general.checks)
+    return check_system(system, source, stacklevel=4)
 
 
 def _read(path) -> dict:
