@@ -458,14 +458,19 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
     # -- outputs: exact consequents, cf --------------------------------------------------------
     out_scales = output_scales(system)
     exact_terms = []
+    zero = Fraction(0)
+    in_s = [_exact(sc.scale) for sc in in_scales]
+    in_c = [_exact(sc.center) for sc in in_scales]
     for o, osc in enumerate(out_scales):
         cy, sy = _exact(osc.center), _exact(osc.scale)
+        per_unit = [v / sy for v in in_s]              # A' = a·s_i/s_y
         terms = []
         for r in system.rules_of(o):
             cons = system.rules[r].consequents[o]
-            a = tuple(_exact(cons[i]) * _exact(in_scales[i].scale) / sy for i in range(k))
-            c = _exact(cons[-1]) + sum(_exact(cons[i]) * _exact(in_scales[i].center)
-                                       for i in range(k))
+            coef = [_exact(v) if v else zero for v in cons[:-1]]
+            a = tuple(v * f if v else zero for v, f in zip(coef, per_unit))
+            c = _exact(cons[-1]) + sum((v * ci for v, ci in zip(coef, in_c) if v and ci),
+                                       zero)
             if system.defuzz == "wtaver":
                 c -= cy
             terms.append((r, a, c / sy))
@@ -474,11 +479,12 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
     for terms in exact_terms:
         for _, a, c in terms:
             for v in a + (c,):
-                need = max(need, _dyadic_bits(v))
+                if v.denominator > 1:
+                    need = max(need, _dyadic_bits(v))
     cf = min(need, n + coef_guard)
 
     def q(v):
-        return rhu_fraction(v * (1 << cf))
+        return rhu_fraction(v * (1 << cf)) if v else 0
 
     qlo = qhi = 0
     outputs = []
@@ -489,7 +495,8 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
         err = Fraction(0)
         for _, a, c, aq, cq in quant:
             for v, vq in zip(a + (c,), aq + (cq,)):
-                err = max(err, abs(Fraction(vq, 1 << cf) - v))
+                if v.denominator > 1 << cf:       # else exact: vq·2^-cf == v
+                    err = max(err, abs(Fraction(vq, 1 << cf) - v))
                 qlo, qhi = min(qlo, vq), max(qhi, vq)
         if err:
             warnings.warn(f"{where}output {out.name!r}: the consequent coefficients need more "

@@ -15,8 +15,10 @@ choose (c, s) by the rule of docs/general.md §1:
   produce over the declared input box (:func:`output_interval`); the values it can produce
   must fit strictly (hi <= c + s·(1 - 2^-N)), the declared range as an input's (hi <= c + s),
   and c must be a multiple of s·2^-N, else e grows by one until all hold;
-- an output's LSB s·2^-N must be at most the width hi - lo of its declared range (else the
-  N bits cannot resolve it: a ValueError names the consequent that reaches farthest).
+- the consequents must not reach so far beyond an output's declared range that N bits
+  cannot resolve it: the hull of the declared range and of every rule's consequent interval,
+  of width W, needs s >= W/2; a ValueError (naming the consequent that reaches farthest) when
+  that s's LSB, 2^(ceil(log2(W/2)) - N), exceeds hi - lo.
 
 All of this is exact rational arithmetic (:class:`fractions.Fraction`) on the float64 values of
 the declaration.
@@ -211,13 +213,32 @@ def rule_interval(system: FuzzySystem, rule: int, output: int):
     cons = system.rules[rule].consequents[output]
     if cons is None:
         return None
-    zlo = zhi = _frac(cons[-1])
+    # exact dyadic arithmetic on integers (n, e) = n·2^-e: a Fraction only at the end
+    lo_terms = [_dyadic(cons[-1])]
+    hi_terms = list(lo_terms)
     for a, inp in zip(cons[:-1], system.inputs):
-        a = _frac(a)
-        p, q = a * _frac(inp.lo), a * _frac(inp.hi)
-        zlo += min(p, q)
-        zhi += max(p, q)
-    return zlo, zhi
+        if a == 0.0:
+            continue
+        na, ea = _dyadic(a)
+        (nl, el), (nh, eh) = _dyadic(inp.lo), _dyadic(inp.hi)
+        p, q = (na * nl, ea + el), (na * nh, ea + eh)
+        e = max(p[1], q[1])
+        if p[0] << (e - p[1]) > q[0] << (e - q[1]):
+            p, q = q, p
+        lo_terms.append(p)
+        hi_terms.append(q)
+    return _dyadic_sum(lo_terms), _dyadic_sum(hi_terms)
+
+
+def _dyadic(v) -> tuple:
+    """(n, e) with float(v) = n·2^-e exactly, e >= 0."""
+    n, d = float(v).as_integer_ratio()
+    return n, d.bit_length() - 1
+
+
+def _dyadic_sum(terms) -> Fraction:
+    e = max(t[1] for t in terms)
+    return Fraction(sum(n << (e - k) for n, k in terms), 1 << e)
 
 
 def output_interval(system: FuzzySystem, output: int):
@@ -282,7 +303,7 @@ def output_scales(system: FuzzySystem) -> tuple:
 
 
 def max_output_exponent(out: Output, n: int) -> int:
-    """The largest e at which an output's scale 2^e resolves its declared range [lo, hi] at N
+    """The largest e at which a scale 2^e resolves an output's declared range [lo, hi] at N
     bits: its LSB 2^(e - N) is at most hi - lo (docs/general.md §1)."""
     width = _frac(out.hi) - _frac(out.lo)
     e = _ceil_log2(width)                  # 2^e >= width
@@ -292,9 +313,12 @@ def max_output_exponent(out: Output, n: int) -> int:
 
 
 def _check_resolution(system: FuzzySystem, o: int, scale: Scale) -> None:
-    """A one-line ValueError when output ``o``'s ``scale`` cannot resolve its declared range
-    (:func:`max_output_exponent`), naming the rule whose consequent reaches farthest beyond
-    it."""
+    """A one-line ValueError when the consequents of output ``o`` reach so far beyond its
+    declared range that N bits cannot resolve it: the hull of the declared range and of every
+    rule's consequent interval over the input box needs a scale 2^e (e = ceil(log2(width/2)))
+    whose LSB 2^(e - N) exceeds hi - lo (:func:`max_output_exponent`). Names the rule whose
+    consequent reaches farthest. (``wtsum`` sums of several rules may still widen the scale:
+    they are values the system computes, not consequents out of proportion.)"""
     out = system.outputs[o]
     n = system.n
     e_max = max_output_exponent(out, n)
@@ -302,19 +326,24 @@ def _check_resolution(system: FuzzySystem, o: int, scale: Scale) -> None:
         return
     lo, hi = _frac(out.lo), _frac(out.hi)
     worst = None
+    hull_lo, hull_hi = lo, hi
     for r in system.rules_of(o):
         zlo, zhi = rule_interval(system, r, o)
+        hull_lo, hull_hi = min(hull_lo, zlo), max(hull_hi, zhi)
         for v in (zlo, zhi):
             beyond = max(lo - v, v - hi)
             if worst is None or beyond > worst[0]:
                 worst = (beyond, r, v)
+    e_need = _ceil_log2((hull_hi - hull_lo) / 2)
+    if e_need <= e_max:
+        return
     _, r, v = worst
     cons = system.rules[r].consequents[o]
     text = (f"{cons[-1]:g}" if not any(cons[:-1])
             else "[" + ", ".join(f"{c:g}" for c in cons) + "]")
     raise ValueError(
         f"output {out.name!r}: rule {r + 1}'s consequent {text} reaches {float(v):.6g} over "
-        f"the input box; an output scale holding it (2^{scale.exponent}, LSB "
-        f"{math.ldexp(1.0, scale.exponent - n):.3g} at N = {n}) cannot resolve the declared "
-        f"range [{out.lo:g}, {out.hi:g}]: the LSB may be at most its width, the scale at "
-        f"most 2^{e_max}; correct the consequent or widen the range")
+        f"the input box; a scale holding it is at least 2^{e_need} (LSB "
+        f"{math.ldexp(1.0, e_need - n):.3g} at N = {n}), too coarse for the declared range "
+        f"[{out.lo:g}, {out.hi:g}]: the LSB may be at most its width, the scale at most "
+        f"2^{e_max}; correct the consequent or widen the range")
