@@ -4,12 +4,16 @@ writing the testbench), for the command line.
 A phase that is still running after :data:`AFTER` seconds prints ``PROG: WHAT ...``; when it
 ends after that long it prints ``PROG: WHAT: S s``. Shorter phases print nothing, so small
 designs keep a quiet stderr. Nothing is printed unless :func:`enable` was called (the
-``generate`` and ``lint`` commands do); :func:`phase` is a no-op otherwise.
+``generate`` and ``lint`` commands do); :func:`phase` is a no-op otherwise. The environment
+variable ``HDL_GEN_PROGRESS_AFTER`` (seconds, e.g. ``0``: every phase) overrides the threshold
+of the commands; a value that is not a number >= 0 is ignored.
 """
 
 from __future__ import annotations
 
 import contextlib
+import math
+import os
 import sys
 import threading
 import time
@@ -22,7 +26,15 @@ AFTER = 3.0
 _state = {"prog": None, "stream": None, "after": AFTER}
 
 
-def enable(prog: str, *, stream=None, after: float = AFTER) -> None:
+def _env_after():
+    try:
+        v = float(os.environ.get("HDL_GEN_PROGRESS_AFTER", ""))
+    except ValueError:
+        return None
+    return v if math.isfinite(v) and v >= 0 else None
+
+
+def enable(prog: str, *, stream=None, after: float | None = None) -> None:
     """Print progress lines prefixed ``prog: `` (on ``stream``, default ``sys.stderr``).
 
     Parameters
@@ -31,10 +43,13 @@ def enable(prog: str, *, stream=None, after: float = AFTER) -> None:
         The prefix (the command's name).
     stream : file, optional
         Where to print (default: ``sys.stderr`` at the time of printing).
-    after : float
-        Seconds after which a running phase announces itself (default :data:`AFTER`).
+    after : float, optional
+        Seconds after which a running phase announces itself (default:
+        ``HDL_GEN_PROGRESS_AFTER`` if set, else :data:`AFTER`).
     """
-    _state.update(prog=prog, stream=stream, after=float(after))
+    if after is None:
+        after = _env_after()
+    _state.update(prog=prog, stream=stream, after=AFTER if after is None else float(after))
 
 
 def disable() -> None:

@@ -58,7 +58,7 @@ def check_against_fuzzylite(system, fll_path, count=3000, seed=7):
     return fired_total
 
 
-@pytest.mark.parametrize("stem", ["imp_pw2", "imp_smooth3"])
+@pytest.mark.parametrize("stem", ["imp_pw2", "imp_smooth3", "imp_ramp"])
 def test_fis_against_fuzzylite_twin(stem):
     system = load_fis(DATA / f"{stem}.fis")
     assert check_against_fuzzylite(system, DATA / f"{stem}.fll") > 1000
@@ -237,3 +237,102 @@ def test_names_the_v2_spec_cannot_hold_are_renamed(tmp_path):
     assert [i.name for i in s.inputs] == ["tank level", "a_b"]
     assert s.outputs[0].name == "valve_1"
     assert s.rules == load_fis(DATA / "imp_pw2.fis").rules
+
+
+# -- fuzzylite's rampmf, degenerate output ranges, coverage ----------------------------------
+
+def test_rampmf_is_a_shoulder():
+    """fuzzylite writes its Ramp as 'rampmf',[start end]: rising (lt) for start < end, falling
+    (rt, points in increasing order) for start > end -- the piecewise kinds the hardware builds
+    exactly, the same system as the .fll twin's Ramp terms."""
+    s = load_fis(DATA / "imp_ramp.fis")
+    assert [(m.name, m.kind, m.params) for m in s.inputs[0].mfs] == [
+        ("slow", "rt", (10, 60)), ("fast", "lt", (30, 90))]
+    assert [(m.kind, m.params) for m in s.inputs[1].mfs] == [
+        ("rt", (-0.75, 0.25)), ("tri", (-0.75, 0, 0.75)), ("lt", (-0.25, 0.75))]
+    # at the points and between them, the degrees of pyfuzzylite's Ramp
+    from golden.general.smooth import exact_mf
+
+    for mf, (start, end) in zip(s.inputs[0].mfs, ((60, 10), (30, 90))):
+        x = np.array([0.0, 10.0, 25.0, 30.0, 35.5, 60.0, 77.0, 90.0, 100.0])
+        ramp = fl.Ramp("r", start, end)
+        assert np.array_equal(exact_mf(mf, x), np.array([float(ramp.membership(v)) for v in x]))
+
+
+@pytest.mark.parametrize("start_end", ["[0.5 0.5]", "[1 2 3]"])
+def test_bad_rampmf(tmp_path, start_end):
+    text = (DATA / "imp_ramp.fis").read_text().replace("'rampmf',[60 10]",
+                                                       f"'rampmf',{start_end}")
+    path = tmp_path / "bad.fis"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=r"bad\.fis:21: input 'speed': rampmf") as info:
+        load_fis(path)
+    assert "\n" not in str(info.value)
+
+
+def _degenerate(tmp_path, stem, old, new, suffix="fis"):
+    path = tmp_path / f"{stem}_point.{suffix}"
+    path.write_text((DATA / f"{stem}.{suffix}").read_text().replace(old, new))
+    return path
+
+
+def test_degenerate_output_range_ignored_with_a_warning(tmp_path):
+    """Range=[0 0] (MATLAB evaluates such a Sugeno file: the range does not enter evalfis):
+    the output's range becomes the power-of-two interval around 0 that holds every consequent
+    over the input box (alarm reaches 10: [-16, 16]), its middle -- the value when no rule
+    fires -- still 0; one warning names the line and says the range was ignored."""
+    path = _degenerate(tmp_path, "imp_pw2", "Range=[0 10]", "Range=[0 0]")
+    with pytest.warns(SpecWarning) as record:
+        s = load_fis(path)
+    messages = [str(w.message) for w in record]
+    assert len(messages) == 1, messages
+    assert messages[0].startswith("imp_pw2_point.fis:41: output 'alarm': the declared range "
+                                  "[0, 0] is empty; ignored"), messages
+    assert "\n" not in messages[0]
+    assert (s.outputs[1].lo, s.outputs[1].hi) == (-16.0, 16.0)
+    assert s.outputs[0] == load_fis(DATA / "imp_pw2.fis").outputs[0]
+    assert s.rules == load_fis(DATA / "imp_pw2.fis").rules
+    # the hardware plans it; its no-rule value (MID) is the declared point 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        plan = make_general_plan(load_imported(path, "fis", snap=True))
+    assert plan.outputs[1].mid == 0
+    # the float reference: pyfuzzylite's where a rule fires, the point 0 where none does
+    fll = _degenerate(tmp_path, "imp_pw2", "range: 0 10", "range: 0 0", "fll")
+    from golden.general.fll import load_fll
+
+    with pytest.warns(SpecWarning, match=r"imp_pw2_point\.fll:\d+: output 'alarm': the "
+                                         r"declared range \[0, 0\] is empty"):
+        assert load_fll(fll).outputs == s.outputs
+    assert check_against_fuzzylite(s, fll) > 1000
+
+
+def test_degenerate_range_far_from_zero(tmp_path):
+    """A point away from the consequents: the range is centred on it all the same (gain's
+    consequents reach [0, 2] over the box, 5 from -3: w = 8)."""
+    path = _degenerate(tmp_path, "imp_ramp", "Range=[0 2]", "Range=[-3 -3]")
+    with pytest.warns(SpecWarning, match="the range is \\[-11, 5\\]"):
+        s = load_fis(path)
+    assert (s.outputs[0].lo + s.outputs[0].hi) / 2 == -3
+
+
+def test_imported_coverage_gap_warns(tmp_path):
+    """The importers share the v2 loader's coverage warnings (golden.general.checks)."""
+    path = _degenerate(tmp_path, "imp_ramp", "MF2='fast':'rampmf',[30 90]",
+                       "MF2='fast':'rampmf',[70 90]")
+    with pytest.warns(SpecWarning, match=r"imp_ramp_point\.fis: input 'speed': its MFs leave "
+                                         r"gaps in its range \[0, 100\) \(on \[60, 70\]\)"):
+        load_fis(path)
+    path = _degenerate(tmp_path, "imp_ramp", "MF3='heavy':'rampmf',[-0.25 0.75]",
+                       "MF3='heavy':'trimf',[1.5 2 3]")
+    with pytest.warns(SpecWarning) as record:
+        load_fis(path)
+    assert [str(w.message) for w in record] == [
+        "imp_ramp_point.fis: input 'load': MF 'heavy' is 0 on the whole range [-1, 1) of the "
+        "input (it lies outside it)",
+        "imp_ramp_point.fis: input 'load': its MFs leave gaps in its range [-1, 1) (on "
+        "[0.75, 1)); there every degree of the input is 0 and no rule that needs one fires"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for stem in ("imp_pw2", "imp_smooth3", "imp_ramp", "imp_offgrid"):
+            load_fis(DATA / f"{stem}.fis")

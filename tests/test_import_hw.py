@@ -17,7 +17,7 @@ from test_hdl_general import _check
 
 DATA = Path(__file__).parent / "data"
 FILES = [("imp_pw2.fis", "fis"), ("imp_smooth3.fis", "fis"), ("imp_offgrid.fis", "fis"),
-         ("imp_terms.fll", "fll")]
+         ("imp_terms.fll", "fll"), ("imp_ramp.fis", "fis")]   # the last: fuzzylite's rampmf
 
 
 @pytest.mark.parametrize("name,kind", FILES, ids=[f[0] for f in FILES])

@@ -3,17 +3,18 @@ v2 loader (:mod:`golden.general.spec_toml`) and the importers (:mod:`golden.gene
 :mod:`golden.general.fll`) run :func:`check_system` on the system they built.
 
 - **Coverage** (warnings, as v1's ``golden.spec`` warns): an MF that is 0 on the whole
-  declared range of its input (:func:`mfs_outside`), and the parts of an input's range where
-  every MF of the input is 0 (:func:`coverage_gaps`): there no rule that needs one of its
-  degrees fires.
+  declared range [lo, hi) of its input (:func:`mfs_outside`), and the parts of an input's
+  range where every MF of the input is 0 (:func:`coverage_gaps`): there no rule that needs one
+  of its degrees fires.
 - **Output resolution** (an error): the scale of every output must resolve its declared
   range (:func:`golden.general.scaling.output_scales`, docs/general.md §1).
 
 Coverage is decided on the float64 degrees (:func:`golden.general.smooth.exact_mf`) at every
 breakpoint and parameter of the input's MFs that lies in its range, the ends of the range and
 the midpoints between neighbours: exact for the piecewise kinds (linear between their points);
-for the smooth kinds it sees where their float64 value is 0 (e.g. a Gaussian far from its
-centre), not an isolated zero between two probes.
+for the smooth kinds it sees where their float64 value is 0 at a probe (e.g. a Gaussian far
+from its centre) and reports the interval between the neighbouring probes, not the exact
+point where the value underflows, nor an isolated zero between two probes.
 """
 
 from __future__ import annotations
@@ -30,15 +31,17 @@ __all__ = ["coverage_gaps", "mfs_outside", "coverage_warnings", "check_system"]
 
 
 def _probes(inp):
-    """The probe points of an input (increasing) and the kind of each: ``("point", x)`` or
-    ``("open", a, b)`` (the open interval between neighbours, probed at its midpoint)."""
+    """The probe points of an input's range [lo, hi) (increasing) and the kind of each:
+    ``("point", x)`` or ``("open", a, b)`` (the open interval between neighbours, probed at its
+    midpoint). The top point hi is left out, as v1 checks [-1, 1): an MF whose foot is the
+    range's end is not a gap (the hardware feeds hi as one input LSB below it, or rounds to it
+    from below)."""
     lo, hi = inp.lo, inp.hi
     pts = sorted({lo, hi} | {float(p) for mf in inp.mfs for p in mf.params if lo <= p <= hi})
     probes = []
-    for j, p in enumerate(pts):
+    for j, p in enumerate(pts[:-1]):
         probes.append((p, ("point", p)))
-        if j + 1 < len(pts):
-            probes.append(((p + pts[j + 1]) / 2, ("open", p, pts[j + 1])))
+        probes.append(((p + pts[j + 1]) / 2, ("open", p, pts[j + 1])))
     return probes
 
 
@@ -107,7 +110,7 @@ def coverage_warnings(system: FuzzySystem) -> list:
     for i, j in mfs_outside(system):
         inp = system.inputs[i]
         out.append(f"input {inp.name!r}: MF {inp.mfs[j].name!r} is 0 on the whole range "
-                   f"[{inp.lo:g}, {inp.hi:g}] of the input (it lies outside it)")
+                   f"[{inp.lo:g}, {inp.hi:g}) of the input (it lies outside it)")
     by_input = {}
     for i, *gap in coverage_gaps(system):
         by_input.setdefault(i, []).append(_interval(*gap))
@@ -116,7 +119,7 @@ def coverage_warnings(system: FuzzySystem) -> list:
         shown = "; ".join(parts[:4]) + (f"; and {len(parts) - 4} more" if len(parts) > 4
                                          else "")
         out.append(f"input {inp.name!r}: its MFs leave gaps in its range [{inp.lo:g}, "
-                   f"{inp.hi:g}] (on {shown}); there every degree of the input is 0 and no "
+                   f"{inp.hi:g}) (on {shown}); there every degree of the input is 0 and no "
                    f"rule that needs one fires")
     return out
 

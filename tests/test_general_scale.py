@@ -1,0 +1,131 @@
+# amaranth: UnusedElaboratable=no
+"""Large general systems: the rule strengths' min/max trees stay linear in the rules (named,
+shared nodes), the generator reports its long phases on stderr, and ``tb.bulk --exhaustive``
+announces its count and time.
+
+No timed assertions: the machine is shared. The figures measured for 256 .. 6,561 rules are in
+docs/general.md §5.
+"""
+
+import itertools
+import os
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import pytest
+
+from golden.general.plan import make_general_plan
+from golden.general.spec_toml import to_toml
+from golden.general.system import MF, FuzzySystem, Input, Output, Rule
+from golden.spec import SpecWarning
+from hdl_gen import progress
+from hdl_gen.general import GeneralTSFIM
+
+from test_hdl_general import _check
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def grid_system(k, m, *, n=8, t=4, extra=()):
+    """k inputs on [-1, 1] with m MFs each (m = 2: the shoulders rt/lt; m = 3: rt, tri, lt),
+    the full grid of m^k rules (row-major), linear consequents from a few coefficient tuples
+    and a constant per rule; ``extra`` rules appended."""
+    if m == 2:
+        mfs = (MF("lo", "rt", (-1.0, 1.0)), MF("hi", "lt", (-1.0, 1.0)))
+    else:
+        mfs = (MF("neg", "rt", (-1.0, 0.0)), MF("zero", "tri", (-1.0, 0.0, 1.0)),
+               MF("pos", "lt", (0.0, 1.0)))
+    inputs = tuple(Input(f"x{i}", -1.0, 1.0, mfs) for i in range(k))
+    rules = []
+    for r, idx in enumerate(itertools.product(range(m), repeat=k)):
+        coef = tuple(((r % 5) + i) % 3 / 64 - 1 / 64 for i in range(k))
+        rules.append(Rule(idx, (coef + (((r * 5) % 17 - 8) / 16,),)))
+    return FuzzySystem(n=n, t=t, inputs=inputs, outputs=(Output("y", -1.0, 1.0),),
+                       rules=tuple(rules) + tuple(extra))
+
+
+def _cells(top, kind):
+    from amaranth.back import rtlil
+
+    text = rtlil.convert(top, name="top", emit_src=False)
+    return sum(1 for line in text.splitlines() if line.strip().startswith(f"cell ${kind} "))
+
+
+def test_strength_trees_are_shared_and_linear():
+    """8 inputs x 2 MFs (256 rules of 8 antecedents): a rule's min is a balanced tree of named
+    nodes shared with every rule that has the same antecedents on the same inputs -- 4·4 + 2·16
+    + 256 = 304 nodes, one comparison each. (An unnamed Mux chain reads its running minimum
+    twice per level: 2^7 - 1 = 127 comparisons per rule, 32,512 in all.)"""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        plan = make_general_plan(grid_system(8, 2))
+    top = GeneralTSFIM(plan=plan, arch="oneshot")
+    lt = _cells(top, "lt")
+    # the ramps' saturation compares twice per MF side (2 sides per input), the rest are nodes
+    assert 304 <= lt <= 304 + 8 * 2 * 2, lt
+
+
+@pytest.mark.parametrize("op", ["min", "max"])
+def test_shared_nodes_bit_exact(op):
+    """Rules sharing sub-trees (the grid), negated leaves (keyed apart from the plain ones),
+    OR rules (max nodes, keyed apart from min) and don't-cares, every cycle equal to the golden
+    model."""
+    extra = (Rule((0, None, 1, 1, None), ((0.0,) * 5 + (0.5,),), negated=(True,) * 5),
+             Rule((1, 1, None, 0, 0), ((0.0,) * 5 + (-0.25,),)),
+             Rule((0, 1, 0, 1, 0), ((0.0,) * 5 + (0.75,),), connective="or"),
+             Rule((1, 1, 1, 0, None), ((0.0,) * 5 + (-0.5,),), connective="or",
+                  negated=(False, True, False, True, False)))
+    system = grid_system(5, 2, n=8, t=4, extra=extra if op == "max" else extra[:2])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        plan = make_general_plan(system)
+    _check(plan, GeneralTSFIM(plan=plan, arch="pipeline"), count=90, seed=3)
+
+
+def test_progress_lines(capsys):
+    """A phase that takes longer than the threshold announces itself and reports its time; a
+    quick one prints nothing; nothing at all unless enabled."""
+    import time
+
+    with progress.phase("quiet"):
+        time.sleep(0.05)
+    assert capsys.readouterr().err == ""
+    progress.enable("prog", after=0.2)
+    try:
+        with progress.phase("quick"):
+            pass
+        with progress.phase("slow step"):
+            time.sleep(0.5)
+    finally:
+        progress.disable()
+    err = capsys.readouterr().err.splitlines()
+    assert err[0] == "prog: slow step ..."
+    assert err[1].startswith("prog: slow step: ") and err[1].endswith(" s")
+    assert len(err) == 2
+
+
+def test_generate_729_rules_reports_its_phases(tmp_path):
+    """``generate`` of 6 inputs x 3 MFs (729 rules) finishes; with the threshold at 0 every
+    phase prints its line (the default, 3 s, keeps small designs quiet)."""
+    spec = tmp_path / "grid729.toml"
+    spec.write_text(to_toml(grid_system(6, 3)))
+    env = dict(os.environ, HDL_GEN_PROGRESS_AFTER="0")
+    res = subprocess.run([sys.executable, "-m", "hdl_gen", "generate", "--design", "tsfimm",
+                          "--spec", str(spec), "-o", str(tmp_path / "out")], cwd=ROOT, env=env,
+                         capture_output=True, text=True, timeout=1200)
+    assert res.returncode == 0, res.stderr
+    name = Path(res.stdout.splitlines()[0]).stem
+    done = [ln for ln in res.stderr.splitlines() if ln.endswith(" s")]
+    assert [ln.split(":")[1].strip() for ln in done] == [
+        "planning tsfimm", f"elaboration and Verilog conversion of {name} (729 rules)",
+        f"writing {name} and its testbench"], res.stderr
+    assert all(ln.startswith("python -m hdl_gen: ") for ln in res.stderr.splitlines())
+
+
+def test_generate_small_design_is_quiet(tmp_path):
+    res = subprocess.run([sys.executable, "-m", "hdl_gen", "generate", "--design", "tsfimm",
+                          "--spec", "specs/approx_1in.toml", "-o", str(tmp_path)], cwd=ROOT,
+                         capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0 and res.stderr == "", res.stderr
