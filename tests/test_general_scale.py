@@ -129,3 +129,42 @@ def test_generate_small_design_is_quiet(tmp_path):
                           "--spec", "specs/approx_1in.toml", "-o", str(tmp_path)], cwd=ROOT,
                          capture_output=True, text=True, timeout=600)
     assert res.returncode == 0 and res.stderr == "", res.stderr
+
+
+# -- tb.bulk: the count and the time first, an ETA while running -----------------------------
+
+def test_bulk_estimate_and_eta_lines():
+    from tb.bulk.check import duration, estimate_line, eta_line
+
+    assert [duration(s) for s in (4.4, 59.6, 425, 3 * 3600 + 12 * 60 + 7)] == [
+        "4 s", "1 min 0 s", "7 min 5 s", "3 h 12 min"]
+    # N = 16: 2^17 x 2^17 pairs
+    assert estimate_line(2 ** 34, "exhaustive", rate=1_600_000) == (
+        "17,179,869,184 exhaustive samples; at about 1,600,000 samples/s (a quiet machine, "
+        "reports/bench_sim.md) that is about 2 h 58 min")
+    assert eta_line(2_500_000, 10_000_000, 0, 10.0) == (
+        "2,500,000 of 10,000,000 samples checked (25.0 %), 0 mismatches so far; 250,000 "
+        "samples/s, about 30 s left")
+    assert eta_line(0, 10, 0, 0.0).endswith("0 samples/s")
+
+
+def test_bulk_exhaustive_says_its_count_before_the_build(monkeypatch):
+    """At N = 16 the first line (before the Verilator build) gives the count and the time."""
+    import tb.bulk.verilated as verilated
+    from tb.bulk.__main__ import build_parser, run
+
+    class Stop(Exception):
+        pass
+
+    def no_build(*args, **kwargs):
+        raise Stop
+
+    monkeypatch.setattr(verilated, "build_library", no_build)
+    lines = []
+    args = build_parser().parse_args(["--design", "tsfimm", "--arch", "oneshot", "--n", "16",
+                                      "--t", "10", "--exhaustive"])
+    with pytest.raises(Stop):
+        run(args, log=lines.append)
+    assert len(lines) == 1
+    assert lines[0].startswith("tsfimm_os_n16_t10: 17,179,869,184 exhaustive samples; at about ")
+    assert " that is about " in lines[0]

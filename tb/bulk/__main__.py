@@ -83,7 +83,7 @@ def run(args, *, log=_err) -> tuple:
     """Run the check of parsed arguments; returns ``(record, mismatch_list)``."""
     from hdl_gen.generate import build as hdl_build
     from hdl_gen.options import generator_kwargs
-    from tb.bulk.check import check_stream
+    from tb.bulk.check import NOMINAL_RATE, check_stream, estimate_line
     from tb.bulk.golden_side import UnknownOption, golden_config
     from tb.bulk.stimulus import exhaustive_count
     from tb.bulk.verilated import build_library, ports_of
@@ -125,6 +125,8 @@ def run(args, *, log=_err) -> tuple:
     else:
         verilog, top = gen.verilog, gen.name
     samples = exhaustive_count(inputs) if args.exhaustive else (args.samples or 100_000)
+    if samples >= 10 * NOMINAL_RATE:      # about 10 s or more: say so before the build
+        log(f"{top}: " + estimate_line(samples, "exhaustive" if args.exhaustive else "random"))
     lib = build_library(verilog, top=top, inputs=inputs, outputs=outputs,
                         lint_waive_all=args.verilog is not None, log=log)
     log(f"{top}: {'built in %.1f s' % lib.build_seconds if lib.build_seconds else 'cached'}; "

@@ -25,7 +25,37 @@ import numpy as np
 from tb.bulk.golden_side import GoldenConfig, respond
 from tb.bulk.stimulus import chunks
 
-__all__ = ["Mismatch", "BulkResult", "check_stream"]
+__all__ = ["Mismatch", "BulkResult", "check_stream", "NOMINAL_RATE", "duration",
+           "estimate_line", "eta_line"]
+
+#: Samples per second the harness checks a TS-FIMM at on a quiet 2-core machine
+#: (reports/bench_sim.md: 295,000 .. 386,000 at N = 16); the estimate before a stream starts.
+NOMINAL_RATE = 300_000
+
+
+def duration(seconds: float) -> str:
+    """``seconds`` in words: ``42 s``, ``7 min 5 s``, ``3 h 12 min``."""
+    s = int(round(seconds))
+    if s < 60:
+        return f"{s} s"
+    if s < 3600:
+        return f"{s // 60} min {s % 60} s"
+    return f"{s // 3600} h {s % 3600 // 60} min"
+
+
+def estimate_line(samples: int, kind: str, rate: float = NOMINAL_RATE) -> str:
+    """The notice before a stream: its size and the time it takes at ``rate`` samples/s."""
+    return (f"{samples:,} {kind} samples; at about {rate:,.0f} samples/s (a quiet machine, "
+            f"reports/bench_sim.md) that is about {duration(samples / rate)}")
+
+
+def eta_line(checked: int, samples: int, mismatches: int, elapsed: float) -> str:
+    """A progress line: samples checked so far, the measured rate and the time left at it."""
+    rate = checked / elapsed if elapsed > 0 else 0.0
+    left = (f", about {duration((samples - checked) / rate)} left" if rate > 0
+            else "")
+    return (f"{checked:,} of {samples:,} samples checked ({100 * checked / samples:.1f} %), "
+            f"{mismatches} mismatches so far; {rate:,.0f} samples/s{left}")
 
 
 def _respond_stateless(cfg, valid, inputs):
@@ -124,8 +154,10 @@ def check_stream(top, cfg: GoldenConfig, *, latency: int, samples: int, kind: st
     pending = collections.deque()
     depth = max(2, jobs + 1)
 
+    checked = 0
+
     def compare(item):
-        nonlocal carry_valid, carry_out, carry_in, carry_cycle, count, cycles
+        nonlocal carry_valid, carry_out, carry_in, carry_cycle, count, cycles, checked
         chunk, sim_f, gold = item
         got = sim_f.result()
         resp = gold.result() if isinstance(gold, cf.Future) else gold
@@ -155,6 +187,7 @@ def check_stream(top, cfg: GoldenConfig, *, latency: int, samples: int, kind: st
         carry_in = {k: v[c:] for k, v in exp_in.items()}
         carry_cycle = src[c:]
         cycles += c
+        checked += int(np.count_nonzero(rvalid))
 
     try:
         last_report = time.perf_counter()
@@ -169,10 +202,11 @@ def check_stream(top, cfg: GoldenConfig, *, latency: int, samples: int, kind: st
             done_samples += int(rvalid.sum())
             while len(pending) > depth:
                 compare(pending.popleft())
-            if progress and time.perf_counter() - last_report > 5:
-                last_report = time.perf_counter()
-                progress(f"{done_samples:,} of {samples:,} samples queued, "
-                         f"{count} mismatches so far")
+            now = time.perf_counter()
+            # every 5 s at first, then every tenth of the time so far (at most a minute)
+            if progress and now - last_report > min(60.0, max(5.0, (now - t0) / 10)):
+                last_report = now
+                progress(eta_line(checked, samples, count, now - t0))
         while pending:
             compare(pending.popleft())
     finally:

@@ -53,7 +53,7 @@ def report_markdown(rows, *, command, load, started) -> str:
 def main(argv=None) -> int:
     from hdl_gen.generate import ARCHS
     from hdl_gen.generate import build as hdl_build
-    from tb.bulk.check import check_stream
+    from tb.bulk.check import check_stream, estimate_line
     from tb.bulk.golden_side import golden_config
     from tb.bulk.stimulus import exhaustive_count
     from tb.bulk.verilated import build_library, ports_of
@@ -78,8 +78,9 @@ def main(argv=None) -> int:
                 ap.error(str(exc))
             cfg = golden_config(kw, gen.meta)
             ins, outs = ports_of(gen.meta)
-            lib = build_library(gen.verilog, top=gen.name, inputs=ins, outputs=outs, log=log)
             count = exhaustive_count(ins)
+            log(f"{gen.name}: " + estimate_line(count, "exhaustive"))
+            lib = build_library(gen.verilog, top=gen.name, inputs=ins, outputs=outs, log=log)
             res = check_stream(lib, cfg, latency=int(gen.meta["latency"]), samples=count,
                                kind="exhaustive", seed=1, gaps=False, progress=log)
             rows.append({"top": gen.name, "n": n, "t": kw["t"], "arch": arch,
