@@ -34,7 +34,8 @@ def _mf_names(mfs):
 def from_controller(spec: ControllerSpec) -> FuzzySystem:
     """The v1 controller ``spec`` as a general system that means the same.
 
-    MF names are the v1 names (``MF<j>`` for all of an input when some are empty or repeated);
+    MF names are the v1 names (``MF<j>`` for all of an input when some are empty: v1 refuses
+    repeats);
     ``fuzzypi`` holds kp, ki, ymax, vmin, vmax unless the v1 file left some out (then None).
 
     The output ``vd`` is declared on [-1, 1]: the scaling rule (docs/general.md §1) gives it
