@@ -205,7 +205,8 @@ def main(argv=None) -> int:
             _check_out_dir(out)
             gen = build_from_args(args)
             try:
-                with progress.phase(f"writing {gen.name} and its testbench"):
+                with progress.phase(f"writing {gen.name} and its testbench",
+                                    is_large=progress.large(gen.meta["parameters"].get("rules"))):
                     paths = gen.write(out) + write_core(gen, out)
             except OSError as exc:
                 raise ValueError(f"-o {args.out}: cannot write {exc.filename or out} "

@@ -752,7 +752,7 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
     interface = check_interface(design, "flat" if interface is None else interface)
     from . import progress
 
-    with progress.phase(f"planning {design}"):
+    with progress.phase(f"planning {design}", size_known=False):
         made = entry.elaborate(**{key: given.get(key) for key in entry.options})
     top = made.top
     if top.latency < 1:
@@ -771,7 +771,8 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
     rules = parameters.get("rules")
     with control_reset_only() if given.get("fmax") is not None else contextlib.nullcontext(), \
             progress.phase(f"elaboration and Verilog conversion of {name}"
-                           + (f" ({rules:,} rules)" if isinstance(rules, int) else "")):
+                           + (f" ({rules:,} rules)" if isinstance(rules, int) else ""),
+                           is_large=progress.large(rules)):
         text = keep_registers(verilog.convert(top, name=name, emit_src=False))
     meta = {"generator": "hdl_gen", "version": __version__, "amaranth": amaranth.__version__,
             "name": name, "design": design, "parameters": parameters,

@@ -1,12 +1,18 @@
-"""Progress lines on stderr for the long phases of a generation (planning, Verilog conversion,
-writing the testbench), for the command line.
+"""Progress lines on stderr for the long phases of a generation (planning, elaboration and
+Verilog conversion, writing the files), for the command line.
 
-A phase that is still running after :data:`AFTER` seconds prints ``PROG: WHAT ...``; when it
-ends after that long it prints ``PROG: WHAT: S s``. Shorter phases print nothing, so small
-designs keep a quiet stderr. Nothing is printed unless :func:`enable` was called (the
-``generate`` and ``lint`` commands do); :func:`phase` is a no-op otherwise. The environment
-variable ``HDL_GEN_PROGRESS_AFTER`` (seconds, e.g. ``0``: every phase) overrides the threshold
-of the commands; a value that is not a number >= 0 is ignored.
+Only large designs report (a general system of at least :data:`LARGE_RULES` rules; they take
+seconds to minutes), so small ones keep a quiet stderr whatever the machine's load:
+
+- a phase of a large design that is still running after :data:`AFTER` seconds prints
+  ``PROG: WHAT ...``, and when it ends after that long ``PROG: WHAT: S s``;
+- the planning phase, before the size is known, prints only its closing line, and only when
+  it took :data:`PLAN_AFTER` seconds or more (a small system plans in well under a second).
+
+Nothing is printed unless :func:`enable` was called (the ``generate`` and ``lint`` commands
+do). The environment variable ``HDL_GEN_PROGRESS_AFTER`` (seconds, e.g. ``0``) makes every
+phase of every design report once it runs that long; a value that is not a number >= 0 is
+ignored.
 """
 
 from __future__ import annotations
@@ -18,12 +24,16 @@ import sys
 import threading
 import time
 
-__all__ = ["AFTER", "enable", "disable", "phase"]
+__all__ = ["AFTER", "PLAN_AFTER", "LARGE_RULES", "enable", "disable", "phase", "large"]
 
-#: Seconds after which a running phase announces itself.
+#: Seconds after which a running phase of a large design announces itself.
 AFTER = 3.0
+#: Seconds the planning phase (size not known yet) must take to print its line.
+PLAN_AFTER = 10.0
+#: Rules from which a general system reports its phases.
+LARGE_RULES = 128
 
-_state = {"prog": None, "stream": None, "after": AFTER}
+_state = {"prog": None, "stream": None, "forced": None}
 
 
 def _env_after():
@@ -44,17 +54,22 @@ def enable(prog: str, *, stream=None, after: float | None = None) -> None:
     stream : file, optional
         Where to print (default: ``sys.stderr`` at the time of printing).
     after : float, optional
-        Seconds after which a running phase announces itself (default:
-        ``HDL_GEN_PROGRESS_AFTER`` if set, else :data:`AFTER`).
+        Report every phase of every design that runs this many seconds (default:
+        ``HDL_GEN_PROGRESS_AFTER`` if set, else only large designs, see the module).
     """
     if after is None:
         after = _env_after()
-    _state.update(prog=prog, stream=stream, after=AFTER if after is None else float(after))
+    _state.update(prog=prog, stream=stream, forced=None if after is None else float(after))
 
 
 def disable() -> None:
     """Print no progress lines (the default)."""
-    _state.update(prog=None, stream=None, after=AFTER)
+    _state.update(prog=None, stream=None, forced=None)
+
+
+def large(rules) -> bool:
+    """Whether a design of ``rules`` rules (None: not a general system) reports its phases."""
+    return isinstance(rules, int) and rules >= LARGE_RULES
 
 
 def _print(text: str) -> None:
@@ -62,19 +77,30 @@ def _print(text: str) -> None:
 
 
 @contextlib.contextmanager
-def phase(what: str):
-    """Time the block as the phase ``what`` (one line when it starts to take long, one with
-    its elapsed time when it ends).
+def phase(what: str, *, size_known: bool = True, is_large: bool = False):
+    """Time the block as the phase ``what``.
 
     Parameters
     ----------
     what : str
         The phase, as the lines name it (e.g. ``"Verilog conversion (6,561 rules)"``).
+    size_known : bool
+        False for the planning phase: no announcement, a closing line only after
+        :data:`PLAN_AFTER` seconds.
+    is_large : bool
+        With ``size_known``: whether the design is large (:func:`large`); a small design's
+        phase prints nothing.
     """
-    if _state["prog"] is None:
+    forced = _state["forced"]
+    if _state["prog"] is None or (forced is None and size_known and not is_large):
         yield
         return
-    after = _state["after"]
+    if forced is not None:
+        after, announce_at = forced, forced
+    elif size_known:
+        after, announce_at = AFTER, AFTER
+    else:
+        after, announce_at = PLAN_AFTER, None
     lock = threading.Lock()
     shown = [False]
     done = [False]
@@ -85,14 +111,18 @@ def phase(what: str):
                 shown[0] = True
                 _print(f"{what} ...")
 
-    timer = threading.Timer(after, announce)
-    timer.daemon = True
+    timer = None
+    if announce_at is not None:
+        timer = threading.Timer(announce_at, announce)
+        timer.daemon = True
     start = time.perf_counter()
-    timer.start()
+    if timer is not None:
+        timer.start()
     try:
         yield
     finally:
-        timer.cancel()
+        if timer is not None:
+            timer.cancel()
         elapsed = time.perf_counter() - start
         with lock:
             done[0] = True

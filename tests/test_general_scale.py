@@ -84,26 +84,45 @@ def test_shared_nodes_bit_exact(op):
     _check(plan, GeneralTSFIM(plan=plan, arch="pipeline"), count=90, seed=3)
 
 
-def test_progress_lines(capsys):
-    """A phase that takes longer than the threshold announces itself and reports its time; a
-    quick one prints nothing; nothing at all unless enabled."""
+def test_progress_lines(capsys, monkeypatch):
+    """A phase of a large design that takes longer than the threshold announces itself and
+    reports its time; a quick one prints nothing; a small design's phase prints nothing
+    however long it takes; the planning phase only closes; nothing at all unless enabled."""
     import time
 
-    with progress.phase("quiet"):
-        time.sleep(0.05)
+    monkeypatch.delenv("HDL_GEN_PROGRESS_AFTER", raising=False)
+    monkeypatch.setattr(progress, "AFTER", 0.2)
+    monkeypatch.setattr(progress, "PLAN_AFTER", 0.3)
+    with progress.phase("quiet", is_large=True):
+        time.sleep(0.3)
     assert capsys.readouterr().err == ""
-    progress.enable("prog", after=0.2)
+    progress.enable("prog")
     try:
-        with progress.phase("quick"):
+        with progress.phase("quick", is_large=True):
             pass
-        with progress.phase("slow step"):
+        with progress.phase("small", is_large=progress.large(49)):
+            time.sleep(0.3)
+        with progress.phase("slow step", is_large=progress.large(256)):
             time.sleep(0.5)
+        with progress.phase("plan", size_known=False):
+            time.sleep(0.4)
+        with progress.phase("quick plan", size_known=False):
+            time.sleep(0.22)
     finally:
         progress.disable()
     err = capsys.readouterr().err.splitlines()
     assert err[0] == "prog: slow step ..."
     assert err[1].startswith("prog: slow step: ") and err[1].endswith(" s")
-    assert len(err) == 2
+    assert err[2].startswith("prog: plan: ") and err[2].endswith(" s")
+    assert len(err) == 3, err
+    progress.enable("prog", after=0.1)          # as HDL_GEN_PROGRESS_AFTER=0.1: every design
+    try:
+        with progress.phase("small", is_large=False):
+            time.sleep(0.3)
+    finally:
+        progress.disable()
+    err = capsys.readouterr().err.splitlines()
+    assert err[0] == "prog: small ..." and err[1].startswith("prog: small: ") and len(err) == 2
 
 
 def test_generate_729_rules_reports_its_phases(tmp_path):

@@ -363,7 +363,8 @@ def test_generate_refuses(tmp_path, make, reason):
     res = _cli("generate", "--design", "tsfimm", "--spec", str(spec), "--rules", "active",
                "-o", str(tmp_path / "out"))
     assert res.returncode == 2
-    lines = res.stderr.strip().splitlines()
+    # sparse_3in's temp MFs meet at 0 (a coverage warning at temp = 110): errors only here
+    lines = [ln for ln in res.stderr.strip().splitlines() if ": warning: " not in ln]
     assert len(lines) == 1 and reason in lines[0] and "Traceback" not in res.stderr
     assert "--rules all" in lines[0]
 
