@@ -126,10 +126,16 @@ def import_to_toml(path, kind=None, *, n=None, t=None) -> str:
         if kind not in FORMATS:
             raise ValueError(f"{path}: cannot tell the format from the suffix; give --format "
                              f"{' or '.join(FORMATS)}")
+    import warnings
+
+    from golden.spec import SpecWarning
+
     system = load_imported(path, kind, n=n, t=t, snap=True)
     text = to_toml(system)
     try:
-        back = loads_system(text, source=Path(path).name)
+        with warnings.catch_warnings():     # the import warned already (coverage)
+            warnings.simplefilter("ignore", SpecWarning)
+            back = loads_system(text, source=Path(path).name)
     except ValueError as exc:
         raise ValueError(f"{Path(path).name} imports, but not as a v2 spec: {exc}") from None
     if back != system:
