@@ -210,3 +210,19 @@ def test_v1_duplicate_names_in_a_file(tmp_path):
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 2 and "Traceback" not in res.stderr
     assert "'SN' names input0[1] and input0[2]" in res.stderr
+
+
+def test_import_warns_once(tmp_path):
+    """``hdl_gen import`` reads its spec back to check it: the coverage warning is the
+    import's, once."""
+    text = (ROOT / "tests" / "data" / "imp_ramp.fis").read_text()
+    path = tmp_path / "gap.fis"
+    path.write_text(text.replace("MF2='fast':'rampmf',[30 90]", "MF2='fast':'rampmf',[70 90]"))
+    res = subprocess.run([sys.executable, "-m", "hdl_gen", "import", str(path), "-o",
+                          str(tmp_path / "gap.toml")], cwd=ROOT, capture_output=True, text=True,
+                         timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert res.stderr.splitlines() == [
+        "python -m hdl_gen: warning: gap.fis: input 'speed': its MFs leave gaps in its range "
+        "[0, 100) (on [60, 70]); there every degree of the input is 0 and no rule that needs "
+        "one fires"]
