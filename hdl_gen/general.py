@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
+from amaranth.hdl import Cat, Const, Module, Mux, Signal, Value, signed, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -279,6 +279,17 @@ class _QPlan:
     den: Q
     rules: tuple
     vd: Q
+
+
+def _shift_down(value, s: int):
+    """``value >> s`` for a constant ``s`` >= 0, as the slice ``value[s:]`` (signed) when
+    ``value`` is signed and wider than ``s``: the same bits without a shifter cell."""
+    value = Value.cast(value)
+    if s == 0:
+        return value
+    if not value.shape().signed or s >= len(value):
+        return value >> s
+    return value[s:].as_signed()
 
 
 def _o_max(view: HWView, r: int) -> int:
@@ -601,8 +612,7 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
                            name=f"z{o}_{c.rule}")
                 const = (c.cq << n) + half
                 # rounding half folded into the constant
-                m.d.comb += z.eq((lin + Const(const)) >> out.z_shift if out.z_shift
-                                 else lin + Const(const))
+                m.d.comb += z.eq(_shift_down(lin + Const(const), out.z_shift))
                 zs[o, c.rule] = z
         zsig = {f"z{o}_{r}": v for (o, r), v in zs.items() if not isinstance(v, int)}
         data = cut("mfm", {"valid": data["valid"],
