@@ -29,18 +29,20 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def grid_system(k, m, *, n=8, t=4, extra=()):
-    """k inputs on [-1, 1] with m MFs each (m = 2: the shoulders rt/lt; m = 3: rt, tri, lt),
-    the full grid of m^k rules (row-major), linear consequents from a few coefficient tuples
-    and a constant per rule; ``extra`` rules appended."""
-    if m == 2:
-        mfs = (MF("lo", "rt", (-1.0, 1.0)), MF("hi", "lt", (-1.0, 1.0)))
-    else:
-        mfs = (MF("neg", "rt", (-1.0, 0.0)), MF("zero", "tri", (-1.0, 0.0, 1.0)),
-               MF("pos", "lt", (0.0, 1.0)))
+    """k inputs on [-1, 1] with m triangles each (centres evenly from -1 to 1, feet at the
+    neighbouring centres, 1 beyond the range at the ends), the full grid of
+    m^k rules (row-major), each a linear consequent (coefficients j/64, j in -4..4, nine
+    tuples in turn) with a constant of its own (multiples of 1/16); ``extra`` rules appended.
+    docs/general.md §5 gives the generation times of grid_system(8, 2), (6, 3), (7, 3) and
+    (8, 3)."""
+    pts = [-1.0 + 2.0 * j / (m - 1) for j in range(m)]
+    mfs = tuple(MF(f"m{j}", "tri", (pts[j - 1] if j else c - 1.0, c,
+                                    pts[j + 1] if j < m - 1 else c + 1.0))
+                for j, c in enumerate(pts))
     inputs = tuple(Input(f"x{i}", -1.0, 1.0, mfs) for i in range(k))
     rules = []
     for r, idx in enumerate(itertools.product(range(m), repeat=k)):
-        coef = tuple(((r % 5) + i) % 3 / 64 - 1 / 64 for i in range(k))
+        coef = tuple(((r * 7 + i * 3) % 9 - 4) / 64 for i in range(k))
         rules.append(Rule(idx, (coef + (((r * 5) % 17 - 8) / 16,),)))
     return FuzzySystem(n=n, t=t, inputs=inputs, outputs=(Output("y", -1.0, 1.0),),
                        rules=tuple(rules) + tuple(extra))
@@ -63,8 +65,9 @@ def test_strength_trees_are_shared_and_linear():
         plan = make_general_plan(grid_system(8, 2))
     top = GeneralTSFIM(plan=plan, arch="oneshot")
     lt = _cells(top, "lt")
-    # the ramps' saturation compares twice per MF side (2 sides per input), the rest are nodes
-    assert 304 <= lt <= 304 + 8 * 2 * 2, lt
+    # besides the nodes, each of the 16 triangles compares a few times (its ramps' saturation,
+    # the min of its two sides)
+    assert 304 <= lt <= 304 + 16 * 4, lt
 
 
 @pytest.mark.parametrize("op", ["min", "max"])
