@@ -126,10 +126,16 @@ def import_to_toml(path, kind=None, *, n=None, t=None) -> str:
         if kind not in FORMATS:
             raise ValueError(f"{path}: cannot tell the format from the suffix; give --format "
                              f"{' or '.join(FORMATS)}")
+    import warnings
+
+    from golden.spec import SpecWarning
+
     system = load_imported(path, kind, n=n, t=t, snap=True)
     text = to_toml(system)
     try:
-        back = loads_system(text, source=Path(path).name)
+        with warnings.catch_warnings():     # the import warned already (coverage)
+            warnings.simplefilter("ignore", SpecWarning)
+            back = loads_system(text, source=Path(path).name)
     except ValueError as exc:
         raise ValueError(f"{Path(path).name} imports, but not as a v2 spec: {exc}") from None
     if back != system:
@@ -193,7 +199,11 @@ def main(argv=None) -> int:
     from golden.spec import one_line_warnings
 
     one_line_warnings(p.prog)
+    from . import progress
+
     try:
+        if args.command in ("generate", "lint"):
+            progress.enable(p.prog)     # a line per phase that takes more than a few seconds
         if args.command == "generate":
             from .fusesoc import write_core
 
@@ -201,7 +211,9 @@ def main(argv=None) -> int:
             _check_out_dir(out)
             gen = build_from_args(args)
             try:
-                paths = gen.write(out) + write_core(gen, out)
+                with progress.phase(f"writing {gen.name} and its testbench",
+                                    is_large=progress.large(gen.meta["parameters"].get("rules"))):
+                    paths = gen.write(out) + write_core(gen, out)
             except OSError as exc:
                 raise ValueError(f"-o {args.out}: cannot write {exc.filename or out} "
                                  f"({exc.strerror or exc})") from None
@@ -240,4 +252,6 @@ def main(argv=None) -> int:
     except FileNotFoundError as exc:
         print(f"{p.prog}: error: {exc}", file=sys.stderr)
         return 2
+    finally:
+        progress.disable()
     return 0
