@@ -22,7 +22,9 @@ def test_requirements_resolve_in_a_fresh_virtualenv(tmp_path):
     # a venv with pip (the index is reached through pip's own configuration)
     subprocess.run([sys.executable, "-m", "venv", str(tmp_path / "venv")], check=True)
     pip = tmp_path / "venv" / "bin" / "pip"
-    env = {k: v for k, v in os.environ.items() if k not in ("PIP_NO_INDEX", "VIRTUAL_ENV")}
+    # pip's own vendored code still warns (pkg_resources): not under the tests' warnings filter
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("PIP_NO_INDEX", "VIRTUAL_ENV", "PYTHONWARNINGS")}
     res = subprocess.run([str(pip), "install", "--dry-run", "-q", "-e", ".[dev]"], cwd=ROOT,
                          env=env, capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr[-3000:]
