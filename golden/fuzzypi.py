@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import tsfim
-from .plan import ControllerPlan, IMPlan, IPMPlan
+from .plan import ControllerPlan, GeneralControllerPlan, IMPlan, IPMPlan
 from .quantise import check_raw
 from .tsfim import SampleEvaluator
 from .tsfim_memo import MemoTSFIM
@@ -47,18 +47,21 @@ class FuzzyPIState:
     r_prev: int = 0
 
 
-def gain_sat(k, v, n):
-    """One IPM gain: ``sat(rhu(k v, N), -2^N, 2^N - 1)`` for integers ``k >= 0``, ``v``.
+def gain_sat(k, v, n, shift=-1):
+    """One IPM gain: ``sat(rhu(k v, s), -2^N, 2^N - 1)`` for integers ``k >= 0``, ``v`` and
+    ``s = shift`` (N when ``shift`` < 0, the default).
 
     ``v`` is first clipped to the range beyond which the result saturates anyway (the map is
-    monotonic in ``v``), so the product stays below 2^(2N+2) + k: exact in int64 as in Python
-    integers. X0 = ``gain_sat(kp_q, ED, N)``, X1 = ``gain_sat(ki_q, E, N)``.
+    monotonic in ``v``), so the product stays below 2^(N+s+2) + k: exact in int64 as in Python
+    integers. X0 = ``gain_sat(kp_q, ED, N)``, X1 = ``gain_sat(ki_q, E, N)`` (the paper's
+    inputs; a general system's scales change ``k`` and ``s``, :func:`golden.plan.ipm_plan`).
     """
     if k == 0:
         return 0
-    bound = (1 << (2 * n + 1)) // k + 1
+    s = n if shift < 0 else shift
+    bound = (1 << (n + s + 1)) // k + 1
     v = -bound if v < -bound else bound if v > bound else v
-    x = (k * v + (1 << (n - 1))) >> n
+    x = (k * v + ((1 << (s - 1)) if s else 0)) >> s
     lo, hi = -(1 << n), (1 << n) - 1
     return lo if x < lo else hi if x > hi else x
 
@@ -73,24 +76,26 @@ def ipm(plan: IPMPlan, e, ed):
     """IPM outputs ``(X0, X1)`` from the error ``E`` and its difference ``ED`` (raw integers)."""
     if not isinstance(plan, IPMPlan):
         raise TypeError(f"plan must be an IPMPlan, not {plan!r}")
-    kp, ki, n = plan.kp_q, plan.ki_q, plan.n
-    x0 = [gain_sat(kp, d, n) for d in np.asarray(ed, dtype=np.int64).tolist()]
-    x1 = [gain_sat(ki, d, n) for d in np.asarray(e, dtype=np.int64).tolist()]
+    g0, g1, n = plan.x0_gain, plan.x1_gain, plan.n
+    x0 = [gain_sat(g0.k, d, n, g0.shift) for d in np.asarray(ed, dtype=np.int64).tolist()]
+    x1 = [gain_sat(g1.k, d, n, g1.shift) for d in np.asarray(e, dtype=np.int64).tolist()]
     return np.array(x0, dtype=np.int64), np.array(x1, dtype=np.int64)
 
 
 def im(plan: IMPlan, vd, r_prev: int = 0):
-    """IM over a sequence of valid samples: ``(V, R)`` with ``R = sat(VD + R_prev, vmin, vmax)``.
+    """IM over a sequence of valid samples: ``(V, R)`` with ``U = (VD << u_shift) + u_offset``
+    (``U = VD`` for the paper's machine) and ``R = sat(U + R_prev, vmin, vmax)``.
 
     The accumulator holds the saturated value, so the recursion is sequential.
     """
     if not isinstance(plan, IMPlan):
         raise TypeError(f"plan must be an IMPlan, not {plan!r}")
     lo, hi = plan.vmin_q, plan.vmax_q
+    sh, off = plan.u_shift, plan.u_offset
     r = operator.index(r_prev)
     vs, rs = [], []
     for d in np.asarray(vd, dtype=np.int64).tolist():
-        v, r = im_sample(d, r, lo, hi)
+        v, r = im_sample((d << sh) + off, r, lo, hi)
         vs.append(v)
         rs.append(r)
     return np.array(vs, dtype=np.int64), np.array(rs, dtype=np.int64)
@@ -109,14 +114,28 @@ def _valid_mask(valid, shape):
     return v.astype(bool)
 
 
-def run(plan: ControllerPlan, ysp, y, valid=None, *, state: FuzzyPIState | None = None,
+def _tsfim_vd(plan, x0, x1, divider):
+    """VD of the controller's TS-FIM: the paper's (:mod:`golden.tsfim`) or a general system's
+    (:func:`golden.general.model.evaluate`, inputs 0 and 1, its one output)."""
+    if isinstance(plan, GeneralControllerPlan):
+        from .general.model import evaluate
+
+        return evaluate(plan.tsfim, np.stack([x0, x1], axis=1).reshape(-1, 2),
+                        divider=divider)["vd"][:, 0]
+    return tsfim.evaluate(plan.tsfim, x0, x1, divider=divider)
+
+
+def run(plan, ysp, y, valid=None, *, state: FuzzyPIState | None = None,
         divider: str = "binary32") -> dict:
     """Run one Fuzzy-PI controller over a sequence of samples.
 
     Parameters
     ----------
-    plan : ControllerPlan
-        ``golden.plan.make_plan(spec)``.
+    plan : ControllerPlan or GeneralControllerPlan
+        ``golden.plan.make_plan(spec)``, or ``golden.plan.make_system_plan(system)`` for a
+        general system with two inputs and one output (its TS-FIM is
+        ``golden.general.model.evaluate``, its output's scale in the IM's U; docs/fuzzypi.md,
+        "A general system").
     ysp, y : array_like of int, shape (S,)
         Raw ``[sM.N]`` set points and sensor values.
     valid : array_like of bool, shape (S,), optional
@@ -134,8 +153,9 @@ def run(plan: ControllerPlan, ysp, y, valid=None, *, state: FuzzyPIState | None 
         On an invalid sample each signal holds its value of the last valid sample (before the
         first one: ``e = E_prev``, ``v = r = R_prev``, the others 0).
     """
-    if not isinstance(plan, ControllerPlan):
-        raise TypeError(f"plan must be a ControllerPlan (golden.plan.make_plan), not {plan!r}")
+    if not isinstance(plan, (ControllerPlan, GeneralControllerPlan)):
+        raise TypeError(f"plan must be a ControllerPlan (golden.plan.make_plan) or a "
+                        f"GeneralControllerPlan (golden.plan.make_system_plan), not {plan!r}")
     if state is None:
         state = FuzzyPIState()
     elif not isinstance(state, FuzzyPIState):
@@ -153,7 +173,7 @@ def run(plan: ControllerPlan, ysp, y, valid=None, *, state: FuzzyPIState | None 
     e_prev = np.concatenate([[state.e_prev], e_v[:-1]]).astype(np.int64)
     ed_v = e_v - e_prev
     x0_v, x1_v = ipm(p, e_v, ed_v)
-    vd_v = tsfim.evaluate(plan.tsfim, x0_v, x1_v, divider=divider)
+    vd_v = _tsfim_vd(plan, x0_v, x1_v, divider)
     v_v, r_v = im(plan.im, vd_v, state.r_prev)
     # hold on invalid samples: each sample shows the last valid one at or before it
     last = np.cumsum(ok) - 1
@@ -177,7 +197,7 @@ def run3(plans, ysp, y, valid=None, *, states=None, divider: str = "binary32") -
 
     Parameters
     ----------
-    plans : sequence of 3 ControllerPlan
+    plans : sequence of 3 ControllerPlan or GeneralControllerPlan
         One plan per joint (they may differ, e.g. in vmin/vmax).
     ysp, y : array_like of int, shape (S, 3)
         Raw ``[sM.N]`` set points and sensor values, column j for joint j.

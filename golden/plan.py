@@ -43,8 +43,9 @@ from .spec import ControllerSpec
 from .validate import check_int
 
 __all__ = ["Z_GUARD_BITS", "COEF_GUARD_BITS", "MU_GUARD_BITS", "RampPlan", "MFPlan", "RulePlan",
-           "TSFIMPlan", "IPMPlan", "IMPlan", "AdderTreePlan", "SatConstProduct", "adder_tree_plan",
-           "ControllerPlan", "GUARD_RANGE", "make_plan", "quantise_coefficient"]
+           "TSFIMPlan", "IPMPlan", "IMPlan", "ipm_plan", "im_plan", "AdderTreePlan", "SatConstProduct", "adder_tree_plan",
+           "ControllerPlan", "GeneralControllerPlan", "GUARD_RANGE", "make_plan", "make_system_plan",
+           "fuzzypi_violation", "quantise_coefficient"]
 
 #: Guard bits kept below the N fractional bits of the consequent z when its exact value needs
 #: more than N + Z_GUARD_BITS fractional bits (coefficients that are not short binary fractions).
@@ -204,15 +205,32 @@ class IPMPlan:
 
 @dataclass(frozen=True)
 class IMPlan:
-    """Integration module: v = vd + r(n-1), r = sat(v, vmin, vmax)."""
+    """Integration module: u = (vd << u_shift) + u_offset, v = u + r(n-1), r = sat(v, vmin,
+    vmax).
+
+    ``u`` is the TS-FIM output in physical units on r's grid (docs/fuzzypi.md, "A general
+    system"): the identity (``u_shift = u_offset = 0``, ``u = vd``) for the paper's machine,
+    whose output has centre 0 and scale 1.
+    """
 
     n: int
-    g_bits: int      #: G = N + ceil(log2(ceil(vmax - vmin))) + 1, at least N + 1
-    vmin_q: int      #: units 2^-N
+    g_bits: int      #: G = Fr + ceil(log2(ceil(vmax - vmin))) + 1, at least Fr + 1
+    vmin_q: int      #: units 2^-Fr (Fr = r.frac_bits, N for the paper's machine)
     vmax_q: int
     vd: Q
-    v: Q             #: v = vd + r(n-1)
-    r: Q             #: r [sG.N]
+    v: Q             #: v = u + r(n-1)
+    r: Q             #: r [sG.Fr]
+    u_shift: int = 0     #: u = (vd << u_shift) + u_offset, units 2^-Fr
+    u_offset: int = 0
+
+    @property
+    def u(self) -> Q:
+        """Format of u (``vd`` itself for the identity)."""
+        if not (self.u_shift or self.u_offset):
+            return self.vd
+        return Q.for_range((self.vd.min_int << self.u_shift) + self.u_offset,
+                           (self.vd.max_int << self.u_shift) + self.u_offset,
+                           self.r.frac_bits, signed=True)
 
 
 @dataclass(frozen=True)
@@ -246,6 +264,38 @@ class ControllerPlan:
             "kp_q": self.ipm.kp_q, "ki_q": self.ipm.ki_q, "r": str(self.im.r),
             "vmin_q": self.im.vmin_q, "vmax_q": self.im.vmax_q,
         }
+
+
+@dataclass(frozen=True)
+class GeneralControllerPlan:
+    """The plan of a Fuzzy-PI controller around a general system with two inputs and one
+    output (docs/fuzzypi.md, "A general system"): the system's plan and the IPM and IM.
+
+    Built by :func:`make_system_plan`; ``ipm`` and ``im`` are the paper's modules with the
+    inputs' scales in the gains' shifts and the output's scale in ``im.u_shift``,
+    ``im.u_offset``.
+    """
+
+    system: object = field(repr=False)     #: the golden.general.system.FuzzySystem
+    tsfim: object                          #: its golden.general.plan.GeneralPlan
+    ipm: IPMPlan
+    im: IMPlan
+
+    @property
+    def n(self):
+        return self.system.n
+
+    @property
+    def t(self):
+        return self.system.t
+
+    def summary(self) -> dict:
+        """Formats of the IPM and IM signals, for reports and generated-file headers."""
+        return {"y": str(self.ipm.y), "e": str(self.ipm.e), "ed": str(self.ipm.ed),
+                "kp_q": self.ipm.kp_q, "ki_q": self.ipm.ki_q,
+                "x0_shift": self.ipm.x0_gain.shift, "x1_shift": self.ipm.x1_gain.shift,
+                "r": str(self.im.r), "vmin_q": self.im.vmin_q, "vmax_q": self.im.vmax_q,
+                "u_shift": self.im.u_shift, "u_offset": self.im.u_offset}
 
 
 @dataclass(frozen=True)
@@ -538,19 +588,33 @@ def _ceil_log2(v: float) -> int:
     return 0 if c <= 1 else (c - 1).bit_length()
 
 
-def _ipm_plan(spec: ControllerSpec) -> IPMPlan:
-    n = spec.n
-    m = n + _ceil_log2(spec.ymax) + 1
+def _gain_constant(k_q: int, shift: int):
+    """``(k, s)`` with ``k·v·2^-s = k_q·v·2^-shift`` exactly and ``s >= 0``."""
+    return (k_q, shift) if shift >= 0 else (k_q << -shift, 0)
+
+
+def ipm_plan(*, n: int, kp: float, ki: float, ymax: float,
+             x_exponents=(0, 0)) -> IPMPlan:
+    """The :class:`IPMPlan` of gains ``kp``, ``ki`` and sensor range ``ymax`` at N = ``n``.
+
+    ``x_exponents`` = (e0, e1): the TS-FIM's inputs 0 and 1 have the scales 2^e0, 2^e1 (centre
+    0; docs/fuzzypi.md, "A general system"), and the quantised gains are divided by them
+    exactly, in the shift: X0 = sat(rhu(kp_q·ED, N + e0)), X1 = sat(rhu(ki_q·E, N + e1))
+    (a negative shift is a left shift of the constant). The paper's machine: (0, 0).
+    """
+    m = n + _ceil_log2(ymax) + 1
     y = Q(m - n, n, True)
     e = Q.for_range(y.min_int - y.max_int, y.max_int - y.min_int, n, signed=True)
     ed = Q.for_range(e.min_int - e.max_int, e.max_int - e.min_int, n, signed=True)
     big = Q(40, n, False)
-    kp_q = quantise_coefficient(spec.kp, n, big)
-    ki_q = quantise_coefficient(spec.ki, n, big)
+    kp_q = quantise_coefficient(kp, n, big)
+    ki_q = quantise_coefficient(ki, n, big)
     x = Q(1, n, True)
-    x0_gain = SatConstProduct(k=kp_q, shift=n, v_min=ed.min_int, v_max=ed.max_int,
+    k0, s0 = _gain_constant(kp_q, n + x_exponents[0])
+    k1, s1 = _gain_constant(ki_q, n + x_exponents[1])
+    x0_gain = SatConstProduct(k=k0, shift=s0, v_min=ed.min_int, v_max=ed.max_int,
                               lo=x.min_int, hi=x.max_int)
-    x1_gain = SatConstProduct(k=ki_q, shift=n, v_min=e.min_int, v_max=e.max_int,
+    x1_gain = SatConstProduct(k=k1, shift=s1, v_min=e.min_int, v_max=e.max_int,
                               lo=x.min_int, hi=x.max_int)
     return IPMPlan(n=n, m=m, y=y, e=e, ed=ed, kp_q=kp_q, ki_q=ki_q,
                    kp=Q.for_range(0, kp_q, n, signed=False),
@@ -558,19 +622,35 @@ def _ipm_plan(spec: ControllerSpec) -> IPMPlan:
                    x1_gain=x1_gain)
 
 
-def _im_plan(spec: ControllerSpec) -> IMPlan:
-    n = spec.n
-    g_bits = max(n + 1, n + _ceil_log2(spec.vmax - spec.vmin) + 1)
-    big = Q(20, n, True)
-    vmin_q = quantise_coefficient(spec.vmin, n, big)
-    vmax_q = quantise_coefficient(spec.vmax, n, big)
-    r = Q(g_bits - n, n, True)
+def _ipm_plan(spec: ControllerSpec) -> IPMPlan:
+    return ipm_plan(n=spec.n, kp=spec.kp, ki=spec.ki, ymax=spec.ymax)
+
+
+def im_plan(*, n: int, vmin: float, vmax: float, frac_bits: int | None = None,
+            u_shift: int = 0, u_offset: int = 0) -> IMPlan:
+    """The :class:`IMPlan` of the limits ``vmin``, ``vmax`` for a TS-FIM output [s1.N].
+
+    ``frac_bits`` (default N) are r's fractional bits Fr; ``u = (VD << u_shift) + u_offset``
+    is the TS-FIM output on r's grid (the identity by default: the paper's machine).
+    """
+    fr = n if frac_bits is None else frac_bits
+    g_bits = max(fr + 1, fr + _ceil_log2(vmax - vmin) + 1)
+    big = Q(20, fr, True)
+    vmin_q = quantise_coefficient(vmin, fr, big)
+    vmax_q = quantise_coefficient(vmax, fr, big)
+    r = Q(g_bits - fr, fr, True)
     if not (r.holds(vmin_q) and r.holds(vmax_q)):
         # the paper's G is a starting point; widen when the quantised limits do not fit
-        r = Q.for_range(min(vmin_q, r.min_int), max(vmax_q, r.max_int), n, signed=True)
+        r = Q.for_range(min(vmin_q, r.min_int), max(vmax_q, r.max_int), fr, signed=True)
     vd = Q(1, n, True)
-    v = Q.for_range(vd.min_int + vmin_q, vd.max_int + vmax_q, n, signed=True)
-    return IMPlan(n=n, g_bits=r.width, vmin_q=vmin_q, vmax_q=vmax_q, vd=vd, v=v, r=r)
+    u_lo, u_hi = (vd.min_int << u_shift) + u_offset, (vd.max_int << u_shift) + u_offset
+    v = Q.for_range(u_lo + vmin_q, u_hi + vmax_q, fr, signed=True)
+    return IMPlan(n=n, g_bits=r.width, vmin_q=vmin_q, vmax_q=vmax_q, vd=vd, v=v, r=r,
+                  u_shift=u_shift, u_offset=u_offset)
+
+
+def _im_plan(spec: ControllerSpec) -> IMPlan:
+    return im_plan(n=spec.n, vmin=spec.vmin, vmax=spec.vmax)
 
 
 #: Allowed range of the guard-bit limits of :func:`make_plan`.
@@ -595,3 +675,64 @@ def make_plan(spec: ControllerSpec, *, coef_guard_bits: int | None = None,
     return ControllerPlan(spec=spec,
                           tsfim=_tsfim_plan(spec, coef_guard=coef_guard, mu_guard=mu_guard),
                           ipm=_ipm_plan(spec), im=_im_plan(spec))
+
+
+def fuzzypi_violation(system) -> str | None:
+    """Why a Fuzzy-PI controller cannot be built around the general ``system`` (one line), or
+    None: it needs two inputs (Kp·ΔE feeds input 0, Ki·E input 1), one output, a
+    ``[fuzzypi]`` table and inputs centred on 0 (docs/fuzzypi.md, "A general system")."""
+    from .general.scaling import input_scale
+
+    if system.k != 2 or len(system.outputs) != 1:
+        return (f"a Fuzzy-PI design needs a system with two inputs (Kp·ΔE feeds input 0, "
+                f"Ki·E input 1) and one output (u); this one has {system.k} input"
+                f"{'' if system.k == 1 else 's'} and {len(system.outputs)} output"
+                f"{'' if len(system.outputs) == 1 else 's'}")
+    if system.fuzzypi is None:
+        return ("a Fuzzy-PI design needs the [fuzzypi] table of the v2 spec (kp, ki, ymax, "
+                "vmin, vmax, or pi_defaults = \"paper\"); this system has none (an imported "
+                ".fis/.fll: write it as a v2 spec with `python -m hdl_gen import`, add "
+                "[fuzzypi] and give --spec)")
+    for i, inp in enumerate(system.inputs):
+        sc = input_scale(inp, system.n)
+        if sc.center != 0.0:
+            return (f"a Fuzzy-PI design feeds input {i} ({inp.name!r}) Kp·ΔE or Ki·E, which "
+                    f"are centred on 0; its scale has centre {sc.center:g}: give it a range "
+                    f"symmetric about 0 or center = 0.0")
+    return None
+
+
+def make_system_plan(system, *, coef_guard_bits: int | None = None,
+                     mu_guard_bits: int | None = None) -> GeneralControllerPlan:
+    """The :class:`GeneralControllerPlan` of a general system with a ``[fuzzypi]`` table.
+
+    IPM: :func:`ipm_plan` with the inputs' scale exponents. IM: the output's scale
+    y = c_y + 2^e_y·VD·2^-N is exact on r's grid with Fr = N + max(0, -e_y) fractional bits,
+    u = (VD << max(e_y, 0)) + c_y·2^Fr (the scaling rule makes c_y a multiple of 2^(e_y - N)),
+    so r = sat(r_prev + u, vmin, vmax) in [sG.Fr] (Fr = N, u = VD for the paper's output).
+    ValueError (one line, :func:`fuzzypi_violation`) for a system that cannot have one.
+    """
+    from .general.plan import make_general_plan
+    from .general.system import FuzzySystem
+
+    if not isinstance(system, FuzzySystem):
+        raise TypeError(f"system must be a golden.general.system.FuzzySystem, not {system!r}")
+    why = fuzzypi_violation(system)
+    if why:
+        raise ValueError(why)
+    gp = make_general_plan(system, coef_guard_bits=coef_guard_bits,
+                           mu_guard_bits=mu_guard_bits)
+    pi = system.fuzzypi
+    n = system.n
+    exps = tuple(ip.scale.exponent for ip in gp.inputs)
+    ipm = ipm_plan(n=n, kp=pi["kp"], ki=pi["ki"], ymax=pi["ymax"], x_exponents=exps)
+    osc = gp.outputs[0].scale
+    e_y = osc.exponent
+    fr = n + max(0, -e_y)
+    offset = Fraction(osc.center) * (1 << fr)
+    if offset.denominator != 1:          # not reached: the scaling rule's centre is on the grid
+        raise ValueError(f"output {gp.outputs[0].name!r}: centre {osc.center!r} is not a "
+                         f"multiple of 2^-{fr}, so u is not exact in r's format")
+    im = im_plan(n=n, vmin=pi["vmin"], vmax=pi["vmax"], frac_bits=fr, u_shift=max(e_y, 0),
+                 u_offset=int(offset))
+    return GeneralControllerPlan(system=system, tsfim=gp, ipm=ipm, im=im)
