@@ -52,7 +52,7 @@ import numpy as np
 from .validate import check_int, check_real
 
 __all__ = [
-    "N_RANGE", "T_RANGE", "F_RANGE", "MF_KINDS", "PI_KEYS", "SpecWarning", "one_line_warnings",
+    "N_RANGE", "T_RANGE", "F_RANGE", "MF_KINDS", "PI_KEYS", "PAPER_PI", "SpecWarning", "one_line_warnings",
     "MembershipFunction", "ControllerSpec",
     "paper_controller", "load_spec", "random_spec", "PAPER_MF_NAMES", "PAPER_CENTRES",
 ]
@@ -72,7 +72,9 @@ PAPER_CENTRES = (-0.75, -0.5, -0.25, 0.0, 0.25, 0.5, 0.75)
 
 #: The Fuzzy-PI parameters of a spec (docs/spec.md §4): a Fuzzy-PI design needs them given.
 PI_KEYS = ("kp", "ki", "ymax", "vmin", "vmax")
-_PAPER_PI = {"kp": 2000.0, "ki": 0.1, "ymax": 180.0, "vmin": -0.2, "vmax": 0.2}
+#: The paper's values of :data:`PI_KEYS` (``pi_defaults = "paper"``).
+PAPER_PI = {"kp": 2000.0, "ki": 0.1, "ymax": 180.0, "vmin": -0.2, "vmax": 0.2}
+_PAPER_PI = PAPER_PI
 
 
 class SpecWarning(UserWarning):

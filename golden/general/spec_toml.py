@@ -35,8 +35,8 @@ docs/general.md, "The v2 file"; in short::
     output = "tip"             # (optional with one output); rule l·F1 + k, before [[rules]]
     A = [[...], ...]           # F0 rows by F1 columns: z = A·x_0 + B·x_1 + C
 
-    [fuzzypi]                  # optional: the Fuzzy-PI wrapper (all five keys)
-    kp = 2000.0
+    [fuzzypi]                  # optional: the Fuzzy-PI wrapper (all five keys, or
+    kp = 2000.0                #   pi_defaults = "paper": the paper's for those left out)
     ki = 0.1
     ymax = 180.0
     vmin = -0.2
@@ -56,7 +56,7 @@ import tomllib
 from fractions import Fraction
 from pathlib import Path
 
-from ..spec import N_RANGE, PI_KEYS, T_RANGE
+from ..spec import N_RANGE, PAPER_PI, PI_KEYS, T_RANGE
 from .scaling import input_scale, scale_rule
 from .system import (CONNECTIVES, DEFUZZ, K_RANGE, MF, MF_POINTS, PIECEWISE_KINDS, TNORMS,
                      FuzzySystem, Input, Output, Rule)
@@ -428,12 +428,20 @@ def _load_fuzzypi(err, tab):
     if not isinstance(tab, dict):
         raise err("fuzzypi", f"must be a table [fuzzypi] with {', '.join(PI_KEYS)}, not "
                              f"{_what(tab)}")
-    _unknown(err, "fuzzypi", tab, PI_KEYS)
+    _unknown(err, "fuzzypi", tab, PI_KEYS + ("pi_defaults",))
+    defaults = tab.get("pi_defaults")
+    if defaults not in (None, "paper"):
+        raise err("fuzzypi.pi_defaults", f"must be \"paper\" (the paper's kp, ki, ymax, vmin, "
+                                         f"vmax for those not given), not {_what(defaults)}")
     missing = [k for k in PI_KEYS if k not in tab]
-    if missing:
-        raise err("fuzzypi", f"needs all of {', '.join(PI_KEYS)}; missing {', '.join(missing)}")
+    if missing and defaults is None:
+        raise err("fuzzypi", f"needs all of {', '.join(PI_KEYS)}; missing {', '.join(missing)} "
+                             f"(or add pi_defaults = \"paper\" to take the paper's)")
     out = {}
     for key in PI_KEYS:
+        if key not in tab:
+            out[key] = PAPER_PI[key]
+            continue
         v = _number(err, f"fuzzypi.{key}", tab[key])
         lo, hi, lo_open, hi_open = _PI_LIMITS[key]
         if (v <= lo if lo_open else v < lo) or (v >= hi if hi_open else v > hi):
