@@ -813,9 +813,19 @@ class ActiveTSFIMM(wiring.Component):
 
 def make_tsfimm(*, plan, rules="all", **kwargs):
     """The TS-FIMM core of ``rules``: :class:`hdl_gen.tsfimm.TSFIMM` for ``"all"`` (the default),
-    :class:`ActiveTSFIMM` for ``"active"``; the other keywords go to the class."""
+    :class:`ActiveTSFIMM` for ``"active"``; the other keywords go to the class. For the plan of
+    a general system (:class:`golden.general.plan.GeneralPlan`) the general machine:
+    :class:`hdl_gen.general.GeneralTSFIM` or :class:`hdl_gen.general_active.ActiveGeneralTSFIM`."""
+    from golden.general.plan import GeneralPlan
+
     if rules not in RULES:
         raise ValueError(f"rules must be one of {', '.join(RULES)}, not {rules!r}")
+    if isinstance(plan, GeneralPlan):
+        if rules == "all":
+            from .general import GeneralTSFIM as cls
+        else:
+            from .general_active import ActiveGeneralTSFIM as cls
+        return cls(plan=plan, **kwargs)
     if rules == "all":
         from .tsfimm import TSFIMM
         cls = TSFIMM

@@ -9,7 +9,7 @@ from amaranth.hdl import Module
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from golden.plan import ControllerPlan
+from golden.plan import ControllerPlan, GeneralControllerPlan
 
 from .im import IM
 from .active import make_tsfimm
@@ -17,7 +17,21 @@ from .ipm import IPM, IPM_CUTS
 from .tsfimm import CUTS, TSFIMM
 from .variants import ARCHS, FUZZYPI_PRESETS
 
-__all__ = ["ARCHS", "IPM", "IM", "FuzzyPI", "FuzzyPI3", "split_stages"]
+__all__ = ["ARCHS", "IPM", "IM", "FuzzyPI", "FuzzyPI3", "split_stages", "fuzzypi_presets"]
+
+_PLANS = (ControllerPlan, GeneralControllerPlan)
+
+
+def fuzzypi_presets(plan, divider="binary32") -> dict:
+    """``{arch: TS-FIM cuts}`` of the Fuzzy-PI variants for ``plan`` (a
+    :class:`~golden.plan.ControllerPlan`: :data:`hdl_gen.variants.FUZZYPI_PRESETS`; a
+    :class:`~golden.plan.GeneralControllerPlan`: none one-shot, the general machine's
+    pipeline cuts, :func:`hdl_gen.general.general_presets`)."""
+    if isinstance(plan, GeneralControllerPlan):
+        from .general import general_presets
+
+        return {"oneshot": (), "pipeline": general_presets(plan.tsfim, divider)["pipeline"]}
+    return FUZZYPI_PRESETS
 
 
 def split_stages(stages):
@@ -78,8 +92,10 @@ class FuzzyPI(wiring.Component):
 
     Parameters
     ----------
-    plan : ControllerPlan
-        The width plan, ``make_plan(spec)``.
+    plan : ControllerPlan or GeneralControllerPlan
+        The width plan, ``make_plan(spec)``, or ``make_system_plan(system)`` for a general
+        system with two inputs and one output (its TS-FIM is the general machine,
+        :class:`~hdl_gen.general.GeneralTSFIM`; docs/fuzzypi.md, "A general system").
     arch : str
         ``"oneshot"`` or ``"pipeline"``.
     stages : tuple of str, optional
@@ -102,18 +118,24 @@ class FuzzyPI(wiring.Component):
     """
 
     def __init__(self, *, plan, arch="oneshot", stages=None, divider="binary32", rules="all"):
-        if not isinstance(plan, ControllerPlan):
-            raise TypeError(f"plan must be a ControllerPlan (make_plan(spec)), not {plan!r}")
+        if not isinstance(plan, _PLANS):
+            raise TypeError(f"plan must be a ControllerPlan (make_plan(spec)) or a "
+                            f"GeneralControllerPlan (make_system_plan(system)), not {plan!r}")
         self._plan = plan
         self._arch = _check_arch(arch)
         if stages is None:
-            stages = FUZZYPI_PRESETS[arch]
+            stages = fuzzypi_presets(plan, divider)[arch]
         ipm_cuts, stages = split_stages(stages)
         self._ipm = IPM(plan=plan.ipm, cuts=ipm_cuts) if ipm_cuts else IPM(plan=plan.ipm)
         self._tsfimm = make_tsfimm(plan=plan.tsfim, rules=rules, arch=arch, stages=stages,
                                    divider=divider)
-        # a deep pipeline (any cut beyond the paper's coarse ones) gets the shorter IM loop
-        deep = bool(ipm_cuts) or any(c not in CUTS for c in self._tsfimm.stages)
+        coarse = CUTS
+        if isinstance(plan, GeneralControllerPlan):
+            from .general import general_cuts
+
+            coarse = general_cuts(plan.tsfim, divider)
+        # a deep pipeline (any cut beyond the coarse ones) gets the shorter IM loop
+        deep = bool(ipm_cuts) or any(c not in coarse for c in self._tsfimm.stages)
         self._im = IM(plan=plan.im, parallel=True) if deep else IM(plan=plan.im)
         super().__init__({
             "in_valid": In(1),
@@ -203,7 +225,7 @@ class FuzzyPI3(wiring.Component):
 
     Parameters
     ----------
-    plans : tuple of ControllerPlan
+    plans : tuple of ControllerPlan or GeneralControllerPlan
         Three plans, joint 0 first.
     arch : str
         ``"oneshot"`` or ``"pipeline"``.
@@ -223,13 +245,13 @@ class FuzzyPI3(wiring.Component):
     """
 
     def __init__(self, *, plans, arch="oneshot", stages=None, divider="binary32", rules="all"):
-        if isinstance(plans, ControllerPlan) or not hasattr(plans, "__iter__"):
+        if isinstance(plans, _PLANS) or not hasattr(plans, "__iter__"):
             raise TypeError(f"plans must be a sequence of three ControllerPlan, not {plans!r}")
         plans = tuple(plans)
         if len(plans) != 3:
             raise ValueError(f"plans must hold exactly three ControllerPlan, not {len(plans)}")
         for j, p in enumerate(plans):
-            if not isinstance(p, ControllerPlan):
+            if not isinstance(p, _PLANS):
                 raise TypeError(f"plans[{j}] must be a ControllerPlan, not {p!r}")
         self._plans = plans
         self._arch = _check_arch(arch)

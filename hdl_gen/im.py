@@ -27,8 +27,12 @@ class IM(wiring.Component):
 
     Per valid sample (paper §4.3, docs/spec.md §2)::
 
-        V = VD + R_prev                     [v]     (plan.im.v)
-        R = sat(V, vmin_q, vmax_q)          [sG.N]  (plan.im.r)
+        U = (VD << u_shift) + u_offset      [u]     (plan.im.u; U = VD for the paper's machine)
+        V = U + R_prev                      [v]     (plan.im.v)
+        R = sat(V, vmin_q, vmax_q)          [sG.Fr] (plan.im.r; Fr = N for the paper's)
+
+    ``U`` is a general system's output in physical units on r's grid (docs/fuzzypi.md, "A
+    general system"): a shift and a constant, no multiplier.
 
     ``R_prev`` is the output register itself: it loads R on a clock with ``in_valid = 1``, holds
     otherwise (``r`` keeps the last command between valid results) and resets to 0. The
@@ -87,8 +91,19 @@ class IM(wiring.Component):
         """Clock edges from a valid vd to its r: 1."""
         return 1
 
+    def _u(self, m):
+        """U = (VD << u_shift) + u_offset, the TS-FIM output on r's grid (VD itself for the
+        paper's machine: no logic)."""
+        plan = self._plan
+        if not (plan.u_shift or plan.u_offset):
+            return self.vd
+        u = Signal(plan.u.shape(), name="u")
+        m.d.comb += u.eq((self.vd << plan.u_shift) + plan.u_offset)
+        return u
+
     def _elaborate_parallel(self, m):
         plan = self._plan
+        vd = self._u(m)
         w = plan.v.width + 2
         hi_c, lo_c = plan.vmax_q + 1, plan.vmin_q
         # R_prev − vmax − 1 and R_prev − vmin, kept beside R_prev (their reset: R_prev = 0)
@@ -98,7 +113,7 @@ class IM(wiring.Component):
         t_hi = Signal(signed(w), name="v_minus_vmax1")
         t_lo = Signal(signed(w), name="v_minus_vmin")
         # V = VD + R_prev; V − vmax − 1 and V − vmin, three adders side by side
-        m.d.comb += [v.eq(self.vd + self.r), t_hi.eq(self.vd + rc_hi), t_lo.eq(self.vd + rc_lo)]
+        m.d.comb += [v.eq(vd + self.r), t_hi.eq(vd + rc_hi), t_lo.eq(vd + rc_lo)]
         over, under = ~t_hi[-1], t_lo[-1]
         with m.If(self.in_valid):
             # R = sat(V, vmin, vmax), and the two differences of the new R
@@ -120,8 +135,8 @@ class IM(wiring.Component):
         v = Signal(plan.v.shape(), name="v")
         r_next = Signal(plan.r.shape(), name="r_next")
 
-        # V = VD + R_prev
-        m.d.comb += v.eq(self.vd + self.r)
+        # V = U + R_prev (U = VD for the paper's machine)
+        m.d.comb += v.eq(self._u(m) + self.r)
         # R = sat(V, vmin_q, vmax_q)
         m.d.comb += r_next.eq(Mux(v > plan.vmax_q, plan.vmax_q,
                                   Mux(v < plan.vmin_q, plan.vmin_q, v)))

@@ -339,8 +339,9 @@ def controller_stimulus(plan, count, seed):
     return ysp, y, valid, rst
 
 
-def expected_outputs(plan, latency, ysp, y, valid, rst, extra):
-    """(out_valid, r) after each clock edge, from golden.fuzzypi.run per reset segment.
+def expected_outputs(plan, latency, ysp, y, valid, rst, extra, divider="binary32"):
+    """(out_valid, r) after each clock edge, from golden.fuzzypi.run per reset segment (its
+    TS-FIM with ``divider``).
 
     A sample taken at cycle c (in_valid, no reset) reaches r at edge c + latency - 1 unless a
     reset edge comes first; a reset clears everything in flight, E_prev and R_prev.
@@ -356,7 +357,7 @@ def expected_outputs(plan, latency, ysp, y, valid, rst, extra):
         end = c
         while end < count and not rst[end]:
             end += 1
-        gold = golden_fuzzypi.run(plan, ysp[c:end], y[c:end], valid[c:end])
+        gold = golden_fuzzypi.run(plan, ysp[c:end], y[c:end], valid[c:end], divider=divider)
         for i in range(c, end):
             edge = i + latency - 1
             if valid[i] and (end == count or edge < end):
