@@ -59,6 +59,10 @@ def _plans(meta):
                     from golden.general.plan import make_general_plan
                     from golden.general.spec_toml import load_system
                     plans.append(make_general_plan(load_system(path)))
+                elif "system" in meta:          # a Fuzzy-PI around a general system
+                    from golden.general.spec_toml import load_system
+                    from golden.plan import make_system_plan
+                    plans.append(make_system_plan(load_system(path)))
                 else:
                     plans.append(make_plan(load_spec(path)))
     return plans
@@ -89,6 +93,7 @@ def golden_vectors(meta, count: int = VECTORS, seed: int = SEED) -> tuple:
     if design not in CONTROLLERS:
         raise ValueError(f"a testbench is written for {', '.join(CONTROLLERS)}, not {design}")
     plans = _plans(meta)
+    divider = meta["parameters"].get("divider", "binary32")
     rng = np.random.default_rng(seed)
     inputs, _ = _data_ports(meta)
     cols = {}
@@ -108,11 +113,12 @@ def golden_vectors(meta, count: int = VECTORS, seed: int = SEED) -> tuple:
     elif design == "tsfimm":
         outs = {"vd": evaluate(plans[0].tsfim, cols["x0"], cols["x1"])}
     elif design == "fuzzypi":
-        outs = {"r": golden_fuzzypi.run(plans[0], cols["ysp"], cols["y"])["r"]}
+        outs = {"r": golden_fuzzypi.run(plans[0], cols["ysp"], cols["y"],
+                                        divider=divider)["r"]}
     else:
         ysp = np.stack([cols[f"ysp{j}"] for j in range(3)], axis=1)
         y = np.stack([cols[f"y{j}"] for j in range(3)], axis=1)
-        r = golden_fuzzypi.run3(plans, ysp, y)["r"]
+        r = golden_fuzzypi.run3(plans, ysp, y, divider=divider)["r"]
         outs = {f"r{j}": r[:, j] for j in range(3)}
     return ({k: [int(v) for v in a] for k, a in cols.items()},
             {k: [int(v) for v in a] for k, a in outs.items()})

@@ -38,8 +38,11 @@ the paper's FP2F → FDiv → F2FP quotient and ``_b32`` after ``<arch>``. ``--i
 wraps it as any TS-FIMM (``s_axis_tdata``: x0 .. x{k-1}, x0 lowest; ``m_axis_tdata``: the
 outputs, the first lowest). ``--fmax``/``--target`` place its cuts from its own statement
 (:func:`hdl_gen.general_timing.general_segments`, the fine structure of
-:mod:`hdl_gen.general_timing`; ``meta["placement"]`` as for the paper's machine); the Fuzzy-PI
-designs are errors for it. ``--rules active`` builds :class:`hdl_gen.general_active.ActiveGeneralTSFIM` (name
+:mod:`hdl_gen.general_timing`; ``meta["placement"]`` as for the paper's machine).
+``--design fuzzypi``/``fuzzypi3`` on a system with two inputs, one output and a ``[fuzzypi]``
+table build :class:`hdl_gen.fuzzypi.FuzzyPI` on the general machine
+(:func:`golden.plan.make_system_plan`; ``fuzzypi_<arch>_n<N>_t<T>_s<h>``, ``_b32`` as for
+tsfimm; ``meta["system"]`` the TS-FIM's port scaling; docs/fuzzypi.md). ``--rules active`` builds :class:`hdl_gen.general_active.ActiveGeneralTSFIM` (name
 ending ``_active``) where :func:`golden.general.active.active_violation` holds, else a one-line
 error stating why. ``meta["general"]`` (:func:`hdl_gen.general_meta.general_meta`)
 holds the port scaling: per input and output port its centre, scale, declared range and what
@@ -542,6 +545,9 @@ def _general_placement(plan, rules, target, fmax, divider="fixed"):
 def _fuzzypi(*, arch, n, t, spec, stages, rules, divider, fmax, target):
     from .fuzzypi import FuzzyPI
 
+    if _is_v2(spec):
+        return _general_fuzzypi("fuzzypi", arch=arch, n=n, t=t, specs=(spec,), stages=stages,
+                                rules=rules, divider=divider, fmax=fmax, target=target)
     arch, stages = _arch_and_stages(arch, stages)
     spec = _resolve_spec(spec, n, t)
     spec.require_pi("a Fuzzy-PI design (--design fuzzypi)")
@@ -566,8 +572,16 @@ def _fuzzypi3(*, arch, n, t, spec, stages, rules, divider, fmax, target):
 
     from .fuzzypi import FuzzyPI3
 
+    many = isinstance(spec, (list, tuple))
+    if any(_is_v2(s) for s in (spec if many else (spec,))):
+        if many and not all(_is_v2(s) for s in spec):
+            raise ValueError("spec for fuzzypi3: give three v2 specs or three v1 specs, not a "
+                             "mix")
+        return _general_fuzzypi("fuzzypi3", arch=arch, n=n, t=t,
+                                specs=tuple(spec) if many else (spec,), stages=stages,
+                                rules=rules, divider=divider, fmax=fmax, target=target)
     arch, stages = _arch_and_stages(arch, stages)
-    if isinstance(spec, (list, tuple)):
+    if many:
         if len(spec) != 3:
             raise ValueError(f"spec for fuzzypi3 must be one spec or three, not {len(spec)}")
         specs = tuple(_resolve_spec(s, n, t) for s in spec)
@@ -598,6 +612,127 @@ def _fuzzypi3(*, arch, n, t, spec, stages, rules, divider, fmax, target):
     return Elaborated(top=top, parameters=params, extra=extra, formats=formats,
                       name=module_name("fuzzypi3", arch_tag=arch_tag,
                                        n=specs[0].n, t=specs[0].t, spec_tag=spec_tag))
+
+
+# -- the Fuzzy-PI of a general system (spec v2) ----------------------------------------------
+
+def _system_plans(design, specs, n, t):
+    """The GeneralControllerPlan of each joint: one per spec, or for ``fuzzypi3`` with one
+    spec the robot scenario's torque limits per joint (as :func:`golden.setpoints.joint_specs`)."""
+    from golden.plan import make_system_plan
+    from golden.setpoints import TORQUE_LIMITS_NM
+
+    systems = [_resolve_system(s, n, t) for s in specs]
+    if design == "fuzzypi3":
+        if len(systems) == 1:
+            base = systems[0]
+            if base.fuzzypi is not None:
+                systems = [dataclasses.replace(base, fuzzypi=dict(base.fuzzypi, vmin=lo,
+                                                                  vmax=hi))
+                           for lo, hi in TORQUE_LIMITS_NM]
+        elif len(systems) != 3:
+            raise ValueError(f"spec for fuzzypi3 must be one spec or three, not {len(systems)}")
+    return tuple(make_system_plan(s) for s in systems)
+
+
+def _general_fuzzypi_placement(cplan, rules, target, fmax, divider):
+    """The general machine's statement (:func:`_general_placement`'s) with the IPM before its
+    input register, placed for ``fmax`` on ``target``."""
+    from .ipm import ipm_segments
+    from .timing import Segments, model, place
+
+    if rules == "active":
+        from .general_active import active_general_segments
+
+        gen = active_general_segments(cplan.tsfim, target, divider)
+    else:
+        from .general_timing import general_segments
+
+        gen = general_segments(cplan.tsfim, target, divider=divider)
+    ipm = ipm_segments(cplan, model(target))
+    into_in = ipm.pop("in")
+    cuts = tuple(ipm.items()) + tuple((c, ns + into_in if c == "in" else ns)
+                                      for c, ns in gen.cuts)
+    return place(Segments(cuts=cuts, always=gen.always, ensure=gen.ensure), target=target,
+                 fmax_mhz=fmax)
+
+
+def _general_fuzzypi(design, *, arch, n, t, specs, stages, rules, divider, fmax, target):
+    """``fuzzypi`` / ``fuzzypi3`` around general systems with two inputs and one output
+    (docs/fuzzypi.md, "A general system"): :class:`hdl_gen.fuzzypi.FuzzyPI` on the general
+    machine."""
+    from golden.general.model import divider_violation
+
+    from .fuzzypi import FuzzyPI, FuzzyPI3
+    from .general_meta import general_meta, general_summary
+
+    arch, stages = _arch_and_stages(arch, stages)
+    placed = _check_fmax(arch, stages, fmax, target)
+    plans = _system_plans(design, specs, n, t)
+    system = plans[0].system
+    divider = "fixed" if divider is None else divider
+    if divider == "binary32" and system.defuzz != "wtaver":
+        raise ValueError(f"--divider {divider} applies to a wtaver system (its quotient); this "
+                         f"system is {system.defuzz} (weighted sums, no quotient): leave "
+                         f"--divider out")
+    for cp in plans:
+        why = divider_violation(cp.tsfim, divider)
+        if why:
+            raise ValueError(why)
+    placement = None
+    if placed:
+        placement = _general_fuzzypi_placement(plans[0], rules, target, fmax, divider)
+        stages = placement.stages
+    kw = dict(arch=arch, stages=stages, rules=rules or "all", divider=divider)
+    if design == "fuzzypi":
+        top = FuzzyPI(plan=plans[0], **kw)
+        joints = (top,)
+    else:
+        top = FuzzyPI3(plans=plans, **kw)
+        joints = top.joints
+    core = joints[0].tsfimm
+    if placement is not None:
+        arch_tag = _fmax_tag(arch, fmax, target)
+    elif stages is None:
+        arch_tag = ARCH_TAGS[arch]
+    else:
+        arch_tag = f"{ARCH_TAGS[arch]}_{_stages_tag(stages) if stages else 'comb'}"
+    if divider == "binary32":
+        arch_tag += "_b32"
+    texts = [_system_toml(cp.system) for cp in plans]
+    spec_hash = hashlib.sha256("".join(texts).encode()).hexdigest()[:8]
+    params = {"design": design, "arch": arch, "n": system.n, "t": system.t, "k": 2,
+              "outputs": 1, "rules": len(system.rules), "tnorm": system.tnorm,
+              "defuzz": system.defuzz, "spec": spec_hash, "stages": list(joints[0].stages)}
+    if system.defuzz == "wtaver":
+        params["divider"] = divider
+    summaries = [dict(general_summary(cp.tsfim, j.tsfimm), **cp.summary())
+                 for cp, j in zip(plans, joints)]
+    extra = {"stages": list(joints[0].stages),
+             "plan": summaries[0] if design == "fuzzypi" else summaries,
+             "multipliers": sum(j.tsfimm.multipliers for j in joints),
+             "system": general_meta(system, plans[0].tsfim, core), "spec_toml": texts}
+    if placement is not None:
+        from .im import im_delay
+
+        params.update(fmax_mhz=placement.fmax_mhz, target=placement.target)
+        extra["placement"] = placement.as_meta()
+        extra["placement"]["estimated_im_loop_ns"] = round(im_delay(plans[0],
+                                                                  placement.target), 3)
+    spec_tag = f"_s{spec_hash}"
+    if rules == "active":
+        params["rule_set"] = "active"
+        spec_tag += "_active"
+    if design == "fuzzypi":
+        formats = {"ysp": plans[0].ipm.y, "y": plans[0].ipm.y, "r": plans[0].im.r}
+    else:
+        formats = {}
+        for kind, fmt in (("ysp", lambda p: p.ipm.y), ("y", lambda p: p.ipm.y),
+                          ("r", lambda p: p.im.r)):
+            formats.update({f"{kind}{j}": fmt(p) for j, p in enumerate(plans)})
+    return Elaborated(top=top, parameters=params, extra=extra, formats=formats,
+                      name=module_name(design, arch_tag=arch_tag, n=system.n, t=system.t,
+                                       spec_tag=spec_tag))
 
 
 # -- the binary32 units ---------------------------------------------------------------------
@@ -790,10 +925,6 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
                              f"leave it out")
     if name is not None:
         check_name(name)
-    if _is_v2(spec) and design != "tsfimm":
-        # a general system (spec v2): the TS-FIM
-        raise ValueError(f"--design {design} does not take a v2 spec (version = 2); a "
-                         f"general system builds --design tsfimm")
     from .axis import check_interface, wrap
 
     interface = check_interface(design, "flat" if interface is None else interface)
