@@ -76,8 +76,20 @@ class BenchConfig:
 
     @property
     def divider(self) -> str:
-        """The TS-FIM divider the top was generated with (``binary32`` unless stated)."""
-        return self.meta.get("parameters", {}).get("divider", "binary32")
+        """The TS-FIM divider the top was generated with (``binary32`` unless stated; ``fixed``
+        for a Fuzzy-PI around a general system that states none, a ``wtsum`` one)."""
+        default = "fixed" if "system" in self.meta else "binary32"
+        return self.meta.get("parameters", {}).get("divider", default)
+
+    def system_plans(self) -> tuple:
+        """A Fuzzy-PI around general systems (``meta["system"]``): the
+        ``golden.plan.make_system_plan`` of each joint, from the v2 texts the generator states
+        (``meta["spec_toml"]``: one, or three with the joints' limits)."""
+        from golden.general.spec_toml import loads_system
+        from golden.plan import make_system_plan
+
+        return tuple(make_system_plan(loads_system(text, source=f"spec_toml[{j}]"))
+                     for j, text in enumerate(self.meta["spec_toml"]))
 
     @property
     def latency(self) -> int:
@@ -93,9 +105,12 @@ class BenchConfig:
         return paper_controller(n=self.n, t=self.t)
 
     def plan(self):
-        """The width plan of :meth:`spec` (``golden.plan.make_plan``)."""
+        """The width plan of :meth:`spec` (``golden.plan.make_plan``), or of a Fuzzy-PI around a
+        general system its :meth:`system_plans` (joint 0)."""
         from golden.plan import make_plan
 
+        if "system" in self.meta:
+            return self.system_plans()[0]
         return make_plan(self.spec())
 
     def rng(self, salt: int = 0):

@@ -130,6 +130,9 @@ def _plan(cfg):
     from golden.plan import make_plan
     from golden.setpoints import TORQUE_LIMITS_NM
 
+    if "system" in cfg.meta:        # a Fuzzy-PI around general systems
+        plans = cfg.system_plans()
+        return plans if cfg.design == "fuzzypi3" else plans[0]
     if cfg.design == "fuzzypi3":
         spec = cfg.spec()
         return tuple(make_plan(spec.replace(vmin=lo, vmax=hi)) for lo, hi in TORQUE_LIMITS_NM)

@@ -43,8 +43,9 @@ async def _bench(dut):
 
 
 def _gains(plan, ysp, y, valid=None):
-    """x0, x1 of the valid samples (golden IPM), to check what a stimulus exercises."""
-    got = golden_fuzzypi.run(plan, ysp, y, valid)
+    """x0, x1 of the valid samples (golden IPM), to check what a stimulus exercises (they do
+    not depend on the TS-FIM's divider)."""
+    got = golden_fuzzypi.run(plan, ysp, y, valid, divider="fixed")
     ok = got["valid"]
     return got["x0"][ok], got["x1"][ok]
 

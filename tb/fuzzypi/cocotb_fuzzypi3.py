@@ -22,7 +22,10 @@ __all__ = ["joint_plans", "fuzzypi3_model"]
 
 
 def joint_plans(cfg):
-    """The three plans: the bench's spec with the torque limits of each joint."""
+    """The three plans: the bench's spec with the torque limits of each joint (a general
+    system's: the three the generator states)."""
+    if "system" in cfg.meta:
+        return cfg.system_plans()
     base = cfg.spec()
     return tuple(make_plan(base.replace(vmin=lo, vmax=hi)) for lo, hi in TORQUE_LIMITS_NM)
 
