@@ -19,6 +19,11 @@ default (CI)               ``fuzzypi``: N in {8, 16} x T = 10 x {oneshot, pipeli
 ``TB_SPEC`` names a TOML spec instead of the paper's controller (for ``fuzzypi3`` its
 torque limits are replaced by those of each joint), ``TB_SEED`` the seed,
 ``TB_RANDOM``/``TB_SHORT`` the sample counts, ``WAVES=1`` records an FST waveform.
+
+:func:`test_fuzzypi_general` runs the same benches on Fuzzy-PI controllers around general
+systems (v2 specs, docs/fuzzypi.md "A general system") on Verilator: ``specs/pi_general.toml``
+one-shot with the fixed divider and placed for 100 MHz on ECP5 with binary32, and
+``specs/paper_v2.toml`` as ``fuzzypi3`` pipelined.
 """
 
 import dataclasses
@@ -27,7 +32,7 @@ import os
 import pytest
 
 __all__ = ["COCOTB_TESTS", "TEST_MODULES", "CI_N", "FULL_N", "CI_T", "FuzzyPIConfig",
-           "selected", "test_fuzzypi"]
+           "selected", "test_fuzzypi", "GENERAL_CASES", "test_fuzzypi_general"]
 
 from tb import matrix
 from tb.launch import SIM_BUILD, build, config_name, generate, run
@@ -101,3 +106,38 @@ def test_fuzzypi(fcfg):
     print(f"{fcfg.id}: {result.total('checked_valid')} valid outputs checked over "
           f"{result.total('cycles')} cycles, build {handle['build_seconds']:.1f} s, "
           f"run {result.seconds:.1f} s")
+
+
+#: (design, v2 spec, arch, options) of :func:`test_fuzzypi_general`.
+GENERAL_CASES = (
+    ("fuzzypi", "specs/pi_general.toml", "oneshot", {"divider": "fixed"}),
+    ("fuzzypi", "specs/pi_general.toml", "pipeline",
+     {"divider": "binary32", "fmax": 100, "target": "ecp5"}),
+    ("fuzzypi3", "specs/paper_v2.toml", "pipeline", {}),
+)
+
+
+@pytest.mark.parametrize("case", GENERAL_CASES,
+                         ids=lambda c: f"{c[0]}-{c[1].split('/')[-1][:-5]}-{c[2]}"
+                                       + "".join(f"-{v}" for v in c[3].values()))
+def test_fuzzypi_general(case):
+    from pathlib import Path
+
+    design_name, spec, arch, options = case
+    spec = str(Path(__file__).resolve().parent.parent / spec)
+    design = generate(design_name, arch=arch, spec=spec, **options)
+    assert "system" in design.meta
+    params = design.meta["parameters"]
+    build_dir = SIM_BUILD / config_name(design.name, sim="verilator")
+    handle = build(design, sim="verilator", build_dir=build_dir)
+    random_samples, short = matrix.SAMPLES["verilator"]
+    env = {"TB_DESIGN": design_name, "TB_ARCH": arch, "TB_N": params["n"],
+           "TB_T": params["t"], "TB_SPEC": spec,
+           "TB_SEED": os.environ.get("TB_SEED", "") or 31500 + params["n"],
+           "TB_RANDOM": os.environ.get("TB_RANDOM", "") or random_samples // 2,
+           "TB_SHORT": os.environ.get("TB_SHORT", "") or short // 2}
+    result = run(handle, test_module=TEST_MODULES[design_name], env=env)
+    assert len(result.tests) == COCOTB_TESTS[design_name]
+    streams = {s["stream"]: s for s in result.summaries}
+    assert len(streams) == COCOTB_TESTS[design_name]
+    assert all(s["mismatches"] == 0 and s["checked_valid"] > 0 for s in streams.values())
