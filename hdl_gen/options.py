@@ -107,7 +107,8 @@ def _options():
         Option("spec", ("--spec",), {
             "default": None, "metavar": "FILE",
             "help": "controller spec (TOML); default: the paper's controller. A v2 file "
-                    "(version = 2, a general system) builds --design tsfimm"}),
+                    "(version = 2, a general system) builds --design tsfimm, or fuzzypi/"
+                    "fuzzypi3 with two inputs, one output and a [fuzzypi] table"}),
         Option("fis", ("--fis",), {
             "default": None, "metavar": "FILE",
             "help": "instead of --spec: a MATLAB .fis file (Takagi-Sugeno) imported as a "

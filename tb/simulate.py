@@ -5,7 +5,9 @@ It takes the generator's options (:mod:`hdl_gen.options`: ``--design --arch --n 
 for the same arguments (N and T default to the spec's), then runs every cocotb test of the
 design (:mod:`tb.cocotb_tsfimm`, :mod:`tb.fuzzypi.cocotb_fuzzypi`,
 :mod:`tb.fuzzypi.cocotb_fuzzypi3`) on Icarus or Verilator, every output compared with the
-golden model on every cycle. A general system (a v2 ``--spec``, or ``--fis``/``--fll``) runs
+golden model on every cycle (a ``fuzzypi``/``fuzzypi3`` around a general system too, its
+plans from the v2 texts the generator states). A general system's TS-FIM (``--design tsfimm``
+with a v2 ``--spec``, or ``--fis``/``--fll``) runs
 :mod:`tb.general.cocotb_general` against ``golden.general.model`` (every output port), the
 system read from the v2 file, or for an imported file from the v2 text the generator states
 (``spec_toml`` of its JSON, written to ``spec.toml`` in the build directory). An
