@@ -49,6 +49,31 @@ def test_controllers_random_with_gaps(design, arch, n):
     assert record["mismatches"] == 0, first[0].describe()
 
 
+@pytest.mark.parametrize("design,spec,extra", [
+    ("fuzzypi", "specs/pi_general.toml", ["--arch", "pipeline", "--divider", "binary32"]),
+    ("fuzzypi3", "specs/paper_v2.toml", ["--arch", "oneshot"]),
+])
+def test_controllers_general_random_with_gaps(design, spec, extra):
+    """A Fuzzy-PI around a general system (v2 spec): golden.fuzzypi.run of the plans the
+    generator states, with its divider."""
+    record, first = _check(["--design", design, "--spec", str(REPO_ROOT / spec), *extra,
+                            "--samples", "50000", "--gaps", "--seed", "5"])
+    assert record["samples"] == 50000
+    assert record["mismatches"] == 0, first[0].describe()
+
+
+def test_general_controller_golden_side_takes_the_divider():
+    from golden.plan import GeneralControllerPlan
+
+    spec = str(REPO_ROOT / "specs" / "pi_general.toml")
+    for divider, want in ((None, "fixed"), ("binary32", "binary32")):
+        kw = {"design": "fuzzypi", "spec": spec, "divider": divider}
+        meta = hdl_build(**kw).meta
+        cfg = golden_config(kw, meta)
+        assert isinstance(cfg.plans[0], GeneralControllerPlan)
+        assert dict(cfg.extra)["divider"] == want
+
+
 @pytest.mark.parametrize("arch", ARCHS)
 def test_tsfimm_random_n16_gaps(arch):
     record, first = _check(["--design", "tsfimm", "--arch", arch, "--n", "16", "--t",

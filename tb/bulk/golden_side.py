@@ -21,7 +21,10 @@ The spec built here is checked against the one the generator wrote into its meta
 A general system (a v2 ``--spec``, ``--fis``, ``--fll``; the generator's meta data has a
 ``general`` entry) is evaluated by ``golden.general.model.evaluate`` on every output port
 (``vd`` or ``vd_<name>``) with the generator's ``divider`` (``fixed``, or ``binary32`` for a
-``wtaver`` system), and its system is checked against ``spec_toml`` in the same way.
+``wtaver`` system), and its system is checked against ``spec_toml`` in the same way. A
+``fuzzypi``/``fuzzypi3`` around general systems (a ``system`` entry) runs ``golden.fuzzypi.run``
+on ``golden.plan.make_system_plan`` of the v2 texts of ``spec_toml``, with the generator's
+divider.
 """
 
 from __future__ import annotations
@@ -126,6 +129,16 @@ def golden_config(kwargs: dict, meta: dict) -> GoldenConfig:
             f"generator option {key!r} (= {value!r}) is not known to the golden model "
             f"({func.__module__}.{func.__name__} has no keyword {key!r}); tb.bulk will not "
             "guess what it changes: leave it out, or give the golden model that option first")
+    if "system" in meta:
+        # a Fuzzy-PI around general systems: the plans of the v2 texts the generator states,
+        # the TS-FIM with the generator's divider (fixed unless given)
+        from golden.general.spec_toml import loads_system
+        from golden.plan import make_system_plan
+
+        plans = tuple(make_system_plan(loads_system(text)) for text in meta["spec_toml"])
+        extra = [(k, v) for k, v in extra if k != "divider"]
+        extra.append(("divider", meta["parameters"].get("divider", "fixed")))
+        return GoldenConfig(design=design, plans=plans, extra=tuple(sorted(extra)))
     specs = _specs(design, kwargs)
     toml = meta.get("spec_toml")
     if toml is not None and list(toml) != [s.to_toml() for s in specs]:
