@@ -87,7 +87,7 @@ def configurations(args) -> list:
             except (ValueError, TypeError, FileNotFoundError) as exc:
                 raise _Usage(f"--design {design}{'' if arch is None else ' --arch ' + arch}: "
                              f"{exc}") from None
-            if "general" in gen.meta:
+            if "general" in gen.meta or "system" in gen.meta:
                 raise _Usage("--spec: a v2 spec (a general system) is not one of the designs "
                              f"whose stream contract is stated here ({', '.join(DESIGNS)} of "
                              "a v1 spec)")
