@@ -80,15 +80,15 @@ def test_general_scales_reference():
     assert (s0.scale, s1.scale, so.center, so.scale) == (4.0, 0.5, 0.5, 2.0)
     ysp, y, valid, _ = _stream(plan, 1500, seed=3)
     got = golden_fuzzypi.run(plan, ysp, y, valid, divider="fixed")
-    kp_q = _rhu(int(Fraction(3.0) * 2 ** n * 2), 2)           # kp = 3 at N bits: exact
-    ki_q = int(np.floor(0.7 * 2 ** n + 0.5))
+    kp_q = 3 << n                                           # kp = 3 at N bits: exact
+    ki_q = _rhu(int(Fraction(0.7) * 2 ** 60), 2 ** (60 - n))  # rhu(0.7·2^N)
     lo, hi = -(1 << n), (1 << n) - 1
     sat = lambda v: min(max(v, lo), hi)
     for i in np.flatnonzero(valid):
         e, ed = int(got["e"][i]), int(got["ed"][i])
-        # x = Kq·v·2^-N / s in units 2^-N of the scale, rounded half up
-        x0 = sat(_rhu(kp_q * ed, int(2 ** n * s0.scale)) if s0.scale >= 1 else None)
-        x1 = sat(_rhu(ki_q * e * 2, 2 ** n))                 # s1 = 1/2: times 2
+        # X = rhu(Kq·v·2^-N / s), units 2^-N of the scale: s0 = 4, s1 = 1/2
+        x0 = sat(_rhu(kp_q * ed, 4 * 2 ** n))
+        x1 = sat(_rhu(ki_q * e * 2, 2 ** n))
         assert (got["x0"][i], got["x1"][i]) == (x0, x1)
     fr = plan.im.r.frac_bits
     assert fr == n
