@@ -40,15 +40,13 @@ from __future__ import annotations
 
 import dataclasses
 
-from amaranth.hdl import Cat, Const, Module, Mux, Signal, Value, signed, unsigned
+from amaranth.hdl import Const, Module, Mux, signed
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 from golden.formats import Q, bits_for_range
 
-from .constmul import adder_count, as_signed, const_mul, rhu
-from .membership import ramp
-from .ofm import AdderTree
+from .constmul import adder_count
 from .pipeline import check_stages, register_cut
 from .quotient import DIVIDERS, QuotientPath, fixed_steps, fp2f_levels, quotient_cuts
 from .variants import ARCHS, StagedPipeline
@@ -221,54 +219,6 @@ def general_presets(plan, divider="fixed") -> dict:
 
 # -- helpers --------------------------------------------------------------------------------
 
-def _min(a, b):
-    return Mux(a < b, a, b)
-
-
-def _max(a, b):
-    return Mux(a < b, b, a)
-
-
-def _reduce(m, leaves, op, nodes):
-    """min (``op == "min"``) or max of ``leaves`` as a balanced tree of signals, shared between
-    calls through ``nodes``.
-
-    Each node's Mux reads both operands twice (compare, select); a signal per node keeps the
-    expression linear in the number of leaves (an unnamed chain doubles at every level). A node
-    is keyed by the leaves it covers, so rules with the same antecedents on a group of inputs
-    share it (a full grid of 3^8 rules needs 6,759 nodes instead of 45,927).
-
-    Parameters
-    ----------
-    m : Module
-    leaves : list of (key, Value)
-        The operands (at least one), each with a hashable key naming it (the same key for the
-        same value).
-    op : str
-        ``"min"`` or ``"max"``.
-    nodes : dict
-        ``{(op, keys): Signal}``, the nodes built so far (updated); a node is named
-        ``{op}_n{index}``.
-    """
-    pick = _min if op == "min" else _max
-    level = [((key,), v) for key, v in leaves]
-    while len(level) > 1:
-        nxt = []
-        for p in range(0, len(level) - 1, 2):
-            (ka, a), (kb, b) = level[p], level[p + 1]
-            key = (op, ka + kb)
-            node = nodes.get(key)
-            if node is None:
-                node = Signal(unsigned(max(len(a), len(b))), name=f"{op}_n{len(nodes)}")
-                m.d.comb += node.eq(pick(a, b))
-                nodes[key] = node
-            nxt.append((ka + kb, node))
-        if len(level) % 2:
-            nxt.append(level[-1])
-        level = nxt
-    return level[0][1]
-
-
 def _z_bounds(view: HWView, c: HWConsequent) -> tuple:
     """Exact range of Z_or over the input box (units 2^-zf, after the rounding)."""
     n = view.n
@@ -301,17 +251,6 @@ class _QPlan:
     vd: Q
 
 
-def _shift_down(value, s: int):
-    """``value >> s`` for a constant ``s`` >= 0, as the slice ``value[s:]`` (signed) when
-    ``value`` is signed and wider than ``s``: the same bits without a shifter cell."""
-    value = Value.cast(value)
-    if s == 0:
-        return value
-    if not value.shape().signed or s >= len(value):
-        return value >> s
-    return value[s:].as_signed()
-
-
 def _o_max(view: HWView, r: int) -> int:
     """Largest O_r, units 2^-So: (2^s_frac·W) << shift."""
     rule = view.rules[r]
@@ -340,127 +279,36 @@ def _quotient_plan(view: HWView, o: int) -> _QPlan:
                   rules=tuple(_QRule(r[0], r[1]) for r in rows), vd=Q(1, view.n, True))
 
 
-def _tag(k: int) -> str:
-    return f"m{-k}" if k < 0 else str(k)
-
-
-
-def _mf_degrees(m, view: HWView, xs, used) -> dict:
-    """μ_ij (``Signal(unsigned(M + 1), name="mu{i}_{j}")``) of every MF ``(i, j)`` in
-    ``used``, from the raw inputs ``xs``: ramps and vertical edges, min of the two sides of a
-    tri/trap, or a table (:class:`hdl_gen.table_mf.TableMF`)."""
-    n, t, M = view.n, view.t, view.m
-    one = view.one
-    f = max(n, t)
-    mus = {}
-    for i, j in used:
-        mf = view.mfs[i][j]
-        name = f"mf{i}_{j}"
-        mu = Signal(unsigned(M + 1), name=f"mu{i}_{j}")
-        if mf.kind == "table":
-            from .table_mf import TableMF
-            unit = m.submodules[name] = TableMF(plan=mf.table, n=n)
-            if getattr(unit, "latency", 0):
-                raise ValueError("hdl_gen.table_mf.TableMF must be combinational here")
-            m.d.comb += [unit.x.eq(xs[i]), mu.eq(unit.mu)]
-        else:
-            sides = [GeneralTSFIM._side(m, xs[i], r, n=n, t=t, f=f, one=one,
-                                        name=f"{name}_{r.direction}") for r in mf.ramps]
-            # tri, trap: min(rise, fall)
-            m.d.comb += mu.eq(sides[0] if len(sides) == 1 else _min(sides[0], sides[1]))
-        mus[i, j] = mu
-    return mus
-
-
-def _linear_parts(m, view: HWView, xs) -> dict:
-    """``{aq: Σ_i Aq_i·x_i}`` (shift-add) for every distinct coefficient tuple of every
-    consequent, None for all-zero coefficients (a constant Z)."""
-    n = view.n
-    products = {}
-    for i, a in sorted({(i, a) for out in view.outputs for c in out.consequents
-                        for i, a in enumerate(c.aq) if a}):
-        lo, hi = sorted((a * -(1 << n), a * ((1 << n) - 1)))
-        sig = Signal(signed(bits_for_range(lo, hi, signed=True)),
-                     name=f"x{i}_times_{_tag(a)}")
-        # Aq·x_i as shift-add
-        m.d.comb += sig.eq(const_mul(xs[i], a))
-        products[i, a] = sig
-    linear = {}
-    for out in view.outputs:
-        for c in out.consequents:
-            key = tuple(c.aq)
-            if key in linear:
-                continue
-            terms = [products[i, a] for i, a in enumerate(c.aq) if a]
-            if not terms:
-                linear[key] = None
-                continue
-            lo = sum(min(a * -(1 << n), a * ((1 << n) - 1)) for a in c.aq)
-            hi = sum(max(a * -(1 << n), a * ((1 << n) - 1)) for a in c.aq)
-            sig = Signal(signed(bits_for_range(lo, hi, signed=True)),
-                         name="lin_" + "_".join(_tag(a) for a in c.aq))
-            total = terms[0]
-            for term in terms[1:]:
-                total = total + term
-            m.d.comb += sig.eq(total)
-            linear[key] = sig
-    return linear
-
-
-
 def _defuzz_tail(m, top, data, den_of) -> None:
-    """The outputs of a general TS-FIM ``top`` (its view, stages and ports) from the ``sum``
-    cut's ``data`` (``valid``, ``num{o}`` and the DEN signals named by ``den_of[o]``; for
-    wtsum a DEN signal is 1 bit, "some rule fired"): per output the fixed divider (wtaver) or
-    rhu(NUM, So + zf − N) − D saturated (wtsum), MID where DEN = 0 or no rule drives the
-    output, the ``out`` cut, every vd 0 on invalid slots. ``top.divider`` chooses the
-    quotient (:class:`hdl_gen.quotient.QuotientPath`, fixed or binary32)."""
+    """The outputs of a ``wtaver`` general TS-FIM ``top`` (its view, stages and ports) from the
+    ``sum`` cut's ``data`` (``valid``, ``num{o}`` and the DEN signals named by ``den_of[o]``):
+    per output the quotient (:class:`hdl_gen.quotient.QuotientPath`, ``top.divider`` fixed or
+    binary32), MID where DEN = 0 or no rule drives the output, the ``out`` cut, every vd 0 on
+    invalid slots."""
     view = top.view
-    n, So = view.n, view.so
-    cut = lambda name, d: register_cut(m, name, name in top.stages, d)
-    # outputs
+    divider = top.divider
+    coarse = general_cuts(view, divider)
+    qcuts = set(coarse[coarse.index("sum") + 1:-1])
+    qstages = tuple(s for s in top.stages if s in qcuts)
+    size = _quotient_size(view, divider) if _driven(view) else {}
     vds = []
     valid = data["valid"]
-    if view.defuzz == "wtaver":
-        divider = top.divider
-        size = _quotient_size(view, divider) if _driven(view) else {}
-        qstages = tuple(s for s in top.stages if s not in ("in", "mfm", "om", "wm",
-                                                           "sum", "out"))
-        for o, out in enumerate(view.outputs):
-            if not out.consequents:
-                vds.append(Const(out.mid, signed(n + 1)))
-                continue
-            unit = m.submodules[f"quotient{o}"] = _OutputQuotient(
-                plan=_quotient_plan(view, o), divider=divider, stages=qstages, size=size,
-                zero=out.mid)
-            m.d.comb += [unit.in_valid.eq(data["valid"]), unit.num.eq(data[f"num{o}"]),
-                         unit.den.eq(data[den_of[o]])]
-            vds.append(unit.vd)
-            if o == _driven(view)[0]:
-                valid = unit.out_valid
-    else:
-        lo, hi = -(1 << n), (1 << n) - 1
-        for o, out in enumerate(view.outputs):
-            if not out.consequents:
-                vds.append(Const(out.mid, signed(n + 1)))
-                continue
-            s = So + out.zf - n
-            num = data[f"num{o}"]
-            shifted = rhu(num, s) if s >= 0 else num << -s
-            v = Signal(signed(len(shifted) + bits_for_range(-abs(out.d), abs(out.d),
-                                                           signed=True) + 1),
-                       name=f"sum{o}")
-            # rhu(NUM, So + zf − N) − D
-            m.d.comb += v.eq(shifted - Const(out.d))
-            vd = Signal(signed(n + 1), name=f"vd{o}")
-            # sat to [−2^N, 2^N − 1]; MID when no rule fired
-            m.d.comb += vd.eq(Mux(~data[den_of[o]], out.mid,
-                                  Mux(v < lo, lo, Mux(v > hi, hi, v))))
-            vds.append(vd)
-
+    for o, out in enumerate(view.outputs):
+        if not out.consequents:
+            vds.append(Const(out.mid, signed(view.n + 1)))
+            continue
+        unit = m.submodules[f"quotient{o}"] = _OutputQuotient(
+            plan=_quotient_plan(view, o), divider=divider, stages=qstages, size=size,
+            zero=out.mid)
+        m.d.comb += [unit.in_valid.eq(data["valid"]), unit.num.eq(data[f"num{o}"]),
+                     unit.den.eq(data[den_of[o]])]
+        vds.append(unit.vd)
+        if o == _driven(view)[0]:
+            valid = unit.out_valid
     # output register: every vd = 0 on invalid slots
-    res = cut("out", {"valid": valid,
-                      **{p: Mux(valid, v, 0) for p, v in zip(top.output_ports, vds)}})
+    res = register_cut(m, "out", "out" in top.stages,
+                       {"valid": valid,
+                        **{p: Mux(valid, v, 0) for p, v in zip(top.output_ports, vds)}})
     m.d.comb += top.out_valid.eq(res["valid"])
     m.d.comb += [getattr(top, p).eq(res[p]) for p in top.output_ports]
 
@@ -610,181 +458,10 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
-        view = self._view
-        from .general_timing import build_fine, fine_mode
-        if fine_mode(view, self._stages, self._divider):
-            # a fine cut enabled (a machine placed for a clock): hdl_gen.general_timing
-            build_fine(m, self)
-            return m
-        n, M, So = view.n, view.m, view.so
-        one = view.one
-        cut = lambda name, data: register_cut(m, name, name in self._stages, data)
+        from .general_timing import build_fine
 
-        data = cut("in", {"valid": self.in_valid,
-                          **{f"x{i}": x for i, x in enumerate(self.inputs)}})
-        xs = [data[f"x{i}"] for i in range(view.k)]
-
-        # MFM: μ_ij for every MF some rule reads
-        used = sorted({(i, j) for r in view.rules for i, j, _ in r.terms})
-        mus = _mf_degrees(m, view, xs, used)
-
-        # consequents, in parallel: Z_or = rhu(Σ Aq_i·x_i + Cq·2^N, z_shift)
-        linear = _linear_parts(m, view, xs)
-        zs = {}
-        for o, out in enumerate(view.outputs):
-            half = 1 << (out.z_shift - 1) if out.z_shift else 0
-            for c in out.consequents:
-                key = tuple(c.aq)
-                zl, zh = (_rhu_int(v, out.z_shift) for v in _z_bounds(view, c))
-                lin = linear[key]
-                if lin is None:
-                    zs[o, c.rule] = zl                       # a constant
-                    continue
-                z = Signal(signed(bits_for_range(zl, zh, signed=True)),
-                           name=f"z{o}_{c.rule}")
-                const = (c.cq << n) + half
-                # rounding half folded into the constant
-                m.d.comb += z.eq(_shift_down(lin + Const(const), out.z_shift))
-                zs[o, c.rule] = z
-        zsig = {f"z{o}_{r}": v for (o, r), v in zs.items() if not isinstance(v, int)}
-        data = cut("mfm", {"valid": data["valid"],
-                           **{f"mu{i}_{j}": v for (i, j), v in mus.items()}, **zsig})
-        zsig = {key: data[key] for key in zsig}
-
-        # OM: rule strengths
-        negs = {}
-        strengths = []
-        nodes = {}                      # min/max nodes shared between rules (_reduce)
-        for r, rule in enumerate(view.rules):
-            vals = []
-            for i, j, neg in rule.terms:
-                mu = data[f"mu{i}_{j}"]
-                if neg:
-                    if (i, j) not in negs:
-                        nm = Signal(unsigned(M + 1), name=f"nmu{i}_{j}")
-                        # negation: 2^M − μ
-                        m.d.comb += nm.eq(Const(one, M + 2) - mu)
-                        negs[i, j] = nm
-                    mu = negs[i, j]
-                vals.append(mu)
-            if not vals:
-                s, s_bits = None, M                         # 2^M, no antecedent
-            elif rule.op == "prod":
-                s = vals[0]
-                for j, v in enumerate(vals[1:], start=2):
-                    nxt = Signal(unsigned(j * M + 1), name=f"s{r}_p{j - 1}")
-                    # s = t_1···t_j, exact (j·M fractional bits)
-                    m.d.comb += nxt.eq(s * v)
-                    s = nxt
-                s_bits = len(vals) * M
-            else:
-                s = _reduce(m, list(zip(rule.terms, vals)), rule.op, nodes)
-                s_bits = M
-            assert s_bits == rule.s_frac, "the plan's strength format"
-            o_max = _o_max(view, r)
-            if s is None:
-                strengths.append(o_max)                     # a constant
-                continue
-            if rule.weight is None and rule.shift == 0:
-                strengths.append(s)
-                continue
-            osig = Signal(unsigned(So + 1), name=f"o{r}")
-            # O_r = (s_r·W) << shift, W a constant (shift-add): exact at So bits
-            sw = s if rule.weight is None else const_mul(as_signed(s), rule.weight)
-            m.d.comb += osig.eq(sw << rule.shift if rule.shift else sw)
-            strengths.append(osig)
-        osigs = {}
-        for r, s in enumerate(strengths):
-            if isinstance(s, int):
-                continue
-            sig = Signal(unsigned(So + 1), name=f"o_{r}")
-            m.d.comb += sig.eq(s)
-            osigs[f"o_{r}"] = sig
-        data = cut("om", {"valid": data["valid"], **osigs, **zsig})
-        ovals = [s if isinstance(s, int) else data[f"o_{r}"] for r, s in enumerate(strengths)]
-        zvals = {key: (v if isinstance(v, int) else data[f"z{key[0]}_{key[1]}"])
-                 for key, v in zs.items()}
-
-        # WM: a_or = O_r·Z_or; DEN_o = Σ O_r (one tree per distinct rule set)
-        prods = {}
-        for o, out in enumerate(view.outputs):
-            rows, _, _ = _out_ranges(view, o)
-            for c, (zl, zh, wl, wh) in zip(out.consequents, rows):
-                ov, zv = ovals[c.rule], zvals[o, c.rule]
-                if isinstance(ov, int) and isinstance(zv, int):
-                    prods[o, c.rule] = ov * zv
-                    continue
-                a = Signal(signed(bits_for_range(wl, wh, signed=True)), name=f"a{o}_{c.rule}")
-                if isinstance(zv, int):
-                    # O·Z for a constant Z: shift-add
-                    m.d.comb += a.eq(const_mul(as_signed(ov), zv))
-                elif isinstance(ov, int):
-                    m.d.comb += a.eq(const_mul(zv, ov))
-                else:
-                    # O·Z: a multiplier
-                    m.d.comb += a.eq(ov * zv)
-                prods[o, c.rule] = a
-        dens = {}
-        den_of = []
-        for o, out in enumerate(view.outputs):
-            key = tuple(c.rule for c in out.consequents)
-            if not key:
-                den_of.append(None)                     # no rule: VD = MID
-                continue
-            if key not in dens:
-                d = len(dens)
-                terms = [ovals[r] for r in key]
-                sig = Signal(unsigned(bits_for_range(0, max(1, sum(_o_max(view, r) for r in key)),
-                                                     signed=False)), name=f"den{d}")
-                if view.defuzz == "wtsum":
-                    # wtsum needs only DEN = 0: no rule fired
-                    var = [v for v in terms if not isinstance(v, int)]
-                    const = sum(v for v in terms if isinstance(v, int))
-                    sig = Signal(name=f"fired{d}")
-                    m.d.comb += sig.eq(Const(1) if const else
-                                       Cat(*var).any())
-                else:
-                    tree = m.submodules[f"dm{d}"] = AdderTree(
-                        bounds=[(0, _o_max(view, r)) for r in key])
-                    for term, v in zip(tree.terms, terms):
-                        m.d.comb += term.eq(v)
-                    m.d.comb += sig.eq(tree.total)
-                dens[key] = (f"den{d}", sig)
-            den_of.append(dens[key][0])
-        asig = {f"a{o}_{r}": v for (o, r), v in prods.items() if not isinstance(v, int)}
-        data = cut("wm", {"valid": data["valid"], **asig,
-                          **{name: sig for name, sig in dens.values()}})
-
-        # NUM_o = Σ a_or
-        sums = {"valid": data["valid"], **{name: data[name] for name, _ in dens.values()}}
-        for o, out in enumerate(view.outputs):
-            if not out.consequents:
-                continue
-            rows, (nlo, nhi), _ = _out_ranges(view, o)
-            num = Signal(signed(bits_for_range(nlo, nhi, signed=True)), name=f"num{o}")
-            tree = m.submodules[f"nm{o}"] = AdderTree(bounds=[(r[2], r[3]) for r in rows])
-            for term, c in zip(tree.terms, out.consequents):
-                v = prods[o, c.rule]
-                m.d.comb += term.eq(v if isinstance(v, int) else data[f"a{o}_{c.rule}"])
-            m.d.comb += num.eq(tree.total)
-            sums[f"num{o}"] = num
-        data = cut("sum", sums)
-
-        _defuzz_tail(m, self, data, den_of)
+        build_fine(m, self)
         return m
-
-    @staticmethod
-    def _side(m, x, r, *, n, t, f, one, name):
-        """One side of a piecewise MF: a ramp, or a vertical edge when LO = HI."""
-        if r.lo != r.hi:
-            return ramp(m, x, r, n=n, t=t, name=name)
-        mu = Signal(unsigned(one.bit_length()), name=f"{name}_edge")
-        xf = x << (f - n)
-        at = Const(r.lo << (f - t))
-        # rise(LO, LO) = 2^M iff x >= LO; fall(HI, HI) = 2^M iff x <= HI
-        cond = (xf >= at) if r.direction == "rise" else (xf <= at)
-        m.d.comb += mu.eq(Mux(cond, one, 0))
-        return mu
 
 
 class _OutputQuotient(wiring.Component):

@@ -12,19 +12,15 @@ from __future__ import annotations
 import itertools
 from types import SimpleNamespace
 
-from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
+from amaranth.hdl import Module
 from amaranth.lib import wiring
 
 from golden.formats import bits_for_range
 from golden.general.active import active_grid
 
-from .active import _select
-from .constmul import as_signed, const_mul
-from .general import (GeneralTSFIM, _check_divider, _defuzz_tail, _linear_parts, _mf_degrees,
-                      _o_max, _out_ranges, _reduce, _rhu_int, _tag, _z_bounds,
-                      general_cuts, general_presets, general_signature, hardware_view)
-from .ofm import AdderTree
-from .pipeline import check_stages, register_cut
+from .general import (GeneralTSFIM, _check_divider, _o_max, _rhu_int, _z_bounds,
+                      general_presets, general_signature, hardware_view)
+from .pipeline import check_stages
 from .variants import ARCHS, StagedPipeline
 
 __all__ = ["ActiveGeneralTSFIM", "active_general_segments"]
@@ -217,182 +213,9 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
-        view, grid = self._view, self._grid
-        from .general_timing import build_active_fine, fine_mode
-        if fine_mode(view, self._stages, self._divider):
-            # a fine cut enabled (a machine placed for a clock): hdl_gen.general_timing
-            build_active_fine(m, self)
-            return m
-        n, M, So = view.n, view.m, view.so
-        cut = lambda name, data: register_cut(m, name, name in self._stages, data)
+        from .general_timing import build_active_fine
 
-        data = cut("in", {"valid": self.in_valid,
-                          **{f"x{i}": x for i, x in enumerate(self.inputs)}})
-        xs = [data[f"x{i}"] for i in range(view.k)]
-
-        # every MF degree of the grid inputs, as the dense machine computes them
-        used = [(i, j) for i, f in zip(grid.inputs, grid.counts) for j in range(f)]
-        mus = _mf_degrees(m, view, xs, used)
-
-        # segment finders: j_g, the pair (j_g, j_g + 1) that holds every non-zero degree
-        segs = {}
-        for g, (i, pairs) in enumerate(zip(grid.inputs, grid.pairs)):
-            if not self._seg_bits[g]:
-                continue
-            seg = Signal(range(pairs.count - 1), name=f"seg{g}")
-            value = Const(pairs.values[0], seg.shape())
-            for b, v in zip(pairs.bounds, pairs.values[1:]):
-                # from the lowest bound up: x >= b puts x at pair v or beyond
-                value = Mux(xs[i] >= Const(b, signed(n + 1)), v, value)
-            m.d.comb += seg.eq(value)
-            segs[g] = seg
-
-        # the two selected degrees of each grid input
-        degs = {}
-        for g, (i, f) in enumerate(zip(grid.inputs, grid.counts)):
-            for c in range(min(f, 2)):
-                d = Signal(unsigned(M + 1), name=f"d{g}_{c}")
-                if g in segs:
-                    # μ_{g, j + c}, j the segment index
-                    m.d.comb += d.eq(_select(segs[g], [mus[i, j + c] for j in range(f - 1)]))
-                else:
-                    m.d.comb += d.eq(mus[i, c])
-                degs[g, c] = d
-
-        # consequents per cell and output: the rule's linear part and constant, selected
-        linear = _linear_parts(m, view, xs)
-        addr = Cat(*(segs[g] for g in sorted(segs))) if segs else None
-        # a ROM indexed by the segment indices; ``addr`` is rebound to the registered segment
-        # indices after each cut, and ``pick`` reads it when called
-        pick = (lambda entries: _select(addr, entries)) if segs else (lambda e: e[0])
-        zs = {}
-        for o, out in enumerate(view.outputs):
-            cons = {c.rule: c for c in out.consequents}
-            half = 1 << (out.z_shift - 1) if out.z_shift else 0
-            for cell in range(len(self._cells)):
-                rules = self._cell_rules[cell]
-                zl, zh, const = self._z_range(o, cell)
-                if const is not None:
-                    zs[o, cell] = const                     # one constant
-                    continue
-                if self._z_consts(o, cell) is not None:
-                    zs[o, cell] = None                      # constants by rule: O·Z in WM
-                    continue
-                z = Signal(signed(bits_for_range(zl, zh, signed=True)), name=f"z{o}_c{cell}")
-                lins = [linear[tuple(cons[r].aq)] for r in rules]
-                lins = [Const(0, 1) if v is None else v for v in lins]
-                consts = [(cons[r].cq << n) + half for r in rules]
-                full = pick(lins) + pick(consts)
-                # Z = rhu(Σ Aq·x + Cq·2^N, z_shift), the rounding half in the constant
-                m.d.comb += z.eq(full >> out.z_shift if out.z_shift else full)
-                zs[o, cell] = z
-        zsig = {f"z{o}_c{c}": v for (o, c), v in zs.items() if isinstance(v, Signal)}
-        data = cut("mfm", {"valid": data["valid"], **{f"seg{g}": s for g, s in segs.items()},
-                           **{f"d{g}_{c}": v for (g, c), v in degs.items()}, **zsig})
-        zsig = {key: data[key] for key in zsig}
-        segs = {g: data[f"seg{g}"] for g in segs}
-        addr = Cat(*(segs[g] for g in sorted(segs))) if segs else None
-
-        # OM: the cells' strengths, exact, times the selected weight
-        ovals = []
-        nodes = {}                      # min nodes shared between cells (general._reduce)
-        for cell, bits in enumerate(self._cells):
-            vals = [data[f"d{g}_{c}"] for g, c in enumerate(bits)]
-            if self._op == "prod":
-                s = vals[0]
-                for j, v in enumerate(vals[1:], start=2):
-                    nxt = Signal(unsigned(j * M + 1), name=f"s_c{cell}_p{j - 1}")
-                    # s = t_1···t_j, exact (j·M fractional bits)
-                    m.d.comb += nxt.eq(s * v)
-                    s = nxt
-            else:
-                s = _reduce(m, [((g, c), v) for (g, c), v in zip(enumerate(bits), vals)],
-                            "min", nodes)
-            rules = self._cell_rules[cell]
-            weighted = {}
-            for w, shift in sorted({(view.rules[r].weight or 1, view.rules[r].shift)
-                                    for r in rules}):
-                if w == 1 and shift == 0:
-                    weighted[w, shift] = s
-                    continue
-                sw = Signal(unsigned(So + 1), name=f"o_c{cell}_w{w}_{shift}")
-                # (s·W) << shift, W a constant (shift-add)
-                prod = s if w == 1 else const_mul(as_signed(s), w)
-                m.d.comb += sw.eq(prod << shift if shift else prod)
-                weighted[w, shift] = sw
-            osig = Signal(unsigned(So + 1), name=f"o_c{cell}")
-            # O = (s·W) << shift of the cell's rule: the weighted strengths selected
-            m.d.comb += osig.eq(pick([weighted[view.rules[r].weight or 1, view.rules[r].shift]
-                                      for r in rules]))
-            ovals.append(osig)
-        data = cut("om", {"valid": data["valid"], **{f"seg{g}": v for g, v in segs.items()},
-                          **{f"o_c{c}": v for c, v in enumerate(ovals)}, **zsig})
-        ovals = [data[f"o_c{c}"] for c in range(len(ovals))]
-        zvals = {key: (data[f"z{key[0]}_c{key[1]}"] if isinstance(v, Signal) else v)
-                 for key, v in zs.items()}
-        segs = {g: data[f"seg{g}"] for g in segs}
-        addr = Cat(*(segs[g] for g in sorted(segs))) if segs else None
-
-        # WM: O_c·Z_oc and DEN = Σ O_c (every rule drives every output: one DEN)
-        prods = {}
-        bounds = {}
-        for o in range(len(view.outputs)):
-            for cell in range(len(self._cells)):
-                zl, zh, _ = self._z_range(o, cell)
-                om = self._o_max(cell)
-                wl, wh = min(0, om * zl), max(0, om * zh)
-                bounds[o, cell] = (wl, wh)
-                a = Signal(signed(bits_for_range(wl, wh, signed=True)), name=f"a{o}_c{cell}")
-                zv = zvals[o, cell]
-                if zv is None:
-                    # the rules' Z are constants: O·Z by shift-add for each, selected
-                    table = self._z_consts(o, cell)
-                    each = {}
-                    for z in sorted(set(table)):
-                        sig = Signal(signed(bits_for_range(min(0, om * z), max(0, om * z),
-                                                           signed=True)),
-                                     name=f"a{o}_c{cell}_{_tag(z)}")
-                        m.d.comb += sig.eq(const_mul(as_signed(ovals[cell]), z))
-                        each[z] = sig
-                    m.d.comb += a.eq(pick([each[z] for z in table]))
-                elif isinstance(zv, int):
-                    # O·Z for a constant Z: shift-add
-                    m.d.comb += a.eq(const_mul(as_signed(ovals[cell]), zv))
-                else:
-                    # O·Z: a multiplier
-                    m.d.comb += a.eq(ovals[cell] * zv)
-                prods[o, cell] = a
-        _, _, (_, den_hi) = _out_ranges(view, 0)
-        if view.defuzz == "wtsum":
-            den = Signal(name="fired0")
-            # wtsum needs only DEN = 0: no rule fired
-            m.d.comb += den.eq(Cat(*ovals).any())
-        else:
-            den = Signal(unsigned(bits_for_range(0, max(1, den_hi), signed=False)), name="den0")
-            tree = m.submodules.dm0 = AdderTree(
-                bounds=[(0, self._o_max(c)) for c in range(len(self._cells))])
-            for term, v in zip(tree.terms, ovals):
-                m.d.comb += term.eq(v)
-            # the dense DEN, exactly (every other rule adds 0)
-            m.d.comb += den.eq(tree.total)
-        data = cut("wm", {"valid": data["valid"], **{f"a{o}_c{c}": v
-                                                     for (o, c), v in prods.items()},
-                          "den0": den})
-
-        # NUM_o = Σ_c O_c·Z_oc: the dense NUM
-        sums = {"valid": data["valid"], "den0": data["den0"]}
-        for o in range(len(view.outputs)):
-            _, (nlo, nhi), _ = _out_ranges(view, o)
-            num = Signal(signed(bits_for_range(nlo, nhi, signed=True)), name=f"num{o}")
-            tree = m.submodules[f"nm{o}"] = AdderTree(
-                bounds=[bounds[o, c] for c in range(len(self._cells))])
-            for term, c in zip(tree.terms, range(len(self._cells))):
-                m.d.comb += term.eq(data[f"a{o}_c{c}"])
-            m.d.comb += num.eq(tree.total)
-            sums[f"num{o}"] = num
-        data = cut("sum", sums)
-
-        _defuzz_tail(m, self, data, ["den0"] * len(view.outputs))
+        build_active_fine(m, self)
         return m
 
 

@@ -255,7 +255,7 @@ def _ramp_side_steps(view, r, name):
 
 def _mf_lane(view, i, j) -> _Lane:
     """The lane of MF j of input i: state ``{"x"}`` in, ``{"mu"}`` out (the integers of
-    :func:`hdl_gen.general._mf_degrees`)."""
+    the golden model's μ_ij)."""
     mf = view.mfs[i][j]
     name = f"mf{i}_{j}"
     lane = _Lane(name)
@@ -470,9 +470,26 @@ def _slice(v, lo, hi, sgn):
     return s.as_signed() if sgn else s
 
 
-def _rule_lane(view, r) -> _Lane | None:
+def _shared(nodes, key, make):
+    """The node of ``nodes`` under ``key`` (a tuple of an operation and the objects it reads),
+    made by ``make()`` the first time: rules that read the same values share it."""
+    ident = (key[0],) + tuple(id(v) for v in key[1:])
+    got = nodes.get(ident)
+    if got is None:
+        # the operands are kept with the node, so that their ids stay theirs
+        got = nodes[ident] = (make(), key)
+    return got[0]
+
+
+def _rule_lane(view, r, nodes=None) -> _Lane | None:
     """The lane of rule r's strength: state ``{"t0" .. "t{p−1}"}`` (its antecedents' degrees)
-    in, ``{"o"}`` out; None for a rule without antecedent (a constant O)."""
+    in, ``{"o"}`` out; None for a rule without antecedent (a constant O).
+
+    ``nodes`` (a dict shared by the lanes of one machine) holds the negations and the min/max
+    nodes built so far: a node is keyed by the values it reads, so that every rule with the
+    same antecedents on a group of inputs reads the same node while no cut separates them (a
+    full grid of 3^8 rules needs 6,759 nodes instead of 45,927)."""
+    nodes = {} if nodes is None else nodes
     rule = view.rules[r]
     if not rule.terms:
         return None
@@ -485,10 +502,12 @@ def _rule_lane(view, r) -> _Lane | None:
             out = dict(state)
             for q, (_, _, neg) in enumerate(rule.terms):
                 if neg:
-                    nm = Signal(unsigned(M + 1), name=f"o{r}_n{q}")
-                    # negation: 2^M − μ
-                    m.d.comb += nm.eq(Const(one, M + 2) - state[f"t{q}"])
-                    out[f"t{q}"] = nm
+                    def make(q=q):
+                        nm = Signal(unsigned(M + 1), name=f"o{r}_n{q}")
+                        # negation: 2^M − μ
+                        m.d.comb += nm.eq(Const(one, M + 2) - state[f"t{q}"])
+                        return nm
+                    out[f"t{q}"] = _shared(nodes, ("neg", state[f"t{q}"]), make)
             return out
 
         lane.step((("add", M + 2),), negate)
@@ -503,10 +522,13 @@ def _rule_lane(view, r) -> _Lane | None:
                 nxt = []
                 for k in range(0, len(cur) - 1, 2):
                     a, b = cur[k], cur[k + 1]
-                    node = Signal(unsigned(M + 1), name=f"o{r}_l{lv}_{k // 2}")
-                    m.d.comb += node.eq(Mux(a < b, a, b) if rule.op == "min" else
-                                        Mux(a < b, b, a))
-                    nxt.append(node)
+
+                    def make(a=a, b=b, k=k):
+                        node = Signal(unsigned(M + 1), name=f"o{r}_l{lv}_{k // 2}")
+                        m.d.comb += node.eq(Mux(a < b, a, b) if rule.op == "min" else
+                                            Mux(a < b, b, a))
+                        return node
+                    nxt.append(_shared(nodes, (rule.op, a, b), make))
                 if len(cur) % 2:
                     nxt.append(cur[-1])
                 return {"v": nxt}
@@ -635,7 +657,8 @@ def _dense(view) -> _Machine:
     from .general import _o_max, _rhu_int, _z_bounds
 
     mfm, _, _ = _mfm_lanes(view)
-    rules = tuple(_rule_lane(view, r) for r in range(len(view.rules)))
+    nodes = {}
+    rules = tuple(_rule_lane(view, r, nodes) for r in range(len(view.rules)))
     products = []
     for o, outp in enumerate(view.outputs):
         for c in outp.consequents:
@@ -770,10 +793,11 @@ def _pick(state, segs, entries):
     return _select(_addr(state, segs), entries) if segs else entries[0]
 
 
-def _cell_lane(top, cell) -> _Lane:
+def _cell_lane(top, cell, nodes) -> _Lane:
     """The strength of an active cell: the two degrees of each grid input selected by its
     segment, the min tree or the prod chain, the weights of the candidate rules and their
-    selection: state ``{"m{i}_{j}", "seg{g}"}`` in, ``{"o", "seg{g}"}`` out."""
+    selection: state ``{"m{i}_{j}", "seg{g}"}`` in, ``{"o", "seg{g}"}`` out. ``nodes``: the
+    selected degrees and min nodes shared between the cells (:func:`_rule_lane`)."""
     view, grid = top.view, top.grid
     segs = [g for g, b in enumerate(top._seg_bits) if b]
     bits = top._cells[cell]
@@ -785,8 +809,14 @@ def _cell_lane(top, cell) -> _Lane:
         for g, (i, f) in enumerate(zip(grid.inputs, grid.counts)):
             c = bits[g]
             if g in segs:
-                # μ_{g, j + c}, j the segment index
-                out[f"t{g}"] = _pick(state, [g], [state[f"m{i}_{j + c}"] for j in range(f - 1)])
+                mus = [state[f"m{i}_{j + c}"] for j in range(f - 1)]
+
+                def make(g=g, c=c, mus=mus):
+                    d = Signal(unsigned(view.m + 1), name=f"d{g}_{c}")
+                    # μ_{g, j + c}, j the segment index
+                    m.d.comb += d.eq(_pick(state, [g], mus))
+                    return d
+                out[f"t{g}"] = _shared(nodes, ("sel", state[f"seg{g}"], *mus), make)
             else:
                 out[f"t{g}"] = state[f"m{i}_{c}"]
         return out
@@ -795,7 +825,7 @@ def _cell_lane(top, cell) -> _Lane:
     rule0 = dataclasses.replace(view.rules[top._cell_rules[cell][0]], weight=None, shift=0,
                                 terms=tuple((g, 0, False) for g in range(p)))
     fake = dataclasses.replace(view, rules=(rule0,))
-    inner = _rule_lane(fake, 0)
+    inner = _rule_lane(fake, 0, nodes)
     for cost, build in inner.steps:
         lane.step(cost, build)
     lane.steps[-1] = (lane.steps[-1][0], _keep_strength(lane.steps[-1][1]))
@@ -916,7 +946,8 @@ def active_machine(top) -> _Machine:
     keys = sorted({tuple(c.aq) for out in view.outputs for c in out.consequents if any(c.aq)})
     mfm += [_consequent_lane(view, key, None) for key in keys]
     ncell = top.cells
-    om = [_cell_lane(top, c) for c in range(ncell)]
+    nodes = {}
+    om = [_cell_lane(top, c, nodes) for c in range(ncell)]
     products = []
     for o in range(len(view.outputs)):
         for c in range(ncell):
@@ -1058,21 +1089,6 @@ def general_segments(plan, target, *, machine=None, divider="fixed"):
 
 # -- the hardware ---------------------------------------------------------------------------
 
-class _Tail:
-    """What :func:`hdl_gen.general._defuzz_tail` reads of its machine, with the stages of the
-    divider only."""
-
-    def __init__(self, top, stages):
-        self._top = top
-        self.view = top.view
-        self.stages = tuple(stages)
-        self.output_ports = top.output_ports
-        self.out_valid = top.out_valid
-
-    def __getattr__(self, name):
-        return getattr(self._top, name)
-
-
 def build_fine(m, top) -> None:
     """The datapath of the general machine ``top`` (:class:`hdl_gen.general.GeneralTSFIM`)
     with the fine structure, in ``m``."""
@@ -1123,8 +1139,7 @@ def finish_fine(m, top, mach, ovals, carry, cut) -> None:
     if view.defuzz == "wtsum":
         _wtsum_tail(m, top, data, den_of, cut)
         return
-    coarse = set(_coarse(view, top.divider))
-    _defuzz_tail(m, _Tail(top, tuple(s for s in top.stages if s in coarse)), data, den_of)
+    _defuzz_tail(m, top, data, den_of)
 
 
 def _wm_terms(m, mach, ovals, zs) -> dict:
