@@ -16,8 +16,8 @@ cut         what is registered
 in          the inputs x0 .. x{k-1}
 mfm         the membership degrees μ_ij and the consequents Z_or (computed from x in parallel)
 om          the rule strengths O_r (and Z_or)
-wm          the products O_r·Z_or and the denominators DEN
-sum         the numerators NUM_o and DEN
+wm          the terms of the NUM trees (the products O_r·Z_or) and the O_r of the DEN trees
+sum         the roots of the trees, NUM_o and DEN
 fp2f        wtaver: the fixed dividers' operands (rounding bias folded in)
 d1 ..       wtaver: after step j of the K-step dividers (one K for every output)
 div         wtaver: after the last step
@@ -31,9 +31,10 @@ path (``fp2f_a``, ``fp2f_l<k>``, ``fp2f_g``, ``fp2f``, ``d1`` .. ``d26``, ``div`
 
 :func:`general_cuts` lists them for a plan; ``arch="oneshot"`` is ``("out",)`` (latency 1),
 ``arch="pipeline"`` is ``("in", "mfm", "om", "wm", "sum", "out")`` plus, for ``wtaver``, the
-cut after the middle step of the dividers (:func:`general_presets`; ``d13`` for binary32). A
-machine placed for a clock (``--fmax``) has more cut points and a finer structure,
-:mod:`hdl_gen.general_timing` (the component's ``cuts`` lists them too).
+cut after the middle step of the dividers (:func:`general_presets`; ``d13`` for binary32).
+These are cuts of the machine's one structure, :mod:`hdl_gen.general_timing`, which has more
+(a machine placed for a clock, ``--fmax``, enables some of them; the component's ``cuts``
+lists them all).
 """
 
 from __future__ import annotations

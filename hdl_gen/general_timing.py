@@ -1,13 +1,14 @@
-"""The general TS-FIM placed for a target clock: its fine cut points and its segments.
+"""The one structure of the general TS-FIM: its cut points, its segments, its hardware.
 
-``--fmax MHZ --target xc6v|ecp5`` on a general system (:class:`hdl_gen.general.GeneralTSFIM`)
-places register cuts with :func:`hdl_gen.timing.place` from the machine's own statement,
-:func:`general_segments`. The coarse cuts of the machine (``in``, ``mfm``, ``om``, ``wm``,
-``sum``, the divider's, ``out``) close segments far longer than a 100 MHz period at N = 12
-(a 48-bit exact product strength times a weight, a six-rule adder tree of 70-bit terms), so a
-placed machine is built with the fine structure of this module, where every block is a
-sequence of short steps with a cut point after each (``docs/general.md``, "Placed for a
-clock"):
+The structure of the general machine (:class:`hdl_gen.general.GeneralTSFIM`,
+:class:`hdl_gen.general_active.ActiveGeneralTSFIM`): every block is a sequence of short steps
+with a cut point after each (``docs/general.md``, "Placed for a clock"). The cuts of
+:func:`hdl_gen.general.general_cuts` are among them (``mfm`` and ``om`` after the last step of
+their blocks, ``wm`` the products, ``sum`` the roots of the trees), so the presets are these
+cuts of this structure; ``--fmax MHZ --target xc6v|ecp5`` places cuts with
+:func:`hdl_gen.timing.place` from the machine's own statement, :func:`general_segments` (the
+coarse cuts alone close segments far longer than a 100 MHz period at N = 12: a 48-bit exact
+product strength times a weight, a six-rule adder tree of 70-bit terms):
 
 ==============  ==========================================================================
 cut             what is registered
@@ -38,11 +39,9 @@ round           wtsum: rhu(NUM_o, So + zf − N) − D_o, one adder
 out             the outputs
 ==============  ==========================================================================
 
-The machine has this structure when any cut of it that is not a coarse cut is enabled
-(:func:`fine_mode`); the arithmetic is the same integers as the coarse machine's (the
-products and sums are exact, the roundings the same), so its golden is
-:func:`golden.general.model.evaluate`. The presets and every stage list without a fine cut
-build the coarse machine, unchanged.
+The products and sums are exact and the roundings those of the golden model,
+:func:`golden.general.model.evaluate`. :func:`fine_mode` tells whether a stage list enables a
+cut beyond the coarse list.
 """
 
 from __future__ import annotations
@@ -1025,8 +1024,8 @@ def fine_cuts(view, machine=None, *, divider="fixed") -> tuple:
 
 
 def fine_mode(view, stages, divider="fixed") -> bool:
-    """True when ``stages`` enables a cut that :func:`hdl_gen.general.general_cuts` does not
-    list: the machine of ``view`` then has the fine structure."""
+    """True when ``stages`` enables a cut of the machine of ``view`` that
+    :func:`hdl_gen.general.general_cuts` does not list (a placed machine's)."""
     return bool(set(stages) - set(_coarse(view, divider)))
 
 

@@ -55,15 +55,18 @@ def _cells(top, kind):
     return sum(1 for line in text.splitlines() if line.strip().startswith(f"cell ${kind} "))
 
 
-def test_strength_trees_are_shared_and_linear():
+@pytest.mark.parametrize("stages", [None, ("mfm", "wm_in", "out")])
+def test_strength_trees_are_shared_and_linear(stages):
     """8 inputs x 2 MFs (256 rules of 8 antecedents): a rule's min is a balanced tree of named
     nodes shared with every rule that has the same antecedents on the same inputs -- 4·4 + 2·16
-    + 256 = 304 nodes, one comparison each. (An unnamed Mux chain reads its running minimum
-    twice per level: 2^7 - 1 = 127 comparisons per rule, 32,512 in all.)"""
+    + 256 = 304 nodes, one comparison each, with the preset and with cuts outside OM (a cut
+    of a placed machine among them). (An unnamed Mux chain reads its running minimum
+    twice per level: 2^7 - 1 = 127 comparisons per rule, 32,512 in all; a tree per rule,
+    unshared, 7 per rule, 1,792.)"""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
         plan = make_general_plan(grid_system(8, 2))
-    top = GeneralTSFIM(plan=plan, arch="oneshot")
+    top = GeneralTSFIM(plan=plan, arch="oneshot", stages=stages)
     lt = _cells(top, "lt")
     # besides the nodes, each of the 16 triangles compares a few times (its ramps' saturation,
     # the min of its two sides)
