@@ -732,8 +732,8 @@ def _carrying(lane, prefix) -> _Lane:
 def _seg_lane(top, g) -> _Lane:
     """The segment finder of grid input g: state ``{"x"}`` in, ``{"seg"}`` out. With the bounds
     in ascending order (the pair of the highest bound x reaches): the comparisons side by side
-    (a thermometer code), then the pair as an OR of the one-hot decoded values; else the
-    comparison chain of the coarse machine."""
+    (a thermometer code), then the pair as an OR of the one-hot decoded values; else a chain of
+    comparisons from the lowest bound up."""
     from .timing import log4
 
     pairs = top.grid.pairs[g]
@@ -1055,8 +1055,8 @@ def general_segments(plan, target, *, machine=None, divider="fixed"):
     """The general machine's statement for :func:`hdl_gen.timing.place` on ``target``
     (:class:`hdl_gen.timing.Segments`): every cut of :func:`fine_cuts` with the estimated delay
     of the logic it closes; ``in``, ``out`` (and ``wm`` when there is a hard product) always
-    enabled, and one fine cut at least (``wm_in``), so that the machine has the structure the
-    delays describe. ``machine``: the description of another machine of the plan (the active
+    enabled, and one fine cut at least (``wm_in``, the registers in front of the multipliers).
+    ``machine``: the description of another machine of the plan (the active
     one's, :func:`hdl_gen.general_active.active_general_segments`)."""
     from .general import hardware_view
     from .timing import Segments, log4, model
