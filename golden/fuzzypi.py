@@ -132,7 +132,7 @@ def run(plan, ysp, y, valid=None, *, state: FuzzyPIState | None = None,
     Parameters
     ----------
     plan : ControllerPlan or GeneralControllerPlan
-        ``golden.plan.make_plan(spec)``, or ``golden.plan.make_system_plan(system)`` for a
+        ``golden.plan.make_plan(spec)``, or ``golden.general.plan.make_system_plan(system)`` for a
         general system with two inputs and one output (its TS-FIM is
         ``golden.general.model.evaluate``, its output's scale in the IM's U; docs/fuzzypi.md,
         "A general system").
@@ -155,7 +155,7 @@ def run(plan, ysp, y, valid=None, *, state: FuzzyPIState | None = None,
     """
     if not isinstance(plan, (ControllerPlan, GeneralControllerPlan)):
         raise TypeError(f"plan must be a ControllerPlan (golden.plan.make_plan) or a "
-                        f"GeneralControllerPlan (golden.plan.make_system_plan), not {plan!r}")
+                        f"GeneralControllerPlan (golden.general.plan.make_system_plan), not {plan!r}")
     if state is None:
         state = FuzzyPIState()
     elif not isinstance(state, FuzzyPIState):

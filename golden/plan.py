@@ -44,8 +44,8 @@ from .validate import check_int
 
 __all__ = ["Z_GUARD_BITS", "COEF_GUARD_BITS", "MU_GUARD_BITS", "RampPlan", "MFPlan", "RulePlan",
            "TSFIMPlan", "IPMPlan", "IMPlan", "ipm_plan", "im_plan", "AdderTreePlan", "SatConstProduct", "adder_tree_plan",
-           "ControllerPlan", "GeneralControllerPlan", "GUARD_RANGE", "make_plan", "make_system_plan",
-           "fuzzypi_violation", "quantise_coefficient"]
+           "ControllerPlan", "GeneralControllerPlan", "GUARD_RANGE", "make_plan",
+           "quantise_coefficient"]
 
 #: Guard bits kept below the N fractional bits of the consequent z when its exact value needs
 #: more than N + Z_GUARD_BITS fractional bits (coefficients that are not short binary fractions).
@@ -271,7 +271,7 @@ class GeneralControllerPlan:
     """The plan of a Fuzzy-PI controller around a general system with two inputs and one
     output (docs/fuzzypi.md, "A general system"): the system's plan and the IPM and IM.
 
-    Built by :func:`make_system_plan`; ``ipm`` and ``im`` are the paper's modules with the
+    Built by :func:`golden.general.plan.make_system_plan`; ``ipm`` and ``im`` are the paper's modules with the
     inputs' scales in the gains' shifts and the output's scale in ``im.u_shift``,
     ``im.u_offset``.
     """
@@ -675,64 +675,3 @@ def make_plan(spec: ControllerSpec, *, coef_guard_bits: int | None = None,
     return ControllerPlan(spec=spec,
                           tsfim=_tsfim_plan(spec, coef_guard=coef_guard, mu_guard=mu_guard),
                           ipm=_ipm_plan(spec), im=_im_plan(spec))
-
-
-def fuzzypi_violation(system) -> str | None:
-    """Why a Fuzzy-PI controller cannot be built around the general ``system`` (one line), or
-    None: it needs two inputs (Kp·ΔE feeds input 0, Ki·E input 1), one output, a
-    ``[fuzzypi]`` table and inputs centred on 0 (docs/fuzzypi.md, "A general system")."""
-    from .general.scaling import input_scale
-
-    if system.k != 2 or len(system.outputs) != 1:
-        return (f"a Fuzzy-PI design needs a system with two inputs (Kp·ΔE feeds input 0, "
-                f"Ki·E input 1) and one output (u); this one has {system.k} input"
-                f"{'' if system.k == 1 else 's'} and {len(system.outputs)} output"
-                f"{'' if len(system.outputs) == 1 else 's'}")
-    if system.fuzzypi is None:
-        return ("a Fuzzy-PI design needs the [fuzzypi] table of the v2 spec (kp, ki, ymax, "
-                "vmin, vmax, or pi_defaults = \"paper\"); this system has none (an imported "
-                ".fis/.fll: write it as a v2 spec with `python -m hdl_gen import`, add "
-                "[fuzzypi] and give --spec)")
-    for i, inp in enumerate(system.inputs):
-        sc = input_scale(inp, system.n)
-        if sc.center != 0.0:
-            return (f"a Fuzzy-PI design feeds input {i} ({inp.name!r}) Kp·ΔE or Ki·E, which "
-                    f"are centred on 0; its scale has centre {sc.center:g}: give it a range "
-                    f"symmetric about 0 or center = 0.0")
-    return None
-
-
-def make_system_plan(system, *, coef_guard_bits: int | None = None,
-                     mu_guard_bits: int | None = None) -> GeneralControllerPlan:
-    """The :class:`GeneralControllerPlan` of a general system with a ``[fuzzypi]`` table.
-
-    IPM: :func:`ipm_plan` with the inputs' scale exponents. IM: the output's scale
-    y = c_y + 2^e_y·VD·2^-N is exact on r's grid with Fr = N + max(0, -e_y) fractional bits,
-    u = (VD << max(e_y, 0)) + c_y·2^Fr (the scaling rule makes c_y a multiple of 2^(e_y - N)),
-    so r = sat(r_prev + u, vmin, vmax) in [sG.Fr] (Fr = N, u = VD for the paper's output).
-    ValueError (one line, :func:`fuzzypi_violation`) for a system that cannot have one.
-    """
-    from .general.plan import make_general_plan
-    from .general.system import FuzzySystem
-
-    if not isinstance(system, FuzzySystem):
-        raise TypeError(f"system must be a golden.general.system.FuzzySystem, not {system!r}")
-    why = fuzzypi_violation(system)
-    if why:
-        raise ValueError(why)
-    gp = make_general_plan(system, coef_guard_bits=coef_guard_bits,
-                           mu_guard_bits=mu_guard_bits)
-    pi = system.fuzzypi
-    n = system.n
-    exps = tuple(ip.scale.exponent for ip in gp.inputs)
-    ipm = ipm_plan(n=n, kp=pi["kp"], ki=pi["ki"], ymax=pi["ymax"], x_exponents=exps)
-    osc = gp.outputs[0].scale
-    e_y = osc.exponent
-    fr = n + max(0, -e_y)
-    offset = Fraction(osc.center) * (1 << fr)
-    if offset.denominator != 1:          # not reached: the scaling rule's centre is on the grid
-        raise ValueError(f"output {gp.outputs[0].name!r}: centre {osc.center!r} is not a "
-                         f"multiple of 2^-{fr}, so u is not exact in r's format")
-    im = im_plan(n=n, vmin=pi["vmin"], vmax=pi["vmax"], frac_bits=fr, u_shift=max(e_y, 0),
-                 u_offset=int(offset))
-    return GeneralControllerPlan(system=system, tsfim=gp, ipm=ipm, im=im)

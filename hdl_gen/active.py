@@ -46,6 +46,7 @@ from golden.plan import TSFIMPlan
 from .constmul import adder_count, const_mul
 from .membership import ramp_degree
 from .ofm import TILE_BITS, wm_bounds
+from .mux import select
 from .pipeline import check_stages, data_register, register_cut
 from .quotient import DIVIDERS, QuotientPath, quotient_cuts
 from .variants import TSFIMM_PRESETS, delay_to, latency
@@ -179,31 +180,10 @@ def place_active(plan, *, divider="binary32", target, fmax_mhz, controller=None)
                  target=target, fmax_mhz=fmax_mhz)
 
 
-def _select(index, entries):
-    """``entries[index]`` as a tree of 2:1 multiplexers on the bits of ``index`` (entries past
-    the end read as the last one); equal halves collapse, so constant tables stay small."""
-    index = Value.cast(index)
-    width = len(index)
-    entries = list(entries) + [entries[-1]] * ((1 << width) - len(entries))
-
-    def same(a, b):
-        return a is b or (isinstance(a, int) and isinstance(b, int) and a == b)
-
-    def tree(lo, bit):
-        if bit < 0:
-            return entries[lo]
-        half = 1 << bit
-        if all(same(entries[lo + i], entries[lo]) for i in range(2 * half)):
-            return entries[lo]
-        return Mux(index[bit], tree(lo + half, bit - 1), tree(lo, bit - 1))
-
-    return tree(0, width - 1)
-
-
 def _rom(m, index, values, shape, name):
     """A constant table ``values[index]`` (combinational, a multiplexer tree)."""
     out = Signal(shape, name=name)
-    m.d.comb += out.eq(_select(index, values))
+    m.d.comb += out.eq(select(index, values))
     return out
 
 
@@ -413,7 +393,7 @@ class ActiveDegrees(wiring.Component):
             if len(group_mu) == count and len(distinct) == 1:
                 m.d.comb += self.mu[j].eq(next(iter(group_mu.values())))
             else:
-                m.d.comb += self.mu[j].eq(_select(seg_late,
+                m.d.comb += self.mu[j].eq(select(seg_late,
                                                   [group_mu.get(s, 0) for s in range(count)]))
             index = [0 if sl[j] is None else sl[j].mf for sl in self._slots]
             m.d.comb += self.mf[j].eq(_rom(m, self.seg, index, range(len(self._mfs)),
@@ -547,7 +527,7 @@ class ActiveConsequents(wiring.Component):
                 else:
                     sel = self._table(m, l, k, pair_of, range(len(lins)), f"z{r}_pair")
                     lin = Signal(lin_shape, name=f"z{r}_lin")
-                    m.d.comb += lin.eq(_select(sel, lins))
+                    m.d.comb += lin.eq(select(sel, lins))
                 full = lin + c
             else:
                 aq = [rr.aq for rr in plan.rules]

@@ -61,7 +61,7 @@ def _plans(meta):
                     plans.append(make_general_plan(load_system(path)))
                 elif "system" in meta:          # a Fuzzy-PI around a general system
                     from golden.general.spec_toml import load_system
-                    from golden.plan import make_system_plan
+                    from golden.general.plan import make_system_plan
                     plans.append(make_system_plan(load_system(path)))
                 else:
                     plans.append(make_plan(load_spec(path)))

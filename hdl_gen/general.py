@@ -39,279 +39,23 @@ lists them all).
 
 from __future__ import annotations
 
-import dataclasses
-
-from amaranth.hdl import Const, Module, Mux, signed
+from amaranth.hdl import Module
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 from golden.formats import Q, bits_for_range
 
 from .constmul import adder_count
-from .pipeline import check_stages, register_cut
-from .quotient import DIVIDERS, QuotientPath, fixed_steps, fp2f_levels, quotient_cuts
+from .general_timing import build_fine, fine_cuts
+from .general_view import (HWMF, HWConsequent, HWOutput, HWRule, HWView, _check_divider,
+                           _o_max, _out_ranges, general_cuts, general_presets, hardware_view)
+from .pipeline import check_stages
 from .variants import ARCHS, StagedPipeline
 
 __all__ = ["GeneralTSFIM", "general_signature", "general_cuts", "general_presets", "hardware_view", "HWView",
            "HWMF", "HWRule", "HWOutput", "HWConsequent"]
 
 
-# -- what the hardware reads of the plan ----------------------------------------------------
-
-@dataclasses.dataclass(frozen=True)
-class HWMF:
-    """One membership function as the hardware builds it.
-
-    ``kind``: ``rt`` (``ramps = (fall,)``), ``lt`` (``(rise,)``), ``tri``/``trap``
-    (``(rise, fall)``: the min of the two), or ``table`` (``table`` a
-    :class:`golden.general.smooth.TablePlan`). A ramp with ``lo == hi`` is a vertical edge.
-    """
-
-    name: str
-    kind: str
-    ramps: tuple = ()
-    table: object = None
-    source_kind: str = ""
-
-
-@dataclasses.dataclass(frozen=True)
-class HWRule:
-    """One rule: ``terms`` ``((input, mf, negated), ...)`` in input order, ``op`` ``min``,
-    ``max`` or ``prod`` (the exact product), ``weight`` the integer W (units 2^-Mw) or None
-    for w = 1; ``s_frac`` the fractional bits of the strength s (M, or p·M for ``prod``),
-    ``shift`` the left shift that aligns s·W to So."""
-
-    terms: tuple
-    op: str
-    weight: int | None
-    s_frac: int = 0
-    shift: int = 0
-
-
-@dataclasses.dataclass(frozen=True)
-class HWConsequent:
-    """Rule ``rule``'s consequent on one output: ``aq`` (one per input) and ``cq``, units
-    2^-cf."""
-
-    rule: int
-    aq: tuple
-    cq: int
-
-
-@dataclasses.dataclass(frozen=True)
-class HWOutput:
-    """One output: name, ``zf``/``z_shift`` and its consequents (the rules that drive it),
-    ``mid`` (raw VD when no rule fires), ``d`` (wtsum: the subtracted centre, raw)."""
-
-    name: str
-    zf: int
-    z_shift: int
-    consequents: tuple
-    mid: int
-    d: int = 0
-
-
-@dataclasses.dataclass(frozen=True)
-class HWView:
-    """Everything :class:`GeneralTSFIM` builds from, read off the plan by
-    :func:`hardware_view`."""
-
-    n: int
-    t: int
-    m: int
-    cf: int
-    mfs: tuple           #: per input, its HWMF tuple
-    rules: tuple
-    outputs: tuple
-    defuzz: str
-    input_names: tuple = ()
-    so: int = 0              #: So, the fractional bits of every O_r and DEN (NUM: So + zf)
-
-    @property
-    def k(self) -> int:
-        return len(self.mfs)
-
-    @property
-    def one(self) -> int:
-        return 1 << self.m
-
-
-def hardware_view(plan) -> HWView:
-    """The :class:`HWView` of a :class:`golden.general.plan.GeneralPlan` (an HWView is
-    returned as it is)."""
-    if isinstance(plan, HWView):
-        return plan
-    from golden.general.plan import GeneralPlan
-
-    if not isinstance(plan, GeneralPlan):
-        raise TypeError(f"plan must be a golden.general.plan.GeneralPlan "
-                        f"(make_general_plan(system)), not {plan!r}")
-    mfs = tuple(tuple(HWMF(name=mf.name, kind="table" if mf.table is not None else mf.kind,
-                           ramps=tuple(mf.sides), table=mf.table, source_kind=mf.kind)
-                      for mf in inp.mfs) for inp in plan.inputs)
-    rules = tuple(HWRule(terms=tuple(r.antecedents), op=r.op, weight=r.weight_q,
-                         s_frac=r.s_frac, shift=r.shift)
-                  for r in plan.rules)
-    outputs = tuple(HWOutput(name=o.name, zf=o.zf, z_shift=o.z_shift,
-                             consequents=tuple(HWConsequent(tm.rule, tuple(tm.aq), tm.cq)
-                                               for tm in o.terms),
-                             mid=o.mid, d=o.d or 0) for o in plan.outputs)
-    view = HWView(n=plan.n, t=plan.t, m=plan.m, cf=plan.cf, mfs=mfs, rules=rules,
-                  outputs=outputs, defuzz=plan.defuzz,
-                  input_names=tuple(i.name for i in plan.inputs), so=plan.so)
-    return view
-
-
-# -- cuts -----------------------------------------------------------------------------------
-
-def _driven(view: HWView) -> tuple:
-    """Indices of the outputs some rule drives (the others are MID, a constant)."""
-    return tuple(o for o, out in enumerate(view.outputs) if out.consequents)
-
-
-def _steps(view: HWView) -> int:
-    """One K for the dividers of every output (the largest any of them needs)."""
-    return max((fixed_steps(_quotient_plan(view, o)) for o in _driven(view)), default=1)
-
-
-def _quotient_size(view: HWView, divider: str) -> dict:
-    """The keyword that gives every output's quotient the same cut names: one K (fixed), one
-    FP2F level count (binary32), the largest any output needs."""
-    if divider == "fixed":
-        return {"steps": _steps(view)}
-    return {"levels": max(fp2f_levels(_quotient_plan(view, o)) for o in _driven(view))}
-
-
-def _check_divider(view: HWView, divider) -> str:
-    """``divider`` if the outputs of ``view`` can use it, else a one-line ValueError."""
-    if divider not in DIVIDERS:
-        raise ValueError(f"divider must be one of {', '.join(map(repr, DIVIDERS))}, "
-                         f"not {divider!r}")
-    if divider == "binary32" and view.defuzz != "wtaver":
-        raise ValueError(f"divider binary32 applies to a wtaver system (a weighted average has "
-                         f"a quotient); this one is {view.defuzz}")
-    return divider
-
-
-def general_cuts(plan, divider="fixed") -> tuple:
-    """Every register cut point of the general TS-FIM of ``plan`` with ``divider``, in
-    pipeline order."""
-    view = hardware_view(plan)
-    cuts = ("in", "mfm", "om", "wm", "sum")
-    if view.defuzz == "wtaver" and _driven(view):
-        divider = _check_divider(view, divider)
-        cuts += quotient_cuts(_quotient_plan(view, _driven(view)[0]), divider,
-                              **_quotient_size(view, divider))
-    return cuts + ("out",)
-
-
-def general_presets(plan, divider="fixed") -> dict:
-    """``{"oneshot": ("out",), "pipeline": (...)}`` for ``plan`` with ``divider``."""
-    view = hardware_view(plan)
-    pipe = ("in", "mfm", "om", "wm", "sum")
-    if view.defuzz == "wtaver" and _driven(view):
-        if _check_divider(view, divider) == "binary32":
-            pipe += ("d13",)                         # the middle step of FDiv's 26
-        else:
-            k = _steps(view)
-            pipe += (f"d{k // 2}",) if k >= 2 else ("div",)
-    return {"oneshot": ("out",), "pipeline": pipe + ("out",)}
-
-
-# -- helpers --------------------------------------------------------------------------------
-
-def _z_bounds(view: HWView, c: HWConsequent) -> tuple:
-    """Exact range of Z_or over the input box (units 2^-zf, after the rounding)."""
-    n = view.n
-    lo = hi = c.cq << n
-    for a in c.aq:
-        lo += min(a * -(1 << n), a * ((1 << n) - 1))
-        hi += max(a * -(1 << n), a * ((1 << n) - 1))
-    return lo, hi
-
-
-def _rhu_int(v: int, s: int) -> int:
-    return (v + (1 << (s - 1))) >> s if s > 0 else v
-
-
-@dataclasses.dataclass(frozen=True)
-class _QRule:
-    z_min: int
-    z_max: int
-
-
-@dataclasses.dataclass(frozen=True)
-class _QPlan:
-    """What :class:`hdl_gen.quotient.QuotientPath` reads for one output."""
-
-    n: int
-    zf: int
-    num: Q
-    den: Q
-    rules: tuple
-    vd: Q
-
-
-def _o_max(view: HWView, r: int) -> int:
-    """Largest O_r, units 2^-So: (2^s_frac·W) << shift."""
-    rule = view.rules[r]
-    return ((1 << rule.s_frac) * (rule.weight or 1)) << rule.shift
-
-
-def _out_ranges(view: HWView, o: int):
-    """Per consequent of output o: (z_lo, z_hi, wm_lo, wm_hi); NUM and DEN ranges."""
-    out = view.outputs[o]
-    rows = []
-    for c in out.consequents:
-        zl, zh = (_rhu_int(v, out.z_shift) for v in _z_bounds(view, c))
-        om = _o_max(view, c.rule)
-        rows.append((zl, zh, min(0, om * zl), max(0, om * zh)))
-    num = (sum(r[2] for r in rows), sum(r[3] for r in rows))
-    den = (0, sum(_o_max(view, c.rule) for c in out.consequents))
-    return rows, num, den
-
-
-def _quotient_plan(view: HWView, o: int) -> _QPlan:
-    out = view.outputs[o]
-    rows, num, den = _out_ranges(view, o)
-    return _QPlan(n=view.n, zf=out.zf,
-                  num=Q.for_range(num[0], num[1], view.so + out.zf, signed=True),
-                  den=Q.for_range(den[0], max(1, den[1]), view.so, signed=False),
-                  rules=tuple(_QRule(r[0], r[1]) for r in rows), vd=Q(1, view.n, True))
-
-
-def _defuzz_tail(m, top, data, den_of) -> None:
-    """The outputs of a ``wtaver`` general TS-FIM ``top`` (its view, stages and ports) from the
-    ``sum`` cut's ``data`` (``valid``, ``num{o}`` and the DEN signals named by ``den_of[o]``):
-    per output the quotient (:class:`hdl_gen.quotient.QuotientPath`, ``top.divider`` fixed or
-    binary32), MID where DEN = 0 or no rule drives the output, the ``out`` cut, every vd 0 on
-    invalid slots."""
-    view = top.view
-    divider = top.divider
-    coarse = general_cuts(view, divider)
-    qcuts = set(coarse[coarse.index("sum") + 1:-1])
-    qstages = tuple(s for s in top.stages if s in qcuts)
-    size = _quotient_size(view, divider) if _driven(view) else {}
-    vds = []
-    valid = data["valid"]
-    for o, out in enumerate(view.outputs):
-        if not out.consequents:
-            vds.append(Const(out.mid, signed(view.n + 1)))
-            continue
-        unit = m.submodules[f"quotient{o}"] = _OutputQuotient(
-            plan=_quotient_plan(view, o), divider=divider, stages=qstages, size=size,
-            zero=out.mid)
-        m.d.comb += [unit.in_valid.eq(data["valid"]), unit.num.eq(data[f"num{o}"]),
-                     unit.den.eq(data[den_of[o]])]
-        vds.append(unit.vd)
-        if o == _driven(view)[0]:
-            valid = unit.out_valid
-    # output register: every vd = 0 on invalid slots
-    res = register_cut(m, "out", "out" in top.stages,
-                       {"valid": valid,
-                        **{p: Mux(valid, v, 0) for p, v in zip(top.output_ports, vds)}})
-    m.d.comb += top.out_valid.eq(res["valid"])
-    m.d.comb += [getattr(top, p).eq(res[p]) for p in top.output_ports]
 
 
 # -- the component --------------------------------------------------------------------------
@@ -389,7 +133,6 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         self._divider = _check_divider(view, divider)
         self._presets = general_presets(view, divider)
         # every cut point: the coarse ones and those of the machine placed for a clock
-        from .general_timing import fine_cuts
         self._cuts = fine_cuts(view, divider=self._divider)
         self._stages = (self._presets[arch] if stages is None
                         else check_stages(stages, self._cuts))
@@ -459,30 +202,5 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
-        from .general_timing import build_fine
-
         build_fine(m, self)
-        return m
-
-
-class _OutputQuotient(wiring.Component):
-    """One output's quotient, ``VD = sat(rhu(NUM·2^N / (DEN·2^zf)))`` (fixed) or
-    ``F2FP(FDiv(FP2F(NUM), FP2F(DEN)))`` (binary32), ``zero`` (MID) when DEN = 0
-    (:class:`hdl_gen.quotient.QuotientPath`; ``size`` its ``steps`` or ``levels``)."""
-
-    def __init__(self, *, plan, divider, stages, size, zero):
-        self._path = QuotientPath(plan=plan, divider=divider, stages=stages, **size)
-        self._zero = zero
-        super().__init__({"in_valid": In(1), "num": In(plan.num.shape()),
-                          "den": In(plan.den.shape()), "out_valid": Out(1),
-                          "vd": Out(plan.vd.shape())})
-
-    @property
-    def latency(self) -> int:
-        return self._path.latency
-
-    def elaborate(self, platform):
-        m = Module()
-        valid, vd = self._path.build(m, self.in_valid, self.num, self.den, zero=self._zero)
-        m.d.comb += [self.vd.eq(vd), self.out_valid.eq(valid)]
         return m

@@ -17,9 +17,10 @@ from amaranth.lib import wiring
 
 from golden.formats import bits_for_range
 from golden.general.active import active_grid
+from golden.quantise import rhu
 
-from .general import (GeneralTSFIM, _check_divider, _o_max, _rhu_int, _z_bounds,
-                      general_presets, general_signature, hardware_view)
+from .general import GeneralTSFIM, general_signature
+from .general_view import _check_divider, _o_max, _z_bounds, general_presets, hardware_view
 from .pipeline import check_stages
 from .variants import ARCHS, StagedPipeline
 
@@ -160,7 +161,7 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
         consts = set()
         for r in self._candidates(cell):
             c = cons[r]
-            lo, hi = (_rhu_int(v, out.z_shift) for v in _z_bounds(self._view, c))
+            lo, hi = (rhu(v, out.z_shift) for v in _z_bounds(self._view, c))
             zl = lo if zl is None else min(zl, lo)
             zh = hi if zh is None else max(zh, hi)
             consts.add(lo if not any(c.aq) else None)
@@ -174,7 +175,7 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
         cons = {c.rule: c for c in out.consequents}
         if any(any(cons[r].aq) for r in self._candidates(cell)):
             return None
-        return [_rhu_int(cons[r].cq << self._view.n, out.z_shift)
+        return [rhu(cons[r].cq << self._view.n, out.z_shift)
                 for r in self._cell_rules[cell]]
 
     def _o_max(self, cell: int) -> int:

@@ -48,13 +48,20 @@ from __future__ import annotations
 
 import dataclasses
 
-from amaranth.hdl import Cat, Const, Mux, Signal, signed, unsigned
+from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
+from amaranth.lib import wiring
 from amaranth.lib.memory import Memory
+from amaranth.lib.wiring import In, Out
 
 from golden.formats import bits_for_range
+from golden.quantise import rhu as gold_rhu
 
 from .constmul import as_signed, csd_digits
+from .general_view import (_driven, _o_max, _out_ranges, _quotient_plan, _quotient_size,
+                           _steps, _z_bounds, general_cuts, hardware_view)
+from .mux import select
 from .pipeline import register_cut
+from .quotient import QuotientPath
 
 __all__ = ["TILE", "fine_cuts", "fine_mode", "general_segments", "build_fine", "finish_fine",
            "build_active_fine", "active_machine"]
@@ -412,7 +419,6 @@ def _consequent_lane(view, key, zs) -> _Lane:
 
 def _mfm_lanes(view):
     """``(lanes, used MFs, consequent keys)`` of the MFM."""
-    from .general import _rhu_int, _z_bounds
 
     used = sorted({(i, j) for r in view.rules for i, j, _ in r.terms})
     lanes = [_mf_lane(view, i, j) for i, j in used]
@@ -422,7 +428,7 @@ def _mfm_lanes(view):
         for c in out.consequents:
             if not any(c.aq):
                 continue
-            zl, zh = (_rhu_int(v, out.z_shift) for v in _z_bounds(view, c))
+            zl, zh = (gold_rhu(v, out.z_shift) for v in _z_bounds(view, c))
             groups.setdefault(tuple(c.aq), []).append(
                 (o, c.rule, (c.cq << view.n) + half, out.z_shift, zl, zh))
     keys = sorted(groups)
@@ -653,7 +659,6 @@ class _Machine:
 
 def _dense(view) -> _Machine:
     """The dense machine of ``view`` (:class:`hdl_gen.general.GeneralTSFIM`)."""
-    from .general import _o_max, _rhu_int, _z_bounds
 
     mfm, _, _ = _mfm_lanes(view)
     nodes = {}
@@ -664,7 +669,7 @@ def _dense(view) -> _Machine:
             zvar = any(c.aq)
             ovar = bool(view.rules[c.rule].terms)
             kind = "mul" if zvar and ovar else "z" if ovar else "o" if zvar else "const"
-            zl, zh = (_rhu_int(v, outp.z_shift) for v in _z_bounds(view, c))
+            zl, zh = (gold_rhu(v, outp.z_shift) for v in _z_bounds(view, c))
             products.append(_Product(o, c.rule, f"z{o}_{c.rule}", kind, _o_max(view, c.rule),
                                      zl, zh))
     dens, den_of = [], []
@@ -787,9 +792,8 @@ def _addr(state, segs):
 
 
 def _pick(state, segs, entries):
-    from .active import _select
 
-    return _select(_addr(state, segs), entries) if segs else entries[0]
+    return select(_addr(state, segs), entries) if segs else entries[0]
 
 
 def _cell_lane(top, cell, nodes) -> _Lane:
@@ -1003,7 +1007,6 @@ def build_active_fine(m, top) -> None:
 
 
 def _coarse(view, divider="fixed") -> tuple:
-    from .general import general_cuts
 
     return general_cuts(view, divider)
 
@@ -1031,7 +1034,6 @@ def fine_mode(view, stages, divider="fixed") -> bool:
 
 def _tail_segments(view, d, divider="fixed") -> list:
     """``[(cut, ns), ...]`` after ``sum``: the divider's cuts, ``round`` (wtsum) and ``out``."""
-    from .general import _driven, _out_ranges, _quotient_plan, _steps
     from .quotient import quotient_segments
 
     coarse = _coarse(view, divider)
@@ -1058,7 +1060,6 @@ def general_segments(plan, target, *, machine=None, divider="fixed"):
     enabled, and one fine cut at least (``wm_in``, the registers in front of the multipliers).
     ``machine``: the description of another machine of the plan (the active
     one's, :func:`hdl_gen.general_active.active_general_segments`)."""
-    from .general import hardware_view
     from .timing import Segments, log4, model
 
     d = model(target)
@@ -1127,7 +1128,6 @@ def finish_fine(m, top, mach, ovals, carry, cut) -> None:
     """From the OM cut on: ``wm_in`` (O and Z once more, kept, in front of the multipliers),
     the products and trees, the tail. ``ovals`` per oid its O (None: the constant o_max),
     ``carry`` ``valid`` and the Z signals."""
-    from .general import _defuzz_tail
 
     view = top.view
     data = cut("wm_in", {"valid": carry["valid"],
@@ -1174,7 +1174,6 @@ def _build_sums(m, mach, ovals, data, cut) -> tuple:
     """WM and the adder trees, level by level (cuts ``wm``, ``t1`` .., ``sum``); wtsum: "some
     rule fired" in the first level. Returns the ``sum`` cut's data and the DEN name of every
     output (None: no rule drives it)."""
-    from .general import _out_ranges
 
     view = mach.view
     zs = {k: v for k, v in data.items() if k[0] == "z"}
@@ -1311,3 +1310,62 @@ def _wtsum_tail(m, top, data, den_of, cut):
                       **{p: Mux(valid, v, 0) for p, v in zip(top.output_ports, vds)}})
     m.d.comb += top.out_valid.eq(res["valid"])
     m.d.comb += [getattr(top, p).eq(res[p]) for p in top.output_ports]
+
+
+# -- the output stage ------------------------------------------------------------------------
+
+def _defuzz_tail(m, top, data, den_of) -> None:
+    """The outputs of a ``wtaver`` general TS-FIM ``top`` (its view, stages and ports) from the
+    ``sum`` cut's ``data`` (``valid``, ``num{o}`` and the DEN signals named by ``den_of[o]``):
+    per output the quotient (:class:`hdl_gen.quotient.QuotientPath`, ``top.divider`` fixed or
+    binary32), MID where DEN = 0 or no rule drives the output, the ``out`` cut, every vd 0 on
+    invalid slots."""
+    view = top.view
+    divider = top.divider
+    coarse = general_cuts(view, divider)
+    qcuts = set(coarse[coarse.index("sum") + 1:-1])
+    qstages = tuple(s for s in top.stages if s in qcuts)
+    size = _quotient_size(view, divider) if _driven(view) else {}
+    vds = []
+    valid = data["valid"]
+    for o, out in enumerate(view.outputs):
+        if not out.consequents:
+            vds.append(Const(out.mid, signed(view.n + 1)))
+            continue
+        unit = m.submodules[f"quotient{o}"] = _OutputQuotient(
+            plan=_quotient_plan(view, o), divider=divider, stages=qstages, size=size,
+            zero=out.mid)
+        m.d.comb += [unit.in_valid.eq(data["valid"]), unit.num.eq(data[f"num{o}"]),
+                     unit.den.eq(data[den_of[o]])]
+        vds.append(unit.vd)
+        if o == _driven(view)[0]:
+            valid = unit.out_valid
+    # output register: every vd = 0 on invalid slots
+    res = register_cut(m, "out", "out" in top.stages,
+                       {"valid": valid,
+                        **{p: Mux(valid, v, 0) for p, v in zip(top.output_ports, vds)}})
+    m.d.comb += top.out_valid.eq(res["valid"])
+    m.d.comb += [getattr(top, p).eq(res[p]) for p in top.output_ports]
+
+
+class _OutputQuotient(wiring.Component):
+    """One output's quotient, ``VD = sat(rhu(NUM·2^N / (DEN·2^zf)))`` (fixed) or
+    ``F2FP(FDiv(FP2F(NUM), FP2F(DEN)))`` (binary32), ``zero`` (MID) when DEN = 0
+    (:class:`hdl_gen.quotient.QuotientPath`; ``size`` its ``steps`` or ``levels``)."""
+
+    def __init__(self, *, plan, divider, stages, size, zero):
+        self._path = QuotientPath(plan=plan, divider=divider, stages=stages, **size)
+        self._zero = zero
+        super().__init__({"in_valid": In(1), "num": In(plan.num.shape()),
+                          "den": In(plan.den.shape()), "out_valid": Out(1),
+                          "vd": Out(plan.vd.shape())})
+
+    @property
+    def latency(self) -> int:
+        return self._path.latency
+
+    def elaborate(self, platform):
+        m = Module()
+        valid, vd = self._path.build(m, self.in_valid, self.num, self.den, zero=self._zero)
+        m.d.comb += [self.vd.eq(vd), self.out_valid.eq(valid)]
+        return m

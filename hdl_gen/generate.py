@@ -41,7 +41,7 @@ outputs, the first lowest). ``--fmax``/``--target`` place its cuts from its own 
 :mod:`hdl_gen.general_timing`; ``meta["placement"]`` as for the paper's machine).
 ``--design fuzzypi``/``fuzzypi3`` on a system with two inputs, one output and a ``[fuzzypi]``
 table build :class:`hdl_gen.fuzzypi.FuzzyPI` on the general machine
-(:func:`golden.plan.make_system_plan`; ``fuzzypi_<arch>_n<N>_t<T>_s<h>``, ``_b32`` as for
+(:func:`golden.general.plan.make_system_plan`; ``fuzzypi_<arch>_n<N>_t<T>_s<h>``, ``_b32`` as for
 tsfimm; ``meta["system"]`` the TS-FIM's port scaling; docs/fuzzypi.md). ``--rules active`` builds :class:`hdl_gen.general_active.ActiveGeneralTSFIM` (name
 ending ``_active``) where :func:`golden.general.active.active_violation` holds, else a one-line
 error stating why. ``meta["general"]`` (:func:`hdl_gen.general_meta.general_meta`)
@@ -605,7 +605,7 @@ def _fuzzypi3(*, arch, n, t, spec, stages, rules, divider, fmax, target):
 def _system_plans(design, specs, n, t):
     """The GeneralControllerPlan of each joint: one per spec, or for ``fuzzypi3`` with one
     spec the robot scenario's torque limits per joint (as :func:`golden.setpoints.joint_specs`)."""
-    from golden.plan import make_system_plan
+    from golden.general.plan import make_system_plan
     from golden.setpoints import TORQUE_LIMITS_NM
 
     systems = [_resolve_system(s, n, t) for s in specs]

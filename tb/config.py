@@ -83,10 +83,10 @@ class BenchConfig:
 
     def system_plans(self) -> tuple:
         """A Fuzzy-PI around general systems (``meta["system"]``): the
-        ``golden.plan.make_system_plan`` of each joint, from the v2 texts the generator states
+        ``golden.general.plan.make_system_plan`` of each joint, from the v2 texts the generator states
         (``meta["spec_toml"]``: one, or three with the joints' limits)."""
         from golden.general.spec_toml import loads_system
-        from golden.plan import make_system_plan
+        from golden.general.plan import make_system_plan
 
         return tuple(make_system_plan(loads_system(text, source=f"spec_toml[{j}]"))
                      for j, text in enumerate(self.meta["spec_toml"]))

@@ -1,6 +1,6 @@
 """The Fuzzy-PI controller around a general system (docs/fuzzypi.md, "A general system"):
 amaranth.sim of :class:`hdl_gen.fuzzypi.FuzzyPI` on the general machine against
-``golden.fuzzypi.run`` of ``golden.plan.make_system_plan`` every cycle, and that golden model
+``golden.fuzzypi.run`` of ``golden.general.plan.make_system_plan`` every cycle, and that golden model
 against the paper's v1 Fuzzy-PI for the paper's controller written as v2."""
 
 import dataclasses
@@ -12,7 +12,8 @@ from golden import fuzzypi as golden_fuzzypi
 from golden.general.convert import from_controller
 from golden.general.spec_toml import load_system, loads_system, to_toml
 from golden.general.system import Output
-from golden.plan import make_plan, make_system_plan
+from golden.general.plan import make_system_plan
+from golden.plan import make_plan
 from golden.spec import load_spec, paper_controller
 from tests.test_hdl_fuzzypi import (controller_stimulus, expected_outputs, left_a_limit,
                                     run_controller)

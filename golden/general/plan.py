@@ -33,14 +33,15 @@ from fractions import Fraction
 from ..formats import Q
 from ..quantise import rhu, rhu_exact
 from ..plan import (COEF_GUARD_BITS, GUARD_RANGE, MU_GUARD_BITS, Z_GUARD_BITS, AdderTreePlan,
-                    RampPlan, _ramp, _ramp_exact, adder_tree_plan)
+                    GeneralControllerPlan, RampPlan, _ramp, _ramp_exact, adder_tree_plan,
+                    im_plan, ipm_plan)
 from ..spec import N_RANGE, T_RANGE, SpecWarning
 from ..validate import check_int
 from .scaling import Scale, input_scale, output_scales
 from .system import FuzzySystem
 
 __all__ = ["StepPlan", "GeneralMFPlan", "InputPlan", "RulePlan", "TermPlan", "OutputPlan",
-           "GeneralPlan", "make_general_plan"]
+           "GeneralPlan", "make_general_plan", "fuzzypi_violation", "make_system_plan"]
 
 
 def _tz(v: int) -> float:
@@ -527,3 +528,61 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
                        mf_const=Q(t + 1, t, True),
                        coef=coef, inputs=tuple(inputs), rules=tuple(rules), outputs=outputs,
                        den_shared=shared)
+
+
+# -- a Fuzzy-PI controller around the system ---------------------------------------------------
+
+def fuzzypi_violation(system) -> str | None:
+    """Why a Fuzzy-PI controller cannot be built around the general ``system`` (one line), or
+    None: it needs two inputs (Kp·ΔE feeds input 0, Ki·E input 1), one output, a
+    ``[fuzzypi]`` table and inputs centred on 0 (docs/fuzzypi.md, "A general system")."""
+    if system.k != 2 or len(system.outputs) != 1:
+        return (f"a Fuzzy-PI design needs a system with two inputs (Kp·ΔE feeds input 0, "
+                f"Ki·E input 1) and one output (u); this one has {system.k} input"
+                f"{'' if system.k == 1 else 's'} and {len(system.outputs)} output"
+                f"{'' if len(system.outputs) == 1 else 's'}")
+    if system.fuzzypi is None:
+        return ("a Fuzzy-PI design needs the [fuzzypi] table of the v2 spec (kp, ki, ymax, "
+                "vmin, vmax, or pi_defaults = \"paper\"); this system has none (an imported "
+                ".fis/.fll: write it as a v2 spec with `python -m hdl_gen import`, add "
+                "[fuzzypi] and give --spec)")
+    for i, inp in enumerate(system.inputs):
+        sc = input_scale(inp, system.n)
+        if sc.center != 0.0:
+            return (f"a Fuzzy-PI design feeds input {i} ({inp.name!r}) Kp·ΔE or Ki·E, which "
+                    f"are centred on 0; its scale has centre {sc.center:g}: give it a range "
+                    f"symmetric about 0 or center = 0.0")
+    return None
+
+
+def make_system_plan(system, *, coef_guard_bits: int | None = None,
+                     mu_guard_bits: int | None = None) -> GeneralControllerPlan:
+    """The :class:`GeneralControllerPlan` of a general system with a ``[fuzzypi]`` table.
+
+    IPM: :func:`ipm_plan` with the inputs' scale exponents. IM: the output's scale
+    y = c_y + 2^e_y·VD·2^-N is exact on r's grid with Fr = N + max(0, -e_y) fractional bits,
+    u = (VD << max(e_y, 0)) + c_y·2^Fr (the scaling rule makes c_y a multiple of 2^(e_y - N)),
+    so r = sat(r_prev + u, vmin, vmax) in [sG.Fr] (Fr = N, u = VD for the paper's output).
+    ValueError (one line, :func:`fuzzypi_violation`) for a system that cannot have one.
+    """
+    if not isinstance(system, FuzzySystem):
+        raise TypeError(f"system must be a golden.general.system.FuzzySystem, not {system!r}")
+    why = fuzzypi_violation(system)
+    if why:
+        raise ValueError(why)
+    gp = make_general_plan(system, coef_guard_bits=coef_guard_bits,
+                           mu_guard_bits=mu_guard_bits)
+    pi = system.fuzzypi
+    n = system.n
+    exps = tuple(ip.scale.exponent for ip in gp.inputs)
+    ipm = ipm_plan(n=n, kp=pi["kp"], ki=pi["ki"], ymax=pi["ymax"], x_exponents=exps)
+    osc = gp.outputs[0].scale
+    e_y = osc.exponent
+    fr = n + max(0, -e_y)
+    offset = Fraction(osc.center) * (1 << fr)
+    if offset.denominator != 1:          # not reached: the scaling rule's centre is on the grid
+        raise ValueError(f"output {gp.outputs[0].name!r}: centre {osc.center!r} is not a "
+                         f"multiple of 2^-{fr}, so u is not exact in r's format")
+    im = im_plan(n=n, vmin=pi["vmin"], vmax=pi["vmax"], frac_bits=fr, u_shift=max(e_y, 0),
+                 u_offset=int(offset))
+    return GeneralControllerPlan(system=system, tsfim=gp, ipm=ipm, im=im)

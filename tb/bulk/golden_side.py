@@ -23,7 +23,7 @@ A general system (a v2 ``--spec``, ``--fis``, ``--fll``; the generator's meta da
 (``vd`` or ``vd_<name>``) with the generator's ``divider`` (``fixed``, or ``binary32`` for a
 ``wtaver`` system), and its system is checked against ``spec_toml`` in the same way. A
 ``fuzzypi``/``fuzzypi3`` around general systems (a ``system`` entry) runs ``golden.fuzzypi.run``
-on ``golden.plan.make_system_plan`` of the v2 texts of ``spec_toml``, with the generator's
+on ``golden.general.plan.make_system_plan`` of the v2 texts of ``spec_toml``, with the generator's
 divider.
 """
 
@@ -133,7 +133,7 @@ def golden_config(kwargs: dict, meta: dict) -> GoldenConfig:
         # a Fuzzy-PI around general systems: the plans of the v2 texts the generator states,
         # the TS-FIM with the generator's divider (fixed unless given)
         from golden.general.spec_toml import loads_system
-        from golden.plan import make_system_plan
+        from golden.general.plan import make_system_plan
 
         plans = tuple(make_system_plan(loads_system(text)) for text in meta["spec_toml"])
         extra = [(k, v) for k, v in extra if k != "divider"]
