@@ -34,13 +34,9 @@ __all__ = ["measure", "measure_bulk", "measure_loop", "report_markdown", "main"]
 
 
 def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
+    from golden.machine import cpu_model
+
+    return cpu_model()
 
 
 def _versions() -> dict:

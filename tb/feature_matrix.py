@@ -718,14 +718,9 @@ def _versions() -> str:
 
 
 def _machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    from golden.machine import cpu_model
+
+    cpu = cpu_model()
     return f"{platform.system()} {platform.machine()}, {os.cpu_count()} CPU(s) ({cpu})"
 
 

@@ -77,15 +77,9 @@ def summary(rows: list) -> dict:
 
 
 def _machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
+    from ..machine import cpu_model
+
+    cpu = cpu_model()
     return (f"{cpu} ({os.cpu_count()} cores, shared), {platform.system()} "
             f"{platform.machine()}; Python {platform.python_version()}, numpy {np.__version__}")
 

@@ -29,14 +29,9 @@ VERILOG_MUTANT_COMMAND = ("python -m tb.loop --samples 300 --n 16 --arch pipelin
 
 def machine() -> str:
     """CPU model, cores, memory and OS of this machine."""
-    cpu = platform.processor() or "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    from golden.machine import cpu_model
+
+    cpu = cpu_model()
     mem = ""
     try:
         for line in Path("/proc/meminfo").read_text().splitlines():
