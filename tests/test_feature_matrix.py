@@ -50,8 +50,8 @@ def test_paper_oneshot_flat_is_bit_exact_with_both_dividers():
 
 
 @pytest.mark.parametrize("combo, word", [
-    (_combo("prod3x2", design="fuzzypi"), "fuzzypi"),
-    (_combo("smooth3", design="fuzzypi3"), "fuzzypi3"),
+    (_combo("prod3x2", design="fuzzypi"), "two inputs"),
+    (_combo("smooth3", design="fuzzypi3"), "two inputs"),
     (_combo("smooth3", rules="active"), "active"),
 ])
 def test_meaningless_combinations_are_refused_in_one_line(combo, word):
