@@ -115,11 +115,18 @@ GENERAL_CASES = (
      {"divider": "binary32", "fmax": 100, "target": "ecp5"}),
     ("fuzzypi3", "specs/paper_v2.toml", "pipeline", {}),
 )
+#: The case CI runs (the most options at once); the others are ``slow``.
+GENERAL_CI_CASE = 1
 
 
-@pytest.mark.parametrize("case", GENERAL_CASES,
-                         ids=lambda c: f"{c[0]}-{c[1].split('/')[-1][:-5]}-{c[2]}"
-                                       + "".join(f"-{v}" for v in c[3].values()))
+def _general_id(c):
+    return f"{c[0]}-{c[1].split('/')[-1][:-5]}-{c[2]}" + "".join(f"-{v}" for v in c[3].values())
+
+
+@pytest.mark.parametrize("case", [
+    pytest.param(c, id=_general_id(c),
+                 marks=() if j == GENERAL_CI_CASE else pytest.mark.slow)
+    for j, c in enumerate(GENERAL_CASES)])
 def test_fuzzypi_general(case):
     from pathlib import Path
 

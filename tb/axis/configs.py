@@ -65,13 +65,14 @@ GENERAL_CONFIGS = [AxisConfig("tsfimm", "oneshot", None, None, "verilator",
                               spec="specs/two_outputs.toml", divider="binary32")]
 
 CI_CONFIGS = [AxisConfig("tsfimm", "pipeline", 8, 4, "icarus"),
-              AxisConfig("fuzzypi", "pipeline", 8, 10, "verilator")] + GENERAL_CONFIGS
+              AxisConfig("fuzzypi", "pipeline", 8, 10, "verilator")] + GENERAL_CONFIGS[1:]
 
 SLOW_CONFIGS = [c for c in (
     [AxisConfig(d, a, n, t, s) for s in ("icarus", "verilator") for d, t in
      (("tsfimm", 4), ("fuzzypi", 10)) for a in ("oneshot", "pipeline") for n in (8, 16)]
     + [AxisConfig("fuzzypi3", "pipeline", 8, 10, s) for s in ("icarus", "verilator")]
-    + [AxisConfig("tsfimm", "pipeline", 8, 4, s, _ALL_CUTS) for s in ("icarus", "verilator")])
+    + [AxisConfig("tsfimm", "pipeline", 8, 4, s, _ALL_CUTS) for s in ("icarus", "verilator")]
+    + GENERAL_CONFIGS[:1])
     if c not in CI_CONFIGS]
 
 
