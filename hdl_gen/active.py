@@ -115,7 +115,7 @@ def active_segment_delays(plan, divider, target, *, controller=None):
     (:class:`hdl_gen.timing.Segments`: the estimated delay of the logic closed by each cut, an
     ESTIMATE on the delay model of :mod:`hdl_gen.timing`); ``controller`` adds the Fuzzy-PI's
     IPM."""
-    from .ipm import ipm_segments
+    from .ipm import with_ipm
     from .quotient import quotient_segments
     from .timing import Segments, model
     from .tsfimm import ALWAYS
@@ -161,15 +161,11 @@ def active_segment_delays(plan, divider, target, *, controller=None):
     order = list(active_cuts(plan, divider))
     for c in order[order.index("sum") + 1:]:
         seg[c] = tail[c]
-    if controller is not None:
-        ipm = ipm_segments(controller, d)
-        seg["in"] = ipm.pop("in")
-        order = list(ipm) + order
-        seg.update(ipm)
     cuts = tuple((c, seg[c]) for c in order if seg.get(c, 0.0) is not None)
     # the active datapath has the cut names of the TS-FIMM around the products
-    return Segments(cuts=cuts, always=ALWAYS[target],
-                    ensure=((("wm_pp", "wm_p", "t1"), "wm_p"),))
+    stated = Segments(cuts=cuts, always=ALWAYS[target],
+                      ensure=((("wm_pp", "wm_p", "t1"), "wm_p"),))
+    return stated if controller is None else with_ipm(stated, controller, d)
 
 
 def place_active(plan, *, divider="binary32", target, fmax_mhz, controller=None):

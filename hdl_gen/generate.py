@@ -624,8 +624,8 @@ def _system_plans(design, specs, n, t):
 def _general_fuzzypi_placement(cplan, rules, target, fmax, divider):
     """The general machine's statement (:func:`_general_placement`'s) with the IPM before its
     input register, placed for ``fmax`` on ``target``."""
-    from .ipm import ipm_segments
-    from .timing import Segments, model, place
+    from .ipm import with_ipm
+    from .timing import model, place
 
     if rules == "active":
         from .general_active import active_general_segments
@@ -635,12 +635,7 @@ def _general_fuzzypi_placement(cplan, rules, target, fmax, divider):
         from .general_timing import general_segments
 
         gen = general_segments(cplan.tsfim, target, divider=divider)
-    ipm = ipm_segments(cplan, model(target))
-    into_in = ipm.pop("in")
-    cuts = tuple(ipm.items()) + tuple((c, ns + into_in if c == "in" else ns)
-                                      for c, ns in gen.cuts)
-    return place(Segments(cuts=cuts, always=gen.always, ensure=gen.ensure), target=target,
-                 fmax_mhz=fmax)
+    return place(with_ipm(gen, cplan, model(target)), target=target, fmax_mhz=fmax)
 
 
 def _general_fuzzypi(design, *, arch, n, t, specs, stages, rules, divider, fmax, target):

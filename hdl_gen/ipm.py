@@ -19,7 +19,8 @@ from .constmul import adder_count, const_mul, csd_digits, rhu
 from .pipeline import check_stages, register_cut
 from .variants import latency
 
-__all__ = ["IPM_CUTS", "SatConstProduct", "sat_const_product", "IPM", "ipm_segments"]
+__all__ = ["IPM_CUTS", "SatConstProduct", "sat_const_product", "IPM", "ipm_segments",
+           "with_ipm"]
 
 
 def _adders(plan: SatConstProduct) -> int:
@@ -118,6 +119,19 @@ def ipm_segments(cplan, d) -> dict:
     seg["ipm_p"] = d.add(width)
     seg["in"] = d.lut(2)
     return seg
+
+
+def with_ipm(segments, cplan, d):
+    """The statement ``segments`` (:class:`hdl_gen.timing.Segments`) of a TS-FIM with the IPM
+    of the Fuzzy-PI ``cplan`` before it: the IPM's cuts first, and the logic from the IPM's
+    last cut to the TS-FIM's input register added to that register's ``in`` segment."""
+    from .timing import Segments
+
+    ipm = ipm_segments(cplan, d)
+    into_in = ipm.pop("in")
+    cuts = tuple(ipm.items()) + tuple((c, ns + into_in if c == "in" else ns)
+                                      for c, ns in segments.cuts)
+    return Segments(cuts=cuts, always=segments.always, ensure=segments.ensure)
 
 
 class IPM(wiring.Component):

@@ -134,13 +134,6 @@ def tsfimm_segments(plan, divider, target, *, controller=None):
     seg.update(ofm_segments(plan, d))
     seg.update(quotient_segments(plan, divider, d))
     order = list(tsfimm_cuts(plan, divider))
-    if controller is not None:
-        from .ipm import ipm_segments
-
-        ipm = ipm_segments(controller, d)
-        seg["in"] = ipm.pop("in")
-        order = list(ipm) + order
-        seg.update(ipm)
     cuts = tuple((c, seg[c]) for c in order if seg.get(c, 0.0) is not None)
     names = [c for c, _ in cuts]
     always = ALWAYS[target]
@@ -148,7 +141,12 @@ def tsfimm_segments(plan, divider, target, *, controller=None):
         always = tuple("wm_p" if c == "t1" else c for c in always)
     # the segment model assumes the deep OFM (DM beside NM): make sure it is the one built
     deep = tuple(c for c in names if c in _DEEP or (c[0] == "t" and c[1:].isdigit()))
-    return Segments(cuts=cuts, always=always, ensure=((deep, "wm_p"),))
+    segments = Segments(cuts=cuts, always=always, ensure=((deep, "wm_p"),))
+    if controller is None:
+        return segments
+    from .ipm import with_ipm
+
+    return with_ipm(segments, controller, d)
 
 
 def place_tsfimm(plan, *, divider="binary32", target, fmax_mhz, controller=None):
