@@ -171,15 +171,17 @@ def general_cuts(plan, divider="fixed") -> tuple:
 
 
 def general_presets(plan, divider="fixed") -> dict:
-    """``{"oneshot": ("out",), "pipeline": (...)}`` for ``plan`` with ``divider``."""
+    """``{"oneshot": ("out",), "pipeline": (...)}`` for ``plan`` with ``divider``: with the
+    binary32 quotient the paper's TS-FIMM-P cuts (in, mfm, om, out), with the fixed one
+    in, mfm, om, wm, sum, the divider's middle step and out."""
     view = hardware_view(plan)
+    if view.defuzz == "wtaver" and _check_divider(view, divider) == "binary32":
+        # the paper's TS-FIMM-P: registers between input, MFM, OM, the OFM and the output
+        return {"oneshot": ("out",), "pipeline": ("in", "mfm", "om", "out")}
     pipe = ("in", "mfm", "om", "wm", "sum")
     if view.defuzz == "wtaver" and _driven(view):
-        if _check_divider(view, divider) == "binary32":
-            pipe += ("d13",)                         # the middle step of FDiv's 26
-        else:
-            k = _steps(view)
-            pipe += (f"d{k // 2}",) if k >= 2 else ("div",)
+        k = _steps(view)                             # the fixed divider's middle step
+        pipe += (f"d{k // 2}",) if k >= 2 else ("div",)
     return {"oneshot": ("out",), "pipeline": pipe + ("out",)}
 
 

@@ -66,14 +66,16 @@ from amaranth.lib import wiring
 
 from golden.formats import Q
 from golden.validate import check_int
-from golden.plan import make_plan
+from golden.general.convert import from_controller, load_any
+from golden.general.spec_toml import to_toml
+from golden.general.system import FuzzySystem
+from golden.setpoints import TORQUE_LIMITS_NM, joint_specs
 from golden.spec import N_RANGE, T_RANGE, ControllerSpec, load_spec, paper_controller
 
 from . import __version__
-from .active import make_tsfimm
+from .quotient import DIVIDERS
 from .registered import RegisteredUnit
-from .tsfimm import ARCH_STAGES, CUTS, TSFIMM
-from .variants import ARCHS as _ARCHS, FUZZYPI_PRESETS
+from .variants import ARCHS as _ARCHS
 
 __all__ = ["Design", "Elaborated", "REGISTRY", "DESIGNS", "ARCHS", "ARCH_TAGS", "Generated",
            "RegisteredUnit", "build", "check_name", "module_name", "paper_configs"]
@@ -178,48 +180,9 @@ class Design:
     elaborate: object
 
 
-def _resolve_spec(spec, n, t) -> ControllerSpec:
-    if spec is None:
-        return paper_controller(n=check_int("n", n, *N_RANGE), t=check_int("t", t, *T_RANGE))
-    if isinstance(spec, (str, Path)):
-        return load_spec(spec, n=None if n is None else check_int("n", n, *N_RANGE),
-                         t=None if t is None else check_int("t", t, *T_RANGE))
-    if isinstance(spec, ControllerSpec):
-        return spec.with_resolution(n=None if n is None else check_int("n", n, *N_RANGE),
-                                    t=None if t is None else check_int("t", t, *T_RANGE))
-    raise TypeError(f"spec must be None, a ControllerSpec or a TOML file path, not {spec!r}")
-
-
-def _is_v2(spec) -> bool:
-    """True when ``spec`` is a general system: a FuzzySystem or a TOML file with
-    ``version = 2`` (an unreadable file is left to the v1 loader, which reports it)."""
-    if spec is None or isinstance(spec, ControllerSpec):
-        return False
-    from golden.general.system import FuzzySystem
-
-    if isinstance(spec, FuzzySystem):
-        return True
-    if not isinstance(spec, (str, Path)):
-        return False
-    from golden.general.spec_toml import is_v2
-
-    try:
-        return bool(is_v2(spec))
-    except (OSError, ValueError):
-        return False
-
-
-def _spec_tag(specs, references) -> str:
-    """Empty when every spec is the paper's, else ``_s`` + 8 hex digits of their SHA-256."""
-    if tuple(specs) == tuple(references):
-        return ""
-    text = "".join(spec.to_toml() for spec in specs)
-    return "_s" + hashlib.sha256(text.encode()).hexdigest()[:8]
-
-
-def _stages_tag(stages) -> str:
-    for arch, cuts in ARCH_STAGES.items():
-        if tuple(stages) == cuts:
+def _stages_tag(stages, presets) -> str:
+    for arch, cuts in presets.items():
+        if tuple(stages) == tuple(cuts):
             return ARCH_TAGS[arch]
     tag = "_".join(stages) if stages else "comb"
     if len(tag) > 48:
@@ -254,52 +217,6 @@ def _check_fmax(arch, stages, fmax, target) -> bool:
 def _fmax_tag(arch, fmax, target) -> str:
     """The ``<arch>`` tag of a placed machine's module name (``p100ecp5``)."""
     return f"{ARCH_TAGS[arch]}{fmax:g}{target}".replace(".", "p")
-
-
-def _pipeline_options(design, arch, stages, divider, fmax, target, plans, rules=None):
-    """Check divider / fmax / target; return ``(stages, placement or None, name suffix)``."""
-    from .quotient import DIVIDERS
-
-    if divider is None:
-        divider = "binary32"
-    if divider not in DIVIDERS:
-        raise ValueError(f"divider must be one of {', '.join(DIVIDERS)}, not {divider!r}")
-    placement = None
-    tag = ""
-    if _check_fmax(arch, stages, fmax, target):
-        controller = None if design == "tsfimm" else plans[0]
-        if rules == "active":
-            from .active import place_active
-            placement = place_active(plans[0].tsfim, divider=divider, target=target,
-                                     fmax_mhz=fmax, controller=controller)
-        else:
-            from .tsfimm import place_tsfimm
-            placement = place_tsfimm(plans[0].tsfim, divider=divider, target=target,
-                                     fmax_mhz=fmax, controller=controller)
-        stages = placement.stages
-        tag = _fmax_tag(arch, fmax, target)
-    if divider != "binary32":
-        tag = (tag or None, "fx")
-    return stages, placement, tag, divider
-
-
-def _arch_tag(design, arch, stages, placement, opt_tag):
-    """The ``<arch>`` part of a controller's module name."""
-    if placement is not None:
-        arch_tag = opt_tag[0] if isinstance(opt_tag, tuple) else opt_tag
-    elif stages is None:
-        arch_tag = ARCH_TAGS[arch]
-    elif design == "tsfimm":
-        arch_tag = _stages_tag(stages)
-    else:
-        # the TS-FIMM cuts of the Fuzzy-PI variants (hdl_gen.fuzzypi): none one-shot, the
-        # TS-FIMM-P cuts pipelined
-        default = FUZZYPI_PRESETS[arch]
-        arch_tag = ARCH_TAGS[arch] if stages == default else \
-            f"{ARCH_TAGS[arch]}_{_stages_tag(stages) if stages else 'comb'}"
-    if isinstance(opt_tag, tuple):
-        arch_tag = f"{opt_tag[0] or arch_tag}_{opt_tag[1]}"
-    return arch_tag
 
 
 def module_name(design: str, *, arch_tag: str = "", n=None, t=None, spec_tag: str = "",
@@ -347,7 +264,7 @@ def check_name(name) -> str:
 def _arch_and_stages(arch, stages):
     if arch is None:
         arch = "oneshot"
-    if arch not in ARCH_STAGES:
+    if arch not in ARCHS:
         raise ValueError(f"arch must be one of {', '.join(ARCHS)}, not {arch!r}")
     if isinstance(stages, str):
         stages = tuple(s for s in stages.split(",") if s)
@@ -356,313 +273,245 @@ def _arch_and_stages(arch, stages):
     return arch, stages
 
 
-def _controller_parameters(design, arch, specs, refs, plans, tsf_stages, rules=None,
-                           cores=(), divider="binary32", placement=None):
-    spec_tag = _spec_tag(specs, refs)
-    spec0 = specs[0]
-    params = {"design": design, "arch": arch, "n": spec0.n, "t": spec0.t,
-              "f0": plans[0].tsfim.f0, "f1": plans[0].tsfim.f1,
-              "spec": spec_tag[2:] if spec_tag else "paper", "stages": list(tsf_stages)}
-    extra = {"stages": list(tsf_stages),
-             "plan": plans[0].summary() if len(plans) == 1 else [p.summary() for p in plans],
-             "multipliers": sum(len(p.tsfim.rules) for p in plans),
-             "spec_toml": [s.to_toml() for s in specs]}
-    # the pipeline options appear only when given, so the paper's files stay as they are
-    if divider != "binary32":
-        params["divider"] = divider
-    if placement is not None:
-        params.update(fmax_mhz=placement.fmax_mhz, target=placement.target)
-        extra["placement"] = placement.as_meta()
-        if design != "tsfimm":
-            from .im import im_delay
-            extra["placement"]["estimated_im_loop_ns"] = round(im_delay(plans[0],
-                                                                      placement.target), 3)
-    if rules not in (None, "all"):
-        # the paper's machine keeps its header; the active-rule one says so (and is named so)
-        params["rule_set"] = rules
-        extra["multipliers"] = sum(c.multipliers for c in cores)
-        spec_tag += f"_{rules}"
-    return spec_tag, params, extra
+# -- the systems a controller is built from -------------------------------------------------
+
+@dataclasses.dataclass(frozen=True)
+class _Source:
+    """One controller as the generator builds it: the general system, the quotient its file
+    means by default (``binary32`` for a v1 file and the paper's controller, the paper's
+    FP2F/FDiv/F2FP; ``fixed`` for a v2 file, ``.fis``, ``.fll``), the canonical TOML its name
+    hashes, whether it is the paper's controller itself (no ``_s<hash>`` in the name) and, for a
+    v1 source, the v1 spec (its ``[pi]`` keys are checked in v1 terms)."""
+
+    system: object
+    divider: str
+    text: str
+    paper: bool = False
+    v1: object = None
 
 
-def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target):
-    if _is_v2(spec):
-        return _general(arch=arch, n=n, t=t, spec=spec, stages=stages, rules=rules,
-                                 divider=divider, fmax=fmax, target=target)
-    arch, stages = _arch_and_stages(arch, stages)
-    spec = _resolve_spec(spec, n, t)
-    spec.warn_saturation()
-    plan = make_plan(spec)
-    stages, placement, opt_tag, divider = _pipeline_options("tsfimm", arch, stages, divider,
-                                                            fmax, target, (plan,), rules)
-    if stages is not None and len(stages) == 0:
-        raise ValueError("stages must hold at least one cut for a generated tsfimm top "
-                         "(it needs a clock); allowed: " + ", ".join(CUTS))
-    top = make_tsfimm(plan=plan.tsfim, rules=rules or "all", arch=arch, stages=stages,
-                      divider=divider)
-    arch_tag = _arch_tag("tsfimm", arch, stages, placement, opt_tag)
-    refs = (paper_controller(n=spec.n, t=spec.t),)
-    spec_tag, params, extra = _controller_parameters("tsfimm", arch, (spec,), refs, (plan,),
-                                                     top.stages, rules, (top,), divider,
-                                                     placement)
-    ts = plan.tsfim
-    return Elaborated(top=top, parameters=params, extra=extra,
-                      name=module_name("tsfimm", arch_tag=arch_tag, n=spec.n, t=spec.t,
-                                       spec_tag=spec_tag),
-                      formats={"x0": ts.x, "x1": ts.x, "vd": ts.vd})
+def _check_resolution(n, t):
+    return (None if n is None else check_int("n", n, *N_RANGE),
+            None if t is None else check_int("t", t, *T_RANGE))
 
 
-# -- general systems (spec v2) ---------------------------------------------------------------
+def _v1_spec(spec, n, t) -> ControllerSpec:
+    if spec is None:
+        return paper_controller(**{k: v for k, v in (("n", n), ("t", t)) if v is not None})
+    if isinstance(spec, ControllerSpec):
+        return spec.with_resolution(n=n, t=t)
+    return load_spec(spec, n=n, t=t)
 
-def _resolve_system(spec, n, t):
-    """The FuzzySystem of ``spec`` (a FuzzySystem or a v2 file) at resolution ``n``, ``t``."""
-    from golden.general.system import FuzzySystem
 
-    n = None if n is None else check_int("n", n, *N_RANGE)
-    t = None if t is None else check_int("t", t, *T_RANGE)
+def _v1_source(v1) -> _Source:
+    v1.warn_saturation()
+    return _Source(from_controller(v1), "binary32", v1.to_toml(),
+                   v1 == paper_controller(n=v1.n, t=v1.t), v1)
+
+
+def _source(spec, n, t) -> _Source:
+    """The :class:`_Source` of ``spec`` (None: the paper's controller; a ControllerSpec; a
+    FuzzySystem; a v1 or v2 TOML file) at resolution ``n``, ``t`` (None: the spec's)."""
+    n, t = _check_resolution(n, t)
     if isinstance(spec, FuzzySystem):
-        return dataclasses.replace(spec, n=spec.n if n is None else n,
-                                   t=spec.t if t is None else t)
-    from golden.general.spec_toml import load_system
+        system = dataclasses.replace(spec, n=spec.n if n is None else n,
+                                     t=spec.t if t is None else t)
+        return _Source(system, "fixed", to_toml(system))
+    if spec is not None and not isinstance(spec, (str, Path, ControllerSpec)):
+        raise TypeError(f"spec must be None, a ControllerSpec, a FuzzySystem or a TOML file "
+                        f"path, not {spec!r}")
+    loaded = spec if spec is None or isinstance(spec, ControllerSpec) else \
+        load_any(spec, n=n, t=t)
+    if isinstance(loaded, FuzzySystem):
+        return _Source(loaded, "fixed", to_toml(loaded))
+    return _v1_source(_v1_spec(loaded, n, t))
 
-    return load_system(spec, n=n, t=t)
+
+def _joint_sources(spec, n, t) -> tuple:
+    """The three joints of ``fuzzypi3``: one source per spec, or one spec with the robot
+    scenario's torque limits per joint (:data:`golden.setpoints.TORQUE_LIMITS_NM`)."""
+    if isinstance(spec, (list, tuple)):
+        if len(spec) != 3:
+            raise ValueError(f"spec for fuzzypi3 must be one spec or three, not {len(spec)}")
+        return tuple(_source(s, n, t) for s in spec)
+    base = _source(spec, n, t)
+    if base.v1 is not None:
+        # one spec: vmin, vmax are the robot scenario's per joint, the rest must be given
+        base.v1.require_pi("--design fuzzypi3 with one spec (its torque limits are the robot "
+                           "scenario's)", keys=("kp", "ki", "ymax"))
+        return tuple(_v1_source(s) for s in joint_specs(base.v1))
+    if base.system.fuzzypi is None:
+        return (base,) * 3
+    return tuple(dataclasses.replace(base, system=dataclasses.replace(
+        base.system, fuzzypi=dict(base.system.fuzzypi, vmin=lo, vmax=hi)))
+        for lo, hi in TORQUE_LIMITS_NM)
 
 
-def _system_toml(system) -> str:
-    """The canonical TOML of ``system`` (its hash names the module)."""
-    from golden.general.spec_toml import to_toml
-
-    return to_toml(system)
-
-
-def _general(*, arch, n, t, spec, stages, rules, divider, fmax, target):
-    """The general TS-FIM (:class:`hdl_gen.general.GeneralTSFIM`) of a v2 spec."""
-    from golden.general.plan import make_general_plan
-
-    from .general import GeneralTSFIM, general_presets
-    from .general_meta import general_meta, general_summary
-
-    from golden.general.model import divider_violation
-
-    arch, stages = _arch_and_stages(arch, stages)
-    placed = _check_fmax(arch, stages, fmax, target)
-    system = _resolve_system(spec, n, t)
-    plan = make_general_plan(system)
-    divider = "fixed" if divider is None else divider
+def _check_divider(sources, divider) -> str:
+    """``divider`` (None: the sources' default), refused in one line where it means nothing."""
+    system = sources[0].system
+    if divider is None:
+        divider = sources[0].divider if system.defuzz == "wtaver" else "fixed"
+    if divider not in DIVIDERS:
+        raise ValueError(f"divider must be one of {', '.join(DIVIDERS)}, not {divider!r}")
     if divider == "binary32" and system.defuzz != "wtaver":
         raise ValueError(f"--divider {divider} applies to a wtaver system (its quotient); this "
                          f"system is {system.defuzz} (weighted sums, no quotient): leave "
                          f"--divider out")
+    return divider
+
+
+def _placement(tsf_plan, cplan, rules, target, fmax, divider):
+    """:func:`hdl_gen.timing.place` of the machine's own statement of its segments (the
+    active-rule one with ``rules="active"``, where its precondition holds), the IPM of a
+    Fuzzy-PI (``cplan``) before its input register."""
+    from .timing import model, place
+
+    if rules == "active":
+        from .general_active import active_general_segments
+
+        segments = active_general_segments(tsf_plan, target, divider)
+    else:
+        from .general_timing import general_segments
+
+        segments = general_segments(tsf_plan, target, divider=divider)
+    if cplan is not None:
+        from .ipm import with_ipm
+
+        segments = with_ipm(segments, cplan, model(target))
+    return place(segments, target=target, fmax_mhz=fmax)
+
+
+def _names(design, sources, divider, rules, arch, stages, presets, placement, fmax, target):
+    """``(arch_tag, spec_tag, spec_hash)`` of a controller's module name."""
+    if placement is not None:
+        arch_tag = _fmax_tag(arch, fmax, target)
+    elif stages is None or tuple(stages) == presets[arch]:
+        arch_tag = ARCH_TAGS[arch]
+    elif design == "tsfimm":
+        arch_tag = _stages_tag(stages, presets)
+    else:
+        arch_tag = f"{ARCH_TAGS[arch]}_{_stages_tag(stages, presets) if stages else 'comb'}"
+    if divider != sources[0].divider and sources[0].system.defuzz == "wtaver":
+        arch_tag += "_fx" if divider == "fixed" else "_b32"
+    spec_hash = hashlib.sha256("".join(s.text for s in sources).encode()).hexdigest()[:8]
+    spec_tag = "" if all(s.paper for s in sources) else f"_s{spec_hash}"
+    if rules == "active":
+        # the all-rule machine keeps its name; the active one says so
+        spec_tag += "_active"
+    return arch_tag, spec_tag, spec_hash
+
+
+def _parameters(design, arch, sources, spec_hash, stages, divider, rules):
+    system = sources[0].system
+    params = {"design": design, "arch": arch, "n": system.n, "t": system.t, "k": system.k,
+              "outputs": len(system.outputs), "rules": len(system.rules),
+              "tnorm": system.tnorm, "defuzz": system.defuzz,
+              "spec": "paper" if all(s.paper for s in sources) else spec_hash,
+              "stages": list(stages)}
+    if system.defuzz == "wtaver":
+        params["divider"] = divider
+    if rules == "active":
+        params["rule_set"] = "active"
+    return params
+
+
+def _placement_meta(params, extra, placement, cplan=None):
+    if placement is None:
+        return
+    params.update(fmax_mhz=placement.fmax_mhz, target=placement.target)
+    extra["placement"] = placement.as_meta()
+    if cplan is not None:
+        from .im import im_delay
+
+        extra["placement"]["estimated_im_loop_ns"] = round(im_delay(cplan, placement.target), 3)
+
+
+def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target):
+    """The TS-FIM of any system: :class:`hdl_gen.general.GeneralTSFIM`, or
+    :class:`hdl_gen.general_active.ActiveGeneralTSFIM` with ``rules="active"``."""
+    from golden.general.model import divider_violation
+    from golden.general.plan import make_general_plan
+
+    from .general import GeneralTSFIM, general_presets
+    from .general_active import ActiveGeneralTSFIM
+    from .general_meta import general_meta, general_summary
+
+    arch, stages = _arch_and_stages(arch, stages)
+    placed = _check_fmax(arch, stages, fmax, target)
+    source = _source(spec, n, t)
+    system = source.system
+    divider = _check_divider((source,), divider)
+    plan = make_general_plan(system)
     why = divider_violation(plan, divider)
     if why:
         raise ValueError(why)
-    placement = None
-    if placed:
-        # the cuts placed from the machine's own statement (hdl_gen.general_timing)
-        placement = _general_placement(plan, rules, target, fmax, divider)
+    placement = _placement(plan, None, rules, target, fmax, divider) if placed else None
+    if placement is not None:
         stages = placement.stages
     if stages is not None and len(stages) == 0:
         raise ValueError("stages must hold at least one cut for a generated tsfimm top "
                          "(it needs a clock)")
-    if rules == "active":
-        from .general_active import ActiveGeneralTSFIM
-
-        # the precondition's one-line reason (golden.general.active) when it fails
-        top = ActiveGeneralTSFIM(plan=plan, arch=arch, stages=stages, divider=divider)
-    else:
-        top = GeneralTSFIM(plan=plan, arch=arch, stages=stages, divider=divider)
-    presets = general_presets(plan, divider)
-    arch_tag = next((ARCH_TAGS[a] for a, cuts in presets.items() if cuts == top.stages), None)
-    if placement is not None:
-        arch_tag = _fmax_tag(arch, fmax, target)
-    if arch_tag is None:
-        arch_tag = "_".join(top.stages)
-        if len(arch_tag) > 48:
-            arch_tag = "c" + hashlib.sha256(arch_tag.encode()).hexdigest()[:8]
-    if divider == "binary32":
-        arch_tag += "_b32"
-    text = _system_toml(system)
-    spec_hash = hashlib.sha256(text.encode()).hexdigest()[:8]
-    view = top.view
-    params = {"design": "tsfimm", "arch": arch, "n": system.n, "t": system.t,
-              "k": system.k, "outputs": len(system.outputs), "rules": len(system.rules),
-              "tnorm": system.tnorm, "defuzz": system.defuzz, "spec": spec_hash,
-              "stages": list(top.stages)}
-    if system.defuzz == "wtaver":
-        params["divider"] = divider
+    cls = ActiveGeneralTSFIM if rules == "active" else GeneralTSFIM
+    # the active machine's precondition gives its one-line reason when it fails
+    top = cls(plan=plan, arch=arch, stages=stages, divider=divider)
+    arch_tag, spec_tag, spec_hash = _names("tsfimm", (source,), divider, rules, arch,
+                                           top.stages, general_presets(plan, divider),
+                                           placement, fmax, target)
+    params = _parameters("tsfimm", arch, (source,), spec_hash, top.stages, divider, rules)
     extra = {"stages": list(top.stages), "plan": general_summary(plan, top),
              "multipliers": top.multipliers, "general": general_meta(system, plan, top),
-             "spec_toml": [text]}
-    if placement is not None:
-        params.update(fmax_mhz=placement.fmax_mhz, target=placement.target)
-        extra["placement"] = placement.as_meta()
-    spec_tag = f"_s{spec_hash}"
+             "spec_toml": [source.text]}
     if rules == "active":
-        # the dense machine keeps its header; the active one says so (and is named so)
-        params["rule_set"] = "active"
         params["active_cells"] = top.cells
         extra["general"].update(rule_set="active", active_cells=top.cells,
                                 dense_multipliers=top.dense_multipliers)
-        spec_tag += "_active"
-    x = Q(1, view.n, True)
-    formats = {f"x{i}": x for i in range(view.k)}
+    _placement_meta(params, extra, placement)
+    x = Q(1, top.view.n, True)
+    formats = {f"x{i}": x for i in range(top.view.k)}
     formats.update({p: x for p in top.output_ports})
     return Elaborated(top=top, parameters=params, extra=extra, formats=formats,
                       name=module_name("tsfimm", arch_tag=arch_tag, n=system.n, t=system.t,
                                        spec_tag=spec_tag))
 
 
-def _general_placement(plan, rules, target, fmax, divider="fixed"):
-    """:func:`hdl_gen.timing.place` of the general machine (``rules="active"``: the
-    active-rule one, where its precondition holds)."""
-    from .timing import place
-
-    if rules == "active":
-        from .general_active import active_general_segments
-
-        segments = active_general_segments(plan, target, divider)
-    else:
-        from .general_timing import general_segments
-
-        segments = general_segments(plan, target, divider=divider)
-    return place(segments, target=target, fmax_mhz=fmax)
-
-
 def _fuzzypi(*, arch, n, t, spec, stages, rules, divider, fmax, target):
-    from .fuzzypi import FuzzyPI
-
-    if _is_v2(spec):
-        return _general_fuzzypi("fuzzypi", arch=arch, n=n, t=t, specs=(spec,), stages=stages,
-                                rules=rules, divider=divider, fmax=fmax, target=target)
-    arch, stages = _arch_and_stages(arch, stages)
-    spec = _resolve_spec(spec, n, t)
-    spec.require_pi("a Fuzzy-PI design (--design fuzzypi)")
-    spec.warn_saturation()
-    plan = make_plan(spec)
-    stages, placement, opt_tag, divider = _pipeline_options("fuzzypi", arch, stages, divider,
-                                                            fmax, target, (plan,), rules)
-    top = FuzzyPI(plan=plan, arch=arch, stages=stages, rules=rules or "all", divider=divider)
-    refs = (paper_controller(n=spec.n, t=spec.t),)
-    spec_tag, params, extra = _controller_parameters("fuzzypi", arch, (spec,), refs, (plan,),
-                                                     top.stages, rules, (top.tsfimm,), divider,
-                                                     placement)
-    arch_tag = _arch_tag("fuzzypi", arch, stages, placement, opt_tag)
-    return Elaborated(top=top, parameters=params, extra=extra,
-                      name=module_name("fuzzypi", arch_tag=arch_tag,
-                                       n=spec.n, t=spec.t, spec_tag=spec_tag),
-                      formats={"ysp": plan.ipm.y, "y": plan.ipm.y, "r": plan.im.r})
+    source = _source(spec, n, t)
+    if source.v1 is not None:
+        source.v1.require_pi("a Fuzzy-PI design (--design fuzzypi)")
+    return _controller("fuzzypi", (source,), arch=arch, stages=stages, rules=rules,
+                       divider=divider, fmax=fmax, target=target)
 
 
 def _fuzzypi3(*, arch, n, t, spec, stages, rules, divider, fmax, target):
-    from golden.setpoints import joint_specs
-
-    from .fuzzypi import FuzzyPI3
-
-    many = isinstance(spec, (list, tuple))
-    if any(_is_v2(s) for s in (spec if many else (spec,))):
-        if many and not all(_is_v2(s) for s in spec):
-            raise ValueError("spec for fuzzypi3: give three v2 specs or three v1 specs, not a "
-                             "mix")
-        return _general_fuzzypi("fuzzypi3", arch=arch, n=n, t=t,
-                                specs=tuple(spec) if many else (spec,), stages=stages,
-                                rules=rules, divider=divider, fmax=fmax, target=target)
-    arch, stages = _arch_and_stages(arch, stages)
-    if many:
-        if len(spec) != 3:
-            raise ValueError(f"spec for fuzzypi3 must be one spec or three, not {len(spec)}")
-        specs = tuple(_resolve_spec(s, n, t) for s in spec)
-        for s in specs:
-            s.require_pi("a Fuzzy-PI design (--design fuzzypi3)")
-    else:
-        base = _resolve_spec(spec, n, t)
-        # one spec: vmin, vmax are the robot scenario's per joint, the rest must be given
-        base.require_pi("--design fuzzypi3 with one spec (its torque limits are the robot "
-                        "scenario's)", keys=("kp", "ki", "ymax"))
-        specs = joint_specs(base)
-    specs[0].warn_saturation()
-    refs = joint_specs(paper_controller(n=specs[0].n, t=specs[0].t))
-    plans = tuple(make_plan(s) for s in specs)
-    stages, placement, opt_tag, divider = _pipeline_options("fuzzypi3", arch, stages, divider,
-                                                            fmax, target, plans, rules)
-    top = FuzzyPI3(plans=plans, arch=arch, stages=stages, rules=rules or "all",
-                   divider=divider)
-    spec_tag, params, extra = _controller_parameters("fuzzypi3", arch, specs, refs, plans,
-                                                     top.joints[0].stages, rules,
-                                                     [j.tsfimm for j in top.joints], divider,
-                                                     placement)
-    arch_tag = _arch_tag("fuzzypi3", arch, stages, placement, opt_tag)
-    formats = {}
-    for kind, fmt in (("ysp", lambda p: p.ipm.y), ("y", lambda p: p.ipm.y),
-                      ("r", lambda p: p.im.r)):
-        formats.update({f"{kind}{j}": fmt(p) for j, p in enumerate(plans)})
-    return Elaborated(top=top, parameters=params, extra=extra, formats=formats,
-                      name=module_name("fuzzypi3", arch_tag=arch_tag,
-                                       n=specs[0].n, t=specs[0].t, spec_tag=spec_tag))
+    sources = _joint_sources(spec, n, t)
+    for s in sources:
+        if s.v1 is not None:
+            s.v1.require_pi("a Fuzzy-PI design (--design fuzzypi3)")
+    return _controller("fuzzypi3", sources, arch=arch, stages=stages, rules=rules,
+                       divider=divider, fmax=fmax, target=target)
 
 
-# -- the Fuzzy-PI of a general system (spec v2) ----------------------------------------------
-
-def _system_plans(design, specs, n, t):
-    """The GeneralControllerPlan of each joint: one per spec, or for ``fuzzypi3`` with one
-    spec the robot scenario's torque limits per joint (as :func:`golden.setpoints.joint_specs`)."""
-    from golden.general.plan import make_system_plan
-    from golden.setpoints import TORQUE_LIMITS_NM
-
-    systems = [_resolve_system(s, n, t) for s in specs]
-    if design == "fuzzypi3":
-        if len(systems) == 1:
-            base = systems[0]
-            if base.fuzzypi is not None:
-                systems = [dataclasses.replace(base, fuzzypi=dict(base.fuzzypi, vmin=lo,
-                                                                  vmax=hi))
-                           for lo, hi in TORQUE_LIMITS_NM]
-        elif len(systems) != 3:
-            raise ValueError(f"spec for fuzzypi3 must be one spec or three, not {len(systems)}")
-    return tuple(make_system_plan(s) for s in systems)
-
-
-def _general_fuzzypi_placement(cplan, rules, target, fmax, divider):
-    """The general machine's statement (:func:`_general_placement`'s) with the IPM before its
-    input register, placed for ``fmax`` on ``target``."""
-    from .ipm import with_ipm
-    from .timing import model, place
-
-    if rules == "active":
-        from .general_active import active_general_segments
-
-        gen = active_general_segments(cplan.tsfim, target, divider)
-    else:
-        from .general_timing import general_segments
-
-        gen = general_segments(cplan.tsfim, target, divider=divider)
-    return place(with_ipm(gen, cplan, model(target)), target=target, fmax_mhz=fmax)
-
-
-def _general_fuzzypi(design, *, arch, n, t, specs, stages, rules, divider, fmax, target):
-    """``fuzzypi`` / ``fuzzypi3`` around general systems with two inputs and one output
-    (docs/fuzzypi.md, "A general system"): :class:`hdl_gen.fuzzypi.FuzzyPI` on the general
-    machine."""
+def _controller(design, sources, *, arch, stages, rules, divider, fmax, target):
+    """``fuzzypi`` / ``fuzzypi3`` around systems with two inputs and one output
+    (docs/fuzzypi.md): :class:`hdl_gen.fuzzypi.FuzzyPI` on the general machine."""
     from golden.general.model import divider_violation
+    from golden.general.plan import make_system_plan
 
-    from .fuzzypi import FuzzyPI, FuzzyPI3
+    from .fuzzypi import FuzzyPI, FuzzyPI3, fuzzypi_presets
     from .general_meta import general_meta, general_summary
 
     arch, stages = _arch_and_stages(arch, stages)
     placed = _check_fmax(arch, stages, fmax, target)
-    plans = _system_plans(design, specs, n, t)
-    system = plans[0].system
-    divider = "fixed" if divider is None else divider
-    if divider == "binary32" and system.defuzz != "wtaver":
-        raise ValueError(f"--divider {divider} applies to a wtaver system (its quotient); this "
-                         f"system is {system.defuzz} (weighted sums, no quotient): leave "
-                         f"--divider out")
+    divider = _check_divider(sources, divider)
+    plans = tuple(make_system_plan(s.system) for s in sources)
     for cp in plans:
         why = divider_violation(cp.tsfim, divider)
         if why:
             raise ValueError(why)
-    placement = None
-    if placed:
-        placement = _general_fuzzypi_placement(plans[0], rules, target, fmax, divider)
+    placement = _placement(plans[0].tsfim, plans[0], rules, target, fmax, divider) \
+        if placed else None
+    if placement is not None:
         stages = placement.stages
     kw = dict(arch=arch, stages=stages, rules=rules or "all", divider=divider)
     if design == "fuzzypi":
@@ -671,49 +520,27 @@ def _general_fuzzypi(design, *, arch, n, t, specs, stages, rules, divider, fmax,
     else:
         top = FuzzyPI3(plans=plans, **kw)
         joints = top.joints
-    core = joints[0].tsfimm
-    if placement is not None:
-        arch_tag = _fmax_tag(arch, fmax, target)
-    elif stages is None:
-        arch_tag = ARCH_TAGS[arch]
-    else:
-        arch_tag = f"{ARCH_TAGS[arch]}_{_stages_tag(stages) if stages else 'comb'}"
-    if divider == "binary32":
-        arch_tag += "_b32"
-    texts = [_system_toml(cp.system) for cp in plans]
-    spec_hash = hashlib.sha256("".join(texts).encode()).hexdigest()[:8]
-    params = {"design": design, "arch": arch, "n": system.n, "t": system.t, "k": 2,
-              "outputs": 1, "rules": len(system.rules), "tnorm": system.tnorm,
-              "defuzz": system.defuzz, "spec": spec_hash, "stages": list(joints[0].stages)}
-    if system.defuzz == "wtaver":
-        params["divider"] = divider
+    system = sources[0].system
+    arch_tag, spec_tag, spec_hash = _names(design, sources, divider, rules, arch, stages,
+                                           fuzzypi_presets(plans[0], divider), placement,
+                                           fmax, target)
+    params = _parameters(design, arch, sources, spec_hash, joints[0].stages, divider, rules)
     summaries = [dict(general_summary(cp.tsfim, j.tsfimm), **cp.summary())
                  for cp, j in zip(plans, joints)]
     extra = {"stages": list(joints[0].stages),
              "plan": summaries[0] if design == "fuzzypi" else summaries,
              "multipliers": sum(j.tsfimm.multipliers for j in joints),
-             "system": general_meta(system, plans[0].tsfim, core), "spec_toml": texts}
-    if placement is not None:
-        from .im import im_delay
-
-        params.update(fmax_mhz=placement.fmax_mhz, target=placement.target)
-        extra["placement"] = placement.as_meta()
-        extra["placement"]["estimated_im_loop_ns"] = round(im_delay(plans[0],
-                                                                  placement.target), 3)
-    spec_tag = f"_s{spec_hash}"
-    if rules == "active":
-        params["rule_set"] = "active"
-        spec_tag += "_active"
-    if design == "fuzzypi":
-        formats = {"ysp": plans[0].ipm.y, "y": plans[0].ipm.y, "r": plans[0].im.r}
-    else:
-        formats = {}
-        for kind, fmt in (("ysp", lambda p: p.ipm.y), ("y", lambda p: p.ipm.y),
-                          ("r", lambda p: p.im.r)):
-            formats.update({f"{kind}{j}": fmt(p) for j, p in enumerate(plans)})
+             "system": general_meta(system, plans[0].tsfim, joints[0].tsfimm),
+             "spec_toml": [s.text for s in sources]}
+    _placement_meta(params, extra, placement, plans[0])
+    suffixes = ("",) if design == "fuzzypi" else range(len(plans))
+    formats = {}
+    for j, p in zip(suffixes, plans):
+        formats.update({f"ysp{j}": p.ipm.y, f"y{j}": p.ipm.y, f"r{j}": p.im.r})
     return Elaborated(top=top, parameters=params, extra=extra, formats=formats,
                       name=module_name(design, arch_tag=arch_tag, n=system.n, t=system.t,
                                        spec_tag=spec_tag))
+
 
 
 # -- the binary32 units ---------------------------------------------------------------------
@@ -730,7 +557,9 @@ def _fp2f(*, n, t, spec, width, frac_bits):
         if n is None or t is None or width is not None or frac_bits is not None:
             raise ValueError("fp2f needs width and frac_bits (or n and t: then the "
                              "numerator format of the paper's controller is used)")
-        num = make_plan(_resolve_spec(spec, n, t)).tsfim.num
+        from golden.general.plan import make_general_plan
+
+        num = make_general_plan(_source(spec, n, t).system).outputs[0].num
         width, frac_bits = num.width, num.frac_bits
     elif spec is not None:
         raise ValueError("give fp2f width and frac_bits or a spec, not both")

@@ -38,10 +38,9 @@ def from_controller(spec: ControllerSpec) -> FuzzySystem:
     repeats);
     ``fuzzypi`` holds kp, ki, ymax, vmin, vmax unless the v1 file left some out (then None).
 
-    The output ``vd`` is declared on [-1, 1]: the scaling rule (docs/general.md §1) gives it
-    center 0 and scale 1 when the consequents stay in [-1, 1 - 2^-N], and no-rule-fired gives
-    0 as in v1, so the general model of such a controller (the paper's) is the v1 machine with
-    the fixed divider, bit for bit.
+    The output ``vd`` is declared on [-1, 1] with center 0 and scale 1 fixed (values beyond
+    saturate, as v1's VD), and no-rule-fired gives 0 as in v1, so the general model of every v1
+    controller is the v1 machine, bit for bit, with either divider.
     """
     inputs = []
     for i, mfs in enumerate((spec.mfs0, spec.mfs1)):
@@ -56,7 +55,8 @@ def from_controller(spec: ControllerSpec) -> FuzzySystem:
                               consequents=((spec.a[l][k], spec.b[l][k], spec.c[l][k]),)))
     fuzzypi = None if spec.missing_pi else {key: getattr(spec, key) for key in PI_KEYS}
     return FuzzySystem(n=spec.n, t=spec.t, inputs=tuple(inputs),
-                       outputs=(Output(name=V1_OUTPUT, lo=-1.0, hi=1.0),), rules=tuple(rules),
+                       outputs=(Output(name=V1_OUTPUT, lo=-1.0, hi=1.0, center=0.0, scale=1.0),),
+                       rules=tuple(rules),
                        tnorm="min", defuzz="wtaver", fuzzypi=fuzzypi)
 
 
@@ -76,7 +76,8 @@ def to_controller(system: FuzzySystem) -> ControllerSpec | None:
     if system.tnorm != "min" or system.defuzz != "wtaver":
         return None
     out = system.outputs[0]
-    if (out.lo, out.hi) != (-1.0, 1.0):
+    if (out.lo, out.hi) != (-1.0, 1.0) or out.center not in (None, 0.0) \
+            or out.scale not in (None, 1.0):
         return None
     for inp in system.inputs:
         if (inp.lo, inp.hi) != (-1.0, 1.0) or inp.center not in (None, 0.0) \

@@ -286,6 +286,23 @@ def _output_scale(declared, produced, n: int) -> Scale:
         e += 1
 
 
+def _fixed_output_scale(out: Output, declared, n: int) -> Scale:
+    """The scale an output declares (``center``, ``scale``): the declared range must fit in
+    [c - s, c + s] and c be a multiple of s·2^-N; the values beyond saturate."""
+    s = _frac(out.scale)
+    if not _is_pow2(out.scale):
+        raise ValueError(f"output {out.name!r}: scale must be a positive power of two, not "
+                         f"{out.scale!r}")
+    e = s.numerator.bit_length() - s.denominator.bit_length()
+    c = _center(*declared, e) if out.center is None else _frac(out.center)
+    if c is None or not (c - s <= declared[0] and declared[1] <= c + s) or \
+            (c / _pow2(e - n)).denominator != 1:
+        raise ValueError(f"output {out.name!r}: center {out.center!r} and scale {out.scale!r} "
+                         f"must cover its range [{out.lo}, {out.hi}] with the center a "
+                         f"multiple of scale·2^-N")
+    return Scale(_float(c), float(out.scale))
+
+
 def output_scales(system: FuzzySystem) -> tuple:
     """The :class:`Scale` of every output (docs/general.md §1): the rule on
     :func:`output_range`, e grown until the values the system can produce fit strictly
@@ -296,7 +313,10 @@ def output_scales(system: FuzzySystem) -> tuple:
     scales = []
     for o, out in enumerate(system.outputs):
         declared = (_frac(out.lo), _frac(out.hi))
-        scale = _output_scale(declared, output_interval(system, o), system.n)
+        if out.scale is not None:
+            scale = _fixed_output_scale(out, declared, system.n)
+        else:
+            scale = _output_scale(declared, output_interval(system, o), system.n)
         _check_resolution(system, o, scale)
         scales.append(scale)
     return tuple(scales)

@@ -81,7 +81,7 @@ _TOP_KEYS = ("version", "name", "n", "t", "tnorm", "defuzz", "inputs", "outputs"
 _GRID_KEYS = ("output", "A", "B", "C")
 _INPUT_KEYS = ("name", "range", "center", "scale", "mfs")
 _MF_KEYS = ("name", "kind", "points", "params")
-_OUTPUT_KEYS = ("name", "range")
+_OUTPUT_KEYS = ("name", "range", "center", "scale")
 _RULE_KEYS = ("if", "connective", "weight", "then")
 
 #: Input and output names: they become CSV columns and Verilog port suffixes.
@@ -296,7 +296,17 @@ def _load_output(err, field, tab):
     if "range" not in tab:
         raise err(field, f"output {name!r} needs range = [lo, hi] (physical units)")
     lo, hi = _range(err, f"{field}.range", tab["range"])
-    return Output(name=name, lo=lo, hi=hi)
+    center = scale = None
+    if "center" in tab:
+        center = _number(err, f"{field}.center", tab["center"])
+    if "scale" in tab:
+        scale = _number(err, f"{field}.scale", tab["scale"])
+        if not _is_pow2(scale):
+            raise err(f"{field}.scale", f"must be a positive power of two (1, 2, 0.5, ...), "
+                                        f"not {tab['scale']!r}")
+    elif center is not None:
+        raise err(f"{field}.center", "an output's center needs its scale too")
+    return Output(name=name, lo=lo, hi=hi, center=center, scale=scale)
 
 
 def _load_rule(err, field, tab, inputs, outputs):
@@ -605,8 +615,12 @@ def to_toml(system: FuzzySystem) -> str:
             lines += ["[[inputs.mfs]]", f"name = {_s(m.name)}", f"kind = {_s(m.kind)}",
                       f"{key} = {_list(m.params)}", ""]
     for out in system.outputs:
-        lines += ["[[outputs]]", f"name = {_s(out.name)}", f"range = {_list((out.lo, out.hi))}",
-                  ""]
+        lines += ["[[outputs]]", f"name = {_s(out.name)}", f"range = {_list((out.lo, out.hi))}"]
+        if out.center is not None:
+            lines.append(f"center = {_f(out.center)}")
+        if out.scale is not None:
+            lines.append(f"scale = {_f(out.scale)}")
+        lines.append("")
     for r in system.rules:
         ante = []
         for i, (a, neg) in enumerate(zip(r.antecedents, r.negated)):

@@ -105,11 +105,15 @@ class Input:
 @dataclass(frozen=True)
 class Output:
     """One output: name and declared physical range [lo, hi] (the no-rule-fired value is its
-    middle; the hardware's scale also covers every value the consequents can produce)."""
+    middle; the hardware's scale also covers every value the consequents can produce).
+    ``scale`` (a power of two) and ``center`` fix the port's scale instead: a value the
+    consequents produce beyond it saturates (docs/numerics.md §1), as in a v1 file."""
 
     name: str
     lo: float
     hi: float
+    center: float | None = None
+    scale: float | None = None
 
     def __post_init__(self):
         lo = _finite(self.lo, f"output {self.name!r} range low")
