@@ -9,29 +9,25 @@ from amaranth.hdl import Module
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from golden.plan import ControllerPlan, GeneralControllerPlan
+from golden.plan import GeneralControllerPlan
 
+from .general import GeneralTSFIM, general_cuts, general_presets
+from .general_active import ActiveGeneralTSFIM
 from .im import IM
-from .active import make_tsfimm
 from .ipm import IPM, IPM_CUTS
-from .tsfimm import CUTS, TSFIMM
-from .variants import ARCHS, FUZZYPI_PRESETS
+from .variants import ARCHS
 
 __all__ = ["ARCHS", "IPM", "IM", "FuzzyPI", "FuzzyPI3", "split_stages", "fuzzypi_presets"]
 
-_PLANS = (ControllerPlan, GeneralControllerPlan)
+_PLANS = (GeneralControllerPlan,)
+RULES = ("all", "active")
 
 
 def fuzzypi_presets(plan, divider="binary32") -> dict:
     """``{arch: TS-FIM cuts}`` of the Fuzzy-PI variants for ``plan`` (a
-    :class:`~golden.plan.ControllerPlan`: :data:`hdl_gen.variants.FUZZYPI_PRESETS`; a
-    :class:`~golden.plan.GeneralControllerPlan`: none one-shot, the general machine's
-    pipeline cuts, :func:`hdl_gen.general.general_presets`)."""
-    if isinstance(plan, GeneralControllerPlan):
-        from .general import general_presets
-
-        return {"oneshot": (), "pipeline": general_presets(plan.tsfim, divider)["pipeline"]}
-    return FUZZYPI_PRESETS
+    :class:`~golden.plan.GeneralControllerPlan`): none one-shot (the IM's R register is the
+    one register), the TS-FIM's pipeline cuts (:func:`hdl_gen.general.general_presets`)."""
+    return {"oneshot": (), "pipeline": general_presets(plan.tsfim, divider)["pipeline"]}
 
 
 def split_stages(stages):
@@ -73,11 +69,11 @@ class FuzzyPI(wiring.Component):
 
     Variants (``arch``):
 
-    - ``"oneshot"`` (Fuzzy-PI-OS): IPM, the whole TS-FIM (``TSFIMM(stages=())``) and the IM adder
+    - ``"oneshot"`` (Fuzzy-PI-OS): IPM, the whole TS-FIM (``GeneralTSFIM(stages=())``) and the IM adder
       are one combinational path; the R register is the only pipeline register. Latency 1.
-    - ``"pipeline"`` (Fuzzy-PI-P): the IPM feeds ``TSFIMM(arch="pipeline")`` (its register cuts,
+    - ``"pipeline"`` (Fuzzy-PI-P): the IPM feeds ``GeneralTSFIM(arch="pipeline")`` (its register cuts,
       the first of which registers x0, x1), then the IM's R register. Latency
-      ``TSFIMM(arch="pipeline").latency + 1``.
+      ``GeneralTSFIM(arch="pipeline").latency + 1``.
 
     ``stages`` overrides the register cuts of either variant: the IPM's (``ipm_e``, ``ipm_p``,
     first) and the TS-FIMM's; the latency is then ``len(stages) + 1``. ``divider`` selects the
@@ -92,20 +88,19 @@ class FuzzyPI(wiring.Component):
 
     Parameters
     ----------
-    plan : ControllerPlan or GeneralControllerPlan
-        The width plan, ``make_plan(spec)``, or ``make_system_plan(system)`` for a general
-        system with two inputs and one output (its TS-FIM is the general machine,
-        :class:`~hdl_gen.general.GeneralTSFIM`; docs/fuzzypi.md, "A general system").
+    plan : GeneralControllerPlan
+        ``make_system_plan(system)`` of a system with two inputs and one output (a v1 spec
+        through :func:`golden.general.convert.from_controller`; docs/fuzzypi.md).
     arch : str
         ``"oneshot"`` or ``"pipeline"``.
     stages : tuple of str, optional
         Register cuts of the IPM (:data:`hdl_gen.ipm.IPM_CUTS`) and of the TS-FIMM (see
-        :class:`~hdl_gen.tsfimm.TSFIMM`).
+        :class:`~hdl_gen.general.GeneralTSFIM`).
     divider : str
         ``"binary32"`` (default) or ``"fixed"``.
     rules : str
-        TS-FIMM core: ``"all"`` (:class:`~hdl_gen.tsfimm.TSFIMM`, default) or ``"active"``
-        (:class:`~hdl_gen.active.ActiveTSFIMM`, the same output bit for bit).
+        TS-FIM core: ``"all"`` (:class:`~hdl_gen.general.GeneralTSFIM`, default) or ``"active"``
+        (:class:`~hdl_gen.general_active.ActiveGeneralTSFIM`, the same output bit for bit).
 
     Attributes
     ----------
@@ -119,23 +114,21 @@ class FuzzyPI(wiring.Component):
 
     def __init__(self, *, plan, arch="oneshot", stages=None, divider="binary32", rules="all"):
         if not isinstance(plan, _PLANS):
-            raise TypeError(f"plan must be a ControllerPlan (make_plan(spec)) or a "
-                            f"GeneralControllerPlan (make_system_plan(system)), not {plan!r}")
+            raise TypeError(f"plan must be a GeneralControllerPlan (make_system_plan(system)), "
+                            f"not {plan!r}")
         self._plan = plan
         self._arch = _check_arch(arch)
         if stages is None:
             stages = fuzzypi_presets(plan, divider)[arch]
         ipm_cuts, stages = split_stages(stages)
         self._ipm = IPM(plan=plan.ipm, cuts=ipm_cuts) if ipm_cuts else IPM(plan=plan.ipm)
-        self._tsfimm = make_tsfimm(plan=plan.tsfim, rules=rules, arch=arch, stages=stages,
-                                   divider=divider)
-        coarse = CUTS
-        if isinstance(plan, GeneralControllerPlan):
-            from .general import general_cuts
-
-            coarse = general_cuts(plan.tsfim, divider)
+        if rules not in RULES:
+            raise ValueError(f"rules must be one of {', '.join(RULES)}, not {rules!r}")
+        cls = GeneralTSFIM if rules == "all" else ActiveGeneralTSFIM
+        self._tsfimm = cls(plan=plan.tsfim, arch=arch, stages=stages, divider=divider)
         # a deep pipeline (any cut beyond the coarse ones) gets the shorter IM loop
-        deep = bool(ipm_cuts) or any(c not in coarse for c in self._tsfimm.stages)
+        deep = bool(ipm_cuts) or any(c not in general_cuts(plan.tsfim, divider)
+                                     for c in self._tsfimm.stages)
         self._im = IM(plan=plan.im, parallel=True) if deep else IM(plan=plan.im)
         super().__init__({
             "in_valid": In(1),
@@ -147,7 +140,7 @@ class FuzzyPI(wiring.Component):
 
     @property
     def plan(self):
-        """The :class:`~golden.plan.ControllerPlan`."""
+        """The :class:`~golden.plan.GeneralControllerPlan`."""
         return self._plan
 
     @property
@@ -171,7 +164,7 @@ class FuzzyPI(wiring.Component):
 
     @property
     def tsfimm(self):
-        """The :class:`~hdl_gen.tsfimm.TSFIMM` instance."""
+        """The TS-FIM core (:class:`~hdl_gen.general.GeneralTSFIM` or its active-rule variant)."""
         return self._tsfimm
 
     @property
@@ -225,7 +218,7 @@ class FuzzyPI3(wiring.Component):
 
     Parameters
     ----------
-    plans : tuple of ControllerPlan or GeneralControllerPlan
+    plans : tuple of GeneralControllerPlan
         Three plans, joint 0 first.
     arch : str
         ``"oneshot"`` or ``"pipeline"``.
@@ -246,13 +239,13 @@ class FuzzyPI3(wiring.Component):
 
     def __init__(self, *, plans, arch="oneshot", stages=None, divider="binary32", rules="all"):
         if isinstance(plans, _PLANS) or not hasattr(plans, "__iter__"):
-            raise TypeError(f"plans must be a sequence of three ControllerPlan, not {plans!r}")
+            raise TypeError(f"plans must be a sequence of three GeneralControllerPlan, not {plans!r}")
         plans = tuple(plans)
         if len(plans) != 3:
-            raise ValueError(f"plans must hold exactly three ControllerPlan, not {len(plans)}")
+            raise ValueError(f"plans must hold exactly three GeneralControllerPlan, not {len(plans)}")
         for j, p in enumerate(plans):
             if not isinstance(p, _PLANS):
-                raise TypeError(f"plans[{j}] must be a ControllerPlan, not {p!r}")
+                raise TypeError(f"plans[{j}] must be a GeneralControllerPlan, not {p!r}")
         self._plans = plans
         self._arch = _check_arch(arch)
         self._joints = tuple(FuzzyPI(plan=p, arch=arch, stages=stages, divider=divider,
@@ -273,7 +266,7 @@ class FuzzyPI3(wiring.Component):
 
     @property
     def plans(self):
-        """The three :class:`~golden.plan.ControllerPlan`."""
+        """The three :class:`~golden.plan.GeneralControllerPlan`."""
         return self._plans
 
     @property

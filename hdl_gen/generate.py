@@ -78,7 +78,8 @@ from .registered import RegisteredUnit
 from .variants import ARCHS as _ARCHS
 
 __all__ = ["Design", "Elaborated", "REGISTRY", "DESIGNS", "ARCHS", "ARCH_TAGS", "Generated",
-           "RegisteredUnit", "build", "check_name", "module_name", "paper_configs"]
+           "RegisteredUnit", "build", "check_name", "module_name", "paper_configs",
+           "place_controller"]
 
 #: Architectures of the TS-FIMM and the Fuzzy-PI tops.
 ARCHS = _ARCHS
@@ -380,6 +381,22 @@ def _placement(tsf_plan, cplan, rules, target, fmax, divider):
 
         segments = with_ipm(segments, cplan, model(target))
     return place(segments, target=target, fmax_mhz=fmax)
+
+
+def place_controller(design="tsfimm", *, spec=None, n=None, t=None, rules="all",
+                     divider=None, target, fmax):
+    """The placement (:class:`hdl_gen.timing.Placement`) that ``build`` makes for ``design``
+    (``tsfimm``, ``fuzzypi`` or ``fuzzypi3``) of ``spec`` at ``fmax`` MHz on ``target``, without
+    elaborating it."""
+    from golden.general.plan import make_general_plan, make_system_plan
+
+    sources = _joint_sources(spec, n, t) if design == "fuzzypi3" else (_source(spec, n, t),)
+    divider = _check_divider(sources, divider)
+    if design == "tsfimm":
+        return _placement(make_general_plan(sources[0].system), None, rules, target, fmax,
+                          divider)
+    cplan = make_system_plan(sources[0].system)
+    return _placement(cplan.tsfim, cplan, rules, target, fmax, divider)
 
 
 def _names(design, sources, divider, rules, arch, stages, presets, placement, fmax, target):

@@ -83,13 +83,12 @@ def _imported(kind):
 
 
 def _options():
-    from .active import RULES
     from .axis import INTERFACES
     from .generate import ARCHS, DESIGNS
     from .ipm import IPM_CUTS
     from .quotient import DIVIDERS
     from .timing import TARGETS
-    from .tsfimm import CUTS, MFM_CUTS
+    from .fuzzypi import RULES
 
     return (
         Option("design", ("--design",), {"choices": DESIGNS, "help": "design to generate"}),
@@ -106,9 +105,10 @@ def _options():
                     "(default: the spec's)"}),
         Option("spec", ("--spec",), {
             "default": None, "metavar": "FILE",
-            "help": "controller spec (TOML); default: the paper's controller. A v2 file "
-                    "(version = 2, a general system) builds --design tsfimm, or fuzzypi/"
-                    "fuzzypi3 with two inputs, one output and a [fuzzypi] table"}),
+            "help": "controller spec (TOML): a v1 file (the paper's two-input format) or a v2 "
+                    "file (version = 2, a general system); default: the paper's controller. "
+                    "fuzzypi/fuzzypi3 need two inputs, one output and the Fuzzy-PI gains ([pi] "
+                    "in v1, [fuzzypi] in v2)"}),
         Option("fis", ("--fis",), {
             "default": None, "metavar": "FILE",
             "help": "instead of --spec: a MATLAB .fis file (Takagi-Sugeno) imported as a "
@@ -122,16 +122,16 @@ def _options():
                keyword="spec", convert=_imported("fll"), convert_args=True),
         Option("stages", ("--stages",), {
             "default": None, "metavar": "CUTS",
-            "help": "explicit register cuts, comma-separated, in order, from: "
-                    + ",".join(CUTS) + " and the fine cuts " + ",".join(IPM_CUTS) + " (Fuzzy-PI "
-                    "IPM, first), " + ",".join(MFM_CUTS) + ",wm_in,wm_pp,wm_p,t1..tD-1 (adder tree "
-                    "levels),fp2f_a,fp2f_l<k>,fp2f_g,d1..d26 (divider steps),f2fp_s,f2fp_r (binary32) / "
-                    "d1..dK-1 "
+            "help": "explicit register cuts, comma-separated, in order, from: in,mfm,om,wm,"
+                    "sum,out (the coarse cuts), " + ",".join(IPM_CUTS) + " (Fuzzy-PI IPM, first), "
+                    "mfm_1..mfm_K (MF steps),om_1..om_K (strength steps),wm_in,t1..tD-1 (adder "
+                    "tree levels),fp2f_a,fp2f_l<k>,fp2f_g,fp2f,d1..d26,div,f2fp_s,f2fp_r "
+                    "(binary32) / fp2f,d1..dK,div "
                     "(fixed)"}, convert=_cut_list),
         Option("divider", ("--divider",), {
             "choices": DIVIDERS, "default": None,
             "help": "quotient of the TS-FIM's weighted average: binary32 (the paper's "
-                    "FP2F/FDiv/F2FP, the default for a v1 spec) or fixed (correctly rounded "
+                    "FP2F/FDiv/F2FP, the default for the paper's controller and a v1 spec) or fixed (correctly rounded "
                     "integer division, the default for a v2 spec, --fis, --fll); binary32 "
                     "is refused for a wtsum system (it has no quotient)"}),
         Option("fmax", ("--fmax",), {
@@ -144,10 +144,9 @@ def _options():
                     + ", ".join(TARGETS)}),
         Option("rules", ("--rules",), {
             "choices": RULES, "default": None,
-            "help": "all: every rule computed (the paper's machine, default); active: only "
-                    "the rules that can fire, 4 (2^k cells for a v2 spec of k inputs; needs "
-                    "at most two adjacent non-zero MFs per input value and, for v2, the full "
-                    "rule grid; same output bit for bit)"}),
+            "help": "all: every rule computed (default); active: only the rules that can "
+                    "fire, 2^k cells for k inputs (needs at most two adjacent non-zero MFs per "
+                    "input value and the full rule grid; same output bit for bit)"}),
         Option("interface", ("--interface",), {
             "choices": INTERFACES, "default": None,
             "help": "ports of tsfimm/fuzzypi/fuzzypi3 (any system, v2 and imported too): "

@@ -353,19 +353,16 @@ def synth_command(row, target):
 def stale_placements(rows):
     """The rows measured with ``--fmax`` whose cuts are no longer the ones the generator
     places for their command (the delay model changed since they were measured)."""
-    from golden import make_plan, paper_controller
-    from hdl_gen.active import place_active
-    from hdl_gen.tsfimm import place_tsfimm as place
+    from hdl_gen.generate import place_controller
 
     out = []
     for r in rows:
         if r.get("fmax_target_mhz") in (None, ""):
             continue
-        cplan = make_plan(paper_controller(n=int(r["N"]), t=int(r["T"])))
-        fn = place_active if (r.get("rule_set") or "all") == "active" else place
-        pl = fn(cplan.tsfim, divider=r.get("divider") or "binary32",
-                target=r["fmax_target_device"], fmax_mhz=float(r["fmax_target_mhz"]),
-                controller=None if r["design"] == "tsfimm" else cplan)
+        pl = place_controller(r["design"], n=int(r["N"]), t=int(r["T"]),
+                              rules=r.get("rule_set") or "all",
+                              divider=r.get("divider") or "binary32",
+                              target=r["fmax_target_device"], fmax=float(r["fmax_target_mhz"]))
         if " ".join(pl.stages) != str(r.get("stages") or ""):
             out.append(r)
     return out

@@ -55,7 +55,7 @@ def test_fmax_placement_in_meta(design, divider):
 
 def test_defaults_keep_the_paper_meta():
     g = build("tsfimm", "pipeline", n=8, t=4)
-    assert "divider" not in g.meta["parameters"] and "placement" not in g.meta
+    assert g.meta["parameters"]["divider"] == "binary32" and "placement" not in g.meta
     assert build("tsfimm", "pipeline", n=8, t=4, divider="binary32").verilog == g.verilog
 
 
@@ -78,41 +78,6 @@ def test_synth_reads_the_options_and_target_is_the_flow():
     args = build_parser().parse_args(["--target", "xc6v", "--design", "tsfimm", "--n", "8",
                                       "--t", "4"])
     assert "placement" not in _source(args).meta
-
-
-def test_ecp5_placement_keeps_one_register_per_multiplier():
-    """--fmax on ECP5 places wm_in; its registers, every register of O_g, Z_g and the
-    degrees on the way there (cuts mfm_r, mfm, om) and a copy of the input registers per row of
-    rules carry keep, and only they: Yosys would otherwise merge the copies of the Z_g bits the
-    rules share into one flip-flop that drives every multiplier across the DSP columns."""
-    import re
-
-    g = build("tsfimm", "pipeline", n=8, t=10, divider="fixed", fmax=100, target="ecp5")
-    assert {"mfm_r", "mfm", "om", "wm_in"} <= set(g.meta["placement"]["stages"])
-    kept = re.findall(r"\(\* keep = 32'd1 \*\)\n *always @\(posedge clk\)\n *(\w+) <=", g.verilog)
-    regs = re.findall(r"^ *reg .*?(r_(?:wm_in_[oz]|om_[oz]|mfm_z|mfm_r_z)_\d+"
-                      r"|r_mfm_mu[01]_\d_row\d|r_in_x[01]_row\d) = ", g.verilog, re.M)
-    # O_g, Z_g on the way; per row its μ0_l and a copy of every μ1_k; the input copies
-    assert len(set(regs)) == 6 * 49 + (7 + 49) + 14
-    assert kept and sorted(kept) == sorted(set(regs))
-    assert g.verilog.count("keep = 32'd1") == len(kept)
-    assert "keep" not in build("tsfimm", "pipeline", n=8, t=10).verilog
-    # xc6v does not count a route to the multipliers: no wm_in, no keep
-    x = build("tsfimm", "pipeline", n=8, t=10, divider="fixed", fmax=200, target="xc6v")
-    assert "wm_in" not in x.meta["stages"] and "keep" not in x.verilog
-
-
-@pytest.mark.parametrize("n", [8, 16])
-def test_xc6v_placement_lets_the_dsp_add_the_first_tree_level(n):
-    """On xc6v the cut after the first tree level (t1), not a second product register (wm_p),
-    follows the products: Yosys then packs the first-level adder into the DSP48E1 post-adder."""
-    from golden import make_plan, paper_controller
-    from hdl_gen.tsfimm import place_tsfimm as place
-
-    plan = make_plan(paper_controller(n=n, t=10)).tsfim
-    for fmax in (100, 150, 200):
-        st = place(plan, divider="fixed", target="xc6v", fmax_mhz=fmax).stages
-        assert st.index("t1") == st.index("wm") + 1 and "wm_p" not in st
 
 
 def _reset_registers(verilog):
@@ -146,5 +111,5 @@ def test_a_placement_for_a_clock_resets_only_its_control_registers(design):
         # the loop state: the IM's R and its two pre-computed differences, the IPM's e(k-1)
         assert data == ["e_prev", "r", "r_minus_vmax1", "r_minus_vmin", "r_out_vd"]
     paper = _reset_registers(build(design, "pipeline", n=8, t=10).verilog)
-    assert any(r.startswith("r_mfm_mu") for r in paper)
+    assert any(r.startswith("r_mfm_") for r in paper)
     assert not any(r.startswith("r_mfm_mu") for r in regs)

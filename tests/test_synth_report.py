@@ -156,12 +156,10 @@ def test_rule_set_rows_are_kept_apart(tmp_path):
 
 
 def test_stale_placements_are_the_rows_whose_cuts_changed():
-    from golden import make_plan, paper_controller
-    from hdl_gen.tsfimm import place_tsfimm as place
+    from hdl_gen.generate import place_controller
     from synth.report import stale_placements
 
-    pl = place(make_plan(paper_controller(n=8, t=10)).tsfim, divider="fixed", target="ecp5",
-               fmax_mhz=100)
+    pl = place_controller(n=8, t=10, divider="fixed", target="ecp5", fmax=100)
     row = {"design": "tsfimm", "arch": "pipeline", "N": 8, "T": 10, "rule_set": "all",
            "divider": "fixed", "fmax_target_mhz": 100.0, "fmax_target_device": "ecp5",
            "stages": " ".join(pl.stages)}

@@ -78,20 +78,22 @@ class FuzzCase:
 def fuzz_case(seed: int, rules: str = "all") -> FuzzCase:
     """The spec, architecture and pipeline options of ``seed`` (deterministic) for the rule set
     ``rules`` (``"active"``: a spec that satisfies the active-rule precondition)."""
-    from golden.plan import make_plan
+    from golden.general.convert import from_controller
+    from golden.general.plan import make_general_plan
     from golden.spec import random_spec
-    from hdl_gen.active import active_cuts
+    from hdl_gen.general import GeneralTSFIM
+    from hdl_gen.general_active import ActiveGeneralTSFIM
     from hdl_gen.quotient import DIVIDERS
     from hdl_gen.timing import TARGETS
-    from hdl_gen.tsfimm import tsfimm_cuts
 
     if rules == "all":
         spec = random_spec(seed)
+        core = GeneralTSFIM
     elif rules == "active":
         from golden.active import random_active_spec
 
         spec = random_active_spec(seed)
-        tsfimm_cuts = active_cuts                          # noqa: F811 (its own cut points)
+        core = ActiveGeneralTSFIM
     else:
         raise ValueError(f"rules must be all or active, not {rules!r}")
     arch = _ARCHS[int(np.random.default_rng([seed, 7]).integers(0, len(_ARCHS)))]
@@ -101,7 +103,7 @@ def fuzz_case(seed: int, rules: str = "all") -> FuzzCase:
     stages = fmax = target = None
     if mode == 1:
         # a random subset of every cut point (the output register always, it needs a clock)
-        cuts = tsfimm_cuts(make_plan(spec).tsfim, divider)
+        cuts = core(plan=make_general_plan(from_controller(spec)), divider=divider).cuts
         keep = rng.random(len(cuts)) < rng.uniform(0.1, 0.9)
         stages = tuple(c for c, k in zip(cuts, keep) if k or c == "out")
     elif mode == 2:
