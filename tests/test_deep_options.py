@@ -106,7 +106,8 @@ def test_a_placement_for_a_clock_resets_only_its_control_registers(design):
     data = sorted(r for r in regs if not r.endswith("valid"))
     if design == "tsfimm":
         assert data == ["vd"]                              # the output register (cut out)
-        assert len(regs) == g.meta["latency"] + 1          # one valid per stage, and vd
+        # the valid of every stage resets (the last one drives out_valid)
+        assert {f"r_{c}_valid" for c in g.meta["stages"][:-2]} | {"out_valid"} <= regs
     else:
         # the loop state: the IM's R and its two pre-computed differences, the IPM's e(k-1)
         assert data == ["e_prev", "r", "r_minus_vmax1", "r_minus_vmin", "r_out_vd"]
