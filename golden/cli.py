@@ -9,7 +9,7 @@
 - ``eval --n N --t T [--spec FILE] --in IN.csv --out OUT.csv``: the golden TS-FIM on the points
   of a CSV file (float columns ``x0,x1``); writes ``x0_int,x1_int,vd_int,vd``.
 - ``eval|mse --spec V2.toml | --fis FILE | --fll FILE [--n N --t T]``: a general system
-  (docs/general.md §8): ``eval`` reads CSV columns named after its inputs in physical units and
+  (docs/general.md §4): ``eval`` reads CSV columns named after its inputs in physical units and
   writes ``<input>_int`` per input and ``<output>_int,<output>`` per output
   (:mod:`golden.general.csv_eval`); ``mse`` gives per output the golden and ideal-quantiser MSE
   against float64 and the error in output LSBs (:mod:`golden.general.mse`).

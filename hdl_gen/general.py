@@ -1,4 +1,4 @@
-"""The TS-FIM of a general Takagi-Sugeno system (spec v2): ``docs/general.md``, in hardware.
+"""The TS-FIM of a general Takagi-Sugeno system (spec v2): ``docs/numerics.md``, in hardware.
 
 :class:`GeneralTSFIM` is the machine of :mod:`hdl_gen.tsfimm` generalised: k = 1..8 inputs,
 a rule list (don't-care, negation, ``and``/``or``, weights), the ``min`` or ``prod`` t-norm,
@@ -75,7 +75,8 @@ def general_signature(view) -> tuple:
 
 
 class GeneralTSFIM(StagedPipeline, wiring.Component):
-    """TS-FIM of a general Takagi-Sugeno system (``docs/general.md``; paper §4.2 generalised).
+    """TS-FIM of a general Takagi-Sugeno system (``docs/numerics.md``, its cuts docs/general.md
+    §3; paper §4.2 generalised).
 
     ::
 
@@ -109,7 +110,7 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
     ----------
     in_valid : In(1)
     x0 .. x{k-1} : In(signed(N + 1))
-        Raw inputs, ``R = sat(rhu((x − c)/s·2^N))`` (docs/general.md §1).
+        Raw inputs, ``R = sat(rhu((x − c)/s·2^N))`` (docs/numerics.md §1).
     out_valid : Out(1)
     vd or vd_<name> : Out(signed(N + 1))
         Raw outputs, ``y = c_y + s_y·VD·2^−N``; 0 while ``out_valid`` is 0.

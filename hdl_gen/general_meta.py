@@ -1,7 +1,7 @@
 """What the JSON sidecar of a general design (spec v2) says about its ports.
 
 A general TS-FIM (:class:`hdl_gen.general.GeneralTSFIM`) computes on raw integers; the physical
-values map to them by the scaling of ``docs/general.md`` §1 (:mod:`golden.general.scaling`).
+values map to them by the scaling of ``docs/numerics.md`` §1 (:mod:`golden.general.scaling`).
 :func:`general_meta` writes, per port, that scale (centre, scale, declared range) and what to
 feed or read, with N, T, M, cf, the latency and the kinds of the membership functions (and
 the table size of a smooth one); :func:`general_summary` is the one-line plan summary of the
@@ -65,7 +65,7 @@ def general_meta(system, plan, top) -> dict:
             "read": f"y = center + scale * {port} * 2^-{n} (signed), valid with out_valid",
             "mid": hw.mid, "zf": hw.zf,
             "rules": [c.rule for c in hw.consequents]})
-    so = {"so": view.so} if view.so != view.m else {}    # docs/general.md §3
+    so = {"so": view.so} if view.so != view.m else {}    # docs/numerics.md §3
     return {"n": n, "t": view.t, "m": view.m, **so, "cf": view.cf, "k": view.k,
             "tnorm": system.tnorm, "defuzz": system.defuzz,
             "divider": top.divider if system.defuzz == "wtaver" else None,

@@ -2,7 +2,7 @@
 
 The structure of the general machine (:class:`hdl_gen.general.GeneralTSFIM`,
 :class:`hdl_gen.general_active.ActiveGeneralTSFIM`): every block is a sequence of short steps
-with a cut point after each (``docs/general.md``, "Placed for a clock"). The cuts of
+with a cut point after each (``docs/general.md`` §3.2, "Placed for a clock"). The cuts of
 :func:`hdl_gen.general.general_cuts` are among them (``mfm`` and ``om`` after the last step of
 their blocks, ``wm`` the products, ``sum`` the roots of the trees), so the presets are these
 cuts of this structure; ``--fmax MHZ --target xc6v|ecp5`` places cuts with

@@ -1,6 +1,6 @@
 """A smooth membership function by a table of samples and linear interpolation.
 
-docs/general.md §2 ("Smooth kinds"): the degree of a smooth MF (gaussmf, gbellmf, sigmf, …) on
+docs/numerics.md §2.1 ("Smooth MFs"): the degree of a smooth MF (gaussmf, gbellmf, sigmf, …) on
 the raw input R ``[s(N+1).N]`` is read from a table of ``2^b + 1`` samples S_i ``[u(M+1).M]``
 (:class:`golden.general.smooth.TablePlan`, sized and filled by
 :func:`golden.general.smooth.table_plan`) and interpolated linearly:
@@ -52,7 +52,7 @@ def table_words(plan: TablePlan):
 
 class TableMF(wiring.Component):
     """A smooth membership function: table of samples and linear interpolation
-    (docs/general.md §2, "Smooth kinds"; the MF kinds of MATLAB's Fuzzy Logic Toolbox).
+    (docs/numerics.md §2.1; the MF kinds of MATLAB's Fuzzy Logic Toolbox).
 
     ``μ = S_i + rhu((S_{i+1} − S_i)·r, N + 1 − b)`` with ``i``, ``r`` the top b and the low
     N + 1 − b bits of ``R + 2^N``. The ROM word i holds S_i and ``D_i = S_{i+1} − S_i``

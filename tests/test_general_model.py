@@ -5,7 +5,7 @@
 (b) golden vs the float64 reference within 1 output LSB at the rounded inputs, for hand-written
     piecewise-linear systems whose constants are exact after scaling;
 (c) their MSE within 1.05 x the ideal quantiser's;
-(d) hand-computed values of tiny systems, worked out below from docs/general.md;
+(d) hand-computed values of tiny systems, worked out below from docs/numerics.md;
 (e) the checks above fail when the model or the plan is perturbed.
 """
 
@@ -274,7 +274,7 @@ def test_systems_exercise_their_features():
     assert {r.op for r in p3.rules} == {"prod", "max"}
     assert any(r.weight_q is not None for r in p3.rules)
     assert any(neg for r in p3.rules for _, _, neg in r.antecedents)
-    # ramps of power-of-two width: M = N; strengths exact (docs/general.md §3): the widest is
+    # ramps of power-of-two width: M = N; strengths exact (docs/numerics.md §3): the widest is
     # rule 3's t_1·t_2 (2M bits) times W = 1 for w = 0.5 (Mw = 1): So = 2·8 + 1
     assert p3.m == p3.n == 8 and p3.so == 17
     assert [(r.s_frac, r.w_bits, r.shift) for r in p3.rules] == [
@@ -358,7 +358,7 @@ def hand_h2():
     r0: P and Q (prod), weight 0.5 -> 0.5; r1: not P -> -0.5; output [-0.5, 0.5] (c 0, s 1).
 
     Ramps of width 2 = 32 input LSBs: exact at M = N + 1 = 5, mu = X + 16 (units 2^-5).
-    Strengths exact (docs/general.md §3): r0's t_1·t_2 at 2M = 10 bits, times W = 1 for
+    Strengths exact (docs/numerics.md §3): r0's t_1·t_2 at 2M = 10 bits, times W = 1 for
     w = 0.5 = 1·2^-1 (Mw = 1): 11 bits; r1's 2^M - mu at 5 bits. So = 11; shifts 0 and 6.
     At a = 3, b = -5: mu_P = 19, mu_Q = 11; s0 = 209 (units 2^-10), O0 = 209 (2^-11);
     s1 = 32 - 19 = 13 (2^-5), O1 = 13·2^6 = 832.
@@ -731,7 +731,7 @@ def _rhu_half_down(v, s):
 
 def test_perturbed_tie_rounding_is_caught(monkeypatch):
     """Half down instead of half up: the tie of the hand case of wtsum is caught; the product
-    and the weight (h2) round nothing any more (docs/general.md §3), so nothing changes there."""
+    and the weight (h2) round nothing any more (docs/numerics.md §3), so nothing changes there."""
     monkeypatch.setattr(gmodel, "rhu", _rhu_half_down)
     assert hand_failures("h2") == []
     assert [x for x, key, _, _ in hand_failures("h3") if key == "vd"] == [(-10,)]
@@ -788,7 +788,7 @@ def test_perturbed_mid_is_caught():
     assert max_lsb(system, bad, np.array([[0.0]])).max() > 0.5
 
 
-# -- (f) random exact systems against float64 (the accuracy goal of docs/general.md) -----------------------------
+# -- (f) random exact systems against float64 (the accuracy goal of docs/numerics.md §4.2) -----------------------------
 
 #: (seed, t-norm) of random_system(seed, exact=True): every constant exact (15, 111, 154, 191,
 #: 102), and the product-t-norm systems that rounded strengths took furthest off (seeds 35,
@@ -823,7 +823,7 @@ def test_accuracy_general_seeds_0_to_199():
     assert [r for r in rows if r["tnorm"] == "prod" and r["max_lsb"] > 1.0] == []
 
 
-# -- the binary32 divider (docs/general.md §4, "The binary32 divider") -----------------------
+# -- the binary32 divider (docs/numerics.md §4.1, "The quotient") -----------------------
 
 def _rne24(x: Fraction) -> Fraction:
     """x > 0 rounded to 24 significant bits, ties to even (a normal binary32 value)."""

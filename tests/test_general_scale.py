@@ -4,7 +4,7 @@ shared nodes), the generator reports its long phases on stderr, and ``tb.bulk --
 announces its count and time.
 
 No timed assertions: the machine is shared. The figures measured for 256 .. 6,561 rules are in
-docs/general.md §5.
+docs/general.md §3.
 """
 
 import itertools
@@ -33,7 +33,7 @@ def grid_system(k, m, *, n=8, t=4, extra=()):
     neighbouring centres, 1 beyond the range at the ends), the full grid of
     m^k rules (row-major), each a linear consequent (coefficients j/64, j in -4..4, nine
     tuples in turn) with a constant of its own (multiples of 1/16); ``extra`` rules appended.
-    docs/general.md §5 gives the generation times of grid_system(8, 2), (6, 3), (7, 3) and
+    docs/general.md §3 gives the generation times of grid_system(8, 2), (6, 3), (7, 3) and
     (8, 3)."""
     pts = [-1.0 + 2.0 * j / (m - 1) for j in range(m)]
     mfs = tuple(MF(f"m{j}", "tri", (pts[j - 1] if j else c - 1.0, c,

@@ -297,7 +297,7 @@ def test_error_counts_and_files(tmp_path):
 
 
 def test_rule_scale_hand_values():
-    # docs/general.md §1, worked by hand
+    # docs/numerics.md §1, worked by hand
     assert rule_scale(-1.0, 1.0) == (0, 1)
     assert rule_scale(0.0, 10.0) == (8, 8)          # s = 8, c in [2, 8], multiple of 8
     assert rule_scale(-3.0, 5.0) == (1, 4)          # s = 4, c in [1, 1]
@@ -443,7 +443,7 @@ def test_from_controller_missing_pi(tmp_path):
 
 
 def _on_grid(mf, inp, t):
-    """Independent check of docs/general.md §2 with the hand-derived rule of §1."""
+    """Independent check of docs/numerics.md §2 with the hand-derived rule of §1."""
     c, s = rule_scale(inp.lo, inp.hi)
     for p in mf.params:
         raw = (Fraction(p) - c) / s * (1 << t)
@@ -569,7 +569,7 @@ def test_eval_v2_columns_and_values(tmp_path):
     assert "3 of 9 inputs" in res.stderr and "clamped" in res.stderr
     lines = out.read_text().splitlines()
     assert lines[0] == "level_int,rate_int,temp_int,valve_int,valve"
-    # by hand (docs/general.md §1): level = 8 + 8 u, rate = 1 + 4 u, temp = 112 + 16 u,
+    # by hand (docs/numerics.md §1): level = 8 + 8 u, rate = 1 + 4 u, temp = 112 + 16 u,
     # valve = 64 + 64 u at N = 12. Row 1: only "low" (and "cold") fire: 90. Row 2: high, hot:
     # (5 + 20) / 2. Row 3 (clamped to 10, -3, 100): high alone: 5.
     assert lines[1] == "-4096,-1024,-3072,1664,90.0"
@@ -588,7 +588,7 @@ def test_eval_v2_two_outputs_and_stdin():
     row = lines[1].split(",")
     assert row[:2] == ["0", "-2816"]                    # speed = 64 + 64 u: (20 - 64)/64·4096
     # brake declared [0, 1] (it fits as an input's range), its consequents in [0, 0.5]: by
-    # docs/general.md §1 c = 0.5, s = 0.5, so the middle 0.5 is raw 0
+    # docs/numerics.md §1 c = 0.5, s = 0.5, so the middle 0.5 is raw 0
     assert row[2:] == ["0", "0.0", "0", "0.5"]
 
 

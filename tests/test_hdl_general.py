@@ -376,7 +376,7 @@ def test_paper_v2_is_the_v1_machine(divider, n, t):
 
 def test_prod_strengths_exact_widths():
     """specs/prod_tnorm.toml (N = 12, ramps of widths 6 and 10 units: M = N + 4 = 16): the
-    product t-norm's strengths are exact (docs/general.md §3): t_1·t_2 at 2M = 32 bits, the
+    product t-norm's strengths are exact (docs/numerics.md §3): t_1·t_2 at 2M = 32 bits, the
     weight 0.75 = 3·2^-2 two more, So = 34; the chains stay 17 x 17, and O·Z takes O's So + 1
     bits (35 for the OR rule, O <= 2^34; 34 for the weighted prod rule, O <= 3·2^32)."""
     from golden.general.spec_toml import load_system

@@ -1,4 +1,5 @@
-"""Accuracy of random exact general systems against float64 (the accuracy goal of docs/general.md):
+"""Accuracy of random exact general systems against float64 (the accuracy goal of
+docs/numerics.md §4.2):
 ``python -m golden.general.accuracy [--seeds A..B] [--report FILE]`` (``make accuracy-general``).
 
 For each seed and each t-norm, ``random_system(seed, exact=True, tnorm=...)`` (piecewise MFs,

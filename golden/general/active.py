@@ -1,4 +1,4 @@
-"""The active-rule precondition of a general system (docs/general.md "Active rules").
+"""The active-rule precondition of a general system (docs/numerics.md §5, "Active rules").
 
 When every input some rule reads has MFs of which, at every raw input, at most two are
 non-zero and those two are adjacent in their declaration order (MF j and j + 1), and the rules

@@ -1,4 +1,4 @@
-"""Checks of a general system that hold for every way of building it (docs/general.md §6): the
+"""Checks of a general system that hold for every way of building it (docs/general.md §1): the
 v2 loader (:mod:`golden.general.spec_toml`) and the importers (:mod:`golden.general.fis`,
 :mod:`golden.general.fll`) run :func:`check_system` on the system they built.
 
@@ -7,7 +7,7 @@ v2 loader (:mod:`golden.general.spec_toml`) and the importers (:mod:`golden.gene
   range where every MF of the input is 0 (:func:`coverage_gaps`): there no rule that needs one
   of its degrees fires.
 - **Output resolution** (an error): the scale of every output must resolve its declared
-  range (:func:`golden.general.scaling.output_scales`, docs/general.md §1).
+  range (:func:`golden.general.scaling.output_scales`, docs/numerics.md §1).
 
 Coverage is decided on the float64 degrees (:func:`golden.general.smooth.exact_mf`) at every
 breakpoint and parameter of the input's MFs that lies in its range, the ends of the range and

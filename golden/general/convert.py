@@ -38,7 +38,7 @@ def from_controller(spec: ControllerSpec) -> FuzzySystem:
     repeats);
     ``fuzzypi`` holds kp, ki, ymax, vmin, vmax unless the v1 file left some out (then None).
 
-    The output ``vd`` is declared on [-1, 1]: the scaling rule (docs/general.md §1) gives it
+    The output ``vd`` is declared on [-1, 1]: the scaling rule (docs/numerics.md §1) gives it
     center 0 and scale 1 when the consequents stay in [-1, 1 - 2^-N], and no-rule-fired gives
     0 as in v1, so the general model of such a controller (the paper's) is the v1 machine with
     the fixed divider, bit for bit.

@@ -3,7 +3,7 @@ of a CSV file whose columns are the input names, in physical units.
 
 Per row the output has each input's raw port value ``<input>_int``, then for each output its
 raw value ``<output>_int`` and its physical value ``<output>`` (the exact decimal of
-c_y + s_y·VD·2^-N, docs/general.md §1). Inputs outside their declared range are clamped to it
+c_y + s_y·VD·2^-N, docs/numerics.md §1). Inputs outside their declared range are clamped to it
 first (one warning says how many).
 """
 

@@ -25,7 +25,7 @@ Semantics, fuzzylite's and the hardware's: a rule's degree is its weight times i
 rules that name it (a rule that does not name an output does not drive it). When no rule of an
 output fires, fuzzylite gives the output's ``default`` (usually nan) and, with
 ``lock-previous``, the previous value; the hardware gives the middle of the range (MATLAB's
-rule, docs/general.md section 4) -- a numeric ``default`` other than the middle warns.
+rule, docs/numerics.md section 4) -- a numeric ``default`` other than the middle warns.
 
 Anything else (hedges other than ``not``, parentheses, a rule mixing and/or, a variable twice in
 one antecedent, other terms, T-norms, S-norms, defuzzifiers, activations, ``lock-range: true``

@@ -80,7 +80,7 @@ def _column_ok(v: str) -> bool:
 
 
 def port_name(name: str, path, line, what: str) -> str:
-    """A name as the v2 spec takes it (docs/general.md §6): an output's (``what="output"``)
+    """A name as the v2 spec takes it (docs/general.md §1): an output's (``what="output"``)
     names a port, so letters, digits and ``_``; an input's (``"input"``) names CSV columns, so
     no commas, quotes, control characters or outer blanks; an MF's (``"MF"``) not empty, not
     ``*``, not starting with ``not ``. Another name is renamed (the offending characters

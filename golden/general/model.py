@@ -1,6 +1,6 @@
 """Bit-exact model of a general Takagi-Sugeno system, integer numpy, vectorised over samples.
 
-Implements docs/general.md §2-§4 on the raw integers of the plan
+Implements docs/numerics.md §2-§4 on the raw integers of the plan
 (:class:`golden.general.plan.GeneralPlan`), stage by stage:
 
 - MFs: each ramp sat(rhu(delta·k, g), 0, 2^M), each vertical edge a step, a triangle or a
@@ -12,7 +12,7 @@ Implements docs/general.md §2-§4 on the raw integers of the plan
   then the quotient (wtaver: the fixed divider, or with ``divider="binary32"`` the paper's
   F2FP(fl32(fl32(NUM·2^-(So+zf)) / fl32(DEN·2^-So))) of :mod:`golden.quotient`) or
   rhu(NUM, So + zf - N) - D (wtsum), saturated to [-2^N, 2^N - 1]; DEN = 0 gives the
-  output's MID (docs/general.md §4).
+  output's MID (docs/numerics.md §4).
 
 Every intermediate is int64 where its plan format fits in 63 bits, else exact Python integers
 (numpy object arrays), as in :mod:`golden.quotient`.
@@ -120,7 +120,7 @@ def _block(plan: GeneralPlan, x: np.ndarray, keep: bool, divider: str = "fixed")
     s_count = x.shape[0]
     mus = [np.stack([degree(mf, x[:, i], plan=plan) for mf in ip.mfs], axis=1) if ip.mfs
            else np.zeros((s_count, 0), dtype=np.int64) for i, ip in enumerate(plan.inputs)]
-    # strengths exact (docs/general.md §3): Python integers where So exceeds int64
+    # strengths exact (docs/numerics.md §3): Python integers where So exceeds int64
     wide_o = plan.so + 1 > INT64_BITS
     strengths, weighted = [], []
     for rp in plan.rules:
@@ -199,7 +199,7 @@ def _block(plan: GeneralPlan, x: np.ndarray, keep: bool, divider: str = "fixed")
 
 
 def evaluate(plan: GeneralPlan, raw, *, trace: bool = False, divider: str = "fixed") -> dict:
-    """The outputs of a general system for raw inputs (docs/general.md §2-§4).
+    """The outputs of a general system for raw inputs (docs/numerics.md §2-§4).
 
     Parameters
     ----------

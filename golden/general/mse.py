@@ -9,7 +9,7 @@ float64 system at the exact points. The ideal quantiser is the float64 value at 
 inputs, rounded once to the output's raw grid (``Scale.to_raw``). ``MSE = mean((ref - y)^2)`` in
 the output's physical units. The error in LSBs is |y - float64 at the rounded inputs| / (s_y
 2^-N). The goals (``pass``): golden / ideal <= ``golden.mse.RATIO_LIMIT`` and, in LSBs, max <= 1
-for a piecewise-linear system, RMS <= 1 and max <= 4 with smooth MFs (docs/general.md). The
+for a piecewise-linear system, RMS <= 1 and max <= 4 with smooth MFs (docs/numerics.md §4.2). The
 reference uses the system as given (an imported file's exact breakpoints, when the plan has
 them rounded).
 """

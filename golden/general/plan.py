@@ -1,4 +1,4 @@
-"""The width plan of a general Takagi-Sugeno system (docs/general.md): every constant and every
+"""The width plan of a general Takagi-Sugeno system (docs/numerics.md): every constant and every
 fixed-point format the golden model (:mod:`golden.general.model`) and the hardware
 (``hdl_gen.general``) need, derived from a :class:`~golden.general.system.FuzzySystem`.
 
@@ -6,7 +6,7 @@ The plan is the only thing the two share. It reuses the v1 machinery of :mod:`go
 (the ramp constants k and g of :class:`~golden.plan.RampPlan`, the guard-bit rule, the adder
 trees) and :mod:`golden.formats` (:class:`~golden.formats.Q`).
 
-Stage by stage (docs/general.md §2-§4; raw integers, units in brackets):
+Stage by stage (docs/numerics.md §2-§4; raw integers, units in brackets):
 
 ======  ==========================================================  ==========================
 stage   integer                                                     where in the plan
@@ -59,7 +59,7 @@ def _dyadic_bits(v: Fraction) -> int:
 @dataclass(frozen=True)
 class StepPlan:
     """A vertical edge of a piecewise MF (equal neighbouring points, LO = HI; MATLAB's
-    trimf/trapmf), docs/general.md §2:
+    trimf/trapmf), docs/numerics.md §2:
 
     ``rise``: mu = 2^M if X·2^(F-N) >= LO·2^(F-T) else 0 (1 from the point on);
     ``fall``: mu = 2^M if X·2^(F-N) <= HI·2^(F-T) else 0 (1 up to the point).
@@ -88,7 +88,7 @@ class GeneralMFPlan:
     - ``trap`` (a, b, c, d): ``(rise(a, b), fall(c, d))``, mu = min of the two.
 
     Smooth kinds: ``sides == ()`` and ``table`` is the
-    ``golden.general.smooth.TablePlan`` of docs/general.md §2 (``points == ()``).
+    ``golden.general.smooth.TablePlan`` of docs/numerics.md §2.1 (``points == ()``).
     """
 
     kind: str
@@ -116,7 +116,7 @@ class InputPlan:
 
 @dataclass(frozen=True)
 class RulePlan:
-    """The strength of one rule (docs/general.md §3), exact: no rounding anywhere.
+    """The strength of one rule (docs/numerics.md §3), exact: no rounding anywhere.
 
     ``antecedents``: ((input, mf, negated), ...) in increasing input order, don't-cares left
     out; a negated degree is 2^M - mu. With none, s = 2^M.
@@ -162,7 +162,7 @@ class RulePlan:
 
 @dataclass(frozen=True)
 class TermPlan:
-    """Rule ``rule``'s consequent for one output (docs/general.md §4):
+    """Rule ``rule``'s consequent for one output (docs/numerics.md §4):
     Z = rhu(sum_i aq[i]·R_i + cq·2^N, z_shift), WM = O·Z."""
 
     rule: int
@@ -182,7 +182,7 @@ class TermPlan:
 @dataclass(frozen=True)
 class OutputPlan:
     """One output: its port scale (y = center + scale·VD·2^-N), its rules' consequents and the
-    formats of the sums and of the quotient (docs/general.md §4).
+    formats of the sums and of the quotient (docs/numerics.md §4).
 
     ``wtaver``: VD = sat(rhu(NUM·2^N / (DEN·2^zf))) (``golden.quotient.fixed_quotient``);
     ``wtsum``: VD = sat(rhu(NUM, So + zf - N) - D); DEN = 0: VD = ``mid``.
@@ -210,7 +210,7 @@ class OutputPlan:
 
 @dataclass(frozen=True)
 class GeneralPlan:
-    """The plan of a general system (docs/general.md); built by :func:`make_general_plan`.
+    """The plan of a general system (docs/numerics.md); built by :func:`make_general_plan`.
 
     Constants: ``n`` (N), ``t`` (T), ``f`` = max(N, T), ``k`` inputs, ``m`` (M, the fractional
     bits of every degree), ``so`` (So, the fractional bits of every weighted strength O_r and
@@ -324,7 +324,7 @@ def _exact(v) -> Fraction:
 def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None,
                       mu_guard_bits: int | None = None,
                       round_breakpoints: bool = False) -> GeneralPlan:
-    """The :class:`GeneralPlan` of ``system`` (docs/general.md).
+    """The :class:`GeneralPlan` of ``system`` (docs/numerics.md).
 
     ``coef_guard_bits`` / ``mu_guard_bits`` bound the guard bits of the coefficients (cf <= N +
     bound, default :data:`golden.plan.COEF_GUARD_BITS`) and of the degrees (M <= N + bound,
@@ -370,7 +370,7 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
                       f"{big[1]!r}, MF {big[2]!r}, point {big[3]!r})", SpecWarning,
                       stacklevel=2)
     # M: the fewest bits >= N at which every ramp value is exact, at most N + guard; table
-    # samples are never exact, so smooth MFs take all of them (docs/general.md §2). Weights and
+    # samples are never exact, so smooth MFs take all of them (docs/numerics.md §2.1). Weights and
     # products do not widen M: they are exact at So bits (§3)
     m = _mu_bits(all_sides, n=n, t=t, f=f, guard=mu_guard)
     if smooth_mfs:                  # tables are never exact: their samples take the guard bits
@@ -394,7 +394,7 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
             mfs.append(GeneralMFPlan(mf.kind, mf.name, points[i, j], tuple(sides)))
         inputs.append(InputPlan(inp.name, inp.lo, inp.hi, in_scales[i], tuple(mfs)))
 
-    # -- rules: strength, exact at So bits (docs/general.md §3) ------------------------------
+    # -- rules: strength, exact at So bits (docs/numerics.md §3) ------------------------------
     w_cap = n + mu_guard
     drafts = []
     weight_err = []

@@ -3,7 +3,7 @@
 Each draw is a valid :class:`~golden.general.system.FuzzySystem` that the v2 loader accepts
 (``loads_system(to_toml(s)) == s``): physical input ranges of every shape (symmetric,
 [0, a], not symmetric, far from 0, not dyadic), piecewise MFs whose breakpoints are on the 2^-T
-grid after the scaling rule of docs/general.md §1 (drawn in scaled units and mapped back, so
+grid after the scaling rule of docs/numerics.md §1 (drawn in scaled units and mapped back, so
 they are exact), rt/lt/tri/trap with occasional vertical edges, inputs without MFs, full grids
 or sparse rule lists with don't-cares, negations, OR and weights (dyadic and not), ``min`` or
 ``prod``, 1..3 outputs with constant and linear consequents (some exact in scaled units, some
@@ -164,7 +164,7 @@ def random_system(seed: int, *, k: int | None = None, outputs: int | None = None
     parameters, as imported files have them; default 0, piecewise only). One input in ten has an explicit
     ``center``/``scale`` (the rule's centre, twice its scale).
     ``exact``: every weight dyadic (a multiple of 2^-4) and every consequent's A' and C'
-    (docs/general.md §4) a multiple of 2^-8 at the declared output's scale, so exact after
+    (docs/numerics.md §4) a multiple of 2^-8 at the declared output's scale, so exact after
     scaling unless the output's scale grows far (by default about half the consequents are
     drawn on that grid, without C' exact).
     """
@@ -284,7 +284,7 @@ def random_system(seed: int, *, k: int | None = None, outputs: int | None = None
 
 
 def _snap_consequents(system: FuzzySystem) -> FuzzySystem:
-    """Round every A' and C' (docs/general.md §4) to N + 4 fractional bits at the outputs'
+    """Round every A' and C' (docs/numerics.md §4) to N + 4 fractional bits at the outputs'
     final scales (which the consequents decide: repeat while the scales move)."""
     import dataclasses
 

@@ -1,4 +1,4 @@
-"""Physical units <-> the raw integers on the ports (docs/general.md §1).
+"""Physical units <-> the raw integers on the ports (docs/numerics.md §1).
 
 Every input and output port of a general system is a signed integer R of N + 1 bits,
 R in [-2^N, 2^N - 1], standing for u = R·2^-N in [-1, 1); the physical value is
@@ -6,7 +6,7 @@ R in [-2^N, 2^N - 1], standing for u = R·2^-N in [-1, 1); the physical value is
     x = c + s·u        (s = 2^e, a power of two)
 
 :class:`Scale` holds (c, s) and maps both ways; :func:`input_scale` and :func:`output_scales`
-choose (c, s) by the rule of docs/general.md §1:
+choose (c, s) by the rule of docs/numerics.md §1:
 
 - s = 2^e, e = ceil(log2((hi - lo)/2));
 - c: among the points of [hi - s, lo + s], a multiple of the coarsest power of two 2^j (j <= e)
@@ -135,7 +135,7 @@ class Scale:
 
 
 def scale_rule(lo, hi, *, e: int | None = None) -> Scale:
-    """(c, s) of the range [lo, hi] by the rule of docs/general.md §1 (``e`` forces s = 2^e;
+    """(c, s) of the range [lo, hi] by the rule of docs/numerics.md §1 (``e`` forces s = 2^e;
     it must be at least the rule's)."""
     lo, hi = _frac(lo), _frac(hi)
     if not lo < hi:
@@ -174,7 +174,7 @@ def _center(lo: Fraction, hi: Fraction, e: int, *, finest: int | None = None):
 
 def input_scale(inp: Input, n: int) -> Scale:
     """The scale of an input: its ``center``/``scale`` if given (validated: scale a power of
-    two, [lo, hi] inside [c - s, c + s]), else the rule of docs/general.md §1 on [lo, hi]."""
+    two, [lo, hi] inside [c - s, c + s]), else the rule of docs/numerics.md §1 on [lo, hi]."""
     if not isinstance(inp, Input):
         raise TypeError(f"input_scale needs an Input, not {inp!r}")
     lo, hi = _frac(inp.lo), _frac(inp.hi)
@@ -287,7 +287,7 @@ def _output_scale(declared, produced, n: int) -> Scale:
 
 
 def output_scales(system: FuzzySystem) -> tuple:
-    """The :class:`Scale` of every output (docs/general.md §1): the rule on
+    """The :class:`Scale` of every output (docs/numerics.md §1): the rule on
     :func:`output_range`, e grown until the values the system can produce fit strictly
     (hi <= c + s·(1 - 2^-N)), the declared range fits (hi <= c + s) and c is a multiple of
     s·2^-N."""
@@ -304,7 +304,7 @@ def output_scales(system: FuzzySystem) -> tuple:
 
 def max_output_exponent(out: Output, n: int) -> int:
     """The largest e at which a scale 2^e resolves an output's declared range [lo, hi] at N
-    bits: its LSB 2^(e - N) is at most hi - lo (docs/general.md §1)."""
+    bits: its LSB 2^(e - N) is at most hi - lo (docs/numerics.md §1)."""
     width = _frac(out.hi) - _frac(out.lo)
     e = _ceil_log2(width)                  # 2^e >= width
     if _pow2(e) > width:

@@ -38,7 +38,7 @@ negative σ or a is the same curve as its magnitude (MATLAB squares it) and is a
 are every other value (a = 0 in sigmf is the constant 0.5).
 
 :func:`table_plan` sizes the table of samples of a smooth MF for the hardware
-(docs/general.md §2) and :func:`table_degree` is its bit-exact degree.
+(docs/numerics.md §2.1) and :func:`table_degree` is its bit-exact degree.
 """
 
 from __future__ import annotations
@@ -193,12 +193,12 @@ def exact_mf(mf: MF, x) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------------------------
-# Tables (docs/general.md §2, "Smooth kinds")
+# Tables (docs/numerics.md §2.1)
 # --------------------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
 class TablePlan:
-    """The table of one smooth MF on one input (docs/general.md §2).
+    """The table of one smooth MF on one input (docs/numerics.md §2.1).
 
     Attributes
     ----------
@@ -353,7 +353,8 @@ def table_plan(mf: MF, scale, *, n: int, m: int, bound: float | None = None) -> 
 
 
 def table_degree(raw, tp: TablePlan, *, n: int) -> np.ndarray:
-    """The degree of a table MF at raw inputs ``raw`` (docs/general.md §2), int64 ``[u(M+1).M]``.
+    """The degree of a table MF at raw inputs ``raw`` (docs/numerics.md §2.1), int64
+    ``[u(M+1).M]``.
 
     With u = R + 2^N, i = u >> (N+1−b), r = u mod 2^(N+1−b):
     ``μ = S_i + rhu((S_{i+1} − S_i)·r, N+1−b)`` (μ = S_i when b = N + 1).

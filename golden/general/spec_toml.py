@@ -171,7 +171,7 @@ def _range(err, field, v):
 
 
 def rule_scale(lo: float, hi: float) -> tuple[Fraction, Fraction]:
-    """(c, s) of the scaling rule of docs/general.md §1 for the range [lo, hi], as exact
+    """(c, s) of the scaling rule of docs/numerics.md §1 for the range [lo, hi], as exact
     fractions (:func:`golden.general.scaling.scale_rule`)."""
     sc = scale_rule(lo, hi)
     return Fraction(sc.center), Fraction(sc.scale)

@@ -1,7 +1,7 @@
 """cocotb tests of a generated general TS-FIM (spec v2) against ``golden.general.model``.
 
 The design's ports are ``in_valid``, ``x0 .. x{k-1}`` (signed N + 1), ``out_valid`` and ``vd``
-or ``vd_<name>`` per output (docs/general.md §5). Expected values are
+or ``vd_<name>`` per output (docs/numerics.md §8). Expected values are
 ``golden.general.model.evaluate`` of the spec file ``TB_SPEC`` (its canonical TOML checked equal
 to the generator's) with the divider of the meta data, shifted by the latency of the generator's meta data; every output port is
 compared with ``==`` on every cycle, and on every cycle where ``out_valid`` is 0 every output

@@ -3,7 +3,7 @@
 The system is read from the spec file the design was generated from (``TB_SPEC``) at the N and T
 the design states; its canonical TOML must equal the ``spec_toml`` of the generator's meta data,
 so the golden model and the hardware describe the same system. The output ports are named by
-docs/general.md §5 (``vd`` for one output, ``vd_<name>`` per output), independently of the
+docs/numerics.md §8 (``vd`` for one output, ``vd_<name>`` per output), independently of the
 generator, and must be exactly the meta's output ports.
 """
 
@@ -35,7 +35,7 @@ def make_plan(system):
 
 
 def output_ports(system) -> list:
-    """Port names of the outputs, in output order (docs/general.md §5)."""
+    """Port names of the outputs, in output order (docs/numerics.md §8)."""
     if len(system.outputs) == 1:
         return ["vd"]
     return [f"vd_{o.name}" for o in system.outputs]

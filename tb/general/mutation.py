@@ -86,7 +86,7 @@ def _ramp_breakpoint_plus_one(text, meta):
 def _table_sample_up(text, meta):
     """The first ROM word of a smooth MF's table whose sample S_i lies in
     [2^(M-N), 2^M - 2^(M-N)): S_i + 2^(M-N), one LSB at the input and output resolution 2^-N
-    (a word is {D_i, S_i}, S_i in the low M + 1 bits, docs/general.md §2.1; D_i is left
+    (a word is {D_i, S_i}, S_i in the low M + 1 bits, docs/numerics.md §2.1; D_i is left
     alone, so every input of segment i gets a degree 2^-N higher)."""
     g = meta["general"]
     m_bits, n = int(g["m"]), int(g["n"])

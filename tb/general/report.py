@@ -110,7 +110,7 @@ def random_error(path, count: int, seed: int = 1) -> list:
     plan = _plan(system)
     n = plan.n
     rng = np.random.default_rng(seed)
-    # the codes of the declared input ranges (a user clamps x to the range, docs/general.md §1)
+    # the codes of the declared input ranges (a user clamps x to the range, docs/numerics.md §1)
     lo = [int(ip.scale.to_raw(inp.lo, n)) for inp, ip in zip(system.inputs, plan.inputs)]
     hi = [int(ip.scale.to_raw(inp.hi, n)) for inp, ip in zip(system.inputs, plan.inputs)]
     raw = np.column_stack([rng.integers(a, b + 1, count, dtype=np.int64) for a, b in zip(lo, hi)])

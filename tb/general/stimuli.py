@@ -1,4 +1,4 @@
-"""Input sets of the general-system benches, as raw port integers (docs/general.md §1).
+"""Input sets of the general-system benches, as raw port integers (docs/numerics.md §1).
 
 Every function returns an int64 array of shape ``(samples, k)``, column i the raw value of port
 ``x<i>`` in ``[-2^N, 2^N - 1]``; the benches wrap it in a :class:`tb.harness.Stimulus`
