@@ -39,7 +39,7 @@ def from_controller(spec: ControllerSpec) -> FuzzySystem:
     ``fuzzypi`` holds kp, ki, ymax, vmin, vmax unless the v1 file left some out (then None).
 
     The output ``vd`` is declared on [-1, 1] with center 0 and scale 1 fixed (values beyond
-    saturate, as v1's VD), and no-rule-fired gives 0 as in v1, so the general model of every v1
+    saturate, as v1's VD; docs/numerics.md §1), and no-rule-fired gives 0 as in v1, so the general model of every v1
     controller is the v1 machine, bit for bit, with either divider.
     """
     inputs = []
