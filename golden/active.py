@@ -1,11 +1,14 @@
-"""Active-rule evaluation of the TS-FIM: only the rules that can fire (at most 4 of F0·F1).
+"""The active-rule precondition of the paper's machine (``hdl_gen.active``, ``--rules active``).
 
 When at every input value at most two membership functions of each input are non-zero (the
 *active-rule precondition*, true of the paper's controller and of every triangle partition), at
 most 2 × 2 rules have a non-zero strength; the other rules add exactly 0 to both sums of
-``docs/numerics.md`` §OFM, which are exact integers. So evaluating those four rules gives the
-same numerator A, the same denominator B and therefore, bit for bit, the same VD as
-:func:`golden.tsfim.evaluate`.
+``docs/numerics.md`` §OFM, which are exact integers, so computing those four rules gives the
+same VD as computing them all. The golden model of either machine is the one model,
+:func:`golden.general.model.evaluate` (a v1 spec through
+:func:`golden.general.convert.controller_plan`); this module holds only the precondition and
+the segment tables that the v1 active machine (``hdl_gen.active``) is built from, and goes with
+that machine.
 
 The precondition is a property of the spec, decided exactly on the integer breakpoints of the
 plan (units 2^-T):
@@ -21,14 +24,8 @@ plan (units 2^-T):
 
 :func:`segments` gives, per input, the segment bounds and the (at most two) active MFs of each
 segment with the ramp each one is on; :func:`check_active` raises :class:`ActiveRuleError`
-naming the input, the MFs and the interval where three overlap. The generator's
-``--rules active`` reads the same two functions.
-
-:func:`evaluate` is the fast path: per sample the segment (a binary search on the bounds), the
-two degrees of each input (the ramp ``sat(rhu(delta·k, g), 0, 2^N)`` with the constants of the
-segment's ramps), the four strengths ``min(mu0, mu1)``, their consequents
-``rhu(Aq X0 + Bq X1 + Cq 2^N, z_shift)``, ``A = Σ o·Z``, ``B = Σ o`` and the binary32 tail of
-:mod:`golden.float32`. Where the precondition fails it falls back to :func:`golden.tsfim.evaluate`.
+naming the input, the MFs and the interval where three overlap. :func:`random_active_spec`
+draws specs that satisfy it.
 """
 
 from __future__ import annotations
@@ -38,16 +35,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import tsfim
-from .float32 import f2fp, fdiv, fp2f
-from .quotient import check_divider, fixed_quotient
 from .plan import ControllerPlan, TSFIMPlan
 
 __all__ = ["ActiveRuleError", "Slot", "InputSegments", "segments", "active_violation",
-           "check_active", "holds", "evaluate", "random_active_spec"]
-
-#: Samples per internal block.
-_BLOCK = 1 << 17
+           "check_active", "holds", "random_active_spec"]
 
 
 class ActiveRuleError(ValueError):
@@ -187,140 +178,6 @@ def check_active(plan) -> None:
     msg = active_violation(plan)
     if msg is not None:
         raise ActiveRuleError(msg)
-
-
-@dataclass(frozen=True)
-class _Tables:
-    shift_x: int          # X on the 2^-F grid: X << shift_x
-    bounds: tuple         # per input: bounds on the 2^-F grid (int64 arrays)
-    # per input, per slot (0, 1): one value per segment
-    sign: tuple           # +1 rise, -1 fall, 0 no MF
-    const: tuple          # delta = sign * Xf + const
-    k: tuple              # slope constant (0 for no MF: degree 0)
-    g: tuple              # shift
-    mf: tuple             # MF index (0 for no MF: its strength is 0)
-    aq: np.ndarray        # (F0, F1) coefficients
-    bq: np.ndarray
-    cz: np.ndarray        # (F0, F1) Cq 2^N + rounding half of z
-    float_tail: bool      # A fits float64 exactly: binary32 steps on numpy float32
-    a_scale: float        # 2^-(M+zf)
-    b_scale: float        # 2^-M (M = plan.mu.frac_bits, N plus the guard bits)
-    one: int              # 2^M, the degree 1.0
-
-
-@functools.lru_cache(maxsize=64)
-def _tables(plan: TSFIMPlan) -> _Tables:
-    n, t, f = plan.n, plan.t, plan.f
-    bounds, sign, const, k, g, mfi = [], [], [], [], [], []
-    for seg in segments(plan):
-        mfs = plan.mfs(seg.input_index)
-        bounds.append(np.array([p << (f - t) for p in seg.bounds], dtype=np.int64))
-        rows = [[(0, 0, 0, 1, 0)] * 2 for _ in range(seg.count)]
-        for s, slots in enumerate(seg.slots):
-            for j, sl in enumerate(slots):
-                rp = mfs[sl.mf].ramps[sl.ramp]
-                if rp.direction == "fall":        # delta = HI 2^(F-T) - X 2^(F-N)
-                    rows[s][j] = (-1, rp.hi << (f - t), rp.k, rp.g, sl.mf)
-                else:                             # delta = X 2^(F-N) - LO 2^(F-T)
-                    rows[s][j] = (1, -(rp.lo << (f - t)), rp.k, rp.g, sl.mf)
-        arr = np.array(rows, dtype=np.int64)      # (segments, 2, 5)
-        for lst, col in zip((sign, const, k, g, mfi), range(5)):
-            lst.append(tuple(np.ascontiguousarray(arr[:, j, col]) for j in (0, 1)))
-    f0, f1 = plan.f0, plan.f1
-    aq = np.array([r.aq for r in plan.rules], dtype=np.int64).reshape(f0, f1)
-    bq = np.array([r.bq for r in plan.rules], dtype=np.int64).reshape(f0, f1)
-    zs = plan.z_shift
-    cz = np.array([(r.cq << n) + ((1 << (zs - 1)) if zs else 0) for r in plan.rules],
-                  dtype=np.int64).reshape(f0, f1)
-    return _Tables(f - n, tuple(bounds), tuple(sign), tuple(const), tuple(k), tuple(g),
-                   tuple(mfi), aq, bq, cz, float_tail=plan.num.width <= 53,
-                   a_scale=2.0 ** -plan.num.frac_bits, b_scale=2.0 ** -plan.den.frac_bits,
-                   one=1 << plan.mu.frac_bits)
-
-
-def _fast_ok(plan: TSFIMPlan) -> bool:
-    if not holds(plan):
-        return False
-    widest = max([plan.num.width] + [r.wm.width for r in plan.rules]
-                 + [rp.product.width for i in (0, 1) for mf in plan.mfs(i) for rp in mf.ramps])
-    return widest <= 63
-
-
-def _degrees(tb: _Tables, i: int, x: np.ndarray):
-    """Segment of each sample and the degrees and MF indices of its two slots."""
-    xf = x << tb.shift_x
-    seg = np.searchsorted(tb.bounds[i], xf, side="right")
-    one = tb.one
-    mus, mfs = [], []
-    for j in (0, 1):
-        delta = tb.sign[i][j][seg] * xf + tb.const[i][j][seg]
-        g = tb.g[i][j][seg]
-        v = (delta * tb.k[i][j][seg] + (np.int64(1) << (g - 1))) >> g
-        mus.append(np.clip(v, 0, one))
-        mfs.append(tb.mf[i][j][seg])
-    return mus, mfs
-
-
-def _block(plan: TSFIMPlan, tb: _Tables, x0, x1, divider="binary32"):
-    n, zs = plan.n, plan.z_shift
-    (m0a, m0b), (l0a, l0b) = _degrees(tb, 0, x0)
-    (m1a, m1b), (k1a, k1b) = _degrees(tb, 1, x1)
-    num = np.zeros(x0.shape, dtype=np.int64)
-    den = np.zeros(x0.shape, dtype=np.int64)
-    for mu0, l in ((m0a, l0a), (m0b, l0b)):
-        for mu1, k in ((m1a, k1a), (m1b, k1b)):
-            o = np.minimum(mu0, mu1)                        # O = min(mu0_l, mu1_k)
-            z = (tb.aq[l, k] * x0 + tb.bq[l, k] * x1 + tb.cz[l, k]) >> zs
-            num += o * z                                    # A = sum O Z (exact)
-            den += o                                        # B = sum O (exact)
-    if divider == "fixed":
-        return fixed_quotient(num, den, n=n, zf=plan.zf)
-    if not tb.float_tail:
-        q = fdiv(fp2f(num, plan.num.frac_bits), fp2f(den, plan.den.frac_bits))
-        return np.where(den == 0, 0, f2fp(q, n, plan.vd)).astype(np.int64)
-    # the same binary32 steps on IEEE hardware arithmetic: A and B are exact in float64
-    # (|A| < 2^53) and the scalings by powers of two are exact, so the casts to float32 are the
-    # RNE roundings fl32(A 2^-(M+zf)) and fl32(B 2^-M); numpy's float32 division is the IEEE
-    # binary32 division (RNE). F2FP: q 2^N is exact in float64, q 2^N + 1/2 rounds only where
-    # |q 2^N| < 1/2 (floor 0 either way) or where the result saturates.
-    with np.errstate(divide="ignore", invalid="ignore"):
-        a = (num.astype(np.float64) * tb.a_scale).astype(np.float32)
-        b = (den.astype(np.float64) * tb.b_scale).astype(np.float32)
-        q = np.divide(a, b, dtype=np.float32)
-        v = np.floor(q.astype(np.float64) * float(1 << n) + 0.5)
-        v = np.clip(np.nan_to_num(v, nan=0.0), plan.vd.min_int, plan.vd.max_int)
-    return np.where(den == 0, 0, v.astype(np.int64))
-
-
-def evaluate(plan, x0, x1, *, divider: str = "binary32") -> np.ndarray:
-    """VD of the TS-FIM for raw ``[sV.N]`` inputs, computing only the active rules.
-
-    Returns exactly :func:`golden.tsfim.evaluate` ``(plan, x0, x1, divider=divider)``; where the
-    active-rule precondition does not hold (or an intermediate would not fit int64) it is that
-    function.
-
-    Parameters
-    ----------
-    plan : TSFIMPlan or ControllerPlan
-    x0, x1 : array_like of int
-        Raw inputs in ``[-2^N, 2^N - 1]``, same shape (or broadcastable).
-    divider : str
-        ``"binary32"`` (the paper's, default) or ``"fixed"`` (:mod:`golden.quotient`).
-
-    Returns
-    -------
-    numpy.ndarray of int64
-        Raw ``[sV.N]`` outputs, shape of the inputs.
-    """
-    plan = _tsfim_plan(plan)
-    check_divider(divider)
-    if not _fast_ok(plan):
-        return tsfim.evaluate(plan, x0, x1, divider=divider)
-    x0, x1, shape = tsfim.flat_inputs(plan, x0, x1)
-    tb = _tables(plan)
-    parts = [_block(plan, tb, x0[i:i + _BLOCK], x1[i:i + _BLOCK], divider)
-             for i in range(0, max(x0.shape[0], 1), _BLOCK)]
-    return np.concatenate(parts).reshape(shape)
 
 
 def random_active_spec(seed: int, *, n: int | None = None, t: int | None = None,

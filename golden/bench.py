@@ -1,10 +1,9 @@
 """Throughput of the golden model (a benchmark, not a test): ``python -m golden.bench``.
 
-Measures samples per second of :func:`golden.tsfim.evaluate` for the paper's controller on the
-10,000-point MSE grid and on random samples, the active-rule evaluator
-:func:`golden.active.evaluate` on the same random samples, plus :func:`golden.tsfim.trace`, the sample-level
-Fuzzy-PI model (:func:`golden.fuzzypi.run`) and its per-sample form
-(:class:`golden.fuzzypi.FuzzyPIStepper`, for closed loops). Prints a small table with the machine and versions.
+Measures samples per second of the golden model :func:`golden.general.model.evaluate` (the
+paper's divider) for the paper's controller on the 10,000-point MSE grid and on random samples,
+the same with ``trace=True``, the sample-level Fuzzy-PI model (:func:`golden.fuzzypi.run`) and
+its per-sample form (:class:`golden.fuzzypi.FuzzyPIStepper`, for closed loops). Prints a small table with the machine and versions.
 """
 
 from __future__ import annotations
@@ -15,7 +14,9 @@ import time
 
 import numpy as np
 
-from . import active, fuzzypi, tsfim
+from . import fuzzypi
+from .general.convert import controller_plan
+from .general.model import evaluate
 from .machine import machine
 from .mse import grid
 from .plan import make_plan
@@ -44,12 +45,11 @@ def run_bench(*, n: int = 12, t: int = 8, random_samples: int = 1_000_000, seed:
     """Rows ``(case, measurement)`` for the paper's controller at (n, t)."""
     spec = paper_controller(n=n, t=t)
     plan = make_plan(spec)
-    ts = plan.tsfim
+    gp = controller_plan(spec)
     g0, g1 = grid()
-    x0g, x1g = to_fixed(g0, ts.x).ravel(), to_fixed(g1, ts.x).ravel()
+    xg = np.stack([to_fixed(g0, gp.x).ravel(), to_fixed(g1, gp.x).ravel()], axis=1)
     rng = np.random.default_rng(seed)
-    x0r = rng.integers(ts.x.min_int, ts.x.max_int + 1, random_samples)
-    x1r = rng.integers(ts.x.min_int, ts.x.max_int + 1, random_samples)
+    xr = rng.integers(gp.x.min_int, gp.x.max_int + 1, (random_samples, 2))
     s_fp = min(random_samples, 200_000)
     y = rng.integers(plan.ipm.y.min_int, plan.ipm.y.max_int + 1, s_fp)
     ysp = np.full(s_fp, 45 << n)
@@ -62,13 +62,12 @@ def run_bench(*, n: int = 12, t: int = 8, random_samples: int = 1_000_000, seed:
         for v in y_step:
             st.step(45 << n, v)
     rows = [
-        ("tsfim.evaluate, 100x100 grid", measure(lambda: tsfim.evaluate(ts, x0g, x1g),
-                                                  x0g.size)),
-        (f"tsfim.evaluate, {random_samples} random",
-         measure(lambda: tsfim.evaluate(ts, x0r, x1r), random_samples, repeat=2)),
-        (f"active.evaluate, {random_samples} random",
-         measure(lambda: active.evaluate(ts, x0r, x1r), random_samples, repeat=2)),
-        ("tsfim.trace, 100x100 grid", measure(lambda: tsfim.trace(ts, x0g, x1g), x0g.size)),
+        ("evaluate, 100x100 grid",
+         measure(lambda: evaluate(gp, xg, divider="binary32"), len(xg))),
+        (f"evaluate, {random_samples} random",
+         measure(lambda: evaluate(gp, xr, divider="binary32"), random_samples, repeat=2)),
+        ("evaluate(trace=True), 100x100 grid",
+         measure(lambda: evaluate(gp, xg, trace=True, divider="binary32"), len(xg))),
         (f"fuzzypi.run, {s_fp} samples", measure(lambda: fuzzypi.run(plan, ysp, y), s_fp,
                                                  repeat=2)),
         (f"FuzzyPIStepper.step, {s_step} samples", measure(stepper, s_step, repeat=2)),

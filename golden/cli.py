@@ -58,15 +58,22 @@ def _general_system(args):
     return None
 
 
+def _check_rules(plan, args):
+    """``--rules active``: the active-rule precondition of ``plan`` (a one-line error when it
+    fails); the golden model computes every rule either way (the same values)."""
+    if args.rules == "active":
+        from .general.active import active_violation
+
+        why = active_violation(plan)
+        if why:
+            raise CLIError(why)
+
+
 def _general_plan(system, args):
     """The plan of a general system; an imported file's breakpoints are rounded to the grid
     (a warning states the largest change), the reference keeps the file's values."""
-    from .general.plan import make_general_plan
-
-    if args.rules != "all":
-        raise CLIError("--rules active does not apply to a general system (every rule is "
-                       "computed; the values are the same); leave out --rules")
     from .general.model import divider_violation
+    from .general.plan import make_general_plan
 
     imported = bool(getattr(args, "fis", None) or getattr(args, "fll", None))
     try:
@@ -78,6 +85,7 @@ def _general_plan(system, args):
     why = divider_violation(plan, args.divider)
     if why:
         raise CLIError(f"--{why}")
+    _check_rules(plan, args)
     return plan
 
 
@@ -109,7 +117,7 @@ def _cmd_mse(args):
         if args.divider != "binary32":
             raise CLIError("--table sweeps the paper's binary32 divider; leave out --divider "
                            "or --table")
-        if args.rules != "all":
+        if args.rules == "active":
             raise CLIError("--rules and --table do not go together (the table is of all rules)")
         if args.json:
             raise CLIError("--json and --table do not go together (the table goes to files)")
@@ -124,7 +132,7 @@ def _cmd_mse(args):
               f"{worst['ratio']:.4f} (limit {mse.RATIO_LIMIT})")
         return 0 if all(r["pass"] for r in rows) else 1
     try:
-        r = mse.mse_point(_spec(args), divider=args.divider, rules=args.rules)
+        r = mse.mse_point(_spec(args), divider=args.divider, rules=args.rules or "all")
     except ValueError as exc:              # the active-rule precondition
         raise CLIError(str(exc)) from None
     if args.json:
@@ -193,8 +201,11 @@ def _cmd_mse_random(args, mse):
 def eval_csv(spec, text, *, warn=None, divider: str = "binary32", rules: str = "all") -> str:
     """Evaluate the golden TS-FIM of ``spec`` on CSV text with float columns ``x0,x1``.
 
-    Returns CSV text with columns ``x0_int,x1_int,vd_int,vd`` (raw ``[sV.N]`` integers and
-    the exact decimal value of ``vd = vd_int / 2^N``). ``warn`` receives one line for inputs
+    The model is :func:`golden.general.model.evaluate` on the spec's general form
+    (:func:`golden.general.convert.controller_plan`). Returns CSV text with columns
+    ``x0_int,x1_int,vd_int,vd`` (raw ``[sV.N]`` integers and the exact decimal value of the
+    output, ``vd = vd_int / 2^N`` unless the consequents reach beyond [-1, 1) and widen the
+    output's scale). ``warn`` receives one line for inputs
     outside the ``[sV.N]`` range (clamped) and for ignored columns.
     """
     return _eval_bytes(spec, text, warn=warn, divider=divider, rules=rules).decode()
@@ -205,26 +216,33 @@ _EVAL_WORK = []
 
 
 def _eval_piece(index):
-    from . import active
     from .csv_io import parse_body, write_results
+    from .general.model import evaluate_pair
     from .quantise import to_fixed
 
-    spec, plan, layout, pieces, divider, rules = _EVAL_WORK[0]
+    spec, plan, layout, pieces, divider = _EVAL_WORK[0]
     body, first_line = pieces[index]
     x = parse_body(body, layout, first_line)
     outside = [int(np.count_nonzero((v < -1.0) | (v > 1.0))) for v in x]
     x0_int, x1_int = (to_fixed(v, plan.x) for v in x)
-    # the active-rule evaluator is the fast path for either rule set: it returns exactly
-    # tsfim.evaluate, and is tsfim.evaluate where its precondition does not hold
-    # (tests/test_golden_active.py checks the two on every input pair at N = 8)
-    vd = active.evaluate(plan, x0_int, x1_int, divider=divider)
-    return write_results(x0_int, x1_int, vd, spec.n, header=False), outside, x[0].size
+    vd = evaluate_pair(plan, x0_int, x1_int, divider=divider)
+    sc = plan.outputs[0].scale
+    if (sc.center, sc.scale) == (0.0, 1.0):
+        return write_results(x0_int, x1_int, vd, spec.n, header=False), outside, x[0].size
+    # consequents beyond [-1, 1): the output's scale is wider, vd its physical value
+    from .csv_io import int_field, write_columns
+    from .general.csv_eval import phys_decimal
+
+    text = write_columns(("x0_int", "x1_int", "vd_int", "vd"),
+                         [int_field(x0_int), int_field(x1_int), int_field(vd),
+                          phys_decimal(vd, sc, spec.n)])
+    return text.split(b"\n", 1)[1], outside, x[0].size
 
 
 def _eval_bytes(spec, data, *, warn=None, jobs=None, divider: str = "binary32",
                 rules: str = "all") -> bytes:
     from .csv_io import CSVError, extra_columns_warning, split_body, split_header
-    from .plan import make_plan
+    from .general.convert import controller_plan
 
     try:
         layout, body = split_header(data)
@@ -233,17 +251,15 @@ def _eval_bytes(spec, data, *, warn=None, jobs=None, divider: str = "binary32",
     message = extra_columns_warning(layout)
     if message and warn is not None:
         warn(message)
-    plan = make_plan(spec).tsfim
-    if rules == "active":
-        from . import active
-
-        msg = active.active_violation(plan)
-        if msg is not None:
-            raise CLIError(msg)
+    try:
+        plan = controller_plan(spec)
+    except (ValueError, TypeError) as exc:
+        raise CLIError(str(exc)) from None
+    _check_rules(plan, argparse.Namespace(rules=rules))
     if jobs is None:
         jobs = 1        # two processes measured slower on the shared, loaded 2-core machine
     pieces = split_body(body, layout.first_line, max(1, jobs)) or [("", layout.first_line)]
-    _EVAL_WORK[:] = [(spec, plan, layout, pieces, divider, rules)]
+    _EVAL_WORK[:] = [(spec, plan, layout, pieces, divider)]
     try:
         import threading
 
@@ -305,7 +321,7 @@ def _cmd_eval(args):
             raise CLIError(str(exc)) from None
     else:
         result = _eval_bytes(spec, data, warn=warn, jobs=args.jobs, divider=args.divider,
-                             rules=args.rules)
+                             rules=args.rules or "all")
     if args.output == "-":
         sys.stdout.flush()
         sys.stdout.buffer.write(result)
@@ -325,29 +341,27 @@ def _cmd_bench(args):
     return bench.main(["--n", str(args.n), "--t", str(args.t), "--random", str(args.random)])
 
 
+#: The options of ``mse`` and ``eval`` that mean what they mean to the generator: read from its
+#: table (hdl_gen.options) so that the two command lines cannot drift apart.
+SHARED_OPTIONS = ("n", "t", "spec", "fis", "fll", "divider", "rules")
+
+
 def _add_spec_args(p, required):
-    p.add_argument("--n", type=int, required=False,
-                   help="fractional bits N of the signals (4..20)"
-                        + ("" if not required else "; required unless --spec sets it"))
-    p.add_argument("--t", type=int, required=False,
-                   help="fractional bits T of the MF constants (2..12)"
-                        + ("" if not required else "; required unless --spec sets it"))
-    p.add_argument("--spec", metavar="FILE", default=None,
-                   help="spec (TOML): v1 (the paper's machine) or v2 (version = 2, a general "
-                        "system, docs/general.md); default the paper's controller (docs/spec.md §3)")
-    p.add_argument("--fis", metavar="FILE", default=None,
-                   help="instead of --spec: a MATLAB .fis Takagi-Sugeno system (N, T from "
-                        "--n/--t, default 12, 8; eval's CSV columns are its input names)")
-    p.add_argument("--fll", metavar="FILE", default=None,
-                   help="instead of --spec: a fuzzylite .fll Takagi-Sugeno system (as --fis)")
-    from .quotient import DIVIDERS
-    p.add_argument("--divider", choices=DIVIDERS, default=None,
-                   help="quotient of the TS-FIM: binary32 (the paper's, the default for v1 "
-                        "specs) or fixed (correctly rounded integer division, the default for "
-                        "a general system; binary32 applies to its wtaver outputs)")
-    p.add_argument("--rules", choices=("all", "active"), default="all",
-                   help="all: every rule (default); active: the at most 4 rules that can fire "
-                        "(golden.active, the same values; refused when three MFs overlap)")
+    from hdl_gen.options import add_generator_args, option_names
+
+    n_t = "; required unless --spec sets it (or for --fis/--fll, default 12, 8)"
+    add_generator_args(
+        p, exclude=[d for d in option_names() if d not in SHARED_OPTIONS],
+        helps={
+            # differ on purpose: --n/--t have no default for the paper's controller here (the
+            # generator's default design has one; an MSE or eval names its resolution)
+            **({"n": "fractional bits N of the signals (4..20)" + n_t,
+                "t": "fractional bits T of the MF constants (2..12)" + n_t} if required else {}),
+            # differs on purpose: the golden model evaluates a system, it builds no design
+            "spec": "spec (TOML): v1 (the paper's controller format) or v2 (version = 2, a "
+                    "general system, docs/general.md), both evaluated by the one golden model "
+                    "(golden.general.model); default the paper's controller (docs/spec.md §3)",
+        })
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -389,8 +403,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_eval)
 
     p = sub.add_parser("bench", help="samples per second of the golden model",
-                       description="Samples per second of golden.tsfim.evaluate on the MSE "
-                                   "grid and on random samples.")
+                       description="Samples per second of golden.general.model.evaluate on "
+                                   "the MSE grid and on random samples.")
     p.add_argument("--n", type=int, default=12, help="N (default 12)")
     p.add_argument("--t", type=int, default=8, help="T (default 8)")
     p.add_argument("--random", type=int, default=1_000_000, metavar="S",

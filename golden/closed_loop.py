@@ -28,7 +28,8 @@ One plain loop. Each arm runs alone (an arm's trajectory does not depend on the 
 loop over its samples compiled with numba (:mod:`golden.loop_kernels`), which calls the
 controller arithmetic written once in :mod:`golden.fuzzypi`, the plant step
 :func:`golden.plant.step_arm` and the TS-FIM memo of :mod:`golden.tsfim_memo`, whose every VD
-is computed by :func:`golden.tsfim.evaluate`: when the loop meets a block of (X0, X1) not
+is computed by the golden model :func:`golden.general.model.evaluate` (the joints' v1
+controllers in their general form, :func:`golden.fuzzypi.system_plan`): when the loop meets a block of (X0, X1) not
 computed yet it returns, Python fills the block, and the loop goes on from the same sample.
 X0 = sat(2000·ED) takes few values and X1 changes slowly, so few blocks are needed. The
 sample-by-sample interface (:meth:`ClosedLoop.sensor`, :meth:`~ClosedLoop.control`,
@@ -45,7 +46,7 @@ import time
 
 import numpy as np
 
-from .fuzzypi import FuzzyPIStepper
+from .fuzzypi import FuzzyPIStepper, system_plan
 from .loop_kernels import DIVERGED, MISSED, mf_rows, run_fixed, run_float, to_raw
 from .metrics import segment_metrics
 from .plant import SAMPLE_PERIOD, arm_constants, step_arm
@@ -185,11 +186,19 @@ class ClosedLoop:
         self._per = samples_per_segment(ts=ts)
         self._ts = float(ts)
         self._total = SEGMENTS * self._per
-        self._plans = tuple(joint_plans(n=n, t=self._t) for n in self._res)
+        # the golden model's plans of the joints (the v1 controllers in their general form)
+        self._plans = tuple(tuple(system_plan(p) for p in joint_plans(n=n, t=self._t))
+                            for n in self._res)
         for plans in self._plans:       # the three joints share IPM and TS-FIM: only limits differ
             if len({(p.ipm, p.tsfim) for p in plans}) != 1:
                 raise ValueError("the three joint controllers must share one IPM and one "
                                  "TS-FIM plan")
+            # the compiled loop computes X = sat(rhu(k·v, N)) and U = VD (the paper's scales)
+            p = plans[0]
+            if (p.ipm.x0_gain.shift, p.ipm.x1_gain.shift, p.im.u_shift, p.im.u_offset) \
+                    != (p.n, p.n, 0, 0):
+                raise ValueError("the closed loop needs controllers whose inputs and output "
+                                 "have centre 0 and scale 1")
         self._memo = tuple(MemoTSFIM(plan=p[0].tsfim, block=block) for p in self._plans)
         self._ctrl = tuple(tuple(FuzzyPIStepper(plan=plan, tsfim=memo) for plan in plans)
                            for plans, memo in zip(self._plans, self._memo))
@@ -613,7 +622,7 @@ def simulate(*, resolutions=(12, 14, 16), float64: bool = False, duration: float
         :func:`segment_metrics` lists plus ``wall_time_s`` and ``cpu_time_s`` of the loop that
         ran it (the fixed-point resolutions share one loop), ``loop`` (what that loop ran),
         ``samples`` and, for the fixed-point ones, ``tsfim_evaluated`` (samples computed by
-        :func:`golden.tsfim.evaluate` to fill the memo table); ``trajectories`` if ``keep``.
+        :func:`golden.general.model.evaluate` to fill the memo table); ``trajectories`` if ``keep``.
     """
     if not isinstance(float64, bool):
         raise TypeError(f"float64 must be a bool, not {float64!r}")

@@ -6,11 +6,15 @@ Per valid sample, on the raw integers of the width plan (``docs/numerics.md`` §
     ED = E - E_prev                               [s(M+2).N]
     X0 = sat(rhu(kp_q ED, N), -2^N, 2^N - 1)      [sV.N]
     X1 = sat(rhu(ki_q E,  N), -2^N, 2^N - 1)      [sV.N]
-    VD = TSFIM(X0, X1)                            (golden.tsfim)
+    VD = TSFIM(X0, X1)                            (golden.general.model)
     V  = VD + R_prev
     R  = sat(V, vmin_q, vmax_q)                   [sG.N]
 
-E_prev and R_prev are the E and R of the previous *valid* sample (0 after reset). On an invalid
+E_prev and R_prev are the E and R of the previous *valid* sample (0 after reset). The TS-FIM is
+the one golden model, :func:`golden.general.model.evaluate`: a v1 controller (a
+:class:`golden.plan.ControllerPlan`) is evaluated as its general form
+(:func:`golden.general.convert.controller_system_plan`), which for the paper's controller is
+the v1 machine bit for bit. On an invalid
 sample nothing advances and every output holds the value of the last valid sample.
 
 The IPM gain and the IM accumulator are written once, for one sample on plain integers
@@ -26,14 +30,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import tsfim
+from .general.convert import controller_system_plan
+from .general.model import evaluate_pair
 from .plan import ControllerPlan, GeneralControllerPlan, IMPlan, IPMPlan
 from .quantise import check_raw
-from .tsfim import SampleEvaluator
 from .tsfim_memo import MemoTSFIM
 
 __all__ = ["RUN_KEYS", "FuzzyPIState", "gain_sat", "im_sample", "ipm", "im", "run", "run3",
-           "FuzzyPIStepper"]
+           "FuzzyPIStepper", "system_plan"]
 
 #: Keys of the dictionary returned by :func:`run` and :func:`run3`.
 RUN_KEYS = ("valid", "e", "ed", "x0", "x1", "vd", "v", "r")
@@ -114,15 +118,16 @@ def _valid_mask(valid, shape):
     return v.astype(bool)
 
 
-def _tsfim_vd(plan, x0, x1, divider):
-    """VD of the controller's TS-FIM: the paper's (:mod:`golden.tsfim`) or a general system's
-    (:func:`golden.general.model.evaluate`, inputs 0 and 1, its one output)."""
+def system_plan(plan) -> GeneralControllerPlan:
+    """The :class:`GeneralControllerPlan` the golden model runs: ``plan`` itself, or for a v1
+    :class:`ControllerPlan` the plan of its general form
+    (:func:`golden.general.convert.controller_system_plan` of ``plan.spec``)."""
     if isinstance(plan, GeneralControllerPlan):
-        from .general.model import evaluate
-
-        return evaluate(plan.tsfim, np.stack([x0, x1], axis=1).reshape(-1, 2),
-                        divider=divider)["vd"][:, 0]
-    return tsfim.evaluate(plan.tsfim, x0, x1, divider=divider)
+        return plan
+    if isinstance(plan, ControllerPlan):
+        return controller_system_plan(plan.spec)
+    raise TypeError(f"plan must be a ControllerPlan (golden.plan.make_plan) or a "
+                    f"GeneralControllerPlan (golden.general.plan.make_system_plan), not {plan!r}")
 
 
 def run(plan, ysp, y, valid=None, *, state: FuzzyPIState | None = None,
@@ -132,10 +137,10 @@ def run(plan, ysp, y, valid=None, *, state: FuzzyPIState | None = None,
     Parameters
     ----------
     plan : ControllerPlan or GeneralControllerPlan
-        ``golden.plan.make_plan(spec)``, or ``golden.general.plan.make_system_plan(system)`` for a
-        general system with two inputs and one output (its TS-FIM is
-        ``golden.general.model.evaluate``, its output's scale in the IM's U; docs/fuzzypi.md,
-        "A general system").
+        ``golden.general.plan.make_system_plan(system)`` for a general system with two inputs
+        and one output (its TS-FIM is ``golden.general.model.evaluate``, its output's scale in
+        the IM's U; docs/fuzzypi.md, "A general system"), or ``golden.plan.make_plan(spec)``
+        for a v1 controller (run as its general form, :func:`system_plan`).
     ysp, y : array_like of int, shape (S,)
         Raw ``[sM.N]`` set points and sensor values.
     valid : array_like of bool, shape (S,), optional
@@ -153,9 +158,7 @@ def run(plan, ysp, y, valid=None, *, state: FuzzyPIState | None = None,
         On an invalid sample each signal holds its value of the last valid sample (before the
         first one: ``e = E_prev``, ``v = r = R_prev``, the others 0).
     """
-    if not isinstance(plan, (ControllerPlan, GeneralControllerPlan)):
-        raise TypeError(f"plan must be a ControllerPlan (golden.plan.make_plan) or a "
-                        f"GeneralControllerPlan (golden.general.plan.make_system_plan), not {plan!r}")
+    plan = system_plan(plan)
     if state is None:
         state = FuzzyPIState()
     elif not isinstance(state, FuzzyPIState):
@@ -173,7 +176,7 @@ def run(plan, ysp, y, valid=None, *, state: FuzzyPIState | None = None,
     e_prev = np.concatenate([[state.e_prev], e_v[:-1]]).astype(np.int64)
     ed_v = e_v - e_prev
     x0_v, x1_v = ipm(p, e_v, ed_v)
-    vd_v = _tsfim_vd(plan, x0_v, x1_v, divider)
+    vd_v = evaluate_pair(plan.tsfim, x0_v, x1_v, divider=divider)
     v_v, r_v = im(plan.im, vd_v, state.r_prev)
     # hold on invalid samples: each sample shows the last valid one at or before it
     last = np.cumsum(ok) - 1
@@ -241,48 +244,46 @@ class FuzzyPIStepper:
     """One Fuzzy-PI controller advanced one sample at a time (for closed-loop simulation).
 
     The arithmetic of :func:`run` (:func:`gain_sat`, :func:`im_sample`) in Python integers,
-    with a per-sample form of the golden TS-FIM; the tests check that both agree sample for
-    sample. Latency: none (a model). Cost per valid sample: a few integer operations and one
-    TS-FIM sample.
+    with the golden TS-FIM memoised per sample (:class:`golden.tsfim_memo.MemoTSFIM`); the tests
+    check that both agree sample for sample. Latency: none (a model). Cost per valid sample: a
+    few integer operations and one TS-FIM look-up.
 
     Parameters
     ----------
-    plan : ControllerPlan
-        ``golden.plan.make_plan(spec)``.
+    plan : ControllerPlan or GeneralControllerPlan
+        As in :func:`run` (a v1 plan runs as its general form, :func:`system_plan`).
     state : FuzzyPIState, optional
         Registers to start from (default: after reset). Updated in place.
-    tsfim : callable, optional
-        VD(X0, X1) of ``plan.tsfim``: a :class:`golden.tsfim.SampleEvaluator` (the default,
-        a scalar evaluation per sample) or a :class:`golden.tsfim_memo.MemoTSFIM` (the
-        memoised one, e.g. shared by the joints of a closed loop, where few (X0, X1) recur).
+    tsfim : MemoTSFIM, optional
+        VD(X0, X1) of the plan's system (default: a new one with the paper's divider); one
+        memo may be shared by the joints of a closed loop, where few (X0, X1) recur.
     """
 
-    def __init__(self, *, plan: ControllerPlan, state: FuzzyPIState | None = None,
-                 tsfim=None):
-        if not isinstance(plan, ControllerPlan):
-            raise TypeError(f"plan must be a ControllerPlan (golden.plan.make_plan), not "
-                            f"{plan!r}")
+    def __init__(self, *, plan, state: FuzzyPIState | None = None, tsfim=None):
+        if not isinstance(plan, (ControllerPlan, GeneralControllerPlan)):
+            raise TypeError(f"plan must be a ControllerPlan (golden.plan.make_plan) or a "
+                            f"GeneralControllerPlan, not {plan!r}")
+        gplan = system_plan(plan)
         if state is not None and not isinstance(state, FuzzyPIState):
             raise TypeError(f"state must be a FuzzyPIState, not {state!r}")
         if tsfim is None:
-            tsfim = SampleEvaluator(plan=plan.tsfim)
-        elif (not isinstance(tsfim, (SampleEvaluator, MemoTSFIM))
-              or tsfim.plan != plan.tsfim):
-            raise ValueError(f"tsfim must be a SampleEvaluator or a MemoTSFIM of this plan's "
-                             f"TS-FIM, not {tsfim!r}")
+            tsfim = MemoTSFIM(plan=gplan.tsfim)
+        elif not isinstance(tsfim, MemoTSFIM) or tsfim.plan != gplan.tsfim:
+            raise ValueError(f"tsfim must be a MemoTSFIM of this plan's system, not {tsfim!r}")
         self._plan = plan
         self._state = FuzzyPIState() if state is None else state
         self._tsfim = tsfim
-        p = plan.ipm
+        p = gplan.ipm
         self._n = p.n
-        self._kp, self._ki = p.kp_q, p.ki_q
+        self._g0, self._g1 = p.x0_gain, p.x1_gain
         self._y_lo, self._y_hi = p.y.min_int, p.y.max_int
-        self._r_lo, self._r_hi = plan.im.vmin_q, plan.im.vmax_q
+        self._im = gplan.im
         self._last = {"e": self._state.e_prev, "ed": 0, "x0": 0, "x1": 0, "vd": 0,
                       "v": self._state.r_prev, "r": self._state.r_prev}
 
     @property
-    def plan(self) -> ControllerPlan:
+    def plan(self):
+        """The plan given (a ControllerPlan or a GeneralControllerPlan)."""
         return self._plan
 
     @property
@@ -313,13 +314,13 @@ class FuzzyPIStepper:
         if not (self._y_lo <= ysp <= self._y_hi and self._y_lo <= y <= self._y_hi):
             raise ValueError(f"ysp and y must be raw {self._plan.ipm.y} in [{self._y_lo}, "
                              f"{self._y_hi}], not {ysp}, {y}")
-        st = self._state
+        st, g0, g1, im = self._state, self._g0, self._g1, self._im
         e = ysp - y
         ed = e - st.e_prev
-        x0 = gain_sat(self._kp, ed, self._n)
-        x1 = gain_sat(self._ki, e, self._n)
+        x0 = gain_sat(g0.k, ed, self._n, g0.shift)
+        x1 = gain_sat(g1.k, e, self._n, g1.shift)
         vd = self._tsfim(x0, x1)
-        v, r = im_sample(vd, st.r_prev, self._r_lo, self._r_hi)
+        v, r = im_sample((vd << im.u_shift) + im.u_offset, st.r_prev, im.vmin_q, im.vmax_q)
         st.e_prev, st.r_prev = e, r
         self._last = {"e": e, "ed": ed, "x0": x0, "x1": x1, "vd": vd, "v": v, "r": r}
         return r

@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import tsfim
-from .plan import make_plan
+from .general.convert import controller_plan
+from .general.model import evaluate_pair
 from .quantise import to_fixed
 from .spec import ControllerSpec, load_spec, paper_controller
 
@@ -85,9 +85,15 @@ def mse_point(spec: ControllerSpec, *, points: int = GRID_POINTS,
     """Golden and ideal-quantiser MSE of ``spec`` on the grid.
 
     ``divider`` is the quotient of the golden model, ``"binary32"`` (default) or ``"fixed"``
-    (:mod:`golden.quotient`); it is recorded in the result. ``rules="active"`` evaluates with
-    :func:`golden.active.evaluate` (the same VD; the spec must satisfy its precondition, else
-    :class:`golden.active.ActiveRuleError`).
+    (:mod:`golden.quotient`); it is recorded in the result. The golden model is
+    :func:`golden.general.model.evaluate` on the spec's general form
+    (:func:`golden.general.convert.controller_plan`). ``rules="active"`` first checks the
+    active-rule precondition (:func:`golden.general.active.active_violation`, ValueError when
+    it fails): the active machine gives the same VD.
+
+    Where the general form's output scale is not the v1 format's (centre 0, scale 1: a spec
+    whose consequents reach beyond [-1, 1)), VD is read in its physical units and the ideal
+    quantiser rounds the float64 TS-FIM at the quantised inputs to the output's grid.
 
     Returns
     -------
@@ -102,31 +108,38 @@ def mse_point(spec: ControllerSpec, *, points: int = GRID_POINTS,
 
     if not isinstance(spec, ControllerSpec):
         raise TypeError(f"spec must be a ControllerSpec, not {spec!r}")
-    plan = make_plan(spec).tsfim
+    if rules not in ("all", "active"):
+        raise ValueError(f"rules must be all or active, not {rules!r}")
+    plan = controller_plan(spec)
+    if rules == "active":
+        from .general.active import active_violation
+
+        why = active_violation(plan)
+        if why:
+            raise ValueError(why)
     x0, x1 = grid(points)
     x0_int = to_fixed(x0, plan.x)
     x1_int = to_fixed(x1, plan.x)
-    lsb = 2.0 ** -spec.n
-    if rules == "active":
-        from . import active
-
-        active.check_active(plan)
-        vd = active.evaluate(plan, x0_int, x1_int, divider=divider)
-    elif rules == "all":
-        vd = tsfim.evaluate(plan, x0_int, x1_int, divider=divider)
+    vd = evaluate_pair(plan, x0_int, x1_int, divider=divider)
+    sc = plan.outputs[0].scale
+    n = spec.n
+    if (sc.center, sc.scale) == (0.0, 1.0):
+        y = vd * 2.0 ** -n
+        vq = ideal_quantiser(spec, x0_int, x1_int)
     else:
-        raise ValueError(f"rules must be all or active, not {rules!r}")
-    vq = ideal_quantiser(spec, x0_int, x1_int)
+        y = sc.to_phys(vd, n)
+        vq = sc.to_raw(reference_tsfim(spec, x0_int * 2.0 ** -n, x1_int * 2.0 ** -n), n)
+    yq = sc.to_phys(vq, n)
     v_ref = reference_tsfim(spec, x0, x1)
-    mse = float(np.mean((v_ref - vd * lsb) ** 2))
-    ideal = float(np.mean((v_ref - vq * lsb) ** 2))
+    mse = float(np.mean((v_ref - y) ** 2))
+    ideal = float(np.mean((v_ref - yq) ** 2))
     ratio = mse / ideal if ideal > 0 else (1.0 if mse == 0 else float("inf"))
     diff = np.abs(vd - vq)
     return {"n": spec.n, "t": spec.t, "divider": divider, "points": int(x0.size), "mse": mse,
             "ideal_mse": ideal,
             "ratio": ratio, "differ_from_ideal": int(np.count_nonzero(diff)),
             "max_lsb_from_ideal": int(diff.max()),
-            "max_abs_error": float(np.max(np.abs(v_ref - vd * lsb))),
+            "max_abs_error": float(np.max(np.abs(v_ref - y))),
             "pass": bool(ratio <= RATIO_LIMIT)}
 
 
@@ -154,10 +167,10 @@ def random_specs(seeds) -> list:
     rows = []
     for seed in seeds:
         spec = random_spec(int(seed))
-        ts = make_plan(spec).tsfim
+        gp = controller_plan(spec)
         r = mse_point(spec)
-        r.update(seed=int(seed), f0=spec.f0, f1=spec.f1, mu_guard=ts.mu.frac_bits - spec.n,
-                 coef_guard=ts.coef.frac_bits - spec.n)
+        r.update(seed=int(seed), f0=spec.f0, f1=spec.f1, mu_guard=gp.m - spec.n,
+                 coef_guard=gp.cf - spec.n)
         rows.append(r)
     return rows
 
@@ -230,7 +243,8 @@ def _md_text(rows, spec_label) -> str:
         "inputs, rounded once to [sV.N]. Acceptance: golden / ideal <= "
         f"{RATIO_LIMIT} at every (N, T).",
         "",
-        "Golden = the bit-exact integer model (`golden.tsfim`, `docs/numerics.md`), the model "
+        "Golden = the bit-exact integer model (`golden.general.model`, `docs/numerics.md`), "
+        "the model "
         "the generated hardware is checked against bit for bit. Paper = Table 5 of the paper (`paper_mse.csv`, one value per N: the paper "
         "reports no effect of T).",
         "",
@@ -267,9 +281,11 @@ def plot_surface(spec: ControllerSpec, path, *, points: int = GRID_POINTS) -> Pa
 
     from .reference import reference_tsfim
 
-    plan = make_plan(spec).tsfim
+    plan = controller_plan(spec)
     x0, x1 = grid(points)
-    vd = tsfim.evaluate(plan, to_fixed(x0, plan.x), to_fixed(x1, plan.x)) * 2.0 ** -spec.n
+    vd = plan.outputs[0].scale.to_phys(
+        evaluate_pair(plan, to_fixed(x0, plan.x), to_fixed(x1, plan.x), divider="binary32"),
+        spec.n)
     v_ref = reference_tsfim(spec, x0, x1)
     fig = plt.figure(figsize=(15, 4.8))
     for i, (z, title) in enumerate(((vd, f"golden model, N = {spec.n}, T = {spec.t} "

@@ -17,7 +17,7 @@ import numpy as np
 
 from .float32 import f2fp, fdiv, fp2f
 
-__all__ = ["DIVIDERS", "check_divider", "fixed_quotient", "binary32_quotient", "quotient",
+__all__ = ["DIVIDERS", "check_divider", "fixed_quotient", "binary32_quotient",
            "fixed_quotient_int"]
 
 #: The dividers, the paper's first.
@@ -80,19 +80,3 @@ def binary32_quotient(num, den, *, n: int, zf: int, vd_q, den_frac: int | None =
     q_f32 = fdiv(a_f32, b_f32)
     vd = np.where(np.asarray(den) == 0, 0, f2fp(q_f32, n, vd_q)).astype(np.int64)
     return {"a_f32": a_f32, "b_f32": b_f32, "q_f32": q_f32, "vd": vd}
-
-
-def quotient(num, den, *, n: int, zf: int, vd_q, divider: str = "binary32",
-             den_frac: int | None = None) -> dict:
-    """VD (and, for binary32, the binary32 intermediates; zeros for fixed) of ``divider``.
-
-    ``den_frac``: fractional bits of the denominator (default N); the numerator has
-    ``den_frac + zf``. The quotient does not depend on it, the binary32 intermediates do.
-    """
-    check_divider(divider)
-    if divider == "binary32":
-        return binary32_quotient(num, den, n=n, zf=zf, vd_q=vd_q, den_frac=den_frac)
-    num = np.asarray(num, dtype=np.int64)
-    zeros = np.zeros(num.shape, dtype=np.uint32)
-    return {"a_f32": zeros, "b_f32": zeros, "q_f32": zeros,
-            "vd": fixed_quotient(num, den, n=n, zf=zf)}

@@ -224,7 +224,7 @@ def _md_text(results: dict, t_bits: int, plots: bool, command: dict | None = Non
         "command starts (no cache: every run is cold, compilation included in the first "
         "loop's time); the fixed-point resolutions run one arm after the other in one "
         "`ClosedLoop.run`, with the IPM and IM of `golden.fuzzypi` and the TS-FIM memoised "
-        "on (X0, X1), every table entry computed by `golden.tsfim.evaluate` (the last "
+        "on (X0, X1), every table entry computed by `golden.general.model.evaluate` (the last "
         "column counts those evaluations). Acceptance of the speed: `python -m golden robot "
         "--n 12 14 16 --float --duration 10` in at most 30 s wall time, cold. CPU time is "
         "this process only; on a busy machine it is the better figure.",
@@ -247,8 +247,8 @@ def _md_text(results: dict, t_bits: int, plots: bool, command: dict | None = Non
 
 def _lsb_kick_text(labels) -> list:
     """Why the coarse resolutions chatter: the TS-FIM output for one sensor LSB of ED."""
-    from . import tsfim
-    from .fuzzypi import gain_sat
+    from .fuzzypi import gain_sat, system_plan
+    from .general.model import evaluate_pair
     from .scenario import joint_plans
 
     fixed = [l for l in labels if l != "float64"]
@@ -256,10 +256,10 @@ def _lsb_kick_text(labels) -> list:
         return []
     parts = []
     for label in fixed:
-        plan = joint_plans(n=int(label))[0]
+        plan = system_plan(joint_plans(n=int(label))[0])
         n = plan.n
         x0 = gain_sat(plan.ipm.kp_q, 1, n)         # X0 of ED = 1 LSB
-        vd = int(tsfim.evaluate(plan.tsfim, np.array([x0]), np.array([0]))[0])
+        vd = int(evaluate_pair(plan.tsfim, x0, 0, divider="binary32"))
         parts.append(f"N = {n}: X0 = {x0 * 2.0 ** -n:.4g}, VD = {vd * 2.0 ** -n:.4g} N·m")
     return ["## Why the torque chatters at coarse N", "",
             "A change of the sensor by one LSB (2^-N degree) between two samples is ED = 1 LSB, "

@@ -1,8 +1,9 @@
 """The golden TS-FIM memoised on (X0, X1): the one cache of the per-sample controllers.
 
-:class:`MemoTSFIM` keeps ``VD = golden.tsfim.evaluate(plan, X0, X1)`` in blocks of consecutive
-X1 values, each block computed by one call of :func:`golden.tsfim.evaluate`, so every VD it
-returns is a value of the vectorised golden model. Its table is numpy arrays (an open-addressing
+:class:`MemoTSFIM` keeps the output of a two-input system, ``VD =
+golden.general.model.evaluate_pair(plan, X0, X1)``, in blocks of consecutive X1 values, each
+block computed by one call of the golden model, so every VD it returns is a value of
+:func:`golden.general.model.evaluate`. Its table is numpy arrays (an open-addressing
 hash of the block keys and a pool of blocks), read by the compiled :func:`lookup` both from
 Python (:meth:`MemoTSFIM.__call__`) and from the compiled closed loop of
 :mod:`golden.closed_loop`, which asks Python to :meth:`~MemoTSFIM.fill` a block it misses.
@@ -15,8 +16,10 @@ import operator
 import numpy as np
 from numba import njit
 
-from . import tsfim
-from .plan import ControllerPlan
+from .general.model import evaluate_pair
+from .general.plan import GeneralPlan
+from .plan import GeneralControllerPlan
+from .quotient import check_divider
 from .validate import check_int
 
 __all__ = ["MISS", "lookup", "MemoTSFIM"]
@@ -55,29 +58,35 @@ def lookup(keys, slots, pool, offset, stride, shift, x0, x1):
 
 
 class MemoTSFIM:
-    """The golden TS-FIM, ``VD = golden.tsfim.evaluate(plan, X0, X1)``, memoised on (X0, X1).
+    """The golden TS-FIM, ``VD = golden.general.model.evaluate_pair(plan, X0, X1)``, memoised on
+    (X0, X1).
 
     The table is filled lazily in blocks: the first look-up of (X0, X1) evaluates, in one call
-    of :func:`golden.tsfim.evaluate`, the ``block`` consecutive X1 values of the aligned block
-    that holds X1, at that X0. Paper §4.2, ``docs/numerics.md`` §TS-FIM. Latency: none (a
-    model). Cost: one vectorised evaluation per block first touched; a hit is three array
-    reads (:func:`lookup`).
+    of the golden model, the ``block`` consecutive X1 values of the aligned block that holds
+    X1, at that X0. Paper §4.2, ``docs/numerics.md`` §TS-FIM. Latency: none (a model). Cost:
+    one vectorised evaluation per block first touched; a hit is three array reads
+    (:func:`lookup`).
 
     Parameters
     ----------
-    plan : TSFIMPlan or ControllerPlan
-        The width plan of the TS-FIM.
+    plan : GeneralPlan or GeneralControllerPlan
+        The plan of a system with two inputs and one output (a v1 controller's:
+        :func:`golden.general.convert.controller_plan`), or a Fuzzy-PI plan around one.
     block : int, optional
         X1 values per block, a power of two from 1 to 2^(N+1); default 2^(N-6), at least 16
         (a block costs about one call overhead of ``evaluate`` plus its samples; this size
         balances the two for the loop of docs/spec.md §6).
+    divider : str, optional
+        The quotient, ``"binary32"`` (the paper's, default) or ``"fixed"``.
     """
 
-    def __init__(self, *, plan, block: int | None = None):
-        if isinstance(plan, ControllerPlan):
+    def __init__(self, *, plan, block: int | None = None, divider: str = "binary32"):
+        if isinstance(plan, GeneralControllerPlan):
             plan = plan.tsfim
-        if not isinstance(plan, tsfim.TSFIMPlan):
-            raise TypeError(f"plan must be a TSFIMPlan or a ControllerPlan, not {plan!r}")
+        if not isinstance(plan, GeneralPlan) or plan.k != 2 or len(plan.outputs) != 1:
+            raise TypeError(f"plan must be the GeneralPlan of a system with two inputs and one "
+                            f"output (or a GeneralControllerPlan), not {plan!r}")
+        self._divider = check_divider(divider)
         n = plan.n
         if block is None:
             block = min(max(16, 1 << max(n - 6, 0)), 1 << (n + 1))
@@ -97,9 +106,14 @@ class MemoTSFIM:
         self._n_blocks = 0
 
     @property
-    def plan(self):
-        """The TS-FIM plan."""
+    def plan(self) -> GeneralPlan:
+        """The system's plan."""
         return self._plan
+
+    @property
+    def divider(self) -> str:
+        """The quotient of the model."""
+        return self._divider
 
     @property
     def block(self) -> int:
@@ -113,7 +127,7 @@ class MemoTSFIM:
 
     @property
     def evaluated(self) -> int:
-        """Samples evaluated by :func:`golden.tsfim.evaluate` so far."""
+        """Samples evaluated by the golden model so far."""
         return self._n_blocks * self._block
 
     @property
@@ -132,7 +146,7 @@ class MemoTSFIM:
             raise ValueError(f"x0, x1 must be in [{lo}, {hi}], not {x0}, {x1}")
 
     def fill(self, x0: int, x1: int) -> None:
-        """Evaluate (with :func:`golden.tsfim.evaluate`) and store the block of (X0, X1)."""
+        """Evaluate (with the golden model) and store the block of (X0, X1)."""
         x0, x1 = operator.index(x0), operator.index(x1)
         self._check(x0, x1)
         b = (x1 + self._offset) >> self._shift
@@ -152,8 +166,8 @@ class MemoTSFIM:
             self._pool = np.concatenate([self._pool, np.zeros_like(self._pool)])
         start = (b << self._shift) - self._offset
         x1s = np.arange(start, start + self._block, dtype=np.int64)
-        self._pool[self._n_blocks] = tsfim.evaluate(
-            self._plan, np.full(self._block, x0, dtype=np.int64), x1s)
+        self._pool[self._n_blocks] = evaluate_pair(
+            self._plan, np.full(self._block, x0, dtype=np.int64), x1s, divider=self._divider)
         self._keys[h], self._slots[h] = key, self._n_blocks
         self._n_blocks += 1
 

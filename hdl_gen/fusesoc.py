@@ -10,7 +10,7 @@ fuzzypi or fuzzypi3 top:
 - ``<name>_tb.v``: a testbench that drives :data:`VECTORS` samples with a pseudo-random valid
   pattern (and, for ``--interface axis``, pseudo-random ``m_axis_tready`` back-pressure and
   ``tlast`` every :data:`FRAME` samples), compares every result in order with golden vectors
-  computed here by the bit-exact model (``golden.tsfim.evaluate``, ``golden.fuzzypi.run``),
+  computed here by the bit-exact model (``golden.general.model.evaluate``, ``golden.fuzzypi.run``),
   prints ``PASS`` and calls ``$finish`` when all came out, and ends with ``$fatal`` (non-zero
   exit) on a mismatch, an extra result or a timeout.
 
@@ -87,7 +87,8 @@ def golden_vectors(meta, count: int = VECTORS, seed: int = SEED) -> tuple:
         Port name -> list of int (raw two's-complement values), inputs then outputs.
     """
     from golden import fuzzypi as golden_fuzzypi
-    from golden.tsfim import evaluate
+    from golden.general.convert import controller_plan
+    from golden.general.model import evaluate_pair
 
     design = meta["design"]
     if design not in CONTROLLERS:
@@ -111,7 +112,8 @@ def golden_vectors(meta, count: int = VECTORS, seed: int = SEED) -> tuple:
         vd = evaluate_general(plans[0], raw, divider=meta["general"]["divider"] or "fixed")["vd"]
         outs = {o["port"]: vd[:, j] for j, o in enumerate(meta["general"]["outputs"])}
     elif design == "tsfimm":
-        outs = {"vd": evaluate(plans[0].tsfim, cols["x0"], cols["x1"])}
+        outs = {"vd": evaluate_pair(controller_plan(plans[0].spec), cols["x0"], cols["x1"],
+                                    divider=divider)}
     elif design == "fuzzypi":
         outs = {"r": golden_fuzzypi.run(plans[0], cols["ysp"], cols["y"],
                                         divider=divider)["r"]}

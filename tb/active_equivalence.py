@@ -4,8 +4,8 @@
 
 For each configuration (spec, architecture) both tops are generated, built with Verilator and
 driven with every (x0, x1) pair one per clock (:mod:`tb.cocotb_exhaustive`); each is compared
-on every cycle with the dense golden model, and the two output streams are compared with each
-other, value for value. Specs: the paper's controller (T = 4 and 10), ``specs/example_5x3.toml``
+on every cycle with the golden model (every rule), and the two output streams are compared
+with each other, value for value. Specs: the paper's controller (T = 4 and 10), ``specs/example_5x3.toml``
 and random specs that satisfy the active-rule precondition
 (:func:`golden.active.random_active_spec`).
 """
@@ -93,7 +93,8 @@ def report_markdown(records, *, command, seconds) -> str:
     lines = ["# `--rules active` against `--rules all`: every input pair at N = 8", "",
              "Both tops of each configuration are generated, built with Verilator and driven "
              "with every (x0, x1) pair of [s9.8] x [s9.8] (262,144 pairs, one per clock); each "
-             "is compared on every cycle with the dense golden model `golden.tsfim.evaluate`, "
+             "is compared on every cycle with the golden model "
+             "`golden.general.model.evaluate` (every rule), "
              "and the two output streams with each other.", "",
              f"Command: `{command}`  ",
              f"Machine: {tools['machine']} (shared, loaded); {tools['verilator']}; cocotb "

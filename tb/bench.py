@@ -180,7 +180,7 @@ def report_markdown(rows: list, *, command: str, n: int, t: int, load: tuple,
                   "*cocotb*: the rows above (random one-per-clock stream). *bulk*: "
                   "`tb.bulk.check.check_stream`, the Verilated top as a ctypes library fed "
                   "from numpy one sample per clock, every cycle compared with "
-                  "`golden.tsfim.evaluate` (samples / (simulation + comparison s), the build "
+                  "`golden.general.model.evaluate` (samples / (simulation + comparison s), the build "
                   "excluded). *RTL in the loop*: the three-joint Fuzzy-PI top steering the "
                   "arm, every torque compared with the golden closed loop; through the cocotb "
                   "scheduler, or called through ctypes (`tb.loop.direct`, its time includes "

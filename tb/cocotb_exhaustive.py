@@ -1,8 +1,8 @@
 """cocotb test of a TS-FIMM top on every input pair (x0, x1), one per clock.
 
 Drives all ``2^(N+1) x 2^(N+1)`` pairs (x0 major) through :class:`tb.harness.TB`, which compares
-``out_valid`` and ``vd`` on every cycle with ``golden.tsfim.evaluate`` (all rules, the divider
-of the top's meta data), and writes
+``out_valid`` and ``vd`` on every cycle with the golden model ``golden.general.model.evaluate``
+of the spec's general form (the divider of the top's meta data), and writes
 the observed ``vd`` of the valid outputs, in input order, to ``TB_DUMP`` (a ``.npy`` file), so a
 launcher can compare two tops with each other. For small N only (N = 8: 262,144 pairs).
 """
@@ -13,29 +13,21 @@ import numpy as np
 
 import cocotb
 
-from golden.tsfim import evaluate
+from golden.general.convert import controller_plan
+from tb.cocotb_tsfimm import tsfimm_model
 from tb.config import BenchConfig
 from tb.harness import TB, Stimulus
 
 __all__ = ["all_pairs"]
 
 
-def _model(plan, divider):
-    """vd = golden.tsfim.evaluate (all rules, the top's divider) on valid samples, else 0."""
-    def model(seg):
-        valid = np.asarray(seg["in_valid"])
-        vd = evaluate(plan, seg["x0"], seg["x1"], divider=divider)
-        return {"out_valid": valid, "vd": np.where(valid == 1, vd, 0)}
-    return model
-
-
 @cocotb.test()
 async def all_pairs(dut):
     """Every (x0, x1) pair of [sV.N] x [sV.N], one per clock."""
     cfg = BenchConfig.from_env()
-    plan = cfg.plan().tsfim
+    plan = controller_plan(cfg.spec())
     divider = cfg.meta["parameters"].get("divider", "binary32")
-    tb = TB.from_meta(dut, cfg.meta, model=_model(plan, divider))
+    tb = TB.from_meta(dut, cfg.meta, model=tsfimm_model(plan, divider))
     await tb.start()
     xs = np.arange(plan.x.min_int, plan.x.max_int + 1, dtype=np.int64)
     x0 = np.repeat(xs, xs.size)

@@ -1,7 +1,8 @@
 """cocotb tests of a generated TS-FIMM top against the golden model, every output every cycle.
 
-Expected values come from ``golden.tsfim.evaluate`` (written from ``docs/numerics.md``,
-independently of the hardware) shifted by the latency in the generator's meta data. Every test
+Expected values come from the golden model ``golden.general.model.evaluate`` (written from
+``docs/numerics.md``, independently of the hardware) of the spec's general form
+(``golden.general.convert.controller_plan``), shifted by the latency in the generator's meta data. Every test
 drives a stream through :class:`tb.harness.TB`, which compares ``out_valid`` and ``vd`` on every
 cycle and checks that every valid sample came out. Configuration: :mod:`tb.config`.
 """
@@ -10,7 +11,8 @@ import numpy as np
 
 import cocotb
 
-from golden.tsfim import evaluate
+from golden.general.convert import controller_plan
+from golden.general.model import evaluate_pair
 from tb import stimuli
 from tb.config import BenchConfig
 from tb.harness import TB, Stimulus
@@ -19,18 +21,27 @@ __all__ = ["tsfimm_model"]
 
 
 def tsfimm_model(plan, divider="binary32"):
-    """Golden model of a TS-FIMM segment: ``vd = evaluate(x0, x1)`` on valid samples, else 0."""
+    """Golden model of a TS-FIMM segment: ``vd = evaluate_pair(plan, x0, x1)`` on valid
+    samples, else 0.
+
+    Parameters
+    ----------
+    plan : golden.general.plan.GeneralPlan
+        The plan of a system with two inputs and one output.
+    divider : str
+        The quotient, ``"binary32"`` (default) or ``"fixed"``.
+    """
     def model(seg):
         valid = np.asarray(seg["in_valid"])
-        vd = evaluate(plan, seg["x0"], seg["x1"], divider=divider)
+        vd = evaluate_pair(plan, seg["x0"], seg["x1"], divider=divider)
         return {"out_valid": valid, "vd": np.where(valid == 1, vd, 0)}
     return model
 
 
 async def _bench(dut):
     cfg = BenchConfig.from_env()
-    plan = cfg.plan().tsfim
-    tb = TB.from_meta(dut, cfg.meta, model=tsfimm_model(plan, cfg.divider))
+    plan = cfg.plan().tsfim             # the stimuli's breakpoints and ranges
+    tb = TB.from_meta(dut, cfg.meta, model=tsfimm_model(controller_plan(cfg.spec()), cfg.divider))
     assert tb.latency == cfg.latency >= 1
     dut._log.info("%s: N=%s T=%s arch=%s divider=%s latency=%d seed=%d spec=%s",
                   cfg.meta["name"], plan.n, plan.t, cfg.arch, cfg.divider, tb.latency, cfg.seed,

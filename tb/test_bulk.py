@@ -159,7 +159,7 @@ def test_unknown_generator_option_is_refused():
 
 
 def test_golden_option_reaches_the_golden_model():
-    """--divider is a keyword of golden.tsfim.evaluate: it is passed on, not refused."""
+    """--divider is a keyword of golden.general.model.evaluate_pair: it is passed on, not refused."""
     gen = hdl_build("tsfimm", "oneshot", n=8, t=4, divider="fixed")
     cfg = golden_config({"design": "tsfimm", "n": 8, "t": 4, "divider": "fixed"}, gen.meta)
     assert cfg.extra == (("divider", "fixed"),)

@@ -9,13 +9,15 @@ None); :func:`load_any` reads either kind of file.
 
 from __future__ import annotations
 
+import functools
 import warnings
 
 from ..spec import F_RANGE, PI_KEYS, ControllerSpec, MembershipFunction, load_spec
 from .spec_toml import is_v2, load_system
 from .system import MF, FuzzySystem, Input, Output, Rule
 
-__all__ = ["from_controller", "to_controller", "load_any", "V1_INPUTS", "V1_OUTPUT"]
+__all__ = ["from_controller", "to_controller", "load_any", "controller_plan",
+           "controller_system_plan", "V1_INPUTS", "V1_OUTPUT"]
 
 #: Names of the v1 controller's inputs and output in its v2 form.
 V1_INPUTS = ("x0", "x1")
@@ -58,6 +60,51 @@ def from_controller(spec: ControllerSpec) -> FuzzySystem:
     return FuzzySystem(n=spec.n, t=spec.t, inputs=tuple(inputs),
                        outputs=(Output(name=V1_OUTPUT, lo=-1.0, hi=1.0),), rules=tuple(rules),
                        tnorm="min", defuzz="wtaver", fuzzypi=fuzzypi)
+
+
+@functools.lru_cache(maxsize=256)
+def controller_plan(spec: ControllerSpec, *, coef_guard_bits: int | None = None,
+                    mu_guard_bits: int | None = None):
+    """The :class:`~golden.general.plan.GeneralPlan` of the v1 controller ``spec``: the plan of
+    :func:`from_controller` ``(spec)``, what :func:`golden.general.model.evaluate` takes.
+
+    Parameters
+    ----------
+    spec : ControllerSpec
+        The v1 controller.
+    coef_guard_bits, mu_guard_bits : int, optional
+        Bounds of the guard bits (:func:`golden.general.plan.make_general_plan`).
+    """
+    from .plan import make_general_plan
+
+    if not isinstance(spec, ControllerSpec):
+        raise TypeError(f"spec must be a ControllerSpec, not {spec!r}")
+    return make_general_plan(from_controller(spec), coef_guard_bits=coef_guard_bits,
+                             mu_guard_bits=mu_guard_bits)
+
+
+@functools.lru_cache(maxsize=256)
+def controller_system_plan(spec: ControllerSpec):
+    """The Fuzzy-PI plan (:class:`golden.plan.GeneralControllerPlan`) of the v1 controller
+    ``spec``: :func:`golden.general.plan.make_system_plan` of :func:`from_controller`
+    ``(spec)``, with the spec's kp, ki, ymax, vmin, vmax (the paper's where the v1 file left
+    them out, as the v1 loader gives them).
+
+    Parameters
+    ----------
+    spec : ControllerSpec
+        The v1 controller.
+    """
+    from dataclasses import replace
+
+    from .plan import make_system_plan
+
+    if not isinstance(spec, ControllerSpec):
+        raise TypeError(f"spec must be a ControllerSpec, not {spec!r}")
+    system = from_controller(spec)
+    if system.fuzzypi is None:
+        system = replace(system, fuzzypi={key: getattr(spec, key) for key in PI_KEYS})
+    return make_system_plan(system)
 
 
 def to_controller(system: FuzzySystem) -> ControllerSpec | None:

@@ -27,8 +27,8 @@ from ..quantise import rhu
 from ..quotient import binary32_quotient, check_divider, fixed_quotient, fixed_quotient_int
 from .plan import GeneralMFPlan, GeneralPlan, StepPlan
 
-__all__ = ["TRACE_KEYS", "INT64_BITS", "BINARY32_FRAC_BITS", "evaluate", "degree",
-           "divider_violation"]
+__all__ = ["TRACE_KEYS", "INT64_BITS", "BINARY32_FRAC_BITS", "evaluate", "evaluate_pair",
+           "degree", "divider_violation"]
 
 #: Keys of :func:`evaluate`'s result with ``trace=True`` (``vd`` alone without).
 TRACE_KEYS = ("x", "mu", "s", "o", "z", "num", "den", "vd")
@@ -242,3 +242,42 @@ def evaluate(plan: GeneralPlan, raw, *, trace: bool = False, divider: str = "fix
         else:
             out[key] = np.concatenate([p[key] for p in parts])
     return out
+
+
+def evaluate_pair(plan: GeneralPlan, x0, x1, *, divider: str = "fixed",
+                  output: int = 0) -> np.ndarray:
+    """One output of a two-input system for raw inputs given as two arrays: :func:`evaluate`
+    on the samples ``(x0, x1)``, returned in the shape of the (broadcast) inputs.
+
+    Parameters
+    ----------
+    plan : GeneralPlan
+        The plan of a system with two inputs (a v1 controller:
+        :func:`golden.general.convert.controller_plan`).
+    x0, x1 : array_like of int
+        Raw inputs 0 and 1, integers in [-2^N, 2^N - 1], the same shape or broadcastable.
+    divider : str
+        As in :func:`evaluate` (``"binary32"`` is the paper's divider).
+    output : int
+        Index of the output, 0 <= output < the number of outputs (default 0).
+
+    Returns
+    -------
+    numpy.ndarray of int64
+        The raw output, shape of the inputs.
+    """
+    if not isinstance(plan, GeneralPlan) or plan.k != 2:
+        raise TypeError(f"plan must be the GeneralPlan of a system with two inputs, not "
+                        f"{plan!r}")
+    if isinstance(output, bool) or not isinstance(output, (int, np.integer)) \
+            or not 0 <= output < len(plan.outputs):
+        raise ValueError(f"output must be an integer in [0, {len(plan.outputs) - 1}], not "
+                         f"{output!r}")
+    a, b = np.asarray(x0), np.asarray(x1)
+    try:
+        a, b = np.broadcast_arrays(a, b)
+    except ValueError:
+        raise ValueError(f"x0 and x1 must have the same shape, not {a.shape} and "
+                         f"{b.shape}") from None
+    raw = np.stack([a.reshape(-1), b.reshape(-1)], axis=1)
+    return evaluate(plan, raw, divider=divider)["vd"][:, output].reshape(a.shape)

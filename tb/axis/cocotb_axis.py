@@ -4,10 +4,10 @@ The inputs go in through an :class:`~cocotbext.axi.AxiStreamSource` on ``s_axis`
 come out through an :class:`~cocotbext.axi.AxiStreamSink` on ``m_axis``, and an
 :class:`~cocotbext.axi.AxiStreamMonitor` on ``s_axis`` records what the core actually accepted.
 Pause generators give random ``tvalid`` gaps (source) and random ``tready`` back-pressure
-(sink). Every result is compared, in order, with the golden model (``golden.tsfim.evaluate``
-with the design's divider, ``golden.fuzzypi.run``/``run3``; for a general system, whose meta
-data has a ``general`` entry, ``golden.general.model.evaluate`` of the spec ``TB_SPEC`` on every
-output) applied to the accepted samples; counts sent, accepted and received must be equal and
+(sink). Every result is compared, in order, with the golden model
+(``golden.general.model.evaluate`` with the design's divider, of the v1 spec's general form or,
+for a general system, whose meta data has a ``general`` entry, of the spec ``TB_SPEC`` on every
+output; ``golden.fuzzypi.run``/``run3``) applied to the accepted samples; counts sent, accepted and received must be equal and
 frame boundaries (``tlast``) must come through unchanged.
 
 The ``tdata`` layout is read from the generator's meta data (``meta["axis"]``), never assumed.
@@ -30,7 +30,8 @@ from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamMonitor, AxiStr
     AxiStreamSource
 
 from golden import fuzzypi as golden_fuzzypi
-from golden.tsfim import evaluate
+from golden.general.convert import controller_plan
+from golden.general.model import evaluate, evaluate_pair
 from tb.config import BenchConfig
 
 __all__ = ["Bench", "golden_outputs", "pack", "unpack"]
@@ -92,14 +93,13 @@ def golden_outputs(design, plan, cols, *, divider="binary32", ports=None) -> dic
         The output ports of a general system, else None.
     """
     if ports is not None:
-        from golden.general.model import evaluate as evaluate_general
-
         raw = np.stack([np.asarray(cols[f"x{i}"], dtype=np.int64) for i in range(plan.k)],
                        axis=1)
-        vd = evaluate_general(plan, raw, divider=divider)["vd"]
+        vd = evaluate(plan, raw, divider=divider)["vd"]
         return {p: vd[:, o] for o, p in enumerate(ports)}
     if design == "tsfimm":
-        return {"vd": evaluate(plan.tsfim, cols["x0"], cols["x1"], divider=divider)}
+        return {"vd": evaluate_pair(controller_plan(plan.spec), cols["x0"], cols["x1"],
+                                    divider=divider)}
     if design == "fuzzypi":
         return {"r": golden_fuzzypi.run(plan, cols["ysp"], cols["y"], divider=divider)["r"]}
     plans = plan

@@ -6,7 +6,7 @@
 
 For each N and each variant the generator declares (``hdl_gen.generate.ARCHS``), all
 2^(2N+2) (x0, x1) pairs go through the Verilated top, one per clock, and every output is
-compared with ``golden.tsfim.evaluate``: zero mismatches is a proof that the Verilog and the
+compared with ``golden.general.model.evaluate``: zero mismatches is a proof that the Verilog and the
 golden model agree on the whole input space at that configuration. Exit 1 on any mismatch.
 """
 
@@ -36,7 +36,7 @@ def report_markdown(rows, *, command, load, started) -> str:
              f"{platform.python_version()}.", "",
              "Every (x0, x1) pair of the `[sV.N]` inputs (2^(N+1) values each, so 2^(2N+2) "
              "pairs), one per clock after a reset, compared on every cycle with "
-             "`golden.tsfim.evaluate` (`out_valid` and `vd`, `==` on integers). Zero "
+             "`golden.general.model.evaluate` (`out_valid` and `vd`, `==` on integers). Zero "
              "mismatches means the generated Verilog computes the golden model's function "
              "on the whole input space of that configuration. *s* is the stream's wall time "
              "(simulation and golden model, the build excluded).", "",

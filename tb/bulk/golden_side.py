@@ -6,8 +6,9 @@ golden model or is shown not to change the function:
 - ``n``, ``t``, ``spec`` make the controller spec (``golden.spec.paper_controller`` or
   ``load_spec``; for ``fuzzypi3`` the per-joint torque limits of ``golden.setpoints``), whose
   plan (``golden.plan.make_plan``) the golden model evaluates;
-- ``design`` chooses the golden function (``golden.tsfim.evaluate``, ``golden.fuzzypi.run`` or
-  ``run3``); ``arch``, ``stages``, ``fmax`` and ``target`` only place registers, and the harness
+- ``design`` chooses the golden function (``golden.general.model.evaluate_pair`` of the spec's
+  general form, ``golden.general.convert.controller_plan``, with the paper's divider unless
+  ``divider`` is given; ``golden.fuzzypi.run`` or ``run3``); ``arch``, ``stages``, ``fmax`` and ``target`` only place registers, and the harness
   takes the latency from the generator's meta data; ``name`` only names the module; ``rules``
   chooses how the rules are computed, with the same output bit for bit by its definition (the
   bulk check is what tests that claim);
@@ -52,9 +53,10 @@ class UnknownOption(ValueError):
 
 
 def _golden_function(design: str):
-    from golden import fuzzypi, tsfim
+    from golden import fuzzypi
+    from golden.general.model import evaluate_pair
 
-    return {"tsfimm": tsfim.evaluate, "fuzzypi": fuzzypi.run, "fuzzypi3": fuzzypi.run3}[design]
+    return {"tsfimm": evaluate_pair, "fuzzypi": fuzzypi.run, "fuzzypi3": fuzzypi.run3}[design]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -122,7 +124,7 @@ def golden_config(kwargs: dict, meta: dict) -> GoldenConfig:
                 raise UnknownOption(f"--{key} {value}: the bulk harness drives the "
                                     f"{FIXED_OPTIONS[key]} ports only")
             continue
-        if key in accepted and key not in ("plan", "plans"):
+        if key in accepted and key not in ("plan", "plans", "output"):
             extra.append((key, value))
             continue
         raise UnknownOption(
@@ -210,7 +212,7 @@ def respond(cfg: GoldenConfig, valid: np.ndarray, inputs: dict, state=None):
     (outputs, state)
         ``outputs``: port name -> int64 array of shape (C,); ``state`` for the next chunk.
     """
-    from golden import fuzzypi, tsfim
+    from golden import fuzzypi
 
     if cfg.design == "general":
         from golden.general.model import evaluate
@@ -229,8 +231,12 @@ def respond(cfg: GoldenConfig, valid: np.ndarray, inputs: dict, state=None):
         vd = np.zeros(valid.shape, dtype=np.int64)
         idx = np.flatnonzero(valid)
         if idx.size:
-            vd[idx] = tsfim.evaluate(cfg.plans[0].tsfim, inputs["x0"][idx], inputs["x1"][idx],
-                                     **extra)
+            from golden.general.convert import controller_plan
+            from golden.general.model import evaluate_pair
+
+            extra.setdefault("divider", "binary32")        # the v1 spec's default
+            vd[idx] = evaluate_pair(controller_plan(cfg.plans[0].spec), inputs["x0"][idx],
+                                    inputs["x1"][idx], **extra)
         return {"vd": vd}, None
     if cfg.design == "fuzzypi":
         state = fuzzypi.FuzzyPIState() if state is None else state
