@@ -1,14 +1,18 @@
-"""The active-rule golden evaluator (golden.active) against the dense one (golden.tsfim), and the
-active-rule precondition (three overlapping MFs are refused, with the input, MFs and interval)."""
+"""The active-rule precondition of the paper's machine (golden.active: three overlapping MFs
+are refused, with the input, MFs and interval), checked against the golden model's own degrees
+(golden.general.model.degree at every raw input), and ``--rules active`` of ``python -m
+golden``."""
 
-import dataclasses
 import warnings
 
 import numpy as np
 import pytest
 
-from golden import active, make_plan, paper_controller, random_spec, tsfim
-from golden.spec import ControllerSpec, MembershipFunction, SpecWarning, load_spec
+from golden import active, make_plan, paper_controller, random_spec
+from golden.general.active import active_cells, active_violation
+from golden.general.convert import controller_plan
+from golden.general.model import degree, evaluate_pair
+from golden.spec import ControllerSpec, MembershipFunction, SpecWarning
 
 
 def _all_pairs(plan):
@@ -17,82 +21,19 @@ def _all_pairs(plan):
     return x0.ravel(), x1.ravel()
 
 
-def _breakpoint_stream(plan, rng, size):
-    """Every breakpoint +-1 LSB on each input, with the other input random, plus random."""
-    n, t = plan.n, plan.t
-    pts = {p for i in (0, 1) for mf in plan.mfs(i) for p in mf.points}
-    near = []
-    for p in pts:
-        # breakpoint p 2^-T on the 2^-N grid (floor and ceil), and its neighbours
-        for base in (p * (1 << n) >> t, -((-p * (1 << n)) >> t)):
-            near += [base - 1, base, base + 1]
-    near = np.clip(np.array(sorted(set(near)), dtype=np.int64), plan.x.min_int, plan.x.max_int)
-    rnd = lambda k: rng.integers(plan.x.min_int, plan.x.max_int + 1, k)
-    x0 = np.concatenate([near, rnd(near.size), rnd(size)])
-    x1 = np.concatenate([rnd(near.size), near, rnd(size)])
-    return x0, x1
+def _most_nonzero(plan):
+    """The most MFs of one input non-zero at one raw input, over every raw input (exhaustive)."""
+    xs = np.arange(plan.x.min_int, plan.x.max_int + 1, dtype=np.int64)
+    return max(int(np.stack([degree(mf, xs, plan=plan) > 0 for mf in ip.mfs]).sum(axis=0).max())
+               for ip in plan.inputs)
 
 
 @pytest.mark.parametrize("t", [4, 10])
-def test_paper_exhaustive_n8(t):
-    plan = make_plan(paper_controller(n=8, t=t)).tsfim
-    assert active.holds(plan)
-    x0, x1 = _all_pairs(plan)                      # all 2^18 pairs
-    assert np.array_equal(active.evaluate(plan, x0, x1), tsfim.evaluate(plan, x0, x1))
-
-
-def test_example_spec_exhaustive_n8():
-    plan = make_plan(load_spec("specs/example_5x3.toml", n=8, t=4)).tsfim
-    assert active.holds(plan)
-    x0, x1 = _all_pairs(plan)
-    assert np.array_equal(active.evaluate(plan, x0, x1), tsfim.evaluate(plan, x0, x1))
-
-
-@pytest.mark.parametrize("seed", range(6))
-def test_random_active_specs_exhaustive_n8(seed):
-    spec = active.random_active_spec(seed, n=8)
-    plan = make_plan(spec).tsfim
-    assert active.holds(plan), active.active_violation(plan)
-    x0, x1 = _all_pairs(plan)
-    assert np.array_equal(active.evaluate(plan, x0, x1), tsfim.evaluate(plan, x0, x1))
-
-
-@pytest.mark.parametrize("seed", range(100, 130))
-def test_random_active_specs_any_resolution(seed):
-    spec = active.random_active_spec(seed)
-    plan = make_plan(spec).tsfim
-    assert active.holds(plan), active.active_violation(plan)
-    x0, x1 = _breakpoint_stream(plan, np.random.default_rng(seed), 5000)
-    assert np.array_equal(active.evaluate(plan, x0, x1), tsfim.evaluate(plan, x0, x1))
-
-
-@pytest.mark.parametrize("n, t", [(16, 10), (20, 12), (4, 2), (12, 6)])
-def test_paper_other_resolutions(n, t):
-    plan = make_plan(paper_controller(n=n, t=t)).tsfim
-    x0, x1 = _breakpoint_stream(plan, np.random.default_rng(n * 100 + t), 50_000)
-    assert np.array_equal(active.evaluate(plan, x0, x1), tsfim.evaluate(plan, x0, x1))
-
-
-def test_integer_tail_equals_float_tail():
-    # the binary32 steps on numpy float32 and on golden.float32 give the same VD
-    plan = make_plan(paper_controller(n=16, t=10)).tsfim
-    tb = active._tables(plan)
-    assert tb.float_tail
-    x0, x1 = _breakpoint_stream(plan, np.random.default_rng(5), 50_000)
-    slow = dataclasses.replace(tb, float_tail=False)
-    assert np.array_equal(active._block(plan, slow, x0, x1), active._block(plan, tb, x0, x1))
-    assert np.array_equal(active._block(plan, slow, x0, x1), tsfim.evaluate(plan, x0, x1))
-
-
-def test_shapes_and_scalars():
-    plan = make_plan(paper_controller(n=8, t=4))        # a ControllerPlan is accepted too
-    assert active.evaluate(plan, 5, -7).shape == ()
-    x = np.arange(-20, 20).reshape(4, 10)
-    assert np.array_equal(active.evaluate(plan, x, x.T.reshape(4, 10)),
-                          tsfim.evaluate(plan, x, x.T.reshape(4, 10)))
-    assert active.evaluate(plan, np.array([], dtype=np.int64), []).shape == (0,)
-    with pytest.raises(ValueError):
-        active.evaluate(plan, [1 << 8], [0])              # outside [sV.N]
+def test_paper_holds_n8(t):
+    spec = paper_controller(n=8, t=t)
+    assert active.holds(make_plan(spec).tsfim)
+    plan = controller_plan(spec)
+    assert _most_nonzero(plan) == 2 and active_violation(plan) is None
 
 
 def test_paper_segments_by_hand():
@@ -163,8 +104,7 @@ def test_touching_supports_are_allowed_and_outside_domain_ignored():
         warnings.simplefilter("ignore", SpecWarning)
         plan = make_plan(_paper_with(mfs)).tsfim
     assert active.holds(plan)
-    x0, x1 = _all_pairs(plan)
-    assert np.array_equal(active.evaluate(plan, x0, x1), tsfim.evaluate(plan, x0, x1))
+    assert _most_nonzero(controller_plan(_paper_with(mfs))) == 2
     # A's end moved into the domain: A = rt(-3, -0.5) overlaps B and C on (-1, -0.5)
     mfs[0] = MembershipFunction("rt", (-3.0, -0.5), "A")
     with warnings.catch_warnings():
@@ -172,17 +112,6 @@ def test_touching_supports_are_allowed_and_outside_domain_ignored():
         plan = make_plan(_paper_with(mfs)).tsfim
     msg = active.active_violation(plan)
     assert msg is not None and "(-1.0, -0.5)" in msg
-
-
-def test_violating_specs_fall_back_to_dense():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", SpecWarning)
-        specs = [random_spec(s, n=8, t=4) for s in range(3)]
-    for spec in specs:
-        plan = make_plan(spec).tsfim
-        assert not active.holds(plan)
-        x0, x1 = _breakpoint_stream(plan, np.random.default_rng(1), 2000)
-        assert np.array_equal(active.evaluate(plan, x0, x1), tsfim.evaluate(plan, x0, x1))
 
 
 def test_random_active_specs_hold_and_random_specs_mostly_do_not():
@@ -193,19 +122,22 @@ def test_random_active_specs_hold_and_random_specs_mostly_do_not():
     assert broken >= 10        # the precondition check does refuse overlapping triangles
 
 
-def test_gaps_give_zero_like_dense():
-    # a gap between two MFs: both evaluators give VD = 0 there
+def test_gaps_give_zero():
+    # a gap between two MFs of x0: no rule fires there, and the golden model gives the output's
+    # MID, 0 (the output's range is [-1, 1]; the consequents reach 1.25, its scale is 2)
     mfs = [MembershipFunction("rt", (-0.5, -0.25), "A"), MembershipFunction("lt", (0.25, 0.5), "B")]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
         base = paper_controller(n=8, t=4)
         spec = ControllerSpec(n=8, t=4, mfs0=tuple(mfs), mfs1=base.mfs1,
                               a=[[0.5] * 7] * 2, b=[[0.25] * 7] * 2, c=[[0.5] * 7] * 2)
-    plan = make_plan(spec).tsfim
+        plan = controller_plan(spec)
+    assert active.holds(make_plan(spec).tsfim)
+    assert active_violation(plan) is None
     x0, x1 = _all_pairs(plan)
-    got = active.evaluate(plan, x0, x1)
-    assert np.array_equal(got, tsfim.evaluate(plan, x0, x1))
+    got = evaluate_pair(plan, x0, x1, divider="binary32")
     assert np.all(got[(x0 > -64) & (x0 < 64)] == 0)
+    assert np.count_nonzero(got[(x0 <= -64) | (x0 >= 64)]) > 1000
 
 
 def test_cli_eval_and_mse_rules_active(tmp_path, capsys):
@@ -233,15 +165,18 @@ def test_cli_eval_and_mse_rules_active(tmp_path, capsys):
         assert main(cmd + ["--rules", "active"]) == 2
         # one error line (the eval input's clamping warning may stand before it)
         errors = [line for line in capsys.readouterr().err.splitlines() if ": error: " in line]
-        assert len(errors) == 1 and "--rules all" in errors[0] and "input0[" in errors[0]
+        assert len(errors) == 1 and "--rules all" in errors[0] and "input 'x0'" in errors[0]
 
 
-@pytest.mark.parametrize("spec", [paper_controller(n=8, t=4),
-                                  active.random_active_spec(3, n=8)])
-def test_fixed_divider_exhaustive_n8(spec):
-    plan = make_plan(spec).tsfim
-    x0, x1 = _all_pairs(plan)
-    assert np.array_equal(active.evaluate(plan, x0, x1, divider="fixed"),
-                          tsfim.evaluate(plan, x0, x1, divider="fixed"))
-    with pytest.raises(ValueError, match="divider"):
-        active.evaluate(plan, x0[:3], x1[:3], divider="slow")
+@pytest.mark.parametrize("seed", range(6))
+def test_random_active_specs_have_two_mfs_at_most_everywhere(seed):
+    """What the precondition promises, checked on the golden model's degrees at every raw
+    input (N = 8): at most two non-zero MFs per input value; and the general machine's
+    precondition (adjacent pairs, the full grid) holds too, with 4 cells."""
+    spec = active.random_active_spec(seed, n=8)
+    assert active.holds(make_plan(spec).tsfim)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        plan = controller_plan(spec)
+    assert _most_nonzero(plan) <= 2
+    assert active_violation(plan) is None and active_cells(plan) == 4

@@ -1,21 +1,62 @@
-"""The bit-exact TS-FIM (golden.tsfim) against hand values from docs/numerics.md, numpy float32
-and the float64 reference / ideal quantiser (golden.reference)."""
+"""The golden model (golden.general.model) of v1 controllers (golden.general.convert.
+controller_plan) against hand values from docs/numerics.md, numpy float32 and the float64
+reference / ideal quantiser (golden.reference)."""
+
+import warnings
 
 import numpy as np
 import pytest
 
-from golden import make_plan, paper_controller, random_spec
+from golden import paper_controller, random_spec
 from golden.float32 import bits_to_float
+from golden.general.convert import controller_plan
+from golden.general.model import degree, evaluate_pair
+from golden.general.model import evaluate as evaluate_general
+from golden.quotient import binary32_quotient
 from golden.reference import ideal_quantiser, mf_degrees, reference_tsfim
 from golden.spec import ControllerSpec, MembershipFunction, SpecWarning
-from golden.tsfim import TRACE_KEYS, evaluate, memberships, trace
+
+
+def make_plan(spec, **kw):
+    """The golden model's plan of a v1 spec (rounding warnings of random specs silenced)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        return controller_plan(spec, **kw)
+
+
+def memberships(plan, x, *, input_index):
+    """Degrees (samples, F_i) of every MF of input ``input_index``."""
+    x = np.asarray(x, dtype=np.int64).reshape(-1)
+    return np.stack([degree(mf, x, plan=plan) for mf in plan.inputs[input_index].mfs], axis=1)
+
+
+def evaluate(plan, x0, x1, divider="binary32"):
+    return evaluate_pair(plan, x0, x1, divider=divider)
+
+
+def trace(plan, x0, x1, divider="binary32"):
+    """The model's trace of output 0 with the binary32 patterns of its quotient."""
+    x0, x1 = np.broadcast_arrays(np.asarray(x0, dtype=np.int64), np.asarray(x1, dtype=np.int64))
+    raw = np.stack([x0.reshape(-1), x1.reshape(-1)], axis=1)
+    tr = evaluate_general(plan, raw, trace=True, divider=divider)
+    op = plan.outputs[0]
+    num, den = tr["num"][:, 0], tr["den"][:, 0]
+    qt = binary32_quotient(num, den, n=plan.n, zf=op.zf, vd_q=plan.x, den_frac=plan.so)
+    return {"mu0": tr["mu"][0], "mu1": tr["mu"][1], "o": tr["o"], "z": tr["z"][0],
+            "wm": tr["o"] * tr["z"][0], "num": num, "den": den, "a_f32": qt["a_f32"],
+            "b_f32": qt["b_f32"], "q_f32": qt["q_f32"], "vd": tr["vd"][:, 0]}
+
+
+def scale_of(plan):
+    sc = plan.outputs[0].scale
+    return sc.center, sc.scale
 
 PAPER_NAMES = ("LN", "MN", "SN", "ZZ", "SP", "MP", "LP")
 
 
 def paper_mu(n, t, x):
     """Golden membership degrees of the paper's MFs at the real points x (exact on [sV.N])."""
-    plan = make_plan(paper_controller(n=n, t=t)).tsfim
+    plan = make_plan(paper_controller(n=n, t=t))
     raw = np.array([round(v * 2**n) for v in x], dtype=np.int64)
     assert np.array_equal(raw / 2**n, np.asarray(x, dtype=np.float64))   # points are exact
     return memberships(plan, raw, input_index=0)
@@ -47,14 +88,14 @@ def test_paper_mf_values_at_breakpoints(n, t):
         expected = [int(HAND[x].get(name, 0.0) * 2**n) for name in PAPER_NAMES]
         assert row.tolist() == expected, (x, row.tolist(), expected)
     # the largest input, 1 - 2^-N: LP = 1 and nothing else
-    top = memberships(make_plan(paper_controller(n=n, t=t)).tsfim, [2**n - 1], input_index=0)
+    top = memberships(make_plan(paper_controller(n=n, t=t)), [2**n - 1], input_index=0)
     assert top[0].tolist() == [0] * 6 + [2**n]
 
 
 def test_paper_mf_value_off_breakpoints():
     # N = 8: x = -179/256 (~ -0.7). LN = (d - x)/(d - c) = (-128 + 179)/64 = 51/64 -> 204/256;
     # MN = (x - a)/(m - a) = (-179 + 192)/64 = 13/64 -> 52/256 (exact: k is a power of two)
-    plan = make_plan(paper_controller(n=8, t=4)).tsfim
+    plan = make_plan(paper_controller(n=8, t=4))
     assert memberships(plan, [-179], input_index=0)[0].tolist() == [204, 52, 0, 0, 0, 0, 0]
     assert memberships(plan, [-179], input_index=1)[0].tolist() == [204, 52, 0, 0, 0, 0, 0]
 
@@ -72,10 +113,10 @@ def thirds_spec(**kw):
 
 def test_ramp_with_rounded_slope_constant():
     # the plain N-bit plan (no guard bits), so the hand values below are in units 2^-8
-    plan = make_plan(thirds_spec(), mu_guard_bits=0).tsfim
+    plan = make_plan(thirds_spec(), mu_guard_bits=0)
     # numerics.md: F = 8, HI - LO = 3, g = F - T + 2 bitlen(3) + 1 = 11,
     # k = ceil(2^(N + T - F + g) / 3) = ceil(8192 / 3 = 2730.67) = 2731
-    rise = plan.mfs0[1].ramps[0]
+    rise = plan.inputs[0].mfs[1].sides[0]
     assert (rise.k, rise.g) == (2731, 11)
     x = np.array([-256, -192, -128, -64, -1, 0, 1])
     mu = memberships(plan, x, input_index=0)
@@ -97,9 +138,9 @@ def test_ramp_with_rounded_slope_constant():
 def test_ramp_with_guard_bits():
     # the default plan gives the width-3 ramps 4 guard bits: M = 12, units 2^-12;
     # numerics.md: g = 11 as before, k = ceil(2^(M + T - F + g) / 3) = ceil(2^17 / 3) = 43691
-    plan = make_plan(thirds_spec()).tsfim
-    assert plan.mu.frac_bits == 12
-    rise = plan.mfs0[1].ramps[0]
+    plan = make_plan(thirds_spec())
+    assert plan.m == 12
+    rise = plan.inputs[0].mfs[1].sides[0]
     assert (rise.k, rise.g) == (43691, 11)
     x = np.array([-256, -192, -128, -64, -1, 0, 1])
     mu = memberships(plan, x, input_index=0)
@@ -112,7 +153,7 @@ def test_ramp_with_guard_bits():
 
 
 def test_rule_strength_is_min_and_rule_order():
-    plan = make_plan(paper_controller(n=8, t=4)).tsfim
+    plan = make_plan(paper_controller(n=8, t=4))
     # x0 = -0.625 (LN .5, MN .5), x1 = 0.3125 (SP .75, MP .25)
     tr = trace(plan, [-160], [80])
     o = tr["o"][0].reshape(7, 7)
@@ -131,8 +172,8 @@ def test_paper_output_by_hand():
     # Z(MN,ZZ) = -0.625/16 + (-0.5 + 0)/2  = -0.2890625 = -1184 / 2^12
     # A = 128 * (-1696) + 128 * (-1184) = -368640 (units 2^-20), B = 256 (units 2^-8)
     # VD = (-0.4140625 - 0.2890625) / 2 = -0.3515625 = -90 / 2^8
-    plan = make_plan(paper_controller(n=8, t=4)).tsfim
-    assert plan.zf == 12
+    plan = make_plan(paper_controller(n=8, t=4))
+    assert plan.outputs[0].zf == 12
     tr = trace(plan, [-160], [0])
     g_ln, g_mn = 0 * 7 + 3, 1 * 7 + 3
     assert tr["z"][0, g_ln] == -1696 and tr["z"][0, g_mn] == -1184
@@ -152,8 +193,8 @@ def test_consequent_rounding_half_up():
     a = ((3 / 4096, 0.0), (0.0, 0.0))
     b = ((1 / 4096, 0.0), (0.0, 0.0))
     c = ((0.0, 0.0), (0.0, 0.0))
-    plan = make_plan(ControllerSpec(n=12, t=2, mfs0=two, mfs1=two, a=a, b=b, c=c)).tsfim
-    assert (plan.zf, plan.z_shift) == (20, 4)
+    plan = make_plan(ControllerSpec(n=12, t=2, mfs0=two, mfs1=two, a=a, b=b, c=c))
+    assert (plan.outputs[0].zf, plan.outputs[0].z_shift) == (20, 4)
     x0 = np.array([0, 0, 0, 0, 5, -5, 3, 0])
     x1 = np.array([8, -8, 24, -24, 0, 0, -1, 7])
     #   zfull:      8   -8   24  -24   15  -15   8    7
@@ -161,13 +202,18 @@ def test_consequent_rounding_half_up():
     assert trace(plan, x0, x1)["z"][:, 0].tolist() == [1, 0, 2, -1, 1, -1, 1, 0]
 
 
-def test_output_saturates_at_both_ends():
+def test_output_scale_holds_consequents_beyond_one():
     full = tuple((0.9,) * 7 for _ in range(7))
     zero = tuple((0.0,) * 7 for _ in range(7))
     spec = paper_controller(n=8, t=4).replace(a=full, b=full, c=zero)
-    plan = make_plan(spec).tsfim
-    # x0 = x1 = 255/256: z = 1.8 (1 - 2^-8) > 1 -> 255; x0 = x1 = -1: z = -1.8 -> -256
-    assert evaluate(plan, [255, -256, 0], [255, -256, 0]).tolist() == [255, -256, 0]
+    plan = make_plan(spec)
+    # z reaches +-1.8 over the input box: the output's scale is 2 (docs/general.md §1), so the
+    # raw output is z / 2 in units 2^-8, not saturated at +-1 as the v1 [sV.N] output was.
+    # x0 = x1 = 255/256: only (LP, LP), z = 1.8 (255/256) = 1.79296875 -> 229.5 (0.9 is
+    # rounded, so 229 or 230); x0 = x1 = -1: only (LN, LN), z = -1.8 -> -230.4 -> -230
+    assert scale_of(plan) == (0.0, 2.0)
+    vd = evaluate(plan, [255, -256, 0], [255, -256, 0]).tolist()
+    assert vd[0] in (229, 230) and vd[1] == -230 and vd[2] == 0
 
 
 def test_zero_denominator_gives_zero():
@@ -175,23 +221,24 @@ def test_zero_denominator_gives_zero():
     coef = ((0.5, 0.5), (0.5, 0.5))
     with pytest.warns(SpecWarning, match="gaps"):
         spec = ControllerSpec(n=8, t=4, mfs0=gap, mfs1=gap, a=coef, b=coef, c=coef)
-    plan = make_plan(spec).tsfim
+    plan = make_plan(spec)
     tr = trace(plan, [0, 0, -256], [-256, 0, -256])
     assert tr["den"].tolist() == [0, 0, 256]
     assert tr["num"][:2].tolist() == [0, 0]
     assert tr["vd"][:2].tolist() == [0, 0]
-    # x0 = x1 = -1: only rule (0, 0), z = 0.5 (-1) + 0.5 (-1) + 0.5 = -0.5
-    assert tr["vd"][2] == -128
+    # x0 = x1 = -1: only rule (0, 0), z = 0.5 (-1) + 0.5 (-1) + 0.5 = -0.5; the consequents
+    # reach 1.5, so the output's scale is 2: -0.5 / 2 in units 2^-8
+    assert scale_of(plan) == (0.0, 2.0)
+    assert tr["vd"][2] == -64
 
 
 def test_trace_shapes_and_consistency():
     spec = random_spec(3, n=10, t=5)
-    plan = make_plan(spec).tsfim
+    plan = make_plan(spec)
     rng = np.random.default_rng(0)
     x0 = rng.integers(-1024, 1024, 500)
     x1 = rng.integers(-1024, 1024, 500)
     tr = trace(plan, x0, x1)
-    assert tuple(tr) == TRACE_KEYS
     s, r = 500, spec.f0 * spec.f1
     assert tr["mu0"].shape == (s, spec.f0) and tr["mu1"].shape == (s, spec.f1)
     for key in ("o", "z", "wm"):
@@ -203,16 +250,17 @@ def test_trace_shapes_and_consistency():
     assert np.array_equal(tr["vd"], evaluate(plan, x0, x1))
     assert np.array_equal(tr["o"].sum(axis=1), tr["den"])
     # every signal inside its planned format
-    assert tr["mu0"].min() >= 0 and tr["mu0"].max() <= 1 << plan.mu.frac_bits
-    for g, rp in enumerate(plan.rules):
-        assert rp.z.min_int <= tr["z"][:, g].min() and tr["z"][:, g].max() <= rp.z.max_int
-        assert rp.wm.min_int <= tr["wm"][:, g].min() and tr["wm"][:, g].max() <= rp.wm.max_int
-    assert plan.num.min_int <= tr["num"].min() and tr["num"].max() <= plan.num.max_int
-    assert tr["den"].max() <= plan.den.max_int
+    assert tr["mu0"].min() >= 0 and tr["mu0"].max() <= 1 << plan.m
+    op = plan.outputs[0]
+    for g, tm in enumerate(op.terms):
+        assert tm.z.min_int <= tr["z"][:, g].min() and tr["z"][:, g].max() <= tm.z.max_int
+        assert tm.wm.min_int <= tr["wm"][:, g].min() and tr["wm"][:, g].max() <= tm.wm.max_int
+    assert op.num.min_int <= tr["num"].min() and tr["num"].max() <= op.num.max_int
+    assert tr["den"].max() <= op.den.max_int
 
 
 def test_evaluate_keeps_shape_and_blocks_agree():
-    plan = make_plan(paper_controller(n=12, t=8)).tsfim
+    plan = make_plan(paper_controller(n=12, t=8))
     rng = np.random.default_rng(1)
     x0 = rng.integers(-4096, 4096, (300, 250))      # more samples than one internal block
     x1 = rng.integers(-4096, 4096, (300, 250))
@@ -225,15 +273,15 @@ def test_evaluate_keeps_shape_and_blocks_agree():
 def test_binary32_stages_against_numpy(seed, n):
     # FP2F, the division and F2FP of the model checked with numpy float32 as the oracle
     spec = random_spec(seed, n=n)
-    plan = make_plan(spec).tsfim
+    plan = make_plan(spec)
     rng = np.random.default_rng(seed)
     x0 = rng.integers(-(2**n), 2**n, 4000)
     x1 = rng.integers(-(2**n), 2**n, 4000)
     tr = trace(plan, x0, x1)
     num, den = tr["num"], tr["den"]
     exact = np.abs(num) < 2**53                    # float64 holds num exactly
-    a_ref = (num.astype(np.float64) * 2.0 ** -plan.num.frac_bits).astype(np.float32)
-    b_ref = (den.astype(np.float64) * 2.0 ** -plan.den.frac_bits).astype(np.float32)
+    a_ref = (num.astype(np.float64) * 2.0 ** -plan.outputs[0].num.frac_bits).astype(np.float32)
+    b_ref = (den.astype(np.float64) * 2.0 ** -plan.so).astype(np.float32)
     assert exact.all()
     assert np.array_equal(tr["a_f32"], a_ref.view(np.uint32))
     assert np.array_equal(tr["b_f32"], b_ref.view(np.uint32))
@@ -245,19 +293,19 @@ def test_binary32_stages_against_numpy(seed, n):
 
 def test_numerator_beyond_24_bits_is_rounded_by_fp2f():
     # N = 16: |A| reaches 2^36 units, so FP2F really rounds; check such samples exist
-    plan = make_plan(paper_controller(n=16, t=10)).tsfim
+    plan = make_plan(paper_controller(n=16, t=10))
     rng = np.random.default_rng(5)
     tr = trace(plan, rng.integers(-(2**16), 2**16, 5000), rng.integers(-(2**16), 2**16, 5000))
     big = np.abs(tr["num"]) >= 2**24
     assert big.sum() > 100
-    back = bits_to_float(tr["a_f32"][big]).astype(np.float64) * 2.0 ** (16 + plan.zf)
+    back = bits_to_float(tr["a_f32"][big]).astype(np.float64) * 2.0 ** (16 + plan.outputs[0].zf)
     assert not np.array_equal(back, tr["num"][big].astype(np.float64))
 
 
 @pytest.mark.parametrize("n, t", [(8, 4), (10, 6), (12, 8), (14, 10), (16, 4), (20, 12)])
 def test_paper_controller_matches_ideal_quantiser(n, t):
     spec = paper_controller(n=n, t=t)
-    plan = make_plan(spec).tsfim
+    plan = make_plan(spec)
     g = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 6)))
     x0, x1 = np.meshgrid(g, g, indexing="ij")
     vd = evaluate(plan, x0, x1)
@@ -275,15 +323,22 @@ def test_paper_controller_matches_ideal_quantiser(n, t):
 @pytest.mark.parametrize("seed", range(12))
 def test_random_specs_close_to_ideal_quantiser(seed):
     spec = random_spec(seed)
-    plan = make_plan(spec).tsfim
+    plan = make_plan(spec)
     n = spec.n
     rng = np.random.default_rng(seed)
     x0 = rng.integers(-(2**n), 2**n, 5000)
     x1 = rng.integers(-(2**n), 2**n, 5000)
-    diff = np.abs(evaluate(plan, x0, x1) - ideal_quantiser(spec, x0, x1))
+    sc = plan.outputs[0].scale
+    y = sc.to_phys(evaluate(plan, x0, x1), n)
+    # against the float64 TS-FIM at the quantised inputs, in output LSBs (the output's scale
+    # holds every value the consequents reach: no saturation)
+    err = np.abs(y - reference_tsfim(spec, x0 / 2**n, x1 / 2**n)) / (sc.scale * 2.0 ** -n)
     # coefficients and degrees rounded with guard bits: within 1 LSB on most points, never far
-    assert np.mean(diff <= 1) >= 0.97
-    assert diff.max() <= 4
+    assert np.mean(err <= 1.5) >= 0.97
+    assert err.max() <= 4.5
+    if scale_of(plan) == (0.0, 1.0):        # the v1 format: the ideal quantiser itself
+        diff = np.abs(evaluate(plan, x0, x1) - ideal_quantiser(spec, x0, x1))
+        assert np.mean(diff <= 1) >= 0.97 and diff.max() <= 4
 
 
 @pytest.mark.parametrize("seed", range(8))
@@ -292,8 +347,8 @@ def test_membership_within_half_lsb_of_exact(seed):
     # rational degree rounded half up, so within half an LSB of the exact degree (the float64
     # degrees carry a rounding error of ~1e-16 relative)
     spec = random_spec(seed)
-    plan = make_plan(spec).tsfim
-    n, m = spec.n, plan.mu.frac_bits
+    plan = make_plan(spec)
+    n, m = spec.n, plan.m
     x = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 10)))
     for i in (0, 1):
         exact = mf_degrees(spec, x / 2**n, input_index=i) * 2**m
@@ -302,19 +357,20 @@ def test_membership_within_half_lsb_of_exact(seed):
 
 def test_input_validation():
     plan = make_plan(paper_controller(n=8, t=4))
-    with pytest.raises(ValueError, match=r"x0 must be in \[-256, 255\]"):
-        evaluate(plan.tsfim, [256], [0])
-    with pytest.raises(ValueError, match=r"x1 must be in \[-256, 255\]"):
-        evaluate(plan.tsfim, [0], [-257])
-    with pytest.raises(TypeError, match="x0 must be raw integers"):
-        evaluate(plan.tsfim, [0.5], [0])
-    with pytest.raises(TypeError, match="plan must be a TSFIMPlan"):
+    with pytest.raises(ValueError, match=r"raw inputs must be integers in \[-256, 255\]"):
+        evaluate(plan, [256], [0])
+    with pytest.raises(ValueError, match=r"raw inputs must be integers in \[-256, 255\]"):
+        evaluate(plan, [0], [-257])
+    with pytest.raises(TypeError, match="raw must be an integer array"):
+        evaluate(plan, [0.5], [0])
+    with pytest.raises(TypeError, match="plan must be the GeneralPlan of a system with two"):
         evaluate(paper_controller(), [0], [0])
     with pytest.raises(ValueError, match="same shape"):
-        evaluate(plan.tsfim, [0, 1], [0, 1, 2])
-    with pytest.raises(ValueError, match="input_index must be 0 or 1"):
-        memberships(plan.tsfim, [0], input_index=2)
-    # a ControllerPlan is accepted too
+        evaluate(plan, [0, 1], [0, 1, 2])
+    with pytest.raises(ValueError, match=r"output must be an integer in \[0, 0\]"):
+        evaluate_pair(plan, [0], [0], output=1)
+    with pytest.raises(TypeError, match="spec must be a ControllerSpec"):
+        controller_plan("paper")
     assert evaluate(plan, [0], [0]).tolist() == [0]
 
 
@@ -326,12 +382,12 @@ def test_membership_is_the_exact_ramp_rounded_half_up(seed):
     # 2^M (x - LO)/(HI - LO) = (X 2^T - LO 2^N) 2^(M-N) / (HI - LO),
     # rounded half up as floor((2 num + den) / (2 den)).
     spec = random_spec(100 + seed)
-    plan = make_plan(spec).tsfim
-    n, t, m = spec.n, spec.t, plan.mu.frac_bits
+    plan = make_plan(spec)
+    n, t, m = spec.n, spec.t, plan.m
     x = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 11)), dtype=np.int64)
     for i in (0, 1):
         mu = memberships(plan, x, input_index=i)
-        for j, mf in enumerate(plan.mfs(i)):
+        for j, mf in enumerate(plan.inputs[i].mfs):
             pts = mf.points
             xt = x << t                              # X 2^T
 
@@ -356,7 +412,7 @@ def test_membership_is_the_exact_ramp_rounded_half_up(seed):
 
 def test_f2fp_ties_inside_the_tsfim_round_up():
     # outputs that fall exactly half way between two LSBs, on both signs, round towards +inf
-    plan = make_plan(paper_controller(n=8, t=4)).tsfim
+    plan = make_plan(paper_controller(n=8, t=4))
     x0, x1 = (a.ravel() for a in np.meshgrid(np.arange(-256, 256), np.arange(-256, 256, 4),
                                              indexing="ij"))
     tr = trace(plan, x0, x1)
@@ -367,7 +423,7 @@ def test_f2fp_ties_inside_the_tsfim_round_up():
 
 
 def test_empty_and_scalar_inputs():
-    plan = make_plan(paper_controller(n=8, t=4)).tsfim
+    plan = make_plan(paper_controller(n=8, t=4))
     assert evaluate(plan, [], []).shape == (0,)
     assert trace(plan, [], [])["o"].shape == (0, 49)
     # x0 = x1 = 0: ZZ/ZZ only, z = 0
@@ -382,9 +438,9 @@ def test_wide_ramps_beyond_int64_products():
            MembershipFunction("lt", (-1.0, 2047.0)))
     coef = tuple((0.5,) * 3 for _ in range(3))
     spec = ControllerSpec(n=20, t=12, mfs0=mfs, mfs1=mfs, a=coef, b=coef, c=coef)
-    plan = make_plan(spec).tsfim
-    assert max(rp.product.width for mf in plan.mfs0 for rp in mf.ramps) > 64
-    m = plan.mu.frac_bits
+    plan = make_plan(spec)
+    assert max(rp.product.width for mf in plan.inputs[0].mfs for rp in mf.sides) > 64
+    m = plan.m
     assert m == 24                                     # width 3048 is not a power of two
     x = np.arange(-(2**20), 2**20, 4099)
     mu = memberships(plan, x, input_index=0)
