@@ -255,8 +255,9 @@ class FuzzyPIStepper:
     state : FuzzyPIState, optional
         Registers to start from (default: after reset). Updated in place.
     tsfim : MemoTSFIM, optional
-        VD(X0, X1) of the plan's system (default: a new one with the paper's divider); one
-        memo may be shared by the joints of a closed loop, where few (X0, X1) recur.
+        VD(X0, X1) of the plan's system (default: a new one with the paper's divider and
+        blocks of 16); one memo may be shared by the joints of a closed loop, where few
+        (X0, X1) recur.
     """
 
     def __init__(self, *, plan, state: FuzzyPIState | None = None, tsfim=None):
@@ -267,7 +268,8 @@ class FuzzyPIStepper:
         if state is not None and not isinstance(state, FuzzyPIState):
             raise TypeError(f"state must be a FuzzyPIState, not {state!r}")
         if tsfim is None:
-            tsfim = MemoTSFIM(plan=gplan.tsfim)
+            # small blocks: a lone controller's (X0, X1) wander, few samples share a block
+            tsfim = MemoTSFIM(plan=gplan.tsfim, block=min(16, 2 << gplan.n))
         elif not isinstance(tsfim, MemoTSFIM) or tsfim.plan != gplan.tsfim:
             raise ValueError(f"tsfim must be a MemoTSFIM of this plan's system, not {tsfim!r}")
         self._plan = plan

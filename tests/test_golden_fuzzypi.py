@@ -5,7 +5,8 @@ import pytest
 
 from golden import make_plan, paper_controller
 from golden.fuzzypi import RUN_KEYS, FuzzyPIState, im, ipm, run, run3
-from golden.tsfim import evaluate
+from golden.general.convert import controller_plan
+from golden.general.model import evaluate_pair
 
 
 def small_gain_plan(**kw):
@@ -35,7 +36,8 @@ def test_ipm_rounding_and_saturation_by_hand():
     assert out["x0"].tolist() == [2, -3, 2, -1, 255, 255, -256]
     # X1 = sat(rhu(64 E, 8)): 0.75 -> 1, -0.75 -> -1, 0, -0.75 -> -1, 250, 500 -> 255, -256
     assert out["x1"].tolist() == [1, -1, 0, -1, 250, 255, -256]
-    assert np.array_equal(out["vd"], evaluate(plan.tsfim, out["x0"], out["x1"]))
+    assert np.array_equal(out["vd"], evaluate_pair(controller_plan(plan.spec), out["x0"],
+                                                   out["x1"], divider="binary32"))
 
 
 def test_ipm_function_and_no_overflow_with_large_gains():
@@ -188,7 +190,9 @@ def test_stepper_agrees_with_run(seed):
     ref = run(plan, ysp, y, valid)
     # the scalar TS-FIM, and with Kp = 2000 (X0 mostly saturated, few distinct rows, as in the
     # loop of docs/spec.md §6) the memoised one, blocks of 16 samples
-    shared = MemoTSFIM(plan=plan.tsfim, block=16)
+    from golden.fuzzypi import system_plan
+
+    shared = MemoTSFIM(plan=system_plan(plan), block=16)
     for kw in ({}, {"tsfim": shared}) if seed % 3 == 0 else ({},):
         st = FuzzyPIStepper(plan=plan, **kw)
         rs = []
@@ -208,30 +212,31 @@ def test_stepper_agrees_with_run(seed):
 
 
 @pytest.mark.parametrize("seed", range(10))
-def test_sample_evaluator_agrees_with_evaluate(seed):
+def test_memo_agrees_with_evaluate(seed):
+    import warnings
+
     from golden import random_spec
-    from golden.tsfim import SampleEvaluator
+    from golden.tsfim_memo import MemoTSFIM
 
     spec = random_spec(200 + seed, n=4 + seed)
-    plan = make_plan(spec).tsfim
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        plan = controller_plan(spec)
     rng = np.random.default_rng(seed)
-    x0 = rng.integers(plan.x.min_int, plan.x.max_int + 1, 2000)
-    x1 = rng.integers(plan.x.min_int, plan.x.max_int + 1, 2000)
-    want = evaluate(plan, x0, x1).tolist()
-    ev = SampleEvaluator(plan=plan)
-    assert [ev(a, b) for a, b in zip(x0.tolist(), x1.tolist())] == want
-    # the tabulated rows and the LRU cache give the same values
-    x0[::3] = plan.x.min_int
+    x0 = rng.integers(plan.x.min_int, plan.x.max_int + 1, 400)
+    x1 = rng.integers(plan.x.min_int, plan.x.max_int + 1, 400)
+    x0[::3] = plan.x.min_int                     # repeated rows: blocks filled once, hit again
     x0[1::7] = 0
-    want = evaluate(plan, x0, x1).tolist()
-    fast = SampleEvaluator(plan=plan, table_rows=(plan.x.min_int, 0), memo=100)
+    want = evaluate_pair(plan, x0, x1, divider="binary32").tolist()
+    memo = MemoTSFIM(plan=plan, block=min(16, 1 << (spec.n + 1)))
     pairs = list(zip(x0.tolist(), x1.tolist()))
-    assert [fast(a, b) for a, b in pairs + pairs] == want + want
+    assert [memo(a, b) for a, b in pairs + pairs] == want + want
+    assert memo.blocks == len({(a, (b - plan.x.min_int) // memo.block) for a, b in pairs})
     with pytest.raises(ValueError, match="x0, x1 must be in"):
-        ev(plan.x.max_int + 1, 0)
+        memo(plan.x.max_int + 1, 0)
     with pytest.raises(ValueError, match="x0, x1 must be in"):
-        fast(plan.x.min_int, plan.x.min_int - 1)
-    with pytest.raises(ValueError, match="table_rows"):
-        SampleEvaluator(plan=plan, table_rows=(plan.x.max_int + 1,))
-    with pytest.raises(ValueError, match="memo"):
-        SampleEvaluator(plan=plan, memo=-1)
+        memo(plan.x.min_int, plan.x.min_int - 1)
+    with pytest.raises(ValueError, match="block must be a power of two"):
+        MemoTSFIM(plan=plan, block=3)
+    with pytest.raises(TypeError, match="two inputs and one output"):
+        MemoTSFIM(plan=make_plan(spec).tsfim)

@@ -2,14 +2,22 @@
 
 from fractions import Fraction
 import math
+import warnings
 
 import numpy as np
 import pytest
 
-from golden import make_plan, paper_controller, random_spec
+from golden import paper_controller, random_spec
 from golden.cli import main as golden_main
+from golden.general.convert import controller_plan
+from golden.general.model import evaluate as evaluate_general
+from golden.general.model import evaluate_pair
 from golden.quotient import DIVIDERS, check_divider, fixed_quotient, fixed_quotient_int
-from golden.tsfim import SampleEvaluator, evaluate, trace
+from golden.tsfim_memo import MemoTSFIM
+
+
+def evaluate(plan, x0, x1, divider="binary32"):
+    return evaluate_pair(plan, x0, x1, divider=divider)
 
 
 def _reference(num, den, n, zf):
@@ -39,21 +47,23 @@ def test_exact_halves_round_towards_plus_infinity():
 
 
 def test_fixed_is_within_half_an_lsb_and_agrees_with_binary32_mostly():
-    plan = make_plan(paper_controller(n=12, t=10)).tsfim
+    plan = controller_plan(paper_controller(n=12, t=10))
     rng = np.random.default_rng(5)
-    x0 = rng.integers(plan.x.min_int, plan.x.max_int + 1, 20000)
-    x1 = rng.integers(plan.x.min_int, plan.x.max_int + 1, 20000)
-    tr = trace(plan, x0, x1)
-    fx = evaluate(plan, x0, x1, divider="fixed")
-    exact = tr["num"] / tr["den"] * 2.0 ** (plan.n - plan.zf)
+    x = rng.integers(plan.x.min_int, plan.x.max_int + 1, (20000, 2))
+    tr = evaluate_general(plan, x, trace=True, divider="binary32")
+    vd = tr["vd"][:, 0]
+    fx = evaluate(plan, x[:, 0], x[:, 1], divider="fixed")
+    exact = tr["num"][:, 0] / tr["den"][:, 0] * 2.0 ** (plan.n - plan.outputs[0].zf)
     assert np.all(np.abs(fx - exact) <= 0.5 + 1e-9)
-    assert np.count_nonzero(fx != tr["vd"]) <= 20
-    assert np.all(np.abs(fx - tr["vd"]) <= 1)
+    assert 1 <= np.count_nonzero(fx != vd) <= 20
+    assert np.all(np.abs(fx - vd) <= 1)
 
 
-def test_sample_evaluator_fixed_agrees():
-    plan = make_plan(random_spec(17, n=10, t=6)).tsfim
-    ev = SampleEvaluator(plan=plan, divider="fixed")
+def test_memo_fixed_agrees():
+    with warnings.catch_warnings():         # the rounded consequents of a random spec
+        warnings.simplefilter("ignore")
+        plan = controller_plan(random_spec(17, n=10, t=6))
+    ev = MemoTSFIM(plan=plan, divider="fixed", block=8)
     rng = np.random.default_rng(2)
     x0 = rng.integers(plan.x.min_int, plan.x.max_int + 1, 300)
     x1 = rng.integers(plan.x.min_int, plan.x.max_int + 1, 300)
@@ -65,9 +75,11 @@ def test_bad_divider():
     assert DIVIDERS == ("binary32", "fixed")
     with pytest.raises(ValueError, match="divider must be one of binary32, fixed"):
         check_divider("float")
-    plan = make_plan(paper_controller(n=8, t=4)).tsfim
+    plan = controller_plan(paper_controller(n=8, t=4))
     with pytest.raises(ValueError, match="divider"):
         evaluate(plan, [0], [0], divider="x")
+    with pytest.raises(ValueError, match="divider"):
+        MemoTSFIM(plan=plan, divider="x")
 
 
 def test_cli_mse_and_eval_take_the_divider(tmp_path, capsys):
@@ -79,7 +91,7 @@ def test_cli_mse_and_eval_take_the_divider(tmp_path, capsys):
     dst = tmp_path / "out.csv"
     assert golden_main(["eval", "--n", "16", "--t", "10", "--divider", "fixed", "--in",
                         str(src), "--out", str(dst)]) == 0
-    plan = make_plan(paper_controller(n=16, t=10)).tsfim
+    plan = controller_plan(paper_controller(n=16, t=10))
     rows = dst.read_text().splitlines()[1:]
     x0, x1 = [int(r.split(",")[0]) for r in rows], [int(r.split(",")[1]) for r in rows]
     assert [int(r.split(",")[2]) for r in rows] == \

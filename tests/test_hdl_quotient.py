@@ -6,25 +6,38 @@ import pytest
 from amaranth.sim import Simulator
 
 from golden import make_plan, paper_controller, random_spec
-from golden.tsfim import trace
-from golden.quotient import fixed_quotient, fixed_quotient_int
+from golden.quotient import binary32_quotient, fixed_quotient, fixed_quotient_int
 from hdl_gen.quotient import QUOTIENT_CUTS, Quotient, fixed_steps, quotient_cuts
 
 SPECS = [paper_controller(n=8, t=4), paper_controller(n=16, t=10), random_spec(32, n=13, t=8)]
 
 
 def _cases(plan, count, seed):
-    """(num, den) pairs of real TS-FIM samples, plus den = 0, and the golden VD."""
+    """(num, den) pairs as the TS-FIM forms them, plus den = 0, and the golden VD.
+
+    DEN is a sum of at most four rule strengths (0 .. 4·2^M, and 2^M, the full degree, often),
+    NUM = sum O·Z with every Z within the rules' planned range (the extremes included): the
+    pairs the OFM gives, drawn without a TS-FIM model; VD is the golden quotient
+    (golden.quotient.binary32_quotient, docs/numerics.md).
+    """
     rng = np.random.default_rng(seed)
-    lo, hi = plan.x.min_int, plan.x.max_int
-    x0 = rng.integers(lo, hi + 1, count)
-    x1 = rng.integers(lo, hi + 1, count)
-    x0[:4] = [lo, lo, hi, hi]
-    x1[:4] = [lo, hi, lo, hi]
-    tr = trace(plan, x0, x1)
-    num, den, vd = list(tr["num"]), list(tr["den"]), list(tr["vd"])
-    num.append(0), den.append(0), vd.append(0)
-    return num, den, vd
+    one = 1 << plan.mu.frac_bits
+    zlo = min(r.z_min for r in plan.rules)
+    zhi = max(r.z_max for r in plan.rules)
+    o = rng.integers(0, one + 1, (count, 4))
+    o[: count // 4, 1:] = 0                              # one rule at a time
+    o[: count // 8, 0] = one                             # at its full degree
+    z = rng.integers(zlo, zhi + 1, (count, 4))
+    z[:4, :] = np.array([zlo, zhi, zlo, zhi])[:, None]
+    num = (o * z).sum(axis=1)
+    den = o.sum(axis=1)
+    keep = [plan.num.holds(int(a)) and 0 < int(b) <= plan.den.max_int
+            for a, b in zip(num, den)]
+    num, den = num[keep], den[keep]
+    num, den = np.append(num, 0), np.append(den, 0)
+    vd = binary32_quotient(num, den, n=plan.n, zf=plan.zf, vd_q=plan.vd,
+                           den_frac=plan.den.frac_bits)["vd"]
+    return [int(v) for v in num], [int(v) for v in den], [int(v) for v in vd]
 
 
 def run_streaming(dut, num, den):
