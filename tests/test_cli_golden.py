@@ -12,7 +12,8 @@ import pytest
 from golden import make_plan, paper_controller
 from golden.cli import main
 from golden.quantise import to_fixed
-from golden.tsfim import evaluate
+from golden.general.convert import controller_plan
+from golden.general.model import evaluate_pair
 
 
 def run_cli(*args):
@@ -70,14 +71,14 @@ def test_eval_round_trip(tmp_path):
     with open(dst) as fh:
         rows = list(csv.DictReader(fh))
     assert list(rows[0]) == ["x0_int", "x1_int", "vd_int", "vd"]
-    plan = make_plan(paper_controller(n=10, t=6)).tsfim
+    plan = controller_plan(paper_controller(n=10, t=6))
     xi0 = np.array([int(r["x0_int"]) for r in rows])
     xi1 = np.array([int(r["x1_int"]) for r in rows])
     vd = np.array([int(r["vd_int"]) for r in rows])
     assert np.array_equal(xi0, to_fixed(x0, plan.x)) and np.array_equal(xi1, to_fixed(x1, plan.x))
     # 1.0 saturates at 1 - 2^-N, half an LSB rounds up (towards +inf)
     assert xi0[-4:].tolist() == [1023, -1024, 1, 0]
-    assert np.array_equal(vd, evaluate(plan, xi0, xi1))
+    assert np.array_equal(vd, evaluate_pair(plan, xi0, xi1, divider="binary32"))
     assert [float(r["vd"]) for r in rows] == (vd / 2**10).tolist()
 
 
@@ -127,15 +128,18 @@ def test_mse_table_command(tmp_path, monkeypatch, capsys):
     assert main(["mse", "--table", "--json"]) == 2
 
 
-def test_mse_fail_exits_non_zero(monkeypatch, capsys):
+def test_mse_fail_exits_non_zero(monkeypatch, capsys, request):
     # without guard bits the shipped example misses the limit: FAIL must not exit 0
-    import golden.plan as plan_mod
+    import golden.general.plan as plan_mod
+    from golden.general.convert import controller_plan
 
     spec = str(Path(__file__).resolve().parent.parent / "specs" / "example_5x3.toml")
     assert main(["mse", "--spec", spec]) == 0
     assert "(pass, limit 1.05)" in capsys.readouterr().out
+    controller_plan.cache_clear()                # plans of the default guard bits
     monkeypatch.setattr(plan_mod, "COEF_GUARD_BITS", 0)
     monkeypatch.setattr(plan_mod, "MU_GUARD_BITS", 0)
+    request.addfinalizer(controller_plan.cache_clear)
     assert main(["mse", "--spec", spec]) == 1
     assert "(FAIL, limit 1.05)" in capsys.readouterr().out
     assert main(["mse", "--spec", spec, "--json"]) == 1
@@ -160,5 +164,5 @@ def test_bench_runs(capsys):
     # a smoke run of the benchmark (its numbers are not checked: speed is for make bench)
     assert main(["bench", "--random", "2000"]) == 0
     out = capsys.readouterr().out
-    assert "tsfim.evaluate, 100x100 grid" in out and "samples/s" in out
+    assert "evaluate, 100x100 grid" in out and "samples/s" in out
     assert "2000 random" in out

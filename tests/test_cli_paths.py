@@ -68,16 +68,18 @@ def test_make_sim_runs_the_axis_bench_on_an_axis_top(env):
 def test_axis_bench_golden_model_follows_the_divider():
     """The AXI4-Stream bench compares with the golden model of the generated divider (they
     differ at N = 16 on some inputs)."""
+    from golden.general.convert import controller_plan
+    from golden.general.model import evaluate_pair
     from golden.plan import make_plan
     from golden.spec import paper_controller
-    from golden.tsfim import evaluate
     from tb.axis.cocotb_axis import golden_outputs
 
     plan = make_plan(paper_controller(n=16, t=10))
+    gp = controller_plan(plan.spec)
     rng = np.random.default_rng(1)
     x0, x1 = rng.integers(-2 ** 16, 2 ** 16, size=(2, 200_000))
-    fixed = evaluate(plan.tsfim, x0, x1, divider="fixed")
-    differ = fixed != evaluate(plan.tsfim, x0, x1)
+    fixed = evaluate_pair(gp, x0, x1, divider="fixed")
+    differ = fixed != evaluate_pair(gp, x0, x1, divider="binary32")
     assert differ.sum() > 10
     cols = {"x0": x0[differ], "x1": x1[differ]}
     assert np.array_equal(golden_outputs("tsfimm", plan, cols, divider="fixed")["vd"], fixed[differ])

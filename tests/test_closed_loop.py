@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from golden import fuzzypi, tsfim
+from golden import fuzzypi
+from golden.general.model import evaluate_pair
 from golden.closed_loop import ClosedLoop, FloatLoop, GoldenLoop, degrees_to_raw, simulate
 from golden.metrics import segment_metrics
 from golden.scenario import joint_plans
@@ -57,7 +58,7 @@ def test_degrees_to_raw_equals_to_fixed():
 
 @pytest.mark.parametrize("n", [12, 16])
 def test_memo_equals_golden_evaluate(n):
-    plan = joint_plans(n=n)[0].tsfim
+    plan = fuzzypi.system_plan(joint_plans(n=n)[0]).tsfim
     memo = MemoTSFIM(plan=plan, block=64)
     rng = np.random.default_rng(n)
     lo, hi = -(1 << n), (1 << n) - 1
@@ -65,7 +66,7 @@ def test_memo_equals_golden_evaluate(n):
     x1 = np.concatenate([rng.integers(-200, 200, 150), rng.integers(lo, hi + 1, 150),
                          [lo, hi, hi, lo, 0]])
     got = [memo(int(a), int(b)) for a, b in zip(x0, x1)]
-    assert got == tsfim.evaluate(plan, x0, x1).tolist()
+    assert got == evaluate_pair(plan, x0, x1, divider="binary32").tolist()
     assert memo.evaluated == memo.blocks * 64
     with pytest.raises(ValueError, match="x0, x1 must be in"):
         memo(hi + 1, 0)

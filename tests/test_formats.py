@@ -116,9 +116,10 @@ def test_golden_runs_without_amaranth():
     import subprocess
     import sys
 
-    code = ("import sys, golden, golden.tsfim, golden.fuzzypi, golden.mse, golden.plan\n"
-            "from golden import make_plan, paper_controller\n"
-            "p = make_plan(paper_controller(n=8, t=4))\n"
-            "golden.tsfim.evaluate(p.tsfim, [3], [-7])\n"
+    code = ("import sys, golden, golden.general.model, golden.fuzzypi, golden.mse, golden.plan\n"
+            "from golden import paper_controller\n"
+            "from golden.general.convert import controller_plan\n"
+            "p = controller_plan(paper_controller(n=8, t=4))\n"
+            "golden.general.model.evaluate_pair(p, [3], [-7], divider='binary32')\n"
             "assert not [m for m in sys.modules if m.startswith('amaranth')], 'amaranth'\n")
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)

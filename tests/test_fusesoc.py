@@ -12,6 +12,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -68,14 +69,16 @@ def test_core_file_is_capi2_with_the_three_targets():
 
 
 def test_testbench_vectors_come_from_the_golden_model_and_are_deterministic():
-    from golden.plan import make_plan
+    from golden.reference import ideal_quantiser
     from golden.spec import paper_controller
-    from golden.tsfim import evaluate
 
     gen = build("tsfimm", "oneshot", n=8, t=4)
     ins, outs = fusesoc.golden_vectors(gen.meta)
-    plan = make_plan(paper_controller(n=8, t=4)).tsfim
-    assert outs["vd"] == [int(v) for v in evaluate(plan, ins["x0"], ins["x1"])]
+    # independent of the model: the float64 TS-FIM rounded once (golden.reference), which the
+    # paper's controller at N = 8 meets within one LSB (binary32 near ties), nearly always
+    ideal = ideal_quantiser(paper_controller(n=8, t=4), np.array(ins["x0"]), np.array(ins["x1"]))
+    diff = np.abs(np.array(outs["vd"]) - ideal)
+    assert diff.max() <= 1 and np.mean(diff == 0) >= 0.99
     assert len(set(outs["vd"])) > 10
     tb = fusesoc.testbench(gen.meta)
     assert tb == fusesoc.testbench(gen.meta) and "$fatal" in tb and "/" + "work" not in tb

@@ -11,7 +11,7 @@ from golden import make_plan, paper_controller
 from golden.cli import main
 from golden.csv_io import CSVError, read_points, write_results
 from golden.quantise import to_fixed
-from golden.tsfim import evaluate
+from golden.reference import ideal_quantiser
 
 
 def _eval(tmp_path, capsys, data: bytes, *args):
@@ -26,8 +26,9 @@ def test_spreadsheet_csv_with_bom_crlf_quotes(tmp_path, capsys):
     code, out, err = _eval(tmp_path, capsys,
                            b'\xef\xbb\xbf"x0","x1"\r\n"0.5","0.25"\r\n\r\n-0.5,0\r\n')
     assert code == 0 and err == ""
-    plan = make_plan(paper_controller(n=8, t=4)).tsfim
-    want = evaluate(plan, np.array([128, -128]), np.array([64, 0]))
+    # one rule fires fully at each point (MF centres): VD is the float64 TS-FIM rounded once,
+    # the ideal quantiser of golden.reference
+    want = ideal_quantiser(paper_controller(n=8, t=4), np.array([128, -128]), np.array([64, 0]))
     assert out.splitlines() == ["x0_int,x1_int,vd_int,vd", f"128,64,{want[0]},{want[0] / 256!r}",
                                 f"-128,0,{want[1]},{want[1] / 256!r}"]
 
@@ -90,7 +91,7 @@ def test_reader_matches_float_parsing_on_repr_text():
     assert np.array_equal(x0, x[:, 0]) and np.array_equal(x1, x[:, 1])
     # half-LSB ties survive the parsing exactly
     x0, _ = read_points("x0,x1\n0.00048828125,0\n-0.00048828125,0\n")
-    plan = make_plan(paper_controller(n=10, t=6)).tsfim
+    plan = make_plan(paper_controller(n=10, t=6)).ipm
     assert to_fixed(x0, plan.x).tolist() == [1, 0]
 
 

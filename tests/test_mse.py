@@ -9,7 +9,8 @@ from golden import make_plan, paper_controller
 from golden.mse import (CSV_COLUMNS, RATIO_LIMIT, TABLE_N, TABLE_T, grid, mse_point, mse_table,
                         paper_dir, read_paper_mse, write_reports)
 from golden.reference import ideal_quantiser, reference_tsfim
-from golden.tsfim import evaluate
+from golden.general.convert import controller_plan
+from golden.general.model import evaluate_pair
 
 
 def test_grid_is_the_papers():
@@ -28,7 +29,7 @@ def test_mse_point_by_its_definition():
     assert k[-1] == 255 and k[0] == -256
     x0i, x1i = np.meshgrid(k, k, indexing="ij")
     x0, x1 = np.meshgrid(g, g, indexing="ij")
-    vd = evaluate(make_plan(spec).tsfim, x0i, x1i) / 256
+    vd = evaluate_pair(controller_plan(spec), x0i, x1i, divider="binary32") / 256
     v_ref = reference_tsfim(spec, x0, x1)
     assert r["mse"] == pytest.approx(np.mean((v_ref - vd) ** 2), rel=1e-12)
     vq = ideal_quantiser(spec, x0i, x1i) / 256
