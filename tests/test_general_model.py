@@ -1,7 +1,9 @@
 """The general-system golden model (golden.general: scaling, plan, model, reference).
 
-(a) the paper's controller through the v2 path equals golden.tsfim with the fixed divider, bit
-    for bit (every input pair at N = 6, random pairs at N = 16);
+(a) the paper's controller through the v2 path with the fixed divider equals the ideal
+    quantiser of golden.reference (the exact TS-FIM at the quantised inputs rounded once: the
+    paper's constants are exact), bit for bit (every input pair at N = 6, random pairs at
+    N = 16);
 (b) golden vs the float64 reference within 1 output LSB at the rounded inputs, for hand-written
     piecewise-linear systems whose constants are exact after scaling;
 (c) their MSE within 1.05 x the ideal quantiser's;
@@ -19,7 +21,6 @@ import pytest
 
 import golden.general.accuracy as accuracy
 import golden.general.model as gmodel
-from golden import tsfim
 from golden.general.convert import from_controller
 from golden.general.model import evaluate
 from golden.general.plan import StepPlan, make_general_plan
@@ -186,14 +187,15 @@ def mse_ratios(system, plan, x):
     return np.array(out)
 
 
-def v1_mismatches(n, t, raw):
-    """Samples where the v2 path and golden.tsfim (fixed divider) differ on the paper's
-    controller."""
+def ideal_mismatches(n, t, raw):
+    """Samples where the v2 path (fixed divider) and the ideal quantiser
+    (golden.reference.ideal_quantiser, exact rationals) differ on the paper's controller."""
+    from golden.reference import ideal_quantiser
+
     spec, system = paper_system(n, t)
     plan = plan_of(system)
     v2 = evaluate(plan, raw)["vd"][:, 0]
-    v1 = tsfim.evaluate(make_plan(spec).tsfim, raw[:, 0], raw[:, 1], divider="fixed")
-    return int(np.count_nonzero(v1 != v2))
+    return int(np.count_nonzero(ideal_quantiser(spec, raw[:, 0], raw[:, 1]) != v2))
 
 
 def full_grid(n, k=2):
@@ -201,22 +203,22 @@ def full_grid(n, k=2):
     return np.array(np.meshgrid(*([g] * k), indexing="ij")).reshape(k, -1).T
 
 
-# -- (a) the paper's controller: v2 == v1 -------------------------------------------------------
+# -- (a) the paper's controller: v2 == the ideal quantiser ----------------------------------------
 
-def test_paper_v2_equals_v1_full_grid_n6():
+def test_paper_v2_is_the_ideal_quantiser_full_grid_n6():
     raw = full_grid(6)
     assert raw.shape == (1 << 14, 2)
-    assert v1_mismatches(6, 4, raw) == 0
+    assert ideal_mismatches(6, 4, raw) == 0
 
 
 @pytest.mark.parametrize("t", [4, 10])
-def test_paper_v2_equals_v1_random_n16(t):
+def test_paper_v2_is_the_ideal_quantiser_random_n16(t):
     raw = np.random.default_rng(RNG_SEED).integers(-(1 << 16), 1 << 16, size=(20000, 2))
     # and every pair of values next to the breakpoints (multiples of 2^(N-2)) and the ends
     near = np.unique(np.clip(np.add.outer(np.arange(-4, 5) << 14, [-1, 0, 1]).ravel(),
                              -(1 << 16), (1 << 16) - 1))
     raw = np.concatenate([raw, np.array(np.meshgrid(near, near)).reshape(2, -1).T])
-    assert v1_mismatches(16, t, raw) == 0
+    assert ideal_mismatches(16, t, raw) == 0
 
 
 def test_paper_plan_matches_v1_constants():
@@ -738,10 +740,10 @@ def test_perturbed_tie_rounding_is_caught(monkeypatch):
 
 
 def test_perturbed_rounding_off_by_one_is_caught(monkeypatch):
-    """Every rhu one LSB high: the v1 comparison, the float comparison and the hand values."""
+    """Every rhu one LSB high: the ideal-quantiser comparison, the float comparison and the hand values."""
     monkeypatch.setattr(gmodel, "rhu",
                         lambda v, s: ((v + (1 << (s - 1))) >> s) + 1 if s > 0 else v)
-    assert v1_mismatches(6, 4, full_grid(6)) > 0
+    assert ideal_mismatches(6, 4, full_grid(6)) > 0
     system = sys_4in_wtsum(6)            # the final rhu of wtsum is one LSB high
     assert max_lsb(system, plan_of(system),
                    sample_box(system, 2000, np.random.default_rng(2))).max() > 1.0
@@ -754,7 +756,7 @@ def test_perturbed_divider_is_caught(monkeypatch):
         q = np.floor_divide(num.astype(np.int64) << n, safe << zf)
         return np.clip(q, -(1 << n), (1 << n) - 1)
     monkeypatch.setattr(gmodel, "fixed_quotient", floor_quotient)
-    assert hand_failures("h1") and v1_mismatches(6, 4, full_grid(6)) > 0
+    assert hand_failures("h1") and ideal_mismatches(6, 4, full_grid(6)) > 0
     system = sys_1d(8)
     assert max_lsb(system, plan_of(system), sample_box(system, 5000,
                                                        np.random.default_rng(1))).max() > 0.5
@@ -849,21 +851,26 @@ def _binary32_oracle(num: int, den: int, *, n: int, zf: int, so: int, mid: int) 
 
 
 @pytest.mark.parametrize("n, t", [(12, 6), (16, 10)])
-def test_paper_v2_binary32_equals_v1(n, t):
-    """The paper's controller through the v2 path with divider binary32 equals golden.tsfim
-    (the v1 machine's binary32 divider) bit for bit, on random pairs and on pairs where the
-    two dividers of the v1 machine differ (so a fixed quotient would be caught)."""
+def test_paper_v2_binary32_is_the_exact_binary32_path(n, t):
+    """The paper's controller through the v2 path with divider binary32: every sample equals
+    the exact-rational oracle of the binary32 path on its NUM, DEN; the fixed divider equals
+    the ideal quantiser (golden.reference); and the two dividers differ on some samples (so a
+    fixed quotient in the binary32 path would be caught)."""
+    from golden.reference import ideal_quantiser
+
     spec, system = paper_system(n, t)
     plan = plan_of(system)
-    v1plan = make_plan(spec).tsfim
+    op = plan.outputs[0]
     rng = np.random.default_rng(RNG_SEED + n)
-    raw = rng.integers(-(1 << n), 1 << n, size=(300000, 2))
-    v1 = tsfim.evaluate(v1plan, raw[:, 0], raw[:, 1])
-    v1_fixed = tsfim.evaluate(v1plan, raw[:, 0], raw[:, 1], divider="fixed")
-    assert np.count_nonzero(v1 != v1_fixed) >= 1
-    v2 = evaluate(plan, raw, divider="binary32")["vd"][:, 0]
-    assert np.array_equal(v2, v1)
-    assert np.array_equal(evaluate(plan, raw)["vd"][:, 0], v1_fixed)
+    raw = rng.integers(-(1 << n), 1 << n, size=(20000, 2))
+    tr = evaluate(plan, raw, trace=True, divider="binary32")
+    want = [_binary32_oracle(int(a), int(b), n=n, zf=op.zf, so=plan.so, mid=op.mid)
+            for a, b in zip(tr["num"][:, 0].tolist(), tr["den"][:, 0].tolist())]
+    assert tr["vd"][:, 0].tolist() == want
+    more = rng.integers(-(1 << n), 1 << n, size=(300000, 2))
+    fixed = evaluate(plan, more)["vd"][:, 0]
+    assert np.array_equal(fixed, ideal_quantiser(spec, more[:, 0], more[:, 1]))
+    assert np.count_nonzero(fixed != evaluate(plan, more, divider="binary32")["vd"][:, 0]) >= 1
 
 
 def test_binary32_matches_exact_oracle():

@@ -350,28 +350,34 @@ def test_v2_binary32_generate(tmp_path):
                                            ("binary32", 16, 10)])
 def test_paper_v2_is_the_v1_machine(divider, n, t):
     """specs/paper_v2.toml (the paper's controller as a v2 spec) in the general hardware gives
-    the v1 golden model's VD (golden.tsfim) with the same divider, sample by sample, and the
-    same 49 multipliers as the v1 TS-FIMM. At N = 16 the stream holds input pairs where the
-    v1 machine's two dividers differ, so the binary32 path is really compared."""
+    the golden model's VD with the same divider, sample by sample, with the same 49
+    multipliers as the v1 TS-FIMM; with the fixed divider that VD is the ideal quantiser of
+    golden.reference (the paper's constants are exact). At N = 16 the stream holds input pairs
+    where the two dividers differ, so the binary32 path is really compared."""
+    from golden.general.model import evaluate
     from golden.general.spec_toml import load_system
-    from golden.plan import make_plan
+    from golden.reference import ideal_quantiser
     from golden.spec import paper_controller
-    from golden.tsfim import evaluate as evaluate_v1
 
     plan = _plan(load_system(ROOT / "specs" / "paper_v2.toml", n=n, t=t))
     dut = GeneralTSFIM(plan=plan, arch="oneshot", divider=divider)
     assert dut.multipliers == 49
-    v1plan = make_plan(paper_controller(n=n, t=t)).tsfim
     raw = corner_inputs(plan, 150, 17)
+    split = None
     if n == 16:
         pool = np.random.default_rng(5).integers(-(1 << n), 1 << n, size=(200000, 2))
-        split = evaluate_v1(v1plan, pool[:, 0], pool[:, 1]) != \
-            evaluate_v1(v1plan, pool[:, 0], pool[:, 1], divider="fixed")
-        raw = np.concatenate([raw, pool[np.flatnonzero(split)[:20]]])
+        split = evaluate(plan, pool, divider="binary32")["vd"][:, 0] != \
+            evaluate(plan, pool, divider="fixed")["vd"][:, 0]
         assert split.sum() >= 20
+        raw = np.concatenate([raw, pool[np.flatnonzero(split)[:20]]])
     want = _check(plan, dut, raw=raw)
-    v1 = evaluate_v1(v1plan, raw[:, 0], raw[:, 1], divider=divider)
-    assert np.array_equal(want[:, 0], v1)
+    ideal = ideal_quantiser(paper_controller(n=n, t=t), raw[:, 0], raw[:, 1])
+    if divider == "fixed":
+        assert np.array_equal(want[:, 0], ideal)
+    else:
+        assert np.abs(want[:, 0] - ideal).max() <= 1
+        if split is not None:
+            assert np.count_nonzero(want[-20:, 0] != ideal[-20:]) == 20
 
 
 def test_prod_strengths_exact_widths():

@@ -389,22 +389,23 @@ def test_paper_v2_active(tmp_path):
 def test_active_binary32(arch):
     """--rules active with --divider binary32: the same quotient tail as the dense machine
     (the paper's FP2F -> FDiv -> F2FP per output); paper_v2 at N = 16 on pairs where the two
-    dividers differ, equal to the v1 machine (golden.tsfim), and the 3-input prod system."""
-    from golden.plan import make_plan
+    dividers differ (the fixed one there the ideal quantiser of golden.reference, which the
+    binary32 one misses by one LSB), and the 3-input prod system."""
+    from golden.reference import ideal_quantiser
     from golden.spec import paper_controller
-    from golden.tsfim import evaluate as evaluate_v1
 
     plan = _plan(load_system(ROOT / "specs" / "paper_v2.toml", n=16, t=10))
-    v1plan = make_plan(paper_controller(n=16, t=10)).tsfim
     pool = np.random.default_rng(5).integers(-(1 << 16), 1 << 16, size=(200000, 2))
-    split = evaluate_v1(v1plan, pool[:, 0], pool[:, 1]) != \
-        evaluate_v1(v1plan, pool[:, 0], pool[:, 1], divider="fixed")
+    split = evaluate(plan, pool, divider="binary32")["vd"][:, 0] != \
+        evaluate(plan, pool, divider="fixed")["vd"][:, 0]
     raw = np.concatenate([corner_inputs(plan, 60, 3), pool[np.flatnonzero(split)[:20]]])
     dut = ActiveGeneralTSFIM(plan=plan, arch=arch, divider="binary32")
     assert dut.stages == GeneralTSFIM(plan=plan, arch=arch, divider="binary32").stages
     _check(plan, dut, raw)
-    assert np.array_equal(evaluate(plan, raw, divider="binary32")["vd"][:, 0],
-                          evaluate_v1(v1plan, raw[:, 0], raw[:, 1]))
+    ideal = ideal_quantiser(paper_controller(n=16, t=10), raw[:, 0], raw[:, 1])
+    b32 = evaluate(plan, raw, divider="binary32")["vd"][:, 0]
+    assert np.abs(b32 - ideal).max() <= 1 and np.count_nonzero(b32[-20:] != ideal[-20:]) == 20
+    assert np.array_equal(evaluate(plan, raw)["vd"][:, 0], ideal)
     plan3 = _plan(SYSTEMS["k3_prod_wtaver"]())
     _check(plan3, ActiveGeneralTSFIM(plan=plan3, arch=arch, divider="binary32"),
            corner_inputs(plan3, 120, 9))
