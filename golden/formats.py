@@ -1,7 +1,7 @@
 """Fixed-point formats, declared once for the generator and the golden model.
 
 A format describes how an integer stands for a real number; it holds no arithmetic. The
-golden model (``golden.tsfim`` and friends) and the Amaranth components (``hdl_gen``) both read
+golden model (``golden.general.model`` and friends) and the Amaranth components (``hdl_gen``) both read
 their formats from the width plan (``golden.plan``), which builds them with this module.
 
 Notation of the paper: ``[sT.W]`` / ``[uT.W]`` is a signed / unsigned number of T bits in all,

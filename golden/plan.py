@@ -2,7 +2,7 @@
 
 The plan is derived from a :class:`~golden.spec.ControllerSpec` by interval analysis over the
 actual constants (docs/spec.md §4), so no intermediate can overflow. It is the one contract shared by the
-golden model (``golden.tsfim``, ``golden.fuzzypi``) and the Amaranth generator (``hdl_gen``): both
+golden model (``golden.general.model``, ``golden.fuzzypi``) and the Amaranth generator (``hdl_gen``): both
 read the formats and the quantised constants from here, and each does its own arithmetic, as
 written in ``docs/numerics.md``.
 
