@@ -112,7 +112,8 @@ class FuzzyPI(wiring.Component):
         Actuator command, [sG.N].
     """
 
-    def __init__(self, *, plan, arch="oneshot", stages=None, divider="binary32", rules="all"):
+    def __init__(self, *, plan, arch="oneshot", stages=None, divider="binary32", rules="all",
+                 tile=None):
         if not isinstance(plan, _PLANS):
             raise TypeError(f"plan must be a GeneralControllerPlan (make_system_plan(system)), "
                             f"not {plan!r}")
@@ -125,7 +126,7 @@ class FuzzyPI(wiring.Component):
         if rules not in RULES:
             raise ValueError(f"rules must be one of {', '.join(RULES)}, not {rules!r}")
         cls = GeneralTSFIM if rules == "all" else ActiveGeneralTSFIM
-        self._tsfimm = cls(plan=plan.tsfim, arch=arch, stages=stages, divider=divider)
+        self._tsfimm = cls(plan=plan.tsfim, arch=arch, stages=stages, divider=divider, tile=tile)
         # a deep pipeline (any cut beyond the coarse ones) gets the shorter IM loop
         deep = bool(ipm_cuts) or any(c not in general_cuts(plan.tsfim, divider)
                                      for c in self._tsfimm.stages)
@@ -237,7 +238,8 @@ class FuzzyPI3(wiring.Component):
     r0, r1, r2 : Out(signed(G_j))
     """
 
-    def __init__(self, *, plans, arch="oneshot", stages=None, divider="binary32", rules="all"):
+    def __init__(self, *, plans, arch="oneshot", stages=None, divider="binary32", rules="all",
+                 tile=None):
         if isinstance(plans, _PLANS) or not hasattr(plans, "__iter__"):
             raise TypeError(f"plans must be a sequence of three GeneralControllerPlan, not {plans!r}")
         plans = tuple(plans)
@@ -249,7 +251,7 @@ class FuzzyPI3(wiring.Component):
         self._plans = plans
         self._arch = _check_arch(arch)
         self._joints = tuple(FuzzyPI(plan=p, arch=arch, stages=stages, divider=divider,
-                                     rules=rules)
+                                     rules=rules, tile=tile)
                              for p in plans)
         lats = [j.latency for j in self._joints]
         if len(set(lats)) != 1:

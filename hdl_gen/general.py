@@ -39,6 +39,8 @@ lists them all).
 
 from __future__ import annotations
 
+import dataclasses
+
 from amaranth.hdl import Module
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
@@ -125,9 +127,10 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
     restoring divider (wtaver) or a shift and a subtraction (wtsum).
     """
 
-    def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed"):
+    def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed", tile=None):
         self._plan = plan
-        self._view = view = hardware_view(plan)
+        # tile: the multiplier operands' tile (hdl_gen.general_timing.tile_bits), None: none
+        self._view = view = dataclasses.replace(hardware_view(plan), tile=tile)
         if arch not in ARCHS:
             raise ValueError(f"arch must be one of {', '.join(map(repr, ARCHS))}, "
                              f"not {arch!r}")

@@ -9,6 +9,8 @@ dense machine's, bit for bit: its golden is :func:`golden.general.model.evaluate
 
 from __future__ import annotations
 
+import dataclasses
+
 import itertools
 from types import SimpleNamespace
 
@@ -74,9 +76,10 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
     comparators.
     """
 
-    def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed"):
+    def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed", tile=None):
         self._plan = plan
-        self._view = view = hardware_view(plan)
+        # tile: the multiplier operands' tile (hdl_gen.general_timing.tile_bits), None: none
+        self._view = view = dataclasses.replace(hardware_view(plan), tile=tile)
         self._grid = grid = active_grid(plan)
         if arch not in ARCHS:
             raise ValueError(f"arch must be one of {', '.join(map(repr, ARCHS))}, "
@@ -224,8 +227,8 @@ def active_general_segments(plan, target, divider="fixed"):
     """The active-rule machine's statement for :func:`hdl_gen.timing.place` on ``target``
     (:func:`hdl_gen.general_timing.general_segments` of its description); a one-line
     ValueError where the precondition fails."""
-    from .general_timing import active_machine, general_segments
+    from .general_timing import active_machine, general_segments, tile_bits
 
-    top = ActiveGeneralTSFIM(plan=plan, divider=divider)
+    top = ActiveGeneralTSFIM(plan=plan, divider=divider, tile=tile_bits(target))
     top._MustUse__silence = True            # read for its description, not elaborated
     return general_segments(plan, target, machine=active_machine(top), divider=divider)

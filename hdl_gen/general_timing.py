@@ -63,7 +63,7 @@ from .mux import select
 from .pipeline import register_cut
 from .quotient import QuotientPath
 
-__all__ = ["TILE", "fine_cuts", "fine_mode", "general_segments", "build_fine", "finish_fine",
+__all__ = ["TILE", "tile_bits", "fine_cuts", "fine_mode", "general_segments", "build_fine", "finish_fine",
            "build_active_fine", "active_machine"]
 
 #: Width of the unsigned operand tiles of a hard product (an 18 x 18 signed multiplier such as
@@ -436,18 +436,27 @@ def _mfm_lanes(view):
     return lanes, used, keys
 
 
-def _tiles(width, signed_) -> list:
-    """``[(lo, hi, signed), ...]``: 17-bit unsigned tiles of a value of ``width`` bits, the
-    top one signed (up to 18 bits) when the value is."""
+def tile_bits(target) -> int | None:
+    """The tile of a multiplier operand on ``target``: :data:`TILE` bits on ECP5 (its
+    MULT18X18D), None elsewhere (no tiles: one product each, a DSP48E1 takes 25 x 18)."""
+    return TILE if target == "ecp5" else None
+
+
+def _tiles(width, signed_, tile=TILE) -> list:
+    """``[(lo, hi, signed), ...]``: ``tile``-bit unsigned tiles of a value of ``width`` bits,
+    the top one signed (up to ``tile`` + 1 bits) when the value is; one tile when ``tile`` is
+    None."""
+    if tile is None:
+        return [(0, width, signed_)]
     out = []
     lo = 0
     while True:
         rest = width - lo
-        if rest <= (TILE + 1 if signed_ else TILE):
+        if rest <= (tile + 1 if signed_ else tile):
             out.append((lo, width, signed_))
             return out
-        out.append((lo, lo + TILE, False))
-        lo += TILE
+        out.append((lo, lo + tile, False))
+        lo += tile
 
 
 def _tile_range(lo, hi, sgn, vlo, vhi) -> tuple:
@@ -457,12 +466,12 @@ def _tile_range(lo, hi, sgn, vlo, vhi) -> tuple:
     return 0, min((1 << w) - 1, max(0, vhi >> lo) if vlo >= 0 else (1 << w) - 1)
 
 
-def _tile_products(a_rng, a_w, a_s, b_rng, b_w, b_s) -> list:
+def _tile_products(a_rng, a_w, a_s, b_rng, b_w, b_s, tile=TILE) -> list:
     """``[(a tile, b tile, shift, _Term)]`` of the product of two values by tiles."""
     out = []
-    for alo, ahi, asg in _tiles(a_w, a_s):
+    for alo, ahi, asg in _tiles(a_w, a_s, tile):
         ta = _tile_range(alo, ahi, asg, *a_rng)
-        for blo, bhi, bsg in _tiles(b_w, b_s):
+        for blo, bhi, bsg in _tiles(b_w, b_s, tile):
             tb = _tile_range(blo, bhi, bsg, *b_rng)
             corners = [x * y for x in ta for y in tb]
             out.append(((alo, ahi, asg), (blo, bhi, bsg), alo + blo,
@@ -593,7 +602,7 @@ def _prod_steps(lane, view, r, p):
     one = view.one
     s_w, s_hi = M + 1, one
     for j in range(1, p):
-        prods = _tile_products((0, s_hi), s_w, False, (0, one), M + 1, False)
+        prods = _tile_products((0, s_hi), s_w, False, (0, one), M + 1, False, view.tile)
         levels = _tree_levels([tm for *_, tm in prods])
 
         def route(m, state, j=j):
@@ -694,7 +703,7 @@ def _num_terms(mach) -> dict:
         if pr.kind == "mul":
             zw = bits_for_range(pr.zl, pr.zh, signed=True)
             for ta, tb, shift, tm in _tile_products((0, pr.om), mach.view.so + 1, False,
-                                                    (pr.zl, pr.zh), zw, True):
+                                                    (pr.zl, pr.zh), zw, True, mach.view.tile):
                 terms.append((("pp", pr, ta, tb, shift), tm))
         elif pr.kind == "z":
             terms += [(("oz", pr, sh), tm) for sh, tm in _shift_terms(0, pr.om, pr.zl)]
@@ -1063,7 +1072,7 @@ def general_segments(plan, target, *, machine=None, divider="fixed"):
     from .timing import Segments, log4, model
 
     d = model(target)
-    view = hardware_view(plan)
+    view = dataclasses.replace(hardware_view(plan), tile=tile_bits(target))
     mach = _dense(view) if machine is None else machine
     cuts = [("in", 0.0)]
     cuts += list(zip(_step_names("mfm", mach.mfm), _step_costs(mach.mfm, d)))

@@ -91,6 +91,7 @@ class HWView:
     defuzz: str
     input_names: tuple = ()
     so: int = 0              #: So, the fractional bits of every O_r and DEN (NUM: So + zf)
+    tile: int | None = None  #: multiplier operand tile (hdl_gen.general_timing.tile_bits)
 
     @property
     def k(self) -> int:

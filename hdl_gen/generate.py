@@ -334,13 +334,19 @@ def _joint_sources(spec, n, t) -> tuple:
     if isinstance(spec, (list, tuple)):
         if len(spec) != 3:
             raise ValueError(f"spec for fuzzypi3 must be one spec or three, not {len(spec)}")
-        return tuple(_source(s, n, t) for s in spec)
+        sources = tuple(_source(s, n, t) for s in spec)
+        v1 = tuple(s.v1 for s in sources)
+        # the paper's scenario spelt out joint by joint is the paper's (no _s<hash>)
+        paper = all(v1) and v1 == joint_specs(paper_controller(n=v1[0].n, t=v1[0].t))
+        return tuple(dataclasses.replace(s, paper=paper) for s in sources)
     base = _source(spec, n, t)
     if base.v1 is not None:
         # one spec: vmin, vmax are the robot scenario's per joint, the rest must be given
         base.v1.require_pi("--design fuzzypi3 with one spec (its torque limits are the robot "
                            "scenario's)", keys=("kp", "ki", "ymax"))
-        return tuple(_v1_source(s) for s in joint_specs(base.v1))
+        # the paper's controller's three joints are the paper's scenario (no _s<hash>)
+        return tuple(dataclasses.replace(_v1_source(s), paper=base.paper)
+                     for s in joint_specs(base.v1))
     if base.system.fuzzypi is None:
         return (base,) * 3
     return tuple(dataclasses.replace(base, system=dataclasses.replace(
@@ -397,6 +403,14 @@ def place_controller(design="tsfimm", *, spec=None, n=None, t=None, rules="all",
                           divider)
     cplan = make_system_plan(sources[0].system)
     return _placement(cplan.tsfim, cplan, rules, target, fmax, divider)
+
+
+def _tile(placement):
+    """The multipliers' operand tile: the placement target's (ECP5's 18 x 18 blocks), none
+    without a placement."""
+    from .general_timing import tile_bits
+
+    return None if placement is None else tile_bits(placement.target)
 
 
 def _names(design, sources, divider, rules, arch, stages, presets, placement, fmax, target):
@@ -471,14 +485,14 @@ def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target):
                          "(it needs a clock)")
     cls = ActiveGeneralTSFIM if rules == "active" else GeneralTSFIM
     # the active machine's precondition gives its one-line reason when it fails
-    top = cls(plan=plan, arch=arch, stages=stages, divider=divider)
+    top = cls(plan=plan, arch=arch, stages=stages, divider=divider, tile=_tile(placement))
     arch_tag, spec_tag, spec_hash = _names("tsfimm", (source,), divider, rules, arch,
                                            top.stages, general_presets(plan, divider),
                                            placement, fmax, target)
     params = _parameters("tsfimm", arch, (source,), spec_hash, top.stages, divider, rules)
     extra = {"stages": list(top.stages), "plan": general_summary(plan, top),
              "multipliers": top.multipliers, "general": general_meta(system, plan, top),
-             "spec_toml": [source.text]}
+             "spec_toml": [to_toml(system)]}
     if rules == "active":
         params["active_cells"] = top.cells
         extra["general"].update(rule_set="active", active_cells=top.cells,
@@ -530,7 +544,8 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target):
         if placed else None
     if placement is not None:
         stages = placement.stages
-    kw = dict(arch=arch, stages=stages, rules=rules or "all", divider=divider)
+    kw = dict(arch=arch, stages=stages, rules=rules or "all", divider=divider,
+              tile=_tile(placement))
     if design == "fuzzypi":
         top = FuzzyPI(plan=plans[0], **kw)
         joints = (top,)
@@ -548,7 +563,7 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target):
              "plan": summaries[0] if design == "fuzzypi" else summaries,
              "multipliers": sum(j.tsfimm.multipliers for j in joints),
              "system": general_meta(system, plans[0].tsfim, joints[0].tsfimm),
-             "spec_toml": [s.text for s in sources]}
+             "spec_toml": [to_toml(s.system) for s in sources]}
     _placement_meta(params, extra, placement, plans[0])
     suffixes = ("",) if design == "fuzzypi" else range(len(plans))
     formats = {}

@@ -308,270 +308,270 @@ module tsfimm_p_n16_t10(x0, x1, clk, rst, out_valid, vd, in_valid);
   wire \$351 ;
   wire \$352 ;
   wire \$353 ;
-  wire [33:0] \$354 ;
-  wire [34:0] \$355 ;
-  wire [20:0] \$356 ;
-  wire [51:0] \$357 ;
-  wire [33:0] \$358 ;
-  wire [34:0] \$359 ;
+  wire [37:0] \$354 ;
+  wire [38:0] \$355 ;
+  wire [37:0] \$356 ;
+  wire [38:0] \$357 ;
+  wire [37:0] \$358 ;
+  wire [38:0] \$359 ;
   wire [17:0] \$36 ;
-  wire [20:0] \$360 ;
-  wire [51:0] \$361 ;
-  wire [33:0] \$362 ;
-  wire [34:0] \$363 ;
-  wire [20:0] \$364 ;
-  wire [51:0] \$365 ;
-  wire [33:0] \$366 ;
-  wire [34:0] \$367 ;
-  wire [19:0] \$368 ;
-  wire [50:0] \$369 ;
+  wire [36:0] \$360 ;
+  wire [37:0] \$361 ;
+  wire [36:0] \$362 ;
+  wire [37:0] \$363 ;
+  wire [35:0] \$364 ;
+  wire [36:0] \$365 ;
+  wire [34:0] \$366 ;
+  wire [35:0] \$367 ;
+  wire [37:0] \$368 ;
+  wire [38:0] \$369 ;
   wire [18:0] \$37 ;
-  wire [33:0] \$370 ;
-  wire [34:0] \$371 ;
-  wire [19:0] \$372 ;
-  wire [50:0] \$373 ;
-  wire [33:0] \$374 ;
-  wire [34:0] \$375 ;
-  wire [18:0] \$376 ;
-  wire [49:0] \$377 ;
+  wire [37:0] \$370 ;
+  wire [38:0] \$371 ;
+  wire [36:0] \$372 ;
+  wire [37:0] \$373 ;
+  wire [36:0] \$374 ;
+  wire [37:0] \$375 ;
+  wire [35:0] \$376 ;
+  wire [36:0] \$377 ;
   wire [34:0] \$378 ;
   wire [35:0] \$379 ;
   wire [17:0] \$38 ;
-  wire [33:0] \$380 ;
-  wire [34:0] \$381 ;
-  wire [20:0] \$382 ;
-  wire [51:0] \$383 ;
-  wire [33:0] \$384 ;
-  wire [34:0] \$385 ;
-  wire [20:0] \$386 ;
-  wire [51:0] \$387 ;
-  wire [33:0] \$388 ;
-  wire [34:0] \$389 ;
+  wire [35:0] \$380 ;
+  wire [36:0] \$381 ;
+  wire [37:0] \$382 ;
+  wire [38:0] \$383 ;
+  wire [36:0] \$384 ;
+  wire [37:0] \$385 ;
+  wire [36:0] \$386 ;
+  wire [37:0] \$387 ;
+  wire [35:0] \$388 ;
+  wire [36:0] \$389 ;
   wire [18:0] \$39 ;
-  wire [19:0] \$390 ;
-  wire [50:0] \$391 ;
-  wire [33:0] \$392 ;
-  wire [34:0] \$393 ;
-  wire [19:0] \$394 ;
-  wire [50:0] \$395 ;
-  wire [33:0] \$396 ;
-  wire [34:0] \$397 ;
-  wire [18:0] \$398 ;
-  wire [49:0] \$399 ;
+  wire [34:0] \$390 ;
+  wire [35:0] \$391 ;
+  wire [35:0] \$392 ;
+  wire [36:0] \$393 ;
+  wire [36:0] \$394 ;
+  wire [37:0] \$395 ;
+  wire [36:0] \$396 ;
+  wire [37:0] \$397 ;
+  wire [36:0] \$398 ;
+  wire [37:0] \$399 ;
   wire [17:0] \$4 ;
   wire [17:0] \$40 ;
-  wire [34:0] \$400 ;
-  wire [35:0] \$401 ;
-  wire [33:0] \$402 ;
-  wire [34:0] \$403 ;
-  wire [18:0] \$404 ;
-  wire [49:0] \$405 ;
-  wire [33:0] \$406 ;
-  wire [34:0] \$407 ;
-  wire [20:0] \$408 ;
-  wire [51:0] \$409 ;
+  wire [35:0] \$400 ;
+  wire [36:0] \$401 ;
+  wire [34:0] \$402 ;
+  wire [35:0] \$403 ;
+  wire [35:0] \$404 ;
+  wire [36:0] \$405 ;
+  wire [36:0] \$406 ;
+  wire [37:0] \$407 ;
+  wire [36:0] \$408 ;
+  wire [37:0] \$409 ;
   wire [18:0] \$41 ;
-  wire [33:0] \$410 ;
-  wire [34:0] \$411 ;
-  wire [19:0] \$412 ;
-  wire [50:0] \$413 ;
-  wire [33:0] \$414 ;
-  wire [34:0] \$415 ;
-  wire [19:0] \$416 ;
-  wire [50:0] \$417 ;
-  wire [33:0] \$418 ;
-  wire [34:0] \$419 ;
+  wire [36:0] \$410 ;
+  wire [37:0] \$411 ;
+  wire [35:0] \$412 ;
+  wire [36:0] \$413 ;
+  wire [34:0] \$414 ;
+  wire [35:0] \$415 ;
+  wire [35:0] \$416 ;
+  wire [36:0] \$417 ;
+  wire [36:0] \$418 ;
+  wire [37:0] \$419 ;
   wire [17:0] \$42 ;
-  wire [18:0] \$420 ;
-  wire [49:0] \$421 ;
-  wire [34:0] \$422 ;
-  wire [35:0] \$423 ;
-  wire [33:0] \$424 ;
-  wire [34:0] \$425 ;
-  wire [18:0] \$426 ;
-  wire [49:0] \$427 ;
-  wire [33:0] \$428 ;
-  wire [34:0] \$429 ;
+  wire [36:0] \$420 ;
+  wire [37:0] \$421 ;
+  wire [37:0] \$422 ;
+  wire [38:0] \$423 ;
+  wire [35:0] \$424 ;
+  wire [36:0] \$425 ;
+  wire [34:0] \$426 ;
+  wire [35:0] \$427 ;
+  wire [35:0] \$428 ;
+  wire [36:0] \$429 ;
   wire [18:0] \$43 ;
-  wire [19:0] \$430 ;
-  wire [50:0] \$431 ;
-  wire [33:0] \$432 ;
-  wire [34:0] \$433 ;
-  wire [19:0] \$434 ;
-  wire [50:0] \$435 ;
-  wire [33:0] \$436 ;
-  wire [34:0] \$437 ;
-  wire [19:0] \$438 ;
-  wire [50:0] \$439 ;
+  wire [36:0] \$430 ;
+  wire [37:0] \$431 ;
+  wire [36:0] \$432 ;
+  wire [37:0] \$433 ;
+  wire [37:0] \$434 ;
+  wire [38:0] \$435 ;
+  wire [37:0] \$436 ;
+  wire [38:0] \$437 ;
+  wire [34:0] \$438 ;
+  wire [35:0] \$439 ;
   wire [17:0] \$44 ;
-  wire [33:0] \$440 ;
-  wire [34:0] \$441 ;
-  wire [18:0] \$442 ;
-  wire [49:0] \$443 ;
-  wire [34:0] \$444 ;
-  wire [35:0] \$445 ;
-  wire [33:0] \$446 ;
-  wire [34:0] \$447 ;
-  wire [18:0] \$448 ;
-  wire [49:0] \$449 ;
+  wire [35:0] \$440 ;
+  wire [36:0] \$441 ;
+  wire [36:0] \$442 ;
+  wire [37:0] \$443 ;
+  wire [36:0] \$444 ;
+  wire [37:0] \$445 ;
+  wire [37:0] \$446 ;
+  wire [38:0] \$447 ;
+  wire [37:0] \$448 ;
+  wire [38:0] \$449 ;
   wire [18:0] \$45 ;
-  wire [33:0] \$450 ;
-  wire [34:0] \$451 ;
-  wire [19:0] \$452 ;
-  wire [50:0] \$453 ;
-  wire [33:0] \$454 ;
-  wire [34:0] \$455 ;
-  wire [19:0] \$456 ;
-  wire [50:0] \$457 ;
-  wire [33:0] \$458 ;
-  wire [34:0] \$459 ;
+  wire [37:0] \$450 ;
+  wire [38:0] \$451 ;
+  wire [37:0] \$452 ;
+  wire [36:0] \$453 ;
+  wire [37:0] \$454 ;
+  wire [38:0] \$455 ;
+  wire [38:0] \$456 ;
+  wire [37:0] \$457 ;
+  wire [37:0] \$458 ;
+  wire [38:0] \$459 ;
   wire [17:0] \$46 ;
-  wire [19:0] \$460 ;
-  wire [50:0] \$461 ;
-  wire [33:0] \$462 ;
-  wire [34:0] \$463 ;
-  wire [18:0] \$464 ;
-  wire [49:0] \$465 ;
-  wire [34:0] \$466 ;
-  wire [35:0] \$467 ;
-  wire [33:0] \$468 ;
-  wire [34:0] \$469 ;
+  wire [38:0] \$460 ;
+  wire [38:0] \$461 ;
+  wire [39:0] \$462 ;
+  wire [40:0] \$463 ;
+  wire [40:0] \$464 ;
+  wire [22:0] \$465 ;
+  wire [41:0] \$466 ;
+  wire [23:0] \$467 ;
+  reg \$468 ;
+  reg [16:0] \$469 ;
   wire [18:0] \$47 ;
-  wire [18:0] \$470 ;
-  wire [49:0] \$471 ;
-  wire [33:0] \$472 ;
-  wire [34:0] \$473 ;
-  wire [19:0] \$474 ;
-  wire [50:0] \$475 ;
-  wire [33:0] \$476 ;
-  wire [34:0] \$477 ;
-  wire [19:0] \$478 ;
-  wire [50:0] \$479 ;
+  reg [16:0] \$470 ;
+  reg \$471 ;
+  reg [16:0] \$472 ;
+  reg [16:0] \$473 ;
+  reg [16:0] \$474 ;
+  reg [16:0] \$475 ;
+  reg [16:0] \$476 ;
+  reg [16:0] \$477 ;
+  reg [16:0] \$478 ;
+  reg [16:0] \$479 ;
   wire [17:0] \$48 ;
-  wire [33:0] \$480 ;
-  wire [34:0] \$481 ;
-  wire [20:0] \$482 ;
-  wire [51:0] \$483 ;
-  wire [33:0] \$484 ;
-  wire [34:0] \$485 ;
-  wire [18:0] \$486 ;
-  wire [49:0] \$487 ;
-  wire [34:0] \$488 ;
-  wire [35:0] \$489 ;
+  reg [16:0] \$480 ;
+  reg [16:0] \$481 ;
+  reg [16:0] \$482 ;
+  reg [16:0] \$483 ;
+  reg [16:0] \$484 ;
+  reg [16:0] \$485 ;
+  reg [20:0] \$486 ;
+  reg [20:0] \$487 ;
+  reg [20:0] \$488 ;
+  reg [19:0] \$489 ;
   wire [18:0] \$49 ;
-  wire [33:0] \$490 ;
-  wire [34:0] \$491 ;
-  wire [18:0] \$492 ;
-  wire [49:0] \$493 ;
-  wire [33:0] \$494 ;
-  wire [34:0] \$495 ;
-  wire [19:0] \$496 ;
-  wire [50:0] \$497 ;
-  wire [33:0] \$498 ;
-  wire [34:0] \$499 ;
+  reg [19:0] \$490 ;
+  reg [18:0] \$491 ;
+  reg [17:0] \$492 ;
+  reg [20:0] \$493 ;
+  reg [20:0] \$494 ;
+  reg [19:0] \$495 ;
+  reg [19:0] \$496 ;
+  reg [18:0] \$497 ;
+  reg [17:0] \$498 ;
+  reg [18:0] \$499 ;
   wire [18:0] \$5 ;
   wire [31:0] \$50 ;
-  wire [19:0] \$500 ;
-  wire [50:0] \$501 ;
-  wire [33:0] \$502 ;
-  wire [34:0] \$503 ;
-  wire [20:0] \$504 ;
-  wire [51:0] \$505 ;
-  wire [33:0] \$506 ;
-  wire [34:0] \$507 ;
-  wire [20:0] \$508 ;
-  wire [51:0] \$509 ;
+  reg [20:0] \$500 ;
+  reg [19:0] \$501 ;
+  reg [19:0] \$502 ;
+  reg [18:0] \$503 ;
+  reg [17:0] \$504 ;
+  reg [18:0] \$505 ;
+  reg [19:0] \$506 ;
+  reg [19:0] \$507 ;
+  reg [19:0] \$508 ;
+  reg [18:0] \$509 ;
   wire [31:0] \$51 ;
-  wire [34:0] \$510 ;
-  wire [35:0] \$511 ;
-  wire [33:0] \$512 ;
-  wire [34:0] \$513 ;
-  wire [18:0] \$514 ;
-  wire [49:0] \$515 ;
-  wire [33:0] \$516 ;
-  wire [34:0] \$517 ;
-  wire [19:0] \$518 ;
-  wire [50:0] \$519 ;
+  reg [17:0] \$510 ;
+  reg [18:0] \$511 ;
+  reg [19:0] \$512 ;
+  reg [19:0] \$513 ;
+  reg [19:0] \$514 ;
+  reg [18:0] \$515 ;
+  reg [17:0] \$516 ;
+  reg [18:0] \$517 ;
+  reg [19:0] \$518 ;
+  reg [19:0] \$519 ;
   wire [32:0] \$52 ;
-  wire [33:0] \$520 ;
-  wire [34:0] \$521 ;
-  wire [19:0] \$522 ;
-  wire [50:0] \$523 ;
-  wire [33:0] \$524 ;
-  wire [34:0] \$525 ;
-  wire [20:0] \$526 ;
-  wire [51:0] \$527 ;
-  wire [33:0] \$528 ;
-  wire [34:0] \$529 ;
+  reg [20:0] \$520 ;
+  reg [18:0] \$521 ;
+  reg [17:0] \$522 ;
+  reg [18:0] \$523 ;
+  reg [19:0] \$524 ;
+  reg [19:0] \$525 ;
+  reg [20:0] \$526 ;
+  reg [20:0] \$527 ;
+  reg [17:0] \$528 ;
+  reg [18:0] \$529 ;
   wire [48:0] \$53 ;
-  wire [20:0] \$530 ;
-  wire [51:0] \$531 ;
-  wire [33:0] \$532 ;
-  wire [34:0] \$533 ;
-  wire [20:0] \$534 ;
-  wire [51:0] \$535 ;
-  wire [37:0] \$536 ;
-  wire [37:0] \$537 ;
-  wire [37:0] \$538 ;
-  wire [36:0] \$539 ;
+  reg [19:0] \$530 ;
+  reg [19:0] \$531 ;
+  reg [20:0] \$532 ;
+  reg [20:0] \$533 ;
+  reg [20:0] \$534 ;
+  reg \$535 ;
+  reg [20:0] \$536 ;
+  reg [20:0] \$537 ;
+  reg [20:0] \$538 ;
+  reg [19:0] \$539 ;
   wire [49:0] \$54 ;
-  wire [36:0] \$540 ;
-  wire [35:0] \$541 ;
-  wire [37:0] \$542 ;
-  wire [37:0] \$543 ;
-  wire [36:0] \$544 ;
-  wire [36:0] \$545 ;
-  wire [35:0] \$546 ;
-  wire [37:0] \$547 ;
-  wire [36:0] \$548 ;
-  wire [36:0] \$549 ;
+  reg [19:0] \$540 ;
+  reg [18:0] \$541 ;
+  reg [17:0] \$542 ;
+  reg [20:0] \$543 ;
+  reg [20:0] \$544 ;
+  reg [19:0] \$545 ;
+  reg [19:0] \$546 ;
+  reg [18:0] \$547 ;
+  reg [17:0] \$548 ;
+  reg [18:0] \$549 ;
   wire [49:0] \$55 ;
-  wire [35:0] \$550 ;
-  wire [35:0] \$551 ;
-  wire [36:0] \$552 ;
-  wire [36:0] \$553 ;
-  wire [36:0] \$554 ;
-  wire [35:0] \$555 ;
-  wire [36:0] \$556 ;
-  wire [36:0] \$557 ;
-  wire [36:0] \$558 ;
-  wire [35:0] \$559 ;
+  reg [20:0] \$550 ;
+  reg [19:0] \$551 ;
+  reg [19:0] \$552 ;
+  reg [18:0] \$553 ;
+  reg [17:0] \$554 ;
+  reg [18:0] \$555 ;
+  reg [19:0] \$556 ;
+  reg [19:0] \$557 ;
+  reg [19:0] \$558 ;
+  reg [18:0] \$559 ;
   wire [48:0] \$56 ;
-  wire [35:0] \$560 ;
-  wire [36:0] \$561 ;
-  wire [36:0] \$562 ;
-  wire [37:0] \$563 ;
-  wire [35:0] \$564 ;
-  wire [36:0] \$565 ;
-  wire [36:0] \$566 ;
-  wire [37:0] \$567 ;
-  wire [37:0] \$568 ;
-  wire [35:0] \$569 ;
+  reg [17:0] \$560 ;
+  reg [18:0] \$561 ;
+  reg [19:0] \$562 ;
+  reg [19:0] \$563 ;
+  reg [19:0] \$564 ;
+  reg [18:0] \$565 ;
+  reg [17:0] \$566 ;
+  reg [18:0] \$567 ;
+  reg [19:0] \$568 ;
+  reg [19:0] \$569 ;
   wire [49:0] \$57 ;
-  wire [36:0] \$570 ;
-  wire [36:0] \$571 ;
-  wire [37:0] \$572 ;
-  wire [37:0] \$573 ;
-  wire [37:0] \$574 ;
-  wire [37:0] \$575 ;
-  wire [36:0] \$576 ;
-  wire [37:0] \$577 ;
-  wire [37:0] \$578 ;
-  wire [38:0] \$579 ;
+  reg [20:0] \$570 ;
+  reg [18:0] \$571 ;
+  reg [17:0] \$572 ;
+  reg [18:0] \$573 ;
+  reg [19:0] \$574 ;
+  reg [19:0] \$575 ;
+  reg [20:0] \$576 ;
+  reg [20:0] \$577 ;
+  reg [17:0] \$578 ;
+  reg [18:0] \$579 ;
   wire [49:0] \$58 ;
-  wire [37:0] \$580 ;
-  wire [38:0] \$581 ;
-  wire [38:0] \$582 ;
-  wire [39:0] \$583 ;
-  wire [40:0] \$584 ;
-  wire [22:0] \$585 ;
-  wire [23:0] \$586 ;
-  wire [41:0] \$587 ;
-  reg \$588 ;
+  reg [19:0] \$580 ;
+  reg [19:0] \$581 ;
+  reg [20:0] \$582 ;
+  reg [20:0] \$583 ;
+  reg [20:0] \$584 ;
+  reg [16:0] \$585 ;
+  reg [16:0] \$586 ;
+  reg [16:0] \$587 ;
+  reg [16:0] \$588 ;
   reg [16:0] \$589 ;
   wire [48:0] \$59 ;
   reg [16:0] \$590 ;
-  reg \$591 ;
+  reg [16:0] \$591 ;
   reg [16:0] \$592 ;
   reg [16:0] \$593 ;
   reg [16:0] \$594 ;
@@ -588,172 +588,52 @@ module tsfimm_p_n16_t10(x0, x1, clk, rst, out_valid, vd, in_valid);
   reg [16:0] \$603 ;
   reg [16:0] \$604 ;
   reg [16:0] \$605 ;
-  reg [20:0] \$606 ;
-  reg [20:0] \$607 ;
-  reg [20:0] \$608 ;
-  reg [19:0] \$609 ;
+  reg [16:0] \$606 ;
+  reg [16:0] \$607 ;
+  reg [16:0] \$608 ;
+  reg [16:0] \$609 ;
   wire [49:0] \$61 ;
-  reg [19:0] \$610 ;
-  reg [18:0] \$611 ;
-  reg [17:0] \$612 ;
-  reg [20:0] \$613 ;
-  reg [20:0] \$614 ;
-  reg [19:0] \$615 ;
-  reg [19:0] \$616 ;
-  reg [18:0] \$617 ;
-  reg [17:0] \$618 ;
-  reg [18:0] \$619 ;
+  reg [16:0] \$610 ;
+  reg [16:0] \$611 ;
+  reg [16:0] \$612 ;
+  reg [16:0] \$613 ;
+  reg [16:0] \$614 ;
+  reg [16:0] \$615 ;
+  reg [16:0] \$616 ;
+  reg [16:0] \$617 ;
+  reg [16:0] \$618 ;
+  reg [16:0] \$619 ;
   wire [48:0] \$62 ;
-  reg [20:0] \$620 ;
-  reg [19:0] \$621 ;
-  reg [19:0] \$622 ;
-  reg [18:0] \$623 ;
-  reg [17:0] \$624 ;
-  reg [18:0] \$625 ;
-  reg [19:0] \$626 ;
-  reg [19:0] \$627 ;
-  reg [19:0] \$628 ;
-  reg [18:0] \$629 ;
+  reg [16:0] \$620 ;
+  reg [16:0] \$621 ;
+  reg [16:0] \$622 ;
+  reg [16:0] \$623 ;
+  reg [16:0] \$624 ;
+  reg [16:0] \$625 ;
+  reg [16:0] \$626 ;
+  reg [16:0] \$627 ;
+  reg [16:0] \$628 ;
+  reg [16:0] \$629 ;
   wire [49:0] \$63 ;
-  reg [17:0] \$630 ;
-  reg [18:0] \$631 ;
-  reg [19:0] \$632 ;
-  reg [19:0] \$633 ;
-  reg [19:0] \$634 ;
-  reg [18:0] \$635 ;
-  reg [17:0] \$636 ;
-  reg [18:0] \$637 ;
-  reg [19:0] \$638 ;
-  reg [19:0] \$639 ;
+  reg [16:0] \$630 ;
+  reg [16:0] \$631 ;
+  reg [16:0] \$632 ;
+  reg [16:0] \$633 ;
+  reg \$634 ;
+  reg [16:0] \$635 ;
   wire [49:0] \$64 ;
-  reg [20:0] \$640 ;
-  reg [18:0] \$641 ;
-  reg [17:0] \$642 ;
-  reg [18:0] \$643 ;
-  reg [19:0] \$644 ;
-  reg [19:0] \$645 ;
-  reg [20:0] \$646 ;
-  reg [20:0] \$647 ;
-  reg [17:0] \$648 ;
-  reg [18:0] \$649 ;
   wire [48:0] \$65 ;
-  reg [19:0] \$650 ;
-  reg [19:0] \$651 ;
-  reg [20:0] \$652 ;
-  reg [20:0] \$653 ;
-  reg [20:0] \$654 ;
-  reg \$655 ;
-  reg [20:0] \$656 ;
-  reg [20:0] \$657 ;
-  reg [20:0] \$658 ;
-  reg [19:0] \$659 ;
   wire [49:0] \$66 ;
-  reg [19:0] \$660 ;
-  reg [18:0] \$661 ;
-  reg [17:0] \$662 ;
-  reg [20:0] \$663 ;
-  reg [20:0] \$664 ;
-  reg [19:0] \$665 ;
-  reg [19:0] \$666 ;
-  reg [18:0] \$667 ;
-  reg [17:0] \$668 ;
-  reg [18:0] \$669 ;
   wire [49:0] \$67 ;
-  reg [20:0] \$670 ;
-  reg [19:0] \$671 ;
-  reg [19:0] \$672 ;
-  reg [18:0] \$673 ;
-  reg [17:0] \$674 ;
-  reg [18:0] \$675 ;
-  reg [19:0] \$676 ;
-  reg [19:0] \$677 ;
-  reg [19:0] \$678 ;
-  reg [18:0] \$679 ;
   wire [48:0] \$68 ;
-  reg [17:0] \$680 ;
-  reg [18:0] \$681 ;
-  reg [19:0] \$682 ;
-  reg [19:0] \$683 ;
-  reg [19:0] \$684 ;
-  reg [18:0] \$685 ;
-  reg [17:0] \$686 ;
-  reg [18:0] \$687 ;
-  reg [19:0] \$688 ;
-  reg [19:0] \$689 ;
   wire [49:0] \$69 ;
-  reg [20:0] \$690 ;
-  reg [18:0] \$691 ;
-  reg [17:0] \$692 ;
-  reg [18:0] \$693 ;
-  reg [19:0] \$694 ;
-  reg [19:0] \$695 ;
-  reg [20:0] \$696 ;
-  reg [20:0] \$697 ;
-  reg [17:0] \$698 ;
-  reg [18:0] \$699 ;
   wire [18:0] \$7 ;
   wire [49:0] \$70 ;
-  reg [19:0] \$700 ;
-  reg [19:0] \$701 ;
-  reg [20:0] \$702 ;
-  reg [20:0] \$703 ;
-  reg [20:0] \$704 ;
-  reg [16:0] \$705 ;
-  reg [16:0] \$706 ;
-  reg [16:0] \$707 ;
-  reg [16:0] \$708 ;
-  reg [16:0] \$709 ;
   wire [48:0] \$71 ;
-  reg [16:0] \$710 ;
-  reg [16:0] \$711 ;
-  reg [16:0] \$712 ;
-  reg [16:0] \$713 ;
-  reg [16:0] \$714 ;
-  reg [16:0] \$715 ;
-  reg [16:0] \$716 ;
-  reg [16:0] \$717 ;
-  reg [16:0] \$718 ;
-  reg [16:0] \$719 ;
   wire [49:0] \$72 ;
-  reg [16:0] \$720 ;
-  reg [16:0] \$721 ;
-  reg [16:0] \$722 ;
-  reg [16:0] \$723 ;
-  reg [16:0] \$724 ;
-  reg [16:0] \$725 ;
-  reg [16:0] \$726 ;
-  reg [16:0] \$727 ;
-  reg [16:0] \$728 ;
-  reg [16:0] \$729 ;
   wire [49:0] \$73 ;
-  reg [16:0] \$730 ;
-  reg [16:0] \$731 ;
-  reg [16:0] \$732 ;
-  reg [16:0] \$733 ;
-  reg [16:0] \$734 ;
-  reg [16:0] \$735 ;
-  reg [16:0] \$736 ;
-  reg [16:0] \$737 ;
-  reg [16:0] \$738 ;
-  reg [16:0] \$739 ;
   wire [47:0] \$74 ;
-  reg [16:0] \$740 ;
-  reg [16:0] \$741 ;
-  reg [16:0] \$742 ;
-  reg [16:0] \$743 ;
-  reg [16:0] \$744 ;
-  reg [16:0] \$745 ;
-  reg [16:0] \$746 ;
-  reg [16:0] \$747 ;
-  reg [16:0] \$748 ;
-  reg [16:0] \$749 ;
   wire [48:0] \$75 ;
-  reg [16:0] \$750 ;
-  reg [16:0] \$751 ;
-  reg [16:0] \$752 ;
-  reg [16:0] \$753 ;
-  reg \$754 ;
-  reg [16:0] \$755 ;
   wire [48:0] \$76 ;
   wire [48:0] \$77 ;
   wire [49:0] \$78 ;
@@ -780,97 +660,55 @@ module tsfimm_p_n16_t10(x0, x1, clk, rst, out_valid, vd, in_valid);
   wire [49:0] \$97 ;
   wire [48:0] \$98 ;
   wire [49:0] \$99 ;
-  wire signed [33:0] a0_0;
+  wire signed [36:0] a0_0;
   wire signed [36:0] a0_1;
-  wire signed [33:0] a0_10;
+  wire signed [35:0] a0_10;
   wire signed [34:0] a0_11;
   wire signed [33:0] a0_12;
-  wire signed [33:0] a0_13;
+  wire signed [34:0] a0_13;
   wire signed [36:0] a0_14;
-  wire signed [33:0] a0_15;
-  wire signed [36:0] a0_16;
-  wire signed [33:0] a0_17;
-  wire signed [35:0] a0_18;
-  wire signed [33:0] a0_19;
-  wire signed [33:0] a0_2;
+  wire signed [35:0] a0_15;
+  wire signed [35:0] a0_16;
+  wire signed [34:0] a0_17;
+  wire signed [33:0] a0_18;
+  wire signed [34:0] a0_19;
+  wire signed [36:0] a0_2;
   wire signed [35:0] a0_20;
-  wire signed [33:0] a0_21;
-  wire signed [34:0] a0_22;
-  wire signed [33:0] a0_23;
+  wire signed [35:0] a0_21;
+  wire signed [35:0] a0_22;
+  wire signed [34:0] a0_23;
   wire signed [33:0] a0_24;
   wire signed [34:0] a0_25;
-  wire signed [33:0] a0_26;
-  wire signed [36:0] a0_27;
-  wire signed [33:0] a0_28;
-  wire signed [35:0] a0_29;
-  wire signed [36:0] a0_3;
+  wire signed [35:0] a0_26;
+  wire signed [35:0] a0_27;
+  wire signed [35:0] a0_28;
+  wire signed [34:0] a0_29;
+  wire signed [35:0] a0_3;
   wire signed [33:0] a0_30;
-  wire signed [35:0] a0_31;
-  wire signed [33:0] a0_32;
-  wire signed [34:0] a0_33;
-  wire signed [33:0] a0_34;
-  wire signed [33:0] a0_35;
-  wire signed [34:0] a0_36;
-  wire signed [33:0] a0_37;
+  wire signed [34:0] a0_31;
+  wire signed [35:0] a0_32;
+  wire signed [35:0] a0_33;
+  wire signed [36:0] a0_34;
+  wire signed [34:0] a0_35;
+  wire signed [33:0] a0_36;
+  wire signed [34:0] a0_37;
   wire signed [35:0] a0_38;
-  wire signed [33:0] a0_39;
-  wire signed [33:0] a0_4;
-  wire signed [35:0] a0_40;
-  wire signed [33:0] a0_41;
-  wire signed [35:0] a0_42;
-  wire signed [33:0] a0_43;
-  wire signed [34:0] a0_44;
-  wire signed [33:0] a0_45;
-  wire signed [33:0] a0_46;
-  wire signed [34:0] a0_47;
-  wire signed [33:0] a0_48;
-  wire signed [35:0] a0_49;
-  wire signed [36:0] a0_5;
-  wire signed [33:0] a0_50;
-  wire signed [35:0] a0_51;
-  wire signed [33:0] a0_52;
-  wire signed [35:0] a0_53;
-  wire signed [33:0] a0_54;
-  wire signed [34:0] a0_55;
-  wire signed [33:0] a0_56;
-  wire signed [33:0] a0_57;
-  wire signed [34:0] a0_58;
-  wire signed [33:0] a0_59;
+  wire signed [35:0] a0_39;
+  wire signed [35:0] a0_4;
+  wire signed [36:0] a0_40;
+  wire signed [36:0] a0_41;
+  wire signed [33:0] a0_42;
+  wire signed [34:0] a0_43;
+  wire signed [35:0] a0_44;
+  wire signed [35:0] a0_45;
+  wire signed [36:0] a0_46;
+  wire signed [36:0] a0_47;
+  wire signed [36:0] a0_48;
+  wire signed [34:0] a0_5;
   wire signed [33:0] a0_6;
-  wire signed [35:0] a0_60;
-  wire signed [33:0] a0_61;
-  wire signed [35:0] a0_62;
-  wire signed [33:0] a0_63;
-  wire signed [36:0] a0_64;
-  wire signed [33:0] a0_65;
-  wire signed [34:0] a0_66;
-  wire signed [33:0] a0_67;
-  wire signed [33:0] a0_68;
-  wire signed [34:0] a0_69;
-  wire signed [35:0] a0_7;
-  wire signed [33:0] a0_70;
-  wire signed [35:0] a0_71;
-  wire signed [33:0] a0_72;
-  wire signed [35:0] a0_73;
-  wire signed [33:0] a0_74;
-  wire signed [36:0] a0_75;
-  wire signed [33:0] a0_76;
-  wire signed [36:0] a0_77;
-  wire signed [33:0] a0_78;
-  wire signed [33:0] a0_79;
-  wire signed [33:0] a0_8;
-  wire signed [34:0] a0_80;
-  wire signed [33:0] a0_81;
-  wire signed [35:0] a0_82;
-  wire signed [33:0] a0_83;
-  wire signed [35:0] a0_84;
-  wire signed [33:0] a0_85;
-  wire signed [36:0] a0_86;
-  wire signed [33:0] a0_87;
-  wire signed [36:0] a0_88;
-  wire signed [33:0] a0_89;
+  wire signed [36:0] a0_7;
+  wire signed [36:0] a0_8;
   wire signed [35:0] a0_9;
-  wire signed [36:0] a0_90;
   wire signed [18:0] d0_l1_0;
   wire signed [18:0] d0_l1_1;
   wire signed [18:0] d0_l1_10;
@@ -922,7 +760,7 @@ module tsfimm_p_n16_t10(x0, x1, clk, rst, out_valid, vd, in_valid);
   wire [21:0] den;
   wire [21:0] den0;
   (* init = 1'h0 *)
-  wire \in_valid$638 ;
+  wire \in_valid$554 ;
   wire signed [29:0] lin_4096_4096_l1_0;
   wire signed [17:0] mf0_0_fall_delta;
   wire [16:0] mf0_0_fall_mu;
@@ -1006,96 +844,54 @@ module tsfimm_p_n16_t10(x0, x1, clk, rst, out_valid, vd, in_valid);
   wire [16:0] mu1_3;
   wire [16:0] mu1_4;
   wire [16:0] mu1_5;
-  wire signed [36:0] n0_l1_0;
-  wire signed [36:0] n0_l1_1;
+  wire signed [37:0] n0_l1_0;
+  wire signed [37:0] n0_l1_1;
   wire signed [35:0] n0_l1_10;
-  wire signed [35:0] n0_l1_11;
-  wire signed [34:0] n0_l1_12;
+  wire signed [36:0] n0_l1_11;
+  wire signed [35:0] n0_l1_12;
   wire signed [36:0] n0_l1_13;
-  wire signed [35:0] n0_l1_14;
+  wire signed [36:0] n0_l1_14;
   wire signed [35:0] n0_l1_15;
-  wire signed [34:0] n0_l1_16;
-  wire signed [34:0] n0_l1_17;
-  wire signed [34:0] n0_l1_18;
-  wire signed [35:0] n0_l1_19;
+  wire signed [36:0] n0_l1_16;
+  wire signed [36:0] n0_l1_17;
+  wire signed [35:0] n0_l1_18;
+  wire signed [36:0] n0_l1_19;
   wire signed [36:0] n0_l1_2;
-  wire signed [35:0] n0_l1_20;
+  wire signed [37:0] n0_l1_20;
   wire signed [35:0] n0_l1_21;
-  wire signed [35:0] n0_l1_22;
-  wire signed [34:0] n0_l1_23;
-  wire signed [35:0] n0_l1_24;
-  wire signed [35:0] n0_l1_25;
-  wire signed [35:0] n0_l1_26;
-  wire signed [34:0] n0_l1_27;
-  wire signed [34:0] n0_l1_28;
-  wire signed [34:0] n0_l1_29;
-  wire signed [35:0] n0_l1_3;
-  wire signed [35:0] n0_l1_30;
-  wire signed [35:0] n0_l1_31;
-  wire signed [36:0] n0_l1_32;
-  wire signed [35:0] n0_l1_33;
-  wire signed [34:0] n0_l1_34;
-  wire signed [35:0] n0_l1_35;
-  wire signed [35:0] n0_l1_36;
-  wire signed [36:0] n0_l1_37;
-  wire signed [36:0] n0_l1_38;
-  wire signed [34:0] n0_l1_39;
-  wire signed [35:0] n0_l1_4;
-  wire signed [34:0] n0_l1_40;
-  wire signed [35:0] n0_l1_41;
-  wire signed [35:0] n0_l1_42;
-  wire signed [36:0] n0_l1_43;
-  wire signed [36:0] n0_l1_44;
-  wire signed [34:0] n0_l1_5;
-  wire signed [34:0] n0_l1_6;
-  wire signed [36:0] n0_l1_7;
+  wire signed [36:0] n0_l1_22;
+  wire signed [37:0] n0_l1_23;
+  wire signed [36:0] n0_l1_3;
+  wire signed [37:0] n0_l1_4;
+  wire signed [36:0] n0_l1_5;
+  wire signed [35:0] n0_l1_6;
+  wire signed [37:0] n0_l1_7;
   wire signed [36:0] n0_l1_8;
   wire signed [35:0] n0_l1_9;
-  wire signed [37:0] n0_l2_0;
+  wire signed [38:0] n0_l2_0;
   wire signed [37:0] n0_l2_1;
-  wire signed [36:0] n0_l2_10;
-  wire signed [35:0] n0_l2_11;
-  wire signed [36:0] n0_l2_12;
-  wire signed [36:0] n0_l2_13;
-  wire signed [35:0] n0_l2_14;
-  wire signed [36:0] n0_l2_15;
-  wire signed [36:0] n0_l2_16;
-  wire signed [36:0] n0_l2_17;
-  wire signed [37:0] n0_l2_18;
-  wire signed [36:0] n0_l2_19;
-  wire signed [36:0] n0_l2_2;
-  wire signed [36:0] n0_l2_20;
-  wire signed [37:0] n0_l2_21;
-  wire signed [37:0] n0_l2_22;
-  wire signed [36:0] n0_l2_3;
-  wire signed [37:0] n0_l2_4;
-  wire signed [36:0] n0_l2_5;
-  wire signed [36:0] n0_l2_6;
+  wire signed [37:0] n0_l2_10;
+  wire signed [38:0] n0_l2_11;
+  wire signed [37:0] n0_l2_2;
+  wire signed [37:0] n0_l2_3;
+  wire signed [36:0] n0_l2_4;
+  wire signed [37:0] n0_l2_5;
+  wire signed [37:0] n0_l2_6;
   wire signed [36:0] n0_l2_7;
-  wire signed [35:0] n0_l2_8;
-  wire signed [36:0] n0_l2_9;
-  wire signed [38:0] n0_l3_0;
-  wire signed [37:0] n0_l3_1;
-  wire signed [37:0] n0_l3_10;
+  wire signed [37:0] n0_l2_8;
+  wire signed [37:0] n0_l2_9;
+  wire signed [39:0] n0_l3_0;
+  wire signed [38:0] n0_l3_1;
   wire signed [37:0] n0_l3_2;
   wire signed [37:0] n0_l3_3;
-  wire signed [36:0] n0_l3_4;
-  wire signed [37:0] n0_l3_5;
-  wire signed [37:0] n0_l3_6;
-  wire signed [37:0] n0_l3_7;
-  wire signed [37:0] n0_l3_8;
-  wire signed [38:0] n0_l3_9;
+  wire signed [38:0] n0_l3_4;
+  wire signed [38:0] n0_l3_5;
   wire signed [39:0] n0_l4_0;
   wire signed [38:0] n0_l4_1;
-  wire signed [37:0] n0_l4_2;
-  wire signed [38:0] n0_l4_3;
-  wire signed [38:0] n0_l4_4;
-  wire signed [38:0] n0_l4_5;
-  wire signed [39:0] n0_l5_0;
+  wire signed [39:0] n0_l4_2;
+  wire signed [40:0] n0_l5_0;
   wire signed [39:0] n0_l5_1;
-  wire signed [39:0] n0_l5_2;
   wire signed [40:0] n0_l6_0;
-  wire signed [40:0] n0_l7_0;
   wire signed [40:0] num;
   wire signed [40:0] num0;
   wire [16:0] o0;
@@ -1418,126 +1214,6 @@ module tsfimm_p_n16_t10(x0, x1, clk, rst, out_valid, vd, in_valid);
   wire signed [20:0] z0_7;
   wire signed [20:0] z0_8;
   wire signed [19:0] z0_9;
-  assign \$240  = \$239  ? 17'h10000 : \$70 [16:0];
-  assign mf0_3_rise_mu = \$238  ? 17'h00000 : \$240 ;
-  assign \$241  = $signed(\$73 [19:0]) < $signed(1'h0);
-  assign \$242  = $signed(\$73 [19:0]) > $signed(18'h10000);
-  assign \$243  = \$242  ? 17'h10000 : \$73 [16:0];
-  assign mf0_3_fall_mu = \$241  ? 17'h00000 : \$243 ;
-  assign \$244  = $signed(\$76 [18:0]) < $signed(1'h0);
-  assign \$245  = $signed(\$76 [18:0]) > $signed(18'h10000);
-  assign \$246  = \$245  ? 17'h10000 : \$76 [16:0];
-  assign mf0_4_rise_mu = \$244  ? 17'h00000 : \$246 ;
-  assign \$247  = $signed(\$79 [19:0]) < $signed(1'h0);
-  assign \$248  = $signed(\$79 [19:0]) > $signed(18'h10000);
-  assign \$249  = \$248  ? 17'h10000 : \$79 [16:0];
-  assign mf0_4_fall_mu = \$247  ? 17'h00000 : \$249 ;
-  assign \$250  = $signed(\$82 [19:0]) < $signed(1'h0);
-  assign \$251  = $signed(\$82 [19:0]) > $signed(18'h10000);
-  assign \$252  = \$251  ? 17'h10000 : \$82 [16:0];
-  assign mf0_5_rise_mu = \$250  ? 17'h00000 : \$252 ;
-  assign \$253  = $signed(\$85 [19:0]) < $signed(1'h0);
-  assign \$254  = $signed(\$85 [19:0]) > $signed(18'h10000);
-  assign \$255  = \$254  ? 17'h10000 : \$85 [16:0];
-  assign mf0_5_fall_mu = \$253  ? 17'h00000 : \$255 ;
-  assign \$256  = $signed(\$88 [19:0]) < $signed(1'h0);
-  assign \$257  = $signed(\$88 [19:0]) > $signed(18'h10000);
-  assign \$258  = \$257  ? 17'h10000 : \$88 [16:0];
-  assign mf0_6_rise_mu = \$256  ? 17'h00000 : \$258 ;
-  assign \$259  = $signed(\$91 [19:0]) < $signed(1'h0);
-  assign \$260  = $signed(\$91 [19:0]) > $signed(18'h10000);
-  assign \$261  = \$260  ? 17'h10000 : \$91 [16:0];
-  assign mf1_0_fall_mu = \$259  ? 17'h00000 : \$261 ;
-  assign \$262  = $signed(\$94 [19:0]) < $signed(1'h0);
-  assign \$263  = $signed(\$94 [19:0]) > $signed(18'h10000);
-  assign \$264  = \$263  ? 17'h10000 : \$94 [16:0];
-  assign mf1_1_rise_mu = \$262  ? 17'h00000 : \$264 ;
-  assign \$265  = $signed(\$97 [19:0]) < $signed(1'h0);
-  assign \$266  = $signed(\$97 [19:0]) > $signed(18'h10000);
-  assign \$267  = \$266  ? 17'h10000 : \$97 [16:0];
-  assign mf1_1_fall_mu = \$265  ? 17'h00000 : \$267 ;
-  assign \$268  = $signed(\$100 [19:0]) < $signed(1'h0);
-  assign \$269  = $signed(\$100 [19:0]) > $signed(18'h10000);
-  assign \$270  = \$269  ? 17'h10000 : \$100 [16:0];
-  assign mf1_2_rise_mu = \$268  ? 17'h00000 : \$270 ;
-  assign \$271  = $signed(\$103 [19:0]) < $signed(1'h0);
-  assign \$272  = $signed(\$103 [19:0]) > $signed(18'h10000);
-  assign \$273  = \$272  ? 17'h10000 : \$103 [16:0];
-  assign mf1_2_fall_mu = \$271  ? 17'h00000 : \$273 ;
-  assign \$274  = $signed(\$106 [19:0]) < $signed(1'h0);
-  assign \$275  = $signed(\$106 [19:0]) > $signed(18'h10000);
-  assign \$276  = \$275  ? 17'h10000 : \$106 [16:0];
-  assign mf1_3_rise_mu = \$274  ? 17'h00000 : \$276 ;
-  assign \$277  = $signed(\$109 [19:0]) < $signed(1'h0);
-  assign \$278  = $signed(\$109 [19:0]) > $signed(18'h10000);
-  assign \$279  = \$278  ? 17'h10000 : \$109 [16:0];
-  assign mf1_3_fall_mu = \$277  ? 17'h00000 : \$279 ;
-  assign \$280  = $signed(\$112 [18:0]) < $signed(1'h0);
-  assign \$281  = $signed(\$112 [18:0]) > $signed(18'h10000);
-  assign \$282  = \$281  ? 17'h10000 : \$112 [16:0];
-  assign mf1_4_rise_mu = \$280  ? 17'h00000 : \$282 ;
-  assign \$283  = $signed(\$115 [19:0]) < $signed(1'h0);
-  assign \$284  = $signed(\$115 [19:0]) > $signed(18'h10000);
-  assign \$285  = \$284  ? 17'h10000 : \$115 [16:0];
-  assign mf1_4_fall_mu = \$283  ? 17'h00000 : \$285 ;
-  assign \$286  = $signed(\$118 [19:0]) < $signed(1'h0);
-  assign \$287  = $signed(\$118 [19:0]) > $signed(18'h10000);
-  assign \$288  = \$287  ? 17'h10000 : \$118 [16:0];
-  assign mf1_5_rise_mu = \$286  ? 17'h00000 : \$288 ;
-  assign \$289  = $signed(\$121 [19:0]) < $signed(1'h0);
-  assign \$290  = $signed(\$121 [19:0]) > $signed(18'h10000);
-  assign \$291  = \$290  ? 17'h10000 : \$121 [16:0];
-  assign mf1_5_fall_mu = \$289  ? 17'h00000 : \$291 ;
-  assign \$292  = $signed(\$124 [19:0]) < $signed(1'h0);
-  assign \$293  = $signed(\$124 [19:0]) > $signed(18'h10000);
-  assign \$294  = \$293  ? 17'h10000 : \$124 [16:0];
-  assign mf1_6_rise_mu = \$292  ? 17'h00000 : \$294 ;
-  assign \$295  = mf0_1_rise_mu < mf0_1_fall_mu;
-  assign mu0_1 = \$295  ? mf0_1_rise_mu : mf0_1_fall_mu;
-  assign \$296  = mf0_2_rise_mu < mf0_2_fall_mu;
-  assign mu0_2 = \$296  ? mf0_2_rise_mu : mf0_2_fall_mu;
-  assign \$297  = mf0_3_rise_mu < mf0_3_fall_mu;
-  assign mu0_3 = \$297  ? mf0_3_rise_mu : mf0_3_fall_mu;
-  assign \$298  = mf0_4_rise_mu < mf0_4_fall_mu;
-  assign mu0_4 = \$298  ? mf0_4_rise_mu : mf0_4_fall_mu;
-  assign \$299  = mf0_5_rise_mu < mf0_5_fall_mu;
-  assign mu0_5 = \$299  ? mf0_5_rise_mu : mf0_5_fall_mu;
-  assign \$300  = mf1_1_rise_mu < mf1_1_fall_mu;
-  assign mu1_1 = \$300  ? mf1_1_rise_mu : mf1_1_fall_mu;
-  assign \$301  = mf1_2_rise_mu < mf1_2_fall_mu;
-  assign mu1_2 = \$301  ? mf1_2_rise_mu : mf1_2_fall_mu;
-  assign \$302  = mf1_3_rise_mu < mf1_3_fall_mu;
-  assign mu1_3 = \$302  ? mf1_3_rise_mu : mf1_3_fall_mu;
-  assign \$303  = mf1_4_rise_mu < mf1_4_fall_mu;
-  assign mu1_4 = \$303  ? mf1_4_rise_mu : mf1_4_fall_mu;
-  assign \$304  = mf1_5_rise_mu < mf1_5_fall_mu;
-  assign mu1_5 = \$304  ? mf1_5_rise_mu : mf1_5_fall_mu;
-  assign \$305  = r_mfm_L0_mu < r_mfm_L7_mu;
-  assign o0 = \$305  ? r_mfm_L0_mu : r_mfm_L7_mu;
-  assign \$306  = r_mfm_L0_mu < r_mfm_L8_mu;
-  assign o1 = \$306  ? r_mfm_L0_mu : r_mfm_L8_mu;
-  assign \$307  = r_mfm_L0_mu < r_mfm_L9_mu;
-  assign o2 = \$307  ? r_mfm_L0_mu : r_mfm_L9_mu;
-  assign \$308  = r_mfm_L0_mu < r_mfm_L10_mu;
-  assign o3 = \$308  ? r_mfm_L0_mu : r_mfm_L10_mu;
-  assign \$309  = r_mfm_L0_mu < r_mfm_L11_mu;
-  assign o4 = \$309  ? r_mfm_L0_mu : r_mfm_L11_mu;
-  assign \$310  = r_mfm_L0_mu < r_mfm_L12_mu;
-  assign o5 = \$310  ? r_mfm_L0_mu : r_mfm_L12_mu;
-  assign \$311  = r_mfm_L0_mu < r_mfm_L13_mu;
-  assign o6 = \$311  ? r_mfm_L0_mu : r_mfm_L13_mu;
-  assign \$312  = r_mfm_L1_mu < r_mfm_L7_mu;
-  assign o7 = \$312  ? r_mfm_L1_mu : r_mfm_L7_mu;
-  assign \$313  = r_mfm_L1_mu < r_mfm_L8_mu;
-  assign o8 = \$313  ? r_mfm_L1_mu : r_mfm_L8_mu;
-  assign \$314  = r_mfm_L1_mu < r_mfm_L9_mu;
-  assign o9 = \$314  ? r_mfm_L1_mu : r_mfm_L9_mu;
-  assign \$315  = r_mfm_L1_mu < r_mfm_L10_mu;
-  assign o10 = \$315  ? r_mfm_L1_mu : r_mfm_L10_mu;
-  assign \$316  = r_mfm_L1_mu < r_mfm_L11_mu;
-  assign o11 = \$316  ? r_mfm_L1_mu : r_mfm_L11_mu;
-  assign \$317  = r_mfm_L1_mu < r_mfm_L12_mu;
-  assign o12 = \$317  ? r_mfm_L1_mu : r_mfm_L12_mu;
   assign \$318  = r_mfm_L1_mu < r_mfm_L13_mu;
   assign o13 = \$318  ? r_mfm_L1_mu : r_mfm_L13_mu;
   assign \$319  = r_mfm_L2_mu < r_mfm_L7_mu;
@@ -1610,142 +1286,79 @@ module tsfimm_p_n16_t10(x0, x1, clk, rst, out_valid, vd, in_valid);
   assign o47 = \$352  ? r_mfm_L6_mu : r_mfm_L12_mu;
   assign \$353  = r_mfm_L6_mu < r_mfm_L13_mu;
   assign o48 = \$353  ? r_mfm_L6_mu : r_mfm_L13_mu;
-  assign \$354  = r_om_L0_o * r_om_z0_0[16:0];
-  assign \$356  = $signed({ 1'h0, r_om_L0_o }) * $signed(r_om_z0_0[20:17]);
-  assign \$358  = r_om_L1_o * r_om_z0_1[16:0];
-  assign \$360  = $signed({ 1'h0, r_om_L1_o }) * $signed(r_om_z0_1[20:17]);
-  assign \$362  = r_om_L2_o * r_om_z0_2[16:0];
-  assign \$364  = $signed({ 1'h0, r_om_L2_o }) * $signed(r_om_z0_2[20:17]);
-  assign \$366  = r_om_L3_o * r_om_z0_3[16:0];
-  assign \$368  = $signed({ 1'h0, r_om_L3_o }) * $signed(r_om_z0_3[19:17]);
-  assign \$370  = r_om_L4_o * r_om_z0_4[16:0];
-  assign \$372  = $signed({ 1'h0, r_om_L4_o }) * $signed(r_om_z0_4[19:17]);
-  assign \$374  = r_om_L5_o * r_om_z0_5[16:0];
-  assign \$376  = $signed({ 1'h0, r_om_L5_o }) * $signed(r_om_z0_5[18:17]);
-  assign \$378  = $signed({ 1'h0, r_om_L6_o }) * $signed(r_om_z0_6);
-  assign \$380  = r_om_L7_o * r_om_z0_7[16:0];
-  assign \$382  = $signed({ 1'h0, r_om_L7_o }) * $signed(r_om_z0_7[20:17]);
-  assign \$384  = r_om_L8_o * r_om_z0_8[16:0];
-  assign \$386  = $signed({ 1'h0, r_om_L8_o }) * $signed(r_om_z0_8[20:17]);
-  assign \$388  = r_om_L9_o * r_om_z0_9[16:0];
-  assign \$390  = $signed({ 1'h0, r_om_L9_o }) * $signed(r_om_z0_9[19:17]);
-  assign \$392  = r_om_L10_o * r_om_z0_10[16:0];
-  assign \$394  = $signed({ 1'h0, r_om_L10_o }) * $signed(r_om_z0_10[19:17]);
-  assign \$396  = r_om_L11_o * r_om_z0_11[16:0];
-  assign \$398  = $signed({ 1'h0, r_om_L11_o }) * $signed(r_om_z0_11[18:17]);
-  assign \$400  = $signed({ 1'h0, r_om_L12_o }) * $signed(r_om_z0_12);
-  assign \$402  = r_om_L13_o * r_om_z0_13[16:0];
-  assign \$404  = $signed({ 1'h0, r_om_L13_o }) * $signed(r_om_z0_13[18:17]);
-  assign \$406  = r_om_L14_o * r_om_z0_14[16:0];
-  assign \$408  = $signed({ 1'h0, r_om_L14_o }) * $signed(r_om_z0_14[20:17]);
-  assign \$410  = r_om_L15_o * r_om_z0_15[16:0];
-  assign \$412  = $signed({ 1'h0, r_om_L15_o }) * $signed(r_om_z0_15[19:17]);
-  assign \$414  = r_om_L16_o * r_om_z0_16[16:0];
-  assign \$416  = $signed({ 1'h0, r_om_L16_o }) * $signed(r_om_z0_16[19:17]);
-  assign \$418  = r_om_L17_o * r_om_z0_17[16:0];
-  assign \$420  = $signed({ 1'h0, r_om_L17_o }) * $signed(r_om_z0_17[18:17]);
-  assign \$422  = $signed({ 1'h0, r_om_L18_o }) * $signed(r_om_z0_18);
-  assign \$424  = r_om_L19_o * r_om_z0_19[16:0];
-  assign \$426  = $signed({ 1'h0, r_om_L19_o }) * $signed(r_om_z0_19[18:17]);
-  assign \$428  = r_om_L20_o * r_om_z0_20[16:0];
-  assign \$430  = $signed({ 1'h0, r_om_L20_o }) * $signed(r_om_z0_20[19:17]);
-  assign \$432  = r_om_L21_o * r_om_z0_21[16:0];
-  assign \$434  = $signed({ 1'h0, r_om_L21_o }) * $signed(r_om_z0_21[19:17]);
-  assign \$436  = r_om_L22_o * r_om_z0_22[16:0];
-  assign \$438  = $signed({ 1'h0, r_om_L22_o }) * $signed(r_om_z0_22[19:17]);
-  assign \$440  = r_om_L23_o * r_om_z0_23[16:0];
-  assign \$442  = $signed({ 1'h0, r_om_L23_o }) * $signed(r_om_z0_23[18:17]);
-  assign \$444  = $signed({ 1'h0, r_om_L24_o }) * $signed(r_om_z0_24);
-  assign \$446  = r_om_L25_o * r_om_z0_25[16:0];
-  assign \$448  = $signed({ 1'h0, r_om_L25_o }) * $signed(r_om_z0_25[18:17]);
-  assign \$450  = r_om_L26_o * r_om_z0_26[16:0];
-  assign \$452  = $signed({ 1'h0, r_om_L26_o }) * $signed(r_om_z0_26[19:17]);
-  assign \$454  = r_om_L27_o * r_om_z0_27[16:0];
-  assign \$456  = $signed({ 1'h0, r_om_L27_o }) * $signed(r_om_z0_27[19:17]);
-  assign \$458  = r_om_L28_o * r_om_z0_28[16:0];
-  assign \$460  = $signed({ 1'h0, r_om_L28_o }) * $signed(r_om_z0_28[19:17]);
-  assign \$462  = r_om_L29_o * r_om_z0_29[16:0];
-  assign \$464  = $signed({ 1'h0, r_om_L29_o }) * $signed(r_om_z0_29[18:17]);
-  assign \$466  = $signed({ 1'h0, r_om_L30_o }) * $signed(r_om_z0_30);
-  assign \$468  = r_om_L31_o * r_om_z0_31[16:0];
-  assign \$470  = $signed({ 1'h0, r_om_L31_o }) * $signed(r_om_z0_31[18:17]);
-  assign \$472  = r_om_L32_o * r_om_z0_32[16:0];
-  assign \$474  = $signed({ 1'h0, r_om_L32_o }) * $signed(r_om_z0_32[19:17]);
-  assign \$476  = r_om_L33_o * r_om_z0_33[16:0];
-  assign \$478  = $signed({ 1'h0, r_om_L33_o }) * $signed(r_om_z0_33[19:17]);
-  assign \$480  = r_om_L34_o * r_om_z0_34[16:0];
-  assign \$482  = $signed({ 1'h0, r_om_L34_o }) * $signed(r_om_z0_34[20:17]);
-  assign \$484  = r_om_L35_o * r_om_z0_35[16:0];
-  assign \$486  = $signed({ 1'h0, r_om_L35_o }) * $signed(r_om_z0_35[18:17]);
-  assign \$488  = $signed({ 1'h0, r_om_L36_o }) * $signed(r_om_z0_36);
-  assign \$490  = r_om_L37_o * r_om_z0_37[16:0];
-  assign \$492  = $signed({ 1'h0, r_om_L37_o }) * $signed(r_om_z0_37[18:17]);
-  assign \$494  = r_om_L38_o * r_om_z0_38[16:0];
-  assign \$496  = $signed({ 1'h0, r_om_L38_o }) * $signed(r_om_z0_38[19:17]);
-  assign \$498  = r_om_L39_o * r_om_z0_39[16:0];
-  assign \$500  = $signed({ 1'h0, r_om_L39_o }) * $signed(r_om_z0_39[19:17]);
-  assign \$502  = r_om_L40_o * r_om_z0_40[16:0];
-  assign \$504  = $signed({ 1'h0, r_om_L40_o }) * $signed(r_om_z0_40[20:17]);
-  assign \$506  = r_om_L41_o * r_om_z0_41[16:0];
-  assign \$508  = $signed({ 1'h0, r_om_L41_o }) * $signed(r_om_z0_41[20:17]);
-  assign \$510  = $signed({ 1'h0, r_om_L42_o }) * $signed(r_om_z0_42);
-  assign \$512  = r_om_L43_o * r_om_z0_43[16:0];
-  assign \$514  = $signed({ 1'h0, r_om_L43_o }) * $signed(r_om_z0_43[18:17]);
-  assign \$516  = r_om_L44_o * r_om_z0_44[16:0];
-  assign \$518  = $signed({ 1'h0, r_om_L44_o }) * $signed(r_om_z0_44[19:17]);
-  assign \$520  = r_om_L45_o * r_om_z0_45[16:0];
-  assign \$522  = $signed({ 1'h0, r_om_L45_o }) * $signed(r_om_z0_45[19:17]);
-  assign \$524  = r_om_L46_o * r_om_z0_46[16:0];
-  assign \$526  = $signed({ 1'h0, r_om_L46_o }) * $signed(r_om_z0_46[20:17]);
-  assign \$528  = r_om_L47_o * r_om_z0_47[16:0];
-  assign \$530  = $signed({ 1'h0, r_om_L47_o }) * $signed(r_om_z0_47[20:17]);
-  assign \$532  = r_om_L48_o * r_om_z0_48[16:0];
-  assign \$534  = $signed({ 1'h0, r_om_L48_o }) * $signed(r_om_z0_48[20:17]);
-  assign \$536  = $signed(\$355 [33:0]) + $signed(\$357 [36:0]);
-  assign \$537  = $signed(\$359 [33:0]) + $signed(\$361 [36:0]);
-  assign \$538  = $signed(\$363 [33:0]) + $signed(\$365 [36:0]);
-  assign \$539  = $signed(\$367 [33:0]) + $signed(\$369 [35:0]);
-  assign \$540  = $signed(\$371 [33:0]) + $signed(\$373 [35:0]);
-  assign \$541  = $signed(\$375 [33:0]) + $signed(\$377 [34:0]);
-  assign n0_l1_6 = $signed(\$379 [33:0]) + $signed(\$381 [33:0]);
-  assign \$542  = $signed(\$383 [36:0]) + $signed(\$385 [33:0]);
-  assign \$543  = $signed(\$387 [36:0]) + $signed(\$389 [33:0]);
-  assign \$544  = $signed(\$391 [35:0]) + $signed(\$393 [33:0]);
-  assign \$545  = $signed(\$395 [35:0]) + $signed(\$397 [33:0]);
-  assign n0_l1_11 = $signed(\$399 [34:0]) + $signed(\$401 [33:0]);
-  assign \$546  = $signed(\$403 [33:0]) + $signed(\$405 [34:0]);
-  assign \$547  = $signed(\$407 [33:0]) + $signed(\$409 [36:0]);
-  assign \$548  = $signed(\$411 [33:0]) + $signed(\$413 [35:0]);
-  assign \$549  = $signed(\$415 [33:0]) + $signed(\$417 [35:0]);
-  assign \$550  = $signed(\$419 [33:0]) + $signed(\$421 [34:0]);
-  assign n0_l1_17 = $signed(\$423 [33:0]) + $signed(\$425 [33:0]);
-  assign \$551  = $signed(\$427 [34:0]) + $signed(\$429 [33:0]);
-  assign \$552  = $signed(\$431 [35:0]) + $signed(\$433 [33:0]);
-  assign \$553  = $signed(\$435 [35:0]) + $signed(\$437 [33:0]);
-  assign \$554  = $signed(\$439 [35:0]) + $signed(\$441 [33:0]);
-  assign n0_l1_22 = $signed(\$443 [34:0]) + $signed(\$445 [33:0]);
-  assign \$555  = $signed(\$447 [33:0]) + $signed(\$449 [34:0]);
-  assign \$556  = $signed(\$451 [33:0]) + $signed(\$453 [35:0]);
-  assign \$557  = $signed(\$455 [33:0]) + $signed(\$457 [35:0]);
-  assign \$558  = $signed(\$459 [33:0]) + $signed(\$461 [35:0]);
-  assign \$559  = $signed(\$463 [33:0]) + $signed(\$465 [34:0]);
-  assign n0_l1_28 = $signed(\$467 [33:0]) + $signed(\$469 [33:0]);
-  assign \$560  = $signed(\$471 [34:0]) + $signed(\$473 [33:0]);
-  assign \$561  = $signed(\$475 [35:0]) + $signed(\$477 [33:0]);
-  assign \$562  = $signed(\$479 [35:0]) + $signed(\$481 [33:0]);
-  assign \$563  = $signed(\$483 [36:0]) + $signed(\$485 [33:0]);
-  assign n0_l1_33 = $signed(\$487 [34:0]) + $signed(\$489 [33:0]);
-  assign \$564  = $signed(\$491 [33:0]) + $signed(\$493 [34:0]);
-  assign \$565  = $signed(\$495 [33:0]) + $signed(\$497 [35:0]);
-  assign \$566  = $signed(\$499 [33:0]) + $signed(\$501 [35:0]);
-  assign \$567  = $signed(\$503 [33:0]) + $signed(\$505 [36:0]);
-  assign \$568  = $signed(\$507 [33:0]) + $signed(\$509 [36:0]);
-  assign n0_l1_39 = $signed(\$511 [33:0]) + $signed(\$513 [33:0]);
-  assign \$569  = $signed(\$515 [34:0]) + $signed(\$517 [33:0]);
-  assign \$570  = $signed(\$519 [35:0]) + $signed(\$521 [33:0]);
-  assign \$571  = $signed(\$523 [35:0]) + $signed(\$525 [33:0]);
-  assign \$572  = $signed(\$527 [36:0]) + $signed(\$529 [33:0]);
-  assign \$573  = $signed(\$531 [36:0]) + $signed(\$533 [33:0]);
+  assign \$354  = $signed({ 1'h0, r_om_L0_o }) * $signed(r_om_z0_0);
+  assign \$356  = $signed({ 1'h0, r_om_L1_o }) * $signed(r_om_z0_1);
+  assign \$358  = $signed({ 1'h0, r_om_L2_o }) * $signed(r_om_z0_2);
+  assign \$360  = $signed({ 1'h0, r_om_L3_o }) * $signed(r_om_z0_3);
+  assign \$362  = $signed({ 1'h0, r_om_L4_o }) * $signed(r_om_z0_4);
+  assign \$364  = $signed({ 1'h0, r_om_L5_o }) * $signed(r_om_z0_5);
+  assign \$366  = $signed({ 1'h0, r_om_L6_o }) * $signed(r_om_z0_6);
+  assign \$368  = $signed({ 1'h0, r_om_L7_o }) * $signed(r_om_z0_7);
+  assign \$370  = $signed({ 1'h0, r_om_L8_o }) * $signed(r_om_z0_8);
+  assign \$372  = $signed({ 1'h0, r_om_L9_o }) * $signed(r_om_z0_9);
+  assign \$374  = $signed({ 1'h0, r_om_L10_o }) * $signed(r_om_z0_10);
+  assign \$376  = $signed({ 1'h0, r_om_L11_o }) * $signed(r_om_z0_11);
+  assign \$378  = $signed({ 1'h0, r_om_L12_o }) * $signed(r_om_z0_12);
+  assign \$380  = $signed({ 1'h0, r_om_L13_o }) * $signed(r_om_z0_13);
+  assign \$382  = $signed({ 1'h0, r_om_L14_o }) * $signed(r_om_z0_14);
+  assign \$384  = $signed({ 1'h0, r_om_L15_o }) * $signed(r_om_z0_15);
+  assign \$386  = $signed({ 1'h0, r_om_L16_o }) * $signed(r_om_z0_16);
+  assign \$388  = $signed({ 1'h0, r_om_L17_o }) * $signed(r_om_z0_17);
+  assign \$390  = $signed({ 1'h0, r_om_L18_o }) * $signed(r_om_z0_18);
+  assign \$392  = $signed({ 1'h0, r_om_L19_o }) * $signed(r_om_z0_19);
+  assign \$394  = $signed({ 1'h0, r_om_L20_o }) * $signed(r_om_z0_20);
+  assign \$396  = $signed({ 1'h0, r_om_L21_o }) * $signed(r_om_z0_21);
+  assign \$398  = $signed({ 1'h0, r_om_L22_o }) * $signed(r_om_z0_22);
+  assign \$400  = $signed({ 1'h0, r_om_L23_o }) * $signed(r_om_z0_23);
+  assign \$402  = $signed({ 1'h0, r_om_L24_o }) * $signed(r_om_z0_24);
+  assign \$404  = $signed({ 1'h0, r_om_L25_o }) * $signed(r_om_z0_25);
+  assign \$406  = $signed({ 1'h0, r_om_L26_o }) * $signed(r_om_z0_26);
+  assign \$408  = $signed({ 1'h0, r_om_L27_o }) * $signed(r_om_z0_27);
+  assign \$410  = $signed({ 1'h0, r_om_L28_o }) * $signed(r_om_z0_28);
+  assign \$412  = $signed({ 1'h0, r_om_L29_o }) * $signed(r_om_z0_29);
+  assign \$414  = $signed({ 1'h0, r_om_L30_o }) * $signed(r_om_z0_30);
+  assign \$416  = $signed({ 1'h0, r_om_L31_o }) * $signed(r_om_z0_31);
+  assign \$418  = $signed({ 1'h0, r_om_L32_o }) * $signed(r_om_z0_32);
+  assign \$420  = $signed({ 1'h0, r_om_L33_o }) * $signed(r_om_z0_33);
+  assign \$422  = $signed({ 1'h0, r_om_L34_o }) * $signed(r_om_z0_34);
+  assign \$424  = $signed({ 1'h0, r_om_L35_o }) * $signed(r_om_z0_35);
+  assign \$426  = $signed({ 1'h0, r_om_L36_o }) * $signed(r_om_z0_36);
+  assign \$428  = $signed({ 1'h0, r_om_L37_o }) * $signed(r_om_z0_37);
+  assign \$430  = $signed({ 1'h0, r_om_L38_o }) * $signed(r_om_z0_38);
+  assign \$432  = $signed({ 1'h0, r_om_L39_o }) * $signed(r_om_z0_39);
+  assign \$434  = $signed({ 1'h0, r_om_L40_o }) * $signed(r_om_z0_40);
+  assign \$436  = $signed({ 1'h0, r_om_L41_o }) * $signed(r_om_z0_41);
+  assign \$438  = $signed({ 1'h0, r_om_L42_o }) * $signed(r_om_z0_42);
+  assign \$440  = $signed({ 1'h0, r_om_L43_o }) * $signed(r_om_z0_43);
+  assign \$442  = $signed({ 1'h0, r_om_L44_o }) * $signed(r_om_z0_44);
+  assign \$444  = $signed({ 1'h0, r_om_L45_o }) * $signed(r_om_z0_45);
+  assign \$446  = $signed({ 1'h0, r_om_L46_o }) * $signed(r_om_z0_46);
+  assign \$448  = $signed({ 1'h0, r_om_L47_o }) * $signed(r_om_z0_47);
+  assign \$450  = $signed({ 1'h0, r_om_L48_o }) * $signed(r_om_z0_48);
+  assign n0_l1_0 = $signed(\$355 [36:0]) + $signed(\$357 [36:0]);
+  assign n0_l1_1 = $signed(\$359 [36:0]) + $signed(\$361 [35:0]);
+  assign n0_l1_2 = $signed(\$363 [35:0]) + $signed(\$365 [34:0]);
+  assign \$452  = $signed(\$367 [33:0]) + $signed(\$369 [36:0]);
+  assign n0_l1_4 = $signed(\$371 [36:0]) + $signed(\$373 [35:0]);
+  assign n0_l1_5 = $signed(\$375 [35:0]) + $signed(\$377 [34:0]);
+  assign n0_l1_6 = $signed(\$379 [33:0]) + $signed(\$381 [34:0]);
+  assign n0_l1_7 = $signed(\$383 [36:0]) + $signed(\$385 [35:0]);
+  assign n0_l1_8 = $signed(\$387 [35:0]) + $signed(\$389 [34:0]);
+  assign n0_l1_9 = $signed(\$391 [33:0]) + $signed(\$393 [34:0]);
+  assign \$453  = $signed(\$395 [35:0]) + $signed(\$397 [35:0]);
+  assign n0_l1_11 = $signed(\$399 [35:0]) + $signed(\$401 [34:0]);
+  assign n0_l1_12 = $signed(\$403 [33:0]) + $signed(\$405 [34:0]);
+  assign n0_l1_13 = $signed(\$407 [35:0]) + $signed(\$409 [35:0]);
+  assign n0_l1_14 = $signed(\$411 [35:0]) + $signed(\$413 [34:0]);
+  assign n0_l1_15 = $signed(\$415 [33:0]) + $signed(\$417 [34:0]);
+  assign n0_l1_16 = $signed(\$419 [35:0]) + $signed(\$421 [35:0]);
+  assign \$454  = $signed(\$423 [36:0]) + $signed(\$425 [34:0]);
+  assign n0_l1_18 = $signed(\$427 [33:0]) + $signed(\$429 [34:0]);
+  assign n0_l1_19 = $signed(\$431 [35:0]) + $signed(\$433 [35:0]);
+  assign n0_l1_20 = $signed(\$435 [36:0]) + $signed(\$437 [36:0]);
+  assign n0_l1_21 = $signed(\$439 [33:0]) + $signed(\$441 [34:0]);
+  assign n0_l1_22 = $signed(\$443 [35:0]) + $signed(\$445 [35:0]);
+  assign n0_l1_23 = $signed(\$447 [36:0]) + $signed(\$449 [36:0]);
   assign d0_l1_0 = r_om_L0_o + r_om_L1_o;
   assign d0_l1_1 = r_om_L2_o + r_om_L3_o;
   assign d0_l1_2 = r_om_L4_o + r_om_L5_o;
@@ -1770,29 +1383,18 @@ module tsfimm_p_n16_t10(x0, x1, clk, rst, out_valid, vd, in_valid);
   assign d0_l1_21 = r_om_L42_o + r_om_L43_o;
   assign d0_l1_22 = r_om_L44_o + r_om_L45_o;
   assign d0_l1_23 = r_om_L46_o + r_om_L47_o;
-  assign n0_l2_0 = $signed(\$536 [36:0]) + $signed(\$537 [36:0]);
-  assign n0_l2_1 = $signed(\$538 [36:0]) + $signed(\$539 [35:0]);
-  assign n0_l2_2 = $signed(\$540 [35:0]) + $signed(\$541 [34:0]);
-  assign \$574  = $signed(n0_l1_6) + $signed(\$542 [36:0]);
-  assign n0_l2_4 = $signed(\$543 [36:0]) + $signed(\$544 [35:0]);
-  assign n0_l2_5 = $signed(\$545 [35:0]) + $signed(n0_l1_11);
-  assign \$575  = $signed(\$546 [34:0]) + $signed(\$547 [36:0]);
-  assign n0_l2_7 = $signed(\$548 [35:0]) + $signed(\$549 [35:0]);
-  assign n0_l2_8 = $signed(\$550 [34:0]) + $signed(n0_l1_17);
-  assign n0_l2_9 = $signed(\$551 [34:0]) + $signed(\$552 [35:0]);
-  assign n0_l2_10 = $signed(\$553 [35:0]) + $signed(\$554 [35:0]);
-  assign \$576  = $signed(n0_l1_22) + $signed(\$555 [34:0]);
-  assign n0_l2_12 = $signed(\$556 [35:0]) + $signed(\$557 [35:0]);
-  assign n0_l2_13 = $signed(\$558 [35:0]) + $signed(\$559 [34:0]);
-  assign n0_l2_14 = $signed(n0_l1_28) + $signed(\$560 [34:0]);
-  assign n0_l2_15 = $signed(\$561 [35:0]) + $signed(\$562 [35:0]);
-  assign \$577  = $signed(\$563 [36:0]) + $signed(n0_l1_33);
-  assign n0_l2_17 = $signed(\$564 [34:0]) + $signed(\$565 [35:0]);
-  assign n0_l2_18 = $signed(\$566 [35:0]) + $signed(\$567 [36:0]);
-  assign \$578  = $signed(\$568 [36:0]) + $signed(n0_l1_39);
-  assign n0_l2_20 = $signed(\$569 [34:0]) + $signed(\$570 [35:0]);
-  assign n0_l2_21 = $signed(\$571 [35:0]) + $signed(\$572 [36:0]);
-  assign n0_l2_22 = $signed(\$573 [36:0]) + $signed(\$535 [36:0]);
+  assign n0_l2_0 = $signed(n0_l1_0) + $signed(n0_l1_1);
+  assign n0_l2_1 = $signed(n0_l1_2) + $signed(\$452 [36:0]);
+  assign \$455  = $signed(n0_l1_4) + $signed(n0_l1_5);
+  assign \$456  = $signed(n0_l1_6) + $signed(n0_l1_7);
+  assign \$457  = $signed(n0_l1_8) + $signed(n0_l1_9);
+  assign n0_l2_5 = $signed(\$453 [35:0]) + $signed(n0_l1_11);
+  assign n0_l2_6 = $signed(n0_l1_12) + $signed(n0_l1_13);
+  assign \$458  = $signed(n0_l1_14) + $signed(n0_l1_15);
+  assign n0_l2_8 = $signed(n0_l1_16) + $signed(\$454 [36:0]);
+  assign n0_l2_9 = $signed(n0_l1_18) + $signed(n0_l1_19);
+  assign \$459  = $signed(n0_l1_20) + $signed(n0_l1_21);
+  assign n0_l2_11 = $signed(n0_l1_22) + $signed(n0_l1_23);
   assign d0_l2_0 = $signed(d0_l1_0) + $signed(d0_l1_1);
   assign d0_l2_1 = $signed(d0_l1_2) + $signed(d0_l1_3);
   assign d0_l2_2 = $signed(d0_l1_4) + $signed(d0_l1_5);
@@ -1806,375 +1408,365 @@ module tsfimm_p_n16_t10(x0, x1, clk, rst, out_valid, vd, in_valid);
   assign d0_l2_10 = $signed(d0_l1_20) + $signed(d0_l1_21);
   assign d0_l2_11 = $signed(d0_l1_22) + $signed(d0_l1_23);
   assign n0_l3_0 = $signed(n0_l2_0) + $signed(n0_l2_1);
-  assign n0_l3_1 = $signed(n0_l2_2) + $signed(\$574 [36:0]);
-  assign \$579  = $signed(n0_l2_4) + $signed(n0_l2_5);
-  assign n0_l3_3 = $signed(\$575 [36:0]) + $signed(n0_l2_7);
-  assign \$580  = $signed(n0_l2_8) + $signed(n0_l2_9);
-  assign n0_l3_5 = $signed(n0_l2_10) + $signed(\$576 [35:0]);
-  assign n0_l3_6 = $signed(n0_l2_12) + $signed(n0_l2_13);
-  assign n0_l3_7 = $signed(n0_l2_14) + $signed(n0_l2_15);
-  assign n0_l3_8 = $signed(\$577 [36:0]) + $signed(n0_l2_17);
-  assign n0_l3_9 = $signed(n0_l2_18) + $signed(\$578 [36:0]);
-  assign \$581  = $signed(n0_l2_20) + $signed(n0_l2_21);
+  assign n0_l3_1 = $signed(\$455 [37:0]) + $signed(\$456 [37:0]);
+  assign \$460  = $signed(\$457 [36:0]) + $signed(n0_l2_5);
+  assign \$461  = $signed(n0_l2_6) + $signed(\$458 [36:0]);
+  assign n0_l3_4 = $signed(n0_l2_8) + $signed(n0_l2_9);
+  assign \$462  = $signed(\$459 [37:0]) + $signed(n0_l2_11);
   assign d0_l3_0 = $signed(d0_l2_0) + $signed(d0_l2_1);
   assign d0_l3_1 = $signed(d0_l2_2) + $signed(d0_l2_3);
   assign d0_l3_2 = $signed(d0_l2_4) + $signed(d0_l2_5);
   assign d0_l3_3 = $signed(d0_l2_6) + $signed(d0_l2_7);
   assign d0_l3_4 = $signed(d0_l2_8) + $signed(d0_l2_9);
   assign d0_l3_5 = $signed(d0_l2_10) + $signed(d0_l2_11);
-  assign n0_l4_0 = $signed(n0_l3_0) + $signed(n0_l3_1);
-  assign n0_l4_1 = $signed(\$579 [37:0]) + $signed(n0_l3_3);
-  assign \$582  = $signed(\$580 [36:0]) + $signed(n0_l3_5);
-  assign n0_l4_3 = $signed(n0_l3_6) + $signed(n0_l3_7);
-  assign \$583  = $signed(n0_l3_8) + $signed(n0_l3_9);
-  assign n0_l4_5 = $signed(\$581 [37:0]) + $signed(n0_l2_22);
+  assign \$463  = $signed(n0_l3_0) + $signed(n0_l3_1);
+  assign n0_l4_1 = $signed(\$460 [37:0]) + $signed(\$461 [37:0]);
+  assign n0_l4_2 = $signed(n0_l3_4) + $signed(\$462 [38:0]);
   assign d0_l4_0 = $signed(d0_l3_0) + $signed(d0_l3_1);
   assign d0_l4_1 = $signed(d0_l3_2) + $signed(d0_l3_3);
   assign d0_l4_2 = $signed(d0_l3_4) + $signed(d0_l3_5);
-  assign \$584  = $signed(n0_l4_0) + $signed(n0_l4_1);
-  assign n0_l5_1 = $signed(\$582 [37:0]) + $signed(n0_l4_3);
-  assign n0_l5_2 = $signed(\$583 [38:0]) + $signed(n0_l4_5);
+  assign n0_l5_0 = $signed(\$463 [39:0]) + $signed(n0_l4_1);
+  assign \$464  = $signed(n0_l4_2) + $signed(\$451 [36:0]);
   assign d0_l5_0 = $signed(d0_l4_0) + $signed(d0_l4_1);
-  assign \$585  = $signed(d0_l4_2) + $signed({ 1'h0, r_om_L48_o });
-  assign n0_l6_0 = $signed(\$584 [39:0]) + $signed(n0_l5_1);
-  assign \$586  = $signed(d0_l5_0) + $signed(\$585 [21:0]);
-  assign \$587  = $signed(n0_l6_0) + $signed(n0_l5_2);
+  assign \$465  = $signed(d0_l4_2) + $signed({ 1'h0, r_om_L48_o });
+  assign \$466  = $signed(n0_l5_0) + $signed(\$464 [39:0]);
+  assign \$467  = $signed(d0_l5_0) + $signed(\$465 [21:0]);
   always @(posedge clk)
-    r_in_valid <= \$588 ;
+    r_in_valid <= \$468 ;
   always @(posedge clk)
-    r_in_x0 <= \$589 ;
+    r_in_x0 <= \$469 ;
   always @(posedge clk)
-    r_in_x1 <= \$590 ;
+    r_in_x1 <= \$470 ;
   always @(posedge clk)
-    r_mfm_valid <= \$591 ;
+    r_mfm_valid <= \$471 ;
   always @(posedge clk)
-    r_mfm_L0_mu <= \$592 ;
+    r_mfm_L0_mu <= \$472 ;
   always @(posedge clk)
-    r_mfm_L1_mu <= \$593 ;
+    r_mfm_L1_mu <= \$473 ;
   always @(posedge clk)
-    r_mfm_L2_mu <= \$594 ;
+    r_mfm_L2_mu <= \$474 ;
   always @(posedge clk)
-    r_mfm_L3_mu <= \$595 ;
+    r_mfm_L3_mu <= \$475 ;
   always @(posedge clk)
-    r_mfm_L4_mu <= \$596 ;
+    r_mfm_L4_mu <= \$476 ;
   always @(posedge clk)
-    r_mfm_L5_mu <= \$597 ;
+    r_mfm_L5_mu <= \$477 ;
   always @(posedge clk)
-    r_mfm_L6_mu <= \$598 ;
+    r_mfm_L6_mu <= \$478 ;
   always @(posedge clk)
-    r_mfm_L7_mu <= \$599 ;
+    r_mfm_L7_mu <= \$479 ;
   always @(posedge clk)
-    r_mfm_L8_mu <= \$600 ;
+    r_mfm_L8_mu <= \$480 ;
   always @(posedge clk)
-    r_mfm_L9_mu <= \$601 ;
+    r_mfm_L9_mu <= \$481 ;
   always @(posedge clk)
-    r_mfm_L10_mu <= \$602 ;
+    r_mfm_L10_mu <= \$482 ;
   always @(posedge clk)
-    r_mfm_L11_mu <= \$603 ;
+    r_mfm_L11_mu <= \$483 ;
   always @(posedge clk)
-    r_mfm_L12_mu <= \$604 ;
+    r_mfm_L12_mu <= \$484 ;
   always @(posedge clk)
-    r_mfm_L13_mu <= \$605 ;
+    r_mfm_L13_mu <= \$485 ;
   always @(posedge clk)
-    r_mfm_L14_z0_0 <= \$606 ;
+    r_mfm_L14_z0_0 <= \$486 ;
   always @(posedge clk)
-    r_mfm_L14_z0_1 <= \$607 ;
+    r_mfm_L14_z0_1 <= \$487 ;
   always @(posedge clk)
-    r_mfm_L14_z0_2 <= \$608 ;
+    r_mfm_L14_z0_2 <= \$488 ;
   always @(posedge clk)
-    r_mfm_L14_z0_3 <= \$609 ;
+    r_mfm_L14_z0_3 <= \$489 ;
   always @(posedge clk)
-    r_mfm_L14_z0_4 <= \$610 ;
+    r_mfm_L14_z0_4 <= \$490 ;
   always @(posedge clk)
-    r_mfm_L14_z0_5 <= \$611 ;
+    r_mfm_L14_z0_5 <= \$491 ;
   always @(posedge clk)
-    r_mfm_L14_z0_6 <= \$612 ;
+    r_mfm_L14_z0_6 <= \$492 ;
   always @(posedge clk)
-    r_mfm_L14_z0_7 <= \$613 ;
+    r_mfm_L14_z0_7 <= \$493 ;
   always @(posedge clk)
-    r_mfm_L14_z0_8 <= \$614 ;
+    r_mfm_L14_z0_8 <= \$494 ;
   always @(posedge clk)
-    r_mfm_L14_z0_9 <= \$615 ;
+    r_mfm_L14_z0_9 <= \$495 ;
   always @(posedge clk)
-    r_mfm_L14_z0_10 <= \$616 ;
+    r_mfm_L14_z0_10 <= \$496 ;
   always @(posedge clk)
-    r_mfm_L14_z0_11 <= \$617 ;
+    r_mfm_L14_z0_11 <= \$497 ;
   always @(posedge clk)
-    r_mfm_L14_z0_12 <= \$618 ;
+    r_mfm_L14_z0_12 <= \$498 ;
   always @(posedge clk)
-    r_mfm_L14_z0_13 <= \$619 ;
+    r_mfm_L14_z0_13 <= \$499 ;
   always @(posedge clk)
-    r_mfm_L14_z0_14 <= \$620 ;
+    r_mfm_L14_z0_14 <= \$500 ;
   always @(posedge clk)
-    r_mfm_L14_z0_15 <= \$621 ;
+    r_mfm_L14_z0_15 <= \$501 ;
   always @(posedge clk)
-    r_mfm_L14_z0_16 <= \$622 ;
+    r_mfm_L14_z0_16 <= \$502 ;
   always @(posedge clk)
-    r_mfm_L14_z0_17 <= \$623 ;
+    r_mfm_L14_z0_17 <= \$503 ;
   always @(posedge clk)
-    r_mfm_L14_z0_18 <= \$624 ;
+    r_mfm_L14_z0_18 <= \$504 ;
   always @(posedge clk)
-    r_mfm_L14_z0_19 <= \$625 ;
+    r_mfm_L14_z0_19 <= \$505 ;
   always @(posedge clk)
-    r_mfm_L14_z0_20 <= \$626 ;
+    r_mfm_L14_z0_20 <= \$506 ;
   always @(posedge clk)
-    r_mfm_L14_z0_21 <= \$627 ;
+    r_mfm_L14_z0_21 <= \$507 ;
   always @(posedge clk)
-    r_mfm_L14_z0_22 <= \$628 ;
+    r_mfm_L14_z0_22 <= \$508 ;
   always @(posedge clk)
-    r_mfm_L14_z0_23 <= \$629 ;
+    r_mfm_L14_z0_23 <= \$509 ;
   always @(posedge clk)
-    r_mfm_L14_z0_24 <= \$630 ;
+    r_mfm_L14_z0_24 <= \$510 ;
   always @(posedge clk)
-    r_mfm_L14_z0_25 <= \$631 ;
+    r_mfm_L14_z0_25 <= \$511 ;
   always @(posedge clk)
-    r_mfm_L14_z0_26 <= \$632 ;
+    r_mfm_L14_z0_26 <= \$512 ;
   always @(posedge clk)
-    r_mfm_L14_z0_27 <= \$633 ;
+    r_mfm_L14_z0_27 <= \$513 ;
   always @(posedge clk)
-    r_mfm_L14_z0_28 <= \$634 ;
+    r_mfm_L14_z0_28 <= \$514 ;
   always @(posedge clk)
-    r_mfm_L14_z0_29 <= \$635 ;
+    r_mfm_L14_z0_29 <= \$515 ;
   always @(posedge clk)
-    r_mfm_L14_z0_30 <= \$636 ;
+    r_mfm_L14_z0_30 <= \$516 ;
   always @(posedge clk)
-    r_mfm_L14_z0_31 <= \$637 ;
+    r_mfm_L14_z0_31 <= \$517 ;
   always @(posedge clk)
-    r_mfm_L14_z0_32 <= \$638 ;
+    r_mfm_L14_z0_32 <= \$518 ;
   always @(posedge clk)
-    r_mfm_L14_z0_33 <= \$639 ;
+    r_mfm_L14_z0_33 <= \$519 ;
   always @(posedge clk)
-    r_mfm_L14_z0_34 <= \$640 ;
+    r_mfm_L14_z0_34 <= \$520 ;
   always @(posedge clk)
-    r_mfm_L14_z0_35 <= \$641 ;
+    r_mfm_L14_z0_35 <= \$521 ;
   always @(posedge clk)
-    r_mfm_L14_z0_36 <= \$642 ;
+    r_mfm_L14_z0_36 <= \$522 ;
   always @(posedge clk)
-    r_mfm_L14_z0_37 <= \$643 ;
+    r_mfm_L14_z0_37 <= \$523 ;
   always @(posedge clk)
-    r_mfm_L14_z0_38 <= \$644 ;
+    r_mfm_L14_z0_38 <= \$524 ;
   always @(posedge clk)
-    r_mfm_L14_z0_39 <= \$645 ;
+    r_mfm_L14_z0_39 <= \$525 ;
   always @(posedge clk)
-    r_mfm_L14_z0_40 <= \$646 ;
+    r_mfm_L14_z0_40 <= \$526 ;
   always @(posedge clk)
-    r_mfm_L14_z0_41 <= \$647 ;
+    r_mfm_L14_z0_41 <= \$527 ;
   always @(posedge clk)
-    r_mfm_L14_z0_42 <= \$648 ;
+    r_mfm_L14_z0_42 <= \$528 ;
   always @(posedge clk)
-    r_mfm_L14_z0_43 <= \$649 ;
+    r_mfm_L14_z0_43 <= \$529 ;
   always @(posedge clk)
-    r_mfm_L14_z0_44 <= \$650 ;
+    r_mfm_L14_z0_44 <= \$530 ;
   always @(posedge clk)
-    r_mfm_L14_z0_45 <= \$651 ;
+    r_mfm_L14_z0_45 <= \$531 ;
   always @(posedge clk)
-    r_mfm_L14_z0_46 <= \$652 ;
+    r_mfm_L14_z0_46 <= \$532 ;
   always @(posedge clk)
-    r_mfm_L14_z0_47 <= \$653 ;
+    r_mfm_L14_z0_47 <= \$533 ;
   always @(posedge clk)
-    r_mfm_L14_z0_48 <= \$654 ;
+    r_mfm_L14_z0_48 <= \$534 ;
   always @(posedge clk)
-    r_om_valid <= \$655 ;
+    r_om_valid <= \$535 ;
   always @(posedge clk)
-    r_om_z0_0 <= \$656 ;
+    r_om_z0_0 <= \$536 ;
   always @(posedge clk)
-    r_om_z0_1 <= \$657 ;
+    r_om_z0_1 <= \$537 ;
   always @(posedge clk)
-    r_om_z0_2 <= \$658 ;
+    r_om_z0_2 <= \$538 ;
   always @(posedge clk)
-    r_om_z0_3 <= \$659 ;
+    r_om_z0_3 <= \$539 ;
   always @(posedge clk)
-    r_om_z0_4 <= \$660 ;
+    r_om_z0_4 <= \$540 ;
   always @(posedge clk)
-    r_om_z0_5 <= \$661 ;
+    r_om_z0_5 <= \$541 ;
   always @(posedge clk)
-    r_om_z0_6 <= \$662 ;
+    r_om_z0_6 <= \$542 ;
   always @(posedge clk)
-    r_om_z0_7 <= \$663 ;
+    r_om_z0_7 <= \$543 ;
   always @(posedge clk)
-    r_om_z0_8 <= \$664 ;
+    r_om_z0_8 <= \$544 ;
   always @(posedge clk)
-    r_om_z0_9 <= \$665 ;
+    r_om_z0_9 <= \$545 ;
   always @(posedge clk)
-    r_om_z0_10 <= \$666 ;
+    r_om_z0_10 <= \$546 ;
   always @(posedge clk)
-    r_om_z0_11 <= \$667 ;
+    r_om_z0_11 <= \$547 ;
   always @(posedge clk)
-    r_om_z0_12 <= \$668 ;
+    r_om_z0_12 <= \$548 ;
   always @(posedge clk)
-    r_om_z0_13 <= \$669 ;
+    r_om_z0_13 <= \$549 ;
   always @(posedge clk)
-    r_om_z0_14 <= \$670 ;
+    r_om_z0_14 <= \$550 ;
   always @(posedge clk)
-    r_om_z0_15 <= \$671 ;
+    r_om_z0_15 <= \$551 ;
   always @(posedge clk)
-    r_om_z0_16 <= \$672 ;
+    r_om_z0_16 <= \$552 ;
   always @(posedge clk)
-    r_om_z0_17 <= \$673 ;
+    r_om_z0_17 <= \$553 ;
   always @(posedge clk)
-    r_om_z0_18 <= \$674 ;
+    r_om_z0_18 <= \$554 ;
   always @(posedge clk)
-    r_om_z0_19 <= \$675 ;
+    r_om_z0_19 <= \$555 ;
   always @(posedge clk)
-    r_om_z0_20 <= \$676 ;
+    r_om_z0_20 <= \$556 ;
   always @(posedge clk)
-    r_om_z0_21 <= \$677 ;
+    r_om_z0_21 <= \$557 ;
   always @(posedge clk)
-    r_om_z0_22 <= \$678 ;
+    r_om_z0_22 <= \$558 ;
   always @(posedge clk)
-    r_om_z0_23 <= \$679 ;
+    r_om_z0_23 <= \$559 ;
   always @(posedge clk)
-    r_om_z0_24 <= \$680 ;
+    r_om_z0_24 <= \$560 ;
   always @(posedge clk)
-    r_om_z0_25 <= \$681 ;
+    r_om_z0_25 <= \$561 ;
   always @(posedge clk)
-    r_om_z0_26 <= \$682 ;
+    r_om_z0_26 <= \$562 ;
   always @(posedge clk)
-    r_om_z0_27 <= \$683 ;
+    r_om_z0_27 <= \$563 ;
   always @(posedge clk)
-    r_om_z0_28 <= \$684 ;
+    r_om_z0_28 <= \$564 ;
   always @(posedge clk)
-    r_om_z0_29 <= \$685 ;
+    r_om_z0_29 <= \$565 ;
   always @(posedge clk)
-    r_om_z0_30 <= \$686 ;
+    r_om_z0_30 <= \$566 ;
   always @(posedge clk)
-    r_om_z0_31 <= \$687 ;
+    r_om_z0_31 <= \$567 ;
   always @(posedge clk)
-    r_om_z0_32 <= \$688 ;
+    r_om_z0_32 <= \$568 ;
   always @(posedge clk)
-    r_om_z0_33 <= \$689 ;
+    r_om_z0_33 <= \$569 ;
   always @(posedge clk)
-    r_om_z0_34 <= \$690 ;
+    r_om_z0_34 <= \$570 ;
   always @(posedge clk)
-    r_om_z0_35 <= \$691 ;
+    r_om_z0_35 <= \$571 ;
   always @(posedge clk)
-    r_om_z0_36 <= \$692 ;
+    r_om_z0_36 <= \$572 ;
   always @(posedge clk)
-    r_om_z0_37 <= \$693 ;
+    r_om_z0_37 <= \$573 ;
   always @(posedge clk)
-    r_om_z0_38 <= \$694 ;
+    r_om_z0_38 <= \$574 ;
   always @(posedge clk)
-    r_om_z0_39 <= \$695 ;
+    r_om_z0_39 <= \$575 ;
   always @(posedge clk)
-    r_om_z0_40 <= \$696 ;
+    r_om_z0_40 <= \$576 ;
   always @(posedge clk)
-    r_om_z0_41 <= \$697 ;
+    r_om_z0_41 <= \$577 ;
   always @(posedge clk)
-    r_om_z0_42 <= \$698 ;
+    r_om_z0_42 <= \$578 ;
   always @(posedge clk)
-    r_om_z0_43 <= \$699 ;
+    r_om_z0_43 <= \$579 ;
   always @(posedge clk)
-    r_om_z0_44 <= \$700 ;
+    r_om_z0_44 <= \$580 ;
   always @(posedge clk)
-    r_om_z0_45 <= \$701 ;
+    r_om_z0_45 <= \$581 ;
   always @(posedge clk)
-    r_om_z0_46 <= \$702 ;
+    r_om_z0_46 <= \$582 ;
   always @(posedge clk)
-    r_om_z0_47 <= \$703 ;
+    r_om_z0_47 <= \$583 ;
   always @(posedge clk)
-    r_om_z0_48 <= \$704 ;
+    r_om_z0_48 <= \$584 ;
   always @(posedge clk)
-    r_om_L0_o <= \$705 ;
+    r_om_L0_o <= \$585 ;
   always @(posedge clk)
-    r_om_L1_o <= \$706 ;
+    r_om_L1_o <= \$586 ;
   always @(posedge clk)
-    r_om_L2_o <= \$707 ;
+    r_om_L2_o <= \$587 ;
   always @(posedge clk)
-    r_om_L3_o <= \$708 ;
+    r_om_L3_o <= \$588 ;
   always @(posedge clk)
-    r_om_L4_o <= \$709 ;
+    r_om_L4_o <= \$589 ;
   always @(posedge clk)
-    r_om_L5_o <= \$710 ;
+    r_om_L5_o <= \$590 ;
   always @(posedge clk)
-    r_om_L6_o <= \$711 ;
+    r_om_L6_o <= \$591 ;
   always @(posedge clk)
-    r_om_L7_o <= \$712 ;
+    r_om_L7_o <= \$592 ;
   always @(posedge clk)
-    r_om_L8_o <= \$713 ;
+    r_om_L8_o <= \$593 ;
   always @(posedge clk)
-    r_om_L9_o <= \$714 ;
+    r_om_L9_o <= \$594 ;
   always @(posedge clk)
-    r_om_L10_o <= \$715 ;
+    r_om_L10_o <= \$595 ;
   always @(posedge clk)
-    r_om_L11_o <= \$716 ;
+    r_om_L11_o <= \$596 ;
   always @(posedge clk)
-    r_om_L12_o <= \$717 ;
+    r_om_L12_o <= \$597 ;
   always @(posedge clk)
-    r_om_L13_o <= \$718 ;
+    r_om_L13_o <= \$598 ;
   always @(posedge clk)
-    r_om_L14_o <= \$719 ;
+    r_om_L14_o <= \$599 ;
   always @(posedge clk)
-    r_om_L15_o <= \$720 ;
+    r_om_L15_o <= \$600 ;
   always @(posedge clk)
-    r_om_L16_o <= \$721 ;
+    r_om_L16_o <= \$601 ;
   always @(posedge clk)
-    r_om_L17_o <= \$722 ;
+    r_om_L17_o <= \$602 ;
   always @(posedge clk)
-    r_om_L18_o <= \$723 ;
+    r_om_L18_o <= \$603 ;
   always @(posedge clk)
-    r_om_L19_o <= \$724 ;
+    r_om_L19_o <= \$604 ;
   always @(posedge clk)
-    r_om_L20_o <= \$725 ;
+    r_om_L20_o <= \$605 ;
   always @(posedge clk)
-    r_om_L21_o <= \$726 ;
+    r_om_L21_o <= \$606 ;
   always @(posedge clk)
-    r_om_L22_o <= \$727 ;
+    r_om_L22_o <= \$607 ;
   always @(posedge clk)
-    r_om_L23_o <= \$728 ;
+    r_om_L23_o <= \$608 ;
   always @(posedge clk)
-    r_om_L24_o <= \$729 ;
+    r_om_L24_o <= \$609 ;
   always @(posedge clk)
-    r_om_L25_o <= \$730 ;
+    r_om_L25_o <= \$610 ;
   always @(posedge clk)
-    r_om_L26_o <= \$731 ;
+    r_om_L26_o <= \$611 ;
   always @(posedge clk)
-    r_om_L27_o <= \$732 ;
+    r_om_L27_o <= \$612 ;
   always @(posedge clk)
-    r_om_L28_o <= \$733 ;
+    r_om_L28_o <= \$613 ;
   always @(posedge clk)
-    r_om_L29_o <= \$734 ;
+    r_om_L29_o <= \$614 ;
   always @(posedge clk)
-    r_om_L30_o <= \$735 ;
+    r_om_L30_o <= \$615 ;
   always @(posedge clk)
-    r_om_L31_o <= \$736 ;
+    r_om_L31_o <= \$616 ;
   always @(posedge clk)
-    r_om_L32_o <= \$737 ;
+    r_om_L32_o <= \$617 ;
   always @(posedge clk)
-    r_om_L33_o <= \$738 ;
+    r_om_L33_o <= \$618 ;
   always @(posedge clk)
-    r_om_L34_o <= \$739 ;
+    r_om_L34_o <= \$619 ;
   always @(posedge clk)
-    r_om_L35_o <= \$740 ;
+    r_om_L35_o <= \$620 ;
   always @(posedge clk)
-    r_om_L36_o <= \$741 ;
+    r_om_L36_o <= \$621 ;
   always @(posedge clk)
-    r_om_L37_o <= \$742 ;
+    r_om_L37_o <= \$622 ;
   always @(posedge clk)
-    r_om_L38_o <= \$743 ;
+    r_om_L38_o <= \$623 ;
   always @(posedge clk)
-    r_om_L39_o <= \$744 ;
+    r_om_L39_o <= \$624 ;
   always @(posedge clk)
-    r_om_L40_o <= \$745 ;
+    r_om_L40_o <= \$625 ;
   always @(posedge clk)
-    r_om_L41_o <= \$746 ;
+    r_om_L41_o <= \$626 ;
   always @(posedge clk)
-    r_om_L42_o <= \$747 ;
+    r_om_L42_o <= \$627 ;
   always @(posedge clk)
-    r_om_L43_o <= \$748 ;
+    r_om_L43_o <= \$628 ;
   always @(posedge clk)
-    r_om_L44_o <= \$749 ;
+    r_om_L44_o <= \$629 ;
   always @(posedge clk)
-    r_om_L45_o <= \$750 ;
+    r_om_L45_o <= \$630 ;
   always @(posedge clk)
-    r_om_L46_o <= \$751 ;
+    r_om_L46_o <= \$631 ;
   always @(posedge clk)
-    r_om_L47_o <= \$752 ;
+    r_om_L47_o <= \$632 ;
   always @(posedge clk)
-    r_om_L48_o <= \$753 ;
+    r_om_L48_o <= \$633 ;
   always @(posedge clk)
-    out_valid <= \$754 ;
+    out_valid <= \$634 ;
   always @(posedge clk)
-    vd <= \$755 ;
+    vd <= \$635 ;
   assign \$1  = r_om_valid ? \vd$288  : 17'h00000;
   assign \$3  = $signed(16'h8000) - $signed(\$2 );
   assign \$5  = $signed(\$4 ) - $signed(17'h14000);
@@ -2296,1186 +1888,1306 @@ module tsfimm_p_n16_t10(x0, x1, clk, rst, out_valid, vd, in_valid);
   assign mf0_2_fall_mu = \$235  ? 17'h00000 : \$237 ;
   assign \$238  = $signed(\$70 [19:0]) < $signed(1'h0);
   assign \$239  = $signed(\$70 [19:0]) > $signed(18'h10000);
+  assign \$240  = \$239  ? 17'h10000 : \$70 [16:0];
+  assign mf0_3_rise_mu = \$238  ? 17'h00000 : \$240 ;
+  assign \$241  = $signed(\$73 [19:0]) < $signed(1'h0);
+  assign \$242  = $signed(\$73 [19:0]) > $signed(18'h10000);
+  assign \$243  = \$242  ? 17'h10000 : \$73 [16:0];
+  assign mf0_3_fall_mu = \$241  ? 17'h00000 : \$243 ;
+  assign \$244  = $signed(\$76 [18:0]) < $signed(1'h0);
+  assign \$245  = $signed(\$76 [18:0]) > $signed(18'h10000);
+  assign \$246  = \$245  ? 17'h10000 : \$76 [16:0];
+  assign mf0_4_rise_mu = \$244  ? 17'h00000 : \$246 ;
+  assign \$247  = $signed(\$79 [19:0]) < $signed(1'h0);
+  assign \$248  = $signed(\$79 [19:0]) > $signed(18'h10000);
+  assign \$249  = \$248  ? 17'h10000 : \$79 [16:0];
+  assign mf0_4_fall_mu = \$247  ? 17'h00000 : \$249 ;
+  assign \$250  = $signed(\$82 [19:0]) < $signed(1'h0);
+  assign \$251  = $signed(\$82 [19:0]) > $signed(18'h10000);
+  assign \$252  = \$251  ? 17'h10000 : \$82 [16:0];
+  assign mf0_5_rise_mu = \$250  ? 17'h00000 : \$252 ;
+  assign \$253  = $signed(\$85 [19:0]) < $signed(1'h0);
+  assign \$254  = $signed(\$85 [19:0]) > $signed(18'h10000);
+  assign \$255  = \$254  ? 17'h10000 : \$85 [16:0];
+  assign mf0_5_fall_mu = \$253  ? 17'h00000 : \$255 ;
+  assign \$256  = $signed(\$88 [19:0]) < $signed(1'h0);
+  assign \$257  = $signed(\$88 [19:0]) > $signed(18'h10000);
+  assign \$258  = \$257  ? 17'h10000 : \$88 [16:0];
+  assign mf0_6_rise_mu = \$256  ? 17'h00000 : \$258 ;
+  assign \$259  = $signed(\$91 [19:0]) < $signed(1'h0);
+  assign \$260  = $signed(\$91 [19:0]) > $signed(18'h10000);
+  assign \$261  = \$260  ? 17'h10000 : \$91 [16:0];
+  assign mf1_0_fall_mu = \$259  ? 17'h00000 : \$261 ;
+  assign \$262  = $signed(\$94 [19:0]) < $signed(1'h0);
+  assign \$263  = $signed(\$94 [19:0]) > $signed(18'h10000);
+  assign \$264  = \$263  ? 17'h10000 : \$94 [16:0];
+  assign mf1_1_rise_mu = \$262  ? 17'h00000 : \$264 ;
+  assign \$265  = $signed(\$97 [19:0]) < $signed(1'h0);
+  assign \$266  = $signed(\$97 [19:0]) > $signed(18'h10000);
+  assign \$267  = \$266  ? 17'h10000 : \$97 [16:0];
+  assign mf1_1_fall_mu = \$265  ? 17'h00000 : \$267 ;
+  assign \$268  = $signed(\$100 [19:0]) < $signed(1'h0);
+  assign \$269  = $signed(\$100 [19:0]) > $signed(18'h10000);
+  assign \$270  = \$269  ? 17'h10000 : \$100 [16:0];
+  assign mf1_2_rise_mu = \$268  ? 17'h00000 : \$270 ;
+  assign \$271  = $signed(\$103 [19:0]) < $signed(1'h0);
+  assign \$272  = $signed(\$103 [19:0]) > $signed(18'h10000);
+  assign \$273  = \$272  ? 17'h10000 : \$103 [16:0];
+  assign mf1_2_fall_mu = \$271  ? 17'h00000 : \$273 ;
+  assign \$274  = $signed(\$106 [19:0]) < $signed(1'h0);
+  assign \$275  = $signed(\$106 [19:0]) > $signed(18'h10000);
+  assign \$276  = \$275  ? 17'h10000 : \$106 [16:0];
+  assign mf1_3_rise_mu = \$274  ? 17'h00000 : \$276 ;
+  assign \$277  = $signed(\$109 [19:0]) < $signed(1'h0);
+  assign \$278  = $signed(\$109 [19:0]) > $signed(18'h10000);
+  assign \$279  = \$278  ? 17'h10000 : \$109 [16:0];
+  assign mf1_3_fall_mu = \$277  ? 17'h00000 : \$279 ;
+  assign \$280  = $signed(\$112 [18:0]) < $signed(1'h0);
+  assign \$281  = $signed(\$112 [18:0]) > $signed(18'h10000);
+  assign \$282  = \$281  ? 17'h10000 : \$112 [16:0];
+  assign mf1_4_rise_mu = \$280  ? 17'h00000 : \$282 ;
+  assign \$283  = $signed(\$115 [19:0]) < $signed(1'h0);
+  assign \$284  = $signed(\$115 [19:0]) > $signed(18'h10000);
+  assign \$285  = \$284  ? 17'h10000 : \$115 [16:0];
+  assign mf1_4_fall_mu = \$283  ? 17'h00000 : \$285 ;
+  assign \$286  = $signed(\$118 [19:0]) < $signed(1'h0);
+  assign \$287  = $signed(\$118 [19:0]) > $signed(18'h10000);
+  assign \$288  = \$287  ? 17'h10000 : \$118 [16:0];
+  assign mf1_5_rise_mu = \$286  ? 17'h00000 : \$288 ;
+  assign \$289  = $signed(\$121 [19:0]) < $signed(1'h0);
+  assign \$290  = $signed(\$121 [19:0]) > $signed(18'h10000);
+  assign \$291  = \$290  ? 17'h10000 : \$121 [16:0];
+  assign mf1_5_fall_mu = \$289  ? 17'h00000 : \$291 ;
+  assign \$292  = $signed(\$124 [19:0]) < $signed(1'h0);
+  assign \$293  = $signed(\$124 [19:0]) > $signed(18'h10000);
+  assign \$294  = \$293  ? 17'h10000 : \$124 [16:0];
+  assign mf1_6_rise_mu = \$292  ? 17'h00000 : \$294 ;
+  assign \$295  = mf0_1_rise_mu < mf0_1_fall_mu;
+  assign mu0_1 = \$295  ? mf0_1_rise_mu : mf0_1_fall_mu;
+  assign \$296  = mf0_2_rise_mu < mf0_2_fall_mu;
+  assign mu0_2 = \$296  ? mf0_2_rise_mu : mf0_2_fall_mu;
+  assign \$297  = mf0_3_rise_mu < mf0_3_fall_mu;
+  assign mu0_3 = \$297  ? mf0_3_rise_mu : mf0_3_fall_mu;
+  assign \$298  = mf0_4_rise_mu < mf0_4_fall_mu;
+  assign mu0_4 = \$298  ? mf0_4_rise_mu : mf0_4_fall_mu;
+  assign \$299  = mf0_5_rise_mu < mf0_5_fall_mu;
+  assign mu0_5 = \$299  ? mf0_5_rise_mu : mf0_5_fall_mu;
+  assign \$300  = mf1_1_rise_mu < mf1_1_fall_mu;
+  assign mu1_1 = \$300  ? mf1_1_rise_mu : mf1_1_fall_mu;
+  assign \$301  = mf1_2_rise_mu < mf1_2_fall_mu;
+  assign mu1_2 = \$301  ? mf1_2_rise_mu : mf1_2_fall_mu;
+  assign \$302  = mf1_3_rise_mu < mf1_3_fall_mu;
+  assign mu1_3 = \$302  ? mf1_3_rise_mu : mf1_3_fall_mu;
+  assign \$303  = mf1_4_rise_mu < mf1_4_fall_mu;
+  assign mu1_4 = \$303  ? mf1_4_rise_mu : mf1_4_fall_mu;
+  assign \$304  = mf1_5_rise_mu < mf1_5_fall_mu;
+  assign mu1_5 = \$304  ? mf1_5_rise_mu : mf1_5_fall_mu;
+  assign \$305  = r_mfm_L0_mu < r_mfm_L7_mu;
+  assign o0 = \$305  ? r_mfm_L0_mu : r_mfm_L7_mu;
+  assign \$306  = r_mfm_L0_mu < r_mfm_L8_mu;
+  assign o1 = \$306  ? r_mfm_L0_mu : r_mfm_L8_mu;
+  assign \$307  = r_mfm_L0_mu < r_mfm_L9_mu;
+  assign o2 = \$307  ? r_mfm_L0_mu : r_mfm_L9_mu;
+  assign \$308  = r_mfm_L0_mu < r_mfm_L10_mu;
+  assign o3 = \$308  ? r_mfm_L0_mu : r_mfm_L10_mu;
+  assign \$309  = r_mfm_L0_mu < r_mfm_L11_mu;
+  assign o4 = \$309  ? r_mfm_L0_mu : r_mfm_L11_mu;
+  assign \$310  = r_mfm_L0_mu < r_mfm_L12_mu;
+  assign o5 = \$310  ? r_mfm_L0_mu : r_mfm_L12_mu;
+  assign \$311  = r_mfm_L0_mu < r_mfm_L13_mu;
+  assign o6 = \$311  ? r_mfm_L0_mu : r_mfm_L13_mu;
+  assign \$312  = r_mfm_L1_mu < r_mfm_L7_mu;
+  assign o7 = \$312  ? r_mfm_L1_mu : r_mfm_L7_mu;
+  assign \$313  = r_mfm_L1_mu < r_mfm_L8_mu;
+  assign o8 = \$313  ? r_mfm_L1_mu : r_mfm_L8_mu;
+  assign \$314  = r_mfm_L1_mu < r_mfm_L9_mu;
+  assign o9 = \$314  ? r_mfm_L1_mu : r_mfm_L9_mu;
+  assign \$315  = r_mfm_L1_mu < r_mfm_L10_mu;
+  assign o10 = \$315  ? r_mfm_L1_mu : r_mfm_L10_mu;
+  assign \$316  = r_mfm_L1_mu < r_mfm_L11_mu;
+  assign o11 = \$316  ? r_mfm_L1_mu : r_mfm_L11_mu;
+  assign \$317  = r_mfm_L1_mu < r_mfm_L12_mu;
+  assign o12 = \$317  ? r_mfm_L1_mu : r_mfm_L12_mu;
   \tsfimm_p_n16_t10.quotient0  quotient0 (
-    .den(\$586 [21:0]),
+    .den(\$467 [21:0]),
     .out_valid(r_om_valid),
-    .value(\$587 [40:0]),
+    .value(\$466 [40:0]),
     .vd(\vd$288 )
   );
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$588  = in_valid;
+    \$468  = in_valid;
     if (rst) begin
-      \$588  = 1'h0;
+      \$468  = 1'h0;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$589  = x0;
+    \$469  = x0;
+    if (rst) begin
+      \$469  = 17'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$470  = x1;
+    if (rst) begin
+      \$470  = 17'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$471  = r_in_valid;
+    if (rst) begin
+      \$471  = 1'h0;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$472  = mf0_0_fall_mu;
+    if (rst) begin
+      \$472  = 17'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$473  = mu0_1;
+    if (rst) begin
+      \$473  = 17'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$474  = mu0_2;
+    if (rst) begin
+      \$474  = 17'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$475  = mu0_3;
+    if (rst) begin
+      \$475  = 17'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$476  = mu0_4;
+    if (rst) begin
+      \$476  = 17'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$477  = mu0_5;
+    if (rst) begin
+      \$477  = 17'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$478  = mf0_6_rise_mu;
+    if (rst) begin
+      \$478  = 17'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$479  = mf1_0_fall_mu;
+    if (rst) begin
+      \$479  = 17'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$480  = mu1_1;
+    if (rst) begin
+      \$480  = 17'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$481  = mu1_2;
+    if (rst) begin
+      \$481  = 17'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$482  = mu1_3;
+    if (rst) begin
+      \$482  = 17'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$483  = mu1_4;
+    if (rst) begin
+      \$483  = 17'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$484  = mu1_5;
+    if (rst) begin
+      \$484  = 17'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$485  = mf1_6_rise_mu;
+    if (rst) begin
+      \$485  = 17'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$486  = \$126 [20:0];
+    if (rst) begin
+      \$486  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$487  = \$128 [20:0];
+    if (rst) begin
+      \$487  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$488  = \$130 [20:0];
+    if (rst) begin
+      \$488  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$489  = \$132 [19:0];
+    if (rst) begin
+      \$489  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$490  = \$134 [19:0];
+    if (rst) begin
+      \$490  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$491  = \$136 [18:0];
+    if (rst) begin
+      \$491  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$492  = \$138 [17:0];
+    if (rst) begin
+      \$492  = 18'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$493  = \$140 [20:0];
+    if (rst) begin
+      \$493  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$494  = \$142 [20:0];
+    if (rst) begin
+      \$494  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$495  = \$144 [19:0];
+    if (rst) begin
+      \$495  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$496  = \$146 [19:0];
+    if (rst) begin
+      \$496  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$497  = \$148 [18:0];
+    if (rst) begin
+      \$497  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$498  = \$150 [17:0];
+    if (rst) begin
+      \$498  = 18'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$499  = \$152 [18:0];
+    if (rst) begin
+      \$499  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$500  = \$154 [20:0];
+    if (rst) begin
+      \$500  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$501  = \$156 [19:0];
+    if (rst) begin
+      \$501  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$502  = \$158 [19:0];
+    if (rst) begin
+      \$502  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$503  = \$160 [18:0];
+    if (rst) begin
+      \$503  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$504  = \$162 [17:0];
+    if (rst) begin
+      \$504  = 18'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$505  = \$164 [18:0];
+    if (rst) begin
+      \$505  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$506  = \$166 [19:0];
+    if (rst) begin
+      \$506  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$507  = \$168 [19:0];
+    if (rst) begin
+      \$507  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$508  = \$170 [19:0];
+    if (rst) begin
+      \$508  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$509  = \$172 [18:0];
+    if (rst) begin
+      \$509  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$510  = \$174 [17:0];
+    if (rst) begin
+      \$510  = 18'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$511  = \$176 [18:0];
+    if (rst) begin
+      \$511  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$512  = \$178 [19:0];
+    if (rst) begin
+      \$512  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$513  = \$180 [19:0];
+    if (rst) begin
+      \$513  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$514  = \$182 [19:0];
+    if (rst) begin
+      \$514  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$515  = \$184 [18:0];
+    if (rst) begin
+      \$515  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$516  = \$186 [17:0];
+    if (rst) begin
+      \$516  = 18'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$517  = \$188 [18:0];
+    if (rst) begin
+      \$517  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$518  = \$190 [19:0];
+    if (rst) begin
+      \$518  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$519  = \$192 [19:0];
+    if (rst) begin
+      \$519  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$520  = \$194 [20:0];
+    if (rst) begin
+      \$520  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$521  = \$196 [18:0];
+    if (rst) begin
+      \$521  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$522  = \$198 [17:0];
+    if (rst) begin
+      \$522  = 18'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$523  = \$200 [18:0];
+    if (rst) begin
+      \$523  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$524  = \$202 [19:0];
+    if (rst) begin
+      \$524  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$525  = \$204 [19:0];
+    if (rst) begin
+      \$525  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$526  = \$206 [20:0];
+    if (rst) begin
+      \$526  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$527  = \$208 [20:0];
+    if (rst) begin
+      \$527  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$528  = \$210 [17:0];
+    if (rst) begin
+      \$528  = 18'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$529  = \$212 [18:0];
+    if (rst) begin
+      \$529  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$530  = \$214 [19:0];
+    if (rst) begin
+      \$530  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$531  = \$216 [19:0];
+    if (rst) begin
+      \$531  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$532  = \$218 [20:0];
+    if (rst) begin
+      \$532  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$533  = \$220 [20:0];
+    if (rst) begin
+      \$533  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$534  = \$222 [20:0];
+    if (rst) begin
+      \$534  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$535  = r_mfm_valid;
+    if (rst) begin
+      \$535  = 1'h0;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$536  = r_mfm_L14_z0_0;
+    if (rst) begin
+      \$536  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$537  = r_mfm_L14_z0_1;
+    if (rst) begin
+      \$537  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$538  = r_mfm_L14_z0_2;
+    if (rst) begin
+      \$538  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$539  = r_mfm_L14_z0_3;
+    if (rst) begin
+      \$539  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$540  = r_mfm_L14_z0_4;
+    if (rst) begin
+      \$540  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$541  = r_mfm_L14_z0_5;
+    if (rst) begin
+      \$541  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$542  = r_mfm_L14_z0_6;
+    if (rst) begin
+      \$542  = 18'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$543  = r_mfm_L14_z0_7;
+    if (rst) begin
+      \$543  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$544  = r_mfm_L14_z0_8;
+    if (rst) begin
+      \$544  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$545  = r_mfm_L14_z0_9;
+    if (rst) begin
+      \$545  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$546  = r_mfm_L14_z0_10;
+    if (rst) begin
+      \$546  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$547  = r_mfm_L14_z0_11;
+    if (rst) begin
+      \$547  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$548  = r_mfm_L14_z0_12;
+    if (rst) begin
+      \$548  = 18'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$549  = r_mfm_L14_z0_13;
+    if (rst) begin
+      \$549  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$550  = r_mfm_L14_z0_14;
+    if (rst) begin
+      \$550  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$551  = r_mfm_L14_z0_15;
+    if (rst) begin
+      \$551  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$552  = r_mfm_L14_z0_16;
+    if (rst) begin
+      \$552  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$553  = r_mfm_L14_z0_17;
+    if (rst) begin
+      \$553  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$554  = r_mfm_L14_z0_18;
+    if (rst) begin
+      \$554  = 18'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$555  = r_mfm_L14_z0_19;
+    if (rst) begin
+      \$555  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$556  = r_mfm_L14_z0_20;
+    if (rst) begin
+      \$556  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$557  = r_mfm_L14_z0_21;
+    if (rst) begin
+      \$557  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$558  = r_mfm_L14_z0_22;
+    if (rst) begin
+      \$558  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$559  = r_mfm_L14_z0_23;
+    if (rst) begin
+      \$559  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$560  = r_mfm_L14_z0_24;
+    if (rst) begin
+      \$560  = 18'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$561  = r_mfm_L14_z0_25;
+    if (rst) begin
+      \$561  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$562  = r_mfm_L14_z0_26;
+    if (rst) begin
+      \$562  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$563  = r_mfm_L14_z0_27;
+    if (rst) begin
+      \$563  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$564  = r_mfm_L14_z0_28;
+    if (rst) begin
+      \$564  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$565  = r_mfm_L14_z0_29;
+    if (rst) begin
+      \$565  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$566  = r_mfm_L14_z0_30;
+    if (rst) begin
+      \$566  = 18'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$567  = r_mfm_L14_z0_31;
+    if (rst) begin
+      \$567  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$568  = r_mfm_L14_z0_32;
+    if (rst) begin
+      \$568  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$569  = r_mfm_L14_z0_33;
+    if (rst) begin
+      \$569  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$570  = r_mfm_L14_z0_34;
+    if (rst) begin
+      \$570  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$571  = r_mfm_L14_z0_35;
+    if (rst) begin
+      \$571  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$572  = r_mfm_L14_z0_36;
+    if (rst) begin
+      \$572  = 18'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$573  = r_mfm_L14_z0_37;
+    if (rst) begin
+      \$573  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$574  = r_mfm_L14_z0_38;
+    if (rst) begin
+      \$574  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$575  = r_mfm_L14_z0_39;
+    if (rst) begin
+      \$575  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$576  = r_mfm_L14_z0_40;
+    if (rst) begin
+      \$576  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$577  = r_mfm_L14_z0_41;
+    if (rst) begin
+      \$577  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$578  = r_mfm_L14_z0_42;
+    if (rst) begin
+      \$578  = 18'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$579  = r_mfm_L14_z0_43;
+    if (rst) begin
+      \$579  = 19'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$580  = r_mfm_L14_z0_44;
+    if (rst) begin
+      \$580  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$581  = r_mfm_L14_z0_45;
+    if (rst) begin
+      \$581  = 20'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$582  = r_mfm_L14_z0_46;
+    if (rst) begin
+      \$582  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$583  = r_mfm_L14_z0_47;
+    if (rst) begin
+      \$583  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$584  = r_mfm_L14_z0_48;
+    if (rst) begin
+      \$584  = 21'h000000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$585  = o0;
+    if (rst) begin
+      \$585  = 17'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$586  = o1;
+    if (rst) begin
+      \$586  = 17'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$587  = o2;
+    if (rst) begin
+      \$587  = 17'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$588  = o3;
+    if (rst) begin
+      \$588  = 17'h00000;
+    end
+  end
+  always @* begin
+    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
+    \$589  = o4;
     if (rst) begin
       \$589  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$590  = x1;
+    \$590  = o5;
     if (rst) begin
       \$590  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$591  = r_in_valid;
+    \$591  = o6;
     if (rst) begin
-      \$591  = 1'h0;
+      \$591  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$592  = mf0_0_fall_mu;
+    \$592  = o7;
     if (rst) begin
       \$592  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$593  = mu0_1;
+    \$593  = o8;
     if (rst) begin
       \$593  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$594  = mu0_2;
+    \$594  = o9;
     if (rst) begin
       \$594  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$595  = mu0_3;
+    \$595  = o10;
     if (rst) begin
       \$595  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$596  = mu0_4;
+    \$596  = o11;
     if (rst) begin
       \$596  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$597  = mu0_5;
+    \$597  = o12;
     if (rst) begin
       \$597  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$598  = mf0_6_rise_mu;
+    \$598  = o13;
     if (rst) begin
       \$598  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$599  = mf1_0_fall_mu;
+    \$599  = o14;
     if (rst) begin
       \$599  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$600  = mu1_1;
+    \$600  = o15;
     if (rst) begin
       \$600  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$601  = mu1_2;
+    \$601  = o16;
     if (rst) begin
       \$601  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$602  = mu1_3;
+    \$602  = o17;
     if (rst) begin
       \$602  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$603  = mu1_4;
+    \$603  = o18;
     if (rst) begin
       \$603  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$604  = mu1_5;
+    \$604  = o19;
     if (rst) begin
       \$604  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$605  = mf1_6_rise_mu;
+    \$605  = o20;
     if (rst) begin
       \$605  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$606  = \$126 [20:0];
+    \$606  = o21;
     if (rst) begin
-      \$606  = 21'h000000;
+      \$606  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$607  = \$128 [20:0];
+    \$607  = o22;
     if (rst) begin
-      \$607  = 21'h000000;
+      \$607  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$608  = \$130 [20:0];
+    \$608  = o23;
     if (rst) begin
-      \$608  = 21'h000000;
+      \$608  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$609  = \$132 [19:0];
+    \$609  = o24;
     if (rst) begin
-      \$609  = 20'h00000;
+      \$609  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$610  = \$134 [19:0];
+    \$610  = o25;
     if (rst) begin
-      \$610  = 20'h00000;
+      \$610  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$611  = \$136 [18:0];
+    \$611  = o26;
     if (rst) begin
-      \$611  = 19'h00000;
+      \$611  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$612  = \$138 [17:0];
+    \$612  = o27;
     if (rst) begin
-      \$612  = 18'h00000;
+      \$612  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$613  = \$140 [20:0];
+    \$613  = o28;
     if (rst) begin
-      \$613  = 21'h000000;
+      \$613  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$614  = \$142 [20:0];
+    \$614  = o29;
     if (rst) begin
-      \$614  = 21'h000000;
+      \$614  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$615  = \$144 [19:0];
+    \$615  = o30;
     if (rst) begin
-      \$615  = 20'h00000;
+      \$615  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$616  = \$146 [19:0];
+    \$616  = o31;
     if (rst) begin
-      \$616  = 20'h00000;
+      \$616  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$617  = \$148 [18:0];
+    \$617  = o32;
     if (rst) begin
-      \$617  = 19'h00000;
+      \$617  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$618  = \$150 [17:0];
+    \$618  = o33;
     if (rst) begin
-      \$618  = 18'h00000;
+      \$618  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$619  = \$152 [18:0];
+    \$619  = o34;
     if (rst) begin
-      \$619  = 19'h00000;
+      \$619  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$620  = \$154 [20:0];
+    \$620  = o35;
     if (rst) begin
-      \$620  = 21'h000000;
+      \$620  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$621  = \$156 [19:0];
+    \$621  = o36;
     if (rst) begin
-      \$621  = 20'h00000;
+      \$621  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$622  = \$158 [19:0];
+    \$622  = o37;
     if (rst) begin
-      \$622  = 20'h00000;
+      \$622  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$623  = \$160 [18:0];
+    \$623  = o38;
     if (rst) begin
-      \$623  = 19'h00000;
+      \$623  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$624  = \$162 [17:0];
+    \$624  = o39;
     if (rst) begin
-      \$624  = 18'h00000;
+      \$624  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$625  = \$164 [18:0];
+    \$625  = o40;
     if (rst) begin
-      \$625  = 19'h00000;
+      \$625  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$626  = \$166 [19:0];
+    \$626  = o41;
     if (rst) begin
-      \$626  = 20'h00000;
+      \$626  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$627  = \$168 [19:0];
+    \$627  = o42;
     if (rst) begin
-      \$627  = 20'h00000;
+      \$627  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$628  = \$170 [19:0];
+    \$628  = o43;
     if (rst) begin
-      \$628  = 20'h00000;
+      \$628  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$629  = \$172 [18:0];
+    \$629  = o44;
     if (rst) begin
-      \$629  = 19'h00000;
+      \$629  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$630  = \$174 [17:0];
+    \$630  = o45;
     if (rst) begin
-      \$630  = 18'h00000;
+      \$630  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$631  = \$176 [18:0];
+    \$631  = o46;
     if (rst) begin
-      \$631  = 19'h00000;
+      \$631  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$632  = \$178 [19:0];
+    \$632  = o47;
     if (rst) begin
-      \$632  = 20'h00000;
+      \$632  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$633  = \$180 [19:0];
+    \$633  = o48;
     if (rst) begin
-      \$633  = 20'h00000;
+      \$633  = 17'h00000;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$634  = \$182 [19:0];
+    \$634  = r_om_valid;
     if (rst) begin
-      \$634  = 20'h00000;
+      \$634  = 1'h0;
     end
   end
   always @* begin
     if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$635  = \$184 [18:0];
+    \$635  = \$1 ;
     if (rst) begin
-      \$635  = 19'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$636  = \$186 [17:0];
-    if (rst) begin
-      \$636  = 18'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$637  = \$188 [18:0];
-    if (rst) begin
-      \$637  = 19'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$638  = \$190 [19:0];
-    if (rst) begin
-      \$638  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$639  = \$192 [19:0];
-    if (rst) begin
-      \$639  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$640  = \$194 [20:0];
-    if (rst) begin
-      \$640  = 21'h000000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$641  = \$196 [18:0];
-    if (rst) begin
-      \$641  = 19'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$642  = \$198 [17:0];
-    if (rst) begin
-      \$642  = 18'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$643  = \$200 [18:0];
-    if (rst) begin
-      \$643  = 19'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$644  = \$202 [19:0];
-    if (rst) begin
-      \$644  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$645  = \$204 [19:0];
-    if (rst) begin
-      \$645  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$646  = \$206 [20:0];
-    if (rst) begin
-      \$646  = 21'h000000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$647  = \$208 [20:0];
-    if (rst) begin
-      \$647  = 21'h000000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$648  = \$210 [17:0];
-    if (rst) begin
-      \$648  = 18'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$649  = \$212 [18:0];
-    if (rst) begin
-      \$649  = 19'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$650  = \$214 [19:0];
-    if (rst) begin
-      \$650  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$651  = \$216 [19:0];
-    if (rst) begin
-      \$651  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$652  = \$218 [20:0];
-    if (rst) begin
-      \$652  = 21'h000000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$653  = \$220 [20:0];
-    if (rst) begin
-      \$653  = 21'h000000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$654  = \$222 [20:0];
-    if (rst) begin
-      \$654  = 21'h000000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$655  = r_mfm_valid;
-    if (rst) begin
-      \$655  = 1'h0;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$656  = r_mfm_L14_z0_0;
-    if (rst) begin
-      \$656  = 21'h000000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$657  = r_mfm_L14_z0_1;
-    if (rst) begin
-      \$657  = 21'h000000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$658  = r_mfm_L14_z0_2;
-    if (rst) begin
-      \$658  = 21'h000000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$659  = r_mfm_L14_z0_3;
-    if (rst) begin
-      \$659  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$660  = r_mfm_L14_z0_4;
-    if (rst) begin
-      \$660  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$661  = r_mfm_L14_z0_5;
-    if (rst) begin
-      \$661  = 19'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$662  = r_mfm_L14_z0_6;
-    if (rst) begin
-      \$662  = 18'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$663  = r_mfm_L14_z0_7;
-    if (rst) begin
-      \$663  = 21'h000000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$664  = r_mfm_L14_z0_8;
-    if (rst) begin
-      \$664  = 21'h000000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$665  = r_mfm_L14_z0_9;
-    if (rst) begin
-      \$665  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$666  = r_mfm_L14_z0_10;
-    if (rst) begin
-      \$666  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$667  = r_mfm_L14_z0_11;
-    if (rst) begin
-      \$667  = 19'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$668  = r_mfm_L14_z0_12;
-    if (rst) begin
-      \$668  = 18'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$669  = r_mfm_L14_z0_13;
-    if (rst) begin
-      \$669  = 19'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$670  = r_mfm_L14_z0_14;
-    if (rst) begin
-      \$670  = 21'h000000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$671  = r_mfm_L14_z0_15;
-    if (rst) begin
-      \$671  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$672  = r_mfm_L14_z0_16;
-    if (rst) begin
-      \$672  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$673  = r_mfm_L14_z0_17;
-    if (rst) begin
-      \$673  = 19'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$674  = r_mfm_L14_z0_18;
-    if (rst) begin
-      \$674  = 18'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$675  = r_mfm_L14_z0_19;
-    if (rst) begin
-      \$675  = 19'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$676  = r_mfm_L14_z0_20;
-    if (rst) begin
-      \$676  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$677  = r_mfm_L14_z0_21;
-    if (rst) begin
-      \$677  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$678  = r_mfm_L14_z0_22;
-    if (rst) begin
-      \$678  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$679  = r_mfm_L14_z0_23;
-    if (rst) begin
-      \$679  = 19'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$680  = r_mfm_L14_z0_24;
-    if (rst) begin
-      \$680  = 18'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$681  = r_mfm_L14_z0_25;
-    if (rst) begin
-      \$681  = 19'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$682  = r_mfm_L14_z0_26;
-    if (rst) begin
-      \$682  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$683  = r_mfm_L14_z0_27;
-    if (rst) begin
-      \$683  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$684  = r_mfm_L14_z0_28;
-    if (rst) begin
-      \$684  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$685  = r_mfm_L14_z0_29;
-    if (rst) begin
-      \$685  = 19'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$686  = r_mfm_L14_z0_30;
-    if (rst) begin
-      \$686  = 18'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$687  = r_mfm_L14_z0_31;
-    if (rst) begin
-      \$687  = 19'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$688  = r_mfm_L14_z0_32;
-    if (rst) begin
-      \$688  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$689  = r_mfm_L14_z0_33;
-    if (rst) begin
-      \$689  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$690  = r_mfm_L14_z0_34;
-    if (rst) begin
-      \$690  = 21'h000000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$691  = r_mfm_L14_z0_35;
-    if (rst) begin
-      \$691  = 19'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$692  = r_mfm_L14_z0_36;
-    if (rst) begin
-      \$692  = 18'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$693  = r_mfm_L14_z0_37;
-    if (rst) begin
-      \$693  = 19'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$694  = r_mfm_L14_z0_38;
-    if (rst) begin
-      \$694  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$695  = r_mfm_L14_z0_39;
-    if (rst) begin
-      \$695  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$696  = r_mfm_L14_z0_40;
-    if (rst) begin
-      \$696  = 21'h000000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$697  = r_mfm_L14_z0_41;
-    if (rst) begin
-      \$697  = 21'h000000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$698  = r_mfm_L14_z0_42;
-    if (rst) begin
-      \$698  = 18'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$699  = r_mfm_L14_z0_43;
-    if (rst) begin
-      \$699  = 19'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$700  = r_mfm_L14_z0_44;
-    if (rst) begin
-      \$700  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$701  = r_mfm_L14_z0_45;
-    if (rst) begin
-      \$701  = 20'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$702  = r_mfm_L14_z0_46;
-    if (rst) begin
-      \$702  = 21'h000000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$703  = r_mfm_L14_z0_47;
-    if (rst) begin
-      \$703  = 21'h000000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$704  = r_mfm_L14_z0_48;
-    if (rst) begin
-      \$704  = 21'h000000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$705  = o0;
-    if (rst) begin
-      \$705  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$706  = o1;
-    if (rst) begin
-      \$706  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$707  = o2;
-    if (rst) begin
-      \$707  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$708  = o3;
-    if (rst) begin
-      \$708  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$709  = o4;
-    if (rst) begin
-      \$709  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$710  = o5;
-    if (rst) begin
-      \$710  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$711  = o6;
-    if (rst) begin
-      \$711  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$712  = o7;
-    if (rst) begin
-      \$712  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$713  = o8;
-    if (rst) begin
-      \$713  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$714  = o9;
-    if (rst) begin
-      \$714  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$715  = o10;
-    if (rst) begin
-      \$715  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$716  = o11;
-    if (rst) begin
-      \$716  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$717  = o12;
-    if (rst) begin
-      \$717  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$718  = o13;
-    if (rst) begin
-      \$718  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$719  = o14;
-    if (rst) begin
-      \$719  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$720  = o15;
-    if (rst) begin
-      \$720  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$721  = o16;
-    if (rst) begin
-      \$721  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$722  = o17;
-    if (rst) begin
-      \$722  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$723  = o18;
-    if (rst) begin
-      \$723  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$724  = o19;
-    if (rst) begin
-      \$724  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$725  = o20;
-    if (rst) begin
-      \$725  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$726  = o21;
-    if (rst) begin
-      \$726  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$727  = o22;
-    if (rst) begin
-      \$727  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$728  = o23;
-    if (rst) begin
-      \$728  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$729  = o24;
-    if (rst) begin
-      \$729  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$730  = o25;
-    if (rst) begin
-      \$730  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$731  = o26;
-    if (rst) begin
-      \$731  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$732  = o27;
-    if (rst) begin
-      \$732  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$733  = o28;
-    if (rst) begin
-      \$733  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$734  = o29;
-    if (rst) begin
-      \$734  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$735  = o30;
-    if (rst) begin
-      \$735  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$736  = o31;
-    if (rst) begin
-      \$736  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$737  = o32;
-    if (rst) begin
-      \$737  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$738  = o33;
-    if (rst) begin
-      \$738  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$739  = o34;
-    if (rst) begin
-      \$739  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$740  = o35;
-    if (rst) begin
-      \$740  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$741  = o36;
-    if (rst) begin
-      \$741  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$742  = o37;
-    if (rst) begin
-      \$742  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$743  = o38;
-    if (rst) begin
-      \$743  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$744  = o39;
-    if (rst) begin
-      \$744  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$745  = o40;
-    if (rst) begin
-      \$745  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$746  = o41;
-    if (rst) begin
-      \$746  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$747  = o42;
-    if (rst) begin
-      \$747  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$748  = o43;
-    if (rst) begin
-      \$748  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$749  = o44;
-    if (rst) begin
-      \$749  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$750  = o45;
-    if (rst) begin
-      \$750  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$751  = o46;
-    if (rst) begin
-      \$751  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$752  = o47;
-    if (rst) begin
-      \$752  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$753  = o48;
-    if (rst) begin
-      \$753  = 17'h00000;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$754  = r_om_valid;
-    if (rst) begin
-      \$754  = 1'h0;
-    end
-  end
-  always @* begin
-    if (\$auto$verilog_backend.cc:2542:dump_module$1 ) begin end
-    \$755  = \$1 ;
-    if (rst) begin
-      \$755  = 17'h00000;
+      \$635  = 17'h00000;
     end
   end
   assign z0_0 = \$126 [20:0];
@@ -3628,154 +3340,76 @@ module tsfimm_p_n16_t10(x0, x1, clk, rst, out_valid, vd, in_valid);
   assign o46_l1_0 = o46;
   assign o47_l1_0 = o47;
   assign o48_l1_0 = o48;
-  assign a0_0 = \$355 [33:0];
+  assign a0_0 = \$355 [36:0];
   assign a0_1 = \$357 [36:0];
-  assign a0_2 = \$359 [33:0];
-  assign a0_3 = \$361 [36:0];
-  assign a0_4 = \$363 [33:0];
-  assign a0_5 = \$365 [36:0];
+  assign a0_2 = \$359 [36:0];
+  assign a0_3 = \$361 [35:0];
+  assign a0_4 = \$363 [35:0];
+  assign a0_5 = \$365 [34:0];
   assign a0_6 = \$367 [33:0];
-  assign a0_7 = \$369 [35:0];
-  assign a0_8 = \$371 [33:0];
+  assign a0_7 = \$369 [36:0];
+  assign a0_8 = \$371 [36:0];
   assign a0_9 = \$373 [35:0];
-  assign a0_10 = \$375 [33:0];
+  assign a0_10 = \$375 [35:0];
   assign a0_11 = \$377 [34:0];
   assign a0_12 = \$379 [33:0];
-  assign a0_13 = \$381 [33:0];
+  assign a0_13 = \$381 [34:0];
   assign a0_14 = \$383 [36:0];
-  assign a0_15 = \$385 [33:0];
-  assign a0_16 = \$387 [36:0];
-  assign a0_17 = \$389 [33:0];
-  assign a0_18 = \$391 [35:0];
-  assign a0_19 = \$393 [33:0];
+  assign a0_15 = \$385 [35:0];
+  assign a0_16 = \$387 [35:0];
+  assign a0_17 = \$389 [34:0];
+  assign a0_18 = \$391 [33:0];
+  assign a0_19 = \$393 [34:0];
   assign a0_20 = \$395 [35:0];
-  assign a0_21 = \$397 [33:0];
-  assign a0_22 = \$399 [34:0];
-  assign a0_23 = \$401 [33:0];
+  assign a0_21 = \$397 [35:0];
+  assign a0_22 = \$399 [35:0];
+  assign a0_23 = \$401 [34:0];
   assign a0_24 = \$403 [33:0];
   assign a0_25 = \$405 [34:0];
-  assign a0_26 = \$407 [33:0];
-  assign a0_27 = \$409 [36:0];
-  assign a0_28 = \$411 [33:0];
-  assign a0_29 = \$413 [35:0];
+  assign a0_26 = \$407 [35:0];
+  assign a0_27 = \$409 [35:0];
+  assign a0_28 = \$411 [35:0];
+  assign a0_29 = \$413 [34:0];
   assign a0_30 = \$415 [33:0];
-  assign a0_31 = \$417 [35:0];
-  assign a0_32 = \$419 [33:0];
-  assign a0_33 = \$421 [34:0];
-  assign a0_34 = \$423 [33:0];
-  assign a0_35 = \$425 [33:0];
-  assign a0_36 = \$427 [34:0];
-  assign a0_37 = \$429 [33:0];
+  assign a0_31 = \$417 [34:0];
+  assign a0_32 = \$419 [35:0];
+  assign a0_33 = \$421 [35:0];
+  assign a0_34 = \$423 [36:0];
+  assign a0_35 = \$425 [34:0];
+  assign a0_36 = \$427 [33:0];
+  assign a0_37 = \$429 [34:0];
   assign a0_38 = \$431 [35:0];
-  assign a0_39 = \$433 [33:0];
-  assign a0_40 = \$435 [35:0];
-  assign a0_41 = \$437 [33:0];
-  assign a0_42 = \$439 [35:0];
-  assign a0_43 = \$441 [33:0];
-  assign a0_44 = \$443 [34:0];
-  assign a0_45 = \$445 [33:0];
-  assign a0_46 = \$447 [33:0];
-  assign a0_47 = \$449 [34:0];
-  assign a0_48 = \$451 [33:0];
-  assign a0_49 = \$453 [35:0];
-  assign a0_50 = \$455 [33:0];
-  assign a0_51 = \$457 [35:0];
-  assign a0_52 = \$459 [33:0];
-  assign a0_53 = \$461 [35:0];
-  assign a0_54 = \$463 [33:0];
-  assign a0_55 = \$465 [34:0];
-  assign a0_56 = \$467 [33:0];
-  assign a0_57 = \$469 [33:0];
-  assign a0_58 = \$471 [34:0];
-  assign a0_59 = \$473 [33:0];
-  assign a0_60 = \$475 [35:0];
-  assign a0_61 = \$477 [33:0];
-  assign a0_62 = \$479 [35:0];
-  assign a0_63 = \$481 [33:0];
-  assign a0_64 = \$483 [36:0];
-  assign a0_65 = \$485 [33:0];
-  assign a0_66 = \$487 [34:0];
-  assign a0_67 = \$489 [33:0];
-  assign a0_68 = \$491 [33:0];
-  assign a0_69 = \$493 [34:0];
-  assign a0_70 = \$495 [33:0];
-  assign a0_71 = \$497 [35:0];
-  assign a0_72 = \$499 [33:0];
-  assign a0_73 = \$501 [35:0];
-  assign a0_74 = \$503 [33:0];
-  assign a0_75 = \$505 [36:0];
-  assign a0_76 = \$507 [33:0];
-  assign a0_77 = \$509 [36:0];
-  assign a0_78 = \$511 [33:0];
-  assign a0_79 = \$513 [33:0];
-  assign a0_80 = \$515 [34:0];
-  assign a0_81 = \$517 [33:0];
-  assign a0_82 = \$519 [35:0];
-  assign a0_83 = \$521 [33:0];
-  assign a0_84 = \$523 [35:0];
-  assign a0_85 = \$525 [33:0];
-  assign a0_86 = \$527 [36:0];
-  assign a0_87 = \$529 [33:0];
-  assign a0_88 = \$531 [36:0];
-  assign a0_89 = \$533 [33:0];
-  assign a0_90 = \$535 [36:0];
-  assign n0_l1_0 = \$536 [36:0];
-  assign n0_l1_1 = \$537 [36:0];
-  assign n0_l1_2 = \$538 [36:0];
-  assign n0_l1_3 = \$539 [35:0];
-  assign n0_l1_4 = \$540 [35:0];
-  assign n0_l1_5 = \$541 [34:0];
-  assign n0_l1_7 = \$542 [36:0];
-  assign n0_l1_8 = \$543 [36:0];
-  assign n0_l1_9 = \$544 [35:0];
-  assign n0_l1_10 = \$545 [35:0];
-  assign n0_l1_12 = \$546 [34:0];
-  assign n0_l1_13 = \$547 [36:0];
-  assign n0_l1_14 = \$548 [35:0];
-  assign n0_l1_15 = \$549 [35:0];
-  assign n0_l1_16 = \$550 [34:0];
-  assign n0_l1_18 = \$551 [34:0];
-  assign n0_l1_19 = \$552 [35:0];
-  assign n0_l1_20 = \$553 [35:0];
-  assign n0_l1_21 = \$554 [35:0];
-  assign n0_l1_23 = \$555 [34:0];
-  assign n0_l1_24 = \$556 [35:0];
-  assign n0_l1_25 = \$557 [35:0];
-  assign n0_l1_26 = \$558 [35:0];
-  assign n0_l1_27 = \$559 [34:0];
-  assign n0_l1_29 = \$560 [34:0];
-  assign n0_l1_30 = \$561 [35:0];
-  assign n0_l1_31 = \$562 [35:0];
-  assign n0_l1_32 = \$563 [36:0];
-  assign n0_l1_34 = \$564 [34:0];
-  assign n0_l1_35 = \$565 [35:0];
-  assign n0_l1_36 = \$566 [35:0];
-  assign n0_l1_37 = \$567 [36:0];
-  assign n0_l1_38 = \$568 [36:0];
-  assign n0_l1_40 = \$569 [34:0];
-  assign n0_l1_41 = \$570 [35:0];
-  assign n0_l1_42 = \$571 [35:0];
-  assign n0_l1_43 = \$572 [36:0];
-  assign n0_l1_44 = \$573 [36:0];
-  assign n0_l2_3 = \$574 [36:0];
-  assign n0_l2_6 = \$575 [36:0];
-  assign n0_l2_11 = \$576 [35:0];
-  assign n0_l2_16 = \$577 [36:0];
-  assign n0_l2_19 = \$578 [36:0];
-  assign n0_l3_2 = \$579 [37:0];
-  assign n0_l3_4 = \$580 [36:0];
-  assign n0_l3_10 = \$581 [37:0];
-  assign n0_l4_2 = \$582 [37:0];
-  assign n0_l4_4 = \$583 [38:0];
-  assign n0_l5_0 = \$584 [39:0];
-  assign d0_l5_1 = \$585 [21:0];
-  assign d0_l6_0 = \$586 [22:0];
-  assign n0_l7_0 = \$587 [40:0];
-  assign num0 = \$587 [40:0];
-  assign den0 = \$586 [21:0];
-  assign \in_valid$638  = r_om_valid;
-  assign num = \$587 [40:0];
-  assign den = \$586 [21:0];
+  assign a0_39 = \$433 [35:0];
+  assign a0_40 = \$435 [36:0];
+  assign a0_41 = \$437 [36:0];
+  assign a0_42 = \$439 [33:0];
+  assign a0_43 = \$441 [34:0];
+  assign a0_44 = \$443 [35:0];
+  assign a0_45 = \$445 [35:0];
+  assign a0_46 = \$447 [36:0];
+  assign a0_47 = \$449 [36:0];
+  assign a0_48 = \$451 [36:0];
+  assign n0_l1_3 = \$452 [36:0];
+  assign n0_l1_10 = \$453 [35:0];
+  assign n0_l1_17 = \$454 [36:0];
+  assign n0_l2_2 = \$455 [37:0];
+  assign n0_l2_3 = \$456 [37:0];
+  assign n0_l2_4 = \$457 [36:0];
+  assign n0_l2_7 = \$458 [36:0];
+  assign n0_l2_10 = \$459 [37:0];
+  assign n0_l3_2 = \$460 [37:0];
+  assign n0_l3_3 = \$461 [37:0];
+  assign n0_l3_5 = \$462 [38:0];
+  assign n0_l4_0 = \$463 [39:0];
+  assign n0_l5_1 = \$464 [39:0];
+  assign d0_l5_1 = \$465 [21:0];
+  assign n0_l6_0 = \$466 [40:0];
+  assign d0_l6_0 = \$467 [22:0];
+  assign num0 = \$466 [40:0];
+  assign den0 = \$467 [21:0];
+  assign \in_valid$554  = r_om_valid;
+  assign num = \$466 [40:0];
+  assign den = \$467 [21:0];
   assign \$2  = { r_in_x0[16], r_in_x0 };
   assign \$4  = { r_in_x0[16], r_in_x0 };
   assign \$6  = { r_in_x0[16], r_in_x0 };
@@ -3899,109 +3533,67 @@ module tsfimm_p_n16_t10(x0, x1, clk, rst, out_valid, vd, in_valid);
   assign \$218  = { \$217 [33], \$217 [33], \$217 [33], \$217 [33], \$217 [33], \$217 [33], \$217 [33], \$217 [33], \$217 [33], \$217 [33], \$217 [33], \$217 [33], \$217 [33:12] };
   assign \$220  = { \$219 [33], \$219 [33], \$219 [33], \$219 [33], \$219 [33], \$219 [33], \$219 [33], \$219 [33], \$219 [33], \$219 [33], \$219 [33], \$219 [33], \$219 [33:12] };
   assign \$222  = { \$221 [33], \$221 [33], \$221 [33], \$221 [33], \$221 [33], \$221 [33], \$221 [33], \$221 [33], \$221 [33], \$221 [33], \$221 [33], \$221 [33], \$221 [33:12] };
-  assign \$355  = { 1'h0, \$354  };
-  assign \$357  = { \$356 [20], \$356 [20], \$356 [20], \$356 [20], \$356 [20], \$356 [20], \$356 [20], \$356 [20], \$356 [20], \$356 [20], \$356 [20], \$356 [20], \$356 [20], \$356 [20], \$356 , 17'h00000 };
-  assign \$359  = { 1'h0, \$358  };
-  assign \$361  = { \$360 [20], \$360 [20], \$360 [20], \$360 [20], \$360 [20], \$360 [20], \$360 [20], \$360 [20], \$360 [20], \$360 [20], \$360 [20], \$360 [20], \$360 [20], \$360 [20], \$360 , 17'h00000 };
-  assign \$363  = { 1'h0, \$362  };
-  assign \$365  = { \$364 [20], \$364 [20], \$364 [20], \$364 [20], \$364 [20], \$364 [20], \$364 [20], \$364 [20], \$364 [20], \$364 [20], \$364 [20], \$364 [20], \$364 [20], \$364 [20], \$364 , 17'h00000 };
-  assign \$367  = { 1'h0, \$366  };
-  assign \$369  = { \$368 [19], \$368 [19], \$368 [19], \$368 [19], \$368 [19], \$368 [19], \$368 [19], \$368 [19], \$368 [19], \$368 [19], \$368 [19], \$368 [19], \$368 [19], \$368 [19], \$368 , 17'h00000 };
-  assign \$371  = { 1'h0, \$370  };
-  assign \$373  = { \$372 [19], \$372 [19], \$372 [19], \$372 [19], \$372 [19], \$372 [19], \$372 [19], \$372 [19], \$372 [19], \$372 [19], \$372 [19], \$372 [19], \$372 [19], \$372 [19], \$372 , 17'h00000 };
-  assign \$375  = { 1'h0, \$374  };
-  assign \$377  = { \$376 [18], \$376 [18], \$376 [18], \$376 [18], \$376 [18], \$376 [18], \$376 [18], \$376 [18], \$376 [18], \$376 [18], \$376 [18], \$376 [18], \$376 [18], \$376 [18], \$376 , 17'h00000 };
+  assign \$355  = { \$354 [37], \$354  };
+  assign \$357  = { \$356 [37], \$356  };
+  assign \$359  = { \$358 [37], \$358  };
+  assign \$361  = { \$360 [36], \$360  };
+  assign \$363  = { \$362 [36], \$362  };
+  assign \$365  = { \$364 [35], \$364  };
+  assign \$367  = { \$366 [34], \$366  };
+  assign \$369  = { \$368 [37], \$368  };
+  assign \$371  = { \$370 [37], \$370  };
+  assign \$373  = { \$372 [36], \$372  };
+  assign \$375  = { \$374 [36], \$374  };
+  assign \$377  = { \$376 [35], \$376  };
   assign \$379  = { \$378 [34], \$378  };
-  assign \$381  = { 1'h0, \$380  };
-  assign \$383  = { \$382 [20], \$382 [20], \$382 [20], \$382 [20], \$382 [20], \$382 [20], \$382 [20], \$382 [20], \$382 [20], \$382 [20], \$382 [20], \$382 [20], \$382 [20], \$382 [20], \$382 , 17'h00000 };
-  assign \$385  = { 1'h0, \$384  };
-  assign \$387  = { \$386 [20], \$386 [20], \$386 [20], \$386 [20], \$386 [20], \$386 [20], \$386 [20], \$386 [20], \$386 [20], \$386 [20], \$386 [20], \$386 [20], \$386 [20], \$386 [20], \$386 , 17'h00000 };
-  assign \$389  = { 1'h0, \$388  };
-  assign \$391  = { \$390 [19], \$390 [19], \$390 [19], \$390 [19], \$390 [19], \$390 [19], \$390 [19], \$390 [19], \$390 [19], \$390 [19], \$390 [19], \$390 [19], \$390 [19], \$390 [19], \$390 , 17'h00000 };
-  assign \$393  = { 1'h0, \$392  };
-  assign \$395  = { \$394 [19], \$394 [19], \$394 [19], \$394 [19], \$394 [19], \$394 [19], \$394 [19], \$394 [19], \$394 [19], \$394 [19], \$394 [19], \$394 [19], \$394 [19], \$394 [19], \$394 , 17'h00000 };
-  assign \$397  = { 1'h0, \$396  };
-  assign \$399  = { \$398 [18], \$398 [18], \$398 [18], \$398 [18], \$398 [18], \$398 [18], \$398 [18], \$398 [18], \$398 [18], \$398 [18], \$398 [18], \$398 [18], \$398 [18], \$398 [18], \$398 , 17'h00000 };
-  assign \$401  = { \$400 [34], \$400  };
-  assign \$403  = { 1'h0, \$402  };
-  assign \$405  = { \$404 [18], \$404 [18], \$404 [18], \$404 [18], \$404 [18], \$404 [18], \$404 [18], \$404 [18], \$404 [18], \$404 [18], \$404 [18], \$404 [18], \$404 [18], \$404 [18], \$404 , 17'h00000 };
-  assign \$407  = { 1'h0, \$406  };
-  assign \$409  = { \$408 [20], \$408 [20], \$408 [20], \$408 [20], \$408 [20], \$408 [20], \$408 [20], \$408 [20], \$408 [20], \$408 [20], \$408 [20], \$408 [20], \$408 [20], \$408 [20], \$408 , 17'h00000 };
-  assign \$411  = { 1'h0, \$410  };
-  assign \$413  = { \$412 [19], \$412 [19], \$412 [19], \$412 [19], \$412 [19], \$412 [19], \$412 [19], \$412 [19], \$412 [19], \$412 [19], \$412 [19], \$412 [19], \$412 [19], \$412 [19], \$412 , 17'h00000 };
-  assign \$415  = { 1'h0, \$414  };
-  assign \$417  = { \$416 [19], \$416 [19], \$416 [19], \$416 [19], \$416 [19], \$416 [19], \$416 [19], \$416 [19], \$416 [19], \$416 [19], \$416 [19], \$416 [19], \$416 [19], \$416 [19], \$416 , 17'h00000 };
-  assign \$419  = { 1'h0, \$418  };
-  assign \$421  = { \$420 [18], \$420 [18], \$420 [18], \$420 [18], \$420 [18], \$420 [18], \$420 [18], \$420 [18], \$420 [18], \$420 [18], \$420 [18], \$420 [18], \$420 [18], \$420 [18], \$420 , 17'h00000 };
-  assign \$423  = { \$422 [34], \$422  };
-  assign \$425  = { 1'h0, \$424  };
-  assign \$427  = { \$426 [18], \$426 [18], \$426 [18], \$426 [18], \$426 [18], \$426 [18], \$426 [18], \$426 [18], \$426 [18], \$426 [18], \$426 [18], \$426 [18], \$426 [18], \$426 [18], \$426 , 17'h00000 };
-  assign \$429  = { 1'h0, \$428  };
-  assign \$431  = { \$430 [19], \$430 [19], \$430 [19], \$430 [19], \$430 [19], \$430 [19], \$430 [19], \$430 [19], \$430 [19], \$430 [19], \$430 [19], \$430 [19], \$430 [19], \$430 [19], \$430 , 17'h00000 };
-  assign \$433  = { 1'h0, \$432  };
-  assign \$435  = { \$434 [19], \$434 [19], \$434 [19], \$434 [19], \$434 [19], \$434 [19], \$434 [19], \$434 [19], \$434 [19], \$434 [19], \$434 [19], \$434 [19], \$434 [19], \$434 [19], \$434 , 17'h00000 };
-  assign \$437  = { 1'h0, \$436  };
-  assign \$439  = { \$438 [19], \$438 [19], \$438 [19], \$438 [19], \$438 [19], \$438 [19], \$438 [19], \$438 [19], \$438 [19], \$438 [19], \$438 [19], \$438 [19], \$438 [19], \$438 [19], \$438 , 17'h00000 };
-  assign \$441  = { 1'h0, \$440  };
-  assign \$443  = { \$442 [18], \$442 [18], \$442 [18], \$442 [18], \$442 [18], \$442 [18], \$442 [18], \$442 [18], \$442 [18], \$442 [18], \$442 [18], \$442 [18], \$442 [18], \$442 [18], \$442 , 17'h00000 };
-  assign \$445  = { \$444 [34], \$444  };
-  assign \$447  = { 1'h0, \$446  };
-  assign \$449  = { \$448 [18], \$448 [18], \$448 [18], \$448 [18], \$448 [18], \$448 [18], \$448 [18], \$448 [18], \$448 [18], \$448 [18], \$448 [18], \$448 [18], \$448 [18], \$448 [18], \$448 , 17'h00000 };
-  assign \$451  = { 1'h0, \$450  };
-  assign \$453  = { \$452 [19], \$452 [19], \$452 [19], \$452 [19], \$452 [19], \$452 [19], \$452 [19], \$452 [19], \$452 [19], \$452 [19], \$452 [19], \$452 [19], \$452 [19], \$452 [19], \$452 , 17'h00000 };
-  assign \$455  = { 1'h0, \$454  };
-  assign \$457  = { \$456 [19], \$456 [19], \$456 [19], \$456 [19], \$456 [19], \$456 [19], \$456 [19], \$456 [19], \$456 [19], \$456 [19], \$456 [19], \$456 [19], \$456 [19], \$456 [19], \$456 , 17'h00000 };
-  assign \$459  = { 1'h0, \$458  };
-  assign \$461  = { \$460 [19], \$460 [19], \$460 [19], \$460 [19], \$460 [19], \$460 [19], \$460 [19], \$460 [19], \$460 [19], \$460 [19], \$460 [19], \$460 [19], \$460 [19], \$460 [19], \$460 , 17'h00000 };
-  assign \$463  = { 1'h0, \$462  };
-  assign \$465  = { \$464 [18], \$464 [18], \$464 [18], \$464 [18], \$464 [18], \$464 [18], \$464 [18], \$464 [18], \$464 [18], \$464 [18], \$464 [18], \$464 [18], \$464 [18], \$464 [18], \$464 , 17'h00000 };
-  assign \$467  = { \$466 [34], \$466  };
-  assign \$469  = { 1'h0, \$468  };
-  assign \$471  = { \$470 [18], \$470 [18], \$470 [18], \$470 [18], \$470 [18], \$470 [18], \$470 [18], \$470 [18], \$470 [18], \$470 [18], \$470 [18], \$470 [18], \$470 [18], \$470 [18], \$470 , 17'h00000 };
-  assign \$473  = { 1'h0, \$472  };
-  assign \$475  = { \$474 [19], \$474 [19], \$474 [19], \$474 [19], \$474 [19], \$474 [19], \$474 [19], \$474 [19], \$474 [19], \$474 [19], \$474 [19], \$474 [19], \$474 [19], \$474 [19], \$474 , 17'h00000 };
-  assign \$477  = { 1'h0, \$476  };
-  assign \$479  = { \$478 [19], \$478 [19], \$478 [19], \$478 [19], \$478 [19], \$478 [19], \$478 [19], \$478 [19], \$478 [19], \$478 [19], \$478 [19], \$478 [19], \$478 [19], \$478 [19], \$478 , 17'h00000 };
-  assign \$481  = { 1'h0, \$480  };
-  assign \$483  = { \$482 [20], \$482 [20], \$482 [20], \$482 [20], \$482 [20], \$482 [20], \$482 [20], \$482 [20], \$482 [20], \$482 [20], \$482 [20], \$482 [20], \$482 [20], \$482 [20], \$482 , 17'h00000 };
-  assign \$485  = { 1'h0, \$484  };
-  assign \$487  = { \$486 [18], \$486 [18], \$486 [18], \$486 [18], \$486 [18], \$486 [18], \$486 [18], \$486 [18], \$486 [18], \$486 [18], \$486 [18], \$486 [18], \$486 [18], \$486 [18], \$486 , 17'h00000 };
-  assign \$489  = { \$488 [34], \$488  };
-  assign \$491  = { 1'h0, \$490  };
-  assign \$493  = { \$492 [18], \$492 [18], \$492 [18], \$492 [18], \$492 [18], \$492 [18], \$492 [18], \$492 [18], \$492 [18], \$492 [18], \$492 [18], \$492 [18], \$492 [18], \$492 [18], \$492 , 17'h00000 };
-  assign \$495  = { 1'h0, \$494  };
-  assign \$497  = { \$496 [19], \$496 [19], \$496 [19], \$496 [19], \$496 [19], \$496 [19], \$496 [19], \$496 [19], \$496 [19], \$496 [19], \$496 [19], \$496 [19], \$496 [19], \$496 [19], \$496 , 17'h00000 };
-  assign \$499  = { 1'h0, \$498  };
-  assign \$501  = { \$500 [19], \$500 [19], \$500 [19], \$500 [19], \$500 [19], \$500 [19], \$500 [19], \$500 [19], \$500 [19], \$500 [19], \$500 [19], \$500 [19], \$500 [19], \$500 [19], \$500 , 17'h00000 };
-  assign \$503  = { 1'h0, \$502  };
-  assign \$505  = { \$504 [20], \$504 [20], \$504 [20], \$504 [20], \$504 [20], \$504 [20], \$504 [20], \$504 [20], \$504 [20], \$504 [20], \$504 [20], \$504 [20], \$504 [20], \$504 [20], \$504 , 17'h00000 };
-  assign \$507  = { 1'h0, \$506  };
-  assign \$509  = { \$508 [20], \$508 [20], \$508 [20], \$508 [20], \$508 [20], \$508 [20], \$508 [20], \$508 [20], \$508 [20], \$508 [20], \$508 [20], \$508 [20], \$508 [20], \$508 [20], \$508 , 17'h00000 };
-  assign \$511  = { \$510 [34], \$510  };
-  assign \$513  = { 1'h0, \$512  };
-  assign \$515  = { \$514 [18], \$514 [18], \$514 [18], \$514 [18], \$514 [18], \$514 [18], \$514 [18], \$514 [18], \$514 [18], \$514 [18], \$514 [18], \$514 [18], \$514 [18], \$514 [18], \$514 , 17'h00000 };
-  assign \$517  = { 1'h0, \$516  };
-  assign \$519  = { \$518 [19], \$518 [19], \$518 [19], \$518 [19], \$518 [19], \$518 [19], \$518 [19], \$518 [19], \$518 [19], \$518 [19], \$518 [19], \$518 [19], \$518 [19], \$518 [19], \$518 , 17'h00000 };
-  assign \$521  = { 1'h0, \$520  };
-  assign \$523  = { \$522 [19], \$522 [19], \$522 [19], \$522 [19], \$522 [19], \$522 [19], \$522 [19], \$522 [19], \$522 [19], \$522 [19], \$522 [19], \$522 [19], \$522 [19], \$522 [19], \$522 , 17'h00000 };
-  assign \$525  = { 1'h0, \$524  };
-  assign \$527  = { \$526 [20], \$526 [20], \$526 [20], \$526 [20], \$526 [20], \$526 [20], \$526 [20], \$526 [20], \$526 [20], \$526 [20], \$526 [20], \$526 [20], \$526 [20], \$526 [20], \$526 , 17'h00000 };
-  assign \$529  = { 1'h0, \$528  };
-  assign \$531  = { \$530 [20], \$530 [20], \$530 [20], \$530 [20], \$530 [20], \$530 [20], \$530 [20], \$530 [20], \$530 [20], \$530 [20], \$530 [20], \$530 [20], \$530 [20], \$530 [20], \$530 , 17'h00000 };
-  assign \$533  = { 1'h0, \$532  };
-  assign \$535  = { \$534 [20], \$534 [20], \$534 [20], \$534 [20], \$534 [20], \$534 [20], \$534 [20], \$534 [20], \$534 [20], \$534 [20], \$534 [20], \$534 [20], \$534 [20], \$534 [20], \$534 , 17'h00000 };
+  assign \$381  = { \$380 [35], \$380  };
+  assign \$383  = { \$382 [37], \$382  };
+  assign \$385  = { \$384 [36], \$384  };
+  assign \$387  = { \$386 [36], \$386  };
+  assign \$389  = { \$388 [35], \$388  };
+  assign \$391  = { \$390 [34], \$390  };
+  assign \$393  = { \$392 [35], \$392  };
+  assign \$395  = { \$394 [36], \$394  };
+  assign \$397  = { \$396 [36], \$396  };
+  assign \$399  = { \$398 [36], \$398  };
+  assign \$401  = { \$400 [35], \$400  };
+  assign \$403  = { \$402 [34], \$402  };
+  assign \$405  = { \$404 [35], \$404  };
+  assign \$407  = { \$406 [36], \$406  };
+  assign \$409  = { \$408 [36], \$408  };
+  assign \$411  = { \$410 [36], \$410  };
+  assign \$413  = { \$412 [35], \$412  };
+  assign \$415  = { \$414 [34], \$414  };
+  assign \$417  = { \$416 [35], \$416  };
+  assign \$419  = { \$418 [36], \$418  };
+  assign \$421  = { \$420 [36], \$420  };
+  assign \$423  = { \$422 [37], \$422  };
+  assign \$425  = { \$424 [35], \$424  };
+  assign \$427  = { \$426 [34], \$426  };
+  assign \$429  = { \$428 [35], \$428  };
+  assign \$431  = { \$430 [36], \$430  };
+  assign \$433  = { \$432 [36], \$432  };
+  assign \$435  = { \$434 [37], \$434  };
+  assign \$437  = { \$436 [37], \$436  };
+  assign \$439  = { \$438 [34], \$438  };
+  assign \$441  = { \$440 [35], \$440  };
+  assign \$443  = { \$442 [36], \$442  };
+  assign \$445  = { \$444 [36], \$444  };
+  assign \$447  = { \$446 [37], \$446  };
+  assign \$449  = { \$448 [37], \$448  };
+  assign \$451  = { \$450 [37], \$450  };
 endmodule
 
 (* generator = "Amaranth" *)
-module \tsfimm_p_n16_t10.quotient0 (value, vd, out_valid, den);
-  input signed [40:0] value;
-  wire signed [40:0] value;
+module \tsfimm_p_n16_t10.quotient0 (den, vd, out_valid, value);
+  input [21:0] den;
+  wire [21:0] den;
   output signed [16:0] vd;
   wire signed [16:0] vd;
   input out_valid;
   wire out_valid;
-  input [21:0] den;
-  wire [21:0] den;
+  input signed [40:0] value;
+  wire signed [40:0] value;
   wire \$1 ;
   wire \$2 ;
   wire [30:0] \$3 ;
@@ -4023,14 +3615,14 @@ module \tsfimm_p_n16_t10.quotient0 (value, vd, out_valid, den);
   assign den_zero = ~ \$1 ;
   assign vd = \$1  ? \value$15  : 17'h00000;
   \tsfimm_p_n16_t10.quotient0.f2fp  f2fp (
-    .\port$1003$0 (\$3 ),
-    .\port$828$0 (\$2 ),
+    .\port$702$0 (\$2 ),
+    .\port$877$0 (\$3 ),
     .value(\value$15 )
   );
   \tsfimm_p_n16_t10.quotient0.fdiv  fdiv (
     .a(a_f32),
     .b(b_f32),
-    .\port$1003$0 (\$3 ),
+    .\port$877$0 (\$3 ),
     .sign(\$2 )
   );
   \tsfimm_p_n16_t10.quotient0.fp2f_a  fp2f_a (
@@ -4038,7 +3630,7 @@ module \tsfimm_p_n16_t10.quotient0 (value, vd, out_valid, den);
     .value(value)
   );
   \tsfimm_p_n16_t10.quotient0.fp2f_b  fp2f_b (
-    .\port$755$0 (den),
+    .\port$630$0 (den),
     .result(b_f32)
   );
   assign num = value;
@@ -4054,14 +3646,14 @@ module \tsfimm_p_n16_t10.quotient0 (value, vd, out_valid, den);
 endmodule
 
 (* generator = "Amaranth" *)
-module \tsfimm_p_n16_t10.quotient0.f2fp (\port$1003$0 , value, \port$828$0 );
+module \tsfimm_p_n16_t10.quotient0.f2fp (\port$877$0 , value, \port$702$0 );
   reg \$auto$verilog_backend.cc:2542:dump_module$2  = 0;
-  input [30:0] \port$1003$0 ;
-  wire [30:0] \port$1003$0 ;
+  input [30:0] \port$877$0 ;
+  wire [30:0] \port$877$0 ;
   output signed [16:0] value;
   reg signed [16:0] value;
-  input \port$828$0 ;
-  wire \port$828$0 ;
+  input \port$702$0 ;
+  wire \port$702$0 ;
   wire [8:0] \$1 ;
   wire \$10 ;
   wire \$11 ;
@@ -4100,10 +3692,10 @@ module \tsfimm_p_n16_t10.quotient0.f2fp (\port$1003$0 , value, \port$828$0 );
   wire sticky4;
   wire [7:0] t;
   wire tiny;
-  assign big = \port$1003$0 [30:23] >= 7'h7f;
-  assign \$1  = 7'h7e - \port$1003$0 [30:23];
-  assign half0 = \$1 [0] ? \$2  : { 1'h1, \port$1003$0 [22:7] };
-  assign \$3  = | \port$1003$0 [6:0];
+  assign big = \port$877$0 [30:23] >= 7'h7f;
+  assign \$1  = 7'h7e - \port$877$0 [30:23];
+  assign half0 = \$1 [0] ? \$2  : { 1'h1, \port$877$0 [22:7] };
+  assign \$3  = | \port$877$0 [6:0];
   assign \$5  = \$1 [0] & \$4 ;
   assign sticky0 = \$3  | \$5 ;
   assign half1 = \$1 [1] ? \$6  : half0;
@@ -4123,11 +3715,11 @@ module \tsfimm_p_n16_t10.quotient0.f2fp (\port$1003$0 , value, \port$828$0 );
   assign \$17  = \$1 [4] & \$16 ;
   assign sticky4 = sticky3 | \$17 ;
   assign tiny = \$1 [7:0] > 5'h10;
-  assign \$18  = ~ \port$828$0 ;
+  assign \$18  = ~ \port$702$0 ;
   assign \$19  = sticky4 | \$18 ;
   assign \$20  = half4[0] & \$19 ;
   assign mag = half4[16:1] + \$20 ;
-  assign \$21  = \port$828$0  ? 17'h10000 : 17'h0ffff;
+  assign \$21  = \port$702$0  ? 17'h10000 : 17'h0ffff;
   assign \$22  = - mag;
   assign \$23  = mag[16] ? 17'h0ffff : mag;
   always @* begin
@@ -4137,16 +3729,16 @@ module \tsfimm_p_n16_t10.quotient0.f2fp (\port$1003$0 , value, \port$828$0 );
       value = \$21 ;
     end else if (tiny) begin
       value = 17'h00000;
-    end else if (\port$828$0 ) begin
+    end else if (\port$702$0 ) begin
       value = \$22 [16:0];
     end else begin
       value = \$23 ;
     end
   end
-  assign f = { \port$828$0 , \port$1003$0  };
+  assign f = { \port$702$0 , \port$877$0  };
   assign t = \$1 [7:0];
-  assign \$2  = { 2'h1, \port$1003$0 [22:8] };
-  assign \$4  = \port$1003$0 [7];
+  assign \$2  = { 2'h1, \port$877$0 [22:8] };
+  assign \$4  = \port$877$0 [7];
   assign \$6  = { 2'h0, half0[16:2] };
   assign \$9  = { 4'h0, half1[16:4] };
   assign \$12  = { 8'h00, half2[16:8] };
@@ -4154,13 +3746,13 @@ module \tsfimm_p_n16_t10.quotient0.f2fp (\port$1003$0 , value, \port$828$0 );
 endmodule
 
 (* generator = "Amaranth" *)
-module \tsfimm_p_n16_t10.quotient0.fdiv (b, sign, \port$1003$0 , a);
+module \tsfimm_p_n16_t10.quotient0.fdiv (b, sign, \port$877$0 , a);
   input [31:0] b;
   wire [31:0] b;
   output sign;
   wire sign;
-  output [30:0] \port$1003$0 ;
-  wire [30:0] \port$1003$0 ;
+  output [30:0] \port$877$0 ;
+  wire [30:0] \port$877$0 ;
   input [31:0] a;
   wire [31:0] a;
   wire \$1 ;
@@ -4578,7 +4170,7 @@ module \tsfimm_p_n16_t10.quotient0.fdiv (b, sign, \port$1003$0 , a);
   assign exp_n = \$162 [9:0];
   assign fdiv_packed = \$168 [30:0];
   assign q = { sign, \$169  };
-  assign \port$1003$0  = \$169 ;
+  assign \port$877$0  = \$169 ;
   assign \$161  = \$158 [25];
   assign \$164  = { \$163 [10], \$163 [10], \$163 [10], \$163 [10], \$163 [10], \$163 [10], \$163 [10], \$163 [10], \$163 , 23'h000000 };
 endmodule
@@ -4683,11 +4275,11 @@ module \tsfimm_p_n16_t10.quotient0.fp2f_a (result, value);
 endmodule
 
 (* generator = "Amaranth" *)
-module \tsfimm_p_n16_t10.quotient0.fp2f_b (result, \port$755$0 );
+module \tsfimm_p_n16_t10.quotient0.fp2f_b (result, \port$630$0 );
   output [31:0] result;
   wire [31:0] result;
-  input [21:0] \port$755$0 ;
-  wire [21:0] \port$755$0 ;
+  input [21:0] \port$630$0 ;
+  wire [21:0] \port$630$0 ;
   wire [23:0] \$1 ;
   wire [29:0] \$10 ;
   wire [29:0] \$11 ;
@@ -4729,7 +4321,7 @@ module \tsfimm_p_n16_t10.quotient0.fp2f_b (result, \port$755$0 );
   wire [22:0] norm4;
   wire sign;
   wire signed [22:0] value;
-  assign \$1  = - \port$755$0 ;
+  assign \$1  = - \port$630$0 ;
   assign \$3  = ! \$2 [22:7];
   assign \$5  = \$3  ? \$4  : { 31'h00000000, \$2 [22:0] };
   assign \$6  = ! \$5 [22:15];
@@ -4752,7 +4344,7 @@ module \tsfimm_p_n16_t10.quotient0.fp2f_b (result, \port$755$0 );
   assign \$31  = ! \$2 [22:0];
   assign result = \$31  ? 32'd0 : { 1'h0, \$30 [30:0] };
   assign sign = 1'h0;
-  assign value = { 1'h0, \port$755$0  };
+  assign value = { 1'h0, \port$630$0  };
   assign mag = \$2 [22:0];
   assign norm4 = \$5 [22:0];
   assign norm3 = \$8 [22:0];
@@ -4761,8 +4353,8 @@ module \tsfimm_p_n16_t10.quotient0.fp2f_b (result, \port$755$0 );
   assign norm0 = \$17 [22:0];
   assign exp = { \$23 [8], \$23  };
   assign fp2f_packed = \$30 [30:0];
-  assign \$2  = { 2'h0, \port$755$0  };
-  assign \$4  = { 16'h0000, \port$755$0 , 16'h0000 };
+  assign \$2  = { 2'h0, \port$630$0  };
+  assign \$4  = { 16'h0000, \port$630$0 , 16'h0000 };
   assign \$7  = { 7'h00, \$5 [22:0], 8'h00 };
   assign \$10  = { 3'h0, \$8 [22:0], 4'h0 };
   assign \$13  = { 1'h0, \$11 [22:0], 2'h0 };

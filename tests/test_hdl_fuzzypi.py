@@ -15,6 +15,7 @@ from amaranth.sim import Simulator
 
 from golden import fuzzypi as golden_fuzzypi
 from golden import make_plan, paper_controller, random_spec
+from golden.general.convert import controller_system_plan
 from hdl_gen.im import IM
 from hdl_gen.constmul import csd_digits
 from hdl_gen.ipm import IPM, SatConstProduct
@@ -455,7 +456,7 @@ def left_a_limit(rr, lo, hi):
 @pytest.mark.parametrize("spec,arch,count", CONTROLLER_CASES)
 def test_fuzzypi_against_golden(spec, arch, count):
     from hdl_gen.fuzzypi import FuzzyPI
-    plan = make_plan(spec)
+    plan = controller_system_plan(spec)
     dut = FuzzyPI(plan=plan, arch=arch)
     assert dut.latency == (1 if arch == "oneshot" else 5)
     check_controller(plan, dut, count)
@@ -464,7 +465,7 @@ def test_fuzzypi_against_golden(spec, arch, count):
 @pytest.mark.parametrize("stages,latency", STAGES_CASES)
 def test_fuzzypi_explicit_stages_against_golden(stages, latency):
     from hdl_gen.fuzzypi import FuzzyPI
-    plan = make_plan(paper_spec(n=10, t=6))
+    plan = controller_system_plan(paper_spec(n=10, t=6))
     dut = FuzzyPI(plan=plan, arch="pipeline", stages=stages)
     assert dut.stages == stages
     assert dut.latency == latency
@@ -496,7 +497,7 @@ def check_controller(plan, dut, count):
 @pytest.mark.parametrize("arch", ["oneshot", "pipeline"])
 def test_fuzzypi_latency_is_measured(arch):
     from hdl_gen.fuzzypi import FuzzyPI
-    plan = make_plan(paper_controller(n=8, t=4))
+    plan = controller_system_plan(paper_controller(n=8, t=4))
     dut = FuzzyPI(plan=plan, arch=arch)
     edges = []
 
@@ -520,7 +521,7 @@ def test_fuzzypi3_against_golden(arch, count):
     from golden.setpoints import TORQUE_LIMITS_NM
     from hdl_gen.fuzzypi import FuzzyPI3
     # three different small controllers, each with the torque limits of its joint (docs/spec.md §6)
-    plans = tuple(make_plan(random_spec(20 + j, n=10, t=4, f_range=(2, 4)).replace(
+    plans = tuple(controller_system_plan(random_spec(20 + j, n=10, t=4, f_range=(2, 4)).replace(
         kp=4.0, ki=0.5, vmin=lo, vmax=hi)) for j, (lo, hi) in enumerate(TORQUE_LIMITS_NM))
     dut = FuzzyPI3(plans=plans, arch=arch)
     assert dut.latency == (1 if arch == "oneshot" else 5)
@@ -545,9 +546,9 @@ def test_fuzzypi3_against_golden(arch, count):
 
 def test_fuzzypi_rejects_bad_parameters():
     from hdl_gen.fuzzypi import FuzzyPI, FuzzyPI3
-    plan = make_plan(paper_controller(n=8, t=4))
-    assert_rejects(TypeError, "plan must be a ControllerPlan", lambda: FuzzyPI(plan=plan.ipm))
+    plan = controller_system_plan(paper_controller(n=8, t=4))
+    assert_rejects(TypeError, "plan must be a GeneralControllerPlan", lambda: FuzzyPI(plan=plan.ipm))
     assert_rejects(ValueError, "arch must be one of", lambda: FuzzyPI(plan=plan, arch="fast"))
     assert_rejects(ValueError, "exactly three", lambda: FuzzyPI3(plans=(plan, plan)))
-    assert_rejects(TypeError, r"plans\[1\] must be a ControllerPlan",
+    assert_rejects(TypeError, r"plans\[1\] must be a GeneralControllerPlan",
                    lambda: FuzzyPI3(plans=(plan, plan.im, plan)))

@@ -208,7 +208,7 @@ def test_binary32_matches_golden(name):
     assert dut.divider == "binary32"
     assert dut.stages == general_presets(plan, "binary32")[arch]
     if arch == "pipeline":
-        assert "d13" in dut.stages
+        assert dut.stages == ("in", "mfm", "om", "out")       # the paper's TS-FIMM-P cuts
     _check(plan, dut, count=100)
 
 
@@ -336,7 +336,7 @@ def test_v2_binary32_generate(tmp_path):
     meta = json.loads(next(tmp_path.glob("*.json")).read_text())
     assert meta["name"].startswith("tsfimm_p_b32_n12_t")
     assert meta["parameters"]["divider"] == meta["general"]["divider"] == "binary32"
-    assert "d13" in meta["stages"]
+    assert meta["stages"] == ["in", "mfm", "om", "out"]
     res = _cli("generate", "--design", "tsfimm", "--fis",
                str(ROOT / "tests" / "data" / "imp_smooth3.fis"), "--divider", "binary32",
                "-o", str(tmp_path / "w"))
