@@ -43,7 +43,7 @@ export WAVES
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: feature-matrix accuracy-general help install test verilog generate lint sim synth-one cold-cache-check sim-all general-all fuzz-general fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean accuracy bulk exhaustive formal active-equivalence synth-axis axis-all synth-deep mutation-fixed
+.PHONY: feature-matrix accuracy-general help install test verilog generate lint sim synth-one cold-cache-check sim-all general-all fuzz-general fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean accuracy bulk exhaustive formal active-equivalence equivalence synth-axis axis-all synth-deep mutation-fixed
 
 help:
 	@grep -E '^## ' Makefile | sed 's/^## //'
@@ -109,6 +109,12 @@ mutation:
 ## active-equivalence  --rules active equals --rules all at every input pair, N = 8 (Verilator): reports/active_equivalence.md
 active-equivalence:
 	$(TESTENV) $(PYTHON) -m tb.active_equivalence --report reports/active_equivalence.md
+
+## equivalence    the paper's configurations as generated at commit OLD against the general machine of this checkout on specs/paper_v2.toml (--divider binary32, the same cuts), N = 8, 10 x T = 4, 10: every input pair side by side and a Yosys miter, reports/equivalence.md: make equivalence OLD=bef7dd5 [EQUIV_TIMEOUT=600]
+OLD ?= HEAD
+EQUIV_TIMEOUT ?= 600
+equivalence:
+	$(PYTHON) -m tb.equivalence --paper $(OLD) --timeout $(EQUIV_TIMEOUT) --report reports/equivalence.md
 
 ## mutation-fixed the same for the fixed divider in a deep pipeline: reports/mutation_fixed.md
 mutation-fixed:
