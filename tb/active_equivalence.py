@@ -7,7 +7,7 @@ driven with every (x0, x1) pair one per clock (:mod:`tb.cocotb_exhaustive`); eac
 on every cycle with the golden model (every rule), and the two output streams are compared
 with each other, value for value. Specs: the paper's controller (T = 4 and 10), ``specs/example_5x3.toml``
 and random specs that satisfy the active-rule precondition
-(:func:`golden.active.random_active_spec`).
+(:func:`golden.spec.random_active_spec`).
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ def _example():
 
 
 def _random(seed):
-    from golden.active import random_active_spec
+    from golden.spec import random_active_spec
 
     return random_active_spec(seed, n=8)
 

@@ -1,6 +1,6 @@
-"""The active-rule precondition of the paper's machine (golden.active: three overlapping MFs
-are refused, with the input, MFs and interval), checked against the golden model's own degrees
-(golden.general.model.degree at every raw input), and ``--rules active`` of ``python -m
+"""The active-rule precondition (golden.general.active: three overlapping MFs are refused, with
+the input, the raw input and the MFs) on v1 controllers, checked against the golden model's own
+degrees (golden.general.model.degree at every raw input), and ``--rules active`` of ``python -m
 golden``."""
 
 import warnings
@@ -8,7 +8,8 @@ import warnings
 import numpy as np
 import pytest
 
-from golden import active, make_plan, paper_controller, random_spec
+from golden import paper_controller, random_spec
+from golden.spec import random_active_spec
 from golden.general.active import active_cells, active_violation
 from golden.general.convert import controller_plan
 from golden.general.model import degree, evaluate_pair
@@ -31,29 +32,8 @@ def _most_nonzero(plan):
 @pytest.mark.parametrize("t", [4, 10])
 def test_paper_holds_n8(t):
     spec = paper_controller(n=8, t=t)
-    assert active.holds(make_plan(spec).tsfim)
     plan = controller_plan(spec)
     assert _most_nonzero(plan) == 2 and active_violation(plan) is None
-
-
-def test_paper_segments_by_hand():
-    plan = make_plan(paper_controller(n=8, t=4)).tsfim
-    s0, s1 = active.segments(plan)
-    assert (s0.bounds, s0.slots) == (s1.bounds, s1.slots)
-    # centres -0.75 .. 0.75 in units 2^-4
-    assert s0.bounds == (-12, -8, -4, 0, 4, 8, 12)
-    S = active.Slot
-    assert s0.slots == (
-        (S(0, 0),),                     # [-1, -0.75): LN only (at its plateau)
-        (S(0, 0), S(1, 0)),             # LN falling, MN rising
-        (S(1, 1), S(2, 0)),             # MN falling, SN rising
-        (S(2, 1), S(3, 0)),
-        (S(3, 1), S(4, 0)),
-        (S(4, 1), S(5, 0)),
-        (S(5, 1), S(6, 0)),             # MP falling, LP rising
-        (S(6, 0),),                     # [0.75, 1): LP only
-    )
-    assert s0.interval(0) == (-1.0, -0.75) and s0.interval(7) == (0.75, 1.0)
 
 
 def _paper_with(mfs0):
@@ -68,16 +48,13 @@ def test_three_overlapping_mfs_are_refused_with_the_interval():
     mfs = list(base.mfs0)
     # SN widened to (-0.75, -0.25, 0): on (-0.75, -0.5) LN, MN and SN are all non-zero
     mfs[2] = MembershipFunction("tri", (-0.75, -0.25, 0.0), "SN")
-    plan = make_plan(_paper_with(mfs)).tsfim
-    assert not active.holds(plan)
-    with pytest.raises(active.ActiveRuleError) as exc:
-        active.check_active(plan)
-    msg = str(exc.value)
-    assert "\n" not in msg
-    assert "input0[0] (LN)" in msg and "input0[1] (MN)" in msg and "input0[2] (SN)" in msg
-    assert "(-0.75, -0.5)" in msg and "--rules all" in msg
-    # x1 is untouched: only input0 is named
-    assert "input1" not in msg
+    msg = active_violation(controller_plan(_paper_with(mfs)))
+    assert msg is not None and "\n" not in msg
+    assert "input 'x0'" in msg and "LN, MN, SN" in msg and "--rules all" in msg
+    # the first raw input where the three overlap: just above -0.75
+    assert "raw input -191 (x = -0.74609375)" in msg
+    # x1 is untouched: only input x0 is named
+    assert "'x1'" not in msg
 
 
 def test_overlap_on_input1_is_named():
@@ -86,10 +63,9 @@ def test_overlap_on_input1_is_named():
     # SP widened to (-0.25, 0.25, 0.75): SN, ZZ, SP overlap on (-0.25, 0) (the first such
     # interval; ZZ, SP, MP also overlap on (0.25, 0.5))
     mfs[4] = MembershipFunction("tri", (-0.25, 0.25, 0.75), "SP")
-    plan = make_plan(base.replace(mfs1=tuple(mfs))).tsfim
-    msg = active.active_violation(plan)
-    assert msg is not None and "input1[2] (SN), input1[3] (ZZ), input1[4] (SP)" in msg
-    assert "(-0.25, 0.0)" in msg and "input0" not in msg
+    msg = active_violation(controller_plan(base.replace(mfs1=tuple(mfs))))
+    assert msg is not None and "input 'x1'" in msg and "SN, ZZ, SP" in msg
+    assert "(x = -0.24609375)" in msg and "'x0'" not in msg
 
 
 def test_touching_supports_are_allowed_and_outside_domain_ignored():
@@ -102,23 +78,26 @@ def test_touching_supports_are_allowed_and_outside_domain_ignored():
     # A, B, C overlap on (-2.5, -2): outside the domain. B and C on (-1, 0), C and D on (0, 1).
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        plan = make_plan(_paper_with(mfs)).tsfim
-    assert active.holds(plan)
-    assert _most_nonzero(controller_plan(_paper_with(mfs))) == 2
+        plan = controller_plan(_paper_with(mfs))
+    assert active_violation(plan) is None
+    assert _most_nonzero(plan) == 2
     # A's end moved into the domain: A = rt(-3, -0.5) overlaps B and C on (-1, -0.5)
     mfs[0] = MembershipFunction("rt", (-3.0, -0.5), "A")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        plan = make_plan(_paper_with(mfs)).tsfim
-    msg = active.active_violation(plan)
-    assert msg is not None and "(-1.0, -0.5)" in msg
+        plan = controller_plan(_paper_with(mfs))
+    msg = active_violation(plan)
+    # the first raw input of the domain, x = -1, is inside (-3, -0.5) of A's ramp
+    assert msg is not None and "(x = -1.0)" in msg and "A, B, C" in msg
 
 
 def test_random_active_specs_hold_and_random_specs_mostly_do_not():
-    assert all(active.holds(make_plan(active.random_active_spec(s)).tsfim) for s in range(50))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        broken = sum(not active.holds(make_plan(random_spec(s)).tsfim) for s in range(20))
+        assert all(active_violation(controller_plan(random_active_spec(s))) is None
+                   for s in range(50))
+        broken = sum(active_violation(controller_plan(random_spec(s))) is not None
+                     for s in range(20))
     assert broken >= 10        # the precondition check does refuse overlapping triangles
 
 
@@ -132,7 +111,6 @@ def test_gaps_give_zero():
         spec = ControllerSpec(n=8, t=4, mfs0=tuple(mfs), mfs1=base.mfs1,
                               a=[[0.5] * 7] * 2, b=[[0.25] * 7] * 2, c=[[0.5] * 7] * 2)
         plan = controller_plan(spec)
-    assert active.holds(make_plan(spec).tsfim)
     assert active_violation(plan) is None
     x0, x1 = _all_pairs(plan)
     got = evaluate_pair(plan, x0, x1, divider="binary32")
@@ -173,8 +151,7 @@ def test_random_active_specs_have_two_mfs_at_most_everywhere(seed):
     """What the precondition promises, checked on the golden model's degrees at every raw
     input (N = 8): at most two non-zero MFs per input value; and the general machine's
     precondition (adjacent pairs, the full grid) holds too, with 4 cells."""
-    spec = active.random_active_spec(seed, n=8)
-    assert active.holds(make_plan(spec).tsfim)
+    spec = random_active_spec(seed, n=8)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
         plan = controller_plan(spec)

@@ -90,7 +90,7 @@ def fuzz_case(seed: int, rules: str = "all") -> FuzzCase:
         spec = random_spec(seed)
         core = GeneralTSFIM
     elif rules == "active":
-        from golden.active import random_active_spec
+        from golden.spec import random_active_spec
 
         spec = random_active_spec(seed)
         core = ActiveGeneralTSFIM
@@ -199,7 +199,7 @@ def _tool_versions() -> dict:
 
 _ACTIVE_INTRO = (
     "The active-rule TS-FIMM (`--rules active`) on random specs that satisfy its precondition "
-    "(`golden.active.random_active_spec(seed)`: random partitions, F0, F1 in [2, 9], triangles "
+    "(`golden.spec.random_active_spec(seed)`: random partitions, F0, F1 in [2, 9], triangles "
     "inside their neighbours' centres, sometimes with gaps or breakpoints beyond [-1, 1], "
     "coefficients either a few shared (A, B) pairs or independent, N in [4, 20], T in [2, 12]), "
     "with the random architecture, divider and cut choice below, against the dense golden "
