@@ -2,11 +2,12 @@
 
 Components (all :class:`amaranth.lib.wiring.Component`, each with a ``latency`` property):
 
-- :mod:`hdl_gen.membership`: membership functions μRT, μLT, μT and the group of one input (MFG);
-- :mod:`hdl_gen.rules`: the operation module (OM), F0·F1 ``min`` operators;
-- :mod:`hdl_gen.ofm`: the output function module (consequents, WM-g, NM/DM adder trees, FP2F,
-  binary32 division, F2FP);
-- :mod:`hdl_gen.tsfimm`: the TS-FIM module in its one-shot and pipelined variants;
+- :mod:`hdl_gen.general`: the one TS-FIM machine of every system (the paper's controller, a v1
+  or v2 spec, an imported .fis/.fll), its structure in :mod:`hdl_gen.general_timing` and
+  :mod:`hdl_gen.general_view`; :mod:`hdl_gen.general_active`: its active-rule variant;
+  :mod:`hdl_gen.quotient`, :mod:`hdl_gen.float32`: the two dividers; :mod:`hdl_gen.table_mf`:
+  smooth MFs by table;
+- :mod:`hdl_gen.fuzzypi`, :mod:`hdl_gen.ipm`, :mod:`hdl_gen.im`: the Fuzzy-PI controllers;
 - :mod:`hdl_gen.generate`: the design registry and Verilog generation; :mod:`hdl_gen.options`:
   the generator options, declared once; :mod:`hdl_gen.cli`: ``python -m hdl_gen``;
 - :mod:`hdl_gen.registered`: the registered top of a binary32 unit;
@@ -14,7 +15,7 @@ Components (all :class:`amaranth.lib.wiring.Component`, each with a ``latency`` 
 - helpers: :mod:`hdl_gen.pipeline` (register cut points), :mod:`hdl_gen.constmul`
   (shift-add constant products, rounding).
 
-Widths and constants come from the width plan :func:`golden.plan.make_plan`.
+Widths and constants come from the width plan :func:`golden.general.plan.make_general_plan`.
 """
 
 from importlib import metadata as _metadata

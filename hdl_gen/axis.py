@@ -1,6 +1,6 @@
 """AXI4-Stream wrapper of a flat-port core: back-pressure by credits and an output FIFO.
 
-The generated cores (:class:`~hdl_gen.tsfimm.TSFIMM`, :class:`~hdl_gen.fuzzypi.FuzzyPI`,
+The generated cores (:class:`~hdl_gen.general.GeneralTSFIM`, :class:`~hdl_gen.fuzzypi.FuzzyPI`,
 :class:`~hdl_gen.fuzzypi.FuzzyPI3`, :class:`~hdl_gen.general.GeneralTSFIM` with any number of
 inputs and outputs) take a sample on every clock and cannot stall: their
 registers load on every edge. :class:`AxisWrapper` gives them an AXI4-Stream slave for the

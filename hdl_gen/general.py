@@ -1,6 +1,6 @@
 """The TS-FIM of a general Takagi-Sugeno system (spec v2): ``docs/numerics.md``, in hardware.
 
-:class:`GeneralTSFIM` is the machine of :mod:`hdl_gen.tsfimm` generalised: k = 1..8 inputs,
+:class:`GeneralTSFIM` is the paper's TS-FIM (§4.2) generalised: k = 1..8 inputs,
 a rule list (don't-care, negation, ``and``/``or``, weights), the ``min`` or ``prod`` t-norm,
 trapezoids and vertical edges, smooth MFs by table (:class:`hdl_gen.table_mf.TableMF`), one or
 more outputs, ``wtaver`` (the fixed divider, or the paper's binary32 one with

@@ -31,7 +31,7 @@ __all__ = ["ActiveGeneralTSFIM", "active_general_segments"]
 
 class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
     """Active-rule TS-FIM of a general system (docs/numerics.md §5, docs/general.md §3.1; paper
-    §4.2 with the active-rule selection of the 2-input :class:`hdl_gen.active.ActiveTSFIMM`).
+    §4.2 with an active-rule selection: per input the two MFs that can be non-zero).
 
     For the grid inputs g (those some rule reads, F_g MFs each) and cells
     c ∈ {0, 1}^k (c_g = 0 where F_g = 1)::

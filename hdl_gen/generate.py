@@ -15,13 +15,12 @@ Default top-level module names (``--name NAME`` replaces it; the file is then ``
 explicit ``stages``; ``_s<hash>`` is appended for a spec other than the paper's controller: the
 first 8 hex digits of the SHA-256 of its TOML, so it changes with every retuned constant --
 give ``name`` for a stable one; ``_active`` ends the name of a controller built with
-``rules="active"`` (:class:`hdl_gen.active.ActiveTSFIMM`):
+``rules="active"`` (:class:`hdl_gen.general_active.ActiveGeneralTSFIM`):
 
 ============  ==================================  =============================================
 design        default module name                 ports (besides clk, rst, in_valid, out_valid)
 ============  ==================================  =============================================
-tsfimm        ``tsfimm_<arch>_n<N>_t<T>[_s<h>]``    x0, x1 -> vd
-tsfimm (v2)   ``tsfimm_<arch>_n<N>_t<T>_s<h>``      x0..x{k-1} -> vd or vd_<output name>
+tsfimm        ``tsfimm_<arch>_n<N>_t<T>[_s<h>]``    x0..x{k-1} -> vd (one output) or vd_<name>
 fuzzypi       ``fuzzypi_<arch>_n<N>_t<T>[_s<h>]``   ysp, y -> r
 fuzzypi3      ``fuzzypi3_<arch>_n<N>_t<T>[_s<h>]``  ysp0..2, y0..2 -> r0..2
 fp2f          ``fp2f_w<W>_f<F>``                  value -> result   (binary32 units: output
@@ -29,20 +28,21 @@ fdiv          ``fdiv``                            a, b -> q          registered,
 f2fp          ``f2fp_n<N>``                       f -> value
 ============  ==================================  =============================================
 
-A v2 spec (``version = 2``: a general system, :mod:`golden.general`) builds
-:class:`hdl_gen.general.GeneralTSFIM` for ``--design tsfimm``; ``<h>`` hashes its canonical
-TOML (``golden.general.spec_toml.to_toml``), ``<arch>`` is ``os``, ``p`` or the cuts
-(:func:`hdl_gen.general.general_presets`; ``p<MHz><target>`` placed for a clock). Its divider
-is ``fixed`` by default; ``--divider binary32`` (a ``wtaver`` system only) gives every output
-the paper's FP2F → FDiv → F2FP quotient and ``_b32`` after ``<arch>``. ``--interface axis``
-wraps it as any TS-FIMM (``s_axis_tdata``: x0 .. x{k-1}, x0 lowest; ``m_axis_tdata``: the
-outputs, the first lowest). ``--fmax``/``--target`` place its cuts from its own statement
-(:func:`hdl_gen.general_timing.general_segments`, the fine structure of
-:mod:`hdl_gen.general_timing`; ``meta["placement"]`` as for the paper's machine).
-``--design fuzzypi``/``fuzzypi3`` on a system with two inputs, one output and a ``[fuzzypi]``
-table build :class:`hdl_gen.fuzzypi.FuzzyPI` on the general machine
-(:func:`golden.general.plan.make_system_plan`; ``fuzzypi_<arch>_n<N>_t<T>_s<h>``, ``_b32`` as for
-tsfimm; ``meta["system"]`` the TS-FIM's port scaling; docs/fuzzypi.md). ``--rules active`` builds :class:`hdl_gen.general_active.ActiveGeneralTSFIM` (name
+Every controller is one system model (:class:`golden.general.system.FuzzySystem`): the paper's
+controller and a v1 file through :func:`golden.general.convert.from_controller`, a v2 file
+(``version = 2``), an imported ``.fis``/``.fll``; one machine builds it
+(:class:`hdl_gen.general.GeneralTSFIM`). ``<h>`` hashes the file's canonical TOML (v1: the v1
+text, v2: ``golden.general.spec_toml.to_toml``); ``<arch>`` is ``os``, ``p`` or the cuts
+(:func:`hdl_gen.general.general_presets`; ``p<MHz><target>`` placed for a clock). The divider
+of a ``wtaver`` system is the file's default -- ``binary32`` (the paper's FP2F → FDiv → F2FP)
+for the paper's controller and a v1 file, ``fixed`` for a v2 or imported one -- and the other
+one adds ``_fx`` or ``_b32`` after ``<arch>``. ``--interface axis`` wraps any core
+(``s_axis_tdata``: x0 .. x{k-1}, x0 lowest; ``m_axis_tdata``: the outputs, the first lowest).
+``--fmax``/``--target`` place its cuts from its own statement
+(:func:`hdl_gen.general_timing.general_segments`; ``meta["placement"]``).
+``--design fuzzypi``/``fuzzypi3`` on a system with two inputs, one output and the Fuzzy-PI gains
+build :class:`hdl_gen.fuzzypi.FuzzyPI` (:func:`golden.general.plan.make_system_plan`;
+``meta["system"]`` the TS-FIM's port scaling; docs/fuzzypi.md). ``--rules active`` builds :class:`hdl_gen.general_active.ActiveGeneralTSFIM` (name
 ending ``_active``) where :func:`golden.general.active.active_violation` holds, else a one-line
 error stating why. ``meta["general"]`` (:func:`hdl_gen.general_meta.general_meta`)
 holds the port scaling: per input and output port its centre, scale, declared range and what
@@ -712,23 +712,25 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
         binary32 units.
     n, t : int
         Resolutions N (4..20) and T (2..12). ``f2fp`` needs only ``n``; ``fdiv`` neither.
-    spec : None, ControllerSpec or path
-        The controller; None for the paper's controller (docs/spec.md §3). ``n``/``t`` override its
+    spec : None, ControllerSpec, FuzzySystem or path
+        The controller; None for the paper's controller (docs/spec.md §3); a v1 or v2 TOML file
+        or object, loaded into the one system model. ``n``/``t`` override its
         resolutions. For fuzzypi3 one spec (used for the three joints with the torque limits
         of the robot scenario, :func:`golden.setpoints.joint_specs`) or a sequence of three.
     stages : sequence of str or None
-        Explicit register cuts of the TS-FIMM (see :func:`hdl_gen.tsfimm.tsfimm_cuts`; the
-        Fuzzy-PI tops also take the IPM's ``ipm_e``, ``ipm_p`` first).
+        Explicit register cuts of the TS-FIM (its ``cuts``; the Fuzzy-PI tops also take the
+        IPM's ``ipm_e``, ``ipm_p`` first).
     divider : str
-        tsfimm, fuzzypi, fuzzypi3: ``"binary32"`` (default) or ``"fixed"``.
+        tsfimm, fuzzypi, fuzzypi3 of a wtaver system: ``"binary32"`` or ``"fixed"`` (default:
+        binary32 for the paper's controller and a v1 spec, fixed for a v2 or imported system).
     fmax, target : float, str
         With ``arch="pipeline"``: place the cuts for a clock of ``fmax`` MHz on ``target``
         (``"xc6v"`` or ``"ecp5"``) with :func:`hdl_gen.timing.place`; the placement goes to
         ``meta["placement"]``.
     rules : str or None
-        tsfimm, fuzzypi, fuzzypi3: ``"all"`` (default, the paper's machine) or ``"active"``
-        (:class:`hdl_gen.active.ActiveTSFIMM`, cuts :data:`hdl_gen.active.CUTS`; the default
-        module name ends in ``_active``).
+        tsfimm, fuzzypi, fuzzypi3: ``"all"`` (default) or ``"active"``
+        (:class:`hdl_gen.general_active.ActiveGeneralTSFIM`, where its precondition holds; the
+        default module name ends in ``_active``).
     name : str or None
         Top-level module name (and file stem); default: the design's name rule (see the
         module docstring).

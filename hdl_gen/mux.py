@@ -1,6 +1,6 @@
 """Constant tables read by an index: a tree of 2:1 multiplexers on the index bits.
 
-The active-rule machines (:mod:`hdl_gen.active`, :mod:`hdl_gen.general_timing`) select their
+The active-rule machine (:mod:`hdl_gen.general_active`, :mod:`hdl_gen.general_timing`) selects its
 candidate rules' degrees, consequents and constants with :func:`select`.
 """
 

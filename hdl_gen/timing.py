@@ -7,11 +7,10 @@ enables just enough cuts for every stage to fit the period. :func:`place` walks 
 statement (:class:`Segments`), accumulating the delay of each segment, and enables the cut
 before a segment that would overflow the budget (period − register overhead). A single segment
 longer than the budget cannot be split: it is reported as the limit. The statements are the
-blocks' own: :func:`hdl_gen.tsfimm.tsfimm_segments` (the paper's TS-FIMM, with the IPM of a
-Fuzzy-PI), :func:`hdl_gen.active.active_segment_delays` (its active-rule variant),
-:func:`hdl_gen.general_timing.general_segments` (the general TS-FIM), built from the parts'
-statements (:func:`hdl_gen.ofm.ofm_segments`, :func:`hdl_gen.quotient.quotient_segments`,
-:func:`hdl_gen.ipm.ipm_segments`).
+blocks' own: :func:`hdl_gen.general_timing.general_segments` (the TS-FIM),
+:func:`hdl_gen.general_active.active_general_segments` (its active-rule variant), built from
+the parts' statements (:func:`hdl_gen.quotient.quotient_segments`), and
+:func:`hdl_gen.ipm.with_ipm` (the IPM of a Fuzzy-PI before them).
 
 The delay model (:data:`MODELS`) is an ESTIMATE in nanoseconds, not a timing analysis:
 
@@ -46,7 +45,8 @@ What the model does not hold, the structure does (a design placed for a clock; n
 routed paths showed each of these as the limit in turn): data registers without reset
 (:func:`hdl_gen.pipeline.control_reset_only`), so ``rst`` is a net to the valid strobes only;
 the registers in front of the multipliers kept one per reader (:func:`hdl_gen.pipeline.
-keep_registers`); the paper's machine's own layout choices on ECP5 (:mod:`hdl_gen.tsfimm`).
+keep_registers`); on ECP5 the multiplier operands in 17-bit tiles for its 18 x 18 blocks
+(:func:`hdl_gen.general_timing.tile_bits`).
 """
 
 from __future__ import annotations

@@ -119,7 +119,7 @@ def _active(active, rows, prows):
         return []
     out = ["## Active-rule TS-FIMM (`--rules active`) beside the full machine and the paper", "",
            "`--rules active` computes only the (at most 4) rules that can fire "
-           "(`hdl_gen.active.ActiveTSFIMM`); its output is the full machine's, bit for bit. "
+           "(`hdl_gen.general_active.ActiveGeneralTSFIM`); its output is the full machine's, bit for bit. "
            "`all` is the full machine with the same options (this CSV), `paper` the paper's "
            "Tables 1-4 (binary32, no `--fmax`). Each row comes from the `python -m synth` "
            "command of its configuration with `--rules active` added.", "",
