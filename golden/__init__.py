@@ -2,7 +2,7 @@
 
 from .formats import Q
 from .spec import ControllerSpec, MembershipFunction, paper_controller, load_spec, random_spec
-from .plan import make_plan
+from .general.convert import controller_plan, controller_system_plan
 
 __all__ = ["Q", "ControllerSpec", "MembershipFunction", "paper_controller", "load_spec",
-           "random_spec", "make_plan"]
+           "random_spec", "controller_plan", "controller_system_plan"]

@@ -15,11 +15,10 @@ import time
 import numpy as np
 
 from . import fuzzypi
-from .general.convert import controller_plan
+from .general.convert import controller_plan, controller_system_plan
 from .general.model import evaluate
 from .machine import machine
 from .mse import grid
-from .plan import make_plan
 from .quantise import to_fixed
 from .spec import paper_controller
 
@@ -44,7 +43,7 @@ def measure(fn, samples: int, *, repeat: int = 3) -> dict:
 def run_bench(*, n: int = 12, t: int = 8, random_samples: int = 1_000_000, seed: int = 1):
     """Rows ``(case, measurement)`` for the paper's controller at (n, t)."""
     spec = paper_controller(n=n, t=t)
-    plan = make_plan(spec)
+    plan = controller_system_plan(spec)
     gp = controller_plan(spec)
     g0, g1 = grid()
     xg = np.stack([to_fixed(g0, gp.x).ravel(), to_fixed(g1, gp.x).ravel()], axis=1)

@@ -29,7 +29,7 @@ loop over its samples compiled with numba (:mod:`golden.loop_kernels`), which ca
 controller arithmetic written once in :mod:`golden.fuzzypi`, the plant step
 :func:`golden.plant.step_arm` and the TS-FIM memo of :mod:`golden.tsfim_memo`, whose every VD
 is computed by the golden model :func:`golden.general.model.evaluate` (the joints' v1
-controllers in their general form, :func:`golden.fuzzypi.system_plan`): when the loop meets a block of (X0, X1) not
+controllers in their general form, :func:`golden.scenario.joint_plans`): when the loop meets a block of (X0, X1) not
 computed yet it returns, Python fills the block, and the loop goes on from the same sample.
 X0 = sat(2000·ED) takes few values and X1 changes slowly, so few blocks are needed. The
 sample-by-sample interface (:meth:`ClosedLoop.sensor`, :meth:`~ClosedLoop.control`,
@@ -46,7 +46,7 @@ import time
 
 import numpy as np
 
-from .fuzzypi import FuzzyPIStepper, system_plan
+from .fuzzypi import FuzzyPIStepper
 from .loop_kernels import DIVERGED, MISSED, mf_rows, run_fixed, run_float, to_raw
 from .metrics import segment_metrics
 from .plant import SAMPLE_PERIOD, arm_constants, step_arm
@@ -187,8 +187,7 @@ class ClosedLoop:
         self._ts = float(ts)
         self._total = SEGMENTS * self._per
         # the golden model's plans of the joints (the v1 controllers in their general form)
-        self._plans = tuple(tuple(system_plan(p) for p in joint_plans(n=n, t=self._t))
-                            for n in self._res)
+        self._plans = tuple(joint_plans(n=n, t=self._t) for n in self._res)
         for plans in self._plans:       # the three joints share IPM and TS-FIM: only limits differ
             if len({(p.ipm, p.tsfim) for p in plans}) != 1:
                 raise ValueError("the three joint controllers must share one IPM and one "

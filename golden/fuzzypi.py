@@ -11,10 +11,9 @@ Per valid sample, on the raw integers of the width plan (``docs/numerics.md`` §
     R  = sat(V, vmin_q, vmax_q)                   [sG.N]
 
 E_prev and R_prev are the E and R of the previous *valid* sample (0 after reset). The TS-FIM is
-the one golden model, :func:`golden.general.model.evaluate`: a v1 controller (a
-:class:`golden.plan.ControllerPlan`) is evaluated as its general form
-(:func:`golden.general.convert.controller_system_plan`), which for the paper's controller is
-the v1 machine bit for bit. On an invalid
+the one golden model, :func:`golden.general.model.evaluate`, of a
+:class:`golden.plan.GeneralControllerPlan` (a v1 controller's is
+:func:`golden.general.convert.controller_system_plan`). On an invalid
 sample nothing advances and every output holds the value of the last valid sample.
 
 The IPM gain and the IM accumulator are written once, for one sample on plain integers
@@ -30,9 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .general.convert import controller_system_plan
 from .general.model import evaluate_pair
-from .plan import ControllerPlan, GeneralControllerPlan, IMPlan, IPMPlan
+from .plan import GeneralControllerPlan, IMPlan, IPMPlan
 from .quantise import check_raw
 from .tsfim_memo import MemoTSFIM
 
@@ -119,15 +117,20 @@ def _valid_mask(valid, shape):
 
 
 def system_plan(plan) -> GeneralControllerPlan:
-    """The :class:`GeneralControllerPlan` the golden model runs: ``plan`` itself, or for a v1
-    :class:`ControllerPlan` the plan of its general form
-    (:func:`golden.general.convert.controller_system_plan` of ``plan.spec``)."""
+    """``plan`` when it is a :class:`GeneralControllerPlan` (the plan the golden model runs),
+    else TypeError.
+
+    Parameters
+    ----------
+    plan : GeneralControllerPlan
+        ``golden.general.plan.make_system_plan(system)``, or
+        ``golden.general.convert.controller_system_plan(spec)`` for a v1 controller.
+    """
     if isinstance(plan, GeneralControllerPlan):
         return plan
-    if isinstance(plan, ControllerPlan):
-        return controller_system_plan(plan.spec)
-    raise TypeError(f"plan must be a ControllerPlan (golden.plan.make_plan) or a "
-                    f"GeneralControllerPlan (golden.general.plan.make_system_plan), not {plan!r}")
+    raise TypeError(f"plan must be a GeneralControllerPlan (golden.general.plan.make_system_plan"
+                    f", or golden.general.convert.controller_system_plan of a v1 spec), "
+                    f"not {plan!r}")
 
 
 def run(plan, ysp, y, valid=None, *, state: FuzzyPIState | None = None,
@@ -136,11 +139,11 @@ def run(plan, ysp, y, valid=None, *, state: FuzzyPIState | None = None,
 
     Parameters
     ----------
-    plan : ControllerPlan or GeneralControllerPlan
+    plan : GeneralControllerPlan
         ``golden.general.plan.make_system_plan(system)`` for a general system with two inputs
         and one output (its TS-FIM is ``golden.general.model.evaluate``, its output's scale in
-        the IM's U; docs/fuzzypi.md, "A general system"), or ``golden.plan.make_plan(spec)``
-        for a v1 controller (run as its general form, :func:`system_plan`).
+        the IM's U; docs/fuzzypi.md, "A general system"), or
+        ``golden.general.convert.controller_system_plan(spec)`` for a v1 controller.
     ysp, y : array_like of int, shape (S,)
         Raw ``[sM.N]`` set points and sensor values.
     valid : array_like of bool, shape (S,), optional
@@ -200,7 +203,7 @@ def run3(plans, ysp, y, valid=None, *, states=None, divider: str = "binary32") -
 
     Parameters
     ----------
-    plans : sequence of 3 ControllerPlan or GeneralControllerPlan
+    plans : sequence of 3 GeneralControllerPlan
         One plan per joint (they may differ, e.g. in vmin/vmax).
     ysp, y : array_like of int, shape (S, 3)
         Raw ``[sM.N]`` set points and sensor values, column j for joint j.
@@ -218,7 +221,8 @@ def run3(plans, ysp, y, valid=None, *, states=None, divider: str = "binary32") -
     """
     plans = tuple(plans)
     if len(plans) != 3:
-        raise ValueError(f"plans must hold 3 ControllerPlans (one per joint), not {len(plans)}")
+        raise ValueError(f"plans must hold 3 GeneralControllerPlans (one per joint), not "
+                         f"{len(plans)}")
     ysp = np.asarray(ysp)
     y = np.asarray(y)
     if ysp.ndim != 2 or ysp.shape[1] != 3 or ysp.shape != y.shape:
@@ -250,8 +254,8 @@ class FuzzyPIStepper:
 
     Parameters
     ----------
-    plan : ControllerPlan or GeneralControllerPlan
-        As in :func:`run` (a v1 plan runs as its general form, :func:`system_plan`).
+    plan : GeneralControllerPlan
+        As in :func:`run`.
     state : FuzzyPIState, optional
         Registers to start from (default: after reset). Updated in place.
     tsfim : MemoTSFIM, optional
@@ -261,9 +265,6 @@ class FuzzyPIStepper:
     """
 
     def __init__(self, *, plan, state: FuzzyPIState | None = None, tsfim=None):
-        if not isinstance(plan, (ControllerPlan, GeneralControllerPlan)):
-            raise TypeError(f"plan must be a ControllerPlan (golden.plan.make_plan) or a "
-                            f"GeneralControllerPlan, not {plan!r}")
         gplan = system_plan(plan)
         if state is not None and not isinstance(state, FuzzyPIState):
             raise TypeError(f"state must be a FuzzyPIState, not {state!r}")
@@ -285,7 +286,7 @@ class FuzzyPIStepper:
 
     @property
     def plan(self):
-        """The plan given (a ControllerPlan or a GeneralControllerPlan)."""
+        """The plan given (a GeneralControllerPlan)."""
         return self._plan
 
     @property

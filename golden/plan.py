@@ -1,33 +1,22 @@
-"""The width plan: every integer constant and every fixed-point format of the datapath.
+"""The shared pieces of the width plan: guard-bit bounds, ramp constants, adder trees, the IPM
+and IM of a Fuzzy-PI controller and its whole plan.
 
-The plan is derived from a :class:`~golden.spec.ControllerSpec` by interval analysis over the
-actual constants (docs/spec.md §4), so no intermediate can overflow. It is the one contract shared by the
-golden model (``golden.general.model``, ``golden.fuzzypi``) and the Amaranth generator (``hdl_gen``): both
-read the formats and the quantised constants from here, and each does its own arithmetic, as
-written in ``docs/numerics.md``.
+The plan of a system's TS-FIM is :func:`golden.general.plan.make_general_plan` (every
+controller, a v1 spec through :func:`golden.general.convert.controller_plan`); a Fuzzy-PI
+controller's is :func:`golden.general.plan.make_system_plan`, a
+:class:`GeneralControllerPlan` of that plan, :func:`ipm_plan` and :func:`im_plan`. Both are
+derived by interval analysis over the actual constants (docs/numerics.md), so no intermediate
+can overflow, and they are the one contract shared by the golden model (``golden.general.model``,
+``golden.fuzzypi``) and the Amaranth generator (``hdl_gen``): both read the formats and the
+quantised constants from here, and each does its own arithmetic, as written in
+``docs/numerics.md``.
 
-Stage names and the integer each one holds (units are 2^-frac_bits of the stage's format):
-
-======  =================================================================  =====================
-stage   integer                                                            format
-======  =================================================================  =====================
-x       X0, X1 (inputs of the TS-FIM)                                      ``x``  [sV.N]
-mu      membership degrees, 0..2^N                                         ``mu`` [u(N+1).N]
-o       rule strengths O_g = min(mu0_l, mu1_k)                             ``o``  [u(N+1).N]
-z       consequents Z_g = rhu(Aq X0 + Bq X1 + Cq 2^N, z_shift)             ``rules[g].z``
-wm      a_g = O_g Z_g                                                      ``rules[g].wm``
-num     A = sum a_g                                                        ``num``
-den     B = sum O_g                                                        ``den``
-vd      output of the TS-FIM                                               ``vd`` [sV.N]
-======  =================================================================  =====================
-
-The internal nodes of the hardware are planned here too, so that the generator sizes nothing
-itself: each ramp's ``rounded`` value, the consequent products and pair sums
-(``TSFIMPlan.x_products``, ``linear``), every node of the NM and DM adder trees
-(``num_tree``, ``den_tree``, :func:`adder_tree_plan`), the FP2F inputs (``fp2f_a``,
-``fp2f_b``) and the band and product of each IPM gain (``IPMPlan.x0_gain``, ``x1_gain``,
-:class:`SatConstProduct`). ``hdl_gen`` turns a format into a shape with
-:meth:`golden.formats.Q.shape`.
+Kept here: the guard-bit bounds (:data:`COEF_GUARD_BITS`, :data:`MU_GUARD_BITS`,
+:data:`Z_GUARD_BITS`, :data:`GUARD_RANGE`), the ramp constants k and g of one MF side
+(:class:`RampPlan`, ``_ramp``, ``_ramp_exact``), the NM and DM adder trees
+(:class:`AdderTreePlan`, :func:`adder_tree_plan`), the IPM gains (:class:`SatConstProduct`,
+:class:`IPMPlan`, :func:`ipm_plan`) and the IM (:class:`IMPlan`, :func:`im_plan`).
+``hdl_gen`` turns a format into a shape with :meth:`golden.formats.Q.shape`.
 """
 
 from __future__ import annotations
@@ -39,13 +28,10 @@ from fractions import Fraction
 
 from .formats import Q, bits_for_range
 from .quantise import rhu, rhu_exact
-from .spec import ControllerSpec
-from .validate import check_int
 
-__all__ = ["Z_GUARD_BITS", "COEF_GUARD_BITS", "MU_GUARD_BITS", "RampPlan", "MFPlan", "RulePlan",
-           "TSFIMPlan", "IPMPlan", "IMPlan", "ipm_plan", "im_plan", "AdderTreePlan", "SatConstProduct", "adder_tree_plan",
-           "ControllerPlan", "GeneralControllerPlan", "GUARD_RANGE", "make_plan",
-           "quantise_coefficient"]
+__all__ = ["Z_GUARD_BITS", "COEF_GUARD_BITS", "MU_GUARD_BITS", "GUARD_RANGE", "RampPlan",
+           "IPMPlan", "IMPlan", "GeneralControllerPlan", "AdderTreePlan", "SatConstProduct",
+           "adder_tree_plan", "ipm_plan", "im_plan", "quantise_coefficient"]
 
 #: Guard bits kept below the N fractional bits of the consequent z when its exact value needs
 #: more than N + Z_GUARD_BITS fractional bits (coefficients that are not short binary fractions).
@@ -72,10 +58,6 @@ def quantise_coefficient(value: float, frac_bits: int, fmt: Q) -> int:
     num, den = float(value).as_integer_ratio()
     k = rhu_exact(Fraction(num << frac_bits, den))
     return max(fmt.min_int, min(fmt.max_int, k))
-
-
-def _trailing_zeros(k: int) -> int:
-    return (k & -k).bit_length() - 1 if k else math.inf
 
 
 @dataclass(frozen=True)
@@ -106,83 +88,6 @@ class RampPlan:
         w = self.hi - self.lo
         e = self.k * w
         return e & (e - 1) == 0
-
-
-@dataclass(frozen=True)
-class MFPlan:
-    """One membership function: kind, integer breakpoints (units 2^-T) and its ramps."""
-
-    kind: str
-    name: str
-    points: tuple    #: breakpoints as integers, units 2^-T
-    ramps: tuple     #: rt: (fall,), lt: (rise,), tri: (rise, fall)
-    x: Q             #: format of the input, [sV.N]
-
-    @property
-    def mu(self) -> Q:
-        """Format of the membership degree (the plan's ``mu``)."""
-        return self.ramps[0].mu
-
-    @property
-    def split(self):
-        """Centre m of a triangle (units 2^-T): rise for x < m, fall for x >= m."""
-        return self.points[1] if self.kind == "tri" else None
-
-
-@dataclass(frozen=True)
-class RulePlan:
-    """Rule g = l * F1 + k: quantised coefficients and the formats of z_g and a_g."""
-
-    g: int
-    l: int
-    k: int
-    aq: int          #: A_g, units 2^-cf (``TSFIMPlan.coef``)
-    bq: int          #: B_g, units 2^-cf
-    cq: int          #: C_g, units 2^-cf
-    z: Q             #: Z_g = rhu(aq*X0 + bq*X1 + cq*2^N, z_shift), frac_bits = zf
-    z_min: int
-    z_max: int
-    wm: Q            #: a_g = O_g * Z_g, frac_bits = M + zf
-    wm_min: int      #: exact range of a_g, 0 <= O_g <= 2^M: min(0, 2^M z_min)
-    wm_max: int      #: max(0, 2^M z_max)
-
-
-@dataclass(frozen=True)
-class TSFIMPlan:
-    """Formats and constants of the TS-FIM datapath (MFM, OM, OFM)."""
-
-    n: int
-    t: int
-    f: int           #: common grid of the MF differences, F = max(N, T)
-    f0: int
-    f1: int
-    x: Q             #: inputs x0, x1 [sV.N]
-    mf_const: Q      #: breakpoint storage [sW.T], W = 2T + 1
-    mu: Q            #: membership degrees [u(M+1).M], M = N + guard bits, 1.0 is exact
-    o: Q             #: rule strengths, same as mu
-    coef: Q          #: A, B, C storage [s(cf+1).cf], cf = N + guard bits
-    mfs0: tuple
-    mfs1: tuple
-    rules: tuple
-    z_tz: int        #: trailing zeros shared by every a*X + b*X + c*2^N (units 2^-(N+cf))
-    z_shift: int     #: Z_g = rhu(zfull_g, z_shift), zfull in units 2^-(N+cf)
-    zf: int          #: fractional bits of Z_g (= N + cf - z_shift)
-    num: Q           #: A = sum a_g, frac_bits M + zf
-    den: Q           #: B = sum O_g, frac_bits M
-    vd: Q            #: output [sV.N]
-    x_products: tuple    #: (i, k, Q): Aq X0 (i = 0) or Bq X1 (i = 1) for each distinct k != 0
-    linear: tuple        #: (aq, bq, Q): Aq X0 + Bq X1 for each (aq, bq) pair with both != 0
-    num_tree: "AdderTreePlan"   #: NM: A = sum a_g, node by node
-    den_tree: "AdderTreePlan"   #: DM: B = sum O_g, node by node
-    fp2f_a: Q        #: FP2F input of A (the format of num)
-    fp2f_b: Q        #: FP2F input of B: den as a signed integer (one more bit)
-
-    def mfs(self, i):
-        return (self.mfs0, self.mfs1)[i]
-
-    @property
-    def num_frac_bits(self) -> int:
-        return self.num.frac_bits
 
 
 @dataclass(frozen=True)
@@ -231,39 +136,6 @@ class IMPlan:
         return Q.for_range((self.vd.min_int << self.u_shift) + self.u_offset,
                            (self.vd.max_int << self.u_shift) + self.u_offset,
                            self.r.frac_bits, signed=True)
-
-
-@dataclass(frozen=True)
-class ControllerPlan:
-    """The whole plan of a Fuzzy-PI controller."""
-
-    spec: ControllerSpec = field(repr=False)
-    tsfim: TSFIMPlan
-    ipm: IPMPlan
-    im: IMPlan
-
-    @property
-    def n(self):
-        return self.spec.n
-
-    @property
-    def t(self):
-        return self.spec.t
-
-    def summary(self) -> dict:
-        """Formats of the main signals, for reports and generated-file headers."""
-        ts = self.tsfim
-        return {
-            "N": ts.n, "T": ts.t, "F0": ts.f0, "F1": ts.f1,
-            "x": str(ts.x), "mf_const": str(ts.mf_const), "mu": str(ts.mu), "o": str(ts.o),
-            "coef": str(ts.coef), "zf": ts.zf, "z_shift": ts.z_shift,
-            "z_max_width": max(r.z.width for r in ts.rules),
-            "wm_max_width": max(r.wm.width for r in ts.rules),
-            "num": str(ts.num), "den": str(ts.den), "vd": str(ts.vd),
-            "y": str(self.ipm.y), "e": str(self.ipm.e), "ed": str(self.ipm.ed),
-            "kp_q": self.ipm.kp_q, "ki_q": self.ipm.ki_q, "r": str(self.im.r),
-            "vmin_q": self.im.vmin_q, "vmax_q": self.im.vmax_q,
-        }
 
 
 @dataclass(frozen=True)
@@ -462,34 +334,6 @@ def _ramp_exact(direction, lo, hi, fm, *, n, t, f) -> bool:
     return (d0 * scale) % w == 0 and (first == last or (step * scale) % w == 0)
 
 
-def _mu_frac_bits(spec, *, n, t, f, guard) -> int:
-    """Fractional bits M of the membership degrees: the fewest M >= N at which every ramp of
-    every input is exact, at most N + ``guard`` (docs/numerics.md, "Guard bits")."""
-    sides = []
-    for mf in spec.mfs0 + spec.mfs1:
-        pts = [int(round(p * (1 << t))) for p in mf.points]
-        if mf.kind == "rt":
-            sides.append(("fall", pts[0], pts[1]))
-        elif mf.kind == "lt":
-            sides.append(("rise", pts[0], pts[1]))
-        else:
-            sides += [("rise", pts[0], pts[1]), ("fall", pts[1], pts[2])]
-    for fm in range(n, n + guard):
-        if all(_ramp_exact(d, lo, hi, fm, n=n, t=t, f=f) for d, lo, hi in sides):
-            return fm
-    return n + guard
-
-
-def _coef_frac_bits(values, *, n, guard) -> int:
-    """Fractional bits cf of the coefficients: the fewest cf >= N at which every coefficient is
-    exact, at most N + ``guard`` (docs/numerics.md, "Guard bits")."""
-    need = n
-    for v in values:
-        den = float(v).as_integer_ratio()[1]          # a power of two: floats are dyadic
-        need = max(need, den.bit_length() - 1)
-    return min(need, n + guard)
-
-
 def _ramp(direction, lo, hi, *, n, t, f, x: Q, mu: Q):
     w = hi - lo
     fm = mu.frac_bits
@@ -507,79 +351,6 @@ def _ramp(direction, lo, hi, *, n, t, f, x: Q, mu: Q):
     product = Q.for_range(dmin * k, dmax * k, fm + g, signed=True)
     rounded = Q(product.width - g + 1 - fm, fm, True)         # rhu(v, g) of a signed v
     return RampPlan(direction, lo, hi, k, g, delta, product, mu, rounded)
-
-
-def _mf_plan(mf, *, n, t, f, x, mu):
-    pts = tuple(int(round(p * (1 << t))) for p in mf.points)
-    kw = dict(n=n, t=t, f=f, x=x, mu=mu)
-    if mf.kind == "rt":
-        ramps = (_ramp("fall", pts[0], pts[1], **kw),)
-    elif mf.kind == "lt":
-        ramps = (_ramp("rise", pts[0], pts[1], **kw),)
-    else:
-        ramps = (_ramp("rise", pts[0], pts[1], **kw), _ramp("fall", pts[1], pts[2], **kw))
-    return MFPlan(mf.kind, mf.name, pts, ramps, x)
-
-
-def _tsfim_plan(spec: ControllerSpec, *, coef_guard: int, mu_guard: int) -> TSFIMPlan:
-    n, t = spec.n, spec.t
-    f = max(n, t)
-    x = Q(1, n, True)
-    fm = _mu_frac_bits(spec, n=n, t=t, f=f, guard=mu_guard)
-    mu = Q(1, fm, False)
-    one = 1 << fm                   # largest membership degree (1.0)
-    a, b, c = spec.coefficients()
-    cf = _coef_frac_bits([v for m in (a, b, c) for v in m.reshape(-1)], n=n, guard=coef_guard)
-    coef = Q(1, cf, True)
-    mfs0 = tuple(_mf_plan(mf, n=n, t=t, f=f, x=x, mu=mu) for mf in spec.mfs0)
-    mfs1 = tuple(_mf_plan(mf, n=n, t=t, f=f, x=x, mu=mu) for mf in spec.mfs1)
-    quant = [[[quantise_coefficient(m[l, k], cf, coef) for k in range(spec.f1)]
-              for l in range(spec.f0)] for m in (a, b, c)]
-    # trailing zeros common to every zfull = aq*X0 + bq*X1 + (cq << N), units 2^-(N+cf)
-    tz = cf
-    for l in range(spec.f0):
-        for k in range(spec.f1):
-            tz = min(tz, _trailing_zeros(quant[0][l][k]), _trailing_zeros(quant[1][l][k]))
-    zf = min(n + cf - tz, n + Z_GUARD_BITS)
-    z_shift = n + cf - zf
-    rules = []
-    num_lo = num_hi = 0
-    for l in range(spec.f0):
-        for k in range(spec.f1):
-            aq, bq, cq = quant[0][l][k], quant[1][l][k], quant[2][l][k]
-            corners = [aq * x0 + bq * x1 + (cq << n)
-                       for x0 in (x.min_int, x.max_int) for x1 in (x.min_int, x.max_int)]
-            z_min = rhu(min(corners), z_shift)
-            z_max = rhu(max(corners), z_shift)
-            zq = Q.for_range(z_min, z_max, zf, signed=True)
-            wm_lo = min(0, one * z_min)
-            wm_hi = max(0, one * z_max)
-            wm = Q.for_range(wm_lo, wm_hi, fm + zf, signed=True)
-            num_lo += wm_lo
-            num_hi += wm_hi
-            rules.append(RulePlan(l * spec.f1 + k, l, k, aq, bq, cq, zq, z_min, z_max, wm,
-                                  wm_lo, wm_hi))
-    num = Q.for_range(num_lo, num_hi, fm + zf, signed=True)
-    den = Q.for_range(0, spec.rules * one, fm, signed=False)
-    # consequent nodes, units 2^-(N+cf): the products by each distinct constant, the pair sums
-    x_products, ranges = [], {}
-    for i in (0, 1):
-        for kq in sorted({r.aq if i == 0 else r.bq for r in rules} - {0}):
-            lo, hi = sorted((kq * x.min_int, kq * x.max_int))
-            ranges[i, kq] = (lo, hi)
-            x_products.append((i, kq, Q.for_range(lo, hi, n + cf)))
-    linear = []
-    for aq, bq in sorted({(r.aq, r.bq) for r in rules}):
-        if aq and bq:
-            (lo0, hi0), (lo1, hi1) = ranges[0, aq], ranges[1, bq]
-            linear.append((aq, bq, Q.for_range(lo0 + lo1, hi0 + hi1, n + cf)))
-    num_tree = adder_tree_plan([(r.wm_min, r.wm_max) for r in rules], frac_bits=fm + zf)
-    den_tree = adder_tree_plan([(0, one)] * len(rules), frac_bits=fm)
-    return TSFIMPlan(n=n, t=t, f=f, f0=spec.f0, f1=spec.f1, x=x, mf_const=Q(t + 1, t, True),
-                     mu=mu, o=mu, coef=coef, mfs0=mfs0, mfs1=mfs1, rules=tuple(rules),
-                     z_tz=tz, z_shift=z_shift, zf=zf, num=num, den=den, vd=x,
-                     x_products=tuple(x_products), linear=tuple(linear), num_tree=num_tree,
-                     den_tree=den_tree, fp2f_a=num, fp2f_b=Q(den.int_bits + 1, fm, True))
 
 
 def _ceil_log2(v: float) -> int:
@@ -622,10 +393,6 @@ def ipm_plan(*, n: int, kp: float, ki: float, ymax: float,
                    x1_gain=x1_gain)
 
 
-def _ipm_plan(spec: ControllerSpec) -> IPMPlan:
-    return ipm_plan(n=spec.n, kp=spec.kp, ki=spec.ki, ymax=spec.ymax)
-
-
 def im_plan(*, n: int, vmin: float, vmax: float, frac_bits: int | None = None,
             u_shift: int = 0, u_offset: int = 0) -> IMPlan:
     """The :class:`IMPlan` of the limits ``vmin``, ``vmax`` for a TS-FIM output [s1.N].
@@ -649,29 +416,5 @@ def im_plan(*, n: int, vmin: float, vmax: float, frac_bits: int | None = None,
                   u_shift=u_shift, u_offset=u_offset)
 
 
-def _im_plan(spec: ControllerSpec) -> IMPlan:
-    return im_plan(n=spec.n, vmin=spec.vmin, vmax=spec.vmax)
-
-
-#: Allowed range of the guard-bit limits of :func:`make_plan`.
+#: Allowed range of the guard-bit limits of :func:`golden.general.plan.make_general_plan`.
 GUARD_RANGE = (0, 16)
-
-
-def make_plan(spec: ControllerSpec, *, coef_guard_bits: int | None = None,
-              mu_guard_bits: int | None = None) -> ControllerPlan:
-    """Derive the width plan of ``spec``.
-
-    ``coef_guard_bits`` and ``mu_guard_bits`` bound the guard bits of the coefficients and of
-    the membership degrees (default :data:`COEF_GUARD_BITS`, :data:`MU_GUARD_BITS`); 0 gives
-    the plain N-bit plan. Constants exact at N bits get no guard bits whatever the bound.
-    """
-    if not isinstance(spec, ControllerSpec):
-        raise TypeError(f"spec must be a ControllerSpec, not {spec!r}")
-    coef_guard = check_int("coef_guard_bits",
-                           COEF_GUARD_BITS if coef_guard_bits is None else coef_guard_bits,
-                           *GUARD_RANGE)
-    mu_guard = check_int("mu_guard_bits", MU_GUARD_BITS if mu_guard_bits is None
-                         else mu_guard_bits, *GUARD_RANGE)
-    return ControllerPlan(spec=spec,
-                          tsfim=_tsfim_plan(spec, coef_guard=coef_guard, mu_guard=mu_guard),
-                          ipm=_ipm_plan(spec), im=_im_plan(spec))

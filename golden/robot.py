@@ -247,7 +247,7 @@ def _md_text(results: dict, t_bits: int, plots: bool, command: dict | None = Non
 
 def _lsb_kick_text(labels) -> list:
     """Why the coarse resolutions chatter: the TS-FIM output for one sensor LSB of ED."""
-    from .fuzzypi import gain_sat, system_plan
+    from .fuzzypi import gain_sat
     from .general.model import evaluate_pair
     from .scenario import joint_plans
 
@@ -256,7 +256,7 @@ def _lsb_kick_text(labels) -> list:
         return []
     parts = []
     for label in fixed:
-        plan = system_plan(joint_plans(n=int(label))[0])
+        plan = joint_plans(n=int(label))[0]
         n = plan.n
         x0 = gain_sat(plan.ipm.kp_q, 1, n)         # X0 of ED = 1 LSB
         vd = int(evaluate_pair(plan.tsfim, x0, 0, divider="binary32"))

@@ -8,7 +8,7 @@ points and the 2-s segments are in :mod:`golden.setpoints`, the arm in :mod:`gol
 from __future__ import annotations
 
 from . import setpoints
-from .plan import make_plan
+from .general.convert import controller_system_plan
 from .spec import paper_controller
 
 __all__ = ["KP", "KI", "T_BITS", "RMS_WINDOW_SECONDS", "joint_specs", "joint_plans"]
@@ -43,5 +43,6 @@ def joint_specs(*, n: int, t: int = T_BITS) -> tuple:
 
 
 def joint_plans(*, n: int, t: int = T_BITS) -> tuple:
-    """``make_plan`` of each spec of :func:`joint_specs` (tuple of 3 ControllerPlan)."""
-    return tuple(make_plan(s) for s in joint_specs(n=n, t=t))
+    """The Fuzzy-PI plan of each spec of :func:`joint_specs`
+    (:func:`golden.general.convert.controller_system_plan`; tuple of 3 GeneralControllerPlan)."""
+    return tuple(controller_system_plan(s) for s in joint_specs(n=n, t=t))

@@ -43,11 +43,16 @@ def vlnv(meta) -> str:
 
 
 def _plans(meta):
-    from golden.plan import make_plan
     import warnings
 
-    from golden.spec import SpecWarning, load_spec
+    from golden.general.plan import make_general_plan, make_system_plan
+    from golden.general.spec_toml import load_system
+    from golden.spec import SpecWarning
 
+    if "general" not in meta and "system" not in meta:
+        raise ValueError("meta must have a 'general' entry (a TS-FIMM) or a 'system' entry (a "
+                         "Fuzzy-PI), as every generator sidecar has")
+    make = make_general_plan if "general" in meta else make_system_plan
     plans = []
     with tempfile.TemporaryDirectory() as tmp:
         for j, text in enumerate(meta["spec_toml"]):
@@ -55,16 +60,7 @@ def _plans(meta):
             path.write_text(text)
             with warnings.catch_warnings():     # the user saw them for the spec itself
                 warnings.simplefilter("ignore", SpecWarning)
-                if "general" in meta:           # a general system (spec v2)
-                    from golden.general.plan import make_general_plan
-                    from golden.general.spec_toml import load_system
-                    plans.append(make_general_plan(load_system(path)))
-                elif "system" in meta:          # a Fuzzy-PI around a general system
-                    from golden.general.spec_toml import load_system
-                    from golden.general.plan import make_system_plan
-                    plans.append(make_system_plan(load_system(path)))
-                else:
-                    plans.append(make_plan(load_spec(path)))
+                plans.append(make(load_system(path)))
     return plans
 
 

@@ -53,7 +53,7 @@ class IM(wiring.Component):
     Parameters
     ----------
     plan : IMPlan
-        Widths and limits (``make_plan(spec).im``).
+        Widths and limits (``make_system_plan(system).im``, ``golden.general.plan``).
     parallel : bool
         The loop with the comparisons beside the adder (default False: the paper's form).
 
@@ -69,7 +69,7 @@ class IM(wiring.Component):
 
     def __init__(self, *, plan, parallel=False):
         if not isinstance(plan, IMPlan):
-            raise TypeError(f"plan must be an IMPlan (make_plan(spec).im), not {plan!r}")
+            raise TypeError(f"plan must be an IMPlan (make_system_plan(system).im), not {plan!r}")
         if not isinstance(parallel, bool):
             raise TypeError(f"parallel must be a bool, not {parallel!r}")
         self._plan = plan

@@ -104,7 +104,7 @@ def ipm_segments(cplan, d) -> dict:
     """``{cut: ns}``: the estimated delay of the IPM's logic closed by each of its cuts
     (:data:`IPM_CUTS`) and, under ``"in"``, by the TS-FIMM's input register after it, on the
     delay model ``d`` (:class:`hdl_gen.timing.DelayModel`); ``cplan`` is the Fuzzy-PI's
-    :class:`golden.plan.ControllerPlan`."""
+    :class:`golden.plan.GeneralControllerPlan`."""
     p = cplan.ipm
     # the saturating gain products of the plan (golden.plan.SatConstProduct)
     x0_plan, x1_plan = p.x0_gain, p.x1_gain
@@ -163,7 +163,7 @@ class IPM(wiring.Component):
     Parameters
     ----------
     plan : IPMPlan
-        Widths and constants (``make_plan(spec).ipm``).
+        Widths and constants (``make_system_plan(system).ipm``, ``golden.general.plan``).
     cuts : tuple of str
         Register cuts, an ordered subset of :data:`IPM_CUTS`; default none.
 
@@ -181,7 +181,7 @@ class IPM(wiring.Component):
 
     def __init__(self, *, plan, cuts=()):
         if not isinstance(plan, IPMPlan):
-            raise TypeError(f"plan must be an IPMPlan (make_plan(spec).ipm), not {plan!r}")
+            raise TypeError(f"plan must be an IPMPlan (make_system_plan(system).ipm), not {plan!r}")
         self._plan = plan
         self._cuts = check_stages(cuts, IPM_CUTS, what="cuts")
         self._x0_plan = plan.x0_gain

@@ -22,8 +22,6 @@ from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from golden.plan import TSFIMPlan
-
 from .float32 import F2FP, FDiv, FP2F
 from .pipeline import check_stages, register_cut
 from .variants import delay_to, latency
@@ -137,16 +135,17 @@ def _check_steps(plan, steps) -> int:
     return steps
 
 
-#: What the quotient reads of a plan (a :class:`golden.plan.TSFIMPlan` or any object with
-#: these attributes, e.g. one output of a general system): N, zf, the formats of the dividend
-#: and the divisor, and the rules' consequent ranges ``z_min``, ``z_max``.
-PLAN_ATTRIBUTES = ("n", "zf", "num", "den", "rules")
+#: What the quotient reads of a plan (the quotient plan of one output of a general system,
+#: ``hdl_gen.general_view._quotient_plan``, or any object with these attributes): N, zf, the
+#: formats of the dividend, the divisor and the quotient, and the rules' consequent ranges
+#: ``z_min``, ``z_max``.
+PLAN_ATTRIBUTES = ("n", "zf", "num", "den", "rules", "vd")
 
 
 def _check_plan(plan):
-    if not isinstance(plan, TSFIMPlan) and not all(hasattr(plan, a) for a in PLAN_ATTRIBUTES):
-        raise TypeError(f"plan must be a golden.plan.TSFIMPlan (make_plan(spec).tsfim) or have "
-                        f"the attributes {', '.join(PLAN_ATTRIBUTES)}, not {plan!r}")
+    if not all(hasattr(plan, a) for a in PLAN_ATTRIBUTES):
+        raise TypeError(f"plan must have the attributes {', '.join(PLAN_ATTRIBUTES)} (the "
+                        f"quotient plan of one output), not {plan!r}")
     return plan
 
 
@@ -165,7 +164,7 @@ class QuotientPath:
 
     Parameters
     ----------
-    plan : golden.plan.TSFIMPlan
+    plan : quotient plan (:data:`PLAN_ATTRIBUTES`)
     divider : str
         One of :data:`DIVIDERS`.
     stages : tuple of str
@@ -336,7 +335,7 @@ class Quotient(wiring.Component):
 
     Parameters
     ----------
-    plan : golden.plan.TSFIMPlan
+    plan : quotient plan (:data:`PLAN_ATTRIBUTES`)
         Width plan; ``num`` and ``den`` have the formats ``plan.num`` and ``plan.den``.
     divider : str
         One of :data:`DIVIDERS` (default ``"binary32"``).
@@ -376,7 +375,7 @@ class Quotient(wiring.Component):
                           "vd": Out(signed(plan.vd.width))})
 
     @property
-    def plan(self) -> TSFIMPlan:
+    def plan(self):
         return self._path.plan
 
     @property

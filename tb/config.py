@@ -105,13 +105,14 @@ class BenchConfig:
         return paper_controller(n=self.n, t=self.t)
 
     def plan(self):
-        """The width plan of :meth:`spec` (``golden.plan.make_plan``), or of a Fuzzy-PI around a
-        general system its :meth:`system_plans` (joint 0)."""
-        from golden.plan import make_plan
+        """The Fuzzy-PI plan of :meth:`spec` (``golden.general.convert.controller_system_plan``,
+        a ``golden.plan.GeneralControllerPlan``), or of a Fuzzy-PI around a general system its
+        :meth:`system_plans` (joint 0)."""
+        from golden.general.convert import controller_system_plan
 
         if "system" in self.meta:
             return self.system_plans()[0]
-        return make_plan(self.spec())
+        return controller_system_plan(self.spec())
 
     def rng(self, salt: int = 0):
         """A numpy generator seeded from ``TB_SEED`` and a per-test ``salt``."""

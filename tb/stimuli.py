@@ -31,7 +31,7 @@ def breakpoint_values(plan, i: int) -> np.ndarray:
     """
     n, t = plan.n, plan.t
     codes = []
-    for mf in plan.mfs(i):
+    for mf in plan.inputs[i].mfs:
         for p in mf.points:
             if n >= t:
                 centres = [p << (n - t)]

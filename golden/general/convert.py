@@ -62,11 +62,11 @@ def from_controller(spec: ControllerSpec) -> FuzzySystem:
                        tnorm="min", defuzz="wtaver", fuzzypi=fuzzypi)
 
 
-@functools.lru_cache(maxsize=256)
 def controller_plan(spec: ControllerSpec, *, coef_guard_bits: int | None = None,
                     mu_guard_bits: int | None = None):
     """The :class:`~golden.general.plan.GeneralPlan` of the v1 controller ``spec``: the plan of
-    :func:`from_controller` ``(spec)``, what :func:`golden.general.model.evaluate` takes.
+    :func:`from_controller` ``(spec)``, what :func:`golden.general.model.evaluate` takes
+    (memoised per spec: ``controller_plan.cache_clear()`` forgets the plans).
 
     Parameters
     ----------
@@ -75,36 +75,51 @@ def controller_plan(spec: ControllerSpec, *, coef_guard_bits: int | None = None,
     coef_guard_bits, mu_guard_bits : int, optional
         Bounds of the guard bits (:func:`golden.general.plan.make_general_plan`).
     """
-    from .plan import make_general_plan
-
     if not isinstance(spec, ControllerSpec):
         raise TypeError(f"spec must be a ControllerSpec, not {spec!r}")
+    return _controller_plan(spec, coef_guard_bits, mu_guard_bits)
+
+
+@functools.lru_cache(maxsize=256)
+def _controller_plan(spec, coef_guard_bits, mu_guard_bits):
+    from .plan import make_general_plan
+
     return make_general_plan(from_controller(spec), coef_guard_bits=coef_guard_bits,
                              mu_guard_bits=mu_guard_bits)
 
 
-@functools.lru_cache(maxsize=256)
+controller_plan.cache_clear = _controller_plan.cache_clear
+
+
 def controller_system_plan(spec: ControllerSpec):
     """The Fuzzy-PI plan (:class:`golden.plan.GeneralControllerPlan`) of the v1 controller
     ``spec``: :func:`golden.general.plan.make_system_plan` of :func:`from_controller`
     ``(spec)``, with the spec's kp, ki, ymax, vmin, vmax (the paper's where the v1 file left
-    them out, as the v1 loader gives them).
+    them out, as the v1 loader gives them); memoised per spec.
 
     Parameters
     ----------
     spec : ControllerSpec
         The v1 controller.
     """
+    if not isinstance(spec, ControllerSpec):
+        raise TypeError(f"spec must be a ControllerSpec, not {spec!r}")
+    return _controller_system_plan(spec)
+
+
+@functools.lru_cache(maxsize=256)
+def _controller_system_plan(spec):
     from dataclasses import replace
 
     from .plan import make_system_plan
 
-    if not isinstance(spec, ControllerSpec):
-        raise TypeError(f"spec must be a ControllerSpec, not {spec!r}")
     system = from_controller(spec)
     if system.fuzzypi is None:
         system = replace(system, fuzzypi={key: getattr(spec, key) for key in PI_KEYS})
     return make_system_plan(system)
+
+
+controller_system_plan.cache_clear = _controller_system_plan.cache_clear
 
 
 def to_controller(system: FuzzySystem) -> ControllerSpec | None:

@@ -2,7 +2,7 @@
 fixed-point format the golden model (:mod:`golden.general.model`) and the hardware
 (``hdl_gen.general``) need, derived from a :class:`~golden.general.system.FuzzySystem`.
 
-The plan is the only thing the two share. It reuses the v1 machinery of :mod:`golden.plan`
+The plan is the only thing the two share. It reuses the shared pieces of :mod:`golden.plan`
 (the ramp constants k and g of :class:`~golden.plan.RampPlan`, the guard-bit rule, the adder
 trees) and :mod:`golden.formats` (:class:`~golden.formats.Q`).
 

@@ -5,9 +5,9 @@ come out through an :class:`~cocotbext.axi.AxiStreamSink` on ``m_axis``, and an
 :class:`~cocotbext.axi.AxiStreamMonitor` on ``s_axis`` records what the core actually accepted.
 Pause generators give random ``tvalid`` gaps (source) and random ``tready`` back-pressure
 (sink). Every result is compared, in order, with the golden model
-(``golden.general.model.evaluate`` with the design's divider, of the v1 spec's general form or,
-for a general system, whose meta data has a ``general`` entry, of the spec ``TB_SPEC`` on every
-output; ``golden.fuzzypi.run``/``run3``) applied to the accepted samples; counts sent, accepted and received must be equal and
+(``golden.general.model.evaluate`` with the design's divider, for a TS-FIMM, whose meta data
+has a ``general`` entry, of the spec ``TB_SPEC`` or its general form on every output;
+``golden.fuzzypi.run``/``run3`` of the plans a Fuzzy-PI's ``system`` entry states) applied to the accepted samples; counts sent, accepted and received must be equal and
 frame boundaries (``tlast``) must come through unchanged.
 
 The ``tdata`` layout is read from the generator's meta data (``meta["axis"]``), never assumed.
@@ -30,8 +30,7 @@ from cocotbext.axi import AxiStreamBus, AxiStreamFrame, AxiStreamMonitor, AxiStr
     AxiStreamSource
 
 from golden import fuzzypi as golden_fuzzypi
-from golden.general.convert import controller_plan
-from golden.general.model import evaluate, evaluate_pair
+from golden.general.model import evaluate
 from tb.config import BenchConfig
 
 __all__ = ["Bench", "golden_outputs", "pack", "unpack"]
@@ -82,9 +81,9 @@ def golden_outputs(design, plan, cols, *, divider="binary32", ports=None) -> dic
     ----------
     design : str
         ``tsfimm``, ``fuzzypi`` or ``fuzzypi3``.
-    plan : ControllerPlan, tuple of ControllerPlan or GeneralPlan
-        The width plan (one per joint for ``fuzzypi3``; a general system's GeneralPlan when
-        ``ports`` is given).
+    plan : GeneralControllerPlan, tuple of GeneralControllerPlan or GeneralPlan
+        The width plan (one per joint for ``fuzzypi3``; a general system's GeneralPlan, that
+        of every ``tsfimm``, when ``ports`` is given).
     cols : dict
         Input port name -> raw integers.
     divider : str
@@ -97,9 +96,6 @@ def golden_outputs(design, plan, cols, *, divider="binary32", ports=None) -> dic
                        axis=1)
         vd = evaluate(plan, raw, divider=divider)["vd"]
         return {p: vd[:, o] for o, p in enumerate(ports)}
-    if design == "tsfimm":
-        return {"vd": evaluate_pair(controller_plan(plan.spec), cols["x0"], cols["x1"],
-                                    divider=divider)}
     if design == "fuzzypi":
         return {"r": golden_fuzzypi.run(plan, cols["ysp"], cols["y"], divider=divider)["r"]}
     plans = plan
@@ -110,41 +106,37 @@ def golden_outputs(design, plan, cols, *, divider="binary32", ports=None) -> dic
 
 
 def _general(cfg):
-    """(GeneralPlan, output ports, divider) of a general system's design, None otherwise; the
-    system of ``TB_SPEC`` must be the one the design was generated from."""
+    """(GeneralPlan, output ports, divider) of a general system's design (every TS-FIMM), None
+    otherwise; the system of ``TB_SPEC`` (a v2 spec, or the general form of a v1 spec or of the
+    paper's controller) must be the one the design was generated from."""
     if "general" not in cfg.meta:
         return None
     from tb.general.golden_side import divider_of, load_system, make_plan, output_ports
 
-    from golden.general.spec_toml import to_toml
+    from golden.general.convert import from_controller
+    from golden.general.spec_toml import is_v2, to_toml
 
-    if not cfg.spec_path:
-        raise RuntimeError("TB_SPEC must name the v2 spec the design was generated from")
-    system = load_system(cfg.spec_path, n=cfg.n, t=cfg.t)
+    if cfg.spec_path and is_v2(cfg.spec_path):
+        system = load_system(cfg.spec_path, n=cfg.n, t=cfg.t)
+    else:
+        system = from_controller(cfg.spec())
     assert list(cfg.meta.get("spec_toml", ())) == [to_toml(system)], \
         "the design was generated from another system than the bench's spec"
     return make_plan(system), output_ports(system), divider_of(cfg.meta)
 
 
 def _plan(cfg):
-    from golden.plan import make_plan
-    from golden.setpoints import TORQUE_LIMITS_NM
-
-    if "system" in cfg.meta:        # a Fuzzy-PI around general systems
-        plans = cfg.system_plans()
-        return plans if cfg.design == "fuzzypi3" else plans[0]
-    if cfg.design == "fuzzypi3":
-        spec = cfg.spec()
-        return tuple(make_plan(spec.replace(vmin=lo, vmax=hi)) for lo, hi in TORQUE_LIMITS_NM)
-    return cfg.plan()
+    """The plans of a Fuzzy-PI top: those the generator states (``meta["system"]``, the v2
+    texts of ``spec_toml``), one per joint for ``fuzzypi3``."""
+    if "system" not in cfg.meta:
+        raise RuntimeError("the meta data of a Fuzzy-PI top must have a 'system' entry")
+    plans = cfg.system_plans()
+    return plans if cfg.design == "fuzzypi3" else plans[0]
 
 
 def _input_ranges(cfg, plan):
     if "general" in cfg.meta:
         return {f"x{i}": plan.x for i in range(plan.k)}
-    if cfg.design == "tsfimm":
-        q = plan.tsfim.x
-        return {"x0": q, "x1": q}
     plans = plan if cfg.design == "fuzzypi3" else (plan,)
     if cfg.design == "fuzzypi":
         return {"ysp": plans[0].ipm.y, "y": plans[0].ipm.y}

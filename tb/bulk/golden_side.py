@@ -3,12 +3,10 @@
 The bulk harness takes every generator option (:mod:`hdl_gen.options`). Each one reaches the
 golden model or is shown not to change the function:
 
-- ``n``, ``t``, ``spec`` make the controller spec (``golden.spec.paper_controller`` or
-  ``load_spec``; for ``fuzzypi3`` the per-joint torque limits of ``golden.setpoints``), whose
-  plan (``golden.plan.make_plan``) the golden model evaluates;
-- ``design`` chooses the golden function (``golden.general.model.evaluate_pair`` of the spec's
-  general form, ``golden.general.convert.controller_plan``, with the paper's divider unless
-  ``divider`` is given; ``golden.fuzzypi.run`` or ``run3``); ``arch``, ``stages``, ``fmax`` and ``target`` only place registers, and the harness
+- ``n``, ``t``, ``spec`` make the system (a v2 spec, or the general form of a v1 spec or of
+  the paper's controller) whose plan the golden model evaluates;
+- ``design`` chooses the golden function (``golden.general.model.evaluate`` for a TS-FIMM;
+  ``golden.fuzzypi.run`` or ``run3`` for a Fuzzy-PI); ``arch``, ``stages``, ``fmax`` and ``target`` only place registers, and the harness
   takes the latency from the generator's meta data; ``name`` only names the module; ``rules``
   chooses how the rules are computed, with the same output bit for bit by its definition (the
   bulk check is what tests that claim);
@@ -16,15 +14,13 @@ golden model or is shown not to change the function:
 - any other option is passed by name to that golden function when its signature has a keyword
   of that name; otherwise :class:`UnknownOption` is raised: the comparison would be a guess.
 
-The spec built here is checked against the one the generator wrote into its meta data
-(``spec_toml``), so the two sides cannot silently model different controllers.
-
-A general system (a v2 ``--spec``, ``--fis``, ``--fll``; the generator's meta data has a
-``general`` entry) is evaluated by ``golden.general.model.evaluate`` on every output port
-(``vd`` or ``vd_<name>``) with the generator's ``divider`` (``fixed``, or ``binary32`` for a
-``wtaver`` system), and its system is checked against ``spec_toml`` in the same way. A
-``fuzzypi``/``fuzzypi3`` around general systems (a ``system`` entry) runs ``golden.fuzzypi.run``
-on ``golden.general.plan.make_system_plan`` of the v2 texts of ``spec_toml``, with the generator's
+Every TS-FIMM is a general system (the generator's meta data has a ``general`` entry): it is
+evaluated by ``golden.general.model.evaluate`` on every output port (``vd`` or ``vd_<name>``)
+with the generator's ``divider`` (``fixed``, or ``binary32`` for a ``wtaver`` system), and the
+system built here is checked against the one the generator wrote into its meta data
+(``spec_toml``), so the two sides cannot silently model different systems. A
+``fuzzypi``/``fuzzypi3`` (a ``system`` entry) runs ``golden.fuzzypi.run`` on
+``golden.general.plan.make_system_plan`` of the v2 texts of ``spec_toml``, with the generator's
 divider.
 """
 
@@ -54,9 +50,8 @@ class UnknownOption(ValueError):
 
 def _golden_function(design: str):
     from golden import fuzzypi
-    from golden.general.model import evaluate_pair
 
-    return {"tsfimm": evaluate_pair, "fuzzypi": fuzzypi.run, "fuzzypi3": fuzzypi.run3}[design]
+    return {"fuzzypi": fuzzypi.run, "fuzzypi3": fuzzypi.run3}[design]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -76,24 +71,6 @@ class GoldenConfig:
         return self.design in ("fuzzypi", "fuzzypi3")
 
 
-def _specs(design: str, kwargs: dict) -> tuple:
-    from golden.spec import load_spec, paper_controller
-
-    n, t, spec = kwargs.get("n"), kwargs.get("t"), kwargs.get("spec")
-    if spec is None:
-        base = paper_controller(n=n, t=t) if n is not None and t is not None else None
-        if base is None:
-            raise UnknownOption("--n and --t are needed for the paper's controller "
-                                "(or give --spec FILE)")
-    else:
-        base = load_spec(spec, n=n, t=t)
-    if design != "fuzzypi3":
-        return (base,)
-    from golden.setpoints import TORQUE_LIMITS_NM
-
-    return tuple(base.replace(vmin=lo, vmax=hi) for lo, hi in TORQUE_LIMITS_NM)
-
-
 def golden_config(kwargs: dict, meta: dict) -> GoldenConfig:
     """The golden side of the generator keywords ``kwargs`` (``generator_kwargs``).
 
@@ -105,14 +82,15 @@ def golden_config(kwargs: dict, meta: dict) -> GoldenConfig:
         The generator's meta data of the same keywords (its ``spec_toml`` is compared with
         the spec built here).
     """
-    from golden.plan import make_plan
-
     design = kwargs["design"]
     if "general" in meta:
         return _general_config(kwargs, meta)
     if design not in ("tsfimm", "fuzzypi", "fuzzypi3"):
         raise UnknownOption(f"design must be tsfimm, fuzzypi or fuzzypi3 for the bulk "
                             f"harness, not {design!r}")
+    if design == "tsfimm" or "system" not in meta:
+        raise UnknownOption("the generator's meta data has neither a 'general' entry (a TS-FIMM) "
+                            "nor a 'system' entry (a Fuzzy-PI); refusing to compare")
     func = _golden_function(design)
     accepted = inspect.signature(func).parameters
     extra = []
@@ -131,23 +109,15 @@ def golden_config(kwargs: dict, meta: dict) -> GoldenConfig:
             f"generator option {key!r} (= {value!r}) is not known to the golden model "
             f"({func.__module__}.{func.__name__} has no keyword {key!r}); tb.bulk will not "
             "guess what it changes: leave it out, or give the golden model that option first")
-    if "system" in meta:
-        # a Fuzzy-PI around general systems: the plans of the v2 texts the generator states,
-        # the TS-FIM with the generator's divider (fixed unless given)
-        from golden.general.spec_toml import loads_system
-        from golden.general.plan import make_system_plan
+    # the plans of the v2 texts the generator states, the TS-FIM with the generator's divider
+    # (fixed unless given)
+    from golden.general.spec_toml import loads_system
+    from golden.general.plan import make_system_plan
 
-        plans = tuple(make_system_plan(loads_system(text)) for text in meta["spec_toml"])
-        extra = [(k, v) for k, v in extra if k != "divider"]
-        extra.append(("divider", meta["parameters"].get("divider", "fixed")))
-        return GoldenConfig(design=design, plans=plans, extra=tuple(sorted(extra)))
-    specs = _specs(design, kwargs)
-    toml = meta.get("spec_toml")
-    if toml is not None and list(toml) != [s.to_toml() for s in specs]:
-        raise UnknownOption("the generator's spec (meta spec_toml) differs from the spec the "
-                            "golden side built from the same options; refusing to compare")
-    plans = tuple(make_plan(s) for s in specs)
-    return GoldenConfig(design=design, plans=plans, extra=tuple(extra))
+    plans = tuple(make_system_plan(loads_system(text)) for text in meta["spec_toml"])
+    extra = [(k, v) for k, v in extra if k != "divider"]
+    extra.append(("divider", meta["parameters"].get("divider", "fixed")))
+    return GoldenConfig(design=design, plans=plans, extra=tuple(sorted(extra)))
 
 
 def _general_config(kwargs: dict, meta: dict) -> GoldenConfig:
@@ -227,17 +197,6 @@ def respond(cfg: GoldenConfig, valid: np.ndarray, inputs: dict, state=None):
                                  dtype=np.int64)
         return {p: np.ascontiguousarray(vd[:, o]) for o, p in enumerate(ports)}, None
     extra = dict(cfg.extra)
-    if cfg.design == "tsfimm":
-        vd = np.zeros(valid.shape, dtype=np.int64)
-        idx = np.flatnonzero(valid)
-        if idx.size:
-            from golden.general.convert import controller_plan
-            from golden.general.model import evaluate_pair
-
-            extra.setdefault("divider", "binary32")        # the v1 spec's default
-            vd[idx] = evaluate_pair(controller_plan(cfg.plans[0].spec), inputs["x0"][idx],
-                                    inputs["x1"][idx], **extra)
-        return {"vd": vd}, None
     if cfg.design == "fuzzypi":
         state = fuzzypi.FuzzyPIState() if state is None else state
         out = fuzzypi.run(cfg.plans[0], inputs["ysp"], inputs["y"], valid, state=state, **extra)

@@ -42,7 +42,7 @@ def test_overlapping_specs_are_refused():
     import warnings
 
     from golden.active import ActiveRuleError, holds
-    from golden.plan import make_plan
+    from golden.general.convert import controller_plan
     from golden.spec import SpecWarning, random_spec
     from hdl_gen.generate import build
 
@@ -51,7 +51,7 @@ def test_overlapping_specs_are_refused():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", SpecWarning)
             spec = random_spec(seed, n=6, t=4)
-        if holds(make_plan(spec)):
+        if holds(controller_plan(spec)):
             assert build("tsfimm", spec=spec, rules="active").name.endswith("_active")
             continue
         with pytest.raises(ActiveRuleError) as exc:

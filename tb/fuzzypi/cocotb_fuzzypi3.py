@@ -11,7 +11,7 @@ import numpy as np
 import cocotb
 
 from golden import fuzzypi as golden_fuzzypi
-from golden.plan import make_plan
+from golden.general.convert import controller_system_plan
 from golden.setpoints import TORQUE_LIMITS_NM
 from tb import stimuli as tsfimm_stimuli
 from tb.config import BenchConfig
@@ -27,7 +27,8 @@ def joint_plans(cfg):
     if "system" in cfg.meta:
         return cfg.system_plans()
     base = cfg.spec()
-    return tuple(make_plan(base.replace(vmin=lo, vmax=hi)) for lo, hi in TORQUE_LIMITS_NM)
+    return tuple(controller_system_plan(base.replace(vmin=lo, vmax=hi))
+                 for lo, hi in TORQUE_LIMITS_NM)
 
 
 def fuzzypi3_model(plans, divider="binary32"):

@@ -58,9 +58,12 @@ _PROGRESS = 100_000
 def check_same_controllers(meta: dict, plans) -> None:
     """Fail unless the generated top holds the golden loop's three controllers.
 
-    Compares, per joint, the spec the generator was given (``meta["spec_toml"]``) and the width
-    plan it used (``meta["plan"]``) with the golden loop's plans.
+    Compares, per joint, the system the generator was given (``meta["spec_toml"]``, the v2
+    text) and the IPM and IM formats of the plan it used (``meta["plan"]``) with the golden
+    loop's plans (``golden.plan.GeneralControllerPlan``).
     """
+    from golden.general.spec_toml import to_toml
+
     specs = meta.get("spec_toml")
     summary = meta.get("plan")
     assert isinstance(specs, list) and len(specs) == JOINTS, \
@@ -68,11 +71,12 @@ def check_same_controllers(meta: dict, plans) -> None:
     assert isinstance(summary, list) and len(summary) == JOINTS, \
         f"meta must hold {JOINTS} joint plans, not {summary!r:.80}"
     for j, plan in enumerate(plans):
-        assert specs[j] == plan.spec.to_toml(), \
+        assert specs[j] == to_toml(plan.system), \
             f"joint {j}: the generated top's spec differs from the golden loop's"
         golden = json.loads(json.dumps(plan.summary()))
-        assert summary[j] == golden, (f"joint {j}: the generated top's plan {summary[j]} "
-                                      f"differs from the golden loop's {golden}")
+        stated = {k: summary[j].get(k) for k in golden}
+        assert stated == golden, (f"joint {j}: the generated top's plan {stated} "
+                                  f"differs from the golden loop's {golden}")
 
 
 def _perturb(r: tuple, joint: int, vmax: int) -> tuple:
