@@ -83,8 +83,6 @@ def golden_vectors(meta, count: int = VECTORS, seed: int = SEED) -> tuple:
         Port name -> list of int (raw two's-complement values), inputs then outputs.
     """
     from golden import fuzzypi as golden_fuzzypi
-    from golden.general.convert import controller_plan
-    from golden.general.model import evaluate_pair
 
     design = meta["design"]
     if design not in CONTROLLERS:
@@ -107,9 +105,6 @@ def golden_vectors(meta, count: int = VECTORS, seed: int = SEED) -> tuple:
         raw = np.stack([cols[p["name"]] for p in inputs], axis=1)
         vd = evaluate_general(plans[0], raw, divider=meta["general"]["divider"] or "fixed")["vd"]
         outs = {o["port"]: vd[:, j] for j, o in enumerate(meta["general"]["outputs"])}
-    elif design == "tsfimm":
-        outs = {"vd": evaluate_pair(controller_plan(plans[0].spec), cols["x0"], cols["x1"],
-                                    divider=divider)}
     elif design == "fuzzypi":
         outs = {"r": golden_fuzzypi.run(plans[0], cols["ysp"], cols["y"],
                                         divider=divider)["r"]}

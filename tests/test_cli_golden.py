@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from golden import make_plan, paper_controller
+from golden import paper_controller
 from golden.cli import main
 from golden.quantise import to_fixed
 from golden.general.convert import controller_plan

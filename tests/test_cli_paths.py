@@ -70,19 +70,18 @@ def test_axis_bench_golden_model_follows_the_divider():
     differ at N = 16 on some inputs)."""
     from golden.general.convert import controller_plan
     from golden.general.model import evaluate_pair
-    from golden.plan import make_plan
     from golden.spec import paper_controller
     from tb.axis.cocotb_axis import golden_outputs
 
-    plan = make_plan(paper_controller(n=16, t=10))
-    gp = controller_plan(plan.spec)
+    gp = controller_plan(paper_controller(n=16, t=10))
     rng = np.random.default_rng(1)
     x0, x1 = rng.integers(-2 ** 16, 2 ** 16, size=(2, 200_000))
     fixed = evaluate_pair(gp, x0, x1, divider="fixed")
     differ = fixed != evaluate_pair(gp, x0, x1, divider="binary32")
     assert differ.sum() > 10
     cols = {"x0": x0[differ], "x1": x1[differ]}
-    assert np.array_equal(golden_outputs("tsfimm", plan, cols, divider="fixed")["vd"], fixed[differ])
+    got = golden_outputs("tsfimm", gp, cols, divider="fixed", ports=("vd",))["vd"]
+    assert np.array_equal(got, fixed[differ])
 
 
 # --- tb.simulate: sample counts and seed -----------------------------------------------------

@@ -35,7 +35,7 @@ def test_joint_plans_follow_spec_section_6():
         for plan, (lo, hi) in zip(plans, TORQUE_LIMITS_NM):
             assert plan.ipm.kp_q == 2000 << n
             assert plan.ipm.ki_q == round(0.1 * 2 ** n)
-            assert plan.spec.ymax == 180.0 and plan.ipm.m == n + 9
+            assert plan.system.fuzzypi["ymax"] == 180.0 and plan.ipm.m == n + 9
             assert (plan.im.vmin_q, plan.im.vmax_q) == (math.floor(lo * 2 ** n + 0.5),
                                                         math.floor(hi * 2 ** n + 0.5))
 
@@ -58,7 +58,7 @@ def test_degrees_to_raw_equals_to_fixed():
 
 @pytest.mark.parametrize("n", [12, 16])
 def test_memo_equals_golden_evaluate(n):
-    plan = fuzzypi.system_plan(joint_plans(n=n)[0]).tsfim
+    plan = joint_plans(n=n)[0].tsfim
     memo = MemoTSFIM(plan=plan, block=64)
     rng = np.random.default_rng(n)
     lo, hi = -(1 << n), (1 << n) - 1

@@ -27,7 +27,6 @@ from golden.general.plan import StepPlan, make_general_plan
 from golden.general.reference import evaluate_float
 from golden.general.scaling import Scale, input_scale, output_scales
 from golden.general.system import MF, FuzzySystem, Input, Output, Rule
-from golden.plan import make_plan
 from golden.spec import SpecWarning, paper_controller
 
 RNG_SEED = 20261215
@@ -221,19 +220,27 @@ def test_paper_v2_is_the_ideal_quantiser_random_n16(t):
     assert ideal_mismatches(16, t, raw) == 0
 
 
-def test_paper_plan_matches_v1_constants():
-    spec, system = paper_system(8, 4)
+def test_paper_plan_constants_by_hand():
+    """The paper's controller at N = 8, T = 4, worked out from docs/numerics.md: no guard bits
+    (M = cf = N), A = B = 1/16 -> Aq = 16, C = (c_l + c_k)/2 with c_j = (j - 3)/4 -> Cq =
+    32 (l + k - 6), zf = N + 4; MF j has its centre at 4 (j - 3) units 2^-T and ramps of
+    width 4: F = 8, g = F - T + 2 bitlen(4) + 1 = 11, k = 2^(M + T - F + g) / 4 = 8192."""
+    _, system = paper_system(8, 4)
     plan = plan_of(system)
-    v1 = make_plan(spec).tsfim
-    assert (plan.m, plan.cf) == (v1.mu.frac_bits, v1.coef.frac_bits) == (8, 8)
+    assert (plan.m, plan.cf, plan.so, plan.f) == (8, 8, 8, 8)
     assert plan.inputs[0].scale == plan.inputs[1].scale == Scale(0.0, 1.0)
     assert plan.outputs[0].scale == Scale(0.0, 1.0)
-    assert plan.outputs[0].zf == v1.zf and plan.outputs[0].mid == 0
+    assert plan.outputs[0].zf == 12 and plan.outputs[0].mid == 0
     for g, term in enumerate(plan.outputs[0].terms):
-        assert term.aq == (v1.rules[g].aq, v1.rules[g].bq) and term.cq == v1.rules[g].cq
-    for mf2, mf1 in zip(plan.inputs[0].mfs, v1.mfs0):
-        assert [(r.lo, r.hi, r.k, r.g) for r in mf2.sides] == \
-            [(r.lo, r.hi, r.k, r.g) for r in mf1.ramps]
+        l, k = divmod(g, 7)
+        assert term.aq == (16, 16) and term.cq == 32 * (l + k - 6)
+    for i in (0, 1):
+        for j, mf in enumerate(plan.inputs[i].mfs):
+            c = 4 * (j - 3)
+            want = {0: [("fall", c, c + 4)], 6: [("rise", c - 4, c)]}.get(
+                j, [("rise", c - 4, c), ("fall", c, c + 4)])
+            assert [(r.direction, r.lo, r.hi, r.k, r.g) for r in mf.sides] == \
+                [w + (8192, 11) for w in want], (i, j)
 
 
 # -- (b), (c) accuracy against float64 ------------------------------------------------------

@@ -9,7 +9,7 @@ import pytest
 from amaranth.sim import Simulator
 
 import hdl_gen
-from golden import make_plan, paper_controller, random_spec
+from golden import paper_controller, random_spec
 from golden.float32 import fdiv, fp2f
 from hdl_gen.float32 import FDiv
 from hdl_gen.generate import DESIGNS, REGISTRY, Generated, build, paper_configs
@@ -100,8 +100,11 @@ def test_binary32_units_names_ports_latency():
         "clk": ("input", False, 1), "rst": ("input", False, 1),
         "in_valid": ("input", False, 1), "value": ("input", True, 26),
         "out_valid": ("output", False, 1), "result": ("output", False, 32)}
-    num = make_plan(paper_controller(n=8, t=4)).tsfim.num     # default: the numerator format
-    assert build("fp2f", n=8, t=4).name == f"fp2f_w{num.width}_f{num.frac_bits}"
+    # default: the numerator format of the paper's controller at N = 8, by hand: Z = X0/16 +
+    # X1/16 + (l + k - 6)/8 in units 2^-12 (zf = N + 4) spans [512 s - 512, 512 s + 510] with
+    # s = l + k - 6 (7 - |s| rules each), O <= 2^8: NUM, units 2^-20, spans
+    # [256·512·(-84), 256·(510·28 + 512·56)] = [-11010048, 10995712]: 25 bits signed
+    assert build("fp2f", n=8, t=4).name == "fp2f_w25_f20"
     assert build("fdiv").name == "fdiv"
     g = build("f2fp", n=12)
     assert g.name == "f2fp_n12" and _ports(g.verilog, g.name)["value"] == ("output", True, 13)

@@ -7,7 +7,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from golden import make_plan, paper_controller
+from golden import controller_system_plan, paper_controller
 from golden.cli import main
 from golden.csv_io import CSVError, read_points, write_results
 from golden.quantise import to_fixed
@@ -91,7 +91,7 @@ def test_reader_matches_float_parsing_on_repr_text():
     assert np.array_equal(x0, x[:, 0]) and np.array_equal(x1, x[:, 1])
     # half-LSB ties survive the parsing exactly
     x0, _ = read_points("x0,x1\n0.00048828125,0\n-0.00048828125,0\n")
-    plan = make_plan(paper_controller(n=10, t=6)).ipm
+    plan = controller_system_plan(paper_controller(n=10, t=6)).ipm
     assert to_fixed(x0, plan.x).tolist() == [1, 0]
 
 

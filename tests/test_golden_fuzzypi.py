@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from golden import make_plan, paper_controller
-from golden.fuzzypi import RUN_KEYS, FuzzyPIState, im, ipm, run, run3
+from golden import controller_system_plan, paper_controller
+from golden.fuzzypi import RUN_KEYS, FuzzyPIState, FuzzyPIStepper, im, ipm, run, run3
 from golden.general.convert import controller_plan
 from golden.general.model import evaluate_pair
 
@@ -13,7 +13,7 @@ def small_gain_plan(**kw):
     # N = 8: kp = 0.5 -> kp_q = 128, ki = 0.25 -> ki_q = 64; vmax = 0.2 -> rhu(51.2) = 51
     args = dict(n=8, t=4, kp=0.5, ki=0.25, vmin=-0.2, vmax=0.2)
     args.update(kw)
-    return make_plan(paper_controller(**args))
+    return controller_system_plan(paper_controller(**args))
 
 
 def test_plan_constants_used_by_the_hand_values():
@@ -36,14 +36,14 @@ def test_ipm_rounding_and_saturation_by_hand():
     assert out["x0"].tolist() == [2, -3, 2, -1, 255, 255, -256]
     # X1 = sat(rhu(64 E, 8)): 0.75 -> 1, -0.75 -> -1, 0, -0.75 -> -1, 250, 500 -> 255, -256
     assert out["x1"].tolist() == [1, -1, 0, -1, 250, 255, -256]
-    assert np.array_equal(out["vd"], evaluate_pair(controller_plan(plan.spec), out["x0"],
+    assert np.array_equal(out["vd"], evaluate_pair(plan.tsfim, out["x0"],
                                                    out["x1"], divider="binary32"))
 
 
 def test_ipm_function_and_no_overflow_with_large_gains():
     # N = 20, kp close to the 2^16 limit, ED over its whole [s(M+2).N] range: the products need
     # ~70 bits; compare with Python integers
-    plan = make_plan(paper_controller(n=20, t=4, kp=65535.75, ki=65535.5))
+    plan = controller_system_plan(paper_controller(n=20, t=4, kp=65535.75, ki=65535.5))
     p = plan.ipm
     rng = np.random.default_rng(4)
     ed = np.concatenate([rng.integers(p.ed.min_int, p.ed.max_int + 1, 3000),
@@ -114,7 +114,7 @@ def test_leading_invalid_samples_show_the_reset_state():
 
 
 def test_state_carries_over_between_calls():
-    plan = make_plan(paper_controller(n=12, t=8))
+    plan = controller_system_plan(paper_controller(n=12, t=8))
     rng = np.random.default_rng(2)
     ysp = rng.integers(-(90 << 12), 90 << 12, 400)
     y = rng.integers(-(90 << 12), 90 << 12, 400)
@@ -131,7 +131,7 @@ def test_state_carries_over_between_calls():
 
 def test_run3_is_three_independent_controllers():
     specs = [paper_controller(n=12, t=8, vmin=-v, vmax=v) for v in (0.2, 0.35, 0.2)]
-    plans = [make_plan(s) for s in specs]
+    plans = [controller_system_plan(s) for s in specs]
     rng = np.random.default_rng(3)
     ysp = rng.integers(-(45 << 12), 45 << 12, (300, 3))
     y = rng.integers(-(45 << 12), 45 << 12, (300, 3))
@@ -161,9 +161,11 @@ def test_run_validation():
         run(plan, [0, 1], [0, 1], valid=[1])
     with pytest.raises(ValueError, match="valid must hold only 0/1"):
         run(plan, [0, 1], [0, 1], valid=[1, 2])
-    with pytest.raises(TypeError, match="ControllerPlan"):
+    with pytest.raises(TypeError, match="plan must be a GeneralControllerPlan"):
         run(plan.tsfim, [0], [0])
-    with pytest.raises(ValueError, match="3 ControllerPlans"):
+    with pytest.raises(TypeError, match="plan must be a GeneralControllerPlan"):
+        FuzzyPIStepper(plan=plan.ipm)
+    with pytest.raises(ValueError, match="3 GeneralControllerPlans"):
         run3([plan, plan], np.zeros((2, 3), int), np.zeros((2, 3), int))
     with pytest.raises(ValueError, match=r"shape \(S, 3\)"):
         run3([plan] * 3, np.zeros((2, 2), int), np.zeros((2, 2), int))
@@ -172,12 +174,11 @@ def test_run_validation():
 @pytest.mark.parametrize("seed", range(6))
 def test_stepper_agrees_with_run(seed):
     from golden import random_spec
-    from golden.fuzzypi import FuzzyPIStepper
     from golden.tsfim_memo import MemoTSFIM
 
     spec = random_spec(seed, n=[12, 8, 16, 10, 20, 6][seed]) if seed else paper_controller(n=12, t=10)
     spec = spec.replace(kp=[2000.0, 3.0, 0.7][seed % 3], ki=[0.1, 1.5, 0.02][seed % 3])
-    plan = make_plan(spec)
+    plan = controller_system_plan(spec)
     n = spec.n
     rng = np.random.default_rng(seed)
     s = 1500
@@ -190,9 +191,7 @@ def test_stepper_agrees_with_run(seed):
     ref = run(plan, ysp, y, valid)
     # the scalar TS-FIM, and with Kp = 2000 (X0 mostly saturated, few distinct rows, as in the
     # loop of docs/spec.md §6) the memoised one, blocks of 16 samples
-    from golden.fuzzypi import system_plan
-
-    shared = MemoTSFIM(plan=system_plan(plan), block=16)
+    shared = MemoTSFIM(plan=plan, block=16)
     for kw in ({}, {"tsfim": shared}) if seed % 3 == 0 else ({},):
         st = FuzzyPIStepper(plan=plan, **kw)
         rs = []
@@ -239,4 +238,4 @@ def test_memo_agrees_with_evaluate(seed):
     with pytest.raises(ValueError, match="block must be a power of two"):
         MemoTSFIM(plan=plan, block=3)
     with pytest.raises(TypeError, match="two inputs and one output"):
-        MemoTSFIM(plan=make_plan(spec).tsfim)
+        MemoTSFIM(plan=spec)

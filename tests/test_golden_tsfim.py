@@ -17,7 +17,7 @@ from golden.reference import ideal_quantiser, mf_degrees, reference_tsfim
 from golden.spec import ControllerSpec, MembershipFunction, SpecWarning
 
 
-def make_plan(spec, **kw):
+def plan_of(spec, **kw):
     """The golden model's plan of a v1 spec (rounding warnings of random specs silenced)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
@@ -56,7 +56,7 @@ PAPER_NAMES = ("LN", "MN", "SN", "ZZ", "SP", "MP", "LP")
 
 def paper_mu(n, t, x):
     """Golden membership degrees of the paper's MFs at the real points x (exact on [sV.N])."""
-    plan = make_plan(paper_controller(n=n, t=t))
+    plan = plan_of(paper_controller(n=n, t=t))
     raw = np.array([round(v * 2**n) for v in x], dtype=np.int64)
     assert np.array_equal(raw / 2**n, np.asarray(x, dtype=np.float64))   # points are exact
     return memberships(plan, raw, input_index=0)
@@ -88,14 +88,14 @@ def test_paper_mf_values_at_breakpoints(n, t):
         expected = [int(HAND[x].get(name, 0.0) * 2**n) for name in PAPER_NAMES]
         assert row.tolist() == expected, (x, row.tolist(), expected)
     # the largest input, 1 - 2^-N: LP = 1 and nothing else
-    top = memberships(make_plan(paper_controller(n=n, t=t)), [2**n - 1], input_index=0)
+    top = memberships(plan_of(paper_controller(n=n, t=t)), [2**n - 1], input_index=0)
     assert top[0].tolist() == [0] * 6 + [2**n]
 
 
 def test_paper_mf_value_off_breakpoints():
     # N = 8: x = -179/256 (~ -0.7). LN = (d - x)/(d - c) = (-128 + 179)/64 = 51/64 -> 204/256;
     # MN = (x - a)/(m - a) = (-179 + 192)/64 = 13/64 -> 52/256 (exact: k is a power of two)
-    plan = make_plan(paper_controller(n=8, t=4))
+    plan = plan_of(paper_controller(n=8, t=4))
     assert memberships(plan, [-179], input_index=0)[0].tolist() == [204, 52, 0, 0, 0, 0, 0]
     assert memberships(plan, [-179], input_index=1)[0].tolist() == [204, 52, 0, 0, 0, 0, 0]
 
@@ -113,7 +113,7 @@ def thirds_spec(**kw):
 
 def test_ramp_with_rounded_slope_constant():
     # the plain N-bit plan (no guard bits), so the hand values below are in units 2^-8
-    plan = make_plan(thirds_spec(), mu_guard_bits=0)
+    plan = plan_of(thirds_spec(), mu_guard_bits=0)
     # numerics.md: F = 8, HI - LO = 3, g = F - T + 2 bitlen(3) + 1 = 11,
     # k = ceil(2^(N + T - F + g) / 3) = ceil(8192 / 3 = 2730.67) = 2731
     rise = plan.inputs[0].mfs[1].sides[0]
@@ -138,7 +138,7 @@ def test_ramp_with_rounded_slope_constant():
 def test_ramp_with_guard_bits():
     # the default plan gives the width-3 ramps 4 guard bits: M = 12, units 2^-12;
     # numerics.md: g = 11 as before, k = ceil(2^(M + T - F + g) / 3) = ceil(2^17 / 3) = 43691
-    plan = make_plan(thirds_spec())
+    plan = plan_of(thirds_spec())
     assert plan.m == 12
     rise = plan.inputs[0].mfs[1].sides[0]
     assert (rise.k, rise.g) == (43691, 11)
@@ -153,7 +153,7 @@ def test_ramp_with_guard_bits():
 
 
 def test_rule_strength_is_min_and_rule_order():
-    plan = make_plan(paper_controller(n=8, t=4))
+    plan = plan_of(paper_controller(n=8, t=4))
     # x0 = -0.625 (LN .5, MN .5), x1 = 0.3125 (SP .75, MP .25)
     tr = trace(plan, [-160], [80])
     o = tr["o"][0].reshape(7, 7)
@@ -172,7 +172,7 @@ def test_paper_output_by_hand():
     # Z(MN,ZZ) = -0.625/16 + (-0.5 + 0)/2  = -0.2890625 = -1184 / 2^12
     # A = 128 * (-1696) + 128 * (-1184) = -368640 (units 2^-20), B = 256 (units 2^-8)
     # VD = (-0.4140625 - 0.2890625) / 2 = -0.3515625 = -90 / 2^8
-    plan = make_plan(paper_controller(n=8, t=4))
+    plan = plan_of(paper_controller(n=8, t=4))
     assert plan.outputs[0].zf == 12
     tr = trace(plan, [-160], [0])
     g_ln, g_mn = 0 * 7 + 3, 1 * 7 + 3
@@ -193,7 +193,7 @@ def test_consequent_rounding_half_up():
     a = ((3 / 4096, 0.0), (0.0, 0.0))
     b = ((1 / 4096, 0.0), (0.0, 0.0))
     c = ((0.0, 0.0), (0.0, 0.0))
-    plan = make_plan(ControllerSpec(n=12, t=2, mfs0=two, mfs1=two, a=a, b=b, c=c))
+    plan = plan_of(ControllerSpec(n=12, t=2, mfs0=two, mfs1=two, a=a, b=b, c=c))
     assert (plan.outputs[0].zf, plan.outputs[0].z_shift) == (20, 4)
     x0 = np.array([0, 0, 0, 0, 5, -5, 3, 0])
     x1 = np.array([8, -8, 24, -24, 0, 0, -1, 7])
@@ -206,14 +206,14 @@ def test_output_scale_holds_consequents_beyond_one():
     full = tuple((0.9,) * 7 for _ in range(7))
     zero = tuple((0.0,) * 7 for _ in range(7))
     spec = paper_controller(n=8, t=4).replace(a=full, b=full, c=zero)
-    plan = make_plan(spec)
-    # z reaches +-1.8 over the input box: the output's scale is 2 (docs/general.md §1), so the
-    # raw output is z / 2 in units 2^-8, not saturated at +-1 as the v1 [sV.N] output was.
-    # x0 = x1 = 255/256: only (LP, LP), z = 1.8 (255/256) = 1.79296875 -> 229.5 (0.9 is
-    # rounded, so 229 or 230); x0 = x1 = -1: only (LN, LN), z = -1.8 -> -230.4 -> -230
-    assert scale_of(plan) == (0.0, 2.0)
-    vd = evaluate(plan, [255, -256, 0], [255, -256, 0]).tolist()
-    assert vd[0] in (229, 230) and vd[1] == -230 and vd[2] == 0
+    plan = plan_of(spec)
+    # z reaches +-1.8 over the input box, but a v1 output keeps its unit scale (centre 0,
+    # scale 1, docs/numerics.md §1) and saturates beyond it, as the v1 [sV.N] output:
+    # x0 = x1 = 255/256: only (LP, LP), z = 1.79 -> 2^8 - 1; x0 = x1 = -1: z = -1.8 -> -2^8;
+    # x0 = x1 = 1/4: only (SP, SP), z = 0.9/4 + 0.9/4 = 0.45 -> 115.2 -> 115
+    assert scale_of(plan) == (0.0, 1.0)
+    vd = evaluate(plan, [255, -256, 0, 64], [255, -256, 0, 64]).tolist()
+    assert vd == [255, -256, 0, 115]
 
 
 def test_zero_denominator_gives_zero():
@@ -221,20 +221,20 @@ def test_zero_denominator_gives_zero():
     coef = ((0.5, 0.5), (0.5, 0.5))
     with pytest.warns(SpecWarning, match="gaps"):
         spec = ControllerSpec(n=8, t=4, mfs0=gap, mfs1=gap, a=coef, b=coef, c=coef)
-    plan = make_plan(spec)
+    plan = plan_of(spec)
     tr = trace(plan, [0, 0, -256], [-256, 0, -256])
     assert tr["den"].tolist() == [0, 0, 256]
     assert tr["num"][:2].tolist() == [0, 0]
     assert tr["vd"][:2].tolist() == [0, 0]
-    # x0 = x1 = -1: only rule (0, 0), z = 0.5 (-1) + 0.5 (-1) + 0.5 = -0.5; the consequents
-    # reach 1.5, so the output's scale is 2: -0.5 / 2 in units 2^-8
-    assert scale_of(plan) == (0.0, 2.0)
-    assert tr["vd"][2] == -64
+    # x0 = x1 = -1: only rule (0, 0), z = 0.5 (-1) + 0.5 (-1) + 0.5 = -0.5: -128 in units
+    # 2^-8 (the v1 output keeps its unit scale although the consequents reach 1.5)
+    assert scale_of(plan) == (0.0, 1.0)
+    assert tr["vd"][2] == -128
 
 
 def test_trace_shapes_and_consistency():
     spec = random_spec(3, n=10, t=5)
-    plan = make_plan(spec)
+    plan = plan_of(spec)
     rng = np.random.default_rng(0)
     x0 = rng.integers(-1024, 1024, 500)
     x1 = rng.integers(-1024, 1024, 500)
@@ -260,7 +260,7 @@ def test_trace_shapes_and_consistency():
 
 
 def test_evaluate_keeps_shape_and_blocks_agree():
-    plan = make_plan(paper_controller(n=12, t=8))
+    plan = plan_of(paper_controller(n=12, t=8))
     rng = np.random.default_rng(1)
     x0 = rng.integers(-4096, 4096, (300, 250))      # more samples than one internal block
     x1 = rng.integers(-4096, 4096, (300, 250))
@@ -273,7 +273,7 @@ def test_evaluate_keeps_shape_and_blocks_agree():
 def test_binary32_stages_against_numpy(seed, n):
     # FP2F, the division and F2FP of the model checked with numpy float32 as the oracle
     spec = random_spec(seed, n=n)
-    plan = make_plan(spec)
+    plan = plan_of(spec)
     rng = np.random.default_rng(seed)
     x0 = rng.integers(-(2**n), 2**n, 4000)
     x1 = rng.integers(-(2**n), 2**n, 4000)
@@ -293,7 +293,7 @@ def test_binary32_stages_against_numpy(seed, n):
 
 def test_numerator_beyond_24_bits_is_rounded_by_fp2f():
     # N = 16: |A| reaches 2^36 units, so FP2F really rounds; check such samples exist
-    plan = make_plan(paper_controller(n=16, t=10))
+    plan = plan_of(paper_controller(n=16, t=10))
     rng = np.random.default_rng(5)
     tr = trace(plan, rng.integers(-(2**16), 2**16, 5000), rng.integers(-(2**16), 2**16, 5000))
     big = np.abs(tr["num"]) >= 2**24
@@ -305,7 +305,7 @@ def test_numerator_beyond_24_bits_is_rounded_by_fp2f():
 @pytest.mark.parametrize("n, t", [(8, 4), (10, 6), (12, 8), (14, 10), (16, 4), (20, 12)])
 def test_paper_controller_matches_ideal_quantiser(n, t):
     spec = paper_controller(n=n, t=t)
-    plan = make_plan(spec)
+    plan = plan_of(spec)
     g = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 6)))
     x0, x1 = np.meshgrid(g, g, indexing="ij")
     vd = evaluate(plan, x0, x1)
@@ -323,22 +323,23 @@ def test_paper_controller_matches_ideal_quantiser(n, t):
 @pytest.mark.parametrize("seed", range(12))
 def test_random_specs_close_to_ideal_quantiser(seed):
     spec = random_spec(seed)
-    plan = make_plan(spec)
+    plan = plan_of(spec)
     n = spec.n
     rng = np.random.default_rng(seed)
     x0 = rng.integers(-(2**n), 2**n, 5000)
     x1 = rng.integers(-(2**n), 2**n, 5000)
     sc = plan.outputs[0].scale
+    assert scale_of(plan) == (0.0, 1.0)              # a v1 output: unit scale, saturating
     y = sc.to_phys(evaluate(plan, x0, x1), n)
-    # against the float64 TS-FIM at the quantised inputs, in output LSBs (the output's scale
-    # holds every value the consequents reach: no saturation)
-    err = np.abs(y - reference_tsfim(spec, x0 / 2**n, x1 / 2**n)) / (sc.scale * 2.0 ** -n)
+    # against the float64 TS-FIM at the quantised inputs saturated to the output's range
+    # [-1, 1 - 2^-N] (docs/numerics.md §1), in output LSBs
+    ref = np.clip(reference_tsfim(spec, x0 / 2**n, x1 / 2**n), -1.0, 1.0 - 2.0 ** -n)
+    err = np.abs(y - ref) / (sc.scale * 2.0 ** -n)
     # coefficients and degrees rounded with guard bits: within 1 LSB on most points, never far
     assert np.mean(err <= 1.5) >= 0.97
     assert err.max() <= 4.5
-    if scale_of(plan) == (0.0, 1.0):        # the v1 format: the ideal quantiser itself
-        diff = np.abs(evaluate(plan, x0, x1) - ideal_quantiser(spec, x0, x1))
-        assert np.mean(diff <= 1) >= 0.97 and diff.max() <= 4
+    diff = np.abs(evaluate(plan, x0, x1) - ideal_quantiser(spec, x0, x1))
+    assert np.mean(diff <= 1) >= 0.97 and diff.max() <= 4
 
 
 @pytest.mark.parametrize("seed", range(8))
@@ -347,7 +348,7 @@ def test_membership_within_half_lsb_of_exact(seed):
     # rational degree rounded half up, so within half an LSB of the exact degree (the float64
     # degrees carry a rounding error of ~1e-16 relative)
     spec = random_spec(seed)
-    plan = make_plan(spec)
+    plan = plan_of(spec)
     n, m = spec.n, plan.m
     x = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 10)))
     for i in (0, 1):
@@ -356,7 +357,7 @@ def test_membership_within_half_lsb_of_exact(seed):
 
 
 def test_input_validation():
-    plan = make_plan(paper_controller(n=8, t=4))
+    plan = plan_of(paper_controller(n=8, t=4))
     with pytest.raises(ValueError, match=r"raw inputs must be integers in \[-256, 255\]"):
         evaluate(plan, [256], [0])
     with pytest.raises(ValueError, match=r"raw inputs must be integers in \[-256, 255\]"):
@@ -382,7 +383,7 @@ def test_membership_is_the_exact_ramp_rounded_half_up(seed):
     # 2^M (x - LO)/(HI - LO) = (X 2^T - LO 2^N) 2^(M-N) / (HI - LO),
     # rounded half up as floor((2 num + den) / (2 den)).
     spec = random_spec(100 + seed)
-    plan = make_plan(spec)
+    plan = plan_of(spec)
     n, t, m = spec.n, spec.t, plan.m
     x = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 11)), dtype=np.int64)
     for i in (0, 1):
@@ -412,7 +413,7 @@ def test_membership_is_the_exact_ramp_rounded_half_up(seed):
 
 def test_f2fp_ties_inside_the_tsfim_round_up():
     # outputs that fall exactly half way between two LSBs, on both signs, round towards +inf
-    plan = make_plan(paper_controller(n=8, t=4))
+    plan = plan_of(paper_controller(n=8, t=4))
     x0, x1 = (a.ravel() for a in np.meshgrid(np.arange(-256, 256), np.arange(-256, 256, 4),
                                              indexing="ij"))
     tr = trace(plan, x0, x1)
@@ -423,7 +424,7 @@ def test_f2fp_ties_inside_the_tsfim_round_up():
 
 
 def test_empty_and_scalar_inputs():
-    plan = make_plan(paper_controller(n=8, t=4))
+    plan = plan_of(paper_controller(n=8, t=4))
     assert evaluate(plan, [], []).shape == (0,)
     assert trace(plan, [], [])["o"].shape == (0, 49)
     # x0 = x1 = 0: ZZ/ZZ only, z = 0
@@ -438,7 +439,7 @@ def test_wide_ramps_beyond_int64_products():
            MembershipFunction("lt", (-1.0, 2047.0)))
     coef = tuple((0.5,) * 3 for _ in range(3))
     spec = ControllerSpec(n=20, t=12, mfs0=mfs, mfs1=mfs, a=coef, b=coef, c=coef)
-    plan = make_plan(spec)
+    plan = plan_of(spec)
     assert max(rp.product.width for mf in plan.inputs[0].mfs for rp in mf.sides) > 64
     m = plan.m
     assert m == 24                                     # width 3048 is not a power of two

@@ -13,10 +13,11 @@ import numpy as np
 import pytest
 
 from golden.formats import Q
+from golden.general.convert import controller_plan
 from golden.general.mse import mse_system
 from golden.general.spec_toml import is_v2, load_system
 from golden.mse import RATIO_LIMIT, TABLE_N, TABLE_T, mse_point
-from golden.plan import COEF_GUARD_BITS, MU_GUARD_BITS, make_plan
+from golden.plan import COEF_GUARD_BITS, MU_GUARD_BITS
 from golden.spec import load_spec, paper_controller, random_spec
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
@@ -76,20 +77,22 @@ def _small_cases():
 
 @pytest.mark.parametrize("spec", _small_cases())
 def test_guard_bits_follow_the_rule(spec):
-    ts = make_plan(spec).tsfim
+    ts = controller_plan(spec)
+    out = ts.outputs[0]
     n = spec.n
     m = _brute_mu_bits(spec, MU_GUARD_BITS)
     cf = _brute_coef_bits(spec, COEF_GUARD_BITS)
-    assert ts.mu == ts.o == Q(1, m, False)
-    assert ts.coef == Q(1, cf, True)
-    assert ts.den.frac_bits == m and ts.num.frac_bits == m + ts.zf
-    assert all(r.wm.frac_bits == m + ts.zf for r in ts.rules)
-    assert all(rp.mu == ts.mu for mf in ts.mfs0 + ts.mfs1 for rp in mf.ramps)
-    assert ts.z_shift == n + cf - ts.zf
-    # the coefficients are the spec's rounded half up once to cf bits
+    assert ts.mu == ts.o == Q(1, m, False) and ts.m == ts.so == m
+    assert ts.cf == ts.coef.frac_bits == cf
+    assert out.den.frac_bits == m and out.num.frac_bits == m + out.zf
+    assert all(tm.wm.frac_bits == m + out.zf for tm in out.terms)
+    assert all(rp.mu == ts.mu for inp in ts.inputs for mf in inp.mfs for rp in mf.sides)
+    assert out.z_shift == n + cf - out.zf
+    # the coefficients are the spec's rounded half up once to cf bits (rule g = l·F1 + k)
     a, b, c = spec.coefficients()
-    for r in ts.rules:
-        for got, real in ((r.aq, a[r.l, r.k]), (r.bq, b[r.l, r.k]), (r.cq, c[r.l, r.k])):
+    for g, tm in enumerate(out.terms):
+        l, k = divmod(g, spec.f1)
+        for got, real in zip((*tm.aq, tm.cq), (a[l, k], b[l, k], c[l, k])):
             e = Fraction(float(real)) * (1 << cf) + Fraction(1, 2)
             assert got == max(-(1 << cf), min((1 << cf) - 1, e.numerator // e.denominator))
 
@@ -98,22 +101,22 @@ def test_guard_bits_follow_the_rule(spec):
 @pytest.mark.parametrize("t", TABLE_T)
 def test_paper_controller_gets_no_guard_bits(n, t):
     # the paper's A = B = 1/16, C = (c_l + c_k)/2 and its ramps of width 1/4 are exact at N bits
-    ts = make_plan(paper_controller(n=n, t=t)).tsfim
-    assert ts.mu == Q(1, n, False) and ts.coef == Q(1, n, True)
-    assert ts.zf == n + 4 and ts.den.frac_bits == n
+    ts = controller_plan(paper_controller(n=n, t=t))
+    assert ts.mu == Q(1, n, False) and ts.m == ts.cf == n and ts.coef.frac_bits == n
+    assert ts.outputs[0].zf == n + 4 and ts.outputs[0].den.frac_bits == n
 
 
 def test_guard_bound_zero_is_the_plain_plan():
     spec = load_spec(SPECS / "example_5x3.toml")
-    ts = make_plan(spec, coef_guard_bits=0, mu_guard_bits=0).tsfim
-    assert ts.mu == Q(1, spec.n, False) and ts.coef == Q(1, spec.n, True)
-    guarded = make_plan(spec).tsfim
+    ts = controller_plan(spec, coef_guard_bits=0, mu_guard_bits=0)
+    assert ts.mu == Q(1, spec.n, False) and ts.m == ts.cf == spec.n
+    guarded = controller_plan(spec)
     assert guarded.mu.frac_bits == spec.n + MU_GUARD_BITS        # widths 0.375, 0.625
     assert guarded.coef.frac_bits == spec.n + COEF_GUARD_BITS    # 0.1, 0.05, ...
     with pytest.raises(ValueError, match=r"mu_guard_bits must be in \[0, 16\]"):
-        make_plan(spec, mu_guard_bits=17)
+        controller_plan(spec, mu_guard_bits=17)
     with pytest.raises(TypeError, match="coef_guard_bits"):
-        make_plan(spec, coef_guard_bits=1.5)
+        controller_plan(spec, coef_guard_bits=1.5)
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
@@ -131,17 +134,17 @@ def test_shipped_v2_examples_meet_the_accuracy_goal(path):
             f"{path.name} {o['output']}: max {o['max_lsb']:.3f} LSB, ratio {o['ratio']:.4f}")
 
 
-def test_the_example_failed_without_guard_bits():
+def test_the_example_failed_without_guard_bits(monkeypatch, request):
     # the test above can fail: the plain N-bit plan misses the limit on the shipped example
-    import golden.plan as plan_mod
+    import golden.general.plan as plan_mod
 
     spec = load_spec(SPECS / "example_5x3.toml")
-    saved = plan_mod.COEF_GUARD_BITS, plan_mod.MU_GUARD_BITS
-    try:
-        plan_mod.COEF_GUARD_BITS = plan_mod.MU_GUARD_BITS = 0
-        r = mse_point(spec)
-    finally:
-        plan_mod.COEF_GUARD_BITS, plan_mod.MU_GUARD_BITS = saved
+    assert mse_point(spec)["pass"]
+    controller_plan.cache_clear()                # the plans of the default guard bits
+    monkeypatch.setattr(plan_mod, "COEF_GUARD_BITS", 0)
+    monkeypatch.setattr(plan_mod, "MU_GUARD_BITS", 0)
+    request.addfinalizer(controller_plan.cache_clear)
+    r = mse_point(spec)
     assert r["ratio"] > 1.5 and not r["pass"]
 
 

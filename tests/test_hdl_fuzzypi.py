@@ -14,7 +14,7 @@ from amaranth.hdl import Cat, ClockDomain, Module, Signal, UnusedElaboratable
 from amaranth.sim import Simulator
 
 from golden import fuzzypi as golden_fuzzypi
-from golden import make_plan, paper_controller, random_spec
+from golden import controller_system_plan, paper_controller, random_spec
 from golden.general.convert import controller_system_plan
 from hdl_gen.im import IM
 from hdl_gen.constmul import csd_digits
@@ -126,7 +126,7 @@ def run_ipm(plan, ysp, y, valid):
 
 def test_ipm_hand_values_n8():
     # N = 8: kp_q = 2000 * 256 = 512000, ki_q = rhu(0.1 * 256) = 26
-    plan = make_plan(paper_controller(n=8, t=4)).ipm
+    plan = controller_system_plan(paper_controller(n=8, t=4)).ipm
     assert (plan.kp_q, plan.ki_q) == (512000, 26)
     e_seq = [0, 1, 64, -64, 63, 2505, 2506, -2515, -2516, 3, 3, 0]
     _, got = run_ipm(plan, e_seq, [0] * len(e_seq), [1] * len(e_seq))
@@ -142,7 +142,7 @@ def test_ipm_hand_values_n8():
 
 def test_ipm_hand_values_n16_kp_band():
     # N = 16: x0 = sat(2000 ed, -65536, 65535); 2000 * 32 = 64000 fits, 2000 * 33 saturates
-    plan = make_plan(paper_controller(n=16, t=10)).ipm
+    plan = controller_system_plan(paper_controller(n=16, t=10)).ipm
     assert plan.kp_q == 2000 << 16
     e_seq = [32, 65, 98, 66, 33, 0, -1]
     _, got = run_ipm(plan, e_seq, [0] * len(e_seq), [1] * len(e_seq))
@@ -152,7 +152,7 @@ def test_ipm_hand_values_n16_kp_band():
 
 def test_ipm_rounds_half_up_with_fractional_kp():
     # kp = 1.5: x0 = rhu(1.5 ed): ed = 1 -> 2, ed = -1 -> -1 (half up, towards +inf)
-    plan = make_plan(paper_controller(n=8, t=4, kp=1.5, ki=0.0)).ipm
+    plan = controller_system_plan(paper_controller(n=8, t=4, kp=1.5, ki=0.0)).ipm
     e_seq = [1, 0, 3, 0]
     _, got = run_ipm(plan, e_seq, [0] * 4, [1] * 4)
     assert [g[1] for g in got] == [1, -1, 3, -3]
@@ -161,7 +161,7 @@ def test_ipm_rounds_half_up_with_fractional_kp():
 
 
 def test_ipm_e_prev_holds_on_invalid():
-    plan = make_plan(paper_controller(n=8, t=4)).ipm
+    plan = controller_system_plan(paper_controller(n=8, t=4)).ipm
     ysp = [10, 50, 60, 70, 70]
     valid = [1, 0, 0, 1, 1]
     _, got = run_ipm(plan, ysp, [0] * 5, valid)
@@ -174,7 +174,7 @@ def test_ipm_e_prev_holds_on_invalid():
     (4, 2, 2000.0, 0.1), (10, 4, 0.75, 3.3), (8, 4, 0.0, 0.0), (14, 8, 65535.5, 65535.5),
 ])
 def test_ipm_random_against_reference(n, t, kp, ki):
-    plan = make_plan(paper_controller(n=n, t=t, kp=kp, ki=ki)).ipm
+    plan = controller_system_plan(paper_controller(n=n, t=t, kp=kp, ki=ki)).ipm
     rng = np.random.default_rng(n * 1000 + t)
     count = 300
     ylo, yhi = plan.y.min_int, plan.y.max_int
@@ -193,7 +193,7 @@ def test_ipm_random_against_reference(n, t, kp, ki):
     _, got = run_ipm(plan, ysp, y, valid)
     assert got == ipm_reference(plan, ysp, y, valid)
     # the golden model agrees on every valid sample (it holds its outputs on invalid ones)
-    gold = golden_fuzzypi.run(make_plan(paper_controller(n=n, t=t, kp=kp, ki=ki)), ysp, y, valid)
+    gold = golden_fuzzypi.run(controller_system_plan(paper_controller(n=n, t=t, kp=kp, ki=ki)), ysp, y, valid)
     for key, col in (("e", 0), ("ed", 1), ("x0", 2), ("x1", 3)):
         assert [g[col] for g, v in zip(got, valid) if v] == gold[key][valid].tolist(), key
     x0 = np.array([g[2] for g in got])
@@ -207,7 +207,7 @@ def test_ipm_random_against_reference(n, t, kp, ki):
 
 @pytest.mark.parametrize("n", [4, 8, 16, 20])
 def test_ipm_uses_no_multiplier(n):
-    plan = make_plan(paper_controller(n=n, t=4)).ipm
+    plan = controller_system_plan(paper_controller(n=n, t=4)).ipm
     dut = IPM(plan=plan)
     # 2000 = 2^11 - 2^6 + 2^4, times 2^N; at N <= 10 every ED != 0 saturates: no adder
     assert dut.kp_adders == (0 if n <= 10 else 2)
@@ -217,7 +217,7 @@ def test_ipm_uses_no_multiplier(n):
 
 def test_ipm_rejects_bad_plan():
     assert_rejects(TypeError, "plan must be an IPMPlan",
-                   lambda: IPM(plan=make_plan(paper_controller(n=8, t=4)).im))
+                   lambda: IPM(plan=controller_system_plan(paper_controller(n=8, t=4)).im))
 
 
 # --------------------------------------------------------------------------------------------
@@ -256,7 +256,7 @@ def im_reference(plan, vd, valid, rst=None):
 
 def test_im_pinned_at_limits_and_leaving_them():
     # N = 8, vmin/vmax = -/+0.2 -> -/+51
-    plan = make_plan(paper_controller(n=8, t=4)).im
+    plan = controller_system_plan(paper_controller(n=8, t=4)).im
     assert (plan.vmin_q, plan.vmax_q) == (-51, 51)
     vd = [30, 30, 30, -1, 100, -256, -256, 2, -2, 255, -256]
     valid = [1, 1, 1, 1, 0, 1, 1, 1, 1, 1, 1]
@@ -270,7 +270,7 @@ def test_im_pinned_at_limits_and_leaving_them():
     (10, -1000.0, 1000.0),
 ])
 def test_im_random_against_reference(n, vmin, vmax):
-    plan = make_plan(paper_controller(n=n, t=4, vmin=vmin, vmax=vmax)).im
+    plan = controller_system_plan(paper_controller(n=n, t=4, vmin=vmin, vmax=vmax)).im
     rng = np.random.default_rng(n)
     count = 300
     # long runs of one sign push the accumulator onto each limit and off it again
@@ -295,7 +295,7 @@ def test_im_random_against_reference(n, vmin, vmax):
 
 def test_im_rejects_bad_plan():
     assert_rejects(TypeError, "plan must be an IMPlan",
-                   lambda: IM(plan=make_plan(paper_controller(n=8, t=4)).ipm))
+                   lambda: IM(plan=controller_system_plan(paper_controller(n=8, t=4)).ipm))
 
 
 # --------------------------------------------------------------------------------------------

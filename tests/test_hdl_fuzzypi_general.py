@@ -1,7 +1,7 @@
 """The Fuzzy-PI controller around a general system (docs/fuzzypi.md, "A general system"):
 amaranth.sim of :class:`hdl_gen.fuzzypi.FuzzyPI` on the general machine against
 ``golden.fuzzypi.run`` of ``golden.general.plan.make_system_plan`` every cycle, and that golden model
-against the paper's v1 Fuzzy-PI for the paper's controller written as v2."""
+against the paper's controller read from its v1 file for the paper's controller written as v2."""
 
 import dataclasses
 
@@ -9,11 +9,10 @@ import numpy as np
 import pytest
 
 from golden import fuzzypi as golden_fuzzypi
-from golden.general.convert import from_controller
+from golden.general.convert import controller_system_plan, from_controller
 from golden.general.spec_toml import load_system, loads_system, to_toml
 from golden.general.system import Output
 from golden.general.plan import make_system_plan
-from golden.plan import make_plan
 from golden.spec import load_spec, paper_controller
 from tests.test_hdl_fuzzypi import (controller_stimulus, expected_outputs, left_a_limit,
                                     run_controller)
@@ -26,12 +25,12 @@ def _stream(plan, count, seed):
     return controller_stimulus(plan, count, seed)
 
 
-# -- golden: the paper's controller as v2 is today's v1 Fuzzy-PI, bit for bit ----------------
+# -- golden: the paper's controller as v2 is its v1 file's Fuzzy-PI, bit for bit ----------------
 
 @pytest.mark.parametrize("n,t", [(8, 4), (16, 10)])
 @pytest.mark.parametrize("divider", ["binary32", "fixed"])
 def test_paper_v2_is_the_v1_fuzzypi(n, t, divider):
-    v1 = make_plan(load_spec(f"{SPECS}/paper.toml", n=n, t=t))
+    v1 = controller_system_plan(load_spec(f"{SPECS}/paper.toml", n=n, t=t))
     v2 = make_system_plan(load_system(f"{SPECS}/paper_v2.toml", n=n, t=t))
     assert v2.ipm == v1.ipm and v2.im == v1.im
     rng = np.random.default_rng(n + t)
@@ -51,11 +50,17 @@ def test_paper_v2_is_the_v1_fuzzypi(n, t, divider):
     assert {v1.im.vmin_q, v1.im.vmax_q} <= set(a["r"].tolist())
 
 
-def test_from_controller_gives_the_same_plan():
+def test_from_controller_gives_the_v1_constants():
+    # by hand at N = 12: kp_q = 40·2^12, ki_q = rhu(0.3·4096 = 1228.8) = 1229, vmin_q =
+    # rhu(-2867.2) = -2867, vmax_q = rhu(1638.4) = 1638; inputs and output of scale 1: the gains
+    # shift by N, U = VD
     spec = paper_controller(n=12, t=6).replace(kp=40.0, ki=0.3, vmin=-0.7, vmax=0.4)
-    v1 = make_plan(spec)
     v2 = make_system_plan(from_controller(spec))
-    assert v2.ipm == v1.ipm and v2.im == v1.im
+    assert controller_system_plan(spec) == v2
+    assert (v2.ipm.kp_q, v2.ipm.ki_q) == (40 << 12, 1229)
+    assert (v2.ipm.x0_gain.shift, v2.ipm.x1_gain.shift) == (12, 12)
+    assert (v2.im.vmin_q, v2.im.vmax_q, v2.im.u_shift, v2.im.u_offset) == (-2867, 1638, 0, 0)
+    assert v2.im.r.frac_bits == 12
 
 
 # -- golden: the scales of a general system --------------------------------------------------

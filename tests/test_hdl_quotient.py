@@ -5,14 +5,26 @@ import numpy as np
 import pytest
 from amaranth.sim import Simulator
 
-from golden import make_plan, paper_controller, random_spec
+from golden import controller_plan, paper_controller, random_spec
 from golden.quotient import binary32_quotient, fixed_quotient, fixed_quotient_int
+from hdl_gen.general_view import _quotient_plan, hardware_view
 from hdl_gen.quotient import QUOTIENT_CUTS, Quotient, fixed_steps, quotient_cuts
 
 SPECS = [paper_controller(n=8, t=4), paper_controller(n=16, t=10), random_spec(32, n=13, t=8)]
 
 
-def _cases(plan, count, seed):
+def quotient_plan(spec):
+    """The quotient plan of the TS-FIMM of a v1 spec (its general form's one output), checked
+    against the output plan it comes from: the formats the OFM's sums have."""
+    gp = controller_plan(spec)
+    qp = _quotient_plan(hardware_view(gp), 0)
+    out = gp.outputs[0]
+    assert (qp.n, qp.zf, qp.num, qp.den, qp.vd) == (spec.n, out.zf, out.num, out.den, gp.vd)
+    assert [(r.z_min, r.z_max) for r in qp.rules] == [(t.z_min, t.z_max) for t in out.terms]
+    return qp, 1 << gp.so
+
+
+def _cases(plan, count, seed, one):
     """(num, den) pairs as the TS-FIM forms them, plus den = 0, and the golden VD.
 
     DEN is a sum of at most four rule strengths (0 .. 4·2^M, and 2^M, the full degree, often),
@@ -21,7 +33,6 @@ def _cases(plan, count, seed):
     (golden.quotient.binary32_quotient, docs/numerics.md).
     """
     rng = np.random.default_rng(seed)
-    one = 1 << plan.mu.frac_bits
     zlo = min(r.z_min for r in plan.rules)
     zhi = max(r.z_max for r in plan.rules)
     o = rng.integers(0, one + 1, (count, 4))
@@ -80,8 +91,8 @@ def run_streaming(dut, num, den):
 @pytest.mark.parametrize("spec", SPECS, ids=lambda s: f"n{s.n}_t{s.t}")
 @pytest.mark.parametrize("stages", [(), QUOTIENT_CUTS, ("div",)], ids=lambda s: "_".join(s) or "comb")
 def test_quotient_binary32_matches_golden(spec, stages):
-    plan = make_plan(spec).tsfim
-    num, den, vd = _cases(plan, 60, spec.n)
+    plan, one = quotient_plan(spec)
+    num, den, vd = _cases(plan, 60, spec.n, one)
     dut = Quotient(plan=plan, stages=stages)
     assert dut.latency == len(stages)
     got = run_streaming(dut, num, den)
@@ -103,8 +114,8 @@ def _extreme_cases(plan):
 @pytest.mark.parametrize("spec", SPECS, ids=lambda s: f"n{s.n}_t{s.t}")
 @pytest.mark.parametrize("every", [0, 1, 3], ids=["comb", "every_step", "every_3rd"])
 def test_quotient_fixed_matches_golden(spec, every):
-    plan = make_plan(spec).tsfim
-    num, den, _ = _cases(plan, 60, spec.n + 1)
+    plan, one = quotient_plan(spec)
+    num, den, _ = _cases(plan, 60, spec.n + 1, one)
     extra = _extreme_cases(plan)
     num += [a for a, _ in extra]
     den += [b for _, b in extra]
@@ -121,8 +132,8 @@ def test_quotient_fixed_matches_golden(spec, every):
 
 
 def test_quotient_binary32_divider_step_cuts():
-    plan = make_plan(paper_controller(n=8, t=4)).tsfim
-    num, den, vd = _cases(plan, 40, 5)
+    plan, one = quotient_plan(paper_controller(n=8, t=4))
+    num, den, vd = _cases(plan, 40, 5, one)
     stages = ("fp2f", "d3", "d13", "d26", "div")
     dut = Quotient(plan=plan, stages=stages)
     assert dut.latency == 5
@@ -143,7 +154,7 @@ def test_fixed_golden_by_hand():
 
 
 def test_quotient_bad_parameters():
-    plan = make_plan(paper_controller(n=8, t=4)).tsfim
+    plan, one = quotient_plan(paper_controller(n=8, t=4))
     with pytest.raises(ValueError, match="divider"):
         Quotient(plan=plan, divider="float64")
     with pytest.raises(ValueError, match="unknown cut"):
@@ -162,7 +173,7 @@ def test_quotient_levels_and_zero():
 
     from hdl_gen.quotient import QuotientPath, fp2f_levels
 
-    plan = make_plan(paper_controller(n=8, t=4)).tsfim
+    plan, one = quotient_plan(paper_controller(n=8, t=4))
     need = fp2f_levels(plan)
     cuts = quotient_cuts(plan, "binary32", levels=need + 1)
     assert f"fp2f_l{need}" in cuts and f"fp2f_l{need}" not in quotient_cuts(plan, "binary32")
@@ -189,7 +200,7 @@ def test_quotient_levels_and_zero():
             m.d.comb += [self.vd.eq(vd), self.out_valid.eq(valid)]
             return m
 
-    num, den, vd = _cases(plan, 30, 8)
+    num, den, vd = _cases(plan, 30, 8, one)
     want = [int(v) if d else -77 for v, d in zip(vd, den)]
     assert want[-1] == -77
     for divider, stages, size in (("binary32", (f"fp2f_l{need}", "div"), {"levels": need + 1}),

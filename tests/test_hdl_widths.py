@@ -5,7 +5,7 @@
 import numpy as np
 import pytest
 
-from golden import make_plan, paper_controller
+from golden import controller_system_plan, paper_controller
 from golden.formats import Q
 from golden.plan import adder_tree_plan
 from hdl_gen.ipm import IPM
@@ -37,7 +37,7 @@ def test_adder_tree_plan_by_brute_force(terms):
 
 def test_ipm_band_and_product_from_the_plan():
     for n in (8, 12, 16):
-        plan = make_plan(paper_controller(n=n, t=4)).ipm
+        plan = controller_system_plan(paper_controller(n=n, t=4)).ipm
         dut = IPM(plan=plan)
         for gain, k, v in ((dut.x0_plan, plan.kp_q, plan.ed), (dut.x1_plan, plan.ki_q, plan.e)):
             assert gain is (plan.x0_gain if k == plan.kp_q else plan.x1_gain)

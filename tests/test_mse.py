@@ -5,7 +5,7 @@ import csv
 import numpy as np
 import pytest
 
-from golden import make_plan, paper_controller
+from golden import controller_system_plan, paper_controller
 from golden.mse import (CSV_COLUMNS, RATIO_LIMIT, TABLE_N, TABLE_T, grid, mse_point, mse_table,
                         paper_dir, read_paper_mse, write_reports)
 from golden.reference import ideal_quantiser, reference_tsfim
@@ -100,4 +100,4 @@ def test_write_reports(tmp_path, monkeypatch):
 
 def test_mse_point_rejects_non_spec():
     with pytest.raises(TypeError, match="ControllerSpec"):
-        mse_point(make_plan(paper_controller()))
+        mse_point(controller_system_plan(paper_controller()))
