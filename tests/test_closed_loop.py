@@ -343,3 +343,16 @@ def test_robot_report_files(tmp_path, capsys):
     for name in PLOT_FILES:
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert f"]({name})" in text
+
+
+def test_loop_bench_compares_the_generated_controllers():
+    """tb.loop's check: the generated three-joint top states the golden loop's systems and
+    IPM/IM formats; a top with the joints' limits swapped is refused, naming the joint."""
+    from hdl_gen.generate import build
+    from tb.loop.cocotb_loop import check_same_controllers
+
+    meta = json.loads(json.dumps(build("fuzzypi3", "oneshot", n=12, t=10).meta))
+    plans = GoldenLoop(n=12, t=10).plans
+    check_same_controllers(meta, plans)
+    with pytest.raises(AssertionError, match="joint 0"):
+        check_same_controllers(meta, (plans[1], plans[2], plans[0]))

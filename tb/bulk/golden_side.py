@@ -125,9 +125,10 @@ def _general_config(kwargs: dict, meta: dict) -> GoldenConfig:
     ``(("ports", output port names in output order), ("divider", divider))``."""
     import warnings
 
-    from golden.general.spec_toml import load_system, to_toml
+    from golden.general.convert import from_controller
+    from golden.general.spec_toml import is_v2, load_system, to_toml
     from golden.general.system import FuzzySystem
-    from golden.spec import SpecWarning
+    from golden.spec import ControllerSpec, SpecWarning, load_spec, paper_controller
     from tb.general.golden_side import make_plan, output_ports
 
     for key, value in sorted(kwargs.items()):
@@ -140,6 +141,7 @@ def _general_config(kwargs: dict, meta: dict) -> GoldenConfig:
         raise UnknownOption(f"generator option {key!r} (= {value!r}) is not known to the "
                             f"general golden model (golden.general.model.evaluate); leave it out")
     spec, n, t = kwargs.get("spec"), kwargs.get("n"), kwargs.get("t")
+    v1 = None                       # the v1 controller (the paper's, a ControllerSpec, a v1 file)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
         if isinstance(spec, FuzzySystem):
@@ -147,12 +149,24 @@ def _general_config(kwargs: dict, meta: dict) -> GoldenConfig:
 
             system = dataclasses.replace(spec, n=spec.n if n is None else n,
                                          t=spec.t if t is None else t)
-        else:
+        elif spec is None:
+            if n is None or t is None:
+                raise UnknownOption("--n and --t are needed for the paper's controller "
+                                    "(or give --spec FILE)")
+            v1 = paper_controller(n=n, t=t)
+        elif isinstance(spec, ControllerSpec):
+            v1 = spec.with_resolution(n=n, t=t)
+        elif is_v2(spec):
             system = load_system(spec, n=n, t=t)
+        else:
+            v1 = load_spec(spec, n=n, t=t)
+        if v1 is not None:
+            system = from_controller(v1)
     if list(meta.get("spec_toml", ())) != [to_toml(system)]:
         raise UnknownOption("the generator's system (meta spec_toml) differs from the system "
                             "the golden side built from the same options; refusing to compare")
-    divider = kwargs.get("divider") or "fixed"
+    # the generator's default: the paper's binary32 for a v1 controller, fixed for the others
+    divider = kwargs.get("divider") or ("fixed" if v1 is None else "binary32")
     stated = meta["general"].get("divider") or "fixed"
     if system.defuzz == "wtaver" and divider != stated:
         raise UnknownOption(f"the generator's divider (meta: {stated}) differs from --divider "
