@@ -35,7 +35,7 @@ def test_joint_plans_follow_spec_section_6():
         for plan, (lo, hi) in zip(plans, TORQUE_LIMITS_NM):
             assert plan.ipm.kp_q == 2000 << n
             assert plan.ipm.ki_q == round(0.1 * 2 ** n)
-            assert plan.spec.ymax == 180.0 and plan.ipm.m == n + 9
+            assert plan.system.fuzzypi["ymax"] == 180.0 and plan.ipm.m == n + 9
             assert (plan.im.vmin_q, plan.im.vmax_q) == (math.floor(lo * 2 ** n + 0.5),
                                                         math.floor(hi * 2 ** n + 0.5))
 
@@ -58,7 +58,7 @@ def test_degrees_to_raw_equals_to_fixed():
 
 @pytest.mark.parametrize("n", [12, 16])
 def test_memo_equals_golden_evaluate(n):
-    plan = fuzzypi.system_plan(joint_plans(n=n)[0]).tsfim
+    plan = joint_plans(n=n)[0].tsfim
     memo = MemoTSFIM(plan=plan, block=64)
     rng = np.random.default_rng(n)
     lo, hi = -(1 << n), (1 << n) - 1
@@ -343,3 +343,16 @@ def test_robot_report_files(tmp_path, capsys):
     for name in PLOT_FILES:
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert f"]({name})" in text
+
+
+def test_loop_bench_compares_the_generated_controllers():
+    """tb.loop's check: the generated three-joint top states the golden loop's systems and
+    IPM/IM formats; a top with the joints' limits swapped is refused, naming the joint."""
+    from hdl_gen.generate import build
+    from tb.loop.cocotb_loop import check_same_controllers
+
+    meta = json.loads(json.dumps(build("fuzzypi3", "oneshot", n=12, t=10).meta))
+    plans = GoldenLoop(n=12, t=10).plans
+    check_same_controllers(meta, plans)
+    with pytest.raises(AssertionError, match="joint 0"):
+        check_same_controllers(meta, (plans[1], plans[2], plans[0]))
