@@ -66,11 +66,11 @@ from amaranth.lib import wiring
 
 from golden.formats import Q
 from golden.validate import check_int
-from golden.general.convert import from_controller, load_any
+from golden.general.convert import from_controller, load_controller
 from golden.general.spec_toml import to_toml
 from golden.general.system import FuzzySystem
 from golden.setpoints import TORQUE_LIMITS_NM, joint_specs
-from golden.spec import N_RANGE, T_RANGE, ControllerSpec, load_spec, paper_controller
+from golden.spec import N_RANGE, T_RANGE, ControllerSpec, paper_controller
 
 from . import __version__
 from .quotient import DIVIDERS
@@ -296,14 +296,6 @@ def _check_resolution(n, t):
             None if t is None else check_int("t", t, *T_RANGE))
 
 
-def _v1_spec(spec, n, t) -> ControllerSpec:
-    if spec is None:
-        return paper_controller(**{k: v for k, v in (("n", n), ("t", t)) if v is not None})
-    if isinstance(spec, ControllerSpec):
-        return spec.with_resolution(n=n, t=t)
-    return load_spec(spec, n=n, t=t)
-
-
 def _v1_source(v1) -> _Source:
     v1.warn_saturation()
     return _Source(from_controller(v1), "binary32", v1.to_toml(),
@@ -312,20 +304,16 @@ def _v1_source(v1) -> _Source:
 
 def _source(spec, n, t) -> _Source:
     """The :class:`_Source` of ``spec`` (None: the paper's controller; a ControllerSpec; a
-    FuzzySystem; a v1 or v2 TOML file) at resolution ``n``, ``t`` (None: the spec's)."""
+    FuzzySystem; a v1 or v2 TOML file; :func:`golden.general.convert.load_controller`) at
+    resolution ``n``, ``t`` (None: the spec's)."""
     n, t = _check_resolution(n, t)
-    if isinstance(spec, FuzzySystem):
-        system = dataclasses.replace(spec, n=spec.n if n is None else n,
-                                     t=spec.t if t is None else t)
-        return _Source(system, "fixed", to_toml(system))
-    if spec is not None and not isinstance(spec, (str, Path, ControllerSpec)):
+    if spec is not None and not isinstance(spec, (str, Path, ControllerSpec, FuzzySystem)):
         raise TypeError(f"spec must be None, a ControllerSpec, a FuzzySystem or a TOML file "
                         f"path, not {spec!r}")
-    loaded = spec if spec is None or isinstance(spec, ControllerSpec) else \
-        load_any(spec, n=n, t=t)
-    if isinstance(loaded, FuzzySystem):
-        return _Source(loaded, "fixed", to_toml(loaded))
-    return _v1_source(_v1_spec(loaded, n, t))
+    loaded = load_controller(spec, n=n, t=t)
+    if loaded.v1 is not None:
+        return _v1_source(loaded.v1)
+    return _Source(loaded.system, loaded.divider, to_toml(loaded.system))
 
 
 def _joint_sources(spec, n, t) -> tuple:

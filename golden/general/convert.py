@@ -9,6 +9,8 @@ None); :func:`load_any` reads either kind of file.
 
 from __future__ import annotations
 
+import dataclasses
+
 import functools
 import warnings
 
@@ -173,3 +175,36 @@ def load_any(path, *, n: int | None = None, t: int | None = None):
     if is_v2(path):
         return load_system(path, n=n, t=t)
     return load_spec(path, n=n, t=t)
+
+
+@dataclasses.dataclass(frozen=True)
+class Loaded:
+    """A controller loaded into the one system model: its :class:`FuzzySystem`, the quotient
+    its source means by default (``binary32``, the paper's FP2F/FDiv/F2FP, for the paper's
+    controller and a v1 file; ``fixed`` for a v2 file or a FuzzySystem) and, for a v1 source,
+    its :class:`ControllerSpec`."""
+
+    system: FuzzySystem
+    divider: str
+    v1: ControllerSpec | None = None
+
+
+def load_controller(spec=None, *, n: int | None = None, t: int | None = None) -> Loaded:
+    """Any controller as a :class:`Loaded`: ``spec`` None (the paper's controller), a
+    :class:`ControllerSpec`, a :class:`FuzzySystem`, or the path of a v1 or v2 TOML file;
+    ``n``/``t`` override its resolution (None: the spec's)."""
+    from ..spec import paper_controller
+
+    if isinstance(spec, FuzzySystem):
+        return Loaded(dataclasses.replace(spec, n=spec.n if n is None else n,
+                                          t=spec.t if t is None else t), "fixed")
+    if spec is None:
+        v1 = paper_controller(**{k: v for k, v in (("n", n), ("t", t)) if v is not None})
+    elif isinstance(spec, ControllerSpec):
+        v1 = spec.with_resolution(n=n, t=t)
+    else:
+        loaded = load_any(spec, n=n, t=t)
+        if isinstance(loaded, FuzzySystem):
+            return Loaded(loaded, "fixed")
+        v1 = loaded
+    return Loaded(from_controller(v1), "binary32", v1)

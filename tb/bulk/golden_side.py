@@ -155,8 +155,8 @@ def _general_config(kwargs: dict, meta: dict) -> GoldenConfig:
     ``(("ports", output port names in output order), ("divider", divider))``."""
     import warnings
 
-    from golden.general.spec_toml import load_system, to_toml
-    from golden.general.system import FuzzySystem
+    from golden.general.convert import load_controller
+    from golden.general.spec_toml import to_toml
     from golden.spec import SpecWarning
     from tb.general.golden_side import make_plan, output_ports
 
@@ -172,17 +172,12 @@ def _general_config(kwargs: dict, meta: dict) -> GoldenConfig:
     spec, n, t = kwargs.get("spec"), kwargs.get("n"), kwargs.get("t")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        if isinstance(spec, FuzzySystem):
-            import dataclasses
-
-            system = dataclasses.replace(spec, n=spec.n if n is None else n,
-                                         t=spec.t if t is None else t)
-        else:
-            system = load_system(spec, n=n, t=t)
+        loaded = load_controller(spec, n=n, t=t)
+    system = loaded.system
     if list(meta.get("spec_toml", ())) != [to_toml(system)]:
         raise UnknownOption("the generator's system (meta spec_toml) differs from the system "
                             "the golden side built from the same options; refusing to compare")
-    divider = kwargs.get("divider") or "fixed"
+    divider = kwargs.get("divider") or (loaded.divider if system.defuzz == "wtaver" else "fixed")
     stated = meta["general"].get("divider") or "fixed"
     if system.defuzz == "wtaver" and divider != stated:
         raise UnknownOption(f"the generator's divider (meta: {stated}) differs from --divider "
