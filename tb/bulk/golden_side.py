@@ -125,10 +125,9 @@ def _general_config(kwargs: dict, meta: dict) -> GoldenConfig:
     ``(("ports", output port names in output order), ("divider", divider))``."""
     import warnings
 
-    from golden.general.convert import from_controller
-    from golden.general.spec_toml import is_v2, load_system, to_toml
-    from golden.general.system import FuzzySystem
-    from golden.spec import ControllerSpec, SpecWarning, load_spec, paper_controller
+    from golden.general.convert import load_controller
+    from golden.general.spec_toml import to_toml
+    from golden.spec import SpecWarning
     from tb.general.golden_side import make_plan, output_ports
 
     for key, value in sorted(kwargs.items()):
@@ -141,32 +140,18 @@ def _general_config(kwargs: dict, meta: dict) -> GoldenConfig:
         raise UnknownOption(f"generator option {key!r} (= {value!r}) is not known to the "
                             f"general golden model (golden.general.model.evaluate); leave it out")
     spec, n, t = kwargs.get("spec"), kwargs.get("n"), kwargs.get("t")
-    v1 = None                       # the v1 controller (the paper's, a ControllerSpec, a v1 file)
+    if spec is None and (n is None or t is None):
+        raise UnknownOption("--n and --t are needed for the paper's controller "
+                            "(or give --spec FILE)")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        if isinstance(spec, FuzzySystem):
-            import dataclasses
-
-            system = dataclasses.replace(spec, n=spec.n if n is None else n,
-                                         t=spec.t if t is None else t)
-        elif spec is None:
-            if n is None or t is None:
-                raise UnknownOption("--n and --t are needed for the paper's controller "
-                                    "(or give --spec FILE)")
-            v1 = paper_controller(n=n, t=t)
-        elif isinstance(spec, ControllerSpec):
-            v1 = spec.with_resolution(n=n, t=t)
-        elif is_v2(spec):
-            system = load_system(spec, n=n, t=t)
-        else:
-            v1 = load_spec(spec, n=n, t=t)
-        if v1 is not None:
-            system = from_controller(v1)
+        # the generator's loader: the quotient the source means (binary32 for a v1 controller)
+        loaded = load_controller(spec, n=n, t=t)
+    system = loaded.system
     if list(meta.get("spec_toml", ())) != [to_toml(system)]:
         raise UnknownOption("the generator's system (meta spec_toml) differs from the system "
                             "the golden side built from the same options; refusing to compare")
-    # the generator's default: the paper's binary32 for a v1 controller, fixed for the others
-    divider = kwargs.get("divider") or ("fixed" if v1 is None else "binary32")
+    divider = kwargs.get("divider") or (loaded.divider if system.defuzz == "wtaver" else "fixed")
     stated = meta["general"].get("divider") or "fixed"
     if system.defuzz == "wtaver" and divider != stated:
         raise UnknownOption(f"the generator's divider (meta: {stated}) differs from --divider "
