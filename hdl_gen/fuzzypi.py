@@ -113,7 +113,7 @@ class FuzzyPI(wiring.Component):
     """
 
     def __init__(self, *, plan, arch="oneshot", stages=None, divider="binary32", rules="all",
-                 tile=None):
+                 target=None):
         if not isinstance(plan, _PLANS):
             raise TypeError(f"plan must be a GeneralControllerPlan (make_system_plan(system)), "
                             f"not {plan!r}")
@@ -126,7 +126,7 @@ class FuzzyPI(wiring.Component):
         if rules not in RULES:
             raise ValueError(f"rules must be one of {', '.join(RULES)}, not {rules!r}")
         cls = GeneralTSFIM if rules == "all" else ActiveGeneralTSFIM
-        self._tsfimm = cls(plan=plan.tsfim, arch=arch, stages=stages, divider=divider, tile=tile)
+        self._tsfimm = cls(plan=plan.tsfim, arch=arch, stages=stages, divider=divider, target=target)
         # a deep pipeline (any cut beyond the coarse ones) gets the shorter IM loop
         deep = bool(ipm_cuts) or any(c not in general_cuts(plan.tsfim, divider)
                                      for c in self._tsfimm.stages)
@@ -239,7 +239,7 @@ class FuzzyPI3(wiring.Component):
     """
 
     def __init__(self, *, plans, arch="oneshot", stages=None, divider="binary32", rules="all",
-                 tile=None):
+                 target=None):
         if isinstance(plans, _PLANS) or not hasattr(plans, "__iter__"):
             raise TypeError(f"plans must be a sequence of three GeneralControllerPlan, not {plans!r}")
         plans = tuple(plans)
@@ -251,7 +251,7 @@ class FuzzyPI3(wiring.Component):
         self._plans = plans
         self._arch = _check_arch(arch)
         self._joints = tuple(FuzzyPI(plan=p, arch=arch, stages=stages, divider=divider,
-                                     rules=rules, tile=tile)
+                                     rules=rules, target=target)
                              for p in plans)
         lats = [j.latency for j in self._joints]
         if len(set(lats)) != 1:

@@ -127,10 +127,13 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
     restoring divider (wtaver) or a shift and a subtraction (wtsum).
     """
 
-    def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed", tile=None):
+    def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed", target=None):
+        from .general_timing import tile_bits
+
         self._plan = plan
-        # tile: the multiplier operands' tile (hdl_gen.general_timing.tile_bits), None: none
-        self._view = view = dataclasses.replace(hardware_view(plan), tile=tile)
+        # target: the device the machine is laid out for (ECP5: its multiplier operands in
+        # the 17-bit tiles of hdl_gen.general_timing.tile_bits); None: no layout choice
+        self._view = view = dataclasses.replace(hardware_view(plan), tile=tile_bits(target))
         if arch not in ARCHS:
             raise ValueError(f"arch must be one of {', '.join(map(repr, ARCHS))}, "
                              f"not {arch!r}")

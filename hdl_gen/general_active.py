@@ -76,10 +76,13 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
     comparators.
     """
 
-    def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed", tile=None):
+    def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed", target=None):
+        from .general_timing import tile_bits
+
         self._plan = plan
-        # tile: the multiplier operands' tile (hdl_gen.general_timing.tile_bits), None: none
-        self._view = view = dataclasses.replace(hardware_view(plan), tile=tile)
+        # target: the device the machine is laid out for (ECP5: its multiplier operands in
+        # the 17-bit tiles of hdl_gen.general_timing.tile_bits); None: no layout choice
+        self._view = view = dataclasses.replace(hardware_view(plan), tile=tile_bits(target))
         self._grid = grid = active_grid(plan)
         if arch not in ARCHS:
             raise ValueError(f"arch must be one of {', '.join(map(repr, ARCHS))}, "
@@ -227,8 +230,8 @@ def active_general_segments(plan, target, divider="fixed"):
     """The active-rule machine's statement for :func:`hdl_gen.timing.place` on ``target``
     (:func:`hdl_gen.general_timing.general_segments` of its description); a one-line
     ValueError where the precondition fails."""
-    from .general_timing import active_machine, general_segments, tile_bits
+    from .general_timing import active_machine, general_segments
 
-    top = ActiveGeneralTSFIM(plan=plan, divider=divider, tile=tile_bits(target))
+    top = ActiveGeneralTSFIM(plan=plan, divider=divider, target=target)
     top._MustUse__silence = True            # read for its description, not elaborated
     return general_segments(plan, target, machine=active_machine(top), divider=divider)

@@ -393,12 +393,10 @@ def place_controller(design="tsfimm", *, spec=None, n=None, t=None, rules="all",
     return _placement(cplan.tsfim, cplan, rules, target, fmax, divider)
 
 
-def _tile(placement):
-    """The multipliers' operand tile: the placement target's (ECP5's 18 x 18 blocks), none
-    without a placement."""
-    from .general_timing import tile_bits
-
-    return None if placement is None else tile_bits(placement.target)
+def _target(placement):
+    """The device a machine is laid out for: its placement's target (ECP5: multiplier tiles
+    for its 18 x 18 blocks), none without a placement."""
+    return None if placement is None else placement.target
 
 
 def _names(design, sources, divider, rules, arch, stages, presets, placement, fmax, target):
@@ -473,7 +471,7 @@ def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target):
                          "(it needs a clock)")
     cls = ActiveGeneralTSFIM if rules == "active" else GeneralTSFIM
     # the active machine's precondition gives its one-line reason when it fails
-    top = cls(plan=plan, arch=arch, stages=stages, divider=divider, tile=_tile(placement))
+    top = cls(plan=plan, arch=arch, stages=stages, divider=divider, target=_target(placement))
     arch_tag, spec_tag, spec_hash = _names("tsfimm", (source,), divider, rules, arch,
                                            top.stages, general_presets(plan, divider),
                                            placement, fmax, target)
@@ -533,7 +531,7 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target):
     if placement is not None:
         stages = placement.stages
     kw = dict(arch=arch, stages=stages, rules=rules or "all", divider=divider,
-              tile=_tile(placement))
+              target=_target(placement))
     if design == "fuzzypi":
         top = FuzzyPI(plan=plans[0], **kw)
         joints = (top,)

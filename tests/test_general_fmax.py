@@ -34,7 +34,7 @@ def _placed(plan, target="ecp5", fmax=100):
 def test_placed_general_matches_golden(name):
     plan = _plan(SYSTEMS[name]())
     pl = _placed(plan)
-    dut = GeneralTSFIM(plan=plan, stages=pl.stages)
+    dut = GeneralTSFIM(plan=plan, stages=pl.stages, target="ecp5")
     assert fine_mode(dut.view, dut.stages)
     assert dut.latency == pl.latency
     _check(plan, dut, count=80)
@@ -57,7 +57,7 @@ def test_placed_random_systems_match_golden(seed, target):
     defuzzifications) placed for 100 MHz: bit-exact."""
     plan = _plan(random_system(seed, n=8, t=4))
     pl = _placed(plan, target)
-    _check(plan, GeneralTSFIM(plan=plan, stages=pl.stages), count=60, seed=seed)
+    _check(plan, GeneralTSFIM(plan=plan, stages=pl.stages, target=target), count=60, seed=seed)
 
 
 @pytest.mark.parametrize("name", ("k1_trap_step", "k1_smooth"))
@@ -66,7 +66,7 @@ def test_placed_one_input_exhaustive(name):
     a rounding off by one anywhere shows."""
     plan = _plan(SYSTEMS[name]())
     raw = np.arange(-(1 << plan.n), 1 << plan.n).reshape(-1, 1)
-    _check(plan, GeneralTSFIM(plan=plan, stages=_placed(plan).stages), raw=raw)
+    _check(plan, GeneralTSFIM(plan=plan, stages=_placed(plan).stages, target="ecp5"), raw=raw)
 
 
 # -- the active-rule machine ----------------------------------------------------------------
@@ -76,11 +76,11 @@ def test_placed_one_input_exhaustive(name):
 def test_placed_active_matches_golden(name):
     plan = _plan(ACTIVE_SYSTEMS[name]())
     pl = place(active_general_segments(plan, "ecp5"), target="ecp5", fmax_mhz=100)
-    dut = ActiveGeneralTSFIM(plan=plan, stages=pl.stages)
+    dut = ActiveGeneralTSFIM(plan=plan, stages=pl.stages, target="ecp5")
     assert fine_mode(dut.view, dut.stages) and dut.latency == pl.latency
     _check_active(plan, dut, corner_inputs(plan, 100, 3))
     # every cut, and a single fine one
-    _check_active(plan, ActiveGeneralTSFIM(plan=plan, stages=dut.cuts),
+    _check_active(plan, ActiveGeneralTSFIM(plan=plan, stages=dut.cuts, target="ecp5"),
                   corner_inputs(plan, 60, 4))
     _check_active(plan, ActiveGeneralTSFIM(plan=plan, stages=("wm_in", "out")),
                   corner_inputs(plan, 60, 5))
@@ -107,7 +107,7 @@ def test_placement_estimates(name, target):
         if fmax > 25:
             assert pl.latency >= place(segs, target=target, fmax_mhz=fmax / 2).latency
         # the structure the estimate describes: a fine cut at least
-        assert fine_mode(GeneralTSFIM(plan=plan).view, pl.stages)
+        assert fine_mode(GeneralTSFIM(plan=plan, target=target).view, pl.stages)
 
 
 def test_placement_limited_by_one_segment():
@@ -231,7 +231,7 @@ def test_placed_binary32_matches_golden(name, target):
         pytest.fail(f"{name} must be a wtaver system for this test")
     pl = place(general_segments(plan, target, divider="binary32"), target=target,
                fmax_mhz=100)
-    dut = GeneralTSFIM(plan=plan, stages=pl.stages, divider="binary32")
+    dut = GeneralTSFIM(plan=plan, stages=pl.stages, divider="binary32", target=target)
     assert fine_mode(dut.view, dut.stages, "binary32")
     assert any(s.startswith("fp2f") or s.startswith("f2fp") for s in pl.stages), pl.stages
     assert dut.latency == pl.latency
