@@ -3,6 +3,8 @@ systems (random_system)."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import json
 import math
 import subprocess
@@ -16,6 +18,7 @@ import pytest
 
 from golden.general.convert import from_controller, load_any, to_controller
 from golden.general.random_system import random_system
+from golden.general.scaling import output_scales
 from golden.general.spec_toml import is_v2, load_system, loads_system, rule_scale, to_toml
 from golden.general.system import MF, FuzzySystem, Input, Output, Rule
 from golden.spec import ControllerSpec, load_spec, paper_controller, random_spec
@@ -339,7 +342,14 @@ def test_paper_v2_is_the_paper():
     paper = load_spec(SPECS / "paper.toml")
     assert paper == paper_controller()
     v2 = load_system(SPECS / "paper_v2.toml")
-    assert v2 == from_controller(paper)
+    # the v1 form fixes its output's scale (1, centre 0: values beyond saturate, as in v1);
+    # the v2 file leaves it to the scaling rule, which gives the same scale here
+    v1_form = from_controller(paper)
+    assert v1_form.outputs[0].scale == 1.0 and v1_form.outputs[0].center == 0.0
+    free = dataclasses.replace(v1_form, outputs=(dataclasses.replace(v1_form.outputs[0],
+                                                                     center=None, scale=None),))
+    assert v2 == free
+    assert output_scales(v2) == output_scales(v1_form)
     assert to_controller(v2) == paper
     assert to_controller(from_controller(paper)) == paper
     # the generated file is what from_controller + to_toml write today
