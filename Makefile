@@ -86,9 +86,9 @@ cold-cache-check:
 	YOWASP_CACHE_DIR=$(CURDIR)/build/yowasp-cold $(TESTENV) $(PYTHON) -m pytest -q -n 2 -m synth tests/test_synth_ci.py
 	rm -rf build/yowasp-cold
 
-## sim-all        every N in {8..16} x T in {4..10} x both variants x both simulators
+## sim-all        the TS-FIM bench outside CI: the paper's controller at every N in {8..16} x T in {4..10}, every spec, fixture and imported example, x both variants x both simulators
 sim-all:
-	$(TESTENV) TB_FULL=1 $(PYTHON) -m pytest -q -n $(JOBS) tb/test_tsfimm.py
+	$(TESTENV) $(PYTHON) -m pytest -q -n $(JOBS) -m slow tb/test_tsfimm.py
 
 ## fuzz           differential fuzzing on random specs (Verilator): make fuzz SPECS=50 [RULES=active: reports/fuzz_active.md]
 fuzz:
@@ -96,7 +96,7 @@ fuzz:
 
 ## general-all    general systems (spec v2): every v2 example x both variants x both simulators with the full sample counts, accuracy per output, mutants: reports/general.md
 general-all:
-	$(TESTENV) $(PYTHON) -m tb.general.report --mutation --report reports/general.md
+	$(TESTENV) $(PYTHON) -m tb.examples_report --mutation --report reports/general.md
 
 ## fuzz-general   differential fuzzing on random general systems (Verilator, one job): make fuzz-general SPECS=50 (reports/fuzz_general.md)
 fuzz-general:

@@ -14,9 +14,9 @@ import numpy as np
 import cocotb
 
 from golden.general.convert import controller_plan
-from tb.cocotb_tsfimm import tsfimm_model
 from tb.config import BenchConfig
 from tb.harness import TB, Stimulus
+from tb.tsfim_golden import segment_model
 
 __all__ = ["all_pairs"]
 
@@ -27,7 +27,7 @@ async def all_pairs(dut):
     cfg = BenchConfig.from_env()
     plan = controller_plan(cfg.spec())
     divider = cfg.meta["parameters"].get("divider", "binary32")
-    tb = TB.from_meta(dut, cfg.meta, model=tsfimm_model(plan, divider))
+    tb = TB.from_meta(dut, cfg.meta, model=segment_model(plan, ["vd"], divider))
     await tb.start()
     xs = np.arange(plan.x.min_int, plan.x.max_int + 1, dtype=np.int64)
     x0 = np.repeat(xs, xs.size)

@@ -8,7 +8,8 @@ The pytest launchers (:mod:`tb.launch`) set these variables; a cocotb module rea
 ``TB_DESIGN``      design name (``tsfimm``, ``fp2f``, ...)
 ``TB_ARCH``        ``oneshot`` or ``pipeline`` (empty for the binary32 units)
 ``TB_N``, ``TB_T`` resolutions N and T
-``TB_SPEC``        TOML spec file; empty for the paper's controller
+``TB_SPEC``        the system's file (TOML spec; ``.fis``/``.fll`` for the TS-FIM bench);
+                   empty for the paper's controller
 ``TB_SEED``        seed of every random stimulus (printed in the log)
 ``TB_RANDOM``      random samples of the long one-per-clock stream
 ``TB_SHORT``       samples of each shorter stream (valid gaps, resets, unit tests)

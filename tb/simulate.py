@@ -1,20 +1,19 @@
 """``python -m tb.simulate``: simulate one generated design against the golden model (``make sim``).
 
 It takes the generator's options (:mod:`hdl_gen.options`: ``--design --arch --n --t --spec
---stages --name`` ...) and builds exactly the module that ``python -m hdl_gen generate`` writes
-for the same arguments (N and T default to the spec's), then runs every cocotb test of the
-design (:mod:`tb.cocotb_tsfimm`, :mod:`tb.fuzzypi.cocotb_fuzzypi`,
-:mod:`tb.fuzzypi.cocotb_fuzzypi3`) on Icarus or Verilator, every output compared with the
-golden model on every cycle (a ``fuzzypi``/``fuzzypi3`` around a general system too, its
-plans from the v2 texts the generator states). A general system's TS-FIM (``--design tsfimm``
-with a v2 ``--spec``, or ``--fis``/``--fll``) runs
-:mod:`tb.general.cocotb_general` against ``golden.general.model`` (every output port), the
-system read from the v2 file, or for an imported file from the v2 text the generator states
-(``spec_toml`` of its JSON, written to ``spec.toml`` in the build directory). An
-``--interface axis`` top runs the AXI4-Stream benches of :mod:`tb.axis.cocotb_axis`
-(cocotbext-axi source, sink and monitor, random gaps and back-pressure, resets mid-stream).
+--fis --fll --stages --name --divider --rules --fmax --target`` ...) and builds exactly the
+module that ``python -m hdl_gen generate`` writes for the same arguments (N and T default to the
+spec's), then runs every cocotb test of the design on Icarus or Verilator, every output
+compared with the golden model on every cycle. A TS-FIM of any system (the paper's controller,
+a v1 or v2 ``--spec``, ``--fis``, ``--fll``) runs the one TS-FIM bench :mod:`tb.cocotb_tsfimm`
+against ``golden.general.model`` (every output port), the bench reading the system from the
+same file (:mod:`tb.tsfim_golden`); a ``fuzzypi``/``fuzzypi3`` runs
+:mod:`tb.fuzzypi.cocotb_fuzzypi` / :mod:`tb.fuzzypi.cocotb_fuzzypi3` (around a general system
+too, its plans from the v2 texts the generator states). An ``--interface axis`` top runs the
+AXI4-Stream benches of :mod:`tb.axis.cocotb_axis` (cocotbext-axi source, sink and monitor,
+random gaps and back-pressure, resets mid-stream).
 
-Output: one line per result, e.g. ``tsfimm_os_n12_t4_s1a2b3c4d (verilator): 7 cocotb tests
+Output: one line per result, e.g. ``tsfimm_os_n12_t4_s1a2b3c4d (verilator): 8 cocotb tests
 passed, 41,290 valid outputs checked over 52,118 cycles, 0 mismatches (build 14.2 s, run
 3.1 s)``; with ``--waves`` (or ``WAVES=1``) one more line names the wave file. The simulator's
 own output goes to ``build.log`` / ``test.log`` in the build directory. Exit code 0 when every
@@ -29,16 +28,13 @@ import os
 import sys
 from pathlib import Path
 
-__all__ = ["DESIGNS", "TEST_MODULES", "GENERAL_MODULE", "AXIS_MODULE", "MIN_SAMPLES", "parser",
-           "main"]
+__all__ = ["DESIGNS", "TEST_MODULES", "AXIS_MODULE", "MIN_SAMPLES", "parser", "main"]
 
 #: cocotb module and number of tests of each design this command simulates.
-TEST_MODULES = {"tsfimm": ("tb.cocotb_tsfimm", 7),
+TEST_MODULES = {"tsfimm": ("tb.cocotb_tsfimm", 8),
                 "fuzzypi": ("tb.fuzzypi.cocotb_fuzzypi", 7),
                 "fuzzypi3": ("tb.fuzzypi.cocotb_fuzzypi3", 4)}
 DESIGNS = tuple(TEST_MODULES)
-#: The same for a general system (spec v2).
-GENERAL_MODULE = ("tb.general.cocotb_general", 8)
 #: The same for an ``--interface axis`` top (any of :data:`DESIGNS`).
 AXIS_MODULE = ("tb.axis.cocotb_axis", 6)
 #: Fewest samples of ``--random`` and ``--short`` (a stream with gaps needs both valid and idle
@@ -68,7 +64,7 @@ def parser() -> argparse.ArgumentParser:
                    help="seed of the random stimuli, an integer >= 0")
     p.add_argument("--random", type=int, default=None, metavar="K",
                    help=f"samples of the long random stream, >= {MIN_SAMPLES} (default: "
-                        "20000 on Verilator, 2500 on Icarus; a general system 50000 and 3000; "
+                        "20000 on Verilator, 2500 on Icarus; a system from a file 50000 and 3000; "
                         "an AXI4-Stream top 8000 and 1500)")
     p.add_argument("--short", type=int, default=None, metavar="K",
                    help=f"samples of each shorter stream, >= {MIN_SAMPLES}")
@@ -121,19 +117,16 @@ def main(argv=None) -> int:
     design = Design(name=gen.name, verilog=gen.verilog, meta=gen.meta)
     build_dir = SIM_BUILD / config_name(gen.name, sim=args.sim, waves=waves)
     n, t = params["n"], params["t"]
-    general = "general" in gen.meta
     axis = "axis" in gen.meta
-    random_samples, short = matrix.SAMPLES[args.sim]
+    source = args.spec or getattr(args, "fis", None) or getattr(args, "fll", None)
+    spec = os.path.abspath(source) if source else ""
+    random_samples, short = (matrix.SAMPLES if not source or args.design != "tsfimm"
+                             else matrix.FULL_SYSTEM_SAMPLES)[args.sim]
     if axis:
         from .axis.configs import SAMPLES as AXIS_SAMPLES
 
         random_samples, short = AXIS_SAMPLES[args.sim]
-    spec = os.path.abspath(args.spec) if args.spec else ""
-    if general:
-        from .general import matrix as general_matrix
-
-        random_samples, short = general_matrix.FULL_SAMPLES[args.sim]
-        if not args.spec:          # an imported file: the v2 text the generator built from
+        if "general" in gen.meta and not spec:   # the paper's: the v2 text the generator built
             spec_file = build_dir / "spec.toml"
             build_dir.mkdir(parents=True, exist_ok=True)
             if not spec_file.exists() or spec_file.read_text() != gen.meta["spec_toml"][0]:
@@ -143,10 +136,8 @@ def main(argv=None) -> int:
            "TB_SPEC": spec,
            "TB_SEED": args.seed if args.seed is not None else 20260 + 100 * n + t,
            "TB_RANDOM": args.random or random_samples, "TB_SHORT": args.short or short}
-    source = args.spec or getattr(args, "fis", None) or getattr(args, "fll", None)
     print(f"{gen.name}: {args.design} {params['arch']}, N = {n}, T = {t}, latency "
           f"{gen.meta['latency']}, spec {source or 'the paper'}"
-          f"{' (general system)' if general else ''}"
           f"{', AXI4-Stream' if axis else ''}; building for {args.sim} "
           f"in {_rel(build_dir)} ...", file=sys.stderr, flush=True)
     try:
@@ -155,8 +146,7 @@ def main(argv=None) -> int:
         print(f"{prog}: {gen.name}: the {args.sim} build failed ({_first_line(exc)}); see "
               f"{_rel(build_dir / 'build.log')}", file=sys.stderr)
         return 1
-    module, expected = (GENERAL_MODULE if general else AXIS_MODULE if axis
-                        else TEST_MODULES[args.design])
+    module, expected = AXIS_MODULE if axis else TEST_MODULES[args.design]
     started = time.time()
     result = run(handle, test_module=module, env=env, quiet=True, check=False)
     log = _rel(build_dir / "test.log")

@@ -1,91 +1,231 @@
-"""Input sets of the TS-FIMM benches, as raw ``[sV.N]`` integers.
+"""Input sets of the TS-FIM bench for k inputs, as raw port integers (docs/numerics.md §1),
+and the valid-gap and reset patterns every bench uses.
 
-Every function returns two equal-length int64 arrays ``(x0, x1)``; the benches wrap them in a
-:class:`tb.harness.Stimulus` (and add valid gaps or resets where they test those).
+Every input set is an int64 array of shape ``(samples, k)``, column i the raw value of port
+``x<i>`` in ``[-2^N, 2^N - 1]``; the benches wrap it in a :class:`tb.harness.Stimulus`
+(:func:`columns`) and add valid gaps (:func:`gappy_valid`) or resets (:func:`reset_pattern`)
+where they test those. The sets are read from the plan (:class:`golden.general.plan.GeneralPlan`
+of the system, the paper's controller included): breakpoints from each MF's points (units 2^-T
+after the input's scaling), segment boundaries from each smooth MF's table.
 """
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
-from golden.quantise import to_fixed
-
-__all__ = ["breakpoint_values", "sweep_values", "breakpoints", "mse_grid", "corners",
-           "uniform", "gappy_valid", "reset_pattern"]
-
-#: Points per axis of the MSE grid (docs/spec.md §4: a 100 x 100 grid of linspace(-1, 1, 100)).
-GRID_POINTS = 100
+__all__ = ["columns", "breakpoint_codes", "sweep_values", "breakpoints", "corners", "mse_grid",
+           "uniform", "special", "gappy_valid", "reset_pattern"]
 
 
-def _clip(plan, values):
-    x = plan.x
-    return np.unique(np.clip(np.asarray(values, dtype=np.int64), x.min_int, x.max_int))
+def _limits(plan) -> tuple:
+    return -(1 << plan.n), (1 << plan.n) - 1
 
 
-def breakpoint_values(plan, i: int) -> np.ndarray:
-    """Every MF breakpoint of input ``i`` on the input grid, and one LSB either side.
+def _clip(plan, values) -> np.ndarray:
+    lo, hi = _limits(plan)
+    return np.unique(np.clip(np.asarray(values, dtype=np.int64), lo, hi))
 
-    A breakpoint p (units 2^-T) lies at ``p * 2^(N-T)`` on the input grid when N >= T; when
-    N < T it may fall between two input codes, and both neighbours are taken. Values are clipped
-    to ``[sV.N]`` (a breakpoint at 1.0 becomes 1 - 2^-N).
+
+def columns(raw) -> dict:
+    """``{"x0": raw[:, 0], ...}``: the data of a :class:`tb.harness.Stimulus`.
+
+    Parameters
+    ----------
+    raw : array_like
+        ``(samples, k)`` raw input codes.
+    """
+    raw = np.asarray(raw, dtype=np.int64)
+    return {f"x{i}": np.ascontiguousarray(raw[:, i]) for i in range(raw.shape[1])}
+
+
+def breakpoint_codes(plan, i: int) -> np.ndarray:
+    """Every breakpoint of every MF of input ``i`` on the raw grid, and one code either side.
+
+    A point P (units 2^-T) lies at ``P·2^(N-T)`` when N >= T; when N < T it may fall between
+    two codes and both are taken. A smooth MF contributes its table's segment boundaries
+    ``-2^N + j·2^(N+1-b)``. Clipped to the port's range (a breakpoint at 1.0 of the paper's
+    controller becomes 1 - 2^-N; empty for an input without MFs).
+
+    Parameters
+    ----------
+    plan : golden.general.plan.GeneralPlan
+    i : int
+        The input.
     """
     n, t = plan.n, plan.t
     codes = []
-    for mf in plan.mfs(i):
+    for mf in plan.inputs[i].mfs:
+        centres = []
+        if mf.table is not None:
+            step = 1 << mf.table.shift
+            centres = list(range(-(1 << n), 1 << n, step))
         for p in mf.points:
             if n >= t:
-                centres = [p << (n - t)]
+                centres.append(p << (n - t))
             else:
-                lo = p >> (t - n)                       # floor(p * 2^(N-T))
-                centres = [lo, lo + 1] if lo << (t - n) != p else [lo]
-            for c in centres:
-                codes += [c - 1, c, c + 1]
-    return _clip(plan, codes)
+                lo = p >> (t - n)
+                centres += [lo, lo + 1] if lo << (t - n) != p else [lo]
+        for c in centres:
+            codes += [c - 1, c, c + 1]
+    return _clip(plan, codes) if codes else np.zeros(0, dtype=np.int64)
 
 
 def sweep_values(plan, rng, extra: int = 3) -> np.ndarray:
-    """A few values for the other input: both ends, +-1/2, 0 and ``extra`` random codes."""
-    x = plan.x
+    """Values another input takes while one sits on its breakpoints: both ends, ±1/2, 0 and
+    ``extra`` random codes.
+
+    Parameters
+    ----------
+    plan : golden.general.plan.GeneralPlan
+    rng : numpy.random.Generator
+    extra : int
+        Random codes added.
+    """
+    lo, hi = _limits(plan)
     half = 1 << (plan.n - 1)
-    fixed = [x.min_int, -half, 0, half, x.max_int]
-    return _clip(plan, fixed + list(rng.integers(x.min_int, x.max_int + 1, extra)))
+    return _clip(plan, [lo, -half, 0, half, hi] + list(rng.integers(lo, hi + 1, extra)))
 
 
-def breakpoints(plan, rng) -> tuple:
-    """Each input at each of its breakpoints (+-1 LSB), the other swept over a few values."""
-    x0, x1 = [], []
-    for i in (0, 1):
-        sweep = sweep_values(plan, rng)
-        for b in breakpoint_values(plan, i):
-            for s in sweep:
-                (x0 if i == 0 else x1).append(b)
-                (x1 if i == 0 else x0).append(s)
-    return np.array(x0, dtype=np.int64), np.array(x1, dtype=np.int64)
+def breakpoints(plan, rng, *, per_code: int = 4) -> np.ndarray:
+    """Each input at each of its breakpoint codes (:func:`breakpoint_codes`) with the other
+    inputs elsewhere: with two inputs, against every value of the other's
+    :func:`sweep_values` (both ends, ±1/2, 0, random codes); then, for any k, ``per_code`` rows
+    with every other input drawn from its sweep values and its own breakpoint codes.
+
+    Parameters
+    ----------
+    plan : golden.general.plan.GeneralPlan
+    rng : numpy.random.Generator
+    per_code : int
+        Rows per breakpoint code with the other inputs drawn at random (k >= 2).
+    """
+    k = plan.k
+    fixed = [sweep_values(plan, rng) for _ in range(k)]
+    pools = [np.concatenate([fixed[j], breakpoint_codes(plan, j)]) for j in range(k)]
+    rows = []
+    for i in range(k):
+        for b in breakpoint_codes(plan, i):
+            if k == 1:
+                rows.append([int(b)])
+                continue
+            if k == 2:
+                for v in fixed[1 - i]:
+                    rows.append([int(b), int(v)] if i == 0 else [int(v), int(b)])
+            for _ in range(per_code):
+                row = [int(pools[j][rng.integers(len(pools[j]))]) for j in range(k)]
+                row[i] = int(b)
+                rows.append(row)
+    if not rows:                       # no input has an MF: the corners stand in
+        return corners(plan)
+    return np.array(rows, dtype=np.int64).reshape(-1, k)
 
 
-def mse_grid(plan) -> tuple:
-    """The 100 x 100 MSE grid rounded to ``[sV.N]`` (``golden.quantise.to_fixed``), x0 major."""
-    axis = to_fixed(np.linspace(-1.0, 1.0, GRID_POINTS), plan.x)
-    x0, x1 = np.meshgrid(axis, axis, indexing="ij")
-    return x0.ravel(), x1.ravel()
+def corners(plan, *, limit: int = 1024, rng=None) -> np.ndarray:
+    """Every combination of ``-2^N, -2^N + 1, 0, 2^N - 2, 2^N - 1`` over the k inputs (5^k;
+    above ``limit`` a seeded random subset of them, the all-min and all-max rows kept): the
+    saturation corners, each input at an end against the others at theirs and at 0.
+
+    Parameters
+    ----------
+    plan : golden.general.plan.GeneralPlan
+    limit : int
+        Most rows.
+    rng : numpy.random.Generator, optional
+        Draws the subset (default seeded by k).
+    """
+    lo, hi = _limits(plan)
+    vals = (lo, lo + 1, 0, hi - 1, hi)
+    k = plan.k
+    if 5 ** k <= limit:
+        return np.array(list(itertools.product(vals, repeat=k)), dtype=np.int64).reshape(-1, k)
+    rng = np.random.default_rng(k) if rng is None else rng
+    pick = rng.integers(0, 5, size=(limit - 2, k))
+    rows = np.array(vals, dtype=np.int64)[pick]
+    return np.vstack([np.full((1, k), lo), np.full((1, k), hi), rows])
 
 
-def corners(plan) -> tuple:
-    """Saturation corners: -1 and 1 - 2^-N on each input, against each other, 0 and +-1 LSB."""
-    x = plan.x
-    edge = [x.min_int, x.min_int + 1, x.max_int - 1, x.max_int]
-    others = edge + [0]
-    pairs = [(a, b) for a in edge for b in others] + [(b, a) for a in edge for b in others]
-    pairs = list(dict.fromkeys(pairs))
-    return (np.array([p[0] for p in pairs], dtype=np.int64),
-            np.array([p[1] for p in pairs], dtype=np.int64))
+def mse_grid(system, plan) -> np.ndarray:
+    """The grid of the MSE figures (``golden.general.mse.grid_points``: ``linspace`` of
+    P = ceil(10000^(1/k)) points over each input's declared range, the paper's 100 x 100 grid
+    of [-1, 1]² for two inputs) rounded to the ports as ``golden.general.mse.mse_system``
+    rounds it (``Scale.to_raw``), input 0 major.
+
+    Parameters
+    ----------
+    system : golden.general.system.FuzzySystem
+    plan : golden.general.plan.GeneralPlan
+        Its plan (the input scales).
+    """
+    from golden.general.mse import grid_points
+
+    _, x = grid_points(system)
+    return np.column_stack([ip.scale.to_raw(np.clip(x[:, j], inp.lo, inp.hi), plan.n)
+                            for j, (inp, ip) in enumerate(zip(system.inputs, plan.inputs))]
+                           ).astype(np.int64)
 
 
-def uniform(plan, rng, count: int) -> tuple:
-    """``count`` samples uniform over the whole input range."""
-    x = plan.x
-    return (rng.integers(x.min_int, x.max_int + 1, count, dtype=np.int64),
-            rng.integers(x.min_int, x.max_int + 1, count, dtype=np.int64))
+def uniform(plan, rng, count: int) -> np.ndarray:
+    """``count`` samples uniform over the whole raw box.
+
+    Parameters
+    ----------
+    plan : golden.general.plan.GeneralPlan
+    rng : numpy.random.Generator
+    count : int
+    """
+    lo, hi = _limits(plan)
+    return rng.integers(lo, hi + 1, size=(count, plan.k), dtype=np.int64)
+
+
+def special(plan, rng, count: int, *, pool: int = 20000, divider: str = "fixed") -> np.ndarray:
+    """Up to ``count`` samples where the arithmetic has its edge cases, picked from a random
+    pool (uniform, breakpoint and corner samples) by the golden model's trace: no rule fired
+    for some output (DEN = 0, the MID value), exactly one rule fired, an output at a
+    saturation limit, and the largest and smallest non-zero DEN.
+
+    Parameters
+    ----------
+    plan : golden.general.plan.GeneralPlan
+    rng : numpy.random.Generator
+    count : int
+        Most samples.
+    pool : int
+        Uniform samples of the pool.
+    divider : str
+        The quotient of the trace (the saturated outputs depend on it).
+    """
+    from golden.general.model import evaluate
+
+    cand = np.vstack([uniform(plan, rng, pool), breakpoints(plan, rng), corners(plan)])
+    tr = evaluate(plan, cand, trace=True, divider=divider)
+    vd = np.asarray(tr["vd"], dtype=np.int64)
+    den = np.asarray(tr["den"]).astype(object)
+    fired = (np.asarray(tr["o"]) > 0).astype(bool)    # O may exceed int64 (object array)
+    lo, hi = _limits(plan)
+    picks = []
+    share = max(1, count // 6)
+
+    def take(mask):
+        idx = np.flatnonzero(mask)
+        if idx.size:
+            picks.append(rng.choice(idx, size=min(share, idx.size), replace=False))
+
+    take(np.any(den == 0, axis=1))
+    take(fired.sum(axis=1) == 1)
+    take(np.any(vd == lo, axis=1))
+    take(np.any(vd == hi, axis=1))
+    dsum = np.array([sum(int(v) for v in row) for row in den], dtype=object)
+    order = np.argsort(np.array([float(v) for v in dsum]), kind="stable")
+    nz = order[[float(dsum[j]) > 0 for j in order]]
+    if nz.size:
+        picks.append(nz[:share])
+        picks.append(nz[-share:])
+    if not picks:
+        return cand[:count]
+    idx = np.concatenate(picks)[:count]
+    return cand[idx]
 
 
 def gappy_valid(rng, count: int) -> np.ndarray:
@@ -116,6 +256,14 @@ def reset_pattern(rng, count: int, latency: int) -> np.ndarray:
 
     One reset in each quarter of the stream, at a random place at least ``latency + 4`` cycles
     after the quarter starts and 8 before it ends, so each is followed by a clean refill.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+    count : int
+        Cycles, at least ``4 * (latency + 16)``.
+    latency : int
+        The design's latency.
     """
     quarter = count // 4
     if quarter < latency + 16:

@@ -178,3 +178,48 @@ def test_golden_side_checks_the_generator_spec():
     gen = hdl_build("tsfimm", "oneshot", n=8, t=4)
     with pytest.raises(UnknownOption, match="spec"):
         golden_config({"design": "tsfimm", "n": 8, "t": 6}, gen.meta)
+
+
+def test_bulk_general(tmp_path):
+    """The bulk harness on a general design: the two-output example pipelined, gapped, every
+    output port compared; the same Verilog with one output one LSB high must be reported."""
+    import warnings
+
+    from golden.spec import SpecWarning
+    from tb.general.mutation import mutate
+    from tb.launch import generate
+
+    spec = str(REPO_ROOT / "specs" / "two_outputs.toml")
+    argv = ["--design", "tsfimm", "--spec", spec, "--arch", "pipeline", "--samples", "200000",
+            "--gaps"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        record, first = _check(argv)
+        assert record["samples"] == 200000 and record["mismatches"] == 0, first[0].describe()
+        design = generate("tsfimm", arch="pipeline", spec=spec)
+        bad = mutate(design, "vd_brake_plus_one_lsb")
+        path = tmp_path / "mutant.v"
+        path.write_text(bad.verilog.replace(f"module {design.name}(", "module mutant_top(", 1))
+        record, first = _check(argv[:-3] + ["--samples", "20000", "--verilog", str(path),
+                                            "--top", "mutant_top"])
+    assert record["mismatches"] > 0
+    assert set(first[0].expected) == {"out_valid", "vd_torque", "vd_brake"}
+    assert first[0].got["vd_brake"] == first[0].expected["vd_brake"] + 1
+    assert first[0].got["vd_torque"] == first[0].expected["vd_torque"]
+
+
+def test_bulk_general_binary32():
+    """The bulk harness on the paper's controller as a v2 spec at N = 16 with --divider
+    binary32: every sample equals golden.general.model with the binary32 quotient (which, at
+    N = 16, differs from the fixed one on about 1 sample in 2,400)."""
+    import warnings
+
+    from golden.spec import SpecWarning
+
+    spec = str(REPO_ROOT / "specs" / "paper_v2.toml")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        record, first = _check(["--design", "tsfimm", "--spec", spec, "--n", "16", "--t", "10",
+                                "--divider", "binary32", "--arch", "pipeline", "--samples",
+                                "100000", "--gaps"])
+    assert record["samples"] == 100000 and record["mismatches"] == 0, first[0].describe()

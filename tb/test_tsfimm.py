@@ -1,10 +1,14 @@
-"""pytest launcher of the TS-FIMM benches (:mod:`tb.cocotb_tsfimm`).
+"""pytest launcher of the TS-FIM bench (:mod:`tb.cocotb_tsfimm`).
 
-One pytest test per configuration (:mod:`tb.matrix`): generate the Verilog with
-``hdl_gen.generate.build``, build it once in ``tb/sim_build/<config>/``, run every cocotb test of
-the configuration in one simulator process. ``TB_SPEC`` names a TOML spec instead of the
-paper's controller, ``TB_SEED`` the seed, ``TB_RANDOM``/``TB_SHORT`` the sample counts,
-``WAVES=1`` records an FST waveform.
+One pytest test per configuration (:mod:`tb.matrix`: the paper's controller at several N and T,
+the active-rule machine, deep pipelines, and systems read from v1/v2 specs, ``.fis`` and ``.fll``
+files): generate the module ``python -m hdl_gen generate`` writes, build it once in
+``tb/sim_build/tsfimm_.../``, run every cocotb test of the configuration in one simulator
+process; every output port is compared with ``golden.general.model`` on every cycle. What CI
+runs is unmarked, the rest of the sweep is ``slow``. Then the CI share of the fuzzing on random
+general systems (:mod:`tb.general.fuzz`, ``FUZZ_GENERAL`` systems from ``FUZZ_GENERAL_SEED``)
+and ``python -m tb.simulate`` on a v2 spec and a ``.fis`` file. ``TB_SEED`` changes the seed,
+``TB_RANDOM``/``TB_SHORT`` the sample counts, ``WAVES=1`` records an FST waveform.
 """
 
 import os
@@ -12,33 +16,59 @@ import os
 import pytest
 
 from tb import matrix
-from tb.launch import SIM_BUILD, build, config_name, generate, run, waves_requested
+from tb.cocotb_tsfimm import COCOTB_TESTS
 
-__all__ = ["COCOTB_TESTS", "test_tsfimm"]
-
-COCOTB_TESTS = 7
+__all__ = ["test_tsfimm", "test_random_general_system", "test_simulate"]
 
 
-@pytest.mark.parametrize("cfg", matrix.selected() + matrix.deep_selected(), ids=lambda c: c.id)
-def test_tsfimm(cfg):
-    spec = os.environ.get("TB_SPEC", "") or None
-    design = generate("tsfimm", arch=cfg.arch, n=cfg.n, t=cfg.t, spec=spec, **cfg.options)
-    spec_tag = design.meta["parameters"]["spec"]
-    tag = "_".join(x for x in ("" if spec_tag == "paper" else f"s{spec_tag}", cfg.tag) if x)
-    build_dir = SIM_BUILD / config_name("tsfimm", sim=cfg.sim, arch=cfg.arch, n=cfg.n, t=cfg.t,
-                                        tag=tag, waves=waves_requested())
-    handle = build(design, sim=cfg.sim, build_dir=build_dir)
-    random_samples, short = matrix.SAMPLES[cfg.sim]
-    env = {"TB_DESIGN": "tsfimm", "TB_ARCH": cfg.arch, "TB_N": cfg.n, "TB_T": cfg.t,
-           "TB_SPEC": os.path.abspath(spec) if spec else "",
-           "TB_SEED": os.environ.get("TB_SEED", "") or 20260 + 100 * cfg.n + cfg.t,
-           "TB_RANDOM": os.environ.get("TB_RANDOM", "") or random_samples,
-           "TB_SHORT": os.environ.get("TB_SHORT", "") or short}
-    result = run(handle, test_module="tb.cocotb_tsfimm", env=env)
-    assert len(result.tests) == COCOTB_TESTS
+def _params():
+    return ([pytest.param(c, id=c.id) for c in matrix.selected()]
+            + [pytest.param(c, id=c.id, marks=pytest.mark.slow) for c in matrix.slow()])
+
+
+@pytest.mark.parametrize("cfg", _params())
+def test_tsfimm(cfg, request):
+    full = request.node.get_closest_marker("slow") is not None
+    design, handle, result = matrix.run(cfg, full=full)
+    if "divider" in cfg.options:
+        assert design.meta["parameters"]["divider"] == cfg.options["divider"]
+    assert not result.failed, "\n".join(f"{k}: {v}" for k, v in result.failed.items())
+    assert len(result.tests) == COCOTB_TESTS, f"{len(result.tests)} cocotb tests ran"
     streams = {s["stream"]: s for s in result.summaries}
-    assert len(streams) == COCOTB_TESTS
+    assert len(streams) == COCOTB_TESTS, sorted(streams)
     assert all(s["mismatches"] == 0 and s["checked_valid"] > 0 for s in streams.values())
-    print(f"{cfg.id}: {result.total('checked_valid')} valid outputs checked over "
-          f"{result.total('cycles')} cycles, build {handle['build_seconds']:.1f} s, "
+    print(f"{cfg.id}: {design.name}, {result.total('checked_valid')} valid outputs checked "
+          f"over {result.total('cycles')} cycles, build {handle['build_seconds']:.1f} s, "
           f"run {result.seconds:.1f} s")
+
+
+_FUZZ_FIRST = int(os.environ.get("FUZZ_GENERAL_SEED", "1300"))
+_FUZZ_SEEDS = range(_FUZZ_FIRST, _FUZZ_FIRST + int(os.environ.get("FUZZ_GENERAL", "3")))
+
+
+@pytest.mark.parametrize("seed", _FUZZ_SEEDS)
+def test_random_general_system(seed):
+    """A random general system (:mod:`tb.general.fuzz`) through the same bench on Verilator."""
+    from tb.general.fuzz import run_case
+
+    rec = run_case(seed, random_samples=1000, short_samples=300)
+    assert rec["ok"], f"general fuzz seed {seed} ({rec['describe']}): " \
+                      f"{rec['error'] or 'no sample compared'}"
+    assert rec["mismatches"] == 0 and rec["checked_valid"] >= 1000
+
+
+@pytest.mark.parametrize("flag,path,stem", [
+    ("--spec", "specs/approx_1in.toml", "tsfimm_os_n12_t6_s"),
+    ("--fis", "tests/data/ctl_2in1out.fis", "tsfimm_os_n12_t8_s")], ids=("v2", "fis"))
+def test_simulate(capsys, flag, path, stem):
+    """``python -m tb.simulate --spec <v2>`` / ``--fis <file>`` (``make sim SPEC=`` /
+    ``FIS=``) runs the bench and prints the usual one line."""
+    from tb import simulate
+
+    assert simulate.main(["--design", "tsfimm", flag, str(matrix.REPO_ROOT / path), "--sim",
+                          "icarus", "--random", "200", "--short", "150"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 1, lines
+    assert lines[0].startswith(stem), lines[0]
+    assert f"(icarus): {COCOTB_TESTS} cocotb tests passed" in lines[0], lines[0]
+    assert ", 0 mismatches" in lines[0], lines[0]

@@ -121,7 +121,7 @@ def test_wheel_holds_every_file_of_the_packages(wheel):
         names = set(z.namelist())
     for need in ("tb/__init__.py", "tb/launch.py", "tb/bulk/__main__.py",
                  "tb/bulk/verilated.py", "tb/cocotb_tsfimm.py", "tb/fuzzypi/cocotb_fuzzypi.py",
-                 "tb/general/data/smooth_2in.toml", "synth/explore/check.py"):
+                 "tb/data/smooth_2in.toml", "synth/explore/check.py"):
         assert need in names, f"{need} is not installed"
     tracked = _tracked_package_files()
     if tracked is None:

@@ -110,16 +110,16 @@ def golden_outputs(design, plan, cols, *, divider="binary32", ports=None) -> dic
 
 
 def _general(cfg):
-    """(GeneralPlan, output ports, divider) of a general system's design, None otherwise; the
-    system of ``TB_SPEC`` must be the one the design was generated from."""
+    """(GeneralPlan, output ports, divider) of a TS-FIM design, None otherwise; the system of
+    ``TB_SPEC`` (any file :func:`tb.tsfim_golden.load_system` reads, empty for the paper's
+    controller) must be the one the design was generated from."""
     if "general" not in cfg.meta:
         return None
-    from tb.general.golden_side import divider_of, load_system, make_plan, output_ports
+    from tb.tsfim_golden import divider_of, load_system, make_plan, output_ports
 
     from golden.general.spec_toml import to_toml
 
-    if not cfg.spec_path:
-        raise RuntimeError("TB_SPEC must name the v2 spec the design was generated from")
+    # TB_SPEC empty: the paper's controller at TB_N, TB_T (tb.tsfim_golden.load_system)
     system = load_system(cfg.spec_path, n=cfg.n, t=cfg.t)
     assert list(cfg.meta.get("spec_toml", ())) == [to_toml(system)], \
         "the design was generated from another system than the bench's spec"

@@ -158,7 +158,7 @@ def _general_config(kwargs: dict, meta: dict) -> GoldenConfig:
     from golden.general.spec_toml import load_system, to_toml
     from golden.general.system import FuzzySystem
     from golden.spec import SpecWarning
-    from tb.general.golden_side import make_plan, output_ports
+    from tb.tsfim_golden import make_plan, output_ports
 
     for key, value in sorted(kwargs.items()):
         if key in SPEC_OPTIONS or key in PLACEMENT_OPTIONS or value is None:

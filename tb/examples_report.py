@@ -1,6 +1,6 @@
-"""``python -m tb.general.report``: ``reports/general.md``, the general examples end to end.
+"""``python -m tb.examples_report``: ``reports/general.md``, the v2 examples end to end.
 
-Per v2 example (every v2 file of ``specs/`` and the bench fixtures, :mod:`tb.general.matrix`):
+Per v2 example (every v2 file of ``specs/`` and the bench fixtures, :func:`v2_specs`):
 
 - the system: k, the MFs per input, rules, N, T, outputs, t-norm, defuzzification;
 - accuracy per output (``golden.general.mse.mse_system``, what ``python -m golden mse --spec``
@@ -8,8 +8,8 @@ Per v2 example (every v2 file of ``specs/`` and the bench fixtures, :mod:`tb.gen
   the ideal quantiser's, and the largest and RMS |golden − float64| in output LSBs at the
   rounded inputs; and the largest of the same over ``--random`` uniform raw inputs;
 - the bench (unless ``--no-bench``): every example x {oneshot, pipeline} x {icarus,
-  verilator} through :mod:`tb.general.cocotb_general` with the full sample counts
-  (:data:`tb.general.matrix.FULL_SAMPLES`): samples simulated, values compared, mismatches;
+  verilator} through :mod:`tb.cocotb_tsfimm` with the sample counts of a run outside CI
+  (:data:`tb.matrix.FULL_SYSTEM_SAMPLES`): samples simulated, values compared, mismatches;
 - with ``--mutation``, the mutants of :mod:`tb.general.mutation` on two designs (the two-output
   example pipelined, the smooth fixture one-shot) on both simulators.
 
@@ -28,19 +28,29 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["NOTE_TABLE_MUTANT", "smooth_note", "system_row", "accuracy", "random_error",
-           "bench_rows", "report_markdown", "main"]
+__all__ = ["NOTE_TABLE_MUTANT", "v2_specs", "smooth_note", "system_row", "accuracy",
+           "random_error", "bench_rows", "report_markdown", "main"]
 
 #: What the mutation section says of the table mutant (measured once, by hand, see below).
 NOTE_TABLE_MUTANT = (
     "The table mutant is the weakest catch: one ROM sample 2^-N high fails the breakpoint "
     "stream alone, on the few cycles the table above counts. A first version that added "
     "one unit of 2^-M (M = 14 = N + 4 in the fixture) to the sample passed both simulators (0 mismatches over the 8 tests, "
-    "`python -m tb.general.mutation --spec tb/general/data/smooth_2in.toml --arch "
+    "`python -m tb.general.mutation --spec tb/data/smooth_2in.toml --arch "
     "oneshot`, run by hand before this report): the outputs move by about 2^-4 LSB and show "
     "it only where a rounding tie is crossed. For tables the bulk harness "
     "(`python -m tb.bulk --spec FILE --exhaustive`, every input pair for k <= 2) is the "
     "stronger check.")
+
+
+def v2_specs() -> list:
+    """Every spec file of ``specs/`` with ``version = 2``, sorted, then the fixtures
+    (:data:`tb.matrix.FIXTURES`), as absolute paths."""
+    from golden.general.spec_toml import is_v2
+    from tb.matrix import FIXTURES, REPO_ROOT
+
+    return (sorted(p for p in (REPO_ROOT / "specs").glob("*.toml") if is_v2(p))
+            + [REPO_ROOT / f for f in FIXTURES])
 
 
 def smooth_note(path) -> str:
@@ -75,7 +85,7 @@ def _load(path):
 
 
 def _plan(system):
-    from tb.general.golden_side import make_plan
+    from tb.tsfim_golden import make_plan
 
     return make_plan(system)
 
@@ -129,16 +139,17 @@ def random_error(path, count: int, seed: int = 1) -> list:
 
 
 def bench_rows(specs, *, archs, sims) -> list:
-    """Every spec x arch x sim through the general bench; one row per run."""
-    from tb.general.bench import run_general
-    from tb.general.cocotb_general import COCOTB_TESTS
+    """Every spec x arch x sim through the TS-FIM bench; one row per run."""
+    from tb import matrix
+    from tb.cocotb_tsfimm import COCOTB_TESTS
 
     rows = []
     for spec in specs:
         for sim in sims:
             for arch in archs:
                 t0 = time.perf_counter()
-                design, handle, result = run_general(spec, arch=arch, sim=sim)
+                cfg = matrix.Config(None, None, arch, sim, None, spec=str(spec))
+                design, handle, result = matrix.run(cfg, full=True)
                 ok = (len(result.tests) == COCOTB_TESTS and not result.failed
                       and result.total("mismatches") == 0 and result.total("checked_valid") > 0)
                 rows.append({"spec": _rel(spec), "arch": arch, "sim": sim, "name": design.name,
@@ -157,7 +168,7 @@ def bench_rows(specs, *, archs, sims) -> list:
 
 
 def _rel(path) -> str:
-    from tb.general.matrix import REPO_ROOT
+    from tb.matrix import REPO_ROOT
 
     p = Path(path).resolve()
     try:
@@ -216,14 +227,14 @@ def report_markdown(systems, acc, rnd, bench, mutation, *, command, random_count
                          f"{o['rms_lsb']:.3f} | {e:.3f} | "
                          f"{'met' if o['pass'] else 'NOT met'} |")
     for s in systems:
-        if s["spec"].startswith("tb/general/data/smooth"):
+        if s["spec"].startswith("tb/data/smooth"):
             lines += ["", smooth_note(s["path"])]
     if bench:
         lines += ["", "## Simulation: generated Verilog against the golden model", "",
                   "Each example generated as `python -m hdl_gen generate --spec FILE --arch "
-                  "ARCH` writes it, run through every test of `tb/general/cocotb_general.py` "
+                  "ARCH` writes it, run through every test of `tb/cocotb_tsfimm.py` "
                   "(one sample after idle cycles, every breakpoint ±1 LSB of every MF of every "
-                  "input, the 5^k corners, a grid of physical values, the edge cases: no rule "
+                  "input, the 5^k corners, the grid of the MSE figures, the edge cases: no rule "
                   "fired, one rule, saturated outputs, extreme DEN; random samples one per "
                   "clock, random `in_valid` gaps, mid-stream resets); every output port compared "
                   "with `golden.general.model.evaluate` (`==`) on every cycle, every output 0 "
@@ -261,9 +272,16 @@ def report_markdown(systems, acc, rnd, bench, mutation, *, command, random_count
 
 
 def main(argv=None) -> int:
-    from tb.general import matrix
+    """Entry point; returns the exit code.
 
-    ap = argparse.ArgumentParser(prog="python -m tb.general.report",
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default ``sys.argv[1:]``).
+    """
+    from tb import matrix
+
+    ap = argparse.ArgumentParser(prog="python -m tb.examples_report",
                                  description=__doc__.split("\n")[0])
     ap.add_argument("--specs", nargs="*", default=None,
                     help="spec files (default: every v2 file of specs/ and the fixtures)")
@@ -276,13 +294,10 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.random < 1:
         ap.error(f"--random must be at least 1, not {args.random}")
-    import os
-
-    os.environ.setdefault("TB_GENERAL_FULL", "1")      # the full sample counts
     from golden.spec import SpecWarning
 
     warnings.simplefilter("ignore", SpecWarning)
-    specs = [Path(s) for s in args.specs] if args.specs else matrix.v2_specs()
+    specs = [Path(s).resolve() for s in args.specs] if args.specs else v2_specs()
     sims = [s for s in args.sims.split(",") if s]
     systems = [system_row(p) for p in specs]
     acc = [accuracy(p) for p in specs]
@@ -295,7 +310,7 @@ def main(argv=None) -> int:
 
         mutation = (run_all(spec="specs/two_outputs.toml", arch="pipeline", sims=sims)
                     + run_all(spec=matrix.FIXTURES[0], arch="oneshot", sims=sims))
-    command = "python -m tb.general.report" + (" --mutation" if args.mutation else "") + (
+    command = "python -m tb.examples_report" + (" --mutation" if args.mutation else "") + (
         " --no-bench" if args.no_bench else "")
     path = Path(args.report)
     path.parent.mkdir(parents=True, exist_ok=True)
