@@ -119,7 +119,7 @@ def test_simulate_checks_exactly_the_generated_module(tmp_path, monkeypatch, cap
     def fake_run(handle, *, test_module, env, quiet, check):
         seen.update(module=test_module, env=env)
         return tb.launch.RunResult(build_dir=handle["build_dir"],
-                                   tests={f"t{j}": None for j in range(7)},
+                                   tests={f"t{j}": None for j in range(8)},
                                    summaries=[{"checked_valid": 5, "cycles": 9,
                                                "mismatches": 0}], seconds=0.1)
 
@@ -133,7 +133,7 @@ def test_simulate_checks_exactly_the_generated_module(tmp_path, monkeypatch, cap
     assert (seen["env"]["TB_N"], seen["env"]["TB_T"]) == (10, 6)       # from the spec
     assert seen["env"]["TB_SPEC"] == str(spec.resolve())
     out = capsys.readouterr()
-    assert out.out.strip() == ("ctl (icarus): 7 cocotb tests passed, 5 valid outputs checked "
+    assert out.out.strip() == ("ctl (icarus): 8 cocotb tests passed, 5 valid outputs checked "
                                "against the golden model over 9 cycles, 0 mismatches (build "
                                "0.0 s, run 0.1 s)")
 
