@@ -156,3 +156,18 @@ def test_former_names_stand_for_the_moved_modules():
     sys.modules.pop("tb.general", None)
     assert importlib.import_module("tb.general.cocotb_general") is tb.cocotb_tsfimm
     assert importlib.import_module("tb.general.golden_side") is tb.tsfim_golden
+
+
+def test_axis_bench_reads_the_paper_controller_without_a_spec_file():
+    """The AXI4-Stream bench's golden side of a TS-FIM top built from the paper's controller
+    (``TB_SPEC`` empty, as ``tb/axis/configs.py`` runs it): the system of N, T, checked
+    against the generator's ``spec_toml``."""
+    import types
+
+    from tb.axis.cocotb_axis import _general
+
+    meta = build("tsfimm", "pipeline", n=8, t=4, interface="axis").meta
+    plan, ports, divider = _general(types.SimpleNamespace(meta=meta, spec_path="", n=8, t=4))
+    assert (plan.k, ports, divider) == (2, ["vd"], "binary32")
+    with pytest.raises(AssertionError, match="another system"):
+        _general(types.SimpleNamespace(meta=meta, spec_path="", n=8, t=5))
