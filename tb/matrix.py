@@ -26,8 +26,7 @@ default, ``slow`` (:func:`slow`) the paper's controller at N in {8, 10, 12, 14, 
                                  ``TB_RULES`` the rule sets (``all``, ``active``)
 ``TB_SPECS=a.toml,b.fis``        those files only, at their own N and T (or ``TB_N``/``TB_T``)
 ``TB_ARCH``, ``TB_SIM``          restrict the architecture and simulator axes of any of the
-                                 above (alone: the CI's controllers and systems crossed with
-                                 them)
+                                 above (alone: of the CI list)
 ===============================  ==========================================================
 
 A selection given by the environment is all unmarked (no ``slow``). Icarus runs about 1,000

@@ -17,3 +17,4 @@ for _old, _new in (("cocotb_general", "tb.cocotb_tsfimm"), ("golden_side", "tb.t
         # a dotted import (`from tb.general.golden_side import ...`, cocotb's
         # `import_module("tb.general.cocotb_general")`) finds the entry after this package
         sys.modules[f"{__name__}.{_old}"] = importlib.import_module(_new)
+del _old, _new
