@@ -87,9 +87,9 @@ def compare(label, spec, arch, options=None, *, sim="verilator") -> dict:
 
 
 def report_markdown(records, *, command, seconds) -> str:
-    from tb.fuzz.campaign import _tool_versions
+    from tb.fuzz.campaign import tool_versions
 
-    tools = _tool_versions()
+    tools = tool_versions()
     lines = ["# `--rules active` against `--rules all`: every input pair at N = 8", "",
              "Both tops of each configuration are generated, built with Verilator and driven "
              "with every (x0, x1) pair of [s9.8] x [s9.8] (262,144 pairs, one per clock); each "

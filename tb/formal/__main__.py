@@ -1,8 +1,8 @@
 """``python -m tb.formal``: prove the stream contract of every design kind and variant.
 
 ``python -m tb.formal [--n 4] [--t 4] [--design tsfimm ...] [--arch oneshot ...]
-[--spec FILE] [--stages CUTS] [--divider ...] [--rules ...] [--fmax MHZ --target T]
-[--report reports/formal.md]``
+[--spec FILE | --fis FILE | --fll FILE] [--stages CUTS] [--divider ...] [--rules ...]
+[--fmax MHZ --target T] [--report reports/formal.md]``
 
 For each design and variant: the proof of :mod:`tb.formal.properties` (must PASS) and, as the
 check that the proof can fail, the same wrapper asserting ``latency + 1`` (must FAIL). Exit 0
@@ -11,7 +11,9 @@ are the generator's presets (``hdl_gen.generate.ARCHS``); ``--stages`` (a custom
 replaces them and ``--fmax`` proves the pipeline placed for that clock.
 
 The design options are the generator's (:mod:`hdl_gen.options`), with ``--design`` and
-``--arch`` taking several values; N and T default to 4 (also with ``--spec``). ``make formal``
+``--arch`` taking several values; N and T default to 4 (also with ``--spec``, ``--fis``,
+``--fll``). Any system is proved (the wrapper drives the top's own ports: k inputs ``x0 ..``,
+the outputs ``vd`` or ``vd_<name>``); with a spec and no ``--design``, the designs it makes. ``make formal``
 passes on the make variables that are set (``DESIGN``, ``ARCH``, ``N``, ``T``, ...) and writes
 ``reports/formal.md`` only for the whole suite.
 """
@@ -28,8 +30,8 @@ __all__ = ["DESIGNS", "EXCLUDED_OPTIONS", "PROG", "parser", "main", "report_mark
 
 DESIGNS = ("tsfimm", "fuzzypi", "fuzzypi3")
 #: Generator options the proofs do not take: the formal wrapper drives the flat ports of one of
-#: :data:`DESIGNS` by their names (no AXI4-Stream, no imported general system, no unit).
-EXCLUDED_OPTIONS = ("fis", "fll", "interface", "width", "frac", "name")
+#: :data:`DESIGNS` by their names (no AXI4-Stream, no unit; the module name is the generator's).
+EXCLUDED_OPTIONS = ("interface", "width", "frac", "name")
 PROG = "python -m tb.formal"
 
 
@@ -49,8 +51,9 @@ def parser() -> argparse.ArgumentParser:
     ap = _Parser(prog=PROG, description="formal proofs of the stream contract")
     add_generator_args(ap, design_required=False, designs=DESIGNS, exclude=EXCLUDED_OPTIONS,
                        many=("design", "arch"),
-                       defaults={"design": list(DESIGNS), "n": 4, "t": 4},
-                       helps={"design": "designs to prove (default: " + " ".join(DESIGNS) + ")",
+                       defaults={"n": 4, "t": 4},
+                       helps={"design": "designs to prove (default: " + " ".join(DESIGNS)
+                                        + "; with a spec, those it makes)",
                               "arch": "variants to prove (default: every one; with --stages "
                                       "its pipeline, with --fmax the placed pipeline)"})
     ap.add_argument("--no-negative", action="store_true",
@@ -59,12 +62,21 @@ def parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _spec_given(args) -> bool:
+    return any(getattr(args, k, None) is not None for k in ("spec", "fis", "fll"))
+
+
 def configurations(args) -> list:
     """``(design, arch, options, generated)`` of every proof the parsed arguments ask for.
 
     ``arch`` is None for a ``--stages`` pipeline without ``--arch``; each configuration is
     built here (``generated``, the top the proofs use), so that a bad value is a one-line
-    :class:`_Usage` before any proof runs.
+    :class:`_Usage` before any proof runs. Any system is proved: the paper's controller, a v1
+    or v2 spec, an imported ``--fis``/``--fll`` (the wrapper reads the top's ports, k inputs
+    and every output). Without ``--design``, a spec is proved as every design it makes: a
+    Fuzzy-PI design the spec cannot make (not two inputs and one output, no gains) is left
+    out with a note on stdout (the TS-FIM, which every system makes, is never left out);
+    one named with ``--design`` that the spec cannot make is an error.
     """
     import copy
 
@@ -72,12 +84,14 @@ def configurations(args) -> list:
     from hdl_gen.generate import build as hdl_build
     from hdl_gen.options import generator_kwargs
 
+    designs = list(DESIGNS) if args.design is None else list(args.design)
+    optional = args.design is None and _spec_given(args)
     archs = args.arch
     if archs is None:
         archs = [None] if args.stages is not None else \
             ["pipeline"] if args.fmax is not None else list(ARCHS)
     out = []
-    for design in args.design:
+    for design in designs:
         for arch in archs:
             one = copy.copy(args)
             one.design, one.arch = design, arch
@@ -85,12 +99,12 @@ def configurations(args) -> list:
                 kw = generator_kwargs(one)
                 gen = hdl_build(kw.pop("design"), kw.pop("arch", None), **kw)
             except (ValueError, TypeError, FileNotFoundError) as exc:
-                raise _Usage(f"--design {design}{'' if arch is None else ' --arch ' + arch}: "
-                             f"{exc}") from None
-            if "general" in gen.meta or "system" in gen.meta:
-                raise _Usage("--spec: a v2 spec (a general system) is not one of the designs "
-                             f"whose stream contract is stated here ({', '.join(DESIGNS)} of "
-                             "a v1 spec)")
+                where = f"--design {design}{'' if arch is None else ' --arch ' + arch}"
+                if optional and design != "tsfimm":
+                    print(f"{where}: left out, this spec does not make it ({exc})",
+                          flush=True)
+                    continue
+                raise _Usage(f"{where}: {exc}") from None
             kw.pop("n", None)
             kw.pop("t", None)
             out.append((design, arch, kw, gen))
@@ -114,8 +128,8 @@ def report_markdown(rows, *, command, load, started) -> str:
              "through a shift register that a reset clears (samples in flight at a reset are "
              "dropped);",
              "- **reset**: `out_valid` is 0 in the cycle after a reset cycle;",
-             "- **zero_when_idle** (TS-FIMM): `vd` = 0 whenever `out_valid` = 0 "
-             "(docs/numerics.md);",
+             "- **zero_when_idle** (TS-FIMM, any system): every output port (`vd`, or "
+             "`vd_<name>` per output) = 0 whenever `out_valid` = 0 (docs/numerics.md);",
              "- **hold_when_idle** (Fuzzy-PI): `r` holds its value whenever `out_valid` = 0, "
              "except right after a reset, which clears it (docs/fuzzypi.md);",
              "- **accumulator_bounds** (Fuzzy-PI): every `r` in [vmin_q, vmax_q] of its "

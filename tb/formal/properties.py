@@ -1,13 +1,14 @@
 """The stream contract of a generated top as SystemVerilog assertions (a formal wrapper).
 
-:func:`wrapper` writes a module ``formal_top`` with the ports of the top, which instantiates it
-and states, for every reachable state after a reset in the first cycle:
+:func:`wrapper` writes a module ``formal_top`` with the ports of the top (whatever its inputs
+``x0 .. x{k-1}`` and outputs, read from the meta data), which instantiates it and states, for every reachable state after a reset in the first cycle:
 
 - ``latency``: ``out_valid`` equals ``in_valid`` delayed by exactly ``latency`` clock edges
   through a reference shift register that a reset clears (so a sample in flight at a reset is
   dropped, docs/numerics.md "Cycle-level behaviour");
 - ``reset``: ``out_valid`` is 0 in the cycle after a reset cycle;
-- ``zero_when_idle`` (TS-FIMM): ``vd`` is 0 on every cycle where ``out_valid`` is 0;
+- ``zero_when_idle`` (TS-FIMM, any system): every output port (``vd``, or ``vd_<name>`` per
+  output, docs/numerics.md §8) is 0 on every cycle where ``out_valid`` is 0;
 - ``hold_when_idle`` (Fuzzy-PI, Fuzzy-PI3): ``r`` keeps its value on every cycle where
   ``out_valid`` is 0 (except right after a reset, which clears it);
 - ``accumulator_bounds`` (Fuzzy-PI, Fuzzy-PI3): every ``r`` lies in ``[vmin_q, vmax_q]`` of its
@@ -77,7 +78,12 @@ def wrapper(meta: dict, *, bounds=(), latency: int | None = None) -> str:
              "    reset: assert(!past_rst || !out_valid);",
              "  end"]
     if design == "tsfimm":
-        lines += ["  always @(*) if (started && !out_valid) zero_when_idle: assert(vd == 0);"]
+        if not outs:
+            raise ValueError(f"{meta['name']} has no output port besides out_valid")
+        for p in outs:
+            label = "zero_when_idle" if len(outs) == 1 else f"zero_when_idle_{p['name']}"
+            lines += [f"  always @(*) if (started && !out_valid) {label}: "
+                      f"assert({p['name']} == 0);"]
     else:
         if len(bounds) != len(outs):
             raise ValueError(f"give one (vmin_q, vmax_q) per output ({len(outs)}), "

@@ -1,102 +1,81 @@
-"""``python -m tb.fuzz [--specs K] [--seed S] [--jobs J] [--report reports/fuzz.md]``.
+"""``python -m tb.fuzz [--specs K] [--seed S] [--jobs J] [--samples R] [--sim SIM] [--report FILE]``.
 
-Runs seeds S .. S + K - 1 (defaults: ``SPECS`` or 50 specs, ``FUZZ_SEED`` or 1000), prints
-each seed and its counts, writes the Markdown report, exits 1 on any failure. With
-``--general`` the seeds draw random general systems (spec v2, :mod:`tb.general.fuzz`; first
-seed 1300, one job, report ``reports/fuzz_general.md``).
+Runs seeds S .. S + K - 1 (defaults: ``SPECS`` or 50 seeds, ``FUZZ_SEED`` or 1000), each one
+random configuration of :func:`tb.fuzz.campaign.fuzz_case` (a random general system, some with
+smooth MFs, or a random v1 spec, and every generator option drawn), prints each seed and its
+counts, writes the Markdown report (default ``reports/fuzz.md``), exits 1 on any failure and 2,
+with one line, on a bad value. ``--seed S --specs 1`` reproduces seed S.
 """
 
 import argparse
 import os
 import sys
 
-from tb.fuzz.campaign import DEFAULT_SEED, MIN_RANDOM, timed_campaign, write_report
-from tb.general.fuzz import DEFAULT_SEED as GENERAL_SEED
-from tb.general.fuzz import MIN_RANDOM as GENERAL_MIN
+from tb.fuzz.campaign import DEFAULT_SEED, MIN_RANDOM
+
+__all__ = ["main", "parser"]
+
+PROG = "python -m tb.fuzz"
 
 
-__all__ = ["main"]
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _env_int(name, default):
+    text = os.environ.get(name, "").strip()
+    try:
+        return int(text) if text else default
+    except ValueError:
+        return text          # argparse's type=int names the bad value in one line
+
+
+def parser() -> argparse.ArgumentParser:
+    """The argument parser of ``python -m tb.fuzz``."""
+    from tb.launch import SIMULATORS
+
+    ap = _Parser(prog=PROG, description=__doc__.split("\n")[0])
+    ap.add_argument("--specs", type=int, default=_env_int("SPECS", 50),
+                    help="number of seeds (default: $SPECS or 50)")
+    ap.add_argument("--seed", type=int, default=_env_int("FUZZ_SEED", DEFAULT_SEED),
+                    help=f"first seed, >= 0 (default: $FUZZ_SEED or {DEFAULT_SEED})")
+    ap.add_argument("--jobs", type=int, default=1,
+                    help="seeds built and run at once (default 1)")
+    ap.add_argument("--samples", type=int, default=MIN_RANDOM,
+                    help=f"random samples one per clock per seed, at least {MIN_RANDOM} "
+                         f"(default {MIN_RANDOM})")
+    ap.add_argument("--sim", choices=SIMULATORS, default="verilator",
+                    help="simulator (default verilator)")
+    ap.add_argument("--report", default="reports/fuzz.md",
+                    help="Markdown report to write (default reports/fuzz.md)")
+    return ap
+
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m tb.fuzz", description=__doc__.split("\n")[0])
-    ap.add_argument("--specs", type=int, default=int(os.environ.get("SPECS", "50")),
-                    help="number of random specs (default: $SPECS or 50)")
-    ap.add_argument("--seed", type=int, default=None,
-                    help=f"first seed (default: $FUZZ_SEED or {DEFAULT_SEED}; "
-                         f"{GENERAL_SEED} with --general)")
-    ap.add_argument("--jobs", type=int, default=None,
-                    help="specs built and run at once (default 2; 1 with --general)")
-    ap.add_argument("--samples", type=int, default=None,
-                    help=f"random samples per spec, at least {MIN_RANDOM} (default; "
-                         f"{GENERAL_MIN} with --general)")
-    ap.add_argument("--general", action="store_true",
-                    help="random general systems (spec v2: k = 1..4 inputs, rule lists, both "
-                         "t-norms, several outputs, wtaver/wtsum) instead of random TS-FIMM "
-                         "specs")
-    ap.add_argument("--rules", choices=("all", "active"), default="all",
-                    help="TS-FIMM rule set; active fuzzes random specs that satisfy its "
-                         "precondition (default all)")
-    ap.add_argument("--report", default=None,
-                    help="Markdown report to write (default reports/fuzz.md, "
-                         "reports/fuzz_active.md for --rules active)")
+    ap = parser()
     args = ap.parse_args(argv)
-    if args.general:
-        return _general(ap, args)
-    if args.seed is None:
-        args.seed = int(os.environ.get("FUZZ_SEED", str(DEFAULT_SEED)))
-    args.jobs = 2 if args.jobs is None else args.jobs
-    args.samples = MIN_RANDOM if args.samples is None else args.samples
-    if args.specs < 1:
-        ap.error(f"--specs must be at least 1, not {args.specs}")
-    if args.samples < MIN_RANDOM:
-        ap.error(f"--samples must be at least {MIN_RANDOM}, not {args.samples}")
+    for flag, value, low in (("--specs", args.specs, 1), ("--seed", args.seed, 0),
+                             ("--jobs", args.jobs, 1), ("--samples", args.samples, MIN_RANDOM)):
+        if not isinstance(value, int):
+            ap.error(f"argument {flag}: invalid int value: {value!r}")
+        if value < low:
+            ap.error(f"{flag} must be at least {low}, not {value}")
+    from tb.fuzz.campaign import timed_campaign, write_report
+
     seeds = range(args.seed, args.seed + args.specs)
     print(f"fuzz: seeds {seeds.start} .. {seeds.stop - 1}", flush=True)
     records, seconds = timed_campaign(seeds, jobs=args.jobs, random_samples=args.samples,
-                                      rules=args.rules)
-    command = (f"python -m tb.fuzz --specs {args.specs} --seed {args.seed} "
-               f"--samples {args.samples}" + ("" if args.rules == "all" else
-                                              f" --rules {args.rules}"))
-    report = args.report or ("reports/fuzz.md" if args.rules == "all" else
-                             f"reports/fuzz_{args.rules}.md")
-    path = write_report(records, report, command=command, seconds=seconds)
+                                      sim=args.sim)
+    command = (f"{PROG} --specs {args.specs} --seed {args.seed} --samples {args.samples}"
+               + ("" if args.sim == "verilator" else f" --sim {args.sim}"))
+    path = write_report(records, args.report, command=command, seconds=seconds)
     bad = [r["seed"] for r in records if not r["ok"]]
-    print(f"fuzz: {len(records)} specs, {len(records) - len(bad)} passed, "
+    print(f"fuzz: {len(records)} seeds, {len(records) - len(bad)} passed, "
           f"{sum(r['checked_valid'] for r in records)} valid outputs compared, "
           f"{sum(r['mismatches'] for r in records)} mismatches; report {path}", flush=True)
     if bad:
         print(f"fuzz: failing seeds {bad}", flush=True)
-    return 1 if bad else 0
-
-
-def _general(ap, args) -> int:
-    """``--general``: the campaign of :mod:`tb.general.fuzz`."""
-    from tb.general import fuzz
-
-    if args.rules != "all":
-        ap.error("--rules does not apply to --general (a general system computes every rule)")
-    seed = GENERAL_SEED if args.seed is None else args.seed
-    jobs = 1 if args.jobs is None else args.jobs
-    samples = GENERAL_MIN if args.samples is None else args.samples
-    if args.specs < 1:
-        ap.error(f"--specs must be at least 1, not {args.specs}")
-    if samples < GENERAL_MIN:
-        ap.error(f"--samples must be at least {GENERAL_MIN}, not {samples}")
-    if jobs < 1:
-        ap.error(f"--jobs must be at least 1, not {jobs}")
-    seeds = range(seed, seed + args.specs)
-    print(f"fuzz --general: seeds {seeds.start} .. {seeds.stop - 1}", flush=True)
-    records, seconds = fuzz.timed_campaign(seeds, jobs=jobs, random_samples=samples)
-    command = (f"python -m tb.fuzz --general --specs {args.specs} --seed {seed} "
-               f"--samples {samples}")
-    path = fuzz.write_report(records, args.report or "reports/fuzz_general.md",
-                             command=command, seconds=seconds)
-    bad = [r["seed"] for r in records if not r["ok"]]
-    print(f"fuzz --general: {len(records)} systems, {len(records) - len(bad)} passed, "
-          f"{sum(r['checked_valid'] for r in records)} valid outputs compared, "
-          f"{sum(r['mismatches'] for r in records)} mismatches; report {path}", flush=True)
-    if bad:
-        print(f"fuzz --general: failing seeds {bad}", flush=True)
     return 1 if bad else 0
 
 
