@@ -50,9 +50,10 @@ Where the design has the part they edit:
     is not 0 (``golden.general.active.active_grid`` says which; lowering a bound would be no
     change where the bound sits at the end of a stretch where either pair is right).
 
-With the paper's controller and the binary32 divider the paper's binary32 units (FP2F, FDiv,
-F2FP) are checked too (:mod:`tb.cocotb_float32`): ``output_plus_one_lsb``, the registered
-output plus one unit in the last place on valid cycles.
+With the paper's controller and the binary32 divider the paper's binary32 units (FP2F at
+N = 16, T = 10 as ``tb/test_float32.py`` has it, FDiv, F2FP at the design's N) are checked too
+(:mod:`tb.cocotb_float32`): ``output_plus_one_lsb``, the registered output plus one unit in the
+last place on valid cycles.
 
 ``--report FILE`` writes the table of this configuration as one section of FILE, headed by its
 command; sections of other configurations already in the file are kept.
@@ -400,13 +401,19 @@ def prepare(kwargs: dict, *, n=None, t=None):
         warnings.simplefilter("ignore", SpecWarning)
         design = generate("tsfimm", arch=arch, n=n, t=t, spec=spec, **kwargs)
         system = golden_system(spec, n=n, t=t)
-    mutants = {label: mutate(design, label, system) for label in mutants_of(design, system)}
+    mutants = {}
+    for label in mutants_of(design, system):
+        try:
+            mutants[label] = mutate(design, label, system)
+        except MutationSiteNotFound as exc:
+            raise MutationSiteNotFound(f"{label} in {design.name}: {exc}") from None
     units = []
     g = design.meta["general"]
     if (design.meta["parameters"].get("spec") == "paper" and g.get("divider") == "binary32"
             and g.get("rule_set") != "active"):
-        units = [generate("fp2f", n=g["n"], t=g["t"]), generate("fdiv"),
-                 generate("f2fp", n=g["n"])]
+        # the FP2F at N = 16, T = 10 as tb/test_float32.py: the numerator of a small N fits
+        # binary32 exactly, so its bench has no rounding halves to feed it
+        units = [generate("fp2f", n=16, t=10), generate("fdiv"), generate("f2fp", n=g["n"])]
     return design, system, mutants, units
 
 

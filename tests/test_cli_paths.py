@@ -244,7 +244,9 @@ def test_formal_takes_the_generator_options(monkeypatch, tmp_path):
             for c in calls] == [("tsfimm", None, 4, 4, ("in", "out"), "fixed")] * 2
     assert calls[0]["generated"].meta["latency"] == 2 and calls[1]["latency"] == 3
     args = formal.parser().parse_args([])
-    assert (args.design, args.arch, args.n, args.t) == (list(formal.DESIGNS), None, 4, 4)
+    assert (args.design, args.arch, args.n, args.t) == (None, None, 4, 4)
+    assert [d for d, _, _, _ in formal.configurations(args)] == [
+        d for d in formal.DESIGNS for _ in range(2)]
     assert [(d, a) for d, a, _, _ in formal.configurations(
         formal.parser().parse_args(["--design", "tsfimm"]))] == [("tsfimm", "oneshot"),
                                                                  ("tsfimm", "pipeline")]
@@ -255,10 +257,55 @@ def test_formal_takes_the_generator_options(monkeypatch, tmp_path):
      ("--arch oneshot", "--stages")),
     (["--design", "tsfimm", "--stages", "in,bogus"], ("bogus",)),
     (["--interface", "axis"], ("unrecognized arguments", "--interface")),
-    (["--design", "tsfimm", "--spec", str(ROOT / "specs" / "two_outputs.toml")], ("v2 spec",)),
+    (["--design", "fuzzypi", "--spec", str(ROOT / "specs" / "two_outputs.toml")],
+     ("--design fuzzypi", "one output")),
+    (["--fis", str(ROOT / "tests" / "data" / "missing.fis")], ("missing.fis",)),
 ])
 def test_formal_bad_input_is_one_line(env, argv, words):
     _one_line_error(_py(env, "-m", "tb.formal", *argv), *words)
+
+
+def test_formal_takes_any_system(capsys):
+    """A v2 spec with two outputs and an imported .fis are proved like the paper's controller:
+    no option is excluded for them, the TS-FIM of a spec is always among the configurations
+    (a Fuzzy-PI design the spec cannot make is left out with a note, unless named), and the
+    wrapper asserts zero_when_idle on every output port of the top."""
+    from tb.formal import __main__ as formal
+    from tb.formal.properties import wrapper
+
+    assert not {"spec", "fis", "fll", "stages", "divider", "rules", "fmax", "target"} \
+        & set(formal.EXCLUDED_OPTIONS)
+    spec = str(ROOT / "specs" / "two_outputs.toml")
+    configs = formal.configurations(formal.parser().parse_args(["--spec", spec]))
+    assert [(d, a) for d, a, _, _ in configs] == [("tsfimm", "oneshot"), ("tsfimm", "pipeline")]
+    out = capsys.readouterr().out
+    assert "--design fuzzypi --arch oneshot: left out" in out and "fuzzypi3" in out
+    gen = configs[0][3]
+    assert (gen.meta["parameters"]["n"], gen.meta["parameters"]["t"]) == (4, 4)
+    text = wrapper(gen.meta)
+    for port in ("vd_torque", "vd_brake"):
+        assert f"zero_when_idle_{port}: assert({port} == 0);" in text
+    assert ".x0(x0), .x1(x1)" in text
+    fis = str(ROOT / "tests" / "data" / "imp_pw2.fis")
+    configs = formal.configurations(formal.parser().parse_args(
+        ["--fis", fis, "--design", "tsfimm", "--arch", "pipeline"]))
+    (design, arch, _, gen), = configs
+    assert (design, arch, gen.meta["parameters"]["n"]) == ("tsfimm", "pipeline", 4)
+    ports = [p["name"] for p in gen.meta["ports"]]
+    assert all(f".{p}({p})" in wrapper(gen.meta) for p in ports)
+
+
+def test_formal_works_outside_the_package(monkeypatch, tmp_path):
+    """The proofs run under the simulators' build root ($TB_SIM_BUILD here), never in a folder
+    of the installed package."""
+    import tb.formal.run as run
+    import tb.launch
+
+    monkeypatch.setenv("TB_SIM_BUILD", str(tmp_path / "sims"))
+    assert run.formal_build_root() == (tmp_path / "sims" / "formal").resolve()
+    monkeypatch.delenv("TB_SIM_BUILD")
+    assert run.formal_build_root() == tb.launch.sim_build_root() / "formal"
+    assert run.formal_build_root() != tb.launch.REPO_ROOT / "build" / "formal"
 
 
 def test_mutation_check_options_come_from_the_table():
@@ -268,13 +315,117 @@ def test_mutation_check_options_come_from_the_table():
     p = mutation_check.parser()
     args = p.parse_args([])
     assert (args.n, args.t, args.arch, args.divider, args.rules, args.fmax, args.target,
-            args.sims) == (8, 4, "oneshot", "binary32", "all", None, None, "icarus,verilator")
+            args.spec, args.fis, args.fll, args.sims) == (None,) * 10 + ("icarus,verilator",)
     dests = {a.dest for a in p._actions}
     table = set(option_names())
     assert dests & table == table - set(mutation_check.EXCLUDED_OPTIONS)
+    assert {"spec", "fis", "fll", "stages"} <= dests
     with pytest.raises(SystemExit) as exc:
         p.parse_args(["--arch", "deep"])
     assert exc.value.code == 2
+
+
+@pytest.mark.parametrize("argv,words", [
+    (["--n", "99"], ("n", "99", "20")),
+    (["--sims", "modelsim"], ("--sims", "modelsim", "icarus")),
+    (["--samples", "0"], ("--samples", "at least 1")),
+    (["--spec", "specs/nothing_here.toml"], ("nothing_here.toml",)),
+    (["--spec", "specs/sparse_3in.toml", "--rules", "active"],
+     ("--rules active",)),
+    (["--arch", "oneshot", "--stages", "in,out"], ("--arch oneshot", "--stages")),
+])
+def test_mutation_check_bad_input_is_one_line(env, argv, words):
+    _one_line_error(_py(env, "-m", "tb.mutation_check", *argv), *words)
+
+
+# the mutants each configuration gets, and every one finds its site in the Verilog
+_MUTANT_CASES = [
+    ({}, 8, 4, ["vd_plus_one_lsb", "vd_not_cleared", "out_valid_not_reset",
+                "ramp_breakpoint_plus_one", "f2fp_tiny_threshold"]),
+    ({"arch": "pipeline"}, 8, 4, None),
+    ({"divider": "fixed", "arch": "pipeline", "fmax": 100, "target": "ecp5"}, 8, 4,
+     ["vd_plus_one_lsb", "vd_not_cleared", "out_valid_not_reset", "ramp_breakpoint_plus_one",
+      "fixed_tie_rounding", "fixed_last_step_strict"]),
+    ({"rules": "active", "arch": "pipeline"}, 8, 4,
+     ["vd_plus_one_lsb", "vd_not_cleared", "out_valid_not_reset", "ramp_breakpoint_plus_one",
+      "f2fp_tiny_threshold", "pair_bound_high"]),
+    ({"rules": "active", "divider": "fixed"}, 8, 4, None),
+    ({"spec": str(ROOT / "specs" / "two_outputs.toml")}, None, None,
+     ["vd_torque_plus_one_lsb", "vd_brake_plus_one_lsb", "vd_brake_not_cleared",
+      "out_valid_not_reset", "ramp_breakpoint_plus_one", "fixed_tie_rounding",
+      "fixed_last_step_strict"]),
+    ({"spec": str(ROOT / "tb" / "general" / "data" / "smooth_2in.toml"), "arch": "pipeline"},
+     None, None, ["vd_plus_one_lsb", "vd_not_cleared", "out_valid_not_reset",
+                  "table_sample_up", "fixed_tie_rounding", "fixed_last_step_strict"]),
+    ({"spec": str(ROOT / "specs" / "prod_3in_2out.toml"), "arch": "pipeline", "fmax": 150,
+      "target": "xc6v"}, None, None, None),
+]
+
+
+@pytest.mark.parametrize("kwargs,n,t,labels", _MUTANT_CASES)
+def test_mutation_sites_found(kwargs, n, t, labels):
+    """Every mutant a design gets edits exactly its site (one changed line, two for a gate
+    of the top) of the general machine's Verilog; the set follows the design's parts."""
+    from tb.mutation_check import prepare
+
+    design, system, mutants, units = prepare(kwargs, n=n, t=t)
+    if labels is not None:
+        assert list(mutants) == labels
+    for label, m in mutants.items():
+        old, new = design.verilog.splitlines(), m.verilog.splitlines()
+        assert len(old) == len(new) or label == "out_valid_not_reset", label
+        changed = sum(a != b for a, b in zip(old, new))
+        assert changed == 1 or label == "out_valid_not_reset", (label, changed)
+    assert bool(units) == ("spec" not in kwargs and kwargs.get("divider") != "fixed"
+                           and kwargs.get("rules") != "active")
+
+
+def test_a_mutant_without_its_site_is_an_error(monkeypatch, capsys):
+    """A mutant whose edit finds nothing in the Verilog stops the check before any simulation
+    (exit 1, one line naming it), never a silent pass."""
+    import tb.launch
+    from tb import mutation_check
+
+    real = tb.launch.generate
+
+    def without_tie_bias(*args, **kw):
+        d = real(*args, **kw)
+        return tb.launch.Design(name=d.name, verilog=d.verilog.replace("~ q_a2;", "q_a2;"),
+                                meta=d.meta)
+
+    monkeypatch.setattr(tb.launch, "generate", without_tie_bias)
+    monkeypatch.setattr(mutation_check, "run_all", lambda **kw: pytest.fail("simulated"))
+    assert mutation_check.main(["--divider", "fixed"]) == 1
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert len(err) == 1 and "fixed_tie_rounding" in err[0] and "~ q_a2" in err[0], err
+    with pytest.raises(mutation_check.MutationSiteNotFound):
+        mutation_check.mutate(without_tie_bias("tsfimm", n=8, t=4, divider="fixed"),
+                              "fixed_tie_rounding")
+
+
+def test_mutation_report_keeps_other_sections():
+    from tb.mutation_check import merge_report, report_markdown
+
+    row = {"design": "d", "mutant": "none", "sim": "icarus", "tests": 8, "failed": [],
+           "mismatches": 0, "checked": 10}
+    a = report_markdown([row], "python -m tb.mutation_check")
+    b = report_markdown([dict(row, design="e")], "python -m tb.mutation_check --spec x")
+    text = merge_report(merge_report(None, a), b)
+    assert text.count("## `") == 2 and "| d |" in text and "| e |" in text
+    again = merge_report(text, a.replace("| d |", "| f |"))
+    assert again.count("## `") == 2 and "| d |" not in again and "| f |" in again
+    assert again.index("| f |") < again.index("| e |")
+
+
+@pytest.mark.parametrize("argv,words", [
+    (["--specs", "0"], ("--specs", "at least 1")),
+    (["--seed", "-3"], ("--seed", "at least 0")),
+    (["--samples", "10"], ("--samples", "at least")),
+    (["--jobs", "x"], ("--jobs", "'x'")),
+    (["--sim", "modelsim"], ("--sim", "modelsim")),
+])
+def test_fuzz_bad_input_is_one_line(env, argv, words):
+    _one_line_error(_py(env, "-m", "tb.fuzz", *argv), *words)
 
 
 # --- generate: --design defaults to tsfimm; --arch oneshot with --stages ----------------------
