@@ -43,7 +43,7 @@ export WAVES
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: feature-matrix accuracy-general help install test verilog generate lint sim synth-one cold-cache-check sim-all general-all fuzz-general fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean accuracy bulk exhaustive formal active-equivalence synth-axis axis-all synth-deep mutation-fixed
+.PHONY: feature-matrix accuracy-general help install test verilog generate lint sim synth-one cold-cache-check sim-all general-all fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean accuracy bulk exhaustive formal active-equivalence synth-axis axis-all synth-deep mutation-fixed
 
 help:
 	@grep -E '^## ' Makefile | sed 's/^## //'
@@ -90,29 +90,30 @@ cold-cache-check:
 sim-all:
 	$(TESTENV) TB_FULL=1 $(PYTHON) -m pytest -q -n $(JOBS) tb/test_tsfimm.py
 
-## fuzz           differential fuzzing on random specs (Verilator): make fuzz SPECS=50 [RULES=active: reports/fuzz_active.md]
+## fuzz           differential fuzzing on random systems, every option drawn per seed (Verilator): make fuzz SPECS=50 (reports/fuzz.md)
 fuzz:
-	$(TESTENV) $(PYTHON) -m tb.fuzz --specs $(SPECS) --jobs $(JOBS) $(if $(RULES),--rules $(RULES)) --report reports/$(if $(filter active,$(RULES)),fuzz_active,fuzz).md
+	$(TESTENV) $(PYTHON) -m tb.fuzz --specs $(SPECS) --jobs $(JOBS) --samples 2000 --report reports/fuzz.md
 
 ## general-all    general systems (spec v2): every v2 example x both variants x both simulators with the full sample counts, accuracy per output, mutants: reports/general.md
 general-all:
 	$(TESTENV) $(PYTHON) -m tb.general.report --mutation --report reports/general.md
 
-## fuzz-general   differential fuzzing on random general systems (Verilator, one job): make fuzz-general SPECS=50 (reports/fuzz_general.md)
-fuzz-general:
-	$(TESTENV) $(PYTHON) -m tb.fuzz --general --specs $(SPECS) --samples 2000 --report reports/fuzz_general.md
-
-## mutation       one-LSB mutants of the generated Verilog must fail the benches: reports/mutation.md (RULES=active: reports/mutation_active.md)
+## mutation       one-LSB and control mutants of the generated Verilog must fail the benches: the paper's controller and specs/two_outputs.toml (RULES=active: the active machine), a section each in reports/mutation.md
 mutation:
-	$(TESTENV) $(PYTHON) -m tb.mutation_check $(if $(filter active,$(RULES)),--rules active --arch pipeline --report reports/mutation_active.md,--report reports/mutation.md)
+ifeq ($(RULES),active)
+	$(TESTENV) $(PYTHON) -m tb.mutation_check --rules active --arch pipeline --report reports/mutation.md
+else
+	$(TESTENV) $(PYTHON) -m tb.mutation_check --report reports/mutation.md
+	$(TESTENV) $(PYTHON) -m tb.mutation_check --spec specs/two_outputs.toml --report reports/mutation.md
+endif
 
 ## active-equivalence  --rules active equals --rules all at every input pair, N = 8 (Verilator): reports/active_equivalence.md
 active-equivalence:
 	$(TESTENV) $(PYTHON) -m tb.active_equivalence --report reports/active_equivalence.md
 
-## mutation-fixed the same for the fixed divider in a deep pipeline: reports/mutation_fixed.md
+## mutation-fixed the same for the fixed divider in a deep pipeline: its section of reports/mutation.md
 mutation-fixed:
-	$(TESTENV) $(PYTHON) -m tb.mutation_check --arch pipeline --fmax 100 --target ecp5 --divider fixed --report reports/mutation_fixed.md
+	$(TESTENV) $(PYTHON) -m tb.mutation_check --arch pipeline --fmax 100 --target ecp5 --divider fixed --report reports/mutation.md
 
 ## mse            reports/mse.md, mse.csv and the control-surface PNG
 mse:

@@ -1,2 +1,4 @@
-"""Differential fuzzing of the generator: random specs, generated Verilog against the golden
-model on Verilator (:mod:`tb.fuzz.campaign`; ``python -m tb.fuzz`` writes ``reports/fuzz.md``)."""
+"""Differential fuzzing of the generator: random systems and options, generated Verilog against
+the golden model (:mod:`tb.fuzz.campaign`; ``python -m tb.fuzz`` writes ``reports/fuzz.md``)."""
+
+__all__ = []
