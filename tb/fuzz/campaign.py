@@ -247,7 +247,9 @@ def run_case(seed: int, *, random_samples: int = MIN_RANDOM, short_samples: int 
                        f"{rec['rules']} rules ({rec['form']}) {rec['outputs']} outputs "
                        f"{rec['tnorm']} {rec['defuzz']} {rec['options']}")
     print(f"fuzz seed {seed}: {rec['describe']}", flush=True)
-    build_dir = SIM_BUILD / config_name("fuzz", sim=sim, arch=case.arch, tag=str(case.seed))
+    # the process id keeps two runs of one seed at once (a campaign beside the CI test) apart
+    build_dir = SIM_BUILD / config_name("fuzz", sim=sim, arch=case.arch,
+                                        tag=f"{case.seed}_{os.getpid()}")
     try:
         shutil.rmtree(build_dir, ignore_errors=True)
         build_dir.mkdir(parents=True, exist_ok=True)
