@@ -10,7 +10,7 @@ Per v2 example (every v2 file of ``specs/`` and the bench fixtures, :func:`v2_sp
 - the bench (unless ``--no-bench``): every example x {oneshot, pipeline} x {icarus,
   verilator} through :mod:`tb.cocotb_tsfimm` with the sample counts of a run outside CI
   (:data:`tb.matrix.FULL_SYSTEM_SAMPLES`): samples simulated, values compared, mismatches;
-- with ``--mutation``, the mutants of :mod:`tb.general.mutation` on two designs (the two-output
+- with ``--mutation``, the mutants of :mod:`tb.mutation_check` on two designs (the two-output
   example pipelined, the smooth fixture one-shot) on both simulators.
 
 Exit status 1 when a bench run failed or a mutant was not caught (the accuracy figures are
@@ -36,7 +36,7 @@ NOTE_TABLE_MUTANT = (
     "The table mutant is the weakest catch: one ROM sample 2^-N high fails the breakpoint "
     "stream alone, on the few cycles the table above counts. A first version that added "
     "one unit of 2^-M (M = 14 = N + 4 in the fixture) to the sample passed both simulators (0 mismatches over the 8 tests, "
-    "`python -m tb.general.mutation --spec tb/data/smooth_2in.toml --arch "
+    "`python -m tb.mutation_check --spec tb/data/smooth_2in.toml --arch "
     "oneshot`, run by hand before this report): the outputs move by about 2^-4 LSB and show "
     "it only where a rounding tie is crossed. For tables the bulk harness "
     "(`python -m tb.bulk --spec FILE --exhaustive`, every input pair for k <= 2) is the "
@@ -254,8 +254,8 @@ def report_markdown(systems, acc, rnd, bench, mutation, *, command, random_count
         from tb.mutation_check import _ok
 
         lines += ["", "## Mutation check", "",
-                  "`python -m tb.general.mutation --spec FILE --arch ARCH`: each mutant "
-                  "edits the generated Verilog text (`tb/general/mutation.py`); `none`, the "
+                  "`python -m tb.mutation_check --spec FILE --arch ARCH`: each mutant "
+                  "edits the generated Verilog text (`tb/mutation_check.py`); `none`, the "
                   "unmutated design, must pass, every mutant must fail some test.", "",
                   "| module | mutant | simulator | cocotb tests failed | mismatching cycles | "
                   "verdict |", "|---|---|---|---|---:|---|"]
@@ -306,7 +306,7 @@ def main(argv=None) -> int:
                                                  sims=sims)
     mutation = []
     if args.mutation:
-        from tb.general.mutation import run_all
+        from tb.mutation_check import run_all
 
         mutation = (run_all(spec="specs/two_outputs.toml", arch="pipeline", sims=sims)
                     + run_all(spec=matrix.FIXTURES[0], arch="oneshot", sims=sims))

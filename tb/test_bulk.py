@@ -186,7 +186,7 @@ def test_bulk_general(tmp_path):
     import warnings
 
     from golden.spec import SpecWarning
-    from tb.general.mutation import mutate
+    from tb.mutation_check import mutate
     from tb.launch import generate
 
     spec = str(REPO_ROOT / "specs" / "two_outputs.toml")

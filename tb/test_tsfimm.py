@@ -5,20 +5,17 @@ the active-rule machine, deep pipelines, and systems read from v1/v2 specs, ``.f
 files): generate the module ``python -m hdl_gen generate`` writes, build it once in
 ``tb/sim_build/tsfimm_.../``, run every cocotb test of the configuration in one simulator
 process; every output port is compared with ``golden.general.model`` on every cycle. What CI
-runs is unmarked, the rest of the sweep is ``slow``. Then the CI share of the fuzzing on random
-general systems (:mod:`tb.general.fuzz`, ``FUZZ_GENERAL`` systems from ``FUZZ_GENERAL_SEED``)
-and ``python -m tb.simulate`` on a v2 spec and a ``.fis`` file. ``TB_SEED`` changes the seed,
+runs is unmarked, the rest of the sweep is ``slow``. Then ``python -m tb.simulate`` on a v2
+spec and a ``.fis`` file (the fuzzing on random systems is :mod:`tb.fuzz`). ``TB_SEED`` changes the seed,
 ``TB_RANDOM``/``TB_SHORT`` the sample counts, ``WAVES=1`` records an FST waveform.
 """
-
-import os
 
 import pytest
 
 from tb import matrix
 from tb.cocotb_tsfimm import COCOTB_TESTS
 
-__all__ = ["test_tsfimm", "test_random_general_system", "test_simulate"]
+__all__ = ["test_tsfimm", "test_simulate"]
 
 
 def _params():
@@ -40,21 +37,6 @@ def test_tsfimm(cfg, request):
     print(f"{cfg.id}: {design.name}, {result.total('checked_valid')} valid outputs checked "
           f"over {result.total('cycles')} cycles, build {handle['build_seconds']:.1f} s, "
           f"run {result.seconds:.1f} s")
-
-
-_FUZZ_FIRST = int(os.environ.get("FUZZ_GENERAL_SEED", "1300"))
-_FUZZ_SEEDS = range(_FUZZ_FIRST, _FUZZ_FIRST + int(os.environ.get("FUZZ_GENERAL", "3")))
-
-
-@pytest.mark.parametrize("seed", _FUZZ_SEEDS)
-def test_random_general_system(seed):
-    """A random general system (:mod:`tb.general.fuzz`) through the same bench on Verilator."""
-    from tb.general.fuzz import run_case
-
-    rec = run_case(seed, random_samples=1000, short_samples=300)
-    assert rec["ok"], f"general fuzz seed {seed} ({rec['describe']}): " \
-                      f"{rec['error'] or 'no sample compared'}"
-    assert rec["mismatches"] == 0 and rec["checked_valid"] >= 1000
 
 
 @pytest.mark.parametrize("flag,path,stem", [

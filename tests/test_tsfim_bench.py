@@ -8,8 +8,6 @@ those, computed here from the v1 plan (``golden.plan``) and ``golden.quantise.to
 """
 
 import dataclasses
-import importlib
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +15,7 @@ import pytest
 
 from golden.general.convert import from_controller
 from golden.general.spec_toml import to_toml
-from golden.plan import make_plan as v1_plan
+from golden.formats import Q
 from golden.quantise import to_fixed
 from golden.spec import paper_controller
 from hdl_gen.generate import build
@@ -37,18 +35,18 @@ def test_paper_sets_hold_the_paper_bench_sets(n, t):
     system = load_system("", n=n, t=t)
     assert system == from_controller(spec)
     plan = make_plan(system)
-    v1 = v1_plan(spec).tsfim
-    lo, hi = v1.x.min_int, v1.x.max_int
+    x = Q(1, n, True)                  # the v1 input format [s(N+1).N]
+    lo, hi = x.min_int, x.max_int
     # the MSE grid: linspace(-1, 1, 100) rounded by to_fixed, x0 major
-    axis = to_fixed(np.linspace(-1.0, 1.0, 100), v1.x)
+    axis = to_fixed(np.linspace(-1.0, 1.0, 100), x)
     x0, x1 = np.meshgrid(axis, axis, indexing="ij")
     assert np.array_equal(stimuli.mse_grid(system, plan),
                           np.column_stack([x0.ravel(), x1.ravel()]))
     # the breakpoints of input i (+-1 LSB), from the v1 MFs, each against the five fixed values
     for i in (0, 1):
         codes = set()
-        for mf in v1.mfs(i):
-            for p in mf.points:
+        for mf in (spec.mfs0, spec.mfs1)[i]:
+            for p in (round(v * (1 << t)) for v in mf.points):     # units 2^-T
                 cs = [p << (n - t)] if n >= t else (
                     [p >> (t - n)] if (p >> (t - n)) << (t - n) == p
                     else [p >> (t - n), (p >> (t - n)) + 1])
@@ -147,15 +145,6 @@ def test_matrix_environment_selection(monkeypatch):
     monkeypatch.setenv("TB_SIM", "modelsim")
     with pytest.raises(ValueError, match="TB_SIM must name icarus, verilator"):
         matrix.selected()
-
-
-def test_former_names_stand_for_the_moved_modules():
-    import tb.cocotb_tsfimm
-    import tb.tsfim_golden
-
-    sys.modules.pop("tb.general", None)
-    assert importlib.import_module("tb.general.cocotb_general") is tb.cocotb_tsfimm
-    assert importlib.import_module("tb.general.golden_side") is tb.tsfim_golden
 
 
 def test_axis_bench_reads_the_paper_controller_without_a_spec_file():
