@@ -152,17 +152,22 @@ def test_unknown_generator_option_is_refused():
     gen = hdl_build("tsfimm", "oneshot", n=8, t=4)
     with pytest.raises(UnknownOption, match="dither"):
         golden_config({"design": "tsfimm", "n": 8, "t": 4, "dither": "on"}, gen.meta)
-    with pytest.raises(UnknownOption, match="flat"):
+    with pytest.raises(UnknownOption, match="interface"):
         golden_config({"design": "tsfimm", "n": 8, "t": 4, "interface": "axis"}, gen.meta)
     cfg = golden_config({"design": "tsfimm", "arch": "oneshot", "n": 8, "t": 4}, gen.meta)
-    assert cfg.design == "tsfimm" and not cfg.extra
+    # the one machine's golden side: every output port, the paper's divider by default
+    assert cfg.design == "general"
+    assert dict(cfg.extra) == {"ports": ("vd",), "divider": "binary32"}
 
 
 def test_golden_option_reaches_the_golden_model():
-    """--divider is a keyword of golden.general.model.evaluate_pair: it is passed on, not refused."""
+    """--divider reaches golden.general.model.evaluate: it is passed on, not refused, and a
+    divider other than the generator's is refused."""
     gen = hdl_build("tsfimm", "oneshot", n=8, t=4, divider="fixed")
     cfg = golden_config({"design": "tsfimm", "n": 8, "t": 4, "divider": "fixed"}, gen.meta)
-    assert cfg.extra == (("divider", "fixed"),)
+    assert dict(cfg.extra)["divider"] == "fixed"
+    with pytest.raises(UnknownOption, match="divider"):
+        golden_config({"design": "tsfimm", "n": 8, "t": 4, "divider": "binary32"}, gen.meta)
 
 
 @pytest.mark.parametrize("extra", [["--divider", "fixed"], ["--rules", "active"]])
