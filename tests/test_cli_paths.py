@@ -353,7 +353,7 @@ _MUTANT_CASES = [
      ["vd_torque_plus_one_lsb", "vd_brake_plus_one_lsb", "vd_brake_not_cleared",
       "out_valid_not_reset", "ramp_breakpoint_plus_one", "fixed_tie_rounding",
       "fixed_last_step_strict"]),
-    ({"spec": str(ROOT / "tb" / "general" / "data" / "smooth_2in.toml"), "arch": "pipeline"},
+    ({"spec": str(ROOT / "tb" / "data" / "smooth_2in.toml"), "arch": "pipeline"},
      None, None, ["vd_plus_one_lsb", "vd_not_cleared", "out_valid_not_reset",
                   "table_sample_up", "fixed_tie_rounding", "fixed_last_step_strict"]),
     ({"spec": str(ROOT / "specs" / "prod_3in_2out.toml"), "arch": "pipeline", "fmax": 150,

@@ -265,7 +265,9 @@ def test_generator_warns_when_consequents_can_leave_the_output_range(tmp_path):
                     "-o", str(tmp_path / "o"))
     assert proc.returncode == 0, proc.stderr
     lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("python -m hdl_gen: warning: ")
+    # the saturation warning first; the plan may add that the coefficients were rounded
+    assert 1 <= len(lines) <= 2 and all(x.startswith("python -m hdl_gen: warning: ") for x in lines)
+    assert all("rounded half up" in x for x in lines[1:])
     assert "1 of 6 rule consequents can leave vd's range [-1, 0.9990234375]" in lines[0]
     assert "rule [1][2] (POS, HI) spans" in lines[0]
     cool = _hdl_gen("generate", "--design", "tsfimm", "--spec", str(_write(tmp_path,
