@@ -135,6 +135,117 @@ _LFSR = """\
 """
 
 
+def _axis_declarations(name, in_ports, out_ports, ins, outs, count) -> list:
+    """The AXI4-Stream DUT, its packed vector memories and their contents."""
+    lines = []
+    sw = sum(f["bits"] for f in in_ports)
+    mw = sum(f["bits"] for f in out_ports)
+    lines += [
+        "  reg aclk = 1'b0, aresetn = 1'b0;",
+        f"  reg [{sw - 1}:0] s_axis_tdata = {sw}'d0;",
+        "  reg s_axis_tvalid = 1'b0, s_axis_tlast = 1'b0, m_axis_tready = 1'b0;",
+        "  wire s_axis_tready, m_axis_tvalid, m_axis_tlast;",
+        f"  wire [{mw - 1}:0] m_axis_tdata;",
+        f"  {name} dut (.aclk(aclk), .aresetn(aresetn), .s_axis_tdata(s_axis_tdata), "
+        ".s_axis_tvalid(s_axis_tvalid), .s_axis_tready(s_axis_tready), "
+        ".s_axis_tlast(s_axis_tlast), .m_axis_tdata(m_axis_tdata), "
+        ".m_axis_tvalid(m_axis_tvalid), .m_axis_tready(m_axis_tready), "
+        ".m_axis_tlast(m_axis_tlast));",
+        f"  reg [{sw - 1}:0] vin [0:K-1];", f"  reg [{mw - 1}:0] vout [0:K-1];",
+        "  initial begin"]
+    for i in range(count):
+        lines.append(f"    vin[{i}] = {_hex(_pack(in_ports, ins, i), sw)}; "
+                     f"vout[{i}] = {_hex(_pack(out_ports, outs, i), mw)};")
+    lines.append("  end")
+    return lines
+
+
+def _flat_declarations(name, in_ports, out_ports, ins, outs, count) -> list:
+    """The flat-port DUT, one vector memory per port and their contents."""
+    lines = []
+    lines += ["  reg clk = 1'b0, rst = 1'b1, in_valid = 1'b0;", "  wire out_valid;"]
+    conns = [".clk(clk)", ".rst(rst)", ".in_valid(in_valid)", ".out_valid(out_valid)"]
+    for p in in_ports:
+        lines.append(f"  reg signed [{p['width'] - 1}:0] {p['name']} = {p['width']}'sd0;")
+    for p in out_ports:
+        lines.append(f"  wire signed [{p['width'] - 1}:0] {p['name']};")
+    conns += [f".{p['name']}({p['name']})" for p in in_ports + out_ports]
+    lines.append(f"  {name} dut ({', '.join(conns)});")
+    for p in in_ports + out_ports:
+        lines.append(f"  reg [{p['width'] - 1}:0] v_{p['name']} [0:K-1];")
+    lines.append("  initial begin")
+    for i in range(count):
+        lines.append("    " + " ".join(
+            f"v_{p['name']}[{i}] = {_hex((ins | outs)[p['name']][i], p['width'])};"
+            for p in in_ports + out_ports))
+    lines.append("  end")
+    return lines
+
+
+def _axis_process(lat) -> list:
+    """Send the samples with random gaps and back-pressure; check every result in order."""
+    lines = []
+    lines += [
+        "  always @(posedge aclk) if (aresetn) begin",
+        "    // results, in order",
+        "    if (m_axis_tvalid && m_axis_tready) begin",
+        "      if (got >= K) $fatal(1, \"extra result after %0d\", K);",
+        "      if (m_axis_tdata !== vout[got] || m_axis_tlast !== (got % "
+        f"{FRAME} == {FRAME - 1}))",
+        "        $fatal(1, \"result %0d: m_axis_tdata = %h tlast = %b, golden %h tlast = %b\","
+        f" got, m_axis_tdata, m_axis_tlast, vout[got], got % {FRAME} == {FRAME - 1});",
+        "      got <= got + 1;",
+        "    end",
+        "    // samples: tvalid held until accepted, random gaps between them",
+        "    k = sent + (s_axis_tvalid && s_axis_tready);",
+        "    sent <= k;",
+        "    if (!s_axis_tvalid || s_axis_tready) begin",
+        "      if (k < K && lfsr[2]) begin",
+        "        s_axis_tvalid <= 1'b1; s_axis_tdata <= vin[k];"
+        f" s_axis_tlast <= (k % {FRAME} == {FRAME - 1});",
+        "      end else s_axis_tvalid <= 1'b0;",
+        "    end",
+        "    m_axis_tready <= lfsr[5] | lfsr[9];   // ready 3 clocks in 4",
+        "  end",
+        "  initial begin",
+        "    repeat (4) @(posedge aclk);",
+        "    aresetn <= 1'b1;",
+        "    wait (got == K);",
+        f"    repeat ({lat + 8}) @(posedge aclk);",
+    ]
+    return lines
+
+
+def _flat_process(in_ports, out_ports, lat) -> list:
+    """Send the samples with random gaps; check every result in order."""
+    lines = []
+    outs_ok = " || ".join(f"{p['name']} !== v_{p['name']}[got]" for p in out_ports)
+    shown = ", ".join(f"{p['name']}" for p in out_ports)
+    fmt = " ".join(f"{p['name']}=%0d" for p in out_ports)
+    golden = ", ".join(f"$signed(v_{p['name']}[got])" for p in out_ports)
+    lines += [
+        "  always @(posedge clk) if (!rst) begin",
+        "    if (out_valid) begin",
+        "      if (got >= K) $fatal(1, \"extra result after %0d\", K);",
+        f"      if ({outs_ok})",
+        f"        $fatal(1, \"result %0d: {fmt}, golden {fmt}\", got, {shown}, {golden});",
+        "      got <= got + 1;",
+        "    end",
+        "    if (sent < K && lfsr[2]) begin",
+        "      in_valid <= 1'b1;",
+        *[f"      {p['name']} <= v_{p['name']}[sent];" for p in in_ports],
+        "      sent <= sent + 1;",
+        "    end else in_valid <= 1'b0;",
+        "  end",
+        "  initial begin",
+        "    repeat (4) @(posedge clk);",
+        "    rst <= 1'b0;",
+        "    wait (got == K);",
+        f"    repeat ({lat + 8}) @(posedge clk);",
+    ]
+    return lines
+
+
 def testbench(meta, count: int = VECTORS, seed: int = SEED) -> str:
     """The Verilog text of ``<name>_tb`` (see the module docstring)."""
     ins, outs = golden_vectors(meta, count, seed)
@@ -150,100 +261,12 @@ def testbench(meta, count: int = VECTORS, seed: int = SEED) -> str:
              "// $fatal (non-zero exit) on a mismatch, an extra result or a timeout.",
              "`timescale 1ns/1ps", f"module {name}_tb;", f"  localparam K = {count};"]
     clk = "aclk" if axis else "clk"
-    if axis:
-        sw = sum(f["bits"] for f in in_ports)
-        mw = sum(f["bits"] for f in out_ports)
-        lines += [
-            "  reg aclk = 1'b0, aresetn = 1'b0;",
-            f"  reg [{sw - 1}:0] s_axis_tdata = {sw}'d0;",
-            "  reg s_axis_tvalid = 1'b0, s_axis_tlast = 1'b0, m_axis_tready = 1'b0;",
-            "  wire s_axis_tready, m_axis_tvalid, m_axis_tlast;",
-            f"  wire [{mw - 1}:0] m_axis_tdata;",
-            f"  {name} dut (.aclk(aclk), .aresetn(aresetn), .s_axis_tdata(s_axis_tdata), "
-            ".s_axis_tvalid(s_axis_tvalid), .s_axis_tready(s_axis_tready), "
-            ".s_axis_tlast(s_axis_tlast), .m_axis_tdata(m_axis_tdata), "
-            ".m_axis_tvalid(m_axis_tvalid), .m_axis_tready(m_axis_tready), "
-            ".m_axis_tlast(m_axis_tlast));",
-            f"  reg [{sw - 1}:0] vin [0:K-1];", f"  reg [{mw - 1}:0] vout [0:K-1];",
-            "  initial begin"]
-        for i in range(count):
-            lines.append(f"    vin[{i}] = {_hex(_pack(in_ports, ins, i), sw)}; "
-                         f"vout[{i}] = {_hex(_pack(out_ports, outs, i), mw)};")
-        lines.append("  end")
-    else:
-        lines += ["  reg clk = 1'b0, rst = 1'b1, in_valid = 1'b0;", "  wire out_valid;"]
-        conns = [".clk(clk)", ".rst(rst)", ".in_valid(in_valid)", ".out_valid(out_valid)"]
-        for p in in_ports:
-            lines.append(f"  reg signed [{p['width'] - 1}:0] {p['name']} = {p['width']}'sd0;")
-        for p in out_ports:
-            lines.append(f"  wire signed [{p['width'] - 1}:0] {p['name']};")
-        conns += [f".{p['name']}({p['name']})" for p in in_ports + out_ports]
-        lines.append(f"  {name} dut ({', '.join(conns)});")
-        for p in in_ports + out_ports:
-            lines.append(f"  reg [{p['width'] - 1}:0] v_{p['name']} [0:K-1];")
-        lines.append("  initial begin")
-        for i in range(count):
-            lines.append("    " + " ".join(
-                f"v_{p['name']}[{i}] = {_hex((ins | outs)[p['name']][i], p['width'])};"
-                for p in in_ports + out_ports))
-        lines.append("  end")
+    decl = _axis_declarations if axis else _flat_declarations
+    lines += decl(name, in_ports, out_ports, ins, outs, count)
     lines.append("  integer sent = 0, got = 0, k;")
     lines.append(f"  always #5 {clk} = ~{clk};")
     lines.append(_LFSR.format(seed=(seed & 0xFFFF) or 1, clk=clk).rstrip("\n"))
-    if axis:
-        lines += [
-            "  always @(posedge aclk) if (aresetn) begin",
-            "    // results, in order",
-            "    if (m_axis_tvalid && m_axis_tready) begin",
-            "      if (got >= K) $fatal(1, \"extra result after %0d\", K);",
-            "      if (m_axis_tdata !== vout[got] || m_axis_tlast !== (got % "
-            f"{FRAME} == {FRAME - 1}))",
-            "        $fatal(1, \"result %0d: m_axis_tdata = %h tlast = %b, golden %h tlast = %b\","
-            f" got, m_axis_tdata, m_axis_tlast, vout[got], got % {FRAME} == {FRAME - 1});",
-            "      got <= got + 1;",
-            "    end",
-            "    // samples: tvalid held until accepted, random gaps between them",
-            "    k = sent + (s_axis_tvalid && s_axis_tready);",
-            "    sent <= k;",
-            "    if (!s_axis_tvalid || s_axis_tready) begin",
-            "      if (k < K && lfsr[2]) begin",
-            "        s_axis_tvalid <= 1'b1; s_axis_tdata <= vin[k];"
-            f" s_axis_tlast <= (k % {FRAME} == {FRAME - 1});",
-            "      end else s_axis_tvalid <= 1'b0;",
-            "    end",
-            "    m_axis_tready <= lfsr[5] | lfsr[9];   // ready 3 clocks in 4",
-            "  end",
-            "  initial begin",
-            "    repeat (4) @(posedge aclk);",
-            "    aresetn <= 1'b1;",
-            "    wait (got == K);",
-            f"    repeat ({lat + 8}) @(posedge aclk);",
-        ]
-    else:
-        outs_ok = " || ".join(f"{p['name']} !== v_{p['name']}[got]" for p in out_ports)
-        shown = ", ".join(f"{p['name']}" for p in out_ports)
-        fmt = " ".join(f"{p['name']}=%0d" for p in out_ports)
-        golden = ", ".join(f"$signed(v_{p['name']}[got])" for p in out_ports)
-        lines += [
-            "  always @(posedge clk) if (!rst) begin",
-            "    if (out_valid) begin",
-            "      if (got >= K) $fatal(1, \"extra result after %0d\", K);",
-            f"      if ({outs_ok})",
-            f"        $fatal(1, \"result %0d: {fmt}, golden {fmt}\", got, {shown}, {golden});",
-            "      got <= got + 1;",
-            "    end",
-            "    if (sent < K && lfsr[2]) begin",
-            "      in_valid <= 1'b1;",
-            *[f"      {p['name']} <= v_{p['name']}[sent];" for p in in_ports],
-            "      sent <= sent + 1;",
-            "    end else in_valid <= 1'b0;",
-            "  end",
-            "  initial begin",
-            "    repeat (4) @(posedge clk);",
-            "    rst <= 1'b0;",
-            "    wait (got == K);",
-            f"    repeat ({lat + 8}) @(posedge clk);",
-        ]
+    lines += _axis_process(lat) if axis else _flat_process(in_ports, out_ports, lat)
     lines += [
         f"    $display(\"PASS: {name}: %0d results match the golden model\", got);",
         "    $finish;",

@@ -684,6 +684,24 @@ def _plain(v):
     return v
 
 
+def _given_options(entry, design, kw, **named) -> dict:
+    """Every build option given, checked: known (``frac`` is ``frac_bits``), and taken by
+    ``design``."""
+    if "frac" in kw:
+        if kw.get("frac_bits") is not None:
+            raise TypeError("give frac or frac_bits, not both")
+        kw["frac_bits"] = kw.pop("frac")
+    unknown = sorted(set(kw) - set(_BUILD_OPTIONS))
+    if unknown:
+        raise TypeError(f"{design} takes no parameter {unknown[0]!r}")
+    given = dict(kw, **named)
+    for key in _BUILD_OPTIONS:
+        if given.get(key) is not None and key not in entry.options:
+            raise ValueError(f"{key} does not apply to {design} (got {given[key]!r}); "
+                             f"leave it out")
+    return given
+
+
 def build(design: str, arch: str | None = None, *, n: int | None = None, t: int | None = None,
           spec=None, stages=None, name: str | None = None, interface: str | None = None,
           **kw) -> Generated:
@@ -741,18 +759,8 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
     entry = REGISTRY.get(design)
     if entry is None:
         raise ValueError(f"design must be one of {', '.join(DESIGNS)}, not {design!r}")
-    if "frac" in kw:
-        if kw.get("frac_bits") is not None:
-            raise TypeError("give frac or frac_bits, not both")
-        kw["frac_bits"] = kw.pop("frac")
-    unknown = sorted(set(kw) - set(_BUILD_OPTIONS))
-    if unknown:
-        raise TypeError(f"{design} takes no parameter {unknown[0]!r}")
-    given = dict(kw, arch=arch or None, n=n, t=t, spec=spec, stages=stages)
-    for key in _BUILD_OPTIONS:
-        if given.get(key) is not None and key not in entry.options:
-            raise ValueError(f"{key} does not apply to {design} (got {given[key]!r}); "
-                             f"leave it out")
+    given = _given_options(entry, design, kw, arch=arch or None, n=n, t=t, spec=spec,
+                           stages=stages)
     if name is not None:
         check_name(name)
     from .axis import check_interface, wrap
