@@ -167,9 +167,10 @@ def run_one(args):
     if src.meta:
         result["latency"] = src.meta.get("latency")
         params = src.meta.get("parameters", {})
-        # the option columns stay empty for the paper's configurations (generator defaults)
-        deep = "divider" in params or "fmax_mhz" in params
-        result["divider"] = params.get("divider", "binary32") if deep else None
+        # the option columns stay empty for the paper's configurations (the generator's
+        # defaults: binary32, the preset cuts); a wtsum system has no divider
+        deep = params.get("divider") not in (None, "binary32") or "fmax_mhz" in params
+        result["divider"] = params.get("divider") if deep else None
         result["fmax_target_mhz"] = params.get("fmax_mhz")
         result["fmax_target_device"] = params.get("target")
         result["stages"] = list(src.meta.get("stages") or []) if deep else None
