@@ -354,7 +354,7 @@ def test_paper_v2_is_the_paper():
     assert to_controller(from_controller(paper)) == paper
     # the generated file is what from_controller + to_toml write today
     body = (SPECS / "paper_v2.toml").read_text()
-    assert body.endswith(to_toml(from_controller(paper)))
+    assert body.endswith(to_toml(free))
     assert v2.fuzzypi == {"kp": 2000.0, "ki": 0.1, "ymax": 180.0, "vmin": -0.2, "vmax": 0.2}
     r = v2.rules[1 * 7 + 3]          # MN x ZZ: C = (-0.5 + 0) / 2
     assert r.antecedents == (1, 3) and r.consequents == ((0.0625, 0.0625, -0.25),)

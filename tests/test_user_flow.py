@@ -272,7 +272,9 @@ def test_generator_warns_when_consequents_can_leave_the_output_range(tmp_path):
     assert "rule [1][2] (POS, HI) spans" in lines[0]
     cool = _hdl_gen("generate", "--design", "tsfimm", "--spec", str(_write(tmp_path,
                     TSFIMM_SPEC, "c.toml")), "-o", str(tmp_path / "o"))
-    assert cool.returncode == 0 and cool.stderr == ""
+    # no saturation warning (at most the plan's note that coefficients were rounded)
+    assert cool.returncode == 0 and "leave vd's range" not in cool.stderr
+    assert all("rounded half up" in x for x in cool.stderr.strip().splitlines())
 
 
 # -- item 8: spec messages ---------------------------------------------------------------------
