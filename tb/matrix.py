@@ -43,7 +43,7 @@ from pathlib import Path
 
 from hdl_gen.variants import ARCHS
 
-__all__ = ["REPO_ROOT", "CI_N", "CI_T", "FULL_N", "FULL_T", "ARCHS", "SIMS", "RULES", "SAMPLES",
+__all__ = ["REPO_ROOT", "CI_N", "CI_T", "CI_PAIRS", "FULL_N", "FULL_T", "ARCHS", "SIMS", "RULES", "SAMPLES",
            "SYSTEM_SAMPLES", "FULL_SYSTEM_SAMPLES", "FIXTURES", "IMPORTED_DIR", "SYSTEM_CI",
            "Config", "env_list", "system_files", "selected", "ci", "slow", "DEEP_CI",
            "deep_selected", "ACTIVE_CI", "samples", "run"]
@@ -51,6 +51,9 @@ __all__ = ["REPO_ROOT", "CI_N", "CI_T", "FULL_N", "FULL_T", "ARCHS", "SIMS", "RU
 REPO_ROOT = Path(__file__).resolve().parents[1]
 CI_N = (8, 16)
 CI_T = (4, 10)
+#: The (N, T) of the paper's controller that CI runs without an environment selection (the
+#: paper's two TS-FIMM tables); the rest of CI_N x CI_T and the full sweep are ``slow``.
+CI_PAIRS = ((8, 4), (16, 10))
 FULL_N = (8, 10, 12, 14, 16)
 FULL_T = (4, 6, 8, 10)
 SIMS = ("icarus", "verilator")
@@ -246,7 +249,8 @@ def selected() -> list:
     if _given("TB_N", "TB_T", "TB_RULES"):
         ns, ts = env_list("TB_N", CI_N, int), env_list("TB_T", CI_T, int)
         return _paper(ns, ts, archs, sims, rules or ("all",))
-    out = _paper(CI_N, CI_T, archs, sims) + list(ACTIVE_CI) + deep_selected()
+    out = [c for c in _paper(CI_N, CI_T, archs, sims) if (c.n, c.t) in CI_PAIRS]
+    out += list(ACTIVE_CI) + deep_selected()
     out += [c for c in SYSTEM_CI if (REPO_ROOT / c.spec).exists()]
     return [c for c in out if c.arch in archs and c.sim in sims]
 

@@ -42,6 +42,8 @@ COCOTB_TESTS = {"fuzzypi": 7, "fuzzypi3": 4}
 TEST_MODULES = {"fuzzypi": "tb.fuzzypi.cocotb_fuzzypi", "fuzzypi3": "tb.fuzzypi.cocotb_fuzzypi3"}
 #: Fuzzy-PI configurations: the paper's T = 10 (Tables 3 and 4).
 CI_N = {"fuzzypi": (8, 16), "fuzzypi3": (16,)}
+#: (CI runs fuzzypi at N = 8 and 16 on both variants, fuzzypi3 at N = 16 one-shot; TB_FULL=1
+#: everything)
 FULL_N = (8, 10, 12, 14, 16)
 CI_T = (10,)
 
@@ -72,7 +74,9 @@ def selected() -> list:
         if s not in matrix.SIMS:
             raise ValueError(f"TB_SIM must name {', '.join(matrix.SIMS)}, not {s!r}")
     configs = [FuzzyPIConfig(d, matrix.Config(n, t, a, s)) for d in ("fuzzypi", "fuzzypi3")
-               for s in sims for a in archs for n in ns[d] for t in ts]
+               for s in sims for a in archs for n in ns[d] for t in ts
+               # CI: the three joints one-shot only (the pipelined joint is fuzzypi's)
+               if full or d == "fuzzypi" or a == "oneshot" or "TB_ARCH" in os.environ]
     # the deep pipeline on the one-joint top (T = 10): in CI the first of tb.matrix's subset
     # (binary32 on Verilator; the fixed divider is covered on Icarus by the TS-FIMM bench),
     # all of it with TB_DEEP_FULL=1
