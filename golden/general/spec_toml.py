@@ -249,14 +249,7 @@ def _load_input(err, field, tab, t):
     if "range" not in tab:
         raise err(field, f"input {name!r} needs range = [lo, hi] (physical units)")
     lo, hi = _range(err, f"{field}.range", tab["range"])
-    center = scale = None
-    if "center" in tab:
-        center = _number(err, f"{field}.center", tab["center"])
-    if "scale" in tab:
-        scale = _number(err, f"{field}.scale", tab["scale"])
-        if not _is_pow2(scale):
-            raise err(f"{field}.scale", f"must be a positive power of two (1, 2, 0.5, ...), "
-                                        f"not {tab['scale']!r}")
+    center, scale = _center_scale(err, field, tab)
     if scale is not None:
         c, s = rule_scale(lo, hi)
         c = Fraction(center) if center is not None else c
@@ -288,14 +281,9 @@ def _load_input(err, field, tab, t):
     return inp
 
 
-def _load_output(err, field, tab):
-    _unknown(err, field, tab, _OUTPUT_KEYS)
-    if "name" not in tab:
-        raise err(field, "needs a name")
-    name = _name(err, f"{field}.name", tab["name"], ident="port")
-    if "range" not in tab:
-        raise err(field, f"output {name!r} needs range = [lo, hi] (physical units)")
-    lo, hi = _range(err, f"{field}.range", tab["range"])
+def _center_scale(err, field, tab) -> tuple:
+    """``(center, scale)`` of an input or output table (None where not given; scale a power of
+    two)."""
     center = scale = None
     if "center" in tab:
         center = _number(err, f"{field}.center", tab["center"])
@@ -304,7 +292,19 @@ def _load_output(err, field, tab):
         if not _is_pow2(scale):
             raise err(f"{field}.scale", f"must be a positive power of two (1, 2, 0.5, ...), "
                                         f"not {tab['scale']!r}")
-    elif center is not None:
+    return center, scale
+
+
+def _load_output(err, field, tab):
+    _unknown(err, field, tab, _OUTPUT_KEYS)
+    if "name" not in tab:
+        raise err(field, "needs a name")
+    name = _name(err, f"{field}.name", tab["name"], ident="port")
+    if "range" not in tab:
+        raise err(field, f"output {name!r} needs range = [lo, hi] (physical units)")
+    lo, hi = _range(err, f"{field}.range", tab["range"])
+    center, scale = _center_scale(err, field, tab)
+    if center is not None and scale is None:
         raise err(f"{field}.center", "an output's center needs its scale too")
     return Output(name=name, lo=lo, hi=hi, center=center, scale=scale)
 
