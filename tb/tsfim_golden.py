@@ -33,25 +33,21 @@ def load_system(spec_path, *, n=None, t=None):
     spec_path : str or pathlib.Path or None
         Empty or None: the paper's controller; a ``.fis``/``.fll`` file: imported
         (``golden.general.importers.load_imported``, ``snap=True``); any other file: a v1 or v2
-        TOML spec (``golden.general.convert.load_any``), a v1 controller in its general form.
+        TOML spec (``golden.general.convert.load_controller``, a v1 controller in its general form).
     n, t : int, optional
         Resolutions; None keeps the file's (the paper's controller: its defaults).
     """
-    from golden.general.convert import from_controller, load_any
+    from golden.general.convert import load_controller
     from golden.general.importers import load_imported
-    from golden.general.system import FuzzySystem
-    from golden.spec import SpecWarning, paper_controller
+    from golden.spec import SpecWarning
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        if not spec_path:
-            loaded = paper_controller(**{k: v for k, v in (("n", n), ("t", t)) if v is not None})
-        elif Path(spec_path).suffix.lower() in IMPORTED:
-            loaded = load_imported(spec_path, IMPORTED[Path(spec_path).suffix.lower()], n=n, t=t,
-                                   snap=True)
-        else:
-            loaded = load_any(spec_path, n=n, t=t)
-    return loaded if isinstance(loaded, FuzzySystem) else from_controller(loaded)
+        if spec_path and Path(spec_path).suffix.lower() in IMPORTED:
+            return load_imported(spec_path, IMPORTED[Path(spec_path).suffix.lower()], n=n, t=t,
+                                 snap=True)
+        # the paper's controller (empty), a v1 or v2 TOML file: the one loader
+        return load_controller(spec_path or None, n=n, t=t).system
 
 
 def make_plan(system):
