@@ -14,13 +14,14 @@ shifts by 2**k), :class:`F2FP` after its alignment shifter and after its roundin
 (``"shift"``, ``"round"``).
 """
 
+import functools
 import operator
 
 from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from .pipeline import data_register
+from .pipeline import check_reset, data_register
 
 __all__ = ["FP2F", "FDiv", "F2FP", "check_unit_cuts"]
 
@@ -56,9 +57,10 @@ def check_unit_cuts(cuts, allowed):
     return cuts
 
 
-def _reg(m, value, name):
-    """A register of ``value`` loaded on every clock (``sync``)."""
-    reg = data_register(value.shape(), name=name)
+def _reg(m, value, name, *, reset):
+    """A register of ``value`` loaded on every clock (``sync``); ``reset`` as
+    :func:`hdl_gen.pipeline.data_register`."""
+    reg = data_register(value.shape(), name=name, reset=reset)
     m.d.sync += reg.eq(value)
     return reg
 
@@ -105,6 +107,9 @@ class FP2F(wiring.Component):
     frac_bits : int
         F, number of fractional bits of the input, ``width - 128 <= frac_bits <= 126`` so that
         every nonzero value times ``2**-F`` lies in the normal binary32 range.
+    reset : str
+        ``"all"`` (default) or ``"control"``: the unit's registers carry no reset
+        (:data:`hdl_gen.pipeline.RESETS`).
 
     Attributes
     ----------
@@ -120,7 +125,8 @@ class FP2F(wiring.Component):
     #: 31-bit increment).
     CUTS = ("abs",) + tuple(f"l{k}" for k in reversed(range(8))) + ("g",)
 
-    def __init__(self, *, width, frac_bits, cuts=()):
+    def __init__(self, *, width, frac_bits, cuts=(), reset="all"):
+        self._reset = check_reset(reset)
         self._cuts = check_unit_cuts(cuts, self.CUTS)
         width = _index(width, "width")
         frac_bits = _index(frac_bits, "frac_bits")
@@ -158,6 +164,7 @@ class FP2F(wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
+        reg = functools.partial(_reg, m, reset=self._reset)
         w = self._width
 
         # sign and magnitude: |value| fits W unsigned bits (also for -2**(W-1))
@@ -176,8 +183,8 @@ class FP2F(wiring.Component):
             # register cuts after |value| and before the levels the width does not have
             early = [c for c in self._cuts if c == "abs" or (c[0] == "l" and int(c[1:]) >= lz_bits)]
             for j, _ in enumerate(early):
-                sign, norm = _reg(m, sign, f"r_abs{j}_sign"), _reg(m, norm, f"r_abs{j}_mag")
-                is_zero = _reg(m, is_zero, f"r_abs{j}_zero")
+                sign, norm = reg(sign, f"r_abs{j}_sign"), reg(norm, f"r_abs{j}_mag")
+                is_zero = reg(is_zero, f"r_abs{j}_zero")
         lz = []
         for k in reversed(range(lz_bits)):
             step = 1 << k
@@ -188,9 +195,9 @@ class FP2F(wiring.Component):
             norm = shifted
             if f"l{k}" in self._cuts:
                 # register cut after level k: sign, partly normalised magnitude, lz bits, zero
-                sign, norm = _reg(m, sign, f"r_l{k}_sign"), _reg(m, norm, f"r_l{k}_norm")
-                is_zero = _reg(m, is_zero, f"r_l{k}_zero")
-                lz = [_reg(m, b, f"r_l{k}_lz{j}") for j, b in enumerate(lz)]
+                sign, norm = reg(sign, f"r_l{k}_sign"), reg(norm, f"r_l{k}_norm")
+                is_zero = reg(is_zero, f"r_l{k}_zero")
+                lz = [reg(b, f"r_l{k}_lz{j}") for j, b in enumerate(lz)]
         lz = Cat(*reversed(lz)) if lz else Const(0, 1)
 
         # biased exponent of the MSB: E = (W - 1 - lz) - F + 127
@@ -209,8 +216,8 @@ class FP2F(wiring.Component):
             # register cut after the rounding decision: the increment bit RNE gives, sig, E
             up = Signal()
             m.d.comb += up.eq(guard & (sticky | sig[0]))
-            sign, is_zero = _reg(m, sign, "r_g_sign"), _reg(m, is_zero, "r_g_zero")
-            exp, sig, guard = _reg(m, exp, "r_g_exp"), _reg(m, sig, "r_g_sig"), _reg(m, up, "r_g_up")
+            sign, is_zero = reg(sign, "r_g_sign"), reg(is_zero, "r_g_zero")
+            exp, sig, guard = reg(exp, "r_g_exp"), reg(sig, "r_g_sig"), reg(up, "r_g_up")
             sticky = Const(1, 1)            # round_up = up & (1 | lsb) = up
 
         # RNE and packing, carry into the exponent
@@ -260,6 +267,9 @@ class FDiv(wiring.Component):
     cuts : tuple of int
         Divider steps after which a register is inserted, strictly increasing, each in
         ``[0, 25]``. Default ``()``: combinational.
+    reset : str
+        ``"all"`` (default) or ``"control"``: the unit's registers carry no reset
+        (:data:`hdl_gen.pipeline.RESETS`).
 
     Attributes
     ----------
@@ -274,7 +284,8 @@ class FDiv(wiring.Component):
     #: Number of restoring-divider steps (quotient bits 2**0 ... 2**-25).
     STEPS = _SIG + 2
 
-    def __init__(self, *, cuts=()):
+    def __init__(self, *, cuts=(), reset="all"):
+        self._reset = check_reset(reset)
         if isinstance(cuts, (str, bytes)) or not hasattr(cuts, "__iter__"):
             raise TypeError(f"cuts must be a tuple of integers, not {cuts!r}")
         cuts = tuple(_index(c, "cuts") for c in cuts)
@@ -332,12 +343,12 @@ class FDiv(wiring.Component):
             if i in self._cuts:
                 # register cut after step i: carry R, the partial quotient, Mb, sign, E, zero
                 stage += 1
-                r_rem = data_register(_SIG + 1, name=f"stage{stage}_rem")
-                r_quot = data_register(len(quot), name=f"stage{stage}_quot")
-                r_mb = data_register(_SIG, name=f"stage{stage}_mb")
-                r_sign = data_register(1, name=f"stage{stage}_sign")
-                r_zero = data_register(1, name=f"stage{stage}_zero")
-                r_exp = data_register(signed(10), name=f"stage{stage}_exp")
+                r_rem = data_register(_SIG + 1, name=f"stage{stage}_rem", reset=self._reset)
+                r_quot = data_register(len(quot), name=f"stage{stage}_quot", reset=self._reset)
+                r_mb = data_register(_SIG, name=f"stage{stage}_mb", reset=self._reset)
+                r_sign = data_register(1, name=f"stage{stage}_sign", reset=self._reset)
+                r_zero = data_register(1, name=f"stage{stage}_zero", reset=self._reset)
+                r_exp = data_register(signed(10), name=f"stage{stage}_exp", reset=self._reset)
                 m.d.sync += [
                     r_rem.eq(rem),
                     r_quot.eq(Cat(*quot)),
@@ -406,6 +417,9 @@ class F2FP(wiring.Component):
     ----------
     n : int
         N, fractional bits of the output, ``1 <= n <= 125``.
+    reset : str
+        ``"all"`` (default) or ``"control"``: the unit's registers carry no reset
+        (:data:`hdl_gen.pipeline.RESETS`).
 
     Attributes
     ----------
@@ -418,7 +432,8 @@ class F2FP(wiring.Component):
     #: Register cut points of the unit: after the alignment shifter, after the rounding.
     CUTS = ("shift", "round")
 
-    def __init__(self, *, n, cuts=()):
+    def __init__(self, *, n, cuts=(), reset="all"):
+        self._reset = check_reset(reset)
         self._cuts = check_unit_cuts(cuts, self.CUTS)
         n = _index(n, "n")
         if not 1 <= n <= 125:
@@ -443,6 +458,7 @@ class F2FP(wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
+        reg = functools.partial(_reg, m, reset=self._reset)
         n = self._n
 
         sign = self.f[31]
@@ -484,9 +500,9 @@ class F2FP(wiring.Component):
         m.d.comb += tiny.eq(t > n)
         if "shift" in self._cuts:
             # register cut after the shifter: aligned bits, sticky, sign, big, tiny
-            half, sticky = _reg(m, half, "r_shift_half"), _reg(m, sticky, "r_shift_sticky")
-            sign, big = _reg(m, sign, "r_shift_sign"), _reg(m, big, "r_shift_big")
-            tiny = _reg(m, tiny, "r_shift_tiny")
+            half, sticky = reg(half, "r_shift_half"), reg(sticky, "r_shift_sticky")
+            sign, big = reg(sign, "r_shift_sign"), reg(big, "r_shift_big")
+            tiny = reg(tiny, "r_shift_tiny")
 
         # round half up on f: magnitude += guard AND (sticky OR f >= 0)
         guard = half[0]
@@ -501,8 +517,8 @@ class F2FP(wiring.Component):
                          val.eq(Mux(sign, ~hx, hx) + (inc ^ sign))]
             if "round" in self._cuts:
                 # register cut after the rounding: signed value, sign, big, tiny
-                val, sign = _reg(m, val, "r_round_val"), _reg(m, sign, "r_round_sign")
-                big, tiny = _reg(m, big, "r_round_big"), _reg(m, tiny, "r_round_tiny")
+                val, sign = reg(val, "r_round_val"), reg(sign, "r_round_sign")
+                big, tiny = reg(big, "r_round_big"), reg(tiny, "r_round_tiny")
         else:
             mag = Signal(n + 1)
             m.d.comb += mag.eq(half[1:] + (guard & (sticky | ~sign)))

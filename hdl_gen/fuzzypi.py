@@ -101,6 +101,12 @@ class FuzzyPI(wiring.Component):
     rules : str
         TS-FIM core: ``"all"`` (:class:`~hdl_gen.general.GeneralTSFIM`, default) or ``"active"``
         (:class:`~hdl_gen.general_active.ActiveGeneralTSFIM`, the same output bit for bit).
+    target : str or None
+        The device the TS-FIM is laid out for (:class:`~hdl_gen.general.GeneralTSFIM`).
+    reset : str
+        ``"all"`` (default) or ``"control"``: the data registers of the cuts carry no reset,
+        the valid strobes and the state still do (:data:`hdl_gen.pipeline.RESETS`; the
+        generator's choice for a design placed for a target clock).
 
     Attributes
     ----------
@@ -113,7 +119,7 @@ class FuzzyPI(wiring.Component):
     """
 
     def __init__(self, *, plan, arch="oneshot", stages=None, divider="binary32", rules="all",
-                 target=None):
+                 target=None, reset="all"):
         if not isinstance(plan, _PLANS):
             raise TypeError(f"plan must be a GeneralControllerPlan (make_system_plan(system)), "
                             f"not {plan!r}")
@@ -122,11 +128,12 @@ class FuzzyPI(wiring.Component):
         if stages is None:
             stages = fuzzypi_presets(plan, divider)[arch]
         ipm_cuts, stages = split_stages(stages)
-        self._ipm = IPM(plan=plan.ipm, cuts=ipm_cuts) if ipm_cuts else IPM(plan=plan.ipm)
+        self._ipm = IPM(plan=plan.ipm, cuts=ipm_cuts, reset=reset)
         if rules not in RULES:
             raise ValueError(f"rules must be one of {', '.join(RULES)}, not {rules!r}")
         cls = GeneralTSFIM if rules == "all" else ActiveGeneralTSFIM
-        self._tsfimm = cls(plan=plan.tsfim, arch=arch, stages=stages, divider=divider, target=target)
+        self._tsfimm = cls(plan=plan.tsfim, arch=arch, stages=stages, divider=divider,
+                           target=target, reset=reset)
         # a deep pipeline (any cut beyond the coarse ones) gets the shorter IM loop
         deep = bool(ipm_cuts) or any(c not in general_cuts(plan.tsfim, divider)
                                      for c in self._tsfimm.stages)
@@ -229,6 +236,7 @@ class FuzzyPI3(wiring.Component):
         ``"binary32"`` (default) or ``"fixed"``, for all three joints.
     rules : str
         TS-FIMM core of the three joints, ``"all"`` (default) or ``"active"``.
+    target, reset : as :class:`FuzzyPI`, for all three joints.
 
     Attributes
     ----------
@@ -239,7 +247,7 @@ class FuzzyPI3(wiring.Component):
     """
 
     def __init__(self, *, plans, arch="oneshot", stages=None, divider="binary32", rules="all",
-                 target=None):
+                 target=None, reset="all"):
         if isinstance(plans, _PLANS) or not hasattr(plans, "__iter__"):
             raise TypeError(f"plans must be a sequence of three GeneralControllerPlan, not {plans!r}")
         plans = tuple(plans)
@@ -251,7 +259,7 @@ class FuzzyPI3(wiring.Component):
         self._plans = plans
         self._arch = _check_arch(arch)
         self._joints = tuple(FuzzyPI(plan=p, arch=arch, stages=stages, divider=divider,
-                                     rules=rules, target=target)
+                                     rules=rules, target=target, reset=reset)
                              for p in plans)
         lats = [j.latency for j in self._joints]
         if len(set(lats)) != 1:

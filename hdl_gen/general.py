@@ -107,6 +107,14 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         The quotient of a ``wtaver`` system: ``"fixed"`` (default) or ``"binary32"`` (the
         paper's FP2F → FDiv → F2FP, :class:`hdl_gen.quotient.QuotientPath`, one per output);
         a ``wtsum`` system takes ``"fixed"`` only (it has no quotient).
+    target : str or None
+        The device the machine is laid out for: ``"ecp5"`` tiles the multiplier operands for
+        its 18 × 18 blocks (:func:`hdl_gen.general_timing.tile_bits`); None (default) or
+        ``"xc6v"``: one product each.
+    reset : str
+        ``"all"`` (default) or ``"control"``: the data registers of the cuts carry no reset,
+        the valid strobes and the output register still do (:data:`hdl_gen.pipeline.RESETS`;
+        the generator's choice for a design placed for a target clock).
 
     Attributes
     ----------
@@ -127,10 +135,13 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
     restoring divider (wtaver) or a shift and a subtraction (wtsum).
     """
 
-    def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed", target=None):
+    def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed", target=None,
+                 reset="all"):
         from .general_timing import tile_bits
+        from .pipeline import check_reset
 
         self._plan = plan
+        self._reset = check_reset(reset)
         # target: the device the machine is laid out for (ECP5: its multiplier operands in
         # the 17-bit tiles of hdl_gen.general_timing.tile_bits); None: no layout choice
         self._view = view = dataclasses.replace(hardware_view(plan), tile=tile_bits(target))

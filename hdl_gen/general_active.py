@@ -53,7 +53,7 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
     plan : golden.general.plan.GeneralPlan
         A plan that satisfies :func:`golden.general.active.active_violation` (else a one-line
         ValueError stating why).
-    arch, stages, divider
+    arch, stages, divider, target, reset
         As :class:`GeneralTSFIM` (same cuts, same presets, same latency, same quotient).
 
     Attributes
@@ -76,10 +76,13 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
     comparators.
     """
 
-    def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed", target=None):
+    def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed", target=None,
+                 reset="all"):
         from .general_timing import tile_bits
+        from .pipeline import check_reset
 
         self._plan = plan
+        self._reset = check_reset(reset)
         # target: the device the machine is laid out for (ECP5: its multiplier operands in
         # the 17-bit tiles of hdl_gen.general_timing.tile_bits); None: no layout choice
         self._view = view = dataclasses.replace(hardware_view(plan), tile=tile_bits(target))

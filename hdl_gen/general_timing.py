@@ -978,7 +978,7 @@ def build_active_fine(m, top) -> None:
     """The datapath of the active-rule machine ``top`` with the fine structure, in ``m``."""
     view = top.view
     mach = active_machine(top)
-    cut = _cutter(m, top.stages)
+    cut = _cutter(m, top)
     data = cut("in", {"valid": top.in_valid, **{f"x{i}": x for i, x in enumerate(top.inputs)}})
     xs = {f"x{i}": data[f"x{i}"] for i in range(view.k)}
     grid_inputs = top.grid.inputs
@@ -1103,7 +1103,7 @@ def build_fine(m, top) -> None:
     with the fine structure, in ``m``."""
     view = top.view
     mach = _dense(view)
-    cut = _cutter(m, top.stages)
+    cut = _cutter(m, top)
     data = cut("in", {"valid": top.in_valid, **{f"x{i}": x for i, x in enumerate(top.inputs)}})
     xs = {f"x{i}": data[f"x{i}"] for i in range(view.k)}
     # MFM: every MF and consequent lane side by side
@@ -1127,9 +1127,10 @@ def build_fine(m, top) -> None:
     finish_fine(m, top, mach, ovals, carry, cut)
 
 
-def _cutter(m, stages):
+def _cutter(m, top):
+    """The register cuts of ``top`` (its ``stages``, its ``reset``) as ``cut(name, data)``."""
     def cut(name, data, keep=False):
-        return register_cut(m, name, name in stages, data, keep=keep)
+        return register_cut(m, name, name in top.stages, data, keep=keep, reset=top.reset)
     return cut
 
 
@@ -1343,7 +1344,7 @@ def _defuzz_tail(m, top, data, den_of) -> None:
             continue
         unit = m.submodules[f"quotient{o}"] = _OutputQuotient(
             plan=_quotient_plan(view, o), divider=divider, stages=qstages, size=size,
-            zero=out.mid)
+            zero=out.mid, reset=top.reset)
         m.d.comb += [unit.in_valid.eq(data["valid"]), unit.num.eq(data[f"num{o}"]),
                      unit.den.eq(data[den_of[o]])]
         vds.append(unit.vd)
@@ -1362,8 +1363,9 @@ class _OutputQuotient(wiring.Component):
     ``F2FP(FDiv(FP2F(NUM), FP2F(DEN)))`` (binary32), ``zero`` (MID) when DEN = 0
     (:class:`hdl_gen.quotient.QuotientPath`; ``size`` its ``steps`` or ``levels``)."""
 
-    def __init__(self, *, plan, divider, stages, size, zero):
-        self._path = QuotientPath(plan=plan, divider=divider, stages=stages, **size)
+    def __init__(self, *, plan, divider, stages, size, zero, reset):
+        self._path = QuotientPath(plan=plan, divider=divider, stages=stages, reset=reset,
+                                  **size)
         self._zero = zero
         super().__init__({"in_valid": In(1), "num": In(plan.num.shape()),
                           "den": In(plan.den.shape()), "out_valid": Out(1),

@@ -52,7 +52,6 @@ sizes).
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import hashlib
 import json
@@ -393,10 +392,13 @@ def place_controller(design="tsfimm", *, spec=None, n=None, t=None, rules="all",
     return _placement(cplan.tsfim, cplan, rules, target, fmax, divider)
 
 
-def _target(placement):
-    """The device a machine is laid out for: its placement's target (ECP5: multiplier tiles
-    for its 18 x 18 blocks), none without a placement."""
-    return None if placement is None else placement.target
+def _layout(placement) -> dict:
+    """The layout choices of a machine (its ``target`` and ``reset`` parameters): none without
+    a placement; placed for a clock, its placement's target (ECP5: multiplier tiles for its
+    18 x 18 blocks) and the reset of the control registers only (hdl_gen.pipeline)."""
+    if placement is None:
+        return {"target": None, "reset": "all"}
+    return {"target": placement.target, "reset": "control"}
 
 
 def _names(design, sources, divider, rules, arch, stages, presets, placement, fmax, target):
@@ -471,7 +473,7 @@ def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target):
                          "(it needs a clock)")
     cls = ActiveGeneralTSFIM if rules == "active" else GeneralTSFIM
     # the active machine's precondition gives its one-line reason when it fails
-    top = cls(plan=plan, arch=arch, stages=stages, divider=divider, target=_target(placement))
+    top = cls(plan=plan, arch=arch, stages=stages, divider=divider, **_layout(placement))
     arch_tag, spec_tag, spec_hash = _names("tsfimm", (source,), divider, rules, arch,
                                            top.stages, general_presets(plan, divider),
                                            placement, fmax, target)
@@ -531,7 +533,7 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target):
     if placement is not None:
         stages = placement.stages
     kw = dict(arch=arch, stages=stages, rules=rules or "all", divider=divider,
-              target=_target(placement))
+              **_layout(placement))
     if design == "fuzzypi":
         top = FuzzyPI(plan=plans[0], **kw)
         joints = (top,)
@@ -781,12 +783,10 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
         top, default_name, parameters, ports, extra = wrap(top, made.name, parameters, data_ports,
                                                            extra)
     name = default_name if name is None else name
-    from .pipeline import control_reset_only, keep_registers
+    from .pipeline import keep_registers
 
-    # a design placed for a target clock resets its control registers only (hdl_gen.pipeline)
     rules = parameters.get("rules")
-    with control_reset_only() if given.get("fmax") is not None else contextlib.nullcontext(), \
-            progress.phase(f"elaboration and Verilog conversion of {name}"
+    with progress.phase(f"elaboration and Verilog conversion of {name}"
                            + (f" ({rules:,} rules)" if isinstance(rules, int) else ""),
                            is_large=progress.large(rules)):
         text = keep_registers(verilog.convert(top, name=name, emit_src=False))

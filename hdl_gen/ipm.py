@@ -16,7 +16,7 @@ from amaranth.lib.wiring import In, Out
 from golden.plan import IPMPlan, SatConstProduct
 
 from .constmul import adder_count, const_mul, csd_digits, rhu
-from .pipeline import check_stages, register_cut
+from .pipeline import check_reset, check_stages, register_cut
 from .variants import latency
 
 __all__ = ["IPM_CUTS", "SatConstProduct", "sat_const_product", "IPM", "ipm_segments",
@@ -166,6 +166,10 @@ class IPM(wiring.Component):
         Widths and constants (``make_system_plan(system).ipm``, ``golden.general.plan``).
     cuts : tuple of str
         Register cuts, an ordered subset of :data:`IPM_CUTS`; default none.
+    reset : str
+        ``"all"`` (default) or ``"control"``: the data registers of the cuts carry no reset,
+        the valid strobes and the state still do (:data:`hdl_gen.pipeline.RESETS`; the
+        generator's choice for a design placed for a target clock).
 
     Attributes
     ----------
@@ -179,11 +183,12 @@ class IPM(wiring.Component):
     ed : Out(signed(M + 2))
     """
 
-    def __init__(self, *, plan, cuts=()):
+    def __init__(self, *, plan, cuts=(), reset="all"):
         if not isinstance(plan, IPMPlan):
             raise TypeError(f"plan must be an IPMPlan (make_system_plan(system).ipm), not {plan!r}")
         self._plan = plan
         self._cuts = check_stages(cuts, IPM_CUTS, what="cuts")
+        self._reset = check_reset(reset)
         self._x0_plan = plan.x0_gain
         self._x1_plan = plan.x1_gain
         super().__init__({
@@ -252,7 +257,7 @@ class IPM(wiring.Component):
             m.d.comb += self.x1.eq(sat_const_product(m, self.e, self._x1_plan, "ki_e"))
             m.d.comb += self.out_valid.eq(self.in_valid)
             return m
-        cut = lambda name, d: register_cut(m, name, name in self._cuts, d)
+        cut = lambda name, d: register_cut(m, name, name in self._cuts, d, reset=self._reset)
         data = cut("ipm_e", {"valid": self.in_valid, "e": self.e, "ed": self.ed})
         # X0 = sat(rhu(kp_q·ED, N), -2^N, 2^N - 1), X1 = sat(rhu(ki_q·E, N), -2^N, 2^N - 1):
         # the saturation selects from the input, the products as balanced shift-add trees

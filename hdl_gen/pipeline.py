@@ -4,14 +4,18 @@ A datapath is written once as a sequence of combinational segments separated by 
 points. At each cut that is enabled, every signal crossing it (data and the valid strobe) goes
 through a register named ``r_<cut>_<signal>``; at a cut that is not enabled it passes straight
 through. Data registers load on every clock (no clock enable); the valid strobe travels with
-the data. All registers are in the ``sync`` domain and reset to 0, except in a design placed for
-a target clock (``--fmax``), which is elaborated inside :func:`control_reset_only`: there the
-data registers of the cuts (:func:`data_register`) carry no reset. They start at their initial
-value 0 and keep their contents through ``rst``; the valid strobes, the output register (cut
-``out``) and the state of a feedback loop (the IM accumulator, the IPM's previous error) still
-reset, so the ports behave exactly as before: after ``rst`` no output is valid and ``vd`` is 0
-until the first sample comes through. The synchronous reset of a deep pipeline would otherwise
-drive every one of its thousands of flip-flops, a net the router cannot spread in one cycle.
+the data. All registers are in the ``sync`` domain. Which of them reset to 0 with ``rst`` is
+a parameter of every block that builds them, ``reset`` (:data:`RESETS`):
+
+- ``"all"`` (the default): every register resets;
+- ``"control"`` (what the generator chooses for a design placed for a target clock,
+  ``--fmax``): the data registers of the cuts (:func:`data_register`) carry no reset. They start
+  at their initial value 0 and keep their contents through ``rst``; the valid strobes, the
+  output register (cut ``out``) and the state of a feedback loop (the IM accumulator, the IPM's
+  previous error) still reset, so the ports behave exactly as before: after ``rst`` no output is
+  valid and ``vd`` is 0 until the first sample comes through. The synchronous reset of a deep
+  pipeline would otherwise drive every one of its thousands of flip-flops, a net the router
+  cannot spread in one cycle.
 
 The registers of the cuts in :data:`KEEP_CUTS` are copies that synthesis would merge (several
 multipliers read the same bits of Z_g); :func:`keep_registers` marks them ``(* keep *)`` in the
@@ -20,38 +24,28 @@ Verilog so that each multiplier keeps its own register, which the placer can put
 
 from __future__ import annotations
 
-import contextlib
-import contextvars
 import re
 
 from amaranth.hdl import Signal, Value
 
-__all__ = ["KEEP_CUTS", "check_stages", "register_cut", "keep_registers", "data_register",
-           "control_reset_only", "data_registers_reset"]
+__all__ = ["KEEP_CUTS", "RESETS", "check_reset", "check_stages", "register_cut",
+           "keep_registers", "data_register"]
 
-_DATA_RESET = contextvars.ContextVar("hdl_gen_data_reset", default=True)
-
-
-@contextlib.contextmanager
-def control_reset_only():
-    """Elaborate (``verilog.convert``) inside this block to build data registers without reset."""
-    token = _DATA_RESET.set(False)
-    try:
-        yield
-    finally:
-        _DATA_RESET.reset(token)
+#: What ``rst`` resets: every register, or the control registers only (see the docstring).
+RESETS = ("all", "control")
 
 
-def data_registers_reset() -> bool:
-    """Whether data registers built now reset to 0 with ``rst`` (False inside
-    :func:`control_reset_only`)."""
-    return _DATA_RESET.get()
+def check_reset(reset) -> str:
+    """Validate a block's ``reset`` parameter (one of :data:`RESETS`); return it."""
+    if not isinstance(reset, str) or reset not in RESETS:
+        raise ValueError(f"reset must be one of {', '.join(map(repr, RESETS))}, not {reset!r}")
+    return reset
 
 
-def data_register(shape, *, name: str) -> Signal:
-    """A pipeline data register: a ``Signal`` that resets with ``rst`` unless elaborated inside
-    :func:`control_reset_only`."""
-    return Signal(shape, name=name, reset_less=not _DATA_RESET.get())
+def data_register(shape, *, name: str, reset: str = "all") -> Signal:
+    """A pipeline data register: a ``Signal`` that resets with ``rst`` unless ``reset`` is
+    ``"control"``."""
+    return Signal(shape, name=name, reset_less=check_reset(reset) == "control")
 
 #: Cuts whose registers must survive as one copy per reader (Yosys ``opt_merge`` merges
 #: flip-flops with the same input unless the cell carries ``keep``).
@@ -102,13 +96,14 @@ def check_stages(stages, order, *, what="stages") -> tuple:
     return stages
 
 
-def register_cut(m, cut: str, enabled: bool, data: dict, *, keep: bool = False) -> dict:
+def register_cut(m, cut: str, enabled: bool, data: dict, *, keep: bool = False,
+                 reset: str = "all") -> dict:
     """Pass ``data`` (name -> value) through the cut ``cut``.
 
     When ``enabled``, each value gets a register ``Signal(name=f"r_{cut}_{name}")`` loaded on
     every clock in ``m.d.sync``; the registers are returned under the same names. Otherwise
     ``data`` is returned unchanged. The strobe ``valid`` and the registers of the cut ``out``
-    always reset; the others are :func:`data_register`. ``keep`` marks the registers
+    always reset; the others are :func:`data_register` (``reset`` as there). ``keep`` marks the registers
     ``(* keep *)`` (one copy per signal even where their inputs are equal, see
     :func:`keep_registers`).
     """
@@ -121,7 +116,7 @@ def register_cut(m, cut: str, enabled: bool, data: dict, *, keep: bool = False) 
         if name == "valid" or cut == "out":
             reg = Signal(value.shape(), name=f"r_{cut}_{name}", attrs=attrs)
         else:
-            reg = data_register(value.shape(), name=f"r_{cut}_{name}")
+            reg = data_register(value.shape(), name=f"r_{cut}_{name}", reset=reset)
             if attrs:
                 reg.attrs.update(attrs)
         m.d.sync += reg.eq(value)

@@ -23,7 +23,7 @@ from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 from .float32 import F2FP, FDiv, FP2F
-from .pipeline import check_stages, register_cut
+from .pipeline import check_reset, check_stages, register_cut
 from .variants import delay_to, latency
 
 __all__ = ["DIVIDERS", "QUOTIENT_CUTS", "PLAN_ATTRIBUTES", "QuotientPath", "Quotient", "quotient_cuts",
@@ -173,9 +173,14 @@ class QuotientPath:
         fixed only: quotient bits K (default :func:`fixed_steps`).
     levels : int or None
         binary32 only: the FP2F levels L of the cut names (default :func:`fp2f_levels`).
+    reset : str
+        ``"all"`` (default) or ``"control"``: the data registers carry no reset
+        (:data:`hdl_gen.pipeline.RESETS`).
     """
 
-    def __init__(self, *, plan, divider="binary32", stages=(), steps=None, levels=None):
+    def __init__(self, *, plan, divider="binary32", stages=(), steps=None, levels=None,
+                 reset="all"):
+        self.reset = check_reset(reset)
         self.plan = _check_plan(plan)
         self.divider = _check_divider(divider)
         if steps is not None and divider != "fixed":
@@ -218,16 +223,18 @@ class QuotientPath:
         if self.divider == "fixed":
             return self._build_fixed(m, valid, num, den, zero)
         plan = self.plan
-        cut = lambda name, data: register_cut(m, name, name in self.stages, data)
+        cut = lambda name, data: register_cut(m, name, name in self.stages, data,
+                                              reset=self.reset)
         steps = [int(c[1:]) - 1 for c in self.stages if c.startswith("d") and c != "div"]
 
         # FP2F: ã = fl32(A·2^-(N+zf)), b̃ = fl32(B·2^-N); den_zero = (B = 0)
         norm = tuple("abs" if c == "fp2f_a" else c[5:] for c in self.stages
                      if c.startswith("fp2f_"))
         m.submodules.fp2f_a = fp2f_a = FP2F(width=plan.num.width, frac_bits=plan.num.frac_bits,
-                                            cuts=norm)
+                                            cuts=norm, reset=self.reset)
         m.submodules.fp2f_b = fp2f_b = FP2F(width=plan.den.width + 1,
-                                            frac_bits=plan.den.frac_bits, cuts=norm)
+                                            frac_bits=plan.den.frac_bits, cuts=norm,
+                                            reset=self.reset)
         m.d.comb += [fp2f_a.value.eq(num), fp2f_b.value.eq(den),
                      self.a_f32.eq(fp2f_a.result), self.b_f32.eq(fp2f_b.result),
                      self.den_zero.eq(~den.any())]
@@ -240,7 +247,7 @@ class QuotientPath:
                             "den_zero": data["den_zero"]})
 
         # FDiv: q = fl32(ã / b̃), with its own registers after the chosen steps
-        m.submodules.fdiv = fdiv = FDiv(cuts=steps) if steps else FDiv()
+        m.submodules.fdiv = fdiv = FDiv(cuts=steps, reset=self.reset)
         m.d.comb += [fdiv.a.eq(data["a_f32"]), fdiv.b.eq(data["b_f32"]),
                      self.q_f32.eq(fdiv.q)]
         for i in steps:
@@ -252,7 +259,7 @@ class QuotientPath:
         # F2FP: VD = sat(floor(q·2^N + 1/2), −2^N, 2^N − 1); VD = zero (0) if B = 0
         shift = tuple(c for s_, c in (("f2fp_s", "shift"), ("f2fp_r", "round"))
                       if s_ in self.stages)
-        m.submodules.f2fp = f2fp = F2FP(n=plan.n, cuts=shift)
+        m.submodules.f2fp = f2fp = F2FP(n=plan.n, cuts=shift, reset=self.reset)
         m.d.comb += f2fp.f.eq(data["q_f32"])
         data = cut("f2fp_s", {"valid": data["valid"], "den_zero": data["den_zero"]})
         data = cut("f2fp_r", {"valid": data["valid"], "den_zero": data["den_zero"]})
@@ -270,7 +277,8 @@ class QuotientPath:
         """
         plan = self.plan
         n, s = plan.n, plan.n - plan.zf
-        cut = lambda name, data: register_cut(m, name, name in self.stages, data)
+        cut = lambda name, data: register_cut(m, name, name in self.stages, data,
+                                              reset=self.reset)
         k = self.steps
         w = plan.den.width
 
@@ -342,6 +350,8 @@ class Quotient(wiring.Component):
     stages : tuple of str
         Register cuts, an ordered subset of :func:`quotient_cuts` (``fp2f``, ``d1``, ...,
         ``div``). Default ``()``.
+    reset : str
+        ``"all"`` (default) or ``"control"`` (:data:`hdl_gen.pipeline.RESETS`).
 
     Attributes
     ----------
@@ -368,8 +378,8 @@ class Quotient(wiring.Component):
     multiplexers, an (N + 2)-bit negation; no multiplier.
     """
 
-    def __init__(self, *, plan, divider="binary32", stages=()):
-        self._path = QuotientPath(plan=plan, divider=divider, stages=stages)
+    def __init__(self, *, plan, divider="binary32", stages=(), reset="all"):
+        self._path = QuotientPath(plan=plan, divider=divider, stages=stages, reset=reset)
         super().__init__({"in_valid": In(1), "num": In(signed(plan.num.width)),
                           "den": In(unsigned(plan.den.width)), "out_valid": Out(1),
                           "vd": Out(signed(plan.vd.width))})

@@ -43,7 +43,8 @@ Artix-7 data) with 450 ps per net, between its 300 and 600 ps estimates.
 
 What the model does not hold, the structure does (a design placed for a clock; nextpnr's
 routed paths showed each of these as the limit in turn): data registers without reset
-(:func:`hdl_gen.pipeline.control_reset_only`), so ``rst`` is a net to the valid strobes only;
+(the ``reset="control"`` parameter of the blocks, :mod:`hdl_gen.pipeline`), so ``rst`` is a
+net to the valid strobes only;
 the registers in front of the multipliers kept one per reader (:func:`hdl_gen.pipeline.
 keep_registers`); on ECP5 the multiplier operands in 17-bit tiles for its 18 x 18 blocks
 (:func:`hdl_gen.general_timing.tile_bits`).

@@ -81,3 +81,9 @@ class StagedPipeline:
     def latency(self) -> int:
         """Clock cycles from a sample on the inputs to its results: one per enabled cut."""
         return latency(self._stages)
+
+    @property
+    def reset(self) -> str:
+        """What ``rst`` resets: ``"all"`` registers or the ``"control"`` ones only
+        (:data:`hdl_gen.pipeline.RESETS`)."""
+        return self._reset

@@ -114,3 +114,28 @@ def test_a_placement_for_a_clock_resets_only_its_control_registers(design):
     paper = _reset_registers(build(design, "pipeline", n=8, t=10).verilog)
     assert any(r.startswith("r_mfm_") for r in paper)
     assert not any(r.startswith("r_mfm_mu") for r in regs)
+
+
+@pytest.mark.parametrize("divider", ["fixed", "binary32"])
+def test_the_reset_of_the_data_registers_is_a_parameter_of_the_machine(divider):
+    """``reset="control"`` on the machine itself (no generator, no global) leaves every data
+    register of every block without reset, the dividers' too; ``"all"`` resets them; anything
+    else is refused."""
+    from amaranth.back import verilog
+
+    from golden.general.convert import load_controller
+    from golden.general.plan import make_general_plan
+    from hdl_gen.general import GeneralTSFIM
+
+    plan = make_general_plan(load_controller(None, n=8, t=10).system)
+    def regs(reset):
+        top = GeneralTSFIM(plan=plan, arch="pipeline", divider=divider, reset=reset)
+        return _reset_registers(verilog.convert(top, name="t", emit_src=False))
+
+    control, every = regs("control"), regs("all")
+    assert sorted(r for r in control if not r.endswith("valid")) == ["vd"]
+    # the TS-FIM's own cuts and the divider's (binary32: FDiv's stage registers)
+    assert any(r.startswith("r_mfm_") for r in every)
+    assert len(every) > len(control) + 10
+    with pytest.raises(ValueError, match="reset must be one of"):
+        GeneralTSFIM(plan=plan, reset="data")
