@@ -76,9 +76,9 @@ def sat_const_product(m, value, plan, name):
 #: gets a plain register there).
 IPM_TREE_LEVELS = 4
 
-#: Register cut points of the IPM, in order: after E and ED, after level j of the gains'
-#: balanced shift-add trees, after the rounded products (before the saturation).
-IPM_CUTS = ("ipm_e",) + tuple(f"ipm_m{j}" for j in range(1, IPM_TREE_LEVELS + 1)) + ("ipm_p",)
+#: Register cut points of the IPM, in order: after E (``ipm_y``), after E and ED, after level j
+#: of the gains' balanced shift-add trees, after the rounded products (before the saturation).
+IPM_CUTS = ("ipm_y", "ipm_e",) + tuple(f"ipm_m{j}" for j in range(1, IPM_TREE_LEVELS + 1)) + ("ipm_p",)
 
 
 def _gain_stages(value, plan: SatConstProduct):
@@ -108,7 +108,8 @@ def ipm_segments(cplan, d) -> dict:
     p = cplan.ipm
     # the saturating gain products of the plan (golden.plan.SatConstProduct)
     x0_plan, x1_plan = p.x0_gain, p.x1_gain
-    seg = {"ipm_e": 2 * d.add(p.ed.width)}
+    # E = YSP − Y, then ED = E − E_prev (one segment each, or both in ipm_e)
+    seg = {"ipm_y": d.add(p.e.width), "ipm_e": d.add(p.ed.width)}
     depth = max((adder_count(sp.k).bit_length() if sp.needs_product else 0)
                 for sp in (x0_plan, x1_plan))
     width = max(sp.band_width + (sp.k >> sp.tz).bit_length() for sp in (x0_plan, x1_plan))
@@ -149,7 +150,8 @@ class IPM(wiring.Component):
 
     Latency ``len(cuts)``, 0 by default: ``x0``, ``x1``, ``e``, ``ed`` and ``out_valid``
     (= ``in_valid``) are then combinational functions of the inputs and ``E_prev``. The cuts
-    (:data:`IPM_CUTS`) register E, ED (``ipm_e``), level j of the gains' shift-add trees
+    (:data:`IPM_CUTS`) register E alone (``ipm_y``: ``E_prev`` and ED then follow that
+    register, so ``ed`` lags ``e`` by a cycle), E, ED (``ipm_e``), level j of the gains' shift-add trees
     (``ipm_m<j>``; with any cut the trees are balanced) and the rounded products before their
     saturation (``ipm_p``); ``E_prev`` still loads E on the clock that takes the sample, so the
     arithmetic is unchanged and only delayed.
@@ -240,15 +242,17 @@ class IPM(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         plan = self._plan
+        cut = lambda name, d: register_cut(m, name, name in self._cuts, d, reset=self._reset)
         e_prev = Signal(plan.e.shape(), name="e_prev")
 
-        # E = YSP - Y
+        # E = YSP - Y (with the cut ipm_y, E_prev and ED follow its register)
         m.d.comb += self.e.eq(self.ysp - self.y)
+        first = cut("ipm_y", {"valid": self.in_valid, "e": self.e})
         # ED = E - E_prev
-        m.d.comb += self.ed.eq(self.e - e_prev)
+        m.d.comb += self.ed.eq(first["e"] - e_prev)
         # E_prev <= E on a valid sample
-        with m.If(self.in_valid):
-            m.d.sync += e_prev.eq(self.e)
+        with m.If(first["valid"]):
+            m.d.sync += e_prev.eq(first["e"])
 
         if not self._cuts:
             # X0 = sat(rhu(kp_q·ED, N), -2^N, 2^N - 1)
@@ -257,8 +261,7 @@ class IPM(wiring.Component):
             m.d.comb += self.x1.eq(sat_const_product(m, self.e, self._x1_plan, "ki_e"))
             m.d.comb += self.out_valid.eq(self.in_valid)
             return m
-        cut = lambda name, d: register_cut(m, name, name in self._cuts, d, reset=self._reset)
-        data = cut("ipm_e", {"valid": self.in_valid, "e": self.e, "ed": self.ed})
+        data = cut("ipm_e", {"valid": first["valid"], "e": first["e"], "ed": self.ed})
         # X0 = sat(rhu(kp_q·ED, N), -2^N, 2^N - 1), X1 = sat(rhu(ki_q·E, N), -2^N, 2^N - 1):
         # the saturation selects from the input, the products as balanced shift-add trees
         gains = {"kp": (data["ed"], self._x0_plan), "ki": (data["e"], self._x1_plan)}

@@ -58,7 +58,8 @@ def quotient_cuts(plan, divider="binary32", *, steps=None, levels=None) -> tuple
     (after step j of :class:`FDiv`; ``d26`` is before its rounding), ``div``, ``f2fp_s`` (after
     the F2FP alignment shifter), ``f2fp_r`` (after its rounding). fixed: ``fp2f`` (after the
     operand and rounding bias), ``d1`` .. ``d<K−1>`` (after step j of the K-step divider),
-    ``div`` (after step K). ``steps`` (fixed only) sets K, at least :func:`fixed_steps`, and
+    ``div`` (after step K), ``sign`` (after −q and the saturation comparisons, before the
+    multiplexers of the sign). ``steps`` (fixed only) sets K, at least :func:`fixed_steps`, and
     ``levels`` (binary32 only) the normaliser levels L of the cut names, at least
     :func:`fp2f_levels` (a design with several quotients gives them one K or one L, so their
     cuts line up; a level a numerator does not have is a register before its first,
@@ -70,7 +71,7 @@ def quotient_cuts(plan, divider="binary32", *, steps=None, levels=None) -> tuple
         levels = tuple(f"fp2f_l{k}" for k in reversed(range(_check_levels(plan, levels))))
         return ("fp2f_a",) + levels + ("fp2f_g", "fp2f") + steps + ("div", "f2fp_s", "f2fp_r")
     k = _check_steps(plan, steps)
-    return ("fp2f",) + tuple(f"d{j}" for j in range(1, k)) + ("div",)
+    return ("fp2f",) + tuple(f"d{j}" for j in range(1, k)) + ("div", "sign")
 
 
 def fp2f_levels(plan) -> int:
@@ -121,7 +122,10 @@ def quotient_segments(plan, divider, d, *, steps=None) -> dict:
         for j in range(1, k):
             seg[f"d{j}"] = d.add(wden + 1) + d.lut()
         seg["div"] = d.add(wden + 1) + d.lut()
-        seg["out"] = d.add(n + 2) + d.lut(3)
+        # −q and the comparisons with the limits side by side, the saturation multiplexers
+        seg["sign"] = d.add(n + 2) + d.lut()
+        # the sign, DEN = 0 and out_valid multiplexers
+        seg["out"] = d.lut(3)
     return seg
 
 
@@ -328,8 +332,11 @@ class QuotientPath:
         minus_q = Signal(signed(n + 2), name="q_minus")
         m.d.comb += minus_q.eq(-q[:n + 1])
         negv = Mux(q > lim_n, Const(-lim_n, signed(n + 2)), minus_q) if k > n else minus_q
+        data = cut("sign", {"valid": data["valid"], "pos": pos, "negv": negv,
+                            "neg": data["neg"], "den_zero": data["den_zero"]})
         vd = Signal(signed(n + 1), name="q_vd")
-        m.d.comb += vd.eq(Mux(data["den_zero"], zero, Mux(data["neg"], negv, pos)))
+        m.d.comb += vd.eq(Mux(data["den_zero"], zero, Mux(data["neg"], data["negv"],
+                                                           data["pos"])))
         return data["valid"], vd
 
 

@@ -193,12 +193,14 @@ def check_general(plan, dut, count, divider):
     assert left_a_limit(rr, vmin, vmax)
 
 
-def test_fuzzypi_general_explicit_stages():
-    """IPM cuts and fine general cuts: the parallel IM, latency len(stages) + 1."""
+@pytest.mark.parametrize("ipm", [("ipm_e", "ipm_p"), ("ipm_y",), ("ipm_y", "ipm_e")])
+def test_fuzzypi_general_explicit_stages(ipm):
+    """IPM cuts (E alone, then E_prev and ED after its register: ipm_y) and fine general
+    cuts: the parallel IM, latency len(stages) + 1."""
     from hdl_gen.fuzzypi import FuzzyPI
 
     plan = make_system_plan(_general())
-    stages = ("ipm_e", "ipm_p", "in", "mfm", "om", "wm", "sum", "out")
+    stages = ipm + ("in", "mfm", "om", "wm", "sum", "out")
     dut = FuzzyPI(plan=plan, arch="pipeline", stages=stages, divider="fixed")
     assert dut.latency == len(stages) + 1
     check_general(plan, dut, 200, "fixed")
