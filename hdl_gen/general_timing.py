@@ -59,7 +59,7 @@ from golden.quantise import rhu as gold_rhu
 from .constmul import as_signed, csd_digits
 from .general_view import (_driven, _o_max, _out_ranges, _quotient_plan, _quotient_size,
                            _steps, _z_bounds, general_cuts, hardware_view)
-from .mux import select
+from .mux import select, select_low
 from .pipeline import register_cut
 from .quotient import QuotientPath
 
@@ -101,11 +101,15 @@ def _ns(cost, d) -> float:
 
 @dataclasses.dataclass(frozen=True)
 class _Term:
-    """A tree term: the stored value lies in [lo, hi]; it counts ``sign``·value."""
+    """A tree term: the stored value lies in [lo, hi]; it counts ``sign``·value. ``tz``: its
+    low bits that are always 0 (a shifted copy); ``chain``: the carry-chain bits of the adder
+    that formed it (0: none, a leaf or a term passed through a level)."""
 
     lo: int
     hi: int
     sign: int = 1
+    tz: int = 0
+    chain: int = 0
 
     @property
     def width(self) -> int:
@@ -113,10 +117,32 @@ class _Term:
 
 
 def _combine(a: _Term, b: _Term) -> _Term:
+    # synthesis keeps the low bits where one addend is 0 out of the carry chain (a sum starts
+    # at the higher of the two zero runs; a difference, conservatively, at the lower)
     if a.sign == b.sign:
-        return _Term(a.lo + b.lo, a.hi + b.hi, a.sign)
-    p, q = (a, b) if a.sign > 0 else (b, a)
-    return _Term(p.lo - q.hi, p.hi - q.lo, 1)
+        out, start = _Term(a.lo + b.lo, a.hi + b.hi, a.sign), max(a.tz, b.tz)
+    else:
+        p, q = (a, b) if a.sign > 0 else (b, a)
+        out, start = _Term(p.lo - q.hi, p.hi - q.lo, 1), min(a.tz, b.tz)
+    return dataclasses.replace(out, tz=min(a.tz, b.tz), chain=max(1, out.width - start))
+
+
+def _chain(level) -> int:
+    """The longest carry chain of a tree level (:func:`_tree_levels`)."""
+    return max(t.chain for t in level)
+
+
+def _round_chain(root: _Term, g: int) -> int:
+    """Carry-chain bits of ``rhu(±root, g)`` = ``(±root + 2^(g−1)) >> g``: none when g = 0 or
+    when the half falls in the zero run of a positive root (no carry), else from bit g − 1."""
+    if g == 0 or (root.sign > 0 and root.tz >= g):
+        return 0
+    return root.width + 1 - (min(root.tz, g - 1) if root.sign < 0 else g - 1)
+
+
+def _add_cost(bits: int) -> tuple:
+    """The cost of a ``bits``-bit adder (nothing for 0 bits: wiring)."""
+    return (("add", bits),) if bits else ()
 
 
 def _tree_levels(terms) -> list:
@@ -127,7 +153,7 @@ def _tree_levels(terms) -> list:
     while len(cur) > 1:
         nxt = [_combine(cur[j], cur[j + 1]) for j in range(0, len(cur) - 1, 2)]
         if len(cur) % 2:
-            nxt.append(cur[-1])
+            nxt.append(dataclasses.replace(cur[-1], chain=0))
         levels.append(nxt)
         cur = nxt
     return levels
@@ -158,7 +184,7 @@ def _tree_level(m, values, terms, name) -> tuple:
 def _shift_terms(lo, hi, k) -> list:
     """The :class:`_Term` of each CSD digit of ``value·k`` for a value in [lo, hi], with the
     digit's shift: ``[(shift, term), ...]``."""
-    return [(s, _Term(lo << s, hi << s, sign)) for s, sign in csd_digits(k)]
+    return [(s, _Term(lo << s, hi << s, sign, tz=s)) for s, sign in csd_digits(k)]
 
 
 def _shape_range(shape) -> tuple:
@@ -230,7 +256,7 @@ def _ramp_side_steps(view, r, name):
         def build(m, state, lv=lv):
             values, terms = _tree_level(m, state["v"], state["v_t"], f"{name}_k{lv}")
             return {"v": values, "v_t": terms}
-        steps.append(((("add", max(tm.width for tm in level)),), build))
+        steps.append(((("add", _chain(level)),), build))
     half = 1 << (r.g - 1) if r.g else 0
     if root.sign > 0:
         rlo, rhi = (root.lo + half) >> r.g, (root.hi + half) >> r.g
@@ -245,17 +271,22 @@ def _ramp_side_steps(view, r, name):
         m.d.comb += rounded.eq(total >> r.g)
         return {"v": rounded}
 
-    steps.append(((("add", root.width + 1),), rounding))
+    steps.append((_add_cost(_round_chain(root, r.g)), rounding))
     w = r.mu.width
+
+    def compare(m, state):
+        rounded = state["v"]
+        return {"v": rounded[:w], "lt": rounded < 0, "gt": rounded > one}
 
     def sat(m, state):
         mu = Signal(unsigned(w), name=f"{name}_mu")
-        rounded = state["v"]
-        m.d.comb += mu.eq(Mux(rounded < 0, Const(0, w),
-                              Mux(rounded > one, Const(one, w), rounded[:w])))
+        m.d.comb += mu.eq(Mux(state["lt"], Const(0, w),
+                              Mux(state["gt"], Const(one, w), state["v"])))
         return {"v": mu}
 
-    steps.append(((("add", rw), ("lut", 2)), sat))
+    # μ = sat(rounded, 0, 2^M): the comparisons, then the multiplexers
+    steps.append(((("add", rw),), compare))
+    steps.append(((("lut", 2),), sat))
     return steps
 
 
@@ -334,7 +365,7 @@ def _table_steps(lane, view, plan, name):
     if sh == 0:
         return
     dlo, dhi = -(1 << (dw - 1)), (1 << (dw - 1)) - 1
-    terms = [_Term(min(0, dlo << k), max(0, dhi << k)) for k in range(sh)]
+    terms = [_Term(min(0, dlo << k), max(0, dhi << k), tz=k) for k in range(sh)]
     levels = _tree_levels(terms)
 
     def first(m, state):
@@ -348,13 +379,12 @@ def _table_steps(lane, view, plan, name):
                                                                    f"{name}_l1")
         return {"s": state["s"], "p": values, "p_t": ts}
 
-    lane.step((("lut", 1),) + ((("add", max(t.width for t in levels[0])),) if levels else ()),
-              first)
+    lane.step((("lut", 1),) + ((("add", _chain(levels[0])),) if levels else ()), first)
     for lv, level in enumerate(levels[1:], start=2):
         def build(m, state, lv=lv):
             values, ts = _tree_level(m, state["p"], state["p_t"], f"{name}_l{lv}")
             return {"s": state["s"], "p": values, "p_t": ts}
-        lane.step((("add", max(t.width for t in level)),), build)
+        lane.step((("add", _chain(level)),), build)
     root = levels[-1][0] if levels else terms[0]
 
     def rounding(m, state):
@@ -363,7 +393,7 @@ def _table_steps(lane, view, plan, name):
         m.d.comb += step.eq((as_signed(state["p"][0]) + Const(1 << (sh - 1))) >> sh)
         return {"s": state["s"], "step": step}
 
-    lane.step((("add", root.width + 1),), rounding)
+    lane.step(_add_cost(_round_chain(root, sh)), rounding)
 
     def total(m, state):
         mu = Signal(unsigned(sw), name=f"{name}_mu")
@@ -394,7 +424,7 @@ def _consequent_lane(view, key, zs) -> _Lane:
             values, ts = terms(state) if lv == 1 else (state["v"], state["v_t"])
             values, ts = _tree_level(m, values, ts, f"{name}_l{lv}")
             return {"v": values, "v_t": ts}
-        lane.step((("add", max(t.width for t in level)),), build)
+        lane.step((("add", _chain(level)),), build)
 
     def finish(m, state):
         values, ts = terms(state) if not levels else (state["v"], state["v_t"])
@@ -413,7 +443,14 @@ def _consequent_lane(view, key, zs) -> _Lane:
             out[f"z{o}_{r}"] = z
         return out
 
-    lane.step((("add", root.width + 1),), finish)
+    # Z = Σ + const: the chain starts where both can be non-zero (no constant: wiring)
+    tzc = [(c & -c).bit_length() - 1 for *_, c, _, _, _ in (zs or ()) if c]
+    if root.sign < 0:
+        # a negation, or the constant minus the sum
+        bits = root.width + 1 - min([root.tz] + tzc)
+    else:
+        bits = root.width + 1 - max(root.tz, min(tzc)) if zs is not None and tzc else 0
+    lane.step(_add_cost(bits), finish)
     return lane
 
 
@@ -805,6 +842,23 @@ def _pick(state, segs, entries):
     return select(_addr(state, segs), entries) if segs else entries[0]
 
 
+def _pick_low(state, segs, entries, bits, key) -> dict:
+    """The first stage of :func:`_pick` split at address bit ``bits`` (:func:`select_low`), as
+    state: the variable partial results under ``key`` (registered at a cut), the constant ones
+    under ``key + "_t"`` (wiring, never registered)."""
+    parts = select_low(_addr(state, segs), entries, bits) if segs else [entries[0]]
+    return {key: [v for v in parts if not isinstance(v, int)],
+            key + "_t": [v if isinstance(v, int) else None for v in parts]}
+
+
+def _pick_high(state, segs, bits, key):
+    """The second stage: the entry of :func:`_pick` from the partial results of
+    :func:`_pick_low` under ``key``."""
+    it = iter(state[key])
+    parts = [next(it) if v is None else v for v in state[key + "_t"]]
+    return select(_addr(state, segs), parts, low=bits) if segs else parts[0]
+
+
 def _cell_lane(top, cell, nodes) -> _Lane:
     """The strength of an active cell: the two degrees of each grid input selected by its
     segment, the min tree or the prod chain, the weights of the candidate rules and their
@@ -890,7 +944,8 @@ def _cell_lane(top, cell, nodes) -> _Lane:
                                                      view.rules[r].shift] for r in rules]))
         return {"o": osig}
 
-    lane.step((("lut", max(1, sum(top._seg_bits))),), finish)
+    # the weighted strengths selected (none to select when every weight is 1)
+    lane.step((("lut", max(1, sum(top._seg_bits))),) if weights != [(1, 0)] else (), finish)
     return _carrying(lane, "seg")
 
 
@@ -915,19 +970,34 @@ def _z_lane(top, o, cell) -> _Lane:
     half = 1 << (out.z_shift - 1) if out.z_shift else 0
     lane = _Lane(f"z{o}_c{cell}")
     wz = bits_for_range(zl, zh, signed=True)
+    # the selection in two stages (a cut between them): the low address bits, the high ones
+    lo_bits = sum(top._seg_bits) // 2
+    lins = consts = None
+    if consts_only is None:
+        lins = [_lin_name(cons[r].aq) for r in rules]
+        consts = [(cons[r].cq << view.n) + half for r in rules]
+
+    def select_low(m, state):
+        out = {k: v for k, v in state.items() if k.startswith("seg")}
+        if consts_only is not None:
+            return dict(out, **_pick_low(state, segs, consts_only, lo_bits, "zp"))
+        values = [state.get(k, Const(0, 1)) for k in lins]
+        out.update(_pick_low(state, segs, values, lo_bits, "lp"))
+        # the width of the linear parts (wiring, never registered)
+        out["lw_t"] = max(len(v) for v in values)
+        return dict(out, **_pick_low(state, segs, consts, lo_bits, "cp"))
 
     def select(m, state):
         if consts_only is not None:
             z = Signal(signed(wz), name=f"z{o}_c{cell}")
             # the rules' Z are constants, selected
-            m.d.comb += z.eq(_pick(state, segs, consts_only))
+            m.d.comb += z.eq(_pick_high(state, segs, lo_bits, "zp"))
             return {"z": z}
-        lins = [state.get(_lin_name(cons[r].aq), Const(0, 1)) for r in rules]
-        consts = [(cons[r].cq << view.n) + half for r in rules]
-        lin = Signal(signed(max(len(v) for v in lins) + 1), name=f"z{o}_c{cell}_lin")
+        lin = Signal(signed(state["lw_t"] + 1), name=f"z{o}_c{cell}_lin")
         const = Signal(signed(max(c.bit_length() for c in consts) + 2), name=f"z{o}_c{cell}_c")
         # the cell's rule: its linear part and its constant, selected by the segments
-        m.d.comb += [lin.eq(_pick(state, segs, lins)), const.eq(_pick(state, segs, consts))]
+        m.d.comb += [lin.eq(_pick_high(state, segs, lo_bits, "lp")),
+                     const.eq(_pick_high(state, segs, lo_bits, "cp"))]
         return {"lin": lin, "c": const}
 
     def total(m, state):
@@ -939,7 +1009,8 @@ def _z_lane(top, o, cell) -> _Lane:
         m.d.comb += z.eq(full >> out.z_shift if out.z_shift else full)
         return {"z": z}
 
-    lane.step((("lut", max(1, sum(top._seg_bits))),), select)
+    lane.step((("lut", max(1, lo_bits)),), select_low)
+    lane.step((("lut", max(1, sum(top._seg_bits) - lo_bits)),), select)
     lane.step((("add", wz + out.z_shift + 1),), total)
     return lane
 

@@ -126,7 +126,7 @@ def _options():
                     "sum,out (the coarse cuts), " + ",".join(IPM_CUTS) + " (Fuzzy-PI IPM, first), "
                     "mfm_1..mfm_K (MF steps),om_1..om_K (strength steps),wm_in,t1..tD-1 (adder "
                     "tree levels),fp2f_a,fp2f_l<k>,fp2f_g,fp2f,d1..d26,div,f2fp_s,f2fp_r "
-                    "(binary32) / fp2f,d1..dK,div,sign "
+                    "(binary32) / fp2f_c,fp2f,d1..dK,div,sign "
                     "(fixed)"}, convert=_cut_list),
         Option("divider", ("--divider",), {
             "choices": DIVIDERS, "default": None,

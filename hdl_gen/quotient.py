@@ -56,8 +56,9 @@ def quotient_cuts(plan, divider="binary32", *, steps=None, levels=None) -> tuple
     that shifts by 2**k, k from the numerator's top level down to 0), ``fp2f_g`` (after the
     rounding decision, before the 31-bit increment), ``fp2f``, ``d1`` .. ``d26``
     (after step j of :class:`FDiv`; ``d26`` is before its rounding), ``div``, ``f2fp_s`` (after
-    the F2FP alignment shifter), ``f2fp_r`` (after its rounding). fixed: ``fp2f`` (after the
-    operand and rounding bias), ``d1`` .. ``d<K−1>`` (after step j of the K-step divider),
+    the F2FP alignment shifter), ``f2fp_r`` (after its rounding). fixed: ``fp2f_c`` (the
+    operand and rounding bias adder split in two: after its low half and carry), ``fp2f``
+    (after the operand and rounding bias), ``d1`` .. ``d<K−1>`` (after step j of the K-step divider),
     ``div`` (after step K), ``sign`` (after −q and the saturation comparisons, before the
     multiplexers of the sign). ``steps`` (fixed only) sets K, at least :func:`fixed_steps`, and
     ``levels`` (binary32 only) the normaliser levels L of the cut names, at least
@@ -71,7 +72,7 @@ def quotient_cuts(plan, divider="binary32", *, steps=None, levels=None) -> tuple
         levels = tuple(f"fp2f_l{k}" for k in reversed(range(_check_levels(plan, levels))))
         return ("fp2f_a",) + levels + ("fp2f_g", "fp2f") + steps + ("div", "f2fp_s", "f2fp_r")
     k = _check_steps(plan, steps)
-    return ("fp2f",) + tuple(f"d{j}" for j in range(1, k)) + ("div", "sign")
+    return ("fp2f_c", "fp2f") + tuple(f"d{j}" for j in range(1, k)) + ("div", "sign")
 
 
 def fp2f_levels(plan) -> int:
@@ -117,7 +118,11 @@ def quotient_segments(plan, divider, d, *, steps=None) -> dict:
         seg["f2fp_r"] = d.add(n + 2)
         seg["out"] = d.lut(3)
     else:
-        seg["fp2f"] = d.add(wn + 1) + d.lut()
+        # the bias adder: its low half and carry (fp2f_c, with the operand's inversion), the
+        # high half; without the cut both in one stage
+        low, split, top = _bias_split(plan)
+        seg["fp2f_c"] = d.lut() + d.add(split - low)
+        seg["fp2f"] = d.add(top - split + 1)
         k = _check_steps(plan, steps)
         for j in range(1, k):
             seg[f"d{j}"] = d.add(wden + 1) + d.lut()
@@ -127,6 +132,17 @@ def quotient_segments(plan, divider, d, *, steps=None) -> dict:
         # the sign, DEN = 0 and out_valid multiplexers
         seg["out"] = d.lut(3)
     return seg
+
+
+def _bias_split(plan) -> tuple:
+    """``(low, split, top)`` of the fixed divider's bias adder: its carry chain starts at bit
+    ``low`` (below, one addend is 0), the cut ``fp2f_c`` splits it at bit ``split``, its
+    operands have ``top`` bits."""
+    s = plan.n - plan.zf
+    up, down = max(0, s), max(0, -s)
+    top = max(plan.num.width + up + 1, plan.den.width + down)
+    low = max(up + 1, down)
+    return low, (low + top) // 2, top
 
 
 def _check_steps(plan, steps) -> int:
@@ -296,10 +312,25 @@ class QuotientPath:
         m.d.comb += a2.eq(num << (up + 1))
         x = Signal(w + k, name="q_x")
         # X' = floor((|A|·2^(s+ + 1) + B·2^s- − neg) / 2^t): the rounding bias folded in
-        biased = Mux(neg, ~a2, a2).as_unsigned() + (den << down)
+        if "fp2f_c" in self.stages:
+            # the adder in two halves: the low one and its carry, then the high one
+            _, split, _ = _bias_split(plan)
+            ea, eb = Mux(neg, ~a2, a2).as_unsigned(), (den << down).as_unsigned()
+            lo = Signal(split + 1, name="q_bias_lo")
+            m.d.comb += lo.eq(ea[:split] + eb[:split])
+            part = cut("fp2f_c", {"valid": valid, "lo": lo, "a_hi": ea[split:],
+                                  "b_hi": eb[split:] if len(eb) > split else Const(0, 1),
+                                  "den": den, "neg": neg, "den_zero": self.den_zero})
+            valid, den, neg = part["valid"], part["den"], part["neg"]
+            den_zero = part["den_zero"]
+            hi = part["a_hi"] + part["b_hi"] + part["lo"][split]
+            biased = Cat(part["lo"][:split], hi)
+        else:
+            biased = Mux(neg, ~a2, a2).as_unsigned() + (den << down)
+            den_zero = self.den_zero
         m.d.comb += x.eq(biased[t:t + w + k])
         data = cut("fp2f", {"valid": valid, "x": x, "den": den, "neg": neg,
-                            "den_zero": self.den_zero})
+                            "den_zero": den_zero})
 
         # restoring steps, quotient bit of weight 2^i at step K − i
         rem = data["x"]

@@ -120,8 +120,8 @@ def test_quotient_fixed_matches_golden(spec, every):
     num += [a for a, _ in extra]
     den += [b for _, b in extra]
     cuts = quotient_cuts(plan, "fixed")
-    # fp2f, d1 .. d{K-1}, div, sign
-    assert len(cuts) == fixed_steps(plan) + 2
+    # fp2f_c, fp2f, d1 .. d{K-1}, div, sign
+    assert len(cuts) == fixed_steps(plan) + 3
     stages = () if not every else tuple(c for j, c in enumerate(cuts)
                                         if j % every == 0 or c in ("div", "sign"))
     dut = Quotient(plan=plan, divider="fixed", stages=stages)
