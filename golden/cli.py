@@ -29,7 +29,7 @@ import sys
 
 import numpy as np
 
-__all__ = ["main", "build_parser", "eval_csv"]
+__all__ = ["main", "build_parser"]
 
 PROG = "python -m golden"
 
@@ -196,19 +196,6 @@ def _cmd_mse_random(args, mse):
         except OSError as exc:
             raise CLIError(f"cannot write --report {args.report}: {exc.strerror}") from None
     return 0 if rate >= mse.RANDOM_PASS_RATE else 1
-
-
-def eval_csv(spec, text, *, warn=None, divider: str = "binary32", rules: str = "all") -> str:
-    """Evaluate the golden TS-FIM of ``spec`` on CSV text with float columns ``x0,x1``.
-
-    The model is :func:`golden.general.model.evaluate` on the spec's general form
-    (:func:`golden.general.convert.controller_plan`). Returns CSV text with columns
-    ``x0_int,x1_int,vd_int,vd`` (raw ``[sV.N]`` integers and the exact decimal value of the
-    output, ``vd = vd_int / 2^N`` unless the consequents reach beyond [-1, 1) and widen the
-    output's scale). ``warn`` receives one line for inputs
-    outside the ``[sV.N]`` range (clamped) and for ignored columns.
-    """
-    return _eval_bytes(spec, text, warn=warn, divider=divider, rules=rules).decode()
 
 
 #: Inputs of the eval workers, set before they are forked (so nothing large is pickled).

@@ -27,7 +27,7 @@ import re
 from amaranth.hdl import Signal, Value
 
 __all__ = ["KEEP_CUTS", "check_stages", "register_cut", "keep_registers", "data_register",
-           "control_reset_only", "data_registers_reset"]
+           "control_reset_only"]
 
 _DATA_RESET = contextvars.ContextVar("hdl_gen_data_reset", default=True)
 
@@ -40,12 +40,6 @@ def control_reset_only():
         yield
     finally:
         _DATA_RESET.reset(token)
-
-
-def data_registers_reset() -> bool:
-    """Whether data registers built now reset to 0 with ``rst`` (False inside
-    :func:`control_reset_only`)."""
-    return _DATA_RESET.get()
 
 
 def data_register(shape, *, name: str) -> Signal:

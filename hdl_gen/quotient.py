@@ -24,7 +24,7 @@ from amaranth.lib.wiring import In, Out
 
 from .float32 import F2FP, FDiv, FP2F
 from .pipeline import check_stages, register_cut
-from .variants import delay_to, latency
+from .variants import latency
 
 __all__ = ["DIVIDERS", "QUOTIENT_CUTS", "PLAN_ATTRIBUTES", "QuotientPath", "Quotient", "quotient_cuts",
            "fixed_steps", "fp2f_levels", "quotient_segments"]
@@ -194,18 +194,6 @@ class QuotientPath:
     def latency(self) -> int:
         """Clock cycles from ``num``/``den`` to ``vd``: one per enabled cut."""
         return latency(self.stages)
-
-    def probe_cut(self, name: str):
-        """The cut that closes the segment computing the probe ``name`` (None: the output)."""
-        table = {"a_f32": "fp2f", "b_f32": "fp2f", "q_f32": "div", "vd": None,
-                 "den_zero": self.cuts[0]}
-        if name not in table:
-            raise ValueError(f"probe must be one of {sorted(table)}, not {name!r}")
-        return table[name]
-
-    def probe_delay(self, name: str) -> int:
-        """Clock cycles from ``num``/``den`` to the probe ``name``."""
-        return delay_to(self.cuts, self.stages, self.probe_cut(name))
 
     def build(self, m, valid, num, den, zero=0):
         """Add the path to ``m``; return ``(valid, vd)`` at its end (vd = ``zero`` when den = 0,

@@ -123,11 +123,6 @@ class TableMF(wiring.Component):
         """Clock cycles from x to mu: 0 (combinational), 1 when ``registered``."""
         return int(self._registered)
 
-    @property
-    def rom_bits(self) -> int:
-        """Bits of the ROM: 2^b words of ``M + 1 + d_width`` bits."""
-        return len(self._words) * (self._s_width + self._d_width)
-
     def elaborate(self, platform):
         m = Module()
         n, b, sh = self._n, self._plan.b, self._plan.shift

@@ -7,9 +7,7 @@ order (:mod:`hdl_gen.pipeline`); a variant is a choice of enabled cuts. This mod
   (:data:`TSFIMM_PRESETS`) and for the TS-FIMM inside a Fuzzy-PI (:data:`FUZZYPI_PRESETS`, where
   the IM's output register is the one register of the one-shot variant);
 - :func:`latency`, the one latency rule: each enabled cut is one register on every path, so a
-  block's latency is the number of its enabled cuts;
-- :func:`delay_to`, the clock cycles from a block's inputs to a signal computed in the segment
-  closed by a given cut (what the testbenches read for their probes).
+  block's latency is the number of its enabled cuts.
 
 The TS-FIMM, the OFM, the quotient, the Fuzzy-PI tops, the generator and the testbench matrix
 read these; none repeats them.
@@ -17,7 +15,7 @@ read these; none repeats them.
 
 from __future__ import annotations
 
-__all__ = ["ARCHS", "TSFIMM_PRESETS", "FUZZYPI_PRESETS", "latency", "delay_to", "preset_name",
+__all__ = ["ARCHS", "TSFIMM_PRESETS", "FUZZYPI_PRESETS", "latency", "preset_name",
            "StagedPipeline"]
 
 #: The two variants of the paper (docs/spec.md §5), one-shot first.
@@ -35,17 +33,6 @@ FUZZYPI_PRESETS = {"oneshot": (), "pipeline": TSFIMM_PRESETS["pipeline"]}
 def latency(stages) -> int:
     """Clock cycles through a block with the enabled cuts ``stages``: one per cut."""
     return len(tuple(stages))
-
-
-def delay_to(order, stages, cut) -> int:
-    """Clock cycles from a block's inputs to a signal of the segment closed by ``cut``.
-
-    ``order`` is the block's cut points in pipeline order, ``stages`` the enabled ones; ``cut``
-    None means the block's output (every enabled cut counts).
-    """
-    order = tuple(order)
-    end = len(order) if cut is None else order.index(cut)
-    return sum(1 for s in stages if order.index(s) < end)
 
 
 def preset_name(stages, presets=TSFIMM_PRESETS) -> str | None:

@@ -110,8 +110,6 @@ class Top:
             n.startswith("ysp") for n in names)
 
 
-_MODULE = re.compile(r"^(\(\*[^\n]*\*\)\s*\n)*module\s+([A-Za-z_][A-Za-z0-9_$]*)\s*\(",
-                     re.M)
 _PORT = re.compile(r"^\s*(input|output)\s+(signed\s+)?(?:\[(\d+):(\d+)\]\s+)?"
                    r"([A-Za-z_][A-Za-z0-9_$]*)\s*;", re.M)
 

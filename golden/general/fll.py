@@ -36,7 +36,6 @@ on an output, ``lock-previous: true``, a height other than 1, disabled variables
 from __future__ import annotations
 
 import math
-import re
 import warnings
 
 from golden.spec import SpecWarning
@@ -268,9 +267,6 @@ def _output(var, path, k, index, degenerate):
                 dline, aggregation)
     except ValueError as exc:
         fail(path, var.line, str(exc))
-
-
-_TOKEN = re.compile(r"\S+")
 
 
 def _rule(text, line, path, inputs, outputs, out_terms, in_names, out_names):

@@ -27,11 +27,8 @@ from ..quantise import rhu
 from ..quotient import binary32_quotient, check_divider, fixed_quotient, fixed_quotient_int
 from .plan import GeneralMFPlan, GeneralPlan, StepPlan
 
-__all__ = ["TRACE_KEYS", "INT64_BITS", "BINARY32_FRAC_BITS", "evaluate", "evaluate_pair",
+__all__ = ["INT64_BITS", "BINARY32_FRAC_BITS", "evaluate", "evaluate_pair",
            "degree", "divider_violation"]
-
-#: Keys of :func:`evaluate`'s result with ``trace=True`` (``vd`` alone without).
-TRACE_KEYS = ("x", "mu", "s", "o", "z", "num", "den", "vd")
 
 #: Samples per internal block.
 _BLOCK = 1 << 15

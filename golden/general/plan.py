@@ -251,10 +251,6 @@ class GeneralPlan:
     def So(self) -> int:         # noqa: N802 (the contract's name)
         return self.so
 
-    @property
-    def n_outputs(self) -> int:
-        return len(self.outputs)
-
     def to_dict(self) -> dict:
         """The port scaling and the main formats, for the JSON sidecar."""
         return {

@@ -51,17 +51,10 @@ import numpy as np
 from golden.spec import N_RANGE
 from golden.validate import check_int
 
-from .system import MF, MF_POINTS, PIECEWISE_KINDS, SMOOTH_KINDS
+from .system import MF, PIECEWISE_KINDS, SMOOTH_KINDS
 
-__all__ = ["exact_mf", "check_mf", "MATLAB_NAMES", "TablePlan", "table_plan", "table_degree",
+__all__ = ["exact_mf", "check_mf", "TablePlan", "table_plan", "table_degree",
            "table_raw_grid", "M_RANGE"]
-
-#: MATLAB's name of each kind (the ``.fis`` type).
-MATLAB_NAMES = {
-    "rt": "linzmf", "lt": "linsmf", "tri": "trimf",
-    "trap": "trapmf", "gauss": "gaussmf", "gauss2": "gauss2mf", "gbell": "gbellmf",
-    "sig": "sigmf", "dsig": "dsigmf", "psig": "psigmf", "z": "zmf", "s": "smf", "pi": "pimf",
-}
 
 #: Allowed fractional bits M of a table's degrees.
 M_RANGE = (1, 40)

@@ -30,7 +30,6 @@ import argparse
 import json
 import re
 import sys
-import time
 from pathlib import Path
 
 __all__ = ["build_parser", "main", "run"]
