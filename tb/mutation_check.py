@@ -351,22 +351,11 @@ def mutate(design, label: str, system=None):
 
 def golden_system(spec, *, n=None, t=None):
     """The golden side's own system of ``spec`` (None: the paper's controller; a FuzzySystem,
-    e.g. an imported file; a v1 or v2 TOML path) at ``n``, ``t`` (None: the spec's)."""
-    import dataclasses
+    e.g. an imported file; a v1 or v2 TOML path) at ``n``, ``t`` (None: the spec's): the
+    system of :func:`golden.general.convert.load_controller`."""
+    from golden.general.convert import load_controller
 
-    from golden.general.convert import from_controller, load_any
-    from golden.general.system import FuzzySystem
-    from golden.spec import ControllerSpec, paper_controller
-
-    res = {k: v for k, v in (("n", n), ("t", t)) if v is not None}
-    if spec is None:
-        return from_controller(paper_controller(**res))
-    if isinstance(spec, FuzzySystem):
-        return dataclasses.replace(spec, **res)
-    loaded = spec if isinstance(spec, ControllerSpec) else load_any(spec, n=n, t=t)
-    if isinstance(loaded, ControllerSpec):
-        return from_controller(loaded.with_resolution(n=n, t=t))
-    return loaded
+    return load_controller(spec, n=n, t=t).system
 
 
 def _check(design, *, sim, label, test_module, env, test_filter=None):

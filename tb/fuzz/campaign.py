@@ -209,15 +209,11 @@ def _shape(system) -> dict:
 
 
 def _bench_system(case: FuzzCase, spec_path: Path):
-    """The golden side's reading of the spec file the generator read."""
-    if case.v1 is None:
-        from golden.general.spec_toml import load_system
+    """The golden side's reading of the spec file the generator read (v1 or v2:
+    :func:`golden.general.convert.load_controller`)."""
+    from golden.general.convert import load_controller
 
-        return load_system(spec_path)
-    from golden.general.convert import from_controller
-    from golden.spec import load_spec
-
-    return from_controller(load_spec(spec_path))
+    return load_controller(spec_path).system
 
 
 def run_case(seed: int, *, random_samples: int = MIN_RANDOM, short_samples: int = 500,
