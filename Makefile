@@ -107,7 +107,7 @@ else
 	$(TESTENV) $(PYTHON) -m tb.mutation_check --spec specs/two_outputs.toml --report reports/mutation.md
 endif
 
-## active-equivalence  --rules active equals --rules all at every input pair, N = 8 (Verilator): reports/active_equivalence.md
+## active-equivalence  --rules active equals --rules all at every input pair, N = 8 (the bulk harness, Verilator): reports/active_equivalence.md
 active-equivalence:
 	$(TESTENV) $(PYTHON) -m tb.active_equivalence --report reports/active_equivalence.md
 

@@ -3,11 +3,11 @@
 ``python -m tb.active_equivalence [--report reports/active_equivalence.md]``
 
 For each configuration (spec, architecture) both tops are generated, built with Verilator and
-driven with every (x0, x1) pair one per clock (:mod:`tb.cocotb_exhaustive`); each is compared
-on every cycle with the golden model (every rule), and the two output streams are compared
-with each other, value for value. Specs: the paper's controller (T = 4 and 10), ``specs/example_5x3.toml``
-and random specs that satisfy the active-rule precondition
-(:func:`golden.spec.random_active_spec`).
+driven through the bulk harness (:mod:`tb.bulk`, ``kind="exhaustive"``) with every (x0, x1)
+pair one per clock; each is compared on every cycle with the golden model (every rule). Both
+equal to the golden model on every pair means they equal each other on every pair. Specs: the
+paper's controller (T = 4 and 10), ``specs/example_5x3.toml`` and random specs that satisfy the
+active-rule precondition (:func:`golden.spec.random_active_spec`).
 """
 
 from __future__ import annotations
@@ -16,8 +16,6 @@ import argparse
 import sys
 import time
 from pathlib import Path
-
-import numpy as np
 
 __all__ = ["CONFIGS", "compare", "main"]
 
@@ -52,36 +50,34 @@ def _random(seed):
     return random_active_spec(seed, n=8)
 
 
-def compare(label, spec, arch, options=None, *, sim="verilator") -> dict:
-    """Both rule sets of one configuration on every pair; a record of counts."""
-    from tb.launch import SIM_BUILD, build, config_name, generate, run
+def compare(label, spec, arch, options=None) -> dict:
+    """Both rule sets of one configuration on every pair (the bulk harness); a record of
+    counts."""
+    from hdl_gen.generate import build as hdl_build
+    from tb.bulk.check import check_stream
+    from tb.bulk.golden_side import golden_config
+    from tb.bulk.stimulus import exhaustive_count
+    from tb.bulk.verilated import build_library, ports_of
 
     options = dict(options or {})
-    streams, rec = {}, {"config": label, "arch": arch, "n": spec.n, "t": spec.t, "sim": sim,
-                        "options": " ".join(f"--{k} {v}" for k, v in options.items()) or "-"}
+    rec = {"config": label, "arch": arch, "n": spec.n, "t": spec.t,
+           "options": " ".join(f"--{k} {v}" for k, v in options.items()) or "-"}
     for rules in ("all", "active"):
-        design = generate("tsfimm", arch=arch, spec=spec, rules=rules, **options)
-        rec[f"{rules}_latency"] = design.meta["latency"]
-        build_dir = SIM_BUILD / config_name("tsfimm", sim=sim, arch=arch, n=spec.n, t=spec.t,
-                                            tag=f"exh_{design.name}")
-        build_dir.mkdir(parents=True, exist_ok=True)
-        spec_path = build_dir / "spec.toml"
-        spec_path.write_text(spec.to_toml())
-        dump = build_dir / "vd.npy"
-        handle = build(design, sim=sim, build_dir=build_dir)
+        kwargs = {"design": "tsfimm", "arch": arch, "spec": spec, "rules": rules, **options}
+        gen = hdl_build(**kwargs)
+        inputs, outputs = ports_of(gen.meta)
+        lib = build_library(gen.verilog, top=gen.name, inputs=inputs, outputs=outputs)
         t0 = time.perf_counter()
-        result = run(handle, test_module="tb.cocotb_exhaustive",
-                     env={"TB_DESIGN": "tsfimm", "TB_ARCH": arch, "TB_N": spec.n,
-                          "TB_T": spec.t, "TB_SPEC": str(spec_path), "TB_DUMP": str(dump)})
-        rec[f"{rules}_name"] = design.name
-        rec[f"{rules}_checked"] = result.total("checked_valid")
-        rec[f"{rules}_mismatches"] = result.total("mismatches")
+        res = check_stream(lib, golden_config(kwargs, gen.meta),
+                           latency=int(gen.meta["latency"]), samples=exhaustive_count(inputs),
+                           kind="exhaustive", seed=1, gaps=False)
+        rec[f"{rules}_latency"] = gen.meta["latency"]
+        rec[f"{rules}_name"] = gen.name
+        rec[f"{rules}_checked"] = res.samples
+        rec[f"{rules}_mismatches"] = res.mismatches
         rec[f"{rules}_seconds"] = round(time.perf_counter() - t0, 1)
-        streams[rules] = np.load(dump)
-    a, b = streams["all"], streams["active"]
-    rec["pairs"] = int(a.size)
-    rec["differ"] = int(np.count_nonzero(a != b)) if a.size == b.size else -1
-    rec["ok"] = (a.size == b.size == (1 << (2 * (spec.n + 1))) and rec["differ"] == 0
+    rec["pairs"] = 1 << (2 * (spec.n + 1))
+    rec["ok"] = (rec["all_checked"] == rec["active_checked"] == rec["pairs"]
                  and rec["all_mismatches"] == rec["active_mismatches"] == 0)
     return rec
 
@@ -92,20 +88,20 @@ def report_markdown(records, *, command, seconds) -> str:
     tools = tool_versions()
     lines = ["# `--rules active` against `--rules all`: every input pair at N = 8", "",
              "Both tops of each configuration are generated, built with Verilator and driven "
-             "with every (x0, x1) pair of [s9.8] x [s9.8] (262,144 pairs, one per clock); each "
-             "is compared on every cycle with the golden model "
-             "`golden.general.model.evaluate` (every rule), "
-             "and the two output streams with each other.", "",
+             "through the bulk harness (`tb.bulk`) with every (x0, x1) pair of [s9.8] x [s9.8] "
+             "(262,144 pairs, one per clock); each is compared on every cycle with the golden "
+             "model `golden.general.model.evaluate` (every rule), so where both match it on "
+             "every pair they equal each other.", "",
              f"Command: `{command}`  ",
-             f"Machine: {tools['machine']} (shared, loaded); {tools['verilator']}; cocotb "
-             f"{tools['cocotb']}.  ", f"Wall time: {seconds / 60:.1f} min.", "",
+             f"Machine: {tools['machine']} (shared, loaded); {tools['verilator']}.  ",
+             f"Wall time: {seconds / 60:.1f} min.", "",
              "| spec | arch | options | latency all / active | pairs | all: mismatches vs "
-             "golden | active: mismatches vs golden | pairs where active != all | result |",
-             "|---|---|---|---:|---:|---:|---:|---:|---|"]
+             "golden | active: mismatches vs golden | result |",
+             "|---|---|---|---:|---:|---:|---:|---|"]
     for r in records:
         lines.append(f"| {r['config']} | {r['arch']} | {r['options']} | {r['all_latency']} / "
                      f"{r['active_latency']} | {r['pairs']} | {r['all_mismatches']} | "
-                     f"{r['active_mismatches']} | {r['differ']} | "
+                     f"{r['active_mismatches']} | "
                      f"{'equal' if r['ok'] else 'DIFFERENT'} |")
     return "\n".join(lines) + "\n"
 
@@ -125,7 +121,7 @@ def main(argv=None) -> int:
     for label, make, arch, options in chosen:
         records.append(compare(label, make(), arch, options))
         r = records[-1]
-        print(f"{label} {arch} {r['options']}: {r['pairs']} pairs, {r['differ']} differ, mismatches "
+        print(f"{label} {arch} {r['options']}: {r['pairs']} pairs, mismatches "
               f"{r['all_mismatches']}/{r['active_mismatches']} -> "
               f"{'equal' if r['ok'] else 'DIFFERENT'}", flush=True)
         if args.report:
