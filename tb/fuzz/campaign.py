@@ -9,7 +9,7 @@ For each seed, :func:`fuzz_case` draws one configuration, deterministically:
   [6, 14], T in [3, 8]), on some seeds with smooth MFs (every kind of
   ``golden.general.system.SMOOTH_KINDS``, tables of docs/numerics.md §2.1), on some seeds a
   full grid (so that the active-rule precondition may hold); on some seeds a v1 spec
-  (``golden.spec.random_spec`` or ``golden.active.random_active_spec``: two inputs, N in
+  (``golden.spec.random_spec`` or ``golden.spec.random_active_spec``: two inputs, N in
   [4, 20], T in [2, 12]) written as a v1 file, which the generator loads through
   ``golden.general.convert.from_controller``;
 - every option the machine takes: the architecture; for a pipeline the preset, a random
@@ -338,7 +338,7 @@ def report_markdown(records: list, *, command: str, seconds: float) -> str:
         "edges, inputs without MFs, full grids or sparse rule lists with don't-cares, "
         "negations, OR and weights, `min` or `prod`, 1..3 outputs, `wtaver` or `wtsum`; on "
         "some seeds smooth MFs of every kind, on some a full grid) or a random v1 spec "
-        "(`golden.spec.random_spec`, `golden.active.random_active_spec`, read through "
+        "(`golden.spec.random_spec`, `golden.spec.random_active_spec`, read through "
         "`from_controller`), and every option the machine takes: the architecture, the "
         "pipeline preset or a random subset of every cut point or the placement for a random "
         "`--fmax` on a random `--target`, the divider where the system is `wtaver`, "
