@@ -31,7 +31,7 @@ from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 __all__ = ["LATENCY", "TARGETS", "MODEL_FILE", "ECP5_WIDTH", "RegisteredMultiplier",
-           "sim_models", "model_text"]
+           "sim_models", "model_text", "with_models"]
 
 #: Register levels of a :class:`RegisteredMultiplier`: input, pipeline, output.
 LATENCY = 3
@@ -120,6 +120,16 @@ class RegisteredMultiplier(wiring.Component):
         ports.update({"i_SIGNEDA": Const(1, 1), "i_SIGNEDB": Const(1, 1),
                       "i_SOURCEA": Const(0, 1), "i_SOURCEB": Const(0, 1),
                       "i_CLK0": ClockSignal(), "i_CE0": Const(1, 1), "i_RST0": Const(0, 1)})
+        # every other pin connected (the shift chain and clocks 1..3 unused)
+        ports.update({f"i_{pin}{j}": Const(0, 1) for pin in ("CLK", "CE", "RST")
+                      for j in range(1, 4)})
+        ports.update({f"i_{pin}{j}": Const(0, 1) for pin in ("SRIA", "SRIB")
+                      for j in range(ECP5_WIDTH)})
+        unused = Signal(5 * ECP5_WIDTH + 1, name="unused")
+        ports.update({f"o_{pin}{j}": unused[k * ECP5_WIDTH + j]
+                      for k, pin in enumerate(("ROA", "ROB", "ROC", "SROA", "SROB"))
+                      for j in range(ECP5_WIDTH)})
+        ports["o_SIGNEDP"] = unused[-1]
         params = {f"p_REG_{reg}_CLK": "CLK0" for reg in ("INPUTA", "INPUTB", "PIPELINE",
                                                           "OUTPUT")}
         params.update({f"p_REG_{reg}_{kind}": f"{kind}0" for reg in ("INPUTA", "INPUTB",
@@ -142,10 +152,22 @@ class RegisteredMultiplier(wiring.Component):
 _INSTANCE_RE = re.compile(r"^\s*\\?(" + "|".join(_MODELS) + r")\s", re.M)
 
 
+def _defined(verilog: str, module: str) -> bool:
+    return re.search(r"^\s*module\s+\\?" + module + r"\b", verilog, re.M) is not None
+
+
 def sim_models(verilog: str) -> tuple:
     """File names of the simulation models ``verilog`` needs (the primitives it instantiates
-    that no simulator knows: :data:`MODEL_FILE`), sorted; ``()`` for none."""
-    return tuple(sorted({_MODELS[m] for m in _INSTANCE_RE.findall(verilog)}))
+    and does not define, that no simulator knows: :data:`MODEL_FILE`), sorted; ``()`` for
+    none."""
+    return tuple(sorted({_MODELS[m] for m in _INSTANCE_RE.findall(verilog)
+                         if not _defined(verilog, m)}))
+
+
+def with_models(verilog: str) -> str:
+    """``verilog`` followed by the models of :func:`sim_models` (one text for a simulator;
+    never for synthesis, where the primitives are the tool's)."""
+    return verilog + "".join("\n" + model_text(m) for m in sim_models(verilog))
 
 
 def model_text(name: str) -> str:

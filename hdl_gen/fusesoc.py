@@ -3,8 +3,9 @@
 ``python -m hdl_gen generate`` writes, beside ``<name>.v`` and ``<name>.json`` of a tsfimm,
 fuzzypi or fuzzypi3 top:
 
-- ``<name>.core``: VLNV ``tsfuzzy:ip:<name>:<version>``, fileset ``rtl`` (the Verilog) and
-  ``tb`` (the testbench), targets ``lint`` (Verilator ``--lint-only -Wall`` with the waivers of
+- ``<name>.core``: VLNV ``tsfuzzy:ip:<name>:<version>``, fileset ``rtl`` (the Verilog),
+  ``models`` (the simulation models written beside it, e.g. ``MULT18X18D.v`` of a design placed
+  for ECP5, :mod:`hdl_gen.dsp`; only when it has some) and ``tb`` (the testbench), targets ``lint`` (Verilator ``--lint-only -Wall`` with the waivers of
   :data:`hdl_gen.lint.VERILATOR_WAIVERS`), ``sim`` (Icarus, the testbench) and ``synth``
   (Yosys ``synth_xilinx``);
 - ``<name>_tb.v``: a testbench that drives :data:`VECTORS` samples with a pseudo-random valid
@@ -284,6 +285,13 @@ def core_file(meta) -> str:
     name = meta["name"]
     p = meta["parameters"]
     waivers = "".join(f"\n          - -Wno-{w}" for w in VERILATOR_WAIVERS)
+    models = meta.get("sim_models", ())
+    # the simulation models of the primitives it instantiates (hdl_gen.dsp): lint and sim
+    # read them, synthesis never (its tool has the primitives)
+    model_set = ("\n  models:\n    files:" + "".join(f"\n      - {f}" for f in models)
+                 + "\n    file_type: verilogSource") if models else ""
+    lint_sets = "\n    filesets: [rtl, models]" if models else ""
+    sim_sets = "[rtl, models, tb]" if models else "[rtl, tb]"
     return f"""CAPI=2:
 # Written by hdl_gen {meta['version']} (tsfuzzy-hdl) beside {name}.v; regenerate, do not edit.
 name: {vlnv(meta)}
@@ -294,7 +302,7 @@ filesets:
   rtl:
     files:
       - {name}.v
-    file_type: verilogSource
+    file_type: verilogSource{model_set}
   tb:
     files:
       - {name}_tb.v
@@ -305,7 +313,7 @@ targets:
     filesets: [rtl]
     toplevel: {name}
   lint:
-    <<: *default
+    <<: *default{lint_sets}
     description: Verilator --lint-only -Wall with the waivers of docs/lint.md
     default_tool: verilator
     tools:
@@ -316,7 +324,7 @@ targets:
   sim:
     description: Icarus, {name}_tb against golden vectors ($fatal on a mismatch)
     default_tool: icarus
-    filesets: [rtl, tb]
+    filesets: {sim_sets}
     toplevel: {name}_tb
     tools:
       icarus:

@@ -77,12 +77,13 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
     """
 
     def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed", target=None):
-        from .general_timing import tile_bits
+        from .general_timing import laid_out
 
         self._plan = plan
         # target: the device the machine is laid out for (ECP5: its multiplier operands in
-        # the 17-bit tiles of hdl_gen.general_timing.tile_bits); None: no layout choice
-        self._view = view = dataclasses.replace(hardware_view(plan), tile=tile_bits(target))
+        # the 17-bit tiles of hdl_gen.general_timing.tile_bits; the registered multipliers of
+        # hdl_gen.dsp); None: no layout choice
+        self._view = view = laid_out(hardware_view(plan), target)
         self._grid = grid = active_grid(plan)
         if arch not in ARCHS:
             raise ValueError(f"arch must be one of {', '.join(map(repr, ARCHS))}, "

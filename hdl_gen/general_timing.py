@@ -28,9 +28,14 @@ om_1 .. om      after step j of the OM lanes (one per rule; the active machine: 
                 front of its multipliers (kept, the net to their sites), the 17-bit tiles'
                 products and the levels of their sum; the levels of the shift-add tree of
                 s·W; O_r
-wm_in           O_r and Z_or once more, kept, in front of the O·Z multipliers
+wm_in           O_r and Z_or once more, kept, in front of the O·Z multipliers (placed for
+                a target with registered multipliers, hdl_gen.dsp: their input registers,
+                and O_r and the Z_or of the shift-add terms in the fabric)
+wm_p            placed for such a target: the multipliers' pipeline registers (and the
+                fabric values beside them)
 wm              the tiles' products O_r[17-bit tile]·Z_or[tile] (and the shift-add terms of
-                O·Z where O or Z is a constant)
+                O·Z where O or Z is a constant); placed for such a target, the products
+                come out of the multipliers' output registers
 t1 .. t<D−1>    level k of every adder tree (each NUM_o sums the terms of its products, each
                 DEN the O_r of its rules; ``wtsum``: DEN is the "some rule fired" OR)
 sum             the roots NUM_o and DEN
@@ -63,7 +68,7 @@ from .mux import select
 from .pipeline import register_cut
 from .quotient import QuotientPath
 
-__all__ = ["TILE", "tile_bits", "fine_cuts", "fine_mode", "general_segments", "build_fine", "finish_fine",
+__all__ = ["TILE", "tile_bits", "laid_out", "wm_cuts", "fine_cuts", "fine_mode", "general_segments", "build_fine", "finish_fine",
            "build_active_fine", "active_machine"]
 
 #: Width of the unsigned operand tiles of a hard product (an 18 x 18 signed multiplier such as
@@ -440,6 +445,30 @@ def tile_bits(target) -> int | None:
     """The tile of a multiplier operand on ``target``: :data:`TILE` bits on ECP5 (its
     MULT18X18D), None elsewhere (no tiles: one product each, a DSP48E1 takes 25 x 18)."""
     return TILE if target == "ecp5" else None
+
+
+def laid_out(view, target):
+    """``view`` laid out for ``target`` (None: no layout choice): the multiplier tiles of
+    :func:`tile_bits` and, on a target of :data:`hdl_gen.dsp.TARGETS`, the registered
+    multipliers (``view.dsp``)."""
+    from .dsp import TARGETS as DSP_TARGETS
+
+    return dataclasses.replace(view, tile=tile_bits(target),
+                               dsp=target if target in DSP_TARGETS else None)
+
+
+def wm_cuts(view, mach) -> tuple:
+    """The cuts from the OM to the products: ``("wm_in", "wm")``, or, when ``view`` has
+    registered multipliers and ``mach`` a hard O·Z product, one per register level of
+    :class:`hdl_gen.dsp.RegisteredMultiplier` (``wm_in``, ``wm_p``, ``wm`` for its latency
+    of 3)."""
+    from .dsp import LATENCY
+
+    if view.dsp is None or not any(pr.kind == "mul" for pr in mach.products):
+        return ("wm_in", "wm")
+    inner = LATENCY - 2
+    return ("wm_in",) + (("wm_p",) if inner == 1 else
+                         tuple(f"wm_p{j}" for j in range(1, inner + 1))) + ("wm",)
 
 
 def _tiles(width, signed_, tile=TILE) -> list:
@@ -1028,7 +1057,8 @@ def fine_cuts(view, machine=None, *, divider="fixed") -> tuple:
     coarse = _coarse(view, divider)
     tail = coarse[coarse.index("sum") + 1:-1]
     cuts = ("in",) + _step_names("mfm", mach.mfm) + _step_names("om", mach.om)
-    cuts += ("wm_in", "wm") + tuple(f"t{k}" for k in range(1, _tree_depth(mach))) + ("sum",)
+    cuts += wm_cuts(view, mach) + tuple(f"t{k}" for k in range(1, _tree_depth(mach)))
+    cuts += ("sum",)
     cuts += tail
     if view.defuzz == "wtsum":
         cuts += ("round",)
@@ -1072,19 +1102,29 @@ def general_segments(plan, target, *, machine=None, divider="fixed"):
     from .timing import Segments, log4, model
 
     d = model(target)
-    view = dataclasses.replace(hardware_view(plan), tile=tile_bits(target))
+    view = laid_out(hardware_view(plan), target)
     mach = _dense(view) if machine is None else machine
     cuts = [("in", 0.0)]
     cuts += list(zip(_step_names("mfm", mach.mfm), _step_costs(mach.mfm, d)))
     cuts += list(zip(_step_names("om", mach.om), _step_costs(mach.om, d)))
     muls = any(pr.kind == "mul" for pr in mach.products)
-    # the net to the multiplier sites; the tiles' products
-    cuts += [("wm_in", d.mul_route_ns if muls else 0.0), ("wm", d.mul_ns if muls else 0.0)]
+    wms = wm_cuts(view, mach)
+    if len(wms) > 2:
+        # registered multipliers: the net to their input registers, the multiplication to
+        # the pipeline register, the output register (hdl_gen.dsp)
+        inner = [d.dsp_mul_ns] + [d.dsp_out_ns] * (len(wms) - 2)
+        cuts += [("wm_in", d.dsp_in_ns)] + list(zip(wms[1:], inner))
+    else:
+        # the net to the multiplier sites; the tiles' products
+        cuts += [("wm_in", d.mul_route_ns if muls else 0.0), ("wm", d.mul_ns if muls else 0.0)]
     trees = _trees(mach)
     depth = _tree_depth(mach)
     for lv in range(1, depth + 1):
         ns = max((d.add(max(t.width for t in levels[lv - 1])) for levels in trees
                   if lv <= len(levels)), default=0.0)
+        if lv == 1 and len(wms) > 2:
+            # from the multipliers' output registers
+            ns += d.dsp_p_ns
         if lv == 1 and view.defuzz == "wtsum":
             # "some rule fired": an OR of every O
             ns = max(ns, d.lut(log4(len(mach.o_max) * (view.so + 1))))
@@ -1092,7 +1132,7 @@ def general_segments(plan, target, *, machine=None, divider="fixed"):
     cuts += _tail_segments(view, d, divider)
     coarse = set(_coarse(view, divider))
     fine = tuple(c for c, _ in cuts if c not in coarse)
-    always = ("in", "wm", "out") if muls else ("in", "out")
+    always = ("in",) + (wms if len(wms) > 2 else ("wm",) if muls else ()) + ("out",)
     return Segments(cuts=tuple(cuts), always=always, ensure=((fine, "wm_in"),))
 
 
@@ -1139,26 +1179,50 @@ def finish_fine(m, top, mach, ovals, carry, cut) -> None:
     ``carry`` ``valid`` and the Z signals."""
 
     view = top.view
+    zs = {k: v for k, v in carry.items() if k != "valid"}
+    dsp = None
+    wms = wm_cuts(view, mach)
+    if len(wms) > 2 and set(wms) <= set(top.stages):
+        # registered multipliers (hdl_gen.dsp): their own registers take O and Z before
+        # wm_in; the fabric registers hold what the shift-add terms and the DEN read
+        dsp = (dict(ovals), dict(zs))
+        fabric = {pr.zname for pr in mach.products if pr.kind == "o"}
+        zs = {k: v for k, v in zs.items() if k in fabric}
     data = cut("wm_in", {"valid": carry["valid"],
                          **{f"o_{r}": v for r, v in ovals.items() if v is not None},
-                         **{k: v for k, v in carry.items() if k != "valid"}}, keep=True)
+                         **zs}, keep=True)
     ovals = {r: None if v is None else data[f"o_{r}"] for r, v in ovals.items()}
-    data, den_of = _build_sums(m, mach, ovals, data, cut)
+    data, den_of = _build_sums(m, mach, ovals, data, cut, dsp)
     if view.defuzz == "wtsum":
         _wtsum_tail(m, top, data, den_of, cut)
         return
     _defuzz_tail(m, top, data, den_of)
 
 
-def _wm_terms(m, mach, ovals, zs) -> dict:
-    """``{tree: (values, terms)}``: the WM terms of every NUM tree (``n<o>``) and, wtaver,
-    every DEN tree (``d<k>``); ``ovals[oid]`` None for a constant O."""
+def _wm_terms(m, mach, ovals, zs, dsp=None) -> tuple:
+    """``({tree: (values, terms)}, late)``: the WM terms of every NUM tree (``n<o>``) and,
+    wtaver, every DEN tree (``d<k>``); ``ovals[oid]`` None for a constant O. ``dsp``: None,
+    or the O and Z values in front of ``wm_in`` that registered multipliers
+    (:class:`hdl_gen.dsp.RegisteredMultiplier`) take; ``late`` then names the terms they
+    give (``"<tree>__<index>"``), already registered by them at ``wm``."""
+    from .dsp import RegisteredMultiplier
+
     trees = {}
+    late = set()
     for o, terms in _num_terms(mach).items():
         values = []
         for k, (src, tm) in enumerate(terms):
             sig = Signal(signed(tm.width), name=f"a{o}_{k}")
-            if src[0] == "pp":
+            if src[0] == "pp" and dsp is not None:
+                _, pr, ta, tb, shift = src
+                a, b = _slice(dsp[0][pr.oid], *ta), _slice(dsp[1][pr.zname], *tb)
+                unit = m.submodules[f"mul{o}_{k}"] = RegisteredMultiplier(
+                    a_shape=a.shape(), b_shape=b.shape(), target=mach.view.dsp)
+                m.d.comb += [unit.a.eq(a), unit.b.eq(b)]
+                # a tile product O[tile]·Z[tile] (one hard multiplier, its registers)
+                m.d.comb += sig.eq(unit.p << shift)
+                late.add(f"n{o}__{k}")
+            elif src[0] == "pp":
                 _, pr, ta, tb, shift = src
                 # a tile product O[tile]·Z[tile] (one hard multiplier)
                 m.d.comb += sig.eq((_slice(ovals[pr.oid], *ta) * _slice(zs[pr.zname], *tb))
@@ -1176,25 +1240,38 @@ def _wm_terms(m, mach, ovals, zs) -> dict:
             values = [Const(mach.o_max[r], unsigned(mach.o_max[r].bit_length()))
                       if ovals[r] is None else ovals[r] for r in key]
             trees[f"d{dk}"] = (values, [_Term(0, mach.o_max[r]) for r in key])
-    return trees
+    return trees, late
 
 
-def _build_sums(m, mach, ovals, data, cut) -> tuple:
+def _held_cut(cut, name, valid, trees, late) -> dict:
+    """The cut ``name`` of ``valid`` and the tree terms, those named in ``late`` passed on
+    unregistered (a registered multiplier's output, registered inside it)."""
+    listed = _listed({"valid": valid}, trees)
+    held = {k: listed.pop(k) for k in late}
+    data = cut(name, listed)
+    data.update(held)
+    return data
+
+
+def _build_sums(m, mach, ovals, data, cut, dsp=None) -> tuple:
     """WM and the adder trees, level by level (cuts ``wm``, ``t1`` .., ``sum``); wtsum: "some
-    rule fired" in the first level. Returns the ``sum`` cut's data and the DEN name of every
-    output (None: no rule drives it)."""
+    rule fired" in the first level. ``dsp``: the O and Z values of registered multipliers
+    (:func:`_wm_terms`), whose register levels between ``wm_in`` and ``wm`` are the cuts of
+    :func:`wm_cuts`. Returns the ``sum`` cut's data and the DEN name of every output (None: no
+    rule drives it)."""
 
     view = mach.view
     zs = {k: v for k, v in data.items() if k[0] == "z"}
-    trees = _wm_terms(m, mach, ovals, zs)
+    trees, late = _wm_terms(m, mach, ovals, zs, dsp)
     fired = {}
     if view.defuzz == "wtsum":
         for dk, key in enumerate(mach.dens):
             var = [ovals[r] for r in key if ovals[r] is not None]
             fired[dk] = len(var) < len(key)          # a rule without antecedent: always
             trees[f"f{dk}"] = (var, None)
-    data = cut("wm", _listed({"valid": data["valid"]}, trees))
-    trees = _unlisted(data, trees)
+    for name in wm_cuts(view, mach)[1:] if dsp is not None else ("wm",):
+        data = _held_cut(cut, name, data["valid"], trees, late)
+        trees = _unlisted(data, trees)
     depth = _tree_depth(mach)
     for lv in range(1, depth + 1):
         for name, (values, ts) in list(trees.items()):

@@ -92,6 +92,7 @@ class HWView:
     input_names: tuple = ()
     so: int = 0              #: So, the fractional bits of every O_r and DEN (NUM: So + zf)
     tile: int | None = None  #: multiplier operand tile (hdl_gen.general_timing.tile_bits)
+    dsp: str | None = None   #: target of the registered multipliers (hdl_gen.dsp), or None
 
     @property
     def k(self) -> int:

@@ -116,14 +116,30 @@ class Generated:
         return json.dumps(self.meta, indent=2, sort_keys=True) + "\n"
 
     def write(self, directory) -> tuple:
-        """Write ``<directory>/<name>.v`` and ``<name>.json``; return the two paths."""
+        """Write ``<directory>/<name>.v`` and ``<name>.json``, and beside them the simulation
+        model of each primitive the Verilog instantiates (``meta["sim_models"]``, e.g.
+        ``MULT18X18D.v``, :mod:`hdl_gen.dsp`); return the paths."""
+        from .dsp import model_text
+
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
         v_path = directory / f"{self.name}.v"
         j_path = directory / f"{self.name}.json"
         v_path.write_text(self.verilog)
         j_path.write_text(self.meta_json)
-        return v_path, j_path
+        models = []
+        for model in self.meta.get("sim_models", ()):
+            models.append(directory / model)
+            models[-1].write_text(model_text(model))
+        return (v_path, j_path) + tuple(models)
+
+    @property
+    def simulation_verilog(self) -> str:
+        """The Verilog and the simulation models it needs (``meta["sim_models"]``) in one
+        text, for a simulator (never for synthesis: the models stand for primitives)."""
+        from .dsp import with_models
+
+        return with_models(self.verilog)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -794,6 +810,11 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
             "name": name, "design": design, "parameters": parameters,
             "latency": top.latency, "initiation_interval": 1, "ports": ports}
     meta.update(extra)
+    from .dsp import sim_models
+
+    if sim_models(text):
+        # primitives without a simulation model in the simulators (hdl_gen.dsp)
+        meta["sim_models"] = list(sim_models(text))
     return Generated(name=name, verilog=_header(name, meta) + _clean_banner(text), meta=meta)
 
 

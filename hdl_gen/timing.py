@@ -25,6 +25,11 @@ The delay model (:data:`MODELS`) is an ESTIMATE in nanoseconds, not a timing ana
   states a segment of its own holding that net, closed by a register in front of each
   multiplier, so the placer can put the register beside the multiplier; ``0``: the multiplier
   delay includes its nets;
+- ``dsp_in``, ``dsp_mul``, ``dsp_out``, ``dsp_p``: a hard multiplier with its own input,
+  pipeline and output registers (:class:`hdl_gen.dsp.RegisteredMultiplier`, a design placed
+  for a clock): the net from the fabric to its input register, the multiplication from there to
+  its pipeline register, the pipeline register to the output register (both inside the block,
+  short), and what its output register's clock-to-out and net to the fabric add to ``reg``;
 - ``ram_out``: a table read registered inside a block RAM (Yosys merges a register after a ROM
   read into an ECP5 DP16KD) to the fabric register after it; a design states it as a segment of
   its own, so no logic follows the block RAM's slow output in the same stage.
@@ -76,6 +81,10 @@ class DelayModel:
     reg_ns: float
     mul_route_ns: float = 0.0   #: fabric to a multiplier site (0: counted in ``mul_ns``)
     ram_out_ns: float = 0.0     #: a block RAM's registered read to a fabric register (0: none)
+    dsp_in_ns: float = 0.0      #: the net to a registered multiplier's input register
+    dsp_mul_ns: float = 0.0     #: its input register to its pipeline register (inside)
+    dsp_out_ns: float = 0.0     #: its pipeline register to its output register (inside)
+    dsp_p_ns: float = 0.0       #: its output register's clock-to-out and net, beyond ``reg``
 
     def add(self, w: int) -> float:
         return self.carry_ns + w * self.bit_ns
@@ -89,11 +98,13 @@ MODELS = {
     "ecp5": DelayModel(name="ecp5 (nextpnr LFE5U-85F speed 6, LUT4 + CCU2C + MULT18X18D)",
                        device="LFE5U-85F-6BG381C", lut_ns=1.35, carry_ns=2.2, bit_ns=0.08,
                        mul_ns=6.2, mul_a=18, mul_b=18, reg_ns=0.9, mul_route_ns=5.8,
-                       ram_out_ns=8.8),
+                       ram_out_ns=8.8, dsp_in_ns=5.8, dsp_mul_ns=2.6, dsp_out_ns=1.0,
+                       dsp_p_ns=1.5),
     "xc6v": DelayModel(name="xc6v (Yosys xilinx cells_sim delays, 450 ps per net; LUT6 + CARRY4 "
                             "+ DSP48E1)",
                        device="xc6vlx240t-1ff1156", lut_ns=0.6, carry_ns=0.9, bit_ns=0.03,
-                       mul_ns=3.3, mul_a=25, mul_b=18, reg_ns=0.35),
+                       mul_ns=3.3, mul_a=25, mul_b=18, reg_ns=0.35, dsp_in_ns=0.45,
+                       dsp_mul_ns=1.45, dsp_out_ns=1.3, dsp_p_ns=0.45),
 }
 
 

@@ -14,6 +14,7 @@ cannot reach the global clock network ("Failed to route arc ... to G_CLKI_TDCC0"
 
 import json
 import os
+import re
 
 from . import tools
 from .wrapper import wrap
@@ -27,10 +28,22 @@ DEFAULT_PACKAGE = "CABGA381"
 CLOCK_PIN = "G2"
 
 
-def yosys_script(top, *, verilog_file="design.v"):
-    """Yosys script of the ECP5 flow."""
+#: An instance of a parameterised ECP5 primitive (the MULT18X18D of hdl_gen.dsp).
+_PRIMITIVE_RE = re.compile(r"^\s*MULT18X18D\s*#", re.M)
+
+
+def yosys_script(top, *, verilog_file="design.v", primitives=False):
+    """Yosys script of the ECP5 flow. ``primitives``: the design instantiates ECP5 primitives
+    with parameters (the MULT18X18D of :mod:`hdl_gen.dsp`); it then goes through RTLIL before
+    ``synth_ecp5`` (read from Verilog, a module whose submodule the file defines after it keeps
+    its source for a second elaboration; once ``abc9`` has derived the primitive, the last
+    ``hierarchy`` of ``synth_ecp5`` elaborates the flattened top again from that source and
+    fails on its submodules, gone after ``flatten``)."""
+    through_rtlil = [f"hierarchy -top {top}", "write_rtlil design.il", "design -reset",
+                     "read_rtlil design.il"] if primitives else []
     return "\n".join([
         f"read_verilog {verilog_file}",
+        *through_rtlil,
         f"synth_ecp5 -top {top} -json ecp5.json",
         "tee -q -o stat_ecp5.json stat -json",
         "",
@@ -117,7 +130,8 @@ def run_ecp5(source, *, workdir, timeout_s=3600.0, freq_mhz=25.0, seed=1, router
     with open(os.path.join(workdir, "design.v"), "w") as f:
         f.write(design.verilog)
     with open(os.path.join(workdir, "ecp5.ys"), "w") as f:
-        f.write(yosys_script(design.top))
+        f.write(yosys_script(design.top, primitives=_PRIMITIVE_RE.search(design.verilog)
+                             is not None))
     t_syn = tools.run_tool([tools.YOSYS, "-q", "-l", "ecp5_yosys.log", "ecp5.ys"], cwd=workdir,
                            log_path=os.path.join(workdir, "ecp5_yosys.stdout"),
                            timeout_s=timeout_s)

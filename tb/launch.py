@@ -277,15 +277,19 @@ def build(design: Design, *, sim: str, build_dir: Path, waves: bool | None = Non
         raise ValueError(f"sim must be one of {SIMULATORS}, not {sim!r}")
     waves = waves_requested() if waves is None else bool(waves)
     build_dir = Path(build_dir).resolve()
+    from hdl_gen.dsp import with_models
+
+    # the simulation models of the primitives it instantiates (hdl_gen.dsp)
+    text = with_models(design.verilog)
     with _locked(build_dir):
         src = build_dir / f"{design.name}.v"
         meta_path = build_dir / f"{design.name}.json"
-        _write_if_changed(src, design.verilog)
+        _write_if_changed(src, text)
         _write_if_changed(meta_path, json.dumps(design.meta, indent=2, sort_keys=True) + "\n")
         args = _build_args(sim, waves)
         stamp_text = json.dumps({"recipe": _RECIPE, "sim": sim, "waves": waves, "args": args,
                                  "top": design.name,
-                                 "verilog": hashlib.sha256(design.verilog.encode()).hexdigest()},
+                                 "verilog": hashlib.sha256(text.encode()).hexdigest()},
                                 sort_keys=True)
         stamp = build_dir / ".build_stamp"
         exe = build_dir / ("sim.vvp" if sim == "icarus" else design.name)

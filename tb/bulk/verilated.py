@@ -320,7 +320,9 @@ def build_library(verilog: str, *, top: str, inputs, outputs, lint_waive_all: bo
     Parameters
     ----------
     verilog : str
-        Verilog source text (one file; it may hold several modules).
+        Verilog source text (one file; it may hold several modules). The simulation model of
+        a primitive it instantiates and does not define is added
+        (:func:`hdl_gen.dsp.with_models`).
     top : str
         Top-level module name.
     inputs, outputs : sequence of Port
@@ -332,7 +334,11 @@ def build_library(verilog: str, *, top: str, inputs, outputs, lint_waive_all: bo
     log : callable, optional
         Progress messages (e.g. to stderr).
     """
+    from hdl_gen.dsp import with_models
+
     put_verilator_on_path()
+    # the simulation models of the primitives it instantiates (hdl_gen.dsp)
+    verilog = with_models(verilog)
     inputs, outputs = tuple(inputs), tuple(outputs)
     waivers = [f"-Wno-{w}" if not str(w).startswith("-") else str(w)
                for w in verilator_waivers()]
