@@ -16,6 +16,11 @@ close the stages around it instead of fabric flip-flops a net away:
   and PREG (its ``xilinx_dsp`` pass): a register on each operand directly in front of the
   ``*``, a register on the product, a second one after it; none of them resets or is ``keep``.
 
+The primitive is instantiated only while elaborating inside :func:`primitives` (as
+:func:`hdl_gen.generate.build` converts to Verilog); elsewhere (``amaranth.sim``, which cannot
+simulate an instance) the ECP5 multiplier elaborates as the same three registers around a
+``*``, cycle for cycle what the primitive computes.
+
 The three register levels are the cuts ``wm_in``, ``wm_p`` and ``wm`` of the general machine
 (:mod:`hdl_gen.general_timing`): the net from the fabric to the multiplier's input register,
 the multiplication inside the block, its output register. :data:`LATENCY` is what the machine
@@ -24,6 +29,8 @@ reads to lay them out.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import re
 
 from amaranth.hdl import ClockSignal, Const, Instance, Module, Shape, Signal, signed
@@ -31,7 +38,7 @@ from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 __all__ = ["LATENCY", "TARGETS", "MODEL_FILE", "ECP5_WIDTH", "RegisteredMultiplier",
-           "sim_models", "model_text", "with_models"]
+           "primitives", "sim_models", "model_text", "with_models"]
 
 #: Register levels of a :class:`RegisteredMultiplier`: input, pipeline, output.
 LATENCY = 3
@@ -43,6 +50,19 @@ MODEL_FILE = "MULT18X18D.v"
 ECP5_WIDTH = 18
 
 _MODELS = {"MULT18X18D": MODEL_FILE}
+_PRIMITIVES = contextvars.ContextVar("hdl_gen_dsp_primitives", default=False)
+
+
+@contextlib.contextmanager
+def primitives():
+    """Elaborate (``verilog.convert``) inside this block to instantiate the device primitives
+    (the ECP5 MULT18X18D); outside it a :class:`RegisteredMultiplier` is its behavioural
+    equivalent, which ``amaranth.sim`` can run."""
+    token = _PRIMITIVES.set(True)
+    try:
+        yield
+    finally:
+        _PRIMITIVES.reset(token)
 
 
 def _width(shape) -> int:
@@ -101,7 +121,7 @@ class RegisteredMultiplier(wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
-        if self._target == "ecp5":
+        if self._target == "ecp5" and _PRIMITIVES.get():
             self._ecp5(m)
         else:
             self._inferred(m)
@@ -120,11 +140,9 @@ class RegisteredMultiplier(wiring.Component):
         ports.update({"i_SIGNEDA": Const(1, 1), "i_SIGNEDB": Const(1, 1),
                       "i_SOURCEA": Const(0, 1), "i_SOURCEB": Const(0, 1),
                       "i_CLK0": ClockSignal(), "i_CE0": Const(1, 1), "i_RST0": Const(0, 1)})
-        # every other pin connected (the shift chain and clocks 1..3 unused)
-        ports.update({f"i_{pin}{j}": Const(0, 1) for pin in ("CLK", "CE", "RST")
-                      for j in range(1, 4)})
-        ports.update({f"i_{pin}{j}": Const(0, 1) for pin in ("SRIA", "SRIB")
-                      for j in range(ECP5_WIDTH)})
+        # the shift-chain inputs SRIA/SRIB and the clocks, enables and resets 1..3 stay
+        # unconnected, as in Yosys's own MULT18X18D mapping (nextpnr cannot route a constant
+        # to SRIA/SRIB: they are reached only from the neighbouring block)
         unused = Signal(5 * ECP5_WIDTH + 1, name="unused")
         ports.update({f"o_{pin}{j}": unused[k * ECP5_WIDTH + j]
                       for k, pin in enumerate(("ROA", "ROB", "ROC", "SROA", "SROB"))

@@ -1188,9 +1188,12 @@ def finish_fine(m, top, mach, ovals, carry, cut) -> None:
         dsp = (dict(ovals), dict(zs))
         fabric = {pr.zname for pr in mach.products if pr.kind == "o"}
         zs = {k: v for k, v in zs.items() if k in fabric}
+    # registered multipliers: no keep on the fabric registers' wires (a register Yosys would
+    # merge with them could not be packed), the cut's name keeps their cells apart
+    # (hdl_gen.pipeline.KEEP_CUTS)
     data = cut("wm_in", {"valid": carry["valid"],
                          **{f"o_{r}": v for r, v in ovals.items() if v is not None},
-                         **zs}, keep=True)
+                         **zs}, keep=dsp is None)
     ovals = {r: None if v is None else data[f"o_{r}"] for r, v in ovals.items()}
     data, den_of = _build_sums(m, mach, ovals, data, cut, dsp)
     if view.defuzz == "wtsum":

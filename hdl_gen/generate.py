@@ -801,7 +801,11 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
 
     # a design placed for a target clock resets its control registers only (hdl_gen.pipeline)
     rules = parameters.get("rules")
+    from .dsp import primitives
+
+    # and instantiates the primitives of the registered multipliers (hdl_gen.dsp)
     with control_reset_only() if given.get("fmax") is not None else contextlib.nullcontext(), \
+            primitives(), \
             progress.phase(f"elaboration and Verilog conversion of {name}"
                            + (f" ({rules:,} rules)" if isinstance(rules, int) else ""),
                            is_large=progress.large(rules)):

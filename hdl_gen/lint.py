@@ -76,9 +76,12 @@ def lint_verilog(verilog: str, top: str, *, waivers=VERILATOR_WAIVERS, timeout: 
     bin_dir = verilator_bin_dir()
     if bin_dir is not None:
         env["PATH"] = os.pathsep.join([str(bin_dir), env.get("PATH", "")])
+    from .dsp import with_models
+
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / f"{top}.v"
-        path.write_text(verilog)
+        # with the models of the primitives it instantiates (hdl_gen.dsp)
+        path.write_text(with_models(verilog))
         cmd = [exe, "--lint-only", "-Wall", *(f"-Wno-{w}" for w in waivers),
                "--top-module", top, path.name]
         proc = subprocess.run(cmd, cwd=tmp, env=env, capture_output=True, text=True,

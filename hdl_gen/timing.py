@@ -43,7 +43,14 @@ multiplier plus its nets (about 134 MHz alone, none of its registers used); the 
 O_g/Z_g registers to 49 multipliers spread over the DSP columns measured 5.0-5.8 ns
 (``mul_route``); a DP16KD read measured 5.83 ns clock-to-out and 2.94 ns of net to the next
 cell (``ram_out``; a general TS-FIM with nine smooth-MF tables at N = 12,
-``reports/general_fmax.md``). The ``xc6v`` ones from the cell delays of :mod:`synth.v6_timing` (Yosys's
+``reports/general_fmax.md``). The registered MULT18X18D (``dsp_*``, nextpnr times its input
+registers as endpoints and its output register as a start point, its inside not at all): the
+net to its input registers as ``mul_route``; 2.6 ns from them to the pipeline register and
+1.0 ns on to the output register (the multiplier alone about 380 MHz with all its registers,
+prjtrellis speed 6), estimates; its output register 1.0 ns beyond a slice's clock-to-out and net
+(the P output's net to the fabric measured 1.9 ns unregistered). With them the TS-FIMM N = 16,
+T = 10 active-rule machine at ``--fmax 200`` went from 121.0 to 122.5 MHz post-route, its
+critical path no longer through a multiplier but in the OM's min tree (8.2 ns). The ``xc6v`` ones from the cell delays of :mod:`synth.v6_timing` (Yosys's
 Artix-7 data) with 450 ps per net, between its 300 and 600 ps estimates.
 
 What the model does not hold, the structure does (a design placed for a clock; nextpnr's
@@ -99,7 +106,7 @@ MODELS = {
                        device="LFE5U-85F-6BG381C", lut_ns=1.35, carry_ns=2.2, bit_ns=0.08,
                        mul_ns=6.2, mul_a=18, mul_b=18, reg_ns=0.9, mul_route_ns=5.8,
                        ram_out_ns=8.8, dsp_in_ns=5.8, dsp_mul_ns=2.6, dsp_out_ns=1.0,
-                       dsp_p_ns=1.5),
+                       dsp_p_ns=1.0),
     "xc6v": DelayModel(name="xc6v (Yosys xilinx cells_sim delays, 450 ps per net; LUT6 + CARRY4 "
                             "+ DSP48E1)",
                        device="xc6vlx240t-1ff1156", lut_ns=0.6, carry_ns=0.9, bit_ns=0.03,

@@ -186,7 +186,9 @@ def test_placed_verilog_self_checks(tmp_path, case):
     # the top's output register shares)
     assert len([r for r in regs if r.endswith("valid")]) >= meta["latency"] - 1
     sim = tmp_path / "tb.vvp"
-    subprocess.run(["iverilog", "-g2012", "-o", str(sim), str(out / f"{name}.v"),
+    # with the simulation models written beside it (the ECP5 registered multipliers)
+    models = [str(out / m) for m in meta.get("sim_models", ())]
+    subprocess.run(["iverilog", "-g2012", "-o", str(sim), str(out / f"{name}.v"), *models,
                     str(out / f"{name}_tb.v")], check=True, timeout=300)
     run = subprocess.run(["vvp", "-n", str(sim)], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0 and "PASS" in run.stdout, run.stdout + run.stderr
