@@ -9,6 +9,7 @@ import tempfile
 import time
 
 from . import __version__
+from .netlist_check import DEFAULT_SAMPLES
 from .source import ARCHS, DESIGNS, from_file, from_generator
 
 __all__ = ["main", "build_parser", "run_one", "default_workdir", "verilog_sha"]
@@ -63,7 +64,24 @@ def build_parser():
                    help="compare with synth/baselines and exit 1 when out of tolerance")
     p.add_argument("--quiet", action="store_true",
                    help="no phase lines (generate, yosys, nextpnr placing/routing) on stderr")
+    p.add_argument("--netlist-check", type=int, default=None, metavar="SAMPLES",
+                   help="simulate the synthesised netlist (Yosys's cell models and ours, "
+                        "Verilator) on SAMPLES random samples against the golden model; "
+                        f"default {DEFAULT_SAMPLES:,} for a generated design, 0 turns it off "
+                        "(the JSON key netlist_check is then null)")
     return p
+
+
+def _generator_kwargs(args):
+    """Keywords of ``hdl_gen.generate.build`` for the parsed ``args`` (the flow's --target is
+    the generator's target only with --fmax)."""
+    from hdl_gen.options import generator_kwargs
+
+    kw = generator_kwargs(args)
+    kw.pop("target", None)
+    if kw.get("fmax") is not None:
+        kw["target"] = args.target
+    return kw
 
 
 def _source(args):
@@ -80,13 +98,8 @@ def _source(args):
             src.config.update({"design": args.design, "arch": args.arch, "N": args.n,
                                "T": args.t})
         return src
-    from hdl_gen.options import generator_kwargs
-
-    kw = generator_kwargs(args)
     # --target is the flow here; it is the generator's target (delay model) only with --fmax
-    kw.pop("target", None)
-    if kw.get("fmax") is not None:
-        kw["target"] = args.target
+    kw = _generator_kwargs(args)
     if "design" not in kw:
         raise ValueError("missing --design (or give --verilog FILE --top NAME)")
     source = next((getattr(args, key) for key in ("spec", "fis", "fll")
@@ -134,16 +147,57 @@ def _clock_pin(args):
     return pin.upper()
 
 
+def _plan_netlist_check(args, src):
+    """The netlist check of this run (before any tool runs, so that an impossible one given
+    explicitly is a one-line error at once): ``(NetlistCheck or None, reason skipped or None)``."""
+    from .netlist_check import plan_check
+
+    requested = args.netlist_check is not None
+    generated = not args.verilog
+    samples = args.netlist_check if requested else (DEFAULT_SAMPLES if generated else 0)
+    kwargs = _generator_kwargs(args) if generated else None
+    return plan_check(samples, kwargs=kwargs, meta=src.meta, requested=requested)
+
+
+def _run_netlist_check(args, src, check, workdir, result):
+    """Run the check on the netlist in ``workdir``; put ``netlist_check`` into ``result``.
+
+    Returns the reason when the netlist cannot be simulated (a cell with no model) and the
+    check was not asked for explicitly; raises ValueError when it was."""
+    from . import tools
+    from .netlist_check import NETLIST_FILE, check_netlist
+    from .wrapper import WRAPPER_SUFFIX
+
+    wrapped = args.target == "ecp5" and not args.no_wrapper
+    top = src.top + WRAPPER_SUFFIX if wrapped else src.top
+    # the timing wrapper registers every input: one cycle more from a sample to its result
+    latency = int(src.meta["latency"]) + int(wrapped)
+    try:
+        result["netlist_check"] = check_netlist(
+            check, netlist_path=os.path.join(workdir, NETLIST_FILE), top=top,
+            target=args.target, latency=latency, log=tools.progress)
+    except ValueError as exc:
+        if args.netlist_check is not None:
+            raise
+        tools.progress(f"netlist check skipped: {exc}")
+        return str(exc)
+    return None
+
+
 def run_one(args):
     """Run the flow chosen by the parsed ``args``; return the result dictionary."""
     from . import tools
 
     t0 = time.monotonic()
+    if args.netlist_check is not None and args.netlist_check < 0:
+        raise ValueError(f"--netlist-check must be an integer >= 0 (samples; 0 turns the check "
+                         f"off), not {args.netlist_check}")
     if args.workdir:
         _check_workdir(args.workdir)
     src = _source(args)
     workdir = args.workdir or default_workdir(src.top, args.target)
     _check_workdir(workdir)
+    check, skipped = _plan_netlist_check(args, src)
     if args.target == "xc6v":
         from .xc6v import run_xc6v
         result = run_xc6v(src, workdir=workdir, timeout_s=args.timeout,
@@ -179,6 +233,11 @@ def run_one(args):
         result["rules"] = _rules(src.meta)
         if src.meta.get("generator"):
             result["generator"] = f"{src.meta['generator']} {src.meta.get('version', '')}".strip()
+    result["netlist_check"] = None
+    if check is not None:
+        skipped = _run_netlist_check(args, src, check, workdir, result)
+    if skipped:
+        result["netlist_check_skipped"] = skipped
     result["tool_versions"] = versions
     result["synth_version"] = __version__
     result["machine"] = f"{os.cpu_count()} cores"
@@ -199,6 +258,12 @@ def _summary(r):
         s = (f"{r['top']} on {r['device']}: Fmax={r['fmax_mhz']} MHz post-route "
              f"(wrapper: {r['wrapper']}), LUT4={r['lut4']}, FF={r['ff']}, "
              f"MULT18X18D={r['mult18']}")
+    nc = r.get("netlist_check")
+    if nc:
+        s += (f"\n  netlist check: {nc['samples']:,} samples, {nc['mismatches']} mismatching "
+              f"cycles ({nc['wall_s']} s: Verilator build {nc['build_s']} s)")
+    elif r.get("netlist_check_skipped"):
+        s += f"\n  netlist check skipped: {r['netlist_check_skipped']}"
     return s + f"\n  {r['wall_s']} s wall, {r['tool_versions']}"
 
 
@@ -223,6 +288,12 @@ def main(argv=None):
     finally:
         tools.set_progress(None)
     status = 0
+    nc = result.get("netlist_check")
+    if nc and nc["mismatches"]:
+        status = 1
+        print(f"python -m synth: NETLIST MISMATCH: {nc['mismatches']} of {nc['cycles']:,} cycles "
+              f"of the {args.target} netlist differ from the golden model; the first: "
+              f"{nc['first_mismatch']}", file=sys.stderr)
     if args.check_baseline:
         from .baseline import baseline_name, check_result
         try:
@@ -231,7 +302,7 @@ def main(argv=None):
             parser.exit(2, f"python -m synth: error: no baseline {baseline_name(result)} in "
                            "synth/baselines (create it with python -m synth.baseline update)\n")
         result["baseline_check"] = report
-        status = 0 if report["ok"] else 1
+        status = max(status, 0 if report["ok"] else 1)
     if args.json:
         json.dump(result, sys.stdout, sort_keys=True)
         sys.stdout.write("\n")

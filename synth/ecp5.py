@@ -16,6 +16,7 @@ import json
 import os
 
 from . import tools
+from .netlist_check import write_command
 from .wrapper import wrap
 
 __all__ = ["yosys_script", "nextpnr_argv", "parse_report", "parse_stat", "run_ecp5",
@@ -33,6 +34,8 @@ def yosys_script(top, *, verilog_file="design.v"):
         f"read_verilog {verilog_file}",
         f"synth_ecp5 -top {top} -json ecp5.json",
         "tee -q -o stat_ecp5.json stat -json",
+        # the netlist nextpnr places, as Verilog, for the netlist check (synth.netlist_check)
+        write_command(),
         "",
     ])
 

@@ -11,6 +11,7 @@ import re
 
 from . import tools
 from .devices import XC6VLX240T
+from .netlist_check import write_command
 
 __all__ = ["yosys_script", "parse_stat", "parse_rtl_stat", "dsp_registers", "run_xc6v",
            "FF_PREFIX", "LUT_TYPES"]
@@ -35,6 +36,8 @@ def yosys_script(top, *, verilog_file="design.v"):
         f"synth_xilinx -family xc6v -top {top} -flatten",
         "tee -q -o stat.json stat -json",
         "write_json netlist.json",
+        # the mapped design as Verilog, for the netlist check (synth.netlist_check)
+        write_command(),
         "",
     ])
 

@@ -314,7 +314,7 @@ def _run_logged(cmd, *, cwd, env, log):
 
 
 def build_library(verilog: str, *, top: str, inputs, outputs, lint_waive_all: bool = False,
-                  build_root: Path | None = None, log=None) -> VerilatedTop:
+                  build_root: Path | None = None, log=None, extra_flags=()) -> VerilatedTop:
     """Compile ``verilog`` (top module ``top``) with the bulk harness and load it.
 
     Parameters
@@ -331,6 +331,8 @@ def build_library(verilog: str, *, top: str, inputs, outputs, lint_waive_all: bo
         Parent of the build directories (default :data:`BULK_BUILD`).
     log : callable, optional
         Progress messages (e.g. to stderr).
+    extra_flags : sequence of str
+        Further Verilator options (part of the build key), e.g. for a gate-level netlist.
     """
     put_verilator_on_path()
     inputs, outputs = tuple(inputs), tuple(outputs)
@@ -340,7 +342,7 @@ def build_library(verilog: str, *, top: str, inputs, outputs, lint_waive_all: bo
     waivers += ["-Wno-fatal", "-Wno-lint", "-Wno-style"]
     flags = ["--cc", "--exe", "--build", "-j", "2", "--top-module", top, "-O3",
              "--x-assign", "fast", "--x-initial", "fast", "-CFLAGS", "-fPIC",
-             "-LDFLAGS", "-shared", "-MAKEFLAGS", "OPT_FAST=-O2"] + waivers
+             "-LDFLAGS", "-shared", "-MAKEFLAGS", "OPT_FAST=-O2"] + waivers + list(extra_flags)
     key = json.dumps({"recipe": RECIPE, "verilator": _verilator_version(), "top": top,
                       "inputs": [dataclasses.astuple(p) for p in inputs],
                       "outputs": [dataclasses.astuple(p) for p in outputs], "flags": flags,
