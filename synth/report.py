@@ -54,6 +54,18 @@ def _tools(rows, col):
     return sorted({r[col] for r in rows if r.get(col)}) or ["(not run)"]
 
 
+def _netlist_summary(rows):
+    """How many rows the netlist check covers, and their mismatching cycles."""
+    parts = []
+    for target, prefix, done in (("xc6v", "", "NLUT"), ("ECP5", "ecp5_", "fmax_ecp5_mhz")):
+        measured = [r for r in rows if r.get(done) not in (None, "")]
+        checked = [r for r in measured if r.get(f"{prefix}netlist_samples") not in (None, "")]
+        bad = sum(int(r.get(f"{prefix}netlist_mismatches") or 0) for r in checked)
+        parts.append(f"{len(checked)} of {len(measured)} {target} rows checked, {bad} "
+                     "mismatching cycles")
+    return "; ".join(parts) + " (empty cells: measured before the check existed)"
+
+
 def _provenance(rows):
     return [
         "## Where each column comes from",
@@ -72,6 +84,11 @@ def _provenance(rows):
         "registered by the timing wrapper (`synth/wrapper.py`), wrapper FFs excluded |",
         "| paper columns | `golden/data/paper_results.csv` (read at run time) | xc6vlx240t-1ff1156, ISE | "
         "the paper's Tables 1-4 |",
+        "| netlist_samples, netlist_mismatches (xc6v); ecp5_netlist_samples, "
+        "ecp5_netlist_mismatches (`synth.netlist_check`) | the netlist Yosys wrote "
+        "(`write_verilog -noattr`) with Yosys's cell models (ECP5: and "
+        "`hdl_gen/models/MULT18X18D.v`), Verilator, the bulk harness | the mapped netlist | "
+        f"cycles that differ from the golden model on random samples; {_netlist_summary(rows)} |",
         "",
         "NLUT counts LUT1-LUT6, INV (a LUT1 in the vendor tools) and LUT-RAM/SRL; NR counts "
         "flip-flops of every FD* kind. Registers that Yosys folds into DSP48E1 slices "

@@ -27,14 +27,19 @@ COLUMNS = [
     # Virtex-6 timing ESTIMATE (synth.v6_timing)
     "v6_estimate_ns", "v6_estimate_mhz", "v6_route_ps", "v6_path", "v6_estimate_600_mhz",
     "xc6v_wall_s", "xc6v_tool", "xc6v_verilog_sha",
+    # netlist check of the xc6v netlist (synth.netlist_check): samples, mismatching cycles
+    "netlist_samples", "netlist_mismatches",
     # Yosys synth_ecp5 + nextpnr-ecp5 on LFE5U-85F: post-route
     "fmax_ecp5_mhz", "ecp5_lut4", "ecp5_ff", "ecp5_ccu2c", "ecp5_mult18", "ecp5_wrapper",
     "ecp5_router", "ecp5_seed", "ecp5_wall_s", "ecp5_tool", "ecp5_verilog_sha",
+    # netlist check of the ECP5 netlist (the timing wrapper's, before nextpnr)
+    "ecp5_netlist_samples", "ecp5_netlist_mismatches",
 ]
 
 _INT_COLS = {"N", "T", "rules", "latency", "NR", "NLUT", "NMULT", "CARRY4", "ecp5_lut4",
              "v6_route_ps", "rtl_reg_bits", "rtl_mul",
-             "ecp5_ff", "ecp5_ccu2c", "ecp5_mult18", "ecp5_seed"}
+             "ecp5_ff", "ecp5_ccu2c", "ecp5_mult18", "ecp5_seed", "netlist_samples",
+             "netlist_mismatches", "ecp5_netlist_samples", "ecp5_netlist_mismatches"}
 _FLOAT_COLS = {"PNR", "PNLUT", "PNMULT", "v6_estimate_ns", "v6_estimate_mhz",
                "v6_estimate_600_mhz", "fmax_target_mhz",
                "xc6v_wall_s", "fmax_ecp5_mhz", "ecp5_wall_s"}
@@ -78,6 +83,11 @@ def row_from_result(result, *, rules=None):
                     "ecp5_router": result["router"], "ecp5_seed": result["seed"],
                     "ecp5_wall_s": round(result["yosys_wall_s"] + result["nextpnr_wall_s"], 1),
                     "ecp5_tool": result["tool"], "ecp5_verilog_sha": result.get("verilog_sha")})
+    nc = result.get("netlist_check")
+    if nc:
+        prefix = "" if result["target"] == "xc6v" else "ecp5_"
+        row[f"{prefix}netlist_samples"] = nc["samples"]
+        row[f"{prefix}netlist_mismatches"] = nc["mismatches"]
     return row
 
 

@@ -93,7 +93,8 @@ def _run(task, *, timeout_s, workroot, extra, log=None):
             "--timeout", str(timeout_s), "--quiet"] + list(extra)
     # both tool runs of a task are each limited; the task as a whole gets twice that plus slack
     proc = subprocess.run(argv, capture_output=True, text=True, timeout=2 * timeout_s + 600)
-    if proc.returncode != 0:
+    # exit status 1 with a result: the netlist check found mismatches; the row records them
+    if proc.returncode not in (0, 1) or not proc.stdout.strip():
         raise RuntimeError(proc.stderr.strip().splitlines()[-1] if proc.stderr.strip()
                            else f"exit status {proc.returncode}")
     result = json.loads(proc.stdout.strip().splitlines()[-1])
@@ -148,8 +149,14 @@ def run_sweep(tasks, *, csv_path, jobs=2, timeout_s=3600.0, workroot=None, extra
                 rows = merge(read_rows(csv_path), row_from_result(result, rules=rules))
                 write_rows(csv_path, rows)
                 key = ("NLUT", "v6_estimate_mhz") if task[4] == "xc6v" else ("fmax_mhz", "lut4")
+                nc = result.get("netlist_check") or {}
+                if nc.get("mismatches"):
+                    failures.append((task, f"netlist check: {nc['mismatches']} mismatching "
+                                           f"cycles"))
                 log(f"{done} of {total} done: {task}: "
                     + ", ".join(f"{k}={result.get(k)}" for k in key)
+                    + (f", netlist check {nc['mismatches']} mismatches in {nc['samples']:,} "
+                       "samples" if nc else "")
                     + f", {result['wall_s']} s; elapsed {elapsed / 60:.1f} min, about "
                       f"{eta / 60:.1f} min left (estimate from the runs so far)")
     return failures

@@ -54,7 +54,9 @@ def test_cli_counts_flip_flops_luts_and_dsps(tmp_path):
 def test_ci_configuration_matches_its_baseline(tmp_path, design, arch):
     args = build_parser().parse_args([
         "--target", "xc6v", "--design", design, "--arch", arch, "--n", str(CI_N),
-        "--t", str(CI_T), "--workdir", str(tmp_path / "w"), "--timeout", "600"])
+        "--t", str(CI_T), "--workdir", str(tmp_path / "w"), "--timeout", "600",
+        # the netlist check of N = 4, T = 2 is tests/test_synth_netlist.py's
+        "--netlist-check", "0"])
     result = run_one(args)
     assert result["v6_estimate"]["unmodelled"] == []
     assert result["rtl_mul"] == result["rules"] == 49

@@ -116,8 +116,10 @@ def _mse(source, point):
 def _synth_argv(point, target, settings, workdir):
     from .grid import argv
 
+    # the point's own bit-exact check ran on its RTL (synth.explore.check); the netlist check
+    # of python -m synth (a Verilator build of the mapped netlist per point) is left to it
     out = ["--target", target, *argv(point), "--workdir", workdir,
-           "--timeout", str(settings["timeout_s"])]
+           "--timeout", str(settings["timeout_s"]), "--netlist-check", "0"]
     if target == "ecp5":
         out += ["--freq", str(settings.freq(point)), "--seed", str(settings["ecp5_seed"]),
                 "--router", settings["router"]]
