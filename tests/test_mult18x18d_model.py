@@ -135,6 +135,6 @@ def test_a_mode_not_modelled_stops_the_simulation(tmp_path):
     _bench(bench, params='#(.MULT_BYPASS("ENABLED"))', count=1)
     proc = _run_icarus(tmp_path, bench)
     out = proc.stdout + proc.stderr
-    assert "MULT_BYPASS = ENABLED is not modelled" in out, out
+    assert "a parameter value that is not modelled" in out, out
     assert not (tmp_path / "products.txt").exists() or \
         (tmp_path / "products.txt").read_text() == ""

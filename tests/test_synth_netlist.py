@@ -217,9 +217,10 @@ def test_ecp5_netlist_matches_the_golden_model(tmp_path, monkeypatch, design):
     json.dumps(nc)                                  # it goes into python -m synth's JSON
     # every multiplication went to a MULT18X18D, simulated with our model
     assert "MULT18X18D" in nc["cells"] and "hdl_gen/models/MULT18X18D.v" in nc["models"]
-    # and the model is what makes the products right: with one that ignores SIGNEDA, wrong
+    # and the model is what makes the products right: with one whose product is off by one in
+    # its lowest bit, wrong
     lying = netlist_check.MODELS_DIR / "MULT18X18D.v"
-    text = lying.read_text().replace("{SIGNEDA & a_pin[17], a_pin}", "{1'b0, a_pin}")
+    text = lying.read_text().replace("product = a_ext * b_ext;", "product = (a_ext * b_ext) ^ 38'd1;")
     assert text != lying.read_text()
     models = tmp_path / "lying"
     models.mkdir()
