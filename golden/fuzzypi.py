@@ -35,7 +35,7 @@ from .quantise import check_raw
 from .tsfim_memo import MemoTSFIM
 
 __all__ = ["RUN_KEYS", "FuzzyPIState", "gain_sat", "im_sample", "ipm", "im", "run", "run3",
-           "FuzzyPIStepper", "system_plan"]
+           "FuzzyPIStepper", "system_plan", "ChannelsState", "run_channels", "channel_stream"]
 
 #: Keys of the dictionary returned by :func:`run` and :func:`run3`.
 RUN_KEYS = ("valid", "e", "ed", "x0", "x1", "vd", "v", "r")
@@ -327,3 +327,100 @@ class FuzzyPIStepper:
         st.e_prev, st.r_prev = e, r
         self._last = {"e": e, "ed": ed, "x0": x0, "x1": x1, "vd": vd, "v": v, "r": r}
         return r
+
+
+@dataclass
+class ChannelsState:
+    """The state of C time-multiplexed controllers (:func:`run_channels`): one
+    :class:`FuzzyPIState` per channel and the channel and R of the last result (what the
+    hardware's ``out_ch`` and ``r`` hold)."""
+
+    channels: list
+    last_ch: int = 0
+    last_r: int = 0
+
+    @classmethod
+    def reset(cls, count: int) -> "ChannelsState":
+        """``count`` channels after reset: every register 0."""
+        return cls([FuzzyPIState() for _ in range(count)])
+
+
+def run_channels(plan, ch, ysp, y, valid=None, *, channels: int,
+                 state: ChannelsState | None = None, divider: str = "binary32") -> dict:
+    """C independent Fuzzy-PI controllers fed one tagged sample stream (``--channels C``).
+
+    Sample ``i`` belongs to channel ``ch[i]``; each channel is the one-channel controller,
+    :func:`run` on its own samples with its own :class:`FuzzyPIState`, so the order in which
+    the channels come (repeats, round-robin, random, gaps) changes nothing but the order of
+    the results. A valid sample whose ``ch`` is not below ``channels`` is ignored, as the
+    hardware ignores it (docs/channels.md).
+
+    Parameters
+    ----------
+    plan : GeneralControllerPlan
+        As in :func:`run`, one for all channels.
+    ch, ysp, y : array_like of int, shape (S,)
+        Channel numbers and raw ``[sM.N]`` samples.
+    valid : array_like of bool, shape (S,), optional
+        Sample strobe; default all valid.
+    channels : int
+        C.
+    state : ChannelsState, optional
+        Start from it (default: after reset); updated in place.
+    divider : str, optional
+        As in :func:`run`.
+
+    Returns
+    -------
+    dict of numpy.ndarray, shape (S,)
+        ``valid`` (the samples that are taken: valid and ``ch < channels``), ``ch`` and ``r``:
+        the channel and the R of the last taken sample at or before each one (held between
+        results; before the first, ``state.last_ch`` and ``state.last_r``).
+    """
+    plan = system_plan(plan)
+    channels = operator.index(channels)
+    if channels < 1:
+        raise ValueError(f"channels must be at least 1, not {channels}")
+    if state is None:
+        state = ChannelsState.reset(channels)
+    elif not isinstance(state, ChannelsState) or len(state.channels) != channels:
+        raise TypeError(f"state must be a ChannelsState of {channels} channels, not {state!r}")
+    ch = np.asarray(ch, dtype=np.int64)
+    ysp = np.asarray(ysp, dtype=np.int64)
+    y = np.asarray(y, dtype=np.int64)
+    if ch.ndim != 1 or ch.shape != ysp.shape or ch.shape != y.shape:
+        raise ValueError(f"ch, ysp and y must be 1-D of the same length, not {ch.shape}, "
+                         f"{ysp.shape} and {y.shape}")
+    ok = _valid_mask(valid, ch.shape) & (ch >= 0) & (ch < channels)
+    r = np.zeros(ch.shape, dtype=np.int64)
+    taken = ch[ok]
+    order = np.argsort(taken, kind="stable")
+    idx = np.flatnonzero(ok)[order]
+    bounds = np.flatnonzero(np.diff(taken[order])) + 1
+    for group in np.split(idx, bounds) if idx.size else ():
+        # one channel's samples, in their order: the one-channel controller on its own state
+        out = run(plan, ysp[group], y[group], state=state.channels[int(ch[group[0]])],
+                  divider=divider)
+        r[group] = out["r"]
+    last = np.cumsum(ok) - 1
+    pick = np.flatnonzero(ok)[np.maximum(last, 0)] if idx.size else np.zeros(0, np.int64)
+    before = last < 0
+    held_ch = np.where(before, state.last_ch, ch[pick] if idx.size else 0).astype(np.int64)
+    held_r = np.where(before, state.last_r, r[pick] if idx.size else 0).astype(np.int64)
+    if idx.size:
+        state.last_ch, state.last_r = int(held_ch[-1]), int(held_r[-1])
+    return {"valid": ok, "ch": held_ch, "r": held_r}
+
+
+def channel_stream(plan, samples, *, channels: int, state: ChannelsState | None = None,
+                   divider: str = "binary32") -> list:
+    """The results of a stream of tagged samples: ``[(channel, r), ...]`` for
+    ``samples = [(channel, ysp, y), ...]``, one per sample in their order
+    (:func:`run_channels`; a sample of a channel not below ``channels`` gives none)."""
+    samples = list(samples)
+    if not samples:
+        return []
+    ch, ysp, y = (np.array(col, dtype=np.int64) for col in zip(*samples))
+    out = run_channels(plan, ch, ysp, y, channels=channels, state=state, divider=divider)
+    keep = out["valid"]
+    return list(zip(out["ch"][keep].tolist(), out["r"][keep].tolist()))

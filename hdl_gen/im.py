@@ -8,7 +8,10 @@ from amaranth.lib.wiring import In, Out
 
 from golden.plan import IMPlan
 
-__all__ = ["IM", "im_delay"]
+__all__ = ["IM", "STATES", "im_delay"]
+
+#: Where the accumulator R_prev is kept: the output register itself, or outside (a port).
+STATES = ("register", "port")
 
 
 def im_delay(cplan, target) -> float:
@@ -56,6 +59,13 @@ class IM(wiring.Component):
         Widths and limits (``make_system_plan(system).im``, ``golden.general.plan``).
     parallel : bool
         The loop with the comparisons beside the adder (default False: the paper's form).
+    state : str
+        ``"register"`` (default): ``R_prev`` is the output register, as described above.
+        ``"port"``: ``R_prev`` is read from the input port ``r_prev`` in the cycle a valid
+        ``vd`` arrives and the new R is also on the output ``r_next`` in that cycle, to be
+        stored by the caller (one accumulator per channel in a memory,
+        :class:`hdl_gen.channels.ChannelFuzzyPI`); ``r`` is still the register of the last R.
+        Not with ``parallel`` (its two difference registers are state too).
 
     Attributes
     ----------
@@ -65,21 +75,34 @@ class IM(wiring.Component):
     out_valid : Out(1)
     r : Out(signed(G))
         Actuator command, [sG.N].
+    r_prev : In(signed(G))
+        Only with ``state="port"``.
+    r_next : Out(signed(G))
+        Only with ``state="port"``: ``sat(U + r_prev, vmin, vmax)``, combinational.
     """
 
-    def __init__(self, *, plan, parallel=False):
+    def __init__(self, *, plan, parallel=False, state="register"):
         if not isinstance(plan, IMPlan):
             raise TypeError(f"plan must be an IMPlan (make_system_plan(system).im), not {plan!r}")
         if not isinstance(parallel, bool):
             raise TypeError(f"parallel must be a bool, not {parallel!r}")
+        if state not in STATES:
+            raise ValueError(f"state must be one of {', '.join(STATES)}, not {state!r}")
+        if parallel and state == "port":
+            raise ValueError("parallel applies to state \"register\" only (its difference "
+                             "registers are state of the one accumulator)")
         self._plan = plan
         self._parallel = parallel
-        super().__init__({
+        self._state = state
+        members = {
             "in_valid": In(1),
             "vd": In(plan.vd.shape()),
             "out_valid": Out(1),
             "r": Out(plan.r.shape()),
-        })
+        }
+        if state == "port":
+            members.update(r_prev=In(plan.r.shape()), r_next=Out(plan.r.shape()))
+        super().__init__(members)
 
     @property
     def plan(self):
@@ -133,10 +156,11 @@ class IM(wiring.Component):
         if self._parallel:
             return self._elaborate_parallel(m)
         v = Signal(plan.v.shape(), name="v")
-        r_next = Signal(plan.r.shape(), name="r_next")
+        port = self._state == "port"
+        r_next = self.r_next if port else Signal(plan.r.shape(), name="r_next")
 
         # V = U + R_prev (U = VD for the paper's machine)
-        m.d.comb += v.eq(self._u(m) + self.r)
+        m.d.comb += v.eq(self._u(m) + (self.r_prev if port else self.r))
         # R = sat(V, vmin_q, vmax_q)
         m.d.comb += r_next.eq(Mux(v > plan.vmax_q, plan.vmax_q,
                                   Mux(v < plan.vmin_q, plan.vmin_q, v)))

@@ -19,7 +19,7 @@ from .constmul import adder_count, const_mul, csd_digits, rhu
 from .pipeline import check_stages, register_cut
 from .variants import latency
 
-__all__ = ["IPM_CUTS", "SatConstProduct", "sat_const_product", "IPM", "ipm_segments",
+__all__ = ["IPM_CUTS", "STATES", "SatConstProduct", "sat_const_product", "IPM", "ipm_segments",
            "with_ipm"]
 
 
@@ -71,6 +71,9 @@ def sat_const_product(m, value, plan, name):
         result = Mux(sel_hi, plan.hi, result)
     return result
 
+
+#: Where the previous error is kept: the IPM's own register, or outside (an input port).
+STATES = ("register", "port")
 
 #: Levels of the gains' shift-add trees that can be cut (a tree shallower than a cut level
 #: gets a plain register there).
@@ -166,6 +169,11 @@ class IPM(wiring.Component):
         Widths and constants (``make_system_plan(system).ipm``, ``golden.general.plan``).
     cuts : tuple of str
         Register cuts, an ordered subset of :data:`IPM_CUTS`; default none.
+    state : str
+        ``"register"`` (default): ``E_prev`` is the register described above. ``"port"``: no
+        register; ``E_prev`` is read from the input port ``e_prev`` in the cycle that takes the
+        sample (the caller keeps the state, e.g. one per channel in a memory,
+        :class:`hdl_gen.channels.ChannelFuzzyPI`), and ``e`` is the E to store.
 
     Attributes
     ----------
@@ -177,16 +185,21 @@ class IPM(wiring.Component):
         Inputs of the TS-FIM, [sV.N].
     e : Out(signed(M + 1))
     ed : Out(signed(M + 2))
+    e_prev : In(signed(M + 1))
+        Only with ``state="port"``.
     """
 
-    def __init__(self, *, plan, cuts=()):
+    def __init__(self, *, plan, cuts=(), state="register"):
         if not isinstance(plan, IPMPlan):
             raise TypeError(f"plan must be an IPMPlan (make_system_plan(system).ipm), not {plan!r}")
         self._plan = plan
         self._cuts = check_stages(cuts, IPM_CUTS, what="cuts")
         self._x0_plan = plan.x0_gain
         self._x1_plan = plan.x1_gain
-        super().__init__({
+        if state not in STATES:
+            raise ValueError(f"state must be one of {', '.join(STATES)}, not {state!r}")
+        self._state = state
+        members = {
             "in_valid": In(1),
             "ysp": In(plan.y.shape()),
             "y": In(plan.y.shape()),
@@ -195,7 +208,10 @@ class IPM(wiring.Component):
             "x1": Out(plan.x.shape()),
             "e": Out(plan.e.shape()),
             "ed": Out(plan.ed.shape()),
-        })
+        }
+        if state == "port":
+            members["e_prev"] = In(plan.e.shape())
+        super().__init__(members)
 
     @property
     def plan(self):
@@ -235,15 +251,17 @@ class IPM(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         plan = self._plan
-        e_prev = Signal(plan.e.shape(), name="e_prev")
+        port = self._state == "port"
+        e_prev = self.e_prev if port else Signal(plan.e.shape(), name="e_prev")
 
         # E = YSP - Y
         m.d.comb += self.e.eq(self.ysp - self.y)
         # ED = E - E_prev
         m.d.comb += self.ed.eq(self.e - e_prev)
-        # E_prev <= E on a valid sample
-        with m.If(self.in_valid):
-            m.d.sync += e_prev.eq(self.e)
+        if not port:
+            # E_prev <= E on a valid sample
+            with m.If(self.in_valid):
+                m.d.sync += e_prev.eq(self.e)
 
         if not self._cuts:
             # X0 = sat(rhu(kp_q·ED, N), -2^N, 2^N - 1)

@@ -1,0 +1,302 @@
+"""Many Fuzzy-PI controllers on one core, time multiplexed: ``--channels C`` (docs/channels.md).
+
+A Fuzzy-PI (:class:`hdl_gen.fuzzypi.FuzzyPI`) takes a new sample on every clock, a control loop
+needs one every 50 µs to 1 ms. :class:`ChannelFuzzyPI` serves C independent controllers with
+one IPM, one TS-FIM and one IM: each sample carries its channel number, and the two pieces of
+a controller's state -- the IPM's previous error ``E_prev`` and the IM's accumulator ``R_prev``
+-- are kept per channel in two memories (:class:`amaranth.lib.memory.Memory`, LUT RAM for a
+small C, block RAM for a large one, :func:`state_memory`). The TS-FIM itself holds no state,
+so it is shared as it is.
+"""
+
+from __future__ import annotations
+
+from amaranth.hdl import Module, Mux, Signal, unsigned
+from amaranth.lib import wiring
+from amaranth.lib.memory import Memory
+from amaranth.lib.wiring import In, Out
+
+from golden.plan import GeneralControllerPlan
+
+from .fuzzypi import RULES, fuzzypi_presets, split_stages, _check_arch
+from .general import GeneralTSFIM
+from .general_active import ActiveGeneralTSFIM
+from .im import IM
+from .ipm import IPM
+from .pipeline import data_register
+
+__all__ = ["CHANNELS_RANGE", "LUTRAM_MAX_CHANNELS", "check_channels", "channel_bits",
+           "state_memory", "ChannelFuzzyPI"]
+
+#: The channel counts ``--channels`` takes (1: the one-channel machine, unchanged).
+CHANNELS_RANGE = (1, 4096)
+
+#: Up to this many channels the state memories are LUT RAM (distributed), beyond it block RAM.
+LUTRAM_MAX_CHANNELS = 64
+
+#: ``ram_style`` attribute of the memories, by :func:`state_memory` (read by Yosys and Vivado).
+_RAM_STYLE = {"lutram": "distributed", "bram": "block"}
+
+
+def check_channels(channels) -> int:
+    """``channels`` if it is an integer in :data:`CHANNELS_RANGE`, else a one-line ValueError."""
+    lo, hi = CHANNELS_RANGE
+    if isinstance(channels, bool) or not isinstance(channels, int) or not lo <= channels <= hi:
+        raise ValueError(f"--channels must be an integer in {lo}..{hi}, not {channels!r}")
+    return channels
+
+
+def channel_bits(channels: int) -> int:
+    """Width of ``in_ch``/``out_ch``: ceil(log2 C) bits (1 for C = 2)."""
+    return max(1, (check_channels(channels) - 1).bit_length())
+
+
+def state_memory(channels: int) -> str:
+    """Where the per-channel state lives: ``"lutram"`` up to :data:`LUTRAM_MAX_CHANNELS`
+    channels, ``"bram"`` beyond."""
+    return "lutram" if check_channels(channels) <= LUTRAM_MAX_CHANNELS else "bram"
+
+
+class ChannelFuzzyPI(wiring.Component):
+    """C independent Fuzzy-PI controllers time multiplexed on one IPM, TS-FIM and IM.
+
+    Per valid sample of channel ``c`` (``in_ch = c``), the arithmetic of
+    :class:`~hdl_gen.fuzzypi.FuzzyPI` on that channel's own state::
+
+        E  = YSP - Y,   ED = E - E_prev[c]
+        X0 = sat(rhu(kp_q·ED, N)),  X1 = sat(rhu(ki_q·E, N))
+        VD = TSFIM(X0, X1)
+        R  = sat(U(VD) + R_prev[c], vmin_q, vmax_q);   E_prev[c] <- E,  R_prev[c] <- R
+
+    ``r`` and ``out_ch`` show the R and the channel of the last result, ``out_valid`` is 1 for
+    the one cycle a result appears, ``latency`` edges after its sample was taken.
+
+    Pipeline: an input register (``in_valid``, ``in_ch``, ``ysp``, ``y``) while the E memory
+    is read at ``in_ch``; the IPM (its cuts), the TS-FIM (its cuts) with the channel number
+    travelling beside them in a delay line; the IM, whose R memory is read one cycle before
+    the sample arrives. Both memories have a synchronous read port (so that block RAM can hold
+    them) and are written in the cycle the new value is computed. Latency
+    ``1 + IPM.latency + TSFIM.latency + 1``, one more than :class:`~hdl_gen.fuzzypi.FuzzyPI`'s;
+    initiation interval 1 for any order of channels.
+
+    Forwarding: a read and a write of the same channel in the same edge return the old value,
+    so when a channel's sample directly follows its previous one (same channel on consecutive
+    cycles) the value just computed is taken from the register beside the memory instead:
+    ``E`` of the previous cycle for the IPM, the output register ``r`` for the IM. A sample two
+    or more cycles later reads the memory, which then holds the value. Any order is exact:
+    the same channel on every cycle, round-robin, random, with gaps; nothing stalls.
+
+    A sample with ``in_ch >= C`` (possible when C is not a power of two) is ignored.
+
+    Reset: after ``rst`` (and at power-up) the memories are cleared, one address per cycle,
+    C cycles during which ``in_ready`` is 0 and a sample presented with ``in_valid = 1`` is
+    ignored; from then on ``in_ready`` is 1 and every channel starts from ``E_prev = R_prev =
+    0``. A reset also clears every sample in flight, ``r`` and ``out_ch``.
+
+    Cost: that of one :class:`~hdl_gen.fuzzypi.FuzzyPI` (without its E_prev register; the IM
+    in its paper form), plus two memories of C words (M + 1 and G bits), the input register,
+    a delay line of ceil(log2 C) bits per pipeline stage, two comparators of channel numbers
+    and two multiplexers, and the clear counter.
+
+    Parameters
+    ----------
+    plan : GeneralControllerPlan
+        As for :class:`~hdl_gen.fuzzypi.FuzzyPI`; all channels share it.
+    channels : int
+        C, 2 .. 4096 (:data:`CHANNELS_RANGE`; one channel is :class:`~hdl_gen.fuzzypi.FuzzyPI`).
+    arch, stages, divider, rules, target :
+        As for :class:`~hdl_gen.fuzzypi.FuzzyPI`.
+    forwarding : bool
+        Build the two bypasses (default True). False leaves them out: the machine is then
+        wrong whenever a channel's sample directly follows its previous one (kept to show that
+        the bypasses are needed).
+
+    Attributes
+    ----------
+    in_valid : In(1)
+    in_ch : In(unsigned(ceil(log2 C)))
+        Channel of the sample, 0 .. C - 1.
+    ysp, y : In(signed(M))
+    out_valid : Out(1)
+    out_ch : Out(unsigned(ceil(log2 C)))
+        Channel of the result on ``r``.
+    r : Out(signed(G))
+    in_ready : Out(1)
+        0 while the memories are cleared after a reset.
+    """
+
+    def __init__(self, *, plan, channels, arch="oneshot", stages=None, divider="binary32",
+                 rules="all", target=None, forwarding=True):
+        if not isinstance(plan, GeneralControllerPlan):
+            raise TypeError(f"plan must be a GeneralControllerPlan (make_system_plan(system)), "
+                            f"not {plan!r}")
+        channels = check_channels(channels)
+        if channels < 2:
+            raise ValueError("ChannelFuzzyPI needs channels >= 2 (one channel is FuzzyPI)")
+        if not isinstance(forwarding, bool):
+            raise TypeError(f"forwarding must be a bool, not {forwarding!r}")
+        self._plan = plan
+        self._channels = channels
+        self._forwarding = forwarding
+        self._arch = _check_arch(arch)
+        if stages is None:
+            stages = fuzzypi_presets(plan, divider)[arch]
+        ipm_cuts, stages = split_stages(stages)
+        self._ipm = IPM(plan=plan.ipm, cuts=ipm_cuts, state="port")
+        if rules not in RULES:
+            raise ValueError(f"rules must be one of {', '.join(RULES)}, not {rules!r}")
+        cls = GeneralTSFIM if rules == "all" else ActiveGeneralTSFIM
+        self._tsfimm = cls(plan=plan.tsfim, arch=arch, stages=stages, divider=divider,
+                           target=target)
+        self._im = IM(plan=plan.im, state="port")
+        ch = unsigned(channel_bits(channels))
+        super().__init__({
+            "in_valid": In(1),
+            "in_ch": In(ch),
+            "ysp": In(plan.ipm.y.shape()),
+            "y": In(plan.ipm.y.shape()),
+            "out_valid": Out(1),
+            "out_ch": Out(ch),
+            "r": Out(plan.im.r.shape()),
+            "in_ready": Out(1),
+        })
+
+    @property
+    def plan(self):
+        """The :class:`~golden.plan.GeneralControllerPlan` (of every channel)."""
+        return self._plan
+
+    @property
+    def channels(self) -> int:
+        """C, the number of channels."""
+        return self._channels
+
+    @property
+    def state_memory(self) -> str:
+        """``"lutram"`` or ``"bram"`` (:func:`state_memory`)."""
+        return state_memory(self._channels)
+
+    @property
+    def clear_cycles(self) -> int:
+        """Cycles after a reset with ``in_ready = 0``: C."""
+        return self._channels
+
+    @property
+    def forwarding(self) -> bool:
+        return self._forwarding
+
+    @property
+    def arch(self):
+        return self._arch
+
+    @property
+    def stages(self):
+        """Register cuts: the IPM's, then the TS-FIMM's (the input register is not a cut)."""
+        return self._ipm.cuts + self._tsfimm.stages
+
+    @property
+    def divider(self):
+        return self._tsfimm.divider
+
+    @property
+    def ipm(self):
+        return self._ipm
+
+    @property
+    def tsfimm(self):
+        return self._tsfimm
+
+    @property
+    def im(self):
+        return self._im
+
+    @property
+    def latency(self):
+        """Clock edges from a sample to its r: input register (1) + IPM + TS-FIMM + IM (1)."""
+        return 1 + self._ipm.latency + self._tsfimm.latency + self._im.latency
+
+    def _memory(self, m, name, shape):
+        attrs = {"ram_style": _RAM_STYLE[self.state_memory]}
+        mem = Memory(shape=shape, depth=self._channels, init=[], attrs=attrs)
+        m.submodules[name] = mem
+        return mem, mem.read_port(), mem.write_port()
+
+    def elaborate(self, platform):
+        m = Module()
+        plan = self._plan
+        C = self._channels
+        m.submodules.ipm = ipm = self._ipm
+        m.submodules.tsfimm = ts = self._tsfimm
+        m.submodules.im = im = self._im
+        ch_shape = self.in_ch.shape()
+
+        # clearing after reset: address `clear_addr` <- 0 in both memories, C cycles
+        clearing = Signal(init=1, name="clearing")
+        clear_addr = Signal(range(C), name="clear_addr")
+        with m.If(clearing):
+            m.d.sync += clear_addr.eq(clear_addr + 1)
+            with m.If(clear_addr == C - 1):
+                m.d.sync += clearing.eq(0)
+        m.d.comb += self.in_ready.eq(~clearing)
+
+        e_mem, e_rd, e_wr = self._memory(m, "e_prev_mem", plan.ipm.e.shape())
+        r_mem, r_rd, r_wr = self._memory(m, "r_prev_mem", plan.im.r.shape())
+
+        # the input register; E_prev[in_ch] is read by the same edge
+        v1 = Signal(name="in_r_valid")
+        ch1 = data_register(ch_shape, name="in_r_ch")
+        ysp1 = data_register(self.ysp.shape(), name="in_r_ysp")
+        y1 = data_register(self.y.shape(), name="in_r_y")
+        take = self.in_valid & self.in_ready
+        if C < 1 << len(self.in_ch):
+            take &= self.in_ch < C          # no such channel: the sample is ignored
+        m.d.sync += [v1.eq(take), ch1.eq(self.in_ch),
+                     ysp1.eq(self.ysp), y1.eq(self.y)]
+        m.d.comb += e_rd.addr.eq(self.in_ch)
+
+        # E = YSP - Y, ED = E - E_prev[ch]: the E of the previous cycle when it is the same
+        # channel's (its write and this read were the same edge)
+        e_last_valid = Signal(name="e_last_valid")
+        e_last_ch = data_register(ch_shape, name="e_last_ch")
+        e_last = data_register(plan.ipm.e.shape(), name="e_last")
+        m.d.sync += [e_last_valid.eq(v1), e_last_ch.eq(ch1), e_last.eq(ipm.e)]
+        e_fwd = e_last_valid & (e_last_ch == ch1) if self._forwarding else 0
+        m.d.comb += [
+            ipm.ysp.eq(ysp1),
+            ipm.y.eq(y1),
+            ipm.in_valid.eq(v1),
+            ipm.e_prev.eq(Mux(e_fwd, e_last, e_rd.data)),
+            # E_prev[ch] <- E on a valid sample
+            e_wr.addr.eq(Mux(clearing, clear_addr, ch1)),
+            e_wr.data.eq(Mux(clearing, 0, ipm.e)),
+            e_wr.en.eq(clearing | v1),
+        ]
+
+        # VD = TSFIM(X0, X1), the channel number beside the IPM and the TS-FIM
+        m.d.comb += [ts.x0.eq(ipm.x0), ts.x1.eq(ipm.x1), ts.in_valid.eq(ipm.out_valid)]
+        tags = [self.in_ch, ch1]
+        for k in range(ipm.latency + ts.latency):
+            reg = data_register(ch_shape, name=f"ch_d{k + 1}")
+            m.d.sync += reg.eq(tags[-1])
+            tags.append(reg)
+        im_ch = tags[-1]
+        # R_prev[ch] is read one edge before the sample reaches the IM
+        m.d.comb += r_rd.addr.eq(tags[-2])
+
+        # R = sat(U + R_prev[ch], vmin, vmax): the output register when the previous result
+        # was the same channel's
+        r_fwd = im.out_valid & (self.out_ch == im_ch) if self._forwarding else 0
+        m.d.comb += [
+            im.vd.eq(ts.vd),
+            im.in_valid.eq(ts.out_valid),
+            im.r_prev.eq(Mux(r_fwd, im.r, r_rd.data)),
+            # R_prev[ch] <- R on a valid sample
+            r_wr.addr.eq(Mux(clearing, clear_addr, im_ch)),
+            r_wr.data.eq(Mux(clearing, 0, im.r_next)),
+            r_wr.en.eq(clearing | im.in_valid),
+            self.r.eq(im.r),
+            self.out_valid.eq(im.out_valid),
+        ]
+        with m.If(im.in_valid):
+            m.d.sync += self.out_ch.eq(im_ch)
+        return m

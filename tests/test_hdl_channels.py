@@ -1,0 +1,327 @@
+"""C Fuzzy-PI controllers on one core (hdl_gen.channels.ChannelFuzzyPI, --channels C):
+per-channel golden model, the machine in the Amaranth simulator cycle by cycle against it
+(any channel order, gaps, resets), the bypasses shown to be needed, and the generator option."""
+
+from __future__ import annotations
+
+import gc
+import json
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+from amaranth.hdl import Cat, ClockDomain, Module, Signal, UnusedElaboratable
+from amaranth.sim import Simulator
+
+from golden import fuzzypi as golden_fuzzypi
+from golden.general.convert import controller_system_plan
+from golden.spec import SpecWarning, paper_controller
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+# --------------------------------------------------------------------------------------------
+# the golden model per channel
+
+def _plan(n=8, t=4, **kw):
+    return controller_system_plan(paper_controller(n=n, t=t).replace(**kw) if kw else
+                                  paper_controller(n=n, t=t))
+
+
+def test_channel_stream_is_one_controller_per_channel():
+    """Each channel's results are those of the one-channel model on that channel's samples
+    alone, in any interleaving; a sample of a channel >= C gives no result."""
+    plan = _plan()
+    rng = np.random.default_rng(3)
+    lo, hi = plan.ipm.y.min_int, plan.ipm.y.max_int
+    count, C = 400, 5
+    ch = rng.integers(0, C + 1, count)          # channel C: ignored
+    ysp = rng.integers(lo, hi + 1, count)
+    y = rng.integers(lo, hi + 1, count)
+    got = golden_fuzzypi.channel_stream(plan, zip(ch.tolist(), ysp.tolist(), y.tolist()),
+                                        channels=C)
+    assert [c for c, _ in got] == [c for c in ch.tolist() if c < C]
+    for c in range(C):
+        mine = [r for k, r in got if k == c]
+        # the one-channel controller, one sample at a time (its stepper, not run())
+        step = golden_fuzzypi.FuzzyPIStepper(plan=plan)
+        want = [step.step(int(a), int(b)) for a, b in zip(ysp[ch == c], y[ch == c])]
+        assert mine == want and len(mine) > 40
+    # the order across channels does not matter: all of channel 0 first gives the same
+    perm = np.argsort(ch, kind="stable")
+    again = golden_fuzzypi.channel_stream(plan, zip(ch[perm].tolist(), ysp[perm].tolist(),
+                                                    y[perm].tolist()), channels=C)
+    assert sorted(again) == sorted(got)
+
+
+def test_run_channels_holds_and_continues():
+    """run_channels holds (ch, r) of the last result between valid samples and continues a run
+    across calls through its state."""
+    plan = _plan()
+    rng = np.random.default_rng(4)
+    lo, hi = plan.ipm.y.min_int, plan.ipm.y.max_int
+    count, C = 300, 3
+    ch = rng.integers(0, C, count)
+    ysp = rng.integers(lo, hi + 1, count)
+    y = rng.integers(lo, hi + 1, count)
+    valid = rng.random(count) < 0.7
+    whole = golden_fuzzypi.run_channels(plan, ch, ysp, y, valid, channels=C)
+    st = golden_fuzzypi.ChannelsState.reset(C)
+    a = golden_fuzzypi.run_channels(plan, ch[:111], ysp[:111], y[:111], valid[:111],
+                                    channels=C, state=st)
+    b = golden_fuzzypi.run_channels(plan, ch[111:], ysp[111:], y[111:], valid[111:],
+                                    channels=C, state=st)
+    for key in ("valid", "ch", "r"):
+        assert np.concatenate([a[key], b[key]]).tolist() == whole[key].tolist()
+    last = None
+    for i in range(count):
+        if valid[i]:
+            last = (int(ch[i]), int(whole["r"][i]))
+        assert (int(whole["ch"][i]), int(whole["r"][i])) == (last or (0, 0))
+
+
+# --------------------------------------------------------------------------------------------
+# the machine in the Amaranth simulator
+
+def channel_orders(rng, count, C):
+    """Channel numbers: runs of one channel on consecutive cycles, round-robin, uniform
+    random, two channels alternating, and short repeats at every distance up to 6."""
+    out = []
+    kind = int(rng.integers(0, 5))
+    while len(out) < count:
+        kind = (kind + 1) % 5           # every kind in turn
+        run = int(rng.integers(6, 30))
+        if kind == 0:
+            out += [int(rng.integers(0, C))] * run
+        elif kind == 1:
+            start = int(rng.integers(0, C))
+            out += [(start + i) % C for i in range(run)]
+        elif kind == 2:
+            out += rng.integers(0, C, run).tolist()
+        elif kind == 3:
+            a, b = rng.choice(C, 2, replace=False).tolist()
+            out += [a, b] * (run // 2)
+        else:
+            d = int(rng.integers(2, 7))
+            base = rng.integers(0, C, d).tolist()
+            out += (base * (run // d + 1))[:run]
+    return np.array(out[:count], dtype=np.int64)
+
+
+def channel_stimulus(plan, C, count, seed, *, resets=((2, 0),), gap=0.2):
+    """rst, in_valid, in_ch, ysp, y per cycle. ``resets``: (length, at) pairs; the
+    C cycles after each reset are idle except for a few samples that must be ignored
+    (in_ready = 0)."""
+    rng = np.random.default_rng(seed)
+    n = plan.n
+    lo, hi = plan.ipm.y.min_int, plan.ipm.y.max_int
+    ch = channel_orders(rng, count, C)
+    # per channel a held error (E the same sample after sample: ED = 0, x0 = 0, and a small
+    # x1, so R moves a few LSB a sample between the limits), renewed for some channels every
+    # 40 cycles (ED != 0, the sign flips: R leaves a limit); 15 % uniform noise
+    level = rng.integers(lo // 2, hi // 2, C)
+    err = rng.choice([-1, 1], C) * rng.integers((1 << n) // 4, (2 << n) + 1, C)
+    ysp = np.empty(count, np.int64)
+    y = np.empty(count, np.int64)
+    for c in range(count):
+        if c % 40 == 0:
+            renew = rng.random(C) < 0.5
+            err = np.where(renew, -np.sign(err) * rng.integers((1 << n) // 4, (2 << n) + 1, C), err)
+        k = int(ch[c]) % C
+        ysp[c], y[c] = level[k] + err[k], level[k]
+    noisy = rng.random(count) < 0.15
+    ysp = np.where(noisy, rng.integers(lo, hi + 1, count), ysp)
+    y = np.where(noisy, rng.integers(lo, hi + 1, count), y)
+    ysp, y = np.clip(ysp, lo, hi), np.clip(y, lo, hi)
+    # blocks of 16 cycles, each every cycle valid or with gaps (a fraction 2 gap idle)
+    gappy = np.repeat(rng.random(count // 16 + 1) < 0.5, 16)[:count]
+    valid = ~gappy | (rng.random(count) >= 2 * gap)
+    rst = np.zeros(count, bool)
+    for length, at in resets:
+        rst[at:at + length] = True
+        valid[at:at + length] = False
+        quiet = slice(at + length, at + length + C)
+        valid[quiet] = rng.random(len(valid[quiet])) < 0.1      # ignored: in_ready = 0
+    width = max(1, (C - 1).bit_length())
+    if C < 1 << width:                     # a channel number >= C: ignored
+        bad = rng.random(count) < 0.03
+        ch = np.where(bad, (1 << width) - 1, ch)
+    return {"rst": rst, "in_valid": valid, "in_ch": ch, "ysp": ysp, "y": y}
+
+
+def expected_channels(plan, C, latency, stim, extra, divider="binary32"):
+    """out_valid, out_ch, r and in_ready after every clock edge (the convention of
+    run_controller), from golden.fuzzypi.run_channels per reset segment."""
+    rst, valid, ch = stim["rst"], stim["in_valid"], stim["in_ch"]
+    cycles = len(rst)
+    total = cycles + extra
+    last_rst = -10 ** 9
+
+    ready = np.zeros(total + 1, bool)
+    for c in range(total + 1):
+        # the clearing starts with the edge that ends a reset cycle
+        ready[c] = c - last_rst > C
+        if c < cycles and rst[c]:
+            last_rst = c
+    taken = valid & ~rst & ready[:cycles] & (ch < C)
+    results = {}
+    seg_start = 0
+    bounds = [c for c in range(cycles) if rst[c]] + [cycles]
+    for b in bounds:
+        sl = slice(seg_start, b)
+        if b > seg_start:
+            out = golden_fuzzypi.run_channels(plan, ch[sl], stim["ysp"][sl], stim["y"][sl],
+                                              taken[sl], channels=C, divider=divider)
+            for i in np.flatnonzero(out["valid"]).tolist():
+                n = seg_start + i
+                # lost when a reset edge comes while it is in flight
+                if not rst[n + 1:n + latency].any():
+                    results[n + latency - 1] = (int(out["ch"][i]), int(out["r"][i]))
+        seg_start = b + 1
+    ov, och, rr = [], [], []
+    cur = (0, 0)
+    for c in range(total):
+        if c < cycles and rst[c]:
+            cur = (0, 0)
+            ov.append(0)
+        elif c in results:
+            cur = results[c]
+            ov.append(1)
+        else:
+            ov.append(0)
+        och.append(cur[0])
+        rr.append(cur[1])
+    return {"out_valid": ov, "out_ch": och, "r": rr,
+            "in_ready": [int(v) for v in ready[1:total + 1]]}
+
+
+def run_dut(dut, stim, extra, outputs=("out_valid", "out_ch", "r", "in_ready")):
+    """Drive ``stim`` (port -> per-cycle values, plus "rst") then ``extra`` idle cycles;
+    every output after every clock edge."""
+    names = [k for k in stim if k != "rst"]
+    ports = [getattr(dut, k) for k in names]
+    m = Module()
+    m.domains.sync = cd = ClockDomain("sync")
+    m.submodules.dut = dut
+    packed = Signal(sum(len(p) for p in ports))
+    m.d.comb += Cat(*ports).eq(packed)
+    offsets = np.cumsum([0] + [len(p) for p in ports])
+    count = len(stim["rst"])
+    words = [0] * (count + extra)
+    for name, port, off in zip(names, ports, offsets):
+        mask = (1 << len(port)) - 1
+        for c in range(count):
+            words[c] |= (int(stim[name][c]) & mask) << int(off)
+    rst = [int(v) for v in stim["rst"]] + [0] * extra
+    got = {k: [] for k in outputs}
+
+    async def tb(ctx):
+        last = 0
+        for c in range(count + extra):
+            ctx.set(packed, words[c])
+            if rst[c] != last:
+                last = rst[c]
+                ctx.set(cd.rst, last)
+            await ctx.tick()
+            for k in outputs:
+                got[k].append(ctx.get(getattr(dut, k)))
+
+    sim = Simulator(m)
+    sim.add_clock(1e-6)
+    sim.add_testbench(tb)
+    sim.run()
+    return got
+
+
+def check_machine(plan, C, arch, count, seed, **kw):
+    from hdl_gen.channels import ChannelFuzzyPI
+
+    dut = ChannelFuzzyPI(plan=plan, channels=C, arch=arch, **kw)
+    stim = channel_stimulus(plan, C, count, seed,
+                            resets=((2, 0), (3, count * 3 // 5)))
+    extra = dut.latency + 3
+    got = run_dut(dut, stim, extra)
+    want = expected_channels(plan, C, dut.latency, stim, extra, divider=dut.divider)
+    return dut, stim, got, want
+
+
+def _custom():
+    """A controller with gentle gains (R between its limits much of the time; the paper's
+    Kp = 2000 saturates X0 at any ED != 0 at N = 8)."""
+    from golden import random_spec
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        return controller_system_plan(random_spec(7, n=12, t=4).replace(
+            kp=3.0, ki=0.7, vmin=-0.5, vmax=0.3))
+
+
+PLANS = {"paper": _plan, "custom": _custom}
+
+MACHINE_CASES = [
+    pytest.param("paper", 3, "pipeline", 360, id="paper-c3-pipeline"),
+    pytest.param("custom", 3, "oneshot", 240, id="custom-c3-oneshot"),
+    pytest.param("custom", 64, "pipeline", 500, id="custom-c64-pipeline"),
+]
+
+
+@pytest.mark.parametrize("spec,C,arch,count", MACHINE_CASES)
+def test_channel_machine_against_golden(spec, C, arch, count):
+    plan = PLANS[spec]()
+    dut, stim, got, want = check_machine(plan, C, arch, count, seed=C)
+    assert dut.latency == (2 if arch == "oneshot" else 6)
+    for key in ("in_ready", "out_valid", "out_ch", "r"):
+        assert got[key] == want[key], key
+    # the stream did what it is meant to: results on many channels, repeats on consecutive
+    # cycles, both limits reached and left, results after the mid-stream reset
+    ov, rr = want["out_valid"], want["r"]
+    assert sum(ov) > count // 4
+    assert len({c for c, v in zip(want["out_ch"], ov) if v}) >= min(C, 40)
+    ch, valid = stim["in_ch"], stim["in_valid"]
+    assert np.count_nonzero((ch[1:] == ch[:-1]) & valid[1:] & valid[:-1]) > 5
+    lo, hi = plan.im.vmin_q, plan.im.vmax_q
+    assert {lo, hi} <= set(rr)
+    assert sum(1 for r, v in zip(rr, ov) if v and lo < r < hi) > 20
+    assert sum(ov[count * 3 // 5 + 3 + C:]) > 10
+
+
+@pytest.mark.parametrize("C,count", [(3, 200), (64, 400)])
+def test_channel_machine_without_forwarding_fails(C, count):
+    """The bypasses are needed: without them the same stream differs from the golden model
+    (a channel that follows itself reads a stale E_prev and R_prev)."""
+    _, _, got, want = check_machine(_custom(), C, "pipeline", count, seed=C, forwarding=False)
+    assert got["in_ready"] == want["in_ready"]
+    assert got["r"] != want["r"]
+
+
+def test_channel_machine_ipm_cuts_and_fixed_divider():
+    """IPM cuts (E_prev read and written in the cycle of the IPM's first stage) and the
+    fixed divider."""
+    plan = _plan(n=10, t=6)
+    stages = ("ipm_e", "ipm_p", "in", "mfm", "om", "out")
+    dut, _, got, want = check_machine(plan, 5, "pipeline", 260, seed=11, stages=stages,
+                                      divider="fixed")
+    assert dut.latency == len(stages) + 2
+    for key in ("in_ready", "out_valid", "out_ch", "r"):
+        assert got[key] == want[key], key
+
+
+def test_channel_machine_rejects_bad_parameters():
+    from hdl_gen.channels import ChannelFuzzyPI, check_channels
+
+    plan = _plan()
+    for bad in (0, 4097, -1, 2.0, True, "3"):
+        with pytest.raises(ValueError, match=r"--channels must be an integer in 1\.\.4096"):
+            check_channels(bad)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnusedElaboratable)
+        for kw, exc, match in [({"channels": 1}, ValueError, "channels >= 2"),
+                               ({"channels": 0}, ValueError, "--channels must be"),
+                               ({"channels": 4, "forwarding": 1}, TypeError, "forwarding"),
+                               ({"channels": 4, "rules": "some"}, ValueError, "rules")]:
+            with pytest.raises(exc, match=match):
+                ChannelFuzzyPI(plan=plan, **kw)
+        gc.collect()
