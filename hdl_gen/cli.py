@@ -103,7 +103,7 @@ def build_from_args(args):
     design = kw.pop("design")
     entry = REGISTRY[design]
     flags = {"width": "--width", "frac_bits": "--frac", "n": "--n", "t": "--t",
-             "spec": "--spec", "stages": "--stages", "arch": "--arch"}
+             "spec": "--spec", "stages": "--stages", "arch": "--arch", "channels": "--channels"}
     for key, flag in flags.items():
         if key in kw and key not in entry.options:
             raise ValueError(f"{flag} does not apply to --design {design}")

@@ -68,7 +68,7 @@ def _data_ports(meta):
     """(inputs, outputs): the data-port meta in tdata order (from the flat or axis layout)."""
     if "axis" in meta:
         return meta["axis"]["s_axis_tdata"], meta["axis"]["m_axis_tdata"]
-    skip = {"clk", "rst", "in_valid", "out_valid"}
+    skip = {"clk", "rst", "in_valid", "out_valid", "in_ready"}
     ports = [p for p in meta["ports"] if p["name"] not in skip]
     return ([p for p in ports if p["direction"] == "in"],
             [p for p in ports if p["direction"] == "out"])
@@ -92,7 +92,15 @@ def golden_vectors(meta, count: int = VECTORS, seed: int = SEED) -> tuple:
     rng = np.random.default_rng(seed)
     inputs, _ = _data_ports(meta)
     cols = {}
+    channels = int(meta.get("channels", 1))
+    if channels > 1:
+        # runs of one channel (a channel following itself) and random channels
+        run = rng.integers(0, channels, size=count)
+        same = rng.random(count) < 0.4
+        cols["in_ch"] = np.where(same, np.repeat(run[::4], 4)[:count], run).astype(np.int64)
     for p in inputs:
+        if p["name"] == "in_ch":
+            continue
         w = p["width"]
         lo, hi = -(1 << (w - 1)), (1 << (w - 1)) - 1
         full = rng.integers(lo, hi + 1, size=count)
@@ -105,6 +113,10 @@ def golden_vectors(meta, count: int = VECTORS, seed: int = SEED) -> tuple:
         raw = np.stack([cols[p["name"]] for p in inputs], axis=1)
         vd = evaluate_general(plans[0], raw, divider=meta["general"]["divider"] or "fixed")["vd"]
         outs = {o["port"]: vd[:, j] for j, o in enumerate(meta["general"]["outputs"])}
+    elif design == "fuzzypi" and channels > 1:
+        out = golden_fuzzypi.run_channels(plans[0], cols["in_ch"], cols["ysp"], cols["y"],
+                                          channels=channels, divider=divider)
+        outs = {"out_ch": out["ch"], "r": out["r"]}
     elif design == "fuzzypi":
         outs = {"r": golden_fuzzypi.run(plans[0], cols["ysp"], cols["y"],
                                         divider=divider)["r"]}
@@ -160,11 +172,15 @@ def _axis_declarations(name, in_ports, out_ports, ins, outs, count) -> list:
     return lines
 
 
-def _flat_declarations(name, in_ports, out_ports, ins, outs, count) -> list:
-    """The flat-port DUT, one vector memory per port and their contents."""
+def _flat_declarations(name, in_ports, out_ports, ins, outs, count, ready=False) -> list:
+    """The flat-port DUT, one vector memory per port and their contents (``ready``: the DUT
+    has ``in_ready``)."""
     lines = []
-    lines += ["  reg clk = 1'b0, rst = 1'b1, in_valid = 1'b0;", "  wire out_valid;"]
+    lines += ["  reg clk = 1'b0, rst = 1'b1, in_valid = 1'b0;",
+              "  wire out_valid" + (", in_ready;" if ready else ";")]
     conns = [".clk(clk)", ".rst(rst)", ".in_valid(in_valid)", ".out_valid(out_valid)"]
+    if ready:
+        conns.append(".in_ready(in_ready)")
     for p in in_ports:
         lines.append(f"  reg signed [{p['width'] - 1}:0] {p['name']} = {p['width']}'sd0;")
     for p in out_ports:
@@ -216,8 +232,9 @@ def _axis_process(lat) -> list:
     return lines
 
 
-def _flat_process(in_ports, out_ports, lat) -> list:
-    """Send the samples with random gaps; check every result in order."""
+def _flat_process(in_ports, out_ports, lat, ready=False) -> list:
+    """Send the samples with random gaps (``ready``: only while ``in_ready``); check every
+    result in order."""
     lines = []
     outs_ok = " || ".join(f"{p['name']} !== v_{p['name']}[got]" for p in out_ports)
     shown = ", ".join(f"{p['name']}" for p in out_ports)
@@ -231,7 +248,7 @@ def _flat_process(in_ports, out_ports, lat) -> list:
         f"        $fatal(1, \"result %0d: {fmt}, golden {fmt}\", got, {shown}, {golden});",
         "      got <= got + 1;",
         "    end",
-        "    if (sent < K && lfsr[2]) begin",
+        "    if (sent < K && lfsr[2]" + (" && in_ready" if ready else "") + ") begin",
         "      in_valid <= 1'b1;",
         *[f"      {p['name']} <= v_{p['name']}[sent];" for p in in_ports],
         "      sent <= sent + 1;",
@@ -261,12 +278,15 @@ def testbench(meta, count: int = VECTORS, seed: int = SEED) -> str:
              "// $fatal (non-zero exit) on a mismatch, an extra result or a timeout.",
              "`timescale 1ns/1ps", f"module {name}_tb;", f"  localparam K = {count};"]
     clk = "aclk" if axis else "clk"
-    decl = _axis_declarations if axis else _flat_declarations
-    lines += decl(name, in_ports, out_ports, ins, outs, count)
+    ready = any(p["name"] == "in_ready" for p in meta["ports"])
+    if axis:
+        lines += _axis_declarations(name, in_ports, out_ports, ins, outs, count)
+    else:
+        lines += _flat_declarations(name, in_ports, out_ports, ins, outs, count, ready)
     lines.append("  integer sent = 0, got = 0, k;")
     lines.append(f"  always #5 {clk} = ~{clk};")
     lines.append(_LFSR.format(seed=(seed & 0xFFFF) or 1, clk=clk).rstrip("\n"))
-    lines += _axis_process(lat) if axis else _flat_process(in_ports, out_ports, lat)
+    lines += _axis_process(lat) if axis else _flat_process(in_ports, out_ports, lat, ready)
     lines += [
         f"    $display(\"PASS: {name}: %0d results match the golden model\", got);",
         "    $finish;",

@@ -88,7 +88,7 @@ ARCH_TAGS = {"oneshot": "os", "pipeline": "p"}
 
 #: Every build option a design may take (besides ``design`` and ``name``).
 _BUILD_OPTIONS = ("arch", "n", "t", "spec", "stages", "rules", "divider", "fmax", "target",
-                  "width", "frac_bits")
+                  "width", "frac_bits", "channels")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -492,12 +492,15 @@ def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target):
                                        spec_tag=spec_tag))
 
 
-def _fuzzypi(*, arch, n, t, spec, stages, rules, divider, fmax, target):
+def _fuzzypi(*, arch, n, t, spec, stages, rules, divider, fmax, target, channels):
+    from .channels import check_channels
+
+    channels = 1 if channels is None else check_channels(channels)
     source = _source(spec, n, t)
     if source.v1 is not None:
         source.v1.require_pi("a Fuzzy-PI design (--design fuzzypi)")
     return _controller("fuzzypi", (source,), arch=arch, stages=stages, rules=rules,
-                       divider=divider, fmax=fmax, target=target)
+                       divider=divider, fmax=fmax, target=target, channels=channels)
 
 
 def _fuzzypi3(*, arch, n, t, spec, stages, rules, divider, fmax, target):
@@ -509,9 +512,10 @@ def _fuzzypi3(*, arch, n, t, spec, stages, rules, divider, fmax, target):
                        divider=divider, fmax=fmax, target=target)
 
 
-def _controller(design, sources, *, arch, stages, rules, divider, fmax, target):
+def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, channels=1):
     """``fuzzypi`` / ``fuzzypi3`` around systems with two inputs and one output
-    (docs/fuzzypi.md): :class:`hdl_gen.fuzzypi.FuzzyPI` on the general machine."""
+    (docs/fuzzypi.md): :class:`hdl_gen.fuzzypi.FuzzyPI` on the general machine;
+    ``channels`` > 1: :class:`hdl_gen.channels.ChannelFuzzyPI` (docs/channels.md)."""
     from golden.general.model import divider_violation
     from golden.general.plan import make_system_plan
 
@@ -532,7 +536,12 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target):
         stages = placement.stages
     kw = dict(arch=arch, stages=stages, rules=rules or "all", divider=divider,
               target=_target(placement))
-    if design == "fuzzypi":
+    if design == "fuzzypi" and channels > 1:
+        from .channels import ChannelFuzzyPI
+
+        top = ChannelFuzzyPI(plan=plans[0], channels=channels, **kw)
+        joints = (top,)
+    elif design == "fuzzypi":
         top = FuzzyPI(plan=plans[0], **kw)
         joints = (top,)
     else:
@@ -542,7 +551,11 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target):
     arch_tag, spec_tag, spec_hash = _names(design, sources, divider, rules, arch, stages,
                                            fuzzypi_presets(plans[0], divider), placement,
                                            fmax, target)
+    if channels > 1:
+        arch_tag += f"_c{channels}"
     params = _parameters(design, arch, sources, spec_hash, joints[0].stages, divider, rules)
+    if channels > 1:
+        params["channels"] = channels
     summaries = [dict(general_summary(cp.tsfim, j.tsfimm), **cp.summary())
                  for cp, j in zip(plans, joints)]
     extra = {"stages": list(joints[0].stages),
@@ -550,9 +563,14 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target):
              "multipliers": sum(j.tsfimm.multipliers for j in joints),
              "system": general_meta(system, plans[0].tsfim, joints[0].tsfimm),
              "spec_toml": [to_toml(s.system) for s in sources]}
-    _placement_meta(params, extra, placement, plans[0])
+    # the IM loop estimate is that of the one-channel machine's parallel IM
+    _placement_meta(params, extra, placement, plans[0] if channels == 1 else None)
     suffixes = ("",) if design == "fuzzypi" else range(len(plans))
     formats = {}
+    if channels > 1:
+        extra.update(channels=channels, state_memory=top.state_memory,
+                     clear_cycles=top.clear_cycles)
+        formats.update(in_ch="channel", out_ch="channel", in_ready="bit")
     for j, p in zip(suffixes, plans):
         formats.update({f"ysp{j}": p.ipm.y, f"y{j}": p.ipm.y, f"r{j}": p.im.r})
     return Elaborated(top=top, parameters=params, extra=extra, formats=formats,
@@ -610,8 +628,10 @@ _CONTROLLER_OPTIONS = ("arch", "n", "t", "spec", "stages", "rules", "divider", "
 REGISTRY = {d.key: d for d in (
     Design("tsfimm", "the TS-FIM module: x0, x1 -> vd", "tsfimm_<arch>_n<N>_t<T>[_s<hash>]",
            _CONTROLLER_OPTIONS, _tsfimm),
-    Design("fuzzypi", "the Fuzzy-PI controller: IPM, TS-FIMM, IM; ysp, y -> r",
-           "fuzzypi_<arch>_n<N>_t<T>[_s<hash>]", _CONTROLLER_OPTIONS, _fuzzypi),
+    Design("fuzzypi", "the Fuzzy-PI controller: IPM, TS-FIMM, IM; ysp, y -> r (--channels C: "
+                      "C controllers on one core, in_ch, ysp, y -> out_ch, r)",
+           "fuzzypi_<arch>[_c<C>]_n<N>_t<T>[_s<hash>]", _CONTROLLER_OPTIONS + ("channels",),
+           _fuzzypi),
     Design("fuzzypi3", "three Fuzzy-PI side by side, one per joint of the robot scenario "
                        "(one spec: the scenario's torque limits per joint, or three specs)",
            "fuzzypi3_<arch>_n<N>_t<T>[_s<hash>]", _CONTROLLER_OPTIONS, _fuzzypi3),

@@ -69,6 +69,22 @@ def _cut_list(text):
     return tuple(s.strip() for s in text.split(",") if s.strip())
 
 
+def _channels(text):
+    """``--channels C``: an integer in :data:`hdl_gen.channels.CHANNELS_RANGE` (argparse type:
+    anything else is the one-line usage error naming --channels and the range, exit 2)."""
+    from .channels import CHANNELS_RANGE
+
+    lo, hi = CHANNELS_RANGE
+    try:
+        value = int(text, 10)
+    except (TypeError, ValueError):
+        value = None
+    if value is None or not lo <= value <= hi:
+        raise argparse.ArgumentTypeError(f"must be an integer in {lo}..{hi} (the number of "
+                                         f"controllers on one core), not {text!r}")
+    return value
+
+
 def _imported(kind):
     """``--fis``/``--fll``: the file as the FuzzySystem the hardware computes (breakpoints
     rounded to the 2^-T grid with a warning), at ``--n``/``--t`` (default the importer's)."""
@@ -147,6 +163,13 @@ def _options():
             "help": "all: every rule computed (default); active: only the rules that can "
                     "fire, 2^k cells for k inputs (needs at most two adjacent non-zero MFs per "
                     "input value and the full rule grid; same output bit for bit)"}),
+        Option("channels", ("--channels",), {
+            "type": _channels, "default": None, "metavar": "C",
+            "help": "fuzzypi: C independent controllers time multiplexed on one core, 1..4096 "
+                    "(default 1, the one-controller machine): ports in_ch and out_ch (ceil(log2 "
+                    "C) bits) beside the samples and results, in_ready (0 for C cycles after "
+                    "reset); the state of each channel in LUT RAM (C <= 64) or block RAM "
+                    "(docs/channels.md)"}),
         Option("interface", ("--interface",), {
             "choices": INTERFACES, "default": None,
             "help": "ports of tsfimm/fuzzypi/fuzzypi3 (any system, v2 and imported too): "
