@@ -6,6 +6,13 @@ right after the reset) and every output equal to the golden response
 (:func:`tb.bulk.golden_side.respond`). A cycle where ``out_valid`` or any output differs is one
 mismatch; every one is counted.
 
+A reset in mid-stream (a chunk of ``rst = 1`` cycles, :mod:`tb.bulk.stimulus`) drops the samples
+in flight: from its first cycle the outputs are those of reset (``out_valid`` 0, every output
+0) until the first new result, and the golden model starts again from its reset state. A
+``--channels C`` Fuzzy-PI's ``in_ready`` is compared on every cycle too, with no latency: 0 from
+the edge of a reset cycle for C cycles (the clearing of its state), 1 otherwise; a sample
+presented while it is 0 is not taken.
+
 The simulator runs chunk after chunk in a thread (ctypes releases the GIL); the golden model of
 a stateless top (the TS-FIMM) runs on the chunks meanwhile in a pool of threads (numpy releases
 the GIL in its array operations), that of a controller (its state goes from chunk to chunk) in
@@ -121,9 +128,13 @@ def check_stream(top, cfg: GoldenConfig, *, latency: int, samples: int, kind: st
     if latency < 1:
         raise ValueError(f"latency must be at least 1, not {latency}")
     top.reset()
-    outs = [p.name for p in top.outputs]
+    outs = [p.name for p in top.outputs if p.name != "in_ready"]
+    ready_port = any(p.name == "in_ready" for p in top.outputs)
+    clear = cfg.channels if ready_port else 0
     ins = [p.name for p in top.inputs]
     kw = {} if chunk_cycles is None else {"chunk_cycles": chunk_cycles}
+    if cfg.channels > 1:
+        kw["channels"] = cfg.channels
     stream = chunks(inputs=top.inputs, samples=samples, latency=latency, kind=kind,
                     design=cfg.design, seed=seed, gaps=gaps, **kw)
     jobs = (os.cpu_count() or 1) if jobs is None else jobs
@@ -155,6 +166,7 @@ def check_stream(top, cfg: GoldenConfig, *, latency: int, samples: int, kind: st
     depth = max(2, jobs + 1)
 
     checked = 0
+    last_reset = [-(1 << 40)]        # the last cycle with rst = 1 (in_ready's expectation)
 
     def compare(item):
         nonlocal carry_valid, carry_out, carry_in, carry_cycle, count, cycles, checked
@@ -162,7 +174,11 @@ def check_stream(top, cfg: GoldenConfig, *, latency: int, samples: int, kind: st
         got = sim_f.result()
         resp = gold.result() if isinstance(gold, cf.Future) else gold
         c = chunk.cycles
-        rvalid = (chunk.valid == 1) & (chunk.rst == 0)
+        rvalid = chunk.taken
+        if chunk.rst.any():
+            # a reset drops the samples in flight: the outputs are those of reset
+            carry_valid = np.zeros_like(carry_valid)
+            carry_out = {k: np.zeros_like(v) for k, v in carry_out.items()}
         exp_valid = np.concatenate([carry_valid, rvalid])
         exp_out = {k: np.concatenate([carry_out[k], resp[k]]) for k in outs}
         exp_in = {k: np.concatenate([carry_in[k], chunk.inputs[k]]) for k in ins}
@@ -170,6 +186,14 @@ def check_stream(top, cfg: GoldenConfig, *, latency: int, samples: int, kind: st
         bad = got["out_valid"].astype(bool) != exp_valid[:c]
         for k in outs:
             bad |= got[k] != exp_out[k][:c]
+        ready = {}
+        if ready_port:
+            # in_ready after the edge of cycle i: C cycles or more since the last reset cycle
+            cyc = chunk.start + np.arange(c, dtype=np.int64)
+            since = np.maximum.accumulate(np.where(chunk.rst == 1, cyc, last_reset[0]))
+            last_reset[0] = int(since[-1])
+            ready = {"in_ready": (cyc - since >= clear).astype(np.int64)}
+            bad |= got["in_ready"] != ready["in_ready"]
         nbad = int(np.count_nonzero(bad))
         if nbad:
             count += nbad
@@ -179,9 +203,10 @@ def check_stream(top, cfg: GoldenConfig, *, latency: int, samples: int, kind: st
                     inputs=({k: int(exp_in[k][i]) for k in ins} | {"in_valid": int(exp_valid[i])}
                             if src[i] >= 0 else {"reset": 1}),
                     expected={"out_valid": int(exp_valid[i])}
-                    | {k: int(exp_out[k][i]) for k in outs},
+                    | {k: int(exp_out[k][i]) for k in outs}
+                    | {k: int(v[i]) for k, v in ready.items()},
                     got={"out_valid": int(got["out_valid"][i])}
-                    | {k: int(got[k][i]) for k in outs}))
+                    | {k: int(got[k][i]) for k in outs + list(ready)}))
         carry_valid = exp_valid[c:]
         carry_out = {k: v[c:] for k, v in exp_out.items()}
         carry_in = {k: v[c:] for k, v in exp_in.items()}
@@ -193,7 +218,9 @@ def check_stream(top, cfg: GoldenConfig, *, latency: int, samples: int, kind: st
         last_report = time.perf_counter()
         for chunk in stream:
             sim_f = sim.submit(simulate, chunk)
-            rvalid = (chunk.valid == 1) & (chunk.rst == 0)
+            rvalid = chunk.taken
+            if chunk.rst.any():
+                state = None            # the controllers' state after a reset
             if pool is not None:
                 gold = pool.submit(_respond_stateless, cfg, rvalid, chunk.inputs)
             else:

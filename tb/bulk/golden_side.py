@@ -6,7 +6,8 @@ golden model or is shown not to change the function:
 - ``n``, ``t``, ``spec`` make the system (a v2 spec, or the general form of a v1 spec or of
   the paper's controller) whose plan the golden model evaluates;
 - ``design`` chooses the golden function (``golden.general.model.evaluate`` for a TS-FIMM;
-  ``golden.fuzzypi.run`` or ``run3`` for a Fuzzy-PI); ``arch``, ``stages``, ``fmax`` and ``target`` only place registers, and the harness
+  ``golden.fuzzypi.run`` or ``run3`` for a Fuzzy-PI, ``run_channels`` for one with
+  ``channels`` > 1); ``arch``, ``stages``, ``fmax`` and ``target`` only place registers, and the harness
   takes the latency from the generator's meta data; ``name`` only names the module; ``rules``
   chooses how the rules are computed, with the same output bit for bit by its definition (the
   bulk check is what tests that claim);
@@ -48,9 +49,11 @@ class UnknownOption(ValueError):
     """A generator option the golden model does not know."""
 
 
-def _golden_function(design: str):
+def _golden_function(design: str, channels: int = 1):
     from golden import fuzzypi
 
+    if design == "fuzzypi" and channels > 1:
+        return fuzzypi.run_channels
     return {"fuzzypi": fuzzypi.run, "fuzzypi3": fuzzypi.run3}[design]
 
 
@@ -69,6 +72,12 @@ class GoldenConfig:
     def stateful(self) -> bool:
         """The controllers carry state (E_prev, R_prev) from sample to sample."""
         return self.design in ("fuzzypi", "fuzzypi3")
+
+    @property
+    def channels(self) -> int:
+        """C of a ``--channels C`` Fuzzy-PI (its ``in_ready`` is 0 for C cycles after a
+        reset), 1 otherwise."""
+        return int(dict(self.extra).get("channels", 1))
 
 
 def golden_config(kwargs: dict, meta: dict) -> GoldenConfig:
@@ -91,12 +100,15 @@ def golden_config(kwargs: dict, meta: dict) -> GoldenConfig:
     if design == "tsfimm" or "system" not in meta:
         raise UnknownOption("the generator's meta data has neither a 'general' entry (a TS-FIMM) "
                             "nor a 'system' entry (a Fuzzy-PI); refusing to compare")
-    func = _golden_function(design)
+    channels = kwargs.get("channels") or 1
+    func = _golden_function(design, channels)
     accepted = inspect.signature(func).parameters
     extra = []
     for key, value in sorted(kwargs.items()):
         if key in SPEC_OPTIONS or key in PLACEMENT_OPTIONS:
             continue
+        if key == "channels" and value == 1:
+            continue                    # the one-controller machine
         if key in FIXED_OPTIONS:
             if value != FIXED_OPTIONS[key]:
                 raise UnknownOption(f"--{key} {value}: the bulk harness drives the "
@@ -196,6 +208,12 @@ def respond(cfg: GoldenConfig, valid: np.ndarray, inputs: dict, state=None):
                                  dtype=np.int64)
         return {p: np.ascontiguousarray(vd[:, o]) for o, p in enumerate(ports)}, None
     extra = dict(cfg.extra)
+    if cfg.design == "fuzzypi" and cfg.channels > 1:
+        # C controllers on one core: in_ch, ysp, y -> out_ch, r (golden.fuzzypi.run_channels)
+        state = fuzzypi.ChannelsState.reset(cfg.channels) if state is None else state
+        out = fuzzypi.run_channels(cfg.plans[0], inputs["in_ch"], inputs["ysp"], inputs["y"],
+                                   valid, state=state, **extra)
+        return {"out_ch": out["ch"], "r": out["r"]}, state
     if cfg.design == "fuzzypi":
         state = fuzzypi.FuzzyPIState() if state is None else state
         out = fuzzypi.run(cfg.plans[0], inputs["ysp"], inputs["y"], valid, state=state, **extra)

@@ -1,0 +1,108 @@
+"""The bulk harness on ``--design fuzzypi --channels C``: channel-tagged streams (random
+orders with back-to-back repeats, round-robin, gaps, resets in mid-stream, samples the top must
+ignore) checked on every cycle against ``golden.fuzzypi.run_channels``; a netlist without the
+bypasses is caught."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from tb.bulk.__main__ import build_parser, run
+from tb.bulk.stimulus import RESET_CYCLES, chunks
+from tb.bulk.verilated import Port
+from tb.launch import REPO_ROOT
+
+__all__ = []
+
+
+def _check(argv):
+    args = build_parser().parse_args(argv)
+    return run(args, log=lambda msg: None)
+
+
+def test_channel_stream_has_every_case():
+    """The stimulus of a channel top: every order kind, resets in mid-stream with the clearing
+    after them (samples presented there are marked as not taken), channel numbers >= C."""
+    C, L = 5, 6
+    inputs = (Port("in_ch", 3, False), Port("ysp", 17, True), Port("y", 17, True))
+    parts = list(chunks(inputs=inputs, samples=6000, latency=L, kind="random",
+                        design="fuzzypi", seed=3, gaps=True, channels=C))
+    resets = [i for i, p in enumerate(parts) if p.rst.any()]
+    assert len(resets) == 3                      # at the start, a third, two thirds
+    for i in resets:
+        assert parts[i].rst.all() and parts[i].cycles == RESET_CYCLES
+        clear = parts[i + 1]
+        assert clear.cycles == C and clear.blocked.all() and clear.valid.any()
+        assert not clear.taken.any()
+    # the mid-stream resets come right after samples (in flight when the reset comes)
+    assert all(parts[i - 1].valid[-1] for i in resets[1:])
+    body = [p for p in parts if not p.rst.any() and (p.blocked is None or not p.blocked.all())]
+    ch = np.concatenate([p.inputs["in_ch"] for p in body])
+    valid = np.concatenate([p.valid for p in body]).astype(bool)
+    taken = np.concatenate([p.taken for p in body])
+    assert ((ch >= C) == (valid & ~taken))[valid].all()      # only the absent channels
+    assert 0.003 < np.mean(ch[valid] >= C) < 0.03
+    t = ch[taken]
+    same = np.count_nonzero(t[1:] == t[:-1])
+    assert same > len(t) // 10                    # back-to-back repeats
+    rr = np.count_nonzero(t[1:] == (t[:-1] + 1) % C)
+    assert rr > len(t) // 8                       # round-robin runs
+    assert set(t.tolist()) == set(range(C))
+    assert np.count_nonzero(~valid) > len(valid) // 10     # gaps
+
+
+@pytest.mark.parametrize("C,arch,n,t", [(3, "pipeline", 8, 4), (64, "oneshot", 16, 10)])
+def test_channels_random_with_gaps(C, arch, n, t):
+    record, first = _check(["--design", "fuzzypi", "--arch", arch, "--n", str(n), "--t", str(t),
+                            "--channels", str(C), "--samples", "60000", "--gaps",
+                            "--seed", "7"])
+    assert record["samples"] > 55000
+    assert record["cycles"] > record["samples"]
+    assert record["mismatches"] == 0, first[0].describe()
+
+
+def test_channels_without_forwarding_are_caught(tmp_path):
+    """The same machine without its two bypasses, given as a netlist: the harness reports
+    mismatches (a channel following itself reads a stale E_prev and R_prev)."""
+    from amaranth.back import verilog
+
+    from golden.general.convert import controller_system_plan
+    from golden.spec import paper_controller
+    from hdl_gen.channels import ChannelFuzzyPI
+
+    plan = controller_system_plan(paper_controller(n=8, t=4))
+    dut = ChannelFuzzyPI(plan=plan, channels=3, arch="pipeline", forwarding=False)
+    path = tmp_path / "no_bypass.v"
+    path.write_text(verilog.convert(dut, name="no_bypass", emit_src=False))
+    record, first = _check(["--design", "fuzzypi", "--arch", "pipeline", "--n", "8", "--t",
+                            "4", "--channels", "3", "--samples", "20000", "--verilog",
+                            str(path), "--top", "no_bypass", "--latency", str(dut.latency)])
+    assert record["mismatches"] > 100
+    m = record["first_mismatch"]
+    assert m["expected"]["out_valid"] == m["got"]["out_valid"] == 1
+    assert m["expected"]["r"] != m["got"]["r"]
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["--channels", "0"], "argument --channels: must be an integer in 1..4096"),
+    (["--channels", "5000"], "argument --channels: must be an integer in 1..4096"),
+    (["--channels", "two"], "argument --channels: must be an integer in 1..4096"),
+])
+def test_cli_bad_channels(argv, needle):
+    proc = subprocess.run([sys.executable, "-m", "tb.bulk", "--design", "fuzzypi", "--n", "8",
+                           "--t", "4", *argv], capture_output=True, text=True, cwd=REPO_ROOT,
+                          timeout=120)
+    assert proc.returncode == 2
+    assert needle in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_cli_channels_of_another_design():
+    proc = subprocess.run([sys.executable, "-m", "tb.bulk", "--design", "fuzzypi3", "--n", "8",
+                           "--t", "4", "--channels", "4"], capture_output=True, text=True,
+                          cwd=REPO_ROOT, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and "channels" in proc.stderr
+    assert "fuzzypi3" in proc.stderr
