@@ -325,3 +325,86 @@ def test_channel_machine_rejects_bad_parameters():
             with pytest.raises(exc, match=match):
                 ChannelFuzzyPI(plan=plan, **kw)
         gc.collect()
+
+
+# --------------------------------------------------------------------------------------------
+# the generator option
+
+def test_one_channel_is_todays_machine():
+    """--channels 1 is the one-controller machine: the same Verilog and meta data."""
+    from hdl_gen.generate import build
+
+    for arch in ("oneshot", "pipeline"):
+        plain = build("fuzzypi", arch, n=8, t=10)
+        one = build("fuzzypi", arch, n=8, t=10, channels=1)
+        assert one.verilog == plain.verilog and one.meta == plain.meta
+        assert "channels" not in plain.meta and "in_ch" not in plain.verilog
+
+
+@pytest.mark.parametrize("C,memory,bits", [(2, "lutram", 1), (3, "lutram", 2), (64, "lutram", 6),
+                                           (65, "bram", 7), (4096, "bram", 12)])
+def test_generated_channel_top(C, memory, bits):
+    from hdl_gen.generate import build
+
+    gen = build("fuzzypi", "pipeline", n=8, t=4, channels=C)
+    one = build("fuzzypi", "pipeline", n=8, t=4)
+    assert gen.name == f"fuzzypi_p_c{C}_n8_t4"
+    meta = gen.meta
+    assert (meta["channels"], meta["state_memory"], meta["clear_cycles"]) == (C, memory, C)
+    assert meta["parameters"]["channels"] == C
+    assert meta["latency"] == one.meta["latency"] + 1
+    ports = {p["name"]: p for p in meta["ports"]}
+    assert [p["name"] for p in meta["ports"]] == ["clk", "rst", "in_valid", "in_ch", "ysp", "y",
+                                                   "out_valid", "out_ch", "r", "in_ready"]
+    assert ports["in_ch"]["width"] == ports["out_ch"]["width"] == bits
+    assert ports["in_ready"]["direction"] == "out" and ports["in_ready"]["width"] == 1
+    style = "distributed" if memory == "lutram" else "block"
+    assert gen.verilog.count(f'(* ram_style = "{style}" *)') == 2
+    assert f"reg [17:0] e_prev_mem [{C - 1}:0];" in gen.verilog
+    assert "// parameters: arch=pipeline, channels=" in gen.verilog
+
+
+def _cli(*argv):
+    return subprocess.run([sys.executable, "-m", "hdl_gen", *argv], capture_output=True,
+                          text=True, cwd=ROOT, timeout=300)
+
+
+@pytest.mark.parametrize("value", ["0", "4097", "-3", "1.5", "many"])
+def test_cli_bad_channels_is_one_line(tmp_path, value):
+    proc = _cli("generate", "--design", "fuzzypi", "--n", "8", "--t", "4", "--channels", value,
+                "-o", str(tmp_path))
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--channels" in lines[0] and "1..4096" in lines[0], proc.stderr
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("design", ["tsfimm", "fuzzypi3"])
+def test_cli_channels_of_another_design_is_one_line(tmp_path, design):
+    proc = _cli("generate", "--design", design, "--n", "8", "--t", "4", "--channels", "4",
+                "-o", str(tmp_path))
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--channels does not apply" in lines[0] and design in lines[0]
+
+
+def test_cli_generates_a_channel_top_and_its_testbench(tmp_path):
+    """generate writes the top, its sidecar and a self-checking testbench that drives
+    channel-tagged samples while in_ready is 1; it passes in Icarus."""
+    import shutil
+
+    if shutil.which("iverilog") is None:
+        pytest.skip("iverilog is not installed")
+    proc = _cli("generate", "--design", "fuzzypi", "--arch", "pipeline", "--n", "8", "--t", "4",
+                "--channels", "5", "--divider", "fixed", "-o", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    name = "fuzzypi_p_fx_c5_n8_t4"
+    meta = json.loads((tmp_path / f"{name}.json").read_text())
+    assert meta["channels"] == 5 and meta["state_memory"] == "lutram"
+    tb = (tmp_path / f"{name}_tb.v").read_text()
+    assert ".in_ready(in_ready)" in tb and "&& in_ready) begin" in tb
+    sim = tmp_path / "tb.vvp"
+    subprocess.run(["iverilog", "-g2012", "-o", str(sim), str(tmp_path / f"{name}.v"),
+                    str(tmp_path / f"{name}_tb.v")], check=True, timeout=300)
+    run = subprocess.run(["vvp", "-n", str(sim)], capture_output=True, text=True, timeout=300)
+    assert "PASS" in run.stdout, run.stdout + run.stderr
