@@ -19,7 +19,7 @@ from .constmul import adder_count, const_mul, csd_digits, rhu
 from .pipeline import check_reset, check_stages, register_cut
 from .variants import latency
 
-__all__ = ["IPM_CUTS", "SatConstProduct", "sat_const_product", "IPM", "ipm_segments",
+__all__ = ["IPM_CUTS", "STATES", "SatConstProduct", "sat_const_product", "IPM", "ipm_segments",
            "with_ipm"]
 
 
@@ -71,6 +71,9 @@ def sat_const_product(m, value, plan, name):
         result = Mux(sel_hi, plan.hi, result)
     return result
 
+
+#: Where the previous error is kept: the IPM's own register, or outside (an input port).
+STATES = ("register", "port")
 
 #: Levels of the gains' shift-add trees that can be cut (a tree shallower than a cut level
 #: gets a plain register there).
@@ -172,6 +175,11 @@ class IPM(wiring.Component):
         ``"all"`` (default) or ``"control"``: the data registers of the cuts carry no reset,
         the valid strobes and the state still do (:data:`hdl_gen.pipeline.RESETS`; the
         generator's choice for a design placed for a target clock).
+    state : str
+        ``"register"`` (default): ``E_prev`` is the register described above. ``"port"``: no
+        register; ``E_prev`` is read from the input port ``e_prev`` in the cycle that takes the
+        sample (the caller keeps the state, e.g. one per channel in a memory,
+        :class:`hdl_gen.channels.ChannelFuzzyPI`), and ``e`` is the E to store.
 
     Attributes
     ----------
@@ -183,9 +191,11 @@ class IPM(wiring.Component):
         Inputs of the TS-FIM, [sV.N].
     e : Out(signed(M + 1))
     ed : Out(signed(M + 2))
+    e_prev : In(signed(M + 1))
+        Only with ``state="port"``.
     """
 
-    def __init__(self, *, plan, cuts=(), reset="all"):
+    def __init__(self, *, plan, cuts=(), reset="all", state="register"):
         if not isinstance(plan, IPMPlan):
             raise TypeError(f"plan must be an IPMPlan (make_system_plan(system).ipm), not {plan!r}")
         self._plan = plan
@@ -193,7 +203,10 @@ class IPM(wiring.Component):
         self._reset = check_reset(reset)
         self._x0_plan = plan.x0_gain
         self._x1_plan = plan.x1_gain
-        super().__init__({
+        if state not in STATES:
+            raise ValueError(f"state must be one of {', '.join(STATES)}, not {state!r}")
+        self._state = state
+        members = {
             "in_valid": In(1),
             "ysp": In(plan.y.shape()),
             "y": In(plan.y.shape()),
@@ -202,7 +215,10 @@ class IPM(wiring.Component):
             "x1": Out(plan.x.shape()),
             "e": Out(plan.e.shape()),
             "ed": Out(plan.ed.shape()),
-        })
+        }
+        if state == "port":
+            members["e_prev"] = In(plan.e.shape())
+        super().__init__(members)
 
     @property
     def plan(self):
@@ -243,16 +259,19 @@ class IPM(wiring.Component):
         m = Module()
         plan = self._plan
         cut = lambda name, d: register_cut(m, name, name in self._cuts, d, reset=self._reset)
-        e_prev = Signal(plan.e.shape(), name="e_prev")
+        port = self._state == "port"
+        e_prev = self.e_prev if port else Signal(plan.e.shape(), name="e_prev")
 
         # E = YSP - Y (with the cut ipm_y, E_prev and ED follow its register)
         m.d.comb += self.e.eq(self.ysp - self.y)
-        first = cut("ipm_y", {"valid": self.in_valid, "e": self.e})
-        # ED = E - E_prev
-        m.d.comb += self.ed.eq(first["e"] - e_prev)
-        # E_prev <= E on a valid sample
-        with m.If(first["valid"]):
-            m.d.sync += e_prev.eq(first["e"])
+        # ED = E - E_prev (a state read from the port goes with its sample through the cut)
+        first = cut("ipm_y", {"valid": self.in_valid, "e": self.e}
+                    | ({"e_prev": e_prev} if port else {}))
+        m.d.comb += self.ed.eq(first["e"] - first.get("e_prev", e_prev))
+        if not port:
+            # E_prev <= E on a valid sample
+            with m.If(first["valid"]):
+                m.d.sync += e_prev.eq(first["e"])
 
         if not self._cuts:
             # X0 = sat(rhu(kp_q·ED, N), -2^N, 2^N - 1)
