@@ -239,10 +239,10 @@ class RegisterBank(wiring.Component):
         m.d.comb += [self.s_axil_arready.eq(~rvalid), self.s_axil_rvalid.eq(rvalid),
                      self.s_axil_rdata.eq(rdata), self.s_axil_rresp.eq(rresp)]
         with m.If(self.s_axil_arvalid & ~rvalid):
-            m.d.sync += [rvalid.eq(1), rdata.eq(0), rresp.eq(RESP_SLVERR)]
+            m.d.sync += rvalid.eq(1)
             with m.Switch(self.s_axil_araddr[2:]):
                 with m.Case(rmap.commit_addr >> 2):
-                    m.d.sync += rresp.eq(RESP_OKAY)
+                    m.d.sync += [rresp.eq(RESP_OKAY), rdata.eq(0)]
                 for r in rmap.registers:
                     with m.Case(r.addr >> 2):
                         f = rmap.field(r.field)
@@ -251,6 +251,8 @@ class RegisterBank(wiring.Component):
                         if f.signed and r.bits < DATA_WIDTH:
                             word = word.as_signed()      # sign-extended by the assignment
                         m.d.sync += [rresp.eq(RESP_OKAY), rdata.eq(word)]
+                with m.Default():
+                    m.d.sync += [rresp.eq(RESP_SLVERR), rdata.eq(0)]
         with m.Elif(rvalid & self.s_axil_rready):
             m.d.sync += rvalid.eq(0)
         return m

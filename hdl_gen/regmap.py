@@ -352,6 +352,8 @@ def layout(fields, addr_width: int | None = None) -> RegisterMap:
     fields = tuple(fields)
     if not fields or not all(isinstance(f, Field) for f in fields):
         raise ValueError("fields must be a non-empty sequence of hdl_gen.regmap.Field")
+    if len({f.name for f in fields}) != len(fields):
+        raise ValueError("field names must be unique")
     registers, addr, names = [], COMMIT_ADDR + 4, {COMMIT_NAME}
     for f in fields:
         for i in range(f.words):
@@ -362,8 +364,6 @@ def layout(fields, addr_width: int | None = None) -> RegisterMap:
             bits = min(DATA_WIDTH, f.width - DATA_WIDTH * i)
             registers.append(Register(name, addr, bits, f.signed, f.name))
             addr += 4
-    if len({f.name for f in fields}) != len(fields):
-        raise ValueError("field names must be unique")
     low = max(2, (addr - 1).bit_length())
     if addr_width is None:
         addr_width = low

@@ -1,6 +1,7 @@
 """pytest launcher of the register-bank bench (:mod:`tb.axil.cocotb_regbank`).
 
-The top of :mod:`tb.axil.design` is built once per simulator in
+The top of :mod:`tb.axil.design` is built once per simulator (Icarus in CI; Verilator, whose
+build takes most of a minute, is ``slow``) in
 ``tb/sim_build/axil_regbank_<sim>/``; the eight cocotb tests run in one simulator process, each
 records its counts, and the launcher checks that every test compared cycles and saw what it
 was meant to. The bench is then run with its model's switch edge moved (one edge late; at the
@@ -32,7 +33,7 @@ def run_bench(sim, **kwargs):
     return run(_handle(sim), test_module=MODULE, env=env, **kwargs)
 
 
-@pytest.mark.parametrize("sim", ["icarus", "verilator"])
+@pytest.mark.parametrize("sim", ["icarus", pytest.param("verilator", marks=pytest.mark.slow)])
 def test_regbank(sim):
     result = run_bench(sim)
     assert len(result.tests) == COCOTB_TESTS and not result.failed, result.tests
