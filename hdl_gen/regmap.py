@@ -352,15 +352,16 @@ def layout(fields, addr_width: int | None = None) -> RegisterMap:
     fields = tuple(fields)
     if not fields or not all(isinstance(f, Field) for f in fields):
         raise ValueError("fields must be a non-empty sequence of hdl_gen.regmap.Field")
-    if len({f.name for f in fields}) != len(fields):
-        raise ValueError("field names must be unique")
+    if len({f.name.lower() for f in fields}) != len(fields):
+        raise ValueError("field names must be unique, also ignoring case (the C header's "
+                         "macros are upper case)")
     registers, addr, names = [], COMMIT_ADDR + 4, {COMMIT_NAME}
     for f in fields:
         for i in range(f.words):
             name = f.name if f.words == 1 else f"{f.name}_w{i}"
-            if name in names:
+            if name.lower() in names:
                 raise ValueError(f"field {f.name}: register name {name!r} is taken twice")
-            names.add(name)
+            names.add(name.lower())
             bits = min(DATA_WIDTH, f.width - DATA_WIDTH * i)
             registers.append(Register(name, addr, bits, f.signed, f.name))
             addr += 4

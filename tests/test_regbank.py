@@ -51,6 +51,7 @@ def test_layout_places_commit_then_the_fields_low_word_first():
     (lambda: layout(FIELDS, 33), "addr_width must be an integer in [5, 32]"),
     (lambda: layout([]), "fields must be a non-empty sequence"),
     (lambda: layout([Field("a", 3), Field("a", 4)]), "field names must be unique"),
+    (lambda: layout([Field("a", 3), Field("A", 4)]), "field names must be unique, also ignoring case"),
     (lambda: layout([Field("a", 40), Field("a_w1", 4)]), "register name 'a_w1' is taken twice"),
     (lambda: Field("9a", 3), "field name must be an identifier"),
     (lambda: Field("reg", 3), "field name 'reg' is reserved"),
