@@ -33,6 +33,7 @@ VERILATOR_WAIVERS = (
     "PROCASSINIT",     # registers declared with their reset value as initial value
     "WIDTHTRUNC",      # `!x` written by Yosys for `x == 0` on a multi-bit x (binary32 units)
     "DECLFILENAME",    # one file holds the top and its submodules (named `<top>.<sub>`)
+    "PINMISSING",      # the MULT18X18D instances leave the pins Yosys's own mapping leaves open
 )
 
 

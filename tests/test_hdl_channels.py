@@ -408,3 +408,12 @@ def test_cli_generates_a_channel_top_and_its_testbench(tmp_path):
                     str(tmp_path / f"{name}_tb.v")], check=True, timeout=300)
     run = subprocess.run(["vvp", "-n", str(sim)], capture_output=True, text=True, timeout=300)
     assert "PASS" in run.stdout, run.stdout + run.stderr
+
+
+def test_cli_channels_with_axis_is_one_line(tmp_path):
+    proc = _cli("generate", "--design", "fuzzypi", "--n", "8", "--t", "4", "--channels", "4",
+                "--interface", "axis", "-o", str(tmp_path))
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--channels" in lines[0] and "--interface flat" in lines[0]
+    assert not list(tmp_path.iterdir())
