@@ -9,8 +9,9 @@ placed by ``--fmax``/``--target``).
 ===============================  ==========================================================
 selection                        configurations
 ===============================  ==========================================================
-default, CI (:func:`ci`)         the paper's controller at N in {8, 16} x T in {4, 10} x
-                                 {oneshot, pipeline} x {icarus, verilator},
+default, CI (:func:`ci`)         the paper's controller at (N, T) in :data:`CI_PAIRS` x
+                                 {oneshot, pipeline} x {icarus, verilator} (N = 16 on
+                                 Verilator only),
                                  :data:`ACTIVE_CI`, :data:`DEEP_CI` (``TB_DEEP=0`` leaves it
                                  out); the systems of :data:`SYSTEM_CI` (v2 examples, several
                                  inputs and outputs, both t-norms, smooth MFs, an imported
@@ -176,7 +177,7 @@ def _file(spec, arch, sim, divider=None) -> Config:
 #: The active-rule TS-FIMM in CI: both variants on both simulators, the last one with the
 #: fixed divider and its cuts placed for 100 MHz on ECP5.
 ACTIVE_CI = (Config(8, 4, "oneshot", "icarus", rules="active"),
-             Config(16, 10, "pipeline", "icarus", rules="active"),
+             Config(16, 10, "pipeline", "verilator", rules="active"),
              Config(16, 10, "oneshot", "verilator", rules="active"),
              Config(8, 4, "pipeline", "verilator", "fixed", 100.0, "ecp5", rules="active"))
 
@@ -249,7 +250,9 @@ def selected() -> list:
     if _given("TB_N", "TB_T", "TB_RULES"):
         ns, ts = env_list("TB_N", CI_N, int), env_list("TB_T", CI_T, int)
         return _paper(ns, ts, archs, sims, rules or ("all",))
-    out = [c for c in _paper(CI_N, CI_T, archs, sims) if (c.n, c.t) in CI_PAIRS]
+    # (16, 10) on Verilator only: Icarus takes ~10x longer per sample
+    out = [c for c in _paper(CI_N, CI_T, archs, sims) if (c.n, c.t) in CI_PAIRS
+           and not (c.sim == "icarus" and c.n == 16)]
     out += list(ACTIVE_CI) + deep_selected()
     out += [c for c in SYSTEM_CI if (REPO_ROOT / c.spec).exists()]
     return [c for c in out if c.arch in archs and c.sim in sims]
