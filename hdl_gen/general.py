@@ -132,7 +132,7 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
     a ``prod`` rule, one (So+1) × width(Z) multiplier per (rule, output) pair whose Z depends
     on an input (a constant Z, a rule without antecedents and the weights are shift-add); the
     slopes and coefficients are shift-add; per output one NUM adder tree, one DEN tree per distinct rule set, one K-step
-    restoring divider (wtaver) or a shift and a subtraction (wtsum).
+    non-restoring divider (wtaver) or a shift and a subtraction (wtsum).
     """
 
     def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed", target=None,

@@ -7,7 +7,7 @@ This module holds that tail once, so every design that forms a weighted average 
 
 - ``divider="binary32"`` (the paper's path): ``VD = F2FP(FDiv(FP2F(A), FP2F(B)))``;
 - ``divider="fixed"``: the correctly rounded quotient ``VD = sat(rhu(A·2^N / (B·2^zf)))`` by a
-  restoring integer divider, no binary32 (``docs/numerics.md``, "The quotient").
+  non-restoring integer divider, no binary32 (``docs/numerics.md``, "The quotient").
 
 The datapath is written by :class:`QuotientPath`, which adds its logic and its register cuts to a
 caller's module (the OFM inlines it, so its Verilog has no extra level of hierarchy);
@@ -124,9 +124,11 @@ def quotient_segments(plan, divider, d, *, steps=None) -> dict:
         seg["fp2f_c"] = d.lut() + d.add(split - low)
         seg["fp2f"] = d.add(top - split + 1)
         k = _check_steps(plan, steps)
+        # a non-restoring step: one adder, its add/subtract choice (a register) in the LUTs
+        # in front of the carry chain
         for j in range(1, k):
-            seg[f"d{j}"] = d.add(wden + 1) + d.lut()
-        seg["div"] = d.add(wden + 1) + d.lut()
+            seg[f"d{j}"] = d.add(wden + 3)
+        seg["div"] = d.add(wden + 3)
         # −q and the comparisons with the limits side by side, the saturation multiplexers
         seg["sign"] = d.add(n + 2) + d.lut()
         # the sign, DEN = 0 and out_valid multiplexers
@@ -274,7 +276,7 @@ class QuotientPath:
         return data["valid"], Mux(data["den_zero"], zero, f2fp.value)
 
     def _build_fixed(self, m, valid, num, den, zero=0):
-        """The fixed divider: ``VD = sat(rhu(A·2^N / (B·2^zf)))``, restoring, K steps.
+        """The fixed divider: ``VD = sat(rhu(A·2^N / (B·2^zf)))``, non-restoring, K steps.
 
         With ``neg = A < 0`` and ``s = N − zf`` the rounded magnitude is the floor quotient
         ``floor(X / (2·B·2^max(0, −s)))``,
@@ -320,19 +322,32 @@ class QuotientPath:
         data = cut("fp2f", {"valid": valid, "x": x, "den": den, "neg": neg,
                             "den_zero": den_zero})
 
-        # restoring steps, quotient bit of weight 2^i at step K − i
+        # non-restoring steps, quotient bit of weight 2^i at step K − i. P, the partial
+        # remainder, is R − q_{i+1}'·B·2^(i+1) with q' = 1 − q: the restoring remainder R, or R
+        # less the B·2^(i+1) the restoring divider would have added back. Each step is one
+        # adder whose operation the last quotient bit selects: P ± B·2^i on the window of P
+        # above bit i, the new P equals the restoring R − B·2^i and q_i is its sign (so the
+        # quotient bits are the restoring divider's); no multiplexer after the adder.
         rem = data["x"]
         bits = []
         for j in range(1, k + 1):
             i = k - j
             d = data["den"]
-            window = rem[i:i + w + 1]
-            diff = Signal(signed(w + 2), name=f"q_diff{j}")
-            # q_i = (R >= B·2^i), R -= q_i·B·2^i (on the window of R above bit i)
-            m.d.comb += diff.eq(window - d)
-            bit = ~diff[-1]
-            nrem = Signal(i + w, name=f"q_rem{j}")
-            m.d.comb += nrem.eq(Cat(rem[:i], Mux(bit, diff[:w], window[:w])))
+            # the window: unsigned at the first step (P = X' >= 0), else signed, in (−2B, 2B)
+            window = Cat(rem[i:], Const(0, 1)).as_signed() if j == 1 else rem[i:].as_signed()
+            # add B when the last P was negative (q_{i+1} = 0), else subtract it: P + (B ^ m)
+            # + m with m = q_{i+1}, the carry in as a low bit of both operands
+            sub = Const(1, 1) if j == 1 else bits[0]
+            op = Signal(signed(w + 2), name=f"q_op{j}")
+            pos = Cat(d, Const(0, 2)).as_signed()
+            m.d.comb += op.eq(Mux(sub, ~pos, pos))
+            wide = Signal(signed(w + 4), name=f"q_sum{j}")
+            m.d.comb += wide.eq(Cat(Const(1, 1), window).as_signed() + Cat(sub, op).as_signed())
+            diff = wide[1:]
+            bit = ~diff[w + 1]
+            # the new P in (−B·2^i, B·2^i): its window above bit i in W + 1 bits, signed
+            nrem = Signal(i + w + 1, name=f"q_rem{j}")
+            m.d.comb += nrem.eq(Cat(rem[:i], diff[:w + 1]))
             bits.insert(0, bit)
             qv = Signal(len(bits), name=f"q_quo{j}")
             m.d.comb += qv.eq(Cat(*bits))
@@ -393,8 +408,9 @@ class Quotient(wiring.Component):
 
         VD = sat(rhu(NUM·2^N / (DEN·2^zf)), −2^N, 2^N − 1)      correctly rounded
 
-    by a K-step restoring divider (K = :func:`fixed_steps`) of a (W + 1)-bit subtractor per
-    step on the window of the partial remainder, W = ``plan.den.width``; the rounding is a bias
+    by a K-step non-restoring divider (K = :func:`fixed_steps`) of one (W + 3)-bit adder per
+    step on the window of the partial remainder, adding or subtracting as the last quotient
+    bit says, W = ``plan.den.width``; the rounding is a bias
     added to the dividend before the steps, so the end is only the sign and the saturation.
 
     Notes
