@@ -597,23 +597,37 @@ def _rule_lane(view, r, nodes=None) -> _Lane | None:
     else:
         levels = _tree_levels([_Term(0, one)] * p)
         for lv in range(1, len(levels) + 1):
-            def build(m, state, lv=lv):
+            # each level of the min (max) tree in two steps, a cut between them: the
+            # comparisons, then the multiplexers they drive
+            def compare(m, state, lv=lv):
                 cur = state["v"] if lv > 1 else [state[f"t{q}"] for q in range(p)]
-                nxt = []
+                lts = []
                 for k in range(0, len(cur) - 1, 2):
                     a, b = cur[k], cur[k + 1]
 
-                    def make(a=a, b=b, k=k):
+                    # (an expression, not a signal: without a cut after it the Verilog is
+                    # that of the comparison inside the multiplexer)
+                    lts.append(_shared(nodes, ("lt", a, b), lambda a=a, b=b: a < b))
+                return {"v": cur, "lt": lts}
+
+            def select(m, state, lv=lv):
+                cur, lts = state["v"], state["lt"]
+                nxt = []
+                for k in range(0, len(cur) - 1, 2):
+                    a, b, lt = cur[k], cur[k + 1], lts[k // 2]
+
+                    def make(a=a, b=b, lt=lt, k=k):
                         node = Signal(unsigned(M + 1), name=f"o{r}_l{lv}_{k // 2}")
-                        m.d.comb += node.eq(Mux(a < b, a, b) if rule.op == "min" else
-                                            Mux(a < b, b, a))
+                        m.d.comb += node.eq(Mux(lt, a, b) if rule.op == "min" else
+                                            Mux(lt, b, a))
                         return node
                     nxt.append(_shared(nodes, (rule.op, a, b), make))
                 if len(cur) % 2:
                     nxt.append(cur[-1])
                 return {"v": nxt}
 
-            lane.step((("add", M + 2), ("lut", 1)), build)
+            lane.step((("add", M + 2),), compare)
+            lane.step((("lut", 1),), select)
         key = "v" if p > 1 else "t0"
 
     def strength(state):
