@@ -323,14 +323,21 @@ def _mf_lane(view, i, j) -> _Lane:
 
         lane.step(cost, build)
     if len(sides) == 2:
+        # tri, trap: min(rise, fall) in two steps, a cut between them: the comparison (an
+        # expression: without a cut the Verilog is that of the comparison in the multiplexer),
+        # then the multiplexer
+        def compare(m, state):
+            a, b = state["s0_v"], state["s1_v"]
+            return {"s0_v": a, "s1_v": b, "lt": a < b}
+
         def minimum(m, state):
             a, b = state["s0_v"], state["s1_v"]
             mu = Signal(unsigned(M + 1), name=f"mu{i}_{j}")
-            # tri, trap: min(rise, fall)
-            m.d.comb += mu.eq(Mux(a < b, a, b))
+            m.d.comb += mu.eq(Mux(state["lt"], a, b))
             return {"mu": mu}
 
-        lane.step((("add", M + 2), ("lut", 1)), minimum)
+        lane.step((("add", M + 2),), compare)
+        lane.step((("lut", 1),), minimum)
     return lane
 
 

@@ -124,11 +124,11 @@ def quotient_segments(plan, divider, d, *, steps=None) -> dict:
         seg["fp2f_c"] = d.lut() + d.add(split - low)
         seg["fp2f"] = d.add(top - split + 1)
         k = _check_steps(plan, steps)
-        # a non-restoring step: one adder, its add/subtract choice (a register) in the LUTs
-        # in front of the carry chain
+        # a non-restoring step: the add/subtract choice (a LUT per operand bit: Yosys does not
+        # fold it into the carry chain's own LUTs), one adder
         for j in range(1, k):
-            seg[f"d{j}"] = d.add(wden + 3)
-        seg["div"] = d.add(wden + 3)
+            seg[f"d{j}"] = d.lut() + d.add(wden + 3)
+        seg["div"] = d.lut() + d.add(wden + 3)
         # −q and the comparisons with the limits side by side, the saturation multiplexers
         seg["sign"] = d.add(n + 2) + d.lut()
         # the sign, DEN = 0 and out_valid multiplexers
@@ -329,7 +329,7 @@ class QuotientPath:
         # above bit i, the new P equals the restoring R − B·2^i and q_i is its sign (so the
         # quotient bits are the restoring divider's); no multiplexer after the adder.
         rem = data["x"]
-        bits = []
+        signs = []
         for j in range(1, k + 1):
             i = k - j
             d = data["den"]
@@ -337,35 +337,41 @@ class QuotientPath:
             window = Cat(rem[i:], Const(0, 1)).as_signed() if j == 1 else rem[i:].as_signed()
             # add B when the last P was negative (q_{i+1} = 0), else subtract it: P + (B ^ m)
             # + m with m = q_{i+1}, the carry in as a low bit of both operands
-            sub = Const(1, 1) if j == 1 else bits[0]
+            # (the bits are kept as P's signs, s = 1 − q: no inverter after the carry chain)
+            sub = Const(1, 1) if j == 1 else ~signs[0]
+            bp = Cat(d, Const(0, 2)).as_signed()
             op = Signal(signed(w + 2), name=f"q_op{j}")
-            pos = Cat(d, Const(0, 2)).as_signed()
-            m.d.comb += op.eq(Mux(sub, ~pos, pos))
+            m.d.comb += op.eq(Mux(sub, ~bp, bp))
             wide = Signal(signed(w + 4), name=f"q_sum{j}")
             m.d.comb += wide.eq(Cat(Const(1, 1), window).as_signed() + Cat(sub, op).as_signed())
             diff = wide[1:]
-            bit = ~diff[w + 1]
             # the new P in (−B·2^i, B·2^i): its window above bit i in W + 1 bits, signed
             nrem = Signal(i + w + 1, name=f"q_rem{j}")
             m.d.comb += nrem.eq(Cat(rem[:i], diff[:w + 1]))
-            bits.insert(0, bit)
-            qv = Signal(len(bits), name=f"q_quo{j}")
-            m.d.comb += qv.eq(Cat(*bits))
+            signs.insert(0, diff[w + 1])
+            sv = Signal(len(signs), name=f"q_sgn{j}")
+            m.d.comb += sv.eq(Cat(*signs))
             name = "div" if j == k else f"d{j}"
-            data = cut(name, {"valid": data["valid"], "rem": nrem, "quo": qv, "den": d,
+            data = cut(name, {"valid": data["valid"], "rem": nrem, "sgn": sv, "den": d,
                               "neg": data["neg"], "den_zero": data["den_zero"]})
             rem = data["rem"]
-            bits = [data["quo"][b] for b in range(len(bits))]
+            signs = [data["sgn"][b] for b in range(len(signs))]
 
         # sign and saturation: VD = neg ? −min(q, 2^N) : min(q, 2^N − 1); VD = 0 if B = 0
-        # (−q is formed beside the comparisons, not after them)
-        q = data["quo"]
+        # (−q is formed beside the comparisons, not after them), on the signs S = 2^K − 1 − q:
+        # q > L is S < 2^K − 1 − L, and −q = S_low + 1 − 2^b on the low b = min(K, N + 1) bits
+        sg = data["sgn"]
         lim_p, lim_n = (1 << n) - 1, 1 << n
+        full = (1 << k) - 1
+        low = sg[:n + 1]
+        q_low = Signal(n + 1, name="q_low")
+        m.d.comb += q_low.eq(~low)
         # (with K <= N quotient bits no saturation can happen: the comparisons are left out)
-        pos = Mux(q > lim_p, Const(lim_p, n + 1), q[:n + 1]) if k > n else q
+        pos = Mux(sg < full - lim_p, Const(lim_p, n + 1), q_low) if k > n else q_low
         minus_q = Signal(signed(n + 2), name="q_minus")
-        m.d.comb += minus_q.eq(-q[:n + 1])
-        negv = Mux(q > lim_n, Const(-lim_n, signed(n + 2)), minus_q) if k > n else minus_q
+        m.d.comb += minus_q.eq(low + (1 - (1 << len(low))))
+        negv = Mux(sg < full - lim_n, Const(-lim_n, signed(n + 2)), minus_q) if k > n \
+            else minus_q
         data = cut("sign", {"valid": data["valid"], "pos": pos, "negv": negv,
                             "neg": data["neg"], "den_zero": data["den_zero"]})
         vd = Signal(signed(n + 1), name="q_vd")
