@@ -244,13 +244,18 @@ def _sign_extend(value, bits):
 _CLOCKING = "aclk rising edge, aresetn synchronous active low"
 
 
-def check_interface(design: str, interface) -> str:
-    """Validate the generator option ``interface`` for ``design``; return it."""
+def check_interface(design: str, interface, *, channels: int = 1) -> str:
+    """Validate the generator option ``interface`` for ``design`` (of ``channels``
+    controllers); return it."""
     if interface not in INTERFACES:
         raise ValueError(f"interface must be one of {', '.join(INTERFACES)}, not {interface!r}")
     if interface != "flat" and design not in ("tsfimm", "fuzzypi", "fuzzypi3"):
         raise ValueError(f"interface {interface} applies to tsfimm, fuzzypi and fuzzypi3 only, "
                          f"not to {design}")
+    if interface != "flat" and channels > 1:
+        raise ValueError("--channels C > 1 takes --interface flat only (the AXI4-Stream "
+                         "wrapper has no TID channel tag yet); use the ports in_ch, out_ch, "
+                         "in_ready")
     return interface
 
 

@@ -568,6 +568,43 @@ def _shared(nodes, key, make):
     return got[0]
 
 
+def _min_max_steps(lane, rule, r, p, M, one, nodes) -> None:
+    """The steps of rule r's min (max) tree over its p degrees (state ``{"t0" ..}`` in,
+    ``{"v": [strength]}`` out), each level in two steps, a cut between them: the comparisons,
+    then the multiplexers they drive."""
+    levels = _tree_levels([_Term(0, one)] * p)
+    for lv in range(1, len(levels) + 1):
+        def compare(m, state, lv=lv):
+            cur = state["v"] if lv > 1 else [state[f"t{q}"] for q in range(p)]
+            lts = []
+            for k in range(0, len(cur) - 1, 2):
+                a, b = cur[k], cur[k + 1]
+
+                # (an expression, not a signal: without a cut after it the Verilog is
+                # that of the comparison inside the multiplexer)
+                lts.append(_shared(nodes, ("lt", a, b), lambda a=a, b=b: a < b))
+            return {"v": cur, "lt": lts}
+
+        def select(m, state, lv=lv):
+            cur, lts = state["v"], state["lt"]
+            nxt = []
+            for k in range(0, len(cur) - 1, 2):
+                a, b, lt = cur[k], cur[k + 1], lts[k // 2]
+
+                def make(a=a, b=b, lt=lt, k=k):
+                    node = Signal(unsigned(M + 1), name=f"o{r}_l{lv}_{k // 2}")
+                    m.d.comb += node.eq(Mux(lt, a, b) if rule.op == "min" else
+                                        Mux(lt, b, a))
+                    return node
+                nxt.append(_shared(nodes, (rule.op, a, b), make))
+            if len(cur) % 2:
+                nxt.append(cur[-1])
+            return {"v": nxt}
+
+        lane.step((("add", M + 2),), compare)
+        lane.step((("lut", 1),), select)
+
+
 def _rule_lane(view, r, nodes=None) -> _Lane | None:
     """The lane of rule r's strength: state ``{"t0" .. "t{p−1}"}`` (its antecedents' degrees)
     in, ``{"o"}`` out; None for a rule without antecedent (a constant O).
@@ -602,39 +639,7 @@ def _rule_lane(view, r, nodes=None) -> _Lane | None:
         _prod_steps(lane, view, r, p)
         key = "s" if p > 1 else "t0"
     else:
-        levels = _tree_levels([_Term(0, one)] * p)
-        for lv in range(1, len(levels) + 1):
-            # each level of the min (max) tree in two steps, a cut between them: the
-            # comparisons, then the multiplexers they drive
-            def compare(m, state, lv=lv):
-                cur = state["v"] if lv > 1 else [state[f"t{q}"] for q in range(p)]
-                lts = []
-                for k in range(0, len(cur) - 1, 2):
-                    a, b = cur[k], cur[k + 1]
-
-                    # (an expression, not a signal: without a cut after it the Verilog is
-                    # that of the comparison inside the multiplexer)
-                    lts.append(_shared(nodes, ("lt", a, b), lambda a=a, b=b: a < b))
-                return {"v": cur, "lt": lts}
-
-            def select(m, state, lv=lv):
-                cur, lts = state["v"], state["lt"]
-                nxt = []
-                for k in range(0, len(cur) - 1, 2):
-                    a, b, lt = cur[k], cur[k + 1], lts[k // 2]
-
-                    def make(a=a, b=b, lt=lt, k=k):
-                        node = Signal(unsigned(M + 1), name=f"o{r}_l{lv}_{k // 2}")
-                        m.d.comb += node.eq(Mux(lt, a, b) if rule.op == "min" else
-                                            Mux(lt, b, a))
-                        return node
-                    nxt.append(_shared(nodes, (rule.op, a, b), make))
-                if len(cur) % 2:
-                    nxt.append(cur[-1])
-                return {"v": nxt}
-
-            lane.step((("add", M + 2),), compare)
-            lane.step((("lut", 1),), select)
+        _min_max_steps(lane, rule, r, p, M, one, nodes)
         key = "v" if p > 1 else "t0"
 
     def strength(state):

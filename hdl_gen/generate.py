@@ -803,11 +803,8 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
         check_name(name)
     from .axis import check_interface, wrap
 
-    interface = check_interface(design, "flat" if interface is None else interface)
-    if interface == "axis" and (given.get("channels") or 1) > 1:
-        raise ValueError("--channels C > 1 takes --interface flat only (the AXI4-Stream "
-                         "wrapper has no TID channel tag yet); use the ports in_ch, out_ch, "
-                         "in_ready")
+    interface = check_interface(design, "flat" if interface is None else interface,
+                                channels=given.get("channels") or 1)
     from . import progress
 
     with progress.phase(f"planning {design}", size_known=False):

@@ -147,6 +147,47 @@ def _bias_split(plan) -> tuple:
     return low, (low + top) // 2, top
 
 
+def _nonrestoring_steps(m, data, cut, k, w) -> dict:
+    """The K steps of the fixed divider on ``data`` (``x`` = X', ``den`` = B, W = ``w`` its
+    width; cuts ``d1`` .. ``d{K−1}``, ``div``): the data of the last cut, P's K signs under
+    ``sgn`` (bit i: 1 − q_i)."""
+    # non-restoring steps, quotient bit of weight 2^i at step K − i. P, the partial
+    # remainder, is R − q_{i+1}'·B·2^(i+1) with q' = 1 − q: the restoring remainder R, or R
+    # less the B·2^(i+1) the restoring divider would have added back. Each step is one
+    # adder whose operation the last quotient bit selects: P ± B·2^i on the window of P
+    # above bit i, the new P equals the restoring R − B·2^i and q_i is its sign (so the
+    # quotient bits are the restoring divider's); no multiplexer after the adder.
+    rem = data["x"]
+    signs = []
+    for j in range(1, k + 1):
+        i = k - j
+        d = data["den"]
+        # the window: unsigned at the first step (P = X' >= 0), else signed, in (−2B, 2B)
+        window = Cat(rem[i:], Const(0, 1)).as_signed() if j == 1 else rem[i:].as_signed()
+        # add B when the last P was negative (q_{i+1} = 0), else subtract it: P + (B ^ m)
+        # + m with m = q_{i+1}, the carry in as a low bit of both operands
+        # (the bits are kept as P's signs, s = 1 − q: no inverter after the carry chain)
+        sub = Const(1, 1) if j == 1 else ~signs[0]
+        bp = Cat(d, Const(0, 2)).as_signed()
+        op = Signal(signed(w + 2), name=f"q_op{j}")
+        m.d.comb += op.eq(Mux(sub, ~bp, bp))
+        wide = Signal(signed(w + 4), name=f"q_sum{j}")
+        m.d.comb += wide.eq(Cat(Const(1, 1), window).as_signed() + Cat(sub, op).as_signed())
+        diff = wide[1:]
+        # the new P in (−B·2^i, B·2^i): its window above bit i in W + 1 bits, signed
+        nrem = Signal(i + w + 1, name=f"q_rem{j}")
+        m.d.comb += nrem.eq(Cat(rem[:i], diff[:w + 1]))
+        signs.insert(0, diff[w + 1])
+        sv = Signal(len(signs), name=f"q_sgn{j}")
+        m.d.comb += sv.eq(Cat(*signs))
+        name = "div" if j == k else f"d{j}"
+        data = cut(name, {"valid": data["valid"], "rem": nrem, "sgn": sv, "den": d,
+                          "neg": data["neg"], "den_zero": data["den_zero"]})
+        rem = data["rem"]
+        signs = [data["sgn"][b] for b in range(len(signs))]
+    return data
+
+
 def _check_steps(plan, steps) -> int:
     need = fixed_steps(plan)
     if steps is None:
@@ -322,40 +363,7 @@ class QuotientPath:
         data = cut("fp2f", {"valid": valid, "x": x, "den": den, "neg": neg,
                             "den_zero": den_zero})
 
-        # non-restoring steps, quotient bit of weight 2^i at step K − i. P, the partial
-        # remainder, is R − q_{i+1}'·B·2^(i+1) with q' = 1 − q: the restoring remainder R, or R
-        # less the B·2^(i+1) the restoring divider would have added back. Each step is one
-        # adder whose operation the last quotient bit selects: P ± B·2^i on the window of P
-        # above bit i, the new P equals the restoring R − B·2^i and q_i is its sign (so the
-        # quotient bits are the restoring divider's); no multiplexer after the adder.
-        rem = data["x"]
-        signs = []
-        for j in range(1, k + 1):
-            i = k - j
-            d = data["den"]
-            # the window: unsigned at the first step (P = X' >= 0), else signed, in (−2B, 2B)
-            window = Cat(rem[i:], Const(0, 1)).as_signed() if j == 1 else rem[i:].as_signed()
-            # add B when the last P was negative (q_{i+1} = 0), else subtract it: P + (B ^ m)
-            # + m with m = q_{i+1}, the carry in as a low bit of both operands
-            # (the bits are kept as P's signs, s = 1 − q: no inverter after the carry chain)
-            sub = Const(1, 1) if j == 1 else ~signs[0]
-            bp = Cat(d, Const(0, 2)).as_signed()
-            op = Signal(signed(w + 2), name=f"q_op{j}")
-            m.d.comb += op.eq(Mux(sub, ~bp, bp))
-            wide = Signal(signed(w + 4), name=f"q_sum{j}")
-            m.d.comb += wide.eq(Cat(Const(1, 1), window).as_signed() + Cat(sub, op).as_signed())
-            diff = wide[1:]
-            # the new P in (−B·2^i, B·2^i): its window above bit i in W + 1 bits, signed
-            nrem = Signal(i + w + 1, name=f"q_rem{j}")
-            m.d.comb += nrem.eq(Cat(rem[:i], diff[:w + 1]))
-            signs.insert(0, diff[w + 1])
-            sv = Signal(len(signs), name=f"q_sgn{j}")
-            m.d.comb += sv.eq(Cat(*signs))
-            name = "div" if j == k else f"d{j}"
-            data = cut(name, {"valid": data["valid"], "rem": nrem, "sgn": sv, "den": d,
-                              "neg": data["neg"], "den_zero": data["den_zero"]})
-            rem = data["rem"]
-            signs = [data["sgn"][b] for b in range(len(signs))]
+        data = _nonrestoring_steps(m, data, cut, k, w)
 
         # sign and saturation: VD = neg ? −min(q, 2^N) : min(q, 2^N − 1); VD = 0 if B = 0
         # (−q is formed beside the comparisons, not after them), on the signs S = 2^K − 1 − q:

@@ -233,7 +233,13 @@ class RegisterBank(wiring.Component):
         if since is not None:
             m.d.sync += since.eq(Mux(switch, 1, Mux(since == cap, cap, since + 1)))
 
-        # --- read channel ------------------------------------------------------------------------
+        self._read_channel(m, shadow)
+        return m
+
+    def _read_channel(self, m, shadow):
+        """AR and R: the shadow bank's words read back, 0 at the commit address, SLVERR past
+        the map."""
+        rmap = self.regmap
         rvalid, rdata = Signal(name="rvalid"), Signal(DATA_WIDTH, name="rdata")
         rresp = Signal(2, name="rresp")
         m.d.comb += [self.s_axil_arready.eq(~rvalid), self.s_axil_rvalid.eq(rvalid),
@@ -255,4 +261,3 @@ class RegisterBank(wiring.Component):
                     m.d.sync += [rresp.eq(RESP_SLVERR), rdata.eq(0)]
         with m.Elif(rvalid & self.s_axil_rready):
             m.d.sync += rvalid.eq(0)
-        return m
