@@ -70,10 +70,12 @@ def clock_lpf(clock, site):
 
 
 def parse_stat(stat):
-    """LUT4, flip-flop, carry and multiplier counts from Yosys ``stat -json`` after synth_ecp5."""
+    """LUT4, flip-flop, carry, multiplier and block RAM counts from Yosys ``stat -json`` after
+    synth_ecp5."""
     cells = {k: int(v) for k, v in stat["design"]["num_cells_by_type"].items()}
     return {"lut4": cells.get("LUT4", 0), "ff": cells.get("TRELLIS_FF", 0),
             "ccu2c": cells.get("CCU2C", 0), "mult18": cells.get("MULT18X18D", 0),
+            "dp16kd": cells.get("DP16KD", 0),
             "alu54": cells.get("ALU54B", 0), "yosys_cells": dict(sorted(cells.items()))}
 
 
@@ -157,7 +159,7 @@ def run_ecp5(source, *, workdir, timeout_s=3600.0, freq_mhz=25.0, seed=1, router
     result = {"target": "ecp5", "top": source.top, **source.config,
               "fmax_mhz": rep["fmax_mhz"], "constraint_mhz": rep["constraint_mhz"],
               "lut4": stat["lut4"], "ff": stat["ff"] - wff, "ff_with_wrapper": stat["ff"],
-              "ccu2c": stat["ccu2c"], "mult18": stat["mult18"],
+              "ccu2c": stat["ccu2c"], "mult18": stat["mult18"], "dp16kd": stat["dp16kd"],
               "utilization": rep["utilization"], "yosys_cells": stat["yosys_cells"],
               "wrapper": "input registers" if wrapper else "none", "wrapper_ff": wff,
               "clock_pin": clock_pin,

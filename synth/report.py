@@ -446,6 +446,102 @@ def _deep(rows):
     return out + [""]
 
 
+def _dsp_key(row):
+    return (row["design"], row.get("fmax_target_device"), row.get("fmax_target_mhz"),
+            row.get("divider") or "binary32", row["N"], row.get("rule_set") or "all")
+
+
+def _dsp(rows):
+    """The rows of ``python -m synth.deep_sweep --table dsp`` (registered DSP blocks)."""
+    from .deep_sweep import DSP_CURVE, DSP_GOAL
+
+    goals = {"ecp5": {("active", "fixed"): 200, ("all", "fixed"): 150,
+                      ("active", "binary32"): 150},
+             "xc6v": {("active", "fixed"): 300, ("all", "fixed"): 250}}
+    goal_keys = {(d, t, float(f), v, n, r) for d, t, f, v, n, r in DSP_GOAL}
+    order = {(d, t, float(f), v, n, r): i for i, (d, t, f, v, n, r)
+             in enumerate(DSP_GOAL + DSP_CURVE)}
+    sel = sorted((r for r in rows if r.get("fmax_target_mhz") is not None
+                  and _dsp_key(r) in order), key=lambda r: order[_dsp_key(r)])
+    out = ["## Deep pipeline through registered DSP blocks", "",
+           "The rows of `python -m synth.deep_sweep --table dsp` (ECP5: each rule's product in "
+           "a MULT18X18D with its input and output registers, the cuts placed by the "
+           "generator's delay model for the requested clock). Each row is produced by exactly "
+           "the command shown; on ECP5 `--fmax` is also nextpnr's target clock (default seed "
+           "and router, 100,000-sample netlist check of the mapped netlist). Achieved = ECP5 "
+           "post-route Fmax (measured) or, on Virtex-6, the timing ESTIMATE at 300 ps per net "
+           "(no Virtex-6 place-and-route). Limiting segment = the generator's own ESTIMATE "
+           "(`placement` in the design's JSON: the cut after which the slowest stage ends, "
+           "and 1000 / its delay). Goal rows are marked with their goal; the others are the "
+           "Fmax curve.", ""]
+    if not sel:
+        return out + ["(no row measured yet)", ""]
+
+    def goal(r):
+        if _dsp_key(r) not in goal_keys:
+            return ""
+        g = goals[r["fmax_target_device"]].get((r.get("rule_set") or "all",
+                                               r.get("divider") or "binary32"))
+        return "" if g is None else g
+
+    def met(got, g):
+        return "" if g == "" or got is None else ("yes" if got >= g else "no")
+
+    def nl(r, prefix):
+        n = r.get(f"{prefix}netlist_samples")
+        return "" if n is None else f"{n:,} / {r.get(f'{prefix}netlist_mismatches')}"
+
+    def cmd(r, target):
+        c = synth_command(r, target) or ""
+        return c.replace("--arch pipeline", f"--arch pipeline --rules {r.get('rule_set')}", 1)
+
+    ec = [r for r in sel if r["fmax_target_device"] == "ecp5"]
+    if ec:
+        out += ["### ECP5 (LFE5U-85F), post-route", "",
+                "| design | rules | divider | requested MHz | achieved MHz | goal MHz | met | "
+                "latency | LUT4 | FF | CCU2C | MULT18X18D | DP16KD | netlist samples / "
+                "mismatches | limiting segment (est.) | command |",
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        for r in ec:
+            got, g = r.get("fmax_ecp5_mhz"), goal(r)
+            lim = ("" if r.get("est_slowest_after") is None else
+                   f"after `{r['est_slowest_after']}`, {_f(r.get('est_fmax_mhz'))} MHz")
+            out.append(f"| {r['design']} | {r.get('rule_set')} | {r.get('divider')} | "
+                       f"{_f(r.get('fmax_target_mhz'))} | {_f(got)} | {_f(g or None)} | "
+                       f"{met(got, g)} | {_f(r.get('latency'))} | {_f(r.get('ecp5_lut4'))} | "
+                       f"{_f(r.get('ecp5_ff'))} | {_f(r.get('ecp5_ccu2c'))} | "
+                       f"{_f(r.get('ecp5_mult18'))} | {_f(r.get('ecp5_dp16kd'))} | "
+                       f"{nl(r, 'ecp5_')} | {lim} | `{cmd(r, 'ecp5')}` |")
+        out.append("")
+    v6 = [r for r in sel if r["fmax_target_device"] == "xc6v"]
+    if v6:
+        out += ["### Virtex-6 (xc6vlx240t): Yosys area and the timing ESTIMATE", "",
+                "| design | rules | divider | requested MHz | est. MHz 300 ps | est. MHz "
+                f"{ROUTE_PS_HIGH} ps | goal MHz (est.) | met (est.) | latency | NLUT | NR | "
+                "CARRY4 | NMULT | DSP regs | netlist samples / mismatches | limiting segment "
+                "(est.) | command |",
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        for r in v6:
+            got, g = r.get("v6_estimate_mhz"), goal(r)
+            lim = ("" if r.get("est_slowest_after") is None else
+                   f"after `{r['est_slowest_after']}`, {_f(r.get('est_fmax_mhz'))} MHz")
+            out.append(f"| {r['design']} | {r.get('rule_set')} | {r.get('divider')} | "
+                       f"{_f(r.get('fmax_target_mhz'))} | {_f(got)} | "
+                       f"{_f(r.get('v6_estimate_600_mhz'))} | {_f(g or None)} | "
+                       f"{met(got, g)} | {_f(r.get('latency'))} | {_f(r.get('NLUT'))} | "
+                       f"{_f(r.get('NR'))} | {_f(r.get('CARRY4'))} | {_f(r.get('NMULT'))} | "
+                       f"{r.get('dsp_regs') or ''} | {nl(r, '')} | {lim} | "
+                       f"`{cmd(r, 'xc6v')}` |")
+        out.append("")
+    notes = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "reports",
+                         "synth_dsp_notes.md")
+    if os.path.exists(notes):
+        # the hand-written reading of the rows (critical paths, the older rows)
+        with open(notes) as f:
+            out += [f.read().rstrip(), ""]
+    return out
+
+
 def render(rows, prows, *, outdir, png_prefix=None, csv_name="synth.csv"):
     """Markdown text of the report (PNGs are written into ``outdir``)."""
     png_prefix = png_prefix or _PNG_PREFIX
@@ -472,6 +568,7 @@ def render(rows, prows, *, outdir, png_prefix=None, csv_name="synth.csv"):
     lines += _throughput(rows, prows)
     lines += _power(rows, prows)
     lines += _deep(full)
+    lines += _dsp(all_rows)
     return "\n".join(lines) + "\n"
 
 

@@ -21,6 +21,9 @@ COLUMNS = [
     "design", "arch", "N", "T", "rules", "rule_set", "latency", "generator",
     # generator options of the deep pipeline (empty: the paper's configuration)
     "divider", "fmax_target_mhz", "fmax_target_device", "stages",
+    # the generator's own ESTIMATE for a --fmax row: the segment after which the slowest
+    # stage ends, and 1000 / its delay (meta["placement"])
+    "est_slowest_after", "est_fmax_mhz",
     # Yosys synth_xilinx -family xc6v (Virtex-6 xc6vlx240t): area
     "NR", "NLUT", "NMULT", "CARRY4", "PNR", "PNLUT", "PNMULT", "dsp_regs",
     "rtl_reg_bits", "rtl_mul",
@@ -30,7 +33,7 @@ COLUMNS = [
     # netlist check of the xc6v netlist (synth.netlist_check): samples, mismatching cycles
     "netlist_samples", "netlist_mismatches",
     # Yosys synth_ecp5 + nextpnr-ecp5 on LFE5U-85F: post-route
-    "fmax_ecp5_mhz", "ecp5_lut4", "ecp5_ff", "ecp5_ccu2c", "ecp5_mult18", "ecp5_wrapper",
+    "fmax_ecp5_mhz", "ecp5_lut4", "ecp5_ff", "ecp5_ccu2c", "ecp5_mult18", "ecp5_dp16kd", "ecp5_wrapper",
     "ecp5_router", "ecp5_seed", "ecp5_wall_s", "ecp5_tool", "ecp5_verilog_sha",
     # netlist check of the ECP5 netlist (the timing wrapper's, before nextpnr)
     "ecp5_netlist_samples", "ecp5_netlist_mismatches",
@@ -38,11 +41,11 @@ COLUMNS = [
 
 _INT_COLS = {"N", "T", "rules", "latency", "NR", "NLUT", "NMULT", "CARRY4", "ecp5_lut4",
              "v6_route_ps", "rtl_reg_bits", "rtl_mul",
-             "ecp5_ff", "ecp5_ccu2c", "ecp5_mult18", "ecp5_seed", "netlist_samples",
+             "ecp5_ff", "ecp5_ccu2c", "ecp5_mult18", "ecp5_dp16kd", "ecp5_seed", "netlist_samples",
              "netlist_mismatches", "ecp5_netlist_samples", "ecp5_netlist_mismatches"}
 _FLOAT_COLS = {"PNR", "PNLUT", "PNMULT", "v6_estimate_ns", "v6_estimate_mhz",
                "v6_estimate_600_mhz", "fmax_target_mhz",
-               "xc6v_wall_s", "fmax_ecp5_mhz", "ecp5_wall_s"}
+               "xc6v_wall_s", "fmax_ecp5_mhz", "ecp5_wall_s", "est_fmax_mhz"}
 
 
 def row_from_result(result, *, rules=None):
@@ -58,6 +61,10 @@ def row_from_result(result, *, rules=None):
         row["rules"] = rules
     if result.get("generator"):
         row["generator"] = result["generator"]
+    pl = result.get("placement")
+    if pl and result.get("fmax_target_mhz") is not None:
+        row["est_slowest_after"] = pl.get("estimated_slowest_stage_after")
+        row["est_fmax_mhz"] = pl.get("estimated_fmax_mhz")
     if result["target"] == "xc6v":
         row.update({k: result[k] for k in ("NR", "NLUT", "NMULT", "CARRY4")})
         row.update({k: result[k] for k in ("rtl_reg_bits", "rtl_mul") if k in result})
@@ -79,7 +86,12 @@ def row_from_result(result, *, rules=None):
     else:
         row.update({"fmax_ecp5_mhz": result["fmax_mhz"], "ecp5_lut4": result["lut4"],
                     "ecp5_ff": result["ff"], "ecp5_ccu2c": result["ccu2c"],
-                    "ecp5_mult18": result["mult18"], "ecp5_wrapper": result["wrapper"],
+                    "ecp5_mult18": result["mult18"],
+                    # block RAM (results written before the count had its own key: Yosys's
+                    # cell list)
+                    "ecp5_dp16kd": result.get("dp16kd",
+                                              result.get("yosys_cells", {}).get("DP16KD", 0)),
+                    "ecp5_wrapper": result["wrapper"],
                     "ecp5_router": result["router"], "ecp5_seed": result["seed"],
                     "ecp5_wall_s": round(result["yosys_wall_s"] + result["nextpnr_wall_s"], 1),
                     "ecp5_tool": result["tool"], "ecp5_verilog_sha": result.get("verilog_sha")})
