@@ -461,11 +461,15 @@ def _dsp(rows):
     goal_keys = {(d, t, float(f), v, n, r) for d, t, f, v, n, r in DSP_GOAL}
     order = {(d, t, float(f), v, n, r): i for i, (d, t, f, v, n, r)
              in enumerate(DSP_GOAL + DSP_CURVE)}
-    sel = sorted((r for r in rows if r.get("fmax_target_mhz") is not None
-                  and _dsp_key(r) in order), key=lambda r: order[_dsp_key(r)])
+    placed = [r for r in rows if r.get("fmax_target_mhz") is not None]
+    stale = stale_placements(placed)
+    # rows whose cuts the generator still places for their command: these measurements;
+    # the others were measured before (the older ECP5 rows compared below)
+    sel = sorted((r for r in placed if _dsp_key(r) in order
+                  and all(r is not x for x in stale)), key=lambda r: order[_dsp_key(r)])
     out = ["## Deep pipeline through registered DSP blocks", "",
            "The rows of `python -m synth.deep_sweep --table dsp` (ECP5: each rule's product in "
-           "a MULT18X18D with its input and output registers, the cuts placed by the "
+           "a MULT18X18D with its input, pipeline and output registers (`hdl_gen/dsp.py`), the cuts placed by the "
            "generator's delay model for the requested clock). Each row is produced by exactly "
            "the command shown; on ECP5 `--fmax` is also nextpnr's target clock (default seed "
            "and router, 100,000-sample netlist check of the mapped netlist). Achieved = ECP5 "
@@ -513,6 +517,35 @@ def _dsp(rows):
                        f"{_f(r.get('ecp5_mult18'))} | {_f(r.get('ecp5_dp16kd'))} | "
                        f"{nl(r, 'ecp5_')} | {lim} | `{cmd(r, 'ecp5')}` |")
         out.append("")
+        older = [x for x in stale if x["fmax_target_device"] == "ecp5"
+                 and x.get("fmax_ecp5_mhz") is not None]
+        cmp_ = []
+        for r in ec:
+            same = sorted((x for x in older if (x["design"], x["N"], x.get("rule_set") or "all",
+                                                x.get("divider") or "binary32")
+                           == (r["design"], r["N"], r.get("rule_set") or "all",
+                               r.get("divider") or "binary32")),
+                          key=lambda x: float(x["fmax_target_mhz"]))
+            if not same or r.get("fmax_ecp5_mhz") is None:
+                continue
+            best = max(same, key=lambda x: x["fmax_ecp5_mhz"])
+            was = ", ".join(f"{x['fmax_target_mhz']:g} → {x['fmax_ecp5_mhz']:g}" for x in same)
+            cmp_.append(f"| {r['design']} | {r.get('rule_set')} | {r.get('divider')} | "
+                        f"{_f(r['fmax_target_mhz'])} → {_f(r['fmax_ecp5_mhz'])} | {was} | "
+                        f"{_ratio(r['fmax_ecp5_mhz'], best['fmax_ecp5_mhz'])} | "
+                        f"{_f(r.get('latency'))} / {_f(best.get('latency'))} | "
+                        f"{_f(r.get('ecp5_lut4'))} / {_f(best.get('ecp5_lut4'))} | "
+                        f"{_f(r.get('ecp5_ff'))} / {_f(best.get('ecp5_ff'))} | "
+                        f"{_f(r.get('ecp5_mult18'))} / {_f(best.get('ecp5_mult18'))} |")
+        if cmp_:
+            out += ["Against the older ECP5 rows of this CSV (same design, N, rules and "
+                    "divider, measured before the multipliers were registered; their cuts are "
+                    "no longer the ones the generator places, see the deep-pipeline tables "
+                    "above). Requested → achieved MHz; ratio = this row over the best older "
+                    "row; the last four columns: this row / that best older row.", "",
+                    "| design | rules | divider | this row | older rows | ratio | latency | "
+                    "LUT4 | FF | MULT18X18D |",
+                    "|---|---|---|---|---|---|---|---|---|---|", *cmp_, ""]
     v6 = [r for r in sel if r["fmax_target_device"] == "xc6v"]
     if v6:
         out += ["### Virtex-6 (xc6vlx240t): Yosys area and the timing ESTIMATE", "",
