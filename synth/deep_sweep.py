@@ -6,7 +6,8 @@ MHz, xc6v at 100 / 150 / 200 MHz). ``--table dsp`` runs the rows of the register
 (``--rules all|active`` always given): first the goal rows in their order (ECP5 at 200 / 150 MHz,
 xc6v at 300 / 250 MHz), then the Fmax curve (ECP5 100..250, xc6v 200..400). Each result is kept
 as ``<dir>/<design>_<target>_f<F>_<divider>_n<N>[_<rules>].json`` (an existing file is not
-re-run; after an ECP5 run nextpnr's log is copied beside it as ``....nextpnr.log``), then the
+re-run; after an ECP5 run nextpnr's log and report are copied beside it as
+``....nextpnr.log`` and ``....nextpnr.json``), then the
 results are merged into the CSV with ``python -m synth.report --add``. ``--only`` restricts the
 rows (e.g. ``--only n=16,f=100`` or ``--only r=active,t=ecp5``); ``--dry-run`` prints the
 commands. Every row of the report is produced by exactly the command printed for it.
@@ -114,11 +115,12 @@ def _run(row, outdir):
         workdir = json.loads(r.stdout).get("workdir")
     except ValueError:
         workdir = None
-    log = workdir and os.path.join(workdir, "nextpnr.log")
-    if log and os.path.exists(log):
+    for name in ("nextpnr.log", "report.json"):
         # the routed critical path of the run (the work directory is reused by the next run
         # of the same top)
-        shutil.copyfile(log, path[:-len(".json")] + ".nextpnr.log")
+        src = workdir and os.path.join(workdir, name)
+        if src and os.path.exists(src):
+            shutil.copyfile(src, path[:-len(".json")] + ".nextpnr" + name[name.index("."):])
     return path, f"ok after {wall}"
 
 

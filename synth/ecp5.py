@@ -20,8 +20,8 @@ from . import tools
 from .netlist_check import write_command
 from .wrapper import wrap
 
-__all__ = ["yosys_script", "nextpnr_argv", "parse_report", "parse_stat", "run_ecp5",
-           "DEFAULT_PACKAGE", "DEFAULT_DEVICE_FLAG", "CLOCK_PIN", "clock_lpf"]
+__all__ = ["yosys_script", "nextpnr_argv", "parse_report", "parse_stat", "critical_path",
+           "run_ecp5", "DEFAULT_PACKAGE", "DEFAULT_DEVICE_FLAG", "CLOCK_PIN", "clock_lpf"]
 
 DEFAULT_DEVICE_FLAG = "--85k"
 DEFAULT_PACKAGE = "CABGA381"
@@ -98,6 +98,42 @@ def parse_report(report, *, clock="clk"):
             if v.get("used")}
     return {"fmax_mhz": round(float(fmax[key]["achieved"]), 3),
             "constraint_mhz": float(fmax[key]["constraint"]), "utilization": util}
+
+
+def critical_path(report, *, largest=5):
+    """The routed critical path of nextpnr's ``--report`` JSON (its first ``critical_paths``
+    entry, the clock's own path).
+
+    Returns
+    -------
+    dict or None
+        ``total_ns``, ``logic_ns`` (clock-to-out, cell and setup delays), ``routing_ns``,
+        ``cells`` (the cells on the path in order, each with its location), ``largest`` (the
+        ``largest`` biggest steps: delay, type, from cell.port, to cell.port), or None if the
+        report has no path.
+    """
+    paths = report.get("critical_paths") or []
+    if not paths or not paths[0].get("path"):
+        return None
+    steps = paths[0]["path"]
+
+    def end(x):
+        return f"{x.get('cell', '?')}.{x.get('port', '?')}"
+
+    cells = []
+    for st in steps:
+        for side in ("from", "to"):
+            c = st.get(side, {})
+            name = f"{c.get('cell', '?')} @({','.join(str(v) for v in c.get('loc', ()))})"
+            if not cells or cells[-1] != name:
+                cells.append(name)
+    routing = sum(float(st.get("delay", 0)) for st in steps if st.get("type") == "routing")
+    total = sum(float(st.get("delay", 0)) for st in steps)
+    big = sorted(steps, key=lambda st: -float(st.get("delay", 0)))[:largest]
+    return {"total_ns": round(total, 3), "logic_ns": round(total - routing, 3),
+            "routing_ns": round(routing, 3), "cells": cells,
+            "largest": [(round(float(st.get("delay", 0)), 3), st.get("type"),
+                         end(st.get("from", {})), end(st.get("to", {}))) for st in big]}
 
 
 def run_ecp5(source, *, workdir, timeout_s=3600.0, freq_mhz=25.0, seed=1, router="router2",

@@ -100,3 +100,29 @@ def test_the_clock_of_a_design_placed_for_a_clock_is_on_a_clock_pin():
     assert argv[argv.index("--lpf") + 1] == "clock.lpf" and "--lpf-allow-unconstrained" in argv
     assert "--lpf" not in nextpnr_argv(freq_mhz=100, seed=1, router="router2")
     assert clock_lpf("clk", "G2").splitlines()[0] == 'LOCATE COMP "clk" SITE "G2";'
+
+
+def test_ecp5_stat_counts_block_ram():
+    assert parse_ecp5_stat(_stat({"DP16KD": 2, "LUT4": 5}))["dp16kd"] == 2
+    assert parse_ecp5_stat(_stat({"LUT4": 5}))["dp16kd"] == 0
+
+
+def test_ecp5_critical_path_cells_and_largest_steps():
+    from synth.ecp5 import critical_path
+
+    def end(cell, port, loc):
+        return {"cell": cell, "port": port, "loc": loc}
+
+    rep = {"critical_paths": [{"from": "posedge clk", "to": "posedge clk", "path": [
+        {"type": "clk-to-q", "from": end("ff", "CLK", [1, 2]), "to": end("ff", "Q", [1, 2]),
+         "delay": 0.5},
+        {"type": "routing", "from": end("ff", "Q", [1, 2]), "to": end("mul", "A0", [9, 9]),
+         "net": "n", "delay": 3.25},
+        {"type": "setup", "from": end("mul", "A0", [9, 9]), "to": end("mul", "A0", [9, 9]),
+         "delay": 0.25}]}]}
+    cp = critical_path(rep, largest=2)
+    assert cp["total_ns"] == 4.0 and cp["routing_ns"] == 3.25 and cp["logic_ns"] == 0.75
+    assert cp["cells"] == ["ff @(1,2)", "mul @(9,9)"]
+    assert cp["largest"] == [(3.25, "routing", "ff.Q", "mul.A0"),
+                             (0.5, "clk-to-q", "ff.CLK", "ff.Q")]
+    assert critical_path({}) is None
