@@ -496,8 +496,11 @@ def _dsp(rows):
         return "" if n is None else f"{n:,} / {r.get(f'{prefix}netlist_mismatches')}"
 
     def cmd(r, target):
-        c = synth_command(r, target) or ""
-        return c.replace("--arch pipeline", f"--arch pipeline --rules {r.get('rule_set')}", 1)
+        from .deep_sweep import command
+        f = float(r["fmax_target_mhz"])
+        argv = command(r["design"], target, int(f) if f.is_integer() else f,
+                       r.get("divider") or "binary32", r["N"], r.get("rule_set") or "all")
+        return "python " + " ".join(argv[1:])
 
     ec = [r for r in sel if r["fmax_target_device"] == "ecp5"]
     if ec:
