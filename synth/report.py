@@ -474,9 +474,9 @@ def _dsp(rows):
            "the command shown; on ECP5 `--fmax` is also nextpnr's target clock (default seed "
            "and router, 100,000-sample netlist check of the mapped netlist). Achieved = ECP5 "
            "post-route Fmax (measured) or, on Virtex-6, the timing ESTIMATE at 300 ps per net "
-           "(no Virtex-6 place-and-route). Limiting segment = the generator's own ESTIMATE "
-           "(`placement` in the design's JSON: the cut after which the slowest stage ends, "
-           "and 1000 / its delay). Goal rows are marked with their goal; the others are the "
+           "(no Virtex-6 place-and-route). Slowest stage = the generator's own ESTIMATE "
+           "(`placement` in the design's JSON: the cut that closes the slowest stage, and "
+           "1000 / its delay). Goal rows are marked with their goal; the others are the "
            "Fmax curve.", ""]
     if not sel:
         return out + ["(no row measured yet)", ""]
@@ -507,12 +507,12 @@ def _dsp(rows):
         out += ["### ECP5 (LFE5U-85F), post-route", "",
                 "| design | rules | divider | requested MHz | achieved MHz | goal MHz | met | "
                 "latency | LUT4 | FF | CCU2C | MULT18X18D | DP16KD | netlist samples / "
-                "mismatches | limiting segment (est.) | command |",
+                "mismatches | slowest stage (est.) | command |",
                 "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in ec:
             got, g = r.get("fmax_ecp5_mhz"), goal(r)
             lim = ("" if r.get("est_slowest_after") is None else
-                   f"after `{r['est_slowest_after']}`, {_f(r.get('est_fmax_mhz'))} MHz")
+                   f"closed by `{r['est_slowest_after']}`, {_f(r.get('est_fmax_mhz'))} MHz")
             out.append(f"| {r['design']} | {r.get('rule_set')} | {r.get('divider')} | "
                        f"{_f(r.get('fmax_target_mhz'))} | {_f(got)} | {_f(g or None)} | "
                        f"{met(got, g)} | {_f(r.get('latency'))} | {_f(r.get('ecp5_lut4'))} | "
@@ -554,13 +554,13 @@ def _dsp(rows):
         out += ["### Virtex-6 (xc6vlx240t): Yosys area and the timing ESTIMATE", "",
                 "| design | rules | divider | requested MHz | est. MHz 300 ps | est. MHz "
                 f"{ROUTE_PS_HIGH} ps | goal MHz (est.) | met (est.) | latency | NLUT | NR | "
-                "CARRY4 | NMULT | DSP regs | netlist samples / mismatches | limiting segment "
+                "CARRY4 | NMULT | DSP regs | netlist samples / mismatches | slowest stage "
                 "(est.) | command |",
                 "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in v6:
             got, g = r.get("v6_estimate_mhz"), goal(r)
             lim = ("" if r.get("est_slowest_after") is None else
-                   f"after `{r['est_slowest_after']}`, {_f(r.get('est_fmax_mhz'))} MHz")
+                   f"closed by `{r['est_slowest_after']}`, {_f(r.get('est_fmax_mhz'))} MHz")
             out.append(f"| {r['design']} | {r.get('rule_set')} | {r.get('divider')} | "
                        f"{_f(r.get('fmax_target_mhz'))} | {_f(got)} | "
                        f"{_f(r.get('v6_estimate_600_mhz'))} | {_f(g or None)} | "
