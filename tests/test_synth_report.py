@@ -168,3 +168,31 @@ def test_stale_placements_are_the_rows_whose_cuts_changed():
                  "fmax_target_mhz": None}
     stale = stale_placements([row, old, paper_row])
     assert len(stale) == 1 and stale[0] is old
+
+
+def test_dsp_section_lists_current_rows_with_goal_and_older_comparison():
+    from hdl_gen.generate import place_controller
+    from synth.report import _dsp
+
+    pl = place_controller("tsfimm", n=16, t=10, rules="active", divider="fixed",
+                          target="ecp5", fmax=200.0)
+    row = {"design": "tsfimm", "arch": "pipeline", "N": 16, "T": 10, "rule_set": "active",
+           "divider": "fixed", "fmax_target_mhz": 200.0, "fmax_target_device": "ecp5",
+           "stages": " ".join(pl.stages), "latency": pl.latency, "fmax_ecp5_mhz": 201.5,
+           "ecp5_lut4": 10, "ecp5_ff": 20, "ecp5_mult18": 8, "ecp5_dp16kd": 0,
+           "ecp5_netlist_samples": 100000, "ecp5_netlist_mismatches": 0,
+           "est_slowest_after": "t1", "est_fmax_mhz": 141.6}
+    old = dict(row, stages="in mfm om wm sum d1 div out", fmax_target_mhz=100.0,
+               fmax_ecp5_mhz=115.0, latency=28)
+    text = "\n".join(_dsp([old, row]))
+    line = next(x for x in text.splitlines() if x.startswith("| tsfimm | active | fixed | 200 |"))
+    cells = [c.strip() for c in line.split("|")]
+    assert cells[5:8] == ["201.5", "200", "yes"]
+    assert "100,000 / 0" in line and "closed by `t1`, 141.6 MHz" in line
+    assert ("`python -m synth --target ecp5 --design tsfimm --arch pipeline --rules active "
+            "--divider fixed --fmax 200 --n 16 --t 10 --json`") in line
+    # the stale row is not a measurement of the table, only the comparison's older row
+    assert sum(x.startswith("| tsfimm | active | fixed |") for x in text.splitlines()) == 2
+    assert "| 200 → 201.5 | 100 → 115 | 1.75 |" in text
+    missed = next(x for x in _dsp([dict(row, fmax_ecp5_mhz=150.0)]) if x.startswith("| tsfimm"))
+    assert [c.strip() for c in missed.split("|")][5:8] == ["150", "200", "no"]
