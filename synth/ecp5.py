@@ -20,8 +20,8 @@ from . import tools
 from .netlist_check import write_command
 from .wrapper import wrap
 
-__all__ = ["yosys_script", "nextpnr_argv", "parse_report", "parse_stat", "run_ecp5",
-           "DEFAULT_PACKAGE", "DEFAULT_DEVICE_FLAG", "CLOCK_PIN", "clock_lpf"]
+__all__ = ["yosys_script", "nextpnr_argv", "parse_report", "parse_stat", "critical_path",
+           "run_ecp5", "DEFAULT_PACKAGE", "DEFAULT_DEVICE_FLAG", "CLOCK_PIN", "clock_lpf"]
 
 DEFAULT_DEVICE_FLAG = "--85k"
 DEFAULT_PACKAGE = "CABGA381"
@@ -70,10 +70,12 @@ def clock_lpf(clock, site):
 
 
 def parse_stat(stat):
-    """LUT4, flip-flop, carry and multiplier counts from Yosys ``stat -json`` after synth_ecp5."""
+    """LUT4, flip-flop, carry, multiplier and block RAM counts from Yosys ``stat -json`` after
+    synth_ecp5."""
     cells = {k: int(v) for k, v in stat["design"]["num_cells_by_type"].items()}
     return {"lut4": cells.get("LUT4", 0), "ff": cells.get("TRELLIS_FF", 0),
             "ccu2c": cells.get("CCU2C", 0), "mult18": cells.get("MULT18X18D", 0),
+            "dp16kd": cells.get("DP16KD", 0),
             "alu54": cells.get("ALU54B", 0), "yosys_cells": dict(sorted(cells.items()))}
 
 
@@ -96,6 +98,42 @@ def parse_report(report, *, clock="clk"):
             if v.get("used")}
     return {"fmax_mhz": round(float(fmax[key]["achieved"]), 3),
             "constraint_mhz": float(fmax[key]["constraint"]), "utilization": util}
+
+
+def critical_path(report, *, largest=5):
+    """The routed critical path of nextpnr's ``--report`` JSON (its first ``critical_paths``
+    entry, the clock's own path).
+
+    Returns
+    -------
+    dict or None
+        ``total_ns``, ``logic_ns`` (clock-to-out, cell and setup delays), ``routing_ns``,
+        ``cells`` (the cells on the path in order, each with its location), ``largest`` (the
+        ``largest`` biggest steps: delay, type, from cell.port, to cell.port), or None if the
+        report has no path.
+    """
+    paths = report.get("critical_paths") or []
+    if not paths or not paths[0].get("path"):
+        return None
+    steps = paths[0]["path"]
+
+    def end(x):
+        return f"{x.get('cell', '?')}.{x.get('port', '?')}"
+
+    cells = []
+    for st in steps:
+        for side in ("from", "to"):
+            c = st.get(side, {})
+            name = f"{c.get('cell', '?')} @({','.join(str(v) for v in c.get('loc', ()))})"
+            if not cells or cells[-1] != name:
+                cells.append(name)
+    routing = sum(float(st.get("delay", 0)) for st in steps if st.get("type") == "routing")
+    total = sum(float(st.get("delay", 0)) for st in steps)
+    big = sorted(steps, key=lambda st: -float(st.get("delay", 0)))[:largest]
+    return {"total_ns": round(total, 3), "logic_ns": round(total - routing, 3),
+            "routing_ns": round(routing, 3), "cells": cells,
+            "largest": [(round(float(st.get("delay", 0)), 3), st.get("type"),
+                         end(st.get("from", {})), end(st.get("to", {}))) for st in big]}
 
 
 def run_ecp5(source, *, workdir, timeout_s=3600.0, freq_mhz=25.0, seed=1, router="router2",
@@ -157,7 +195,7 @@ def run_ecp5(source, *, workdir, timeout_s=3600.0, freq_mhz=25.0, seed=1, router
     result = {"target": "ecp5", "top": source.top, **source.config,
               "fmax_mhz": rep["fmax_mhz"], "constraint_mhz": rep["constraint_mhz"],
               "lut4": stat["lut4"], "ff": stat["ff"] - wff, "ff_with_wrapper": stat["ff"],
-              "ccu2c": stat["ccu2c"], "mult18": stat["mult18"],
+              "ccu2c": stat["ccu2c"], "mult18": stat["mult18"], "dp16kd": stat["dp16kd"],
               "utilization": rep["utilization"], "yosys_cells": stat["yosys_cells"],
               "wrapper": "input registers" if wrapper else "none", "wrapper_ff": wff,
               "clock_pin": clock_pin,
