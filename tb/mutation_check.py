@@ -42,8 +42,8 @@ Where the design has the part they edit:
     (``--divider fixed``, a wtaver system) the rounding bias of a negative quotient loses its
     −1 (``~A`` becomes ``−A``): exact halves of negative quotients round away from +inf;
 ``fixed_last_step_strict``
-    (idem) the last divider step subtracts only when the remainder exceeds the divisor:
-    exact quotients come out one LSB low;
+    (idem) the last divider step takes the divisor plus one, so it subtracts only when the
+    remainder exceeds the divisor: exact quotients come out one LSB low;
 ``pair_bound_high``
     (``--rules active``) the segment finder of x0 compares one bound one LSB higher, at a
     bound where the input on it then keeps the pair below and loses an MF whose degree there
@@ -235,15 +235,15 @@ def _fixed_tie_rounding(text, meta):
 
 
 def _fixed_last_step_strict(text, meta):
-    """The last divider step subtracts when R > B instead of R >= B (``- den`` becomes
-    ``- den - 1``): exact quotients lose one LSB."""
+    """The last divider step subtracts when R > B instead of R >= B (its sum, P ± B, less one
+    unit: ``q_sum`` holds it shifted left by one, so 2 less): exact quotients lose one LSB."""
     a, b = _fixed_module(text)
     body = text[a:b]
-    sites = list(re.finditer(r"^(\s*assign q_diff\d+ = .+? - )(\S+) ?;$", body, re.M))
+    sites = list(re.finditer(r"^(\s*assign q_sum\d+ = .+?) ?;$", body, re.M))
     if not sites:
-        raise MutationSiteNotFound("no divider step (q_diff)")
+        raise MutationSiteNotFound("no divider step (q_sum)")
     mt = sites[-1]
-    body = body[:mt.start()] + f"{mt.group(1)}{mt.group(2)} - 1'h1;" + body[mt.end():]
+    body = body[:mt.start()] + f"{mt.group(1)} - 2;" + body[mt.end():]
     return text[:a] + body + text[b:]
 
 

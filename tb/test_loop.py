@@ -36,7 +36,7 @@ T_BITS = 10
 #: (simulator, architecture, default samples, engine) of the CI share.
 CONFIGS = (("verilator", "oneshot", 200_000, "direct"),
            ("verilator", "pipeline", 200_000, "direct"),
-           ("verilator", "oneshot", 5_000, "cocotb"), ("icarus", "pipeline", 1_000, "cocotb"))
+           ("verilator", "oneshot", 5_000, "cocotb"), ("icarus", "pipeline", 3_000, "cocotb"))
 
 
 def selected() -> list:
