@@ -357,8 +357,10 @@ def run_channels(plan, ch, ysp, y, valid=None, *, channels: int,
 
     Parameters
     ----------
-    plan : GeneralControllerPlan
-        As in :func:`run`, one for all channels.
+    plan : GeneralControllerPlan or sequence of C GeneralControllerPlan
+        As in :func:`run`: one for all channels, or one per channel, channel 0 first (each
+        channel then runs on its own constants, e.g. its own vmin, vmax from
+        ``[[fuzzypi.channels]]``: :func:`golden.general.plan.make_channel_plans`).
     ch, ysp, y : array_like of int, shape (S,)
         Channel numbers and raw ``[sM.N]`` samples.
     valid : array_like of bool, shape (S,), optional
@@ -377,10 +379,16 @@ def run_channels(plan, ch, ysp, y, valid=None, *, channels: int,
         the channel and the R of the last taken sample at or before each one (held between
         results; before the first, ``state.last_ch`` and ``state.last_r``).
     """
-    plan = system_plan(plan)
     channels = operator.index(channels)
     if channels < 1:
         raise ValueError(f"channels must be at least 1, not {channels}")
+    if isinstance(plan, (tuple, list)):
+        if len(plan) != channels:
+            raise ValueError(f"plan must be one GeneralControllerPlan or one per channel "
+                             f"({channels}), not {len(plan)}")
+        plans = tuple(system_plan(p) for p in plan)
+    else:
+        plans = (system_plan(plan),) * channels
     if state is None:
         state = ChannelsState.reset(channels)
     elif not isinstance(state, ChannelsState) or len(state.channels) != channels:
@@ -399,8 +407,8 @@ def run_channels(plan, ch, ysp, y, valid=None, *, channels: int,
     bounds = np.flatnonzero(np.diff(taken[order])) + 1
     for group in np.split(idx, bounds) if idx.size else ():
         # one channel's samples, in their order: the one-channel controller on its own state
-        out = run(plan, ysp[group], y[group], state=state.channels[int(ch[group[0]])],
-                  divider=divider)
+        c = int(ch[group[0]])
+        out = run(plans[c], ysp[group], y[group], state=state.channels[c], divider=divider)
         r[group] = out["r"]
     last = np.cumsum(ok) - 1
     pick = np.flatnonzero(ok)[np.maximum(last, 0)] if idx.size else np.zeros(0, np.int64)
@@ -416,7 +424,7 @@ def channel_stream(plan, samples, *, channels: int, state: ChannelsState | None 
                    divider: str = "binary32") -> list:
     """The results of a stream of tagged samples: ``[(channel, r), ...]`` for
     ``samples = [(channel, ysp, y), ...]``, one per sample in their order
-    (:func:`run_channels`; a sample of a channel not below ``channels`` gives none)."""
+    (:func:`run_channels`, ``plan`` one or one per channel; a sample of a channel not below ``channels`` gives none)."""
     samples = list(samples)
     if not samples:
         return []

@@ -30,8 +30,8 @@ from .formats import Q, bits_for_range
 from .quantise import rhu, rhu_exact
 
 __all__ = ["Z_GUARD_BITS", "COEF_GUARD_BITS", "MU_GUARD_BITS", "GUARD_RANGE", "RampPlan",
-           "IPMPlan", "IMPlan", "GeneralControllerPlan", "AdderTreePlan", "SatConstProduct",
-           "adder_tree_plan", "ipm_plan", "im_plan", "quantise_coefficient"]
+           "IPMPlan", "IMPlan", "ChannelIMPlan", "GeneralControllerPlan", "AdderTreePlan", "SatConstProduct",
+           "adder_tree_plan", "ipm_plan", "im_plan", "channel_im_plan", "quantise_coefficient"]
 
 #: Guard bits kept below the N fractional bits of the consequent z when its exact value needs
 #: more than N + Z_GUARD_BITS fractional bits (coefficients that are not short binary fractions).
@@ -136,6 +136,60 @@ class IMPlan:
         return Q.for_range((self.vd.min_int << self.u_shift) + self.u_offset,
                            (self.vd.max_int << self.u_shift) + self.u_offset,
                            self.r.frac_bits, signed=True)
+
+
+@dataclass(frozen=True)
+class ChannelIMPlan:
+    """The IM of C time-multiplexed controllers (``--channels C``), each with its own
+    saturation limits (``[[fuzzypi.channels]]``, docs/fuzzypi.md): one IM in formats that hold
+    every channel's, and the table of the channels' limits, quantised as each channel's own
+    :class:`IMPlan` quantises them (:func:`im_plan`).
+
+    ``im`` is the one channel's :class:`IMPlan` itself when every channel has the same limits
+    (``uniform``: no table in the hardware); otherwise its ``r`` and ``v`` hold every channel's
+    and its ``vmin_q``, ``vmax_q`` are the lowest and highest of the table.
+    """
+
+    im: IMPlan
+    vmin_q: tuple    #: per channel, units 2^-Fr
+    vmax_q: tuple
+
+    @property
+    def channels(self) -> int:
+        return len(self.vmin_q)
+
+    @property
+    def uniform(self) -> bool:
+        """Every channel has the same limits (the hardware then has constants, no table)."""
+        return len(set(zip(self.vmin_q, self.vmax_q))) == 1
+
+
+def channel_im_plan(ims) -> ChannelIMPlan:
+    """The :class:`ChannelIMPlan` of the channels' own :class:`IMPlan` ``ims`` (channel 0
+    first). They must differ in their limits (and the widths these need) only: ValueError
+    otherwise."""
+    ims = tuple(ims)
+    if not ims or not all(isinstance(p, IMPlan) for p in ims):
+        raise TypeError(f"ims must be a non-empty sequence of IMPlan, not {ims!r}")
+    first = ims[0]
+    for c, p in enumerate(ims):
+        same = (p.n, p.vd, p.u_shift, p.u_offset, p.r.frac_bits, p.r.signed)
+        if same != (first.n, first.vd, first.u_shift, first.u_offset, first.r.frac_bits,
+                    first.r.signed):
+            raise ValueError(f"channel {c}: its IM differs from channel 0's in more than its "
+                             f"limits (n, vd, u or r's fraction)")
+    vmin = tuple(p.vmin_q for p in ims)
+    vmax = tuple(p.vmax_q for p in ims)
+    if all(p == first for p in ims):
+        return ChannelIMPlan(im=first, vmin_q=vmin, vmax_q=vmax)
+    fr = first.r.frac_bits
+    r = Q.for_range(min(p.r.min_int for p in ims), max(p.r.max_int for p in ims), fr,
+                    signed=True)
+    v = Q.for_range(min(p.v.min_int for p in ims), max(p.v.max_int for p in ims), fr,
+                    signed=True)
+    im = IMPlan(n=first.n, g_bits=r.width, vmin_q=min(vmin), vmax_q=max(vmax), vd=first.vd,
+                v=v, r=r, u_shift=first.u_shift, u_offset=first.u_offset)
+    return ChannelIMPlan(im=im, vmin_q=vmin, vmax_q=vmax)
 
 
 @dataclass(frozen=True)

@@ -11,12 +11,12 @@ so it is shared as it is.
 
 from __future__ import annotations
 
-from amaranth.hdl import Module, Mux, Signal, unsigned
+from amaranth.hdl import Array, Const, Module, Mux, Signal, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
-from golden.plan import GeneralControllerPlan
+from golden.plan import GeneralControllerPlan, channel_im_plan
 
 from .fuzzypi import RULES, fuzzypi_presets, split_stages, _check_arch
 from .general import GeneralTSFIM
@@ -26,7 +26,7 @@ from .ipm import IPM
 from .pipeline import check_reset, data_register
 
 __all__ = ["CHANNELS_RANGE", "LUTRAM_MAX_CHANNELS", "check_channels", "channel_bits",
-           "state_memory", "ChannelFuzzyPI"]
+           "state_memory", "channel_plans", "ChannelFuzzyPI"]
 
 #: The channel counts ``--channels`` takes (1: the one-channel machine, unchanged).
 CHANNELS_RANGE = (1, 4096)
@@ -57,6 +57,42 @@ def state_memory(channels: int) -> str:
     return "lutram" if check_channels(channels) <= LUTRAM_MAX_CHANNELS else "bram"
 
 
+def channel_plans(plan, channels: int) -> tuple:
+    """The C plans of ``plan`` (one :class:`~golden.plan.GeneralControllerPlan` for all
+    channels, or a sequence of C, channel 0 first: :func:`golden.general.plan.make_channel_plans`)
+    when the hardware can hold them: the channels may differ in vmin, vmax (a table read by the
+    channel tag at the IM) but must share the TS-FIM and the IPM. Per-channel kp, ki or ymax are
+    refused in one line (ValueError): the IPM's gains are constant shift-add networks, and
+    gains that change from sample to sample would need real multipliers."""
+    if isinstance(plan, GeneralControllerPlan):
+        return (plan,) * channels
+    if isinstance(plan, (str, bytes)) or not hasattr(plan, "__iter__"):
+        raise TypeError(f"plan must be a GeneralControllerPlan (make_system_plan(system)) or "
+                        f"one per channel, not {plan!r}")
+    plans = tuple(plan)
+    if len(plans) != channels:
+        raise ValueError(f"plan must be one GeneralControllerPlan or one per channel "
+                         f"({channels}), not {len(plans)}")
+    for c, p in enumerate(plans):
+        if not isinstance(p, GeneralControllerPlan):
+            raise TypeError(f"plan[{c}] must be a GeneralControllerPlan, not {p!r}")
+    first = plans[0]
+    for c, p in enumerate(plans):
+        if p.tsfim != first.tsfim:
+            raise ValueError(f"channel {c}: its TS-FIM differs from channel 0's; the channels "
+                             f"of one core share one TS-FIM")
+        if p.ipm != first.ipm:
+            keys = [k for k, a, b in (("kp", p.ipm.kp_q, first.ipm.kp_q),
+                                      ("ki", p.ipm.ki_q, first.ipm.ki_q),
+                                      ("ymax", p.ipm.y, first.ipm.y)) if a != b] or ["the IPM"]
+            raise ValueError(f"--channels: channel {c} sets its own {', '.join(keys)}; per-"
+                             f"channel kp, ki, ymax are not supported (the IPM's gains are "
+                             f"constant shift-add networks, per-channel gains would need real "
+                             f"multipliers): give them once in [fuzzypi], per channel only "
+                             f"vmin, vmax")
+    return plans
+
+
 class ChannelFuzzyPI(wiring.Component):
     """C independent Fuzzy-PI controllers time multiplexed on one IPM, TS-FIM and IM.
 
@@ -66,7 +102,13 @@ class ChannelFuzzyPI(wiring.Component):
         E  = YSP - Y,   ED = E - E_prev[c]
         X0 = sat(rhu(kp_q·ED, N)),  X1 = sat(rhu(ki_q·E, N))
         VD = TSFIM(X0, X1)
-        R  = sat(U(VD) + R_prev[c], vmin_q, vmax_q);   E_prev[c] <- E,  R_prev[c] <- R
+        R  = sat(U(VD) + R_prev[c], vmin_q[c], vmax_q[c]);   E_prev[c] <- E,  R_prev[c] <- R
+
+    ``vmin_q[c]``, ``vmax_q[c]`` are channel c's limits (``[[fuzzypi.channels]]``,
+    :class:`golden.plan.ChannelIMPlan`): when the channels' limits differ they are a table of C
+    entries, read by the channel tag one edge before the sample reaches the IM (a register of
+    2·G bits beside the R memory's read); when they are all equal, constants as in
+    :class:`~hdl_gen.fuzzypi.FuzzyPI`.
 
     ``r`` and ``out_ch`` show the R and the channel of the last result, ``out_valid`` is 1 for
     the one cycle a result appears, ``latency`` edges after its sample was taken.
@@ -100,8 +142,10 @@ class ChannelFuzzyPI(wiring.Component):
 
     Parameters
     ----------
-    plan : GeneralControllerPlan
-        As for :class:`~hdl_gen.fuzzypi.FuzzyPI`; all channels share it.
+    plan : GeneralControllerPlan or sequence of C GeneralControllerPlan
+        As for :class:`~hdl_gen.fuzzypi.FuzzyPI`: one for all channels, or one per channel
+        (:func:`golden.general.plan.make_channel_plans`), which may differ in vmin, vmax only
+        (:func:`channel_plans`).
     channels : int
         C, 2 .. 4096 (:data:`CHANNELS_RANGE`; one channel is :class:`~hdl_gen.fuzzypi.FuzzyPI`).
     arch, stages, divider, rules, target, reset :
@@ -128,12 +172,13 @@ class ChannelFuzzyPI(wiring.Component):
 
     def __init__(self, *, plan, channels, arch="oneshot", stages=None, divider="binary32",
                  rules="all", target=None, reset="all", forwarding=True):
-        if not isinstance(plan, GeneralControllerPlan):
-            raise TypeError(f"plan must be a GeneralControllerPlan (make_system_plan(system)), "
-                            f"not {plan!r}")
         channels = check_channels(channels)
         if channels < 2:
             raise ValueError("ChannelFuzzyPI needs channels >= 2 (one channel is FuzzyPI)")
+        plans = channel_plans(plan, channels)
+        plan = plans[0]
+        self._plans = plans
+        self._im_plan = channel_im_plan(p.im for p in plans)
         if not isinstance(forwarding, bool):
             raise TypeError(f"forwarding must be a bool, not {forwarding!r}")
         self._plan = plan
@@ -150,7 +195,8 @@ class ChannelFuzzyPI(wiring.Component):
         cls = GeneralTSFIM if rules == "all" else ActiveGeneralTSFIM
         self._tsfimm = cls(plan=plan.tsfim, arch=arch, stages=stages, divider=divider,
                            target=target, reset=reset)
-        self._im = IM(plan=plan.im, state="port")
+        self._im = IM(plan=self._im_plan.im, state="port",
+                      limits="const" if self._im_plan.uniform else "port")
         ch = unsigned(channel_bits(channels))
         super().__init__({
             "in_valid": In(1),
@@ -159,14 +205,25 @@ class ChannelFuzzyPI(wiring.Component):
             "y": In(plan.ipm.y.shape()),
             "out_valid": Out(1),
             "out_ch": Out(ch),
-            "r": Out(plan.im.r.shape()),
+            "r": Out(self._im_plan.im.r.shape()),
             "in_ready": Out(1),
         })
 
     @property
     def plan(self):
-        """The :class:`~golden.plan.GeneralControllerPlan` (of every channel)."""
+        """Channel 0's :class:`~golden.plan.GeneralControllerPlan` (every channel's TS-FIM and
+        IPM)."""
         return self._plan
+
+    @property
+    def plans(self) -> tuple:
+        """The C plans, channel 0 first."""
+        return self._plans
+
+    @property
+    def im_plan(self):
+        """The :class:`~golden.plan.ChannelIMPlan`: the IM's formats and the limits table."""
+        return self._im_plan
 
     @property
     def channels(self) -> int:
@@ -242,7 +299,7 @@ class ChannelFuzzyPI(wiring.Component):
         m.d.comb += self.in_ready.eq(~clearing)
 
         e_mem, e_rd, e_wr = self._memory(m, "e_prev_mem", plan.ipm.e.shape())
-        r_mem, r_rd, r_wr = self._memory(m, "r_prev_mem", plan.im.r.shape())
+        r_mem, r_rd, r_wr = self._memory(m, "r_prev_mem", self._im_plan.im.r.shape())
 
         # the input register; E_prev[in_ch] is read by the same edge
         v1 = Signal(name="in_r_valid")
@@ -284,6 +341,16 @@ class ChannelFuzzyPI(wiring.Component):
         im_ch = tags[-1]
         # R_prev[ch] is read one edge before the sample reaches the IM
         m.d.comb += r_rd.addr.eq(tags[-2])
+        cim = self._im_plan
+        if not cim.uniform:
+            # vmin[ch], vmax[ch]: the table of the channels' limits, read by the same edge
+            r_shape = cim.im.r.shape()
+            vmin_t = Array(Const(v, r_shape) for v in cim.vmin_q)
+            vmax_t = Array(Const(v, r_shape) for v in cim.vmax_q)
+            vmin_r = data_register(r_shape, name="im_vmin")
+            vmax_r = data_register(r_shape, name="im_vmax")
+            m.d.sync += [vmin_r.eq(vmin_t[tags[-2]]), vmax_r.eq(vmax_t[tags[-2]])]
+            m.d.comb += [im.vmin.eq(vmin_r), im.vmax.eq(vmax_r)]
 
         # R = sat(U + R_prev[ch], vmin, vmax): the output register when the previous result
         # was the same channel's

@@ -54,6 +54,12 @@ def _plans(meta):
         raise ValueError("meta must have a 'general' entry (a TS-FIMM) or a 'system' entry (a "
                          "Fuzzy-PI), as every generator sidecar has")
     make = make_general_plan if "general" in meta else make_system_plan
+    channels = int(meta.get("channels", 1))
+    if channels > 1:
+        # one plan per channel, with its own constants ([[fuzzypi.channels]])
+        from golden.general.plan import make_channel_plans
+
+        make = lambda system: make_channel_plans(system, channels)      # noqa: E731
     plans = []
     with tempfile.TemporaryDirectory() as tmp:
         for j, text in enumerate(meta["spec_toml"]):
@@ -62,7 +68,7 @@ def _plans(meta):
             with warnings.catch_warnings():     # the user saw them for the spec itself
                 warnings.simplefilter("ignore", SpecWarning)
                 plans.append(make(load_system(path)))
-    return plans
+    return list(plans[0]) if channels > 1 else plans
 
 
 def _data_ports(meta):
@@ -114,8 +120,8 @@ def golden_vectors(meta, count: int = VECTORS, seed: int = SEED) -> tuple:
         raw = np.stack([cols[p["name"]] for p in inputs], axis=1)
         vd = evaluate_general(plans[0], raw, divider=meta["general"]["divider"] or "fixed")["vd"]
         outs = {o["port"]: vd[:, j] for j, o in enumerate(meta["general"]["outputs"])}
-    elif design == "fuzzypi" and channels > 1:
-        out = golden_fuzzypi.run_channels(plans[0], cols["in_ch"], cols["ysp"], cols["y"],
+    elif channels > 1:
+        out = golden_fuzzypi.run_channels(plans, cols["in_ch"], cols["ysp"], cols["y"],
                                           channels=channels, divider=divider)
         outs = {"out_ch": out["ch"], "r": out["r"]}
     elif design == "fuzzypi":

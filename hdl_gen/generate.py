@@ -69,7 +69,7 @@ from golden.general.convert import from_controller, load_controller
 from golden.general.spec_toml import to_toml
 from golden.general.system import FuzzySystem
 from golden.setpoints import TORQUE_LIMITS_NM, joint_specs
-from golden.spec import N_RANGE, T_RANGE, ControllerSpec, paper_controller
+from golden.spec import N_RANGE, PI_KEYS, T_RANGE, ControllerSpec, paper_controller
 
 from . import __version__
 from .quotient import DIVIDERS
@@ -511,21 +511,55 @@ def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target):
 
 
 def _fuzzypi(*, arch, n, t, spec, stages, rules, divider, fmax, target, channels):
+    from golden.general.spec_toml import pi_channels
+
     from .channels import check_channels
 
-    channels = 1 if channels is None else check_channels(channels)
     source = _source(spec, n, t)
     if source.v1 is not None:
         source.v1.require_pi("a Fuzzy-PI design (--design fuzzypi)")
+    if channels is None:
+        # [[fuzzypi.channels]] entries give the count (one per channel)
+        per = pi_channels(source.system.fuzzypi)
+        channels = 1 if per is None else len(per)
+    channels = check_channels(channels)
     return _controller("fuzzypi", (source,), arch=arch, stages=stages, rules=rules,
                        divider=divider, fmax=fmax, target=target, channels=channels)
 
 
-def _fuzzypi3(*, arch, n, t, spec, stages, rules, divider, fmax, target):
+def _joints_as_channels(sources) -> _Source:
+    """The three joints of ``fuzzypi3`` as one system with three ``[[fuzzypi.channels]]``
+    entries (each joint's vmin, vmax, and any other key in which it differs from joint 0):
+    the source of ``--design fuzzypi3 --channels 3``."""
+    base = sources[0]
+    for j, s in enumerate(sources):
+        if s.system != base.system or s.system.fuzzypi is None:
+            raise ValueError(f"--design fuzzypi3 --channels 3: joint {j}'s system differs from "
+                             f"joint 0's in more than its [fuzzypi] values; one core serves "
+                             f"the three joints with one TS-FIM")
+    pi0 = base.system.fuzzypi
+    entries = tuple({k: s.system.fuzzypi[k] for k in PI_KEYS
+                     if k in ("vmin", "vmax") or s.system.fuzzypi[k] != pi0[k]}
+                    for s in sources)
+    pi = {k: pi0[k] for k in PI_KEYS} | {"channels": entries}
+    system = dataclasses.replace(base.system, fuzzypi=pi)
+    return _Source(system, base.divider, "".join(s.text for s in sources),
+                   all(s.paper for s in sources))
+
+
+def _fuzzypi3(*, arch, n, t, spec, stages, rules, divider, fmax, target, channels):
     sources = _joint_sources(spec, n, t)
     for s in sources:
         if s.v1 is not None:
             s.v1.require_pi("a Fuzzy-PI design (--design fuzzypi3)")
+    if channels not in (None, 1, 3):
+        raise ValueError(f"--channels for --design fuzzypi3 must be 1 (three controllers side "
+                         f"by side) or 3 (the three joints on one time-multiplexed core), not "
+                         f"{channels}")
+    if channels == 3:
+        return _controller("fuzzypi3", (_joints_as_channels(sources),), arch=arch,
+                           stages=stages, rules=rules, divider=divider, fmax=fmax,
+                           target=target, channels=3)
     return _controller("fuzzypi3", sources, arch=arch, stages=stages, rules=rules,
                        divider=divider, fmax=fmax, target=target)
 
@@ -535,7 +569,7 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, 
     (docs/fuzzypi.md): :class:`hdl_gen.fuzzypi.FuzzyPI` on the general machine;
     ``channels`` > 1: :class:`hdl_gen.channels.ChannelFuzzyPI` (docs/channels.md)."""
     from golden.general.model import divider_violation
-    from golden.general.plan import make_system_plan
+    from golden.general.plan import make_channel_plans
 
     from .fuzzypi import FuzzyPI, FuzzyPI3, fuzzypi_presets
     from .general_meta import general_meta, general_summary
@@ -543,7 +577,11 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, 
     arch, stages = _arch_and_stages(arch, stages)
     placed = _check_fmax(arch, stages, fmax, target)
     divider = _check_divider(sources, divider)
-    plans = tuple(make_system_plan(s.system) for s in sources)
+    if channels > 1:
+        # one plan per channel (their own vmin, vmax from [[fuzzypi.channels]]): the one plan
+        plans = make_channel_plans(sources[0].system, channels)
+    else:
+        plans = tuple(make_channel_plans(s.system)[0] for s in sources)
     for cp in plans:
         why = divider_violation(cp.tsfim, divider)
         if why:
@@ -554,10 +592,10 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, 
         stages = placement.stages
     kw = dict(arch=arch, stages=stages, rules=rules or "all", divider=divider,
               **_layout(placement))
-    if design == "fuzzypi" and channels > 1:
+    if channels > 1:
         from .channels import ChannelFuzzyPI
 
-        top = ChannelFuzzyPI(plan=plans[0], channels=channels, **kw)
+        top = ChannelFuzzyPI(plan=plans, channels=channels, **kw)
         joints = (top,)
     elif design == "fuzzypi":
         top = FuzzyPI(plan=plans[0], **kw)
@@ -577,7 +615,7 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, 
     summaries = [dict(general_summary(cp.tsfim, j.tsfimm), **cp.summary())
                  for cp, j in zip(plans, joints)]
     extra = {"stages": list(joints[0].stages),
-             "plan": summaries[0] if design == "fuzzypi" else summaries,
+             "plan": summaries[0] if design == "fuzzypi" or channels > 1 else summaries,
              "multipliers": sum(j.tsfimm.multipliers for j in joints),
              "system": general_meta(system, plans[0].tsfim, joints[0].tsfimm),
              "spec_toml": [to_toml(s.system) for s in sources]}
@@ -588,9 +626,16 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, 
     if channels > 1:
         extra.update(channels=channels, state_memory=top.state_memory,
                      clear_cycles=top.clear_cycles)
-        formats.update(in_ch="channel", out_ch="channel", in_ready="bit")
-    for j, p in zip(suffixes, plans):
-        formats.update({f"ysp{j}": p.ipm.y, f"y{j}": p.ipm.y, f"r{j}": p.im.r})
+        cim = top.im_plan
+        if not cim.uniform:
+            # the table read by the channel tag at the IM (docs/fuzzypi.md)
+            extra["channel_limits"] = {"vmin_q": list(cim.vmin_q), "vmax_q": list(cim.vmax_q),
+                                       "r": str(cim.im.r)}
+        formats.update(in_ch="channel", out_ch="channel", in_ready="bit",
+                       ysp=plans[0].ipm.y, y=plans[0].ipm.y, r=cim.im.r)
+    else:
+        for j, p in zip(suffixes, plans):
+            formats.update({f"ysp{j}": p.ipm.y, f"y{j}": p.ipm.y, f"r{j}": p.im.r})
     return Elaborated(top=top, parameters=params, extra=extra, formats=formats,
                       name=module_name(design, arch_tag=arch_tag, n=system.n, t=system.t,
                                        spec_tag=spec_tag))
@@ -651,8 +696,10 @@ REGISTRY = {d.key: d for d in (
            "fuzzypi_<arch>[_c<C>]_n<N>_t<T>[_s<hash>]", _CONTROLLER_OPTIONS + ("channels",),
            _fuzzypi),
     Design("fuzzypi3", "three Fuzzy-PI side by side, one per joint of the robot scenario "
-                       "(one spec: the scenario's torque limits per joint, or three specs)",
-           "fuzzypi3_<arch>_n<N>_t<T>[_s<hash>]", _CONTROLLER_OPTIONS, _fuzzypi3),
+                       "(one spec: the scenario's torque limits per joint, or three specs; "
+                       "--channels 3: the three joints on one time-multiplexed core)",
+           "fuzzypi3_<arch>[_c3]_n<N>_t<T>[_s<hash>]", _CONTROLLER_OPTIONS + ("channels",),
+           _fuzzypi3),
     Design("fp2f", "fixed point to binary32, output registered", "fp2f_w<W>_f<F>",
            ("n", "t", "spec", "width", "frac_bits"), _fp2f),
     Design("fdiv", "binary32 division, output registered", "fdiv", (), _fdiv),

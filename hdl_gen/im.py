@@ -8,10 +8,12 @@ from amaranth.lib.wiring import In, Out
 
 from golden.plan import IMPlan
 
-__all__ = ["IM", "STATES", "im_delay"]
+__all__ = ["IM", "STATES", "LIMITS", "im_delay"]
 
 #: Where the accumulator R_prev is kept: the output register itself, or outside (a port).
 STATES = ("register", "port")
+#: Where the saturation limits come from: the plan's constants, or input ports.
+LIMITS = ("const", "port")
 
 
 def im_delay(cplan, target) -> float:
@@ -66,6 +68,12 @@ class IM(wiring.Component):
         stored by the caller (one accumulator per channel in a memory,
         :class:`hdl_gen.channels.ChannelFuzzyPI`); ``r`` is still the register of the last R.
         Not with ``parallel`` (its two difference registers are state too).
+    limits : str
+        ``"const"`` (default): vmin_q, vmax_q are the plan's constants. ``"port"`` (with
+        ``state="port"`` only): they are read from the input ports ``vmin``, ``vmax`` in the
+        cycle a valid ``vd`` arrives (a table of per-channel limits,
+        :class:`hdl_gen.channels.ChannelFuzzyPI`); ``plan`` then gives the formats, which must
+        hold every value presented there.
 
     Attributes
     ----------
@@ -79,9 +87,11 @@ class IM(wiring.Component):
         Only with ``state="port"``.
     r_next : Out(signed(G))
         Only with ``state="port"``: ``sat(U + r_prev, vmin, vmax)``, combinational.
+    vmin, vmax : In(signed(G))
+        Only with ``limits="port"``.
     """
 
-    def __init__(self, *, plan, parallel=False, state="register"):
+    def __init__(self, *, plan, parallel=False, state="register", limits="const"):
         if not isinstance(plan, IMPlan):
             raise TypeError(f"plan must be an IMPlan (make_system_plan(system).im), not {plan!r}")
         if not isinstance(parallel, bool):
@@ -91,9 +101,15 @@ class IM(wiring.Component):
         if parallel and state == "port":
             raise ValueError("parallel applies to state \"register\" only (its difference "
                              "registers are state of the one accumulator)")
+        if limits not in LIMITS:
+            raise ValueError(f"limits must be one of {', '.join(LIMITS)}, not {limits!r}")
+        if limits == "port" and state != "port":
+            raise ValueError("limits \"port\" applies to state \"port\" only (a table of "
+                             "per-channel limits goes with per-channel accumulators)")
         self._plan = plan
         self._parallel = parallel
         self._state = state
+        self._limits = limits
         members = {
             "in_valid": In(1),
             "vd": In(plan.vd.shape()),
@@ -102,6 +118,8 @@ class IM(wiring.Component):
         }
         if state == "port":
             members.update(r_prev=In(plan.r.shape()), r_next=Out(plan.r.shape()))
+        if limits == "port":
+            members.update(vmin=In(plan.r.shape()), vmax=In(plan.r.shape()))
         super().__init__(members)
 
     @property
@@ -161,9 +179,12 @@ class IM(wiring.Component):
 
         # V = U + R_prev (U = VD for the paper's machine)
         m.d.comb += v.eq(self._u(m) + (self.r_prev if port else self.r))
-        # R = sat(V, vmin_q, vmax_q)
-        m.d.comb += r_next.eq(Mux(v > plan.vmax_q, plan.vmax_q,
-                                  Mux(v < plan.vmin_q, plan.vmin_q, v)))
+        # R = sat(V, vmin_q, vmax_q): the plan's constants, or the channel's from the ports
+        if self._limits == "port":
+            lo, hi = self.vmin, self.vmax
+        else:
+            lo, hi = plan.vmin_q, plan.vmax_q
+        m.d.comb += r_next.eq(Mux(v > hi, hi, Mux(v < lo, lo, v)))
         # R_prev <= R on a valid sample; out_valid marks the cycle a new R appears
         with m.If(self.in_valid):
             m.d.sync += self.r.eq(r_next)

@@ -41,7 +41,8 @@ from .scaling import Scale, input_scale, output_scales
 from .system import FuzzySystem
 
 __all__ = ["StepPlan", "GeneralMFPlan", "InputPlan", "RulePlan", "TermPlan", "OutputPlan",
-           "GeneralPlan", "make_general_plan", "fuzzypi_violation", "make_system_plan"]
+           "GeneralPlan", "make_general_plan", "fuzzypi_violation", "make_system_plan",
+           "make_channel_plans"]
 
 
 def _tz(v: int) -> float:
@@ -568,7 +569,45 @@ def make_system_plan(system, *, coef_guard_bits: int | None = None,
         raise ValueError(why)
     gp = make_general_plan(system, coef_guard_bits=coef_guard_bits,
                            mu_guard_bits=mu_guard_bits)
-    pi = system.fuzzypi
+    return _controller_plan(system, gp, system.fuzzypi)
+
+
+def make_channel_plans(system, channels: int | None = None, *,
+                       coef_guard_bits: int | None = None,
+                       mu_guard_bits: int | None = None) -> tuple:
+    """The :class:`GeneralControllerPlan` of each channel of ``--channels C`` (channel 0
+    first): with ``[[fuzzypi.channels]]`` entries in the system's ``[fuzzypi]`` table, channel
+    c has the table's kp, ki, ymax, vmin, vmax overridden by entry c
+    (:func:`golden.general.spec_toml.pi_channels`); without, every channel has the table's.
+    All channels share the one TS-FIM plan (the same object).
+
+    ``channels`` (None: the number of entries, or 1 without) must equal the number of entries
+    when there are entries: ValueError (one line) otherwise.
+    """
+    from .spec_toml import pi_channels
+
+    if not isinstance(system, FuzzySystem):
+        raise TypeError(f"system must be a golden.general.system.FuzzySystem, not {system!r}")
+    why = fuzzypi_violation(system)
+    if why:
+        raise ValueError(why)
+    per = pi_channels(system.fuzzypi)
+    if channels is None:
+        channels = 1 if per is None else len(per)
+    channels = check_int("channels", channels, 1, 1 << 20)
+    if per is not None and len(per) != channels:
+        raise ValueError(f"--channels {channels}: the spec's [fuzzypi] has {len(per)} "
+                         f"[[fuzzypi.channels]] entr{'y' if len(per) == 1 else 'ies'}; give "
+                         f"--channels {len(per)} (one entry per channel) or change the spec")
+    gp = make_general_plan(system, coef_guard_bits=coef_guard_bits,
+                           mu_guard_bits=mu_guard_bits)
+    if per is None:
+        return (_controller_plan(system, gp, system.fuzzypi),) * channels
+    return tuple(_controller_plan(system, gp, pi) for pi in per)
+
+
+def _controller_plan(system, gp, pi) -> GeneralControllerPlan:
+    """The IPM and IM of the kp, ki, ymax, vmin, vmax ``pi`` around the TS-FIM plan ``gp``."""
     n = system.n
     exps = tuple(ip.scale.exponent for ip in gp.inputs)
     ipm = ipm_plan(n=n, kp=pi["kp"], ki=pi["ki"], ymax=pi["ymax"], x_exponents=exps)

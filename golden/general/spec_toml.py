@@ -41,6 +41,8 @@ docs/general.md, "The v2 file"; in short::
     ymax = 180.0
     vmin = -0.2
     vmax = 0.2
+    [[fuzzypi.channels]]       # optional, --channels C: one entry per channel, each
+    vmax = 0.35                #   overriding some of kp, ki, ymax, vmin, vmax (docs/fuzzypi.md)
 
 Every error is a :class:`ValueError` with a one-line message that starts with the file and
 names the field (indices count from 0), e.g.
@@ -62,8 +64,8 @@ from .scaling import input_scale, scale_rule
 from .system import (CONNECTIVES, DEFUZZ, K_RANGE, MF, MF_POINTS, PIECEWISE_KINDS, TNORMS,
                      FuzzySystem, Input, Output, Rule)
 
-__all__ = ["VERSION", "SMOOTH_PARAMS", "is_v2", "load_system", "loads_system", "to_toml",
-           "rule_scale"]
+__all__ = ["VERSION", "SMOOTH_PARAMS", "MAX_PI_CHANNELS", "is_v2", "load_system",
+           "loads_system", "to_toml", "rule_scale", "pi_channels"]
 
 #: The schema version of this module's files.
 VERSION = 2
@@ -86,6 +88,8 @@ _RULE_KEYS = ("if", "connective", "weight", "then")
 
 #: Input and output names: they become CSV columns and Verilog port suffixes.
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+#: Most ``[[fuzzypi.channels]]`` entries (the largest ``--channels``).
+MAX_PI_CHANNELS = 4096
 _PI_LIMITS = {"kp": (0.0, 65536.0, False, True), "ki": (0.0, 65536.0, False, True),
               "ymax": (0.0, float(2 ** 20), True, False), "vmin": (-1024.0, 0.0, True, False),
               "vmax": (0.0, 1024.0, False, True)}
@@ -439,7 +443,7 @@ def _load_fuzzypi(err, tab):
     if not isinstance(tab, dict):
         raise err("fuzzypi", f"must be a table [fuzzypi] with {', '.join(PI_KEYS)}, not "
                              f"{_what(tab)}")
-    _unknown(err, "fuzzypi", tab, PI_KEYS + ("pi_defaults",))
+    _unknown(err, "fuzzypi", tab, PI_KEYS + ("pi_defaults", "channels"))
     defaults = tab.get("pi_defaults")
     if defaults not in (None, "paper"):
         raise err("fuzzypi.pi_defaults", f"must be \"paper\" (the paper's kp, ki, ymax, vmin, "
@@ -462,7 +466,49 @@ def _load_fuzzypi(err, tab):
     if not out["vmin"] < out["vmax"]:
         raise err("fuzzypi", f"vmin must be below vmax, not vmin = {out['vmin']!r}, vmax = "
                              f"{out['vmax']!r}")
+    if "channels" in tab:
+        out["channels"] = _load_pi_channels(err, tab["channels"], out)
     return out
+
+
+def _load_pi_channels(err, entries, base):
+    """``[[fuzzypi.channels]]``: per channel the keys it overrides (a tuple of dicts, in
+    :data:`PI_KEYS` order), each checked as in ``[fuzzypi]`` and with vmin below vmax once
+    merged with ``base``."""
+    entries = _table_array(err, "fuzzypi.channels", entries, header="fuzzypi.channels")
+    if not 1 <= len(entries) <= MAX_PI_CHANNELS:
+        raise err("fuzzypi.channels", f"must hold 1..{MAX_PI_CHANNELS} entries (one per "
+                                      f"channel), not {len(entries)}")
+    out = []
+    for c, tab in enumerate(entries):
+        where = f"fuzzypi.channels[{c}]"
+        _unknown(err, where, tab, PI_KEYS)
+        own = {}
+        for key in PI_KEYS:
+            if key not in tab:
+                continue
+            v = _number(err, f"{where}.{key}", tab[key])
+            lo, hi, lo_open, hi_open = _PI_LIMITS[key]
+            if (v <= lo if lo_open else v < lo) or (v >= hi if hi_open else v > hi):
+                raise err(f"{where}.{key}", f"must be in {'(' if lo_open else '['}{lo:g}, "
+                                            f"{hi:g}{')' if hi_open else ']'}, not {tab[key]!r}")
+            own[key] = v
+        merged = dict(base, **own)
+        if not merged["vmin"] < merged["vmax"]:
+            raise err(where, f"vmin must be below vmax, not vmin = {merged['vmin']!r}, vmax = "
+                             f"{merged['vmax']!r}")
+        out.append(own)
+    return tuple(out)
+
+
+def pi_channels(fuzzypi) -> tuple | None:
+    """The resolved kp, ki, ymax, vmin, vmax of each channel of a ``[fuzzypi]`` table with
+    ``[[fuzzypi.channels]]`` entries (each entry over the table's values), or None without
+    entries."""
+    if not fuzzypi or not fuzzypi.get("channels"):
+        return None
+    base = {k: fuzzypi[k] for k in PI_KEYS}
+    return tuple(dict(base, **own) for own in fuzzypi["channels"])
 
 
 def _int_field(err, key, v, lo, hi, flag):
@@ -645,4 +691,8 @@ def to_toml(system: FuzzySystem) -> str:
         lines.append("[fuzzypi]")
         lines += [f"{k} = {_f(system.fuzzypi[k])}" for k in PI_KEYS]
         lines.append("")
+        for own in system.fuzzypi.get("channels") or ():
+            lines.append("[[fuzzypi.channels]]")
+            lines += [f"{k} = {_f(own[k])}" for k in PI_KEYS if k in own]
+            lines.append("")
     return "\n".join(lines).rstrip("\n") + "\n"

@@ -52,7 +52,7 @@ class UnknownOption(ValueError):
 def _golden_function(design: str, channels: int = 1):
     from golden import fuzzypi
 
-    if design == "fuzzypi" and channels > 1:
+    if channels > 1:
         return fuzzypi.run_channels
     return {"fuzzypi": fuzzypi.run, "fuzzypi3": fuzzypi.run3}[design]
 
@@ -100,15 +100,19 @@ def golden_config(kwargs: dict, meta: dict) -> GoldenConfig:
     if design == "tsfimm" or "system" not in meta:
         raise UnknownOption("the generator's meta data has neither a 'general' entry (a TS-FIMM) "
                             "nor a 'system' entry (a Fuzzy-PI); refusing to compare")
-    channels = kwargs.get("channels") or 1
+    # the generator's count (a spec's [[fuzzypi.channels]] entries give it without --channels)
+    channels = int(meta.get("channels", 1))
+    if kwargs.get("channels") not in (None, channels):
+        raise UnknownOption(f"--channels {kwargs['channels']}: the generator built "
+                            f"{channels} channel(s); refusing to compare")
     func = _golden_function(design, channels)
     accepted = inspect.signature(func).parameters
     extra = []
     for key, value in sorted(kwargs.items()):
         if key in SPEC_OPTIONS or key in PLACEMENT_OPTIONS:
             continue
-        if key == "channels" and value == 1:
-            continue                    # the one-controller machine
+        if key == "channels":
+            continue                    # from the meta data, below
         if key in FIXED_OPTIONS:
             if value != FIXED_OPTIONS[key]:
                 raise UnknownOption(f"--{key} {value}: the bulk harness drives the "
@@ -124,10 +128,17 @@ def golden_config(kwargs: dict, meta: dict) -> GoldenConfig:
     # the plans of the v2 texts the generator states, the TS-FIM with the generator's divider
     # (fixed unless given)
     from golden.general.spec_toml import loads_system
-    from golden.general.plan import make_system_plan
+    from golden.general.plan import make_channel_plans
 
-    plans = tuple(make_system_plan(loads_system(text)) for text in meta["spec_toml"])
+    if channels > 1:
+        # one plan per channel, with its own constants ([[fuzzypi.channels]])
+        (text,) = meta["spec_toml"]
+        plans = make_channel_plans(loads_system(text), channels)
+    else:
+        plans = tuple(make_channel_plans(loads_system(text))[0] for text in meta["spec_toml"])
     extra = [(k, v) for k, v in extra if k != "divider"]
+    if channels > 1:
+        extra.append(("channels", channels))
     extra.append(("divider", meta["parameters"].get("divider", "fixed")))
     return GoldenConfig(design=design, plans=plans, extra=tuple(sorted(extra)))
 
@@ -208,10 +219,11 @@ def respond(cfg: GoldenConfig, valid: np.ndarray, inputs: dict, state=None):
                                  dtype=np.int64)
         return {p: np.ascontiguousarray(vd[:, o]) for o, p in enumerate(ports)}, None
     extra = dict(cfg.extra)
-    if cfg.design == "fuzzypi" and cfg.channels > 1:
-        # C controllers on one core: in_ch, ysp, y -> out_ch, r (golden.fuzzypi.run_channels)
+    if cfg.channels > 1:
+        # C controllers on one core: in_ch, ysp, y -> out_ch, r (golden.fuzzypi.run_channels),
+        # each channel on its own plan
         state = fuzzypi.ChannelsState.reset(cfg.channels) if state is None else state
-        out = fuzzypi.run_channels(cfg.plans[0], inputs["in_ch"], inputs["ysp"], inputs["y"],
+        out = fuzzypi.run_channels(cfg.plans, inputs["in_ch"], inputs["ysp"], inputs["y"],
                                    valid, state=state, **extra)
         return {"out_ch": out["ch"], "r": out["r"]}, state
     if cfg.design == "fuzzypi":
