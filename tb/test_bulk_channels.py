@@ -106,3 +106,49 @@ def test_cli_channels_of_another_design():
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1 and "channels" in proc.stderr
     assert "fuzzypi3" in proc.stderr
+
+
+# -- per-channel constants ([[fuzzypi.channels]], docs/fuzzypi.md "Per-channel constants") ----
+
+@pytest.mark.parametrize("arch", ["pipeline", "oneshot"])
+def test_channel_limits_table_random_with_gaps(arch):
+    """Four channels with their own vmin, vmax (specs/pi_channels.toml; the count from its
+    entries): channel-tagged random streams with back-to-back repeats, bit-exact against
+    run_channels with one plan per channel (tests/test_hdl_channel_constants.py shows such
+    streams reach every channel's own limits)."""
+    record, first = _check(["--design", "fuzzypi", "--arch", arch, "--spec",
+                            str(REPO_ROOT / "specs" / "pi_channels.toml"), "--samples", "60000",
+                            "--gaps", "--seed", "9"])
+    assert record["samples"] > 55000
+    assert record["mismatches"] == 0, first[0].describe()
+
+
+def test_fuzzypi3_channels_3_random():
+    """The three joints on one core (the robot's torque limits in its table)."""
+    record, first = _check(["--design", "fuzzypi3", "--channels", "3", "--arch", "pipeline",
+                            "--n", "16", "--t", "10", "--samples", "40000", "--gaps",
+                            "--seed", "4"])
+    assert record["samples"] > 35000
+    assert record["mismatches"] == 0, first[0].describe()
+
+
+def test_a_wrong_limits_table_is_caught(tmp_path):
+    """The same machine with the channels' plans rotated by one (each channel clamps to its
+    neighbour's limits), given as a netlist: the harness reports mismatches on r."""
+    from amaranth.back import verilog
+
+    from golden.general.plan import make_channel_plans
+    from golden.general.spec_toml import load_system
+    from hdl_gen.channels import ChannelFuzzyPI
+
+    spec = REPO_ROOT / "specs" / "pi_channels.toml"
+    plans = make_channel_plans(load_system(spec))
+    dut = ChannelFuzzyPI(plan=plans[1:] + plans[:1], channels=4, arch="pipeline",
+                         divider="fixed")
+    path = tmp_path / "rotated.v"
+    path.write_text(verilog.convert(dut, name="rotated", emit_src=False))
+    record, first = _check(["--design", "fuzzypi", "--arch", "pipeline", "--spec", str(spec),
+                            "--samples", "20000", "--verilog", str(path), "--top", "rotated",
+                            "--latency", str(dut.latency)])
+    assert record["mismatches"] > 100
+    assert record["first_mismatch"]["expected"]["r"] != record["first_mismatch"]["got"]["r"]

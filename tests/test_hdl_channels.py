@@ -379,13 +379,24 @@ def test_cli_bad_channels_is_one_line(tmp_path, value):
     assert not list(tmp_path.iterdir())
 
 
-@pytest.mark.parametrize("design", ["tsfimm", "fuzzypi3"])
+@pytest.mark.parametrize("design", ["tsfimm"])
 def test_cli_channels_of_another_design_is_one_line(tmp_path, design):
     proc = _cli("generate", "--design", design, "--n", "8", "--t", "4", "--channels", "4",
                 "-o", str(tmp_path))
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "--channels does not apply" in lines[0] and design in lines[0]
+
+
+def test_cli_fuzzypi3_channels_other_than_3_is_one_line(tmp_path):
+    """fuzzypi3 takes --channels 1 (side by side) or 3 (one core), nothing else."""
+    proc = _cli("generate", "--design", "fuzzypi3", "--n", "8", "--t", "4", "--channels", "4",
+                "-o", str(tmp_path))
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--channels" in lines[0] and "fuzzypi3" in lines[0]
+    assert "1 (three controllers side by side) or 3" in lines[0]
+    assert not list(tmp_path.iterdir())
 
 
 def test_cli_generates_a_channel_top_and_its_testbench(tmp_path):

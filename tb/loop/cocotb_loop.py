@@ -64,6 +64,8 @@ def check_same_controllers(meta: dict, plans) -> None:
     """
     from golden.general.spec_toml import to_toml
 
+    if int(meta.get("channels", 1)) > 1:
+        return _check_same_channels(meta, plans)
     specs = meta.get("spec_toml")
     summary = meta.get("plan")
     assert isinstance(specs, list) and len(specs) == JOINTS, \
@@ -77,6 +79,36 @@ def check_same_controllers(meta: dict, plans) -> None:
         stated = {k: summary[j].get(k) for k in golden}
         assert stated == golden, (f"joint {j}: the generated top's plan {stated} "
                                   f"differs from the golden loop's {golden}")
+
+
+def _check_same_channels(meta: dict, plans) -> None:
+    """:func:`check_same_controllers` of a three-channel top (``fuzzypi3 --channels 3``): its
+    one system with the joints' ``[[fuzzypi.channels]]`` entries gives, channel by channel, the
+    golden loop's system, kp..vmax and width plan, and its table of limits (``meta
+    ["channel_limits"]``) holds the golden loop's."""
+    from golden.general.plan import make_channel_plans
+    from golden.general.spec_toml import loads_system, pi_channels
+    from golden.spec import PI_KEYS
+
+    specs = meta.get("spec_toml")
+    assert int(meta["channels"]) == JOINTS, f"a {meta['channels']}-channel top, not {JOINTS}"
+    assert isinstance(specs, list) and len(specs) == 1, \
+        f"meta must hold the one system of the channels, not {specs!r:.80}"
+    system = loads_system(specs[0])
+    ours = make_channel_plans(system, JOINTS)
+    for j, (mine, plan, pi) in enumerate(zip(ours, plans, pi_channels(system.fuzzypi))):
+        assert mine.system == plan.system, \
+            f"joint {j}: the generated top's system differs from the golden loop's"
+        assert pi == {k: plan.system.fuzzypi[k] for k in PI_KEYS}, \
+            f"joint {j}: the generated top's kp..vmax {pi} differ from the golden loop's"
+        golden = json.loads(json.dumps(plan.summary()))
+        stated = json.loads(json.dumps(mine.summary()))
+        assert stated == golden, (f"joint {j}: the generated top's plan {stated} "
+                                  f"differs from the golden loop's {golden}")
+    table = meta.get("channel_limits")
+    want = {"vmin_q": [p.im.vmin_q for p in plans], "vmax_q": [p.im.vmax_q for p in plans]}
+    assert table is not None and {k: table[k] for k in want} == want, \
+        f"the top's table of limits {table} is not the golden loop's {want}"
 
 
 def _perturb(r: tuple, joint: int, vmax: int) -> tuple:

@@ -87,10 +87,94 @@ def _perturb(r, joint, vmax):
     return r
 
 
-def _start(lib):
-    lib.reset()
-    lib.run(np.ones(2, np.uint8), np.zeros(2, np.uint8),
-            {p.name: np.zeros(2, np.int64) for p in lib.inputs})
+class ChannelDriver:
+    """The three joints on one time-multiplexed core (``fuzzypi3 --channels 3``): per plant
+    sample, joints 0, 1, 2 on three consecutive valid cycles (``in_ch`` = the joint), their
+    torques ``latency`` edges after each, so one plant sample takes ``latency + 2`` clocks.
+
+    :meth:`samples` checks the cycle contract of every sample on the way: ``out_valid`` on
+    exactly the three cycles of its results, ``out_ch`` = the joint there, ``r`` unchanged on
+    every other cycle, ``in_ready`` = 1 throughout.
+    """
+
+    def __init__(self, lib, *, latency: int):
+        self._lib = lib
+        self.latency = latency
+        self.clocks_per_sample = latency + JOINTS - 1
+        self.held = 0
+
+    def start(self):
+        """Reset, then the C cycles in which the core clears its state memories."""
+        lib = self._lib
+        lib.reset()
+        lib.run(np.ones(2, np.uint8), np.zeros(2, np.uint8),
+                {p.name: np.zeros(2, np.int64) for p in lib.inputs})
+        out = lib.run(np.zeros(JOINTS, np.uint8), np.zeros(JOINTS, np.uint8),
+                      {p.name: np.zeros(JOINTS, np.int64) for p in lib.inputs})
+        if not (out["in_ready"][-1] == 1 and not out["in_ready"][:-1].any()):
+            raise AssertionError(f"in_ready after the reset is {out['in_ready'].tolist()}, not "
+                                 f"0 for the {JOINTS} clearing cycles and 1 then")
+        self.held = int(out["r"][-1])
+
+    def samples(self, ysp, y) -> tuple:
+        """Torques of the plant samples ``ysp``, ``y`` (shape (S, 3)), in order:
+        ``(r (S, 3), contract violations, first violating sample or -1)``."""
+        ysp, y = np.asarray(ysp, np.int64), np.asarray(y, np.int64)
+        count = ysp.shape[0]
+        period, lat = self.clocks_per_sample, self.latency
+        cycles = count * period
+        at = (np.arange(count) * period)[:, None] + np.arange(JOINTS)     # (S, 3) valid cycles
+        valid = np.zeros(cycles, np.uint8)
+        valid[at] = 1
+        ins = {p.name: np.zeros(cycles, np.int64) for p in self._lib.inputs}
+        ins["in_ch"][at] = np.arange(JOINTS)
+        ins["ysp"][at], ins["y"][at] = ysp, y
+        out = self._lib.run(np.zeros(cycles, np.uint8), valid, ins)
+        res = at + lat - 1                        # the cycles of the results
+        want_valid = np.zeros(cycles, bool)
+        want_valid[res] = True
+        r = out["r"]
+        prev = np.concatenate(([self.held], r[:-1]))
+        bad_cycle = ((out["out_valid"] != 0) != want_valid) | (out["in_ready"] != 1)
+        bad_cycle |= ~want_valid & (r != prev)
+        bad = np.zeros(count, bool)
+        np.logical_or.at(bad, np.arange(cycles) // period, bad_cycle)
+        bad |= np.any(out["out_ch"][res] != np.arange(JOINTS), axis=1)
+        if cycles:
+            self.held = int(r[-1])
+        first = int(np.flatnonzero(bad)[0]) if bad.any() else -1
+        return np.ascontiguousarray(r[res]), int(np.count_nonzero(bad)), first
+
+
+class JointsDriver:
+    """Three controllers side by side (``fuzzypi3``): one valid cycle per plant sample, the
+    three torques ``latency`` edges later (:meth:`tb.bulk.verilated.VerilatedTop.samples`)."""
+
+    def __init__(self, lib, *, latency: int):
+        self._lib = lib
+        self.latency = latency
+        self.clocks_per_sample = latency
+
+    def start(self):
+        lib = self._lib
+        lib.reset()
+        lib.run(np.ones(2, np.uint8), np.zeros(2, np.uint8),
+                {p.name: np.zeros(2, np.int64) for p in lib.inputs})
+
+    def samples(self, ysp, y) -> tuple:
+        ysp, y = np.asarray(ysp, np.int64), np.asarray(y, np.int64)
+        ins = {f"ysp{j}": np.ascontiguousarray(ysp[:, j]) for j in range(JOINTS)}
+        ins.update({f"y{j}": np.ascontiguousarray(y[:, j]) for j in range(JOINTS)})
+        got, violations, first = self._lib.samples(ins, latency=self.latency)
+        return np.stack([got[f"r{j}"] for j in range(JOINTS)], axis=1), violations, first
+
+
+def driver(lib, meta):
+    """The :class:`ChannelDriver` or :class:`JointsDriver` of the top described by ``meta``."""
+    latency = int(meta["latency"])
+    if int(meta.get("channels", 1)) == JOINTS:
+        return ChannelDriver(lib, latency=latency)
+    return JointsDriver(lib, latency=latency)
 
 
 def run_direct(*, gen, settings, log=print) -> tuple:
@@ -110,10 +194,11 @@ def run_direct(*, gen, settings, log=print) -> tuple:
     ref = golden_run(n=n, t=t, samples=samples)
     check_same_controllers(meta, ref.plans)
     limits = [(p.im.vmin_q, p.im.vmax_q) for p in ref.plans]
+    drv = driver(lib, meta)
+    cps = drv.clocks_per_sample
     t0, c0 = time.perf_counter(), time.process_time()
-    _start(lib)
-    got, violations, first_violation = lib.samples(ref.inputs(), latency=latency)
-    r_rtl = np.stack([got[f"r{j}"] for j in range(JOINTS)], axis=1)
+    drv.start()
+    r_rtl, violations, first_violation = drv.samples(ref.ysp, ref.y)
     if settings.mutate:
         k, j = settings.mutate_at, settings.mutate_joint
         r_rtl[k] = _perturb(r_rtl[k], j, limits[j][1])
@@ -126,7 +211,7 @@ def run_direct(*, gen, settings, log=print) -> tuple:
     if violations:
         reports.append(f"cycle contract broken on {violations} samples, the first at sample "
                        f"{first_violation} (out_valid not exactly {latency} edges after the "
-                       "sample, or r changed before it)")
+                       "sample, r changed before it, or out_ch/in_ready wrong)")
     if bad.size:
         k0 = int(bad[0])
         log(f"{gen.name}: torques differ from sample {k0} on; the RTL now drives the arm "
@@ -135,18 +220,15 @@ def run_direct(*, gen, settings, log=print) -> tuple:
         r_rtl = r_rtl.copy()
         loop = ClosedLoop(resolutions=(n,), t=t)
         loop.run(k0, record=False)
-        _start(lib)
+        drv.start()
         if k0:
-            lib.samples(ref.inputs(0, k0), latency=latency)
-        one = {p.name: np.zeros(1, np.int64) for p in inputs}
+            drv.samples(ref.ysp[:k0], ref.y[:k0])
         for k in range(k0, samples):
             theta[k] = loop.theta_deg[0]
             ((ysp, y),) = loop.sensor()
-            for j in range(JOINTS):
-                one[f"ysp{j}"][0], one[f"y{j}"][0] = ysp[j], y[j]
-            out, v, _ = lib.samples(one, latency=latency)
+            out, v, _ = drv.samples([ysp], [y])
             violations += v
-            r = [int(out[f"r{j}"][0]) for j in range(JOINTS)]
+            r = [int(x) for x in out[0]]
             if settings.mutate and k == settings.mutate_at:
                 r = _perturb(r, settings.mutate_joint, limits[settings.mutate_joint][1])
             (gold,) = loop.control(((ysp, y),))
@@ -185,8 +267,8 @@ def run_direct(*, gen, settings, log=print) -> tuple:
                  for j, (lo, hi) in enumerate(limits)]
     record = {
         "stream": STREAM, "design": gen.name, "arch": meta["parameters"]["arch"], "n": n,
-        "t": t, "latency": latency, "clocks_per_sample": latency,
-        "cycles": done * latency, "samples": samples, "valid_in": done,
+        "t": t, "latency": latency, "clocks_per_sample": cps,
+        "cycles": done * cps, "channels": int(meta.get("channels", 1)), "samples": samples, "valid_in": done,
         "expected_valid_out": samples, "checked_valid": done, "compared": done * JOINTS,
         "torque_mismatches": counts["torque"],
         "reference_torque_mismatches": counts["reference_torque"],

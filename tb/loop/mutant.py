@@ -5,7 +5,8 @@ A mutant is a small edit of the generated text (the generator and ``rtl_out/`` a
 
 ``vmax_minus_one_lsb``
     joint 0's integration module loads ``vmax_q - 1`` instead of ``vmax_q`` when it clamps at
-    the upper torque limit (the comparison is unchanged). Joint 1 of the arm starts at that
+    the upper torque limit (the comparison is unchanged); on the time-multiplexed top
+    (``--channels 3``) channel 0's entry of the vmax table is ``vmax_q - 1``. Joint 1 of the arm starts at that
     limit (a 90° step), so the torque differs by one LSB from the first sample on.
 """
 
@@ -25,7 +26,7 @@ class MutationSiteNotFound(RuntimeError):
 
 
 def _module(text: str, name: str) -> tuple:
-    m = re.search(rf"^module {re.escape(name)} \(.*?^endmodule", text, re.S | re.M)
+    m = re.search(rf"^module {re.escape(name)} ?\(.*?^endmodule", text, re.S | re.M)
     if m is None:
         raise MutationSiteNotFound(f"no module {name}")
     return m.start(), m.end()
@@ -50,6 +51,8 @@ def mutate(design, *, mutant: str):
     if design.meta.get("design") != "fuzzypi3":
         raise ValueError(f"the mutants edit a fuzzypi3 top, not {design.meta.get('design')!r}")
     text = design.verilog
+    if int(design.meta.get("channels", 1)) > 1:
+        return dataclasses.replace(design, verilog=_mutate_table(text, design))
     a, b = _module(text, f"\\{design.name}.joint0.im")
     body = text[a:b]
     vmax = int(design.meta["plan"][0]["vmax_q"])
@@ -62,3 +65,23 @@ def mutate(design, *, mutant: str):
     width, digits = int(m.group(1)), len(m.group(2))
     body = body[:m.start()] + f"{width}'h{vmax - 1:0{digits}x} :" + body[m.end():]
     return dataclasses.replace(design, verilog=text[:a] + body + text[b:])
+
+
+def _mutate_table(text: str, design) -> str:
+    """The time-multiplexed top: channel 0's entry of the vmax table (the ``casez`` on the
+    channel tag whose entries are ``meta["channel_limits"]["vmax_q"]``) becomes vmax_q - 1, so
+    joint 0's torque clamps one LSB low."""
+    vmax = [int(v) for v in design.meta["channel_limits"]["vmax_q"]]
+    a, b = _module(text, design.name)
+    body = text[a:b]
+    arms = r"\s*".join(rf"\d+'h{c:x}:\s*(\S+)\s*=\s*(\d+)'h0*{v:x};" for c, v in enumerate(vmax))
+    sites = list(re.finditer(r"casez \(\w+\)\s*" + arms, body))
+    if len(sites) != 1:
+        raise MutationSiteNotFound(f"{design.name} holds {len(sites)} tables of vmax_q = {vmax}, "
+                                   f"not one")
+    m = sites[0]
+    entry = re.compile(rf"(\d+)'h0*{vmax[0]:x};")
+    e = entry.search(body, m.start())
+    width = int(e.group(1))
+    body = body[:e.start()] + f"{width}'h{vmax[0] - 1:x};" + body[e.end():]
+    return text[:a] + body + text[b:]
