@@ -11,7 +11,7 @@ so it is shared as it is.
 
 from __future__ import annotations
 
-from amaranth.hdl import Array, Const, Module, Mux, Signal, unsigned
+from amaranth.hdl import Const, Module, Mux, Signal, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
@@ -91,6 +91,26 @@ def channel_plans(plan, channels: int) -> tuple:
                              f"multipliers): give them once in [fuzzypi], per channel only "
                              f"vmin, vmax")
     return plans
+
+
+def _table(values, tag, shape):
+    """``values[tag]``: a tree of multiplexers on the bits of ``tag``, the table padded with
+    its last entry to every value of the tag (a tag >= C belongs to an ignored sample).
+    Multiplexers rather than an indexed array: the Verilog is continuous assignments, so a
+    simulator evaluates the table from time 0 (an ``always @*`` case on a tag that has not
+    changed yet stays X in Icarus), and the case is complete without a lint waiver."""
+    values = list(values) + [values[-1]] * ((1 << len(tag)) - len(values))
+
+    def tree(vals, bit):
+        if len(vals) == 1:
+            return Const(vals[0], shape)
+        half = len(vals) // 2
+        lo, hi = vals[:half], vals[half:]
+        if lo == hi:
+            return tree(lo, bit - 1)
+        return Mux(tag[bit], tree(hi, bit - 1), tree(lo, bit - 1))
+
+    return tree(values, len(tag) - 1)
 
 
 class ChannelFuzzyPI(wiring.Component):
@@ -345,11 +365,10 @@ class ChannelFuzzyPI(wiring.Component):
         if not cim.uniform:
             # vmin[ch], vmax[ch]: the table of the channels' limits, read by the same edge
             r_shape = cim.im.r.shape()
-            vmin_t = Array(Const(v, r_shape) for v in cim.vmin_q)
-            vmax_t = Array(Const(v, r_shape) for v in cim.vmax_q)
             vmin_r = data_register(r_shape, name="im_vmin")
             vmax_r = data_register(r_shape, name="im_vmax")
-            m.d.sync += [vmin_r.eq(vmin_t[tags[-2]]), vmax_r.eq(vmax_t[tags[-2]])]
+            m.d.sync += [vmin_r.eq(_table(cim.vmin_q, tags[-2], r_shape)),
+                         vmax_r.eq(_table(cim.vmax_q, tags[-2], r_shape))]
             m.d.comb += [im.vmin.eq(vmin_r), im.vmax.eq(vmax_r)]
 
         # R = sat(U + R_prev[ch], vmin, vmax): the output register when the previous result

@@ -40,7 +40,7 @@ import cocotb
 from golden.closed_loop import ClosedLoop, GoldenLoop
 from golden.metrics import segment_metrics
 from tb.config import BenchConfig
-from tb.loop.rtl_controller import JOINTS, RTLController
+from tb.loop.rtl_controller import JOINTS, controller
 from tb.loop.settings import LoopSettings
 
 __all__ = ["STREAM", "BLOCK", "MAX_REPORTS", "check_same_controllers", "closed_loop"]
@@ -130,7 +130,7 @@ async def closed_loop(dut):
     cfg = BenchConfig.from_env()
     settings = LoopSettings.from_env()
     log = dut._log
-    rtl = RTLController(dut, cfg.meta)
+    rtl = controller(dut, cfg.meta)
     n_bits = int(cfg.meta["parameters"]["n"])
     t_bits = int(cfg.meta["parameters"]["t"])
     assert cfg.n in (None, n_bits) and cfg.t in (None, t_bits), \

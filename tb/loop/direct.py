@@ -1,9 +1,14 @@
 """RTL in the loop without cocotb: the Verilated three-joint top called through ctypes.
 
-The top is built as a shared library by :mod:`tb.bulk.verilated`; each plant sample is one
-valid cycle followed by ``latency - 1`` idle ones (the generator's latency), as in
-:mod:`tb.loop.rtl_controller`, and the C++ side checks the cycle contract on every sample:
-``out_valid`` exactly ``latency`` edges after the sample, ``r0..r2`` held before it.
+The top is built as a shared library by :mod:`tb.bulk.verilated`. On the three joints'
+time-multiplexed core (``fuzzypi3 --channels 3``, :class:`ChannelDriver`) each plant sample is
+three valid cycles (joints 0, 1, 2) followed by ``latency - 1`` idle ones, and every cycle is
+checked (``out_valid`` on exactly the three result cycles, ``out_ch``, ``r`` held between
+results, ``in_ready``). On the side-by-side top (``fuzzypi3``, :class:`JointsDriver`) each
+plant sample is one valid cycle followed by ``latency - 1`` idle ones (the generator's
+latency), as in :mod:`tb.loop.rtl_controller`, and the C++ side checks the cycle contract on
+every sample: ``out_valid`` exactly ``latency`` edges after the sample, ``r0..r2`` held before
+it.
 
 Two phases, both exact:
 
@@ -37,7 +42,8 @@ from golden.quantise import to_fixed
 from golden.setpoints import setpoint_deg
 from tb.bulk.verilated import build_library, ports_of
 
-__all__ = ["JOINTS", "MAX_REPORTS", "GoldenRun", "golden_run", "run_direct"]
+__all__ = ["JOINTS", "MAX_REPORTS", "GoldenRun", "golden_run", "ChannelDriver", "JointsDriver",
+           "driver", "run_direct"]
 
 JOINTS = 3
 #: Mismatches described in full (all are counted).
@@ -178,7 +184,8 @@ def driver(lib, meta):
 
 
 def run_direct(*, gen, settings, log=print) -> tuple:
-    """Run the loop of one generated ``fuzzypi3`` top (``gen``); returns (record, build_s).
+    """Run the loop of one generated ``fuzzypi3`` top (``gen``, either core); returns
+    (record, build_s).
 
     ``settings`` is a :class:`tb.loop.settings.LoopSettings` (samples, optional mutant). The
     record has the keys of :mod:`tb.loop.cocotb_loop`'s, so :mod:`tb.loop.report` reads both.

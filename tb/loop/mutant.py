@@ -68,20 +68,18 @@ def mutate(design, *, mutant: str):
 
 
 def _mutate_table(text: str, design) -> str:
-    """The time-multiplexed top: channel 0's entry of the vmax table (the ``casez`` on the
-    channel tag whose entries are ``meta["channel_limits"]["vmax_q"]``) becomes vmax_q - 1, so
-    joint 0's torque clamps one LSB low."""
+    """The time-multiplexed top: channel 0's entry of the vmax table becomes vmax_q - 1, so
+    joint 0's torque clamps one LSB low. The table is a tree of multiplexers on the channel
+    tag's bits (hdl_gen.channels); channel 0's leaf is the else-branch of the multiplexer on
+    bit 0 that chooses between channels 1 and 0: ``tag[0] ? <vmax_q[1]> : <vmax_q[0]>``."""
     vmax = [int(v) for v in design.meta["channel_limits"]["vmax_q"]]
     a, b = _module(text, design.name)
     body = text[a:b]
-    arms = r"\s*".join(rf"\d+'h{c:x}:\s*(\S+)\s*=\s*(\d+)'h0*{v:x};" for c, v in enumerate(vmax))
-    sites = list(re.finditer(r"casez \(\w+\)\s*" + arms, body))
+    sites = list(re.finditer(rf"\[0\] \? \d+'h0*{vmax[1]:x} : (\d+)'h(0*{vmax[0]:x});", body))
     if len(sites) != 1:
-        raise MutationSiteNotFound(f"{design.name} holds {len(sites)} tables of vmax_q = {vmax}, "
-                                   f"not one")
+        raise MutationSiteNotFound(f"{design.name} holds {len(sites)} multiplexers of channels 1 "
+                                   f"and 0 of the vmax table {vmax}, not one")
     m = sites[0]
-    entry = re.compile(rf"(\d+)'h0*{vmax[0]:x};")
-    e = entry.search(body, m.start())
-    width = int(e.group(1))
-    body = body[:e.start()] + f"{width}'h{vmax[0] - 1:x};" + body[e.end():]
+    width, digits = int(m.group(1)), len(m.group(2))
+    body = body[:m.start(1)] + f"{width}'h{vmax[0] - 1:0{digits}x};" + body[m.end():]
     return text[:a] + body + text[b:]

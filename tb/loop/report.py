@@ -147,6 +147,17 @@ def report_markdown(runs, *, command: str, load: tuple, started: str,
             "every sample, with `==`:",
             "",
         ]
+    if any(run.record and run.record.get("channels", 1) == 3 for run in runs):
+        lines += [
+            "The tops named `fuzzypi3_<arch>_c3_…` are `fuzzypi3 --channels 3`: one IPM, one "
+            "TS-FIM and one IM time multiplexed over the three joints, each joint's E_prev and "
+            "R_prev in the core's state memories and its torque limits in the core's table "
+            "(read by the channel tag at the IM). Per plant sample joints 1, 2, 3 are "
+            "presented on three consecutive clocks (`in_ch` = 0, 1, 2) and each torque comes "
+            "`latency` clocks after its sample on `r` with `out_ch`, so a plant sample takes "
+            "`latency + 2` clocks (the clocks/sample column); the cycle contract then also "
+            "checks `out_ch` and `in_ready`.",
+            ""]
     lines += [
         "- *torque*: the RTL torques equal the golden controllers' on the same sensor values "
         "(`GoldenLoop.control`, in lockstep);",
