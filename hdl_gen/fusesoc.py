@@ -46,20 +46,24 @@ def vlnv(meta) -> str:
 def _plans(meta):
     import warnings
 
-    from golden.general.plan import make_general_plan, make_system_plan
+    from golden.general.plan import make_general_plan
     from golden.general.spec_toml import load_system
     from golden.spec import SpecWarning
 
     if "general" not in meta and "system" not in meta:
         raise ValueError("meta must have a 'general' entry (a TS-FIMM) or a 'system' entry (a "
                          "Fuzzy-PI), as every generator sidecar has")
-    make = make_general_plan if "general" in meta else make_system_plan
-    channels = int(meta.get("channels", 1))
-    if channels > 1:
-        # one plan per channel, with its own constants ([[fuzzypi.channels]])
-        from golden.general.plan import make_channel_plans
+    from golden.general.plan import make_channel_plans
 
+    channels = int(meta.get("channels", 1))
+    if "general" in meta:
+        make = make_general_plan
+    elif channels > 1:
+        # one plan per channel, with its own constants ([[fuzzypi.channels]])
         make = lambda system: make_channel_plans(system, channels)      # noqa: E731
+    else:
+        # a one-entry [[fuzzypi.channels]] is this controller's
+        make = lambda system: make_channel_plans(system)[0]             # noqa: E731
     plans = []
     with tempfile.TemporaryDirectory() as tmp:
         for j, text in enumerate(meta["spec_toml"]):

@@ -85,12 +85,18 @@ class BenchConfig:
     def system_plans(self) -> tuple:
         """A Fuzzy-PI around general systems (``meta["system"]``): the
         ``golden.general.plan.make_system_plan`` of each joint, from the v2 texts the generator states
-        (``meta["spec_toml"]``: one, or three with the joints' limits)."""
+        (``meta["spec_toml"]``: one, or three with the joints' limits); of a ``--channels C``
+        top, the C plans of its one text (``make_channel_plans``)."""
         from golden.general.spec_toml import loads_system
-        from golden.general.plan import make_system_plan
+        from golden.general.plan import make_channel_plans
 
-        return tuple(make_system_plan(loads_system(text, source=f"spec_toml[{j}]"))
-                     for j, text in enumerate(self.meta["spec_toml"]))
+        systems = [loads_system(text, source=f"spec_toml[{j}]")
+                   for j, text in enumerate(self.meta["spec_toml"])]
+        channels = int(self.meta.get("channels", 1))
+        if channels > 1:
+            # one plan per channel, its own constants from [[fuzzypi.channels]]
+            return make_channel_plans(systems[0], channels)
+        return tuple(make_channel_plans(system)[0] for system in systems)
 
     @property
     def latency(self) -> int:

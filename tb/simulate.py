@@ -9,7 +9,9 @@ a v1 or v2 ``--spec``, ``--fis``, ``--fll``) runs the one TS-FIM bench :mod:`tb.
 against ``golden.general.model`` (every output port), the bench reading the system from the
 same file (:mod:`tb.tsfim_golden`); a ``fuzzypi``/``fuzzypi3`` runs
 :mod:`tb.fuzzypi.cocotb_fuzzypi` / :mod:`tb.fuzzypi.cocotb_fuzzypi3` (around a general system
-too, its plans from the v2 texts the generator states). An ``--interface axis`` top runs the
+too, its plans from the v2 texts the generator states); a ``--channels C`` top runs
+:mod:`tb.fuzzypi.cocotb_channels` (``run_channels``, one plan per channel). An ``--interface
+axis`` top runs the
 AXI4-Stream benches of :mod:`tb.axis.cocotb_axis` (cocotbext-axi source, sink and monitor,
 random gaps and back-pressure, resets mid-stream).
 
@@ -28,13 +30,15 @@ import os
 import sys
 from pathlib import Path
 
-__all__ = ["DESIGNS", "TEST_MODULES", "AXIS_MODULE", "MIN_SAMPLES", "parser", "main"]
+__all__ = ["DESIGNS", "TEST_MODULES", "CHANNELS_MODULE", "AXIS_MODULE", "MIN_SAMPLES", "parser", "main"]
 
 #: cocotb module and number of tests of each design this command simulates.
 TEST_MODULES = {"tsfimm": ("tb.cocotb_tsfimm", 8),
                 "fuzzypi": ("tb.fuzzypi.cocotb_fuzzypi", 7),
                 "fuzzypi3": ("tb.fuzzypi.cocotb_fuzzypi3", 4)}
 DESIGNS = tuple(TEST_MODULES)
+#: The same for a ``--channels C`` top (``fuzzypi --channels C``, ``fuzzypi3 --channels 3``).
+CHANNELS_MODULE = ("tb.fuzzypi.cocotb_channels", 3)
 #: The same for an ``--interface axis`` top (any of :data:`DESIGNS`).
 AXIS_MODULE = ("tb.axis.cocotb_axis", 6)
 #: Fewest samples of ``--random`` and ``--short`` (a stream with gaps needs both valid and idle
@@ -146,7 +150,12 @@ def main(argv=None) -> int:
         print(f"{prog}: {gen.name}: the {args.sim} build failed ({_first_line(exc)}); see "
               f"{_rel(build_dir / 'build.log')}", file=sys.stderr)
         return 1
-    module, expected = AXIS_MODULE if axis else TEST_MODULES[args.design]
+    if axis:
+        module, expected = AXIS_MODULE
+    elif int(gen.meta.get("channels", 1)) > 1:
+        module, expected = CHANNELS_MODULE
+    else:
+        module, expected = TEST_MODULES[args.design]
     started = time.time()
     result = run(handle, test_module=module, env=env, quiet=True, check=False)
     log = _rel(build_dir / "test.log")

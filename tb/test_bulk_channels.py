@@ -152,3 +152,42 @@ def test_a_wrong_limits_table_is_caught(tmp_path):
                             "--latency", str(dut.latency)])
     assert record["mismatches"] > 100
     assert record["first_mismatch"]["expected"]["r"] != record["first_mismatch"]["got"]["r"]
+
+
+# -- the cocotb bench of `make sim` on a channel top (tb/fuzzypi/cocotb_channels.py) ---------
+
+def test_make_sim_on_a_channel_top():
+    """python -m tb.simulate (make sim ... CHANNELS=C) runs the channel bench: three cocotb
+    tests, every cycle equal to run_channels with the spec's per-channel limits."""
+    proc = subprocess.run([sys.executable, "-m", "tb.simulate", "--design", "fuzzypi", "--spec",
+                           "specs/pi_channels.toml", "--arch", "pipeline", "--random", "3000",
+                           "--short", "400"], capture_output=True, text=True, cwd=REPO_ROOT,
+                          timeout=900)
+    assert proc.returncode == 0, proc.stderr + proc.stdout
+    assert "3 cocotb tests passed" in proc.stdout and " 0 mismatches" in proc.stdout
+
+
+def test_channel_bench_catches_a_wrong_table(tmp_path):
+    """The same bench on the netlist with the channels' limits rotated by one (the meta data
+    of the true top): its tests fail."""
+    from amaranth.back import verilog
+
+    from golden.general.plan import make_channel_plans
+    from golden.general.spec_toml import load_system
+    from hdl_gen.channels import ChannelFuzzyPI
+    from hdl_gen.generate import build as hdl_build
+    from tb.launch import Design, build, run
+
+    spec = REPO_ROOT / "specs" / "pi_channels.toml"
+    gen = hdl_build("fuzzypi", arch="oneshot", spec=str(spec))
+    plans = make_channel_plans(load_system(spec))
+    dut = ChannelFuzzyPI(plan=plans[1:] + plans[:1], channels=4, arch="oneshot",
+                         divider="fixed")
+    text = verilog.convert(dut, name=gen.name, emit_src=False)
+    handle = build(Design(name=gen.name, verilog=text, meta=gen.meta), sim="verilator",
+                   build_dir=tmp_path / "rotated")
+    result = run(handle, test_module="tb.fuzzypi.cocotb_channels", quiet=True, check=False,
+                 env={"TB_RANDOM": 2000, "TB_SHORT": 300, "TB_SEED": 3})
+    assert len(result.tests) == 3
+    assert set(result.failed) >= {"random_channels"}, result.failed
+    assert result.total("mismatches") > 100

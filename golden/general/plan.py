@@ -554,7 +554,9 @@ def fuzzypi_violation(system) -> str | None:
 
 def make_system_plan(system, *, coef_guard_bits: int | None = None,
                      mu_guard_bits: int | None = None) -> GeneralControllerPlan:
-    """The :class:`GeneralControllerPlan` of a general system with a ``[fuzzypi]`` table.
+    """The :class:`GeneralControllerPlan` of a general system with a ``[fuzzypi]`` table (the
+    table's kp..vmax; ``[[fuzzypi.channels]]`` entries are the channels' of
+    :func:`make_channel_plans`).
 
     IPM: :func:`ipm_plan` with the inputs' scale exponents. IM: the output's scale
     y = c_y + 2^e_y·VD·2^-N is exact on r's grid with Fr = N + max(0, -e_y) fractional bits,
