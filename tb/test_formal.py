@@ -2,8 +2,10 @@
 
 CI proves the TS-FIMM's contract for every variant the generator declares
 (``hdl_gen.generate.ARCHS``), the one-shot Fuzzy-PI's and the pipelined TS-FIM of a v2 system
-with two outputs (every output port zero when idle), at N = T = 4, and checks that a wrong
-latency is refuted; ``make formal`` proves every design kind and variant
+with two outputs (every output port zero when idle), the three joints' time-multiplexed core
+(``fuzzypi3 --channels 3``: the channel tag in order, each channel's own limits, the
+clearing), at N = T = 4, and checks that a wrong latency, a rotated limits table and a tag
+taken from the wrong stage are refuted; ``make formal`` proves every design kind and variant
 (``reports/formal.md``).
 """
 
@@ -60,3 +62,52 @@ def test_wrong_latency_refuted():
 def test_stream_contract_proved_slow(design, arch):
     result = prove(design=design, arch=arch, n=4, t=4, tag="slow")
     assert result.status == "PASS", f"{result.name}: {result.status}, see {result.workdir}"
+
+
+# -- a --channels C top: the channel tag (docs/channels.md) -----------------------------------
+
+def test_channel_contract_proved():
+    """fuzzypi3 --channels 3 (the joints' limits differ): out_valid after exactly the latency,
+    out_ch the in_ch of the sample in order, r and out_ch held, r within its channel's own
+    limits, in_ready 0 for the C clearing cycles."""
+    result = prove(design="fuzzypi3", arch="oneshot", n=4, t=4, channels=3, tag="ci")
+    assert result.status == "PASS", f"{result.name}: {result.status}, see {result.workdir}"
+    text = (result.workdir / "formal_top.sv").read_text()
+    for prop in ("channel_order", "channel_bounds_1", "ready_after_clearing",
+                 "hold_when_idle_out_ch"):
+        assert prop in text
+
+
+def test_channel_contract_refutes_a_wrong_table_and_a_wrong_tag():
+    """The same proof on a top whose table is rotated by one channel (channel 0 clamps to
+    joint 1's wider limits) and on one whose out_ch is the tag of the wrong stage: both FAIL."""
+    import re
+
+    from amaranth.back import verilog
+
+    from golden.general.plan import make_channel_plans
+    from golden.general.spec_toml import loads_system
+    from hdl_gen.channels import ChannelFuzzyPI
+    from hdl_gen.generate import build
+
+    gen = build("fuzzypi3", "oneshot", n=4, t=4, channels=3)
+    plans = make_channel_plans(loads_system(gen.meta["spec_toml"][0]), 3)
+    assert plans[0].im.vmax_q < plans[1].im.vmax_q
+    dut = ChannelFuzzyPI(plan=plans[1:] + plans[:1], channels=3, arch="oneshot")
+    rotated = type(gen)(name=gen.name, meta=gen.meta,
+                        verilog=verilog.convert(dut, name=gen.name, emit_src=False))
+    result = prove(design="fuzzypi3", arch="oneshot", n=4, t=4, channels=3, generated=rotated,
+                   tag="ci_rotated")
+    assert result.status == "FAIL", f"{result.name}: {result.status}, see {result.workdir}"
+    assert "Assert failed in formal_top: channel_bounds_0" in (result.workdir
+                                                               / "sby.log").read_text()
+    # out_ch loaded from the input register's tag one stage early: the tag of the next sample
+    load = re.compile(r"(= out_ch;\s*if \(in_r_valid\) begin\s*\S+\s*= )in_r_ch;")
+    assert len(load.findall(gen.verilog)) == 1, "no single load of out_ch from in_r_ch"
+    wrong = load.sub(r"\1in_ch;", gen.verilog)
+    early = type(gen)(name=gen.name, meta=gen.meta, verilog=wrong)
+    result = prove(design="fuzzypi3", arch="oneshot", n=4, t=4, channels=3, generated=early,
+                   tag="ci_early_tag")
+    assert result.status == "FAIL", f"{result.name}: {result.status}, see {result.workdir}"
+    assert "Assert failed in formal_top: channel_order" in (result.workdir
+                                                            / "sby.log").read_text()

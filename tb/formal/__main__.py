@@ -133,7 +133,19 @@ def report_markdown(rows, *, command, load, started) -> str:
              "- **hold_when_idle** (Fuzzy-PI): `r` holds its value whenever `out_valid` = 0, "
              "except right after a reset, which clears it (docs/fuzzypi.md);",
              "- **accumulator_bounds** (Fuzzy-PI): every `r` in [vmin_q, vmax_q] of its "
-             "joint's plan.", "",
+             "joint's plan.", ""]
+    if any("channel_order" in good.properties for good, _ in rows):
+        lines += [
+            "A `--channels C` top (docs/channels.md) has its own set, the sample taken being "
+            "`in_valid & in_ready & in_ch < C`: **latency** of the taken strobe, **reset**, "
+            "**channel_order** (with `out_valid`, `out_ch` is the `in_ch` of the sample taken "
+            "`latency` edges before: the results in the order of their samples, each with its "
+            "channel), **hold_when_idle** of `r` and `out_ch`, **channel_bounds** (`r` in "
+            "[vmin_q[c], vmax_q[c]] of channel c = `out_ch`, every cycle) and "
+            "**ready_after_clearing** (`in_ready` 0 for exactly the C cycles after a reset). "
+            "The induction depth grows by 2^ceil(log2 C) + C (`tb.formal.properties."
+            "proof_depth`).", ""]
+    lines += [
              "The multipliers' function is not constrained and not needed: none of these "
              "properties depends on what the datapath computes, only on the valid pipeline, "
              "the output register's mux and the accumulator's saturation. They are proved at "

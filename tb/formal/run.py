@@ -20,7 +20,7 @@ import subprocess
 import time
 from pathlib import Path
 
-from tb.formal.properties import PROPERTIES, wrapper
+from tb.formal.properties import proof_depth, properties_of, wrapper
 from tb.launch import sim_build_root
 
 __all__ = ["FORMAL_BUILD", "formal_build_root", "ProofResult", "tools_available", "prove"]
@@ -120,7 +120,7 @@ def prove(*, design: str, arch: str | None, n: int, t: int, latency: int | None 
     work.mkdir(parents=True)
     (work / "design.v").write_text(gen.verilog)
     (work / "formal_top.sv").write_text(wrapper(meta, bounds=bounds, latency=asserted))
-    depth = max(lat, asserted) + 2
+    depth = proof_depth(meta, asserted)
     (work / "contract.sby").write_text("\n".join([
         "[options]", "mode prove", f"depth {depth}", "", "[engines]", "smtbmc boolector", "",
         "[script]", "read_verilog design.v", "read_verilog -formal formal_top.sv",
@@ -142,5 +142,5 @@ def prove(*, design: str, arch: str | None, n: int, t: int, latency: int | None 
         status = "TIMEOUT"
     arch = meta["parameters"].get("arch", arch)
     return ProofResult(name=gen.name, design=design, arch=arch, n=n, t=t, latency=lat,
-                       asserted_latency=asserted, properties=PROPERTIES[design],
+                       asserted_latency=asserted, properties=properties_of(meta),
                        status=status, seconds=time.perf_counter() - t0, workdir=work)
