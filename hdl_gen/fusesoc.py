@@ -46,14 +46,24 @@ def vlnv(meta) -> str:
 def _plans(meta):
     import warnings
 
-    from golden.general.plan import make_general_plan, make_system_plan
+    from golden.general.plan import make_general_plan
     from golden.general.spec_toml import load_system
     from golden.spec import SpecWarning
 
     if "general" not in meta and "system" not in meta:
         raise ValueError("meta must have a 'general' entry (a TS-FIMM) or a 'system' entry (a "
                          "Fuzzy-PI), as every generator sidecar has")
-    make = make_general_plan if "general" in meta else make_system_plan
+    from golden.general.plan import make_channel_plans
+
+    channels = int(meta.get("channels", 1))
+    if "general" in meta:
+        make = make_general_plan
+    elif channels > 1:
+        # one plan per channel, with its own constants ([[fuzzypi.channels]])
+        make = lambda system: make_channel_plans(system, channels)      # noqa: E731
+    else:
+        # a one-entry [[fuzzypi.channels]] is this controller's
+        make = lambda system: make_channel_plans(system)[0]             # noqa: E731
     plans = []
     with tempfile.TemporaryDirectory() as tmp:
         for j, text in enumerate(meta["spec_toml"]):
@@ -62,7 +72,7 @@ def _plans(meta):
             with warnings.catch_warnings():     # the user saw them for the spec itself
                 warnings.simplefilter("ignore", SpecWarning)
                 plans.append(make(load_system(path)))
-    return plans
+    return list(plans[0]) if channels > 1 else plans
 
 
 def _data_ports(meta):
@@ -114,8 +124,8 @@ def golden_vectors(meta, count: int = VECTORS, seed: int = SEED) -> tuple:
         raw = np.stack([cols[p["name"]] for p in inputs], axis=1)
         vd = evaluate_general(plans[0], raw, divider=meta["general"]["divider"] or "fixed")["vd"]
         outs = {o["port"]: vd[:, j] for j, o in enumerate(meta["general"]["outputs"])}
-    elif design == "fuzzypi" and channels > 1:
-        out = golden_fuzzypi.run_channels(plans[0], cols["in_ch"], cols["ysp"], cols["y"],
+    elif channels > 1:
+        out = golden_fuzzypi.run_channels(plans, cols["in_ch"], cols["ysp"], cols["y"],
                                           channels=channels, divider=divider)
         outs = {"out_ch": out["ch"], "r": out["r"]}
     elif design == "fuzzypi":

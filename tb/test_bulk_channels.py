@@ -106,3 +106,88 @@ def test_cli_channels_of_another_design():
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1 and "channels" in proc.stderr
     assert "fuzzypi3" in proc.stderr
+
+
+# -- per-channel constants ([[fuzzypi.channels]], docs/fuzzypi.md "Per-channel constants") ----
+
+@pytest.mark.parametrize("arch", ["pipeline", "oneshot"])
+def test_channel_limits_table_random_with_gaps(arch):
+    """Four channels with their own vmin, vmax (specs/pi_channels.toml; the count from its
+    entries): channel-tagged random streams with back-to-back repeats, bit-exact against
+    run_channels with one plan per channel (tests/test_hdl_channel_constants.py shows such
+    streams reach every channel's own limits)."""
+    record, first = _check(["--design", "fuzzypi", "--arch", arch, "--spec",
+                            str(REPO_ROOT / "specs" / "pi_channels.toml"), "--samples", "60000",
+                            "--gaps", "--seed", "9"])
+    assert record["samples"] > 55000
+    assert record["mismatches"] == 0, first[0].describe()
+
+
+def test_fuzzypi3_channels_3_random():
+    """The three joints on one core (the robot's torque limits in its table)."""
+    record, first = _check(["--design", "fuzzypi3", "--channels", "3", "--arch", "pipeline",
+                            "--n", "16", "--t", "10", "--samples", "40000", "--gaps",
+                            "--seed", "4"])
+    assert record["samples"] > 35000
+    assert record["mismatches"] == 0, first[0].describe()
+
+
+def test_a_wrong_limits_table_is_caught(tmp_path):
+    """The same machine with the channels' plans rotated by one (each channel clamps to its
+    neighbour's limits), given as a netlist: the harness reports mismatches on r."""
+    from amaranth.back import verilog
+
+    from golden.general.plan import make_channel_plans
+    from golden.general.spec_toml import load_system
+    from hdl_gen.channels import ChannelFuzzyPI
+
+    spec = REPO_ROOT / "specs" / "pi_channels.toml"
+    plans = make_channel_plans(load_system(spec))
+    dut = ChannelFuzzyPI(plan=plans[1:] + plans[:1], channels=4, arch="pipeline",
+                         divider="fixed")
+    path = tmp_path / "rotated.v"
+    path.write_text(verilog.convert(dut, name="rotated", emit_src=False))
+    record, first = _check(["--design", "fuzzypi", "--arch", "pipeline", "--spec", str(spec),
+                            "--samples", "20000", "--verilog", str(path), "--top", "rotated",
+                            "--latency", str(dut.latency)])
+    assert record["mismatches"] > 100
+    assert record["first_mismatch"]["expected"]["r"] != record["first_mismatch"]["got"]["r"]
+
+
+# -- the cocotb bench of `make sim` on a channel top (tb/fuzzypi/cocotb_channels.py) ---------
+
+def test_make_sim_on_a_channel_top():
+    """python -m tb.simulate (make sim ... CHANNELS=C) runs the channel bench: three cocotb
+    tests, every cycle equal to run_channels with the spec's per-channel limits."""
+    proc = subprocess.run([sys.executable, "-m", "tb.simulate", "--design", "fuzzypi", "--spec",
+                           "specs/pi_channels.toml", "--arch", "pipeline", "--random", "3000",
+                           "--short", "400"], capture_output=True, text=True, cwd=REPO_ROOT,
+                          timeout=900)
+    assert proc.returncode == 0, proc.stderr + proc.stdout
+    assert "3 cocotb tests passed" in proc.stdout and " 0 mismatches" in proc.stdout
+
+
+def test_channel_bench_catches_a_wrong_table(tmp_path):
+    """The same bench on the netlist with the channels' limits rotated by one (the meta data
+    of the true top): its tests fail."""
+    from amaranth.back import verilog
+
+    from golden.general.plan import make_channel_plans
+    from golden.general.spec_toml import load_system
+    from hdl_gen.channels import ChannelFuzzyPI
+    from hdl_gen.generate import build as hdl_build
+    from tb.launch import Design, build, run
+
+    spec = REPO_ROOT / "specs" / "pi_channels.toml"
+    gen = hdl_build("fuzzypi", arch="oneshot", spec=str(spec))
+    plans = make_channel_plans(load_system(spec))
+    dut = ChannelFuzzyPI(plan=plans[1:] + plans[:1], channels=4, arch="oneshot",
+                         divider="fixed")
+    text = verilog.convert(dut, name=gen.name, emit_src=False)
+    handle = build(Design(name=gen.name, verilog=text, meta=gen.meta), sim="verilator",
+                   build_dir=tmp_path / "rotated")
+    result = run(handle, test_module="tb.fuzzypi.cocotb_channels", quiet=True, check=False,
+                 env={"TB_RANDOM": 2000, "TB_SHORT": 300, "TB_SEED": 3})
+    assert len(result.tests) == 3
+    assert set(result.failed) >= {"random_channels"}, result.failed
+    assert result.total("mismatches") > 100
