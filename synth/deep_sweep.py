@@ -156,8 +156,9 @@ def main(argv=None):
             if status == "exists" or status.startswith("ok"):
                 done.append(path)
     if done:
-        from .report import main as report_main
-        return report_main(["--add", *done])
+        # python -m synth.report --add (a process of its own: synth.report reads this module's
+        # rows, so importing it here would be an import cycle)
+        return subprocess.run([sys.executable, "-m", "synth.report", "--add", *done]).returncode
     return 0
 
 
