@@ -18,11 +18,8 @@ from amaranth.lib.wiring import In, Out
 
 from golden.plan import GeneralControllerPlan, channel_im_plan
 
-from .fuzzypi import RULES, fuzzypi_presets, split_stages, _check_arch
-from .general import GeneralTSFIM
-from .general_active import ActiveGeneralTSFIM
+from .fuzzypi import ControllerParts
 from .im import IM
-from .ipm import IPM
 from .pipeline import check_reset, data_register
 
 __all__ = ["CHANNELS_RANGE", "LUTRAM_MAX_CHANNELS", "check_channels", "channel_bits",
@@ -113,7 +110,7 @@ def _table(values, tag, shape):
     return tree(values, len(tag) - 1)
 
 
-class ChannelFuzzyPI(wiring.Component):
+class ChannelFuzzyPI(ControllerParts, wiring.Component):
     """C independent Fuzzy-PI controllers time multiplexed on one IPM, TS-FIM and IM.
 
     Per valid sample of channel ``c`` (``in_ch = c``), the arithmetic of
@@ -201,20 +198,10 @@ class ChannelFuzzyPI(wiring.Component):
         self._im_plan = channel_im_plan(p.im for p in plans)
         if not isinstance(forwarding, bool):
             raise TypeError(f"forwarding must be a bool, not {forwarding!r}")
-        self._plan = plan
         self._channels = channels
         self._forwarding = forwarding
-        reset = check_reset(reset)
-        self._arch = _check_arch(arch)
-        if stages is None:
-            stages = fuzzypi_presets(plan, divider)[arch]
-        ipm_cuts, stages = split_stages(stages)
-        self._ipm = IPM(plan=plan.ipm, cuts=ipm_cuts, reset=reset, state="port")
-        if rules not in RULES:
-            raise ValueError(f"rules must be one of {', '.join(RULES)}, not {rules!r}")
-        cls = GeneralTSFIM if rules == "all" else ActiveGeneralTSFIM
-        self._tsfimm = cls(plan=plan.tsfim, arch=arch, stages=stages, divider=divider,
-                           target=target, reset=reset)
+        self._build_parts(plan, arch=arch, stages=stages, divider=divider, rules=rules,
+                          target=target, reset=check_reset(reset), ipm_state="port")
         self._im = IM(plan=self._im_plan.im, state="port",
                       limits="const" if self._im_plan.uniform else "port")
         ch = unsigned(channel_bits(channels))
@@ -228,12 +215,6 @@ class ChannelFuzzyPI(wiring.Component):
             "r": Out(self._im_plan.im.r.shape()),
             "in_ready": Out(1),
         })
-
-    @property
-    def plan(self):
-        """Channel 0's :class:`~golden.plan.GeneralControllerPlan` (every channel's TS-FIM and
-        IPM)."""
-        return self._plan
 
     @property
     def plans(self) -> tuple:
@@ -263,31 +244,6 @@ class ChannelFuzzyPI(wiring.Component):
     @property
     def forwarding(self) -> bool:
         return self._forwarding
-
-    @property
-    def arch(self):
-        return self._arch
-
-    @property
-    def stages(self):
-        """Register cuts: the IPM's, then the TS-FIMM's (the input register is not a cut)."""
-        return self._ipm.cuts + self._tsfimm.stages
-
-    @property
-    def divider(self):
-        return self._tsfimm.divider
-
-    @property
-    def ipm(self):
-        return self._ipm
-
-    @property
-    def tsfimm(self):
-        return self._tsfimm
-
-    @property
-    def im(self):
-        return self._im
 
     @property
     def latency(self):

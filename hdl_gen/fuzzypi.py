@@ -17,7 +17,7 @@ from .im import IM
 from .ipm import IPM, IPM_CUTS
 from .variants import ARCHS
 
-__all__ = ["ARCHS", "IPM", "IM", "FuzzyPI", "FuzzyPI3", "split_stages", "fuzzypi_presets"]
+__all__ = ["ARCHS", "IPM", "IM", "ControllerParts", "FuzzyPI", "FuzzyPI3", "split_stages", "fuzzypi_presets"]
 
 _PLANS = (GeneralControllerPlan,)
 RULES = ("all", "active")
@@ -50,7 +50,63 @@ def _check_arch(arch):
     return arch
 
 
-class FuzzyPI(wiring.Component):
+class ControllerParts:
+    """The IPM → TS-FIM → IM chain of a Fuzzy-PI, built once for :class:`FuzzyPI` and
+    :class:`hdl_gen.channels.ChannelFuzzyPI`, and its properties."""
+
+    def _build_parts(self, plan, *, arch, stages, divider, rules, target, reset,
+                     ipm_state="register"):
+        """Set the plan, the architecture, the IPM and the TS-FIM core; return the IPM's cuts
+        (the IM is the caller's)."""
+        self._plan = plan
+        self._arch = _check_arch(arch)
+        if stages is None:
+            stages = fuzzypi_presets(plan, divider)[arch]
+        ipm_cuts, stages = split_stages(stages)
+        self._ipm = IPM(plan=plan.ipm, cuts=ipm_cuts, reset=reset, state=ipm_state)
+        if rules not in RULES:
+            raise ValueError(f"rules must be one of {', '.join(RULES)}, not {rules!r}")
+        cls = GeneralTSFIM if rules == "all" else ActiveGeneralTSFIM
+        self._tsfimm = cls(plan=plan.tsfim, arch=arch, stages=stages, divider=divider,
+                           target=target, reset=reset)
+        return ipm_cuts
+
+    @property
+    def plan(self):
+        """The :class:`~golden.plan.GeneralControllerPlan` (of channel 0 on a channel core)."""
+        return self._plan
+
+    @property
+    def arch(self):
+        """``"oneshot"`` or ``"pipeline"``."""
+        return self._arch
+
+    @property
+    def stages(self):
+        """Register cuts: the IPM's, then the TS-FIMM's."""
+        return self._ipm.cuts + self._tsfimm.stages
+
+    @property
+    def divider(self):
+        return self._tsfimm.divider
+
+    @property
+    def ipm(self):
+        """The :class:`~hdl_gen.ipm.IPM` instance."""
+        return self._ipm
+
+    @property
+    def tsfimm(self):
+        """The TS-FIM core (:class:`~hdl_gen.general.GeneralTSFIM` or its active-rule variant)."""
+        return self._tsfimm
+
+    @property
+    def im(self):
+        """The :class:`~hdl_gen.im.IM` instance."""
+        return self._im
+
+
+class FuzzyPI(ControllerParts, wiring.Component):
     """One Takagi-Sugeno Fuzzy-PI controller: IPM, TS-FIMM and IM in a row (paper §3, §4).
 
     Per valid sample (docs/spec.md §2, ``docs/numerics.md``)::
@@ -123,17 +179,8 @@ class FuzzyPI(wiring.Component):
         if not isinstance(plan, _PLANS):
             raise TypeError(f"plan must be a GeneralControllerPlan (make_system_plan(system)), "
                             f"not {plan!r}")
-        self._plan = plan
-        self._arch = _check_arch(arch)
-        if stages is None:
-            stages = fuzzypi_presets(plan, divider)[arch]
-        ipm_cuts, stages = split_stages(stages)
-        self._ipm = IPM(plan=plan.ipm, cuts=ipm_cuts, reset=reset)
-        if rules not in RULES:
-            raise ValueError(f"rules must be one of {', '.join(RULES)}, not {rules!r}")
-        cls = GeneralTSFIM if rules == "all" else ActiveGeneralTSFIM
-        self._tsfimm = cls(plan=plan.tsfim, arch=arch, stages=stages, divider=divider,
-                           target=target, reset=reset)
+        ipm_cuts = self._build_parts(plan, arch=arch, stages=stages, divider=divider,
+                                     rules=rules, target=target, reset=reset)
         # a deep pipeline (any cut beyond the coarse ones) gets the shorter IM loop
         deep = bool(ipm_cuts) or any(c not in general_cuts(plan.tsfim, divider)
                                      for c in self._tsfimm.stages)
@@ -145,40 +192,6 @@ class FuzzyPI(wiring.Component):
             "out_valid": Out(1),
             "r": Out(plan.im.r.shape()),
         })
-
-    @property
-    def plan(self):
-        """The :class:`~golden.plan.GeneralControllerPlan`."""
-        return self._plan
-
-    @property
-    def arch(self):
-        """``"oneshot"`` or ``"pipeline"``."""
-        return self._arch
-
-    @property
-    def stages(self):
-        """Register cuts: the IPM's, then the TS-FIMM's."""
-        return self._ipm.cuts + self._tsfimm.stages
-
-    @property
-    def divider(self):
-        return self._tsfimm.divider
-
-    @property
-    def ipm(self):
-        """The :class:`~hdl_gen.ipm.IPM` instance."""
-        return self._ipm
-
-    @property
-    def tsfimm(self):
-        """The TS-FIM core (:class:`~hdl_gen.general.GeneralTSFIM` or its active-rule variant)."""
-        return self._tsfimm
-
-    @property
-    def im(self):
-        """The :class:`~hdl_gen.im.IM` instance."""
-        return self._im
 
     @property
     def latency(self):
