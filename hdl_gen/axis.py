@@ -138,6 +138,11 @@ class AxisWrapper(wiring.Component):
         self._core = core
         self._inputs = inputs
         self._outputs = outputs
+        # a channel core (hdl_gen.channels): its channel tag on TID, its in_ready in TREADY
+        self._tid = len(core.in_ch) if "in_ch" in members else 0
+        if self._tid and ("out_ch" not in members or len(core.out_ch) != self._tid):
+            raise ValueError("core has in_ch but no out_ch of the same width")
+        self._channels = int(getattr(core, "channels", 0)) if self._tid else 0
         self._s_layout = tdata_layout([(p, len(getattr(core, p))) for p in inputs])
         self._m_layout = tdata_layout([(p, len(getattr(core, p))) for p in outputs])
         s_bits = sum(f["bits"] for f in self._s_layout)
@@ -148,11 +153,17 @@ class AxisWrapper(wiring.Component):
             "s_axis_tlast": In(1),
             "m_axis_tdata": Out(m_bits), "m_axis_tvalid": Out(1), "m_axis_tready": In(1),
             "m_axis_tlast": Out(1),
+            **({"s_axis_tid": In(self._tid), "m_axis_tid": Out(self._tid)} if self._tid else {}),
         })
 
     @property
     def core(self):
         return self._core
+
+    @property
+    def tid_width(self) -> int:
+        """Bits of ``s_axis_tid``/``m_axis_tid`` (the core's channel tag); 0: no TID."""
+        return self._tid
 
     @property
     def core_latency(self) -> int:
@@ -187,25 +198,32 @@ class AxisWrapper(wiring.Component):
 
         m.submodules.core = core = self._core
         width = sum(f["bits"] for f in self._m_layout)
-        m.submodules.fifo = fifo = SyncFIFO(width=width + 1, depth=self.depth)
+        tid = self._tid
+        m.submodules.fifo = fifo = SyncFIFO(width=width + tid + 1, depth=self.depth)
 
         used = Signal(range(self.depth + 1), name="credits_used")
         up = Signal(name="out_of_reset")          # 0 during reset, 1 from the next clock
         m.d.sync += up.eq(1)
         accept = Signal(name="accept")
         pop = Signal(name="pop")
+        ready = core.in_ready if "in_ready" in self._core.signature.members else 1
+        # a sample the core ignores (a channel tag >= C) takes no credit: no result comes
+        counted = Signal(name="accept_counted")
         m.d.comb += [
-            self.s_axis_tready.eq(up & (used < self.depth)),
+            self.s_axis_tready.eq(up & (used < self.depth) & ready),
             accept.eq(self.s_axis_tvalid & self.s_axis_tready),
+            counted.eq(accept & (self.s_axis_tid < self._channels) if tid else accept),
             pop.eq(fifo.r_rdy & self.m_axis_tready),
         ]
-        with m.If(accept & ~pop):
+        with m.If(counted & ~pop):
             m.d.sync += used.eq(used + 1)
-        with m.Elif(pop & ~accept):
+        with m.Elif(pop & ~counted):
             m.d.sync += used.eq(used - 1)
 
-        # inputs: the low `width` bits of each byte field
+        # inputs: the low `width` bits of each byte field; the channel tag from TID
         m.d.comb += core.in_valid.eq(accept)
+        if tid:
+            m.d.comb += core.in_ch.eq(self.s_axis_tid)
         for f in self._s_layout:
             m.d.comb += getattr(core, f["name"]).eq(
                 self.s_axis_tdata[f["lsb"]:f["lsb"] + f["width"]])
@@ -222,14 +240,18 @@ class AxisWrapper(wiring.Component):
         for f in self._m_layout:
             value = getattr(core, f["name"])
             parts.append(_sign_extend(value, f["bits"]))
+        if tid:
+            parts.append(core.out_ch)
         m.d.comb += [
             fifo.w_en.eq(core.out_valid),
             fifo.w_data.eq(Cat(*parts, last)),
             fifo.r_en.eq(self.m_axis_tready),
             self.m_axis_tvalid.eq(fifo.r_rdy),
             self.m_axis_tdata.eq(fifo.r_data[:width]),
-            self.m_axis_tlast.eq(fifo.r_data[width]),
+            self.m_axis_tlast.eq(fifo.r_data[width + tid]),
         ]
+        if tid:
+            m.d.comb += self.m_axis_tid.eq(fifo.r_data[width:width + tid])
         return m
 
 
@@ -245,17 +267,14 @@ _CLOCKING = "aclk rising edge, aresetn synchronous active low"
 
 
 def check_interface(design: str, interface, *, channels: int = 1) -> str:
-    """Validate the generator option ``interface`` for ``design`` (of ``channels``
-    controllers); return it."""
+    """Validate the generator option ``interface`` for ``design`` (``channels`` controllers:
+    any number; with more than one the AXI4-Stream ports carry the channel on TID); return
+    it."""
     if interface not in INTERFACES:
         raise ValueError(f"interface must be one of {', '.join(INTERFACES)}, not {interface!r}")
     if interface != "flat" and design not in ("tsfimm", "fuzzypi", "fuzzypi3"):
         raise ValueError(f"interface {interface} applies to tsfimm, fuzzypi and fuzzypi3 only, "
                          f"not to {design}")
-    if interface != "flat" and channels > 1:
-        raise ValueError("--channels C > 1 takes --interface flat only (the AXI4-Stream "
-                         "wrapper has no TID channel tag yet); use the ports in_ch, out_ch, "
-                         "in_ready")
     return interface
 
 
@@ -287,12 +306,18 @@ def wrap(core, name, params, ports, extra):
         ``interface="axis"``, the meta of every port and the extra meta with an ``axis`` entry
         (the ``tdata`` layouts, FIFO depth, core latency, clocking).
     """
+    channel = ("in_ch", "out_ch", "in_ready")
+    ports = [p for p in ports if p["name"] not in channel]
     inputs = [p["name"] for p in ports if p["direction"] == "in"]
     outputs = [p["name"] for p in ports if p["direction"] == "out"]
     top = AxisWrapper(core=core, inputs=inputs, outputs=outputs)
     widths = {"s_axis_tdata": len(top.s_axis_tdata), "m_axis_tdata": len(top.m_axis_tdata)}
+    axis_ports = AXIS_PORTS
+    if top.tid_width:
+        widths.update(s_axis_tid=top.tid_width, m_axis_tid=top.tid_width)
+        axis_ports += (("s_axis_tid", "in", "channel"), ("m_axis_tid", "out", "channel"))
     all_ports = [{"name": p, "direction": d, "width": widths.get(p, 1), "signed": False,
-                  "format": f} for p, d, f in AXIS_PORTS]
+                  "format": f} for p, d, f in axis_ports]
     extra = dict(extra)
     extra["axis"] = {
         "s_axis_tdata": _fields(top.s_layout, ports),

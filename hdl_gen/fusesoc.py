@@ -158,27 +158,36 @@ _LFSR = """\
 """
 
 
-def _axis_declarations(name, in_ports, out_ports, ins, outs, count) -> list:
-    """The AXI4-Stream DUT, its packed vector memories and their contents."""
+def _axis_declarations(name, in_ports, out_ports, ins, outs, count, tid=0) -> list:
+    """The AXI4-Stream DUT, its packed vector memories and their contents (``tid``: the bits
+    of a channel core's TID, packed above the data)."""
     lines = []
     sw = sum(f["bits"] for f in in_ports)
     mw = sum(f["bits"] for f in out_ports)
+    if tid:
+        in_ports = list(in_ports) + [{"name": "in_ch", "lsb": sw, "bits": tid}]
+        out_ports = list(out_ports) + [{"name": "out_ch", "lsb": mw, "bits": tid}]
     lines += [
         "  reg aclk = 1'b0, aresetn = 1'b0;",
         f"  reg [{sw - 1}:0] s_axis_tdata = {sw}'d0;",
         "  reg s_axis_tvalid = 1'b0, s_axis_tlast = 1'b0, m_axis_tready = 1'b0;",
         "  wire s_axis_tready, m_axis_tvalid, m_axis_tlast;",
-        f"  wire [{mw - 1}:0] m_axis_tdata;",
+        f"  wire [{mw - 1}:0] m_axis_tdata;"]
+    tid_conns = ""
+    if tid:
+        lines += [f"  reg [{tid - 1}:0] s_axis_tid = {tid}'d0;", f"  wire [{tid - 1}:0] m_axis_tid;"]
+        tid_conns = ", .s_axis_tid(s_axis_tid), .m_axis_tid(m_axis_tid)"
+    lines += [
         f"  {name} dut (.aclk(aclk), .aresetn(aresetn), .s_axis_tdata(s_axis_tdata), "
         ".s_axis_tvalid(s_axis_tvalid), .s_axis_tready(s_axis_tready), "
         ".s_axis_tlast(s_axis_tlast), .m_axis_tdata(m_axis_tdata), "
         ".m_axis_tvalid(m_axis_tvalid), .m_axis_tready(m_axis_tready), "
-        ".m_axis_tlast(m_axis_tlast));",
-        f"  reg [{sw - 1}:0] vin [0:K-1];", f"  reg [{mw - 1}:0] vout [0:K-1];",
+        f".m_axis_tlast(m_axis_tlast){tid_conns});",
+        f"  reg [{sw + tid - 1}:0] vin [0:K-1];", f"  reg [{mw + tid - 1}:0] vout [0:K-1];",
         "  initial begin"]
     for i in range(count):
-        lines.append(f"    vin[{i}] = {_hex(_pack(in_ports, ins, i), sw)}; "
-                     f"vout[{i}] = {_hex(_pack(out_ports, outs, i), mw)};")
+        lines.append(f"    vin[{i}] = {_hex(_pack(in_ports, ins, i), sw + tid)}; "
+                     f"vout[{i}] = {_hex(_pack(out_ports, outs, i), mw + tid)};")
     lines.append("  end")
     return lines
 
@@ -209,18 +218,23 @@ def _flat_declarations(name, in_ports, out_ports, ins, outs, count, ready=False)
     return lines
 
 
-def _axis_process(lat) -> list:
-    """Send the samples with random gaps and back-pressure; check every result in order."""
+def _axis_process(lat, sw, tid=0) -> list:
+    """Send the samples with random gaps and back-pressure; check every result in order
+    (``sw``: bits of ``s_axis_tdata``; ``tid``: of a channel core's TID, checked with the
+    data)."""
+    got = "{m_axis_tid, m_axis_tdata}" if tid else "m_axis_tdata"
+    send = f" s_axis_tdata <= vin[k][{sw - 1}:0];" + \
+        (f" s_axis_tid <= vin[k][{sw + tid - 1}:{sw}];" if tid else "")
     lines = []
     lines += [
         "  always @(posedge aclk) if (aresetn) begin",
         "    // results, in order",
         "    if (m_axis_tvalid && m_axis_tready) begin",
         "      if (got >= K) $fatal(1, \"extra result after %0d\", K);",
-        "      if (m_axis_tdata !== vout[got] || m_axis_tlast !== (got % "
+        f"      if ({got} !== vout[got] || m_axis_tlast !== (got % "
         f"{FRAME} == {FRAME - 1}))",
         "        $fatal(1, \"result %0d: m_axis_tdata = %h tlast = %b, golden %h tlast = %b\","
-        f" got, m_axis_tdata, m_axis_tlast, vout[got], got % {FRAME} == {FRAME - 1});",
+        f" got, {got}, m_axis_tlast, vout[got], got % {FRAME} == {FRAME - 1});",
         "      got <= got + 1;",
         "    end",
         "    // samples: tvalid held until accepted, random gaps between them",
@@ -228,7 +242,7 @@ def _axis_process(lat) -> list:
         "    sent <= k;",
         "    if (!s_axis_tvalid || s_axis_tready) begin",
         "      if (k < K && lfsr[2]) begin",
-        "        s_axis_tvalid <= 1'b1; s_axis_tdata <= vin[k];"
+        "        s_axis_tvalid <= 1'b1;" + send +
         f" s_axis_tlast <= (k % {FRAME} == {FRAME - 1});",
         "      end else s_axis_tvalid <= 1'b0;",
         "    end",
@@ -290,14 +304,16 @@ def testbench(meta, count: int = VECTORS, seed: int = SEED) -> str:
              "`timescale 1ns/1ps", f"module {name}_tb;", f"  localparam K = {count};"]
     clk = "aclk" if axis else "clk"
     ready = any(p["name"] == "in_ready" for p in meta["ports"])
+    tid = next((p["width"] for p in meta["ports"] if p["name"] == "s_axis_tid"), 0)
     if axis:
-        lines += _axis_declarations(name, in_ports, out_ports, ins, outs, count)
+        lines += _axis_declarations(name, in_ports, out_ports, ins, outs, count, tid)
     else:
         lines += _flat_declarations(name, in_ports, out_ports, ins, outs, count, ready)
     lines.append("  integer sent = 0, got = 0, k;")
     lines.append(f"  always #5 {clk} = ~{clk};")
     lines.append(_LFSR.format(seed=(seed & 0xFFFF) or 1, clk=clk).rstrip("\n"))
-    lines += _axis_process(lat) if axis else _flat_process(in_ports, out_ports, lat, ready)
+    lines += _axis_process(lat, sum(f["bits"] for f in in_ports), tid) if axis else \
+        _flat_process(in_ports, out_ports, lat, ready)
     lines += [
         f"    $display(\"PASS: {name}: %0d results match the golden model\", got);",
         "    $finish;",

@@ -168,7 +168,8 @@ def _options():
             "help": "fuzzypi: C independent controllers time multiplexed on one core, 1..4096 "
                     "(default 1, the one-controller machine): ports in_ch and out_ch (ceil(log2 "
                     "C) bits) beside the samples and results, in_ready (0 for C cycles after "
-                    "reset); the state of each channel in LUT RAM (C <= 64) or block RAM; "
+                    "reset; with --interface axis: s_axis_tid, m_axis_tid, in_ready in "
+                    "s_axis_tready); the state of each channel in LUT RAM (C <= 64) or block RAM; "
                     "default the spec's number of [[fuzzypi.channels]] entries (per-channel "
                     "vmin, vmax). fuzzypi3: 1 (side by side) or 3 (the three joints on one "
                     "core) (docs/channels.md)"}),

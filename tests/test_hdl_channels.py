@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import gc
 import json
+import re
 import subprocess
 import sys
 import warnings
@@ -421,10 +422,100 @@ def test_cli_generates_a_channel_top_and_its_testbench(tmp_path):
     assert "PASS" in run.stdout, run.stdout + run.stderr
 
 
-def test_cli_channels_with_axis_is_one_line(tmp_path):
-    proc = _cli("generate", "--design", "fuzzypi", "--n", "8", "--t", "4", "--channels", "4",
-                "--interface", "axis", "-o", str(tmp_path))
-    assert proc.returncode == 2
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and "--channels" in lines[0] and "--interface flat" in lines[0]
-    assert not list(tmp_path.iterdir())
+@pytest.mark.parametrize("arch", ["oneshot", "pipeline"])
+def test_cli_channel_top_with_axis(tmp_path, arch):
+    """--channels C --interface axis: the channel on s_axis_tid / m_axis_tid beside the data,
+    in_ready folded into s_axis_tready; the generated testbench, which sends each sample's
+    channel on TID and checks {m_axis_tid, m_axis_tdata} of every result against the golden
+    model, passes in Icarus, and fails on a top whose m_axis_tid is stuck at 0."""
+    import shutil
+
+    if shutil.which("iverilog") is None:
+        pytest.skip("iverilog is not installed")
+    proc = _cli("generate", "--design", "fuzzypi", "--arch", arch, "--n", "8", "--t", "4",
+                "--channels", "5", "-o", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    proc = _cli("generate", "--design", "fuzzypi", "--arch", arch, "--n", "8", "--t", "4",
+                "--channels", "5", "--interface", "axis", "-o", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    tag = "os" if arch == "oneshot" else "p"
+    name = f"fuzzypi_{tag}_c5_n8_t4_axis"
+    meta = json.loads((tmp_path / f"{name}.json").read_text())
+    ports = {p["name"]: p for p in meta["ports"]}
+    assert ports["s_axis_tid"]["width"] == ports["m_axis_tid"]["width"] == 3
+    assert ports["s_axis_tid"]["direction"] == "in" and ports["m_axis_tid"]["direction"] == "out"
+    assert not {"in_ch", "out_ch", "in_ready"} & set(ports)
+    assert [f["name"] for f in meta["axis"]["s_axis_tdata"]] == ["ysp", "y"]
+    assert [f["name"] for f in meta["axis"]["m_axis_tdata"]] == ["r"]
+    verilog = (tmp_path / f"{name}.v").read_text()
+
+    def run(text):
+        src = tmp_path / "dut.v"
+        src.write_text(text)
+        sim = tmp_path / "tb.vvp"
+        subprocess.run(["iverilog", "-g2012", "-o", str(sim), str(src),
+                        str(tmp_path / f"{name}_tb.v")], check=True, timeout=300)
+        return subprocess.run(["vvp", "-n", str(sim)], capture_output=True, text=True,
+                              timeout=300)
+
+    good = run(verilog)
+    assert "PASS" in good.stdout, good.stdout + good.stderr
+    stuck, count = re.subn(r"assign m_axis_tid = [^;]+;", "assign m_axis_tid = 3'h0;", verilog)
+    assert count == 1
+    bad = run(stuck)
+    assert "PASS" not in bad.stdout and "result" in bad.stdout + bad.stderr
+
+
+def test_axis_sample_of_an_absent_channel_takes_no_credit():
+    """Through the AXI4-Stream wrapper, a sample whose TID is not below C is accepted and
+    ignored: it takes no credit of the output FIFO (TREADY stays 1 with the sink stalled),
+    and no result comes for it; a sample of a present channel does."""
+    from amaranth.sim import Simulator
+
+    from hdl_gen.axis import AxisWrapper
+    from hdl_gen.channels import ChannelFuzzyPI
+
+    core = ChannelFuzzyPI(plan=_plan(), channels=3, arch="pipeline")
+    top = AxisWrapper(core=core, inputs=("ysp", "y"), outputs=("r",))
+    assert top.tid_width == 2
+    seen = {}
+
+    async def bench(ctx):
+        ctx.set(top.aresetn, 1)                         # from power-up
+        ctx.set(top.m_axis_tready, 0)
+        await ctx.tick()
+        while not ctx.get(top.s_axis_tready):           # the memories are cleared
+            await ctx.tick()
+        ctx.set(top.s_axis_tvalid, 1)
+        ctx.set(top.s_axis_tid, 3)                       # channel 3 of 3: absent
+        ready = []
+        for _ in range(top.depth + 5):
+            await ctx.tick()
+            ready.append(ctx.get(top.s_axis_tready))
+        ctx.set(top.s_axis_tvalid, 0)
+        await ctx.tick().repeat(core.latency + 3)
+        seen["ready_absent"] = ready
+        seen["valid_absent"] = ctx.get(top.m_axis_tvalid)
+        ctx.set(top.s_axis_tid, 1)
+        ctx.set(top.s_axis_tvalid, 1)
+        await ctx.tick()
+        ctx.set(top.s_axis_tvalid, 0)
+        await ctx.tick().repeat(core.latency + 3)
+        seen["valid_present"] = ctx.get(top.m_axis_tvalid)
+        seen["tid_present"] = ctx.get(top.m_axis_tid)
+
+    async def clock(ctx):
+        # the wrapper's sync domain runs on aclk
+        while True:
+            ctx.set(top.aclk, 1)
+            await ctx.delay(0.5e-6)
+            ctx.set(top.aclk, 0)
+            await ctx.delay(0.5e-6)
+
+    sim = Simulator(top)
+    sim.add_process(clock)
+    sim.add_testbench(bench)
+    sim.run_until(400e-6)
+    assert "tid_present" in seen, "the bench did not finish"
+    assert all(seen["ready_absent"]) and seen["valid_absent"] == 0
+    assert seen["valid_present"] == 1 and seen["tid_present"] == 1
