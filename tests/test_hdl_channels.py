@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from amaranth.hdl import Cat, ClockDomain, Module, Signal, UnusedElaboratable
-from amaranth.sim import Simulator
+from test_hdl_fuzzypi import run_controller
+from amaranth.hdl import UnusedElaboratable
 
 from golden import fuzzypi as golden_fuzzypi
 from golden.general.convert import controller_system_plan
@@ -201,40 +201,8 @@ def expected_channels(plan, C, latency, stim, extra, divider="binary32"):
 
 def run_dut(dut, stim, extra, outputs=("out_valid", "out_ch", "r", "in_ready")):
     """Drive ``stim`` (port -> per-cycle values, plus "rst") then ``extra`` idle cycles;
-    every output after every clock edge."""
-    names = [k for k in stim if k != "rst"]
-    ports = [getattr(dut, k) for k in names]
-    m = Module()
-    m.domains.sync = cd = ClockDomain("sync")
-    m.submodules.dut = dut
-    packed = Signal(sum(len(p) for p in ports))
-    m.d.comb += Cat(*ports).eq(packed)
-    offsets = np.cumsum([0] + [len(p) for p in ports])
-    count = len(stim["rst"])
-    words = [0] * (count + extra)
-    for name, port, off in zip(names, ports, offsets):
-        mask = (1 << len(port)) - 1
-        for c in range(count):
-            words[c] |= (int(stim[name][c]) & mask) << int(off)
-    rst = [int(v) for v in stim["rst"]] + [0] * extra
-    got = {k: [] for k in outputs}
-
-    async def tb(ctx):
-        last = 0
-        for c in range(count + extra):
-            ctx.set(packed, words[c])
-            if rst[c] != last:
-                last = rst[c]
-                ctx.set(cd.rst, last)
-            await ctx.tick()
-            for k in outputs:
-                got[k].append(ctx.get(getattr(dut, k)))
-
-    sim = Simulator(m)
-    sim.add_clock(1e-6)
-    sim.add_testbench(tb)
-    sim.run()
-    return got
+    every output after every clock edge (the Fuzzy-PI tests' driver)."""
+    return run_controller(dut, stim, outputs, len(stim["rst"]), extra)
 
 
 def check_machine(plan, C, arch, count, seed, **kw):
