@@ -502,6 +502,11 @@ def _dsp(rows):
                        r.get("divider") or "binary32", r["N"], r.get("rule_set") or "all")
         return "python " + " ".join(argv[1:])
 
+    def limit(r):
+        # the generator's estimate: the cut that closes the slowest stage
+        return ("" if r.get("est_slowest_after") is None else
+                f"closed by `{r['est_slowest_after']}`, {_f(r.get('est_fmax_mhz'))} MHz")
+
     ec = [r for r in sel if r["fmax_target_device"] == "ecp5"]
     if ec:
         out += ["### ECP5 (LFE5U-85F), post-route", "",
@@ -511,8 +516,7 @@ def _dsp(rows):
                 "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in ec:
             got, g = r.get("fmax_ecp5_mhz"), goal(r)
-            lim = ("" if r.get("est_slowest_after") is None else
-                   f"closed by `{r['est_slowest_after']}`, {_f(r.get('est_fmax_mhz'))} MHz")
+            lim = limit(r)
             out.append(f"| {r['design']} | {r.get('rule_set')} | {r.get('divider')} | "
                        f"{_f(r.get('fmax_target_mhz'))} | {_f(got)} | {_f(g or None)} | "
                        f"{met(got, g)} | {_f(r.get('latency'))} | {_f(r.get('ecp5_lut4'))} | "
@@ -559,8 +563,7 @@ def _dsp(rows):
                 "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in v6:
             got, g = r.get("v6_estimate_mhz"), goal(r)
-            lim = ("" if r.get("est_slowest_after") is None else
-                   f"closed by `{r['est_slowest_after']}`, {_f(r.get('est_fmax_mhz'))} MHz")
+            lim = limit(r)
             out.append(f"| {r['design']} | {r.get('rule_set')} | {r.get('divider')} | "
                        f"{_f(r.get('fmax_target_mhz'))} | {_f(got)} | "
                        f"{_f(r.get('v6_estimate_600_mhz'))} | {_f(g or None)} | "
