@@ -125,8 +125,8 @@ MODES = [(), ("INPUTA", "INPUTB"), ("PIPELINE",), ("OUTPUT",),
 
 @needs_icarus
 @pytest.mark.parametrize("regs", MODES, ids=lambda r: "+".join(r) or "comb")
-@pytest.mark.parametrize("signs", [(True, True), (False, False), (False, True)],
-                         ids=["signed", "unsigned", "mixed"])
+@pytest.mark.parametrize("signs", [(True, True), (False, False), (False, True), (True, False)],
+                         ids=["signed", "unsigned", "mixed", "mixed_a"])
 def test_model_product_and_latency(tmp_path, regs, signs):
     vectors = _vectors(300, seed=len(regs) * 7 + sum(signs), with_control=False)
     got = _run_model(tmp_path, regs, *signs, vectors)
