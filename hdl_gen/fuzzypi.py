@@ -1,4 +1,5 @@
-"""The Fuzzy-PI controller tops (paper §3, §4): IPM -> TS-FIMM -> IM, one joint or three.
+"""The Fuzzy-PI controller tops (paper §3, §4): IPM -> TS-FIMM -> IM (the
+many-channel core built on it is :mod:`hdl_gen.channels`).
 
 See ``docs/fuzzypi.md`` for the cycle behaviour and the latency of each variant.
 """
@@ -17,7 +18,7 @@ from .im import IM
 from .ipm import IPM, IPM_CUTS
 from .variants import ARCHS
 
-__all__ = ["ARCHS", "IPM", "IM", "ControllerParts", "FuzzyPI", "FuzzyPI3", "split_stages", "fuzzypi_presets"]
+__all__ = ["ARCHS", "IPM", "IM", "ControllerParts", "FuzzyPI", "split_stages", "fuzzypi_presets"]
 
 _PLANS = (GeneralControllerPlan,)
 RULES = ("all", "active")
@@ -223,100 +224,4 @@ class FuzzyPI(ControllerParts, wiring.Component):
             self.r.eq(im.r),
             self.out_valid.eq(im.out_valid),
         ]
-        return m
-
-
-class FuzzyPI3(wiring.Component):
-    """Three Fuzzy-PI controllers side by side, one per joint of the arm (docs/spec.md §6).
-
-    Joint j computes :class:`FuzzyPI` with ``plans[j]`` (its own vmin/vmax, and its own widths
-    if the specs differ) on ``ysp<j>``, ``y<j>`` and drives ``r<j>``. The three share
-    ``in_valid`` and ``out_valid``; the three latencies are equal (checked).
-
-    Latency: that of :class:`FuzzyPI` with the same ``arch`` (1 for ``"oneshot"``).
-
-    Cost: three :class:`FuzzyPI`.
-
-    Parameters
-    ----------
-    plans : tuple of GeneralControllerPlan
-        Three plans, joint 0 first.
-    arch : str
-        ``"oneshot"`` or ``"pipeline"``.
-    stages : tuple of str, optional
-        Register cuts (IPM and TS-FIMM), for all three joints.
-    divider : str
-        ``"binary32"`` (default) or ``"fixed"``, for all three joints.
-    rules : str
-        TS-FIMM core of the three joints, ``"all"`` (default) or ``"active"``.
-    target, reset : as :class:`FuzzyPI`, for all three joints.
-
-    Attributes
-    ----------
-    in_valid : In(1)
-    ysp0, ysp1, ysp2, y0, y1, y2 : In(signed(M_j))
-    out_valid : Out(1)
-    r0, r1, r2 : Out(signed(G_j))
-    """
-
-    def __init__(self, *, plans, arch="oneshot", stages=None, divider="binary32", rules="all",
-                 target=None, reset="all"):
-        if isinstance(plans, _PLANS) or not hasattr(plans, "__iter__"):
-            raise TypeError(f"plans must be a sequence of three GeneralControllerPlan, not {plans!r}")
-        plans = tuple(plans)
-        if len(plans) != 3:
-            raise ValueError(f"plans must hold exactly three GeneralControllerPlan, not {len(plans)}")
-        for j, p in enumerate(plans):
-            if not isinstance(p, _PLANS):
-                raise TypeError(f"plans[{j}] must be a GeneralControllerPlan, not {p!r}")
-        self._plans = plans
-        self._arch = _check_arch(arch)
-        self._joints = tuple(FuzzyPI(plan=p, arch=arch, stages=stages, divider=divider,
-                                     rules=rules, target=target, reset=reset)
-                             for p in plans)
-        lats = [j.latency for j in self._joints]
-        if len(set(lats)) != 1:
-            raise ValueError(f"the three joints must have the same latency, not {lats}")
-        members = {"in_valid": In(1)}
-        for j, p in enumerate(plans):
-            members[f"ysp{j}"] = In(p.ipm.y.shape())
-        for j, p in enumerate(plans):
-            members[f"y{j}"] = In(p.ipm.y.shape())
-        members["out_valid"] = Out(1)
-        for j, p in enumerate(plans):
-            members[f"r{j}"] = Out(p.im.r.shape())
-        super().__init__(members)
-
-    @property
-    def plans(self):
-        """The three :class:`~golden.plan.GeneralControllerPlan`."""
-        return self._plans
-
-    @property
-    def arch(self):
-        """``"oneshot"`` or ``"pipeline"``."""
-        return self._arch
-
-    @property
-    def joints(self):
-        """The three :class:`FuzzyPI` instances."""
-        return self._joints
-
-    @property
-    def latency(self):
-        """Clock edges from a sample to its r0..r2 (that of one :class:`FuzzyPI`)."""
-        return self._joints[0].latency
-
-    def elaborate(self, platform):
-        m = Module()
-        for j, joint in enumerate(self._joints):
-            m.submodules[f"joint{j}"] = joint
-            # joint j: r_j = FuzzyPI_j(ysp_j, y_j)
-            m.d.comb += [
-                joint.ysp.eq(getattr(self, f"ysp{j}")),
-                joint.y.eq(getattr(self, f"y{j}")),
-                joint.in_valid.eq(self.in_valid),
-                getattr(self, f"r{j}").eq(joint.r),
-            ]
-        m.d.comb += self.out_valid.eq(self._joints[0].out_valid)
         return m

@@ -22,7 +22,7 @@ design        default module name                 ports (besides clk, rst, in_va
 ============  ==================================  =============================================
 tsfimm        ``tsfimm_<arch>_n<N>_t<T>[_s<h>]``    x0..x{k-1} -> vd (one output) or vd_<name>
 fuzzypi       ``fuzzypi_<arch>_n<N>_t<T>[_s<h>]``   ysp, y -> r
-fuzzypi3      ``fuzzypi3_<arch>_n<N>_t<T>[_s<h>]``  ysp0..2, y0..2 -> r0..2
+fuzzypi3      ``fuzzypi3_<arch>_c3_n<N>_t<T>[_s<h>]``  in_ch, ysp, y -> out_ch, r (+ in_ready)
 fp2f          ``fp2f_w<W>_f<F>``                  value -> result   (binary32 units: output
 fdiv          ``fdiv``                            a, b -> q          registered, latency 1)
 f2fp          ``f2fp_n<N>``                       f -> value
@@ -548,40 +548,37 @@ def _joints_as_channels(sources) -> _Source:
 
 
 def _fuzzypi3(*, arch, n, t, spec, stages, rules, divider, fmax, target, channels):
+    """The three joints of the robot scenario on one time-multiplexed core
+    (:class:`hdl_gen.channels.ChannelFuzzyPI` with three channels, docs/channels.md)."""
     sources = _joint_sources(spec, n, t)
     for s in sources:
         if s.v1 is not None:
             s.v1.require_pi("a Fuzzy-PI design (--design fuzzypi3)")
-    if channels not in (None, 1, 3):
-        raise ValueError(f"--channels for --design fuzzypi3 must be 1 (three controllers side "
-                         f"by side) or 3 (the three joints on one time-multiplexed core), not "
-                         f"{channels}")
-    if channels == 3:
-        return _controller("fuzzypi3", (_joints_as_channels(sources),), arch=arch,
-                           stages=stages, rules=rules, divider=divider, fmax=fmax,
-                           target=target, channels=3)
-    return _controller("fuzzypi3", sources, arch=arch, stages=stages, rules=rules,
-                       divider=divider, fmax=fmax, target=target)
+    if channels not in (None, 3):
+        raise ValueError(f"--channels for --design fuzzypi3 must be 3 (the three joints on one "
+                         f"time-multiplexed core), not {channels}; separate controllers are "
+                         f"--design fuzzypi, one core each")
+    return _controller("fuzzypi3", (_joints_as_channels(sources),), arch=arch, stages=stages,
+                       rules=rules, divider=divider, fmax=fmax, target=target, channels=3)
 
 
 def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, channels=1):
-    """``fuzzypi`` / ``fuzzypi3`` around systems with two inputs and one output
+    """``fuzzypi`` / ``fuzzypi3`` around a system with two inputs and one output
     (docs/fuzzypi.md): :class:`hdl_gen.fuzzypi.FuzzyPI` on the general machine;
     ``channels`` > 1: :class:`hdl_gen.channels.ChannelFuzzyPI` (docs/channels.md)."""
     from golden.general.model import divider_violation
     from golden.general.plan import make_channel_plans
 
-    from .fuzzypi import FuzzyPI, FuzzyPI3, fuzzypi_presets
+    from .fuzzypi import FuzzyPI, fuzzypi_presets
     from .general_meta import general_meta, general_summary
 
     arch, stages = _arch_and_stages(arch, stages)
     placed = _check_fmax(arch, stages, fmax, target)
     divider = _check_divider(sources, divider)
-    if channels > 1:
-        # one plan per channel (their own vmin, vmax from [[fuzzypi.channels]]): the one plan
-        plans = make_channel_plans(sources[0].system, channels)
-    else:
-        plans = tuple(make_channel_plans(s.system)[0] for s in sources)
+    # one plan per channel (their own vmin, vmax from [[fuzzypi.channels]])
+    (source,) = sources
+    plans = make_channel_plans(source.system, channels) if channels > 1 \
+        else make_channel_plans(source.system)
     for cp in plans:
         why = divider_violation(cp.tsfim, divider)
         if why:
@@ -596,32 +593,24 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, 
         from .channels import ChannelFuzzyPI
 
         top = ChannelFuzzyPI(plan=plans, channels=channels, **kw)
-        joints = (top,)
-    elif design == "fuzzypi":
-        top = FuzzyPI(plan=plans[0], **kw)
-        joints = (top,)
     else:
-        top = FuzzyPI3(plans=plans, **kw)
-        joints = top.joints
-    system = sources[0].system
+        top = FuzzyPI(plan=plans[0], **kw)
+    system = source.system
     arch_tag, spec_tag, spec_hash = _names(design, sources, divider, rules, arch, stages,
                                            fuzzypi_presets(plans[0], divider), placement,
                                            fmax, target)
     if channels > 1:
         arch_tag += f"_c{channels}"
-    params = _parameters(design, arch, sources, spec_hash, joints[0].stages, divider, rules)
+    params = _parameters(design, arch, sources, spec_hash, top.stages, divider, rules)
     if channels > 1:
         params["channels"] = channels
-    summaries = [dict(general_summary(cp.tsfim, j.tsfimm), **cp.summary())
-                 for cp, j in zip(plans, joints)]
-    extra = {"stages": list(joints[0].stages),
-             "plan": summaries[0] if design == "fuzzypi" or channels > 1 else summaries,
-             "multipliers": sum(j.tsfimm.multipliers for j in joints),
-             "system": general_meta(system, plans[0].tsfim, joints[0].tsfimm),
-             "spec_toml": [to_toml(s.system) for s in sources]}
+    extra = {"stages": list(top.stages),
+             "plan": dict(general_summary(plans[0].tsfim, top.tsfimm), **plans[0].summary()),
+             "multipliers": top.tsfimm.multipliers,
+             "system": general_meta(system, plans[0].tsfim, top.tsfimm),
+             "spec_toml": [to_toml(system)]}
     # the IM loop estimate is that of the one-channel machine's parallel IM
     _placement_meta(params, extra, placement, plans[0] if channels == 1 else None)
-    suffixes = ("",) if design == "fuzzypi" else range(len(plans))
     formats = {}
     if channels > 1:
         extra.update(channels=channels, state_memory=top.state_memory,
@@ -634,8 +623,7 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, 
         formats.update(in_ch="channel", out_ch="channel", in_ready="bit",
                        ysp=plans[0].ipm.y, y=plans[0].ipm.y, r=cim.im.r)
     else:
-        for j, p in zip(suffixes, plans):
-            formats.update({f"ysp{j}": p.ipm.y, f"y{j}": p.ipm.y, f"r{j}": p.im.r})
+        formats.update(ysp=plans[0].ipm.y, y=plans[0].ipm.y, r=plans[0].im.r)
     return Elaborated(top=top, parameters=params, extra=extra, formats=formats,
                       name=module_name(design, arch_tag=arch_tag, n=system.n, t=system.t,
                                        spec_tag=spec_tag))
@@ -695,10 +683,10 @@ REGISTRY = {d.key: d for d in (
                       "C controllers on one core, in_ch, ysp, y -> out_ch, r)",
            "fuzzypi_<arch>[_c<C>]_n<N>_t<T>[_s<hash>]", _CONTROLLER_OPTIONS + ("channels",),
            _fuzzypi),
-    Design("fuzzypi3", "three Fuzzy-PI side by side, one per joint of the robot scenario "
-                       "(one spec: the scenario's torque limits per joint, or three specs; "
-                       "--channels 3: the three joints on one time-multiplexed core)",
-           "fuzzypi3_<arch>[_c3]_n<N>_t<T>[_s<hash>]", _CONTROLLER_OPTIONS + ("channels",),
+    Design("fuzzypi3", "the three joints of the robot scenario on one time-multiplexed "
+                       "Fuzzy-PI core (fuzzypi --channels 3 with the scenario's torque limits "
+                       "per joint): in_ch, ysp, y -> out_ch, r",
+           "fuzzypi3_<arch>_c3_n<N>_t<T>[_s<hash>]", _CONTROLLER_OPTIONS + ("channels",),
            _fuzzypi3),
     Design("fp2f", "fixed point to binary32, output registered", "fp2f_w<W>_f<F>",
            ("n", "t", "spec", "width", "frac_bits"), _fp2f),

@@ -171,8 +171,7 @@ def _options():
                     "reset; with --interface axis: s_axis_tid, m_axis_tid, in_ready in "
                     "s_axis_tready); the state of each channel in LUT RAM (C <= 64) or block RAM; "
                     "default the spec's number of [[fuzzypi.channels]] entries (per-channel "
-                    "vmin, vmax). fuzzypi3: 1 (side by side) or 3 (the three joints on one "
-                    "core) (docs/channels.md)"}),
+                    "vmin, vmax). fuzzypi3: 3, the three joints on one core (docs/channels.md)"}),
         Option("interface", ("--interface",), {
             "choices": INTERFACES, "default": None,
             "help": "ports of tsfimm/fuzzypi/fuzzypi3 (any system, v2 and imported too): "
