@@ -188,7 +188,7 @@ synth-axis:
 robot:
 	$(PYTHON) -m golden robot --n 12 14 16 --float --report
 
-## robot-rtl      the three-joint Fuzzy-PI Verilog (the joints on one core, fuzzypi3 --channels 3) in the loop for 10 s on Verilator (ctypes, no cocotb): reports/robot_rtl.md
+## robot-rtl      the three-joint Fuzzy-PI Verilog (the joints on one core, fuzzypi3) in the loop for 10 s on Verilator (ctypes, no cocotb): reports/robot_rtl.md
 robot-rtl:
 	$(PYTHON) -m tb.loop --duration 10 --n 16 --arch oneshot pipeline --engine direct
 

@@ -128,14 +128,9 @@ def golden_vectors(meta, count: int = VECTORS, seed: int = SEED) -> tuple:
         out = golden_fuzzypi.run_channels(plans, cols["in_ch"], cols["ysp"], cols["y"],
                                           channels=channels, divider=divider)
         outs = {"out_ch": out["ch"], "r": out["r"]}
-    elif design == "fuzzypi":
+    else:
         outs = {"r": golden_fuzzypi.run(plans[0], cols["ysp"], cols["y"],
                                         divider=divider)["r"]}
-    else:
-        ysp = np.stack([cols[f"ysp{j}"] for j in range(3)], axis=1)
-        y = np.stack([cols[f"y{j}"] for j in range(3)], axis=1)
-        r = golden_fuzzypi.run3(plans, ysp, y, divider=divider)["r"]
-        outs = {f"r{j}": r[:, j] for j in range(3)}
     return ({k: [int(v) for v in a] for k, a in cols.items()},
             {k: [int(v) for v in a] for k, a in outs.items()})
 

@@ -531,9 +531,15 @@ def _joints_as_channels(sources) -> _Source:
     """The three joints of ``fuzzypi3`` as one system with three ``[[fuzzypi.channels]]``
     entries (each joint's vmin, vmax, and any other key in which it differs from joint 0):
     the source of ``--design fuzzypi3 --channels 3``."""
+    from golden.general.plan import fuzzypi_violation
+
     base = sources[0]
+    for s in sources:
+        why = fuzzypi_violation(s.system)
+        if why:
+            raise ValueError(why)
     for j, s in enumerate(sources):
-        if s.system != base.system or s.system.fuzzypi is None:
+        if s.system != base.system:
             raise ValueError(f"--design fuzzypi3 --channels 3: joint {j}'s system differs from "
                              f"joint 0's in more than its [fuzzypi] values; one core serves "
                              f"the three joints with one TS-FIM")

@@ -7,9 +7,9 @@ spec's), then runs every cocotb test of the design on Icarus or Verilator, every
 compared with the golden model on every cycle. A TS-FIM of any system (the paper's controller,
 a v1 or v2 ``--spec``, ``--fis``, ``--fll``) runs the one TS-FIM bench :mod:`tb.cocotb_tsfimm`
 against ``golden.general.model`` (every output port), the bench reading the system from the
-same file (:mod:`tb.tsfim_golden`); a ``fuzzypi``/``fuzzypi3`` runs
-:mod:`tb.fuzzypi.cocotb_fuzzypi` / :mod:`tb.fuzzypi.cocotb_fuzzypi3` (around a general system
-too, its plans from the v2 texts the generator states); a ``--channels C`` top runs
+same file (:mod:`tb.tsfim_golden`); a ``fuzzypi`` runs
+:mod:`tb.fuzzypi.cocotb_fuzzypi` (around a general system too, its plans from the v2 texts the
+generator states); a ``--channels C`` top (``fuzzypi3`` too) runs
 :mod:`tb.fuzzypi.cocotb_channels` (``run_channels``, one plan per channel). An ``--interface
 axis`` top runs the
 AXI4-Stream benches of :mod:`tb.axis.cocotb_axis` (cocotbext-axi source, sink and monitor,
@@ -33,12 +33,12 @@ from pathlib import Path
 __all__ = ["DESIGNS", "TEST_MODULES", "CHANNELS_MODULE", "AXIS_MODULE", "MIN_SAMPLES", "parser", "main"]
 
 #: cocotb module and number of tests of each design this command simulates.
+#: The same for a ``--channels C`` top (``fuzzypi --channels C``, ``fuzzypi3``).
+CHANNELS_MODULE = ("tb.fuzzypi.cocotb_channels", 3)
 TEST_MODULES = {"tsfimm": ("tb.cocotb_tsfimm", 8),
                 "fuzzypi": ("tb.fuzzypi.cocotb_fuzzypi", 7),
-                "fuzzypi3": ("tb.fuzzypi.cocotb_fuzzypi3", 4)}
+                "fuzzypi3": CHANNELS_MODULE}
 DESIGNS = tuple(TEST_MODULES)
-#: The same for a ``--channels C`` top (``fuzzypi --channels C``, ``fuzzypi3 --channels 3``).
-CHANNELS_MODULE = ("tb.fuzzypi.cocotb_channels", 3)
 #: The same for an ``--interface axis`` top (any of :data:`DESIGNS`).
 AXIS_MODULE = ("tb.axis.cocotb_axis", 6)
 #: Fewest samples of ``--random`` and ``--short`` (a stream with gaps needs both valid and idle

@@ -123,9 +123,10 @@ def test_channel_limits_table_random_with_gaps(arch):
     assert record["mismatches"] == 0, first[0].describe()
 
 
-def test_fuzzypi3_channels_3_random():
+@pytest.mark.parametrize("arch", ["pipeline", "oneshot"])
+def test_fuzzypi3_channels_3_random(arch):
     """The three joints on one core (the robot's torque limits in its table)."""
-    record, first = _check(["--design", "fuzzypi3", "--channels", "3", "--arch", "pipeline",
+    record, first = _check(["--design", "fuzzypi3", "--channels", "3", "--arch", arch,
                             "--n", "16", "--t", "10", "--samples", "40000", "--gaps",
                             "--seed", "4"])
     assert record["samples"] > 35000

@@ -3,7 +3,7 @@
 CI proves the TS-FIMM's contract for every variant the generator declares
 (``hdl_gen.generate.ARCHS``), the one-shot Fuzzy-PI's and the pipelined TS-FIM of a v2 system
 with two outputs (every output port zero when idle), the three joints' time-multiplexed core
-(``fuzzypi3 --channels 3``: the channel tag in order, each channel's own limits, the
+(``fuzzypi3``: the channel tag in order, each channel's own limits, the
 clearing), at N = T = 4, and checks that a wrong latency, a rotated limits table and a tag
 taken from the wrong stage are refuted; ``make formal`` proves every design kind and variant
 (``reports/formal.md``).
@@ -58,7 +58,8 @@ def test_wrong_latency_refuted():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("design,arch", [(d, a) for d in ("fuzzypi", "fuzzypi3") for a in ARCHS
-                                         if (d, a) != ("fuzzypi", "oneshot")])
+                                         if (d, a) not in (("fuzzypi", "oneshot"),
+                                                           ("fuzzypi3", "oneshot"))])
 def test_stream_contract_proved_slow(design, arch):
     result = prove(design=design, arch=arch, n=4, t=4, tag="slow")
     assert result.status == "PASS", f"{result.name}: {result.status}, see {result.workdir}"

@@ -9,8 +9,8 @@ zero mismatches.
 selection                  configurations
 =========================  ===============================================================
 default (CI)               ``fuzzypi``: N in {8, 16} x T = 10 x {oneshot, pipeline} x
-                           {icarus, verilator}; ``fuzzypi3`` (three of the same controller,
-                           the slowest Verilator builds): N = 16 only
+                           {icarus, verilator}; ``fuzzypi3`` (the three joints on one
+                           core, the channel bench): N = 16 one-shot
 ``TB_FULL=1``              N in {8, 10, 12, 14, 16} x T = 10 x both x both, both designs
 ``TB_N``, ``TB_T``,        restrict (or extend) each axis, as for the TS-FIMM benches (both
 ``TB_ARCH``, ``TB_SIM``    designs)
@@ -31,15 +31,17 @@ import os
 
 import pytest
 
-__all__ = ["COCOTB_TESTS", "TEST_MODULES", "CI_N", "FULL_N", "CI_T", "FuzzyPIConfig",
+__all__ = ["COCOTB_TESTS", "STREAMS", "TEST_MODULES", "CI_N", "FULL_N", "CI_T", "FuzzyPIConfig",
            "selected", "test_fuzzypi", "GENERAL_CASES", "test_fuzzypi_general"]
 
 from tb import matrix
 from tb.launch import SIM_BUILD, build, config_name, generate, run
 
-#: cocotb tests per design (each checks one or more streams; every stream is counted).
-COCOTB_TESTS = {"fuzzypi": 7, "fuzzypi3": 4}
-TEST_MODULES = {"fuzzypi": "tb.fuzzypi.cocotb_fuzzypi", "fuzzypi3": "tb.fuzzypi.cocotb_fuzzypi3"}
+#: cocotb tests per design, and the streams they check (every stream is counted; the channel
+#: bench's reset test checks one stream per segment between its resets).
+COCOTB_TESTS = {"fuzzypi": 7, "fuzzypi3": 3}
+STREAMS = {"fuzzypi": 7, "fuzzypi3": 5}
+TEST_MODULES = {"fuzzypi": "tb.fuzzypi.cocotb_fuzzypi", "fuzzypi3": "tb.fuzzypi.cocotb_channels"}
 #: Fuzzy-PI configurations: the paper's T = 10 (Tables 3 and 4).
 CI_N = {"fuzzypi": (8, 16), "fuzzypi3": (16,)}
 #: (CI runs fuzzypi at N = 8 and 16 on both variants, fuzzypi3 at N = 16 one-shot; TB_FULL=1
@@ -105,7 +107,7 @@ def test_fuzzypi(fcfg):
     result = run(handle, test_module=TEST_MODULES[design_name], env=env)
     assert len(result.tests) == COCOTB_TESTS[design_name]
     streams = {s["stream"]: s for s in result.summaries}
-    assert len(streams) == COCOTB_TESTS[design_name]
+    assert len(streams) == STREAMS[design_name]
     assert all(s["mismatches"] == 0 and s["checked_valid"] > 0 for s in streams.values())
     print(f"{fcfg.id}: {result.total('checked_valid')} valid outputs checked over "
           f"{result.total('cycles')} cycles, build {handle['build_seconds']:.1f} s, "
@@ -150,5 +152,5 @@ def test_fuzzypi_general(case):
     result = run(handle, test_module=TEST_MODULES[design_name], env=env)
     assert len(result.tests) == COCOTB_TESTS[design_name]
     streams = {s["stream"]: s for s in result.summaries}
-    assert len(streams) == COCOTB_TESTS[design_name]
+    assert len(streams) == STREAMS[design_name]
     assert all(s["mismatches"] == 0 and s["checked_valid"] > 0 for s in streams.values())

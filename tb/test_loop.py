@@ -1,7 +1,7 @@
 """pytest launcher of the RTL-in-the-loop bench (:mod:`tb.loop.cocotb_loop`).
 
 The generated three-joint Fuzzy-PI top (N = 16, T = 10, the torque limits of docs/spec.md §6:
-the three joints time multiplexed on one core, ``fuzzypi3 --channels 3``, each joint's limits
+the three joints time multiplexed on one core, ``fuzzypi3``, each joint's limits
 in the core's table) closes the loop around the Python arm from t = 0 and must equal the
 golden closed loop on every sample (torques and trajectory, bit for bit):
 
@@ -13,8 +13,6 @@ Verilator, both, ctypes     200,000 (2 s: the first set-point step and the settl
 Verilator, one-shot,        5,000 (0.05 s) through the cocotb scheduler
 cocotb
 Icarus, pipeline, cocotb    3,000 (0.03 s: joints 2 and 3 leave their limits)
-Verilator, pipeline,        20,000 (0.2 s), the three controllers side by side
-ctypes, side by side        (``fuzzypi3``)
 ==========================  ========================================================
 
 The direct runs (the Verilated top called through ctypes) also check, in CI, that a torque
@@ -36,13 +34,10 @@ from tb.loop.settings import LoopSettings
 
 N_BITS = 16
 T_BITS = 10
-#: (simulator, architecture, default samples, engine, channels) of the CI share: the three
-#: joints on one time-multiplexed core (channels 3, fuzzypi3 --channels 3), and the three
-#: controllers side by side (channels 1) on a shorter run.
-CONFIGS = (("verilator", "oneshot", 200_000, "direct", 3),
-           ("verilator", "pipeline", 200_000, "direct", 3),
-           ("verilator", "oneshot", 5_000, "cocotb", 3), ("icarus", "pipeline", 3_000, "cocotb", 3),
-           ("verilator", "pipeline", 20_000, "direct", 1))
+#: (simulator, architecture, default samples, engine) of the CI share.
+CONFIGS = (("verilator", "oneshot", 200_000, "direct"),
+           ("verilator", "pipeline", 200_000, "direct"),
+           ("verilator", "oneshot", 5_000, "cocotb"), ("icarus", "pipeline", 3_000, "cocotb"))
 
 
 def selected() -> list:
@@ -52,12 +47,11 @@ def selected() -> list:
 
 
 @pytest.mark.parametrize("config", selected(),
-                         ids=lambda c: f"{c[0]}-{c[1]}-n{N_BITS}-{c[3]}-c{c[4]}")
+                         ids=lambda c: f"{c[0]}-{c[1]}-n{N_BITS}-{c[3]}")
 def test_loop(config):
-    sim, arch, samples, engine, channels = config
+    sim, arch, samples, engine = config
     settings = LoopSettings.from_env(samples=samples)
-    run = run_loop(sim=sim, arch=arch, n=N_BITS, t=T_BITS, settings=settings, engine=engine,
-                   channels=channels)
+    run = run_loop(sim=sim, arch=arch, n=N_BITS, t=T_BITS, settings=settings, engine=engine)
     assert not run.failures, run.failures
     r = run.record
     assert r is not None, "the cocotb test wrote no closed_loop record"
@@ -65,7 +59,7 @@ def test_loop(config):
     assert r["torque_mismatches"] == 0 and r["reference_torque_mismatches"] == 0
     assert r["trajectory_mismatches"] == 0 and r["apply_error"] is None
     # one core: three samples in a row, then the latency of the last (latency + 2 clocks)
-    assert r["clocks_per_sample"] == r["latency"] + (2 if channels == 3 else 0)
+    assert r["clocks_per_sample"] == r["latency"] + 2
     assert r["cycles"] == settings.samples * r["clocks_per_sample"]
     # the run exercised torques inside the limits, not only the saturated ones
     assert sum(r["saturated_samples"]) < 3 * settings.samples

@@ -36,8 +36,6 @@ def test_option_declared_once_and_default_flat():
 @pytest.mark.parametrize("design,ins,outs", [
     ("tsfimm", ["x0", "x1"], ["vd"]),
     ("fuzzypi", ["ysp", "y"], ["r"]),
-    pytest.param("fuzzypi3", ["ysp0", "ysp1", "ysp2", "y0", "y1", "y2"], ["r0", "r1", "r2"],
-                 marks=pytest.mark.slow),
 ])
 def test_axis_meta_ports_and_layout(design, ins, outs):
     flat = build(design, "pipeline", n=4, t=2)

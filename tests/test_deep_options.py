@@ -42,13 +42,14 @@ def test_options_declared_once():
 def test_fmax_placement_in_meta(design, divider):
     g = build(design, "pipeline", n=8, t=10, divider=divider, fmax=100, target="ecp5")
     pl = g.meta["placement"]
-    assert g.meta["latency"] == pl["latency"] + (0 if design == "tsfimm" else 1)
+    # Fuzzy-PI: + the IM; the channel core of fuzzypi3: + its input register (docs/channels.md)
+    assert g.meta["latency"] == pl["latency"] + {"tsfimm": 0, "fuzzypi": 1, "fuzzypi3": 2}[design]
     assert pl["stages"] == g.meta["stages"]
     assert pl["target"] == "ecp5" and pl["fmax_requested_mhz"] == 100
     assert pl["estimated_slowest_stage_ns"] > 0 and "estimate" in pl["delay_model"]
     assert g.meta["parameters"]["fmax_mhz"] == 100 and g.meta["parameters"]["target"] == "ecp5"
     assert ("_fx_" in g.name) == (divider == "fixed") and "p100ecp5" in g.name
-    if design != "tsfimm":
+    if design == "fuzzypi":      # the one-channel IM's one-cycle loop (a channel core: none)
         assert pl["estimated_im_loop_ns"] > 0
     json.dumps(g.meta)
 

@@ -145,12 +145,12 @@ def test_fuzzypi_dispatch():
     assert set(_ports(g.verilog, g.name)) == {"clk", "rst", "in_valid", "ysp", "y",
                                               "out_valid", "r"}
     g3 = build("fuzzypi3", "oneshot", n=8, t=4)
-    assert g3.name == "fuzzypi3_os_n8_t4"
+    assert g3.name == "fuzzypi3_os_c3_n8_t4"
     assert set(_ports(g3.verilog, g3.name)) == {
-        "clk", "rst", "in_valid", "ysp0", "ysp1", "ysp2", "y0", "y1", "y2", "out_valid",
-        "r0", "r1", "r2"}
-    assert len(g3.meta["plan"]) == 3
-    assert g3.meta["plan"][1]["vmax_q"] > g3.meta["plan"][0]["vmax_q"]   # joint 2: 0.35 N·m
+        "clk", "rst", "in_valid", "in_ch", "ysp", "y", "in_ready", "out_valid", "out_ch",
+        "r"}
+    vmax = g3.meta["channel_limits"]["vmax_q"]
+    assert len(vmax) == 3 and vmax[1] > vmax[0]        # joint 2: 0.35 N·m
 
 
 def test_bad_parameters():
@@ -239,9 +239,9 @@ def test_fuzzypi3_one_spec_is_the_scenarios_three_joints():
     specs = joint_specs(base)
     assert [(s.vmin, s.vmax) for s in specs] == [tuple(lim) for lim in TORQUE_LIMITS_NM]
     one, three = build("fuzzypi3", n=6, t=3), build("fuzzypi3", spec=list(specs))
-    assert one.verilog == three.verilog and one.name == "fuzzypi3_os_n6_t3"
+    assert one.verilog == three.verilog and one.name == "fuzzypi3_os_c3_n6_t3"
     same = build("fuzzypi3", spec=[base] * 3)          # three equal specs: no torque limits
-    assert same.name.startswith("fuzzypi3_os_n6_t3_s") and same.verilog != one.verilog
+    assert same.name.startswith("fuzzypi3_os_c3_n6_t3_s") and same.verilog != one.verilog
 
 
 def test_paper_configs():

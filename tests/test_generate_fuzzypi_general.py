@@ -162,9 +162,10 @@ def test_fuzzypi3_joint_limits():
     from golden.setpoints import TORQUE_LIMITS_NM
 
     gen = build("fuzzypi3", spec=PAPER_V2, n=16, t=10)
-    limits = [(p["vmin_q"], p["vmax_q"]) for p in gen.meta["plan"]]
+    table = gen.meta["channel_limits"]
+    limits = list(zip(table["vmin_q"], table["vmax_q"]))
     assert limits == [(round(lo * 2 ** 16), round(hi * 2 ** 16)) for lo, hi in TORQUE_LIMITS_NM]
-    assert len(gen.meta["spec_toml"]) == 3
+    assert len(gen.meta["spec_toml"]) == 1 and gen.meta["channels"] == 3
 
 
 def test_v1_and_v2_paper_tops_compute_alike():

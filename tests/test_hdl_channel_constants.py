@@ -202,24 +202,27 @@ def test_im_limit_ports_only_with_port_state():
     assert im.vmin.shape() == im.vmax.shape() == plan.r.shape()
 
 
-def test_fuzzypi3_channels_3_is_the_three_joints_on_one_core():
-    """fuzzypi3 --channels 3: one core, the per-joint torque limits in its table, each joint's
-    plan the side-by-side fuzzypi3's own."""
+def test_fuzzypi3_is_the_three_joints_on_one_core():
+    """fuzzypi3: one core, the per-joint torque limits in its table, each joint's plan that
+    of the golden scenario's joint (golden.scenario.joint_plans), one TS-FIM."""
+    from golden.scenario import joint_plans
     from hdl_gen.generate import build
 
-    side = build("fuzzypi3", arch="oneshot", n=8, t=4)
-    one = build("fuzzypi3", arch="oneshot", n=8, t=4, channels=3)
+    joints = joint_plans(n=8, t=4)
+    one = build("fuzzypi3", arch="oneshot", n=8, t=4)
+    assert one.verilog == build("fuzzypi3", arch="oneshot", n=8, t=4, channels=3).verilog
     assert one.name == "fuzzypi3_os_c3_n8_t4" and one.meta["channels"] == 3
     assert [p["name"] for p in one.meta["ports"] if p["direction"] == "in"] == [
         "clk", "rst", "in_valid", "in_ch", "ysp", "y"]
     limits = one.meta["channel_limits"]
-    assert limits["vmin_q"] == [p["vmin_q"] for p in side.meta["plan"]]
-    assert limits["vmax_q"] == [p["vmax_q"] for p in side.meta["plan"]]
+    assert limits["vmin_q"] == [p.im.vmin_q for p in joints]
+    assert limits["vmax_q"] == [p.im.vmax_q for p in joints]
     assert len(set(limits["vmax_q"])) == 2           # joint 1's limits differ
     (text,) = one.meta["spec_toml"]
     plans = make_channel_plans(loads_system(text), 3)
     for j, p in enumerate(plans):
-        assert json.loads(json.dumps(p.summary())) == {
-            k: side.meta["plan"][j][k] for k in p.summary()}
-    # the TS-FIM is built once: one third of the side-by-side's multipliers
-    assert one.meta["multipliers"] * 3 == side.meta["multipliers"]
+        assert json.loads(json.dumps(p.summary())) == json.loads(json.dumps(
+            joints[j].summary()))
+    # the TS-FIM is built once: the multipliers of one controller
+    assert one.meta["multipliers"] == build("fuzzypi", arch="oneshot", n=8,
+                                            t=4).meta["multipliers"]

@@ -358,13 +358,13 @@ def test_cli_channels_of_another_design_is_one_line(tmp_path, design):
 
 
 def test_cli_fuzzypi3_channels_other_than_3_is_one_line(tmp_path):
-    """fuzzypi3 takes --channels 1 (side by side) or 3 (one core), nothing else."""
+    """fuzzypi3 is the three joints on one core: --channels 3 or nothing."""
     proc = _cli("generate", "--design", "fuzzypi3", "--n", "8", "--t", "4", "--channels", "4",
                 "-o", str(tmp_path))
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "--channels" in lines[0] and "fuzzypi3" in lines[0]
-    assert "1 (three controllers side by side) or 3" in lines[0]
+    assert "must be 3 (the three joints on one time-multiplexed core), not 4" in lines[0]
     assert not list(tmp_path.iterdir())
 
 

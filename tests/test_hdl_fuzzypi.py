@@ -299,7 +299,7 @@ def test_im_rejects_bad_plan():
 
 
 # --------------------------------------------------------------------------------------------
-# FuzzyPI and FuzzyPI3 against the golden model, cycle by cycle
+# FuzzyPI against the golden model, cycle by cycle
 
 def controller_stimulus(plan, count, seed):
     """ysp, y, in_valid, rst per cycle: random levels, steps that saturate x0 and x1, long runs
@@ -516,39 +516,8 @@ def test_fuzzypi_latency_is_measured(arch):
     assert edges[0][1] == int(golden_fuzzypi.run(plan, [40 << plan.n], [0])["r"][0]) != 0
 
 
-@pytest.mark.parametrize("arch,count", [("oneshot", 80), ("pipeline", 150)])
-def test_fuzzypi3_against_golden(arch, count):
-    from golden.setpoints import TORQUE_LIMITS_NM
-    from hdl_gen.fuzzypi import FuzzyPI3
-    # three different small controllers, each with the torque limits of its joint (docs/spec.md §6)
-    plans = tuple(controller_system_plan(random_spec(20 + j, n=10, t=4, f_range=(2, 4)).replace(
-        kp=4.0, ki=0.5, vmin=lo, vmax=hi)) for j, (lo, hi) in enumerate(TORQUE_LIMITS_NM))
-    dut = FuzzyPI3(plans=plans, arch=arch)
-    assert dut.latency == (1 if arch == "oneshot" else 5)
-    extra = 8
-    stim = [controller_stimulus(p, count, seed=j) for j, p in enumerate(plans)]
-    valid, rst = stim[0][2], stim[0][3]
-    inputs = {"in_valid": valid, "rst": rst}
-    for j in range(3):
-        inputs[f"ysp{j}"] = stim[j][0]
-        inputs[f"y{j}"] = stim[j][1]
-    got = run_controller(dut, inputs, ("out_valid", "r0", "r1", "r2"), count, extra)
-    for j in range(3):
-        ov, rr = expected_outputs(plans[j], dut.latency, stim[j][0], stim[j][1], valid, rst,
-                                  extra)
-        assert got["out_valid"] == ov
-        assert got[f"r{j}"] == rr, j
-    # joint 1 has its own, wider limits
-    assert plans[1].im.vmax_q > plans[0].im.vmax_q
-    assert plans[1].im.vmax_q in got["r1"] or plans[1].im.vmin_q in got["r1"]
-    assert max(got["r0"]) <= plans[0].im.vmax_q and max(got["r2"]) <= plans[2].im.vmax_q
-
-
 def test_fuzzypi_rejects_bad_parameters():
-    from hdl_gen.fuzzypi import FuzzyPI, FuzzyPI3
+    from hdl_gen.fuzzypi import FuzzyPI
     plan = controller_system_plan(paper_controller(n=8, t=4))
     assert_rejects(TypeError, "plan must be a GeneralControllerPlan", lambda: FuzzyPI(plan=plan.ipm))
     assert_rejects(ValueError, "arch must be one of", lambda: FuzzyPI(plan=plan, arch="fast"))
-    assert_rejects(ValueError, "exactly three", lambda: FuzzyPI3(plans=(plan, plan)))
-    assert_rejects(TypeError, r"plans\[1\] must be a GeneralControllerPlan",
-                   lambda: FuzzyPI3(plans=(plan, plan.im, plan)))

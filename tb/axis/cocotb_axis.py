@@ -7,8 +7,18 @@ Pause generators give random ``tvalid`` gaps (source) and random ``tready`` back
 (sink). Every result is compared, in order, with the golden model
 (``golden.general.model.evaluate`` with the design's divider, for a TS-FIMM, whose meta data
 has a ``general`` entry, of the spec ``TB_SPEC`` or its general form on every output;
-``golden.fuzzypi.run``/``run3`` of the plans a Fuzzy-PI's ``system`` entry states) applied to the accepted samples; counts sent, accepted and received must be equal and
-frame boundaries (``tlast``) must come through unchanged.
+``golden.fuzzypi.run`` of the plans a Fuzzy-PI's ``system`` entry states) applied to the
+accepted samples; counts sent, accepted and received must be equal and frame boundaries
+(``tlast``) must come through unchanged.
+
+A ``--channels C`` top (``fuzzypi --channels C``, ``fuzzypi3``) carries the channel on TID: the
+source sends each sample's channel on ``s_axis_tid`` (random orders with back-to-back repeats,
+round-robin, and now and then a tag >= C where the TID can hold one), every result's
+``m_axis_tid`` is compared with the golden channel, and the expectation is
+``golden.fuzzypi.run_channels`` with one plan per channel. A sample with a tag >= C is accepted
+and ignored (no result); the bench ends every frame on a present channel, so the frames that
+come out are the frames sent without their absent samples, and it counts ``absent``:
+accepted = received + absent.
 
 The ``tdata`` layout is read from the generator's meta data (``meta["axis"]``), never assumed.
 Configuration: :mod:`tb.config` (``TB_META``, ``TB_DESIGN``, ``TB_N``, ``TB_T``, ``TB_SPEC``,
@@ -74,15 +84,16 @@ def unpack(layout, data: bytes) -> dict:
 
 # --- golden model over the accepted samples -----------------------------------------------------
 
-def golden_outputs(design, plan, cols, *, divider="binary32", ports=None) -> dict:
-    """Results of the accepted samples ``cols`` (one per beat), from reset.
+def golden_outputs(design, plan, cols, *, divider="binary32", ports=None, channels=1) -> dict:
+    """Results of the accepted samples ``cols`` (one per beat), from reset (a channel top: of
+    the samples whose ``in_ch`` is below ``channels``, with ``out_ch``).
 
     Parameters
     ----------
     design : str
         ``tsfimm``, ``fuzzypi`` or ``fuzzypi3``.
     plan : GeneralControllerPlan, tuple of GeneralControllerPlan or GeneralPlan
-        The width plan (one per joint for ``fuzzypi3``; a general system's GeneralPlan, that
+        The width plan (one per channel of a channel top; a general system's GeneralPlan, that
         of every ``tsfimm``, when ``ports`` is given).
     cols : dict
         Input port name -> raw integers.
@@ -90,19 +101,20 @@ def golden_outputs(design, plan, cols, *, divider="binary32", ports=None) -> dic
         The TS-FIM divider the top was generated with (``binary32`` or ``fixed``).
     ports : sequence of str or None
         The output ports of a general system, else None.
+    channels : int
+        C of a ``--channels C`` top (``cols["in_ch"]`` the tags), 1 otherwise.
     """
     if ports is not None:
         raw = np.stack([np.asarray(cols[f"x{i}"], dtype=np.int64) for i in range(plan.k)],
                        axis=1)
         vd = evaluate(plan, raw, divider=divider)["vd"]
         return {p: vd[:, o] for o, p in enumerate(ports)}
-    if design == "fuzzypi":
-        return {"r": golden_fuzzypi.run(plan, cols["ysp"], cols["y"], divider=divider)["r"]}
-    plans = plan
-    ysp = np.stack([cols[f"ysp{j}"] for j in range(3)], axis=1)
-    y = np.stack([cols[f"y{j}"] for j in range(3)], axis=1)
-    r = golden_fuzzypi.run3(plans, ysp, y, divider=divider)["r"]
-    return {f"r{j}": r[:, j] for j in range(3)}
+    if channels > 1:
+        out = golden_fuzzypi.run_channels(plan, cols["in_ch"], cols["ysp"], cols["y"],
+                                          channels=channels, divider=divider)
+        taken = out["valid"].astype(bool)
+        return {"r": out["r"][taken], "out_ch": out["ch"][taken]}
+    return {"r": golden_fuzzypi.run(plan, cols["ysp"], cols["y"], divider=divider)["r"]}
 
 
 def _general(cfg):
@@ -124,22 +136,18 @@ def _general(cfg):
 
 def _plan(cfg):
     """The plans of a Fuzzy-PI top: those the generator states (``meta["system"]``, the v2
-    texts of ``spec_toml``), one per joint for ``fuzzypi3``."""
+    texts of ``spec_toml``), one per channel of a channel top."""
     if "system" not in cfg.meta:
         raise RuntimeError("the meta data of a Fuzzy-PI top must have a 'system' entry")
     plans = cfg.system_plans()
-    return plans if cfg.design == "fuzzypi3" else plans[0]
+    return plans if int(cfg.meta.get("channels", 1)) > 1 else plans[0]
 
 
 def _input_ranges(cfg, plan):
     if "general" in cfg.meta:
         return {f"x{i}": plan.x for i in range(plan.k)}
-    plans = plan if cfg.design == "fuzzypi3" else (plan,)
-    if cfg.design == "fuzzypi":
-        return {"ysp": plans[0].ipm.y, "y": plans[0].ipm.y}
-    rng = {f"ysp{j}": p.ipm.y for j, p in enumerate(plans)}
-    rng.update({f"y{j}": p.ipm.y for j, p in enumerate(plans)})
-    return rng
+    first = plan[0] if isinstance(plan, tuple) else plan
+    return {"ysp": first.ipm.y, "y": first.ipm.y}
 
 
 # --- pause patterns ---------------------------------------------------------------------------
@@ -181,6 +189,12 @@ class Bench:
             assert [f["name"] for f in self.m_layout] == list(self.ports)
             assert [f["name"] for f in self.s_layout] == [f"x{i}" for i in range(self.plan.k)]
         self.ranges = _input_ranges(self.cfg, self.plan)
+        # a channel top: C and the TID's bits (the generator's port list)
+        self.channels = int(self.meta.get("channels", 1))
+        self.tid = next((int(p["width"]) for p in self.meta["ports"]
+                         if p["name"] == "s_axis_tid"), 0)
+        assert (self.tid > 0) == (self.channels > 1), (self.tid, self.channels)
+        self.beat_bytes = sum(f["bits"] for f in self.s_layout) // 8
         for name in ("cocotb.s_axis", "cocotb.m_axis", "cocotb"):
             logging.getLogger(name).setLevel(logging.WARNING)
         # reset is not connected to the cocotbext-axi models: the bench drives aresetn itself
@@ -198,6 +212,9 @@ class Bench:
             await RisingEdge(self.dut.aclk)
         self.dut.aresetn.value = 1
         await RisingEdge(self.dut.aclk)
+        # a channel top clears its state memories first (s_axis_tready low meanwhile)
+        for _ in range(int(self.meta.get("clear_cycles", 0))):
+            await RisingEdge(self.dut.aclk)
 
     def stimulus(self, rng, count) -> dict:
         """Random samples: half uniform over each input's range, half near 0 (small errors).
@@ -215,17 +232,62 @@ class Bench:
             hold[0] = False
             src = np.maximum.accumulate(np.where(hold, 0, np.arange(count)))
             cols = {k: v[src] for k, v in cols.items()}
+        if self.tid:
+            from tb.fuzzypi.cocotb_channels import channel_stimulus
+
+            q = self.ranges["y"]
+            ch = channel_stimulus(rng, count, self.channels, q.min_int, q.max_int)["in_ch"]
+            if (1 << self.tid) > self.channels:     # more absent tags than the 1 % there
+                absent = rng.random(count) < 0.04
+                ch[absent] = rng.integers(self.channels, 1 << self.tid, int(absent.sum()))
+            ch[-1] %= self.channels                 # a frame ends on a present channel
+            cols["in_ch"] = ch
+        return cols
+
+    def present(self, cols) -> np.ndarray:
+        """The samples that give a result: all, or those of a channel below C."""
+        count = len(next(iter(cols.values())))
+        if not self.tid:
+            return np.ones(count, dtype=bool)
+        return np.asarray(cols["in_ch"]) < self.channels
+
+    def _frame(self, part):
+        data = pack(self.s_layout, {k: v for k, v in part.items() if k != "in_ch"})
+        if not self.tid:
+            return AxiStreamFrame(data)
+        return AxiStreamFrame(data, tid=[int(c) for c in part["in_ch"]
+                                         for _ in range(self.beat_bytes)])
+
+    def unpack_beats(self, layout, frames, tag) -> dict:
+        """The columns of ``frames`` (their ``tdata`` by ``layout``; a channel top's TID per
+        beat as column ``tag``)."""
+        cols = unpack(layout, b"".join(bytes(f.tdata) for f in frames))
+        if self.tid:
+            beat = sum(x["bits"] for x in layout) // 8
+            ids = []
+            for f in frames:
+                beats = len(f.tdata) // beat
+                t = f.tid
+                ids += [int(t)] * beats if isinstance(t, int) else \
+                    [int(t[k * beat]) for k in range(beats)]
+            cols[tag] = np.asarray(ids, dtype=np.int64)
         return cols
 
     def frames(self, rng, cols, *, max_beats):
-        """Split the samples into frames of 1..``max_beats`` beats (tlast on the last)."""
+        """Split the samples into frames of 1..``max_beats`` beats (tlast on the last; on a
+        channel top the last beat is a present channel, so every frame gives results);
+        returns the frames and the results each gives."""
         count = len(next(iter(cols.values())))
+        present = self.present(cols)
+        assert present[-1] or not self.tid, "the last sample must be of a present channel"
         frames, lengths, i = [], [], 0
         while i < count:
             k = min(count - i, int(rng.integers(1, max_beats + 1)))
+            while not present[i + k - 1]:
+                k += 1
             part = {n: v[i:i + k] for n, v in cols.items()}
-            frames.append(AxiStreamFrame(pack(self.s_layout, part)))
-            lengths.append(k)
+            frames.append(self._frame(part))
+            lengths.append(int(present[i:i + k].sum()))
             i += k
         return frames, lengths
 
@@ -252,7 +314,7 @@ class Bench:
     def golden(self, cols) -> dict:
         """:func:`golden_outputs` of this design for the accepted samples ``cols``."""
         return golden_outputs(self.cfg.design, self.plan, cols, divider=self.divider,
-                              ports=self.ports)
+                              ports=self.ports, channels=self.channels)
 
     def compare(self, name, accepted_cols, received_cols, *, expected=None):
         """Mismatches of the received results against the golden model of ``accepted_cols``."""
@@ -276,7 +338,8 @@ class Bench:
         self.source.set_pause_generator(src_pause)
         self.sink.set_pause_generator(sink_pause)
         frames, lengths = self.frames(rng, cols, max_beats=max_beats)
-        count = sum(lengths)
+        count = len(next(iter(cols.values())))
+        absent = count - sum(lengths)
         t0 = get_sim_time("ns")
         for f in frames:
             await self.source.send(f)
@@ -288,8 +351,8 @@ class Bench:
         for _ in range(self.latency + 4):
             await RisingEdge(self.dut.aclk)
         extra = self.sink.count() + self.accepted.count()
-        acc_cols = unpack(self.s_layout, b"".join(bytes(f.tdata) for f in acc))
-        got_cols = unpack(self.m_layout, b"".join(bytes(f.tdata) for f in got))
+        acc_cols = self.unpack_beats(self.s_layout, acc, "in_ch")
+        got_cols = self.unpack_beats(self.m_layout, got, "out_ch")
         for port, v in cols.items():
             assert np.array_equal(acc_cols[port], v), f"{name}: the core accepted other samples " \
                                                       f"than were sent ({port})"
@@ -297,13 +360,13 @@ class Bench:
         got_lengths = [len(f.tdata) // (sum(x["bits"] for x in self.m_layout) // 8) for f in got]
         counts = {"stream": name, "sent": count,
                   "accepted": len(next(iter(acc_cols.values()))),
-                  "received": len(next(iter(got_cols.values()))),
+                  "received": len(next(iter(got_cols.values()))), "absent": absent,
                   "mismatches": len(bad), "frames": len(frames),
                   "frames_match": got_lengths == lengths, "extra_beats": extra,
                   "cycles": cycles, "checked_valid": len(next(iter(got_cols.values())))}
         self.record(**counts)
         assert not bad, f"{name}: {len(bad)} mismatches, first: " + "; ".join(bad[:5])
-        assert counts["sent"] == counts["accepted"] == counts["received"], counts
+        assert counts["sent"] == counts["accepted"] == counts["received"] + absent, counts
         assert extra == 0, f"{name}: {extra} beats after the stream (duplicates)"
         assert got_lengths == lengths, f"{name}: frame boundaries (tlast) changed"
         self.dut._log.info("%s: %d samples in %d frames over %d cycles, 0 mismatches", name,
@@ -322,11 +385,12 @@ async def _bench(dut):
 @cocotb.test()
 async def one_sample_per_clock(dut):
     """No pause on either side: one frame of samples is accepted on consecutive clocks and the
-    results leave on consecutive clocks (initiation interval 1, no stall)."""
+    results leave on consecutive clocks (initiation interval 1, no stall): each result exactly
+    ``latency`` clocks after its sample (a channel top: the sample of a present channel)."""
     bench = await _bench(dut)
     count = max(200, 4 * bench.depth)
     cols = bench.stimulus(bench.cfg.rng(1), count)
-    s_fire, m_fire, stall = [], [], [0]
+    a_fire, s_fire, m_fire, stall = [], [], [], [0]
 
     async def watch():
         cyc = 0
@@ -335,7 +399,9 @@ async def one_sample_per_clock(dut):
             await ReadOnly()
             cyc += 1
             if dut.s_axis_tvalid.value and dut.s_axis_tready.value:
-                s_fire.append(cyc)
+                a_fire.append(cyc)
+                if not bench.tid or int(dut.s_axis_tid.value) < bench.channels:
+                    s_fire.append(cyc)
             elif dut.s_axis_tvalid.value:
                 stall[0] += 1
             if dut.m_axis_tvalid.value and dut.m_axis_tready.value:
@@ -344,12 +410,13 @@ async def one_sample_per_clock(dut):
     watcher = cocotb.start_soon(watch())
     await bench.stream("one_per_clock", cols, max_beats=count)
     watcher.cancel()
-    assert len(s_fire) == len(m_fire) == count
-    assert s_fire[-1] - s_fire[0] == count - 1, "the input stalled"
-    assert m_fire[-1] - m_fire[0] == count - 1, "the output had gaps"
+    assert len(a_fire) == count and len(s_fire) == len(m_fire) == int(bench.present(cols).sum())
+    assert a_fire[-1] - a_fire[0] == count - 1, "the input stalled"
     assert stall[0] == 0, f"s_axis_tready was low for {stall[0]} clocks with tvalid high"
     assert m_fire[0] - s_fire[0] == bench.latency, \
         f"first result {m_fire[0] - s_fire[0]} clocks after its sample, meta says {bench.latency}"
+    late = [(a, b) for a, b in zip(s_fire, m_fire) if b - a != bench.latency]
+    assert not late, f"{len(late)} results not {bench.latency} clocks after their sample: {late[:3]}"
 
 
 @cocotb.test()
@@ -427,17 +494,17 @@ async def reset_mid_stream(dut):
         await RisingEdge(dut.aclk)
     acc = [bench.accepted.recv_nowait() for _ in range(bench.accepted.count())]
     got = [bench.sink.recv_nowait() for _ in range(bench.sink.count())]
-    assert len(acc) == count, f"{len(acc)} of {count} samples accepted"
+    assert len(acc) == len(frames), f"{len(acc)} of {len(frames)} frames accepted"
     bounds = [-1.0] + resets + [float("inf")]
     lost_total, checked, bad = 0, 0, []
     for seg in range(len(bounds) - 1):
         lo, hi = bounds[seg], bounds[seg + 1]
         a = [f for f in acc if lo < f.sim_time_end <= hi]
         g = [f for f in got if lo < f.sim_time_end <= hi]
-        a_cols = unpack(bench.s_layout, b"".join(bytes(f.tdata) for f in a))
-        g_cols = unpack(bench.m_layout, b"".join(bytes(f.tdata) for f in g))
+        a_cols = bench.unpack_beats(bench.s_layout, a, "in_ch")
+        g_cols = bench.unpack_beats(bench.m_layout, g, "out_ch")
         expected = bench.golden(a_cols)
-        lost = len(a) - len(g)
+        lost = int(bench.present(a_cols).sum()) - len(g)
         last = seg == len(bounds) - 2
         assert (lost == 0) if last else (0 <= lost <= bench.depth), \
             f"segment {seg}: {len(a)} accepted, {len(g)} out"
@@ -446,7 +513,8 @@ async def reset_mid_stream(dut):
         bad += bench.compare(f"reset segment {seg}", a_cols, g_cols,
                              expected={k: v[:len(g)] for k, v in expected.items()})
     assert lost_total > 0, "no sample was in flight at any reset"
-    bench.record(stream="reset_mid_stream", sent=count, accepted=len(acc), received=len(got),
-                 lost_at_reset=lost_total, resets=len(resets), mismatches=len(bad),
+    absent = count - int(bench.present(cols).sum())
+    bench.record(stream="reset_mid_stream", sent=count, accepted=count, received=len(got),
+                 absent=absent, lost_at_reset=lost_total, resets=len(resets), mismatches=len(bad),
                  checked_valid=checked)
     assert not bad, f"{len(bad)} mismatches, first: " + "; ".join(bad[:5])

@@ -3,13 +3,14 @@
 =========================  ===============================================================
 selection                  configurations
 =========================  ===============================================================
-:data:`CI_CONFIGS`         TS-FIMM-P N = 8, T = 4 on Icarus; Fuzzy-PI-P N = 8, T = 10 on
+:data:`CI_CONFIGS`         TS-FIMM-P N = 8, T = 4 and the three-joint channel core (TID) on
+                           Icarus; Fuzzy-PI-P N = 8, T = 10 on
                            Verilator; two general systems on Verilator: the 3-input
                            ``specs/sparse_3in.toml`` one-shot and the two-output
                            ``specs/two_outputs.toml`` pipelined with ``--divider binary32``
 :data:`SLOW_CONFIGS`       tsfimm (T = 4) and fuzzypi (T = 10), both variants, N in {8, 16};
-                           fuzzypi3 pipeline N = 8; a TS-FIMM with every cut (latency 8); on
-                           both simulators
+                           fuzzypi3 (the three joints on one core, TID the channel) pipeline
+                           N = 8; a TS-FIMM with every cut (latency 8); on both simulators
 =========================  ===============================================================
 """
 
@@ -65,6 +66,7 @@ GENERAL_CONFIGS = [AxisConfig("tsfimm", "oneshot", None, None, "verilator",
                               spec="specs/two_outputs.toml", divider="binary32")]
 
 CI_CONFIGS = [AxisConfig("tsfimm", "pipeline", 8, 4, "icarus"),
+              AxisConfig("fuzzypi3", "pipeline", 8, 10, "icarus"),
               AxisConfig("fuzzypi", "pipeline", 8, 10, "verilator")] + GENERAL_CONFIGS[1:]
 
 SLOW_CONFIGS = [c for c in (
@@ -119,8 +121,10 @@ def check_streams(result, streams) -> None:
     for name, s in streams.items():
         assert s["mismatches"] == 0 and s["checked_valid"] > 0, s
         assert s["sent"] == s["accepted"], s
+        # a channel top: the samples of absent channels (tags >= C) give no result
+        absent = s.get("absent", 0)
         if name == "reset_mid_stream":
-            assert s["received"] + s["lost_at_reset"] == s["accepted"], s
+            assert s["received"] + s["lost_at_reset"] + absent == s["accepted"], s
         else:
-            assert s["accepted"] == s["received"] and s["frames_match"], s
+            assert s["accepted"] == s["received"] + absent and s["frames_match"], s
             assert s["extra_beats"] == 0, s

@@ -27,3 +27,28 @@ def test_axis(cfg):
     print(f"{cfg.id}: " + ", ".join(
         f"{k} {s['sent']} sent / {s['received']} received" for k, s in streams.items())
         + f"; build {handle['build_seconds']:.1f} s, run {result.seconds:.1f} s")
+
+
+def test_axis_bench_checks_the_channel(tmp_path):
+    """The bench on a channel top whose m_axis_tid is stuck at 0 (the rest of the generated
+    Verilog unchanged): the results of channels 1 and 2 come with the wrong TID, and the
+    tests that compare results fail."""
+    import dataclasses
+
+    from tb.axis.configs import AxisConfig, SAMPLES
+    from tb.launch import build, generate, run
+
+    cfg = AxisConfig("fuzzypi3", "pipeline", 8, 10, "icarus")
+    design = generate(cfg.design, arch=cfg.arch, n=cfg.n, t=cfg.t, interface="axis")
+    good = "assign m_axis_tid = r_data[17:16];"
+    assert design.verilog.count(good) == 1
+    stuck = dataclasses.replace(design, verilog=design.verilog.replace(
+        good, "assign m_axis_tid = 2'h0;"))
+    handle = build(stuck, sim="icarus", build_dir=tmp_path / "stuck")
+    long_, short = SAMPLES["icarus"]
+    result = run(handle, test_module="tb.axis.cocotb_axis", quiet=True, check=False,
+                 env={"TB_DESIGN": cfg.design, "TB_ARCH": cfg.arch, "TB_N": 8, "TB_T": 10,
+                      "TB_SPEC": "", "TB_SEED": 5, "TB_RANDOM": long_, "TB_SHORT": short})
+    assert len(result.tests) == 6
+    assert set(result.failed) >= {"one_sample_per_clock", "long_random_stream",
+                                  "reset_mid_stream"}, result.failed

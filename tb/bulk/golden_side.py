@@ -6,7 +6,7 @@ golden model or is shown not to change the function:
 - ``n``, ``t``, ``spec`` make the system (a v2 spec, or the general form of a v1 spec or of
   the paper's controller) whose plan the golden model evaluates;
 - ``design`` chooses the golden function (``golden.general.model.evaluate`` for a TS-FIMM;
-  ``golden.fuzzypi.run`` or ``run3`` for a Fuzzy-PI, ``run_channels`` for one with
+  ``golden.fuzzypi.run`` for a Fuzzy-PI, ``run_channels`` for one with
   ``channels`` > 1); ``arch``, ``stages``, ``fmax`` and ``target`` only place registers, and the harness
   takes the latency from the generator's meta data; ``name`` only names the module; ``rules``
   chooses how the rules are computed, with the same output bit for bit by its definition (the
@@ -20,7 +20,7 @@ evaluated by ``golden.general.model.evaluate`` on every output port (``vd`` or `
 with the generator's ``divider`` (``fixed``, or ``binary32`` for a ``wtaver`` system), and the
 system built here is checked against the one the generator wrote into its meta data
 (``spec_toml``), so the two sides cannot silently model different systems. A
-``fuzzypi``/``fuzzypi3`` (a ``system`` entry) runs ``golden.fuzzypi.run`` on
+``fuzzypi``/``fuzzypi3`` (a ``system`` entry) runs ``golden.fuzzypi.run`` (``run_channels``) on
 ``golden.general.plan.make_system_plan`` of the v2 texts of ``spec_toml``, with the generator's
 divider.
 """
@@ -52,9 +52,7 @@ class UnknownOption(ValueError):
 def _golden_function(design: str, channels: int = 1):
     from golden import fuzzypi
 
-    if channels > 1:
-        return fuzzypi.run_channels
-    return {"fuzzypi": fuzzypi.run, "fuzzypi3": fuzzypi.run3}[design]
+    return fuzzypi.run_channels if channels > 1 else fuzzypi.run
 
 
 @dataclasses.dataclass(frozen=True)
@@ -226,12 +224,6 @@ def respond(cfg: GoldenConfig, valid: np.ndarray, inputs: dict, state=None):
         out = fuzzypi.run_channels(cfg.plans, inputs["in_ch"], inputs["ysp"], inputs["y"],
                                    valid, state=state, **extra)
         return {"out_ch": out["ch"], "r": out["r"]}, state
-    if cfg.design == "fuzzypi":
-        state = fuzzypi.FuzzyPIState() if state is None else state
-        out = fuzzypi.run(cfg.plans[0], inputs["ysp"], inputs["y"], valid, state=state, **extra)
-        return {"r": out["r"]}, state
-    states = [fuzzypi.FuzzyPIState() for _ in range(3)] if state is None else state
-    ysp = np.stack([inputs[f"ysp{j}"] for j in range(3)], axis=1)
-    y = np.stack([inputs[f"y{j}"] for j in range(3)], axis=1)
-    out = fuzzypi.run3(cfg.plans, ysp, y, valid, states=states, **extra)
-    return {f"r{j}": np.ascontiguousarray(out["r"][:, j]) for j in range(3)}, states
+    state = fuzzypi.FuzzyPIState() if state is None else state
+    out = fuzzypi.run(cfg.plans[0], inputs["ysp"], inputs["y"], valid, state=state, **extra)
+    return {"r": out["r"]}, state

@@ -132,8 +132,7 @@ def report_markdown(rows, *, command, load, started) -> str:
              "`vd_<name>` per output) = 0 whenever `out_valid` = 0 (docs/numerics.md);",
              "- **hold_when_idle** (Fuzzy-PI): `r` holds its value whenever `out_valid` = 0, "
              "except right after a reset, which clears it (docs/fuzzypi.md);",
-             "- **accumulator_bounds** (Fuzzy-PI): every `r` in [vmin_q, vmax_q] of its "
-             "joint's plan.", ""]
+             "- **accumulator_bounds** (Fuzzy-PI): `r` in [vmin_q, vmax_q] of the plan.", ""]
     if any("channel_order" in good.properties for good, _ in rows):
         lines += [
             "A `--channels C` top (docs/channels.md) has its own set, the sample taken being "

@@ -9,15 +9,15 @@
 - ``reset``: ``out_valid`` is 0 in the cycle after a reset cycle;
 - ``zero_when_idle`` (TS-FIMM, any system): every output port (``vd``, or ``vd_<name>`` per
   output, docs/numerics.md §8) is 0 on every cycle where ``out_valid`` is 0;
-- ``hold_when_idle`` (Fuzzy-PI, Fuzzy-PI3): ``r`` keeps its value on every cycle where
+- ``hold_when_idle`` (Fuzzy-PI): ``r`` keeps its value on every cycle where
   ``out_valid`` is 0 (except right after a reset, which clears it);
-- ``accumulator_bounds`` (Fuzzy-PI, Fuzzy-PI3): every ``r`` lies in ``[vmin_q, vmax_q]`` of its
-  joint's plan, on every cycle.
+- ``accumulator_bounds`` (Fuzzy-PI): ``r`` lies in ``[vmin_q, vmax_q]`` of the plan, on
+  every cycle.
 
 None of them depends on what the multipliers compute, so k-induction closes them at a depth of
 ``latency + 2`` without constraining the datapath.
 
-A ``--channels C`` top (``fuzzypi --channels C``, ``fuzzypi3 --channels 3``, docs/channels.md)
+A ``--channels C`` top (``fuzzypi --channels C``, ``fuzzypi3``, docs/channels.md)
 has its own set (:func:`channel_wrapper`), the sample taken being ``in_valid & in_ready &
 in_ch < C``:
 
@@ -44,8 +44,7 @@ __all__ = ["PROPERTIES", "CHANNEL_PROPERTIES", "properties_of", "proof_depth", "
 
 #: Property names per design kind.
 PROPERTIES = {"tsfimm": ("latency", "reset", "zero_when_idle"),
-              "fuzzypi": ("latency", "reset", "hold_when_idle", "accumulator_bounds"),
-              "fuzzypi3": ("latency", "reset", "hold_when_idle", "accumulator_bounds")}
+              "fuzzypi": ("latency", "reset", "hold_when_idle", "accumulator_bounds")}
 
 #: Property names of a ``--channels C`` top.
 CHANNEL_PROPERTIES = ("latency", "reset", "channel_order", "hold_when_idle", "channel_bounds",

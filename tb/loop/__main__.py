@@ -24,7 +24,7 @@ import time
 from golden.plant import SAMPLE_PERIOD
 from golden.setpoints import total_samples
 from tb.loop.mutant import MUTANTS
-from tb.loop.runner import ARCHS, CHANNELS, ENGINES, run_loop
+from tb.loop.runner import ARCHS, ENGINES, run_loop
 from tb.loop.settings import DEFAULT_MUTATE_AT, LoopSettings
 
 __all__ = ["DEFAULT_REPORT", "samples_for", "main"]
@@ -78,9 +78,6 @@ def _parser():
                     help="direct: the Verilated top called through ctypes (tb.loop.direct, "
                          "the default on verilator); cocotb: through the cocotb scheduler "
                          "(the only one on icarus)")
-    ap.add_argument("--channels", type=int, choices=CHANNELS, default=3,
-                    help="3 (default): the three joints on one time-multiplexed core "
-                         "(fuzzypi3 --channels 3); 1: three controllers side by side")
     ap.add_argument("--quiet", action="store_true",
                     help="simulator output to test.log in the build directory")
     return ap
@@ -113,7 +110,7 @@ def main(argv=None) -> int:
               f"{args.sim}, N = {args.n}, T = {args.t}", flush=True)
         run = run_loop(sim=args.sim, arch=arch, n=args.n, t=args.t, settings=settings,
                        tag="robot", verilog_mutant=args.verilog_mutant, quiet=args.quiet,
-                       engine=engine, channels=args.channels)
+                       engine=engine)
         runs.append(run)
         r = run.record
         if r is None:

@@ -58,34 +58,11 @@ _PROGRESS = 100_000
 def check_same_controllers(meta: dict, plans) -> None:
     """Fail unless the generated top holds the golden loop's three controllers.
 
-    Compares, per joint, the system the generator was given (``meta["spec_toml"]``, the v2
-    text) and the IPM and IM formats of the plan it used (``meta["plan"]``) with the golden
-    loop's plans (``golden.plan.GeneralControllerPlan``).
+    The top's one system with the joints' ``[[fuzzypi.channels]]`` entries
+    (``meta["spec_toml"]``) must give, channel by channel, the golden loop's system, kp..vmax
+    and width plan (``golden.plan.GeneralControllerPlan``), and its table of limits
+    (``meta["channel_limits"]``) must hold the golden loop's.
     """
-    from golden.general.spec_toml import to_toml
-
-    if int(meta.get("channels", 1)) > 1:
-        return _check_same_channels(meta, plans)
-    specs = meta.get("spec_toml")
-    summary = meta.get("plan")
-    assert isinstance(specs, list) and len(specs) == JOINTS, \
-        f"meta must hold {JOINTS} joint specs, not {specs!r:.80}"
-    assert isinstance(summary, list) and len(summary) == JOINTS, \
-        f"meta must hold {JOINTS} joint plans, not {summary!r:.80}"
-    for j, plan in enumerate(plans):
-        assert specs[j] == to_toml(plan.system), \
-            f"joint {j}: the generated top's spec differs from the golden loop's"
-        golden = json.loads(json.dumps(plan.summary()))
-        stated = {k: summary[j].get(k) for k in golden}
-        assert stated == golden, (f"joint {j}: the generated top's plan {stated} "
-                                  f"differs from the golden loop's {golden}")
-
-
-def _check_same_channels(meta: dict, plans) -> None:
-    """:func:`check_same_controllers` of a three-channel top (``fuzzypi3 --channels 3``): its
-    one system with the joints' ``[[fuzzypi.channels]]`` entries gives, channel by channel, the
-    golden loop's system, kp..vmax and width plan, and its table of limits (``meta
-    ["channel_limits"]``) holds the golden loop's."""
     from golden.general.plan import make_channel_plans
     from golden.general.spec_toml import loads_system, pi_channels
     from golden.spec import PI_KEYS

@@ -1,14 +1,10 @@
 """RTL in the loop without cocotb: the Verilated three-joint top called through ctypes.
 
 The top is built as a shared library by :mod:`tb.bulk.verilated`. On the three joints'
-time-multiplexed core (``fuzzypi3 --channels 3``, :class:`ChannelDriver`) each plant sample is
-three valid cycles (joints 0, 1, 2) followed by ``latency - 1`` idle ones, and every cycle is
+time-multiplexed core (``fuzzypi3``, three channels, :class:`ChannelDriver`) each plant sample
+is three valid cycles (joints 0, 1, 2) followed by ``latency - 1`` idle ones, and every cycle is
 checked (``out_valid`` on exactly the three result cycles, ``out_ch``, ``r`` held between
-results, ``in_ready``). On the side-by-side top (``fuzzypi3``, :class:`JointsDriver`) each
-plant sample is one valid cycle followed by ``latency - 1`` idle ones (the generator's
-latency), as in :mod:`tb.loop.rtl_controller`, and the C++ side checks the cycle contract on
-every sample: ``out_valid`` exactly ``latency`` edges after the sample, ``r0..r2`` held before
-it.
+results, ``in_ready``).
 
 Two phases, both exact:
 
@@ -42,7 +38,7 @@ from golden.quantise import to_fixed
 from golden.setpoints import setpoint_deg
 from tb.bulk.verilated import build_library, ports_of
 
-__all__ = ["JOINTS", "MAX_REPORTS", "GoldenRun", "golden_run", "ChannelDriver", "JointsDriver",
+__all__ = ["JOINTS", "MAX_REPORTS", "GoldenRun", "golden_run", "ChannelDriver",
            "driver", "run_direct"]
 
 JOINTS = 3
@@ -152,39 +148,16 @@ class ChannelDriver:
         return np.ascontiguousarray(r[res]), int(np.count_nonzero(bad)), first
 
 
-class JointsDriver:
-    """Three controllers side by side (``fuzzypi3``): one valid cycle per plant sample, the
-    three torques ``latency`` edges later (:meth:`tb.bulk.verilated.VerilatedTop.samples`)."""
-
-    def __init__(self, lib, *, latency: int):
-        self._lib = lib
-        self.latency = latency
-        self.clocks_per_sample = latency
-
-    def start(self):
-        lib = self._lib
-        lib.reset()
-        lib.run(np.ones(2, np.uint8), np.zeros(2, np.uint8),
-                {p.name: np.zeros(2, np.int64) for p in lib.inputs})
-
-    def samples(self, ysp, y) -> tuple:
-        ysp, y = np.asarray(ysp, np.int64), np.asarray(y, np.int64)
-        ins = {f"ysp{j}": np.ascontiguousarray(ysp[:, j]) for j in range(JOINTS)}
-        ins.update({f"y{j}": np.ascontiguousarray(y[:, j]) for j in range(JOINTS)})
-        got, violations, first = self._lib.samples(ins, latency=self.latency)
-        return np.stack([got[f"r{j}"] for j in range(JOINTS)], axis=1), violations, first
-
-
 def driver(lib, meta):
-    """The :class:`ChannelDriver` or :class:`JointsDriver` of the top described by ``meta``."""
-    latency = int(meta["latency"])
-    if int(meta.get("channels", 1)) == JOINTS:
-        return ChannelDriver(lib, latency=latency)
-    return JointsDriver(lib, latency=latency)
+    """The :class:`ChannelDriver` of the top described by ``meta`` (three channels)."""
+    if int(meta.get("channels", 1)) != JOINTS:
+        raise ValueError(f"the loop drives a {JOINTS}-channel top, not one of "
+                         f"{meta.get('channels', 1)} channel(s)")
+    return ChannelDriver(lib, latency=int(meta["latency"]))
 
 
 def run_direct(*, gen, settings, log=print) -> tuple:
-    """Run the loop of one generated ``fuzzypi3`` top (``gen``, either core); returns
+    """Run the loop of one generated ``fuzzypi3`` top (``gen``); returns
     (record, build_s).
 
     ``settings`` is a :class:`tb.loop.settings.LoopSettings` (samples, optional mutant). The

@@ -4,9 +4,8 @@ A mutant is a small edit of the generated text (the generator and ``rtl_out/`` a
 :func:`tb.loop.runner.run_loop` builds it in its own directory.
 
 ``vmax_minus_one_lsb``
-    joint 0's integration module loads ``vmax_q - 1`` instead of ``vmax_q`` when it clamps at
-    the upper torque limit (the comparison is unchanged); on the time-multiplexed top
-    (``--channels 3``) channel 0's entry of the vmax table is ``vmax_q - 1``. Joint 1 of the arm starts at that
+    channel 0's entry of the core's vmax table (joint 0's upper torque limit) is
+    ``vmax_q - 1``. Joint 1 of the arm starts at that
     limit (a 90° step), so the torque differs by one LSB from the first sample on.
 """
 
@@ -50,21 +49,7 @@ def mutate(design, *, mutant: str):
         raise ValueError(f"mutant must be one of {', '.join(MUTANTS)}, not {mutant!r}")
     if design.meta.get("design") != "fuzzypi3":
         raise ValueError(f"the mutants edit a fuzzypi3 top, not {design.meta.get('design')!r}")
-    text = design.verilog
-    if int(design.meta.get("channels", 1)) > 1:
-        return dataclasses.replace(design, verilog=_mutate_table(text, design))
-    a, b = _module(text, f"\\{design.name}.joint0.im")
-    body = text[a:b]
-    vmax = int(design.meta["plan"][0]["vmax_q"])
-    # the clamp value of the upper limit: "<width>'h<vmax> :" (a constant of the mux)
-    sites = [m for m in re.finditer(r"(\d+)'h([0-9a-f]+) :", body) if int(m.group(2), 16) == vmax]
-    if len(sites) != 1:
-        raise MutationSiteNotFound(f"joint0.im holds {len(sites)} clamp constants equal to "
-                                   f"vmax_q = {vmax}, not one")
-    m = sites[0]
-    width, digits = int(m.group(1)), len(m.group(2))
-    body = body[:m.start()] + f"{width}'h{vmax - 1:0{digits}x} :" + body[m.end():]
-    return dataclasses.replace(design, verilog=text[:a] + body + text[b:])
+    return dataclasses.replace(design, verilog=_mutate_table(design.verilog, design))
 
 
 def _mutate_table(text: str, design) -> str:

@@ -123,10 +123,9 @@ def report_markdown(runs, *, command: str, load: tuple, started: str,
         lines += [
             f"The generated top `fuzzypi3` (the paper's controller, Kp = {KP:g}, Ki = {KI:g}, "
             f"the torque limits {limits} N·m of joints 1–3) is Verilated into a shared library "
-            "and called through ctypes (`tb.loop.direct`, no cocotb): one valid sample per "
-            f"plant step of t_s = {SAMPLE_PERIOD:g} s, from t = 0 at rest, then `latency - 1` "
-            "idle clocks (the generator's meta data), the cycle contract checked in C++ on "
-            "every sample. The golden loop runs first on its own (`ClosedLoop.run`); the RTL "
+            "and called through ctypes (`tb.loop.direct`, no cocotb): one plant step of "
+            f"t_s = {SAMPLE_PERIOD:g} s per sample, from t = 0 at rest, the cycle contract "
+            "checked on every clock. The golden loop runs first on its own (`ClosedLoop.run`); the RTL "
             "is given the sensor values of that run (ysp(n), y(n) = the sensor's rounding of "
             "θ(n)) and its torques are compared with the golden r(n). While they are equal the "
             "arm the RTL drives *is* the golden arm (same torques into the same deterministic "
@@ -139,17 +138,16 @@ def report_markdown(runs, *, command: str, load: tuple, started: str,
         lines += [
             f"The generated top `fuzzypi3` (the paper's controller, Kp = {KP:g}, Ki = {KI:g}, the "
             f"torque limits {limits} N·m of joints 1–3) is simulated with cocotb and closes the "
-            f"loop around the Python arm of `golden.plant`: one valid sample per plant step of "
-            f"t_s = {SAMPLE_PERIOD:g} s, from t = 0 at rest. Each sample takes ysp(n), y(n) from "
-            "the golden loop's sensor (`golden.closed_loop.GoldenLoop.sensor`), waits for `out_valid` "
-            "(`latency` clocks, read from the generator's meta data: the loop clocks `latency` "
-            "cycles per sample) and applies the RTL's r0..r2 over the step n → n+1. Checked on "
+            f"loop around the Python arm of `golden.plant`: one plant step of "
+            f"t_s = {SAMPLE_PERIOD:g} s per sample, from t = 0 at rest. Each sample takes "
+            "ysp(n), y(n) from the golden loop's sensor (`golden.closed_loop.GoldenLoop.sensor`), "
+            "waits for the three torques and applies them over the step n → n+1. Checked on "
             "every sample, with `==`:",
             "",
         ]
-    if any(run.record and run.record.get("channels", 1) == 3 for run in runs):
+    if runs:
         lines += [
-            "The tops named `fuzzypi3_<arch>_c3_…` are `fuzzypi3 --channels 3`: one IPM, one "
+            "The top `fuzzypi3_<arch>_c3_…` is `fuzzypi --channels 3`: one IPM, one "
             "TS-FIM and one IM time multiplexed over the three joints, each joint's E_prev and "
             "R_prev in the core's state memories and its torque limits in the core's table "
             "(read by the channel tag at the IM). Per plant sample joints 1, 2, 3 are "

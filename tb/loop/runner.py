@@ -1,9 +1,9 @@
 """Generate, build and run one RTL-in-the-loop configuration (:mod:`tb.loop.cocotb_loop`).
 
 Used by the pytest launcher (``tb/test_loop.py``) and by ``python -m tb.loop``. The top is
-``hdl_gen.generate.build("fuzzypi3", arch=..., n=..., t=..., channels=3)`` (the paper's
-controller with the per-joint torque limits of docs/spec.md §6, the three joints on one
-time-multiplexed core; ``channels=1``: three controllers side by side); it is built in the same directory as the other benches of
+``hdl_gen.generate.build("fuzzypi3", arch=..., n=..., t=...)`` (the paper's controller with the
+per-joint torque limits of docs/spec.md §6, the three joints on one time-multiplexed core); it
+is built in the same directory as the other benches of
 that configuration (``tb/sim_build/fuzzypi3_<arch>_n<N>_t<T>_<sim>/``, see
 :func:`tb.launch.config_name`), so a configuration is compiled once whichever bench comes first;
 ``python -m tb.loop`` uses its own (suffix ``_robot``) so that a long run does not hold the
@@ -19,14 +19,12 @@ from tb.launch import SIM_BUILD, SIMULATORS, build, config_name, generate, run, 
 from tb.loop.cocotb_loop import STREAM
 from tb.loop.settings import LoopSettings
 
-__all__ = ["ARCHS", "ENGINES", "CHANNELS", "TEST_MODULE", "LoopRun", "run_loop"]
+__all__ = ["ARCHS", "ENGINES", "TEST_MODULE", "LoopRun", "run_loop"]
 
 #: Architectures of the Fuzzy-PI tops.
 ARCHS = ("oneshot", "pipeline")
 #: How the top is driven: the cocotb scheduler, or ctypes calls (tb.loop.direct).
 ENGINES = ("cocotb", "direct")
-#: The cores: the three joints time multiplexed on one (3), or side by side (1).
-CHANNELS = (3, 1)
 #: The cocotb module.
 TEST_MODULE = "tb.loop.cocotb_loop"
 
@@ -76,7 +74,7 @@ class LoopRun:
 
 def run_loop(*, sim: str, arch: str, n: int, t: int = 10, settings: LoopSettings,
              tag: str = "", verilog_mutant: str | None = None,
-             quiet: bool = False, engine: str = "cocotb", channels: int = 3) -> LoopRun:
+             quiet: bool = False, engine: str = "cocotb") -> LoopRun:
     """Run the closed loop of one configuration; never raises on a mismatch (see ``passed``).
 
     Parameters
@@ -99,14 +97,7 @@ def run_loop(*, sim: str, arch: str, n: int, t: int = 10, settings: LoopSettings
     engine : {"cocotb", "direct"}
         ``"direct"`` (Verilator only) calls the Verilated top through ctypes
         (:mod:`tb.loop.direct`) instead of the cocotb scheduler.
-    channels : {3, 1}
-        3 (default): the three joints on one time-multiplexed core (``fuzzypi3 --channels
-        3``, each joint's torque limits in the core's table); 1: three controllers side by
-        side (``fuzzypi3``).
     """
-    if channels not in CHANNELS:
-        raise ValueError(f"channels must be one of {', '.join(map(str, CHANNELS))}, not "
-                         f"{channels!r}")
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {', '.join(ENGINES)}, not {engine!r}")
     if engine == "direct" and sim != "verilator":
@@ -118,9 +109,7 @@ def run_loop(*, sim: str, arch: str, n: int, t: int = 10, settings: LoopSettings
     if not isinstance(settings, LoopSettings):
         raise TypeError(f"settings must be a LoopSettings, not {settings!r}")
     t0 = time.perf_counter()
-    design = generate("fuzzypi3", arch=arch, n=n, t=t, channels=channels)
-    if channels > 1:
-        tag = "_".join(x for x in (f"c{channels}", tag) if x)
+    design = generate("fuzzypi3", arch=arch, n=n, t=t)
     if verilog_mutant is not None:
         from tb.loop.mutant import mutate
 
