@@ -12,7 +12,7 @@ from . import __version__
 from .netlist_check import DEFAULT_SAMPLES
 from .source import ARCHS, DESIGNS, from_file, from_generator
 
-__all__ = ["main", "build_parser", "run_one", "default_workdir", "verilog_sha"]
+__all__ = ["main", "build_parser", "run_one", "default_workdir", "verilog_sha", "meta_fields"]
 
 
 def verilog_sha(text):
@@ -184,6 +184,34 @@ def _run_netlist_check(args, src, check, workdir, result):
     return None
 
 
+def meta_fields(meta):
+    """The result's fields that come from the generator's metadata ``meta`` (the JSON written
+    beside the Verilog; empty for a Verilog file of unknown origin: only ``rule_set``)."""
+    meta = meta or {}
+    out = {"rule_set": meta.get("parameters", {}).get("rule_set") or "all"}
+    if not meta:
+        return out
+    out["latency"] = meta.get("latency")
+    params = meta.get("parameters", {})
+    # the option columns stay empty for the paper's configurations (the generator's
+    # defaults: binary32, the preset cuts); a wtsum system has no divider
+    deep = params.get("divider") not in (None, "binary32") or "fmax_mhz" in params
+    out["divider"] = params.get("divider") if deep else None
+    out["fmax_target_mhz"] = params.get("fmax_mhz")
+    out["fmax_target_device"] = params.get("target")
+    out["stages"] = list(meta.get("stages") or []) if deep else None
+    if meta.get("placement"):
+        out["placement"] = meta["placement"]
+    out["rules"] = _rules(meta)
+    if meta.get("generator"):
+        out["generator"] = f"{meta['generator']} {meta.get('version', '')}".strip()
+    # --channels C (fuzzypi, fuzzypi3): C controllers on one core, their state in
+    # "lutram" or "bram" (docs/channels.md); one controller otherwise
+    out["channels"] = int(meta.get("channels") or params.get("channels") or 1)
+    out["state_memory"] = meta.get("state_memory")
+    return out
+
+
 def run_one(args):
     """Run the flow chosen by the parsed ``args``; return the result dictionary."""
     from . import tools
@@ -217,22 +245,7 @@ def run_one(args):
                           clock_pin=_clock_pin(args))
         versions = {"yosys": tools.yosys_version(), "nextpnr-ecp5": tools.nextpnr_ecp5_version()}
     result["verilog_sha"] = verilog_sha(src.verilog)
-    result["rule_set"] = (src.meta or {}).get("parameters", {}).get("rule_set") or "all"
-    if src.meta:
-        result["latency"] = src.meta.get("latency")
-        params = src.meta.get("parameters", {})
-        # the option columns stay empty for the paper's configurations (the generator's
-        # defaults: binary32, the preset cuts); a wtsum system has no divider
-        deep = params.get("divider") not in (None, "binary32") or "fmax_mhz" in params
-        result["divider"] = params.get("divider") if deep else None
-        result["fmax_target_mhz"] = params.get("fmax_mhz")
-        result["fmax_target_device"] = params.get("target")
-        result["stages"] = list(src.meta.get("stages") or []) if deep else None
-        if src.meta.get("placement"):
-            result["placement"] = src.meta["placement"]
-        result["rules"] = _rules(src.meta)
-        if src.meta.get("generator"):
-            result["generator"] = f"{src.meta['generator']} {src.meta.get('version', '')}".strip()
+    result.update(meta_fields(src.meta))
     result["netlist_check"] = None
     if check is not None:
         skipped = _run_netlist_check(args, src, check, workdir, result)

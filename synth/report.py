@@ -19,7 +19,8 @@ from .fits import fit_plane, plot_plane
 from .results_csv import OPTION_KEY, merge, read_rows, row_from_result, write_rows
 from .v6_timing import DSP48E1_FMAX_MHZ, MODEL_NAME, ROUTE_PS_HIGH
 
-__all__ = ["render", "write_report", "main", "DEFAULT_RULES", "stale_placements"]
+__all__ = ["render", "write_report", "main", "DEFAULT_RULES", "stale_placements",
+           "is_channel_row"]
 
 _PNG_PREFIX = "synth_plane"
 
@@ -581,16 +582,163 @@ def _dsp(rows):
     return out
 
 
+#: Goal of the many-channels table at C = 1024: (column, bound, at least?) per quantity.
+CHANNEL_GOAL_C = 1024
+CHANNEL_GOAL = (("fmax_ecp5_mhz", 150, True), ("ecp5_lut4", 2500, False),
+                ("ecp5_mult18", 8, False), ("ecp5_dp16kd", 4, False))
+#: Goal of LUT4(fuzzypi3 --channels 3) / LUT4(fuzzypi3 --channels 1, side by side).
+FUZZYPI3_LUT_RATIO_GOAL = 0.45
+
+_MEMORY = {"lutram": "LUT RAM", "bram": "block RAM"}
+
+
+def is_channel_row(row):
+    """A row of the many-channels table only: C > 1, or the fuzzypi3 tops."""
+    return int(row.get("channels") or 1) != 1 or row["design"] not in ("tsfimm", "fuzzypi")
+
+
+def _channel_key(row):
+    return (row["design"], row.get("fmax_target_device"), row.get("fmax_target_mhz"),
+            row.get("divider") or "binary32", row["N"], row.get("rule_set") or "all",
+            int(row.get("channels") or 1))
+
+
+def _channels(rows):
+    """The rows of ``python -m synth.deep_sweep --table channels`` (docs/channels.md)."""
+    from .deep_sweep import CHANNEL_ROWS, command
+
+    found = {}
+    for r in rows:
+        if r.get("fmax_target_mhz") is not None:
+            found[_channel_key(r)] = r
+
+    def row_of(spec):
+        d, t, f, v, n, rules, c = spec
+        return found.get((d, t, float(f), v, n, rules, c))
+
+    def cmd(spec):
+        return "python " + " ".join(command(*spec)[1:])
+
+    def memory(r):
+        m = r.get("state_memory")
+        return _MEMORY.get(m, m or "registers (no state memory)")
+
+    def nl(r):
+        n = r.get("ecp5_netlist_samples")
+        if n is not None:
+            return f"{n:,} / {r.get('ecp5_netlist_mismatches')}"
+        # the check skips a netlist with block RAM (no DP16KD simulation model)
+        return "not run (DP16KD: no model)" if r.get("ecp5_dp16kd") else "not run"
+
+    def num(v):
+        return "" if v is None else f"{v:,}"
+
+    def share(a, b):
+        return "" if a is None or not b else f"{a / b:.3g}"
+
+    fp = [s for s in CHANNEL_ROWS if s[0] == "fuzzypi"]
+    one = next((row_of(s) for s in fp if s[6] == 1), None)
+    out = ["## Many controllers on one core (`--channels C`)", "",
+           "The rows of `python -m synth.deep_sweep --table channels`: the time-multiplexed "
+           "Fuzzy-PI (`hdl_gen.channels.ChannelFuzzyPI`, docs/channels.md) at N = 16, T = 10, "
+           "fixed divider, active rules, cuts placed for 150 MHz on ECP5; Yosys `synth_ecp5` + "
+           "nextpnr-ecp5 `--85k` (LFE5U-85F, default speed grade, seed and router), post-route. "
+           "Each row is produced by exactly the command shown; `--fmax` is also nextpnr's "
+           "target clock. Memory = where the per-channel state (E_prev, R_prev) is kept, from "
+           "the generator's meta `state_memory`. The columns marked *computed* are C times the "
+           "C = 1 row (C separate one-channel cores), not a measurement; ratio = measured LUT4 "
+           "over that computed LUT4. Netlist check = samples / mismatching cycles of the "
+           "100,000-sample check of the mapped netlist (the timing wrapper's). Tools s = the "
+           "Yosys and nextpnr wall time of the run.", ""]
+    out += ["| C | LUT4 | FF | CCU2C | MULT18X18D | DP16KD | Fmax MHz | latency | memory | "
+            "netlist check | tools s | C x LUT4 (computed) | C x FF (computed) | C x "
+            "MULT18X18D (computed) | C x DP16KD (computed) | LUT4 / C x LUT4 | command |",
+            "|" + "---|" * 17]
+    for spec in sorted(fp, key=lambda s: s[6]):
+        c, r = spec[6], row_of(spec)
+        if r is None:
+            out.append(f"| {c} | not measured | | | | | | | | | | | | | | | `{cmd(spec)}` |")
+            continue
+
+        def times(col):
+            v = None if one is None else one.get(col)
+            return "" if v is None else f"{c * v:,}"
+        sep = None if one is None or one.get("ecp5_lut4") is None else c * one["ecp5_lut4"]
+        out.append(f"| {c} | {num(r.get('ecp5_lut4'))} | {num(r.get('ecp5_ff'))} | "
+                   f"{num(r.get('ecp5_ccu2c'))} | {num(r.get('ecp5_mult18'))} | "
+                   f"{num(r.get('ecp5_dp16kd'))} | {_f(r.get('fmax_ecp5_mhz'))} | "
+                   f"{_f(r.get('latency'))} | {memory(r)} | {nl(r)} | "
+                   f"{_f(r.get('ecp5_wall_s'))} | {times('ecp5_lut4')} | "
+                   f"{times('ecp5_ff')} | {times('ecp5_mult18')} | {times('ecp5_dp16kd')} | "
+                   f"{share(r.get('ecp5_lut4'), sep)} | `{cmd(spec)}` |")
+    out.append("")
+    goal_spec = next(s for s in fp if s[6] == CHANNEL_GOAL_C)
+    g = row_of(goal_spec)
+    names = {"fmax_ecp5_mhz": "Fmax MHz", "ecp5_lut4": "LUT4", "ecp5_mult18": "MULT18X18D",
+             "ecp5_dp16kd": "DP16KD"}
+    out += [f"Goal at C = {CHANNEL_GOAL_C}:", "", "| quantity | goal | measured | met |",
+            "|---|---|---|---|"]
+    for col, bound, at_least in CHANNEL_GOAL:
+        got = None if g is None else g.get(col)
+        met = "" if got is None else ("yes" if (got >= bound if at_least else got <= bound)
+                                      else "no")
+        shown = ("not measured" if got is None else
+                 _f(got) if isinstance(got, float) else num(got))
+        out.append(f"| {names[col]} | {'>=' if at_least else '<='} {bound:,} | {shown} | "
+                   f"{met} |")
+    out.append("")
+    f3 = [s for s in CHANNEL_ROWS if s[0] == "fuzzypi3"]
+    out += ["### The arm's three controllers: side by side against one core", "",
+            "`fuzzypi3 --channels 1` is three `FuzzyPI` side by side, `--channels 3` the same "
+            "three controllers (each joint's torque limits in the core's table) on one "
+            "`ChannelFuzzyPI`. `python -m synth` has no `--design fuzzypi3`: the Verilog is "
+            "generated by the first command, synthesised by the second (`--verilog`), so the "
+            "netlist check does not run (no golden model for a Verilog file); design, latency "
+            "and memory come from the generator's JSON beside the Verilog.", "",
+            "| top | channels | LUT4 | FF | CCU2C | MULT18X18D | DP16KD | Fmax MHz | latency | "
+            "memory | tools s | commands |", "|" + "---|" * 12]
+    from .deep_sweep import generate_command
+    got3 = {}
+    for spec in f3:
+        r = row_of(spec)
+        got3[spec[6]] = r
+        what = "side by side" if spec[6] == 1 else "one core"
+        cmds = (f"`python {' '.join(generate_command(spec)[1:])}`; `{cmd(spec)}`")
+        if r is None:
+            out.append(f"| {what} | {spec[6]} | not measured | | | | | | | | | {cmds} |")
+            continue
+        out.append(f"| {what} | {spec[6]} | {num(r.get('ecp5_lut4'))} | "
+                   f"{num(r.get('ecp5_ff'))} | {num(r.get('ecp5_ccu2c'))} | "
+                   f"{num(r.get('ecp5_mult18'))} | {num(r.get('ecp5_dp16kd'))} | "
+                   f"{_f(r.get('fmax_ecp5_mhz'))} | {_f(r.get('latency'))} | {memory(r)} | "
+                   f"{_f(r.get('ecp5_wall_s'))} | {cmds} |")
+    a, b = got3.get(3), got3.get(1)
+    ratio = _ratio(a and a.get("ecp5_lut4"), b and b.get("ecp5_lut4"))
+    met = "" if not ratio else ("met" if float(ratio) <= FUZZYPI3_LUT_RATIO_GOAL else "not met")
+    out += ["", f"LUT4(channels 3) / LUT4(side by side) = {ratio or 'not measured'} (goal <= "
+            f"{FUZZYPI3_LUT_RATIO_GOAL:g}{': ' + met if met else ''}).", ""]
+    notes = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "reports",
+                         "synth_channels_notes.md")
+    if os.path.exists(notes):
+        # the hand-written reading of the rows (critical paths, the netlist check, run times)
+        with open(notes) as f:
+            out += [f.read().rstrip(), ""]
+    return out
+
+
 def render(rows, prows, *, outdir, png_prefix=None, csv_name="synth.csv"):
     """Markdown text of the report (PNGs are written into ``outdir``)."""
     png_prefix = png_prefix or _PNG_PREFIX
+    # the many-channels rows (C > 1, fuzzypi3) have a section of their own only
+    channel_rows = rows
+    rows = [r for r in rows if not is_channel_row(r)]
     all_rows = rows
     # the paper's tables and fits read the rows of the generator's default options only
     rows = [r for r in rows if not is_deep(r)]
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     lines = ["# Synthesis results beside the paper's Tables 1-4", "",
              f"Generated by `python -m synth.report` on {now}; machine: {_machine()}.",
-             f"{len(all_rows)} configurations in {csv_name}.", "",
+             f"{len(channel_rows)} configurations in {csv_name}.", "",
              "**The Virtex-6 timing columns are ESTIMATES** from a static timing analysis of "
              "the Yosys netlist with an assumed delay model; no Virtex-6 place-and-route ran. "
              "The only measured timing is the ECP5 post-route Fmax.", ""]
@@ -598,7 +746,7 @@ def render(rows, prows, *, outdir, png_prefix=None, csv_name="synth.csv"):
     active = [r for r in all_rows if (r.get("rule_set") or "all") != "all"]
     full = [r for r in all_rows if (r.get("rule_set") or "all") == "all"]
     rows = [r for r in rows if (r.get("rule_set") or "all") == "all"]
-    lines += _provenance(rows + active)
+    lines += _provenance(rows + active + [r for r in channel_rows if is_channel_row(r)])
     lines += _active(active, full, prows)
     lines += _paper_tables(rows, prows)
     lines += _others(rows, prows)
@@ -608,6 +756,7 @@ def render(rows, prows, *, outdir, png_prefix=None, csv_name="synth.csv"):
     lines += _power(rows, prows)
     lines += _deep(full)
     lines += _dsp(all_rows)
+    lines += _channels(channel_rows)
     return "\n".join(lines) + "\n"
 
 

@@ -3,10 +3,10 @@
 import csv
 import os
 
-__all__ = ["COLUMNS", "KEY", "DEFAULT_RULE_SET", "row_from_result", "merge", "read_rows",
+__all__ = ["COLUMNS", "KEY", "DEFAULT_RULE_SET", "DEFAULT_CHANNELS", "row_from_result", "merge", "read_rows",
            "write_rows"]
 
-KEY = ("design", "arch", "N", "T", "rule_set", "divider", "fmax_target_mhz",
+KEY = ("design", "arch", "N", "T", "rule_set", "channels", "divider", "fmax_target_mhz",
        "fmax_target_device", "stages")
 
 #: Key columns that are empty for the paper's configurations (the generator's defaults).
@@ -16,9 +16,20 @@ OPTION_KEY = ("divider", "fmax_target_mhz", "fmax_target_device", "stages")
 #: full machine. The column is always written (``all`` or ``active``).
 DEFAULT_RULE_SET = "all"
 
+#: ``channels`` of a row that does not say (rows measured before the column existed): one
+#: controller per core. The column is always written (``--channels C``, docs/channels.md).
+DEFAULT_CHANNELS = 1
+
+#: Key columns with a default (a missing cell reads as the default).
+_DEFAULTS = {"rule_set": DEFAULT_RULE_SET, "channels": DEFAULT_CHANNELS}
+
 #: Columns in order. Empty cells mean "not run".
 COLUMNS = [
-    "design", "arch", "N", "T", "rules", "rule_set", "latency", "generator",
+    "design", "arch", "N", "T", "rules", "rule_set",
+    # controllers time multiplexed on the core (--channels C) and where their state is kept
+    # (the generator's meta state_memory: lutram or bram; empty without a state memory)
+    "channels", "state_memory",
+    "latency", "generator",
     # generator options of the deep pipeline (empty: the paper's configuration)
     "divider", "fmax_target_mhz", "fmax_target_device", "stages",
     # the generator's own ESTIMATE for a --fmax row: the segment after which the slowest
@@ -39,7 +50,7 @@ COLUMNS = [
     "ecp5_netlist_samples", "ecp5_netlist_mismatches",
 ]
 
-_INT_COLS = {"N", "T", "rules", "latency", "NR", "NLUT", "NMULT", "CARRY4", "ecp5_lut4",
+_INT_COLS = {"N", "T", "rules", "channels", "latency", "NR", "NLUT", "NMULT", "CARRY4", "ecp5_lut4",
              "v6_route_ps", "rtl_reg_bits", "rtl_mul",
              "ecp5_ff", "ecp5_ccu2c", "ecp5_mult18", "ecp5_dp16kd", "ecp5_seed", "netlist_samples",
              "netlist_mismatches", "ecp5_netlist_samples", "ecp5_netlist_mismatches"}
@@ -50,8 +61,10 @@ _FLOAT_COLS = {"PNR", "PNLUT", "PNMULT", "v6_estimate_ns", "v6_estimate_mhz",
 
 def row_from_result(result, *, rules=None):
     """CSV cells from one ``python -m synth --json`` result."""
-    row = {k: result[k] for k in KEY if k not in OPTION_KEY and k != "rule_set"}
+    row = {k: result[k] for k in KEY if k not in OPTION_KEY and k not in _DEFAULTS}
     row["rule_set"] = result.get("rule_set") or DEFAULT_RULE_SET
+    row["channels"] = int(result.get("channels") or DEFAULT_CHANNELS)
+    row["state_memory"] = result.get("state_memory")
     for k in OPTION_KEY:
         v = result.get(k)
         row[k] = " ".join(v) if isinstance(v, (list, tuple)) else v
@@ -106,8 +119,8 @@ def row_from_result(result, *, rules=None):
 def _key(row):
     def cell(k):
         v = row.get(k)
-        if k == "rule_set":
-            return str(v or DEFAULT_RULE_SET)
+        if k in _DEFAULTS:
+            return str(v or _DEFAULTS[k])
         if v in (None, ""):
             return ""
         return f"{float(v):g}" if k == "fmax_target_mhz" else str(v)
@@ -129,7 +142,7 @@ def _convert(row):
     out = {}
     for k, v in row.items():
         if v in (None, ""):
-            out[k] = DEFAULT_RULE_SET if k == "rule_set" else None
+            out[k] = _DEFAULTS.get(k)
         elif k in _INT_COLS:
             out[k] = int(float(v))
         elif k in _FLOAT_COLS:
@@ -146,16 +159,17 @@ def read_rows(path):
     with open(path, newline="") as f:
         rows = [_convert(r) for r in csv.DictReader(f)]
     for r in rows:
-        r.setdefault("rule_set", DEFAULT_RULE_SET)
+        for k, v in _DEFAULTS.items():
+            r.setdefault(k, v)
     return rows
 
 
 def _order(row):
-    return ({"tsfimm": 0, "fuzzypi": 1}.get(row["design"], 2),
+    return ({"tsfimm": 0, "fuzzypi": 1, "fuzzypi3": 2}.get(row["design"], 3),
             {"oneshot": 0, "pipeline": 1}.get(row["arch"], 2), int(row["N"]), int(row["T"]),
             str(row.get("rule_set") or DEFAULT_RULE_SET) != DEFAULT_RULE_SET,
             row.get("fmax_target_device") or "", float(row.get("fmax_target_mhz") or 0),
-            row.get("divider") or "")
+            row.get("divider") or "", int(row.get("channels") or DEFAULT_CHANNELS))
 
 
 def write_rows(path, rows):
@@ -166,6 +180,6 @@ def write_rows(path, rows):
         w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore", lineterminator="\n")
         w.writeheader()
         for r in sorted(rows, key=_order):
-            r = dict(r, rule_set=r.get("rule_set") or DEFAULT_RULE_SET)
+            r = dict(r, **{k: r.get(k) or v for k, v in _DEFAULTS.items()})
             w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in COLUMNS})
     os.replace(tmp, path)

@@ -66,3 +66,68 @@ def test_csv_row_keeps_placement_and_block_ram():
     assert (row["ecp5_netlist_samples"], row["ecp5_netlist_mismatches"], row["rules"]) == \
         (100000, 0, 4)
     assert row_from_result(dict(res, dp16kd=0))["ecp5_dp16kd"] == 0
+
+
+def test_channels_table_rows_commands_and_names():
+    rows = deep_sweep.rows("channels")
+    assert rows == list(deep_sweep.CHANNEL_ROWS)
+    assert [r[6] for r in rows if r[0] == "fuzzypi"] == [64, 1024, 1, 3, 4096]
+    assert [r[6] for r in rows if r[0] == "fuzzypi3"] == [1, 3]
+    assert all(r[1:6] == ("ecp5", 150, "fixed", 16, "active") for r in rows)
+    goal = next(r for r in rows if r[6] == 1024)
+    assert _cmd(goal) == ("-m synth --target ecp5 --design fuzzypi --arch pipeline --fmax 150 "
+                          "--divider fixed --rules active --n 16 --t 10 --channels 1024 --json "
+                          "--timeout 1800")
+    assert os.path.basename(deep_sweep.result_path("d", goal)) == \
+        "fuzzypi_ecp5_f150_fixed_n16_active_c1024.json"
+    assert len({deep_sweep.result_path("d", r) for r in rows}) == len(rows)
+    # fuzzypi3: generated first, then synthesised from that file under its name
+    f3 = next(r for r in rows if r[0] == "fuzzypi3" and r[6] == 3)
+    gen = " ".join(deep_sweep.generate_command(f3, "d")[1:])
+    name = "fuzzypi3_p150ecp5_fx_c3_n16_t10_active"
+    assert gen == ("-m hdl_gen generate --design fuzzypi3 --arch pipeline --target ecp5 "
+                   "--fmax 150 --divider fixed --rules active --n 16 --t 10 --channels 3 "
+                   f"--name {name} -o " + os.path.join("d", "src", name))
+    assert " ".join(deep_sweep.command(*f3, outdir="d")[1:]) == (
+        "-m synth --target ecp5 --verilog " + os.path.join("d", "src", name, name + ".v")
+        + f" --top {name} --fmax 150 --json --timeout 1800")
+
+
+def test_channels_fuzzypi3_names_are_the_generators_defaults():
+    from hdl_gen.generate import build
+
+    for r in deep_sweep.CHANNEL_ROWS:
+        if r[0] != "fuzzypi3":
+            continue
+        g = build("fuzzypi3", "pipeline", n=16, t=10, fmax=150.0, target="ecp5",
+                  divider="fixed", rules="active", channels=r[6])
+        assert deep_sweep.top_name(*r) == g.name
+
+
+def test_only_channel_count(capsys):
+    assert deep_sweep.main(["--table", "channels", "--only", "c=3", "--dry-run"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    # fuzzypi --channels 3, and fuzzypi3 --channels 3 (its generation, then its synthesis)
+    assert len(lines) == 3 and "--channels 3 --json" in lines[0]
+    assert lines[1].startswith("python -m hdl_gen generate --design fuzzypi3")
+    assert "--verilog" in lines[2]
+
+
+def test_fuzzypi3_result_takes_the_generators_meta():
+    meta = {"design": "fuzzypi3", "channels": 3, "state_memory": "lutram", "latency": 43,
+            "generator": "hdl_gen", "version": "0.1.0",
+            "parameters": {"arch": "pipeline", "n": 16, "t": 10, "rule_set": "active",
+                           "divider": "fixed", "fmax_mhz": 150.0, "target": "ecp5",
+                           "channels": 3},
+            "stages": ["in", "out"]}
+    res = {"target": "ecp5", "top": "x", "fmax_mhz": 70.0, "lut4": 1, "ff": 2, "ccu2c": 3,
+           "mult18": 8, "dp16kd": 0, "wrapper": "input registers", "router": "router2",
+           "seed": 1, "yosys_wall_s": 1.0, "nextpnr_wall_s": 2.0, "tool": "t",
+           "rule_set": "all", "netlist_check": None}
+    row = deep_sweep.CHANNEL_ROWS[-1]
+    out = row_from_result(deep_sweep._with_meta(res, row, meta))
+    assert (out["design"], out["arch"], out["N"], out["T"], out["channels"],
+            out["state_memory"], out["rule_set"], out["latency"]) == \
+        ("fuzzypi3", "pipeline", 16, 10, 3, "lutram", "active", 43)
+    assert (out["divider"], out["fmax_target_mhz"], out["fmax_target_device"]) == \
+        ("fixed", 150.0, "ecp5")

@@ -196,3 +196,65 @@ def test_dsp_section_lists_current_rows_with_goal_and_older_comparison():
     assert "| 200 → 201.5 | 100 → 115 | 1.75 |" in text
     missed = next(x for x in _dsp([dict(row, fmax_ecp5_mhz=150.0)]) if x.startswith("| tsfimm"))
     assert [c.strip() for c in missed.split("|")][5:8] == ["150", "200", "no"]
+
+
+def _channel_row(design, c, lut4, **kw):
+    row = {"design": design, "arch": "pipeline", "N": 16, "T": 10, "rule_set": "active",
+           "channels": c, "divider": "fixed", "fmax_target_mhz": 150.0,
+           "fmax_target_device": "ecp5", "stages": "in out", "latency": 43,
+           "fmax_ecp5_mhz": 60.0, "ecp5_lut4": lut4, "ecp5_ff": 10 * c, "ecp5_ccu2c": 1,
+           "ecp5_mult18": 8, "ecp5_dp16kd": 0, "ecp5_wall_s": 5.0,
+           "state_memory": None if c == 1 else "lutram"}
+    row.update(kw)
+    return row
+
+
+def test_channels_section_lists_the_sweeps_rows(tmp_path):
+    from synth.deep_sweep import CHANNEL_ROWS, command
+    from synth.report import _channels
+
+    csv_path = str(tmp_path / "synth.csv")
+    md_path = str(tmp_path / "synth.md")
+    _fake_csv(csv_path)
+    rows = read_rows(csv_path)
+    for design, _t, _f, _d, _n, _r, c in CHANNEL_ROWS:
+        if (design, c) == ("fuzzypi", 4096):
+            continue                                    # one row not measured
+        extra = {"state_memory": "bram", "ecp5_dp16kd": 3} if c == 1024 else {}
+        if c == 1024:
+            extra["fmax_ecp5_mhz"] = 150.0
+        rows = merge(rows, _channel_row(design, c, 1000 + c if design == "fuzzypi"
+                                        else (3000 if c == 1 else 1200), **extra))
+    write_rows(csv_path, rows)
+    back = read_rows(csv_path)
+    assert len(back) == len(rows)                     # channel counts are rows of their own
+    # a CSV written before the column existed: one channel per row
+    old = str(tmp_path / "old.csv")
+    with open(old, "w", newline="") as f:
+        f.write("design,arch,N,T,NLUT\ntsfimm,oneshot,8,4,5\n")
+    assert [(r["channels"], r["rule_set"]) for r in read_rows(old)] == [(1, "all")]
+    assert {r["channels"] for r in back if r["design"] == "tsfimm"} == {1}
+    text = write_report(csv_path=csv_path, md_path=md_path)
+    section = text[text.index("## Many controllers on one core"):]
+    table = [ln for ln in section.splitlines() if re.match(r"\| \d+ \|", ln)]
+    specs = sorted((s for s in CHANNEL_ROWS if s[0] == "fuzzypi"), key=lambda s: s[6])
+    assert [int(ln.split("|")[1]) for ln in table] == [s[6] for s in specs]
+    for ln, spec in zip(table, specs):
+        assert f"`python {' '.join(command(*spec)[1:])}`" in ln
+    cells = {int(ln.split("|")[1]): [c.strip() for c in ln.strip("|").split("|")]
+             for ln in table}
+    assert cells[4096][1] == "not measured"
+    # computed: C x the C = 1 row (LUT4 1001), and the measured share of it
+    assert cells[64][1] == "1,064" and cells[64][11] == f"{64 * 1001:,}"
+    assert cells[64][15] == f"{1064 / (64 * 1001):.3g}"
+    assert cells[1024][8] == "block RAM" and cells[1][8] == "registers (no state memory)"
+    assert "| Fmax MHz | >= 150 | 150 | yes |" in section
+    assert "| DP16KD | <= 4 | 3 | yes |" in section
+    assert "LUT4(channels 3) / LUT4(side by side) = 0.40 (goal <= 0.45: met)" in section
+    # the C > 1 and fuzzypi3 rows are in this section only
+    active = text[text.index("## Active-rule TS-FIMM"):text.index("## Table 1")]
+    assert "fuzzypi3" not in active and "| 1,064 |" not in active
+    assert "| fuzzypi | pipeline | 16 | 10 | fixed | 150 ecp5 |" in active   # C = 1
+    # a side-by-side LUT4 that misses the goal
+    worse = [_channel_row("fuzzypi3", 1, 2000), _channel_row("fuzzypi3", 3, 1000)]
+    assert "= 0.50 (goal <= 0.45: not met)" in "\n".join(_channels(worse))
