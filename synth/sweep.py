@@ -48,8 +48,9 @@ def plan(configs, *, targets=("xc6v", "ecp5"), ecp5_n=ECP5_N, ecp5_t=ECP5_T, row
     """
     done = set()
     for r in rows:
-        if (r.get("rule_set") or "all") != "all":
-            continue                      # the sweep is of the paper's machine (rules = all)
+        # the sweep is of the paper's machine: rules = all, one controller per core
+        if (r.get("rule_set") or "all") != "all" or int(r.get("channels") or 1) != 1:
+            continue
         key = (r["design"], r["arch"], int(r["N"]), int(r["T"]))
         for tgt, col in _DONE_COLUMN.items():
             if r.get(col) in (None, ""):

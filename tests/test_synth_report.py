@@ -153,6 +153,11 @@ def test_rule_set_rows_are_kept_apart(tmp_path):
     tasks = plan([("tsfimm", "pipeline", 8, 4)], targets=("xc6v",),
                  rows=[dict(active, NLUT=1)])
     assert len(tasks) == 1
+    # nor a row of a many-channels core
+    many = dict(active, rule_set="all", channels=3, NLUT=1)
+    assert len(plan([("tsfimm", "pipeline", 8, 4)], targets=("xc6v",), rows=[many])) == 1
+    assert plan([("tsfimm", "pipeline", 8, 4)], targets=("xc6v",),
+                rows=[dict(many, channels=1)]) == []
 
 
 def test_stale_placements_are_the_rows_whose_cuts_changed():
