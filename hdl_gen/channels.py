@@ -11,7 +11,7 @@ so it is shared as it is.
 
 from __future__ import annotations
 
-from amaranth.hdl import Const, Module, Mux, Signal, unsigned
+from amaranth.hdl import Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
@@ -132,18 +132,22 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
 
     Pipeline: an input register (``in_valid``, ``in_ch``, ``ysp``, ``y``) while the E memory
     is read at ``in_ch``; the IPM (its cuts), the TS-FIM (its cuts) with the channel number
-    travelling beside them in a delay line; the IM, whose R memory is read one cycle before
-    the sample arrives. Both memories have a synchronous read port (so that block RAM can hold
-    them) and are written in the cycle the new value is computed. Latency
-    ``1 + IPM.latency + TSFIM.latency + 1``, one more than :class:`~hdl_gen.fuzzypi.FuzzyPI`'s;
-    initiation interval 1 for any order of channels.
+    travelling beside them in a delay line; the IM, whose R memory is read before the sample
+    arrives. Both memories have a synchronous read port (so that block RAM can hold them) and
+    are written in the cycle the new value is computed. One-shot: latency
+    ``1 + IPM.latency + TSFIM.latency + 1``, one more than :class:`~hdl_gen.fuzzypi.FuzzyPI`'s,
+    the E_prev read data used as they come, R_prev read one edge ahead. Pipelined
+    (:attr:`registered_reads`): a second input register takes the E_prev read data, so latency
+    ``2 + IPM.latency + TSFIM.latency + 1``; R_prev is read three edges ahead, registered, and
+    its differences to the limits registered beside it (:meth:`_deep_im`), so that no path
+    starts at a memory's output. Initiation interval 1 for any order of channels.
 
     Forwarding: a read and a write of the same channel in the same edge return the old value,
-    so when a channel's sample directly follows its previous one (same channel on consecutive
-    cycles) the value just computed is taken from the register beside the memory instead:
-    ``E`` of the previous cycle for the IPM, the output register ``r`` for the IM. A sample two
-    or more cycles later reads the memory, which then holds the value. Any order is exact:
-    the same channel on every cycle, round-robin, random, with gaps; nothing stalls.
+    and a registered read misses what is written after it, so a sample whose channel wrote a
+    value the read missed takes that value from registers beside the memory instead (the
+    newest first): for the IPM the E of the last cycle (and of the one before, pipelined), for
+    the IM the R of the last cycle (pipelined: of the last three). Any order is exact: the
+    same channel on every cycle, round-robin, random, with gaps; nothing stalls.
 
     A sample with ``in_ch >= C`` (possible when C is not a power of two) is ignored.
 
@@ -200,10 +204,13 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
             raise TypeError(f"forwarding must be a bool, not {forwarding!r}")
         self._channels = channels
         self._forwarding = forwarding
+        self._target = target
         self._build_parts(plan, arch=arch, stages=stages, divider=divider, rules=rules,
                           target=target, reset=check_reset(reset), ipm_state="port")
-        self._im = IM(plan=self._im_plan.im, state="port",
-                      limits="const" if self._im_plan.uniform else "port")
+        # a one-shot core's IM; a pipelined one builds its own (_deep_im), also latency 1
+        self._im = None if self.registered_reads else IM(
+            plan=self._im_plan.im, state="port",
+            limits="const" if self._im_plan.uniform else "port")
         ch = unsigned(channel_bits(channels))
         super().__init__({
             "in_valid": In(1),
@@ -246,15 +253,58 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         return self._forwarding
 
     @property
+    def registered_reads(self) -> bool:
+        """The state memories' read data are registered before they are used (a pipelined
+        core: the E_prev read takes one more input stage, the R_prev read starts one edge
+        earlier); a one-shot core reads them as they come."""
+        return self._ipm.latency + self._tsfimm.latency >= 2
+
+    @property
     def latency(self):
-        """Clock edges from a sample to its r: input register (1) + IPM + TS-FIMM + IM (1)."""
-        return 1 + self._ipm.latency + self._tsfimm.latency + self._im.latency
+        """Clock edges from a sample to its r: input register (1; 2 with
+        :attr:`registered_reads`) + IPM + TS-FIMM + IM (1)."""
+        return 1 + int(self.registered_reads) + self._ipm.latency + self._tsfimm.latency + 1
 
     def _memory(self, m, name, shape):
+        """A state memory of C words: ``(read port, write port)`` with ``addr``, ``data``
+        (and ``en``). One-shot: an inferred memory, read data one edge after the address.
+        Pipelined: a :class:`hdl_gen.bram.RegisteredRAM` (read data two edges after the
+        address, from a register: on ECP5 block RAM the DP16KD's own)."""
+        if self.registered_reads:
+            from types import SimpleNamespace
+
+            from .bram import RegisteredRAM
+
+            ram = RegisteredRAM(width=shape.width, depth=self._channels,
+                                style=self.state_memory, target=self._target)
+            m.submodules[name] = ram
+            rd = SimpleNamespace(addr=ram.r_addr, data=ram.r_data.as_signed()
+                                 if shape.signed else ram.r_data)
+            return rd, SimpleNamespace(addr=ram.w_addr, data=ram.w_data, en=ram.w_en)
         attrs = {"ram_style": _RAM_STYLE[self.state_memory]}
         mem = Memory(shape=shape, depth=self._channels, init=[], attrs=attrs)
         m.submodules[name] = mem
-        return mem, mem.read_port(), mem.write_port()
+        return mem.read_port(), mem.write_port()
+
+    def _forward(self, m, name, valid, ch, value, read, *, depth, shape):
+        """``read`` (the memory's value for channel ``ch``), or the ``value`` a valid sample of
+        the same channel wrote in one of the ``depth`` cycles before, which the read missed:
+        registers ``<name>_last<k>`` (valid, channel, value), the newest first."""
+        if not self._forwarding:
+            return read
+        out = read
+        last = (valid, ch, value)
+        hist = []
+        for k in range(1, depth + 1):
+            lv = Signal(name=f"{name}_last{k}_valid")
+            lc = data_register(ch.shape(), name=f"{name}_last{k}_ch")
+            lx = data_register(shape, name=f"{name}_last{k}")
+            m.d.sync += [lv.eq(last[0]), lc.eq(last[1]), lx.eq(last[2])]
+            last = (lv, lc, lx)
+            hist.append(last)
+        for lv, lc, lx in reversed(hist):
+            out = Mux(lv & (lc == ch), lx, out)
+        return out
 
     def elaborate(self, platform):
         m = Module()
@@ -262,7 +312,6 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         C = self._channels
         m.submodules.ipm = ipm = self._ipm
         m.submodules.tsfimm = ts = self._tsfimm
-        m.submodules.im = im = self._im
         ch_shape = self.in_ch.shape()
 
         # clearing after reset: address `clear_addr` <- 0 in both memories, C cycles
@@ -274,8 +323,8 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
                 m.d.sync += clearing.eq(0)
         m.d.comb += self.in_ready.eq(~clearing)
 
-        e_mem, e_rd, e_wr = self._memory(m, "e_prev_mem", plan.ipm.e.shape())
-        r_mem, r_rd, r_wr = self._memory(m, "r_prev_mem", self._im_plan.im.r.shape())
+        e_rd, e_wr = self._memory(m, "e_prev_mem", plan.ipm.e.shape())
+        r_rd, r_wr = self._memory(m, "r_prev_mem", self._im_plan.im.r.shape())
 
         # the input register; E_prev[in_ch] is read by the same edge
         v1 = Signal(name="in_r_valid")
@@ -288,19 +337,30 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         m.d.sync += [v1.eq(take), ch1.eq(self.in_ch),
                      ysp1.eq(self.ysp), y1.eq(self.y)]
         m.d.comb += e_rd.addr.eq(self.in_ch)
+        e_prev = e_rd.data
+        tags = [self.in_ch, ch1]
+        if self.registered_reads:
+            # a second input register, beside the memory's second read register: the path
+            # from the memory (a block RAM's output) ends at a register
+            v2 = Signal(name="in_r2_valid")
+            ch2 = data_register(ch_shape, name="in_r2_ch")
+            ysp2 = data_register(self.ysp.shape(), name="in_r2_ysp")
+            y2 = data_register(self.y.shape(), name="in_r2_y")
+            m.d.sync += [v2.eq(v1), ch2.eq(ch1), ysp2.eq(ysp1), y2.eq(y1)]
+            v1, ch1, ysp1, y1 = v2, ch2, ysp2, y2
+            tags.append(ch2)
 
-        # E = YSP - Y, ED = E - E_prev[ch]: the E of the previous cycle when it is the same
-        # channel's (its write and this read were the same edge)
-        e_last_valid = Signal(name="e_last_valid")
-        e_last_ch = data_register(ch_shape, name="e_last_ch")
-        e_last = data_register(plan.ipm.e.shape(), name="e_last")
-        m.d.sync += [e_last_valid.eq(v1), e_last_ch.eq(ch1), e_last.eq(ipm.e)]
-        e_fwd = e_last_valid & (e_last_ch == ch1) if self._forwarding else 0
+        # E = YSP - Y, ED = E - E_prev[ch]. A write and a read of one address at the same
+        # edge read the old value, so the E of a sample of the same channel written since the
+        # read comes from the registers beside the memory: the last cycle's (and, with
+        # registered reads, the one before), the newest first
+        e_prev = self._forward(m, "e", v1, ch1, ipm.e, e_prev,
+                               depth=1 + int(self.registered_reads), shape=plan.ipm.e.shape())
         m.d.comb += [
             ipm.ysp.eq(ysp1),
             ipm.y.eq(y1),
             ipm.in_valid.eq(v1),
-            ipm.e_prev.eq(Mux(e_fwd, e_last, e_rd.data)),
+            ipm.e_prev.eq(e_prev),
             # E_prev[ch] <- E on a valid sample
             e_wr.addr.eq(Mux(clearing, clear_addr, ch1)),
             e_wr.data.eq(Mux(clearing, 0, ipm.e)),
@@ -309,12 +369,15 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
 
         # VD = TSFIM(X0, X1), the channel number beside the IPM and the TS-FIM
         m.d.comb += [ts.x0.eq(ipm.x0), ts.x1.eq(ipm.x1), ts.in_valid.eq(ipm.out_valid)]
-        tags = [self.in_ch, ch1]
         for k in range(ipm.latency + ts.latency):
             reg = data_register(ch_shape, name=f"ch_d{k + 1}")
             m.d.sync += reg.eq(tags[-1])
             tags.append(reg)
         im_ch = tags[-1]
+        if self.registered_reads:
+            self._deep_im(m, ts, tags, r_rd, r_wr, clearing, clear_addr)
+            return m
+        m.submodules.im = im = self._im
         # R_prev[ch] is read one edge before the sample reaches the IM
         m.d.comb += r_rd.addr.eq(tags[-2])
         cim = self._im_plan
@@ -327,13 +390,13 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
                          vmax_r.eq(_table(cim.vmax_q, tags[-2], r_shape))]
             m.d.comb += [im.vmin.eq(vmin_r), im.vmax.eq(vmax_r)]
 
-        # R = sat(U + R_prev[ch], vmin, vmax): the output register when the previous result
-        # was the same channel's
-        r_fwd = im.out_valid & (self.out_ch == im_ch) if self._forwarding else 0
+        # R = sat(U + R_prev[ch], vmin, vmax), R_prev forwarded as E_prev is
+        r_prev = self._forward(m, "r", ts.out_valid, im_ch, im.r_next, r_rd.data, depth=1,
+                               shape=cim.im.r.shape())
         m.d.comb += [
             im.vd.eq(ts.vd),
             im.in_valid.eq(ts.out_valid),
-            im.r_prev.eq(Mux(r_fwd, im.r, r_rd.data)),
+            im.r_prev.eq(r_prev),
             # R_prev[ch] <- R on a valid sample
             r_wr.addr.eq(Mux(clearing, clear_addr, im_ch)),
             r_wr.data.eq(Mux(clearing, 0, im.r_next)),
@@ -344,3 +407,112 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         with m.If(im.in_valid):
             m.d.sync += self.out_ch.eq(im_ch)
         return m
+
+    def _deep_im(self, m, ts, tags, r_rd, r_wr, clearing, clear_addr):
+        """The IM of a pipelined core: R = sat(U + R_prev[ch], vmin[ch], vmax[ch]) with the
+        comparisons beside the adder (:class:`hdl_gen.im.IM`'s parallel form, per channel).
+
+        R_prev[ch] is read four edges before the sample reaches the IM (cycle t), registered,
+        and its two differences ``P1 = R_prev - vmax - 1``, ``P2 = R_prev - vmin`` registered
+        beside it. Every result keeps its triple (R, R - vmax - 1, R - vmin) for three cycles
+        (``h1`` .. ``h3``). The read misses the results of cycles t - 4 .. t - 1: in cycle
+        t - 2 the matches of the first three with the sample's channel are registered, in
+        cycle t - 1 the newest matching triple (else the memory's) is registered as
+        ``other``, with ``sel1``: whether the result of cycle t - 1 is its channel's. The loop in cycle t is then one multiplexer (the last result or
+        ``other``), three adders side by side (V = U + R_prev, U + P1, U + P2) and a
+        multiplexer on their signs: the arithmetic of the paper's form, exactly."""
+        cim = self._im_plan
+        plan = cim.im
+        C = self._channels
+        im_ch = tags[-1]
+        valid = ts.out_valid
+        r_shape = plan.r.shape()
+        w = plan.v.width + 2
+        d_shape = signed(w)
+        # the channel's limits and the constants of a saturated result, from the table (or
+        # the plan's constants): read by the tag three edges ahead, registered (``pre``, for
+        # the differences in cycle t - 2) and passed on to cycle t (``now``)
+        consts = {"vmax": [int(v) for v in cim.vmax_q], "vmin": [int(v) for v in cim.vmin_q]}
+        consts["vmax1"] = [hi + 1 for hi in consts["vmax"]]
+        consts["k1"] = [hi - lo for hi, lo in zip(consts["vmax"], consts["vmin"])]
+        consts["k2"] = [lo - hi - 1 for hi, lo in zip(consts["vmax"], consts["vmin"])]
+        pre, now = {}, {}
+        for key, vals in consts.items():
+            if cim.uniform:
+                pre[key] = now[key] = Const(vals[0], d_shape)
+                continue
+            pre[key] = data_register(d_shape, name=f"im_pre_{key}")
+            mid = data_register(d_shape, name=f"im_mid_{key}")
+            now[key] = data_register(d_shape, name=f"im_{key}")
+            m.d.sync += [pre[key].eq(_table(vals, tags[-4], d_shape)), mid.eq(pre[key]),
+                         now[key].eq(mid)]
+
+        # R_prev[ch]: read in cycle t - 4 (its data in t - 2, from the memory's register),
+        # with its differences P1 = R_prev - vmax - 1 and P2 = R_prev - vmin registered (t - 2)
+        m.d.comb += r_rd.addr.eq(tags[-5])
+        r_q0 = r_rd.data
+        mem = tuple(data_register(v, name=f"r_prev_{n}")
+                    for v, n in ((r_shape, "r"), (d_shape, "p1"), (d_shape, "p2")))
+        m.d.sync += [mem[0].eq(r_q0), mem[1].eq(r_q0 - pre["vmax1"]),
+                     mem[2].eq(r_q0 - pre["vmin"])]
+
+        # the triples of the last three results (h1: cycle t' - 1 .. h3: t' - 3, in cycle t')
+        new = (Signal(r_shape, name="r_new"), Signal(d_shape, name="r_new_p1"),
+               Signal(d_shape, name="r_new_p2"))
+        hist, last = [], (valid, im_ch, new)
+        for k in (1, 2, 3):
+            hv = Signal(name=f"r_h{k}_valid")
+            hc = data_register(im_ch.shape(), name=f"r_h{k}_ch")
+            hx = tuple(data_register(v.shape(), name=f"r_h{k}_{n}")
+                       for v, n in zip(new, ("r", "p1", "p2")))
+            m.d.sync += [hv.eq(last[0]), hc.eq(last[1])] + [h.eq(v) for h, v in zip(hx, last[2])]
+            last = (hv, hc, hx)
+            hist.append(last)
+        fwd = self._forwarding
+        # in cycle t - 2, for the sample at the IM in cycle t (its tag tags[-3] then): which of
+        # the results of cycles t - 4 .. t - 2 (the read missed them) are its channel's; in
+        # cycle t - 1 (tags[-2]): whether the result of cycle t - 1 is
+        ahead = [(valid, im_ch)] + [(hv, hc) for hv, hc, _ in hist[:2]]
+        hits = []
+        for k, (hv, hc) in enumerate(ahead, 1):
+            hit = Signal(name=f"r_hit{k}")
+            m.d.sync += hit.eq(hv & (hc == tags[-3]) if fwd else 0)
+            hits.append(hit)
+        sel1 = Signal(name="r_sel1")
+        m.d.sync += sel1.eq(valid & (im_ch == tags[-2]) if fwd else 0)
+        # cycle t - 1: the newest of those (h1 .. h3 now), else the memory's (``other``)
+        cand = mem
+        for hit, (_, _, hx) in reversed(list(zip(hits, hist))):
+            cand = tuple(Mux(hit, h, c) for h, c in zip(hx, cand))
+        other = tuple(data_register(v.shape(), name=f"r_other_{n}")
+                      for v, n in zip(new, ("r", "p1", "p2")))
+        m.d.sync += [o.eq(c) for o, c in zip(other, cand)]
+        # cycle t: the result of cycle t - 1 if it is the channel's, else ``other``
+        prev = tuple(Mux(sel1, h, o) for h, o in zip(hist[0][2], other))
+
+        # V = U + R_prev, U + P1 >= 0: V > vmax, U + P2 < 0: V < vmin
+        u = ts.vd
+        if plan.u_shift or plan.u_offset:
+            u = Signal(plan.u.shape(), name="u")
+            m.d.comb += u.eq((ts.vd << plan.u_shift) + plan.u_offset)
+        v = Signal(plan.v.shape(), name="v")
+        t_hi = Signal(d_shape, name="v_minus_vmax1")
+        t_lo = Signal(d_shape, name="v_minus_vmin")
+        m.d.comb += [v.eq(u + prev[0]), t_hi.eq(u + prev[1]), t_lo.eq(u + prev[2])]
+        over, under = ~t_hi[-1], t_lo[-1]
+        with m.If(over):
+            m.d.comb += [new[0].eq(now["vmax"]), new[1].eq(-1), new[2].eq(now["k1"])]
+        with m.Elif(under):
+            m.d.comb += [new[0].eq(now["vmin"]), new[1].eq(now["k2"]), new[2].eq(0)]
+        with m.Else():
+            m.d.comb += [new[0].eq(v), new[1].eq(t_hi), new[2].eq(t_lo)]
+        m.d.comb += [
+            # R_prev[ch] <- R on a valid sample
+            r_wr.addr.eq(Mux(clearing, clear_addr, im_ch)),
+            r_wr.data.eq(Mux(clearing, 0, new[0])),
+            r_wr.en.eq(clearing | valid),
+        ]
+        with m.If(valid):
+            m.d.sync += [self.r.eq(new[0]), self.out_ch.eq(im_ch)]
+        m.d.sync += self.out_valid.eq(valid)
+

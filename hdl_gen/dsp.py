@@ -38,7 +38,7 @@ from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 __all__ = ["LATENCY", "TARGETS", "MODEL_FILE", "ECP5_WIDTH", "RegisteredMultiplier",
-           "primitives", "sim_models", "model_text", "with_models"]
+           "primitives", "primitives_enabled", "sim_models", "model_text", "with_models"]
 
 #: Register levels of a :class:`RegisteredMultiplier`: input, pipeline, output.
 LATENCY = 3
@@ -49,7 +49,9 @@ MODEL_FILE = "MULT18X18D.v"
 #: Operand width of the MULT18X18D (18-bit two's complement).
 ECP5_WIDTH = 18
 
-_MODELS = {"MULT18X18D": MODEL_FILE}
+#: The simulation models the generator writes beside a design, by primitive: the registered
+#: multiplier's and the registered state memory's (:mod:`hdl_gen.bram`).
+_MODELS = {"MULT18X18D": MODEL_FILE, "DP16KD": "DP16KD.v"}
 _PRIMITIVES = contextvars.ContextVar("hdl_gen_dsp_primitives", default=False)
 
 
@@ -63,6 +65,12 @@ def primitives():
         yield
     finally:
         _PRIMITIVES.reset(token)
+
+
+def primitives_enabled() -> bool:
+    """Whether the elaboration runs inside :func:`primitives` (the device primitives are
+    instantiated) or not (their behavioural equivalents)."""
+    return _PRIMITIVES.get()
 
 
 def _width(shape) -> int:

@@ -175,7 +175,8 @@ def _run_netlist_check(args, src, check, workdir, result):
     try:
         result["netlist_check"] = check_netlist(
             check, netlist_path=os.path.join(workdir, NETLIST_FILE), top=top,
-            target=args.target, latency=latency, log=tools.progress)
+            target=args.target, latency=latency, input_delay=int(wrapped),
+            log=tools.progress)
     except ValueError as exc:
         if args.netlist_check is not None:
             raise

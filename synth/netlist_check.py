@@ -12,12 +12,12 @@ The cell models (:func:`cell_models`):
 
 - xc6v: Yosys's ``share/xilinx/cells_sim.v`` (LUTs, CARRY4, FD*, DSP48E1, the I/O buffers);
 - ECP5: Yosys's ``share/ecp5/cells_sim.v`` (LUT4, PFUMX, L6MUX21, CCU2C, TRELLIS_FF, ...) and
-  :data:`MODELS_DIR` ``/MULT18X18D.v``: Yosys ships only a blackbox of that multiplier, and
-  maps every multiplication to it.
+  :data:`MODELS_DIR` ``/MULT18X18D.v`` and ``/DP16KD.v``: Yosys ships only blackboxes of the
+  multiplier (it maps every multiplication to it) and of the block RAM (the state memories of
+  a channel core, :mod:`hdl_gen.bram`, and any memory Yosys maps to it).
 
-A netlist that instantiates a cell none of them defines with a body (for example the blockRAM
-DP16KD, a blackbox in ``cells_sim.v``) is refused with a one-line error naming the cells: a
-blackbox would simulate as nothing, not as the hardware.
+A netlist that instantiates a cell none of them defines with a body is refused with a
+one-line error naming the cells: a blackbox would simulate as nothing, not as the hardware.
 
 The ECP5 netlist is that of the timing wrapper (:mod:`synth.wrapper`, one register on every
 input) unless ``--no-wrapper``: it is what nextpnr places, and its latency is one cycle more.
@@ -51,7 +51,7 @@ VERILATOR_FLAGS = ("-fno-dfg", "-MAKEFLAGS", "OPT_SLOW=-O0")
 NETLIST_FILE = "netlist.v"
 #: Per flow: Yosys's cell libraries (relative to its share directory) and our models.
 CELL_LIBRARIES = {"xc6v": (("xilinx/cells_sim.v",), ()),
-                  "ecp5": (("ecp5/cells_sim.v",), ("MULT18X18D.v",))}
+                  "ecp5": (("ecp5/cells_sim.v",), ("MULT18X18D.v", "DP16KD.v"))}
 
 _INCLUDE = re.compile(r'^\s*`include\s+"([^"]+)"\s*$', re.M)
 _MODULE = re.compile(r"^\s*((?:\(\*[^*]*\*\)\s*)*)module\s+(\\\S+|[A-Za-z_][\w$]*)", re.M)
@@ -138,8 +138,19 @@ def simulation_source(netlist, target):
                          f"check cannot simulate it (give --netlist-check 0)")
     parts = [netlist.rstrip() + "\n"]
     for name, text in libs:
+        # a library's blackbox of a cell another library models is left out (two definitions
+        # of one module: a simulator may take the empty one)
+        for mod, (where, body) in defined.items():
+            if body and where != name:
+                text = _drop_blackbox(text, mod)
         parts.append(f"\n// ---- cell models: {name}\n{text.rstrip()}\n")
     return "".join(parts)
+
+
+def _drop_blackbox(text, module):
+    """``text`` without its ``(* blackbox *)`` definition of ``module``, if it has one."""
+    return re.sub(r"\(\*\s*blackbox\s*\*\)\s*module\s+\\?" + re.escape(module)
+                  + r"\b.*?\bendmodule\b", "", text, flags=re.S)
 
 
 class NetlistCheck:
@@ -211,7 +222,7 @@ def plan_check(samples, *, kwargs, meta, requested):
     return NetlistCheck(samples, kwargs, meta, cfg), None
 
 
-def check_netlist(check, *, netlist_path, top, target, latency, build_root=None, jobs=None,
+def check_netlist(check, *, netlist_path, top, target, latency, input_delay=0, build_root=None, jobs=None,
                   log=None):
     """Simulate the netlist in the bulk harness against the golden model.
 
@@ -227,6 +238,9 @@ def check_netlist(check, *, netlist_path, top, target, latency, build_root=None,
         The flow (chooses the cell models).
     latency : int
         Clock edges from a sample to its result at the netlist's ports.
+    input_delay : int
+        Registers between the ports and the core (1 for the ECP5 timing wrapper): the core
+        sees a reset that many cycles late (``in_ready`` of a channel core follows it).
     build_root : str or os.PathLike, optional
         Where Verilator builds the harness (default: ``netlist_sim`` beside the netlist).
     jobs : int, optional
@@ -263,7 +277,8 @@ def check_netlist(check, *, netlist_path, top, target, latency, build_root=None,
             f"{latency} (about {duration(check.samples / GATE_LEVEL_RATE)} at "
             f"{GATE_LEVEL_RATE:,} samples/s)")
     res = check_stream(lib, check.golden, latency=latency, samples=check.samples,
-                       kind="random", seed=check.seed, gaps=False, jobs=jobs, progress=log)
+                       kind="random", seed=check.seed, gaps=False, jobs=jobs, progress=log,
+                       input_delay=input_delay)
     out = {"samples": res.samples, "mismatches": res.mismatches, "cycles": res.cycles,
            "first_mismatch": res.first[0].as_dict() if res.first else None,
            "seed": check.seed, "top": top, "latency": latency, "cells": cells,

@@ -42,8 +42,9 @@ def test_options_declared_once():
 def test_fmax_placement_in_meta(design, divider):
     g = build(design, "pipeline", n=8, t=10, divider=divider, fmax=100, target="ecp5")
     pl = g.meta["placement"]
-    # Fuzzy-PI: + the IM; the channel core of fuzzypi3: + its input register (docs/channels.md)
-    assert g.meta["latency"] == pl["latency"] + {"tsfimm": 0, "fuzzypi": 1, "fuzzypi3": 2}[design]
+    # Fuzzy-PI: + the IM; the channel core of fuzzypi3: + its two input registers
+    # (docs/channels.md)
+    assert g.meta["latency"] == pl["latency"] + {"tsfimm": 0, "fuzzypi": 1, "fuzzypi3": 3}[design]
     assert pl["stages"] == g.meta["stages"]
     assert pl["target"] == "ecp5" and pl["fmax_requested_mhz"] == 100
     assert pl["estimated_slowest_stage_ns"] > 0 and "estimate" in pl["delay_model"]

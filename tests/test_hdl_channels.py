@@ -241,7 +241,9 @@ MACHINE_CASES = [
 def test_channel_machine_against_golden(spec, C, arch, count):
     plan = PLANS[spec]()
     dut, stim, got, want = check_machine(plan, C, arch, count, seed=C)
-    assert dut.latency == (2 if arch == "oneshot" else 6)
+    # pipelined: the memories' read data registered, one more input stage (docs/channels.md)
+    assert dut.latency == (2 if arch == "oneshot" else 7)
+    assert dut.registered_reads == (arch != "oneshot")
     for key in ("in_ready", "out_valid", "out_ch", "r"):
         assert got[key] == want[key], key
     # the stream did what it is meant to: results on many channels, repeats on consecutive
@@ -273,7 +275,7 @@ def test_channel_machine_ipm_cuts_and_fixed_divider():
     stages = ("ipm_e", "ipm_p", "in", "mfm", "om", "out")
     dut, _, got, want = check_machine(plan, 5, "pipeline", 260, seed=11, stages=stages,
                                       divider="fixed")
-    assert dut.latency == len(stages) + 2
+    assert dut.latency == len(stages) + 3 and dut.registered_reads
     for key in ("in_ready", "out_valid", "out_ch", "r"):
         assert got[key] == want[key], key
 
@@ -321,7 +323,7 @@ def test_generated_channel_top(C, memory, bits):
     meta = gen.meta
     assert (meta["channels"], meta["state_memory"], meta["clear_cycles"]) == (C, memory, C)
     assert meta["parameters"]["channels"] == C
-    assert meta["latency"] == one.meta["latency"] + 1
+    assert meta["latency"] == one.meta["latency"] + 2      # two input registers
     ports = {p["name"]: p for p in meta["ports"]}
     assert [p["name"] for p in meta["ports"]] == ["clk", "rst", "in_valid", "in_ch", "ysp", "y",
                                                    "out_valid", "out_ch", "r", "in_ready"]
@@ -329,7 +331,9 @@ def test_generated_channel_top(C, memory, bits):
     assert ports["in_ready"]["direction"] == "out" and ports["in_ready"]["width"] == 1
     style = "distributed" if memory == "lutram" else "block"
     assert gen.verilog.count(f'(* ram_style = "{style}" *)') == 2
-    assert f"reg [17:0] e_prev_mem [{C - 1}:0];" in gen.verilog
+    # E_prev: C words of E's 18 bits, a registered memory of its own module (hdl_gen.bram)
+    assert f"module \\{gen.name}.e_prev_mem (" in gen.verilog
+    assert f"reg [17:0] mem [{C - 1}:0];" in gen.verilog
     assert "// parameters: arch=pipeline, channels=" in gen.verilog
 
 

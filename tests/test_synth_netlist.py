@@ -96,8 +96,8 @@ NETLIST = """module top(clk, a, y);
   ) \\u.l0  (
     .A(a), .B(1'h0), .C(1'h0), .D(1'h0), .Z(w)
   );
-  DP16KD \\mem.r  (
-    .CLKA(clk)
+  EHXPLLL \\pll  (
+    .CLKI(clk)
   );
   TRELLIS_FF \\q  (.CLK(clk), .DI(w), .Q(y));
   assign y = w;
@@ -106,17 +106,19 @@ endmodule
 
 
 def test_cells_are_found_and_a_blackbox_is_refused():
-    assert instantiated_cells(NETLIST) == ["DP16KD", "LUT4", "TRELLIS_FF"]
+    assert instantiated_cells(NETLIST) == ["EHXPLLL", "LUT4", "TRELLIS_FF"]
     lib = "(* blackbox *)\nmodule DP16KD(x);\nendmodule\nmodule LUT4(A);\nendmodule\n"
     assert defined_modules(lib) == {"DP16KD": False, "LUT4": True}
     with pytest.raises(ValueError) as exc:
         simulation_source(NETLIST, "ecp5")
     text = str(exc.value)
-    assert "\n" not in text and "instantiates DP16KD," in text and "LUT4" not in text
-    # without the blockRAM every cell has a model: netlist first, then the models
-    ok = simulation_source(NETLIST.replace("DP16KD \\mem.r  (\n    .CLKA(clk)\n  );\n", ""),
+    assert "\n" not in text and "instantiates EHXPLLL," in text and "LUT4" not in text
+    # without the PLL every cell has a model: netlist first, then the models (the block RAM's
+    # and the multiplier's our own, hdl_gen/models)
+    ok = simulation_source(NETLIST.replace("EHXPLLL \\pll  (\n    .CLKI(clk)\n  );\n", ""),
                            "ecp5")
     assert ok.startswith("module top(") and "module MULT18X18D(" in ok
+    assert "module DP16KD(" in ok
     assert "`include" not in ok and "module TRELLIS_FF(" in ok and "module CCU2C(" in ok
 
 
@@ -225,6 +227,7 @@ def test_ecp5_netlist_matches_the_golden_model(tmp_path, monkeypatch, design):
     models = tmp_path / "lying"
     models.mkdir()
     (models / "MULT18X18D.v").write_text(text)
+    (models / "DP16KD.v").write_text((netlist_check.MODELS_DIR / "DP16KD.v").read_text())
     monkeypatch.setattr(netlist_check, "MODELS_DIR", models)
     nc_bad = check_netlist(check, netlist_path=tmp_path / "netlist.v", top=top, target="ecp5",
                            latency=int(src.meta["latency"]) + 1)

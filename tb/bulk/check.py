@@ -107,13 +107,17 @@ class BulkResult:
 
 def check_stream(top, cfg: GoldenConfig, *, latency: int, samples: int, kind: str, seed: int,
                  gaps: bool, jobs: int | None = None, keep: int = 5, progress=None,
-                 chunk_cycles: int | None = None) -> BulkResult:
+                 chunk_cycles: int | None = None, input_delay: int = 0) -> BulkResult:
     """Run one stream through ``top`` (a :class:`tb.bulk.verilated.VerilatedTop`) and compare.
 
     Parameters
     ----------
     latency : int
         Rising edges from a sample to its outputs (the generator's meta data).
+    input_delay : int
+        Registers between the ports and the core (a netlist's timing wrapper, 1): the core
+        sees ``rst`` that many cycles late, so ``in_ready`` changes that many cycles later
+        than the core's own (the latency includes the delay already).
     samples : int
         Valid samples of the body.
     kind : {"random", "exhaustive"}
@@ -166,7 +170,9 @@ def check_stream(top, cfg: GoldenConfig, *, latency: int, samples: int, kind: st
     depth = max(2, jobs + 1)
 
     checked = 0
-    last_reset = [-(1 << 40)]        # the last cycle with rst = 1 (in_ready's expectation)
+    last_reset = [-(1 << 40)]        # the last cycle the core saw rst = 1 (in_ready's expectation)
+    # rst on its way to the core (the stream starts with a reset, and top.reset() before it)
+    core_rst = [np.ones(input_delay, dtype=np.uint8)]
 
     def compare(item):
         nonlocal carry_valid, carry_out, carry_in, carry_cycle, count, cycles, checked
@@ -190,7 +196,10 @@ def check_stream(top, cfg: GoldenConfig, *, latency: int, samples: int, kind: st
         if ready_port:
             # in_ready after the edge of cycle i: C cycles or more since the last reset cycle
             cyc = chunk.start + np.arange(c, dtype=np.int64)
-            since = np.maximum.accumulate(np.where(chunk.rst == 1, cyc, last_reset[0]))
+            # the rst the core sees: the ports' delayed by input_delay cycles
+            seen = np.concatenate([core_rst[0], chunk.rst])
+            core_rst[0] = seen[c:]
+            since = np.maximum.accumulate(np.where(seen[:c] == 1, cyc, last_reset[0]))
             last_reset[0] = int(since[-1])
             ready = {"in_ready": (cyc - since >= clear).astype(np.int64)}
             bad |= got["in_ready"] != ready["in_ready"]
