@@ -414,12 +414,13 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
 
         R_prev[ch] is read four edges before the sample reaches the IM (cycle t), registered,
         and its two differences ``P1 = R_prev - vmax - 1``, ``P2 = R_prev - vmin`` registered
-        beside it. Every result keeps its triple (R, R - vmax - 1, R - vmin) for three cycles
-        (``h1`` .. ``h3``). The read misses the results of cycles t - 4 .. t - 1: in cycle
-        t - 2 the matches of the first three with the sample's channel are registered, in
-        cycle t - 1 the newest matching triple (else the memory's) is registered as
-        ``other``, with ``sel1``: whether the result of cycle t - 1 is its channel's. The loop in cycle t is then one multiplexer (the last result or
-        ``other``), three adders side by side (V = U + R_prev, U + P1, U + P2) and a
+        beside it. Every result keeps its triple (R, R - vmax - 1, R - vmin) for four cycles
+        (``h1`` .. ``h4``) and is written to the memory from ``h1``, one edge after it is
+        computed. The read misses the results of cycles t - 5 .. t - 1: in cycle t - 2 the
+        matches of the first four with the sample's channel are registered, in cycle t - 1
+        the newest matching triple (else the memory's) is registered as ``other``, with
+        ``sel1``: whether the result of cycle t - 1 is its channel's. The loop in cycle t is
+        then one multiplexer (the last result or ``other``), three adders side by side (V = U + R_prev, U + P1, U + P2) and a
         multiplexer on their signs: the arithmetic of the paper's form, exactly."""
         cim = self._im_plan
         plan = cim.im
@@ -456,11 +457,11 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         m.d.sync += [mem[0].eq(r_q0), mem[1].eq(r_q0 - pre["vmax1"]),
                      mem[2].eq(r_q0 - pre["vmin"])]
 
-        # the triples of the last three results (h1: cycle t' - 1 .. h3: t' - 3, in cycle t')
+        # the triples of the last four results (h1: cycle t' - 1 .. h4: t' - 4, in cycle t')
         new = (Signal(r_shape, name="r_new"), Signal(d_shape, name="r_new_p1"),
                Signal(d_shape, name="r_new_p2"))
         hist, last = [], (valid, im_ch, new)
-        for k in (1, 2, 3):
+        for k in (1, 2, 3, 4):
             hv = Signal(name=f"r_h{k}_valid")
             hc = data_register(im_ch.shape(), name=f"r_h{k}_ch")
             hx = tuple(data_register(v.shape(), name=f"r_h{k}_{n}")
@@ -470,9 +471,10 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
             hist.append(last)
         fwd = self._forwarding
         # in cycle t - 2, for the sample at the IM in cycle t (its tag tags[-3] then): which of
-        # the results of cycles t - 4 .. t - 2 (the read missed them) are its channel's; in
-        # cycle t - 1 (tags[-2]): whether the result of cycle t - 1 is
-        ahead = [(valid, im_ch)] + [(hv, hc) for hv, hc, _ in hist[:2]]
+        # the results of cycles t - 5 .. t - 2 (the read missed them: each is written one edge
+        # after it) are its channel's; in cycle t - 1 (tags[-2]): whether the result of cycle
+        # t - 1 is
+        ahead = [(valid, im_ch)] + [(hv, hc) for hv, hc, _ in hist[:3]]
         hits = []
         for k, (hv, hc) in enumerate(ahead, 1):
             hit = Signal(name=f"r_hit{k}")
@@ -480,7 +482,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
             hits.append(hit)
         sel1 = Signal(name="r_sel1")
         m.d.sync += sel1.eq(valid & (im_ch == tags[-2]) if fwd else 0)
-        # cycle t - 1: the newest of those (h1 .. h3 now), else the memory's (``other``)
+        # cycle t - 1: the newest of those (h1 .. h4 now), else the memory's (``other``)
         cand = mem
         for hit, (_, _, hx) in reversed(list(zip(hits, hist))):
             cand = tuple(Mux(hit, h, c) for h, c in zip(hx, cand))
@@ -507,10 +509,11 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         with m.Else():
             m.d.comb += [new[0].eq(v), new[1].eq(t_hi), new[2].eq(t_lo)]
         m.d.comb += [
-            # R_prev[ch] <- R on a valid sample
-            r_wr.addr.eq(Mux(clearing, clear_addr, im_ch)),
-            r_wr.data.eq(Mux(clearing, 0, new[0])),
-            r_wr.en.eq(clearing | valid),
+            # R_prev[ch] <- R one edge after the result, from its register h1 (the path
+            # into the block RAM starts at a register)
+            r_wr.addr.eq(Mux(clearing, clear_addr, hist[0][1])),
+            r_wr.data.eq(Mux(clearing, 0, hist[0][2][0])),
+            r_wr.en.eq(clearing | hist[0][0]),
         ]
         with m.If(valid):
             m.d.sync += [self.r.eq(new[0]), self.out_ch.eq(im_ch)]
