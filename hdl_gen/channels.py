@@ -286,10 +286,12 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         m.submodules[name] = mem
         return mem.read_port(), mem.write_port()
 
-    def _forward(self, m, name, valid, ch, value, read, *, depth, shape):
+    def _forward(self, m, name, valid, ch, value, read, *, depth, shape, ahead=None):
         """``read`` (the memory's value for channel ``ch``), or the ``value`` a valid sample of
         the same channel wrote in one of the ``depth`` cycles before, which the read missed:
-        registers ``<name>_last<k>`` (valid, channel, value), the newest first."""
+        registers ``<name>_last<k>`` (valid, channel, value), the newest first. ``ahead``: the
+        channel of the next cycle's sample; the matches are then computed a cycle early and
+        registered (``<name>_hit<k>``), so that the selection is a multiplexer on registers."""
         if not self._forwarding:
             return read
         out = read
@@ -299,11 +301,14 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
             lv = Signal(name=f"{name}_last{k}_valid")
             lc = data_register(ch.shape(), name=f"{name}_last{k}_ch")
             lx = data_register(shape, name=f"{name}_last{k}")
+            if ahead is not None:
+                hit = Signal(name=f"{name}_hit{k}")
+                m.d.sync += hit.eq(last[0] & (last[1] == ahead))
             m.d.sync += [lv.eq(last[0]), lc.eq(last[1]), lx.eq(last[2])]
+            hist.append((lv & (lc == ch) if ahead is None else hit, lx))
             last = (lv, lc, lx)
-            hist.append(last)
-        for lv, lc, lx in reversed(hist):
-            out = Mux(lv & (lc == ch), lx, out)
+        for hit, lx in reversed(hist):
+            out = Mux(hit, lx, out)
         return out
 
     def elaborate(self, platform):
@@ -355,7 +360,8 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         # read comes from the registers beside the memory: the last cycle's (and, with
         # registered reads, the one before), the newest first
         e_prev = self._forward(m, "e", v1, ch1, ipm.e, e_prev,
-                               depth=1 + int(self.registered_reads), shape=plan.ipm.e.shape())
+                               depth=1 + int(self.registered_reads), shape=plan.ipm.e.shape(),
+                               ahead=tags[-2] if self.registered_reads else None)
         m.d.comb += [
             ipm.ysp.eq(ysp1),
             ipm.y.eq(y1),

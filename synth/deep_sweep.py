@@ -11,7 +11,7 @@ re-run; after an ECP5 run nextpnr's log and report are copied beside it as
 results are merged into the CSV with ``python -m synth.report --add``. ``--table channels`` runs the rows of the
 many-channels section (:data:`CHANNEL_ROWS`, docs/channels.md): the ``--channels C`` Fuzzy-PI at
 N = 16, T = 10, fixed divider, active rules, 150 MHz on ECP5, then the arm's three controllers
-side by side (``fuzzypi3 --channels 1``) and on one core (``fuzzypi3 --channels 3``); ``python -m
+on one core (``fuzzypi3``; the side-by-side row of the report was measured before it became one core); ``python -m
 synth`` has no ``--design fuzzypi3``, so their Verilog is generated first (``python -m hdl_gen
 generate ... -o <dir>/src``) and synthesised with ``--verilog FILE --top NAME`` (no netlist
 check: there is no golden model for a Verilog file), and the generator's metadata (design,
@@ -62,12 +62,11 @@ DSP_CURVE = tuple(
 
 #: Rows of the many-channels table, (design, target, fmax, divider, n, rules, channels), in the
 #: order they are run: the ``--channels C`` Fuzzy-PI (C = 64 first, to learn the run time; the
-#: goal row C = 1024 next), then the three joints' controllers side by side (``fuzzypi3
-#: --channels 1``) and on one core (``fuzzypi3 --channels 3``).
+#: goal row C = 1024 next), then the three joints' controllers on one core (``fuzzypi3``).
 CHANNEL_COUNTS = (64, 1024, 1, 3, 4096)
 CHANNEL_ROWS = tuple(
     [("fuzzypi", "ecp5", 150, "fixed", 16, "active", c) for c in CHANNEL_COUNTS]
-    + [("fuzzypi3", "ecp5", 150, "fixed", 16, "active", c) for c in (1, 3)])
+    + [("fuzzypi3", "ecp5", 150, "fixed", 16, "active", 3)])
 
 #: --timeout of the many-channels rows (seconds per tool run: Yosys, nextpnr)
 CHANNEL_TIMEOUT_S = 1800

@@ -72,7 +72,7 @@ def test_channels_table_rows_commands_and_names():
     rows = deep_sweep.rows("channels")
     assert rows == list(deep_sweep.CHANNEL_ROWS)
     assert [r[6] for r in rows if r[0] == "fuzzypi"] == [64, 1024, 1, 3, 4096]
-    assert [r[6] for r in rows if r[0] == "fuzzypi3"] == [1, 3]
+    assert [r[6] for r in rows if r[0] == "fuzzypi3"] == [3]
     assert all(r[1:6] == ("ecp5", 150, "fixed", 16, "active") for r in rows)
     goal = next(r for r in rows if r[6] == 1024)
     assert _cmd(goal) == ("-m synth --target ecp5 --design fuzzypi --arch pipeline --fmax 150 "

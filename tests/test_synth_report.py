@@ -216,13 +216,14 @@ def _channel_row(design, c, lut4, **kw):
 
 def test_channels_section_lists_the_sweeps_rows(tmp_path):
     from synth.deep_sweep import CHANNEL_ROWS, command
-    from synth.report import _channels
+    from synth.report import SIDE_BY_SIDE_ROW, _channels
 
     csv_path = str(tmp_path / "synth.csv")
     md_path = str(tmp_path / "synth.md")
     _fake_csv(csv_path)
     rows = read_rows(csv_path)
-    for design, _t, _f, _d, _n, _r, c in CHANNEL_ROWS:
+    # the runner's rows, and the side-by-side top measured before fuzzypi3 became one core
+    for design, _t, _f, _d, _n, _r, c in CHANNEL_ROWS + (SIDE_BY_SIDE_ROW,):
         if (design, c) == ("fuzzypi", 4096):
             continue                                    # one row not measured
         extra = {"state_memory": "bram", "ecp5_dp16kd": 3} if c == 1024 else {}

@@ -182,9 +182,12 @@ def check_stream(top, cfg: GoldenConfig, *, latency: int, samples: int, kind: st
         c = chunk.cycles
         rvalid = chunk.taken
         if chunk.rst.any():
-            # a reset drops the samples in flight: the outputs are those of reset
-            carry_valid = np.zeros_like(carry_valid)
-            carry_out = {k: np.zeros_like(v) for k, v in carry_out.items()}
+            # a reset drops the samples in flight: the outputs are those of reset, from the
+            # cycle the core sees it (input_delay cycles after the ports)
+            cut = int(np.flatnonzero(chunk.rst)[0]) + input_delay
+            carry_valid = np.concatenate([carry_valid[:cut], np.zeros_like(carry_valid[cut:])])
+            carry_out = {k: np.concatenate([v[:cut], np.zeros_like(v[cut:])])
+                         for k, v in carry_out.items()}
         exp_valid = np.concatenate([carry_valid, rvalid])
         exp_out = {k: np.concatenate([carry_out[k], resp[k]]) for k in outs}
         exp_in = {k: np.concatenate([carry_in[k], chunk.inputs[k]]) for k in ins}
