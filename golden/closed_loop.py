@@ -21,7 +21,7 @@ sample clock: the RTL-in-the-loop test drives one valid sample per plant step, w
 its loop has exactly this timing and its torques must equal the golden loop's bit for bit.
 
 The float64 loop (:class:`FloatLoop`) runs the float64 controller of docs/spec.md §2 (the arithmetic
-of :class:`golden.reference.FloatFuzzyPI`, per sample) with no quantisation anywhere:
+of :class:`golden.general.reference.FloatFuzzyPI`, per sample) with no quantisation anywhere:
 y(n) = θ(n)·180/π, the exact set point, r(n) applied as it is.
 
 One plain loop. Each arm runs alone (an arm's trajectory does not depend on the others), in one
@@ -47,7 +47,8 @@ import time
 import numpy as np
 
 from .fuzzypi import FuzzyPIStepper
-from .loop_kernels import DIVERGED, MISSED, mf_rows, run_fixed, run_float, to_raw
+from .general.convert import from_controller
+from .loop_kernels import DIVERGED, MISSED, grid_tables, run_fixed, run_float, to_raw
 from .metrics import segment_metrics
 from .plant import SAMPLE_PERIOD, arm_constants, step_arm
 from .quantise import to_fixed
@@ -504,7 +505,7 @@ class FloatLoop:
 
     No quantisation: y(n) = θ(n)·180/π, the exact set points, r(n) in N·m applied over the step
     n -> n+1; the gains and limits are float64. The controller is the arithmetic of
-    :class:`golden.reference.FloatFuzzyPI` per sample, compiled
+    :class:`golden.general.reference.FloatFuzzyPI` per sample, compiled
     (:func:`golden.loop_kernels.run_float`: the same operations in the same order, so the same
     bits; the tests compare the two). Latency: none. Cost per sample: per joint the
     memberships of both inputs and every rule, and one plant step.
@@ -520,12 +521,12 @@ class FloatLoop:
         self._ts = float(ts)
         self._total = SEGMENTS * self._per
         self._specs = joint_specs(n=16)      # N is not used by the float64 controller
-        if len({(s.mfs0, s.mfs1, s.a, s.b, s.c) for s in self._specs}) != 1:
+        self._systems = tuple(from_controller(s) for s in self._specs)
+        if len(set(self._systems)) != 1:
             raise ValueError("the three joint controllers must share one TS-FIM")
-        spec = self._specs[0]
-        self._gains = tuple(np.array([getattr(s, key) for s in self._specs])
+        self._gains = tuple(np.array([float(s.fuzzypi[key]) for s in self._systems])
                             for key in ("kp", "ki", "vmin", "vmax"))
-        self._tsfim = (mf_rows(spec.mfs0), mf_rows(spec.mfs1)) + spec.coefficients()
+        self._tsfim = grid_tables(self._systems[0])
         self._setpoints = np.array(SETPOINTS_DEG, dtype=np.float64).T
         self._k = arm_constants(ts=self._ts)
         self._x = np.zeros(6)
@@ -546,6 +547,11 @@ class FloatLoop:
     def specs(self) -> tuple:
         """The three joint specs."""
         return self._specs
+
+    @property
+    def systems(self) -> tuple:
+        """The three joint controllers as systems (each with its ``fuzzypi`` table)."""
+        return self._systems
 
     @property
     def registers(self) -> tuple:

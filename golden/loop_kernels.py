@@ -20,7 +20,7 @@ from .plant import step_arm
 from .tsfim_memo import MISS, lookup
 
 __all__ = ["DONE", "MISSED", "DIVERGED", "to_raw", "run_fixed", "pairwise_sum", "run_float",
-           "mf_rows"]
+           "mf_rows", "grid_tables"]
 
 #: Degrees per radian, as in :func:`golden.plant.sensor_degrees`.
 _DEG_PER_RAD = 180.0 / math.pi
@@ -98,7 +98,7 @@ def _degree(mf, x):
 def pairwise_sum(a, lo, n):
     """``a[lo:lo + n]`` summed in numpy's order (``np.add.reduce`` of float64: eight partial
     sums for up to 128 terms, halves beyond), so that the float64 loop adds its rule terms
-    as :class:`golden.reference.FloatFuzzyPI` does, to the bit."""
+    as :class:`golden.general.reference.FloatFuzzyPI` does, to the bit."""
     if n < 8:
         res = 0.0
         for i in range(lo, lo + n):
@@ -135,7 +135,7 @@ def run_float(n0, samples, per, sp, kp, ki, vmin, vmax, mfs0, mfs1, a, b, c, reg
     """Advance the float64 loop by ``samples`` samples from sample n0 (see :func:`run_fixed`).
 
     Per joint j, docs/spec.md §2 in float64 with the operations of
-    :class:`golden.reference.FloatFuzzyPI`: e = sp - y, ed = e - e_prev,
+    :class:`golden.general.reference.FloatFuzzyPI`: e = sp - y, ed = e - e_prev,
     x0 = clip(Kp ed, -1, 1), x1 = clip(Ki e, -1, 1), vd = Σ o z / Σ o over every rule (0 where
     Σ o = 0, the sums by :func:`pairwise_sum`), r = clip(vd + r_prev, vmin, vmax);
     ``regs[j] = (e_prev, r_prev)``.
@@ -172,8 +172,32 @@ def run_float(n0, samples, per, sp, kp, ki, vmin, vmax, mfs0, mfs1, a, b, c, reg
 
 
 def mf_rows(mfs) -> np.ndarray:
-    """``(a, m, b, rise, fall)`` of each MF for :func:`_degree` (a trapezoid lacks one side)."""
+    """``(a, m, b, rise, fall)`` of each MF (:class:`golden.general.MF` of kind rt, lt or tri)
+    for :func:`_degree` (a trapezoid lacks one side)."""
     rows = {"rt": lambda p: (p[0] - 1.0, p[0], p[1], 0.0, 1.0),
             "lt": lambda p: (p[0], p[1], p[1] + 1.0, 1.0, 0.0),
             "tri": lambda p: (p[0], p[1], p[2], 1.0, 1.0)}
-    return np.array([rows[mf.kind](mf.points) for mf in mfs], dtype=np.float64)
+    return np.array([rows[mf.kind](mf.params) for mf in mfs], dtype=np.float64)
+
+
+def grid_tables(system) -> tuple:
+    """``(mfs0, mfs1, a, b, c)`` of :func:`run_float` for a two-input system whose rules are the
+    full F0 x F1 grid in row-major order (rule l F1 + k: MF l of x0 and MF k of x1, min,
+    weight 1, one output driven by every rule), its MFs of kinds rt, lt, tri; ValueError
+    otherwise."""
+    if system.k != 2 or len(system.outputs) != 1 or system.tnorm != "min" \
+            or system.defuzz != "wtaver":
+        raise ValueError("the float64 loop needs a two-input, one-output min/wtaver system")
+    f0, f1 = (len(i.mfs) for i in system.inputs)
+    if len(system.rules) != f0 * f1 or any(m.kind not in ("rt", "lt", "tri")
+                                           for i in system.inputs for m in i.mfs):
+        raise ValueError("the float64 loop needs the full grid of rules over rt, lt, tri MFs")
+    coef = np.empty((3, f0, f1))
+    for g, r in enumerate(system.rules):
+        l, k = divmod(g, f1)
+        if r.antecedents != (l, k) or any(r.negated) or r.connective != "and" \
+                or r.weight != 1.0 or r.consequents[0] is None:
+            raise ValueError(f"the float64 loop needs rule {g + 1} to be (MF {l}, MF {k})")
+        coef[:, l, k] = r.consequents[0]
+    return (mf_rows(system.inputs[0].mfs), mf_rows(system.inputs[1].mfs),
+            coef[0].copy(), coef[1].copy(), coef[2].copy())

@@ -91,9 +91,10 @@ def mse_point(spec: ControllerSpec, *, points: int = GRID_POINTS,
     active-rule precondition (:func:`golden.general.active.active_violation`, ValueError when
     it fails): the active machine gives the same VD.
 
-    Where the general form's output scale is not the v1 format's (centre 0, scale 1: a spec
-    whose consequents reach beyond [-1, 1)), VD is read in its physical units and the ideal
-    quantiser rounds the float64 TS-FIM at the quantised inputs to the output's grid.
+    VD is read in the output's physical units (``Scale.to_phys``: VD 2^-N in the v1 format,
+    centre 0 and scale 1); the reference and the ideal quantiser are
+    :mod:`golden.general.reference` on the same system (the ideal quantiser rounds to the
+    output's grid).
 
     Returns
     -------
@@ -103,8 +104,7 @@ def mse_point(spec: ControllerSpec, *, points: int = GRID_POINTS,
         from the ideal quantiser), ``max_lsb_from_ideal``, ``max_abs_error`` (golden vs float64),
         ``pass`` (ratio <= RATIO_LIMIT).
     """
-    # imported here: golden.reference is the float64 side, kept apart from the bit-exact model
-    from .reference import ideal_quantiser, reference_tsfim
+    from .general.reference import evaluate_float, ideal_quantiser
 
     if not isinstance(spec, ControllerSpec):
         raise TypeError(f"spec must be a ControllerSpec, not {spec!r}")
@@ -122,15 +122,12 @@ def mse_point(spec: ControllerSpec, *, points: int = GRID_POINTS,
     x1_int = to_fixed(x1, plan.x)
     vd = evaluate_pair(plan, x0_int, x1_int, divider=divider)
     sc = plan.outputs[0].scale
-    n = spec.n
-    if (sc.center, sc.scale) == (0.0, 1.0):
-        y = vd * 2.0 ** -n
-        vq = ideal_quantiser(spec, x0_int, x1_int)
-    else:
-        y = sc.to_phys(vd, n)
-        vq = sc.to_raw(reference_tsfim(spec, x0_int * 2.0 ** -n, x1_int * 2.0 ** -n), n)
-    yq = sc.to_phys(vq, n)
-    v_ref = reference_tsfim(spec, x0, x1)
+    y = sc.to_phys(vd, spec.n)
+    vq = ideal_quantiser(plan.system, np.column_stack([x0_int.ravel(), x1_int.ravel()]))
+    vq = vq[:, 0].reshape(x0.shape)
+    yq = sc.to_phys(vq, spec.n)
+    v_ref = evaluate_float(plan.system, np.column_stack([x0.ravel(), x1.ravel()]))
+    v_ref = v_ref[:, 0].reshape(x0.shape)
     mse = float(np.mean((v_ref - y) ** 2))
     ideal = float(np.mean((v_ref - yq) ** 2))
     ratio = mse / ideal if ideal > 0 else (1.0 if mse == 0 else float("inf"))
@@ -279,14 +276,15 @@ def plot_surface(spec: ControllerSpec, path, *, points: int = GRID_POINTS) -> Pa
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .reference import reference_tsfim
+    from .general.reference import evaluate_float
 
     plan = controller_plan(spec)
     x0, x1 = grid(points)
     vd = plan.outputs[0].scale.to_phys(
         evaluate_pair(plan, to_fixed(x0, plan.x), to_fixed(x1, plan.x), divider="binary32"),
         spec.n)
-    v_ref = reference_tsfim(spec, x0, x1)
+    v_ref = evaluate_float(plan.system, np.column_stack([x0.ravel(), x1.ravel()]))
+    v_ref = v_ref[:, 0].reshape(x0.shape)
     fig = plt.figure(figsize=(15, 4.8))
     for i, (z, title) in enumerate(((vd, f"golden model, N = {spec.n}, T = {spec.t} "
                                          f"(V = {spec.n + 1})"),

@@ -165,7 +165,7 @@ def _md_text(results: dict, t_bits: int, plots: bool, command: dict | None = Non
         "joint torque r(n)·2^-N N·m over the step n → n+1 (sample-level model of "
         "`docs/numerics.md`, no pipeline delay; the RTL in the loop drives one sample per "
         "plant step and applies its r(n) the same way). The float64 controller (the "
-        "arithmetic of `golden.reference.FloatFuzzyPI`, per sample) sees θ(n)·180/π and the "
+        "arithmetic of `golden.general.reference.FloatFuzzyPI`, per sample) sees θ(n)·180/π and the "
         "exact set points, unquantised.",
         "",
         "Set points (degrees):",

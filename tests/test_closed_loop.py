@@ -213,14 +213,14 @@ def test_float_and_fixed_loops_agree_at_high_n(early):
 
 
 def test_float_loop_controller_is_the_float_fuzzy_pi():
-    # the compiled float64 controller against golden.reference.FloatFuzzyPI on the angles the
-    # loop recorded: the same operations in the same order, so the same bits
-    from golden.reference import FloatFuzzyPI
+    # the compiled float64 controller against golden.general.reference.FloatFuzzyPI on the
+    # angles the loop recorded: the same operations in the same order, so the same bits
+    from golden.general.reference import FloatFuzzyPI
 
     loop = FloatLoop()
     samples = 10_000                        # 0.1 s: every joint leaves its torque limit
     traj = loop.run(samples)
-    ref = FloatFuzzyPI(spec=loop.specs)
+    ref = FloatFuzzyPI(system=loop.systems)
     sp = np.array(SETPOINTS_DEG).T[np.arange(samples) // 200_000]
     out = ref.run(sp, traj.theta_deg[:, 0, :])
     assert np.array_equal(traj.torque_nm[:, 0, :], out["r"])

@@ -1,7 +1,7 @@
 """The general-system golden model (golden.general: scaling, plan, model, reference).
 
 (a) the paper's controller through the v2 path with the fixed divider equals the ideal
-    quantiser of golden.reference (the exact TS-FIM at the quantised inputs rounded once: the
+    quantiser of golden.general.reference (the exact TS-FIM at the quantised inputs rounded once: the
     paper's constants are exact), bit for bit (every input pair at N = 6, random pairs at
     N = 16);
 (b) golden vs the float64 reference within 1 output LSB at the rounded inputs, for hand-written
@@ -188,13 +188,15 @@ def mse_ratios(system, plan, x):
 
 def ideal_mismatches(n, t, raw):
     """Samples where the v2 path (fixed divider) and the ideal quantiser
-    (golden.reference.ideal_quantiser, exact rationals) differ on the paper's controller."""
-    from golden.reference import ideal_quantiser
+    (golden.general.reference.ideal_quantiser, exact rationals) differ on the paper's
+    controller."""
+    from golden.general.convert import from_controller
+    from golden.general.reference import ideal_quantiser
 
     spec, system = paper_system(n, t)
     plan = plan_of(system)
     v2 = evaluate(plan, raw)["vd"][:, 0]
-    return int(np.count_nonzero(ideal_quantiser(spec, raw[:, 0], raw[:, 1]) != v2))
+    return int(np.count_nonzero(ideal_quantiser(from_controller(spec), raw)[:, 0] != v2))
 
 
 def full_grid(n, k=2):
@@ -861,9 +863,10 @@ def _binary32_oracle(num: int, den: int, *, n: int, zf: int, so: int, mid: int) 
 def test_paper_v2_binary32_is_the_exact_binary32_path(n, t):
     """The paper's controller through the v2 path with divider binary32: every sample equals
     the exact-rational oracle of the binary32 path on its NUM, DEN; the fixed divider equals
-    the ideal quantiser (golden.reference); and the two dividers differ on some samples (so a
-    fixed quotient in the binary32 path would be caught)."""
-    from golden.reference import ideal_quantiser
+    the ideal quantiser (golden.general.reference); and the two dividers differ on some samples
+    (so a fixed quotient in the binary32 path would be caught)."""
+    from golden.general.convert import from_controller
+    from golden.general.reference import ideal_quantiser
 
     spec, system = paper_system(n, t)
     plan = plan_of(system)
@@ -876,7 +879,7 @@ def test_paper_v2_binary32_is_the_exact_binary32_path(n, t):
     assert tr["vd"][:, 0].tolist() == want
     more = rng.integers(-(1 << n), 1 << n, size=(300000, 2))
     fixed = evaluate(plan, more)["vd"][:, 0]
-    assert np.array_equal(fixed, ideal_quantiser(spec, more[:, 0], more[:, 1]))
+    assert np.array_equal(fixed, ideal_quantiser(from_controller(spec), more)[:, 0])
     assert np.count_nonzero(fixed != evaluate(plan, more, divider="binary32")["vd"][:, 0]) >= 1
 
 

@@ -549,19 +549,21 @@ def test_random_system_options():
 
 def test_paper_v2_model_is_the_ideal_quantiser():
     """The general model of specs/paper_v2.toml (fixed divider) equals the ideal quantiser of
-    the paper's controller (golden.reference: the exact TS-FIM at the quantised inputs rounded
+    the paper's controller (golden.general.reference: the exact TS-FIM at the quantised inputs rounded
     once) on every input pair at N = 8: the conversion means the same, and the paper's
     constants are exact."""
     from golden.general.model import evaluate
     from golden.general.plan import make_general_plan
-    from golden.reference import ideal_quantiser
+    from golden.general.convert import from_controller
+    from golden.general.reference import ideal_quantiser
 
     n = 8
     r = np.arange(-(1 << n), 1 << n)
     a, b = (m.ravel() for m in np.meshgrid(r, r, indexing="ij"))
     v2 = evaluate(make_general_plan(load_system(SPECS / "paper_v2.toml")),
                   np.column_stack([a, b]))["vd"][:, 0]
-    assert np.array_equal(ideal_quantiser(paper_controller(n=n, t=4), a, b), v2)
+    ideal = ideal_quantiser(from_controller(paper_controller(n=n, t=4)), np.column_stack([a, b]))
+    assert np.array_equal(ideal[:, 0], v2)
 
 
 def _golden(*args, stdin=None):

@@ -11,7 +11,8 @@ from golden import controller_system_plan, paper_controller
 from golden.cli import main
 from golden.csv_io import CSVError, read_points, write_results
 from golden.quantise import to_fixed
-from golden.reference import ideal_quantiser
+from golden.general.convert import from_controller
+from golden.general.reference import ideal_quantiser
 
 
 def _eval(tmp_path, capsys, data: bytes, *args):
@@ -27,8 +28,9 @@ def test_spreadsheet_csv_with_bom_crlf_quotes(tmp_path, capsys):
                            b'\xef\xbb\xbf"x0","x1"\r\n"0.5","0.25"\r\n\r\n-0.5,0\r\n')
     assert code == 0 and err == ""
     # one rule fires fully at each point (MF centres): VD is the float64 TS-FIM rounded once,
-    # the ideal quantiser of golden.reference
-    want = ideal_quantiser(paper_controller(n=8, t=4), np.array([128, -128]), np.array([64, 0]))
+    # the ideal quantiser of golden.general.reference
+    want = ideal_quantiser(from_controller(paper_controller(n=8, t=4)),
+                           np.array([[128, 64], [-128, 0]]))[:, 0]
     assert out.splitlines() == ["x0_int,x1_int,vd_int,vd", f"128,64,{want[0]},{want[0] / 256!r}",
                                 f"-128,0,{want[1]},{want[1] / 256!r}"]
 

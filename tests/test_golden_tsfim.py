@@ -1,6 +1,6 @@
 """The golden model (golden.general.model) of v1 controllers (golden.general.convert.
 controller_plan) against hand values from docs/numerics.md, numpy float32 and the float64
-reference / ideal quantiser (golden.reference)."""
+reference / ideal quantiser (golden.general.reference)."""
 
 import warnings
 
@@ -9,11 +9,11 @@ import pytest
 
 from golden import paper_controller, random_spec
 from golden.float32 import bits_to_float
-from golden.general.convert import controller_plan
+from golden.general.convert import controller_plan, from_controller
 from golden.general.model import degree, evaluate_pair
 from golden.general.model import evaluate as evaluate_general
 from golden.quotient import binary32_quotient
-from golden.reference import ideal_quantiser, mf_degrees, reference_tsfim
+from golden.general.reference import evaluate_float, ideal_quantiser, mf_degree
 from golden.spec import ControllerSpec, MembershipFunction, SpecWarning
 
 
@@ -22,6 +22,26 @@ def plan_of(spec, **kw):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
         return controller_plan(spec, **kw)
+
+
+def reference_tsfim(spec, x0, x1):
+    """The float64 system of ``spec`` at the points (x0, x1), broadcast."""
+    x0, x1 = np.broadcast_arrays(np.asarray(x0, dtype=float), np.asarray(x1, dtype=float))
+    out = evaluate_float(from_controller(spec), np.column_stack([x0.ravel(), x1.ravel()]))
+    return out[:, 0].reshape(x0.shape)
+
+
+def ideal_pair(spec, x0, x1):
+    """The ideal quantiser of ``spec`` at the raw points (x0, x1), broadcast."""
+    x0, x1 = np.broadcast_arrays(np.asarray(x0), np.asarray(x1))
+    out = ideal_quantiser(from_controller(spec), np.column_stack([x0.ravel(), x1.ravel()]))
+    return out[:, 0].reshape(x0.shape)
+
+
+def mf_degrees(spec, x, *, input_index):
+    """Float64 degrees (x.shape + (F,)) of every MF of one input."""
+    mfs = from_controller(spec).inputs[input_index].mfs
+    return np.stack([mf_degree(m, x) for m in mfs], axis=-1)
 
 
 def memberships(plan, x, *, input_index):
@@ -309,7 +329,7 @@ def test_paper_controller_matches_ideal_quantiser(n, t):
     g = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 6)))
     x0, x1 = np.meshgrid(g, g, indexing="ij")
     vd = evaluate(plan, x0, x1)
-    vq = ideal_quantiser(spec, x0, x1)
+    vq = ideal_pair(spec, x0, x1)
     diff = np.abs(vd - vq)
     # the paper's constants are exact: only binary32 rounding near ties can move VD by 1 LSB
     assert diff.max() <= 1
@@ -338,7 +358,7 @@ def test_random_specs_close_to_ideal_quantiser(seed):
     # coefficients and degrees rounded with guard bits: within 1 LSB on most points, never far
     assert np.mean(err <= 1.5) >= 0.97
     assert err.max() <= 4.5
-    diff = np.abs(evaluate(plan, x0, x1) - ideal_quantiser(spec, x0, x1))
+    diff = np.abs(evaluate(plan, x0, x1) - ideal_pair(spec, x0, x1))
     assert np.mean(diff <= 1) >= 0.97 and diff.max() <= 4
 
 

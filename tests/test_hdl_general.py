@@ -352,11 +352,12 @@ def test_paper_v2_is_the_v1_machine(divider, n, t):
     """specs/paper_v2.toml (the paper's controller as a v2 spec) in the general hardware gives
     the golden model's VD with the same divider, sample by sample, with the same 49
     multipliers as the v1 TS-FIMM; with the fixed divider that VD is the ideal quantiser of
-    golden.reference (the paper's constants are exact). At N = 16 the stream holds input pairs
+    golden.general.reference (the paper's constants are exact). At N = 16 the stream holds input pairs
     where the two dividers differ, so the binary32 path is really compared."""
     from golden.general.model import evaluate
     from golden.general.spec_toml import load_system
-    from golden.reference import ideal_quantiser
+    from golden.general.convert import from_controller
+    from golden.general.reference import ideal_quantiser
     from golden.spec import paper_controller
 
     plan = _plan(load_system(ROOT / "specs" / "paper_v2.toml", n=n, t=t))
@@ -371,7 +372,7 @@ def test_paper_v2_is_the_v1_machine(divider, n, t):
         assert split.sum() >= 20
         raw = np.concatenate([raw, pool[np.flatnonzero(split)[:20]]])
     want = _check(plan, dut, raw=raw)
-    ideal = ideal_quantiser(paper_controller(n=n, t=t), raw[:, 0], raw[:, 1])
+    ideal = ideal_quantiser(from_controller(paper_controller(n=n, t=t)), raw)[:, 0]
     if divider == "fixed":
         assert np.array_equal(want[:, 0], ideal)
     else:
