@@ -4,7 +4,9 @@ Z = 10000 points, a 100 x 100 grid of ``linspace(-1, 1, 100)`` for x0 and x1. Th
 bit-exact golden model) sees the points rounded half up to ``[sV.N]`` and saturated at
 ``1 - 2^-N``; the reference is the float64 TS-FIM on the exact points; ``MSE = mean((v_ref -
 vd)^2)``. The accuracy target is the *ideal quantiser* (exact TS-FIM on the quantised inputs,
-rounded once to ``[sV.N]``): golden MSE / ideal MSE <= 1.05 (``RATIO_LIMIT``).
+rounded once to ``[sV.N]``): golden MSE / ideal MSE <= 1.05 (``RATIO_LIMIT``). The figures are
+those of :func:`golden.general.mse.mse_system` (the one MSE computation, for every system) on
+this grid; :func:`mse_point` is its row of the paper's table.
 
 :func:`write_reports` writes ``mse.md``, ``mse.csv`` and ``surface_n8_t4.png`` for the paper's
 sweep N in {8, 10, 12, 14, 16} x T in {4, 6, 8, 10}, with the paper's figures read at run time
@@ -80,64 +82,51 @@ def spec_for(n: int, t: int, spec_file=None) -> ControllerSpec:
     return load_spec(spec_file, n=n, t=t)
 
 
-def mse_point(spec: ControllerSpec, *, points: int = GRID_POINTS,
+def mse_point(spec, *, points: int = GRID_POINTS,
               divider: str = "binary32", rules: str = "all") -> dict:
-    """Golden and ideal-quantiser MSE of ``spec`` on the grid.
+    """The paper-table row of one controller: :func:`golden.general.mse.mse_system` (the one
+    MSE computation) of its system on the ``points`` x ``points`` grid, output 0.
 
-    ``divider`` is the quotient of the golden model, ``"binary32"`` (default) or ``"fixed"``
-    (:mod:`golden.quotient`); it is recorded in the result. The golden model is
-    :func:`golden.general.model.evaluate` on the spec's general form
-    (:func:`golden.general.convert.controller_plan`). ``rules="active"`` first checks the
-    active-rule precondition (:func:`golden.general.active.active_violation`, ValueError when
-    it fails): the active machine gives the same VD.
-
-    VD is read in the output's physical units (``Scale.to_phys``: VD 2^-N in the v1 format,
-    centre 0 and scale 1); the reference and the ideal quantiser are
-    :mod:`golden.general.reference` on the same system (the ideal quantiser rounds to the
-    output's grid).
+    ``spec`` is a :class:`~golden.general.system.FuzzySystem` of two inputs (or a v1
+    ``ControllerSpec``, taken as its system). ``divider`` is the quotient of the golden model,
+    ``"binary32"`` (default, the paper's) or ``"fixed"`` (:mod:`golden.quotient`); it is
+    recorded in the result. ``rules="active"`` first checks the active-rule precondition
+    (:func:`golden.general.active.active_violation`, ValueError when it fails): the active
+    machine gives the same VD.
 
     Returns
     -------
     dict
-        ``n``, ``t``, ``points``, ``mse`` (golden), ``ideal_mse``, ``ratio`` (``mse /
-        ideal_mse``; 1.0 when both are 0), ``differ_from_ideal`` (samples where VD differs
-        from the ideal quantiser), ``max_lsb_from_ideal``, ``max_abs_error`` (golden vs float64),
-        ``pass`` (ratio <= RATIO_LIMIT).
+        ``n``, ``t``, ``divider``, ``points``, ``mse`` (golden), ``ideal_mse``, ``ratio``
+        (``mse / ideal_mse``; 1.0 when both are 0), ``differ_from_ideal`` (samples where VD
+        differs from the ideal quantiser), ``max_lsb_from_ideal``, ``max_abs_error`` (golden
+        vs float64), ``pass`` (the paper table's acceptance: ratio <= RATIO_LIMIT).
     """
-    from .general.reference import evaluate_float, ideal_quantiser
+    from .general.mse import mse_system
+    from .general.plan import make_general_plan
+    from .general.system import FuzzySystem
+    from .spec import ControllerSpec
 
-    if not isinstance(spec, ControllerSpec):
-        raise TypeError(f"spec must be a ControllerSpec, not {spec!r}")
+    if isinstance(spec, ControllerSpec):
+        plan = controller_plan(spec)
+    elif isinstance(spec, FuzzySystem) and spec.k == 2:
+        plan = make_general_plan(spec)
+    else:
+        raise TypeError(f"spec must be a two-input FuzzySystem, not {spec!r}")
     if rules not in ("all", "active"):
         raise ValueError(f"rules must be all or active, not {rules!r}")
-    plan = controller_plan(spec)
     if rules == "active":
         from .general.active import active_violation
 
         why = active_violation(plan)
         if why:
             raise ValueError(why)
-    x0, x1 = grid(points)
-    x0_int = to_fixed(x0, plan.x)
-    x1_int = to_fixed(x1, plan.x)
-    vd = evaluate_pair(plan, x0_int, x1_int, divider=divider)
-    sc = plan.outputs[0].scale
-    y = sc.to_phys(vd, spec.n)
-    vq = ideal_quantiser(plan.system, np.column_stack([x0_int.ravel(), x1_int.ravel()]))
-    vq = vq[:, 0].reshape(x0.shape)
-    yq = sc.to_phys(vq, spec.n)
-    v_ref = evaluate_float(plan.system, np.column_stack([x0.ravel(), x1.ravel()]))
-    v_ref = v_ref[:, 0].reshape(x0.shape)
-    mse = float(np.mean((v_ref - y) ** 2))
-    ideal = float(np.mean((v_ref - yq) ** 2))
-    ratio = mse / ideal if ideal > 0 else (1.0 if mse == 0 else float("inf"))
-    diff = np.abs(vd - vq)
-    return {"n": spec.n, "t": spec.t, "divider": divider, "points": int(x0.size), "mse": mse,
-            "ideal_mse": ideal,
-            "ratio": ratio, "differ_from_ideal": int(np.count_nonzero(diff)),
-            "max_lsb_from_ideal": int(diff.max()),
-            "max_abs_error": float(np.max(np.abs(v_ref - y))),
-            "pass": bool(ratio <= RATIO_LIMIT)}
+    r = mse_system(plan.system, plan=plan, total=points * points, divider=divider)
+    o = r["outputs"][0]
+    return {"n": r["n"], "t": r["t"], "divider": divider, "points": r["samples"],
+            **{key: o[key] for key in ("mse", "ideal_mse", "ratio", "differ_from_ideal",
+                                       "max_lsb_from_ideal", "max_abs_error")},
+            "pass": bool(o["ratio"] <= RATIO_LIMIT)}
 
 
 def mse_table(*, ns=TABLE_N, ts=TABLE_T, spec_file=None, paper=None) -> list:

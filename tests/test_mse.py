@@ -102,5 +102,21 @@ def test_write_reports(tmp_path, monkeypatch):
 
 
 def test_mse_point_rejects_non_spec():
-    with pytest.raises(TypeError, match="ControllerSpec"):
+    with pytest.raises(TypeError, match="two-input FuzzySystem"):
         mse_point(controller_system_plan(paper_controller()))
+
+
+def test_mse_point_is_mse_system_of_the_paper_system():
+    """The paper-table row and golden.general.mse.mse_system of the same system agree: one MSE
+    computation, the v1 file and its v2 twin (specs/paper_v2.toml) alike."""
+    from pathlib import Path
+
+    from golden.general.mse import mse_system
+    from golden.general.spec_toml import load_system
+
+    v2 = load_system(Path(__file__).resolve().parents[1] / "specs" / "paper_v2.toml", n=10, t=6)
+    row = mse_point(v2, divider="fixed")
+    o = mse_system(v2, divider="fixed")["outputs"][0]
+    assert [row[k] for k in ("mse", "ideal_mse", "ratio")] == \
+        [o[k] for k in ("mse", "ideal_mse", "ratio")]
+    assert row == {**mse_point(paper_controller(n=10, t=6), divider="fixed")}

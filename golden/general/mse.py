@@ -5,8 +5,9 @@ largest and RMS error in output LSBs at the rounded inputs.
 The points: a grid of ``linspace(lo, hi, P)`` per input, P = ceil(10000^(1/k)) (at least 2),
 about 10 000 points as in paper §6.1. The hardware sees them rounded to the ports (clamped,
 ``Scale.to_raw``); the reference (:func:`golden.general.reference.evaluate_float`) is the
-float64 system at the exact points. The ideal quantiser is the float64 value at the rounded
-inputs, rounded once to the output's raw grid (``Scale.to_raw``). ``MSE = mean((ref - y)^2)`` in
+float64 system at the exact points. The ideal quantiser
+(:func:`golden.general.reference.ideal_quantiser`) is the value at the rounded inputs, rounded
+once to the output's raw grid (exactly, for a piecewise-linear system). ``MSE = mean((ref - y)^2)`` in
 the output's physical units. The error in LSBs is |y - float64 at the rounded inputs| / (s_y
 2^-N). The goals (``pass``): golden / ideal <= ``golden.mse.RATIO_LIMIT`` and, in LSBs, max <= 1
 for a piecewise-linear system, RMS <= 1 and max <= 4 with smooth MFs (docs/numerics.md §4.2). The
@@ -23,7 +24,7 @@ import numpy as np
 from ..mse import RATIO_LIMIT
 from .model import evaluate
 from .plan import make_general_plan
-from .reference import evaluate_float
+from .reference import evaluate_float, ideal_quantiser
 from .system import FuzzySystem
 
 __all__ = ["GRID_TOTAL", "grid_points", "mse_system"]
@@ -67,12 +68,13 @@ def mse_system(system: FuzzySystem, *, plan=None, total: int = GRID_TOTAL,
     vd = evaluate(plan, raw, divider=divider)["vd"]
     ref = evaluate_float(system, x)
     ref_r = evaluate_float(system, xr)
+    ideal_raw = ideal_quantiser(system, raw)
     outs = []
     for o, op in enumerate(plan.outputs):
         sc = op.scale
         lsb = math.ldexp(sc.scale, -n)
         y = sc.to_phys(vd[:, o], n)
-        vq = sc.to_raw(ref_r[:, o], n)
+        vq = ideal_raw[:, o]
         yq = sc.to_phys(vq, n)
         mse = float(np.mean((ref[:, o] - y) ** 2))
         ideal = float(np.mean((ref[:, o] - yq) ** 2))
