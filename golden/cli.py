@@ -369,7 +369,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out-dir", default="reports", metavar="DIR",
                    help="directory of the --table reports (default: reports)")
     p.add_argument("--random", type=int, default=None, metavar="COUNT",
-                   help="instead: COUNT random specs (golden.spec.random_spec) from --seed; "
+                   help="instead: COUNT random specs "
+                        "(golden.general.random_system.random_grid_system) from --seed; "
                         "exit 1 if fewer than 95%% are within the limit")
     p.add_argument("--seed", type=int, default=1000, help="first seed of --random (default 1000)")
     p.add_argument("--report", default=None, metavar="FILE",

@@ -39,7 +39,8 @@ TABLE_N = (8, 10, 12, 14, 16)
 TABLE_T = (4, 6, 8, 10)
 #: Acceptance: golden MSE / ideal-quantiser MSE at most this (docs/spec.md §4).
 RATIO_LIMIT = 1.05
-#: Acceptance over random specs (``golden.spec.random_spec``): this share within RATIO_LIMIT.
+#: Acceptance over random specs (``golden.general.random_system.random_grid_system``): this
+#: share within RATIO_LIMIT.
 RANDOM_PASS_RATE = 0.95
 #: Columns of ``mse.csv``.
 CSV_COLUMNS = ("N", "T", "golden_mse", "ideal_mse", "ratio", "paper_mse", "points",
@@ -146,17 +147,18 @@ def mse_table(*, ns=TABLE_N, ts=TABLE_T, spec_file=None, paper=None) -> list:
 
 
 def random_specs(seeds) -> list:
-    """:func:`mse_point` of ``golden.spec.random_spec(seed)`` for every seed, with the seed and
-    the plan's guard bits (``mu_guard``, ``coef_guard``) in each row."""
-    from .spec import random_spec
+    """:func:`mse_point` of ``golden.general.random_system.random_grid_system(seed)`` for every
+    seed, with the seed and the plan's guard bits (``mu_guard``, ``coef_guard``) in each row."""
+    from .general.plan import make_general_plan
+    from .general.random_system import random_grid_system
 
     rows = []
     for seed in seeds:
-        spec = random_spec(int(seed))
-        gp = controller_plan(spec)
-        r = mse_point(spec)
-        r.update(seed=int(seed), f0=spec.f0, f1=spec.f1, mu_guard=gp.m - spec.n,
-                 coef_guard=gp.cf - spec.n)
+        system = random_grid_system(int(seed))
+        gp = make_general_plan(system)
+        r = mse_point(system)
+        r.update(seed=int(seed), f0=len(system.inputs[0].mfs), f1=len(system.inputs[1].mfs),
+                 mu_guard=gp.m - system.n, coef_guard=gp.cf - system.n)
         rows.append(r)
     return rows
 
@@ -171,7 +173,8 @@ def random_report(rows) -> str:
     lines = [
         "# Accuracy of random specs against the ideal quantiser (docs/spec.md §4)",
         "",
-        f"Specs: `golden.spec.random_spec(seed)` for seeds {min(seeds)}–{max(seeds)} "
+        "Specs: `golden.general.random_system.random_grid_system(seed)` for seeds "
+        f"{min(seeds)}–{max(seeds)} "
         f"({len(rows)} specs; F0, F1 in [2, 9], N in 4..20, T in 2..12, coefficients uniform in "
         "(-1, 1)). Each on the MSE grid of paper §6.1 (`golden.mse.mse_point`): golden MSE / "
         f"ideal-quantiser MSE <= {RATIO_LIMIT}. Width plan with the guard bits of "

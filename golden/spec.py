@@ -51,10 +51,10 @@ import numpy as np
 
 from .validate import check_int, check_real
 
-__all__ = ["random_active_spec", 
+__all__ = [
     "N_RANGE", "T_RANGE", "F_RANGE", "MF_KINDS", "PI_KEYS", "PAPER_PI", "SpecWarning", "one_line_warnings",
     "MembershipFunction", "ControllerSpec",
-    "paper_controller", "load_spec", "random_spec", "PAPER_MF_NAMES", "PAPER_CENTRES",
+    "paper_controller", "load_spec", "PAPER_MF_NAMES", "PAPER_CENTRES",
 ]
 
 #: Supported signal resolutions N (docs/spec.md §1).
@@ -576,92 +576,3 @@ def load_spec(path, *, n: int | None = None, t: int | None = None) -> Controller
                           mfs0=tuple(data["input0"]), mfs1=tuple(data["input1"]),
                           a=rules["A"], b=rules["B"], c=rules["C"], missing_pi=missing,
                           source=str(path), **kwargs)
-
-
-def _random_partition(rng, f, t):
-    """F membership functions on the 2^-T grid that cover [-1, 1] (no gaps)."""
-    grid = np.arange(-(1 << t), (1 << t) + 1) / (1 << t)        # [-1, 1] on the T grid
-    pts = np.sort(rng.choice(grid, size=f, replace=False))
-    mfs = [MembershipFunction("rt", (pts[0], pts[1]), "MF0")]
-    for j in range(1, f - 1):
-        # feet reach at least the neighbouring centres (so no gaps), sometimes further out
-        lo_choices = grid[(grid <= pts[j - 1]) & (grid >= (pts[j - 2] if j >= 2 else -1.0))]
-        hi_choices = grid[(grid >= pts[j + 1]) & (grid <= (pts[j + 2] if j + 2 < f else 1.0))]
-        a = float(rng.choice(lo_choices))
-        b = float(rng.choice(hi_choices))
-        mfs.append(MembershipFunction("tri", (a, pts[j], b), f"MF{j}"))
-    mfs.append(MembershipFunction("lt", (pts[-2], pts[-1]), f"MF{f - 1}"))
-    return tuple(mfs)
-
-
-def random_spec(seed: int, *, n: int | None = None, t: int | None = None,
-                f_range=(2, 9)) -> ControllerSpec:
-    """A random valid spec, reproducible from ``seed``.
-
-    F0, F1 drawn from ``f_range``; breakpoints on the 2^-T grid covering [-1, 1]; coefficients
-    uniform in (-1, 1); N and T drawn from the supported ranges unless given.
-    """
-    rng = np.random.default_rng(seed)
-    n = int(rng.integers(N_RANGE[0], N_RANGE[1] + 1)) if n is None else n
-    if t is None:
-        t = int(rng.integers(T_RANGE[0], T_RANGE[1] + 1))
-    fmax = min(f_range[1], (1 << (t + 1)) + 1)      # the T grid on [-1, 1] has 2^(T+1)+1 points
-    f0, f1 = (int(rng.integers(f_range[0], fmax + 1)) for _ in range(2))
-    mfs0 = _random_partition(rng, f0, t)
-    mfs1 = _random_partition(rng, f1, t)
-    coef = [rng.uniform(-0.999, 0.999, size=(f0, f1)) for _ in range(3)]
-    return ControllerSpec(n=n, t=t, mfs0=mfs0, mfs1=mfs1, a=coef[0], b=coef[1], c=coef[2])
-
-
-def random_active_spec(seed: int, *, n: int | None = None, t: int | None = None,
-                       f_range=(2, 9), gaps: bool = True):
-    """A random valid spec that satisfies the active-rule precondition, reproducible from ``seed``.
-
-    Each input is a partition on the 2^-T grid: sorted centres c_0 < ... < c_(F-1) (sometimes
-    reaching beyond [-1, 1]), μRT falling to 0 by c_1, triangles inside (c_(j-1), c_(j+1)),
-    μLT rising from c_(F-2) on; so at most two MFs meet anywhere. With ``gaps`` some feet stop
-    short of the neighbouring centre (the spec then warns of gaps). Coefficients: either a few
-    shared (A, B) pairs (shift-add consequents) or independent values, C independent.
-    """
-    rng = np.random.default_rng(seed)
-    n = int(rng.integers(N_RANGE[0], N_RANGE[1] + 1)) if n is None else n
-    t = int(rng.integers(T_RANGE[0], T_RANGE[1] + 1)) if t is None else t
-    scale = 1 << t
-    reach = 1 + int(rng.integers(0, 2)) * max(1, scale // 4)    # sometimes beyond [-1, 1]
-    grid = np.arange(-scale - reach + 1, scale + reach)
-    fmax = min(f_range[1], len(grid))
-
-    def partition():
-        f = int(rng.integers(f_range[0], fmax + 1))
-        c = np.sort(rng.choice(grid, size=f, replace=False)).tolist()
-
-        def inner(lo, hi, edge):
-            # a foot in [lo, hi] on the grid: the neighbouring centre, or short of it
-            if gaps and rng.random() < 0.25 and hi - lo > 1:
-                return int(rng.integers(lo + 1, hi)) if edge == "lo" else int(
-                    rng.integers(lo + 1, hi))
-            return lo if edge == "lo" else hi
-
-        mfs = [MembershipFunction("rt", (c[0] / scale, inner(c[0], c[1], "hi") / scale), "M0")]
-        for j in range(1, f - 1):
-            a = inner(c[j - 1], c[j], "lo")
-            b = inner(c[j], c[j + 1], "hi")
-            mfs.append(MembershipFunction("tri", (a / scale, c[j] / scale, b / scale), f"M{j}"))
-        mfs.append(MembershipFunction("lt", (inner(c[-2], c[-1], "lo") / scale, c[-1] / scale),
-                                      f"M{f - 1}"))
-        return tuple(mfs)
-
-    mfs0, mfs1 = partition(), partition()
-    shape = (len(mfs0), len(mfs1))
-    if rng.random() < 0.5:
-        pairs = rng.uniform(-0.999, 0.999, size=(int(rng.integers(1, 4)), 2))
-        pick = rng.integers(0, len(pairs), size=shape)
-        a, b = pairs[pick, 0], pairs[pick, 1]
-        if rng.random() < 0.5:            # short binary fractions: exact consequents
-            a, b = np.round(a * 16) / 16, np.round(b * 16) / 16
-    else:
-        a, b = (rng.uniform(-0.999, 0.999, size=shape) for _ in range(2))
-    c = rng.uniform(-0.999, 0.999, size=shape)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", SpecWarning)
-        return ControllerSpec(n=n, t=t, mfs0=mfs0, mfs1=mfs1, a=a, b=b, c=c)

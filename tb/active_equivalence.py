@@ -7,7 +7,7 @@ driven through the bulk harness (:mod:`tb.bulk`, ``kind="exhaustive"``) with eve
 pair one per clock; each is compared on every cycle with the golden model (every rule). Both
 equal to the golden model on every pair means they equal each other on every pair. Specs: the
 paper's controller (T = 4 and 10), ``specs/example_5x3.toml`` and random specs that satisfy the
-active-rule precondition (:func:`golden.spec.random_active_spec`).
+active-rule precondition (:func:`golden.general.random_system.random_active_grid_system`).
 """
 
 from __future__ import annotations
@@ -24,10 +24,10 @@ CONFIGS = (
     ("paper T=4", lambda: _paper(4), "oneshot", {}),
     ("paper T=4", lambda: _paper(4), "pipeline",
      {"fmax": 100, "target": "ecp5", "divider": "fixed"}),
-    ("random_active_spec(2)", lambda: _random(2), "oneshot", {"divider": "fixed"}),
+    ("random_active_grid_system(2)", lambda: _random(2), "oneshot", {"divider": "fixed"}),
     ("paper T=10", lambda: _paper(10), "pipeline", {"fmax": 100, "target": "ecp5"}),
     ("example_5x3 T=4", lambda: _example(), "oneshot", {}),
-    ("random_active_spec(1)", lambda: _random(1), "pipeline", {}),
+    ("random_active_grid_system(1)", lambda: _random(1), "pipeline", {}),
 )
 
 
@@ -45,9 +45,10 @@ def _example():
 
 
 def _random(seed):
-    from golden.spec import random_active_spec
+    from golden.general.convert import to_controller
+    from golden.general.random_system import random_active_grid_system
 
-    return random_active_spec(seed, n=8)
+    return to_controller(random_active_grid_system(seed, n=8))
 
 
 def compare(label, spec, arch, options=None) -> dict:

@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 
 from golden.general.convert import from_controller, load_any, to_controller
-from golden.general.random_system import random_system
+from golden.general.random_system import random_grid_system, random_system
 from golden.general.scaling import output_scales
 from golden.general.spec_toml import is_v2, load_system, loads_system, rule_scale, to_toml
 from golden.general.system import MF, FuzzySystem, Input, Output, Rule
-from golden.spec import ControllerSpec, load_spec, paper_controller, random_spec
+from golden.spec import ControllerSpec, load_spec, paper_controller
 
 ROOT = Path(__file__).resolve().parent.parent
 SPECS = ROOT / "specs"
@@ -370,7 +370,9 @@ def test_load_any_v1_still_controller_spec():
 
 @pytest.mark.parametrize("seed", range(10))
 def test_to_controller_random_v1(seed):
-    spec = random_spec(seed)
+    system = random_grid_system(seed)
+    spec = to_controller(system)
+    assert spec is not None and from_controller(spec) == system
     assert to_controller(from_controller(spec)) == spec
 
 

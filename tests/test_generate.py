@@ -9,7 +9,9 @@ import pytest
 from amaranth.sim import Simulator
 
 import hdl_gen
-from golden import paper_controller, random_spec
+from golden import paper_controller
+from golden.general.convert import to_controller
+from golden.general.random_system import random_grid_system
 from golden.float32 import fdiv, fp2f
 from hdl_gen.float32 import FDiv
 from hdl_gen.generate import DESIGNS, REGISTRY, Generated, build, paper_configs
@@ -82,7 +84,7 @@ def test_meta(p16):
 
 
 def test_custom_spec_file_and_stages(tmp_path):
-    spec = random_spec(51, n=7, t=5)
+    spec = to_controller(random_grid_system(51, n=7, t=5))
     path = tmp_path / "ctl.toml"
     path.write_text(spec.to_toml())
     g = build("tsfimm", "oneshot", spec=str(path), stages=("in", "wm", "out"))
@@ -185,7 +187,7 @@ def test_name_replaces_the_module_and_file_name(tmp_path, os8):
 
 
 def test_name_is_stable_across_retuned_constants():
-    spec = random_spec(53, n=7, t=5)
+    spec = to_controller(random_grid_system(53, n=7, t=5))
     retuned = spec.replace(c=tuple(tuple(v / 2 for v in row) for row in spec.c))
     default = [build("tsfimm", spec=s).name for s in (spec, retuned)]
     assert default[0] != default[1]                       # the hash changes ...
@@ -280,7 +282,8 @@ def test_waivers_are_needed():
     assert {"WIDTHEXPAND", "UNUSEDSIGNAL", "PROCASSINIT"} <= found
 
 
-@pytest.mark.parametrize("spec", [paper_controller(n=16, t=10), random_spec(52, n=9, t=7)],
+@pytest.mark.parametrize("spec", [paper_controller(n=16, t=10),
+                                  to_controller(random_grid_system(52, n=9, t=7))],
                          ids=["paper_n16_t10", "random_n9_t7"])
 def test_only_the_wm_products_are_multipliers(spec):
     # slopes and coefficients are shift-add: the netlist's only `*` are the F0·F1 WM-g

@@ -8,10 +8,11 @@ import warnings
 import numpy as np
 import pytest
 
-from golden import paper_controller, random_spec
-from golden.spec import random_active_spec
+from golden import paper_controller
 from golden.general.active import active_cells, active_violation
-from golden.general.convert import controller_plan
+from golden.general.convert import controller_plan, to_controller
+from golden.general.plan import make_general_plan
+from golden.general.random_system import random_active_grid_system, random_grid_system
 from golden.general.model import degree, evaluate_pair
 from golden.spec import ControllerSpec, MembershipFunction, SpecWarning
 
@@ -94,9 +95,9 @@ def test_touching_supports_are_allowed_and_outside_domain_ignored():
 def test_random_active_specs_hold_and_random_specs_mostly_do_not():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        assert all(active_violation(controller_plan(random_active_spec(s))) is None
+        assert all(active_violation(make_general_plan(random_active_grid_system(s))) is None
                    for s in range(50))
-        broken = sum(active_violation(controller_plan(random_spec(s))) is not None
+        broken = sum(active_violation(make_general_plan(random_grid_system(s))) is not None
                      for s in range(20))
     assert broken >= 10        # the precondition check does refuse overlapping triangles
 
@@ -137,7 +138,8 @@ def test_cli_eval_and_mse_rules_active(tmp_path, capsys):
     # a spec with three overlapping MFs: one line, exit status 2
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        (tmp_path / "bad.toml").write_text(random_spec(0, n=8, t=4).to_toml())
+        (tmp_path / "bad.toml").write_text(to_controller(random_grid_system(0, n=8, t=4))
+                                           .to_toml())
     for cmd in (["eval", "--spec", str(tmp_path / "bad.toml"), "--in", str(src), "--out", "-"],
                 ["mse", "--spec", str(tmp_path / "bad.toml")]):
         assert main(cmd + ["--rules", "active"]) == 2
@@ -151,9 +153,8 @@ def test_random_active_specs_have_two_mfs_at_most_everywhere(seed):
     """What the precondition promises, checked on the golden model's degrees at every raw
     input (N = 8): at most two non-zero MFs per input value; and the general machine's
     precondition (adjacent pairs, the full grid) holds too, with 4 cells."""
-    spec = random_active_spec(seed, n=8)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        plan = controller_plan(spec)
+        plan = make_general_plan(random_active_grid_system(seed, n=8))
     assert _most_nonzero(plan) <= 2
     assert active_violation(plan) is None and active_cells(plan) == 4

@@ -173,10 +173,12 @@ def test_run_validation():
 
 @pytest.mark.parametrize("seed", range(6))
 def test_stepper_agrees_with_run(seed):
-    from golden import random_spec
+    from golden.general.convert import to_controller
+    from golden.general.random_system import random_grid_system
     from golden.tsfim_memo import MemoTSFIM
 
-    spec = random_spec(seed, n=[12, 8, 16, 10, 20, 6][seed]) if seed else paper_controller(n=12, t=10)
+    spec = (to_controller(random_grid_system(seed, n=[12, 8, 16, 10, 20, 6][seed])) if seed
+            else paper_controller(n=12, t=10))
     spec = spec.replace(kp=[2000.0, 3.0, 0.7][seed % 3], ki=[0.1, 1.5, 0.02][seed % 3])
     plan = controller_system_plan(spec)
     n = spec.n
@@ -214,10 +216,11 @@ def test_stepper_agrees_with_run(seed):
 def test_memo_agrees_with_evaluate(seed):
     import warnings
 
-    from golden import random_spec
+    from golden.general.convert import to_controller
+    from golden.general.random_system import random_grid_system
     from golden.tsfim_memo import MemoTSFIM
 
-    spec = random_spec(200 + seed, n=4 + seed)
+    spec = to_controller(random_grid_system(200 + seed, n=4 + seed))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         plan = controller_plan(spec)

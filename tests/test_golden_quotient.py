@@ -7,9 +7,11 @@ import warnings
 import numpy as np
 import pytest
 
-from golden import paper_controller, random_spec
+from golden import paper_controller
 from golden.cli import main as golden_main
 from golden.general.convert import controller_plan
+from golden.general.plan import make_general_plan
+from golden.general.random_system import random_grid_system
 from golden.general.model import evaluate as evaluate_general
 from golden.general.model import evaluate_pair
 from golden.quotient import DIVIDERS, check_divider, fixed_quotient, fixed_quotient_int
@@ -62,7 +64,7 @@ def test_fixed_is_within_half_an_lsb_and_agrees_with_binary32_mostly():
 def test_memo_fixed_agrees():
     with warnings.catch_warnings():         # the rounded consequents of a random spec
         warnings.simplefilter("ignore")
-        plan = controller_plan(random_spec(17, n=10, t=6))
+        plan = make_general_plan(random_grid_system(17, n=10, t=6))
     ev = MemoTSFIM(plan=plan, divider="fixed", block=8)
     rng = np.random.default_rng(2)
     x0 = rng.integers(plan.x.min_int, plan.x.max_int + 1, 300)

@@ -7,9 +7,10 @@ import warnings
 import numpy as np
 import pytest
 
-from golden import paper_controller, random_spec
+from golden import paper_controller
 from golden.float32 import bits_to_float
-from golden.general.convert import controller_plan, from_controller
+from golden.general.convert import controller_plan, from_controller, to_controller
+from golden.general.random_system import random_grid_system
 from golden.general.model import degree, evaluate_pair
 from golden.general.model import evaluate as evaluate_general
 from golden.quotient import binary32_quotient
@@ -253,7 +254,7 @@ def test_zero_denominator_gives_zero():
 
 
 def test_trace_shapes_and_consistency():
-    spec = random_spec(3, n=10, t=5)
+    spec = to_controller(random_grid_system(3, n=10, t=5))
     plan = plan_of(spec)
     rng = np.random.default_rng(0)
     x0 = rng.integers(-1024, 1024, 500)
@@ -292,7 +293,7 @@ def test_evaluate_keeps_shape_and_blocks_agree():
 @pytest.mark.parametrize("seed, n", [(0, 16), (1, 20), (2, 12), (3, 18), (4, 8)])
 def test_binary32_stages_against_numpy(seed, n):
     # FP2F, the division and F2FP of the model checked with numpy float32 as the oracle
-    spec = random_spec(seed, n=n)
+    spec = to_controller(random_grid_system(seed, n=n))
     plan = plan_of(spec)
     rng = np.random.default_rng(seed)
     x0 = rng.integers(-(2**n), 2**n, 4000)
@@ -342,7 +343,7 @@ def test_paper_controller_matches_ideal_quantiser(n, t):
 
 @pytest.mark.parametrize("seed", range(12))
 def test_random_specs_close_to_ideal_quantiser(seed):
-    spec = random_spec(seed)
+    spec = to_controller(random_grid_system(seed))
     plan = plan_of(spec)
     n = spec.n
     rng = np.random.default_rng(seed)
@@ -367,7 +368,7 @@ def test_membership_within_half_lsb_of_exact(seed):
     # numerics.md: with k = ceil(...) and g = F - T + 2 bitlen(w) + 1 every ramp is the exact
     # rational degree rounded half up, so within half an LSB of the exact degree (the float64
     # degrees carry a rounding error of ~1e-16 relative)
-    spec = random_spec(seed)
+    spec = to_controller(random_grid_system(seed))
     plan = plan_of(spec)
     n, m = spec.n, plan.m
     x = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 10)))
@@ -402,7 +403,7 @@ def test_membership_is_the_exact_ramp_rounded_half_up(seed):
     # exact integers: with x = X 2^-N and breakpoints P 2^-T,
     # 2^M (x - LO)/(HI - LO) = (X 2^T - LO 2^N) 2^(M-N) / (HI - LO),
     # rounded half up as floor((2 num + den) / (2 den)).
-    spec = random_spec(100 + seed)
+    spec = to_controller(random_grid_system(100 + seed))
     plan = plan_of(spec)
     n, t, m = spec.n, spec.t, plan.m
     x = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 11)), dtype=np.int64)

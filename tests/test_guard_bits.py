@@ -13,12 +13,13 @@ import numpy as np
 import pytest
 
 from golden.formats import Q
-from golden.general.convert import controller_plan
+from golden.general.convert import controller_plan, to_controller
+from golden.general.random_system import random_grid_system
 from golden.general.mse import mse_system
 from golden.general.spec_toml import is_v2, load_system
 from golden.mse import RATIO_LIMIT, TABLE_N, TABLE_T, mse_point
 from golden.plan import COEF_GUARD_BITS, MU_GUARD_BITS
-from golden.spec import load_spec, paper_controller, random_spec
+from golden.spec import load_spec, paper_controller
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 #: The shipped v1 specs (the v2 examples are checked by ``golden.general.mse`` below).
@@ -67,7 +68,8 @@ def _brute_coef_bits(spec, guard):
 def _small_cases():
     out = [pytest.param(paper_controller(n=n, t=t), id=f"paper-n{n}-t{t}")
            for n, t in [(4, 2), (6, 8), (8, 4), (8, 10), (9, 12)]]
-    out += [pytest.param(random_spec(1000 + s, n=n, t=t), id=f"random{s}-n{n}-t{t}")
+    out += [pytest.param(to_controller(random_grid_system(1000 + s, n=n, t=t)),
+                         id=f"random{s}-n{n}-t{t}")
             for s, (n, t) in enumerate([(4, 2), (5, 7), (6, 3), (7, 9), (8, 4), (9, 12)])]
     ex = load_spec(SPECS / "example_5x3.toml")
     out += [pytest.param(ex.with_resolution(n=8, t=4), id="example-n8-t4"),
@@ -149,7 +151,7 @@ def test_the_example_failed_without_guard_bits(monkeypatch, request):
 
 
 def _pass_rate(seeds):
-    ratios = {s: mse_point(random_spec(s))["ratio"] for s in seeds}
+    ratios = {s: mse_point(random_grid_system(s))["ratio"] for s in seeds}
     bad = {s: round(v, 4) for s, v in ratios.items() if not v <= RATIO_LIMIT}
     return 1 - len(bad) / len(ratios), bad
 

@@ -14,8 +14,9 @@ from amaranth.hdl import Cat, ClockDomain, Module, Signal, UnusedElaboratable
 from amaranth.sim import Simulator
 
 from golden import fuzzypi as golden_fuzzypi
-from golden import controller_system_plan, paper_controller, random_spec
-from golden.general.convert import controller_system_plan
+from golden import paper_controller
+from golden.general.convert import controller_system_plan, to_controller
+from golden.general.random_system import random_grid_system
 from hdl_gen.im import IM
 from hdl_gen.constmul import csd_digits
 from hdl_gen.ipm import IPM, SatConstProduct
@@ -424,7 +425,7 @@ def paper_spec(**kw):
 
 
 def custom_spec(**kw):
-    return random_spec(7, n=12, t=4, f_range=(3, 5)).replace(**kw)
+    return to_controller(random_grid_system(7, n=12, t=4, f_range=(3, 5))).replace(**kw)
 
 
 # (spec, arch, cycles): the one-shot tops simulate slowly (the whole datapath settles on every
@@ -521,8 +522,9 @@ def test_fuzzypi3_against_golden(arch, count):
     from golden.setpoints import TORQUE_LIMITS_NM
     from hdl_gen.fuzzypi import FuzzyPI3
     # three different small controllers, each with the torque limits of its joint (docs/spec.md §6)
-    plans = tuple(controller_system_plan(random_spec(20 + j, n=10, t=4, f_range=(2, 4)).replace(
-        kp=4.0, ki=0.5, vmin=lo, vmax=hi)) for j, (lo, hi) in enumerate(TORQUE_LIMITS_NM))
+    plans = tuple(controller_system_plan(
+        to_controller(random_grid_system(20 + j, n=10, t=4, f_range=(2, 4))).replace(
+            kp=4.0, ki=0.5, vmin=lo, vmax=hi)) for j, (lo, hi) in enumerate(TORQUE_LIMITS_NM))
     dut = FuzzyPI3(plans=plans, arch=arch)
     assert dut.latency == (1 if arch == "oneshot" else 5)
     extra = 8

@@ -4,13 +4,12 @@ scale and the values the consequents produce beyond it saturate, as a v1 file me
 import numpy as np
 import pytest
 
-from golden.general.convert import from_controller
 from golden.general.model import evaluate
 from golden.general.plan import make_general_plan
 from golden.general.scaling import output_scales
 from golden.general.spec_toml import load_system, to_toml
 from golden.general.system import MF, FuzzySystem, Input, Output, Rule
-from golden.spec import random_spec
+from golden.general.random_system import random_grid_system
 
 
 def _system(scale):
@@ -53,7 +52,7 @@ def test_v1_files_keep_the_unit_output_scale():
     # random v1 specs: coefficients in (-1, 1) make A·x0 + B·x1 + C reach up to 3
     widened = 0
     for seed in range(1000, 1012):
-        system = from_controller(random_spec(seed))
+        system = random_grid_system(seed)
         assert output_scales(system)[0].scale == 1.0
         free = FuzzySystem(n=system.n, t=system.t, inputs=system.inputs,
                            outputs=(Output(name="vd", lo=-1.0, hi=1.0),), rules=system.rules)

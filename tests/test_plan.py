@@ -18,9 +18,10 @@ import numpy as np
 import pytest
 
 from golden.formats import Q
-from golden.general.convert import controller_plan, controller_system_plan
+from golden.general.convert import controller_plan, controller_system_plan, to_controller
+from golden.general.random_system import random_grid_system
 from golden.plan import COEF_GUARD_BITS, MU_GUARD_BITS, Z_GUARD_BITS
-from golden.spec import SpecWarning, load_spec, paper_controller, random_spec
+from golden.spec import SpecWarning, load_spec, paper_controller
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 
@@ -33,7 +34,8 @@ FULL_2D_MAX_N = 8       # above this the 2-D checks use a subsample of each axis
 
 def cases():
     out = [pytest.param(paper_controller(n=n, t=t), id=f"paper-n{n}-t{t}") for n, t in PAPER_NT]
-    out += [pytest.param(random_spec(1000 + s, n=n, t=t), id=f"random{s}-n{n}-t{t}")
+    out += [pytest.param(to_controller(random_grid_system(1000 + s, n=n, t=t)),
+                         id=f"random{s}-n{n}-t{t}")
             for s, n, t in RANDOM_CASES]
     ex = load_spec(SPECS / "example_5x3.toml")
     out += [pytest.param(ex, id="example-n12-t4"),

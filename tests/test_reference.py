@@ -16,7 +16,8 @@ from golden.general.convert import from_controller
 from golden.general.reference import FloatFuzzyPI, evaluate_float, ideal_exact, \
     ideal_quantiser, mf_degree
 from golden.general.system import MF, FuzzySystem, Input, Output, Rule
-from golden.spec import paper_controller as _paper_v1, random_spec as _random_v1
+from golden.general.random_system import random_grid_system
+from golden.spec import paper_controller as _paper_v1
 
 # pyfuzzylite (GPL) is a test-only oracle from the dev extra; a missing oracle is a failure.
 import fuzzylite as fl  # noqa: E402
@@ -26,10 +27,6 @@ TOL = 1e-12
 
 def paper_controller(**kw):
     return from_controller(_paper_v1(**kw))
-
-
-def random_spec(seed):
-    return from_controller(_random_v1(seed))
 
 
 def v1_system(mfs0, mfs1, a, b, c, *, n=8, t=2):
@@ -155,7 +152,7 @@ def test_paper_controller_agrees_with_fuzzylite_on_the_grid():
 
 @pytest.mark.parametrize("seed", RANDOM_SEEDS)
 def test_random_spec_agrees_with_fuzzylite(seed):
-    spec = random_spec(seed)
+    spec = random_grid_system(seed)
     assert_agrees(spec, *probe_points(spec))
 
 
@@ -178,7 +175,7 @@ def test_agreement_check_detects_a_perturbed_coefficient(which):
 
 @pytest.mark.parametrize("seed", [0, 5])
 def test_agreement_check_detects_a_perturbed_random_coefficient(seed):
-    spec = random_spec(seed)
+    spec = random_grid_system(seed)
     x0, x1 = probe_points(spec)
     with pytest.raises(AssertionError):
         assert_agrees(spec, x0, x1, engine=fl_engine(_replace_coef(spec, "c", 0, 0, 1e-6)))
@@ -306,7 +303,7 @@ def test_ideal_quantiser_exhaustive_on_the_paper_controller(n, t):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_ideal_quantiser_equals_exact_rational_arithmetic(seed):
-    spec = random_spec(100 + seed)
+    spec = random_grid_system(100 + seed)
     rng = np.random.default_rng(seed)
     one = 1 << spec.n
     X = rng.integers(-one, one, size=(2, 300))

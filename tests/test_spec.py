@@ -8,8 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from golden.general.convert import to_controller
+from golden.general.random_system import random_grid_system
 from golden.spec import ControllerSpec, MembershipFunction, SpecWarning, load_spec, \
-    paper_controller, random_spec
+    paper_controller
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 PAPER_TOML = (SPECS / "paper.toml").read_text()
@@ -408,8 +410,8 @@ def test_no_warning_for_the_paper_and_the_example_specs():
         assert paper_controller().coverage_gaps() == []
         load_spec(SPECS / "paper.toml")
         load_spec(SPECS / "example_5x3.toml")
-        for seed in range(10):
-            random_spec(seed)
+    for seed in range(10):           # random grid systems cover [-1, 1] too
+        assert to_controller(random_grid_system(seed)).coverage_gaps() == []
 
 
 # -- the paper's controller (docs/spec.md §3, written out by hand) ----------------------------------------
@@ -484,7 +486,7 @@ def test_example_toml():
 
 @pytest.mark.parametrize("seed", range(30))
 def test_toml_round_trip_random(tmp_path, seed):
-    spec = random_spec(seed)
+    spec = to_controller(random_grid_system(seed))
     assert load_text(tmp_path, spec.to_toml()) == spec
 
 
@@ -497,8 +499,9 @@ def test_toml_round_trip_paper_and_awkward_values(tmp_path):
     assert load_text(tmp_path, paper_controller().to_toml()) == paper_controller()
 
 
-def test_random_spec_reproducible_and_valid():
-    assert random_spec(3) == random_spec(3)
-    assert random_spec(3) != random_spec(4)
-    spec = random_spec(9, n=10, t=5)
-    assert (spec.n, spec.t) == (10, 5)
+def test_random_grid_system_reproducible_and_valid():
+    assert random_grid_system(3) == random_grid_system(3)
+    assert random_grid_system(3) != random_grid_system(4)
+    system = random_grid_system(9, n=10, t=5)
+    assert (system.n, system.t) == (10, 5)
+    assert to_controller(system) is not None       # a valid v1 controller

@@ -16,14 +16,14 @@ import warnings
 
 from ..spec import F_RANGE, PI_KEYS, ControllerSpec, MembershipFunction, load_spec
 from .spec_toml import is_v2, load_system
-from .system import MF, FuzzySystem, Input, Output, Rule
+from .system import GRID_INPUTS, GRID_OUTPUT, MF, FuzzySystem, grid_system
 
 __all__ = ["from_controller", "to_controller", "load_any", "controller_plan",
            "controller_system_plan", "V1_INPUTS", "V1_OUTPUT"]
 
 #: Names of the v1 controller's inputs and output in its v2 form.
-V1_INPUTS = ("x0", "x1")
-V1_OUTPUT = "vd"
+V1_INPUTS = GRID_INPUTS
+V1_OUTPUT = GRID_OUTPUT
 
 
 def _mf_names(mfs):
@@ -46,22 +46,11 @@ def from_controller(spec: ControllerSpec) -> FuzzySystem:
     saturate, as v1's VD; docs/numerics.md §1), and no-rule-fired gives 0 as in v1, so the general model of every v1
     controller is the v1 machine, bit for bit, with either divider.
     """
-    inputs = []
-    for i, mfs in enumerate((spec.mfs0, spec.mfs1)):
-        names = _mf_names(mfs)
-        inputs.append(Input(name=V1_INPUTS[i], lo=-1.0, hi=1.0,
-                            mfs=tuple(MF(name=nm, kind=m.kind, params=m.points)
-                                      for nm, m in zip(names, mfs))))
-    rules = []
-    for l in range(spec.f0):
-        for k in range(spec.f1):
-            rules.append(Rule(antecedents=(l, k),
-                              consequents=((spec.a[l][k], spec.b[l][k], spec.c[l][k]),)))
+    mfs = [tuple(MF(name=nm, kind=m.kind, params=m.points)
+                 for nm, m in zip(_mf_names(ms), ms)) for ms in (spec.mfs0, spec.mfs1)]
     fuzzypi = None if spec.missing_pi else {key: getattr(spec, key) for key in PI_KEYS}
-    return FuzzySystem(n=spec.n, t=spec.t, inputs=tuple(inputs),
-                       outputs=(Output(name=V1_OUTPUT, lo=-1.0, hi=1.0, center=0.0, scale=1.0),),
-                       rules=tuple(rules),
-                       tnorm="min", defuzz="wtaver", fuzzypi=fuzzypi)
+    return grid_system(n=spec.n, t=spec.t, mfs0=mfs[0], mfs1=mfs[1], a=spec.a, b=spec.b,
+                       c=spec.c, fuzzypi=fuzzypi)
 
 
 def controller_plan(spec: ControllerSpec, *, coef_guard_bits: int | None = None,

@@ -8,6 +8,10 @@ they are exact), rt/lt/tri/trap with occasional vertical edges, inputs without M
 or sparse rule lists with don't-cares, negations, OR and weights (dyadic and not), ``min`` or
 ``prod``, 1..3 outputs with constant and linear consequents (some exact in scaled units, some
 not), ``wtaver`` or ``wtsum``. The same seed gives the same system.
+
+:func:`random_grid_system` and :func:`random_active_grid_system` draw the paper's machine
+shape (:func:`golden.general.system.grid_system`: two inputs on [-1, 1], the full grid of
+rules, coefficients in (-1, 1)), the second one meeting the active-rule precondition.
 """
 
 from __future__ import annotations
@@ -17,11 +21,12 @@ from fractions import Fraction
 
 import numpy as np
 
-from ..spec import N_RANGE, T_RANGE
+from ..spec import N_RANGE, PAPER_PI, T_RANGE
 from .spec_toml import rule_scale     # golden.general.scaling's rule, as fractions
-from .system import DEFUZZ, K_RANGE, MF, TNORMS, FuzzySystem, Input, Output, Rule
+from .system import DEFUZZ, K_RANGE, MF, TNORMS, FuzzySystem, Input, Output, Rule, grid_system
 
-__all__ = ["random_system", "DEFAULT_N", "DEFAULT_T", "DEFAULT_K"]
+__all__ = ["random_system", "random_grid_system", "random_active_grid_system", "DEFAULT_N",
+           "DEFAULT_T", "DEFAULT_K"]
 
 #: Ranges drawn from when n, t, k are not given (inclusive).
 DEFAULT_N = (6, 14)
@@ -315,3 +320,92 @@ def _snap_consequents(system: FuzzySystem) -> FuzzySystem:
         if not changed:
             break
     return system
+
+
+def _random_partition(rng, f, t):
+    """F membership functions on the 2^-T grid that cover [-1, 1] (no gaps)."""
+    grid = np.arange(-(1 << t), (1 << t) + 1) / (1 << t)        # [-1, 1] on the T grid
+    pts = np.sort(rng.choice(grid, size=f, replace=False))
+    mfs = [MF("MF0", "rt", (pts[0], pts[1]))]
+    for j in range(1, f - 1):
+        # feet reach at least the neighbouring centres (so no gaps), sometimes further out
+        lo_choices = grid[(grid <= pts[j - 1]) & (grid >= (pts[j - 2] if j >= 2 else -1.0))]
+        hi_choices = grid[(grid >= pts[j + 1]) & (grid <= (pts[j + 2] if j + 2 < f else 1.0))]
+        a = float(rng.choice(lo_choices))
+        b = float(rng.choice(hi_choices))
+        mfs.append(MF(f"MF{j}", "tri", (a, pts[j], b)))
+    mfs.append(MF(f"MF{f - 1}", "lt", (pts[-2], pts[-1])))
+    return tuple(mfs)
+
+
+def random_grid_system(seed: int, *, n: int | None = None, t: int | None = None,
+                       f_range=(2, 9)) -> FuzzySystem:
+    """A random system of the paper's machine shape, reproducible from ``seed``.
+
+    F0, F1 drawn from ``f_range``; breakpoints on the 2^-T grid covering [-1, 1]; coefficients
+    uniform in (-1, 1); N and T drawn from the supported ranges (N 4..20, T 2..12) unless
+    given; ``fuzzypi`` the paper's kp, ki, ymax, vmin, vmax.
+    """
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(N_RANGE[0], N_RANGE[1] + 1)) if n is None else n
+    if t is None:
+        t = int(rng.integers(T_RANGE[0], T_RANGE[1] + 1))
+    fmax = min(f_range[1], (1 << (t + 1)) + 1)      # the T grid on [-1, 1] has 2^(T+1)+1 points
+    f0, f1 = (int(rng.integers(f_range[0], fmax + 1)) for _ in range(2))
+    mfs0 = _random_partition(rng, f0, t)
+    mfs1 = _random_partition(rng, f1, t)
+    coef = [rng.uniform(-0.999, 0.999, size=(f0, f1)) for _ in range(3)]
+    return grid_system(n=n, t=t, mfs0=mfs0, mfs1=mfs1, a=coef[0], b=coef[1], c=coef[2],
+                       fuzzypi=dict(PAPER_PI))
+
+
+def random_active_grid_system(seed: int, *, n: int | None = None, t: int | None = None,
+                              f_range=(2, 9), gaps: bool = True) -> FuzzySystem:
+    """A random system of the paper's machine shape that satisfies the active-rule
+    precondition, reproducible from ``seed``.
+
+    Each input is a partition on the 2^-T grid: sorted centres c_0 < ... < c_(F-1) (sometimes
+    reaching beyond [-1, 1]), μRT falling to 0 by c_1, triangles inside (c_(j-1), c_(j+1)),
+    μLT rising from c_(F-2) on; so at most two MFs meet anywhere. With ``gaps`` some feet stop
+    short of the neighbouring centre. Coefficients: either a few shared (A, B) pairs
+    (shift-add consequents) or independent values, C independent.
+    """
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(N_RANGE[0], N_RANGE[1] + 1)) if n is None else n
+    t = int(rng.integers(T_RANGE[0], T_RANGE[1] + 1)) if t is None else t
+    scale = 1 << t
+    reach = 1 + int(rng.integers(0, 2)) * max(1, scale // 4)    # sometimes beyond [-1, 1]
+    grid = np.arange(-scale - reach + 1, scale + reach)
+    fmax = min(f_range[1], len(grid))
+
+    def partition():
+        f = int(rng.integers(f_range[0], fmax + 1))
+        c = np.sort(rng.choice(grid, size=f, replace=False)).tolist()
+
+        def inner(lo, hi, edge):
+            # a foot in [lo, hi] on the grid: the neighbouring centre, or short of it
+            if gaps and rng.random() < 0.25 and hi - lo > 1:
+                return int(rng.integers(lo + 1, hi))
+            return lo if edge == "lo" else hi
+
+        mfs = [MF("M0", "rt", (c[0] / scale, inner(c[0], c[1], "hi") / scale))]
+        for j in range(1, f - 1):
+            a = inner(c[j - 1], c[j], "lo")
+            b = inner(c[j], c[j + 1], "hi")
+            mfs.append(MF(f"M{j}", "tri", (a / scale, c[j] / scale, b / scale)))
+        mfs.append(MF(f"M{f - 1}", "lt", (inner(c[-2], c[-1], "lo") / scale, c[-1] / scale)))
+        return tuple(mfs)
+
+    mfs0, mfs1 = partition(), partition()
+    shape = (len(mfs0), len(mfs1))
+    if rng.random() < 0.5:
+        pairs = rng.uniform(-0.999, 0.999, size=(int(rng.integers(1, 4)), 2))
+        pick = rng.integers(0, len(pairs), size=shape)
+        a, b = pairs[pick, 0], pairs[pick, 1]
+        if rng.random() < 0.5:            # short binary fractions: exact consequents
+            # (within (-1, 1): -0.999 would round to -1)
+            a, b = (np.clip(np.round(v * 16), -15, 15) / 16 for v in (a, b))
+    else:
+        a, b = (rng.uniform(-0.999, 0.999, size=shape) for _ in range(2))
+    c = rng.uniform(-0.999, 0.999, size=shape)
+    return grid_system(n=n, t=t, mfs0=mfs0, mfs1=mfs1, a=a, b=b, c=c, fuzzypi=dict(PAPER_PI))

@@ -11,7 +11,8 @@ import math
 from dataclasses import dataclass, field
 
 __all__ = ["MF", "Input", "Output", "Rule", "FuzzySystem", "MF_POINTS", "PIECEWISE_KINDS",
-           "SMOOTH_KINDS", "TNORMS", "DEFUZZ", "CONNECTIVES", "K_RANGE"]
+           "SMOOTH_KINDS", "TNORMS", "DEFUZZ", "CONNECTIVES", "K_RANGE", "grid_system",
+           "GRID_INPUTS", "GRID_OUTPUT"]
 
 #: Number of parameters of each MF kind. Piecewise-linear kinds take breakpoints, smooth ones
 #: MATLAB's parameter order (gaussmf [sigma, c], gbellmf [a, b, c], sigmf [a, c], ...).
@@ -218,3 +219,27 @@ class FuzzySystem:
     def rules_of(self, o: int) -> tuple:
         """Indices of the rules that drive output ``o``."""
         return tuple(j for j, r in enumerate(self.rules) if r.consequents[o] is not None)
+
+
+#: Names of the inputs and the output of the paper's machine shape (:func:`grid_system`).
+GRID_INPUTS = ("x0", "x1")
+GRID_OUTPUT = "vd"
+
+
+def grid_system(*, n: int, t: int, mfs0, mfs1, a, b, c, fuzzypi: dict | None = None,
+                name: str = "") -> FuzzySystem:
+    """The paper's machine shape (a v1 controller) as a system: inputs ``x0``, ``x1`` on
+    [-1, 1] with the MFs ``mfs0``, ``mfs1`` (:class:`MF`), the F0 x F1 grid of rules in
+    row-major order (rule l F1 + k: MF l of x0 and MF k of x1, z = A[l][k] x0 + B[l][k] x1 +
+    C[l][k]), ``min``, ``wtaver``, and the output ``vd`` declared on [-1, 1] with centre 0 and
+    scale 1 fixed: a value beyond saturates, and no rule fired gives 0 (docs/numerics.md §1)."""
+    mfs0, mfs1 = tuple(mfs0), tuple(mfs1)
+    inputs = (Input(name=GRID_INPUTS[0], lo=-1.0, hi=1.0, mfs=mfs0),
+              Input(name=GRID_INPUTS[1], lo=-1.0, hi=1.0, mfs=mfs1))
+    rules = tuple(Rule(antecedents=(l, k),
+                       consequents=((float(a[l][k]), float(b[l][k]), float(c[l][k])),))
+                  for l in range(len(mfs0)) for k in range(len(mfs1)))
+    return FuzzySystem(n=n, t=t, inputs=inputs,
+                       outputs=(Output(name=GRID_OUTPUT, lo=-1.0, hi=1.0, center=0.0,
+                                       scale=1.0),),
+                       rules=rules, tnorm="min", defuzz="wtaver", name=name, fuzzypi=fuzzypi)

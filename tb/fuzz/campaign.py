@@ -9,9 +9,9 @@ For each seed, :func:`fuzz_case` draws one configuration, deterministically:
   [6, 14], T in [3, 8]), on some seeds with smooth MFs (every kind of
   ``golden.general.system.SMOOTH_KINDS``, tables of docs/numerics.md §2.1), on some seeds a
   full grid (so that the active-rule precondition may hold); on some seeds a v1 spec
-  (``golden.spec.random_spec`` or ``golden.spec.random_active_spec``: two inputs, N in
-  [4, 20], T in [2, 12]) written as a v1 file, which the generator loads through
-  ``golden.general.convert.from_controller``;
+  (``golden.general.random_system.random_grid_system`` or ``random_active_grid_system``: two
+  inputs, N in [4, 20], T in [2, 12]) written as a v1 file, which the generator loads
+  through ``golden.general.convert.from_controller``;
 - every option the machine takes: the architecture; for a pipeline the preset, a random
   subset of every cut point (``stages``) or the placement for a random clock on a random
   target (``fmax``, ``target``); the divider (``binary32`` or ``fixed``) where the system is
@@ -125,20 +125,17 @@ class FuzzCase:
 
 def _draw_system(seed: int, rng):
     """``(source, system, v1, smooth)`` of ``seed``."""
-    from golden.general.convert import from_controller
-    from golden.general.random_system import random_system
+    from golden.general.convert import to_controller
+    from golden.general.random_system import (random_active_grid_system, random_grid_system,
+                                              random_system)
 
     r = rng.random()
     if r < 0.1:
-        from golden.spec import random_spec
-
-        v1 = random_spec(seed)
-        return "v1", from_controller(v1), v1, 0.0
+        system = random_grid_system(seed)
+        return "v1", system, to_controller(system), 0.0
     if r < 0.2:
-        from golden.spec import random_active_spec
-
-        v1 = random_active_spec(seed)
-        return "v1_active", from_controller(v1), v1, 0.0
+        system = random_active_grid_system(seed)
+        return "v1_active", system, to_controller(system), 0.0
     smooth = float((0.0, 0.0, 0.0, 0.3, 0.6, 1.0)[int(rng.integers(6))])
     sparse = False if rng.random() < 0.3 else None
     return "general", random_system(seed, smooth=smooth, sparse=sparse), None, smooth
@@ -338,7 +335,8 @@ def report_markdown(records: list, *, command: str, seconds: float) -> str:
         "edges, inputs without MFs, full grids or sparse rule lists with don't-cares, "
         "negations, OR and weights, `min` or `prod`, 1..3 outputs, `wtaver` or `wtsum`; on "
         "some seeds smooth MFs of every kind, on some a full grid) or a random v1 spec "
-        "(`golden.spec.random_spec`, `golden.spec.random_active_spec`, read through "
+        "(`golden.general.random_system.random_grid_system`, `random_active_grid_system`, "
+        "written as a v1 file and read through "
         "`from_controller`), and every option the machine takes: the architecture, the "
         "pipeline preset or a random subset of every cut point or the placement for a random "
         "`--fmax` on a random `--target`, the divider where the system is `wtaver`, "
