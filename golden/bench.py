@@ -15,12 +15,12 @@ import time
 import numpy as np
 
 from . import fuzzypi
-from .general.convert import controller_plan, controller_system_plan
+from .general.convert import load_controller
 from .general.model import evaluate
+from .general.plan import make_general_plan, make_system_plan
 from .machine import machine
 from .mse import grid
 from .quantise import to_fixed
-from .spec import paper_controller
 
 __all__ = ["measure", "run_bench", "main"]
 
@@ -42,9 +42,9 @@ def measure(fn, samples: int, *, repeat: int = 3) -> dict:
 
 def run_bench(*, n: int = 12, t: int = 8, random_samples: int = 1_000_000, seed: int = 1):
     """Rows ``(case, measurement)`` for the paper's controller at (n, t)."""
-    spec = paper_controller(n=n, t=t)
-    plan = controller_system_plan(spec)
-    gp = controller_plan(spec)
+    system = load_controller(None, n=n, t=t).system
+    plan = make_system_plan(system)
+    gp = make_general_plan(system)
     g0, g1 = grid()
     xg = np.stack([to_fixed(g0, gp.x).ravel(), to_fixed(g1, gp.x).ravel()], axis=1)
     rng = np.random.default_rng(seed)
@@ -71,7 +71,7 @@ def run_bench(*, n: int = 12, t: int = 8, random_samples: int = 1_000_000, seed:
                                                  repeat=2)),
         (f"FuzzyPIStepper.step, {s_step} samples", measure(stepper, s_step, repeat=2)),
     ]
-    return spec, rows
+    return system, rows
 
 
 def main(argv=None) -> int:
@@ -90,7 +90,7 @@ def main(argv=None) -> int:
     except ValueError as exc:
         ap.exit(2, f"{ap.prog}: error: {exc}\n")
     print(f"golden model throughput, paper controller N={spec.n} T={spec.t} "
-          f"({spec.rules} rules)")
+          f"({len(spec.rules)} rules)")
     print(f"machine: {machine()}; one thread, best of repeats")
     print(f"load average: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     print()

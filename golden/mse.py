@@ -23,10 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .general.convert import controller_plan
+from .general.convert import controller_plan, load_controller
 from .general.model import evaluate_pair
 from .quantise import to_fixed
-from .spec import ControllerSpec, load_spec, paper_controller
 
 __all__ = ["GRID_POINTS", "TABLE_N", "TABLE_T", "RATIO_LIMIT", "RANDOM_PASS_RATE", "CSV_COLUMNS",
            "grid", "PAPER_DATA", "paper_dir", "read_paper_mse", "spec_for", "mse_point",
@@ -76,11 +75,10 @@ def read_paper_mse(directory=None) -> dict:
     return {int(r["N"]): float(r["MSE_vs_float64"]) for r in rows}
 
 
-def spec_for(n: int, t: int, spec_file=None) -> ControllerSpec:
-    """The paper's controller at (n, t), or the controller of ``spec_file`` at (n, t)."""
-    if spec_file is None:
-        return paper_controller(n=n, t=t)
-    return load_spec(spec_file, n=n, t=t)
+def spec_for(n: int, t: int, spec_file=None):
+    """The system of the paper's controller at (n, t), or of the controller of ``spec_file``
+    (:func:`golden.general.convert.load_controller`) at (n, t)."""
+    return load_controller(spec_file, n=n, t=t).system
 
 
 def mse_point(spec, *, points: int = GRID_POINTS,
@@ -260,22 +258,23 @@ def _md_text(rows, spec_label) -> str:
     return "\n".join(lines)
 
 
-def plot_surface(spec: ControllerSpec, path, *, points: int = GRID_POINTS) -> Path:
-    """Write a PNG: the golden control surface of ``spec`` beside the float64 one (paper
-    Figs 13-14), and their difference in LSBs of ``[sV.N]``."""
+def plot_surface(spec, path, *, points: int = GRID_POINTS) -> Path:
+    """Write a PNG: the golden control surface of the two-input system ``spec`` beside the
+    float64 one (paper Figs 13-14), and their difference in LSBs of ``[sV.N]``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .general.plan import make_general_plan
     from .general.reference import evaluate_float
 
-    plan = controller_plan(spec)
+    plan = make_general_plan(spec)
     x0, x1 = grid(points)
     vd = plan.outputs[0].scale.to_phys(
         evaluate_pair(plan, to_fixed(x0, plan.x), to_fixed(x1, plan.x), divider="binary32"),
         spec.n)
-    v_ref = evaluate_float(plan.system, np.column_stack([x0.ravel(), x1.ravel()]))
+    v_ref = evaluate_float(spec, np.column_stack([x0.ravel(), x1.ravel()]))
     v_ref = v_ref[:, 0].reshape(x0.shape)
     fig = plt.figure(figsize=(15, 4.8))
     for i, (z, title) in enumerate(((vd, f"golden model, N = {spec.n}, T = {spec.t} "

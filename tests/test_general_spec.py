@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from golden.general.convert import from_controller, load_any, to_controller
+from golden.general.convert import from_controller, load_controller, to_controller
 from golden.general.random_system import random_grid_system, random_system
 from golden.general.scaling import output_scales
 from golden.general.spec_toml import is_v2, load_system, loads_system, rule_scale, to_toml
@@ -317,8 +317,9 @@ def test_examples_load_and_round_trip(name):
     s = load_system(SPECS / f"{name}.toml")
     assert is_v2(SPECS / f"{name}.toml")
     assert loads_system(to_toml(s)) == s
-    assert isinstance(load_any(SPECS / f"{name}.toml"), FuzzySystem)
-    assert load_any(SPECS / f"{name}.toml", n=16).n == 16
+    loaded = load_controller(SPECS / f"{name}.toml")
+    assert loaded.system == s and loaded.divider == "fixed" and loaded.v1 is None
+    assert load_controller(SPECS / f"{name}.toml", n=16).system.n == 16
     for inp in s.inputs:                # physical ranges, not the v1 [-1, 1]
         if name != "paper_v2":
             assert (inp.lo, inp.hi) != (-1.0, 1.0)
@@ -360,12 +361,12 @@ def test_paper_v2_is_the_paper():
     assert r.antecedents == (1, 3) and r.consequents == ((0.0625, 0.0625, -0.25),)
 
 
-def test_load_any_v1_still_controller_spec():
+def test_load_controller_reads_a_v1_file_into_its_system():
     for name in ("paper", "example_5x3"):
-        got = load_any(SPECS / f"{name}.toml")
-        assert isinstance(got, ControllerSpec)
-        assert got == load_spec(SPECS / f"{name}.toml")
-    assert load_any(SPECS / "paper.toml", n=12).n == 12
+        got = load_controller(SPECS / f"{name}.toml")
+        v1 = load_spec(SPECS / f"{name}.toml")
+        assert got.system == from_controller(v1) and got.divider == "binary32"
+    assert load_controller(SPECS / "paper.toml", n=12).system.n == 12
 
 
 @pytest.mark.parametrize("seed", range(10))

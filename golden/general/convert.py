@@ -4,7 +4,7 @@
 :func:`from_controller` writes a v1 controller as a general system (inputs ``x0``, ``x1`` on
 [-1, 1], the F0 x F1 grid as rules in row-major order, output ``vd`` on [-1, 1], ``min``,
 ``wtaver``); :func:`to_controller` goes back when the system is exactly a v1 controller (else
-None); :func:`load_any` reads either kind of file.
+None); :func:`load_controller` reads either kind of file into the system model.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from ..spec import F_RANGE, PI_KEYS, ControllerSpec, MembershipFunction, load_sp
 from .spec_toml import is_v2, load_system
 from .system import GRID_INPUTS, GRID_OUTPUT, MF, FuzzySystem, grid_system
 
-__all__ = ["from_controller", "to_controller", "load_any", "controller_plan",
+__all__ = ["from_controller", "to_controller", "load_controller", "Loaded", "controller_plan",
            "controller_system_plan", "V1_INPUTS", "V1_OUTPUT"]
 
 #: Names of the v1 controller's inputs and output in its v2 form.
@@ -173,14 +173,6 @@ def to_controller(system: FuzzySystem) -> ControllerSpec | None:
         return None
 
 
-def load_any(path, *, n: int | None = None, t: int | None = None):
-    """A :class:`ControllerSpec` for a v1 file, a :class:`FuzzySystem` for a v2 file
-    (``version = 2``); ``n``/``t`` override the file's values."""
-    if is_v2(path):
-        return load_system(path, n=n, t=t)
-    return load_spec(path, n=n, t=t)
-
-
 @dataclasses.dataclass(frozen=True)
 class Loaded:
     """A controller loaded into the one system model: its :class:`FuzzySystem`, the quotient
@@ -207,8 +199,7 @@ def load_controller(spec=None, *, n: int | None = None, t: int | None = None) ->
     elif isinstance(spec, ControllerSpec):
         v1 = spec.with_resolution(n=n, t=t)
     else:
-        loaded = load_any(spec, n=n, t=t)
-        if isinstance(loaded, FuzzySystem):
-            return Loaded(loaded, "fixed")
-        v1 = loaded
+        if is_v2(spec):
+            return Loaded(load_system(spec, n=n, t=t), "fixed")
+        v1 = load_spec(spec, n=n, t=t)
     return Loaded(from_controller(v1), "binary32", v1)
