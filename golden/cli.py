@@ -90,16 +90,16 @@ def _general_plan(system, args):
 
 
 def _spec(args):
-    from .spec import load_spec, paper_controller
+    """The system of a v1 --spec file or of the paper's controller at --n, --t
+    (:func:`golden.general.convert.load_controller`)."""
+    from .general.convert import load_controller
 
+    if args.spec is None and (args.n is None or args.t is None):
+        raise CLIError("--n and --t are required (or a --spec file that sets n and t)")
     try:
-        if args.spec is not None:
-            return load_spec(args.spec, n=args.n, t=args.t)
-        if args.n is None or args.t is None:
-            raise CLIError("--n and --t are required (or a --spec file that sets n and t)")
-        return paper_controller(n=args.n, t=args.t)
+        return load_controller(args.spec, n=args.n, t=args.t).system
     except (ValueError, TypeError) as exc:
-        # ControllerSpec validation names the field and its allowed range
+        # the v1 loader's validation names the field and its allowed range
         raise CLIError(str(exc)) from None
 
 
@@ -229,7 +229,7 @@ def _eval_piece(index):
 def _eval_bytes(spec, data, *, warn=None, jobs=None, divider: str = "binary32",
                 rules: str = "all") -> bytes:
     from .csv_io import CSVError, extra_columns_warning, split_body, split_header
-    from .general.convert import controller_plan
+    from .general.plan import make_general_plan
 
     try:
         layout, body = split_header(data)
@@ -239,7 +239,7 @@ def _eval_bytes(spec, data, *, warn=None, jobs=None, divider: str = "binary32",
     if message and warn is not None:
         warn(message)
     try:
-        plan = controller_plan(spec)
+        plan = make_general_plan(spec)
     except (ValueError, TypeError) as exc:
         raise CLIError(str(exc)) from None
     _check_rules(plan, argparse.Namespace(rules=rules))
