@@ -1,6 +1,7 @@
-"""``python -m golden mse`` for a general system (a v2 spec, ``--fis``, ``--fll``): per output,
-the golden model's MSE against the float64 reference next to the ideal quantiser's, and its
-largest and RMS error in output LSBs at the rounded inputs.
+"""The one MSE computation, for every system (``python -m golden mse`` of a v2 spec, ``--fis``,
+``--fll``; each row of the paper's table, :func:`golden.mse.mse_point`): per output, the golden
+model's MSE against the float64 reference next to the ideal quantiser's, and its largest and
+RMS error in output LSBs at the rounded inputs.
 
 The points: a grid of ``linspace(lo, hi, P)`` per input, P = ceil(10000^(1/k)) (at least 2),
 about 10 000 points as in paper §6.1. The hardware sees them rounded to the ports (clamped,
