@@ -25,6 +25,7 @@ import numpy as np
 
 from .general.convert import controller_plan, load_controller
 from .general.model import evaluate_pair
+from .general.mse import RATIO_LIMIT, mse_system
 from .quantise import to_fixed
 
 __all__ = ["GRID_POINTS", "TABLE_N", "TABLE_T", "RATIO_LIMIT", "RANDOM_PASS_RATE", "CSV_COLUMNS",
@@ -36,8 +37,6 @@ GRID_POINTS = 100
 #: The paper's sweep (Table 5).
 TABLE_N = (8, 10, 12, 14, 16)
 TABLE_T = (4, 6, 8, 10)
-#: Acceptance: golden MSE / ideal-quantiser MSE at most this (docs/spec.md §4).
-RATIO_LIMIT = 1.05
 #: Acceptance over random specs (``golden.general.random_system.random_grid_system``): this
 #: share within RATIO_LIMIT.
 RANDOM_PASS_RATE = 0.95
@@ -101,7 +100,6 @@ def mse_point(spec, *, points: int = GRID_POINTS,
         differs from the ideal quantiser), ``max_lsb_from_ideal``, ``max_abs_error`` (golden
         vs float64), ``pass`` (the paper table's acceptance: ratio <= RATIO_LIMIT).
     """
-    from .general.mse import mse_system
     from .general.plan import make_general_plan
     from .general.system import FuzzySystem
     from .spec import ControllerSpec

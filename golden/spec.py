@@ -158,14 +158,19 @@ class MembershipFunction:
             return (self.points[0], math.inf)
         return (self.points[0], self.points[2])
 
-
-def _exact_mf(mf):
-    """The float64 degree of a v1 MF: the system model's (golden.general.reference)."""
-    from .general.reference import mf_degree
-    from .general.system import MF
-
-    g = MF(name="m", kind=mf.kind, params=mf.points)
-    return lambda x: mf_degree(g, x)
+    def evaluate(self, x):
+        """The exact membership degree, float64 (no quantisation)."""
+        x = np.asarray(x, dtype=np.float64)
+        if self.kind == "rt":
+            c, d = self.points
+            return np.clip((d - x) / (d - c), 0.0, 1.0)
+        if self.kind == "lt":
+            e, f = self.points
+            return np.clip((x - e) / (f - e), 0.0, 1.0)
+        a, m, b = self.points
+        rise = np.clip((x - a) / (m - a), 0.0, 1.0)
+        fall = np.clip((b - x) / (b - m), 0.0, 1.0)
+        return np.where(x < m, rise, fall)
 
 
 def _mf_from_any(obj, where):
@@ -387,9 +392,8 @@ class ControllerSpec:
             for lo, hi in zip(points, points[1:]):
                 probes.append(("open", lo, hi, (lo + hi) / 2))
             probes += [("point", p, p, p) for p in points if p < 1.0]
-            degrees = [_exact_mf(mf) for mf in mfs]
             for what, lo, hi, x in probes:
-                if all(float(d(x)) == 0.0 for d in degrees):
+                if all(float(mf.evaluate(x)) == 0.0 for mf in mfs):
                     gaps.append((i, lo, hi))
         return gaps
 

@@ -24,8 +24,7 @@ import warnings
 
 import numpy as np
 
-from ..mse import RATIO_LIMIT
-from .mse import mse_system
+from .mse import RATIO_LIMIT, mse_system
 from .plan import make_general_plan
 from .random_system import random_system
 

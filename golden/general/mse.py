@@ -10,7 +10,7 @@ float64 system at the exact points. The ideal quantiser
 (:func:`golden.general.reference.ideal_quantiser`) is the value at the rounded inputs, rounded
 once to the output's raw grid (exactly, for a piecewise-linear system). ``MSE = mean((ref - y)^2)`` in
 the output's physical units. The error in LSBs is |y - float64 at the rounded inputs| / (s_y
-2^-N). The goals (``pass``): golden / ideal <= ``golden.mse.RATIO_LIMIT`` and, in LSBs, max <= 1
+2^-N). The goals (``pass``): golden / ideal <= :data:`RATIO_LIMIT` and, in LSBs, max <= 1
 for a piecewise-linear system, RMS <= 1 and max <= 4 with smooth MFs (docs/numerics.md §4.2). The
 reference uses the system as given (an imported file's exact breakpoints, when the plan has
 them rounded).
@@ -22,13 +22,15 @@ import math
 
 import numpy as np
 
-from ..mse import RATIO_LIMIT
 from .model import evaluate
 from .plan import make_general_plan
 from .reference import evaluate_float, ideal_quantiser
 from .system import FuzzySystem
 
-__all__ = ["GRID_TOTAL", "grid_points", "mse_system"]
+__all__ = ["GRID_TOTAL", "RATIO_LIMIT", "grid_points", "mse_system"]
+
+#: Acceptance: golden MSE / ideal-quantiser MSE at most this (docs/spec.md §4).
+RATIO_LIMIT = 1.05
 
 #: About this many points in the grid (paper §6.1: 100 x 100).
 GRID_TOTAL = 10_000
