@@ -47,12 +47,11 @@ import time
 import numpy as np
 
 from .fuzzypi import FuzzyPIStepper
-from .general.convert import from_controller
 from .loop_kernels import DIVERGED, MISSED, grid_tables, run_fixed, run_float, to_raw
 from .metrics import segment_metrics
 from .plant import SAMPLE_PERIOD, arm_constants, step_arm
 from .quantise import to_fixed
-from .scenario import RMS_WINDOW_SECONDS, T_BITS, joint_plans, joint_specs
+from .scenario import RMS_WINDOW_SECONDS, T_BITS, joint_plans, joint_systems
 from .setpoints import SEGMENTS, SETPOINTS_DEG, samples_per_segment
 from .tsfim_memo import MemoTSFIM
 from .validate import check_int
@@ -520,8 +519,7 @@ class FloatLoop:
         self._per = samples_per_segment(ts=ts)
         self._ts = float(ts)
         self._total = SEGMENTS * self._per
-        self._specs = joint_specs(n=16)      # N is not used by the float64 controller
-        self._systems = tuple(from_controller(s) for s in self._specs)
+        self._systems = joint_systems(n=16)  # N is not used by the float64 controller
         if len(set(self._systems)) != 1:
             raise ValueError("the three joint controllers must share one TS-FIM")
         self._gains = tuple(np.array([float(s.fuzzypi[key]) for s in self._systems])
@@ -542,11 +540,6 @@ class FloatLoop:
     def sample(self) -> int:
         """Index n of the next sample."""
         return self._n
-
-    @property
-    def specs(self) -> tuple:
-        """The three joint specs."""
-        return self._specs
 
     @property
     def systems(self) -> tuple:

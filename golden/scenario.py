@@ -7,11 +7,14 @@ points and the 2-s segments are in :mod:`golden.setpoints`, the arm in :mod:`gol
 
 from __future__ import annotations
 
-from . import setpoints
-from .general.convert import controller_system_plan
-from .spec import paper_controller
+import dataclasses
+import functools
 
-__all__ = ["KP", "KI", "T_BITS", "RMS_WINDOW_SECONDS", "joint_specs", "joint_plans"]
+from . import setpoints
+from .general.convert import load_controller
+from .general.plan import make_system_plan
+
+__all__ = ["KP", "KI", "T_BITS", "RMS_WINDOW_SECONDS", "joint_systems", "joint_plans"]
 
 #: Proportional gain of every joint (docs/spec.md §6).
 KP = 2000.0
@@ -24,9 +27,10 @@ T_BITS = 10
 RMS_WINDOW_SECONDS = 0.5
 
 
-def joint_specs(*, n: int, t: int = T_BITS) -> tuple:
-    """The three controllers of docs/spec.md §6 at resolution (n, t): the paper's controller with
-    Kp = 2000, Ki = 0.1, ymax = 180 and the torque limits of joint 1, 2, 3.
+def joint_systems(*, n: int, t: int = T_BITS) -> tuple:
+    """The three controllers of docs/spec.md §6 at resolution (n, t), as systems: the paper's
+    controller whose ``fuzzypi`` table holds Kp = 2000, Ki = 0.1, ymax = 180 and the torque
+    limits of joint 1, 2, 3 (:data:`golden.setpoints.TORQUE_LIMITS_NM`).
 
     Parameters
     ----------
@@ -34,15 +38,15 @@ def joint_specs(*, n: int, t: int = T_BITS) -> tuple:
         Fractional bits N, 4..20.
     t : int
         Fractional bits T of the MF constants, 2..12.
-
-    Returns
-    -------
-    tuple of 3 ControllerSpec
     """
-    return setpoints.joint_specs(paper_controller(n=n, t=t, kp=KP, ki=KI, ymax=180.0))
+    base = load_controller(None, n=n, t=t).system
+    pi = {**base.fuzzypi, "kp": KP, "ki": KI, "ymax": 180.0}
+    return tuple(dataclasses.replace(base, fuzzypi={**pi, "vmin": lo, "vmax": hi})
+                 for lo, hi in setpoints.TORQUE_LIMITS_NM)
 
 
+@functools.lru_cache(maxsize=32)
 def joint_plans(*, n: int, t: int = T_BITS) -> tuple:
-    """The Fuzzy-PI plan of each spec of :func:`joint_specs`
-    (:func:`golden.general.convert.controller_system_plan`; tuple of 3 GeneralControllerPlan)."""
-    return tuple(controller_system_plan(s) for s in joint_specs(n=n, t=t))
+    """The Fuzzy-PI plan of each system of :func:`joint_systems`
+    (:func:`golden.general.plan.make_system_plan`; tuple of 3 GeneralControllerPlan)."""
+    return tuple(make_system_plan(s) for s in joint_systems(n=n, t=t))
