@@ -3,7 +3,7 @@
 A :class:`ControllerSpec` holds everything that defines the generated hardware: the resolutions
 N and T, the membership functions of the two inputs, the rule table (A, B, C per rule), the gains
 Kp and Ki, the sensor range ymax and the actuator limits vmin, vmax. It is loaded from a TOML file
-(:func:`load_spec`) or built in Python; :func:`paper_controller` gives the controller of the paper
+(:func:`load_spec`) or built in Python; :func:`paper_spec` gives the controller of the paper
 (docs/spec.md §3). Validation happens at construction and names the field and the allowed range.
 
 TOML layout::
@@ -54,7 +54,7 @@ from .validate import check_int, check_real
 __all__ = [
     "N_RANGE", "T_RANGE", "F_RANGE", "MF_KINDS", "PI_KEYS", "PAPER_PI", "SpecWarning", "one_line_warnings",
     "MembershipFunction", "ControllerSpec",
-    "paper_controller", "load_spec", "PAPER_MF_NAMES", "PAPER_CENTRES",
+    "paper_spec", "load_spec", "PAPER_MF_NAMES", "PAPER_CENTRES",
 ]
 
 #: Supported signal resolutions N (docs/spec.md §1).
@@ -492,9 +492,10 @@ class ControllerSpec:
         return "\n".join(lines) + "\n"
 
 
-def paper_controller(*, n: int = 8, t: int = 4, kp: float = 2000.0, ki: float = 0.1,
-                     ymax: float = 180.0, vmin: float = -0.2, vmax: float = 0.2) -> ControllerSpec:
-    """The controller of the paper as fixed by docs/spec.md §3.
+def paper_spec(*, n: int = 8, t: int = 4, kp: float = 2000.0, ki: float = 0.1,
+               ymax: float = 180.0, vmin: float = -0.2, vmax: float = 0.2) -> ControllerSpec:
+    """The controller of the paper as fixed by docs/spec.md §3, in v1 form (what a v1 file of
+    it loads to; the system is :func:`golden.general.convert.paper_controller`).
 
     Seven MFs per input (LN MN SN ZZ SP MP LP, centres -0.75 .. 0.75 in steps of 0.25); LN is μRT
     (-0.75, -0.5), LP is μLT (0.5, 0.75), the others triangles from the previous centre to the

@@ -69,7 +69,7 @@ from golden.general.convert import from_controller, load_controller
 from golden.general.spec_toml import to_toml
 from golden.general.system import FuzzySystem
 from golden.setpoints import TORQUE_LIMITS_NM, joint_specs
-from golden.spec import N_RANGE, PI_KEYS, T_RANGE, ControllerSpec, paper_controller
+from golden.spec import N_RANGE, PI_KEYS, T_RANGE, ControllerSpec, paper_spec
 
 from . import __version__
 from .quotient import DIVIDERS
@@ -314,7 +314,7 @@ def _check_resolution(n, t):
 def _v1_source(v1) -> _Source:
     v1.warn_saturation()
     return _Source(from_controller(v1), "binary32", v1.to_toml(),
-                   v1 == paper_controller(n=v1.n, t=v1.t), v1)
+                   v1 == paper_spec(n=v1.n, t=v1.t), v1)
 
 
 def _source(spec, n, t) -> _Source:
@@ -340,7 +340,7 @@ def _joint_sources(spec, n, t) -> tuple:
         sources = tuple(_source(s, n, t) for s in spec)
         v1 = tuple(s.v1 for s in sources)
         # the paper's scenario spelt out joint by joint is the paper's (no _s<hash>)
-        paper = all(v1) and v1 == joint_specs(paper_controller(n=v1[0].n, t=v1[0].t))
+        paper = all(v1) and v1 == joint_specs(paper_spec(n=v1[0].n, t=v1[0].t))
         return tuple(dataclasses.replace(s, paper=paper) for s in sources)
     base = _source(spec, n, t)
     if base.v1 is not None:

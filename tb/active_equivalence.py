@@ -32,9 +32,9 @@ CONFIGS = (
 
 
 def _paper(t):
-    from golden.spec import paper_controller
+    from golden.spec import paper_spec
 
-    return paper_controller(n=8, t=t)
+    return paper_spec(n=8, t=t)
 
 
 def _example():

@@ -104,12 +104,12 @@ class BenchConfig:
         return int(self.meta["latency"])
 
     def spec(self):
-        """The controller spec: the TOML file when given, else the paper's, at N and T."""
-        from golden.spec import load_spec, paper_controller
+        """The v1 controller spec: the TOML file when given, else the paper's, at N and T."""
+        from golden.spec import load_spec, paper_spec
 
         if self.spec_path:
             return load_spec(self.spec_path, n=self.n, t=self.t)
-        return paper_controller(n=self.n, t=self.t)
+        return paper_spec(n=self.n, t=self.t)
 
     def plan(self):
         """The Fuzzy-PI plan of :meth:`spec` (``golden.general.convert.controller_system_plan``,

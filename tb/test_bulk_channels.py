@@ -69,7 +69,7 @@ def test_channels_without_forwarding_are_caught(tmp_path):
     from amaranth.back import verilog
 
     from golden.general.convert import controller_system_plan
-    from golden.spec import paper_controller
+    from golden import paper_controller
     from hdl_gen.channels import ChannelFuzzyPI
 
     plan = controller_system_plan(paper_controller(n=8, t=4))

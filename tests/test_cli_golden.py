@@ -83,7 +83,9 @@ def test_eval_round_trip(tmp_path):
 
 
 def test_eval_with_spec_file(tmp_path, capsys):
-    spec = paper_controller(n=8, t=4).replace(c=tuple((0.1,) * 7 for _ in range(7)))
+    from golden.spec import paper_spec
+
+    spec = paper_spec(n=8, t=4).replace(c=tuple((0.1,) * 7 for _ in range(7)))
     path = tmp_path / "spec.toml"
     path.write_text(spec.to_toml())
     src = tmp_path / "in.csv"

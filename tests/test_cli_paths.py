@@ -70,7 +70,7 @@ def test_axis_bench_golden_model_follows_the_divider():
     differ at N = 16 on some inputs)."""
     from golden.general.convert import controller_plan
     from golden.general.model import evaluate_pair
-    from golden.spec import paper_controller
+    from golden import paper_controller
     from tb.axis.cocotb_axis import golden_outputs
 
     gp = controller_plan(paper_controller(n=16, t=10))

@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from golden.mse import mse_point
-from golden.spec import paper_controller
+from golden import paper_controller
 from synth.explore import cli, results
 from synth.explore.check import bulk_available
 from synth.sweep import Task, run_sweep

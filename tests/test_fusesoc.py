@@ -69,15 +69,14 @@ def test_core_file_is_capi2_with_the_three_targets():
 
 
 def test_testbench_vectors_come_from_the_golden_model_and_are_deterministic():
-    from golden.general.convert import from_controller
     from golden.general.reference import ideal_quantiser
-    from golden.spec import paper_controller
+    from golden import paper_controller
 
     gen = build("tsfimm", "oneshot", n=8, t=4)
     ins, outs = fusesoc.golden_vectors(gen.meta)
     # independent of the model: the float64 TS-FIM rounded once (golden.general.reference), which the
     # paper's controller at N = 8 meets within one LSB (binary32 near ties), nearly always
-    ideal = ideal_quantiser(from_controller(paper_controller(n=8, t=4)),
+    ideal = ideal_quantiser(paper_controller(n=8, t=4),
                             np.column_stack([ins["x0"], ins["x1"]]))[:, 0]
     diff = np.abs(np.array(outs["vd"]) - ideal)
     assert diff.max() <= 1 and np.mean(diff == 0) >= 0.99

@@ -14,7 +14,7 @@ from golden.general.plan import make_general_plan
 from golden.general.scaling import max_output_exponent, output_scales
 from golden.general.spec_toml import load_system, loads_system
 from golden.general.system import MF, FuzzySystem, Input, Output, Rule
-from golden.spec import ControllerSpec, MembershipFunction, SpecWarning, paper_controller
+from golden.spec import ControllerSpec, MembershipFunction, SpecWarning, paper_spec
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -187,7 +187,7 @@ def test_generate_refuses_in_one_line(tmp_path):
 # -- v1: MF names unique --------------------------------------------------------------------
 
 def test_v1_duplicate_mf_names_refused():
-    spec = paper_controller()
+    spec = paper_spec()
     mfs = list(spec.mfs1)
     mfs[4] = MembershipFunction(mfs[4].kind, mfs[4].points, "ZZ")
     with pytest.raises(ValueError) as info:

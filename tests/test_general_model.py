@@ -27,7 +27,7 @@ from golden.general.plan import StepPlan, make_general_plan
 from golden.general.reference import evaluate_float
 from golden.general.scaling import Scale, input_scale, output_scales
 from golden.general.system import MF, FuzzySystem, Input, Output, Rule
-from golden.spec import SpecWarning, paper_controller
+from golden.spec import SpecWarning, paper_spec
 
 RNG_SEED = 20261215
 
@@ -37,7 +37,7 @@ RNG_SEED = 20261215
 def paper_system(n, t):
     """The paper's controller and its v2 form (golden.general.convert.from_controller: inputs
     x0, x1 on [-1, 1], the grid as rules, the output vd declared [-1, 1])."""
-    spec = paper_controller(n=n, t=t)
+    spec = paper_spec(n=n, t=t)
     return spec, from_controller(spec)
 
 

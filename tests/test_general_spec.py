@@ -21,7 +21,7 @@ from golden.general.random_system import random_grid_system, random_system
 from golden.general.scaling import output_scales
 from golden.general.spec_toml import is_v2, load_system, loads_system, rule_scale, to_toml
 from golden.general.system import MF, FuzzySystem, Input, Output, Rule
-from golden.spec import ControllerSpec, load_spec, paper_controller
+from golden.spec import ControllerSpec, load_spec, paper_spec
 
 ROOT = Path(__file__).resolve().parent.parent
 SPECS = ROOT / "specs"
@@ -341,7 +341,7 @@ def test_examples_cover_the_features():
 
 def test_paper_v2_is_the_paper():
     paper = load_spec(SPECS / "paper.toml")
-    assert paper == paper_controller()
+    assert paper == paper_spec()
     v2 = load_system(SPECS / "paper_v2.toml")
     # the v1 form fixes its output's scale (1, centre 0: values beyond saturate, as in v1);
     # the v2 file leaves it to the scaling rule, which gives the same scale here
@@ -378,7 +378,7 @@ def test_to_controller_random_v1(seed):
 
 
 def _paper_system():
-    return from_controller(paper_controller())
+    return from_controller(paper_spec())
 
 
 @pytest.mark.parametrize("change", [
@@ -432,7 +432,7 @@ def _fields(s):
 
 
 def test_from_controller_unnamed_mfs():
-    p = paper_controller()
+    p = paper_spec()
     unnamed = p.replace(mfs0=tuple(m.__class__(m.kind, m.points, "") for m in p.mfs0))
     s = from_controller(unnamed)
     assert [m.name for m in s.inputs[0].mfs] == [f"MF{j}" for j in range(7)]
@@ -565,7 +565,7 @@ def test_paper_v2_model_is_the_ideal_quantiser():
     a, b = (m.ravel() for m in np.meshgrid(r, r, indexing="ij"))
     v2 = evaluate(make_general_plan(load_system(SPECS / "paper_v2.toml")),
                   np.column_stack([a, b]))["vd"][:, 0]
-    ideal = ideal_quantiser(from_controller(paper_controller(n=n, t=4)), np.column_stack([a, b]))
+    ideal = ideal_quantiser(from_controller(paper_spec(n=n, t=4)), np.column_stack([a, b]))
     assert np.array_equal(ideal[:, 0], v2)
 
 
@@ -641,7 +641,7 @@ def test_mse_v2_paper_equals_v1_fixed():
     from golden.general.mse import mse_system
     from golden.mse import mse_point
 
-    v1 = mse_point(paper_controller(), divider="fixed")
+    v1 = mse_point(paper_spec(), divider="fixed")
     v2 = mse_system(load_system(SPECS / "paper_v2.toml"))["outputs"][0]
     assert v2["mse"] == pytest.approx(v1["mse"], rel=1e-12)
     assert v2["ideal_mse"] == pytest.approx(v1["ideal_mse"], rel=1e-12)
@@ -655,7 +655,7 @@ def test_mse_v2_paper_binary32_equals_v1():
     from golden.general.mse import mse_system
     from golden.mse import mse_point
 
-    spec = paper_controller(n=16, t=10)
+    spec = paper_spec(n=16, t=10)
     v1 = mse_point(spec, divider="binary32")
     assert v1["mse"] != mse_point(spec, divider="fixed")["mse"]
     v2 = mse_system(load_system(SPECS / "paper_v2.toml", n=16, t=10),
@@ -715,7 +715,7 @@ def _grid_text(body=None, *, header=None):
 def test_grid_short_form():
     s = loads_system(_grid_text())
     assert s == load_system(SPECS / "paper_v2.toml")
-    assert to_controller(s) == paper_controller()
+    assert to_controller(s) == paper_spec()
     both = loads_system(_grid_text() + '[[rules]]\nif = ["*", "*"]\nweight = 0.25\n'
                                        'then = { vd = 0.5 }\n')
     assert len(both.rules) == 50 and both.rules[:49] == s.rules

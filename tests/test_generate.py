@@ -9,7 +9,7 @@ import pytest
 from amaranth.sim import Simulator
 
 import hdl_gen
-from golden import paper_controller
+from golden.spec import paper_spec
 from golden.general.convert import to_controller
 from golden.general.random_system import random_grid_system
 from golden.float32 import fdiv, fp2f
@@ -237,7 +237,7 @@ def test_options_a_design_does_not_take(design, kw, message):
 def test_fuzzypi3_one_spec_is_the_scenarios_three_joints():
     from golden.setpoints import TORQUE_LIMITS_NM, joint_specs
 
-    base = paper_controller(n=6, t=3)
+    base = paper_spec(n=6, t=3)
     specs = joint_specs(base)
     assert [(s.vmin, s.vmax) for s in specs] == [tuple(lim) for lim in TORQUE_LIMITS_NM]
     one, three = build("fuzzypi3", n=6, t=3), build("fuzzypi3", spec=list(specs))
@@ -282,7 +282,7 @@ def test_waivers_are_needed():
     assert {"WIDTHEXPAND", "UNUSEDSIGNAL", "PROCASSINIT"} <= found
 
 
-@pytest.mark.parametrize("spec", [paper_controller(n=16, t=10),
+@pytest.mark.parametrize("spec", [paper_spec(n=16, t=10),
                                   to_controller(random_grid_system(52, n=9, t=7))],
                          ids=["paper_n16_t10", "random_n9_t7"])
 def test_only_the_wm_products_are_multipliers(spec):

@@ -8,7 +8,7 @@ import warnings
 import numpy as np
 import pytest
 
-from golden import paper_controller
+from golden.spec import paper_spec
 from golden.general.active import active_cells, active_violation
 from golden.general.convert import controller_plan, to_controller
 from golden.general.plan import make_general_plan
@@ -32,20 +32,20 @@ def _most_nonzero(plan):
 
 @pytest.mark.parametrize("t", [4, 10])
 def test_paper_holds_n8(t):
-    spec = paper_controller(n=8, t=t)
+    spec = paper_spec(n=8, t=t)
     plan = controller_plan(spec)
     assert _most_nonzero(plan) == 2 and active_violation(plan) is None
 
 
 def _paper_with(mfs0):
-    base = paper_controller(n=8, t=4)
+    base = paper_spec(n=8, t=4)
     f0 = len(mfs0)
     rows = lambda v: tuple(tuple(v for _ in range(base.f1)) for _ in range(f0))
     return base.replace(mfs0=tuple(mfs0), a=rows(1 / 16), b=rows(1 / 16), c=rows(0.0))
 
 
 def test_three_overlapping_mfs_are_refused_with_the_interval():
-    base = paper_controller(n=8, t=4)
+    base = paper_spec(n=8, t=4)
     mfs = list(base.mfs0)
     # SN widened to (-0.75, -0.25, 0): on (-0.75, -0.5) LN, MN and SN are all non-zero
     mfs[2] = MembershipFunction("tri", (-0.75, -0.25, 0.0), "SN")
@@ -59,7 +59,7 @@ def test_three_overlapping_mfs_are_refused_with_the_interval():
 
 
 def test_overlap_on_input1_is_named():
-    base = paper_controller(n=8, t=4)
+    base = paper_spec(n=8, t=4)
     mfs = list(base.mfs1)
     # SP widened to (-0.25, 0.25, 0.75): SN, ZZ, SP overlap on (-0.25, 0) (the first such
     # interval; ZZ, SP, MP also overlap on (0.25, 0.5))
@@ -108,7 +108,7 @@ def test_gaps_give_zero():
     mfs = [MembershipFunction("rt", (-0.5, -0.25), "A"), MembershipFunction("lt", (0.25, 0.5), "B")]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        base = paper_controller(n=8, t=4)
+        base = paper_spec(n=8, t=4)
         spec = ControllerSpec(n=8, t=4, mfs0=tuple(mfs), mfs1=base.mfs1,
                               a=[[0.5] * 7] * 2, b=[[0.25] * 7] * 2, c=[[0.5] * 7] * 2)
         plan = controller_plan(spec)

@@ -11,7 +11,6 @@ from golden import controller_system_plan, paper_controller
 from golden.cli import main
 from golden.csv_io import CSVError, read_points, write_results
 from golden.quantise import to_fixed
-from golden.general.convert import from_controller
 from golden.general.reference import ideal_quantiser
 
 
@@ -29,7 +28,7 @@ def test_spreadsheet_csv_with_bom_crlf_quotes(tmp_path, capsys):
     assert code == 0 and err == ""
     # one rule fires fully at each point (MF centres): VD is the float64 TS-FIM rounded once,
     # the ideal quantiser of golden.general.reference
-    want = ideal_quantiser(from_controller(paper_controller(n=8, t=4)),
+    want = ideal_quantiser(paper_controller(n=8, t=4),
                            np.array([[128, 64], [-128, 0]]))[:, 0]
     assert out.splitlines() == ["x0_int,x1_int,vd_int,vd", f"128,64,{want[0]},{want[0] / 256!r}",
                                 f"-128,0,{want[1]},{want[1] / 256!r}"]

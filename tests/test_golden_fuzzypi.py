@@ -175,10 +175,11 @@ def test_run_validation():
 def test_stepper_agrees_with_run(seed):
     from golden.general.convert import to_controller
     from golden.general.random_system import random_grid_system
+    from golden.spec import paper_spec
     from golden.tsfim_memo import MemoTSFIM
 
     spec = (to_controller(random_grid_system(seed, n=[12, 8, 16, 10, 20, 6][seed])) if seed
-            else paper_controller(n=12, t=10))
+            else paper_spec(n=12, t=10))
     spec = spec.replace(kp=[2000.0, 3.0, 0.7][seed % 3], ki=[0.1, 1.5, 0.02][seed % 3])
     plan = controller_system_plan(spec)
     n = spec.n

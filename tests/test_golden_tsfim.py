@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 import pytest
 
-from golden import paper_controller
+from golden.spec import paper_spec
 from golden.float32 import bits_to_float
 from golden.general.convert import controller_plan, from_controller, to_controller
 from golden.general.random_system import random_grid_system
@@ -77,7 +77,7 @@ PAPER_NAMES = ("LN", "MN", "SN", "ZZ", "SP", "MP", "LP")
 
 def paper_mu(n, t, x):
     """Golden membership degrees of the paper's MFs at the real points x (exact on [sV.N])."""
-    plan = plan_of(paper_controller(n=n, t=t))
+    plan = plan_of(paper_spec(n=n, t=t))
     raw = np.array([round(v * 2**n) for v in x], dtype=np.int64)
     assert np.array_equal(raw / 2**n, np.asarray(x, dtype=np.float64))   # points are exact
     return memberships(plan, raw, input_index=0)
@@ -109,14 +109,14 @@ def test_paper_mf_values_at_breakpoints(n, t):
         expected = [int(HAND[x].get(name, 0.0) * 2**n) for name in PAPER_NAMES]
         assert row.tolist() == expected, (x, row.tolist(), expected)
     # the largest input, 1 - 2^-N: LP = 1 and nothing else
-    top = memberships(plan_of(paper_controller(n=n, t=t)), [2**n - 1], input_index=0)
+    top = memberships(plan_of(paper_spec(n=n, t=t)), [2**n - 1], input_index=0)
     assert top[0].tolist() == [0] * 6 + [2**n]
 
 
 def test_paper_mf_value_off_breakpoints():
     # N = 8: x = -179/256 (~ -0.7). LN = (d - x)/(d - c) = (-128 + 179)/64 = 51/64 -> 204/256;
     # MN = (x - a)/(m - a) = (-179 + 192)/64 = 13/64 -> 52/256 (exact: k is a power of two)
-    plan = plan_of(paper_controller(n=8, t=4))
+    plan = plan_of(paper_spec(n=8, t=4))
     assert memberships(plan, [-179], input_index=0)[0].tolist() == [204, 52, 0, 0, 0, 0, 0]
     assert memberships(plan, [-179], input_index=1)[0].tolist() == [204, 52, 0, 0, 0, 0, 0]
 
@@ -174,7 +174,7 @@ def test_ramp_with_guard_bits():
 
 
 def test_rule_strength_is_min_and_rule_order():
-    plan = plan_of(paper_controller(n=8, t=4))
+    plan = plan_of(paper_spec(n=8, t=4))
     # x0 = -0.625 (LN .5, MN .5), x1 = 0.3125 (SP .75, MP .25)
     tr = trace(plan, [-160], [80])
     o = tr["o"][0].reshape(7, 7)
@@ -193,7 +193,7 @@ def test_paper_output_by_hand():
     # Z(MN,ZZ) = -0.625/16 + (-0.5 + 0)/2  = -0.2890625 = -1184 / 2^12
     # A = 128 * (-1696) + 128 * (-1184) = -368640 (units 2^-20), B = 256 (units 2^-8)
     # VD = (-0.4140625 - 0.2890625) / 2 = -0.3515625 = -90 / 2^8
-    plan = plan_of(paper_controller(n=8, t=4))
+    plan = plan_of(paper_spec(n=8, t=4))
     assert plan.outputs[0].zf == 12
     tr = trace(plan, [-160], [0])
     g_ln, g_mn = 0 * 7 + 3, 1 * 7 + 3
@@ -226,7 +226,7 @@ def test_consequent_rounding_half_up():
 def test_output_scale_holds_consequents_beyond_one():
     full = tuple((0.9,) * 7 for _ in range(7))
     zero = tuple((0.0,) * 7 for _ in range(7))
-    spec = paper_controller(n=8, t=4).replace(a=full, b=full, c=zero)
+    spec = paper_spec(n=8, t=4).replace(a=full, b=full, c=zero)
     plan = plan_of(spec)
     # z reaches +-1.8 over the input box, but a v1 output keeps its unit scale (centre 0,
     # scale 1, docs/numerics.md §1) and saturates beyond it, as the v1 [sV.N] output:
@@ -281,7 +281,7 @@ def test_trace_shapes_and_consistency():
 
 
 def test_evaluate_keeps_shape_and_blocks_agree():
-    plan = plan_of(paper_controller(n=12, t=8))
+    plan = plan_of(paper_spec(n=12, t=8))
     rng = np.random.default_rng(1)
     x0 = rng.integers(-4096, 4096, (300, 250))      # more samples than one internal block
     x1 = rng.integers(-4096, 4096, (300, 250))
@@ -314,7 +314,7 @@ def test_binary32_stages_against_numpy(seed, n):
 
 def test_numerator_beyond_24_bits_is_rounded_by_fp2f():
     # N = 16: |A| reaches 2^36 units, so FP2F really rounds; check such samples exist
-    plan = plan_of(paper_controller(n=16, t=10))
+    plan = plan_of(paper_spec(n=16, t=10))
     rng = np.random.default_rng(5)
     tr = trace(plan, rng.integers(-(2**16), 2**16, 5000), rng.integers(-(2**16), 2**16, 5000))
     big = np.abs(tr["num"]) >= 2**24
@@ -325,7 +325,7 @@ def test_numerator_beyond_24_bits_is_rounded_by_fp2f():
 
 @pytest.mark.parametrize("n, t", [(8, 4), (10, 6), (12, 8), (14, 10), (16, 4), (20, 12)])
 def test_paper_controller_matches_ideal_quantiser(n, t):
-    spec = paper_controller(n=n, t=t)
+    spec = paper_spec(n=n, t=t)
     plan = plan_of(spec)
     g = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 6)))
     x0, x1 = np.meshgrid(g, g, indexing="ij")
@@ -378,7 +378,7 @@ def test_membership_within_half_lsb_of_exact(seed):
 
 
 def test_input_validation():
-    plan = plan_of(paper_controller(n=8, t=4))
+    plan = plan_of(paper_spec(n=8, t=4))
     with pytest.raises(ValueError, match=r"raw inputs must be integers in \[-256, 255\]"):
         evaluate(plan, [256], [0])
     with pytest.raises(ValueError, match=r"raw inputs must be integers in \[-256, 255\]"):
@@ -386,12 +386,12 @@ def test_input_validation():
     with pytest.raises(TypeError, match="raw must be an integer array"):
         evaluate(plan, [0.5], [0])
     with pytest.raises(TypeError, match="plan must be the GeneralPlan of a system with two"):
-        evaluate(paper_controller(), [0], [0])
+        evaluate(paper_spec(), [0], [0])
     with pytest.raises(ValueError, match="same shape"):
         evaluate(plan, [0, 1], [0, 1, 2])
     with pytest.raises(ValueError, match=r"output must be an integer in \[0, 0\]"):
         evaluate_pair(plan, [0], [0], output=1)
-    with pytest.raises(TypeError, match="spec must be a ControllerSpec"):
+    with pytest.raises(TypeError, match="spec must be a FuzzySystem or a ControllerSpec"):
         controller_plan("paper")
     assert evaluate(plan, [0], [0]).tolist() == [0]
 
@@ -434,7 +434,7 @@ def test_membership_is_the_exact_ramp_rounded_half_up(seed):
 
 def test_f2fp_ties_inside_the_tsfim_round_up():
     # outputs that fall exactly half way between two LSBs, on both signs, round towards +inf
-    plan = plan_of(paper_controller(n=8, t=4))
+    plan = plan_of(paper_spec(n=8, t=4))
     x0, x1 = (a.ravel() for a in np.meshgrid(np.arange(-256, 256), np.arange(-256, 256, 4),
                                              indexing="ij"))
     tr = trace(plan, x0, x1)
@@ -445,7 +445,7 @@ def test_f2fp_ties_inside_the_tsfim_round_up():
 
 
 def test_empty_and_scalar_inputs():
-    plan = plan_of(paper_controller(n=8, t=4))
+    plan = plan_of(paper_spec(n=8, t=4))
     assert evaluate(plan, [], []).shape == (0,)
     assert trace(plan, [], [])["o"].shape == (0, 49)
     # x0 = x1 = 0: ZZ/ZZ only, z = 0

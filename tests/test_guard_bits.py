@@ -19,7 +19,7 @@ from golden.general.mse import mse_system
 from golden.general.spec_toml import is_v2, load_system
 from golden.mse import RATIO_LIMIT, TABLE_N, TABLE_T, mse_point
 from golden.plan import COEF_GUARD_BITS, MU_GUARD_BITS
-from golden.spec import load_spec, paper_controller
+from golden.spec import load_spec, paper_spec
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 #: The shipped v1 specs (the v2 examples are checked by ``golden.general.mse`` below).
@@ -66,7 +66,7 @@ def _brute_coef_bits(spec, guard):
 
 
 def _small_cases():
-    out = [pytest.param(paper_controller(n=n, t=t), id=f"paper-n{n}-t{t}")
+    out = [pytest.param(paper_spec(n=n, t=t), id=f"paper-n{n}-t{t}")
            for n, t in [(4, 2), (6, 8), (8, 4), (8, 10), (9, 12)]]
     out += [pytest.param(to_controller(random_grid_system(1000 + s, n=n, t=t)),
                          id=f"random{s}-n{n}-t{t}")
@@ -103,7 +103,7 @@ def test_guard_bits_follow_the_rule(spec):
 @pytest.mark.parametrize("t", TABLE_T)
 def test_paper_controller_gets_no_guard_bits(n, t):
     # the paper's A = B = 1/16, C = (c_l + c_k)/2 and its ramps of width 1/4 are exact at N bits
-    ts = controller_plan(paper_controller(n=n, t=t))
+    ts = controller_plan(paper_spec(n=n, t=t))
     assert ts.mu == Q(1, n, False) and ts.m == ts.cf == n and ts.coef.frac_bits == n
     assert ts.outputs[0].zf == n + 4 and ts.outputs[0].den.frac_bits == n
 

@@ -190,7 +190,7 @@ def test_per_channel_gains_are_refused_in_one_line(tmp_path):
 
 def test_im_limit_ports_only_with_port_state():
     from golden.general.convert import controller_system_plan
-    from golden.spec import paper_controller
+    from golden import paper_controller
     from hdl_gen.im import IM
 
     plan = controller_system_plan(paper_controller(n=8, t=4)).im

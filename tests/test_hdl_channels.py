@@ -19,7 +19,8 @@ from amaranth.hdl import UnusedElaboratable
 
 from golden import fuzzypi as golden_fuzzypi
 from golden.general.convert import controller_system_plan
-from golden.spec import SpecWarning, paper_controller
+from golden.spec import SpecWarning
+from golden import paper_controller
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -28,8 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # the golden model per channel
 
 def _plan(n=8, t=4, **kw):
-    return controller_system_plan(paper_controller(n=n, t=t).replace(**kw) if kw else
-                                  paper_controller(n=n, t=t))
+    return controller_system_plan(paper_controller(n=n, t=t, **kw))
 
 
 def test_channel_stream_is_one_controller_per_channel():

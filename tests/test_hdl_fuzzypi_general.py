@@ -13,7 +13,8 @@ from golden.general.convert import controller_system_plan, from_controller
 from golden.general.spec_toml import load_system, loads_system, to_toml
 from golden.general.system import Output
 from golden.general.plan import make_system_plan
-from golden.spec import load_spec, paper_controller
+from golden.spec import load_spec
+from golden import paper_controller
 from tests.test_hdl_fuzzypi import (controller_stimulus, expected_outputs, left_a_limit,
                                     run_controller)
 
@@ -54,8 +55,8 @@ def test_from_controller_gives_the_v1_constants():
     # by hand at N = 12: kp_q = 40·2^12, ki_q = rhu(0.3·4096 = 1228.8) = 1229, vmin_q =
     # rhu(-2867.2) = -2867, vmax_q = rhu(1638.4) = 1638; inputs and output of scale 1: the gains
     # shift by N, U = VD
-    spec = paper_controller(n=12, t=6).replace(kp=40.0, ki=0.3, vmin=-0.7, vmax=0.4)
-    v2 = make_system_plan(from_controller(spec))
+    spec = paper_controller(n=12, t=6, kp=40.0, ki=0.3, vmin=-0.7, vmax=0.4)
+    v2 = make_system_plan(spec)
     assert controller_system_plan(spec) == v2
     assert (v2.ipm.kp_q, v2.ipm.ki_q) == (40 << 12, 1229)
     assert (v2.ipm.x0_gain.shift, v2.ipm.x1_gain.shift) == (12, 12)

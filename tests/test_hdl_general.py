@@ -356,9 +356,8 @@ def test_paper_v2_is_the_v1_machine(divider, n, t):
     where the two dividers differ, so the binary32 path is really compared."""
     from golden.general.model import evaluate
     from golden.general.spec_toml import load_system
-    from golden.general.convert import from_controller
     from golden.general.reference import ideal_quantiser
-    from golden.spec import paper_controller
+    from golden import paper_controller
 
     plan = _plan(load_system(ROOT / "specs" / "paper_v2.toml", n=n, t=t))
     dut = GeneralTSFIM(plan=plan, arch="oneshot", divider=divider)
@@ -372,7 +371,7 @@ def test_paper_v2_is_the_v1_machine(divider, n, t):
         assert split.sum() >= 20
         raw = np.concatenate([raw, pool[np.flatnonzero(split)[:20]]])
     want = _check(plan, dut, raw=raw)
-    ideal = ideal_quantiser(from_controller(paper_controller(n=n, t=t)), raw)[:, 0]
+    ideal = ideal_quantiser(paper_controller(n=n, t=t), raw)[:, 0]
     if divider == "fixed":
         assert np.array_equal(want[:, 0], ideal)
     else:

@@ -391,9 +391,8 @@ def test_active_binary32(arch):
     (the paper's FP2F -> FDiv -> F2FP per output); paper_v2 at N = 16 on pairs where the two
     dividers differ (the fixed one there the ideal quantiser of golden.general.reference, which the
     binary32 one misses by one LSB), and the 3-input prod system."""
-    from golden.general.convert import from_controller
     from golden.general.reference import ideal_quantiser
-    from golden.spec import paper_controller
+    from golden import paper_controller
 
     plan = _plan(load_system(ROOT / "specs" / "paper_v2.toml", n=16, t=10))
     pool = np.random.default_rng(5).integers(-(1 << 16), 1 << 16, size=(200000, 2))
@@ -403,7 +402,7 @@ def test_active_binary32(arch):
     dut = ActiveGeneralTSFIM(plan=plan, arch=arch, divider="binary32")
     assert dut.stages == GeneralTSFIM(plan=plan, arch=arch, divider="binary32").stages
     _check(plan, dut, raw)
-    ideal = ideal_quantiser(from_controller(paper_controller(n=16, t=10)), raw)[:, 0]
+    ideal = ideal_quantiser(paper_controller(n=16, t=10), raw)[:, 0]
     b32 = evaluate(plan, raw, divider="binary32")["vd"][:, 0]
     assert np.abs(b32 - ideal).max() <= 1 and np.count_nonzero(b32[-20:] != ideal[-20:]) == 20
     assert np.array_equal(evaluate(plan, raw)["vd"][:, 0], ideal)

@@ -8,7 +8,7 @@ import pytest
 from golden import controller_system_plan, paper_controller
 from golden.mse import (CSV_COLUMNS, RATIO_LIMIT, TABLE_N, TABLE_T, grid, mse_point, mse_table,
                         paper_dir, read_paper_mse, write_reports)
-from golden.general.convert import controller_plan, from_controller
+from golden.general.convert import controller_plan
 from golden.general.reference import evaluate_float, ideal_quantiser
 from golden.general.model import evaluate_pair
 
@@ -30,7 +30,7 @@ def test_mse_point_by_its_definition():
     x0i, x1i = np.meshgrid(k, k, indexing="ij")
     x0, x1 = np.meshgrid(g, g, indexing="ij")
     vd = evaluate_pair(controller_plan(spec), x0i, x1i, divider="binary32") / 256
-    system = from_controller(spec)
+    system = spec
     v_ref = evaluate_float(system, np.column_stack([x0.ravel(), x1.ravel()]))[:, 0] \
         .reshape(x0.shape)
     assert r["mse"] == pytest.approx(np.mean((v_ref - vd) ** 2), rel=1e-12)

@@ -21,7 +21,7 @@ from golden.formats import Q
 from golden.general.convert import controller_plan, controller_system_plan, to_controller
 from golden.general.random_system import random_grid_system
 from golden.plan import COEF_GUARD_BITS, MU_GUARD_BITS, Z_GUARD_BITS
-from golden.spec import SpecWarning, load_spec, paper_controller
+from golden.spec import SpecWarning, load_spec, paper_spec
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 
@@ -33,7 +33,7 @@ FULL_2D_MAX_N = 8       # above this the 2-D checks use a subsample of each axis
 
 
 def cases():
-    out = [pytest.param(paper_controller(n=n, t=t), id=f"paper-n{n}-t{t}") for n, t in PAPER_NT]
+    out = [pytest.param(paper_spec(n=n, t=t), id=f"paper-n{n}-t{t}") for n, t in PAPER_NT]
     out += [pytest.param(to_controller(random_grid_system(1000 + s, n=n, t=t)),
                          id=f"random{s}-n{n}-t{t}")
             for s, n, t in RANDOM_CASES]
@@ -203,7 +203,7 @@ def test_ramps_brute_force(spec):
 
 @pytest.mark.parametrize("n, t", PAPER_NT)
 def test_paper_ramps_are_exact(n, t):
-    ts = plan_of(paper_controller(n=n, t=t))
+    ts = plan_of(paper_spec(n=n, t=t))
     X = all_inputs(n)
     for i in (0, 1):
         for mfp in mfs(ts, i):
@@ -218,7 +218,7 @@ def test_paper_ramps_are_exact(n, t):
 @pytest.mark.parametrize("n, t", PAPER_NT)
 def test_paper_mfs_by_hand(n, t):
     """Paper MFs at every input: triangles 1 - 4|x - c|, LN / LP 1 beyond their centres."""
-    ts = plan_of(paper_controller(n=n, t=t))
+    ts = plan_of(paper_spec(n=n, t=t))
     X = all_inputs(n)
     one = 1 << n
     for j, mfp in enumerate(mfs(ts, 0)):
@@ -271,7 +271,7 @@ def test_ofm_brute_force(spec):
 
 @pytest.mark.parametrize("n, t", PAPER_NT)
 def test_paper_consequents_are_exact(n, t):
-    ts = plan_of(paper_controller(n=n, t=t))
+    ts = plan_of(paper_spec(n=n, t=t))
     out = ts.outputs[0]
     assert ts.cf == n and out.zf == n + 4 and out.z_shift == n - 4
     for l, k, _, term in grid_rules(ts):
@@ -284,9 +284,9 @@ def test_paper_consequents_are_exact(n, t):
 
 
 def test_plan_rejects_a_non_spec():
-    with pytest.raises(TypeError, match="spec must be a ControllerSpec"):
+    with pytest.raises(TypeError, match="spec must be a FuzzySystem or a ControllerSpec"):
         controller_plan({"n": 8})
-    with pytest.raises(TypeError, match="spec must be a ControllerSpec"):
+    with pytest.raises(TypeError, match="spec must be a FuzzySystem or a ControllerSpec"):
         controller_system_plan({"n": 8})
 
 
@@ -298,7 +298,7 @@ def test_plan_rejects_a_non_spec():
 def test_ipm_widths(n, ymax, extra):
     """M = N + ceil(log2(ceil(ymax))) + 1 (the offsets worked out by hand); e and ed hold every
     difference of two [sM.N] values; the gains are Kp, Ki rounded half up to N bits."""
-    spec = paper_controller(n=n, ymax=ymax, kp=2000.0, ki=0.1)
+    spec = paper_spec(n=n, ymax=ymax, kp=2000.0, ki=0.1)
     ipm = controller_system_plan(spec).ipm
     assert ipm.m == n + extra and ipm.y == Q(extra, n, True)
     lo, hi = ipm.y.min_int, ipm.y.max_int
@@ -319,7 +319,7 @@ def test_ipm_widths(n, ymax, extra):
 def test_im_widths(n, vmin, vmax, extra):
     """G = N + ceil(log2(ceil(vmax - vmin))) + 1, at least N + 1, widened if the quantised
     limits need it; v = vd + r(n-1) fits."""
-    im = controller_system_plan(paper_controller(n=n, vmin=vmin, vmax=vmax)).im
+    im = controller_system_plan(paper_spec(n=n, vmin=vmin, vmax=vmax)).im
     q = lambda v: math.floor(Fraction(v) * (1 << n) + Fraction(1, 2))
     assert (im.vmin_q, im.vmax_q) == (q(vmin), q(vmax))
     assert im.r.frac_bits == n and im.r.holds(im.vmin_q) and im.r.holds(im.vmax_q)

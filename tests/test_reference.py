@@ -17,16 +17,12 @@ from golden.general.reference import FloatFuzzyPI, evaluate_float, ideal_exact, 
     ideal_quantiser, mf_degree
 from golden.general.system import MF, FuzzySystem, Input, Output, Rule
 from golden.general.random_system import random_grid_system
-from golden.spec import paper_controller as _paper_v1
+from golden import paper_controller
 
 # pyfuzzylite (GPL) is a test-only oracle from the dev extra; a missing oracle is a failure.
 import fuzzylite as fl  # noqa: E402
 
 TOL = 1e-12
-
-
-def paper_controller(**kw):
-    return from_controller(_paper_v1(**kw))
 
 
 def v1_system(mfs0, mfs1, a, b, c, *, n=8, t=2):

@@ -11,7 +11,7 @@ import pytest
 from golden.general.convert import to_controller
 from golden.general.random_system import random_grid_system
 from golden.spec import ControllerSpec, MembershipFunction, SpecWarning, load_spec, \
-    paper_controller
+    paper_spec
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 PAPER_TOML = (SPECS / "paper.toml").read_text()
@@ -317,7 +317,7 @@ def test_missing_n_or_t(tmp_path, key):
 
 def test_overrides_win_over_the_file(tmp_path):
     spec = load_text(tmp_path, PAPER_TOML, n=14, t=6)
-    assert spec == paper_controller(n=14, t=6)
+    assert spec == paper_spec(n=14, t=6)
 
 
 def test_invalid_toml_and_missing_file(tmp_path):
@@ -407,7 +407,7 @@ def test_gap_below_minus_one_is_not_a_gap():
 def test_no_warning_for_the_paper_and_the_example_specs():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert paper_controller().coverage_gaps() == []
+        assert paper_spec().coverage_gaps() == []
         load_spec(SPECS / "paper.toml")
         load_spec(SPECS / "example_5x3.toml")
     for seed in range(10):           # random grid systems cover [-1, 1] too
@@ -437,7 +437,7 @@ PAPER_C = [
 
 
 def test_paper_controller_is_spec_section_3():
-    spec = paper_controller()
+    spec = paper_spec()
     assert (spec.n, spec.t, spec.f0, spec.f1, spec.rules) == (8, 4, 7, 7, 49)
     assert (spec.kp, spec.ki, spec.ymax, spec.vmin, spec.vmax) == (2000.0, 0.1, 180.0, -0.2, 0.2)
     for mfs in (spec.mfs0, spec.mfs1):
@@ -449,32 +449,32 @@ def test_paper_controller_is_spec_section_3():
 
 @pytest.mark.parametrize("t", range(2, 13))
 def test_paper_controller_is_exact_from_t_2(t):
-    assert paper_controller(t=t).mfs0 == paper_controller().mfs0
+    assert paper_spec(t=t).mfs0 == paper_spec().mfs0
 
 
 def test_paper_controller_keyword_only_and_overrides():
     with pytest.raises(TypeError):
-        paper_controller(8, 4)
-    spec = paper_controller(n=16, t=10, kp=1000.0, ki=0.5, ymax=90.0, vmin=-0.35, vmax=0.35)
+        paper_spec(8, 4)
+    spec = paper_spec(n=16, t=10, kp=1000.0, ki=0.5, ymax=90.0, vmin=-0.35, vmax=0.35)
     assert (spec.n, spec.t, spec.kp, spec.ki, spec.ymax, spec.vmin, spec.vmax) == \
         (16, 10, 1000.0, 0.5, 90.0, -0.35, 0.35)
     with pytest.raises(ValueError, match=r"^t must be in"):
-        paper_controller(t=1)
+        paper_spec(t=1)
 
 
 def test_spec_is_frozen():
-    spec = paper_controller()
+    spec = paper_spec()
     with pytest.raises(AttributeError):
         spec.n = 10
-    assert spec.with_resolution(n=12) == paper_controller(n=12)
+    assert spec.with_resolution(n=12) == paper_spec(n=12)
     assert spec.with_resolution(t=2).t == 2
 
 
 # -- TOML files and the round trip --------------------------------------------------------------
 
 def test_paper_toml_is_the_paper_controller():
-    assert load_spec(SPECS / "paper.toml") == paper_controller()
-    assert load_spec(SPECS / "paper.toml", n=12, t=8) == paper_controller(n=12, t=8)
+    assert load_spec(SPECS / "paper.toml") == paper_spec()
+    assert load_spec(SPECS / "paper.toml", n=12, t=8) == paper_spec(n=12, t=8)
 
 
 def test_example_toml():
@@ -491,12 +491,12 @@ def test_toml_round_trip_random(tmp_path, seed):
 
 
 def test_toml_round_trip_paper_and_awkward_values(tmp_path):
-    spec = paper_controller(n=20, t=12, kp=65535.99, ki=1e-05, ymax=2.0 ** 20, vmin=-1e-300,
+    spec = paper_spec(n=20, t=12, kp=65535.99, ki=1e-05, ymax=2.0 ** 20, vmin=-1e-300,
                             vmax=1023.0)
     table = [[5e-05, -0.0, 1e-17, -0.9999999999999999, 0.1, 1 / 3, -2 / 3]] * 7
     spec = spec.replace(a=table, c=table)
     assert load_text(tmp_path, spec.to_toml()) == spec
-    assert load_text(tmp_path, paper_controller().to_toml()) == paper_controller()
+    assert load_text(tmp_path, paper_spec().to_toml()) == paper_spec()
 
 
 def test_random_grid_system_reproducible_and_valid():

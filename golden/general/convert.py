@@ -14,11 +14,12 @@ import dataclasses
 import functools
 import warnings
 
-from ..spec import F_RANGE, PI_KEYS, ControllerSpec, MembershipFunction, load_spec
+from ..spec import F_RANGE, PI_KEYS, ControllerSpec, MembershipFunction, load_spec, paper_spec
 from .spec_toml import is_v2, load_system
 from .system import GRID_INPUTS, GRID_OUTPUT, MF, FuzzySystem, grid_system
 
-__all__ = ["from_controller", "to_controller", "load_controller", "Loaded", "controller_plan",
+__all__ = ["paper_controller", "from_controller", "to_controller", "load_controller", "Loaded",
+           "controller_plan",
            "controller_system_plan", "V1_INPUTS", "V1_OUTPUT"]
 
 #: Names of the v1 controller's inputs and output in its v2 form.
@@ -53,7 +54,14 @@ def from_controller(spec: ControllerSpec) -> FuzzySystem:
                        c=spec.c, fuzzypi=fuzzypi)
 
 
-def controller_plan(spec: ControllerSpec, *, coef_guard_bits: int | None = None,
+def paper_controller(**kw) -> FuzzySystem:
+    """The paper's controller (docs/spec.md §3) as a system, its ``fuzzypi`` table the paper's
+    Kp, Ki, ymax, vmin, vmax unless given: keywords ``n``, ``t``, ``kp``, ``ki``, ``ymax``,
+    ``vmin``, ``vmax``, validated as a v1 file's (:func:`golden.spec.paper_spec`)."""
+    return from_controller(paper_spec(**kw))
+
+
+def controller_plan(spec, *, coef_guard_bits: int | None = None,
                     mu_guard_bits: int | None = None):
     """The :class:`~golden.general.plan.GeneralPlan` of the v1 controller ``spec``: the plan of
     :func:`from_controller` ``(spec)``, what :func:`golden.general.model.evaluate` takes
@@ -61,53 +69,52 @@ def controller_plan(spec: ControllerSpec, *, coef_guard_bits: int | None = None,
 
     Parameters
     ----------
-    spec : ControllerSpec
-        The v1 controller.
+    spec : ControllerSpec or FuzzySystem
+        The v1 controller, or a system (its own plan).
     coef_guard_bits, mu_guard_bits : int, optional
         Bounds of the guard bits (:func:`golden.general.plan.make_general_plan`).
     """
-    if not isinstance(spec, ControllerSpec):
-        raise TypeError(f"spec must be a ControllerSpec, not {spec!r}")
+    if isinstance(spec, ControllerSpec):
+        spec = from_controller(spec)
+    if not isinstance(spec, FuzzySystem):
+        raise TypeError(f"spec must be a FuzzySystem or a ControllerSpec, not {spec!r}")
     return _controller_plan(spec, coef_guard_bits, mu_guard_bits)
 
 
 @functools.lru_cache(maxsize=256)
-def _controller_plan(spec, coef_guard_bits, mu_guard_bits):
+def _controller_plan(system, coef_guard_bits, mu_guard_bits):
     from .plan import make_general_plan
 
-    return make_general_plan(from_controller(spec), coef_guard_bits=coef_guard_bits,
+    return make_general_plan(system, coef_guard_bits=coef_guard_bits,
                              mu_guard_bits=mu_guard_bits)
 
 
 controller_plan.cache_clear = _controller_plan.cache_clear
 
 
-def controller_system_plan(spec: ControllerSpec):
-    """The Fuzzy-PI plan (:class:`golden.plan.GeneralControllerPlan`) of the v1 controller
-    ``spec``: :func:`golden.general.plan.make_system_plan` of :func:`from_controller`
-    ``(spec)``, with the spec's kp, ki, ymax, vmin, vmax (the paper's where the v1 file left
-    them out, as the v1 loader gives them); memoised per spec.
-
-    Parameters
-    ----------
-    spec : ControllerSpec
-        The v1 controller.
+def controller_system_plan(spec):
+    """The Fuzzy-PI plan (:class:`golden.plan.GeneralControllerPlan`) of a system with its
+    ``fuzzypi`` table, or of the v1 controller ``spec`` (its system, with the spec's kp, ki,
+    ymax, vmin, vmax: the paper's where the v1 file left them out, as the v1 loader gives
+    them): :func:`golden.general.plan.make_system_plan`, memoised per system and table.
     """
-    if not isinstance(spec, ControllerSpec):
-        raise TypeError(f"spec must be a ControllerSpec, not {spec!r}")
-    return _controller_system_plan(spec)
+    if isinstance(spec, ControllerSpec):
+        system = from_controller(spec)
+        if system.fuzzypi is None:
+            system = dataclasses.replace(system,
+                                         fuzzypi={key: getattr(spec, key) for key in PI_KEYS})
+        spec = system
+    if not isinstance(spec, FuzzySystem):
+        raise TypeError(f"spec must be a FuzzySystem or a ControllerSpec, not {spec!r}")
+    pi = None if spec.fuzzypi is None else tuple(sorted(spec.fuzzypi.items(), key=str))
+    return _controller_system_plan(spec, pi)
 
 
 @functools.lru_cache(maxsize=256)
-def _controller_system_plan(spec):
-    from dataclasses import replace
-
+def _controller_system_plan(system, pi):
     from .plan import make_system_plan
 
-    system = from_controller(spec)
-    if system.fuzzypi is None:
-        system = replace(system, fuzzypi={key: getattr(spec, key) for key in PI_KEYS})
-    return make_system_plan(system)
+    return make_system_plan(dataclasses.replace(system, fuzzypi=None if pi is None else dict(pi)))
 
 
 controller_system_plan.cache_clear = _controller_system_plan.cache_clear
@@ -189,13 +196,11 @@ def load_controller(spec=None, *, n: int | None = None, t: int | None = None) ->
     """Any controller as a :class:`Loaded`: ``spec`` None (the paper's controller), a
     :class:`ControllerSpec`, a :class:`FuzzySystem`, or the path of a v1 or v2 TOML file;
     ``n``/``t`` override its resolution (None: the spec's)."""
-    from ..spec import paper_controller
-
     if isinstance(spec, FuzzySystem):
         return Loaded(dataclasses.replace(spec, n=spec.n if n is None else n,
                                           t=spec.t if t is None else t), "fixed")
     if spec is None:
-        v1 = paper_controller(**{k: v for k, v in (("n", n), ("t", t)) if v is not None})
+        v1 = paper_spec(**{k: v for k, v in (("n", n), ("t", t)) if v is not None})
     elif isinstance(spec, ControllerSpec):
         v1 = spec.with_resolution(n=n, t=t)
     else:
