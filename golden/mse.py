@@ -4,7 +4,9 @@ Z = 10000 points, a 100 x 100 grid of ``linspace(-1, 1, 100)`` for x0 and x1. Th
 bit-exact golden model) sees the points rounded half up to ``[sV.N]`` and saturated at
 ``1 - 2^-N``; the reference is the float64 TS-FIM on the exact points; ``MSE = mean((v_ref -
 vd)^2)``. The accuracy target is the *ideal quantiser* (exact TS-FIM on the quantised inputs,
-rounded once to ``[sV.N]``): golden MSE / ideal MSE <= 1.05 (``RATIO_LIMIT``).
+rounded once to ``[sV.N]``): golden MSE / ideal MSE <= 1.05 (``RATIO_LIMIT``). The figures are
+those of :func:`golden.general.mse.mse_system` (the one MSE computation, for every system) on
+this grid; :func:`mse_point` is its row of the paper's table.
 
 :func:`write_reports` writes ``mse.md``, ``mse.csv`` and ``surface_n8_t4.png`` for the paper's
 sweep N in {8, 10, 12, 14, 16} x T in {4, 6, 8, 10}, with the paper's figures read at run time
@@ -21,10 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .general.convert import controller_plan
+from .general.convert import controller_plan, load_controller
 from .general.model import evaluate_pair
+from .general.mse import RATIO_LIMIT, mse_system
 from .quantise import to_fixed
-from .spec import ControllerSpec, load_spec, paper_controller
 
 __all__ = ["GRID_POINTS", "TABLE_N", "TABLE_T", "RATIO_LIMIT", "RANDOM_PASS_RATE", "CSV_COLUMNS",
            "grid", "PAPER_DATA", "paper_dir", "read_paper_mse", "spec_for", "mse_point",
@@ -35,9 +37,8 @@ GRID_POINTS = 100
 #: The paper's sweep (Table 5).
 TABLE_N = (8, 10, 12, 14, 16)
 TABLE_T = (4, 6, 8, 10)
-#: Acceptance: golden MSE / ideal-quantiser MSE at most this (docs/spec.md §4).
-RATIO_LIMIT = 1.05
-#: Acceptance over random specs (``golden.spec.random_spec``): this share within RATIO_LIMIT.
+#: Acceptance over random specs (``golden.general.random_system.random_grid_system``): this
+#: share within RATIO_LIMIT.
 RANDOM_PASS_RATE = 0.95
 #: Columns of ``mse.csv``.
 CSV_COLUMNS = ("N", "T", "golden_mse", "ideal_mse", "ratio", "paper_mse", "points",
@@ -73,74 +74,56 @@ def read_paper_mse(directory=None) -> dict:
     return {int(r["N"]): float(r["MSE_vs_float64"]) for r in rows}
 
 
-def spec_for(n: int, t: int, spec_file=None) -> ControllerSpec:
-    """The paper's controller at (n, t), or the controller of ``spec_file`` at (n, t)."""
-    if spec_file is None:
-        return paper_controller(n=n, t=t)
-    return load_spec(spec_file, n=n, t=t)
+def spec_for(n: int, t: int, spec_file=None):
+    """The system of the paper's controller at (n, t), or of the controller of ``spec_file``
+    (:func:`golden.general.convert.load_controller`) at (n, t)."""
+    return load_controller(spec_file, n=n, t=t).system
 
 
-def mse_point(spec: ControllerSpec, *, points: int = GRID_POINTS,
+def mse_point(spec, *, points: int = GRID_POINTS,
               divider: str = "binary32", rules: str = "all") -> dict:
-    """Golden and ideal-quantiser MSE of ``spec`` on the grid.
+    """The paper-table row of one controller: :func:`golden.general.mse.mse_system` (the one
+    MSE computation) of its system on the ``points`` x ``points`` grid, output 0.
 
-    ``divider`` is the quotient of the golden model, ``"binary32"`` (default) or ``"fixed"``
-    (:mod:`golden.quotient`); it is recorded in the result. The golden model is
-    :func:`golden.general.model.evaluate` on the spec's general form
-    (:func:`golden.general.convert.controller_plan`). ``rules="active"`` first checks the
-    active-rule precondition (:func:`golden.general.active.active_violation`, ValueError when
-    it fails): the active machine gives the same VD.
-
-    Where the general form's output scale is not the v1 format's (centre 0, scale 1: a spec
-    whose consequents reach beyond [-1, 1)), VD is read in its physical units and the ideal
-    quantiser rounds the float64 TS-FIM at the quantised inputs to the output's grid.
+    ``spec`` is a :class:`~golden.general.system.FuzzySystem` of two inputs (or a v1
+    ``ControllerSpec``, taken as its system). ``divider`` is the quotient of the golden model,
+    ``"binary32"`` (default, the paper's) or ``"fixed"`` (:mod:`golden.quotient`); it is
+    recorded in the result. ``rules="active"`` first checks the active-rule precondition
+    (:func:`golden.general.active.active_violation`, ValueError when it fails): the active
+    machine gives the same VD.
 
     Returns
     -------
     dict
-        ``n``, ``t``, ``points``, ``mse`` (golden), ``ideal_mse``, ``ratio`` (``mse /
-        ideal_mse``; 1.0 when both are 0), ``differ_from_ideal`` (samples where VD differs
-        from the ideal quantiser), ``max_lsb_from_ideal``, ``max_abs_error`` (golden vs float64),
-        ``pass`` (ratio <= RATIO_LIMIT).
+        ``n``, ``t``, ``divider``, ``points``, ``mse`` (golden), ``ideal_mse``, ``ratio``
+        (``mse / ideal_mse``; 1.0 when both are 0), ``differ_from_ideal`` (samples where VD
+        differs from the ideal quantiser), ``max_lsb_from_ideal``, ``max_abs_error`` (golden
+        vs float64), ``pass`` (the paper table's acceptance: ratio <= RATIO_LIMIT).
     """
-    # imported here: golden.reference is the float64 side, kept apart from the bit-exact model
-    from .reference import ideal_quantiser, reference_tsfim
+    from .general.plan import make_general_plan
+    from .general.system import FuzzySystem
+    from .spec import ControllerSpec
 
-    if not isinstance(spec, ControllerSpec):
-        raise TypeError(f"spec must be a ControllerSpec, not {spec!r}")
+    if isinstance(spec, ControllerSpec):
+        plan = controller_plan(spec)
+    elif isinstance(spec, FuzzySystem) and spec.k == 2:
+        plan = make_general_plan(spec)
+    else:
+        raise TypeError(f"spec must be a two-input FuzzySystem, not {spec!r}")
     if rules not in ("all", "active"):
         raise ValueError(f"rules must be all or active, not {rules!r}")
-    plan = controller_plan(spec)
     if rules == "active":
         from .general.active import active_violation
 
         why = active_violation(plan)
         if why:
             raise ValueError(why)
-    x0, x1 = grid(points)
-    x0_int = to_fixed(x0, plan.x)
-    x1_int = to_fixed(x1, plan.x)
-    vd = evaluate_pair(plan, x0_int, x1_int, divider=divider)
-    sc = plan.outputs[0].scale
-    n = spec.n
-    if (sc.center, sc.scale) == (0.0, 1.0):
-        y = vd * 2.0 ** -n
-        vq = ideal_quantiser(spec, x0_int, x1_int)
-    else:
-        y = sc.to_phys(vd, n)
-        vq = sc.to_raw(reference_tsfim(spec, x0_int * 2.0 ** -n, x1_int * 2.0 ** -n), n)
-    yq = sc.to_phys(vq, n)
-    v_ref = reference_tsfim(spec, x0, x1)
-    mse = float(np.mean((v_ref - y) ** 2))
-    ideal = float(np.mean((v_ref - yq) ** 2))
-    ratio = mse / ideal if ideal > 0 else (1.0 if mse == 0 else float("inf"))
-    diff = np.abs(vd - vq)
-    return {"n": spec.n, "t": spec.t, "divider": divider, "points": int(x0.size), "mse": mse,
-            "ideal_mse": ideal,
-            "ratio": ratio, "differ_from_ideal": int(np.count_nonzero(diff)),
-            "max_lsb_from_ideal": int(diff.max()),
-            "max_abs_error": float(np.max(np.abs(v_ref - y))),
-            "pass": bool(ratio <= RATIO_LIMIT)}
+    r = mse_system(plan.system, plan=plan, total=points * points, divider=divider)
+    o = r["outputs"][0]
+    return {"n": r["n"], "t": r["t"], "divider": divider, "points": r["samples"],
+            **{key: o[key] for key in ("mse", "ideal_mse", "ratio", "differ_from_ideal",
+                                       "max_lsb_from_ideal", "max_abs_error")},
+            "pass": bool(o["ratio"] <= RATIO_LIMIT)}
 
 
 def mse_table(*, ns=TABLE_N, ts=TABLE_T, spec_file=None, paper=None) -> list:
@@ -160,17 +143,18 @@ def mse_table(*, ns=TABLE_N, ts=TABLE_T, spec_file=None, paper=None) -> list:
 
 
 def random_specs(seeds) -> list:
-    """:func:`mse_point` of ``golden.spec.random_spec(seed)`` for every seed, with the seed and
-    the plan's guard bits (``mu_guard``, ``coef_guard``) in each row."""
-    from .spec import random_spec
+    """:func:`mse_point` of ``golden.general.random_system.random_grid_system(seed)`` for every
+    seed, with the seed and the plan's guard bits (``mu_guard``, ``coef_guard``) in each row."""
+    from .general.plan import make_general_plan
+    from .general.random_system import random_grid_system
 
     rows = []
     for seed in seeds:
-        spec = random_spec(int(seed))
-        gp = controller_plan(spec)
-        r = mse_point(spec)
-        r.update(seed=int(seed), f0=spec.f0, f1=spec.f1, mu_guard=gp.m - spec.n,
-                 coef_guard=gp.cf - spec.n)
+        system = random_grid_system(int(seed))
+        gp = make_general_plan(system)
+        r = mse_point(system)
+        r.update(seed=int(seed), f0=len(system.inputs[0].mfs), f1=len(system.inputs[1].mfs),
+                 mu_guard=gp.m - system.n, coef_guard=gp.cf - system.n)
         rows.append(r)
     return rows
 
@@ -185,7 +169,8 @@ def random_report(rows) -> str:
     lines = [
         "# Accuracy of random specs against the ideal quantiser (docs/spec.md §4)",
         "",
-        f"Specs: `golden.spec.random_spec(seed)` for seeds {min(seeds)}–{max(seeds)} "
+        "Specs: `golden.general.random_system.random_grid_system(seed)` for seeds "
+        f"{min(seeds)}–{max(seeds)} "
         f"({len(rows)} specs; F0, F1 in [2, 9], N in 4..20, T in 2..12, coefficients uniform in "
         "(-1, 1)). Each on the MSE grid of paper §6.1 (`golden.mse.mse_point`): golden MSE / "
         f"ideal-quantiser MSE <= {RATIO_LIMIT}. Width plan with the guard bits of "
@@ -271,22 +256,24 @@ def _md_text(rows, spec_label) -> str:
     return "\n".join(lines)
 
 
-def plot_surface(spec: ControllerSpec, path, *, points: int = GRID_POINTS) -> Path:
-    """Write a PNG: the golden control surface of ``spec`` beside the float64 one (paper
-    Figs 13-14), and their difference in LSBs of ``[sV.N]``."""
+def plot_surface(spec, path, *, points: int = GRID_POINTS) -> Path:
+    """Write a PNG: the golden control surface of the two-input system ``spec`` beside the
+    float64 one (paper Figs 13-14), and their difference in LSBs of ``[sV.N]``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .reference import reference_tsfim
+    from .general.plan import make_general_plan
+    from .general.reference import evaluate_float
 
-    plan = controller_plan(spec)
+    plan = make_general_plan(spec)
     x0, x1 = grid(points)
     vd = plan.outputs[0].scale.to_phys(
         evaluate_pair(plan, to_fixed(x0, plan.x), to_fixed(x1, plan.x), divider="binary32"),
         spec.n)
-    v_ref = reference_tsfim(spec, x0, x1)
+    v_ref = evaluate_float(spec, np.column_stack([x0.ravel(), x1.ravel()]))
+    v_ref = v_ref[:, 0].reshape(x0.shape)
     fig = plt.figure(figsize=(15, 4.8))
     for i, (z, title) in enumerate(((vd, f"golden model, N = {spec.n}, T = {spec.t} "
                                          f"(V = {spec.n + 1})"),

@@ -16,12 +16,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from golden.general.convert import from_controller, load_any, to_controller
-from golden.general.random_system import random_system
+from golden.general.convert import from_controller, load_controller, to_controller
+from golden.general.random_system import random_grid_system, random_system
 from golden.general.scaling import output_scales
 from golden.general.spec_toml import is_v2, load_system, loads_system, rule_scale, to_toml
 from golden.general.system import MF, FuzzySystem, Input, Output, Rule
-from golden.spec import ControllerSpec, load_spec, paper_controller, random_spec
+from golden.spec import ControllerSpec, load_spec, paper_spec
 
 ROOT = Path(__file__).resolve().parent.parent
 SPECS = ROOT / "specs"
@@ -317,8 +317,9 @@ def test_examples_load_and_round_trip(name):
     s = load_system(SPECS / f"{name}.toml")
     assert is_v2(SPECS / f"{name}.toml")
     assert loads_system(to_toml(s)) == s
-    assert isinstance(load_any(SPECS / f"{name}.toml"), FuzzySystem)
-    assert load_any(SPECS / f"{name}.toml", n=16).n == 16
+    loaded = load_controller(SPECS / f"{name}.toml")
+    assert loaded.system == s and loaded.divider == "fixed" and loaded.v1 is None
+    assert load_controller(SPECS / f"{name}.toml", n=16).system.n == 16
     for inp in s.inputs:                # physical ranges, not the v1 [-1, 1]
         if name != "paper_v2":
             assert (inp.lo, inp.hi) != (-1.0, 1.0)
@@ -340,7 +341,7 @@ def test_examples_cover_the_features():
 
 def test_paper_v2_is_the_paper():
     paper = load_spec(SPECS / "paper.toml")
-    assert paper == paper_controller()
+    assert paper == paper_spec()
     v2 = load_system(SPECS / "paper_v2.toml")
     # the v1 form fixes its output's scale (1, centre 0: values beyond saturate, as in v1);
     # the v2 file leaves it to the scaling rule, which gives the same scale here
@@ -360,22 +361,24 @@ def test_paper_v2_is_the_paper():
     assert r.antecedents == (1, 3) and r.consequents == ((0.0625, 0.0625, -0.25),)
 
 
-def test_load_any_v1_still_controller_spec():
+def test_load_controller_reads_a_v1_file_into_its_system():
     for name in ("paper", "example_5x3"):
-        got = load_any(SPECS / f"{name}.toml")
-        assert isinstance(got, ControllerSpec)
-        assert got == load_spec(SPECS / f"{name}.toml")
-    assert load_any(SPECS / "paper.toml", n=12).n == 12
+        got = load_controller(SPECS / f"{name}.toml")
+        v1 = load_spec(SPECS / f"{name}.toml")
+        assert got.system == from_controller(v1) and got.divider == "binary32"
+    assert load_controller(SPECS / "paper.toml", n=12).system.n == 12
 
 
 @pytest.mark.parametrize("seed", range(10))
 def test_to_controller_random_v1(seed):
-    spec = random_spec(seed)
+    system = random_grid_system(seed)
+    spec = to_controller(system)
+    assert spec is not None and from_controller(spec) == system
     assert to_controller(from_controller(spec)) == spec
 
 
 def _paper_system():
-    return from_controller(paper_controller())
+    return from_controller(paper_spec())
 
 
 @pytest.mark.parametrize("change", [
@@ -429,7 +432,7 @@ def _fields(s):
 
 
 def test_from_controller_unnamed_mfs():
-    p = paper_controller()
+    p = paper_spec()
     unnamed = p.replace(mfs0=tuple(m.__class__(m.kind, m.points, "") for m in p.mfs0))
     s = from_controller(unnamed)
     assert [m.name for m in s.inputs[0].mfs] == [f"MF{j}" for j in range(7)]
@@ -549,19 +552,21 @@ def test_random_system_options():
 
 def test_paper_v2_model_is_the_ideal_quantiser():
     """The general model of specs/paper_v2.toml (fixed divider) equals the ideal quantiser of
-    the paper's controller (golden.reference: the exact TS-FIM at the quantised inputs rounded
+    the paper's controller (golden.general.reference: the exact TS-FIM at the quantised inputs rounded
     once) on every input pair at N = 8: the conversion means the same, and the paper's
     constants are exact."""
     from golden.general.model import evaluate
     from golden.general.plan import make_general_plan
-    from golden.reference import ideal_quantiser
+    from golden.general.convert import from_controller
+    from golden.general.reference import ideal_quantiser
 
     n = 8
     r = np.arange(-(1 << n), 1 << n)
     a, b = (m.ravel() for m in np.meshgrid(r, r, indexing="ij"))
     v2 = evaluate(make_general_plan(load_system(SPECS / "paper_v2.toml")),
                   np.column_stack([a, b]))["vd"][:, 0]
-    assert np.array_equal(ideal_quantiser(paper_controller(n=n, t=4), a, b), v2)
+    ideal = ideal_quantiser(from_controller(paper_spec(n=n, t=4)), np.column_stack([a, b]))
+    assert np.array_equal(ideal[:, 0], v2)
 
 
 def _golden(*args, stdin=None):
@@ -636,7 +641,7 @@ def test_mse_v2_paper_equals_v1_fixed():
     from golden.general.mse import mse_system
     from golden.mse import mse_point
 
-    v1 = mse_point(paper_controller(), divider="fixed")
+    v1 = mse_point(paper_spec(), divider="fixed")
     v2 = mse_system(load_system(SPECS / "paper_v2.toml"))["outputs"][0]
     assert v2["mse"] == pytest.approx(v1["mse"], rel=1e-12)
     assert v2["ideal_mse"] == pytest.approx(v1["ideal_mse"], rel=1e-12)
@@ -650,7 +655,7 @@ def test_mse_v2_paper_binary32_equals_v1():
     from golden.general.mse import mse_system
     from golden.mse import mse_point
 
-    spec = paper_controller(n=16, t=10)
+    spec = paper_spec(n=16, t=10)
     v1 = mse_point(spec, divider="binary32")
     assert v1["mse"] != mse_point(spec, divider="fixed")["mse"]
     v2 = mse_system(load_system(SPECS / "paper_v2.toml", n=16, t=10),
@@ -710,7 +715,7 @@ def _grid_text(body=None, *, header=None):
 def test_grid_short_form():
     s = loads_system(_grid_text())
     assert s == load_system(SPECS / "paper_v2.toml")
-    assert to_controller(s) == paper_controller()
+    assert to_controller(s) == paper_spec()
     both = loads_system(_grid_text() + '[[rules]]\nif = ["*", "*"]\nweight = 0.25\n'
                                        'then = { vd = 0.5 }\n')
     assert len(both.rules) == 50 and both.rules[:49] == s.rules

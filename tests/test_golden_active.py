@@ -8,10 +8,11 @@ import warnings
 import numpy as np
 import pytest
 
-from golden import paper_controller, random_spec
-from golden.spec import random_active_spec
+from golden.spec import paper_spec
 from golden.general.active import active_cells, active_violation
-from golden.general.convert import controller_plan
+from golden.general.convert import controller_plan, to_controller
+from golden.general.plan import make_general_plan
+from golden.general.random_system import random_active_grid_system, random_grid_system
 from golden.general.model import degree, evaluate_pair
 from golden.spec import ControllerSpec, MembershipFunction, SpecWarning
 
@@ -31,20 +32,20 @@ def _most_nonzero(plan):
 
 @pytest.mark.parametrize("t", [4, 10])
 def test_paper_holds_n8(t):
-    spec = paper_controller(n=8, t=t)
+    spec = paper_spec(n=8, t=t)
     plan = controller_plan(spec)
     assert _most_nonzero(plan) == 2 and active_violation(plan) is None
 
 
 def _paper_with(mfs0):
-    base = paper_controller(n=8, t=4)
+    base = paper_spec(n=8, t=4)
     f0 = len(mfs0)
     rows = lambda v: tuple(tuple(v for _ in range(base.f1)) for _ in range(f0))
     return base.replace(mfs0=tuple(mfs0), a=rows(1 / 16), b=rows(1 / 16), c=rows(0.0))
 
 
 def test_three_overlapping_mfs_are_refused_with_the_interval():
-    base = paper_controller(n=8, t=4)
+    base = paper_spec(n=8, t=4)
     mfs = list(base.mfs0)
     # SN widened to (-0.75, -0.25, 0): on (-0.75, -0.5) LN, MN and SN are all non-zero
     mfs[2] = MembershipFunction("tri", (-0.75, -0.25, 0.0), "SN")
@@ -58,7 +59,7 @@ def test_three_overlapping_mfs_are_refused_with_the_interval():
 
 
 def test_overlap_on_input1_is_named():
-    base = paper_controller(n=8, t=4)
+    base = paper_spec(n=8, t=4)
     mfs = list(base.mfs1)
     # SP widened to (-0.25, 0.25, 0.75): SN, ZZ, SP overlap on (-0.25, 0) (the first such
     # interval; ZZ, SP, MP also overlap on (0.25, 0.5))
@@ -94,9 +95,9 @@ def test_touching_supports_are_allowed_and_outside_domain_ignored():
 def test_random_active_specs_hold_and_random_specs_mostly_do_not():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        assert all(active_violation(controller_plan(random_active_spec(s))) is None
+        assert all(active_violation(make_general_plan(random_active_grid_system(s))) is None
                    for s in range(50))
-        broken = sum(active_violation(controller_plan(random_spec(s))) is not None
+        broken = sum(active_violation(make_general_plan(random_grid_system(s))) is not None
                      for s in range(20))
     assert broken >= 10        # the precondition check does refuse overlapping triangles
 
@@ -107,7 +108,7 @@ def test_gaps_give_zero():
     mfs = [MembershipFunction("rt", (-0.5, -0.25), "A"), MembershipFunction("lt", (0.25, 0.5), "B")]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        base = paper_controller(n=8, t=4)
+        base = paper_spec(n=8, t=4)
         spec = ControllerSpec(n=8, t=4, mfs0=tuple(mfs), mfs1=base.mfs1,
                               a=[[0.5] * 7] * 2, b=[[0.25] * 7] * 2, c=[[0.5] * 7] * 2)
         plan = controller_plan(spec)
@@ -137,7 +138,8 @@ def test_cli_eval_and_mse_rules_active(tmp_path, capsys):
     # a spec with three overlapping MFs: one line, exit status 2
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        (tmp_path / "bad.toml").write_text(random_spec(0, n=8, t=4).to_toml())
+        (tmp_path / "bad.toml").write_text(to_controller(random_grid_system(0, n=8, t=4))
+                                           .to_toml())
     for cmd in (["eval", "--spec", str(tmp_path / "bad.toml"), "--in", str(src), "--out", "-"],
                 ["mse", "--spec", str(tmp_path / "bad.toml")]):
         assert main(cmd + ["--rules", "active"]) == 2
@@ -151,9 +153,8 @@ def test_random_active_specs_have_two_mfs_at_most_everywhere(seed):
     """What the precondition promises, checked on the golden model's degrees at every raw
     input (N = 8): at most two non-zero MFs per input value; and the general machine's
     precondition (adjacent pairs, the full grid) holds too, with 4 cells."""
-    spec = random_active_spec(seed, n=8)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        plan = controller_plan(spec)
+        plan = make_general_plan(random_active_grid_system(seed, n=8))
     assert _most_nonzero(plan) <= 2
     assert active_violation(plan) is None and active_cells(plan) == 4

@@ -1,19 +1,20 @@
 """The golden model (golden.general.model) of v1 controllers (golden.general.convert.
 controller_plan) against hand values from docs/numerics.md, numpy float32 and the float64
-reference / ideal quantiser (golden.reference)."""
+reference / ideal quantiser (golden.general.reference)."""
 
 import warnings
 
 import numpy as np
 import pytest
 
-from golden import paper_controller, random_spec
+from golden.spec import paper_spec
 from golden.float32 import bits_to_float
-from golden.general.convert import controller_plan
+from golden.general.convert import controller_plan, from_controller, to_controller
+from golden.general.random_system import random_grid_system
 from golden.general.model import degree, evaluate_pair
 from golden.general.model import evaluate as evaluate_general
 from golden.quotient import binary32_quotient
-from golden.reference import ideal_quantiser, mf_degrees, reference_tsfim
+from golden.general.reference import evaluate_float, ideal_quantiser, mf_degree
 from golden.spec import ControllerSpec, MembershipFunction, SpecWarning
 
 
@@ -22,6 +23,26 @@ def plan_of(spec, **kw):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
         return controller_plan(spec, **kw)
+
+
+def reference_tsfim(spec, x0, x1):
+    """The float64 system of ``spec`` at the points (x0, x1), broadcast."""
+    x0, x1 = np.broadcast_arrays(np.asarray(x0, dtype=float), np.asarray(x1, dtype=float))
+    out = evaluate_float(from_controller(spec), np.column_stack([x0.ravel(), x1.ravel()]))
+    return out[:, 0].reshape(x0.shape)
+
+
+def ideal_pair(spec, x0, x1):
+    """The ideal quantiser of ``spec`` at the raw points (x0, x1), broadcast."""
+    x0, x1 = np.broadcast_arrays(np.asarray(x0), np.asarray(x1))
+    out = ideal_quantiser(from_controller(spec), np.column_stack([x0.ravel(), x1.ravel()]))
+    return out[:, 0].reshape(x0.shape)
+
+
+def mf_degrees(spec, x, *, input_index):
+    """Float64 degrees (x.shape + (F,)) of every MF of one input."""
+    mfs = from_controller(spec).inputs[input_index].mfs
+    return np.stack([mf_degree(m, x) for m in mfs], axis=-1)
 
 
 def memberships(plan, x, *, input_index):
@@ -56,7 +77,7 @@ PAPER_NAMES = ("LN", "MN", "SN", "ZZ", "SP", "MP", "LP")
 
 def paper_mu(n, t, x):
     """Golden membership degrees of the paper's MFs at the real points x (exact on [sV.N])."""
-    plan = plan_of(paper_controller(n=n, t=t))
+    plan = plan_of(paper_spec(n=n, t=t))
     raw = np.array([round(v * 2**n) for v in x], dtype=np.int64)
     assert np.array_equal(raw / 2**n, np.asarray(x, dtype=np.float64))   # points are exact
     return memberships(plan, raw, input_index=0)
@@ -88,14 +109,14 @@ def test_paper_mf_values_at_breakpoints(n, t):
         expected = [int(HAND[x].get(name, 0.0) * 2**n) for name in PAPER_NAMES]
         assert row.tolist() == expected, (x, row.tolist(), expected)
     # the largest input, 1 - 2^-N: LP = 1 and nothing else
-    top = memberships(plan_of(paper_controller(n=n, t=t)), [2**n - 1], input_index=0)
+    top = memberships(plan_of(paper_spec(n=n, t=t)), [2**n - 1], input_index=0)
     assert top[0].tolist() == [0] * 6 + [2**n]
 
 
 def test_paper_mf_value_off_breakpoints():
     # N = 8: x = -179/256 (~ -0.7). LN = (d - x)/(d - c) = (-128 + 179)/64 = 51/64 -> 204/256;
     # MN = (x - a)/(m - a) = (-179 + 192)/64 = 13/64 -> 52/256 (exact: k is a power of two)
-    plan = plan_of(paper_controller(n=8, t=4))
+    plan = plan_of(paper_spec(n=8, t=4))
     assert memberships(plan, [-179], input_index=0)[0].tolist() == [204, 52, 0, 0, 0, 0, 0]
     assert memberships(plan, [-179], input_index=1)[0].tolist() == [204, 52, 0, 0, 0, 0, 0]
 
@@ -153,7 +174,7 @@ def test_ramp_with_guard_bits():
 
 
 def test_rule_strength_is_min_and_rule_order():
-    plan = plan_of(paper_controller(n=8, t=4))
+    plan = plan_of(paper_spec(n=8, t=4))
     # x0 = -0.625 (LN .5, MN .5), x1 = 0.3125 (SP .75, MP .25)
     tr = trace(plan, [-160], [80])
     o = tr["o"][0].reshape(7, 7)
@@ -172,7 +193,7 @@ def test_paper_output_by_hand():
     # Z(MN,ZZ) = -0.625/16 + (-0.5 + 0)/2  = -0.2890625 = -1184 / 2^12
     # A = 128 * (-1696) + 128 * (-1184) = -368640 (units 2^-20), B = 256 (units 2^-8)
     # VD = (-0.4140625 - 0.2890625) / 2 = -0.3515625 = -90 / 2^8
-    plan = plan_of(paper_controller(n=8, t=4))
+    plan = plan_of(paper_spec(n=8, t=4))
     assert plan.outputs[0].zf == 12
     tr = trace(plan, [-160], [0])
     g_ln, g_mn = 0 * 7 + 3, 1 * 7 + 3
@@ -205,7 +226,7 @@ def test_consequent_rounding_half_up():
 def test_output_scale_holds_consequents_beyond_one():
     full = tuple((0.9,) * 7 for _ in range(7))
     zero = tuple((0.0,) * 7 for _ in range(7))
-    spec = paper_controller(n=8, t=4).replace(a=full, b=full, c=zero)
+    spec = paper_spec(n=8, t=4).replace(a=full, b=full, c=zero)
     plan = plan_of(spec)
     # z reaches +-1.8 over the input box, but a v1 output keeps its unit scale (centre 0,
     # scale 1, docs/numerics.md §1) and saturates beyond it, as the v1 [sV.N] output:
@@ -233,7 +254,7 @@ def test_zero_denominator_gives_zero():
 
 
 def test_trace_shapes_and_consistency():
-    spec = random_spec(3, n=10, t=5)
+    spec = to_controller(random_grid_system(3, n=10, t=5))
     plan = plan_of(spec)
     rng = np.random.default_rng(0)
     x0 = rng.integers(-1024, 1024, 500)
@@ -260,7 +281,7 @@ def test_trace_shapes_and_consistency():
 
 
 def test_evaluate_keeps_shape_and_blocks_agree():
-    plan = plan_of(paper_controller(n=12, t=8))
+    plan = plan_of(paper_spec(n=12, t=8))
     rng = np.random.default_rng(1)
     x0 = rng.integers(-4096, 4096, (300, 250))      # more samples than one internal block
     x1 = rng.integers(-4096, 4096, (300, 250))
@@ -272,7 +293,7 @@ def test_evaluate_keeps_shape_and_blocks_agree():
 @pytest.mark.parametrize("seed, n", [(0, 16), (1, 20), (2, 12), (3, 18), (4, 8)])
 def test_binary32_stages_against_numpy(seed, n):
     # FP2F, the division and F2FP of the model checked with numpy float32 as the oracle
-    spec = random_spec(seed, n=n)
+    spec = to_controller(random_grid_system(seed, n=n))
     plan = plan_of(spec)
     rng = np.random.default_rng(seed)
     x0 = rng.integers(-(2**n), 2**n, 4000)
@@ -293,7 +314,7 @@ def test_binary32_stages_against_numpy(seed, n):
 
 def test_numerator_beyond_24_bits_is_rounded_by_fp2f():
     # N = 16: |A| reaches 2^36 units, so FP2F really rounds; check such samples exist
-    plan = plan_of(paper_controller(n=16, t=10))
+    plan = plan_of(paper_spec(n=16, t=10))
     rng = np.random.default_rng(5)
     tr = trace(plan, rng.integers(-(2**16), 2**16, 5000), rng.integers(-(2**16), 2**16, 5000))
     big = np.abs(tr["num"]) >= 2**24
@@ -304,12 +325,12 @@ def test_numerator_beyond_24_bits_is_rounded_by_fp2f():
 
 @pytest.mark.parametrize("n, t", [(8, 4), (10, 6), (12, 8), (14, 10), (16, 4), (20, 12)])
 def test_paper_controller_matches_ideal_quantiser(n, t):
-    spec = paper_controller(n=n, t=t)
+    spec = paper_spec(n=n, t=t)
     plan = plan_of(spec)
     g = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 6)))
     x0, x1 = np.meshgrid(g, g, indexing="ij")
     vd = evaluate(plan, x0, x1)
-    vq = ideal_quantiser(spec, x0, x1)
+    vq = ideal_pair(spec, x0, x1)
     diff = np.abs(vd - vq)
     # the paper's constants are exact: only binary32 rounding near ties can move VD by 1 LSB
     assert diff.max() <= 1
@@ -322,7 +343,7 @@ def test_paper_controller_matches_ideal_quantiser(n, t):
 
 @pytest.mark.parametrize("seed", range(12))
 def test_random_specs_close_to_ideal_quantiser(seed):
-    spec = random_spec(seed)
+    spec = to_controller(random_grid_system(seed))
     plan = plan_of(spec)
     n = spec.n
     rng = np.random.default_rng(seed)
@@ -338,7 +359,7 @@ def test_random_specs_close_to_ideal_quantiser(seed):
     # coefficients and degrees rounded with guard bits: within 1 LSB on most points, never far
     assert np.mean(err <= 1.5) >= 0.97
     assert err.max() <= 4.5
-    diff = np.abs(evaluate(plan, x0, x1) - ideal_quantiser(spec, x0, x1))
+    diff = np.abs(evaluate(plan, x0, x1) - ideal_pair(spec, x0, x1))
     assert np.mean(diff <= 1) >= 0.97 and diff.max() <= 4
 
 
@@ -347,7 +368,7 @@ def test_membership_within_half_lsb_of_exact(seed):
     # numerics.md: with k = ceil(...) and g = F - T + 2 bitlen(w) + 1 every ramp is the exact
     # rational degree rounded half up, so within half an LSB of the exact degree (the float64
     # degrees carry a rounding error of ~1e-16 relative)
-    spec = random_spec(seed)
+    spec = to_controller(random_grid_system(seed))
     plan = plan_of(spec)
     n, m = spec.n, plan.m
     x = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 10)))
@@ -357,7 +378,7 @@ def test_membership_within_half_lsb_of_exact(seed):
 
 
 def test_input_validation():
-    plan = plan_of(paper_controller(n=8, t=4))
+    plan = plan_of(paper_spec(n=8, t=4))
     with pytest.raises(ValueError, match=r"raw inputs must be integers in \[-256, 255\]"):
         evaluate(plan, [256], [0])
     with pytest.raises(ValueError, match=r"raw inputs must be integers in \[-256, 255\]"):
@@ -365,12 +386,12 @@ def test_input_validation():
     with pytest.raises(TypeError, match="raw must be an integer array"):
         evaluate(plan, [0.5], [0])
     with pytest.raises(TypeError, match="plan must be the GeneralPlan of a system with two"):
-        evaluate(paper_controller(), [0], [0])
+        evaluate(paper_spec(), [0], [0])
     with pytest.raises(ValueError, match="same shape"):
         evaluate(plan, [0, 1], [0, 1, 2])
     with pytest.raises(ValueError, match=r"output must be an integer in \[0, 0\]"):
         evaluate_pair(plan, [0], [0], output=1)
-    with pytest.raises(TypeError, match="spec must be a ControllerSpec"):
+    with pytest.raises(TypeError, match="spec must be a FuzzySystem or a ControllerSpec"):
         controller_plan("paper")
     assert evaluate(plan, [0], [0]).tolist() == [0]
 
@@ -382,7 +403,7 @@ def test_membership_is_the_exact_ramp_rounded_half_up(seed):
     # exact integers: with x = X 2^-N and breakpoints P 2^-T,
     # 2^M (x - LO)/(HI - LO) = (X 2^T - LO 2^N) 2^(M-N) / (HI - LO),
     # rounded half up as floor((2 num + den) / (2 den)).
-    spec = random_spec(100 + seed)
+    spec = to_controller(random_grid_system(100 + seed))
     plan = plan_of(spec)
     n, t, m = spec.n, spec.t, plan.m
     x = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 11)), dtype=np.int64)
@@ -413,7 +434,7 @@ def test_membership_is_the_exact_ramp_rounded_half_up(seed):
 
 def test_f2fp_ties_inside_the_tsfim_round_up():
     # outputs that fall exactly half way between two LSBs, on both signs, round towards +inf
-    plan = plan_of(paper_controller(n=8, t=4))
+    plan = plan_of(paper_spec(n=8, t=4))
     x0, x1 = (a.ravel() for a in np.meshgrid(np.arange(-256, 256), np.arange(-256, 256, 4),
                                              indexing="ij"))
     tr = trace(plan, x0, x1)
@@ -424,7 +445,7 @@ def test_f2fp_ties_inside_the_tsfim_round_up():
 
 
 def test_empty_and_scalar_inputs():
-    plan = plan_of(paper_controller(n=8, t=4))
+    plan = plan_of(paper_spec(n=8, t=4))
     assert evaluate(plan, [], []).shape == (0,)
     assert trace(plan, [], [])["o"].shape == (0, 49)
     # x0 = x1 = 0: ZZ/ZZ only, z = 0

@@ -19,7 +19,8 @@ from amaranth.hdl import UnusedElaboratable
 
 from golden import fuzzypi as golden_fuzzypi
 from golden.general.convert import controller_system_plan
-from golden.spec import SpecWarning, paper_controller
+from golden.spec import SpecWarning
+from golden import paper_controller
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -28,8 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # the golden model per channel
 
 def _plan(n=8, t=4, **kw):
-    return controller_system_plan(paper_controller(n=n, t=t).replace(**kw) if kw else
-                                  paper_controller(n=n, t=t))
+    return controller_system_plan(paper_controller(n=n, t=t, **kw))
 
 
 def test_channel_stream_is_one_controller_per_channel():
@@ -220,11 +220,12 @@ def check_machine(plan, C, arch, count, seed, **kw):
 def _custom():
     """A controller with gentle gains (R between its limits much of the time; the paper's
     Kp = 2000 saturates X0 at any ED != 0 at N = 8)."""
-    from golden import random_spec
+    from golden.general.convert import to_controller
+    from golden.general.random_system import random_grid_system
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        return controller_system_plan(random_spec(7, n=12, t=4).replace(
+        return controller_system_plan(to_controller(random_grid_system(7, n=12, t=4)).replace(
             kp=3.0, ki=0.7, vmin=-0.5, vmax=0.3))
 
 

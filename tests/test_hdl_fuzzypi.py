@@ -14,8 +14,9 @@ from amaranth.hdl import Cat, ClockDomain, Module, Signal, UnusedElaboratable
 from amaranth.sim import Simulator
 
 from golden import fuzzypi as golden_fuzzypi
-from golden import controller_system_plan, paper_controller, random_spec
-from golden.general.convert import controller_system_plan
+from golden import paper_controller
+from golden.general.convert import controller_system_plan, to_controller
+from golden.general.random_system import random_grid_system
 from hdl_gen.im import IM
 from hdl_gen.constmul import csd_digits
 from hdl_gen.ipm import IPM, SatConstProduct
@@ -424,7 +425,7 @@ def paper_spec(**kw):
 
 
 def custom_spec(**kw):
-    return random_spec(7, n=12, t=4, f_range=(3, 5)).replace(**kw)
+    return to_controller(random_grid_system(7, n=12, t=4, f_range=(3, 5))).replace(**kw)
 
 
 # (spec, arch, cycles): the one-shot tops simulate slowly (the whole datapath settles on every

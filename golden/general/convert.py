@@ -4,7 +4,7 @@
 :func:`from_controller` writes a v1 controller as a general system (inputs ``x0``, ``x1`` on
 [-1, 1], the F0 x F1 grid as rules in row-major order, output ``vd`` on [-1, 1], ``min``,
 ``wtaver``); :func:`to_controller` goes back when the system is exactly a v1 controller (else
-None); :func:`load_any` reads either kind of file.
+None); :func:`load_controller` reads either kind of file into the system model.
 """
 
 from __future__ import annotations
@@ -14,16 +14,17 @@ import dataclasses
 import functools
 import warnings
 
-from ..spec import F_RANGE, PI_KEYS, ControllerSpec, MembershipFunction, load_spec
+from ..spec import F_RANGE, PI_KEYS, ControllerSpec, MembershipFunction, load_spec, paper_spec
 from .spec_toml import is_v2, load_system
-from .system import MF, FuzzySystem, Input, Output, Rule
+from .system import GRID_INPUTS, GRID_OUTPUT, MF, FuzzySystem, grid_system
 
-__all__ = ["from_controller", "to_controller", "load_any", "controller_plan",
+__all__ = ["paper_controller", "from_controller", "to_controller", "load_controller", "Loaded",
+           "controller_plan",
            "controller_system_plan", "V1_INPUTS", "V1_OUTPUT"]
 
 #: Names of the v1 controller's inputs and output in its v2 form.
-V1_INPUTS = ("x0", "x1")
-V1_OUTPUT = "vd"
+V1_INPUTS = GRID_INPUTS
+V1_OUTPUT = GRID_OUTPUT
 
 
 def _mf_names(mfs):
@@ -46,25 +47,21 @@ def from_controller(spec: ControllerSpec) -> FuzzySystem:
     saturate, as v1's VD; docs/numerics.md §1), and no-rule-fired gives 0 as in v1, so the general model of every v1
     controller is the v1 machine, bit for bit, with either divider.
     """
-    inputs = []
-    for i, mfs in enumerate((spec.mfs0, spec.mfs1)):
-        names = _mf_names(mfs)
-        inputs.append(Input(name=V1_INPUTS[i], lo=-1.0, hi=1.0,
-                            mfs=tuple(MF(name=nm, kind=m.kind, params=m.points)
-                                      for nm, m in zip(names, mfs))))
-    rules = []
-    for l in range(spec.f0):
-        for k in range(spec.f1):
-            rules.append(Rule(antecedents=(l, k),
-                              consequents=((spec.a[l][k], spec.b[l][k], spec.c[l][k]),)))
+    mfs = [tuple(MF(name=nm, kind=m.kind, params=m.points)
+                 for nm, m in zip(_mf_names(ms), ms)) for ms in (spec.mfs0, spec.mfs1)]
     fuzzypi = None if spec.missing_pi else {key: getattr(spec, key) for key in PI_KEYS}
-    return FuzzySystem(n=spec.n, t=spec.t, inputs=tuple(inputs),
-                       outputs=(Output(name=V1_OUTPUT, lo=-1.0, hi=1.0, center=0.0, scale=1.0),),
-                       rules=tuple(rules),
-                       tnorm="min", defuzz="wtaver", fuzzypi=fuzzypi)
+    return grid_system(n=spec.n, t=spec.t, mfs0=mfs[0], mfs1=mfs[1], a=spec.a, b=spec.b,
+                       c=spec.c, fuzzypi=fuzzypi)
 
 
-def controller_plan(spec: ControllerSpec, *, coef_guard_bits: int | None = None,
+def paper_controller(**kw) -> FuzzySystem:
+    """The paper's controller (docs/spec.md §3) as a system, its ``fuzzypi`` table the paper's
+    Kp, Ki, ymax, vmin, vmax unless given: keywords ``n``, ``t``, ``kp``, ``ki``, ``ymax``,
+    ``vmin``, ``vmax``, validated as a v1 file's (:func:`golden.spec.paper_spec`)."""
+    return from_controller(paper_spec(**kw))
+
+
+def controller_plan(spec, *, coef_guard_bits: int | None = None,
                     mu_guard_bits: int | None = None):
     """The :class:`~golden.general.plan.GeneralPlan` of the v1 controller ``spec``: the plan of
     :func:`from_controller` ``(spec)``, what :func:`golden.general.model.evaluate` takes
@@ -72,53 +69,52 @@ def controller_plan(spec: ControllerSpec, *, coef_guard_bits: int | None = None,
 
     Parameters
     ----------
-    spec : ControllerSpec
-        The v1 controller.
+    spec : ControllerSpec or FuzzySystem
+        The v1 controller, or a system (its own plan).
     coef_guard_bits, mu_guard_bits : int, optional
         Bounds of the guard bits (:func:`golden.general.plan.make_general_plan`).
     """
-    if not isinstance(spec, ControllerSpec):
-        raise TypeError(f"spec must be a ControllerSpec, not {spec!r}")
+    if isinstance(spec, ControllerSpec):
+        spec = from_controller(spec)
+    if not isinstance(spec, FuzzySystem):
+        raise TypeError(f"spec must be a FuzzySystem or a ControllerSpec, not {spec!r}")
     return _controller_plan(spec, coef_guard_bits, mu_guard_bits)
 
 
 @functools.lru_cache(maxsize=256)
-def _controller_plan(spec, coef_guard_bits, mu_guard_bits):
+def _controller_plan(system, coef_guard_bits, mu_guard_bits):
     from .plan import make_general_plan
 
-    return make_general_plan(from_controller(spec), coef_guard_bits=coef_guard_bits,
+    return make_general_plan(system, coef_guard_bits=coef_guard_bits,
                              mu_guard_bits=mu_guard_bits)
 
 
 controller_plan.cache_clear = _controller_plan.cache_clear
 
 
-def controller_system_plan(spec: ControllerSpec):
-    """The Fuzzy-PI plan (:class:`golden.plan.GeneralControllerPlan`) of the v1 controller
-    ``spec``: :func:`golden.general.plan.make_system_plan` of :func:`from_controller`
-    ``(spec)``, with the spec's kp, ki, ymax, vmin, vmax (the paper's where the v1 file left
-    them out, as the v1 loader gives them); memoised per spec.
-
-    Parameters
-    ----------
-    spec : ControllerSpec
-        The v1 controller.
+def controller_system_plan(spec):
+    """The Fuzzy-PI plan (:class:`golden.plan.GeneralControllerPlan`) of a system with its
+    ``fuzzypi`` table, or of the v1 controller ``spec`` (its system, with the spec's kp, ki,
+    ymax, vmin, vmax: the paper's where the v1 file left them out, as the v1 loader gives
+    them): :func:`golden.general.plan.make_system_plan`, memoised per system and table.
     """
-    if not isinstance(spec, ControllerSpec):
-        raise TypeError(f"spec must be a ControllerSpec, not {spec!r}")
-    return _controller_system_plan(spec)
+    if isinstance(spec, ControllerSpec):
+        system = from_controller(spec)
+        if system.fuzzypi is None:
+            system = dataclasses.replace(system,
+                                         fuzzypi={key: getattr(spec, key) for key in PI_KEYS})
+        spec = system
+    if not isinstance(spec, FuzzySystem):
+        raise TypeError(f"spec must be a FuzzySystem or a ControllerSpec, not {spec!r}")
+    pi = None if spec.fuzzypi is None else tuple(sorted(spec.fuzzypi.items(), key=str))
+    return _controller_system_plan(spec, pi)
 
 
 @functools.lru_cache(maxsize=256)
-def _controller_system_plan(spec):
-    from dataclasses import replace
-
+def _controller_system_plan(system, pi):
     from .plan import make_system_plan
 
-    system = from_controller(spec)
-    if system.fuzzypi is None:
-        system = replace(system, fuzzypi={key: getattr(spec, key) for key in PI_KEYS})
-    return make_system_plan(system)
+    return make_system_plan(dataclasses.replace(system, fuzzypi=None if pi is None else dict(pi)))
 
 
 controller_system_plan.cache_clear = _controller_system_plan.cache_clear
@@ -184,14 +180,6 @@ def to_controller(system: FuzzySystem) -> ControllerSpec | None:
         return None
 
 
-def load_any(path, *, n: int | None = None, t: int | None = None):
-    """A :class:`ControllerSpec` for a v1 file, a :class:`FuzzySystem` for a v2 file
-    (``version = 2``); ``n``/``t`` override the file's values."""
-    if is_v2(path):
-        return load_system(path, n=n, t=t)
-    return load_spec(path, n=n, t=t)
-
-
 @dataclasses.dataclass(frozen=True)
 class Loaded:
     """A controller loaded into the one system model: its :class:`FuzzySystem`, the quotient
@@ -208,18 +196,15 @@ def load_controller(spec=None, *, n: int | None = None, t: int | None = None) ->
     """Any controller as a :class:`Loaded`: ``spec`` None (the paper's controller), a
     :class:`ControllerSpec`, a :class:`FuzzySystem`, or the path of a v1 or v2 TOML file;
     ``n``/``t`` override its resolution (None: the spec's)."""
-    from ..spec import paper_controller
-
     if isinstance(spec, FuzzySystem):
         return Loaded(dataclasses.replace(spec, n=spec.n if n is None else n,
                                           t=spec.t if t is None else t), "fixed")
     if spec is None:
-        v1 = paper_controller(**{k: v for k, v in (("n", n), ("t", t)) if v is not None})
+        v1 = paper_spec(**{k: v for k, v in (("n", n), ("t", t)) if v is not None})
     elif isinstance(spec, ControllerSpec):
         v1 = spec.with_resolution(n=n, t=t)
     else:
-        loaded = load_any(spec, n=n, t=t)
-        if isinstance(loaded, FuzzySystem):
-            return Loaded(loaded, "fixed")
-        v1 = loaded
+        if is_v2(spec):
+            return Loaded(load_system(spec, n=n, t=t), "fixed")
+        v1 = load_spec(spec, n=n, t=t)
     return Loaded(from_controller(v1), "binary32", v1)

@@ -1,14 +1,16 @@
-"""``python -m golden mse`` for a general system (a v2 spec, ``--fis``, ``--fll``): per output,
-the golden model's MSE against the float64 reference next to the ideal quantiser's, and its
-largest and RMS error in output LSBs at the rounded inputs.
+"""The one MSE computation, for every system (``python -m golden mse`` of a v2 spec, ``--fis``,
+``--fll``; each row of the paper's table, :func:`golden.mse.mse_point`): per output, the golden
+model's MSE against the float64 reference next to the ideal quantiser's, and its largest and
+RMS error in output LSBs at the rounded inputs.
 
 The points: a grid of ``linspace(lo, hi, P)`` per input, P = ceil(10000^(1/k)) (at least 2),
 about 10 000 points as in paper §6.1. The hardware sees them rounded to the ports (clamped,
 ``Scale.to_raw``); the reference (:func:`golden.general.reference.evaluate_float`) is the
-float64 system at the exact points. The ideal quantiser is the float64 value at the rounded
-inputs, rounded once to the output's raw grid (``Scale.to_raw``). ``MSE = mean((ref - y)^2)`` in
+float64 system at the exact points. The ideal quantiser
+(:func:`golden.general.reference.ideal_quantiser`) is the value at the rounded inputs, rounded
+once to the output's raw grid (exactly, for a piecewise-linear system). ``MSE = mean((ref - y)^2)`` in
 the output's physical units. The error in LSBs is |y - float64 at the rounded inputs| / (s_y
-2^-N). The goals (``pass``): golden / ideal <= ``golden.mse.RATIO_LIMIT`` and, in LSBs, max <= 1
+2^-N). The goals (``pass``): golden / ideal <= :data:`RATIO_LIMIT` and, in LSBs, max <= 1
 for a piecewise-linear system, RMS <= 1 and max <= 4 with smooth MFs (docs/numerics.md §4.2). The
 reference uses the system as given (an imported file's exact breakpoints, when the plan has
 them rounded).
@@ -20,13 +22,15 @@ import math
 
 import numpy as np
 
-from ..mse import RATIO_LIMIT
 from .model import evaluate
 from .plan import make_general_plan
-from .reference import evaluate_float
+from .reference import evaluate_float, ideal_quantiser
 from .system import FuzzySystem
 
-__all__ = ["GRID_TOTAL", "grid_points", "mse_system"]
+__all__ = ["GRID_TOTAL", "RATIO_LIMIT", "grid_points", "mse_system"]
+
+#: Acceptance: golden MSE / ideal-quantiser MSE at most this (docs/spec.md §4).
+RATIO_LIMIT = 1.05
 
 #: About this many points in the grid (paper §6.1: 100 x 100).
 GRID_TOTAL = 10_000
@@ -67,12 +71,13 @@ def mse_system(system: FuzzySystem, *, plan=None, total: int = GRID_TOTAL,
     vd = evaluate(plan, raw, divider=divider)["vd"]
     ref = evaluate_float(system, x)
     ref_r = evaluate_float(system, xr)
+    ideal_raw = ideal_quantiser(system, raw)
     outs = []
     for o, op in enumerate(plan.outputs):
         sc = op.scale
         lsb = math.ldexp(sc.scale, -n)
         y = sc.to_phys(vd[:, o], n)
-        vq = sc.to_raw(ref_r[:, o], n)
+        vq = ideal_raw[:, o]
         yq = sc.to_phys(vq, n)
         mse = float(np.mean((ref[:, o] - y) ** 2))
         ideal = float(np.mean((ref[:, o] - yq) ** 2))
