@@ -573,13 +573,8 @@ def _dsp(rows):
                        f"{r.get('dsp_regs') or ''} | {nl(r, '')} | {lim} | "
                        f"`{cmd(r, 'xc6v')}` |")
         out.append("")
-    notes = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "reports",
-                         "synth_dsp_notes.md")
-    if os.path.exists(notes):
-        # the hand-written reading of the rows (critical paths, the older rows)
-        with open(notes) as f:
-            out += [f.read().rstrip(), ""]
-    return out
+    # the hand-written reading of the rows (critical paths, the older rows)
+    return out + _notes("synth_dsp_notes.md")
 
 
 #: Goal of the many-channels table at C = 1024: (column, bound, at least?) per quantity.
@@ -724,13 +719,17 @@ def _channels(rows):
     met = "" if not ratio else ("met" if float(ratio) <= FUZZYPI3_LUT_RATIO_GOAL else "not met")
     out += ["", f"LUT4(channels 3) / LUT4(side by side) = {ratio or 'not measured'} (goal <= "
             f"{FUZZYPI3_LUT_RATIO_GOAL:g}{': ' + met if met else ''}).", ""]
-    notes = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "reports",
-                         "synth_channels_notes.md")
-    if os.path.exists(notes):
-        # the hand-written reading of the rows (critical paths, the netlist check, run times)
-        with open(notes) as f:
-            out += [f.read().rstrip(), ""]
-    return out
+    # the hand-written reading of the rows (critical paths, the netlist check, run times)
+    return out + _notes("synth_channels_notes.md")
+
+
+def _notes(name) -> list:
+    """The lines of the hand-written notes ``reports/<name>`` (none when it is missing)."""
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "reports", name)
+    if not os.path.exists(path):
+        return []
+    with open(path) as f:
+        return [f.read().rstrip(), ""]
 
 
 def render(rows, prows, *, outdir, png_prefix=None, csv_name="synth.csv"):
