@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .general.convert import controller_plan, load_controller
+from .general.convert import load_controller
 from .general.model import evaluate_pair
 from .general.mse import RATIO_LIMIT, mse_system
 from .quantise import to_fixed
@@ -85,8 +85,8 @@ def mse_point(spec, *, points: int = GRID_POINTS,
     """The paper-table row of one controller: :func:`golden.general.mse.mse_system` (the one
     MSE computation) of its system on the ``points`` x ``points`` grid, output 0.
 
-    ``spec`` is a :class:`~golden.general.system.FuzzySystem` of two inputs (or a v1
-    ``ControllerSpec``, taken as its system). ``divider`` is the quotient of the golden model,
+    ``spec`` is a :class:`~golden.general.system.FuzzySystem` of two inputs (a v1 file is read
+    into its system by :func:`golden.general.convert.load_controller`). ``divider`` is the quotient of the golden model,
     ``"binary32"`` (default, the paper's) or ``"fixed"`` (:mod:`golden.quotient`); it is
     recorded in the result. ``rules="active"`` first checks the active-rule precondition
     (:func:`golden.general.active.active_violation`, ValueError when it fails): the active
@@ -102,11 +102,8 @@ def mse_point(spec, *, points: int = GRID_POINTS,
     """
     from .general.plan import make_general_plan
     from .general.system import FuzzySystem
-    from .spec import ControllerSpec
 
-    if isinstance(spec, ControllerSpec):
-        plan = controller_plan(spec)
-    elif isinstance(spec, FuzzySystem) and spec.k == 2:
+    if isinstance(spec, FuzzySystem) and spec.k == 2:
         plan = make_general_plan(spec)
     else:
         raise TypeError(f"spec must be a two-input FuzzySystem, not {spec!r}")

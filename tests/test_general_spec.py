@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from golden.general.convert import from_controller, load_controller, to_controller
+from golden.general.convert import from_controller, load_controller, paper_controller, to_controller
 from golden.general.random_system import random_grid_system, random_system
 from golden.general.scaling import output_scales
 from golden.general.spec_toml import is_v2, load_system, loads_system, rule_scale, to_toml
@@ -641,7 +641,7 @@ def test_mse_v2_paper_equals_v1_fixed():
     from golden.general.mse import mse_system
     from golden.mse import mse_point
 
-    v1 = mse_point(paper_spec(), divider="fixed")
+    v1 = mse_point(paper_controller(), divider="fixed")
     v2 = mse_system(load_system(SPECS / "paper_v2.toml"))["outputs"][0]
     assert v2["mse"] == pytest.approx(v1["mse"], rel=1e-12)
     assert v2["ideal_mse"] == pytest.approx(v1["ideal_mse"], rel=1e-12)
@@ -655,7 +655,7 @@ def test_mse_v2_paper_binary32_equals_v1():
     from golden.general.mse import mse_system
     from golden.mse import mse_point
 
-    spec = paper_spec(n=16, t=10)
+    spec = paper_controller(n=16, t=10)
     v1 = mse_point(spec, divider="binary32")
     assert v1["mse"] != mse_point(spec, divider="fixed")["mse"]
     v2 = mse_system(load_system(SPECS / "paper_v2.toml", n=16, t=10),

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from golden.formats import Q
-from golden.general.convert import controller_plan, to_controller
+from golden.general.convert import controller_plan, load_controller, to_controller
 from golden.general.random_system import random_grid_system
 from golden.general.mse import mse_system
 from golden.general.spec_toml import is_v2, load_system
@@ -123,8 +123,7 @@ def test_guard_bound_zero_is_the_plain_plan():
 
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
 def test_shipped_examples_meet_the_accuracy_limit(path):
-    spec = load_spec(path)
-    r = mse_point(spec)
+    r = mse_point(load_controller(path).system)
     assert r["pass"] and r["ratio"] <= RATIO_LIMIT, f"{path.name}: ratio {r['ratio']:.4f}"
 
 
@@ -136,16 +135,14 @@ def test_shipped_v2_examples_meet_the_accuracy_goal(path):
             f"{path.name} {o['output']}: max {o['max_lsb']:.3f} LSB, ratio {o['ratio']:.4f}")
 
 
-def test_the_example_failed_without_guard_bits(monkeypatch, request):
+def test_the_example_failed_without_guard_bits(monkeypatch):
     # the test above can fail: the plain N-bit plan misses the limit on the shipped example
     import golden.general.plan as plan_mod
 
-    spec = load_spec(SPECS / "example_5x3.toml")
+    spec = load_controller(SPECS / "example_5x3.toml").system
     assert mse_point(spec)["pass"]
-    controller_plan.cache_clear()                # the plans of the default guard bits
     monkeypatch.setattr(plan_mod, "COEF_GUARD_BITS", 0)
     monkeypatch.setattr(plan_mod, "MU_GUARD_BITS", 0)
-    request.addfinalizer(controller_plan.cache_clear)
     r = mse_point(spec)
     assert r["ratio"] > 1.5 and not r["pass"]
 
