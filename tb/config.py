@@ -103,23 +103,14 @@ class BenchConfig:
         """Latency stated by the generator (never hard-coded in a bench)."""
         return int(self.meta["latency"])
 
-    def spec(self):
-        """The v1 controller spec: the TOML file when given, else the paper's, at N and T."""
-        from golden.spec import load_spec, paper_spec
-
-        if self.spec_path:
-            return load_spec(self.spec_path, n=self.n, t=self.t)
-        return paper_spec(n=self.n, t=self.t)
-
     def plan(self):
-        """The Fuzzy-PI plan of :meth:`spec` (``golden.general.convert.controller_system_plan``,
-        a ``golden.plan.GeneralControllerPlan``), or of a Fuzzy-PI around a general system its
-        :meth:`system_plans` (joint 0)."""
-        from golden.general.convert import controller_system_plan
-
-        if "system" in self.meta:
-            return self.system_plans()[0]
-        return controller_system_plan(self.spec())
+        """The Fuzzy-PI plan of the top (joint 0 of ``fuzzypi3``): :meth:`system_plans` of the
+        systems the generator states (``meta["system"]``, ``meta["spec_toml"]``), a
+        ``golden.plan.GeneralControllerPlan``."""
+        if "system" not in self.meta:
+            raise ValueError(f"{self.meta.get('name', 'this top')}: its meta states no system "
+                             f"(not a Fuzzy-PI top)")
+        return self.system_plans()[0]
 
     def rng(self, salt: int = 0):
         """A numpy generator seeded from ``TB_SEED`` and a per-test ``salt``."""
