@@ -19,7 +19,8 @@ from pathlib import Path
 
 __all__ = ["CONFIGS", "compare", "main"]
 
-#: (label, spec factory, arch, generator options) at N = 8.
+#: (label, spec factory, arch, generator options) at N = 8. A factory gives the generator's
+#: ``spec`` (None: the paper's controller) and its N, T.
 CONFIGS = (
     ("paper T=4", lambda: _paper(4), "oneshot", {}),
     ("paper T=4", lambda: _paper(4), "pipeline",
@@ -27,44 +28,41 @@ CONFIGS = (
     ("random_active_grid_system(2)", lambda: _random(2), "oneshot", {"divider": "fixed"}),
     ("paper T=10", lambda: _paper(10), "pipeline", {"fmax": 100, "target": "ecp5"}),
     ("example_5x3 T=4", lambda: _example(), "oneshot", {}),
-    ("random_active_grid_system(1)", lambda: _random(1), "pipeline", {}),
+    ("random_active_grid_system(1)", lambda: _random(1), "pipeline", {"divider": "binary32"}),
 )
 
 
 def _paper(t):
-    from golden.spec import paper_spec
-
-    return paper_spec(n=8, t=t)
+    return None, 8, t
 
 
 def _example():
-    from golden.spec import load_spec
-
-    return load_spec(Path(__file__).resolve().parent.parent / "specs" / "example_5x3.toml",
-                     n=8, t=4)
+    return str(Path(__file__).resolve().parent.parent / "specs" / "example_5x3.toml"), 8, 4
 
 
 def _random(seed):
-    from golden.general.convert import to_controller
     from golden.general.random_system import random_active_grid_system
 
-    return to_controller(random_active_grid_system(seed, n=8))
+    system = random_active_grid_system(seed, n=8)
+    return system, system.n, system.t
 
 
-def compare(label, spec, arch, options=None) -> dict:
-    """Both rule sets of one configuration on every pair (the bulk harness); a record of
-    counts."""
+def compare(label, source, arch, options=None) -> dict:
+    """Both rule sets of one configuration (``source``: a factory's ``(spec, n, t)``) on every
+    pair (the bulk harness); a record of counts."""
     from hdl_gen.generate import build as hdl_build
     from tb.bulk.check import check_stream
     from tb.bulk.golden_side import golden_config
     from tb.bulk.stimulus import exhaustive_count
     from tb.bulk.verilated import build_library, ports_of
 
+    spec, n, t = source
     options = dict(options or {})
-    rec = {"config": label, "arch": arch, "n": spec.n, "t": spec.t,
+    rec = {"config": label, "arch": arch, "n": n, "t": t,
            "options": " ".join(f"--{k} {v}" for k, v in options.items()) or "-"}
     for rules in ("all", "active"):
-        kwargs = {"design": "tsfimm", "arch": arch, "spec": spec, "rules": rules, **options}
+        kwargs = {"design": "tsfimm", "arch": arch, "spec": spec, "n": n, "t": t,
+                  "rules": rules, **options}
         gen = hdl_build(**kwargs)
         inputs, outputs = ports_of(gen.meta)
         lib = build_library(gen.verilog, top=gen.name, inputs=inputs, outputs=outputs)
@@ -77,7 +75,7 @@ def compare(label, spec, arch, options=None) -> dict:
         rec[f"{rules}_checked"] = res.samples
         rec[f"{rules}_mismatches"] = res.mismatches
         rec[f"{rules}_seconds"] = round(time.perf_counter() - t0, 1)
-    rec["pairs"] = 1 << (2 * (spec.n + 1))
+    rec["pairs"] = 1 << (2 * (n + 1))
     rec["ok"] = (rec["all_checked"] == rec["active_checked"] == rec["pairs"]
                  and rec["all_mismatches"] == rec["active_mismatches"] == 0)
     return rec
