@@ -12,7 +12,8 @@ Per valid sample, on the raw integers of the width plan (``docs/numerics.md`` §
 
 E_prev and R_prev are the E and R of the previous *valid* sample (0 after reset). The TS-FIM is
 the one golden model, :func:`golden.general.model.evaluate`, of a
-:class:`golden.plan.GeneralControllerPlan` (a v1 controller's is
+:class:`golden.plan.GeneralControllerPlan` (of a v1 file's system,
+:func:`golden.general.convert.load_controller`, memoised by
 :func:`golden.general.convert.controller_system_plan`). On an invalid
 sample nothing advances and every output holds the value of the last valid sample.
 
@@ -123,13 +124,13 @@ def system_plan(plan) -> GeneralControllerPlan:
     Parameters
     ----------
     plan : GeneralControllerPlan
-        ``golden.general.plan.make_system_plan(system)``, or
-        ``golden.general.convert.controller_system_plan(spec)`` for a v1 controller.
+        ``golden.general.plan.make_system_plan(system)`` (memoised:
+        ``golden.general.convert.controller_system_plan(system)``).
     """
     if isinstance(plan, GeneralControllerPlan):
         return plan
     raise TypeError(f"plan must be a GeneralControllerPlan (golden.general.plan.make_system_plan"
-                    f", or golden.general.convert.controller_system_plan of a v1 spec), "
+                    f" of a system), "
                     f"not {plan!r}")
 
 
@@ -143,7 +144,8 @@ def run(plan, ysp, y, valid=None, *, state: FuzzyPIState | None = None,
         ``golden.general.plan.make_system_plan(system)`` for a general system with two inputs
         and one output (its TS-FIM is ``golden.general.model.evaluate``, its output's scale in
         the IM's U; docs/fuzzypi.md, "A general system"), or
-        ``golden.general.convert.controller_system_plan(spec)`` for a v1 controller.
+        its memoised ``golden.general.convert.controller_system_plan(system)`` (a v1 file's
+        system: ``golden.general.convert.load_controller``).
     ysp, y : array_like of int, shape (S,)
         Raw ``[sM.N]`` set points and sensor values.
     valid : array_like of bool, shape (S,), optional

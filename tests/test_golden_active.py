@@ -10,7 +10,7 @@ import pytest
 
 from golden.spec import paper_spec
 from golden.general.active import active_cells, active_violation
-from golden.general.convert import controller_plan, to_controller
+from golden.general.convert import controller_plan, from_controller, to_controller
 from golden.general.plan import make_general_plan
 from golden.general.random_system import random_active_grid_system, random_grid_system
 from golden.general.model import degree, evaluate_pair
@@ -33,7 +33,7 @@ def _most_nonzero(plan):
 @pytest.mark.parametrize("t", [4, 10])
 def test_paper_holds_n8(t):
     spec = paper_spec(n=8, t=t)
-    plan = controller_plan(spec)
+    plan = controller_plan(from_controller(spec))
     assert _most_nonzero(plan) == 2 and active_violation(plan) is None
 
 
@@ -49,7 +49,7 @@ def test_three_overlapping_mfs_are_refused_with_the_interval():
     mfs = list(base.mfs0)
     # SN widened to (-0.75, -0.25, 0): on (-0.75, -0.5) LN, MN and SN are all non-zero
     mfs[2] = MembershipFunction("tri", (-0.75, -0.25, 0.0), "SN")
-    msg = active_violation(controller_plan(_paper_with(mfs)))
+    msg = active_violation(controller_plan(from_controller(_paper_with(mfs))))
     assert msg is not None and "\n" not in msg
     assert "input 'x0'" in msg and "LN, MN, SN" in msg and "--rules all" in msg
     # the first raw input where the three overlap: just above -0.75
@@ -64,7 +64,7 @@ def test_overlap_on_input1_is_named():
     # SP widened to (-0.25, 0.25, 0.75): SN, ZZ, SP overlap on (-0.25, 0) (the first such
     # interval; ZZ, SP, MP also overlap on (0.25, 0.5))
     mfs[4] = MembershipFunction("tri", (-0.25, 0.25, 0.75), "SP")
-    msg = active_violation(controller_plan(base.replace(mfs1=tuple(mfs))))
+    msg = active_violation(controller_plan(from_controller(base.replace(mfs1=tuple(mfs)))))
     assert msg is not None and "input 'x1'" in msg and "SN, ZZ, SP" in msg
     assert "(x = -0.24609375)" in msg and "'x0'" not in msg
 
@@ -79,14 +79,14 @@ def test_touching_supports_are_allowed_and_outside_domain_ignored():
     # A, B, C overlap on (-2.5, -2): outside the domain. B and C on (-1, 0), C and D on (0, 1).
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        plan = controller_plan(_paper_with(mfs))
+        plan = controller_plan(from_controller(_paper_with(mfs)))
     assert active_violation(plan) is None
     assert _most_nonzero(plan) == 2
     # A's end moved into the domain: A = rt(-3, -0.5) overlaps B and C on (-1, -0.5)
     mfs[0] = MembershipFunction("rt", (-3.0, -0.5), "A")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        plan = controller_plan(_paper_with(mfs))
+        plan = controller_plan(from_controller(_paper_with(mfs)))
     msg = active_violation(plan)
     # the first raw input of the domain, x = -1, is inside (-3, -0.5) of A's ramp
     assert msg is not None and "(x = -1.0)" in msg and "A, B, C" in msg
@@ -111,7 +111,7 @@ def test_gaps_give_zero():
         base = paper_spec(n=8, t=4)
         spec = ControllerSpec(n=8, t=4, mfs0=tuple(mfs), mfs1=base.mfs1,
                               a=[[0.5] * 7] * 2, b=[[0.25] * 7] * 2, c=[[0.5] * 7] * 2)
-        plan = controller_plan(spec)
+        plan = controller_plan(from_controller(spec))
     assert active_violation(plan) is None
     x0, x1 = _all_pairs(plan)
     got = evaluate_pair(plan, x0, x1, divider="binary32")

@@ -173,21 +173,22 @@ def test_run_validation():
 
 @pytest.mark.parametrize("seed", range(6))
 def test_stepper_agrees_with_run(seed):
-    from golden.general.convert import to_controller
+    import dataclasses
+
     from golden.general.random_system import random_grid_system
-    from golden.spec import paper_spec
     from golden.tsfim_memo import MemoTSFIM
 
-    spec = (to_controller(random_grid_system(seed, n=[12, 8, 16, 10, 20, 6][seed])) if seed
-            else paper_spec(n=12, t=10))
-    spec = spec.replace(kp=[2000.0, 3.0, 0.7][seed % 3], ki=[0.1, 1.5, 0.02][seed % 3])
+    spec = (random_grid_system(seed, n=[12, 8, 16, 10, 20, 6][seed]) if seed
+            else paper_controller(n=12, t=10))
+    spec = dataclasses.replace(spec, fuzzypi=dict(spec.fuzzypi, kp=[2000.0, 3.0, 0.7][seed % 3],
+                                                  ki=[0.1, 1.5, 0.02][seed % 3]))
     plan = controller_system_plan(spec)
     n = spec.n
     rng = np.random.default_rng(seed)
     s = 1500
     # slowly moving measurements around a set point, so the TS-FIM sees unsaturated inputs
     ysp = np.repeat(rng.integers(-(30 << n), 30 << n, 5), s // 5)
-    step = max(2, int(2**n / (2 * spec.kp)))          # Kp * step <= 1/2: x0 unsaturated
+    step = max(2, int(2**n / (2 * spec.fuzzypi["kp"])))        # Kp * step <= 1/2: x0 unsaturated
     y = np.clip(ysp + np.cumsum(rng.integers(-step, step + 1, s)),
                 plan.ipm.y.min_int, plan.ipm.y.max_int)
     valid = rng.random(s) < 0.8
@@ -217,11 +218,10 @@ def test_stepper_agrees_with_run(seed):
 def test_memo_agrees_with_evaluate(seed):
     import warnings
 
-    from golden.general.convert import to_controller
     from golden.general.random_system import random_grid_system
     from golden.tsfim_memo import MemoTSFIM
 
-    spec = to_controller(random_grid_system(200 + seed, n=4 + seed))
+    spec = random_grid_system(200 + seed, n=4 + seed)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         plan = controller_plan(spec)

@@ -22,7 +22,7 @@ def plan_of(spec, **kw):
     """The golden model's plan of a v1 spec (rounding warnings of random specs silenced)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        return controller_plan(spec, **kw)
+        return controller_plan(from_controller(spec), **kw)
 
 
 def reference_tsfim(spec, x0, x1):
@@ -391,7 +391,7 @@ def test_input_validation():
         evaluate(plan, [0, 1], [0, 1, 2])
     with pytest.raises(ValueError, match=r"output must be an integer in \[0, 0\]"):
         evaluate_pair(plan, [0], [0], output=1)
-    with pytest.raises(TypeError, match="spec must be a FuzzySystem or a ControllerSpec"):
+    with pytest.raises(TypeError, match="spec must be a FuzzySystem, not"):
         controller_plan("paper")
     assert evaluate(plan, [0], [0]).tolist() == [0]
 

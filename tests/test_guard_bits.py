@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from golden.formats import Q
-from golden.general.convert import controller_plan, load_controller, to_controller
+from golden.general.convert import (controller_plan, from_controller, load_controller,
+                                    paper_controller, to_controller)
 from golden.general.random_system import random_grid_system
 from golden.general.mse import mse_system
 from golden.general.spec_toml import is_v2, load_system
@@ -79,7 +80,7 @@ def _small_cases():
 
 @pytest.mark.parametrize("spec", _small_cases())
 def test_guard_bits_follow_the_rule(spec):
-    ts = controller_plan(spec)
+    ts = controller_plan(from_controller(spec))
     out = ts.outputs[0]
     n = spec.n
     m = _brute_mu_bits(spec, MU_GUARD_BITS)
@@ -103,13 +104,13 @@ def test_guard_bits_follow_the_rule(spec):
 @pytest.mark.parametrize("t", TABLE_T)
 def test_paper_controller_gets_no_guard_bits(n, t):
     # the paper's A = B = 1/16, C = (c_l + c_k)/2 and its ramps of width 1/4 are exact at N bits
-    ts = controller_plan(paper_spec(n=n, t=t))
+    ts = controller_plan(paper_controller(n=n, t=t))
     assert ts.mu == Q(1, n, False) and ts.m == ts.cf == n and ts.coef.frac_bits == n
     assert ts.outputs[0].zf == n + 4 and ts.outputs[0].den.frac_bits == n
 
 
 def test_guard_bound_zero_is_the_plain_plan():
-    spec = load_spec(SPECS / "example_5x3.toml")
+    spec = load_controller(SPECS / "example_5x3.toml").system
     ts = controller_plan(spec, coef_guard_bits=0, mu_guard_bits=0)
     assert ts.mu == Q(1, spec.n, False) and ts.m == ts.cf == spec.n
     guarded = controller_plan(spec)

@@ -220,13 +220,15 @@ def check_machine(plan, C, arch, count, seed, **kw):
 def _custom():
     """A controller with gentle gains (R between its limits much of the time; the paper's
     Kp = 2000 saturates X0 at any ED != 0 at N = 8)."""
-    from golden.general.convert import to_controller
+    import dataclasses
+
     from golden.general.random_system import random_grid_system
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        return controller_system_plan(to_controller(random_grid_system(7, n=12, t=4)).replace(
-            kp=3.0, ki=0.7, vmin=-0.5, vmax=0.3))
+        system = random_grid_system(7, n=12, t=4)
+        return controller_system_plan(dataclasses.replace(system, fuzzypi=dict(
+            system.fuzzypi, kp=3.0, ki=0.7, vmin=-0.5, vmax=0.3)))
 
 
 PLANS = {"paper": _plan, "custom": _custom}

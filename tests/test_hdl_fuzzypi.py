@@ -15,7 +15,9 @@ from amaranth.sim import Simulator
 
 from golden import fuzzypi as golden_fuzzypi
 from golden import paper_controller
-from golden.general.convert import controller_system_plan, to_controller
+import dataclasses
+
+from golden.general.convert import controller_system_plan
 from golden.general.random_system import random_grid_system
 from hdl_gen.im import IM
 from hdl_gen.constmul import csd_digits
@@ -425,7 +427,8 @@ def paper_spec(**kw):
 
 
 def custom_spec(**kw):
-    return to_controller(random_grid_system(7, n=12, t=4, f_range=(3, 5))).replace(**kw)
+    system = random_grid_system(7, n=12, t=4, f_range=(3, 5))
+    return dataclasses.replace(system, fuzzypi=dict(system.fuzzypi, **kw))
 
 
 # (spec, arch, cycles): the one-shot tops simulate slowly (the whole datapath settles on every

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from golden import fuzzypi as golden_fuzzypi
-from golden.general.convert import controller_system_plan, from_controller
+from golden.general.convert import controller_system_plan, from_controller, load_controller
 from golden.general.spec_toml import load_system, loads_system, to_toml
 from golden.general.system import Output
 from golden.general.plan import make_system_plan
@@ -31,7 +31,7 @@ def _stream(plan, count, seed):
 @pytest.mark.parametrize("n,t", [(8, 4), (16, 10)])
 @pytest.mark.parametrize("divider", ["binary32", "fixed"])
 def test_paper_v2_is_the_v1_fuzzypi(n, t, divider):
-    v1 = controller_system_plan(load_spec(f"{SPECS}/paper.toml", n=n, t=t))
+    v1 = controller_system_plan(load_controller(f"{SPECS}/paper.toml", n=n, t=t).system)
     v2 = make_system_plan(load_system(f"{SPECS}/paper_v2.toml", n=n, t=t))
     assert v2.ipm == v1.ipm and v2.im == v1.im
     rng = np.random.default_rng(n + t)

@@ -6,14 +6,13 @@ import pytest
 from amaranth.sim import Simulator
 
 from golden import controller_plan, paper_controller
-from golden.general.convert import to_controller
 from golden.general.random_system import random_grid_system
 from golden.quotient import binary32_quotient, fixed_quotient, fixed_quotient_int
 from hdl_gen.general_view import _quotient_plan, hardware_view
 from hdl_gen.quotient import QUOTIENT_CUTS, Quotient, fixed_steps, quotient_cuts
 
 SPECS = [paper_controller(n=8, t=4), paper_controller(n=16, t=10),
-         to_controller(random_grid_system(32, n=13, t=8))]
+         random_grid_system(32, n=13, t=8)]
 
 
 def quotient_plan(spec):

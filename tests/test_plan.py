@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 
 from golden.formats import Q
-from golden.general.convert import controller_plan, controller_system_plan, to_controller
+from golden.general.convert import (controller_plan, controller_system_plan, from_controller,
+                                    paper_controller, to_controller)
 from golden.general.random_system import random_grid_system
 from golden.plan import COEF_GUARD_BITS, MU_GUARD_BITS, Z_GUARD_BITS
 from golden.spec import SpecWarning, load_spec, paper_spec
@@ -74,7 +75,7 @@ def plan_of(spec):
     """The golden model's plan of a v1 spec (the general plan of its general form)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        return controller_plan(spec)
+        return controller_plan(from_controller(spec))
 
 
 def mfs(plan, i):
@@ -284,9 +285,9 @@ def test_paper_consequents_are_exact(n, t):
 
 
 def test_plan_rejects_a_non_spec():
-    with pytest.raises(TypeError, match="spec must be a FuzzySystem or a ControllerSpec"):
+    with pytest.raises(TypeError, match="spec must be a FuzzySystem, not"):
         controller_plan({"n": 8})
-    with pytest.raises(TypeError, match="spec must be a FuzzySystem or a ControllerSpec"):
+    with pytest.raises(TypeError, match="spec must be a FuzzySystem, not"):
         controller_system_plan({"n": 8})
 
 
@@ -298,7 +299,7 @@ def test_plan_rejects_a_non_spec():
 def test_ipm_widths(n, ymax, extra):
     """M = N + ceil(log2(ceil(ymax))) + 1 (the offsets worked out by hand); e and ed hold every
     difference of two [sM.N] values; the gains are Kp, Ki rounded half up to N bits."""
-    spec = paper_spec(n=n, ymax=ymax, kp=2000.0, ki=0.1)
+    spec = paper_controller(n=n, ymax=ymax, kp=2000.0, ki=0.1)
     ipm = controller_system_plan(spec).ipm
     assert ipm.m == n + extra and ipm.y == Q(extra, n, True)
     lo, hi = ipm.y.min_int, ipm.y.max_int
@@ -319,7 +320,7 @@ def test_ipm_widths(n, ymax, extra):
 def test_im_widths(n, vmin, vmax, extra):
     """G = N + ceil(log2(ceil(vmax - vmin))) + 1, at least N + 1, widened if the quantised
     limits need it; v = vd + r(n-1) fits."""
-    im = controller_system_plan(paper_spec(n=n, vmin=vmin, vmax=vmax)).im
+    im = controller_system_plan(paper_controller(n=n, vmin=vmin, vmax=vmax)).im
     q = lambda v: math.floor(Fraction(v) * (1 << n) + Fraction(1, 2))
     assert (im.vmin_q, im.vmax_q) == (q(vmin), q(vmax))
     assert im.r.frac_bits == n and im.r.holds(im.vmin_q) and im.r.holds(im.vmax_q)

@@ -63,21 +63,19 @@ def paper_controller(**kw) -> FuzzySystem:
 
 def controller_plan(spec, *, coef_guard_bits: int | None = None,
                     mu_guard_bits: int | None = None):
-    """The :class:`~golden.general.plan.GeneralPlan` of the v1 controller ``spec``: the plan of
-    :func:`from_controller` ``(spec)``, what :func:`golden.general.model.evaluate` takes
-    (memoised per spec: ``controller_plan.cache_clear()`` forgets the plans).
+    """The :class:`~golden.general.plan.GeneralPlan` of the system ``spec``, what
+    :func:`golden.general.model.evaluate` takes (memoised per system:
+    ``controller_plan.cache_clear()`` forgets the plans).
 
     Parameters
     ----------
-    spec : ControllerSpec or FuzzySystem
-        The v1 controller, or a system (its own plan).
+    spec : FuzzySystem
+        The system (a v1 file's: :func:`load_controller`).
     coef_guard_bits, mu_guard_bits : int, optional
         Bounds of the guard bits (:func:`golden.general.plan.make_general_plan`).
     """
-    if isinstance(spec, ControllerSpec):
-        spec = from_controller(spec)
     if not isinstance(spec, FuzzySystem):
-        raise TypeError(f"spec must be a FuzzySystem or a ControllerSpec, not {spec!r}")
+        raise TypeError(f"spec must be a FuzzySystem, not {spec!r}")
     return _controller_plan(spec, coef_guard_bits, mu_guard_bits)
 
 
@@ -94,18 +92,11 @@ controller_plan.cache_clear = _controller_plan.cache_clear
 
 def controller_system_plan(spec):
     """The Fuzzy-PI plan (:class:`golden.plan.GeneralControllerPlan`) of a system with its
-    ``fuzzypi`` table, or of the v1 controller ``spec`` (its system, with the spec's kp, ki,
-    ymax, vmin, vmax: the paper's where the v1 file left them out, as the v1 loader gives
-    them): :func:`golden.general.plan.make_system_plan`, memoised per system and table.
+    ``fuzzypi`` table: :func:`golden.general.plan.make_system_plan`, memoised per system and
+    table.
     """
-    if isinstance(spec, ControllerSpec):
-        system = from_controller(spec)
-        if system.fuzzypi is None:
-            system = dataclasses.replace(system,
-                                         fuzzypi={key: getattr(spec, key) for key in PI_KEYS})
-        spec = system
     if not isinstance(spec, FuzzySystem):
-        raise TypeError(f"spec must be a FuzzySystem or a ControllerSpec, not {spec!r}")
+        raise TypeError(f"spec must be a FuzzySystem, not {spec!r}")
     pi = None if spec.fuzzypi is None else tuple(sorted(spec.fuzzypi.items(), key=str))
     return _controller_system_plan(spec, pi)
 
