@@ -16,15 +16,10 @@ import warnings
 
 from ..spec import F_RANGE, PI_KEYS, ControllerSpec, MembershipFunction, load_spec, paper_spec
 from .spec_toml import is_v2, load_system
-from .system import GRID_INPUTS, GRID_OUTPUT, MF, FuzzySystem, grid_system
+from .system import MF, FuzzySystem, grid_system
 
 __all__ = ["paper_controller", "from_controller", "to_controller", "load_controller", "Loaded",
-           "controller_plan",
-           "controller_system_plan", "V1_INPUTS", "V1_OUTPUT"]
-
-#: Names of the v1 controller's inputs and output in its v2 form.
-V1_INPUTS = GRID_INPUTS
-V1_OUTPUT = GRID_OUTPUT
+           "controller_plan", "controller_system_plan"]
 
 
 def _mf_names(mfs):
