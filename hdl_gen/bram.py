@@ -25,7 +25,7 @@ from amaranth.lib.wiring import In, Out
 
 from golden.validate import check_int
 
-__all__ = ["STYLES", "LATENCY", "DP16KD_CONFIGS", "dp16kd_config", "RegisteredRAM"]
+__all__ = ["STYLES", "RAM_STYLE", "LATENCY", "DP16KD_CONFIGS", "dp16kd_config", "RegisteredRAM"]
 
 #: Where the words live: LUT RAM (distributed) or block RAM.
 STYLES = ("lutram", "bram")
@@ -33,8 +33,8 @@ STYLES = ("lutram", "bram")
 LATENCY = 2
 #: DP16KD configurations, (data width, words), widest first.
 DP16KD_CONFIGS = ((18, 1024), (9, 2048), (4, 4096), (2, 8192), (1, 16384))
-#: ``ram_style`` of the inferred memory (read by Yosys and Vivado).
-_RAM_STYLE = {"lutram": "distributed", "bram": "block"}
+#: ``ram_style`` of an inferred memory, by style (read by Yosys and Vivado).
+RAM_STYLE = {"lutram": "distributed", "bram": "block"}
 
 
 def dp16kd_config(depth: int) -> tuple:
@@ -107,7 +107,7 @@ class RegisteredRAM(wiring.Component):
             self._dp16kd(m)
             return m
         mem = Memory(shape=self._width, depth=self._depth, init=[],
-                     attrs={"ram_style": _RAM_STYLE[self._style]})
+                     attrs={"ram_style": RAM_STYLE[self._style]})
         m.submodules.mem = mem
         rd, wr = mem.read_port(), mem.write_port()
         data = Signal(self._width, name="r_data_q", reset_less=True)

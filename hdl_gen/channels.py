@@ -18,6 +18,7 @@ from amaranth.lib.wiring import In, Out
 
 from golden.plan import GeneralControllerPlan, channel_im_plan
 
+from .bram import RAM_STYLE
 from .fuzzypi import ControllerParts
 from .im import IM
 from .pipeline import check_reset, data_register
@@ -31,8 +32,6 @@ CHANNELS_RANGE = (1, 4096)
 #: Up to this many channels the state memories are LUT RAM (distributed), beyond it block RAM.
 LUTRAM_MAX_CHANNELS = 64
 
-#: ``ram_style`` attribute of the memories, by :func:`state_memory` (read by Yosys and Vivado).
-_RAM_STYLE = {"lutram": "distributed", "bram": "block"}
 
 
 def check_channels(channels) -> int:
@@ -281,7 +280,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
             rd = SimpleNamespace(addr=ram.r_addr, data=ram.r_data.as_signed()
                                  if shape.signed else ram.r_data)
             return rd, SimpleNamespace(addr=ram.w_addr, data=ram.w_data, en=ram.w_en)
-        attrs = {"ram_style": _RAM_STYLE[self.state_memory]}
+        attrs = {"ram_style": RAM_STYLE[self.state_memory]}
         mem = Memory(shape=shape, depth=self._channels, init=[], attrs=attrs)
         m.submodules[name] = mem
         return mem.read_port(), mem.write_port()

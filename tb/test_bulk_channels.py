@@ -192,3 +192,30 @@ def test_channel_bench_catches_a_wrong_table(tmp_path):
     assert len(result.tests) == 3
     assert set(result.failed) >= {"random_channels"}, result.failed
     assert result.total("mismatches") > 100
+
+
+# -- a channel top behind registered inputs (the netlist check's timing wrapper) -------------
+
+def test_input_delay_of_a_wrapped_channel_top(tmp_path):
+    """The channel top inside synth.wrapper's registers (every input, rst too, one cycle late):
+    with input_delay=1 the harness expects in_ready, and the results still leaving the core in
+    a reset's first cycle, one cycle later, and the stream (clearings, mid-stream resets) is
+    exact; taken as undelayed (input_delay=0) the same run mismatches."""
+    from synth.source import from_generator
+    from synth.wrapper import wrap
+    from tb.bulk.check import check_stream
+    from tb.bulk.golden_side import golden_config
+    from tb.bulk.verilated import build_library, ports_of
+
+    kwargs = dict(design="fuzzypi", arch="pipeline", n=8, t=4, channels=4)
+    src = from_generator(**kwargs)
+    wrapped = wrap(src)
+    inputs, outputs = ports_of(src.meta)
+    lib = build_library(wrapped.verilog, top=wrapped.top, inputs=inputs, outputs=outputs,
+                        build_root=tmp_path)
+    cfg = golden_config(kwargs, src.meta)
+    latency = int(src.meta["latency"]) + 1
+    runs = {d: check_stream(lib, cfg, latency=latency, samples=8000, kind="random", seed=6,
+                            gaps=True, jobs=0, input_delay=d) for d in (1, 0)}
+    assert runs[1].samples > 7000 and runs[1].mismatches == 0, runs[1].first[:1]
+    assert runs[0].mismatches > 0
