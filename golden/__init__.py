@@ -1,8 +1,8 @@
 """Bit-exact golden model, float64 reference, plant and closed loop of the TS Fuzzy-PI controller."""
 
 from .formats import Q
-from .spec import ControllerSpec, MembershipFunction, load_spec
-from .general.convert import controller_plan, controller_system_plan, paper_controller
+from .spec import load_spec, paper_controller
+from .general.convert import controller_plan, controller_system_plan, load_controller
 
-__all__ = ["Q", "ControllerSpec", "MembershipFunction", "paper_controller", "load_spec",
+__all__ = ["Q", "paper_controller", "load_spec", "load_controller",
            "controller_plan", "controller_system_plan"]

@@ -55,7 +55,7 @@ VMAX_NM = tuple(hi for _, hi in TORQUE_LIMITS_NM)
 def joint_specs(base):
     """The three joint controllers of the scenario: ``base`` with each joint's torque limits.
 
-    ``base`` is a :class:`golden.spec.ControllerSpec`; joint ``j`` gets ``vmin, vmax =
+    ``base`` is a :class:`golden.spec.V1Controller`; joint ``j`` gets ``vmin, vmax =
     TORQUE_LIMITS_NM[j]``, everything else from ``base``. This is what ``fuzzypi3`` generates
     from one spec.
     """

@@ -1,10 +1,13 @@
-"""The typed description of a Takagi-Sugeno Fuzzy-PI controller.
+"""The v1 spec file: the paper's two-input Fuzzy-PI controller as TOML, loaded into the one
+system model.
 
-A :class:`ControllerSpec` holds everything that defines the generated hardware: the resolutions
-N and T, the membership functions of the two inputs, the rule table (A, B, C per rule), the gains
-Kp and Ki, the sensor range ymax and the actuator limits vmin, vmax. It is loaded from a TOML file
-(:func:`load_spec`) or built in Python; :func:`paper_spec` gives the controller of the paper
-(docs/spec.md §3). Validation happens at construction and names the field and the allowed range.
+A v1 file holds the resolutions N and T, the membership functions of the two inputs, the rule
+table (A, B, C per rule), the gains Kp and Ki, the sensor range ymax and the actuator limits
+vmin, vmax. :func:`load_spec` reads it (:func:`v1_controller` takes the same values in Python)
+into a :class:`V1Controller`: its :class:`~golden.general.system.FuzzySystem` (what every model,
+plan and machine reads), the Fuzzy-PI keys the file left out and its canonical text.
+:func:`paper_controller` is the controller of the paper (docs/spec.md §3); :func:`as_v1` says a
+system as v1 when v1 can. Validation names the field and the allowed range.
 
 TOML layout::
 
@@ -38,23 +41,25 @@ TOML layout::
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import json
 import math
 import tomllib
 import warnings
-from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
 
+from .general.system import MF, FuzzySystem, grid_system
 from .validate import check_int, check_real
 
 __all__ = [
-    "N_RANGE", "T_RANGE", "F_RANGE", "MF_KINDS", "PI_KEYS", "PAPER_PI", "SpecWarning", "one_line_warnings",
-    "MembershipFunction", "ControllerSpec",
-    "paper_spec", "load_spec", "PAPER_MF_NAMES", "PAPER_CENTRES",
+    "N_RANGE", "T_RANGE", "F_RANGE", "MF_KINDS", "PI_KEYS", "PAPER_PI", "SpecWarning",
+    "one_line_warnings", "V1MF", "V1Controller", "v1_controller", "paper_controller", "paper_v1",
+    "load_spec",
+    "as_v1", "PAPER_MF_NAMES", "PAPER_CENTRES",
 ]
 
 #: Supported signal resolutions N (docs/spec.md §1).
@@ -69,12 +74,10 @@ MF_KINDS = {"rt": 2, "lt": 2, "tri": 3}
 PAPER_MF_NAMES = ("LN", "MN", "SN", "ZZ", "SP", "MP", "LP")
 PAPER_CENTRES = (-0.75, -0.5, -0.25, 0.0, 0.25, 0.5, 0.75)
 
-
 #: The Fuzzy-PI parameters of a spec (docs/spec.md §4): a Fuzzy-PI design needs them given.
 PI_KEYS = ("kp", "ki", "ymax", "vmin", "vmax")
 #: The paper's values of :data:`PI_KEYS` (``pi_defaults = "paper"``).
 PAPER_PI = {"kp": 2000.0, "ki": 0.1, "ymax": 180.0, "vmin": -0.2, "vmax": 0.2}
-_PAPER_PI = PAPER_PI
 
 
 class SpecWarning(UserWarning):
@@ -104,327 +107,284 @@ def _is_number(v) -> bool:
                                                                   np.floating))
 
 
-@dataclass(frozen=True)
-class MembershipFunction:
-    """One membership function of one input.
+# -- one membership function: (name, kind, points) ------------------------------------------
 
-    Parameters
-    ----------
-    kind : str
-        ``"rt"`` right trapezoid μRT, points ``(c, d)``: 1 below c, linear to 0 at d;
-        ``"lt"`` left trapezoid μLT, points ``(e, f)``: 0 below e, linear to 1 at f;
-        ``"tri"`` triangle μT, points ``(a, m, b)``: μLT(a, m) below m, μRT(m, b) from m.
-    points : tuple of float
-        The breakpoints, strictly increasing.
-    name : str
-        A linguistic label (informative only).
-    """
+#: One MF of a v1 file as validated: its name, kind (rt, lt, tri) and breakpoints.
+V1MF = collections.namedtuple("V1MF", "name kind points")
 
-    kind: str
-    points: tuple
-    name: str = ""
 
-    def __post_init__(self):
-        if self.kind not in MF_KINDS:
-            raise ValueError(f"membership function kind must be one of {sorted(MF_KINDS)}, "
-                             f"not {self.kind!r}")
-        try:
-            points = tuple(self.points)
-        except TypeError:
-            raise TypeError(f"membership function {self.name!r}: points must be a sequence of "
-                            f"numbers, not {self.points!r}") from None
+def _points(kind, points, name) -> tuple:
+    """The breakpoints of a v1 MF, validated: its kind's count, finite, strictly increasing."""
+    if kind not in MF_KINDS:
+        raise ValueError(f"membership function kind must be one of {sorted(MF_KINDS)}, "
+                         f"not {kind!r}")
+    try:
+        points = tuple(points)
+    except TypeError:
+        raise TypeError(f"membership function {name!r}: points must be a sequence of "
+                        f"numbers, not {points!r}") from None
+    for p in points:
+        if not _is_number(p):
+            raise TypeError(f"membership function {name!r}: points must be numbers, "
+                            f"not {p!r}")
+    points = tuple(float(p) for p in points)
+    if len(points) != MF_KINDS[kind]:
+        raise ValueError(f"membership function {name!r} of kind {kind!r} needs "
+                         f"{MF_KINDS[kind]} points, not {len(points)}")
+    for p in points:
+        if not math.isfinite(p):
+            raise ValueError(f"membership function {name!r}: points must be finite, not {p}")
+    if any(b <= a for a, b in zip(points, points[1:])):
+        raise ValueError(f"membership function {name!r}: points must be strictly "
+                         f"increasing (degenerate or unsorted), not {list(points)}")
+    return points
+
+
+def _mf(obj, where) -> tuple:
+    """The :data:`V1MF` of one ``[[input<i>]]`` table (or a
+    :class:`golden.general.system.MF`, or a V1MF), validated."""
+    if isinstance(obj, MF):
+        obj = {"name": obj.name, "kind": obj.kind, "points": obj.params}
+    elif isinstance(obj, V1MF):
+        obj = obj._asdict()
+    if not isinstance(obj, dict):
+        raise TypeError(f"{where} must be a membership function: a table with kind, points "
+                        f"and name ([[{where.split('[')[0]}]]), not {obj!r}")
+    unknown = set(obj) - {"kind", "points", "name"}
+    if unknown:
+        raise ValueError(f"{where}: unknown keys {sorted(unknown)}; allowed: kind, points, "
+                         f"name")
+    if "kind" not in obj or "points" not in obj:
+        raise ValueError(f"{where}: needs 'kind' and 'points'")
+    name = str(obj.get("name", ""))
+    label = f"{where} ({name})" if name else where
+    points = obj["points"]
+    if not isinstance(points, (list, tuple)):
+        raise ValueError(f"{label}: points must be an array of numbers such as "
+                         f"[-0.5, 0.0], not {points!r}")
+    bad = [p for p in points if not _is_number(p)]
+    if bad:
+        what = "the string" if isinstance(bad[0], str) else "the value"
+        raise ValueError(f"{label}: points must be numbers, not {what} {bad[0]!r}")
+    try:
+        return V1MF(name, obj["kind"], _points(obj["kind"], points, name))
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{where}: {exc}") from None
+
+
+def _support(kind, p) -> tuple:
+    """Open interval where the MF is positive (may be infinite)."""
+    return {"rt": (-math.inf, p[-1]), "lt": (p[0], math.inf)}.get(kind, (p[0], p[-1]))
+
+
+def _degree(kind, p, x) -> float:
+    """The exact float64 degree of a v1 MF at x."""
+    rise = min(max((x - p[0]) / (p[1] - p[0]), 0.0), 1.0)
+    fall = min(max((p[-1] - x) / (p[-1] - p[-2]), 0.0), 1.0)
+    return {"rt": fall, "lt": rise}.get(kind, rise if x < p[1] else fall)
+
+
+def _input(idx, mfs, t) -> tuple:
+    """The MFs of input ``idx`` as ``(name, kind, points)`` triples, validated: 2..16 of
+    them, unique names, breakpoints on [sW.T]."""
+    if isinstance(mfs, (str, bytes)) or not hasattr(mfs, "__len__"):
+        raise TypeError(f"input{idx} must be a sequence of membership functions "
+                        f"([[input{idx}]] tables), not {mfs!r}")
+    if not F_RANGE[0] <= len(mfs) <= F_RANGE[1]:
+        raise ValueError(f"input{idx} must hold {F_RANGE[0]}..{F_RANGE[1]} membership "
+                         f"functions, not {len(mfs)}")
+    mfs = tuple(_mf(mf, f"input{idx}[{j}]") for j, mf in enumerate(mfs))
+    seen = {}
+    for j, (name, _, _) in enumerate(mfs):
+        if name and name in seen:
+            raise ValueError(f"input{idx}: membership function names must be unique "
+                             f"(or empty); {name!r} names input{idx}[{seen[name]}]"
+                             f" and input{idx}[{j}]")
+        seen.setdefault(name, j)
+    scale, limit = 1 << t, 1 << (2 * t)   # [sW.T], W = 2T + 1: integers in [-2^2T, 2^2T - 1]
+    for j, (name, kind, points) in enumerate(mfs):
         for p in points:
-            if isinstance(p, (bool, np.bool_)) or not isinstance(p, (int, float, np.integer,
-                                                                     np.floating)):
-                raise TypeError(f"membership function {self.name!r}: points must be numbers, "
-                                f"not {p!r}")
-        object.__setattr__(self, "points", tuple(float(p) for p in points))
-        if len(self.points) != MF_KINDS[self.kind]:
-            raise ValueError(f"membership function {self.name!r} of kind {self.kind!r} needs "
-                             f"{MF_KINDS[self.kind]} points, not {len(self.points)}")
-        for p in self.points:
-            if not math.isfinite(p):
-                raise ValueError(f"membership function {self.name!r}: points must be finite, "
-                                 f"not {p}")
-        if any(b <= a for a, b in zip(self.points, self.points[1:])):
-            raise ValueError(f"membership function {self.name!r}: points must be strictly "
-                             f"increasing (degenerate or unsorted), not {list(self.points)}")
-
-    def support(self):
-        """Open interval where the function is positive (may be infinite)."""
-        if self.kind == "rt":
-            return (-math.inf, self.points[1])
-        if self.kind == "lt":
-            return (self.points[0], math.inf)
-        return (self.points[0], self.points[2])
-
-    def evaluate(self, x):
-        """The exact membership degree, float64 (no quantisation)."""
-        x = np.asarray(x, dtype=np.float64)
-        if self.kind == "rt":
-            c, d = self.points
-            return np.clip((d - x) / (d - c), 0.0, 1.0)
-        if self.kind == "lt":
-            e, f = self.points
-            return np.clip((x - e) / (f - e), 0.0, 1.0)
-        a, m, b = self.points
-        rise = np.clip((x - a) / (m - a), 0.0, 1.0)
-        fall = np.clip((b - x) / (b - m), 0.0, 1.0)
-        return np.where(x < m, rise, fall)
+            k = p * scale
+            if k != math.floor(k):
+                raise ValueError(f"input{idx}[{j}] ({name or kind}): breakpoint {p} is not a "
+                                 f"multiple of 2^-{t} (T = {t}); it is not representable "
+                                 f"in [s{2 * t + 1}.{t}]")
+            if not -limit <= k <= limit - 1:
+                raise ValueError(f"input{idx}[{j}] ({name or kind}): breakpoint {p} is "
+                                 f"outside [s{2 * t + 1}.{t}], i.e. "
+                                 f"[{-limit / scale}, {(limit - 1) / scale}]")
+    return mfs
 
 
-def _mf_from_any(obj, where):
-    if isinstance(obj, MembershipFunction):
-        return obj
-    if isinstance(obj, dict):
-        unknown = set(obj) - {"kind", "points", "name"}
-        if unknown:
-            raise ValueError(f"{where}: unknown keys {sorted(unknown)}; allowed: kind, points, "
-                             f"name")
-        if "kind" not in obj or "points" not in obj:
-            raise ValueError(f"{where}: needs 'kind' and 'points'")
-        label = f"{where} ({obj['name']})" if obj.get("name") else where
-        points = obj["points"]
-        if not isinstance(points, (list, tuple)):
-            raise ValueError(f"{label}: points must be an array of numbers such as "
-                             f"[-0.5, 0.0], not {points!r}")
-        bad = [p for p in points if not _is_number(p)]
-        if bad:
-            what = "the string" if isinstance(bad[0], str) else "the value"
-            raise ValueError(f"{label}: points must be numbers, not {what} {bad[0]!r}")
-        try:
-            return MembershipFunction(kind=obj["kind"], points=tuple(obj["points"]),
-                                      name=str(obj.get("name", "")))
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"{where}: {exc}") from None
-    raise TypeError(f"{where} must be a membership function: a table with kind, points and "
-                    f"name ([[{where.split('[')[0]}]]), not {obj!r}")
+# -- the rule table -------------------------------------------------------------------------
+
+def _table_entries(key, table, shape) -> None:
+    """Name the row or entry of a rule table that is ragged or not a number."""
+    if isinstance(table, np.ndarray) or not isinstance(table, (list, tuple)):
+        return          # arrays and scalars: the shape check says what is wrong
+    if any(not isinstance(r, (list, tuple, np.ndarray)) for r in table):
+        return
+    for l, row in enumerate(table):
+        for k, v in enumerate(row):
+            if isinstance(v, str):
+                raise TypeError(f"{key}[{l}][{k}] must be a number, not the string {v!r} "
+                                f"(write it without quotes)")
+            if isinstance(v, (list, tuple, dict)) or v is None:
+                raise TypeError(f"{key}[{l}][{k}] must be a number, not {v!r}")
+    lengths = [len(r) for r in table]
+    if len(table) == shape[0] and len(set(lengths)) > 1:
+        l = next(j for j, n in enumerate(lengths) if n != shape[1])
+        raise ValueError(f"{key} row {l} has {lengths[l]} "
+                         f"entr{'y' if lengths[l] == 1 else 'ies'}, not {shape[1]} "
+                         f"(one per MF of x1); every row must have {shape[1]}")
 
 
-@dataclass(frozen=True)
-class ControllerSpec:
-    """A Takagi-Sugeno Fuzzy-PI controller (docs/spec.md §1-§3).
+def _table(name, table, shape) -> tuple:
+    """Rule table ``rules.<NAME>``, F0 x F1 numbers in (-1, 1), validated."""
+    key = f"rules.{name.upper()}"
+    _table_entries(key, table, shape)
+    try:
+        arr = np.asarray(table, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError(f"{key} must be a table of numbers") from None
+    if arr.ndim == 2 and any(isinstance(v, (bool, np.bool_)) for row in table for v in row):
+        raise TypeError(f"{key} must be a table of numbers, not booleans")
+    if arr.shape != shape:
+        raise ValueError(f"{key} must be {shape[0]} x {shape[1]} (F0 MFs of x0 by F1 MFs of "
+                         f"x1), not {' x '.join(map(str, arr.shape)) or 'a scalar'}")
+    bad = ~np.isfinite(arr) | (arr <= -1.0) | (arr >= 1.0)
+    if bad.any():
+        l, k = map(int, np.argwhere(bad)[0])
+        raise ValueError(f"{key}[{l}][{k}] must be in (-1, 1), not {arr[l, k]}")
+    return tuple(tuple(float(v) for v in row) for row in arr)
 
-    Parameters
-    ----------
-    n : int
-        Fractional bits N of the signals, 4..20.
-    t : int
-        Fractional bits T of the MF constants, 2..12; constants are stored in [sW.T], W = 2T + 1.
-    mfs0, mfs1 : tuple of MembershipFunction
-        Membership functions of x0 and x1 (F0 and F1 of them, 2..16 each).
-    a, b, c : tuple of tuple of float
-        Rule coefficients, F0 rows by F1 columns, each in (-1, 1). Rule g = l*F1 + k pairs MF l
-        of x0 with MF k of x1 and has the consequent A_g*x0 + B_g*x1 + C_g.
-    kp, ki : float
-        Gains of the input processing module, 0 <= K < 65536; quantised to N fractional bits.
-    ymax : float
-        Largest magnitude of the sensor value y and set point ysp, 0 < ymax <= 2**20.
-    vmin, vmax : float
-        Limits of the actuator command r, vmin <= 0 <= vmax, vmin < vmax, magnitudes below 1024.
+
+def _pi(kp, ki, ymax, vmin, vmax) -> dict:
+    pi = {"kp": check_real("kp", kp, 0.0, 65536.0, hi_open=True),
+          "ki": check_real("ki", ki, 0.0, 65536.0, hi_open=True),
+          "ymax": check_real("ymax", ymax, 0.0, float(2 ** 20), lo_open=True),
+          "vmin": check_real("vmin", vmin, -1024.0, 0.0, lo_open=True),
+          "vmax": check_real("vmax", vmax, 0.0, 1024.0, hi_open=True)}
+    if not pi["vmin"] < pi["vmax"]:
+        raise ValueError(f"vmin must be below vmax, not vmin={pi['vmin']}, vmax={pi['vmax']}")
+    return pi
+
+
+# -- the controller of a v1 file ------------------------------------------------------------
+
+def _mf_names(mfs) -> list:
+    """The v1 names where they are usable (non-empty, unique), else MF0, MF1, ..."""
+    names = [m[0] for m in mfs]
+    ok = all(n and n == n.strip() and n != "*" and not n.startswith("not ") for n in names)
+    if ok and len(set(names)) == len(names):
+        return names
+    return [f"MF{j}" for j in range(len(mfs))]
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class V1Controller:
+    """A v1 controller loaded into the system model (:func:`v1_controller`,
+    :func:`load_spec`).
+
+    ``system`` is the :class:`~golden.general.system.FuzzySystem` every model, plan and
+    machine reads (:func:`golden.general.system.grid_system`: inputs ``x0``, ``x1`` on [-1, 1],
+    rule l F1 + k, ``min``, ``wtaver``, output ``vd``; its ``fuzzypi`` table None when the file
+    left a Fuzzy-PI key out). ``fields`` are the file's values as validated (MFs as ``(name,
+    kind, points)``, the Fuzzy-PI keys it left out holding the paper's values), what
+    :meth:`replace` and :attr:`text` read; ``missing_pi`` the keys the file left out;
+    ``source`` where it was read from (for messages). Two are equal when their fields are.
     """
 
-    n: int
-    t: int
-    mfs0: tuple
-    mfs1: tuple
-    a: tuple
-    b: tuple
-    c: tuple
-    kp: float = 2000.0
-    ki: float = 0.1
-    ymax: float = 180.0
-    vmin: float = -0.2
-    vmax: float = 0.2
-    #: Fuzzy-PI parameters a spec file left out (they then hold the paper's values); not part
-    #: of the controller's identity. :meth:`require_pi` refuses them for a Fuzzy-PI design.
-    missing_pi: tuple = dataclasses.field(default=(), compare=False, repr=False)
-    #: Where the spec was read from ("" when built in Python); for messages only.
-    source: str = dataclasses.field(default="", compare=False, repr=False)
+    system: FuzzySystem
+    fields: dict
+    missing_pi: tuple = ()
+    source: str = ""
 
-    def __post_init__(self):
-        set_ = lambda k, v: object.__setattr__(self, k, v)
-        set_("n", check_int("n", self.n, *N_RANGE))
-        set_("t", check_int("t", self.t, *T_RANGE))
-        for idx in (0, 1):
-            field = f"mfs{idx}"
-            mfs = getattr(self, field)
-            if isinstance(mfs, (str, bytes)) or not hasattr(mfs, "__len__"):
-                raise TypeError(f"input{idx} must be a sequence of membership functions "
-                                f"([[input{idx}]] tables), not {mfs!r}")
-            if not F_RANGE[0] <= len(mfs) <= F_RANGE[1]:
-                raise ValueError(f"input{idx} must hold {F_RANGE[0]}..{F_RANGE[1]} membership "
-                                 f"functions, not {len(mfs)}")
-            mfs = tuple(_mf_from_any(mf, f"input{idx}[{j}]") for j, mf in enumerate(mfs))
-            seen = {}
-            for j, mf in enumerate(mfs):
-                if mf.name and mf.name in seen:
-                    raise ValueError(f"input{idx}: membership function names must be unique "
-                                     f"(or empty); {mf.name!r} names input{idx}[{seen[mf.name]}]"
-                                     f" and input{idx}[{j}]")
-                seen.setdefault(mf.name, j)
-            set_(field, mfs)
-            self._check_grid(field, mfs)
-        shape = (len(self.mfs0), len(self.mfs1))
-        for name in ("a", "b", "c"):
-            table = getattr(self, name)
-            self._check_table(name, table, shape)
-            try:
-                arr = np.asarray(table, dtype=np.float64)
-            except (TypeError, ValueError):
-                raise TypeError(f"rules.{name.upper()} must be a table of numbers") from None
-            if arr.ndim == 2 and any(isinstance(v, (bool, np.bool_))
-                                     for row in table for v in row):
-                raise TypeError(f"rules.{name.upper()} must be a table of numbers, not booleans")
-            if arr.shape != shape:
-                raise ValueError(f"rules.{name.upper()} must be {shape[0]} x {shape[1]} "
-                                 f"(F0 MFs of x0 by F1 MFs of x1), not "
-                                 f"{' x '.join(map(str, arr.shape)) or 'a scalar'}")
-            bad = ~np.isfinite(arr) | (arr <= -1.0) | (arr >= 1.0)
-            if bad.any():
-                l, k = map(int, np.argwhere(bad)[0])
-                raise ValueError(f"rules.{name.upper()}[{l}][{k}] must be in (-1, 1), "
-                                 f"not {arr[l, k]}")
-            set_(name, tuple(tuple(float(v) for v in row) for row in arr))
-        set_("kp", check_real("kp", self.kp, 0.0, 65536.0, hi_open=True))
-        set_("ki", check_real("ki", self.ki, 0.0, 65536.0, hi_open=True))
-        set_("ymax", check_real("ymax", self.ymax, 0.0, float(2 ** 20), lo_open=True))
-        set_("vmin", check_real("vmin", self.vmin, -1024.0, 0.0, lo_open=True))
-        set_("vmax", check_real("vmax", self.vmax, 0.0, 1024.0, hi_open=True))
-        if not self.vmin < self.vmax:
-            raise ValueError(f"vmin must be below vmax, not vmin={self.vmin}, vmax={self.vmax}")
-        where = f"{self.source}: " if self.source else ""
-        gaps = self.coverage_gaps()
-        if gaps:
-            text = "; ".join(f"input{i} on " + (f"x = {lo:g}" if lo == hi else
-                                                 f"({lo:g}, {hi:g})") for i, lo, hi in gaps)
-            warnings.warn(f"{where}membership functions leave gaps in [-1, 1) ({text}); there "
-                          f"the rule strengths sum to 0 and the TS-FIM outputs 0", SpecWarning,
-                          stacklevel=3)
-        else:
-            qgaps = self.quantised_gaps()
-            if qgaps:
-                text = ", ".join(f"input{i} x = {x:g}" for i, x in qgaps)
-                warnings.warn(f"{where}at N = {self.n} every membership degree of an input "
-                              f"rounds to 0 at the [sV.N] inputs {text}; there the rule "
-                              f"strengths sum to 0 and the TS-FIM outputs 0", SpecWarning,
-                              stacklevel=3)
+    def __eq__(self, other):
+        return isinstance(other, V1Controller) and self.text == other.text
 
-    @staticmethod
-    def _check_table(name, table, shape):
-        """Name the row or entry of a rule table that is ragged or not a number."""
-        key = f"rules.{name.upper()}"
-        if isinstance(table, np.ndarray) or not isinstance(table, (list, tuple)):
-            return          # arrays and scalars: the shape check below says what is wrong
-        rows = [r for r in table if isinstance(r, (list, tuple, np.ndarray))]
-        if len(rows) != len(table):
-            return
-        for l, row in enumerate(table):
-            for k, v in enumerate(row):
-                if isinstance(v, str):
-                    raise TypeError(f"{key}[{l}][{k}] must be a number, not the string {v!r} "
-                                    f"(write it without quotes)")
-                if isinstance(v, (list, tuple, dict)) or v is None:
-                    raise TypeError(f"{key}[{l}][{k}] must be a number, not {v!r}")
-        lengths = [len(r) for r in table]
-        if len(table) == shape[0] and len(set(lengths)) > 1:
-            l = next(j for j, n in enumerate(lengths) if n != shape[1])
-            raise ValueError(f"{key} row {l} has {lengths[l]} "
-                             f"entr{'y' if lengths[l] == 1 else 'ies'}, not {shape[1]} "
-                             f"(one per MF of x1); every row must have {shape[1]}")
+    def __getattr__(self, name):
+        """The file's fields as attributes: ``n``, ``t``, ``mfs0``, ``mfs1``, ``a``, ``b``,
+        ``c``, ``kp`` ... ``vmax``."""
+        fields = self.__dict__.get("fields", {})
+        if name in fields:
+            return fields[name]
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    def __hash__(self):
+        return hash(self.text)
+
+    @property
+    def text(self) -> str:
+        """The canonical v1 TOML (what :func:`load_spec` reads back to an equal controller)."""
+        f = self.fields
+        lines = [f"n = {f['n']}", f"t = {f['t']}"] + \
+                [f"{k} = {f[k]!r}" for k in PI_KEYS] + [""]
+        for i in (0, 1):
+            for name, kind, points in f[f"mfs{i}"]:
+                pts = ", ".join(repr(p) for p in points)
+                lines += [f"[[input{i}]]", f"name = {json.dumps(name)}", f'kind = "{kind}"',
+                          f"points = [{pts}]", ""]
+        lines.append("[rules]")
+        for key in "abc":
+            rows = ",\n    ".join("[" + ", ".join(repr(v) for v in row) + "]"
+                                  for row in f[key])
+            lines.append(f"{key.upper()} = [\n    {rows},\n]")
+        return "\n".join(lines) + "\n"
+
+    def replace(self, **changes) -> "V1Controller":
+        """The controller with some fields changed (``n``, ``t``, ``mfs0`` ... ``vmax``),
+        validated again."""
+        return v1_controller(**(self.fields | changes), missing_pi=self.missing_pi,
+                             source=self.source)
 
     def require_pi(self, design: str = "a Fuzzy-PI design", keys=PI_KEYS) -> None:
-        """Raise ValueError when a spec file left out Fuzzy-PI parameters ``design`` needs."""
+        """Raise ValueError when the file left out Fuzzy-PI parameters ``design`` needs."""
         missing = [k for k in keys if k in self.missing_pi]
         if not missing:
             return
         where = f"spec file {self.source!r}: " if self.source else ""
-        paper = ", ".join(f"{k} = {_PAPER_PI[k]:g}" for k in keys)
+        paper = ", ".join(f"{k} = {PAPER_PI[k]:g}" for k in keys)
         raise ValueError(f"{where}{design} needs {', '.join(keys)}; missing: "
                          f"{', '.join(missing)}. Give them, or add pi_defaults = \"paper\" to "
                          f"take the paper's ({paper})")
 
-    def _check_grid(self, field, mfs):
-        scale = 1 << self.t
-        limit = 1 << (2 * self.t)   # [sW.T], W = 2T + 1: integers in [-2^2T, 2^2T - 1]
-        for j, mf in enumerate(mfs):
-            for p in mf.points:
-                k = p * scale
-                if k != math.floor(k):
-                    raise ValueError(f"input{field[-1]}[{j}] ({mf.name or mf.kind}): breakpoint "
-                                     f"{p} is not a multiple of 2^-{self.t} (T = {self.t}); "
-                                     f"it is not representable in [s{2 * self.t + 1}.{self.t}]")
-                if not -limit <= k <= limit - 1:
-                    raise ValueError(f"input{field[-1]}[{j}] ({mf.name or mf.kind}): breakpoint "
-                                     f"{p} is outside [s{2 * self.t + 1}.{self.t}], i.e. "
-                                     f"[{-limit / scale}, {(limit - 1) / scale}]")
-
-    # -- derived --------------------------------------------------------------------------
-    @property
-    def f0(self) -> int:
-        return len(self.mfs0)
-
-    @property
-    def f1(self) -> int:
-        return len(self.mfs1)
-
-    @property
-    def rules(self) -> int:
-        return self.f0 * self.f1
-
-    def mfs(self, i):
-        """Membership functions of input ``i`` (0 or 1)."""
-        return (self.mfs0, self.mfs1)[i]
-
-    def coefficients(self):
-        """(A, B, C) as float64 arrays of shape (F0, F1)."""
-        return tuple(np.array(getattr(self, k), dtype=np.float64) for k in "abc")
-
-    def coverage_gaps(self):
+    def coverage_gaps(self) -> list:
         """Sub-intervals of [-1, 1) where every MF of some input is 0, as (input, lo, hi)."""
         gaps = []
-        for i, mfs in enumerate((self.mfs0, self.mfs1)):
+        for i in (0, 1):
+            mfs = self.fields[f"mfs{i}"]
             # [-1, 1) must be inside the union of open supports, except at isolated points
             # where a neighbour reaches 1 (e.g. a triangle's feet meet the next one's centre).
-            points = sorted({-1.0, 1.0} | {p for mf in mfs for p in mf.points
-                                           if -1.0 <= p <= 1.0})
-            probes = []
-            for lo, hi in zip(points, points[1:]):
-                probes.append(("open", lo, hi, (lo + hi) / 2))
-            probes += [("point", p, p, p) for p in points if p < 1.0]
-            for what, lo, hi, x in probes:
-                if all(float(mf.evaluate(x)) == 0.0 for mf in mfs):
-                    gaps.append((i, lo, hi))
+            points = sorted({-1.0, 1.0} | {p for m in mfs for p in m[2] if -1.0 <= p <= 1.0})
+            probes = [(lo, hi, (lo + hi) / 2) for lo, hi in zip(points, points[1:])]
+            probes += [(p, p, p) for p in points if p < 1.0]
+            gaps += [(i, lo, hi) for lo, hi, x in probes
+                     if all(_degree(kind, p, x) == 0.0 for _, kind, p in mfs)]
         return gaps
 
-    def quantised_gaps(self, limit: int = 8):
+    def quantised_gaps(self, limit: int = 8) -> list:
         """Inputs x = X 2^-N in [-1, 1) where every MF of some input rounds to 0 at N bits.
 
         A membership degree rounds (half up) to 0 when it is below 2^-(N+1). This can happen
         next to a support's end even when the exact supports leave no gap. Returns up to
         ``limit`` tuples (input, x).
         """
-        half = Fraction(1, 1 << (self.n + 1))
-        scale = 1 << self.n
+        n = self.fields["n"]
+        half, scale = Fraction(1, 1 << (n + 1)), 1 << n
         found = []
-        for i, mfs in enumerate((self.mfs0, self.mfs1)):
-            # integer intervals of X where each MF rounds to at least one LSB
-            covered = []
-            for mf in mfs:
-                p = [Fraction(v) for v in mf.points]
-                if mf.kind == "rt":
-                    lo, hi = None, p[1] - (p[1] - p[0]) * half
-                elif mf.kind == "lt":
-                    lo, hi = p[0] + (p[1] - p[0]) * half, None
-                else:
-                    lo, hi = p[0] + (p[1] - p[0]) * half, p[2] - (p[2] - p[1]) * half
+        for i in (0, 1):
+            covered = []           # integer intervals of X where an MF rounds to >= 1 LSB
+            for _, kind, points in self.fields[f"mfs{i}"]:
+                p = [Fraction(v) for v in points]
+                lo = None if kind == "rt" else p[0] + (p[1] - p[0]) * half
+                hi = None if kind == "lt" else p[-1] - (p[-1] - p[-2]) * half
                 xlo = -scale if lo is None else max(-scale, math.ceil(lo * scale))
                 xhi = scale - 1 if hi is None else min(scale - 1, math.floor(hi * scale))
                 if xlo <= xhi:
                     covered.append((xlo, xhi))
-            covered.sort()
             nxt = -scale
-            for xlo, xhi in covered + [(scale, scale)]:
+            for xlo, xhi in sorted(covered) + [(scale, scale)]:
                 if xlo > nxt:
                     found += [(i, x / scale) for x in range(nxt, min(xlo, nxt + limit))]
                 nxt = max(nxt, xhi + 1)
@@ -432,7 +392,7 @@ class ControllerSpec:
                     break
         return found[:limit]
 
-    def consequent_excess(self):
+    def consequent_excess(self) -> list:
         """Rules whose consequent can leave vd's range [-1, 1 - 2^-N] where the rule is active.
 
         Interval analysis: over the box where MF l of x0 and MF k of x1 are positive (clipped
@@ -440,17 +400,17 @@ class ControllerSpec:
         a weighted mean of the consequents, so it can reach its limits (and saturate) only if
         some rule's does. Returns ``[(l, k, lo, hi, (x0 lo, x0 hi), (x1 lo, x1 hi)), ...]``.
         """
-        top = 1.0 - 2.0 ** -self.n
+        f = self.fields
+        top = 1.0 - 2.0 ** -f["n"]
+        box = [[(max(_support(kind, p)[0], -1.0), min(_support(kind, p)[1], 1.0))
+                for _, kind, p in f[f"mfs{i}"]] for i in (0, 1)]
         found = []
-        for l, mf0 in enumerate(self.mfs0):
-            b0 = (max(mf0.support()[0], -1.0), min(mf0.support()[1], 1.0))
-            for k, mf1 in enumerate(self.mfs1):
-                b1 = (max(mf1.support()[0], -1.0), min(mf1.support()[1], 1.0))
-                a, b, c = self.a[l][k], self.b[l][k], self.c[l][k]
+        for l, b0 in enumerate(box[0]):
+            for k, b1 in enumerate(box[1]):
+                a, b, c = f["a"][l][k], f["b"][l][k], f["c"][l][k]
                 values = [a * u + b * v + c for u in b0 for v in b1]
-                lo, hi = min(values), max(values)
-                if lo < -1.0 or hi > top:
-                    found.append((l, k, lo, hi, b0, b1))
+                if min(values) < -1.0 or max(values) > top:
+                    found.append((l, k, min(values), max(values), b0, b1))
         return found
 
     def warn_saturation(self) -> None:
@@ -459,65 +419,149 @@ class ControllerSpec:
         if not found:
             return
         l, k, lo, hi, b0, b1 = max(found, key=lambda r: max(r[3] - 1.0, -1.0 - r[2]))
-        names = [mf.name or f"MF{j}" for j, mf in enumerate(self.mfs0)], \
-            [mf.name or f"MF{j}" for j, mf in enumerate(self.mfs1)]
+        names = [[m[0] or f"MF{j}" for j, m in enumerate(self.fields[f"mfs{i}"])]
+                 for i in (0, 1)]
         where = f"{self.source}: " if self.source else ""
-        warnings.warn(f"{where}{len(found)} of {self.rules} rule consequents can leave vd's "
-                      f"range [-1, {1.0 - 2.0 ** -self.n!r}] (interval analysis), where vd then "
-                      f"saturates; e.g. rule [{l}][{k}] ({names[0][l]}, {names[1][k]}) spans [{lo:.4g}, {hi:.4g}] on x0 in [{b0[0]:g}, {b0[1]:g}], x1 in "
+        rules = len(names[0]) * len(names[1])
+        warnings.warn(f"{where}{len(found)} of {rules} rule consequents can leave vd's range "
+                      f"[-1, {1.0 - 2.0 ** -self.fields['n']!r}] (interval analysis), where vd "
+                      f"then saturates; e.g. rule [{l}][{k}] ({names[0][l]}, {names[1][k]}) "
+                      f"spans [{lo:.4g}, {hi:.4g}] on x0 in [{b0[0]:g}, {b0[1]:g}], x1 in "
                       f"[{b1[0]:g}, {b1[1]:g}]", SpecWarning, stacklevel=2)
 
-    def with_resolution(self, *, n=None, t=None) -> "ControllerSpec":
-        """The same controller at other resolutions (revalidated)."""
-        return dataclasses.replace(self, n=self.n if n is None else n,
-                                   t=self.t if t is None else t)
-
-    def replace(self, **changes) -> "ControllerSpec":
-        return dataclasses.replace(self, **changes)
-
-    def to_toml(self) -> str:
-        """TOML text that :func:`load_spec` reads back to an equal spec."""
-        lines = [f"n = {self.n}", f"t = {self.t}", f"kp = {self.kp!r}", f"ki = {self.ki!r}",
-                 f"ymax = {self.ymax!r}", f"vmin = {self.vmin!r}", f"vmax = {self.vmax!r}", ""]
-        for i, mfs in enumerate((self.mfs0, self.mfs1)):
-            for mf in mfs:
-                pts = ", ".join(repr(p) for p in mf.points)
-                lines += [f"[[input{i}]]", f"name = {json.dumps(mf.name)}",
-                          f'kind = "{mf.kind}"', f"points = [{pts}]", ""]
-        lines.append("[rules]")
-        for key in "abc":
-            rows = ",\n    ".join("[" + ", ".join(repr(v) for v in row) + "]"
-                                  for row in getattr(self, key))
-            lines.append(f"{key.upper()} = [\n    {rows},\n]")
-        return "\n".join(lines) + "\n"
+    def _warn_gaps(self) -> None:
+        where = f"{self.source}: " if self.source else ""
+        gaps = self.coverage_gaps()
+        if gaps:
+            text = "; ".join(f"input{i} on " + (f"x = {lo:g}" if lo == hi else
+                                                 f"({lo:g}, {hi:g})") for i, lo, hi in gaps)
+            warnings.warn(f"{where}membership functions leave gaps in [-1, 1) ({text}); there "
+                          f"the rule strengths sum to 0 and the TS-FIM outputs 0", SpecWarning,
+                          stacklevel=4)
+        elif qgaps := self.quantised_gaps():
+            text = ", ".join(f"input{i} x = {x:g}" for i, x in qgaps)
+            warnings.warn(f"{where}at N = {self.fields['n']} every membership degree of an "
+                          f"input rounds to 0 at the [sV.N] inputs {text}; there the rule "
+                          f"strengths sum to 0 and the TS-FIM outputs 0", SpecWarning,
+                          stacklevel=4)
 
 
-def paper_spec(*, n: int = 8, t: int = 4, kp: float = 2000.0, ki: float = 0.1,
-               ymax: float = 180.0, vmin: float = -0.2, vmax: float = 0.2) -> ControllerSpec:
-    """The controller of the paper as fixed by docs/spec.md §3, in v1 form (what a v1 file of
-    it loads to; the system is :func:`golden.general.convert.paper_controller`).
+def v1_controller(*, n, t, mfs0, mfs1, a, b, c, kp=2000.0, ki=0.1, ymax=180.0, vmin=-0.2,
+                  vmax=0.2, missing_pi=(), source="") -> V1Controller:
+    """A v1 controller (docs/spec.md §1-§3), validated as a v1 file is, in the system model.
+
+    Parameters
+    ----------
+    n, t : int
+        Fractional bits N of the signals (4..20) and T of the MF constants (2..12).
+    mfs0, mfs1 : sequence
+        The MFs of x0 and x1 (2..16 each): ``[[input<i>]]`` tables (``kind`` rt, lt or tri,
+        ``points``, ``name``) or :class:`golden.general.system.MF`; breakpoints strictly
+        increasing, on the 2^-T grid of [sW.T], W = 2T + 1.
+    a, b, c : table
+        Rule coefficients, F0 rows by F1 columns, each in (-1, 1): rule l F1 + k pairs MF l
+        of x0 with MF k of x1, consequent A x0 + B x1 + C.
+    kp, ki, ymax, vmin, vmax : float
+        The Fuzzy-PI gains (0 <= K < 65536), sensor range (0 < ymax <= 2^20) and actuator
+        limits (vmin <= 0 <= vmax, vmin < vmax, magnitudes below 1024).
+    missing_pi : tuple
+        The Fuzzy-PI keys the file left out (they hold the paper's values; the system then
+        has no ``fuzzypi`` table). ``source``: the file, for messages.
+    """
+    n, t = check_int("n", n, *N_RANGE), check_int("t", t, *T_RANGE)
+    mfs = (_input(0, mfs0, t), _input(1, mfs1, t))
+    shape = (len(mfs[0]), len(mfs[1]))
+    tables = {k: _table(k, v, shape) for k, v in (("a", a), ("b", b), ("c", c))}
+    pi = _pi(kp, ki, ymax, vmin, vmax)
+    system = grid_system(
+        n=n, t=t, a=tables["a"], b=tables["b"], c=tables["c"],
+        fuzzypi=None if missing_pi else dict(pi),
+        **{f"mfs{i}": tuple(MF(name=nm, kind=m[1], params=m[2])
+                            for nm, m in zip(_mf_names(ms), ms)) for i, ms in enumerate(mfs)})
+    v1 = V1Controller(system, dict(n=n, t=t, mfs0=mfs[0], mfs1=mfs[1], **tables, **pi),
+                      tuple(missing_pi), source)
+    v1._warn_gaps()
+    return v1
+
+
+def paper_controller(*, n: int = 8, t: int = 4, kp: float = 2000.0, ki: float = 0.1,
+                     ymax: float = 180.0, vmin: float = -0.2, vmax: float = 0.2) -> FuzzySystem:
+    """The controller of the paper (docs/spec.md §3) as a system (:func:`paper_v1` its v1
+    form), its ``fuzzypi`` table the given (validated as a v1 file's) or the paper's values.
 
     Seven MFs per input (LN MN SN ZZ SP MP LP, centres -0.75 .. 0.75 in steps of 0.25); LN is μRT
     (-0.75, -0.5), LP is μLT (0.5, 0.75), the others triangles from the previous centre to the
     next. Rule (l, k): A = B = 1/16, C = (c_l + c_k) / 2.
     """
+    return paper_v1(n=n, t=t, kp=kp, ki=ki, ymax=ymax, vmin=vmin, vmax=vmax).system
+
+
+def paper_v1(*, n: int = 8, t: int = 4, **pi) -> V1Controller:
+    """The paper's controller as the :class:`V1Controller` that ``specs/paper.toml`` loads to
+    (``pi``: kp, ki, ymax, vmin, vmax)."""
     c = PAPER_CENTRES
-    mfs = [MembershipFunction("rt", (c[0], c[1]), PAPER_MF_NAMES[0])]
-    mfs += [MembershipFunction("tri", (c[j - 1], c[j], c[j + 1]), PAPER_MF_NAMES[j])
+    mfs = [{"name": PAPER_MF_NAMES[0], "kind": "rt", "points": (c[0], c[1])}]
+    mfs += [{"name": PAPER_MF_NAMES[j], "kind": "tri", "points": (c[j - 1], c[j], c[j + 1])}
             for j in range(1, 6)]
-    mfs.append(MembershipFunction("lt", (c[5], c[6]), PAPER_MF_NAMES[6]))
+    mfs.append({"name": PAPER_MF_NAMES[6], "kind": "lt", "points": (c[5], c[6])})
     a = tuple(tuple(1 / 16 for _ in c) for _ in c)
     cc = tuple(tuple((cl + ck) / 2 for ck in c) for cl in c)
-    return ControllerSpec(n=n, t=t, mfs0=tuple(mfs), mfs1=tuple(mfs), a=a, b=a, c=cc,
-                          kp=kp, ki=ki, ymax=ymax, vmin=vmin, vmax=vmax)
+    return v1_controller(n=n, t=t, mfs0=mfs, mfs1=mfs, a=a, b=a, c=cc, **pi)
 
+
+def as_v1(system: FuzzySystem) -> V1Controller | None:
+    """The v1 controller that ``system`` is, or None when v1 cannot say it exactly.
+
+    Exactly v1: two inputs on [-1, 1] (no centre/scale other than the rule's 0 and 1) with
+    2..16 MFs each of kinds rt, lt, tri (strictly increasing points on the 2^-T grid), the full
+    grid of rules in row-major order (rule l*F1 + k = MF l of input 0 and k of input 1) with no
+    don't-care, negation or OR and weight 1, ``min``, ``wtaver``, one output on [-1, 1] that
+    every rule drives with coefficients in (-1, 1), declared on [-1, 1]. The input and output
+    names do not matter. ``fuzzypi`` gives kp..vmax (None: the paper's values, marked missing
+    as in a v1 file that leaves them out).
+    """
+    def unit(v):
+        return (v.lo, v.hi) == (-1.0, 1.0) and v.center in (None, 0.0) \
+            and v.scale in (None, 1.0)
+
+    if system.k != 2 or len(system.outputs) != 1 or system.tnorm != "min" \
+            or system.defuzz != "wtaver" or not unit(system.outputs[0]) \
+            or not all(map(unit, system.inputs)):
+        return None
+    f0, f1 = (len(inp.mfs) for inp in system.inputs)
+    if len(system.rules) != f0 * f1:
+        return None
+    table = [[[0.0] * f1 for _ in range(f0)] for _ in range(3)]
+    for g, r in enumerate(system.rules):
+        l, k = divmod(g, f1)
+        if r.antecedents != (l, k) or any(r.negated) or r.connective != "and" \
+                or r.weight != 1.0 or r.consequents[0] is None:
+            return None
+        for j in range(3):
+            table[j][l][k] = r.consequents[0][j]
+    pi = system.fuzzypi
+    try:
+        with warnings.catch_warnings():
+            # a coverage gap is as valid in v1 as in v2 (and warned about where it is loaded)
+            warnings.simplefilter("ignore")
+            return v1_controller(
+                n=system.n, t=system.t, a=table[0], b=table[1], c=table[2],
+                missing_pi=PI_KEYS if pi is None else (),
+                **({} if pi is None else {key: pi[key] for key in PI_KEYS}),
+                **{f"mfs{i}": inp.mfs for i, inp in enumerate(system.inputs)})
+    except (TypeError, ValueError):     # e.g. a kind, breakpoint or coefficient v1 refuses
+        return None
+
+
+# -- the file -------------------------------------------------------------------------------
 
 _TOP_KEYS = {"n", "t", "kp", "ki", "ymax", "vmin", "vmax", "pi_defaults", "input0", "input1",
              "rules"}
 
 
-def load_spec(path, *, n: int | None = None, t: int | None = None) -> ControllerSpec:
-    """Read a spec from a TOML file; ``n``/``t`` override the file's values."""
+def load_spec(path, *, n: int | None = None, t: int | None = None) -> V1Controller:
+    """Read a v1 spec file into a :class:`V1Controller`; ``n``/``t`` override the file's
+    values."""
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text())
@@ -573,7 +617,7 @@ def load_spec(path, *, n: int | None = None, t: int | None = None) -> Controller
                              f"string {data[key]!r} (write it without quotes)")
     kwargs = {k: data[k] for k in PI_KEYS if k in data}
     missing = () if defaults == "paper" else tuple(k for k in PI_KEYS if k not in data)
-    return ControllerSpec(n=data["n"] if n is None else n, t=data["t"] if t is None else t,
-                          mfs0=tuple(data["input0"]), mfs1=tuple(data["input1"]),
-                          a=rules["A"], b=rules["B"], c=rules["C"], missing_pi=missing,
-                          source=str(path), **kwargs)
+    return v1_controller(n=data["n"] if n is None else n, t=data["t"] if t is None else t,
+                         mfs0=tuple(data["input0"]), mfs1=tuple(data["input1"]),
+                         a=rules["A"], b=rules["B"], c=rules["C"], missing_pi=missing,
+                         source=str(path), **kwargs)

@@ -147,7 +147,7 @@ class FuzzyPI(ControllerParts, wiring.Component):
     ----------
     plan : GeneralControllerPlan
         ``make_system_plan(system)`` of a system with two inputs and one output (a v1 spec
-        through :func:`golden.general.convert.from_controller`; docs/fuzzypi.md).
+        through :func:`golden.spec.load_spec`; docs/fuzzypi.md).
     arch : str
         ``"oneshot"`` or ``"pipeline"``.
     stages : tuple of str, optional

@@ -29,7 +29,7 @@ f2fp          ``f2fp_n<N>``                       f -> value
 ============  ==================================  =============================================
 
 Every controller is one system model (:class:`golden.general.system.FuzzySystem`): the paper's
-controller and a v1 file through :func:`golden.general.convert.from_controller`, a v2 file
+controller and a v1 file through :func:`golden.spec.load_spec`, a v2 file
 (``version = 2``), an imported ``.fis``/``.fll``; one machine builds it
 (:class:`hdl_gen.general.GeneralTSFIM`). ``<h>`` hashes the file's canonical TOML (v1: the v1
 text, v2: ``golden.general.spec_toml.to_toml``); ``<arch>`` is ``os``, ``p`` or the cuts
@@ -65,11 +65,11 @@ from amaranth.lib import wiring
 
 from golden.formats import Q
 from golden.validate import check_int
-from golden.general.convert import from_controller, load_controller
+from golden.general.convert import load_controller
 from golden.general.spec_toml import to_toml
 from golden.general.system import FuzzySystem
 from golden.setpoints import TORQUE_LIMITS_NM, joint_specs
-from golden.spec import N_RANGE, PI_KEYS, T_RANGE, ControllerSpec, paper_spec
+from golden.spec import N_RANGE, PI_KEYS, T_RANGE, V1Controller, paper_v1
 
 from . import __version__
 from .quotient import DIVIDERS
@@ -313,17 +313,17 @@ def _check_resolution(n, t):
 
 def _v1_source(v1) -> _Source:
     v1.warn_saturation()
-    return _Source(from_controller(v1), "binary32", v1.to_toml(),
-                   v1 == paper_spec(n=v1.n, t=v1.t), v1)
+    return _Source(v1.system, "binary32", v1.text,
+                   v1 == paper_v1(n=v1.system.n, t=v1.system.t), v1)
 
 
 def _source(spec, n, t) -> _Source:
-    """The :class:`_Source` of ``spec`` (None: the paper's controller; a ControllerSpec; a
+    """The :class:`_Source` of ``spec`` (None: the paper's controller; a V1Controller; a
     FuzzySystem; a v1 or v2 TOML file; :func:`golden.general.convert.load_controller`) at
     resolution ``n``, ``t`` (None: the spec's)."""
     n, t = _check_resolution(n, t)
-    if spec is not None and not isinstance(spec, (str, Path, ControllerSpec, FuzzySystem)):
-        raise TypeError(f"spec must be None, a ControllerSpec, a FuzzySystem or a TOML file "
+    if spec is not None and not isinstance(spec, (str, Path, V1Controller, FuzzySystem)):
+        raise TypeError(f"spec must be None, a V1Controller, a FuzzySystem or a TOML file "
                         f"path, not {spec!r}")
     loaded = load_controller(spec, n=n, t=t)
     if loaded.v1 is not None:
@@ -340,7 +340,7 @@ def _joint_sources(spec, n, t) -> tuple:
         sources = tuple(_source(s, n, t) for s in spec)
         v1 = tuple(s.v1 for s in sources)
         # the paper's scenario spelt out joint by joint is the paper's (no _s<hash>)
-        paper = all(v1) and v1 == joint_specs(paper_spec(n=v1[0].n, t=v1[0].t))
+        paper = all(v1) and v1 == joint_specs(paper_v1(n=v1[0].system.n, t=v1[0].system.t))
         return tuple(dataclasses.replace(s, paper=paper) for s in sources)
     base = _source(spec, n, t)
     if base.v1 is not None:
@@ -795,7 +795,7 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
         binary32 units.
     n, t : int
         Resolutions N (4..20) and T (2..12). ``f2fp`` needs only ``n``; ``fdiv`` neither.
-    spec : None, ControllerSpec, FuzzySystem or path
+    spec : None, V1Controller, FuzzySystem or path
         The controller; None for the paper's controller (docs/spec.md §3); a v1 or v2 TOML file
         or object, loaded into the one system model. ``n``/``t`` override its
         resolutions. For fuzzypi3 one spec (used for the three joints with the torque limits

@@ -4,7 +4,7 @@ The bench reads the system on its own, from what the design was generated from: 
 controller at the N and T of ``TB_N``/``TB_T`` when ``TB_SPEC`` is empty, else the file
 ``TB_SPEC`` names (a v1 or v2 TOML spec, a MATLAB ``.fis`` or a fuzzylite ``.fll`` file,
 imported with its breakpoints rounded to the hardware's grid as ``--fis``/``--fll`` do), a v1
-controller through ``golden.general.convert.from_controller``. Its canonical TOML must equal
+controller through ``golden.spec.load_spec``. Its canonical TOML must equal
 the ``spec_toml`` of the generator's meta data, so the golden model and the hardware describe
 the same system. The output ports are named by docs/numerics.md §8 (``vd`` for one output,
 ``vd_<name>`` per output), independently of the generator, and must be exactly the meta's

@@ -83,11 +83,11 @@ def test_eval_round_trip(tmp_path):
 
 
 def test_eval_with_spec_file(tmp_path, capsys):
-    from golden.spec import paper_spec
+    from golden.spec import paper_v1
 
-    spec = paper_spec(n=8, t=4).replace(c=tuple((0.1,) * 7 for _ in range(7)))
+    spec = paper_v1(n=8, t=4).replace(c=tuple((0.1,) * 7 for _ in range(7)))
     path = tmp_path / "spec.toml"
-    path.write_text(spec.to_toml())
+    path.write_text(spec.text)
     src = tmp_path / "in.csv"
     src.write_text("x0,x1\n0,0\n")
     assert main(["eval", "--spec", str(path), "--in", str(src), "--out", "-"]) == 0

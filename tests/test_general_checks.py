@@ -14,7 +14,7 @@ from golden.general.plan import make_general_plan
 from golden.general.scaling import max_output_exponent, output_scales
 from golden.general.spec_toml import load_system, loads_system
 from golden.general.system import MF, FuzzySystem, Input, Output, Rule
-from golden.spec import ControllerSpec, MembershipFunction, SpecWarning, paper_spec
+from golden.spec import SpecWarning, paper_v1
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -187,16 +187,16 @@ def test_generate_refuses_in_one_line(tmp_path):
 # -- v1: MF names unique --------------------------------------------------------------------
 
 def test_v1_duplicate_mf_names_refused():
-    spec = paper_spec()
+    spec = paper_v1()
     mfs = list(spec.mfs1)
-    mfs[4] = MembershipFunction(mfs[4].kind, mfs[4].points, "ZZ")
+    mfs[4] = MF("ZZ", mfs[4].kind, mfs[4].points)
     with pytest.raises(ValueError) as info:
         spec.replace(mfs1=tuple(mfs))
     msg = str(info.value)
     assert msg == ("input1: membership function names must be unique (or empty); 'ZZ' names "
                    "input1[3] and input1[4]")
     # unnamed MFs stay allowed
-    unnamed = tuple(MembershipFunction(m.kind, m.points, "") for m in spec.mfs0)
+    unnamed = tuple(m._replace(name="") for m in spec.mfs0)
     assert spec.replace(mfs0=unnamed).mfs0 == unnamed
 
 

@@ -21,13 +21,12 @@ import pytest
 
 import golden.general.accuracy as accuracy
 import golden.general.model as gmodel
-from golden.general.convert import from_controller
 from golden.general.model import evaluate
 from golden.general.plan import StepPlan, make_general_plan
 from golden.general.reference import evaluate_float
 from golden.general.scaling import Scale, input_scale, output_scales
 from golden.general.system import MF, FuzzySystem, Input, Output, Rule
-from golden.spec import SpecWarning, paper_spec
+from golden.spec import SpecWarning, paper_v1
 
 RNG_SEED = 20261215
 
@@ -35,10 +34,10 @@ RNG_SEED = 20261215
 # -- systems --------------------------------------------------------------------------------
 
 def paper_system(n, t):
-    """The paper's controller and its v2 form (golden.general.convert.from_controller: inputs
+    """The paper's controller in v1 form and its system (golden.spec.paper_v1: inputs
     x0, x1 on [-1, 1], the grid as rules, the output vd declared [-1, 1])."""
-    spec = paper_spec(n=n, t=t)
-    return spec, from_controller(spec)
+    spec = paper_v1(n=n, t=t)
+    return spec, spec.system
 
 
 def sys_1d(n=8):
@@ -190,13 +189,12 @@ def ideal_mismatches(n, t, raw):
     """Samples where the v2 path (fixed divider) and the ideal quantiser
     (golden.general.reference.ideal_quantiser, exact rationals) differ on the paper's
     controller."""
-    from golden.general.convert import from_controller
     from golden.general.reference import ideal_quantiser
 
     spec, system = paper_system(n, t)
     plan = plan_of(system)
     v2 = evaluate(plan, raw)["vd"][:, 0]
-    return int(np.count_nonzero(ideal_quantiser(from_controller(spec), raw)[:, 0] != v2))
+    return int(np.count_nonzero(ideal_quantiser(spec.system, raw)[:, 0] != v2))
 
 
 def full_grid(n, k=2):
@@ -865,7 +863,6 @@ def test_paper_v2_binary32_is_the_exact_binary32_path(n, t):
     the exact-rational oracle of the binary32 path on its NUM, DEN; the fixed divider equals
     the ideal quantiser (golden.general.reference); and the two dividers differ on some samples
     (so a fixed quotient in the binary32 path would be caught)."""
-    from golden.general.convert import from_controller
     from golden.general.reference import ideal_quantiser
 
     spec, system = paper_system(n, t)
@@ -879,7 +876,7 @@ def test_paper_v2_binary32_is_the_exact_binary32_path(n, t):
     assert tr["vd"][:, 0].tolist() == want
     more = rng.integers(-(1 << n), 1 << n, size=(300000, 2))
     fixed = evaluate(plan, more)["vd"][:, 0]
-    assert np.array_equal(fixed, ideal_quantiser(from_controller(spec), more)[:, 0])
+    assert np.array_equal(fixed, ideal_quantiser(spec.system, more)[:, 0])
     assert np.count_nonzero(fixed != evaluate(plan, more, divider="binary32")["vd"][:, 0]) >= 1
 
 

@@ -16,12 +16,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from golden.general.convert import from_controller, load_controller, paper_controller, to_controller
+from golden.general.convert import load_controller
 from golden.general.random_system import random_grid_system, random_system
 from golden.general.scaling import output_scales
 from golden.general.spec_toml import is_v2, load_system, loads_system, rule_scale, to_toml
 from golden.general.system import MF, FuzzySystem, Input, Output, Rule
-from golden.spec import ControllerSpec, load_spec, paper_spec
+from golden.spec import as_v1, load_spec, paper_controller, paper_v1
 
 ROOT = Path(__file__).resolve().parent.parent
 SPECS = ROOT / "specs"
@@ -341,19 +341,19 @@ def test_examples_cover_the_features():
 
 def test_paper_v2_is_the_paper():
     paper = load_spec(SPECS / "paper.toml")
-    assert paper == paper_spec()
+    assert paper == paper_v1()
     v2 = load_system(SPECS / "paper_v2.toml")
     # the v1 form fixes its output's scale (1, centre 0: values beyond saturate, as in v1);
     # the v2 file leaves it to the scaling rule, which gives the same scale here
-    v1_form = from_controller(paper)
+    v1_form = paper.system
     assert v1_form.outputs[0].scale == 1.0 and v1_form.outputs[0].center == 0.0
     free = dataclasses.replace(v1_form, outputs=(dataclasses.replace(v1_form.outputs[0],
                                                                      center=None, scale=None),))
     assert v2 == free
     assert output_scales(v2) == output_scales(v1_form)
-    assert to_controller(v2) == paper
-    assert to_controller(from_controller(paper)) == paper
-    # the generated file is what from_controller + to_toml write today
+    assert as_v1(v2) == paper
+    assert as_v1(paper.system) == paper
+    # the generated file is what to_toml writes of the v1 form today
     body = (SPECS / "paper_v2.toml").read_text()
     assert body.endswith(to_toml(free))
     assert v2.fuzzypi == {"kp": 2000.0, "ki": 0.1, "ymax": 180.0, "vmin": -0.2, "vmax": 0.2}
@@ -365,20 +365,20 @@ def test_load_controller_reads_a_v1_file_into_its_system():
     for name in ("paper", "example_5x3"):
         got = load_controller(SPECS / f"{name}.toml")
         v1 = load_spec(SPECS / f"{name}.toml")
-        assert got.system == from_controller(v1) and got.divider == "binary32"
+        assert got.system == v1.system and got.divider == "binary32"
     assert load_controller(SPECS / "paper.toml", n=12).system.n == 12
 
 
 @pytest.mark.parametrize("seed", range(10))
-def test_to_controller_random_v1(seed):
+def test_as_v1_random(seed):
     system = random_grid_system(seed)
-    spec = to_controller(system)
-    assert spec is not None and from_controller(spec) == system
-    assert to_controller(from_controller(spec)) == spec
+    spec = as_v1(system)
+    assert spec is not None and spec.system == system
+    assert as_v1(spec.system) == spec
 
 
 def _paper_system():
-    return from_controller(paper_spec())
+    return paper_v1().system
 
 
 @pytest.mark.parametrize("change", [
@@ -409,21 +409,21 @@ def _paper_system():
     lambda s: s.__class__(**{**_fields(s), "rules": (Rule((0, 0), ((1.0, 0.0, 0.0),)),)
                              + s.rules[1:]}),
 ])
-def test_to_controller_refuses_what_v1_cannot_say(change):
-    assert to_controller(change(_paper_system())) is None
+def test_as_v1_refuses_what_v1_cannot_say(change):
+    assert as_v1(change(_paper_system())) is None
 
 
-def test_to_controller_refuses_shapes():
+def test_as_v1_refuses_shapes():
     one = FuzzySystem(n=8, t=4, inputs=(Input("x", -1.0, 1.0, (MF("a", "rt", (0.0, 0.5)),
                                                                MF("b", "lt", (0.0, 0.5)))),),
                       outputs=(Output("vd", -1.0, 1.0),),
                       rules=(Rule((0,), ((0.0, 0.0),)), Rule((1,), ((0.0, 0.5),))))
-    assert to_controller(one) is None
+    assert as_v1(one) is None
     s = _paper_system()
     two_out = FuzzySystem(n=s.n, t=s.t, inputs=s.inputs,
                           outputs=(Output("vd", -1.0, 1.0), Output("w", -1.0, 1.0)),
                           rules=tuple(Rule(r.antecedents, r.consequents * 2) for r in s.rules))
-    assert to_controller(two_out) is None
+    assert as_v1(two_out) is None
 
 
 def _fields(s):
@@ -431,27 +431,27 @@ def _fields(s):
             "tnorm": s.tnorm, "defuzz": s.defuzz, "name": s.name, "fuzzypi": s.fuzzypi}
 
 
-def test_from_controller_unnamed_mfs():
-    p = paper_spec()
-    unnamed = p.replace(mfs0=tuple(m.__class__(m.kind, m.points, "") for m in p.mfs0))
-    s = from_controller(unnamed)
+def test_v1_unnamed_mfs():
+    p = paper_v1()
+    unnamed = p.replace(mfs0=tuple(m._replace(name="") for m in p.mfs0))
+    s = unnamed.system
     assert [m.name for m in s.inputs[0].mfs] == [f"MF{j}" for j in range(7)]
     assert [m.name for m in s.inputs[1].mfs] == ["LN", "MN", "SN", "ZZ", "SP", "MP", "LP"]
     assert loads_system(to_toml(s)) == s
-    back = to_controller(s)
+    back = as_v1(s)
     assert back is not None and back.a == p.a and back.mfs1 == p.mfs1
 
 
-def test_from_controller_missing_pi(tmp_path):
+def test_v1_missing_pi(tmp_path):
     text = (SPECS / "paper.toml").read_text()
     for key in ("kp", "ki", "ymax", "vmin", "vmax"):
         text = "\n".join(line for line in text.split("\n") if not line.startswith(f"{key} ="))
     path = tmp_path / "nopi.toml"
     path.write_text(text)
     spec = load_spec(path)
-    s = from_controller(spec)
+    s = spec.system
     assert s.fuzzypi is None and "[fuzzypi]" not in to_toml(s)
-    back = to_controller(s)
+    back = as_v1(s)
     assert back == spec and set(back.missing_pi) == {"kp", "ki", "ymax", "vmin", "vmax"}
 
 
@@ -557,7 +557,6 @@ def test_paper_v2_model_is_the_ideal_quantiser():
     constants are exact."""
     from golden.general.model import evaluate
     from golden.general.plan import make_general_plan
-    from golden.general.convert import from_controller
     from golden.general.reference import ideal_quantiser
 
     n = 8
@@ -565,7 +564,7 @@ def test_paper_v2_model_is_the_ideal_quantiser():
     a, b = (m.ravel() for m in np.meshgrid(r, r, indexing="ij"))
     v2 = evaluate(make_general_plan(load_system(SPECS / "paper_v2.toml")),
                   np.column_stack([a, b]))["vd"][:, 0]
-    ideal = ideal_quantiser(from_controller(paper_spec(n=n, t=4)), np.column_stack([a, b]))
+    ideal = ideal_quantiser(paper_v1(n=n, t=4).system, np.column_stack([a, b]))
     assert np.array_equal(ideal[:, 0], v2)
 
 
@@ -715,7 +714,7 @@ def _grid_text(body=None, *, header=None):
 def test_grid_short_form():
     s = loads_system(_grid_text())
     assert s == load_system(SPECS / "paper_v2.toml")
-    assert to_controller(s) == paper_spec()
+    assert as_v1(s) == paper_v1()
     both = loads_system(_grid_text() + '[[rules]]\nif = ["*", "*"]\nweight = 0.25\n'
                                        'then = { vd = 0.5 }\n')
     assert len(both.rules) == 50 and both.rules[:49] == s.rules

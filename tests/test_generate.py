@@ -9,8 +9,7 @@ import pytest
 from amaranth.sim import Simulator
 
 import hdl_gen
-from golden.spec import paper_spec
-from golden.general.convert import to_controller
+from golden.spec import as_v1, paper_v1
 from golden.general.random_system import random_grid_system
 from golden.float32 import fdiv, fp2f
 from hdl_gen.float32 import FDiv
@@ -84,12 +83,12 @@ def test_meta(p16):
 
 
 def test_custom_spec_file_and_stages(tmp_path):
-    spec = to_controller(random_grid_system(51, n=7, t=5))
+    spec = as_v1(random_grid_system(51, n=7, t=5))
     path = tmp_path / "ctl.toml"
-    path.write_text(spec.to_toml())
+    path.write_text(spec.text)
     g = build("tsfimm", "oneshot", spec=str(path), stages=("in", "wm", "out"))
     assert re.fullmatch(r"tsfimm_in_wm_out_n7_t5_s[0-9a-f]{8}", g.name)
-    assert g.meta["latency"] == 3 and g.meta["parameters"]["rules"] == spec.f0 * spec.f1
+    assert g.meta["latency"] == 3 and g.meta["parameters"]["rules"] == len(spec.mfs0) * len(spec.mfs1)
     assert build("tsfimm", spec=spec, n=7, t=5, stages="in,wm,out").name == g.name
     # explicit stages equal to an architecture's give that architecture's name
     assert build("tsfimm", n=8, t=4, stages=("out",)).name == "tsfimm_os_n8_t4"
@@ -187,7 +186,7 @@ def test_name_replaces_the_module_and_file_name(tmp_path, os8):
 
 
 def test_name_is_stable_across_retuned_constants():
-    spec = to_controller(random_grid_system(53, n=7, t=5))
+    spec = as_v1(random_grid_system(53, n=7, t=5))
     retuned = spec.replace(c=tuple(tuple(v / 2 for v in row) for row in spec.c))
     default = [build("tsfimm", spec=s).name for s in (spec, retuned)]
     assert default[0] != default[1]                       # the hash changes ...
@@ -237,7 +236,7 @@ def test_options_a_design_does_not_take(design, kw, message):
 def test_fuzzypi3_one_spec_is_the_scenarios_three_joints():
     from golden.setpoints import TORQUE_LIMITS_NM, joint_specs
 
-    base = paper_spec(n=6, t=3)
+    base = paper_v1(n=6, t=3)
     specs = joint_specs(base)
     assert [(s.vmin, s.vmax) for s in specs] == [tuple(lim) for lim in TORQUE_LIMITS_NM]
     one, three = build("fuzzypi3", n=6, t=3), build("fuzzypi3", spec=list(specs))
@@ -282,10 +281,10 @@ def test_waivers_are_needed():
     assert {"WIDTHEXPAND", "UNUSEDSIGNAL", "PROCASSINIT"} <= found
 
 
-@pytest.mark.parametrize("spec", [paper_spec(n=16, t=10),
-                                  to_controller(random_grid_system(52, n=9, t=7))],
+@pytest.mark.parametrize("spec", [paper_v1(n=16, t=10),
+                                  as_v1(random_grid_system(52, n=9, t=7))],
                          ids=["paper_n16_t10", "random_n9_t7"])
 def test_only_the_wm_products_are_multipliers(spec):
     # slopes and coefficients are shift-add: the netlist's only `*` are the F0·F1 WM-g
     g = build("tsfimm", "pipeline", spec=spec)
-    assert g.verilog.count(" * ") == spec.f0 * spec.f1 == g.meta["multipliers"]
+    assert g.verilog.count(" * ") == len(spec.mfs0) * len(spec.mfs1) == g.meta["multipliers"]

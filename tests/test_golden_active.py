@@ -8,13 +8,13 @@ import warnings
 import numpy as np
 import pytest
 
-from golden.spec import paper_spec
+from golden.general.system import MF
+from golden.spec import SpecWarning, as_v1, paper_v1, v1_controller
 from golden.general.active import active_cells, active_violation
-from golden.general.convert import controller_plan, from_controller, to_controller
+from golden.general.convert import controller_plan
 from golden.general.plan import make_general_plan
 from golden.general.random_system import random_active_grid_system, random_grid_system
 from golden.general.model import degree, evaluate_pair
-from golden.spec import ControllerSpec, MembershipFunction, SpecWarning
 
 
 def _all_pairs(plan):
@@ -32,24 +32,24 @@ def _most_nonzero(plan):
 
 @pytest.mark.parametrize("t", [4, 10])
 def test_paper_holds_n8(t):
-    spec = paper_spec(n=8, t=t)
-    plan = controller_plan(from_controller(spec))
+    spec = paper_v1(n=8, t=t)
+    plan = controller_plan(spec.system)
     assert _most_nonzero(plan) == 2 and active_violation(plan) is None
 
 
 def _paper_with(mfs0):
-    base = paper_spec(n=8, t=4)
+    base = paper_v1(n=8, t=4)
     f0 = len(mfs0)
-    rows = lambda v: tuple(tuple(v for _ in range(base.f1)) for _ in range(f0))
+    rows = lambda v: tuple(tuple(v for _ in range(len(base.mfs1))) for _ in range(f0))
     return base.replace(mfs0=tuple(mfs0), a=rows(1 / 16), b=rows(1 / 16), c=rows(0.0))
 
 
 def test_three_overlapping_mfs_are_refused_with_the_interval():
-    base = paper_spec(n=8, t=4)
+    base = paper_v1(n=8, t=4)
     mfs = list(base.mfs0)
     # SN widened to (-0.75, -0.25, 0): on (-0.75, -0.5) LN, MN and SN are all non-zero
-    mfs[2] = MembershipFunction("tri", (-0.75, -0.25, 0.0), "SN")
-    msg = active_violation(controller_plan(from_controller(_paper_with(mfs))))
+    mfs[2] = MF("SN", "tri", (-0.75, -0.25, 0.0))
+    msg = active_violation(controller_plan(_paper_with(mfs).system))
     assert msg is not None and "\n" not in msg
     assert "input 'x0'" in msg and "LN, MN, SN" in msg and "--rules all" in msg
     # the first raw input where the three overlap: just above -0.75
@@ -59,12 +59,12 @@ def test_three_overlapping_mfs_are_refused_with_the_interval():
 
 
 def test_overlap_on_input1_is_named():
-    base = paper_spec(n=8, t=4)
+    base = paper_v1(n=8, t=4)
     mfs = list(base.mfs1)
     # SP widened to (-0.25, 0.25, 0.75): SN, ZZ, SP overlap on (-0.25, 0) (the first such
     # interval; ZZ, SP, MP also overlap on (0.25, 0.5))
-    mfs[4] = MembershipFunction("tri", (-0.25, 0.25, 0.75), "SP")
-    msg = active_violation(controller_plan(from_controller(base.replace(mfs1=tuple(mfs)))))
+    mfs[4] = MF("SP", "tri", (-0.25, 0.25, 0.75))
+    msg = active_violation(controller_plan((base.replace(mfs1=tuple(mfs))).system))
     assert msg is not None and "input 'x1'" in msg and "SN, ZZ, SP" in msg
     assert "(x = -0.24609375)" in msg and "'x0'" not in msg
 
@@ -72,21 +72,21 @@ def test_overlap_on_input1_is_named():
 def test_touching_supports_are_allowed_and_outside_domain_ignored():
     # feet that only touch (open supports) are fine; a triple overlap beyond [-1, 1) is never
     # reached by an input and is not a violation
-    mfs = [MembershipFunction("rt", (-3.0, -2.0), "A"),
-           MembershipFunction("tri", (-3.0, -1.0, 0.0), "B"),
-           MembershipFunction("tri", (-2.5, 0.0, 1.0), "C"),
-           MembershipFunction("lt", (0.0, 1.0), "D")]
+    mfs = [MF("A", "rt", (-3.0, -2.0)),
+           MF("B", "tri", (-3.0, -1.0, 0.0)),
+           MF("C", "tri", (-2.5, 0.0, 1.0)),
+           MF("D", "lt", (0.0, 1.0))]
     # A, B, C overlap on (-2.5, -2): outside the domain. B and C on (-1, 0), C and D on (0, 1).
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        plan = controller_plan(from_controller(_paper_with(mfs)))
+        plan = controller_plan(_paper_with(mfs).system)
     assert active_violation(plan) is None
     assert _most_nonzero(plan) == 2
     # A's end moved into the domain: A = rt(-3, -0.5) overlaps B and C on (-1, -0.5)
-    mfs[0] = MembershipFunction("rt", (-3.0, -0.5), "A")
+    mfs[0] = MF("A", "rt", (-3.0, -0.5))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        plan = controller_plan(from_controller(_paper_with(mfs)))
+        plan = controller_plan(_paper_with(mfs).system)
     msg = active_violation(plan)
     # the first raw input of the domain, x = -1, is inside (-3, -0.5) of A's ramp
     assert msg is not None and "(x = -1.0)" in msg and "A, B, C" in msg
@@ -105,13 +105,13 @@ def test_random_active_specs_hold_and_random_specs_mostly_do_not():
 def test_gaps_give_zero():
     # a gap between two MFs of x0: no rule fires there, and the golden model gives the output's
     # MID, 0 (the output's range is [-1, 1]; the consequents reach 1.25, its scale is 2)
-    mfs = [MembershipFunction("rt", (-0.5, -0.25), "A"), MembershipFunction("lt", (0.25, 0.5), "B")]
+    mfs = [MF("A", "rt", (-0.5, -0.25)), MF("B", "lt", (0.25, 0.5))]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        base = paper_spec(n=8, t=4)
-        spec = ControllerSpec(n=8, t=4, mfs0=tuple(mfs), mfs1=base.mfs1,
+        base = paper_v1(n=8, t=4)
+        spec = v1_controller(n=8, t=4, mfs0=tuple(mfs), mfs1=base.mfs1,
                               a=[[0.5] * 7] * 2, b=[[0.25] * 7] * 2, c=[[0.5] * 7] * 2)
-        plan = controller_plan(from_controller(spec))
+        plan = controller_plan(spec.system)
     assert active_violation(plan) is None
     x0, x1 = _all_pairs(plan)
     got = evaluate_pair(plan, x0, x1, divider="binary32")
@@ -138,8 +138,8 @@ def test_cli_eval_and_mse_rules_active(tmp_path, capsys):
     # a spec with three overlapping MFs: one line, exit status 2
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        (tmp_path / "bad.toml").write_text(to_controller(random_grid_system(0, n=8, t=4))
-                                           .to_toml())
+        (tmp_path / "bad.toml").write_text(as_v1(random_grid_system(0, n=8, t=4))
+                                           .text)
     for cmd in (["eval", "--spec", str(tmp_path / "bad.toml"), "--in", str(src), "--out", "-"],
                 ["mse", "--spec", str(tmp_path / "bad.toml")]):
         assert main(cmd + ["--rules", "active"]) == 2

@@ -7,41 +7,41 @@ import warnings
 import numpy as np
 import pytest
 
-from golden.spec import paper_spec
+from golden.general.system import MF
+from golden.spec import SpecWarning, as_v1, paper_v1, v1_controller
 from golden.float32 import bits_to_float
-from golden.general.convert import controller_plan, from_controller, to_controller
+from golden.general.convert import controller_plan
 from golden.general.random_system import random_grid_system
 from golden.general.model import degree, evaluate_pair
 from golden.general.model import evaluate as evaluate_general
 from golden.quotient import binary32_quotient
 from golden.general.reference import evaluate_float, ideal_quantiser, mf_degree
-from golden.spec import ControllerSpec, MembershipFunction, SpecWarning
 
 
 def plan_of(spec, **kw):
     """The golden model's plan of a v1 spec (rounding warnings of random specs silenced)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        return controller_plan(from_controller(spec), **kw)
+        return controller_plan(spec.system, **kw)
 
 
 def reference_tsfim(spec, x0, x1):
     """The float64 system of ``spec`` at the points (x0, x1), broadcast."""
     x0, x1 = np.broadcast_arrays(np.asarray(x0, dtype=float), np.asarray(x1, dtype=float))
-    out = evaluate_float(from_controller(spec), np.column_stack([x0.ravel(), x1.ravel()]))
+    out = evaluate_float(spec.system, np.column_stack([x0.ravel(), x1.ravel()]))
     return out[:, 0].reshape(x0.shape)
 
 
 def ideal_pair(spec, x0, x1):
     """The ideal quantiser of ``spec`` at the raw points (x0, x1), broadcast."""
     x0, x1 = np.broadcast_arrays(np.asarray(x0), np.asarray(x1))
-    out = ideal_quantiser(from_controller(spec), np.column_stack([x0.ravel(), x1.ravel()]))
+    out = ideal_quantiser(spec.system, np.column_stack([x0.ravel(), x1.ravel()]))
     return out[:, 0].reshape(x0.shape)
 
 
 def mf_degrees(spec, x, *, input_index):
     """Float64 degrees (x.shape + (F,)) of every MF of one input."""
-    mfs = from_controller(spec).inputs[input_index].mfs
+    mfs = spec.system.inputs[input_index].mfs
     return np.stack([mf_degree(m, x) for m in mfs], axis=-1)
 
 
@@ -77,7 +77,7 @@ PAPER_NAMES = ("LN", "MN", "SN", "ZZ", "SP", "MP", "LP")
 
 def paper_mu(n, t, x):
     """Golden membership degrees of the paper's MFs at the real points x (exact on [sV.N])."""
-    plan = plan_of(paper_spec(n=n, t=t))
+    plan = plan_of(paper_v1(n=n, t=t))
     raw = np.array([round(v * 2**n) for v in x], dtype=np.int64)
     assert np.array_equal(raw / 2**n, np.asarray(x, dtype=np.float64))   # points are exact
     return memberships(plan, raw, input_index=0)
@@ -109,27 +109,27 @@ def test_paper_mf_values_at_breakpoints(n, t):
         expected = [int(HAND[x].get(name, 0.0) * 2**n) for name in PAPER_NAMES]
         assert row.tolist() == expected, (x, row.tolist(), expected)
     # the largest input, 1 - 2^-N: LP = 1 and nothing else
-    top = memberships(plan_of(paper_spec(n=n, t=t)), [2**n - 1], input_index=0)
+    top = memberships(plan_of(paper_v1(n=n, t=t)), [2**n - 1], input_index=0)
     assert top[0].tolist() == [0] * 6 + [2**n]
 
 
 def test_paper_mf_value_off_breakpoints():
     # N = 8: x = -179/256 (~ -0.7). LN = (d - x)/(d - c) = (-128 + 179)/64 = 51/64 -> 204/256;
     # MN = (x - a)/(m - a) = (-179 + 192)/64 = 13/64 -> 52/256 (exact: k is a power of two)
-    plan = plan_of(paper_spec(n=8, t=4))
+    plan = plan_of(paper_v1(n=8, t=4))
     assert memberships(plan, [-179], input_index=0)[0].tolist() == [204, 52, 0, 0, 0, 0, 0]
     assert memberships(plan, [-179], input_index=1)[0].tolist() == [204, 52, 0, 0, 0, 0, 0]
 
 
 def thirds_spec(**kw):
     """N = 8, T = 2, ramps of width 3 (0.75): the slope constant k is rounded."""
-    mfs = (MembershipFunction("rt", (-0.75, 0.0), "A"),
-           MembershipFunction("tri", (-0.75, 0.0, 0.5), "B"),
-           MembershipFunction("lt", (0.0, 0.5), "C"))
+    mfs = (MF("A", "rt", (-0.75, 0.0)),
+           MF("B", "tri", (-0.75, 0.0, 0.5)),
+           MF("C", "lt", (0.0, 0.5)))
     zero = tuple((0.0,) * 3 for _ in range(3))
     args = dict(n=8, t=2, mfs0=mfs, mfs1=mfs, a=zero, b=zero, c=zero)
     args.update(kw)
-    return ControllerSpec(**args)
+    return v1_controller(**args)
 
 
 def test_ramp_with_rounded_slope_constant():
@@ -174,7 +174,7 @@ def test_ramp_with_guard_bits():
 
 
 def test_rule_strength_is_min_and_rule_order():
-    plan = plan_of(paper_spec(n=8, t=4))
+    plan = plan_of(paper_v1(n=8, t=4))
     # x0 = -0.625 (LN .5, MN .5), x1 = 0.3125 (SP .75, MP .25)
     tr = trace(plan, [-160], [80])
     o = tr["o"][0].reshape(7, 7)
@@ -193,7 +193,7 @@ def test_paper_output_by_hand():
     # Z(MN,ZZ) = -0.625/16 + (-0.5 + 0)/2  = -0.2890625 = -1184 / 2^12
     # A = 128 * (-1696) + 128 * (-1184) = -368640 (units 2^-20), B = 256 (units 2^-8)
     # VD = (-0.4140625 - 0.2890625) / 2 = -0.3515625 = -90 / 2^8
-    plan = plan_of(paper_spec(n=8, t=4))
+    plan = plan_of(paper_v1(n=8, t=4))
     assert plan.outputs[0].zf == 12
     tr = trace(plan, [-160], [0])
     g_ln, g_mn = 0 * 7 + 3, 1 * 7 + 3
@@ -210,11 +210,11 @@ def test_paper_output_by_hand():
 def test_consequent_rounding_half_up():
     # N = 12, Aq = 3, Bq = 1 (odd): no common trailing zeros, zf = min(2N, N + 8) = 20,
     # z_shift = 4: Z = rhu(3 X0 + X1 + Cq 2^12, 4)
-    two = (MembershipFunction("rt", (-0.5, 0.5)), MembershipFunction("lt", (-0.5, 0.5)))
+    two = (MF("", "rt", (-0.5, 0.5)), MF("", "lt", (-0.5, 0.5)))
     a = ((3 / 4096, 0.0), (0.0, 0.0))
     b = ((1 / 4096, 0.0), (0.0, 0.0))
     c = ((0.0, 0.0), (0.0, 0.0))
-    plan = plan_of(ControllerSpec(n=12, t=2, mfs0=two, mfs1=two, a=a, b=b, c=c))
+    plan = plan_of(v1_controller(n=12, t=2, mfs0=two, mfs1=two, a=a, b=b, c=c))
     assert (plan.outputs[0].zf, plan.outputs[0].z_shift) == (20, 4)
     x0 = np.array([0, 0, 0, 0, 5, -5, 3, 0])
     x1 = np.array([8, -8, 24, -24, 0, 0, -1, 7])
@@ -226,7 +226,7 @@ def test_consequent_rounding_half_up():
 def test_output_scale_holds_consequents_beyond_one():
     full = tuple((0.9,) * 7 for _ in range(7))
     zero = tuple((0.0,) * 7 for _ in range(7))
-    spec = paper_spec(n=8, t=4).replace(a=full, b=full, c=zero)
+    spec = paper_v1(n=8, t=4).replace(a=full, b=full, c=zero)
     plan = plan_of(spec)
     # z reaches +-1.8 over the input box, but a v1 output keeps its unit scale (centre 0,
     # scale 1, docs/numerics.md §1) and saturates beyond it, as the v1 [sV.N] output:
@@ -238,10 +238,10 @@ def test_output_scale_holds_consequents_beyond_one():
 
 
 def test_zero_denominator_gives_zero():
-    gap = (MembershipFunction("rt", (-0.5, -0.25)), MembershipFunction("lt", (0.25, 0.5)))
+    gap = (MF("", "rt", (-0.5, -0.25)), MF("", "lt", (0.25, 0.5)))
     coef = ((0.5, 0.5), (0.5, 0.5))
     with pytest.warns(SpecWarning, match="gaps"):
-        spec = ControllerSpec(n=8, t=4, mfs0=gap, mfs1=gap, a=coef, b=coef, c=coef)
+        spec = v1_controller(n=8, t=4, mfs0=gap, mfs1=gap, a=coef, b=coef, c=coef)
     plan = plan_of(spec)
     tr = trace(plan, [0, 0, -256], [-256, 0, -256])
     assert tr["den"].tolist() == [0, 0, 256]
@@ -254,14 +254,14 @@ def test_zero_denominator_gives_zero():
 
 
 def test_trace_shapes_and_consistency():
-    spec = to_controller(random_grid_system(3, n=10, t=5))
+    spec = as_v1(random_grid_system(3, n=10, t=5))
     plan = plan_of(spec)
     rng = np.random.default_rng(0)
     x0 = rng.integers(-1024, 1024, 500)
     x1 = rng.integers(-1024, 1024, 500)
     tr = trace(plan, x0, x1)
-    s, r = 500, spec.f0 * spec.f1
-    assert tr["mu0"].shape == (s, spec.f0) and tr["mu1"].shape == (s, spec.f1)
+    s, r = 500, len(spec.mfs0) * len(spec.mfs1)
+    assert tr["mu0"].shape == (s, len(spec.mfs0)) and tr["mu1"].shape == (s, len(spec.mfs1))
     for key in ("o", "z", "wm"):
         assert tr[key].shape == (s, r)
     for key in ("num", "den", "a_f32", "b_f32", "q_f32", "vd"):
@@ -281,7 +281,7 @@ def test_trace_shapes_and_consistency():
 
 
 def test_evaluate_keeps_shape_and_blocks_agree():
-    plan = plan_of(paper_spec(n=12, t=8))
+    plan = plan_of(paper_v1(n=12, t=8))
     rng = np.random.default_rng(1)
     x0 = rng.integers(-4096, 4096, (300, 250))      # more samples than one internal block
     x1 = rng.integers(-4096, 4096, (300, 250))
@@ -293,7 +293,7 @@ def test_evaluate_keeps_shape_and_blocks_agree():
 @pytest.mark.parametrize("seed, n", [(0, 16), (1, 20), (2, 12), (3, 18), (4, 8)])
 def test_binary32_stages_against_numpy(seed, n):
     # FP2F, the division and F2FP of the model checked with numpy float32 as the oracle
-    spec = to_controller(random_grid_system(seed, n=n))
+    spec = as_v1(random_grid_system(seed, n=n))
     plan = plan_of(spec)
     rng = np.random.default_rng(seed)
     x0 = rng.integers(-(2**n), 2**n, 4000)
@@ -314,7 +314,7 @@ def test_binary32_stages_against_numpy(seed, n):
 
 def test_numerator_beyond_24_bits_is_rounded_by_fp2f():
     # N = 16: |A| reaches 2^36 units, so FP2F really rounds; check such samples exist
-    plan = plan_of(paper_spec(n=16, t=10))
+    plan = plan_of(paper_v1(n=16, t=10))
     rng = np.random.default_rng(5)
     tr = trace(plan, rng.integers(-(2**16), 2**16, 5000), rng.integers(-(2**16), 2**16, 5000))
     big = np.abs(tr["num"]) >= 2**24
@@ -325,7 +325,7 @@ def test_numerator_beyond_24_bits_is_rounded_by_fp2f():
 
 @pytest.mark.parametrize("n, t", [(8, 4), (10, 6), (12, 8), (14, 10), (16, 4), (20, 12)])
 def test_paper_controller_matches_ideal_quantiser(n, t):
-    spec = paper_spec(n=n, t=t)
+    spec = paper_v1(n=n, t=t)
     plan = plan_of(spec)
     g = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 6)))
     x0, x1 = np.meshgrid(g, g, indexing="ij")
@@ -343,7 +343,7 @@ def test_paper_controller_matches_ideal_quantiser(n, t):
 
 @pytest.mark.parametrize("seed", range(12))
 def test_random_specs_close_to_ideal_quantiser(seed):
-    spec = to_controller(random_grid_system(seed))
+    spec = as_v1(random_grid_system(seed))
     plan = plan_of(spec)
     n = spec.n
     rng = np.random.default_rng(seed)
@@ -368,7 +368,7 @@ def test_membership_within_half_lsb_of_exact(seed):
     # numerics.md: with k = ceil(...) and g = F - T + 2 bitlen(w) + 1 every ramp is the exact
     # rational degree rounded half up, so within half an LSB of the exact degree (the float64
     # degrees carry a rounding error of ~1e-16 relative)
-    spec = to_controller(random_grid_system(seed))
+    spec = as_v1(random_grid_system(seed))
     plan = plan_of(spec)
     n, m = spec.n, plan.m
     x = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 10)))
@@ -378,7 +378,7 @@ def test_membership_within_half_lsb_of_exact(seed):
 
 
 def test_input_validation():
-    plan = plan_of(paper_spec(n=8, t=4))
+    plan = plan_of(paper_v1(n=8, t=4))
     with pytest.raises(ValueError, match=r"raw inputs must be integers in \[-256, 255\]"):
         evaluate(plan, [256], [0])
     with pytest.raises(ValueError, match=r"raw inputs must be integers in \[-256, 255\]"):
@@ -386,7 +386,7 @@ def test_input_validation():
     with pytest.raises(TypeError, match="raw must be an integer array"):
         evaluate(plan, [0.5], [0])
     with pytest.raises(TypeError, match="plan must be the GeneralPlan of a system with two"):
-        evaluate(paper_spec(), [0], [0])
+        evaluate(paper_v1(), [0], [0])
     with pytest.raises(ValueError, match="same shape"):
         evaluate(plan, [0, 1], [0, 1, 2])
     with pytest.raises(ValueError, match=r"output must be an integer in \[0, 0\]"):
@@ -403,7 +403,7 @@ def test_membership_is_the_exact_ramp_rounded_half_up(seed):
     # exact integers: with x = X 2^-N and breakpoints P 2^-T,
     # 2^M (x - LO)/(HI - LO) = (X 2^T - LO 2^N) 2^(M-N) / (HI - LO),
     # rounded half up as floor((2 num + den) / (2 den)).
-    spec = to_controller(random_grid_system(100 + seed))
+    spec = as_v1(random_grid_system(100 + seed))
     plan = plan_of(spec)
     n, t, m = spec.n, spec.t, plan.m
     x = np.arange(-(2**n), 2**n, max(1, 2 ** (n - 11)), dtype=np.int64)
@@ -434,7 +434,7 @@ def test_membership_is_the_exact_ramp_rounded_half_up(seed):
 
 def test_f2fp_ties_inside_the_tsfim_round_up():
     # outputs that fall exactly half way between two LSBs, on both signs, round towards +inf
-    plan = plan_of(paper_spec(n=8, t=4))
+    plan = plan_of(paper_v1(n=8, t=4))
     x0, x1 = (a.ravel() for a in np.meshgrid(np.arange(-256, 256), np.arange(-256, 256, 4),
                                              indexing="ij"))
     tr = trace(plan, x0, x1)
@@ -445,7 +445,7 @@ def test_f2fp_ties_inside_the_tsfim_round_up():
 
 
 def test_empty_and_scalar_inputs():
-    plan = plan_of(paper_spec(n=8, t=4))
+    plan = plan_of(paper_v1(n=8, t=4))
     assert evaluate(plan, [], []).shape == (0,)
     assert trace(plan, [], [])["o"].shape == (0, 49)
     # x0 = x1 = 0: ZZ/ZZ only, z = 0
@@ -455,11 +455,11 @@ def test_empty_and_scalar_inputs():
 def test_wide_ramps_beyond_int64_products():
     # breakpoints far outside [-1, 1] (allowed by [sW.T]) make delta * k wider than 64 bits;
     # the degrees must still be the exact ramps rounded half up
-    mfs = (MembershipFunction("rt", (-2048.0, 1000.0)),
-           MembershipFunction("tri", (-2048.0, 0.0, 2047.0)),
-           MembershipFunction("lt", (-1.0, 2047.0)))
+    mfs = (MF("", "rt", (-2048.0, 1000.0)),
+           MF("", "tri", (-2048.0, 0.0, 2047.0)),
+           MF("", "lt", (-1.0, 2047.0)))
     coef = tuple((0.5,) * 3 for _ in range(3))
-    spec = ControllerSpec(n=20, t=12, mfs0=mfs, mfs1=mfs, a=coef, b=coef, c=coef)
+    spec = v1_controller(n=20, t=12, mfs0=mfs, mfs1=mfs, a=coef, b=coef, c=coef)
     plan = plan_of(spec)
     assert max(rp.product.width for mf in plan.inputs[0].mfs for rp in mf.sides) > 64
     m = plan.m

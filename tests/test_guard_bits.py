@@ -13,14 +13,13 @@ import numpy as np
 import pytest
 
 from golden.formats import Q
-from golden.general.convert import (controller_plan, from_controller, load_controller,
-                                    paper_controller, to_controller)
+from golden.general.convert import controller_plan, load_controller
 from golden.general.random_system import random_grid_system
 from golden.general.mse import mse_system
 from golden.general.spec_toml import is_v2, load_system
 from golden.mse import RATIO_LIMIT, TABLE_N, TABLE_T, mse_point
 from golden.plan import COEF_GUARD_BITS, MU_GUARD_BITS
-from golden.spec import load_spec, paper_spec
+from golden.spec import as_v1, load_spec, paper_controller, paper_v1
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 #: The shipped v1 specs (the v2 examples are checked by ``golden.general.mse`` below).
@@ -59,7 +58,7 @@ def _brute_mu_bits(spec, guard):
 
 def _brute_coef_bits(spec, guard):
     n = spec.n
-    vals = [Fraction(float(v)) for m in spec.coefficients() for v in np.ravel(m)]
+    vals = [Fraction(float(v)) for m in tuple(np.array(getattr(spec, k)) for k in "abc") for v in np.ravel(m)]
     for c in range(n, n + guard + 1):
         if all((v * (1 << c)).denominator == 1 for v in vals):
             return c
@@ -67,20 +66,20 @@ def _brute_coef_bits(spec, guard):
 
 
 def _small_cases():
-    out = [pytest.param(paper_spec(n=n, t=t), id=f"paper-n{n}-t{t}")
+    out = [pytest.param(paper_v1(n=n, t=t), id=f"paper-n{n}-t{t}")
            for n, t in [(4, 2), (6, 8), (8, 4), (8, 10), (9, 12)]]
-    out += [pytest.param(to_controller(random_grid_system(1000 + s, n=n, t=t)),
+    out += [pytest.param(as_v1(random_grid_system(1000 + s, n=n, t=t)),
                          id=f"random{s}-n{n}-t{t}")
             for s, (n, t) in enumerate([(4, 2), (5, 7), (6, 3), (7, 9), (8, 4), (9, 12)])]
     ex = load_spec(SPECS / "example_5x3.toml")
-    out += [pytest.param(ex.with_resolution(n=8, t=4), id="example-n8-t4"),
-            pytest.param(ex.with_resolution(n=5, t=9), id="example-n5-t9")]
+    out += [pytest.param(ex.replace(n=8, t=4), id="example-n8-t4"),
+            pytest.param(ex.replace(n=5, t=9), id="example-n5-t9")]
     return out
 
 
 @pytest.mark.parametrize("spec", _small_cases())
 def test_guard_bits_follow_the_rule(spec):
-    ts = controller_plan(from_controller(spec))
+    ts = controller_plan(spec.system)
     out = ts.outputs[0]
     n = spec.n
     m = _brute_mu_bits(spec, MU_GUARD_BITS)
@@ -92,9 +91,9 @@ def test_guard_bits_follow_the_rule(spec):
     assert all(rp.mu == ts.mu for inp in ts.inputs for mf in inp.mfs for rp in mf.sides)
     assert out.z_shift == n + cf - out.zf
     # the coefficients are the spec's rounded half up once to cf bits (rule g = l·F1 + k)
-    a, b, c = spec.coefficients()
+    a, b, c = tuple(np.array(getattr(spec, k)) for k in "abc")
     for g, tm in enumerate(out.terms):
-        l, k = divmod(g, spec.f1)
+        l, k = divmod(g, len(spec.mfs1))
         for got, real in zip((*tm.aq, tm.cq), (a[l, k], b[l, k], c[l, k])):
             e = Fraction(float(real)) * (1 << cf) + Fraction(1, 2)
             assert got == max(-(1 << cf), min((1 << cf) - 1, e.numerator // e.denominator))

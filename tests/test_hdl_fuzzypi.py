@@ -422,10 +422,6 @@ def run_controller(dut, inputs, outputs, count, extra):
     return got
 
 
-def paper_spec(**kw):
-    return paper_controller(**kw)
-
-
 def custom_spec(**kw):
     system = random_grid_system(7, n=12, t=4, f_range=(3, 5))
     return dataclasses.replace(system, fuzzypi=dict(system.fuzzypi, **kw))
@@ -434,10 +430,10 @@ def custom_spec(**kw):
 # (spec, arch, cycles): the one-shot tops simulate slowly (the whole datapath settles on every
 # input change), so they run fewer cycles
 CONTROLLER_CASES = [
-    pytest.param(paper_spec(n=8, t=10), "oneshot", 200, id="paper-n8-t10-oneshot"),
-    pytest.param(paper_spec(n=8, t=10), "pipeline", 300, id="paper-n8-t10-pipeline"),
-    pytest.param(paper_spec(n=16, t=10), "oneshot", 150, id="paper-n16-t10-oneshot"),
-    pytest.param(paper_spec(n=16, t=10), "pipeline", 300, id="paper-n16-t10-pipeline"),
+    pytest.param(paper_controller(n=8, t=10), "oneshot", 200, id="paper-n8-t10-oneshot"),
+    pytest.param(paper_controller(n=8, t=10), "pipeline", 300, id="paper-n8-t10-pipeline"),
+    pytest.param(paper_controller(n=16, t=10), "oneshot", 150, id="paper-n16-t10-oneshot"),
+    pytest.param(paper_controller(n=16, t=10), "pipeline", 300, id="paper-n16-t10-pipeline"),
     pytest.param(custom_spec(kp=3.0, ki=0.7, vmin=-0.5, vmax=0.3), "pipeline", 300,
                  id="custom-n12-t4-kp3-asym-pipeline"),
     pytest.param(custom_spec(kp=3.0, ki=0.7, vmin=0.0, vmax=0.3), "oneshot", 200,
@@ -469,7 +465,7 @@ def test_fuzzypi_against_golden(spec, arch, count):
 @pytest.mark.parametrize("stages,latency", STAGES_CASES)
 def test_fuzzypi_explicit_stages_against_golden(stages, latency):
     from hdl_gen.fuzzypi import FuzzyPI
-    plan = controller_system_plan(paper_spec(n=10, t=6))
+    plan = controller_system_plan(paper_controller(n=10, t=6))
     dut = FuzzyPI(plan=plan, arch="pipeline", stages=stages)
     assert dut.stages == stages
     assert dut.latency == latency

@@ -9,12 +9,11 @@ import numpy as np
 import pytest
 
 from golden import fuzzypi as golden_fuzzypi
-from golden.general.convert import controller_system_plan, from_controller, load_controller
+from golden.general.convert import controller_system_plan, load_controller
 from golden.general.spec_toml import load_system, loads_system, to_toml
 from golden.general.system import Output
 from golden.general.plan import make_system_plan
-from golden.spec import load_spec
-from golden import paper_controller
+from golden.spec import paper_controller
 from tests.test_hdl_fuzzypi import (controller_stimulus, expected_outputs, left_a_limit,
                                     run_controller)
 
@@ -51,7 +50,7 @@ def test_paper_v2_is_the_v1_fuzzypi(n, t, divider):
     assert {v1.im.vmin_q, v1.im.vmax_q} <= set(a["r"].tolist())
 
 
-def test_from_controller_gives_the_v1_constants():
+def test_paper_controller_gives_the_v1_constants():
     # by hand at N = 12: kp_q = 40·2^12, ki_q = rhu(0.3·4096 = 1228.8) = 1229, vmin_q =
     # rhu(-2867.2) = -2867, vmax_q = rhu(1638.4) = 1638; inputs and output of scale 1: the gains
     # shift by N, U = VD

@@ -18,11 +18,10 @@ import numpy as np
 import pytest
 
 from golden.formats import Q
-from golden.general.convert import (controller_plan, controller_system_plan, from_controller,
-                                    paper_controller, to_controller)
+from golden.general.convert import controller_plan, controller_system_plan
 from golden.general.random_system import random_grid_system
 from golden.plan import COEF_GUARD_BITS, MU_GUARD_BITS, Z_GUARD_BITS
-from golden.spec import SpecWarning, load_spec, paper_spec
+from golden.spec import SpecWarning, as_v1, load_spec, paper_controller, paper_v1
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 
@@ -34,13 +33,13 @@ FULL_2D_MAX_N = 8       # above this the 2-D checks use a subsample of each axis
 
 
 def cases():
-    out = [pytest.param(paper_spec(n=n, t=t), id=f"paper-n{n}-t{t}") for n, t in PAPER_NT]
-    out += [pytest.param(to_controller(random_grid_system(1000 + s, n=n, t=t)),
+    out = [pytest.param(paper_v1(n=n, t=t), id=f"paper-n{n}-t{t}") for n, t in PAPER_NT]
+    out += [pytest.param(as_v1(random_grid_system(1000 + s, n=n, t=t)),
                          id=f"random{s}-n{n}-t{t}")
             for s, n, t in RANDOM_CASES]
     ex = load_spec(SPECS / "example_5x3.toml")
     out += [pytest.param(ex, id="example-n12-t4"),
-            pytest.param(ex.with_resolution(n=5, t=9), id="example-n5-t9")]
+            pytest.param(ex.replace(n=5, t=9), id="example-n5-t9")]
     return out
 
 
@@ -75,7 +74,7 @@ def plan_of(spec):
     """The golden model's plan of a v1 spec (the general plan of its general form)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpecWarning)
-        return controller_plan(from_controller(spec))
+        return controller_plan(spec.system)
 
 
 def mfs(plan, i):
@@ -116,7 +115,7 @@ def test_plan_constants_follow_the_doc(spec):
     ts = plan_of(spec)
     n, t = spec.n, spec.t
     assert (ts.n, ts.t, ts.f, ts.k) == (n, t, max(n, t), 2)
-    assert tuple(len(mfs(ts, i)) for i in (0, 1)) == (spec.f0, spec.f1)
+    assert tuple(len(mfs(ts, i)) for i in (0, 1)) == (len(spec.mfs0), len(spec.mfs1))
     assert ts.x == Q(1, n, True) and ts.vd == Q(1, n, True)
     # M and cf: N plus guard bits (the rule is checked by brute force in test_guard_bits.py)
     m, cf = ts.mu.frac_bits, ts.coef.frac_bits
@@ -129,8 +128,8 @@ def test_plan_constants_follow_the_doc(spec):
     assert ts.mf_const.width == 2 * t + 1 and ts.mf_const.frac_bits == t
     f = ts.f
     for i in (0, 1):
-        assert len(mfs(ts, i)) == len(spec.mfs(i))
-        for mf, mfp in zip(spec.mfs(i), mfs(ts, i)):
+        assert len(mfs(ts, i)) == len((spec.mfs0, spec.mfs1)[i])
+        for mf, mfp in zip((spec.mfs0, spec.mfs1)[i], mfs(ts, i)):
             pts = tuple(int(Fraction(p) * (1 << t)) for p in mf.points)
             assert mfp.points == pts and mfp.kind == mf.kind
             if mf.kind == "rt":
@@ -146,11 +145,11 @@ def test_plan_constants_follow_the_doc(spec):
                 assert (r.g, r.k) == (g, -((-1 << (m + t - f + g)) // w))     # k = ceil(...)
                 assert r.delta.frac_bits == f and r.product.frac_bits == m + g
                 assert r.mu == ts.mu
-    a, b, c = spec.coefficients()
+    a, b, c = tuple(np.array(getattr(spec, k)) for k in "abc")
     out = ts.outputs[0]
     rows = grid_rules(ts)
-    assert [(l, k) for l, k, _, _ in rows] == [(l, k) for l in range(spec.f0)
-                                               for k in range(spec.f1)]
+    assert [(l, k) for l, k, _, _ in rows] == [(l, k) for l in range(len(spec.mfs0))
+                                               for k in range(len(spec.mfs1))]
     for l, k, _, term in rows:
         got_all = (*term.aq, term.cq)
         for got, real in zip(got_all, (a[l, k], b[l, k], c[l, k])):
@@ -204,7 +203,7 @@ def test_ramps_brute_force(spec):
 
 @pytest.mark.parametrize("n, t", PAPER_NT)
 def test_paper_ramps_are_exact(n, t):
-    ts = plan_of(paper_spec(n=n, t=t))
+    ts = plan_of(paper_v1(n=n, t=t))
     X = all_inputs(n)
     for i in (0, 1):
         for mfp in mfs(ts, i):
@@ -219,7 +218,7 @@ def test_paper_ramps_are_exact(n, t):
 @pytest.mark.parametrize("n, t", PAPER_NT)
 def test_paper_mfs_by_hand(n, t):
     """Paper MFs at every input: triangles 1 - 4|x - c|, LN / LP 1 beyond their centres."""
-    ts = plan_of(paper_spec(n=n, t=t))
+    ts = plan_of(paper_v1(n=n, t=t))
     X = all_inputs(n)
     one = 1 << n
     for j, mfp in enumerate(mfs(ts, 0)):
@@ -247,7 +246,7 @@ def test_ofm_brute_force(spec):
     num = np.zeros_like(X0)
     den = np.zeros_like(X0)
     for l, k, _, term in grid_rules(ts):
-        g = l * spec.f1 + k
+        g = l * len(spec.mfs1) + k
         assert term.wm.width <= 62 and out.num.width <= 62
         o = np.minimum(mu0[l], mu1[k])
         assert_holds(ts.o, o, f"o[{g}]")
@@ -272,7 +271,7 @@ def test_ofm_brute_force(spec):
 
 @pytest.mark.parametrize("n, t", PAPER_NT)
 def test_paper_consequents_are_exact(n, t):
-    ts = plan_of(paper_spec(n=n, t=t))
+    ts = plan_of(paper_v1(n=n, t=t))
     out = ts.outputs[0]
     assert ts.cf == n and out.zf == n + 4 and out.z_shift == n - 4
     for l, k, _, term in grid_rules(ts):

@@ -12,7 +12,6 @@ import pytest
 
 import dataclasses
 
-from golden.general.convert import from_controller
 from golden.general.reference import FloatFuzzyPI, evaluate_float, ideal_exact, \
     ideal_quantiser, mf_degree
 from golden.general.system import MF, FuzzySystem, Input, Output, Rule

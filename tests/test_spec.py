@@ -8,17 +8,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from golden.general.convert import to_controller
 from golden.general.random_system import random_grid_system
-from golden.spec import ControllerSpec, MembershipFunction, SpecWarning, load_spec, \
-    paper_spec
+from golden.spec import V1MF, SpecWarning, as_v1, load_spec, paper_v1, v1_controller
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 PAPER_TOML = (SPECS / "paper.toml").read_text()
 
 
 def _mfs(*defs):
-    return tuple(MembershipFunction(kind, points, f"M{j}") for j, (kind, points) in enumerate(defs))
+    return tuple(V1MF(f"M{j}", kind, points) for j, (kind, points) in enumerate(defs))
 
 
 #: A small valid spec without gaps: 3 MFs on x0, 2 on x1.
@@ -30,7 +28,12 @@ COEF = ((0.25, -0.5), (0.125, 0.0), (-0.75, 0.5))
 def small(**changes):
     kw = dict(n=8, t=4, mfs0=MFS3, mfs1=MFS2, a=COEF, b=COEF, c=COEF)
     kw.update(changes)
-    return ControllerSpec(**kw)
+    return v1_controller(**kw)
+
+
+def v1mf(kind, points, name=""):
+    """Validate one MF as an [[input1]] table of a small spec."""
+    return small(mfs1=({"kind": kind, "points": points, "name": name}, MFS2[1])).mfs1[0]
 
 
 def load_text(tmp_path, text, **kw):
@@ -100,7 +103,7 @@ def test_mfs_item_wrong_type():
 
 @pytest.mark.parametrize("count", [1, 17])
 def test_mf_count_out_of_range(count):
-    mfs = tuple(MembershipFunction("tri", (-1.0, 0.0, 1.0)) for _ in range(count))
+    mfs = tuple(V1MF("", "tri", (-1.0, 0.0, 1.0)) for _ in range(count))
     table = [[0.0]] * count
     with pytest.raises(ValueError, match=r"^input0 must hold 2\.\.16 membership functions"):
         small(mfs0=mfs, a=table, b=table, c=table)
@@ -108,14 +111,14 @@ def test_mf_count_out_of_range(count):
 
 def test_mf_unknown_kind():
     with pytest.raises(ValueError, match=r"kind must be one of \['lt', 'rt', 'tri'\]"):
-        MembershipFunction("gauss", (0.0, 1.0))
+        v1mf("gauss", (0.0, 1.0), "")
 
 
 @pytest.mark.parametrize("kind, points", [("rt", (0.0,)), ("lt", (0.0, 0.5, 1.0)),
                                           ("tri", (0.0, 0.5))])
 def test_mf_number_of_points(kind, points):
     with pytest.raises(ValueError, match=rf"of kind '{kind}' needs \d points"):
-        MembershipFunction(kind, points, "X")
+        v1mf(kind, points, "X")
 
 
 @pytest.mark.parametrize("kind, points", [
@@ -127,13 +130,13 @@ def test_mf_number_of_points(kind, points):
 ])
 def test_mf_unsorted_or_degenerate(kind, points):
     with pytest.raises(ValueError, match=r"'SP': points must be strictly increasing"):
-        MembershipFunction(kind, points, "SP")
+        v1mf(kind, points, "SP")
 
 
 @pytest.mark.parametrize("bad", [math.inf, -math.inf, math.nan])
 def test_mf_points_finite(bad):
     with pytest.raises(ValueError, match=r"points must be finite"):
-        MembershipFunction("rt", (0.0, bad), "X")
+        v1mf("rt", (0.0, bad), "X")
 
 
 def test_mf_errors_from_toml_name_the_table(tmp_path):
@@ -317,7 +320,7 @@ def test_missing_n_or_t(tmp_path, key):
 
 def test_overrides_win_over_the_file(tmp_path):
     spec = load_text(tmp_path, PAPER_TOML, n=14, t=6)
-    assert spec == paper_spec(n=14, t=6)
+    assert spec == paper_v1(n=14, t=6)
 
 
 def test_invalid_toml_and_missing_file(tmp_path):
@@ -348,13 +351,13 @@ def test_points_must_be_numbers_not_strings(tmp_path):
 
 
 def test_points_must_be_numbers_not_booleans():
-    with pytest.raises(TypeError, match=r"points"):
-        MembershipFunction("lt", (False, True), "X")
+    with pytest.raises(ValueError, match=r"^input1\[0\] \(X\): points must be numbers, not the value False"):
+        v1mf("lt", (False, True), "X")
 
 
 def test_points_not_a_sequence_names_the_field():
-    with pytest.raises(TypeError, match=r"points"):
-        MembershipFunction("rt", 5, "X")
+    with pytest.raises(ValueError, match=r"^input1\[0\] \(X\): points must be an array of numbers"):
+        v1mf("rt", 5, "X")
 
 
 @pytest.mark.parametrize("name", ["a", "b", "c"])
@@ -371,9 +374,9 @@ def test_spec_path_that_is_a_directory(tmp_path):
 
 def test_to_toml_round_trip_with_quotes_in_a_name(tmp_path):
     mfs = list(MFS3)
-    mfs[1] = MembershipFunction("tri", (-0.5, 0.0, 0.5), 'it\'s "zero" \\ here')
+    mfs[1] = V1MF('it\'s "zero" \\ here', "tri", (-0.5, 0.0, 0.5))
     spec = small(mfs0=tuple(mfs))
-    assert load_text(tmp_path, spec.to_toml()) == spec
+    assert load_text(tmp_path, spec.text) == spec
 
 
 # -- the gap warning ----------------------------------------------------------------------------
@@ -407,11 +410,11 @@ def test_gap_below_minus_one_is_not_a_gap():
 def test_no_warning_for_the_paper_and_the_example_specs():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert paper_spec().coverage_gaps() == []
+        assert paper_v1().coverage_gaps() == []
         load_spec(SPECS / "paper.toml")
         load_spec(SPECS / "example_5x3.toml")
     for seed in range(10):           # random grid systems cover [-1, 1] too
-        assert to_controller(random_grid_system(seed)).coverage_gaps() == []
+        assert as_v1(random_grid_system(seed)).coverage_gaps() == []
 
 
 # -- the paper's controller (docs/spec.md §3, written out by hand) ----------------------------------------
@@ -437,8 +440,8 @@ PAPER_C = [
 
 
 def test_paper_controller_is_spec_section_3():
-    spec = paper_spec()
-    assert (spec.n, spec.t, spec.f0, spec.f1, spec.rules) == (8, 4, 7, 7, 49)
+    spec = paper_v1()
+    assert (spec.n, spec.t, len(spec.mfs0), len(spec.mfs1), len(spec.system.rules)) == (8, 4, 7, 7, 49)
     assert (spec.kp, spec.ki, spec.ymax, spec.vmin, spec.vmax) == (2000.0, 0.1, 180.0, -0.2, 0.2)
     for mfs in (spec.mfs0, spec.mfs1):
         assert [(mf.name, mf.kind, mf.points) for mf in mfs] == PAPER_MFS
@@ -449,54 +452,54 @@ def test_paper_controller_is_spec_section_3():
 
 @pytest.mark.parametrize("t", range(2, 13))
 def test_paper_controller_is_exact_from_t_2(t):
-    assert paper_spec(t=t).mfs0 == paper_spec().mfs0
+    assert paper_v1(t=t).mfs0 == paper_v1().mfs0
 
 
 def test_paper_controller_keyword_only_and_overrides():
     with pytest.raises(TypeError):
-        paper_spec(8, 4)
-    spec = paper_spec(n=16, t=10, kp=1000.0, ki=0.5, ymax=90.0, vmin=-0.35, vmax=0.35)
+        paper_v1(8, 4)
+    spec = paper_v1(n=16, t=10, kp=1000.0, ki=0.5, ymax=90.0, vmin=-0.35, vmax=0.35)
     assert (spec.n, spec.t, spec.kp, spec.ki, spec.ymax, spec.vmin, spec.vmax) == \
         (16, 10, 1000.0, 0.5, 90.0, -0.35, 0.35)
     with pytest.raises(ValueError, match=r"^t must be in"):
-        paper_spec(t=1)
+        paper_v1(t=1)
 
 
 def test_spec_is_frozen():
-    spec = paper_spec()
+    spec = paper_v1()
     with pytest.raises(AttributeError):
         spec.n = 10
-    assert spec.with_resolution(n=12) == paper_spec(n=12)
-    assert spec.with_resolution(t=2).t == 2
+    assert spec.replace(n=12) == paper_v1(n=12)
+    assert spec.replace(t=2).t == 2
 
 
 # -- TOML files and the round trip --------------------------------------------------------------
 
 def test_paper_toml_is_the_paper_controller():
-    assert load_spec(SPECS / "paper.toml") == paper_spec()
-    assert load_spec(SPECS / "paper.toml", n=12, t=8) == paper_spec(n=12, t=8)
+    assert load_spec(SPECS / "paper.toml") == paper_v1()
+    assert load_spec(SPECS / "paper.toml", n=12, t=8) == paper_v1(n=12, t=8)
 
 
 def test_example_toml():
     spec = load_spec(SPECS / "example_5x3.toml")
-    assert (spec.f0, spec.f1, spec.n, spec.t) == (5, 3, 12, 4)
+    assert (len(spec.mfs0), len(spec.mfs1), spec.n, spec.t) == (5, 3, 12, 4)
     assert [mf.kind for mf in spec.mfs0] == ["rt", "tri", "tri", "tri", "lt"]
     assert spec.c[2][1] == 0.0 and spec.a[2][0] == 0.3
 
 
 @pytest.mark.parametrize("seed", range(30))
 def test_toml_round_trip_random(tmp_path, seed):
-    spec = to_controller(random_grid_system(seed))
-    assert load_text(tmp_path, spec.to_toml()) == spec
+    spec = as_v1(random_grid_system(seed))
+    assert load_text(tmp_path, spec.text) == spec
 
 
 def test_toml_round_trip_paper_and_awkward_values(tmp_path):
-    spec = paper_spec(n=20, t=12, kp=65535.99, ki=1e-05, ymax=2.0 ** 20, vmin=-1e-300,
+    spec = paper_v1(n=20, t=12, kp=65535.99, ki=1e-05, ymax=2.0 ** 20, vmin=-1e-300,
                             vmax=1023.0)
     table = [[5e-05, -0.0, 1e-17, -0.9999999999999999, 0.1, 1 / 3, -2 / 3]] * 7
     spec = spec.replace(a=table, c=table)
-    assert load_text(tmp_path, spec.to_toml()) == spec
-    assert load_text(tmp_path, paper_spec().to_toml()) == paper_spec()
+    assert load_text(tmp_path, spec.text) == spec
+    assert load_text(tmp_path, paper_v1().text) == paper_v1()
 
 
 def test_random_grid_system_reproducible_and_valid():
@@ -504,4 +507,4 @@ def test_random_grid_system_reproducible_and_valid():
     assert random_grid_system(3) != random_grid_system(4)
     system = random_grid_system(9, n=10, t=5)
     assert (system.n, system.t) == (10, 5)
-    assert to_controller(system) is not None       # a valid v1 controller
+    assert as_v1(system) is not None       # a valid v1 controller

@@ -13,11 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from golden.general.convert import from_controller
 from golden.general.spec_toml import to_toml
 from golden.formats import Q
 from golden.quantise import to_fixed
-from golden.spec import paper_spec
+from golden.spec import paper_v1
 from hdl_gen.generate import build
 from tb import matrix, stimuli
 from tb.tsfim_golden import check_meta, load_system, make_plan, output_ports
@@ -31,9 +30,9 @@ ROOT = Path(__file__).resolve().parent.parent
 
 @pytest.mark.parametrize("n,t", [(8, 4), (16, 10), (6, 8)])
 def test_paper_sets_hold_the_paper_bench_sets(n, t):
-    spec = paper_spec(n=n, t=t)
+    spec = paper_v1(n=n, t=t)
     system = load_system("", n=n, t=t)
-    assert system == from_controller(spec)
+    assert system == spec.system
     plan = make_plan(system)
     x = Q(1, n, True)                  # the v1 input format [s(N+1).N]
     lo, hi = x.min_int, x.max_int

@@ -11,7 +11,7 @@ For each seed, :func:`fuzz_case` draws one configuration, deterministically:
   full grid (so that the active-rule precondition may hold); on some seeds a v1 spec
   (``golden.general.random_system.random_grid_system`` or ``random_active_grid_system``: two
   inputs, N in [4, 20], T in [2, 12]) written as a v1 file, which the generator loads
-  through ``golden.general.convert.from_controller``;
+  through ``golden.spec.load_spec``;
 - every option the machine takes: the architecture; for a pipeline the preset, a random
   subset of every cut point (``stages``) or the placement for a random clock on a random
   target (``fmax``, ``target``); the divider (``binary32`` or ``fixed``) where the system is
@@ -26,7 +26,7 @@ would, builds the Verilog (Verilator by default) and runs every test of
 valid gaps, mid-stream resets), every output port of every cycle compared with
 ``golden.general.model.evaluate`` (``==``), every output 0 whenever ``out_valid`` is 0. The
 bench's system is the golden side's own reading of the spec file (for a v1 file
-``from_controller`` of ``golden.spec.load_spec``), which must equal the generator's statement.
+``golden.spec.load_spec``), which must equal the generator's statement.
 A seed reproduces its case: ``python -m tb.fuzz --seed S --specs 1``.
 """
 
@@ -68,8 +68,8 @@ class FuzzCase:
     source : str
         One of :data:`SOURCES`.
     system : golden.general.system.FuzzySystem
-        The system the hardware computes (for a v1 source ``from_controller(v1)``).
-    v1 : golden.spec.ControllerSpec or None
+        The system the hardware computes (for a v1 source ``v1.system``).
+    v1 : golden.spec.V1Controller or None
         The v1 spec of a v1 source (its file is what the generator reads).
     arch : str
     divider, rules, stages, fmax, target
@@ -108,7 +108,7 @@ class FuzzCase:
         """The spec file the generator reads (v1 TOML for a v1 source, else v2)."""
         from golden.general.spec_toml import to_toml
 
-        return self.v1.to_toml() if self.v1 is not None else to_toml(self.system)
+        return self.v1.text if self.v1 is not None else to_toml(self.system)
 
     def describe_options(self) -> str:
         parts = [f"arch={self.arch}"]
@@ -125,17 +125,17 @@ class FuzzCase:
 
 def _draw_system(seed: int, rng):
     """``(source, system, v1, smooth)`` of ``seed``."""
-    from golden.general.convert import to_controller
     from golden.general.random_system import (random_active_grid_system, random_grid_system,
                                               random_system)
+    from golden.spec import as_v1
 
     r = rng.random()
     if r < 0.1:
         system = random_grid_system(seed)
-        return "v1", system, to_controller(system), 0.0
+        return "v1", system, as_v1(system), 0.0
     if r < 0.2:
         system = random_active_grid_system(seed)
-        return "v1_active", system, to_controller(system), 0.0
+        return "v1_active", system, as_v1(system), 0.0
     smooth = float((0.0, 0.0, 0.0, 0.3, 0.6, 1.0)[int(rng.integers(6))])
     sparse = False if rng.random() < 0.3 else None
     return "general", random_system(seed, smooth=smooth, sparse=sparse), None, smooth
@@ -337,7 +337,7 @@ def report_markdown(records: list, *, command: str, seconds: float) -> str:
         "some seeds smooth MFs of every kind, on some a full grid) or a random v1 spec "
         "(`golden.general.random_system.random_grid_system`, `random_active_grid_system`, "
         "written as a v1 file and read through "
-        "`from_controller`), and every option the machine takes: the architecture, the "
+        "`golden.spec.load_spec`), and every option the machine takes: the architecture, the "
         "pipeline preset or a random subset of every cut point or the placement for a random "
         "`--fmax` on a random `--target`, the divider where the system is `wtaver`, "
         "`--rules active` where its precondition holds. Each spec file is generated from, "
