@@ -53,12 +53,12 @@ from pathlib import Path
 import numpy as np
 
 from .general.system import MF, FuzzySystem, grid_system
-from .validate import check_int, check_real
+from .validate import check_int, check_real, is_number
 
 __all__ = [
     "N_RANGE", "T_RANGE", "F_RANGE", "MF_KINDS", "PI_KEYS", "PAPER_PI", "SpecWarning",
     "one_line_warnings", "V1MF", "V1Controller", "v1_controller", "paper_controller", "paper_v1",
-    "load_spec",
+    "load_spec", "read_toml",
     "as_v1", "PAPER_MF_NAMES", "PAPER_CENTRES",
 ]
 
@@ -102,11 +102,6 @@ def one_line_warnings(prog: str) -> None:
     warnings.showwarning = show
 
 
-def _is_number(v) -> bool:
-    return not isinstance(v, (bool, np.bool_)) and isinstance(v, (int, float, np.integer,
-                                                                  np.floating))
-
-
 # -- one membership function: (name, kind, points) ------------------------------------------
 
 #: One MF of a v1 file as validated: its name, kind (rt, lt, tri) and breakpoints.
@@ -124,7 +119,7 @@ def _points(kind, points, name) -> tuple:
         raise TypeError(f"membership function {name!r}: points must be a sequence of "
                         f"numbers, not {points!r}") from None
     for p in points:
-        if not _is_number(p):
+        if not is_number(p):
             raise TypeError(f"membership function {name!r}: points must be numbers, "
                             f"not {p!r}")
     points = tuple(float(p) for p in points)
@@ -162,7 +157,7 @@ def _mf(obj, where) -> tuple:
     if not isinstance(points, (list, tuple)):
         raise ValueError(f"{label}: points must be an array of numbers such as "
                          f"[-0.5, 0.0], not {points!r}")
-    bad = [p for p in points if not _is_number(p)]
+    bad = [p for p in points if not is_number(p)]
     if bad:
         what = "the string" if isinstance(bad[0], str) else "the value"
         raise ValueError(f"{label}: points must be numbers, not {what} {bad[0]!r}")
@@ -559,18 +554,25 @@ _TOP_KEYS = {"n", "t", "kp", "ki", "ymax", "vmin", "vmax", "pi_defaults", "input
              "rules"}
 
 
-def load_spec(path, *, n: int | None = None, t: int | None = None) -> V1Controller:
-    """Read a v1 spec file into a :class:`V1Controller`; ``n``/``t`` override the file's
-    values."""
+def read_toml(path) -> dict:
+    """The TOML table of a spec file (v1 or v2); a one-line ValueError naming the file when it
+    is missing, unreadable or not TOML."""
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ValueError(f"spec file {str(path)!r} does not exist") from None
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"spec file {str(path)!r} is not valid TOML: {exc}") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ValueError(f"spec file {str(path)!r} cannot be read: {exc}") from None
+
+
+def load_spec(path, *, n: int | None = None, t: int | None = None) -> V1Controller:
+    """Read a v1 spec file into a :class:`V1Controller`; ``n``/``t`` override the file's
+    values."""
+    path = Path(path)
+    data = read_toml(path)
     unknown = set(data) - _TOP_KEYS
     if unknown:
         raise ValueError(f"spec file {str(path)!r}: unknown keys {sorted(unknown)}; "

@@ -11,7 +11,13 @@ import operator
 
 import numpy as np
 
-__all__ = ["check_int", "check_real"]
+__all__ = ["is_number", "check_int", "check_real"]
+
+
+def is_number(v) -> bool:
+    """True for an int or float (numpy's included), False for bool and anything else."""
+    return not isinstance(v, (bool, np.bool_)) and isinstance(v, (int, float, np.integer,
+                                                                  np.floating))
 
 
 def check_int(name: str, value, lo: int | None = None, hi: int | None = None) -> int:
@@ -39,8 +45,7 @@ def check_int(name: str, value, lo: int | None = None, hi: int | None = None) ->
 def check_real(name: str, value, lo: float | None = None, hi: float | None = None, *,
                lo_open: bool = False, hi_open: bool = False) -> float:
     """``value`` as a finite ``float`` in the interval given by ``lo``, ``hi`` (open or closed)."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(
-            value, (int, float, np.integer, np.floating)):
+    if not is_number(value):
         raise TypeError(f"{name} must be a real number, not {value!r}")
     value = float(value)
     if not math.isfinite(value):

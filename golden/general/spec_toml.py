@@ -56,9 +56,9 @@ import math
 import re
 import tomllib
 from fractions import Fraction
-from pathlib import Path
 
-from ..spec import N_RANGE, PAPER_PI, PI_KEYS, T_RANGE
+from ..spec import N_RANGE, PAPER_PI, PI_KEYS, T_RANGE, read_toml
+from ..validate import is_number
 from .checks import check_system
 from .scaling import input_scale, scale_rule
 from .system import (CONNECTIVES, DEFUZZ, K_RANGE, MF, MF_POINTS, PIECEWISE_KINDS, TNORMS,
@@ -106,10 +106,6 @@ class _Err:
         return ValueError(f"{where}{field}: {text}" if field else f"{where}{text}")
 
 
-def _is_number(v) -> bool:
-    return not isinstance(v, bool) and isinstance(v, (int, float))
-
-
 def _what(v) -> str:
     if isinstance(v, str):
         return f"the string {v!r}"
@@ -121,7 +117,7 @@ def _what(v) -> str:
 
 
 def _number(err, field, v, *, finite=True):
-    if not _is_number(v):
+    if not is_number(v):
         hint = " (write it without quotes)" if isinstance(v, str) else ""
         raise err(field, f"must be a number, not {_what(v)}{hint}")
     if finite and not math.isfinite(float(v)):
@@ -374,7 +370,7 @@ def _load_rule(err, field, tab, inputs, outputs):
             continue
         v = then[o.name]
         f = f"{field}.then.{o.name}"
-        if _is_number(v):
+        if is_number(v):
             cons.append((0.0,) * k + (_number(err, f, v),))
         elif isinstance(v, list):
             if len(v) != k + 1:
@@ -593,27 +589,15 @@ def _from_data(data: dict, source: str, n=None, t=None) -> FuzzySystem:
     return check_system(system, source, stacklevel=4)
 
 
-def _read(path) -> dict:
-    path = Path(path)
-    try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ValueError(f"spec file {str(path)!r} does not exist") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"spec file {str(path)!r} is not valid TOML: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"spec file {str(path)!r} cannot be read: {exc}") from None
-
-
 def is_v2(path) -> bool:
     """True when the TOML file at ``path`` has a ``version`` key (a v2 spec; v1 files have
     none). ValueError if the file cannot be read or is not TOML."""
-    return "version" in _read(path)
+    return "version" in read_toml(path)
 
 
 def load_system(path, *, n: int | None = None, t: int | None = None) -> FuzzySystem:
     """Read a v2 spec; ``n``/``t`` override the file's values."""
-    return _from_data(_read(path), str(path), n, t)
+    return _from_data(read_toml(path), str(path), n, t)
 
 
 def loads_system(text: str, *, source: str = "", n: int | None = None,
