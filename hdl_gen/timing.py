@@ -51,7 +51,12 @@ prjtrellis speed 6), estimates; its output register 1.0 ns beyond a slice's cloc
 (the P output's net to the fabric measured 1.9 ns unregistered). With them the TS-FIMM N = 16,
 T = 10 active-rule machine at ``--fmax 200`` went from 121.0 to 122.5 MHz post-route, its
 critical path no longer through a multiplier but in the OM's min tree (8.2 ns). The ``xc6v`` ones from the cell delays of :mod:`synth.v6_timing` (Yosys's
-Artix-7 data) with 450 ps per net, between its 300 and 600 ps estimates.
+Artix-7 data) at its 300 ps per net (the estimate the Virtex-6 figures are stated in): a LUT
+level 0.75 ns (the slower LUT6 inputs, 0.4-0.64 ns, and its net), an adder 1.1 ns of entry
+(S → CO[3] 0.53 ns) and exit (CI → O 0.33 ns) with its net plus 0.03 ns per bit (CI → CO[3]
+0.11 ns per CARRY4), a register 0.5 ns (clock-to-out 0.3 ns and its net); the earlier 0.6 /
+0.9 / 0.35 ns let the placer put a carry chain and three LUT levels in one stage that the
+estimate put at 5.05 ns.
 
 What the model does not hold, the structure does (a design placed for a clock; nextpnr's
 routed paths showed each of these as the limit in turn): data registers without reset
@@ -108,10 +113,10 @@ MODELS = {
                        mul_ns=6.2, mul_a=18, mul_b=18, reg_ns=0.9, mul_route_ns=5.8,
                        ram_out_ns=8.8, dsp_in_ns=5.8, dsp_mul_ns=2.6, dsp_out_ns=1.0,
                        dsp_p_ns=1.0),
-    "xc6v": DelayModel(name="xc6v (Yosys xilinx cells_sim delays, 450 ps per net; LUT6 + CARRY4 "
+    "xc6v": DelayModel(name="xc6v (Yosys xilinx cells_sim delays, 300 ps per net; LUT6 + CARRY4 "
                             "+ DSP48E1)",
-                       device="xc6vlx240t-1ff1156", lut_ns=0.6, carry_ns=0.9, bit_ns=0.03,
-                       mul_ns=3.3, mul_a=25, mul_b=18, reg_ns=0.35, dsp_in_ns=0.45,
+                       device="xc6vlx240t-1ff1156", lut_ns=0.75, carry_ns=1.1, bit_ns=0.03,
+                       mul_ns=3.3, mul_a=25, mul_b=18, reg_ns=0.5, dsp_in_ns=0.45,
                        dsp_mul_ns=1.45, dsp_out_ns=1.3, dsp_p_ns=0.45),
 }
 
