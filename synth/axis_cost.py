@@ -277,7 +277,8 @@ def markdown(csv_path) -> str:
             "wrapper's own LUTs.", ""]
     tools = sorted({part for r in rows.values() if r.get("tool")
                     for part in r["tool"].split("; ")})
-    out += ["Tools: " + "; ".join(tools) + ". Machine: 2-core Xeon, shared and loaded.", ""]
+    out += ["Tools: " + "; ".join(tools) + ". Machine: a shared, loaded 2-core x86_64 Linux machine (rows "
+           "measured over several runs; the CPU model is not recorded per row).", ""]
     return "\n".join(out)
 
 

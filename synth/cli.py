@@ -254,7 +254,9 @@ def run_one(args):
         result["netlist_check_skipped"] = skipped
     result["tool_versions"] = versions
     result["synth_version"] = __version__
-    result["machine"] = f"{os.cpu_count()} cores"
+    from golden.machine import cpu_model
+
+    result["machine"] = f"{cpu_model()}, {os.cpu_count()} cores"
     result["workdir"] = workdir
     result["wall_s"] = round(time.monotonic() - t0, 1)
     return result

@@ -405,8 +405,9 @@ def _deep(rows):
            f"{ROUTE_PS_HIGH} ps per net, capped at the DSP48E1 limit {DSP48E1_FMAX_MHZ:g} MHz "
            "(Xilinx DS152, speed grade -1). Speed-up = achieved Fmax over the one-shot row of "
            "the same design, N and T on the same device and flow (one sample per clock in both, "
-           "so Msps = MHz). Machine: 2-core Xeon, shared and loaded; tools in the provenance "
-           "table above.", ""]
+           "so Msps = MHz). Machine: a shared, loaded 2-core x86_64 Linux machine (rows "
+           "measured over several runs; the CPU model is not recorded per row); tools in the "
+           "provenance table above.", ""]
     if not deep:
         return out + ["(no deep-pipeline row measured yet)", ""]
     ec = [r for r in deep if r.get("fmax_ecp5_mhz") is not None]
