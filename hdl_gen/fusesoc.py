@@ -80,7 +80,8 @@ def _data_ports(meta):
     if "axis" in meta:
         return meta["axis"]["s_axis_tdata"], meta["axis"]["m_axis_tdata"]
     skip = {"clk", "rst", "in_valid", "out_valid", "in_ready"}
-    ports = [p for p in meta["ports"] if p["name"] not in skip]
+    # a retunable core's AXI4-Lite slave is not a data port (the testbench ties it idle)
+    ports = [p for p in meta["ports"] if p["name"] not in skip and p["format"] != "axi4-lite"]
     return ([p for p in ports if p["direction"] == "in"],
             [p for p in ports if p["direction"] == "out"])
 
@@ -187,7 +188,8 @@ def _axis_declarations(name, in_ports, out_ports, ins, outs, count, tid=0) -> li
     return lines
 
 
-def _flat_declarations(name, in_ports, out_ports, ins, outs, count, ready=False) -> list:
+def _flat_declarations(name, in_ports, out_ports, ins, outs, count, ready=False,
+                       tied=()) -> list:
     """The flat-port DUT, one vector memory per port and their contents (``ready``: the DUT
     has ``in_ready``)."""
     lines = []
@@ -201,6 +203,8 @@ def _flat_declarations(name, in_ports, out_ports, ins, outs, count, ready=False)
     for p in out_ports:
         lines.append(f"  wire signed [{p['width'] - 1}:0] {p['name']};")
     conns += [f".{p['name']}({p['name']})" for p in in_ports + out_ports]
+    # a retunable core's AXI4-Lite slave, idle: its inputs 0 (the power-up parameters)
+    conns += [f".{p['name']}({p['width']}'d0)" for p in tied]
     lines.append(f"  {name} dut ({', '.join(conns)});")
     for p in in_ports + out_ports:
         lines.append(f"  reg [{p['width'] - 1}:0] v_{p['name']} [0:K-1];")
@@ -303,7 +307,9 @@ def testbench(meta, count: int = VECTORS, seed: int = SEED) -> str:
     if axis:
         lines += _axis_declarations(name, in_ports, out_ports, ins, outs, count, tid)
     else:
-        lines += _flat_declarations(name, in_ports, out_ports, ins, outs, count, ready)
+        tied = [p for p in meta["ports"]
+                if p["format"] == "axi4-lite" and p["direction"] == "in"]
+        lines += _flat_declarations(name, in_ports, out_ports, ins, outs, count, ready, tied)
     lines.append("  integer sent = 0, got = 0, k;")
     lines.append(f"  always #5 {clk} = ~{clk};")
     lines.append(_LFSR.format(seed=(seed & 0xFFFF) or 1, clk=clk).rstrip("\n"))

@@ -136,7 +136,7 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
     """
 
     def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed", target=None,
-                 reset="all"):
+                 reset="all", select="bank"):
         from .general_timing import laid_out
         from .pipeline import check_reset
 
@@ -156,6 +156,22 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         self._stages = (self._presets[arch] if stages is None
                         else check_stages(stages, self._cuts))
         members, self._out_ports = general_signature(view)
+        self._bank = None
+        if view.tunable is not None:
+            # a retunable core (docs/tunable.md): its weights and consequents in a register
+            # bank on AXI4-Lite; switch_interval = the latency, so that the previous bank
+            # still holds the parameters of every sample in flight
+            from .regbank import AXIL_PORTS, RegisterBank
+            from .tunable import Params, consequent_fields
+
+            self._bank = RegisterBank(consequent_fields(plan),
+                                      switch_interval=len(self._stages))
+            self._params = Params(self._bank, select)
+            for pname, direction, _ in AXIL_PORTS:
+                shape = self._bank.signature.members[pname].shape
+                members[pname] = In(shape) if direction == "in" else Out(shape)
+        else:
+            self._params = None
         super().__init__(members)
         #: the input and output ports, in order
         self.inputs = [getattr(self, f"x{i}") for i in range(view.k)]
@@ -164,6 +180,16 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
     @property
     def plan(self):
         return self._plan
+
+    @property
+    def params(self):
+        """A retunable core's parameters (:class:`hdl_gen.tunable.Params`), else None."""
+        return self._params
+
+    @property
+    def regbank(self):
+        """A retunable core's :class:`hdl_gen.regbank.RegisterBank`, else None."""
+        return self._bank
 
     @property
     def view(self) -> HWView:
@@ -184,6 +210,10 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         """Hardware multipliers: prod-chain multiplies plus the O·Z products with a variable Z."""
         view = self._view
         count = sum(len(r.terms) - 1 for r in view.rules if r.op == "prod" and r.terms)
+        if view.tunable is not None:
+            # s·W per rule with antecedents (W a field); per consequent Aq_i·x_i per input
+            # and O·Z
+            return len(self.multiplier_widths)
         for out in view.outputs:
             count += sum(1 for c in out.consequents
                          if any(c.aq) and view.rules[c.rule].terms)
@@ -200,6 +230,17 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         for r in view.rules:
             if r.op == "prod" and r.terms:
                 out += [((j - 1) * m + 1, m + 1) for j in range(2, len(r.terms) + 1)]
+        if view.tunable is not None:
+            fm = view.tunable
+            out += [(r.s_frac + 1 if r.terms else 0, fm.weight_width) for r in view.rules]
+            out = [w for w in out if w[0]]
+            for o, outp in enumerate(view.outputs):
+                rows, _, _ = _out_ranges(view, o)
+                for c, (zl, zh, _, _) in zip(outp.consequents, rows):
+                    out += [(fm.coef_width, view.n + 1)] * view.k
+                    out.append((bits_for_range(0, _o_max(view, c.rule), signed=False),
+                                bits_for_range(zl, zh, signed=True)))
+            return tuple(out)
         for o, outp in enumerate(view.outputs):
             rows, _, _ = _out_ranges(view, o)
             for c, (zl, zh, _, _) in zip(outp.consequents, rows):
@@ -221,5 +262,12 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
+        if self._bank is not None:
+            from .regbank import AXIL_PORTS
+
+            m.submodules.regbank = self._bank
+            for pname, direction, _ in AXIL_PORTS:
+                ours, theirs = getattr(self, pname), getattr(self._bank, pname)
+                m.d.comb += theirs.eq(ours) if direction == "in" else ours.eq(theirs)
         build_fine(m, self)
         return m

@@ -466,11 +466,97 @@ def _consequent_lane(view, key, zs) -> _Lane:
     return lane
 
 
-def _mfm_lanes(view):
+def _tun_consequent_lane(view, o, c, params) -> _Lane:
+    """The lane of rule ``c.rule``'s consequent on output o in a retunable core: its fields
+    Aq_i (per input) and Cq read from the register bank (:class:`hdl_gen.tunable.Params`),
+    the products Aq_i·x_i (multipliers), the levels of the sum with Cq·2^N + half, then
+    Z = (...) >> z_shift: state ``{"x0".."x{k-1}"}`` in, ``{"z{o}_{r}"}`` out."""
+    from .general_view import _z_bounds
+    from .tunable import coef_fields
+
+    n, k, r = view.n, view.k, c.rule
+    out = view.outputs[o]
+    fm = view.tunable
+    clo, chi = fm.coef_range
+    xlo, xhi = -(1 << n), (1 << n) - 1
+    corners = (clo * xlo, clo * xhi, chi * xlo, chi * xhi)
+    half = 1 << (out.z_shift - 1) if out.z_shift else 0
+    terms = [_Term(min(corners), max(corners))] * k + [_Term((clo << n) + half,
+                                                              (chi << n) + half)]
+    levels = _tree_levels(terms)
+    zl, zh = (gold_rhu(v, out.z_shift) for v in _z_bounds(view, c))
+    a_names, c_name = coef_fields(view, o, r)
+    name = f"lz{o}_{r}"
+    lane = _Lane(f"lin_z{o}_{r}")
+
+    def mul(m, state):
+        vals = []
+        for i in range(k):
+            p = Signal(signed(terms[i].width), name=f"{name}_p{i}")
+            # Aq_i·x_i: the field times the input (a multiplier)
+            m.d.comb += p.eq(params.get(a_names[i]) * state[f"x{i}"])
+            vals.append(p)
+        cs = Signal(signed(terms[k].width), name=f"{name}_c")
+        # Cq·2^N + the rounding half
+        m.d.comb += cs.eq((params.get(c_name) << n) + half)
+        vals.append(cs)
+        return {"v": vals, "v_t": list(terms)}
+
+    def finish(m, state):
+        z = Signal(signed(bits_for_range(zl, zh, signed=True)), name=f"z{o}_{r}")
+        v = state["v"][0]
+        # Z = rhu(Σ Aq·x + Cq·2^N, z_shift)
+        m.d.comb += z.eq(v >> out.z_shift if out.z_shift else v)
+        return {f"z{o}_{r}": z}
+
+    lane.step((("mul",),), mul)
+    for lv, level in enumerate(levels, start=1):
+        def build(m, state, lv=lv):
+            values, ts = _tree_level(m, state["v"], state["v_t"], f"{name}_l{lv}")
+            new = {"v": values, "v_t": ts}
+            return finish(m, new) if lv == len(levels) else new
+        lane.step((("add", _chain(level)),), build)
+    return lane
+
+
+def _tun_rule_lane(view, r, nodes, params) -> _Lane:
+    """The lane of rule r's weighted strength in a retunable core: the strength as
+    :func:`_rule_lane` builds it, then O_r = (s_r·W_r) << shift with W_r the weight field
+    read from the register bank (a multiplier); a rule without antecedents O_r = W_r <<
+    (M + shift). State ``{"t0" ..}`` in (nothing without antecedents), ``{"o"}`` out."""
+    from .general_view import _o_max
+    from .tunable import weight_field
+
+    rule = view.rules[r]
+    plain = dataclasses.replace(view, rules=tuple(dataclasses.replace(x, weight=None, shift=0)
+                                                  for x in view.rules), tunable=None)
+    lane = _rule_lane(plain, r, nodes) if rule.terms else _Lane(f"o{r}")
+    width = bits_for_range(0, _o_max(view, r), signed=False)
+
+    def weight(m, state):
+        osig = Signal(unsigned(width), name=f"o{r}_w")
+        w = params.get(weight_field(view, r))
+        if "o" in state:
+            # O_r = (s_r·W_r) << shift, exact at So bits
+            m.d.comb += osig.eq((state["o"] * w) << rule.shift)
+        else:
+            m.d.comb += osig.eq(w << (rule.s_frac + rule.shift))
+        return {"o": osig}
+
+    lane.step((("mul",),), weight)
+    return lane
+
+
+def _mfm_lanes(view, params=None):
     """``(lanes, used MFs, consequent keys)`` of the MFM."""
 
     used = sorted({(i, j) for r in view.rules for i, j, _ in r.terms})
     lanes = [_mf_lane(view, i, j) for i, j in used]
+    if view.tunable is not None:
+        # one lane per consequent: its coefficients are fields, not constants
+        lanes += [_tun_consequent_lane(view, o, c, params)
+                  for o, out in enumerate(view.outputs) for c in out.consequents]
+        return lanes, used, []
     groups = {}
     for o, out in enumerate(view.outputs):
         half = 1 << (out.z_shift - 1) if out.z_shift else 0
@@ -758,17 +844,22 @@ class _Machine:
     o_max: dict
 
 
-def _dense(view) -> _Machine:
-    """The dense machine of ``view`` (:class:`hdl_gen.general.GeneralTSFIM`)."""
+def _dense(view, params=None) -> _Machine:
+    """The dense machine of ``view`` (:class:`hdl_gen.general.GeneralTSFIM`); ``params`` the
+    register bank's parameters of a retunable core (:class:`hdl_gen.tunable.Params`, needed
+    to build it; None to describe it)."""
 
-    mfm, _, _ = _mfm_lanes(view)
+    mfm, _, _ = _mfm_lanes(view, params)
     nodes = {}
-    rules = tuple(_rule_lane(view, r, nodes) for r in range(len(view.rules)))
+    if view.tunable is not None:
+        rules = tuple(_tun_rule_lane(view, r, nodes, params) for r in range(len(view.rules)))
+    else:
+        rules = tuple(_rule_lane(view, r, nodes) for r in range(len(view.rules)))
     products = []
     for o, outp in enumerate(view.outputs):
         for c in outp.consequents:
-            zvar = any(c.aq)
-            ovar = bool(view.rules[c.rule].terms)
+            zvar = any(c.aq) or view.tunable is not None
+            ovar = bool(view.rules[c.rule].terms) or view.tunable is not None
             kind = "mul" if zvar and ovar else "z" if ovar else "o" if zvar else "const"
             zl, zh = (gold_rhu(v, outp.z_shift) for v in _z_bounds(view, c))
             products.append(_Product(o, c.rule, f"z{o}_{c.rule}", kind, _o_max(view, c.rule),
@@ -794,7 +885,10 @@ def _num_terms(mach) -> dict:
         terms = so.setdefault(pr.o, [])
         if pr.kind == "mul":
             zw = bits_for_range(pr.zl, pr.zh, signed=True)
-            for ta, tb, shift, tm in _tile_products((0, pr.om), mach.view.so + 1, False,
+            # O's bits: So + 1, or what a weight field lets it reach
+            ow = (mach.view.so + 1 if mach.view.tunable is None
+                  else bits_for_range(0, pr.om, signed=False))
+            for ta, tb, shift, tm in _tile_products((0, pr.om), ow, False,
                                                     (pr.zl, pr.zh), zw, True, mach.view.tile):
                 terms.append((("pp", pr, ta, tb, shift), tm))
         elif pr.kind == "z":
@@ -1239,15 +1333,20 @@ def build_fine(m, top) -> None:
     """The datapath of the general machine ``top`` (:class:`hdl_gen.general.GeneralTSFIM`)
     with the fine structure, in ``m``."""
     view = top.view
-    mach = _dense(view)
+    params = top.params
+    mach = _dense(view, params)
     cut = _cutter(m, top)
-    data = cut("in", {"valid": top.in_valid, **{f"x{i}": x for i, x in enumerate(top.inputs)}})
+    first = {"valid": top.in_valid}
+    if params is not None:
+        # the bank of the sample's parameters travels with it
+        first["bank"] = params.bank.bank
+    data = cut("in", {**first, **{f"x{i}": x for i, x in enumerate(top.inputs)}})
     xs = {f"x{i}": data[f"x{i}"] for i in range(view.k)}
     # MFM: every MF and consequent lane side by side
     states = [dict(xs) if lane.name.startswith("lin_") else {"x": xs[f"x{_input(lane)}"]}
               for lane in mach.mfm]
     states, carry = _run(m, mach.mfm, states, _step_names("mfm", mach.mfm), cut,
-                         {"valid": data["valid"]})
+                         {k: data[k] for k in first}, params)
     mus, zs = {}, {}
     for lane, state in zip(mach.mfm, states):
         if lane.name.startswith("lin_"):
@@ -1255,12 +1354,15 @@ def build_fine(m, top) -> None:
         else:
             mus[lane.name[2:]] = state["mu"]
     # OM: the rules' strengths, Z beside them
+    lanes_of = [r for r in range(len(view.rules))
+                if view.rules[r].terms or params is not None]
     states = [{f"t{q}": mus[f"{i}_{j}"] for q, (i, j, _) in enumerate(view.rules[r].terms)}
-              for r in range(len(view.rules)) if view.rules[r].terms]
+              for r in lanes_of]
     states, carry = _run(m, mach.om, states, _step_names("om", mach.om), cut,
-                         dict(carry, **zs))
+                         dict(carry, **zs), params)
     it = iter(states)
-    ovals = {r: next(it)["o"] if view.rules[r].terms else None for r in range(len(view.rules))}
+    ovals = {r: next(it)["o"] if r in lanes_of else None for r in range(len(view.rules))}
+    carry.pop("bank", None)
     finish_fine(m, top, mach, ovals, carry, cut)
 
 
@@ -1422,14 +1524,18 @@ def _input(lane) -> int:
     return int(lane.name[2:].split("_")[0])
 
 
-def _run(m, lanes, states, names, cut, carry) -> tuple:
+def _run(m, lanes, states, names, cut, carry, params=None) -> tuple:
     """Run ``lanes`` from ``states`` (one dict per lane) through the cuts ``names``: step j of
     every lane, then cut j. Every value of ``carry`` (``valid`` among them) travels beside them;
     list values of a state (a tree level) are registered one by one, keys ending in ``_t``
     (their bounds) are not registered. A cut after a step ``(("route",),)`` keeps its
-    registers. Returns ``(states, carry)`` after the last cut."""
+    registers. ``params`` (a retunable core's :class:`hdl_gen.tunable.Params`) reads, in
+    every step, the bank of the sample's bit ``carry["bank"]``. Returns ``(states, carry)``
+    after the last cut."""
     states = [dict(s) for s in states]
     for j, cname in enumerate(names):
+        if params is not None:
+            params.bit = carry["bank"]
         for lane, state in zip(lanes, states):
             if j < len(lane.steps):
                 new = dict(lane.steps[j][1](m, state))

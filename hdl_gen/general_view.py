@@ -93,6 +93,10 @@ class HWView:
     so: int = 0              #: So, the fractional bits of every O_r and DEN (NUM: So + zf)
     tile: int | None = None  #: multiplier operand tile (hdl_gen.general_timing.tile_bits)
     dsp: str | None = None   #: target of the registered multipliers (hdl_gen.dsp), or None
+    #: a retunable core's formats (golden.general.tunable.TunableFormats): the weights and
+    #: consequents are then fields of its register bank, not constants (their values above
+    #: are the power-up ones); None: constants
+    tunable: object = None
 
     @property
     def k(self) -> int:
@@ -125,7 +129,8 @@ def hardware_view(plan) -> HWView:
                              mid=o.mid, d=o.d or 0) for o in plan.outputs)
     view = HWView(n=plan.n, t=plan.t, m=plan.m, cf=plan.cf, mfs=mfs, rules=rules,
                   outputs=outputs, defuzz=plan.defuzz,
-                  input_names=tuple(i.name for i in plan.inputs), so=plan.so)
+                  input_names=tuple(i.name for i in plan.inputs), so=plan.so,
+                  tunable=plan.tunable)
     return view
 
 
@@ -192,6 +197,9 @@ def general_presets(plan, divider="fixed") -> dict:
 def _z_bounds(view: HWView, c: HWConsequent) -> tuple:
     """Exact range of Z_or over the input box (units 2^-zf, after the rounding)."""
     n = view.n
+    if view.tunable is not None:
+        # any value of the fields
+        return view.tunable.zfull_range(n, len(c.aq))
     lo = hi = c.cq << n
     for a in c.aq:
         lo += min(a * -(1 << n), a * ((1 << n) - 1))
@@ -220,6 +228,9 @@ class _QPlan:
 def _o_max(view: HWView, r: int) -> int:
     """Largest O_r, units 2^-So: (2^s_frac·W) << shift."""
     rule = view.rules[r]
+    if view.tunable is not None:
+        # any value of the weight field
+        return ((1 << rule.s_frac) * view.tunable.w_max) << rule.shift
     return ((1 << rule.s_frac) * (rule.weight or 1)) << rule.shift
 
 

@@ -87,7 +87,7 @@ ARCH_TAGS = {"oneshot": "os", "pipeline": "p"}
 
 #: Every build option a design may take (besides ``design`` and ``name``).
 _BUILD_OPTIONS = ("arch", "n", "t", "spec", "stages", "rules", "divider", "fmax", "target",
-                  "width", "frac_bits", "channels")
+                  "width", "frac_bits", "channels", "tunable")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -126,11 +126,22 @@ class Generated:
         j_path = directory / f"{self.name}.json"
         v_path.write_text(self.verilog)
         j_path.write_text(self.meta_json)
+        if "regmap" in self.meta:
+            # a retunable core: <name>.rdl (SystemRDL) beside the Verilog, with the map's JSON
+            # and, when peakrdl-cheader is installed, its C header
+            from .regmap import Field, layout
+
+            fields = [Field(f["name"], f["width"], f["signed"], f["init"])
+                      for f in self.meta["tunable"]["fields"]]
+            rmap = layout(fields, self.meta["regmap"]["addr_width"])
+            extra = tuple(Path(p) for p in rmap.write_files(directory, self.name))
+        else:
+            extra = ()
         models = []
         for model in self.meta.get("sim_models", ()):
             models.append(directory / model)
             models[-1].write_text(model_text(model))
-        return (v_path, j_path) + tuple(models)
+        return (v_path, j_path) + extra + tuple(models)
 
     @property
     def simulation_verilog(self) -> str:
@@ -462,9 +473,32 @@ def _placement_meta(params, extra, placement, cplan=None):
         extra["placement"]["estimated_im_loop_ns"] = round(im_delay(cplan, placement.target), 3)
 
 
-def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target):
+def _check_tunable(tunable, **why_not) -> str:
+    """``tunable`` (None: ``none``), refused in one line where it is not built: the keywords
+    ``why_not`` name an option that excludes it (its value true)."""
+    from golden.general.tunable import BUILT, TUNABLE
+
+    tunable = "none" if tunable is None else tunable
+    if tunable not in TUNABLE:
+        raise ValueError(f"tunable must be one of {', '.join(TUNABLE)}, not {tunable!r}")
+    if tunable == "none":
+        return tunable
+    if tunable not in BUILT:
+        raise ValueError(f"--tunable {tunable} (the MF breakpoints and PI gains too) is not "
+                         f"built yet; --tunable consequents retunes the consequents and "
+                         f"weights")
+    for what, bad in why_not.items():
+        if bad:
+            raise ValueError(f"--tunable {tunable} is built for the all-rule TS-FIM "
+                             f"(--design tsfimm, --rules all, flat ports) without --fmax; "
+                             f"not yet with {what}")
+    return tunable
+
+
+def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target, tunable=None):
     """The TS-FIM of any system: :class:`hdl_gen.general.GeneralTSFIM`, or
-    :class:`hdl_gen.general_active.ActiveGeneralTSFIM` with ``rules="active"``."""
+    :class:`hdl_gen.general_active.ActiveGeneralTSFIM` with ``rules="active"``; with
+    ``tunable="consequents"`` the retunable core of docs/tunable.md."""
     from golden.general.model import divider_violation
     from golden.general.plan import make_general_plan
 
@@ -474,10 +508,17 @@ def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target):
 
     arch, stages = _arch_and_stages(arch, stages)
     placed = _check_fmax(arch, stages, fmax, target)
+    tunable = _check_tunable(tunable, **{"--rules active": rules == "active",
+                                         "--fmax": placed})
     source = _source(spec, n, t)
     system = source.system
     divider = _check_divider((source,), divider)
-    plan = make_general_plan(system)
+    if tunable == "none":
+        plan = make_general_plan(system)
+    else:
+        from golden.general.tunable import tunable_formats, tunable_plan
+
+        plan = tunable_plan(system, tunable_formats(system, tunable))
     why = divider_violation(plan, divider)
     if why:
         raise ValueError(why)
@@ -493,6 +534,8 @@ def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target):
     arch_tag, spec_tag, spec_hash = _names("tsfimm", (source,), divider, rules, arch,
                                            top.stages, general_presets(plan, divider),
                                            placement, fmax, target)
+    if tunable != "none":
+        spec_tag += "_tc"
     params = _parameters("tsfimm", arch, (source,), spec_hash, top.stages, divider, rules)
     extra = {"stages": list(top.stages), "plan": general_summary(plan, top),
              "multipliers": top.multipliers, "general": general_meta(system, plan, top),
@@ -505,14 +548,30 @@ def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target):
     x = Q(1, top.view.n, True)
     formats = {f"x{i}": x for i in range(top.view.k)}
     formats.update({p: x for p in top.output_ports})
+    if tunable != "none":
+        from golden.general.tunable import structure
+
+        from .regbank import AXIL_PORTS
+
+        params["tunable"] = tunable
+        bank = top.regbank
+        extra["tunable"] = {
+            "kind": tunable, "switch_interval": bank.switch_interval,
+            "formats": plan.tunable.to_dict(), "structure": structure(plan),
+            "fields": [{"name": f.name, "width": f.width, "signed": f.signed, "init": f.init}
+                       for f in bank.fields]}
+        extra["regmap"] = bank.regmap.to_dict()
+        formats.update({pname: "axi4-lite" for pname, _, _ in AXIL_PORTS})
     return Elaborated(top=top, parameters=params, extra=extra, formats=formats,
                       name=module_name("tsfimm", arch_tag=arch_tag, n=system.n, t=system.t,
                                        spec_tag=spec_tag))
 
 
-def _fuzzypi(*, arch, n, t, spec, stages, rules, divider, fmax, target, channels):
+def _fuzzypi(*, arch, n, t, spec, stages, rules, divider, fmax, target, channels,
+             tunable=None):
     from golden.general.spec_toml import pi_channels
 
+    _check_tunable(tunable, **{"--design fuzzypi": True})
     from .channels import check_channels
 
     source = _source(spec, n, t)
@@ -553,9 +612,11 @@ def _joints_as_channels(sources) -> _Source:
                    all(s.paper for s in sources))
 
 
-def _fuzzypi3(*, arch, n, t, spec, stages, rules, divider, fmax, target, channels):
+def _fuzzypi3(*, arch, n, t, spec, stages, rules, divider, fmax, target, channels,
+              tunable=None):
     """The three joints of the robot scenario on one time-multiplexed core
     (:class:`hdl_gen.channels.ChannelFuzzyPI` with three channels, docs/channels.md)."""
+    _check_tunable(tunable, **{"--design fuzzypi3": True})
     sources = _joint_sources(spec, n, t)
     for s in sources:
         if s.v1 is not None:
@@ -679,7 +740,8 @@ def _f2fp(*, n):
                  {"f": "binary32", "value": Q(1, n, True)})
 
 
-_CONTROLLER_OPTIONS = ("arch", "n", "t", "spec", "stages", "rules", "divider", "fmax", "target")
+_CONTROLLER_OPTIONS = ("arch", "n", "t", "spec", "stages", "rules", "divider", "fmax", "target",
+                       "tunable")
 
 #: The designs :func:`build` knows, by ``--design`` value.
 REGISTRY = {d.key: d for d in (
@@ -846,6 +908,8 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
 
     interface = check_interface(design, "flat" if interface is None else interface,
                                 channels=given.get("channels") or 1)
+    if given.get("tunable") not in (None, "none") and interface != "flat":
+        _check_tunable(given["tunable"], **{f"--interface {interface}": True})
     from . import progress
 
     with progress.phase(f"planning {design}", size_known=False):

@@ -172,6 +172,13 @@ def _options():
                     "s_axis_tready); the state of each channel in LUT RAM (C <= 64) or block RAM; "
                     "default the spec's number of [[fuzzypi.channels]] entries (per-channel "
                     "vmin, vmax). fuzzypi3: 3, the three joints on one core (docs/channels.md)"}),
+        Option("tunable", ("--tunable",), {
+            "choices": ("none", "consequents", "all"), "default": None,
+            "help": "none (default): every constant fixed in the Verilog; consequents: every "
+                    "rule's consequent coefficients and weight in a register bank on an "
+                    "AXI4-Lite slave (s_axil_*), rewritten and committed atomically while the "
+                    "core runs, the formats the widest the structure allows (docs/tunable.md; "
+                    "tsfimm, --rules all, flat ports; all: not built yet)"}),
         Option("interface", ("--interface",), {
             "choices": INTERFACES, "default": None,
             "help": "ports of tsfimm/fuzzypi/fuzzypi3 (any system, v2 and imported too): "

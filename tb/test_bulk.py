@@ -228,3 +228,20 @@ def test_bulk_general_binary32():
                                 "--divider", "binary32", "--arch", "pipeline", "--samples",
                                 "100000", "--gaps"])
     assert record["samples"] == 100000 and record["mismatches"] == 0, first[0].describe()
+
+
+@pytest.mark.parametrize("extra", [
+    ["--arch", "pipeline", "--n", "8", "--t", "4"],
+    ["--spec", str(REPO_ROOT / "specs/two_outputs.toml"),
+     "--stages", "in,mfm_1,mfm,om_1,om,wm_in,wm,t1,sum,d5,out"],
+    ["--fis", str(REPO_ROOT / "tests/data/ctl_2in1out.fis"), "--n", "10", "--t", "6",
+     "--arch", "oneshot"],
+])
+def test_tunable_untouched_equals_none(extra):
+    """A retunable core (``--tunable consequents``) whose AXI4-Lite slave stays idle computes
+    with its power-up parameters, the spec's: the none machine's golden outputs, bit for
+    bit, at every cycle (docs/tunable.md)."""
+    record, first = _check(["--design", "tsfimm", "--tunable", "consequents", *extra,
+                            "--samples", "30000", "--gaps", "--seed", "4"])
+    assert record["samples"] == 30000
+    assert record["mismatches"] == 0, first[0].describe()

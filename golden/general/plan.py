@@ -243,6 +243,9 @@ class GeneralPlan:
     rules: tuple
     outputs: tuple
     den_shared: bool
+    #: the formats of a retunable core (golden.general.tunable.TunableFormats), or None: the
+    #: formats of the constants of this system (the ``none`` machine)
+    tunable: object = None
 
     @property
     def M(self) -> int:          # noqa: N802 (the contract's name)
@@ -320,8 +323,14 @@ def _exact(v) -> Fraction:
 
 def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None,
                       mu_guard_bits: int | None = None,
-                      round_breakpoints: bool = False) -> GeneralPlan:
+                      round_breakpoints: bool = False, tunable=None) -> GeneralPlan:
     """The :class:`GeneralPlan` of ``system`` (docs/numerics.md).
+
+    ``tunable``: None (the formats of this system's constants), or the
+    :class:`golden.general.tunable.TunableFormats` of a retunable core: the consequents and
+    the weights are then quantised in its fields' formats (cf, the weights' Mw, the output
+    scales of the core), and every downstream format holds any value those fields can take
+    (docs/tunable.md); a value the fields cannot hold is a one-line ValueError.
 
     ``coef_guard_bits`` / ``mu_guard_bits`` bound the guard bits of the coefficients (cf <= N +
     bound, default :data:`golden.plan.COEF_GUARD_BITS`) and of the degrees (M <= N + bound,
@@ -403,7 +412,16 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
         s_frac = m * len(ants) if op == "prod" and ants else m
         prods = tuple(Q.for_range(0, 1 << (j * m), j * m, signed=False)
                       for j in range(2, len(ants) + 1)) if op == "prod" else ()
-        if rule.weight == 1.0:
+        if tunable is not None:
+            # every weight is a field of Mw fractional bits; O holds any value it can take
+            wx = _exact(rule.weight)
+            w_bits = tunable.w_bits
+            exact = wx * (1 << w_bits)
+            wq = max(1, rhu_exact(exact))
+            if wq != exact:
+                weight_err.append((abs(wq - exact) / (1 << w_bits), r))
+            frac, o_top = s_frac + w_bits, (1 << s_frac) * tunable.w_max
+        elif rule.weight == 1.0:
             wq = w_bits = None
             frac, o_top = s_frac, 1 << s_frac
         else:
@@ -431,7 +449,7 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
                       f"{system.rules[big[1]].weight!r})", SpecWarning, stacklevel=2)
 
     # -- outputs: exact consequents, cf --------------------------------------------------------
-    out_scales = output_scales(system)
+    out_scales = output_scales(system) if tunable is None else tunable.out_scales
     exact_terms = []
     zero = Fraction(0)
     in_s = [_exact(sc.scale) for sc in in_scales]
@@ -456,17 +474,28 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
             for v in a + (c,):
                 if v.denominator > 1:
                     need = max(need, _dyadic_bits(v))
-    cf = min(need, n + coef_guard)
+    cf = min(need, n + coef_guard) if tunable is None else tunable.cf
 
-    def q(v):
-        return rhu_exact(v * (1 << cf)) if v else 0
+    def q(v, what=""):
+        got = rhu_exact(v * (1 << cf)) if v else 0
+        if tunable is not None and not tunable.coef_range[0] <= got <= tunable.coef_range[1]:
+            lo, hi = tunable.coef_range
+            raise ValueError(f"{where}{what}: {float(v):.6g} output units is outside the "
+                             f"range of the core's coefficient fields [{lo / (1 << cf):g}, "
+                             f"{hi / (1 << cf):g}] (a {tunable.coef_width}-bit field at "
+                             f"{cf} fractional bits)")
+        return got
 
     qlo = qhi = 0
     outputs = []
     for o, osc in enumerate(out_scales):
         out = system.outputs[o]
         cy, sy = _exact(osc.center), _exact(osc.scale)
-        quant = [(r, a, c, tuple(q(v) for v in a), q(c)) for r, a, c in exact_terms[o]]
+        quant = [(r, a, c,
+                  tuple(q(v, f"rule {r + 1}, output {out.name!r}, coefficient of input {i}")
+                        for i, v in enumerate(a)),
+                  q(c, f"rule {r + 1}, output {out.name!r}, constant"))
+                 for r, a, c in exact_terms[o]]
         err = Fraction(0)
         for _, a, c, aq, cq in quant:
             for v, vq in zip(a + (c,), aq + (cq,)):
@@ -482,6 +511,8 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
         tz = cf
         for _, _, _, aq, cq in quant:
             tz = min([tz, _tz(cq) + n] + [_tz(v) for v in aq])
+        if tunable is not None:
+            tz = 0                  # any field value: no trailing zeros to rely on
         zf = min(n + cf - tz, n + Z_GUARD_BITS)
         z_shift = n + cf - zf
         terms = []
@@ -491,6 +522,9 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
             for v in aq:
                 lo_f += min(v * x.min_int, v * x.max_int)
                 hi_f += max(v * x.min_int, v * x.max_int)
+            if tunable is not None:
+                # every value the fields can take
+                lo_f, hi_f = tunable.zfull_range(n, len(aq))
             z_min, z_max = rhu(lo_f, z_shift), rhu(hi_f, z_shift)
             omax = rules[r].o_max
             wm_min, wm_max = min(0, omax * z_min), max(0, omax * z_max)
@@ -519,12 +553,13 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
                                   float(err)))
     shared = all(len(op.rules) == len(system.rules) for op in outputs)
     outputs = tuple(replace(op, den_shared=shared) for op in outputs)
-    coef = Q.for_range(qlo, qhi, cf, signed=True)
+    coef = Q.for_range(qlo, qhi, cf, signed=True) if tunable is None else \
+        Q.for_range(*tunable.coef_range, cf, signed=True)
     return GeneralPlan(system=system, n=n, t=t, f=f, k=k, m=m, so=so, cf=cf, tnorm=system.tnorm,
                        defuzz=system.defuzz, x=x, vd=x, mu=mu, o=Q(1, so, False),
                        mf_const=Q(t + 1, t, True),
                        coef=coef, inputs=tuple(inputs), rules=tuple(rules), outputs=outputs,
-                       den_shared=shared)
+                       den_shared=shared, tunable=tunable)
 
 
 # -- a Fuzzy-PI controller around the system ---------------------------------------------------

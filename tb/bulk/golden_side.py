@@ -43,6 +43,11 @@ SPEC_OPTIONS = ("n", "t", "spec")
 PLACEMENT_OPTIONS = ("design", "arch", "stages", "fmax", "target", "name", "rules")
 #: Options with the only value the harness can drive.
 FIXED_OPTIONS = {"interface": "flat"}
+#: ``tunable``: the harness leaves the AXI4-Lite slave of a retunable core idle, so the core
+#: computes with its power-up parameters, the spec's; its outputs must then be those of the
+#: ``none`` machine, bit for bit, and this check tests it (the golden side is the ``none``
+#: model; docs/tunable.md).
+UNTOUCHED_OPTIONS = ("tunable",)
 
 
 class UnknownOption(ValueError):
@@ -157,6 +162,8 @@ def _general_config(kwargs: dict, meta: dict) -> GoldenConfig:
         if key in FIXED_OPTIONS and value == FIXED_OPTIONS[key]:
             continue
         if key == "divider" and value in ("fixed", "binary32"):
+            continue
+        if key in UNTOUCHED_OPTIONS:
             continue
         raise UnknownOption(f"generator option {key!r} (= {value!r}) is not known to the "
                             f"general golden model (golden.general.model.evaluate); leave it out")

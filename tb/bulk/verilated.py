@@ -77,7 +77,8 @@ def ports_of(meta: dict) -> tuple:
     """``(inputs, outputs)``: the data ports of a generator meta dict, in its order."""
     ins, outs = [], []
     for p in meta["ports"]:
-        if p["name"] in _STROBES:
+        if p["name"] in _STROBES or p.get("format") == "axi4-lite":
+            # a retunable core's AXI4-Lite slave stays idle (its inputs 0)
             continue
         port = Port(p["name"], int(p["width"]), bool(p.get("signed", False)))
         if not 1 <= port.width <= 64:

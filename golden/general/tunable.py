@@ -1,0 +1,216 @@
+"""The formats of a retunable core (``--tunable consequents``, docs/tunable.md).
+
+A core generated with ``--tunable consequents`` holds every rule's consequent coefficients
+(Aq per input and Cq, for every output the rule drives) and its weight W in registers that
+the host rewrites over AXI4-Lite (``hdl_gen.regbank``). Its formats cannot be those of the
+constants of the spec it was generated from: they are the widest its structure allows, so that
+any value the fields can take is computed exactly:
+
+- coefficients: cf = N + :data:`golden.plan.COEF_GUARD_BITS` fractional bits (the most the
+  plan ever gives), signed fields holding [-2^E, 2^E) output units per input unit, E the
+  smallest integer >= 1 with every coefficient and constant of the generating spec in
+  [-2^(E-1), 2^(E-1)] (at least twice the generating spec's largest magnitude);
+- weights: Mw = N + :data:`golden.plan.MU_GUARD_BITS` fractional bits for every rule (also
+  those of weight 1), unsigned fields of Mw + 1 bits (W up to 2^(Mw+1) - 1);
+- Z at zf = min(N + cf, N + Z_GUARD_BITS) fractional bits (no trailing zeros assumed), and
+  O, O·Z, NUM, DEN sized for every value of the fields;
+- the ports' scales (inputs and outputs) are the generating spec's: a controller B loaded into
+  the core is computed in them (an output that B drives beyond the core's output range
+  saturates, as any value beyond it does).
+
+The membership functions, the rules' antecedents and connectives, N, T, the t-norm and the
+defuzzification are the structure, fixed in the core: :func:`structure` states it,
+:func:`structure_violation` names the first difference of a controller B.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from fractions import Fraction
+
+from ..plan import COEF_GUARD_BITS, MU_GUARD_BITS
+from .scaling import Scale, output_scales
+
+__all__ = ["TUNABLE", "BUILT", "TunableFormats", "tunable_formats", "tunable_plan", "structure",
+           "structure_violation", "field_names"]
+
+#: The values of ``--tunable``.
+TUNABLE = ("none", "consequents", "all")
+#: The values built so far.
+BUILT = ("none", "consequents")
+
+
+@dataclasses.dataclass(frozen=True)
+class TunableFormats:
+    """The fields' formats of a retunable core (see the module docstring)."""
+
+    kind: str            #: "consequents"
+    n: int
+    t: int
+    cf: int              #: fractional bits of every coefficient field
+    coef_int: int        #: E: a coefficient field holds [-2^E, 2^E) output units
+    w_bits: int          #: Mw: fractional bits of every weight field
+    out_scales: tuple    #: the core's output scales (golden.general.scaling.Scale)
+
+    @property
+    def coef_width(self) -> int:
+        """Bits of a coefficient field (signed)."""
+        return 1 + self.coef_int + self.cf
+
+    @property
+    def coef_range(self) -> tuple:
+        """(lowest, highest) integer of a coefficient field, units 2^-cf."""
+        top = 1 << (self.coef_int + self.cf)
+        return -top, top - 1
+
+    @property
+    def weight_width(self) -> int:
+        """Bits of a weight field (unsigned)."""
+        return self.w_bits + 1
+
+    @property
+    def w_max(self) -> int:
+        """Largest integer a weight field holds (units 2^-Mw)."""
+        return (1 << self.weight_width) - 1
+
+    def zfull_range(self, n: int, k: int) -> tuple:
+        """Range of sum_i Aq_i R_i + Cq 2^N over every field value and raw input (k inputs)."""
+        lo, hi = self.coef_range
+        xlo, xhi = -(1 << n), (1 << n) - 1
+        corners = (lo * xlo, lo * xhi, hi * xlo, hi * xhi)
+        return (lo << n) + k * min(corners), (hi << n) + k * max(corners)
+
+    def to_dict(self) -> dict:
+        """JSON-able form (the sidecar's ``tunable.formats``)."""
+        return {"kind": self.kind, "n": self.n, "t": self.t, "cf": self.cf,
+                "coef_int": self.coef_int, "coef_bits": self.coef_width,
+                "w_bits": self.w_bits, "weight_bits": self.weight_width,
+                "out_scales": [[s.center, s.scale] for s in self.out_scales]}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "TunableFormats":
+        """The formats written by :meth:`to_dict`."""
+        try:
+            return cls(kind=str(d["kind"]), n=int(d["n"]), t=int(d["t"]), cf=int(d["cf"]),
+                       coef_int=int(d["coef_int"]), w_bits=int(d["w_bits"]),
+                       out_scales=tuple(Scale(float(c), float(s)) for c, s in d["out_scales"]))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"tunable.formats: not the generator's formats ({exc})") from None
+
+
+def _log2_ceil(v: Fraction) -> int:
+    e = 0
+    while Fraction(1 << e) < v:
+        e += 1
+    while e > 0 and Fraction(1 << (e - 1)) >= v:
+        e -= 1
+    return e
+
+
+def tunable_formats(system, kind: str = "consequents") -> TunableFormats:
+    """The formats of a core generated from ``system`` with ``--tunable kind``."""
+    from .plan import make_general_plan
+
+    if kind != "consequents":
+        raise ValueError(f"tunable must be one of {', '.join(BUILT[1:])} for these formats, "
+                         f"not {kind!r}")
+    n = system.n
+    base = make_general_plan(system)
+    big = Fraction(0)
+    for op in base.outputs:
+        for tm in op.terms:
+            for v in tm.a + (tm.c,):
+                big = max(big, abs(v))
+    # E >= 1 with every value in [-2^(E-1), 2^(E-1)]
+    e = max(1, _log2_ceil(big) + 1) if big else 1
+    return TunableFormats(kind=kind, n=n, t=system.t, cf=n + COEF_GUARD_BITS, coef_int=e,
+                          w_bits=n + MU_GUARD_BITS, out_scales=tuple(output_scales(system)))
+
+
+def tunable_plan(system, formats: TunableFormats):
+    """The plan of ``system`` in the formats of a retunable core (``system`` at the core's N
+    and T: a different one is a ValueError)."""
+    from .plan import make_general_plan
+
+    if (system.n, system.t) != (formats.n, formats.t):
+        raise ValueError(f"the core is N = {formats.n}, T = {formats.t}; this system is "
+                         f"N = {system.n}, T = {system.t}")
+    if len(system.outputs) != len(formats.out_scales):
+        raise ValueError(f"the core has {len(formats.out_scales)} output(s); this system has "
+                         f"{len(system.outputs)}")
+    return make_general_plan(system, tunable=formats)
+
+
+def structure(plan) -> dict:
+    """What a retunable core of ``plan`` (``--tunable consequents``) keeps fixed, JSON-able:
+    N, T, t-norm, defuzzification, per input its scale and its MFs (kind and integer
+    breakpoints, or the smooth kind's parameters), per rule its antecedents, negations and
+    operation, per output the rules that drive it."""
+    inputs = []
+    for ip, inp in zip(plan.inputs, plan.system.inputs):
+        mfs = []
+        for mf, smf in zip(ip.mfs, inp.mfs):
+            if mf.table is not None:
+                mfs.append([mf.kind, [float(p) for p in smf.params]])
+            else:
+                mfs.append([mf.kind, list(mf.points)])
+        inputs.append({"center": ip.scale.center, "scale": ip.scale.scale, "mfs": mfs})
+    return {"n": plan.n, "t": plan.t, "tnorm": plan.tnorm, "defuzz": plan.defuzz,
+            "inputs": inputs,
+            "rules": [[[list(a) for a in r.antecedents], r.op] for r in plan.rules],
+            "outputs": [list(op.rules) for op in plan.outputs]}
+
+
+def structure_violation(core: dict, plan) -> str | None:
+    """The first difference (one line) between the structure ``core`` of a retunable core
+    (:func:`structure`) and that of ``plan``, or None when they agree."""
+    mine = structure(plan)
+    for key, what in (("n", "N"), ("t", "T"), ("tnorm", "t-norm"), ("defuzz", "defuzz")):
+        if core[key] != mine[key]:
+            return f"{what} is {mine[key]}; the core's is {core[key]}"
+    if len(core["inputs"]) != len(mine["inputs"]):
+        return (f"it has {len(mine['inputs'])} input(s); the core has "
+                f"{len(core['inputs'])}")
+    for i, (a, b) in enumerate(zip(core["inputs"], mine["inputs"])):
+        if (a["center"], a["scale"]) != (b["center"], b["scale"]):
+            return (f"input {i}: its port scale (center {b['center']:g}, scale "
+                    f"{b['scale']:g}) differs from the core's (center {a['center']:g}, scale "
+                    f"{a['scale']:g}): give it the core's range")
+        if len(a["mfs"]) != len(b["mfs"]):
+            return f"input {i} has {len(b['mfs'])} MF(s); the core's has {len(a['mfs'])}"
+        for j, (ma, mb) in enumerate(zip(a["mfs"], b["mfs"])):
+            if list(ma) != list(mb):
+                return (f"input {i}, MF {j}: {mb[0]} {mb[1]} differs from the core's "
+                        f"{ma[0]} {ma[1]} (--tunable consequents keeps the MFs)")
+    if len(core["rules"]) != len(mine["rules"]):
+        return f"it has {len(mine['rules'])} rule(s); the core has {len(core['rules'])}"
+    for r, (a, b) in enumerate(zip(core["rules"], mine["rules"])):
+        if [list(map(list, a[0])), a[1]] != [list(map(list, b[0])), b[1]]:
+            return f"rule {r + 1}: its antecedents or connective differ from the core's"
+    if len(core["outputs"]) != len(mine["outputs"]):
+        return (f"it has {len(mine['outputs'])} output(s); the core has "
+                f"{len(core['outputs'])}")
+    for o, (a, b) in enumerate(zip(core["outputs"], mine["outputs"])):
+        if list(a) != list(b):
+            return f"output {o}: driven by rules {b}, the core's by rules {a}"
+    return None
+
+
+def field_names(plan) -> list:
+    """``[(name, kind, rule, output, input), ...]`` of the fields of a retunable core, in map
+    order: per rule its weight ``r<r>_w``, then per output it drives its coefficients
+    ``r<r>_a<i>`` and constant ``r<r>_c`` (``r<r>_o<o>_a<i>``, ``r<r>_o<o>_c`` with several
+    outputs); ``kind`` ``w``, ``a`` or ``c``."""
+    several = len(plan.outputs) > 1
+    drives = {}
+    for o, op in enumerate(plan.outputs):
+        for r in op.rules:
+            drives.setdefault(r, []).append(o)
+    out = []
+    for r in range(len(plan.rules)):
+        out.append((f"r{r}_w", "w", r, None, None))
+        for o in drives.get(r, ()):
+            pre = f"r{r}_o{o}" if several else f"r{r}"
+            out += [(f"{pre}_a{i}", "a", r, o, i) for i in range(plan.k)]
+            out.append((f"{pre}_c", "c", r, o, None))
+    return out

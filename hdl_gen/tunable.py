@@ -1,0 +1,75 @@
+"""The register bank of a retunable TS-FIM (``--tunable consequents``, docs/tunable.md).
+
+:func:`consequent_fields` lists the :class:`hdl_gen.regmap.Field` of every rule's weight and
+consequent coefficients of a plan made in a retunable core's formats
+(:func:`golden.general.tunable.tunable_plan`), their power-up values the plan's;
+:class:`Params` is what the datapath reads them through: in every stage the active bank when
+the sample's bank bit (the value of ``bank`` in the cycle the sample was accepted, carried
+down the pipeline) equals ``bank``, else the previous bank (docs/regbank.md, "Pipelined
+cores").
+"""
+
+from __future__ import annotations
+
+from amaranth.hdl import Mux
+
+from golden.general.tunable import field_names
+
+from .regmap import Field
+
+__all__ = ["SELECTS", "consequent_fields", "Params"]
+
+#: How the datapath picks a bank: ``bank`` (the contract), or ``active`` (always the active
+#: bank: wrong for samples in flight across a commit; a mutant the benches must reject).
+SELECTS = ("bank", "active")
+
+
+def consequent_fields(plan) -> list:
+    """The fields of a retunable core of ``plan`` (``plan.tunable`` set), in map order
+    (:func:`golden.general.tunable.field_names`), each with the plan's value as ``init``."""
+    fm = plan.tunable
+    if fm is None:
+        raise ValueError("consequent_fields needs a plan in a retunable core's formats")
+    terms = {(o, tm.rule): tm for o, op in enumerate(plan.outputs) for tm in op.terms}
+    out = []
+    for name, kind, r, o, i in field_names(plan):
+        if kind == "w":
+            out.append(Field(name, fm.weight_width, False, plan.rules[r].weight_q))
+        elif kind == "a":
+            out.append(Field(name, fm.coef_width, True, terms[o, r].aq[i]))
+        else:
+            out.append(Field(name, fm.coef_width, True, terms[o, r].cq))
+    return out
+
+
+def weight_field(view, r) -> str:
+    return f"r{r}_w"
+
+
+def coef_fields(view, o, r) -> tuple:
+    """``(names of Aq per input, name of Cq)`` of rule r's consequent on output o."""
+    pre = f"r{r}_o{o}" if len(view.outputs) > 1 else f"r{r}"
+    return tuple(f"{pre}_a{i}" for i in range(view.k)), f"{pre}_c"
+
+
+class Params:
+    """The tunable parameters as the datapath reads them (see the module docstring).
+
+    ``bank``: the :class:`hdl_gen.regbank.RegisterBank`; ``bit``: the bank bit of the sample
+    in the stage being built (set by the builder before each step); ``select`` one of
+    :data:`SELECTS`."""
+
+    def __init__(self, bank, select="bank"):
+        if select not in SELECTS:
+            raise ValueError(f"select must be one of {', '.join(SELECTS)}, not {select!r}")
+        self.bank = bank
+        self.select = select
+        self.bit = bank.bank
+
+    def get(self, name):
+        active = getattr(self.bank, f"active_{name}")
+        if self.bit is self.bank.bank or self.select == "active":
+            return active
+        previous = getattr(self.bank, f"previous_{name}")
+        # the parameters of the sample's own bank: active unless a switch came after it
+        return Mux(self.bit == self.bank.bank, active, previous)

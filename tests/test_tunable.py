@@ -1,0 +1,212 @@
+"""``--tunable consequents``: the formats of a retunable core, its plan, its hardware in
+amaranth.sim, the generator's options and sidecar (docs/tunable.md)."""
+
+import json
+import subprocess
+import sys
+import warnings
+
+import numpy as np
+import pytest
+
+from golden.general.convert import load_controller
+from golden.general.model import evaluate
+from golden.general.plan import make_general_plan
+from golden.general.tunable import (field_names, structure, structure_violation,
+                                    tunable_formats, tunable_plan)
+from golden.spec import SpecWarning
+from tb.launch import REPO_ROOT
+
+SYSTEMS = [(None, 8, 4), (None, 12, 8), ("specs/two_outputs.toml", None, None),
+           ("specs/prod_tnorm.toml", None, None), ("specs/sparse_3in.toml", None, None),
+           ("tests/data/ctl_2in1out.fis", 10, 6)]
+
+
+def _system(spec, n=None, t=None):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        if spec is not None and spec.endswith(".fis"):
+            from golden.general.importers import load_imported
+
+            return load_imported(str(REPO_ROOT / spec), "fis", n=n, t=t, snap=True), "fixed"
+        loaded = load_controller(None if spec is None else str(REPO_ROOT / spec), n=n, t=t)
+    sys_ = loaded.system
+    return sys_, loaded.divider if sys_.defuzz == "wtaver" else "fixed"
+
+
+def _raw(system, count, seed=1):
+    rng = np.random.default_rng(seed)
+    return rng.integers(-(1 << system.n), 1 << system.n, size=(count, system.k))
+
+
+@pytest.mark.parametrize("spec,n,t", SYSTEMS)
+def test_untouched_plan_equals_none(spec, n, t):
+    """The generating spec in the core's (widest) formats computes the none machine's outputs
+    bit for bit: a power-up core is the none core."""
+    system, divider = _system(spec, n, t)
+    formats = tunable_formats(system)
+    plan = tunable_plan(system, formats)
+    base = make_general_plan(system)
+    x = _raw(system, 20000)
+    np.testing.assert_array_equal(evaluate(plan, x, divider=divider)["vd"],
+                                  evaluate(base, x, divider=divider)["vd"])
+    assert plan.cf == system.n + 6 and formats.coef_width == 1 + formats.coef_int + plan.cf
+    assert all(rp.w_bits == formats.w_bits for rp in plan.rules)
+    assert structure_violation(structure(plan), base) is None
+
+
+def test_formats_hold_any_field_value():
+    """Z, O·Z, NUM and DEN are sized for the extreme field values, not the spec's."""
+    system, _ = _system(None, 8, 4)
+    fm = tunable_formats(system)
+    plan = tunable_plan(system, fm)
+    lo, hi = fm.coef_range
+    assert (fm.cf, fm.coef_int, fm.w_bits) == (14, 1, 12)
+    for op in plan.outputs:
+        for tm in op.terms:
+            zlo, zhi = fm.zfull_range(8, 2)
+            assert (tm.zfull.min_int, tm.zfull.max_int) == \
+                (min(tm.zfull.min_int, zlo), max(tm.zfull.max_int, zhi))
+            assert tm.zfull.min_int <= zlo and tm.zfull.max_int >= zhi
+    for rp in plan.rules:
+        assert rp.o_max == ((1 << rp.s_frac) * fm.w_max) << rp.shift
+
+
+def test_value_out_of_field_range_is_one_line():
+    system, _ = _system(None, 8, 4)
+    fm = tunable_formats(system)
+    import dataclasses
+
+    rule = system.rules[3]
+    big = dataclasses.replace(rule, consequents=((5.0, 0.0, 0.0),))
+    other = dataclasses.replace(system, rules=system.rules[:3] + (big,) + system.rules[4:])
+    with pytest.raises(ValueError, match=r"rule 4, output 'vd', coefficient of input 0: 5 "
+                                         r"output units is outside") as info:
+        tunable_plan(other, fm)
+    assert "\n" not in str(info.value)
+
+
+def test_structure_violation_names_the_difference():
+    system, _ = _system(None, 8, 4)
+    core = structure(tunable_plan(system, tunable_formats(system)))
+    other, _ = _system("specs/paper_v2.toml", 8, 4)
+    assert structure_violation(core, make_general_plan(other)) is None
+    two, _ = _system("specs/two_outputs.toml")
+    assert structure_violation(core, make_general_plan(two))
+
+
+def test_field_names_order():
+    system, _ = _system("specs/two_outputs.toml")
+    plan = tunable_plan(system, tunable_formats(system))
+    names = [f[0] for f in field_names(plan)]
+    assert names[0] == "r0_w" and len(set(names)) == len(names)
+    per_rule = sum(1 + sum(1 for op in plan.outputs if r in op.rules) * (plan.k + 1)
+                   for r in range(len(plan.rules)))
+    assert len(names) == per_rule
+
+
+def _simulate(top, x):
+    from amaranth.sim import Simulator
+
+    got = []
+    sim = Simulator(top)
+    sim.add_clock(1e-6)
+
+    async def bench(ctx):
+        for j in range(len(x) + top.latency):
+            ctx.set(top.in_valid, int(j < len(x)))
+            if j < len(x):
+                for i, port in enumerate(top.inputs):
+                    ctx.set(port, int(x[j, i]))
+            await ctx.tick()
+            if ctx.get(top.out_valid):
+                got.append([ctx.get(o) for o in top.outputs])
+
+    sim.add_testbench(bench)
+    sim.run()
+    return np.array(got)
+
+
+@pytest.mark.parametrize("spec,n,t,stages", [
+    (None, 6, 4, None), (None, 6, 4, ("in", "mfm", "om", "out")),
+    ("specs/two_outputs.toml", 6, 4, ("in", "mfm_1", "mfm", "om_1", "om", "wm_in", "wm", "sum",
+                                      "out")),
+    ("specs/prod_tnorm.toml", 6, 4, ("mfm", "om", "wm", "out")),
+])
+def test_untouched_hardware_equals_none_golden(spec, n, t, stages):
+    from hdl_gen.general import GeneralTSFIM
+
+    system, divider = _system(spec, n, t)
+    plan = tunable_plan(system, tunable_formats(system))
+    top = GeneralTSFIM(plan=plan, stages=stages or ("out",), divider=divider)
+    assert top.regbank.switch_interval == top.latency
+    x = _raw(system, 150, seed=3)
+    want = evaluate(make_general_plan(system), x, divider=divider)["vd"]
+    np.testing.assert_array_equal(_simulate(top, x), want)
+
+
+def _generate(tmp_path, *args):
+    return subprocess.run([sys.executable, "-m", "hdl_gen", "generate", "-o", str(tmp_path),
+                           *args], capture_output=True, text=True, cwd=REPO_ROOT)
+
+
+@pytest.mark.parametrize("args,word", [
+    (["--design", "fuzzypi"], "--design fuzzypi"),
+    (["--design", "fuzzypi", "--channels", "4"], "--design fuzzypi"),
+    (["--design", "fuzzypi3"], "--design fuzzypi3"),
+    (["--rules", "active"], "--rules active"),
+    (["--interface", "axis"], "--interface axis"),
+    (["--arch", "pipeline", "--fmax", "100", "--target", "ecp5"], "--fmax"),
+])
+def test_refusals(tmp_path, args, word):
+    args = ["--design", "tsfimm"] + args if args[0] != "--design" else args
+    res = _generate(tmp_path, *args, "--n", "8", "--t", "4", "--tunable", "consequents")
+    assert res.returncode == 2
+    assert len(res.stderr.strip().splitlines()) == 1 and word in res.stderr
+
+
+def test_tunable_all_refused(tmp_path):
+    res = _generate(tmp_path, "--design", "tsfimm", "--n", "8", "--t", "4", "--tunable", "all")
+    assert res.returncode == 2 and "not built yet" in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+
+
+def test_sidecar_and_rdl(tmp_path):
+    res = _generate(tmp_path, "--design", "tsfimm", "--arch", "pipeline", "--n", "8", "--t",
+                    "4", "--tunable", "consequents")
+    assert res.returncode == 0, res.stderr
+    name = "tsfimm_p_n8_t4_tc"
+    meta = json.loads((tmp_path / f"{name}.json").read_text())
+    assert meta["parameters"]["tunable"] == "consequents"
+    assert meta["tunable"]["switch_interval"] == meta["latency"] == 4
+    assert meta["regmap"]["bus"] == "axi4-lite" and meta["regmap"]["commit_addr"] == 0
+    assert len(meta["regmap"]["registers"]) == 49 * 4
+    names = [p["name"] for p in meta["ports"]]
+    from hdl_gen.regbank import AXIL_PORTS
+
+    assert all(p in names for p, _, _ in AXIL_PORTS)
+    assert (tmp_path / f"{name}.rdl").is_file()
+    from hdl_gen.regmap import Field, layout, rdl_available
+
+    fields = [Field(f["name"], f["width"], f["signed"], f["init"])
+              for f in meta["tunable"]["fields"]]
+    assert layout(fields).to_dict() == meta["regmap"]
+    if rdl_available():
+        root = layout(fields).compile_rdl(name)
+        assert len(list(root.top.registers())) == 49 * 4 + 1
+    # the generator is deterministic: a second run writes the same files
+    again = tmp_path / "again"
+    _generate(again, "--design", "tsfimm", "--arch", "pipeline", "--n", "8", "--t", "4",
+              "--tunable", "consequents")
+    for suffix in (".v", ".json", ".rdl"):
+        assert (again / f"{name}{suffix}").read_text() == \
+            (tmp_path / f"{name}{suffix}").read_text()
+
+
+def test_none_is_todays_machine():
+    from hdl_gen.generate import build
+
+    a = build("tsfimm", "pipeline", n=8, t=4)
+    b = build("tsfimm", "pipeline", n=8, t=4, tunable="none")
+    assert a.verilog == b.verilog and a.meta == b.meta
+    assert "tunable" not in a.meta and "regmap" not in a.meta
