@@ -275,9 +275,70 @@ def _eval_bytes(spec, data, *, warn=None, jobs=None, divider: str = "binary32",
     return b"x0_int,x1_int,vd_int,vd\n" + b"".join(p[0] for p in parts)
 
 
+def _for_design(args):
+    """``eval --for DESIGN.json``: ``(system, plan, divider)`` of the controller given by
+    --spec/--fis/--fll (or the paper's) in the formats of the retunable core DESIGN.json
+    (golden.general.tunable); a controller of another structure is a one-line error."""
+    from .general.tunable import TunableFormats, structure_violation, tunable_plan
+
+    try:
+        with open(args.for_design) as fh:
+            meta = json.load(fh)
+    except (OSError, ValueError) as exc:
+        raise CLIError(f"--for {args.for_design}: cannot read the design's JSON ({exc})") \
+            from None
+    tun = meta.get("tunable") if isinstance(meta, dict) else None
+    if not isinstance(tun, dict) or "formats" not in tun or "structure" not in tun:
+        raise CLIError(f"--for {args.for_design}: not a retunable core's JSON sidecar (no "
+                       f"'tunable' entry; generate it with --tunable consequents)")
+    try:
+        fm = TunableFormats.from_dict(tun["formats"])
+    except ValueError as exc:
+        raise CLIError(f"--for {args.for_design}: {exc}") from None
+    for key, v in (("n", fm.n), ("t", fm.t)):
+        if getattr(args, key) not in (None, v):
+            raise CLIError(f"--{key} {getattr(args, key)}: the core {args.for_design} is "
+                           f"{key.upper()} = {v} (leave --{key} out)")
+    kind = "fis" if args.fis else "fll" if args.fll else None
+    try:
+        if kind is not None:
+            if args.spec is not None:
+                raise CLIError(f"--spec and --{kind} do not go together (give one)")
+            from .general.importers import load_imported
+
+            system = load_imported(getattr(args, kind), kind, n=fm.n, t=fm.t, snap=True)
+        else:
+            from .general.convert import load_controller
+
+            system = load_controller(args.spec, n=fm.n, t=fm.t).system
+    except (ValueError, TypeError) as exc:
+        raise CLIError(str(exc)) from None
+    try:
+        plan = tunable_plan(system, fm)
+    except (ValueError, TypeError) as exc:
+        raise CLIError(f"--for {args.for_design}: {exc}") from None
+    why = structure_violation(tun["structure"], plan)
+    if why:
+        raise CLIError(f"--for {args.for_design}: this controller's structure differs from "
+                       f"the core's: {why}")
+    divider = (meta.get("general") or {}).get("divider") or "fixed"
+    if args.divider not in (None, divider):
+        raise CLIError(f"--divider {args.divider}: the core {args.for_design} divides with "
+                       f"{divider} (leave --divider out)")
+    if args.rules not in (None, "all"):
+        raise CLIError(f"--rules {args.rules}: the core {args.for_design} is an all-rule "
+                       f"machine (leave --rules out)")
+    return system, plan, divider
+
+
 def _cmd_eval(args):
-    system = _general_system(args)
-    if system is None:
+    if getattr(args, "for_design", None) is not None:
+        system, plan, args.divider = _for_design(args)
+    else:
+        system = _general_system(args)
+    if getattr(args, "for_design", None) is not None:
+        pass
+    elif system is None:
         spec = _spec(args)
         if args.divider is None:
             args.divider = "binary32"
@@ -388,6 +449,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", type=int, default=None, metavar="J",
                    help="processes that parse, evaluate and write a share of the rows each "
                         "(default 1)")
+    p.add_argument("--for", dest="for_design", default=None, metavar="DESIGN.json",
+                   help="evaluate the controller of --spec/--fis/--fll (or the paper's) in the "
+                        "formats of the retunable core DESIGN.json (generated with --tunable "
+                        "consequents): what that core computes once loaded with it; N and T "
+                        "are the core's; a controller of another structure is refused")
     p.set_defaults(func=_cmd_eval)
 
     p = sub.add_parser("bench", help="samples per second of the golden model",

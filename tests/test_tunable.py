@@ -210,3 +210,59 @@ def test_none_is_todays_machine():
     b = build("tsfimm", "pipeline", n=8, t=4, tunable="none")
     assert a.verilog == b.verilog and a.meta == b.meta
     assert "tunable" not in a.meta and "regmap" not in a.meta
+
+
+def _golden_eval(*args):
+    return subprocess.run([sys.executable, "-m", "golden", "eval", *args], capture_output=True,
+                          text=True, cwd=REPO_ROOT)
+
+
+def test_golden_eval_for_design(tmp_path):
+    """``python -m golden eval --spec B --for DESIGN.json``: B in the core's formats, what the
+    core loaded with B computes (the bench tb/tunable checks the core against it); a B of
+    another structure is refused in one line (exit 2)."""
+    from golden.general.spec_toml import to_toml
+    from golden.general.tunable import TunableFormats
+    from tb.tunable import variant
+
+    res = _generate(tmp_path, "--design", "tsfimm", "--spec",
+                    str(REPO_ROOT / "specs/two_outputs.toml"), "--n", "8", "--t", "4",
+                    "--tunable", "consequents", "--name", "core")
+    assert res.returncode == 0, res.stderr
+    meta = json.loads((tmp_path / "core.json").read_text())
+    system_a, _ = _system("specs/two_outputs.toml", 8, 4)
+    system_b = variant(system_a, 3)
+    (tmp_path / "b.toml").write_text(to_toml(system_b))
+    x = _raw(system_a, 200, seed=9)
+    fm = TunableFormats.from_dict(meta["tunable"]["formats"])
+    plan_b = tunable_plan(system_b, fm)
+    phys = [[ip.scale.center + ip.scale.scale * v / (1 << 8) for v, ip in zip(row, plan_b.inputs)]
+            for row in x.tolist()]
+    names = [inp.name for inp in system_a.inputs]
+    (tmp_path / "in.csv").write_text(",".join(names) + "\n" + "".join(
+        ",".join(repr(v) for v in row) + "\n" for row in phys))
+    res = _golden_eval("--spec", str(tmp_path / "b.toml"), "--for", str(tmp_path / "core.json"),
+                       "--in", str(tmp_path / "in.csv"), "--out", "-")
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.strip().splitlines()
+    header = lines[0].split(",")
+    cols = [header.index(f"{o.name}_int") for o in system_a.outputs]
+    got = np.array([[int(line.split(",")[c]) for c in cols] for line in lines[1:]])
+    # the raw inputs it fed (clamped to the inputs' declared ranges first)
+    xcols = [header.index(f"{nm}_int") for nm in names]
+    x = np.array([[int(line.split(",")[c]) for c in xcols] for line in lines[1:]])
+    want = evaluate(plan_b, x, divider="fixed")["vd"]
+    np.testing.assert_array_equal(got, want)
+    # B differs from A: the core's power-up outputs are not B's
+    assert (want != evaluate(tunable_plan(system_a, fm), x)["vd"]).any()
+    res = _golden_eval("--spec", str(REPO_ROOT / "specs/prod_tnorm.toml"), "--for",
+                       str(tmp_path / "core.json"), "--in", str(tmp_path / "in.csv"),
+                       "--out", "-")
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
+    assert "--for" in res.stderr
+    none = _generate(tmp_path / "none", "--design", "tsfimm", "--n", "8", "--t", "4",
+                     "--name", "plain")
+    assert none.returncode == 0
+    res = _golden_eval("--for", str(tmp_path / "none" / "plain.json"), "--in",
+                       str(tmp_path / "in.csv"), "--out", "-")
+    assert res.returncode == 2 and "not a retunable core" in res.stderr

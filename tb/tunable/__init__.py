@@ -1,0 +1,90 @@
+"""The bench of a retunable core (``--tunable consequents``, docs/tunable.md).
+
+:func:`variant` makes a controller B of the structure of A (other consequents and weights);
+:func:`image` is the list of AXI4-Lite writes that loads B's fields into a core generated
+from A, the commit last; :func:`make_case` writes what the cocotb module
+(:mod:`tb.tunable.cocotb_tunable`) needs: the stimulus, the golden outputs of A and of B for
+every sample (``golden.general.model.evaluate`` in the core's formats), and the image.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+
+__all__ = ["variant", "image", "make_case"]
+
+
+def variant(system, seed: int):
+    """A controller of ``system``'s structure (its ports' scales too): in the output's units
+    per input unit (docs/numerics.md §4) every coefficient drawn in [-0.4, 0.4] and every
+    constant in [-0.5, 0.5], on a 2^-6 grid; every weight in (0, 1] on a 2^-8 grid."""
+    from golden.general.scaling import input_scale, output_scales
+
+    rng = np.random.default_rng(seed)
+    ins = [input_scale(inp, system.n) for inp in system.inputs]
+    outs = output_scales(system)
+    rules = []
+    for r in system.rules:
+        cons = []
+        for o, c in enumerate(r.consequents):
+            if c is None:
+                cons.append(None)
+                continue
+            sy, cy = outs[o].scale, outs[o].center
+            a = [float(np.round(rng.uniform(-0.4, 0.4) * 64) / 64) * sy / sc.scale
+                 for sc in ins]
+            u = float(np.round(rng.uniform(-0.5, 0.5) * 64) / 64)
+            const = (cy if system.defuzz == "wtaver" else 0.0) + u * sy \
+                - sum(ai * sc.center for ai, sc in zip(a, ins))
+            cons.append(tuple(a) + (const,))
+        rules.append(dataclasses.replace(r, consequents=tuple(cons),
+                                         weight=float(rng.integers(1, 257)) / 256))
+    return dataclasses.replace(system, rules=tuple(rules))
+
+
+def image(meta: dict, plan) -> list:
+    """``[(addr, data), ...]``: every word of the fields of ``plan`` (a plan in the core's
+    formats, :func:`golden.general.tunable.tunable_plan`) at the addresses of the core's
+    register map (``meta["regmap"]``), then the commit (1 at ``commit_addr``)."""
+    from hdl_gen.tunable import consequent_fields
+
+    values = {f.name: f.init_bits for f in consequent_fields(plan)}
+    out = []
+    regs = meta["regmap"]["registers"]
+    seen = {}
+    for r in regs:
+        i = seen.get(r["field"], 0)
+        seen[r["field"]] = i + 1
+        out.append((r["addr"], (values[r["field"]] >> (32 * i)) & 0xFFFFFFFF))
+    out.append((meta["regmap"]["commit_addr"], 1))
+    return out
+
+
+def make_case(meta: dict, system_a, system_b, *, samples: int, seed: int) -> dict:
+    """What the cocotb bench reads (JSON-able): ``x`` (samples × k raw inputs), ``a`` and
+    ``b`` (samples × outputs, the golden outputs of A and of B), ``writes`` (B's image),
+    ``ports`` (input and output port names)."""
+    from golden.general.model import evaluate
+    from golden.general.tunable import TunableFormats, tunable_plan
+
+    fm = TunableFormats.from_dict(meta["tunable"]["formats"])
+    divider = meta["general"].get("divider") or "fixed"
+    plan_a, plan_b = tunable_plan(system_a, fm), tunable_plan(system_b, fm)
+    rng = np.random.default_rng(seed)
+    x = rng.integers(-(1 << fm.n), 1 << fm.n, size=(samples, system_a.k))
+    ga = evaluate(plan_a, x, divider=divider)["vd"]
+    gb = evaluate(plan_b, x, divider=divider)["vd"]
+    outs = [p["name"] for p in meta["ports"]
+            if p["direction"] == "out" and p["name"].startswith("vd")]
+    return {"x": x.tolist(), "a": ga.tolist(), "b": gb.tolist(),
+            "writes": image(meta, plan_b), "inputs": [f"x{i}" for i in range(system_a.k)],
+            "outputs": outs, "latency": meta["latency"],
+            "differ": int(np.count_nonzero((ga != gb).any(axis=1)))}
+
+
+def dump(case: dict, path) -> None:
+    with open(path, "w") as fh:
+        json.dump(case, fh)

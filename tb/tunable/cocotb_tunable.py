@@ -1,0 +1,143 @@
+"""cocotb test of a retunable core: a commit in the middle of a full-rate stream.
+
+The core was generated from controller A with ``--tunable consequents``; ``TB_TUNABLE_CASE``
+(:func:`tb.tunable.make_case`) holds the stimulus, the golden outputs of A and of a
+controller B of the same structure for every sample, and B's image (every word of the
+register map, the commit last).
+
+A sample is offered in every cycle (``in_valid`` always 1). From cycle ``TB_TUNABLE_START``
+an :class:`~cocotbext.axi.AxiLiteMaster` writes B's image with random pauses on AW, W and B
+(AW and W in either order, BREADY held low), then reads one word back. Every cycle is sampled
+after ``RisingEdge(clk)`` and ``ReadOnly()`` (the values before the next edge): the edge at
+which each sample is accepted and the edge of every B handshake are recorded. Sample k is
+then compared (==, every output) with golden A when it was accepted at or before the commit's
+B-handshake edge and with golden B after it; the k-th result is the k-th ``out_valid`` cycle.
+The test fails on any difference, and when too few samples were in flight at the switch.
+"""
+
+import json
+import os
+import random
+import warnings
+
+import cocotb
+from cocotb.clock import Clock
+from cocotb.triggers import ReadOnly, RisingEdge, Timer
+from cocotbext.axi import AxiLiteBus, AxiLiteMaster
+
+# cocotbext-axi 0.1.28 still calls cocotb 1.x APIs that cocotb 2.1 marks deprecated (as in
+# tb.axil.cocotb_regbank)
+warnings.filterwarnings("ignore", category=DeprecationWarning, module=r"cocotbext\.axi")
+
+CLOCK_PERIOD_NS = 10
+
+
+def _case():
+    with open(os.environ["TB_TUNABLE_CASE"]) as fh:
+        return json.load(fh)
+
+
+def _signed(handle):
+    return handle.value.to_signed()
+
+
+@cocotb.test()
+async def commit_mid_stream(dut):
+    case = _case()
+    seed = int(os.environ.get("TB_SEED", "") or 23)
+    rng = random.Random(seed)
+    start = int(os.environ.get("TB_TUNABLE_START", "") or 20)
+    x, ins, outs = case["x"], case["inputs"], case["outputs"]
+    latency = int(case["latency"])
+    for name in ("s_axil_awvalid", "s_axil_wvalid", "s_axil_arvalid", "s_axil_bready",
+                 "s_axil_rready", "s_axil_awaddr", "s_axil_araddr", "s_axil_wdata",
+                 "s_axil_wstrb"):
+        getattr(dut, name).value = 0
+    dut.in_valid.value = 0
+    for p in ins:
+        getattr(dut, p).value = 0
+    dut.rst.value = 1
+    await Timer(1, unit="ns")
+    Clock(dut.clk, CLOCK_PERIOD_NS, unit="ns").start()
+    for _ in range(3):
+        await RisingEdge(dut.clk)
+    import logging
+
+    logging.getLogger(f"cocotb.{dut._name}.s_axil").setLevel(logging.WARNING)
+    master = AxiLiteMaster(AxiLiteBus.from_prefix(dut, "s_axil"), dut.clk, dut.rst)
+    for ch in (master.write_if.aw_channel, master.write_if.w_channel,
+               master.write_if.b_channel):
+        r = random.Random(rng.random())
+        ch.set_pause_generator(iter(lambda r=r: r.random() < 0.3, None))
+    await RisingEdge(dut.clk)
+    dut.rst.value = 0
+
+    state = {"done": False, "readback": None}
+
+    async def writer():
+        for _ in range(start):
+            await RisingEdge(dut.clk)
+        for addr, data in case["writes"]:
+            await master.write(addr, int(data).to_bytes(4, "little"))
+        state["committed"] = True
+        addr, data = case["writes"][0]
+        resp = await master.read(addr, 4)
+        state["readback"] = (int.from_bytes(resp.data, "little"), data)
+        state["done"] = True
+
+    cocotb.start_soon(writer())
+    edge = 0
+    accepted, b_edges, results = [], [], []
+    sent = 0
+    while len(results) < len(x):
+        if sent < len(x):
+            dut.in_valid.value = 1
+            for i, p in enumerate(ins):
+                getattr(dut, p).value = x[sent][i]
+            sent += 1
+        else:
+            dut.in_valid.value = 0
+        await ReadOnly()
+        # the values before edge + 1
+        if dut.in_valid.value:
+            accepted.append(edge + 1)
+        if dut.s_axil_bvalid.value and dut.s_axil_bready.value:
+            b_edges.append(edge + 1)
+        if dut.out_valid.value:
+            results.append([_signed(getattr(dut, p)) for p in outs])
+        await RisingEdge(dut.clk)
+        edge += 1
+        if edge > 20 * len(x) + 1000:
+            raise AssertionError("the stream did not finish")
+    assert state.get("committed"), (f"the image was not written within the stream of "
+                                    f"{len(x)} samples ({len(b_edges)} responses); give more "
+                                    f"samples")
+    switch = b_edges[-1] if len(b_edges) == len(case["writes"]) else None
+    assert switch is not None, f"{len(b_edges)} responses for {len(case['writes'])} writes"
+    bad, n_a, n_b, in_flight = [], 0, 0, 0
+    for k, (at, got) in enumerate(zip(accepted, results)):
+        old = at <= switch
+        want = case["a"][k] if old else case["b"][k]
+        if old:
+            n_a += 1
+            in_flight += at > switch - latency + 1
+        else:
+            n_b += 1
+        if got != want:
+            bad.append(f"sample {k} (accepted at edge {at}, commit's B handshake at edge "
+                       f"{switch}): {got} != golden {'A' if old else 'B'} {want}")
+    summary = {"stream": "commit_mid_stream", "samples": len(results), "old": n_a, "new": n_b,
+               "in_flight": in_flight, "switch_edge": switch, "mismatches": len(bad),
+               "differ": case["differ"]}
+    path = os.environ.get("TB_SUMMARY")
+    if path:
+        with open(path, "a") as fh:
+            fh.write(json.dumps(summary) + "\n")
+    assert not bad, f"{len(bad)} mismatching samples:\n  " + "\n  ".join(bad[:10])
+    assert n_a > latency and n_b > latency, summary
+    for _ in range(40):
+        if state["done"]:
+            break
+        await RisingEdge(dut.clk)
+    got, want = state["readback"]
+    assert got & 0xFFFFFFFF == want, f"read back 0x{got:08x}, wrote 0x{want:08x}"

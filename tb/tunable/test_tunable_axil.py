@@ -1,0 +1,76 @@
+"""pytest launcher of the retunable-core bench (:mod:`tb.tunable.cocotb_tunable`) on Icarus.
+
+A core generated from controller A with ``--tunable consequents`` streams a sample in every
+cycle while a cocotbext-axi master loads controller B (:func:`tb.tunable.variant`, the same
+structure) and commits; every output must equal golden A up to the commit's B-handshake edge
+and golden B after it. The mutant that reads the active bank for every sample (also those in
+flight at the switch, ``hdl_gen.tunable.SELECTS``) must fail the same bench.
+"""
+
+import pytest
+
+from golden.general.convert import load_controller
+from hdl_gen.generate import build as hdl_build
+from tb.launch import REPO_ROOT, SIM_BUILD, Design, build, run
+from tb.tunable import dump, make_case, variant
+
+MODULE = "tb.tunable.cocotb_tunable"
+
+#: case -> (generator keywords, samples, start cycle of the image)
+CASES = {
+    "paper_p": (dict(arch="pipeline", n=8, t=4), 1500, 15),
+    "two_outputs_fine": (dict(spec=str(REPO_ROOT / "specs/two_outputs.toml"), n=6, t=4,
+                              stages=("in", "mfm_1", "mfm", "om_1", "om", "wm_in", "wm", "t1",
+                                      "sum", "d3", "out")), 300, 10),
+}
+
+
+def result_latency(case) -> int:
+    kw = CASES[case][0]
+    return len(kw["stages"]) if "stages" in kw else 4      # the paper's pipeline: 4 cuts
+
+
+def _bench(case, *, select="bank", monkeypatch=None):
+    kw, samples, start = CASES[case]
+    name = f"tun_{case}" + ("" if select == "bank" else f"_{select}")
+    if select != "bank":
+        from hdl_gen import tunable
+
+        init = tunable.Params.__init__
+
+        def forced(self, bank, _select="bank"):
+            init(self, bank, select)
+
+        monkeypatch.setattr(tunable.Params, "__init__", forced)
+    gen = hdl_build("tsfimm", tunable="consequents", name=name, **kw)
+    system_a = load_controller(kw.get("spec"), n=kw["n"], t=kw["t"]).system
+    system_b = variant(system_a, 11)
+    build_dir = SIM_BUILD / f"tunable_{name}_icarus"
+    handle = build(Design(gen.name, gen.simulation_verilog, gen.meta), sim="icarus",
+                   build_dir=build_dir)
+    data = make_case(gen.meta, system_a, system_b, samples=samples, seed=5)
+    assert data["differ"] > samples // 2          # B computes other outputs than A
+    path = build_dir / "case.json"
+    dump(data, path)
+    return run(handle, test_module=MODULE, env={"TB_TUNABLE_CASE": path,
+                                                "TB_TUNABLE_START": start},
+               check=select == "bank", quiet=select != "bank")
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_commit_mid_stream(case):
+    result = _bench(case)
+    (s,) = result.summaries
+    assert s["mismatches"] == 0 and s["old"] > 0 and s["new"] > 0, s
+    # the samples in flight at the switch (accepted in its last latency - 1 edges) were
+    # checked against A
+    assert s["in_flight"] == result_latency(case) - 1, s
+    print(f"{case}: {s}; run {result.seconds:.1f} s")
+
+
+def test_mutant_active_for_samples_in_flight_fails(monkeypatch):
+    """The core that reads the active bank for every sample (not previous_* for those in
+    flight across the switch) must fail: its in-flight samples mix A's and B's parameters."""
+    result = _bench("paper_p", select="active", monkeypatch=monkeypatch)
+    assert result.tests and all(v and "mismatching samples" in v
+                                for v in result.tests.values()), result.tests
