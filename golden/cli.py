@@ -325,9 +325,8 @@ def _for_design(args):
     if args.divider not in (None, divider):
         raise CLIError(f"--divider {args.divider}: the core {args.for_design} divides with "
                        f"{divider} (leave --divider out)")
-    if args.rules not in (None, "all"):
-        raise CLIError(f"--rules {args.rules}: the core {args.for_design} is an all-rule "
-                       f"machine (leave --rules out)")
+    # --rules: both rule sets compute the same outputs (docs/numerics.md §5)
+    _check_rules(plan, args)
     return system, plan, divider
 
 

@@ -115,6 +115,11 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         ``"all"`` (default) or ``"control"``: the data registers of the cuts carry no reset,
         the valid strobes and the output register still do (:data:`hdl_gen.pipeline.RESETS`;
         the generator's choice for a design placed for a target clock).
+    select : str
+        A retunable core (a plan in the formats of ``golden.general.tunable``, its weights and
+        consequents in :class:`hdl_gen.regbank.RegisterBank`, ports ``s_axil_*``): ``"bank"``
+        (default), each stage reads the bank of the sample's own bank bit; ``"active"``, the
+        mutant that reads the active bank for every sample (:data:`hdl_gen.tunable.SELECTS`).
 
     Attributes
     ----------
@@ -156,22 +161,11 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         self._stages = (self._presets[arch] if stages is None
                         else check_stages(stages, self._cuts))
         members, self._out_ports = general_signature(view)
-        self._bank = None
-        if view.tunable is not None:
-            # a retunable core (docs/tunable.md): its weights and consequents in a register
-            # bank on AXI4-Lite; switch_interval = the latency, so that the previous bank
-            # still holds the parameters of every sample in flight
-            from .regbank import AXIL_PORTS, RegisterBank
-            from .tunable import Params, consequent_fields
+        # a retunable core (docs/tunable.md): its weights and consequents in a register bank
+        # on AXI4-Lite
+        from .tunable import attach_bank
 
-            self._bank = RegisterBank(consequent_fields(plan),
-                                      switch_interval=len(self._stages))
-            self._params = Params(self._bank, select)
-            for pname, direction, _ in AXIL_PORTS:
-                shape = self._bank.signature.members[pname].shape
-                members[pname] = In(shape) if direction == "in" else Out(shape)
-        else:
-            self._params = None
+        self._bank, self._params = attach_bank(plan, members, len(self._stages), select)
         super().__init__(members)
         #: the input and output ports, in order
         self.inputs = [getattr(self, f"x{i}") for i in range(view.k)]
@@ -213,7 +207,7 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         if view.tunable is not None:
             # s·W per rule with antecedents (W a field); per consequent Aq_i·x_i per input
             # and O·Z
-            return len(self.multiplier_widths)
+            return len(GeneralTSFIM.multiplier_widths.fget(self))
         for out in view.outputs:
             count += sum(1 for c in out.consequents
                          if any(c.aq) and view.rules[c.rule].terms)
@@ -263,11 +257,8 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
     def elaborate(self, platform):
         m = Module()
         if self._bank is not None:
-            from .regbank import AXIL_PORTS
+            from .tunable import connect_bank
 
-            m.submodules.regbank = self._bank
-            for pname, direction, _ in AXIL_PORTS:
-                ours, theirs = getattr(self, pname), getattr(self._bank, pname)
-                m.d.comb += theirs.eq(ours) if direction == "in" else ours.eq(theirs)
+            connect_bank(m, self, self._bank)
         build_fine(m, self)
         return m

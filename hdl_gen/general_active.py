@@ -77,7 +77,7 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
     """
 
     def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed", target=None,
-                 reset="all"):
+                 reset="all", select="bank"):
         from .general_timing import laid_out
         from .pipeline import check_reset
 
@@ -110,6 +110,11 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
         self._stages = (self._presets[arch] if stages is None
                         else check_stages(stages, self._cuts))
         members, self._out_ports = general_signature(view)
+        # a retunable core (docs/tunable.md): its weights and consequents in a register bank
+        # on AXI4-Lite
+        from .tunable import attach_bank
+
+        self._bank, self._params = attach_bank(plan, members, len(self._stages), select)
         super().__init__(members)
         #: the input and output ports, in order
         self.inputs = [getattr(self, f"x{i}") for i in range(view.k)]
@@ -134,6 +139,16 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
     @property
     def view(self):
         return self._view
+
+    @property
+    def params(self):
+        """A retunable core's parameters (:class:`hdl_gen.tunable.Params`), else None."""
+        return getattr(self, "_params", None)
+
+    @property
+    def regbank(self):
+        """A retunable core's :class:`hdl_gen.regbank.RegisterBank`, else None."""
+        return getattr(self, "_bank", None)
 
     @property
     def divider(self) -> str:
@@ -174,7 +189,7 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
             lo, hi = (rhu(v, out.z_shift) for v in _z_bounds(self._view, c))
             zl = lo if zl is None else min(zl, lo)
             zh = hi if zh is None else max(zh, hi)
-            consts.add(lo if not any(c.aq) else None)
+            consts.add(lo if not any(c.aq) and self._view.tunable is None else None)
         const = consts.pop() if len(consts) == 1 and None not in consts else None
         return zl, zh, const
 
@@ -183,7 +198,8 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
         output o depends on an input, else None."""
         out = self._view.outputs[o]
         cons = {c.rule: c for c in out.consequents}
-        if any(any(cons[r].aq) for r in self._candidates(cell)):
+        if self._view.tunable is not None or any(any(cons[r].aq)
+                                                  for r in self._candidates(cell)):
             return None
         return [rhu(cons[r].cq << self._view.n, out.z_shift)
                 for r in self._cell_rules[cell]]
@@ -206,6 +222,18 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
         for cell in range(len(self._cells)):
             if self._op == "prod":
                 out += [((j - 1) * m + 1, m + 1) for j in range(2, p + 1)]
+        if view.tunable is not None:
+            # per cell s·W (the selected weight field); per cell and output Aq_i·x_i and O·Z
+            fm = view.tunable
+            s_frac = view.rules[0].s_frac
+            out += [(s_frac + 1, fm.weight_width)] * len(self._cells)
+            for o in range(len(view.outputs)):
+                for cell in range(len(self._cells)):
+                    zl, zh, _ = self._z_range(o, cell)
+                    out += [(fm.coef_width, view.n + 1)] * view.k
+                    out.append((bits_for_range(0, self._o_max(cell), signed=False),
+                                bits_for_range(zl, zh, signed=True)))
+            return tuple(out)
         for o in range(len(view.outputs)):
             for cell in range(len(self._cells)):
                 zl, zh, _ = self._z_range(o, cell)
@@ -226,6 +254,10 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
         m = Module()
         from .general_timing import build_active_fine
 
+        if self.regbank is not None:
+            from .tunable import connect_bank
+
+            connect_bank(m, self, self.regbank)
         build_active_fine(m, self)
         return m
 
@@ -238,4 +270,6 @@ def active_general_segments(plan, target, divider="fixed"):
 
     top = ActiveGeneralTSFIM(plan=plan, divider=divider, target=target)
     top._MustUse__silence = True            # read for its description, not elaborated
+    if top.regbank is not None:
+        top.regbank._MustUse__silence = True
     return general_segments(plan, target, machine=active_machine(top), divider=divider)

@@ -1098,6 +1098,121 @@ def _cell_lane(top, cell, nodes) -> _Lane:
     return _carrying(lane, "seg")
 
 
+def _tun_cell_lane(top, cell, nodes, params) -> _Lane:
+    """The weighted strength of an active cell in a retunable core: the strength as
+    :func:`_cell_lane` builds it, then the weight fields of the candidate rules selected by
+    the segments and O = (s·W) << shift (a multiplier): state ``{"m{i}_{j}", "seg{g}"}`` in,
+    ``{"o", "seg{g}"}`` out."""
+    from .tunable import weight_field
+
+    view = top.view
+    segs = [g for g, b in enumerate(top._seg_bits) if b]
+    plain = dataclasses.replace(view, rules=tuple(dataclasses.replace(x, weight=None, shift=0)
+                                                  for x in view.rules), tunable=None)
+    inner = _cell_lane(_ViewOf(top, plain), cell, nodes)
+    lane = _Lane(f"c{cell}")
+    for cost, build in inner.steps:
+        lane.step(cost, build)
+    rules = top._cell_rules[cell]
+    shift = view.rules[rules[0]].shift
+    width = bits_for_range(0, top._o_max(cell), signed=False)
+
+    def pick(m, state):
+        fields = {r: params.get(weight_field(view, r)) for r in sorted(set(rules))}
+        w = Signal(unsigned(view.tunable.weight_width), name=f"w_c{cell}")
+        # the weight field of the cell's rule, selected by the segments
+        m.d.comb += w.eq(_pick(state, segs, [fields[r] for r in rules]))
+        return {"o": state["o"], "w": w}
+
+    def weight(m, state):
+        osig = Signal(unsigned(width), name=f"o_c{cell}_w")
+        # O = (s·W) << shift, exact at So bits
+        m.d.comb += osig.eq((state["o"] * state["w"]) << shift)
+        return {"o": osig}
+
+    lane.step((("lut", max(1, sum(top._seg_bits))),), pick)
+    lane.step((("mul",),), weight)
+    return _carrying(lane, "seg")
+
+
+class _ViewOf:
+    """An active machine ``top`` seen with another view (its other attributes its own)."""
+
+    def __init__(self, top, view):
+        self._top, self.view = top, view
+
+    def __getattr__(self, name):
+        return getattr(self._top, name)
+
+
+def _tun_z_lane(top, o, cell, params) -> _Lane:
+    """Z of output o in an active cell of a retunable core: the coefficient fields of the
+    candidate rules selected by the segments, the products Aq_i·x_i (multipliers), the sum
+    with Cq·2^N + half, the shift: state ``{"x…", "seg{g}"}`` in, ``{"z"}`` out."""
+    from .tunable import coef_fields
+
+    view = top.view
+    n, k = view.n, view.k
+    out = view.outputs[o]
+    segs = [g for g, b in enumerate(top._seg_bits) if b]
+    rules = top._cell_rules[cell]
+    fm = view.tunable
+    clo, chi = fm.coef_range
+    xlo, xhi = -(1 << n), (1 << n) - 1
+    corners = (clo * xlo, clo * xhi, chi * xlo, chi * xhi)
+    half = 1 << (out.z_shift - 1) if out.z_shift else 0
+    terms = [_Term(min(corners), max(corners))] * k + [_Term((clo << n) + half,
+                                                              (chi << n) + half)]
+    levels = _tree_levels(terms)
+    zl, zh, _ = top._z_range(o, cell)
+    name = f"z{o}_c{cell}"
+    lane = _Lane(name)
+
+    def pick(m, state):
+        out_ = {f"x{i}": state[f"x{i}"] for i in range(k)}
+        names = {r: coef_fields(view, o, r) for r in sorted(set(rules))}
+        for i in range(k):
+            got = {r: params.get(names[r][0][i]) for r in names}
+            a = Signal(signed(fm.coef_width), name=f"{name}_a{i}")
+            # the cell's rule's Aq_i, selected by the segments
+            m.d.comb += a.eq(_pick(state, segs, [got[r] for r in rules]))
+            out_[f"a{i}"] = a
+        got = {r: params.get(names[r][1]) for r in names}
+        c = Signal(signed(fm.coef_width), name=f"{name}_cq")
+        m.d.comb += c.eq(_pick(state, segs, [got[r] for r in rules]))
+        out_["c"] = c
+        return out_
+
+    def mul(m, state):
+        vals = []
+        for i in range(k):
+            p = Signal(signed(terms[i].width), name=f"{name}_p{i}")
+            # Aq_i·x_i (a multiplier)
+            m.d.comb += p.eq(state[f"a{i}"] * state[f"x{i}"])
+            vals.append(p)
+        cs = Signal(signed(terms[k].width), name=f"{name}_k")
+        m.d.comb += cs.eq((state["c"] << n) + half)
+        vals.append(cs)
+        return {"v": vals, "v_t": list(terms)}
+
+    def finish(m, state):
+        z = Signal(signed(bits_for_range(zl, zh, signed=True)), name=name)
+        v = state["v"][0]
+        # Z = rhu(Σ Aq·x + Cq·2^N, z_shift)
+        m.d.comb += z.eq(v >> out.z_shift if out.z_shift else v)
+        return {"z": z}
+
+    lane.step((("lut", max(1, sum(top._seg_bits))),), pick)
+    lane.step((("mul",),), mul)
+    for lv, level in enumerate(levels, start=1):
+        def build(m, state, lv=lv):
+            values, ts = _tree_level(m, state["v"], state["v_t"], f"{name}_l{lv}")
+            new = {"v": values, "v_t": ts}
+            return finish(m, new) if lv == len(levels) else new
+        lane.step((("add", _chain(level)),), build)
+    return lane
+
+
 def _keep_strength(build):
     """The last step of a strength lane, its result renamed ``strength``."""
     def run(m, state):
@@ -1168,24 +1283,28 @@ def _lin_name(aq) -> str:
     return "lin_" + "_".join((f"m{-a}" if a < 0 else str(a)) for a in aq)
 
 
-def active_machine(top) -> _Machine:
+def active_machine(top, params=None) -> _Machine:
     """The description of an active-rule machine ``top``
-    (:class:`hdl_gen.general_active.ActiveGeneralTSFIM`)."""
+    (:class:`hdl_gen.general_active.ActiveGeneralTSFIM`); ``params`` the register bank's
+    parameters of a retunable one (:class:`hdl_gen.tunable.Params`, needed to build it)."""
     view, grid = top.view, top.grid
+    tunable = view.tunable is not None
     used = [(i, j) for i, f in zip(grid.inputs, grid.counts) for j in range(f)]
     mfm = [_mf_lane(view, i, j) for i, j in used]
     mfm += [_seg_lane(top, g) for g, b in enumerate(top._seg_bits) if b]
     keys = sorted({tuple(c.aq) for out in view.outputs for c in out.consequents if any(c.aq)})
-    mfm += [_consequent_lane(view, key, None) for key in keys]
+    if not tunable:
+        mfm += [_consequent_lane(view, key, None) for key in keys]
     ncell = top.cells
     nodes = {}
-    om = [_cell_lane(top, c, nodes) for c in range(ncell)]
+    om = [_tun_cell_lane(top, c, nodes, params) if tunable else _cell_lane(top, c, nodes)
+          for c in range(ncell)]
     products = []
     for o in range(len(view.outputs)):
         for c in range(ncell):
             zl, zh, const = top._z_range(o, c)
             if const is None:
-                om.append(_z_lane(top, o, c))
+                om.append(_tun_z_lane(top, o, c, params) if tunable else _z_lane(top, o, c))
                 products.append(_Product(o, c, f"z{o}_c{c}", "mul", top._o_max(c), zl, zh))
             else:
                 products.append(_Product(o, c, "", "z", top._o_max(c), const, const))
@@ -1197,9 +1316,14 @@ def active_machine(top) -> _Machine:
 def build_active_fine(m, top) -> None:
     """The datapath of the active-rule machine ``top`` with the fine structure, in ``m``."""
     view = top.view
-    mach = active_machine(top)
+    params = top.params
+    mach = active_machine(top, params)
     cut = _cutter(m, top)
-    data = cut("in", {"valid": top.in_valid, **{f"x{i}": x for i, x in enumerate(top.inputs)}})
+    first = {"valid": top.in_valid}
+    if params is not None:
+        # the bank of the sample's parameters travels with it
+        first["bank"] = params.bank.bank
+    data = cut("in", {**first, **{f"x{i}": x for i, x in enumerate(top.inputs)}})
     xs = {f"x{i}": data[f"x{i}"] for i in range(view.k)}
     grid_inputs = top.grid.inputs
     states = []
@@ -1210,8 +1334,13 @@ def build_active_fine(m, top) -> None:
             states.append({"x": xs[f"x{grid_inputs[int(lane.name[3:])]}"]})
         else:
             states.append({"x": xs[f"x{_input(lane)}"]})
-    states, carry = _run(m, mach.mfm, states, _step_names("mfm", mach.mfm), cut,
-                         {"valid": data["valid"]})
+    carry = {k: data[k] for k in first}
+    if params is not None:
+        # the inputs, to the consequents' multipliers in OM
+        carry.update(xs)
+    states, carry = _run(m, mach.mfm, states, _step_names("mfm", mach.mfm), cut, carry,
+                         params)
+    xs = {k: carry.pop(k) for k in xs if k in carry}
     got = {}
     for lane, state in zip(mach.mfm, states):
         if lane.name.startswith("lin_"):
@@ -1223,9 +1352,10 @@ def build_active_fine(m, top) -> None:
     segs = {k: v for k, v in got.items() if k.startswith("seg")}
     mus = {k: v for k, v in got.items() if k[0] == "m"}
     lins = {k: v for k, v in got.items() if k.startswith("lin_")}
-    states = [dict(mus, **segs) if lane.name[0] == "c" else dict(lins, **segs)
+    states = [dict(mus, **segs) if lane.name[0] == "c" else dict(lins, **xs, **segs)
               for lane in mach.om]
-    states, carry = _run(m, mach.om, states, _step_names("om", mach.om), cut, carry)
+    states, carry = _run(m, mach.om, states, _step_names("om", mach.om), cut, carry, params)
+    carry.pop("bank", None)
     ovals, zs = {}, {}
     for lane, state in zip(mach.om, states):
         if lane.name[0] == "c":

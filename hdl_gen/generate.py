@@ -489,9 +489,8 @@ def _check_tunable(tunable, **why_not) -> str:
                          f"weights")
     for what, bad in why_not.items():
         if bad:
-            raise ValueError(f"--tunable {tunable} is built for the all-rule TS-FIM "
-                             f"(--design tsfimm, --rules all, flat ports) without --fmax; "
-                             f"not yet with {what}")
+            raise ValueError(f"--tunable {tunable} is built for the TS-FIM (--design "
+                             f"tsfimm, flat ports); not yet with {what}")
     return tunable
 
 
@@ -508,8 +507,7 @@ def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target, tunable=N
 
     arch, stages = _arch_and_stages(arch, stages)
     placed = _check_fmax(arch, stages, fmax, target)
-    tunable = _check_tunable(tunable, **{"--rules active": rules == "active",
-                                         "--fmax": placed})
+    tunable = _check_tunable(tunable)
     source = _source(spec, n, t)
     system = source.system
     divider = _check_divider((source,), divider)

@@ -178,7 +178,7 @@ def _options():
                     "rule's consequent coefficients and weight in a register bank on an "
                     "AXI4-Lite slave (s_axil_*), rewritten and committed atomically while the "
                     "core runs, the formats the widest the structure allows (docs/tunable.md; "
-                    "tsfimm, --rules all, flat ports; all: not built yet)"}),
+                    "tsfimm with flat ports; all: not built yet)"}),
         Option("interface", ("--interface",), {
             "choices": INTERFACES, "default": None,
             "help": "ports of tsfimm/fuzzypi/fuzzypi3 (any system, v2 and imported too): "

@@ -17,7 +17,7 @@ from golden.general.tunable import field_names
 
 from .regmap import Field
 
-__all__ = ["SELECTS", "consequent_fields", "Params"]
+__all__ = ["SELECTS", "consequent_fields", "Params", "attach_bank", "connect_bank"]
 
 #: How the datapath picks a bank: ``bank`` (the contract), or ``active`` (always the active
 #: bank: wrong for samples in flight across a commit; a mutant the benches must reject).
@@ -73,3 +73,31 @@ class Params:
         previous = getattr(self.bank, f"previous_{name}")
         # the parameters of the sample's own bank: active unless a switch came after it
         return Mux(self.bit == self.bank.bank, active, previous)
+
+
+def attach_bank(plan, members: dict, latency: int, select: str = "bank"):
+    """The register bank of a retunable core of ``plan`` (None, None when ``plan.tunable`` is
+    None): ``(bank, params)``, and its AXI4-Lite ports added to the signature ``members``.
+    ``switch_interval`` is the core's ``latency``, so that ``previous_*`` still hold the
+    parameters of every sample in flight at a switch."""
+    if plan.tunable is None:
+        return None, None
+    from amaranth.lib.wiring import In, Out
+
+    from .regbank import AXIL_PORTS, RegisterBank
+
+    bank = RegisterBank(consequent_fields(plan), switch_interval=latency)
+    for pname, direction, _ in AXIL_PORTS:
+        shape = bank.signature.members[pname].shape
+        members[pname] = In(shape) if direction == "in" else Out(shape)
+    return bank, Params(bank, select)
+
+
+def connect_bank(m, top, bank) -> None:
+    """``bank`` as a submodule of ``m``, its AXI4-Lite ports wired to ``top``'s."""
+    from .regbank import AXIL_PORTS
+
+    m.submodules.regbank = bank
+    for pname, direction, _ in AXIL_PORTS:
+        ours, theirs = getattr(top, pname), getattr(bank, pname)
+        m.d.comb += theirs.eq(ours) if direction == "in" else ours.eq(theirs)

@@ -236,6 +236,7 @@ def test_bulk_general_binary32():
      "--stages", "in,mfm_1,mfm,om_1,om,wm_in,wm,t1,sum,d5,out"],
     ["--fis", str(REPO_ROOT / "tests/data/ctl_2in1out.fis"), "--n", "10", "--t", "6",
      "--arch", "oneshot"],
+    ["--rules", "active", "--arch", "pipeline", "--n", "10", "--t", "6"],
 ])
 def test_tunable_untouched_equals_none(extra):
     """A retunable core (``--tunable consequents``) whose AXI4-Lite slave stays idle computes

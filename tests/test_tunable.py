@@ -145,6 +145,24 @@ def test_untouched_hardware_equals_none_golden(spec, n, t, stages):
     np.testing.assert_array_equal(_simulate(top, x), want)
 
 
+@pytest.mark.parametrize("spec,target", [(None, "ecp5"), ("specs/two_outputs.toml", "xc6v")])
+def test_placed_untouched_equals_none_golden(spec, target):
+    """Placed for 100 MHz (--fmax): the multipliers of the fields are steps of the lanes the
+    placer sees; the untouched core still equals the none golden."""
+    from hdl_gen.general import GeneralTSFIM
+    from hdl_gen.generate import _placement
+
+    system, divider = _system(spec, 8, 4)
+    plan = tunable_plan(system, tunable_formats(system))
+    placement = _placement(plan, None, "all", target, 100.0, divider)
+    top = GeneralTSFIM(plan=plan, stages=placement.stages, divider=divider, target=target,
+                       reset="control")
+    assert top.latency > 8 and top.regbank.switch_interval == top.latency
+    x = _raw(system, 80, seed=4)
+    want = evaluate(make_general_plan(system), x, divider=divider)["vd"]
+    np.testing.assert_array_equal(_simulate(top, x), want)
+
+
 def _generate(tmp_path, *args):
     return subprocess.run([sys.executable, "-m", "hdl_gen", "generate", "-o", str(tmp_path),
                            *args], capture_output=True, text=True, cwd=REPO_ROOT)
@@ -154,9 +172,7 @@ def _generate(tmp_path, *args):
     (["--design", "fuzzypi"], "--design fuzzypi"),
     (["--design", "fuzzypi", "--channels", "4"], "--design fuzzypi"),
     (["--design", "fuzzypi3"], "--design fuzzypi3"),
-    (["--rules", "active"], "--rules active"),
     (["--interface", "axis"], "--interface axis"),
-    (["--arch", "pipeline", "--fmax", "100", "--target", "ecp5"], "--fmax"),
 ])
 def test_refusals(tmp_path, args, word):
     args = ["--design", "tsfimm"] + args if args[0] != "--design" else args
@@ -266,3 +282,42 @@ def test_golden_eval_for_design(tmp_path):
     res = _golden_eval("--for", str(tmp_path / "none" / "plain.json"), "--in",
                        str(tmp_path / "in.csv"), "--out", "-")
     assert res.returncode == 2 and "not a retunable core" in res.stderr
+
+
+@pytest.mark.parametrize("spec,stages", [(None, ("out",)),
+                                         (None, ("in", "mfm", "om_1", "om", "wm", "sum", "out")),
+                                         ("specs/approx_1in.toml", ("in", "mfm", "om", "out"))])
+def test_active_untouched_equals_none_golden(spec, stages):
+    """--rules active --tunable consequents: per cell the candidate rules' fields selected by
+    the segments, then the multipliers; the untouched core equals the none golden."""
+    from hdl_gen.general_active import ActiveGeneralTSFIM
+
+    system, divider = _system(spec, 8, 4)
+    plan = tunable_plan(system, tunable_formats(system))
+    top = ActiveGeneralTSFIM(plan=plan, stages=stages, divider=divider)
+    assert top.regbank.switch_interval == top.latency
+    # per cell s·W; per cell and output k products Aq·x and O·Z
+    assert top.multipliers == top.cells * (1 + len(plan.outputs) * (plan.k + 1))
+    x = _raw(system, 120, seed=6)
+    want = evaluate(make_general_plan(system), x, divider=divider)["vd"]
+    np.testing.assert_array_equal(_simulate(top, x), want)
+
+
+def test_rule_without_antecedents():
+    """A rule of don't-cares only: O = W << (M + shift), W a field (no multiplier)."""
+    import dataclasses
+
+    from golden.general.system import Rule
+    from hdl_gen.general import GeneralTSFIM
+
+    system, divider = _system("specs/sparse_3in.toml")
+    extra = Rule(antecedents=(None,) * system.k,
+                 consequents=tuple((0.0,) * system.k + (1.0,) for _ in system.outputs),
+                 weight=0.25)
+    system = dataclasses.replace(system, rules=system.rules + (extra,))
+    plan = tunable_plan(system, tunable_formats(system))
+    top = GeneralTSFIM(plan=plan, stages=("in", "mfm", "om", "wm", "sum", "out"),
+                       divider=divider)
+    x = _raw(system, 60, seed=2)
+    want = evaluate(make_general_plan(system), x, divider=divider)["vd"]
+    np.testing.assert_array_equal(_simulate(top, x), want)

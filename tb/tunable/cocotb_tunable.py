@@ -127,7 +127,7 @@ async def commit_mid_stream(dut):
             bad.append(f"sample {k} (accepted at edge {at}, commit's B handshake at edge "
                        f"{switch}): {got} != golden {'A' if old else 'B'} {want}")
     summary = {"stream": "commit_mid_stream", "samples": len(results), "old": n_a, "new": n_b,
-               "in_flight": in_flight, "switch_edge": switch, "mismatches": len(bad),
+               "in_flight": in_flight, "latency": latency, "switch_edge": switch, "mismatches": len(bad),
                "differ": case["differ"]}
     path = os.environ.get("TB_SUMMARY")
     if path:

@@ -19,15 +19,12 @@ MODULE = "tb.tunable.cocotb_tunable"
 #: case -> (generator keywords, samples, start cycle of the image)
 CASES = {
     "paper_p": (dict(arch="pipeline", n=8, t=4), 1500, 15),
+    "paper_p100ecp5": (dict(arch="pipeline", n=8, t=4, fmax=100.0, target="ecp5"), 1500, 15),
+    "paper_active_p": (dict(arch="pipeline", n=8, t=4, rules="active"), 1500, 15),
     "two_outputs_fine": (dict(spec=str(REPO_ROOT / "specs/two_outputs.toml"), n=6, t=4,
                               stages=("in", "mfm_1", "mfm", "om_1", "om", "wm_in", "wm", "t1",
                                       "sum", "d3", "out")), 300, 10),
 }
-
-
-def result_latency(case) -> int:
-    kw = CASES[case][0]
-    return len(kw["stages"]) if "stages" in kw else 4      # the paper's pipeline: 4 cuts
 
 
 def _bench(case, *, select="bank", monkeypatch=None):
@@ -64,7 +61,7 @@ def test_commit_mid_stream(case):
     assert s["mismatches"] == 0 and s["old"] > 0 and s["new"] > 0, s
     # the samples in flight at the switch (accepted in its last latency - 1 edges) were
     # checked against A
-    assert s["in_flight"] == result_latency(case) - 1, s
+    assert s["latency"] > 1 and s["in_flight"] == s["latency"] - 1, s
     print(f"{case}: {s}; run {result.seconds:.1f} s")
 
 
