@@ -420,6 +420,11 @@ class TB:
     def from_meta(cls, dut, meta: Mapping, *, model: Callable, **kwargs) -> "TB":
         """Ports and latency from the generator's meta data (:func:`ports_from_meta`)."""
         inputs, outputs = ports_from_meta(meta)
+        for name, info in _port_items(meta):
+            if info.get("format") == "axi4-lite" and \
+                    str(info.get("direction", "")).lower() in ("in", "input"):
+                # a retunable core's AXI4-Lite slave, idle: the power-up parameters
+                getattr(dut, name).value = 0
         return cls(dut, inputs=inputs, outputs=outputs, latency=int(meta["latency"]),
                    model=model, **kwargs)
 
@@ -479,7 +484,8 @@ def ports_from_meta(meta: Mapping) -> tuple:
     skip = {"clk", "rst", "in_valid", "out_valid"}
     inputs, outputs = [], []
     for name, info in _port_items(meta):
-        if name in skip:
+        if name in skip or info.get("format") == "axi4-lite":
+            # (a retunable core's AXI4-Lite slave: not a data port, TB.from_meta ties it idle)
             continue
         port = Port(name, int(info["width"]), bool(info.get("signed", False)))
         direction = str(info.get("direction", info.get("dir", ""))).lower()

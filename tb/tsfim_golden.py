@@ -108,10 +108,16 @@ def check_meta(system, meta) -> None:
     want = {"clk": ("in", 1), "rst": ("in", 1), "in_valid": ("in", 1), "out_valid": ("out", 1)}
     want.update({f"x{i}": ("in", width) for i in range(system.k)})
     want.update({p: ("out", width) for p in output_ports(system)})
+    if "tunable" in meta:
+        # a retunable core (docs/tunable.md): its AXI4-Lite slave, left idle by the benches
+        from hdl_gen.regbank import AXIL_PORTS
+
+        aw = int(meta["regmap"]["addr_width"])
+        want.update({p: (d, aw if w == "addr" else w) for p, d, w in AXIL_PORTS})
     got = {p["name"]: (p["direction"], int(p["width"])) for p in meta["ports"]}
     assert got == want, f"ports {got} differ from docs/general.md §5: {want}"
     for p in meta["ports"]:
-        if p["name"] in want and want[p["name"]][1] > 1:
+        if p["name"] in want and want[p["name"]][1] > 1 and p.get("format") != "axi4-lite":
             assert p["signed"], f"port {p['name']} must be signed"
 
 

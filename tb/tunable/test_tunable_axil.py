@@ -71,3 +71,18 @@ def test_mutant_active_for_samples_in_flight_fails(monkeypatch):
     result = _bench("paper_p", select="active", monkeypatch=monkeypatch)
     assert result.tests and all(v and "mismatching samples" in v
                                 for v in result.tests.values()), result.tests
+
+
+def test_general_bench_on_a_retunable_core(capsys):
+    """``make sim TUNABLE=consequents``: the TS-FIM bench (tb.cocotb_tsfimm) accepts the
+    AXI4-Lite ports of a retunable core, ties them idle, and the untouched core passes it
+    against the golden model of the spec."""
+    from tb import simulate
+    from tb.cocotb_tsfimm import COCOTB_TESTS
+
+    assert simulate.main(["--design", "tsfimm", "--spec", str(REPO_ROOT / "specs/approx_1in.toml"),
+                          "--tunable", "consequents", "--arch", "pipeline", "--sim", "icarus",
+                          "--random", "200", "--short", "150"]) == 0
+    (line,) = capsys.readouterr().out.strip().splitlines()
+    assert "_tc (icarus)" in line and f"{COCOTB_TESTS} cocotb tests passed" in line, line
+    assert ", 0 mismatches" in line, line
