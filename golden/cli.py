@@ -279,7 +279,7 @@ def _for_design(args):
     """``eval --for DESIGN.json``: ``(system, plan, divider)`` of the controller given by
     --spec/--fis/--fll (or the paper's) in the formats of the retunable core DESIGN.json
     (golden.general.tunable); a controller of another structure is a one-line error."""
-    from .general.tunable import TunableFormats, structure_violation, tunable_plan
+    from .general.tunable import core_formats, core_plan
 
     try:
         with open(args.for_design) as fh:
@@ -287,14 +287,11 @@ def _for_design(args):
     except (OSError, ValueError) as exc:
         raise CLIError(f"--for {args.for_design}: cannot read the design's JSON ({exc})") \
             from None
-    tun = meta.get("tunable") if isinstance(meta, dict) else None
-    if not isinstance(tun, dict) or "formats" not in tun or "structure" not in tun:
-        raise CLIError(f"--for {args.for_design}: not a retunable core's JSON sidecar (no "
-                       f"'tunable' entry; generate it with --tunable consequents)")
+    where = f"--for {args.for_design}"
     try:
-        fm = TunableFormats.from_dict(tun["formats"])
+        fm = core_formats(meta, where)
     except ValueError as exc:
-        raise CLIError(f"--for {args.for_design}: {exc}") from None
+        raise CLIError(str(exc)) from None
     for key, v in (("n", fm.n), ("t", fm.t)):
         if getattr(args, key) not in (None, v):
             raise CLIError(f"--{key} {getattr(args, key)}: the core {args.for_design} is "
@@ -311,16 +308,9 @@ def _for_design(args):
             from .general.convert import load_controller
 
             system = load_controller(args.spec, n=fm.n, t=fm.t).system
+        plan = core_plan(meta, system, where)
     except (ValueError, TypeError) as exc:
         raise CLIError(str(exc)) from None
-    try:
-        plan = tunable_plan(system, fm)
-    except (ValueError, TypeError) as exc:
-        raise CLIError(f"--for {args.for_design}: {exc}") from None
-    why = structure_violation(tun["structure"], plan)
-    if why:
-        raise CLIError(f"--for {args.for_design}: this controller's structure differs from "
-                       f"the core's: {why}")
     divider = (meta.get("general") or {}).get("divider") or "fixed"
     if args.divider not in (None, divider):
         raise CLIError(f"--divider {args.divider}: the core {args.for_design} divides with "

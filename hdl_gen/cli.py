@@ -8,7 +8,10 @@ Subcommands:
 - ``verilog-all``: the paper's configurations into ``rtl_out/`` (``--check`` only compares);
 - ``lint``: ``verilator --lint-only -Wall`` with the documented waivers on one design;
 - ``import FILE -o SPEC.toml [--n N --t T]``: a MATLAB ``.fis`` or fuzzylite ``.fll`` file as a
-  v2 spec (:mod:`golden.general.importers`).
+  v2 spec (:mod:`golden.general.importers`);
+- ``regmap --for DESIGN.json (--spec NEW.toml | --fis NEW.fis | --fll NEW.fll) [-o IMAGE.json]``:
+  the AXI4-Lite image that loads a controller into a retunable core
+  (:func:`hdl_gen.tunable.image_for`, docs/tunable.md).
 
 Bad parameters give a one-line error naming the parameter and its allowed range, exit code 2.
 """
@@ -70,6 +73,24 @@ def parser() -> argparse.ArgumentParser:
                     help=f"fractional bits N, {N_RANGE[0]}..{N_RANGE[1]} (default 12)")
     im.add_argument("--t", type=int, default=None,
                     help=f"fractional bits T, {T_RANGE[0]}..{T_RANGE[1]} (default 8)")
+
+    rm = sub.add_parser("regmap", help="the AXI4-Lite image that loads a controller into a "
+                                       "retunable core",
+                        description="Write {\"writes\": [{\"addr\", \"data\"}, ...]} (data "
+                                    "unsigned 32-bit words in map order, the commit last) "
+                                    "that loads the controller of --spec/--fis/--fll into the "
+                                    "retunable core DESIGN.json (--tunable consequents), "
+                                    "quantised in the core's formats at its N and T "
+                                    "(docs/tunable.md); a controller of another structure or "
+                                    "a value the fields cannot hold is refused.")
+    rm.add_argument("--for", dest="for_design", required=True, metavar="DESIGN.json",
+                    help="the retunable core's JSON sidecar")
+    src = rm.add_mutually_exclusive_group(required=True)
+    src.add_argument("--spec", metavar="NEW.toml", help="the new controller (v1 or v2 spec)")
+    src.add_argument("--fis", metavar="NEW.fis", help="the new controller, a MATLAB .fis file")
+    src.add_argument("--fll", metavar="NEW.fll", help="the new controller, a fuzzylite .fll file")
+    rm.add_argument("-o", "--out", default="-", metavar="IMAGE.json",
+                    help="the image to write ('-' for stdout, the default)")
 
     li = sub.add_parser("lint", help="lint one design with verilator -Wall and the waivers",
                         description="Run verilator --lint-only -Wall (waivers of "
@@ -142,6 +163,43 @@ def import_to_toml(path, kind=None, *, n=None, t=None) -> str:
         raise ValueError(f"{Path(path).name}: the v2 spec does not read back to the imported "
                          f"system")
     return text
+
+
+def regmap_image(args) -> str:
+    """The JSON text of ``python -m hdl_gen regmap`` (see its ``--help``)."""
+    import json
+    import warnings
+
+    from golden.general.tunable import core_formats
+    from golden.spec import SpecWarning
+
+    from .tunable import image_for
+
+    where = f"--for {args.for_design}"
+    try:
+        with open(args.for_design) as fh:
+            meta = json.load(fh)
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{where}: cannot read the design's JSON ({exc})") from None
+    fm = core_formats(meta, where)
+    if args.spec is not None:
+        from golden.general.convert import load_controller
+
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always", SpecWarning)
+            own = load_controller(args.spec).system
+        for w in seen:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        if (own.n, own.t) != (fm.n, fm.t):
+            warnings.warn(f"{args.spec}: n = {own.n}, t = {own.t}; the core's N = {fm.n}, "
+                          f"T = {fm.t} are used", SpecWarning, stacklevel=2)
+        system = load_controller(args.spec, n=fm.n, t=fm.t).system
+    else:
+        from golden.general.importers import load_imported
+
+        kind = "fis" if args.fis else "fll"
+        system = load_imported(getattr(args, kind), kind, n=fm.n, t=fm.t, snap=True)
+    return json.dumps(image_for(meta, system, where), indent=1) + "\n"
 
 
 def _check_out_dir(out: Path) -> None:
@@ -229,6 +287,17 @@ def main(argv=None) -> int:
                 print(path)
         elif args.command == "import":
             text = import_to_toml(args.file, args.format, n=args.n, t=args.t)
+            if args.out == "-":
+                sys.stdout.write(text)
+            else:
+                try:
+                    Path(args.out).write_text(text)
+                except OSError as exc:
+                    raise ValueError(f"-o {args.out}: cannot write ({exc.strerror or exc})") \
+                        from None
+                print(args.out)
+        elif args.command == "regmap":
+            text = regmap_image(args)
             if args.out == "-":
                 sys.stdout.write(text)
             else:

@@ -17,7 +17,8 @@ from golden.general.tunable import field_names
 
 from .regmap import Field
 
-__all__ = ["SELECTS", "consequent_fields", "Params", "attach_bank", "connect_bank"]
+__all__ = ["SELECTS", "consequent_fields", "Params", "attach_bank", "connect_bank", "image",
+           "image_for", "Driver"]
 
 #: How the datapath picks a bank: ``bank`` (the contract), or ``active`` (always the active
 #: bank: wrong for samples in flight across a commit; a mutant the benches must reject).
@@ -101,3 +102,57 @@ def connect_bank(m, top, bank) -> None:
     for pname, direction, _ in AXIL_PORTS:
         ours, theirs = getattr(top, pname), getattr(bank, pname)
         m.d.comb += theirs.eq(ours) if direction == "in" else ours.eq(theirs)
+
+
+def image(meta: dict, plan) -> list:
+    """``[(addr, data), ...]``: every word of the fields of ``plan`` (a plan in the formats of
+    the retunable core ``meta``, :func:`golden.general.tunable.core_plan`) at the addresses
+    of the core's register map (``meta["regmap"]``), low word first, ``data`` an unsigned
+    32-bit integer (a field's two's complement in its low bits); the commit (1 at
+    ``commit_addr``) last."""
+    values = {f.name: f.init_bits for f in consequent_fields(plan)}
+    out, seen = [], {}
+    for r in meta["regmap"]["registers"]:
+        i = seen.get(r["field"], 0)
+        seen[r["field"]] = i + 1
+        out.append((r["addr"], (values[r["field"]] >> (32 * i)) & 0xFFFFFFFF))
+    out.append((meta["regmap"]["commit_addr"], 1))
+    return out
+
+
+def image_for(meta: dict, system, where: str = "DESIGN.json") -> dict:
+    """``{"writes": [{"addr", "data"}, ...]}``: the image that loads controller ``system``
+    into the retunable core ``meta`` (``python -m hdl_gen regmap``); a controller of another
+    structure, or a value the fields cannot hold, is a one-line ValueError."""
+    from golden.general.tunable import core_plan
+
+    plan = core_plan(meta, system, where)
+    return {"writes": [{"addr": a, "data": d} for a, d in image(meta, plan)]}
+
+
+class Driver:
+    """Applies an image (``{"writes": [...]}`` of :func:`image_for`, or its JSON file) through
+    any ``write(addr, data)`` callable: PYNQ's ``MMIO.write``, a ``/dev/mem`` mapping, a
+    debugger's memory write. ``base`` is added to every address::
+
+        from hdl_gen.tunable import Driver
+        mmio = pynq.MMIO(BASE, 4096)
+        Driver(mmio.write).apply("image.json")
+    """
+
+    def __init__(self, write, base: int = 0):
+        if not callable(write):
+            raise TypeError(f"write must be a callable write(addr, data), not {write!r}")
+        self._write, self._base = write, int(base)
+
+    def apply(self, img) -> int:
+        """Write every word of ``img`` in order (the commit last); return the words written."""
+        if not isinstance(img, dict):
+            import json
+
+            with open(img) as fh:
+                img = json.load(fh)
+        writes = img["writes"]
+        for w in writes:
+            self._write(self._base + int(w["addr"]), int(w["data"]) & 0xFFFFFFFF)
+        return len(writes)

@@ -321,3 +321,49 @@ def test_rule_without_antecedents():
     x = _raw(system, 60, seed=2)
     want = evaluate(make_general_plan(system), x, divider=divider)["vd"]
     np.testing.assert_array_equal(_simulate(top, x), want)
+
+
+def test_regmap_image_and_driver(tmp_path):
+    """``python -m hdl_gen regmap --for DESIGN.json --spec NEW.toml -o IMAGE.json``: every word
+    of the map in order, unsigned 32-bit data, the commit last; Driver applies it through a
+    write(addr, data) callable; another structure is refused in one line (exit 2)."""
+    from golden.general.spec_toml import to_toml
+    from golden.general.tunable import TunableFormats
+    from hdl_gen.tunable import Driver, image
+    from tb.tunable import variant
+
+    res = _generate(tmp_path, "--design", "tsfimm", "--n", "8", "--t", "4", "--tunable",
+                    "consequents", "--name", "core")
+    assert res.returncode == 0, res.stderr
+    meta = json.loads((tmp_path / "core.json").read_text())
+    system_a, _ = _system(None, 8, 4)
+    system_b = variant(system_a, 8)
+    (tmp_path / "b.toml").write_text(to_toml(system_b))
+    res = subprocess.run([sys.executable, "-m", "hdl_gen", "regmap", "--for",
+                          str(tmp_path / "core.json"), "--spec", str(tmp_path / "b.toml"), "-o",
+                          str(tmp_path / "image.json")], capture_output=True, text=True,
+                         cwd=REPO_ROOT)
+    assert res.returncode == 0, res.stderr
+    img = json.loads((tmp_path / "image.json").read_text())
+    fm = TunableFormats.from_dict(meta["tunable"]["formats"])
+    want = image(meta, tunable_plan(system_b, fm))
+    assert [(w["addr"], w["data"]) for w in img["writes"]] == want
+    assert want[-1] == (meta["regmap"]["commit_addr"], 1)
+    assert [a for a, _ in want[:-1]] == [r["addr"] for r in meta["regmap"]["registers"]]
+    assert all(0 <= d < 1 << 32 for _, d in want)
+    # a negative coefficient: its two's complement in the field's low bits
+    regs = {r["addr"]: r for r in meta["regmap"]["registers"]}
+    fields = {f["name"]: f for f in meta["tunable"]["fields"]}
+    negative = [(a, d) for a, d in want[:-1] if fields[regs[a]["field"]]["signed"]
+                and d >> (regs[a]["bits"] - 1)]
+    assert negative and all(d < 1 << regs[a]["bits"] for a, d in negative)
+    seen = []
+    assert Driver(lambda a, d: seen.append((a, d)), base=0x4000).apply(
+        str(tmp_path / "image.json")) == len(want)
+    assert seen == [(0x4000 + a, d) for a, d in want]
+    res = subprocess.run([sys.executable, "-m", "hdl_gen", "regmap", "--for",
+                          str(tmp_path / "core.json"), "--spec",
+                          str(REPO_ROOT / "specs/prod_tnorm.toml")], capture_output=True,
+                         text=True, cwd=REPO_ROOT)
+    assert res.returncode == 2 and "error:" in res.stderr
+    assert len([ln for ln in res.stderr.splitlines() if "error:" in ln]) == 1

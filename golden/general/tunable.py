@@ -32,7 +32,7 @@ from ..plan import COEF_GUARD_BITS, MU_GUARD_BITS
 from .scaling import Scale, output_scales
 
 __all__ = ["TUNABLE", "BUILT", "TunableFormats", "tunable_formats", "tunable_plan", "structure",
-           "structure_violation", "field_names"]
+           "structure_violation", "field_names", "core_formats", "core_plan"]
 
 #: The values of ``--tunable``.
 TUNABLE = ("none", "consequents", "all")
@@ -214,3 +214,31 @@ def field_names(plan) -> list:
             out += [(f"{pre}_a{i}", "a", r, o, i) for i in range(plan.k)]
             out.append((f"{pre}_c", "c", r, o, None))
     return out
+
+
+def core_formats(meta: dict, where: str = "DESIGN.json") -> TunableFormats:
+    """The formats of the retunable core whose JSON sidecar is ``meta`` (ValueError, one line,
+    for a sidecar without a ``tunable`` entry)."""
+    tun = meta.get("tunable") if isinstance(meta, dict) else None
+    if not isinstance(tun, dict) or "formats" not in tun or "structure" not in tun:
+        raise ValueError(f"{where}: not a retunable core's JSON sidecar (no 'tunable' entry; "
+                         f"generate it with --tunable consequents)")
+    try:
+        return TunableFormats.from_dict(tun["formats"])
+    except ValueError as exc:
+        raise ValueError(f"{where}: {exc}") from None
+
+
+def core_plan(meta: dict, system, where: str = "DESIGN.json"):
+    """The plan of controller ``system`` (at the core's N and T) in the formats of the
+    retunable core ``meta``: what that core computes once loaded with it. A controller of
+    another structure, or a value its fields cannot hold, is a one-line ValueError."""
+    fm = core_formats(meta, where)
+    try:
+        plan = tunable_plan(system, fm)
+    except ValueError as exc:
+        raise ValueError(f"{where}: {exc}") from None
+    why = structure_violation(meta["tunable"]["structure"], plan)
+    if why:
+        raise ValueError(f"{where}: this controller's structure differs from the core's: {why}")
+    return plan

@@ -46,21 +46,10 @@ def variant(system, seed: int):
 
 
 def image(meta: dict, plan) -> list:
-    """``[(addr, data), ...]``: every word of the fields of ``plan`` (a plan in the core's
-    formats, :func:`golden.general.tunable.tunable_plan`) at the addresses of the core's
-    register map (``meta["regmap"]``), then the commit (1 at ``commit_addr``)."""
-    from hdl_gen.tunable import consequent_fields
+    """B's image: :func:`hdl_gen.tunable.image` (every word of the map, the commit last)."""
+    from hdl_gen.tunable import image as core_image
 
-    values = {f.name: f.init_bits for f in consequent_fields(plan)}
-    out = []
-    regs = meta["regmap"]["registers"]
-    seen = {}
-    for r in regs:
-        i = seen.get(r["field"], 0)
-        seen[r["field"]] = i + 1
-        out.append((r["addr"], (values[r["field"]] >> (32 * i)) & 0xFFFFFFFF))
-    out.append((meta["regmap"]["commit_addr"], 1))
-    return out
+    return core_image(meta, plan)
 
 
 def make_case(meta: dict, system_a, system_b, *, samples: int, seed: int) -> dict:
