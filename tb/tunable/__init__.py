@@ -69,7 +69,8 @@ def make_case(meta: dict, system_a, system_b, *, samples: int, seed: int) -> dic
     outs = [p["name"] for p in meta["ports"]
             if p["direction"] == "out" and p["name"].startswith("vd")]
     return {"x": x.tolist(), "a": ga.tolist(), "b": gb.tolist(),
-            "writes": image(meta, plan_b), "inputs": [f"x{i}" for i in range(system_a.k)],
+            "writes": image(meta, plan_b), "writes_a": image(meta, plan_a),
+            "inputs": [f"x{i}" for i in range(system_a.k)],
             "outputs": outs, "latency": meta["latency"],
             "differ": int(np.count_nonzero((ga != gb).any(axis=1)))}
 

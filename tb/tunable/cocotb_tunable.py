@@ -141,3 +141,107 @@ async def commit_mid_stream(dut):
         await RisingEdge(dut.clk)
     got, want = state["readback"]
     assert got & 0xFFFFFFFF == want, f"read back 0x{got:08x}, wrote 0x{want:08x}"
+
+
+@cocotb.test()
+async def reset_then_second_commit(dut):
+    """B loaded and committed mid-stream; the stream drained and ``rst`` pulsed (the banks
+    keep B); A's image written and committed mid-stream again. Every sample is compared with
+    the controller in force at its acceptance edge: A, then B (also after the reset), then A
+    after the second commit's B-handshake edge."""
+    case = _case()
+    seed = int(os.environ.get("TB_SEED", "") or 23)
+    rng = random.Random(seed + 1)
+    start = int(os.environ.get("TB_TUNABLE_START", "") or 20)
+    x, ins, outs = case["x"], case["inputs"], case["outputs"]
+    for name in ("s_axil_awvalid", "s_axil_wvalid", "s_axil_arvalid", "s_axil_bready",
+                 "s_axil_rready", "s_axil_awaddr", "s_axil_araddr", "s_axil_wdata",
+                 "s_axil_wstrb"):
+        getattr(dut, name).value = 0
+    dut.in_valid.value = 0
+    for p in ins:
+        getattr(dut, p).value = 0
+    dut.rst.value = 1
+    await Timer(1, unit="ns")
+    Clock(dut.clk, CLOCK_PERIOD_NS, unit="ns").start()
+    for _ in range(3):
+        await RisingEdge(dut.clk)
+    import logging
+
+    logging.getLogger(f"cocotb.{dut._name}.s_axil").setLevel(logging.WARNING)
+    master = AxiLiteMaster(AxiLiteBus.from_prefix(dut, "s_axil"), dut.clk)
+    for ch in (master.write_if.aw_channel, master.write_if.w_channel,
+               master.write_if.b_channel):
+        r = random.Random(rng.random())
+        ch.set_pause_generator(iter(lambda r=r: r.random() < 0.3, None))
+    await RisingEdge(dut.clk)
+    dut.rst.value = 0
+    state = {"need_reset": False, "reset_done": cocotb.triggers.Event(), "done": False}
+
+    async def writer():
+        for _ in range(start):
+            await RisingEdge(dut.clk)
+        for addr, data in case["writes"]:
+            await master.write(addr, int(data).to_bytes(4, "little"))
+        state["need_reset"] = True
+        await state["reset_done"].wait()
+        for _ in range(start):
+            await RisingEdge(dut.clk)
+        for addr, data in case["writes_a"]:
+            await master.write(addr, int(data).to_bytes(4, "little"))
+        state["done"] = True
+
+    cocotb.start_soon(writer())
+    edge = 0
+    accepted, b_edges, results, reset_edges = [], [], [], []
+    sent = 0
+    while len(results) < len(x):
+        draining = state["need_reset"] and not state["reset_done"].is_set()
+        if draining and len(results) == sent and not reset_edges:
+            dut.rst.value = 1
+        if sent < len(x) and not draining:
+            dut.in_valid.value = 1
+            for i, p in enumerate(ins):
+                getattr(dut, p).value = x[sent][i]
+            sent += 1
+        else:
+            dut.in_valid.value = 0
+        await ReadOnly()
+        if dut.rst.value:
+            reset_edges.append(edge + 1)
+        if dut.in_valid.value:
+            accepted.append(edge + 1)
+        if dut.s_axil_bvalid.value and dut.s_axil_bready.value:
+            b_edges.append(edge + 1)
+        if dut.out_valid.value:
+            results.append([_signed(getattr(dut, p)) for p in outs])
+        await RisingEdge(dut.clk)
+        edge += 1
+        if len(reset_edges) == 2 and dut.rst.value:
+            dut.rst.value = 0
+            state["reset_done"].set()
+        if edge > 20 * len(x) + 2000:
+            raise AssertionError("the stream did not finish")
+    n1, n2 = len(case["writes"]), len(case["writes_a"])
+    assert state["done"] and len(b_edges) == n1 + n2, \
+        (f"{len(b_edges)} responses for {n1 + n2} writes within {len(x)} samples; give more "
+         f"samples")
+    switches = [b_edges[n1 - 1], b_edges[n1 + n2 - 1]]
+    bad, counts = [], [0, 0, 0]
+    for k, (at, got) in enumerate(zip(accepted, results)):
+        phase = sum(1 for s in switches if s < at)
+        counts[phase] += 1
+        want = (case["a"], case["b"], case["a"])[phase][k]
+        if got != want:
+            bad.append(f"sample {k} (accepted at edge {at}, switches at {switches}, reset at "
+                       f"{reset_edges}): {got} != golden {'ABA'[phase]} {want}")
+    after_reset = sum(1 for at in accepted if reset_edges[-1] < at <= switches[1])
+    summary = {"stream": "reset_then_second_commit", "samples": len(results),
+               "a": counts[0], "b": counts[1], "a_again": counts[2], "b_after_reset": after_reset,
+               "switch_edges": switches, "reset_edges": reset_edges, "mismatches": len(bad)}
+    path = os.environ.get("TB_SUMMARY")
+    if path:
+        with open(path, "a") as fh:
+            fh.write(json.dumps(summary) + "\n")
+    assert not bad, f"{len(bad)} mismatching samples:\n  " + "\n  ".join(bad[:10])
+    assert min(counts) > 0 and after_reset > 0, summary

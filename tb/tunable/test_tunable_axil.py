@@ -27,8 +27,9 @@ CASES = {
 }
 
 
-def _bench(case, *, select="bank", monkeypatch=None):
-    kw, samples, start = CASES[case]
+def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None):
+    kw, default, start = CASES[case]
+    samples = samples or default
     name = f"tun_{case}" + ("" if select == "bank" else f"_{select}")
     if select != "bank":
         from hdl_gen import tunable
@@ -51,7 +52,8 @@ def _bench(case, *, select="bank", monkeypatch=None):
     dump(data, path)
     return run(handle, test_module=MODULE, env={"TB_TUNABLE_CASE": path,
                                                 "TB_TUNABLE_START": start},
-               check=select == "bank", quiet=select != "bank")
+               check=select == "bank", quiet=select != "bank",
+               testcase=testcase or "commit_mid_stream")
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
@@ -62,6 +64,16 @@ def test_commit_mid_stream(case):
     # the samples in flight at the switch (accepted in its last latency - 1 edges) were
     # checked against A
     assert s["latency"] > 1 and s["in_flight"] == s["latency"] - 1, s
+    print(f"{case}: {s}; run {result.seconds:.1f} s")
+
+
+@pytest.mark.parametrize("case", ["paper_p", "two_outputs_fine"])
+def test_reset_then_second_commit(case):
+    """B committed, the stream drained and rst pulsed (the banks keep B), A's image committed:
+    each sample equals the controller in force at its acceptance edge."""
+    result = _bench(case, samples=2 * CASES[case][1] + 200, testcase="reset_then_second_commit")
+    (s,) = result.summaries
+    assert s["mismatches"] == 0 and s["b_after_reset"] > 0 and s["a_again"] > 0, s
     print(f"{case}: {s}; run {result.seconds:.1f} s")
 
 
