@@ -115,6 +115,11 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         ``"all"`` (default) or ``"control"``: the data registers of the cuts carry no reset,
         the valid strobes and the output register still do (:data:`hdl_gen.pipeline.RESETS`;
         the generator's choice for a design placed for a target clock).
+    select : str
+        A retunable core (a plan in the formats of ``golden.general.tunable``, its weights and
+        consequents in :class:`hdl_gen.regbank.RegisterBank`, ports ``s_axil_*``): ``"bank"``
+        (default), each stage reads the bank of the sample's own bank bit; ``"active"``, the
+        mutant that reads the active bank for every sample (:data:`hdl_gen.tunable.SELECTS`).
 
     Attributes
     ----------
@@ -136,7 +141,7 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
     """
 
     def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed", target=None,
-                 reset="all"):
+                 reset="all", select="bank"):
         from .general_timing import laid_out
         from .pipeline import check_reset
 
@@ -156,6 +161,11 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         self._stages = (self._presets[arch] if stages is None
                         else check_stages(stages, self._cuts))
         members, self._out_ports = general_signature(view)
+        # a retunable core (docs/tunable.md): its weights and consequents in a register bank
+        # on AXI4-Lite
+        from .tunable import attach_bank
+
+        self._bank, self._params = attach_bank(plan, members, len(self._stages), select)
         super().__init__(members)
         #: the input and output ports, in order
         self.inputs = [getattr(self, f"x{i}") for i in range(view.k)]
@@ -164,6 +174,16 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
     @property
     def plan(self):
         return self._plan
+
+    @property
+    def params(self):
+        """A retunable core's parameters (:class:`hdl_gen.tunable.Params`), else None."""
+        return self._params
+
+    @property
+    def regbank(self):
+        """A retunable core's :class:`hdl_gen.regbank.RegisterBank`, else None."""
+        return self._bank
 
     @property
     def view(self) -> HWView:
@@ -184,6 +204,10 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         """Hardware multipliers: prod-chain multiplies plus the O·Z products with a variable Z."""
         view = self._view
         count = sum(len(r.terms) - 1 for r in view.rules if r.op == "prod" and r.terms)
+        if view.tunable is not None:
+            # s·W per rule with antecedents (W a field); per consequent Aq_i·x_i per input
+            # and O·Z
+            return len(GeneralTSFIM.multiplier_widths.fget(self))
         for out in view.outputs:
             count += sum(1 for c in out.consequents
                          if any(c.aq) and view.rules[c.rule].terms)
@@ -200,6 +224,17 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         for r in view.rules:
             if r.op == "prod" and r.terms:
                 out += [((j - 1) * m + 1, m + 1) for j in range(2, len(r.terms) + 1)]
+        if view.tunable is not None:
+            fm = view.tunable
+            out += [(r.s_frac + 1 if r.terms else 0, fm.weight_width) for r in view.rules]
+            out = [w for w in out if w[0]]
+            for o, outp in enumerate(view.outputs):
+                rows, _, _ = _out_ranges(view, o)
+                for c, (zl, zh, _, _) in zip(outp.consequents, rows):
+                    out += [(fm.coef_width, view.n + 1)] * view.k
+                    out.append((bits_for_range(0, _o_max(view, c.rule), signed=False),
+                                bits_for_range(zl, zh, signed=True)))
+            return tuple(out)
         for o, outp in enumerate(view.outputs):
             rows, _, _ = _out_ranges(view, o)
             for c, (zl, zh, _, _) in zip(outp.consequents, rows):
@@ -221,5 +256,9 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
+        if self._bank is not None:
+            from .tunable import connect_bank
+
+            connect_bank(m, self, self._bank)
         build_fine(m, self)
         return m

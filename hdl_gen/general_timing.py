@@ -466,11 +466,97 @@ def _consequent_lane(view, key, zs) -> _Lane:
     return lane
 
 
-def _mfm_lanes(view):
+def _tun_consequent_lane(view, o, c, params) -> _Lane:
+    """The lane of rule ``c.rule``'s consequent on output o in a retunable core: its fields
+    Aq_i (per input) and Cq read from the register bank (:class:`hdl_gen.tunable.Params`),
+    the products Aq_i·x_i (multipliers), the levels of the sum with Cq·2^N + half, then
+    Z = (...) >> z_shift: state ``{"x0".."x{k-1}"}`` in, ``{"z{o}_{r}"}`` out."""
+    from .general_view import _z_bounds
+    from .tunable import coef_fields
+
+    n, k, r = view.n, view.k, c.rule
+    out = view.outputs[o]
+    fm = view.tunable
+    clo, chi = fm.coef_range
+    xlo, xhi = -(1 << n), (1 << n) - 1
+    corners = (clo * xlo, clo * xhi, chi * xlo, chi * xhi)
+    half = 1 << (out.z_shift - 1) if out.z_shift else 0
+    terms = [_Term(min(corners), max(corners))] * k + [_Term((clo << n) + half,
+                                                              (chi << n) + half)]
+    levels = _tree_levels(terms)
+    zl, zh = (gold_rhu(v, out.z_shift) for v in _z_bounds(view, c))
+    a_names, c_name = coef_fields(view, o, r)
+    name = f"lz{o}_{r}"
+    lane = _Lane(f"lin_z{o}_{r}")
+
+    def mul(m, state):
+        vals = []
+        for i in range(k):
+            p = Signal(signed(terms[i].width), name=f"{name}_p{i}")
+            # Aq_i·x_i: the field times the input (a multiplier)
+            m.d.comb += p.eq(params.get(a_names[i]) * state[f"x{i}"])
+            vals.append(p)
+        cs = Signal(signed(terms[k].width), name=f"{name}_c")
+        # Cq·2^N + the rounding half
+        m.d.comb += cs.eq((params.get(c_name) << n) + half)
+        vals.append(cs)
+        return {"v": vals, "v_t": list(terms)}
+
+    def finish(m, state):
+        z = Signal(signed(bits_for_range(zl, zh, signed=True)), name=f"z{o}_{r}")
+        v = state["v"][0]
+        # Z = rhu(Σ Aq·x + Cq·2^N, z_shift)
+        m.d.comb += z.eq(v >> out.z_shift if out.z_shift else v)
+        return {f"z{o}_{r}": z}
+
+    lane.step((("mul",),), mul)
+    for lv, level in enumerate(levels, start=1):
+        def build(m, state, lv=lv):
+            values, ts = _tree_level(m, state["v"], state["v_t"], f"{name}_l{lv}")
+            new = {"v": values, "v_t": ts}
+            return finish(m, new) if lv == len(levels) else new
+        lane.step((("add", _chain(level)),), build)
+    return lane
+
+
+def _tun_rule_lane(view, r, nodes, params) -> _Lane:
+    """The lane of rule r's weighted strength in a retunable core: the strength as
+    :func:`_rule_lane` builds it, then O_r = (s_r·W_r) << shift with W_r the weight field
+    read from the register bank (a multiplier); a rule without antecedents O_r = W_r <<
+    (M + shift). State ``{"t0" ..}`` in (nothing without antecedents), ``{"o"}`` out."""
+    from .general_view import _o_max
+    from .tunable import weight_field
+
+    rule = view.rules[r]
+    plain = dataclasses.replace(view, rules=tuple(dataclasses.replace(x, weight=None, shift=0)
+                                                  for x in view.rules), tunable=None)
+    lane = _rule_lane(plain, r, nodes) if rule.terms else _Lane(f"o{r}")
+    width = bits_for_range(0, _o_max(view, r), signed=False)
+
+    def weight(m, state):
+        osig = Signal(unsigned(width), name=f"o{r}_w")
+        w = params.get(weight_field(view, r))
+        if "o" in state:
+            # O_r = (s_r·W_r) << shift, exact at So bits
+            m.d.comb += osig.eq((state["o"] * w) << rule.shift)
+        else:
+            m.d.comb += osig.eq(w << (rule.s_frac + rule.shift))
+        return {"o": osig}
+
+    lane.step((("mul",),), weight)
+    return lane
+
+
+def _mfm_lanes(view, params=None):
     """``(lanes, used MFs, consequent keys)`` of the MFM."""
 
     used = sorted({(i, j) for r in view.rules for i, j, _ in r.terms})
     lanes = [_mf_lane(view, i, j) for i, j in used]
+    if view.tunable is not None:
+        # one lane per consequent: its coefficients are fields, not constants
+        lanes += [_tun_consequent_lane(view, o, c, params)
+                  for o, out in enumerate(view.outputs) for c in out.consequents]
+        return lanes, used, []
     groups = {}
     for o, out in enumerate(view.outputs):
         half = 1 << (out.z_shift - 1) if out.z_shift else 0
@@ -758,17 +844,22 @@ class _Machine:
     o_max: dict
 
 
-def _dense(view) -> _Machine:
-    """The dense machine of ``view`` (:class:`hdl_gen.general.GeneralTSFIM`)."""
+def _dense(view, params=None) -> _Machine:
+    """The dense machine of ``view`` (:class:`hdl_gen.general.GeneralTSFIM`); ``params`` the
+    register bank's parameters of a retunable core (:class:`hdl_gen.tunable.Params`, needed
+    to build it; None to describe it)."""
 
-    mfm, _, _ = _mfm_lanes(view)
+    mfm, _, _ = _mfm_lanes(view, params)
     nodes = {}
-    rules = tuple(_rule_lane(view, r, nodes) for r in range(len(view.rules)))
+    if view.tunable is not None:
+        rules = tuple(_tun_rule_lane(view, r, nodes, params) for r in range(len(view.rules)))
+    else:
+        rules = tuple(_rule_lane(view, r, nodes) for r in range(len(view.rules)))
     products = []
     for o, outp in enumerate(view.outputs):
         for c in outp.consequents:
-            zvar = any(c.aq)
-            ovar = bool(view.rules[c.rule].terms)
+            zvar = any(c.aq) or view.tunable is not None
+            ovar = bool(view.rules[c.rule].terms) or view.tunable is not None
             kind = "mul" if zvar and ovar else "z" if ovar else "o" if zvar else "const"
             zl, zh = (gold_rhu(v, outp.z_shift) for v in _z_bounds(view, c))
             products.append(_Product(o, c.rule, f"z{o}_{c.rule}", kind, _o_max(view, c.rule),
@@ -794,7 +885,10 @@ def _num_terms(mach) -> dict:
         terms = so.setdefault(pr.o, [])
         if pr.kind == "mul":
             zw = bits_for_range(pr.zl, pr.zh, signed=True)
-            for ta, tb, shift, tm in _tile_products((0, pr.om), mach.view.so + 1, False,
+            # O's bits: So + 1, or what a weight field lets it reach
+            ow = (mach.view.so + 1 if mach.view.tunable is None
+                  else bits_for_range(0, pr.om, signed=False))
+            for ta, tb, shift, tm in _tile_products((0, pr.om), ow, False,
                                                     (pr.zl, pr.zh), zw, True, mach.view.tile):
                 terms.append((("pp", pr, ta, tb, shift), tm))
         elif pr.kind == "z":
@@ -1004,6 +1098,121 @@ def _cell_lane(top, cell, nodes) -> _Lane:
     return _carrying(lane, "seg")
 
 
+def _tun_cell_lane(top, cell, nodes, params) -> _Lane:
+    """The weighted strength of an active cell in a retunable core: the strength as
+    :func:`_cell_lane` builds it, then the weight fields of the candidate rules selected by
+    the segments and O = (s·W) << shift (a multiplier): state ``{"m{i}_{j}", "seg{g}"}`` in,
+    ``{"o", "seg{g}"}`` out."""
+    from .tunable import weight_field
+
+    view = top.view
+    segs = [g for g, b in enumerate(top._seg_bits) if b]
+    plain = dataclasses.replace(view, rules=tuple(dataclasses.replace(x, weight=None, shift=0)
+                                                  for x in view.rules), tunable=None)
+    inner = _cell_lane(_ViewOf(top, plain), cell, nodes)
+    lane = _Lane(f"c{cell}")
+    for cost, build in inner.steps:
+        lane.step(cost, build)
+    rules = top._cell_rules[cell]
+    shift = view.rules[rules[0]].shift
+    width = bits_for_range(0, top._o_max(cell), signed=False)
+
+    def pick(m, state):
+        fields = {r: params.get(weight_field(view, r)) for r in sorted(set(rules))}
+        w = Signal(unsigned(view.tunable.weight_width), name=f"w_c{cell}")
+        # the weight field of the cell's rule, selected by the segments
+        m.d.comb += w.eq(_pick(state, segs, [fields[r] for r in rules]))
+        return {"o": state["o"], "w": w}
+
+    def weight(m, state):
+        osig = Signal(unsigned(width), name=f"o_c{cell}_w")
+        # O = (s·W) << shift, exact at So bits
+        m.d.comb += osig.eq((state["o"] * state["w"]) << shift)
+        return {"o": osig}
+
+    lane.step((("lut", max(1, sum(top._seg_bits))),), pick)
+    lane.step((("mul",),), weight)
+    return _carrying(lane, "seg")
+
+
+class _ViewOf:
+    """An active machine ``top`` seen with another view (its other attributes its own)."""
+
+    def __init__(self, top, view):
+        self._top, self.view = top, view
+
+    def __getattr__(self, name):
+        return getattr(self._top, name)
+
+
+def _tun_z_lane(top, o, cell, params) -> _Lane:
+    """Z of output o in an active cell of a retunable core: the coefficient fields of the
+    candidate rules selected by the segments, the products Aq_i·x_i (multipliers), the sum
+    with Cq·2^N + half, the shift: state ``{"x…", "seg{g}"}`` in, ``{"z"}`` out."""
+    from .tunable import coef_fields
+
+    view = top.view
+    n, k = view.n, view.k
+    out = view.outputs[o]
+    segs = [g for g, b in enumerate(top._seg_bits) if b]
+    rules = top._cell_rules[cell]
+    fm = view.tunable
+    clo, chi = fm.coef_range
+    xlo, xhi = -(1 << n), (1 << n) - 1
+    corners = (clo * xlo, clo * xhi, chi * xlo, chi * xhi)
+    half = 1 << (out.z_shift - 1) if out.z_shift else 0
+    terms = [_Term(min(corners), max(corners))] * k + [_Term((clo << n) + half,
+                                                              (chi << n) + half)]
+    levels = _tree_levels(terms)
+    zl, zh, _ = top._z_range(o, cell)
+    name = f"z{o}_c{cell}"
+    lane = _Lane(name)
+
+    def pick(m, state):
+        out_ = {f"x{i}": state[f"x{i}"] for i in range(k)}
+        names = {r: coef_fields(view, o, r) for r in sorted(set(rules))}
+        for i in range(k):
+            got = {r: params.get(names[r][0][i]) for r in names}
+            a = Signal(signed(fm.coef_width), name=f"{name}_a{i}")
+            # the cell's rule's Aq_i, selected by the segments
+            m.d.comb += a.eq(_pick(state, segs, [got[r] for r in rules]))
+            out_[f"a{i}"] = a
+        got = {r: params.get(names[r][1]) for r in names}
+        c = Signal(signed(fm.coef_width), name=f"{name}_cq")
+        m.d.comb += c.eq(_pick(state, segs, [got[r] for r in rules]))
+        out_["c"] = c
+        return out_
+
+    def mul(m, state):
+        vals = []
+        for i in range(k):
+            p = Signal(signed(terms[i].width), name=f"{name}_p{i}")
+            # Aq_i·x_i (a multiplier)
+            m.d.comb += p.eq(state[f"a{i}"] * state[f"x{i}"])
+            vals.append(p)
+        cs = Signal(signed(terms[k].width), name=f"{name}_k")
+        m.d.comb += cs.eq((state["c"] << n) + half)
+        vals.append(cs)
+        return {"v": vals, "v_t": list(terms)}
+
+    def finish(m, state):
+        z = Signal(signed(bits_for_range(zl, zh, signed=True)), name=name)
+        v = state["v"][0]
+        # Z = rhu(Σ Aq·x + Cq·2^N, z_shift)
+        m.d.comb += z.eq(v >> out.z_shift if out.z_shift else v)
+        return {"z": z}
+
+    lane.step((("lut", max(1, sum(top._seg_bits))),), pick)
+    lane.step((("mul",),), mul)
+    for lv, level in enumerate(levels, start=1):
+        def build(m, state, lv=lv):
+            values, ts = _tree_level(m, state["v"], state["v_t"], f"{name}_l{lv}")
+            new = {"v": values, "v_t": ts}
+            return finish(m, new) if lv == len(levels) else new
+        lane.step((("add", _chain(level)),), build)
+    return lane
+
+
 def _keep_strength(build):
     """The last step of a strength lane, its result renamed ``strength``."""
     def run(m, state):
@@ -1074,24 +1283,28 @@ def _lin_name(aq) -> str:
     return "lin_" + "_".join((f"m{-a}" if a < 0 else str(a)) for a in aq)
 
 
-def active_machine(top) -> _Machine:
+def active_machine(top, params=None) -> _Machine:
     """The description of an active-rule machine ``top``
-    (:class:`hdl_gen.general_active.ActiveGeneralTSFIM`)."""
+    (:class:`hdl_gen.general_active.ActiveGeneralTSFIM`); ``params`` the register bank's
+    parameters of a retunable one (:class:`hdl_gen.tunable.Params`, needed to build it)."""
     view, grid = top.view, top.grid
+    tunable = view.tunable is not None
     used = [(i, j) for i, f in zip(grid.inputs, grid.counts) for j in range(f)]
     mfm = [_mf_lane(view, i, j) for i, j in used]
     mfm += [_seg_lane(top, g) for g, b in enumerate(top._seg_bits) if b]
     keys = sorted({tuple(c.aq) for out in view.outputs for c in out.consequents if any(c.aq)})
-    mfm += [_consequent_lane(view, key, None) for key in keys]
+    if not tunable:
+        mfm += [_consequent_lane(view, key, None) for key in keys]
     ncell = top.cells
     nodes = {}
-    om = [_cell_lane(top, c, nodes) for c in range(ncell)]
+    om = [_tun_cell_lane(top, c, nodes, params) if tunable else _cell_lane(top, c, nodes)
+          for c in range(ncell)]
     products = []
     for o in range(len(view.outputs)):
         for c in range(ncell):
             zl, zh, const = top._z_range(o, c)
             if const is None:
-                om.append(_z_lane(top, o, c))
+                om.append(_tun_z_lane(top, o, c, params) if tunable else _z_lane(top, o, c))
                 products.append(_Product(o, c, f"z{o}_c{c}", "mul", top._o_max(c), zl, zh))
             else:
                 products.append(_Product(o, c, "", "z", top._o_max(c), const, const))
@@ -1103,9 +1316,14 @@ def active_machine(top) -> _Machine:
 def build_active_fine(m, top) -> None:
     """The datapath of the active-rule machine ``top`` with the fine structure, in ``m``."""
     view = top.view
-    mach = active_machine(top)
+    params = top.params
+    mach = active_machine(top, params)
     cut = _cutter(m, top)
-    data = cut("in", {"valid": top.in_valid, **{f"x{i}": x for i, x in enumerate(top.inputs)}})
+    first = {"valid": top.in_valid}
+    if params is not None:
+        # the bank of the sample's parameters travels with it
+        first["bank"] = params.bank.bank
+    data = cut("in", {**first, **{f"x{i}": x for i, x in enumerate(top.inputs)}})
     xs = {f"x{i}": data[f"x{i}"] for i in range(view.k)}
     grid_inputs = top.grid.inputs
     states = []
@@ -1116,8 +1334,13 @@ def build_active_fine(m, top) -> None:
             states.append({"x": xs[f"x{grid_inputs[int(lane.name[3:])]}"]})
         else:
             states.append({"x": xs[f"x{_input(lane)}"]})
-    states, carry = _run(m, mach.mfm, states, _step_names("mfm", mach.mfm), cut,
-                         {"valid": data["valid"]})
+    carry = {k: data[k] for k in first}
+    if params is not None:
+        # the inputs, to the consequents' multipliers in OM
+        carry.update(xs)
+    states, carry = _run(m, mach.mfm, states, _step_names("mfm", mach.mfm), cut, carry,
+                         params)
+    xs = {k: carry.pop(k) for k in xs if k in carry}
     got = {}
     for lane, state in zip(mach.mfm, states):
         if lane.name.startswith("lin_"):
@@ -1129,9 +1352,10 @@ def build_active_fine(m, top) -> None:
     segs = {k: v for k, v in got.items() if k.startswith("seg")}
     mus = {k: v for k, v in got.items() if k[0] == "m"}
     lins = {k: v for k, v in got.items() if k.startswith("lin_")}
-    states = [dict(mus, **segs) if lane.name[0] == "c" else dict(lins, **segs)
+    states = [dict(mus, **segs) if lane.name[0] == "c" else dict(lins, **xs, **segs)
               for lane in mach.om]
-    states, carry = _run(m, mach.om, states, _step_names("om", mach.om), cut, carry)
+    states, carry = _run(m, mach.om, states, _step_names("om", mach.om), cut, carry, params)
+    carry.pop("bank", None)
     ovals, zs = {}, {}
     for lane, state in zip(mach.om, states):
         if lane.name[0] == "c":
@@ -1239,15 +1463,20 @@ def build_fine(m, top) -> None:
     """The datapath of the general machine ``top`` (:class:`hdl_gen.general.GeneralTSFIM`)
     with the fine structure, in ``m``."""
     view = top.view
-    mach = _dense(view)
+    params = top.params
+    mach = _dense(view, params)
     cut = _cutter(m, top)
-    data = cut("in", {"valid": top.in_valid, **{f"x{i}": x for i, x in enumerate(top.inputs)}})
+    first = {"valid": top.in_valid}
+    if params is not None:
+        # the bank of the sample's parameters travels with it
+        first["bank"] = params.bank.bank
+    data = cut("in", {**first, **{f"x{i}": x for i, x in enumerate(top.inputs)}})
     xs = {f"x{i}": data[f"x{i}"] for i in range(view.k)}
     # MFM: every MF and consequent lane side by side
     states = [dict(xs) if lane.name.startswith("lin_") else {"x": xs[f"x{_input(lane)}"]}
               for lane in mach.mfm]
     states, carry = _run(m, mach.mfm, states, _step_names("mfm", mach.mfm), cut,
-                         {"valid": data["valid"]})
+                         {k: data[k] for k in first}, params)
     mus, zs = {}, {}
     for lane, state in zip(mach.mfm, states):
         if lane.name.startswith("lin_"):
@@ -1255,12 +1484,15 @@ def build_fine(m, top) -> None:
         else:
             mus[lane.name[2:]] = state["mu"]
     # OM: the rules' strengths, Z beside them
+    lanes_of = [r for r in range(len(view.rules))
+                if view.rules[r].terms or params is not None]
     states = [{f"t{q}": mus[f"{i}_{j}"] for q, (i, j, _) in enumerate(view.rules[r].terms)}
-              for r in range(len(view.rules)) if view.rules[r].terms]
+              for r in lanes_of]
     states, carry = _run(m, mach.om, states, _step_names("om", mach.om), cut,
-                         dict(carry, **zs))
+                         dict(carry, **zs), params)
     it = iter(states)
-    ovals = {r: next(it)["o"] if view.rules[r].terms else None for r in range(len(view.rules))}
+    ovals = {r: next(it)["o"] if r in lanes_of else None for r in range(len(view.rules))}
+    carry.pop("bank", None)
     finish_fine(m, top, mach, ovals, carry, cut)
 
 
@@ -1422,14 +1654,18 @@ def _input(lane) -> int:
     return int(lane.name[2:].split("_")[0])
 
 
-def _run(m, lanes, states, names, cut, carry) -> tuple:
+def _run(m, lanes, states, names, cut, carry, params=None) -> tuple:
     """Run ``lanes`` from ``states`` (one dict per lane) through the cuts ``names``: step j of
     every lane, then cut j. Every value of ``carry`` (``valid`` among them) travels beside them;
     list values of a state (a tree level) are registered one by one, keys ending in ``_t``
     (their bounds) are not registered. A cut after a step ``(("route",),)`` keeps its
-    registers. Returns ``(states, carry)`` after the last cut."""
+    registers. ``params`` (a retunable core's :class:`hdl_gen.tunable.Params`) reads, in
+    every step, the bank of the sample's bit ``carry["bank"]``. Returns ``(states, carry)``
+    after the last cut."""
     states = [dict(s) for s in states]
     for j, cname in enumerate(names):
+        if params is not None:
+            params.bit = carry["bank"]
         for lane, state in zip(lanes, states):
             if j < len(lane.steps):
                 new = dict(lane.steps[j][1](m, state))

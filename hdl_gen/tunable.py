@@ -1,0 +1,158 @@
+"""The register bank of a retunable TS-FIM (``--tunable consequents``, docs/tunable.md).
+
+:func:`consequent_fields` lists the :class:`hdl_gen.regmap.Field` of every rule's weight and
+consequent coefficients of a plan made in a retunable core's formats
+(:func:`golden.general.tunable.tunable_plan`), their power-up values the plan's;
+:class:`Params` is what the datapath reads them through: in every stage the active bank when
+the sample's bank bit (the value of ``bank`` in the cycle the sample was accepted, carried
+down the pipeline) equals ``bank``, else the previous bank (docs/regbank.md, "Pipelined
+cores").
+"""
+
+from __future__ import annotations
+
+from amaranth.hdl import Mux
+
+from golden.general.tunable import field_names
+
+from .regmap import Field
+
+__all__ = ["SELECTS", "consequent_fields", "Params", "attach_bank", "connect_bank", "image",
+           "image_for", "Driver"]
+
+#: How the datapath picks a bank: ``bank`` (the contract), or ``active`` (always the active
+#: bank: wrong for samples in flight across a commit; a mutant the benches must reject).
+SELECTS = ("bank", "active")
+
+
+def consequent_fields(plan) -> list:
+    """The fields of a retunable core of ``plan`` (``plan.tunable`` set), in map order
+    (:func:`golden.general.tunable.field_names`), each with the plan's value as ``init``."""
+    fm = plan.tunable
+    if fm is None:
+        raise ValueError("consequent_fields needs a plan in a retunable core's formats")
+    terms = {(o, tm.rule): tm for o, op in enumerate(plan.outputs) for tm in op.terms}
+    out = []
+    for name, kind, r, o, i in field_names(plan):
+        if kind == "w":
+            out.append(Field(name, fm.weight_width, False, plan.rules[r].weight_q))
+        elif kind == "a":
+            out.append(Field(name, fm.coef_width, True, terms[o, r].aq[i]))
+        else:
+            out.append(Field(name, fm.coef_width, True, terms[o, r].cq))
+    return out
+
+
+def weight_field(view, r) -> str:
+    return f"r{r}_w"
+
+
+def coef_fields(view, o, r) -> tuple:
+    """``(names of Aq per input, name of Cq)`` of rule r's consequent on output o."""
+    pre = f"r{r}_o{o}" if len(view.outputs) > 1 else f"r{r}"
+    return tuple(f"{pre}_a{i}" for i in range(view.k)), f"{pre}_c"
+
+
+class Params:
+    """The tunable parameters as the datapath reads them (see the module docstring).
+
+    ``bank``: the :class:`hdl_gen.regbank.RegisterBank`; ``bit``: the bank bit of the sample
+    in the stage being built (set by the builder before each step); ``select`` one of
+    :data:`SELECTS`."""
+
+    def __init__(self, bank, select="bank"):
+        if select not in SELECTS:
+            raise ValueError(f"select must be one of {', '.join(SELECTS)}, not {select!r}")
+        self.bank = bank
+        self.select = select
+        self.bit = bank.bank
+
+    def get(self, name):
+        active = getattr(self.bank, f"active_{name}")
+        if self.bit is self.bank.bank or self.select == "active":
+            return active
+        previous = getattr(self.bank, f"previous_{name}")
+        # the parameters of the sample's own bank: active unless a switch came after it
+        return Mux(self.bit == self.bank.bank, active, previous)
+
+
+def attach_bank(plan, members: dict, latency: int, select: str = "bank"):
+    """The register bank of a retunable core of ``plan`` (None, None when ``plan.tunable`` is
+    None): ``(bank, params)``, and its AXI4-Lite ports added to the signature ``members``.
+    ``switch_interval`` is the core's ``latency``, so that ``previous_*`` still hold the
+    parameters of every sample in flight at a switch."""
+    if plan.tunable is None:
+        return None, None
+    from amaranth.lib.wiring import In, Out
+
+    from .regbank import AXIL_PORTS, RegisterBank
+
+    bank = RegisterBank(consequent_fields(plan), switch_interval=latency)
+    for pname, direction, _ in AXIL_PORTS:
+        shape = bank.signature.members[pname].shape
+        members[pname] = In(shape) if direction == "in" else Out(shape)
+    return bank, Params(bank, select)
+
+
+def connect_bank(m, top, bank) -> None:
+    """``bank`` as a submodule of ``m``, its AXI4-Lite ports wired to ``top``'s."""
+    from .regbank import AXIL_PORTS
+
+    m.submodules.regbank = bank
+    for pname, direction, _ in AXIL_PORTS:
+        ours, theirs = getattr(top, pname), getattr(bank, pname)
+        m.d.comb += theirs.eq(ours) if direction == "in" else ours.eq(theirs)
+
+
+def image(meta: dict, plan) -> list:
+    """``[(addr, data), ...]``: every word of the fields of ``plan`` (a plan in the formats of
+    the retunable core ``meta``, :func:`golden.general.tunable.core_plan`) at the addresses
+    of the core's register map (``meta["regmap"]``), low word first, ``data`` an unsigned
+    32-bit integer (a field's two's complement in its low bits); the commit (1 at
+    ``commit_addr``) last."""
+    values = {f.name: f.init_bits for f in consequent_fields(plan)}
+    out, seen = [], {}
+    for r in meta["regmap"]["registers"]:
+        i = seen.get(r["field"], 0)
+        seen[r["field"]] = i + 1
+        out.append((r["addr"], (values[r["field"]] >> (32 * i)) & 0xFFFFFFFF))
+    out.append((meta["regmap"]["commit_addr"], 1))
+    return out
+
+
+def image_for(meta: dict, system, where: str = "DESIGN.json") -> dict:
+    """``{"writes": [{"addr", "data"}, ...]}``: the image that loads controller ``system``
+    into the retunable core ``meta`` (``python -m hdl_gen regmap``); a controller of another
+    structure, or a value the fields cannot hold, is a one-line ValueError."""
+    from golden.general.tunable import core_plan
+
+    plan = core_plan(meta, system, where)
+    return {"writes": [{"addr": a, "data": d} for a, d in image(meta, plan)]}
+
+
+class Driver:
+    """Applies an image (``{"writes": [...]}`` of :func:`image_for`, or its JSON file) through
+    any ``write(addr, data)`` callable: PYNQ's ``MMIO.write``, a ``/dev/mem`` mapping, a
+    debugger's memory write. ``base`` is added to every address::
+
+        from hdl_gen.tunable import Driver
+        mmio = pynq.MMIO(BASE, 4096)
+        Driver(mmio.write).apply("image.json")
+    """
+
+    def __init__(self, write, base: int = 0):
+        if not callable(write):
+            raise TypeError(f"write must be a callable write(addr, data), not {write!r}")
+        self._write, self._base = write, int(base)
+
+    def apply(self, img) -> int:
+        """Write every word of ``img`` in order (the commit last); return the words written."""
+        if not isinstance(img, dict):
+            import json
+
+            with open(img) as fh:
+                img = json.load(fh)
+        writes = img["writes"]
+        for w in writes:
+            self._write(self._base + int(w["addr"]), int(w["data"]) & 0xFFFFFFFF)
+        return len(writes)

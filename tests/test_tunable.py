@@ -1,0 +1,369 @@
+"""``--tunable consequents``: the formats of a retunable core, its plan, its hardware in
+amaranth.sim, the generator's options and sidecar (docs/tunable.md)."""
+
+import json
+import subprocess
+import sys
+import warnings
+
+import numpy as np
+import pytest
+
+from golden.general.convert import load_controller
+from golden.general.model import evaluate
+from golden.general.plan import make_general_plan
+from golden.general.tunable import (field_names, structure, structure_violation,
+                                    tunable_formats, tunable_plan)
+from golden.spec import SpecWarning
+from tb.launch import REPO_ROOT
+
+SYSTEMS = [(None, 8, 4), (None, 12, 8), ("specs/two_outputs.toml", None, None),
+           ("specs/prod_tnorm.toml", None, None), ("specs/sparse_3in.toml", None, None),
+           ("tests/data/ctl_2in1out.fis", 10, 6)]
+
+
+def _system(spec, n=None, t=None):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        if spec is not None and spec.endswith(".fis"):
+            from golden.general.importers import load_imported
+
+            return load_imported(str(REPO_ROOT / spec), "fis", n=n, t=t, snap=True), "fixed"
+        loaded = load_controller(None if spec is None else str(REPO_ROOT / spec), n=n, t=t)
+    sys_ = loaded.system
+    return sys_, loaded.divider if sys_.defuzz == "wtaver" else "fixed"
+
+
+def _raw(system, count, seed=1):
+    rng = np.random.default_rng(seed)
+    return rng.integers(-(1 << system.n), 1 << system.n, size=(count, system.k))
+
+
+@pytest.mark.parametrize("spec,n,t", SYSTEMS)
+def test_untouched_plan_equals_none(spec, n, t):
+    """The generating spec in the core's (widest) formats computes the none machine's outputs
+    bit for bit: a power-up core is the none core."""
+    system, divider = _system(spec, n, t)
+    formats = tunable_formats(system)
+    plan = tunable_plan(system, formats)
+    base = make_general_plan(system)
+    x = _raw(system, 20000)
+    np.testing.assert_array_equal(evaluate(plan, x, divider=divider)["vd"],
+                                  evaluate(base, x, divider=divider)["vd"])
+    assert plan.cf == system.n + 6 and formats.coef_width == 1 + formats.coef_int + plan.cf
+    assert all(rp.w_bits == formats.w_bits for rp in plan.rules)
+    assert structure_violation(structure(plan), base) is None
+
+
+def test_formats_hold_any_field_value():
+    """Z, O·Z, NUM and DEN are sized for the extreme field values, not the spec's."""
+    system, _ = _system(None, 8, 4)
+    fm = tunable_formats(system)
+    plan = tunable_plan(system, fm)
+    lo, hi = fm.coef_range
+    assert (fm.cf, fm.coef_int, fm.w_bits) == (14, 1, 12)
+    for op in plan.outputs:
+        for tm in op.terms:
+            zlo, zhi = fm.zfull_range(8, 2)
+            assert (tm.zfull.min_int, tm.zfull.max_int) == \
+                (min(tm.zfull.min_int, zlo), max(tm.zfull.max_int, zhi))
+            assert tm.zfull.min_int <= zlo and tm.zfull.max_int >= zhi
+    for rp in plan.rules:
+        assert rp.o_max == ((1 << rp.s_frac) * fm.w_max) << rp.shift
+
+
+def test_value_out_of_field_range_is_one_line():
+    system, _ = _system(None, 8, 4)
+    fm = tunable_formats(system)
+    import dataclasses
+
+    rule = system.rules[3]
+    big = dataclasses.replace(rule, consequents=((5.0, 0.0, 0.0),))
+    other = dataclasses.replace(system, rules=system.rules[:3] + (big,) + system.rules[4:])
+    with pytest.raises(ValueError, match=r"rule 4, output 'vd', coefficient of input 0: 5 "
+                                         r"output units is outside") as info:
+        tunable_plan(other, fm)
+    assert "\n" not in str(info.value)
+
+
+def test_structure_violation_names_the_difference():
+    system, _ = _system(None, 8, 4)
+    core = structure(tunable_plan(system, tunable_formats(system)))
+    other, _ = _system("specs/paper_v2.toml", 8, 4)
+    assert structure_violation(core, make_general_plan(other)) is None
+    two, _ = _system("specs/two_outputs.toml")
+    assert structure_violation(core, make_general_plan(two))
+
+
+def test_field_names_order():
+    system, _ = _system("specs/two_outputs.toml")
+    plan = tunable_plan(system, tunable_formats(system))
+    names = [f[0] for f in field_names(plan)]
+    assert names[0] == "r0_w" and len(set(names)) == len(names)
+    per_rule = sum(1 + sum(1 for op in plan.outputs if r in op.rules) * (plan.k + 1)
+                   for r in range(len(plan.rules)))
+    assert len(names) == per_rule
+
+
+def _simulate(top, x):
+    from amaranth.sim import Simulator
+
+    got = []
+    sim = Simulator(top)
+    sim.add_clock(1e-6)
+
+    async def bench(ctx):
+        for j in range(len(x) + top.latency):
+            ctx.set(top.in_valid, int(j < len(x)))
+            if j < len(x):
+                for i, port in enumerate(top.inputs):
+                    ctx.set(port, int(x[j, i]))
+            await ctx.tick()
+            if ctx.get(top.out_valid):
+                got.append([ctx.get(o) for o in top.outputs])
+
+    sim.add_testbench(bench)
+    sim.run()
+    return np.array(got)
+
+
+@pytest.mark.parametrize("spec,n,t,stages", [
+    (None, 6, 4, None), (None, 6, 4, ("in", "mfm", "om", "out")),
+    ("specs/two_outputs.toml", 6, 4, ("in", "mfm_1", "mfm", "om_1", "om", "wm_in", "wm", "sum",
+                                      "out")),
+    ("specs/prod_tnorm.toml", 6, 4, ("mfm", "om", "wm", "out")),
+])
+def test_untouched_hardware_equals_none_golden(spec, n, t, stages):
+    from hdl_gen.general import GeneralTSFIM
+
+    system, divider = _system(spec, n, t)
+    plan = tunable_plan(system, tunable_formats(system))
+    top = GeneralTSFIM(plan=plan, stages=stages or ("out",), divider=divider)
+    assert top.regbank.switch_interval == top.latency
+    x = _raw(system, 150, seed=3)
+    want = evaluate(make_general_plan(system), x, divider=divider)["vd"]
+    np.testing.assert_array_equal(_simulate(top, x), want)
+
+
+@pytest.mark.parametrize("spec,target", [(None, "ecp5"), ("specs/two_outputs.toml", "xc6v")])
+def test_placed_untouched_equals_none_golden(spec, target):
+    """Placed for 100 MHz (--fmax): the multipliers of the fields are steps of the lanes the
+    placer sees; the untouched core still equals the none golden."""
+    from hdl_gen.general import GeneralTSFIM
+    from hdl_gen.generate import _placement
+
+    system, divider = _system(spec, 8, 4)
+    plan = tunable_plan(system, tunable_formats(system))
+    placement = _placement(plan, None, "all", target, 100.0, divider)
+    top = GeneralTSFIM(plan=plan, stages=placement.stages, divider=divider, target=target,
+                       reset="control")
+    assert top.latency > 8 and top.regbank.switch_interval == top.latency
+    x = _raw(system, 80, seed=4)
+    want = evaluate(make_general_plan(system), x, divider=divider)["vd"]
+    np.testing.assert_array_equal(_simulate(top, x), want)
+
+
+def _generate(tmp_path, *args):
+    return subprocess.run([sys.executable, "-m", "hdl_gen", "generate", "-o", str(tmp_path),
+                           *args], capture_output=True, text=True, cwd=REPO_ROOT)
+
+
+@pytest.mark.parametrize("args,word", [
+    (["--design", "fuzzypi"], "--design fuzzypi"),
+    (["--design", "fuzzypi", "--channels", "4"], "--design fuzzypi"),
+    (["--design", "fuzzypi3"], "--design fuzzypi3"),
+    (["--interface", "axis"], "--interface axis"),
+])
+def test_refusals(tmp_path, args, word):
+    args = ["--design", "tsfimm"] + args if args[0] != "--design" else args
+    res = _generate(tmp_path, *args, "--n", "8", "--t", "4", "--tunable", "consequents")
+    assert res.returncode == 2
+    assert len(res.stderr.strip().splitlines()) == 1 and word in res.stderr
+
+
+def test_tunable_all_refused(tmp_path):
+    res = _generate(tmp_path, "--design", "tsfimm", "--n", "8", "--t", "4", "--tunable", "all")
+    assert res.returncode == 2 and "not built yet" in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+
+
+def test_sidecar_and_rdl(tmp_path):
+    res = _generate(tmp_path, "--design", "tsfimm", "--arch", "pipeline", "--n", "8", "--t",
+                    "4", "--tunable", "consequents")
+    assert res.returncode == 0, res.stderr
+    name = "tsfimm_p_n8_t4_tc"
+    meta = json.loads((tmp_path / f"{name}.json").read_text())
+    assert meta["parameters"]["tunable"] == "consequents"
+    assert meta["tunable"]["switch_interval"] == meta["latency"] == 4
+    assert meta["regmap"]["bus"] == "axi4-lite" and meta["regmap"]["commit_addr"] == 0
+    assert len(meta["regmap"]["registers"]) == 49 * 4
+    names = [p["name"] for p in meta["ports"]]
+    from hdl_gen.regbank import AXIL_PORTS
+
+    assert all(p in names for p, _, _ in AXIL_PORTS)
+    assert (tmp_path / f"{name}.rdl").is_file()
+    from hdl_gen.regmap import Field, layout, rdl_available
+
+    fields = [Field(f["name"], f["width"], f["signed"], f["init"])
+              for f in meta["tunable"]["fields"]]
+    assert layout(fields).to_dict() == meta["regmap"]
+    if rdl_available():
+        root = layout(fields).compile_rdl(name)
+        assert len(list(root.top.registers())) == 49 * 4 + 1
+    # the generator is deterministic: a second run writes the same files
+    again = tmp_path / "again"
+    _generate(again, "--design", "tsfimm", "--arch", "pipeline", "--n", "8", "--t", "4",
+              "--tunable", "consequents")
+    for suffix in (".v", ".json", ".rdl"):
+        assert (again / f"{name}{suffix}").read_text() == \
+            (tmp_path / f"{name}{suffix}").read_text()
+
+
+def test_none_is_todays_machine():
+    from hdl_gen.generate import build
+
+    a = build("tsfimm", "pipeline", n=8, t=4)
+    b = build("tsfimm", "pipeline", n=8, t=4, tunable="none")
+    assert a.verilog == b.verilog and a.meta == b.meta
+    assert "tunable" not in a.meta and "regmap" not in a.meta
+
+
+def _golden_eval(*args):
+    return subprocess.run([sys.executable, "-m", "golden", "eval", *args], capture_output=True,
+                          text=True, cwd=REPO_ROOT)
+
+
+def test_golden_eval_for_design(tmp_path):
+    """``python -m golden eval --spec B --for DESIGN.json``: B in the core's formats, what the
+    core loaded with B computes (the bench tb/tunable checks the core against it); a B of
+    another structure is refused in one line (exit 2)."""
+    from golden.general.spec_toml import to_toml
+    from golden.general.tunable import TunableFormats
+    from tb.tunable import variant
+
+    res = _generate(tmp_path, "--design", "tsfimm", "--spec",
+                    str(REPO_ROOT / "specs/two_outputs.toml"), "--n", "8", "--t", "4",
+                    "--tunable", "consequents", "--name", "core")
+    assert res.returncode == 0, res.stderr
+    meta = json.loads((tmp_path / "core.json").read_text())
+    system_a, _ = _system("specs/two_outputs.toml", 8, 4)
+    system_b = variant(system_a, 3)
+    (tmp_path / "b.toml").write_text(to_toml(system_b))
+    x = _raw(system_a, 200, seed=9)
+    fm = TunableFormats.from_dict(meta["tunable"]["formats"])
+    plan_b = tunable_plan(system_b, fm)
+    phys = [[ip.scale.center + ip.scale.scale * v / (1 << 8) for v, ip in zip(row, plan_b.inputs)]
+            for row in x.tolist()]
+    names = [inp.name for inp in system_a.inputs]
+    (tmp_path / "in.csv").write_text(",".join(names) + "\n" + "".join(
+        ",".join(repr(v) for v in row) + "\n" for row in phys))
+    res = _golden_eval("--spec", str(tmp_path / "b.toml"), "--for", str(tmp_path / "core.json"),
+                       "--in", str(tmp_path / "in.csv"), "--out", "-")
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.strip().splitlines()
+    header = lines[0].split(",")
+    cols = [header.index(f"{o.name}_int") for o in system_a.outputs]
+    got = np.array([[int(line.split(",")[c]) for c in cols] for line in lines[1:]])
+    # the raw inputs it fed (clamped to the inputs' declared ranges first)
+    xcols = [header.index(f"{nm}_int") for nm in names]
+    x = np.array([[int(line.split(",")[c]) for c in xcols] for line in lines[1:]])
+    want = evaluate(plan_b, x, divider="fixed")["vd"]
+    np.testing.assert_array_equal(got, want)
+    # B differs from A: the core's power-up outputs are not B's
+    assert (want != evaluate(tunable_plan(system_a, fm), x)["vd"]).any()
+    res = _golden_eval("--spec", str(REPO_ROOT / "specs/prod_tnorm.toml"), "--for",
+                       str(tmp_path / "core.json"), "--in", str(tmp_path / "in.csv"),
+                       "--out", "-")
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
+    assert "--for" in res.stderr
+    none = _generate(tmp_path / "none", "--design", "tsfimm", "--n", "8", "--t", "4",
+                     "--name", "plain")
+    assert none.returncode == 0
+    res = _golden_eval("--for", str(tmp_path / "none" / "plain.json"), "--in",
+                       str(tmp_path / "in.csv"), "--out", "-")
+    assert res.returncode == 2 and "not a retunable core" in res.stderr
+
+
+@pytest.mark.parametrize("spec,stages", [(None, ("out",)),
+                                         (None, ("in", "mfm", "om_1", "om", "wm", "sum", "out")),
+                                         ("specs/approx_1in.toml", ("in", "mfm", "om", "out"))])
+def test_active_untouched_equals_none_golden(spec, stages):
+    """--rules active --tunable consequents: per cell the candidate rules' fields selected by
+    the segments, then the multipliers; the untouched core equals the none golden."""
+    from hdl_gen.general_active import ActiveGeneralTSFIM
+
+    system, divider = _system(spec, 8, 4)
+    plan = tunable_plan(system, tunable_formats(system))
+    top = ActiveGeneralTSFIM(plan=plan, stages=stages, divider=divider)
+    assert top.regbank.switch_interval == top.latency
+    # per cell s·W; per cell and output k products Aq·x and O·Z
+    assert top.multipliers == top.cells * (1 + len(plan.outputs) * (plan.k + 1))
+    x = _raw(system, 120, seed=6)
+    want = evaluate(make_general_plan(system), x, divider=divider)["vd"]
+    np.testing.assert_array_equal(_simulate(top, x), want)
+
+
+def test_rule_without_antecedents():
+    """A rule of don't-cares only: O = W << (M + shift), W a field (no multiplier)."""
+    import dataclasses
+
+    from golden.general.system import Rule
+    from hdl_gen.general import GeneralTSFIM
+
+    system, divider = _system("specs/sparse_3in.toml")
+    extra = Rule(antecedents=(None,) * system.k,
+                 consequents=tuple((0.0,) * system.k + (1.0,) for _ in system.outputs),
+                 weight=0.25)
+    system = dataclasses.replace(system, rules=system.rules + (extra,))
+    plan = tunable_plan(system, tunable_formats(system))
+    top = GeneralTSFIM(plan=plan, stages=("in", "mfm", "om", "wm", "sum", "out"),
+                       divider=divider)
+    x = _raw(system, 60, seed=2)
+    want = evaluate(make_general_plan(system), x, divider=divider)["vd"]
+    np.testing.assert_array_equal(_simulate(top, x), want)
+
+
+def test_regmap_image_and_driver(tmp_path):
+    """``python -m hdl_gen regmap --for DESIGN.json --spec NEW.toml -o IMAGE.json``: every word
+    of the map in order, unsigned 32-bit data, the commit last; Driver applies it through a
+    write(addr, data) callable; another structure is refused in one line (exit 2)."""
+    from golden.general.spec_toml import to_toml
+    from golden.general.tunable import TunableFormats
+    from hdl_gen.tunable import Driver, image
+    from tb.tunable import variant
+
+    res = _generate(tmp_path, "--design", "tsfimm", "--n", "8", "--t", "4", "--tunable",
+                    "consequents", "--name", "core")
+    assert res.returncode == 0, res.stderr
+    meta = json.loads((tmp_path / "core.json").read_text())
+    system_a, _ = _system(None, 8, 4)
+    system_b = variant(system_a, 8)
+    (tmp_path / "b.toml").write_text(to_toml(system_b))
+    res = subprocess.run([sys.executable, "-m", "hdl_gen", "regmap", "--for",
+                          str(tmp_path / "core.json"), "--spec", str(tmp_path / "b.toml"), "-o",
+                          str(tmp_path / "image.json")], capture_output=True, text=True,
+                         cwd=REPO_ROOT)
+    assert res.returncode == 0, res.stderr
+    img = json.loads((tmp_path / "image.json").read_text())
+    fm = TunableFormats.from_dict(meta["tunable"]["formats"])
+    want = image(meta, tunable_plan(system_b, fm))
+    assert [(w["addr"], w["data"]) for w in img["writes"]] == want
+    assert want[-1] == (meta["regmap"]["commit_addr"], 1)
+    assert [a for a, _ in want[:-1]] == [r["addr"] for r in meta["regmap"]["registers"]]
+    assert all(0 <= d < 1 << 32 for _, d in want)
+    # a negative coefficient: its two's complement in the field's low bits
+    regs = {r["addr"]: r for r in meta["regmap"]["registers"]}
+    fields = {f["name"]: f for f in meta["tunable"]["fields"]}
+    negative = [(a, d) for a, d in want[:-1] if fields[regs[a]["field"]]["signed"]
+                and d >> (regs[a]["bits"] - 1)]
+    assert negative and all(d < 1 << regs[a]["bits"] for a, d in negative)
+    seen = []
+    assert Driver(lambda a, d: seen.append((a, d)), base=0x4000).apply(
+        str(tmp_path / "image.json")) == len(want)
+    assert seen == [(0x4000 + a, d) for a, d in want]
+    res = subprocess.run([sys.executable, "-m", "hdl_gen", "regmap", "--for",
+                          str(tmp_path / "core.json"), "--spec",
+                          str(REPO_ROOT / "specs/prod_tnorm.toml")], capture_output=True,
+                         text=True, cwd=REPO_ROOT)
+    assert res.returncode == 2 and "error:" in res.stderr
+    assert len([ln for ln in res.stderr.splitlines() if "error:" in ln]) == 1
