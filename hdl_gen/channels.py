@@ -312,13 +312,36 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
-        plan = self._plan
-        C = self._channels
         m.submodules.ipm = ipm = self._ipm
         m.submodules.tsfimm = ts = self._tsfimm
-        ch_shape = self.in_ch.shape()
+        clearing, clear_addr = self._clearing(m)
+        e_rd, e_wr = self._memory(m, "e_prev_mem", self._plan.ipm.e.shape())
+        r_rd, r_wr = self._memory(m, "r_prev_mem", self._im_plan.im.r.shape())
+        tags = self._input_ipm(m, ipm, e_rd, e_wr, clearing, clear_addr)
 
-        # clearing after reset: address `clear_addr` <- 0 in both memories, C cycles
+        # VD = TSFIM(X0, X1), the channel number beside the IPM and the TS-FIM
+        m.d.comb += [ts.x0.eq(ipm.x0), ts.x1.eq(ipm.x1), ts.in_valid.eq(ipm.out_valid)]
+        # (pipelined: and its valid bit, a copy of the IPM's and the TS-FIM's, whose value
+        # one edge before the IM the forwarding uses)
+        valids = [ipm.in_valid]
+        for k in range(ipm.latency + ts.latency):
+            reg = data_register(self.in_ch.shape(), name=f"ch_d{k + 1}")
+            m.d.sync += reg.eq(tags[-1])
+            tags.append(reg)
+            if self.registered_reads:
+                val = Signal(name=f"valid_d{k + 1}")
+                m.d.sync += val.eq(valids[-1])
+                valids.append(val)
+        if self.registered_reads:
+            self._deep_im(m, ts, tags, valids, r_rd, r_wr, clearing, clear_addr)
+        else:
+            self._oneshot_im(m, ts, tags, r_rd, r_wr, clearing, clear_addr)
+        return m
+
+    def _clearing(self, m):
+        """After reset, address ``clear_addr`` <- 0 in both memories, C cycles:
+        ``(clearing, clear_addr)``; ``in_ready`` is ``~clearing``."""
+        C = self._channels
         clearing = Signal(init=1, name="clearing")
         clear_addr = Signal(range(C), name="clear_addr")
         with m.If(clearing):
@@ -326,10 +349,14 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
             with m.If(clear_addr == C - 1):
                 m.d.sync += clearing.eq(0)
         m.d.comb += self.in_ready.eq(~clearing)
+        return clearing, clear_addr
 
-        e_rd, e_wr = self._memory(m, "e_prev_mem", plan.ipm.e.shape())
-        r_rd, r_wr = self._memory(m, "r_prev_mem", self._im_plan.im.r.shape())
-
+    def _input_ipm(self, m, ipm, e_rd, e_wr, clearing, clear_addr):
+        """The input register(s), the E_prev memory's read, write and forwarding, and the
+        IPM's inputs: the list of the channel tags so far, ``in_ch`` first, the IPM's last."""
+        plan = self._plan
+        C = self._channels
+        ch_shape = self.in_ch.shape()
         # the input register; E_prev[in_ch] is read by the same edge
         v1 = Signal(name="in_r_valid")
         ch1 = data_register(ch_shape, name="in_r_ch")
@@ -371,17 +398,12 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
             e_wr.data.eq(Mux(clearing, 0, ipm.e)),
             e_wr.en.eq(clearing | v1),
         ]
+        return tags
 
-        # VD = TSFIM(X0, X1), the channel number beside the IPM and the TS-FIM
-        m.d.comb += [ts.x0.eq(ipm.x0), ts.x1.eq(ipm.x1), ts.in_valid.eq(ipm.out_valid)]
-        for k in range(ipm.latency + ts.latency):
-            reg = data_register(ch_shape, name=f"ch_d{k + 1}")
-            m.d.sync += reg.eq(tags[-1])
-            tags.append(reg)
+    def _oneshot_im(self, m, ts, tags, r_rd, r_wr, clearing, clear_addr):
+        """The IM of a one-shot core: :class:`hdl_gen.im.IM` on R_prev[ch], read one edge
+        before the sample reaches it, forwarded from the last cycle's result."""
         im_ch = tags[-1]
-        if self.registered_reads:
-            self._deep_im(m, ts, tags, r_rd, r_wr, clearing, clear_addr)
-            return m
         m.submodules.im = im = self._im
         # R_prev[ch] is read one edge before the sample reaches the IM
         m.d.comb += r_rd.addr.eq(tags[-2])
@@ -411,47 +433,28 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         ]
         with m.If(im.in_valid):
             m.d.sync += self.out_ch.eq(im_ch)
-        return m
 
-    def _deep_im(self, m, ts, tags, r_rd, r_wr, clearing, clear_addr):
+    def _deep_im(self, m, ts, tags, valids, r_rd, r_wr, clearing, clear_addr):
         """The IM of a pipelined core: R = sat(U + R_prev[ch], vmin[ch], vmax[ch]) with the
-        comparisons beside the adder (:class:`hdl_gen.im.IM`'s parallel form, per channel).
+        comparisons beside the adder (:class:`hdl_gen.im.IM`'s parallel form, per channel),
+        its one-cycle loop a register, an adder and a multiplexer.
 
-        R_prev[ch] is read four edges before the sample reaches the IM (cycle t), registered,
-        and its two differences ``P1 = R_prev - vmax - 1``, ``P2 = R_prev - vmin`` registered
-        beside it. Every result keeps its triple (R, R - vmax - 1, R - vmin) for four cycles
-        (``h1`` .. ``h4``) and is written to the memory from ``h1``, one edge after it is
-        computed. The read misses the results of cycles t - 5 .. t - 1: in cycle t - 2 the
-        matches of the first four with the sample's channel are registered, in cycle t - 1
-        the newest matching triple (else the memory's) is registered as ``other``, with
-        ``sel1``: whether the result of cycle t - 1 is its channel's. The loop in cycle t is
-        then one multiplexer (the last result or ``other``), three adders side by side (V = U + R_prev, U + P1, U + P2) and a
-        multiplexer on their signs: the arithmetic of the paper's form, exactly."""
+        A result is kept as its triple (V, V - vmax - 1, V - vmin) *before* the saturation,
+        whose two signs say whether V > vmax or V < vmin (``r_v``); R = sat(V) is derived
+        from it in the next cycle (the port ``r``, and the memory's write). R_prev[ch] is read
+        four edges before the sample reaches the IM (cycle t), registered, and its two
+        differences registered beside it. The read misses the results of cycles t - 5 .. t -
+        1, forwarded as their unsaturated triples (:meth:`_r_forwarded`) into the register
+        ``r_p``, the sample's R_prev. In cycle t two sums are computed side by side, U + P
+        and U + (vmax or vmin, by P's signs), and a multiplexer on P's signs chooses
+        (:meth:`_im_sums`): the arithmetic of the paper's form, exactly."""
         cim = self._im_plan
         plan = cim.im
-        C = self._channels
         im_ch = tags[-1]
         valid = ts.out_valid
         r_shape = plan.r.shape()
-        w = plan.v.width + 2
-        d_shape = signed(w)
-        # the channel's limits and the constants of a saturated result, from the table (or
-        # the plan's constants): read by the tag three edges ahead, registered (``pre``, for
-        # the differences in cycle t - 2) and passed on to cycle t (``now``)
-        consts = {"vmax": [int(v) for v in cim.vmax_q], "vmin": [int(v) for v in cim.vmin_q]}
-        consts["vmax1"] = [hi + 1 for hi in consts["vmax"]]
-        consts["k1"] = [hi - lo for hi, lo in zip(consts["vmax"], consts["vmin"])]
-        consts["k2"] = [lo - hi - 1 for hi, lo in zip(consts["vmax"], consts["vmin"])]
-        pre, now = {}, {}
-        for key, vals in consts.items():
-            if cim.uniform:
-                pre[key] = now[key] = Const(vals[0], d_shape)
-                continue
-            pre[key] = data_register(d_shape, name=f"im_pre_{key}")
-            mid = data_register(d_shape, name=f"im_mid_{key}")
-            now[key] = data_register(d_shape, name=f"im_{key}")
-            m.d.sync += [pre[key].eq(_table(vals, tags[-4], d_shape)), mid.eq(pre[key]),
-                         now[key].eq(mid)]
+        d_shape = signed(plan.v.width + 2)
+        pre, now, last = self._im_limits(m, tags, valid, d_shape)
 
         # R_prev[ch]: read in cycle t - 4 (its data in t - 2, from the memory's register),
         # with its differences P1 = R_prev - vmax - 1 and P2 = R_prev - vmin registered (t - 2)
@@ -462,65 +465,142 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         m.d.sync += [mem[0].eq(r_q0), mem[1].eq(r_q0 - pre["vmax1"]),
                      mem[2].eq(r_q0 - pre["vmin"])]
 
-        # the triples of the last four results (h1: cycle t' - 1 .. h4: t' - 4, in cycle t')
-        new = (Signal(r_shape, name="r_new"), Signal(d_shape, name="r_new_p1"),
-               Signal(d_shape, name="r_new_p2"))
-        hist, last = [], (valid, im_ch, new)
-        for k in (1, 2, 3, 4):
-            hv = Signal(name=f"r_h{k}_valid")
-            hc = data_register(im_ch.shape(), name=f"r_h{k}_ch")
-            hx = tuple(data_register(v.shape(), name=f"r_h{k}_{n}")
-                       for v, n in zip(new, ("r", "p1", "p2")))
-            m.d.sync += [hv.eq(last[0]), hc.eq(last[1])] + [h.eq(v) for h, v in zip(hx, last[2])]
-            last = (hv, hc, hx)
-            hist.append(last)
-        fwd = self._forwarding
-        # in cycle t - 2, for the sample at the IM in cycle t (its tag tags[-3] then): which of
-        # the results of cycles t - 5 .. t - 2 (the read missed them: each is written one edge
-        # after it) are its channel's; in cycle t - 1 (tags[-2]): whether the result of cycle
-        # t - 1 is
-        ahead = [(valid, im_ch)] + [(hv, hc) for hv, hc, _ in hist[:3]]
-        hits = []
-        for k, (hv, hc) in enumerate(ahead, 1):
-            hit = Signal(name=f"r_hit{k}")
-            m.d.sync += hit.eq(hv & (hc == tags[-3]) if fwd else 0)
-            hits.append(hit)
-        sel1 = Signal(name="r_sel1")
-        m.d.sync += sel1.eq(valid & (im_ch == tags[-2]) if fwd else 0)
-        # cycle t - 1: the newest of those (h1 .. h4 now), else the memory's (``other``)
-        cand = mem
-        for hit, (_, _, hx) in reversed(list(zip(hits, hist))):
-            cand = tuple(Mux(hit, h, c) for h, c in zip(hx, cand))
-        other = tuple(data_register(v.shape(), name=f"r_other_{n}")
-                      for v, n in zip(new, ("r", "p1", "p2")))
-        m.d.sync += [o.eq(c) for o, c in zip(other, cand)]
-        # cycle t: the result of cycle t - 1 if it is the channel's, else ``other``
-        prev = tuple(Mux(sel1, h, o) for h, o in zip(hist[0][2], other))
+        # the last result before its saturation, loaded on a valid sample; its reset
+        # (0, -1, 0) saturates to R = 0; R = sat(V) with the limits of its channel
+        res = self._triple(r_shape, d_shape, "r_v", init=(0, -1, 0))
+        r = Signal(r_shape, name="r_sat")
+        m.d.comb += r.eq(Mux(~res[1][-1], last["vmax"],
+                             Mux(res[2][-1], last["vmin"], res[0])))
 
-        # V = U + R_prev, U + P1 >= 0: V > vmax, U + P2 < 0: V < vmin
-        u = ts.vd
-        if plan.u_shift or plan.u_offset:
-            u = Signal(plan.u.shape(), name="u")
-            m.d.comb += u.eq((ts.vd << plan.u_shift) + plan.u_offset)
-        v = Signal(plan.v.shape(), name="v")
-        t_hi = Signal(d_shape, name="v_minus_vmax1")
-        t_lo = Signal(d_shape, name="v_minus_vmin")
-        m.d.comb += [v.eq(u + prev[0]), t_hi.eq(u + prev[1]), t_lo.eq(u + prev[2])]
-        over, under = ~t_hi[-1], t_lo[-1]
-        with m.If(over):
-            m.d.comb += [new[0].eq(now["vmax"]), new[1].eq(-1), new[2].eq(now["k1"])]
-        with m.Elif(under):
-            m.d.comb += [new[0].eq(now["vmin"]), new[1].eq(now["k2"]), new[2].eq(0)]
+        hist = self._r_history(m, valid, im_ch, res)
+        prev = self._triple(r_shape, d_shape, "r_p", init=(0, -1, 0))
+        same, cand = self._r_forwarded(m, tags, valids, hist, mem)
+        nxt = self._im_sums(m, ts.vd, now, prev, d_shape)
+        # R_prev of the next cycle's sample: this result if it is the channel's, else cand
+        with m.If(same):
+            m.d.sync += [p.eq(n) for p, n in zip(prev, nxt)]
         with m.Else():
-            m.d.comb += [new[0].eq(v), new[1].eq(t_hi), new[2].eq(t_lo)]
+            m.d.sync += [p.eq(c) for p, c in zip(prev, cand)]
+        with m.If(valid):
+            m.d.sync += [x.eq(n) for x, n in zip(res, nxt)] + [self.out_ch.eq(im_ch)]
+        m.d.sync += self.out_valid.eq(valid)
         m.d.comb += [
-            # R_prev[ch] <- R one edge after the result, from its register h1 (the path
-            # into the block RAM starts at a register)
+            self.r.eq(r),
+            # R_prev[ch] <- R one edge after the result (from its register ``r_v``)
             r_wr.addr.eq(Mux(clearing, clear_addr, hist[0][1])),
-            r_wr.data.eq(Mux(clearing, 0, hist[0][2][0])),
+            r_wr.data.eq(Mux(clearing, 0, r)),
             r_wr.en.eq(clearing | hist[0][0]),
         ]
-        with m.If(valid):
-            m.d.sync += [self.r.eq(new[0]), self.out_ch.eq(im_ch)]
-        m.d.sync += self.out_valid.eq(valid)
 
+    @staticmethod
+    def _triple(r_shape, d_shape, name, init=None):
+        """Signals (``<name>_r``, ``<name>_p1``, ``<name>_p2``) of an R (or V) and its two
+        differences to the limits; registers that always reset to ``init`` when given."""
+        init = init or (0, 0, 0)
+        return tuple(Signal(shape, name=f"{name}_{n}", init=i)
+                     for shape, n, i in zip((r_shape, d_shape, d_shape), ("r", "p1", "p2"),
+                                            init))
+
+    def _im_limits(self, m, tags, valid, d_shape):
+        """The channel's limits and the constants of a saturated result, ``(pre, now, last)``
+        dicts of vmax, vmin, vmax1 = vmax + 1, k1 = vmax - vmin, k2 = vmin - vmax - 1: from the
+        table (or the plan's constants), read by the tag three edges ahead of the IM and
+        registered (``pre``, for the differences in cycle t - 2), passed on to cycle t
+        (``now``), and vmax, vmin kept with the last valid result (``last``, for its
+        saturation)."""
+        cim = self._im_plan
+        consts = {"vmax": [int(v) for v in cim.vmax_q], "vmin": [int(v) for v in cim.vmin_q]}
+        consts["vmax1"] = [hi + 1 for hi in consts["vmax"]]
+        consts["k1"] = [hi - lo for hi, lo in zip(consts["vmax"], consts["vmin"])]
+        consts["k2"] = [lo - hi - 1 for hi, lo in zip(consts["vmax"], consts["vmin"])]
+        pre, now, last = {}, {}, {}
+        for key, vals in consts.items():
+            if cim.uniform:
+                pre[key] = now[key] = last[key] = Const(vals[0], d_shape)
+                continue
+            pre[key] = data_register(d_shape, name=f"im_pre_{key}")
+            mid = data_register(d_shape, name=f"im_mid_{key}")
+            now[key] = data_register(d_shape, name=f"im_{key}")
+            m.d.sync += [pre[key].eq(_table(vals, tags[-4], d_shape)), mid.eq(pre[key]),
+                         now[key].eq(mid)]
+            if key in ("vmax", "vmin"):
+                last[key] = data_register(d_shape, name=f"im_last_{key}")
+                with m.If(valid):
+                    m.d.sync += last[key].eq(now[key])
+        return pre, now, last
+
+    def _r_history(self, m, valid, im_ch, res):
+        """The last three results, ``[(valid, channel, triple)]`` (h1: the result of cycle t'
+        - 1 .. h3: t' - 3, in cycle t'), their triples unsaturated: h1's is ``res``, the
+        others registers (h3 without its valid and channel, which are not needed)."""
+        hv = Signal(name="r_h1_valid")
+        hc = data_register(im_ch.shape(), name="r_h1_ch")
+        m.d.sync += [hv.eq(valid), hc.eq(im_ch)]
+        last = (hv, hc, res)
+        hist = [last]
+        for k in (2, 3):
+            hv = hc = None
+            if k < 3:
+                hv = Signal(name=f"r_h{k}_valid")
+                hc = data_register(im_ch.shape(), name=f"r_h{k}_ch")
+                m.d.sync += [hv.eq(last[0]), hc.eq(last[1])]
+            hx = tuple(data_register(v.shape(), name=f"r_h{k}_{n}")
+                       for v, n in zip(res, ("r", "p1", "p2")))
+            m.d.sync += [h.eq(v) for h, v in zip(hx, last[2])]
+            last = (hv, hc, hx)
+            hist.append(last)
+        return hist
+
+    def _r_forwarded(self, m, tags, valids, hist, mem):
+        """For the sample at the IM in cycle t, in cycle t - 1: ``(same, cand)``, whether
+        the sample at the IM then is valid and of its channel (a register: its result is
+        R_prev), and else the newest of its channel's results of cycles t - 5 .. t - 2 the
+        memory's read missed (each is written one edge after it), else the memory's triple.
+
+        The matches are comparisons of channel tags, made early and registered: in cycle t -
+        3 with the results of t - 3 .. t - 5 (``r_hit3`` .. ``r_hit5``), which choose in t - 2
+        the register ``r_old`` among those results; in t - 2 with the result of t - 2
+        (``r_hit2``) and the sample of t - 1 (``r_same``); in t - 1 ``cand`` is the result of
+        t - 2 (``r_v`` then), ``r_old``, or the memory's: one multiplexer on registers."""
+        fwd = self._forwarding
+        (hv1, hc1, res), (hv2, hc2, h2), (_, _, h3) = hist
+        hits = {}
+        for k, (hv, hc, tag) in ((3, (valids[-1], tags[-1], tags[-4])),
+                                 (4, (hv1, hc1, tags[-4])), (5, (hv2, hc2, tags[-4])),
+                                 (2, (valids[-1], tags[-1], tags[-3])),
+                                 ("same", (valids[-2], tags[-2], tags[-3]))):
+            name = "r_same" if k == "same" else f"r_hit{k}"
+            hits[k] = Signal(name=name)
+            m.d.sync += hits[k].eq(hv & (hc == tag) if fwd else 0)
+        # cycle t - 2: the results of t - 3 (``r_v`` then), t - 4, t - 5 (h2, h3 then)
+        old = tuple(data_register(v.shape(), name=f"r_old_{n}")
+                    for v, n in zip(res, ("r", "p1", "p2")))
+        hit_old = Signal(name="r_hit_old")
+        m.d.sync += [o.eq(Mux(hits[3], a, Mux(hits[4], b, c)))
+                     for o, a, b, c in zip(old, res, h2, h3)]
+        m.d.sync += hit_old.eq(hits[3] | hits[4] | hits[5])
+        # cycle t - 1: the result of t - 2 (``r_v`` then), else those, else the memory's
+        cand = tuple(Mux(hits[2], a, Mux(hit_old, o, x)) for a, o, x in zip(res, old, mem))
+        return hits["same"], cand
+
+    def _im_sums(self, m, vd, now, prev, d_shape):
+        """The unsaturated triple (U + R_prev, U + R_prev - vmax - 1, U + R_prev - vmin) of the
+        sample at the IM, ``prev`` its R_prev's triple (unsaturated when it is the last
+        result): U + prev if prev lies within the limits, else U + the triple of vmax (prev
+        over) or of vmin (under), two sums side by side and a multiplexer on prev's signs,
+        so that the loop through ``prev`` is one adder and one multiplexer."""
+        plan = self._im_plan.im
+        u = vd
+        if plan.u_shift or plan.u_offset:
+            u = Signal(plan.u.shape(), name="u")
+            m.d.comb += u.eq((vd << plan.u_shift) + plan.u_offset)
+        over, under = ~prev[1][-1], prev[2][-1]
+        limit = (Mux(over, now["vmax"], now["vmin"]), Mux(over, -1, now["k2"]),
+                 Mux(over, now["k1"], 0))
+        sums = {}
+        for key, add in (("p", prev), ("lim", limit)):
+            sums[key] = tuple(Signal(shape, name=f"v{n}_{key}") for shape, n in
+                              ((plan.v.shape(), ""), (d_shape, "_minus_vmax1"),
+                               (d_shape, "_minus_vmin")))
+            m.d.comb += [x.eq(u + a) for x, a in zip(sums[key], add)]
+        return tuple(Mux(over | under, a, b) for a, b in zip(sums["lim"], sums["p"]))
