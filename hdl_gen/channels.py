@@ -385,18 +385,27 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         # edge read the old value, so the E of a sample of the same channel written since the
         # read comes from the registers beside the memory: the last cycle's (and, with
         # registered reads, the one before), the newest first
+        # (pipelined: E is written one edge after it is computed, from a register, so that
+        # the path into a block RAM starts at a register: the read misses one more cycle)
         e_prev = self._forward(m, "e", v1, ch1, ipm.e, e_prev,
-                               depth=1 + int(self.registered_reads), shape=plan.ipm.e.shape(),
+                               depth=1 + 2 * int(self.registered_reads),
+                               shape=plan.ipm.e.shape(),
                                ahead=tags[-2] if self.registered_reads else None)
+        wv, wc, we = v1, ch1, ipm.e
+        if self.registered_reads:
+            wv = Signal(name="e_w_valid")
+            wc = data_register(ch_shape, name="e_w_ch")
+            we = data_register(plan.ipm.e.shape(), name="e_w")
+            m.d.sync += [wv.eq(v1), wc.eq(ch1), we.eq(ipm.e)]
         m.d.comb += [
             ipm.ysp.eq(ysp1),
             ipm.y.eq(y1),
             ipm.in_valid.eq(v1),
             ipm.e_prev.eq(e_prev),
             # E_prev[ch] <- E on a valid sample
-            e_wr.addr.eq(Mux(clearing, clear_addr, ch1)),
-            e_wr.data.eq(Mux(clearing, 0, ipm.e)),
-            e_wr.en.eq(clearing | v1),
+            e_wr.addr.eq(Mux(clearing, clear_addr, wc)),
+            e_wr.data.eq(Mux(clearing, 0, we)),
+            e_wr.en.eq(clearing | wv),
         ]
         return tags
 
