@@ -264,6 +264,19 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         :attr:`registered_reads`) + IPM + TS-FIMM + IM (1)."""
         return 1 + int(self.registered_reads) + self._ipm.latency + self._tsfimm.latency + 1
 
+    def im_loop_delay(self, target):
+        """Estimated delay (ns, register included, :mod:`hdl_gen.timing`'s model of ``target``)
+        of the IM's one-cycle loop for a channel that follows itself, which no cut shortens:
+        pipelined, the register of R_prev's triple, the adder U + P (G + 3 bits), the
+        multiplexer on P's signs and the one that loads the register (two LUT levels). None
+        for a one-shot core (its IM is :class:`hdl_gen.im.IM` on the memory's read)."""
+        if not self.registered_reads:
+            return None
+        from .timing import model
+
+        d = model(target)
+        return d.add(self._im_plan.im.v.width + 2) + d.lut(2) + d.reg_ns
+
     def _memory(self, m, name, shape):
         """A state memory of C words: ``(read port, write port)`` with ``addr``, ``data``
         (and ``en``). One-shot: an inferred memory, read data one edge after the address.

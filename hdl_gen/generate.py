@@ -615,8 +615,16 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, 
              "multipliers": top.tsfimm.multipliers,
              "system": general_meta(system, plans[0].tsfim, top.tsfimm),
              "spec_toml": [to_toml(system)]}
-    # the IM loop estimate is that of the one-channel machine's parallel IM
+    # the IM loop estimate is that of the one-channel machine's parallel IM; a channel core's
+    # loop (a channel that follows itself) is a stage of its placement's estimate
+    loop = top.im_loop_delay(placement.target) if placement and channels > 1 else None
+    if loop is not None:
+        from .timing import with_loop
+
+        placement = with_loop(placement, "im_loop", loop)
     _placement_meta(params, extra, placement, plans[0] if channels == 1 else None)
+    if loop is not None:
+        extra["placement"]["estimated_im_loop_ns"] = round(loop, 3)
     formats = {}
     if channels > 1:
         extra.update(channels=channels, state_memory=top.state_memory,

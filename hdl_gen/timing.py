@@ -241,3 +241,13 @@ def place(segments, *, target, fmax_mhz) -> Placement:
     return Placement(target=target, fmax_mhz=float(fmax_mhz), stages=tuple(enabled),
                      stage_ns=tuple(stage_ns), slowest_ns=worst[0], slowest_after=worst[1],
                      limited=limited)
+
+
+def with_loop(placement, name: str, ns: float) -> Placement:
+    """``placement`` with a loop of the design that no cut shortens, ``ns`` estimated
+    (register included), as one more stage ``name``: the slowest stage if it is slower than
+    every other, ``limited`` if it exceeds the period. The enabled cuts are unchanged."""
+    worst = max((placement.slowest_ns, placement.slowest_after), (float(ns), str(name)))
+    return dataclasses.replace(placement, stage_ns=placement.stage_ns + (float(ns),),
+                               slowest_ns=worst[0], slowest_after=worst[1],
+                               limited=placement.limited or ns > 1000.0 / placement.fmax_mhz)
