@@ -13,7 +13,8 @@ E_prev and R_prev in such a memory, so that no path of the core starts at a memo
   beside the Verilog (:func:`hdl_gen.dsp.sim_models`).
 - elsewhere (another target, LUT RAM, ``amaranth.sim``): an
   :class:`amaranth.lib.memory.Memory` with a synchronous read port and a register after it,
-  cycle for cycle the same.
+  cycle for cycle the same; a LUT RAM of more than 16 words as banks of 16, each read without
+  a clock and registered, then the chosen bank's word registered (the same cycles again).
 """
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ STYLES = ("lutram", "bram")
 LATENCY = 2
 #: DP16KD configurations, (data width, words), widest first.
 DP16KD_CONFIGS = ((18, 1024), (9, 2048), (4, 4096), (2, 8192), (1, 16384))
+#: Words of one bank of a LUT RAM (:meth:`RegisteredRAM._lutram_banks`): a DPR16X4's 16.
+LUTRAM_BANK = 16
 #: ``ram_style`` of an inferred memory, by style (read by Yosys and Vivado).
 RAM_STYLE = {"lutram": "distributed", "bram": "block"}
 
@@ -106,6 +109,9 @@ class RegisteredRAM(wiring.Component):
         if self.primitives and primitives_enabled():
             self._dp16kd(m)
             return m
+        if self._style == "lutram" and self._depth > LUTRAM_BANK:
+            self._lutram_banks(m)
+            return m
         mem = Memory(shape=self._width, depth=self._depth, init=[],
                      attrs={"ram_style": RAM_STYLE[self._style]})
         m.submodules.mem = mem
@@ -116,6 +122,34 @@ class RegisteredRAM(wiring.Component):
         m.d.sync += data.eq(rd.data)
         m.d.comb += self.r_data.eq(data)
         return m
+
+    def _lutram_banks(self, m):
+        """LUT RAM of more than :data:`LUTRAM_BANK` words: banks of that many, each read
+        without a clock at ``r_addr`` and its word registered by the first edge (beside the
+        bank number), the second edge registers the chosen bank's word: the multiplexer of
+        the banks is not on the path from the address through the LUT RAM."""
+        k = (LUTRAM_BANK - 1).bit_length()
+        banks = -(-self._depth // LUTRAM_BANK)
+        words = []
+        for b in range(banks):
+            mem = Memory(shape=self._width, depth=min(LUTRAM_BANK, self._depth - b * LUTRAM_BANK),
+                         init=[], attrs={"ram_style": RAM_STYLE[self._style]})
+            m.submodules[f"bank{b}"] = mem
+            rd, wr = mem.read_port(domain="comb"), mem.write_port()
+            word = Signal(self._width, name=f"r_bank{b}_q", reset_less=True)
+            m.d.comb += [rd.addr.eq(self.r_addr[:len(rd.addr)]),
+                         wr.addr.eq(self.w_addr[:len(wr.addr)]), wr.data.eq(self.w_data),
+                         wr.en.eq(self.w_en & (self.w_addr[k:] == b))]
+            m.d.sync += word.eq(rd.data)
+            words.append(word)
+        bank = Signal(range(banks), name="r_bank", reset_less=True)
+        data = Signal(self._width, name="r_data_q", reset_less=True)
+        m.d.sync += bank.eq(self.r_addr[k:])
+        with m.Switch(bank):
+            for b, word in enumerate(words):
+                with m.Case(b):
+                    m.d.sync += data.eq(word)
+        m.d.comb += self.r_data.eq(data)
 
     def _dp16kd(self, m):
         w, shift = dp16kd_config(self._depth)

@@ -132,20 +132,21 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
     Pipeline: an input register (``in_valid``, ``in_ch``, ``ysp``, ``y``) while the E memory
     is read at ``in_ch``; the IPM (its cuts), the TS-FIM (its cuts) with the channel number
     travelling beside them in a delay line; the IM, whose R memory is read before the sample
-    arrives. Both memories have a synchronous read port (so that block RAM can hold them) and
-    are written in the cycle the new value is computed. One-shot: latency
-    ``1 + IPM.latency + TSFIM.latency + 1``, one more than :class:`~hdl_gen.fuzzypi.FuzzyPI`'s,
-    the E_prev read data used as they come, R_prev read one edge ahead. Pipelined
+    arrives. Both memories have a synchronous read port (so that block RAM can hold them).
+    One-shot: latency ``1 + IPM.latency + TSFIM.latency + 1``, one more than
+    :class:`~hdl_gen.fuzzypi.FuzzyPI`'s, the E_prev read data used as they come, R_prev read
+    one edge ahead, both memories written in the cycle the new value is computed. Pipelined
     (:attr:`registered_reads`): a second input register takes the E_prev read data, so latency
-    ``2 + IPM.latency + TSFIM.latency + 1``; R_prev is read three edges ahead, registered, and
-    its differences to the limits registered beside it (:meth:`_deep_im`), so that no path
-    starts at a memory's output. Initiation interval 1 for any order of channels.
+    ``2 + IPM.latency + TSFIM.latency + 1``; R_prev is read four edges ahead, registered, and
+    its differences to the limits registered beside it (:meth:`_deep_im`), and E and R are
+    written one edge after they are computed, from registers, so that no path starts at a
+    memory's output or ends at its input. Initiation interval 1 for any order of channels.
 
     Forwarding: a read and a write of the same channel in the same edge return the old value,
     and a registered read misses what is written after it, so a sample whose channel wrote a
     value the read missed takes that value from registers beside the memory instead (the
-    newest first): for the IPM the E of the last cycle (and of the one before, pipelined), for
-    the IM the R of the last cycle (pipelined: of the last three). Any order is exact: the
+    newest first): for the IPM the E of the last cycle (pipelined: of the last three), for
+    the IM the R of the last cycle (pipelined: of the last five). Any order is exact: the
     same channel on every cycle, round-robin, random, with gaps; nothing stalls.
 
     A sample with ``in_ch >= C`` (possible when C is not a power of two) is ignored.
@@ -170,7 +171,9 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         C, 2 .. 4096 (:data:`CHANNELS_RANGE`; one channel is :class:`~hdl_gen.fuzzypi.FuzzyPI`).
     arch, stages, divider, rules, target, reset :
         As for :class:`~hdl_gen.fuzzypi.FuzzyPI` (``reset`` for the TS-FIM's and the IPM's
-        data registers; the channel tags, the memories and their clearing always reset).
+        data registers, and for those of the forwarding and the IM that are only read beside
+        a valid bit; the channel tags and valid bits, the last result's register, the
+        memories and their clearing always reset).
     forwarding : bool
         Build the two bypasses (default True). False leaves them out: the machine is then
         wrong whenever a channel's sample directly follows its previous one (kept to show that
@@ -204,8 +207,11 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         self._channels = channels
         self._forwarding = forwarding
         self._target = target
+        # the IM's and the forwarding's data registers (read only beside a valid bit) reset
+        # as the IPM's and the TS-FIM's
+        self._reset = check_reset(reset)
         self._build_parts(plan, arch=arch, stages=stages, divider=divider, rules=rules,
-                          target=target, reset=check_reset(reset), ipm_state="port")
+                          target=target, reset=self._reset, ipm_state="port")
         # a one-shot core's IM; a pipelined one builds its own (_deep_im), also latency 1
         self._im = None if self.registered_reads else IM(
             plan=self._im_plan.im, state="port",
@@ -312,7 +318,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         for k in range(1, depth + 1):
             lv = Signal(name=f"{name}_last{k}_valid")
             lc = data_register(ch.shape(), name=f"{name}_last{k}_ch")
-            lx = data_register(shape, name=f"{name}_last{k}")
+            lx = data_register(shape, name=f"{name}_last{k}", reset=self._reset)
             if ahead is not None:
                 hit = Signal(name=f"{name}_hit{k}")
                 m.d.sync += hit.eq(last[0] & (last[1] == ahead))
@@ -408,7 +414,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         if self.registered_reads:
             wv = Signal(name="e_w_valid")
             wc = data_register(ch_shape, name="e_w_ch")
-            we = data_register(plan.ipm.e.shape(), name="e_w")
+            we = data_register(plan.ipm.e.shape(), name="e_w", reset=self._reset)
             m.d.sync += [wv.eq(v1), wc.eq(ch1), we.eq(ipm.e)]
         m.d.comb += [
             ipm.ysp.eq(ysp1),
@@ -482,7 +488,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         # with its differences P1 = R_prev - vmax - 1 and P2 = R_prev - vmin registered (t - 2)
         m.d.comb += r_rd.addr.eq(tags[-5])
         r_q0 = r_rd.data
-        mem = tuple(data_register(v, name=f"r_prev_{n}")
+        mem = tuple(data_register(v, name=f"r_prev_{n}", reset=self._reset)
                     for v, n in ((r_shape, "r"), (d_shape, "p1"), (d_shape, "p2")))
         m.d.sync += [mem[0].eq(r_q0), mem[1].eq(r_q0 - pre["vmax1"]),
                      mem[2].eq(r_q0 - pre["vmin"])]
@@ -495,7 +501,8 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
                              Mux(res[2][-1], last["vmin"], res[0])))
 
         hist = self._r_history(m, valid, im_ch, res)
-        prev = self._triple(r_shape, d_shape, "r_p", init=(0, -1, 0))
+        prev = tuple(data_register(v.shape(), name=f"r_p_{n}", reset=self._reset)
+                     for v, n in zip(res, ("r", "p1", "p2")))
         same, cand = self._r_forwarded(m, tags, valids, hist, mem)
         nxt = self._im_sums(m, ts.vd, now, prev, d_shape)
         # R_prev of the next cycle's sample: this result if it is the channel's, else cand
@@ -515,10 +522,9 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         ]
 
     @staticmethod
-    def _triple(r_shape, d_shape, name, init=None):
-        """Signals (``<name>_r``, ``<name>_p1``, ``<name>_p2``) of an R (or V) and its two
-        differences to the limits; registers that always reset to ``init`` when given."""
-        init = init or (0, 0, 0)
+    def _triple(r_shape, d_shape, name, init):
+        """Registers (``<name>_r``, ``<name>_p1``, ``<name>_p2``) of an R (or V) and its two
+        differences to the limits, which always reset to ``init``."""
         return tuple(Signal(shape, name=f"{name}_{n}", init=i)
                      for shape, n, i in zip((r_shape, d_shape, d_shape), ("r", "p1", "p2"),
                                             init))
@@ -540,13 +546,13 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
             if cim.uniform:
                 pre[key] = now[key] = last[key] = Const(vals[0], d_shape)
                 continue
-            pre[key] = data_register(d_shape, name=f"im_pre_{key}")
-            mid = data_register(d_shape, name=f"im_mid_{key}")
-            now[key] = data_register(d_shape, name=f"im_{key}")
+            pre[key] = data_register(d_shape, name=f"im_pre_{key}", reset=self._reset)
+            mid = data_register(d_shape, name=f"im_mid_{key}", reset=self._reset)
+            now[key] = data_register(d_shape, name=f"im_{key}", reset=self._reset)
             m.d.sync += [pre[key].eq(_table(vals, tags[-4], d_shape)), mid.eq(pre[key]),
                          now[key].eq(mid)]
             if key in ("vmax", "vmin"):
-                last[key] = data_register(d_shape, name=f"im_last_{key}")
+                last[key] = data_register(d_shape, name=f"im_last_{key}", reset=self._reset)
                 with m.If(valid):
                     m.d.sync += last[key].eq(now[key])
         return pre, now, last
@@ -566,7 +572,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
                 hv = Signal(name=f"r_h{k}_valid")
                 hc = data_register(im_ch.shape(), name=f"r_h{k}_ch")
                 m.d.sync += [hv.eq(last[0]), hc.eq(last[1])]
-            hx = tuple(data_register(v.shape(), name=f"r_h{k}_{n}")
+            hx = tuple(data_register(v.shape(), name=f"r_h{k}_{n}", reset=self._reset)
                        for v, n in zip(res, ("r", "p1", "p2")))
             m.d.sync += [h.eq(v) for h, v in zip(hx, last[2])]
             last = (hv, hc, hx)
@@ -595,7 +601,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
             hits[k] = Signal(name=name)
             m.d.sync += hits[k].eq(hv & (hc == tag) if fwd else 0)
         # cycle t - 2: the results of t - 3 (``r_v`` then), t - 4, t - 5 (h2, h3 then)
-        old = tuple(data_register(v.shape(), name=f"r_old_{n}")
+        old = tuple(data_register(v.shape(), name=f"r_old_{n}", reset=self._reset)
                     for v, n in zip(res, ("r", "p1", "p2")))
         hit_old = Signal(name="r_hit_old")
         m.d.sync += [o.eq(Mux(hits[3], a, Mux(hits[4], b, c)))

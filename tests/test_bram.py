@@ -179,3 +179,44 @@ def test_configurations():
         dp16kd_config(16385)
     with pytest.raises(ValueError, match="style"):
         RegisteredRAM(width=4, depth=8, style="flash")
+
+
+@pytest.mark.parametrize("depth", [16, 40, 64])
+def test_lutram_banks_read_the_old_word_two_edges_later(depth):
+    """LUT RAM of more than 16 words is built as banks of 16 (each read without a clock and
+    registered, then the chosen bank's word registered): the same cycles as one memory,
+    ``r_data`` = the word at ``r_addr`` as it was before the edge that sampled the address
+    (a write of that word at the same edge is not seen), every cycle against a model, with
+    reads and writes of one address at one edge forced often."""
+    from amaranth.sim import Simulator
+
+    ram = RegisteredRAM(width=7, depth=depth, style="lutram")
+    rng = np.random.default_rng(depth)
+    n = 3000
+    w_addr = rng.integers(0, depth, n)
+    r_addr = np.where(rng.random(n) < 0.3, w_addr, rng.integers(0, depth, n))
+    w_data = rng.integers(0, 128, n)
+    w_en = rng.random(n) < 0.6
+    mem = [0] * depth
+    expect = []                      # r_data in cycle k + 2 for the address of cycle k
+    for k in range(n):
+        expect.append(mem[r_addr[k]])
+        if w_en[k]:
+            mem[w_addr[k]] = int(w_data[k])
+    got = []
+
+    async def bench(ctx):
+        for k in range(n):
+            ctx.set(ram.w_addr, int(w_addr[k]))
+            ctx.set(ram.w_data, int(w_data[k]))
+            ctx.set(ram.w_en, int(w_en[k]))
+            ctx.set(ram.r_addr, int(r_addr[k]))
+            got.append(ctx.get(ram.r_data))
+            await ctx.tick()
+
+    sim = Simulator(ram)
+    sim.add_clock(1e-6)
+    sim.add_testbench(bench)
+    sim.run()
+    assert got[2:] == expect[:-2]
+    assert len(set(expect)) > 50
