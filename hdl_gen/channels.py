@@ -11,7 +11,7 @@ so it is shared as it is.
 
 from __future__ import annotations
 
-from amaranth.hdl import Const, Module, Mux, Signal, signed, unsigned
+from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
@@ -107,6 +107,17 @@ def _table(values, tag, shape):
         return Mux(tag[bit], tree(hi, bit - 1), tree(lo, bit - 1))
 
     return tree(values, len(tag) - 1)
+
+
+def _select_const(a, b, sel, nsel, shape):
+    """``sel ? a : b`` for two constants ``a``, ``b`` of ``shape``, given ``nsel == ~sel``: bit by
+    bit a constant, ``sel`` or ``nsel`` (no logic)."""
+    a, b = (Const.cast(Const(v, shape) if isinstance(v, int) else v).value for v in (a, b))
+    bits = []
+    for i in range(shape.width):
+        x, y = (a >> i) & 1, (b >> i) & 1
+        bits.append(Const(x, 1) if x == y else (sel if x else nsel))
+    return Cat(*bits).as_signed()
 
 
 class ChannelFuzzyPI(ControllerParts, wiring.Component):
@@ -504,12 +515,17 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         prev = tuple(data_register(v.shape(), name=f"r_p_{n}", reset=self._reset)
                      for v, n in zip(res, ("r", "p1", "p2")))
         same, cand = self._r_forwarded(m, tags, valids, hist, mem)
-        nxt = self._im_sums(m, ts.vd, now, prev, d_shape)
+        # one limits for all channels: "R_prev over vmax" also as a register of its own, so
+        # that each bit of the limit's triple is a constant or a register (no LUT before the
+        # adder)
+        p_over = data_register(1, name="r_p_over", reset=self._reset) if cim.uniform else None
+        nxt = self._im_sums(m, ts.vd, now, prev, p_over, d_shape)
         # R_prev of the next cycle's sample: this result if it is the channel's, else cand
-        with m.If(same):
-            m.d.sync += [p.eq(n) for p, n in zip(prev, nxt)]
-        with m.Else():
-            m.d.sync += [p.eq(c) for p, c in zip(prev, cand)]
+        for sel, src in ((same, nxt), (~same, cand)):
+            with m.If(sel):
+                m.d.sync += [p.eq(n) for p, n in zip(prev, src)]
+                if p_over is not None:
+                    m.d.sync += p_over.eq(~src[1][-1])
         with m.If(valid):
             m.d.sync += [x.eq(n) for x, n in zip(res, nxt)] + [self.out_ch.eq(im_ch)]
         m.d.sync += self.out_valid.eq(valid)
@@ -611,20 +627,25 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         cand = tuple(Mux(hits[2], a, Mux(hit_old, o, x)) for a, o, x in zip(res, old, mem))
         return hits["same"], cand
 
-    def _im_sums(self, m, vd, now, prev, d_shape):
+    def _im_sums(self, m, vd, now, prev, p_over, d_shape):
         """The unsaturated triple (U + R_prev, U + R_prev - vmax - 1, U + R_prev - vmin) of the
         sample at the IM, ``prev`` its R_prev's triple (unsaturated when it is the last
         result): U + prev if prev lies within the limits, else U + the triple of vmax (prev
         over) or of vmin (under), two sums side by side and a multiplexer on prev's signs,
-        so that the loop through ``prev`` is one adder and one multiplexer."""
+        so that the loop through ``prev`` is one adder and one multiplexer. ``p_over``: None,
+        or a register equal to "prev over" (one limits for all channels): each bit of the
+        limit's triple is then a constant, ``p_over`` or prev's sign bit (its inverse)."""
         plan = self._im_plan.im
         u = vd
         if plan.u_shift or plan.u_offset:
             u = Signal(plan.u.shape(), name="u")
             m.d.comb += u.eq((vd << plan.u_shift) + plan.u_offset)
         over, under = ~prev[1][-1], prev[2][-1]
-        limit = (Mux(over, now["vmax"], now["vmin"]), Mux(over, -1, now["k2"]),
-                 Mux(over, now["k1"], 0))
+        pairs = ((now["vmax"], now["vmin"]), (-1, now["k2"]), (now["k1"], 0))
+        if p_over is None:
+            limit = tuple(Mux(over, a, b) for a, b in pairs)
+        else:
+            limit = tuple(_select_const(a, b, p_over, prev[1][-1], d_shape) for a, b in pairs)
         sums = {}
         for key, add in (("p", prev), ("lim", limit)):
             sums[key] = tuple(Signal(shape, name=f"v{n}_{key}") for shape, n in
