@@ -333,10 +333,13 @@ def test_generated_channel_top(C, memory, bits):
     assert ports["in_ch"]["width"] == ports["out_ch"]["width"] == bits
     assert ports["in_ready"]["direction"] == "out" and ports["in_ready"]["width"] == 1
     style = "distributed" if memory == "lutram" else "block"
-    assert gen.verilog.count(f'(* ram_style = "{style}" *)') == 2
+    # LUT RAM of more than 16 words: banks of 16 (hdl_gen.bram.RegisteredRAM._lutram_banks)
+    banks = -(-C // 16) if memory == "lutram" and C > 16 else 1
+    assert gen.verilog.count(f'(* ram_style = "{style}" *)') == 2 * banks
     # E_prev: C words of E's 18 bits, a registered memory of its own module (hdl_gen.bram)
     assert f"module \\{gen.name}.e_prev_mem (" in gen.verilog
-    assert f"reg [17:0] mem [{C - 1}:0];" in gen.verilog
+    assert (f"reg [17:0] mem [{C - 1}:0];" if banks == 1 else "reg [17:0] bank0 [15:0];") \
+        in gen.verilog
     assert "// parameters: arch=pipeline, channels=" in gen.verilog
 
 
