@@ -11,7 +11,7 @@ so it is shared as it is.
 
 from __future__ import annotations
 
-from amaranth.hdl import Const, Module, Mux, Signal, signed, unsigned
+from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
@@ -109,6 +109,17 @@ def _table(values, tag, shape):
     return tree(values, len(tag) - 1)
 
 
+def _select_const(a, b, sel, nsel, shape):
+    """``sel ? a : b`` for two constants ``a``, ``b`` of ``shape``, given ``nsel == ~sel``: bit by
+    bit a constant, ``sel`` or ``nsel`` (no logic)."""
+    a, b = (Const.cast(Const(v, shape) if isinstance(v, int) else v).value for v in (a, b))
+    bits = []
+    for i in range(shape.width):
+        x, y = (a >> i) & 1, (b >> i) & 1
+        bits.append(Const(x, 1) if x == y else (sel if x else nsel))
+    return Cat(*bits).as_signed()
+
+
 class ChannelFuzzyPI(ControllerParts, wiring.Component):
     """C independent Fuzzy-PI controllers time multiplexed on one IPM, TS-FIM and IM.
 
@@ -132,20 +143,21 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
     Pipeline: an input register (``in_valid``, ``in_ch``, ``ysp``, ``y``) while the E memory
     is read at ``in_ch``; the IPM (its cuts), the TS-FIM (its cuts) with the channel number
     travelling beside them in a delay line; the IM, whose R memory is read before the sample
-    arrives. Both memories have a synchronous read port (so that block RAM can hold them) and
-    are written in the cycle the new value is computed. One-shot: latency
-    ``1 + IPM.latency + TSFIM.latency + 1``, one more than :class:`~hdl_gen.fuzzypi.FuzzyPI`'s,
-    the E_prev read data used as they come, R_prev read one edge ahead. Pipelined
+    arrives. Both memories have a synchronous read port (so that block RAM can hold them).
+    One-shot: latency ``1 + IPM.latency + TSFIM.latency + 1``, one more than
+    :class:`~hdl_gen.fuzzypi.FuzzyPI`'s, the E_prev read data used as they come, R_prev read
+    one edge ahead, both memories written in the cycle the new value is computed. Pipelined
     (:attr:`registered_reads`): a second input register takes the E_prev read data, so latency
-    ``2 + IPM.latency + TSFIM.latency + 1``; R_prev is read three edges ahead, registered, and
-    its differences to the limits registered beside it (:meth:`_deep_im`), so that no path
-    starts at a memory's output. Initiation interval 1 for any order of channels.
+    ``2 + IPM.latency + TSFIM.latency + 1``; R_prev is read four edges ahead, registered, and
+    its differences to the limits registered beside it (:meth:`_deep_im`), and E and R are
+    written one edge after they are computed, from registers, so that no path starts at a
+    memory's output or ends at its input. Initiation interval 1 for any order of channels.
 
     Forwarding: a read and a write of the same channel in the same edge return the old value,
     and a registered read misses what is written after it, so a sample whose channel wrote a
     value the read missed takes that value from registers beside the memory instead (the
-    newest first): for the IPM the E of the last cycle (and of the one before, pipelined), for
-    the IM the R of the last cycle (pipelined: of the last three). Any order is exact: the
+    newest first): for the IPM the E of the last cycle (pipelined: of the last three), for
+    the IM the R of the last cycle (pipelined: of the last five). Any order is exact: the
     same channel on every cycle, round-robin, random, with gaps; nothing stalls.
 
     A sample with ``in_ch >= C`` (possible when C is not a power of two) is ignored.
@@ -170,7 +182,9 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         C, 2 .. 4096 (:data:`CHANNELS_RANGE`; one channel is :class:`~hdl_gen.fuzzypi.FuzzyPI`).
     arch, stages, divider, rules, target, reset :
         As for :class:`~hdl_gen.fuzzypi.FuzzyPI` (``reset`` for the TS-FIM's and the IPM's
-        data registers; the channel tags, the memories and their clearing always reset).
+        data registers, and for those of the forwarding and the IM that are only read beside
+        a valid bit; the channel tags and valid bits, the last result's register, the
+        memories and their clearing always reset).
     forwarding : bool
         Build the two bypasses (default True). False leaves them out: the machine is then
         wrong whenever a channel's sample directly follows its previous one (kept to show that
@@ -204,8 +218,11 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         self._channels = channels
         self._forwarding = forwarding
         self._target = target
+        # the IM's and the forwarding's data registers (read only beside a valid bit) reset
+        # as the IPM's and the TS-FIM's
+        self._reset = check_reset(reset)
         self._build_parts(plan, arch=arch, stages=stages, divider=divider, rules=rules,
-                          target=target, reset=check_reset(reset), ipm_state="port")
+                          target=target, reset=self._reset, ipm_state="port")
         # a one-shot core's IM; a pipelined one builds its own (_deep_im), also latency 1
         self._im = None if self.registered_reads else IM(
             plan=self._im_plan.im, state="port",
@@ -264,6 +281,19 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         :attr:`registered_reads`) + IPM + TS-FIMM + IM (1)."""
         return 1 + int(self.registered_reads) + self._ipm.latency + self._tsfimm.latency + 1
 
+    def im_loop_delay(self, target):
+        """Estimated delay (ns, register included, :mod:`hdl_gen.timing`'s model of ``target``)
+        of the IM's one-cycle loop for a channel that follows itself, which no cut shortens:
+        pipelined, the register of R_prev's triple, the adder U + P (G + 3 bits), the
+        multiplexer on P's signs and the one that loads the register (two LUT levels). None
+        for a one-shot core (its IM is :class:`hdl_gen.im.IM` on the memory's read)."""
+        if not self.registered_reads:
+            return None
+        from .timing import model
+
+        d = model(target)
+        return d.add(self._im_plan.im.v.width + 2) + d.lut(2) + d.reg_ns
+
     def _memory(self, m, name, shape):
         """A state memory of C words: ``(read port, write port)`` with ``addr``, ``data``
         (and ``en``). One-shot: an inferred memory, read data one edge after the address.
@@ -299,7 +329,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         for k in range(1, depth + 1):
             lv = Signal(name=f"{name}_last{k}_valid")
             lc = data_register(ch.shape(), name=f"{name}_last{k}_ch")
-            lx = data_register(shape, name=f"{name}_last{k}")
+            lx = data_register(shape, name=f"{name}_last{k}", reset=self._reset)
             if ahead is not None:
                 hit = Signal(name=f"{name}_hit{k}")
                 m.d.sync += hit.eq(last[0] & (last[1] == ahead))
@@ -312,13 +342,36 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
-        plan = self._plan
-        C = self._channels
         m.submodules.ipm = ipm = self._ipm
         m.submodules.tsfimm = ts = self._tsfimm
-        ch_shape = self.in_ch.shape()
+        clearing, clear_addr = self._clearing(m)
+        e_rd, e_wr = self._memory(m, "e_prev_mem", self._plan.ipm.e.shape())
+        r_rd, r_wr = self._memory(m, "r_prev_mem", self._im_plan.im.r.shape())
+        tags = self._input_ipm(m, ipm, e_rd, e_wr, clearing, clear_addr)
 
-        # clearing after reset: address `clear_addr` <- 0 in both memories, C cycles
+        # VD = TSFIM(X0, X1), the channel number beside the IPM and the TS-FIM
+        m.d.comb += [ts.x0.eq(ipm.x0), ts.x1.eq(ipm.x1), ts.in_valid.eq(ipm.out_valid)]
+        # (pipelined: and its valid bit, a copy of the IPM's and the TS-FIM's, whose value
+        # one edge before the IM the forwarding uses)
+        valids = [ipm.in_valid]
+        for k in range(ipm.latency + ts.latency):
+            reg = data_register(self.in_ch.shape(), name=f"ch_d{k + 1}")
+            m.d.sync += reg.eq(tags[-1])
+            tags.append(reg)
+            if self.registered_reads:
+                val = Signal(name=f"valid_d{k + 1}")
+                m.d.sync += val.eq(valids[-1])
+                valids.append(val)
+        if self.registered_reads:
+            self._deep_im(m, ts, tags, valids, r_rd, r_wr, clearing, clear_addr)
+        else:
+            self._oneshot_im(m, ts, tags, r_rd, r_wr, clearing, clear_addr)
+        return m
+
+    def _clearing(self, m):
+        """After reset, address ``clear_addr`` <- 0 in both memories, C cycles:
+        ``(clearing, clear_addr)``; ``in_ready`` is ``~clearing``."""
+        C = self._channels
         clearing = Signal(init=1, name="clearing")
         clear_addr = Signal(range(C), name="clear_addr")
         with m.If(clearing):
@@ -326,10 +379,14 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
             with m.If(clear_addr == C - 1):
                 m.d.sync += clearing.eq(0)
         m.d.comb += self.in_ready.eq(~clearing)
+        return clearing, clear_addr
 
-        e_rd, e_wr = self._memory(m, "e_prev_mem", plan.ipm.e.shape())
-        r_rd, r_wr = self._memory(m, "r_prev_mem", self._im_plan.im.r.shape())
-
+    def _input_ipm(self, m, ipm, e_rd, e_wr, clearing, clear_addr):
+        """The input register(s), the E_prev memory's read, write and forwarding, and the
+        IPM's inputs: the list of the channel tags so far, ``in_ch`` first, the IPM's last."""
+        plan = self._plan
+        C = self._channels
+        ch_shape = self.in_ch.shape()
         # the input register; E_prev[in_ch] is read by the same edge
         v1 = Signal(name="in_r_valid")
         ch1 = data_register(ch_shape, name="in_r_ch")
@@ -358,30 +415,34 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         # edge read the old value, so the E of a sample of the same channel written since the
         # read comes from the registers beside the memory: the last cycle's (and, with
         # registered reads, the one before), the newest first
+        # (pipelined: E is written one edge after it is computed, from a register, so that
+        # the path into a block RAM starts at a register: the read misses one more cycle)
         e_prev = self._forward(m, "e", v1, ch1, ipm.e, e_prev,
-                               depth=1 + int(self.registered_reads), shape=plan.ipm.e.shape(),
+                               depth=1 + 2 * int(self.registered_reads),
+                               shape=plan.ipm.e.shape(),
                                ahead=tags[-2] if self.registered_reads else None)
+        wv, wc, we = v1, ch1, ipm.e
+        if self.registered_reads:
+            wv = Signal(name="e_w_valid")
+            wc = data_register(ch_shape, name="e_w_ch")
+            we = data_register(plan.ipm.e.shape(), name="e_w", reset=self._reset)
+            m.d.sync += [wv.eq(v1), wc.eq(ch1), we.eq(ipm.e)]
         m.d.comb += [
             ipm.ysp.eq(ysp1),
             ipm.y.eq(y1),
             ipm.in_valid.eq(v1),
             ipm.e_prev.eq(e_prev),
             # E_prev[ch] <- E on a valid sample
-            e_wr.addr.eq(Mux(clearing, clear_addr, ch1)),
-            e_wr.data.eq(Mux(clearing, 0, ipm.e)),
-            e_wr.en.eq(clearing | v1),
+            e_wr.addr.eq(Mux(clearing, clear_addr, wc)),
+            e_wr.data.eq(Mux(clearing, 0, we)),
+            e_wr.en.eq(clearing | wv),
         ]
+        return tags
 
-        # VD = TSFIM(X0, X1), the channel number beside the IPM and the TS-FIM
-        m.d.comb += [ts.x0.eq(ipm.x0), ts.x1.eq(ipm.x1), ts.in_valid.eq(ipm.out_valid)]
-        for k in range(ipm.latency + ts.latency):
-            reg = data_register(ch_shape, name=f"ch_d{k + 1}")
-            m.d.sync += reg.eq(tags[-1])
-            tags.append(reg)
+    def _oneshot_im(self, m, ts, tags, r_rd, r_wr, clearing, clear_addr):
+        """The IM of a one-shot core: :class:`hdl_gen.im.IM` on R_prev[ch], read one edge
+        before the sample reaches it, forwarded from the last cycle's result."""
         im_ch = tags[-1]
-        if self.registered_reads:
-            self._deep_im(m, ts, tags, r_rd, r_wr, clearing, clear_addr)
-            return m
         m.submodules.im = im = self._im
         # R_prev[ch] is read one edge before the sample reaches the IM
         m.d.comb += r_rd.addr.eq(tags[-2])
@@ -411,116 +472,184 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         ]
         with m.If(im.in_valid):
             m.d.sync += self.out_ch.eq(im_ch)
-        return m
 
-    def _deep_im(self, m, ts, tags, r_rd, r_wr, clearing, clear_addr):
+    def _deep_im(self, m, ts, tags, valids, r_rd, r_wr, clearing, clear_addr):
         """The IM of a pipelined core: R = sat(U + R_prev[ch], vmin[ch], vmax[ch]) with the
-        comparisons beside the adder (:class:`hdl_gen.im.IM`'s parallel form, per channel).
+        comparisons beside the adder (:class:`hdl_gen.im.IM`'s parallel form, per channel),
+        its one-cycle loop a register, an adder and a multiplexer.
 
-        R_prev[ch] is read four edges before the sample reaches the IM (cycle t), registered,
-        and its two differences ``P1 = R_prev - vmax - 1``, ``P2 = R_prev - vmin`` registered
-        beside it. Every result keeps its triple (R, R - vmax - 1, R - vmin) for four cycles
-        (``h1`` .. ``h4``) and is written to the memory from ``h1``, one edge after it is
-        computed. The read misses the results of cycles t - 5 .. t - 1: in cycle t - 2 the
-        matches of the first four with the sample's channel are registered, in cycle t - 1
-        the newest matching triple (else the memory's) is registered as ``other``, with
-        ``sel1``: whether the result of cycle t - 1 is its channel's. The loop in cycle t is
-        then one multiplexer (the last result or ``other``), three adders side by side (V = U + R_prev, U + P1, U + P2) and a
-        multiplexer on their signs: the arithmetic of the paper's form, exactly."""
+        A result is kept as its triple (V, V - vmax - 1, V - vmin) *before* the saturation,
+        whose two signs say whether V > vmax or V < vmin (``r_v``); R = sat(V) is derived
+        from it in the next cycle (the port ``r``, and the memory's write). R_prev[ch] is read
+        four edges before the sample reaches the IM (cycle t), registered, and its two
+        differences registered beside it. The read misses the results of cycles t - 5 .. t -
+        1, forwarded as their unsaturated triples (:meth:`_r_forwarded`) into the register
+        ``r_p``, the sample's R_prev. In cycle t two sums are computed side by side, U + P
+        and U + (vmax or vmin, by P's signs), and a multiplexer on P's signs chooses
+        (:meth:`_im_sums`): the arithmetic of the paper's form, exactly."""
         cim = self._im_plan
         plan = cim.im
-        C = self._channels
         im_ch = tags[-1]
         valid = ts.out_valid
         r_shape = plan.r.shape()
-        w = plan.v.width + 2
-        d_shape = signed(w)
-        # the channel's limits and the constants of a saturated result, from the table (or
-        # the plan's constants): read by the tag three edges ahead, registered (``pre``, for
-        # the differences in cycle t - 2) and passed on to cycle t (``now``)
-        consts = {"vmax": [int(v) for v in cim.vmax_q], "vmin": [int(v) for v in cim.vmin_q]}
-        consts["vmax1"] = [hi + 1 for hi in consts["vmax"]]
-        consts["k1"] = [hi - lo for hi, lo in zip(consts["vmax"], consts["vmin"])]
-        consts["k2"] = [lo - hi - 1 for hi, lo in zip(consts["vmax"], consts["vmin"])]
-        pre, now = {}, {}
-        for key, vals in consts.items():
-            if cim.uniform:
-                pre[key] = now[key] = Const(vals[0], d_shape)
-                continue
-            pre[key] = data_register(d_shape, name=f"im_pre_{key}")
-            mid = data_register(d_shape, name=f"im_mid_{key}")
-            now[key] = data_register(d_shape, name=f"im_{key}")
-            m.d.sync += [pre[key].eq(_table(vals, tags[-4], d_shape)), mid.eq(pre[key]),
-                         now[key].eq(mid)]
+        d_shape = signed(plan.v.width + 2)
+        pre, now, last = self._im_limits(m, tags, valid, d_shape)
 
         # R_prev[ch]: read in cycle t - 4 (its data in t - 2, from the memory's register),
         # with its differences P1 = R_prev - vmax - 1 and P2 = R_prev - vmin registered (t - 2)
         m.d.comb += r_rd.addr.eq(tags[-5])
         r_q0 = r_rd.data
-        mem = tuple(data_register(v, name=f"r_prev_{n}")
+        mem = tuple(data_register(v, name=f"r_prev_{n}", reset=self._reset)
                     for v, n in ((r_shape, "r"), (d_shape, "p1"), (d_shape, "p2")))
         m.d.sync += [mem[0].eq(r_q0), mem[1].eq(r_q0 - pre["vmax1"]),
                      mem[2].eq(r_q0 - pre["vmin"])]
 
-        # the triples of the last four results (h1: cycle t' - 1 .. h4: t' - 4, in cycle t')
-        new = (Signal(r_shape, name="r_new"), Signal(d_shape, name="r_new_p1"),
-               Signal(d_shape, name="r_new_p2"))
-        hist, last = [], (valid, im_ch, new)
-        for k in (1, 2, 3, 4):
-            hv = Signal(name=f"r_h{k}_valid")
-            hc = data_register(im_ch.shape(), name=f"r_h{k}_ch")
-            hx = tuple(data_register(v.shape(), name=f"r_h{k}_{n}")
-                       for v, n in zip(new, ("r", "p1", "p2")))
-            m.d.sync += [hv.eq(last[0]), hc.eq(last[1])] + [h.eq(v) for h, v in zip(hx, last[2])]
-            last = (hv, hc, hx)
-            hist.append(last)
-        fwd = self._forwarding
-        # in cycle t - 2, for the sample at the IM in cycle t (its tag tags[-3] then): which of
-        # the results of cycles t - 5 .. t - 2 (the read missed them: each is written one edge
-        # after it) are its channel's; in cycle t - 1 (tags[-2]): whether the result of cycle
-        # t - 1 is
-        ahead = [(valid, im_ch)] + [(hv, hc) for hv, hc, _ in hist[:3]]
-        hits = []
-        for k, (hv, hc) in enumerate(ahead, 1):
-            hit = Signal(name=f"r_hit{k}")
-            m.d.sync += hit.eq(hv & (hc == tags[-3]) if fwd else 0)
-            hits.append(hit)
-        sel1 = Signal(name="r_sel1")
-        m.d.sync += sel1.eq(valid & (im_ch == tags[-2]) if fwd else 0)
-        # cycle t - 1: the newest of those (h1 .. h4 now), else the memory's (``other``)
-        cand = mem
-        for hit, (_, _, hx) in reversed(list(zip(hits, hist))):
-            cand = tuple(Mux(hit, h, c) for h, c in zip(hx, cand))
-        other = tuple(data_register(v.shape(), name=f"r_other_{n}")
-                      for v, n in zip(new, ("r", "p1", "p2")))
-        m.d.sync += [o.eq(c) for o, c in zip(other, cand)]
-        # cycle t: the result of cycle t - 1 if it is the channel's, else ``other``
-        prev = tuple(Mux(sel1, h, o) for h, o in zip(hist[0][2], other))
+        # the last result before its saturation, loaded on a valid sample; its reset
+        # (0, -1, 0) saturates to R = 0; R = sat(V) with the limits of its channel
+        res = self._triple(r_shape, d_shape, "r_v", init=(0, -1, 0))
+        r = Signal(r_shape, name="r_sat")
+        m.d.comb += r.eq(Mux(~res[1][-1], last["vmax"],
+                             Mux(res[2][-1], last["vmin"], res[0])))
 
-        # V = U + R_prev, U + P1 >= 0: V > vmax, U + P2 < 0: V < vmin
-        u = ts.vd
-        if plan.u_shift or plan.u_offset:
-            u = Signal(plan.u.shape(), name="u")
-            m.d.comb += u.eq((ts.vd << plan.u_shift) + plan.u_offset)
-        v = Signal(plan.v.shape(), name="v")
-        t_hi = Signal(d_shape, name="v_minus_vmax1")
-        t_lo = Signal(d_shape, name="v_minus_vmin")
-        m.d.comb += [v.eq(u + prev[0]), t_hi.eq(u + prev[1]), t_lo.eq(u + prev[2])]
-        over, under = ~t_hi[-1], t_lo[-1]
-        with m.If(over):
-            m.d.comb += [new[0].eq(now["vmax"]), new[1].eq(-1), new[2].eq(now["k1"])]
-        with m.Elif(under):
-            m.d.comb += [new[0].eq(now["vmin"]), new[1].eq(now["k2"]), new[2].eq(0)]
-        with m.Else():
-            m.d.comb += [new[0].eq(v), new[1].eq(t_hi), new[2].eq(t_lo)]
+        hist = self._r_history(m, valid, im_ch, res)
+        prev = tuple(data_register(v.shape(), name=f"r_p_{n}", reset=self._reset)
+                     for v, n in zip(res, ("r", "p1", "p2")))
+        same, cand = self._r_forwarded(m, tags, valids, hist, mem)
+        # one limits for all channels: "R_prev over vmax" also as a register of its own, so
+        # that each bit of the limit's triple is a constant or a register (no LUT before the
+        # adder)
+        p_over = data_register(1, name="r_p_over", reset=self._reset) if cim.uniform else None
+        nxt = self._im_sums(m, ts.vd, now, prev, p_over, d_shape)
+        # R_prev of the next cycle's sample: this result if it is the channel's, else cand
+        for sel, src in ((same, nxt), (~same, cand)):
+            with m.If(sel):
+                m.d.sync += [p.eq(n) for p, n in zip(prev, src)]
+                if p_over is not None:
+                    m.d.sync += p_over.eq(~src[1][-1])
+        with m.If(valid):
+            m.d.sync += [x.eq(n) for x, n in zip(res, nxt)] + [self.out_ch.eq(im_ch)]
+        m.d.sync += self.out_valid.eq(valid)
         m.d.comb += [
-            # R_prev[ch] <- R one edge after the result, from its register h1 (the path
-            # into the block RAM starts at a register)
+            self.r.eq(r),
+            # R_prev[ch] <- R one edge after the result (from its register ``r_v``)
             r_wr.addr.eq(Mux(clearing, clear_addr, hist[0][1])),
-            r_wr.data.eq(Mux(clearing, 0, hist[0][2][0])),
+            r_wr.data.eq(Mux(clearing, 0, r)),
             r_wr.en.eq(clearing | hist[0][0]),
         ]
-        with m.If(valid):
-            m.d.sync += [self.r.eq(new[0]), self.out_ch.eq(im_ch)]
-        m.d.sync += self.out_valid.eq(valid)
 
+    @staticmethod
+    def _triple(r_shape, d_shape, name, init):
+        """Registers (``<name>_r``, ``<name>_p1``, ``<name>_p2``) of an R (or V) and its two
+        differences to the limits, which always reset to ``init``."""
+        return tuple(Signal(shape, name=f"{name}_{n}", init=i)
+                     for shape, n, i in zip((r_shape, d_shape, d_shape), ("r", "p1", "p2"),
+                                            init))
+
+    def _im_limits(self, m, tags, valid, d_shape):
+        """The channel's limits and the constants of a saturated result, ``(pre, now, last)``
+        dicts of vmax, vmin, vmax1 = vmax + 1, k1 = vmax - vmin, k2 = vmin - vmax - 1: from the
+        table (or the plan's constants), read by the tag three edges ahead of the IM and
+        registered (``pre``, for the differences in cycle t - 2), passed on to cycle t
+        (``now``), and vmax, vmin kept with the last valid result (``last``, for its
+        saturation)."""
+        cim = self._im_plan
+        consts = {"vmax": [int(v) for v in cim.vmax_q], "vmin": [int(v) for v in cim.vmin_q]}
+        consts["vmax1"] = [hi + 1 for hi in consts["vmax"]]
+        consts["k1"] = [hi - lo for hi, lo in zip(consts["vmax"], consts["vmin"])]
+        consts["k2"] = [lo - hi - 1 for hi, lo in zip(consts["vmax"], consts["vmin"])]
+        pre, now, last = {}, {}, {}
+        for key, vals in consts.items():
+            if cim.uniform:
+                pre[key] = now[key] = last[key] = Const(vals[0], d_shape)
+                continue
+            pre[key] = data_register(d_shape, name=f"im_pre_{key}", reset=self._reset)
+            mid = data_register(d_shape, name=f"im_mid_{key}", reset=self._reset)
+            now[key] = data_register(d_shape, name=f"im_{key}", reset=self._reset)
+            m.d.sync += [pre[key].eq(_table(vals, tags[-4], d_shape)), mid.eq(pre[key]),
+                         now[key].eq(mid)]
+            if key in ("vmax", "vmin"):
+                last[key] = data_register(d_shape, name=f"im_last_{key}", reset=self._reset)
+                with m.If(valid):
+                    m.d.sync += last[key].eq(now[key])
+        return pre, now, last
+
+    def _r_history(self, m, valid, im_ch, res):
+        """The last three results, ``[(valid, channel, triple)]`` (h1: the result of cycle t'
+        - 1 .. h3: t' - 3, in cycle t'), their triples unsaturated: h1's is ``res``, the
+        others registers (h3 without its valid and channel, which are not needed)."""
+        hv = Signal(name="r_h1_valid")
+        hc = data_register(im_ch.shape(), name="r_h1_ch")
+        m.d.sync += [hv.eq(valid), hc.eq(im_ch)]
+        last = (hv, hc, res)
+        hist = [last]
+        for k in (2, 3):
+            hv = hc = None
+            if k < 3:
+                hv = Signal(name=f"r_h{k}_valid")
+                hc = data_register(im_ch.shape(), name=f"r_h{k}_ch")
+                m.d.sync += [hv.eq(last[0]), hc.eq(last[1])]
+            hx = tuple(data_register(v.shape(), name=f"r_h{k}_{n}", reset=self._reset)
+                       for v, n in zip(res, ("r", "p1", "p2")))
+            m.d.sync += [h.eq(v) for h, v in zip(hx, last[2])]
+            last = (hv, hc, hx)
+            hist.append(last)
+        return hist
+
+    def _r_forwarded(self, m, tags, valids, hist, mem):
+        """For the sample at the IM in cycle t, in cycle t - 1: ``(same, cand)``, whether
+        the sample at the IM then is valid and of its channel (a register: its result is
+        R_prev), and else the newest of its channel's results of cycles t - 5 .. t - 2 the
+        memory's read missed (each is written one edge after it), else the memory's triple.
+
+        The matches are comparisons of channel tags, made early and registered: in cycle t -
+        3 with the results of t - 3 .. t - 5 (``r_hit3`` .. ``r_hit5``), which choose in t - 2
+        the register ``r_old`` among those results; in t - 2 with the result of t - 2
+        (``r_hit2``) and the sample of t - 1 (``r_same``); in t - 1 ``cand`` is the result of
+        t - 2 (``r_v`` then), ``r_old``, or the memory's: one multiplexer on registers."""
+        fwd = self._forwarding
+        (hv1, hc1, res), (hv2, hc2, h2), (_, _, h3) = hist
+        hits = {}
+        for k, (hv, hc, tag) in ((3, (valids[-1], tags[-1], tags[-4])),
+                                 (4, (hv1, hc1, tags[-4])), (5, (hv2, hc2, tags[-4])),
+                                 (2, (valids[-1], tags[-1], tags[-3])),
+                                 ("same", (valids[-2], tags[-2], tags[-3]))):
+            name = "r_same" if k == "same" else f"r_hit{k}"
+            hits[k] = Signal(name=name)
+            m.d.sync += hits[k].eq(hv & (hc == tag) if fwd else 0)
+        # cycle t - 2: the results of t - 3 (``r_v`` then), t - 4, t - 5 (h2, h3 then)
+        old = tuple(data_register(v.shape(), name=f"r_old_{n}", reset=self._reset)
+                    for v, n in zip(res, ("r", "p1", "p2")))
+        hit_old = Signal(name="r_hit_old")
+        m.d.sync += [o.eq(Mux(hits[3], a, Mux(hits[4], b, c)))
+                     for o, a, b, c in zip(old, res, h2, h3)]
+        m.d.sync += hit_old.eq(hits[3] | hits[4] | hits[5])
+        # cycle t - 1: the result of t - 2 (``r_v`` then), else those, else the memory's
+        cand = tuple(Mux(hits[2], a, Mux(hit_old, o, x)) for a, o, x in zip(res, old, mem))
+        return hits["same"], cand
+
+    def _im_sums(self, m, vd, now, prev, p_over, d_shape):
+        """The unsaturated triple (U + R_prev, U + R_prev - vmax - 1, U + R_prev - vmin) of the
+        sample at the IM, ``prev`` its R_prev's triple (unsaturated when it is the last
+        result): U + prev if prev lies within the limits, else U + the triple of vmax (prev
+        over) or of vmin (under), two sums side by side and a multiplexer on prev's signs,
+        so that the loop through ``prev`` is one adder and one multiplexer. ``p_over``: None,
+        or a register equal to "prev over" (one limits for all channels): each bit of the
+        limit's triple is then a constant, ``p_over`` or prev's sign bit (its inverse)."""
+        plan = self._im_plan.im
+        u = vd
+        if plan.u_shift or plan.u_offset:
+            u = Signal(plan.u.shape(), name="u")
+            m.d.comb += u.eq((vd << plan.u_shift) + plan.u_offset)
+        over, under = ~prev[1][-1], prev[2][-1]
+        pairs = ((now["vmax"], now["vmin"]), (-1, now["k2"]), (now["k1"], 0))
+        if p_over is None:
+            limit = tuple(Mux(over, a, b) for a, b in pairs)
+        else:
+            limit = tuple(_select_const(a, b, p_over, prev[1][-1], d_shape) for a, b in pairs)
+        sums = {}
+        for key, add in (("p", prev), ("lim", limit)):
+            sums[key] = tuple(Signal(shape, name=f"v{n}_{key}") for shape, n in
+                              ((plan.v.shape(), ""), (d_shape, "_minus_vmax1"),
+                               (d_shape, "_minus_vmin")))
+            m.d.comb += [x.eq(u + a) for x, a in zip(sums[key], add)]
+        return tuple(Mux(over | under, a, b) for a, b in zip(sums["lim"], sums["p"]))
