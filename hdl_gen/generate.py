@@ -931,16 +931,7 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
         top, default_name, parameters, ports, extra = wrap(top, made.name, parameters, data_ports,
                                                            extra)
     name = default_name if name is None else name
-    from .pipeline import keep_registers
-
-    rules = parameters.get("rules")
-    from .dsp import primitives
-
-    # the primitives of the registered multipliers instantiated (hdl_gen.dsp)
-    with primitives(), progress.phase(f"elaboration and Verilog conversion of {name}"
-                           + (f" ({rules:,} rules)" if isinstance(rules, int) else ""),
-                           is_large=progress.large(rules)):
-        text = keep_registers(verilog.convert(top, name=name, emit_src=False))
+    text = _to_verilog(top, name, parameters.get("rules"))
     meta = {"generator": "hdl_gen", "version": __version__, "amaranth": amaranth.__version__,
             "name": name, "design": design, "parameters": parameters,
             "latency": top.latency, "initiation_interval": 1, "ports": ports}
@@ -951,6 +942,20 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
         # primitives without a simulation model in the simulators (hdl_gen.dsp)
         meta["sim_models"] = list(sim_models(text))
     return Generated(name=name, verilog=_header(name, meta) + _clean_banner(text), meta=meta)
+
+
+def _to_verilog(top, name: str, rules) -> str:
+    """The Verilog of ``top`` as module ``name``, the registered multipliers' primitives
+    instantiated (:func:`hdl_gen.dsp.primitives`) and the kept registers marked, with
+    progress (``rules``: the rule count, for the progress line)."""
+    from . import progress
+    from .dsp import primitives
+    from .pipeline import keep_registers
+
+    with primitives(), progress.phase(f"elaboration and Verilog conversion of {name}"
+                           + (f" ({rules:,} rules)" if isinstance(rules, int) else ""),
+                           is_large=progress.large(rules)):
+        return keep_registers(verilog.convert(top, name=name, emit_src=False))
 
 
 def _clean_banner(text: str) -> str:

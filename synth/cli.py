@@ -210,6 +210,8 @@ def meta_fields(meta):
     # "lutram" or "bram" (docs/channels.md); one controller otherwise
     out["channels"] = int(meta.get("channels") or params.get("channels") or 1)
     out["state_memory"] = meta.get("state_memory")
+    # --tunable: what the core's AXI4-Lite register bank retunes (docs/tunable.md)
+    out["tunable"] = params.get("tunable") or "none"
     return out
 
 

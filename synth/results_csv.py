@@ -3,11 +3,11 @@
 import csv
 import os
 
-__all__ = ["COLUMNS", "KEY", "DEFAULT_RULE_SET", "DEFAULT_CHANNELS", "row_from_result", "merge", "read_rows",
-           "write_rows"]
+__all__ = ["COLUMNS", "KEY", "DEFAULT_RULE_SET", "DEFAULT_CHANNELS", "DEFAULT_TUNABLE",
+           "row_from_result", "merge", "read_rows", "write_rows"]
 
-KEY = ("design", "arch", "N", "T", "rule_set", "channels", "divider", "fmax_target_mhz",
-       "fmax_target_device", "stages")
+KEY = ("design", "arch", "N", "T", "rule_set", "channels", "tunable", "divider",
+       "fmax_target_mhz", "fmax_target_device", "stages")
 
 #: Key columns that are empty for the paper's configurations (the generator's defaults).
 OPTION_KEY = ("divider", "fmax_target_mhz", "fmax_target_device", "stages")
@@ -20,8 +20,13 @@ DEFAULT_RULE_SET = "all"
 #: controller per core. The column is always written (``--channels C``, docs/channels.md).
 DEFAULT_CHANNELS = 1
 
+#: ``tunable`` of a row that does not say (rows measured before the column existed): every
+#: constant fixed in the Verilog. The column is always written (``--tunable``, docs/tunable.md).
+DEFAULT_TUNABLE = "none"
+
 #: Key columns with a default (a missing cell reads as the default).
-_DEFAULTS = {"rule_set": DEFAULT_RULE_SET, "channels": DEFAULT_CHANNELS}
+_DEFAULTS = {"rule_set": DEFAULT_RULE_SET, "channels": DEFAULT_CHANNELS,
+             "tunable": DEFAULT_TUNABLE}
 
 #: Columns in order. Empty cells mean "not run".
 COLUMNS = [
@@ -29,6 +34,8 @@ COLUMNS = [
     # controllers time multiplexed on the core (--channels C) and where their state is kept
     # (the generator's meta state_memory: lutram or bram; empty without a state memory)
     "channels", "state_memory",
+    # what the core's AXI4-Lite register bank retunes (--tunable, docs/tunable.md)
+    "tunable",
     "latency", "generator",
     # generator options of the deep pipeline (empty: the paper's configuration)
     "divider", "fmax_target_mhz", "fmax_target_device", "stages",
@@ -65,6 +72,7 @@ def row_from_result(result, *, rules=None):
     row["rule_set"] = result.get("rule_set") or DEFAULT_RULE_SET
     row["channels"] = int(result.get("channels") or DEFAULT_CHANNELS)
     row["state_memory"] = result.get("state_memory")
+    row["tunable"] = result.get("tunable") or DEFAULT_TUNABLE
     for k in OPTION_KEY:
         v = result.get(k)
         row[k] = " ".join(v) if isinstance(v, (list, tuple)) else v
@@ -169,7 +177,8 @@ def _order(row):
             {"oneshot": 0, "pipeline": 1}.get(row["arch"], 2), int(row["N"]), int(row["T"]),
             str(row.get("rule_set") or DEFAULT_RULE_SET) != DEFAULT_RULE_SET,
             row.get("fmax_target_device") or "", float(row.get("fmax_target_mhz") or 0),
-            row.get("divider") or "", int(row.get("channels") or DEFAULT_CHANNELS))
+            row.get("divider") or "", int(row.get("channels") or DEFAULT_CHANNELS),
+            str(row.get("tunable") or DEFAULT_TUNABLE) != DEFAULT_TUNABLE)
 
 
 def write_rows(path, rows):
