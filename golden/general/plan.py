@@ -321,42 +321,8 @@ def _exact(v) -> Fraction:
     return Fraction(float(v))
 
 
-def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None,
-                      mu_guard_bits: int | None = None,
-                      round_breakpoints: bool = False, tunable=None) -> GeneralPlan:
-    """The :class:`GeneralPlan` of ``system`` (docs/numerics.md).
-
-    ``tunable``: None (the formats of this system's constants), or the
-    :class:`golden.general.tunable.TunableFormats` of a retunable core: the consequents and
-    the weights are then quantised in its fields' formats (cf, the weights' Mw, the output
-    scales of the core), and every downstream format holds any value those fields can take
-    (docs/tunable.md); a value the fields cannot hold is a one-line ValueError.
-
-    ``coef_guard_bits`` / ``mu_guard_bits`` bound the guard bits of the coefficients (cf <= N +
-    bound, default :data:`golden.plan.COEF_GUARD_BITS`) and of the degrees (M <= N + bound,
-    default :data:`golden.plan.MU_GUARD_BITS`); 0 gives the plain N-bit plan.
-
-    A breakpoint off the 2^-T grid after scaling is a ValueError naming the input, the MF, the
-    point and the T it needs; with ``round_breakpoints=True`` it is rounded half up instead and
-    a :class:`golden.spec.SpecWarning` states the largest change. A weight that is not a
-    multiple of 2^-(N + ``mu_guard_bits``), and coefficients that need more than N +
-    ``coef_guard_bits`` bits, give a SpecWarning stating the error.
-    """
-    if not isinstance(system, FuzzySystem):
-        raise TypeError(f"make_general_plan needs a FuzzySystem, not {system!r}")
-    coef_guard = check_int("coef_guard_bits", COEF_GUARD_BITS if coef_guard_bits is None
-                           else coef_guard_bits, *GUARD_RANGE)
-    mu_guard = check_int("mu_guard_bits", MU_GUARD_BITS if mu_guard_bits is None
-                         else mu_guard_bits, *GUARD_RANGE)
-    n = check_int("n", system.n, *N_RANGE)
-    t = check_int("t", system.t, *T_RANGE)
-    f = max(n, t)
-    k = system.k
-    x = Q(1, n, True)
-    where = f"{system.name}: " if system.name else ""
-
-    # -- inputs: scales, integer breakpoints, M ----------------------------------------------
-    in_scales = tuple(input_scale(inp, n) for inp in system.inputs)
+def _input_plans(system, *, n, t, f, x, in_scales, round_breakpoints, mu_guard, where):
+    """The inputs' plans (their MFs' ramps, steps and tables) and M, the degrees' bits."""
     changes = []
     points = {}
     all_sides = []
@@ -374,7 +340,7 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
         warnings.warn(f"{where}{len(changes)} breakpoint(s) rounded to the 2^-{t} grid after "
                       f"scaling; the largest change is {float(big[0]):.6g} (input "
                       f"{big[1]!r}, MF {big[2]!r}, point {big[3]!r})", SpecWarning,
-                      stacklevel=2)
+                      stacklevel=3)
     # M: the fewest bits >= N at which every ramp value is exact, at most N + guard; table
     # samples are never exact, so smooth MFs take all of them (docs/numerics.md §2.1). Weights and
     # products do not widen M: they are exact at So bits (§3)
@@ -399,8 +365,11 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
                     sides.append(_ramp(d, lo, hi, n=n, t=t, f=f, x=x, mu=mu))
             mfs.append(GeneralMFPlan(mf.kind, mf.name, points[i, j], tuple(sides)))
         inputs.append(InputPlan(inp.name, inp.lo, inp.hi, in_scales[i], tuple(mfs)))
+    return tuple(inputs), m, mu
 
-    # -- rules: strength, exact at So bits (docs/numerics.md §3) ------------------------------
+
+def _rule_plans(system, *, n, m, mu_guard, tunable, where):
+    """The rules' plans (strength, weight, O exact at So bits, docs/numerics.md §3) and So."""
     w_cap = n + mu_guard
     drafts = []
     weight_err = []
@@ -446,10 +415,13 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
         warnings.warn(f"{where}{len(weight_err)} rule weight(s) are not multiples of "
                       f"2^-{w_cap} (N + {mu_guard}); rounded half up, the largest error is "
                       f"{float(big[0]):.6g} (rule {big[1] + 1}, weight "
-                      f"{system.rules[big[1]].weight!r})", SpecWarning, stacklevel=2)
+                      f"{system.rules[big[1]].weight!r})", SpecWarning, stacklevel=3)
+    return tuple(rules), so
 
-    # -- outputs: exact consequents, cf --------------------------------------------------------
-    out_scales = output_scales(system) if tunable is None else tunable.out_scales
+
+def _exact_terms(system, in_scales, out_scales) -> list:
+    """Per output, ``(rule, A', C')`` of each rule that drives it: its consequent in scaled
+    units, exact (A' = a·s_i/s_y; C' the constant with the inputs' and output's centres)."""
     exact_terms = []
     zero = Fraction(0)
     in_s = [_exact(sc.scale) for sc in in_scales]
@@ -468,14 +440,63 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
                 c -= cy
             terms.append((r, a, c / sy))
         exact_terms.append(terms)
-    need = n
-    for terms in exact_terms:
-        for _, a, c in terms:
-            for v in a + (c,):
-                if v.denominator > 1:
-                    need = max(need, _dyadic_bits(v))
-    cf = min(need, n + coef_guard) if tunable is None else tunable.cf
+    return exact_terms
 
+
+def _output_plan(system, o, osc, quant, *, n, x, cf, so, rules, tunable) -> OutputPlan:
+    """Output ``o``'s plan from its quantised consequents ``quant`` (``(rule, A', C', Aq,
+    Cq)``): Z's format and shift, the ranges of O·Z, NUM, DEN and their adder trees."""
+    out = system.outputs[o]
+    cy, sy = _exact(osc.center), _exact(osc.scale)
+    # trailing zeros shared by every zfull = sum aq_i R_i + cq 2^N (units 2^-(N+cf))
+    tz = cf
+    for _, _, _, aq, cq in quant:
+        tz = min([tz, _tz(cq) + n] + [_tz(v) for v in aq])
+    if tunable is not None:
+        tz = 0                  # any field value: no trailing zeros to rely on
+    zf = min(n + cf - tz, n + Z_GUARD_BITS)
+    z_shift = n + cf - zf
+    terms = []
+    num_b, den_b = [], []
+    for r, a, c, aq, cq in quant:
+        lo_f = hi_f = cq << n
+        for v in aq:
+            lo_f += min(v * x.min_int, v * x.max_int)
+            hi_f += max(v * x.min_int, v * x.max_int)
+        if tunable is not None:
+            # every value the fields can take
+            lo_f, hi_f = tunable.zfull_range(n, len(aq))
+        z_min, z_max = rhu(lo_f, z_shift), rhu(hi_f, z_shift)
+        omax = rules[r].o_max
+        wm_min, wm_max = min(0, omax * z_min), max(0, omax * z_max)
+        terms.append(TermPlan(r, a, c, aq, cq, Q.for_range(lo_f, hi_f, n + cf, signed=True),
+                              z_min, z_max, Q.for_range(z_min, z_max, zf, signed=True),
+                              wm_min, wm_max,
+                              Q.for_range(wm_min, wm_max, so + zf, signed=True)))
+        num_b.append((wm_min, wm_max))
+        den_b.append((0, omax))
+    num = Q.for_range(sum(b[0] for b in num_b), sum(b[1] for b in num_b), so + zf,
+                      signed=True)
+    den = Q.for_range(0, sum(b[1] for b in den_b), so, signed=False)
+    num_tree = adder_tree_plan(num_b, frac_bits=so + zf) if num_b else None
+    den_tree = adder_tree_plan(den_b, frac_bits=so) if den_b else None
+    if system.defuzz == "wtsum":
+        d = cy * (1 << n) / sy
+        assert d.denominator == 1, "the output scaling makes c_y a multiple of s_y 2^-N"
+        d, wshift = int(d), so + zf - n
+    else:
+        d, wshift = None, None
+    mid = rhu_exact(((_exact(out.lo) + _exact(out.hi)) / 2 - cy) / sy * (1 << n))
+    mid = min(max(mid, x.min_int), x.max_int)
+    return OutputPlan(out.name, out.lo, out.hi, osc, system.defuzz,
+                      tuple(tm.rule for tm in terms), tuple(terms), zf, z_shift,
+                      num, den, num_tree, den_tree, d, wshift, mid, False, 0.0)
+
+
+def _quantise(system, exact_terms, out_scales, *, cf, coef_guard, tunable, where) -> tuple:
+    """The consequents rounded half up to cf bits, per output ``(rule, A', C', Aq, Cq)``, the
+    largest rounding error of each output (a SpecWarning when there is one) and the range
+    of every Aq, Cq."""
     def q(v, what=""):
         got = rhu_exact(v * (1 << cf)) if v else 0
         if tunable is not None and not tunable.coef_range[0] <= got <= tunable.coef_range[1]:
@@ -487,10 +508,9 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
         return got
 
     qlo = qhi = 0
-    outputs = []
+    quants, errs = [], []
     for o, osc in enumerate(out_scales):
         out = system.outputs[o]
-        cy, sy = _exact(osc.center), _exact(osc.scale)
         quant = [(r, a, c,
                   tuple(q(v, f"rule {r + 1}, output {out.name!r}, coefficient of input {i}")
                         for i, v in enumerate(a)),
@@ -506,59 +526,69 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
             warnings.warn(f"{where}output {out.name!r}: the consequent coefficients need more "
                           f"than N + {coef_guard} = {cf} fractional bits after scaling; rounded "
                           f"half up, the largest error is {float(err):.6g} output units "
-                          f"({float(err * sy):.6g} physical)", SpecWarning, stacklevel=2)
-        # trailing zeros shared by every zfull = sum aq_i R_i + cq 2^N (units 2^-(N+cf))
-        tz = cf
-        for _, _, _, aq, cq in quant:
-            tz = min([tz, _tz(cq) + n] + [_tz(v) for v in aq])
-        if tunable is not None:
-            tz = 0                  # any field value: no trailing zeros to rely on
-        zf = min(n + cf - tz, n + Z_GUARD_BITS)
-        z_shift = n + cf - zf
-        terms = []
-        num_b, den_b = [], []
-        for r, a, c, aq, cq in quant:
-            lo_f = hi_f = cq << n
-            for v in aq:
-                lo_f += min(v * x.min_int, v * x.max_int)
-                hi_f += max(v * x.min_int, v * x.max_int)
-            if tunable is not None:
-                # every value the fields can take
-                lo_f, hi_f = tunable.zfull_range(n, len(aq))
-            z_min, z_max = rhu(lo_f, z_shift), rhu(hi_f, z_shift)
-            omax = rules[r].o_max
-            wm_min, wm_max = min(0, omax * z_min), max(0, omax * z_max)
-            terms.append(TermPlan(r, a, c, aq, cq, Q.for_range(lo_f, hi_f, n + cf, signed=True),
-                                  z_min, z_max, Q.for_range(z_min, z_max, zf, signed=True),
-                                  wm_min, wm_max,
-                                  Q.for_range(wm_min, wm_max, so + zf, signed=True)))
-            num_b.append((wm_min, wm_max))
-            den_b.append((0, omax))
-        num = Q.for_range(sum(b[0] for b in num_b), sum(b[1] for b in num_b), so + zf,
-                          signed=True)
-        den = Q.for_range(0, sum(b[1] for b in den_b), so, signed=False)
-        num_tree = adder_tree_plan(num_b, frac_bits=so + zf) if num_b else None
-        den_tree = adder_tree_plan(den_b, frac_bits=so) if den_b else None
-        if system.defuzz == "wtsum":
-            d = cy * (1 << n) / sy
-            assert d.denominator == 1, "the output scaling makes c_y a multiple of s_y 2^-N"
-            d, wshift = int(d), so + zf - n
-        else:
-            d, wshift = None, None
-        mid = rhu_exact(((_exact(out.lo) + _exact(out.hi)) / 2 - cy) / sy * (1 << n))
-        mid = min(max(mid, x.min_int), x.max_int)
-        outputs.append(OutputPlan(out.name, out.lo, out.hi, osc, system.defuzz,
-                                  tuple(tm.rule for tm in terms), tuple(terms), zf, z_shift,
-                                  num, den, num_tree, den_tree, d, wshift, mid, False,
-                                  float(err)))
+                          f"({float(err * _exact(osc.scale)):.6g} physical)", SpecWarning,
+                          stacklevel=3)
+        quants.append(quant)
+        errs.append(err)
+    return quants, errs, (qlo, qhi)
+
+
+def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None,
+                      mu_guard_bits: int | None = None,
+                      round_breakpoints: bool = False, tunable=None) -> GeneralPlan:
+    """The :class:`GeneralPlan` of ``system`` (docs/numerics.md).
+
+    ``tunable``: None (the formats of this system's constants), or the
+    :class:`golden.general.tunable.TunableFormats` of a retunable core: the consequents and
+    the weights are then quantised in its fields' formats (cf, the weights' Mw, the output
+    scales of the core), and every downstream format holds any value those fields can take
+    (docs/tunable.md); a value the fields cannot hold is a one-line ValueError.
+
+    ``coef_guard_bits`` / ``mu_guard_bits`` bound the guard bits of the coefficients (cf <= N +
+    bound, default :data:`golden.plan.COEF_GUARD_BITS`) and of the degrees (M <= N + bound,
+    default :data:`golden.plan.MU_GUARD_BITS`); 0 gives the plain N-bit plan.
+
+    A breakpoint off the 2^-T grid after scaling is a ValueError naming the input, the MF, the
+    point and the T it needs; with ``round_breakpoints=True`` it is rounded half up instead and
+    a :class:`golden.spec.SpecWarning` states the largest change. A weight that is not a
+    multiple of 2^-(N + ``mu_guard_bits``), and coefficients that need more than N +
+    ``coef_guard_bits`` bits, give a SpecWarning stating the error.
+    """
+    if not isinstance(system, FuzzySystem):
+        raise TypeError(f"make_general_plan needs a FuzzySystem, not {system!r}")
+    coef_guard = check_int("coef_guard_bits", COEF_GUARD_BITS if coef_guard_bits is None
+                           else coef_guard_bits, *GUARD_RANGE)
+    mu_guard = check_int("mu_guard_bits", MU_GUARD_BITS if mu_guard_bits is None
+                         else mu_guard_bits, *GUARD_RANGE)
+    n = check_int("n", system.n, *N_RANGE)
+    t = check_int("t", system.t, *T_RANGE)
+    f = max(n, t)
+    x = Q(1, n, True)
+    where = f"{system.name}: " if system.name else ""
+    in_scales = tuple(input_scale(inp, n) for inp in system.inputs)
+    inputs, m, mu = _input_plans(system, n=n, t=t, f=f, x=x, in_scales=in_scales,
+                                 round_breakpoints=round_breakpoints, mu_guard=mu_guard,
+                                 where=where)
+    rules, so = _rule_plans(system, n=n, m=m, mu_guard=mu_guard, tunable=tunable, where=where)
+    # -- outputs: exact consequents, cf --------------------------------------------------------
+    out_scales = output_scales(system) if tunable is None else tunable.out_scales
+    exact_terms = _exact_terms(system, in_scales, out_scales)
+    need = max([n] + [_dyadic_bits(v) for terms in exact_terms for _, a, c in terms
+                      for v in a + (c,) if v.denominator > 1])
+    cf = min(need, n + coef_guard) if tunable is None else tunable.cf
+    quants, errs, (qlo, qhi) = _quantise(system, exact_terms, out_scales, cf=cf,
+                                          coef_guard=coef_guard, tunable=tunable, where=where)
+    outputs = tuple(replace(_output_plan(system, o, osc, quants[o], n=n, x=x, cf=cf, so=so,
+                                         rules=rules, tunable=tunable), error=float(errs[o]))
+                    for o, osc in enumerate(out_scales))
     shared = all(len(op.rules) == len(system.rules) for op in outputs)
     outputs = tuple(replace(op, den_shared=shared) for op in outputs)
     coef = Q.for_range(qlo, qhi, cf, signed=True) if tunable is None else \
         Q.for_range(*tunable.coef_range, cf, signed=True)
-    return GeneralPlan(system=system, n=n, t=t, f=f, k=k, m=m, so=so, cf=cf, tnorm=system.tnorm,
-                       defuzz=system.defuzz, x=x, vd=x, mu=mu, o=Q(1, so, False),
-                       mf_const=Q(t + 1, t, True),
-                       coef=coef, inputs=tuple(inputs), rules=tuple(rules), outputs=outputs,
+    return GeneralPlan(system=system, n=n, t=t, f=f, k=system.k, m=m, so=so, cf=cf,
+                       tnorm=system.tnorm, defuzz=system.defuzz, x=x, vd=x, mu=mu,
+                       o=Q(1, so, False), mf_const=Q(t + 1, t, True),
+                       coef=coef, inputs=inputs, rules=rules, outputs=outputs,
                        den_shared=shared, tunable=tunable)
 
 
