@@ -22,7 +22,7 @@ from golden.general.active import active_grid
 from golden.quantise import rhu
 
 from .general import GeneralTSFIM, general_signature
-from .general_view import _check_divider, _o_max, _z_bounds, general_presets, hardware_view
+from .general_view import _check_divider, _o_max, general_presets, hardware_view
 from .pipeline import check_stages
 from .variants import ARCHS, StagedPipeline
 
@@ -186,7 +186,7 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
         consts = set()
         for r in self._candidates(cell):
             c = cons[r]
-            lo, hi = (rhu(v, out.z_shift) for v in _z_bounds(self._view, c))
+            lo, hi = c.z_min, c.z_max
             zl = lo if zl is None else min(zl, lo)
             zh = hi if zh is None else max(zh, hi)
             consts.add(lo if not any(c.aq) and self._view.tunable is None else None)

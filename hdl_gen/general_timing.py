@@ -59,11 +59,10 @@ from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
 from golden.formats import bits_for_range
-from golden.quantise import rhu as gold_rhu
 
 from .constmul import as_signed, csd_digits
 from .general_view import (_driven, _o_max, _out_ranges, _quotient_plan, _quotient_size,
-                           _steps, _z_bounds, general_cuts, hardware_view)
+                           _steps, general_cuts, hardware_view)
 from .mux import select, select_low
 from .pipeline import register_cut
 from .quotient import QuotientPath
@@ -471,7 +470,6 @@ def _tun_consequent_lane(view, o, c, params) -> _Lane:
     Aq_i (per input) and Cq read from the register bank (:class:`hdl_gen.tunable.Params`),
     the products Aq_i·x_i (multipliers), the levels of the sum with Cq·2^N + half, then
     Z = (...) >> z_shift: state ``{"x0".."x{k-1}"}`` in, ``{"z{o}_{r}"}`` out."""
-    from .general_view import _z_bounds
     from .tunable import coef_fields
 
     n, k, r = view.n, view.k, c.rule
@@ -484,7 +482,7 @@ def _tun_consequent_lane(view, o, c, params) -> _Lane:
     terms = [_Term(min(corners), max(corners))] * k + [_Term((clo << n) + half,
                                                               (chi << n) + half)]
     levels = _tree_levels(terms)
-    zl, zh = (gold_rhu(v, out.z_shift) for v in _z_bounds(view, c))
+    zl, zh = c.z_min, c.z_max
     a_names, c_name = coef_fields(view, o, r)
     name = f"lz{o}_{r}"
     lane = _Lane(f"lin_z{o}_{r}")
@@ -563,7 +561,7 @@ def _mfm_lanes(view, params=None):
         for c in out.consequents:
             if not any(c.aq):
                 continue
-            zl, zh = (gold_rhu(v, out.z_shift) for v in _z_bounds(view, c))
+            zl, zh = c.z_min, c.z_max
             groups.setdefault(tuple(c.aq), []).append(
                 (o, c.rule, (c.cq << view.n) + half, out.z_shift, zl, zh))
     keys = sorted(groups)
@@ -861,7 +859,7 @@ def _dense(view, params=None) -> _Machine:
             zvar = any(c.aq) or view.tunable is not None
             ovar = bool(view.rules[c.rule].terms) or view.tunable is not None
             kind = "mul" if zvar and ovar else "z" if ovar else "o" if zvar else "const"
-            zl, zh = (gold_rhu(v, outp.z_shift) for v in _z_bounds(view, c))
+            zl, zh = c.z_min, c.z_max
             products.append(_Product(o, c.rule, f"z{o}_{c.rule}", kind, _o_max(view, c.rule),
                                      zl, zh))
     dens, den_of = [], []

@@ -4,8 +4,8 @@
 :class:`HWView` the machine (:class:`hdl_gen.general.GeneralTSFIM`, its datapath
 :mod:`hdl_gen.general_timing`, the active-rule machine :mod:`hdl_gen.general_active`) builds
 from; :func:`general_cuts` and :func:`general_presets` list its cut points; the exact ranges of
-the consequents, products and sums (:func:`_z_bounds`, :func:`_out_ranges`) and each output's
-quotient plan (:func:`_quotient_plan`) come from the view's integers.
+the products and sums (:func:`_out_ranges`) and each output's quotient plan
+(:func:`_quotient_plan`) come from the plan's ranges of Z_or and O_r (carried in the view).
 """
 
 from __future__ import annotations
@@ -13,7 +13,6 @@ from __future__ import annotations
 import dataclasses
 
 from golden.formats import Q
-from golden.quantise import rhu
 
 from .quotient import DIVIDERS, fixed_steps, fp2f_levels, quotient_cuts
 
@@ -44,23 +43,27 @@ class HWRule:
     """One rule: ``terms`` ``((input, mf, negated), ...)`` in input order, ``op`` ``min``,
     ``max`` or ``prod`` (the exact product), ``weight`` the integer W (units 2^-Mw) or None
     for w = 1; ``s_frac`` the fractional bits of the strength s (M, or p·M for ``prod``),
-    ``shift`` the left shift that aligns s·W to So."""
+    ``shift`` the left shift that aligns s·W to So; ``o_max`` the plan's largest O_r (units
+    2^-So)."""
 
     terms: tuple
     op: str
     weight: int | None
     s_frac: int = 0
     shift: int = 0
+    o_max: int = 0
 
 
 @dataclasses.dataclass(frozen=True)
 class HWConsequent:
     """Rule ``rule``'s consequent on one output: ``aq`` (one per input) and ``cq``, units
-    2^-cf."""
+    2^-cf; ``z_min``, ``z_max`` the plan's range of Z_or (units 2^-zf, after the rounding)."""
 
     rule: int
     aq: tuple
     cq: int
+    z_min: int = 0
+    z_max: int = 0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -121,10 +124,11 @@ def hardware_view(plan) -> HWView:
                            ramps=tuple(mf.sides), table=mf.table, source_kind=mf.kind)
                       for mf in inp.mfs) for inp in plan.inputs)
     rules = tuple(HWRule(terms=tuple(r.antecedents), op=r.op, weight=r.weight_q,
-                         s_frac=r.s_frac, shift=r.shift)
+                         s_frac=r.s_frac, shift=r.shift, o_max=r.o_max)
                   for r in plan.rules)
     outputs = tuple(HWOutput(name=o.name, zf=o.zf, z_shift=o.z_shift,
-                             consequents=tuple(HWConsequent(tm.rule, tuple(tm.aq), tm.cq)
+                             consequents=tuple(HWConsequent(tm.rule, tuple(tm.aq), tm.cq,
+                                                            tm.z_min, tm.z_max)
                                                for tm in o.terms),
                              mid=o.mid, d=o.d or 0) for o in plan.outputs)
     view = HWView(n=plan.n, t=plan.t, m=plan.m, cf=plan.cf, mfs=mfs, rules=rules,
@@ -194,19 +198,6 @@ def general_presets(plan, divider="fixed") -> dict:
 
 # -- helpers --------------------------------------------------------------------------------
 
-def _z_bounds(view: HWView, c: HWConsequent) -> tuple:
-    """Exact range of Z_or over the input box (units 2^-zf, after the rounding)."""
-    n = view.n
-    if view.tunable is not None:
-        # any value of the fields
-        return view.tunable.zfull_range(n, len(c.aq))
-    lo = hi = c.cq << n
-    for a in c.aq:
-        lo += min(a * -(1 << n), a * ((1 << n) - 1))
-        hi += max(a * -(1 << n), a * ((1 << n) - 1))
-    return lo, hi
-
-
 @dataclasses.dataclass(frozen=True)
 class _QRule:
     z_min: int
@@ -226,12 +217,8 @@ class _QPlan:
 
 
 def _o_max(view: HWView, r: int) -> int:
-    """Largest O_r, units 2^-So: (2^s_frac·W) << shift."""
-    rule = view.rules[r]
-    if view.tunable is not None:
-        # any value of the weight field
-        return ((1 << rule.s_frac) * view.tunable.w_max) << rule.shift
-    return ((1 << rule.s_frac) * (rule.weight or 1)) << rule.shift
+    """Largest O_r, units 2^-So (the plan's)."""
+    return view.rules[r].o_max
 
 
 def _out_ranges(view: HWView, o: int):
@@ -239,7 +226,7 @@ def _out_ranges(view: HWView, o: int):
     out = view.outputs[o]
     rows = []
     for c in out.consequents:
-        zl, zh = (rhu(v, out.z_shift) for v in _z_bounds(view, c))
+        zl, zh = c.z_min, c.z_max
         om = _o_max(view, c.rule)
         rows.append((zl, zh, min(0, om * zl), max(0, om * zh)))
     num = (sum(r[2] for r in rows), sum(r[3] for r in rows))
