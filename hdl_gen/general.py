@@ -206,7 +206,7 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         count = sum(len(r.terms) - 1 for r in view.rules if r.op == "prod" and r.terms)
         if view.tunable is not None:
             # s·W per rule with antecedents (W a field); per consequent Aq_i·x_i per input
-            # and O·Z
+            # and O·Z; with --tunable all delta·k per ramp
             return len(GeneralTSFIM.multiplier_widths.fget(self))
         for out in view.outputs:
             count += sum(1 for c in out.consequents
@@ -234,6 +234,11 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
                     out += [(fm.coef_width, view.n + 1)] * view.k
                     out.append((bits_for_range(0, _o_max(view, c.rule), signed=False),
                                 bits_for_range(zl, zh, signed=True)))
+            if fm.m is not None:
+                # --tunable all: delta·k per ramp side of every MF some rule reads
+                used = sorted({(i, j) for r in view.rules for i, j, _ in r.terms})
+                out += [(sp.delta.width, fm.k_width) for i, j in used
+                        for sp in view.mfs[i][j].ramps if sp.lo != sp.hi]
             return tuple(out)
         for o, outp in enumerate(view.outputs):
             rows, _, _ = _out_ranges(view, o)

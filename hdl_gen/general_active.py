@@ -112,6 +112,10 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
         members, self._out_ports = general_signature(view)
         # a retunable core (docs/tunable.md): its weights and consequents in a register bank
         # on AXI4-Lite
+        if plan.tunable is not None and plan.tunable.m is not None:
+            from .generate import ACTIVE_ALL_REFUSAL
+
+            raise ValueError(ACTIVE_ALL_REFUSAL)
         from .tunable import attach_bank
 
         self._bank, self._params = attach_bank(plan, members, len(self._stages), select)

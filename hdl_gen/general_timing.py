@@ -225,6 +225,65 @@ def _step_costs(lanes, d) -> list:
 
 # -- the machine's blocks as lanes ----------------------------------------------------------
 
+def _tun_ramp_side_steps(view, r, name, params, fields):
+    """Steps of one side of a piecewise MF in a ``--tunable all`` core: its breakpoints and
+    its slope are fields (``fields`` = (lo, hi, k) names, :func:`hdl_gen.tunable.mf_fields`)
+    read from the register bank; delta, then delta·k (a multiplier), rhu(·, G), sat."""
+    n, t = view.n, view.t
+    f = max(n, t)
+    one = view.one
+    lo_f, hi_f, k_f = fields
+    if r.lo == r.hi:
+        def edge(m, state):
+            mu = Signal(unsigned(one.bit_length()), name=f"{name}_edge")
+            xf = state["x"] << (f - n)
+            at = params.get(lo_f if r.direction == "rise" else hi_f) << (f - t)
+            cond = (xf >= at) if r.direction == "rise" else (xf <= at)
+            m.d.comb += mu.eq(Mux(cond, one, 0))
+            return {"v": mu}
+        return [((("add", f + 2 + 2 * t),), edge)]
+
+    def delta(m, state):
+        sig = Signal(r.delta.shape(), name=f"{name}_delta")
+        x_f = state["x"] << (f - n)
+        if r.direction == "fall":
+            m.d.comb += sig.eq((params.get(hi_f) << (f - t)) - x_f)
+        else:
+            m.d.comb += sig.eq(x_f - (params.get(lo_f) << (f - t)))
+        return {"v": sig}
+
+    def mul(m, state):
+        prod = Signal(r.product.shape(), name=f"{name}_prod")
+        # delta·k: the slope field (a multiplier)
+        m.d.comb += prod.eq(state["v"] * params.get(k_f))
+        return {"v": prod}
+
+    half = 1 << (r.g - 1)
+    plo, phi = _shape_range(r.product.shape())
+    rw = bits_for_range((plo + half) >> r.g, (phi + half) >> r.g, signed=True)
+
+    def rounding(m, state):
+        rounded = Signal(signed(rw), name=f"{name}_round")
+        m.d.comb += rounded.eq((state["v"] + Const(half)) >> r.g)
+        return {"v": rounded}
+
+    w = r.mu.width
+
+    def compare(m, state):
+        rounded = state["v"]
+        return {"v": rounded[:w], "lt": rounded < 0, "gt": rounded > one}
+
+    def sat(m, state):
+        mu = Signal(unsigned(w), name=f"{name}_mu")
+        m.d.comb += mu.eq(Mux(state["lt"], Const(0, w),
+                              Mux(state["gt"], Const(one, w), state["v"])))
+        return {"v": mu}
+
+    return [((("add", r.delta.width),), delta), ((("mul",),), mul),
+            ((("add", r.product.width - r.g + 1),), rounding), ((("add", rw),), compare),
+            ((("lut", 2),), sat)]
+
+
 def _ramp_side_steps(view, r, name):
     """Steps of one side of a piecewise MF (``r`` a RampPlan, or a vertical edge)."""
     n, t = view.n, view.t
@@ -295,9 +354,10 @@ def _ramp_side_steps(view, r, name):
     return steps
 
 
-def _mf_lane(view, i, j) -> _Lane:
+def _mf_lane(view, i, j, params=None) -> _Lane:
     """The lane of MF j of input i: state ``{"x"}`` in, ``{"mu"}`` out (the integers of
-    the golden model's μ_ij)."""
+    the golden model's μ_ij); ``params`` the register bank of a ``--tunable all`` core (its
+    breakpoints and slopes are fields)."""
     mf = view.mfs[i][j]
     name = f"mf{i}_{j}"
     lane = _Lane(name)
@@ -305,7 +365,14 @@ def _mf_lane(view, i, j) -> _Lane:
     if mf.kind == "table":
         _table_steps(lane, view, mf.table, name)
         return lane
-    sides = [_ramp_side_steps(view, r, f"{name}_{r.direction}") for r in mf.ramps]
+    if view.tunable is not None and view.tunable.m is not None:
+        from .tunable import mf_fields
+
+        sides = [_tun_ramp_side_steps(view, r, f"{name}_{r.direction}", params,
+                                      mf_fields(view, i, j, e))
+                 for e, r in enumerate(mf.ramps)]
+    else:
+        sides = [_ramp_side_steps(view, r, f"{name}_{r.direction}") for r in mf.ramps]
     count = max(len(side) for side in sides)
     for k in range(count):
         cost = (("max",) + tuple(side[k][0] for side in sides if k < len(side)),)
@@ -551,7 +618,7 @@ def _mfm_lanes(view, params=None):
     """``(lanes, used MFs, consequent keys)`` of the MFM."""
 
     used = sorted({(i, j) for r in view.rules for i, j, _ in r.terms})
-    lanes = [_mf_lane(view, i, j) for i, j in used]
+    lanes = [_mf_lane(view, i, j, params) for i, j in used]
     if view.tunable is not None:
         # one lane per consequent: its coefficients are fields, not constants
         lanes += [_tun_consequent_lane(view, o, c, params)

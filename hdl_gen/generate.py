@@ -473,6 +473,13 @@ def _placement_meta(params, extra, placement, cplan=None):
         extra["placement"]["estimated_im_loop_ns"] = round(im_delay(cplan, placement.target), 3)
 
 
+#: Why ``--tunable all --rules active`` is refused (one line).
+ACTIVE_ALL_REFUSAL = ("--tunable all is not built with --rules active: the active machine's "
+                      "precondition (at most two overlapping MFs per input, the segments "
+                      "between breakpoints) holds for the generating spec's breakpoints, not "
+                      "for every value the host may load; use --rules all")
+
+
 def _check_tunable(tunable, **why_not) -> str:
     """``tunable`` (None: ``none``), refused in one line where it is not built: the keywords
     ``why_not`` name an option that excludes it (its value true)."""
@@ -508,6 +515,8 @@ def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target, tunable=N
     arch, stages = _arch_and_stages(arch, stages)
     placed = _check_fmax(arch, stages, fmax, target)
     tunable = _check_tunable(tunable)
+    if tunable == "all" and rules == "active":
+        raise ValueError(ACTIVE_ALL_REFUSAL)
     source = _source(spec, n, t)
     system = source.system
     divider = _check_divider((source,), divider)
@@ -533,7 +542,7 @@ def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target, tunable=N
                                            top.stages, general_presets(plan, divider),
                                            placement, fmax, target)
     if tunable != "none":
-        spec_tag += "_tc"
+        spec_tag += "_tc" if tunable == "consequents" else "_ta"
     params = _parameters("tsfimm", arch, (source,), spec_hash, top.stages, divider, rules)
     extra = {"stages": list(top.stages), "plan": general_summary(plan, top),
              "multipliers": top.multipliers, "general": general_meta(system, plan, top),

@@ -178,7 +178,8 @@ def _options():
                     "rule's consequent coefficients and weight in a register bank on an "
                     "AXI4-Lite slave (s_axil_*), rewritten and committed atomically while the "
                     "core runs, the formats the widest the structure allows (docs/tunable.md; "
-                    "tsfimm with flat ports; all: not built yet)"}),
+                    "tsfimm with flat ports; all: also the breakpoints and slopes of the piecewise "
+                    "MFs, --rules all only)"}),
         Option("interface", ("--interface",), {
             "choices": INTERFACES, "default": None,
             "help": "ports of tsfimm/fuzzypi/fuzzypi3 (any system, v2 and imported too): "

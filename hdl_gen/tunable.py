@@ -34,13 +34,31 @@ def consequent_fields(plan) -> list:
     terms = {(o, tm.rule): tm for o, op in enumerate(plan.outputs) for tm in op.terms}
     out = []
     for name, kind, r, o, i in field_names(plan):
-        if kind == "w":
+        if kind == "p":
+            ii, j, q = i
+            out.append(Field(name, fm.point_width, True, plan.inputs[ii].mfs[j].points[q]))
+        elif kind == "k":
+            ii, j, e = i
+            out.append(Field(name, fm.k_width, False, plan.inputs[ii].mfs[j].sides[e].k))
+        elif kind == "w":
             out.append(Field(name, fm.weight_width, False, plan.rules[r].weight_q))
         elif kind == "a":
             out.append(Field(name, fm.coef_width, True, terms[o, r].aq[i]))
         else:
             out.append(Field(name, fm.coef_width, True, terms[o, r].cq))
     return out
+
+
+def mf_fields(view, i, j, side) -> tuple:
+    """``(lo, hi, k)`` field names of side ``side`` of MF j of input i (a ``--tunable all``
+    core; ``k`` None for a vertical edge): golden.general.tunable.mf_field's names."""
+    from golden.general.tunable import SIDE_POINTS
+
+    mf = view.mfs[i][j]
+    lo, hi = SIDE_POINTS[mf.source_kind][side]
+    sp = mf.ramps[side]
+    return (f"i{i}_m{j}_p{lo}", f"i{i}_m{j}_p{hi}",
+            None if sp.lo == sp.hi else f"i{i}_m{j}_k_{sp.direction}")
 
 
 def weight_field(view, r) -> str:

@@ -181,10 +181,168 @@ def test_refusals(tmp_path, args, word):
     assert len(res.stderr.strip().splitlines()) == 1 and word in res.stderr
 
 
-def test_tunable_all_refused(tmp_path):
-    res = _generate(tmp_path, "--design", "tsfimm", "--n", "8", "--t", "4", "--tunable", "all")
-    assert res.returncode == 2 and "not built yet" in res.stderr
-    assert len(res.stderr.strip().splitlines()) == 1
+@pytest.mark.parametrize("args,word", [
+    (["--rules", "active"], "--rules active"),
+    (["--fis", str(REPO_ROOT / "tests/data/imp_smooth3.fis")], "smooth MF"),
+])
+def test_tunable_all_refusals(tmp_path, args, word):
+    res = _generate(tmp_path, "--design", "tsfimm", "--n", "8", "--t", "4", "--tunable", "all",
+                    *args)
+    assert res.returncode == 2, res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1 and word in res.stderr, res.stderr
+
+
+# -- --tunable all: the breakpoints and slopes of the piecewise MFs are fields too -----------
+
+ALL_SYSTEMS = [s for s in SYSTEMS] + [("specs/prod_3in.toml", None, None)]
+
+
+@pytest.mark.parametrize("spec,n,t", ALL_SYSTEMS)
+def test_all_untouched_plan_equals_none(spec, n, t):
+    """--tunable all: M = N + 4, every ramp at the core's G (the exact ramp), the breakpoint
+    and slope fields at the spec's values: the none machine's outputs bit for bit."""
+    system, divider = _system(spec, n, t)
+    fm = tunable_formats(system, "all")
+    plan = tunable_plan(system, fm)
+    base = make_general_plan(system)
+    x = _raw(system, 20000)
+    np.testing.assert_array_equal(evaluate(plan, x, divider=divider)["vd"],
+                                  evaluate(base, x, divider=divider)["vd"])
+    assert plan.m == system.n + 4 == fm.m
+    assert fm.point_width == 2 * system.t + 1 and fm.k_width == fm.k_max.bit_length()
+    names = field_names(plan)
+    kinds = [f[1] for f in names]
+    assert "p" in kinds and "k" in kinds and len({f[0] for f in names}) == len(names)
+    from hdl_gen.tunable import consequent_fields
+
+    for f in consequent_fields(plan):      # every power-up value fits its field
+        lo, hi = ((-(1 << (f.width - 1)), (1 << (f.width - 1)) - 1) if f.signed
+                  else (0, (1 << f.width) - 1))
+        assert lo <= f.init <= hi, f
+    # B's breakpoints move: the same structure, other outputs
+    from tb.tunable import variant
+
+    b = variant(system, 4, mfs=True)
+    plan_b = tunable_plan(b, fm)
+    assert structure_violation(structure(plan), plan_b) is None
+    assert [mf.points for ip in plan_b.inputs for mf in ip.mfs] != \
+        [mf.points for ip in plan.inputs for mf in ip.mfs]
+
+
+def test_all_structure_keeps_vertical_edges():
+    """A B whose vertical edge (equal neighbouring points) becomes a ramp is another
+    structure: one line naming the MF."""
+    import dataclasses
+
+    system, _ = _system("specs/sparse_3in.toml")
+    fm = tunable_formats(system, "all")
+    plan = tunable_plan(system, fm)
+    inp = system.inputs[0]
+    mf = inp.mfs[0]                     # trap (0, 0, 2, 4): a vertical rise
+    moved = dataclasses.replace(mf, params=(0.0, 0.5) + mf.params[2:])
+    b = dataclasses.replace(system, inputs=(dataclasses.replace(
+        inp, mfs=(moved,) + inp.mfs[1:]),) + system.inputs[1:])
+    why = structure_violation(structure(plan), tunable_plan(b, fm))
+    assert why and "input 0, MF 0" in why and "vertical" in why
+
+
+@pytest.mark.parametrize("spec,n,t,stages", [
+    (None, 6, 4, None), (None, 6, 4, ("in", "mfm_1", "mfm_2", "mfm", "om", "out")),
+    ("specs/two_outputs.toml", 6, 4, ("in", "mfm_1", "mfm", "om_1", "om", "wm_in", "wm", "sum",
+                                      "out")),
+    ("specs/sparse_3in.toml", 8, 5, ("mfm", "om", "wm", "out")),
+])
+def test_all_untouched_hardware_equals_none_golden(spec, n, t, stages):
+    """The --tunable all core in amaranth.sim, its slave idle: the none golden model."""
+    from hdl_gen.general import GeneralTSFIM
+
+    system, divider = _system(spec, n, t)
+    plan = tunable_plan(system, tunable_formats(system, "all"))
+    top = GeneralTSFIM(plan=plan, stages=stages or ("out",), divider=divider)
+    assert top.regbank.switch_interval == top.latency
+    ramps = sum(1 for i, j in {(i, j) for r in plan.rules for i, j, _ in r.antecedents}
+                for sp in plan.inputs[i].mfs[j].sides if sp.lo != sp.hi)
+    fm = plan.tunable
+    # the consequents core's multipliers, then one delta·k per ramp side
+    assert top.multipliers == len(top.multiplier_widths)
+    assert top.multiplier_widths[-ramps:] == tuple(
+        (sp.delta.width, fm.k_width) for i, j in sorted(
+            {(i, j) for r in plan.rules for i, j, _ in r.antecedents})
+        for sp in plan.inputs[i].mfs[j].sides if sp.lo != sp.hi)
+    x = _raw(system, 150, seed=3)
+    want = evaluate(make_general_plan(system), x, divider=divider)["vd"]
+    np.testing.assert_array_equal(_simulate(top, x), want)
+
+
+def test_all_placed_untouched_equals_none_golden():
+    """--tunable all placed for 100 MHz on ECP5: the slope products are steps the placer
+    sees; the untouched core equals the none golden."""
+    from hdl_gen.general import GeneralTSFIM
+    from hdl_gen.generate import _placement
+
+    system, divider = _system(None, 8, 4)
+    plan = tunable_plan(system, tunable_formats(system, "all"))
+    placement = _placement(plan, None, "all", "ecp5", 100.0, divider)
+    top = GeneralTSFIM(plan=plan, stages=placement.stages, divider=divider, target="ecp5",
+                       reset="control")
+    assert top.latency > 8 and top.regbank.switch_interval == top.latency
+    x = _raw(system, 80, seed=4)
+    want = evaluate(make_general_plan(system), x, divider=divider)["vd"]
+    np.testing.assert_array_equal(_simulate(top, x), want)
+
+
+def test_all_golden_eval_and_regmap_for_design(tmp_path):
+    """golden eval --spec B --for and hdl_gen regmap --for a --tunable all core, B with moved
+    breakpoints: B in the core's formats; the image holds B's breakpoints and slopes."""
+    from golden.general.spec_toml import to_toml
+    from golden.general.tunable import core_plan
+    from hdl_gen.tunable import image
+    from tb.tunable import variant
+
+    res = _generate(tmp_path, "--design", "tsfimm", "--spec",
+                    str(REPO_ROOT / "specs/sparse_3in.toml"), "--n", "8", "--t", "5",
+                    "--tunable", "all", "--name", "core")
+    assert res.returncode == 0, res.stderr
+    meta = json.loads((tmp_path / "core.json").read_text())
+    assert meta["tunable"]["kind"] == "all" and meta["tunable"]["formats"]["m"] == 12
+    system_a, _ = _system("specs/sparse_3in.toml", 8, 5)
+    system_b = variant(system_a, 3, mfs=True)
+    (tmp_path / "b.toml").write_text(to_toml(system_b))
+    plan_b = core_plan(meta, system_b)
+    x = _raw(system_a, 200, seed=9)
+    names = [inp.name for inp in system_a.inputs]
+    phys = [[ip.scale.center + ip.scale.scale * v / (1 << 8) for v, ip in zip(row, plan_b.inputs)]
+            for row in x.tolist()]
+    (tmp_path / "in.csv").write_text(",".join(names) + "\n" + "".join(
+        ",".join(repr(v) for v in row) + "\n" for row in phys))
+    res = _golden_eval("--spec", str(tmp_path / "b.toml"), "--for", str(tmp_path / "core.json"),
+                       "--in", str(tmp_path / "in.csv"), "--out", "-")
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.strip().splitlines()
+    header = lines[0].split(",")
+    cols = [header.index(f"{o.name}_int") for o in system_a.outputs]
+    got = np.array([[int(line.split(",")[c]) for c in cols] for line in lines[1:]])
+    xcols = [header.index(f"{nm}_int") for nm in names]
+    x = np.array([[int(line.split(",")[c]) for c in xcols] for line in lines[1:]])
+    want = evaluate(plan_b, x, divider="fixed")["vd"]
+    np.testing.assert_array_equal(got, want)
+    assert (want != evaluate(core_plan(meta, system_a), x)["vd"]).any()
+    res = subprocess.run([sys.executable, "-m", "hdl_gen", "regmap", "--for",
+                          str(tmp_path / "core.json"), "--spec", str(tmp_path / "b.toml"), "-o",
+                          str(tmp_path / "image.json")], capture_output=True, text=True,
+                         cwd=REPO_ROOT)
+    assert res.returncode == 0, res.stderr
+    img = json.loads((tmp_path / "image.json").read_text())
+    want_img = image(meta, plan_b)
+    assert [(w["addr"], w["data"]) for w in img["writes"]] == want_img
+    words = dict(want_img[:-1])
+    value = {}
+    for r in meta["regmap"]["registers"]:         # a field's words, low word first
+        got, n = value.get(r["field"], (0, 0))
+        value[r["field"]] = (got | words[r["addr"]] << (32 * n), n + 1)
+    p = plan_b.inputs[1].mfs[1].points[1]
+    assert p < 0 and value["i1_m1_p1"][0] == p & ((1 << (2 * 5 + 1)) - 1)
+    assert value["i1_m1_k_rise"] == (plan_b.inputs[1].mfs[1].sides[0].k, 2)
 
 
 def test_sidecar_and_rdl(tmp_path):

@@ -309,6 +309,28 @@ def _sides(kind, pts):
     return (("rise", pts[0], pts[1]), ("fall", pts[2], pts[3]))
 
 
+def _tun_ramp(direction, lo, hi, tunable, *, x: Q, mu: Q) -> RampPlan:
+    """A ramp of a ``--tunable all`` core: g = the core's G (the largest any breakpoints
+    need, so rhu(delta·k, G) is the exact ramp rounded half up, as golden.plan._ramp's), k =
+    ceil(2^(M+T-F+G) / w) (the slope field's value), and the formats of delta and of the
+    product sized for any breakpoint field and any slope field."""
+    n, t, f, g = tunable.n, tunable.t, tunable.f, tunable.g
+    fm = mu.frac_bits
+    k = -((-1 << (fm + t - f + g)) // (hi - lo))
+    plo, phi = tunable.point_range
+    if direction == "fall":
+        dmin = plo * (1 << (f - t)) - x.max_int * (1 << (f - n))
+        dmax = phi * (1 << (f - t)) - x.min_int * (1 << (f - n))
+    else:
+        dmin = x.min_int * (1 << (f - n)) - phi * (1 << (f - t))
+        dmax = x.max_int * (1 << (f - n)) - plo * (1 << (f - t))
+    delta = Q.for_range(dmin, dmax, f, signed=True)
+    kmax = tunable.k_max
+    product = Q.for_range(min(0, dmin * kmax), max(0, dmax * kmax), fm + g, signed=True)
+    rounded = Q(product.width - g + 1 - fm, fm, True)
+    return RampPlan(direction, lo, hi, k, g, delta, product, mu, rounded)
+
+
 def _mu_bits(sides, *, n, t, f, guard) -> int:
     ramps = [s for s in sides if s[1] != s[2]]
     for fm in range(n, n + guard):
@@ -379,6 +401,9 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
     # samples are never exact, so smooth MFs take all of them (docs/numerics.md §2.1). Weights and
     # products do not widen M: they are exact at So bits (§3)
     m = _mu_bits(all_sides, n=n, t=t, f=f, guard=mu_guard)
+    tun_mf = tunable is not None and tunable.m is not None
+    if tun_mf:                      # --tunable all: any breakpoints, so any ramp
+        m = tunable.m
     if smooth_mfs:                  # tables are never exact: their samples take the guard bits
         m = n + mu_guard
     mu = Q(1, m, False)
@@ -395,6 +420,8 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
             for d, lo, hi in _sides(mf.kind, points[i, j]):
                 if lo == hi:
                     sides.append(StepPlan(d, lo, hi, mu))
+                elif tun_mf:
+                    sides.append(_tun_ramp(d, lo, hi, tunable, x=x, mu=mu))
                 else:
                     sides.append(_ramp(d, lo, hi, n=n, t=t, f=f, x=x, mu=mu))
             mfs.append(GeneralMFPlan(mf.kind, mf.name, points[i, j], tuple(sides)))

@@ -31,13 +31,18 @@ from fractions import Fraction
 from ..plan import COEF_GUARD_BITS, MU_GUARD_BITS
 from .scaling import Scale, output_scales
 
-__all__ = ["TUNABLE", "BUILT", "TunableFormats", "tunable_formats", "tunable_plan", "structure",
+__all__ = ["TUNABLE", "BUILT", "SIDE_POINTS", "mf_used", "mf_field", "TunableFormats", "tunable_formats", "tunable_plan", "structure",
            "structure_violation", "field_names", "core_formats", "core_plan"]
 
 #: The values of ``--tunable``.
 TUNABLE = ("none", "consequents", "all")
 #: The values built so far.
-BUILT = ("none", "consequents")
+BUILT = ("none", "consequents", "all")
+
+#: The breakpoints of each side of a piecewise MF: ``(lo point, hi point)`` per side, in the
+#: order of ``golden.general.plan._sides``.
+SIDE_POINTS = {"rt": ((0, 1),), "lt": ((0, 1),), "tri": ((0, 1), (1, 2)),
+               "trap": ((0, 1), (2, 3))}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -51,6 +56,35 @@ class TunableFormats:
     coef_int: int        #: E: a coefficient field holds [-2^E, 2^E) output units
     w_bits: int          #: Mw: fractional bits of every weight field
     out_scales: tuple    #: the core's output scales (golden.general.scaling.Scale)
+    #: ``all``: M, the fractional bits of every degree (N + MU_GUARD_BITS: any breakpoint)
+    m: int | None = None
+    #: ``all``: G, the right shift after every ramp's slope product (the largest g any pair
+    #: of breakpoints of the format [s(2T+1).T] needs: then rhu(delta·k, G) is the exact ramp)
+    g: int | None = None
+
+    @property
+    def f(self) -> int:
+        return max(self.n, self.t)
+
+    @property
+    def point_width(self) -> int:
+        """Bits of a breakpoint field (signed, units 2^-T: [s(2T+1).T])."""
+        return 2 * self.t + 1
+
+    @property
+    def point_range(self) -> tuple:
+        top = 1 << (2 * self.t)
+        return -top, top - 1
+
+    @property
+    def k_max(self) -> int:
+        """The largest slope k = ceil(2^(M+T-F+G) / w) (w = 1)."""
+        return 1 << (self.m + self.t - self.f + self.g)
+
+    @property
+    def k_width(self) -> int:
+        """Bits of a slope field (unsigned)."""
+        return self.k_max.bit_length()
 
     @property
     def coef_width(self) -> int:
@@ -85,7 +119,10 @@ class TunableFormats:
         return {"kind": self.kind, "n": self.n, "t": self.t, "cf": self.cf,
                 "coef_int": self.coef_int, "coef_bits": self.coef_width,
                 "w_bits": self.w_bits, "weight_bits": self.weight_width,
-                "out_scales": [[s.center, s.scale] for s in self.out_scales]}
+                "out_scales": [[s.center, s.scale] for s in self.out_scales]} | (
+                    {} if self.m is None else {"m": self.m, "g": self.g,
+                                               "point_bits": self.point_width,
+                                               "k_bits": self.k_width})
 
     @classmethod
     def from_dict(cls, d: dict) -> "TunableFormats":
@@ -93,7 +130,9 @@ class TunableFormats:
         try:
             return cls(kind=str(d["kind"]), n=int(d["n"]), t=int(d["t"]), cf=int(d["cf"]),
                        coef_int=int(d["coef_int"]), w_bits=int(d["w_bits"]),
-                       out_scales=tuple(Scale(float(c), float(s)) for c, s in d["out_scales"]))
+                       out_scales=tuple(Scale(float(c), float(s)) for c, s in d["out_scales"]),
+                       m=None if d.get("m") is None else int(d["m"]),
+                       g=None if d.get("g") is None else int(d["g"]))
         except (KeyError, TypeError, ValueError) as exc:
             raise ValueError(f"tunable.formats: not the generator's formats ({exc})") from None
 
@@ -111,10 +150,22 @@ def tunable_formats(system, kind: str = "consequents") -> TunableFormats:
     """The formats of a core generated from ``system`` with ``--tunable kind``."""
     from .plan import make_general_plan
 
-    if kind != "consequents":
+    if kind not in BUILT[1:]:
         raise ValueError(f"tunable must be one of {', '.join(BUILT[1:])} for these formats, "
                          f"not {kind!r}")
     n = system.n
+    m = g = None
+    if kind == "all":
+        for inp in system.inputs:
+            for mf in inp.mfs:
+                if not mf.piecewise:
+                    raise ValueError(f"--tunable all: input {inp.name!r}, MF {mf.name!r} is "
+                                     f"{mf.kind}, a smooth MF (a table): its table is not "
+                                     f"tunable yet; piecewise MFs (rt, lt, tri, trap) are")
+        t, f = system.t, max(n, system.t)
+        m = n + MU_GUARD_BITS
+        # the widest ramp: w = hi - lo < 2^(2T+1) (golden.plan._ramp's g for bitlen(w) = 2T+1)
+        g = f - t + 2 * (2 * t + 1) + 1
     base = make_general_plan(system)
     big = Fraction(0)
     for op in base.outputs:
@@ -124,7 +175,8 @@ def tunable_formats(system, kind: str = "consequents") -> TunableFormats:
     # E >= 1 with every value in [-2^(E-1), 2^(E-1)]
     e = max(1, _log2_ceil(big) + 1) if big else 1
     return TunableFormats(kind=kind, n=n, t=system.t, cf=n + COEF_GUARD_BITS, coef_int=e,
-                          w_bits=n + MU_GUARD_BITS, out_scales=tuple(output_scales(system)))
+                          w_bits=n + MU_GUARD_BITS, out_scales=tuple(output_scales(system)),
+                          m=m, g=g)
 
 
 def tunable_plan(system, formats: TunableFormats):
@@ -152,6 +204,9 @@ def structure(plan) -> dict:
         for mf, smf in zip(ip.mfs, inp.mfs):
             if mf.table is not None:
                 mfs.append([mf.kind, [float(p) for p in smf.params]])
+            elif plan.tunable is not None and plan.tunable.kind == "all":
+                # the breakpoints are fields; the kind and its vertical edges stay
+                mfs.append([mf.kind, ["step" if s.lo == s.hi else "ramp" for s in mf.sides]])
             else:
                 mfs.append([mf.kind, list(mf.points)])
         inputs.append({"center": ip.scale.center, "scale": ip.scale.scale, "mfs": mfs})
@@ -180,6 +235,10 @@ def structure_violation(core: dict, plan) -> str | None:
             return f"input {i} has {len(b['mfs'])} MF(s); the core's has {len(a['mfs'])}"
         for j, (ma, mb) in enumerate(zip(a["mfs"], b["mfs"])):
             if list(ma) != list(mb):
+                if mb[1] and isinstance(mb[1][0], str):
+                    return (f"input {i}, MF {j}: a {mb[0]} with sides {mb[1]} (ramp or "
+                            f"vertical step) differs from the core's {ma[0]} with {ma[1]} "
+                            f"(--tunable all keeps the MF kinds and their vertical edges)")
                 return (f"input {i}, MF {j}: {mb[0]} {mb[1]} differs from the core's "
                         f"{ma[0]} {ma[1]} (--tunable consequents keeps the MFs)")
     if len(core["rules"]) != len(mine["rules"]):
@@ -202,11 +261,21 @@ def field_names(plan) -> list:
     ``r<r>_a<i>`` and constant ``r<r>_c`` (``r<r>_o<o>_a<i>``, ``r<r>_o<o>_c`` with several
     outputs); ``kind`` ``w``, ``a`` or ``c``."""
     several = len(plan.outputs) > 1
+    out = []
+    if plan.tunable is not None and plan.tunable.kind == "all":
+        # per MF some rule reads: its breakpoints i<i>_m<j>_p<q>, then per ramp side its
+        # slope i<i>_m<j>_k_rise / _k_fall (kind "p" / "k"; ``input`` holds (i, j, q) or
+        # (i, j, side))
+        for i, j in mf_used(plan):
+            mf = plan.inputs[i].mfs[j]
+            out += [(f"i{i}_m{j}_p{q}", "p", None, None, (i, j, q))
+                    for q in range(len(mf.points))]
+            out += [(f"i{i}_m{j}_k_{s.direction}", "k", None, None, (i, j, e))
+                    for e, s in enumerate(mf.sides) if s.lo != s.hi]
     drives = {}
     for o, op in enumerate(plan.outputs):
         for r in op.rules:
             drives.setdefault(r, []).append(o)
-    out = []
     for r in range(len(plan.rules)):
         out.append((f"r{r}_w", "w", r, None, None))
         for o in drives.get(r, ()):
@@ -214,6 +283,21 @@ def field_names(plan) -> list:
             out += [(f"{pre}_a{i}", "a", r, o, i) for i in range(plan.k)]
             out.append((f"{pre}_c", "c", r, o, None))
     return out
+
+
+def mf_used(plan) -> list:
+    """``[(input, mf), ...]``, increasing: the MFs some rule reads."""
+    return sorted({(i, j) for r in plan.rules for i, j, _ in r.antecedents})
+
+
+def mf_field(plan, i, j, side) -> tuple:
+    """``(lo, hi, k)`` field names of side ``side`` (its index in ``mf.sides``) of MF j of
+    input i in a ``--tunable all`` core (``k`` None for a vertical edge)."""
+    mf = plan.inputs[i].mfs[j]
+    lo, hi = SIDE_POINTS[mf.kind][side]
+    sp = mf.sides[side]
+    return (f"i{i}_m{j}_p{lo}", f"i{i}_m{j}_p{hi}",
+            None if sp.lo == sp.hi else f"i{i}_m{j}_k_{sp.direction}")
 
 
 def core_formats(meta: dict, where: str = "DESIGN.json") -> TunableFormats:

@@ -1,4 +1,4 @@
-"""The bench of a retunable core (``--tunable consequents``, docs/tunable.md).
+"""The bench of a retunable core (``--tunable consequents`` or ``all``, docs/tunable.md).
 
 :func:`variant` makes a controller B of the structure of A (other consequents and weights);
 :func:`image` is the list of AXI4-Lite writes that loads B's fields into a core generated
@@ -17,10 +17,47 @@ import numpy as np
 __all__ = ["variant", "image", "make_case"]
 
 
-def variant(system, seed: int):
+def moved_mfs(system, rng):
+    """The inputs of ``system`` with every piecewise MF's breakpoints moved on the 2^-T grid
+    (after the input's scaling): the MF shifted by up to 3 steps and each distinct point by
+    up to 2 more, distinct points kept distinct and in order, equal ones (vertical edges)
+    equal, every point inside the breakpoint format (|P| < 2^(2T)): a controller of the
+    structure that ``--tunable all`` keeps."""
+    from golden.general.scaling import input_scale
+
+    t = system.t
+    lim = (1 << (2 * t)) - 1
+    inputs = []
+    for inp in system.inputs:
+        sc = input_scale(inp, system.n)
+        mfs = []
+        for mf in inp.mfs:
+            if not mf.piecewise:
+                mfs.append(mf)
+                continue
+            units = [int(sc.units(p, t)) for p in mf.params]
+            distinct = sorted(set(units))
+            shift = int(rng.integers(-3, 4))
+            new, prev = {}, None
+            for u in distinct:
+                v = min(max(u + shift + int(rng.integers(-2, 3)), -lim), lim)
+                if prev is not None and v <= prev:
+                    v = prev + 1
+                new[u] = prev = v
+            if prev > lim:          # pushed past the top: slide the MF down
+                over = prev - lim
+                new = {u: v - over for u, v in new.items()}
+            params = tuple(sc.center + sc.scale * new[u] / (1 << t) for u in units)
+            mfs.append(dataclasses.replace(mf, params=params))
+        inputs.append(dataclasses.replace(inp, mfs=tuple(mfs)))
+    return tuple(inputs)
+
+
+def variant(system, seed: int, mfs: bool = False):
     """A controller of ``system``'s structure (its ports' scales too): in the output's units
     per input unit (docs/numerics.md §4) every coefficient drawn in [-0.4, 0.4] and every
-    constant in [-0.5, 0.5], on a 2^-6 grid; every weight in (0, 1] on a 2^-8 grid."""
+    constant in [-0.5, 0.5], on a 2^-6 grid; every weight in (0, 1] on a 2^-8 grid; with
+    ``mfs`` (for ``--tunable all``) the breakpoints moved too (:func:`moved_mfs`)."""
     from golden.general.scaling import input_scale, output_scales
 
     rng = np.random.default_rng(seed)
@@ -42,6 +79,8 @@ def variant(system, seed: int):
             cons.append(tuple(a) + (const,))
         rules.append(dataclasses.replace(r, consequents=tuple(cons),
                                          weight=float(rng.integers(1, 257)) / 256))
+    if mfs:
+        return dataclasses.replace(system, rules=tuple(rules), inputs=moved_mfs(system, rng))
     return dataclasses.replace(system, rules=tuple(rules))
 
 
@@ -57,18 +96,24 @@ def make_case(meta: dict, system_a, system_b, *, samples: int, seed: int) -> dic
     ``b`` (samples × outputs, the golden outputs of A and of B), ``writes`` (B's image),
     ``ports`` (input and output port names)."""
     from golden.general.model import evaluate
-    from golden.general.tunable import TunableFormats, tunable_plan
+    from golden.general.tunable import core_formats, core_plan
 
-    fm = TunableFormats.from_dict(meta["tunable"]["formats"])
+    fm = core_formats(meta)
     divider = meta["general"].get("divider") or "fixed"
-    plan_a, plan_b = tunable_plan(system_a, fm), tunable_plan(system_b, fm)
+    plan_a, plan_b = core_plan(meta, system_a), core_plan(meta, system_b)
     rng = np.random.default_rng(seed)
     x = rng.integers(-(1 << fm.n), 1 << fm.n, size=(samples, system_a.k))
     ga = evaluate(plan_a, x, divider=divider)["vd"]
     gb = evaluate(plan_b, x, divider=divider)["vd"]
     outs = [p["name"] for p in meta["ports"]
             if p["direction"] == "out" and p["name"].startswith("vd")]
-    return {"x": x.tolist(), "a": ga.tolist(), "b": gb.tolist(),
+    writes = image(meta, plan_b)
+    # the first word read back: its field bits, sign-extended for a signed field's top word
+    reg = next(r for r in meta["regmap"]["registers"] if r["addr"] == writes[0][0])
+    back = writes[0][1] & ((1 << reg["bits"]) - 1)
+    if reg["signed"] and reg["bits"] < 32 and back >> (reg["bits"] - 1):
+        back |= 0xFFFFFFFF & ~((1 << reg["bits"]) - 1)
+    return {"x": x.tolist(), "a": ga.tolist(), "b": gb.tolist(), "readback": back,
             "writes": image(meta, plan_b), "writes_a": image(meta, plan_a),
             "inputs": [f"x{i}" for i in range(system_a.k)],
             "outputs": outs, "latency": meta["latency"],

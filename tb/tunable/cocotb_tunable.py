@@ -82,7 +82,7 @@ async def commit_mid_stream(dut):
         state["committed"] = True
         addr, data = case["writes"][0]
         resp = await master.read(addr, 4)
-        state["readback"] = (int.from_bytes(resp.data, "little"), data)
+        state["readback"] = (int.from_bytes(resp.data, "little"), case.get("readback", data))
         state["done"] = True
 
     cocotb.start_soon(writer())

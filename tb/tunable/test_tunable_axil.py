@@ -1,6 +1,7 @@
 """pytest launcher of the retunable-core bench (:mod:`tb.tunable.cocotb_tunable`) on Icarus.
 
-A core generated from controller A with ``--tunable consequents`` streams a sample in every
+A core generated from controller A with ``--tunable consequents`` (or ``all``: B's breakpoints
+and slopes moved too) streams a sample in every
 cycle while a cocotbext-axi master loads controller B (:func:`tb.tunable.variant`, the same
 structure) and commits; every output must equal golden A up to the commit's B-handshake edge
 and golden B after it. The mutant that reads the active bank for every sample (also those in
@@ -24,14 +25,39 @@ CASES = {
     "two_outputs_fine": (dict(spec=str(REPO_ROOT / "specs/two_outputs.toml"), n=6, t=4,
                               stages=("in", "mfm_1", "mfm", "om_1", "om", "wm_in", "wm", "t1",
                                       "sum", "d3", "out")), 300, 10),
+    # --tunable all: B's breakpoints (and slopes) moved too
+    "paper_p_all": (dict(arch="pipeline", n=8, t=4, tunable="all"), 1500, 15),
+    "two_outputs_fine_all": (dict(spec=str(REPO_ROOT / "specs/two_outputs.toml"), n=6, t=4,
+                                  stages=("in", "mfm_1", "mfm_2", "mfm", "om_1", "om", "wm_in",
+                                          "wm", "t1", "sum", "d3", "out"), tunable="all"),
+                             300, 10),
+    # vertical edges (trap (0, 0, 2, 4)): B moves them, still vertical
+    "sparse_3in_all": (dict(spec=str(REPO_ROOT / "specs/sparse_3in.toml"), n=8, t=5,
+                            stages=("in", "mfm", "om", "wm", "sum", "out"), tunable="all"),
+                       900, 10),
 }
 
 
 def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None):
     kw, default, start = CASES[case]
+    kw = dict(kw)
+    kind = kw.pop("tunable", "consequents")
     samples = samples or default
     name = f"tun_{case}" + ("" if select == "bank" else f"_{select}")
-    if select != "bank":
+    if select == "active_mf":
+        # the mutant that reads the active bank for the MF fields alone (breakpoints and
+        # slopes, i<i>_m<j>_*), the consequents and weights as the contract says
+        from hdl_gen import tunable as tun
+
+        get = tun.Params.get
+
+        def mf_active(self, field):
+            if field.startswith("i"):
+                return getattr(self.bank, f"active_{field}")
+            return get(self, field)
+
+        monkeypatch.setattr(tun.Params, "get", mf_active)
+    elif select != "bank":
         from hdl_gen import tunable
 
         init = tunable.Params.__init__
@@ -40,9 +66,9 @@ def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None
             init(self, bank, select)
 
         monkeypatch.setattr(tunable.Params, "__init__", forced)
-    gen = hdl_build("tsfimm", tunable="consequents", name=name, **kw)
+    gen = hdl_build("tsfimm", tunable=kind, name=name, **kw)
     system_a = load_controller(kw.get("spec"), n=kw["n"], t=kw["t"]).system
-    system_b = variant(system_a, 11)
+    system_b = variant(system_a, 11, mfs=kind == "all")
     build_dir = SIM_BUILD / f"tunable_{name}_icarus"
     handle = build(Design(gen.name, gen.simulation_verilog, gen.meta), sim="icarus",
                    build_dir=build_dir)
@@ -81,6 +107,14 @@ def test_mutant_active_for_samples_in_flight_fails(monkeypatch):
     """The core that reads the active bank for every sample (not previous_* for those in
     flight across the switch) must fail: its in-flight samples mix A's and B's parameters."""
     result = _bench("paper_p", select="active", monkeypatch=monkeypatch)
+    assert result.tests and all(v and "mismatching samples" in v
+                                for v in result.tests.values()), result.tests
+
+
+def test_mutant_active_mf_fields_fails(monkeypatch):
+    """--tunable all: the core that reads the active bank for its breakpoints and slopes (the
+    MFM stage of the samples in flight at the switch) must fail."""
+    result = _bench("paper_p_all", select="active_mf", monkeypatch=monkeypatch)
     assert result.tests and all(v and "mismatching samples" in v
                                 for v in result.tests.values()), result.tests
 
