@@ -246,3 +246,18 @@ def test_tunable_untouched_equals_none(extra):
                             "--samples", "30000", "--gaps", "--seed", "4"])
     assert record["samples"] == 30000
     assert record["mismatches"] == 0, first[0].describe()
+
+
+@pytest.mark.parametrize("extra", [
+    ["--arch", "pipeline", "--n", "8", "--t", "4"],
+    ["--fis", str(REPO_ROOT / "tests/data/ctl_2in1out.fis"), "--n", "10", "--t", "6",
+     "--arch", "oneshot"],
+    ["--arch", "pipeline", "--n", "8", "--t", "4", "--fmax", "100", "--target", "ecp5"],
+])
+def test_tunable_all_untouched_equals_none(extra):
+    """``--tunable all`` (the MFs' breakpoints and slopes in registers too), its slave idle:
+    the none machine's golden outputs, bit for bit, at every cycle."""
+    record, first = _check(["--design", "tsfimm", "--tunable", "all", *extra,
+                            "--samples", "30000", "--gaps", "--seed", "4"])
+    assert record["samples"] == 30000
+    assert record["mismatches"] == 0, first[0].describe()

@@ -305,6 +305,14 @@ def test_all_golden_eval_and_regmap_for_design(tmp_path):
     assert res.returncode == 0, res.stderr
     meta = json.loads((tmp_path / "core.json").read_text())
     assert meta["tunable"]["kind"] == "all" and meta["tunable"]["formats"]["m"] == 12
+    from hdl_gen.regmap import Field, layout, rdl_available
+
+    fields = [Field(f["name"], f["width"], f["signed"], f["init"])
+              for f in meta["tunable"]["fields"]]
+    assert layout(fields).to_dict() == meta["regmap"] and fields[0].name == "i0_m0_p0"
+    if rdl_available():
+        root = layout(fields).compile_rdl("core")
+        assert len(list(root.top.registers())) == len(meta["regmap"]["registers"]) + 1
     system_a, _ = _system("specs/sparse_3in.toml", 8, 5)
     system_b = variant(system_a, 3, mfs=True)
     (tmp_path / "b.toml").write_text(to_toml(system_b))

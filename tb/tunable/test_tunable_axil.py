@@ -27,6 +27,8 @@ CASES = {
                                       "sum", "d3", "out")), 300, 10),
     # --tunable all: B's breakpoints (and slopes) moved too
     "paper_p_all": (dict(arch="pipeline", n=8, t=4, tunable="all"), 1500, 15),
+    "paper_p100ecp5_all": (dict(arch="pipeline", n=8, t=4, fmax=100.0, target="ecp5",
+                                tunable="all"), 1500, 15),
     "two_outputs_fine_all": (dict(spec=str(REPO_ROOT / "specs/two_outputs.toml"), n=6, t=4,
                                   stages=("in", "mfm_1", "mfm_2", "mfm", "om_1", "om", "wm_in",
                                           "wm", "t1", "sum", "d3", "out"), tunable="all"),
