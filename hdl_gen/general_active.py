@@ -112,10 +112,6 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
         members, self._out_ports = general_signature(view)
         # a retunable core (docs/tunable.md): its weights and consequents in a register bank
         # on AXI4-Lite
-        if plan.tunable is not None and plan.tunable.m is not None:
-            from .generate import ACTIVE_ALL_REFUSAL
-
-            raise ValueError(ACTIVE_ALL_REFUSAL)
         from .tunable import attach_bank
 
         self._bank, self._params = attach_bank(plan, members, len(self._stages), select)
@@ -237,6 +233,12 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
                     out += [(fm.coef_width, view.n + 1)] * view.k
                     out.append((bits_for_range(0, self._o_max(cell), signed=False),
                                 bits_for_range(zl, zh, signed=True)))
+            if fm.m is not None:
+                # --tunable all: delta·k per ramp side of every MF of the grid inputs
+                out += [(sp.delta.width, fm.k_width)
+                        for i, f in zip(self._grid.inputs, self._grid.counts)
+                        for j in range(f) for sp in view.mfs[i][j].ramps
+                        if sp.lo != sp.hi]
             return tuple(out)
         for o in range(len(view.outputs)):
             for cell in range(len(self._cells)):

@@ -996,6 +996,33 @@ def _carrying(lane, prefix) -> _Lane:
     return out
 
 
+def _mu_segments(view) -> bool:
+    """The active machine finds its segments from the degrees (``--tunable all``: the
+    breakpoints are fields, the bounds of :func:`_seg_lane` are not constants)."""
+    return view.tunable is not None and view.tunable.m is not None
+
+
+def _segments_from_degrees(m, top, mus) -> dict:
+    """``{"seg{g}"}``: per grid input g of three MFs or more, j = min(the first MF with a
+    non-zero degree, F - 2) (F - 2 when none is non-zero): under the active-rule
+    precondition every non-zero MF at x is then MF j or j + 1 (the first non-zero one is j,
+    or, when it is the last MF, j + 1). A priority encoder on the degrees, at the start of
+    OM (the loaded controller's precondition is checked by golden eval/regmap --for)."""
+    grid = top.grid
+    out = {}
+    for g, b in enumerate(top._seg_bits):
+        if not b:
+            continue
+        i, f = grid.inputs[g], grid.counts[g]
+        seg = Signal(range(f - 1), name=f"seg{g}")
+        value = Const(f - 2, seg.shape())
+        for j in reversed(range(f - 1)):
+            value = Mux(mus[f"m{i}_{j}"] != 0, j, value)
+        m.d.comb += seg.eq(value)
+        out[f"seg{g}"] = seg
+    return out
+
+
 def _seg_lane(top, g) -> _Lane:
     """The segment finder of grid input g: state ``{"x"}`` in, ``{"seg"}`` out. With the bounds
     in ascending order (the pair of the highest bound x reaches): the comparisons side by side
@@ -1357,8 +1384,9 @@ def active_machine(top, params=None) -> _Machine:
     view, grid = top.view, top.grid
     tunable = view.tunable is not None
     used = [(i, j) for i, f in zip(grid.inputs, grid.counts) for j in range(f)]
-    mfm = [_mf_lane(view, i, j) for i, j in used]
-    mfm += [_seg_lane(top, g) for g, b in enumerate(top._seg_bits) if b]
+    mfm = [_mf_lane(view, i, j, params) for i, j in used]
+    if not _mu_segments(view):
+        mfm += [_seg_lane(top, g) for g, b in enumerate(top._seg_bits) if b]
     keys = sorted({tuple(c.aq) for out in view.outputs for c in out.consequents if any(c.aq)})
     if not tunable:
         mfm += [_consequent_lane(view, key, None) for key in keys]
@@ -1375,6 +1403,14 @@ def active_machine(top, params=None) -> _Machine:
                 products.append(_Product(o, c, f"z{o}_c{c}", "mul", top._o_max(c), zl, zh))
             else:
                 products.append(_Product(o, c, "", "z", top._o_max(c), const, const))
+    if _mu_segments(view) and any(top._seg_bits):
+        # the priority encoder of _segments_from_degrees in front of every OM lane: the
+        # degrees' non-zero tests, then the chain of F - 1 multiplexers
+        enc = (("add", view.m + 1), ("lut", max(grid.counts) - 1))
+        for lane in om:
+            if lane.steps:
+                cost, build = lane.steps[0]
+                lane.steps[0] = (enc + tuple(cost), build)
     return _Machine(view=view, mfm=tuple(mfm), om=tuple(om), products=tuple(products),
                     dens=(tuple(range(ncell)),), den_of=(0,) * len(view.outputs),
                     o_max={c: top._o_max(c) for c in range(ncell)})
@@ -1418,6 +1454,8 @@ def build_active_fine(m, top) -> None:
             got["m" + lane.name[2:]] = state["mu"]
     segs = {k: v for k, v in got.items() if k.startswith("seg")}
     mus = {k: v for k, v in got.items() if k[0] == "m"}
+    if _mu_segments(view):
+        segs = _segments_from_degrees(m, top, mus)
     lins = {k: v for k, v in got.items() if k.startswith("lin_")}
     states = [dict(mus, **segs) if lane.name[0] == "c" else dict(lins, **xs, **segs)
               for lane in mach.om]

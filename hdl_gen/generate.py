@@ -473,13 +473,6 @@ def _placement_meta(params, extra, placement, cplan=None):
         extra["placement"]["estimated_im_loop_ns"] = round(im_delay(cplan, placement.target), 3)
 
 
-#: Why ``--tunable all --rules active`` is refused (one line).
-ACTIVE_ALL_REFUSAL = ("--tunable all is not built with --rules active: the active machine's "
-                      "precondition (at most two overlapping MFs per input, the segments "
-                      "between breakpoints) holds for the generating spec's breakpoints, not "
-                      "for every value the host may load; use --rules all")
-
-
 def _check_tunable(tunable, **why_not) -> str:
     """``tunable`` (None: ``none``), refused in one line where it is not built: the keywords
     ``why_not`` name an option that excludes it (its value true)."""
@@ -515,8 +508,6 @@ def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target, tunable=N
     arch, stages = _arch_and_stages(arch, stages)
     placed = _check_fmax(arch, stages, fmax, target)
     tunable = _check_tunable(tunable)
-    if tunable == "all" and rules == "active":
-        raise ValueError(ACTIVE_ALL_REFUSAL)
     source = _source(spec, n, t)
     system = source.system
     divider = _check_divider((source,), divider)
@@ -563,7 +554,8 @@ def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target, tunable=N
         params["tunable"] = tunable
         bank = top.regbank
         extra["tunable"] = {
-            "kind": tunable, "switch_interval": bank.switch_interval,
+            "kind": tunable, "rule_set": rules or "all",
+            "switch_interval": bank.switch_interval,
             "formats": plan.tunable.to_dict(), "structure": structure(plan),
             "fields": [{"name": f.name, "width": f.width, "signed": f.signed, "init": f.init}
                        for f in bank.fields]}

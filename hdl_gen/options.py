@@ -179,7 +179,7 @@ def _options():
                     "AXI4-Lite slave (s_axil_*), rewritten and committed atomically while the "
                     "core runs, the formats the widest the structure allows (docs/tunable.md; "
                     "tsfimm with flat ports; all: also the breakpoints and slopes of the piecewise "
-                    "MFs, --rules all only)"}),
+                    "MFs)"}),
         Option("interface", ("--interface",), {
             "choices": INTERFACES, "default": None,
             "help": "ports of tsfimm/fuzzypi/fuzzypi3 (any system, v2 and imported too): "

@@ -182,7 +182,6 @@ def test_refusals(tmp_path, args, word):
 
 
 @pytest.mark.parametrize("args,word", [
-    (["--rules", "active"], "--rules active"),
     (["--fis", str(REPO_ROOT / "tests/data/imp_smooth3.fis")], "smooth MF"),
 ])
 def test_tunable_all_refusals(tmp_path, args, word):
@@ -274,21 +273,70 @@ def test_all_untouched_hardware_equals_none_golden(spec, n, t, stages):
     np.testing.assert_array_equal(_simulate(top, x), want)
 
 
-def test_all_placed_untouched_equals_none_golden():
-    """--tunable all placed for 100 MHz on ECP5: the slope products are steps the placer
-    sees; the untouched core equals the none golden."""
+@pytest.mark.parametrize("rules", ["all", "active"])
+def test_all_placed_untouched_equals_none_golden(rules):
+    """--tunable all placed for 100 MHz on ECP5: the slope products (and, active, the
+    priority encoder of the segments) are steps the placer sees; the untouched core equals
+    the none golden."""
     from hdl_gen.general import GeneralTSFIM
+    from hdl_gen.general_active import ActiveGeneralTSFIM
     from hdl_gen.generate import _placement
 
     system, divider = _system(None, 8, 4)
     plan = tunable_plan(system, tunable_formats(system, "all"))
-    placement = _placement(plan, None, "all", "ecp5", 100.0, divider)
-    top = GeneralTSFIM(plan=plan, stages=placement.stages, divider=divider, target="ecp5",
-                       reset="control")
+    placement = _placement(plan, None, rules, "ecp5", 100.0, divider)
+    cls = ActiveGeneralTSFIM if rules == "active" else GeneralTSFIM
+    top = cls(plan=plan, stages=placement.stages, divider=divider, target="ecp5",
+              reset="control")
     assert top.latency > 8 and top.regbank.switch_interval == top.latency
     x = _raw(system, 80, seed=4)
     want = evaluate(make_general_plan(system), x, divider=divider)["vd"]
     np.testing.assert_array_equal(_simulate(top, x), want)
+
+
+@pytest.mark.parametrize("spec,stages", [(None, ("out",)),
+                                         (None, ("in", "mfm", "om_1", "om", "wm", "sum", "out")),
+                                         ("specs/approx_1in.toml", ("in", "mfm", "om", "out"))])
+def test_active_all_untouched_equals_none_golden(spec, stages):
+    """--rules active --tunable all: the segments found from the degrees (a priority
+    encoder), not from constant bounds; the untouched core equals the none golden."""
+    from hdl_gen.general_active import ActiveGeneralTSFIM
+
+    system, divider = _system(spec, 8, 4)
+    plan = tunable_plan(system, tunable_formats(system, "all"))
+    top = ActiveGeneralTSFIM(plan=plan, stages=stages, divider=divider)
+    x = _raw(system, 120, seed=6)
+    want = evaluate(make_general_plan(system), x, divider=divider)["vd"]
+    np.testing.assert_array_equal(_simulate(top, x), want)
+
+
+def test_active_all_checks_the_loaded_precondition(tmp_path):
+    """golden eval --for / regmap --for an active-rule --tunable all core: a B whose moved
+    breakpoints make three MFs overlap is refused in one line (exit 2); a B whose points keep
+    their order is taken."""
+    from golden.general.spec_toml import to_toml
+    from golden.general.tunable import core_plan
+    from tb.tunable import variant
+
+    res = _generate(tmp_path, "--design", "tsfimm", "--rules", "active", "--n", "8", "--t",
+                    "4", "--tunable", "all", "--name", "core")
+    assert res.returncode == 0, res.stderr
+    meta = json.loads((tmp_path / "core.json").read_text())
+    assert meta["tunable"]["rule_set"] == "active"
+    system_a, _ = _system(None, 8, 4)
+    good, bad = variant(system_a, 1, mfs=True, ordered=True), variant(system_a, 1, mfs=True)
+    core_plan(meta, good)
+    with pytest.raises(ValueError, match="precondition"):
+        core_plan(meta, bad)
+    (tmp_path / "bad.toml").write_text(to_toml(bad))
+    (tmp_path / "good.toml").write_text(to_toml(good))
+    for spec, rc in (("good.toml", 0), ("bad.toml", 2)):
+        res = subprocess.run([sys.executable, "-m", "hdl_gen", "regmap", "--for",
+                              str(tmp_path / "core.json"), "--spec", str(tmp_path / spec)],
+                             capture_output=True, text=True, cwd=REPO_ROOT)
+        assert res.returncode == rc, res.stderr
+    assert "precondition" in res.stderr
+    assert len([ln for ln in res.stderr.splitlines() if "error:" in ln]) == 1
 
 
 def test_all_golden_eval_and_regmap_for_design(tmp_path):

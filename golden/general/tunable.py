@@ -306,7 +306,7 @@ def core_formats(meta: dict, where: str = "DESIGN.json") -> TunableFormats:
     tun = meta.get("tunable") if isinstance(meta, dict) else None
     if not isinstance(tun, dict) or "formats" not in tun or "structure" not in tun:
         raise ValueError(f"{where}: not a retunable core's JSON sidecar (no 'tunable' entry; "
-                         f"generate it with --tunable consequents)")
+                         f"generate it with --tunable consequents or all)")
     try:
         return TunableFormats.from_dict(tun["formats"])
     except ValueError as exc:
@@ -325,4 +325,12 @@ def core_plan(meta: dict, system, where: str = "DESIGN.json"):
     why = structure_violation(meta["tunable"]["structure"], plan)
     if why:
         raise ValueError(f"{where}: this controller's structure differs from the core's: {why}")
+    if meta["tunable"].get("rule_set") == "active" and fm.m is not None:
+        # --tunable all --rules active: the loaded breakpoints must keep the precondition
+        from .active import active_violation
+
+        why = active_violation(plan)
+        if why:
+            raise ValueError(f"{where}: this controller breaks the active-rule core's "
+                             f"precondition: {why}")
     return plan

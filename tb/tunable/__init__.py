@@ -17,12 +17,14 @@ import numpy as np
 __all__ = ["variant", "image", "make_case"]
 
 
-def moved_mfs(system, rng):
+def moved_mfs(system, rng, ordered: bool = False):
     """The inputs of ``system`` with every piecewise MF's breakpoints moved on the 2^-T grid
     (after the input's scaling): the MF shifted by up to 3 steps and each distinct point by
     up to 2 more, distinct points kept distinct and in order, equal ones (vertical edges)
     equal, every point inside the breakpoint format (|P| < 2^(2T)): a controller of the
-    structure that ``--tunable all`` keeps."""
+    structure that ``--tunable all`` keeps. ``ordered``: one increasing map of all the
+    breakpoints of each input instead (the order of every pair of points of the input, so
+    which MFs overlap where, is kept: the active-rule precondition still holds)."""
     from golden.general.scaling import input_scale
 
     t = system.t
@@ -31,11 +33,20 @@ def moved_mfs(system, rng):
     for inp in system.inputs:
         sc = input_scale(inp, system.n)
         mfs = []
+        shared = None
+        if ordered:
+            every = sorted({int(sc.units(p, t)) for mf in inp.mfs if mf.piecewise
+                            for p in mf.params})
+            shared = _increasing(every, rng, lim)
         for mf in inp.mfs:
             if not mf.piecewise:
                 mfs.append(mf)
                 continue
             units = [int(sc.units(p, t)) for p in mf.params]
+            if shared is not None:
+                params = tuple(sc.center + sc.scale * shared[u] / (1 << t) for u in units)
+                mfs.append(dataclasses.replace(mf, params=params))
+                continue
             distinct = sorted(set(units))
             shift = int(rng.integers(-3, 4))
             new, prev = {}, None
@@ -53,11 +64,27 @@ def moved_mfs(system, rng):
     return tuple(inputs)
 
 
-def variant(system, seed: int, mfs: bool = False):
+def _increasing(distinct, rng, lim) -> dict:
+    """A strictly increasing map of the increasing integers ``distinct`` into [-lim, lim]:
+    one shift of up to 3 and a move of up to 2 more each."""
+    shift = int(rng.integers(-3, 4))
+    new, prev = {}, None
+    for u in distinct:
+        v = min(max(u + shift + int(rng.integers(-2, 3)), -lim), lim)
+        if prev is not None and v <= prev:
+            v = prev + 1
+        new[u] = prev = v
+    if prev > lim:
+        new = {u: v - (prev - lim) for u, v in new.items()}
+    return new
+
+
+def variant(system, seed: int, mfs: bool = False, ordered: bool = False):
     """A controller of ``system``'s structure (its ports' scales too): in the output's units
     per input unit (docs/numerics.md §4) every coefficient drawn in [-0.4, 0.4] and every
     constant in [-0.5, 0.5], on a 2^-6 grid; every weight in (0, 1] on a 2^-8 grid; with
-    ``mfs`` (for ``--tunable all``) the breakpoints moved too (:func:`moved_mfs`)."""
+    ``mfs`` (for ``--tunable all``) the breakpoints moved too (:func:`moved_mfs`, ``ordered``
+    its order-keeping map, for the active-rule core)."""
     from golden.general.scaling import input_scale, output_scales
 
     rng = np.random.default_rng(seed)
@@ -80,7 +107,8 @@ def variant(system, seed: int, mfs: bool = False):
         rules.append(dataclasses.replace(r, consequents=tuple(cons),
                                          weight=float(rng.integers(1, 257)) / 256))
     if mfs:
-        return dataclasses.replace(system, rules=tuple(rules), inputs=moved_mfs(system, rng))
+        return dataclasses.replace(system, rules=tuple(rules),
+                                   inputs=moved_mfs(system, rng, ordered))
     return dataclasses.replace(system, rules=tuple(rules))
 
 

@@ -27,6 +27,8 @@ CASES = {
                                       "sum", "d3", "out")), 300, 10),
     # --tunable all: B's breakpoints (and slopes) moved too
     "paper_p_all": (dict(arch="pipeline", n=8, t=4, tunable="all"), 1500, 15),
+    "paper_active_p_all": (dict(arch="pipeline", n=8, t=4, rules="active", tunable="all"),
+                           1500, 15),
     "paper_p100ecp5_all": (dict(arch="pipeline", n=8, t=4, fmax=100.0, target="ecp5",
                                 tunable="all"), 1500, 15),
     "two_outputs_fine_all": (dict(spec=str(REPO_ROOT / "specs/two_outputs.toml"), n=6, t=4,
@@ -70,7 +72,7 @@ def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None
         monkeypatch.setattr(tunable.Params, "__init__", forced)
     gen = hdl_build("tsfimm", tunable=kind, name=name, **kw)
     system_a = load_controller(kw.get("spec"), n=kw["n"], t=kw["t"]).system
-    system_b = variant(system_a, 11, mfs=kind == "all")
+    system_b = variant(system_a, 11, mfs=kind == "all", ordered=kw.get("rules") == "active")
     build_dir = SIM_BUILD / f"tunable_{name}_icarus"
     handle = build(Design(gen.name, gen.simulation_verilog, gen.meta), sim="icarus",
                    build_dir=build_dir)
