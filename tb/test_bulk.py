@@ -253,6 +253,7 @@ def test_tunable_untouched_equals_none(extra):
     ["--fis", str(REPO_ROOT / "tests/data/ctl_2in1out.fis"), "--n", "10", "--t", "6",
      "--arch", "oneshot"],
     ["--arch", "pipeline", "--n", "8", "--t", "4", "--fmax", "100", "--target", "ecp5"],
+    ["--rules", "active", "--arch", "pipeline", "--n", "10", "--t", "6"],
 ])
 def test_tunable_all_untouched_equals_none(extra):
     """``--tunable all`` (the MFs' breakpoints and slopes in registers too), its slave idle:
