@@ -224,6 +224,65 @@ def _step_costs(lanes, d) -> list:
 
 # -- the machine's blocks as lanes ----------------------------------------------------------
 
+def _tun_ramp_side_steps(view, r, name, params, fields):
+    """Steps of one side of a piecewise MF in a ``--tunable all`` core: its breakpoints and
+    its slope are fields (``fields`` = (lo, hi, k) names, :func:`hdl_gen.tunable.mf_fields`)
+    read from the register bank; delta, then delta·k (a multiplier), rhu(·, G), sat."""
+    n, t = view.n, view.t
+    f = max(n, t)
+    one = view.one
+    lo_f, hi_f, k_f = fields
+    if r.lo == r.hi:
+        def edge(m, state):
+            mu = Signal(unsigned(one.bit_length()), name=f"{name}_edge")
+            xf = state["x"] << (f - n)
+            at = params.get(lo_f if r.direction == "rise" else hi_f) << (f - t)
+            cond = (xf >= at) if r.direction == "rise" else (xf <= at)
+            m.d.comb += mu.eq(Mux(cond, one, 0))
+            return {"v": mu}
+        return [((("add", f + 2 + 2 * t),), edge)]
+
+    def delta(m, state):
+        sig = Signal(r.delta.shape(), name=f"{name}_delta")
+        x_f = state["x"] << (f - n)
+        if r.direction == "fall":
+            m.d.comb += sig.eq((params.get(hi_f) << (f - t)) - x_f)
+        else:
+            m.d.comb += sig.eq(x_f - (params.get(lo_f) << (f - t)))
+        return {"v": sig}
+
+    def mul(m, state):
+        prod = Signal(r.product.shape(), name=f"{name}_prod")
+        # delta·k: the slope field (a multiplier)
+        m.d.comb += prod.eq(state["v"] * params.get(k_f))
+        return {"v": prod}
+
+    half = 1 << (r.g - 1)
+    plo, phi = _shape_range(r.product.shape())
+    rw = bits_for_range((plo + half) >> r.g, (phi + half) >> r.g, signed=True)
+
+    def rounding(m, state):
+        rounded = Signal(signed(rw), name=f"{name}_round")
+        m.d.comb += rounded.eq((state["v"] + Const(half)) >> r.g)
+        return {"v": rounded}
+
+    w = r.mu.width
+
+    def compare(m, state):
+        rounded = state["v"]
+        return {"v": rounded[:w], "lt": rounded < 0, "gt": rounded > one}
+
+    def sat(m, state):
+        mu = Signal(unsigned(w), name=f"{name}_mu")
+        m.d.comb += mu.eq(Mux(state["lt"], Const(0, w),
+                              Mux(state["gt"], Const(one, w), state["v"])))
+        return {"v": mu}
+
+    return [((("add", r.delta.width),), delta), ((("mul",),), mul),
+            ((("add", r.product.width - r.g + 1),), rounding), ((("add", rw),), compare),
+            ((("lut", 2),), sat)]
+
+
 def _ramp_side_steps(view, r, name):
     """Steps of one side of a piecewise MF (``r`` a RampPlan, or a vertical edge)."""
     n, t = view.n, view.t
@@ -294,9 +353,10 @@ def _ramp_side_steps(view, r, name):
     return steps
 
 
-def _mf_lane(view, i, j) -> _Lane:
+def _mf_lane(view, i, j, params=None) -> _Lane:
     """The lane of MF j of input i: state ``{"x"}`` in, ``{"mu"}`` out (the integers of
-    the golden model's μ_ij)."""
+    the golden model's μ_ij); ``params`` the register bank of a ``--tunable all`` core (its
+    breakpoints and slopes are fields)."""
     mf = view.mfs[i][j]
     name = f"mf{i}_{j}"
     lane = _Lane(name)
@@ -304,7 +364,14 @@ def _mf_lane(view, i, j) -> _Lane:
     if mf.kind == "table":
         _table_steps(lane, view, mf.table, name)
         return lane
-    sides = [_ramp_side_steps(view, r, f"{name}_{r.direction}") for r in mf.ramps]
+    if view.tunable is not None and view.tunable.m is not None:
+        from .tunable import mf_fields
+
+        sides = [_tun_ramp_side_steps(view, r, f"{name}_{r.direction}", params,
+                                      mf_fields(view, i, j, e))
+                 for e, r in enumerate(mf.ramps)]
+    else:
+        sides = [_ramp_side_steps(view, r, f"{name}_{r.direction}") for r in mf.ramps]
     count = max(len(side) for side in sides)
     for k in range(count):
         cost = (("max",) + tuple(side[k][0] for side in sides if k < len(side)),)
@@ -549,7 +616,7 @@ def _mfm_lanes(view, params=None):
     """``(lanes, used MFs, consequent keys)`` of the MFM."""
 
     used = sorted({(i, j) for r in view.rules for i, j, _ in r.terms})
-    lanes = [_mf_lane(view, i, j) for i, j in used]
+    lanes = [_mf_lane(view, i, j, params) for i, j in used]
     if view.tunable is not None:
         # one lane per consequent: its coefficients are fields, not constants
         lanes += [_tun_consequent_lane(view, o, c, params)
@@ -927,6 +994,33 @@ def _carrying(lane, prefix) -> _Lane:
     return out
 
 
+def _mu_segments(view) -> bool:
+    """The active machine finds its segments from the degrees (``--tunable all``: the
+    breakpoints are fields, the bounds of :func:`_seg_lane` are not constants)."""
+    return view.tunable is not None and view.tunable.m is not None
+
+
+def _segments_from_degrees(m, top, mus) -> dict:
+    """``{"seg{g}"}``: per grid input g of three MFs or more, j = min(the first MF with a
+    non-zero degree, F - 2) (F - 2 when none is non-zero): under the active-rule
+    precondition every non-zero MF at x is then MF j or j + 1 (the first non-zero one is j,
+    or, when it is the last MF, j + 1). A priority encoder on the degrees, at the start of
+    OM (the loaded controller's precondition is checked by golden eval/regmap --for)."""
+    grid = top.grid
+    out = {}
+    for g, b in enumerate(top._seg_bits):
+        if not b:
+            continue
+        i, f = grid.inputs[g], grid.counts[g]
+        seg = Signal(range(f - 1), name=f"seg{g}")
+        value = Const(f - 2, seg.shape())
+        for j in reversed(range(f - 1)):
+            value = Mux(mus[f"m{i}_{j}"] != 0, j, value)
+        m.d.comb += seg.eq(value)
+        out[f"seg{g}"] = seg
+    return out
+
+
 def _seg_lane(top, g) -> _Lane:
     """The segment finder of grid input g: state ``{"x"}`` in, ``{"seg"}`` out. With the bounds
     in ascending order (the pair of the highest bound x reaches): the comparisons side by side
@@ -1288,8 +1382,9 @@ def active_machine(top, params=None) -> _Machine:
     view, grid = top.view, top.grid
     tunable = view.tunable is not None
     used = [(i, j) for i, f in zip(grid.inputs, grid.counts) for j in range(f)]
-    mfm = [_mf_lane(view, i, j) for i, j in used]
-    mfm += [_seg_lane(top, g) for g, b in enumerate(top._seg_bits) if b]
+    mfm = [_mf_lane(view, i, j, params) for i, j in used]
+    if not _mu_segments(view):
+        mfm += [_seg_lane(top, g) for g, b in enumerate(top._seg_bits) if b]
     keys = sorted({tuple(c.aq) for out in view.outputs for c in out.consequents if any(c.aq)})
     if not tunable:
         mfm += [_consequent_lane(view, key, None) for key in keys]
@@ -1306,6 +1401,14 @@ def active_machine(top, params=None) -> _Machine:
                 products.append(_Product(o, c, f"z{o}_c{c}", "mul", top._o_max(c), zl, zh))
             else:
                 products.append(_Product(o, c, "", "z", top._o_max(c), const, const))
+    if _mu_segments(view) and any(top._seg_bits):
+        # the priority encoder of _segments_from_degrees in front of every OM lane: the
+        # degrees' non-zero tests, then the chain of F - 1 multiplexers
+        enc = (("add", view.m + 1), ("lut", max(grid.counts) - 1))
+        for lane in om:
+            if lane.steps:
+                cost, build = lane.steps[0]
+                lane.steps[0] = (enc + tuple(cost), build)
     return _Machine(view=view, mfm=tuple(mfm), om=tuple(om), products=tuple(products),
                     dens=(tuple(range(ncell)),), den_of=(0,) * len(view.outputs),
                     o_max={c: top._o_max(c) for c in range(ncell)})
@@ -1349,6 +1452,8 @@ def build_active_fine(m, top) -> None:
             got["m" + lane.name[2:]] = state["mu"]
     segs = {k: v for k, v in got.items() if k.startswith("seg")}
     mus = {k: v for k, v in got.items() if k[0] == "m"}
+    if _mu_segments(view):
+        segs = _segments_from_degrees(m, top, mus)
     lins = {k: v for k, v in got.items() if k.startswith("lin_")}
     states = [dict(mus, **segs) if lane.name[0] == "c" else dict(lins, **xs, **segs)
               for lane in mach.om]

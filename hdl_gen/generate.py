@@ -533,7 +533,7 @@ def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target, tunable=N
                                            top.stages, general_presets(plan, divider),
                                            placement, fmax, target)
     if tunable != "none":
-        spec_tag += "_tc"
+        spec_tag += "_tc" if tunable == "consequents" else "_ta"
     params = _parameters("tsfimm", arch, (source,), spec_hash, top.stages, divider, rules)
     extra = {"stages": list(top.stages), "plan": general_summary(plan, top),
              "multipliers": top.multipliers, "general": general_meta(system, plan, top),
@@ -554,7 +554,8 @@ def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target, tunable=N
         params["tunable"] = tunable
         bank = top.regbank
         extra["tunable"] = {
-            "kind": tunable, "switch_interval": bank.switch_interval,
+            "kind": tunable, "rule_set": rules or "all",
+            "switch_interval": bank.switch_interval,
             "formats": plan.tunable.to_dict(), "structure": structure(plan),
             "fields": [{"name": f.name, "width": f.width, "signed": f.signed, "init": f.init}
                        for f in bank.fields]}
