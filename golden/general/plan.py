@@ -343,8 +343,10 @@ def _exact(v) -> Fraction:
     return Fraction(float(v))
 
 
-def _input_plans(system, *, n, t, f, x, in_scales, round_breakpoints, mu_guard, where):
-    """The inputs' plans (their MFs' ramps, steps and tables) and M, the degrees' bits."""
+def _input_plans(system, *, n, t, f, x, in_scales, round_breakpoints, mu_guard, tunable,
+                 where):
+    """The inputs' plans (their MFs' ramps, steps and tables) and M, the degrees' bits
+    (``tunable`` with breakpoint fields: every ramp sized for any breakpoints)."""
     changes = []
     points = {}
     all_sides = []
@@ -595,7 +597,7 @@ def make_general_plan(system: FuzzySystem, *, coef_guard_bits: int | None = None
     in_scales = tuple(input_scale(inp, n) for inp in system.inputs)
     inputs, m, mu = _input_plans(system, n=n, t=t, f=f, x=x, in_scales=in_scales,
                                  round_breakpoints=round_breakpoints, mu_guard=mu_guard,
-                                 where=where)
+                                 tunable=tunable, where=where)
     rules, so = _rule_plans(system, n=n, m=m, mu_guard=mu_guard, tunable=tunable, where=where)
     # -- outputs: exact consequents, cf --------------------------------------------------------
     out_scales = output_scales(system) if tunable is None else tunable.out_scales
