@@ -11,7 +11,7 @@ so it is shared as it is.
 
 from __future__ import annotations
 
-from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
+from amaranth.hdl import Cat, Const, Module, Mux, Shape, Signal, signed, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
@@ -284,15 +284,15 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
     def im_loop_delay(self, target):
         """Estimated delay (ns, register included, :mod:`hdl_gen.timing`'s model of ``target``)
         of the IM's one-cycle loop for a channel that follows itself, which no cut shortens:
-        pipelined, the register of R_prev's triple, the adder U + P (G + 3 bits), the
-        multiplexer on P's signs and the one that loads the register (two LUT levels). None
+        pipelined, the register of R_prev's pair, the adder U + P (:attr:`im_pair_shape`'s
+        width), the multiplexer on P's signs and the one that loads the register (two LUT levels). None
         for a one-shot core (its IM is :class:`hdl_gen.im.IM` on the memory's read)."""
         if not self.registered_reads:
             return None
         from .timing import model
 
         d = model(target)
-        return d.add(self._im_plan.im.v.width + 2) + d.lut(2) + d.reg_ns
+        return d.add(self.im_pair_shape.width) + d.lut(2) + d.reg_ns
 
     def _memory(self, m, name, shape):
         """A state memory of C words: ``(read port, write port)`` with ``addr``, ``data``
@@ -478,45 +478,50 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         comparisons beside the adder (:class:`hdl_gen.im.IM`'s parallel form, per channel),
         its one-cycle loop a register, an adder and a multiplexer.
 
-        A result is kept as its triple (V, V - vmax - 1, V - vmin) *before* the saturation,
-        whose two signs say whether V > vmax or V < vmin (``r_v``); R = sat(V) is derived
-        from it in the next cycle (the port ``r``, and the memory's write). R_prev[ch] is read
-        four edges before the sample reaches the IM (cycle t), registered, and its two
-        differences registered beside it. The read misses the results of cycles t - 5 .. t -
-        1, forwarded as their unsaturated triples (:meth:`_r_forwarded`) into the register
-        ``r_p``, the sample's R_prev. In cycle t two sums are computed side by side, U + P
-        and U + (vmax or vmin, by P's signs), and a multiplexer on P's signs chooses
-        (:meth:`_im_sums`): the arithmetic of the paper's form, exactly."""
+        A result is kept as its pair (P1, P2) = (V - vmax - 1, V - vmin) *before* the
+        saturation, whose two signs say whether V > vmax or V < vmin (``r_v``); V itself is
+        P1 + vmax + 1, and R = sat(V) is derived from the pair in the next cycle (the port
+        ``r``, and the memory's write), so that the loop and the forwarding carry two words,
+        not three. R_prev[ch] is read four edges before the sample reaches the IM (cycle t),
+        registered, and its pair registered beside it. The read misses the results of cycles
+        t - 5 .. t - 1, forwarded as their unsaturated pairs (:meth:`_r_forwarded`) into the
+        register ``r_p``, the sample's R_prev. In cycle t two sums are computed side by side,
+        U + P and U + (the pair of vmax or vmin, by P's signs), and a multiplexer on P's signs
+        chooses (:meth:`_im_sums`): the arithmetic of the paper's form, exactly."""
         cim = self._im_plan
         plan = cim.im
         im_ch = tags[-1]
         valid = ts.out_valid
         r_shape = plan.r.shape()
-        d_shape = signed(plan.v.width + 2)
+        d_shape = self.im_pair_shape
         pre, now, last = self._im_limits(m, tags, valid, d_shape)
+        names = ("p1", "p2")
 
         # R_prev[ch]: read in cycle t - 4 (its data in t - 2, from the memory's register),
-        # with its differences P1 = R_prev - vmax - 1 and P2 = R_prev - vmin registered (t - 2)
+        # its pair P1 = R_prev - vmax - 1, P2 = R_prev - vmin registered (t - 2)
         m.d.comb += r_rd.addr.eq(tags[-5])
         r_q0 = r_rd.data
-        mem = tuple(data_register(v, name=f"r_prev_{n}", reset=self._reset)
-                    for v, n in ((r_shape, "r"), (d_shape, "p1"), (d_shape, "p2")))
-        m.d.sync += [mem[0].eq(r_q0), mem[1].eq(r_q0 - pre["vmax1"]),
-                     mem[2].eq(r_q0 - pre["vmin"])]
+        mem = tuple(data_register(d_shape, name=f"r_prev_{n}", reset=self._reset)
+                    for n in names)
+        m.d.sync += [mem[0].eq(r_q0 - pre["vmax1"]), mem[1].eq(r_q0 - pre["vmin"])]
 
-        # the last result before its saturation, loaded on a valid sample; its reset
-        # (0, -1, 0) saturates to R = 0; R = sat(V) with the limits of its channel
-        res = self._triple(r_shape, d_shape, "r_v", init=(0, -1, 0))
+        # the last result before its saturation, loaded on a valid sample; it resets to the
+        # pair of V = 0 (with the limits ``last`` reset to: channel 0's), so that R = 0;
+        # R = sat(V) with the limits of its channel, V = P1 + vmax + 1
+        res = tuple(Signal(d_shape, name=f"r_v_{n}", init=-i)
+                    for n, i in zip(names, (last["vmax1"].init, last["vmin"].init)))
+        v = Signal(r_shape, name="r_v_v")
         r = Signal(r_shape, name="r_sat")
-        m.d.comb += r.eq(Mux(~res[1][-1], last["vmax"],
-                             Mux(res[2][-1], last["vmin"], res[0])))
+        m.d.comb += [v.eq(res[0] + last["vmax1"].value),
+                     r.eq(Mux(~res[0][-1], last["vmax"].value,
+                              Mux(res[1][-1], last["vmin"].value, v)))]
 
-        hist = self._r_history(m, valid, im_ch, res)
-        prev = tuple(data_register(v.shape(), name=f"r_p_{n}", reset=self._reset)
-                     for v, n in zip(res, ("r", "p1", "p2")))
-        same, cand = self._r_forwarded(m, tags, valids, hist, mem)
+        hist = self._r_history(m, valid, im_ch, res, names)
+        prev = tuple(data_register(d_shape, name=f"r_p_{n}", reset=self._reset)
+                     for n in names)
+        same, cand = self._r_forwarded(m, tags, valids, hist, mem, names)
         # one limits for all channels: "R_prev over vmax" also as a register of its own, so
-        # that each bit of the limit's triple is a constant or a register (no LUT before the
+        # that each bit of the limit's pair is a constant or a register (no LUT before the
         # adder)
         p_over = data_register(1, name="r_p_over", reset=self._reset) if cim.uniform else None
         nxt = self._im_sums(m, ts.vd, now, prev, p_over, d_shape)
@@ -525,7 +530,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
             with m.If(sel):
                 m.d.sync += [p.eq(n) for p, n in zip(prev, src)]
                 if p_over is not None:
-                    m.d.sync += p_over.eq(~src[1][-1])
+                    m.d.sync += p_over.eq(~src[0][-1])
         with m.If(valid):
             m.d.sync += [x.eq(n) for x, n in zip(res, nxt)] + [self.out_ch.eq(im_ch)]
         m.d.sync += self.out_valid.eq(valid)
@@ -537,21 +542,29 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
             r_wr.en.eq(clearing | hist[0][0]),
         ]
 
-    @staticmethod
-    def _triple(r_shape, d_shape, name, init):
-        """Registers (``<name>_r``, ``<name>_p1``, ``<name>_p2``) of an R (or V) and its two
-        differences to the limits, which always reset to ``init``."""
-        return tuple(Signal(shape, name=f"{name}_{n}", init=i)
-                     for shape, n, i in zip((r_shape, d_shape, d_shape), ("r", "p1", "p2"),
-                                            init))
+    @property
+    def im_pair_shape(self):
+        """Shape of P1 = V - vmax - 1 and P2 = V - vmin (and of the limits' constants) in a
+        pipelined core's IM: the range they take for V = U + R_prev in every channel
+        (``v``'s range, U's with the channel's limits) and for R_prev itself."""
+        cim = self._im_plan
+        u = cim.im.u
+        lo = hi = 0
+        for vmin, vmax in zip(cim.vmin_q, cim.vmax_q):
+            vals = (u.min_int + vmin - vmax - 1, u.max_int - 1,     # P1 of V
+                    u.min_int, u.max_int + vmax - vmin,             # P2 of V
+                    vmin - vmax - 1, vmax - vmin,                   # the pairs of R_prev
+                    vmin, vmax + 1)                                 # the table's constants
+            lo, hi = min(lo, *vals), max(hi, *vals)
+        return Shape.cast(range(lo, hi + 1))
 
     def _im_limits(self, m, tags, valid, d_shape):
         """The channel's limits and the constants of a saturated result, ``(pre, now, last)``
         dicts of vmax, vmin, vmax1 = vmax + 1, k1 = vmax - vmin, k2 = vmin - vmax - 1: from the
         table (or the plan's constants), read by the tag three edges ahead of the IM and
-        registered (``pre``, for the differences in cycle t - 2), passed on to cycle t
-        (``now``), and vmax, vmin kept with the last valid result (``last``, for its
-        saturation)."""
+        registered (``pre``, for the pair of R_prev in cycle t - 2), passed on to cycle t
+        (``now``), and vmax, vmin, vmax1 kept with the last valid result (``last``, for its
+        saturation; registers that always reset, to channel 0's)."""
         cim = self._im_plan
         consts = {"vmax": [int(v) for v in cim.vmax_q], "vmin": [int(v) for v in cim.vmin_q]}
         consts["vmax1"] = [hi + 1 for hi in consts["vmax"]]
@@ -560,22 +573,25 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         pre, now, last = {}, {}, {}
         for key, vals in consts.items():
             if cim.uniform:
-                pre[key] = now[key] = last[key] = Const(vals[0], d_shape)
+                pre[key] = now[key] = Const(vals[0], d_shape)
+                if key in ("vmax", "vmin", "vmax1"):
+                    last[key] = _Fixed(Const(vals[0], d_shape), vals[0])
                 continue
             pre[key] = data_register(d_shape, name=f"im_pre_{key}", reset=self._reset)
             mid = data_register(d_shape, name=f"im_mid_{key}", reset=self._reset)
             now[key] = data_register(d_shape, name=f"im_{key}", reset=self._reset)
             m.d.sync += [pre[key].eq(_table(vals, tags[-4], d_shape)), mid.eq(pre[key]),
                          now[key].eq(mid)]
-            if key in ("vmax", "vmin"):
-                last[key] = data_register(d_shape, name=f"im_last_{key}", reset=self._reset)
+            if key in ("vmax", "vmin", "vmax1"):
+                reg = Signal(d_shape, name=f"im_last_{key}", init=vals[0])
                 with m.If(valid):
-                    m.d.sync += last[key].eq(now[key])
+                    m.d.sync += reg.eq(now[key])
+                last[key] = _Fixed(reg, vals[0])
         return pre, now, last
 
-    def _r_history(self, m, valid, im_ch, res):
-        """The last three results, ``[(valid, channel, triple)]`` (h1: the result of cycle t'
-        - 1 .. h3: t' - 3, in cycle t'), their triples unsaturated: h1's is ``res``, the
+    def _r_history(self, m, valid, im_ch, res, names):
+        """The last three results, ``[(valid, channel, pair)]`` (h1: the result of cycle t'
+        - 1 .. h3: t' - 3, in cycle t'), their pairs unsaturated: h1's is ``res``, the
         others registers (h3 without its valid and channel, which are not needed)."""
         hv = Signal(name="r_h1_valid")
         hc = data_register(im_ch.shape(), name="r_h1_ch")
@@ -589,17 +605,17 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
                 hc = data_register(im_ch.shape(), name=f"r_h{k}_ch")
                 m.d.sync += [hv.eq(last[0]), hc.eq(last[1])]
             hx = tuple(data_register(v.shape(), name=f"r_h{k}_{n}", reset=self._reset)
-                       for v, n in zip(res, ("r", "p1", "p2")))
+                       for v, n in zip(res, names))
             m.d.sync += [h.eq(v) for h, v in zip(hx, last[2])]
             last = (hv, hc, hx)
             hist.append(last)
         return hist
 
-    def _r_forwarded(self, m, tags, valids, hist, mem):
+    def _r_forwarded(self, m, tags, valids, hist, mem, names):
         """For the sample at the IM in cycle t, in cycle t - 1: ``(same, cand)``, whether
         the sample at the IM then is valid and of its channel (a register: its result is
         R_prev), and else the newest of its channel's results of cycles t - 5 .. t - 2 the
-        memory's read missed (each is written one edge after it), else the memory's triple.
+        memory's read missed (each is written one edge after it), else the memory's pair.
 
         The matches are comparisons of channel tags, made early and registered: in cycle t -
         3 with the results of t - 3 .. t - 5 (``r_hit3`` .. ``r_hit5``), which choose in t - 2
@@ -618,7 +634,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
             m.d.sync += hits[k].eq(hv & (hc == tag) if fwd else 0)
         # cycle t - 2: the results of t - 3 (``r_v`` then), t - 4, t - 5 (h2, h3 then)
         old = tuple(data_register(v.shape(), name=f"r_old_{n}", reset=self._reset)
-                    for v, n in zip(res, ("r", "p1", "p2")))
+                    for v, n in zip(res, names))
         hit_old = Signal(name="r_hit_old")
         m.d.sync += [o.eq(Mux(hits[3], a, Mux(hits[4], b, c)))
                      for o, a, b, c in zip(old, res, h2, h3)]
@@ -628,28 +644,36 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         return hits["same"], cand
 
     def _im_sums(self, m, vd, now, prev, p_over, d_shape):
-        """The unsaturated triple (U + R_prev, U + R_prev - vmax - 1, U + R_prev - vmin) of the
-        sample at the IM, ``prev`` its R_prev's triple (unsaturated when it is the last
-        result): U + prev if prev lies within the limits, else U + the triple of vmax (prev
-        over) or of vmin (under), two sums side by side and a multiplexer on prev's signs,
-        so that the loop through ``prev`` is one adder and one multiplexer. ``p_over``: None,
-        or a register equal to "prev over" (one limits for all channels): each bit of the
-        limit's triple is then a constant, ``p_over`` or prev's sign bit (its inverse)."""
+        """The unsaturated pair (U + R_prev - vmax - 1, U + R_prev - vmin) of the sample at
+        the IM, ``prev`` its R_prev's pair (unsaturated when it is the last result): U + prev
+        if prev lies within the limits, else U + the pair of vmax (prev over: (-1, vmax -
+        vmin)) or of vmin (under: (vmin - vmax - 1, 0)), two sums side by side and a
+        multiplexer on prev's signs, so that the loop through ``prev`` is one adder and one
+        multiplexer. ``p_over``: None, or a register equal to "prev over" (one limits for all
+        channels): each bit of the limit's pair is then a constant, ``p_over`` or prev's sign
+        bit (its inverse)."""
         plan = self._im_plan.im
         u = vd
         if plan.u_shift or plan.u_offset:
             u = Signal(plan.u.shape(), name="u")
             m.d.comb += u.eq((vd << plan.u_shift) + plan.u_offset)
-        over, under = ~prev[1][-1], prev[2][-1]
-        pairs = ((now["vmax"], now["vmin"]), (-1, now["k2"]), (now["k1"], 0))
+        over, under = ~prev[0][-1], prev[1][-1]
+        pairs = ((-1, now["k2"]), (now["k1"], 0))
         if p_over is None:
             limit = tuple(Mux(over, a, b) for a, b in pairs)
         else:
-            limit = tuple(_select_const(a, b, p_over, prev[1][-1], d_shape) for a, b in pairs)
+            limit = tuple(_select_const(a, b, p_over, prev[0][-1], d_shape) for a, b in pairs)
         sums = {}
         for key, add in (("p", prev), ("lim", limit)):
-            sums[key] = tuple(Signal(shape, name=f"v{n}_{key}") for shape, n in
-                              ((plan.v.shape(), ""), (d_shape, "_minus_vmax1"),
-                               (d_shape, "_minus_vmin")))
+            sums[key] = tuple(Signal(d_shape, name=f"v{n}_{key}")
+                              for n in ("_minus_vmax1", "_minus_vmin"))
             m.d.comb += [x.eq(u + a) for x, a in zip(sums[key], add)]
         return tuple(Mux(over | under, a, b) for a, b in zip(sums["lim"], sums["p"]))
+
+
+class _Fixed:
+    """A limit of the last result: ``value`` (a register or a constant) and the value it
+    has after reset (``init``)."""
+
+    def __init__(self, value, init):
+        self.value, self.init = value, init
