@@ -415,14 +415,16 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         # edge read the old value, so the E of a sample of the same channel written since the
         # read comes from the registers beside the memory: the last cycle's (and, with
         # registered reads, the one before), the newest first
-        # (pipelined: E is written one edge after it is computed, from a register, so that
-        # the path into a block RAM starts at a register: the read misses one more cycle)
+        # (pipelined into block RAM: E is written one edge after it is computed, from a
+        # register, so that the path into the DP16KD starts at a register: the read misses
+        # one more cycle; a LUT RAM takes E as it is computed)
+        e_reg = self.registered_reads and self.state_memory == "bram"
         e_prev = self._forward(m, "e", v1, ch1, ipm.e, e_prev,
-                               depth=1 + 2 * int(self.registered_reads),
+                               depth=1 + int(self.registered_reads) + int(e_reg),
                                shape=plan.ipm.e.shape(),
                                ahead=tags[-2] if self.registered_reads else None)
         wv, wc, we = v1, ch1, ipm.e
-        if self.registered_reads:
+        if e_reg:
             wv = Signal(name="e_w_valid")
             wc = data_register(ch_shape, name="e_w_ch")
             we = data_register(plan.ipm.e.shape(), name="e_w", reset=self._reset)
