@@ -149,14 +149,16 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
     one edge ahead, both memories written in the cycle the new value is computed. Pipelined
     (:attr:`registered_reads`): a second input register takes the E_prev read data, so latency
     ``2 + IPM.latency + TSFIM.latency + 1``; R_prev is read four edges ahead, registered, and
-    its differences to the limits registered beside it (:meth:`_deep_im`), and E and R are
-    written one edge after they are computed, from registers, so that no path starts at a
-    memory's output or ends at its input. Initiation interval 1 for any order of channels.
+    its differences to the limits registered beside it (:meth:`_deep_im`), and R is written
+    one edge after it is computed, from the result's register, so that no path starts at a
+    memory's output; E is written from a register too into block RAM (a path into a DP16KD
+    starts at a register), as it is computed into LUT RAM. Initiation interval 1 for any
+    order of channels.
 
     Forwarding: a read and a write of the same channel in the same edge return the old value,
     and a registered read misses what is written after it, so a sample whose channel wrote a
     value the read missed takes that value from registers beside the memory instead (the
-    newest first): for the IPM the E of the last cycle (pipelined: of the last three), for
+    newest first): for the IPM the E of the last cycle (pipelined: of the last two, into block RAM three), for
     the IM the R of the last cycle (pipelined: of the last five). Any order is exact: the
     same channel on every cycle, round-robin, random, with gaps; nothing stalls.
 
