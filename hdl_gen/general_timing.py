@@ -224,6 +224,22 @@ def _step_costs(lanes, d) -> list:
 
 # -- the machine's blocks as lanes ----------------------------------------------------------
 
+def _sat_steps(name, w, one, rw) -> list:
+    """μ = sat(rounded, 0, 2^M) of a ramp whose rounded value is ``rw`` bits: the
+    comparisons, then the multiplexers (two steps)."""
+    def compare(m, state):
+        rounded = state["v"]
+        return {"v": rounded[:w], "lt": rounded < 0, "gt": rounded > one}
+
+    def sat(m, state):
+        mu = Signal(unsigned(w), name=f"{name}_mu")
+        m.d.comb += mu.eq(Mux(state["lt"], Const(0, w),
+                              Mux(state["gt"], Const(one, w), state["v"])))
+        return {"v": mu}
+
+    return [((("add", rw),), compare), ((("lut", 2),), sat)]
+
+
 def _tun_ramp_side_steps(view, r, name, params, fields):
     """Steps of one side of a piecewise MF in a ``--tunable all`` core: its breakpoints and
     its slope are fields (``fields`` = (lo, hi, k) names, :func:`hdl_gen.tunable.mf_fields`)
@@ -266,21 +282,9 @@ def _tun_ramp_side_steps(view, r, name, params, fields):
         m.d.comb += rounded.eq((state["v"] + Const(half)) >> r.g)
         return {"v": rounded}
 
-    w = r.mu.width
-
-    def compare(m, state):
-        rounded = state["v"]
-        return {"v": rounded[:w], "lt": rounded < 0, "gt": rounded > one}
-
-    def sat(m, state):
-        mu = Signal(unsigned(w), name=f"{name}_mu")
-        m.d.comb += mu.eq(Mux(state["lt"], Const(0, w),
-                              Mux(state["gt"], Const(one, w), state["v"])))
-        return {"v": mu}
-
     return [((("add", r.delta.width),), delta), ((("mul",),), mul),
-            ((("add", r.product.width - r.g + 1),), rounding), ((("add", rw),), compare),
-            ((("lut", 2),), sat)]
+            ((("add", r.product.width - r.g + 1),), rounding)] + _sat_steps(name, r.mu.width,
+                                                                          one, rw)
 
 
 def _ramp_side_steps(view, r, name):
@@ -335,22 +339,7 @@ def _ramp_side_steps(view, r, name):
         return {"v": rounded}
 
     steps.append((_add_cost(_round_chain(root, r.g)), rounding))
-    w = r.mu.width
-
-    def compare(m, state):
-        rounded = state["v"]
-        return {"v": rounded[:w], "lt": rounded < 0, "gt": rounded > one}
-
-    def sat(m, state):
-        mu = Signal(unsigned(w), name=f"{name}_mu")
-        m.d.comb += mu.eq(Mux(state["lt"], Const(0, w),
-                              Mux(state["gt"], Const(one, w), state["v"])))
-        return {"v": mu}
-
-    # μ = sat(rounded, 0, 2^M): the comparisons, then the multiplexers
-    steps.append(((("add", rw),), compare))
-    steps.append(((("lut", 2),), sat))
-    return steps
+    return steps + _sat_steps(name, r.mu.width, one, rw)
 
 
 def _mf_lane(view, i, j, params=None) -> _Lane:
