@@ -246,6 +246,18 @@ def stale_paper_configs(out) -> list:
     return stale
 
 
+def _write_out(out: str, text: str) -> None:
+    """``text`` to stdout (``-o -``) or into the file ``out`` (its path printed)."""
+    if out == "-":
+        sys.stdout.write(text)
+        return
+    try:
+        Path(out).write_text(text)
+    except OSError as exc:
+        raise ValueError(f"-o {out}: cannot write ({exc.strerror or exc})") from None
+    print(out)
+
+
 def main(argv=None) -> int:
     """Entry point; returns the exit code."""
     p = parser()
@@ -286,27 +298,9 @@ def main(argv=None) -> int:
             for path in write_paper_configs(args.out):
                 print(path)
         elif args.command == "import":
-            text = import_to_toml(args.file, args.format, n=args.n, t=args.t)
-            if args.out == "-":
-                sys.stdout.write(text)
-            else:
-                try:
-                    Path(args.out).write_text(text)
-                except OSError as exc:
-                    raise ValueError(f"-o {args.out}: cannot write ({exc.strerror or exc})") \
-                        from None
-                print(args.out)
+            _write_out(args.out, import_to_toml(args.file, args.format, n=args.n, t=args.t))
         elif args.command == "regmap":
-            text = regmap_image(args)
-            if args.out == "-":
-                sys.stdout.write(text)
-            else:
-                try:
-                    Path(args.out).write_text(text)
-                except OSError as exc:
-                    raise ValueError(f"-o {args.out}: cannot write ({exc.strerror or exc})") \
-                        from None
-                print(args.out)
+            _write_out(args.out, regmap_image(args))
         elif args.command == "lint":
             from .lint import lint_verilog
 
