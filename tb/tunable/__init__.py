@@ -47,17 +47,7 @@ def moved_mfs(system, rng, ordered: bool = False):
                 params = tuple(sc.center + sc.scale * shared[u] / (1 << t) for u in units)
                 mfs.append(dataclasses.replace(mf, params=params))
                 continue
-            distinct = sorted(set(units))
-            shift = int(rng.integers(-3, 4))
-            new, prev = {}, None
-            for u in distinct:
-                v = min(max(u + shift + int(rng.integers(-2, 3)), -lim), lim)
-                if prev is not None and v <= prev:
-                    v = prev + 1
-                new[u] = prev = v
-            if prev > lim:          # pushed past the top: slide the MF down
-                over = prev - lim
-                new = {u: v - over for u, v in new.items()}
+            new = _increasing(sorted(set(units)), rng, lim)
             params = tuple(sc.center + sc.scale * new[u] / (1 << t) for u in units)
             mfs.append(dataclasses.replace(mf, params=params))
         inputs.append(dataclasses.replace(inp, mfs=tuple(mfs)))
@@ -74,7 +64,7 @@ def _increasing(distinct, rng, lim) -> dict:
         if prev is not None and v <= prev:
             v = prev + 1
         new[u] = prev = v
-    if prev > lim:
+    if prev > lim:          # pushed past the top: slide the MF down
         new = {u: v - (prev - lim) for u, v in new.items()}
     return new
 
