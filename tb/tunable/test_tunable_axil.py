@@ -86,7 +86,13 @@ def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None
                testcase=testcase or "commit_mid_stream")
 
 
-@pytest.mark.parametrize("case", sorted(CASES))
+#: the deepest cores (placed for 100 MHz, or the active machine with --tunable all): the
+#: slowest cases of the bench, marked slow (``pytest -m slow tb/tunable``), not in CI's subset
+SLOW_CASES = {"paper_p100ecp5", "paper_p100ecp5_all", "paper_active_p_all"}
+
+
+@pytest.mark.parametrize("case", [pytest.param(c, marks=pytest.mark.slow) if c in SLOW_CASES
+                                  else c for c in sorted(CASES)])
 def test_commit_mid_stream(case):
     result = _bench(case)
     (s,) = result.summaries
