@@ -21,9 +21,10 @@ from golden.plan import GeneralControllerPlan, channel_im_plan
 from .bram import RAM_STYLE
 from .fuzzypi import ControllerParts
 from .im import IM
+from .ipm import ipm_gains
 from .pipeline import check_reset, data_register
 
-__all__ = ["CHANNELS_RANGE", "LUTRAM_MAX_CHANNELS", "check_channels", "channel_bits",
+__all__ = ["CHANNELS_RANGE", "LUTRAM_MAX_CHANNELS", "MAX_GAINS", "check_channels", "channel_bits",
            "state_memory", "channel_plans", "ChannelFuzzyPI"]
 
 #: The channel counts ``--channels`` takes (1: the one-channel machine, unchanged).
@@ -31,6 +32,10 @@ CHANNELS_RANGE = (1, 4096)
 
 #: Up to this many channels the state memories are LUT RAM (distributed), beyond it block RAM.
 LUTRAM_MAX_CHANNELS = 64
+
+#: Most distinct values of kp (and of ki) among the channels of one core: each is a shift-add
+#: network of its own (a few adders), the sample's channel selects its result.
+MAX_GAINS = 16
 
 
 
@@ -57,9 +62,11 @@ def channel_plans(plan, channels: int) -> tuple:
     """The C plans of ``plan`` (one :class:`~golden.plan.GeneralControllerPlan` for all
     channels, or a sequence of C, channel 0 first: :func:`golden.general.plan.make_channel_plans`)
     when the hardware can hold them: the channels may differ in vmin, vmax (a table read by the
-    channel tag at the IM) but must share the TS-FIM and the IPM. Per-channel kp, ki or ymax are
-    refused in one line (ValueError): the IPM's gains are constant shift-add networks, and
-    gains that change from sample to sample would need real multipliers."""
+    channel tag at the IM) and in kp, ki (one shift-add network per distinct gain, the
+    channel's selected, :class:`hdl_gen.ipm.IPMGains`), but must share the TS-FIM and the
+    IPM's formats (one ymax: :func:`golden.general.plan.make_channel_plans` sizes every
+    channel's IPM for the widest); more than :data:`MAX_GAINS` distinct values of one gain are
+    refused in one line (ValueError)."""
     if isinstance(plan, GeneralControllerPlan):
         return (plan,) * channels
     if isinstance(plan, (str, bytes)) or not hasattr(plan, "__iter__"):
@@ -77,15 +84,12 @@ def channel_plans(plan, channels: int) -> tuple:
         if p.tsfim != first.tsfim:
             raise ValueError(f"channel {c}: its TS-FIM differs from channel 0's; the channels "
                              f"of one core share one TS-FIM")
-        if p.ipm != first.ipm:
-            keys = [k for k, a, b in (("kp", p.ipm.kp_q, first.ipm.kp_q),
-                                      ("ki", p.ipm.ki_q, first.ipm.ki_q),
-                                      ("ymax", p.ipm.y, first.ipm.y)) if a != b] or ["the IPM"]
-            raise ValueError(f"--channels: channel {c} sets its own {', '.join(keys)}; per-"
-                             f"channel kp, ki, ymax are not supported (the IPM's gains are "
-                             f"constant shift-add networks, per-channel gains would need real "
-                             f"multipliers): give them once in [fuzzypi], per channel only "
-                             f"vmin, vmax")
+    gains = ipm_gains(p.ipm for p in plans)
+    for name, lanes in zip(("kp", "ki"), gains.lanes):
+        if lanes > MAX_GAINS:
+            raise ValueError(f"--channels: the channels have {lanes} distinct {name} values; a "
+                             f"core holds at most {MAX_GAINS} (one shift-add network each): "
+                             f"give channels that share a gain the same {name}")
     return plans
 
 
@@ -127,7 +131,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
     :class:`~hdl_gen.fuzzypi.FuzzyPI` on that channel's own state::
 
         E  = YSP - Y,   ED = E - E_prev[c]
-        X0 = sat(rhu(kp_q·ED, N)),  X1 = sat(rhu(ki_q·E, N))
+        X0 = sat(rhu(kp_q[c]·ED, N)),  X1 = sat(rhu(ki_q[c]·E, N))
         VD = TSFIM(X0, X1)
         R  = sat(U(VD) + R_prev[c], vmin_q[c], vmax_q[c]);   E_prev[c] <- E,  R_prev[c] <- R
 
@@ -135,7 +139,10 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
     :class:`golden.plan.ChannelIMPlan`): when the channels' limits differ they are a table of C
     entries, read by the channel tag one edge before the sample reaches the IM (a register of
     2·G bits beside the R memory's read); when they are all equal, constants as in
-    :class:`~hdl_gen.fuzzypi.FuzzyPI`.
+    :class:`~hdl_gen.fuzzypi.FuzzyPI`. ``kp_q[c]``, ``ki_q[c]`` likewise: when the channels'
+    gains differ, the IPM has one shift-add network per distinct gain and the channel's index
+    (a table read by the tag at the IPM's input) selects its result
+    (:class:`hdl_gen.ipm.IPMGains`); when they are all equal, one network.
 
     ``r`` and ``out_ch`` show the R and the channel of the last result, ``out_valid`` is 1 for
     the one cycle a result appears, ``latency`` edges after its sample was taken.
@@ -178,8 +185,8 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
     ----------
     plan : GeneralControllerPlan or sequence of C GeneralControllerPlan
         As for :class:`~hdl_gen.fuzzypi.FuzzyPI`: one for all channels, or one per channel
-        (:func:`golden.general.plan.make_channel_plans`), which may differ in vmin, vmax only
-        (:func:`channel_plans`).
+        (:func:`golden.general.plan.make_channel_plans`), which may differ in kp, ki, vmin,
+        vmax (:func:`channel_plans`).
     channels : int
         C, 2 .. 4096 (:data:`CHANNELS_RANGE`; one channel is :class:`~hdl_gen.fuzzypi.FuzzyPI`).
     arch, stages, divider, rules, target, reset :
@@ -223,8 +230,10 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         # the IM's and the forwarding's data registers (read only beside a valid bit) reset
         # as the IPM's and the TS-FIM's
         self._reset = check_reset(reset)
+        self._gains = ipm_gains(p.ipm for p in plans)
         self._build_parts(plan, arch=arch, stages=stages, divider=divider, rules=rules,
-                          target=target, reset=self._reset, ipm_state="port")
+                          target=target, reset=self._reset, ipm_state="port",
+                          gains=self._gains)
         # a one-shot core's IM; a pipelined one builds its own (_deep_im), also latency 1
         self._im = None if self.registered_reads else IM(
             plan=self._im_plan.im, state="port",
@@ -431,6 +440,11 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
             wc = data_register(ch_shape, name="e_w_ch")
             we = data_register(plan.ipm.e.shape(), name="e_w", reset=self._reset)
             m.d.sync += [wv.eq(v1), wc.eq(ch1), we.eq(ipm.e)]
+        for port, index in (("x0_sel", self._gains.x0_index), ("x1_sel", self._gains.x1_index)):
+            if hasattr(ipm, port):
+                # the channel's own gain (per-channel kp, ki): its index, read by the tag
+                sel = getattr(ipm, port)
+                m.d.comb += sel.eq(_table(index, ch1, sel.shape()))
         m.d.comb += [
             ipm.ysp.eq(ysp1),
             ipm.y.eq(y1),

@@ -56,15 +56,17 @@ class ControllerParts:
     :class:`hdl_gen.channels.ChannelFuzzyPI`, and its properties."""
 
     def _build_parts(self, plan, *, arch, stages, divider, rules, target, reset,
-                     ipm_state="register"):
-        """Set the plan, the architecture, the IPM and the TS-FIM core; return the IPM's cuts
-        (the IM is the caller's)."""
+                     ipm_state="register", gains=None):
+        """Set the plan, the architecture, the IPM (``gains``: a channel core's
+        :class:`~hdl_gen.ipm.IPMGains`) and the TS-FIM core; return the IPM's cuts (the IM is
+        the caller's)."""
         self._plan = plan
         self._arch = _check_arch(arch)
         if stages is None:
             stages = fuzzypi_presets(plan, divider)[arch]
         ipm_cuts, stages = split_stages(stages)
-        self._ipm = IPM(plan=plan.ipm, cuts=ipm_cuts, reset=reset, state=ipm_state)
+        self._ipm = IPM(plan=plan.ipm, cuts=ipm_cuts, reset=reset, state=ipm_state,
+                        gains=gains)
         if rules not in RULES:
             raise ValueError(f"rules must be one of {', '.join(RULES)}, not {rules!r}")
         cls = GeneralTSFIM if rules == "all" else ActiveGeneralTSFIM

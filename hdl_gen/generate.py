@@ -649,7 +649,7 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, 
         why = divider_violation(cp.tsfim, divider)
         if why:
             raise ValueError(why)
-    placement = _placement(plans[0].tsfim, plans[0], rules, target, fmax, divider) \
+    placement = _placement(plans[0].tsfim, plans, rules, target, fmax, divider) \
         if placed else None
     if placement is not None:
         stages = placement.stages
@@ -694,6 +694,14 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, 
             # the table read by the channel tag at the IM (docs/fuzzypi.md)
             extra["channel_limits"] = {"vmin_q": list(cim.vmin_q), "vmax_q": list(cim.vmax_q),
                                        "r": str(cim.im.r)}
+        gains = top.ipm.gains
+        if max(gains.lanes) > 1:
+            # the channels' own kp, ki: one shift-add network per distinct gain, selected by
+            # the channel (docs/channels.md)
+            extra["channel_gains"] = {"kp_q": [p.ipm.kp_q for p in plans],
+                                      "ki_q": [p.ipm.ki_q for p in plans],
+                                      "kp_networks": gains.lanes[0],
+                                      "ki_networks": gains.lanes[1]}
         formats.update(in_ch="channel", out_ch="channel", in_ready="bit",
                        ysp=plans[0].ipm.y, y=plans[0].ipm.y, r=cim.im.r)
     else:

@@ -9,23 +9,77 @@ narrow band of inputs whose product does not saturate goes through the adders. N
 
 from __future__ import annotations
 
-from amaranth.hdl import Const, Module, Mux, Signal, signed
+from amaranth.hdl import Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from golden.plan import IPMPlan, SatConstProduct
+from golden.plan import GeneralControllerPlan, IPMPlan, SatConstProduct
 
 from .constmul import adder_count, const_mul, csd_digits, rhu
+from .mux import select
 from .pipeline import check_reset, check_stages, register_cut
 from .variants import latency
 
 __all__ = ["IPM_CUTS", "STATES", "SatConstProduct", "sat_const_product", "IPM", "ipm_segments",
-           "with_ipm"]
+           "with_ipm", "IPMGains", "ipm_gains"]
 
 
 def _adders(plan: SatConstProduct) -> int:
     """Adders/subtractors of the shift-add network: CSD digits of k minus one, or 0."""
     return adder_count(plan.k) if plan.needs_product else 0
+
+
+class IPMGains:
+    """The gains of an IPM that serves several controllers (``--channels C`` with per-channel
+    kp, ki from ``[[fuzzypi.channels]]``, docs/channels.md): the distinct
+    :class:`~golden.plan.SatConstProduct` of each gain, first come first, and per channel the
+    index of its own.
+
+    Each distinct gain is its own shift-add network (the constants are known when the core is
+    generated); a sample's channel selects the result of its own. One channel, or channels that
+    share a gain, have one network and no selection: the IPM is then today's.
+
+    Attributes
+    ----------
+    x0, x1 : tuple of SatConstProduct
+        The distinct Kp·ED and Ki·E gains.
+    x0_index, x1_index : tuple of int
+        Per channel, the index of its gain in ``x0`` / ``x1``.
+    """
+
+    def __init__(self, ipm_plans):
+        ipm_plans = tuple(ipm_plans)
+        if not ipm_plans or not all(isinstance(p, IPMPlan) for p in ipm_plans):
+            raise TypeError(f"ipm_plans must be IPMPlans (one per channel), not {ipm_plans!r}")
+        first = ipm_plans[0]
+        for c, p in enumerate(ipm_plans):
+            if (p.y, p.e, p.ed, p.x) != (first.y, first.e, first.ed, first.x):
+                raise ValueError(f"channel {c}: its IPM formats differ from channel 0's; the "
+                                 f"channels of one core share the IPM's formats (one ymax)")
+        for name in ("x0", "x1"):
+            distinct, index = [], []
+            for p in ipm_plans:
+                sp = getattr(p, f"{name}_gain")
+                if sp not in distinct:
+                    distinct.append(sp)
+                index.append(distinct.index(sp))
+            setattr(self, name, tuple(distinct))
+            setattr(self, f"{name}_index", tuple(index))
+
+    @property
+    def lanes(self):
+        """``(len(x0), len(x1))``: the shift-add networks of each gain."""
+        return len(self.x0), len(self.x1)
+
+
+def ipm_gains(ipm_plans) -> IPMGains:
+    """The :class:`IPMGains` of one IPM plan per channel (or one plan)."""
+    return IPMGains((ipm_plans,) if isinstance(ipm_plans, IPMPlan) else ipm_plans)
+
+
+def _sel_shape(lanes):
+    """Width of the index that selects one of ``lanes`` gains."""
+    return unsigned(max(1, (lanes - 1).bit_length()))
 
 
 def sat_const_product(m, value, plan, name):
@@ -107,28 +161,33 @@ def ipm_segments(cplan, d) -> dict:
     """``{cut: ns}``: the estimated delay of the IPM's logic closed by each of its cuts
     (:data:`IPM_CUTS`) and, under ``"in"``, by the TS-FIMM's input register after it, on the
     delay model ``d`` (:class:`hdl_gen.timing.DelayModel`); ``cplan`` is the Fuzzy-PI's
-    :class:`golden.plan.GeneralControllerPlan`."""
-    p = cplan.ipm
-    # the saturating gain products of the plan (golden.plan.SatConstProduct)
-    x0_plan, x1_plan = p.x0_gain, p.x1_gain
+    :class:`golden.plan.GeneralControllerPlan`, or one per channel (their gains,
+    :class:`IPMGains`)."""
+    plans = (cplan,) if isinstance(cplan, GeneralControllerPlan) else tuple(cplan)
+    p = plans[0].ipm
+    gains = ipm_gains(q.ipm for q in plans)
+    # the saturating gain products of the plans (golden.plan.SatConstProduct)
+    sps = gains.x0 + gains.x1
     # E = YSP − Y, then ED = E − E_prev (one segment each, or both in ipm_e)
     seg = {"ipm_y": d.add(p.e.width), "ipm_e": d.add(p.ed.width)}
-    depth = max((adder_count(sp.k).bit_length() if sp.needs_product else 0)
-                for sp in (x0_plan, x1_plan))
-    width = max(sp.band_width + (sp.k >> sp.tz).bit_length() for sp in (x0_plan, x1_plan))
+    depth = max((adder_count(sp.k).bit_length() if sp.needs_product else 0) for sp in sps)
+    width = max(sp.band_width + (sp.k >> sp.tz).bit_length() for sp in sps)
     for j in range(1, IPM_TREE_LEVELS + 1):
         # one level of the balanced shift-add trees (nothing past the deeper tree's root)
         seg[f"ipm_m{j}"] = d.add(width) if j <= depth else 0.0
-    # E = YSP − Y, ED = E − E_prev; tree levels; rhu; the saturation (into "in")
+    # E = YSP − Y, ED = E − E_prev; tree levels; rhu; the saturation (into "in"), and the
+    # selection of a channel's own gain (a 4:1 multiplexer per LUT level)
     seg["ipm_p"] = d.add(width)
-    seg["in"] = d.lut(2)
+    lanes = max(gains.lanes)
+    seg["in"] = d.lut(2 + ((lanes - 1).bit_length() + 1) // 2)
     return seg
 
 
 def with_ipm(segments, cplan, d):
     """The statement ``segments`` (:class:`hdl_gen.timing.Segments`) of a TS-FIM with the IPM
-    of the Fuzzy-PI ``cplan`` before it: the IPM's cuts first, and the logic from the IPM's
-    last cut to the TS-FIM's input register added to that register's ``in`` segment."""
+    of the Fuzzy-PI ``cplan`` (or one plan per channel) before it: the IPM's cuts first, and
+    the logic from the IPM's last cut to the TS-FIM's input register added to that register's
+    ``in`` segment."""
     from .timing import Segments
 
     ipm = ipm_segments(cplan, d)
@@ -193,16 +252,26 @@ class IPM(wiring.Component):
     ed : Out(signed(M + 2))
     e_prev : In(signed(M + 1))
         Only with ``state="port"``.
+    x0_sel, x1_sel : In(unsigned(ceil(log2 L)))
+        Only with ``gains`` of L > 1 distinct Kp (Ki) gains: which one the sample in
+        ``in_valid`` uses (its channel's index, :class:`IPMGains`).
     """
 
-    def __init__(self, *, plan, cuts=(), reset="all", state="register"):
+    def __init__(self, *, plan, cuts=(), reset="all", state="register", gains=None):
         if not isinstance(plan, IPMPlan):
             raise TypeError(f"plan must be an IPMPlan (make_system_plan(system).ipm), not {plan!r}")
         self._plan = plan
         self._cuts = check_stages(cuts, IPM_CUTS, what="cuts")
         self._reset = check_reset(reset)
-        self._x0_plan = plan.x0_gain
-        self._x1_plan = plan.x1_gain
+        if gains is None:
+            gains = ipm_gains(plan)
+        if not isinstance(gains, IPMGains) or gains.x0[0].lo != plan.x.min_int \
+                or gains.x1[0].hi != plan.x.max_int:
+            raise TypeError(f"gains must be the IPMGains of plans in the formats of plan, not "
+                            f"{gains!r}")
+        self._gains = gains
+        self._x0_plan = gains.x0[0]
+        self._x1_plan = gains.x1[0]
         if state not in STATES:
             raise ValueError(f"state must be one of {', '.join(STATES)}, not {state!r}")
         self._state = state
@@ -218,6 +287,9 @@ class IPM(wiring.Component):
         }
         if state == "port":
             members["e_prev"] = In(plan.e.shape())
+        for name, lanes in zip(("x0_sel", "x1_sel"), gains.lanes):
+            if lanes > 1:
+                members[name] = In(_sel_shape(lanes))
         super().__init__(members)
 
     @property
@@ -236,6 +308,11 @@ class IPM(wiring.Component):
         return self._cuts
 
     @property
+    def gains(self):
+        """The :class:`IPMGains`: one Kp and one Ki gain, or a channel core's distinct ones."""
+        return self._gains
+
+    @property
     def x0_plan(self):
         """:class:`~golden.plan.SatConstProduct` of the Kp gain (``plan.x0_gain``)."""
         return self._x0_plan
@@ -247,13 +324,25 @@ class IPM(wiring.Component):
 
     @property
     def kp_adders(self):
-        """Adders of the Kp shift-add network (CSD digits of kp_q minus one, or 0)."""
-        return _adders(self._x0_plan)
+        """Adders of the Kp shift-add networks (CSD digits of kp_q minus one, or 0; summed
+        over a channel core's distinct gains)."""
+        return sum(_adders(sp) for sp in self._gains.x0)
 
     @property
     def ki_adders(self):
-        """Adders of the Ki shift-add network."""
-        return _adders(self._x1_plan)
+        """Adders of the Ki shift-add networks."""
+        return sum(_adders(sp) for sp in self._gains.x1)
+
+    def _lanes(self, g, value):
+        """``[(lane, value, plan)]`` of gain ``g`` (``"kp"``: x0, ``"ki"``: x1): one lane per
+        distinct gain, the first named ``g`` (the one-gain IPM's names), the others ``g1``..."""
+        sps = self._gains.x0 if g == "kp" else self._gains.x1
+        return [(g if j == 0 else f"{g}{j}", value, sp) for j, sp in enumerate(sps)]
+
+    def _sels(self):
+        """``{gain: its x*_sel port}`` for the gains with more than one lane."""
+        return {g: getattr(self, port) for g, port in (("kp", "x0_sel"), ("ki", "x1_sel"))
+                if hasattr(self, port)}
 
     def elaborate(self, platform):
         m = Module()
@@ -262,11 +351,13 @@ class IPM(wiring.Component):
         port = self._state == "port"
         e_prev = self.e_prev if port else Signal(plan.e.shape(), name="e_prev")
 
+        # the index of the sample's own gain (a channel core's distinct gains) goes with it
+        sels = {f"{g}_sel": v for g, v in self._sels().items()}
         # E = YSP - Y (with the cut ipm_y, E_prev and ED follow its register)
         m.d.comb += self.e.eq(self.ysp - self.y)
         # ED = E - E_prev (a state read from the port goes with its sample through the cut)
         first = cut("ipm_y", {"valid": self.in_valid, "e": self.e}
-                    | ({"e_prev": e_prev} if port else {}))
+                    | ({"e_prev": e_prev} if port else {}) | sels)
         m.d.comb += self.ed.eq(first["e"] - first.get("e_prev", e_prev))
         if not port:
             # E_prev <= E on a valid sample
@@ -274,19 +365,25 @@ class IPM(wiring.Component):
                 m.d.sync += e_prev.eq(first["e"])
 
         if not self._cuts:
-            # X0 = sat(rhu(kp_q·ED, N), -2^N, 2^N - 1)
-            m.d.comb += self.x0.eq(sat_const_product(m, self.ed, self._x0_plan, "kp_ed"))
-            # X1 = sat(rhu(ki_q·E, N), -2^N, 2^N - 1)
-            m.d.comb += self.x1.eq(sat_const_product(m, self.e, self._x1_plan, "ki_e"))
+            # X0 = sat(rhu(kp_q·ED, N), -2^N, 2^N - 1), X1 = sat(rhu(ki_q·E, N), -2^N, 2^N - 1)
+            # (each distinct gain's own network, the sample's selected)
+            for x, g, value, suffix in ((self.x0, "kp", self.ed, "ed"),
+                                        (self.x1, "ki", self.e, "e")):
+                results = [sat_const_product(m, v, sp, f"{lane}_{suffix}")
+                           for lane, v, sp in self._lanes(g, value)]
+                m.d.comb += x.eq(select(first[f"{g}_sel"], results) if len(results) > 1
+                                 else results[0])
             m.d.comb += self.out_valid.eq(self.in_valid)
             return m
-        data = cut("ipm_e", {"valid": first["valid"], "e": first["e"], "ed": self.ed})
+        data = cut("ipm_e", {"valid": first["valid"], "e": first["e"], "ed": self.ed}
+                   | {k: first[k] for k in sels})
         # X0 = sat(rhu(kp_q·ED, N), -2^N, 2^N - 1), X1 = sat(rhu(ki_q·E, N), -2^N, 2^N - 1):
         # the saturation selects from the input, the products as balanced shift-add trees
-        gains = {"kp": (data["ed"], self._x0_plan), "ki": (data["e"], self._x1_plan)}
-        state = {"valid": data["valid"]}
+        gains = {"kp": self._lanes("kp", data["ed"]), "ki": self._lanes("ki", data["e"])}
+        lanes = [lane for g in gains.values() for lane in g]
+        state = {"valid": data["valid"]} | {k: data[k] for k in sels}
         finish = {}
-        for g, (value, sp) in gains.items():
+        for g, value, sp in lanes:
             terms, finish[g] = _gain_stages(value, sp)
             state.update({f"{g}_t{j}": t for j, t in enumerate(terms)})
             if sp.v_lo is not None:
@@ -295,7 +392,7 @@ class IPM(wiring.Component):
                 state[f"{g}_hi"] = value >= sp.v_hi
         for level in range(1, IPM_TREE_LEVELS + 1):
             nxt = {k: v for k, v in state.items() if "_t" not in k}
-            for g in gains:
+            for g, _, _ in lanes:
                 terms = [state[k] for k in sorted((k for k in state if k.startswith(f"{g}_t")),
                                                   key=lambda k: int(k.split("_t")[1]))]
                 # one level of the tree: pairwise sums
@@ -305,17 +402,20 @@ class IPM(wiring.Component):
                 nxt.update({f"{g}_t{j}": t for j, t in enumerate(summed)})
             state = cut(f"ipm_m{level}", nxt)
         out = {k: v for k, v in state.items() if "_t" not in k}
-        for g in gains:
+        for g, _, _ in lanes:
             # rhu(k·v, s) on the band
             out[f"{g}_mid"] = finish[g](state[f"{g}_t0"])
         state = cut("ipm_p", out)
         xs = []
-        for g, (value, sp) in gains.items():
-            result = state[f"{g}_mid"]
-            if sp.v_lo is not None:
-                result = Mux(state[f"{g}_lo"], sp.lo, result)
-            if sp.v_hi is not None:
-                result = Mux(state[f"{g}_hi"], sp.hi, result)
-            xs.append(result)
+        for gain, group in gains.items():
+            results = []
+            for g, value, sp in group:
+                result = state[f"{g}_mid"]
+                if sp.v_lo is not None:
+                    result = Mux(state[f"{g}_lo"], sp.lo, result)
+                if sp.v_hi is not None:
+                    result = Mux(state[f"{g}_hi"], sp.hi, result)
+                results.append(result)
+            xs.append(select(state[f"{gain}_sel"], results) if len(results) > 1 else results[0])
         m.d.comb += [self.x0.eq(xs[0]), self.x1.eq(xs[1]), self.out_valid.eq(state["valid"])]
         return m

@@ -155,6 +155,49 @@ def test_a_wrong_limits_table_is_caught(tmp_path):
     assert record["first_mismatch"]["expected"]["r"] != record["first_mismatch"]["got"]["r"]
 
 
+@pytest.mark.parametrize("arch, placed", [("pipeline", ()), ("oneshot", ()),
+                                         ("pipeline", ("--fmax", "150", "--target", "ecp5",
+                                                       "--divider", "fixed"))])
+def test_channel_gains_random_with_gaps(arch, placed):
+    """Five channels with their own kp, ki, ymax, vmin, vmax (specs/pi_channel_gains.toml:
+    three distinct kp, three distinct ki): channel-tagged random streams with gaps and
+    back-to-back repeats, bit-exact against run_channels with one plan per channel."""
+    record, first = _check(["--design", "fuzzypi", "--arch", arch, "--spec",
+                            str(REPO_ROOT / "specs" / "pi_channel_gains.toml"), "--samples",
+                            "60000", "--gaps", "--seed", "9", *placed])
+    assert record["samples"] > 55000
+    assert record["mismatches"] == 0, first[0].describe()
+
+
+@pytest.mark.parametrize("gain", ["kp", "ki"])
+def test_a_wrong_gain_is_caught(tmp_path, gain):
+    """The same machine with channel 1's kp (or ki) replaced by channel 2's (channel 3's), as
+    a netlist: the harness reports mismatches on r."""
+    import dataclasses
+
+    from amaranth.back import verilog
+
+    from golden.general.plan import make_channel_plans
+    from golden.general.spec_toml import load_system
+    from hdl_gen.channels import ChannelFuzzyPI
+
+    spec = REPO_ROOT / "specs" / "pi_channel_gains.toml"
+    plans = list(make_channel_plans(load_system(spec)))
+    x, other = ("x0", 2) if gain == "kp" else ("x1", 3)
+    ipm = dataclasses.replace(plans[1].ipm, **{f"{x}_gain": getattr(plans[other].ipm, f"{x}_gain"),
+                                               f"{gain}_q": getattr(plans[other].ipm, f"{gain}_q")})
+    plans[1] = dataclasses.replace(plans[1], ipm=ipm)
+    dut = ChannelFuzzyPI(plan=plans, channels=5, arch="pipeline", divider="fixed")
+    path = tmp_path / "wrong_gain.v"
+    path.write_text(verilog.convert(dut, name="wrong_gain", emit_src=False))
+    record, first = _check(["--design", "fuzzypi", "--arch", "pipeline", "--spec", str(spec),
+                            "--samples", "20000", "--verilog", str(path), "--top", "wrong_gain",
+                            "--latency", str(dut.latency)])
+    assert record["mismatches"] > 100
+    # only channel 1 computes otherwise
+    assert record["first_mismatch"]["expected"]["out_ch"] == 1, record["first_mismatch"]
+
+
 # -- the cocotb bench of `make sim` on a channel top (tb/fuzzypi/cocotb_channels.py) ---------
 
 def test_make_sim_on_a_channel_top():

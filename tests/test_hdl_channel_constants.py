@@ -1,7 +1,7 @@
 """Per-channel constants of ``--channels C`` (``[[fuzzypi.channels]]``, docs/fuzzypi.md,
 "Per-channel constants"): the spec entries, the one plan they make (each channel's limits
 quantised as its own one-channel IM quantises them), the golden model per channel, the table
-in the hardware, the refusal of per-channel gains, and ``fuzzypi3 --channels 3``."""
+in the hardware, per-channel gains, and ``fuzzypi3 --channels 3``."""
 
 from __future__ import annotations
 
@@ -169,23 +169,47 @@ def test_table_only_when_the_limits_differ():
     assert r_port["width"] == plans[3].im.r.width
 
 
-def test_per_channel_gains_are_refused_in_one_line(tmp_path):
-    text = SPEC.read_text()
-    i = text.rindex("kp = 3.0")
-    path = tmp_path / "kp.toml"
-    path.write_text(text[:i] + "kp = 2.5" + text[i + len("kp = 3.0"):])
+GAINS = ROOT / "specs" / "pi_channel_gains.toml"
+
+
+def test_per_channel_gains_make_one_network_per_distinct_gain():
+    from hdl_gen.channels import ChannelFuzzyPI
+    from hdl_gen.generate import build
+
+    system = load_system(GAINS)
+    per = pi_channels(system.fuzzypi)
+    plans = make_channel_plans(system)
+    # every channel's own kp, ki, quantised as its one-channel IPM quantises them
+    for p, pi in zip(plans, per):
+        alone = make_system_plan(dataclasses.replace(system, fuzzypi=dict(pi)))
+        assert (p.ipm.kp_q, p.ipm.ki_q) == (alone.ipm.kp_q, alone.ipm.ki_q)
+    # one ymax: every channel's IPM has the widest channel's formats
+    widest = max(pi["ymax"] for pi in per)
+    assert widest == 20.0 and {p.ipm.y for p in plans} == {plans[3].ipm.y}
+    assert plans[1].ipm.y.width > make_system_plan(
+        dataclasses.replace(system, fuzzypi=dict(per[1]))).ipm.y.width
+    dut = ChannelFuzzyPI(plan=plans, channels=5, arch="pipeline")
+    gains = dut.ipm.gains
+    assert gains.lanes == (3, 3)
+    assert gains.x0_index == (0, 1, 2, 0, 1) and gains.x1_index == (0, 1, 0, 2, 0)
+    assert {"x0_sel", "x1_sel"} <= set(dut.ipm.signature.members)
+    gen = build("fuzzypi", arch="oneshot", spec=str(GAINS))
+    assert gen.meta["channel_gains"] == {"kp_q": [p.ipm.kp_q for p in plans],
+                                         "ki_q": [p.ipm.ki_q for p in plans],
+                                         "kp_networks": 3, "ki_networks": 3}
+    # the table's gains on every channel: one network, no selection
+    same = build("fuzzypi", arch="oneshot", spec=str(SPEC))
+    assert "channel_gains" not in same.meta and "x0_sel" not in same.verilog
+
+
+def test_too_many_distinct_gains_are_refused_in_one_line(tmp_path):
+    entries = "".join(f"\n[[fuzzypi.channels]]\nkp = {1 + c / 8}\n" for c in range(17))
+    path = _spec_with(tmp_path, entries)
     proc = _cli("generate", "--design", "fuzzypi", "--spec", str(path), "-o",
                 str(tmp_path / "out"))
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
-    assert "channel 3 sets its own kp" in proc.stderr
-    assert "real multipliers" in proc.stderr and "Traceback" not in proc.stderr
-    # a restated gain (kp = 3.0, the table's) is accepted: spec SPEC itself
-    from hdl_gen.channels import ChannelFuzzyPI
-
-    plans = make_channel_plans(load_system(path))
-    with pytest.raises(ValueError, match=r"^--channels: channel 3 sets its own kp; per-channel "
-                                         r"kp, ki, ymax are not supported"):
-        ChannelFuzzyPI(plan=plans, channels=4)
+    assert "17 distinct kp values; a core holds at most 16" in proc.stderr
+    assert "Traceback" not in proc.stderr and not (tmp_path / "out").exists()
 
 
 def test_im_limit_ports_only_with_port_state():

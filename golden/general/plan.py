@@ -679,6 +679,11 @@ def make_channel_plans(system, channels: int | None = None, *,
 
     ``channels`` (None: the number of entries, or 1 without) must equal the number of entries
     when there are entries: ValueError (one line) otherwise.
+
+    ymax sets only the IPM's widths (M = N + ceil(log2 ceil(ymax)) + 1), and one core has one
+    set of ``ysp``/``y`` ports: every channel's IPM is sized for the largest ymax of the
+    channels. A channel's results are those of its one-channel controller for every input in
+    its own range (the arithmetic is exact in either width).
     """
     from .spec_toml import pi_channels
 
@@ -699,7 +704,9 @@ def make_channel_plans(system, channels: int | None = None, *,
                            mu_guard_bits=mu_guard_bits)
     if per is None:
         return (_controller_plan(system, gp, system.fuzzypi),) * channels
-    return tuple(_controller_plan(system, gp, pi) for pi in per)
+    # one IPM width for all channels: the widest sensor range
+    ymax = max(pi["ymax"] for pi in per)
+    return tuple(_controller_plan(system, gp, dict(pi, ymax=ymax)) for pi in per)
 
 
 def _controller_plan(system, gp, pi) -> GeneralControllerPlan:
