@@ -311,7 +311,8 @@ def _for_design(args):
         plan = core_plan(meta, system, where)
     except (ValueError, TypeError) as exc:
         raise CLIError(str(exc)) from None
-    divider = (meta.get("general") or {}).get("divider") or "fixed"
+    divider = (meta.get("parameters") or {}).get("divider") \
+        or (meta.get("general") or {}).get("divider") or "fixed"
     if args.divider not in (None, divider):
         raise CLIError(f"--divider {args.divider}: the core {args.for_design} divides with "
                        f"{divider} (leave --divider out)")

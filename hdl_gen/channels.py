@@ -220,6 +220,9 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
             raise ValueError("ChannelFuzzyPI needs channels >= 2 (one channel is FuzzyPI)")
         plans = channel_plans(plan, channels)
         plan = plans[0]
+        if plan.tsfim.tunable is not None:
+            raise ValueError("--tunable with --channels is not built: a channel core's "
+                             "TS-FIM has fixed constants")
         self._plans = plans
         self._im_plan = channel_im_plan(p.im for p in plans)
         if not isinstance(forwarding, bool):

@@ -70,8 +70,10 @@ class ControllerParts:
         if rules not in RULES:
             raise ValueError(f"rules must be one of {', '.join(RULES)}, not {rules!r}")
         cls = GeneralTSFIM if rules == "all" else ActiveGeneralTSFIM
+        # a retunable TS-FIM (docs/tunable.md) takes its samples the IPM's latency after the
+        # controller accepted them: its switch point is the controller's acceptance edge
         self._tsfimm = cls(plan=plan.tsfim, arch=arch, stages=stages, divider=divider,
-                           target=target, reset=reset)
+                           target=target, reset=reset, bank_delay=self._ipm.latency)
         return ipm_cuts
 
     @property
@@ -188,13 +190,19 @@ class FuzzyPI(ControllerParts, wiring.Component):
         deep = bool(ipm_cuts) or any(c not in general_cuts(plan.tsfim, divider)
                                      for c in self._tsfimm.stages)
         self._im = IM(plan=plan.im, parallel=True) if deep else IM(plan=plan.im)
-        super().__init__({
+        members = {
             "in_valid": In(1),
             "ysp": In(plan.ipm.y.shape()),
             "y": In(plan.ipm.y.shape()),
             "out_valid": Out(1),
             "r": Out(plan.im.r.shape()),
-        })
+        }
+        if self._tsfimm.regbank is not None:
+            # a retunable TS-FIM's AXI4-Lite slave (docs/tunable.md) on the controller's ports
+            members.update({name: member for name, member
+                            in self._tsfimm.signature.members.items()
+                            if name.startswith("s_axil_")})
+        super().__init__(members)
 
     @property
     def latency(self):
@@ -226,4 +234,10 @@ class FuzzyPI(ControllerParts, wiring.Component):
             self.r.eq(im.r),
             self.out_valid.eq(im.out_valid),
         ]
+        if ts.regbank is not None:
+            from .regbank import AXIL_PORTS
+
+            for name, direction, _ in AXIL_PORTS:
+                ours, theirs = getattr(self, name), getattr(ts, name)
+                m.d.comb += theirs.eq(ours) if direction == "in" else ours.eq(theirs)
         return m

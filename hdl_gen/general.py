@@ -120,6 +120,10 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         consequents in :class:`hdl_gen.regbank.RegisterBank`, ports ``s_axil_*``): ``"bank"``
         (default), each stage reads the bank of the sample's own bank bit; ``"active"``, the
         mutant that reads the active bank for every sample (:data:`hdl_gen.tunable.SELECTS`).
+    bank_delay : int
+        A retunable core inside a top that accepts a sample this many edges before the core
+        does (a Fuzzy-PI's IPM): the sample's bank bit is the bank as it was at the top's
+        acceptance (:meth:`hdl_gen.tunable.Params.sample_bit`). Default 0.
 
     Attributes
     ----------
@@ -141,7 +145,7 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
     """
 
     def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed", target=None,
-                 reset="all", select="bank"):
+                 reset="all", select="bank", bank_delay=0):
         from .general_timing import laid_out
         from .pipeline import check_reset
 
@@ -165,7 +169,8 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         # on AXI4-Lite
         from .tunable import attach_bank
 
-        self._bank, self._params = attach_bank(plan, members, len(self._stages), select)
+        self._bank, self._params = attach_bank(plan, members, len(self._stages), select,
+                                               bank_delay)
         super().__init__(members)
         #: the input and output ports, in order
         self.inputs = [getattr(self, f"x{i}") for i in range(view.k)]

@@ -77,7 +77,7 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
     """
 
     def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed", target=None,
-                 reset="all", select="bank"):
+                 reset="all", select="bank", bank_delay=0):
         from .general_timing import laid_out
         from .pipeline import check_reset
 
@@ -114,7 +114,8 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
         # on AXI4-Lite
         from .tunable import attach_bank
 
-        self._bank, self._params = attach_bank(plan, members, len(self._stages), select)
+        self._bank, self._params = attach_bank(plan, members, len(self._stages), select,
+                                               bank_delay)
         super().__init__(members)
         #: the input and output ports, in order
         self.inputs = [getattr(self, f"x{i}") for i in range(view.k)]

@@ -1412,7 +1412,7 @@ def build_active_fine(m, top) -> None:
     first = {"valid": top.in_valid}
     if params is not None:
         # the bank of the sample's parameters travels with it
-        first["bank"] = params.bank.bank
+        first["bank"] = params.sample_bit(m)
     data = cut("in", {**first, **{f"x{i}": x for i, x in enumerate(top.inputs)}})
     xs = {f"x{i}": data[f"x{i}"] for i in range(view.k)}
     grid_inputs = top.grid.inputs
@@ -1561,7 +1561,7 @@ def build_fine(m, top) -> None:
     first = {"valid": top.in_valid}
     if params is not None:
         # the bank of the sample's parameters travels with it
-        first["bank"] = params.bank.bank
+        first["bank"] = params.sample_bit(m)
     data = cut("in", {**first, **{f"x{i}": x for i, x in enumerate(top.inputs)}})
     xs = {f"x{i}": data[f"x{i}"] for i in range(view.k)}
     # MFM: every MF and consequent lane side by side

@@ -489,9 +489,44 @@ def _check_tunable(tunable, **why_not) -> str:
                          f"weights")
     for what, bad in why_not.items():
         if bad:
-            raise ValueError(f"--tunable {tunable} is built for the TS-FIM (--design "
-                             f"tsfimm, flat ports); not yet with {what}")
+            raise ValueError(f"--tunable {tunable} is built for the TS-FIM and the one-channel "
+                             f"Fuzzy-PI (--design tsfimm or fuzzypi, flat ports); not yet "
+                             f"with {what}")
     return tunable
+
+
+def _tunable_meta(tunable, plan, top, rules, params, extra, formats) -> None:
+    """The sidecar entries of a retunable core (``tunable`` not ``none``): ``tunable`` (kind,
+    switch interval, formats, structure, fields) and ``regmap``; ``top`` holds the bank
+    (``top.regbank``, or that of its TS-FIM, ``top.tsfimm.regbank``)."""
+    if tunable == "none":
+        return
+    from golden.general.tunable import structure
+
+    from .regbank import AXIL_PORTS
+
+    params["tunable"] = tunable
+    bank = getattr(top, "regbank", None) or top.tsfimm.regbank
+    extra["tunable"] = {
+        "kind": tunable, "rule_set": rules or "all",
+        "switch_interval": bank.switch_interval,
+        "formats": plan.tunable.to_dict(), "structure": structure(plan),
+        "fields": [{"name": f.name, "width": f.width, "signed": f.signed, "init": f.init}
+                   for f in bank.fields]}
+    extra["regmap"] = bank.regmap.to_dict()
+    formats.update({pname: "axi4-lite" for pname, _, _ in AXIL_PORTS})
+
+
+def _plan_for(system, tunable):
+    """The TS-FIM plan of ``system``: the spec's own formats (``tunable`` ``none``), or those
+    of a retunable core (:func:`golden.general.tunable.tunable_plan`)."""
+    from golden.general.plan import make_general_plan
+
+    if tunable == "none":
+        return make_general_plan(system)
+    from golden.general.tunable import tunable_formats, tunable_plan
+
+    return tunable_plan(system, tunable_formats(system, tunable))
 
 
 def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target, tunable=None):
@@ -499,7 +534,6 @@ def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target, tunable=N
     :class:`hdl_gen.general_active.ActiveGeneralTSFIM` with ``rules="active"``; with
     ``tunable="consequents"`` the retunable core of docs/tunable.md."""
     from golden.general.model import divider_violation
-    from golden.general.plan import make_general_plan
 
     from .general import GeneralTSFIM, general_presets
     from .general_active import ActiveGeneralTSFIM
@@ -511,12 +545,7 @@ def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target, tunable=N
     source = _source(spec, n, t)
     system = source.system
     divider = _check_divider((source,), divider)
-    if tunable == "none":
-        plan = make_general_plan(system)
-    else:
-        from golden.general.tunable import tunable_formats, tunable_plan
-
-        plan = tunable_plan(system, tunable_formats(system, tunable))
+    plan = _plan_for(system, tunable)
     why = divider_violation(plan, divider)
     if why:
         raise ValueError(why)
@@ -546,21 +575,7 @@ def _tsfimm(*, arch, n, t, spec, stages, rules, divider, fmax, target, tunable=N
     x = Q(1, top.view.n, True)
     formats = {f"x{i}": x for i in range(top.view.k)}
     formats.update({p: x for p in top.output_ports})
-    if tunable != "none":
-        from golden.general.tunable import structure
-
-        from .regbank import AXIL_PORTS
-
-        params["tunable"] = tunable
-        bank = top.regbank
-        extra["tunable"] = {
-            "kind": tunable, "rule_set": rules or "all",
-            "switch_interval": bank.switch_interval,
-            "formats": plan.tunable.to_dict(), "structure": structure(plan),
-            "fields": [{"name": f.name, "width": f.width, "signed": f.signed, "init": f.init}
-                       for f in bank.fields]}
-        extra["regmap"] = bank.regmap.to_dict()
-        formats.update({pname: "axi4-lite" for pname, _, _ in AXIL_PORTS})
+    _tunable_meta(tunable, plan, top, rules, params, extra, formats)
     return Elaborated(top=top, parameters=params, extra=extra, formats=formats,
                       name=module_name("tsfimm", arch_tag=arch_tag, n=system.n, t=system.t,
                                        spec_tag=spec_tag))
@@ -570,7 +585,7 @@ def _fuzzypi(*, arch, n, t, spec, stages, rules, divider, fmax, target, channels
              tunable=None):
     from golden.general.spec_toml import pi_channels
 
-    _check_tunable(tunable, **{"--design fuzzypi": True})
+    tunable = _check_tunable(tunable)
     from .channels import check_channels
 
     source = _source(spec, n, t)
@@ -581,8 +596,11 @@ def _fuzzypi(*, arch, n, t, spec, stages, rules, divider, fmax, target, channels
         per = pi_channels(source.system.fuzzypi)
         channels = 1 if per is None else len(per)
     channels = check_channels(channels)
+    if tunable != "none" and channels > 1:
+        _check_tunable(tunable, **{"--channels": True})
     return _controller("fuzzypi", (source,), arch=arch, stages=stages, rules=rules,
-                       divider=divider, fmax=fmax, target=target, channels=channels)
+                       divider=divider, fmax=fmax, target=target, channels=channels,
+                       tunable=tunable)
 
 
 def _joints_as_channels(sources) -> _Source:
@@ -628,10 +646,12 @@ def _fuzzypi3(*, arch, n, t, spec, stages, rules, divider, fmax, target, channel
                        rules=rules, divider=divider, fmax=fmax, target=target, channels=3)
 
 
-def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, channels=1):
+def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, channels=1,
+                tunable="none"):
     """``fuzzypi`` / ``fuzzypi3`` around a system with two inputs and one output
     (docs/fuzzypi.md): :class:`hdl_gen.fuzzypi.FuzzyPI` on the general machine;
-    ``channels`` > 1: :class:`hdl_gen.channels.ChannelFuzzyPI` (docs/channels.md)."""
+    ``channels`` > 1: :class:`hdl_gen.channels.ChannelFuzzyPI` (docs/channels.md);
+    ``tunable``: a one-channel controller whose TS-FIM is retunable (docs/tunable.md)."""
     from golden.general.model import divider_violation
     from golden.general.plan import make_channel_plans
 
@@ -645,6 +665,10 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, 
     (source,) = sources
     plans = make_channel_plans(source.system, channels) if channels > 1 \
         else make_channel_plans(source.system)
+    if tunable != "none":
+        # the TS-FIM in a retunable core's formats; the IPM and the IM keep the spec's
+        plans = tuple(dataclasses.replace(p, tsfim=_plan_for(source.system, tunable))
+                      for p in plans)
     for cp in plans:
         why = divider_violation(cp.tsfim, divider)
         if why:
@@ -667,6 +691,8 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, 
                                            fmax, target)
     if channels > 1:
         arch_tag += f"_c{channels}"
+    if tunable != "none":
+        spec_tag += "_tc" if tunable == "consequents" else "_ta"
     params = _parameters(design, arch, sources, spec_hash, top.stages, divider, rules)
     if channels > 1:
         params["channels"] = channels
@@ -706,6 +732,7 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, 
                        ysp=plans[0].ipm.y, y=plans[0].ipm.y, r=cim.im.r)
     else:
         formats.update(ysp=plans[0].ipm.y, y=plans[0].ipm.y, r=plans[0].im.r)
+    _tunable_meta(tunable, plans[0].tsfim, top, rules, params, extra, formats)
     return Elaborated(top=top, parameters=params, extra=extra, formats=formats,
                       name=module_name(design, arch_tag=arch_tag, n=system.n, t=system.t,
                                        spec_tag=spec_tag))

@@ -171,15 +171,16 @@ def _options():
                     "reset; with --interface axis: s_axis_tid, m_axis_tid, in_ready in "
                     "s_axis_tready); the state of each channel in LUT RAM (C <= 64) or block RAM; "
                     "default the spec's number of [[fuzzypi.channels]] entries (per-channel "
-                    "vmin, vmax). fuzzypi3: 3, the three joints on one core (docs/channels.md)"}),
+                    "kp, ki, vmin, vmax). fuzzypi3: 3, the three joints on one core (docs/channels.md)"}),
         Option("tunable", ("--tunable",), {
             "choices": ("none", "consequents", "all"), "default": None,
             "help": "none (default): every constant fixed in the Verilog; consequents: every "
                     "rule's consequent coefficients and weight in a register bank on an "
                     "AXI4-Lite slave (s_axil_*), rewritten and committed atomically while the "
                     "core runs, the formats the widest the structure allows (docs/tunable.md; "
-                    "tsfimm with flat ports; all: also the breakpoints and slopes of the piecewise "
-                    "MFs)"}),
+                    "tsfimm, and the TS-FIM of a one-channel fuzzypi, with flat ports; all: also "
+                    "the breakpoints and slopes of the piecewise MFs; a Fuzzy-PI's kp, ki, vmin, "
+                    "vmax stay fixed)"}),
         Option("interface", ("--interface",), {
             "choices": INTERFACES, "default": None,
             "help": "ports of tsfimm/fuzzypi/fuzzypi3 (any system, v2 and imported too): "

@@ -78,12 +78,28 @@ class Params:
     in the stage being built (set by the builder before each step); ``select`` one of
     :data:`SELECTS`."""
 
-    def __init__(self, bank, select="bank"):
+    def __init__(self, bank, select="bank", delay: int = 0):
         if select not in SELECTS:
             raise ValueError(f"select must be one of {', '.join(SELECTS)}, not {select!r}")
         self.bank = bank
         self.select = select
         self.bit = bank.bank
+        self.delay = delay
+
+    def sample_bit(self, m):
+        """The bank bit of a sample entering the datapath: ``bank`` itself, or, when the core
+        takes its samples ``delay`` edges after the top accepted them (a Fuzzy-PI's IPM before
+        the TS-FIM), ``bank`` as it was ``delay`` cycles earlier (a chain of registers in
+        ``m``, reset-less as ``bank``), so that the switch point stays the top's acceptance
+        edge."""
+        from amaranth.hdl import Signal
+
+        bit = self.bank.bank
+        for j in range(self.delay):
+            reg = Signal(name=f"bank_d{j + 1}")
+            m.d.sync += reg.eq(bit)
+            bit = reg
+        return bit
 
     def get(self, name):
         active = getattr(self.bank, f"active_{name}")
@@ -94,22 +110,24 @@ class Params:
         return Mux(self.bit == self.bank.bank, active, previous)
 
 
-def attach_bank(plan, members: dict, latency: int, select: str = "bank"):
+def attach_bank(plan, members: dict, latency: int, select: str = "bank", delay: int = 0):
     """The register bank of a retunable core of ``plan`` (None, None when ``plan.tunable`` is
     None): ``(bank, params)``, and its AXI4-Lite ports added to the signature ``members``.
-    ``switch_interval`` is the core's ``latency``, so that ``previous_*`` still hold the
-    parameters of every sample in flight at a switch."""
+    ``switch_interval`` is the core's ``latency`` plus ``delay`` (the edges from the top's
+    acceptance of a sample to the core's, :meth:`Params.sample_bit`), so that ``previous_*``
+    still hold the parameters of every sample in flight at a switch."""
     if plan.tunable is None:
         return None, None
     from amaranth.lib.wiring import In, Out
 
     from .regbank import AXIL_PORTS, RegisterBank
 
-    bank = RegisterBank(consequent_fields(plan), switch_interval=latency)
+    # (a core of latency 0, a one-shot Fuzzy-PI's TS-FIM, reads them as it takes the sample)
+    bank = RegisterBank(consequent_fields(plan), switch_interval=max(1, latency + delay))
     for pname, direction, _ in AXIL_PORTS:
         shape = bank.signature.members[pname].shape
         members[pname] = In(shape) if direction == "in" else Out(shape)
-    return bank, Params(bank, select)
+    return bank, Params(bank, select, delay)
 
 
 def connect_bank(m, top, bank) -> None:

@@ -262,3 +262,19 @@ def test_tunable_all_untouched_equals_none(extra):
                             "--samples", "30000", "--gaps", "--seed", "4"])
     assert record["samples"] == 30000
     assert record["mismatches"] == 0, first[0].describe()
+
+
+@pytest.mark.parametrize("extra", [
+    ["--tunable", "consequents", "--arch", "oneshot", "--n", "8", "--t", "4"],
+    ["--tunable", "consequents", "--rules", "active", "--arch", "pipeline", "--n", "10",
+     "--t", "6"],
+    ["--tunable", "all", "--spec", str(REPO_ROOT / "specs/pi_general.toml"), "--arch",
+     "pipeline", "--fmax", "100", "--target", "ecp5", "--divider", "fixed"],
+])
+def test_tunable_fuzzypi_untouched_equals_none(extra):
+    """A Fuzzy-PI whose TS-FIM is retunable, its slave idle: the none controller's golden R
+    at every cycle (the state, the IPM and the IM as in the none machine)."""
+    record, first = _check(["--design", "fuzzypi", *extra, "--samples", "30000", "--gaps",
+                            "--seed", "4"])
+    assert record["samples"] == 30000
+    assert record["mismatches"] == 0, first[0].describe()

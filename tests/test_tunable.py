@@ -169,8 +169,7 @@ def _generate(tmp_path, *args):
 
 
 @pytest.mark.parametrize("args,word", [
-    (["--design", "fuzzypi"], "--design fuzzypi"),
-    (["--design", "fuzzypi", "--channels", "4"], "--design fuzzypi"),
+    (["--design", "fuzzypi", "--channels", "4"], "--channels"),
     (["--design", "fuzzypi3"], "--design fuzzypi3"),
     (["--interface", "axis"], "--interface axis"),
 ])
@@ -581,3 +580,31 @@ def test_regmap_image_and_driver(tmp_path):
                          text=True, cwd=REPO_ROOT)
     assert res.returncode == 2 and "error:" in res.stderr
     assert len([ln for ln in res.stderr.splitlines() if "error:" in ln]) == 1
+
+
+def test_fuzzypi_sidecar_and_eval_for(tmp_path):
+    """A Fuzzy-PI with a retunable TS-FIM: the AXI4-Lite ports on the controller's top, the
+    bank's switch interval the IPM's latency plus the TS-FIM's, the core's divider read by
+    ``golden eval --for`` (binary32 here, not the TS-FIM's default)."""
+    import json
+
+    from hdl_gen.generate import build
+
+    gen = build("fuzzypi", n=8, t=4, tunable="consequents",
+                stages=("ipm_e", "ipm_p", "in", "mfm", "om", "sum", "out"))
+    # IPM 2 + TS-FIM 5 edges read the bank; the IM's register does not
+    assert gen.meta["tunable"]["switch_interval"] == 7 == gen.meta["latency"] - 1
+    assert {"s_axil_awaddr", "s_axil_rdata"} <= {p["name"] for p in gen.meta["ports"]}
+    assert gen.meta["parameters"]["divider"] == "binary32"
+    path = tmp_path / "core.json"
+    path.write_text(json.dumps(gen.meta))
+    pts = tmp_path / "in.csv"
+    pts.write_text("x0,x1\n0.25,-0.5\n1,1\n")
+    res = subprocess.run([sys.executable, "-m", "golden", "eval", "--for", str(path), "--in",
+                          str(pts), "--out", "-"], capture_output=True, text=True,
+                         cwd=REPO_ROOT)
+    assert res.returncode == 0, res.stderr
+    bad = subprocess.run([sys.executable, "-m", "golden", "eval", "--for", str(path),
+                          "--divider", "fixed", "--in", str(pts), "--out", "-"],
+                         capture_output=True, text=True, cwd=REPO_ROOT)
+    assert bad.returncode == 2 and "divides with binary32" in bad.stderr, bad.stderr

@@ -116,6 +116,8 @@ def golden_config(kwargs: dict, meta: dict) -> GoldenConfig:
             continue
         if key == "channels":
             continue                    # from the meta data, below
+        if key in UNTOUCHED_OPTIONS:
+            continue                    # an idle bus: the spec's own controller
         if key in FIXED_OPTIONS:
             if value != FIXED_OPTIONS[key]:
                 raise UnknownOption(f"--{key} {value}: the bulk harness drives the "

@@ -14,7 +14,7 @@ import json
 
 import numpy as np
 
-__all__ = ["variant", "image", "make_case"]
+__all__ = ["variant", "image", "make_case", "controller_outputs"]
 
 
 def moved_mfs(system, rng, ordered: bool = False):
@@ -117,9 +117,11 @@ def make_case(meta: dict, system_a, system_b, *, samples: int, seed: int) -> dic
     from golden.general.tunable import core_formats, core_plan
 
     fm = core_formats(meta)
-    divider = meta["general"].get("divider") or "fixed"
+    divider = meta["parameters"].get("divider") or "fixed"
     plan_a, plan_b = core_plan(meta, system_a), core_plan(meta, system_b)
     rng = np.random.default_rng(seed)
+    if meta["design"] == "fuzzypi":
+        return _controller_case(meta, system_a, system_b, plan_a, plan_b, rng, samples)
     x = rng.integers(-(1 << fm.n), 1 << fm.n, size=(samples, system_a.k))
     ga = evaluate(plan_a, x, divider=divider)["vd"]
     gb = evaluate(plan_b, x, divider=divider)["vd"]
@@ -136,6 +138,61 @@ def make_case(meta: dict, system_a, system_b, *, samples: int, seed: int) -> dic
             "inputs": [f"x{i}" for i in range(system_a.k)],
             "outputs": outs, "latency": meta["latency"],
             "differ": int(np.count_nonzero((ga != gb).any(axis=1)))}
+
+
+def _controller_case(meta, system_a, system_b, plan_a, plan_b, rng, samples) -> dict:
+    """:func:`make_case` of a retunable Fuzzy-PI: the controller has a state (E_prev, R_prev),
+    so its outputs depend on where the switch falls; the bench computes them once it knows
+    (:func:`controller_outputs` of the case, the count of samples taken before the switch)."""
+    from golden.general.spec_toml import to_toml
+
+    from golden.general.plan import make_system_plan
+
+    y_fmt = make_system_plan(system_a).ipm.y
+    ysp = rng.integers(y_fmt.min_int, y_fmt.max_int + 1, size=samples)
+    y = rng.integers(y_fmt.min_int, y_fmt.max_int + 1, size=samples)
+    x = np.stack([ysp, y], axis=1)
+    case = {"x": x.tolist(), "meta": meta, "spec_a": to_toml(system_a),
+            "spec_b": to_toml(system_b), "inputs": ["ysp", "y"], "outputs": ["r"],
+            "latency": meta["latency"], "writes": image(meta, plan_b),
+            "writes_a": image(meta, plan_a)}
+    a, b = controller_outputs(case, samples), controller_outputs(case, 0)
+    case["differ"] = int(sum(p != q for p, q in zip(a, b)))
+    reg = next(r for r in meta["regmap"]["registers"] if r["addr"] == case["writes"][0][0])
+    back = case["writes"][0][1] & ((1 << reg["bits"]) - 1)
+    if reg["signed"] and reg["bits"] < 32 and back >> (reg["bits"] - 1):
+        back |= 0xFFFFFFFF & ~((1 << reg["bits"]) - 1)
+    case["readback"] = back
+    return case
+
+
+def controller_outputs(case: dict, taken_before: int) -> list:
+    """The ``[r]`` of every sample of a retunable Fuzzy-PI's case when its first
+    ``taken_before`` samples are computed with controller A and the rest with B, one
+    controller state carried across the switch (``golden.fuzzypi.run`` with the core's TS-FIM
+    formats, ``golden.general.tunable.core_plan``). The IPM and the IM are the core's, those
+    of A: they are fixed, and the core's TS-FIM keeps A's output scale, which the IM's U
+    reads (a B made on its own could have another, from its own consequents)."""
+    from golden import fuzzypi
+    from golden.general.plan import make_system_plan
+    from golden.general.spec_toml import loads_system
+    from golden.general.tunable import core_plan
+
+    meta = case["meta"]
+    divider = meta["parameters"].get("divider") or "fixed"
+    x = np.asarray(case["x"], dtype=np.int64)
+    state = fuzzypi.FuzzyPIState()
+    core = make_system_plan(loads_system(case["spec_a"]))
+    out = []
+    for spec, lo, hi in ((case["spec_a"], 0, taken_before),
+                         (case["spec_b"], taken_before, len(x))):
+        if hi <= lo:
+            continue
+        system = loads_system(spec)
+        plan = dataclasses.replace(core, tsfim=core_plan(meta, system))
+        r = fuzzypi.run(plan, x[lo:hi, 0], x[lo:hi, 1], state=state, divider=divider)["r"]
+        out.extend([int(v)] for v in r)
+    return out
 
 
 def dump(case: dict, path) -> None:

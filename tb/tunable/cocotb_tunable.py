@@ -3,7 +3,9 @@
 The core was generated from controller A with ``--tunable consequents``; ``TB_TUNABLE_CASE``
 (:func:`tb.tunable.make_case`) holds the stimulus, the golden outputs of A and of a
 controller B of the same structure for every sample, and B's image (every word of the
-register map, the commit last).
+register map, the commit last). A Fuzzy-PI carries a state across the switch, so its case
+holds A and B themselves and the golden outputs are computed once the switch edge is known
+(:func:`tb.tunable.controller_outputs`: A for the samples accepted up to it, B after it).
 
 A sample is offered in every cycle (``in_valid`` always 1). From cycle ``TB_TUNABLE_START``
 an :class:`~cocotbext.axi.AxiLiteMaster` writes B's image with random pauses on AW, W and B
@@ -114,10 +116,17 @@ async def commit_mid_stream(dut):
                                     f"samples")
     switch = b_edges[-1] if len(b_edges) == len(case["writes"]) else None
     assert switch is not None, f"{len(b_edges)} responses for {len(case['writes'])} writes"
+    if "a" in case:
+        golden_a, golden_b = case["a"], case["b"]
+    else:
+        # a controller (a state carried across the switch): A up to the switch, B after it
+        from tb.tunable import controller_outputs
+
+        golden_a = golden_b = controller_outputs(case, sum(at <= switch for at in accepted))
     bad, n_a, n_b, in_flight = [], 0, 0, 0
     for k, (at, got) in enumerate(zip(accepted, results)):
         old = at <= switch
-        want = case["a"][k] if old else case["b"][k]
+        want = golden_a[k] if old else golden_b[k]
         if old:
             n_a += 1
             in_flight += at > switch - latency + 1

@@ -39,6 +39,15 @@ CASES = {
     "sparse_3in_all": (dict(spec=str(REPO_ROOT / "specs/sparse_3in.toml"), n=8, t=5,
                             stages=("in", "mfm", "om", "wm", "sum", "out"), tunable="all"),
                        900, 10),
+    # a Fuzzy-PI: its TS-FIM retunable, the IPM's cuts before it (the switch point is the
+    # controller's acceptance edge), its state carried across the switch
+    "fuzzypi_paper_ipm": (dict(design="fuzzypi", n=8, t=4, divider="fixed",
+                               stages=("ipm_e", "ipm_p", "in", "mfm", "om", "sum", "out")),
+                          1200, 15),
+    "fuzzypi_general_all": (dict(design="fuzzypi", spec=str(REPO_ROOT / "specs/pi_general.toml"),
+                                 arch="pipeline", tunable="all"), 1200, 15),
+    # one-shot: the TS-FIM reads the bank in the cycle the controller takes the sample
+    "fuzzypi_os": (dict(design="fuzzypi", arch="oneshot", n=8, t=4), 1500, 15),
 }
 
 
@@ -46,6 +55,7 @@ def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None
     kw, default, start = CASES[case]
     kw = dict(kw)
     kind = kw.pop("tunable", "consequents")
+    design = kw.pop("design", "tsfimm")
     samples = samples or default
     name = f"tun_{case}" + ("" if select == "bank" else f"_{select}")
     if select == "active_mf":
@@ -61,23 +71,24 @@ def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None
             return get(self, field)
 
         monkeypatch.setattr(tun.Params, "get", mf_active)
-    elif select != "bank":
+    elif select not in ("bank", "bank_bit"):
         from hdl_gen import tunable
 
         init = tunable.Params.__init__
 
-        def forced(self, bank, _select="bank"):
-            init(self, bank, select)
+        def forced(self, bank, _select="bank", delay=0):
+            init(self, bank, select, delay)
 
         monkeypatch.setattr(tunable.Params, "__init__", forced)
-    gen = hdl_build("tsfimm", tunable=kind, name=name, **kw)
-    system_a = load_controller(kw.get("spec"), n=kw["n"], t=kw["t"]).system
+    gen = hdl_build(design, tunable=kind, name=name, **kw)
+    system_a = load_controller(kw.get("spec"), n=kw.get("n"), t=kw.get("t")).system
     system_b = variant(system_a, 11, mfs=kind == "all", ordered=kw.get("rules") == "active")
     build_dir = SIM_BUILD / f"tunable_{name}_icarus"
     handle = build(Design(gen.name, gen.simulation_verilog, gen.meta), sim="icarus",
                    build_dir=build_dir)
     data = make_case(gen.meta, system_a, system_b, samples=samples, seed=5)
-    assert data["differ"] > samples // 2          # B computes other outputs than A
+    # B computes other outputs than A (a controller's R often sits at a limit for both)
+    assert data["differ"] > samples // (4 if design == "fuzzypi" else 2), data["differ"]
     path = build_dir / "case.json"
     dump(data, path)
     return run(handle, test_module=MODULE, env={"TB_TUNABLE_CASE": path,
@@ -98,8 +109,9 @@ def test_commit_mid_stream(case):
     (s,) = result.summaries
     assert s["mismatches"] == 0 and s["old"] > 0 and s["new"] > 0, s
     # the samples in flight at the switch (accepted in its last latency - 1 edges) were
-    # checked against A
-    assert s["latency"] > 1 and s["in_flight"] == s["latency"] - 1, s
+    # checked against A (a one-shot core of latency 1 has none)
+    assert s["latency"] > 1 or case == "fuzzypi_os", s
+    assert s["in_flight"] == s["latency"] - 1, s
     print(f"{case}: {s}; run {result.seconds:.1f} s")
 
 
@@ -125,6 +137,19 @@ def test_mutant_active_mf_fields_fails(monkeypatch):
     """--tunable all: the core that reads the active bank for its breakpoints and slopes (the
     MFM stage of the samples in flight at the switch) must fail."""
     result = _bench("paper_p_all", select="active_mf", monkeypatch=monkeypatch)
+    assert result.tests and all(v and "mismatching samples" in v
+                                for v in result.tests.values()), result.tests
+
+
+def test_mutant_bank_bit_at_the_tsfim_fails(monkeypatch):
+    """A Fuzzy-PI with IPM cuts whose TS-FIM takes the bank bit when the sample reaches it
+    (not as it was when the controller accepted the sample, ``Params.sample_bit``): the
+    samples accepted in the IPM's two edges before the switch get B's consequents, and the
+    bench must fail."""
+    from hdl_gen import tunable
+
+    monkeypatch.setattr(tunable.Params, "sample_bit", lambda self, m: self.bank.bank)
+    result = _bench("fuzzypi_paper_ipm", select="bank_bit", monkeypatch=monkeypatch)
     assert result.tests and all(v and "mismatching samples" in v
                                 for v in result.tests.values()), result.tests
 
