@@ -147,6 +147,8 @@ class AxisWrapper(wiring.Component):
         self._m_layout = tdata_layout([(p, len(getattr(core, p))) for p in outputs])
         s_bits = sum(f["bits"] for f in self._s_layout)
         m_bits = sum(f["bits"] for f in self._m_layout)
+        # a retunable core's AXI4-Lite slave (docs/tunable.md), passed through on aclk
+        self._axil = tuple(p for p in members if p.startswith("s_axil_"))
         super().__init__({
             "aclk": In(1), "aresetn": In(1),
             "s_axis_tdata": In(s_bits), "s_axis_tvalid": In(1), "s_axis_tready": Out(1),
@@ -154,6 +156,7 @@ class AxisWrapper(wiring.Component):
             "m_axis_tdata": Out(m_bits), "m_axis_tvalid": Out(1), "m_axis_tready": In(1),
             "m_axis_tlast": Out(1),
             **({"s_axis_tid": In(self._tid), "m_axis_tid": Out(self._tid)} if self._tid else {}),
+            **{p: members[p] for p in self._axil},
         })
 
     @property
@@ -252,6 +255,12 @@ class AxisWrapper(wiring.Component):
         ]
         if tid:
             m.d.comb += self.m_axis_tid.eq(fifo.r_data[width:width + tid])
+        for p in self._axil:
+            # the register bank's bus; a sample accepted on s_axis is the core's sample of
+            # that edge, so the commit's switch point is the s_axis handshake edge
+            ours, theirs = getattr(self, p), getattr(core, p)
+            m.d.comb += theirs.eq(ours) if self.signature.members[p].flow == In \
+                else ours.eq(theirs)
         return m
 
 
@@ -307,7 +316,8 @@ def wrap(core, name, params, ports, extra):
         (the ``tdata`` layouts, FIFO depth, core latency, clocking).
     """
     channel = ("in_ch", "out_ch", "in_ready")
-    ports = [p for p in ports if p["name"] not in channel]
+    axil = [p for p in ports if p["name"].startswith("s_axil_")]
+    ports = [p for p in ports if p["name"] not in channel and not p["name"].startswith("s_axil_")]
     inputs = [p["name"] for p in ports if p["direction"] == "in"]
     outputs = [p["name"] for p in ports if p["direction"] == "out"]
     top = AxisWrapper(core=core, inputs=inputs, outputs=outputs)
@@ -317,7 +327,7 @@ def wrap(core, name, params, ports, extra):
         widths.update(s_axis_tid=top.tid_width, m_axis_tid=top.tid_width)
         axis_ports += (("s_axis_tid", "in", "channel"), ("m_axis_tid", "out", "channel"))
     all_ports = [{"name": p, "direction": d, "width": widths.get(p, 1), "signed": False,
-                  "format": f} for p, d, f in axis_ports]
+                  "format": f} for p, d, f in axis_ports] + axil
     extra = dict(extra)
     extra["axis"] = {
         "s_axis_tdata": _fields(top.s_layout, ports),

@@ -154,9 +154,10 @@ _LFSR = """\
 """
 
 
-def _axis_declarations(name, in_ports, out_ports, ins, outs, count, tid=0) -> list:
+def _axis_declarations(name, in_ports, out_ports, ins, outs, count, tid=0, tied=()) -> list:
     """The AXI4-Stream DUT, its packed vector memories and their contents (``tid``: the bits
-    of a channel core's TID, packed above the data)."""
+    of a channel core's TID, packed above the data; ``tied``: a retunable core's AXI4-Lite
+    inputs, held at 0)."""
     lines = []
     sw = sum(f["bits"] for f in in_ports)
     mw = sum(f["bits"] for f in out_ports)
@@ -173,6 +174,8 @@ def _axis_declarations(name, in_ports, out_ports, ins, outs, count, tid=0) -> li
     if tid:
         lines += [f"  reg [{tid - 1}:0] s_axis_tid = {tid}'d0;", f"  wire [{tid - 1}:0] m_axis_tid;"]
         tid_conns = ", .s_axis_tid(s_axis_tid), .m_axis_tid(m_axis_tid)"
+    # a retunable core's AXI4-Lite slave, idle: its inputs 0 (the power-up parameters)
+    tid_conns += "".join(f", .{p['name']}({p['width']}'d0)" for p in tied)
     lines += [
         f"  {name} dut (.aclk(aclk), .aresetn(aresetn), .s_axis_tdata(s_axis_tdata), "
         ".s_axis_tvalid(s_axis_tvalid), .s_axis_tready(s_axis_tready), "
@@ -304,11 +307,10 @@ def testbench(meta, count: int = VECTORS, seed: int = SEED) -> str:
     clk = "aclk" if axis else "clk"
     ready = any(p["name"] == "in_ready" for p in meta["ports"])
     tid = next((p["width"] for p in meta["ports"] if p["name"] == "s_axis_tid"), 0)
+    tied = [p for p in meta["ports"] if p["format"] == "axi4-lite" and p["direction"] == "in"]
     if axis:
-        lines += _axis_declarations(name, in_ports, out_ports, ins, outs, count, tid)
+        lines += _axis_declarations(name, in_ports, out_ports, ins, outs, count, tid, tied)
     else:
-        tied = [p for p in meta["ports"]
-                if p["format"] == "axi4-lite" and p["direction"] == "in"]
         lines += _flat_declarations(name, in_ports, out_ports, ins, outs, count, ready, tied)
     lines.append("  integer sent = 0, got = 0, k;")
     lines.append(f"  always #5 {clk} = ~{clk};")

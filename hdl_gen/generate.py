@@ -490,8 +490,7 @@ def _check_tunable(tunable, **why_not) -> str:
     for what, bad in why_not.items():
         if bad:
             raise ValueError(f"--tunable {tunable} is built for the TS-FIM and the one-channel "
-                             f"Fuzzy-PI (--design tsfimm or fuzzypi, flat ports); not yet "
-                             f"with {what}")
+                             f"Fuzzy-PI (--design tsfimm or fuzzypi); not yet with {what}")
     return tunable
 
 
@@ -950,8 +949,6 @@ def build(design: str, arch: str | None = None, *, n: int | None = None, t: int 
 
     interface = check_interface(design, "flat" if interface is None else interface,
                                 channels=given.get("channels") or 1)
-    if given.get("tunable") not in (None, "none") and interface != "flat":
-        _check_tunable(given["tunable"], **{f"--interface {interface}": True})
     from . import progress
 
     with progress.phase(f"planning {design}", size_known=False):

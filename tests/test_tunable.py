@@ -171,7 +171,6 @@ def _generate(tmp_path, *args):
 @pytest.mark.parametrize("args,word", [
     (["--design", "fuzzypi", "--channels", "4"], "--channels"),
     (["--design", "fuzzypi3"], "--design fuzzypi3"),
-    (["--interface", "axis"], "--interface axis"),
 ])
 def test_refusals(tmp_path, args, word):
     args = ["--design", "tsfimm"] + args if args[0] != "--design" else args
@@ -608,3 +607,26 @@ def test_fuzzypi_sidecar_and_eval_for(tmp_path):
                           "--divider", "fixed", "--in", str(pts), "--out", "-"],
                          capture_output=True, text=True, cwd=REPO_ROOT)
     assert bad.returncode == 2 and "divides with binary32" in bad.stderr, bad.stderr
+
+
+def test_axis_top_passes_the_bus_through(tmp_path):
+    """``--interface axis --tunable consequents``: the AXI4-Lite ports beside the AXI4-Stream
+    ones (not packed into tdata), the register map in the sidecar, and the generated
+    testbench (its slave idle) passes on Icarus."""
+    import json
+
+    res = _generate(tmp_path, "--design", "tsfimm", "--arch", "pipeline", "--n", "8", "--t",
+                    "4", "--tunable", "consequents", "--interface", "axis")
+    assert res.returncode == 0, res.stderr
+    meta = json.loads((tmp_path / "tsfimm_p_n8_t4_tc_axis.json").read_text())
+    names = [p["name"] for p in meta["ports"]]
+    assert "s_axis_tdata" in names and "s_axil_awaddr" in names and "regmap" in meta
+    assert [f["name"] for f in meta["axis"]["s_axis_tdata"]] == ["x0", "x1"]
+    tb = (tmp_path / "tsfimm_p_n8_t4_tc_axis_tb.v").read_text()
+    assert ".s_axil_awvalid(1'd0)" in tb
+    vvp = tmp_path / "tb.vvp"
+    subprocess.run(["iverilog", "-g2012", "-o", str(vvp), str(tmp_path / "tsfimm_p_n8_t4_tc_axis_tb.v"),
+                    str(tmp_path / "tsfimm_p_n8_t4_tc_axis.v")], check=True, cwd=tmp_path)
+    run = subprocess.run(["vvp", "-n", str(vvp)], capture_output=True, text=True, cwd=tmp_path,
+                         timeout=300)
+    assert "PASS" in run.stdout, run.stdout + run.stderr

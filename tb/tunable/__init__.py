@@ -125,8 +125,9 @@ def make_case(meta: dict, system_a, system_b, *, samples: int, seed: int) -> dic
     x = rng.integers(-(1 << fm.n), 1 << fm.n, size=(samples, system_a.k))
     ga = evaluate(plan_a, x, divider=divider)["vd"]
     gb = evaluate(plan_b, x, divider=divider)["vd"]
-    outs = [p["name"] for p in meta["ports"]
-            if p["direction"] == "out" and p["name"].startswith("vd")]
+    # the outputs: the flat top's vd ports, or the fields of an AXI4-Stream top's m_axis_tdata
+    outs = [f["name"] for f in meta["axis"]["m_axis_tdata"]] if "axis" in meta else \
+        [p["name"] for p in meta["ports"] if p["direction"] == "out" and p["name"].startswith("vd")]
     writes = image(meta, plan_b)
     # the first word read back: its field bits, sign-extended for a signed field's top word
     reg = next(r for r in meta["regmap"]["registers"] if r["addr"] == writes[0][0])
@@ -136,7 +137,7 @@ def make_case(meta: dict, system_a, system_b, *, samples: int, seed: int) -> dic
     return {"x": x.tolist(), "a": ga.tolist(), "b": gb.tolist(), "readback": back,
             "writes": image(meta, plan_b), "writes_a": image(meta, plan_a),
             "inputs": [f"x{i}" for i in range(system_a.k)],
-            "outputs": outs, "latency": meta["latency"],
+            "outputs": outs, "latency": meta["latency"], "axis": meta.get("axis"),
             "differ": int(np.count_nonzero((ga != gb).any(axis=1)))}
 
 

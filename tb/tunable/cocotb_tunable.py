@@ -254,3 +254,115 @@ async def reset_then_second_commit(dut):
             fh.write(json.dumps(summary) + "\n")
     assert not bad, f"{len(bad)} mismatching samples:\n  " + "\n  ".join(bad[:10])
     assert min(counts) > 0 and after_reset > 0, summary
+
+
+def _field(value, f):
+    """Field ``f`` (an ``axis`` layout entry) of the integer ``value``, as a signed integer."""
+    raw = (value >> f["lsb"]) & ((1 << f["bits"]) - 1)
+    return raw - (1 << f["bits"]) if raw >> (f["bits"] - 1) else raw
+
+
+@cocotb.test()
+async def commit_mid_stream_axis(dut):
+    """The commit mid-stream of :func:`commit_mid_stream` on an ``--interface axis`` top: a
+    sample on ``s_axis`` in every cycle the slave is ready, ``m_axis_tready`` random, high in
+    85 % of the cycles (the credits then hold ``s_axis_tready`` low at times). A sample's acceptance edge is its
+    s_axis handshake edge: golden A up to the commit's B-handshake edge, golden B after it."""
+    case = _case()
+    seed = int(os.environ.get("TB_SEED", "") or 23)
+    rng = random.Random(seed)
+    start = int(os.environ.get("TB_TUNABLE_START", "") or 20)
+    x, ins, outs = case["x"], case["inputs"], case["outputs"]
+    layout = case["meta"]["axis"] if "meta" in case else case["axis"]
+    s_fields = {f["name"]: f for f in layout["s_axis_tdata"]}
+    m_fields = {f["name"]: f for f in layout["m_axis_tdata"]}
+    for name in ("s_axil_awvalid", "s_axil_wvalid", "s_axil_arvalid", "s_axil_bready",
+                 "s_axil_rready", "s_axil_awaddr", "s_axil_araddr", "s_axil_wdata",
+                 "s_axil_wstrb", "s_axis_tvalid", "s_axis_tdata", "s_axis_tlast",
+                 "m_axis_tready"):
+        getattr(dut, name).value = 0
+    dut.aresetn.value = 0
+    await Timer(1, unit="ns")
+    Clock(dut.aclk, CLOCK_PERIOD_NS, unit="ns").start()
+    for _ in range(3):
+        await RisingEdge(dut.aclk)
+    import logging
+
+    logging.getLogger(f"cocotb.{dut._name}.s_axil").setLevel(logging.WARNING)
+    master = AxiLiteMaster(AxiLiteBus.from_prefix(dut, "s_axil"), dut.aclk, dut.aresetn,
+                           reset_active_level=False)
+    for ch in (master.write_if.aw_channel, master.write_if.w_channel,
+               master.write_if.b_channel):
+        r = random.Random(rng.random())
+        ch.set_pause_generator(iter(lambda r=r: r.random() < 0.3, None))
+    await RisingEdge(dut.aclk)
+    dut.aresetn.value = 1
+    state = {}
+
+    async def writer():
+        for _ in range(start):
+            await RisingEdge(dut.aclk)
+        for addr, data in case["writes"]:
+            await master.write(addr, int(data).to_bytes(4, "little"))
+        state["committed"] = True
+
+    cocotb.start_soon(writer())
+    edge = 0
+    accepted, b_edges, results = [], [], []
+    sent = 0
+    while len(results) < len(x):
+        if sent < len(x):
+            word = 0
+            for i, p in enumerate(ins):
+                f = s_fields[p]
+                word |= (int(x[sent][i]) & ((1 << f["bits"]) - 1)) << f["lsb"]
+            dut.s_axis_tdata.value = word
+            dut.s_axis_tvalid.value = 1
+        else:
+            dut.s_axis_tvalid.value = 0
+        dut.m_axis_tready.value = int(rng.random() < 0.85)
+        await ReadOnly()
+        if dut.s_axis_tvalid.value and dut.s_axis_tready.value:
+            accepted.append(edge + 1)
+            sent += 1
+        if dut.s_axil_bvalid.value and dut.s_axil_bready.value:
+            b_edges.append(edge + 1)
+        if dut.m_axis_tvalid.value and dut.m_axis_tready.value:
+            word = int(dut.m_axis_tdata.value)
+            results.append([_field(word, m_fields[p]) for p in outs])
+        await RisingEdge(dut.aclk)
+        edge += 1
+        if edge > 20 * len(x) + 1000:
+            raise AssertionError("the stream did not finish")
+    assert state.get("committed") and len(b_edges) == len(case["writes"]), \
+        f"{len(b_edges)} responses for {len(case['writes'])} writes; give more samples"
+    switch = b_edges[-1]
+    if "a" in case:
+        golden_a, golden_b = case["a"], case["b"]
+    else:
+        from tb.tunable import controller_outputs
+
+        golden_a = golden_b = controller_outputs(case, sum(at <= switch for at in accepted))
+    bad, n_a, n_b = [], 0, 0
+    for k, (at, got) in enumerate(zip(accepted, results)):
+        old = at <= switch
+        n_a += old
+        n_b += not old
+        want = golden_a[k] if old else golden_b[k]
+        if got != want:
+            bad.append(f"sample {k} (accepted at edge {at}, commit's B handshake at edge "
+                       f"{switch}): {got} != golden {'A' if old else 'B'} {want}")
+    stalls = edge - len(accepted)
+    # samples in the core at the switch: accepted in its last core-latency - 1 edges
+    core_latency = int(layout["core_latency"])
+    in_flight = sum(1 for at in accepted if switch - core_latency + 1 < at <= switch)
+    summary = {"stream": "commit_mid_stream_axis", "samples": len(results), "old": n_a,
+               "new": n_b, "latency": int(case["latency"]), "switch_edge": switch,
+               "in_flight": in_flight, "cycles_without_acceptance": stalls,
+               "mismatches": len(bad)}
+    path = os.environ.get("TB_SUMMARY")
+    if path:
+        with open(path, "a") as fh:
+            fh.write(json.dumps(summary) + "\n")
+    assert not bad, f"{len(bad)} mismatching samples:\n  " + "\n  ".join(bad[:10])
+    assert n_a > 0 and n_b > 0, summary

@@ -48,6 +48,11 @@ CASES = {
                                  arch="pipeline", tunable="all"), 1200, 15),
     # one-shot: the TS-FIM reads the bank in the cycle the controller takes the sample
     "fuzzypi_os": (dict(design="fuzzypi", arch="oneshot", n=8, t=4), 1500, 15),
+    # AXI4-Stream tops (the bench's commit_mid_stream_axis, m_axis_tready random)
+    "axis_paper_p": (dict(arch="pipeline", n=8, t=4, interface="axis"), 1500, 15),
+    "axis_fuzzypi_general_all": (dict(design="fuzzypi", spec=str(REPO_ROOT / "specs/pi_general.toml"),
+                                      arch="pipeline", tunable="all", interface="axis"),
+                                 1200, 15),
 }
 
 
@@ -94,7 +99,8 @@ def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None
     return run(handle, test_module=MODULE, env={"TB_TUNABLE_CASE": path,
                                                 "TB_TUNABLE_START": start},
                check=select == "bank", quiet=select != "bank",
-               testcase=testcase or "commit_mid_stream")
+               testcase=testcase or ("commit_mid_stream_axis" if kw.get("interface") == "axis"
+                                     else "commit_mid_stream"))
 
 
 #: the deepest cores (placed for 100 MHz, or the active machine with --tunable all): the
@@ -108,6 +114,12 @@ def test_commit_mid_stream(case):
     result = _bench(case)
     (s,) = result.summaries
     assert s["mismatches"] == 0 and s["old"] > 0 and s["new"] > 0, s
+    if case.startswith("axis_"):
+        # the output's back-pressure held s_axis_tready low at times, and samples were in
+        # the core at the switch
+        assert s["cycles_without_acceptance"] > 50 and s["in_flight"] >= 3, s
+        print(f"{case}: {s}; run {result.seconds:.1f} s")
+        return
     # the samples in flight at the switch (accepted in its last latency - 1 edges) were
     # checked against A (a one-shot core of latency 1 has none)
     assert s["latency"] > 1 or case == "fuzzypi_os", s
@@ -125,10 +137,12 @@ def test_reset_then_second_commit(case):
     print(f"{case}: {s}; run {result.seconds:.1f} s")
 
 
-def test_mutant_active_for_samples_in_flight_fails(monkeypatch):
+@pytest.mark.parametrize("case", ["paper_p", "axis_paper_p"])
+def test_mutant_active_for_samples_in_flight_fails(monkeypatch, case):
     """The core that reads the active bank for every sample (not previous_* for those in
-    flight across the switch) must fail: its in-flight samples mix A's and B's parameters."""
-    result = _bench("paper_p", select="active", monkeypatch=monkeypatch)
+    flight across the switch) must fail, on flat ports and behind AXI4-Stream: its in-flight
+    samples mix A's and B's parameters."""
+    result = _bench(case, select="active", monkeypatch=monkeypatch)
     assert result.tests and all(v and "mismatching samples" in v
                                 for v in result.tests.values()), result.tests
 
