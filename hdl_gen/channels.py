@@ -220,9 +220,6 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
             raise ValueError("ChannelFuzzyPI needs channels >= 2 (one channel is FuzzyPI)")
         plans = channel_plans(plan, channels)
         plan = plans[0]
-        if plan.tsfim.tunable is not None:
-            raise ValueError("--tunable with --channels is not built: a channel core's "
-                             "TS-FIM has fixed constants")
         self._plans = plans
         self._im_plan = channel_im_plan(p.im for p in plans)
         if not isinstance(forwarding, bool):
@@ -234,15 +231,19 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         # as the IPM's and the TS-FIM's
         self._reset = check_reset(reset)
         self._gains = ipm_gains(p.ipm for p in plans)
+        # a retunable TS-FIM (one set of its parameters for every channel) takes its samples
+        # after the input register(s) and the IPM (its bank bit is the bank of the edge
+        # that accepted the sample, docs/tunable.md)
         self._build_parts(plan, arch=arch, stages=stages, divider=divider, rules=rules,
                           target=target, reset=self._reset, ipm_state="port",
-                          gains=self._gains)
+                          gains=self._gains,
+                          input_edges=lambda ipm, ts: 1 + int(ipm + ts >= 2))
         # a one-shot core's IM; a pipelined one builds its own (_deep_im), also latency 1
         self._im = None if self.registered_reads else IM(
             plan=self._im_plan.im, state="port",
             limits="const" if self._im_plan.uniform else "port")
         ch = unsigned(channel_bits(channels))
-        super().__init__({
+        super().__init__(self._with_bus({
             "in_valid": In(1),
             "in_ch": In(ch),
             "ysp": In(plan.ipm.y.shape()),
@@ -251,7 +252,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
             "out_ch": Out(ch),
             "r": Out(self._im_plan.im.r.shape()),
             "in_ready": Out(1),
-        })
+        }))
 
     @property
     def plans(self) -> tuple:
@@ -380,6 +381,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
             self._deep_im(m, ts, tags, valids, r_rd, r_wr, clearing, clear_addr)
         else:
             self._oneshot_im(m, ts, tags, r_rd, r_wr, clearing, clear_addr)
+        self._connect_bus(m)
         return m
 
     def _clearing(self, m):

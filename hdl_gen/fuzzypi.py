@@ -56,10 +56,12 @@ class ControllerParts:
     :class:`hdl_gen.channels.ChannelFuzzyPI`, and its properties."""
 
     def _build_parts(self, plan, *, arch, stages, divider, rules, target, reset,
-                     ipm_state="register", gains=None):
+                     ipm_state="register", gains=None, input_edges=None):
         """Set the plan, the architecture, the IPM (``gains``: a channel core's
         :class:`~hdl_gen.ipm.IPMGains`) and the TS-FIM core; return the IPM's cuts (the IM is
-        the caller's)."""
+        the caller's). ``input_edges(ipm_latency, tsfim_latency)``: the edges from the top's
+        acceptance of a sample to the IPM's (a channel core's input registers; default
+        none)."""
         self._plan = plan
         self._arch = _check_arch(arch)
         if stages is None:
@@ -70,11 +72,34 @@ class ControllerParts:
         if rules not in RULES:
             raise ValueError(f"rules must be one of {', '.join(RULES)}, not {rules!r}")
         cls = GeneralTSFIM if rules == "all" else ActiveGeneralTSFIM
-        # a retunable TS-FIM (docs/tunable.md) takes its samples the IPM's latency after the
-        # controller accepted them: its switch point is the controller's acceptance edge
+        # a retunable TS-FIM (docs/tunable.md) takes its samples the IPM's latency (and the
+        # top's input registers) after the controller accepted them: its switch point is the
+        # controller's acceptance edge
+        delay = self._ipm.latency
+        if input_edges is not None and stages is not None:
+            delay += input_edges(self._ipm.latency, len(stages))
         self._tsfimm = cls(plan=plan.tsfim, arch=arch, stages=stages, divider=divider,
-                           target=target, reset=reset, bank_delay=self._ipm.latency)
+                           target=target, reset=reset, bank_delay=delay)
         return ipm_cuts
+
+    def _with_bus(self, members: dict) -> dict:
+        """``members`` with a retunable TS-FIM's AXI4-Lite slave (docs/tunable.md) on the
+        controller's ports."""
+        if self._tsfimm.regbank is not None:
+            members.update({name: member for name, member
+                            in self._tsfimm.signature.members.items()
+                            if name.startswith("s_axil_")})
+        return members
+
+    def _connect_bus(self, m) -> None:
+        """The controller's AXI4-Lite ports to its TS-FIM's (a retunable one)."""
+        if self._tsfimm.regbank is None:
+            return
+        from .regbank import AXIL_PORTS
+
+        for name, direction, _ in AXIL_PORTS:
+            ours, theirs = getattr(self, name), getattr(self._tsfimm, name)
+            m.d.comb += theirs.eq(ours) if direction == "in" else ours.eq(theirs)
 
     @property
     def plan(self):
@@ -197,12 +222,7 @@ class FuzzyPI(ControllerParts, wiring.Component):
             "out_valid": Out(1),
             "r": Out(plan.im.r.shape()),
         }
-        if self._tsfimm.regbank is not None:
-            # a retunable TS-FIM's AXI4-Lite slave (docs/tunable.md) on the controller's ports
-            members.update({name: member for name, member
-                            in self._tsfimm.signature.members.items()
-                            if name.startswith("s_axil_")})
-        super().__init__(members)
+        super().__init__(self._with_bus(members))
 
     @property
     def latency(self):
@@ -234,10 +254,5 @@ class FuzzyPI(ControllerParts, wiring.Component):
             self.r.eq(im.r),
             self.out_valid.eq(im.out_valid),
         ]
-        if ts.regbank is not None:
-            from .regbank import AXIL_PORTS
-
-            for name, direction, _ in AXIL_PORTS:
-                ours, theirs = getattr(self, name), getattr(ts, name)
-                m.d.comb += theirs.eq(ours) if direction == "in" else ours.eq(theirs)
+        self._connect_bus(m)
         return m

@@ -473,9 +473,8 @@ def _placement_meta(params, extra, placement, cplan=None):
         extra["placement"]["estimated_im_loop_ns"] = round(im_delay(cplan, placement.target), 3)
 
 
-def _check_tunable(tunable, **why_not) -> str:
-    """``tunable`` (None: ``none``), refused in one line where it is not built: the keywords
-    ``why_not`` name an option that excludes it (its value true)."""
+def _check_tunable(tunable) -> str:
+    """``tunable`` (None: ``none``), refused in one line where it is not built."""
     from golden.general.tunable import BUILT, TUNABLE
 
     tunable = "none" if tunable is None else tunable
@@ -487,10 +486,6 @@ def _check_tunable(tunable, **why_not) -> str:
         raise ValueError(f"--tunable {tunable} (the MF breakpoints and PI gains too) is not "
                          f"built yet; --tunable consequents retunes the consequents and "
                          f"weights")
-    for what, bad in why_not.items():
-        if bad:
-            raise ValueError(f"--tunable {tunable} is built for the TS-FIM and the one-channel "
-                             f"Fuzzy-PI (--design tsfimm or fuzzypi); not yet with {what}")
     return tunable
 
 
@@ -595,8 +590,6 @@ def _fuzzypi(*, arch, n, t, spec, stages, rules, divider, fmax, target, channels
         per = pi_channels(source.system.fuzzypi)
         channels = 1 if per is None else len(per)
     channels = check_channels(channels)
-    if tunable != "none" and channels > 1:
-        _check_tunable(tunable, **{"--channels": True})
     return _controller("fuzzypi", (source,), arch=arch, stages=stages, rules=rules,
                        divider=divider, fmax=fmax, target=target, channels=channels,
                        tunable=tunable)
@@ -632,7 +625,7 @@ def _fuzzypi3(*, arch, n, t, spec, stages, rules, divider, fmax, target, channel
               tunable=None):
     """The three joints of the robot scenario on one time-multiplexed core
     (:class:`hdl_gen.channels.ChannelFuzzyPI` with three channels, docs/channels.md)."""
-    _check_tunable(tunable, **{"--design fuzzypi3": True})
+    tunable = _check_tunable(tunable)
     sources = _joint_sources(spec, n, t)
     for s in sources:
         if s.v1 is not None:
@@ -642,7 +635,8 @@ def _fuzzypi3(*, arch, n, t, spec, stages, rules, divider, fmax, target, channel
                          f"time-multiplexed core), not {channels}; separate controllers are "
                          f"--design fuzzypi, one core each")
     return _controller("fuzzypi3", (_joints_as_channels(sources),), arch=arch, stages=stages,
-                       rules=rules, divider=divider, fmax=fmax, target=target, channels=3)
+                       rules=rules, divider=divider, fmax=fmax, target=target, channels=3,
+                       tunable=tunable)
 
 
 def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, channels=1,

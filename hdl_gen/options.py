@@ -178,9 +178,9 @@ def _options():
                     "rule's consequent coefficients and weight in a register bank on an "
                     "AXI4-Lite slave (s_axil_*), rewritten and committed atomically while the "
                     "core runs, the formats the widest the structure allows (docs/tunable.md; "
-                    "tsfimm, and the TS-FIM of a one-channel fuzzypi, with flat ports; all: also "
-                    "the breakpoints and slopes of the piecewise MFs; a Fuzzy-PI's kp, ki, vmin, "
-                    "vmax stay fixed)"}),
+                    "tsfimm, and the TS-FIM of fuzzypi/fuzzypi3, any --channels and --interface; "
+                    "all: also the breakpoints and slopes of the piecewise MFs; a Fuzzy-PI's kp, "
+                    "ki, vmin, vmax stay fixed)"}),
         Option("interface", ("--interface",), {
             "choices": INTERFACES, "default": None,
             "help": "ports of tsfimm/fuzzypi/fuzzypi3 (any system, v2 and imported too): "

@@ -169,17 +169,6 @@ def _generate(tmp_path, *args):
 
 
 @pytest.mark.parametrize("args,word", [
-    (["--design", "fuzzypi", "--channels", "4"], "--channels"),
-    (["--design", "fuzzypi3"], "--design fuzzypi3"),
-])
-def test_refusals(tmp_path, args, word):
-    args = ["--design", "tsfimm"] + args if args[0] != "--design" else args
-    res = _generate(tmp_path, *args, "--n", "8", "--t", "4", "--tunable", "consequents")
-    assert res.returncode == 2
-    assert len(res.stderr.strip().splitlines()) == 1 and word in res.stderr
-
-
-@pytest.mark.parametrize("args,word", [
     (["--fis", str(REPO_ROOT / "tests/data/imp_smooth3.fis")], "smooth MF"),
 ])
 def test_tunable_all_refusals(tmp_path, args, word):

@@ -149,12 +149,21 @@ def _controller_case(meta, system_a, system_b, plan_a, plan_b, rng, samples) -> 
 
     from golden.general.plan import make_system_plan
 
+    channels = int(meta.get("channels", 1))
     y_fmt = make_system_plan(system_a).ipm.y
     ysp = rng.integers(y_fmt.min_int, y_fmt.max_int + 1, size=samples)
     y = rng.integers(y_fmt.min_int, y_fmt.max_int + 1, size=samples)
     x = np.stack([ysp, y], axis=1)
+    ins, outs = ["ysp", "y"], ["r"]
+    if channels > 1:
+        # random channels, with runs of one channel (forwarding across the switch too)
+        ch = rng.integers(0, channels, size=samples)
+        for start in range(0, samples, 97):
+            ch[start:start + 5] = ch[start]
+        x = np.concatenate([ch[:, None], x], axis=1)
+        ins, outs = ["in_ch"] + ins, ["out_ch"] + outs
     case = {"x": x.tolist(), "meta": meta, "spec_a": to_toml(system_a),
-            "spec_b": to_toml(system_b), "inputs": ["ysp", "y"], "outputs": ["r"],
+            "spec_b": to_toml(system_b), "inputs": ins, "outputs": outs,
             "latency": meta["latency"], "writes": image(meta, plan_b),
             "writes_a": image(meta, plan_a)}
     a, b = controller_outputs(case, samples), controller_outputs(case, 0)
@@ -168,9 +177,9 @@ def _controller_case(meta, system_a, system_b, plan_a, plan_b, rng, samples) -> 
 
 
 def controller_outputs(case: dict, taken_before: int) -> list:
-    """The ``[r]`` of every sample of a retunable Fuzzy-PI's case when its first
-    ``taken_before`` samples are computed with controller A and the rest with B, one
-    controller state carried across the switch (``golden.fuzzypi.run`` with the core's TS-FIM
+    """The ``[r]`` (a channel core: ``[out_ch, r]``) of every sample of a retunable Fuzzy-PI's
+    case when its first ``taken_before`` samples are computed with controller A and the rest
+    with B, the controllers' state carried across the switch (``golden.fuzzypi.run`` with the core's TS-FIM
     formats, ``golden.general.tunable.core_plan``). The IPM and the IM are the core's, those
     of A: they are fixed, and the core's TS-FIM keeps A's output scale, which the IM's U
     reads (a B made on its own could have another, from its own consequents)."""
@@ -179,20 +188,35 @@ def controller_outputs(case: dict, taken_before: int) -> list:
     from golden.general.spec_toml import loads_system
     from golden.general.tunable import core_plan
 
+    from golden.general.plan import make_channel_plans
+
     meta = case["meta"]
     divider = meta["parameters"].get("divider") or "fixed"
+    channels = int(meta.get("channels", 1))
     x = np.asarray(case["x"], dtype=np.int64)
-    state = fuzzypi.FuzzyPIState()
-    core = make_system_plan(loads_system(case["spec_a"]))
+    if channels > 1:
+        # C controllers, one state each, all on the core's one TS-FIM
+        state = fuzzypi.ChannelsState.reset(channels)
+        core = make_channel_plans(loads_system(case["spec_a"]), channels)
+    else:
+        state = fuzzypi.FuzzyPIState()
+        core = make_system_plan(loads_system(case["spec_a"]))
     out = []
     for spec, lo, hi in ((case["spec_a"], 0, taken_before),
                          (case["spec_b"], taken_before, len(x))):
         if hi <= lo:
             continue
         system = loads_system(spec)
-        plan = dataclasses.replace(core, tsfim=core_plan(meta, system))
-        r = fuzzypi.run(plan, x[lo:hi, 0], x[lo:hi, 1], state=state, divider=divider)["r"]
-        out.extend([int(v)] for v in r)
+        tsfim = core_plan(meta, system)
+        if channels > 1:
+            plans = [dataclasses.replace(p, tsfim=tsfim) for p in core]
+            got = fuzzypi.channel_stream(plans, x[lo:hi].tolist(), channels=channels,
+                                         state=state, divider=divider)
+            out.extend([int(c), int(r)] for c, r in got)
+        else:
+            plan = dataclasses.replace(core, tsfim=tsfim)
+            r = fuzzypi.run(plan, x[lo:hi, 0], x[lo:hi, 1], state=state, divider=divider)["r"]
+            out.extend([int(v)] for v in r)
     return out
 
 

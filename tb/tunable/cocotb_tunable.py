@@ -40,7 +40,9 @@ def _case():
 
 
 def _signed(handle):
-    return handle.value.to_signed()
+    """A port's value: signed, but a channel tag (``out_ch``) unsigned."""
+    return handle.value.to_unsigned() if handle._name.endswith("_ch") else \
+        handle.value.to_signed()
 
 
 @cocotb.test()
@@ -91,18 +93,20 @@ async def commit_mid_stream(dut):
     edge = 0
     accepted, b_edges, results = [], [], []
     sent = 0
+    # a channel core takes samples only with in_ready (0 while it clears its memories)
+    ready = getattr(dut, "in_ready", None) if "in_ch" in ins else None
     while len(results) < len(x):
         if sent < len(x):
             dut.in_valid.value = 1
             for i, p in enumerate(ins):
                 getattr(dut, p).value = x[sent][i]
-            sent += 1
         else:
             dut.in_valid.value = 0
         await ReadOnly()
         # the values before edge + 1
-        if dut.in_valid.value:
+        if dut.in_valid.value and (ready is None or ready.value):
             accepted.append(edge + 1)
+            sent += 1
         if dut.s_axil_bvalid.value and dut.s_axil_bready.value:
             b_edges.append(edge + 1)
         if dut.out_valid.value:

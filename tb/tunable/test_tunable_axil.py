@@ -48,6 +48,9 @@ CASES = {
                                  arch="pipeline", tunable="all"), 1200, 15),
     # one-shot: the TS-FIM reads the bank in the cycle the controller takes the sample
     "fuzzypi_os": (dict(design="fuzzypi", arch="oneshot", n=8, t=4), 1500, 15),
+    # a channel core: four controllers (their own limits) on one retunable TS-FIM
+    "channels_pi_all": (dict(design="fuzzypi", spec=str(REPO_ROOT / "specs/pi_channels.toml"),
+                             arch="pipeline", tunable="all"), 1200, 15),
     # AXI4-Stream tops (the bench's commit_mid_stream_axis, m_axis_tready random)
     "axis_paper_p": (dict(arch="pipeline", n=8, t=4, interface="axis"), 1500, 15),
     "axis_fuzzypi_general_all": (dict(design="fuzzypi", spec=str(REPO_ROOT / "specs/pi_general.toml"),
@@ -155,15 +158,16 @@ def test_mutant_active_mf_fields_fails(monkeypatch):
                                 for v in result.tests.values()), result.tests
 
 
-def test_mutant_bank_bit_at_the_tsfim_fails(monkeypatch):
-    """A Fuzzy-PI with IPM cuts whose TS-FIM takes the bank bit when the sample reaches it
-    (not as it was when the controller accepted the sample, ``Params.sample_bit``): the
-    samples accepted in the IPM's two edges before the switch get B's consequents, and the
-    bench must fail."""
+@pytest.mark.parametrize("case", ["fuzzypi_paper_ipm", "channels_pi_all"])
+def test_mutant_bank_bit_at_the_tsfim_fails(monkeypatch, case):
+    """A Fuzzy-PI with IPM cuts (a channel core: with its input registers) whose TS-FIM takes
+    the bank bit when the sample reaches it, not as it was when the controller accepted the
+    sample (``Params.sample_bit``): the samples accepted in the edges between the two before
+    the switch get B's parameters, and the bench must fail."""
     from hdl_gen import tunable
 
     monkeypatch.setattr(tunable.Params, "sample_bit", lambda self, m: self.bank.bank)
-    result = _bench("fuzzypi_paper_ipm", select="bank_bit", monkeypatch=monkeypatch)
+    result = _bench(case, select="bank_bit", monkeypatch=monkeypatch)
     assert result.tests and all(v and "mismatching samples" in v
                                 for v in result.tests.values()), result.tests
 
