@@ -106,6 +106,10 @@ def _spec(args):
 def _cmd_mse(args):
     from . import mse
 
+    if getattr(args, "for_design", None) is not None:
+        # the controller in the formats of a retunable core (docs/tunable.md)
+        system, plan, args.divider = _for_design(args)
+        return _cmd_mse_general(args, system, plan)
     system = _general_system(args)
     if system is not None:
         return _cmd_mse_general(args, system)
@@ -145,14 +149,15 @@ def _cmd_mse(args):
     return 0 if r["pass"] else 1
 
 
-def _cmd_mse_general(args, system):
+def _cmd_mse_general(args, system, plan=None):
     from .general.mse import mse_system
 
     if args.table or args.random is not None:
         raise CLIError("--table and --random are for v1 specs; a general system (v2 --spec, "
-                       "--fis, --fll) gives one line per output")
+                       "--fis, --fll) or a core (--for) gives one line per output")
     try:
-        r = mse_system(system, plan=_general_plan(system, args), divider=args.divider)
+        plan = _general_plan(system, args) if plan is None else plan
+        r = mse_system(system, plan=plan, divider=args.divider)
     except ValueError as exc:
         raise CLIError(str(exc)) from None
     if args.json:
@@ -165,6 +170,16 @@ def _cmd_mse_general(args, system):
                   f"{o['rms_lsb']:.3f} LSB from float64 on {r['samples']:,} grid points "
                   f"({'pass' if o['pass'] else 'FAIL'}, limit {r['limit']})")
     return 0 if r["pass"] else 1
+
+
+def _add_for(p, verb: str) -> None:
+    """The ``--for DESIGN.json`` option of ``eval`` and ``mse``: ``verb`` the controller in the
+    formats of a retunable core."""
+    p.add_argument("--for", dest="for_design", default=None, metavar="DESIGN.json",
+                   help=f"{verb} the controller of --spec/--fis/--fll (or the paper's) in the "
+                        "formats of the retunable core DESIGN.json (generated with --tunable "
+                        "consequents or all): what that core computes once loaded with it; N "
+                        "and T are the core's; a controller of another structure is refused")
 
 
 def _cmd_mse_random(args, mse):
@@ -426,6 +441,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=1000, help="first seed of --random (default 1000)")
     p.add_argument("--report", default=None, metavar="FILE",
                    help="with --random: write a Markdown summary to FILE")
+    _add_for(p, "measure")
     p.set_defaults(func=_cmd_mse)
 
     p = sub.add_parser("eval", help="evaluate the golden TS-FIM on the points of a CSV file",
@@ -439,11 +455,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", type=int, default=None, metavar="J",
                    help="processes that parse, evaluate and write a share of the rows each "
                         "(default 1)")
-    p.add_argument("--for", dest="for_design", default=None, metavar="DESIGN.json",
-                   help="evaluate the controller of --spec/--fis/--fll (or the paper's) in the "
-                        "formats of the retunable core DESIGN.json (generated with --tunable "
-                        "consequents): what that core computes once loaded with it; N and T "
-                        "are the core's; a controller of another structure is refused")
+    _add_for(p, "evaluate")
     p.set_defaults(func=_cmd_eval)
 
     p = sub.add_parser("bench", help="samples per second of the golden model",

@@ -619,3 +619,47 @@ def test_axis_top_passes_the_bus_through(tmp_path):
     run = subprocess.run(["vvp", "-n", str(vvp)], capture_output=True, text=True, cwd=tmp_path,
                          timeout=300)
     assert "PASS" in run.stdout, run.stdout + run.stderr
+
+
+# -- a loaded controller's accuracy: MSE within 1.05 x the ideal quantiser ---------------------
+
+@pytest.mark.parametrize("spec,kind", [(None, "all"), ("specs/two_outputs.toml", "all"),
+                                       ("specs/pi_general.toml", "all"),
+                                       ("specs/prod_3in.toml", "consequents"),
+                                       ("specs/sparse_3in.toml", "all")])
+def test_loaded_controller_mse_within_the_ideal_quantiser(spec, kind):
+    """Controllers B of A's structure (tb.tunable.variant: new consequents and weights, with
+    ``all`` moved breakpoints) in the formats of A's retunable core: golden MSE against
+    float64 at most 1.05 x the ideal quantiser's on the core's output grid, every output.
+    Where B drives an output past the core's port range both saturate (ratio 1)."""
+    from golden.general.convert import load_controller
+    from golden.general.mse import RATIO_LIMIT, mse_system
+    from golden.general.tunable import core_plan
+    from hdl_gen.generate import build
+    from tb.tunable import variant
+
+    path = None if spec is None else str(REPO_ROOT / spec)
+    nt = dict(n=8, t=4) if spec is None else {}
+    meta = build("tsfimm", arch="pipeline", spec=path, tunable=kind, **nt).meta
+    a = load_controller(path, **nt).system
+    for seed in (11, 12):
+        b = variant(a, seed, mfs=kind == "all")
+        r = mse_system(b, plan=core_plan(meta, b), divider="fixed")
+        ratios = [o["ratio"] for o in r["outputs"]]
+        assert max(ratios) <= RATIO_LIMIT and min(ratios) > 0.5, (spec, seed, ratios)
+
+
+def test_cli_mse_for_a_core(tmp_path):
+    """``python -m golden mse --spec B --for DESIGN.json``: B's MSE in the core's formats."""
+    import json
+
+    from hdl_gen.generate import build
+
+    path = tmp_path / "core.json"
+    path.write_text(json.dumps(build("tsfimm", arch="pipeline", n=8, t=4,
+                                     tunable="consequents").meta))
+    res = subprocess.run([sys.executable, "-m", "golden", "mse", "--for", str(path), "--json"],
+                         capture_output=True, text=True, cwd=REPO_ROOT)
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout)
+    assert out["n"] == 8 and out["pass"] and out["outputs"][0]["ratio"] <= 1.05

@@ -45,12 +45,30 @@ def grid_points(system: FuzzySystem, total: int = GRID_TOTAL):
     return p, np.column_stack([m.ravel() for m in mesh])
 
 
+def _on_output_grid(system: FuzzySystem, plan) -> FuzzySystem:
+    """``system`` with its outputs' scales fixed to ``plan``'s, when they differ (a controller
+    loaded into a retunable core, whose port scales are the core's: the ideal quantiser then
+    rounds to the core's output grid, golden.general.tunable)."""
+    import dataclasses
+
+    from .scaling import output_scales
+
+    want = tuple(op.scale for op in plan.outputs)
+    if output_scales(system) == want:
+        return system
+    outs = tuple(dataclasses.replace(out, scale=sc.scale, center=sc.center)
+                 for out, sc in zip(system.outputs, want))
+    return dataclasses.replace(system, outputs=outs)
+
+
 def mse_system(system: FuzzySystem, *, plan=None, total: int = GRID_TOTAL,
                divider: str = "fixed") -> dict:
     """Golden and ideal-quantiser MSE, and the error in LSBs, of every output on the grid.
 
-    ``plan``: the system's plan (default ``make_general_plan(system)``); ``divider``: the
-    golden model's quotient of a ``wtaver`` system.
+    ``plan``: the system's plan (default ``make_general_plan(system)``; a retunable core's,
+    ``golden.general.tunable.core_plan``, whose output scales are the core's: the ideal
+    quantiser then rounds to that grid); ``divider``: the golden model's quotient of a
+    ``wtaver`` system.
     Returns ``name``, ``n``, ``t``, ``k``, ``samples``, ``per_input`` (P), ``smooth``,
     ``limit`` (the goals, as text), ``pass`` (every output meets them) and ``outputs``: per
     output ``output`` (its name), ``lsb`` (physical), ``mse``, ``ideal_mse``, ``ratio`` (1.0
@@ -71,7 +89,7 @@ def mse_system(system: FuzzySystem, *, plan=None, total: int = GRID_TOTAL,
     vd = evaluate(plan, raw, divider=divider)["vd"]
     ref = evaluate_float(system, x)
     ref_r = evaluate_float(system, xr)
-    ideal_raw = ideal_quantiser(system, raw)
+    ideal_raw = ideal_quantiser(_on_output_grid(system, plan), raw)
     outs = []
     for o, op in enumerate(plan.outputs):
         sc = op.scale
