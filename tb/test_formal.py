@@ -112,3 +112,26 @@ def test_channel_contract_refutes_a_wrong_table_and_a_wrong_tag():
     assert result.status == "FAIL", f"{result.name}: {result.status}, see {result.workdir}"
     assert "Assert failed in formal_top: channel_order" in (result.workdir
                                                             / "sby.log").read_text()
+
+
+def test_timeout_stops_the_solvers():
+    """A proof stopped at its timeout leaves no process behind: sby starts each engine in a
+    process group of its own, so the whole session is stopped (the pipelined channel core's
+    induction runs far longer than 20 s; its engines are running by then)."""
+    import os
+    import time
+
+    result = prove(design="fuzzypi3", arch="pipeline", n=4, t=4, channels=3, tag="ci_timeout",
+                   timeout=20)
+    assert result.status == "TIMEOUT"
+    assert "TIMEOUT after 20 s" in (result.workdir / "sby.log").read_text()
+    time.sleep(1)
+    left = []
+    for proc in os.listdir("/proc"):
+        try:
+            if proc.isdigit() and os.readlink(f"/proc/{proc}/cwd").startswith(
+                    str(result.workdir)):
+                left.append(proc)
+        except OSError:
+            pass
+    assert not left, f"processes left in {result.workdir}: {left}"

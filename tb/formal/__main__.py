@@ -158,6 +158,15 @@ def report_markdown(rows, *, command, load, started) -> str:
         lines.append(f"| {good.name} | {good.design} | {good.arch} | {good.latency} | "
                      f"{', '.join(good.properties)} | {good.status} | {good.seconds:.0f} | "
                      f"{wrong} |")
+    timed_out = [good.name for good, _ in rows if good.status == "TIMEOUT"]
+    if timed_out:
+        from tb.formal.run import TIMEOUT
+
+        lines += ["", f"*TIMEOUT*: the proof of {', '.join(f'`{n}`' for n in timed_out)} "
+                  f"did not end within {TIMEOUT:,} s (`tb.formal.run.TIMEOUT`) and was "
+                  "stopped: its properties are neither proved nor refuted by this run. The "
+                  "wrong-latency proof beside it is an independent run (its own result "
+                  "above)."]
     return "\n".join(lines) + "\n"
 
 

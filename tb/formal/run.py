@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import shutil
+import signal
 import subprocess
 import time
 from pathlib import Path
@@ -23,7 +24,11 @@ from pathlib import Path
 from tb.formal.properties import proof_depth, properties_of, wrapper
 from tb.launch import sim_build_root
 
-__all__ = ["FORMAL_BUILD", "formal_build_root", "ProofResult", "tools_available", "prove"]
+__all__ = ["FORMAL_BUILD", "TIMEOUT", "formal_build_root", "ProofResult", "tools_available",
+           "prove"]
+
+#: Seconds before a proof is stopped and counts as TIMEOUT (:func:`prove`'s default).
+TIMEOUT = 1800
 
 
 def formal_build_root() -> Path:
@@ -81,8 +86,27 @@ def _warm_boolector(env):
     subprocess.run(["boolector", "--version"], env=env, capture_output=True, check=False)
 
 
+def _kill_session(sid: int) -> None:
+    """SIGKILL every process of session ``sid`` (sby and the engines it started; sby puts
+    each engine in its own process group, so one ``killpg`` would miss them)."""
+    pids = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            # the fields after the command's closing parenthesis: state, ppid, pgrp, session
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        if len(fields) > 3 and int(fields[3]) == sid:
+            pids.append(int(stat.parent.name))
+    for pid in pids or [sid]:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+
+
 def prove(*, design: str, arch: str | None, n: int, t: int, latency: int | None = None,
-          tag: str = "", timeout: float = 1800, generated=None, **options) -> ProofResult:
+          tag: str = "", timeout: float = TIMEOUT, generated=None, **options) -> ProofResult:
     """Generate one top and prove its stream contract.
 
     Parameters
@@ -97,7 +121,7 @@ def prove(*, design: str, arch: str | None, n: int, t: int, latency: int | None 
     tag : str
         Suffix of the work directory ``<FORMAL_BUILD>/<name>_<tag>``.
     timeout : float
-        Seconds before the proof counts as TIMEOUT.
+        Seconds before the proof is stopped (sby and its solvers) and counts as TIMEOUT.
     generated : hdl_gen.generate.Generated, optional
         The top of these arguments when it is already built (not built again).
     **options
@@ -129,17 +153,24 @@ def prove(*, design: str, arch: str | None, n: int, t: int, latency: int | None 
     env["PATH"] = str(_shim_dir()) + os.pathsep + env.get("PATH", "")
     _warm_boolector(env)
     t0 = time.perf_counter()
+    # its own session: at a timeout the solvers sby started (smtbmc, boolector, each in a
+    # process group of its own) are stopped with it instead of running on as orphans
+    proc = subprocess.Popen(["yowasp-sby", "-f", "contract.sby"], cwd=work, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
     try:
-        proc = subprocess.run(["yowasp-sby", "-f", "contract.sby"], cwd=work, env=env,
-                              capture_output=True, text=True, timeout=timeout)
-        out = proc.stdout + proc.stderr
-        (work / "sby.log").write_text(out)
+        stdout, stderr = proc.communicate(timeout=timeout)
+        out = stdout + stderr
         status = "ERROR"
         for word in ("PASS", "FAIL"):
             if f"DONE ({word}" in out:
                 status = word
     except subprocess.TimeoutExpired:
+        _kill_session(proc.pid)
+        stdout, stderr = proc.communicate()
+        out = stdout + stderr + f"\nTIMEOUT after {timeout:g} s\n"
         status = "TIMEOUT"
+    (work / "sby.log").write_text(out)
     arch = meta["parameters"].get("arch", arch)
     return ProofResult(name=gen.name, design=design, arch=arch, n=n, t=t, latency=lat,
                        asserted_latency=asserted, properties=properties_of(meta),
