@@ -395,3 +395,15 @@ def test_two_sweeps_in_one_second_have_their_own_ids(tmp_path, local_client, mon
                               task=fake_task, log=lambda s: None)
     assert first["sweep"] != second["sweep"]
     assert second["ran"] == 2
+
+
+def test_tunable_is_an_axis(capsys):
+    """--tunable is a generator option, so a grid axis: each value is a point, whose command
+    gives it to python -m synth (reports/synth.csv has a tunable column)."""
+    from synth.explore.grid import argv as point_argv, parse_axes, points
+
+    args = cli.build_parser().parse_args(["--design", "tsfimm,fuzzypi", "--n", "6", "--t", "4",
+                                          "--tunable", "none,consequents,all"])
+    grid = points(parse_axes(args))
+    assert len(grid) == 6 and {p["tunable"] for p in grid} == {"none", "consequents", "all"}
+    assert "--tunable" in point_argv(next(p for p in grid if p["tunable"] == "all"))
