@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["NOTE_TABLE_MUTANT", "NOTE_FIXED_MUTANTS", "v2_specs", "smooth_note", "system_row", "accuracy",
+__all__ = ["NOTE_TABLE_MUTANT", "v2_specs", "smooth_note", "system_row", "accuracy",
            "random_error", "bench_rows", "report_markdown", "main"]
 
 #: What the mutation section says of the table mutant (measured once, by hand, see below).
@@ -41,21 +41,6 @@ NOTE_TABLE_MUTANT = (
     "it only where a rounding tie is crossed. For tables the bulk harness "
     "(`python -m tb.bulk --spec FILE --exhaustive`, every input pair for k <= 2) is the "
     "stronger check.")
-
-
-#: What the mutation section says when the fixed divider's mutants of the smooth fixture (one-shot)
-#: pass the bench (measured by hand with the exhaustive bulk harness, see below).
-NOTE_FIXED_MUTANTS = (
-    "The fixed divider's two mutants of the smooth fixture (`fixed_tie_rounding`, "
-    "`fixed_last_step_strict`) are not equivalent to the design but pass this bench: "
-    "every input pair through the Verilated mutant (`python -m tb.bulk --spec "
-    "tb/data/smooth_2in.toml --arch oneshot --exhaustive --verilog MUTANT.v`, the Verilog "
-    "of `tb.mutation_check.mutate`, run by hand with this report) differs from the golden "
-    "model on 28 and 17 of the 4,194,304 pairs (the unmutated top on none). With smooth MFs "
-    "an exact quotient or an exact half of a negative one is that rare, and none lies on the "
-    "samples of the bench's streams (about 30,000 on Icarus, 84,000 on Verilator); the "
-    "two-output example (piecewise linear) catches both mutants on both simulators.")
-_FIXED_MUTANTS = ("fixed_tie_rounding", "fixed_last_step_strict")
 
 
 def v2_specs() -> list:
@@ -283,10 +268,6 @@ def report_markdown(systems, acc, rnd, bench, mutation, *, command, random_count
                          f"{len(r['failed'])}/{r['tests']}: {', '.join(r['failed']) or '-'} | "
                          f"{r['mismatches']} | {verdict} |")
         lines += ["", NOTE_TABLE_MUTANT]
-        fixture = {r["design"] for r in mutation if r["mutant"] == "table_sample_up"}
-        if any(r["mutant"] in _FIXED_MUTANTS and r["design"] in fixture and not _ok(r)
-               for r in mutation):
-            lines += ["", NOTE_FIXED_MUTANTS]
     lines += ["", "Random systems and v1 specs with every generator option through the same "
               "bench: `reports/fuzz.md` (`python -m tb.fuzz`)."]
     return "\n".join(lines) + "\n"

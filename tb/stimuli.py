@@ -16,7 +16,12 @@ import itertools
 import numpy as np
 
 __all__ = ["columns", "breakpoint_codes", "sweep_values", "breakpoints", "corners", "mse_grid",
-           "uniform", "special", "gappy_valid", "reset_pattern"]
+           "uniform", "exact_quotients", "special", "gappy_valid", "reset_pattern"]
+
+#: :func:`exact_quotients` tries every input combination when there are at most this many,
+#: else :data:`EXACT_POOL` uniform samples.
+EXACT_SCAN = 1 << 22
+EXACT_POOL = 1 << 20
 
 
 def _limits(plan) -> tuple:
@@ -179,11 +184,52 @@ def uniform(plan, rng, count: int) -> np.ndarray:
     return rng.integers(lo, hi + 1, size=(count, plan.k), dtype=np.int64)
 
 
+def exact_quotients(plan, rng, count: int) -> np.ndarray:
+    """Up to ``count`` samples at which the fixed divider's quotient of some output is exact
+    before its rounding: ``2·NUM·2^N + DEN·2^zf`` a multiple of ``2·DEN·2^zf``, an exact
+    half of a quotient (golden.quotient.fixed_quotient_int; negative and positive NUM). There
+    the divider's rounding bias and its last step's comparison decide the result, and a
+    system with smooth MFs meets such a sample about once in 10^5, never by chance in a
+    stream of a few thousand. Every input combination is tried when there are at most
+    :data:`EXACT_SCAN` (k·(N + 1) <= 22 bits), else :data:`EXACT_POOL` uniform ones; an empty
+    array for a ``wtsum`` system (no quotient)."""
+    from golden.general.model import evaluate
+
+    if plan.defuzz != "wtaver":
+        return np.zeros((0, plan.k), dtype=np.int64)
+    lo, hi = _limits(plan)
+    n = plan.n
+    if (hi - lo + 1) ** plan.k <= EXACT_SCAN:
+        axes = [np.arange(lo, hi + 1, dtype=np.int64)] * plan.k
+        cand = np.stack([m.ravel() for m in np.meshgrid(*axes, indexing="ij")], axis=1)
+    else:
+        cand = uniform(plan, rng, EXACT_POOL)
+    found = []
+    for start in range(0, len(cand), 1 << 18):
+        part = cand[start:start + (1 << 18)]
+        tr = evaluate(plan, part, trace=True, divider="fixed")
+        num = np.asarray(tr["num"]).astype(object)
+        den = np.asarray(tr["den"]).astype(object)
+        exact = np.zeros(len(part), dtype=bool)
+        for o, op in enumerate(plan.outputs):
+            d = den[:, o]
+            top = 2 * num[:, o] * (1 << n) + d * (1 << op.zf)
+            bottom = 2 * d * (1 << op.zf)
+            nz = d != 0
+            exact[nz] |= (top[nz] % bottom[nz]) == 0
+        found.append(part[exact])
+    got = np.concatenate(found) if found else np.zeros((0, plan.k), dtype=np.int64)
+    if len(got) > count:
+        got = got[np.sort(rng.choice(len(got), size=count, replace=False))]
+    return got.astype(np.int64)
+
+
 def special(plan, rng, count: int, *, pool: int = 20000, divider: str = "fixed") -> np.ndarray:
     """Up to ``count`` samples where the arithmetic has its edge cases, picked from a random
     pool (uniform, breakpoint and corner samples) by the golden model's trace: no rule fired
     for some output (DEN = 0, the MID value), exactly one rule fired, an output at a
-    saturation limit, and the largest and smallest non-zero DEN.
+    saturation limit, and the largest and smallest non-zero DEN; with the fixed divider also
+    the exact quotients (:func:`exact_quotients`, searched beyond the pool).
 
     Parameters
     ----------
@@ -222,10 +268,12 @@ def special(plan, rng, count: int, *, pool: int = 20000, divider: str = "fixed")
     if nz.size:
         picks.append(nz[:share])
         picks.append(nz[-share:])
+    exact = exact_quotients(plan, rng, count // 3) if divider == "fixed" else \
+        np.zeros((0, plan.k), dtype=np.int64)
     if not picks:
-        return cand[:count]
-    idx = np.concatenate(picks)[:count]
-    return cand[idx]
+        return np.vstack([exact, cand[:count - len(exact)]])
+    idx = np.concatenate(picks)[:count - len(exact)]
+    return np.vstack([exact, cand[idx]])
 
 
 def gappy_valid(rng, count: int) -> np.ndarray:

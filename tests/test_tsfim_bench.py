@@ -159,3 +159,29 @@ def test_axis_bench_reads_the_paper_controller_without_a_spec_file():
     assert (plan.k, ports, divider) == (2, ["vd"], "binary32")
     with pytest.raises(AssertionError, match="another system"):
         _general(types.SimpleNamespace(meta=meta, spec_path="", n=8, t=5))
+
+
+def test_exact_quotients_are_exact_and_found():
+    """stimuli.exact_quotients: every sample it returns has an output whose fixed-divider
+    quotient is an exact half before rounding (negative NUM among them), and the paper's
+    controller at N = 8 has some; a wtsum system has no quotient."""
+    from golden.general.convert import load_controller
+    from golden.general.model import evaluate
+    from golden.general.plan import make_general_plan
+
+    plan = make_general_plan(load_controller(None, n=8, t=4).system)
+    got = stimuli.exact_quotients(plan, np.random.default_rng(3), 500)
+    assert 20 <= len(got) <= 500
+    tr = evaluate(plan, got, trace=True, divider="fixed")
+    num, den = (np.asarray(tr[k]).astype(object)[:, 0] for k in ("num", "den"))
+    zf = plan.outputs[0].zf
+    assert all(d != 0 and (2 * a * 256 + d * (1 << zf)) % (2 * d * (1 << zf)) == 0
+               for a, d in zip(num, den))
+    assert any(a < 0 for a in num) and any(a > 0 for a in num)
+    from golden.general.importers import load_imported
+
+    root = Path(__file__).resolve().parents[1]
+    wtsum = make_general_plan(load_imported(str(root / "tests/data/imp_smooth3.fis"), "fis",
+                                            n=8, t=6, snap=True))
+    assert wtsum.defuzz == "wtsum"
+    assert stimuli.exact_quotients(wtsum, np.random.default_rng(3), 10).shape == (0, 3)
