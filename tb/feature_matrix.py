@@ -10,7 +10,10 @@ one-output ``.fis`` controller) and every combination of
 - ``--interface``: flat, axis;
 - ``--design``: tsfimm, fuzzypi, fuzzypi3
 
-(4 x 3 x 2 x 2 x 2 x 3 = 288 combinations), the generator is asked for the design exactly as a
+(4 x 3 x 2 x 2 x 2 x 3 = 288 combinations), and the retunable cores of :data:`TUNABLE_GRID`
+(``--tunable consequents`` and ``all`` on every system, interface and design, pipelined with
+the fixed divider and all rules: 48 more; their AXI4-Lite slave idle, so each must equal the
+golden model of its spec), the generator is asked for the design exactly as a
 user of ``python -m hdl_gen generate`` would ask (the flags of :mod:`hdl_gen.options`, parsed
 and converted by the same code), and the combination is classified:
 
@@ -70,6 +73,7 @@ import numpy as np
 from tb.launch import REPO_ROOT
 
 __all__ = ["System", "SYSTEMS", "ARCH_OPTIONS", "DIVIDERS", "RULES", "INTERFACES", "DESIGNS",
+           "TUNABLE", "TUNABLE_GRID",
            "Combination", "Outcome", "combinations", "generate", "check_flat", "check_axis",
            "axis_adapter", "check_generated", "run_matrix", "measured_at", "render_report",
            "build_parser", "main", "DEFAULT_SAMPLES", "DEFAULT_SEED", "AXIS_ADAPTER_TOP",
@@ -117,7 +121,12 @@ DIVIDERS = ("binary32", "fixed")
 RULES = ("all", "active")
 INTERFACES = ("flat", "axis")
 DESIGNS = ("tsfimm", "fuzzypi", "fuzzypi3")
-_AXES = ("system", "arch", "divider", "rules", "interface", "design")
+#: ``--tunable`` values; the main grid is ``none``.
+TUNABLE = ("none", "consequents", "all")
+#: The retunable cores' part of the matrix: these axes, every system, interface and design.
+TUNABLE_GRID = {"arch": ("pipeline",), "divider": ("fixed",), "rules": ("all",),
+                "tunable": ("consequents", "all")}
+_AXES = ("system", "arch", "divider", "rules", "interface", "design", "tunable")
 
 #: Default samples per checked design.
 DEFAULT_SAMPLES = 2000
@@ -135,13 +144,15 @@ class Combination:
     rules: str
     interface: str
     design: str
+    tunable: str = "none"
 
     def flags(self) -> list:
         """The generator flags of this combination (paths relative to the repository)."""
         system = next(s for s in SYSTEMS if s.key == self.system)
         return (["--design", self.design, *ARCH_OPTIONS[self.arch], *system.flags,
                  "--divider", self.divider, "--rules", self.rules,
-                 "--interface", self.interface])
+                 "--interface", self.interface]
+                + ([] if self.tunable == "none" else ["--tunable", self.tunable]))
 
     @property
     def command(self) -> str:
@@ -149,7 +160,8 @@ class Combination:
         return "python -m hdl_gen generate " + " ".join(self.flags())
 
     def row(self) -> tuple:
-        """The table's first six cells: system, arch, divider, rules, interface, design."""
+        """The table's first cells: system, arch, divider, rules, interface, design,
+        tunable."""
         return tuple(getattr(self, a) for a in _AXES)
 
 
@@ -189,20 +201,24 @@ class Outcome:
         return self.text
 
 
-def combinations(**only) -> list:
+def combinations(*, retunable: bool = False, **only) -> list:
     """Every combination, in report order; ``only`` restricts axes (``system=("paper",)``,
-    ``arch=...``, ``divider``, ``rules``, ``interface``, ``design``: sequences of values)."""
-    axes = {"system": [s.key for s in SYSTEMS], "arch": list(ARCH_OPTIONS),
+    ``arch=...``, ``divider``, ``rules``, ``interface``, ``design``, ``tunable``: sequences of
+    values). ``retunable``: the part of :data:`TUNABLE_GRID` instead of the main grid."""
+    full = {"system": [s.key for s in SYSTEMS], "arch": list(ARCH_OPTIONS),
             "divider": list(DIVIDERS), "rules": list(RULES), "interface": list(INTERFACES),
-            "design": list(DESIGNS)}
+            "design": list(DESIGNS), "tunable": list(TUNABLE)}
+    axes = dict(full, tunable=["none"])
+    if retunable:
+        axes.update({k: list(v) for k, v in TUNABLE_GRID.items()})
     for axis, values in only.items():
         if axis not in axes:
             raise ValueError(f"axis must be one of {', '.join(_AXES)}, not {axis!r}")
         if values is None:
             continue
-        bad = [v for v in values if v not in axes[axis]]
+        bad = [v for v in values if v not in full[axis]]
         if bad:
-            raise ValueError(f"{axis} must be among {', '.join(axes[axis])}, not {bad[0]!r}")
+            raise ValueError(f"{axis} must be among {', '.join(full[axis])}, not {bad[0]!r}")
         axes[axis] = [v for v in axes[axis] if v in values]
     return [Combination(*cell) for cell in itertools.product(*(axes[a] for a in _AXES))]
 
@@ -385,6 +401,9 @@ def axis_adapter(gen) -> tuple:
     s_fields, m_fields = ax["s_axis_tdata"], ax["m_axis_tdata"]
     s_bits = sum(f["bits"] for f in s_fields)
     m_bits = sum(f["bits"] for f in m_fields)
+    # a retunable core's AXI4-Lite slave, idle: its inputs 0 (the power-up parameters)
+    tied = "".join(f", .{p['name']}({p['width']}'d0)" for p in gen.meta["ports"]
+                   if p.get("format") == "axi4-lite" and p["direction"] == "in")
     ins = [Port(f["name"], f["width"], True) for f in s_fields] + \
         [Port("m_ready", 1, False), Port("last_in", 1, False), Port("inject", 1, False)]
     outs = [Port("accepted", 1, False), Port("last_out", 1, False)] + \
@@ -406,7 +425,7 @@ def axis_adapter(gen) -> tuple:
               f"  {gen.name} u_axis(.aclk(clk), .aresetn(~rst), .s_axis_tdata(s_tdata), "
               ".s_axis_tvalid(in_valid), .s_axis_tready(s_ready), .s_axis_tlast(last_in), "
               ".m_axis_tdata(m_tdata), .m_axis_tvalid(m_valid), .m_axis_tready(m_ready), "
-              ".m_axis_tlast(m_last));",
+              f".m_axis_tlast(m_last){tied});",
               "  always @(posedge clk) begin",
               "    accepted <= in_valid & s_ready;",
               "    out_valid <= m_valid & m_ready;",
@@ -795,8 +814,8 @@ def render_report(outcomes: dict, *, samples: int, seed: int, jobs: int,
     designs = {o.key for o in outcomes.values() if o.key}
     lines += ["", f"Distinct designs built and checked: {len(designs)}.", "",
               "## Every combination", "",
-              "| system | arch | divider | rules | interface | design | result |",
-              "|---|---|---|---|---|---|---|"]
+              "| system | arch | divider | rules | interface | design | tunable | result |",
+              "|---|---|---|---|---|---|---|---|"]
     for combo, o in outcomes.items():
         lines.append("| " + " | ".join(combo.row()) + f" | {_md(o.cell)} |")
     return "\n".join(lines) + "\n"
@@ -826,6 +845,8 @@ def build_parser() -> argparse.ArgumentParser:
                          ("designs", DESIGNS)):
         ap.add_argument(f"--{axis}", default=None, metavar="A,B",
                         help="only these, comma-separated, of: " + ", ".join(values))
+    ap.add_argument("--no-retunable", dest="retunable", action="store_false",
+                    help="leave out the retunable cores (TUNABLE_GRID)")
     return ap
 
 
@@ -840,9 +861,12 @@ def main(argv=None) -> int:
         print(f"{ap.prog}: error: --jobs must be at least 1, not {args.jobs}", file=sys.stderr)
         return 2
     try:
-        combos = combinations(system=_csv(args.systems), arch=_csv(args.archs),
-                              divider=_csv(args.dividers), rules=_csv(args.rules),
-                              interface=_csv(args.interfaces), design=_csv(args.designs))
+        only = dict(system=_csv(args.systems), arch=_csv(args.archs),
+                    divider=_csv(args.dividers), rules=_csv(args.rules),
+                    interface=_csv(args.interfaces), design=_csv(args.designs))
+        combos = combinations(**only)
+        if args.retunable:
+            combos += combinations(retunable=True, **only)
     except ValueError as exc:
         print(f"{ap.prog}: error: {exc}", file=sys.stderr)
         return 2

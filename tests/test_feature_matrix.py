@@ -117,10 +117,22 @@ def test_the_command_writes_the_report_and_exits_1_on_a_failure(tmp_path, monkey
     assert fm.main(only + ["--report", str(report)]) == 0
     text = report.read_text()
     assert "4 combinations: **0 bit-exact, 4 refused, 0 FAIL**" in text
-    assert "| prod3x2 | oneshot | fixed | all | axis | fuzzypi3 | refused: " in text
+    assert "| prod3x2 | oneshot | fixed | all | axis | fuzzypi3 | none | refused: " in text
     assert "- commit: `" in text and "- tools: Python " in text
     monkeypatch.setattr(hdl_gen.generate, "build", _fake_build(KeyError("x")))
     assert fm.main(only + ["--report", str(report)]) == 1
     assert "**0 bit-exact, 0 refused, 4 FAIL**" in report.read_text()
     assert fm.main(["--systems", "nope"]) == 2
     assert fm.main(["--samples", "1"]) == 2
+
+
+def test_the_retunable_part_of_the_matrix():
+    """TUNABLE_GRID: --tunable consequents and all on every system, interface and design
+    (48 combinations); their commands give --tunable, the main grid's do not."""
+    combos = fm.combinations(retunable=True)
+    assert len(combos) == 4 * 2 * 3 * 2 == len(set(combos))
+    assert {c.tunable for c in combos} == {"consequents", "all"}
+    assert all(c.command.endswith(f"--tunable {c.tunable}") for c in combos)
+    assert all(c.tunable == "none" and "--tunable" not in c.command
+               for c in fm.combinations())
+    assert fm.combinations(retunable=True, arch=("oneshot",)) == []
