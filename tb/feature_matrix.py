@@ -401,13 +401,19 @@ def axis_adapter(gen) -> tuple:
     s_fields, m_fields = ax["s_axis_tdata"], ax["m_axis_tdata"]
     s_bits = sum(f["bits"] for f in s_fields)
     m_bits = sum(f["bits"] for f in m_fields)
+    # a channel core: the channel on TID, in as in_ch, out (registered) as out_ch
+    tid = next((p["width"] for p in gen.meta["ports"] if p["name"] == "s_axis_tid"), 0)
     # a retunable core's AXI4-Lite slave, idle: its inputs 0 (the power-up parameters)
     tied = "".join(f", .{p['name']}({p['width']}'d0)" for p in gen.meta["ports"]
                    if p.get("format") == "axi4-lite" and p["direction"] == "in")
-    ins = [Port(f["name"], f["width"], True) for f in s_fields] + \
+    ins = ([Port("in_ch", tid, False)] if tid else []) + \
+        [Port(f["name"], f["width"], True) for f in s_fields] + \
         [Port("m_ready", 1, False), Port("last_in", 1, False), Port("inject", 1, False)]
     outs = [Port("accepted", 1, False), Port("last_out", 1, False)] + \
+        ([Port("out_ch", tid, False)] if tid else []) + \
         [Port(f["name"], f["bits"], True) for f in m_fields]
+    if tid:
+        tied += ", .s_axis_tid(in_ch), .m_axis_tid(m_tid)"
     names = ["clk", "rst", "in_valid"] + [p.name for p in ins] + ["out_valid"] + \
         [p.name for p in outs]
     lines = [f"module {AXIS_ADAPTER_TOP}({', '.join(names)});",
@@ -421,7 +427,10 @@ def axis_adapter(gen) -> tuple:
         sign = f"{f['name']}[{f['width'] - 1}]"
         parts.append(f"{{{pad}{{{sign}}}}}, {f['name']}" if pad else f["name"])
     lines += [f"  wire [{s_bits - 1}:0] s_tdata = {{{', '.join(parts)}}};",
-              f"  wire [{m_bits - 1}:0] m_tdata;", "  wire s_ready, m_valid, m_last;",
+              f"  wire [{m_bits - 1}:0] m_tdata;", "  wire s_ready, m_valid, m_last;"]
+    if tid:
+        lines.append(f"  wire [{tid - 1}:0] m_tid;")
+    lines += [
               f"  {gen.name} u_axis(.aclk(clk), .aresetn(~rst), .s_axis_tdata(s_tdata), "
               ".s_axis_tvalid(in_valid), .s_axis_tready(s_ready), .s_axis_tlast(last_in), "
               ".m_axis_tdata(m_tdata), .m_axis_tvalid(m_valid), .m_axis_tready(m_ready), "
@@ -429,7 +438,7 @@ def axis_adapter(gen) -> tuple:
               "  always @(posedge clk) begin",
               "    accepted <= in_valid & s_ready;",
               "    out_valid <= m_valid & m_ready;",
-              "    last_out <= m_last;"]
+              "    last_out <= m_last;"] + (["    out_ch <= m_tid;"] if tid else [])
     for i, f in enumerate(m_fields):
         field = f"m_tdata[{f['lsb'] + f['bits'] - 1}:{f['lsb']}]"
         if i == 0:
@@ -440,16 +449,24 @@ def axis_adapter(gen) -> tuple:
 
 
 def _axis_stimulus(cfg, ports, samples, seed):
-    """``samples`` input samples of the golden side's kind (corners, then random)."""
+    """``samples`` input samples of the golden side's kind (corners, then random; a channel
+    core's with their channel tags, only tags below C: a sample of another tag is accepted and
+    gives no result, docs/axis.md)."""
     from tb.bulk.stimulus import chunks
 
     data = {p.name: [] for p in ports}
-    for chunk in chunks(inputs=ports, samples=samples, latency=1, kind="random",
-                        design=cfg.design, seed=seed, gaps=False):
+    count = 0
+    for chunk in chunks(inputs=ports, samples=2 * samples, latency=1, kind="random",
+                        design=cfg.design, seed=seed, gaps=False, channels=cfg.channels):
         keep = (chunk.valid == 1) & (chunk.rst == 0)
+        if cfg.channels > 1:
+            keep &= chunk.inputs["in_ch"] < cfg.channels
         for p in ports:
             data[p.name].append(chunk.inputs[p.name][keep])
-    return {k: np.concatenate(v) for k, v in data.items()}
+        count += int(keep.sum())
+        if count >= samples:
+            break
+    return {k: np.concatenate(v)[:samples] for k, v in data.items()}
 
 
 def _run_cycles(lib, rst, valid, inputs, record):
@@ -522,7 +539,9 @@ def check_axis(gen, kwargs, *, samples: int, seed: int, fault: str | None = None
 
     record = {"valid": [], "in": {}, "out": {}}
     lib.reset()
-    _run_cycles(lib, [1, 1, 0], [0, 0, 0], idle(3), record)
+    # reset, then one clock (and a channel core's clearing, s_axis_tready low meanwhile)
+    start = 3 + int(gen.meta.get("clear_cycles", 0))
+    _run_cycles(lib, [1, 1] + [0] * (start - 2), [0] * start, idle(start), record)
     part_a = {p.name: stim[p.name][:half] for p in data_in}
     part_a.update(m_ready=np.ones(half, np.int64), last_in=last[:half],
                   inject=np.full(half, inject, np.int64))
@@ -554,7 +573,7 @@ def check_axis(gen, kwargs, *, samples: int, seed: int, fault: str | None = None
     got = {k: np.concatenate(v) for k, v in record["out"].items()}
     acc = got["accepted"].astype(bool)
     pop = got["out_valid"].astype(bool)
-    a_cycles = np.arange(3, 3 + half)
+    a_cycles = np.arange(start, start + half)
     if not acc[a_cycles].all():
         problems.append(f"s_axis_tready low at full throughput (cycle "
                         f"{int(a_cycles[~acc[a_cycles]][0])})")

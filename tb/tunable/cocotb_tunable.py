@@ -45,6 +45,64 @@ def _signed(handle):
         handle.value.to_signed()
 
 
+#: The AXI4-Lite inputs of a retunable core, held at 0 until the master drives them.
+AXIL_INPUTS = ("s_axil_awvalid", "s_axil_wvalid", "s_axil_arvalid", "s_axil_bready",
+               "s_axil_rready", "s_axil_awaddr", "s_axil_araddr", "s_axil_wdata",
+               "s_axil_wstrb")
+#: The AXI4-Stream inputs of an ``--interface axis`` top.
+AXIS_INPUTS = ("s_axis_tvalid", "s_axis_tdata", "s_axis_tlast", "m_axis_tready")
+
+
+async def _setup(dut, case, rng, *, axis=False, master_reset=True):
+    """Every input idle, the clock started and three cycles of reset (``rst``, or
+    ``aresetn`` of an AXI4-Stream top), then the AXI4-Lite master with random pauses on AW, W
+    and B (``master_reset``: it follows the core's reset). Returns ``(master, clk)``; the
+    reset is released after the next edge."""
+    import logging
+
+    clk = dut.aclk if axis else dut.clk
+    rst, active = (dut.aresetn, 0) if axis else (dut.rst, 1)
+    for name in AXIL_INPUTS + (AXIS_INPUTS if axis else ("in_valid", *case["inputs"])):
+        getattr(dut, name).value = 0
+    rst.value = active
+    await Timer(1, unit="ns")
+    Clock(clk, CLOCK_PERIOD_NS, unit="ns").start()
+    for _ in range(3):
+        await RisingEdge(clk)
+    logging.getLogger(f"cocotb.{dut._name}.s_axil").setLevel(logging.WARNING)
+    master = AxiLiteMaster(AxiLiteBus.from_prefix(dut, "s_axil"), clk,
+                           rst if master_reset else None, reset_active_level=bool(active))
+    for ch in (master.write_if.aw_channel, master.write_if.w_channel,
+               master.write_if.b_channel):
+        r = random.Random(rng.random())
+        ch.set_pause_generator(iter(lambda r=r: r.random() < 0.3, None))
+    await RisingEdge(clk)
+    rst.value = 1 - active
+    return master, clk
+
+
+def _against_golden(case, accepted, results, switch):
+    """Each result against golden A (accepted at or before the ``switch`` edge) or B: a
+    controller's (a state carried across the switch) computed now that the switch is known.
+    Returns ``(mismatch lines, samples against A, samples against B)``."""
+    if "a" in case:
+        golden_a, golden_b = case["a"], case["b"]
+    else:
+        from tb.tunable import controller_outputs
+
+        golden_a = golden_b = controller_outputs(case, sum(at <= switch for at in accepted))
+    bad, n_a, n_b = [], 0, 0
+    for k, (at, got) in enumerate(zip(accepted, results)):
+        old = at <= switch
+        n_a += old
+        n_b += not old
+        want = golden_a[k] if old else golden_b[k]
+        if got != want:
+            bad.append(f"sample {k} (accepted at edge {at}, commit's B handshake at edge "
+                       f"{switch}): {got} != golden {'A' if old else 'B'} {want}")
+    return bad, n_a, n_b
+
+
 @cocotb.test()
 async def commit_mid_stream(dut):
     case = _case()
@@ -53,28 +111,7 @@ async def commit_mid_stream(dut):
     start = int(os.environ.get("TB_TUNABLE_START", "") or 20)
     x, ins, outs = case["x"], case["inputs"], case["outputs"]
     latency = int(case["latency"])
-    for name in ("s_axil_awvalid", "s_axil_wvalid", "s_axil_arvalid", "s_axil_bready",
-                 "s_axil_rready", "s_axil_awaddr", "s_axil_araddr", "s_axil_wdata",
-                 "s_axil_wstrb"):
-        getattr(dut, name).value = 0
-    dut.in_valid.value = 0
-    for p in ins:
-        getattr(dut, p).value = 0
-    dut.rst.value = 1
-    await Timer(1, unit="ns")
-    Clock(dut.clk, CLOCK_PERIOD_NS, unit="ns").start()
-    for _ in range(3):
-        await RisingEdge(dut.clk)
-    import logging
-
-    logging.getLogger(f"cocotb.{dut._name}.s_axil").setLevel(logging.WARNING)
-    master = AxiLiteMaster(AxiLiteBus.from_prefix(dut, "s_axil"), dut.clk, dut.rst)
-    for ch in (master.write_if.aw_channel, master.write_if.w_channel,
-               master.write_if.b_channel):
-        r = random.Random(rng.random())
-        ch.set_pause_generator(iter(lambda r=r: r.random() < 0.3, None))
-    await RisingEdge(dut.clk)
-    dut.rst.value = 0
+    master, _ = await _setup(dut, case, rng)
 
     state = {"done": False, "readback": None}
 
@@ -120,25 +157,9 @@ async def commit_mid_stream(dut):
                                     f"samples")
     switch = b_edges[-1] if len(b_edges) == len(case["writes"]) else None
     assert switch is not None, f"{len(b_edges)} responses for {len(case['writes'])} writes"
-    if "a" in case:
-        golden_a, golden_b = case["a"], case["b"]
-    else:
-        # a controller (a state carried across the switch): A up to the switch, B after it
-        from tb.tunable import controller_outputs
-
-        golden_a = golden_b = controller_outputs(case, sum(at <= switch for at in accepted))
-    bad, n_a, n_b, in_flight = [], 0, 0, 0
-    for k, (at, got) in enumerate(zip(accepted, results)):
-        old = at <= switch
-        want = golden_a[k] if old else golden_b[k]
-        if old:
-            n_a += 1
-            in_flight += at > switch - latency + 1
-        else:
-            n_b += 1
-        if got != want:
-            bad.append(f"sample {k} (accepted at edge {at}, commit's B handshake at edge "
-                       f"{switch}): {got} != golden {'A' if old else 'B'} {want}")
+    bad, n_a, n_b = _against_golden(case, accepted, results, switch)
+    # the samples in flight at the switch: accepted in its last latency - 1 edges
+    in_flight = sum(1 for at in accepted if switch - latency + 1 < at <= switch)
     summary = {"stream": "commit_mid_stream", "samples": len(results), "old": n_a, "new": n_b,
                "in_flight": in_flight, "latency": latency, "switch_edge": switch, "mismatches": len(bad),
                "differ": case["differ"]}
@@ -167,28 +188,8 @@ async def reset_then_second_commit(dut):
     rng = random.Random(seed + 1)
     start = int(os.environ.get("TB_TUNABLE_START", "") or 20)
     x, ins, outs = case["x"], case["inputs"], case["outputs"]
-    for name in ("s_axil_awvalid", "s_axil_wvalid", "s_axil_arvalid", "s_axil_bready",
-                 "s_axil_rready", "s_axil_awaddr", "s_axil_araddr", "s_axil_wdata",
-                 "s_axil_wstrb"):
-        getattr(dut, name).value = 0
-    dut.in_valid.value = 0
-    for p in ins:
-        getattr(dut, p).value = 0
-    dut.rst.value = 1
-    await Timer(1, unit="ns")
-    Clock(dut.clk, CLOCK_PERIOD_NS, unit="ns").start()
-    for _ in range(3):
-        await RisingEdge(dut.clk)
-    import logging
-
-    logging.getLogger(f"cocotb.{dut._name}.s_axil").setLevel(logging.WARNING)
-    master = AxiLiteMaster(AxiLiteBus.from_prefix(dut, "s_axil"), dut.clk)
-    for ch in (master.write_if.aw_channel, master.write_if.w_channel,
-               master.write_if.b_channel):
-        r = random.Random(rng.random())
-        ch.set_pause_generator(iter(lambda r=r: r.random() < 0.3, None))
-    await RisingEdge(dut.clk)
-    dut.rst.value = 0
+    # the master ignores rst: the test pulses it with the bus idle
+    master, _ = await _setup(dut, case, rng, master_reset=False)
     state = {"need_reset": False, "reset_done": cocotb.triggers.Event(), "done": False}
 
     async def writer():
@@ -280,27 +281,7 @@ async def commit_mid_stream_axis(dut):
     layout = case["meta"]["axis"] if "meta" in case else case["axis"]
     s_fields = {f["name"]: f for f in layout["s_axis_tdata"]}
     m_fields = {f["name"]: f for f in layout["m_axis_tdata"]}
-    for name in ("s_axil_awvalid", "s_axil_wvalid", "s_axil_arvalid", "s_axil_bready",
-                 "s_axil_rready", "s_axil_awaddr", "s_axil_araddr", "s_axil_wdata",
-                 "s_axil_wstrb", "s_axis_tvalid", "s_axis_tdata", "s_axis_tlast",
-                 "m_axis_tready"):
-        getattr(dut, name).value = 0
-    dut.aresetn.value = 0
-    await Timer(1, unit="ns")
-    Clock(dut.aclk, CLOCK_PERIOD_NS, unit="ns").start()
-    for _ in range(3):
-        await RisingEdge(dut.aclk)
-    import logging
-
-    logging.getLogger(f"cocotb.{dut._name}.s_axil").setLevel(logging.WARNING)
-    master = AxiLiteMaster(AxiLiteBus.from_prefix(dut, "s_axil"), dut.aclk, dut.aresetn,
-                           reset_active_level=False)
-    for ch in (master.write_if.aw_channel, master.write_if.w_channel,
-               master.write_if.b_channel):
-        r = random.Random(rng.random())
-        ch.set_pause_generator(iter(lambda r=r: r.random() < 0.3, None))
-    await RisingEdge(dut.aclk)
-    dut.aresetn.value = 1
+    master, _ = await _setup(dut, case, rng, axis=True)
     state = {}
 
     async def writer():
@@ -341,21 +322,7 @@ async def commit_mid_stream_axis(dut):
     assert state.get("committed") and len(b_edges) == len(case["writes"]), \
         f"{len(b_edges)} responses for {len(case['writes'])} writes; give more samples"
     switch = b_edges[-1]
-    if "a" in case:
-        golden_a, golden_b = case["a"], case["b"]
-    else:
-        from tb.tunable import controller_outputs
-
-        golden_a = golden_b = controller_outputs(case, sum(at <= switch for at in accepted))
-    bad, n_a, n_b = [], 0, 0
-    for k, (at, got) in enumerate(zip(accepted, results)):
-        old = at <= switch
-        n_a += old
-        n_b += not old
-        want = golden_a[k] if old else golden_b[k]
-        if got != want:
-            bad.append(f"sample {k} (accepted at edge {at}, commit's B handshake at edge "
-                       f"{switch}): {got} != golden {'A' if old else 'B'} {want}")
+    bad, n_a, n_b = _against_golden(case, accepted, results, switch)
     stalls = edge - len(accepted)
     # samples in the core at the switch: accepted in its last core-latency - 1 edges
     core_latency = int(layout["core_latency"])
