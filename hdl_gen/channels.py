@@ -152,8 +152,9 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
     its differences to the limits registered beside it (:meth:`_deep_im`), and R is written
     one edge after it is computed, from the result's register, so that no path starts at a
     memory's output; E is written from a register too into block RAM (a path into a DP16KD
-    starts at a register), as it is computed into LUT RAM. Initiation interval 1 for any
-    order of channels.
+    starts at a register), as it is computed into LUT RAM; into LUT RAM in banks the R_prev
+    memory holds R - vmin (:attr:`r_offset_words`), written from the result's register
+    through a multiplexer without an adder. Initiation interval 1 for any order of channels.
 
     Forwarding: a read and a write of the same channel in the same edge return the old value,
     and a registered read misses what is written after it, so a sample whose channel wrote a
@@ -348,7 +349,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         m.submodules.tsfimm = ts = self._tsfimm
         clearing, clear_addr = self._clearing(m)
         e_rd, e_wr = self._memory(m, "e_prev_mem", self._plan.ipm.e.shape())
-        r_rd, r_wr = self._memory(m, "r_prev_mem", self._im_plan.im.r.shape())
+        r_rd, r_wr = self._memory(m, "r_prev_mem", self.r_word_shape)
         tags = self._input_ipm(m, ipm, e_rd, e_wr, clearing, clear_addr)
 
         # VD = TSFIM(X0, X1), the channel number beside the IPM and the TS-FIM
@@ -502,12 +503,17 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         names = ("p1", "p2")
 
         # R_prev[ch]: read in cycle t - 4 (its data in t - 2, from the memory's register),
-        # its pair P1 = R_prev - vmax - 1, P2 = R_prev - vmin registered (t - 2)
+        # its pair P1 = R_prev - vmax - 1, P2 = R_prev - vmin registered (t - 2); a memory of
+        # words S = R_prev - vmin (:attr:`r_offset_words`) holds P2 itself, and P1 = S + k2
+        # (k2 = vmin - vmax - 1)
         m.d.comb += r_rd.addr.eq(tags[-5])
         r_q0 = r_rd.data
         mem = tuple(data_register(d_shape, name=f"r_prev_{n}", reset=self._reset)
                     for n in names)
-        m.d.sync += [mem[0].eq(r_q0 - pre["vmax1"]), mem[1].eq(r_q0 - pre["vmin"])]
+        if self.r_offset_words:
+            m.d.sync += [mem[0].eq(r_q0 + pre["k2"]), mem[1].eq(r_q0)]
+        else:
+            m.d.sync += [mem[0].eq(r_q0 - pre["vmax1"]), mem[1].eq(r_q0 - pre["vmin"])]
 
         # the last result before its saturation, loaded on a valid sample; it resets to the
         # pair of V = 0 (with the limits ``last`` reset to: channel 0's), so that R = 0;
@@ -538,13 +544,62 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         with m.If(valid):
             m.d.sync += [x.eq(n) for x, n in zip(res, nxt)] + [self.out_ch.eq(im_ch)]
         m.d.sync += self.out_valid.eq(valid)
+        # R_prev[ch] <- R one edge after the result (from its register ``r_v``); as S = R -
+        # vmin = sat(P2) (vmax - vmin over the limit, 0 under it, else P2) a multiplexer on
+        # the register's bits and the limits, no adder between the register and the memory,
+        # and the clearing writes the S of R = 0, -vmin of the channel it clears
+        if self.r_offset_words:
+            w_data = Mux(clearing, self._clear_word(m, clearing, clear_addr),
+                         Mux(~res[0][-1], last["k1"].value, Mux(res[1][-1], 0, res[1])))
+        else:
+            w_data = Mux(clearing, 0, r)
         m.d.comb += [
             self.r.eq(r),
-            # R_prev[ch] <- R one edge after the result (from its register ``r_v``)
             r_wr.addr.eq(Mux(clearing, clear_addr, hist[0][1])),
-            r_wr.data.eq(Mux(clearing, 0, r)),
+            r_wr.data.eq(w_data),
             r_wr.en.eq(clearing | hist[0][0]),
         ]
+
+    def _clear_word(self, m, clearing, clear_addr):
+        """The word the clearing writes into the R_prev memory of a pipelined core at
+        ``clear_addr``: -vmin of that channel (the S of R_prev = 0). One limits for all
+        channels: a constant; else a register holding the table's entry of ``clear_addr``
+        (loaded with the next address's entry as the clearing steps on)."""
+        cim = self._im_plan
+        shape = self.r_word_shape
+        vals = [-int(v) for v in cim.vmin_q]
+        if cim.uniform:
+            return Const(vals[0], shape)
+        word = Signal(shape, name="r_clear_word", init=vals[0])
+        nxt = Signal(clear_addr.shape(), name="r_clear_next")
+        m.d.comb += nxt.eq(clear_addr + 1)
+        with m.If(clearing):
+            m.d.sync += word.eq(_table(vals, nxt, shape))
+        return word
+
+    @property
+    def r_offset_words(self) -> bool:
+        """The R_prev memory holds S = R - vmin rather than R: a pipelined core whose state
+        is LUT RAM in banks (:data:`hdl_gen.bram.LUTRAM_BANK` < C <= :data:`LUTRAM_MAX_CHANNELS`).
+        S is the saturated P2 of the result's register, a multiplexer where R = sat(V) needs
+        the adder V = P1 + vmax + 1 first; the write data go to every bank, and R's write was
+        the slowest routed path of such a core on ECP5 (reports/synth_channels_notes.md, which
+        also gives why block RAM and one bank keep R)."""
+        from .bram import LUTRAM_BANK
+
+        return self.registered_reads and self.state_memory == "lutram" and \
+            self._channels > LUTRAM_BANK
+
+    @property
+    def r_word_shape(self):
+        """Shape of a word of the R_prev memory: R; with :attr:`r_offset_words` S = R - vmin,
+        the range it takes for R in [vmin, vmax] and for R = 0 (a cleared word) in every
+        channel."""
+        cim = self._im_plan
+        if not self.r_offset_words:
+            return cim.im.r.shape()
+        vals = [v for lo, hi in zip(cim.vmin_q, cim.vmax_q) for v in (0, hi - lo, -lo)]
+        return Shape.cast(range(min(vals), max(vals) + 1))
 
     @property
     def im_pair_shape(self):
@@ -575,10 +630,11 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         consts["k1"] = [hi - lo for hi, lo in zip(consts["vmax"], consts["vmin"])]
         consts["k2"] = [lo - hi - 1 for hi, lo in zip(consts["vmax"], consts["vmin"])]
         pre, now, last = {}, {}, {}
+        kept = ("vmax", "vmin", "vmax1") + (("k1",) if self.r_offset_words else ())
         for key, vals in consts.items():
             if cim.uniform:
                 pre[key] = now[key] = Const(vals[0], d_shape)
-                if key in ("vmax", "vmin", "vmax1"):
+                if key in kept:
                     last[key] = _Fixed(Const(vals[0], d_shape), vals[0])
                 continue
             pre[key] = data_register(d_shape, name=f"im_pre_{key}", reset=self._reset)
@@ -586,7 +642,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
             now[key] = data_register(d_shape, name=f"im_{key}", reset=self._reset)
             m.d.sync += [pre[key].eq(_table(vals, tags[-4], d_shape)), mid.eq(pre[key]),
                          now[key].eq(mid)]
-            if key in ("vmax", "vmin", "vmax1"):
+            if key in kept:
                 reg = Signal(d_shape, name=f"im_last_{key}", init=vals[0])
                 with m.If(valid):
                     m.d.sync += reg.eq(now[key])

@@ -271,6 +271,92 @@ def test_channel_machine_without_forwarding_fails(C, count):
     assert got["r"] != want["r"]
 
 
+def _round_robin_stimulus(plan, C, d, count, seed):
+    """A reset, the clearing, then ``count`` samples on every cycle, round-robin over ``d``
+    channels: each sample's previous one of its channel is exactly ``d`` cycles before it, so
+    only the bypass of that distance (or, beyond the last one, the memory) can give it its
+    E_prev and R_prev. The error of each sample is drawn from a range about which
+    :func:`_custom`'s R stays between its limits much of the time."""
+    rng = np.random.default_rng(seed)
+    lo, hi = plan.ipm.y.min_int, plan.ipm.y.max_int
+    chans = rng.choice(C, d, replace=False)
+    head = 2 + C + 1
+    total = head + count
+    ch = np.zeros(total, np.int64)
+    ch[head:] = chans[np.arange(count) % d]
+    y = np.zeros(total, np.int64)
+    y[head:] = rng.integers(lo // 2, hi // 2, count)
+    ysp = y.copy()
+    ysp[head:] += rng.integers(-3 << (plan.n - 2), 5 << (plan.n - 3), count)
+    valid = np.zeros(total, bool)
+    valid[head:] = True
+    rst = np.zeros(total, bool)
+    rst[:2] = True
+    return {"rst": rst, "in_valid": valid, "in_ch": ch, "ysp": np.clip(ysp, lo, hi), "y": y}
+
+
+@pytest.mark.parametrize("C", [40, 80])
+def test_each_bypass_distance_is_needed_and_exact(C):
+    """Round-robin over d = 1 .. 7 channels (LUT RAM in banks at C = 40, whose R_prev memory
+    holds R - vmin; block RAM at C = 80): with the bypasses every result equals the golden
+    model's; without them it differs for every d up to 5 (R is written one edge after its
+    result and read four edges before the sample reaches the IM, so the read misses the
+    results of the last five cycles; E's read misses fewer) and not at d = 6, 7, where the
+    memories hold everything. A wrong or missing bypass of one distance fails its d."""
+    from hdl_gen.channels import ChannelFuzzyPI
+
+    plan = _custom()
+    for d in range(1, 8):
+        stim = _round_robin_stimulus(plan, C, d, 240, seed=100 * C + d)
+        runs = {}
+        for fwd in (True, False):
+            dut = ChannelFuzzyPI(plan=plan, channels=C, arch="pipeline", forwarding=fwd)
+            assert dut.r_offset_words == (C == 40)
+            extra = dut.latency + 3
+            want = expected_channels(plan, C, dut.latency, stim, extra, divider=dut.divider)
+            runs[fwd] = run_dut(dut, stim, extra)
+        ov, rr = want["out_valid"], want["r"]
+        assert sum(ov) == 240
+        assert sum(1 for r, v in zip(rr, ov)
+                   if v and plan.im.vmin_q < r < plan.im.vmax_q) > 60, d
+        for key in ("in_ready", "out_valid", "out_ch", "r"):
+            assert runs[True][key] == want[key], (d, key)
+        assert (runs[False]["r"] != want["r"]) == (d <= 5), d
+
+
+def test_banked_lut_ram_with_a_limits_table():
+    """40 channels with four different limits (specs/pi_channels.toml's entries, ten times):
+    LUT RAM in banks, the R_prev memory holding R - vmin, cleared to each channel's -vmin from
+    the table (a reset in mid-stream); every cycle equal to run_channels with one plan per
+    channel, each channel's own limits reached."""
+    from golden.general.plan import make_channel_plans
+    from golden.general.spec_toml import load_system
+    from hdl_gen.channels import ChannelFuzzyPI
+
+    plans = make_channel_plans(load_system(ROOT / "specs" / "pi_channels.toml")) * 10
+    C = len(plans)
+    dut = ChannelFuzzyPI(plan=plans, channels=C, arch="pipeline", divider="fixed")
+    assert dut.r_offset_words and not dut.im_plan.uniform and dut.registered_reads
+    count = 700
+    stim = channel_stimulus(plans[0], C, count, seed=12, resets=((2, 0), (3, count * 3 // 5)))
+    extra = dut.latency + 3
+    got = run_dut(dut, stim, extra)
+    want = expected_channels(plans, C, dut.latency, stim, extra, divider="fixed")
+    for key in ("in_ready", "out_valid", "out_ch", "r"):
+        assert got[key] == want[key], key
+    reached = {(c, r) for c, r, v in zip(want["out_ch"], want["r"], want["out_valid"]) if v}
+    limits = {(p.im.vmin_q, p.im.vmax_q) for p in plans}
+    assert len(limits) == 4
+    both = 0
+    for lo, hi in limits:
+        chans = [c for c, p in enumerate(plans) if (p.im.vmin_q, p.im.vmax_q) == (lo, hi)]
+        low, high = (sum((c, v) in reached for c in chans) for v in (lo, hi))
+        assert high > 0 or low > 0
+        both += low > 0 and high > 0
+    assert both >= 3
+    assert sum(want["out_valid"][count * 3 // 5 + 3 + C:]) > 50
+
+
 def test_channel_machine_ipm_cuts_and_fixed_divider():
     """IPM cuts (E_prev read and written in the cycle of the IPM's first stage) and the
     fixed divider."""
