@@ -347,7 +347,10 @@ def check_flat(gen, kwargs, *, samples: int, seed: int, verilog: str | None = No
                         outputs=outputs)
     res = check_stream(lib, cfg, latency=latency, samples=samples, kind="random", seed=seed,
                        gaps=True, jobs=0)
-    if res.mismatches or res.samples != samples:
+    # a channel core's stream also has samples it does not take (while it clears its
+    # memories after the resets in mid-stream, or of a channel tag >= C): most are taken
+    taken = res.samples == samples if cfg.channels == 1 else res.samples >= 0.9 * samples
+    if res.mismatches or not taken:
         first = res.first[0].describe() if res.first else "no valid output compared"
         return Outcome("FAIL", f"{res.mismatches} mismatching cycles of {res.cycles} "
                                f"({res.samples} samples); first: {first}",
