@@ -252,7 +252,9 @@ def test_tunable_untouched_equals_none(extra):
     ["--arch", "pipeline", "--n", "8", "--t", "4"],
     ["--fis", str(REPO_ROOT / "tests/data/ctl_2in1out.fis"), "--n", "10", "--t", "6",
      "--arch", "oneshot"],
-    ["--arch", "pipeline", "--n", "8", "--t", "4", "--fmax", "100", "--target", "ecp5"],
+    # the deepest core of the set (placed for 100 MHz): out of CI's subset
+    pytest.param(["--arch", "pipeline", "--n", "8", "--t", "4", "--fmax", "100", "--target",
+                  "ecp5"], marks=pytest.mark.slow),
     ["--rules", "active", "--arch", "pipeline", "--n", "10", "--t", "6"],
 ])
 def test_tunable_all_untouched_equals_none(extra):

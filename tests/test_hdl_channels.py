@@ -295,7 +295,9 @@ def _round_robin_stimulus(plan, C, d, count, seed):
     return {"rst": rst, "in_valid": valid, "in_ch": ch, "ysp": np.clip(ysp, lo, hi), "y": y}
 
 
-@pytest.mark.parametrize("C", [40, 80])
+# C = 80 (block RAM, whose memory words did not change with the S = R - vmin banks) is the
+# slowest test of the file: out of CI's subset
+@pytest.mark.parametrize("C", [40, pytest.param(80, marks=pytest.mark.slow)])
 def test_each_bypass_distance_is_needed_and_exact(C):
     """Round-robin over d = 1 .. 7 channels (LUT RAM in banks at C = 40, whose R_prev memory
     holds R - vmin; block RAM at C = 80): with the bypasses every result equals the golden
