@@ -17,7 +17,7 @@ import numpy as np
 
 from .float32 import f2fp, fdiv, fp2f
 
-__all__ = ["DIVIDERS", "check_divider", "fixed_quotient", "binary32_quotient",
+__all__ = ["DIVIDERS", "check_divider", "fixed_quotient", "fixed_rounding", "binary32_quotient",
            "fixed_quotient_int"]
 
 #: The dividers, the paper's first.
@@ -31,12 +31,19 @@ def check_divider(divider) -> str:
     return divider
 
 
+def fixed_rounding(num, den, *, n: int, zf: int):
+    """``(top, bottom)`` of the fixed divider's rounded quotient, ``rhu(num·2^N / (den·2^zf))
+    = floor(top / bottom)``: ``top = 2·num·2^N + den·2^zf``, ``bottom = 2·den·2^zf`` (Python
+    integers, or object arrays of them). ``top`` a multiple of ``bottom``: the quotient is an
+    exact half before its rounding."""
+    return 2 * num * (1 << n) + den * (1 << zf), 2 * den * (1 << zf)
+
+
 def fixed_quotient_int(num: int, den: int, *, n: int, zf: int) -> int:
     """The fixed divider on Python integers: ``sat(rhu(num·2^N / (den·2^zf)))``, 0 if den = 0."""
     if den == 0:
         return 0
-    top = 2 * num * (1 << n) + den * (1 << zf)
-    bottom = 2 * den * (1 << zf)
+    top, bottom = fixed_rounding(num, den, n=n, zf=zf)
     q = top // bottom                       # floor, also for negative num: round half up
     lo, hi = -(1 << n), (1 << n) - 1
     return lo if q < lo else hi if q > hi else q

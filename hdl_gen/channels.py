@@ -93,6 +93,12 @@ def channel_plans(plan, channels: int) -> tuple:
     return plans
 
 
+def _registered_reads(ipm_latency: int, tsfim_latency: int) -> bool:
+    """Whether a channel core of these latencies registers its state memories' read data
+    (:attr:`ChannelFuzzyPI.registered_reads`): a pipelined one, two or more edges."""
+    return ipm_latency + tsfim_latency >= 2
+
+
 def _table(values, tag, shape):
     """``values[tag]``: a tree of multiplexers on the bits of ``tag``, the table padded with
     its last entry to every value of the tag (a tag >= C belongs to an ignored sample).
@@ -238,7 +244,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         self._build_parts(plan, arch=arch, stages=stages, divider=divider, rules=rules,
                           target=target, reset=self._reset, ipm_state="port",
                           gains=self._gains,
-                          input_edges=lambda ipm, ts: 1 + int(ipm + ts >= 2))
+                          input_edges=lambda ipm, ts: 1 + int(_registered_reads(ipm, ts)))
         # a one-shot core's IM; a pipelined one builds its own (_deep_im), also latency 1
         self._im = None if self.registered_reads else IM(
             plan=self._im_plan.im, state="port",
@@ -289,7 +295,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         """The state memories' read data are registered before they are used (a pipelined
         core: the E_prev read takes one more input stage, the R_prev read starts one edge
         earlier); a one-shot core reads them as they come."""
-        return self._ipm.latency + self._tsfimm.latency >= 2
+        return _registered_reads(self._ipm.latency, self._tsfimm.latency)
 
     @property
     def latency(self):

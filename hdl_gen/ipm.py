@@ -265,10 +265,12 @@ class IPM(wiring.Component):
         self._reset = check_reset(reset)
         if gains is None:
             gains = ipm_gains(plan)
-        if not isinstance(gains, IPMGains) or gains.x0[0].lo != plan.x.min_int \
-                or gains.x1[0].hi != plan.x.max_int:
-            raise TypeError(f"gains must be the IPMGains of plans in the formats of plan, not "
-                            f"{gains!r}")
+        if not isinstance(gains, IPMGains):
+            raise TypeError(f"gains must be an IPMGains (ipm_gains of the channels' IPM "
+                            f"plans), not {gains!r}")
+        if any((sp.lo, sp.hi) != (plan.x.min_int, plan.x.max_int)
+               for sp in gains.x0 + gains.x1):
+            raise ValueError(f"gains must saturate to plan's x format {plan.x}")
         self._gains = gains
         self._x0_plan = gains.x0[0]
         self._x1_plan = gains.x1[0]

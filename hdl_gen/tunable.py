@@ -96,7 +96,7 @@ class Params:
 
         bit = self.bank.bank
         for j in range(self.delay):
-            reg = Signal(name=f"bank_d{j + 1}")
+            reg = Signal(name=f"bank_d{j + 1}", reset_less=True)
             m.d.sync += reg.eq(bit)
             bit = reg
         return bit

@@ -186,14 +186,15 @@ def uniform(plan, rng, count: int) -> np.ndarray:
 
 def exact_quotients(plan, rng, count: int) -> np.ndarray:
     """Up to ``count`` samples at which the fixed divider's quotient of some output is exact
-    before its rounding: ``2·NUM·2^N + DEN·2^zf`` a multiple of ``2·DEN·2^zf``, an exact
-    half of a quotient (golden.quotient.fixed_quotient_int; negative and positive NUM). There
+    before its rounding (``golden.quotient.fixed_rounding``: its ``top`` a multiple of its
+    ``bottom``, an exact half of a quotient; negative and positive NUM). There
     the divider's rounding bias and its last step's comparison decide the result, and a
     system with smooth MFs meets such a sample about once in 10^5, never by chance in a
     stream of a few thousand. Every input combination is tried when there are at most
     :data:`EXACT_SCAN` (k·(N + 1) <= 22 bits), else :data:`EXACT_POOL` uniform ones; an empty
     array for a ``wtsum`` system (no quotient)."""
     from golden.general.model import evaluate
+    from golden.quotient import fixed_rounding
 
     if plan.defuzz != "wtaver":
         return np.zeros((0, plan.k), dtype=np.int64)
@@ -213,8 +214,7 @@ def exact_quotients(plan, rng, count: int) -> np.ndarray:
         exact = np.zeros(len(part), dtype=bool)
         for o, op in enumerate(plan.outputs):
             d = den[:, o]
-            top = 2 * num[:, o] * (1 << n) + d * (1 << op.zf)
-            bottom = 2 * d * (1 << op.zf)
+            top, bottom = fixed_rounding(num[:, o], d, n=n, zf=op.zf)
             nz = d != 0
             exact[nz] |= (top[nz] % bottom[nz]) == 0
         found.append(part[exact])

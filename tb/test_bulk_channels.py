@@ -133,11 +133,21 @@ def test_fuzzypi3_channels_3_random(arch):
     assert record["mismatches"] == 0, first[0].describe()
 
 
+def _check_netlist(tmp_path, dut, spec, name, samples=20000):
+    """The bulk harness on ``dut`` (a hand-built ChannelFuzzyPI, as a Verilog netlist) against
+    the golden model of ``spec``'s own channel plans: ``(record, first)`` of :func:`_check`."""
+    from amaranth.back import verilog
+
+    path = tmp_path / f"{name}.v"
+    path.write_text(verilog.convert(dut, name=name, emit_src=False))
+    return _check(["--design", "fuzzypi", "--arch", dut.arch, "--spec", str(spec),
+                   "--samples", str(samples), "--verilog", str(path), "--top", name,
+                   "--latency", str(dut.latency)])
+
+
 def test_a_wrong_limits_table_is_caught(tmp_path):
     """The same machine with the channels' plans rotated by one (each channel clamps to its
     neighbour's limits), given as a netlist: the harness reports mismatches on r."""
-    from amaranth.back import verilog
-
     from golden.general.plan import make_channel_plans
     from golden.general.spec_toml import load_system
     from hdl_gen.channels import ChannelFuzzyPI
@@ -146,11 +156,7 @@ def test_a_wrong_limits_table_is_caught(tmp_path):
     plans = make_channel_plans(load_system(spec))
     dut = ChannelFuzzyPI(plan=plans[1:] + plans[:1], channels=4, arch="pipeline",
                          divider="fixed")
-    path = tmp_path / "rotated.v"
-    path.write_text(verilog.convert(dut, name="rotated", emit_src=False))
-    record, first = _check(["--design", "fuzzypi", "--arch", "pipeline", "--spec", str(spec),
-                            "--samples", "20000", "--verilog", str(path), "--top", "rotated",
-                            "--latency", str(dut.latency)])
+    record, first = _check_netlist(tmp_path, dut, spec, "rotated")
     assert record["mismatches"] > 100
     assert record["first_mismatch"]["expected"]["r"] != record["first_mismatch"]["got"]["r"]
 
@@ -175,8 +181,6 @@ def test_a_wrong_gain_is_caught(tmp_path, gain):
     a netlist: the harness reports mismatches on r."""
     import dataclasses
 
-    from amaranth.back import verilog
-
     from golden.general.plan import make_channel_plans
     from golden.general.spec_toml import load_system
     from hdl_gen.channels import ChannelFuzzyPI
@@ -188,11 +192,7 @@ def test_a_wrong_gain_is_caught(tmp_path, gain):
                                                f"{gain}_q": getattr(plans[other].ipm, f"{gain}_q")})
     plans[1] = dataclasses.replace(plans[1], ipm=ipm)
     dut = ChannelFuzzyPI(plan=plans, channels=5, arch="pipeline", divider="fixed")
-    path = tmp_path / "wrong_gain.v"
-    path.write_text(verilog.convert(dut, name="wrong_gain", emit_src=False))
-    record, first = _check(["--design", "fuzzypi", "--arch", "pipeline", "--spec", str(spec),
-                            "--samples", "20000", "--verilog", str(path), "--top", "wrong_gain",
-                            "--latency", str(dut.latency)])
+    record, first = _check_netlist(tmp_path, dut, spec, "wrong_gain")
     assert record["mismatches"] > 100
     # only channel 1 computes otherwise
     assert record["first_mismatch"]["expected"]["out_ch"] == 1, record["first_mismatch"]

@@ -39,10 +39,19 @@ def _case():
         return json.load(fh)
 
 
-def _signed(handle):
-    """A port's value: signed, but a channel tag (``out_ch``) unsigned."""
-    return handle.value.to_unsigned() if handle._name.endswith("_ch") else \
-        handle.value.to_signed()
+def _port_value(dut, port):
+    """Output ``port``'s value: signed, but a channel tag (``out_ch``) unsigned."""
+    value = getattr(dut, port).value
+    return value.to_unsigned() if port == "out_ch" else value.to_signed()
+
+
+async def _write_image(master, clk, writes, start):
+    """After ``start`` edges of ``clk``, every ``(addr, data)`` of ``writes`` through
+    ``master``, in order (the commit last)."""
+    for _ in range(start):
+        await RisingEdge(clk)
+    for addr, data in writes:
+        await master.write(addr, int(data).to_bytes(4, "little"))
 
 
 #: The AXI4-Lite inputs of a retunable core, held at 0 until the master drives them.
@@ -116,10 +125,7 @@ async def commit_mid_stream(dut):
     state = {"done": False, "readback": None}
 
     async def writer():
-        for _ in range(start):
-            await RisingEdge(dut.clk)
-        for addr, data in case["writes"]:
-            await master.write(addr, int(data).to_bytes(4, "little"))
+        await _write_image(master, dut.clk, case["writes"], start)
         state["committed"] = True
         addr, data = case["writes"][0]
         resp = await master.read(addr, 4)
@@ -147,7 +153,7 @@ async def commit_mid_stream(dut):
         if dut.s_axil_bvalid.value and dut.s_axil_bready.value:
             b_edges.append(edge + 1)
         if dut.out_valid.value:
-            results.append([_signed(getattr(dut, p)) for p in outs])
+            results.append([_port_value(dut, p) for p in outs])
         await RisingEdge(dut.clk)
         edge += 1
         if edge > 20 * len(x) + 1000:
@@ -193,16 +199,10 @@ async def reset_then_second_commit(dut):
     state = {"need_reset": False, "reset_done": cocotb.triggers.Event(), "done": False}
 
     async def writer():
-        for _ in range(start):
-            await RisingEdge(dut.clk)
-        for addr, data in case["writes"]:
-            await master.write(addr, int(data).to_bytes(4, "little"))
+        await _write_image(master, dut.clk, case["writes"], start)
         state["need_reset"] = True
         await state["reset_done"].wait()
-        for _ in range(start):
-            await RisingEdge(dut.clk)
-        for addr, data in case["writes_a"]:
-            await master.write(addr, int(data).to_bytes(4, "little"))
+        await _write_image(master, dut.clk, case["writes_a"], start)
         state["done"] = True
 
     cocotb.start_soon(writer())
@@ -228,7 +228,7 @@ async def reset_then_second_commit(dut):
         if dut.s_axil_bvalid.value and dut.s_axil_bready.value:
             b_edges.append(edge + 1)
         if dut.out_valid.value:
-            results.append([_signed(getattr(dut, p)) for p in outs])
+            results.append([_port_value(dut, p) for p in outs])
         await RisingEdge(dut.clk)
         edge += 1
         if len(reset_edges) == 2 and dut.rst.value:
@@ -285,10 +285,7 @@ async def commit_mid_stream_axis(dut):
     state = {}
 
     async def writer():
-        for _ in range(start):
-            await RisingEdge(dut.aclk)
-        for addr, data in case["writes"]:
-            await master.write(addr, int(data).to_bytes(4, "little"))
+        await _write_image(master, dut.aclk, case["writes"], start)
         state["committed"] = True
 
     cocotb.start_soon(writer())
