@@ -31,7 +31,8 @@ from .quantise import rhu, rhu_exact
 
 __all__ = ["Z_GUARD_BITS", "COEF_GUARD_BITS", "MU_GUARD_BITS", "GUARD_RANGE", "RampPlan",
            "IPMPlan", "IMPlan", "ChannelIMPlan", "GeneralControllerPlan", "AdderTreePlan", "SatConstProduct",
-           "adder_tree_plan", "ipm_plan", "im_plan", "channel_im_plan", "quantise_coefficient"]
+           "adder_tree_plan", "ipm_plan", "im_plan", "channel_im_plan", "quantise_coefficient",
+           "gain_constant"]
 
 #: Guard bits kept below the N fractional bits of the consequent z when its exact value needs
 #: more than N + Z_GUARD_BITS fractional bits (coefficients that are not short binary fractions).
@@ -413,7 +414,7 @@ def _ceil_log2(v: float) -> int:
     return 0 if c <= 1 else (c - 1).bit_length()
 
 
-def _gain_constant(k_q: int, shift: int):
+def gain_constant(k_q: int, shift: int):
     """``(k, s)`` with ``k·v·2^-s = k_q·v·2^-shift`` exactly and ``s >= 0``."""
     return (k_q, shift) if shift >= 0 else (k_q << -shift, 0)
 
@@ -435,8 +436,8 @@ def ipm_plan(*, n: int, kp: float, ki: float, ymax: float,
     kp_q = quantise_coefficient(kp, n, big)
     ki_q = quantise_coefficient(ki, n, big)
     x = Q(1, n, True)
-    k0, s0 = _gain_constant(kp_q, n + x_exponents[0])
-    k1, s1 = _gain_constant(ki_q, n + x_exponents[1])
+    k0, s0 = gain_constant(kp_q, n + x_exponents[0])
+    k1, s1 = gain_constant(ki_q, n + x_exponents[1])
     x0_gain = SatConstProduct(k=k0, shift=s0, v_min=ed.min_int, v_max=ed.max_int,
                               lo=x.min_int, hi=x.max_int)
     x1_gain = SatConstProduct(k=k1, shift=s1, v_min=e.min_int, v_max=e.max_int,

@@ -56,19 +56,22 @@ class ControllerParts:
     :class:`hdl_gen.channels.ChannelFuzzyPI`, and its properties."""
 
     def _build_parts(self, plan, *, arch, stages, divider, rules, target, reset,
-                     ipm_state="register", gains=None, input_edges=None):
+                     ipm_state="register", gains=None, input_edges=None, pi_fields=None):
         """Set the plan, the architecture, the IPM (``gains``: a channel core's
         :class:`~hdl_gen.ipm.IPMGains`) and the TS-FIM core; return the IPM's cuts (the IM is
         the caller's). ``input_edges(ipm_latency, tsfim_latency)``: the edges from the top's
         acceptance of a sample to the IPM's (a channel core's input registers; default
-        none)."""
+        none). ``pi_fields``: the :class:`golden.general.tunable.PIFormats` of a controller
+        whose kp, ki, vmin, vmax are fields of its TS-FIM's bank (``--tunable all``; the IM
+        then reads them one edge after the TS-FIM's output)."""
         self._plan = plan
+        self._pi = pi_fields
         self._arch = _check_arch(arch)
         if stages is None:
             stages = fuzzypi_presets(plan, divider)[arch]
         ipm_cuts, stages = split_stages(stages)
         self._ipm = IPM(plan=plan.ipm, cuts=ipm_cuts, reset=reset, state=ipm_state,
-                        gains=gains)
+                        gains=gains, fields=pi_fields)
         if rules not in RULES:
             raise ValueError(f"rules must be one of {', '.join(RULES)}, not {rules!r}")
         cls = GeneralTSFIM if rules == "all" else ActiveGeneralTSFIM
@@ -78,9 +81,35 @@ class ControllerParts:
         delay = self._ipm.latency
         if input_edges is not None and stages is not None:
             delay += input_edges(self._ipm.latency, len(stages))
+        extra = {}
+        if pi_fields is not None:
+            if plan.tsfim.tunable is None or plan.tsfim.tunable.kind != "all":
+                raise ValueError("pi_fields: the TS-FIM must be retunable (--tunable all); its "
+                                 "bank holds the PI fields")
+            from .regmap import Field
+
+            init = {"pi_kp": plan.ipm.kp_q, "pi_ki": plan.ipm.ki_q,
+                    "pi_vmin": plan.im.vmin_q, "pi_vmax": plan.im.vmax_q}
+            extra = dict(bank_extra=[Field(name, bits, signed, init[name]) for name, (bits, signed)
+                                     in pi_fields.widths().items()], bank_tail=1)
         self._tsfimm = cls(plan=plan.tsfim, arch=arch, stages=stages, divider=divider,
-                           target=target, reset=reset, bank_delay=delay)
+                           target=target, reset=reset, bank_delay=delay, **extra)
         return ipm_cuts
+
+    def _pi_params(self, m, im_edges: int):
+        """A controller with PI fields: the IPM's kp, ki (the bank of the cycle that takes the
+        sample) and the IM's vmin, vmax (the bank of the sample's acceptance, ``im_edges``
+        edges before it reaches the IM), wired from the TS-FIM's bank."""
+        if self._pi is None:
+            return
+        from .tunable import Params
+
+        ts = self._tsfimm
+        params = Params(ts.regbank, ts.params.select)
+        m.d.comb += [self._ipm.kp.eq(params.get("pi_kp")), self._ipm.ki.eq(params.get("pi_ki"))]
+        params.bit = params.sample_bit(m, edges=im_edges, name="bank_im")
+        m.d.comb += [self._im.vmin.eq(params.get("pi_vmin")),
+                     self._im.vmax.eq(params.get("pi_vmax"))]
 
     def _with_bus(self, members: dict) -> dict:
         """``members`` with a retunable TS-FIM's AXI4-Lite slave (docs/tunable.md) on the
@@ -193,6 +222,13 @@ class FuzzyPI(ControllerParts, wiring.Component):
         ``"all"`` (default) or ``"control"``: the data registers of the cuts carry no reset,
         the valid strobes and the state still do (:data:`hdl_gen.pipeline.RESETS`; the
         generator's choice for a design placed for a target clock).
+    pi_fields : golden.general.tunable.PIFormats or None
+        ``--tunable all`` (``plan.tsfim`` in a retunable core's formats): kp, ki, vmin, vmax
+        are fields ``pi_kp`` .. ``pi_vmax`` of the TS-FIM's register bank, after its own
+        (docs/tunable.md): the IPM multiplies by the gain fields, the IM (its paper form)
+        compares with the limit fields, each stage reading the bank of the sample's own
+        acceptance; the bank's switch interval is the controller's latency. Default None:
+        constants.
 
     Attributes
     ----------
@@ -205,16 +241,24 @@ class FuzzyPI(ControllerParts, wiring.Component):
     """
 
     def __init__(self, *, plan, arch="oneshot", stages=None, divider="binary32", rules="all",
-                 target=None, reset="all"):
+                 target=None, reset="all", pi_fields=None):
         if not isinstance(plan, _PLANS):
             raise TypeError(f"plan must be a GeneralControllerPlan (make_system_plan(system)), "
                             f"not {plan!r}")
         ipm_cuts = self._build_parts(plan, arch=arch, stages=stages, divider=divider,
-                                     rules=rules, target=target, reset=reset)
+                                     rules=rules, target=target, reset=reset,
+                                     pi_fields=pi_fields)
         # a deep pipeline (any cut beyond the coarse ones) gets the shorter IM loop
         deep = bool(ipm_cuts) or any(c not in general_cuts(plan.tsfim, divider)
                                      for c in self._tsfimm.stages)
-        self._im = IM(plan=plan.im, parallel=True) if deep else IM(plan=plan.im)
+        if pi_fields is not None:
+            # the limits are fields: the paper's IM (adder, then two comparisons with the
+            # limits' ports), V sized for any R of r's format
+            from golden.general.tunable import pi_core_im
+
+            self._im = IM(plan=pi_core_im(plan.im), limits="port")
+        else:
+            self._im = IM(plan=plan.im, parallel=True) if deep else IM(plan=plan.im)
         members = {
             "in_valid": In(1),
             "ysp": In(plan.ipm.y.shape()),
@@ -255,4 +299,7 @@ class FuzzyPI(ControllerParts, wiring.Component):
             self.out_valid.eq(im.out_valid),
         ]
         self._connect_bus(m)
+        # kp, ki, vmin, vmax as fields (--tunable all): the IM reads them latency - 1 edges
+        # after the controller took the sample
+        self._pi_params(m, self.latency - 1)
         return m

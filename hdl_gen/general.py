@@ -124,6 +124,12 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         A retunable core inside a top that accepts a sample this many edges before the core
         does (a Fuzzy-PI's IPM): the sample's bank bit is the bank as it was at the top's
         acceptance (:meth:`hdl_gen.tunable.Params.sample_bit`). Default 0.
+    bank_extra : sequence of hdl_gen.regmap.Field
+        More fields of the bank after the core's own, read by the top (a Fuzzy-PI's kp, ki,
+        vmin, vmax, docs/tunable.md). Default none.
+    bank_tail : int
+        Edges after the core's output at which the top still reads the bank (the IM: 1);
+        they lengthen the bank's ``switch_interval``. Default 0.
 
     Attributes
     ----------
@@ -145,7 +151,7 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
     """
 
     def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed", target=None,
-                 reset="all", select="bank", bank_delay=0):
+                 reset="all", select="bank", bank_delay=0, bank_extra=(), bank_tail=0):
         from .general_timing import laid_out
         from .pipeline import check_reset
 
@@ -170,7 +176,7 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         from .tunable import attach_bank
 
         self._bank, self._params = attach_bank(plan, members, len(self._stages), select,
-                                               bank_delay)
+                                               bank_delay, bank_extra, bank_tail)
         super().__init__(members)
         #: the input and output ports, in order
         self.inputs = [getattr(self, f"x{i}") for i in range(view.k)]

@@ -77,7 +77,7 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
     """
 
     def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed", target=None,
-                 reset="all", select="bank", bank_delay=0):
+                 reset="all", select="bank", bank_delay=0, bank_extra=(), bank_tail=0):
         from .general_timing import laid_out
         from .pipeline import check_reset
 
@@ -115,7 +115,7 @@ class ActiveGeneralTSFIM(StagedPipeline, wiring.Component):
         from .tunable import attach_bank
 
         self._bank, self._params = attach_bank(plan, members, len(self._stages), select,
-                                               bank_delay)
+                                               bank_delay, bank_extra, bank_tail)
         super().__init__(members)
         #: the input and output ports, in order
         self.inputs = [getattr(self, f"x{i}") for i in range(view.k)]

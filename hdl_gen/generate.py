@@ -382,10 +382,10 @@ def _check_divider(sources, divider) -> str:
     return divider
 
 
-def _placement(tsf_plan, cplan, rules, target, fmax, divider):
+def _placement(tsf_plan, cplan, rules, target, fmax, divider, pi_fields=None):
     """:func:`hdl_gen.timing.place` of the machine's own statement of its segments (the
     active-rule one with ``rules="active"``, where its precondition holds), the IPM of a
-    Fuzzy-PI (``cplan``) before its input register."""
+    Fuzzy-PI (``cplan``; ``pi_fields``: its gains are fields) before its input register."""
     from .timing import model, place
 
     if rules == "active":
@@ -399,7 +399,7 @@ def _placement(tsf_plan, cplan, rules, target, fmax, divider):
     if cplan is not None:
         from .ipm import with_ipm
 
-        segments = with_ipm(segments, cplan, model(target))
+        segments = with_ipm(segments, cplan, model(target), pi_fields)
     return place(segments, target=target, fmax_mhz=fmax)
 
 
@@ -666,7 +666,13 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, 
         why = divider_violation(cp.tsfim, divider)
         if why:
             raise ValueError(why)
-    placement = _placement(plans[0].tsfim, plans, rules, target, fmax, divider) \
+    # --tunable all on one controller: its kp, ki, vmin, vmax are fields too (docs/tunable.md)
+    pi_fields = None
+    if tunable == "all" and channels == 1:
+        from golden.general.tunable import pi_formats
+
+        pi_fields = pi_formats(plans[0])
+    placement = _placement(plans[0].tsfim, plans, rules, target, fmax, divider, pi_fields) \
         if placed else None
     if placement is not None:
         stages = placement.stages
@@ -677,7 +683,7 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, 
 
         top = ChannelFuzzyPI(plan=plans, channels=channels, **kw)
     else:
-        top = FuzzyPI(plan=plans[0], **kw)
+        top = FuzzyPI(plan=plans[0], pi_fields=pi_fields, **kw)
     system = source.system
     arch_tag, spec_tag, spec_hash = _names(design, sources, divider, rules, arch, stages,
                                            fuzzypi_presets(plans[0], divider), placement,
@@ -726,6 +732,8 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, 
     else:
         formats.update(ysp=plans[0].ipm.y, y=plans[0].ipm.y, r=plans[0].im.r)
     _tunable_meta(tunable, plans[0].tsfim, top, rules, params, extra, formats)
+    if pi_fields is not None:
+        extra["tunable"]["pi"] = pi_fields.to_dict()
     return Elaborated(top=top, parameters=params, extra=extra, formats=formats,
                       name=module_name(design, arch_tag=arch_tag, n=system.n, t=system.t,
                                        spec_tag=spec_tag))

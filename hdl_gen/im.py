@@ -69,11 +69,12 @@ class IM(wiring.Component):
         :class:`hdl_gen.channels.ChannelFuzzyPI`); ``r`` is still the register of the last R.
         Not with ``parallel`` (its two difference registers are state too).
     limits : str
-        ``"const"`` (default): vmin_q, vmax_q are the plan's constants. ``"port"`` (with
-        ``state="port"`` only): they are read from the input ports ``vmin``, ``vmax`` in the
-        cycle a valid ``vd`` arrives (a table of per-channel limits,
-        :class:`hdl_gen.channels.ChannelFuzzyPI`); ``plan`` then gives the formats, which must
-        hold every value presented there.
+        ``"const"`` (default): vmin_q, vmax_q are the plan's constants. ``"port"`` (not with
+        ``parallel``): they are read from the input ports ``vmin``, ``vmax`` in the cycle a
+        valid ``vd`` arrives (a table of per-channel limits,
+        :class:`hdl_gen.channels.ChannelFuzzyPI`, or the limit fields of a retunable core,
+        docs/tunable.md); ``plan`` then gives the formats, which must hold every value
+        presented there (:func:`golden.general.tunable.pi_core_im`).
 
     Attributes
     ----------
@@ -103,9 +104,9 @@ class IM(wiring.Component):
                              "registers are state of the one accumulator)")
         if limits not in LIMITS:
             raise ValueError(f"limits must be one of {', '.join(LIMITS)}, not {limits!r}")
-        if limits == "port" and state != "port":
-            raise ValueError("limits \"port\" applies to state \"port\" only (a table of "
-                             "per-channel limits goes with per-channel accumulators)")
+        if limits == "port" and parallel:
+            raise ValueError("limits \"port\" does not apply with parallel (its difference "
+                             "registers hold R_prev minus the limits of the last sample)")
         self._plan = plan
         self._parallel = parallel
         self._state = state

@@ -157,12 +157,30 @@ def _gain_stages(value, plan: SatConstProduct):
     return terms, finish
 
 
-def ipm_segments(cplan, d) -> dict:
+def _field_stages(value, k, shift: int):
+    """The gain ``sat(rhu(k·v, s))`` of a field ``k`` (``--tunable all``, docs/tunable.md):
+    ``(terms, finish)`` as :func:`_gain_stages`, the one term the product ``v·k`` (a
+    multiplier; ``shift`` < 0 a left shift of it)."""
+    terms = [value * k]
+
+    def finish(prod):
+        return prod << -shift if shift <= 0 else rhu(prod, shift)
+    return terms, finish
+
+
+def _clamp(value, lo: int, hi: int):
+    """``sat(value, lo, hi)`` by two comparisons of ``value`` (a gain whose factor is a field:
+    no thresholds on the input can be known)."""
+    return Mux(value < lo, lo, Mux(value > hi, hi, value))
+
+
+def ipm_segments(cplan, d, fields=None) -> dict:
     """``{cut: ns}``: the estimated delay of the IPM's logic closed by each of its cuts
     (:data:`IPM_CUTS`) and, under ``"in"``, by the TS-FIMM's input register after it, on the
     delay model ``d`` (:class:`hdl_gen.timing.DelayModel`); ``cplan`` is the Fuzzy-PI's
     :class:`golden.plan.GeneralControllerPlan`, or one per channel (their gains,
-    :class:`IPMGains`)."""
+    :class:`IPMGains`); ``fields`` the :class:`golden.general.tunable.PIFormats` of an IPM
+    whose gains are fields (None: constants)."""
     plans = (cplan,) if isinstance(cplan, GeneralControllerPlan) else tuple(cplan)
     p = plans[0].ipm
     gains = ipm_gains(q.ipm for q in plans)
@@ -170,6 +188,15 @@ def ipm_segments(cplan, d) -> dict:
     sps = gains.x0 + gains.x1
     # E = YSP − Y, then ED = E − E_prev (one segment each, or both in ipm_e)
     seg = {"ipm_y": d.add(p.e.width), "ipm_e": d.add(p.ed.width)}
+    if fields is not None:
+        # the product v·k of a gain field (a multiplier), passed on by the tree levels; rhu;
+        # the saturation's comparisons of the rounded product, then its multiplexers
+        seg.update({f"ipm_m{j}": 0.0 for j in range(1, IPM_TREE_LEVELS + 1)})
+        seg["ipm_m1"] = d.mul_route_ns + d.mul_ns
+        width = p.ed.width + fields.gain_bits + 1
+        seg["ipm_p"] = d.add(width)
+        seg["in"] = d.add(width) + d.lut(2)
+        return seg
     depth = max((adder_count(sp.k).bit_length() if sp.needs_product else 0) for sp in sps)
     width = max(sp.band_width + (sp.k >> sp.tz).bit_length() for sp in sps)
     for j in range(1, IPM_TREE_LEVELS + 1):
@@ -183,14 +210,14 @@ def ipm_segments(cplan, d) -> dict:
     return seg
 
 
-def with_ipm(segments, cplan, d):
+def with_ipm(segments, cplan, d, fields=None):
     """The statement ``segments`` (:class:`hdl_gen.timing.Segments`) of a TS-FIM with the IPM
     of the Fuzzy-PI ``cplan`` (or one plan per channel) before it: the IPM's cuts first, and
     the logic from the IPM's last cut to the TS-FIM's input register added to that register's
-    ``in`` segment."""
+    ``in`` segment (``fields``: as for :func:`ipm_segments`)."""
     from .timing import Segments
 
-    ipm = ipm_segments(cplan, d)
+    ipm = ipm_segments(cplan, d, fields)
     into_in = ipm.pop("in")
     cuts = tuple(ipm.items()) + tuple((c, ns + into_in if c == "in" else ns)
                                       for c, ns in segments.cuts)
@@ -255,9 +282,19 @@ class IPM(wiring.Component):
     x0_sel, x1_sel : In(unsigned(ceil(log2 L)))
         Only with ``gains`` of L > 1 distinct Kp (Ki) gains: which one the sample in
         ``in_valid`` uses (its channel's index, :class:`IPMGains`).
+    kp, ki : In(unsigned(gain_bits))
+        Only with ``fields``: the gains kp_q, ki_q (units 2^-N) of the sample in ``in_valid``,
+        read in the cycle that takes it and carried through the cuts with it.
+
+    With ``fields`` (a :class:`golden.general.tunable.PIFormats`: ``--tunable all``,
+    docs/tunable.md) the gains are not constants but the ports ``kp``, ``ki``: each gain is
+    then a multiplier ``v·k``, its rounding ``rhu(·, s)`` (``s`` = ``fields.shifts``) and a
+    saturation by two comparisons of the rounded product (the thresholds on the input
+    depend on k). The same arithmetic; one multiplier per gain (after ``ipm_e``).
     """
 
-    def __init__(self, *, plan, cuts=(), reset="all", state="register", gains=None):
+    def __init__(self, *, plan, cuts=(), reset="all", state="register", gains=None,
+                 fields=None):
         if not isinstance(plan, IPMPlan):
             raise TypeError(f"plan must be an IPMPlan (make_system_plan(system).ipm), not {plan!r}")
         self._plan = plan
@@ -292,6 +329,16 @@ class IPM(wiring.Component):
         for name, lanes in zip(("x0_sel", "x1_sel"), gains.lanes):
             if lanes > 1:
                 members[name] = In(_sel_shape(lanes))
+        if fields is not None:
+            if max(gains.lanes) > 1:
+                raise ValueError("fields: the gains are fields, so there are no distinct "
+                                 "constant gains to select")
+            if fields.n != plan.n or fields.y_bits != plan.y.width:
+                raise ValueError(f"fields {fields} are not this plan's (N = {plan.n}, "
+                                 f"M = {plan.y.width})")
+            members.update(kp=In(unsigned(fields.gain_bits)),
+                           ki=In(unsigned(fields.gain_bits)))
+        self._fields = fields
         super().__init__(members)
 
     @property
@@ -353,8 +400,12 @@ class IPM(wiring.Component):
         port = self._state == "port"
         e_prev = self.e_prev if port else Signal(plan.e.shape(), name="e_prev")
 
-        # the index of the sample's own gain (a channel core's distinct gains) goes with it
+        # the index of the sample's own gain (a channel core's distinct gains), or its gain
+        # fields, go with it
         sels = {f"{g}_sel": v for g, v in self._sels().items()}
+        fields = self._fields
+        if fields is not None:
+            sels = {"kp_k": self.kp, "ki_k": self.ki}
         # E = YSP - Y (with the cut ipm_y, E_prev and ED follow its register)
         m.d.comb += self.e.eq(self.ysp - self.y)
         # ED = E - E_prev (a state read from the port goes with its sample through the cut)
@@ -371,6 +422,13 @@ class IPM(wiring.Component):
             # (each distinct gain's own network, the sample's selected)
             for x, g, value, suffix in ((self.x0, "kp", self.ed, "ed"),
                                         (self.x1, "ki", self.e, "e")):
+                if fields is not None:
+                    # sat(rhu(v·k, s)): a multiplier by the field
+                    terms, finish = _field_stages(value, first[f"{g}_k"],
+                                                  fields.shifts[g == "ki"])
+                    m.d.comb += x.eq(_clamp(finish(terms[0]), plan.x.min_int,
+                                            plan.x.max_int))
+                    continue
                 results = [sat_const_product(m, v, sp, f"{lane}_{suffix}")
                            for lane, v, sp in self._lanes(g, value)]
                 m.d.comb += x.eq(select(first[f"{g}_sel"], results) if len(results) > 1
@@ -383,9 +441,16 @@ class IPM(wiring.Component):
         # the saturation selects from the input, the products as balanced shift-add trees
         gains = {"kp": self._lanes("kp", data["ed"]), "ki": self._lanes("ki", data["e"])}
         lanes = [lane for g in gains.values() for lane in g]
-        state = {"valid": data["valid"]} | {k: data[k] for k in sels}
+        # (a gain field goes no further than its product, formed before the first level)
+        state = {"valid": data["valid"]} | {k: data[k] for k in sels if not k.endswith("_k")}
         finish = {}
         for g, value, sp in lanes:
+            if fields is not None:
+                # a gain field: the product v·k, passed on by the levels
+                terms, finish[g] = _field_stages(value, data[f"{g}_k"],
+                                                 fields.shifts[g == "ki"])
+                state[f"{g}_t0"] = terms[0]
+                continue
             terms, finish[g] = _gain_stages(value, sp)
             state.update({f"{g}_t{j}": t for j, t in enumerate(terms)})
             if sp.v_lo is not None:
@@ -413,6 +478,9 @@ class IPM(wiring.Component):
             results = []
             for g, value, sp in group:
                 result = state[f"{g}_mid"]
+                if fields is not None:
+                    results.append(_clamp(result, sp.lo, sp.hi))
+                    continue
                 if sp.v_lo is not None:
                     result = Mux(state[f"{g}_lo"], sp.lo, result)
                 if sp.v_hi is not None:

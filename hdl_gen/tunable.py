@@ -86,17 +86,18 @@ class Params:
         self.bit = bank.bank
         self.delay = delay
 
-    def sample_bit(self, m):
+    def sample_bit(self, m, edges=None, name="bank_d"):
         """The bank bit of a sample entering the datapath: ``bank`` itself, or, when the core
         takes its samples ``delay`` edges after the top accepted them (a Fuzzy-PI's IPM before
         the TS-FIM), ``bank`` as it was ``delay`` cycles earlier (a chain of registers in
         ``m``, reset-less as ``bank``), so that the switch point stays the top's acceptance
-        edge."""
+        edge. ``edges`` (default ``delay``): another depth (a stage of the top that reads
+        the bank that many edges after it accepted the sample; ``name`` its registers')."""
         from amaranth.hdl import Signal
 
         bit = self.bank.bank
-        for j in range(self.delay):
-            reg = Signal(name=f"bank_d{j + 1}", reset_less=True)
+        for j in range(self.delay if edges is None else edges):
+            reg = Signal(name=f"{name}{j + 1}", reset_less=True)
             m.d.sync += reg.eq(bit)
             bit = reg
         return bit
@@ -110,12 +111,15 @@ class Params:
         return Mux(self.bit == self.bank.bank, active, previous)
 
 
-def attach_bank(plan, members: dict, latency: int, select: str = "bank", delay: int = 0):
+def attach_bank(plan, members: dict, latency: int, select: str = "bank", delay: int = 0,
+                extra=(), tail: int = 0):
     """The register bank of a retunable core of ``plan`` (None, None when ``plan.tunable`` is
     None): ``(bank, params)``, and its AXI4-Lite ports added to the signature ``members``.
     ``switch_interval`` is the core's ``latency`` plus ``delay`` (the edges from the top's
-    acceptance of a sample to the core's, :meth:`Params.sample_bit`), so that ``previous_*``
-    still hold the parameters of every sample in flight at a switch."""
+    acceptance of a sample to the core's, :meth:`Params.sample_bit`) plus ``tail`` (the
+    edges after the core's output at which the top reads the bank: a Fuzzy-PI's IM), so
+    that ``previous_*`` still hold the parameters of every sample in flight at a switch.
+    ``extra``: fields of the top's after the core's own (:class:`hdl_gen.regmap.Field`)."""
     if plan.tunable is None:
         return None, None
     from amaranth.lib.wiring import In, Out
@@ -123,7 +127,8 @@ def attach_bank(plan, members: dict, latency: int, select: str = "bank", delay: 
     from .regbank import AXIL_PORTS, RegisterBank
 
     # (a core of latency 0, a one-shot Fuzzy-PI's TS-FIM, reads them as it takes the sample)
-    bank = RegisterBank(consequent_fields(plan), switch_interval=max(1, latency + delay))
+    bank = RegisterBank(consequent_fields(plan) + list(extra),
+                        switch_interval=max(1, latency + delay + tail))
     for pname, direction, _ in AXIL_PORTS:
         shape = bank.signature.members[pname].shape
         members[pname] = In(shape) if direction == "in" else Out(shape)
@@ -145,8 +150,17 @@ def image(meta: dict, plan) -> list:
     the retunable core ``meta``, :func:`golden.general.tunable.core_plan`) at the addresses
     of the core's register map (``meta["regmap"]``), low word first, ``data`` an unsigned
     32-bit integer (a field's two's complement in its low bits); the commit (1 at
-    ``commit_addr``) last."""
+    ``commit_addr``) last. A Fuzzy-PI core with PI fields (``meta["tunable"]["pi"]``) gets
+    those of ``plan.system``'s ``[fuzzypi]`` table (:func:`golden.general.tunable.pi_values`)."""
     values = {f.name: f.init_bits for f in consequent_fields(plan)}
+    pi = meta.get("tunable", {}).get("pi")
+    if pi is not None:
+        from golden.general.tunable import PIFormats, pi_values
+
+        pf = PIFormats.from_dict(pi)
+        widths = pf.widths()
+        values.update({name: Field(name, widths[name][0], widths[name][1], v).init_bits
+                       for name, v in pi_values(pf, plan.system).items()})
     out, seen = [], {}
     for r in meta["regmap"]["registers"]:
         i = seen.get(r["field"], 0)

@@ -212,7 +212,7 @@ def test_too_many_distinct_gains_are_refused_in_one_line(tmp_path):
     assert "Traceback" not in proc.stderr and not (tmp_path / "out").exists()
 
 
-def test_im_limit_ports_only_with_port_state():
+def test_im_limit_ports_not_with_parallel():
     from golden.general.convert import controller_system_plan
     from golden import paper_controller
     from hdl_gen.im import IM
@@ -220,8 +220,9 @@ def test_im_limit_ports_only_with_port_state():
     plan = controller_system_plan(paper_controller(n=8, t=4)).im
     with pytest.raises(ValueError, match="limits must be one of const, port"):
         IM(plan=plan, state="port", limits="table")
-    with pytest.raises(ValueError, match="applies to state \"port\" only"):
-        IM(plan=plan, limits="port")
+    with pytest.raises(ValueError, match="does not apply with parallel"):
+        IM(plan=plan, parallel=True, limits="port")
+    assert IM(plan=plan, limits="port").vmin.shape() == plan.r.shape()
     im = IM(plan=plan, state="port", limits="port")
     assert im.vmin.shape() == im.vmax.shape() == plan.r.shape()
 

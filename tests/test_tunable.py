@@ -2,6 +2,7 @@
 amaranth.sim, the generator's options and sidecar (docs/tunable.md)."""
 
 import json
+import re
 import subprocess
 import sys
 import warnings
@@ -596,6 +597,65 @@ def test_fuzzypi_sidecar_and_eval_for(tmp_path):
                           "--divider", "fixed", "--in", str(pts), "--out", "-"],
                          capture_output=True, text=True, cwd=REPO_ROOT)
     assert bad.returncode == 2 and "divides with binary32" in bad.stderr, bad.stderr
+
+
+def test_fuzzypi_all_has_pi_fields(tmp_path):
+    """``--design fuzzypi --tunable all`` (one channel): kp, ki, vmin, vmax are the last four
+    fields, their power-up values the spec's, the switch interval the controller's latency
+    (the IM reads the bank); ``hdl_gen regmap --for`` writes B's quantised constants and
+    refuses, in one line, a gain beyond its field, vmin > vmax and a wider ymax."""
+    import dataclasses
+    import json
+
+    from golden.general.convert import load_controller
+    from golden.general.plan import make_system_plan
+    from golden.general.tunable import PIFormats, pi_values
+    from hdl_gen.generate import build
+    from hdl_gen.tunable import image_for
+
+    gen = build("fuzzypi", n=8, t=4, tunable="all", divider="fixed",
+                stages=("ipm_e", "ipm_m1", "ipm_p", "in", "mfm", "om", "sum", "out"))
+    meta = gen.meta
+    assert meta["tunable"]["switch_interval"] == meta["latency"] == 3 + 5 + 1
+    fields = meta["tunable"]["fields"]
+    plan = make_system_plan(load_controller(None, n=8, t=4).system)
+    assert [(f["name"], f["width"], f["signed"], f["init"]) for f in fields[-4:]] == [
+        ("pi_kp", 20, False, plan.ipm.kp_q), ("pi_ki", 20, False, plan.ipm.ki_q),
+        ("pi_vmin", 9, True, plan.im.vmin_q), ("pi_vmax", 9, True, plan.im.vmax_q)]
+    # kp = 2000 needs 11 integer bits; the field holds twice: 12, at 2^-8
+    pf = PIFormats.from_dict(meta["tunable"]["pi"])
+    assert (pf.gain_bits, pf.r_bits, pf.r_frac, pf.y_bits) == (20, 9, 8, 17)
+    system = load_controller(None, n=8, t=4).system
+    b = dataclasses.replace(system, fuzzypi=dict(system.fuzzypi, kp=1000.0, ki=0.25,
+                                                 vmin=-0.5, vmax=0.125))
+    words = {w["addr"]: w["data"] for w in image_for(meta, b)["writes"]}
+    addr = {r["field"]: r["addr"] for r in meta["regmap"]["registers"]}
+    assert words[addr["pi_kp"]] == 1000 << 8 and words[addr["pi_ki"]] == 64
+    assert words[addr["pi_vmin"]] == (-128) & 0x1FF and words[addr["pi_vmax"]] == 32
+    assert pi_values(pf, b) == {"pi_kp": 256000, "pi_ki": 64, "pi_vmin": -128, "pi_vmax": 32}
+    for change, word in ((dict(kp=4096.0), "pi_kp field holds 0 .. 4095.99609375 (20 bits at 2^-8)"),
+                         (dict(vmin=0.2, vmax=-0.2), "vmin 0.2 > vmax -0.2"),
+                         (dict(vmax=1.5), "pi_vmax field holds [-1, 0.99609375]"),
+                         (dict(ymax=300.0), "ymax 300 needs y ports of 18 bits")):
+        bad = dataclasses.replace(system, fuzzypi=dict(system.fuzzypi, **change))
+        with pytest.raises(ValueError, match=re.escape(word)):
+            image_for(meta, bad)
+    # the CLI: the same image, and the refusal in one line (exit 2)
+    path = tmp_path / "core.json"
+    path.write_text(json.dumps(meta))
+    spec = tmp_path / "b.toml"
+    from golden.general.spec_toml import to_toml
+
+    spec.write_text(to_toml(dataclasses.replace(system, fuzzypi=dict(system.fuzzypi,
+                                                                     kp=4096.0))))
+    res = subprocess.run([sys.executable, "-m", "hdl_gen", "regmap", "--for", str(path),
+                          "--spec", str(spec)], capture_output=True, text=True, cwd=REPO_ROOT)
+    assert res.returncode == 2 and "pi_kp field holds" in res.stderr, res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1, res.stderr
+    # with --tunable consequents, and on a channel core, they stay constants
+    tc = build("fuzzypi", n=8, t=4, tunable="consequents")
+    assert "pi" not in tc.meta["tunable"]
+    assert not any(f["name"].startswith("pi_") for f in tc.meta["tunable"]["fields"])
 
 
 def test_axis_top_passes_the_bus_through(tmp_path):

@@ -32,7 +32,8 @@ from ..plan import COEF_GUARD_BITS, MU_GUARD_BITS
 from .scaling import Scale, output_scales
 
 __all__ = ["TUNABLE", "BUILT", "SIDE_POINTS", "mf_used", "mf_field", "TunableFormats", "tunable_formats", "tunable_plan", "structure",
-           "structure_violation", "field_names", "core_formats", "core_plan"]
+           "structure_violation", "field_names", "core_formats", "core_plan", "PI_FIELDS",
+           "PIFormats", "pi_formats", "pi_core_im", "pi_values", "pi_controller"]
 
 #: The values of ``--tunable``.
 TUNABLE = ("none", "consequents", "all")
@@ -334,3 +335,150 @@ def core_plan(meta: dict, system, where: str = "DESIGN.json"):
             raise ValueError(f"{where}: this controller breaks the active-rule core's "
                              f"precondition: {why}")
     return plan
+
+
+# -- the Fuzzy-PI's own constants as fields (``--tunable all``, one-channel ``fuzzypi``) -------
+
+#: The Fuzzy-PI's fields, in map order after the TS-FIM's (``pi_<name>``).
+PI_FIELDS = ("kp", "ki", "vmin", "vmax")
+
+
+@dataclasses.dataclass(frozen=True)
+class PIFormats:
+    """The formats of a retunable Fuzzy-PI's own fields (docs/tunable.md, "The Fuzzy-PI's
+    constants"):
+
+    - ``pi_kp``, ``pi_ki``: unsigned, units 2^-N (kp_q, ki_q of docs/numerics.md §IPM), of
+      ``gain_bits`` = N + E bits, E >= 1 the smallest with both gains of the generating spec
+      <= 2^(E-1) (the fields hold at least twice the larger); the IPM multiplies by them and
+      shifts right by ``shifts`` = (N + e0, N + e1) (a negative shift is a left shift of the
+      product: the TS-FIM inputs' scale exponents e0, e1);
+    - ``pi_vmin``, ``pi_vmax``: signed, in the IM's r format [s(r_bits).r_frac].
+
+    ``y_bits`` is M, the width of ``ysp`` and ``y`` (ymax sets it: the structure, not a
+    field).
+    """
+
+    n: int
+    gain_bits: int
+    shifts: tuple
+    r_bits: int
+    r_frac: int
+    y_bits: int
+
+    @property
+    def gain_max(self) -> int:
+        return (1 << self.gain_bits) - 1
+
+    @property
+    def r_range(self) -> tuple:
+        top = 1 << (self.r_bits - 1)
+        return -top, top - 1
+
+    def widths(self) -> dict:
+        """``{field: (bits, signed)}``, in map order."""
+        return {"pi_kp": (self.gain_bits, False), "pi_ki": (self.gain_bits, False),
+                "pi_vmin": (self.r_bits, True), "pi_vmax": (self.r_bits, True)}
+
+    def to_dict(self) -> dict:
+        return {"n": self.n, "gain_bits": self.gain_bits, "shifts": list(self.shifts),
+                "r_bits": self.r_bits, "r_frac": self.r_frac, "y_bits": self.y_bits}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "PIFormats":
+        try:
+            return cls(n=int(d["n"]), gain_bits=int(d["gain_bits"]),
+                       shifts=tuple(int(v) for v in d["shifts"]), r_bits=int(d["r_bits"]),
+                       r_frac=int(d["r_frac"]), y_bits=int(d["y_bits"]))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"tunable.pi: not the generator's formats ({exc})") from None
+
+
+def pi_formats(cplan) -> PIFormats:
+    """The :class:`PIFormats` of a retunable core generated from the Fuzzy-PI ``cplan``
+    (:class:`golden.plan.GeneralControllerPlan`)."""
+    ipm, im, n = cplan.ipm, cplan.im, cplan.n
+    big = max(Fraction(ipm.kp_q, 1 << n), Fraction(ipm.ki_q, 1 << n))
+    e = max(1, _log2_ceil(big) + 1) if big else 1
+    exps = tuple(ip.scale.exponent for ip in cplan.tsfim.inputs)
+    return PIFormats(n=n, gain_bits=n + e, shifts=tuple(n + x for x in exps),
+                     r_bits=im.r.width, r_frac=im.r.frac_bits, y_bits=ipm.y.width)
+
+
+def pi_core_im(im):
+    """The IM plan of a core whose limits are fields: ``im`` with V sized for U + any R of
+    r's format (the limits, and so R, may be anywhere in r)."""
+    from ..plan import Q
+
+    u = im.u
+    v = Q.for_range(u.min_int + im.r.min_int, u.max_int + im.r.max_int, im.r.frac_bits,
+                    signed=True)
+    return dataclasses.replace(im, v=v)
+
+
+def pi_values(pf: PIFormats, system) -> dict:
+    """``{pi_kp, pi_ki, pi_vmin, pi_vmax}``: the fields that load the ``[fuzzypi]`` constants
+    of ``system`` (controller B) into a core of the formats ``pf``, quantised as the plan
+    quantises them (:func:`golden.plan.ipm_plan`, :func:`golden.plan.im_plan`). A value the
+    fields cannot hold, vmin > vmax, or a ymax wider than the core's ports is a one-line
+    ValueError."""
+    from ..plan import Q, quantise_coefficient
+
+    pi = getattr(system, "fuzzypi", None)
+    if not pi:
+        raise ValueError("this controller has no [fuzzypi] table (kp, ki, ymax, vmin, vmax): "
+                         "a Fuzzy-PI core's fields need one")
+    n = pf.n
+    from ..plan import ipm_plan
+
+    m = ipm_plan(n=n, kp=0.0, ki=0.0, ymax=pi["ymax"]).y.width
+    if m > pf.y_bits:
+        raise ValueError(f"ymax {pi['ymax']:g} needs y ports of {m} bits; the core's are "
+                         f"{pf.y_bits} (ymax sets the ports' width, part of the structure)")
+    out = {}
+    for key in ("kp", "ki"):
+        q = quantise_coefficient(pi[key], n, Q(40, n, False))
+        if not 0 <= q <= pf.gain_max:
+            raise ValueError(f"{key} = {pi[key]:g}: the core's pi_{key} field holds "
+                             f"0 .. {pf.gain_max / (1 << n):.12g} ({pf.gain_bits} bits at "
+                             f"2^-{n})")
+        out[f"pi_{key}"] = q
+    lo, hi = pf.r_range
+    for key in ("vmin", "vmax"):
+        q = quantise_coefficient(pi[key], pf.r_frac, Q(40, pf.r_frac, True))
+        if not lo <= q <= hi:
+            raise ValueError(f"{key} = {pi[key]:g}: the core's pi_{key} field holds "
+                             f"[{lo / (1 << pf.r_frac):.12g}, {hi / (1 << pf.r_frac):.12g}] "
+                             f"({pf.r_bits} bits at 2^-{pf.r_frac})")
+        out[f"pi_{key}"] = q
+    if out["pi_vmin"] > out["pi_vmax"]:
+        raise ValueError(f"vmin {pi['vmin']:g} > vmax {pi['vmax']:g}")
+    return out
+
+
+def pi_controller(core, values: dict):
+    """The Fuzzy-PI plan ``core`` (:class:`golden.plan.GeneralControllerPlan` in the core's
+    formats) with the PI fields ``values`` (:func:`pi_values`): what the core computes once
+    loaded with them (the golden model reads kp_q, ki_q through the gains and vmin_q,
+    vmax_q)."""
+    from ..plan import Q, SatConstProduct, gain_constant
+
+    ipm = core.ipm
+    n = core.n
+    gains = {}
+    for key, old in (("kp", ipm.x0_gain), ("ki", ipm.x1_gain)):
+        q = values[f"pi_{key}"]
+        shift = n + _exponent(core, 0 if key == "kp" else 1)
+        k, s = gain_constant(q, shift)
+        gains[key] = (q, SatConstProduct(k=k, shift=s, v_min=old.v_min, v_max=old.v_max,
+                                         lo=old.lo, hi=old.hi))
+    ipm = dataclasses.replace(ipm, kp_q=gains["kp"][0], ki_q=gains["ki"][0],
+                              kp=Q.for_range(0, gains["kp"][0], n, signed=False),
+                              ki=Q.for_range(0, gains["ki"][0], n, signed=False),
+                              x0_gain=gains["kp"][1], x1_gain=gains["ki"][1])
+    im = dataclasses.replace(core.im, vmin_q=values["pi_vmin"], vmax_q=values["pi_vmax"])
+    return dataclasses.replace(core, ipm=ipm, im=im)
+
+
+def _exponent(cplan, i) -> int:
+    return cplan.tsfim.inputs[i].scale.exponent

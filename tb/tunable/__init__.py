@@ -74,7 +74,8 @@ def variant(system, seed: int, mfs: bool = False, ordered: bool = False):
     per input unit (docs/numerics.md §4) every coefficient drawn in [-0.4, 0.4] and every
     constant in [-0.5, 0.5], on a 2^-6 grid; every weight in (0, 1] on a 2^-8 grid; with
     ``mfs`` (for ``--tunable all``) the breakpoints moved too (:func:`moved_mfs`, ``ordered``
-    its order-keeping map, for the active-rule core)."""
+    its order-keeping map, for the active-rule core), and a Fuzzy-PI's kp, ki, vmin, vmax
+    (without ``[[fuzzypi.channels]]``) scaled."""
     from golden.general.scaling import input_scale, output_scales
 
     rng = np.random.default_rng(seed)
@@ -97,7 +98,15 @@ def variant(system, seed: int, mfs: bool = False, ordered: bool = False):
         rules.append(dataclasses.replace(r, consequents=tuple(cons),
                                          weight=float(rng.integers(1, 257)) / 256))
     if mfs:
-        return dataclasses.replace(system, rules=tuple(rules),
+        pi = system.fuzzypi
+        if pi and "channels" not in pi:
+            # a Fuzzy-PI's own kp, ki, vmin, vmax (fields of a one-channel --tunable all core):
+            # the gains scaled by 1/2 .. 3/2, each limit by 1/2 .. 1 (the fields hold twice)
+            f = rng.uniform(0.5, 1.5, size=2)
+            g = rng.uniform(0.5, 1.0, size=2)
+            pi = dict(pi, kp=pi["kp"] * f[0], ki=pi["ki"] * f[1], vmin=pi["vmin"] * g[0],
+                      vmax=pi["vmax"] * g[1])
+        return dataclasses.replace(system, rules=tuple(rules), fuzzypi=pi,
                                    inputs=moved_mfs(system, rng, ordered))
     return dataclasses.replace(system, rules=tuple(rules))
 
@@ -182,7 +191,9 @@ def controller_outputs(case: dict, taken_before: int) -> list:
     with B, the controllers' state carried across the switch (``golden.fuzzypi.run`` with the core's TS-FIM
     formats, ``golden.general.tunable.core_plan``). The IPM and the IM are the core's, those
     of A: they are fixed, and the core's TS-FIM keeps A's output scale, which the IM's U
-    reads (a B made on its own could have another, from its own consequents)."""
+    reads (a B made on its own could have another, from its own consequents); a core with
+    PI fields (``--tunable all``, one channel) computes with B's kp, ki, vmin, vmax in its
+    formats (``golden.general.tunable.pi_controller``)."""
     from golden import fuzzypi
     from golden.general.plan import make_system_plan
     from golden.general.spec_toml import loads_system
@@ -208,6 +219,16 @@ def controller_outputs(case: dict, taken_before: int) -> list:
             continue
         system = loads_system(spec)
         tsfim = core_plan(meta, system)
+        pi = meta["tunable"].get("pi")
+        if pi is not None:
+            # kp, ki, vmin, vmax are fields too: B's, in the core's formats
+            from golden.general.tunable import PIFormats, pi_controller, pi_core_im, pi_values
+
+            base = dataclasses.replace(core, tsfim=tsfim, im=pi_core_im(core.im))
+            plan = pi_controller(base, pi_values(PIFormats.from_dict(pi), system))
+            r = fuzzypi.run(plan, x[lo:hi, 0], x[lo:hi, 1], state=state, divider=divider)["r"]
+            out.extend([int(v)] for v in r)
+            continue
         if channels > 1:
             plans = [dataclasses.replace(p, tsfim=tsfim) for p in core]
             got = fuzzypi.channel_stream(plans, x[lo:hi].tolist(), channels=channels,

@@ -46,8 +46,15 @@ CASES = {
                           1200, 15),
     "fuzzypi_general_all": (dict(design="fuzzypi", spec=str(REPO_ROOT / "specs/pi_general.toml"),
                                  arch="pipeline", tunable="all"), 1200, 15),
+    # --tunable all: kp, ki, vmin, vmax are fields too; with IPM cuts around the gains'
+    # multipliers, the IM reading the limits latency - 1 edges after acceptance
+    "fuzzypi_paper_all_ipm": (dict(design="fuzzypi", n=8, t=4, divider="fixed",
+                                   stages=("ipm_y", "ipm_e", "ipm_m1", "ipm_p", "in", "mfm",
+                                           "om", "sum", "out"), tunable="all"), 1200, 15),
     # one-shot: the TS-FIM reads the bank in the cycle the controller takes the sample
     "fuzzypi_os": (dict(design="fuzzypi", arch="oneshot", n=8, t=4), 1500, 15),
+    "fuzzypi_os_all": (dict(design="fuzzypi", arch="oneshot", n=8, t=4, divider="fixed",
+                            tunable="all"), 1500, 15),
     # a channel core: four controllers (their own limits) on one retunable TS-FIM
     "channels_pi_all": (dict(design="fuzzypi", spec=str(REPO_ROOT / "specs/pi_channels.toml"),
                              arch="pipeline", tunable="all"), 1200, 15),
@@ -79,7 +86,7 @@ def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None
             return get(self, field)
 
         monkeypatch.setattr(tun.Params, "get", mf_active)
-    elif select not in ("bank", "bank_bit"):
+    elif select not in ("bank", "bank_bit", "im_limits"):
         from hdl_gen import tunable
 
         init = tunable.Params.__init__
@@ -125,7 +132,7 @@ def test_commit_mid_stream(case):
         return
     # the samples in flight at the switch (accepted in its last latency - 1 edges) were
     # checked against A (a one-shot core of latency 1 has none)
-    assert s["latency"] > 1 or case == "fuzzypi_os", s
+    assert s["latency"] > 1 or case.startswith("fuzzypi_os"), s
     assert s["in_flight"] == s["latency"] - 1, s
     print(f"{case}: {s}; run {result.seconds:.1f} s")
 
@@ -158,7 +165,8 @@ def test_mutant_active_mf_fields_fails(monkeypatch):
                                 for v in result.tests.values()), result.tests
 
 
-@pytest.mark.parametrize("case", ["fuzzypi_paper_ipm", "channels_pi_all"])
+@pytest.mark.parametrize("case", ["fuzzypi_paper_ipm", "channels_pi_all",
+                                  "fuzzypi_paper_all_ipm"])
 def test_mutant_bank_bit_at_the_tsfim_fails(monkeypatch, case):
     """A Fuzzy-PI with IPM cuts (a channel core: with its input registers) whose TS-FIM takes
     the bank bit when the sample reaches it, not as it was when the controller accepted the
@@ -166,8 +174,21 @@ def test_mutant_bank_bit_at_the_tsfim_fails(monkeypatch, case):
     the switch get B's parameters, and the bench must fail."""
     from hdl_gen import tunable
 
-    monkeypatch.setattr(tunable.Params, "sample_bit", lambda self, m: self.bank.bank)
+    monkeypatch.setattr(tunable.Params, "sample_bit", lambda self, m, *a, **k: self.bank.bank)
     result = _bench(case, select="bank_bit", monkeypatch=monkeypatch)
+    assert result.tests and all(v and "mismatching samples" in v
+                                for v in result.tests.values()), result.tests
+
+
+def test_mutant_pi_limits_of_the_current_bank_fail(monkeypatch):
+    """--tunable all on a Fuzzy-PI: the IM that reads the limit fields of the bank as it is
+    when the sample reaches the IM (not as it was at the controller's acceptance) must fail:
+    the samples in flight at the switch get B's vmin, vmax."""
+    from hdl_gen.fuzzypi import ControllerParts
+
+    pi_params = ControllerParts._pi_params
+    monkeypatch.setattr(ControllerParts, "_pi_params", lambda self, m, edges: pi_params(self, m, 0))
+    result = _bench("fuzzypi_paper_all_ipm", select="im_limits", monkeypatch=monkeypatch)
     assert result.tests and all(v and "mismatching samples" in v
                                 for v in result.tests.values()), result.tests
 
