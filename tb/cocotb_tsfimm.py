@@ -96,11 +96,13 @@ async def saturation_corners(dut):
 @cocotb.test()
 async def mse_grid(dut):
     """The grid of the MSE figures rounded to the ports: P = ceil(10000^(1/k)) points per
-    input over its declared range (the paper's 100 x 100 grid of [-1, 1]² for two inputs)."""
+    input over its declared range (the paper's 100 x 100 grid of [-1, 1]² for two inputs);
+    ``TB_GRID_STEP`` > 1 every step-th point of each axis and its last."""
     cfg, system, plan, ports, tb = await _bench(dut)
-    raw = stimuli.mse_grid(system, plan)
+    raw = stimuli.mse_grid(system, plan, cfg.grid_step)
     points = max(2, int(np.ceil(round(10_000 ** (1.0 / plan.k), 9))))
-    assert raw.shape == (points ** plan.k, plan.k)
+    axis = len(set(range(0, points, cfg.grid_step)) | {points - 1})
+    assert raw.shape == (axis ** plan.k, plan.k)
     await _check(tb, ports, raw, "mse_grid")
 
 

@@ -51,6 +51,9 @@ class BenchConfig:
         TOML spec file, or ``""`` for the paper's controller.
     seed : int
     random_samples, short_samples : int
+    grid_step : int
+        The MSE grid's stride: every ``grid_step``-th point of each input's axis (and its
+        last), ``TB_GRID_STEP``; 1 (default) the whole grid.
     """
 
     meta: dict
@@ -62,6 +65,7 @@ class BenchConfig:
     seed: int
     random_samples: int
     short_samples: int
+    grid_step: int = 1
 
     @classmethod
     def from_env(cls) -> "BenchConfig":
@@ -73,7 +77,8 @@ class BenchConfig:
                    arch=os.environ.get("TB_ARCH", ""), n=_int_env("TB_N", None),
                    t=_int_env("TB_T", None), spec_path=os.environ.get("TB_SPEC", ""),
                    seed=_int_env("TB_SEED", 1), random_samples=_int_env("TB_RANDOM", 2000),
-                   short_samples=_int_env("TB_SHORT", 1000))
+                   short_samples=_int_env("TB_SHORT", 1000),
+                   grid_step=max(1, _int_env("TB_GRID_STEP", 1)))
 
     @property
     def divider(self) -> str:

@@ -10,8 +10,8 @@ placed by ``--fmax``/``--target``).
 selection                        configurations
 ===============================  ==========================================================
 default, CI (:func:`ci`)         the paper's controller at (N, T) in :data:`CI_PAIRS` x
-                                 {oneshot, pipeline} x {icarus, verilator} (N = 16 on
-                                 Verilator only),
+                                 {oneshot, pipeline}, N = 8 on Icarus and N = 16 on
+                                 Verilator (Icarus: :data:`GRID_STEP`),
                                  :data:`ACTIVE_CI`, :data:`DEEP_CI` (``TB_DEEP=0`` leaves it
                                  out); the systems of :data:`SYSTEM_CI` (v2 examples, several
                                  inputs and outputs, both t-norms, smooth MFs, an imported
@@ -45,6 +45,7 @@ from pathlib import Path
 from hdl_gen.variants import ARCHS
 
 __all__ = ["REPO_ROOT", "CI_N", "CI_T", "CI_PAIRS", "FULL_N", "FULL_T", "ARCHS", "SIMS", "RULES", "SAMPLES",
+           "GRID_STEP",
            "SYSTEM_SAMPLES", "FULL_SYSTEM_SAMPLES", "FIXTURES", "IMPORTED_DIR", "SYSTEM_CI",
            "Config", "env_list", "system_files", "selected", "ci", "slow", "DEEP_CI",
            "deep_selected", "ACTIVE_CI", "samples", "run"]
@@ -62,7 +63,11 @@ RULES = ("all", "active")
 
 #: (random one-per-clock samples, samples of each shorter stream) per simulator: the paper's
 #: controller.
-SAMPLES = {"icarus": (2500, 1000), "verilator": (20000, 3000)}
+SAMPLES = {"icarus": (1000, 500), "verilator": (20000, 3000)}
+#: The MSE grid's stride per simulator in CI (``TB_GRID_STEP``): Icarus every third point of
+#: each axis (1,156 of the paper's 10,000), Verilator the whole grid; outside CI (``full``)
+#: the whole grid on both.
+GRID_STEP = {"icarus": 3, "verilator": 1}
 #: The same for a system read from a file, in CI.
 SYSTEM_SAMPLES = {"icarus": (400, 250), "verilator": (3000, 1000)}
 #: The same for a system read from a file outside CI (``slow``, ``python -m tb.simulate``,
@@ -250,9 +255,10 @@ def selected() -> list:
     if _given("TB_N", "TB_T", "TB_RULES"):
         ns, ts = env_list("TB_N", CI_N, int), env_list("TB_T", CI_T, int)
         return _paper(ns, ts, archs, sims, rules or ("all",))
-    # (16, 10) on Verilator only: Icarus takes ~10x longer per sample
+    # (16, 10) on Verilator only: Icarus takes ~10x longer per sample; (8, 4) on Icarus only
+    # (Verilator runs N = 8 in the deep and active configurations)
     out = [c for c in _paper(CI_N, CI_T, archs, sims) if (c.n, c.t) in CI_PAIRS
-           and not (c.sim == "icarus" and c.n == 16)]
+           and (c.sim == "icarus") == (c.n == 8)]
     out += list(ACTIVE_CI) + deep_selected()
     out += [c for c in SYSTEM_CI if (REPO_ROOT / c.spec).exists()]
     return [c for c in out if c.arch in archs and c.sim in sims]
@@ -359,7 +365,9 @@ def run(cfg: Config, *, full: bool = False, seed=None, random_samples=None, shor
            "TB_SPEC": str(cfg.spec_path) if cfg.spec is not None else "",
            "TB_SEED": seed if seed is not None else (os.environ.get("TB_SEED", "")
                                                      or default_seed),
-           "TB_RANDOM": random_samples or rand, "TB_SHORT": short or sh}
+           "TB_RANDOM": random_samples or rand, "TB_SHORT": short or sh,
+           "TB_GRID_STEP": os.environ.get("TB_GRID_STEP", "")
+           or (1 if full else GRID_STEP[cfg.sim])}
     result = run_module(handle, test_module="tb.cocotb_tsfimm", env=env, check=False,
                         quiet=True)
     return design, handle, result

@@ -151,21 +151,28 @@ def corners(plan, *, limit: int = 1024, rng=None) -> np.ndarray:
     return np.vstack([np.full((1, k), lo), np.full((1, k), hi), rows])
 
 
-def mse_grid(system, plan) -> np.ndarray:
+def mse_grid(system, plan, step: int = 1) -> np.ndarray:
     """The grid of the MSE figures (``golden.general.mse.grid_points``: ``linspace`` of
     P = ceil(10000^(1/k)) points over each input's declared range, the paper's 100 x 100 grid
     of [-1, 1]² for two inputs) rounded to the ports as ``golden.general.mse.mse_system``
-    rounds it (``Scale.to_raw``), input 0 major.
+    rounds it (``Scale.to_raw``), input 0 major; ``step`` > 1 keeps every step-th point of
+    each axis and its last (a coarser grid for a slow simulator).
 
     Parameters
     ----------
     system : golden.general.system.FuzzySystem
     plan : golden.general.plan.GeneralPlan
         Its plan (the input scales).
+    step : int
+        Stride on each axis (1: the whole grid).
     """
     from golden.general.mse import grid_points
 
-    _, x = grid_points(system)
+    points, x = grid_points(system)
+    if step > 1:
+        keep = sorted(set(range(0, points, step)) | {points - 1})
+        idx = np.indices((points,) * plan.k).reshape(plan.k, -1).T
+        x = x[np.isin(idx, keep).all(axis=1)]
     return np.column_stack([ip.scale.to_raw(np.clip(x[:, j], inp.lo, inp.hi), plan.n)
                             for j, (inp, ip) in enumerate(zip(system.inputs, plan.inputs))]
                            ).astype(np.int64)

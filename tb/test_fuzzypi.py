@@ -8,9 +8,10 @@ zero mismatches.
 =========================  ===============================================================
 selection                  configurations
 =========================  ===============================================================
-default (CI)               ``fuzzypi``: N in {8, 16} x T = 10 x {oneshot, pipeline} x
-                           {icarus, verilator}; ``fuzzypi3`` (the three joints on one
-                           core, the channel bench): N = 16 one-shot
+default (CI)               ``fuzzypi``: T = 10 x {oneshot, pipeline}, N in {8, 16} on
+                           Verilator, N = 8 on Icarus; ``fuzzypi3`` (the three joints on
+                           one core, the channel bench): one-shot, N = 16 on Verilator,
+                           N = 8 on Icarus
 ``TB_FULL=1``              N in {8, 10, 12, 14, 16} x T = 10 x both x both, both designs
 ``TB_N``, ``TB_T``,        restrict (or extend) each axis, as for the TS-FIMM benches (both
 ``TB_ARCH``, ``TB_SIM``    designs)
@@ -42,10 +43,12 @@ from tb.launch import SIM_BUILD, build, config_name, generate, run
 COCOTB_TESTS = {"fuzzypi": 7, "fuzzypi3": 3}
 STREAMS = {"fuzzypi": 7, "fuzzypi3": 5}
 TEST_MODULES = {"fuzzypi": "tb.fuzzypi.cocotb_fuzzypi", "fuzzypi3": "tb.fuzzypi.cocotb_channels"}
-#: Fuzzy-PI configurations: the paper's T = 10 (Tables 3 and 4).
-CI_N = {"fuzzypi": (8, 16), "fuzzypi3": (16,)}
-#: (CI runs fuzzypi at N = 8 and 16 on both variants, fuzzypi3 at N = 16 one-shot; TB_FULL=1
-#: everything)
+#: Fuzzy-PI configurations: the paper's T = 10 (Tables 3 and 4). CI, per design and
+#: simulator: fuzzypi at N = 8 and 16 on Verilator and N = 8 on Icarus (about ten times slower
+#: per sample), both variants; fuzzypi3 one-shot at N = 16 on Verilator and N = 8 on Icarus
+#: (TB_FULL=1 everything, TB_N the N given on both)
+CI_N = {"fuzzypi": {"icarus": (8,), "verilator": (8, 16)},
+        "fuzzypi3": {"icarus": (8,), "verilator": (16,)}}
 FULL_N = (8, 10, 12, 14, 16)
 CI_T = (10,)
 
@@ -65,7 +68,8 @@ class FuzzyPIConfig:
 def selected() -> list:
     """The configurations selected by the environment (see the module docstring)."""
     full = os.environ.get("TB_FULL", "0").strip() in ("1", "yes", "true")
-    ns = {d: matrix.env_list("TB_N", FULL_N if full else CI_N[d], int) for d in CI_N}
+    ns = {(d, s): matrix.env_list("TB_N", FULL_N if full else CI_N[d][s], int)
+          for d in CI_N for s in matrix.SIMS}
     ts = matrix.env_list("TB_T", CI_T, int)
     archs = matrix.env_list("TB_ARCH", matrix.ARCHS)
     sims = matrix.env_list("TB_SIM", matrix.SIMS)
@@ -76,7 +80,7 @@ def selected() -> list:
         if s not in matrix.SIMS:
             raise ValueError(f"TB_SIM must name {', '.join(matrix.SIMS)}, not {s!r}")
     configs = [FuzzyPIConfig(d, matrix.Config(n, t, a, s)) for d in ("fuzzypi", "fuzzypi3")
-               for s in sims for a in archs for n in ns[d] for t in ts
+               for s in sims for a in archs for n in ns[d, s] for t in ts
                # CI: the three joints one-shot only (the pipelined joint is fuzzypi's)
                if full or d == "fuzzypi" or a == "oneshot" or "TB_ARCH" in os.environ]
     # the deep pipeline on the one-joint top (T = 10): in CI the first of tb.matrix's subset

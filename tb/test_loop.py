@@ -12,7 +12,8 @@ Verilator, both, ctypes     200,000 (2 s: the first set-point step and the settl
 (:mod:`tb.loop.direct`)     after it, every joint leaves its torque limit)
 Verilator, one-shot,        5,000 (0.05 s) through the cocotb scheduler
 cocotb
-Icarus, pipeline, cocotb    3,000 (0.03 s: joints 2 and 3 leave their limits)
+Icarus, pipeline, cocotb    3,000 (0.03 s: joints 2 and 3 leave their limits;
+                            marked slow: ``pytest -m slow tb/test_loop.py``)
 ==========================  ========================================================
 
 The direct runs (the Verilated top called through ctypes) also check, in CI, that a torque
@@ -46,8 +47,10 @@ def selected() -> list:
     return [c for c in CONFIGS if c[0] in sims and c[1] in archs]
 
 
-@pytest.mark.parametrize("config", selected(),
-                         ids=lambda c: f"{c[0]}-{c[1]}-n{N_BITS}-{c[3]}")
+@pytest.mark.parametrize("config", [
+    # Icarus (a cocotb step per sample, about 100 samples/s): outside CI's subset, ``slow``
+    pytest.param(c, marks=pytest.mark.slow) if c[0] == "icarus" else c for c in selected()],
+    ids=lambda c: f"{c[0]}-{c[1]}-n{N_BITS}-{c[3]}")
 def test_loop(config):
     sim, arch, samples, engine = config
     settings = LoopSettings.from_env(samples=samples)

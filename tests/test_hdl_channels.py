@@ -308,22 +308,32 @@ def test_each_bypass_distance_is_needed_and_exact(C):
     from hdl_gen.channels import ChannelFuzzyPI
 
     plan = _custom()
+    duts = {fwd: ChannelFuzzyPI(plan=plan, channels=C, arch="pipeline", forwarding=fwd)
+            for fwd in (True, False)}
+    latency = duts[True].latency
+    assert duts[True].r_offset_words == (C == 40) and duts[False].latency == latency
+    # one run per core: the seven round-robin segments one after the other, each from its
+    # own reset and drained before the next (idle cycles after its last sample)
+    segments, bounds = [], [0]
     for d in range(1, 8):
-        stim = _round_robin_stimulus(plan, C, d, 240, seed=100 * C + d)
-        runs = {}
-        for fwd in (True, False):
-            dut = ChannelFuzzyPI(plan=plan, channels=C, arch="pipeline", forwarding=fwd)
-            assert dut.r_offset_words == (C == 40)
-            extra = dut.latency + 3
-            want = expected_channels(plan, C, dut.latency, stim, extra, divider=dut.divider)
-            runs[fwd] = run_dut(dut, stim, extra)
-        ov, rr = want["out_valid"], want["r"]
-        assert sum(ov) == 240
+        seg = _round_robin_stimulus(plan, C, d, 240, seed=100 * C + d)
+        tail = latency + 3
+        seg = {k: np.concatenate([v, np.zeros(tail, v.dtype)]) for k, v in seg.items()}
+        segments.append(seg)
+        bounds.append(bounds[-1] + len(seg["rst"]))
+    stim = {k: np.concatenate([seg[k] for seg in segments]) for k in segments[0]}
+    extra = latency + 3
+    want = expected_channels(plan, C, latency, stim, extra, divider=duts[True].divider)
+    runs = {fwd: run_dut(dut, stim, extra) for fwd, dut in duts.items()}
+    for key in ("in_ready", "out_valid", "out_ch", "r"):
+        assert runs[True][key] == want[key], key
+    for d in range(1, 8):
+        lo, hi = bounds[d - 1], bounds[d]
+        ov, rr = want["out_valid"][lo:hi], want["r"][lo:hi]
+        assert sum(ov) == 240, d
         assert sum(1 for r, v in zip(rr, ov)
                    if v and plan.im.vmin_q < r < plan.im.vmax_q) > 60, d
-        for key in ("in_ready", "out_valid", "out_ch", "r"):
-            assert runs[True][key] == want[key], (d, key)
-        assert (runs[False]["r"] != want["r"]) == (d <= 5), d
+        assert (runs[False]["r"][lo:hi] != rr) == (d <= 5), d
 
 
 def test_banked_lut_ram_with_a_limits_table():

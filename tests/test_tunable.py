@@ -683,10 +683,12 @@ def test_axis_top_passes_the_bus_through(tmp_path):
 
 # -- a loaded controller's accuracy: MSE within 1.05 x the ideal quantiser ---------------------
 
-@pytest.mark.parametrize("spec,kind", [(None, "all"), ("specs/two_outputs.toml", "all"),
-                                       ("specs/pi_general.toml", "all"),
-                                       ("specs/prod_3in.toml", "consequents"),
-                                       ("specs/sparse_3in.toml", "all")])
+# CI: the paper's controller and a 3-input system; the other three structures are slow
+@pytest.mark.parametrize("spec,kind", [
+    (None, "all"), pytest.param("specs/two_outputs.toml", "all", marks=pytest.mark.slow),
+    pytest.param("specs/pi_general.toml", "all", marks=pytest.mark.slow),
+    ("specs/prod_3in.toml", "consequents"),
+    pytest.param("specs/sparse_3in.toml", "all", marks=pytest.mark.slow)])
 def test_loaded_controller_mse_within_the_ideal_quantiser(spec, kind):
     """Controllers B of A's structure (tb.tunable.variant: new consequents and weights, with
     ``all`` moved breakpoints) in the formats of A's retunable core: golden MSE against

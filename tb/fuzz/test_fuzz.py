@@ -1,6 +1,6 @@
 """CI share of the differential fuzzing (:mod:`tb.fuzz`): a few random seeds on Verilator.
 
-``FUZZ_SPECS`` (default 3) seeds from ``FUZZ_SEED`` (default 1000); ``make fuzz`` runs many
+``FUZZ_SPECS`` (default 2) seeds from ``FUZZ_SEED`` (default 1000); ``make fuzz`` runs many
 more. Besides: what the draw covers over many seeds (no simulation), that a seed reproduces
 its case, and that a design one LSB off fails the same run.
 """
@@ -15,7 +15,7 @@ __all__ = ["test_random_case_matches_golden", "test_draw_covers_every_option",
            "test_a_seed_reproduces_its_case", "test_a_design_one_lsb_off_fails"]
 
 _FIRST = int(os.environ.get("FUZZ_SEED", str(DEFAULT_SEED)))
-_SEEDS = range(_FIRST, _FIRST + int(os.environ.get("FUZZ_SPECS", "3")))
+_SEEDS = range(_FIRST, _FIRST + int(os.environ.get("FUZZ_SPECS", "2")))
 
 
 @pytest.mark.parametrize("seed", _SEEDS)

@@ -113,9 +113,12 @@ def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None
                                      else "commit_mid_stream"))
 
 
-#: the deepest cores (placed for 100 MHz, or the active machine with --tunable all): the
-#: slowest cases of the bench, marked slow (``pytest -m slow tb/tunable``), not in CI's subset
-SLOW_CASES = {"paper_p100ecp5", "paper_p100ecp5_all", "paper_active_p_all"}
+#: the deepest cores (placed for 100 MHz, or the active machine with --tunable all), the
+#: slowest cases of the bench, and the cases that a CI case with more options covers
+#: (two_outputs_fine by its --tunable all twin, the Fuzzy-PI ones by fuzzypi_paper_all_ipm
+#: and fuzzypi_os_all): marked slow (``pytest -m slow tb/tunable``), not in CI's subset
+SLOW_CASES = {"paper_p100ecp5", "paper_p100ecp5_all", "paper_active_p_all", "two_outputs_fine",
+              "fuzzypi_paper_ipm", "fuzzypi_os"}
 
 
 @pytest.mark.parametrize("case", [pytest.param(c, marks=pytest.mark.slow) if c in SLOW_CASES
@@ -165,8 +168,8 @@ def test_mutant_active_mf_fields_fails(monkeypatch):
                                 for v in result.tests.values()), result.tests
 
 
-@pytest.mark.parametrize("case", ["fuzzypi_paper_ipm", "channels_pi_all",
-                                  "fuzzypi_paper_all_ipm"])
+@pytest.mark.parametrize("case", [pytest.param("fuzzypi_paper_ipm", marks=pytest.mark.slow),
+                                  "channels_pi_all", "fuzzypi_paper_all_ipm"])
 def test_mutant_bank_bit_at_the_tsfim_fails(monkeypatch, case):
     """A Fuzzy-PI with IPM cuts (a channel core: with its input registers) whose TS-FIM takes
     the bank bit when the sample reaches it, not as it was when the controller accepted the
