@@ -252,11 +252,11 @@ class FuzzyPI(ControllerParts, wiring.Component):
         deep = bool(ipm_cuts) or any(c not in general_cuts(plan.tsfim, divider)
                                      for c in self._tsfimm.stages)
         if pi_fields is not None:
-            # the limits are fields: the paper's IM (adder, then two comparisons with the
-            # limits' ports), V sized for any R of r's format
+            # the limits are fields (ports of the IM), V sized for any R of r's format; a deep
+            # pipeline's IM folds them into U in an input register (latency 2)
             from golden.general.tunable import pi_core_im
 
-            self._im = IM(plan=pi_core_im(plan.im), limits="port")
+            self._im = IM(plan=pi_core_im(plan.im), limits="port", parallel=deep)
         else:
             self._im = IM(plan=plan.im, parallel=True) if deep else IM(plan=plan.im)
         members = {
@@ -270,7 +270,8 @@ class FuzzyPI(ControllerParts, wiring.Component):
 
     @property
     def latency(self):
-        """Clock edges from a sample to its r: IPM (0) + TS-FIMM + IM (1)."""
+        """Clock edges from a sample to its r: IPM (0) + TS-FIMM + IM (1; 2 for a deep
+        pipeline's IM with limit fields)."""
         return self._ipm.latency + self._tsfimm.latency + self._im.latency
 
     def elaborate(self, platform):
@@ -299,7 +300,7 @@ class FuzzyPI(ControllerParts, wiring.Component):
             self.out_valid.eq(im.out_valid),
         ]
         self._connect_bus(m)
-        # kp, ki, vmin, vmax as fields (--tunable all): the IM reads them latency - 1 edges
-        # after the controller took the sample
-        self._pi_params(m, self.latency - 1)
+        # kp, ki, vmin, vmax as fields (--tunable all): the IM reads them with the sample's
+        # vd, the IPM's and the TS-FIM's latency after the controller took the sample
+        self._pi_params(m, self.latency - self._im.latency)
         return m

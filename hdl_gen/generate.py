@@ -462,7 +462,7 @@ def _parameters(design, arch, sources, spec_hash, stages, divider, rules):
     return params
 
 
-def _placement_meta(params, extra, placement, cplan=None):
+def _placement_meta(params, extra, placement, cplan=None, parallel_im=True):
     if placement is None:
         return
     params.update(fmax_mhz=placement.fmax_mhz, target=placement.target)
@@ -470,7 +470,8 @@ def _placement_meta(params, extra, placement, cplan=None):
     if cplan is not None:
         from .im import im_delay
 
-        extra["placement"]["estimated_im_loop_ns"] = round(im_delay(cplan, placement.target), 3)
+        extra["placement"]["estimated_im_loop_ns"] = round(
+            im_delay(cplan, placement.target, parallel_im), 3)
 
 
 def _check_tunable(tunable) -> str:
@@ -707,7 +708,8 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, 
         from .timing import with_loop
 
         placement = with_loop(placement, "im_loop", loop)
-    _placement_meta(params, extra, placement, plans[0] if channels == 1 else None)
+    _placement_meta(params, extra, placement, plans[0] if channels == 1 else None,
+                    parallel_im=pi_fields is None or top.im.latency == 2)
     if loop is not None:
         extra["placement"]["estimated_im_loop_ns"] = round(loop, 3)
     formats = {}

@@ -16,13 +16,18 @@ STATES = ("register", "port")
 LIMITS = ("const", "port")
 
 
-def im_delay(cplan, target) -> float:
+def im_delay(cplan, target, parallel: bool = True) -> float:
     """Estimated delay of the IM's one-cycle loop R = sat(VD + R, vmin, vmax), register
-    included, on ``target`` (:mod:`hdl_gen.timing`)."""
+    included, on ``target`` (:mod:`hdl_gen.timing`): the parallel form of a deep pipeline
+    (default), or the paper's (``parallel=False``: the limits are ports, a retunable core's
+    fields)."""
     from .timing import model
 
     d = model(target)
     g = cplan.im.v.width
+    if not parallel:
+        # V = U + R_prev, then its comparisons with the limits, then the multiplexers
+        return d.add(g) + d.add(g + 1) + d.lut(2) + d.reg_ns
     # the parallel IM of a deep pipeline: three adders side by side, then the multiplexers
     return d.add(g + 2) + d.lut(2) + d.reg_ns
 
@@ -53,7 +58,10 @@ class IM(wiring.Component):
     ``R_prev − vmax − 1`` and ``R_prev − vmin``, so ``V``, ``V > vmax`` and ``V < vmin`` are three adders side by side
     (``VD + R_prev``, ``VD + (R_prev − vmax − 1) >= 0``, ``VD + (R_prev − vmin) < 0``) followed
     by the multiplexers, instead of an adder followed by two comparisons. Same arithmetic; cost
-    two more adders and 2·V register bits.
+    two more adders and 2·V register bits. With ``limits="port"`` the limits may change from
+    one sample to the next, so the parallel form folds them into U instead: an input register
+    holds U, U − vmax − 1 and U − vmin (latency 2), and the loop is the same three adders
+    with R_prev and the multiplexers.
 
     Parameters
     ----------
@@ -69,9 +77,8 @@ class IM(wiring.Component):
         :class:`hdl_gen.channels.ChannelFuzzyPI`); ``r`` is still the register of the last R.
         Not with ``parallel`` (its two difference registers are state too).
     limits : str
-        ``"const"`` (default): vmin_q, vmax_q are the plan's constants. ``"port"`` (not with
-        ``parallel``): they are read from the input ports ``vmin``, ``vmax`` in the cycle a
-        valid ``vd`` arrives (a table of per-channel limits,
+        ``"const"`` (default): vmin_q, vmax_q are the plan's constants. ``"port"``: they are
+        read from the input ports ``vmin``, ``vmax`` in the cycle a valid ``vd`` arrives (a table of per-channel limits,
         :class:`hdl_gen.channels.ChannelFuzzyPI`, or the limit fields of a retunable core,
         docs/tunable.md); ``plan`` then gives the formats, which must hold every value
         presented there (:func:`golden.general.tunable.pi_core_im`).
@@ -104,9 +111,6 @@ class IM(wiring.Component):
                              "registers are state of the one accumulator)")
         if limits not in LIMITS:
             raise ValueError(f"limits must be one of {', '.join(LIMITS)}, not {limits!r}")
-        if limits == "port" and parallel:
-            raise ValueError("limits \"port\" does not apply with parallel (its difference "
-                             "registers hold R_prev minus the limits of the last sample)")
         self._plan = plan
         self._parallel = parallel
         self._state = state
@@ -130,8 +134,9 @@ class IM(wiring.Component):
 
     @property
     def latency(self):
-        """Clock edges from a valid vd to its r: 1."""
-        return 1
+        """Clock edges from a valid vd to its r: 1 (2 for the parallel form with limit ports,
+        whose input register holds U − vmax − 1 and U − vmin)."""
+        return 2 if self._parallel and self._limits == "port" else 1
 
     def _u(self, m):
         """U = (VD << u_shift) + u_offset, the TS-FIM output on r's grid (VD itself for the
@@ -142,6 +147,33 @@ class IM(wiring.Component):
         u = Signal(plan.u.shape(), name="u")
         m.d.comb += u.eq((self.vd << plan.u_shift) + plan.u_offset)
         return u
+
+    def _elaborate_folded(self, m):
+        """The parallel form with limit ports: the limits folded into U, not into R_prev. An
+        input register takes U, U − vmax − 1 and U − vmin (the limits of the sample, read from
+        the ports with its vd); the loop is then three adders with R_prev side by side and
+        the multiplexers, whatever the limits of the next sample."""
+        plan = self._plan
+        u = self._u(m)
+        w = plan.v.width + 2
+        valid = Signal(name="im_in_valid")
+        u_r = Signal(signed(w), name="im_u")
+        u_hi = Signal(signed(w), name="im_u_minus_vmax1")
+        u_lo = Signal(signed(w), name="im_u_minus_vmin")
+        lo = Signal(plan.r.shape(), name="im_vmin")
+        hi = Signal(plan.r.shape(), name="im_vmax")
+        m.d.sync += [valid.eq(self.in_valid), u_r.eq(u), u_hi.eq(u - self.vmax - 1),
+                     u_lo.eq(u - self.vmin), lo.eq(self.vmin), hi.eq(self.vmax)]
+        v = Signal(signed(plan.v.width), name="v")
+        t_hi = Signal(signed(w), name="v_minus_vmax1")
+        t_lo = Signal(signed(w), name="v_minus_vmin")
+        # V = U + R_prev; V − vmax − 1 and V − vmin, three adders side by side
+        m.d.comb += [v.eq(u_r + self.r), t_hi.eq(u_hi + self.r), t_lo.eq(u_lo + self.r)]
+        with m.If(valid):
+            # R = sat(V, vmin, vmax)
+            m.d.sync += self.r.eq(Mux(~t_hi[-1], hi, Mux(t_lo[-1], lo, v)))
+        m.d.sync += self.out_valid.eq(valid)
+        return m
 
     def _elaborate_parallel(self, m):
         plan = self._plan
@@ -173,6 +205,8 @@ class IM(wiring.Component):
         m = Module()
         plan = self._plan
         if self._parallel:
+            if self._limits == "port":
+                return self._elaborate_folded(m)
             return self._elaborate_parallel(m)
         v = Signal(plan.v.shape(), name="v")
         port = self._state == "port"

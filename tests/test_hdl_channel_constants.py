@@ -212,7 +212,7 @@ def test_too_many_distinct_gains_are_refused_in_one_line(tmp_path):
     assert "Traceback" not in proc.stderr and not (tmp_path / "out").exists()
 
 
-def test_im_limit_ports_not_with_parallel():
+def test_im_limit_ports():
     from golden.general.convert import controller_system_plan
     from golden import paper_controller
     from hdl_gen.im import IM
@@ -220,11 +220,64 @@ def test_im_limit_ports_not_with_parallel():
     plan = controller_system_plan(paper_controller(n=8, t=4)).im
     with pytest.raises(ValueError, match="limits must be one of const, port"):
         IM(plan=plan, state="port", limits="table")
-    with pytest.raises(ValueError, match="does not apply with parallel"):
-        IM(plan=plan, parallel=True, limits="port")
     assert IM(plan=plan, limits="port").vmin.shape() == plan.r.shape()
+    assert IM(plan=plan, limits="port").latency == 1
+    assert IM(plan=plan, limits="port", parallel=True).latency == 2
     im = IM(plan=plan, state="port", limits="port")
     assert im.vmin.shape() == im.vmax.shape() == plan.r.shape()
+
+
+@pytest.mark.parametrize("parallel", [False, True])
+def test_im_with_limits_that_change_every_sample(parallel):
+    """The IM with limit ports (a retunable core's fields): random VD, random gaps and limits
+    drawn anew for every sample (vmin <= vmax anywhere in r's format), the paper's form and
+    the parallel one that folds the limits into U: every R equals golden.fuzzypi.im_sample."""
+    from amaranth.sim import Simulator
+
+    from golden import fuzzypi, paper_controller
+    from golden.general.convert import controller_system_plan
+    from golden.general.tunable import pi_core_im
+    from hdl_gen.im import IM
+
+    plan = pi_core_im(controller_system_plan(paper_controller(n=8, t=4)).im)
+    dut = IM(plan=plan, limits="port", parallel=parallel)
+    rng = np.random.default_rng(7 + parallel)
+    count = 600
+    vd = rng.integers(plan.vd.min_int, plan.vd.max_int + 1, count)
+    valid = rng.random(count) < 0.8
+    lims = np.sort(rng.integers(plan.r.min_int, plan.r.max_int + 1, (count, 2)), axis=1)
+    # runs of equal limits too (the common case: a commit changes them rarely)
+    lims[100:300] = lims[100]
+    want, r, at_limit = [], 0, 0
+    for d, v, (lo, hi) in zip(vd, valid, lims):
+        if v:
+            _, r = fuzzypi.im_sample(int(d), r, int(lo), int(hi))
+            want.append(r)
+            at_limit += r in (lo, hi)
+    got = []
+
+    async def bench(ctx):
+        for d, v, (lo, hi) in zip(vd, valid, lims):
+            ctx.set(dut.vd, int(d))
+            ctx.set(dut.in_valid, int(v))
+            ctx.set(dut.vmin, int(lo))
+            ctx.set(dut.vmax, int(hi))
+            await ctx.tick()
+            if ctx.get(dut.out_valid):
+                got.append(ctx.get(dut.r))
+        ctx.set(dut.in_valid, 0)
+        for _ in range(dut.latency):
+            await ctx.tick()
+            if ctx.get(dut.out_valid):
+                got.append(ctx.get(dut.r))
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-6)
+    sim.add_testbench(bench)
+    sim.run()
+    assert len(got) == int(valid.sum()) and got == want
+    # both saturated and unsaturated results
+    assert 50 < at_limit < len(want) - 50, at_limit
 
 
 def test_fuzzypi3_is_the_three_joints_on_one_core():

@@ -616,7 +616,10 @@ def test_fuzzypi_all_has_pi_fields(tmp_path):
     gen = build("fuzzypi", n=8, t=4, tunable="all", divider="fixed",
                 stages=("ipm_e", "ipm_m1", "ipm_p", "in", "mfm", "om", "sum", "out"))
     meta = gen.meta
-    assert meta["tunable"]["switch_interval"] == meta["latency"] == 3 + 5 + 1
+    # the IPM's 3 and the TS-FIM's 5 edges, then the IM's input register (it reads the limit
+    # fields there, with the sample's VD) and R
+    assert meta["latency"] == 3 + 5 + 2
+    assert meta["tunable"]["switch_interval"] == 3 + 5 + 1
     fields = meta["tunable"]["fields"]
     plan = make_system_plan(load_controller(None, n=8, t=4).system)
     assert [(f["name"], f["width"], f["signed"], f["init"]) for f in fields[-4:]] == [
