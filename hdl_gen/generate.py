@@ -399,7 +399,9 @@ def _placement(tsf_plan, cplan, rules, target, fmax, divider, pi_fields=None):
     if cplan is not None:
         from .ipm import with_ipm
 
-        segments = with_ipm(segments, cplan, model(target), pi_fields)
+        from .general_timing import tile_bits
+
+        segments = with_ipm(segments, cplan, model(target), pi_fields, tile_bits(target))
     return place(segments, target=target, fmax_mhz=fmax)
 
 

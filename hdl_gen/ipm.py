@@ -157,11 +157,20 @@ def _gain_stages(value, plan: SatConstProduct):
     return terms, finish
 
 
-def _field_stages(value, k, shift: int):
+def _field_stages(value, k, shift: int, tile=None):
     """The gain ``sat(rhu(k·v, s))`` of a field ``k`` (``--tunable all``, docs/tunable.md):
-    ``(terms, finish)`` as :func:`_gain_stages`, the one term the product ``v·k`` (a
-    multiplier; ``shift`` < 0 a left shift of it)."""
-    terms = [value * k]
+    ``(terms, finish)`` as :func:`_gain_stages`, the terms the product ``v·k`` (one
+    multiplier; ``shift`` < 0 a left shift of it) or, with ``tile`` bits (an ECP5 layout,
+    :func:`hdl_gen.general_timing.tile_bits`), its tile products, each one 18 x 18 block,
+    that the tree levels add."""
+    if tile is None:
+        terms = [value * k]
+    else:
+        from .general_timing import _slice, _tiles
+
+        terms = [(_slice(value, alo, ahi, asg) * _slice(k, blo, bhi, bsg)) << (alo + blo)
+                 for alo, ahi, asg in _tiles(len(value), True, tile)
+                 for blo, bhi, bsg in _tiles(len(k), False, tile)]
 
     def finish(prod):
         return prod << -shift if shift <= 0 else rhu(prod, shift)
@@ -174,13 +183,23 @@ def _clamp(value, lo: int, hi: int):
     return Mux(value < lo, lo, Mux(value > hi, hi, value))
 
 
-def ipm_segments(cplan, d, fields=None) -> dict:
+def _field_tiles(plan, fields, tile) -> int:
+    """Tile products of the wider gain field's product (1 without tiles)."""
+    if tile is None:
+        return 1
+    from .general_timing import _tiles
+
+    return max(len(_tiles(w, True, tile)) for w in (plan.ed.width, plan.e.width)) \
+        * len(_tiles(fields.gain_bits, False, tile))
+
+
+def ipm_segments(cplan, d, fields=None, tile=None) -> dict:
     """``{cut: ns}``: the estimated delay of the IPM's logic closed by each of its cuts
     (:data:`IPM_CUTS`) and, under ``"in"``, by the TS-FIMM's input register after it, on the
     delay model ``d`` (:class:`hdl_gen.timing.DelayModel`); ``cplan`` is the Fuzzy-PI's
     :class:`golden.plan.GeneralControllerPlan`, or one per channel (their gains,
     :class:`IPMGains`); ``fields`` the :class:`golden.general.tunable.PIFormats` of an IPM
-    whose gains are fields (None: constants)."""
+    whose gains are fields (None: constants), ``tile`` their products' operand tile."""
     plans = (cplan,) if isinstance(cplan, GeneralControllerPlan) else tuple(cplan)
     p = plans[0].ipm
     gains = ipm_gains(q.ipm for q in plans)
@@ -189,11 +208,15 @@ def ipm_segments(cplan, d, fields=None) -> dict:
     # E = YSP − Y, then ED = E − E_prev (one segment each, or both in ipm_e)
     seg = {"ipm_y": d.add(p.e.width), "ipm_e": d.add(p.ed.width)}
     if fields is not None:
-        # the product v·k of a gain field (a multiplier), passed on by the tree levels; rhu;
-        # the saturation's comparisons of the rounded product, then its multiplexers
-        seg.update({f"ipm_m{j}": 0.0 for j in range(1, IPM_TREE_LEVELS + 1)})
-        seg["ipm_m1"] = d.mul_route_ns + d.mul_ns
+        # the products v·k of a gain field: its tile products (a multiplier each), then the
+        # levels that add them; rhu; the saturation's comparisons of the rounded product,
+        # then its multiplexers
         width = p.ed.width + fields.gain_bits + 1
+        tiles = _field_tiles(p, fields, tile)
+        seg["ipm_m1"] = d.mul_ns + (d.add(width) if tile is None and (
+            p.ed.width > d.mul_a or fields.gain_bits >= d.mul_b) else 0.0)
+        for j in range(2, IPM_TREE_LEVELS + 1):
+            seg[f"ipm_m{j}"] = d.add(width) if tiles > 1 << (j - 2) else 0.0
         seg["ipm_p"] = d.add(width)
         seg["in"] = d.add(width) + d.lut(2)
         return seg
@@ -210,14 +233,14 @@ def ipm_segments(cplan, d, fields=None) -> dict:
     return seg
 
 
-def with_ipm(segments, cplan, d, fields=None):
+def with_ipm(segments, cplan, d, fields=None, tile=None):
     """The statement ``segments`` (:class:`hdl_gen.timing.Segments`) of a TS-FIM with the IPM
     of the Fuzzy-PI ``cplan`` (or one plan per channel) before it: the IPM's cuts first, and
     the logic from the IPM's last cut to the TS-FIM's input register added to that register's
-    ``in`` segment (``fields``: as for :func:`ipm_segments`)."""
+    ``in`` segment (``fields``, ``tile``: as for :func:`ipm_segments`)."""
     from .timing import Segments
 
-    ipm = ipm_segments(cplan, d, fields)
+    ipm = ipm_segments(cplan, d, fields, tile)
     into_in = ipm.pop("in")
     cuts = tuple(ipm.items()) + tuple((c, ns + into_in if c == "in" else ns)
                                       for c, ns in segments.cuts)
@@ -294,7 +317,7 @@ class IPM(wiring.Component):
     """
 
     def __init__(self, *, plan, cuts=(), reset="all", state="register", gains=None,
-                 fields=None):
+                 fields=None, tile=None):
         if not isinstance(plan, IPMPlan):
             raise TypeError(f"plan must be an IPMPlan (make_system_plan(system).ipm), not {plan!r}")
         self._plan = plan
@@ -339,6 +362,7 @@ class IPM(wiring.Component):
             members.update(kp=In(unsigned(fields.gain_bits)),
                            ki=In(unsigned(fields.gain_bits)))
         self._fields = fields
+        self._tile = tile
         super().__init__(members)
 
     @property
@@ -446,10 +470,10 @@ class IPM(wiring.Component):
         finish = {}
         for g, value, sp in lanes:
             if fields is not None:
-                # a gain field: the product v·k, passed on by the levels
+                # a gain field: the product v·k (its tile products), which the levels add
                 terms, finish[g] = _field_stages(value, data[f"{g}_k"],
-                                                 fields.shifts[g == "ki"])
-                state[f"{g}_t0"] = terms[0]
+                                                 fields.shifts[g == "ki"], self._tile)
+                state.update({f"{g}_t{j}": t for j, t in enumerate(terms)})
                 continue
             terms, finish[g] = _gain_stages(value, sp)
             state.update({f"{g}_t{j}": t for j, t in enumerate(terms)})
@@ -462,6 +486,10 @@ class IPM(wiring.Component):
             for g, _, _ in lanes:
                 terms = [state[k] for k in sorted((k for k in state if k.startswith(f"{g}_t")),
                                                   key=lambda k: int(k.split("_t")[1]))]
+                if fields is not None and level == 1:
+                    # a gain field's (tile) products alone at the first level
+                    nxt.update({f"{g}_t{j}": t for j, t in enumerate(terms)})
+                    continue
                 # one level of the tree: pairwise sums
                 summed = [terms[j] + terms[j + 1] for j in range(0, len(terms) - 1, 2)]
                 if len(terms) % 2:
@@ -470,8 +498,9 @@ class IPM(wiring.Component):
             state = cut(f"ipm_m{level}", nxt)
         out = {k: v for k, v in state.items() if "_t" not in k}
         for g, _, _ in lanes:
-            # rhu(k·v, s) on the band
-            out[f"{g}_mid"] = finish[g](state[f"{g}_t0"])
+            # rhu(k·v, s) on the band (the sum of what the levels left: one term)
+            left = [v for k, v in state.items() if k.startswith(f"{g}_t")]
+            out[f"{g}_mid"] = finish[g](left[0] if len(left) == 1 else sum(left))
         state = cut("ipm_p", out)
         xs = []
         for gain, group in gains.items():

@@ -51,6 +51,11 @@ CASES = {
     "fuzzypi_paper_all_ipm": (dict(design="fuzzypi", n=8, t=4, divider="fixed",
                                    stages=("ipm_y", "ipm_e", "ipm_m1", "ipm_p", "in", "mfm",
                                            "om", "sum", "out"), tunable="all"), 1200, 15),
+    # placed for 100 MHz on ECP5: the gains' products in 17-bit tiles, the IM's limits folded
+    # into U
+    "fuzzypi_paper_all_p100ecp5": (dict(design="fuzzypi", n=8, t=4, divider="fixed",
+                                        arch="pipeline", fmax=100.0, target="ecp5",
+                                        tunable="all"), 1200, 15),
     # one-shot: the TS-FIM reads the bank in the cycle the controller takes the sample
     "fuzzypi_os": (dict(design="fuzzypi", arch="oneshot", n=8, t=4), 1500, 15),
     "fuzzypi_os_all": (dict(design="fuzzypi", arch="oneshot", n=8, t=4, divider="fixed",
