@@ -221,7 +221,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
     """
 
     def __init__(self, *, plan, channels, arch="oneshot", stages=None, divider="binary32",
-                 rules="all", target=None, reset="all", forwarding=True):
+                 rules="all", target=None, reset="all", forwarding=True, pi_fields=None):
         channels = check_channels(channels)
         if channels < 2:
             raise ValueError("ChannelFuzzyPI needs channels >= 2 (one channel is FuzzyPI)")
@@ -237,14 +237,24 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         # the IM's and the forwarding's data registers (read only beside a valid bit) reset
         # as the IPM's and the TS-FIM's
         self._reset = check_reset(reset)
-        self._gains = ipm_gains(p.ipm for p in plans)
+        # (gain fields, --tunable all: one gain lane, its factor the channel's field)
+        self._gains = ipm_gains(plan.ipm if pi_fields is not None else [p.ipm for p in plans])
+        init = None
+        if pi_fields is not None:
+            if pi_fields.limits:
+                raise ValueError("pi_fields: a channel core's limits are not fields")
+            init = {}
+            for c in range(pi_fields.sets):
+                kp, ki = pi_fields.names(c)
+                init.update({kp: plans[c].ipm.kp_q, ki: plans[c].ipm.ki_q})
         # a retunable TS-FIM (one set of its parameters for every channel) takes its samples
         # after the input register(s) and the IPM (its bank bit is the bank of the edge
         # that accepted the sample, docs/tunable.md)
         self._build_parts(plan, arch=arch, stages=stages, divider=divider, rules=rules,
                           target=target, reset=self._reset, ipm_state="port",
                           gains=self._gains,
-                          input_edges=lambda ipm, ts: 1 + int(_registered_reads(ipm, ts)))
+                          input_edges=lambda ipm, ts: 1 + int(_registered_reads(ipm, ts)),
+                          pi_fields=pi_fields, pi_init=init)
         # a one-shot core's IM; a pipelined one builds its own (_deep_im), also latency 1
         self._im = None if self.registered_reads else IM(
             plan=self._im_plan.im, state="port",
@@ -457,6 +467,19 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
                 # the channel's own gain (per-channel kp, ki): its index, read by the tag
                 sel = getattr(ipm, port)
                 m.d.comb += sel.eq(_table(index, ch1, sel.shape()))
+        if self._pi is not None:
+            # --tunable all: the gain fields (the channel's own, or one pair for all), by the
+            # bank bit of the sample's acceptance (the input registers' edges ago)
+            from .mux import select
+            from .tunable import Params
+
+            ts = self._tsfimm
+            params = Params(ts.regbank, ts.params.select)
+            params.bit = params.sample_bit(m, edges=len(tags) - 1, name="bank_ipm")
+            for port, j in (("kp", 0), ("ki", 1)):
+                fields = [params.get(self._pi.names(c)[j]) for c in range(self._pi.sets)]
+                m.d.comb += getattr(ipm, port).eq(select(ch1, fields) if len(fields) > 1
+                                                  else fields[0])
         m.d.comb += [
             ipm.ysp.eq(ysp1),
             ipm.y.eq(y1),

@@ -56,14 +56,16 @@ class ControllerParts:
     :class:`hdl_gen.channels.ChannelFuzzyPI`, and its properties."""
 
     def _build_parts(self, plan, *, arch, stages, divider, rules, target, reset,
-                     ipm_state="register", gains=None, input_edges=None, pi_fields=None):
+                     ipm_state="register", gains=None, input_edges=None, pi_fields=None,
+                     pi_init=None):
         """Set the plan, the architecture, the IPM (``gains``: a channel core's
         :class:`~hdl_gen.ipm.IPMGains`) and the TS-FIM core; return the IPM's cuts (the IM is
         the caller's). ``input_edges(ipm_latency, tsfim_latency)``: the edges from the top's
         acceptance of a sample to the IPM's (a channel core's input registers; default
         none). ``pi_fields``: the :class:`golden.general.tunable.PIFormats` of a controller
         whose kp, ki, vmin, vmax are fields of its TS-FIM's bank (``--tunable all``; the IM
-        then reads them one edge after the TS-FIM's output)."""
+        then reads them one edge after the TS-FIM's output), ``pi_init`` their power-up values
+        (default: ``plan``'s)."""
         self._plan = plan
         self._pi = pi_fields
         self._arch = _check_arch(arch)
@@ -92,10 +94,12 @@ class ControllerParts:
                                  "bank holds the PI fields")
             from .regmap import Field
 
-            init = {"pi_kp": plan.ipm.kp_q, "pi_ki": plan.ipm.ki_q,
-                    "pi_vmin": plan.im.vmin_q, "pi_vmax": plan.im.vmax_q}
+            init = pi_init or {"pi_kp": plan.ipm.kp_q, "pi_ki": plan.ipm.ki_q,
+                               "pi_vmin": plan.im.vmin_q, "pi_vmax": plan.im.vmax_q}
+            # (the IM reads the limit fields one edge after the TS-FIM's output)
             extra = dict(bank_extra=[Field(name, bits, signed, init[name]) for name, (bits, signed)
-                                     in pi_fields.widths().items()], bank_tail=1)
+                                     in pi_fields.widths().items()],
+                         bank_tail=int(pi_fields.limits))
         self._tsfimm = cls(plan=plan.tsfim, arch=arch, stages=stages, divider=divider,
                            target=target, reset=reset, bank_delay=delay, **extra)
         return ipm_cuts

@@ -669,12 +669,15 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, 
         why = divider_violation(cp.tsfim, divider)
         if why:
             raise ValueError(why)
-    # --tunable all on one controller: its kp, ki, vmin, vmax are fields too (docs/tunable.md)
+    # --tunable all: the controller's kp, ki, vmin, vmax are fields too (a channel core's kp,
+    # ki: one pair per channel or one for all; docs/tunable.md)
     pi_fields = None
-    if tunable == "all" and channels == 1:
+    if tunable == "all":
         from golden.general.tunable import pi_formats
+        from golden.plan import channel_im_plan
 
-        pi_fields = pi_formats(plans[0])
+        pi_fields = pi_formats(plans[0]) if channels == 1 else \
+            pi_formats(plans, channel_im_plan(p.im for p in plans))
     placement = _placement(plans[0].tsfim, plans, rules, target, fmax, divider, pi_fields) \
         if placed else None
     if placement is not None:
@@ -684,7 +687,7 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, 
     if channels > 1:
         from .channels import ChannelFuzzyPI
 
-        top = ChannelFuzzyPI(plan=plans, channels=channels, **kw)
+        top = ChannelFuzzyPI(plan=plans, channels=channels, pi_fields=pi_fields, **kw)
     else:
         top = FuzzyPI(plan=plans[0], pi_fields=pi_fields, **kw)
     system = source.system
@@ -711,7 +714,7 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, 
 
         placement = with_loop(placement, "im_loop", loop)
     _placement_meta(params, extra, placement, plans[0] if channels == 1 else None,
-                    parallel_im=pi_fields is None or top.im.latency == 2)
+                    parallel_im=pi_fields is None or channels > 1 or top.im.latency == 2)
     if loop is not None:
         extra["placement"]["estimated_im_loop_ns"] = round(loop, 3)
     formats = {}

@@ -115,10 +115,11 @@ def attach_bank(plan, members: dict, latency: int, select: str = "bank", delay: 
                 extra=(), tail: int = 0):
     """The register bank of a retunable core of ``plan`` (None, None when ``plan.tunable`` is
     None): ``(bank, params)``, and its AXI4-Lite ports added to the signature ``members``.
-    ``switch_interval`` is the core's ``latency`` plus ``delay`` (the edges from the top's
-    acceptance of a sample to the core's, :meth:`Params.sample_bit`) plus ``tail`` (the
-    edges after the core's output at which the top reads the bank: a Fuzzy-PI's IM), so
-    that ``previous_*`` still hold the parameters of every sample in flight at a switch.
+    ``switch_interval`` is the core's ``latency`` (at least 1) plus ``delay`` (the edges from
+    the top's acceptance of a sample to the core's, :meth:`Params.sample_bit`), or, with
+    ``tail`` (the top reads the bank once more, in the cycle after the core's output: a
+    Fuzzy-PI's IM), ``delay + latency + 1``, so that ``previous_*`` still hold the
+    parameters of every sample in flight at a switch.
     ``extra``: fields of the top's after the core's own (:class:`hdl_gen.regmap.Field`)."""
     if plan.tunable is None:
         return None, None
@@ -126,9 +127,11 @@ def attach_bank(plan, members: dict, latency: int, select: str = "bank", delay: 
 
     from .regbank import AXIL_PORTS, RegisterBank
 
-    # (a core of latency 0, a one-shot Fuzzy-PI's TS-FIM, reads them as it takes the sample)
+    # the core reads the bank from ``delay`` to ``delay + latency - 1`` edges after the top's
+    # acceptance (a core of latency 0, a one-shot Fuzzy-PI's TS-FIM, as it takes the sample:
+    # at ``delay``), the top's IM at ``delay + latency``
     bank = RegisterBank(consequent_fields(plan) + list(extra),
-                        switch_interval=max(1, latency + delay + tail))
+                        switch_interval=delay + (latency + 1 if tail else max(latency, 1)))
     for pname, direction, _ in AXIL_PORTS:
         shape = bank.signature.members[pname].shape
         members[pname] = In(shape) if direction == "in" else Out(shape)

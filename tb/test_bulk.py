@@ -274,7 +274,8 @@ def test_tunable_all_untouched_equals_none(extra):
      "pipeline", "--fmax", "100", "--target", "ecp5", "--divider", "fixed"],
     ["--tunable", "all", "--spec", str(REPO_ROOT / "specs/pi_channels.toml"), "--arch",
      "pipeline"],
-    ["--tunable", "consequents", "--design", "fuzzypi3", "--n", "12", "--t", "8", "--arch",
+    # the three joints: their own kp, ki fields (the gains multiplied, not shift-add)
+    ["--tunable", "all", "--design", "fuzzypi3", "--n", "12", "--t", "8", "--arch",
      "oneshot"],
 ])
 def test_tunable_fuzzypi_untouched_equals_none(extra):

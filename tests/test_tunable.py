@@ -661,6 +661,60 @@ def test_fuzzypi_all_has_pi_fields(tmp_path):
     assert not any(f["name"].startswith("pi_") for f in tc.meta["tunable"]["fields"])
 
 
+def test_channel_core_all_has_gain_fields():
+    """``--tunable all`` on a channel core: a kp, ki field pair per channel when the spec has
+    [[fuzzypi.channels]] entries (one pair for all without), no limit fields; a B with other
+    limits, entries that do not match the core's sets, or more than 16 channels with entries
+    are refused in one line."""
+    import dataclasses
+
+    from golden.general.convert import load_controller
+    from golden.general.plan import make_channel_plans
+    from golden.general.tunable import PI_MAX_SETS, PIFormats, pi_formats, pi_values
+    from golden.plan import channel_im_plan
+    from hdl_gen.generate import build
+    from hdl_gen.tunable import image_for
+
+    spec = str(REPO_ROOT / "specs/pi_channels.toml")
+    gen = build("fuzzypi", spec=spec, arch="pipeline", tunable="all")
+    meta = gen.meta
+    system = load_controller(spec).system
+    plans = make_channel_plans(system)
+    names = [f["name"] for f in meta["tunable"]["fields"]]
+    assert names[-8:] == [f"pi_c{c}_{g}" for c in range(4) for g in ("kp", "ki")]
+    assert not any(n in names for n in ("pi_vmin", "pi_vmax"))
+    init = {f["name"]: f["init"] for f in meta["tunable"]["fields"]}
+    assert [init[f"pi_c{c}_kp"] for c in range(4)] == [p.ipm.kp_q for p in plans]
+    pf = PIFormats.from_dict(meta["tunable"]["pi"])
+    assert pf.sets == 4 and not pf.limits
+    # B: channel 2's kp doubled; the image writes it, the others as they were
+    entries = list(system.fuzzypi["channels"])
+    entries[2] = dict(entries[2], kp=6.0)
+    b = dataclasses.replace(system, fuzzypi=dict(system.fuzzypi, channels=tuple(entries)))
+    vals = pi_values(pf, b)
+    assert vals["pi_c2_kp"] == 2 * init["pi_c2_kp"] and vals["pi_c0_kp"] == init["pi_c0_kp"]
+    words = {w["addr"]: w["data"] for w in image_for(meta, b)["writes"]}
+    addr = {r["field"]: r["addr"] for r in meta["regmap"]["registers"]}
+    assert words[addr["pi_c2_kp"]] == vals["pi_c2_kp"]
+    entries[1] = dict(entries[1], vmax=0.25)
+    other = dataclasses.replace(system, fuzzypi=dict(system.fuzzypi, channels=tuple(entries)))
+    with pytest.raises(ValueError, match="a channel core's limits are not fields"):
+        image_for(meta, other)
+    flat = dataclasses.replace(system, fuzzypi={k: v for k, v in system.fuzzypi.items()
+                                                if k != "channels"})
+    with pytest.raises(ValueError, match="give this controller 4 \\[\\[fuzzypi.channels\\]\\] entries"):
+        image_for(meta, flat)
+    # one pair for all channels without entries
+    shared = build("fuzzypi", n=8, t=4, channels=5, arch="oneshot", tunable="all")
+    assert [f["name"] for f in shared.meta["tunable"]["fields"]][-2:] == ["pi_kp", "pi_ki"]
+    # more than PI_MAX_SETS channels with entries
+    many = dataclasses.replace(system, fuzzypi=dict(system.fuzzypi,
+                                                    channels=({},) * (PI_MAX_SETS + 1)))
+    mplans = make_channel_plans(many)
+    with pytest.raises(ValueError, match=f"at most {PI_MAX_SETS} channels, not 17"):
+        pi_formats(mplans, channel_im_plan(p.im for p in mplans))
+
+
 def test_axis_top_passes_the_bus_through(tmp_path):
     """``--interface axis --tunable consequents``: the AXI4-Lite ports beside the AXI4-Stream
     ones (not packed into tdata), the register map in the sidecar, and the generated

@@ -33,7 +33,8 @@ from .scaling import Scale, output_scales
 
 __all__ = ["TUNABLE", "BUILT", "SIDE_POINTS", "mf_used", "mf_field", "TunableFormats", "tunable_formats", "tunable_plan", "structure",
            "structure_violation", "field_names", "core_formats", "core_plan", "PI_FIELDS",
-           "PIFormats", "pi_formats", "pi_core_im", "pi_values", "pi_controller"]
+           "PIFormats", "PI_MAX_SETS", "pi_formats", "pi_core_im", "pi_values",
+           "pi_controller"]
 
 #: The values of ``--tunable``.
 TUNABLE = ("none", "consequents", "all")
@@ -357,6 +358,12 @@ class PIFormats:
 
     ``y_bits`` is M, the width of ``ysp`` and ``y`` (ymax sets it: the structure, not a
     field).
+
+    A channel core (``--channels C``, ``fuzzypi3``): ``sets`` field sets, one shared
+    (``pi_kp``, ``pi_ki``) or one per channel (``pi_c<c>_kp``, ``pi_c<c>_ki``, when the spec
+    gives ``[[fuzzypi.channels]]`` entries), and no limit fields (``limits`` None: its deep IM
+    keeps R_prev relative to the limits); ``fixed_limits`` then holds each channel's
+    (vmin_q, vmax_q), which a loaded controller must keep.
     """
 
     n: int
@@ -365,6 +372,18 @@ class PIFormats:
     r_bits: int
     r_frac: int
     y_bits: int
+    sets: int = 1
+    fixed_limits: tuple | None = None
+
+    @property
+    def limits(self) -> bool:
+        """Whether vmin, vmax are fields."""
+        return self.fixed_limits is None
+
+    def names(self, c: int) -> tuple:
+        """``(kp field, ki field)`` of channel ``c``."""
+        pre = "pi" if self.sets == 1 else f"pi_c{c}"
+        return f"{pre}_kp", f"{pre}_ki"
 
     @property
     def gain_max(self) -> int:
@@ -377,32 +396,66 @@ class PIFormats:
 
     def widths(self) -> dict:
         """``{field: (bits, signed)}``, in map order."""
-        return {"pi_kp": (self.gain_bits, False), "pi_ki": (self.gain_bits, False),
-                "pi_vmin": (self.r_bits, True), "pi_vmax": (self.r_bits, True)}
+        out = {}
+        for c in range(self.sets):
+            out.update({name: (self.gain_bits, False) for name in self.names(c)})
+        if self.limits:
+            out.update({"pi_vmin": (self.r_bits, True), "pi_vmax": (self.r_bits, True)})
+        return out
 
     def to_dict(self) -> dict:
         return {"n": self.n, "gain_bits": self.gain_bits, "shifts": list(self.shifts),
-                "r_bits": self.r_bits, "r_frac": self.r_frac, "y_bits": self.y_bits}
+                "r_bits": self.r_bits, "r_frac": self.r_frac, "y_bits": self.y_bits} | (
+                    {} if self.sets == 1 and self.limits else
+                    {"sets": self.sets, "fixed_limits": None if self.limits
+                     else [list(v) for v in self.fixed_limits]})
 
     @classmethod
     def from_dict(cls, d: dict) -> "PIFormats":
         try:
+            fixed = d.get("fixed_limits")
             return cls(n=int(d["n"]), gain_bits=int(d["gain_bits"]),
                        shifts=tuple(int(v) for v in d["shifts"]), r_bits=int(d["r_bits"]),
-                       r_frac=int(d["r_frac"]), y_bits=int(d["y_bits"]))
+                       r_frac=int(d["r_frac"]), y_bits=int(d["y_bits"]),
+                       sets=int(d.get("sets", 1)),
+                       fixed_limits=None if fixed is None
+                       else tuple((int(a), int(b)) for a, b in fixed))
         except (KeyError, TypeError, ValueError) as exc:
             raise ValueError(f"tunable.pi: not the generator's formats ({exc})") from None
 
 
-def pi_formats(cplan) -> PIFormats:
+#: Most channels of a core with one gain field set per channel.
+PI_MAX_SETS = 16
+
+
+def pi_formats(cplan, channel_im=None) -> PIFormats:
     """The :class:`PIFormats` of a retunable core generated from the Fuzzy-PI ``cplan``
-    (:class:`golden.plan.GeneralControllerPlan`)."""
-    ipm, im, n = cplan.ipm, cplan.im, cplan.n
-    big = max(Fraction(ipm.kp_q, 1 << n), Fraction(ipm.ki_q, 1 << n))
+    (:class:`golden.plan.GeneralControllerPlan`), or from the plans of a channel core's
+    channels (a sequence, channel 0 first, with ``channel_im`` its
+    :class:`golden.plan.ChannelIMPlan`): one gain set per channel when their
+    ``[fuzzypi]`` has ``[[fuzzypi.channels]]`` entries (at most :data:`PI_MAX_SETS`; more is
+    a one-line ValueError), else one shared; no limit fields."""
+    plans = (cplan,) if not isinstance(cplan, (tuple, list)) else tuple(cplan)
+    first = plans[0]
+    n = first.n
+    big = max(max(Fraction(p.ipm.kp_q, 1 << n), Fraction(p.ipm.ki_q, 1 << n)) for p in plans)
     e = max(1, _log2_ceil(big) + 1) if big else 1
-    exps = tuple(ip.scale.exponent for ip in cplan.tsfim.inputs)
+    exps = tuple(ip.scale.exponent for ip in first.tsfim.inputs)
+    im = first.im if channel_im is None else channel_im.im
+    sets, fixed = 1, None
+    if len(plans) > 1:
+        from .spec_toml import pi_channels
+
+        if pi_channels(first.system.fuzzypi) is not None:
+            sets = len(plans)
+            if sets > PI_MAX_SETS:
+                raise ValueError(f"--tunable all with [[fuzzypi.channels]] entries: one kp, ki "
+                                 f"field pair per channel, at most {PI_MAX_SETS} channels, "
+                                 f"not {sets} (give the channels one set: no entries)")
+        fixed = tuple(zip(channel_im.vmin_q, channel_im.vmax_q))
     return PIFormats(n=n, gain_bits=n + e, shifts=tuple(n + x for x in exps),
-                     r_bits=im.r.width, r_frac=im.r.frac_bits, y_bits=ipm.y.width)
+                     r_bits=im.r.width, r_frac=im.r.frac_bits, y_bits=first.ipm.y.width,
+                     sets=sets, fixed_limits=fixed)
 
 
 def pi_core_im(im):
@@ -417,35 +470,58 @@ def pi_core_im(im):
 
 
 def pi_values(pf: PIFormats, system) -> dict:
-    """``{pi_kp, pi_ki, pi_vmin, pi_vmax}``: the fields that load the ``[fuzzypi]`` constants
-    of ``system`` (controller B) into a core of the formats ``pf``, quantised as the plan
-    quantises them (:func:`golden.plan.ipm_plan`, :func:`golden.plan.im_plan`). A value the
-    fields cannot hold, vmin > vmax, or a ymax wider than the core's ports is a one-line
+    """``{field: value}``: the PI fields (:meth:`PIFormats.widths`) that load the ``[fuzzypi]``
+    constants of ``system`` (controller B) into a core of the formats ``pf``, quantised as the
+    plan quantises them (:func:`golden.plan.ipm_plan`, :func:`golden.plan.im_plan`); a channel
+    core's per-channel gains from B's ``[[fuzzypi.channels]]`` entries. A value the fields
+    cannot hold, vmin > vmax, a ymax wider than the core's ports, entries that do not match
+    the core's field sets, or (a channel core) limits other than the core's is a one-line
     ValueError."""
-    from ..plan import Q, quantise_coefficient
+    from ..plan import Q, ipm_plan, quantise_coefficient
+    from .spec_toml import pi_channels
 
     pi = getattr(system, "fuzzypi", None)
     if not pi:
         raise ValueError("this controller has no [fuzzypi] table (kp, ki, ymax, vmin, vmax): "
                          "a Fuzzy-PI core's fields need one")
     n = pf.n
-    from ..plan import ipm_plan
-
-    m = ipm_plan(n=n, kp=0.0, ki=0.0, ymax=pi["ymax"]).y.width
+    per = pi_channels(pi)
+    if pf.sets > 1:
+        if per is None or len(per) != pf.sets:
+            raise ValueError(f"the core has a kp, ki field pair per channel ({pf.sets}): give "
+                             f"this controller {pf.sets} [[fuzzypi.channels]] entries")
+        tables = per
+    else:
+        if per is not None:
+            raise ValueError("the core has one kp, ki for all channels: give this controller "
+                             "no [[fuzzypi.channels]] entries")
+        tables = (pi,)
+    m = max(ipm_plan(n=n, kp=0.0, ki=0.0, ymax=t["ymax"]).y.width for t in tables)
     if m > pf.y_bits:
-        raise ValueError(f"ymax {pi['ymax']:g} needs y ports of {m} bits; the core's are "
+        ymax = max(t["ymax"] for t in tables)
+        raise ValueError(f"ymax {ymax:g} needs y ports of {m} bits; the core's are "
                          f"{pf.y_bits} (ymax sets the ports' width, part of the structure)")
     out = {}
-    for key in ("kp", "ki"):
-        q = quantise_coefficient(pi[key], n, Q(40, n, False))
-        if not 0 <= q <= pf.gain_max:
-            raise ValueError(f"{key} = {pi[key]:g}: the core's pi_{key} field holds "
-                             f"0 .. {pf.gain_max / (1 << n):.12g} ({pf.gain_bits} bits at "
-                             f"2^-{n})")
-        out[f"pi_{key}"] = q
+    for c, t in enumerate(tables):
+        for key, name in zip(("kp", "ki"), pf.names(c)):
+            q = quantise_coefficient(t[key], n, Q(40, n, False))
+            if not 0 <= q <= pf.gain_max:
+                raise ValueError(f"{key} = {t[key]:g}: the core's {name} field holds "
+                                 f"0 .. {pf.gain_max / (1 << n):.12g} ({pf.gain_bits} bits "
+                                 f"at 2^-{n})")
+            out[name] = q
+    limits = [tuple(quantise_coefficient(t[key], pf.r_frac, Q(40, pf.r_frac, True))
+                    for key in ("vmin", "vmax")) for t in tables]
+    if not pf.limits:
+        # a channel core keeps its limits: B must have the core's
+        mine = limits * len(pf.fixed_limits) if len(limits) == 1 else limits
+        if list(map(tuple, mine)) != list(pf.fixed_limits):
+            raise ValueError("vmin, vmax: a channel core's limits are not fields (its deep IM "
+                             "keeps R_prev relative to them); give this controller the core's "
+                             "limits")
+        return out
     lo, hi = pf.r_range
-    for key in ("vmin", "vmax"):
-        q = quantise_coefficient(pi[key], pf.r_frac, Q(40, pf.r_frac, True))
+    for key, q in zip(("vmin", "vmax"), limits[0]):
         if not lo <= q <= hi:
             raise ValueError(f"{key} = {pi[key]:g}: the core's pi_{key} field holds "
                              f"[{lo / (1 << pf.r_frac):.12g}, {hi / (1 << pf.r_frac):.12g}] "
@@ -456,18 +532,20 @@ def pi_values(pf: PIFormats, system) -> dict:
     return out
 
 
-def pi_controller(core, values: dict):
+def pi_controller(core, values: dict, pf: PIFormats | None = None, channel: int = 0):
     """The Fuzzy-PI plan ``core`` (:class:`golden.plan.GeneralControllerPlan` in the core's
-    formats) with the PI fields ``values`` (:func:`pi_values`): what the core computes once
-    loaded with them (the golden model reads kp_q, ki_q through the gains and vmin_q,
-    vmax_q)."""
+    formats) with the PI fields ``values`` (:func:`pi_values`; ``pf`` the core's formats and
+    ``channel`` the channel of a core with one gain set per channel): what the core computes
+    once loaded with them (the golden model reads kp_q, ki_q through the gains and vmin_q,
+    vmax_q; a channel core's limits stay ``core``'s)."""
     from ..plan import Q, SatConstProduct, gain_constant
 
     ipm = core.ipm
     n = core.n
+    names = dict(zip(("kp", "ki"), pf.names(channel) if pf else ("pi_kp", "pi_ki")))
     gains = {}
     for key, old in (("kp", ipm.x0_gain), ("ki", ipm.x1_gain)):
-        q = values[f"pi_{key}"]
+        q = values[names[key]]
         shift = n + _exponent(core, 0 if key == "kp" else 1)
         k, s = gain_constant(q, shift)
         gains[key] = (q, SatConstProduct(k=k, shift=s, v_min=old.v_min, v_max=old.v_max,
@@ -476,6 +554,8 @@ def pi_controller(core, values: dict):
                               kp=Q.for_range(0, gains["kp"][0], n, signed=False),
                               ki=Q.for_range(0, gains["ki"][0], n, signed=False),
                               x0_gain=gains["kp"][1], x1_gain=gains["ki"][1])
+    if "pi_vmin" not in values:
+        return dataclasses.replace(core, ipm=ipm)
     im = dataclasses.replace(core.im, vmin_q=values["pi_vmin"], vmax_q=values["pi_vmax"])
     return dataclasses.replace(core, ipm=ipm, im=im)
 

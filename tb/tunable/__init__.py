@@ -69,13 +69,15 @@ def _increasing(distinct, rng, lim) -> dict:
     return new
 
 
-def variant(system, seed: int, mfs: bool = False, ordered: bool = False):
+def variant(system, seed: int, mfs: bool = False, ordered: bool = False,
+            limits: bool = True):
     """A controller of ``system``'s structure (its ports' scales too): in the output's units
     per input unit (docs/numerics.md §4) every coefficient drawn in [-0.4, 0.4] and every
     constant in [-0.5, 0.5], on a 2^-6 grid; every weight in (0, 1] on a 2^-8 grid; with
     ``mfs`` (for ``--tunable all``) the breakpoints moved too (:func:`moved_mfs`, ``ordered``
-    its order-keeping map, for the active-rule core), and a Fuzzy-PI's kp, ki, vmin, vmax
-    (without ``[[fuzzypi.channels]]``) scaled."""
+    its order-keeping map, for the active-rule core), and a Fuzzy-PI's kp, ki (each
+    ``[[fuzzypi.channels]]`` entry's) and, with ``limits`` (a one-channel core), vmin, vmax
+    scaled."""
     from golden.general.scaling import input_scale, output_scales
 
     rng = np.random.default_rng(seed)
@@ -99,13 +101,25 @@ def variant(system, seed: int, mfs: bool = False, ordered: bool = False):
                                          weight=float(rng.integers(1, 257)) / 256))
     if mfs:
         pi = system.fuzzypi
-        if pi and "channels" not in pi:
-            # a Fuzzy-PI's own kp, ki, vmin, vmax (fields of a one-channel --tunable all core):
-            # the gains scaled by 1/2 .. 3/2, each limit by 1/2 .. 1 (the fields hold twice)
-            f = rng.uniform(0.5, 1.5, size=2)
-            g = rng.uniform(0.5, 1.0, size=2)
-            pi = dict(pi, kp=pi["kp"] * f[0], ki=pi["ki"] * f[1], vmin=pi["vmin"] * g[0],
-                      vmax=pi["vmax"] * g[1])
+        if pi:
+            # a Fuzzy-PI's own kp, ki, vmin, vmax (fields of a --tunable all core): the gains
+            # scaled by 1/2 .. 3/2 (per channel entry too), each limit by 1/2 .. 1 (the fields
+            # hold twice); a channel core keeps its limits
+            from golden.general.spec_toml import pi_channels
+
+            # (a draw of its own: the MFs' below stay those of the seed)
+            pr = np.random.default_rng(seed + 7919)
+            f = pr.uniform(0.5, 1.5, size=2)
+            g = pr.uniform(0.5, 1.0, size=2)
+            pi = dict(pi, kp=pi["kp"] * f[0], ki=pi["ki"] * f[1])
+            if limits and "channels" not in pi:
+                pi.update(vmin=pi["vmin"] * g[0], vmax=pi["vmax"] * g[1])
+            if "channels" in pi:
+                entries = []
+                for own, full in zip(pi["channels"], pi_channels(system.fuzzypi)):
+                    h = pr.uniform(0.5, 1.5, size=2)
+                    entries.append(dict(own, kp=full["kp"] * h[0], ki=full["ki"] * h[1]))
+                pi["channels"] = tuple(entries)
         return dataclasses.replace(system, rules=tuple(rules), fuzzypi=pi,
                                    inputs=moved_mfs(system, rng, ordered))
     return dataclasses.replace(system, rules=tuple(rules))
@@ -221,21 +235,23 @@ def controller_outputs(case: dict, taken_before: int) -> list:
         tsfim = core_plan(meta, system)
         pi = meta["tunable"].get("pi")
         if pi is not None:
-            # kp, ki, vmin, vmax are fields too: B's, in the core's formats
+            # kp, ki (vmin, vmax) are fields too: B's, in the core's formats
             from golden.general.tunable import PIFormats, pi_controller, pi_core_im, pi_values
 
-            base = dataclasses.replace(core, tsfim=tsfim, im=pi_core_im(core.im))
-            plan = pi_controller(base, pi_values(PIFormats.from_dict(pi), system))
-            r = fuzzypi.run(plan, x[lo:hi, 0], x[lo:hi, 1], state=state, divider=divider)["r"]
-            out.extend([int(v)] for v in r)
-            continue
+            pf = PIFormats.from_dict(pi)
+            values = pi_values(pf, system)
         if channels > 1:
             plans = [dataclasses.replace(p, tsfim=tsfim) for p in core]
+            if pi is not None:
+                plans = [pi_controller(p, values, pf, c if pf.sets > 1 else 0)
+                         for c, p in enumerate(plans)]
             got = fuzzypi.channel_stream(plans, x[lo:hi].tolist(), channels=channels,
                                          state=state, divider=divider)
             out.extend([int(c), int(r)] for c, r in got)
         else:
             plan = dataclasses.replace(core, tsfim=tsfim)
+            if pi is not None:
+                plan = pi_controller(dataclasses.replace(plan, im=pi_core_im(core.im)), values)
             r = fuzzypi.run(plan, x[lo:hi, 0], x[lo:hi, 1], state=state, divider=divider)["r"]
             out.extend([int(v)] for v in r)
     return out

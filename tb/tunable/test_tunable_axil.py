@@ -102,7 +102,8 @@ def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None
         monkeypatch.setattr(tunable.Params, "__init__", forced)
     gen = hdl_build(design, tunable=kind, name=name, **kw)
     system_a = load_controller(kw.get("spec"), n=kw.get("n"), t=kw.get("t")).system
-    system_b = variant(system_a, 11, mfs=kind == "all", ordered=kw.get("rules") == "active")
+    system_b = variant(system_a, 11, mfs=kind == "all", ordered=kw.get("rules") == "active",
+                       limits=int(gen.meta.get("channels", 1)) == 1)
     build_dir = SIM_BUILD / f"tunable_{name}_icarus"
     handle = build(Design(gen.name, gen.simulation_verilog, gen.meta), sim="icarus",
                    build_dir=build_dir)
