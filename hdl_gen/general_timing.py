@@ -351,7 +351,10 @@ def _mf_lane(view, i, j, params=None) -> _Lane:
     lane = _Lane(name)
     M = view.m
     if mf.kind == "table":
-        _table_steps(lane, view, mf.table, name)
+        if view.tunable is not None and view.tunable.m is not None:
+            _tun_table_steps(lane, view, mf.table, name, params, i, j)
+        else:
+            _table_steps(lane, view, mf.table, name)
         return lane
     if view.tunable is not None and view.tunable.m is not None:
         from .tunable import mf_fields
@@ -431,6 +434,56 @@ def _table_steps(lane, view, plan, name):
     lane.step((("ram",),), lambda m, state: dict(state))
     if sh == 0:
         return
+    _interp_steps(lane, name, sh, sw, dw)
+
+
+def _tun_table_steps(lane, view, plan, name, params, i, j):
+    """Steps of a smooth MF of a ``--tunable all`` core: its samples S_0 .. S_(2^b) are fields
+    (:func:`hdl_gen.tunable.sample_fields`) read from the register bank. S_i and S_(i+1) by
+    two multiplexers indexed by i (each sample its own bank's, :class:`hdl_gen.tunable.Params`),
+    then D = S_(i+1) − S_i (signed M + 2 bits: any samples), then the interpolation of
+    :func:`_table_steps` (the shift-add tree of D·r, rhu, S_i + step)."""
+    from .tunable import sample_fields
+
+    n, b, sh = view.n, plan.b, plan.shift
+    sw = plan.m + 1
+    names = sample_fields(view, i, j)
+
+    def pick(m, state):
+        x = state["x"]
+        u = Signal(unsigned(n + 1), name=f"{name}_u")
+        m.d.comb += u.eq(Cat(x[:n], ~x[n]))
+        fields = [params.get(f) for f in names]
+        s_i = Signal(unsigned(sw), name=f"{name}_s")
+        # S_i: the sample the top b bits of u select
+        m.d.comb += s_i.eq(select(u[sh:], fields[:-1]))
+        if sh == 0:
+            return {"mu": s_i}
+        s_next = Signal(unsigned(sw), name=f"{name}_s1")
+        r = Signal(unsigned(sh), name=f"{name}_r")
+        m.d.comb += [s_next.eq(select(u[sh:], fields[1:])), r.eq(u[:sh])]
+        return {"s": s_i, "s1": s_next, "r": r}
+
+    # b levels of 2:1 multiplexers on the fields, and the bank's choice in front of them
+    lane.step((("lut", b + 1),), pick)
+    if sh == 0:
+        return
+    dw = sw + 1
+
+    def diff(m, state):
+        d_i = Signal(signed(dw), name=f"{name}_d")
+        # D_i = S_(i+1) − S_i: exact for any two samples of M + 1 bits
+        m.d.comb += d_i.eq(state["s1"] - state["s"])
+        return {"s": state["s"], "d": d_i, "r": state["r"]}
+
+    lane.step((("add", dw),), diff)
+    _interp_steps(lane, name, sh, sw, dw)
+
+
+def _interp_steps(lane, name, sh, sw, dw):
+    """The interpolation of a table MF from state ``{"s", "d", "r"}`` (S_i of ``sw`` bits,
+    D_i signed ``dw`` bits, r of ``sh`` bits): the shift-add tree of D_i·r, rhu(·, sh),
+    μ = S_i + step."""
     dlo, dhi = -(1 << (dw - 1)), (1 << (dw - 1)) - 1
     terms = [_Term(min(0, dlo << k), max(0, dhi << k), tz=k) for k in range(sh)]
     levels = _tree_levels(terms)

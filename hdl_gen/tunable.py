@@ -40,6 +40,10 @@ def consequent_fields(plan) -> list:
         elif kind == "k":
             ii, j, e = i
             out.append(Field(name, fm.k_width, False, plan.inputs[ii].mfs[j].sides[e].k))
+        elif kind == "s":
+            ii, j, q = i
+            out.append(Field(name, fm.sample_width, False,
+                             plan.inputs[ii].mfs[j].table.samples[q]))
         elif kind == "w":
             out.append(Field(name, fm.weight_width, False, plan.rules[r].weight_q))
         elif kind == "a":
@@ -59,6 +63,12 @@ def mf_fields(view, i, j, side) -> tuple:
     sp = mf.ramps[side]
     return (f"i{i}_m{j}_p{lo}", f"i{i}_m{j}_p{hi}",
             None if sp.lo == sp.hi else f"i{i}_m{j}_k_{sp.direction}")
+
+
+def sample_fields(view, i, j) -> tuple:
+    """The field names S_0 .. S_(2^b) of the table of smooth MF j of input i (a
+    ``--tunable all`` core): golden.general.tunable.field_names's ``i<i>_m<j>_s<q>``."""
+    return tuple(f"i{i}_m{j}_s{q}" for q in range(view.mfs[i][j].table.size))
 
 
 def weight_field(view, r) -> str:

@@ -87,6 +87,11 @@ class TunableFormats:
         return self.k_max.bit_length()
 
     @property
+    def sample_width(self) -> int:
+        """Bits of a smooth MF's sample field (unsigned, [u(M+1).M], values in [0, 2^M])."""
+        return self.m + 1
+
+    @property
     def coef_width(self) -> int:
         """Bits of a coefficient field (signed)."""
         return 1 + self.coef_int + self.cf
@@ -156,12 +161,7 @@ def tunable_formats(system, kind: str = "consequents") -> TunableFormats:
     n = system.n
     m = g = None
     if kind == "all":
-        for inp in system.inputs:
-            for mf in inp.mfs:
-                if not mf.piecewise:
-                    raise ValueError(f"--tunable all: input {inp.name!r}, MF {mf.name!r} is "
-                                     f"{mf.kind}, a smooth MF (a table): its table is not "
-                                     f"tunable yet; piecewise MFs (rt, lt, tri, trap) are")
+        # smooth MFs too: their tables' samples are fields (the kinds and each table's b stay)
         t, f = system.t, max(n, system.t)
         m = n + MU_GUARD_BITS
         # the widest ramp: w = hi - lo < 2^(2T+1) (golden.plan._ramp's g for bitlen(w) = 2T+1)
@@ -202,7 +202,10 @@ def structure(plan) -> dict:
     for ip, inp in zip(plan.inputs, plan.system.inputs):
         mfs = []
         for mf, smf in zip(ip.mfs, inp.mfs):
-            if mf.table is not None:
+            if mf.table is not None and plan.tunable is not None and plan.tunable.kind == "all":
+                # the samples are fields; the kind and the table's size 2^b + 1 stay
+                mfs.append([mf.kind, ["table", mf.table.b]])
+            elif mf.table is not None:
                 mfs.append([mf.kind, [float(p) for p in smf.params]])
             elif plan.tunable is not None and plan.tunable.kind == "all":
                 # the breakpoints are fields; the kind and its vertical edges stay
@@ -235,6 +238,13 @@ def structure_violation(core: dict, plan) -> str | None:
             return f"input {i} has {len(b['mfs'])} MF(s); the core's has {len(a['mfs'])}"
         for j, (ma, mb) in enumerate(zip(a["mfs"], b["mfs"])):
             if list(ma) != list(mb):
+                if (ma[1] and ma[1][0] == "table") or (mb[1] and mb[1][0] == "table"):
+                    what = (f"a {mb[0]} of b = {mb[1][1]} (a table of 2^b + 1 samples)"
+                            if mb[1] and mb[1][0] == "table" else f"a {mb[0]}")
+                    core = (f"a {ma[0]} of b = {ma[1][1]}" if ma[1] and ma[1][0] == "table"
+                            else f"a {ma[0]}")
+                    return (f"input {i}, MF {j}: {what} differs from the core's {core} "
+                            f"(--tunable all keeps the smooth MFs' kinds and table sizes b)")
                 if mb[1] and isinstance(mb[1][0], str):
                     return (f"input {i}, MF {j}: a {mb[0]} with sides {mb[1]} (ramp or "
                             f"vertical step) differs from the core's {ma[0]} with {ma[1]} "
@@ -259,7 +269,9 @@ def field_names(plan) -> list:
     """``[(name, kind, rule, output, input), ...]`` of the fields of a retunable core, in map
     order: per rule its weight ``r<r>_w``, then per output it drives its coefficients
     ``r<r>_a<i>`` and constant ``r<r>_c`` (``r<r>_o<o>_a<i>``, ``r<r>_o<o>_c`` with several
-    outputs); ``kind`` ``w``, ``a`` or ``c``."""
+    outputs); ``kind`` ``w``, ``a`` or ``c``. With ``--tunable all`` the MFs' fields come
+    first, per MF some rule reads in input then MF order: a piecewise MF's points ``p`` and
+    slopes ``k``, a smooth MF's samples ``s``."""
     several = len(plan.outputs) > 1
     out = []
     if plan.tunable is not None and plan.tunable.kind == "all":
@@ -268,6 +280,12 @@ def field_names(plan) -> list:
         # (i, j, side))
         for i, j in mf_used(plan):
             mf = plan.inputs[i].mfs[j]
+            if mf.table is not None:
+                # a smooth MF: its table's samples S_q i<i>_m<j>_s<q>, q = 0 .. 2^b (kind "s",
+                # ``input`` (i, j, q))
+                out += [(f"i{i}_m{j}_s{q}", "s", None, None, (i, j, q))
+                        for q in range(mf.table.size)]
+                continue
             out += [(f"i{i}_m{j}_p{q}", "p", None, None, (i, j, q))
                     for q in range(len(mf.points))]
             out += [(f"i{i}_m{j}_k_{s.direction}", "k", None, None, (i, j, e))
