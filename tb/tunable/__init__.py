@@ -14,7 +14,64 @@ import json
 
 import numpy as np
 
-__all__ = ["variant", "image", "make_case", "controller_outputs"]
+__all__ = ["variant", "image", "make_case", "controller_outputs", "smooth_system"]
+
+#: Per smooth kind, the indices of its location parameters (moved by one shift) and of its
+#: width parameters (scaled by one factor), MATLAB's orders (golden.general.smooth)
+_SMOOTH_MOVES = {"gauss": ((1,), (0,)), "gauss2": ((1, 3), (0, 2)), "gbell": ((2,), (0,)),
+                 "sig": ((1,), (0,)), "dsig": ((1, 3), (0, 2)), "psig": ((1, 3), (0, 2)),
+                 "z": ((0, 1), ()), "s": ((0, 1), ()), "pi": ((0, 1, 2, 3), ())}
+
+
+def smooth_system(active: bool = False):
+    """A two-input system with smooth MFs (tables) beside piecewise ones, the full 3 × 3
+    grid of linear rules (min, wtaver), N = 8, T = 4: the smooth case of ``--tunable all``.
+    ``active``: z, pi, s and z, tri, s MFs, at most two adjacent ones non-zero at every raw
+    input (the active-rule precondition holds); else gauss, gbell, sig and z, tri, psig."""
+    from golden.general.system import MF, FuzzySystem, Input, Output, Rule
+
+    if active:
+        x = Input("x", -1.0, 1.0, (MF("n", "z", (-0.6, -0.1)), MF("m", "pi", (-0.6, -0.1, 0.1, 0.6)),
+                                   MF("p", "s", (0.1, 0.6))))
+        y = Input("y", 0.0, 4.0, (MF("lo", "z", (0.5, 1.75)), MF("mid", "tri", (1.0, 2.0, 3.0)),
+                                  MF("hi", "s", (2.25, 3.5))))
+    else:
+        x = Input("x", -1.0, 1.0, (MF("n", "gauss", (0.3, -0.5)), MF("m", "gbell", (0.3, 2.0, 0.1)),
+                                   MF("p", "sig", (9.0, 0.5))))
+        y = Input("y", 0.0, 4.0, (MF("lo", "z", (0.5, 2.0)), MF("mid", "tri", (1.0, 2.0, 3.0)),
+                                  MF("hi", "psig", (4.0, 2.5, -6.0, 3.8))))
+    rules = tuple(Rule((i, j), ((0.25 * (i - 1), 0.125 * (j - 1), 0.25 * (i + j) - 0.5),))
+                  for i in range(3) for j in range(3))
+    return FuzzySystem(n=8, t=4, inputs=(x, y), outputs=(Output("u", -1.0, 1.0),), rules=rules,
+                       name="smooth_2in" + ("_active" if active else ""))
+
+
+def _moved_smooth(system, inp, mf, rng, shift=None):
+    """``mf`` (a smooth MF of ``inp``) moved: its location parameters by one shift of up to
+    4 % of the input's range (``shift``: that fraction, given), its widths scaled by one
+    factor in [0.85, 1.15] (not with a given shift), so that its table keeps the core's size
+    b (the structure; tried with smaller moves, else the MF unchanged)."""
+    from golden.general.scaling import input_scale
+    from golden.general.smooth import table_plan
+    from golden.plan import MU_GUARD_BITS
+
+    sc = input_scale(inp, system.n)
+    m = system.n + MU_GUARD_BITS
+    b = table_plan(mf, sc, n=system.n, m=m).b
+    locs, widths = _SMOOTH_MOVES[mf.kind]
+    frac = float(rng.uniform(-0.04, 0.04)) if shift is None else shift
+    factor = 1.0 if shift is not None else float(rng.uniform(0.85, 1.15))
+    for _ in range(8):
+        p = list(mf.params)
+        for q in locs:
+            p[q] += frac * (inp.hi - inp.lo)
+        for q in widths:
+            p[q] *= factor
+        new = dataclasses.replace(mf, params=tuple(p))
+        if new.params != mf.params and table_plan(new, sc, n=system.n, m=m).b == b:
+            return new
+        frac, factor = frac / 2, 1.0 + (factor - 1.0) / 2
+    return mf
 
 
 def moved_mfs(system, rng, ordered: bool = False):
@@ -22,7 +79,8 @@ def moved_mfs(system, rng, ordered: bool = False):
     (after the input's scaling): the MF shifted by up to 3 steps and each distinct point by
     up to 2 more, distinct points kept distinct and in order, equal ones (vertical edges)
     equal, every point inside the breakpoint format (|P| < 2^(2T)): a controller of the
-    structure that ``--tunable all`` keeps. ``ordered``: one increasing map of all the
+    structure that ``--tunable all`` keeps; every smooth MF moved and widened or narrowed
+    (its table's samples change, its size b stays: :func:`_moved_smooth`). ``ordered``: one increasing map of all the
     breakpoints of each input instead (the order of every pair of points of the input, so
     which MFs overlap where, is kept: the active-rule precondition still holds)."""
     from golden.general.scaling import input_scale
@@ -34,13 +92,17 @@ def moved_mfs(system, rng, ordered: bool = False):
         sc = input_scale(inp, system.n)
         mfs = []
         shared = None
+        # the smooth MFs of the input: one common shift (ordered: keeps which MFs overlap)
+        smooth_shift = float(rng.uniform(-0.02, 0.02)) if ordered and not all(
+            mf.piecewise for mf in inp.mfs) else None
         if ordered:
             every = sorted({int(sc.units(p, t)) for mf in inp.mfs if mf.piecewise
                             for p in mf.params})
             shared = _increasing(every, rng, lim)
         for mf in inp.mfs:
             if not mf.piecewise:
-                mfs.append(mf)
+                # a smooth MF: moved, its table's size b kept
+                mfs.append(_moved_smooth(system, inp, mf, rng, smooth_shift))
                 continue
             units = [int(sc.units(p, t)) for p in mf.params]
             if shared is not None:
@@ -57,6 +119,8 @@ def moved_mfs(system, rng, ordered: bool = False):
 def _increasing(distinct, rng, lim) -> dict:
     """A strictly increasing map of the increasing integers ``distinct`` into [-lim, lim]:
     one shift of up to 3 and a move of up to 2 more each."""
+    if not distinct:        # no piecewise MF on this input
+        return {}
     shift = int(rng.integers(-3, 4))
     new, prev = {}, None
     for u in distinct:
