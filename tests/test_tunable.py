@@ -168,14 +168,18 @@ def _generate(tmp_path, *args):
                            *args], capture_output=True, text=True, cwd=REPO_ROOT)
 
 
-@pytest.mark.parametrize("args,word", [
-    (["--fis", str(REPO_ROOT / "tests/data/imp_smooth3.fis")], "smooth MF"),
-])
-def test_tunable_all_refusals(tmp_path, args, word):
-    res = _generate(tmp_path, "--design", "tsfimm", "--n", "8", "--t", "4", "--tunable", "all",
-                    *args)
+def test_tunable_all_refusals(tmp_path):
+    """Smooth MFs are tunable; the active machine still needs its precondition: gaussmf,
+    gbellmf, sigmf are nowhere 0, three MFs of an input overlap (one line, exit 2)."""
+    from golden.general.spec_toml import to_toml
+
+    (tmp_path / "a.toml").write_text(to_toml(_smooth("smooth_2in")))
+    res = _generate(tmp_path, "--design", "tsfimm", "--tunable", "all", "--rules", "active",
+                    "--spec", str(tmp_path / "a.toml"))
     assert res.returncode == 2, res.stderr
-    assert len(res.stderr.strip().splitlines()) == 1 and word in res.stderr, res.stderr
+    errors = [ln for ln in res.stderr.splitlines() if "error:" in ln]
+    assert len(errors) == 1 and "--rules active" in errors[0] and "n, m, p" in errors[0], \
+        res.stderr
 
 
 # -- --tunable all: the breakpoints and slopes of the piecewise MFs are fields too -----------
@@ -663,3 +667,209 @@ def test_cli_mse_for_a_core(tmp_path):
     assert res.returncode == 0, res.stderr
     out = json.loads(res.stdout)
     assert out["n"] == 8 and out["pass"] and out["outputs"][0]["ratio"] <= 1.05
+
+
+# -- --tunable all with smooth MFs: the tables' samples are fields ---------------------------
+
+def _smooth(name):
+    from tb.tunable import smooth_system
+
+    if name == "imp_smooth3":
+        return _system("tests/data/imp_smooth3.fis", 8, 4)[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        return smooth_system(active=name == "smooth_2in_active")
+
+
+SMOOTH = ["smooth_2in", "smooth_2in_active", "imp_smooth3"]
+
+
+@pytest.mark.parametrize("name", SMOOTH)
+def test_all_smooth_untouched_plan_equals_none(name):
+    """--tunable all with smooth MFs: the generating spec's samples as the fields' power-up
+    values give the none machine's outputs bit for bit; every used table has its 2^b + 1
+    sample fields (unsigned M + 1 bits) after the piecewise MFs' fields of the MFs before it;
+    a B with moved smooth MFs keeps the structure and changes the samples."""
+    from hdl_gen.tunable import consequent_fields
+    from tb.tunable import variant
+
+    system = _smooth(name)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        fm = tunable_formats(system, "all")
+        plan = tunable_plan(system, fm)
+        base = make_general_plan(system)
+    assert plan.m == base.m == system.n + 4 == fm.m
+    x = _raw(system, 20000)
+    np.testing.assert_array_equal(evaluate(plan, x)["vd"], evaluate(base, x)["vd"])
+    names = field_names(plan)
+    used = sorted({(i, j) for r in plan.rules for i, j, _ in r.antecedents})
+    want = []
+    for i, j in used:
+        mf = plan.inputs[i].mfs[j]
+        if mf.table is not None:
+            want += [f"i{i}_m{j}_s{q}" for q in range(mf.table.size)]
+        else:
+            want += [f"i{i}_m{j}_p{q}" for q in range(len(mf.points))]
+            want += [f"i{i}_m{j}_k_{sp.direction}" for sp in mf.sides if sp.lo != sp.hi]
+    assert [f[0] for f in names[:len(want)]] == want
+    assert all(f[1] in "wac" for f in names[len(want):])
+    fields = {f.name: f for f in consequent_fields(plan)}
+    for i, j in used:
+        tp = plan.inputs[i].mfs[j].table
+        if tp is None:
+            continue
+        got = [fields[f"i{i}_m{j}_s{q}"] for q in range(tp.size)]
+        assert [f.init for f in got] == list(tp.samples)
+        assert {(f.width, f.signed) for f in got} == {(fm.m + 1, False)}
+    assert structure(plan)["inputs"][used[0][0]]["mfs"][used[0][1]][1][0] in ("table", "ramp",
+                                                                               "step")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        b = variant(system, 4, mfs=True, ordered=name.endswith("active"))
+        plan_b = tunable_plan(b, fm)
+    assert structure_violation(structure(plan), plan_b) is None
+    assert [mf.table.samples for ip in plan_b.inputs for mf in ip.mfs if mf.table] != \
+        [mf.table.samples for ip in plan.inputs for mf in ip.mfs if mf.table]
+
+
+def test_all_smooth_structure_keeps_kind_and_b():
+    """A B whose smooth MF needs another table size b, or is of another kind, is another
+    structure: one line naming the MF and b."""
+    import dataclasses
+
+    from golden.general.system import MF
+
+    system = _smooth("smooth_2in")
+    fm = tunable_formats(system, "all")
+    core = structure(tunable_plan(system, fm))
+    inp = system.inputs[0]
+    for mf, words in ((MF("n", "gauss", (0.03, -0.5)), ("input 0, MF 0", "b = 6", "b = ")),
+                      (MF("n", "gbell", (0.3, 2.0, -0.5)), ("input 0, MF 0", "gbell",
+                                                             "gauss"))):
+        b = dataclasses.replace(system, inputs=(dataclasses.replace(
+            inp, mfs=(mf,) + inp.mfs[1:]),) + system.inputs[1:])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", SpecWarning)
+            why = structure_violation(core, tunable_plan(b, fm))
+        assert why and "\n" not in why and all(w in why for w in words), why
+    assert "b = 6" in why or "gbell" in why
+
+
+@pytest.mark.parametrize("name,stages,active", [
+    ("smooth_2in", ("out",), False),
+    ("smooth_2in", ("in", "mfm_1", "mfm_2", "mfm_3", "mfm", "om", "wm", "sum", "out"), False),
+    ("smooth_2in_active", ("in", "mfm_1", "mfm", "om_1", "om", "out"), True),
+])
+def test_all_smooth_hardware_equals_golden(name, stages, active):
+    """The --tunable all core of a system with smooth MFs in amaranth.sim, its slave idle:
+    the none golden model; and the core whose power-up fields are a B's (other samples,
+    the same structure and formats): B's golden model in the core's formats."""
+    from hdl_gen.general import GeneralTSFIM
+    from hdl_gen.general_active import ActiveGeneralTSFIM
+    from tb.tunable import variant
+
+    cls = ActiveGeneralTSFIM if active else GeneralTSFIM
+    system = _smooth(name)
+    fm = tunable_formats(system, "all")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpecWarning)
+        plan = tunable_plan(system, fm)
+        plan_b = tunable_plan(variant(system, 2, mfs=True, ordered=active), fm)
+    x = _raw(system, 120, seed=7)
+    top = cls(plan=plan, stages=stages)
+    assert top.regbank.switch_interval == top.latency
+    np.testing.assert_array_equal(_simulate(top, x), evaluate(make_general_plan(system),
+                                                               x)["vd"])
+    want_b = evaluate(plan_b, x)["vd"]
+    assert (want_b != evaluate(plan, x)["vd"]).any()
+    np.testing.assert_array_equal(_simulate(cls(plan=plan_b, stages=stages), x), want_b)
+
+
+@pytest.mark.parametrize("rules", ["all", "active"])
+def test_all_smooth_placed_untouched_equals_none_golden(rules):
+    """Placed for 100 MHz on ECP5: the sample multiplexers, D = S_(i+1) − S_i and the
+    levels of D·r are steps the placer sees (cuts inside the table MF's lane); the untouched
+    core equals the none golden."""
+    from hdl_gen.general import GeneralTSFIM
+    from hdl_gen.general_active import ActiveGeneralTSFIM
+    from hdl_gen.generate import _placement
+
+    system = _smooth("smooth_2in_active")
+    plan = tunable_plan(system, tunable_formats(system, "all"))
+    placement = _placement(plan, None, rules, "ecp5", 100.0, "fixed")
+    assert {"mfm_1", "mfm_2"} <= set(placement.stages)
+    cls = ActiveGeneralTSFIM if rules == "active" else GeneralTSFIM
+    top = cls(plan=plan, stages=placement.stages, target="ecp5", reset="control")
+    x = _raw(system, 80, seed=4)
+    np.testing.assert_array_equal(_simulate(top, x),
+                                  evaluate(make_general_plan(system), x)["vd"])
+
+
+def test_all_smooth_regmap_and_eval_for_design(tmp_path):
+    """generate --tunable all of a system with smooth MFs; regmap --for and golden eval --for
+    with a B of moved smooth MFs: the image holds B's samples (table_plan at the core's M,
+    the core's b); a B whose table needs another b is one line, exit 2."""
+    import dataclasses
+
+    from golden.general.spec_toml import to_toml
+    from golden.general.system import MF
+    from golden.general.tunable import core_plan
+    from hdl_gen.tunable import image
+    from tb.tunable import variant
+
+    system_a = _smooth("smooth_2in")
+    (tmp_path / "a.toml").write_text(to_toml(system_a))
+    res = _generate(tmp_path, "--design", "tsfimm", "--spec", str(tmp_path / "a.toml"),
+                    "--tunable", "all", "--name", "core")
+    assert res.returncode == 0, res.stderr
+    meta = json.loads((tmp_path / "core.json").read_text())
+    fields = meta["tunable"]["fields"]
+    assert fields[0]["name"] == "i0_m0_s0" and fields[0]["width"] == 13
+    assert meta["tunable"]["structure"]["inputs"][0]["mfs"][0] == ["gauss", ["table", 6]]
+    system_b = variant(system_a, 3, mfs=True)
+    (tmp_path / "b.toml").write_text(to_toml(system_b))
+    plan_b = core_plan(meta, system_b)
+    res = subprocess.run([sys.executable, "-m", "hdl_gen", "regmap", "--for",
+                          str(tmp_path / "core.json"), "--spec", str(tmp_path / "b.toml"), "-o",
+                          str(tmp_path / "image.json")], capture_output=True, text=True,
+                         cwd=REPO_ROOT)
+    assert res.returncode == 0, res.stderr
+    img = json.loads((tmp_path / "image.json").read_text())
+    assert [(w["addr"], w["data"]) for w in img["writes"]] == image(meta, plan_b)
+    regs = {r["field"]: r["addr"] for r in meta["regmap"]["registers"]}
+    data = {w["addr"]: w["data"] for w in img["writes"]}
+    tp = plan_b.inputs[0].mfs[0].table
+    assert [data[regs[f"i0_m0_s{q}"]] for q in range(tp.size)] == list(tp.samples)
+    from golden.general.smooth import table_plan
+
+    assert tp.samples == table_plan(system_b.inputs[0].mfs[0], plan_b.inputs[0].scale, n=8,
+                                    m=12).samples
+    x = _raw(system_a, 200, seed=9)
+    phys = [[ip.scale.center + ip.scale.scale * v / (1 << 8) for v, ip in zip(row, plan_b.inputs)]
+            for row in x.tolist()]
+    names = [inp.name for inp in system_a.inputs]
+    (tmp_path / "in.csv").write_text(",".join(names) + "\n" + "".join(
+        ",".join(repr(v) for v in row) + "\n" for row in phys))
+    res = _golden_eval("--spec", str(tmp_path / "b.toml"), "--for", str(tmp_path / "core.json"),
+                       "--in", str(tmp_path / "in.csv"), "--out", "-")
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.strip().splitlines()
+    header = lines[0].split(",")
+    got = np.array([int(ln.split(",")[header.index("u_int")]) for ln in lines[1:]])
+    xs = np.array([[int(ln.split(",")[header.index(f"{nm}_int")]) for nm in names]
+                   for ln in lines[1:]])
+    want = evaluate(plan_b, xs)["vd"][:, 0]
+    np.testing.assert_array_equal(got, want)
+    assert (want != evaluate(core_plan(meta, system_a), xs)["vd"][:, 0]).any()
+    inp = system_a.inputs[0]
+    narrow = dataclasses.replace(system_a, inputs=(dataclasses.replace(
+        inp, mfs=(MF("n", "gauss", (0.03, -0.5)),) + inp.mfs[1:]),) + system_a.inputs[1:])
+    (tmp_path / "c.toml").write_text(to_toml(narrow))
+    for cmd in (["hdl_gen", "regmap"], ["golden", "eval", "--in", str(tmp_path / "in.csv"),
+                                        "--out", "-"]):
+        res = subprocess.run([sys.executable, "-m", *cmd, "--for", str(tmp_path / "core.json"),
+                              "--spec", str(tmp_path / "c.toml")], capture_output=True,
+                             text=True, cwd=REPO_ROOT)
+        assert res.returncode == 2, (cmd, res.stderr)
+        assert len(res.stderr.strip().splitlines()) == 1 and "b = 6" in res.stderr, res.stderr

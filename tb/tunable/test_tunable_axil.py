@@ -13,7 +13,7 @@ import pytest
 from golden.general.convert import load_controller
 from hdl_gen.generate import build as hdl_build
 from tb.launch import REPO_ROOT, SIM_BUILD, Design, build, run
-from tb.tunable import dump, make_case, variant
+from tb.tunable import dump, make_case, smooth_system, variant
 
 MODULE = "tb.tunable.cocotb_tunable"
 
@@ -39,6 +39,11 @@ CASES = {
     "sparse_3in_all": (dict(spec=str(REPO_ROOT / "specs/sparse_3in.toml"), n=8, t=5,
                             stages=("in", "mfm", "om", "wm", "sum", "out"), tunable="all"),
                        900, 10),
+    # smooth MFs (gauss, gbell, sig, z, psig beside a tri): B's tables' samples are other
+    # fields' values; cuts inside the table lanes (the sample multiplexers, D, D·r)
+    "smooth_2in_all": (dict(spec=smooth_system(), stages=("in", "mfm_1", "mfm_2", "mfm_3",
+                                                          "mfm", "om", "wm", "sum", "out"),
+                            tunable="all"), 2000, 10),
     # a Fuzzy-PI: its TS-FIM retunable, the IPM's cuts before it (the switch point is the
     # controller's acceptance edge), its state carried across the switch
     "fuzzypi_paper_ipm": (dict(design="fuzzypi", n=8, t=4, divider="fixed",
@@ -68,7 +73,7 @@ def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None
     name = f"tun_{case}" + ("" if select == "bank" else f"_{select}")
     if select == "active_mf":
         # the mutant that reads the active bank for the MF fields alone (breakpoints and
-        # slopes, i<i>_m<j>_*), the consequents and weights as the contract says
+        # slopes, tables' samples: i<i>_m<j>_*), the consequents and weights as the contract says
         from hdl_gen import tunable as tun
 
         get = tun.Params.get
@@ -150,10 +155,11 @@ def test_mutant_active_for_samples_in_flight_fails(monkeypatch, case):
                                 for v in result.tests.values()), result.tests
 
 
-def test_mutant_active_mf_fields_fails(monkeypatch):
-    """--tunable all: the core that reads the active bank for its breakpoints and slopes (the
-    MFM stage of the samples in flight at the switch) must fail."""
-    result = _bench("paper_p_all", select="active_mf", monkeypatch=monkeypatch)
+@pytest.mark.parametrize("case", ["paper_p_all", "smooth_2in_all"])
+def test_mutant_active_mf_fields_fails(monkeypatch, case):
+    """--tunable all: the core that reads the active bank for its breakpoints and slopes, or
+    its tables' samples (the MFM stage of the samples in flight at the switch), must fail."""
+    result = _bench(case, select="active_mf", monkeypatch=monkeypatch)
     assert result.tests and all(v and "mismatching samples" in v
                                 for v in result.tests.values()), result.tests
 
