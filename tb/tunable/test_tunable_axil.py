@@ -71,15 +71,21 @@ def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None
     design = kw.pop("design", "tsfimm")
     samples = samples or default
     name = f"tun_{case}" + ("" if select == "bank" else f"_{select}")
-    if select == "active_mf":
+    if select in ("active_mf", "active_samples"):
         # the mutant that reads the active bank for the MF fields alone (breakpoints and
         # slopes, tables' samples: i<i>_m<j>_*), the consequents and weights as the contract says
         from hdl_gen import tunable as tun
 
         get = tun.Params.get
 
+        import re
+
+        # active_samples: the tables' samples alone (i<i>_m<j>_s<q>)
+        mine = (re.compile(r"i\d+_m\d+_s\d+$") if select == "active_samples"
+                else re.compile(r"i"))
+
         def mf_active(self, field):
-            if field.startswith("i"):
+            if mine.match(field):
                 return getattr(self.bank, f"active_{field}")
             return get(self, field)
 
@@ -155,11 +161,13 @@ def test_mutant_active_for_samples_in_flight_fails(monkeypatch, case):
                                 for v in result.tests.values()), result.tests
 
 
-@pytest.mark.parametrize("case", ["paper_p_all", "smooth_2in_all"])
-def test_mutant_active_mf_fields_fails(monkeypatch, case):
+@pytest.mark.parametrize("case,select", [("paper_p_all", "active_mf"),
+                                         ("smooth_2in_all", "active_samples")])
+def test_mutant_active_mf_fields_fails(monkeypatch, case, select):
     """--tunable all: the core that reads the active bank for its breakpoints and slopes, or
-    its tables' samples (the MFM stage of the samples in flight at the switch), must fail."""
-    result = _bench(case, select="active_mf", monkeypatch=monkeypatch)
+    for its tables' samples alone (the MFM stage of the samples in flight at the switch),
+    must fail."""
+    result = _bench(case, select=select, monkeypatch=monkeypatch)
     assert result.tests and all(v and "mismatching samples" in v
                                 for v in result.tests.values()), result.tests
 
