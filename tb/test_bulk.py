@@ -266,6 +266,23 @@ def test_tunable_all_untouched_equals_none(extra):
     assert record["mismatches"] == 0, first[0].describe()
 
 
+@pytest.mark.parametrize("active", [False, True])
+def test_tunable_all_smooth_untouched_equals_none(tmp_path, active):
+    """``--tunable all`` of a system with smooth MFs (their tables' samples in registers),
+    its slave idle: the none machine's golden outputs, bit for bit, at every cycle (the
+    active-rule core too, where the precondition holds)."""
+    from golden.general.spec_toml import to_toml
+    from tb.tunable import smooth_system
+
+    (tmp_path / "s.toml").write_text(to_toml(smooth_system(active)))
+    rules = ["--rules", "active"] if active else []
+    record, first = _check(["--design", "tsfimm", "--tunable", "all", "--spec",
+                            str(tmp_path / "s.toml"), "--arch", "pipeline", *rules,
+                            "--samples", "30000", "--gaps", "--seed", "4"])
+    assert record["samples"] == 30000
+    assert record["mismatches"] == 0, first[0].describe()
+
+
 @pytest.mark.parametrize("extra", [
     ["--tunable", "consequents", "--arch", "oneshot", "--n", "8", "--t", "4"],
     ["--tunable", "consequents", "--rules", "active", "--arch", "pipeline", "--n", "10",
