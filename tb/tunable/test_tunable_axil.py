@@ -1,7 +1,7 @@
 """pytest launcher of the retunable-core bench (:mod:`tb.tunable.cocotb_tunable`) on Icarus.
 
 A core generated from controller A with ``--tunable consequents`` (or ``all``: B's breakpoints
-and slopes moved too) streams a sample in every
+and slopes, or its smooth MFs' table samples, moved too) streams a sample in every
 cycle while a cocotbext-axi master loads controller B (:func:`tb.tunable.variant`, the same
 structure) and commits; every output must equal golden A up to the commit's B-handshake edge
 and golden B after it. The mutant that reads the active bank for every sample (also those in
