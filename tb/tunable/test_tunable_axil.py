@@ -1,7 +1,7 @@
 """pytest launcher of the retunable-core bench (:mod:`tb.tunable.cocotb_tunable`) on Icarus.
 
 A core generated from controller A with ``--tunable consequents`` (or ``all``: B's breakpoints
-and slopes moved too) streams a sample in every
+and slopes, or its smooth MFs' table samples, moved too) streams a sample in every
 cycle while a cocotbext-axi master loads controller B (:func:`tb.tunable.variant`, the same
 structure) and commits; every output must equal golden A up to the commit's B-handshake edge
 and golden B after it. The mutant that reads the active bank for every sample (also those in
@@ -13,7 +13,7 @@ import pytest
 from golden.general.convert import load_controller
 from hdl_gen.generate import build as hdl_build
 from tb.launch import REPO_ROOT, SIM_BUILD, Design, build, run
-from tb.tunable import dump, make_case, variant
+from tb.tunable import dump, make_case, smooth_system, variant
 
 MODULE = "tb.tunable.cocotb_tunable"
 
@@ -39,6 +39,11 @@ CASES = {
     "sparse_3in_all": (dict(spec=str(REPO_ROOT / "specs/sparse_3in.toml"), n=8, t=5,
                             stages=("in", "mfm", "om", "wm", "sum", "out"), tunable="all"),
                        900, 10),
+    # smooth MFs (gauss, gbell, sig, z, psig beside a tri): B's tables' samples are other
+    # fields' values; cuts inside the table lanes (the sample multiplexers, D, D·r)
+    "smooth_2in_all": (dict(spec=smooth_system(), stages=("in", "mfm_1", "mfm_2", "mfm_3",
+                                                          "mfm", "om", "wm", "sum", "out"),
+                            tunable="all"), 2000, 10),
     # a Fuzzy-PI: its TS-FIM retunable, the IPM's cuts before it (the switch point is the
     # controller's acceptance edge), its state carried across the switch
     "fuzzypi_paper_ipm": (dict(design="fuzzypi", n=8, t=4, divider="fixed",
@@ -78,15 +83,21 @@ def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None
     design = kw.pop("design", "tsfimm")
     samples = samples or default
     name = f"tun_{case}" + ("" if select == "bank" else f"_{select}")
-    if select == "active_mf":
+    if select in ("active_mf", "active_samples"):
         # the mutant that reads the active bank for the MF fields alone (breakpoints and
-        # slopes, i<i>_m<j>_*), the consequents and weights as the contract says
+        # slopes, tables' samples: i<i>_m<j>_*), the consequents and weights as the contract says
         from hdl_gen import tunable as tun
 
         get = tun.Params.get
 
+        import re
+
+        # active_samples: the tables' samples alone (i<i>_m<j>_s<q>)
+        mine = (re.compile(r"i\d+_m\d+_s\d+$") if select == "active_samples"
+                else re.compile(r"i"))
+
         def mf_active(self, field):
-            if field.startswith("i"):
+            if mine.match(field):
                 return getattr(self.bank, f"active_{field}")
             return get(self, field)
 
@@ -166,10 +177,13 @@ def test_mutant_active_for_samples_in_flight_fails(monkeypatch, case):
                                 for v in result.tests.values()), result.tests
 
 
-def test_mutant_active_mf_fields_fails(monkeypatch):
-    """--tunable all: the core that reads the active bank for its breakpoints and slopes (the
-    MFM stage of the samples in flight at the switch) must fail."""
-    result = _bench("paper_p_all", select="active_mf", monkeypatch=monkeypatch)
+@pytest.mark.parametrize("case,select", [("paper_p_all", "active_mf"),
+                                         ("smooth_2in_all", "active_samples")])
+def test_mutant_active_mf_fields_fails(monkeypatch, case, select):
+    """--tunable all: the core that reads the active bank for its breakpoints and slopes, or
+    for its tables' samples alone (the MFM stage of the samples in flight at the switch),
+    must fail."""
+    result = _bench(case, select=select, monkeypatch=monkeypatch)
     assert result.tests and all(v and "mismatching samples" in v
                                 for v in result.tests.values()), result.tests
 
