@@ -194,6 +194,11 @@ def regmap_image(args) -> str:
             warnings.warn(f"{args.spec}: n = {own.n}, t = {own.t}; the core's N = {fm.n}, "
                           f"T = {fm.t} are used", SpecWarning, stacklevel=2)
         system = load_controller(args.spec, n=fm.n, t=fm.t).system
+        if meta.get("design") == "fuzzypi3" and not (system.fuzzypi or {}).get("channels"):
+            # the three joints as the generator makes them (each joint's torque limits)
+            from .generate import _joint_sources, _joints_as_channels
+
+            system = _joints_as_channels(_joint_sources(args.spec, fm.n, fm.t)).system
     else:
         from golden.general.importers import load_imported
 

@@ -233,10 +233,10 @@ class FuzzyPI(ControllerParts, wiring.Component):
     pi_fields : golden.general.tunable.PIFormats or None
         ``--tunable all`` (``plan.tsfim`` in a retunable core's formats): kp, ki, vmin, vmax
         are fields ``pi_kp`` .. ``pi_vmax`` of the TS-FIM's register bank, after its own
-        (docs/tunable.md): the IPM multiplies by the gain fields, the IM (its paper form)
-        compares with the limit fields, each stage reading the bank of the sample's own
-        acceptance; the bank's switch interval is the controller's latency. Default None:
-        constants.
+        (docs/tunable.md): the IPM multiplies by the gain fields, the IM compares with the
+        limit fields (a deep pipeline's folds them into U, one edge more), each stage reading
+        the bank of the sample's own acceptance; the bank's switch interval is the IPM's and
+        the TS-FIM's latency plus one (the IM's read). Default None: constants.
 
     Attributes
     ----------

@@ -4,7 +4,8 @@ The gains Kp and Ki are constants of the generated hardware, so their products a
 shift-and-add networks from the canonical signed-digit (CSD) form of the constant, and the
 saturation to [sV.N] is decided by two comparisons with constants before the multiply: only the
 narrow band of inputs whose product does not saturate goes through the adders. No multiplier
-(DSP block) is spent on either gain.
+(DSP block) is spent on either gain. A retunable core's gains are fields instead
+(``--tunable all``, :class:`IPM` ``fields``): then each is a multiplier.
 """
 
 from __future__ import annotations

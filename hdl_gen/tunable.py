@@ -164,7 +164,9 @@ def image(meta: dict, plan) -> list:
     of the core's register map (``meta["regmap"]``), low word first, ``data`` an unsigned
     32-bit integer (a field's two's complement in its low bits); the commit (1 at
     ``commit_addr``) last. A Fuzzy-PI core with PI fields (``meta["tunable"]["pi"]``) gets
-    those of ``plan.system``'s ``[fuzzypi]`` table (:func:`golden.general.tunable.pi_values`)."""
+    those of ``plan.system``'s ``[fuzzypi]`` table (:func:`golden.general.tunable.pi_values`),
+    or, for a controller without one (an imported ``.fis``/``.fll``), the core's power-up
+    values."""
     values = {f.name: f.init_bits for f in consequent_fields(plan)}
     pi = meta.get("tunable", {}).get("pi")
     if pi is not None:
@@ -172,8 +174,14 @@ def image(meta: dict, plan) -> list:
 
         pf = PIFormats.from_dict(pi)
         widths = pf.widths()
+        if getattr(plan.system, "fuzzypi", None):
+            got = pi_values(pf, plan.system)
+        else:
+            # a controller without a [fuzzypi] table (an imported .fis/.fll): the core's
+            # power-up kp, ki (vmin, vmax), written as they are
+            got = {f["name"]: f["init"] for f in meta["tunable"]["fields"] if f["name"] in widths}
         values.update({name: Field(name, widths[name][0], widths[name][1], v).init_bits
-                       for name, v in pi_values(pf, plan.system).items()})
+                       for name, v in got.items()})
     out, seen = [], {}
     for r in meta["regmap"]["registers"]:
         i = seen.get(r["field"], 0)

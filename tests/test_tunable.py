@@ -605,7 +605,8 @@ def test_fuzzypi_sidecar_and_eval_for(tmp_path):
 
 def test_fuzzypi_all_has_pi_fields(tmp_path):
     """``--design fuzzypi --tunable all`` (one channel): kp, ki, vmin, vmax are the last four
-    fields, their power-up values the spec's, the switch interval the controller's latency
+    fields, their power-up values the spec's, the switch interval the IPM's and TS-FIM's
+    latency plus one
     (the IM reads the bank); ``hdl_gen regmap --for`` writes B's quantised constants and
     refuses, in one line, a gain beyond its field, vmin > vmax and a wider ymax."""
     import dataclasses
@@ -717,6 +718,42 @@ def test_channel_core_all_has_gain_fields():
     mplans = make_channel_plans(many)
     with pytest.raises(ValueError, match=f"at most {PI_MAX_SETS} channels, not 17"):
         pi_formats(mplans, channel_im_plan(p.im for p in mplans))
+
+
+def test_regmap_for_fuzzypi3_and_an_imported_b(tmp_path):
+    """``hdl_gen regmap --for`` a ``fuzzypi3 --tunable all`` core takes the spec it was
+    generated from (the joints made as the generator makes them: each joint's gains and
+    torque limits); a B without a [fuzzypi] table (an imported .fis) loads a Fuzzy-PI core's
+    TS-FIM and writes its power-up PI values."""
+    import json
+
+    import dataclasses
+
+    from golden.general.importers import load_imported
+    from golden.general.spec_toml import to_toml
+    from hdl_gen.generate import build
+
+    spec = tmp_path / "a.toml"
+    spec.write_text(to_toml(load_controller(None, n=8, t=4).system))
+    fis = REPO_ROOT / "tests/data/ctl_2in1out.fis"
+    for gen, arg in ((build("fuzzypi3", n=8, t=4, arch="oneshot", tunable="all"),
+                      ["--spec", str(spec)]),
+                     (build("fuzzypi", spec=dataclasses.replace(
+                         load_imported(fis, "fis", snap=True),
+                         fuzzypi={"kp": 3.0, "ki": 0.5, "ymax": 10.0, "vmin": -0.5,
+                                  "vmax": 0.5}), arch="oneshot", tunable="all"),
+                      ["--fis", str(fis)])):
+        path = tmp_path / f"{gen.name}.json"
+        path.write_text(json.dumps(gen.meta))
+        res = subprocess.run([sys.executable, "-m", "hdl_gen", "regmap", "--for", str(path),
+                              *arg], capture_output=True, text=True, cwd=REPO_ROOT)
+        assert res.returncode == 0, res.stderr
+        words = {w["addr"]: w["data"] for w in json.loads(res.stdout)["writes"]}
+        addr = {r["field"]: r["addr"] for r in gen.meta["regmap"]["registers"]}
+        pis = [f for f in gen.meta["tunable"]["fields"] if f["name"].startswith("pi_")]
+        assert len(pis) == (6 if gen.meta["design"] == "fuzzypi3" else 4)
+        for f in pis:
+            assert words[addr[f["name"]]] == f["init"] & ((1 << f["width"]) - 1), f
 
 
 def test_axis_top_passes_the_bus_through(tmp_path):

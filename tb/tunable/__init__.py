@@ -237,9 +237,25 @@ def _controller_case(meta, system_a, system_b, plan_a, plan_b, rng, samples) -> 
     from golden.general.plan import make_system_plan
 
     channels = int(meta.get("channels", 1))
-    y_fmt = make_system_plan(system_a).ipm.y
+    ipm_a = make_system_plan(system_a).ipm
+    y_fmt = ipm_a.y
     ysp = rng.integers(y_fmt.min_int, y_fmt.max_int + 1, size=samples)
     y = rng.integers(y_fmt.min_int, y_fmt.max_int + 1, size=samples)
+    # one channel: in every 40 samples the last 30 small errors that change slowly (E a walk
+    # that returns towards 0, e_k = 0.8 e_(k-1) + u, within half the range where Ki·E does not
+    # saturate, its steps within a third of that of Kp·ΔE), so that the gains count and R
+    # leaves its limits, also for the samples in flight at the switch; the rest (a channel
+    # core: all) uniform, where the TS-FIM's parameters show most
+    slow = (np.arange(samples) % 40 >= 10) & (channels == 1)
+    bound = [g.v_hi if g.v_hi is not None else g.v_max for g in (ipm_a.x0_gain, ipm_a.x1_gain)]
+    one = max(1, bound[1] // 2)
+    step = max(1, min(bound[0] // 3, one))
+    walk, e = [], 0
+    for u in rng.integers(-step, step + 1, size=int(slow.sum())):
+        e = int(np.clip(round(0.8 * e) + int(u), -one, one))
+        walk.append(e)
+    y[slow] = rng.integers(y_fmt.min_int // 2, y_fmt.max_int // 2, size=int(slow.sum()))
+    ysp[slow] = np.clip(y[slow] + walk, y_fmt.min_int, y_fmt.max_int)
     x = np.stack([ysp, y], axis=1)
     ins, outs = ["ysp", "y"], ["r"]
     if channels > 1:

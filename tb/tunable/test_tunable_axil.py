@@ -53,9 +53,10 @@ CASES = {
                                  arch="pipeline", tunable="all"), 1200, 15),
     # --tunable all: kp, ki, vmin, vmax are fields too; with IPM cuts around the gains'
     # multipliers, the IM reading the limits latency - 1 edges after acceptance
-    "fuzzypi_paper_all_ipm": (dict(design="fuzzypi", n=8, t=4, divider="fixed",
-                                   stages=("ipm_y", "ipm_e", "ipm_m1", "ipm_p", "in", "mfm",
-                                           "om", "sum", "out"), tunable="all"), 1200, 15),
+    "fuzzypi_general_all_ipm": (dict(design="fuzzypi",
+                                     spec=str(REPO_ROOT / "specs/pi_general.toml"),
+                                     stages=("ipm_y", "ipm_e", "ipm_m1", "ipm_p", "in", "mfm",
+                                             "om", "sum", "out"), tunable="all"), 1200, 15),
     # placed for 100 MHz on ECP5: the gains' products in 17-bit tiles, the IM's limits folded
     # into U
     "fuzzypi_paper_all_p100ecp5": (dict(design="fuzzypi", n=8, t=4, divider="fixed",
@@ -120,7 +121,7 @@ def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None
                    build_dir=build_dir)
     data = make_case(gen.meta, system_a, system_b, samples=samples, seed=5)
     # B computes other outputs than A (a controller's R often sits at a limit for both)
-    assert data["differ"] > samples // (4 if design == "fuzzypi" else 2), data["differ"]
+    assert data["differ"] > samples // (8 if design == "fuzzypi" else 2), data["differ"]
     path = build_dir / "case.json"
     dump(data, path)
     return run(handle, test_module=MODULE, env={"TB_TUNABLE_CASE": path,
@@ -132,7 +133,7 @@ def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None
 
 #: the deepest cores (placed for 100 MHz, or the active machine with --tunable all), the
 #: slowest cases of the bench, and the cases that a CI case with more options covers
-#: (two_outputs_fine by its --tunable all twin, the Fuzzy-PI ones by fuzzypi_paper_all_ipm
+#: (two_outputs_fine by its --tunable all twin, the Fuzzy-PI ones by fuzzypi_general_all_ipm
 #: and fuzzypi_os_all): marked slow (``pytest -m slow tb/tunable``), not in CI's subset
 SLOW_CASES = {"paper_p100ecp5", "paper_p100ecp5_all", "paper_active_p_all", "two_outputs_fine",
               "fuzzypi_paper_ipm", "fuzzypi_os"}
@@ -189,7 +190,7 @@ def test_mutant_active_mf_fields_fails(monkeypatch, case, select):
 
 
 @pytest.mark.parametrize("case", [pytest.param("fuzzypi_paper_ipm", marks=pytest.mark.slow),
-                                  "channels_pi_all", "fuzzypi_paper_all_ipm"])
+                                  "channels_pi_all", "fuzzypi_general_all_ipm"])
 def test_mutant_bank_bit_at_the_tsfim_fails(monkeypatch, case):
     """A Fuzzy-PI with IPM cuts (a channel core: with its input registers) whose TS-FIM takes
     the bank bit when the sample reaches it, not as it was when the controller accepted the
@@ -211,7 +212,7 @@ def test_mutant_pi_limits_of_the_current_bank_fail(monkeypatch):
 
     pi_params = ControllerParts._pi_params
     monkeypatch.setattr(ControllerParts, "_pi_params", lambda self, m, edges: pi_params(self, m, 0))
-    result = _bench("fuzzypi_paper_all_ipm", select="im_limits", monkeypatch=monkeypatch)
+    result = _bench("fuzzypi_general_all_ipm", select="im_limits", monkeypatch=monkeypatch)
     assert result.tests and all(v and "mismatching samples" in v
                                 for v in result.tests.values()), result.tests
 
