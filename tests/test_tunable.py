@@ -439,6 +439,23 @@ def _golden_eval(*args):
                           text=True, cwd=REPO_ROOT)
 
 
+def _eval_for(tmp_path, system_a, plan_b, n, seed=9):
+    """``golden eval --spec b.toml --for core.json`` (both in ``tmp_path``) on 200 random raw
+    inputs of ``system_a`` written in physical units of ``plan_b``'s scales at N = ``n``:
+    ``(header, lines)`` of its CSV (the header split, the data lines)."""
+    x = _raw(system_a, 200, seed=seed)
+    phys = [[ip.scale.center + ip.scale.scale * v / (1 << n) for v, ip in zip(row, plan_b.inputs)]
+            for row in x.tolist()]
+    names = [inp.name for inp in system_a.inputs]
+    (tmp_path / "in.csv").write_text(",".join(names) + "\n" + "".join(
+        ",".join(repr(v) for v in row) + "\n" for row in phys))
+    res = _golden_eval("--spec", str(tmp_path / "b.toml"), "--for", str(tmp_path / "core.json"),
+                       "--in", str(tmp_path / "in.csv"), "--out", "-")
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.strip().splitlines()
+    return lines[0].split(","), lines
+
+
 def test_golden_eval_for_design(tmp_path):
     """``python -m golden eval --spec B --for DESIGN.json``: B in the core's formats, what the
     core loaded with B computes (the bench tb/tunable checks the core against it); a B of
@@ -455,19 +472,10 @@ def test_golden_eval_for_design(tmp_path):
     system_a, _ = _system("specs/two_outputs.toml", 8, 4)
     system_b = variant(system_a, 3)
     (tmp_path / "b.toml").write_text(to_toml(system_b))
-    x = _raw(system_a, 200, seed=9)
     fm = TunableFormats.from_dict(meta["tunable"]["formats"])
     plan_b = tunable_plan(system_b, fm)
-    phys = [[ip.scale.center + ip.scale.scale * v / (1 << 8) for v, ip in zip(row, plan_b.inputs)]
-            for row in x.tolist()]
     names = [inp.name for inp in system_a.inputs]
-    (tmp_path / "in.csv").write_text(",".join(names) + "\n" + "".join(
-        ",".join(repr(v) for v in row) + "\n" for row in phys))
-    res = _golden_eval("--spec", str(tmp_path / "b.toml"), "--for", str(tmp_path / "core.json"),
-                       "--in", str(tmp_path / "in.csv"), "--out", "-")
-    assert res.returncode == 0, res.stderr
-    lines = res.stdout.strip().splitlines()
-    header = lines[0].split(",")
+    header, lines = _eval_for(tmp_path, system_a, plan_b, 8)
     cols = [header.index(f"{o.name}_int") for o in system_a.outputs]
     got = np.array([[int(line.split(",")[c]) for c in cols] for line in lines[1:]])
     # the raw inputs it fed (clamped to the inputs' declared ranges first)
@@ -1001,17 +1009,8 @@ def test_all_smooth_regmap_and_eval_for_design(tmp_path):
 
     assert tp.samples == table_plan(system_b.inputs[0].mfs[0], plan_b.inputs[0].scale, n=8,
                                     m=12).samples
-    x = _raw(system_a, 200, seed=9)
-    phys = [[ip.scale.center + ip.scale.scale * v / (1 << 8) for v, ip in zip(row, plan_b.inputs)]
-            for row in x.tolist()]
     names = [inp.name for inp in system_a.inputs]
-    (tmp_path / "in.csv").write_text(",".join(names) + "\n" + "".join(
-        ",".join(repr(v) for v in row) + "\n" for row in phys))
-    res = _golden_eval("--spec", str(tmp_path / "b.toml"), "--for", str(tmp_path / "core.json"),
-                       "--in", str(tmp_path / "in.csv"), "--out", "-")
-    assert res.returncode == 0, res.stderr
-    lines = res.stdout.strip().splitlines()
-    header = lines[0].split(",")
+    header, lines = _eval_for(tmp_path, system_a, plan_b, 8)
     got = np.array([int(ln.split(",")[header.index("u_int")]) for ln in lines[1:]])
     xs = np.array([[int(ln.split(",")[header.index(f"{nm}_int")]) for nm in names]
                    for ln in lines[1:]])
