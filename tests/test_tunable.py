@@ -357,17 +357,8 @@ def test_all_golden_eval_and_regmap_for_design(tmp_path):
     system_b = variant(system_a, 3, mfs=True)
     (tmp_path / "b.toml").write_text(to_toml(system_b))
     plan_b = core_plan(meta, system_b)
-    x = _raw(system_a, 200, seed=9)
     names = [inp.name for inp in system_a.inputs]
-    phys = [[ip.scale.center + ip.scale.scale * v / (1 << 8) for v, ip in zip(row, plan_b.inputs)]
-            for row in x.tolist()]
-    (tmp_path / "in.csv").write_text(",".join(names) + "\n" + "".join(
-        ",".join(repr(v) for v in row) + "\n" for row in phys))
-    res = _golden_eval("--spec", str(tmp_path / "b.toml"), "--for", str(tmp_path / "core.json"),
-                       "--in", str(tmp_path / "in.csv"), "--out", "-")
-    assert res.returncode == 0, res.stderr
-    lines = res.stdout.strip().splitlines()
-    header = lines[0].split(",")
+    header, lines = _eval_for(tmp_path, system_a, plan_b, 8)
     cols = [header.index(f"{o.name}_int") for o in system_a.outputs]
     got = np.array([[int(line.split(",")[c]) for c in cols] for line in lines[1:]])
     xcols = [header.index(f"{nm}_int") for nm in names]
