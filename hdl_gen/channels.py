@@ -167,7 +167,10 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
     memory's output; E is written from a register too into block RAM (a path into a DP16KD
     starts at a register), as it is computed into LUT RAM; into LUT RAM in banks the R_prev
     memory holds R - vmin (:attr:`r_offset_words`), written from the result's register
-    through a multiplexer without an adder. Initiation interval 1 for any order of channels.
+    through a multiplexer without an adder; a memory of R words takes R without the clearing's
+    multiplexer when R = 0 lies within channel 0's limits (during the clearing the result's
+    register holds its reset value, R = 0, the word the clearing writes). Initiation interval
+    1 for any order of channels.
 
     Forwarding: a read and a write of the same channel in the same edge return the old value,
     and a registered read misses what is written after it, so a sample whose channel wrote a
@@ -198,9 +201,11 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         C, 2 .. 4096 (:data:`CHANNELS_RANGE`; one channel is :class:`~hdl_gen.fuzzypi.FuzzyPI`).
     arch, stages, divider, rules, target, reset :
         As for :class:`~hdl_gen.fuzzypi.FuzzyPI` (``reset`` for the TS-FIM's and the IPM's
-        data registers, and for those of the forwarding and the IM that are only read beside
-        a valid bit; the channel tags and valid bits, the last result's register, the
-        memories and their clearing always reset).
+        data registers, and for the registers of the core that are only read beside a valid
+        bit: the input registers, the channel tags, the forwarding's and the IM's data; the
+        valid bits, the last result's register, ``out_ch``, the memories and their clearing
+        always reset). Placed for a clock (``reset="control"``) ``rst`` is thus a net to
+        about a hundred flip-flops at C = 1,024, not 660.
     forwarding : bool
         Build the two bypasses (default True). False leaves them out: the machine is then
         wrong whenever a channel's sample directly follows its previous one (kept to show that
@@ -350,7 +355,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         hist = []
         for k in range(1, depth + 1):
             lv = Signal(name=f"{name}_last{k}_valid")
-            lc = data_register(ch.shape(), name=f"{name}_last{k}_ch")
+            lc = data_register(ch.shape(), name=f"{name}_last{k}_ch", reset=self._reset)
             lx = data_register(shape, name=f"{name}_last{k}", reset=self._reset)
             if ahead is not None:
                 hit = Signal(name=f"{name}_hit{k}")
@@ -377,7 +382,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         # one edge before the IM the forwarding uses)
         valids = [ipm.in_valid]
         for k in range(ipm.latency + ts.latency):
-            reg = data_register(self.in_ch.shape(), name=f"ch_d{k + 1}")
+            reg = data_register(self.in_ch.shape(), name=f"ch_d{k + 1}", reset=self._reset)
             m.d.sync += reg.eq(tags[-1])
             tags.append(reg)
             if self.registered_reads:
@@ -412,9 +417,9 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         ch_shape = self.in_ch.shape()
         # the input register; E_prev[in_ch] is read by the same edge
         v1 = Signal(name="in_r_valid")
-        ch1 = data_register(ch_shape, name="in_r_ch")
-        ysp1 = data_register(self.ysp.shape(), name="in_r_ysp")
-        y1 = data_register(self.y.shape(), name="in_r_y")
+        ch1 = data_register(ch_shape, name="in_r_ch", reset=self._reset)
+        ysp1 = data_register(self.ysp.shape(), name="in_r_ysp", reset=self._reset)
+        y1 = data_register(self.y.shape(), name="in_r_y", reset=self._reset)
         take = self.in_valid & self.in_ready
         if C < 1 << len(self.in_ch):
             take &= self.in_ch < C          # no such channel: the sample is ignored
@@ -427,9 +432,9 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
             # a second input register, beside the memory's second read register: the path
             # from the memory (a block RAM's output) ends at a register
             v2 = Signal(name="in_r2_valid")
-            ch2 = data_register(ch_shape, name="in_r2_ch")
-            ysp2 = data_register(self.ysp.shape(), name="in_r2_ysp")
-            y2 = data_register(self.y.shape(), name="in_r2_y")
+            ch2 = data_register(ch_shape, name="in_r2_ch", reset=self._reset)
+            ysp2 = data_register(self.ysp.shape(), name="in_r2_ysp", reset=self._reset)
+            y2 = data_register(self.y.shape(), name="in_r2_y", reset=self._reset)
             m.d.sync += [v2.eq(v1), ch2.eq(ch1), ysp2.eq(ysp1), y2.eq(y1)]
             v1, ch1, ysp1, y1 = v2, ch2, ysp2, y2
             tags.append(ch2)
@@ -449,7 +454,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         wv, wc, we = v1, ch1, ipm.e
         if e_reg:
             wv = Signal(name="e_w_valid")
-            wc = data_register(ch_shape, name="e_w_ch")
+            wc = data_register(ch_shape, name="e_w_ch", reset=self._reset)
             we = data_register(plan.ipm.e.shape(), name="e_w", reset=self._reset)
             m.d.sync += [wv.eq(v1), wc.eq(ch1), we.eq(ipm.e)]
         for port, index in (("x0_sel", self._gains.x0_index), ("x1_sel", self._gains.x1_index)):
@@ -576,6 +581,12 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         if self.r_offset_words:
             w_data = Mux(clearing, self._clear_word(m, clearing, clear_addr),
                          Mux(~res[0][-1], last["k1"].value, Mux(res[1][-1], 0, res[1])))
+        elif cim.vmin_q[0] <= 0 <= cim.vmax_q[0]:
+            # while the memory is cleared no valid sample has reached the IM since the reset,
+            # so the result's register holds its reset value and R = sat(0) = 0 with channel
+            # 0's limits (``last`` resets to them): R itself is the word the clearing writes,
+            # no multiplexer between the saturation and the memory
+            w_data = r
         else:
             w_data = Mux(clearing, 0, r)
         m.d.comb += [
@@ -679,7 +690,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
         - 1 .. h3: t' - 3, in cycle t'), their pairs unsaturated: h1's is ``res``, the
         others registers (h3 without its valid and channel, which are not needed)."""
         hv = Signal(name="r_h1_valid")
-        hc = data_register(im_ch.shape(), name="r_h1_ch")
+        hc = data_register(im_ch.shape(), name="r_h1_ch", reset=self._reset)
         m.d.sync += [hv.eq(valid), hc.eq(im_ch)]
         last = (hv, hc, res)
         hist = [last]
@@ -687,7 +698,7 @@ class ChannelFuzzyPI(ControllerParts, wiring.Component):
             hv = hc = None
             if k < 3:
                 hv = Signal(name=f"r_h{k}_valid")
-                hc = data_register(im_ch.shape(), name=f"r_h{k}_ch")
+                hc = data_register(im_ch.shape(), name=f"r_h{k}_ch", reset=self._reset)
                 m.d.sync += [hv.eq(last[0]), hc.eq(last[1])]
             hx = tuple(data_register(v.shape(), name=f"r_h{k}_{n}", reset=self._reset)
                        for v, n in zip(res, names))

@@ -79,13 +79,15 @@ TILE = 17
 
 def _ns(cost, d) -> float:
     """Delay of a step's ``cost`` on the delay model ``d``: the sum of its items ``("add", w)``,
-    ``("lut", levels)``, ``("mul",)``, ``("route",)``, ``("ram",)`` and ``("max", cost, cost,
+    ``("cmp", w)`` (a comparison whose result selects a word), ``("lut", levels)``, ``("mul",)``, ``("route",)``, ``("ram",)`` and ``("max", cost, cost,
     ...)`` (logic side by side)."""
     total = 0.0
     for item in cost:
         kind = item[0]
         if kind == "add":
             total += d.add(item[1])
+        elif kind == "cmp":
+            total += d.cmp(item[1])
         elif kind == "lut":
             total += d.lut(item[1])
         elif kind == "mul":
@@ -391,7 +393,7 @@ def _mf_lane(view, i, j, params=None) -> _Lane:
             m.d.comb += mu.eq(Mux(state["lt"], a, b))
             return {"mu": mu}
 
-        lane.step((("add", M + 2),), compare)
+        lane.step((("cmp", M + 2),), compare)
         lane.step((("lut", 1),), minimum)
     return lane
 
@@ -741,7 +743,7 @@ def _min_max_steps(lane, rule, r, p, M, one, nodes) -> None:
                 nxt.append(cur[-1])
             return {"v": nxt}
 
-        lane.step((("add", M + 2),), compare)
+        lane.step((("cmp", M + 2),), compare)
         lane.step((("lut", 1),), select)
 
 

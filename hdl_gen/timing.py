@@ -32,13 +32,16 @@ The delay model (:data:`MODELS`) is an ESTIMATE in nanoseconds, not a timing ana
   short), and what its output register's clock-to-out and net to the fabric add to ``reg``;
 - ``ram_out``: a table read registered inside a block RAM (Yosys merges a register after a ROM
   read into an ECP5 DP16KD) to the fabric register after it; a design states it as a segment of
-  its own, so no logic follows the block RAM's slow output in the same stage.
+  its own, so no logic follows the block RAM's slow output in the same stage;
+- ``cmp(w)``: a w-bit comparison whose result selects a word (min/max: the comparison, then
+  a multiplexer per bit on its result), ``add(w) + cmp_ns``.
 
 The ``ecp5`` figures are calibrated on nextpnr-ecp5 post-route critical paths of TS-FIMM
 placements (``reports/synth_deep_notes.md``): a stage of two fixed-divider steps at N = 8
 measured 10.3 ns (0.5 ns clock-to-out, per step about 2.5 ns of net into the carry chain,
 0.45 ns + 0.035 ns/bit in it, 1.3 ns of net and a 0.24 ns LUT4 with its net), hence 2.2 ns +
-0.08 ns/bit per adder and 1.35 ns per LUT level; one MULT18X18D stage is 3.9 ns in the
+0.08 ns/bit per adder and 1.35 ns per LUT level (1.5 since the 1,024-channel Fuzzy-PI's routed
+paths, below); one MULT18X18D stage is 3.9 ns in the
 multiplier plus its nets (about 134 MHz alone, none of its registers used); the net from the
 O_g/Z_g registers to 49 multipliers spread over the DSP columns measured 5.0-5.8 ns
 (``mul_route``); a DP16KD read measured 5.83 ns clock-to-out and 2.94 ns of net to the next
@@ -50,7 +53,16 @@ net to its input registers as ``mul_route``; 2.6 ns from them to the pipeline re
 prjtrellis speed 6), estimates; its output register 1.0 ns beyond a slice's clock-to-out and net
 (the P output's net to the fabric measured 1.9 ns unregistered). With them the TS-FIMM N = 16,
 T = 10 active-rule machine at ``--fmax 200`` went from 121.0 to 122.5 MHz post-route, its
-critical path no longer through a multiplier but in the OM's min tree (8.2 ns). The ``xc6v`` ones from the cell delays of :mod:`synth.v6_timing` (Yosys's
+critical path no longer through a multiplier but in the OM's min tree (8.2 ns). The
+1,024-channel Fuzzy-PI (N = 16, T = 10, active rules, 150 MHz; ``reports/synth.md``, "Many
+controllers on one core") showed two of these figures optimistic: the membership stage's
+comparison of rise and fall (17 bits) and its multiplexer, 5.89 ns estimated, routed 7.28 ns,
+with two LUT levels between the carry chain and the register where the estimate had one
+(``cmp_ns``, a LUT level: the comparison's result leaves the chain through a LUT before it
+selects), and, with that cut placed, the multiplexer and the active machine's degree selection
+(four LUT levels, 5.4 ns estimated) routed 6.45 ns after the register, 1.6 ns per level
+(``lut_ns`` 1.35 -> 1.5). With both the placer cuts the membership stage at 150 MHz (``mfm_5``
+and ``mfm``) and the core reached 154.2 MHz (143.9 before). The ``xc6v`` ones from the cell delays of :mod:`synth.v6_timing` (Yosys's
 Artix-7 data) at its 300 ps per net (the estimate the Virtex-6 figures are stated in): a LUT
 level 0.75 ns (the slower LUT6 inputs, 0.4-0.64 ns, and its net), an adder 1.1 ns of entry
 (S → CO[3] 0.53 ns) and exit (CI → O 0.33 ns) with its net plus 0.03 ns per bit (CI → CO[3]
@@ -98,9 +110,15 @@ class DelayModel:
     dsp_mul_ns: float = 0.0     #: its input register to its pipeline register (inside)
     dsp_out_ns: float = 0.0     #: its pipeline register to its output register (inside)
     dsp_p_ns: float = 0.0       #: its output register's clock-to-out and net, beyond ``reg``
+    cmp_ns: float = 0.0         #: a comparison's result into the word it selects, beyond ``add``
 
     def add(self, w: int) -> float:
         return self.carry_ns + w * self.bit_ns
+
+    def cmp(self, w: int) -> float:
+        """A w-bit comparison whose result selects a word (the multiplexers after it):
+        ``add(w)`` and ``cmp_ns``."""
+        return self.add(w) + self.cmp_ns
 
     def lut(self, levels: float = 1) -> float:
         return self.lut_ns * levels
@@ -109,10 +127,10 @@ class DelayModel:
 #: The delay models, by target.
 MODELS = {
     "ecp5": DelayModel(name="ecp5 (nextpnr LFE5U-85F speed 6, LUT4 + CCU2C + MULT18X18D)",
-                       device="LFE5U-85F-6BG381C", lut_ns=1.35, carry_ns=2.2, bit_ns=0.08,
+                       device="LFE5U-85F-6BG381C", lut_ns=1.5, carry_ns=2.2, bit_ns=0.08,
                        mul_ns=6.2, mul_a=18, mul_b=18, reg_ns=0.9, mul_route_ns=5.8,
                        ram_out_ns=8.8, dsp_in_ns=5.8, dsp_mul_ns=2.6, dsp_out_ns=1.0,
-                       dsp_p_ns=1.0),
+                       dsp_p_ns=1.0, cmp_ns=1.5),
     "xc6v": DelayModel(name="xc6v (Yosys xilinx cells_sim delays, 300 ps per net; LUT6 + CARRY4 "
                             "+ DSP48E1)",
                        device="xc6vlx240t-1ff1156", lut_ns=0.75, carry_ns=1.1, bit_ns=0.03,
