@@ -79,8 +79,9 @@ TILE = 17
 
 def _ns(cost, d) -> float:
     """Delay of a step's ``cost`` on the delay model ``d``: the sum of its items ``("add", w)``,
-    ``("cmp", w)`` (a comparison whose result selects a word), ``("lut", levels)``, ``("mul",)``, ``("route",)``, ``("ram",)`` and ``("max", cost, cost,
-    ...)`` (logic side by side)."""
+    ``("cmp", w)`` (a comparison whose result selects a word), ``("lut", levels)``,
+    ``("mul",)``, ``("route",)``, ``("ram",)`` and ``("max", cost, cost, ...)`` (logic side by
+    side)."""
     total = 0.0
     for item in cost:
         kind = item[0]

@@ -38,37 +38,37 @@ The delay model (:data:`MODELS`) is an ESTIMATE in nanoseconds, not a timing ana
 
 The ``ecp5`` figures are calibrated on nextpnr-ecp5 post-route critical paths of TS-FIMM
 placements (``reports/synth_deep_notes.md``): a stage of two fixed-divider steps at N = 8
-measured 10.3 ns (0.5 ns clock-to-out, per step about 2.5 ns of net into the carry chain,
-0.45 ns + 0.035 ns/bit in it, 1.3 ns of net and a 0.24 ns LUT4 with its net), hence 2.2 ns +
-0.08 ns/bit per adder and 1.35 ns per LUT level (1.5 since the 1,024-channel Fuzzy-PI's routed
-paths, below); one MULT18X18D stage is 3.9 ns in the
-multiplier plus its nets (about 134 MHz alone, none of its registers used); the net from the
-O_g/Z_g registers to 49 multipliers spread over the DSP columns measured 5.0-5.8 ns
-(``mul_route``); a DP16KD read measured 5.83 ns clock-to-out and 2.94 ns of net to the next
-cell (``ram_out``; a general TS-FIM with nine smooth-MF tables at N = 12,
-``reports/general_fmax.md``). The registered MULT18X18D (``dsp_*``, nextpnr times its input
-registers as endpoints and its output register as a start point, its inside not at all): the
-net to its input registers as ``mul_route``; 2.6 ns from them to the pipeline register and
+measured 10.3 ns (0.5 ns clock-to-out, per step about 2.5 ns of net into the carry chain, 0.45
+ns + 0.035 ns/bit in it, 1.3 ns of net and a 0.24 ns LUT4 with its net), hence 2.2 ns + 0.08
+ns/bit per adder and 1.35 ns per LUT level (1.5 since the 1,024-channel Fuzzy-PI's routed paths,
+below); one MULT18X18D stage is 3.9 ns in the multiplier plus its nets (about 134 MHz alone,
+none of its registers used); the net from the O_g/Z_g registers to 49 multipliers spread over
+the DSP columns measured 5.0-5.8 ns (``mul_route``); a DP16KD read measured 5.83 ns clock-to-out
+and 2.94 ns of net to the next cell (``ram_out``; a general TS-FIM with nine smooth-MF tables at
+N = 12, ``reports/general_fmax.md``). The registered MULT18X18D (``dsp_*``, nextpnr times its
+input registers as endpoints and its output register as a start point, its inside not at all):
+the net to its input registers as ``mul_route``; 2.6 ns from them to the pipeline register and
 1.0 ns on to the output register (the multiplier alone about 380 MHz with all its registers,
 prjtrellis speed 6), estimates; its output register 1.0 ns beyond a slice's clock-to-out and net
-(the P output's net to the fabric measured 1.9 ns unregistered). With them the TS-FIMM N = 16,
-T = 10 active-rule machine at ``--fmax 200`` went from 121.0 to 122.5 MHz post-route, its
-critical path no longer through a multiplier but in the OM's min tree (8.2 ns). The
-1,024-channel Fuzzy-PI (N = 16, T = 10, active rules, 150 MHz; ``reports/synth.md``, "Many
-controllers on one core") showed two of these figures optimistic: the membership stage's
-comparison of rise and fall (17 bits) and its multiplexer, 5.89 ns estimated, routed 7.28 ns,
-with two LUT levels between the carry chain and the register where the estimate had one
-(``cmp_ns``, a LUT level: the comparison's result leaves the chain through a LUT before it
-selects), and, with that cut placed, the multiplexer and the active machine's degree selection
-(four LUT levels, 5.4 ns estimated) routed 6.45 ns after the register, 1.6 ns per level
-(``lut_ns`` 1.35 -> 1.5). With both the placer cuts the membership stage at 150 MHz (``mfm_5``
-and ``mfm``) and the core reached 154.2 MHz (143.9 before). The ``xc6v`` ones from the cell delays of :mod:`synth.v6_timing` (Yosys's
-Artix-7 data) at its 300 ps per net (the estimate the Virtex-6 figures are stated in): a LUT
-level 0.75 ns (the slower LUT6 inputs, 0.4-0.64 ns, and its net), an adder 1.1 ns of entry
-(S → CO[3] 0.53 ns) and exit (CI → O 0.33 ns) with its net plus 0.03 ns per bit (CI → CO[3]
-0.11 ns per CARRY4), a register 0.5 ns (clock-to-out 0.3 ns and its net); the earlier 0.6 /
-0.9 / 0.35 ns let the placer put a carry chain and three LUT levels in one stage that the
-estimate put at 5.05 ns.
+(the P output's net to the fabric measured 1.9 ns unregistered). With them the TS-FIMM N = 16, T
+= 10 active-rule machine at ``--fmax 200`` went from 121.0 to 122.5 MHz post-route, its critical
+path no longer through a multiplier but in the OM's min tree (8.2 ns). The 1,024-channel
+Fuzzy-PI (N = 16, T = 10, active rules, 150 MHz; ``reports/synth.md``, "Many controllers on one
+core") showed two of these figures optimistic: the membership stage's comparison of rise and
+fall (17 bits) and its multiplexer, 5.89 ns estimated, routed 7.28 ns, with two LUT levels
+between the carry chain and the register where the estimate had one (``cmp_ns``, a LUT level:
+the comparison's result leaves the chain through a LUT before it selects), and, with that cut
+placed, the multiplexer and the active machine's degree selection (four LUT levels, 5.4 ns
+estimated) routed 6.45 ns after the register, 1.6 ns per level (``lut_ns`` 1.35 -> 1.5). With
+both the placer cuts the membership stage at 150 MHz (``mfm_5`` and ``mfm``) and the core
+reached 154.2 MHz (143.9 before).
+
+The ``xc6v`` ones from the cell delays of :mod:`synth.v6_timing` (Yosys's Artix-7 data) at its
+300 ps per net (the estimate the Virtex-6 figures are stated in): a LUT level 0.75 ns (the
+slower LUT6 inputs, 0.4-0.64 ns, and its net), an adder 1.1 ns of entry (S → CO[3] 0.53 ns) and
+exit (CI → O 0.33 ns) with its net plus 0.03 ns per bit (CI → CO[3] 0.11 ns per CARRY4), a
+register 0.5 ns (clock-to-out 0.3 ns and its net); the earlier 0.6 / 0.9 / 0.35 ns let the
+placer put a carry chain and three LUT levels in one stage that the estimate put at 5.05 ns.
 
 What the model does not hold, the structure does (a design placed for a clock; nextpnr's
 routed paths showed each of these as the limit in turn): data registers without reset
