@@ -642,6 +642,20 @@ def _fuzzypi3(*, arch, n, t, spec, stages, rules, divider, fmax, target, channel
                        tunable=tunable)
 
 
+def _pi_fields(tunable, plans, channels):
+    """The :class:`golden.general.tunable.PIFormats` of a Fuzzy-PI of ``channels`` channels
+    (``plans``: one per channel) with ``--tunable all``, else None: its kp, ki, vmin, vmax are
+    fields too (a channel core's kp, ki: one pair per channel or one for all;
+    docs/tunable.md)."""
+    if tunable != "all":
+        return None
+    from golden.general.tunable import pi_formats
+    from golden.plan import channel_im_plan
+
+    return pi_formats(plans[0]) if channels == 1 else \
+        pi_formats(plans, channel_im_plan(p.im for p in plans))
+
+
 def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, channels=1,
                 tunable="none"):
     """``fuzzypi`` / ``fuzzypi3`` around a system with two inputs and one output
@@ -669,15 +683,7 @@ def _controller(design, sources, *, arch, stages, rules, divider, fmax, target, 
         why = divider_violation(cp.tsfim, divider)
         if why:
             raise ValueError(why)
-    # --tunable all: the controller's kp, ki, vmin, vmax are fields too (a channel core's kp,
-    # ki: one pair per channel or one for all; docs/tunable.md)
-    pi_fields = None
-    if tunable == "all":
-        from golden.general.tunable import pi_formats
-        from golden.plan import channel_im_plan
-
-        pi_fields = pi_formats(plans[0]) if channels == 1 else \
-            pi_formats(plans, channel_im_plan(p.im for p in plans))
+    pi_fields = _pi_fields(tunable, plans, channels)
     placement = _placement(plans[0].tsfim, plans, rules, target, fmax, divider, pi_fields) \
         if placed else None
     if placement is not None:

@@ -418,6 +418,26 @@ class IPM(wiring.Component):
         return {g: getattr(self, port) for g, port in (("kp", "x0_sel"), ("ki", "x1_sel"))
                 if hasattr(self, port)}
 
+    def _combinational_gains(self, m, first):
+        """The gains of an IPM without cuts, into ``m`` (``first``: the sample's values, its
+        selects or gain fields)."""
+        plan, fields = self._plan, self._fields
+        # X0 = sat(rhu(kp_q·ED, N), -2^N, 2^N - 1), X1 = sat(rhu(ki_q·E, N), -2^N, 2^N - 1)
+        # (each distinct gain's own network, the sample's selected)
+        for x, g, value, suffix in ((self.x0, "kp", self.ed, "ed"),
+                                    (self.x1, "ki", self.e, "e")):
+            if fields is not None:
+                # sat(rhu(v·k, s)): a multiplier by the field
+                terms, finish = _field_stages(value, first[f"{g}_k"], fields.shifts[g == "ki"])
+                m.d.comb += x.eq(_clamp(finish(terms[0]), plan.x.min_int, plan.x.max_int))
+                continue
+            results = [sat_const_product(m, v, sp, f"{lane}_{suffix}")
+                       for lane, v, sp in self._lanes(g, value)]
+            m.d.comb += x.eq(select(first[f"{g}_sel"], results) if len(results) > 1
+                             else results[0])
+        m.d.comb += self.out_valid.eq(self.in_valid)
+        return m
+
     def elaborate(self, platform):
         m = Module()
         plan = self._plan
@@ -443,23 +463,7 @@ class IPM(wiring.Component):
                 m.d.sync += e_prev.eq(first["e"])
 
         if not self._cuts:
-            # X0 = sat(rhu(kp_q·ED, N), -2^N, 2^N - 1), X1 = sat(rhu(ki_q·E, N), -2^N, 2^N - 1)
-            # (each distinct gain's own network, the sample's selected)
-            for x, g, value, suffix in ((self.x0, "kp", self.ed, "ed"),
-                                        (self.x1, "ki", self.e, "e")):
-                if fields is not None:
-                    # sat(rhu(v·k, s)): a multiplier by the field
-                    terms, finish = _field_stages(value, first[f"{g}_k"],
-                                                  fields.shifts[g == "ki"])
-                    m.d.comb += x.eq(_clamp(finish(terms[0]), plan.x.min_int,
-                                            plan.x.max_int))
-                    continue
-                results = [sat_const_product(m, v, sp, f"{lane}_{suffix}")
-                           for lane, v, sp in self._lanes(g, value)]
-                m.d.comb += x.eq(select(first[f"{g}_sel"], results) if len(results) > 1
-                                 else results[0])
-            m.d.comb += self.out_valid.eq(self.in_valid)
-            return m
+            return self._combinational_gains(m, first)
         data = cut("ipm_e", {"valid": first["valid"], "e": first["e"], "ed": self.ed}
                    | {k: first[k] for k in sels})
         # X0 = sat(rhu(kp_q·ED, N), -2^N, 2^N - 1), X1 = sat(rhu(ki_q·E, N), -2^N, 2^N - 1):

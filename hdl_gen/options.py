@@ -179,9 +179,8 @@ def _options():
                     "AXI4-Lite slave (s_axil_*), rewritten and committed atomically while the "
                     "core runs, the formats the widest the structure allows (docs/tunable.md; "
                     "tsfimm, and the TS-FIM of fuzzypi/fuzzypi3, any --channels and --interface; "
-                    "all: also the breakpoints and slopes of the piecewise MFs and a Fuzzy-PI's "
-                    "kp, ki (per channel with [[fuzzypi.channels]]) and, on one channel, vmin, "
-                    "vmax; ymax and a channel core's limits stay fixed)"}),
+                    "all: also the MFs' breakpoints, slopes, table samples and a Fuzzy-PI's kp, ki "
+                    "(and on one channel vmin, vmax))"}),
         Option("interface", ("--interface",), {
             "choices": INTERFACES, "default": None,
             "help": "ports of tsfimm/fuzzypi/fuzzypi3 (any system, v2 and imported too): "
