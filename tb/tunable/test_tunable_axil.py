@@ -136,7 +136,7 @@ def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None
 #: (two_outputs_fine by its --tunable all twin, the Fuzzy-PI ones by fuzzypi_general_all_ipm
 #: and fuzzypi_os_all): marked slow (``pytest -m slow tb/tunable``), not in CI's subset
 SLOW_CASES = {"paper_p100ecp5", "paper_p100ecp5_all", "paper_active_p_all", "two_outputs_fine",
-              "fuzzypi_paper_ipm", "fuzzypi_os"}
+              "fuzzypi_paper_ipm", "fuzzypi_os", "fuzzypi_paper_all_p100ecp5"}
 
 
 @pytest.mark.parametrize("case", [pytest.param(c, marks=pytest.mark.slow) if c in SLOW_CASES
