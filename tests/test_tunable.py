@@ -366,12 +366,7 @@ def test_all_golden_eval_and_regmap_for_design(tmp_path):
     want = evaluate(plan_b, x, divider="fixed")["vd"]
     np.testing.assert_array_equal(got, want)
     assert (want != evaluate(core_plan(meta, system_a), x)["vd"]).any()
-    res = subprocess.run([sys.executable, "-m", "hdl_gen", "regmap", "--for",
-                          str(tmp_path / "core.json"), "--spec", str(tmp_path / "b.toml"), "-o",
-                          str(tmp_path / "image.json")], capture_output=True, text=True,
-                         cwd=REPO_ROOT)
-    assert res.returncode == 0, res.stderr
-    img = json.loads((tmp_path / "image.json").read_text())
+    img = _regmap_image(tmp_path)
     want_img = image(meta, plan_b)
     assert [(w["addr"], w["data"]) for w in img["writes"]] == want_img
     words = dict(want_img[:-1])
@@ -428,6 +423,17 @@ def test_none_is_todays_machine():
 def _golden_eval(*args):
     return subprocess.run([sys.executable, "-m", "golden", "eval", *args], capture_output=True,
                           text=True, cwd=REPO_ROOT)
+
+
+def _regmap_image(tmp_path):
+    """``hdl_gen regmap --for core.json --spec b.toml -o image.json`` (all in ``tmp_path``):
+    the image it wrote."""
+    res = subprocess.run([sys.executable, "-m", "hdl_gen", "regmap", "--for",
+                          str(tmp_path / "core.json"), "--spec", str(tmp_path / "b.toml"), "-o",
+                          str(tmp_path / "image.json")], capture_output=True, text=True,
+                         cwd=REPO_ROOT)
+    assert res.returncode == 0, res.stderr
+    return json.loads((tmp_path / "image.json").read_text())
 
 
 def _eval_for(tmp_path, system_a, plan_b, n, seed=9):
@@ -544,12 +550,7 @@ def test_regmap_image_and_driver(tmp_path):
     system_a, _ = _system(None, 8, 4)
     system_b = variant(system_a, 8)
     (tmp_path / "b.toml").write_text(to_toml(system_b))
-    res = subprocess.run([sys.executable, "-m", "hdl_gen", "regmap", "--for",
-                          str(tmp_path / "core.json"), "--spec", str(tmp_path / "b.toml"), "-o",
-                          str(tmp_path / "image.json")], capture_output=True, text=True,
-                         cwd=REPO_ROOT)
-    assert res.returncode == 0, res.stderr
-    img = json.loads((tmp_path / "image.json").read_text())
+    img = _regmap_image(tmp_path)
     fm = TunableFormats.from_dict(meta["tunable"]["formats"])
     want = image(meta, tunable_plan(system_b, fm))
     assert [(w["addr"], w["data"]) for w in img["writes"]] == want
@@ -985,12 +986,7 @@ def test_all_smooth_regmap_and_eval_for_design(tmp_path):
     system_b = variant(system_a, 3, mfs=True)
     (tmp_path / "b.toml").write_text(to_toml(system_b))
     plan_b = core_plan(meta, system_b)
-    res = subprocess.run([sys.executable, "-m", "hdl_gen", "regmap", "--for",
-                          str(tmp_path / "core.json"), "--spec", str(tmp_path / "b.toml"), "-o",
-                          str(tmp_path / "image.json")], capture_output=True, text=True,
-                         cwd=REPO_ROOT)
-    assert res.returncode == 0, res.stderr
-    img = json.loads((tmp_path / "image.json").read_text())
+    img = _regmap_image(tmp_path)
     assert [(w["addr"], w["data"]) for w in img["writes"]] == image(meta, plan_b)
     regs = {r["field"]: r["addr"] for r in meta["regmap"]["registers"]}
     data = {w["addr"]: w["data"] for w in img["writes"]}
