@@ -52,6 +52,7 @@ cut beyond the coarse list.
 from __future__ import annotations
 
 import dataclasses
+import re
 
 from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import wiring
@@ -80,8 +81,8 @@ TILE = 17
 def _ns(cost, d) -> float:
     """Delay of a step's ``cost`` on the delay model ``d``: the sum of its items ``("add", w)``,
     ``("cmp", w)`` (a comparison whose result selects a word), ``("lut", levels)``,
-    ``("mul",)``, ``("route",)``, ``("ram",)`` and ``("max", cost, cost, ...)`` (logic side by
-    side)."""
+    ``("mul",)``, ``("route",)``, ``("fan",)`` (a register's net to its copies, one per
+    reader), ``("ram",)`` and ``("max", cost, cost, ...)`` (logic side by side)."""
     total = 0.0
     for item in cost:
         kind = item[0]
@@ -95,6 +96,8 @@ def _ns(cost, d) -> float:
             total += d.mul_ns
         elif kind == "route":
             total += d.mul_route_ns
+        elif kind == "fan":
+            total += d.fan_ns
         elif kind == "ram":
             total += d.ram_out_ns
         elif kind == "max":
@@ -549,8 +552,8 @@ def _consequent_lane(view, key, zs) -> _Lane:
             return {"v": values, "v_t": ts}
         lane.step((("add", _chain(level)),), build)
 
-    def finish(m, state):
-        values, ts = terms(state) if not levels else (state["v"], state["v_t"])
+    def finish(m, state, part=None):
+        values, ts = terms(state) if not levels and "v" not in state else (state["v"], state["v_t"])
         v, tm = values[0], ts[0]
         if zs is None:
             # the linear part alone (the active machine selects its constant)
@@ -558,7 +561,7 @@ def _consequent_lane(view, key, zs) -> _Lane:
             m.d.comb += lin.eq(as_signed(v) if tm.sign > 0 else -as_signed(v))
             return {"lin": lin}
         out = {}
-        for o, r, const, shift, zl, zh in zs:
+        for o, r, const, shift, zl, zh in (zs if part is None else part):
             z = Signal(signed(bits_for_range(zl, zh, signed=True)), name=f"z{o}_{r}")
             full = (as_signed(v) + Const(const)) if tm.sign > 0 else (Const(const) - as_signed(v))
             # Z = rhu(Σ Aq·x + Cq·2^N, z_shift), the rounding half in the constant
@@ -573,6 +576,24 @@ def _consequent_lane(view, key, zs) -> _Lane:
         bits = root.width + 1 - min([root.tz] + tzc)
     else:
         bits = root.width + 1 - max(root.tz, min(tzc)) if zs is not None and tzc else 0
+    if fans_out(view) and zs is not None and len(zs) > FAN:
+        # a kept copy of the sum for every FAN consequents: the nets from the sum to the
+        # rules' Z (their shared bits are the sum's) stay within a group of rules
+        plain_finish = finish
+
+        def fan(m, state):
+            values, ts = terms(state) if not levels else (state["v"], state["v_t"])
+            return {f"v{g}": values[0] for g in range(-(-len(zs) // FAN))}
+
+        def finish(m, state):
+            out = {}
+            for g in range(-(-len(zs) // FAN)):
+                part = zs[g * FAN:(g + 1) * FAN]
+                sub = {"v": [state[f"v{g}"]], "v_t": [root]}
+                out.update(plain_finish(m, sub, part))
+            return out
+
+        lane.step((("fan",),), fan)
     lane.step(_add_cost(bits), finish)
     return lane
 
@@ -687,6 +708,25 @@ def tile_bits(target) -> int | None:
     return TILE if target == "ecp5" else None
 
 
+#: Readers of one kept copy where the machine spreads a fan-out (:func:`fans_out`).
+FAN = 8
+
+
+def fans_out(view) -> bool:
+    """Whether the dense machine of ``view`` spreads its fan-outs over register copies: laid
+    out for ECP5 with registered multipliers (``view.dsp``) and at least one hard O·Z product,
+    not retunable. Its rules, each beside its own multipliers, lie across the die; the nets
+    of a value that many of them read are then the slowest of the design (measured: 12.7 ns
+    routing from one Z register to 49 multipliers, 5.0 ns from a degree to its rules'
+    comparisons). So every rule starts with its own copy of its degrees (a step ``("fan",)``,
+    kept), and every Z keeps one register per rule in each cut up to its multipliers (the
+    bits that rules share are otherwise one flip-flop: Yosys merges equal registers)."""
+    if view.dsp != "ecp5" or view.tunable is not None:
+        return False
+    return any(any(c.aq) and view.rules[c.rule].terms
+               for out in view.outputs for c in out.consequents)
+
+
 def laid_out(view, target):
     """``view`` laid out for ``target`` (None: no layout choice): the multiplier tiles of
     :func:`tile_bits` and, on a target of :data:`hdl_gen.dsp.TARGETS`, the registered
@@ -697,14 +737,15 @@ def laid_out(view, target):
                                dsp=target if target in DSP_TARGETS else None)
 
 
-def wm_cuts(view, mach) -> tuple:
+def wm_cuts(view, mach, products=None) -> tuple:
     """The cuts from the OM to the products: ``("wm_in", "wm")``, or, when ``view`` has
     registered multipliers and ``mach`` a hard O·Z product, one per register level of
     :class:`hdl_gen.dsp.RegisteredMultiplier` (``wm_in``, ``wm_p``, ``wm`` for its latency
     of 3)."""
     from .dsp import LATENCY
 
-    if view.dsp is None or not any(pr.kind == "mul" for pr in mach.products):
+    products = mach.products if products is None else products
+    if view.dsp is None or not any(pr.kind == "mul" for pr in products):
         return ("wm_in", "wm")
     inner = LATENCY - 2
     return ("wm_in",) + (("wm_p",) if inner == 1 else
@@ -801,14 +842,15 @@ def _min_max_steps(lane, rule, r, p, M, one, nodes) -> None:
         lane.step((("lut", 1),), select)
 
 
-def _rule_lane(view, r, nodes=None) -> _Lane | None:
+def _rule_lane(view, r, nodes=None, *, copy=False) -> _Lane | None:
     """The lane of rule r's strength: state ``{"t0" .. "t{p−1}"}`` (its antecedents' degrees)
     in, ``{"o"}`` out; None for a rule without antecedent (a constant O).
 
     ``nodes`` (a dict shared by the lanes of one machine) holds the negations and the min/max
     nodes built so far: a node is keyed by the values it reads, so that every rule with the
     same antecedents on a group of inputs reads the same node while no cut separates them (a
-    full grid of 3^8 rules needs 6,759 nodes instead of 45,927)."""
+    full grid of 3^8 rules needs 6,759 nodes instead of 45,927). ``copy``: the lane starts
+    with its own copy of its degrees (:func:`fans_out`)."""
     nodes = {} if nodes is None else nodes
     rule = view.rules[r]
     if not rule.terms:
@@ -817,6 +859,10 @@ def _rule_lane(view, r, nodes=None) -> _Lane | None:
     one = view.one
     p = len(rule.terms)
     lane = _Lane(f"o{r}")
+    if copy:
+        # the rule's own copy of its degrees (a kept register beside its logic), so that a
+        # degree read by many rules is a net to its copies, not to every rule's comparison
+        lane.step((("fan",),), lambda m, state: dict(state))
     if any(neg for _, _, neg in rule.terms):
         def negate(m, state):
             out = dict(state)
@@ -952,6 +998,9 @@ class _Machine:
     dens: tuple
     den_of: tuple
     o_max: dict
+    #: the fan-outs spread over register copies (:func:`fans_out`), and the multipliers'
+    #: products registered once more in the fabric (cut ``wm_o``) before the first adders
+    fan: bool = False
 
 
 def _dense(view, params=None) -> _Machine:
@@ -964,7 +1013,8 @@ def _dense(view, params=None) -> _Machine:
     if view.tunable is not None:
         rules = tuple(_tun_rule_lane(view, r, nodes, params) for r in range(len(view.rules)))
     else:
-        rules = tuple(_rule_lane(view, r, nodes) for r in range(len(view.rules)))
+        copy = fans_out(view)
+        rules = tuple(_rule_lane(view, r, nodes, copy=copy) for r in range(len(view.rules)))
     products = []
     for o, outp in enumerate(view.outputs):
         for c in outp.consequents:
@@ -982,7 +1032,8 @@ def _dense(view, params=None) -> _Machine:
         den_of.append(dens.index(key) if key else None)
     return _Machine(view=view, mfm=tuple(mfm), om=tuple(x for x in rules if x is not None),
                     products=tuple(products), dens=tuple(dens), den_of=tuple(den_of),
-                    o_max={r: _o_max(view, r) for r in range(len(view.rules))})
+                    o_max={r: _o_max(view, r) for r in range(len(view.rules))},
+                    fan=fans_out(view) and len(wm_cuts(view, None, products)) > 2)
 
 
 def _num_terms(mach) -> dict:
@@ -1526,8 +1577,8 @@ def fine_cuts(view, machine=None, *, divider="fixed") -> tuple:
     coarse = _coarse(view, divider)
     tail = coarse[coarse.index("sum") + 1:-1]
     cuts = ("in",) + _step_names("mfm", mach.mfm) + _step_names("om", mach.om)
-    cuts += wm_cuts(view, mach) + tuple(f"t{k}" for k in range(1, _tree_depth(mach)))
-    cuts += ("sum",)
+    cuts += wm_cuts(view, mach) + (("wm_o",) if mach.fan else ())
+    cuts += tuple(f"t{k}" for k in range(1, _tree_depth(mach))) + ("sum",)
     cuts += tail
     if view.defuzz == "wtsum":
         cuts += ("round",)
@@ -1583,6 +1634,9 @@ def general_segments(plan, target, *, machine=None, divider="fixed"):
         # the pipeline register, the output register (hdl_gen.dsp)
         inner = [d.dsp_mul_ns] + [d.dsp_out_ns] * (len(wms) - 2)
         cuts += [("wm_in", d.dsp_in_ns)] + list(zip(wms[1:], inner))
+        if mach.fan:
+            # the products from the multipliers' output registers to fabric registers
+            cuts.append(("wm_o", d.dsp_p_ns))
     else:
         # the net to the multiplier sites; the tiles' products
         cuts += [("wm_in", d.mul_route_ns if muls else 0.0), ("wm", d.mul_ns if muls else 0.0)]
@@ -1591,7 +1645,7 @@ def general_segments(plan, target, *, machine=None, divider="fixed"):
     for lv in range(1, depth + 1):
         ns = max((d.add(max(t.width for t in levels[lv - 1])) for levels in trees
                   if lv <= len(levels)), default=0.0)
-        if lv == 1 and len(wms) > 2:
+        if lv == 1 and len(wms) > 2 and not mach.fan:
             # from the multipliers' output registers
             ns += d.dsp_p_ns
         if lv == 1 and view.defuzz == "wtsum":
@@ -1614,6 +1668,8 @@ def build_fine(m, top) -> None:
     params = top.params
     mach = _dense(view, params)
     cut = _cutter(m, top)
+    # fans_out: every rule's Z in its own registers (kept) up to its multipliers
+    kept = _Z_NAME.search if fans_out(view) else None
     first = {"valid": top.in_valid}
     if params is not None:
         # the bank of the sample's parameters travels with it
@@ -1624,7 +1680,7 @@ def build_fine(m, top) -> None:
     states = [dict(xs) if lane.name.startswith("lin_") else {"x": xs[f"x{_input(lane)}"]}
               for lane in mach.mfm]
     states, carry = _run(m, mach.mfm, states, _step_names("mfm", mach.mfm), cut,
-                         {k: data[k] for k in first}, params)
+                         {k: data[k] for k in first}, params, kept)
     mus, zs = {}, {}
     for lane, state in zip(mach.mfm, states):
         if lane.name.startswith("lin_"):
@@ -1637,17 +1693,29 @@ def build_fine(m, top) -> None:
     states = [{f"t{q}": mus[f"{i}_{j}"] for q, (i, j, _) in enumerate(view.rules[r].terms)}
               for r in lanes_of]
     states, carry = _run(m, mach.om, states, _step_names("om", mach.om), cut,
-                         dict(carry, **zs), params)
+                         dict(carry, **zs), params, kept)
     it = iter(states)
     ovals = {r: next(it)["o"] if r in lanes_of else None for r in range(len(view.rules))}
     carry.pop("bank", None)
     finish_fine(m, top, mach, ovals, carry, cut)
 
 
+#: A rule's Z among the registered names of a cut (``z<o>_<rule>``, ``L<lane>_z<o>_<rule>``).
+_Z_NAME = re.compile(r"(?:^|_)z\d+_\d+$")
+
+
 def _cutter(m, top):
     """The register cuts of ``top`` (its ``stages``, its ``reset``) as ``cut(name, data)``."""
-    def cut(name, data, keep=False):
-        return register_cut(m, name, name in top.stages, data, keep=keep, reset=top.reset)
+    def cut(name, data, keep=False, kept=None):
+        if keep or kept is None:
+            return register_cut(m, name, name in top.stages, data, keep=keep, reset=top.reset)
+        # the values ``kept`` selects keep their registers (kept), the others do not
+        out = register_cut(m, name, name in top.stages,
+                           {k: v for k, v in data.items() if not kept(k)}, reset=top.reset)
+        out.update(register_cut(m, name, name in top.stages,
+                                {k: v for k, v in data.items() if kept(k)}, keep=True,
+                                reset=top.reset))
+        return {k: out[k] for k in data}
     return cut
 
 
@@ -1753,6 +1821,9 @@ def _build_sums(m, mach, ovals, data, cut, dsp=None) -> tuple:
     for name in wm_cuts(view, mach)[1:] if dsp is not None else ("wm",):
         data = _held_cut(cut, name, data["valid"], trees, late)
         trees = _unlisted(data, trees)
+    if mach.fan:
+        data = cut("wm_o", _listed({"valid": data["valid"]}, trees))
+        trees = _unlisted(data, trees)
     depth = _tree_depth(mach)
     for lv in range(1, depth + 1):
         for name, (values, ts) in list(trees.items()):
@@ -1802,13 +1873,14 @@ def _input(lane) -> int:
     return int(lane.name[2:].split("_")[0])
 
 
-def _run(m, lanes, states, names, cut, carry, params=None) -> tuple:
+def _run(m, lanes, states, names, cut, carry, params=None, kept=None) -> tuple:
     """Run ``lanes`` from ``states`` (one dict per lane) through the cuts ``names``: step j of
     every lane, then cut j. Every value of ``carry`` (``valid`` among them) travels beside them;
     list values of a state (a tree level) are registered one by one, keys ending in ``_t``
     (their bounds) are not registered. A cut after a step ``(("route",),)`` keeps its
     registers. ``params`` (a retunable core's :class:`hdl_gen.tunable.Params`) reads, in
-    every step, the bank of the sample's bit ``carry["bank"]``. Returns ``(states, carry)``
+    every step, the bank of the sample's bit ``carry["bank"]``. ``kept`` (None, or a predicate
+    on the registered names) keeps those registers in every cut. Returns ``(states, carry)``
     after the last cut."""
     states = [dict(s) for s in states]
     for j, cname in enumerate(names):
@@ -1828,8 +1900,9 @@ def _run(m, lanes, states, names, cut, carry, params=None) -> tuple:
                     data.update({f"L{q}_{k}__{i}": x for i, x in enumerate(v)})
                 else:
                     data[f"L{q}_{k}"] = v
-        keep = any(j < len(lane.steps) and lane.steps[j][0] == (("route",),) for lane in lanes)
-        data = cut(cname, data, keep=keep)
+        keep = any(j < len(lane.steps) and lane.steps[j][0] in ((("route",),), (("fan",),))
+                   for lane in lanes)
+        data = cut(cname, data, keep=keep, kept=kept)
         carry = {k: data[k] for k in carry}
         for q, state in enumerate(states):
             for k in list(state):

@@ -111,6 +111,7 @@ class DelayModel:
     dsp_out_ns: float = 0.0     #: its pipeline register to its output register (inside)
     dsp_p_ns: float = 0.0       #: its output register's clock-to-out and net, beyond ``reg``
     cmp_ns: float = 0.0         #: a comparison's result into the word it selects, beyond ``add``
+    fan_ns: float = 0.0         #: a register's net to its copies, one per reader
 
     def add(self, w: int) -> float:
         return self.carry_ns + w * self.bit_ns
@@ -130,7 +131,7 @@ MODELS = {
                        device="LFE5U-85F-6BG381C", lut_ns=1.5, carry_ns=2.2, bit_ns=0.08,
                        mul_ns=6.2, mul_a=18, mul_b=18, reg_ns=0.9, mul_route_ns=5.8,
                        ram_out_ns=8.8, dsp_in_ns=5.8, dsp_mul_ns=2.6, dsp_out_ns=1.0,
-                       dsp_p_ns=1.0, cmp_ns=1.5),
+                       dsp_p_ns=1.0, cmp_ns=1.5, fan_ns=4.0),
     "xc6v": DelayModel(name="xc6v (Yosys xilinx cells_sim delays, 300 ps per net; LUT6 + CARRY4 "
                             "+ DSP48E1)",
                        device="xc6vlx240t-1ff1156", lut_ns=0.75, carry_ns=1.1, bit_ns=0.03,

@@ -47,7 +47,7 @@ from hdl_gen.variants import ARCHS
 __all__ = ["REPO_ROOT", "CI_N", "CI_T", "CI_PAIRS", "FULL_N", "FULL_T", "ARCHS", "SIMS", "RULES", "SAMPLES",
            "GRID_STEP",
            "SYSTEM_SAMPLES", "FULL_SYSTEM_SAMPLES", "FIXTURES", "IMPORTED_DIR", "SYSTEM_CI",
-           "Config", "env_list", "system_files", "selected", "ci", "slow", "DEEP_CI",
+           "Config", "env_list", "system_files", "selected", "ci", "slow", "DEEP_CI", "DEEP_SLOW",
            "deep_selected", "ACTIVE_CI", "samples", "run"]
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -186,11 +186,12 @@ ACTIVE_CI = (Config(8, 4, "oneshot", "icarus", rules="active"),
              Config(16, 10, "oneshot", "verilator", rules="active"),
              Config(8, 4, "pipeline", "verilator", "fixed", 100.0, "ecp5", rules="active"))
 
-#: The deep-pipeline CI subset: N = 8, cuts placed for 100 MHz on ECP5, each divider on one
-#: simulator (``TB_DEEP=0`` skips it; ``TB_DEEP_FULL=1`` runs both dividers on both simulators
-#: at 50, 100 and 150 MHz for both targets).
-DEEP_CI = (Config(8, 4, "pipeline", "verilator", "binary32", 100.0, "ecp5"),
-           Config(8, 4, "pipeline", "icarus", "fixed", 100.0, "ecp5"))
+#: The deep-pipeline CI subset: N = 8, cuts placed for 100 MHz on ECP5, the fixed divider on
+#: Icarus (``TB_DEEP=0`` skips it; ``TB_DEEP_FULL=1`` runs both dividers on both simulators
+#: at 50, 100 and 150 MHz for both targets). The binary32 divider placed so is :data:`DEEP_SLOW`
+#: (``slow``; in CI the placed Fuzzy-PI of tb/test_fuzzypi.py has it).
+DEEP_CI = (Config(8, 4, "pipeline", "icarus", "fixed", 100.0, "ecp5"),)
+DEEP_SLOW = (Config(8, 4, "pipeline", "verilator", "binary32", 100.0, "ecp5"),)
 
 #: The systems read from files in CI: every v2 example of docs/general.md that shows a feature
 #: (one input, three inputs and a sparse rule list, two outputs, the product t-norm), the
@@ -278,6 +279,8 @@ def slow() -> list:
     done = set(ci())
     out = _paper(FULL_N, FULL_T, ARCHS, SIMS)
     out += [_file(p, a, s) for p in system_files() for s in SIMS for a in ARCHS]
+    if os.environ.get("TB_DEEP", "1").strip() not in ("0", "no", "false"):
+        out += list(DEEP_SLOW)
     if os.environ.get("TB_DEEP_FULL", "0").strip() in ("1", "yes", "true"):
         out += deep_selected()
     return [c for c in dict.fromkeys(out) if c not in done]

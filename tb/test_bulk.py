@@ -81,6 +81,17 @@ def test_tsfimm_random_n16_gaps(arch):
     assert record["mismatches"] == 0, first[0].describe()
 
 
+def test_all_rules_placed_for_ecp5_with_fan_out_copies():
+    """The all-rule machine placed for 200 MHz on ECP5: registered multipliers (their
+    behavioural model), the rules' own Z and degree registers, the sum's copies and the cut
+    wm_o (hdl_gen.general_timing.fans_out) compute the golden outputs bit for bit."""
+    record, first = _check(["--design", "tsfimm", "--arch", "pipeline", "--n", "8", "--t",
+                            "4", "--divider", "fixed", "--fmax", "200", "--target", "ecp5",
+                            "--samples", "20000", "--gaps", "--seed", "5"])
+    assert record["samples"] == 20000
+    assert record["mismatches"] == 0, first[0].describe()
+
+
 def _netlist(tmp_path, fault, **kw):
     gen = hdl_build("tsfimm", "oneshot", n=8, t=4)
     path = tmp_path / f"net_{fault}.v"
@@ -230,13 +241,16 @@ def test_bulk_general_binary32():
     assert record["samples"] == 100000 and record["mismatches"] == 0, first[0].describe()
 
 
+# CI's subset: the two cheapest cores of each set (tests/test_tunable.py runs the others'
+# machines in amaranth.sim); `make test-slow` runs every case
 @pytest.mark.parametrize("extra", [
-    ["--arch", "pipeline", "--n", "8", "--t", "4"],
+    pytest.param(["--arch", "pipeline", "--n", "8", "--t", "4"], marks=pytest.mark.slow),
     ["--spec", str(REPO_ROOT / "specs/two_outputs.toml"),
      "--stages", "in,mfm_1,mfm,om_1,om,wm_in,wm,t1,sum,d5,out"],
     ["--fis", str(REPO_ROOT / "tests/data/ctl_2in1out.fis"), "--n", "10", "--t", "6",
      "--arch", "oneshot"],
-    ["--rules", "active", "--arch", "pipeline", "--n", "10", "--t", "6"],
+    pytest.param(["--rules", "active", "--arch", "pipeline", "--n", "10", "--t", "6"],
+                 marks=pytest.mark.slow),
 ])
 def test_tunable_untouched_equals_none(extra):
     """A retunable core (``--tunable consequents``) whose AXI4-Lite slave stays idle computes
@@ -249,13 +263,14 @@ def test_tunable_untouched_equals_none(extra):
 
 
 @pytest.mark.parametrize("extra", [
-    ["--arch", "pipeline", "--n", "8", "--t", "4"],
+    pytest.param(["--arch", "pipeline", "--n", "8", "--t", "4"], marks=pytest.mark.slow),
     ["--fis", str(REPO_ROOT / "tests/data/ctl_2in1out.fis"), "--n", "10", "--t", "6",
      "--arch", "oneshot"],
     # the deepest core of the set (placed for 100 MHz): out of CI's subset
     pytest.param(["--arch", "pipeline", "--n", "8", "--t", "4", "--fmax", "100", "--target",
                   "ecp5"], marks=pytest.mark.slow),
-    ["--rules", "active", "--arch", "pipeline", "--n", "10", "--t", "6"],
+    pytest.param(["--rules", "active", "--arch", "pipeline", "--n", "10", "--t", "6"],
+                 marks=pytest.mark.slow),
 ])
 def test_tunable_all_untouched_equals_none(extra):
     """``--tunable all`` (the MFs' breakpoints and slopes in registers too), its slave idle:
@@ -266,7 +281,7 @@ def test_tunable_all_untouched_equals_none(extra):
     assert record["mismatches"] == 0, first[0].describe()
 
 
-@pytest.mark.parametrize("active", [False, True])
+@pytest.mark.parametrize("active", [False, pytest.param(True, marks=pytest.mark.slow)])
 def test_tunable_all_smooth_untouched_equals_none(tmp_path, active):
     """``--tunable all`` of a system with smooth MFs (their tables' samples in registers),
     its slave idle: the none machine's golden outputs, bit for bit, at every cycle (the
@@ -284,7 +299,8 @@ def test_tunable_all_smooth_untouched_equals_none(tmp_path, active):
 
 
 @pytest.mark.parametrize("extra", [
-    ["--tunable", "consequents", "--arch", "oneshot", "--n", "8", "--t", "4"],
+    pytest.param(["--tunable", "consequents", "--arch", "oneshot", "--n", "8", "--t", "4"],
+                 marks=pytest.mark.slow),
     ["--tunable", "consequents", "--rules", "active", "--arch", "pipeline", "--n", "10",
      "--t", "6"],
     ["--tunable", "all", "--spec", str(REPO_ROOT / "specs/pi_general.toml"), "--arch",
@@ -292,8 +308,8 @@ def test_tunable_all_smooth_untouched_equals_none(tmp_path, active):
     ["--tunable", "all", "--spec", str(REPO_ROOT / "specs/pi_channels.toml"), "--arch",
      "pipeline"],
     # the three joints: their own kp, ki fields (the gains multiplied, not shift-add)
-    ["--tunable", "all", "--design", "fuzzypi3", "--n", "12", "--t", "8", "--arch",
-     "oneshot"],
+    pytest.param(["--tunable", "all", "--design", "fuzzypi3", "--n", "12", "--t", "8",
+                  "--arch", "oneshot"], marks=pytest.mark.slow),
 ])
 def test_tunable_fuzzypi_untouched_equals_none(extra):
     """A Fuzzy-PI whose TS-FIM is retunable, its slave idle: the none controller's golden R

@@ -3,7 +3,8 @@
 Units: FP2F at the numerator format of the paper's controller at N = 16, T = 10 and at a wide
 53-bit input with 40 fractional bits (so that rounding at a half happens at many shifts), the
 divider, and F2FP at N = 8 and N = 16. Every unit runs on Icarus; Verilator builds one of each
-kind (a Verilator build costs far more than these small simulations).
+kind (a Verilator build costs far more than these small simulations), the wide FP2F in CI and
+the divider and F2FP ``slow``.
 """
 
 import pytest
@@ -20,9 +21,10 @@ CASES = [(sim, design, kw) for design, kw in UNITS for sim in ("icarus", "verila
 SAMPLES = {"icarus": 3000, "verilator": 20000}
 
 
-@pytest.mark.parametrize("sim,design,kw", CASES,
-                         ids=[f"{s}-{d}-" + "-".join(f"{k}{v}" for k, v in kw.items())
-                              for s, d, kw in CASES])
+@pytest.mark.parametrize("sim,design,kw", [
+    pytest.param(s, d, kw, id=f"{s}-{d}-" + "-".join(f"{k}{v}" for k, v in kw.items()),
+                 marks=pytest.mark.slow if s == "verilator" and d != "fp2f" else ())
+    for s, d, kw in CASES])
 def test_float32_unit(sim, design, kw):
     unit = generate(design, **kw)
     handle = build(unit, sim=sim, build_dir=SIM_BUILD / config_name(unit.name, sim=sim,

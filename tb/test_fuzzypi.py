@@ -44,11 +44,11 @@ COCOTB_TESTS = {"fuzzypi": 7, "fuzzypi3": 3}
 STREAMS = {"fuzzypi": 7, "fuzzypi3": 5}
 TEST_MODULES = {"fuzzypi": "tb.fuzzypi.cocotb_fuzzypi", "fuzzypi3": "tb.fuzzypi.cocotb_channels"}
 #: Fuzzy-PI configurations: the paper's T = 10 (Tables 3 and 4). CI, per design and
-#: simulator: fuzzypi at N = 8 and 16 on Verilator and N = 8 on Icarus (about ten times slower
-#: per sample), both variants; fuzzypi3 one-shot at N = 16 on Verilator and N = 8 on Icarus
+#: simulator: fuzzypi at N = 8 on Icarus (about ten times slower per sample), both variants,
+#: and the pipeline at N = 16 on Verilator; fuzzypi3 one-shot at N = 8 on Icarus
 #: (TB_FULL=1 everything, TB_N the N given on both)
-CI_N = {"fuzzypi": {"icarus": (8,), "verilator": (8, 16)},
-        "fuzzypi3": {"icarus": (8,), "verilator": (16,)}}
+CI_N = {"fuzzypi": {"icarus": (8,), "verilator": (16,)},
+        "fuzzypi3": {"icarus": (8,), "verilator": ()}}
 FULL_N = (8, 10, 12, 14, 16)
 CI_T = (10,)
 
@@ -81,14 +81,16 @@ def selected() -> list:
             raise ValueError(f"TB_SIM must name {', '.join(matrix.SIMS)}, not {s!r}")
     configs = [FuzzyPIConfig(d, matrix.Config(n, t, a, s)) for d in ("fuzzypi", "fuzzypi3")
                for s in sims for a in archs for n in ns[d, s] for t in ts
-               # CI: the three joints one-shot only (the pipelined joint is fuzzypi's)
-               if full or d == "fuzzypi" or a == "oneshot" or "TB_ARCH" in os.environ]
-    # the deep pipeline on the one-joint top (T = 10): in CI the first of tb.matrix's subset
-    # (binary32 on Verilator; the fixed divider is covered on Icarus by the TS-FIMM bench),
-    # all of it with TB_DEEP_FULL=1
+               # CI: the three joints one-shot only (the pipelined joint is fuzzypi's), and
+               # Verilator the pipeline only (Icarus runs both variants)
+               if full or "TB_ARCH" in os.environ
+               or ((d == "fuzzypi" or a == "oneshot") and (s == "icarus" or a == "pipeline"))]
+    # the deep pipeline on the one-joint top (T = 10): with TB_DEEP_FULL=1 (or TB_FULL=1)
+    # all of tb.matrix's subset; in CI none (test_fuzzypi_general runs a Fuzzy-PI placed for
+    # 100 MHz on ECP5 with the binary32 divider, the TS-FIMM bench the fixed one)
     deep = matrix.deep_selected(t=10)
-    if os.environ.get("TB_DEEP_FULL", "0").strip() not in ("1", "yes", "true"):
-        deep = deep[:1]
+    if not full and os.environ.get("TB_DEEP_FULL", "0").strip() not in ("1", "yes", "true"):
+        deep = []
     return configs + [FuzzyPIConfig("fuzzypi", c) for c in deep]
 
 

@@ -349,3 +349,50 @@ def test_placed_xc6v_rtl_packs(tmp_path):
                             re.M | re.S):
         assert "keep" not in block and "a_reg <=" in block
         assert re.search(r"\bp(_reg)? <= m_reg;", block)
+
+
+# -- fan-outs spread over register copies (hdl_gen.general_timing.fans_out) -----------------
+
+_KEPT_RE = re.compile(r"\(\* keep = 32'd1 \*\)\n\s*always @\(posedge clk\)\n\s*(\w+) <=")
+
+
+def _kept(verilog) -> set:
+    return set(_KEPT_RE.findall(verilog))
+
+
+def test_placed_all_rule_ecp5_spreads_its_fan_outs():
+    """The all-rule machine placed for ECP5 with registered multipliers: every rule has its
+    own (kept) Z register in each cut up to its multipliers and its own copy of its degrees;
+    the consequents' shared sum has one copy per 8 rules; the products are registered once
+    more in the fabric (cut wm_o) before the first adders."""
+    from hdl_gen.generate import build
+    from hdl_gen.general_timing import FAN
+
+    gen = build("tsfimm", "pipeline", n=8, t=4, rules="all", divider="fixed", fmax=200,
+                target="ecp5")
+    stages = gen.meta["stages"]
+    assert stages[stages.index("wm"):stages.index("wm") + 3] == ["wm", "wm_o", "t1"]
+    kept = _kept(gen.verilog)
+    rules = range(49)
+    # Z: one register per rule at the last OM cut (not one flip-flop for the bits they share)
+    assert {f"r_om_z0_{r}" for r in rules} <= kept
+    # the degrees: a copy per rule and term right after the copy step (cut om_1)
+    assert stages[stages.index("om_1") - 1].startswith("mfm")
+    copies = {k for k in kept if re.fullmatch(r"r_om_1_L\d+_t[01]", k)}
+    assert len(copies) == 2 * 49
+    # the sum of the consequents' linear part: ceil(49 / FAN) kept copies in one cut
+    sums = {k for k in kept if re.fullmatch(r"r_mfm_\d+_L\d+_v\d+", k)}
+    assert len(sums) == -(-49 // FAN) == 7
+    assert gen.meta["latency"] == len(stages)
+
+
+@pytest.mark.parametrize("kw", [dict(rules="active", target="ecp5", fmax=150),
+                                dict(rules="all", target="xc6v", fmax=250)])
+def test_other_placements_keep_their_fan_outs(kw):
+    """The active machine (one multiplier per cell) and the xc6v placement have no copies:
+    no cut wm_o, no kept Z or degree registers."""
+    from hdl_gen.generate import build
+
+    gen = build("tsfimm", "pipeline", n=8, t=4, divider="fixed", **kw)
+    assert "wm_o" not in gen.meta["stages"]
+    assert not {k for k in _kept(gen.verilog) if re.match(r"r_(om|mfm)", k)}

@@ -962,6 +962,9 @@ def test_all_smooth_placed_untouched_equals_none_golden(rules):
                                   evaluate(make_general_plan(system), x)["vd"])
 
 
+# the slowest of the file (the smooth tables' fields through regmap and eval --for); the
+# smooth cores' banks are checked by tb/tunable's smooth_2in_all in CI
+@pytest.mark.slow
 def test_all_smooth_regmap_and_eval_for_design(tmp_path):
     """generate --tunable all of a system with smooth MFs; regmap --for and golden eval --for
     with a B of moved smooth MFs: the image holds B's samples (table_plan at the core's M,

@@ -134,9 +134,10 @@ def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None
 #: the deepest cores (placed for 100 MHz, or the active machine with --tunable all), the
 #: slowest cases of the bench, and the cases that a CI case with more options covers
 #: (two_outputs_fine by its --tunable all twin, the Fuzzy-PI ones by fuzzypi_general_all_ipm
-#: and fuzzypi_os_all): marked slow (``pytest -m slow tb/tunable``), not in CI's subset
+#: and fuzzypi_os_all, axis_paper_p by axis_fuzzypi_general_all): marked slow (``pytest -m
+#: slow tb/tunable``), not in CI's subset
 SLOW_CASES = {"paper_p100ecp5", "paper_p100ecp5_all", "paper_active_p_all", "two_outputs_fine",
-              "fuzzypi_paper_ipm", "fuzzypi_os", "fuzzypi_paper_all_p100ecp5"}
+              "fuzzypi_paper_ipm", "fuzzypi_os", "fuzzypi_paper_all_p100ecp5", "axis_paper_p"}
 
 
 @pytest.mark.parametrize("case", [pytest.param(c, marks=pytest.mark.slow) if c in SLOW_CASES
@@ -168,7 +169,8 @@ def test_reset_then_second_commit(case):
     print(f"{case}: {s}; run {result.seconds:.1f} s")
 
 
-@pytest.mark.parametrize("case", ["paper_p", "axis_paper_p"])
+@pytest.mark.parametrize("case", ["paper_p", pytest.param("axis_paper_p",
+                                                          marks=pytest.mark.slow)])
 def test_mutant_active_for_samples_in_flight_fails(monkeypatch, case):
     """The core that reads the active bank for every sample (not previous_* for those in
     flight across the switch) must fail, on flat ports and behind AXI4-Stream: its in-flight
@@ -179,7 +181,8 @@ def test_mutant_active_for_samples_in_flight_fails(monkeypatch, case):
 
 
 @pytest.mark.parametrize("case,select", [("paper_p_all", "active_mf"),
-                                         ("smooth_2in_all", "active_samples")])
+                                         pytest.param("smooth_2in_all", "active_samples",
+                                                      marks=pytest.mark.slow)])
 def test_mutant_active_mf_fields_fails(monkeypatch, case, select):
     """--tunable all: the core that reads the active bank for its breakpoints and slopes, or
     for its tables' samples alone (the MFM stage of the samples in flight at the switch),
