@@ -727,6 +727,19 @@ def fans_out(view) -> bool:
                for out in view.outputs for c in out.consequents)
 
 
+def fabric_products(view, products) -> bool:
+    """Whether a machine of ``view`` with ``products`` can have the cut ``wm_o``: laid out for
+    ECP5 with registered multipliers and a hard O·Z product, not retunable. A MULT18X18D's
+    output pins are far from the fabric (measured on the all-rule machine: 4.6 ns of net from
+    P to the first adder of the products' tree), so the products may be registered in the
+    fabric first; the placer enables the cut where the clock needs it. The dense machine has
+    it where it spreads its fan-outs (:func:`fans_out`); the active machine does not (measured
+    with it, placed for 200 MHz: 132.2 MHz, limited by a strength comparison, against 159.7
+    without it)."""
+    return (view.dsp == "ecp5" and view.tunable is None
+            and len(wm_cuts(view, None, products)) > 2)
+
+
 def laid_out(view, target):
     """``view`` laid out for ``target`` (None: no layout choice): the multiplier tiles of
     :func:`tile_bits` and, on a target of :data:`hdl_gen.dsp.TARGETS`, the registered
@@ -998,9 +1011,9 @@ class _Machine:
     dens: tuple
     den_of: tuple
     o_max: dict
-    #: the fan-outs spread over register copies (:func:`fans_out`), and the multipliers'
-    #: products registered once more in the fabric (cut ``wm_o``) before the first adders
-    fan: bool = False
+    #: the registered multipliers' products registered once more in the fabric (cut
+    #: ``wm_o``) before the first adders (:func:`fabric_products`)
+    wm_o: bool = False
 
 
 def _dense(view, params=None) -> _Machine:
@@ -1033,7 +1046,7 @@ def _dense(view, params=None) -> _Machine:
     return _Machine(view=view, mfm=tuple(mfm), om=tuple(x for x in rules if x is not None),
                     products=tuple(products), dens=tuple(dens), den_of=tuple(den_of),
                     o_max={r: _o_max(view, r) for r in range(len(view.rules))},
-                    fan=fans_out(view) and len(wm_cuts(view, None, products)) > 2)
+                    wm_o=fans_out(view) and fabric_products(view, products))
 
 
 def _num_terms(mach) -> dict:
@@ -1577,7 +1590,7 @@ def fine_cuts(view, machine=None, *, divider="fixed") -> tuple:
     coarse = _coarse(view, divider)
     tail = coarse[coarse.index("sum") + 1:-1]
     cuts = ("in",) + _step_names("mfm", mach.mfm) + _step_names("om", mach.om)
-    cuts += wm_cuts(view, mach) + (("wm_o",) if mach.fan else ())
+    cuts += wm_cuts(view, mach) + (("wm_o",) if mach.wm_o else ())
     cuts += tuple(f"t{k}" for k in range(1, _tree_depth(mach))) + ("sum",)
     cuts += tail
     if view.defuzz == "wtsum":
@@ -1634,7 +1647,7 @@ def general_segments(plan, target, *, machine=None, divider="fixed"):
         # the pipeline register, the output register (hdl_gen.dsp)
         inner = [d.dsp_mul_ns] + [d.dsp_out_ns] * (len(wms) - 2)
         cuts += [("wm_in", d.dsp_in_ns)] + list(zip(wms[1:], inner))
-        if mach.fan:
+        if mach.wm_o:
             # the products from the multipliers' output registers to fabric registers
             cuts.append(("wm_o", d.dsp_p_ns))
     else:
@@ -1645,7 +1658,7 @@ def general_segments(plan, target, *, machine=None, divider="fixed"):
     for lv in range(1, depth + 1):
         ns = max((d.add(max(t.width for t in levels[lv - 1])) for levels in trees
                   if lv <= len(levels)), default=0.0)
-        if lv == 1 and len(wms) > 2 and not mach.fan:
+        if lv == 1 and len(wms) > 2 and not mach.wm_o:
             # from the multipliers' output registers
             ns += d.dsp_p_ns
         if lv == 1 and view.defuzz == "wtsum":
@@ -1821,7 +1834,7 @@ def _build_sums(m, mach, ovals, data, cut, dsp=None) -> tuple:
     for name in wm_cuts(view, mach)[1:] if dsp is not None else ("wm",):
         data = _held_cut(cut, name, data["valid"], trees, late)
         trees = _unlisted(data, trees)
-    if mach.fan:
+    if mach.wm_o:
         data = cut("wm_o", _listed({"valid": data["valid"]}, trees))
         trees = _unlisted(data, trees)
     depth = _tree_depth(mach)

@@ -301,8 +301,8 @@ def test_tunable_all_smooth_untouched_equals_none(tmp_path, active):
 @pytest.mark.parametrize("extra", [
     pytest.param(["--tunable", "consequents", "--arch", "oneshot", "--n", "8", "--t", "4"],
                  marks=pytest.mark.slow),
-    ["--tunable", "consequents", "--rules", "active", "--arch", "pipeline", "--n", "10",
-     "--t", "6"],
+    pytest.param(["--tunable", "consequents", "--rules", "active", "--arch", "pipeline",
+                  "--n", "10", "--t", "6"], marks=pytest.mark.slow),
     ["--tunable", "all", "--spec", str(REPO_ROOT / "specs/pi_general.toml"), "--arch",
      "pipeline", "--fmax", "100", "--target", "ecp5", "--divider", "fixed"],
     ["--tunable", "all", "--spec", str(REPO_ROOT / "specs/pi_channels.toml"), "--arch",
