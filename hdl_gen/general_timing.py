@@ -553,7 +553,9 @@ def _consequent_lane(view, key, zs) -> _Lane:
         lane.step((("add", _chain(level)),), build)
 
     def finish(m, state, part=None):
-        values, ts = terms(state) if not levels and "v" not in state else (state["v"], state["v_t"])
+        # the sum (or a copy of it, fans_out), or the one term itself
+        values, ts = ((state["v"], state["v_t"]) if levels or "v" in state
+                      else terms(state))
         v, tm = values[0], ts[0]
         if zs is None:
             # the linear part alone (the active machine selects its constant)

@@ -61,7 +61,11 @@ the comparison's result leaves the chain through a LUT before it selects), and, 
 placed, the multiplexer and the active machine's degree selection (four LUT levels, 5.4 ns
 estimated) routed 6.45 ns after the register, 1.6 ns per level (``lut_ns`` 1.35 -> 1.5). With
 both the placer cuts the membership stage at 150 MHz (``mfm_5`` and ``mfm``) and the core
-reached 154.2 MHz (143.9 before).
+reached 154.2 MHz (143.9 before). A degree's net to the rules that read it (the all-rule
+machine's rules spread over the die beside their 91 MULT18X18D) routed 5.03 and 6.40 ns in two
+placements (``reports/synth_dsp_notes.md``): ``fan_ns``, the net from a register to its copies
+one per reader (:func:`hdl_gen.general_timing.fans_out`), 5.0 ns (4.0 at first, which let the
+150 MHz placement put that net and the degree's last step in one stage).
 
 The ``xc6v`` ones from the cell delays of :mod:`synth.v6_timing` (Yosys's Artix-7 data) at its
 300 ps per net (the estimate the Virtex-6 figures are stated in): a LUT level 0.75 ns (the
@@ -75,7 +79,9 @@ routed paths showed each of these as the limit in turn): data registers without 
 (the ``reset="control"`` parameter of the blocks, :mod:`hdl_gen.pipeline`), so ``rst`` is a
 net to the valid strobes only;
 the registers in front of the multipliers kept one per reader (:func:`hdl_gen.pipeline.
-keep_registers`); on ECP5 the multiplier operands in 17-bit tiles for its 18 x 18 blocks
+keep_registers`; on the all-rule ECP5 machine its fan-out copies,
+:func:`hdl_gen.general_timing.fans_out`); on ECP5 the multiplier operands in 17-bit tiles
+for its 18 x 18 blocks
 (:func:`hdl_gen.general_timing.tile_bits`).
 """
 
@@ -131,7 +137,7 @@ MODELS = {
                        device="LFE5U-85F-6BG381C", lut_ns=1.5, carry_ns=2.2, bit_ns=0.08,
                        mul_ns=6.2, mul_a=18, mul_b=18, reg_ns=0.9, mul_route_ns=5.8,
                        ram_out_ns=8.8, dsp_in_ns=5.8, dsp_mul_ns=2.6, dsp_out_ns=1.0,
-                       dsp_p_ns=1.0, cmp_ns=1.5, fan_ns=4.0),
+                       dsp_p_ns=1.0, cmp_ns=1.5, fan_ns=5.0),
     "xc6v": DelayModel(name="xc6v (Yosys xilinx cells_sim delays, 300 ps per net; LUT6 + CARRY4 "
                             "+ DSP48E1)",
                        device="xc6vlx240t-1ff1156", lut_ns=0.75, carry_ns=1.1, bit_ns=0.03,
