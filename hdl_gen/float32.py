@@ -10,8 +10,9 @@ fraction), so it can be verified alone against numpy's ``float32``. The arithmet
 All three units are combinational by default (``latency == 0``). :class:`FDiv`, the critical path
 of the design, can be split by registers after chosen divider iterations (``cuts``); :class:`FP2F`
 after its magnitude (``"abs"``) and after level k of its normaliser (``"l<k>"``, the level that
-shifts by 2**k), :class:`F2FP` after its alignment shifter and after its rounding
-(``"shift"``, ``"round"``).
+shifts by 2**k), :class:`F2FP` after its exponent distance, after each level of its alignment
+shifter, after the shifter and after its rounding (``"dist"``, ``"level<k>"``, ``"shift"``,
+``"round"``).
 """
 
 import functools
@@ -170,14 +171,20 @@ class FP2F(wiring.Component):
         # sign and magnitude: |value| fits W unsigned bits (also for -2**(W-1))
         sign = Signal()
         mag = Signal(w)
-        m.d.comb += [
-            sign.eq(self.value[-1]),
-            mag.eq(Mux(sign, -self.value, self.value)),
-        ]
+        m.d.comb += sign.eq(self.value[-1])
+        if self._cuts:
+            # a cut unit (a deep pipeline): |value| = (value XOR sign) + sign, one adder, and
+            # value = 0 tested beside it, not after it
+            m.d.comb += mag.eq((self.value.as_unsigned() ^ sign.replicate(w)) + sign)
+            is_zero = self.value == 0
+        else:
+            m.d.comb += mag.eq(Mux(sign, -self.value, self.value))
+            is_zero = None
 
         # normalise: norm = mag << lz, lz = leading zeros (one level per bit of lz)
         lz_bits = (w - 1).bit_length()
-        is_zero = mag == 0
+        if is_zero is None:
+            is_zero = mag == 0
         norm = mag
         if self._cuts:
             # register cuts after |value| and before the levels the width does not have
@@ -220,6 +227,18 @@ class FP2F(wiring.Component):
             exp, sig, guard = reg(exp, "r_g_exp"), reg(sig, "r_g_sig"), reg(up, "r_g_up")
             sticky = Const(1, 1)            # round_up = up & (1 | lsb) = up
 
+        if self._cuts:
+            # a cut unit: value = 0 (+0.0) applied to the packing adder's operands, so that
+            # the adder is the stage's last logic
+            #   {E, fraction} = ((E - 1) << 23) + sig + round_up   (a carry ripples into E)
+            base = Signal(31, name="fp2f_base")
+            packed = Signal(31, name="fp2f_packed")
+            m.d.comb += [base.eq(Mux(is_zero, 0, (exp - 1) << (_SIG - 1))),
+                         packed.eq(base + Mux(is_zero, 0, sig)
+                                   + (~is_zero & guard & (sticky | sig[0]))),
+                         self.result.eq(Cat(packed, sign & ~is_zero))]
+            return m
+
         # RNE and packing, carry into the exponent
         packed = _round_pack(m, exp, sig, guard, sticky, "fp2f")
 
@@ -256,7 +275,9 @@ class FDiv(wiring.Component):
     Latency ``len(cuts)``; 0 (combinational) by default. ``cuts`` lists the divider steps
     (0 to 25) after which the partial remainder, the partial quotient, the divisor, sign,
     exponent and zero flag are registered in the ``sync`` domain, so a pipeline can split the
-    divider; a new operand pair is accepted every clock. Cost: 26 stages of a 26-bit subtractor
+    divider; a new operand pair is accepted every clock. The cut :data:`NORM` (26) registers
+    the packing adder's operands after the normalisation and the rounding decision (the zero
+    operand applied to them), so that the last stage is that one adder. Cost: 26 stages of a 26-bit subtractor
     and a 24-bit 2:1 multiplexer, a 10-bit exponent subtractor and a 31-bit incrementer
     (Yosys ``synth_ecp5``: about 720 LUT4 and 360 CCU2C, combinational), plus 62 + i flip-flops
     for a cut after step i (25-bit remainder, i + 1 quotient bits, 24-bit divisor, sign, zero
@@ -266,7 +287,7 @@ class FDiv(wiring.Component):
     ----------
     cuts : tuple of int
         Divider steps after which a register is inserted, strictly increasing, each in
-        ``[0, 25]``. Default ``()``: combinational.
+        ``[0, 25]``, and :data:`NORM`. Default ``()``: combinational.
     reset : str
         ``"all"`` (default) or ``"control"``: the unit's registers carry no reset
         (:data:`hdl_gen.pipeline.RESETS`).
@@ -283,6 +304,8 @@ class FDiv(wiring.Component):
 
     #: Number of restoring-divider steps (quotient bits 2**0 ... 2**-25).
     STEPS = _SIG + 2
+    #: The cut after the normalisation and rounding decision, before the packing adder.
+    NORM = STEPS
 
     def __init__(self, *, cuts=(), reset="all"):
         self._reset = check_reset(reset)
@@ -290,9 +313,10 @@ class FDiv(wiring.Component):
             raise TypeError(f"cuts must be a tuple of integers, not {cuts!r}")
         cuts = tuple(_index(c, "cuts") for c in cuts)
         for c in cuts:
-            if not 0 <= c < self.STEPS:
+            if not 0 <= c <= self.NORM:
                 raise ValueError(
-                    f"cuts must hold divider steps in [0, {self.STEPS - 1}], not {c!r}")
+                    f"cuts must hold divider steps in [0, {self.STEPS - 1}] or the "
+                    f"normalisation {self.NORM}, not {c!r}")
         if any(x >= y for x, y in zip(cuts, cuts[1:])):
             raise ValueError(f"cuts must be strictly increasing, not {cuts!r}")
         self._cuts = cuts
@@ -381,6 +405,22 @@ class FDiv(wiring.Component):
             exp_n.eq(exp - ~top),
         ]
 
+        if self.NORM in self._cuts:
+            # register cut before the packing adder: its operands {E - 1, 0} and the
+            # significand, the RNE increment (all 0 for a zero operand), the sign
+            reset = self._reset
+            base = data_register(31, name="norm_base", reset=reset)
+            r_sig = data_register(_SIG, name="norm_sig", reset=reset)
+            r_up = data_register(1, name="norm_up", reset=reset)
+            r_sign = data_register(1, name="norm_sign", reset=reset)
+            m.d.sync += [base.eq(Mux(zero, 0, (exp_n - 1) << (_SIG - 1))),
+                         r_sig.eq(Mux(zero, 0, sig)),
+                         r_up.eq(~zero & guard & (sticky | sig[0])), r_sign.eq(sign)]
+            packed = Signal(31, name="fdiv_packed")
+            # {E, fraction} = ((E - 1) << 23) + sig + round_up   (a carry ripples into E)
+            m.d.comb += [packed.eq(base + r_sig + r_up), self.q.eq(Cat(packed, r_sign))]
+            return m
+
         # RNE and packing, carry into the exponent
         packed = _round_pack(m, exp_n, sig, guard, sticky, "fdiv")
 
@@ -429,15 +469,24 @@ class F2FP(wiring.Component):
         ``f`` in units of ``2**-n``, rounded half up and saturated.
     """
 
-    #: Register cut points of the unit: after the alignment shifter, after the rounding.
-    CUTS = ("shift", "round")
+    #: Register cut points of the unit: after the exponent distance (``dist``), after the
+    #: shifter's level k (``level<k>``, every level but the last, :meth:`cuts_of`), after the
+    #: alignment shifter (``shift``), after the rounding (``round``).
+    CUTS = ("dist",) + tuple(f"level{k}" for k in range(6)) + ("shift", "round")
+
+    @staticmethod
+    def cuts_of(n) -> tuple:
+        """The cut points of the unit for N = ``n``, in order: :data:`CUTS` with the levels of
+        its ``n.bit_length()``-level shifter."""
+        return ("dist",) + tuple(f"level{k}" for k in range(n.bit_length() - 1)) + (
+            "shift", "round")
 
     def __init__(self, *, n, cuts=(), reset="all"):
         self._reset = check_reset(reset)
-        self._cuts = check_unit_cuts(cuts, self.CUTS)
         n = _index(n, "n")
         if not 1 <= n <= 125:
             raise ValueError(f"n must be in [1, 125], not {n!r}")
+        self._cuts = check_unit_cuts(cuts, self.cuts_of(n))
         self._n = n
         super().__init__({"f": In(32), "value": Out(signed(n + 1))})
 
@@ -448,7 +497,7 @@ class F2FP(wiring.Component):
 
     @property
     def cuts(self):
-        """tuple of str: register cuts (``"shift"``, ``"round"``)."""
+        """tuple of str: register cuts (of :meth:`cuts_of`)."""
         return self._cuts
 
     @property
@@ -472,6 +521,15 @@ class F2FP(wiring.Component):
             big.eq(f_exp >= _BIAS),
             t.eq(_BIAS - 1 - f_exp),
         ]
+        # the cuts inside the shifter carry tiny (t > n) with it; without them it is formed
+        # after the shifter
+        early = any(c not in ("shift", "round") for c in self._cuts)
+        tiny = None
+        if early:
+            tiny = Signal()
+            # with the cut dist, t > n from the exponent itself, beside t (E >= 127 is big,
+            # which takes priority): the cut closes one adder, not two in series
+            m.d.comb += tiny.eq(f_exp < _BIAS - 1 - n if "dist" in self._cuts else t > n)
 
         # align: 2 * |f| * 2**n = sig * 2**(n + 1 - 24 - t); start at t = 0 with sticky bits
         #   half = floor(sig * 2**(n + 1 - 24)), sticky = OR of the dropped bits
@@ -484,6 +542,15 @@ class F2FP(wiring.Component):
             sticky = sig[:-lead].any()
         width = n + 1           # 2 * |f| * 2**n < 2**(n + 1) when t >= 0
 
+        def cut(name, half, sticky, t, sign, big, tiny):
+            # register cut: the aligned bits so far, sticky, the distance, sign, big, tiny
+            if name not in self._cuts:
+                return half, sticky, t, sign, big, tiny
+            return tuple(reg(v, f"r_{name}_{k}") for v, k in zip(
+                (half, sticky, t, sign, big, tiny), ("half", "sticky", "t", "sign", "big",
+                                                     "tiny")))
+
+        half, sticky, t, sign, big, tiny = cut("dist", half, sticky, t, sign, big, tiny)
         # shift right by t, t <= n (larger t gives 0): one level per bit of t, ORing dropped bits
         levels = n.bit_length()
         for k in range(levels):
@@ -496,8 +563,12 @@ class F2FP(wiring.Component):
                 st.eq(sticky | (t[k] & dropped)),
             ]
             half, sticky = sh, st
-        tiny = Signal()
-        m.d.comb += tiny.eq(t > n)
+            if k < levels - 1:
+                half, sticky, t, sign, big, tiny = cut(f"level{k}", half, sticky, t, sign, big,
+                                                       tiny)
+        if not early:
+            tiny = Signal()
+            m.d.comb += tiny.eq(t > n)
         if "shift" in self._cuts:
             # register cut after the shifter: aligned bits, sticky, sign, big, tiny
             half, sticky = reg(half, "r_shift_half"), reg(sticky, "r_shift_sticky")

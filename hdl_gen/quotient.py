@@ -55,8 +55,10 @@ def quotient_cuts(plan, divider="binary32", *, steps=None, levels=None) -> tuple
     binary32: ``fp2f_a`` (after the FP2F magnitudes), ``fp2f_l<k>`` (after the normaliser level
     that shifts by 2**k, k from the numerator's top level down to 0), ``fp2f_g`` (after the
     rounding decision, before the 31-bit increment), ``fp2f``, ``d1`` .. ``d26``
-    (after step j of :class:`FDiv`; ``d26`` is before its rounding), ``div``, ``f2fp_s`` (after
-    the F2FP alignment shifter), ``f2fp_r`` (after its rounding). fixed: ``fp2f_c`` (the
+    (after step j of :class:`FDiv`; ``d26`` is before its rounding), ``d27`` (after its
+    normalisation and rounding decision, :data:`FDiv.NORM`), ``div``, ``f2fp_t`` (after the F2FP
+    exponent distance), ``f2fp_h<k>`` (after its shifter's level k, every level but the last),
+    ``f2fp_s`` (after the alignment shifter), ``f2fp_r`` (after its rounding). fixed: ``fp2f_c`` (the
     operand and rounding bias adder split in two: after its low half and carry), ``fp2f``
     (after the operand and rounding bias), ``d1`` .. ``d<K−1>`` (after step j of the K-step divider),
     ``div`` (after step K), ``sign`` (after −q and the saturation comparisons, before the
@@ -68,11 +70,17 @@ def quotient_cuts(plan, divider="binary32", *, steps=None, levels=None) -> tuple
     """
     _check_divider(divider)
     if divider == "binary32":
-        steps = tuple(f"d{j}" for j in range(1, FDiv.STEPS + 1))
+        steps = tuple(f"d{j}" for j in range(1, FDiv.NORM + 2))
         levels = tuple(f"fp2f_l{k}" for k in reversed(range(_check_levels(plan, levels))))
-        return ("fp2f_a",) + levels + ("fp2f_g", "fp2f") + steps + ("div", "f2fp_s", "f2fp_r")
+        return (("fp2f_a",) + levels + ("fp2f_g", "fp2f") + steps + ("div",)
+                + tuple(_F2FP_CUT[c] for c in F2FP.cuts_of(plan.n)))
     k = _check_steps(plan, steps)
     return ("fp2f_c", "fp2f") + tuple(f"d{j}" for j in range(1, k)) + ("div", "sign")
+
+
+#: The quotient's names of the F2FP unit's cuts (:meth:`hdl_gen.float32.F2FP.cuts_of`).
+_F2FP_CUT = {"dist": "f2fp_t", "shift": "f2fp_s", "round": "f2fp_r",
+             **{f"level{k}": f"f2fp_h{k}" for k in range(len(F2FP.CUTS))}}
 
 
 def fp2f_levels(plan) -> int:
@@ -102,18 +110,28 @@ def quotient_segments(plan, divider, d, *, steps=None) -> dict:
     wn, wden = plan.num.width, plan.den.width
     seg = {}
     if divider == "binary32":
-        # FP2F: |A| and the normaliser; sticky, RNE increment, pack
-        seg["fp2f_a"] = d.add(wn) + d.lut()
+        # FP2F with cuts (the forms of a cut unit, hdl_gen.float32.FP2F; a unit without any,
+        # at a low clock, has a LUT level more after |A| and after its packing adder): |A| (one
+        # adder, value = 0 beside it) and the normaliser; sticky, RNE increment, pack
+        seg["fp2f_a"] = d.add(wn)
         for k in reversed(range(fp2f_levels(plan))):
             # zero detect of the top 2^k bits, then the multiplexer
             seg[f"fp2f_l{k}"] = d.lut(log4(1 << k) + 1)
         # the sticky OR and the RNE decision (cut fp2f_g), then the 31-bit increment and pack
         seg["fp2f_g"] = d.lut(log4(wn)) + d.lut()
-        seg["fp2f"] = d.add(31) + d.lut()
+        seg["fp2f"] = d.add(31)
         for j in range(1, 27):
             seg[f"d{j}"] = d.add(26) + d.lut()
-        seg["div"] = d.lut(2) + d.add(31) + d.lut()
-        seg["f2fp_s"] = d.add(8) + d.lut(n.bit_length())
+        # the normalisation and rounding decision (d27, FDiv.NORM), then the packing adder;
+        # without the cut d27 the zero selection after the adder
+        seg["d27"] = d.lut(2) + d.lut()
+        seg["div"] = d.add(31)
+        # F2FP: the exponent distance (t and, beside it, the saturation tests), then one LUT
+        # level per shifter level
+        seg["f2fp_t"] = d.add(8)
+        for k in range(n.bit_length() - 1):
+            seg[f"f2fp_h{k}"] = d.lut()
+        seg["f2fp_s"] = d.lut()
         # the cut F2FP rounds and applies the sign in one adder; then only multiplexers
         seg["f2fp_r"] = d.add(n + 2)
         seg["out"] = d.lut(3)
@@ -308,12 +326,13 @@ class QuotientPath:
                            "den_zero": data["den_zero"]})
 
         # F2FP: VD = sat(floor(q·2^N + 1/2), −2^N, 2^N − 1); VD = zero (0) if B = 0
-        shift = tuple(c for s_, c in (("f2fp_s", "shift"), ("f2fp_r", "round"))
-                      if s_ in self.stages)
+        units = F2FP.cuts_of(plan.n)
+        shift = tuple(c for c in units if _F2FP_CUT[c] in self.stages)
         m.submodules.f2fp = f2fp = F2FP(n=plan.n, cuts=shift, reset=self.reset)
         m.d.comb += f2fp.f.eq(data["q_f32"])
-        data = cut("f2fp_s", {"valid": data["valid"], "den_zero": data["den_zero"]})
-        data = cut("f2fp_r", {"valid": data["valid"], "den_zero": data["den_zero"]})
+        for c in units:
+            # the side signals travel with the unit's registers
+            data = cut(_F2FP_CUT[c], {"valid": data["valid"], "den_zero": data["den_zero"]})
         return data["valid"], Mux(data["den_zero"], zero, f2fp.value)
 
     def _build_fixed(self, m, valid, num, den, zero=0):

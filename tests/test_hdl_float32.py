@@ -104,6 +104,22 @@ def test_fp2f_matches_numpy(width, frac_bits):
     assert not bad, bad
 
 
+@pytest.mark.parametrize("width, frac_bits, cuts", [
+    (42, 36, ("abs",)), (42, 36, ("l5", "l2", "g")), (26, 20, ("g",)),
+    (53, 60, ("abs", "l4", "l0", "g"))])
+def test_fp2f_with_cuts_matches_numpy(width, frac_bits, cuts):
+    """A cut unit (the deep pipeline's FP2F): |value| in one adder, value = 0 beside it and
+    applied to the packing adder's operands; the same results, ``len(cuts)`` edges later."""
+    rng = np.random.default_rng(7 * width + len(cuts))
+    dut = FP2F(width=width, frac_bits=frac_bits, cuts=cuts)
+    assert dut.latency == len(cuts)
+    values = _fp2f_cases(width, rng, 1500)
+    got = _simulate(dut, {"value": values}, "result")
+    want = _fp2f_oracle(values, frac_bits)
+    bad = _mismatches(got, want, [np.array(values, dtype=object)])
+    assert not bad, bad
+
+
 def test_fp2f_ties_to_even_and_zero():
     # hand-checked values: 2**24 + 1 lies halfway between 2**24 and 2**24 + 2 (-> even 2**24)
     dut = FP2F(width=30, frac_bits=0)
@@ -259,7 +275,7 @@ def test_fdiv_negative_divisor_sign():
     _check_fdiv(FDiv(), a, b | np.uint32(1 << 31))
 
 
-@pytest.mark.parametrize("cuts", [(12,), (0, 8, 17, 25)])
+@pytest.mark.parametrize("cuts", [(12,), (0, 8, 17, 25), (25, FDiv.NORM), (FDiv.NORM,)])
 def test_fdiv_pipelined(cuts):
     rng = np.random.default_rng(11 + len(cuts))
     dut = FDiv(cuts=cuts)
@@ -273,7 +289,7 @@ def test_fdiv_pipelined(cuts):
 
 def test_fdiv_rejects_bad_cuts():
     with pytest.raises(ValueError, match="cuts"):
-        FDiv(cuts=(26,))
+        FDiv(cuts=(27,))
     with pytest.raises(ValueError, match="cuts"):
         FDiv(cuts=(-1,))
     with pytest.raises(ValueError, match="cuts"):
@@ -319,7 +335,10 @@ def _f2fp_cases(n, rng, count):
 
 
 @pytest.mark.parametrize("n,cuts", [(12, ()), (16, ()), (20, ()), (30, ()), (8, ("shift",)),
-                                    (12, ("round",)), (16, ("shift", "round"))])
+                                    (12, ("round",)), (16, ("shift", "round")),
+                                    # the cuts inside the shifter: the distance, its levels
+                                    (16, ("dist", "level0", "level3", "shift", "round")),
+                                    (12, ("level1",)), (8, ("dist",))])
 def test_f2fp_matches_floor_half_up(n, cuts):
     # with cuts the rounding and the sign are one adder (the deep pipeline's F2FP)
     rng = np.random.default_rng(n)
@@ -354,4 +373,8 @@ def test_f2fp_rejects_bad_parameters():
         F2FP(n=12.0)
     with pytest.raises(TypeError):
         F2FP(12)
+    # N = 8: a 4-level shifter, cuts after its levels 0..2 (the last one is "shift")
+    assert F2FP.cuts_of(8) == ("dist", "level0", "level1", "level2", "shift", "round")
+    with pytest.raises(ValueError, match="cuts"):
+        F2FP(n=8, cuts=("level3",))
     assert F2FP(n=12).n == 12
