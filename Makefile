@@ -58,7 +58,7 @@ install:
 
 ## test           the CI suite: unit tests, amaranth.sim, cocotb subset on Icarus and Verilator, synthesis check
 test:
-	$(TESTENV) $(PYTHON) -m pytest -q -n $(JOBS) -m "not slow"
+	$(TESTENV) $(PYTHON) -m pytest -q -n $(JOBS) --dist worksteal --durations=25 -m "not slow"
 
 ## verilog        regenerate rtl_out/ for the paper's configurations
 verilog:
