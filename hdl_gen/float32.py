@@ -66,20 +66,36 @@ def _reg(m, value, name, *, reset):
     return reg
 
 
-def _round_pack(m, exp, sig, guard, sticky, name):
+def _pack_operands(exp, sig, guard, sticky, zero=None) -> tuple:
+    """``(base, sig, round_up)``, the operands of the packing adder of :func:`_round_pack`:
+    ``(exp - 1) << 23``, the significand and the RNE increment ``guard AND (sticky OR lsb)``;
+    with ``zero`` (a 1-bit value) each of them 0 where it is set, so that their sum is the
+    packed zero and no multiplexer follows the adder."""
+    base = (exp - 1) << (_SIG - 1)
+    if zero is None:
+        # RNE: round_up = guard AND (sticky OR lsb)
+        return base, sig, guard & (sticky | sig[0])
+    return Mux(zero, 0, base), Mux(zero, 0, sig), ~zero & guard & (sticky | sig[0])
+
+
+def _round_pack(m, exp, sig, guard, sticky, name, zero=None):
     """Round a normalised significand to nearest even and pack exponent and fraction.
 
     Returns a 31-bit signal ``{exponent, fraction}``. ``sig`` is the 24-bit significand with its
     hidden bit set, ``exp`` the biased exponent of ``sig`` (a signed value), ``guard`` the bit
     below the last kept bit and ``sticky`` the OR of all bits below the guard bit. Adding the
     significand (hidden bit included) to ``(exp - 1) << 23`` and then the rounding increment lets
-    a carry out of the significand propagate into the exponent field.
+    a carry out of the significand propagate into the exponent field. ``zero``: the packed value
+    is 0 where it is set (:func:`_pack_operands`).
     """
     packed = Signal(31, name=f"{name}_packed")
-    # RNE: round_up = guard AND (sticky OR lsb)
-    round_up = guard & (sticky | sig[0])
+    base, sig, round_up = _pack_operands(exp, sig, guard, sticky, zero)
+    if zero is not None:
+        named = Signal(31, name=f"{name}_base")
+        m.d.comb += named.eq(base)
+        base = named
     # {E, fraction} = ((E - 1) << 23) + sig + round_up   (a carry ripples into E)
-    m.d.comb += packed.eq(((exp - 1) << (_SIG - 1)) + sig + round_up)
+    m.d.comb += packed.eq(base + sig + round_up)
     return packed
 
 
@@ -230,13 +246,8 @@ class FP2F(wiring.Component):
         if self._cuts:
             # a cut unit: value = 0 (+0.0) applied to the packing adder's operands, so that
             # the adder is the stage's last logic
-            #   {E, fraction} = ((E - 1) << 23) + sig + round_up   (a carry ripples into E)
-            base = Signal(31, name="fp2f_base")
-            packed = Signal(31, name="fp2f_packed")
-            m.d.comb += [base.eq(Mux(is_zero, 0, (exp - 1) << (_SIG - 1))),
-                         packed.eq(base + Mux(is_zero, 0, sig)
-                                   + (~is_zero & guard & (sticky | sig[0]))),
-                         self.result.eq(Cat(packed, sign & ~is_zero))]
+            packed = _round_pack(m, exp, sig, guard, sticky, "fp2f", zero=is_zero)
+            m.d.comb += self.result.eq(Cat(packed, sign & ~is_zero))
             return m
 
         # RNE and packing, carry into the exponent
@@ -413,9 +424,8 @@ class FDiv(wiring.Component):
             r_sig = data_register(_SIG, name="norm_sig", reset=reset)
             r_up = data_register(1, name="norm_up", reset=reset)
             r_sign = data_register(1, name="norm_sign", reset=reset)
-            m.d.sync += [base.eq(Mux(zero, 0, (exp_n - 1) << (_SIG - 1))),
-                         r_sig.eq(Mux(zero, 0, sig)),
-                         r_up.eq(~zero & guard & (sticky | sig[0])), r_sign.eq(sign)]
+            ops = _pack_operands(exp_n, sig, guard, sticky, zero)
+            m.d.sync += [base.eq(ops[0]), r_sig.eq(ops[1]), r_up.eq(ops[2]), r_sign.eq(sign)]
             packed = Signal(31, name="fdiv_packed")
             # {E, fraction} = ((E - 1) << 23) + sig + round_up   (a carry ripples into E)
             m.d.comb += [packed.eq(base + r_sig + r_up), self.q.eq(Cat(packed, r_sign))]

@@ -582,14 +582,15 @@ def _consequent_lane(view, key, zs) -> _Lane:
         # a kept copy of the sum for every FAN consequents: the nets from the sum to the
         # rules' Z (their shared bits are the sum's) stay within a group of rules
         plain_finish = finish
+        groups = -(-len(zs) // FAN)
 
         def fan(m, state):
             values, ts = terms(state) if not levels else (state["v"], state["v_t"])
-            return {f"v{g}": values[0] for g in range(-(-len(zs) // FAN))}
+            return {f"v{g}": values[0] for g in range(groups)}
 
         def finish(m, state):
             out = {}
-            for g in range(-(-len(zs) // FAN)):
+            for g in range(groups):
                 part = zs[g * FAN:(g + 1) * FAN]
                 sub = {"v": [state[f"v{g}"]], "v_t": [root]}
                 out.update(plain_finish(m, sub, part))
@@ -730,16 +731,14 @@ def fans_out(view) -> bool:
 
 
 def fabric_products(view, products) -> bool:
-    """Whether a machine of ``view`` with ``products`` can have the cut ``wm_o``: laid out for
-    ECP5 with registered multipliers and a hard O·Z product, not retunable. A MULT18X18D's
+    """Whether the dense machine of ``view`` with ``products`` has the cut ``wm_o``: where it
+    spreads its fan-outs (:func:`fans_out`) and has registered multipliers. A MULT18X18D's
     output pins are far from the fabric (measured on the all-rule machine: 4.6 ns of net from
     P to the first adder of the products' tree), so the products may be registered in the
-    fabric first; the placer enables the cut where the clock needs it. The dense machine has
-    it where it spreads its fan-outs (:func:`fans_out`); the active machine does not (measured
-    with it, placed for 200 MHz: 132.2 MHz, limited by a strength comparison, against 159.7
-    without it)."""
-    return (view.dsp == "ecp5" and view.tunable is None
-            and len(wm_cuts(view, None, products)) > 2)
+    fabric first; the placer enables the cut where the clock needs it. The active machine has
+    no such cut (measured with it, placed for 200 MHz: 132.2 MHz, limited by a strength
+    comparison, against 159.7 without it)."""
+    return fans_out(view) and len(wm_cuts(view, None, products)) > 2
 
 
 def laid_out(view, target):
@@ -1048,7 +1047,7 @@ def _dense(view, params=None) -> _Machine:
     return _Machine(view=view, mfm=tuple(mfm), om=tuple(x for x in rules if x is not None),
                     products=tuple(products), dens=tuple(dens), den_of=tuple(den_of),
                     o_max={r: _o_max(view, r) for r in range(len(view.rules))},
-                    wm_o=fans_out(view) and fabric_products(view, products))
+                    wm_o=fabric_products(view, products))
 
 
 def _num_terms(mach) -> dict:
