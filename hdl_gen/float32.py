@@ -283,16 +283,25 @@ class FDiv(wiring.Component):
     24-bit significands never ends exactly halfway, ties cannot occur and the sticky bit decides
     every case with the guard bit set.
 
+    With cuts (a deep pipeline) the steps are non-restoring: they carry ``T_i = R_i - Mb`` in
+    ``[-Mb, Mb)``, ``T_0 = Ma - Mb``, ``T_(i+1) = 2 T_i - Mb`` if ``q_i`` else ``2 T_i + Mb``,
+    ``q_i = (T_i >= 0)``: the same quotient bits, one adder per step whose operation the last
+    sign selects, and no multiplexer after it. That form has no sticky bit: with no ties, a
+    guard bit of 1 always has a remainder below it (``Ma * 2**24 / Mb`` and ``Ma * 2**25 / Mb``
+    are never odd integers: no power of two above 2**23 divides ``Mb``), so rounding up is the
+    guard bit itself.
+
     Latency ``len(cuts)``; 0 (combinational) by default. ``cuts`` lists the divider steps
-    (0 to 25) after which the partial remainder, the partial quotient, the divisor, sign,
-    exponent and zero flag are registered in the ``sync`` domain, so a pipeline can split the
-    divider; a new operand pair is accepted every clock. The cut :data:`NORM` (26) registers
-    the packing adder's operands after the normalisation and the rounding decision (the zero
-    operand applied to them), so that the last stage is that one adder. Cost: 26 stages of a 26-bit subtractor
-    and a 24-bit 2:1 multiplexer, a 10-bit exponent subtractor and a 31-bit incrementer
-    (Yosys ``synth_ecp5``: about 720 LUT4 and 360 CCU2C, combinational), plus 62 + i flip-flops
-    for a cut after step i (25-bit remainder, i + 1 quotient bits, 24-bit divisor, sign, zero
-    flag, 10-bit exponent).
+    (0 to 25) after which the partial remainder (``T_i`` with cuts), the partial quotient, the
+    divisor, sign, exponent and zero flag are registered in the ``sync`` domain, so a pipeline
+    can split the divider; a new operand pair is accepted every clock. The cut :data:`NORM`
+    (26) registers the packing adder's operands after the normalisation and the rounding
+    decision (the zero operand applied to them), so that the last stage is that one adder.
+    Cost: 26 stages of a 26-bit subtractor and a 24-bit 2:1 multiplexer (with cuts: a 26-bit
+    adder and its operand's 26 XOR LUTs), a 10-bit exponent subtractor and a 31-bit
+    incrementer (Yosys ``synth_ecp5``: about 720 LUT4 and 360 CCU2C, combinational), plus
+    62 + i flip-flops for a cut after step i (25-bit remainder, i + 1 quotient bits, 24-bit
+    divisor, sign, zero flag, 10-bit exponent).
 
     Parameters
     ----------
@@ -362,46 +371,21 @@ class FDiv(wiring.Component):
         # exponent of the quotient before normalisation: E = Ea - Eb + 127
         m.d.comb += exp.eq(a_exp - b_exp + _BIAS)
 
-        rem = Signal(_SIG + 1, name="rem_in")
-        m.d.comb += rem.eq(ma)
-        quot = []   # quotient bits, weight 2**0 first
-        stage = 0
-        for i in range(self.STEPS):
-            # divider step i: q_i = (R_i >= Mb), R_(i+1) = 2 * (R_i - q_i * Mb)
-            diff = rem - mb
-            bit = ~diff[-1]
-            nxt = Signal(_SIG + 1, name=f"rem{i}")
-            m.d.comb += nxt.eq(Cat(0, Mux(bit, diff[:_SIG], rem[:_SIG])))
-            quot.append(bit)
-            rem = nxt
-
-            if i in self._cuts:
-                # register cut after step i: carry R, the partial quotient, Mb, sign, E, zero
-                stage += 1
-                r_rem = data_register(_SIG + 1, name=f"stage{stage}_rem", reset=self._reset)
-                r_quot = data_register(len(quot), name=f"stage{stage}_quot", reset=self._reset)
-                r_mb = data_register(_SIG, name=f"stage{stage}_mb", reset=self._reset)
-                r_sign = data_register(1, name=f"stage{stage}_sign", reset=self._reset)
-                r_zero = data_register(1, name=f"stage{stage}_zero", reset=self._reset)
-                r_exp = data_register(signed(10), name=f"stage{stage}_exp", reset=self._reset)
-                m.d.sync += [
-                    r_rem.eq(rem),
-                    r_quot.eq(Cat(*quot)),
-                    r_mb.eq(mb),
-                    r_sign.eq(sign),
-                    r_zero.eq(zero),
-                    r_exp.eq(exp),
-                ]
-                rem, mb, sign, zero, exp = r_rem, r_mb, r_sign, r_zero, r_exp
-                quot = [r_quot[j] for j in range(len(quot))]
-
-        # quotient Q = sum q_i 2**-i in (0.5, 2); sticky0 = (R_26 != 0)
-        qv = Signal(self.STEPS)
-        sticky0 = Signal()
-        m.d.comb += [
-            qv.eq(Cat(*reversed(quot))),          # qv[25] has weight 2**0
-            sticky0.eq(rem != 0),
-        ]
+        if self._cuts:
+            # no sticky bit: a remainder is left whenever the guard bit is set (no ties)
+            quot, mb, sign, zero, exp = self._nonrestoring(m, ma, mb, sign, zero, exp)
+            qv = Signal(self.STEPS)
+            sticky0 = Const(1, 1)
+            m.d.comb += qv.eq(Cat(*reversed(quot)))      # qv[25] has weight 2**0
+        else:
+            quot, rem = self._restoring(m, ma, mb)
+            # quotient Q = sum q_i 2**-i in (0.5, 2); sticky0 = (R_26 != 0)
+            qv = Signal(self.STEPS)
+            sticky0 = Signal()
+            m.d.comb += [
+                qv.eq(Cat(*reversed(quot))),          # qv[25] has weight 2**0
+                sticky0.eq(rem != 0),
+            ]
 
         # normalise: Q >= 1 keeps qv[25:2]; Q < 1 shifts left once and E -= 1
         top = qv[-1]
@@ -438,6 +422,59 @@ class FDiv(wiring.Component):
         m.d.comb += self.q.eq(Cat(Mux(zero, 0, packed), sign))
         return m
 
+    def _restoring(self, m, ma, mb):
+        """The combinational form: ``STEPS`` restoring steps; the quotient bits, weight 2**0
+        first, and the last remainder ``R_26``."""
+        rem = Signal(_SIG + 1, name="rem_in")
+        m.d.comb += rem.eq(ma)
+        quot = []
+        for i in range(self.STEPS):
+            # divider step i: q_i = (R_i >= Mb), R_(i+1) = 2 * (R_i - q_i * Mb)
+            diff = rem - mb
+            bit = ~diff[-1]
+            nxt = Signal(_SIG + 1, name=f"rem{i}")
+            m.d.comb += nxt.eq(Cat(0, Mux(bit, diff[:_SIG], rem[:_SIG])))
+            quot.append(bit)
+            rem = nxt
+        return quot, rem
+
+    def _nonrestoring(self, m, ma, mb, sign, zero, exp):
+        """The form with cuts: ``STEPS`` non-restoring steps, the registers after the chosen
+        ones. Returns the quotient bits (weight 2**0 first), and Mb, sign, E and zero of the
+        last cut."""
+        # T_i = R_i - Mb, the restoring step's difference, in [-Mb, Mb): T_0 = Ma - Mb,
+        # T_(i+1) = 2 T_i - Mb if q_i else 2 T_i + Mb, q_i = (T_i >= 0). The quotient bits are
+        # the restoring divider's; each step is one adder whose operation the last sign
+        # selects, no multiplexer after it.
+        t = Signal(signed(_SIG + 1), name="t0")
+        m.d.comb += t.eq(ma - mb)
+        quot = [~t[-1]]
+        stage = 0
+        for i in range(self.STEPS):
+            if i:
+                q = quot[-1]
+                op = Signal(signed(_SIG + 2), name=f"op{i}")
+                m.d.comb += op.eq(Mux(q, ~Cat(mb, Const(0, 2)), Cat(mb, Const(0, 2))))
+                nxt = Signal(signed(_SIG + 1), name=f"t{i}")
+                # 2 T + q + (Mb XOR q): 2 T - Mb for q = 1, 2 T + Mb for q = 0
+                m.d.comb += nxt.eq(Cat(q, t).as_signed() + op)
+                t = nxt
+                quot.append(~t[-1])
+            if i in self._cuts:
+                # register cut after step i: T, the partial quotient, Mb, sign, E, zero
+                stage += 1
+                reg = {"rem": (signed(_SIG + 1), t), "quot": (len(quot), Cat(*quot)),
+                       "mb": (_SIG, mb), "sign": (1, sign), "zero": (1, zero),
+                       "exp": (signed(10), exp)}
+                out = {}
+                for name, (shape, value) in reg.items():
+                    out[name] = data_register(shape, name=f"stage{stage}_{name}",
+                                              reset=self._reset)
+                    m.d.sync += out[name].eq(value)
+                t, mb = out["rem"], out["mb"]
+                sign, zero, exp = out["sign"], out["zero"], out["exp"]
+                quot = [out["quot"][j] for j in range(len(quot))]
+        return quot, mb, sign, zero, exp
 
 class F2FP(wiring.Component):
     """binary32 to fixed-point conversion, round half up and saturate (F2FP, paper §4.2.3).

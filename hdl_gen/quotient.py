@@ -121,7 +121,8 @@ def quotient_segments(plan, divider, d, *, steps=None) -> dict:
         seg["fp2f_g"] = d.lut(log4(wn)) + d.lut()
         seg["fp2f"] = d.add(31)
         for j in range(1, 27):
-            seg[f"d{j}"] = d.add(26) + d.lut()
+            # a step with cuts (non-restoring): its operand's XOR LUT, one adder
+            seg[f"d{j}"] = d.lut() + d.add(26)
         # the normalisation and rounding decision (d27, FDiv.NORM), then the packing adder;
         # without the cut d27 the zero selection after the adder
         seg["d27"] = d.lut(2) + d.lut()

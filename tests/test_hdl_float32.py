@@ -221,7 +221,13 @@ def test_fdiv_random_across_magnitudes():
     _check_fdiv(dut, a, b)
 
 
-def test_fdiv_edge_cases():
+#: Both forms of the divider: combinational (restoring) and with a cut after every step
+#: (non-restoring, no sticky bit).
+FDIV_FORMS = [(), tuple(range(FDiv.STEPS)) + (FDiv.NORM,)]
+
+
+@pytest.mark.parametrize("cuts", FDIV_FORMS, ids=["restoring", "nonrestoring"])
+def test_fdiv_edge_cases(cuts):
     rng = np.random.default_rng(8)
     fr = [0, 1, 0x7FFFFF, 0x400000, 0x3FFFFF, 0x7FFFFE]
     a, b = [], []
@@ -246,10 +252,11 @@ def test_fdiv_edge_cases():
     assert np.all(aa.astype(np.float64) == qs * bs * scale)
     a = np.concatenate([np.array(a, dtype=np.uint32), _bits(aa), _bits(-aa)])
     b = np.concatenate([np.array(b, dtype=np.uint32), _bits(bb), _bits(bb)])
-    _check_fdiv(FDiv(), a, b)
+    _check_fdiv(FDiv(cuts=cuts), a, b)
 
 
-def test_fdiv_near_ties():
+@pytest.mark.parametrize("cuts", FDIV_FORMS, ids=["restoring", "nonrestoring"])
+def test_fdiv_near_ties(cuts):
     rng = np.random.default_rng(9)
     a, b = _near_ties(rng, 800)
     dist = [_tie_distance(x, y) for x, y in zip(a, b)]
@@ -259,7 +266,7 @@ def test_fdiv_near_ties():
     # the set really exercises the sticky bit on both sides of the midpoint
     assert above > 200 and below > 200, (above, below)
     assert all(d != 0 for d in dist)
-    _check_fdiv(FDiv(), a, b)
+    _check_fdiv(FDiv(cuts=cuts), a, b)
 
 
 def test_fdiv_zero_divisor_gives_zero():
@@ -269,10 +276,11 @@ def test_fdiv_zero_divisor_gives_zero():
     assert _simulate(FDiv(), {"a": a, "b": b}, "q") == [0x00000000, 0x80000000, 0x00000000]
 
 
-def test_fdiv_negative_divisor_sign():
+@pytest.mark.parametrize("cuts", FDIV_FORMS, ids=["restoring", "nonrestoring"])
+def test_fdiv_negative_divisor_sign(cuts):
     rng = np.random.default_rng(10)
     a, b = _random_pairs(rng, 100, 20)
-    _check_fdiv(FDiv(), a, b | np.uint32(1 << 31))
+    _check_fdiv(FDiv(cuts=cuts), a, b | np.uint32(1 << 31))
 
 
 @pytest.mark.parametrize("cuts", [(12,), (0, 8, 17, 25), (25, FDiv.NORM), (FDiv.NORM,)])
