@@ -127,12 +127,13 @@ def quotient_segments(plan, divider, d, *, steps=None) -> dict:
         # without the cut d27 the zero selection after the adder
         seg["d27"] = d.lut(2) + d.lut()
         seg["div"] = d.add(31)
-        # F2FP: the exponent distance (t and, beside it, the saturation tests), then one LUT
-        # level per shifter level
+        # F2FP: the exponent distance (t and, beside it, the saturation tests), then per
+        # shifter level its sticky bit, the OR of the 2^k bits it drops, t[k] and the last
+        # sticky bit (its multiplexer, one LUT level, is beside it)
         seg["f2fp_t"] = d.add(8)
-        for k in range(n.bit_length() - 1):
-            seg[f"f2fp_h{k}"] = d.lut()
-        seg["f2fp_s"] = d.lut()
+        levels = n.bit_length()
+        for k in range(levels):
+            seg["f2fp_s" if k == levels - 1 else f"f2fp_h{k}"] = d.lut(log4((1 << k) + 2))
         # the cut F2FP rounds and applies the sign in one adder; then only multiplexers
         seg["f2fp_r"] = d.add(n + 2)
         seg["out"] = d.lut(3)
