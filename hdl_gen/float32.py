@@ -445,25 +445,27 @@ class FDiv(wiring.Component):
         # T_i = R_i - Mb, the restoring step's difference, in [-Mb, Mb): T_0 = Ma - Mb,
         # T_(i+1) = 2 T_i - Mb if q_i else 2 T_i + Mb, q_i = (T_i >= 0). The quotient bits are
         # the restoring divider's; each step is one adder whose operation the last sign
-        # selects, no multiplexer after it.
+        # selects, no multiplexer after it. The registers keep T's signs s_i = 1 - q_i, so
+        # that no inverter follows the carry chain.
         t = Signal(signed(_SIG + 1), name="t0")
         m.d.comb += t.eq(ma - mb)
-        quot = [~t[-1]]
+        signs = [t[-1]]
         stage = 0
         for i in range(self.STEPS):
             if i:
-                q = quot[-1]
+                s = signs[-1]
+                mb2 = Cat(mb, Const(0, 2))
                 op = Signal(signed(_SIG + 2), name=f"op{i}")
-                m.d.comb += op.eq(Mux(q, ~Cat(mb, Const(0, 2)), Cat(mb, Const(0, 2))))
+                m.d.comb += op.eq(Mux(s, mb2, ~mb2))
                 nxt = Signal(signed(_SIG + 1), name=f"t{i}")
                 # 2 T + q + (Mb XOR q): 2 T - Mb for q = 1, 2 T + Mb for q = 0
-                m.d.comb += nxt.eq(Cat(q, t).as_signed() + op)
+                m.d.comb += nxt.eq(Cat(~s, t).as_signed() + op)
                 t = nxt
-                quot.append(~t[-1])
+                signs.append(t[-1])
             if i in self._cuts:
-                # register cut after step i: T, the partial quotient, Mb, sign, E, zero
+                # register cut after step i: T, the signs so far, Mb, sign, E, zero
                 stage += 1
-                reg = {"rem": (signed(_SIG + 1), t), "quot": (len(quot), Cat(*quot)),
+                reg = {"rem": (signed(_SIG + 1), t), "sgn": (len(signs), Cat(*signs)),
                        "mb": (_SIG, mb), "sign": (1, sign), "zero": (1, zero),
                        "exp": (signed(10), exp)}
                 out = {}
@@ -473,8 +475,8 @@ class FDiv(wiring.Component):
                     m.d.sync += out[name].eq(value)
                 t, mb = out["rem"], out["mb"]
                 sign, zero, exp = out["sign"], out["zero"], out["exp"]
-                quot = [out["quot"][j] for j in range(len(quot))]
-        return quot, mb, sign, zero, exp
+                signs = [out["sgn"][j] for j in range(len(signs))]
+        return [~b for b in signs], mb, sign, zero, exp
 
 class F2FP(wiring.Component):
     """binary32 to fixed-point conversion, round half up and saturate (F2FP, paper §4.2.3).
