@@ -136,11 +136,15 @@ class FP2F(wiring.Component):
         binary32 bit pattern of the rounded value.
     """
 
-    #: Register cut points of the unit: after the magnitude, after normaliser level k (the one
-    #: that shifts by 2**k; a level the width does not have is a register before the first),
-    #: after the rounding decision (``g``: guard, sticky and the RNE increment bit, before the
+    #: Normaliser levels a unit can have (shifts by 2**7 ... 2**0).
+    LEVELS = 8
+    #: Register cut points of the unit: after the magnitude, after the zero test of normaliser
+    #: level k (``z<k>``, before its multiplexer) and after level k (``l<k>``, the one that
+    #: shifts by 2**k; a level the width does not have is a register before the first), after
+    #: the rounding decision (``g``: guard, sticky and the RNE increment bit, before the
     #: 31-bit increment).
-    CUTS = ("abs",) + tuple(f"l{k}" for k in reversed(range(8))) + ("g",)
+    CUTS = (("abs",) + tuple(c for k in reversed(range(LEVELS)) for c in (f"z{k}", f"l{k}"))
+            + ("g",))
 
     def __init__(self, *, width, frac_bits, cuts=(), reset="all"):
         self._reset = check_reset(reset)
@@ -171,7 +175,7 @@ class FP2F(wiring.Component):
 
     @property
     def cuts(self):
-        """tuple of str: register cuts (``"abs"``, ``"l<k>"``, ``"g"``)."""
+        """tuple of str: register cuts (``"abs"``, ``"z<k>"``, ``"l<k>"``, ``"g"``)."""
         return self._cuts
 
     @property
@@ -204,7 +208,8 @@ class FP2F(wiring.Component):
         norm = mag
         if self._cuts:
             # register cuts after |value| and before the levels the width does not have
-            early = [c for c in self._cuts if c == "abs" or (c[0] == "l" and int(c[1:]) >= lz_bits)]
+            early = [c for c in self._cuts
+                     if c == "abs" or (c[0] in "lz" and int(c[1:]) >= lz_bits)]
             for j, _ in enumerate(early):
                 sign, norm = reg(sign, f"r_abs{j}_sign"), reg(norm, f"r_abs{j}_mag")
                 is_zero = reg(is_zero, f"r_abs{j}_zero")
@@ -212,6 +217,11 @@ class FP2F(wiring.Component):
         for k in reversed(range(lz_bits)):
             step = 1 << k
             shift = norm[w - step:] == 0
+            if f"z{k}" in self._cuts:
+                # register cut after level k's zero test: its result beside the cut's data
+                sign, norm = reg(sign, f"r_z{k}_sign"), reg(norm, f"r_z{k}_norm")
+                is_zero, shift = reg(is_zero, f"r_z{k}_zero"), reg(shift, f"r_z{k}_shift")
+                lz = [reg(b, f"r_z{k}_lz{j}") for j, b in enumerate(lz)]
             shifted = Signal(w, name=f"norm{k}")
             m.d.comb += shifted.eq(Mux(shift, norm << step, norm))
             lz.append(shift)

@@ -25,7 +25,7 @@ out         the outputs vd / vd_<name>
 ==========  ================================================================================
 
 With ``divider="binary32"`` the quotient's cuts are those of the paper's FP2F → FDiv → F2FP
-path (``fp2f_a``, ``fp2f_l<k>``, ``fp2f_g``, ``fp2f``, ``d1`` .. ``d27``, ``div``, ``f2fp_t``,
+path (``fp2f_a``, ``fp2f_z<k>``, ``fp2f_l<k>``, ``fp2f_g``, ``fp2f``, ``d1`` .. ``d27``, ``div``, ``f2fp_t``,
 ``f2fp_h<k>``, ``f2fp_s``, ``f2fp_r``; one level count for every output), all from
 :func:`hdl_gen.quotient.quotient_cuts`.
 

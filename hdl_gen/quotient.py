@@ -52,8 +52,9 @@ def fixed_steps(plan) -> int:
 def quotient_cuts(plan, divider="binary32", *, steps=None, levels=None) -> tuple:
     """Every register cut point of the quotient of ``divider``, in pipeline order.
 
-    binary32: ``fp2f_a`` (after the FP2F magnitudes), ``fp2f_l<k>`` (after the normaliser level
-    that shifts by 2**k, k from the numerator's top level down to 0), ``fp2f_g`` (after the
+    binary32: ``fp2f_a`` (after the FP2F magnitudes), ``fp2f_z<k>`` (after the zero test of the
+    normaliser level that shifts by 2**k), ``fp2f_l<k>`` (after that level; k from the
+    numerator's top level down to 0), ``fp2f_g`` (after the
     rounding decision, before the 31-bit increment), ``fp2f``, ``d1`` .. ``d26``
     (after step j of :class:`FDiv`; ``d26`` is before its rounding), ``d27`` (after its
     normalisation and rounding decision, :data:`FDiv.NORM`), ``div``, ``f2fp_t`` (after the F2FP
@@ -71,7 +72,8 @@ def quotient_cuts(plan, divider="binary32", *, steps=None, levels=None) -> tuple
     _check_divider(divider)
     if divider == "binary32":
         steps = tuple(f"d{j}" for j in range(1, FDiv.NORM + 2))
-        levels = tuple(f"fp2f_l{k}" for k in reversed(range(_check_levels(plan, levels))))
+        levels = tuple(c for k in reversed(range(_check_levels(plan, levels)))
+                       for c in (f"fp2f_z{k}", f"fp2f_l{k}"))
         return (("fp2f_a",) + levels + ("fp2f_g", "fp2f") + steps + ("div",)
                 + tuple(_F2FP_CUT[c] for c in F2FP.cuts_of(plan.n)))
     k = _check_steps(plan, steps)
@@ -93,7 +95,7 @@ def _check_levels(plan, levels) -> int:
     need = fp2f_levels(plan)
     if levels is None:
         return need
-    top = len(FP2F.CUTS) - 2
+    top = FP2F.LEVELS
     if isinstance(levels, bool) or not isinstance(levels, int) or not need <= levels <= top:
         raise ValueError(f"levels must be an integer in [{need}, {top}] (the numerator needs "
                          f"{need}), not {levels!r}")
@@ -115,8 +117,9 @@ def quotient_segments(plan, divider, d, *, steps=None) -> dict:
         # adder, value = 0 beside it) and the normaliser; sticky, RNE increment, pack
         seg["fp2f_a"] = d.add(wn)
         for k in reversed(range(fp2f_levels(plan))):
-            # zero detect of the top 2^k bits, then the multiplexer
-            seg[f"fp2f_l{k}"] = d.lut(log4(1 << k) + 1)
+            # zero detect of the top 2^k bits (cut fp2f_z<k>), then the multiplexer
+            seg[f"fp2f_z{k}"] = d.lut(log4(1 << k))
+            seg[f"fp2f_l{k}"] = d.lut()
         # the sticky OR and the RNE decision (cut fp2f_g), then the 31-bit increment and pack
         seg["fp2f_g"] = d.lut(log4(wn)) + d.lut()
         seg["fp2f"] = d.add(31)

@@ -106,10 +106,14 @@ def test_fp2f_matches_numpy(width, frac_bits):
 
 @pytest.mark.parametrize("width, frac_bits, cuts", [
     (42, 36, ("abs",)), (42, 36, ("l5", "l2", "g")), (26, 20, ("g",)),
-    (53, 60, ("abs", "l4", "l0", "g"))])
+    (53, 60, ("abs", "l4", "l0", "g")),
+    (42, 36, ("abs", "z5", "z4", "z3", "l2", "z0", "l0", "g")),
+    (26, 20, ("z7", "z4", "l4", "z1")), (53, 60, tuple(FP2F.CUTS))])
 def test_fp2f_with_cuts_matches_numpy(width, frac_bits, cuts):
     """A cut unit (the deep pipeline's FP2F): |value| in one adder, value = 0 beside it and
-    applied to the packing adder's operands; the same results, ``len(cuts)`` edges later."""
+    applied to the packing adder's operands; the same results, ``len(cuts)`` edges later
+    (``z<k>``: after a level's zero test, before its multiplexer; a level the width does not
+    have is a register before the first)."""
     rng = np.random.default_rng(7 * width + len(cuts))
     dut = FP2F(width=width, frac_bits=frac_bits, cuts=cuts)
     assert dut.latency == len(cuts)
