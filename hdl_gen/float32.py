@@ -634,6 +634,12 @@ class F2FP(wiring.Component):
             sign, big = reg(sign, "r_shift_sign"), reg(big, "r_shift_big")
             tiny = reg(tiny, "r_shift_tiny")
 
+        self._round_saturate(m, reg, half, sticky, sign, big, tiny)
+        return m
+
+    def _round_saturate(self, m, reg, half, sticky, sign, big, tiny):
+        """Round the aligned bits half up, apply the sign and saturate into ``value``."""
+        n = self._n
         # round half up on f: magnitude += guard AND (sticky OR f >= 0)
         guard = half[0]
         lo, hi = -(1 << n), (1 << n) - 1
@@ -667,4 +673,3 @@ class F2FP(wiring.Component):
                 m.d.comb += self.value.eq(-mag)
             with m.Else():
                 m.d.comb += self.value.eq(Mux(mag[-1], hi, mag))
-        return m
