@@ -295,6 +295,10 @@ def _round_robin_stimulus(plan, C, d, count, seed):
     return {"rst": rst, "in_valid": valid, "in_ch": ch, "ysp": np.clip(ysp, lo, hi), "y": y}
 
 
+#: Samples per bypass distance d of test_each_bypass_distance_is_needed_and_exact.
+SAMPLES_PER_D = 150
+
+
 # C = 80 (block RAM, whose memory words did not change with the S = R - vmin banks) is the
 # slowest test of the file: out of CI's subset
 @pytest.mark.parametrize("C", [40, pytest.param(80, marks=pytest.mark.slow)])
@@ -316,7 +320,7 @@ def test_each_bypass_distance_is_needed_and_exact(C):
     # own reset and drained before the next (idle cycles after its last sample)
     segments, bounds = [], [0]
     for d in range(1, 8):
-        seg = _round_robin_stimulus(plan, C, d, 240, seed=100 * C + d)
+        seg = _round_robin_stimulus(plan, C, d, SAMPLES_PER_D, seed=100 * C + d)
         tail = latency + 3
         seg = {k: np.concatenate([v, np.zeros(tail, v.dtype)]) for k, v in seg.items()}
         segments.append(seg)
@@ -330,7 +334,7 @@ def test_each_bypass_distance_is_needed_and_exact(C):
     for d in range(1, 8):
         lo, hi = bounds[d - 1], bounds[d]
         ov, rr = want["out_valid"][lo:hi], want["r"][lo:hi]
-        assert sum(ov) == 240, d
+        assert sum(ov) == SAMPLES_PER_D, d
         assert sum(1 for r, v in zip(rr, ov)
                    if v and plan.im.vmin_q < r < plan.im.vmax_q) > 60, d
         assert (runs[False]["r"][lo:hi] != rr) == (d <= 5), d

@@ -3,14 +3,14 @@
 =========================  ===============================================================
 selection                  configurations
 =========================  ===============================================================
-:data:`CI_CONFIGS`         TS-FIMM-P N = 8, T = 4 and the three-joint channel core (TID) on
-                           Icarus; Fuzzy-PI-P N = 8, T = 10 on
-                           Verilator; two general systems on Verilator: the 3-input
-                           ``specs/sparse_3in.toml`` one-shot and the two-output
-                           ``specs/two_outputs.toml`` pipelined with ``--divider binary32``
+:data:`CI_CONFIGS`         TS-FIMM-P N = 8, T = 4, Fuzzy-PI-P N = 8, T = 10 and the
+                           three-joint channel core (TID) on Icarus; the two-output general
+                           system ``specs/two_outputs.toml`` pipelined with ``--divider
+                           binary32`` on Verilator
 :data:`SLOW_CONFIGS`       tsfimm (T = 4) and fuzzypi (T = 10), both variants, N in {8, 16};
                            fuzzypi3 (the three joints on one core, TID the channel) pipeline
-                           N = 8; a TS-FIMM with every cut (latency 8); on both simulators
+                           N = 8; a TS-FIMM with every cut (latency 8); on both simulators;
+                           the 3-input ``specs/sparse_3in.toml`` one-shot on Verilator
 =========================  ===============================================================
 """
 
@@ -67,7 +67,7 @@ GENERAL_CONFIGS = [AxisConfig("tsfimm", "oneshot", None, None, "verilator",
 
 CI_CONFIGS = [AxisConfig("tsfimm", "pipeline", 8, 4, "icarus"),
               AxisConfig("fuzzypi3", "pipeline", 8, 10, "icarus"),
-              AxisConfig("fuzzypi", "pipeline", 8, 10, "verilator")] + GENERAL_CONFIGS[1:]
+              AxisConfig("fuzzypi", "pipeline", 8, 10, "icarus")] + GENERAL_CONFIGS[1:]
 
 SLOW_CONFIGS = [c for c in (
     [AxisConfig(d, a, n, t, s) for s in ("icarus", "verilator") for d, t in
