@@ -43,7 +43,7 @@ export WAVES
 
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: feature-matrix accuracy-general help install test verilog generate lint sim synth-one cold-cache-check sim-all general-all fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean accuracy bulk exhaustive formal active-equivalence equivalence synth-axis axis-all synth-deep mutation-fixed
+.PHONY: feature-matrix accuracy-general help install test test-slow verilog generate lint sim synth-one cold-cache-check sim-all general-all fuzz mutation mse bench synth synth-report synth-ci robot robot-rtl clean accuracy bulk exhaustive formal active-equivalence equivalence synth-axis axis-all synth-deep mutation-fixed
 
 help:
 	@grep -E '^## ' Makefile | sed 's/^## //'
@@ -59,6 +59,10 @@ install:
 ## test           the CI suite: unit tests, amaranth.sim, cocotb subset on Icarus and Verilator, synthesis check
 test:
 	$(TESTENV) $(PYTHON) -m pytest -q -n $(JOBS) --dist worksteal --durations=25 -m "not slow"
+
+## test-slow      the 228 tests the CI subset leaves out (marked slow: the long sweeps, the costlier twins of CI cases)
+test-slow:
+	$(TESTENV) $(PYTHON) -m pytest -q -n $(JOBS) --dist worksteal --durations=25 -m slow
 
 ## verilog        regenerate rtl_out/ for the paper's configurations
 verilog:
