@@ -488,6 +488,7 @@ class FDiv(wiring.Component):
                 signs = [out["sgn"][j] for j in range(len(signs))]
         return [~b for b in signs], mb, sign, zero, exp
 
+
 class F2FP(wiring.Component):
     """binary32 to fixed-point conversion, round half up and saturate (F2FP, paper §4.2.3).
 

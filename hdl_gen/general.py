@@ -25,9 +25,9 @@ out         the outputs vd / vd_<name>
 ==========  ================================================================================
 
 With ``divider="binary32"`` the quotient's cuts are those of the paper's FP2F → FDiv → F2FP
-path (``fp2f_a``, ``fp2f_z<k>``, ``fp2f_l<k>``, ``fp2f_g``, ``fp2f``, ``d1`` .. ``d27``, ``div``, ``f2fp_t``,
-``f2fp_h<k>``, ``f2fp_s``, ``f2fp_r``; one level count for every output), all from
-:func:`hdl_gen.quotient.quotient_cuts`.
+path (``fp2f_a``, ``fp2f_z<k>``, ``fp2f_l<k>``, ``fp2f_g``, ``fp2f``, ``d1`` .. ``d27``,
+``div``, ``f2fp_t``, ``f2fp_h<k>``, ``f2fp_s``, ``f2fp_r``; one level count for every output),
+all from :func:`hdl_gen.quotient.quotient_cuts`.
 
 :func:`general_cuts` lists them for a plan; ``arch="oneshot"`` is ``("out",)`` (latency 1),
 ``arch="pipeline"`` is ``("in", "mfm", "om", "wm", "sum", "out")`` plus, for ``wtaver``, the

@@ -54,8 +54,8 @@ def quotient_cuts(plan, divider="binary32", *, steps=None, levels=None) -> tuple
 
     binary32: ``fp2f_a`` (after the FP2F magnitudes), ``fp2f_z<k>`` (after the zero test of the
     normaliser level that shifts by 2**k), ``fp2f_l<k>`` (after that level; k from the
-    numerator's top level down to 0), ``fp2f_g`` (after the
-    rounding decision, before the 31-bit increment), ``fp2f``, ``d1`` .. ``d26``
+    numerator's top level down to 0), ``fp2f_g`` (after the rounding decision, before the
+    31-bit increment), ``fp2f``, ``d1`` .. ``d26``
     (after step j of :class:`FDiv`; ``d26`` is before its rounding), ``d27`` (after its
     normalisation and rounding decision, :data:`FDiv.NORM`), ``div``, ``f2fp_t`` (after the F2FP
     exponent distance), ``f2fp_h<k>`` (after its shifter's level k, every level but the last),
