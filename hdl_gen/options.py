@@ -141,8 +141,8 @@ def _options():
             "help": "explicit register cuts, comma-separated, in order, from: in,mfm,om,wm,"
                     "sum,out (the coarse cuts), " + ",".join(IPM_CUTS) + " (Fuzzy-PI IPM, first), "
                     "mfm_1..mfm_K (MF steps),om_1..om_K (strength steps),wm_in,t1..tD-1 (adder "
-                    "tree levels),fp2f_a,fp2f_z<k>,fp2f_l<k>,fp2f_g,fp2f,d1..d27,div,f2fp_t,f2fp_h<k>,f2fp_s,f2fp_r "
-                    "(binary32) / fp2f_c,fp2f,d1..dK,div,sign "
+                    "tree levels),fp2f_a,fp2f_z<k>,fp2f_l<k>,fp2f_g,fp2f,d1..d27,div,"
+                    "f2fp_t,f2fp_h<k>,f2fp_s,f2fp_r (binary32) / fp2f_c,fp2f,d1..dK,div,sign "
                     "(fixed)"}, convert=_cut_list),
         Option("divider", ("--divider",), {
             "choices": DIVIDERS, "default": None,
