@@ -10,8 +10,8 @@ configuration               samples (plant time)
 ==========================  ========================================================
 Verilator, both, ctypes     200,000 (2 s: the first set-point step and the settling
 (:mod:`tb.loop.direct`)     after it, every joint leaves its torque limit)
-Verilator, one-shot,        2,000 (0.02 s) through the cocotb scheduler
-cocotb
+Verilator, one-shot,        3,000 (0.03 s: joints 2 and 3 leave their limits) through
+cocotb                      the cocotb scheduler
 Icarus, pipeline, cocotb    3,000 (0.03 s: joints 2 and 3 leave their limits;
                             marked slow: ``pytest -m slow tb/test_loop.py``)
 ==========================  ========================================================
@@ -38,7 +38,7 @@ T_BITS = 10
 #: (simulator, architecture, default samples, engine) of the CI share.
 CONFIGS = (("verilator", "oneshot", 200_000, "direct"),
            ("verilator", "pipeline", 200_000, "direct"),
-           ("verilator", "oneshot", 2_000, "cocotb"), ("icarus", "pipeline", 3_000, "cocotb"))
+           ("verilator", "oneshot", 3_000, "cocotb"), ("icarus", "pipeline", 3_000, "cocotb"))
 
 
 def selected() -> list:
