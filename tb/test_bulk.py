@@ -92,6 +92,22 @@ def test_all_rules_placed_for_ecp5_with_fan_out_copies():
     assert record["mismatches"] == 0, first[0].describe()
 
 
+def test_binary32_placed_for_ecp5_with_every_quotient_cut_form():
+    """The active-rule machine with the binary32 divider placed for 200 MHz on ECP5: FP2F's
+    zero-test cuts (fp2f_z<k>), the non-restoring FDiv with a cut after every step and F2FP's
+    shifter cuts compute the golden outputs bit for bit."""
+    from hdl_gen.generate import place_controller
+
+    stages = place_controller("tsfimm", n=8, t=4, rules="active", divider="binary32",
+                              target="ecp5", fmax=200).stages
+    assert {"fp2f_z4", "fp2f_z0", "d1", "d26", "d27", "f2fp_t", "f2fp_h1"} <= set(stages)
+    record, first = _check(["--design", "tsfimm", "--arch", "pipeline", "--n", "8", "--t",
+                            "4", "--divider", "binary32", "--rules", "active", "--fmax", "200",
+                            "--target", "ecp5", "--samples", "20000", "--gaps", "--seed", "6"])
+    assert record["samples"] == 20000
+    assert record["mismatches"] == 0, first[0].describe()
+
+
 def _netlist(tmp_path, fault, **kw):
     gen = hdl_build("tsfimm", "oneshot", n=8, t=4)
     path = tmp_path / f"net_{fault}.v"
