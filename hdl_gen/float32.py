@@ -475,17 +475,11 @@ class FDiv(wiring.Component):
             if i in self._cuts:
                 # register cut after step i: T, the signs so far, Mb, sign, E, zero
                 stage += 1
-                reg = {"rem": (signed(_SIG + 1), t), "sgn": (len(signs), Cat(*signs)),
-                       "mb": (_SIG, mb), "sign": (1, sign), "zero": (1, zero),
-                       "exp": (signed(10), exp)}
-                out = {}
-                for name, (shape, value) in reg.items():
-                    out[name] = data_register(shape, name=f"stage{stage}_{name}",
-                                              reset=self._reset)
-                    m.d.sync += out[name].eq(value)
-                t, mb = out["rem"], out["mb"]
-                sign, zero, exp = out["sign"], out["zero"], out["exp"]
-                signs = [out["sgn"][j] for j in range(len(signs))]
+                t, sgn, mb, sign, zero, exp = (
+                    _reg(m, v, f"stage{stage}_{name}", reset=self._reset) for v, name in (
+                        (t, "rem"), (Cat(*signs), "sgn"), (mb, "mb"), (sign, "sign"),
+                        (zero, "zero"), (exp, "exp")))
+                signs = [sgn[j] for j in range(len(signs))]
         return [~b for b in signs], mb, sign, zero, exp
 
 

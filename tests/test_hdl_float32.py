@@ -273,11 +273,13 @@ def test_fdiv_near_ties(cuts):
     _check_fdiv(FDiv(cuts=cuts), a, b)
 
 
-def test_fdiv_zero_divisor_gives_zero():
+@pytest.mark.parametrize("cuts", FDIV_FORMS, ids=["restoring", "nonrestoring"])
+def test_fdiv_zero_divisor_gives_zero(cuts):
     # documented: an exponent field of 0 in b (b = 0) gives a zero with sign(a) XOR sign(b)
     a = np.array([0x3F800000, 0xC0400000, 0x00000000], dtype=np.uint32)
     b = np.array([0x00000000, 0x00000000, 0x00000000], dtype=np.uint32)
-    assert _simulate(FDiv(), {"a": a, "b": b}, "q") == [0x00000000, 0x80000000, 0x00000000]
+    assert _simulate(FDiv(cuts=cuts), {"a": a, "b": b}, "q") == [0x00000000, 0x80000000,
+                                                                 0x00000000]
 
 
 @pytest.mark.parametrize("cuts", FDIV_FORMS, ids=["restoring", "nonrestoring"])
