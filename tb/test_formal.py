@@ -3,8 +3,8 @@
 CI proves the TS-FIMM's contract for every variant the generator declares
 (``hdl_gen.generate.ARCHS``), the one-shot Fuzzy-PI's and the pipelined TS-FIM of a v2 system
 with two outputs (every output port zero when idle), the three joints' time-multiplexed core
-(``fuzzypi3``: the channel tag in order, each channel's own limits, the
-clearing), at N = T = 4, and checks that a wrong latency, a rotated limits table and a tag
+(``fuzzypi3``, one-shot and pipelined: the channel tag in order, each channel's own limits,
+the clearing), at N = T = 4, and checks that a wrong latency, a rotated limits table and a tag
 taken from the wrong stage are refuted; ``make formal`` proves every design kind and variant
 (``reports/formal.md``).
 """
@@ -67,16 +67,47 @@ def test_stream_contract_proved_slow(design, arch):
 
 # -- a --channels C top: the channel tag (docs/channels.md) -----------------------------------
 
-def test_channel_contract_proved():
+@pytest.mark.parametrize("arch", ARCHS)
+def test_channel_contract_proved(arch):
     """fuzzypi3 --channels 3 (the joints' limits differ): out_valid after exactly the latency,
     out_ch the in_ch of the sample in order, r and out_ch held, r within its channel's own
-    limits, in_ready 0 for the C clearing cycles."""
-    result = prove(design="fuzzypi3", arch="oneshot", n=4, t=4, channels=3, tag="ci")
+    limits, in_ready 0 for the C clearing cycles; the pipelined core with the helper
+    invariants of its forwarded pairs (tb.formal.properties.channel_invariants)."""
+    result = prove(design="fuzzypi3", arch=arch, n=4, t=4, channels=3, tag="ci")
     assert result.status == "PASS", f"{result.name}: {result.status}, see {result.workdir}"
     text = (result.workdir / "formal_top.sv").read_text()
     for prop in ("channel_order", "channel_bounds_1", "ready_after_clearing",
                  "hold_when_idle_out_ch"):
         assert prop in text
+    helpers = (result.workdir / "design.v").read_text().count("invariant_")
+    assert helpers == (0 if arch == "oneshot" else 6)
+
+
+def test_pipelined_channel_contract_refutes_a_wrong_table():
+    """The pipelined core whose limits table is rotated by one channel: the proof FAILS (a
+    helper invariant states the true limits of the last result, so it fails first), and
+    without the helpers the base case reaches a result beyond channel 0's bound."""
+    from amaranth.back import verilog
+
+    from golden.general.plan import make_channel_plans
+    from golden.general.spec_toml import loads_system
+    from hdl_gen.channels import ChannelFuzzyPI
+    from hdl_gen.generate import build
+
+    gen = build("fuzzypi3", "pipeline", n=4, t=4, channels=3)
+    plans = make_channel_plans(loads_system(gen.meta["spec_toml"][0]), 3)
+    dut = ChannelFuzzyPI(plan=plans[1:] + plans[:1], channels=3, arch="pipeline")
+    rotated = type(gen)(name=gen.name, meta=gen.meta,
+                        verilog=verilog.convert(dut, name=gen.name, emit_src=False))
+    assert rotated.verilog != gen.verilog
+    result = prove(design="fuzzypi3", arch="pipeline", n=4, t=4, channels=3, generated=rotated,
+                   tag="ci_rotated")
+    assert result.status == "FAIL", f"{result.name}: {result.status}, see {result.workdir}"
+    result = prove(design="fuzzypi3", arch="pipeline", n=4, t=4, channels=3, generated=rotated,
+                   tag="ci_rotated_bare", invariants=False)
+    assert result.status == "FAIL", f"{result.name}: {result.status}, see {result.workdir}"
+    assert "Assert failed in formal_top: channel_bounds_0" in (result.workdir
+                                                               / "sby.log").read_text()
 
 
 def test_channel_contract_refutes_a_wrong_table_and_a_wrong_tag():
@@ -117,12 +148,13 @@ def test_channel_contract_refutes_a_wrong_table_and_a_wrong_tag():
 def test_timeout_stops_the_solvers():
     """A proof stopped at its timeout leaves no process behind: sby starts each engine in a
     process group of its own, so the whole session is stopped (the pipelined channel core's
-    induction runs far longer than 20 s; its engines are running by then)."""
+    induction without its helper invariants runs far longer than 20 s; its engines are
+    running by then)."""
     import os
     import time
 
     result = prove(design="fuzzypi3", arch="pipeline", n=4, t=4, channels=3, tag="ci_timeout",
-                   timeout=20)
+                   timeout=20, invariants=False)
     assert result.status == "TIMEOUT"
     assert "TIMEOUT after 20 s" in (result.workdir / "sby.log").read_text()
     time.sleep(1)

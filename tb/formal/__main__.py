@@ -145,12 +145,19 @@ def report_markdown(rows, *, command, load, started) -> str:
             "The induction depth grows by 2^ceil(log2 C) + C (`tb.formal.properties."
             "proof_depth`).", ""]
     lines += [
-             "The multipliers' function is not constrained and not needed: none of these "
-             "properties depends on what the datapath computes, only on the valid pipeline, "
-             "the output register's mux and the accumulator's saturation. They are proved at "
-             "a small N (the datapath is still in the model, so a large N only makes the "
-             "solver slower, not the argument different). The *wrong latency* column asserts "
-             "`latency + 1` instead: that proof must fail, which shows the check can fail.",
+             "Every multiplier is a cut point (`cutpoint t:$mul`: its product a free value "
+             "in every cycle), so the properties are proved for any function the multipliers "
+             "compute: none of them depends on what the datapath computes, only on the valid "
+             "pipeline, the output register's mux and the accumulator's saturation. They are "
+             "proved at a small N (the rest of the datapath is still in the model, so a large "
+             "N only makes the solver slower, not the argument different). A pipelined "
+             "channel core keeps each result as a pair (V - vmax - 1, V - vmin) and forwards "
+             "it to the next sample of its channel; that both words belong to one V and to "
+             "that channel's limits holds in every reachable state but not in the arbitrary "
+             "states induction starts from, so six helper invariants state it inside the top "
+             "(`tb.formal.properties.channel_invariants`; asserted and proved with the rest, "
+             "never assumed). The *wrong latency* column asserts `latency + 1` instead: that "
+             "proof must fail, which shows the check can fail.",
              "", "| top | design | variant | latency | properties | proof | s | wrong latency "
              "| s |", "|---|---|---|---:|---|---|---:|---|---:|"]
     for good, bad in rows:

@@ -14,8 +14,9 @@
 - ``accumulator_bounds`` (Fuzzy-PI): ``r`` lies in ``[vmin_q, vmax_q]`` of the plan, on
   every cycle.
 
-None of them depends on what the multipliers compute, so k-induction closes them at a depth of
-``latency + 2`` without constraining the datapath.
+None of them depends on what the multipliers compute (:func:`tb.formal.run.prove` makes every
+multiplier a cut point), so k-induction closes them at a depth of ``latency + 2`` without
+constraining the datapath.
 
 A ``--channels C`` top (``fuzzypi --channels C``, ``fuzzypi3``, docs/channels.md)
 has its own set (:func:`channel_wrapper`), the sample taken being ``in_valid & in_ready &
@@ -35,12 +36,22 @@ in_ch < C``:
 
 k-induction closes these at a depth of ``latency + 2 + 2^ceil(log2 C) + C`` (the clearing
 counter of the top and the wrapper's must have met within one run of the clearing).
+
+A pipelined channel core keeps each result as a pair (P1, P2) = (V - vmax - 1, V - vmin) and
+forwards the pairs of recent results to the next sample of their channel
+(``hdl_gen.channels.ChannelFuzzyPI._deep_im``). That a pair's two words belong to one V and to
+its own channel's limits is an invariant of every reachable state, but not of the arbitrary
+states k-induction starts from: a sample stream that keeps one channel busy carries an
+inconsistent pair round the loop forever, at any depth. :func:`channel_invariants` states it,
+per pair register and per channel, as assertions inside the top (asserted, so proved with the
+rest, never assumed), and two shadow registers of the wrapper track the channel of the pairs
+that carry none.
 """
 
 from __future__ import annotations
 
 __all__ = ["PROPERTIES", "CHANNEL_PROPERTIES", "properties_of", "proof_depth", "wrapper",
-           "channel_wrapper"]
+           "channel_wrapper", "channel_invariants", "with_invariants"]
 
 #: Property names per design kind.
 PROPERTIES = {"tsfimm": ("latency", "reset", "zero_when_idle"),
@@ -209,3 +220,112 @@ def channel_wrapper(meta: dict, *, bounds, latency: int | None = None) -> str:
                      f"{cw}'d{c} || (r >= {_lit(lo, w)} && r <= {_lit(hi, w)}));")
     lines.append("endmodule")
     return "\n".join(lines) + "\n"
+
+
+def _declared(verilog: str, module: str) -> dict:
+    """``{name: (width, signed)}`` of the ``reg`` and ``wire`` declarations in the body of
+    ``module`` (the generated top's own signals, Amaranth's Verilog)."""
+    import re
+
+    start = re.search(rf"^module {re.escape(module)}\(", verilog, re.M)
+    if start is None:
+        raise ValueError(f"no module {module} in the Verilog")
+    end = verilog.index("\nendmodule", start.end())
+    out = {}
+    for m in re.finditer(r"^\s*(?:reg|wire)\s+(signed\s+)?(?:\[(\d+):0\]\s+)?(\w+)\b",
+                         verilog[start.end():end], re.M):
+        out[m.group(3)] = (int(m.group(2)) + 1 if m.group(2) else 1, bool(m.group(1)))
+    return out
+
+
+def channel_invariants(meta: dict, verilog: str, *, bounds) -> str:
+    """Helper assertions for the pipelined IM of a ``--channels C`` top, to be placed inside
+    its module (:func:`with_invariants`); empty for a core without one (a one-shot core reads
+    R_prev in the cycle it adds U, so no pair is kept).
+
+    ``bounds``: each channel's ``(vmin_q, vmax_q)``. With K(c) = vmax_q[c] + 1 - vmin_q[c]:
+
+    - ``r_v`` (the last result, channel ``out_ch``): P2 - P1 = K of its limits ``im_last_*``,
+      and those are channel ``out_ch``'s (one limits for all: constants);
+    - ``r_p`` (the R_prev of the sample at the IM, channel ``ch_d<L>``): when that sample is
+      valid and P within its limits, P2 - P1 = K of the IM's limits ``im_*``; ``r_p_over``
+      is "P over vmax" (or all three 0, as a reset leaves them);
+    - ``r_h2`` (channel ``r_h2_ch``, valid ``r_h2_valid``), ``r_h3`` and ``r_old``: when their
+      result was valid, P2 - P1 = K of their channel; the channel and validity of ``r_h3`` and
+      ``r_old`` (which the core does not keep) are shadow registers ``aux_*`` loaded as the core
+      loads the pairs (``r_old`` by the hits ``r_hit3``, ``r_hit4``).
+    """
+    C = int(meta.get("channels", 1))
+    names = _declared(verilog, meta["name"])
+    if C < 2 or "r_v_p1" not in names:
+        return ""
+    need = ("r_v_p1", "r_v_p2", "r_p_p1", "r_p_p2", "r_h2_p1", "r_h2_p2", "r_h2_valid",
+            "r_h2_ch", "r_h3_p1", "r_h3_p2", "r_old_p1", "r_old_p2", "r_hit3", "r_hit4",
+            "out_ch")
+    missing = [n for n in need if n not in names]
+    if missing:
+        raise ValueError(f"{meta['name']}: no {', '.join(missing)} in the pipelined IM")
+    stage = max(int(n[len("valid_d"):]) for n in names if n.startswith("valid_d")
+                and n[len("valid_d"):].isdigit())
+    w = names["r_v_p1"][0]
+    cw = names["out_ch"][0]
+    if len(bounds) != C:
+        raise ValueError(f"give one (vmin_q, vmax_q) per channel ({C}), not {len(bounds)}")
+
+    def table(vals, ch):
+        expr = _lit(vals[-1], w)
+        for c in range(len(vals) - 2, -1, -1):
+            expr = f"({ch} == {cw}'d{c} ? {_lit(vals[c], w)} : {expr})"
+        return expr
+
+    vmin = [lo for lo, _ in bounds]
+    vmax = [hi for _, hi in bounds]
+    k = [hi + 1 - lo for lo, hi in bounds]
+
+    def pair(reg, kexpr):
+        return f"$signed({reg}_p2 - {reg}_p1) == {kexpr}"
+
+    last = ("(im_last_vmax1 - im_last_vmin)" if "im_last_vmax1" in names
+            else table(k, "out_ch"))
+    now = "(im_vmax1 - im_vmin)" if "im_vmax1" in names else table(k, f"ch_d{stage}")
+    props = [("r_v", pair("r_v", last))]
+    if "im_last_vmax1" in names:
+        props.append(("last_limits", f"im_last_vmax == {table(vmax, 'out_ch')} && "
+                                     f"im_last_vmin == {table(vmin, 'out_ch')} && "
+                                     f"im_last_vmax1 == {table([v + 1 for v in vmax], 'out_ch')}"))
+    props += [("r_p", f"!(valid_d{stage} && r_p_p1[{w - 1}] && !r_p_p2[{w - 1}]) || "
+                      f"({pair('r_p', now)})"),
+              ("r_h2", f"!r_h2_valid || ({pair('r_h2', table(k, 'r_h2_ch'))})"),
+              ("r_h3", f"!aux_h3_valid || ({pair('r_h3', table(k, 'aux_h3_ch'))})"),
+              ("r_old", f"!aux_old_ok || ({pair('r_old', table(k, 'aux_old_ch'))})")]
+    if "r_p_over" in names:
+        props.append(("r_p_over", f"r_p_over == !r_p_p1[{w - 1}] || (r_p_p1 == {w}'sd0 && "
+                                  f"r_p_p2 == {w}'sd0 && !r_p_over)"))
+    lines = ["  // helper invariants of the pipelined IM (tb.formal.properties.channel_invariants)",
+             "  reg aux_h3_valid = 1'b0, aux_old_ok = 1'b0;",
+             f"  reg [{cw - 1}:0] aux_h3_ch = {cw}'d0, aux_old_ch = {cw}'d0;",
+             "  always @(posedge clk) begin",
+             "    if (rst) begin",
+             "      aux_h3_valid <= 1'b0;",
+             "      aux_old_ok <= 1'b0;",
+             "    end else begin",
+             "      aux_h3_valid <= r_h2_valid;",
+             "      aux_old_ok <= r_hit3 ? 1'b1 : r_hit4 ? r_h2_valid : aux_h3_valid;",
+             "    end",
+             "    aux_h3_ch <= r_h2_ch;",
+             "    aux_old_ch <= r_hit3 ? out_ch : r_hit4 ? r_h2_ch : aux_h3_ch;",
+             "  end"]
+    lines += [f"  always @(*) invariant_{name}: assert({expr});" for name, expr in props]
+    return "\n".join(lines) + "\n"
+
+
+def with_invariants(meta: dict, verilog: str, invariants: str) -> str:
+    """``verilog`` with ``invariants`` placed before the end of the top module ``meta["name"]``
+    (unchanged when ``invariants`` is empty)."""
+    import re
+
+    if not invariants:
+        return verilog
+    start = re.search(rf"^module {re.escape(meta['name'])}\(", verilog, re.M)
+    end = verilog.index("\nendmodule", start.end())
+    return verilog[:end + 1] + invariants + verilog[end + 1:]

@@ -6,7 +6,11 @@ depth ``latency + 2``; engine ``smtbmc boolector``, the solver from the ``yowasp
 package) and runs it in ``<FORMAL_BUILD>/<name>[_<tag>]/``, :data:`FORMAL_BUILD` being
 ``formal/`` under the simulators' build root (:func:`tb.launch.sim_build_root`:
 ``$TB_SIM_BUILD``, else ``tb/sim_build/`` of a checkout, else the user's cache folder; never a
-folder of an installed package). The YoWASP tools are reached through small shell shims named
+folder of an installed package). Every multiplier of the design is a cut point (``cutpoint t:$mul``: its
+product a free value in every cycle), so a proof holds whatever the multipliers compute; a
+pipelined channel core gets the helper invariants of
+:func:`tb.formal.properties.channel_invariants` inside its module. The YoWASP tools are
+reached through small shell shims named
 ``yosys``, ``yosys-smtbmc`` and ``boolector`` in ``<FORMAL_BUILD>/bin`` (SymbiYosys and smtbmc
 call them by those names).
 """
@@ -21,7 +25,8 @@ import subprocess
 import time
 from pathlib import Path
 
-from tb.formal.properties import proof_depth, properties_of, wrapper
+from tb.formal.properties import (channel_invariants, proof_depth, properties_of,
+                                  with_invariants, wrapper)
 from tb.launch import sim_build_root
 
 __all__ = ["FORMAL_BUILD", "TIMEOUT", "formal_build_root", "ProofResult", "tools_available",
@@ -106,7 +111,8 @@ def _kill_session(sid: int) -> None:
 
 
 def prove(*, design: str, arch: str | None, n: int, t: int, latency: int | None = None,
-          tag: str = "", timeout: float = TIMEOUT, generated=None, **options) -> ProofResult:
+          tag: str = "", timeout: float = TIMEOUT, generated=None, invariants: bool = True,
+          **options) -> ProofResult:
     """Generate one top and prove its stream contract.
 
     Parameters
@@ -124,6 +130,9 @@ def prove(*, design: str, arch: str | None, n: int, t: int, latency: int | None 
         Seconds before the proof is stopped (sby and its solvers) and counts as TIMEOUT.
     generated : hdl_gen.generate.Generated, optional
         The top of these arguments when it is already built (not built again).
+    invariants : bool
+        Place the helper invariants of :func:`tb.formal.properties.channel_invariants` in a
+        pipelined channel core (default; without them its induction does not close).
     **options
         Further generator options (``spec``, ``stages``, ``divider``, ``rules``, ``fmax``,
         ``target``).
@@ -142,13 +151,18 @@ def prove(*, design: str, arch: str | None, n: int, t: int, latency: int | None 
     work = formal_build_root() / (gen.name + (f"_{tag}" if tag else ""))
     shutil.rmtree(work, ignore_errors=True)
     work.mkdir(parents=True)
-    (work / "design.v").write_text(gen.verilog)
+    helpers = (channel_invariants(meta, gen.verilog, bounds=bounds) if bounds and invariants
+               else "")
+    (work / "design.v").write_text(with_invariants(meta, gen.verilog, helpers))
     (work / "formal_top.sv").write_text(wrapper(meta, bounds=bounds, latency=asserted))
     depth = proof_depth(meta, asserted)
     (work / "contract.sby").write_text("\n".join([
         "[options]", "mode prove", f"depth {depth}", "", "[engines]", "smtbmc boolector", "",
-        "[script]", "read_verilog design.v", "read_verilog -formal formal_top.sv",
-        "prep -top formal_top", "", "[files]", "design.v", "formal_top.sv", ""]))
+        "[script]", "read_verilog -formal design.v", "read_verilog -formal formal_top.sv",
+        # every multiplier's product a free value in every cycle: the properties hold for
+        # any function the multipliers compute (an over-approximation, so a PASS stands)
+        "prep -top formal_top", "cutpoint t:$mul", "", "[files]", "design.v",
+        "formal_top.sv", ""]))
     env = dict(os.environ)
     env["PATH"] = str(_shim_dir()) + os.pathsep + env.get("PATH", "")
     _warm_boolector(env)
