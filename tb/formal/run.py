@@ -137,6 +137,7 @@ def prove(*, design: str, arch: str | None, n: int, t: int, latency: int | None 
         Further generator options (``spec``, ``stages``, ``divider``, ``rules``, ``fmax``,
         ``target``).
     """
+    from hdl_gen.dsp import with_models
     from hdl_gen.generate import build as hdl_build
     from tb.bulk.golden_side import golden_config
 
@@ -153,7 +154,9 @@ def prove(*, design: str, arch: str | None, n: int, t: int, latency: int | None 
     work.mkdir(parents=True)
     helpers = (channel_invariants(meta, gen.verilog, bounds=bounds) if bounds and invariants
                else "")
-    (work / "design.v").write_text(with_invariants(meta, gen.verilog, helpers))
+    # with the behavioural model of every primitive the design instantiates (the registered
+    # MULT18X18D of a design placed for ECP5, hdl_gen.dsp)
+    (work / "design.v").write_text(with_models(with_invariants(meta, gen.verilog, helpers)))
     (work / "formal_top.sv").write_text(wrapper(meta, bounds=bounds, latency=asserted))
     depth = proof_depth(meta, asserted)
     (work / "contract.sby").write_text("\n".join([
