@@ -3,7 +3,9 @@
 Select with ``pytest -m synth``. N = 4, T = 2 is the smallest configuration the generator accepts
 and still has the whole datapath (membership functions, 49 rule multipliers, adder trees,
 binary32 divider); the TS-FIMM in both variants and the one-shot Fuzzy-PI are checked against
-their baselines in synth/baselines/ (about 25, 55 and 30 s of Yosys on two loaded cores).
+their baselines in synth/baselines/ (about 25, 55 and 30 s of Yosys on two loaded cores). CI's
+subset runs the pipelined TS-FIMM, whose flow is the others'; the one-shot TS-FIMM and the
+Fuzzy-PI are marked slow (``make test-slow``).
 """
 
 import json
@@ -19,7 +21,8 @@ __all__ = []
 
 pytestmark = pytest.mark.synth
 
-CI_CONFIGS = [("tsfimm", "oneshot"), ("tsfimm", "pipeline"), ("fuzzypi", "oneshot")]
+CI_CONFIGS = [pytest.param("tsfimm", "oneshot", marks=pytest.mark.slow), ("tsfimm", "pipeline"),
+              pytest.param("fuzzypi", "oneshot", marks=pytest.mark.slow)]
 CI_N, CI_T = 4, 2
 
 REGS = """module regs(clk, rst, a, b, s, p);
