@@ -83,6 +83,15 @@ def test_channel_contract_proved(arch):
     assert helpers == (0 if arch == "oneshot" else 6)
 
 
+@pytest.mark.slow
+def test_channel_contract_of_eight_channels_proved():
+    """fuzzypi --channels 8 (one limits for all, LUT RAM state) pipelined: the same
+    properties at an induction depth of 25 (about 20 s)."""
+    result = prove(design="fuzzypi", arch="pipeline", n=4, t=4, channels=8, tag="slow_c8")
+    assert result.status == "PASS", f"{result.name}: {result.status}, see {result.workdir}"
+    assert (result.workdir / "design.v").read_text().count("invariant_r_p_over") == 1
+
+
 def test_pipelined_channel_contract_refutes_a_wrong_table():
     """The pipelined core whose limits table is rotated by one channel: the proof FAILS (a
     helper invariant states the true limits of the last result, so it fails first), and
