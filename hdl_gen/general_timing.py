@@ -1688,11 +1688,13 @@ def build_fine(m, top) -> None:
     if params is not None:
         # the bank of the sample's parameters travels with it
         first["bank"] = params.sample_bit(m)
-    data = cut("in", {**first, **{f"x{i}": x for i, x in enumerate(top.inputs)}})
-    xs = {f"x{i}": data[f"x{i}"] for i in range(view.k)}
-    # MFM: every MF and consequent lane side by side
-    states = [dict(xs) if lane.name.startswith("lin_") else {"x": xs[f"x{_input(lane)}"]}
-              for lane in mach.mfm]
+    # the inputs' registers: one, or (spread, _lane_inputs) a kept copy per lane
+    spread = fans_out(view) and "in" in top.stages
+    data = cut("in", {**first, **({} if spread else
+                                  {f"x{i}": x for i, x in enumerate(top.inputs)})})
+    xs = None if spread else {f"x{i}": data[f"x{i}"] for i in range(view.k)}
+    # MFM: every MF and consequent lane side by side, each with its inputs
+    states = _lane_inputs(top, mach, cut, xs)
     states, carry = _run(m, mach.mfm, states, _step_names("mfm", mach.mfm), cut,
                          {k: data[k] for k in first}, params, kept)
     mus, zs = {}, {}
@@ -1712,6 +1714,33 @@ def build_fine(m, top) -> None:
     ovals = {r: next(it)["o"] if r in lanes_of else None for r in range(len(view.rules))}
     carry.pop("bank", None)
     finish_fine(m, top, mach, ovals, carry, cut)
+
+
+def _lane_inputs(top, mach, cut, xs) -> list:
+    """The first state of every MFM lane of ``mach``: ``{"x": x_i}`` for an MF lane of input
+    i, ``{"x0": .., "x1": ..}`` for a consequent lane, from the inputs ``xs`` after the cut
+    ``in``. ``xs`` None (where the machine spreads its fan-outs, :func:`fans_out`, and the
+    cut ``in`` is enabled): every lane reads its own copy of each input register, kept
+    (``r_in_x<i>_c<j>``, the j-th lane that reads x_i; measured on the Fuzzy-PI of all rules
+    placed for 150 MHz on ECP5, the one register ``r_in_x1`` had 3.84 ns of net to its
+    lanes across the die)."""
+    view = top.view
+    reads = [range(view.k) if lane.name.startswith("lin_") else (_input(lane),)
+             for lane in mach.mfm]
+    if xs is not None:
+        return [{f"x{i}": xs[f"x{i}"] for i in ins} if lane.name.startswith("lin_")
+                else {"x": xs[f"x{ins[0]}"]} for lane, ins in zip(mach.mfm, reads)]
+    count, picks = [0] * view.k, []
+    for ins in reads:
+        picks.append({i: count[i] for i in ins})
+        for i in ins:
+            count[i] += 1
+    copies = cut("in", {f"x{i}_c{j}": x for i, x in enumerate(top.inputs)
+                        for j in range(count[i])}, keep=True)
+    return [{f"x{i}": copies[f"x{i}_c{j}"] for i, j in pk.items()}
+            if lane.name.startswith("lin_") else {"x": copies[f"x{i}_c{j}"]
+                                                   for i, j in pk.items()}
+            for lane, pk in zip(mach.mfm, picks)]
 
 
 #: A rule's Z among the registered names of a cut (``z<o>_<rule>``, ``L<lane>_z<o>_<rule>``).

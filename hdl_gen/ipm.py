@@ -284,7 +284,10 @@ class IPM(wiring.Component):
     reset : str
         ``"all"`` (default) or ``"control"``: the data registers of the cuts carry no reset,
         the valid strobes and the state still do (:data:`hdl_gen.pipeline.RESETS`; the
-        generator's choice for a design placed for a target clock).
+        generator's choice for a design placed for a target clock). With ``"control"``
+        ``E_prev`` is reset-less and a flip-flop ``e_fresh`` (set by the reset, cleared by a
+        valid sample) makes ED read it as 0: the same outputs on every valid sample, the
+        reset's net at one flip-flop here instead of M + 1.
     state : str
         ``"register"`` (default): ``E_prev`` is the register described above. ``"port"``: no
         register; ``E_prev`` is read from the input port ``e_prev`` in the cycle that takes the
@@ -443,7 +446,15 @@ class IPM(wiring.Component):
         plan = self._plan
         cut = lambda name, d: register_cut(m, name, name in self._cuts, d, reset=self._reset)
         port = self._state == "port"
-        e_prev = self.e_prev if port else Signal(plan.e.shape(), name="e_prev")
+        e_prev = self.e_prev if port else Signal(plan.e.shape(), name="e_prev",
+                                                 reset_less=self._reset == "control")
+        # control-only reset: E_prev itself is reset-less, and one flag that the reset sets
+        # stands for E_prev = 0 until the first valid sample (the reset's net reaches one
+        # flip-flop of the IPM instead of E_prev's M + 1; measured on the Fuzzy-PI of all
+        # rules placed for 150 MHz on ECP5: 6.51 ns of net from the reset's register to them)
+        fresh = None
+        if not port and self._reset == "control":
+            fresh = Signal(init=1, name="e_fresh")
 
         # the index of the sample's own gain (a channel core's distinct gains), or its gain
         # fields, go with it
@@ -456,11 +467,16 @@ class IPM(wiring.Component):
         # ED = E - E_prev (a state read from the port goes with its sample through the cut)
         first = cut("ipm_y", {"valid": self.in_valid, "e": self.e}
                     | ({"e_prev": e_prev} if port else {}) | sels)
-        m.d.comb += self.ed.eq(first["e"] - first.get("e_prev", e_prev))
+        prev = first.get("e_prev", e_prev)
+        if fresh is not None:
+            prev = Mux(fresh, 0, prev)          # E_prev as if reset
+        m.d.comb += self.ed.eq(first["e"] - prev)
         if not port:
             # E_prev <= E on a valid sample
             with m.If(first["valid"]):
                 m.d.sync += e_prev.eq(first["e"])
+                if fresh is not None:
+                    m.d.sync += fresh.eq(0)
 
         if not self._cuts:
             return self._combinational_gains(m, first)

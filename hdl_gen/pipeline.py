@@ -11,8 +11,9 @@ a parameter of every block that builds them, ``reset`` (:data:`RESETS`):
 - ``"control"`` (what the generator chooses for a design placed for a target clock,
   ``--fmax``): the data registers of the cuts (:func:`data_register`) carry no reset. They start
   at their initial value 0 and keep their contents through ``rst``; the valid strobes, the
-  output register (cut ``out``) and the state of a feedback loop (the IM accumulator, the IPM's
-  previous error) still reset, so the ports behave exactly as before: after ``rst`` no output is
+  output register (cut ``out``) and the state of a feedback loop (the IM accumulator; the IPM's
+  previous error through a flag that stands for E_prev = 0, ``hdl_gen.ipm.IPM``) still reset,
+  so the ports behave exactly as before: after ``rst`` no output is
   valid and ``vd`` is 0 until the first sample comes through. The synchronous reset of a deep
   pipeline would otherwise drive every one of its thousands of flip-flops, a net the router
   cannot spread in one cycle.

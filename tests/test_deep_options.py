@@ -101,8 +101,9 @@ def _reset_registers(verilog):
 
 @pytest.mark.parametrize("design", ["tsfimm", "fuzzypi"])
 def test_a_placement_for_a_clock_resets_only_its_control_registers(design):
-    """With --fmax only the valid strobes, the output register and the loop state (IM, the
-    IPM's previous error) reset; the paper's pipeline still resets every register."""
+    """With --fmax only the valid strobes, the output register and the loop state (the IM;
+    the IPM's previous error by a flag, e_fresh, that stands for E_prev = 0 after a reset)
+    reset; the paper's pipeline still resets every register."""
     g = build(design, "pipeline", n=8, t=10, divider="fixed", fmax=100, target="ecp5")
     regs = _reset_registers(g.verilog)
     data = sorted(r for r in regs if not r.endswith("valid"))
@@ -112,7 +113,8 @@ def test_a_placement_for_a_clock_resets_only_its_control_registers(design):
         assert {f"r_{c}_valid" for c in g.meta["stages"][:-2]} | {"out_valid"} <= regs
     else:
         # the loop state: the IM's R and its two pre-computed differences, the IPM's e(k-1)
-        assert data == ["e_prev", "r", "r_minus_vmax1", "r_minus_vmin", "r_out_vd"]
+        # flag
+        assert data == ["e_fresh", "r", "r_minus_vmax1", "r_minus_vmin", "r_out_vd"]
     paper = _reset_registers(build(design, "pipeline", n=8, t=10).verilog)
     assert any(r.startswith("r_mfm_") for r in paper)
     assert not any(r.startswith("r_mfm_mu") for r in regs)

@@ -127,6 +127,45 @@ def run_ipm(plan, ysp, y, valid):
     return dut, got
 
 
+@pytest.mark.parametrize("cuts", [(), ("ipm_y", "ipm_e", "ipm_p")])
+def test_ipm_control_reset_equals_the_reset_of_e_prev(cuts):
+    """reset="control" (a design placed for a clock): E_prev is reset-less and a flag set by
+    the reset stands for E_prev = 0 until the next valid sample. Every cycle of a random
+    stream with gaps and resets (some with a sample presented, some on consecutive cycles)
+    gives the outputs of reset="all", where the reset clears E_prev itself: out_valid on
+    every cycle, X0 and X1 on every valid one (the data registers of the cuts hold stale
+    values between samples with reset="control")."""
+    plan = controller_system_plan(paper_controller(n=8, t=4)).ipm
+    rng = np.random.default_rng(7)
+    cycles = 600
+    ysp = rng.integers(-(1 << plan.n), 1 << plan.n, cycles)
+    y = rng.integers(-(1 << plan.n), 1 << plan.n, cycles)
+    valid = rng.random(cycles) < 0.7
+    rst = rng.random(cycles) < 0.04
+    rst[300:303] = True
+    got = {}
+    for reset in ("all", "control"):
+        dut = IPM(plan=plan, cuts=cuts, reset=reset)
+        rows = got[reset] = []
+
+        async def tb(ctx, cd_rst, dut=dut, rows=rows):
+            for s, yy, v, r in zip(ysp, y, valid, rst):
+                ctx.set(dut.ysp, int(s))
+                ctx.set(dut.y, int(yy))
+                ctx.set(dut.in_valid, int(v))
+                ctx.set(cd_rst, int(r))
+                rows.append((ctx.get(dut.out_valid), ctx.get(dut.x0), ctx.get(dut.x1)))
+                await ctx.tick()
+
+        simulate(dut, tb)
+    assert "e_fresh" in rtlil.convert(IPM(plan=plan, cuts=cuts, reset="control"))
+    assert "e_fresh" not in rtlil.convert(IPM(plan=plan, cuts=cuts, reset="all"))
+    assert [r[0] for r in got["control"]] == [r[0] for r in got["all"]]
+    assert [r for r in got["control"] if r[0]] == [r for r in got["all"] if r[0]]
+    # the stream reaches E_prev != 0 before resets (else the flag would not be tested)
+    assert sum(1 for r in rst if r) > 10 and len({r for r in got["all"] if r[0]}) > 100
+
+
 def test_ipm_hand_values_n8():
     # N = 8: kp_q = 2000 * 256 = 512000, ki_q = rhu(0.1 * 256) = 26
     plan = controller_system_plan(paper_controller(n=8, t=4)).ipm
