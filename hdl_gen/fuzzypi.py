@@ -87,7 +87,9 @@ class ControllerParts:
         delay = self._ipm.latency
         if input_edges is not None and stages is not None:
             delay += input_edges(self._ipm.latency, len(stages))
-        extra = {}
+        # (all rules: the TS-FIM's lanes each with its own copy of the IPM's X0, X1 where it
+        # spreads its fan-outs, GeneralTSFIM's input_copies)
+        extra = {"input_copies": True} if rules == "all" else {}
         if pi_fields is not None:
             if plan.tsfim.tunable is None or plan.tsfim.tunable.kind != "all":
                 raise ValueError("pi_fields: the TS-FIM must be retunable (--tunable all); its "
@@ -97,8 +99,8 @@ class ControllerParts:
             init = pi_init or {"pi_kp": plan.ipm.kp_q, "pi_ki": plan.ipm.ki_q,
                                "pi_vmin": plan.im.vmin_q, "pi_vmax": plan.im.vmax_q}
             # (the IM reads the limit fields one edge after the TS-FIM's output)
-            extra = dict(bank_extra=[Field(name, bits, signed, init[name]) for name, (bits, signed)
-                                     in pi_fields.widths().items()],
+            extra.update(bank_extra=[Field(name, bits, signed, init[name])
+                                     for name, (bits, signed) in pi_fields.widths().items()],
                          bank_tail=int(pi_fields.limits))
         self._tsfimm = cls(plan=plan.tsfim, arch=arch, stages=stages, divider=divider,
                            target=target, reset=reset, bank_delay=delay, **extra)

@@ -130,6 +130,13 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
     bank_tail : int
         Edges after the core's output at which the top still reads the bank (the IM: 1);
         they lengthen the bank's ``switch_interval``. Default 0.
+    input_copies : bool
+        Where the machine spreads its fan-outs (:func:`hdl_gen.general_timing.fans_out`) and
+        the cut ``in`` is enabled: every MF and consequent lane reads its own kept copy of the
+        input registers (a Fuzzy-PI's TS-FIM, fed by its IPM). Default False: one register per
+        input (measured on the TS-FIMM of all rules at ``--fmax 150`` on ECP5, the copies moved
+        its placement from 169.4 to 119.8 MHz; on the Fuzzy-PI they removed its input limit,
+        docs/deep_pipeline.md).
 
     Attributes
     ----------
@@ -151,12 +158,16 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
     """
 
     def __init__(self, *, plan, arch="oneshot", stages=None, divider="fixed", target=None,
-                 reset="all", select="bank", bank_delay=0, bank_extra=(), bank_tail=0):
+                 reset="all", select="bank", bank_delay=0, bank_extra=(), bank_tail=0,
+                 input_copies=False):
         from .general_timing import laid_out
         from .pipeline import check_reset
 
         self._plan = plan
         self._reset = check_reset(reset)
+        if not isinstance(input_copies, bool):
+            raise TypeError(f"input_copies must be a bool, not {input_copies!r}")
+        self._input_copies = input_copies
         # target: the device the machine is laid out for (ECP5: its multiplier operands in
         # the 17-bit tiles of hdl_gen.general_timing.tile_bits; the registered multipliers of
         # hdl_gen.dsp); None: no layout choice

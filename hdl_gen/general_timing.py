@@ -1689,7 +1689,7 @@ def build_fine(m, top) -> None:
         # the bank of the sample's parameters travels with it
         first["bank"] = params.sample_bit(m)
     # the inputs' registers: one, or (spread, _lane_inputs) a kept copy per lane
-    spread = fans_out(view) and "in" in top.stages
+    spread = getattr(top, "_input_copies", False) and fans_out(view) and "in" in top.stages
     data = cut("in", {**first, **({} if spread else
                                   {f"x{i}": x for i, x in enumerate(top.inputs)})})
     xs = None if spread else {f"x{i}": data[f"x{i}"] for i in range(view.k)}
@@ -1719,8 +1719,9 @@ def build_fine(m, top) -> None:
 def _lane_inputs(top, mach, cut, xs) -> list:
     """The first state of every MFM lane of ``mach``: ``{"x": x_i}`` for an MF lane of input
     i, ``{"x0": .., "x1": ..}`` for a consequent lane, from the inputs ``xs`` after the cut
-    ``in``. ``xs`` None (where the machine spreads its fan-outs, :func:`fans_out`, and the
-    cut ``in`` is enabled): every lane reads its own copy of each input register, kept
+    ``in``. ``xs`` None (``input_copies`` of :class:`hdl_gen.general.GeneralTSFIM`, where the
+    machine spreads its fan-outs, :func:`fans_out`, and the cut ``in`` is enabled): every
+    lane reads its own copy of each input register, kept
     (``r_in_x<i>_c<j>``, the j-th lane that reads x_i; measured on the Fuzzy-PI of all rules
     placed for 150 MHz on ECP5, the one register ``r_in_x1`` had 3.84 ns of net to its
     lanes across the die)."""

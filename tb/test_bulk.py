@@ -92,6 +92,26 @@ def test_all_rules_placed_for_ecp5_with_fan_out_copies():
     assert record["mismatches"] == 0, first[0].describe()
 
 
+def test_fuzzypi_all_rules_placed_for_ecp5_with_input_copies():
+    """The Fuzzy-PI of all rules placed for 150 MHz on ECP5: its TS-FIM's lanes each read their
+    own kept copy of X0, X1 (input_copies) and its IPM's E_prev is reset-less behind the flag
+    e_fresh; the closed-form golden Fuzzy-PI outputs bit for bit over a stream with gaps (the
+    TS-FIMM of the same options has one register per input)."""
+    import re
+
+    kw = dict(n=8, t=4, divider="fixed", fmax=150, target="ecp5")
+    fp = hdl_build("fuzzypi", "pipeline", **kw).verilog
+    copies = set(re.findall(r"\br_in_x(\d)_c(\d+)\b", fp))
+    assert {i for i, _ in copies} == {"0", "1"} and len(copies) >= 8
+    assert "e_fresh" in fp
+    assert not re.search(r"\br_in_x\d_c\d+\b", hdl_build("tsfimm", "pipeline", **kw).verilog)
+    record, first = _check(["--design", "fuzzypi", "--arch", "pipeline", "--n", "8", "--t", "4",
+                            "--divider", "fixed", "--fmax", "150", "--target", "ecp5",
+                            "--samples", "20000", "--gaps", "--seed", "8"])
+    assert record["samples"] == 20000
+    assert record["mismatches"] == 0, first[0].describe()
+
+
 def test_binary32_placed_for_ecp5_with_every_quotient_cut_form():
     """The active-rule machine with the binary32 divider placed for 200 MHz on ECP5: FP2F's
     zero-test cuts (fp2f_z<k>), the non-restoring FDiv with a cut after every step and F2FP's
