@@ -1689,7 +1689,7 @@ def build_fine(m, top) -> None:
         # the bank of the sample's parameters travels with it
         first["bank"] = params.sample_bit(m)
     # the inputs' registers: one, or (spread, _lane_inputs) a kept copy per lane
-    spread = getattr(top, "_input_copies", False) and fans_out(view) and "in" in top.stages
+    spread = top._input_copies and fans_out(view) and "in" in top.stages
     data = cut("in", {**first, **({} if spread else
                                   {f"x{i}": x for i, x in enumerate(top.inputs)})})
     xs = None if spread else {f"x{i}": data[f"x{i}"] for i in range(view.k)}
@@ -1739,9 +1739,8 @@ def _lane_inputs(top, mach, cut, xs) -> list:
     copies = cut("in", {f"x{i}_c{j}": x for i, x in enumerate(top.inputs)
                         for j in range(count[i])}, keep=True)
     return [{f"x{i}": copies[f"x{i}_c{j}"] for i, j in pk.items()}
-            if lane.name.startswith("lin_") else {"x": copies[f"x{i}_c{j}"]
-                                                   for i, j in pk.items()}
-            for lane, pk in zip(mach.mfm, picks)]
+            if lane.name.startswith("lin_") else {"x": copies[f"x{ins[0]}_c{pk[ins[0]]}"]}
+            for lane, ins, pk in zip(mach.mfm, reads, picks)]
 
 
 #: A rule's Z among the registered names of a cut (``z<o>_<rule>``, ``L<lane>_z<o>_<rule>``).
