@@ -50,8 +50,9 @@ MODEL_FILE = "MULT18X18D.v"
 ECP5_WIDTH = 18
 
 #: The simulation models the generator writes beside a design, by primitive: the registered
-#: multiplier's and the registered state memory's (:mod:`hdl_gen.bram`).
-_MODELS = {"MULT18X18D": MODEL_FILE, "DP16KD": "DP16KD.v"}
+#: multiplier's, the registered state memory's (:mod:`hdl_gen.bram`) and the carry cell's of
+#: the fused add/subtract adders (:mod:`hdl_gen.carry`).
+_MODELS = {"MULT18X18D": MODEL_FILE, "DP16KD": "DP16KD.v", "CCU2C": "CCU2C.v"}
 _PRIMITIVES = contextvars.ContextVar("hdl_gen_dsp_primitives", default=False)
 
 

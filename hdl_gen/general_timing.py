@@ -61,6 +61,7 @@ from amaranth.lib.wiring import In, Out
 
 from golden.formats import bits_for_range
 
+from .carry import fused
 from .constmul import as_signed, csd_digits
 from .general_view import (_driven, _o_max, _out_ranges, _quotient_plan, _quotient_size,
                            _steps, general_cuts, hardware_view)
@@ -230,12 +231,20 @@ def _step_costs(lanes, d) -> list:
 
 # -- the machine's blocks as lanes ----------------------------------------------------------
 
-def _sat_steps(name, w, one, rw) -> list:
+def _sat_steps(name, w, one, rw, target=None) -> list:
     """μ = sat(rounded, 0, 2^M) of a ramp whose rounded value is ``rw`` bits: the
-    comparisons, then the multiplexers (two steps)."""
+    comparisons, then the multiplexers (two steps). On a target of :mod:`hdl_gen.carry`
+    the comparison with 2^M is the sign of a subtraction, on the carry chain."""
     def compare(m, state):
         rounded = state["v"]
-        return {"v": rounded[:w], "lt": rounded < 0, "gt": rounded > one}
+        if not fused(target):
+            return {"v": rounded[:w], "lt": rounded < 0, "gt": rounded > one}
+        # rounded > one as the sign of rounded − (one + 1): Yosys turns a comparison with a
+        # constant into a tree of LUTs and multiplexers (three levels on ECP5, whose nets
+        # the placer may stretch across the die), a subtraction into one carry chain
+        over = Signal(signed(rw + 1), name=f"{name}_over")
+        m.d.comb += over.eq(rounded - (one + 1))
+        return {"v": rounded[:w], "lt": rounded < 0, "gt": ~over[-1]}
 
     def sat(m, state):
         mu = Signal(unsigned(w), name=f"{name}_mu")
@@ -289,8 +298,8 @@ def _tun_ramp_side_steps(view, r, name, params, fields):
         return {"v": rounded}
 
     return [((("add", r.delta.width),), delta), ((("mul",),), mul),
-            ((("add", r.product.width - r.g + 1),), rounding)] + _sat_steps(name, r.mu.width,
-                                                                          one, rw)
+            ((("add", r.product.width - r.g + 1),), rounding)] + _sat_steps(
+                name, r.mu.width, one, rw, view.dsp)
 
 
 def _ramp_side_steps(view, r, name):
@@ -345,7 +354,7 @@ def _ramp_side_steps(view, r, name):
         return {"v": rounded}
 
     steps.append((_add_cost(_round_chain(root, r.g)), rounding))
-    return steps + _sat_steps(name, r.mu.width, one, rw)
+    return steps + _sat_steps(name, r.mu.width, one, rw, view.dsp)
 
 
 def _mf_lane(view, i, j, params=None) -> _Lane:
@@ -1621,7 +1630,7 @@ def _tail_segments(view, d, divider="fixed") -> list:
     tail = {}
     for o in driven:
         for c, ns in quotient_segments(_quotient_plan(view, o), divider, d,
-                                       steps=_steps(view)).items():
+                                       steps=_steps(view), target=view.dsp).items():
             tail[c] = max(tail.get(c, 0.0), ns)
     return [(c, tail[c]) for c in order] + [("out", tail["out"])]
 
@@ -2021,7 +2030,7 @@ def _defuzz_tail(m, top, data, den_of) -> None:
             continue
         unit = m.submodules[f"quotient{o}"] = _OutputQuotient(
             plan=_quotient_plan(view, o), divider=divider, stages=qstages, size=size,
-            zero=out.mid, reset=top.reset)
+            zero=out.mid, reset=top.reset, target=view.dsp)
         m.d.comb += [unit.in_valid.eq(data["valid"]), unit.num.eq(data[f"num{o}"]),
                      unit.den.eq(data[den_of[o]])]
         vds.append(unit.vd)
@@ -2040,9 +2049,9 @@ class _OutputQuotient(wiring.Component):
     ``F2FP(FDiv(FP2F(NUM), FP2F(DEN)))`` (binary32), ``zero`` (MID) when DEN = 0
     (:class:`hdl_gen.quotient.QuotientPath`; ``size`` its ``steps`` or ``levels``)."""
 
-    def __init__(self, *, plan, divider, stages, size, zero, reset):
+    def __init__(self, *, plan, divider, stages, size, zero, reset, target=None):
         self._path = QuotientPath(plan=plan, divider=divider, stages=stages, reset=reset,
-                                  **size)
+                                  target=target if divider == "fixed" else None, **size)
         self._zero = zero
         super().__init__({"in_valid": In(1), "num": In(plan.num.shape()),
                           "den": In(plan.den.shape()), "out_valid": Out(1),

@@ -22,6 +22,7 @@ from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
+from .carry import AddSub, fused
 from .float32 import F2FP, FDiv, FP2F
 from .pipeline import check_reset, check_stages, register_cut
 from .variants import latency
@@ -102,10 +103,11 @@ def _check_levels(plan, levels) -> int:
     return levels
 
 
-def quotient_segments(plan, divider, d, *, steps=None) -> dict:
+def quotient_segments(plan, divider, d, *, steps=None, target=None) -> dict:
     """``{cut: ns}``: the estimated delay of the quotient's logic closed by each of its cuts
     (:func:`quotient_cuts`) and by the output register ``out`` after it, on the delay model
-    ``d`` (:class:`hdl_gen.timing.DelayModel`); ``steps`` as :func:`quotient_cuts`."""
+    ``d`` (:class:`hdl_gen.timing.DelayModel`); ``steps`` as :func:`quotient_cuts`; ``target``
+    as :class:`QuotientPath`'s."""
     from .timing import log4
 
     n = plan.n
@@ -148,10 +150,12 @@ def quotient_segments(plan, divider, d, *, steps=None) -> dict:
         seg["fp2f"] = d.add(top - split + 1)
         k = _check_steps(plan, steps)
         # a non-restoring step: the add/subtract choice (a LUT per operand bit: Yosys does not
-        # fold it into the carry chain's own LUTs), one adder
+        # fold it into the carry chain's own LUTs; on a target of hdl_gen.carry the chain's
+        # LUTs take it), one adder
+        step = d.add(wden + 3) + (0 if fused(target) else d.lut())
         for j in range(1, k):
-            seg[f"d{j}"] = d.lut() + d.add(wden + 3)
-        seg["div"] = d.lut() + d.add(wden + 3)
+            seg[f"d{j}"] = step
+        seg["div"] = step
         # −q and the comparisons with the limits side by side, the saturation multiplexers
         seg["sign"] = d.add(n + 2) + d.lut()
         # the sign, DEN = 0 and out_valid multiplexers
@@ -170,10 +174,11 @@ def _bias_split(plan) -> tuple:
     return low, (low + top) // 2, top
 
 
-def _nonrestoring_steps(m, data, cut, k, w) -> dict:
+def _nonrestoring_steps(m, data, cut, k, w, target=None) -> dict:
     """The K steps of the fixed divider on ``data`` (``x`` = X', ``den`` = B, W = ``w`` its
     width; cuts ``d1`` .. ``d{K−1}``, ``div``): the data of the last cut, P's K signs under
-    ``sgn`` (bit i: 1 − q_i)."""
+    ``sgn`` (bit i: 1 − q_i). Each step's adder is an :class:`hdl_gen.carry.AddSub` for
+    ``target``."""
     # non-restoring steps, quotient bit of weight 2^i at step K − i. P, the partial
     # remainder, is R − q_{i+1}'·B·2^(i+1) with q' = 1 − q: the restoring remainder R, or R
     # less the B·2^(i+1) the restoring divider would have added back. Each step is one
@@ -191,11 +196,20 @@ def _nonrestoring_steps(m, data, cut, k, w) -> dict:
         # + m with m = q_{i+1}, the carry in as a low bit of both operands
         # (the bits are kept as P's signs, s = 1 − q: no inverter after the carry chain)
         sub = Const(1, 1) if j == 1 else ~signs[0]
-        bp = Cat(d, Const(0, 2)).as_signed()
-        op = Signal(signed(w + 2), name=f"q_op{j}")
-        m.d.comb += op.eq(Mux(sub, ~bp, bp))
-        wide = Signal(signed(w + 4), name=f"q_sum{j}")
-        m.d.comb += wide.eq(Cat(Const(1, 1), window).as_signed() + Cat(sub, op).as_signed())
+        if j == 1 or not fused(target):
+            bp = Cat(d, Const(0, 2)).as_signed()
+            op = Signal(signed(w + 2), name=f"q_op{j}")
+            m.d.comb += op.eq(Mux(sub, ~bp, bp))
+            wide = Signal(signed(w + 4), name=f"q_sum{j}")
+            m.d.comb += wide.eq(Cat(Const(1, 1), window).as_signed() + Cat(sub, op).as_signed())
+        else:
+            # the same sum, its bits 0 .. W + 2, as A + (B ^ sub): A = 1 and the window
+            # (W + 2 bits), B = 0, B (the divisor), 0, 0
+            step = m.submodules[f"q_step{j}"] = AddSub(width=w + 3, target=target)
+            m.d.comb += [step.a.eq(Cat(Const(1, 1), window)),
+                         step.b.eq(Cat(Const(0, 1), d, Const(0, 2))), step.sub.eq(sub)]
+            wide = Signal(w + 3, name=f"q_sum{j}")
+            m.d.comb += wide.eq(step.s)
         diff = wide[1:]
         # the new P in (−B·2^i, B·2^i): its window above bit i in W + 1 bits, signed
         nrem = Signal(i + w + 1, name=f"q_rem{j}")
@@ -262,11 +276,16 @@ class QuotientPath:
     reset : str
         ``"all"`` (default) or ``"control"``: the data registers carry no reset
         (:data:`hdl_gen.pipeline.RESETS`).
+    target : str or None
+        fixed only: the device the design is placed for; on a target of
+        :data:`hdl_gen.carry.TARGETS` each step's add/subtract choice is in the carry chain's
+        own LUTs (:class:`hdl_gen.carry.AddSub`). None (default): plain RTL.
     """
 
     def __init__(self, *, plan, divider="binary32", stages=(), steps=None, levels=None,
-                 reset="all"):
+                 reset="all", target=None):
         self.reset = check_reset(reset)
+        self.target = target
         self.plan = _check_plan(plan)
         self.divider = _check_divider(divider)
         if steps is not None and divider != "fixed":
@@ -387,7 +406,7 @@ class QuotientPath:
         data = cut("fp2f", {"valid": valid, "x": x, "den": den, "neg": neg,
                             "den_zero": den_zero})
 
-        data = _nonrestoring_steps(m, data, cut, k, w)
+        data = _nonrestoring_steps(m, data, cut, k, w, self.target)
 
         # sign and saturation: VD = neg ? −min(q, 2^N) : min(q, 2^N − 1); VD = 0 if B = 0
         # (−q is formed beside the comparisons, not after them), on the signs S = 2^K − 1 − q:

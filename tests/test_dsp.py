@@ -295,13 +295,15 @@ def test_placed_ecp5_uses_registered_multipliers(placed_ecp5, tmp_path):
     assert gen.meta["latency"] == len(stages)
     assert len(re.findall(r"^\s*MULT18X18D #\(", gen.verilog, re.M)) == 8
     assert not re.search(r"\* r_wm_in_o", gen.verilog)          # no fabric * left
-    assert gen.meta["sim_models"] == ["MULT18X18D.v"]
+    # the fixed divider's steps on the CCU2C chains (hdl_gen.carry): their model too
+    assert gen.meta["sim_models"] == ["CCU2C.v", "MULT18X18D.v"]
     paths = gen.write(tmp_path) + write_core(gen, tmp_path)
-    assert (tmp_path / "MULT18X18D.v").read_text() == model_text("MULT18X18D.v")
-    assert tmp_path / "MULT18X18D.v" in paths
     core = (tmp_path / f"{gen.name}.core").read_text()
     models = core[core.index("  models:"):core.index("  tb:")]
-    assert "- MULT18X18D.v" in models
+    for name in gen.meta["sim_models"]:
+        assert (tmp_path / name).read_text() == model_text(name)
+        assert tmp_path / name in paths
+        assert f"- {name}" in models
     targets = core[core.index("targets:"):]
     assert "filesets: [rtl, models]" in targets                 # lint
     assert "filesets: [rtl, models, tb]" in targets             # sim

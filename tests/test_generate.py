@@ -263,7 +263,12 @@ def test_write(tmp_path, os8):
                                        ("tsfimm", dict(arch="oneshot", n=5, t=3,
                                                        stages=("in", "mfm", "om", "wm", "sum",
                                                                "fp2f", "div", "out"))),
-                                       ("f2fp", dict(n=6))])
+                                       ("f2fp", dict(n=6)),
+                                       # placed for ECP5: CCU2C and MULT18X18D instances,
+                                       # linted with their models (hdl_gen.carry, hdl_gen.dsp)
+                                       ("tsfimm", dict(arch="pipeline", n=6, t=3,
+                                                       divider="fixed", fmax=150,
+                                                       target="ecp5"))])
 def test_verilator_lint_clean_with_waivers(design, kw):
     g = build(design, **kw)
     code, out = lint_verilog(g.verilog, g.name)

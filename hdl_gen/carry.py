@@ -1,0 +1,105 @@
+"""An adder whose add/subtract choice sits in the carry chain's own LUTs (ECP5 CCU2C).
+
+``s = a + (b XOR sub) mod 2^W``: the fixed divider's non-restoring step (:mod:`hdl_gen.quotient`)
+adds or subtracts its divisor as the last quotient bit says, one bit ``sub`` for every operand
+bit. Written as RTL, Yosys builds the XOR as one LUT per operand bit in front of the carry chain
+(its ``$alu`` mapping takes only a constant inversion into the chain), a LUT level and a net
+more on a step's path. Placed for ECP5 (``--fmax MHZ --target ecp5``), the adder is instantiated
+as a chain of CCU2C carry cells instead, each bit's LUT4 computing ``A XOR B XOR C`` with
+``C = sub`` and ``D = 1``: the INIT of Yosys's own adder mapping (``lattice/arith_map_ccu2c.v``,
+where ``C`` is the constant inversion), whose carry generate (the LUT2 of ``A``, ``B``) is
+``A`` and so right for any ``B XOR C``.
+
+The primitive is instantiated only while elaborating inside :func:`hdl_gen.dsp.primitives` (as
+the generator converts to Verilog); elsewhere, and for other targets, the adder is the plain
+expression. A design that instantiates it gets the simulation model ``hdl_gen/models/CCU2C.v``
+beside its Verilog (:func:`hdl_gen.dsp.sim_models`), for Icarus and Verilator; synthesis takes
+the primitive from its own library.
+"""
+
+from __future__ import annotations
+
+from amaranth.hdl import Const, Instance, Module, Signal
+from amaranth.lib import wiring
+from amaranth.lib.wiring import In, Out
+
+__all__ = ["TARGETS", "INIT", "AddSub", "fused"]
+
+#: Targets whose carry chain takes the add/subtract choice in its own LUTs.
+TARGETS = ("ecp5",)
+#: The CCU2C's INIT of each half: ``A XOR B XOR C`` where ``D = 1``, ``A`` where ``C = D = 0``.
+INIT = 0x96AA
+
+
+def fused(target) -> bool:
+    """Whether a design placed for ``target`` uses the carry chain's own forms: an
+    :class:`AddSub` with no LUT level before its chain, and a comparison with a constant as
+    the sign of a subtraction (:mod:`hdl_gen.general_timing`)."""
+    return target in TARGETS
+
+
+class AddSub(wiring.Component):
+    """``s = (a + (b XOR sub·(2^W − 1))) mod 2^W``, carry in 0.
+
+    Parameters
+    ----------
+    width : int
+        W, the width of ``a``, ``b`` and ``s`` (unsigned bit vectors; the caller extends).
+    target : str or None
+        ``"ecp5"``: a chain of ⌈W/2⌉ CCU2C cells (inside :func:`hdl_gen.dsp.primitives`);
+        None or another target: the plain expression.
+
+    Attributes
+    ----------
+    a, b : In(W)
+    sub : In(1)
+    s : Out(W)
+
+    Notes
+    -----
+    Combinational (latency 0). Cost on ECP5: ⌈W/2⌉ CCU2C, no LUT4 (the RTL form: the same chain
+    and W LUT4 in front of it).
+    """
+
+    def __init__(self, *, width, target=None):
+        if isinstance(width, bool) or not isinstance(width, int) or width < 1:
+            raise ValueError(f"width must be a positive integer, not {width!r}")
+        self._width = width
+        self._target = target
+        super().__init__({"a": In(width), "b": In(width), "sub": In(1), "s": Out(width)})
+
+    @property
+    def latency(self) -> int:
+        return 0
+
+    def elaborate(self, platform):
+        from .dsp import primitives_enabled
+
+        m = Module()
+        if fused(self._target) and primitives_enabled():
+            self._ccu2c(m)
+        else:
+            m.d.comb += self.s.eq(self.a + (self.b ^ self.sub.replicate(self._width)))
+        return m
+
+    def _ccu2c(self, m):
+        w = self._width
+        cells = (w + 1) // 2
+        a = Signal(2 * cells, name="a_even")
+        b = Signal(2 * cells, name="b_even")
+        s = Signal(2 * cells, name="s_even")
+        carry = Signal(cells + 1, name="carry")
+        m.d.comb += [a.eq(self.a), b.eq(self.b), carry[0].eq(0)]
+        for c in range(cells):
+            ports = {"i_CIN": carry[c], "o_COUT": carry[c + 1]}
+            for h in (0, 1):
+                bit = 2 * c + h
+                # a half beyond W (odd W) adds 0 + 0: its sum is left unused
+                sub = self.sub if bit < w else Const(0, 1)
+                ports.update({f"i_A{h}": a[bit], f"i_B{h}": b[bit], f"i_C{h}": sub,
+                              f"i_D{h}": Const(1, 1), f"o_S{h}": s[bit]})
+            m.submodules[f"ccu2c{c}"] = Instance(
+                "CCU2C", p_INIT0=Const(INIT, 16), p_INIT1=Const(INIT, 16), p_INJECT1_0="NO",
+                p_INJECT1_1="NO", **ports)
+        # (the last COUT drives nothing, as in Yosys's own mapping of a W-bit adder)
+        m.d.comb += self.s.eq(s[:w])

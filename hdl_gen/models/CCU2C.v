@@ -1,0 +1,35 @@
+// Behavioural simulation model of the Lattice ECP5 CCU2C (two bits of a carry chain) for the
+// fused add/subtract adders of hdl_gen (hdl_gen/carry.py). Written by hdl_gen; simulation only:
+// synthesis takes the primitive from its own library, never this file. Its port list and
+// parameters are those of the CCU2C of Yosys's share/ecp5/cells_sim.v.
+//
+// Modelled (Lattice FPGA Libraries Reference Guide, CCU2C), per half h = 0, 1:
+//   F_h = INITh[{D_h, C_h, B_h, A_h}], the half's LUT4 (the propagate);
+//   G_h = INITh[{B_h, A_h}], its LUT2 on A and B (the generate: the LUT4 with C = D = 0);
+//   with INJECT1_h = "NO": S_h = F_h ^ CI_h and CO_h = F_h ? CI_h : G_h,
+//   CI_0 = CIN, CI_1 = CO_0, COUT = CO_1.
+// Not modelled (stops the simulation): INJECT1_h = "YES" (the half as a plain LUT4, carry in
+// cut), or any other value.
+// verilator lint_off UNUSEDPARAM
+module CCU2C(CIN, A0, B0, C0, D0, A1, B1, C1, D1, S0, S1, COUT);
+  input CIN, A0, B0, C0, D0, A1, B1, C1, D1;
+  output S0, S1, COUT;
+  parameter [15:0] INIT0 = 16'h0000;
+  parameter [15:0] INIT1 = 16'h0000;
+  parameter INJECT1_0 = "YES";
+  parameter INJECT1_1 = "YES";
+
+  wire f0 = INIT0[{D0, C0, B0, A0}];
+  wire g0 = INIT0[{B0, A0}];
+  wire co0 = f0 ? CIN : g0;
+  wire f1 = INIT1[{D1, C1, B1, A1}];
+  wire g1 = INIT1[{B1, A1}];
+  assign S0 = f0 ^ CIN;
+  assign S1 = f1 ^ co0;
+  assign COUT = f1 ? co0 : g1;
+
+  initial begin
+    if (INJECT1_0 != "NO" || INJECT1_1 != "NO")
+      $fatal(1, "CCU2C model: a parameter value that is not modelled (INJECT1_0, INJECT1_1 must be NO)");
+  end
+endmodule

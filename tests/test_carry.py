@@ -1,0 +1,190 @@
+# amaranth: UnusedElaboratable=no
+"""The fused add/subtract adder (hdl_gen/carry.py) and its CCU2C model (hdl_gen/models/CCU2C.v).
+
+The model stands for the ECP5 carry cell wherever the generated Verilog of a design placed for
+ECP5 is simulated (Icarus, Verilator, the bulk harness). Checked on Icarus, on every input:
+- the model against the CCU2C's documented function, written here from the Lattice library
+  description (per half: the LUT4 of INIT the propagate, the LUT2 of INIT[3:0] on A and B the
+  generate), for the INIT the generator uses and for other INITs that tell the LUT inputs apart;
+- the model against Yosys's own CCU2C (share/ecp5/ccu2c_sim.vh with its LUT4 and LUT2), the
+  cell the netlist check of ``python -m synth`` simulates;
+- a parameter it does not model stops the simulation;
+- :class:`hdl_gen.carry.AddSub` built from CCU2C cells equals ``a + (b ^ sub)`` for every
+  operand at widths 1 to 6, and elaborates as the plain expression outside
+  :func:`hdl_gen.dsp.primitives` or for another target.
+"""
+
+import itertools
+import re
+import shutil
+import subprocess
+
+import pytest
+from amaranth.back import verilog
+
+from hdl_gen.carry import INIT, AddSub
+from hdl_gen.dsp import model_text, primitives, sim_models
+from synth.netlist_check import MODELS_DIR
+
+__all__ = []
+
+MODEL = MODELS_DIR / "CCU2C.v"
+INPUTS = ("CIN", "A0", "B0", "C0", "D0", "A1", "B1", "C1", "D1")
+
+needs_icarus = pytest.mark.skipif(shutil.which("iverilog") is None,
+                                  reason="needs Icarus Verilog (iverilog)")
+
+
+def documented(init0, init1, v):
+    """``(S0, S1, COUT)`` of a CCU2C with INJECT1_0 = INJECT1_1 = "NO" on the inputs ``v``."""
+    cin, a0, b0, c0, d0, a1, b1, c1, d1 = v
+    f0 = (init0 >> (d0 << 3 | c0 << 2 | b0 << 1 | a0)) & 1
+    g0 = (init0 >> (b0 << 1 | a0)) & 1
+    co0 = cin if f0 else g0
+    f1 = (init1 >> (d1 << 3 | c1 << 2 | b1 << 1 | a1)) & 1
+    g1 = (init1 >> (b1 << 1 | a1)) & 1
+    return f0 ^ cin, f1 ^ co0, co0 if f1 else g1
+
+
+def _yosys_cells():
+    """Yosys's CCU2C with the LUT4 and LUT2 it instantiates, from its share directory."""
+    from synth.netlist_check import cell_models
+
+    text = "\n".join(t for _, t in cell_models("ecp5") if "module CCU2C" in t or
+                     "module LUT4" in t)
+    keep = []
+    for mod in ("LUT4", "LUT2", "CCU2C"):
+        found = re.search(r"(\(\*[^)]*\*\)\s*)?module\s+" + mod + r"\b.*?endmodule", text, re.S)
+        assert found, f"Yosys's ECP5 library has no {mod}"
+        keep.append(found.group(0))
+    return "\n".join(keep).replace("module CCU2C", "module YOSYS_CCU2C")
+
+
+def _bench(inits, *, yosys=False, params_extra=""):
+    cells = []
+    for k, (i0, i1) in enumerate(inits):
+        params = (f'#(.INIT0(16\'h{i0:04x}), .INIT1(16\'h{i1:04x}), .INJECT1_0("NO"), '
+                  f'.INJECT1_1("NO"){params_extra})')
+        pins = ", ".join(f".{p}(v[{8 - j}])" for j, p in enumerate(INPUTS))
+        cells.append(f"  CCU2C {params} m{k} ({pins}, .S0(s[{6 * k}]), .S1(s[{6 * k + 1}]), "
+                     f".COUT(s[{6 * k + 2}]));")
+        if yosys:
+            cells.append(f"  YOSYS_CCU2C {params} y{k} ({pins}, .S0(s[{6 * k + 3}]), "
+                         f".S1(s[{6 * k + 4}]), .COUT(s[{6 * k + 5}]));")
+    width = 6 * len(inits)
+    return f"""module tb;
+  reg [8:0] v;
+  wire [{width - 1}:0] s;
+  integer i;
+{chr(10).join(cells)}
+  initial begin
+    for (i = 0; i < 512; i = i + 1) begin
+      v = i;
+      #1 $display("%0d %b", i, s);
+    end
+    $finish;
+  end
+endmodule
+"""
+
+
+def _run(tmp_path, *sources):
+    files = []
+    for k, text in enumerate(sources):
+        files.append(tmp_path / f"src{k}.v")
+        files[-1].write_text(text)
+    sim = tmp_path / "sim.vvp"
+    subprocess.run(["iverilog", "-g2012", "-o", str(sim), "-s", "tb", *map(str, files)],
+                   check=True, capture_output=True, text=True)
+    return subprocess.run(["vvp", "-n", str(sim)], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=120)
+
+
+#: The generator's INIT in both halves, then INITs whose every LUT input matters.
+INITS = ((INIT, INIT), (0x8001, 0x1234), (0xF0CC, 0x6E5A), (0x0001, 0xFFFE))
+
+
+@needs_icarus
+def test_the_model_is_the_documented_cell_and_yosys_cell_on_every_input(tmp_path):
+    proc = _run(tmp_path, MODEL.read_text(), _yosys_cells(), _bench(INITS, yosys=True))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    lines = [ln.split() for ln in proc.stdout.splitlines() if re.match(r"^\d+ [01]+$", ln)]
+    assert len(lines) == 512
+    for i, bits in lines:
+        v = [(int(i) >> (8 - j)) & 1 for j in range(9)]
+        s = [int(b) for b in reversed(bits)]
+        for k, (i0, i1) in enumerate(INITS):
+            want = documented(i0, i1, v)
+            assert tuple(s[6 * k:6 * k + 3]) == want, (k, i, "model")
+            assert tuple(s[6 * k + 3:6 * k + 6]) == want, (k, i, "yosys")
+
+
+@needs_icarus
+def test_a_mode_not_modelled_stops_the_simulation(tmp_path):
+    bench = _bench(((INIT, INIT),)).replace('.INJECT1_0("NO")', '.INJECT1_0("YES")')
+    proc = _run(tmp_path, MODEL.read_text(), bench)
+    out = proc.stdout + proc.stderr
+    assert "a parameter value that is not modelled" in out, out
+    assert not re.search(r"^\d+ [01]+$", proc.stdout, re.M)
+
+
+def _addsub_bench(width):
+    n = 1 << (2 * width + 1)
+    return f"""module tb;
+  reg [{width - 1}:0] a, b;
+  reg sub;
+  wire [{width - 1}:0] s;
+  integer i;
+  top dut (.a(a), .b(b), .sub(sub), .s(s));
+  initial begin
+    for (i = 0; i < {n}; i = i + 1) begin
+      {{sub, a, b}} = i;
+      #1 $display("%0d %0d", i, s);
+    end
+    $finish;
+  end
+endmodule
+"""
+
+
+@needs_icarus
+@pytest.mark.parametrize("width", range(1, 7))
+def test_the_ccu2c_chain_adds_or_subtracts_on_every_operand(tmp_path, width):
+    dut = AddSub(width=width, target="ecp5")
+    with primitives():
+        text = verilog.convert(dut, name="top", ports=[dut.a, dut.b, dut.sub, dut.s])
+    assert text.count("CCU2C") == (width + 1) // 2 and sim_models(text) == ("CCU2C.v",)
+    proc = _run(tmp_path, text, model_text("CCU2C.v"), _addsub_bench(width))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    got = dict(tuple(map(int, ln.split())) for ln in proc.stdout.splitlines()
+               if re.match(r"^\d+ \d+$", ln))
+    mask = (1 << width) - 1
+    assert len(got) == 1 << (2 * width + 1)
+    for i, s in got.items():
+        sub, a, b = i >> (2 * width), (i >> width) & mask, i & mask
+        assert s == (a + (b ^ (mask if sub else 0))) & mask, (a, b, sub)
+
+
+@pytest.mark.parametrize("target, inside", [("ecp5", False), (None, True), ("xc6v", True)])
+def test_no_primitive_outside_its_target_or_the_primitives_block(target, inside):
+    dut = AddSub(width=5, target=target)
+    if inside:
+        with primitives():
+            text = verilog.convert(dut, name="top", ports=[dut.a, dut.b, dut.sub, dut.s])
+    else:
+        text = verilog.convert(dut, name="top", ports=[dut.a, dut.b, dut.sub, dut.s])
+    assert "CCU2C" not in text and sim_models(text) == ()
+
+
+@pytest.mark.parametrize("width", [0, -1, True, 2.0])
+def test_a_bad_width_is_refused(width):
+    with pytest.raises(ValueError, match="width must be a positive integer"):
+        AddSub(width=width)
+
+
+def test_the_documented_function_is_an_adder_with_the_generators_init():
+    # with D = 1 and C = sub each half adds A and B ^ sub; the carry out is the sum's carry
+    for cin, a0, b0, a1, b1, sub in itertools.product((0, 1), repeat=6):
+        s0, s1, cout = documented(INIT, INIT, (cin, a0, b0, sub, 1, a1, b1, sub, 1))
+        total = cin + (a0 + 2 * a1) + ((b0 ^ sub) + 2 * (b1 ^ sub))
+        assert s0 + 2 * s1 + 4 * cout == total
