@@ -188,3 +188,20 @@ def test_the_documented_function_is_an_adder_with_the_generators_init():
         s0, s1, cout = documented(INIT, INIT, (cin, a0, b0, sub, 1, a1, b1, sub, 1))
         total = cin + (a0 + 2 * a1) + ((b0 ^ sub) + 2 * (b1 ^ sub))
         assert s0 + 2 * s1 + 4 * cout == total
+
+
+@pytest.mark.parametrize("target", ["ecp5", "xc6v"])
+def test_a_design_placed_for_ecp5_has_its_divider_steps_on_ccu2c_chains(target):
+    from hdl_gen.generate import build
+
+    gen = build("tsfimm", "pipeline", n=6, t=3, divider="fixed", fmax=150, target=target)
+    cells = gen.verilog.count("CCU2C #(")
+    fused = len(re.findall(r"CCU2C #\(\s*\.INIT0\(16'h96aa\),\s*\.INIT1\(16'h96aa\),\s*"
+                           r"\.INJECT1_0\(\"NO\"\),\s*\.INJECT1_1\(\"NO\"\)", gen.verilog))
+    chains = gen.verilog.count(") ccu2c0 (")
+    if target == "ecp5":
+        # every step after the first (which only subtracts) is one chain, all of one length
+        assert chains >= 2 and cells == fused and cells % chains == 0
+        assert "CCU2C.v" in gen.meta["sim_models"]
+    else:
+        assert cells == 0 and "CCU2C.v" not in gen.meta.get("sim_models", ())
