@@ -28,8 +28,11 @@ module CCU2C(CIN, A0, B0, C0, D0, A1, B1, C1, D1, S0, S1, COUT);
   assign S1 = f1 ^ co0;
   assign COUT = f1 ? co0 : g1;
 
+  // (a simulator's check, which Yosys skips: it elaborates the module with its defaults too)
+  // synopsys translate_off
   initial begin
     if (INJECT1_0 != "NO" || INJECT1_1 != "NO")
       $fatal(1, "CCU2C model: a parameter value that is not modelled (INJECT1_0, INJECT1_1 must be NO)");
   end
+  // synopsys translate_on
 endmodule
