@@ -242,7 +242,8 @@ def _sat_steps(name, w, one, rw, target=None) -> list:
         # rounded > one as the sign of rounded − (one + 1): Yosys turns a comparison with a
         # constant into a tree of LUTs and multiplexers (three levels on ECP5, whose nets
         # the placer may stretch across the die), a subtraction into one carry chain
-        over = Signal(signed(rw + 1), name=f"{name}_over")
+        # (wide enough for both operands: 2^M may lie beyond rounded's own range)
+        over = Signal(signed(max(rw, (one + 1).bit_length() + 1) + 1), name=f"{name}_over")
         m.d.comb += over.eq(rounded - (one + 1))
         return {"v": rounded[:w], "lt": rounded < 0, "gt": ~over[-1]}
 

@@ -224,3 +224,30 @@ def test_yosys_reads_the_model_beside_a_placed_design(tmp_path):
                           cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0 and "ERROR" not in proc.stdout + proc.stderr, \
         proc.stdout + proc.stderr
+
+
+@pytest.mark.parametrize("rw, one", [(3, 2), (4, 4), (4, 8), (5, 16), (6, 4), (6, 64)])
+def test_the_degree_test_on_the_chain_is_rounded_greater_than_one(rw, one):
+    # the ECP5 form of a degree's saturation test (hdl_gen.general_timing._sat_steps) against
+    # rounded > one on every rw-bit value, also where 2^M is beyond rounded's range
+    from amaranth.hdl import Module, Signal, signed
+    from amaranth.sim import Simulator
+
+    from hdl_gen.general_timing import _sat_steps
+
+    (_, compare), _ = _sat_steps("t", max(one.bit_length(), 1), one, rw, "ecp5")
+    m = Module()
+    v = Signal(signed(rw))
+    gt = Signal()
+    m.d.comb += gt.eq(compare(m, {"v": v})["gt"])
+    got = {}
+
+    async def bench(ctx):
+        for x in range(-(1 << (rw - 1)), 1 << (rw - 1)):
+            ctx.set(v, x)
+            got[x] = ctx.get(gt)
+
+    sim = Simulator(m)
+    sim.add_testbench(bench)
+    sim.run()
+    assert got == {x: int(x > one) for x in got}
