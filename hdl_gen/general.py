@@ -135,7 +135,8 @@ class GeneralTSFIM(StagedPipeline, wiring.Component):
         the cut ``in`` is enabled: every MF and consequent lane reads its own kept copy of the
         input registers (a Fuzzy-PI's TS-FIM, fed by its IPM). Default False: one register per
         input (measured on the TS-FIMM of all rules at ``--fmax 150`` on ECP5, the copies moved
-        its placement from 169.4 to 119.8 MHz; on the Fuzzy-PI they removed its input limit,
+        its placement from 169.4 to 119.8 MHz at one nextpnr seed, whose spread between seeds
+        is about 30 MHz; on the Fuzzy-PI they removed its input limit,
         docs/deep_pipeline.md).
 
     Attributes
