@@ -268,7 +268,10 @@ class FuzzyPI(ControllerParts, wiring.Component):
 
             self._im = IM(plan=pi_core_im(plan.im), limits="port", parallel=deep)
         else:
-            self._im = IM(plan=plan.im, parallel=True) if deep else IM(plan=plan.im)
+            # placed for ECP5: the IM's input register ends the net from the TS-FIM's
+            # output register before the loop (docs/deep_pipeline.md, "On ECP5")
+            self._im = (IM(plan=plan.im, parallel=True, registered_input=target == "ecp5")
+                        if deep else IM(plan=plan.im))
         members = {
             "in_valid": In(1),
             "ysp": In(plan.ipm.y.shape()),

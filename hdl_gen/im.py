@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from amaranth.hdl import Module, Mux, Signal, signed
+from amaranth.hdl import Const, Module, Mux, Signal, signed
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -76,6 +76,12 @@ class IM(wiring.Component):
         stored by the caller (one accumulator per channel in a memory,
         :class:`hdl_gen.channels.ChannelFuzzyPI`); ``r`` is still the register of the last R.
         Not with ``parallel`` (its two difference registers are state too).
+    registered_input : bool
+        The parallel form with the limits folded into an input register that holds U,
+        U − vmax − 1 and U − vmin (latency 2), as with ``limits="port"``: the loop is
+        R_prev's three adders and the multiplexers, and the net from the TS-FIM's output
+        register ends at that register, not in the loop (a Fuzzy-PI placed for ECP5,
+        :class:`hdl_gen.fuzzypi.FuzzyPI`). Cost: 3·(V + 2) register bits.
     limits : str
         ``"const"`` (default): vmin_q, vmax_q are the plan's constants. ``"port"``: they are
         read from the input ports ``vmin``, ``vmax`` in the cycle a valid ``vd`` arrives (a table of per-channel limits,
@@ -99,7 +105,8 @@ class IM(wiring.Component):
         Only with ``limits="port"``.
     """
 
-    def __init__(self, *, plan, parallel=False, state="register", limits="const"):
+    def __init__(self, *, plan, parallel=False, state="register", limits="const",
+                 registered_input=False):
         if not isinstance(plan, IMPlan):
             raise TypeError(f"plan must be an IMPlan (make_system_plan(system).im), not {plan!r}")
         if not isinstance(parallel, bool):
@@ -111,6 +118,11 @@ class IM(wiring.Component):
                              "registers are state of the one accumulator)")
         if limits not in LIMITS:
             raise ValueError(f"limits must be one of {', '.join(LIMITS)}, not {limits!r}")
+        if not isinstance(registered_input, bool):
+            raise TypeError(f"registered_input must be a bool, not {registered_input!r}")
+        if registered_input and not parallel:
+            raise ValueError("registered_input applies to the parallel form only")
+        self._registered_input = registered_input or (parallel and limits == "port")
         self._plan = plan
         self._parallel = parallel
         self._state = state
@@ -134,9 +146,10 @@ class IM(wiring.Component):
 
     @property
     def latency(self):
-        """Clock edges from a valid vd to its r: 1 (2 for the parallel form with limit ports,
-        whose input register holds U − vmax − 1 and U − vmin)."""
-        return 2 if self._parallel and self._limits == "port" else 1
+        """Clock edges from a valid vd to its r: 1 (2 for the parallel form with an input
+        register, which holds U, U − vmax − 1 and U − vmin: with limit ports, or
+        ``registered_input``)."""
+        return 2 if self._registered_input else 1
 
     def _u(self, m):
         """U = (VD << u_shift) + u_offset, the TS-FIM output on r's grid (VD itself for the
@@ -149,10 +162,11 @@ class IM(wiring.Component):
         return u
 
     def _elaborate_folded(self, m):
-        """The parallel form with limit ports: the limits folded into U, not into R_prev. An
-        input register takes U, U − vmax − 1 and U − vmin (the limits of the sample, read from
-        the ports with its vd); the loop is then three adders with R_prev side by side and
-        the multiplexers, whatever the limits of the next sample."""
+        """The parallel form with an input register: the limits folded into U, not into
+        R_prev. The register takes U, U − vmax − 1 and U − vmin (with limit ports, the limits
+        of the sample, read with its vd); the loop is then three adders with R_prev side by
+        side and the multiplexers, whatever the limits of the next sample, and the path from
+        the TS-FIM's output register ends at the input register."""
         plan = self._plan
         u = self._u(m)
         w = plan.v.width + 2
@@ -160,10 +174,16 @@ class IM(wiring.Component):
         u_r = Signal(signed(w), name="im_u")
         u_hi = Signal(signed(w), name="im_u_minus_vmax1")
         u_lo = Signal(signed(w), name="im_u_minus_vmin")
-        lo = Signal(plan.r.shape(), name="im_vmin")
-        hi = Signal(plan.r.shape(), name="im_vmax")
-        m.d.sync += [valid.eq(self.in_valid), u_r.eq(u), u_hi.eq(u - self.vmax - 1),
-                     u_lo.eq(u - self.vmin), lo.eq(self.vmin), hi.eq(self.vmax)]
+        m.d.sync += [valid.eq(self.in_valid), u_r.eq(u)]
+        if self._limits == "port":
+            lo = Signal(plan.r.shape(), name="im_vmin")
+            hi = Signal(plan.r.shape(), name="im_vmax")
+            m.d.sync += [u_hi.eq(u - self.vmax - 1), u_lo.eq(u - self.vmin),
+                         lo.eq(self.vmin), hi.eq(self.vmax)]
+        else:
+            lo = Const(plan.vmin_q, plan.r.shape())
+            hi = Const(plan.vmax_q, plan.r.shape())
+            m.d.sync += [u_hi.eq(u - (plan.vmax_q + 1)), u_lo.eq(u - plan.vmin_q)]
         v = Signal(signed(plan.v.width), name="v")
         t_hi = Signal(signed(w), name="v_minus_vmax1")
         t_lo = Signal(signed(w), name="v_minus_vmin")
@@ -205,7 +225,7 @@ class IM(wiring.Component):
         m = Module()
         plan = self._plan
         if self._parallel:
-            if self._limits == "port":
+            if self._registered_input:
                 return self._elaborate_folded(m)
             return self._elaborate_parallel(m)
         v = Signal(plan.v.shape(), name="v")

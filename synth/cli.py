@@ -9,10 +9,17 @@ import tempfile
 import time
 
 from . import __version__
+from .ecp5 import PLACER_TIMING_WEIGHT
 from .netlist_check import DEFAULT_SAMPLES
 from .source import ARCHS, DESIGNS, from_file, from_generator
 
-__all__ = ["main", "build_parser", "run_one", "default_workdir", "verilog_sha", "meta_fields"]
+__all__ = ["main", "build_parser", "run_one", "default_workdir", "verilog_sha", "meta_fields",
+           "DEFAULT_SEEDS"]
+
+#: ECP5: how many nextpnr seeds ``python -m synth`` tries, in turn, while the target clock is
+#: missed (a met request costs one run). The deep pipelines' post-route Fmax moves by up to
+#: 20 % from seed to seed (docs/deep_pipeline.md, "Seeds").
+DEFAULT_SEEDS = 4
 
 
 def verilog_sha(text):
@@ -55,7 +62,17 @@ def build_parser():
                    help="ecp5: do not add input registers (Fmax then omits input paths)")
     p.add_argument("--freq", type=float, default=None,
                    help="ecp5: nextpnr's target clock in MHz (default: --fmax, else 25)")
-    p.add_argument("--seed", type=int, default=1, help="ecp5: nextpnr seed")
+    p.add_argument("--seed", type=int, default=None,
+                   help="ecp5: place and route with this nextpnr seed only")
+    p.add_argument("--seeds", type=int, default=DEFAULT_SEEDS, metavar="K",
+                   help="ecp5: try the nextpnr seeds 1..K in turn until one meets the target "
+                        "clock, and report the best (default %(default)s; the JSON's "
+                        "seed_runs lists each run)")
+    p.add_argument("--no-tmg-ripup", action="store_true",
+                   help="ecp5: without router2's timing-driven rip-up (--tmg-ripup)")
+    p.add_argument("--placer-timing-weight", type=int, default=PLACER_TIMING_WEIGHT, metavar="W",
+                   help="ecp5: the heap placer's timing weight (nextpnr's "
+                        "--placer-heap-timingweight; default %(default)s, nextpnr's own 10)")
     p.add_argument("--clock-pin", default="auto", metavar="SITE",
                    help="ecp5: package pin of the clock, or none (left to the placer); default "
                         "auto: G2 (a primary clock input) with --fmax, none otherwise")
@@ -215,6 +232,17 @@ def meta_fields(meta):
     return out
 
 
+def _seeds(args):
+    """The nextpnr seeds to try: ``--seed S`` alone, else 1 .. ``--seeds K``."""
+    if args.seed is not None:
+        if args.seed < 0:
+            raise ValueError(f"--seed must be an integer >= 0, not {args.seed}")
+        return (args.seed,)
+    if not 1 <= args.seeds <= 100:
+        raise ValueError(f"--seeds must be an integer from 1 to 100, not {args.seeds}")
+    return tuple(range(1, args.seeds + 1))
+
+
 def run_one(args):
     """Run the flow chosen by the parsed ``args``; return the result dictionary."""
     from . import tools
@@ -223,6 +251,10 @@ def run_one(args):
     if args.netlist_check is not None and args.netlist_check < 0:
         raise ValueError(f"--netlist-check must be an integer >= 0 (samples; 0 turns the check "
                          f"off), not {args.netlist_check}")
+    if not 0 <= args.placer_timing_weight <= 1000:
+        raise ValueError(f"--placer-timing-weight must be an integer from 0 to 1000, not "
+                         f"{args.placer_timing_weight}")
+    seeds = _seeds(args)
     if args.workdir:
         _check_workdir(args.workdir)
     src = _source(args)
@@ -244,8 +276,9 @@ def run_one(args):
         from .ecp5 import run_ecp5
         freq = args.freq if args.freq is not None else (args.fmax or 25.0)
         result = run_ecp5(src, workdir=workdir, timeout_s=args.timeout, freq_mhz=freq,
-                          seed=args.seed, router=args.router, wrapper=not args.no_wrapper,
-                          clock_pin=_clock_pin(args))
+                          seeds=seeds, router=args.router, wrapper=not args.no_wrapper,
+                          clock_pin=_clock_pin(args), tmg_ripup=not args.no_tmg_ripup,
+                          timing_weight=args.placer_timing_weight)
         versions = {"yosys": tools.yosys_version(), "nextpnr-ecp5": tools.nextpnr_ecp5_version()}
     result["verilog_sha"] = verilog_sha(src.verilog)
     result.update(meta_fields(src.meta))

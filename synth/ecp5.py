@@ -15,13 +15,14 @@ cannot reach the global clock network ("Failed to route arc ... to G_CLKI_TDCC0"
 import json
 import os
 import re
+import shutil
 
 from . import tools
 from .netlist_check import write_command
 from .wrapper import wrap
 
 __all__ = ["yosys_script", "nextpnr_argv", "parse_report", "parse_stat", "critical_path",
-           "run_ecp5", "DEFAULT_PACKAGE", "DEFAULT_DEVICE_FLAG", "CLOCK_PIN", "clock_lpf"]
+           "run_ecp5", "best_of_seeds", "PLACER_TIMING_WEIGHT", "DEFAULT_PACKAGE", "DEFAULT_DEVICE_FLAG", "CLOCK_PIN", "clock_lpf"]
 
 DEFAULT_DEVICE_FLAG = "--85k"
 DEFAULT_PACKAGE = "CABGA381"
@@ -53,14 +54,52 @@ def yosys_script(top, *, verilog_file="design.v", primitives=False):
     ])
 
 
-def nextpnr_argv(*, freq_mhz, seed, router, lpf=None):
-    """nextpnr-ecp5 command line (85k device, CABGA381, report in ``report.json``; the
-    constraints file ``lpf`` when given)."""
+#: The heap placer's timing weight (``--placer-heap-timingweight``; nextpnr's own default
+#: is 10). See synth/README.md, "Seeds and placer options", for what it was chosen on.
+PLACER_TIMING_WEIGHT = 30
+
+
+def nextpnr_argv(*, freq_mhz, seed, router, lpf=None, tmg_ripup=True,
+                 timing_weight=PLACER_TIMING_WEIGHT, report="report.json"):
+    """nextpnr-ecp5 command line (85k device, CABGA381, report in ``report``; the
+    constraints file ``lpf`` when given; the heap placer's ``timing_weight``, None for
+    nextpnr's default; with router2 and ``tmg_ripup``, its timing-driven rip-up,
+    ``--tmg-ripup``)."""
+    if timing_weight is not None and (isinstance(timing_weight, bool)
+                                      or not isinstance(timing_weight, int)
+                                      or not 0 <= timing_weight <= 1000):
+        raise ValueError(f"timing_weight must be an integer from 0 to 1000 or None, "
+                         f"not {timing_weight!r}")
     return [tools.NEXTPNR_ECP5, DEFAULT_DEVICE_FLAG, "--package", DEFAULT_PACKAGE,
             "--json", "ecp5.json", *(["--lpf", lpf] if lpf else []),
             "--lpf-allow-unconstrained", "--timing-allow-fail",
             "--freq", f"{freq_mhz:g}", "--seed", str(seed), "--router", router,
-            "--report", "report.json"]
+            *(["--placer-heap-timingweight", str(timing_weight)]
+              if timing_weight is not None else []),
+            *(["--tmg-ripup"] if tmg_ripup and router == "router2" else []),
+            "--report", report]
+
+
+def best_of_seeds(place, seeds, *, freq_mhz):
+    """Place and route with each of ``seeds`` in turn until one meets ``freq_mhz``; return
+    ``(best, runs)``.
+
+    ``place(seed)`` runs the tool and returns ``(fmax_mhz, wall_s)``. ``runs`` lists every
+    run made (``seed``, ``fmax_mhz``, ``nextpnr_wall_s``) in order; ``best`` is the seed of the
+    highest Fmax (the first of equal ones). The sweep stops at the first seed whose Fmax is at
+    least ``freq_mhz``, so a request that the first seed meets costs one run.
+    """
+    seeds = list(seeds)
+    if not seeds or any(not isinstance(s, int) or isinstance(s, bool) or s < 0 for s in seeds):
+        raise ValueError(f"seeds must be a non-empty list of integers >= 0, not {seeds!r}")
+    runs = []
+    for seed in seeds:
+        fmax, wall = place(seed)
+        runs.append({"seed": seed, "fmax_mhz": fmax, "nextpnr_wall_s": round(wall, 1)})
+        if fmax >= freq_mhz:
+            break
+    best = max(runs, key=lambda r: r["fmax_mhz"])["seed"]
+    return best, runs
 
 
 def clock_lpf(clock, site):
@@ -136,8 +175,8 @@ def critical_path(report, *, largest=5):
                          end(st.get("from", {})), end(st.get("to", {}))) for st in big]}
 
 
-def run_ecp5(source, *, workdir, timeout_s=3600.0, freq_mhz=25.0, seed=1, router="router2",
-             wrapper=True, clock_pin=None):
+def run_ecp5(source, *, workdir, timeout_s=3600.0, freq_mhz=25.0, seeds=(1,), router="router2",
+             wrapper=True, clock_pin=None, tmg_ripup=True, timing_weight=PLACER_TIMING_WEIGHT):
     """Synthesise and route ``source`` on an LFE5U-85F; return the result dictionary.
 
     Parameters
@@ -151,14 +190,21 @@ def run_ecp5(source, *, workdir, timeout_s=3600.0, freq_mhz=25.0, seed=1, router
     freq_mhz : float
         Target clock given to nextpnr (the placer and router optimise towards it; with
         ``--timing-allow-fail`` the achieved Fmax is reported whatever it is).
-    seed : int
-        nextpnr seed (results vary with it by a few percent).
+    seeds : sequence of int
+        nextpnr seeds, tried in turn until one meets ``freq_mhz`` (:func:`best_of_seeds`);
+        the result is the best run's (its report and log become ``report.json`` and
+        ``nextpnr.log``), and ``seed_runs`` lists every run. Fmax varies with the seed, for
+        the deep pipelines by up to 20 % (docs/deep_pipeline.md).
     router : {"router1", "router2"}
         nextpnr router; router2 converges on the large one-shot designs.
     wrapper : bool
         Add input registers (:func:`synth.wrapper.wrap`).
     clock_pin : str or None
         Package pin of the clock (for example :data:`CLOCK_PIN`); None leaves it to the placer.
+    tmg_ripup : bool
+        With router2, its timing-driven rip-up (``--tmg-ripup``).
+    timing_weight : int or None
+        The heap placer's timing weight (``--placer-heap-timingweight``); None: nextpnr's.
     """
     if router not in ("router1", "router2"):
         raise ValueError(f"router must be 'router1' or 'router2', not {router!r}")
@@ -184,9 +230,29 @@ def run_ecp5(source, *, workdir, timeout_s=3600.0, freq_mhz=25.0, seed=1, router
         lpf = "clock.lpf"
         with open(os.path.join(workdir, lpf), "w") as f:
             f.write(clock_lpf(clock, clock_pin))
-    argv = nextpnr_argv(freq_mhz=freq_mhz, seed=seed, router=router, lpf=lpf)
-    t_pnr = tools.run_tool(argv + ["--log", "nextpnr.log"], cwd=workdir,
-                           log_path=os.path.join(workdir, "nextpnr.stdout"), timeout_s=timeout_s)
+    def argv_of(seed):
+        return nextpnr_argv(freq_mhz=freq_mhz, seed=seed, router=router, lpf=lpf,
+                            tmg_ripup=tmg_ripup, timing_weight=timing_weight,
+                            report=f"report_s{seed}.json")
+
+    def place(seed):
+        wall = tools.run_tool(argv_of(seed) + ["--log", f"nextpnr_s{seed}.log"], cwd=workdir,
+                              log_path=os.path.join(workdir, f"nextpnr_s{seed}.stdout"),
+                              timeout_s=timeout_s)
+        with open(os.path.join(workdir, f"report_s{seed}.json")) as f:
+            fmax = parse_report(json.load(f), clock=clock)["fmax_mhz"]
+        tools.progress(f"nextpnr seed {seed}: {fmax:g} MHz "
+                       f"({'meets' if fmax >= freq_mhz else 'below'} {freq_mhz:g})")
+        return fmax, wall
+
+    seed, runs = best_of_seeds(place, seeds, freq_mhz=freq_mhz)
+    for name in ("report", "nextpnr"):
+        ext = "json" if name == "report" else "log"
+        shutil.copyfile(os.path.join(workdir, f"{name}_s{seed}.{ext}"),
+                        os.path.join(workdir, f"{name}.{ext}"))
+    argv = argv_of(seed)
+    argv[argv.index("--report") + 1] = "report.json"
+    t_pnr = sum(r["nextpnr_wall_s"] for r in runs)
     with open(os.path.join(workdir, "stat_ecp5.json")) as f:
         stat = parse_stat(json.load(f))
     with open(os.path.join(workdir, "report.json")) as f:
@@ -200,6 +266,7 @@ def run_ecp5(source, *, workdir, timeout_s=3600.0, freq_mhz=25.0, seed=1, router
               "wrapper": "input registers" if wrapper else "none", "wrapper_ff": wff,
               "clock_pin": clock_pin,
               "device": "LFE5U-85F CABGA381 (nextpnr --85k)", "router": router, "seed": seed,
+              "seed_runs": runs,
               "tool": f"{tools.yosys_version()}; nextpnr-ecp5 {tools.nextpnr_ecp5_version()}",
               "flow": f"synth_ecp5 -top {design.top}; nextpnr-ecp5 " + " ".join(argv[1:]),
               "yosys_wall_s": round(t_syn, 1), "nextpnr_wall_s": round(t_pnr, 1)}

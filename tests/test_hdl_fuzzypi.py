@@ -265,8 +265,8 @@ def test_ipm_rejects_bad_plan():
 # --------------------------------------------------------------------------------------------
 # IM
 
-def run_im(plan, vd, valid, rst=None):
-    dut = IM(plan=plan)
+def run_im(plan, vd, valid, rst=None, **kwargs):
+    dut = IM(plan=plan, **kwargs)
     rst = rst if rst is not None else [0] * len(vd)
     got = []
 
@@ -333,6 +333,32 @@ def test_im_random_against_reference(n, vmin, vmax):
     rs = [w[0] for w in want]
     if vmax - vmin < 100:
         assert plan.vmax_q in rs and plan.vmin_q in rs      # the stimulus reached both limits
+
+
+@pytest.mark.parametrize("form,latency", [
+    ({}, 1), ({"parallel": True}, 1), ({"parallel": True, "registered_input": True}, 2),
+])
+@pytest.mark.parametrize("n,vmin,vmax", [(8, -0.2, 0.2), (12, -3.0, 5.0), (10, 0.0, 0.5)])
+def test_im_forms_equal_the_reference_at_their_latency(form, latency, n, vmin, vmax):
+    plan = controller_system_plan(paper_controller(n=n, t=4, vmin=vmin, vmax=vmax)).im
+    assert IM(plan=plan, **form).latency == latency
+    rng = np.random.default_rng(n + latency)
+    count = 400
+    signs = np.repeat(rng.choice([-1, 1], count // 20), 20)
+    vd = np.clip(signs * rng.integers(0, 1 << n, count), -(1 << n), (1 << n) - 1)
+    valid = rng.random(count) < 0.75
+    got = run_im(plan, vd, valid, **form)
+    want = im_reference(plan, vd, valid)
+    # after the edge that ends cycle k + latency - 1: the R and out_valid of sample k
+    assert got[latency - 1:] == want[:count - latency + 1]
+    rs = [w[0] for w in want]
+    assert plan.vmax_q in rs and plan.vmin_q in rs
+
+
+def test_im_registered_input_needs_the_parallel_form():
+    plan = controller_system_plan(paper_controller(n=8, t=4)).im
+    assert_rejects(ValueError, "registered_input applies to the parallel form only",
+                   lambda: IM(plan=plan, registered_input=True))
 
 
 def test_im_rejects_bad_plan():

@@ -126,3 +126,76 @@ def test_ecp5_critical_path_cells_and_largest_steps():
     assert cp["largest"] == [(3.25, "routing", "ff.Q", "mul.A0"),
                              (0.5, "clk-to-q", "ff.CLK", "ff.Q")]
     assert critical_path({}) is None
+
+
+def test_ecp5_timing_driven_ripup_with_router2_only():
+    from synth.ecp5 import nextpnr_argv
+
+    assert "--tmg-ripup" in nextpnr_argv(freq_mhz=100, seed=1, router="router2")
+    assert "--tmg-ripup" not in nextpnr_argv(freq_mhz=100, seed=1, router="router2",
+                                             tmg_ripup=False)
+    assert "--tmg-ripup" not in nextpnr_argv(freq_mhz=100, seed=1, router="router1")
+    argv = nextpnr_argv(freq_mhz=100, seed=3, router="router2", report="report_s3.json")
+    assert argv[argv.index("--report") + 1] == "report_s3.json"
+    assert argv[argv.index("--seed") + 1] == "3"
+
+
+def test_ecp5_seed_sweep_stops_at_the_first_met_request_and_keeps_the_best():
+    from synth.ecp5 import best_of_seeds
+
+    fmax = {1: 150.0, 2: 190.0, 3: 170.0, 4: 201.0, 5: 250.0}
+    tried = []
+
+    def place(seed):
+        tried.append(seed)
+        return fmax[seed], 2.0
+
+    best, runs = best_of_seeds(place, [1, 2, 3, 4, 5], freq_mhz=200)
+    assert tried == [1, 2, 3, 4] and best == 4          # 4 meets 200: 5 is not run
+    assert [r["fmax_mhz"] for r in runs] == [150.0, 190.0, 170.0, 201.0]
+    tried.clear()
+    best, runs = best_of_seeds(place, [1, 2, 3], freq_mhz=200)
+    assert tried == [1, 2, 3] and best == 2 and len(runs) == 3   # none meets: the best
+    tried.clear()
+    assert best_of_seeds(place, [1, 2], freq_mhz=100)[0] == 1 and tried == [1]
+    with pytest.raises(ValueError, match="seeds must be"):
+        best_of_seeds(place, [], freq_mhz=100)
+
+
+def test_synth_cli_seed_options():
+    from synth.cli import DEFAULT_SEEDS, _seeds, build_parser
+
+    parse = build_parser().parse_args
+    base = ["--target", "ecp5", "--design", "tsfimm"]
+    assert _seeds(parse(base)) == tuple(range(1, DEFAULT_SEEDS + 1))
+    assert _seeds(parse(base + ["--seeds", "1"])) == (1,)
+    assert _seeds(parse(base + ["--seed", "7"])) == (7,)
+    assert _seeds(parse(base + ["--seed", "7", "--seeds", "3"])) == (7,)
+    with pytest.raises(ValueError, match="--seeds must be an integer from 1 to 100"):
+        _seeds(parse(base + ["--seeds", "0"]))
+    with pytest.raises(ValueError, match="--seed must be an integer >= 0"):
+        _seeds(parse(base + ["--seed", "-1"]))
+
+
+def test_ecp5_placer_timing_weight():
+    from synth.ecp5 import PLACER_TIMING_WEIGHT, nextpnr_argv
+
+    argv = nextpnr_argv(freq_mhz=100, seed=1, router="router2")
+    assert argv[argv.index("--placer-heap-timingweight") + 1] == str(PLACER_TIMING_WEIGHT)
+    assert "--placer-heap-timingweight" not in nextpnr_argv(freq_mhz=100, seed=1,
+                                                            router="router2", timing_weight=None)
+    with pytest.raises(ValueError, match="timing_weight must be an integer"):
+        nextpnr_argv(freq_mhz=100, seed=1, router="router2", timing_weight=-1)
+
+
+def test_synth_cli_rejects_a_bad_seed_option_in_one_line(capsys):
+    from synth.cli import main
+
+    for flag, value, what in (("--seeds", "0", "--seeds must be an integer from 1 to 100"),
+                              ("--placer-timing-weight", "-3",
+                               "--placer-timing-weight must be an integer from 0 to 1000")):
+        with pytest.raises(SystemExit) as exc:
+            main(["--target", "ecp5", "--design", "tsfimm", flag, value])
+        assert exc.value.code == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and what in err
