@@ -60,7 +60,7 @@ install:
 test:
 	$(TESTENV) $(PYTHON) -m pytest -q -n $(JOBS) --dist worksteal --durations=25 -m "not slow"
 
-## test-slow      the 231 tests the CI subset leaves out (marked slow: the long sweeps, the costlier twins of CI cases)
+## test-slow      the 247 tests the CI subset leaves out (marked slow: the long sweeps, the costlier twins of CI cases, tb/conftest.py SLOW_TWINS)
 test-slow:
 	$(TESTENV) $(PYTHON) -m pytest -q -n $(JOBS) --dist worksteal --durations=25 -m slow
 
