@@ -19,16 +19,18 @@ the primitive from its own library.
 
 from __future__ import annotations
 
-from amaranth.hdl import Const, Instance, Module, Signal
+from amaranth.hdl import Const, Instance, Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-__all__ = ["TARGETS", "INIT", "AddSub", "fused"]
+__all__ = ["TARGETS", "INIT", "MASKED_SUB_INIT", "AddSub", "MaskedSub", "fused"]
 
 #: Targets whose carry chain takes the add/subtract choice in its own LUTs.
 TARGETS = ("ecp5",)
 #: The CCU2C's INIT of each half: ``A XOR B XOR C`` where ``D = 1``, ``A`` where ``C = D = 0``.
 INIT = 0x96AA
+#: :class:`MaskedSub`'s INIT: ``A XOR (NOT B OR C)`` where ``D = 1``, ``A`` where ``C = D = 0``.
+MASKED_SUB_INIT = 0x59AA
 
 
 def fused(target) -> bool:
@@ -103,3 +105,77 @@ class AddSub(wiring.Component):
                 p_INJECT1_1="NO", **ports)
         # (the last COUT drives nothing, as in Yosys's own mapping of a W-bit adder)
         m.d.comb += self.s.eq(s[:w])
+
+
+class MaskedSub(wiring.Component):
+    """``s = (a − (clear ? 0 : b)) mod 2^W``: a subtraction whose subtrahend a flag clears.
+
+    ``a + (NOT b OR clear) + 1`` on the chain: each bit's LUT4 computes A ⊕ (¬B ∨ C) with
+    C = ``clear`` (:data:`MASKED_SUB_INIT`; its generate is A, right for any subtrahend bit),
+    and the + 1 is the carry of one more half below bit 0 (A = 1, B = 0: its LUT gives 0, so
+    it passes its generate, 1). The clearing costs no LUT level before the chain (a
+    Fuzzy-PI's ED = E − E_prev, E_prev read as 0 after a reset: :class:`hdl_gen.ipm.IPM`).
+
+    Parameters
+    ----------
+    width : int
+        W, the width of ``a``, ``b`` and ``s`` (unsigned bit vectors; the caller extends).
+    target : str or None
+        ``"ecp5"``: a chain of ⌈(W + 1)/2⌉ CCU2C cells (inside
+        :func:`hdl_gen.dsp.primitives`); None or another target: the plain expression.
+
+    Attributes
+    ----------
+    a, b : In(W)
+    clear : In(1)
+    s : Out(W)
+
+    Notes
+    -----
+    Combinational (latency 0). Cost on ECP5: ⌈(W + 1)/2⌉ CCU2C, no LUT4 (the RTL form: the
+    chain and W LUT4 in front of it).
+    """
+
+    def __init__(self, *, width, target=None):
+        if isinstance(width, bool) or not isinstance(width, int) or width < 1:
+            raise ValueError(f"width must be a positive integer, not {width!r}")
+        self._width = width
+        self._target = target
+        super().__init__({"a": In(width), "b": In(width), "clear": In(1), "s": Out(width)})
+
+    @property
+    def latency(self) -> int:
+        return 0
+
+    def elaborate(self, platform):
+        from .dsp import primitives_enabled
+
+        m = Module()
+        if fused(self._target) and primitives_enabled():
+            self._ccu2c(m)
+        else:
+            m.d.comb += self.s.eq(self.a - Mux(self.clear, 0, self.b))
+        return m
+
+    def _ccu2c(self, m):
+        w = self._width
+        cells = (w + 2) // 2
+        carry = Signal(cells + 1, name="carry")
+        s = Signal(2 * cells, name="s_all")
+        m.d.comb += carry[0].eq(0)
+        for c in range(cells):
+            ports = {"i_CIN": carry[c], "o_COUT": carry[c + 1]}
+            for h in (0, 1):
+                bit = 2 * c + h - 1             # the half below bit 0 makes the carry in 1
+                if bit < 0:
+                    a, b, clear = Const(1, 1), Const(0, 1), Const(0, 1)
+                elif bit < w:
+                    a, b, clear = self.a[bit], self.b[bit], self.clear
+                else:                           # beyond W: its sum is left unused
+                    a, b, clear = Const(0, 1), Const(0, 1), Const(0, 1)
+                ports.update({f"i_A{h}": a, f"i_B{h}": b, f"i_C{h}": clear,
+                              f"i_D{h}": Const(1, 1), f"o_S{h}": s[2 * c + h]})
+            m.submodules[f"ccu2c{c}"] = Instance(
+                "CCU2C", p_INIT0=Const(MASKED_SUB_INIT, 16), p_INIT1=Const(MASKED_SUB_INIT, 16),
+                p_INJECT1_0="NO", p_INJECT1_1="NO", **ports)
+        m.d.comb += self.s.eq(s[1:w + 1])

@@ -77,7 +77,8 @@ class ControllerParts:
         # (gain fields: their products in the multiplier tiles of the target's layout)
         self._ipm = IPM(plan=plan.ipm, cuts=ipm_cuts, reset=reset, state=ipm_state,
                         gains=gains, fields=pi_fields,
-                        tile=tile_bits(target) if pi_fields is not None else None)
+                        tile=tile_bits(target) if pi_fields is not None else None,
+                        target=target)
         if rules not in RULES:
             raise ValueError(f"rules must be one of {', '.join(RULES)}, not {rules!r}")
         cls = GeneralTSFIM if rules == "all" else ActiveGeneralTSFIM

@@ -16,6 +16,7 @@ from amaranth.lib.wiring import In, Out
 
 from golden.plan import GeneralControllerPlan, IPMPlan, SatConstProduct
 
+from .carry import MaskedSub, fused
 from .constmul import adder_count, const_mul, csd_digits, rhu
 from .mux import select
 from .pipeline import check_reset, check_stages, register_cut
@@ -293,6 +294,10 @@ class IPM(wiring.Component):
         register; ``E_prev`` is read from the input port ``e_prev`` in the cycle that takes the
         sample (the caller keeps the state, e.g. one per channel in a memory,
         :class:`hdl_gen.channels.ChannelFuzzyPI`), and ``e`` is the E to store.
+    target : str or None
+        The device a design placed for a clock is placed for: with ``"ecp5"`` and
+        ``reset="control"`` the flag ``e_fresh`` clears E_prev inside ED's carry chain
+        (:class:`hdl_gen.carry.MaskedSub`) rather than in a LUT before it. Default None.
 
     Attributes
     ----------
@@ -321,10 +326,11 @@ class IPM(wiring.Component):
     """
 
     def __init__(self, *, plan, cuts=(), reset="all", state="register", gains=None,
-                 fields=None, tile=None):
+                 fields=None, tile=None, target=None):
         if not isinstance(plan, IPMPlan):
             raise TypeError(f"plan must be an IPMPlan (make_system_plan(system).ipm), not {plan!r}")
         self._plan = plan
+        self._target = target
         self._cuts = check_stages(cuts, IPM_CUTS, what="cuts")
         self._reset = check_reset(reset)
         if gains is None:
@@ -468,9 +474,16 @@ class IPM(wiring.Component):
         first = cut("ipm_y", {"valid": self.in_valid, "e": self.e}
                     | ({"e_prev": e_prev} if port else {}) | sels)
         prev = first.get("e_prev", e_prev)
-        if fresh is not None:
-            prev = Mux(fresh, 0, prev)          # E_prev as if reset
-        m.d.comb += self.ed.eq(first["e"] - prev)
+        if fresh is not None and fused(self._target):
+            # on ECP5 the flag clears E_prev inside the subtraction's carry chain
+            w = len(self.ed)
+            m.submodules.ed_sub = sub = MaskedSub(width=w, target=self._target)
+            m.d.comb += [sub.a.eq(first["e"].as_signed()), sub.b.eq(prev.as_signed()),
+                         sub.clear.eq(fresh), self.ed.eq(sub.s)]
+        else:
+            if fresh is not None:
+                prev = Mux(fresh, 0, prev)          # E_prev as if reset
+            m.d.comb += self.ed.eq(first["e"] - prev)
         if not port:
             # E_prev <= E on a valid sample
             with m.If(first["valid"]):

@@ -22,7 +22,7 @@ import subprocess
 import pytest
 from amaranth.back import verilog
 
-from hdl_gen.carry import INIT, AddSub
+from hdl_gen.carry import INIT, MASKED_SUB_INIT, AddSub, MaskedSub
 from hdl_gen.dsp import model_text, primitives, sim_models
 from synth.netlist_check import MODELS_DIR
 
@@ -100,8 +100,9 @@ def _run(tmp_path, *sources):
                           text=True, timeout=120)
 
 
-#: The generator's INIT in both halves, then INITs whose every LUT input matters.
-INITS = ((INIT, INIT), (0x8001, 0x1234), (0xF0CC, 0x6E5A), (0x0001, 0xFFFE))
+#: The generator's INITs in both halves, then INITs whose every LUT input matters.
+INITS = ((INIT, INIT), (MASKED_SUB_INIT, MASKED_SUB_INIT), (0x8001, 0x1234), (0xF0CC, 0x6E5A),
+         (0x0001, 0xFFFE))
 
 
 @needs_icarus
@@ -251,3 +252,115 @@ def test_the_degree_test_on_the_chain_is_rounded_greater_than_one(rw, one):
     sim.add_testbench(bench)
     sim.run()
     assert got == {x: int(x > one) for x in got}
+
+
+def _masked_sub_bench(width):
+    n = 1 << (2 * width + 1)
+    return f"""module tb;
+  reg [{width - 1}:0] a, b;
+  reg clear;
+  wire [{width - 1}:0] s;
+  integer i;
+  top dut (.a(a), .b(b), .clear(clear), .s(s));
+  initial begin
+    for (i = 0; i < {n}; i = i + 1) begin
+      {{clear, a, b}} = i;
+      #1 $display("%0d %0d", i, s);
+    end
+    $finish;
+  end
+endmodule
+"""
+
+
+@needs_icarus
+@pytest.mark.parametrize("width", range(1, 7))
+def test_the_masked_subtraction_chain_on_every_operand(tmp_path, width):
+    dut = MaskedSub(width=width, target="ecp5")
+    with primitives():
+        text = verilog.convert(dut, name="top", ports=[dut.a, dut.b, dut.clear, dut.s])
+    assert text.count("CCU2C") == (width + 2) // 2 and sim_models(text) == ("CCU2C.v",)
+    assert "16'h59aa" in text
+    proc = _run(tmp_path, text, model_text("CCU2C.v"), _masked_sub_bench(width))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    got = dict(tuple(map(int, ln.split())) for ln in proc.stdout.splitlines()
+               if re.match(r"^\d+ \d+$", ln))
+    mask = (1 << width) - 1
+    assert len(got) == 1 << (2 * width + 1)
+    for i, s in got.items():
+        clear, a, b = i >> (2 * width), (i >> width) & mask, i & mask
+        assert s == (a - (0 if clear else b)) & mask, (a, b, clear)
+
+
+def test_the_documented_function_subtracts_with_the_masked_init():
+    # D = 1, C = clear: each half adds A and NOT B OR clear; with D = C = 0 it is A (generate)
+    for cin, a0, b0, a1, b1, clear in itertools.product((0, 1), repeat=6):
+        s0, s1, cout = documented(MASKED_SUB_INIT, MASKED_SUB_INIT,
+                                  (cin, a0, b0, clear, 1, a1, b1, clear, 1))
+        nb = lambda b: 1 if clear else 1 - b  # noqa: E731
+        total = cin + (a0 + 2 * a1) + (nb(b0) + 2 * nb(b1))
+        assert s0 + 2 * s1 + 4 * cout == total
+
+
+def test_the_masked_subtraction_outside_ecp5_is_the_plain_expression():
+    dut = MaskedSub(width=5, target="xc6v")
+    with primitives():
+        text = verilog.convert(dut, name="top", ports=[dut.a, dut.b, dut.clear, dut.s])
+    assert "CCU2C" not in text
+    with pytest.raises(ValueError, match="width must be a positive integer"):
+        MaskedSub(width=0)
+
+
+def _ipm_pair_bench(m, cycles):
+    return f"""module tb;
+  reg clk = 0, rst = 1, in_valid = 0;
+  reg signed [{m - 1}:0] ysp = 0, y = 0;
+  wire v_f, v_p;
+  wire [63:0] x0_f, x1_f, x0_p, x1_p;
+  integer i, bad = 0, seen = 0, seed = 11;
+  top_fused f (.clk(clk), .rst(rst), .in_valid(in_valid), .ysp(ysp), .y(y),
+               .out_valid(v_f), .x0(x0_f), .x1(x1_f));
+  top_plain p (.clk(clk), .rst(rst), .in_valid(in_valid), .ysp(ysp), .y(y),
+               .out_valid(v_p), .x0(x0_p), .x1(x1_p));
+  always #1 clk = ~clk;
+  initial begin
+    for (i = 0; i < {cycles}; i = i + 1) begin
+      @(negedge clk);
+      if (v_f !== v_p || (v_p && (x0_f !== x0_p || x1_f !== x1_p))) begin
+        bad = bad + 1;
+        $display("MISMATCH %0d %b %b %h %h %h %h", i, v_f, v_p, x0_f, x0_p, x1_f, x1_p);
+      end
+      if (v_p) seen = seen + 1;
+      ysp = $random(seed); y = $random(seed);
+      in_valid = ($random(seed) & 3) != 0;
+      rst = (i < 2) || (($random(seed) & 31) == 0) || (i >= 300 && i < 303);
+    end
+    $display("DONE %0d %0d", bad, seen);
+    $finish;
+  end
+endmodule
+"""
+
+
+@needs_icarus
+def test_the_ipm_placed_for_ecp5_clears_e_prev_in_the_chain_as_the_plain_form_does(tmp_path):
+    """A Fuzzy-PI placed for ECP5 (reset="control") clears E_prev after a reset inside ED's
+    carry chain (MaskedSub): the same out_valid on every cycle and the same X0, X1 on every
+    valid one as the plain form, on a random stream with gaps and resets."""
+    from golden.general.convert import controller_system_plan
+    from golden.spec import paper_controller
+    from hdl_gen.ipm import IPM
+
+    plan = controller_system_plan(paper_controller(n=8, t=4)).ipm
+    cuts = ("ipm_y", "ipm_e", "ipm_p")
+    texts = []
+    for name, target in (("top_fused", "ecp5"), ("top_plain", None)):
+        dut = IPM(plan=plan, cuts=cuts, reset="control", target=target)
+        with primitives():
+            texts.append(verilog.convert(dut, name=name, ports=[
+                dut.in_valid, dut.ysp, dut.y, dut.out_valid, dut.x0, dut.x1]))
+    assert "16'h59aa" in texts[0] and "CCU2C" not in texts[1]
+    proc = _run(tmp_path, *texts, model_text("CCU2C.v"), _ipm_pair_bench(plan.y.width, 2000))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    bad, seen = map(int, re.search(r"DONE (\d+) (\d+)", proc.stdout).groups())
+    assert bad == 0 and seen > 1000, proc.stdout[-2000:]

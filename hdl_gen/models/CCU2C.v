@@ -6,6 +6,8 @@
 // Modelled (Lattice FPGA Libraries Reference Guide, CCU2C), per half h = 0, 1:
 //   F_h = INITh[{D_h, C_h, B_h, A_h}], the half's LUT4 (the propagate);
 //   G_h = INITh[{B_h, A_h}], its LUT2 on A and B (the generate: the LUT4 with C = D = 0);
+//   each LUT a tree of 2:1 multiplexers on D, C, B, A (an unknown input whose value does not
+//   matter to INIT gives a known output, as in the device);
 //   with INJECT1_h = "NO": S_h = F_h ^ CI_h and CO_h = F_h ? CI_h : G_h,
 //   CI_0 = CIN, CI_1 = CO_0, COUT = CO_1.
 // Not modelled (stops the simulation): INJECT1_h = "YES" (the half as a plain LUT4, carry in
@@ -19,11 +21,28 @@ module CCU2C(CIN, A0, B0, C0, D0, A1, B1, C1, D1, S0, S1, COUT);
   parameter INJECT1_0 = "YES";
   parameter INJECT1_1 = "YES";
 
-  wire f0 = INIT0[{D0, C0, B0, A0}];
-  wire g0 = INIT0[{B0, A0}];
+  // a LUT4 as a tree of multiplexers, as in the device: an input that is unknown (a
+  // reset-less register before its first load) gives a known output where INIT does not
+  // depend on it
+  function lut4;
+    input [15:0] init;
+    input a, b, c, d;
+    reg [7:0] s3;
+    reg [3:0] s2;
+    reg [1:0] s1;
+    begin
+      s3 = d ? init[15:8] : init[7:0];
+      s2 = c ? s3[7:4] : s3[3:0];
+      s1 = b ? s2[3:2] : s2[1:0];
+      lut4 = a ? s1[1] : s1[0];
+    end
+  endfunction
+
+  wire f0 = lut4(INIT0, A0, B0, C0, D0);
+  wire g0 = lut4(INIT0, A0, B0, 1'b0, 1'b0);
   wire co0 = f0 ? CIN : g0;
-  wire f1 = INIT1[{D1, C1, B1, A1}];
-  wire g1 = INIT1[{B1, A1}];
+  wire f1 = lut4(INIT1, A1, B1, C1, D1);
+  wire g1 = lut4(INIT1, A1, B1, 1'b0, 1'b0);
   assign S0 = f0 ^ CIN;
   assign S1 = f1 ^ co0;
   assign COUT = f1 ? co0 : g1;
