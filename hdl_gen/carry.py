@@ -23,7 +23,8 @@ from amaranth.hdl import Const, Instance, Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-__all__ = ["TARGETS", "INIT", "MASKED_SUB_INIT", "AddSub", "MaskedSub", "fused"]
+__all__ = ["TARGETS", "INIT", "MASKED_SUB_INIT", "AddSub", "MaskedSub", "masked_sub_cells",
+           "fused"]
 
 #: Targets whose carry chain takes the add/subtract choice in its own LUTs.
 TARGETS = ("ecp5",)
@@ -108,12 +109,12 @@ class AddSub(wiring.Component):
 
 
 class MaskedSub(wiring.Component):
-    """``s = (a − (clear ? 0 : b)) mod 2^W``: a subtraction whose subtrahend a flag clears.
+    """``s = (a − (zero ? 0 : b)) mod 2^W``: a subtraction whose subtrahend a flag reads as 0.
 
-    ``a + (NOT b OR clear) + 1`` on the chain: each bit's LUT4 computes A ⊕ (¬B ∨ C) with
-    C = ``clear`` (:data:`MASKED_SUB_INIT`; its generate is A, right for any subtrahend bit),
+    ``a + (NOT b OR zero) + 1`` on the chain: each bit's LUT4 computes A ⊕ (¬B ∨ C) with
+    C = ``zero`` (:data:`MASKED_SUB_INIT`; its generate is A, right for any subtrahend bit),
     and the + 1 is the carry of one more half below bit 0 (A = 1, B = 0: its LUT gives 0, so
-    it passes its generate, 1). The clearing costs no LUT level before the chain (a
+    it passes its generate, 1). The flag costs no LUT level before the chain (a
     Fuzzy-PI's ED = E − E_prev, E_prev read as 0 after a reset: :class:`hdl_gen.ipm.IPM`).
 
     Parameters
@@ -127,7 +128,7 @@ class MaskedSub(wiring.Component):
     Attributes
     ----------
     a, b : In(W)
-    clear : In(1)
+    zero : In(1)
     s : Out(W)
 
     Notes
@@ -141,7 +142,7 @@ class MaskedSub(wiring.Component):
             raise ValueError(f"width must be a positive integer, not {width!r}")
         self._width = width
         self._target = target
-        super().__init__({"a": In(width), "b": In(width), "clear": In(1), "s": Out(width)})
+        super().__init__({"a": In(width), "b": In(width), "zero": In(1), "s": Out(width)})
 
     @property
     def latency(self) -> int:
@@ -154,28 +155,35 @@ class MaskedSub(wiring.Component):
         if fused(self._target) and primitives_enabled():
             self._ccu2c(m)
         else:
-            m.d.comb += self.s.eq(self.a - Mux(self.clear, 0, self.b))
+            m.d.comb += self.s.eq(self.a - Mux(self.zero, 0, self.b))
         return m
 
     def _ccu2c(self, m):
-        w = self._width
-        cells = (w + 2) // 2
-        carry = Signal(cells + 1, name="carry")
-        s = Signal(2 * cells, name="s_all")
-        m.d.comb += carry[0].eq(0)
-        for c in range(cells):
-            ports = {"i_CIN": carry[c], "o_COUT": carry[c + 1]}
-            for h in (0, 1):
-                bit = 2 * c + h - 1             # the half below bit 0 makes the carry in 1
-                if bit < 0:
-                    a, b, clear = Const(1, 1), Const(0, 1), Const(0, 1)
-                elif bit < w:
-                    a, b, clear = self.a[bit], self.b[bit], self.clear
-                else:                           # beyond W: its sum is left unused
-                    a, b, clear = Const(0, 1), Const(0, 1), Const(0, 1)
-                ports.update({f"i_A{h}": a, f"i_B{h}": b, f"i_C{h}": clear,
-                              f"i_D{h}": Const(1, 1), f"o_S{h}": s[2 * c + h]})
-            m.submodules[f"ccu2c{c}"] = Instance(
-                "CCU2C", p_INIT0=Const(MASKED_SUB_INIT, 16), p_INIT1=Const(MASKED_SUB_INIT, 16),
-                p_INJECT1_0="NO", p_INJECT1_1="NO", **ports)
-        m.d.comb += self.s.eq(s[1:w + 1])
+        masked_sub_cells(m, a=self.a, b=self.b, zero=self.zero, s=self.s)
+
+
+def masked_sub_cells(m, *, a, b, zero, s):
+    """Add to ``m`` the CCU2C chain of :class:`MaskedSub`: ``s = (a − (zero ? 0 : b)) mod
+    2^W``, W = ``len(s)``, for a caller that has its operands in its own module (so that its
+    registers keep their names: :class:`hdl_gen.ipm.IPM`'s ``e_fresh``)."""
+    w = len(s)
+    cells = (w + 2) // 2
+    carry = Signal(cells + 1, name="carry")
+    out = Signal(2 * cells, name="s_all")
+    m.d.comb += carry[0].eq(0)
+    for c in range(cells):
+        ports = {"i_CIN": carry[c], "o_COUT": carry[c + 1]}
+        for h in (0, 1):
+            bit = 2 * c + h - 1             # the half below bit 0 makes the carry in 1
+            if bit < 0:
+                ai, bi, zi = Const(1, 1), Const(0, 1), Const(0, 1)
+            elif bit < w:
+                ai, bi, zi = a[bit], b[bit], zero
+            else:                           # beyond W: its sum is left unused
+                ai, bi, zi = Const(0, 1), Const(0, 1), Const(0, 1)
+            ports.update({f"i_A{h}": ai, f"i_B{h}": bi, f"i_C{h}": zi,
+                          f"i_D{h}": Const(1, 1), f"o_S{h}": out[2 * c + h]})
+        m.submodules[f"ed_ccu2c{c}"] = Instance(
+            "CCU2C", p_INIT0=Const(MASKED_SUB_INIT, 16), p_INIT1=Const(MASKED_SUB_INIT, 16),
+            p_INJECT1_0="NO", p_INJECT1_1="NO", **ports)
+    m.d.comb += s.eq(out[1:w + 1])

@@ -171,9 +171,11 @@ class IM(wiring.Component):
         u = self._u(m)
         w = plan.v.width + 2
         valid = Signal(name="im_in_valid")
-        u_r = Signal(signed(w), name="im_u")
-        u_hi = Signal(signed(w), name="im_u_minus_vmax1")
-        u_lo = Signal(signed(w), name="im_u_minus_vmin")
+        # data beside its valid: reset-less in the form placed for ECP5 (constant limits)
+        data = {"shape": signed(w), "reset_less": self._limits == "const"}
+        u_r = Signal(name="im_u", **data)
+        u_hi = Signal(name="im_u_minus_vmax1", **data)
+        u_lo = Signal(name="im_u_minus_vmin", **data)
         m.d.sync += [valid.eq(self.in_valid), u_r.eq(u)]
         if self._limits == "port":
             lo = Signal(plan.r.shape(), name="im_vmin")

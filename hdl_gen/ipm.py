@@ -16,7 +16,8 @@ from amaranth.lib.wiring import In, Out
 
 from golden.plan import GeneralControllerPlan, IPMPlan, SatConstProduct
 
-from .carry import MaskedSub, fused
+from .carry import fused, masked_sub_cells
+from .dsp import primitives_enabled
 from .constmul import adder_count, const_mul, csd_digits, rhu
 from .mux import select
 from .pipeline import check_reset, check_stages, register_cut
@@ -297,7 +298,7 @@ class IPM(wiring.Component):
     target : str or None
         The device a design placed for a clock is placed for: with ``"ecp5"`` and
         ``reset="control"`` the flag ``e_fresh`` clears E_prev inside ED's carry chain
-        (:class:`hdl_gen.carry.MaskedSub`) rather than in a LUT before it. Default None.
+        (:class:`hdl_gen.carry.MaskedSub`'s cells) rather than in a LUT before it. Default None.
 
     Attributes
     ----------
@@ -474,12 +475,12 @@ class IPM(wiring.Component):
         first = cut("ipm_y", {"valid": self.in_valid, "e": self.e}
                     | ({"e_prev": e_prev} if port else {}) | sels)
         prev = first.get("e_prev", e_prev)
-        if fresh is not None and fused(self._target):
+        if fresh is not None and fused(self._target) and primitives_enabled():
             # on ECP5 the flag clears E_prev inside the subtraction's carry chain
             w = len(self.ed)
-            m.submodules.ed_sub = sub = MaskedSub(width=w, target=self._target)
-            m.d.comb += [sub.a.eq(first["e"].as_signed()), sub.b.eq(prev.as_signed()),
-                         sub.clear.eq(fresh), self.ed.eq(sub.s)]
+            a, b = Signal(w, name="ed_a"), Signal(w, name="ed_b")
+            m.d.comb += [a.eq(first["e"].as_signed()), b.eq(prev.as_signed())]
+            masked_sub_cells(m, a=a, b=b, zero=fresh, s=self.ed)
         else:
             if fresh is not None:
                 prev = Mux(fresh, 0, prev)          # E_prev as if reset

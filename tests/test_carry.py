@@ -258,13 +258,13 @@ def _masked_sub_bench(width):
     n = 1 << (2 * width + 1)
     return f"""module tb;
   reg [{width - 1}:0] a, b;
-  reg clear;
+  reg zero;
   wire [{width - 1}:0] s;
   integer i;
-  top dut (.a(a), .b(b), .clear(clear), .s(s));
+  top dut (.a(a), .b(b), .zero(zero), .s(s));
   initial begin
     for (i = 0; i < {n}; i = i + 1) begin
-      {{clear, a, b}} = i;
+      {{zero, a, b}} = i;
       #1 $display("%0d %0d", i, s);
     end
     $finish;
@@ -278,7 +278,7 @@ endmodule
 def test_the_masked_subtraction_chain_on_every_operand(tmp_path, width):
     dut = MaskedSub(width=width, target="ecp5")
     with primitives():
-        text = verilog.convert(dut, name="top", ports=[dut.a, dut.b, dut.clear, dut.s])
+        text = verilog.convert(dut, name="top", ports=[dut.a, dut.b, dut.zero, dut.s])
     assert text.count("CCU2C") == (width + 2) // 2 and sim_models(text) == ("CCU2C.v",)
     assert "16'h59aa" in text
     proc = _run(tmp_path, text, model_text("CCU2C.v"), _masked_sub_bench(width))
@@ -305,7 +305,7 @@ def test_the_documented_function_subtracts_with_the_masked_init():
 def test_the_masked_subtraction_outside_ecp5_is_the_plain_expression():
     dut = MaskedSub(width=5, target="xc6v")
     with primitives():
-        text = verilog.convert(dut, name="top", ports=[dut.a, dut.b, dut.clear, dut.s])
+        text = verilog.convert(dut, name="top", ports=[dut.a, dut.b, dut.zero, dut.s])
     assert "CCU2C" not in text
     with pytest.raises(ValueError, match="width must be a positive integer"):
         MaskedSub(width=0)

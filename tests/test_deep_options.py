@@ -42,9 +42,9 @@ def test_options_declared_once():
 def test_fmax_placement_in_meta(design, divider):
     g = build(design, "pipeline", n=8, t=10, divider=divider, fmax=100, target="ecp5")
     pl = g.meta["placement"]
-    # Fuzzy-PI: + the IM; the channel core of fuzzypi3: + its two input registers
-    # (docs/channels.md)
-    assert g.meta["latency"] == pl["latency"] + {"tsfimm": 0, "fuzzypi": 1, "fuzzypi3": 3}[design]
+    # Fuzzy-PI: + the IM, 2 with its input register (placed for ECP5, docs/deep_pipeline.md);
+    # the channel core of fuzzypi3: + its two input registers (docs/channels.md)
+    assert g.meta["latency"] == pl["latency"] + {"tsfimm": 0, "fuzzypi": 2, "fuzzypi3": 3}[design]
     assert pl["stages"] == g.meta["stages"]
     assert pl["target"] == "ecp5" and pl["fmax_requested_mhz"] == 100
     assert pl["estimated_slowest_stage_ns"] > 0 and "estimate" in pl["delay_model"]
@@ -112,9 +112,13 @@ def test_a_placement_for_a_clock_resets_only_its_control_registers(design):
         # the valid of every stage resets (the last one drives out_valid)
         assert {f"r_{c}_valid" for c in g.meta["stages"][:-2]} | {"out_valid"} <= regs
     else:
-        # the loop state: the IM's R and its two pre-computed differences, the IPM's e(k-1)
-        # flag
-        assert data == ["e_fresh", "r", "r_minus_vmax1", "r_minus_vmin", "r_out_vd"]
+        # the loop state: the IM's R (placed for ECP5 its input register folds the limits
+        # into U, reset-less data beside its valid), the IPM's e(k-1) flag
+        assert data == ["e_fresh", "r", "r_out_vd"]
+        xc6v = build(design, "pipeline", n=8, t=10, divider="fixed", fmax=100, target="xc6v")
+        # placed for xc6v the IM keeps R's two pre-computed differences (its state too)
+        assert sorted(r for r in _reset_registers(xc6v.verilog) if not r.endswith("valid")) \
+            == ["e_fresh", "r", "r_minus_vmax1", "r_minus_vmin", "r_out_vd"]
     paper = _reset_registers(build(design, "pipeline", n=8, t=10).verilog)
     assert any(r.startswith("r_mfm_") for r in paper)
     assert not any(r.startswith("r_mfm_mu") for r in regs)
