@@ -41,7 +41,36 @@ def fused(target) -> bool:
     return target in TARGETS
 
 
-class AddSub(wiring.Component):
+class _Chain(wiring.Component):
+    """Two W-bit operands ``a``, ``b``, a one-bit ``flag`` port named by the subclass, and the
+    W-bit result ``s`` of one carry chain: CCU2C cells on ECP5 inside
+    :func:`hdl_gen.dsp.primitives` (``_ccu2c``), the plain expression (``_rtl``) elsewhere."""
+
+    FLAG = None
+
+    def __init__(self, *, width, target=None):
+        if isinstance(width, bool) or not isinstance(width, int) or width < 1:
+            raise ValueError(f"width must be a positive integer, not {width!r}")
+        self._width = width
+        self._target = target
+        super().__init__({"a": In(width), "b": In(width), self.FLAG: In(1), "s": Out(width)})
+
+    @property
+    def latency(self) -> int:
+        return 0
+
+    def elaborate(self, platform):
+        from .dsp import primitives_enabled
+
+        m = Module()
+        if fused(self._target) and primitives_enabled():
+            self._ccu2c(m)
+        else:
+            m.d.comb += self.s.eq(self._rtl())
+        return m
+
+
+class AddSub(_Chain):
     """``s = (a + (b XOR sub·(2^W − 1))) mod 2^W``, carry in 0.
 
     Parameters
@@ -64,26 +93,10 @@ class AddSub(wiring.Component):
     and W LUT4 in front of it).
     """
 
-    def __init__(self, *, width, target=None):
-        if isinstance(width, bool) or not isinstance(width, int) or width < 1:
-            raise ValueError(f"width must be a positive integer, not {width!r}")
-        self._width = width
-        self._target = target
-        super().__init__({"a": In(width), "b": In(width), "sub": In(1), "s": Out(width)})
+    FLAG = "sub"
 
-    @property
-    def latency(self) -> int:
-        return 0
-
-    def elaborate(self, platform):
-        from .dsp import primitives_enabled
-
-        m = Module()
-        if fused(self._target) and primitives_enabled():
-            self._ccu2c(m)
-        else:
-            m.d.comb += self.s.eq(self.a + (self.b ^ self.sub.replicate(self._width)))
-        return m
+    def _rtl(self):
+        return self.a + (self.b ^ self.sub.replicate(self._width))
 
     def _ccu2c(self, m):
         w = self._width
@@ -108,7 +121,7 @@ class AddSub(wiring.Component):
         m.d.comb += self.s.eq(s[:w])
 
 
-class MaskedSub(wiring.Component):
+class MaskedSub(_Chain):
     """``s = (a − (zero ? 0 : b)) mod 2^W``: a subtraction whose subtrahend a flag reads as 0.
 
     ``a + (NOT b OR zero) + 1`` on the chain: each bit's LUT4 computes A ⊕ (¬B ∨ C) with
@@ -137,26 +150,10 @@ class MaskedSub(wiring.Component):
     chain and W LUT4 in front of it).
     """
 
-    def __init__(self, *, width, target=None):
-        if isinstance(width, bool) or not isinstance(width, int) or width < 1:
-            raise ValueError(f"width must be a positive integer, not {width!r}")
-        self._width = width
-        self._target = target
-        super().__init__({"a": In(width), "b": In(width), "zero": In(1), "s": Out(width)})
+    FLAG = "zero"
 
-    @property
-    def latency(self) -> int:
-        return 0
-
-    def elaborate(self, platform):
-        from .dsp import primitives_enabled
-
-        m = Module()
-        if fused(self._target) and primitives_enabled():
-            self._ccu2c(m)
-        else:
-            m.d.comb += self.s.eq(self.a - Mux(self.zero, 0, self.b))
-        return m
+    def _rtl(self):
+        return self.a - Mux(self.zero, 0, self.b)
 
     def _ccu2c(self, m):
         masked_sub_cells(m, a=self.a, b=self.b, zero=self.zero, s=self.s)

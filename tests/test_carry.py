@@ -129,17 +129,18 @@ def test_a_mode_not_modelled_stops_the_simulation(tmp_path):
     assert not re.search(r"^\d+ [01]+$", proc.stdout, re.M)
 
 
-def _addsub_bench(width):
+def _addsub_bench(width, flag="sub"):
+    """Every (flag, a, b) of a W-bit chain with a one-bit ``flag`` port, one per line."""
     n = 1 << (2 * width + 1)
     return f"""module tb;
   reg [{width - 1}:0] a, b;
-  reg sub;
+  reg {flag};
   wire [{width - 1}:0] s;
   integer i;
-  top dut (.a(a), .b(b), .sub(sub), .s(s));
+  top dut (.a(a), .b(b), .{flag}({flag}), .s(s));
   initial begin
     for (i = 0; i < {n}; i = i + 1) begin
-      {{sub, a, b}} = i;
+      {{{flag}, a, b}} = i;
       #1 $display("%0d %0d", i, s);
     end
     $finish;
@@ -254,25 +255,6 @@ def test_the_degree_test_on_the_chain_is_rounded_greater_than_one(rw, one):
     assert got == {x: int(x > one) for x in got}
 
 
-def _masked_sub_bench(width):
-    n = 1 << (2 * width + 1)
-    return f"""module tb;
-  reg [{width - 1}:0] a, b;
-  reg zero;
-  wire [{width - 1}:0] s;
-  integer i;
-  top dut (.a(a), .b(b), .zero(zero), .s(s));
-  initial begin
-    for (i = 0; i < {n}; i = i + 1) begin
-      {{zero, a, b}} = i;
-      #1 $display("%0d %0d", i, s);
-    end
-    $finish;
-  end
-endmodule
-"""
-
-
 @needs_icarus
 @pytest.mark.parametrize("width", range(1, 7))
 def test_the_masked_subtraction_chain_on_every_operand(tmp_path, width):
@@ -281,7 +263,7 @@ def test_the_masked_subtraction_chain_on_every_operand(tmp_path, width):
         text = verilog.convert(dut, name="top", ports=[dut.a, dut.b, dut.zero, dut.s])
     assert text.count("CCU2C") == (width + 2) // 2 and sim_models(text) == ("CCU2C.v",)
     assert "16'h59aa" in text
-    proc = _run(tmp_path, text, model_text("CCU2C.v"), _masked_sub_bench(width))
+    proc = _run(tmp_path, text, model_text("CCU2C.v"), _addsub_bench(width, flag="zero"))
     assert proc.returncode == 0, proc.stdout + proc.stderr
     got = dict(tuple(map(int, ln.split())) for ln in proc.stdout.splitlines()
                if re.match(r"^\d+ \d+$", ln))
