@@ -448,6 +448,19 @@ class IPM(wiring.Component):
         m.d.comb += self.out_valid.eq(self.in_valid)
         return m
 
+    def _ed(self, m, e, prev, fresh):
+        """ED = E − E_prev; with the flag ``fresh`` (control-only reset) E_prev reads as 0
+        while it is set: on ECP5 inside the subtraction's carry chain, else a multiplexer."""
+        if fresh is not None and fused(self._target) and primitives_enabled():
+            w = len(self.ed)
+            a, b = Signal(w, name="ed_a"), Signal(w, name="ed_b")
+            m.d.comb += [a.eq(e.as_signed()), b.eq(prev.as_signed())]
+            masked_sub_cells(m, a=a, b=b, zero=fresh, s=self.ed)
+            return
+        if fresh is not None:
+            prev = Mux(fresh, 0, prev)          # E_prev as if reset
+        m.d.comb += self.ed.eq(e - prev)
+
     def elaborate(self, platform):
         m = Module()
         plan = self._plan
@@ -474,17 +487,7 @@ class IPM(wiring.Component):
         # ED = E - E_prev (a state read from the port goes with its sample through the cut)
         first = cut("ipm_y", {"valid": self.in_valid, "e": self.e}
                     | ({"e_prev": e_prev} if port else {}) | sels)
-        prev = first.get("e_prev", e_prev)
-        if fresh is not None and fused(self._target) and primitives_enabled():
-            # on ECP5 the flag clears E_prev inside the subtraction's carry chain
-            w = len(self.ed)
-            a, b = Signal(w, name="ed_a"), Signal(w, name="ed_b")
-            m.d.comb += [a.eq(first["e"].as_signed()), b.eq(prev.as_signed())]
-            masked_sub_cells(m, a=a, b=b, zero=fresh, s=self.ed)
-        else:
-            if fresh is not None:
-                prev = Mux(fresh, 0, prev)          # E_prev as if reset
-            m.d.comb += self.ed.eq(first["e"] - prev)
+        self._ed(m, first["e"], first.get("e_prev", e_prev), fresh)
         if not port:
             # E_prev <= E on a valid sample
             with m.If(first["valid"]):
