@@ -149,19 +149,26 @@ endmodule
 """
 
 
-@needs_icarus
-@pytest.mark.parametrize("width", range(1, 7))
-def test_the_ccu2c_chain_adds_or_subtracts_on_every_operand(tmp_path, width):
-    dut = AddSub(width=width, target="ecp5")
+def _chain_table(tmp_path, dut, width, flag):
+    """Verilog of the ECP5 chain ``dut`` (its CCU2C count checked by the caller), simulated on
+    Icarus with the model over every (flag, a, b): ``({index: s}, text)``."""
     with primitives():
-        text = verilog.convert(dut, name="top", ports=[dut.a, dut.b, dut.sub, dut.s])
-    assert text.count("CCU2C") == (width + 1) // 2 and sim_models(text) == ("CCU2C.v",)
-    proc = _run(tmp_path, text, model_text("CCU2C.v"), _addsub_bench(width))
+        text = verilog.convert(dut, name="top", ports=[dut.a, dut.b, getattr(dut, flag), dut.s])
+    assert sim_models(text) == ("CCU2C.v",)
+    proc = _run(tmp_path, text, model_text("CCU2C.v"), _addsub_bench(width, flag=flag))
     assert proc.returncode == 0, proc.stdout + proc.stderr
     got = dict(tuple(map(int, ln.split())) for ln in proc.stdout.splitlines()
                if re.match(r"^\d+ \d+$", ln))
-    mask = (1 << width) - 1
     assert len(got) == 1 << (2 * width + 1)
+    return got, text
+
+
+@needs_icarus
+@pytest.mark.parametrize("width", range(1, 7))
+def test_the_ccu2c_chain_adds_or_subtracts_on_every_operand(tmp_path, width):
+    got, text = _chain_table(tmp_path, AddSub(width=width, target="ecp5"), width, "sub")
+    assert text.count("CCU2C") == (width + 1) // 2
+    mask = (1 << width) - 1
     for i, s in got.items():
         sub, a, b = i >> (2 * width), (i >> width) & mask, i & mask
         assert s == (a + (b ^ (mask if sub else 0))) & mask, (a, b, sub)
@@ -258,17 +265,9 @@ def test_the_degree_test_on_the_chain_is_rounded_greater_than_one(rw, one):
 @needs_icarus
 @pytest.mark.parametrize("width", range(1, 7))
 def test_the_masked_subtraction_chain_on_every_operand(tmp_path, width):
-    dut = MaskedSub(width=width, target="ecp5")
-    with primitives():
-        text = verilog.convert(dut, name="top", ports=[dut.a, dut.b, dut.zero, dut.s])
-    assert text.count("CCU2C") == (width + 2) // 2 and sim_models(text) == ("CCU2C.v",)
-    assert "16'h59aa" in text
-    proc = _run(tmp_path, text, model_text("CCU2C.v"), _addsub_bench(width, flag="zero"))
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    got = dict(tuple(map(int, ln.split())) for ln in proc.stdout.splitlines()
-               if re.match(r"^\d+ \d+$", ln))
+    got, text = _chain_table(tmp_path, MaskedSub(width=width, target="ecp5"), width, "zero")
+    assert text.count("CCU2C") == (width + 2) // 2 and "16'h59aa" in text
     mask = (1 << width) - 1
-    assert len(got) == 1 << (2 * width + 1)
     for i, s in got.items():
         clear, a, b = i >> (2 * width), (i >> width) & mask, i & mask
         assert s == (a - (0 if clear else b)) & mask, (a, b, clear)
