@@ -81,7 +81,11 @@ class IM(wiring.Component):
         U − vmax − 1 and U − vmin (latency 2), as with ``limits="port"``: the loop is
         R_prev's three adders and the multiplexers, and the net from the TS-FIM's output
         register ends at that register, not in the loop (a Fuzzy-PI placed for ECP5,
-        :class:`hdl_gen.fuzzypi.FuzzyPI`). Cost: 3·(V + 2) register bits.
+        :class:`hdl_gen.fuzzypi.FuzzyPI`). The loop's state is then the unsaturated sum
+        and two flags, and R is computed from them outside the loop into ``r`` (latency 3,
+        :meth:`_elaborate_flagged`): the adders' sums and signs each drive one LUT, not
+        the G multiplexers of R. Constant limits only. Cost: 5·(V + 2) + V + G + 8 register
+        bits.
     limits : str
         ``"const"`` (default): vmin_q, vmax_q are the plan's constants. ``"port"``: they are
         read from the input ports ``vmin``, ``vmax`` in the cycle a valid ``vd`` arrives (a table of per-channel limits,
@@ -122,7 +126,11 @@ class IM(wiring.Component):
             raise TypeError(f"registered_input must be a bool, not {registered_input!r}")
         if registered_input and not parallel:
             raise ValueError("registered_input applies to the parallel form only")
+        if registered_input and limits == "port":
+            raise ValueError("registered_input applies to constant limits (with limit ports "
+                             "the parallel form has its input register already)")
         self._registered_input = registered_input or (parallel and limits == "port")
+        self._flagged = registered_input
         self._plan = plan
         self._parallel = parallel
         self._state = state
@@ -147,9 +155,9 @@ class IM(wiring.Component):
     @property
     def latency(self):
         """Clock edges from a valid vd to its r: 1 (2 for the parallel form with an input
-        register, which holds U, U − vmax − 1 and U − vmin: with limit ports, or
-        ``registered_input``)."""
-        return 2 if self._registered_input else 1
+        register, which holds U, U − vmax − 1 and U − vmin, with limit ports; 3 with
+        ``registered_input``, whose ``r`` registers R from the loop's state)."""
+        return 1 + self._registered_input + self._flagged
 
     def _u(self, m):
         """U = (VD << u_shift) + u_offset, the TS-FIM output on r's grid (VD itself for the
@@ -197,6 +205,78 @@ class IM(wiring.Component):
         m.d.sync += self.out_valid.eq(valid)
         return m
 
+    def _elaborate_flagged(self, m):
+        """The loop placed for ECP5: its state is the unsaturated V_k = R_(k-1) + U_(k-1)
+        and two flags, over_k = V_k > vmax and under_k = V_k < vmin, so that
+        R_k = sat(V_k) = over_k ? vmax : under_k ? vmin : V_k is computed outside the
+        loop. With the input register holding U_k and what it gives with each limit::
+
+            V_(k+1)     = sat_k ? (over_k ? vmax + U_k : vmin + U_k) : V_k + U_k
+            over_(k+1)  = sat_k ? (over_k ? U_k > 0 : U_k > vmax − vmin)
+                                : V_k + (U_k − vmax − 1) >= 0
+            under_(k+1) = sat_k ? (over_k ? U_k < vmin − vmax : U_k < 0)
+                                : V_k + (U_k − vmin) < 0
+
+        (sat_k = over_k ∨ under_k, a register too). The three adders of V_k are the loop's
+        only logic before one LUT per bit: their sums and signs each drive one multiplexer,
+        whose select, sat_k, is a register; the choices beside them (the parenthesised
+        terms) are LUTs of registers, off the adders' path. ``r`` registers R_k (latency 3
+        from ``vd``)."""
+        plan = self._plan
+        u = self._u(m)
+        w = plan.v.width + 2
+        hi_c, lo_c = plan.vmax_q, plan.vmin_q
+        # the input register: U_k and what it gives with each limit, data beside its valid
+        # (reset-less)
+        valid = Signal(name="im_in_valid")
+        data = {"shape": signed(w), "reset_less": True}
+        u_hi = Signal(name="im_u_minus_vmax1", **data)
+        u_lo = Signal(name="im_u_minus_vmin", **data)
+        hu = Signal(name="im_vmax_plus_u", **data)
+        lu = Signal(name="im_vmin_plus_u", **data)
+        u_r = Signal(name="im_u", **data)
+        bits = {name: Signal(name=f"im_{name}", reset_less=True)
+                for name in ("u_pos", "u_neg", "u_over_span", "u_under_span")}
+        m.d.sync += [valid.eq(self.in_valid), u_r.eq(u),
+                     u_hi.eq(u - (hi_c + 1)), u_lo.eq(u - lo_c), hu.eq(u + hi_c),
+                     lu.eq(u + lo_c),
+                     bits["u_pos"].eq(u > 0), bits["u_neg"].eq(u < 0),
+                     bits["u_over_span"].eq(u > hi_c - lo_c),
+                     bits["u_under_span"].eq(u < lo_c - hi_c)]
+        # the loop's state: V_k unsaturated, over_k, under_k and sat_k = over_k ∨ under_k
+        v_k = Signal(signed(plan.v.width), name="im_v")
+        over = Signal(name="im_over")
+        under = Signal(name="im_under")
+        sat = Signal(name="im_sat")
+        s = Signal(signed(plan.v.width), name="v")
+        t_hi = Signal(signed(w), name="v_minus_vmax1")
+        t_lo = Signal(signed(w), name="v_minus_vmin")
+        # V_k + U_k; V_k + U_k − vmax − 1 and V_k + U_k − vmin, three adders side by side
+        m.d.comb += [s.eq(v_k + u_r), t_hi.eq(v_k + u_hi), t_lo.eq(v_k + u_lo)]
+        # the choices of a saturated R_k, LUTs of registers only; kept, so that synthesis
+        # does not merge them into the LUTs after the adders (a LUT5 there, and its
+        # multiplexer's net to the flip-flop, cost 1.2 ns more)
+        keep = {"attrs": {"keep": 1}}
+        pick_v = Signal(signed(w), name="im_pick_v", **keep)
+        pick_over = Signal(name="im_pick_over", **keep)
+        pick_under = Signal(name="im_pick_under", **keep)
+        pick_sat = Signal(name="im_pick_sat", **keep)
+        m.d.comb += [pick_v.eq(Mux(over, hu, lu)),
+                     pick_over.eq(Mux(over, bits["u_pos"], bits["u_over_span"])),
+                     pick_under.eq(Mux(over, bits["u_under_span"], bits["u_neg"])),
+                     pick_sat.eq(pick_over | pick_under)]
+        with m.If(valid):
+            m.d.sync += [v_k.eq(Mux(sat, pick_v, s)),
+                         over.eq(Mux(sat, pick_over, ~t_hi[-1])),
+                         under.eq(Mux(sat, pick_under, t_lo[-1])),
+                         # sat_(k+1) = over_(k+1) ∨ under_(k+1): one LUT4 after the signs
+                         sat.eq(Mux(sat, pick_sat, ~t_hi[-1] | t_lo[-1]))]
+        # R_k = sat(V_k), out of the loop, registered
+        late = Signal(name="im_late_valid")
+        m.d.sync += [self.r.eq(Mux(over, hi_c, Mux(under, lo_c, v_k))),
+                     late.eq(valid), self.out_valid.eq(late)]
+        return m
+
     def _elaborate_parallel(self, m):
         plan = self._plan
         vd = self._u(m)
@@ -227,6 +307,8 @@ class IM(wiring.Component):
         m = Module()
         plan = self._plan
         if self._parallel:
+            if self._flagged:
+                return self._elaborate_flagged(m)
             if self._registered_input:
                 return self._elaborate_folded(m)
             return self._elaborate_parallel(m)

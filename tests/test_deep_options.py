@@ -42,9 +42,10 @@ def test_options_declared_once():
 def test_fmax_placement_in_meta(design, divider):
     g = build(design, "pipeline", n=8, t=10, divider=divider, fmax=100, target="ecp5")
     pl = g.meta["placement"]
-    # Fuzzy-PI: + the IM, 2 with its input register (placed for ECP5, docs/deep_pipeline.md);
-    # the channel core of fuzzypi3: + its two input registers (docs/channels.md)
-    assert g.meta["latency"] == pl["latency"] + {"tsfimm": 0, "fuzzypi": 2, "fuzzypi3": 3}[design]
+    # Fuzzy-PI: + the IM, 3 with its input register and its output's copy of R (placed for
+    # ECP5, docs/deep_pipeline.md); the channel core of fuzzypi3: + its two input registers
+    # (docs/channels.md)
+    assert g.meta["latency"] == pl["latency"] + {"tsfimm": 0, "fuzzypi": 3, "fuzzypi3": 3}[design]
     assert pl["stages"] == g.meta["stages"]
     assert pl["target"] == "ecp5" and pl["fmax_requested_mhz"] == 100
     assert pl["estimated_slowest_stage_ns"] > 0 and "estimate" in pl["delay_model"]
@@ -112,9 +113,10 @@ def test_a_placement_for_a_clock_resets_only_its_control_registers(design):
         # the valid of every stage resets (the last one drives out_valid)
         assert {f"r_{c}_valid" for c in g.meta["stages"][:-2]} | {"out_valid"} <= regs
     else:
-        # the loop state: the IM's R (placed for ECP5 its input register folds the limits
-        # into U, reset-less data beside its valid), the IPM's e(k-1) flag
-        assert data == ["e_fresh", "r", "r_out_vd"]
+        # the loop state: placed for ECP5 the IM's unsaturated sum and its flags, and R
+        # registered from them (its input register folds the limits into U, reset-less data
+        # beside its valid), the IPM's e(k-1) flag
+        assert data == ["e_fresh", "im_over", "im_sat", "im_under", "im_v", "r", "r_out_vd"]
         xc6v = build(design, "pipeline", n=8, t=10, divider="fixed", fmax=100, target="xc6v")
         # placed for xc6v the IM keeps R's two pre-computed differences (its state too)
         assert sorted(r for r in _reset_registers(xc6v.verilog) if not r.endswith("valid")) \

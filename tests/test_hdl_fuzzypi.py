@@ -336,7 +336,7 @@ def test_im_random_against_reference(n, vmin, vmax):
 
 
 @pytest.mark.parametrize("form,latency", [
-    ({}, 1), ({"parallel": True}, 1), ({"parallel": True, "registered_input": True}, 2),
+    ({}, 1), ({"parallel": True}, 1), ({"parallel": True, "registered_input": True}, 3),
 ])
 @pytest.mark.parametrize("n,vmin,vmax", [(8, -0.2, 0.2), (12, -3.0, 5.0), (10, 0.0, 0.5)])
 def test_im_forms_equal_the_reference_at_their_latency(form, latency, n, vmin, vmax):
