@@ -13,6 +13,7 @@ cannot reach the global clock network ("Failed to route arc ... to G_CLKI_TDCC0"
 """
 
 import json
+import math
 import os
 import re
 import shutil
@@ -22,7 +23,8 @@ from .netlist_check import write_command
 from .wrapper import wrap
 
 __all__ = ["yosys_script", "nextpnr_argv", "parse_report", "parse_stat", "critical_path",
-           "run_ecp5", "best_of_seeds", "PLACER_TIMING_WEIGHT", "DEFAULT_PACKAGE", "DEFAULT_DEVICE_FLAG", "CLOCK_PIN", "clock_lpf"]
+           "run_ecp5", "best_of_seeds", "place_within_reach", "ripup_target", "PLACER_TIMING_WEIGHT",
+           "RIPUP_REACH", "RIPUP_GRID_MHZ", "DEFAULT_PACKAGE", "DEFAULT_DEVICE_FLAG", "CLOCK_PIN", "clock_lpf"]
 
 DEFAULT_DEVICE_FLAG = "--85k"
 DEFAULT_PACKAGE = "CABGA381"
@@ -80,14 +82,25 @@ def nextpnr_argv(*, freq_mhz, seed, router, lpf=None, tmg_ripup=True,
             "--report", report]
 
 
-def best_of_seeds(place, seeds, *, freq_mhz):
+#: How far router2's timing-driven rip-up (``--tmg-ripup``) is taken to reach beyond the best
+#: placement routed without it. Measured, the best with it over the best without it: 1.13 on
+#: the active-rule TS-FIMM at ``--fmax 200`` (200.76 / 177.9 MHz, seeds 1 to 3) and 1.11 on
+#: the active Fuzzy-PI (189.14 / 170.16, seeds 1 to 4); one seed's gain was up to 1.18.
+RIPUP_REACH = 1.2
+#: The rip-up's target clock out of reach of a request is a multiple of this (MHz), so that
+#: one design asked for two clocks out of its reach is routed for the same one.
+RIPUP_GRID_MHZ = 25
+
+
+def best_of_seeds(place, seeds, *, freq_mhz, **tags):
     """Place and route with each of ``seeds`` in turn until one meets ``freq_mhz``; return
     ``(best, runs)``.
 
     ``place(seed)`` runs the tool and returns ``(fmax_mhz, wall_s)``. ``runs`` lists every
-    run made (``seed``, ``fmax_mhz``, ``nextpnr_wall_s``) in order; ``best`` is the seed of the
-    highest Fmax (the first of equal ones). The sweep stops at the first seed whose Fmax is at
-    least ``freq_mhz``, so a request that the first seed meets costs one run.
+    run made (``seed``, ``fmax_mhz``, ``nextpnr_wall_s`` and the ``tags``) in order; ``best``
+    is the run of the highest Fmax (the first of equal ones). The sweep stops at the first
+    seed whose Fmax is at least ``freq_mhz``, so a request that the first seed meets costs one
+    run.
     """
     seeds = list(seeds)
     if not seeds or any(not isinstance(s, int) or isinstance(s, bool) or s < 0 for s in seeds):
@@ -95,11 +108,53 @@ def best_of_seeds(place, seeds, *, freq_mhz):
     runs = []
     for seed in seeds:
         fmax, wall = place(seed)
-        runs.append({"seed": seed, "fmax_mhz": fmax, "nextpnr_wall_s": round(wall, 1)})
+        runs.append({"seed": seed, **tags, "fmax_mhz": fmax, "nextpnr_wall_s": round(wall, 1)})
         if fmax >= freq_mhz:
             break
-    best = max(runs, key=lambda r: r["fmax_mhz"])["seed"]
-    return best, runs
+    return max(runs, key=lambda r: r["fmax_mhz"]), runs
+
+
+def ripup_target(freq_mhz, probe_mhz, *, reach=RIPUP_REACH, grid=RIPUP_GRID_MHZ):
+    """The clock the rip-up is aimed at after runs without it reached ``probe_mhz`` at best:
+    ``freq_mhz`` if ``probe_mhz · reach`` gets there, else that bound rounded down to a
+    multiple of ``grid`` (at least ``probe_mhz``, which is met already)."""
+    bound = probe_mhz * reach
+    if bound >= freq_mhz:
+        return freq_mhz
+    return max(grid * math.floor(bound / grid), math.floor(probe_mhz))
+
+
+def place_within_reach(place, seeds, *, freq_mhz, reach=RIPUP_REACH, grid=RIPUP_GRID_MHZ):
+    """Place for ``freq_mhz``, with the rip-up aimed within reach; return ``(best, runs)`` as
+    :func:`best_of_seeds`.
+
+    ``place(seed, target_mhz, tmg_ripup)`` runs the tool and returns ``(fmax_mhz, wall_s)``.
+    First the seeds are placed without the rip-up at ``freq_mhz`` (a minute or two each),
+    stopping at the first that meets it: that run is then the result. Otherwise the seeds
+    are placed again with the rip-up, in turn, until one meets ``freq_mhz``. The first is
+    aimed at :func:`ripup_target` of the best Fmax so far (``freq_mhz`` if that Fmax times
+    ``reach`` gets there); a run that meets its target raises the next one's the same way,
+    one that misses it leaves it. Asked for a clock far out of reach, router2's rip-up keeps
+    iterating for tens of minutes per seed and ends below what a smaller request gives (the
+    active-rule TS-FIMM at ``--fmax 250``: seed 1 still routing after 17 minutes); aimed
+    within reach it converges in minutes. The result is the best of all runs; each records
+    its ``target_mhz`` and ``tmg_ripup``.
+    """
+    seeds = list(seeds)
+    probe, runs = best_of_seeds(lambda s: place(s, freq_mhz, False), seeds,
+                                freq_mhz=freq_mhz, target_mhz=freq_mhz, tmg_ripup=False)
+    if probe["fmax_mhz"] >= freq_mhz:
+        return probe, runs
+    target = ripup_target(freq_mhz, probe["fmax_mhz"], reach=reach, grid=grid)
+    for seed in seeds:
+        _, (run,) = best_of_seeds(lambda s: place(s, target, True), [seed], freq_mhz=target,
+                                  target_mhz=target, tmg_ripup=True)
+        runs.append(run)
+        if run["fmax_mhz"] >= freq_mhz:
+            break
+        if run["fmax_mhz"] >= target:
+            target = ripup_target(freq_mhz, run["fmax_mhz"], reach=reach, grid=grid)
+    return max(runs, key=lambda r: r["fmax_mhz"]), runs
 
 
 def clock_lpf(clock, site):
@@ -191,7 +246,8 @@ def run_ecp5(source, *, workdir, timeout_s=3600.0, freq_mhz=25.0, seeds=(1,), ro
         Target clock given to nextpnr (the placer and router optimise towards it; with
         ``--timing-allow-fail`` the achieved Fmax is reported whatever it is).
     seeds : sequence of int
-        nextpnr seeds, tried in turn until one meets ``freq_mhz`` (:func:`best_of_seeds`);
+        nextpnr seeds, tried in turn until one meets ``freq_mhz`` (:func:`best_of_seeds`;
+        with ``tmg_ripup``, after a first run without it, :func:`place_within_reach`);
         the result is the best run's (its report and log become ``report.json`` and
         ``nextpnr.log``), and ``seed_runs`` lists every run. Fmax varies with the seed, for
         the deep pipelines by up to 20 % (docs/deep_pipeline.md).
@@ -230,27 +286,36 @@ def run_ecp5(source, *, workdir, timeout_s=3600.0, freq_mhz=25.0, seeds=(1,), ro
         lpf = "clock.lpf"
         with open(os.path.join(workdir, lpf), "w") as f:
             f.write(clock_lpf(clock, clock_pin))
-    def argv_of(seed):
-        return nextpnr_argv(freq_mhz=freq_mhz, seed=seed, router=router, lpf=lpf,
-                            tmg_ripup=tmg_ripup, timing_weight=timing_weight,
-                            report=f"report_s{seed}.json")
+    def name_of(seed, ripup):
+        return f"s{seed}" if ripup or not tmg_ripup else f"s{seed}_probe"
 
-    def place(seed):
-        wall = tools.run_tool(argv_of(seed) + ["--log", f"nextpnr_s{seed}.log"], cwd=workdir,
-                              log_path=os.path.join(workdir, f"nextpnr_s{seed}.stdout"),
+    def argv_of(seed, target, ripup):
+        return nextpnr_argv(freq_mhz=target, seed=seed, router=router, lpf=lpf,
+                            tmg_ripup=ripup, timing_weight=timing_weight,
+                            report=f"report_{name_of(seed, ripup)}.json")
+
+    def place(seed, target, ripup):
+        name = name_of(seed, ripup)
+        wall = tools.run_tool(argv_of(seed, target, ripup) + ["--log", f"nextpnr_{name}.log"],
+                              cwd=workdir, log_path=os.path.join(workdir, f"nextpnr_{name}.stdout"),
                               timeout_s=timeout_s)
-        with open(os.path.join(workdir, f"report_s{seed}.json")) as f:
+        with open(os.path.join(workdir, f"report_{name}.json")) as f:
             fmax = parse_report(json.load(f), clock=clock)["fmax_mhz"]
-        tools.progress(f"nextpnr seed {seed}: {fmax:g} MHz "
-                       f"({'meets' if fmax >= freq_mhz else 'below'} {freq_mhz:g})")
+        tools.progress(f"nextpnr seed {seed}{'' if ripup else ' (without --tmg-ripup)'}: "
+                       f"{fmax:g} MHz ({'meets' if fmax >= target else 'below'} {target:g})")
         return fmax, wall
 
-    seed, runs = best_of_seeds(place, seeds, freq_mhz=freq_mhz)
+    if tmg_ripup and router == "router2":
+        best, runs = place_within_reach(place, seeds, freq_mhz=freq_mhz)
+    else:
+        best, runs = best_of_seeds(lambda s: place(s, freq_mhz, False), seeds,
+                                   freq_mhz=freq_mhz, target_mhz=freq_mhz, tmg_ripup=False)
+    seed, ripup = best["seed"], best["tmg_ripup"]
     for name in ("report", "nextpnr"):
         ext = "json" if name == "report" else "log"
-        shutil.copyfile(os.path.join(workdir, f"{name}_s{seed}.{ext}"),
+        shutil.copyfile(os.path.join(workdir, f"{name}_{name_of(seed, ripup)}.{ext}"),
                         os.path.join(workdir, f"{name}.{ext}"))
-    argv = argv_of(seed)
+    argv = argv_of(seed, best["target_mhz"], ripup)
     argv[argv.index("--report") + 1] = "report.json"
     t_pnr = sum(r["nextpnr_wall_s"] for r in runs)
     with open(os.path.join(workdir, "stat_ecp5.json")) as f:
@@ -266,7 +331,7 @@ def run_ecp5(source, *, workdir, timeout_s=3600.0, freq_mhz=25.0, seeds=(1,), ro
               "wrapper": "input registers" if wrapper else "none", "wrapper_ff": wff,
               "clock_pin": clock_pin,
               "device": "LFE5U-85F CABGA381 (nextpnr --85k)", "router": router, "seed": seed,
-              "seed_runs": runs,
+              "place_target_mhz": best["target_mhz"], "seed_runs": runs,
               "tool": f"{tools.yosys_version()}; nextpnr-ecp5 {tools.nextpnr_ecp5_version()}",
               "flow": f"synth_ecp5 -top {design.top}; nextpnr-ecp5 " + " ".join(argv[1:]),
               "yosys_wall_s": round(t_syn, 1), "nextpnr_wall_s": round(t_pnr, 1)}

@@ -53,6 +53,9 @@ COLUMNS = [
     # Yosys synth_ecp5 + nextpnr-ecp5 on LFE5U-85F: post-route
     "fmax_ecp5_mhz", "ecp5_lut4", "ecp5_ff", "ecp5_ccu2c", "ecp5_mult18", "ecp5_dp16kd", "ecp5_wrapper",
     "ecp5_router", "ecp5_seed", "ecp5_wall_s", "ecp5_tool", "ecp5_verilog_sha",
+    # the clock nextpnr placed the kept run for (empty: rows from before it was recorded, placed
+    # for the request), and whether router2's timing-driven rip-up routed it
+    "ecp5_place_target_mhz", "ecp5_tmg_ripup",
     # netlist check of the ECP5 netlist (the timing wrapper's, before nextpnr)
     "ecp5_netlist_samples", "ecp5_netlist_mismatches",
 ]
@@ -63,7 +66,8 @@ _INT_COLS = {"N", "T", "rules", "channels", "latency", "NR", "NLUT", "NMULT", "C
              "netlist_mismatches", "ecp5_netlist_samples", "ecp5_netlist_mismatches"}
 _FLOAT_COLS = {"PNR", "PNLUT", "PNMULT", "v6_estimate_ns", "v6_estimate_mhz",
                "v6_estimate_600_mhz", "fmax_target_mhz",
-               "xc6v_wall_s", "fmax_ecp5_mhz", "ecp5_wall_s", "est_fmax_mhz"}
+               "xc6v_wall_s", "fmax_ecp5_mhz", "ecp5_wall_s", "est_fmax_mhz",
+               "ecp5_place_target_mhz"}
 
 
 def row_from_result(result, *, rules=None):
@@ -116,6 +120,13 @@ def row_from_result(result, *, rules=None):
                     "ecp5_router": result["router"], "ecp5_seed": result["seed"],
                     "ecp5_wall_s": round(result["yosys_wall_s"] + result["nextpnr_wall_s"], 1),
                     "ecp5_tool": result["tool"], "ecp5_verilog_sha": result.get("verilog_sha")})
+        if result.get("place_target_mhz") is not None:
+            # the kept run, as synth.ecp5 chose it: its seed, target and Fmax
+            kept = next(r for r in result["seed_runs"] if r["seed"] == result["seed"]
+                        and r["target_mhz"] == result["place_target_mhz"]
+                        and r["fmax_mhz"] == result["fmax_mhz"])
+            row["ecp5_place_target_mhz"] = result["place_target_mhz"]
+            row["ecp5_tmg_ripup"] = "yes" if kept["tmg_ripup"] else "no"
     nc = result.get("netlist_check")
     if nc:
         prefix = "" if result["target"] == "xc6v" else "ecp5_"

@@ -151,15 +151,71 @@ def test_ecp5_seed_sweep_stops_at_the_first_met_request_and_keeps_the_best():
         return fmax[seed], 2.0
 
     best, runs = best_of_seeds(place, [1, 2, 3, 4, 5], freq_mhz=200)
-    assert tried == [1, 2, 3, 4] and best == 4          # 4 meets 200: 5 is not run
+    assert tried == [1, 2, 3, 4] and best["seed"] == 4          # 4 meets 200: 5 is not run
     assert [r["fmax_mhz"] for r in runs] == [150.0, 190.0, 170.0, 201.0]
     tried.clear()
     best, runs = best_of_seeds(place, [1, 2, 3], freq_mhz=200)
-    assert tried == [1, 2, 3] and best == 2 and len(runs) == 3   # none meets: the best
+    assert tried == [1, 2, 3] and best["seed"] == 2 and len(runs) == 3   # none meets: the best
     tried.clear()
-    assert best_of_seeds(place, [1, 2], freq_mhz=100)[0] == 1 and tried == [1]
+    assert best_of_seeds(place, [1, 2], freq_mhz=100)[0]["seed"] == 1 and tried == [1]
     with pytest.raises(ValueError, match="seeds must be"):
         best_of_seeds(place, [], freq_mhz=100)
+
+
+def test_ecp5_the_rip_up_target_stays_within_reach_of_the_runs_before():
+    """Runs without --tmg-ripup first: one that meets the request is the result. If none
+    does, the seeds are ripped up in turn until one meets the request, aimed at the request
+    when the best Fmax so far times RIPUP_REACH gets there, else at that bound rounded down
+    to the grid; a run that meets its target raises the next one's. The best of all runs is
+    kept."""
+    from synth.ecp5 import RIPUP_GRID_MHZ, place_within_reach, ripup_target
+
+    calls = []
+
+    def placer(table):
+        def place(seed, target, ripup):
+            calls.append((seed, target, ripup))
+            return table[(seed, ripup, target)] if ripup else table[(seed, ripup)], 1.0
+        return place
+
+    table = {(1, False): 176.93, (2, False): 177.9, (3, False): 169.52, (4, False): 210.0}
+    best, runs = place_within_reach(placer(table), [1, 2, 3, 4], freq_mhz=200)
+    assert calls == [(1, 200, False), (2, 200, False), (3, 200, False), (4, 200, False)]
+    assert best["seed"] == 4 and not best["tmg_ripup"] and len(runs) == 4
+    calls.clear()
+    # the best probe 177.9 MHz: the rip-up may reach 213.5 MHz, so it is aimed at the request
+    table.update({(4, False): 160.0, (1, True, 200): 198.65, (2, True, 200): 194.63,
+                  (3, True, 200): 200.76, (4, True, 200): 250.0})
+    best, runs = place_within_reach(placer(table), [1, 2, 3, 4], freq_mhz=200)
+    assert calls[4:] == [(1, 200, True), (2, 200, True), (3, 200, True)]
+    assert best["seed"] == 3 and best["tmg_ripup"] and best["target_mhz"] == 200
+    calls.clear()
+    # asked for 250 (out of reach): aimed at 200 until a run meets that, then at 225
+    table.update({(4, True, 225): 190.0})
+    best, runs = place_within_reach(placer(table), [1, 2, 3, 4], freq_mhz=250)
+    assert calls[4:] == [(1, 200, True), (2, 200, True), (3, 200, True), (4, 225, True)]
+    assert [r["target_mhz"] for r in runs] == [250] * 4 + [200] * 3 + [225]
+    assert best["fmax_mhz"] == 200.76
+    calls.clear()
+    # the probes low (165.9 MHz): aimed at 175; met, the next seeds are aimed at the request
+    table = {(1, False): 159.1, (2, False): 165.9, (1, True, 175): 175.8,
+             (2, True, 200): 201.0}
+    best, runs = place_within_reach(placer(table), [1, 2], freq_mhz=200)
+    assert calls[2:] == [(1, 175, True), (2, 200, True)] and best["fmax_mhz"] == 201.0
+    calls.clear()
+    # a probe better than every rip-up run stays the result
+    best, _ = place_within_reach(placer({(1, False): 180.0, (1, True, 200): 170.0}), [1],
+                                 freq_mhz=300)
+    assert best == {"seed": 1, "target_mhz": 300, "tmg_ripup": False, "fmax_mhz": 180.0,
+                    "nextpnr_wall_s": 1.0}
+    assert calls == [(1, 300, False), (1, 200, True)]
+    # the target: the request within reach, else the grid below the bound, never below A
+    assert ripup_target(150, 140) == 150
+    assert ripup_target(250, 177.9) == 200 == RIPUP_GRID_MHZ * 8
+    assert ripup_target(500, 125.0) == 150 and ripup_target(500, 101.0) == 101
+    assert ripup_target(500, 18.0) == 18
+    with pytest.raises(ValueError, match="seeds must be"):
+        place_within_reach(placer(table), [], freq_mhz=100)
 
 
 def test_synth_cli_seed_options():
