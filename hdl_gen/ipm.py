@@ -448,6 +448,28 @@ class IPM(wiring.Component):
         m.d.comb += self.out_valid.eq(self.in_valid)
         return m
 
+    def _thresholds(self, m, g, value, sp):
+        """``{g_lo: value <= v_lo, g_hi: value >= v_hi}``, the saturation's decisions on the
+        input of gain lane ``g`` (those it has). Placed for a target of :mod:`hdl_gen.carry`
+        each is the sign of a subtraction, one carry chain into its register: Yosys maps a
+        comparison with a constant to a chain and a LUT5 after it (measured on the active
+        Fuzzy-PI placed for 200 MHz on ECP5, Ki's ``value <= v_lo``: 5.02 ns, 1.20 of them
+        the net from the chain's end to that LUT)."""
+        flags = {}
+        for flag, bound in (("lo", sp.v_lo), ("hi", sp.v_hi)):
+            if bound is None:
+                continue
+            if not fused(self._target):
+                flags[f"{g}_{flag}"] = value <= bound if flag == "lo" else value >= bound
+                continue
+            # value <= v_lo: value − (v_lo + 1) < 0; value >= v_hi: value − v_hi >= 0
+            k = bound + 1 if flag == "lo" else bound
+            diff = Signal(signed(max(len(value), k.bit_length() + 1) + 1),
+                          name=f"{g}_{flag}_diff")
+            m.d.comb += diff.eq(value - k)
+            flags[f"{g}_{flag}"] = diff[-1] if flag == "lo" else ~diff[-1]
+        return flags
+
     def _ed(self, m, e, prev, fresh):
         """ED = E − E_prev; with the flag ``fresh`` (control-only reset) E_prev reads as 0
         while it is set: on ECP5 inside the subtraction's carry chain, else a multiplexer."""
@@ -515,10 +537,7 @@ class IPM(wiring.Component):
                 continue
             terms, finish[g] = _gain_stages(value, sp)
             state.update({f"{g}_t{j}": t for j, t in enumerate(terms)})
-            if sp.v_lo is not None:
-                state[f"{g}_lo"] = value <= sp.v_lo
-            if sp.v_hi is not None:
-                state[f"{g}_hi"] = value >= sp.v_hi
+            state.update(self._thresholds(m, g, value, sp))
         for level in range(1, IPM_TREE_LEVELS + 1):
             nxt = {k: v for k, v in state.items() if "_t" not in k}
             for g, _, _ in lanes:
