@@ -11,7 +11,7 @@ import time
 from . import __version__
 from .ecp5 import PLACER_TIMING_WEIGHT
 from .netlist_check import DEFAULT_SAMPLES
-from .source import ARCHS, DESIGNS, from_file, from_generator
+from .source import DESIGNS, from_file, from_generator
 
 __all__ = ["main", "build_parser", "run_one", "default_workdir", "verilog_sha", "meta_fields",
            "DEFAULT_SEEDS"]
