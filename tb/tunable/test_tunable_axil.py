@@ -77,13 +77,14 @@ CASES = {
 }
 
 
-def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None):
+def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None, seed=11):
     kw, default, start = CASES[case]
     kw = dict(kw)
     kind = kw.pop("tunable", "consequents")
     design = kw.pop("design", "tsfimm")
     samples = samples or default
-    name = f"tun_{case}" + ("" if select == "bank" else f"_{select}")
+    name = f"tun_{case}" + ("" if select == "bank" else f"_{select}") \
+        + ("" if seed == 11 else f"_b{seed}")
     if select in ("active_mf", "active_samples"):
         # the mutant that reads the active bank for the MF fields alone (breakpoints and
         # slopes, tables' samples: i<i>_m<j>_*), the consequents and weights as the contract says
@@ -103,7 +104,7 @@ def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None
             return get(self, field)
 
         monkeypatch.setattr(tun.Params, "get", mf_active)
-    elif select not in ("bank", "bank_bit", "im_limits"):
+    elif select not in ("bank", "bank_bit", "im_limits", "pi_gains"):
         from hdl_gen import tunable
 
         init = tunable.Params.__init__
@@ -114,7 +115,7 @@ def _bench(case, *, select="bank", monkeypatch=None, samples=None, testcase=None
         monkeypatch.setattr(tunable.Params, "__init__", forced)
     gen = hdl_build(design, tunable=kind, name=name, **kw)
     system_a = load_controller(kw.get("spec"), n=kw.get("n"), t=kw.get("t")).system
-    system_b = variant(system_a, 11, mfs=kind == "all", ordered=kw.get("rules") == "active",
+    system_b = variant(system_a, seed, mfs=kind == "all", ordered=kw.get("rules") == "active",
                        limits=int(gen.meta.get("channels", 1)) == 1)
     build_dir = SIM_BUILD / f"tunable_{name}_icarus"
     handle = build(Design(gen.name, gen.simulation_verilog, gen.meta), sim="icarus",
@@ -216,6 +217,33 @@ def test_mutant_pi_limits_of_the_current_bank_fail(monkeypatch):
     pi_params = ControllerParts._pi_params
     monkeypatch.setattr(ControllerParts, "_pi_params", lambda self, m, edges: pi_params(self, m, 0))
     result = _bench("fuzzypi_general_all_ipm", select="im_limits", monkeypatch=monkeypatch)
+    assert result.tests and all(v and "mismatching samples" in v
+                                for v in result.tests.values()), result.tests
+
+
+def test_mutant_pi_gains_of_a_later_bank_fail(monkeypatch):
+    """--tunable all on a Fuzzy-PI: the IPM that reads its gain fields from the bank as it is
+    when the sample reaches its products (the two cuts ipm_y, ipm_e after the acceptance),
+    not at the acceptance, must fail: the two samples accepted after the switch get A's kp,
+    ki. B is drawn with gains 0.58 and 1.37 times A's (seed 36; the default B's are within
+    13 % of A's, and the switch hides them). The same B passes on the core as built."""
+    from hdl_gen.fuzzypi import ControllerParts
+    from hdl_gen.tunable import Params
+
+    (s,) = _bench("fuzzypi_general_all_ipm", seed=36).summaries
+    assert s["mismatches"] == 0 and s["old"] > 0 and s["new"] > 0, s
+
+    def late_gains(self, m, im_edges):
+        params = Params(self._tsfimm.regbank, self._tsfimm.params.select)
+        params.bit = params.sample_bit(m, edges=2, name="bank_gain")
+        m.d.comb += [self._ipm.kp.eq(params.get("pi_kp")), self._ipm.ki.eq(params.get("pi_ki"))]
+        params.bit = params.sample_bit(m, edges=im_edges, name="bank_im")
+        m.d.comb += [self._im.vmin.eq(params.get("pi_vmin")),
+                     self._im.vmax.eq(params.get("pi_vmax"))]
+
+    monkeypatch.setattr(ControllerParts, "_pi_params", late_gains)
+    result = _bench("fuzzypi_general_all_ipm", select="pi_gains", monkeypatch=monkeypatch,
+                    seed=36)
     assert result.tests and all(v and "mismatching samples" in v
                                 for v in result.tests.values()), result.tests
 
