@@ -65,10 +65,11 @@ def build_parser():
     p.add_argument("--seed", type=int, default=None,
                    help="ecp5: place and route with this nextpnr seed only")
     p.add_argument("--seeds", type=int, default=DEFAULT_SEEDS, metavar="K",
-                   help="ecp5: after a first run without --tmg-ripup that misses the target "
-                        "clock, try the nextpnr seeds 1..K with it in turn until one meets "
-                        "the target (kept within reach of that first run), and report the "
-                        "best (default %(default)s; the JSON's seed_runs lists each run)")
+                   help="ecp5: place with the nextpnr seeds 1..K in turn without --tmg-ripup "
+                        "until one meets the target clock; if none does, again with it, "
+                        "aimed within reach of the runs before, and report the best run "
+                        "(default %(default)s; the JSON's seed_runs lists each run; "
+                        "synth/README.md)")
     p.add_argument("--no-tmg-ripup", action="store_true",
                    help="ecp5: without router2's timing-driven rip-up (--tmg-ripup)")
     p.add_argument("--placer-timing-weight", type=int, default=PLACER_TIMING_WEIGHT, metavar="W",
